@@ -1,0 +1,105 @@
+cmake_minimum_required(VERSION 3.18)
+project(hydrotherm VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(HT_WERROR "Treat warnings as errors" OFF)
+option(HT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HT_BUILD_TESTS "Build the tests" ON)
+option(HT_BUILD_BENCH "Build the benchmarks" ON)
+
+set(HT_WARN -Wall -Wextra -Wshadow -Wno-unused-parameter)
+if(HT_WERROR)
+  list(APPEND HT_WARN -Werror)
+endif()
+if(HT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+find_package(Simbody REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+pkg_check_modules(MODBUS IMPORTED_TARGET libmodbus)
+pkg_check_modules(MATIO IMPORTED_TARGET matio)
+find_library(M_LIB m)
+
+# --- SUNDIALS 6, static, inside its own shared library -----------------------
+# Debian's libSimTKmath exports old SUNDIALS symbols (N_VNew_Serial, ...) for
+# CPodes.  The code that calls SUNDIALS 6 lives in libht_cvode.so, which links
+# SUNDIALS' static archives with hidden visibility, --exclude-libs,ALL and
+# -Bsymbolic and exports only ht_cv_* (DESIGN.md, "Known trap").
+foreach(_lib cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolnewton generic)
+  find_library(SUNDIALS_${_lib}_STATIC NAMES libsundials_${_lib}.a REQUIRED)
+  list(APPEND SUNDIALS_STATIC_LIBS ${SUNDIALS_${_lib}_STATIC})
+endforeach()
+find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
+
+add_library(ht_cvode SHARED plugin/ht_cvode.c)
+target_include_directories(ht_cvode PRIVATE ${SUNDIALS_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/plugin)
+target_compile_options(ht_cvode PRIVATE ${HT_WARN} -fvisibility=hidden)
+target_compile_definitions(ht_cvode PRIVATE HT_CV_BUILD)
+target_link_libraries(ht_cvode PRIVATE ${SUNDIALS_STATIC_LIBS} ${M_LIB})
+target_link_options(ht_cvode PRIVATE -Wl,--exclude-libs,ALL -Wl,-Bsymbolic)
+
+# --- pure C models -----------------------------------------------------------
+add_library(ht_hydraulics STATIC hydraulics/hy_hydraulics.c)
+target_include_directories(ht_hydraulics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/hydraulics)
+target_compile_options(ht_hydraulics PRIVATE ${HT_WARN})
+target_link_libraries(ht_hydraulics PUBLIC ${M_LIB})
+
+add_library(ht_thermal STATIC thermal/th_thermal.c)
+target_include_directories(ht_thermal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/thermal)
+target_compile_options(ht_thermal PRIVATE ${HT_WARN})
+target_link_libraries(ht_thermal PUBLIC ${M_LIB})
+
+# --- the library (Simbody behind a C API) ------------------------------------
+file(GLOB HT_MECH_SRC CONFIGURE_DEPENDS mechanics/*.cpp)
+file(GLOB HT_PLUGIN_CXX CONFIGURE_DEPENDS plugin/*.cpp)
+file(GLOB HT_PLUGIN_C CONFIGURE_DEPENDS plugin/*.c)
+list(REMOVE_ITEM HT_PLUGIN_C ${CMAKE_CURRENT_SOURCE_DIR}/plugin/ht_cvode.c)
+add_library(hydrotherm_lib SHARED ${HT_MECH_SRC} ${HT_PLUGIN_CXX} ${HT_PLUGIN_C})
+set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(hydrotherm_lib
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/plugin ${CMAKE_CURRENT_SOURCE_DIR}/mechanics ${Simbody_INCLUDE_DIR})
+target_compile_options(hydrotherm_lib PRIVATE ${HT_WARN})
+target_link_libraries(hydrotherm_lib PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} PkgConfig::YAML ${M_LIB})
+if(MODBUS_FOUND)
+  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
+  target_compile_definitions(hydrotherm_lib PRIVATE HT_HAVE_MODBUS=1)
+endif()
+if(MATIO_FOUND)
+  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(hydrotherm_lib PRIVATE HT_HAVE_MATIO=1)
+endif()
+
+# --- the command-line program (public C API only) ----------------------------
+file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
+add_executable(hydrotherm ${HT_CLI_SRC})
+target_compile_options(hydrotherm PRIVATE ${HT_WARN})
+target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
+
+install(TARGETS hydrotherm hydrotherm_lib ht_cvode
+  EXPORT hydrothermTargets
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/hydrotherm/hydrotherm.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
+
+if(HT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

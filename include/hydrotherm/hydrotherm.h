@@ -1,0 +1,357 @@
+/* hydrotherm.h -- the public C API of hydrotherm.
+ *
+ * hydrotherm simulates, controls and drives hydraulically actuated engine-cooling
+ * systems (Frick, Clemson 2007): a radiator fan and a coolant pump spun by
+ * hydraulic gear motors through flow-control valves, an engine (heater block),
+ * a radiator, and a PID temperature controller.
+ *
+ * A program builds a plant from components in a world (rotors, hydraulic
+ * circuits attached to rotors, thermal nodes and the flow maps that couple
+ * them, a controller with its period and I/O), initializes it, then steps or
+ * runs it and reads signals by name.  The thesis bench is one such assembly
+ * (ht_bench_build).  Rotors are Simbody bodies; the coupled system is integrated
+ * by SUNDIALS CVODE (BDF), or by Simbody's RungeKuttaMerson / CPodes for
+ * cross-checks.
+ *
+ * Conventions
+ *   - SI units everywhere (Pa, m^3/s, rad/s, K, W, J/K, kg.m^2); a name carries
+ *     its unit where a mix-up is likely (p_supply_Pa, J_kgm2).
+ *   - Functions return int codes: HT_OK (0) on success, negative on failure
+ *     (ht_code_name names them); a world keeps a message for its last failure
+ *     (ht_world_errmsg).  The library never exits and never prints unless asked.
+ *   - Opaque handles; whoever creates, frees (ht_world_free frees and NULLs).
+ *     Component handles belong to their world and die with it.
+ *   - No global mutable state: two worlds in one process do not interfere.
+ */
+#ifndef HYDROTHERM_H
+#define HYDROTHERM_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HT_VERSION_STRING "0.1.0"
+const char* ht_version(void);
+
+/*------------------------------------------------------------------------------
+ * Return codes
+ *----------------------------------------------------------------------------*/
+enum {
+  HT_OK = 0,
+  HT_EINVAL = -1,    /* a bad argument or parameter value                   */
+  HT_ENOMEM = -2,    /* out of memory                                       */
+  HT_ESTATE = -3,    /* called in the wrong order (e.g. add after init)     */
+  HT_ENOTFOUND = -4, /* no such name (signal, parameter, component)         */
+  HT_ESOLVER = -5,   /* the integrator failed                               */
+  HT_EIO = -6,       /* a bench I/O backend failed (timeout, lost link)     */
+  HT_EPARSE = -7,    /* a scenario or map file could not be read            */
+  HT_EFILE = -8      /* a file could not be opened or written               */
+};
+const char* ht_code_name(int code);
+
+/*------------------------------------------------------------------------------
+ * World and components
+ *----------------------------------------------------------------------------*/
+typedef struct ht_world ht_world;     /* a plant, its solver and controller   */
+typedef struct ht_rotor ht_rotor;     /* a Simbody rotor body on a pin joint  */
+typedef struct ht_circuit ht_circuit; /* supply + valve + motor line + motor  */
+typedef struct ht_node ht_node;       /* a lumped thermal capacity            */
+
+ht_world* ht_world_create(void);
+void ht_world_free(ht_world** w);
+const char* ht_world_errmsg(const ht_world* w);
+
+typedef struct ht_rotor_params {
+  double J_kgm2;       /* rotor inertia about its axis                        */
+  double B_Nms_rad;    /* viscous damping                                     */
+  double T_load_Nm;    /* constant load torque (opposes positive speed)       */
+  double omega0_rad_s; /* initial speed                                       */
+  /* Optional compliant hub: a second body (the fan blades, J_hub_kgm2) joined
+   * to the motor rotor by a torsional spring-damper.  k_hub_Nm_rad <= 0 means a
+   * rigid hub (one body of inertia J_kgm2). */
+  double J_hub_kgm2;   /* hub/blade inertia when the hub is compliant         */
+  double k_hub_Nm_rad; /* torsional stiffness of the hub coupling (<=0 rigid) */
+  double c_hub_Nms_rad;/* torsional damping of the hub coupling               */
+} ht_rotor_params;
+
+/* Adds a rotor named `name` (signals "<name>_rpm", "<name>_omega_rad_s"). */
+ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_params* p);
+
+typedef enum ht_valve_type {
+  HT_VALVE_SERVO = 0,  /* servo-solenoid proportional valve, 0-10 V command  */
+  HT_VALVE_POPPET = 1  /* on/off solenoid poppet valves pulsed by PWM         */
+} ht_valve_type;
+
+typedef struct ht_circuit_params {
+  double p_supply_Pa;   /* supply pressure of this circuit                   */
+  /* valve, eq. (2.34) */
+  double x_max_m;       /* spool displacement at full command                */
+  double u_max_V;       /* full command (10 V)                               */
+  double Cd;            /* discharge coefficient                             */
+  double w_m;           /* orifice area gradient (m^2/m)                     */
+  double rho_kgm3;      /* oil density                                       */
+  double orifice_scale; /* calibration factor on the ideal orifice law       */
+  double dp_lam_Pa;     /* laminar regularization of the square root         */
+  double tau_valve_s;   /* first-order spool lag (0: none)                   */
+  /* motor line and motor, eqs. (2.33), (2.8) */
+  double D_m3_rad;      /* motor displacement                                */
+  double R_i_Pa_s_m3;   /* internal leakage resistance                       */
+  double V_t_m3;        /* compressed volume                                 */
+  double beta_Pa;       /* bulk modulus                                      */
+  double p_min_Pa;      /* load-pressure floor (anti-cavitation make-up)     */
+  double R_cav_Pa_s_m3; /* make-up resistance below the floor                */
+  double p_L0_Pa;       /* initial load pressure                             */
+} ht_circuit_params;
+
+/* Adds a circuit named `name` driving `rotor` (signals "p_load_<name>_Pa",
+ * "q_<name>_m3s", "power_<name>_W", "u_<name>_V", "x_<name>_m"). Its command
+ * input is named "u_<name>_V". */
+ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
+                           const ht_circuit_params* p);
+
+/* Adds a thermal node (signal "T_<name>_K"). */
+ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
+
+/* Coolant loop: heat m_c c_c (T_hot - T_cold) carried from `hot` to `cold`,
+ * with m_c from the pump speed (Appendix E.2 regression, clipped at zero). */
+typedef struct ht_coolant_params {
+  double c_JkgK;        /* coolant specific heat                             */
+  double gpm_per_rpm;   /* regression slope                                  */
+  double gpm_offset;    /* regression intercept                              */
+  double rho_kgm3;      /* coolant density                                   */
+} ht_coolant_params;
+int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
+                        const ht_coolant_params* p);
+
+/* Radiator air side: eps m_a c_a (T_node - T_amb), m_a from the fan speed plus
+ * ram air (inputs "v_ram_ms" and "T_amb_K"). */
+typedef struct ht_air_params {
+  double eps;           /* radiator effectiveness (eq. 2.36)                 */
+  double c_JkgK;        /* air specific heat                                 */
+  double rho_kgm3;      /* air density                                       */
+  double A_front_m2;    /* frontal area                                      */
+  double k_v_m_per_rad; /* air speed per fan speed                           */
+} ht_air_params;
+int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p);
+
+/* Heat input into a node (input "Q_in_W", the heater power) and a constant
+ * loss out of a node (Q_out: heat lost to random air flow). */
+int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W);
+int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W);
+
+/*------------------------------------------------------------------------------
+ * Bench I/O: what the controller sees and writes.  An ops table in the style
+ * of SUNDIALS' N_Vector: a content pointer and function pointers.  The default
+ * backend is the simulated plant of the world.
+ *----------------------------------------------------------------------------*/
+typedef struct ht_sensors {
+  double t_s;               /* time of the reading                            */
+  double T_engine_K;        /* engine (radiator inlet) temperature            */
+  double T_radiator_K;      /* radiator (outlet) temperature                  */
+  double T_ambient_K;       /* ambient temperature                            */
+  double fan_rpm;           /* fan speed (optical pick-up)                    */
+  double pump_rpm;          /* pump speed                                     */
+  double coolant_kgs;       /* coolant mass flow                              */
+  double p_fan_supply_Pa;   /* fan motor supply-port pressure                 */
+  double p_fan_return_Pa;   /* fan motor return-port pressure                 */
+  double p_pump_supply_Pa;  /* pump motor supply-port pressure                */
+  double p_pump_return_Pa;  /* pump motor return-port pressure                */
+} ht_sensors;
+
+typedef struct ht_actuators {
+  double u_fan_V;           /* fan servo-valve command, 0-10 V                */
+  double u_pump_V;          /* pump servo-valve command, 0-10 V               */
+  int poppet[4];            /* poppet valve outputs (fan s1,s2, pump s1,s2)   */
+  double duty_fan;          /* PWM duty of the fan poppets, 0-1               */
+  double duty_pump;         /* PWM duty of the pump poppets, 0-1              */
+  double Q_heater_W;        /* heater power asked for (stages x 2 kW on a bench) */
+} ht_actuators;
+
+typedef struct ht_io_ops {
+  /* Fill *s at (controller) time t_s.  0 ok, <0 failure (timeout, lost link). */
+  int (*read_sensors)(void* content, double t_s, ht_sensors* s);
+  /* Write the (already clamped) commands.  0 ok, <0 failure. */
+  int (*write_actuators)(void* content, double t_s, const ht_actuators* a);
+  /* The clock the controller runs on (simulated or monotonic wall time). */
+  int (*now)(void* content, double* t_s);
+  /* Release the backend. */
+  void (*close)(void* content);
+} ht_io_ops;
+
+typedef struct ht_io {
+  void* content;            /* backend state (owned by the backend)           */
+  const ht_io_ops* ops;     /* its operations                                 */
+} ht_io;
+
+/*------------------------------------------------------------------------------
+ * Controller: a discrete-time event handler (PID of eq. 2.37, or an open-loop
+ * command schedule) that runs every period_s on the simulated clock.
+ *----------------------------------------------------------------------------*/
+typedef enum ht_control_mode {
+  HT_CONTROL_PID = 0,       /* PID on T_engine - T_ref                         */
+  HT_CONTROL_OPEN_LOOP = 1  /* valve commands from the command schedule        */
+} ht_control_mode;
+
+typedef struct ht_controller_params {
+  ht_control_mode mode;
+  ht_valve_type valve;      /* which actuators the controller writes           */
+  double period_s;          /* sample period                                   */
+  double K_f_fan;           /* intensity factor of the fan                     */
+  double K_f_pump;          /* intensity factor of the pump                    */
+  double K_P;               /* proportional gain (V per error unit)            */
+  double K_I;               /* integral gain (V per error unit per s)          */
+  double K_D;               /* derivative gain (V s per error unit)            */
+  double deriv_pole_rad_s;  /* pole of the unity-gain low pass on de/dt        */
+  double error_scale;       /* error units per K (1.8: the bench ran in degF)  */
+  double int_min;           /* lower saturation of the integrator (anti-windup)*/
+  double int_max;           /* upper saturation of the integrator              */
+  double u_min_fan_V;       /* fan command floor                               */
+  double u_min_pump_V;      /* pump command floor (minimum speed in warm-up)   */
+  double u_max_V;           /* command ceiling                                 */
+  double T_ref_offset_K;    /* T_ref(t) = offset + amplitude sin(2 pi t/period)*/
+  double T_ref_amplitude_K;
+  double T_ref_period_s;
+  double pwm_freq_Hz;       /* PWM frequency of the poppet valves              */
+} ht_controller_params;
+
+/* Adds the controller; it reads the fan/pump/engine/radiator signals of the
+ * world (rotors "fan", "pump", nodes "engine", "radiator").  io may be NULL
+ * (the simulated plant); otherwise the world borrows it. */
+int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io);
+
+/* Schedules a step of an input at time t_s: "Q_in_W" (heater power the
+ * controller writes), "v_ram_ms", "T_amb_K" (plant environment), "u_fan_V",
+ * "u_pump_V" (open-loop commands).  Steps must be added in time order per input. */
+int ht_world_schedule(ht_world* w, const char* input, double t_s, double value);
+
+/*------------------------------------------------------------------------------
+ * Initialization, running, signals
+ *----------------------------------------------------------------------------*/
+typedef enum ht_integrator {
+  HT_INTEGRATOR_CVODE = 0,  /* SUNDIALS CVODE, BDF with Newton (the default)   */
+  HT_INTEGRATOR_RKM = 1,    /* Simbody RungeKuttaMerson (explicit; cross-check)*/
+  HT_INTEGRATOR_CPODES = 2  /* Simbody CPodes (BDF; cross-check)               */
+} ht_integrator;
+
+typedef struct ht_run_options {
+  ht_integrator integrator;
+  double rtol;              /* relative tolerance                              */
+  double atol_scale;        /* multiplies the per-component absolute tolerances*/
+  double reinit_du_V;       /* restart CVODE when a command jumps more than this;
+                               smaller jumps are left to the error test         */
+  double max_step_s;        /* largest step (0: no limit beyond events)        */
+} ht_run_options;
+
+void ht_run_options_default(ht_run_options* o);
+const char* ht_integrator_name(ht_integrator i);
+int ht_integrator_from_name(const char* s, ht_integrator* out);
+
+/* Builds the Simbody system and the solver; after this no components may be
+ * added.  opts may be NULL (defaults). */
+int ht_world_init(ht_world* w, const ht_run_options* opts);
+
+/* Called after every controller sample (and once at t = 0).  Return nonzero
+ * to stop the run early (ht_world_run then returns HT_OK). */
+typedef int (*ht_sample_fn)(ht_world* w, void* user);
+
+/* Advances to t_end_s.  On a solver failure returns HT_ESOLVER with the time,
+ * step size and failing state component in ht_world_errmsg; the samples up to
+ * that time have been delivered. */
+int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user);
+
+/* Advances by exactly one controller period (a step of the discrete clock). */
+int ht_world_step(ht_world* w);
+
+double ht_world_time(const ht_world* w);
+
+/* Signals: read-only values at the current time, by index or by name. */
+int ht_world_signal_count(const ht_world* w);
+const char* ht_world_signal_name(const ht_world* w, int i);
+const char* ht_world_signal_unit(const ht_world* w, int i);
+int ht_world_signal_index(const ht_world* w, const char* name); /* <0: none */
+double ht_world_signal(const ht_world* w, int i);
+int ht_world_get(const ht_world* w, const char* name, double* value);
+
+typedef struct ht_stats {
+  long steps;               /* integrator steps                                */
+  long rhs_evals;           /* right-hand-side evaluations (incl. Jacobian DQ) */
+  long jac_evals;           /* Jacobian evaluations                            */
+  long err_test_fails;      /* local error test failures                       */
+  long nonlin_fails;        /* nonlinear solver convergence failures           */
+  long events;              /* controller events handled                       */
+  long reinits;             /* integrator restarts                             */
+} ht_stats;
+int ht_world_get_stats(const ht_world* w, ht_stats* s);
+
+/* Run metrics of Table 4.3. */
+typedef struct ht_metrics {
+  double ess_K;             /* max |T_e - T_ref| over the last quarter         */
+  double emax_K;            /* max |T_e - T_ref| after T_e first reaches T_ref */
+  double pavg_W;            /* (1/T) integral of P_L,f Q_L,f + P_L,p Q_L,p dt  */
+  double t_reach_s;         /* when T_e first reached T_ref (-1: never)        */
+  double E_in_J;            /* integral of heat input                          */
+  double E_air_J;           /* integral of heat to air                         */
+  double E_out_J;           /* integral of Q_out                               */
+  double E_stored_J;        /* change of sum C T over the run                  */
+} ht_metrics;
+int ht_world_get_metrics(const ht_world* w, ht_metrics* m);
+
+/*------------------------------------------------------------------------------
+ * The thesis bench: parameters, scenarios, and the assembly.
+ *----------------------------------------------------------------------------*/
+
+/* One documented configuration key (a parameter or a scalar scenario key). */
+typedef struct ht_key_info {
+  const char* name;         /* key, as in --set and scenario files            */
+  const char* unit;         /* SI unit ("-" for none)                          */
+  double def;               /* default of the thesis-bench set                 */
+  double min, max;          /* physical range accepted                         */
+  const char* source;       /* where the value comes from in the thesis        */
+  const char* doc;          /* one-line meaning                                */
+} ht_key_info;
+
+int ht_key_count(void);
+const ht_key_info* ht_key_at(int i);
+const ht_key_info* ht_key_find(const char* name);
+/* Up to n names closest to `name` (edit distance), for "did you mean". */
+int ht_key_suggest(const char* name, const char** out, int n);
+
+/* A step schedule entry: value of `input` from t_s on. */
+typedef struct ht_step {
+  double t_s;
+  double value;
+} ht_step;
+
+#define HT_MAX_STEPS 64
+
+typedef struct ht_config ht_config; /* parameter values + scenario (opaque) */
+
+ht_config* ht_config_create(void);           /* thesis-bench defaults          */
+ht_config* ht_config_clone(const ht_config* c);
+void ht_config_free(ht_config** c);
+/* Sets a scalar key; refuses unknown keys and values outside the range, with
+ * a message in err (err may be NULL). */
+int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t errlen);
+int ht_config_get(const ht_config* c, const char* key, double* value);
+/* Parses "key=value" as given to --set. */
+int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
+/* Loads a YAML scenario file over c.  On failure err holds one line naming
+ * the file, line, key and what was expected. */
+int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen);
+const char* ht_config_name(const ht_config* c);
+/* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
+ * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */
+int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n);
+int ht_config_add_step(ht_config* c, const char* input, double t_s, double value);
+
+/* Assembles the thesis bench (fan and pump rotors and circuits, engine and
+ * radiator nodes, coolant loop, radiator air, heater, Q_out, controller) from
+ * a configuration into an empty world.  io: as in ht_controller_add. */
+int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* HYDROTHERM_H */

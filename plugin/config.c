@@ -1,0 +1,249 @@
+/* config.c -- the documented key table and the ht_config object.
+ *
+ * The table in config_keys.def is the single source of every parameter's name,
+ * unit, default, range and thesis source: --set, scenario files, `hydrotherm
+ * params` and the generated reference page all read it.
+ */
+#include "config.h"
+
+#include <ctype.h>
+#include <stdarg.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const ht_key_info k_keys[HT_NKEYS] = {
+#define HT_KEY(id, name, unit, def, lo, hi, src, doc) {name, unit, def, lo, hi, src, doc},
+    HT_CONFIG_KEYS(HT_KEY)
+#undef HT_KEY
+};
+
+static const char* const k_inputs[HT_NINPUTS] = {"Q_in_W", "v_ram_ms", "T_amb_K", "u_fan_V",
+                                                 "u_pump_V"};
+
+int ht_key_count(void) { return HT_NKEYS; }
+
+const ht_key_info* ht_key_at(int i) { return (i >= 0 && i < HT_NKEYS) ? &k_keys[i] : NULL; }
+
+static int key_index(const char* name) {
+  for (int i = 0; i < HT_NKEYS; ++i)
+    if (strcmp(k_keys[i].name, name) == 0) return i;
+  return -1;
+}
+
+const ht_key_info* ht_key_find(const char* name) {
+  const int i = name ? key_index(name) : -1;
+  return i < 0 ? NULL : &k_keys[i];
+}
+
+int ht_input_index(const char* name) {
+  for (int i = 0; i < HT_NINPUTS; ++i)
+    if (strcmp(k_inputs[i], name) == 0) return i;
+  return -1;
+}
+
+const char* ht_input_name(int i) { return (i >= 0 && i < HT_NINPUTS) ? k_inputs[i] : NULL; }
+
+/* Levenshtein distance, case-insensitive, for "did you mean". */
+static int edit_distance(const char* a, const char* b) {
+  const size_t la = strlen(a), lb = strlen(b);
+  if (la > 63 || lb > 63) return 99;
+  int prev[64], cur[64];
+  for (size_t j = 0; j <= lb; ++j) prev[j] = (int)j;
+  for (size_t i = 1; i <= la; ++i) {
+    cur[0] = (int)i;
+    for (size_t j = 1; j <= lb; ++j) {
+      const int sub = tolower((unsigned char)a[i - 1]) != tolower((unsigned char)b[j - 1]);
+      int best = prev[j - 1] + sub;
+      if (prev[j] + 1 < best) best = prev[j] + 1;
+      if (cur[j - 1] + 1 < best) best = cur[j - 1] + 1;
+      cur[j] = best;
+    }
+    memcpy(prev, cur, sizeof(int) * (lb + 1));
+  }
+  return prev[lb];
+}
+
+int ht_key_suggest(const char* name, const char** out, int n) {
+  int dist[HT_NKEYS], order[HT_NKEYS];
+  for (int i = 0; i < HT_NKEYS; ++i) {
+    dist[i] = edit_distance(name, k_keys[i].name);
+    /* a shared prefix or substring counts as close */
+    if (strstr(k_keys[i].name, name) || strstr(name, k_keys[i].name)) dist[i] -= 3;
+    order[i] = i;
+  }
+  for (int i = 1; i < HT_NKEYS; ++i) /* insertion sort by distance */
+    for (int j = i; j > 0 && dist[order[j]] < dist[order[j - 1]]; --j) {
+      const int t = order[j];
+      order[j] = order[j - 1];
+      order[j - 1] = t;
+    }
+  int m = 0;
+  const int limit = (int)strlen(name) / 2 + 2;
+  for (int i = 0; i < HT_NKEYS && m < n; ++i)
+    if (dist[order[i]] <= limit) out[m++] = k_keys[order[i]].name;
+  return m;
+}
+
+ht_config* ht_config_create(void) {
+  ht_config* c = calloc(1, sizeof *c);
+  if (!c) return NULL;
+  for (int i = 0; i < HT_NKEYS; ++i) c->v[i] = k_keys[i].def;
+  snprintf(c->name, sizeof c->name, "%s", "default");
+  return c;
+}
+
+ht_config* ht_config_clone(const ht_config* c) {
+  ht_config* d = malloc(sizeof *d);
+  if (d) memcpy(d, c, sizeof *d);
+  return d;
+}
+
+void ht_config_free(ht_config** c) {
+  if (!c) return;
+  free(*c);
+  *c = NULL;
+}
+
+static void set_err(char* err, size_t len, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+static void set_err(char* err, size_t len, const char* fmt, ...) {
+  if (!err || !len) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, len, fmt, ap);
+  va_end(ap);
+}
+
+static void unknown_key_err(const char* key, char* err, size_t errlen) {
+  const char* s[3];
+  const int n = ht_key_suggest(key, s, 3);
+  if (n == 0)
+    set_err(err, errlen, "unknown key '%s' (see 'hydrotherm params')", key);
+  else if (n == 1)
+    set_err(err, errlen, "unknown key '%s'; did you mean '%s'?", key, s[0]);
+  else if (n == 2)
+    set_err(err, errlen, "unknown key '%s'; did you mean '%s' or '%s'?", key, s[0], s[1]);
+  else
+    set_err(err, errlen, "unknown key '%s'; did you mean '%s', '%s' or '%s'?", key, s[0], s[1],
+            s[2]);
+}
+
+int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t errlen) {
+  const int i = key_index(key);
+  if (i < 0) {
+    unknown_key_err(key, err, errlen);
+    return HT_ENOTFOUND;
+  }
+  const ht_key_info* k = &k_keys[i];
+  if (!isfinite(value) || value < k->min || value > k->max) {
+    set_err(err, errlen, "%s = %g is out of range: expected %g <= %s <= %g [%s]", key, value,
+            k->min, key, k->max, k->unit);
+    return HT_EINVAL;
+  }
+  c->v[i] = value;
+  c->set_by_user[i] = 1;
+  return HT_OK;
+}
+
+int ht_config_get(const ht_config* c, const char* key, double* value) {
+  const int i = key_index(key);
+  if (i < 0) return HT_ENOTFOUND;
+  *value = c->v[i];
+  return HT_OK;
+}
+
+/* Named values accepted for the enumerated keys. */
+static int enum_value(const char* key, const char* text, double* out) {
+  static const struct {
+    const char *key, *word;
+    double v;
+  } words[] = {{"valve", "servo", 0}, {"valve", "poppet", 1}, {"control", "pid", 0},
+               {"control", "open_loop", 1}, {"control", "open-loop", 1}};
+  for (size_t i = 0; i < sizeof words / sizeof words[0]; ++i)
+    if (strcmp(words[i].key, key) == 0 && strcmp(words[i].word, text) == 0) {
+      *out = words[i].v;
+      return 1;
+    }
+  return 0;
+}
+
+int ht_config_parse_value(const char* key, const char* text, double* out, char* err,
+                          size_t errlen) {
+  if (enum_value(key, text, out)) return HT_OK;
+  char* end = NULL;
+  errno = 0;
+  const double v = strtod(text, &end);
+  while (end && isspace((unsigned char)*end)) ++end;
+  if (end == text || !end || *end != '\0' || errno == ERANGE) {
+    if (strcmp(key, "valve") == 0)
+      set_err(err, errlen, "%s: '%s' is not a valve type: expected servo or poppet", key, text);
+    else if (strcmp(key, "control") == 0)
+      set_err(err, errlen, "%s: '%s' is not a control mode: expected pid or open_loop", key, text);
+    else
+      set_err(err, errlen, "%s: '%s' is not a number", key, text);
+    return HT_EINVAL;
+  }
+  *out = v;
+  return HT_OK;
+}
+
+int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen) {
+  const char* eq = strchr(arg, '=');
+  if (!eq || eq == arg) {
+    set_err(err, errlen, "--set '%s': expected key=value", arg);
+    return HT_EINVAL;
+  }
+  char key[128];
+  const size_t n = (size_t)(eq - arg);
+  if (n >= sizeof key) {
+    set_err(err, errlen, "--set '%s': key too long", arg);
+    return HT_EINVAL;
+  }
+  memcpy(key, arg, n);
+  key[n] = '\0';
+  if (key_index(key) < 0) {
+    unknown_key_err(key, err, errlen);
+    return HT_ENOTFOUND;
+  }
+  double v;
+  int rc = ht_config_parse_value(key, eq + 1, &v, err, errlen);
+  if (rc) return rc;
+  return ht_config_set(c, key, v, err, errlen);
+}
+
+const char* ht_config_name(const ht_config* c) { return c->name; }
+
+int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n) {
+  const int i = ht_input_index(input);
+  if (i < 0) return HT_ENOTFOUND;
+  const ht_schedule* s = &c->sched[i];
+  for (int k = 0; k < s->n && k < n; ++k) out[k] = s->step[k];
+  return s->n;
+}
+
+int ht_config_add_step(ht_config* c, const char* input, double t_s, double value) {
+  const int i = ht_input_index(input);
+  if (i < 0) return HT_ENOTFOUND;
+  ht_schedule* s = &c->sched[i];
+  if (s->n >= HT_MAX_STEPS || !isfinite(t_s) || !isfinite(value) || t_s < 0.0) return HT_EINVAL;
+  /* keep the schedule sorted by time; a step at the same time replaces */
+  int k = s->n;
+  while (k > 0 && s->step[k - 1].t_s > t_s) --k;
+  if (k > 0 && s->step[k - 1].t_s == t_s) {
+    s->step[k - 1].value = value;
+    return HT_OK;
+  }
+  memmove(&s->step[k + 1], &s->step[k], sizeof(ht_step) * (size_t)(s->n - k));
+  s->step[k].t_s = t_s;
+  s->step[k].value = value;
+  s->n++;
+  return HT_OK;
+}
+
+double ht_schedule_value(const ht_schedule* s, double t, double def) {
+  double v = def;
+  for (int k = 0; k < s->n && s->step[k].t_s <= t; ++k) v = s->step[k].value;
+  return v;
+}

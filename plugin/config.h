@@ -1,0 +1,55 @@
+/* config.h -- the configuration (parameter set + scenario) behind ht_config.
+ *
+ * Every scalar is one documented key of the table in config.c; the enum below
+ * indexes it.  Schedules (input steps) sit beside the scalars.  Internal to the
+ * library: programs use the ht_config_* functions of hydrotherm.h.
+ */
+#ifndef HT_CONFIG_INTERNAL_H
+#define HT_CONFIG_INTERNAL_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* X-macro of the keys: X(ID, name, unit, default, min, max, source, doc) */
+#include "config_keys.def"
+
+typedef enum ht_key_id {
+#define HT_KEY(id, name, unit, def, lo, hi, src, doc) id,
+  HT_CONFIG_KEYS(HT_KEY)
+#undef HT_KEY
+  HT_NKEYS
+} ht_key_id;
+
+enum { HT_IN_Q_IN, HT_IN_V_RAM, HT_IN_T_AMB, HT_IN_U_FAN, HT_IN_U_PUMP, HT_NINPUTS };
+
+typedef struct ht_schedule {
+  int n;
+  ht_step step[HT_MAX_STEPS];
+} ht_schedule;
+
+struct ht_config {
+  double v[HT_NKEYS];                /* scalar values, SI                     */
+  unsigned char set_by_user[HT_NKEYS];/* 1 where a file or --set gave it     */
+  ht_schedule sched[HT_NINPUTS];     /* step schedules of the inputs          */
+  char name[128];                    /* scenario name                         */
+  char source[512];                  /* file it was loaded from (or "")       */
+};
+
+/* Input index of a schedule name ("Q_in_W", ...), or -1. */
+int ht_input_index(const char* name);
+const char* ht_input_name(int i);
+
+/* Parses a value text for key (numbers, or servo/poppet, pid/open_loop). */
+int ht_config_parse_value(const char* key, const char* text, double* out, char* err,
+                          size_t errlen);
+
+/* Value of a step schedule at time t (the last step with t_s <= t), or def. */
+double ht_schedule_value(const ht_schedule* s, double t, double def);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
