@@ -5,7 +5,7 @@
 
 /* 1 US gallon per minute in m^3/s. */
 #define TH_GPM_M3S (3.785411784e-3 / 60.0)
-#define TH_RPM_PER_RAD_S (60.0 / (2.0 * M_PI))
+#define TH_RPM_PER_RAD_S (60.0 / 6.28318530717958647692) /* M_PI is not ISO C */
 
 double th_air_speed(const th_air_params* a, double omega_fan_rad_s, double v_ram_ms) {
   const double w = omega_fan_rad_s > 0.0 ? omega_fan_rad_s : 0.0;
