@@ -1,0 +1,91 @@
+/* cli.h -- shared pieces of the hydrotherm command-line program.
+ *
+ * The program uses only the public API (hydrotherm/hydrotherm.h).  Each
+ * subcommand is a function cmd_<name>(argc, argv) returning the exit status:
+ * CLI_OK (0) success, CLI_FAILED (1) a run failed, CLI_BADINPUT (2) bad input
+ * (options, scenario file, parameter values, output path).  Messages go to
+ * stderr as one line "hydrotherm: ..."; nothing else calls exit().
+ */
+#ifndef HT_CLI_H
+#define HT_CLI_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "hydrotherm/hydrotherm.h"
+
+enum { CLI_OK = 0, CLI_FAILED = 1, CLI_BADINPUT = 2 };
+
+/* One-line error "hydrotherm: ..." on stderr. */
+void cli_error(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* Matches "--name VALUE" or "--name=VALUE" at argv[*i]; on a match sets *value,
+ * advances *i past the value and returns 1.  A missing value is reported and
+ * returns -1.  Returns 0 when argv[*i] is not this option. */
+int cli_opt_value(int argc, char** argv, int* i, const char* name, const char** value);
+
+/* Parses a positive integer option value; 0 ok, reports and returns -1. */
+int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* out);
+
+/* Nonzero once SIGINT/SIGTERM arrived: the run stops and keeps its data. */
+int cli_interrupted(void);
+
+/* What one scenario run is asked to do. */
+typedef struct cli_run_spec {
+  const char* yaml_path;     /* scenario file, or NULL for built-in Test 1   */
+  const char* const* sets;   /* "key=value" overrides, applied in order      */
+  int nsets;
+  const char* csv_path;      /* results file (written via temp + rename)     */
+  const char* integrator;    /* "cvode" | "rkm" | "cpodes", NULL: default     */
+  long every;                /* write every n-th controller sample (>= 1)    */
+  int quiet;                 /* no progress line                             */
+  const char* label;         /* prefix of the progress line (may be NULL)    */
+} cli_run_spec;
+
+/* What it gave. */
+typedef struct cli_run_result {
+  char name[128];            /* scenario name                                */
+  double duration_s;         /* simulated time asked for                     */
+  double t_end_s;            /* simulated time reached                       */
+  long rows;                 /* CSV rows written                             */
+  ht_metrics metrics;
+  ht_stats stats;
+  double wall_s;             /* wall time of init + run                      */
+  int have_metrics;          /* metrics and stats are valid                  */
+} cli_run_result;
+
+/* Runs one scenario end to end.  Returns CLI_OK, CLI_FAILED (solver failure or
+ * interrupted: the CSV keeps what was computed) or CLI_BADINPUT (nothing is
+ * written).  Errors are printed. */
+int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
+
+/* Checks "key=value" overrides against a scratch configuration; reports. */
+int cli_check_sets(const char* const* sets, int nsets);
+
+/* Writes the metrics of a run as one JSON object (keys of the issue). */
+void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent);
+
+/* An output file written under a temporary name next to its target and
+ * renamed into place by cli_file_commit, so a reader never sees half a file. */
+typedef struct cli_file {
+  FILE* f;                   /* open on the temporary file                   */
+  char path[4096];           /* final name                                   */
+  char tmp[4096 + 16];       /* temporary name                               */
+} cli_file;
+/* 0 ok; reports and returns -1 (the directory is missing or not writable). */
+int cli_file_open(cli_file* a, const char* path);
+/* Closes and renames; 0 ok, reports and returns -1 (a write failed). */
+int cli_file_commit(cli_file* a);
+/* Closes and removes the temporary file. */
+void cli_file_abort(cli_file* a);
+
+/* Prints a JSON number, or null when not finite. */
+void cli_json_number(FILE* f, double v);
+/* Prints a JSON string with escapes. */
+void cli_json_string(FILE* f, const char* s);
+
+int cmd_run(int argc, char** argv);
+int cmd_campaign(int argc, char** argv);
+int cmd_params(int argc, char** argv);
+
+#endif

@@ -1,0 +1,384 @@
+/* cli_campaign.c -- `hydrotherm campaign`: the servo-valve tests 1-10 of
+ * Frick (2007), Table 4.3, run from examples/thesis/testNN.yaml, printed side
+ * by side with the thesis's measured e_ss, e_max and P_avg, and written to
+ * DIR/campaign.json and DIR/testNN.csv.
+ *
+ * The scenario directory is the first of: --examples DIR, $HT_EXAMPLES_DIR,
+ * ./examples/thesis, <executable's dir>/../examples/thesis,
+ * <executable's dir>/../share/hydrotherm/examples/thesis, and the source tree
+ * this program was compiled from.  Every scenario (with the --set overrides) is
+ * checked before the first run, so bad input stops the campaign before any
+ * time is spent or any file is written.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
+
+/* Table 4.3: scenario and the bench's measured results. */
+typedef struct thesis_test {
+  int no;
+  int sine;         /* 1: 322 + 1.11 sin(2 pi t/300) K, 0: fixed 322 K */
+  double Q_kW;      /* base heat input                                 */
+  int heat;         /* +4 kW heat disturbance                          */
+  int ram;          /* 35 kph ram-air disturbance                      */
+  double ess_K, emax_K, pavg_W;
+} thesis_test;
+
+static const thesis_test k_table43[10] = {
+    {1, 0, 12, 0, 0, 0.15, 4.8, 159.13}, {2, 1, 12, 0, 0, 1.20, 4.1, 160.47},
+    {3, 0, 8, 1, 0, 0.17, 3.9, 82.18},   {4, 1, 8, 1, 0, 1.30, 3.0, 95.15},
+    {5, 0, 12, 0, 1, 0.20, 4.7, 111.18}, {6, 1, 12, 0, 1, 1.20, 4.0, 134.15},
+    {7, 0, 8, 1, 1, 0.20, 3.6, 79.94},   {8, 1, 8, 1, 1, 1.20, 3.4, 84.26},
+    {9, 0, 8, 0, 0, 0.18, 3.4, 57.64},   {10, 1, 8, 0, 0, 1.20, 4.3, 72.18}};
+
+static void campaign_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm campaign [OPTIONS]\n"
+      "\n"
+      "Runs the servo-valve tests of Table 4.3 (examples/thesis/test01.yaml ...\n"
+      "test10.yaml), prints e_ss, e_max and P_avg beside the thesis's measured values,\n"
+      "and writes DIR/campaign.json and DIR/testNN.csv.\n"
+      "\n"
+      "options:\n"
+      "  --out DIR            output directory, created if missing (default: campaign)\n"
+      "  --tests LIST         tests to run, e.g. 1-10, 2,4,6 or 1-3,9 (default: 1-10)\n"
+      "  --set KEY=VALUE      override a key in every test (repeatable; SI units, see\n"
+      "                       'hydrotherm params'), e.g. --set duration_s=400\n"
+      "  --examples DIR       where testNN.yaml are (default: $HT_EXAMPLES_DIR, else\n"
+      "                       ./examples/thesis, else ../examples/thesis or\n"
+      "                       ../share/hydrotherm/examples/thesis beside the\n"
+      "                       executable, else the source tree it was built from)\n"
+      "  --integrator NAME    cvode (default) | rkm | cpodes\n"
+      "  --every N            write every N-th controller sample to the CSVs (default: 1)\n"
+      "  -q, --quiet          no progress line\n"
+      "  -h, --help           this help\n"
+      "\n"
+      "exit status: 0 every test ran; 1 a test failed (the others still run and are\n"
+      "reported); 2 bad input (nothing is run or written).\n",
+      f);
+}
+
+/* Parses "1-10", "2,4,6", "1-3,9" into want[1..10]; 0 ok. */
+static int parse_tests(const char* s, int want[11]) {
+  memset(want, 0, sizeof(int) * 11);
+  const char* p = s;
+  int any = 0;
+  while (*p) {
+    char* end;
+    long a = strtol(p, &end, 10), b;
+    if (end == p) return -1;
+    p = end;
+    b = a;
+    if (*p == '-') {
+      ++p;
+      b = strtol(p, &end, 10);
+      if (end == p) return -1;
+      p = end;
+    }
+    if (a < 1 || b > 10 || a > b) return -1;
+    for (long t = a; t <= b; ++t) want[t] = any = 1;
+    if (*p == ',')
+      ++p;
+    else if (*p)
+      return -1;
+  }
+  return any ? 0 : -1;
+}
+
+/* snprintf for paths; -1 when the result would not fit. */
+static int fmt_path(char* out, size_t n, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+static int fmt_path(char* out, size_t n, const char* fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  const int k = vsnprintf(out, n, fmt, ap);
+  va_end(ap);
+  return (k < 0 || (size_t)k >= n) ? -1 : 0;
+}
+
+static int is_dir(const char* path) {
+  struct stat st;
+  return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static int has_tests(const char* dir) {
+  char f[PATH_MAX + 32];
+  return fmt_path(f, sizeof f, "%s/test01.yaml", dir) == 0 && access(f, R_OK) == 0;
+}
+
+/* Directory part of a path, in place ("a/b/c" -> "a/b"; "c" -> "."). */
+static void dirname_inplace(char* p) {
+  char* s = strrchr(p, '/');
+  if (s == p)
+    p[1] = '\0';
+  else if (s)
+    *s = '\0';
+  else
+    strcpy(p, ".");
+}
+
+static int find_examples(const char* opt, char* out, size_t outlen) {
+  if (opt) {
+    if (!is_dir(opt)) {
+      cli_error("--examples '%s': no such directory", opt);
+      return -1;
+    }
+    return fmt_path(out, outlen, "%s", opt);
+  }
+  const char* env = getenv("HT_EXAMPLES_DIR");
+  if (env && *env) {
+    if (!is_dir(env)) {
+      cli_error("HT_EXAMPLES_DIR='%s': no such directory", env);
+      return -1;
+    }
+    return fmt_path(out, outlen, "%s", env);
+  }
+  char cand[4][PATH_MAX + 64];
+  int nc = 0;
+  fmt_path(cand[nc++], sizeof cand[0], "examples/thesis");
+  char exe[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n > 0) {
+    exe[n] = '\0';
+    dirname_inplace(exe);
+    if (fmt_path(cand[nc], sizeof cand[0], "%s/../examples/thesis", exe) == 0) ++nc;
+    if (fmt_path(cand[nc], sizeof cand[0], "%s/../share/hydrotherm/examples/thesis", exe) == 0) ++nc;
+  }
+  /* __FILE__ is this source file's path as the build gave it (absolute with
+   * CMake): <src>/cli/cli_campaign.c -> <src>/examples/thesis */
+  char src[PATH_MAX];
+  if (fmt_path(src, sizeof src, "%s", __FILE__) == 0 && src[0] == '/') {
+    dirname_inplace(src);
+    dirname_inplace(src);
+    if (fmt_path(cand[nc], sizeof cand[0], "%s/examples/thesis", src) == 0) ++nc;
+  }
+  for (int i = 0; i < nc; ++i)
+    if (has_tests(cand[i])) {
+      return fmt_path(out, outlen, "%s", cand[i]);
+    }
+  cli_error("cannot find the thesis scenarios (test01.yaml): give --examples DIR or set "
+            "HT_EXAMPLES_DIR");
+  return -1;
+}
+
+static int make_dir(const char* dir) {
+  if (mkdir(dir, 0777) == 0 || (errno == EEXIST && is_dir(dir))) return 0;
+  cli_error("--out '%s': cannot create the directory: %s", dir, strerror(errno));
+  return -1;
+}
+
+/* Loads one scenario with the overrides into a scratch configuration. */
+static int check_scenario(const char* path, const char* const* sets, int nsets) {
+  ht_config* c = ht_config_create();
+  if (!c) return CLI_FAILED;
+  char err[1024];
+  int status = CLI_OK;
+  if (ht_config_load_yaml(c, path, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    status = CLI_BADINPUT;
+  }
+  for (int i = 0; i < nsets && status == CLI_OK; ++i)
+    if (ht_config_set_arg(c, sets[i], err, sizeof err) != HT_OK) {
+      cli_error("--set %s: %s", sets[i], err);
+      status = CLI_BADINPUT;
+    }
+  ht_config_free(&c);
+  return status;
+}
+
+typedef struct outcome {
+  int ran;
+  int status;
+  char yaml[PATH_MAX + 32];
+  char csv[PATH_MAX + 32];
+  cli_run_result r;
+} outcome;
+
+static void print_header(void) {
+  printf("                                 |        model           |   thesis (Table 4.3)\n");
+  printf("test  ref    Q_in  disturbance   |  ess_K emax_K  pavg_W  |  ess_K emax_K  pavg_W   "
+         "wall_s\n");
+}
+
+static void print_row(const thesis_test* t, const outcome* o) {
+  const char* dist = t->heat && t->ram ? "4 kW+35 kph" : t->heat ? "4 kW" : t->ram ? "35 kph" : "-";
+  printf("%4d  %-5s %4.0f kW %-12s |", t->no, t->sine ? "sine" : "fixed", t->Q_kW, dist);
+  if (o->r.have_metrics)
+    printf(" %6.2f %6.2f %7.2f  |", o->r.metrics.ess_K, o->r.metrics.emax_K, o->r.metrics.pavg_W);
+  else
+    printf(" %6s %6s %7s  |", "-", "-", "-");
+  printf(" %6.2f %6.2f %7.2f  %7.1f%s\n", t->ess_K, t->emax_K, t->pavg_W, o->r.wall_s,
+         o->status == CLI_OK ? "" : "  FAILED");
+  fflush(stdout);
+}
+
+typedef struct campaign_doc {
+  const char* examples;
+  const char* integrator;
+  const char* const* sets;
+  int nsets;
+  const outcome* o;  /* indexed 1..10 */
+} campaign_doc;
+
+static void write_json(FILE* f, const campaign_doc* d) {
+  fputs("{\n  \"thesis\": \"Frick (2007), Table 4.3, servo-solenoid valves, PID\",\n", f);
+  fputs("  \"examples_dir\": ", f);
+  cli_json_string(f, d->examples);
+  fputs(",\n  \"integrator\": ", f);
+  cli_json_string(f, d->integrator ? d->integrator : "cvode");
+  fputs(",\n  \"sets\": [", f);
+  for (int i = 0; i < d->nsets; ++i) {
+    if (i) fputs(", ", f);
+    cli_json_string(f, d->sets[i]);
+  }
+  fputs("],\n  \"tests\": [", f);
+  int first = 1;
+  for (int k = 0; k < 10; ++k) {
+    const thesis_test* t = &k_table43[k];
+    const outcome* o = &d->o[t->no];
+    if (!o->ran) continue;
+    fprintf(f, "%s\n    {\n      \"test\": %d,\n      \"reference\": \"%s\",\n", first ? "" : ",",
+            t->no, t->sine ? "sine" : "fixed");
+    first = 0;
+    fprintf(f, "      \"Q_in_kW\": %g,\n      \"heat_disturbance\": %s,\n      \"ram_air\": %s,\n",
+            t->Q_kW, t->heat ? "true" : "false", t->ram ? "true" : "false");
+    fputs("      \"file\": ", f);
+    cli_json_string(f, o->yaml);
+    fputs(",\n      \"csv\": ", f);
+    cli_json_string(f, o->csv);
+    fprintf(f, ",\n      \"status\": \"%s\",\n      \"model\": ",
+            o->status == CLI_OK ? "ok" : "failed");
+    cli_write_metrics_json(f, &o->r, "      ");
+    fprintf(f,
+            ",\n      \"thesis\": {\"ess_K\": %g, \"emax_K\": %g, \"pavg_W\": %g}\n    }",
+            t->ess_K, t->emax_K, t->pavg_W);
+  }
+  fputs("\n  ]\n}\n", f);
+}
+
+static void write_json_cb(FILE* f, const void* arg) { write_json(f, arg); }
+
+int cmd_campaign(int argc, char** argv) {
+  const char* out_dir = "campaign";
+  const char* tests = "1-10";
+  const char* examples_opt = NULL;
+  const char* integrator = NULL;
+  long every = 1;
+  int quiet = 0, status = CLI_OK;
+  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
+  outcome* o = calloc(11, sizeof *o);
+  if (!sets || !o) {
+    free(sets);
+    free(o);
+    cli_error("out of memory");
+    return CLI_FAILED;
+  }
+  int nsets = 0;
+  for (int i = 1; i < argc && status == CLI_OK; ++i) {
+    const char* a = argv[i];
+    const char* v = NULL;
+    int m;
+    if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+      campaign_usage(stdout);
+      free(sets);
+      free(o);
+      return CLI_OK;
+    } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
+      quiet = 1;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else sets[nsets++] = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else out_dir = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--tests", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else tests = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--examples", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else examples_opt = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else integrator = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
+      if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &every)) status = CLI_BADINPUT;
+    } else {
+      cli_error("campaign: unknown option '%s' (see 'hydrotherm campaign --help')", a);
+      status = CLI_BADINPUT;
+    }
+  }
+
+  /* Check everything before the first run. */
+  int want[11];
+  char examples[PATH_MAX + 64];
+  ht_integrator integ;
+  if (status == CLI_OK && parse_tests(tests, want)) {
+    cli_error("--tests '%s': expected test numbers 1-10 as a list or ranges, e.g. 1-10 or 2,4,6",
+              tests);
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && integrator && ht_integrator_from_name(integrator, &integ) != HT_OK) {
+    cli_error("--integrator '%s': expected cvode, rkm or cpodes", integrator);
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
+  if (status == CLI_OK && find_examples(examples_opt, examples, sizeof examples))
+    status = CLI_BADINPUT;
+  for (int t = 1; t <= 10 && status == CLI_OK; ++t) {
+    if (!want[t]) continue;
+    if (fmt_path(o[t].yaml, sizeof o[t].yaml, "%s/test%02d.yaml", examples, t) ||
+        fmt_path(o[t].csv, sizeof o[t].csv, "%s/test%02d.csv", out_dir, t)) {
+      cli_error("--out or --examples: path too long");
+      status = CLI_BADINPUT;
+      break;
+    }
+    status = check_scenario(o[t].yaml, sets, nsets);
+  }
+  if (status == CLI_OK && make_dir(out_dir)) status = CLI_BADINPUT;
+  char json_path[PATH_MAX + 32];
+  cli_file jf = {0};
+  if (status == CLI_OK) {
+    if (fmt_path(json_path, sizeof json_path, "%s/campaign.json", out_dir) ||
+        cli_file_open(&jf, json_path))
+      status = CLI_BADINPUT;
+  }
+  if (status != CLI_OK) {
+    free(sets);
+    free(o);
+    return status;
+  }
+
+  print_header();
+  int failed = 0;
+  for (int k = 0; k < 10; ++k) {
+    const int t = k_table43[k].no;
+    if (!want[t]) continue;
+    char label[16];
+    snprintf(label, sizeof label, "test%02d", t);
+    cli_run_spec spec = {.yaml_path = o[t].yaml, .sets = sets, .nsets = nsets,
+                         .csv_path = o[t].csv, .integrator = integrator, .every = every,
+                         .quiet = quiet, .label = label};
+    o[t].ran = 1;
+    o[t].status = cli_run_scenario(&spec, &o[t].r);
+    if (o[t].status != CLI_OK) failed = 1;
+    print_row(&k_table43[k], &o[t]);
+    if (cli_interrupted()) break;
+  }
+  campaign_doc doc = {examples, integrator, sets, nsets, o};
+  write_json_cb(jf.f, &doc);
+  if (cli_file_commit(&jf)) failed = 1;
+  else printf("wrote %s and the results CSVs in %s/\n", json_path, out_dir);
+  free(sets);
+  free(o);
+  return failed ? CLI_FAILED : CLI_OK;
+}

@@ -1,0 +1,20 @@
+# test01.yaml -- Frick (2007), Table 4.3 row 1; Figures 4.10, 4.11 and A.1.
+# Servo-solenoid valves, PID, fixed reference, 12 kW heat input, no disturbance.
+# Thesis (bench measurement): e_ss = 0.15 K, e_max = 4.8 K, P_avg = 159.13 W.
+#
+# Fixed set-point tests ran 2000 s with a warm-up: pump at its minimum
+# command, fan off, until the engine reaches 322 K (about t = 200 s from
+# about 304.5 K in Figure 4.11).
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test01
+description: "Table 4.3 test 1: fixed 322 K, 12 kW, no disturbance"
+duration_s: 2000
+valve: servo
+control: pid
+T_engine0_K: 304.5
+T_radiator0_K: 304.5
+T_ref_offset_K: 322
+T_ref_amplitude_K: 0
+T_ref_period_s: 300
+Q_in_W: 12000
+v_ram_ms: 0

@@ -1,0 +1,19 @@
+# test02.yaml -- Frick (2007), Table 4.3 row 2; Figure A.2.
+# Servo-solenoid valves, PID, sinusoidal reference, 12 kW heat input, no disturbance.
+# Thesis (bench measurement): e_ss = 1.20 K, e_max = 4.1 K, P_avg = 160.47 W.
+#
+# Sine tests ran 3000 s and began with the engine at or just below its
+# initial reference (T_e <= 322 K, chapter 4), hence 321.5 K (radiator 316 K).
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test02
+description: "Table 4.3 test 2: sine 322 + 1.11 sin(2 pi t/300 s) K, 12 kW, no disturbance"
+duration_s: 3000
+valve: servo
+control: pid
+T_engine0_K: 321.5
+T_radiator0_K: 316
+T_ref_offset_K: 322
+T_ref_amplitude_K: 1.11
+T_ref_period_s: 300
+Q_in_W: 12000
+v_ram_ms: 0

@@ -1,0 +1,26 @@
+# test05.yaml -- Frick (2007), Table 4.3 row 5; Figure A.5.
+# Servo-solenoid valves, PID, fixed reference, 12 kW heat input, 35 kph ram air.
+# Thesis (bench measurement): e_ss = 0.20 K, e_max = 4.7 K, P_avg = 111.18 W.
+#
+# Fixed set-point tests ran 2000 s with a warm-up: pump at its minimum
+# command, fan off, until the engine reaches 322 K (about t = 200 s from
+# about 304.5 K in Figure 4.11).
+# Disturbance window 700-1400 s: the thesis chose durations so the system
+# reaches steady state before, during and after the disturbance, and the
+# figure's labels show those three segments; the window is the middle
+# third of the 2000 s run.
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test05
+description: "Table 4.3 test 5: fixed 322 K, 12 kW, 35 kph ram air"
+duration_s: 2000
+valve: servo
+control: pid
+T_engine0_K: 304.5
+T_radiator0_K: 304.5
+T_ref_offset_K: 322
+T_ref_amplitude_K: 0
+T_ref_period_s: 300
+Q_in_W: 12000
+v_ram_ms: 0
+ram_air:                # about 35 kph of ram air
+  - {t_on_s: 700, t_off_s: 1400, v_kph: 35}

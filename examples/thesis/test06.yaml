@@ -1,0 +1,25 @@
+# test06.yaml -- Frick (2007), Table 4.3 row 6; Figure A.6.
+# Servo-solenoid valves, PID, sinusoidal reference, 12 kW heat input, 35 kph ram air.
+# Thesis (bench measurement): e_ss = 1.20 K, e_max = 4.0 K, P_avg = 134.15 W.
+#
+# Sine tests ran 3000 s and began with the engine at or just below its
+# initial reference (T_e <= 322 K, chapter 4), hence 321.5 K (radiator 316 K).
+# Disturbance window 1000-2000 s: the thesis chose durations so the system
+# reaches steady state before, during and after the disturbance, and the
+# figure's labels show those three segments; the window is the middle
+# third of the 3000 s run.
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test06
+description: "Table 4.3 test 6: sine 322 + 1.11 sin(2 pi t/300 s) K, 12 kW, 35 kph ram air"
+duration_s: 3000
+valve: servo
+control: pid
+T_engine0_K: 321.5
+T_radiator0_K: 316
+T_ref_offset_K: 322
+T_ref_amplitude_K: 1.11
+T_ref_period_s: 300
+Q_in_W: 12000
+v_ram_ms: 0
+ram_air:                # about 35 kph of ram air
+  - {t_on_s: 1000, t_off_s: 2000, v_kph: 35}

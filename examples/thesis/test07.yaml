@@ -1,0 +1,28 @@
+# test07.yaml -- Frick (2007), Table 4.3 row 7; Figure A.7.
+# Servo-solenoid valves, PID, fixed reference, 8 kW heat input, 4 kW heat + 35 kph ram air.
+# Thesis (bench measurement): e_ss = 0.20 K, e_max = 3.6 K, P_avg = 79.94 W.
+#
+# Fixed set-point tests ran 2000 s with a warm-up: pump at its minimum
+# command, fan off, until the engine reaches 322 K (about t = 200 s from
+# about 304.5 K in Figure 4.11).
+# Disturbance window 700-1400 s: the thesis chose durations so the system
+# reaches steady state before, during and after the disturbance, and the
+# figure's labels show those three segments; the window is the middle
+# third of the 2000 s run.
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test07
+description: "Table 4.3 test 7: fixed 322 K, 8 kW, 4 kW heat + 35 kph ram air"
+duration_s: 2000
+valve: servo
+control: pid
+T_engine0_K: 304.5
+T_radiator0_K: 304.5
+T_ref_offset_K: 322
+T_ref_amplitude_K: 0
+T_ref_period_s: 300
+Q_in_W: 8000
+v_ram_ms: 0
+heat_disturbance:       # two more 2 kW heaters
+  - {t_on_s: 700, t_off_s: 1400, dQ_W: 4000}
+ram_air:                # about 35 kph of ram air
+  - {t_on_s: 700, t_off_s: 1400, v_kph: 35}

@@ -1,0 +1,19 @@
+# test10.yaml -- Frick (2007), Table 4.3 row 10; Figure A.10.
+# Servo-solenoid valves, PID, sinusoidal reference, 8 kW heat input, no disturbance.
+# Thesis (bench measurement): e_ss = 1.20 K, e_max = 4.3 K, P_avg = 72.18 W.
+#
+# Sine tests ran 3000 s and began with the engine at or just below its
+# initial reference (T_e <= 322 K, chapter 4), hence 321.5 K (radiator 316 K).
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test10
+description: "Table 4.3 test 10: sine 322 + 1.11 sin(2 pi t/300 s) K, 8 kW, no disturbance"
+duration_s: 3000
+valve: servo
+control: pid
+T_engine0_K: 321.5
+T_radiator0_K: 316
+T_ref_offset_K: 322
+T_ref_amplitude_K: 1.11
+T_ref_period_s: 300
+Q_in_W: 8000
+v_ram_ms: 0
