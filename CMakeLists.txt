@@ -72,7 +72,16 @@ set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
 target_include_directories(hydrotherm_lib
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/plugin ${CMAKE_CURRENT_SOURCE_DIR}/mechanics ${Simbody_INCLUDE_DIR})
-target_compile_options(hydrotherm_lib PRIVATE ${HT_WARN})
+# Debian builds Simbody without NDEBUG, and Simbody's inline StateImpl code
+# changes struct layout with NDEBUG (CacheEntryInfo's debug members).  C++ that
+# includes Simbody headers must therefore be compiled without NDEBUG, whatever
+# the build type, or Simbody's own calls land on our inline copies with the
+# other layout and crash in realizeTopology.  Only ht_* symbols are exported,
+# so no inline Simbody code of ours can interpose on Simbody's.
+target_compile_options(hydrotherm_lib PRIVATE ${HT_WARN} $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG>
+  $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
+target_link_options(hydrotherm_lib PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/plugin/exports.map)
+set_target_properties(hydrotherm_lib PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/exports.map)
 target_link_libraries(hydrotherm_lib PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} PkgConfig::YAML ${M_LIB})
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)

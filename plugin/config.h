@@ -49,6 +49,12 @@ int ht_config_parse_value(const char* key, const char* text, double* out, char* 
 /* Value of a step schedule at time t (the last step with t_s <= t), or def. */
 double ht_schedule_value(const ht_schedule* s, double t, double def);
 
+/* Replaces the value of the t = 0 step of a world's input schedule. */
+int ht_world_schedule_replace0(ht_world* w, const char* input, double value);
+
+/* The controller parameters of the thesis bench from a configuration. */
+void ht_bench_controller_params(const ht_config* c, ht_controller_params* p);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,100 @@
+/* bench.c -- the thesis bench assembled from components through the public API.
+ *
+ * Fan and pump rotors, each driven by its own hydraulic circuit (separate supply
+ * pressures, Figure 2.2); an engine node heated by the heaters and a radiator
+ * node cooled by the fan's air; the coolant loop driven by the pump; the
+ * constant loss Q_out from the radiator (eq. 2.36); the controller.  Parameter
+ * values come from the configuration (config_keys.def documents each source).
+ */
+#include <math.h>
+#include <stdio.h>
+
+#include "config.h"
+
+#define V(id) (c->v[id])
+
+static ht_circuit_params circuit_params(const ht_config* c, double p_supply, double D, double V_t) {
+  ht_circuit_params p = {0};
+  p.p_supply_Pa = p_supply;
+  p.x_max_m = V(K_XMAX);
+  p.u_max_V = 10.0;
+  p.Cd = V(K_CD);
+  p.w_m = V(K_W);
+  p.rho_kgm3 = V(K_RHO_OIL);
+  p.orifice_scale = V(K_OSCALE);
+  p.dp_lam_Pa = V(K_DPLAM);
+  p.tau_valve_s = V(K_TAU_VALVE);
+  p.D_m3_rad = D;
+  p.R_i_Pa_s_m3 = V(K_RI);
+  p.V_t_m3 = V_t;
+  p.beta_Pa = V(K_BETA);
+  p.p_min_Pa = V(K_PMIN);
+  p.R_cav_Pa_s_m3 = V(K_RCAV);
+  p.p_L0_Pa = 0.0;
+  return p;
+}
+
+void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
+  p->mode = V(K_CONTROL) > 0.5 ? HT_CONTROL_OPEN_LOOP : HT_CONTROL_PID;
+  p->valve = V(K_VALVE) > 0.5 ? HT_VALVE_POPPET : HT_VALVE_SERVO;
+  p->period_s = V(K_PERIOD);
+  p->K_f_fan = V(K_KF_FAN);
+  p->K_f_pump = V(K_KF_PUMP);
+  p->K_P = V(K_KP);
+  p->K_I = V(K_KI);
+  p->K_D = V(K_KD);
+  p->deriv_pole_rad_s = V(K_DPOLE);
+  p->error_scale = V(K_ESCALE);
+  p->int_min = V(K_INT_MIN);
+  p->int_max = V(K_INT_MAX);
+  p->u_min_fan_V = V(K_UMIN_FAN);
+  p->u_min_pump_V = V(K_UMIN_PUMP);
+  p->u_max_V = V(K_UMAX);
+  p->T_ref_offset_K = V(K_TREF_OFF);
+  p->T_ref_amplitude_K = V(K_TREF_AMP);
+  p->T_ref_period_s = V(K_TREF_PER);
+  p->pwm_freq_Hz = V(K_PWM_FREQ);
+}
+
+int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
+  if (!w || !c) return HT_EINVAL;
+  const double J_fan = V(K_FAN_ASSY) > 0.5 ? 0.5 * V(K_M_FAN) * V(K_R_FAN) * V(K_R_FAN) : V(K_J_FAN);
+  ht_rotor_params fan = {J_fan, V(K_B_FAN), V(K_TL_FAN), 0.0, V(K_HUB_J), V(K_HUB_K), V(K_HUB_C)};
+  ht_rotor_params pump = {V(K_J_PUMP), V(K_B_PUMP), V(K_TL_PUMP), 0.0, 0.0, 0.0, 0.0};
+  ht_rotor* rf = ht_rotor_add(w, "fan", &fan);
+  ht_rotor* rp = ht_rotor_add(w, "pump", &pump);
+  if (!rf || !rp) return HT_EINVAL;
+  const ht_circuit_params cf = circuit_params(c, V(K_PS_FAN), V(K_DM_FAN), V(K_VT_FAN));
+  const ht_circuit_params cp = circuit_params(c, V(K_PS_PUMP), V(K_DM_PUMP), V(K_VT_PUMP));
+  if (!ht_circuit_add(w, "fan", rf, &cf) || !ht_circuit_add(w, "pump", rp, &cp)) return HT_EINVAL;
+  ht_node* ne = ht_node_add(w, "engine", V(K_CE), V(K_T_ENGINE0));
+  ht_node* nr = ht_node_add(w, "radiator", V(K_CR), V(K_T_RADIATOR0));
+  if (!ne || !nr) return HT_EINVAL;
+  const ht_coolant_params cool = {V(K_CC), V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W)};
+  const ht_air_params air = {V(K_EPS), V(K_CA), V(K_RHO_AIR), V(K_AFRONT), V(K_KV)};
+  int rc;
+  if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
+  if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
+  if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
+  if ((rc = ht_heat_loss_add(w, nr, V(K_QOUT)))) return rc;
+  /* inputs at t = 0 from the scalar keys, then the scenario's steps */
+  if ((rc = ht_world_schedule(w, "T_amb_K", 0.0, V(K_T_AMB)))) return rc;
+  if ((rc = ht_world_schedule(w, "v_ram_ms", 0.0, V(K_V_RAM)))) return rc;
+  if ((rc = ht_world_schedule(w, "Q_in_W", 0.0, V(K_Q_IN)))) return rc;
+  if ((rc = ht_world_schedule(w, "u_fan_V", 0.0, V(K_U_FAN0)))) return rc;
+  if ((rc = ht_world_schedule(w, "u_pump_V", 0.0, V(K_U_PUMP0)))) return rc;
+  for (int i = 0; i < HT_NINPUTS; ++i) {
+    const ht_schedule* s = &c->sched[i];
+    for (int k = 0; k < s->n; ++k) {
+      /* a step at t = 0 replaces the scalar default given above */
+      if (s->step[k].t_s == 0.0) {
+        if ((rc = ht_world_schedule_replace0(w, ht_input_name(i), s->step[k].value))) return rc;
+        continue;
+      }
+      if ((rc = ht_world_schedule(w, ht_input_name(i), s->step[k].t_s, s->step[k].value))) return rc;
+    }
+  }
+  ht_controller_params ctl;
+  ht_bench_controller_params(c, &ctl);
+  return ht_controller_add(w, &ctl, io);
+}

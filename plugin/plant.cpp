@@ -1,0 +1,327 @@
+// plant.cpp -- hydraulic and thermal state equations inside Simbody, the
+// controller sample, sensors of the simulated plant, and the signal table.
+//
+// z layout (fixed at init): per circuit p_L [and spool x when it lags], per
+// thermal node T, then the energy integrals E_in, E_air, E_out, E_hyd.
+#include "plant.hpp"
+
+#include <cmath>
+
+using namespace SimTK;
+
+namespace ht {
+
+static constexpr double kRadPerRpm = 2.0 * M_PI / 60.0;
+
+int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
+  Vector z0(w_->nz, 0.0);
+  for (const CircuitDef& c : w_->circuits) {
+    z0[c.z_p] = c.p.p_L0_Pa;
+    if (c.z_x >= 0) z0[c.z_x] = 0.0;
+  }
+  for (const NodeDef& n : w_->nodes) z0[n.z_T] = n.T0_K;
+  allocateZ(s, z0);
+  PlantInputs in;
+  in.T_amb_K = w_->T_amb0_K;
+  for (size_t i = 0; i < w_->heat_in.size(); ++i) in.Q_in_W[i] = w_->heat_in[i].Q_W;
+  inputs_ = allocateDiscreteVariable(s, Stage::Dynamics, new Value<PlantInputs>(in));
+  memory_ = allocateDiscreteVariable(s, Stage::Report, new Value<ControllerMemory>());
+  return 0;
+}
+
+void PlantGuts::setZWeights(State& s) const {
+  // unit changes per z (1/weight): what the Simbody integrators measure error in
+  Vector& wz = s.updZWeights(getMySubsystemIndex());
+  for (const CircuitDef& c : w_->circuits) {
+    wz[c.z_p] = 1.0 / 1e4;
+    if (c.z_x >= 0) wz[c.z_x] = 1.0 / 1e-5;
+  }
+  for (const NodeDef& n : w_->nodes) wz[n.z_T] = 1.0 / 1e-3;
+  for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
+}
+
+static inline double rotorSpeed(const ht_world* w, const Vector& u, int rotor) {
+  const RotorBodies& b = w->rotors[rotor].bodies;
+  return u[b.u_hub >= 0 ? b.u_hub : b.u_motor];
+}
+
+static inline double motorSpeed(const ht_world* w, const Vector& u, int rotor) {
+  return u[w->rotors[rotor].bodies.u_motor];
+}
+
+static inline double spool(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i) {
+  return c.z_x >= 0 ? z[c.z_x] : hy_valve_spool_target(&c.valve, in.u_V[i]);
+}
+
+void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, Vector* zdot) const {
+  const ht_world* w = w_;
+  Vector& zd = *zdot;
+  double P_hyd = 0;
+  for (size_t i = 0; i < w->circuits.size(); ++i) {
+    const CircuitDef& c = w->circuits[i];
+    const double pL = z[c.z_p];
+    const double x = spool(c, z, in, int(i));
+    const double Q = hy_valve_flow(&c.valve, x, c.p.p_supply_Pa - pL);
+    zd[c.z_p] = hy_line_pressure_rate(&c.motor, Q, motorSpeed(w, u, c.rotor), pL);
+    if (c.z_x >= 0) zd[c.z_x] = hy_valve_spool_rate(&c.valve, x, in.u_V[i]);
+    P_hyd += hy_power(pL, Q);
+  }
+  for (const NodeDef& n : w->nodes) zd[n.z_T] = 0;
+  double Q_in = 0, Q_air = 0, Q_out = 0;
+  for (size_t i = 0; i < w->heat_in.size(); ++i) {
+    zd[w->nodes[w->heat_in[i].node].z_T] += in.Q_in_W[i];
+    Q_in += in.Q_in_W[i];
+  }
+  for (const HeatDef& h : w->heat_out) {
+    zd[w->nodes[h.node].z_T] -= h.Q_W;
+    Q_out += h.Q_W;
+  }
+  for (const CoolantDef& c : w->coolant) {
+    const double m = th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+    const double Q = th_coolant_heat(m, c.c_JkgK, z[w->nodes[c.hot].z_T], z[w->nodes[c.cold].z_T]);
+    zd[w->nodes[c.hot].z_T] -= Q;
+    zd[w->nodes[c.cold].z_T] += Q;
+  }
+  for (const AirDef& a : w->air) {
+    const double m = th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
+    const double Q = th_air_heat(a.p.eps, m, a.p.c_JkgK, z[w->nodes[a.node].z_T], in.T_amb_K);
+    zd[w->nodes[a.node].z_T] -= Q;
+    Q_air += Q;
+  }
+  for (const NodeDef& n : w->nodes) zd[n.z_T] /= n.C_JK;
+  zd[w->z_E_in] = Q_in;
+  zd[w->z_E_air] = Q_air;
+  zd[w->z_E_out] = Q_out;
+  zd[w->z_E_hyd] = P_hyd;
+}
+
+int PlantGuts::realizeSubsystemAccelerationImpl(const State& s) const {
+  rates(s.getU(), getZ(s), Value<PlantInputs>::downcast(getDiscreteVariable(s, inputs_)).get(),
+        &updZDot(s));
+  return 0;
+}
+
+const PlantInputs& getInputs(const ht_world* w, const State& s) {
+  const PlantGuts& g = w->plant->guts();
+  return Value<PlantInputs>::downcast(s.getDiscreteVariable(g.getMySubsystemIndex(), g.inputsIndex()))
+      .get();
+}
+
+PlantInputs& updInputs(const ht_world* w, State& s) {
+  const PlantGuts& g = w->plant->guts();
+  return Value<PlantInputs>::updDowncast(s.updDiscreteVariable(g.getMySubsystemIndex(), g.inputsIndex()))
+      .upd();
+}
+
+const ControllerMemory& getMemory(const ht_world* w, const State& s) {
+  const PlantGuts& g = w->plant->guts();
+  return Value<ControllerMemory>::downcast(s.getDiscreteVariable(g.getMySubsystemIndex(), g.memoryIndex()))
+      .get();
+}
+
+ControllerMemory& updMemory(const ht_world* w, State& s) {
+  const PlantGuts& g = w->plant->guts();
+  return Value<ControllerMemory>::updDowncast(
+             s.updDiscreteVariable(g.getMySubsystemIndex(), g.memoryIndex()))
+      .upd();
+}
+
+void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
+  const Vector& u = s.getU();
+  const Vector& z = w->plant->guts().plantZ(s);
+  const PlantInputs& in = getInputs(w, s);
+  *o = ht_sensors{};
+  o->t_s = s.getTime();
+  o->T_ambient_K = in.T_amb_K;
+  if (w->engine_node >= 0) o->T_engine_K = z[w->nodes[w->engine_node].z_T];
+  if (w->radiator_node >= 0) o->T_radiator_K = z[w->nodes[w->radiator_node].z_T];
+  if (w->fan_rotor >= 0) o->fan_rpm = rotorSpeed(w, u, w->fan_rotor) / kRadPerRpm;
+  if (w->pump_rotor >= 0) o->pump_rpm = rotorSpeed(w, u, w->pump_rotor) / kRadPerRpm;
+  for (const CoolantDef& c : w->coolant)
+    o->coolant_kgs += th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+  if (w->fan_circuit >= 0) {
+    const CircuitDef& c = w->circuits[w->fan_circuit];
+    hy_port_pressures(c.p.p_supply_Pa, z[c.z_p], &o->p_fan_supply_Pa, &o->p_fan_return_Pa);
+  }
+  if (w->pump_circuit >= 0) {
+    const CircuitDef& c = w->circuits[w->pump_circuit];
+    hy_port_pressures(c.p.p_supply_Pa, z[c.z_p], &o->p_pump_supply_Pa, &o->p_pump_return_Pa);
+  }
+}
+
+static double clampd(double x, double lo, double hi) {
+  if (!(x >= lo)) return lo;  // NaN -> lo
+  return x > hi ? hi : x;
+}
+
+void controlSample(ht_world* w, State& s) {
+  const double t = s.getTime();
+  ++w->events;
+  PlantInputs& in = updInputs(w, s);
+  // plant environment (exogenous): steps at their scheduled times
+  in.v_ram_ms = ht_schedule_value(&w->sched[HT_IN_V_RAM], t, in.v_ram_ms);
+  in.T_amb_K = ht_schedule_value(&w->sched[HT_IN_T_AMB], t, in.T_amb_K);
+  if (!w->has_controller) {  // a plant without controller follows the command schedules
+    if (w->fan_circuit >= 0)
+      in.u_V[w->fan_circuit] = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, in.u_V[w->fan_circuit]);
+    if (w->pump_circuit >= 0)
+      in.u_V[w->pump_circuit] =
+          ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, in.u_V[w->pump_circuit]);
+    if (!w->heat_in.empty())
+      in.Q_in_W[0] = ht_schedule_value(&w->sched[HT_IN_Q_IN], t, in.Q_in_W[0]);
+    return;
+  }
+  ControllerMemory& mem = updMemory(w, s);
+  const ht_controller_params& p = w->ctrl;
+  ht_sensors sens{};
+  w->active = &s;
+  if (w->io.ops && w->io.ops->read_sensors) w->io.ops->read_sensors(w->io.content, t, &sens);
+  ht_actuators act = mem.act;
+  act.Q_heater_W = ht_schedule_value(&w->sched[HT_IN_Q_IN], t,
+                                     w->heat_in.empty() ? 0.0 : w->heat_in[0].Q_W);
+  mem.T_ref_K = ht_pid_reference(&p, t);
+  if (p.mode == HT_CONTROL_PID) {
+    ht_pid_out out;
+    ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
+    act.u_fan_V = out.u_fan_V;
+    act.u_pump_V = out.u_pump_V;
+  } else {
+    act.u_fan_V = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, act.u_fan_V);
+    act.u_pump_V = ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, act.u_pump_V);
+  }
+  act.u_fan_V = clampd(act.u_fan_V, 0.0, 10.0);
+  act.u_pump_V = clampd(act.u_pump_V, 0.0, 10.0);
+  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, t, &act);
+  w->active = nullptr;
+  mem.act = act;
+  mem.sens = sens;
+  mem.samples++;
+}
+
+// Simulated plant backend of the I/O table: sensors from the state being
+// handled, actuators into its held inputs.
+static int sim_read(void* content, double, ht_sensors* s) {
+  const ht_world* w = static_cast<const ht_world*>(content);
+  simSensors(w, *w->active, s);
+  return 0;
+}
+
+static int sim_write(void* content, double, const ht_actuators* a) {
+  ht_world* w = static_cast<ht_world*>(content);
+  PlantInputs& in = updInputs(w, *w->active);
+  if (w->fan_circuit >= 0) in.u_V[w->fan_circuit] = a->u_fan_V;
+  if (w->pump_circuit >= 0) in.u_V[w->pump_circuit] = a->u_pump_V;
+  if (!w->heat_in.empty()) in.Q_in_W[0] = a->Q_heater_W;
+  return 0;
+}
+
+static int sim_now(void* content, double* t) {
+  const ht_world* w = static_cast<const ht_world*>(content);
+  *t = w->active ? w->active->getTime() : w->t;
+  return 0;
+}
+
+static const ht_io_ops k_sim_ops = {sim_read, sim_write, sim_now, nullptr};
+
+ht_io simIo(ht_world* w) { return ht_io{w, &k_sim_ops}; }
+
+void computeSignals(ht_world* w, const State& s) {
+  const Vector& u = s.getU();
+  const Vector& z = w->plant->guts().plantZ(s);
+  const PlantInputs& in = getInputs(w, s);
+  const ControllerMemory& mem = getMemory(w, s);
+  double* o = w->sig.data();
+  int k = 0;
+  o[k++] = s.getTime();
+  for (size_t r = 0; r < w->rotors.size(); ++r) {
+    const double om = rotorSpeed(w, u, int(r));
+    o[k++] = om / kRadPerRpm;
+    o[k++] = om;
+    if (w->rotors[r].bodies.u_hub >= 0) o[k++] = motorSpeed(w, u, int(r)) / kRadPerRpm;
+  }
+  double P = 0;
+  for (size_t i = 0; i < w->circuits.size(); ++i) {
+    const CircuitDef& c = w->circuits[i];
+    const double pL = z[c.z_p];
+    const double x = spool(c, z, in, int(i));
+    const double Q = hy_valve_flow(&c.valve, x, c.p.p_supply_Pa - pL);
+    double pms, pmr;
+    hy_port_pressures(c.p.p_supply_Pa, pL, &pms, &pmr);
+    o[k++] = pL;
+    o[k++] = Q;
+    o[k++] = hy_power(pL, Q);
+    o[k++] = in.u_V[i];
+    o[k++] = x;
+    o[k++] = pms;
+    o[k++] = pmr;
+    P += hy_power(pL, Q);
+  }
+  for (const NodeDef& n : w->nodes) o[k++] = z[n.z_T];
+  double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
+  for (size_t i = 0; i < w->heat_in.size(); ++i) Q_in += in.Q_in_W[i];
+  for (const CoolantDef& c : w->coolant) {
+    const double m = th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+    m_c += m;
+    Q_cool += th_coolant_heat(m, c.c_JkgK, z[w->nodes[c.hot].z_T], z[w->nodes[c.cold].z_T]);
+  }
+  for (const AirDef& a : w->air) {
+    const double m = th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
+    m_a += m;
+    Q_air += th_air_heat(a.p.eps, m, a.p.c_JkgK, z[w->nodes[a.node].z_T], in.T_amb_K);
+  }
+  o[k++] = P;
+  o[k++] = Q_in;
+  o[k++] = Q_air;
+  o[k++] = Q_cool;
+  o[k++] = m_c;
+  o[k++] = m_a;
+  o[k++] = in.v_ram_ms;
+  o[k++] = in.T_amb_K;
+  const double Te = w->engine_node >= 0 ? z[w->nodes[w->engine_node].z_T] : 0.0;
+  const double Tref = w->has_controller ? ht_pid_reference(&w->ctrl, s.getTime()) : 0.0;
+  o[k++] = Tref;
+  o[k++] = Te - Tref;
+  o[k++] = z[w->z_E_in];
+  o[k++] = z[w->z_E_air];
+  o[k++] = z[w->z_E_out];
+  o[k++] = z[w->z_E_hyd];
+  (void)mem;
+}
+
+// The signal table, in the order computeSignals fills it.
+void defineSignals(ht_world* w) {
+  auto add = [w](const std::string& n, const char* unit) { w->sigdefs.push_back({n, unit}); };
+  add("t_s", "s");
+  for (const RotorDef& r : w->rotors) {
+    add(r.name + "_rpm", "rpm");
+    add(r.name + "_omega_rad_s", "rad/s");
+    if (r.p.k_hub_Nm_rad > 0) add(r.name + "_motor_rpm", "rpm");
+  }
+  for (const CircuitDef& c : w->circuits) {
+    add("p_load_" + c.name + "_Pa", "Pa");
+    add("q_" + c.name + "_m3s", "m^3/s");
+    add("power_" + c.name + "_W", "W");
+    add("u_" + c.name + "_V", "V");
+    add("x_" + c.name + "_m", "m");
+    add("p_" + c.name + "_supply_port_Pa", "Pa");
+    add("p_" + c.name + "_return_port_Pa", "Pa");
+  }
+  for (const NodeDef& n : w->nodes) add("T_" + n.name + "_K", "K");
+  add("power_W", "W");
+  add("Q_in_W", "W");
+  add("Q_air_W", "W");
+  add("Q_coolant_W", "W");
+  add("m_coolant_kgs", "kg/s");
+  add("m_air_kgs", "kg/s");
+  add("v_ram_ms", "m/s");
+  add("T_amb_K", "K");
+  add("T_ref_K", "K");
+  add("e_K", "K");
+  add("E_in_J", "J");
+  add("E_air_J", "J");
+  add("E_out_J", "J");
+  add("E_hyd_J", "J");
+  w->sig.assign(w->sigdefs.size(), 0.0);
+}
+
+}  // namespace ht

@@ -1,0 +1,652 @@
+// world.cpp -- the public C API: world, components, initialization, runs,
+// signals, statistics and metrics.
+//
+// Runs: the controller period and the schedule edges are known times.  The
+// CVODE path integrates to each sample with CVodeSetStopTime, runs the
+// controller event handler on the state there, and restarts CVODE only when an
+// input jumped by more than reinit_du_V (or a heater/ambient/ram-air step
+// happened); smaller command changes are left to CVODE's error test.  The
+// Simbody integrators stop at the same times (scheduled events) and are
+// reinitialized after each event.
+#include "world.hpp"
+
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+
+#include "plant.hpp"
+
+using namespace SimTK;
+
+namespace ht {
+ht_io simIo(ht_world* w);
+void defineSignals(ht_world* w);
+
+int fail(ht_world* w, int code, const char* fmt, ...) {
+  char buf[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  w->err = buf;
+  return code;
+}
+}  // namespace ht
+
+using namespace ht;
+
+ht_world::~ht_world() { ht_cv_free(&cv); }
+
+extern "C" {
+
+const char* ht_version(void) { return HT_VERSION_STRING; }
+
+const char* ht_code_name(int code) {
+  switch (code) {
+    case HT_OK: return "HT_OK";
+    case HT_EINVAL: return "HT_EINVAL";
+    case HT_ENOMEM: return "HT_ENOMEM";
+    case HT_ESTATE: return "HT_ESTATE";
+    case HT_ENOTFOUND: return "HT_ENOTFOUND";
+    case HT_ESOLVER: return "HT_ESOLVER";
+    case HT_EIO: return "HT_EIO";
+    case HT_EPARSE: return "HT_EPARSE";
+    case HT_EFILE: return "HT_EFILE";
+    default: return code > 0 ? "HT_INFO" : "HT_EUNKNOWN";
+  }
+}
+
+}  // extern "C"
+
+extern "C" {
+
+ht_world* ht_world_create(void) {
+  try {
+    ht_world* w = new ht_world();
+    w->io = simIo(w);
+    ht_run_options_default(&w->opts);
+    return w;
+  } catch (...) {
+    return nullptr;
+  }
+}
+
+void ht_world_free(ht_world** pw) {
+  if (!pw || !*pw) return;
+  delete *pw;
+  *pw = nullptr;
+}
+
+const char* ht_world_errmsg(const ht_world* w) { return w ? w->err.c_str() : "no world"; }
+
+void ht_run_options_default(ht_run_options* o) {
+  o->integrator = HT_INTEGRATOR_CVODE;
+  o->rtol = 1e-6;
+  o->atol_scale = 1.0;
+  o->reinit_du_V = 0.05;
+  o->max_step_s = 0.0;
+}
+
+const char* ht_integrator_name(ht_integrator i) {
+  switch (i) {
+    case HT_INTEGRATOR_CVODE: return "cvode";
+    case HT_INTEGRATOR_RKM: return "rkm";
+    case HT_INTEGRATOR_CPODES: return "cpodes";
+  }
+  return "?";
+}
+
+int ht_integrator_from_name(const char* s, ht_integrator* out) {
+  for (ht_integrator i : {HT_INTEGRATOR_CVODE, HT_INTEGRATOR_RKM, HT_INTEGRATOR_CPODES})
+    if (s && std::strcmp(s, ht_integrator_name(i)) == 0) {
+      *out = i;
+      return HT_OK;
+    }
+  return HT_EINVAL;
+}
+
+}  // extern "C"
+
+// ---- components -------------------------------------------------------------
+
+// Names are unique within a kind (a rotor and its circuit may share "fan").
+static bool nameTaken(const ht_world* w, const char* what, const char* name) {
+  if (!std::strcmp(what, "rotor"))
+    for (const auto& r : w->rotors)
+      if (r.name == name) return true;
+  if (!std::strcmp(what, "circuit"))
+    for (const auto& c : w->circuits)
+      if (c.name == name) return true;
+  if (!std::strcmp(what, "node"))
+    for (const auto& n : w->nodes)
+      if (n.name == name) return true;
+  return false;
+}
+
+static int checkAdd(ht_world* w, const char* what, const char* name) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "%s '%s': the world is initialized; add components before ht_world_init", what, name ? name : "");
+  if (!name || !*name) return fail(w, HT_EINVAL, "%s: a name is required", what);
+  if (nameTaken(w, what, name)) return fail(w, HT_EINVAL, "%s '%s': the name is already used", what, name);
+  return HT_OK;
+}
+
+#define HT_REQUIRE(w, cond, ...)          \
+  do {                                    \
+    if (!(cond)) {                        \
+      fail(w, HT_EINVAL, __VA_ARGS__);    \
+      return nullptr;                     \
+    }                                     \
+  } while (0)
+
+extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_params* p) {
+  if (checkAdd(w, "rotor", name)) return nullptr;
+  HT_REQUIRE(w, p, "rotor '%s': no parameters", name);
+  HT_REQUIRE(w, p->J_kgm2 > 0 && std::isfinite(p->J_kgm2), "rotor '%s': J_kgm2 = %g: expected > 0", name, p->J_kgm2);
+  HT_REQUIRE(w, p->B_Nms_rad >= 0, "rotor '%s': B_Nms_rad = %g: expected >= 0", name, p->B_Nms_rad);
+  HT_REQUIRE(w, p->k_hub_Nm_rad <= 0 || p->J_hub_kgm2 > 0, "rotor '%s': J_hub_kgm2 = %g: expected > 0 with a compliant hub", name, p->J_hub_kgm2);
+  RotorDef r;
+  r.name = name;
+  r.p = *p;
+  w->rotors.push_back(r);
+  const int idx = int(w->rotors.size()) - 1;
+  if (r.name == "fan") w->fan_rotor = idx;
+  if (r.name == "pump") w->pump_rotor = idx;
+  return reinterpret_cast<ht_rotor*>(static_cast<intptr_t>(idx + 1));
+}
+
+static int rotorIndex(const ht_world* w, const ht_rotor* r) {
+  const intptr_t i = reinterpret_cast<intptr_t>(r) - 1;
+  return (r && i >= 0 && i < intptr_t(w->rotors.size())) ? int(i) : -1;
+}
+
+static int nodeIndex(const ht_world* w, const ht_node* n) {
+  const intptr_t i = reinterpret_cast<intptr_t>(n) - 1;
+  return (n && i >= 0 && i < intptr_t(w->nodes.size())) ? int(i) : -1;
+}
+
+extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
+                                      const ht_circuit_params* p) {
+  if (checkAdd(w, "circuit", name)) return nullptr;
+  const int ri = rotorIndex(w, rotor);
+  HT_REQUIRE(w, ri >= 0, "circuit '%s': no such rotor", name);
+  HT_REQUIRE(w, p, "circuit '%s': no parameters", name);
+  HT_REQUIRE(w, int(w->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
+  HT_REQUIRE(w, p->p_supply_Pa >= 0, "circuit '%s': p_supply_Pa = %g: expected >= 0 (tank pressure)", name, p->p_supply_Pa);
+  HT_REQUIRE(w, p->V_t_m3 > 0, "circuit '%s': V_t_m3 = %g: expected > 0", name, p->V_t_m3);
+  HT_REQUIRE(w, p->beta_Pa > 0, "circuit '%s': beta_Pa = %g: expected > 0", name, p->beta_Pa);
+  HT_REQUIRE(w, p->D_m3_rad > 0, "circuit '%s': D_m3_rad = %g: expected > 0", name, p->D_m3_rad);
+  HT_REQUIRE(w, p->R_i_Pa_s_m3 > 0, "circuit '%s': R_i_Pa_s_m3 = %g: expected > 0", name, p->R_i_Pa_s_m3);
+  HT_REQUIRE(w, p->R_cav_Pa_s_m3 > 0, "circuit '%s': R_cav_Pa_s_m3 = %g: expected > 0", name, p->R_cav_Pa_s_m3);
+  HT_REQUIRE(w, p->x_max_m > 0 && p->u_max_V > 0, "circuit '%s': x_max_m and u_max_V must be > 0", name);
+  HT_REQUIRE(w, p->rho_kgm3 > 0 && p->Cd > 0 && p->w_m > 0 && p->orifice_scale > 0, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name);
+  HT_REQUIRE(w, p->dp_lam_Pa > 0, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa);
+  HT_REQUIRE(w, p->tau_valve_s >= 0, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s);
+  CircuitDef c;
+  c.name = name;
+  c.rotor = ri;
+  c.p = *p;
+  c.valve = hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
+                            p->dp_lam_Pa, p->tau_valve_s};
+  c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
+                            p->R_cav_Pa_s_m3};
+  w->circuits.push_back(c);
+  const int idx = int(w->circuits.size()) - 1;
+  if (c.name == "fan") w->fan_circuit = idx;
+  if (c.name == "pump") w->pump_circuit = idx;
+  return reinterpret_cast<ht_circuit*>(static_cast<intptr_t>(idx + 1));
+}
+
+extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K) {
+  if (checkAdd(w, "node", name)) return nullptr;
+  HT_REQUIRE(w, C_JK > 0 && std::isfinite(C_JK), "node '%s': C_JK = %g: expected > 0", name, C_JK);
+  HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
+  w->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
+  const int idx = int(w->nodes.size()) - 1;
+  if (w->nodes.back().name == "engine") w->engine_node = idx;
+  if (w->nodes.back().name == "radiator") w->radiator_node = idx;
+  return reinterpret_cast<ht_node*>(static_cast<intptr_t>(idx + 1));
+}
+
+static int checkLink(ht_world* w, const char* what) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "%s: the world is initialized", what);
+  return HT_OK;
+}
+
+extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
+                                   const ht_coolant_params* p) {
+  if (int rc = checkLink(w, "coolant loop")) return rc;
+  const int h = nodeIndex(w, hot), c = nodeIndex(w, cold), r = rotorIndex(w, pump);
+  if (h < 0 || c < 0 || r < 0 || h == c) return fail(w, HT_EINVAL, "coolant loop: needs two distinct nodes and a pump rotor");
+  if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
+  w->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}});
+  return HT_OK;
+}
+
+extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p) {
+  if (int rc = checkLink(w, "radiator air")) return rc;
+  const int n = nodeIndex(w, radiator), r = rotorIndex(w, fan);
+  if (n < 0 || r < 0) return fail(w, HT_EINVAL, "radiator air: needs a node and a fan rotor");
+  if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
+  if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
+  w->air.push_back(AirDef{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}});
+  return HT_OK;
+}
+
+extern "C" int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W) {
+  if (int rc = checkLink(w, "heat input")) return rc;
+  const int n = nodeIndex(w, node);
+  if (n < 0) return fail(w, HT_EINVAL, "heat input: no such node");
+  if (int(w->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
+  if (!std::isfinite(Q0_W)) return fail(w, HT_EINVAL, "heat input: Q0_W is not finite");
+  w->heat_in.push_back(HeatDef{n, Q0_W});
+  return HT_OK;
+}
+
+extern "C" int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W) {
+  if (int rc = checkLink(w, "heat loss")) return rc;
+  const int n = nodeIndex(w, node);
+  if (n < 0) return fail(w, HT_EINVAL, "heat loss: no such node");
+  if (!std::isfinite(Q_W)) return fail(w, HT_EINVAL, "heat loss: Q_W is not finite");
+  w->heat_out.push_back(HeatDef{n, Q_W});
+  return HT_OK;
+}
+
+extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io) {
+  if (int rc = checkLink(w, "controller")) return rc;
+  if (w->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
+  if (!p || !(p->period_s > 0)) return fail(w, HT_EINVAL, "controller: period_s must be > 0");
+  if (!(p->T_ref_period_s > 0)) return fail(w, HT_EINVAL, "controller: T_ref_period_s must be > 0");
+  if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V) return fail(w, HT_EINVAL, "controller: u_max_V is below a command floor");
+  if (p->int_max < p->int_min) return fail(w, HT_EINVAL, "controller: int_max < int_min");
+  w->ctrl = *p;
+  w->has_controller = true;
+  if (io && io->ops) {
+    w->io = *io;
+    w->io_is_sim = false;
+  }
+  return HT_OK;
+}
+
+extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, double value) {
+  if (!w) return HT_EINVAL;
+  const int i = input ? ht_input_index(input) : -1;
+  if (i < 0) return fail(w, HT_ENOTFOUND, "schedule: unknown input '%s' (expected Q_in_W, v_ram_ms, T_amb_K, u_fan_V or u_pump_V)", input ? input : "");
+  ht_schedule& s = w->sched[i];
+  if (!std::isfinite(t_s) || !std::isfinite(value) || t_s < 0) return fail(w, HT_EINVAL, "schedule %s: t_s and value must be finite, t_s >= 0", input);
+  if (s.n > 0 && t_s < s.step[s.n - 1].t_s) return fail(w, HT_EINVAL, "schedule %s: step at %g s is before the previous one", input, t_s);
+  if (s.n >= HT_MAX_STEPS) return fail(w, HT_EINVAL, "schedule %s: at most %d steps", input, HT_MAX_STEPS);
+  s.step[s.n++] = ht_step{t_s, value};
+  if (i == HT_IN_T_AMB && t_s == 0) w->T_amb0_K = value;
+  return HT_OK;
+}
+
+extern "C" int ht_world_schedule_replace0(ht_world* w, const char* input, double value) {
+  const int i = input ? ht_input_index(input) : -1;
+  if (!w || i < 0) return HT_EINVAL;
+  ht_schedule& s = w->sched[i];
+  if (s.n > 0 && s.step[0].t_s == 0.0)
+    s.step[0].value = value;
+  else
+    return ht_world_schedule(w, input, 0.0, value);
+  if (i == HT_IN_T_AMB) w->T_amb0_K = value;
+  return HT_OK;
+}
+
+// ---- initialization ---------------------------------------------------------
+
+static void layout(ht_world* w) {
+  int z = 0;
+  for (CircuitDef& c : w->circuits) {
+    c.z_p = z++;
+    c.z_x = c.p.tau_valve_s > 0 ? z++ : -1;
+  }
+  for (NodeDef& n : w->nodes) n.z_T = z++;
+  w->z_E_in = z++;
+  w->z_E_air = z++;
+  w->z_E_out = z++;
+  w->z_E_hyd = z++;
+  w->nz = z;
+}
+
+static double storedHeat(const ht_world* w, const Vector& z) {
+  double E = 0;
+  for (const NodeDef& n : w->nodes) E += n.C_JK * z[n.z_T];
+  return E;
+}
+
+static int rhsCvode(double t, const double* y, double* ydot, void* user);
+
+extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "ht_world_init: already initialized");
+  if (w->rotors.empty()) return fail(w, HT_EINVAL, "ht_world_init: the world has no rotor");
+  if (opts) w->opts = *opts;
+  if (!(w->opts.rtol > 0) || !(w->opts.atol_scale > 0))
+    return fail(w, HT_EINVAL, "ht_world_init: rtol and atol_scale must be > 0");
+  try {
+    layout(w);
+    w->sys = std::make_unique<MultibodySystem>();
+    w->matter = std::make_unique<SimbodyMatterSubsystem>(*w->sys);
+    w->forces = std::make_unique<GeneralForceSubsystem>(*w->sys);
+    w->plant = std::make_unique<PlantSubsystem>(*w->sys, w);
+    std::vector<RotorLoad> loads;
+    std::vector<MotorDrive> drives;
+    for (RotorDef& r : w->rotors) {
+      r.bodies = addRotor(*w->matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
+      loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.p.k_hub_Nm_rad,
+                                r.p.c_hub_Nms_rad});
+    }
+    for (const CircuitDef& c : w->circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
+    w->coupling = new RotorCoupling(&w->plant->guts(), loads, drives);
+    Force::Custom(*w->forces, w->coupling);
+    const double period = w->has_controller ? w->ctrl.period_s : 0.01;
+    w->handler = new ControllerHandler(w, period);
+    w->sys->addEventHandler(w->handler);  // adopted by the system
+    w->state = w->sys->realizeTopology();
+    w->sys->realizeModel(w->state);
+    w->plant->guts().setZWeights(w->state);
+    for (size_t i = 0; i < w->rotors.size(); ++i) {
+      RotorDef& r = w->rotors[i];
+      resolveRotorIndices(*w->matter, w->state, r.bodies);
+      RotorLoad& L = w->coupling->rotors()[i];
+      L.u_motor = r.bodies.u_motor;
+      L.u_hub = r.bodies.u_hub;
+      L.q_motor = r.bodies.q_motor;
+      L.q_hub = r.bodies.q_hub;
+      w->state.updU()[r.bodies.u_motor] = r.p.omega0_rad_s;
+      if (r.bodies.u_hub >= 0) w->state.updU()[r.bodies.u_hub] = r.p.omega0_rad_s;
+    }
+    w->sys->realize(w->state, Stage::Acceleration);
+  } catch (const std::exception& e) {
+    return fail(w, HT_EINVAL, "ht_world_init: Simbody: %s", e.what());
+  }
+  defineSignals(w);
+  // names and absolute tolerances of the components of y = [q, u, z]
+  const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
+  const int z0 = int(w->state.getZStart(w->plant->getMySubsystemIndex()));
+  w->ynames.assign(ny, "?");
+  w->atol.assign(ny, 1.0);
+  for (const RotorDef& r : w->rotors) {
+    w->ynames[r.bodies.q_motor] = "angle of rotor " + r.name;
+    w->ynames[nq + r.bodies.u_motor] = "speed of rotor " + r.name;
+    w->atol[r.bodies.q_motor] = 1e-2;
+    w->atol[nq + r.bodies.u_motor] = 1e-3;
+    if (r.bodies.u_hub >= 0) {
+      w->ynames[r.bodies.q_hub] = "angle of the hub of " + r.name;
+      w->ynames[nq + r.bodies.u_hub] = "speed of the hub of " + r.name;
+      w->atol[r.bodies.q_hub] = 1e-6;
+      w->atol[nq + r.bodies.u_hub] = 1e-3;
+    }
+  }
+  (void)nu;
+  for (const CircuitDef& c : w->circuits) {
+    w->ynames[nq + nu + z0 + c.z_p] = "load pressure of circuit " + c.name;
+    w->atol[nq + nu + z0 + c.z_p] = 10.0;
+    if (c.z_x >= 0) {
+      w->ynames[nq + nu + z0 + c.z_x] = "spool of circuit " + c.name;
+      w->atol[nq + nu + z0 + c.z_x] = 1e-9;
+    }
+  }
+  for (const NodeDef& n : w->nodes) {
+    w->ynames[nq + nu + z0 + n.z_T] = "temperature of node " + n.name;
+    w->atol[nq + nu + z0 + n.z_T] = 1e-5;
+  }
+  const char* enames[4] = {"E_in", "E_air", "E_out", "E_hyd"};
+  const int eidx[4] = {w->z_E_in, w->z_E_air, w->z_E_out, w->z_E_hyd};
+  for (int i = 0; i < 4; ++i) {
+    w->ynames[nq + nu + z0 + eidx[i]] = std::string("energy integral ") + enames[i];
+    w->atol[nq + nu + z0 + eidx[i]] = 1.0;
+  }
+  for (double& a : w->atol) a *= w->opts.atol_scale;
+  // the first sample at t = 0
+  w->t = 0;
+  w->k = 0;
+  bool term = false;
+  w->handler->handleEvent(w->state, w->opts.rtol, term);
+  w->sys->realize(w->state, Stage::Acceleration);
+  w->stored0_J = storedHeat(w, w->plant->guts().plantZ(w->state));
+  computeSignals(w, w->state);
+  w->y.assign(ny, 0.0);
+  const Vector& Y = w->state.getY();
+  for (int i = 0; i < ny; ++i) w->y[i] = Y[i];
+  try {
+    if (w->opts.integrator == HT_INTEGRATOR_CVODE) {
+      char err[512] = "";
+      w->cv = ht_cv_create(ny, 0.0, w->y.data(), rhsCvode, w, w->opts.rtol, w->atol.data(), err, sizeof err);
+      if (!w->cv) return fail(w, HT_ESOLVER, "%s", err);
+      if (w->opts.max_step_s > 0) ht_cv_set_max_step(w->cv, w->opts.max_step_s);
+    } else {
+      if (w->opts.integrator == HT_INTEGRATOR_RKM)
+        w->integ = std::make_unique<RungeKuttaMersonIntegrator>(*w->sys);
+      else
+        w->integ = std::make_unique<CPodesIntegrator>(*w->sys, CPodes::BDF, CPodes::Newton);
+      w->integ->setAccuracy(w->opts.rtol);
+      if (w->opts.max_step_s > 0) w->integ->setMaximumStepSize(w->opts.max_step_s);
+      w->integ->setReturnEveryInternalStep(false);
+      w->integ->initialize(w->state);
+    }
+  } catch (const std::exception& e) {
+    return fail(w, HT_ESOLVER, "ht_world_init: integrator: %s", e.what());
+  }
+  w->initialized = true;
+  return HT_OK;
+}
+
+// ---- the right-hand side through Simbody ----------------------------------------
+
+static int rhsCvode(double t, const double* y, double* ydot, void* user) {
+  ht_world* w = static_cast<ht_world*>(user);
+  State& s = w->state;
+  s.updTime() = t;
+  Vector& Y = s.updY();
+  const int n = Y.size();
+  for (int i = 0; i < n; ++i) Y[i] = y[i];
+  try {
+    w->sys->realize(s, Stage::Acceleration);
+  } catch (const std::exception&) {
+    return -1;
+  }
+  const Vector& YD = s.getYDot();
+  for (int i = 0; i < n; ++i) ydot[i] = YD[i];
+  ++w->rhs_calls;
+  return 0;
+}
+
+// ---- running ----------------------------------------------------------------------
+
+static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b) {
+  for (size_t i = 0; i < w->circuits.size(); ++i)
+    if (std::fabs(a.u_V[i] - b.u_V[i]) > w->opts.reinit_du_V) return true;
+  for (size_t i = 0; i < w->heat_in.size(); ++i)
+    if (a.Q_in_W[i] != b.Q_in_W[i]) return true;
+  return a.v_ram_ms != b.v_ram_ms || a.T_amb_K != b.T_amb_K;
+}
+
+static void updateMetrics(ht_world* w) {
+  static const char* kTe = "T_engine_K";
+  (void)kTe;
+  const int ie = ht_world_signal_index(w, "e_K");
+  if (ie < 0 || !w->has_controller || w->engine_node < 0) return;
+  const double e = w->sig[ie], t = w->t;
+  if (!w->metrics_started) {
+    w->metrics_started = true;
+    w->e0 = e;
+  }
+  if (w->t_reach < 0 && (e * w->e0 <= 0 || w->e0 == 0)) w->t_reach = t;
+  if (w->t_reach >= 0) w->emax = std::max(w->emax, std::fabs(e));
+  if (t >= 0.75 * w->t_run_end - 1e-9) w->ess = std::max(w->ess, std::fabs(e));
+}
+
+static int solverFailure(ht_world* w, double t_target) {
+  ht_cv_stats st;
+  ht_cv_get_stats(w->cv, &st);
+  const int comp = ht_cv_worst_component(w->cv);
+  const double tc = ht_cv_current_time(w->cv);
+  return fail(w, HT_ESOLVER,
+              "CVODE failed at t = %.9g s on the way to %.9g s (last step %.3g s, order %d): %s; "
+              "largest local error in y[%d] (%s)",
+              tc, t_target, st.last_step, st.last_order, ht_cv_errmsg(w->cv), comp,
+              comp >= 0 && comp < int(w->ynames.size()) ? w->ynames[comp].c_str() : "?");
+}
+
+// Integrates from w->t to t_next (a sample time if is_sample) and handles the
+// sample there.
+static int advance(ht_world* w, double t_next, bool is_sample) {
+  bool term = false;
+  if (w->cv) {
+    const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
+    if (rc < 0) return solverFailure(w, t_next);
+    State& s = w->state;
+    s.updTime() = t_next;
+    Vector& Y = s.updY();
+    for (int i = 0; i < Y.size(); ++i) Y[i] = w->y[i];
+    w->t = t_next;
+    if (is_sample) {
+      const PlantInputs before = getInputs(w, s);
+      w->handler->handleEvent(s, w->opts.rtol, term);
+      if (inputsJumped(w, before, getInputs(w, s))) {
+        ht_cv_reinit(w->cv, t_next, w->y.data());
+        ++w->reinits;
+      }
+    }
+    w->sys->realize(s, Stage::Acceleration);
+    computeSignals(w, s);
+  } else {
+    try {
+      Integrator::SuccessfulStepStatus st;
+      do {
+        st = w->integ->stepTo(t_next, t_next);
+        if (st == Integrator::EndOfSimulation)
+          return fail(w, HT_ESOLVER, "%s stopped at t = %.9g s: %s", w->integ->getMethodName(),
+                      w->integ->getTime(), w->integ->getTerminationReasonString(w->integ->getTerminationReason()).c_str());
+      } while (w->integ->getTime() < t_next - 1e-12 * std::max(1.0, t_next));
+      State& s = w->integ->updAdvancedState();
+      w->t = t_next;
+      if (is_sample) {
+        w->handler->handleEvent(s, w->opts.rtol, term);
+        ++w->reinits;
+        w->integ->reinitialize(Stage::Dynamics, false);
+      }
+      w->sys->realize(w->integ->getState(), Stage::Acceleration);
+      computeSignals(w, w->integ->getState());
+    } catch (const std::exception& e) {
+      return fail(w, HT_ESOLVER, "%s failed near t = %.9g s: %s", w->integ->getMethodName(), w->integ->getTime(), e.what());
+    }
+  }
+  if (is_sample) ++w->k;
+  return HT_OK;
+}
+
+static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
+
+extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user) {
+  if (!w) return HT_EINVAL;
+  if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
+  if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
+  w->t_run_end = t_end_s;
+  if (w->k == 0 && !w->metrics_started) {
+    updateMetrics(w);
+    if (fn && fn(w, user)) return HT_OK;
+  }
+  const double h = period(w);
+  while (w->t < t_end_s - 1e-9 * h) {
+    const double t_sample = double(w->k + 1) * h;
+    const bool is_sample = t_sample <= t_end_s + 1e-9 * h;
+    const double t_next = is_sample ? t_sample : t_end_s;
+    if (int rc = advance(w, t_next, is_sample)) return rc;
+    if (is_sample) {
+      updateMetrics(w);
+      if (fn && fn(w, user)) break;
+    }
+  }
+  return HT_OK;
+}
+
+extern "C" int ht_world_step(ht_world* w) {
+  if (!w) return HT_EINVAL;
+  if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_step: call ht_world_init first");
+  const double t_next = double(w->k + 1) * period(w);
+  if (w->t_run_end < t_next) w->t_run_end = t_next;
+  if (w->k == 0 && !w->metrics_started) updateMetrics(w);
+  if (int rc = advance(w, t_next, true)) return rc;
+  updateMetrics(w);
+  return HT_OK;
+}
+
+extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
+
+// ---- signals, statistics, metrics -----------------------------------------------
+
+extern "C" int ht_world_signal_count(const ht_world* w) { return w ? int(w->sigdefs.size()) : 0; }
+
+extern "C" const char* ht_world_signal_name(const ht_world* w, int i) {
+  return (w && i >= 0 && i < int(w->sigdefs.size())) ? w->sigdefs[i].name.c_str() : nullptr;
+}
+
+extern "C" const char* ht_world_signal_unit(const ht_world* w, int i) {
+  return (w && i >= 0 && i < int(w->sigdefs.size())) ? w->sigdefs[i].unit.c_str() : nullptr;
+}
+
+extern "C" int ht_world_signal_index(const ht_world* w, const char* name) {
+  if (!w || !name) return -1;
+  for (size_t i = 0; i < w->sigdefs.size(); ++i)
+    if (w->sigdefs[i].name == name) return int(i);
+  return -1;
+}
+
+extern "C" double ht_world_signal(const ht_world* w, int i) {
+  return (w && i >= 0 && i < int(w->sig.size())) ? w->sig[i] : NAN;
+}
+
+extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) {
+  const int i = ht_world_signal_index(w, name);
+  if (i < 0) return HT_ENOTFOUND;
+  *value = w->sig[i];
+  return HT_OK;
+}
+
+extern "C" int ht_world_get_stats(const ht_world* w, ht_stats* s) {
+  if (!w || !s) return HT_EINVAL;
+  *s = ht_stats{};
+  s->events = w->events;
+  s->reinits = w->reinits;
+  if (w->cv) {
+    ht_cv_stats c;
+    ht_cv_get_stats(w->cv, &c);
+    s->steps = c.steps;
+    s->rhs_evals = c.rhs_evals + c.rhs_evals_jac;
+    s->jac_evals = c.jac_evals;
+    s->err_test_fails = c.err_test_fails;
+    s->nonlin_fails = c.nonlin_fails;
+  } else if (w->integ) {
+    s->steps = w->integ->getNumStepsTaken();
+    s->rhs_evals = w->integ->getNumRealizations();
+    s->err_test_fails = w->integ->getNumErrorTestFailures();
+    s->nonlin_fails = w->integ->getNumConvergenceTestFailures();
+  }
+  return HT_OK;
+}
+
+extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
+  if (!w || !m) return HT_EINVAL;
+  if (!w->initialized) return HT_ESTATE;
+  *m = ht_metrics{};
+  m->ess_K = w->ess;
+  m->emax_K = w->emax;
+  m->t_reach_s = w->t_reach;
+  auto get = [w](const char* n) {
+    const int i = ht_world_signal_index(w, n);
+    return i >= 0 ? w->sig[i] : 0.0;
+  };
+  m->pavg_W = w->t > 0 ? get("E_hyd_J") / w->t : 0.0;
+  m->E_in_J = get("E_in_J");
+  m->E_air_J = get("E_air_J");
+  m->E_out_J = get("E_out_J");
+  double E = 0;
+  for (const NodeDef& n : w->nodes) E += n.C_JK * get(("T_" + n.name + "_K").c_str());
+  m->E_stored_J = E - w->stored0_J;
+  return HT_OK;
+}
