@@ -10,7 +10,7 @@
  * checked before the first run, so bad input stops the campaign before any
  * time is spent or any file is written.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "cli.h"
 
 #include <errno.h>
@@ -164,7 +164,8 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
   }
   for (int i = 0; i < nc; ++i)
     if (has_tests(cand[i])) {
-      return fmt_path(out, outlen, "%s", cand[i]);
+      char real[PATH_MAX];
+      return fmt_path(out, outlen, "%s", realpath(cand[i], real) ? real : cand[i]);
     }
   cli_error("cannot find the thesis scenarios (test01.yaml): give --examples DIR or set "
             "HT_EXAMPLES_DIR");

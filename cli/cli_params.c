@@ -62,8 +62,8 @@ static void print_markdown(FILE* f) {
         "  in order after the scenario file);\n"
         "- in a scenario file, at top level or under `params:`.\n"
         "\n"
-        "`valve` also accepts `servo` / `poppet` and `control` accepts `pid` /\n"
-        "`open_loop`.\n"
+        "The enumerated keys also take words: `valve: servo` (0) or `poppet` (1);\n"
+        "`control: pid` (0), `open_loop` (1) or `external` (2).\n"
         "\n",
         f);
   fputs("| Key | Unit | Default | Range | Meaning | Source |\n"

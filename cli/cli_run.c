@@ -15,6 +15,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -33,6 +34,12 @@ int cli_file_open(cli_file* a, const char* path) {
   if (fd < 0) {
     cli_error("cannot create '%s': %s", path, strerror(errno));
     return -1;
+  }
+  /* mkstemp makes the file 0600; give it the mode fopen would have */
+  const mode_t mask = umask(0);
+  umask(mask);
+  if (fchmod(fd, 0666 & ~mask) != 0) {
+    /* not fatal: the file is still ours and readable by us */
   }
   a->f = fdopen(fd, "w");
   if (!a->f) {
@@ -145,6 +152,50 @@ static void csv_header(csv_writer* c, const ht_world* w) {
   fputc('\n', c->f);
 }
 
+/* Writes v with 10 significant digits, as "%.10g" would but several times
+ * faster (a results file has millions of values); the last digit may differ
+ * from printf's by one where two roundings meet.  Returns the length. */
+static int format_double(char* buf, size_t n, double v) {
+  static const double k_pow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+                                   1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+  const double a = fabs(v);
+  if (v == 0.0) return snprintf(buf, n, "0");
+  if (!isfinite(v) || a < 1e-4 || a >= 1e10) return snprintf(buf, n, "%.10g", v);
+  int e = (int)floor(log10(a));
+  const int k = 9 - e; /* scale to a 10-digit integer */
+  long long m = llround(k >= 0 ? a * k_pow10[k] : a / k_pow10[-k]);
+  if (m >= 10000000000LL) { /* rounded up to 11 digits */
+    m /= 10;
+    ++e;
+  } else if (m < 1000000000LL) { /* log10 rounded up */
+    m = llround(k + 1 >= 0 ? a * k_pow10[k + 1] : a / k_pow10[-(k + 1)]);
+    --e;
+  }
+  char d[11];
+  for (int i = 9; i >= 0; --i) {
+    d[i] = (char)('0' + m % 10);
+    m /= 10;
+  }
+  int nd = 10;
+  while (nd > 1 && d[nd - 1] == '0') --nd; /* significant digits left */
+  char* p = buf;
+  if (v < 0) *p++ = '-';
+  if (e >= 0) {
+    for (int i = 0; i <= e; ++i) *p++ = i < nd ? d[i] : '0';
+    if (nd > e + 1) {
+      *p++ = '.';
+      for (int i = e + 1; i < nd; ++i) *p++ = d[i];
+    }
+  } else {
+    *p++ = '0';
+    *p++ = '.';
+    for (int i = 0; i < -e - 1; ++i) *p++ = '0';
+    for (int i = 0; i < nd; ++i) *p++ = d[i];
+  }
+  *p = '\0';
+  return (int)(p - buf);
+}
+
 static void csv_row(csv_writer* c, const ht_world* w) {
   char buf[32];
   for (int k = 0; k < c->ncol; ++k) {
@@ -157,7 +208,7 @@ static void csv_row(csv_writer* c, const ht_world* w) {
     case COL_NAN: v = NAN; break;
     default: v = ht_world_signal(w, c->src[k]); break;
     }
-    const int n = snprintf(buf, sizeof buf, "%.10g", v);
+    const int n = format_double(buf, sizeof buf, v);
     if (k) fputc(',', c->f);
     fwrite(buf, 1, (size_t)n, c->f);
   }
@@ -305,7 +356,10 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   ht_config* cfg = NULL;
   int status = make_config(spec, &cfg);
   if (status != CLI_OK) return status;
-  snprintf(res->name, sizeof res->name, "%s", ht_config_name(cfg));
+  if (spec->yaml_path)
+    snprintf(res->name, sizeof res->name, "%s", ht_config_name(cfg));
+  else
+    snprintf(res->name, sizeof res->name, "built-in Test 1");
   res->duration_s = config_value(cfg, "duration_s", 0.0);
   opts.rtol = config_value(cfg, "rtol", opts.rtol);
   opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);

@@ -95,15 +95,19 @@ static int set_key(loader* L, const yaml_node_t* knode, const yaml_node_t* vnode
   L->seen_line[id] = (int)knode->start_mark.line + 1;
   const char* text = scalar_text(vnode);
   const int is_enum = strcmp(k->name, "valve") == 0 || strcmp(k->name, "control") == 0;
+  double v;
+  char msg[256];
   if (!text || !*text) {
-    if (is_enum)
-      return fail(L, vnode, k->name, "got %s, expected %s", text ? "no value" : node_kind(vnode),
-                  strcmp(k->name, "valve") == 0 ? "servo or poppet" : "pid or open_loop");
+    if (is_enum) {
+      /* config.c knows the words: take "expected ..." from its message */
+      ht_config_parse_value(k->name, "", &v, msg, sizeof msg);
+      const char* ex = strstr(msg, "expected ");
+      return fail(L, vnode, k->name, "got %s, %s", text ? "no value" : node_kind(vnode),
+                  ex ? ex : "expected a word");
+    }
     return fail(L, vnode, k->name, "got %s, expected a number in [%g, %g] %s",
                 text ? "no value" : node_kind(vnode), k->min, k->max, k->unit);
   }
-  double v;
-  char msg[256];
   if (ht_config_parse_value(k->name, text, &v, msg, sizeof msg) != HT_OK) {
     if (is_enum) {
       /* config.c says "KEY: 'TEXT' is not ...": drop the key prefix */
