@@ -32,26 +32,26 @@ int cli_interrupted(void);
 
 /* What one scenario run is asked to do. */
 typedef struct cli_run_spec {
-  const char* yaml_path;     /* scenario file, or NULL for built-in Test 1   */
-  const char* const* sets;   /* "key=value" overrides, applied in order      */
+  const char* yaml_path;   /* scenario file, or NULL for built-in Test 1   */
+  const char* const* sets; /* "key=value" overrides, applied in order      */
   int nsets;
-  const char* csv_path;      /* results file (written via temp + rename)     */
-  const char* integrator;    /* "cvode" | "rkm" | "cpodes", NULL: default     */
-  long every;                /* write every n-th controller sample (>= 1)    */
-  int quiet;                 /* no progress line                             */
-  const char* label;         /* prefix of the progress line (may be NULL)    */
+  const char* csv_path;   /* results file (written via temp + rename)     */
+  const char* integrator; /* "cvode" | "rkm" | "cpodes", NULL: default     */
+  long every;             /* write every n-th controller sample (>= 1)    */
+  int quiet;              /* no progress line                             */
+  const char* label;      /* prefix of the progress line (may be NULL)    */
 } cli_run_spec;
 
 /* What it gave. */
 typedef struct cli_run_result {
-  char name[128];            /* scenario name                                */
-  double duration_s;         /* simulated time asked for                     */
-  double t_end_s;            /* simulated time reached                       */
-  long rows;                 /* CSV rows written                             */
+  char name[128];    /* scenario name                                */
+  double duration_s; /* simulated time asked for                     */
+  double t_end_s;    /* simulated time reached                       */
+  long rows;         /* CSV rows written                             */
   ht_metrics metrics;
   ht_stats stats;
-  double wall_s;             /* wall time of init + run                      */
-  int have_metrics;          /* metrics and stats are valid                  */
+  double wall_s;    /* wall time of init + run                      */
+  int have_metrics; /* metrics and stats are valid                  */
 } cli_run_result;
 
 /* Runs one scenario end to end.  Returns CLI_OK, CLI_FAILED (solver failure or
@@ -68,9 +68,9 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent
 /* An output file written under a temporary name next to its target and
  * renamed into place by cli_file_commit, so a reader never sees half a file. */
 typedef struct cli_file {
-  FILE* f;                   /* open on the temporary file                   */
-  char path[4096];           /* final name                                   */
-  char tmp[4096 + 16];       /* temporary name                               */
+  FILE* f;             /* open on the temporary file                   */
+  char path[4096];     /* final name                                   */
+  char tmp[4096 + 16]; /* temporary name                               */
 } cli_file;
 /* 0 ok; reports and returns -1 (the directory is missing or not writable). */
 int cli_file_open(cli_file* a, const char* path);

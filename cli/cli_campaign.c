@@ -28,10 +28,10 @@
 /* Table 4.3: scenario and the bench's measured results. */
 typedef struct thesis_test {
   int no;
-  int sine;         /* 1: 322 + 1.11 sin(2 pi t/300) K, 0: fixed 322 K */
-  double Q_kW;      /* base heat input                                 */
-  int heat;         /* +4 kW heat disturbance                          */
-  int ram;          /* 35 kph ram-air disturbance                      */
+  int sine;    /* 1: 322 + 1.11 sin(2 pi t/300) K, 0: fixed 322 K */
+  double Q_kW; /* base heat input                                 */
+  int heat;    /* +4 kW heat disturbance                          */
+  int ram;     /* 35 kph ram-air disturbance                      */
   double ess_K, emax_K, pavg_W;
 } thesis_test;
 
@@ -97,7 +97,8 @@ static int parse_tests(const char* s, int want[11]) {
 }
 
 /* snprintf for paths; -1 when the result would not fit. */
-static int fmt_path(char* out, size_t n, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+static int fmt_path(char* out, size_t n, const char* fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 static int fmt_path(char* out, size_t n, const char* fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
@@ -152,7 +153,8 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
     exe[n] = '\0';
     dirname_inplace(exe);
     if (fmt_path(cand[nc], sizeof cand[0], "%s/../examples/thesis", exe) == 0) ++nc;
-    if (fmt_path(cand[nc], sizeof cand[0], "%s/../share/hydrotherm/examples/thesis", exe) == 0) ++nc;
+    if (fmt_path(cand[nc], sizeof cand[0], "%s/../share/hydrotherm/examples/thesis", exe) == 0)
+      ++nc;
   }
   /* __FILE__ is this source file's path as the build gave it (absolute with
    * CMake): <src>/cli/cli_campaign.c -> <src>/examples/thesis */
@@ -167,8 +169,9 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
       char real[PATH_MAX];
       return fmt_path(out, outlen, "%s", realpath(cand[i], real) ? real : cand[i]);
     }
-  cli_error("cannot find the thesis scenarios (test01.yaml): give --examples DIR or set "
-            "HT_EXAMPLES_DIR");
+  cli_error(
+      "cannot find the thesis scenarios (test01.yaml): give --examples DIR or set "
+      "HT_EXAMPLES_DIR");
   return -1;
 }
 
@@ -207,8 +210,9 @@ typedef struct outcome {
 
 static void print_header(void) {
   printf("                                 |        model           |   thesis (Table 4.3)\n");
-  printf("test  ref    Q_in  disturbance   |  ess_K emax_K  pavg_W  |  ess_K emax_K  pavg_W   "
-         "wall_s\n");
+  printf(
+      "test  ref    Q_in  disturbance   |  ess_K emax_K  pavg_W  |  ess_K emax_K  pavg_W   "
+      "wall_s\n");
 }
 
 static void print_row(const thesis_test* t, const outcome* o) {
@@ -228,7 +232,7 @@ typedef struct campaign_doc {
   const char* integrator;
   const char* const* sets;
   int nsets;
-  const outcome* o;  /* indexed 1..10 */
+  const outcome* o; /* indexed 1..10 */
 } campaign_doc;
 
 static void write_json(FILE* f, const campaign_doc* d) {
@@ -260,14 +264,15 @@ static void write_json(FILE* f, const campaign_doc* d) {
     fprintf(f, ",\n      \"status\": \"%s\",\n      \"model\": ",
             o->status == CLI_OK ? "ok" : "failed");
     cli_write_metrics_json(f, &o->r, "      ");
-    fprintf(f,
-            ",\n      \"thesis\": {\"ess_K\": %g, \"emax_K\": %g, \"pavg_W\": %g}\n    }",
+    fprintf(f, ",\n      \"thesis\": {\"ess_K\": %g, \"emax_K\": %g, \"pavg_W\": %g}\n    }",
             t->ess_K, t->emax_K, t->pavg_W);
   }
   fputs("\n  ]\n}\n", f);
 }
 
-static void write_json_cb(FILE* f, const void* arg) { write_json(f, arg); }
+static void write_json_cb(FILE* f, const void* arg) {
+  write_json(f, arg);
+}
 
 int cmd_campaign(int argc, char** argv) {
   const char* out_dir = "campaign";
@@ -297,20 +302,30 @@ int cmd_campaign(int argc, char** argv) {
     } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
       quiet = 1;
     } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sets[nsets++] = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        sets[nsets++] = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else out_dir = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        out_dir = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--tests", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else tests = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        tests = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--examples", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else examples_opt = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        examples_opt = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else integrator = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        integrator = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
       if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &every)) status = CLI_BADINPUT;
     } else {
@@ -366,9 +381,14 @@ int cmd_campaign(int argc, char** argv) {
     if (!want[t]) continue;
     char label[16];
     snprintf(label, sizeof label, "test%02d", t);
-    cli_run_spec spec = {.yaml_path = o[t].yaml, .sets = sets, .nsets = nsets,
-                         .csv_path = o[t].csv, .integrator = integrator, .every = every,
-                         .quiet = quiet, .label = label};
+    cli_run_spec spec = {.yaml_path = o[t].yaml,
+                         .sets = sets,
+                         .nsets = nsets,
+                         .csv_path = o[t].csv,
+                         .integrator = integrator,
+                         .every = every,
+                         .quiet = quiet,
+                         .label = label};
     o[t].ran = 1;
     o[t].status = cli_run_scenario(&spec, &o[t].r);
     if (o[t].status != CLI_OK) failed = 1;
@@ -377,8 +397,10 @@ int cmd_campaign(int argc, char** argv) {
   }
   campaign_doc doc = {examples, integrator, sets, nsets, o};
   write_json_cb(jf.f, &doc);
-  if (cli_file_commit(&jf)) failed = 1;
-  else printf("wrote %s and the results CSVs in %s/\n", json_path, out_dir);
+  if (cli_file_commit(&jf))
+    failed = 1;
+  else
+    printf("wrote %s and the results CSVs in %s/\n", json_path, out_dir);
   free(sets);
   free(o);
   return failed ? CLI_FAILED : CLI_OK;

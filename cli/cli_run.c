@@ -80,9 +80,9 @@ void cli_file_abort(cli_file* a) {
 
 /* Columns every results file has first, in this order (issue 2). */
 static const char* const k_columns[] = {
-    "t_s",      "T_engine_K", "T_radiator_K",   "T_ref_K",        "fan_rpm",
-    "pump_rpm", "p_load_fan_Pa", "p_load_pump_Pa", "q_fan_m3s",    "q_pump_m3s",
-    "power_W",  "u_fan_V",    "u_pump_V",       "Q_in_W"};
+    "t_s",      "T_engine_K",    "T_radiator_K",   "T_ref_K",   "fan_rpm",
+    "pump_rpm", "p_load_fan_Pa", "p_load_pump_Pa", "q_fan_m3s", "q_pump_m3s",
+    "power_W",  "u_fan_V",       "u_pump_V",       "Q_in_W"};
 #define NCOLUMNS ((int)(sizeof k_columns / sizeof k_columns[0]))
 
 enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3 };
@@ -90,15 +90,15 @@ enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3 };
 typedef struct csv_writer {
   FILE* f;
   int ncol;
-  int* src;          /* signal index per column, or COL_*                  */
-  int i_power_fan;   /* for COL_POWER_SUM                                  */
+  int* src;        /* signal index per column, or COL_*                  */
+  int i_power_fan; /* for COL_POWER_SUM                                  */
   int i_power_pump;
-  int i_T_engine;    /* for the progress line (-1: none)                   */
-  long every;        /* write every n-th sample                            */
-  long count;        /* samples seen                                       */
-  long rows;         /* rows written                                       */
-  int failed;        /* a write failed                                     */
-  int stopped;       /* interrupted                                        */
+  int i_T_engine; /* for the progress line (-1: none)                   */
+  long every;     /* write every n-th sample                            */
+  long count;     /* samples seen                                       */
+  long rows;      /* rows written                                       */
+  int failed;     /* a write failed                                     */
+  int stopped;    /* interrupted                                        */
   /* progress */
   int progress;
   const char* label;
@@ -156,7 +156,7 @@ static void csv_header(csv_writer* c, const ht_world* w) {
  * faster (a results file has millions of values); the last digit may differ
  * from printf's by one where two roundings meet.  Returns the length. */
 static int format_double(char* buf, size_t n, double v) {
-  static const double k_pow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+  static const double k_pow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                    1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
   const double a = fabs(v);
   if (v == 0.0) return snprintf(buf, n, "0");
@@ -245,7 +245,8 @@ static int on_sample(ht_world* w, void* user) {
   if (c->progress && (c->count & 255) == 0) {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
-    const double dt = (double)(t.tv_sec - c->last.tv_sec) + 1e-9 * (double)(t.tv_nsec - c->last.tv_nsec);
+    const double dt =
+        (double)(t.tv_sec - c->last.tv_sec) + 1e-9 * (double)(t.tv_nsec - c->last.tv_nsec);
     if (dt > 0.2) {
       c->last = t;
       progress(c, w, 0);
@@ -399,8 +400,10 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return CLI_BADINPUT;
   }
   setvbuf(out.f, NULL, _IOFBF, 1 << 16);
-  csv_writer c = {.f = out.f, .every = spec->every > 0 ? spec->every : 1,
-                  .label = spec->label, .duration_s = res->duration_s};
+  csv_writer c = {.f = out.f,
+                  .every = spec->every > 0 ? spec->every : 1,
+                  .label = spec->label,
+                  .duration_s = res->duration_s};
   c.progress = !spec->quiet && isatty(fileno(stderr));
   clock_gettime(CLOCK_MONOTONIC, &c.last);
   if (csv_columns(&c, w)) {
@@ -422,8 +425,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
               ht_code_name(rc));
     status = CLI_FAILED;
   } else if (c.failed) {
-    cli_error("writing '%s' failed at t = %g s: %s", spec->csv_path, res->t_end_s,
-              strerror(errno));
+    cli_error("writing '%s' failed at t = %g s: %s", spec->csv_path, res->t_end_s, strerror(errno));
     status = CLI_FAILED;
   } else if (c.stopped) {
     cli_error("%s: interrupted at t = %g s; the results so far are in '%s'", where, res->t_end_s,
@@ -467,9 +469,12 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
   const struct {
     const char* k;
     long v;
-  } n[] = {{"steps", s->steps},           {"rhs_evals", s->rhs_evals},
-           {"jac_evals", s->jac_evals},   {"events", s->events},
-           {"err_test_fails", s->err_test_fails}, {"nonlin_fails", s->nonlin_fails},
+  } n[] = {{"steps", s->steps},
+           {"rhs_evals", s->rhs_evals},
+           {"jac_evals", s->jac_evals},
+           {"events", s->events},
+           {"err_test_fails", s->err_test_fails},
+           {"nonlin_fails", s->nonlin_fails},
            {"reinits", s->reinits}};
   for (size_t i = 0; i < sizeof n / sizeof n[0]; ++i) {
     if (r->have_metrics)
@@ -564,17 +569,25 @@ int cmd_run(int argc, char** argv) {
     } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
       spec.quiet = 1;
     } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sets[nsets++] = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        sets[nsets++] = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else spec.csv_path = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        spec.csv_path = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--metrics-json", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else metrics_path = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        metrics_path = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else spec.integrator = v;
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        spec.integrator = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
       if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &spec.every))
         status = CLI_BADINPUT;

@@ -24,7 +24,9 @@ static void on_signal(int sig) {
   g_interrupted = 1;
 }
 
-int cli_interrupted(void) { return g_interrupted != 0; }
+int cli_interrupted(void) {
+  return g_interrupted != 0;
+}
 
 void cli_error(const char* fmt, ...) {
   va_list ap;

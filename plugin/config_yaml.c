@@ -30,10 +30,10 @@
 #define HT_KPH_MS (1.0 / 3.6) /* m/s per km/h */
 
 typedef struct loader {
-  const char* path;        /* file name used in messages                  */
-  yaml_document_t* doc;    /* the parsed document                         */
-  ht_config* c;            /* the clone being filled                      */
-  char* err;               /* message buffer (may be NULL)                */
+  const char* path;     /* file name used in messages                  */
+  yaml_document_t* doc; /* the parsed document                         */
+  ht_config* c;         /* the clone being filled                      */
+  char* err;            /* message buffer (may be NULL)                */
   size_t errlen;
   int seen_line[HT_NKEYS]; /* line where a key was given (0: not yet)     */
 } loader;
@@ -150,11 +150,11 @@ static int unknown_key(loader* L, const yaml_node_t* knode, const char* key, con
 
 /* The fields of one list item ({t_on_s: ..., ...}), by name. */
 typedef struct field {
-  const char* name;  /* field name                          */
-  int required;      /* must be given                       */
-  double lo, hi;     /* accepted range                      */
+  const char* name; /* field name                          */
+  int required;     /* must be given                       */
+  double lo, hi;    /* accepted range                      */
   const char* unit;
-  int given;         /* filled by read_item                 */
+  int given; /* filled by read_item                 */
   double v;
 } field;
 
@@ -258,8 +258,8 @@ static int read_windows(loader* L, const yaml_node_t* kn, const yaml_node_t* vn,
 
 /* Turns windows into steps of `input`: base plus the active windows' values
  * (additive), or the active window's value (exclusive; overlaps refused). */
-static int windows_to_steps(loader* L, const char* list, const char* input, const window* w,
-                            int nw, double base, int additive, const ht_key_info* range) {
+static int windows_to_steps(loader* L, const char* list, const char* input, const window* w, int nw,
+                            double base, int additive, const ht_key_info* range) {
   if (nw == 0) return HT_OK;
   for (int i = 0; i < nw; ++i)
     for (int j = 0; j < i && !additive; ++j)
@@ -281,8 +281,9 @@ static int windows_to_steps(loader* L, const char* list, const char* input, cons
     for (int i = 0; i < nw; ++i)
       if (w[i].t_on_s <= t[k] && t[k] < w[i].t_off_s) v = additive ? v + w[i].value : w[i].value;
     if (v < range->min || v > range->max)
-      return fail(L, at[k], list, "%s = %g at t = %g s is out of range: expected %g <= %s <= %g [%s]",
-                  input, v, t[k], range->min, input, range->max, range->unit);
+      return fail(L, at[k], list,
+                  "%s = %g at t = %g s is out of range: expected %g <= %s <= %g [%s]", input, v,
+                  t[k], range->min, input, range->max, range->unit);
     const int rc = add_step(L, at[k], list, input, t[k], v);
     if (rc) return rc;
   }
@@ -328,8 +329,8 @@ static int read_ambient(loader* L, const yaml_node_t* kn, const yaml_node_t* vn)
 
 /*----------------------------------------------------------------- the file */
 
-static const char* const k_special[] = {"name", "description", "params", "heat_disturbance",
-                                        "ram_air", "commands", "ambient"};
+static const char* const k_special[] = {"name",    "description", "params", "heat_disturbance",
+                                        "ram_air", "commands",    "ambient"};
 enum { S_NAME, S_DESCRIPTION, S_PARAMS, S_HEAT, S_RAM, S_COMMANDS, S_AMBIENT, S_N };
 
 static int read_string(loader* L, const yaml_node_t* kn, const yaml_node_t* vn, const char* key,
@@ -386,7 +387,8 @@ static void path_stem(const char* path, char* out, size_t outlen) {
 
 static int load_document(loader* L, const yaml_node_t* root) {
   if (!root || (root->type == YAML_SCALAR_NODE && root->data.scalar.length == 0))
-    return fail(L, root, NULL, "empty scenario: expected a mapping of keys (see 'hydrotherm params')");
+    return fail(L, root, NULL,
+                "empty scenario: expected a mapping of keys (see 'hydrotherm params')");
   if (root->type != YAML_MAPPING_NODE)
     return fail(L, root, NULL, "the file is %s: expected a mapping of keys like 'duration_s: 2000'",
                 node_kind(root));
@@ -400,9 +402,8 @@ static int load_document(loader* L, const yaml_node_t* root) {
       return fail(L, pv, "params", "got %s: expected a mapping of parameter: value", node_kind(pv));
     if ((rc = read_keys(L, pv, 0, special))) return rc;
   }
-  if (special[2 * S_NAME] &&
-      (rc = read_string(L, special[2 * S_NAME], special[2 * S_NAME + 1], "name", L->c->name,
-                        sizeof L->c->name)))
+  if (special[2 * S_NAME] && (rc = read_string(L, special[2 * S_NAME], special[2 * S_NAME + 1],
+                                               "name", L->c->name, sizeof L->c->name)))
     return rc;
   if (!special[2 * S_NAME]) path_stem(L->path, L->c->name, sizeof L->c->name);
   char desc[1024];
@@ -416,8 +417,8 @@ static int load_document(loader* L, const yaml_node_t* root) {
   int nw = 0;
   if (special[2 * S_HEAT]) {
     L->c->sched[HT_IN_Q_IN].n = 0;
-    if ((rc = read_windows(L, special[2 * S_HEAT], special[2 * S_HEAT + 1], "heat_disturbance",
-                           w, &nw)) ||
+    if ((rc = read_windows(L, special[2 * S_HEAT], special[2 * S_HEAT + 1], "heat_disturbance", w,
+                           &nw)) ||
         (rc = windows_to_steps(L, "heat_disturbance", "Q_in_W", w, nw, L->c->v[K_Q_IN], 1,
                                ht_key_find("Q_in_W"))))
       return rc;
@@ -471,8 +472,8 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
       if (err && errlen)
         snprintf(err, errlen, "%s:%lu:%lu: YAML syntax error: %s%s%s", path,
                  (unsigned long)m.line + 1, (unsigned long)m.column + 1,
-                 parser.problem ? parser.problem : "unreadable",
-                 parser.context ? " " : "", parser.context ? parser.context : "");
+                 parser.problem ? parser.problem : "unreadable", parser.context ? " " : "",
+                 parser.context ? parser.context : "");
       rc = HT_EPARSE;
     } else {
       L.doc = &doc;

@@ -55,8 +55,7 @@ static void test_test01_is_default(void** st) {
   ht_config* c = ht_config_create();
   load_thesis(c, "test01.yaml");
   /* the built-in defaults are Test 1: every value the file gives agrees */
-  for (int i = 0; i < ht_key_count(); ++i)
-    assert_true(c->v[i] == d->v[i]);
+  for (int i = 0; i < ht_key_count(); ++i) assert_true(c->v[i] == d->v[i]);
   assert_string_equal(ht_config_name(c), "test01");
   assert_non_null(strstr(c->source, "test01.yaml"));
   ht_config_free(&c);
@@ -69,9 +68,8 @@ static void test_table_4_3(void** st) {
     int sine;
     double Q_W;
     int heat, ram;
-  } t[10] = {{0, 12000, 0, 0}, {1, 12000, 0, 0}, {0, 8000, 1, 0}, {1, 8000, 1, 0},
-             {0, 12000, 0, 1}, {1, 12000, 0, 1}, {0, 8000, 1, 1}, {1, 8000, 1, 1},
-             {0, 8000, 0, 0},  {1, 8000, 0, 0}};
+  } t[10] = {{0, 12000, 0, 0}, {1, 12000, 0, 0}, {0, 8000, 1, 0}, {1, 8000, 1, 0}, {0, 12000, 0, 1},
+             {1, 12000, 0, 1}, {0, 8000, 1, 1},  {1, 8000, 1, 1}, {0, 8000, 0, 0}, {1, 8000, 0, 0}};
   for (int k = 0; k < 10; ++k) {
     char file[32];
     snprintf(file, sizeof file, "test%02d.yaml", k + 1);
@@ -166,7 +164,8 @@ static void expect_error(const char* text, int line, const char* want) {
   const int rc = ht_config_load_yaml(c, path, err, sizeof err);
   if (rc != HT_EPARSE) fail_msg("rc %d for:\n%s", rc, text);
   snprintf(prefix, sizeof prefix, "%s:%d:", path, line);
-  if (strncmp(err, prefix, strlen(prefix)) != 0) fail_msg("'%s' does not start with '%s'", err, prefix);
+  if (strncmp(err, prefix, strlen(prefix)) != 0)
+    fail_msg("'%s' does not start with '%s'", err, prefix);
   if (!strstr(err, want)) fail_msg("'%s' lacks '%s'", err, want);
   assert_null(strchr(err, '\n'));
   assert_memory_equal(c, before, sizeof *c);
@@ -177,9 +176,11 @@ static void expect_error(const char* text, int line, const char* want) {
 
 static void test_errors(void** st) {
   (void)st;
-  expect_error("duration_s: 10\nQ_inn_W: 1\n", 2, "key 'Q_inn_W': unknown key: did you mean 'Q_in_W'");
+  expect_error("duration_s: 10\nQ_inn_W: 1\n", 2,
+               "key 'Q_inn_W': unknown key: did you mean 'Q_in_W'");
   expect_error("params:\n  C_engin_JK: 1\n", 2, "key 'C_engin_JK'");
-  expect_error("duration_s: 10\nJ_fan_kgm2: -1\n", 2, "expected 1e-09 <= J_fan_kgm2 <= 1000 [kg.m^2]");
+  expect_error("duration_s: 10\nJ_fan_kgm2: -1\n", 2,
+               "expected 1e-09 <= J_fan_kgm2 <= 1000 [kg.m^2]");
   expect_error("T_amb_K: warm\n", 1, "key 'T_amb_K': 'warm' is not a number");
   expect_error("valve: hydraulic\n", 1, "expected servo or poppet");
   expect_error("duration_s: 1\nduration_s: 2\n", 2, "given twice (first at line 1)");
@@ -188,8 +189,9 @@ static void test_errors(void** st) {
   expect_error("heat_disturbance:\n  - {t_on_s: 7, t_off_s: 9}\n", 2, "lacks 'dQ_W'");
   expect_error("ram_air:\n  - {t_on_s: 1, t_off_s: 2, v_kph: 3, v_ms: 1}\n", 2,
                "exactly one of v_kph or v_ms");
-  expect_error("ram_air:\n  - {t_on_s: 1, t_off_s: 5, v_ms: 1}\n  - {t_on_s: 4, t_off_s: 6, v_ms: 1}\n",
-               3, "overlaps the one at line 2");
+  expect_error(
+      "ram_air:\n  - {t_on_s: 1, t_off_s: 5, v_ms: 1}\n  - {t_on_s: 4, t_off_s: 6, v_ms: 1}\n", 3,
+      "overlaps the one at line 2");
   expect_error("commands:\n  - {t_s: 0, u_fan_V: 12}\n", 2, "expected 0 <= u_fan_V <= 10 [V]");
   expect_error("commands:\n  - {t_s: 0, speed: 12}\n", 2, "unknown field 'speed'");
   expect_error("ambient: 300\n", 1, "key 'ambient': got a scalar: expected a list");
@@ -210,9 +212,12 @@ static void test_missing_file(void** st) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_test01_is_default), cmocka_unit_test(test_table_4_3),
-      cmocka_unit_test(test_step_8V),           cmocka_unit_test(test_windows_and_lists),
-      cmocka_unit_test(test_errors),            cmocka_unit_test(test_missing_file),
+      cmocka_unit_test(test_test01_is_default),
+      cmocka_unit_test(test_table_4_3),
+      cmocka_unit_test(test_step_8V),
+      cmocka_unit_test(test_windows_and_lists),
+      cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_missing_file),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
