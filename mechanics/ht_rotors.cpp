@@ -36,23 +36,25 @@ void resolveRotorIndices(const SimbodyMatterSubsystem& matter, const State& s, R
   }
 }
 
-void RotorCoupling::calcForce(const State& s, Vector_<SpatialVec>&, Vector_<Vec3>&,
-                              Vector& mobilityForces) const {
-  const Vector& u = s.getU();
-  const Vector& q = s.getQ();
-  const Vector& z = z_->plantZ(s);
+void RotorCoupling::addMobilityForces(const double* q, const double* u, const double* z,
+                                      double* f) const {
   for (const RotorLoad& r : rotors_) {
     const double w = u[r.u_motor];
-    mobilityForces[r.u_motor] += -r.B_Nms_rad * w - r.T_load_Nm;
+    f[r.u_motor] += -r.B_Nms_rad * w - r.T_load_Nm;
     if (r.u_hub >= 0) {  // torsional spring-damper between motor rotor and hub
       const double t_hub = r.k_hub_Nm_rad * (q[r.q_motor] - q[r.q_hub]) +
                            r.c_hub_Nms_rad * (w - u[r.u_hub]);
-      mobilityForces[r.u_motor] -= t_hub;
-      mobilityForces[r.u_hub] += t_hub;
+      f[r.u_motor] -= t_hub;
+      f[r.u_hub] += t_hub;
     }
   }
   for (const MotorDrive& d : drives_)
-    mobilityForces[rotors_[d.rotor].u_motor] += hy_motor_torque(&d.motor, z[d.z_pressure]);
+    f[rotors_[d.rotor].u_motor] += hy_motor_torque(&d.motor, z[d.z_pressure]);
+}
+
+void RotorCoupling::calcForce(const State& s, Vector_<SpatialVec>&, Vector_<Vec3>&,
+                              Vector& mobilityForces) const {
+  addMobilityForces(&s.getQ()[0], &s.getU()[0], &z_->plantZ(s)[0], &mobilityForces[0]);
 }
 
 Real RotorCoupling::calcPotentialEnergy(const State& s) const {

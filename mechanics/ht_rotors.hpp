@@ -69,6 +69,10 @@ class RotorCoupling : public SimTK::Force::Custom::Implementation {
                  SimTK::Vector_<SimTK::Vec3>& particleForces,
                  SimTK::Vector& mobilityForces) const override;
   SimTK::Real calcPotentialEnergy(const SimTK::State& s) const override;
+  // The same mobility forces from raw arrays (angles q, speeds u of the matter
+  // subsystem, plant z), accumulated into f: calcForce calls this, and so does
+  // the lean right-hand side that bypasses stage realization.
+  void addMobilityForces(const double* q, const double* u, const double* z, double* f) const;
   // Late binding of the state indices (known after Model stage).
   std::vector<RotorLoad>& rotors() { return rotors_; }
 

@@ -35,7 +35,8 @@ static ht_circuit_params circuit_params(const ht_config* c, double p_supply, dou
 }
 
 void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
-  p->mode = V(K_CONTROL) > 0.5 ? HT_CONTROL_OPEN_LOOP : HT_CONTROL_PID;
+  p->mode = V(K_CONTROL) > 1.5 ? HT_CONTROL_EXTERNAL
+            : V(K_CONTROL) > 0.5 ? HT_CONTROL_OPEN_LOOP : HT_CONTROL_PID;
   p->valve = V(K_VALVE) > 0.5 ? HT_VALVE_POPPET : HT_VALVE_SERVO;
   p->period_s = V(K_PERIOD);
   p->K_f_fan = V(K_KF_FAN);

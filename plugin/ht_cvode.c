@@ -111,6 +111,8 @@ int ht_cv_advance(ht_cv* cv, double tstop, double* y) {
 
 void ht_cv_set_max_step(ht_cv* cv, double hmax) { CVodeSetMaxStep(cv->mem, hmax); }
 
+void ht_cv_set_jac_every(ht_cv* cv, long steps) { CVodeSetJacEvalFrequency(cv->mem, steps); }
+
 void ht_cv_get_stats(const ht_cv* cv, ht_cv_stats* s) {
   memset(s, 0, sizeof *s);
   CVodeGetNumSteps(cv->mem, &s->steps);

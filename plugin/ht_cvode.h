@@ -41,6 +41,8 @@ HT_CV_API int ht_cv_reinit(ht_cv* cv, double t0, const double* y0);
 /* Integrate exactly to tstop (stop time), leaving y(tstop) in y. 0 ok, <0 failure. */
 HT_CV_API int ht_cv_advance(ht_cv* cv, double tstop, double* y);
 HT_CV_API void ht_cv_set_max_step(ht_cv* cv, double hmax);
+/* Steps between Jacobian re-evaluations (CVodeSetJacEvalFrequency). */
+HT_CV_API void ht_cv_set_jac_every(ht_cv* cv, long steps);
 HT_CV_API void ht_cv_get_stats(const ht_cv* cv, ht_cv_stats* s);
 /* Index of the component with the largest weighted local error estimate. */
 HT_CV_API int ht_cv_worst_component(const ht_cv* cv);

@@ -131,7 +131,7 @@ void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
   const Vector& z = w->plant->guts().plantZ(s);
   const PlantInputs& in = getInputs(w, s);
   *o = ht_sensors{};
-  o->t_s = s.getTime();
+  o->t_s = w->t;
   o->T_ambient_K = in.T_amb_K;
   if (w->engine_node >= 0) o->T_engine_K = z[w->nodes[w->engine_node].z_T];
   if (w->radiator_node >= 0) o->T_radiator_K = z[w->nodes[w->radiator_node].z_T];
@@ -155,7 +155,7 @@ static double clampd(double x, double lo, double hi) {
 }
 
 void controlSample(ht_world* w, State& s) {
-  const double t = s.getTime();
+  const double t = w->t;  // the world's clock (the CVODE path keeps the state's time lazily)
   ++w->events;
   PlantInputs& in = updInputs(w, s);
   // plant environment (exogenous): steps at their scheduled times
@@ -185,6 +185,8 @@ void controlSample(ht_world* w, State& s) {
     ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
     act.u_fan_V = out.u_fan_V;
     act.u_pump_V = out.u_pump_V;
+  } else if (p.mode == HT_CONTROL_EXTERNAL) {
+    act = w->external;
   } else {
     act.u_fan_V = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, act.u_fan_V);
     act.u_pump_V = ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, act.u_pump_V);
@@ -217,7 +219,7 @@ static int sim_write(void* content, double, const ht_actuators* a) {
 
 static int sim_now(void* content, double* t) {
   const ht_world* w = static_cast<const ht_world*>(content);
-  *t = w->active ? w->active->getTime() : w->t;
+  *t = w->t;
   return 0;
 }
 
@@ -232,7 +234,7 @@ void computeSignals(ht_world* w, const State& s) {
   const ControllerMemory& mem = getMemory(w, s);
   double* o = w->sig.data();
   int k = 0;
-  o[k++] = s.getTime();
+  o[k++] = w->t;
   for (size_t r = 0; r < w->rotors.size(); ++r) {
     const double om = rotorSpeed(w, u, int(r));
     o[k++] = om / kRadPerRpm;
@@ -278,7 +280,7 @@ void computeSignals(ht_world* w, const State& s) {
   o[k++] = in.v_ram_ms;
   o[k++] = in.T_amb_K;
   const double Te = w->engine_node >= 0 ? z[w->nodes[w->engine_node].z_T] : 0.0;
-  const double Tref = w->has_controller ? ht_pid_reference(&w->ctrl, s.getTime()) : 0.0;
+  const double Tref = w->has_controller ? ht_pid_reference(&w->ctrl, w->t) : 0.0;
   o[k++] = Tref;
   o[k++] = Te - Tref;
   o[k++] = z[w->z_E_in];

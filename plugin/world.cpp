@@ -86,6 +86,8 @@ void ht_run_options_default(ht_run_options* o) {
   o->atol_scale = 1.0;
   o->reinit_du_V = 0.05;
   o->max_step_s = 0.0;
+  o->rhs_path = HT_RHS_OPERATOR;
+  o->jac_every_steps = 1000;
 }
 
 const char* ht_integrator_name(ht_integrator i) {
@@ -295,6 +297,21 @@ extern "C" int ht_world_schedule_replace0(ht_world* w, const char* input, double
   return HT_OK;
 }
 
+extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
+  if (!w || !a) return HT_EINVAL;
+  if (!w->has_controller || w->ctrl.mode != HT_CONTROL_EXTERNAL)
+    return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
+  w->external = *a;
+  return HT_OK;
+}
+
+extern "C" int ht_world_get_sensors(const ht_world* w, ht_sensors* s) {
+  if (!w || !s) return HT_EINVAL;
+  if (!w->initialized) return HT_ESTATE;
+  simSensors(w, w->integ ? w->integ->getState() : w->state, s);
+  return HT_OK;
+}
+
 // ---- initialization ---------------------------------------------------------
 
 static void layout(ht_world* w) {
@@ -409,6 +426,16 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   w->sys->realize(w->state, Stage::Acceleration);
   w->stored0_J = storedHeat(w, w->plant->guts().plantZ(w->state));
   computeSignals(w, w->state);
+  w->nq = nq;
+  w->nu = nu;
+  w->nzs = w->state.getNZ();
+  w->rhs_needs_q = false;
+  for (const RotorDef& r : w->rotors)
+    if (r.bodies.u_hub >= 0) w->rhs_needs_q = true;
+  w->tau.resize(nu);
+  w->udot.resize(nu);
+  w->zdot.resize(w->nzs);
+  w->matter->realizeArticulatedBodyInertias(w->state);
   w->y.assign(ny, 0.0);
   const Vector& Y = w->state.getY();
   for (int i = 0; i < ny; ++i) w->y[i] = Y[i];
@@ -418,6 +445,7 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
       w->cv = ht_cv_create(ny, 0.0, w->y.data(), rhsCvode, w, w->opts.rtol, w->atol.data(), err, sizeof err);
       if (!w->cv) return fail(w, HT_ESOLVER, "%s", err);
       if (w->opts.max_step_s > 0) ht_cv_set_max_step(w->cv, w->opts.max_step_s);
+      if (w->opts.jac_every_steps > 0) ht_cv_set_jac_every(w->cv, w->opts.jac_every_steps);
     } else {
       if (w->opts.integrator == HT_INTEGRATOR_RKM)
         w->integ = std::make_unique<RungeKuttaMersonIntegrator>(*w->sys);
@@ -437,22 +465,67 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
 
 // ---- the right-hand side through Simbody ----------------------------------------
 
-static int rhsCvode(double t, const double* y, double* ydot, void* user) {
-  ht_world* w = static_cast<ht_world*>(user);
+// The lean call pattern: between samples the plant's right-hand side does not
+// depend on time (inputs are held), and the rotor angles enter it only through
+// a compliant hub.  So the time and (for rigid rotors) the angles are written at
+// samples only, and an evaluation writes u and z, which leaves Simbody's Time
+// and Position stages valid: realize(Acceleration) then starts at Velocity.
+static int rhsRealize(ht_world* w, const double* y, double* ydot) {
   State& s = w->state;
-  s.updTime() = t;
-  Vector& Y = s.updY();
-  const int n = Y.size();
-  for (int i = 0; i < n; ++i) Y[i] = y[i];
+  const int nq = w->nq, nu = w->nu, nz = w->nzs;
+  if (w->rhs_needs_q) {
+    Vector& Q = s.updQ();
+    for (int i = 0; i < nq; ++i) Q[i] = y[i];
+  }
+  Vector& U = s.updU();
+  for (int i = 0; i < nu; ++i) U[i] = y[nq + i];
+  Vector& Z = s.updZ();
+  for (int i = 0; i < nz; ++i) Z[i] = y[nq + nu + i];
   try {
     w->sys->realize(s, Stage::Acceleration);
   } catch (const std::exception&) {
     return -1;
   }
-  const Vector& YD = s.getYDot();
-  for (int i = 0; i < n; ++i) ydot[i] = YD[i];
-  ++w->rhs_calls;
+  const Vector& QD = s.getQDot();
+  const Vector& UD = s.getUDot();
+  const Vector& ZD = s.getZDot();
+  for (int i = 0; i < nq; ++i) ydot[i] = QD[i];
+  for (int i = 0; i < nu; ++i) ydot[nq + i] = UD[i];
+  for (int i = 0; i < nz; ++i) ydot[nq + nu + i] = ZD[i];
   return 0;
+}
+
+// The operator path: nothing is written into the State, so no stage is
+// invalidated.  The coupling element's torques come from the same C code as
+// its calcForce, Simbody's M^-1 operator turns them into accelerations (the
+// articulated-body inertias of the rotors do not depend on their angles, so
+// the state held at Position stage serves every evaluation), and the plant's
+// z rates come from the same function as its realizeAcceleration.  For rotors
+// on pins about their own axes there are no velocity-dependent inertial forces,
+// so this equals the realize path to rounding (tests/test_plant.c checks it).
+static int rhsOperator(ht_world* w, const double* y, double* ydot) {
+  const int nq = w->nq, nu = w->nu, nz = w->nzs;
+  const double* q = y;
+  const double* u = y + nq;
+  const double* z = y + nq + nu;
+  double* tau = &w->tau[0];
+  for (int i = 0; i < nu; ++i) tau[i] = 0.0;
+  w->coupling->addMobilityForces(q, u, z, tau);
+  w->matter->multiplyByMInv(w->state, w->tau, w->udot);
+  const Vector uv(nu, u, true);  // views on CVODE's arrays, no copies
+  const Vector zv(nz, z, true);
+  w->plant->guts().rates(uv, zv, getInputs(w, w->state), &w->zdot);
+  for (int i = 0; i < nq; ++i) ydot[i] = u[i];  // qdot = u for pins
+  for (int i = 0; i < nu; ++i) ydot[nq + i] = w->udot[i];
+  for (int i = 0; i < nz; ++i) ydot[nq + nu + i] = w->zdot[i];
+  return 0;
+}
+
+static int rhsCvode(double t, const double* y, double* ydot, void* user) {
+  ht_world* w = static_cast<ht_world*>(user);
+  (void)t;  // the plant is autonomous between samples
+  ++w->rhs_calls;
+  return w->opts.rhs_path == HT_RHS_REALIZE ? rhsRealize(w, y, ydot) : rhsOperator(w, y, ydot);
 }
 
 // ---- running ----------------------------------------------------------------------
@@ -499,10 +572,17 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   if (w->cv) {
     const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
     if (rc < 0) return solverFailure(w, t_next);
+    // Write u and z only: the state's time and (rigid) angles are synced at the
+    // end of a run (syncState), so Simbody's Time and Position stages stay valid.
     State& s = w->state;
-    s.updTime() = t_next;
-    Vector& Y = s.updY();
-    for (int i = 0; i < Y.size(); ++i) Y[i] = w->y[i];
+    if (w->rhs_needs_q) {
+      Vector& Q = s.updQ();
+      for (int i = 0; i < w->nq; ++i) Q[i] = w->y[i];
+    }
+    Vector& U = s.updU();
+    for (int i = 0; i < w->nu; ++i) U[i] = w->y[w->nq + i];
+    Vector& Z = s.updZ();
+    for (int i = 0; i < w->nzs; ++i) Z[i] = w->y[w->nq + w->nu + i];
     w->t = t_next;
     if (is_sample) {
       const PlantInputs before = getInputs(w, s);
@@ -512,8 +592,7 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
         ++w->reinits;
       }
     }
-    w->sys->realize(s, Stage::Acceleration);
-    computeSignals(w, s);
+    computeSignals(w, s);  // reads state variables only: no realization needed
   } else {
     try {
       Integrator::SuccessfulStepStatus st;
@@ -530,7 +609,6 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
         ++w->reinits;
         w->integ->reinitialize(Stage::Dynamics, false);
       }
-      w->sys->realize(w->integ->getState(), Stage::Acceleration);
       computeSignals(w, w->integ->getState());
     } catch (const std::exception& e) {
       return fail(w, HT_ESOLVER, "%s failed near t = %.9g s: %s", w->integ->getMethodName(), w->integ->getTime(), e.what());
@@ -538,6 +616,15 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   }
   if (is_sample) ++w->k;
   return HT_OK;
+}
+
+// Brings the CVODE path's Simbody state fully up to date (time and angles).
+static void syncState(ht_world* w) {
+  if (!w->cv) return;
+  State& s = w->state;
+  s.updTime() = w->t;
+  Vector& Y = s.updY();
+  for (int i = 0; i < Y.size(); ++i) Y[i] = w->y[i];
 }
 
 static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
@@ -556,12 +643,16 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
     const double t_sample = double(w->k + 1) * h;
     const bool is_sample = t_sample <= t_end_s + 1e-9 * h;
     const double t_next = is_sample ? t_sample : t_end_s;
-    if (int rc = advance(w, t_next, is_sample)) return rc;
+    if (int rc = advance(w, t_next, is_sample)) {
+      syncState(w);
+      return rc;
+    }
     if (is_sample) {
       updateMetrics(w);
       if (fn && fn(w, user)) break;
     }
   }
+  syncState(w);
   return HT_OK;
 }
 
@@ -571,7 +662,9 @@ extern "C" int ht_world_step(ht_world* w) {
   const double t_next = double(w->k + 1) * period(w);
   if (w->t_run_end < t_next) w->t_run_end = t_next;
   if (w->k == 0 && !w->metrics_started) updateMetrics(w);
-  if (int rc = advance(w, t_next, true)) return rc;
+  const int rc = advance(w, t_next, true);
+  syncState(w);
+  if (rc) return rc;
   updateMetrics(w);
   return HT_OK;
 }

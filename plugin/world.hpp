@@ -105,6 +105,7 @@ struct ht_world {
   ht_io io{};
   bool io_is_sim = true;
   ht_schedule sched[HT_NINPUTS]{};
+  ht_actuators external{};                    // held commands (HT_CONTROL_EXTERNAL)
   double T_amb0_K = 298.15;
   // roles the controller uses (indices, -1: absent)
   int fan_rotor = -1, pump_rotor = -1, fan_circuit = -1, pump_circuit = -1;
@@ -128,6 +129,10 @@ struct ht_world {
   ht_run_options opts{};
   ht_cv* cv = nullptr;
   std::vector<double> y, atol;
+  int nq = 0, nu = 0, nzs = 0;   // sizes of q, u, z in y
+  bool rhs_needs_q = false;      // a q-dependent force (compliant hub) exists
+  SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
+  SimTK::Vector zdot;            // scratch (nz)
   std::vector<std::string> ynames;
   long events = 0, reinits = 0, rhs_calls = 0;
   long k = 0;            // controller samples taken since t = 0

@@ -191,7 +191,9 @@ typedef struct ht_io {
  *----------------------------------------------------------------------------*/
 typedef enum ht_control_mode {
   HT_CONTROL_PID = 0,       /* PID on T_engine - T_ref                         */
-  HT_CONTROL_OPEN_LOOP = 1  /* valve commands from the command schedule        */
+  HT_CONTROL_OPEN_LOOP = 1, /* valve commands from the command schedule        */
+  HT_CONTROL_EXTERNAL = 2   /* commands given by ht_world_set_actuators (e.g. a
+                               virtual bench taking them over Modbus)           */
 } ht_control_mode;
 
 typedef struct ht_controller_params {
@@ -226,6 +228,12 @@ int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* i
  * "u_pump_V" (open-loop commands).  Steps must be added in time order per input. */
 int ht_world_schedule(ht_world* w, const char* input, double t_s, double value);
 
+/* External control: the commands the plant holds from the next sample on
+ * (clamped to their ranges there).  For HT_CONTROL_EXTERNAL worlds. */
+int ht_world_set_actuators(ht_world* w, const ht_actuators* a);
+/* The sensors the simulated plant shows at the current time. */
+int ht_world_get_sensors(const ht_world* w, ht_sensors* s);
+
 /*------------------------------------------------------------------------------
  * Initialization, running, signals
  *----------------------------------------------------------------------------*/
@@ -235,8 +243,17 @@ typedef enum ht_integrator {
   HT_INTEGRATOR_CPODES = 2  /* Simbody CPodes (BDF; cross-check)               */
 } ht_integrator;
 
+typedef enum ht_rhs_path {
+  HT_RHS_OPERATOR = 0,  /* u and z from the arrays; Simbody's M^-1 operator on a
+                           state held at Position stage (the default, lean)   */
+  HT_RHS_REALIZE = 1    /* write u, z into the State, realize(Acceleration),
+                           read the derivatives (Simbody's stage machinery)    */
+} ht_rhs_path;
+
 typedef struct ht_run_options {
   ht_integrator integrator;
+  ht_rhs_path rhs_path;     /* how the CVODE right-hand side calls Simbody     */
+  int jac_every_steps;      /* CVODE: steps between Jacobian updates (msbj)    */
   double rtol;              /* relative tolerance                              */
   double atol_scale;        /* multiplies the per-component absolute tolerances*/
   double reinit_du_V;       /* restart CVODE when a command jumps more than this;
@@ -354,4 +371,11 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io);
 #ifdef __cplusplus
 }
 #endif
+
+/* Feature headers: each adds one family of functions (bench I/O backends and
+ * the real-time loop, radiator heat-exchanger models, result files). */
+#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_radiator.h"
+#include "hydrotherm/hydrotherm_results.h"
+
 #endif /* HYDROTHERM_H */

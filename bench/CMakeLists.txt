@@ -1,0 +1,23 @@
+# bench/: ht_bench (Test 1 + campaign, Simbody vs the plain-C yardstick) and
+# ht_rhs_cost (RHS cost per path, for callgrind).  bench/run.sh drives both.
+# Nothing here is a test: no timing is ever asserted.
+set(HT_BENCH_INCLUDES
+  ${PROJECT_SOURCE_DIR}/plugin ${PROJECT_SOURCE_DIR}/include
+  ${PROJECT_SOURCE_DIR}/hydraulics ${PROJECT_SOURCE_DIR}/thermal)
+
+# The yardstick calls CVODE only through libht_cvode (never -lsundials_*: the
+# program also links libhydrotherm, i.e. Simbody's old SUNDIALS copy).
+add_library(ht_yardstick STATIC yardstick.c)
+target_include_directories(ht_yardstick PUBLIC ${HT_BENCH_INCLUDES})
+target_compile_options(ht_yardstick PRIVATE ${HT_WARN})
+target_link_libraries(ht_yardstick PUBLIC hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+
+add_executable(ht_bench bench_main.c)
+target_compile_options(ht_bench PRIVATE ${HT_WARN})
+target_compile_definitions(ht_bench PRIVATE
+  HT_BENCH_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples/thesis")
+target_link_libraries(ht_bench PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+
+add_executable(ht_rhs_cost rhs_cost.c)
+target_compile_options(ht_rhs_cost PRIVATE ${HT_WARN})
+target_link_libraries(ht_rhs_cost PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# bench/run.sh -- build and run the hydrotherm benchmark (bench/README.md).
+#
+#   bench/run.sh [--quick] [--no-callgrind] [--build DIR]
+#
+# 1. ht_bench: Test 1 and the campaign through Simbody and through the plain-C
+#    yardstick; table on stdout, JSON in DIR/bench-out/bench.json.
+# 2. callgrind on ht_rhs_cost (Test 1, 20 s; 5 s with --quick) for the Simbody
+#    path, the yardstick path and the yardstick RHS alone in a loop, then
+#    instructions per RHS: total Ir / RHS evaluations, and the inclusive Ir of
+#    CVODE's RHS callback (rhs_tramp in libht_cvode, the one door every RHS call
+#    of both paths goes through) / RHS evaluations.  Instruction counts are
+#    repeatable where wall time is not.  Nothing here asserts a timing.
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+src=$(dirname "$here")
+build=${HT_BENCH_BUILD:-$src/build-bench}
+quick=0
+callgrind=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --no-callgrind) callgrind=0 ;;
+    --build) build=$2; shift ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    *) echo "run.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+cmake -S "$src" -B "$build" -DHT_WERROR=ON >/dev/null
+cmake --build "$build" -j2 --target ht_bench ht_rhs_cost >/dev/null
+out=$build/bench-out
+mkdir -p "$out"
+
+bench_args=(--json "$out/bench.json")
+[ $quick = 1 ] && bench_args+=(--quick)
+"$build/bench/ht_bench" "${bench_args[@]}" | tee "$out/bench.txt"
+echo "JSON: $out/bench.json"
+
+[ $callgrind = 1 ] || exit 0
+if ! command -v valgrind >/dev/null; then
+  echo "run.sh: valgrind not found; skipping instruction counts" >&2
+  exit 0
+fi
+
+dur=20
+loop_n=200000
+[ $quick = 1 ] && { dur=5; loop_n=50000; }
+
+# inclusive Ir of the first function whose name matches $2 in callgrind file $1
+inclusive() {
+  callgrind_annotate --inclusive=yes --threshold=100 "$1" 2>/dev/null |
+    awk -v re="$2" '$0 ~ re && !done { gsub(",", "", $1); print $1; done = 1 }'
+}
+total_ir() { awk '/^(summary|totals):/ && !done { print $2; done = 1 }' "$1"; }
+field() { tr ' ' '\n' <<<"$1" | sed -n "s/^$2=//p"; }
+
+echo
+echo "instructions per RHS (valgrind --tool=callgrind; Test 1, ${dur} s of simulated time):"
+printf '%-10s %10s %14s %12s %16s\n' path rhs_evals total_Ir Ir/rhs Ir/rhs_in_rhs
+for path in simbody yardstick loop; do
+  cg=$out/callgrind.$path.out
+  if [ $path = loop ]; then args=(loop --n $loop_n); else args=($path --duration $dur); fi
+  line=$(valgrind --tool=callgrind --callgrind-out-file="$cg" "$build/bench/ht_rhs_cost" "${args[@]}" 2>/dev/null)
+  n=$(field "$line" rhs_evals)
+  tot=$(total_ir "$cg")
+  if [ $path = loop ]; then fn='yd_rhs'; else fn='rhs_tramp'; fi
+  inc=$(inclusive "$cg" "$fn")
+  awk -v p=$path -v n="$n" -v t="$tot" -v i="${inc:-0}" 'BEGIN {
+    printf "%-10s %10d %14d %12.0f %16s\n", p, n, t, t / n, (i > 0 ? sprintf("%.0f", i / n) : "?") }'
+done | tee "$out/callgrind.txt"
+echo "(Ir/rhs: whole program incl. set-up and per-sample work; Ir/rhs_in_rhs: inside the RHS callback"
+echo " rhs_tramp, resp. yd_rhs for the loop.  Files: $out/callgrind.*.out)"

@@ -1,0 +1,231 @@
+/* hydrotherm_bench.h -- Bench I/O backends (Modbus/TCP, replay), the virtual bench and the real-time controller loop.
+ * Included by hydrotherm.h; programs include hydrotherm.h only.
+ *
+ * The controller reads sensors and writes actuators through an ht_io (the ops
+ * table of hydrotherm.h).  This header adds:
+ *   - a register map (ht_regmap): which Modbus input/holding register carries
+ *     which signal, its type, scaling and valid range (docs/register-map.md);
+ *   - backends opened from a URI (ht_io_open): "modbus-tcp://HOST:PORT" and
+ *     "replay:FILE.csv";
+ *   - the controller loop (ht_bench_run): the scenario's PID, sampled on
+ *     absolute CLOCK_MONOTONIC deadlines (or in lock-step with a virtual
+ *     bench), with fault handling, a safe state and a per-period log;
+ *   - the virtual bench (ht_virtual_bench_run): a Modbus/TCP server that runs
+ *     the simulated plant (a world with control = external) behind the map.
+ * Nothing here installs signal handlers or exits: the caller passes flags
+ * (stop, report) that its own handlers set.
+ */
+#ifndef HYDROTHERM_BENCH_H
+#define HYDROTHERM_BENCH_H
+
+#include <signal.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*------------------------------------------------------------------------------
+ * Register map
+ *----------------------------------------------------------------------------*/
+typedef enum ht_reg_table {
+  HT_REG_INPUT = 0,     /* input registers (function 04): bench -> controller */
+  HT_REG_HOLDING = 1    /* holding registers (03/16): controller -> bench     */
+} ht_reg_table;
+
+typedef enum ht_reg_type {
+  HT_REG_U16 = 0,       /* one register, unsigned                              */
+  HT_REG_S16 = 1,       /* one register, two's complement                      */
+  HT_REG_U32 = 2,       /* two registers, unsigned, word order of the map      */
+  HT_REG_S32 = 3        /* two registers, two's complement                     */
+} ht_reg_type;
+
+/* The signals a map places.  Sensors (input registers) carry the names of the
+ * ht_sensors fields; commands (holding registers) those of ht_actuators. */
+typedef enum ht_reg_signal {
+  HT_RS_T_S = 0,        /* bench time, s                                       */
+  HT_RS_T_ENGINE,       /* K                                                   */
+  HT_RS_T_RADIATOR,     /* K                                                   */
+  HT_RS_T_AMBIENT,      /* K                                                   */
+  HT_RS_FAN_RPM,        /* rpm                                                 */
+  HT_RS_PUMP_RPM,       /* rpm                                                 */
+  HT_RS_COOLANT,        /* kg/s                                                */
+  HT_RS_P_FAN_SUP,      /* Pa                                                  */
+  HT_RS_P_FAN_RET,      /* Pa                                                  */
+  HT_RS_P_PUMP_SUP,     /* Pa                                                  */
+  HT_RS_P_PUMP_RET,     /* Pa                                                  */
+  HT_RS_STEP,           /* periods the bench has advanced (lock-step echo)     */
+  HT_RS_STATUS,         /* bench status bits (HT_BENCH_STATUS_*)               */
+  HT_RS_NSENSORS,
+  HT_RC_U_FAN = HT_RS_NSENSORS, /* V, 0-10                                     */
+  HT_RC_U_PUMP,         /* V, 0-10                                             */
+  HT_RC_Q_HEATER,       /* W                                                   */
+  HT_RC_POPPETS,        /* bits 0-3: fan s1, fan s2, pump s1, pump s2          */
+  HT_RC_DUTY_FAN,       /* 0-1                                                 */
+  HT_RC_DUTY_PUMP,      /* 0-1                                                 */
+  HT_RC_SEQ,            /* command sequence number (heartbeat / step request)  */
+  HT_RC_INJECT,         /* fault injection bits on a virtual bench             */
+  HT_REG_NSIGNALS
+} ht_reg_signal;
+
+/* Bench status bits (signal "status") and fault-injection bits ("inject"). */
+enum {
+  HT_BENCH_STATUS_WATCHDOG = 1,  /* the watchdog has tripped: safe state held   */
+  HT_BENCH_STATUS_LOCKSTEP = 2,  /* the bench advances only on step requests    */
+  HT_BENCH_INJECT_OPEN_TC_ENGINE = 1,   /* engine thermocouple reads full scale */
+  HT_BENCH_INJECT_OPEN_TC_RADIATOR = 2  /* radiator thermocouple reads full scale */
+};
+
+#define HT_REG_MAX_ADDR 9999    /* highest register address a map may use      */
+
+typedef struct ht_reg_entry {
+  int present;          /* 1 when the map places this signal                   */
+  ht_reg_table table;   /* which register table                                */
+  int addr;             /* first register (0-based protocol address)           */
+  ht_reg_type type;     /* width and signedness                                */
+  double scale;         /* SI units per count: value = offset + scale * raw    */
+  double offset;        /* SI value at raw 0                                   */
+  double lo, hi;        /* valid range (sensors) / command range (commands)    */
+} ht_reg_entry;
+
+typedef struct ht_regmap {
+  ht_reg_entry e[HT_REG_NSIGNALS]; /* by ht_reg_signal                         */
+  int low_word_first;   /* 32-bit values: 0 high word first (default), 1 low   */
+  char source[256];     /* file it came from, or "built-in"                    */
+} ht_regmap;
+
+/* Name of a signal in map files and logs ("T_engine_K", "u_fan_V", ...). */
+const char* ht_reg_signal_name(int sig);
+/* The built-in map of docs/register-map.md. */
+void ht_regmap_default(ht_regmap* m);
+/* Loads a map file over the built-in map (each line replaces one entry) and
+ * checks it (ht_regmap_check).  On failure err names the file, line and why. */
+int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t errlen);
+/* Refuses a map that overlaps registers, puts a signal in the wrong table,
+ * leaves out a required signal, or whose command range would be written
+ * outside the physical range of the command or of the register type. */
+int ht_regmap_check(const ht_regmap* m, char* err, size_t errlen);
+/* Registers a table needs (highest address used + 1). */
+int ht_regmap_table_size(const ht_regmap* m, ht_reg_table t);
+/* Encodes value into regs (the table's register array, indexed by address),
+ * clamped to the register type's range.  Commands are clamped to [lo, hi]
+ * first.  Returns 1 when the value had to be clamped, 0 otherwise. */
+int ht_regmap_encode(const ht_regmap* m, int sig, double value, uint16_t* regs);
+/* Decodes a signal from regs.  *ok is 0 when the raw value is full scale of
+ * its type or the value lies outside [lo, hi] (an open thermocouple). */
+double ht_regmap_decode(const ht_regmap* m, int sig, const uint16_t* regs, int* ok);
+/* Full scale of a signal's register type written as raw counts (open sensor). */
+void ht_regmap_encode_full_scale(const ht_regmap* m, int sig, uint16_t* regs);
+
+/*------------------------------------------------------------------------------
+ * Backends from a URI
+ *----------------------------------------------------------------------------*/
+typedef struct ht_io_options {
+  const ht_regmap* map;   /* register map (NULL: built-in); copied            */
+  double timeout_s;       /* Modbus response timeout (0: 0.5 s)               */
+  double backoff_min_s;   /* first reconnect delay (0: 0.05 s)                */
+  double backoff_max_s;   /* reconnect delay ceiling (0: 2 s)                 */
+} ht_io_options;
+
+void ht_io_options_default(ht_io_options* o);
+
+/* Opens "modbus-tcp://HOST:PORT" or "replay:FILE.csv" into *io.  A Modbus
+ * backend connects here (a failure is returned) and reconnects with back-off
+ * after losing the link.  A replay backend serves the rows of a CSV file with
+ * a header of ht_sensors names (t_s, T_engine_K, ...; missing columns read 0)
+ * as a step function of time and discards commands.  opts may be NULL. */
+int ht_io_open(const char* uri, const ht_io_options* opts, ht_io* io, char* err, size_t errlen);
+/* Closes the backend and clears *io. */
+void ht_io_close(ht_io* io);
+/* The last failure of a backend opened by ht_io_open ("" if none). */
+const char* ht_io_errmsg(const ht_io* io);
+/* Nonzero when the last read found a sensor out of its valid range; names the
+ * first such signal in *name (borrowed). */
+int ht_io_range_fault(const ht_io* io, const char** name);
+/* Nonzero while the link of a Modbus backend is down. */
+int ht_io_link_down(const ht_io* io);
+/* The bench's period counter and status from the last read (-1 if unknown). */
+long ht_io_bench_step(const ht_io* io);
+int ht_io_bench_status(const ht_io* io);
+
+/*------------------------------------------------------------------------------
+ * The controller loop
+ *----------------------------------------------------------------------------*/
+typedef struct ht_bench_options {
+  double duration_s;      /* controller time to run (<= 0: the scenario's)    */
+  int lockstep;           /* 1: one period per step request, no wall pacing   */
+  int rt_priority;        /* > 0: ask for SCHED_FIFO at this priority         */
+  int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
+  double give_up_s;       /* end the run after the link is down this long (0: 5 s) */
+  ht_actuators safe;      /* the safe state (default fan, pump 10 V, heaters off) */
+  FILE* log;              /* per-period CSV log, flushed every period (borrowed, may be NULL) */
+  FILE* msg;              /* fault and report lines (borrowed, may be NULL)   */
+  const char* scenario;   /* for the log header                               */
+  const char* params;     /* parameter set name for the log header            */
+  const char* io_uri;     /* for the log header                               */
+  volatile sig_atomic_t* stop;   /* set by SIGINT/SIGTERM: stop, write safe state */
+  volatile sig_atomic_t* report; /* set by SIGUSR1: print the jitter report, clear */
+} ht_bench_options;
+
+void ht_bench_options_default(ht_bench_options* o);
+
+/* Why a run ended. */
+typedef enum ht_bench_end {
+  HT_BENCH_END_DONE = 0,  /* the duration was reached without a fault         */
+  HT_BENCH_END_STOPPED,   /* stop flag (SIGINT/SIGTERM)                       */
+  HT_BENCH_END_FAULT,     /* ran to the end, but a fault put it in safe state */
+  HT_BENCH_END_LOST       /* the bench was lost and did not come back         */
+} ht_bench_end;
+
+typedef struct ht_bench_result {
+  ht_bench_end end;       /* how it ended                                     */
+  long periods;           /* controller periods run                           */
+  long overruns;          /* periods whose work ended after the next deadline */
+  double jitter_p50_s;    /* wake-up lateness against the deadline: median    */
+  double jitter_p99_s;    /* 99th percentile                                  */
+  double jitter_max_s;    /* largest                                          */
+  double t_fault_s;       /* controller time of the first fault (-1: none)    */
+  char fault[256];        /* its reason                                       */
+  int rt_granted;         /* SCHED_FIFO was granted                           */
+  int mlock_granted;      /* mlockall succeeded                               */
+} ht_bench_result;
+
+/* Runs the configuration's controller (PID or open loop, as `run` simulates it)
+ * against io.  Faults (a failed read or write, a sensor out of range, a link
+ * down) write o->safe within the same period and latch it; they are logged
+ * with time and reason.  Returns HT_OK when the loop ran (see r->end), or a
+ * negative code with err filled when it could not start. */
+int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* o, ht_bench_result* r,
+                 char* err, size_t errlen);
+/* Prints a result's jitter and overrun line. */
+void ht_bench_report(FILE* f, const ht_bench_result* r);
+
+/*------------------------------------------------------------------------------
+ * The virtual bench
+ *----------------------------------------------------------------------------*/
+typedef struct ht_vbench_options {
+  const char* host;       /* listen address (NULL: 127.0.0.1)                 */
+  int port;               /* listen port (0: 1502)                            */
+  int lockstep;           /* 1: advance only on step requests; 0: real time   */
+  long watchdog_periods;  /* no command for this many periods -> safe state (0: 50) */
+  ht_actuators safe;      /* the bench's safe state                           */
+  const ht_regmap* map;   /* NULL: built-in                                   */
+  double open_tc_at_s;    /* >= 0: the engine thermocouple opens at this bench time */
+  double t_end_s;         /* > 0: stop serving at this bench time             */
+  FILE* msg;              /* log lines (borrowed, may be NULL)                */
+  volatile sig_atomic_t* stop; /* set by SIGINT/SIGTERM                       */
+} ht_vbench_options;
+
+void ht_vbench_options_default(ht_vbench_options* o);
+
+/* Builds the plant of c (with control = external), listens and serves it
+ * until *stop or t_end_s.  Returns HT_OK, or a negative code with err. */
+int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
