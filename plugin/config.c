@@ -180,7 +180,7 @@ int ht_config_parse_value(const char* key, const char* text, double* out, char* 
     if (strcmp(key, "valve") == 0)
       set_err(err, errlen, "%s: '%s' is not a valve type: expected servo or poppet", key, text);
     else if (strcmp(key, "control") == 0)
-      set_err(err, errlen, "%s: '%s' is not a control mode: expected pid or open_loop", key, text);
+      set_err(err, errlen, "%s: '%s' is not a control mode: expected pid, open_loop or external", key, text);
     else
       set_err(err, errlen, "%s: '%s' is not a number", key, text);
     return HT_EINVAL;

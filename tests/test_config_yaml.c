@@ -82,7 +82,7 @@ static void test_table_4_3(void** st) {
     assert_true(get(c, "Q_in_W") == t[k].Q_W);
     assert_true(get(c, "valve") == 0.0 && get(c, "control") == 0.0);
     assert_true(get(c, "T_engine0_K") <= 322.0);
-    const double on = t[k].sine ? 1000.0 : 700.0, off = t[k].sine ? 2000.0 : 1400.0;
+    const double on = t[k].sine ? 1000.0 : 600.0, off = t[k].sine ? 2000.0 : 1100.0;
     ht_step s[HT_MAX_STEPS];
     int n = ht_config_schedule(c, "Q_in_W", s, HT_MAX_STEPS);
     if (t[k].heat) {

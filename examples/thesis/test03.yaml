@@ -5,10 +5,11 @@
 # Fixed set-point tests ran 2000 s with a warm-up: pump at its minimum
 # command, fan off, until the engine reaches 322 K (about t = 200 s from
 # about 304.5 K in Figure 4.11).
-# Disturbance window 700-1400 s: the thesis chose durations so the system
+# Disturbance window 600-1100 s: the thesis chose durations so the system
 # reaches steady state before, during and after the disturbance, and the
-# figure's labels show those three segments; the window is the middle
-# third of the 2000 s run.
+# figure's labels show those three segments.  The window ends 400 s before
+# the last quarter (1500-2000 s) over which e_ss is taken, so the recovery
+# from the disturbance (300-400 s in the model) is over by then.
 # Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
 name: test03
 description: "Table 4.3 test 3: fixed 322 K, 8 kW, 4 kW heat"
@@ -23,4 +24,4 @@ T_ref_period_s: 300
 Q_in_W: 8000
 v_ram_ms: 0
 heat_disturbance:       # two more 2 kW heaters
-  - {t_on_s: 700, t_off_s: 1400, dQ_W: 4000}
+  - {t_on_s: 600, t_off_s: 1100, dQ_W: 4000}
