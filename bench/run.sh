@@ -47,7 +47,7 @@ fi
 
 dur=20
 loop_n=200000
-[ $quick = 1 ] && { dur=5; loop_n=50000; }
+[ $quick = 1 ] && { dur=6; loop_n=50000; }
 
 # inclusive Ir of the first function whose name matches $2 in callgrind file $1
 inclusive() {
@@ -58,18 +58,38 @@ total_ir() { awk '/^(summary|totals):/ && !done { print $2; done = 1 }' "$1"; }
 field() { tr ' ' '\n' <<<"$1" | sed -n "s/^$2=//p"; }
 
 echo
-echo "instructions per RHS (valgrind --tool=callgrind; Test 1, ${dur} s of simulated time):"
-printf '%-10s %10s %14s %12s %16s\n' path rhs_evals total_Ir Ir/rhs Ir/rhs_in_rhs
-for path in simbody yardstick loop; do
-  cg=$out/callgrind.$path.out
-  if [ $path = loop ]; then args=(loop --n $loop_n); else args=($path --duration $dur); fi
-  line=$(valgrind --tool=callgrind --callgrind-out-file="$cg" "$build/bench/ht_rhs_cost" "${args[@]}" 2>/dev/null)
-  n=$(field "$line" rhs_evals)
-  tot=$(total_ir "$cg")
-  if [ $path = loop ]; then fn='yd_rhs'; else fn='rhs_tramp'; fi
-  inc=$(inclusive "$cg" "$fn")
-  awk -v p=$path -v n="$n" -v t="$tot" -v i="${inc:-0}" 'BEGIN {
-    printf "%-10s %10d %14d %12.0f %16s\n", p, n, t, t / n, (i > 0 ? sprintf("%.0f", i / n) : "?") }'
-done | tee "$out/callgrind.txt"
-echo "(Ir/rhs: whole program incl. set-up and per-sample work; Ir/rhs_in_rhs: inside the RHS callback"
-echo " rhs_tramp, resp. yd_rhs for the loop.  Files: $out/callgrind.*.out)"
+echo "instructions per RHS (valgrind --tool=callgrind; Test 1 for ${dur} s and $((dur / 2)) s of simulated time):"
+# one callgrind run: prints "rhs_evals total_Ir inclusive_Ir_in_fn"
+measure() {
+  local cg=$1 fn=$2
+  shift 2
+  local line
+  line=$(valgrind --tool=callgrind --callgrind-out-file="$cg" "$build/bench/ht_rhs_cost" "$@" 2>/dev/null)
+  echo "$(field "$line" rhs_evals) $(total_ir "$cg") $(inclusive "$cg" "$fn")"
+}
+{
+  printf '%-10s %10s %14s %10s %12s %12s\n' path rhs_evals total_Ir Ir/rhs Ir/rhs_marg Ir_in_rhs
+  for path in simbody yardstick loop; do
+    if [ $path = loop ]; then
+      read -r n tot inc < <(measure "$out/callgrind.loop.out" 'yd_rhs' loop --n $loop_n)
+      read -r n2 tot2 _ < <(measure "$out/callgrind.loop.half.out" 'yd_rhs' loop --n $((loop_n / 2)))
+    else
+      read -r n tot inc < <(measure "$out/callgrind.$path.out" 'rhs_tramp' $path --duration $dur)
+      read -r n2 tot2 _ < <(measure "$out/callgrind.$path.half.out" 'rhs_tramp' $path --duration $((dur / 2)))
+    fi
+    awk -v p=$path -v n="$n" -v t="$tot" -v i="${inc:-0}" -v n2="$n2" -v t2="$tot2" 'BEGIN {
+      printf "%-10s %10d %14d %10.0f %12.0f %12s\n", p, n, t, t / n, (t - t2) / (n - n2),
+             (p == "loop" ? "-" : i > 0 ? sprintf("%.0f", i / n) : "?") }'
+  done
+} | tee "$out/callgrind.txt"
+cat <<EOF
+Ir/rhs      whole program / RHS evaluations (includes start-up: Simbody topology, loading;
+            for the loop also the 300 s run that warms the plant up)
+Ir/rhs_marg (Ir(${dur} s) - Ir($((dur / 2)) s)) / (RHS difference): marginal cost per RHS of a run,
+            start-up cancelled; per-sample work (controller, realize for signals) and the
+            integrator's own work included
+Ir_in_rhs   inclusive Ir inside the RHS callback (rhs_tramp of libht_cvode, the door every RHS of
+            both paths goes through) / RHS evaluations.  For the loop the marginal figure is the
+            one to read: yd_rhs alone at a warm operating point (fan and pump running)
+Files: $out/callgrind.*.out
+EOF

@@ -117,6 +117,9 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
   }
   m->rtol = V(K_RTOL);
   m->reinit_du_V = V(K_REINIT_DU);
+  ht_run_options o; /* the solver settings the world gets by default */
+  ht_run_options_default(&o);
+  m->jac_every_steps = o.jac_every_steps;
   /* world.cpp's absolute tolerances: speeds 1e-3, pressures 10, temperatures
    * 1e-5, energy integrals 1 (the angles it also carries are absent here) */
   const double atol[YD_NY] = {1e-3, 1e-3, 10.0, 10.0, 1e-5, 1e-5, 1.0};
@@ -218,6 +221,7 @@ static int start(yd_plant* p) {
     snprintf(p->err, sizeof p->err, "yardstick: %s", err);
     return -1;
   }
+  if (p->m.jac_every_steps > 0) ht_cv_set_jac_every(p->cv, p->m.jac_every_steps);
   p->started = 1;
   return 0;
 }

@@ -56,6 +56,8 @@ typedef struct yd_model {
   double rtol;                   /* relative tolerance                           */
   double atol[YD_NY];            /* absolute tolerances (world.cpp's, scaled)    */
   double reinit_du_V;            /* restart when a command jumps more than this  */
+  long jac_every_steps;          /* CVODE steps between Jacobian updates (as the
+                                    world: ht_run_options_default; 0 CVODE's own) */
   double y0[YD_NY];              /* initial state                                */
 } yd_model;
 
