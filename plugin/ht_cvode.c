@@ -20,6 +20,7 @@ struct ht_cv {
   int n;
   ht_cv_rhs_fn f;
   void* user;
+  ht_cv_stats before; /* counters of the runs before the last CVodeReInit */
   char msg[512];
 };
 
@@ -91,7 +92,30 @@ fail:
   return NULL;
 }
 
+static void raw_stats(const ht_cv* cv, ht_cv_stats* s) {
+  memset(s, 0, sizeof *s);
+  CVodeGetNumSteps(cv->mem, &s->steps);
+  CVodeGetNumRhsEvals(cv->mem, &s->rhs_evals);
+  CVodeGetNumLinRhsEvals(cv->mem, &s->rhs_evals_jac);
+  CVodeGetNumJacEvals(cv->mem, &s->jac_evals);
+  CVodeGetNumErrTestFails(cv->mem, &s->err_test_fails);
+  CVodeGetNumNonlinSolvConvFails(cv->mem, &s->nonlin_fails);
+  CVodeGetNumNonlinSolvIters(cv->mem, &s->nonlin_iters);
+  CVodeGetLastOrder(cv->mem, &s->last_order);
+  CVodeGetLastStep(cv->mem, &s->last_step);
+}
+
 int ht_cv_reinit(ht_cv* cv, double t0, const double* y0) {
+  /* CVodeReInit zeroes the counters: keep what they had */
+  ht_cv_stats now;
+  raw_stats(cv, &now);
+  cv->before.steps += now.steps;
+  cv->before.rhs_evals += now.rhs_evals;
+  cv->before.rhs_evals_jac += now.rhs_evals_jac;
+  cv->before.jac_evals += now.jac_evals;
+  cv->before.err_test_fails += now.err_test_fails;
+  cv->before.nonlin_fails += now.nonlin_fails;
+  cv->before.nonlin_iters += now.nonlin_iters;
   memcpy(N_VGetArrayPointer(cv->y), y0, sizeof(double) * (size_t)cv->n);
   return CVodeReInit(cv->mem, t0, cv->y);
 }
@@ -114,16 +138,14 @@ void ht_cv_set_max_step(ht_cv* cv, double hmax) { CVodeSetMaxStep(cv->mem, hmax)
 void ht_cv_set_jac_every(ht_cv* cv, long steps) { CVodeSetJacEvalFrequency(cv->mem, steps); }
 
 void ht_cv_get_stats(const ht_cv* cv, ht_cv_stats* s) {
-  memset(s, 0, sizeof *s);
-  CVodeGetNumSteps(cv->mem, &s->steps);
-  CVodeGetNumRhsEvals(cv->mem, &s->rhs_evals);
-  CVodeGetNumLinRhsEvals(cv->mem, &s->rhs_evals_jac);
-  CVodeGetNumJacEvals(cv->mem, &s->jac_evals);
-  CVodeGetNumErrTestFails(cv->mem, &s->err_test_fails);
-  CVodeGetNumNonlinSolvConvFails(cv->mem, &s->nonlin_fails);
-  CVodeGetNumNonlinSolvIters(cv->mem, &s->nonlin_iters);
-  CVodeGetLastOrder(cv->mem, &s->last_order);
-  CVodeGetLastStep(cv->mem, &s->last_step);
+  raw_stats(cv, s);
+  s->steps += cv->before.steps;
+  s->rhs_evals += cv->before.rhs_evals;
+  s->rhs_evals_jac += cv->before.rhs_evals_jac;
+  s->jac_evals += cv->before.jac_evals;
+  s->err_test_fails += cv->before.err_test_fails;
+  s->nonlin_fails += cv->before.nonlin_fails;
+  s->nonlin_iters += cv->before.nonlin_iters;
 }
 
 int ht_cv_worst_component(const ht_cv* cv) {

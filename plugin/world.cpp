@@ -504,6 +504,10 @@ static int rhsRealize(ht_world* w, const double* y, double* ydot) {
 // on pins about their own axes there are no velocity-dependent inertial forces,
 // so this equals the realize path to rounding (tests/test_plant.c checks it).
 static int rhsOperator(ht_world* w, const double* y, double* ydot) {
+  if (w->state.getSystemStage() < Stage::Position) {  // only if something backed it up
+    w->sys->realize(w->state, Stage::Position);
+    w->matter->realizeArticulatedBodyInertias(w->state);
+  }
   const int nq = w->nq, nu = w->nu, nz = w->nzs;
   const double* q = y;
   const double* u = y + nq;
@@ -550,7 +554,7 @@ static void updateMetrics(ht_world* w) {
   }
   if (w->t_reach < 0 && (e * w->e0 <= 0 || w->e0 == 0)) w->t_reach = t;
   if (w->t_reach >= 0) w->emax = std::max(w->emax, std::fabs(e));
-  if (t >= 0.75 * w->t_run_end - 1e-9) w->ess = std::max(w->ess, std::fabs(e));
+  w->err_hist.push_back(float(std::fabs(e)));  // for e_ss over the last quarter
 }
 
 static int solverFailure(ht_world* w, double t_target) {
@@ -618,15 +622,6 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   return HT_OK;
 }
 
-// Brings the CVODE path's Simbody state fully up to date (time and angles).
-static void syncState(ht_world* w) {
-  if (!w->cv) return;
-  State& s = w->state;
-  s.updTime() = w->t;
-  Vector& Y = s.updY();
-  for (int i = 0; i < Y.size(); ++i) Y[i] = w->y[i];
-}
-
 static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
 
 extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user) {
@@ -634,6 +629,7 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
   if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
   w->t_run_end = t_end_s;
+  w->err_hist.reserve(size_t(t_end_s / period(w)) + 2);
   if (w->k == 0 && !w->metrics_started) {
     updateMetrics(w);
     if (fn && fn(w, user)) return HT_OK;
@@ -643,16 +639,12 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
     const double t_sample = double(w->k + 1) * h;
     const bool is_sample = t_sample <= t_end_s + 1e-9 * h;
     const double t_next = is_sample ? t_sample : t_end_s;
-    if (int rc = advance(w, t_next, is_sample)) {
-      syncState(w);
-      return rc;
-    }
+    if (int rc = advance(w, t_next, is_sample)) return rc;
     if (is_sample) {
       updateMetrics(w);
       if (fn && fn(w, user)) break;
     }
   }
-  syncState(w);
   return HT_OK;
 }
 
@@ -663,7 +655,6 @@ extern "C" int ht_world_step(ht_world* w) {
   if (w->t_run_end < t_next) w->t_run_end = t_next;
   if (w->k == 0 && !w->metrics_started) updateMetrics(w);
   const int rc = advance(w, t_next, true);
-  syncState(w);
   if (rc) return rc;
   updateMetrics(w);
   return HT_OK;
@@ -727,7 +718,15 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
   if (!w || !m) return HT_EINVAL;
   if (!w->initialized) return HT_ESTATE;
   *m = ht_metrics{};
-  m->ess_K = w->ess;
+  // e_ss: the largest |e| over the last quarter of the time simulated so far
+  // (sample k is at k * period)
+  const double h = period(w);
+  double ess = 0;
+  for (size_t k = w->err_hist.size(); k-- > 0;) {
+    if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
+    ess = std::max(ess, double(w->err_hist[k]));
+  }
+  m->ess_K = ess;
   m->emax_K = w->emax;
   m->t_reach_s = w->t_reach;
   auto get = [w](const char* n) {

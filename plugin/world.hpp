@@ -140,7 +140,8 @@ struct ht_world {
   // ---- signals and metrics ----
   std::vector<ht::SignalDef> sigdefs;
   std::vector<double> sig;
-  double t_run_end = 0, e0 = 0, t_reach = -1, ess = 0, emax = 0;
+  double t_run_end = 0, e0 = 0, t_reach = -1, emax = 0;
+  std::vector<float> err_hist;   // |T_e - T_ref| at every sample (for e_ss)
   double stored0_J = 0;
   bool metrics_started = false;
 

@@ -1,0 +1,434 @@
+/* test_plant.c -- the coupled plant (Simbody rotors + hydraulic/thermal states,
+ * CVODE and Simbody integrators) against analytic solutions, the M-file's
+ * steady states, conservation of energy, and each other.
+ *
+ * Each case states what it checks; expected values are derived here from
+ * the equations, never read back from the code under test.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "hydrotherm/hydrotherm.h"
+
+#define RPM (60.0 / (2.0 * M_PI))
+
+static double key(const ht_config* c, const char* k) {
+  double v = NAN;
+  assert_int_equal(ht_config_get(c, k, &v), HT_OK);
+  return v;
+}
+
+static void set(ht_config* c, const char* k, double v) {
+  char err[256];
+  if (ht_config_set(c, k, v, err, sizeof err) != HT_OK) fail_msg("%s", err);
+}
+
+static double sig(const ht_world* w, const char* name) {
+  double v = NAN;
+  if (ht_world_get(w, name, &v) != HT_OK) fail_msg("no signal %s", name);
+  return v;
+}
+
+static ht_world* bench_world_du(const ht_config* c, ht_integrator integ, ht_rhs_path path,
+                                double reinit_du_V) {
+  ht_world* w = ht_world_create();
+  assert_non_null(w);
+  if (ht_bench_build(w, c, NULL) != HT_OK) fail_msg("build: %s", ht_world_errmsg(w));
+  ht_run_options o;
+  ht_run_options_default(&o);
+  o.integrator = integ;
+  o.rhs_path = path;
+  if (integ != HT_INTEGRATOR_CVODE) o.rtol = 1e-7;
+  if (reinit_du_V >= 0) o.reinit_du_V = reinit_du_V;
+  if (ht_world_init(w, &o) != HT_OK) fail_msg("init: %s", ht_world_errmsg(w));
+  return w;
+}
+
+static ht_world* bench_world(const ht_config* c, ht_integrator integ, ht_rhs_path path) {
+  return bench_world_du(c, integ, path, -1);
+}
+
+static void run(ht_world* w, double t_end) {
+  if (ht_world_run(w, t_end, NULL, NULL) != HT_OK) fail_msg("run: %s", ht_world_errmsg(w));
+}
+
+/* An open-loop configuration: both valves at u volts from t = 0. */
+static ht_config* open_loop(double u_fan, double u_pump) {
+  ht_config* c = ht_config_create();
+  set(c, "control", 1);
+  set(c, "u_fan0_V", u_fan);
+  set(c, "u_pump0_V", u_pump);
+  return c;
+}
+
+/* Steady state of one circuit solved independently: omega = D p / B and
+ * K x sqrt(ps - p) = (D^2/B + 1/R_i) p, by bisection on p. */
+static void steady(const ht_config* c, const char* which, double u, double* rpm, double* p) {
+  char k[64];
+  snprintf(k, sizeof k, "p_supply_%s_Pa", which);
+  const double ps = key(c, k);
+  snprintf(k, sizeof k, "D_%s_m3_rad", which);
+  const double D = key(c, k);
+  snprintf(k, sizeof k, "B_%s_Nms_rad", which);
+  const double B = key(c, k);
+  const double Ri = key(c, "R_i_Pa_s_m3");
+  const double K = key(c, "orifice_scale") * key(c, "Cd") * key(c, "w_m") / sqrt(key(c, "rho_oil_kgm3"));
+  const double x = key(c, "x_max_m") * u / 10.0;
+  double lo = 0, hi = ps;
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (lo + hi);
+    if (K * x * sqrt(ps - m) > (D * D / B + 1.0 / Ri) * m)
+      lo = m;
+    else
+      hi = m;
+  }
+  *p = 0.5 * (lo + hi);
+  *rpm = D * *p / B * RPM;
+}
+
+/* DESIGN.md / issue 2: an 8 V step on both valves from rest gives the Figure
+ * 4.7/4.8 steady states of the M-file model: fan 955 rpm at 2.86 MPa, pump
+ * 1290 rpm at 1.27 MPa (within 2 %), and the simulation settles on the
+ * independently solved steady state to 1e-4. */
+static void test_step_8V_steady_state(void** st) {
+  (void)st;
+  ht_config* c = open_loop(8, 8);
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 30.0);
+  const double fan = sig(w, "fan_rpm"), pump = sig(w, "pump_rpm");
+  const double pf = sig(w, "p_load_fan_Pa"), pp = sig(w, "p_load_pump_Pa");
+  assert_true(fabs(fan - 955.0) / 955.0 < 0.02);
+  assert_true(fabs(pf - 2.86e6) / 2.86e6 < 0.02);
+  assert_true(fabs(pump - 1290.0) / 1290.0 < 0.02);
+  assert_true(fabs(pp - 1.27e6) / 1.27e6 < 0.02);
+  double rpm, p;
+  steady(c, "fan", 8, &rpm, &p);
+  assert_true(fabs(fan - rpm) / rpm < 1e-4);
+  assert_true(fabs(pf - p) / p < 1e-4);
+  steady(c, "pump", 8, &rpm, &p);
+  assert_true(fabs(pump - rpm) / rpm < 1e-4);
+  assert_true(fabs(pp - p) / p < 1e-4);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* Chapter 2: the pump's minimum command keeps it near 315 rpm in warm-up. */
+static void test_pump_floor_gives_315_rpm(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  double rpm, p;
+  steady(c, "pump", key(c, "u_min_pump_V"), &rpm, &p);
+  assert_true(fabs(rpm - 315.0) / 315.0 < 0.01);
+  ht_config_free(&c);
+}
+
+/* A rotor alone under damping: J dw/dt = -B w, so w = w0 exp(-B t / J). */
+static void test_spin_down_exponential(void** st) {
+  (void)st;
+  ht_world* w = ht_world_create();
+  const ht_rotor_params rp = {2e-3, 5e-3, 0.0, 100.0, 0, 0, 0};
+  assert_non_null(ht_rotor_add(w, "r", &rp));
+  ht_run_options o;
+  ht_run_options_default(&o);
+  o.rtol = 1e-9;
+  o.atol_scale = 1e-6;
+  assert_int_equal(ht_world_init(w, &o), HT_OK);
+  for (int k = 1; k <= 5; ++k) {
+    run(w, 0.2 * k);
+    const double expect = 100.0 * exp(-5e-3 / 2e-3 * 0.2 * k);
+    assert_true(fabs(sig(w, "r_omega_rad_s") - expect) < 1e-6 * 100.0);
+  }
+  ht_world_free(&w);
+}
+
+/* A blocked motor (huge inertia, no leakage): the line pressure rises at
+ * 2 beta / V_t * Q with Q the valve flow at the current drop. */
+static void test_blocked_motor_pressure_rate(void** st) {
+  (void)st;
+  ht_world* w = ht_world_create();
+  const ht_rotor_params rp = {1e12, 0.0, 0.0, 0.0, 0, 0, 0};
+  ht_rotor* r = ht_rotor_add(w, "r", &rp);
+  ht_circuit_params cp = {0};
+  cp.p_supply_Pa = 7e6;
+  cp.x_max_m = 3e-3;
+  cp.u_max_V = 10;
+  cp.Cd = 0.63;
+  cp.w_m = 0.036;
+  cp.rho_kgm3 = 900;
+  cp.orifice_scale = 0.05;
+  cp.dp_lam_Pa = 1e4;
+  cp.D_m3_rad = 1.85e-6;
+  cp.R_i_Pa_s_m3 = 1e30;
+  cp.V_t_m3 = 0.0369;
+  cp.beta_Pa = 6.9e8;
+  cp.p_min_Pa = -1e5;
+  cp.R_cav_Pa_s_m3 = 1e8;
+  assert_non_null(ht_circuit_add(w, "fan", r, &cp));
+  ht_config* c = ht_config_create(); /* only for the open-loop command */
+  assert_int_equal(ht_world_schedule(w, "u_fan_V", 0.0, 5.0), HT_OK);
+  ht_run_options o;
+  ht_run_options_default(&o);
+  o.rtol = 1e-9;
+  assert_int_equal(ht_world_init(w, &o), HT_OK);
+  /* dp/dt = (2 beta / V) K x sqrt(ps - p): separable, sqrt(ps - p) falls
+   * linearly: sqrt(ps - p(t)) = sqrt(ps) - a t / 2, a = 2 beta K x / V. */
+  const double K = 0.05 * 0.63 * 0.036 / sqrt(900.0), x = 1.5e-3;
+  const double a = 2 * 6.9e8 / 0.0369 * K * x;
+  const double t = 0.05;
+  run(w, t);
+  const double s = sqrt(7e6) - 0.5 * a * t;
+  const double expect = 7e6 - s * s;
+  assert_true(fabs(sig(w, "p_load_fan_Pa") - expect) / expect < 1e-4);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* Conservation over a warm-up and control transient: integral of Q_in minus
+ * heat to air minus Q_out equals the change of stored heat C_e dT_e + C_r dT_r
+ * to 0.1 %.  The integrals are taken twice: from the solver's energy states,
+ * and independently by the trapezoid rule on the sampled heat flows. */
+typedef struct trap {
+  double t, qin, qair;
+  double E_in, E_air;
+  int started;
+} trap;
+
+static int trap_cb(ht_world* w, void* user) {
+  trap* z = user;
+  const double t = sig(w, "t_s"), qin = sig(w, "Q_in_W"), qair = sig(w, "Q_air_W");
+  if (z->started) {
+    z->E_in += 0.5 * (qin + z->qin) * (t - z->t);
+    z->E_air += 0.5 * (qair + z->qair) * (t - z->t);
+  }
+  z->started = 1;
+  z->t = t;
+  z->qin = qin;
+  z->qair = qair;
+  return 0;
+}
+
+static void test_energy_conservation(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  const double Ce = key(c, "C_engine_JK"), Cr = key(c, "C_radiator_JK");
+  const double Te0 = key(c, "T_engine0_K"), Tr0 = key(c, "T_radiator0_K");
+  const double Qout = key(c, "Q_out_W");
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  trap z = {0};
+  const double T = 600.0;
+  assert_int_equal(ht_world_run(w, T, trap_cb, &z), HT_OK);
+  const double stored = Ce * (sig(w, "T_engine_K") - Te0) + Cr * (sig(w, "T_radiator_K") - Tr0);
+  const double lhs_states = sig(w, "E_in_J") - sig(w, "E_air_J") - sig(w, "E_out_J");
+  const double lhs_trap = z.E_in - z.E_air - Qout * T;
+  assert_true(fabs(lhs_states - stored) < 1e-3 * fabs(stored));
+  assert_true(fabs(lhs_trap - stored) < 1e-3 * fabs(stored));
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* The three integrators on the same plant, in one process (the SUNDIALS 6 /
+ * Simbody symbol trap of DESIGN.md): CVODE, RungeKuttaMerson and CPodes agree
+ * on the step response and on the first 250 s of Test 1 (warm-up and the fan
+ * cutting in).  Here CVODE restarts at every command change, as the Simbody
+ * integrators do after each event. */
+static void compare_integrators(ht_config* c, double T, double tol_T, double tol_rpm) {
+  ht_world* a = bench_world_du(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR, 0.0);
+  ht_world* b = bench_world(c, HT_INTEGRATOR_RKM, HT_RHS_OPERATOR);
+  ht_world* d = bench_world(c, HT_INTEGRATOR_CPODES, HT_RHS_OPERATOR);
+  run(a, T);
+  run(b, T);
+  run(d, T);
+  const char* names[] = {"T_engine_K", "T_radiator_K"};
+  fprintf(stderr, "  T_engine: cvode %.6f rkm %.6f cpodes %.6f; fan: %.3f %.3f %.3f rpm\n",
+          sig(a, "T_engine_K"), sig(b, "T_engine_K"), sig(d, "T_engine_K"), sig(a, "fan_rpm"),
+          sig(b, "fan_rpm"), sig(d, "fan_rpm"));
+  for (int i = 0; i < 2; ++i) {
+    assert_true(fabs(sig(a, names[i]) - sig(b, names[i])) < tol_T);
+    assert_true(fabs(sig(a, names[i]) - sig(d, names[i])) < tol_T);
+  }
+  const char* rpms[] = {"fan_rpm", "pump_rpm"};
+  for (int i = 0; i < 2; ++i) {
+    const double ra = sig(a, rpms[i]);
+    assert_true(fabs(ra - sig(b, rpms[i])) < tol_rpm * fmax(ra, 1.0));
+    assert_true(fabs(ra - sig(d, rpms[i])) < tol_rpm * fmax(ra, 1.0));
+  }
+  ht_stats s;
+  ht_world_get_stats(b, &s);
+  assert_true(s.steps > 0);
+  ht_world_get_stats(d, &s);
+  assert_true(s.steps > 0);
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_world_free(&d);
+}
+
+static void test_integrators_agree_step(void** st) {
+  (void)st;
+  ht_config* c = open_loop(8, 8);
+  set(c, "period_s", 0.05);
+  compare_integrators(c, 5.0, 1e-4, 1e-4);
+  ht_config_free(&c);
+}
+
+static void test_integrators_agree_test1(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  set(c, "period_s", 0.1); /* fewer restarts of the Simbody integrators */
+  compare_integrators(c, 250.0, 1e-3, 1e-4);
+  ht_config_free(&c);
+}
+
+/* The default restart policy leaves command changes below reinit_du_V to
+ * CVODE's error test instead of restarting.  At the thesis's 10 ms period the
+ * PID's per-sample changes are small, and the result stays within 1e-3 K of
+ * restarting at every change over the warm-up and the fan cutting in. */
+static void test_restart_policy_accuracy(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* a = bench_world_du(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR, 0.0);
+  ht_world* b = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(a, 250.0);
+  run(b, 250.0);
+  assert_true(fabs(sig(a, "T_engine_K") - sig(b, "T_engine_K")) < 1e-3);
+  ht_stats sa, sb;
+  ht_world_get_stats(a, &sa);
+  ht_world_get_stats(b, &sb);
+  fprintf(stderr, "  restart at every change: %ld RHS, %ld restarts; policy: %ld RHS, %ld restarts\n",
+          sa.rhs_evals, sa.reinits, sb.rhs_evals, sb.reinits);
+  assert_true(sb.rhs_evals < sa.rhs_evals);
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_config_free(&c);
+}
+
+/* The lean operator right-hand side equals Simbody's realize path. */
+static void test_rhs_paths_agree(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* a = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_REALIZE);
+  run(a, 300.0);
+  run(b, 300.0);
+  assert_true(fabs(sig(a, "T_engine_K") - sig(b, "T_engine_K")) < 1e-6);
+  assert_true(fabs(sig(a, "fan_rpm") - sig(b, "fan_rpm")) < 1e-4 * fmax(1.0, sig(a, "fan_rpm")));
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_config_free(&c);
+}
+
+/* Two worlds in one process, stepped alternately, give exactly what each
+ * gives alone: no hidden shared state. */
+static void test_two_worlds_independent(void** st) {
+  (void)st;
+  ht_config* c1 = ht_config_create();
+  ht_config* c2 = ht_config_create();
+  set(c2, "Q_in_W", 8000);
+  set(c2, "J_fan_kgm2", 5e-3);
+  ht_world* a = bench_world(c1, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b = bench_world(c2, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  for (int k = 0; k < 2000; ++k) {
+    assert_int_equal(ht_world_step(a), HT_OK);
+    assert_int_equal(ht_world_step(b), HT_OK);
+  }
+  ht_world* a1 = bench_world(c1, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b1 = bench_world(c2, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  for (int k = 0; k < 2000; ++k) assert_int_equal(ht_world_step(a1), HT_OK);
+  for (int k = 0; k < 2000; ++k) assert_int_equal(ht_world_step(b1), HT_OK);
+  assert_true(sig(a, "T_engine_K") == sig(a1, "T_engine_K"));
+  assert_true(sig(b, "T_engine_K") == sig(b1, "T_engine_K"));
+  assert_true(sig(a, "fan_rpm") == sig(a1, "fan_rpm"));
+  assert_true(sig(a, "T_engine_K") != sig(b, "T_engine_K"));
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_world_free(&a1);
+  ht_world_free(&b1);
+  ht_config_free(&c1);
+  ht_config_free(&c2);
+}
+
+/* Test 1 (Figure 4.10/4.11): warm-up with the fan off and the pump at its
+ * floor until the engine reaches 322 K (about 200 s on the bench), an
+ * overshoot, and settling at the set point: e_ss within Table 4.3's 0.2 K
+ * (the largest e_ss of the fixed-reference servo tests). */
+static void test_test1_behaviour(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 150.0);
+  assert_true(sig(w, "fan_rpm") < 1.0);                       /* fan off in warm-up */
+  assert_true(fabs(sig(w, "pump_rpm") - 315.0) < 0.02 * 315.0); /* pump at its floor */
+  run(w, key(c, "duration_s"));
+  ht_metrics m;
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  assert_true(m.t_reach_s > 150.0 && m.t_reach_s < 250.0);
+  assert_true(m.emax_K > 1.0 && m.emax_K < 8.0);
+  assert_true(m.ess_K < 0.2);
+  assert_true(fabs(sig(w, "T_engine_K") - 322.0) < 0.2);
+  ht_stats s;
+  ht_world_get_stats(w, &s);
+  /* issue 2's target: at most 1.5 RHS evaluations per control period */
+  assert_true((double)s.rhs_evals / (double)s.events <= 1.5);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* A compliant fan hub with a very stiff coupling behaves as one rotor of the
+ * summed inertia. */
+static void test_stiff_hub_is_one_rotor(void** st) {
+  (void)st;
+  ht_config* c1 = open_loop(8, 8);
+  set(c1, "J_fan_kgm2", 5e-4);
+  set(c1, "k_hub_Nm_rad", 1e4);
+  set(c1, "c_hub_Nms_rad", 1.0);
+  set(c1, "J_hub_kgm2", 1.5e-3);
+  ht_config* c2 = open_loop(8, 8);
+  set(c2, "J_fan_kgm2", 2e-3);
+  ht_world* a = bench_world(c1, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b = bench_world(c2, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  for (int k = 1; k <= 10; ++k) {
+    run(a, 0.05 * k);
+    run(b, 0.05 * k);
+    assert_true(fabs(sig(a, "fan_rpm") - sig(b, "fan_rpm")) < 0.01 * sig(b, "fan_rpm") + 1.0);
+  }
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_config_free(&c1);
+  ht_config_free(&c2);
+}
+
+/* Bad component parameters are refused with a message naming the value. */
+static void test_bad_parameters_refused(void** st) {
+  (void)st;
+  ht_world* w = ht_world_create();
+  const ht_rotor_params bad = {-1.0, 0.0, 0.0, 0.0, 0, 0, 0};
+  assert_null(ht_rotor_add(w, "r", &bad));
+  assert_non_null(strstr(ht_world_errmsg(w), "J_kgm2 = -1"));
+  ht_world_free(&w);
+  assert_null(w);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_step_8V_steady_state),
+      cmocka_unit_test(test_pump_floor_gives_315_rpm),
+      cmocka_unit_test(test_spin_down_exponential),
+      cmocka_unit_test(test_blocked_motor_pressure_rate),
+      cmocka_unit_test(test_energy_conservation),
+      cmocka_unit_test(test_integrators_agree_step),
+      cmocka_unit_test(test_integrators_agree_test1),
+      cmocka_unit_test(test_restart_policy_accuracy),
+      cmocka_unit_test(test_rhs_paths_agree),
+      cmocka_unit_test(test_two_worlds_independent),
+      cmocka_unit_test(test_test1_behaviour),
+      cmocka_unit_test(test_stiff_hub_is_one_rotor),
+      cmocka_unit_test(test_bad_parameters_refused),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
