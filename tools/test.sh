@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds hydrotherm with warnings as errors and runs every test (ctest).
+#   tools/test.sh             the normal build in build/
+#   tools/test.sh --sanitize  AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=build
+opts=(-DHT_WERROR=ON)
+if [ "${1:-}" = "--sanitize" ]; then
+  dir=build-asan
+  opts+=(-DHT_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug)
+  # Simbody's and libmodbus' own allocations are not ours to fix
+  export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+fi
+cmake -S . -B "$dir" "${opts[@]}"
+cmake --build "$dir" -j"$(nproc)"
+ctest --test-dir "$dir" --output-on-failure -j2 --timeout 900
