@@ -1,0 +1,338 @@
+/* regmap.c -- the Modbus register map: which register carries which signal,
+ * with scaling, valid range and 32-bit word order (docs/register-map.md).
+ *
+ * Invariants a checked map keeps: sensors live in input registers, commands
+ * in holding registers; no two signals share a register; every command range
+ * [lo, hi] lies inside the physical range of the command and encodes without
+ * clamping into its register type; the fault-injection register lies outside
+ * the block of command registers a controller writes.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "hydrotherm/hydrotherm.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+static const char* const k_names[HT_REG_NSIGNALS] = {
+    "t_s",         "T_engine_K",      "T_radiator_K",    "T_ambient_K",      "fan_rpm",
+    "pump_rpm",    "coolant_kgs",     "p_fan_supply_Pa", "p_fan_return_Pa",  "p_pump_supply_Pa",
+    "p_pump_return_Pa", "step",       "status",          "u_fan_V",          "u_pump_V",
+    "Q_heater_W",  "poppets",         "duty_fan",        "duty_pump",        "seq",
+    "inject"};
+
+/* Physical range of each command: a map may narrow it, never widen it. */
+static void physical_range(int sig, double* lo, double* hi) {
+  switch (sig) {
+  case HT_RC_U_FAN:
+  case HT_RC_U_PUMP: *lo = 0; *hi = 10; break;
+  case HT_RC_Q_HEATER: *lo = 0; *hi = 1e6; break;
+  case HT_RC_POPPETS: *lo = 0; *hi = 15; break;
+  case HT_RC_INJECT: *lo = 0; *hi = 65535; break;
+  case HT_RC_DUTY_FAN:
+  case HT_RC_DUTY_PUMP: *lo = 0; *hi = 1; break;
+  default: *lo = -INFINITY; *hi = INFINITY; break;
+  }
+}
+
+const char* ht_reg_signal_name(int sig) {
+  return sig >= 0 && sig < HT_REG_NSIGNALS ? k_names[sig] : "?";
+}
+
+static void put(ht_regmap* m, int sig, ht_reg_table t, int addr, ht_reg_type type, double scale,
+                double offset, double lo, double hi) {
+  m->e[sig] = (ht_reg_entry){1, t, addr, type, scale, offset, lo, hi};
+}
+
+void ht_regmap_default(ht_regmap* m) {
+  memset(m, 0, sizeof *m);
+  const ht_reg_table I = HT_REG_INPUT, H = HT_REG_HOLDING;
+  put(m, HT_RS_T_S, I, 0, HT_REG_U32, 0.001, 0, 0, 4294967.0);
+  put(m, HT_RS_T_ENGINE, I, 2, HT_REG_U16, 0.01, 0, 250, 450);
+  put(m, HT_RS_T_RADIATOR, I, 3, HT_REG_U16, 0.01, 0, 250, 450);
+  put(m, HT_RS_T_AMBIENT, I, 4, HT_REG_U16, 0.01, 0, 250, 350);
+  put(m, HT_RS_FAN_RPM, I, 5, HT_REG_U16, 0.1, 0, 0, 5000);
+  put(m, HT_RS_PUMP_RPM, I, 6, HT_REG_U16, 0.1, 0, 0, 5000);
+  put(m, HT_RS_COOLANT, I, 7, HT_REG_U16, 0.001, 0, 0, 50);
+  put(m, HT_RS_P_FAN_SUP, I, 8, HT_REG_U16, 1000, 0, 0, 40e6);
+  put(m, HT_RS_P_FAN_RET, I, 9, HT_REG_U16, 1000, 0, 0, 40e6);
+  put(m, HT_RS_P_PUMP_SUP, I, 10, HT_REG_U16, 1000, 0, 0, 40e6);
+  put(m, HT_RS_P_PUMP_RET, I, 11, HT_REG_U16, 1000, 0, 0, 40e6);
+  put(m, HT_RS_STEP, I, 12, HT_REG_U32, 1, 0, 0, 4294967295.0);
+  put(m, HT_RS_STATUS, I, 14, HT_REG_U16, 1, 0, 0, 65535);
+  put(m, HT_RC_U_FAN, H, 0, HT_REG_U16, 0.001, 0, 0, 10);
+  put(m, HT_RC_U_PUMP, H, 1, HT_REG_U16, 0.001, 0, 0, 10);
+  put(m, HT_RC_Q_HEATER, H, 2, HT_REG_U16, 1, 0, 0, 60000);
+  put(m, HT_RC_POPPETS, H, 3, HT_REG_U16, 1, 0, 0, 15);
+  put(m, HT_RC_DUTY_FAN, H, 4, HT_REG_U16, 0.0001, 0, 0, 1);
+  put(m, HT_RC_DUTY_PUMP, H, 5, HT_REG_U16, 0.0001, 0, 0, 1);
+  put(m, HT_RC_SEQ, H, 6, HT_REG_U32, 1, 0, 0, 4294967295.0);
+  put(m, HT_RC_INJECT, H, 16, HT_REG_U16, 1, 0, 0, 65535);
+  snprintf(m->source, sizeof m->source, "built-in");
+}
+
+static int width(ht_reg_type t) { return t >= HT_REG_U32 ? 2 : 1; }
+
+static void type_range(ht_reg_type t, double* lo, double* hi) {
+  switch (t) {
+  case HT_REG_U16: *lo = 0; *hi = 65535; break;
+  case HT_REG_S16: *lo = -32768; *hi = 32767; break;
+  case HT_REG_U32: *lo = 0; *hi = 4294967295.0; break;
+  default: *lo = -2147483648.0; *hi = 2147483647.0; break;
+  }
+}
+
+/* Raw counts of the full scale: the highest raw value of the type. */
+static double full_scale_raw(ht_reg_type t) {
+  double lo, hi;
+  type_range(t, &lo, &hi);
+  return hi;
+}
+
+static int is_sensor(int sig) { return sig < HT_RS_NSENSORS; }
+
+int ht_regmap_table_size(const ht_regmap* m, ht_reg_table t) {
+  int n = 0;
+  for (int s = 0; s < HT_REG_NSIGNALS; ++s) {
+    const ht_reg_entry* e = &m->e[s];
+    if (e->present && e->table == t && e->addr + width(e->type) > n) n = e->addr + width(e->type);
+  }
+  return n;
+}
+
+int ht_regmap_check(const ht_regmap* m, char* err, size_t n) {
+  static const int required[] = {HT_RS_T_ENGINE, HT_RC_U_FAN, HT_RC_U_PUMP, HT_RC_Q_HEATER};
+  for (size_t i = 0; i < sizeof required / sizeof required[0]; ++i)
+    if (!m->e[required[i]].present) {
+      snprintf(err, n, "register map %s: signal %s is required", m->source, k_names[required[i]]);
+      return HT_EINVAL;
+    }
+  int cmd_lo = 1 << 30, cmd_hi = -1; /* block of command registers a controller writes */
+  for (int s = 0; s < HT_REG_NSIGNALS; ++s) {
+    const ht_reg_entry* e = &m->e[s];
+    if (!e->present) continue;
+    const char* nm = k_names[s];
+    if (e->table != (is_sensor(s) ? HT_REG_INPUT : HT_REG_HOLDING)) {
+      snprintf(err, n, "register map %s: %s must be in the %s registers", m->source, nm,
+               is_sensor(s) ? "input" : "holding");
+      return HT_EINVAL;
+    }
+    if (e->addr < 0 || e->addr + width(e->type) - 1 > HT_REG_MAX_ADDR) {
+      snprintf(err, n, "register map %s: %s at address %d: expected 0..%d", m->source, nm, e->addr,
+               HT_REG_MAX_ADDR);
+      return HT_EINVAL;
+    }
+    if (!(e->scale != 0) || !isfinite(e->scale) || !isfinite(e->offset) || !(e->lo <= e->hi)) {
+      snprintf(err, n, "register map %s: %s: expected a nonzero finite scale and min <= max",
+               m->source, nm);
+      return HT_EINVAL;
+    }
+    for (int o = 0; o < s; ++o) {
+      const ht_reg_entry* f = &m->e[o];
+      if (!f->present || f->table != e->table) continue;
+      if (e->addr < f->addr + width(f->type) && f->addr < e->addr + width(e->type)) {
+        snprintf(err, n, "register map %s: %s and %s overlap at %s register %d", m->source, nm,
+                 k_names[o], e->table == HT_REG_INPUT ? "input" : "holding", e->addr);
+        return HT_EINVAL;
+      }
+    }
+    if (is_sensor(s)) continue;
+    double plo, phi, tlo, thi;
+    physical_range(s, &plo, &phi);
+    if (e->lo < plo || e->hi > phi) {
+      snprintf(err, n,
+               "register map %s: %s range [%g, %g] would write outside the command's range [%g, %g]",
+               m->source, nm, e->lo, e->hi, plo, phi);
+      return HT_EINVAL;
+    }
+    type_range(e->type, &tlo, &thi);
+    const double r1 = (e->lo - e->offset) / e->scale, r2 = (e->hi - e->offset) / e->scale;
+    const double rlo = fmin(r1, r2), rhi = fmax(r1, r2);
+    if (rlo < tlo - 0.5 || rhi > thi + 0.5) {
+      snprintf(err, n,
+               "register map %s: %s range [%g, %g] needs raw counts [%.0f, %.0f], outside the "
+               "register type's [%.0f, %.0f]",
+               m->source, nm, e->lo, e->hi, rlo, rhi, tlo, thi);
+      return HT_EINVAL;
+    }
+    if (s != HT_RC_INJECT) {
+      if (e->addr < cmd_lo) cmd_lo = e->addr;
+      if (e->addr + width(e->type) - 1 > cmd_hi) cmd_hi = e->addr + width(e->type) - 1;
+    }
+  }
+  const ht_reg_entry* inj = &m->e[HT_RC_INJECT];
+  if (inj->present && inj->addr <= cmd_hi && inj->addr >= cmd_lo) {
+    snprintf(err, n,
+             "register map %s: inject (holding %d) lies inside the command block %d..%d that a "
+             "controller writes in one request",
+             m->source, inj->addr, cmd_lo, cmd_hi);
+    return HT_EINVAL;
+  }
+  return HT_OK;
+}
+
+static void put_raw(const ht_regmap* m, const ht_reg_entry* e, double raw, uint16_t* regs) {
+  switch (e->type) {
+  case HT_REG_U16: regs[e->addr] = (uint16_t)raw; break;
+  case HT_REG_S16: regs[e->addr] = (uint16_t)(int16_t)raw; break;
+  default: {
+    const uint32_t v = e->type == HT_REG_U32 ? (uint32_t)raw : (uint32_t)(int32_t)raw;
+    const uint16_t hiw = (uint16_t)(v >> 16), low = (uint16_t)(v & 0xFFFFu);
+    regs[e->addr] = m->low_word_first ? low : hiw;
+    regs[e->addr + 1] = m->low_word_first ? hiw : low;
+    break;
+  }
+  }
+}
+
+static double get_raw(const ht_regmap* m, const ht_reg_entry* e, const uint16_t* regs) {
+  switch (e->type) {
+  case HT_REG_U16: return regs[e->addr];
+  case HT_REG_S16: return (int16_t)regs[e->addr];
+  default: {
+    const uint16_t a = regs[e->addr], b = regs[e->addr + 1];
+    const uint32_t v = m->low_word_first ? ((uint32_t)b << 16 | a) : ((uint32_t)a << 16 | b);
+    return e->type == HT_REG_U32 ? (double)v : (double)(int32_t)v;
+  }
+  }
+}
+
+int ht_regmap_encode(const ht_regmap* m, int sig, double v, uint16_t* regs) {
+  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) return 0;
+  const ht_reg_entry* e = &m->e[sig];
+  int clamped = 0;
+  if (!is_sensor(sig)) {
+    if (!(v >= e->lo)) { /* NaN too */
+      v = e->lo;
+      clamped = 1;
+    } else if (v > e->hi) {
+      v = e->hi;
+      clamped = 1;
+    }
+  }
+  double lo, hi;
+  type_range(e->type, &lo, &hi);
+  double raw = nearbyint((v - e->offset) / e->scale);
+  if (!(raw >= lo)) {
+    raw = lo;
+    clamped = 1;
+  } else if (raw > hi) {
+    raw = hi;
+    clamped = 1;
+  }
+  put_raw(m, e, raw, regs);
+  return clamped;
+}
+
+void ht_regmap_encode_full_scale(const ht_regmap* m, int sig, uint16_t* regs) {
+  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) return;
+  put_raw(m, &m->e[sig], full_scale_raw(m->e[sig].type), regs);
+}
+
+double ht_regmap_decode(const ht_regmap* m, int sig, const uint16_t* regs, int* ok) {
+  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) {
+    if (ok) *ok = 1;
+    return 0.0;
+  }
+  const ht_reg_entry* e = &m->e[sig];
+  const double raw = get_raw(m, e, regs);
+  const double v = e->offset + e->scale * raw;
+  /* full scale means an open or saturated sensor for measured signals; the
+   * counters (step, status, seq, bits) use their whole range */
+  const int counter = sig == HT_RS_STEP || sig == HT_RS_STATUS || sig == HT_RS_T_S || !is_sensor(sig);
+  if (ok) *ok = counter ? 1 : (raw != full_scale_raw(e->type) && v >= e->lo && v <= e->hi);
+  return v;
+}
+
+/*------------------------------------------------------------- map files */
+
+static int parse_num(const char* s, double* out) {
+  char* end = NULL;
+  const double v = strtod(s, &end);
+  if (end == s || *end) return -1;
+  *out = v;
+  return 0;
+}
+
+int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
+  ht_regmap_default(m);
+  FILE* f = fopen(path, "r");
+  if (!f) {
+    snprintf(err, n, "register map '%s': cannot open", path);
+    return HT_EFILE;
+  }
+  snprintf(m->source, sizeof m->source, "%s", path);
+  char line[512];
+  int lineno = 0, rc = HT_OK;
+  while (fgets(line, sizeof line, f)) {
+    ++lineno;
+    char* hash = strchr(line, '#');
+    if (hash) *hash = '\0';
+    char* tok[9];
+    int nt = 0;
+    char* save = NULL;
+    for (char* t = strtok_r(line, " \t\r\n", &save); t && nt < 9; t = strtok_r(NULL, " \t\r\n", &save))
+      tok[nt++] = t;
+    if (nt == 0) continue;
+    if (strcmp(tok[0], "word_order") == 0) {
+      if (nt == 2 && strcmp(tok[1], "high_first") == 0)
+        m->low_word_first = 0;
+      else if (nt == 2 && strcmp(tok[1], "low_first") == 0)
+        m->low_word_first = 1;
+      else {
+        snprintf(err, n, "%s:%d: word_order: expected high_first or low_first", path, lineno);
+        rc = HT_EPARSE;
+        break;
+      }
+      continue;
+    }
+    int sig = -1;
+    for (int s = 0; s < HT_REG_NSIGNALS; ++s)
+      if (strcmp(tok[0], k_names[s]) == 0) sig = s;
+    if (sig < 0) {
+      snprintf(err, n, "%s:%d: unknown signal '%s' (see docs/register-map.md)", path, lineno, tok[0]);
+      rc = HT_EPARSE;
+      break;
+    }
+    if (nt == 2 && strcmp(tok[1], "none") == 0) {
+      m->e[sig].present = 0;
+      continue;
+    }
+    if (nt != 8) {
+      snprintf(err, n, "%s:%d: %s: expected 'SIGNAL TABLE ADDR TYPE SCALE OFFSET MIN MAX' or 'SIGNAL none'",
+               path, lineno, tok[0]);
+      rc = HT_EPARSE;
+      break;
+    }
+    ht_reg_entry e = {1, HT_REG_INPUT, 0, HT_REG_U16, 1, 0, 0, 0};
+    double addr;
+    if (strcmp(tok[1], "input") == 0)
+      e.table = HT_REG_INPUT;
+    else if (strcmp(tok[1], "holding") == 0)
+      e.table = HT_REG_HOLDING;
+    else {
+      snprintf(err, n, "%s:%d: %s: table '%s': expected input or holding", path, lineno, tok[0], tok[1]);
+      rc = HT_EPARSE;
+      break;
+    }
+    static const char* const types[] = {"u16", "s16", "u32", "s32"};
+    int type = -1;
+    for (int t = 0; t < 4; ++t)
+      if (strcasecmp(tok[3], types[t]) == 0) type = t;
+    if (parse_num(tok[2], &addr) || addr != floor(addr) || type < 0 || parse_num(tok[4], &e.scale) ||
+        parse_num(tok[5], &e.offset) || parse_num(tok[6], &e.lo) || parse_num(tok[7], &e.hi)) {
+      snprintf(err, n, "%s:%d: %s: expected an integer address, type u16|s16|u32|s32 and numbers",
+               path, lineno, tok[0]);
+      rc = HT_EPARSE;
+      break;
+    }
+    e.addr = (int)fmax(-1, fmin(addr, 1e6));
+    e.type = (ht_reg_type)type;
+    m->e[sig] = e;
+  }
+  fclose(f);
+  if (rc == HT_OK) rc = ht_regmap_check(m, err, n);
+  return rc;
+}

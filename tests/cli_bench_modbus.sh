@@ -1,0 +1,199 @@
+#!/usr/bin/env bash
+# cli_bench_modbus.sh -- `hydrotherm bench` against `hydrotherm virtual-bench`
+# over Modbus/TCP on loopback (a real libmodbus server and client).
+#   (a) Test 1 shortened to 60 s in lock-step: the logged temperatures match
+#       `hydrotherm run` of the same scenario within one count of the map
+#       (0.01 K);
+#   (b) the virtual bench killed mid-run: the controller reports the lost
+#       bench in one line, exits 1, the log is intact and ends in safe state;
+#   (c) the controller killed mid-run: the virtual bench's watchdog trips;
+#   (d) an open engine thermocouple injected on the bench side: safe state in
+#       the same period;
+#   (e) SIGTERM stops the controller cleanly with the safe state written;
+#   (f) a map that would write outside a range is refused at start.
+# Every wait is bounded; every process started is killed at the end.
+# usage: cli_bench_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$2
+T=$(mktemp -d)
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
+  rm -rf "$T"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+if ! "$BIN" bench --help >/dev/null 2>&1; then
+  echo "SKIP: this hydrotherm has no 'bench' command (cli/main.c dispatch not added yet)"
+  exit 0
+fi
+
+free_port() {
+  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])' 2>/dev/null ||
+    echo $((20000 + RANDOM % 20000))
+}
+
+# start_bench NAME ARGS... : starts a virtual bench, sets PORT and VB_PID
+start_bench() {
+  local name=$1
+  shift
+  PORT=$(free_port)
+  "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --listen "127.0.0.1:$PORT" "$@" 2>"$T/$name.err" &
+  VB_PID=$!
+  PIDS+=("$VB_PID")
+  for _ in $(seq 1 100); do
+    grep -q "listening on" "$T/$name.err" 2>/dev/null && return 0
+    sleep 0.05
+  done
+  cat "$T/$name.err"
+  fail "$name: the virtual bench did not start listening within 5 s"
+}
+
+# wait_rows FILE N SECONDS : waits until FILE has N data rows
+wait_rows() {
+  local n=0
+  for _ in $(seq 1 $(($3 * 20))); do
+    n=$(grep -c '^[0-9]' "$1" 2>/dev/null || true)
+    [ "${n:-0}" -ge "$2" ] && return 0
+    sleep 0.05
+  done
+  fail "$1 has ${n:-0} rows, expected $2 within $3 s"
+}
+
+# wait_pid PID SECONDS : waits for a child to end, sets RC
+wait_pid() {
+  for _ in $(seq 1 $(($2 * 20))); do
+    kill -0 "$1" 2>/dev/null || break
+    sleep 0.05
+  done
+  if kill -0 "$1" 2>/dev/null; then
+    kill -9 "$1"
+    fail "process $1 did not end within $2 s"
+  fi
+  wait "$1"
+  RC=$?
+}
+
+# every data row of a log has the header's number of fields
+check_parseable() {
+  awk -F, '/^#/ {next} !h {h = NF; next} NF != h {bad++} END {exit bad > 0 || h != 18}' "$1" ||
+    fail "$1 is not a parseable log"
+}
+
+# ---- (a) lock-step Test 1, 60 s, against the in-process simulation
+start_bench a --lockstep
+timeout 120 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" \
+  --lockstep --set duration_s=60 --out "$T/a.csv" >"$T/a.out" 2>"$T/a.cerr" || {
+  cat "$T/a.cerr"
+  fail "(a) bench exited $?"
+}
+kill "$VB_PID"
+timeout 120 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=60 --out "$T/ref.csv" >/dev/null 2>&1 ||
+  fail "(a) run failed"
+grep -q '^# hydrotherm .* bench log' "$T/a.csv" || fail "(a) no version header"
+grep -q '^# scenario: test01' "$T/a.csv" || fail "(a) no scenario header"
+grep -q '^# parameter set: .*duration_s=60' "$T/a.csv" || fail "(a) no parameter-set header"
+check_parseable "$T/a.csv"
+rows=$(grep -c '^[0-9]' "$T/a.csv")
+[ "$rows" -eq 6000 ] || fail "(a) $rows rows, expected 6000"
+cmp=$(awk -F, 'NR == FNR { if (FNR > 1) { e[sprintf("%.2f", $1)] = $2; r[sprintf("%.2f", $1)] = $3 } next }
+  /^#/ || /^t_s/ { next }
+  { k = sprintf("%.2f", $1); if (!(k in e)) { miss++; next }
+    d = $2 - e[k]; if (d < 0) d = -d; if (d > de) de = d
+    d = $3 - r[k]; if (d < 0) d = -d; if (d > dr) dr = d; n++ }
+  END { printf "%d %d %.6f %.6f\n", n, miss, de, dr }' "$T/ref.csv" "$T/a.csv")
+echo "(a) rows compared, missing, max |dT_engine| K, max |dT_radiator| K: $cmp"
+read -r n miss de dr <<<"$cmp"
+[ "$n" -eq 6000 ] && [ "$miss" -eq 0 ] || fail "(a) times do not line up with the run's"
+awk -v a="$de" -v b="$dr" 'BEGIN { exit !(a <= 0.01 && b <= 0.01) }' ||
+  fail "(a) temperatures differ by more than one count (0.01 K): $de, $dr"
+
+# ---- (b) the virtual bench killed mid-run (real time)
+start_bench b --realtime
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
+  --give-up 0.5 --timeout 0.2 --out "$T/b.csv" >"$T/b.out" 2>"$T/b.cerr" &
+CB=$!
+PIDS+=("$CB")
+wait_rows "$T/b.csv" 50 10
+kill -USR1 "$CB"
+sleep 0.2
+kill -9 "$VB_PID"
+wait_pid "$CB" 10
+[ "$RC" -eq 1 ] || fail "(b) bench exited $RC, expected 1"
+cat "$T/b.cerr"
+[ "$(grep -c '^hydrotherm:' "$T/b.cerr")" -eq 1 ] || fail "(b) expected exactly one error line"
+grep -q '^hydrotherm: bench: lost the bench at t = ' "$T/b.cerr" || fail "(b) no 'lost the bench' line"
+grep -q 'jitter p50' "$T/b.cerr" || fail "(b) SIGUSR1 gave no jitter report"
+grep -q 'jitter p50 .* p99 .* max .* overruns' "$T/b.out" || fail "(b) no jitter report at the end"
+echo "(b) $(cat "$T/b.out")"
+check_parseable "$T/b.csv"
+grep -q '^# fault at t_s=.*lost the link' "$T/b.csv" || fail "(b) the fault is not in the log"
+grep -q '^# end: lost the bench' "$T/b.csv" || fail "(b) the log does not record the end"
+last=$(grep '^[0-9]' "$T/b.csv" | tail -1)
+echo "$last" | awk -F, '{ exit !($17 == 1 && $7 == 10 && $8 == 10 && $9 == 0) }' ||
+  fail "(b) the last row is not in the safe state: $last"
+
+# ---- (c) the controller killed mid-run: the bench watchdog trips
+start_bench c --lockstep --watchdog 20
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 2000 --out "$T/c.csv" >/dev/null 2>&1 &
+CC=$!
+PIDS+=("$CC")
+wait_rows "$T/c.csv" 200 20
+kill -9 "$CC"
+for _ in $(seq 1 100); do
+  grep -q 'watchdog tripped' "$T/c.err" && break
+  sleep 0.05
+done
+grep 'watchdog' "$T/c.err"
+grep -q 'virtual-bench: t = .* watchdog tripped' "$T/c.err" || fail "(c) the watchdog did not trip within 5 s"
+kill "$VB_PID"
+
+# ---- (d) an open thermocouple injected on the bench side
+start_bench d --lockstep --open-thermocouple-at 5
+timeout 60 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 10 --out "$T/d.csv" >/dev/null 2>"$T/d.cerr"
+RC=$?
+kill "$VB_PID"
+cat "$T/d.cerr"
+[ "$RC" -eq 1 ] || fail "(d) bench exited $RC, expected 1"
+grep -q 'fault at t = 5.000 s: sensor T_engine_K out of range' "$T/d.cerr" || fail "(d) no fault line at t = 5 s"
+check_parseable "$T/d.csv"
+awk -F, '/^[0-9]/ { if ($1 < 4.9999 && $17 != 0) bad = "safe before the fault at " $1
+                    if ($1 > 4.9999 && ($17 != 1 || $7 != 10 || $8 != 10 || $9 != 0)) bad = "not safe at " $1 }
+         END { if (bad) { print bad; exit 1 } }' "$T/d.csv" || fail "(d) safe state not within one period"
+
+# ---- (e) SIGTERM stops the controller cleanly
+start_bench e --realtime
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
+  --out "$T/e.csv" >/dev/null 2>"$T/e.cerr" &
+CE=$!
+PIDS+=("$CE")
+wait_rows "$T/e.csv" 20 10
+kill -TERM "$CE"
+wait_pid "$CE" 5
+kill "$VB_PID"
+[ "$RC" -eq 1 ] || fail "(e) bench exited $RC after SIGTERM, expected 1"
+grep -q 'interrupted' "$T/e.cerr" || fail "(e) no interrupted line"
+grep -q '^# end: stopped .* safe state written$' "$T/e.csv" || fail "(e) the log does not record the safe stop"
+check_parseable "$T/e.csv"
+
+# ---- (f) a map that would write outside a range is refused at start
+printf 'u_fan_V holding 0 u16 0.0001 0 0 10\n' >"$T/bad.map"
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io modbus-tcp://127.0.0.1:1 --map "$T/bad.map" 2>"$T/f.cerr"
+RC=$?
+cat "$T/f.cerr"
+[ "$RC" -eq 2 ] || fail "(f) bad map: exit $RC, expected 2"
+grep -q 'outside the register type' "$T/f.cerr" || fail "(f) the message does not say why"
+printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$T/bad2.map"
+"$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$T/bad2.map" 2>"$T/f2.cerr"
+[ $? -eq 2 ] && grep -q "outside the command's range" "$T/f2.cerr" || fail "(f) virtual bench accepted a bad map"
+"$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$SRC/examples/bench/io-module.map" \
+  --listen 127.0.0.1:1 --until 0.001 2>/dev/null
+[ $? -ne 2 ] || fail "(f) the example map was refused"
+echo "PASS"
