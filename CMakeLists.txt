@@ -51,12 +51,12 @@ target_link_libraries(ht_cvode PRIVATE ${SUNDIALS_STATIC_LIBS} ${M_LIB})
 target_link_options(ht_cvode PRIVATE -Wl,--exclude-libs,ALL -Wl,-Bsymbolic)
 
 # --- pure C models -----------------------------------------------------------
-add_library(ht_hydraulics STATIC hydraulics/hy_hydraulics.c)
+add_library(ht_hydraulics STATIC hydraulics/hy_hydraulics.c hydraulics/hy_servo_linear.c)
 target_include_directories(ht_hydraulics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/hydraulics)
 target_compile_options(ht_hydraulics PRIVATE ${HT_WARN})
 target_link_libraries(ht_hydraulics PUBLIC ${M_LIB})
 
-add_library(ht_thermal STATIC thermal/th_thermal.c)
+add_library(ht_thermal STATIC thermal/th_thermal.c thermal/th_radiator.c)
 target_include_directories(ht_thermal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/thermal)
 target_compile_options(ht_thermal PRIVATE ${HT_WARN})
 target_link_libraries(ht_thermal PUBLIC ${M_LIB})

@@ -1,0 +1,277 @@
+/* cli_radiator.c -- 'hydrotherm radiator': coolant outlet temperature of the
+ * thesis radiator against air speed (Frick 2007, Figure 4.5) by the e-NTU or
+ * Nusselt method, or the coolant temperature along the tubes (Figure 4.6).
+ * Uses only the public API (hydrotherm_radiator.h).
+ */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int cli_radiator(int argc, char** argv);
+
+#define RAD_MAX_SPEEDS 100000
+#define RAD_MAX_PROFILE 10001
+
+static void radiator_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm radiator [OPTIONS]\n"
+      "\n"
+      "Steady heat exchange of the thesis radiator (Table 4.1) at a range of air\n"
+      "speeds: coolant and air outlet temperatures and heat flow (Figure 4.5), or\n"
+      "with --profile the mean coolant temperature along the tubes (Figure 4.6).\n"
+      "\n"
+      "options:\n"
+      "  --method entu|nusselt   heat-exchanger model (default entu; --profile\n"
+      "                          always uses nusselt)\n"
+      "  --air-speed A[:S:B]     air face speed in m/s, one value or start:step:stop\n"
+      "                          (default 0:0.25:4)\n"
+      "  --coolant-kgs M         coolant mass flow, kg/s (default 0.41)\n"
+      "  --T-coolant-in-K T      coolant inlet temperature, K (default 360)\n"
+      "  --T-air-in-K T          air inlet temperature, K (default 295.15)\n"
+      "  --profile               temperature along the tube instead of the outlets\n"
+      "  --profile-points N      points along the tube (default 11)\n"
+      "  --json                  JSON instead of a table\n"
+      "  -h, --help              this help\n",
+      f);
+}
+
+static int parse_number(const char* opt, const char* text, double* out) {
+  char* end = NULL;
+  errno = 0;
+  const double v = strtod(text, &end);
+  if (end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+    cli_error("radiator: %s '%s': expected a number", opt, text);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+/* "A" or "A:S:B" (start:step:stop, stop included) -> start, step, count. */
+static int parse_range(const char* text, double* a, double* s, long* count) {
+  const char* c1 = strchr(text, ':');
+  if (!c1) {
+    if (parse_number("--air-speed", text, a) != 0) return -1;
+    *s = 0.0;
+    *count = 1;
+  } else {
+    const char* c2 = strchr(c1 + 1, ':');
+    char buf[3][64];
+    const size_t n0 = (size_t)(c1 - text);
+    const size_t n1 = c2 ? (size_t)(c2 - c1 - 1) : 0;
+    if (!c2 || strchr(c2 + 1, ':') || n0 >= sizeof buf[0] || n1 >= sizeof buf[1] ||
+        strlen(c2 + 1) >= sizeof buf[2]) {
+      cli_error("radiator: --air-speed '%s': expected A or A:S:B", text);
+      return -1;
+    }
+    memcpy(buf[0], text, n0);
+    buf[0][n0] = '\0';
+    memcpy(buf[1], c1 + 1, n1);
+    buf[1][n1] = '\0';
+    strcpy(buf[2], c2 + 1);
+    double b;
+    if (parse_number("--air-speed", buf[0], a) != 0 || parse_number("--air-speed", buf[1], s) != 0 ||
+        parse_number("--air-speed", buf[2], &b) != 0)
+      return -1;
+    if (!(*s > 0.0) || b < *a) {
+      cli_error("radiator: --air-speed '%s': need step > 0 and stop >= start", text);
+      return -1;
+    }
+    const double nf = floor((b - *a) / *s + 1e-9) + 1.0;
+    if (nf > RAD_MAX_SPEEDS) {
+      cli_error("radiator: --air-speed '%s': more than %d speeds", text, RAD_MAX_SPEEDS);
+      return -1;
+    }
+    *count = (long)nf;
+  }
+  if (*a < 0.0) {
+    cli_error("radiator: --air-speed '%s': speeds must be >= 0 m/s", text);
+    return -1;
+  }
+  return 0;
+}
+
+static int report(int rc, const ht_radiator_point_in* in) {
+  if (rc == HT_EINVAL) {
+    cli_error("radiator: no solution for air speed %g m/s, coolant %g kg/s, T_coolant_in %g K, "
+              "T_air_in %g K (coolant 273.15-373.15 K, air 250-400 K, flow > 0)",
+              in->air_speed_ms, in->coolant_kgs, in->T_coolant_in_K, in->T_air_in_K);
+    return CLI_BADINPUT;
+  }
+  cli_error("radiator: %s at air speed %g m/s", ht_code_name(rc), in->air_speed_ms);
+  return CLI_FAILED;
+}
+
+int cli_radiator(int argc, char** argv) {
+  const char* method_name = NULL;
+  const char* speed_text = "0:0.25:4";
+  double m_c = 0.41, T_c_in = 360.0, T_a_in = 295.15;
+  int json = 0, profile = 0;
+  long npts = 11;
+  for (int i = 1; i < argc; ++i) {
+    const char* v = NULL;
+    int r;
+    if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+      radiator_usage(stdout);
+      return CLI_OK;
+    }
+    if (strcmp(argv[i], "--json") == 0) {
+      json = 1;
+      continue;
+    }
+    if (strcmp(argv[i], "--profile") == 0) {
+      profile = 1;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--method", &v)) != 0) {
+      if (r < 0) return CLI_BADINPUT;
+      method_name = v;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--air-speed", &v)) != 0) {
+      if (r < 0) return CLI_BADINPUT;
+      speed_text = v;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--coolant-kgs", &v)) != 0) {
+      if (r < 0 || parse_number("--coolant-kgs", v, &m_c) != 0) return CLI_BADINPUT;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--T-coolant-in-K", &v)) != 0) {
+      if (r < 0 || parse_number("--T-coolant-in-K", v, &T_c_in) != 0) return CLI_BADINPUT;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--T-air-in-K", &v)) != 0) {
+      if (r < 0 || parse_number("--T-air-in-K", v, &T_a_in) != 0) return CLI_BADINPUT;
+      continue;
+    }
+    if ((r = cli_opt_value(argc, argv, &i, "--profile-points", &v)) != 0) {
+      if (r < 0 || cli_parse_count("--profile-points", v, 2, RAD_MAX_PROFILE, &npts) != 0)
+        return CLI_BADINPUT;
+      continue;
+    }
+    cli_error("radiator: unknown option '%s' (see 'hydrotherm radiator --help')", argv[i]);
+    return CLI_BADINPUT;
+  }
+
+  ht_radiator_method method = HT_RADIATOR_ENTU;
+  if (method_name && ht_radiator_method_parse(method_name, &method) != HT_OK) {
+    cli_error("radiator: --method '%s': expected entu or nusselt", method_name);
+    return CLI_BADINPUT;
+  }
+  if (profile && method_name && method != HT_RADIATOR_NUSSELT) {
+    cli_error("radiator: --profile needs the nusselt method (e-NTU is lumped)");
+    return CLI_BADINPUT;
+  }
+  if (profile) method = HT_RADIATOR_NUSSELT;
+  double a, s;
+  long count;
+  if (parse_range(speed_text, &a, &s, &count) != 0) return CLI_BADINPUT;
+
+  ht_radiator_point_in in = {.air_speed_ms = a, .coolant_kgs = m_c,
+                             .T_coolant_in_K = T_c_in, .T_air_in_K = T_a_in};
+  /* Check every point before printing anything, so bad input writes nothing. */
+  for (long k = 0; k < count; ++k) {
+    ht_radiator_point pt;
+    in.air_speed_ms = a + (double)k * s;
+    const int rc = ht_radiator_solve(method, &in, &pt);
+    if (rc != HT_OK) return report(rc, &in);
+  }
+
+  if (!profile) {
+    if (json) {
+      fputs("{\"method\": ", stdout);
+      cli_json_string(stdout, ht_radiator_method_name(method));
+      fputs(", \"points\": [", stdout);
+    } else
+      printf("# method %s, coolant %g kg/s at %g K, air at %g K\n"
+             "# air_speed_ms  T_coolant_out_K  T_air_out_K        Q_W      UA_W_K     eps"
+             "      NTU  terms\n",
+             ht_radiator_method_name(method), m_c, T_c_in, T_a_in);
+    for (long k = 0; k < count; ++k) {
+      ht_radiator_point pt;
+      in.air_speed_ms = a + (double)k * s;
+      const int rc = ht_radiator_solve(method, &in, &pt);
+      if (rc != HT_OK) return report(rc, &in);
+      if (json) {
+        fputs(k ? ", {\"air_speed_ms\": " : "{\"air_speed_ms\": ", stdout);
+        cli_json_number(stdout, in.air_speed_ms);
+        fputs(", \"T_coolant_out_K\": ", stdout);
+        cli_json_number(stdout, pt.T_coolant_out_K);
+        fputs(", \"T_air_out_K\": ", stdout);
+        cli_json_number(stdout, pt.T_air_out_K);
+        fputs(", \"Q_W\": ", stdout);
+        cli_json_number(stdout, pt.Q_W);
+        fputs(", \"UA_W_K\": ", stdout);
+        cli_json_number(stdout, pt.UA_W_K);
+        fputs(", \"eps\": ", stdout);
+        cli_json_number(stdout, pt.eps);
+        fputs(", \"NTU\": ", stdout);
+        cli_json_number(stdout, pt.NTU);
+        printf(", \"terms\": %d}", pt.terms);
+      } else {
+        printf("%14.4f %16.4f %12.4f %10.1f %11.3f %7.4f %8.4f %6d\n", in.air_speed_ms,
+               pt.T_coolant_out_K, pt.T_air_out_K, pt.Q_W, pt.UA_W_K, pt.eps, pt.NTU, pt.terms);
+      }
+    }
+    if (json) fputs("]}\n", stdout);
+    return CLI_OK;
+  }
+
+  /* Profile: one curve per air speed, computed once into a count x npts table. */
+  if ((double)count * (double)(npts + 1) > 1e7) {
+    cli_error("radiator: --profile with %ld speeds x %ld points is too large", count, npts);
+    return CLI_BADINPUT;
+  }
+  double* x = malloc((size_t)npts * sizeof *x);
+  double* T = malloc((size_t)count * (size_t)npts * sizeof *T);
+  int* terms = malloc((size_t)count * sizeof *terms);
+  if (!x || !T || !terms) {
+    free(x), free(T), free(terms);
+    cli_error("radiator: out of memory");
+    return CLI_FAILED;
+  }
+  int status = CLI_OK;
+  for (long k = 0; k < count && status == CLI_OK; ++k) {
+    in.air_speed_ms = a + (double)k * s;
+    const int rc = ht_radiator_profile(&in, (int)npts, x, T + k * npts, &terms[k]);
+    if (rc != HT_OK) status = report(rc, &in);
+  }
+  if (status == CLI_OK && json) {
+    fputs("{\"method\": \"nusselt\", \"x_m\": [", stdout);
+    for (long j = 0; j < npts; ++j) {
+      if (j) fputs(", ", stdout);
+      cli_json_number(stdout, x[j]);
+    }
+    fputs("], \"profiles\": [", stdout);
+    for (long k = 0; k < count; ++k) {
+      fputs(k ? ", {\"air_speed_ms\": " : "{\"air_speed_ms\": ", stdout);
+      cli_json_number(stdout, a + (double)k * s);
+      printf(", \"terms\": %d, \"T_coolant_K\": [", terms[k]);
+      for (long j = 0; j < npts; ++j) {
+        if (j) fputs(", ", stdout);
+        cli_json_number(stdout, T[k * npts + j]);
+      }
+      fputs("]}", stdout);
+    }
+    fputs("]}\n", stdout);
+  } else if (status == CLI_OK) {
+    printf("# mean coolant temperature (K) along the tube, nusselt method, coolant %g kg/s at "
+           "%g K, air at %g K\n# x_m  ",
+           m_c, T_c_in, T_a_in);
+    for (long k = 0; k < count; ++k) printf("  V=%-7.4g", a + (double)k * s);
+    putchar('\n');
+    for (long j = 0; j < npts; ++j) {
+      printf("%7.4f", x[j]);
+      for (long k = 0; k < count; ++k) printf("  %9.4f", T[k * npts + j]);
+      putchar('\n');
+    }
+  }
+  free(x);
+  free(T);
+  free(terms);
+  return status;
+}
