@@ -35,7 +35,9 @@ typedef struct cli_run_spec {
   const char* yaml_path;   /* scenario file, or NULL for built-in Test 1   */
   const char* const* sets; /* "key=value" overrides, applied in order      */
   int nsets;
-  const char* csv_path;   /* results file (written via temp + rename)     */
+  const char* csv_path;   /* results CSV (written via temp + rename), or NULL */
+  const char* mat_path;   /* results MAT file (same columns), or NULL     */
+  const char* plot_path;  /* four-panel figure from the CSV, or NULL      */
   const char* integrator; /* "cvode" | "rkm" | "cpodes", NULL: default     */
   long every;             /* write every n-th controller sample (>= 1)    */
   int quiet;              /* no progress line                             */
@@ -52,6 +54,7 @@ typedef struct cli_run_result {
   ht_stats stats;
   double wall_s;    /* wall time of init + run                      */
   int have_metrics; /* metrics and stats are valid                  */
+  int plotted;      /* the figure was drawn                         */
 } cli_run_result;
 
 /* Runs one scenario end to end.  Returns CLI_OK, CLI_FAILED (solver failure or
@@ -84,8 +87,17 @@ void cli_json_number(FILE* f, double v);
 /* Prints a JSON string with escapes. */
 void cli_json_string(FILE* f, const char* s);
 
+/* 0 when path names a figure ht_plot can draw (.png, .svg, .pdf) in a
+ * writable directory; reports and returns -1. */
+int cli_check_figure_path(const char* path);
+
+/* 0 when the directory of path exists and is writable; reports, -1. */
+int cli_dir_writable(const char* path);
+
+/* Subcommands: each is listed in the command table of main.c. */
 int cmd_run(int argc, char** argv);
 int cmd_campaign(int argc, char** argv);
 int cmd_params(int argc, char** argv);
+int cmd_plot(int argc, char** argv);
 
 #endif

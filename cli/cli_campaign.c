@@ -15,6 +15,7 @@
 
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -61,11 +62,16 @@ static void campaign_usage(FILE* f) {
       "                       executable, else the source tree it was built from)\n"
       "  --integrator NAME    cvode (default) | rkm | cpodes\n"
       "  --every N            write every N-th controller sample to the CSVs (default: 1)\n"
+      "  --plot DIR           draw DIR/testNN.png (four panels, Figure 4.10) for every\n"
+      "                       test and DIR/summary.png, bars of e_ss [K], e_max [K] and\n"
+      "                       P_avg [W] against Table 4.3 (data in DIR/summary.csv);\n"
+      "                       DIR is created if missing; needs gnuplot (default: none)\n"
       "  -q, --quiet          no progress line\n"
       "  -h, --help           this help\n"
       "\n"
       "exit status: 0 every test ran; 1 a test failed (the others still run and are\n"
-      "reported); 2 bad input (nothing is run or written).\n",
+      "reported), or a figure could not be drawn; 2 bad input (nothing is run or\n"
+      "written).\n",
       f);
 }
 
@@ -270,6 +276,53 @@ static void write_json(FILE* f, const campaign_doc* d) {
   fputs("\n  ]\n}\n", f);
 }
 
+/* DIR/<label>.png from a test's CSV; 0 ok, reports and returns -1. */
+static int plot_one(const char* dir, const char* label, const char* csv) {
+  char fig[PATH_MAX + 32], err[1024];
+  if (fmt_path(fig, sizeof fig, "%s/%s.png", dir, label)) {
+    cli_error("--plot '%s': path too long", dir);
+    return -1;
+  }
+  if (ht_plot(csv, fig, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
+    cli_error("plot %s: %s", label, err);
+    return -1;
+  }
+  return 0;
+}
+
+/* DIR/summary.csv (model and Table 4.3 per test) and DIR/summary.png. */
+static int plot_summary(const char* dir, const outcome* o, const int want[11]) {
+  char csv[PATH_MAX + 32], fig[PATH_MAX + 32], err[1024];
+  if (fmt_path(csv, sizeof csv, "%s/summary.csv", dir) ||
+      fmt_path(fig, sizeof fig, "%s/summary.png", dir)) {
+    cli_error("--plot '%s': path too long", dir);
+    return -1;
+  }
+  cli_file f;
+  if (cli_file_open(&f, csv)) return -1;
+  fputs("test,ess_K,emax_K,pavg_W,ess_K_thesis,emax_K_thesis,pavg_W_thesis\n", f.f);
+  int n = 0;
+  for (int k = 0; k < 10; ++k) {
+    const thesis_test* t = &k_table43[k];
+    const outcome* r = &o[t->no];
+    if (!want[t->no] || !r->ran) continue;
+    const double nan = NAN;
+    fprintf(f.f, "%d,%.6g,%.6g,%.6g,%g,%g,%g\n", t->no,
+            r->r.have_metrics ? r->r.metrics.ess_K : nan,
+            r->r.have_metrics ? r->r.metrics.emax_K : nan,
+            r->r.have_metrics ? r->r.metrics.pavg_W : nan, t->ess_K, t->emax_K, t->pavg_W);
+    ++n;
+  }
+  if (cli_file_commit(&f)) return -1;
+  if (n == 0) return 0;
+  if (ht_plot(csv, fig, HT_PLOT_SUMMARY, err, sizeof err) != HT_OK) {
+    cli_error("plot summary: %s", err);
+    return -1;
+  }
+  printf("wrote %s and the test figures in %s/\n", fig, dir);
+  return 0;
+}
+
 static void write_json_cb(FILE* f, const void* arg) {
   write_json(f, arg);
 }
@@ -279,6 +332,7 @@ int cmd_campaign(int argc, char** argv) {
   const char* tests = "1-10";
   const char* examples_opt = NULL;
   const char* integrator = NULL;
+  const char* plot_dir = NULL;
   long every = 1;
   int quiet = 0, status = CLI_OK;
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
@@ -328,6 +382,11 @@ int cmd_campaign(int argc, char** argv) {
         integrator = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
       if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &every)) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        plot_dir = v;
     } else {
       cli_error("campaign: unknown option '%s' (see 'hydrotherm campaign --help')", a);
       status = CLI_BADINPUT;
@@ -361,6 +420,7 @@ int cmd_campaign(int argc, char** argv) {
     status = check_scenario(o[t].yaml, sets, nsets);
   }
   if (status == CLI_OK && make_dir(out_dir)) status = CLI_BADINPUT;
+  if (status == CLI_OK && plot_dir && make_dir(plot_dir)) status = CLI_BADINPUT;
   char json_path[PATH_MAX + 32];
   cli_file jf = {0};
   if (status == CLI_OK) {
@@ -393,8 +453,10 @@ int cmd_campaign(int argc, char** argv) {
     o[t].status = cli_run_scenario(&spec, &o[t].r);
     if (o[t].status != CLI_OK) failed = 1;
     print_row(&k_table43[k], &o[t]);
+    if (plot_dir && o[t].r.rows > 0 && plot_one(plot_dir, label, o[t].csv)) failed = 1;
     if (cli_interrupted()) break;
   }
+  if (plot_dir && plot_summary(plot_dir, o, want)) failed = 1;
   campaign_doc doc = {examples, integrator, sets, nsets, o};
   write_json_cb(jf.f, &doc);
   if (cli_file_commit(&jf))

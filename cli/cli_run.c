@@ -85,26 +85,37 @@ static const char* const k_columns[] = {
     "power_W",  "u_fan_V",       "u_pump_V",       "Q_in_W"};
 #define NCOLUMNS ((int)(sizeof k_columns / sizeof k_columns[0]))
 
-enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3 };
+enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3, COL_FAN_MAX = -4, COL_FAN_MIN = -5 };
 
-typedef struct csv_writer {
-  FILE* f;
+/* The rows of a run, written to up to two results files (CSV and MAT). */
+typedef struct run_writer {
+  ht_results* out[2]; /* CSV and/or MAT writer (NULL: none)                  */
   int ncol;
-  int* src;        /* signal index per column, or COL_*                  */
-  int i_power_fan; /* for COL_POWER_SUM                                  */
+  int* src;           /* signal index per column, or COL_*                  */
+  const char** names; /* column names (borrowed from the world or static)   */
+  const char** units; /* column units                                       */
+  double* row;        /* one row                                            */
+  int i_power_fan;    /* for COL_POWER_SUM                                  */
   int i_power_pump;
-  int i_T_engine; /* for the progress line (-1: none)                   */
+  int i_fan_rpm;      /* for the poppet fan band (-1: none)                 */
+  double band_T_s;    /* band window: one PWM period (0: no band columns)   */
+  double band_t0, band_hi, band_lo; /* current window                       */
+  double band_max, band_min;        /* last complete window                 */
+  int band_done;                    /* a window has completed               */
   long every;     /* write every n-th sample                            */
   long count;     /* samples seen                                       */
   long rows;      /* rows written                                       */
   int failed;     /* a write failed                                     */
+  char failmsg[512];
   int stopped;    /* interrupted                                        */
   /* progress */
   int progress;
+  int shown;      /* the progress line is on the terminal               */
   const char* label;
   double duration_s;
+  double wall0;
   struct timespec last;
-} csv_writer;
+} run_writer;
 
 static double now_s(void) {
   struct timespec t;
@@ -112,92 +123,86 @@ static double now_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* Chooses the columns: the required ones, then every other signal. */
-static int csv_columns(csv_writer* c, const ht_world* w) {
+/* Chooses the columns: the required ones, the fan band of a poppet run, then
+ * every other signal. */
+static int run_columns(run_writer* c, const ht_world* w, int band) {
   const int ns = ht_world_signal_count(w);
-  c->src = malloc(sizeof(int) * (size_t)(NCOLUMNS + (ns > 0 ? ns : 0)));
-  if (!c->src) return -1;
+  const size_t cap = (size_t)(NCOLUMNS + 2 + (ns > 0 ? ns : 0));
+  c->src = malloc(sizeof(int) * cap);
+  c->names = malloc(sizeof(char*) * cap);
+  c->units = malloc(sizeof(char*) * cap);
+  c->row = malloc(sizeof(double) * cap);
+  if (!c->src || !c->names || !c->units || !c->row) return -1;
   c->i_power_fan = ht_world_signal_index(w, "power_fan_W");
   c->i_power_pump = ht_world_signal_index(w, "power_pump_W");
-  c->i_T_engine = ht_world_signal_index(w, "T_engine_K");
+  c->i_fan_rpm = ht_world_signal_index(w, "fan_rpm");
   c->ncol = 0;
   for (int k = 0; k < NCOLUMNS; ++k) {
     int i = ht_world_signal_index(w, k_columns[k]);
+    const char* unit = i >= 0 ? ht_world_signal_unit(w, i) : "-";
     if (i < 0) {
-      if (strcmp(k_columns[k], "t_s") == 0)
+      if (strcmp(k_columns[k], "t_s") == 0) {
         i = COL_TIME;
-      else if (strcmp(k_columns[k], "power_W") == 0 && c->i_power_fan >= 0 && c->i_power_pump >= 0)
+        unit = "s";
+      } else if (strcmp(k_columns[k], "power_W") == 0 && c->i_power_fan >= 0 &&
+                 c->i_power_pump >= 0) {
         i = COL_POWER_SUM;
-      else {
+        unit = "W";
+      } else {
         fprintf(stderr, "hydrotherm: warning: the world has no signal '%s'; its column is nan\n",
                 k_columns[k]);
         i = COL_NAN;
       }
     }
+    c->names[c->ncol] = k_columns[k];
+    c->units[c->ncol] = unit;
     c->src[c->ncol++] = i;
+  }
+  if (band && c->i_fan_rpm >= 0) {
+    /* Figure 4.13b: the band the fan runs in under 1 Hz poppet pulses */
+    c->names[c->ncol] = "fan_rpm_max";
+    c->units[c->ncol] = "rpm";
+    c->src[c->ncol++] = COL_FAN_MAX;
+    c->names[c->ncol] = "fan_rpm_min";
+    c->units[c->ncol] = "rpm";
+    c->src[c->ncol++] = COL_FAN_MIN;
   }
   for (int i = 0; i < ns; ++i) {
     int dup = 0;
     for (int k = 0; k < NCOLUMNS && !dup; ++k) dup = c->src[k] == i;
-    if (!dup) c->src[c->ncol++] = i;
+    if (dup) continue;
+    c->names[c->ncol] = ht_world_signal_name(w, i);
+    c->units[c->ncol] = ht_world_signal_unit(w, i);
+    c->src[c->ncol++] = i;
   }
   return 0;
 }
 
-static void csv_header(csv_writer* c, const ht_world* w) {
-  for (int k = 0; k < c->ncol; ++k) {
-    const char* name = k < NCOLUMNS ? k_columns[k] : ht_world_signal_name(w, c->src[k]);
-    fprintf(c->f, "%s%s", k ? "," : "", name ? name : "?");
+/* Tracks the fan speed's max and min over each PWM period; the band columns
+ * show the last complete period (the current one during the first). */
+static void band_update(run_writer* c, const ht_world* w) {
+  if (c->band_T_s <= 0 || c->i_fan_rpm < 0) return;
+  const double t = ht_world_time(w), v = ht_world_signal(w, c->i_fan_rpm);
+  if (c->count == 0) {
+    c->band_t0 = t;
+    c->band_hi = c->band_lo = c->band_max = c->band_min = v;
   }
-  fputc('\n', c->f);
+  if (t >= c->band_t0 + c->band_T_s - 1e-9) {
+    c->band_max = c->band_hi;
+    c->band_min = c->band_lo;
+    c->band_t0 = t;
+    c->band_hi = c->band_lo = v;
+    c->band_done = 1;
+  }
+  if (v > c->band_hi) c->band_hi = v;
+  if (v < c->band_lo) c->band_lo = v;
+  if (!c->band_done) {
+    c->band_max = c->band_hi;
+    c->band_min = c->band_lo;
+  }
 }
 
-/* Writes v with 10 significant digits, as "%.10g" would but several times
- * faster (a results file has millions of values); the last digit may differ
- * from printf's by one where two roundings meet.  Returns the length. */
-static int format_double(char* buf, size_t n, double v) {
-  static const double k_pow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                   1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
-  const double a = fabs(v);
-  if (v == 0.0) return snprintf(buf, n, "0");
-  if (!isfinite(v) || a < 1e-4 || a >= 1e10) return snprintf(buf, n, "%.10g", v);
-  int e = (int)floor(log10(a));
-  const int k = 9 - e; /* scale to a 10-digit integer */
-  long long m = llround(k >= 0 ? a * k_pow10[k] : a / k_pow10[-k]);
-  if (m >= 10000000000LL) { /* rounded up to 11 digits */
-    m /= 10;
-    ++e;
-  } else if (m < 1000000000LL) { /* log10 rounded up */
-    m = llround(k + 1 >= 0 ? a * k_pow10[k + 1] : a / k_pow10[-(k + 1)]);
-    --e;
-  }
-  char d[11];
-  for (int i = 9; i >= 0; --i) {
-    d[i] = (char)('0' + m % 10);
-    m /= 10;
-  }
-  int nd = 10;
-  while (nd > 1 && d[nd - 1] == '0') --nd; /* significant digits left */
-  char* p = buf;
-  if (v < 0) *p++ = '-';
-  if (e >= 0) {
-    for (int i = 0; i <= e; ++i) *p++ = i < nd ? d[i] : '0';
-    if (nd > e + 1) {
-      *p++ = '.';
-      for (int i = e + 1; i < nd; ++i) *p++ = d[i];
-    }
-  } else {
-    *p++ = '0';
-    *p++ = '.';
-    for (int i = 0; i < -e - 1; ++i) *p++ = '0';
-    for (int i = 0; i < nd; ++i) *p++ = d[i];
-  }
-  *p = '\0';
-  return (int)(p - buf);
-}
-
-static void csv_row(csv_writer* c, const ht_world* w) {
-  char buf[32];
+static int run_row(run_writer* c, const ht_world* w) {
   for (int k = 0; k < c->ncol; ++k) {
     double v;
     switch (c->src[k]) {
@@ -206,34 +211,63 @@ static void csv_row(csv_writer* c, const ht_world* w) {
       v = ht_world_signal(w, c->i_power_fan) + ht_world_signal(w, c->i_power_pump);
       break;
     case COL_NAN: v = NAN; break;
+    case COL_FAN_MAX: v = c->band_max; break;
+    case COL_FAN_MIN: v = c->band_min; break;
     default: v = ht_world_signal(w, c->src[k]); break;
     }
-    const int n = format_double(buf, sizeof buf, v);
-    if (k) fputc(',', c->f);
-    fwrite(buf, 1, (size_t)n, c->f);
+    c->row[k] = v;
   }
-  fputc('\n', c->f);
+  for (int j = 0; j < 2; ++j)
+    if (c->out[j] && ht_results_write_row(c->out[j], c->row) != HT_OK) {
+      snprintf(c->failmsg, sizeof c->failmsg, "%s", ht_results_errmsg(c->out[j]));
+      return -1;
+    }
   c->rows++;
+  return 0;
 }
 
-static void progress(csv_writer* c, const ht_world* w, int final) {
-  const double t = ht_world_time(w);
-  const double Te = c->i_T_engine >= 0 ? ht_world_signal(w, c->i_T_engine) : NAN;
-  if (final)
-    fputs("\r\033[K", stderr);
+/* "1h02m", "3m05s", "12s" */
+static void fmt_duration(char* buf, size_t n, double s) {
+  if (!isfinite(s) || s < 0) {
+    snprintf(buf, n, "?");
+    return;
+  }
+  const long t = (long)(s + 0.5);
+  if (t >= 3600)
+    snprintf(buf, n, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60)
+    snprintf(buf, n, "%ldm%02lds", t / 60, t % 60);
   else
-    fprintf(stderr, "\r\033[K%s%st = %.0f / %.0f s (%.0f %%)  T_engine = %.2f K",
-            c->label ? c->label : "", c->label ? ": " : "", t, c->duration_s,
-            c->duration_s > 0 ? 100.0 * t / c->duration_s : 100.0, Te);
+    snprintf(buf, n, "%lds", t);
+}
+
+/* The progress line: simulated time, percent, real-time factor, time left.
+ * Only on a terminal (c->progress), only once the run has taken a second. */
+static void progress(run_writer* c, const ht_world* w, int final) {
+  if (final) {
+    if (c->shown) fputs("\r\033[K", stderr);
+    fflush(stderr);
+    return;
+  }
+  const double t = ht_world_time(w), wall = now_s() - c->wall0;
+  if (wall < 1.0) return;
+  const double rtf = wall > 0 ? t / wall : 0.0;
+  const double left = rtf > 0 ? (c->duration_s - t) / rtf : NAN;
+  char eta[32];
+  fmt_duration(eta, sizeof eta, left);
+  fprintf(stderr, "\r\033[K%s%st = %.0f / %.0f s (%3.0f %%)  %.0fx real time  %s left",
+          c->label ? c->label : "", c->label ? ": " : "", t, c->duration_s,
+          c->duration_s > 0 ? 100.0 * t / c->duration_s : 100.0, rtf, eta);
   fflush(stderr);
+  c->shown = 1;
 }
 
 /* Called by ht_world_run after every controller sample (and at t = 0). */
 static int on_sample(ht_world* w, void* user) {
-  csv_writer* c = user;
+  run_writer* c = user;
+  band_update(c, w);
   if (c->count++ % c->every == 0) {
-    csv_row(c, w);
-    if (ferror(c->f)) {
+    if (run_row(c, w)) {
       c->failed = 1;
       return 1;
     }
@@ -257,8 +291,7 @@ static int on_sample(ht_world* w, void* user) {
 
 /*------------------------------------------------------------- one scenario */
 
-/* 0 when the directory of path exists and is writable; reports, -1. */
-static int dir_writable(const char* path) {
+int cli_dir_writable(const char* path) {
   char dir[4096];
   const char* slash = strrchr(path, '/');
   if (!slash) {
@@ -353,6 +386,18 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     cli_error("--integrator '%s': expected cvode, rkm or cpodes", spec->integrator);
     return CLI_BADINPUT;
   }
+  const char* paths[2] = {spec->csv_path, spec->mat_path};
+  if (!paths[0] && !paths[1]) {
+    cli_error("run: no results file to write");
+    return CLI_BADINPUT;
+  }
+  if (spec->mat_path && !ht_results_have_mat()) {
+    cli_error("--out '%s': this build has no MAT-file support (libmatio); write a .csv",
+              spec->mat_path);
+    return CLI_BADINPUT;
+  }
+  if (spec->plot_path && (!spec->csv_path || cli_check_figure_path(spec->plot_path)))
+    return CLI_BADINPUT;
 
   ht_config* cfg = NULL;
   int status = make_config(spec, &cfg);
@@ -365,11 +410,14 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   opts.rtol = config_value(cfg, "rtol", opts.rtol);
   opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);
   opts.reinit_du_V = config_value(cfg, "reinit_du_V", opts.reinit_du_V);
+  const int poppet = config_value(cfg, "valve", 0.0) > 0.5;
+  const double pwm_Hz = config_value(cfg, "pwm_freq_Hz", 1.0);
 
-  if (dir_writable(spec->csv_path)) {
-    ht_config_free(&cfg);
-    return CLI_BADINPUT;
-  }
+  for (int j = 0; j < 2; ++j)
+    if (paths[j] && cli_dir_writable(paths[j])) {
+      ht_config_free(&cfg);
+      return CLI_BADINPUT;
+    }
   ht_world* w = ht_world_create();
   if (!w) {
     cli_error("out of memory");
@@ -393,51 +441,79 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return status_of(rc);
   }
 
-  /* Inputs are good: now create the output. */
-  cli_file out;
-  if (cli_file_open(&out, spec->csv_path)) {
-    ht_world_free(&w);
-    return CLI_BADINPUT;
-  }
-  setvbuf(out.f, NULL, _IOFBF, 1 << 16);
-  csv_writer c = {.f = out.f,
-                  .every = spec->every > 0 ? spec->every : 1,
+  /* Inputs are good: now create the outputs. */
+  run_writer c = {.every = spec->every > 0 ? spec->every : 1,
                   .label = spec->label,
-                  .duration_s = res->duration_s};
+                  .duration_s = res->duration_s,
+                  .wall0 = wall0,
+                  .band_T_s = poppet && pwm_Hz > 0 ? 1.0 / pwm_Hz : 0.0};
   c.progress = !spec->quiet && isatty(fileno(stderr));
   clock_gettime(CLOCK_MONOTONIC, &c.last);
-  if (csv_columns(&c, w)) {
+  if (run_columns(&c, w, poppet)) {
     cli_error("out of memory");
-    cli_file_abort(&out);
+    free(c.src), free(c.names), free(c.units), free(c.row);
     ht_world_free(&w);
     return CLI_FAILED;
   }
-  csv_header(&c, w);
+  const ht_results_spec rs = {c.ncol, c.names, c.units, res->name};
+  for (int j = 0; j < 2 && status == CLI_OK; ++j) {
+    if (!paths[j]) continue;
+    char err[1024];
+    c.out[j] = ht_results_open(paths[j], &rs, err, sizeof err);
+    if (!c.out[j]) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status != CLI_OK) {
+    for (int j = 0; j < 2; ++j) ht_results_abort(&c.out[j]);
+    free(c.src), free(c.names), free(c.units), free(c.row);
+    ht_world_free(&w);
+    return status;
+  }
 
   rc = ht_world_run(w, res->duration_s, on_sample, &c);
   if (c.progress) progress(&c, w, 1);
   res->wall_s = now_s() - wall0;
   res->t_end_s = ht_world_time(w);
   res->rows = c.rows;
-  status = CLI_OK;
   if (rc != HT_OK) {
-    cli_error("%s: run failed at t = %g s: %s (%s)", where, res->t_end_s, ht_world_errmsg(w),
-              ht_code_name(rc));
+    /* the library's message names the time, the step size and the state
+     * component; the rows up to the failure are kept */
+    cli_error("%s: run failed at t = %g s: %s (%s); results up to t = %g s are kept", where,
+              res->t_end_s, ht_world_errmsg(w), ht_code_name(rc), res->t_end_s);
     status = CLI_FAILED;
   } else if (c.failed) {
-    cli_error("writing '%s' failed at t = %g s: %s", spec->csv_path, res->t_end_s, strerror(errno));
+    cli_error("%s (at t = %g s)", c.failmsg, res->t_end_s);
     status = CLI_FAILED;
   } else if (c.stopped) {
-    cli_error("%s: interrupted at t = %g s; the results so far are in '%s'", where, res->t_end_s,
-              spec->csv_path);
+    cli_error("%s: interrupted at t = %g s; the results so far are kept", where, res->t_end_s);
     status = CLI_FAILED;
   }
   if (ht_world_get_metrics(w, &res->metrics) == HT_OK &&
       ht_world_get_stats(w, &res->stats) == HT_OK)
     res->have_metrics = 1;
-  free(c.src);
+  free(c.src), free(c.names), free(c.units), free(c.row);
   ht_world_free(&w);
-  if (cli_file_commit(&out)) status = CLI_FAILED;
+  int committed = 1;
+  for (int j = 0; j < 2; ++j) {
+    if (!c.out[j]) continue;
+    char err[1024];
+    if (ht_results_close(&c.out[j], err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_FAILED;
+      if (j == 0) committed = 0;
+    }
+  }
+  if (spec->plot_path && committed && res->rows > 0) {
+    char err[1024];
+    if (ht_plot(spec->csv_path, spec->plot_path, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
+      cli_error("plot: %s", err);
+      status = CLI_FAILED;
+    } else {
+      res->plotted = 1;
+    }
+  }
   return status;
 }
 
@@ -490,34 +566,57 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
 /*------------------------------------------------------------ the command */
 
 static void run_usage(FILE* f) {
+  const ht_key_info* dur = ht_key_find("duration_s");
+  const ht_key_info* per = ht_key_find("period_s");
   fputs(
       "usage: hydrotherm run [FILE.yaml] [OPTIONS]\n"
       "\n"
       "Runs one scenario.  Without FILE it runs thesis Test 1 (fixed 322 K reference,\n"
-      "12 kW, 2000 s, servo valves, PID) on the built-in defaults.\n"
+      "12 kW, servo valves, PID) on the built-in defaults.\n"
       "\n"
       "options:\n"
-      "  --set KEY=VALUE        override a parameter or scenario key (SI units, see\n"
-      "                         'hydrotherm params'); repeatable, applied in order after\n"
-      "                         the file, e.g. --set duration_s=400\n"
-      "  --out FILE             results CSV, one row per controller sample\n"
-      "                         (default: results.csv)\n"
+      "  --set KEY=VALUE        override a parameter or scenario key, in the key's SI\n"
+      "                         unit (list: 'hydrotherm params'); repeatable, applied in\n"
+      "                         order after the file, e.g. --set duration_s=400\n"
+      "                         (default: none)\n"
+      "  --out FILE             results file, one row per written controller sample:\n"
+      "                         FILE.csv (CSV) or FILE.mat (MAT v5: one double column\n"
+      "                         vector per CSV column, structs units and meta); give it\n"
+      "                         twice for both (default: results.csv)\n"
+      "  --plot FIG             draw the four-panel figure (Frick 2007, Figure 4.10;\n"
+      "                         4.13 for poppet runs) to FIG.png, FIG.svg or FIG.pdf\n"
+      "                         with gnuplot; the script is kept as FIG.gp.  Uses the\n"
+      "                         CSV, or writes FIG.csv when only a .mat is asked for\n"
+      "                         (default: no figure)\n"
       "  --metrics-json FILE    also write the metrics as JSON (default: none)\n"
-      "  --integrator NAME      cvode (BDF, default) | rkm (Simbody RungeKuttaMerson)\n"
-      "                         | cpodes (Simbody CPodes)\n"
-      "  --every N              write every N-th controller sample (default: 1)\n"
-      "  -q, --quiet            no progress line (it is shown only on a terminal)\n"
+      "  --integrator NAME      cvode (SUNDIALS BDF) | rkm (Simbody RungeKuttaMerson)\n"
+      "                         | cpodes (Simbody CPodes) (default: cvode)\n"
+      "  --every N              write every N-th controller sample, N >= 1 (default: 1)\n"
+      "  -q, --quiet            no progress line (default: a progress line on stderr\n"
+      "                         when it is a terminal and the run takes over a second:\n"
+      "                         simulated time, percent, real-time factor, time left)\n"
       "  -h, --help             this help\n"
+      "\n",
+      f);
+  fprintf(f,
+          "The run lasts duration_s (default %g s) on a controller period of period_s\n"
+          "(default %g s); both are keys (--set).\n\n",
+          dur ? dur->def : 0.0, per ? per->def : 0.0);
+  fputs(
+      "The results start with t_s, T_engine_K, T_radiator_K, T_ref_K, fan_rpm,\n"
+      "pump_rpm, p_load_fan_Pa, p_load_pump_Pa, q_fan_m3s, q_pump_m3s, power_W,\n"
+      "u_fan_V, u_pump_V, Q_in_W; poppet runs add fan_rpm_max and fan_rpm_min (the\n"
+      "fan's band over each PWM period); then every other signal of the world.\n"
+      "Metrics (Table 4.3): ess_K (max |T_engine - T_ref| over the last quarter),\n"
+      "emax_K (max error after the engine first reaches the reference), pavg_W\n"
+      "(average hydraulic power), and the solver counts steps, rhs_evals, jac_evals,\n"
+      "events.\n"
       "\n"
-      "The CSV starts with t_s, T_engine_K, T_radiator_K, T_ref_K, fan_rpm, pump_rpm,\n"
-      "p_load_fan_Pa, p_load_pump_Pa, q_fan_m3s, q_pump_m3s, power_W, u_fan_V,\n"
-      "u_pump_V, Q_in_W, then every other signal of the world.  Metrics (Table 4.3):\n"
-      "ess_K (max |T_engine - T_ref| over the last quarter), emax_K (max error after\n"
-      "the engine first reaches the reference), pavg_W (average hydraulic power), and\n"
-      "the solver counts steps, rhs_evals, jac_evals, events.\n"
-      "\n"
-      "exit status: 0 success; 1 the run failed (the rows computed so far are kept);\n"
-      "2 bad input (nothing is written).\n",
+      "exit status: 0 success; 1 the run failed (solver failure: the message gives\n"
+      "the time, step size and state component; the rows computed so far are kept),\n"
+      "was interrupted, or a file or figure could not be written; 2 bad input\n"
+      "(unknown option or key, value out of range, bad scenario file: nothing is\n"
+      "written).\n",
       f);
 }
 
@@ -541,7 +640,9 @@ static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
          s->steps, s->rhs_evals, s->jac_evals, s->events, s->err_test_fails, s->reinits);
   if (s->events > 0)
     printf("  rhs_evals per controller period %.2f\n", (double)s->rhs_evals / (double)s->events);
-  printf("  results: %s (%ld rows)\n", spec->csv_path, r->rows);
+  if (spec->csv_path) printf("  results: %s (%ld rows)\n", spec->csv_path, r->rows);
+  if (spec->mat_path) printf("  results: %s (%ld rows)\n", spec->mat_path, r->rows);
+  if (r->plotted) printf("  figure: %s\n", spec->plot_path);
 }
 
 static void write_metrics(FILE* f, const cli_run_result* r) {
@@ -550,7 +651,8 @@ static void write_metrics(FILE* f, const cli_run_result* r) {
 }
 
 int cmd_run(int argc, char** argv) {
-  cli_run_spec spec = {.csv_path = "results.csv", .every = 1};
+  cli_run_spec spec = {.every = 1};
+  char derived_csv[4096];
   const char* metrics_path = NULL;
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
   if (!sets) {
@@ -574,10 +676,23 @@ int cmd_run(int argc, char** argv) {
       else
         sets[nsets++] = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
+      const char** slot = NULL;
+      if (m > 0) slot = ht_results_format_of(v) == HT_RESULTS_MAT ? &spec.mat_path : &spec.csv_path;
+      if (m < 0) {
+        status = CLI_BADINPUT;
+      } else if (*slot) {
+        cli_error("run: two %s results files ('%s' and '%s'): expected at most one CSV and one "
+                  ".mat",
+                  slot == &spec.mat_path ? "MAT" : "CSV", *slot, v);
+        status = CLI_BADINPUT;
+      } else {
+        *slot = v;
+      }
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
       if (m < 0)
         status = CLI_BADINPUT;
       else
-        spec.csv_path = v;
+        spec.plot_path = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--metrics-json", &v)) != 0) {
       if (m < 0)
         status = CLI_BADINPUT;
@@ -608,10 +723,25 @@ int cmd_run(int argc, char** argv) {
   }
   spec.sets = sets;
   spec.nsets = nsets;
+  if (!spec.csv_path && !spec.mat_path) spec.csv_path = "results.csv";
+  if (spec.plot_path && !spec.csv_path) {
+    /* the figure is drawn from a CSV: write one beside it (fig.png -> fig.csv) */
+    const char* slash = strrchr(spec.plot_path, '/');
+    const char* dot = strrchr(spec.plot_path, '.');
+    const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - spec.plot_path)
+                                                         : strlen(spec.plot_path);
+    if (stem + 5 > sizeof derived_csv) {
+      cli_error("--plot '%s': path too long", spec.plot_path);
+      free(sets);
+      return CLI_BADINPUT;
+    }
+    snprintf(derived_csv, sizeof derived_csv, "%.*s.csv", (int)stem, spec.plot_path);
+    spec.csv_path = derived_csv;
+  }
 
   /* a metrics path in a missing or read-only directory is bad input, found
    * before the run; the file itself is written (temp + rename) after it */
-  if (metrics_path && dir_writable(metrics_path) != 0) {
+  if (metrics_path && cli_dir_writable(metrics_path) != 0) {
     free(sets);
     return CLI_BADINPUT;
   }

@@ -87,6 +87,31 @@ void cli_json_string(FILE* f, const char* s) {
   fputc('"', f);
 }
 
+/* The subcommands.  To add one: a cmd_<name>(argc, argv) in its own cli_<name>.c,
+ * its declaration in cli.h, and one line here (name, function, one-line help;
+ * the help may run over several lines, each indented like the first). */
+typedef struct cli_command {
+  const char* name;
+  int (*fn)(int argc, char** argv);
+  const char* help;
+} cli_command;
+
+static const cli_command k_commands[] = {
+    {"run", cmd_run,
+     "run one scenario (no FILE: thesis Test 1 on the built-in\n"
+     "defaults) and write its results (CSV or MAT), metrics, figure"},
+    {"campaign", cmd_campaign, "run the thesis tests 1-10 (Table 4.3) and compare with it"},
+    {"plot", cmd_plot, "draw a results CSV as the thesis's four-panel figure (gnuplot)"},
+    {"params", cmd_params, "list every parameter with unit, default, range and source"},
+};
+#define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))
+
+static const cli_command* find_command(const char* name) {
+  for (int i = 0; i < NCOMMANDS; ++i)
+    if (strcmp(k_commands[i].name, name) == 0) return &k_commands[i];
+  return NULL;
+}
+
 static void usage(FILE* f) {
   fputs(
       "usage: hydrotherm COMMAND [OPTIONS]\n"
@@ -95,22 +120,29 @@ static void usage(FILE* f) {
       "2007): fan and pump on hydraulic motors, servo or poppet valves, engine and\n"
       "radiator, PID temperature control.  SI units throughout (K, W, Pa, m^3/s, s).\n"
       "\n"
-      "commands:\n"
-      "  run [FILE.yaml]   run one scenario (no FILE: thesis Test 1 on the built-in\n"
-      "                    defaults) and write its results CSV and metrics\n"
-      "  campaign          run the thesis tests 1-10 (Table 4.3) and compare with it\n"
-      "  params            list every parameter with unit, default, range and source\n"
+      "commands:\n",
+      f);
+  for (int i = 0; i < NCOMMANDS; ++i) {
+    fprintf(f, "  %-12s  ", k_commands[i].name);
+    for (const char* p = k_commands[i].help; *p; ++p) {
+      fputc(*p, f);
+      if (*p == '\n') fprintf(f, "  %-12s  ", "");
+    }
+    fputc('\n', f);
+  }
+  fputs(
       "\n"
       "options:\n"
-      "  -h, --help        this help; 'hydrotherm COMMAND --help' for a command's options\n"
-      "  --version         print the version\n"
+      "  -h, --help    this help; 'hydrotherm COMMAND --help' lists a command's\n"
+      "                options with their units and defaults\n"
+      "  --version     print the version\n"
       "\n"
       "exit status:\n"
       "  0  success\n"
-      "  1  a run failed (solver failure, interrupted, a file could not be written);\n"
-      "     the results computed up to the failure are kept\n"
-      "  2  bad input (unknown option or key, value out of range, bad scenario file);\n"
-      "     nothing is written\n",
+      "  1  a run failed (solver failure, interrupted, a file or figure could not be\n"
+      "     written); the results computed up to the failure are kept\n"
+      "  2  bad input (unknown command, option or key, value out of range, bad\n"
+      "     scenario file); nothing is written\n",
       f);
 }
 
@@ -122,10 +154,12 @@ int main(int argc, char** argv) {
   const char* cmd = argv[1];
   if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "help") == 0) {
     if (strcmp(cmd, "help") == 0 && argc > 2) {
-      char* sub[] = {argv[2], "--help", NULL};
-      if (strcmp(argv[2], "run") == 0) return cmd_run(2, sub);
-      if (strcmp(argv[2], "campaign") == 0) return cmd_campaign(2, sub);
-      if (strcmp(argv[2], "params") == 0) return cmd_params(2, sub);
+      const cli_command* c = find_command(argv[2]);
+      char help[] = "--help";
+      char* sub[] = {argv[2], help, NULL};
+      if (c) return c->fn(2, sub);
+      cli_error("help: unknown command '%s' (see 'hydrotherm --help')", argv[2]);
+      return CLI_BADINPUT;
     }
     usage(stdout);
     return CLI_OK;
@@ -142,10 +176,12 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
 
-  if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);
-  if (strcmp(cmd, "campaign") == 0) return cmd_campaign(argc - 1, argv + 1);
-  if (strcmp(cmd, "params") == 0) return cmd_params(argc - 1, argv + 1);
-  cli_error("unknown command '%s': expected run, campaign or params (see 'hydrotherm --help')",
-            cmd);
+  const cli_command* c = find_command(cmd);
+  if (c) return c->fn(argc - 1, argv + 1);
+  fprintf(stderr, "hydrotherm: unknown command '%s': expected ", cmd);
+  for (int i = 0; i < NCOMMANDS; ++i)
+    fprintf(stderr, "%s%s", k_commands[i].name,
+            i + 2 < NCOMMANDS ? ", " : i + 1 < NCOMMANDS ? " or " : "");
+  fputs(" (see 'hydrotherm --help')\n", stderr);
   return CLI_BADINPUT;
 }

@@ -80,8 +80,11 @@ int ht_key_suggest(const char* name, const char** out, int n) {
       order[j] = order[j - 1];
       order[j - 1] = t;
     }
+  /* only names about as close as the closest one: within the best distance
+   * + 1, and within half the name's length + 2 at all */
   int m = 0;
-  const int limit = (int)strlen(name) / 2 + 2;
+  int limit = (int)strlen(name) / 2 + 2;
+  if (HT_NKEYS > 0 && dist[order[0]] + 1 < limit) limit = dist[order[0]] + 1;
   for (int i = 0; i < HT_NKEYS && m < n; ++i)
     if (dist[order[i]] <= limit) out[m++] = k_keys[order[i]].name;
   return m;

@@ -1,13 +1,108 @@
 /* hydrotherm_results.h -- Result files: CSV, MAT (libmatio) and plots (gnuplot).
- * Included by hydrotherm.h; programs include hydrotherm.h only. */
+ * Included by hydrotherm.h; programs include hydrotherm.h only.
+ *
+ * A results writer (ht_results) takes one row of doubles per sample under a
+ * fixed list of named columns with units.  The format follows the file name:
+ *   - ".mat": MAT v5 (MATLAB, Octave, scipy.io.loadmat) through libmatio: one
+ *     double column vector (rows x 1) per column under the column's name, a
+ *     struct `units` whose fields are the column names holding unit strings,
+ *     and a struct `meta` (scenario, version, rows).  Rows are buffered in
+ *     memory and the file is written at close;
+ *   - anything else: CSV, a header line of the column names, then one line per
+ *     row, numbers with 10 significant digits, written as it goes.
+ * Either way the data go to a temporary file beside the target that is renamed
+ * into place by ht_results_close, so a reader never sees half a file; a run
+ * that fails still closes its writer and keeps the rows up to the failure.
+ *
+ * ht_plot draws a results CSV with gnuplot (gnuplot-nox): the four-panel
+ * figure of Frick (2007), Figures 4.10 and 4.13, or the campaign summary bar
+ * chart.  The gnuplot script is kept beside the figure (fig.png -> fig.gp) so
+ * it can be edited and re-run with `gnuplot fig.gp`.
+ */
 #ifndef HYDROTHERM_RESULTS_H
 #define HYDROTHERM_RESULTS_H
+
+#include <stddef.h>
 
 #include "hydrotherm/hydrotherm.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/*------------------------------------------------------------------------------
+ * Results files
+ *----------------------------------------------------------------------------*/
+typedef struct ht_results ht_results; /* an open results file (opaque)        */
+
+typedef enum ht_results_format {
+  HT_RESULTS_CSV = 0, /* comma-separated text, header line of column names     */
+  HT_RESULTS_MAT = 1  /* MAT v5 through libmatio                               */
+} ht_results_format;
+
+/* The format a path gets: HT_RESULTS_MAT for a ".mat" ending (any case),
+ * HT_RESULTS_CSV otherwise. */
+ht_results_format ht_results_format_of(const char* path);
+
+/* Nonzero when this build can write MAT files (built with libmatio). */
+int ht_results_have_mat(void);
+
+/* Describes the file: ncol columns, names[i] and units[i] (units may be NULL,
+ * or hold NULL entries: "-").  scenario is written into the MAT meta struct
+ * (may be NULL).  The strings are copied. */
+typedef struct ht_results_spec {
+  int ncol;                  /* number of columns                            */
+  const char* const* names;  /* column names (MAT: valid variable names)     */
+  const char* const* units;  /* unit per column, or NULL                     */
+  const char* scenario;      /* scenario name for the meta struct, or NULL   */
+} ht_results_spec;
+
+/* Opens a writer on a temporary file next to path (path.tmp.XXXXXX).  Returns
+ * NULL with a message in err when the directory is not writable, a name is
+ * not a valid MAT variable name, MAT support is missing, or memory ran out. */
+ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
+                            size_t errlen);
+
+/* Appends one row of ncol values.  HT_OK, or HT_EFILE (a write failed) /
+ * HT_ENOMEM (MAT buffer), with a message in ht_results_errmsg. */
+int ht_results_write_row(ht_results* r, const double* row);
+
+/* Rows written so far. */
+long ht_results_rows(const ht_results* r);
+const char* ht_results_errmsg(const ht_results* r);
+
+/* Finishes the file (MAT: writes it), renames it into place, frees the writer
+ * and NULLs *r.  HT_OK, or HT_EFILE with a message in err (the temporary file
+ * is removed). */
+int ht_results_close(ht_results** r, char* err, size_t errlen);
+
+/* Drops the temporary file without renaming; frees and NULLs *r. */
+void ht_results_abort(ht_results** r);
+
+/*------------------------------------------------------------------------------
+ * Plots
+ *----------------------------------------------------------------------------*/
+typedef enum ht_plot_kind {
+  /* Four panels of Figure 4.10: (a) T_engine_K, T_radiator_K and T_ref_K;
+   * (b) fan_rpm and pump_rpm, plus the fan band fan_rpm_max / fan_rpm_min of
+   * Figure 4.13 when the CSV has those columns (poppet runs); (c) tracking
+   * error e_K (T_engine - T_ref, or computed from the temperatures); (d) total
+   * hydraulic power power_W. */
+  HT_PLOT_RUN = 0,
+  /* Campaign summary: grouped bars of e_ss, e_max and P_avg, model against the
+   * thesis, from a CSV with the columns test, ess_K, emax_K, pavg_W,
+   * ess_K_thesis, emax_K_thesis, pavg_W_thesis (one row per test). */
+  HT_PLOT_SUMMARY = 1
+} ht_plot_kind;
+
+/* Writes the gnuplot script beside out_path (its extension replaced by .gp)
+ * and runs gnuplot on it ($HT_GNUPLOT, else `gnuplot` on the PATH).  The
+ * terminal follows out_path's extension: .png pngcairo, .svg svg, .pdf
+ * pdfcairo.  HT_OK; HT_EINVAL (unknown extension, missing columns),
+ * HT_EFILE (unreadable CSV, script not writable), HT_ENOTFOUND (gnuplot is not
+ * installed) or HT_EIO (gnuplot failed; its first error line is in err). */
+int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
+            size_t errlen);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,389 @@
+/* plot.c -- figures of results CSVs through gnuplot (hydrotherm_results.h).
+ *
+ * ht_plot reads only the header line of the CSV (to know which columns there
+ * are) and counts its lines (to thin very long runs), writes a gnuplot script
+ * beside the figure and runs gnuplot on it in the figure's directory, so the
+ * script refers to the figure by its base name and to the data by its base
+ * name when it sits beside the figure (by its absolute path otherwise): `cd
+ * DIR && gnuplot fig.gp` redraws it.  gnuplot's error output is captured; the
+ * library prints nothing.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <libgen.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
+
+#define MAX_COLS 256
+
+static void set_err(char* err, size_t len, const char* fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void set_err(char* err, size_t len, const char* fmt, ...) {
+  if (!err || !len) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, len, fmt, ap);
+  va_end(ap);
+}
+
+/* The header of a CSV: its column names, and its number of data lines. */
+typedef struct csv_info {
+  char line[8192];
+  const char* col[MAX_COLS];
+  int ncol;
+  long rows;
+} csv_info;
+
+static int read_csv_info(const char* path, csv_info* h, char* err, size_t errlen) {
+  FILE* f = fopen(path, "r");
+  if (!f) {
+    set_err(err, errlen, "cannot read '%s': %s", path, strerror(errno));
+    return HT_EFILE;
+  }
+  if (!fgets(h->line, sizeof h->line, f)) {
+    set_err(err, errlen, "'%s' is empty: expected a header line of column names", path);
+    fclose(f);
+    return HT_EINVAL;
+  }
+  h->line[strcspn(h->line, "\r\n")] = '\0';
+  h->ncol = 0;
+  for (char* p = h->line; p && h->ncol < MAX_COLS;) {
+    h->col[h->ncol++] = p;
+    p = strchr(p, ',');
+    if (p) *p++ = '\0';
+  }
+  char buf[1 << 16];
+  size_t n;
+  h->rows = 0;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+    for (size_t i = 0; i < n; ++i) h->rows += buf[i] == '\n';
+  fclose(f);
+  return HT_OK;
+}
+
+static int has_col(const csv_info* h, const char* name) {
+  for (int i = 0; i < h->ncol; ++i)
+    if (strcmp(h->col[i], name) == 0) return 1;
+  return 0;
+}
+
+/* Writes s as a gnuplot single-quoted string ('' stands for '). */
+static void gp_quote(FILE* f, const char* s) {
+  fputc('\'', f);
+  for (; *s; ++s) {
+    if (*s == '\'') fputc('\'', f);
+    fputc(*s, f);
+  }
+  fputc('\'', f);
+}
+
+static const char* ext_of(const char* path) {
+  const char* slash = strrchr(path, '/');
+  const char* dot = strrchr(path, '.');
+  return (dot && (!slash || dot > slash)) ? dot : "";
+}
+
+static const char* terminal_for(const char* ext, int summary) {
+  if (strcasecmp(ext, ".png") == 0)
+    return summary ? "pngcairo size 1400,500 enhanced font ',10'"
+                   : "pngcairo size 1400,1000 enhanced font ',10'";
+  if (strcasecmp(ext, ".svg") == 0)
+    return summary ? "svg size 1400,500 dynamic enhanced font 'sans,10'"
+                   : "svg size 1400,1000 dynamic enhanced font 'sans,10'";
+  if (strcasecmp(ext, ".pdf") == 0)
+    return summary ? "pdfcairo size 11in,4in enhanced font ',9'"
+                   : "pdfcairo size 11in,8in enhanced font ',9'";
+  return NULL;
+}
+
+static const char* base_of(const char* p) {
+  const char* s = strrchr(p, '/');
+  return s ? s + 1 : p;
+}
+
+/* The directory of a path, resolved ("" when it does not exist). */
+static void real_dir(const char* path, char* out) {
+  char tmp[PATH_MAX];
+  snprintf(tmp, sizeof tmp, "%s", path);
+  if (!realpath(dirname(tmp), out)) out[0] = '\0';
+}
+
+static void script_run(FILE* g, const char* data, const csv_info* h, const char* title) {
+  const long every = h->rows > 60000 ? (h->rows + 59999) / 60000 : 1;
+  fputs("set datafile separator comma\n", g);
+  fputs("data = ", g);
+  gp_quote(g, data);
+  fputc('\n', g);
+  fprintf(g, "# every N-th row (%ld rows in the file)\nN = %ld\n", h->rows, every);
+  fputs("set grid\nset xlabel 'Time [s]'\nset key box opaque samplen 2\n", g);
+  fputs("set multiplot layout 2,2 title ", g);
+  gp_quote(g, title);
+  fputs(" font ',12'\n", g);
+
+  fputs("\n# (a) temperatures\nset title '(a) Temperatures'\nset ylabel 'Temperature [K]'\n"
+        "set key bottom right\nplot ",
+        g);
+  int first = 1;
+  if (has_col(h, "T_ref_K")) {
+    fputs("data every N using 't_s':'T_ref_K' with lines lw 2 dt 2 lc rgb 'black' "
+          "title 'Set point T_{ref}'",
+          g);
+    first = 0;
+  }
+  fprintf(g, "%sdata every N using 't_s':'T_engine_K' with lines lw 2 lc rgb '#c00000' "
+             "title 'Engine T_e'",
+          first ? "" : ", \\\n     ");
+  if (has_col(h, "T_radiator_K"))
+    fputs(", \\\n     data every N using 't_s':'T_radiator_K' with lines lw 2 lc rgb '#0060c0' "
+          "title 'Radiator T_r'",
+          g);
+  fputc('\n', g);
+
+  fputs("\n# (b) actuator speeds\nset title '(b) Actuator speeds'\nset ylabel 'Speed [rpm]'\n"
+        "set key top right\nset yrange [0:*]\nplot ",
+        g);
+  const int band = has_col(h, "fan_rpm_max") && has_col(h, "fan_rpm_min");
+  first = 1;
+  if (band) {
+    fputs("data every N using 't_s':'fan_rpm_max' with lines lw 1.5 lc rgb '#208020' "
+          "title 'Fan speed (upper bound)', \\\n     "
+          "data every N using 't_s':'fan_rpm_min' with lines lw 1.5 dt 3 lc rgb '#208020' "
+          "title 'Fan speed (lower bound)'",
+          g);
+    first = 0;
+  } else if (has_col(h, "fan_rpm")) {
+    fputs("data every N using 't_s':'fan_rpm' with lines lw 1.5 lc rgb '#208020' "
+          "title 'Fan speed {/Symbol w}_f'",
+          g);
+    first = 0;
+  }
+  if (has_col(h, "pump_rpm")) {
+    fprintf(g, "%sdata every N using 't_s':'pump_rpm' with lines lw 1.5 lc rgb '#8040a0' "
+               "title 'Pump speed {/Symbol w}_p'",
+            first ? "" : ", \\\n     ");
+    first = 0;
+  }
+  if (first) fputs("NaN notitle", g);
+  fputs("\nset yrange [*:*]\n", g);
+
+  fputs("\n# (c) tracking error T_e - T_ref\nset title '(c) Tracking error'\n"
+        "set ylabel 'T_e - T_{ref} [K]'\nset key bottom right\nplot ",
+        g);
+  if (has_col(h, "e_K"))
+    fputs("data every N using 't_s':'e_K' with lines lw 1.5 lc rgb '#c00000' "
+          "title 'e = T_e - T_{ref}'",
+          g);
+  else if (has_col(h, "T_ref_K"))
+    fputs("data every N using 't_s':(column('T_engine_K') - column('T_ref_K')) with lines "
+          "lw 1.5 lc rgb '#c00000' title 'e = T_e - T_{ref}'",
+          g);
+  else
+    fputs("NaN title 'no T_ref_K column'", g);
+  fputs(", 0 with lines lc rgb 'black' notitle\n", g);
+
+  fputs("\n# (d) total hydraulic power P_{L,f} Q_{L,f} + P_{L,p} Q_{L,p}\n"
+        "set title '(d) Total power'\nset ylabel 'Power [W]'\nset key top right\n"
+        "set yrange [0:*]\nplot ",
+        g);
+  if (has_col(h, "power_W"))
+    fputs("data every N using 't_s':'power_W' with lines lw 1.5 lc rgb '#404040' "
+          "title 'Total hydraulic power'\n",
+          g);
+  else
+    fputs("NaN title 'no power_W column'\n", g);
+  fputs("set yrange [*:*]\nunset multiplot\n", g);
+}
+
+static int script_summary(FILE* g, const char* data, const csv_info* h, const char* title,
+                          char* err, size_t errlen) {
+  static const char* const need[] = {"test",         "ess_K",         "emax_K",
+                                     "pavg_W",       "ess_K_thesis", "emax_K_thesis",
+                                     "pavg_W_thesis"};
+  for (size_t i = 0; i < sizeof need / sizeof need[0]; ++i)
+    if (!has_col(h, need[i])) {
+      set_err(err, errlen, "summary CSV has no column '%s' (expected test, ess_K, emax_K, "
+                           "pavg_W and their *_thesis values)",
+              need[i]);
+      return HT_EINVAL;
+    }
+  fputs("set datafile separator comma\ndata = ", g);
+  gp_quote(g, data);
+  fputs("\nset style data histograms\nset style histogram clustered gap 1\n"
+        "set style fill solid 0.85 border -1\nset boxwidth 0.9\nset grid ytics\n"
+        "set key top right\nset yrange [0:*]\nset xtics nomirror\n",
+        g);
+  fputs("set multiplot layout 1,3 title ", g);
+  gp_quote(g, title);
+  fputs(" font ',12'\n", g);
+  static const struct {
+    const char* col;
+    const char* label;
+  } panel[] = {{"ess_K", "Steady-state error e_{ss} [K]"},
+               {"emax_K", "Maximum error e_{max} [K]"},
+               {"pavg_W", "Average power P_{avg} [W]"}};
+  for (int i = 0; i < 3; ++i) {
+    fprintf(g, "\nset title '%s'\nset ylabel '%s'\nset xlabel 'Test'\n", panel[i].label,
+            panel[i].label);
+    fprintf(g,
+            "plot data using '%s':xtic(1) title 'model' lc rgb '#0060c0', \\\n"
+            "     data using '%s_thesis' title 'thesis' lc rgb '#c08000'\n",
+            panel[i].col, panel[i].col);
+  }
+  fputs("unset multiplot\n", g);
+  return HT_OK;
+}
+
+/* Runs gnuplot on script in dir; HT_OK, HT_ENOTFOUND or HT_EIO. */
+static int run_gnuplot(const char* dir, const char* script, char* err, size_t errlen) {
+  const char* prog = getenv("HT_GNUPLOT");
+  if (!prog || !*prog) prog = "gnuplot";
+  int pfd[2];
+  if (pipe(pfd) != 0) {
+    set_err(err, errlen, "cannot run gnuplot: %s", strerror(errno));
+    return HT_EIO;
+  }
+  fflush(NULL);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(pfd[0]);
+    close(pfd[1]);
+    set_err(err, errlen, "cannot run gnuplot: %s", strerror(errno));
+    return HT_EIO;
+  }
+  if (pid == 0) {
+    dup2(pfd[1], 2);
+    dup2(pfd[1], 1);
+    close(pfd[0]);
+    close(pfd[1]);
+    if (chdir(dir) != 0) _exit(126);
+    execlp(prog, prog, script, (char*)NULL);
+    _exit(errno == ENOENT ? 127 : 126);
+  }
+  close(pfd[1]);
+  char out[4096];
+  size_t n = 0;
+  ssize_t k;
+  while ((k = read(pfd[0], out + n, sizeof out - 1 - n)) > 0 || (k < 0 && errno == EINTR))
+    if (k > 0) n += (size_t)k;
+  /* drain the rest, if gnuplot said more than fits */
+  char sink[1024];
+  while ((k = read(pfd[0], sink, sizeof sink)) > 0 || (k < 0 && errno == EINTR)) {
+  }
+  close(pfd[0]);
+  out[n] = '\0';
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return HT_OK;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
+    set_err(err, errlen,
+            "'%s' not found: plots need gnuplot (Debian: apt-get install gnuplot-nox), or set "
+            "HT_GNUPLOT to its path",
+            prog);
+    return HT_ENOTFOUND;
+  }
+  /* the first line that reads like an error, else the first line */
+  const char* line = strstr(out, "line ");
+  if (!line) line = out;
+  while (*line == '\n' || *line == ' ') ++line;
+  char first[512];
+  snprintf(first, sizeof first, "%.*s", (int)strcspn(line, "\n"), line);
+  set_err(err, errlen, "gnuplot failed on '%s/%s'%s%s", dir, script, first[0] ? ": " : "",
+          first);
+  return HT_EIO;
+}
+
+int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
+            size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  if (!csv_path || !out_path || (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY)) {
+    set_err(err, errlen, "plot: expected a CSV, an output path and a plot kind");
+    return HT_EINVAL;
+  }
+  const char* ext = ext_of(out_path);
+  const char* term = terminal_for(ext, kind == HT_PLOT_SUMMARY);
+  if (!term) {
+    set_err(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", out_path);
+    return HT_EINVAL;
+  }
+  csv_info* h = malloc(sizeof *h);
+  if (!h) {
+    set_err(err, errlen, "out of memory");
+    return HT_ENOMEM;
+  }
+  int rc = read_csv_info(csv_path, h, err, errlen);
+  if (rc == HT_OK && kind == HT_PLOT_RUN && (!has_col(h, "t_s") || !has_col(h, "T_engine_K"))) {
+    set_err(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
+            csv_path);
+    rc = HT_EINVAL;
+  }
+  char odir[PATH_MAX], cdir[PATH_MAX], data[PATH_MAX], script[PATH_MAX + 8];
+  if (rc == HT_OK) {
+    real_dir(out_path, odir);
+    real_dir(csv_path, cdir);
+    if (!odir[0]) {
+      set_err(err, errlen, "figure '%s': its directory does not exist", out_path);
+      rc = HT_EFILE;
+    } else if (!cdir[0] || !realpath(csv_path, data)) {
+      set_err(err, errlen, "cannot read '%s': %s", csv_path, strerror(errno));
+      rc = HT_EFILE;
+    } else if (strcmp(odir, cdir) == 0) {
+      snprintf(data, sizeof data, "%s", base_of(csv_path));
+    }
+  }
+  char path_gp[PATH_MAX + 16];
+  if (rc == HT_OK) {
+    const char* b = base_of(out_path);
+    snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
+    set_err(path_gp, sizeof path_gp, "%s/%s", odir, script);
+    FILE* g = fopen(path_gp, "w");
+    if (!g) {
+      set_err(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
+      rc = HT_EFILE;
+    } else {
+      fprintf(g,
+              "# %s -- written by hydrotherm %s (ht_plot) from %s.\n"
+              "# Edit and redraw with: cd '%s' && gnuplot %s\n",
+              script, ht_version(), base_of(csv_path), odir, script);
+      if (kind == HT_PLOT_RUN)
+        fputs("# Four panels after Frick (2007), Figure 4.10 (Figure 4.13: the fan band of a\n"
+              "# poppet run, when the CSV has fan_rpm_max and fan_rpm_min).\n",
+              g);
+      else
+        fputs("# Campaign summary: model against the thesis's measured values (Tables 4.3, "
+              "4.4).\n",
+              g);
+      fprintf(g, "set terminal %s\nset output ", term);
+      gp_quote(g, base_of(out_path));
+      fputc('\n', g);
+      if (kind == HT_PLOT_RUN) {
+        char title[512];
+        snprintf(title, sizeof title, "%s", base_of(csv_path));
+        script_run(g, data, h, title);
+      } else {
+        rc = script_summary(g, data, h, "hydrotherm campaign against Frick (2007), Table 4.3",
+                            err, errlen);
+      }
+      if (fclose(g) != 0 && rc == HT_OK) {
+        set_err(err, errlen, "writing '%s' failed: %s", path_gp, strerror(errno));
+        rc = HT_EFILE;
+      }
+    }
+  }
+  free(h);
+  if (rc != HT_OK) return rc;
+  return run_gnuplot(odir, script, err, errlen);
+}
