@@ -27,6 +27,18 @@ double hy_valve_flow(const hy_valve_params* v, double x_m, double dp_Pa) {
   return hy_valve_coefficient(v) * x_m * dp_Pa / sqrt(sqrt(dp_Pa * dp_Pa + lam * lam));
 }
 
+double hy_poppet_rate(const hy_poppet_params* p, double s, int command) {
+  const double c = command ? 1.0 : 0.0;
+  return (c - s) / (c > s ? p->tau_open_s : p->tau_close_s);
+}
+
+double hy_poppet_flow(const hy_poppet_params* p, double s, double dp_Pa) {
+  if (s <= 0.0) return 0.0;
+  if (s > 1.0) s = 1.0;
+  const double lam = p->dp_lam_Pa;
+  return p->K_open * s * dp_Pa / sqrt(sqrt(dp_Pa * dp_Pa + lam * lam));
+}
+
 double hy_motor_flow(const hy_motor_params* m, double omega_rad_s, double p_L_Pa) {
   return m->D_m3_rad * omega_rad_s + p_L_Pa / m->R_i_Pa_s_m3;
 }

@@ -38,6 +38,21 @@ typedef struct hy_motor_params {
   double R_cav_Pa_s_m3;  /* resistance of the make-up flow below p_min_Pa        */
 } hy_motor_params;
 
+/* Solenoid poppet (cartridge) valve: on/off, with finite opening and closing
+ * times.  Its opening s in [0, 1] follows the solenoid command c in {0, 1}
+ * with first-order lags: ds/dt = (c - s) / tau_open (opening) or
+ * (c - s) / tau_close (closing); a pulse much shorter than tau_open hardly
+ * opens it (the thesis's shortest detectable pulse). */
+typedef struct hy_poppet_params {
+  double K_open;         /* Q = K_open s sqrt(dp) when open (m^3/s/sqrt(Pa))     */
+  double tau_open_s;     /* opening time constant                                 */
+  double tau_close_s;    /* closing time constant                                 */
+  double dp_lam_Pa;      /* laminar region of the root                            */
+} hy_poppet_params;
+
+double hy_poppet_rate(const hy_poppet_params* p, double s, int command);
+double hy_poppet_flow(const hy_poppet_params* p, double s, double dp_Pa);
+
 /* Clamp a command to [0, u_max]; NaN becomes 0 (valve shut). */
 double hy_valve_clamp_command(const hy_valve_params* v, double u_V);
 

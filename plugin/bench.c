@@ -31,6 +31,9 @@ static ht_circuit_params circuit_params(const ht_config* c, double p_supply, dou
   p.p_min_Pa = V(K_PMIN);
   p.R_cav_Pa_s_m3 = V(K_RCAV);
   p.p_L0_Pa = 0.0;
+  p.valve_type = V(K_VALVE) > 0.5 ? HT_VALVE_POPPET : HT_VALVE_SERVO;
+  p.tau_open_s = V(K_TAU_OPEN);
+  p.tau_close_s = V(K_TAU_CLOSE);
   return p;
 }
 
@@ -55,6 +58,18 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->T_ref_amplitude_K = V(K_TREF_AMP);
   p->T_ref_period_s = V(K_TREF_PER);
   p->pwm_freq_Hz = V(K_PWM_FREQ);
+  p->duty_pump = V(K_DUTY_PUMP);
+  if (p->valve == HT_VALVE_POPPET) { /* footnote 2: the PID's output is the fan's duty */
+    p->K_f_fan = V(K_KF_POP);
+    p->K_P = V(K_KP_POP);
+    p->K_I = V(K_KI_POP);
+    p->K_D = V(K_KD_POP);
+    p->int_min = 0.0;
+    p->int_max = 1.0;
+    p->u_min_fan_V = 0.0;
+    p->u_min_pump_V = 0.0;
+    p->u_max_V = 1.0;
+  }
 }
 
 int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {

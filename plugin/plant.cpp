@@ -5,6 +5,7 @@
 // thermal node T, then the energy integrals E_in, E_air, E_out, E_hyd.
 #include "plant.hpp"
 
+#include <cassert>
 #include <cmath>
 
 using namespace SimTK;
@@ -18,6 +19,8 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   for (const CircuitDef& c : w_->circuits) {
     z0[c.z_p] = c.p.p_L0_Pa;
     if (c.z_x >= 0) z0[c.z_x] = 0.0;
+    for (int j : c.z_s)
+      if (j >= 0) z0[j] = 0.0;  // poppets start shut
   }
   for (const NodeDef& n : w_->nodes) z0[n.z_T] = n.T0_K;
   allocateZ(s, z0);
@@ -35,6 +38,8 @@ void PlantGuts::setZWeights(State& s) const {
   for (const CircuitDef& c : w_->circuits) {
     wz[c.z_p] = 1.0 / 1e4;
     if (c.z_x >= 0) wz[c.z_x] = 1.0 / 1e-5;
+    for (int j : c.z_s)
+      if (j >= 0) wz[j] = 1.0 / 1e-3;
   }
   for (const NodeDef& n : w_->nodes) wz[n.z_T] = 1.0 / 1e-3;
   for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
@@ -50,7 +55,16 @@ static inline double motorSpeed(const ht_world* w, const Vector& u, int rotor) {
 }
 
 static inline double spool(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i) {
+  if (c.is_poppet) return 0.0;
   return c.z_x >= 0 ? z[c.z_x] : hy_valve_spool_target(&c.valve, in.u_V[i]);
+}
+
+// Flow through the circuit's valve(s) into the motor line.
+static inline double valveFlow(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i,
+                               double dp) {
+  if (c.is_poppet)
+    return hy_poppet_flow(&c.poppet, z[c.z_s[0]], dp) + hy_poppet_flow(&c.poppet, z[c.z_s[1]], dp);
+  return hy_valve_flow(&c.valve, spool(c, z, in, i), dp);
 }
 
 void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, Vector* zdot) const {
@@ -60,10 +74,11 @@ void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, V
   for (size_t i = 0; i < w->circuits.size(); ++i) {
     const CircuitDef& c = w->circuits[i];
     const double pL = z[c.z_p];
-    const double x = spool(c, z, in, int(i));
-    const double Q = hy_valve_flow(&c.valve, x, c.p.p_supply_Pa - pL);
+    const double Q = valveFlow(c, z, in, int(i), c.p.p_supply_Pa - pL);
     zd[c.z_p] = hy_line_pressure_rate(&c.motor, Q, motorSpeed(w, u, c.rotor), pL);
-    if (c.z_x >= 0) zd[c.z_x] = hy_valve_spool_rate(&c.valve, x, in.u_V[i]);
+    if (c.z_x >= 0) zd[c.z_x] = hy_valve_spool_rate(&c.valve, z[c.z_x], in.u_V[i]);
+    if (c.is_poppet)
+      for (int j = 0; j < 2; ++j) zd[c.z_s[j]] = hy_poppet_rate(&c.poppet, z[c.z_s[j]], in.pop[i][j]);
     P_hyd += hy_power(pL, Q);
   }
   for (const NodeDef& n : w->nodes) zd[n.z_T] = 0;
@@ -180,7 +195,13 @@ void controlSample(ht_world* w, State& s) {
   act.Q_heater_W = ht_schedule_value(&w->sched[HT_IN_Q_IN], t,
                                      w->heat_in.empty() ? 0.0 : w->heat_in[0].Q_W);
   mem.T_ref_K = ht_pid_reference(&p, t);
-  if (p.mode == HT_CONTROL_PID) {
+  if (p.mode == HT_CONTROL_PID && p.valve == HT_VALVE_POPPET) {
+    ht_pid_out out;  // footnote 2: the PID's output is the duty of the fan's pulse
+    ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
+    act.duty_fan = out.u_fan_V;
+    act.duty_pump = p.duty_pump;
+    act.u_fan_V = act.u_pump_V = 0.0;
+  } else if (p.mode == HT_CONTROL_PID) {
     ht_pid_out out;
     ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
     act.u_fan_V = out.u_fan_V;
@@ -193,11 +214,70 @@ void controlSample(ht_world* w, State& s) {
   }
   act.u_fan_V = clampd(act.u_fan_V, 0.0, 10.0);
   act.u_pump_V = clampd(act.u_pump_V, 0.0, 10.0);
+  act.duty_fan = clampd(act.duty_fan, 0.0, 1.0);
+  act.duty_pump = clampd(act.duty_pump, 0.0, 1.0);
+  if (w->pwm) {
+    // a shorter duty ends a pulse that has already lasted longer (latched PWM)
+    const double T = 1.0 / p.pwm_freq_Hz;
+    if (mem.pwm_on && act.duty_fan < 1.0 && t >= (double(mem.pwm_n) + act.duty_fan) * T - 1e-12)
+      mem.pwm_on = false;
+    act.poppet[0] = mem.pwm_on ? 1 : 0;
+    act.poppet[1] = 0;  // Figure D.12: the second valve of each motor stays off
+    act.poppet[2] = act.duty_pump > 0.0 ? 1 : 0;  // the pump's valves: open or shut
+    act.poppet[3] = 0;
+  }
   if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, t, &act);
   w->active = nullptr;
   mem.act = act;
   mem.sens = sens;
   mem.samples++;
+}
+
+double pwmNextEdge(const ht_world* w, const State& s) {
+  if (!w->pwm) return INFINITY;
+  const ControllerMemory& m = getMemory(w, s);
+  const double T = 1.0 / w->ctrl.pwm_freq_Hz;
+  const double t_next_start = double(m.pwm_n + 1) * T;
+  if (m.pwm_on && m.act.duty_fan < 1.0) {
+    const double t_off = (double(m.pwm_n) + m.act.duty_fan) * T;
+    if (t_off < t_next_start) return t_off;
+  }
+  return t_next_start;
+}
+
+static void trackBand(ht_world* w, const State& s) {
+  const double rpm = rotorSpeed(w, s.getU(), w->fan_rotor) / kRadPerRpm;
+  if (rpm > w->band_max) w->band_max = rpm;
+  if (rpm < w->band_min) w->band_min = rpm;
+}
+
+void pwmEdge(ht_world* w, State& s) {
+  ControllerMemory& m = updMemory(w, s);
+  const double T = 1.0 / w->ctrl.pwm_freq_Hz;
+  const double t = w->t;
+  trackBand(w, s);
+  if (t >= double(m.pwm_n + 1) * T - 1e-9 * T) {  // a period starts: roll the band over
+    if (m.pwm_n >= 0) {
+      w->band_last_max = w->band_max;
+      w->band_last_min = w->band_min;
+      w->band_have_last = true;
+    }
+    w->band_max = -1e300;
+    w->band_min = 1e300;
+    trackBand(w, s);
+    m.pwm_n += 1;
+    m.pwm_on = m.act.duty_fan > 0.0;
+  } else {
+    m.pwm_on = false;  // the off edge of the pulse
+  }
+  m.act.poppet[0] = m.pwm_on ? 1 : 0;
+  w->active = &s;
+  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, t, &m.act);
+  w->active = nullptr;
+}
+
+void pwmTrack(ht_world* w, const State& s) {
+  if (w->pwm) trackBand(w, s);
 }
 
 // Simulated plant backend of the I/O table: sensors from the state being
@@ -211,6 +291,14 @@ static int sim_read(void* content, double, ht_sensors* s) {
 static int sim_write(void* content, double, const ht_actuators* a) {
   ht_world* w = static_cast<ht_world*>(content);
   PlantInputs& in = updInputs(w, *w->active);
+  if (w->fan_circuit >= 0) {
+    in.pop[w->fan_circuit][0] = a->poppet[0];
+    in.pop[w->fan_circuit][1] = a->poppet[1];
+  }
+  if (w->pump_circuit >= 0) {
+    in.pop[w->pump_circuit][0] = a->poppet[2];
+    in.pop[w->pump_circuit][1] = a->poppet[3];
+  }
   if (w->fan_circuit >= 0) in.u_V[w->fan_circuit] = a->u_fan_V;
   if (w->pump_circuit >= 0) in.u_V[w->pump_circuit] = a->u_pump_V;
   if (!w->heat_in.empty()) in.Q_in_W[0] = a->Q_heater_W;
@@ -246,7 +334,7 @@ void computeSignals(ht_world* w, const State& s) {
     const CircuitDef& c = w->circuits[i];
     const double pL = z[c.z_p];
     const double x = spool(c, z, in, int(i));
-    const double Q = hy_valve_flow(&c.valve, x, c.p.p_supply_Pa - pL);
+    const double Q = valveFlow(c, z, in, int(i), c.p.p_supply_Pa - pL);
     double pms, pmr;
     hy_port_pressures(c.p.p_supply_Pa, pL, &pms, &pmr);
     o[k++] = pL;
@@ -256,7 +344,16 @@ void computeSignals(ht_world* w, const State& s) {
     o[k++] = x;
     o[k++] = pms;
     o[k++] = pmr;
+    if (c.is_poppet) {
+      o[k++] = z[c.z_s[0]];
+      o[k++] = z[c.z_s[1]];
+      o[k++] = int(i) == w->fan_circuit ? mem.act.duty_fan : mem.act.duty_pump;
+    }
     P += hy_power(pL, Q);
+  }
+  if (w->pwm) {
+    o[k++] = w->band_have_last ? w->band_last_max : w->band_max;
+    o[k++] = w->band_have_last ? w->band_last_min : w->band_min;
   }
   for (const NodeDef& n : w->nodes) o[k++] = z[n.z_T];
   double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
@@ -287,7 +384,7 @@ void computeSignals(ht_world* w, const State& s) {
   o[k++] = z[w->z_E_air];
   o[k++] = z[w->z_E_out];
   o[k++] = z[w->z_E_hyd];
-  (void)mem;
+  assert(size_t(k) == w->sig.size());  // defineSignals and this list agree
 }
 
 // The signal table, in the order computeSignals fills it.
@@ -307,6 +404,15 @@ void defineSignals(ht_world* w) {
     add("x_" + c.name + "_m", "m");
     add("p_" + c.name + "_supply_port_Pa", "Pa");
     add("p_" + c.name + "_return_port_Pa", "Pa");
+    if (c.is_poppet) {
+      add("s1_" + c.name, "-");
+      add("s2_" + c.name, "-");
+      add("duty_" + c.name, "-");
+    }
+  }
+  if (w->pwm) {
+    add("fan_rpm_max", "rpm");
+    add("fan_rpm_min", "rpm");
   }
   for (const NodeDef& n : w->nodes) add("T_" + n.name + "_K", "K");
   add("power_W", "W");

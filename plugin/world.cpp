@@ -193,6 +193,13 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
                             p->dp_lam_Pa, p->tau_valve_s};
   c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
                             p->R_cav_Pa_s_m3};
+  c.is_poppet = p->valve_type == HT_VALVE_POPPET;
+  if (c.is_poppet) {
+    HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
+    // an open poppet passes what the servo spool passes fully open
+    c.poppet = hy_poppet_params{hy_valve_coefficient(&c.valve) * p->x_max_m, p->tau_open_s,
+                                p->tau_close_s, p->dp_lam_Pa};
+  }
   w->circuits.push_back(c);
   const int idx = int(w->circuits.size()) - 1;
   if (c.name == "fan") w->fan_circuit = idx;
@@ -318,7 +325,11 @@ static void layout(ht_world* w) {
   int z = 0;
   for (CircuitDef& c : w->circuits) {
     c.z_p = z++;
-    c.z_x = c.p.tau_valve_s > 0 ? z++ : -1;
+    c.z_x = (!c.is_poppet && c.p.tau_valve_s > 0) ? z++ : -1;
+    if (c.is_poppet) {
+      c.z_s[0] = z++;
+      c.z_s[1] = z++;
+    }
   }
   for (NodeDef& n : w->nodes) n.z_T = z++;
   w->z_E_in = z++;
@@ -380,6 +391,9 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   } catch (const std::exception& e) {
     return fail(w, HT_EINVAL, "ht_world_init: Simbody: %s", e.what());
   }
+  w->pwm = w->has_controller && w->ctrl.valve == HT_VALVE_POPPET && w->fan_circuit >= 0 &&
+           w->circuits[w->fan_circuit].is_poppet && w->fan_rotor >= 0;
+  if (w->pwm && !(w->ctrl.pwm_freq_Hz > 0)) return fail(w, HT_EINVAL, "ht_world_init: pwm_freq_Hz must be > 0");
   defineSignals(w);
   // names and absolute tolerances of the components of y = [q, u, z]
   const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
@@ -400,6 +414,11 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   }
   (void)nu;
   for (const CircuitDef& c : w->circuits) {
+    for (int j = 0; j < 2; ++j)
+      if (c.z_s[j] >= 0) {
+        w->ynames[nq + nu + z0 + c.z_s[j]] = "opening of poppet " + std::to_string(j + 1) + " of circuit " + c.name;
+        w->atol[nq + nu + z0 + c.z_s[j]] = 1e-6;
+      }
     w->ynames[nq + nu + z0 + c.z_p] = "load pressure of circuit " + c.name;
     w->atol[nq + nu + z0 + c.z_p] = 10.0;
     if (c.z_x >= 0) {
@@ -418,11 +437,12 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
     w->atol[nq + nu + z0 + eidx[i]] = 1.0;
   }
   for (double& a : w->atol) a *= w->opts.atol_scale;
-  // the first sample at t = 0
+  // the first sample at t = 0 (and the first PWM period's start)
   w->t = 0;
   w->k = 0;
   bool term = false;
   w->handler->handleEvent(w->state, w->opts.rtol, term);
+  while (pwmNextEdge(w, w->state) <= 1e-12) pwmEdge(w, w->state);
   w->sys->realize(w->state, Stage::Acceleration);
   w->stored0_J = storedHeat(w, w->plant->guts().plantZ(w->state));
   computeSignals(w, w->state);
@@ -539,6 +559,8 @@ static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInp
     if (std::fabs(a.u_V[i] - b.u_V[i]) > w->opts.reinit_du_V) return true;
   for (size_t i = 0; i < w->heat_in.size(); ++i)
     if (a.Q_in_W[i] != b.Q_in_W[i]) return true;
+  for (size_t i = 0; i < w->circuits.size(); ++i)
+    if (a.pop[i][0] != b.pop[i][0] || a.pop[i][1] != b.pop[i][1]) return true;
   return a.v_ram_ms != b.v_ram_ms || a.T_amb_K != b.T_amb_K;
 }
 
@@ -588,13 +610,13 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
     Vector& Z = s.updZ();
     for (int i = 0; i < w->nzs; ++i) Z[i] = w->y[w->nq + w->nu + i];
     w->t = t_next;
-    if (is_sample) {
-      const PlantInputs before = getInputs(w, s);
-      w->handler->handleEvent(s, w->opts.rtol, term);
-      if (inputsJumped(w, before, getInputs(w, s))) {
-        ht_cv_reinit(w->cv, t_next, w->y.data());
-        ++w->reinits;
-      }
+    const PlantInputs before = getInputs(w, s);
+    if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
+    while (pwmNextEdge(w, s) <= t_next + 1e-12 * std::max(1.0, t_next)) pwmEdge(w, s);
+    pwmTrack(w, s);
+    if (inputsJumped(w, before, getInputs(w, s))) {
+      ht_cv_reinit(w->cv, t_next, w->y.data());
+      ++w->reinits;
     }
     computeSignals(w, s);  // reads state variables only: no realization needed
   } else {
@@ -608,8 +630,11 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
       } while (w->integ->getTime() < t_next - 1e-12 * std::max(1.0, t_next));
       State& s = w->integ->updAdvancedState();
       w->t = t_next;
-      if (is_sample) {
-        w->handler->handleEvent(s, w->opts.rtol, term);
+      const PlantInputs before = getInputs(w, s);
+      if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
+      while (pwmNextEdge(w, s) <= t_next + 1e-12 * std::max(1.0, t_next)) pwmEdge(w, s);
+      pwmTrack(w, s);
+      if (is_sample || inputsJumped(w, before, getInputs(w, s))) {
         ++w->reinits;
         w->integ->reinitialize(Stage::Dynamics, false);
       }
@@ -621,6 +646,8 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   if (is_sample) ++w->k;
   return HT_OK;
 }
+
+static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
 
 static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
 
@@ -637,8 +664,11 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
   const double h = period(w);
   while (w->t < t_end_s - 1e-9 * h) {
     const double t_sample = double(w->k + 1) * h;
-    const bool is_sample = t_sample <= t_end_s + 1e-9 * h;
-    const double t_next = is_sample ? t_sample : t_end_s;
+    const double t_edge = pwmNextEdge(w, currentState(w));
+    double t_next = std::min(t_sample, t_end_s);
+    if (t_edge < t_next - 1e-9 * h) t_next = t_edge;  // a PWM edge between samples
+    const bool is_sample = std::fabs(t_next - t_sample) <= 1e-9 * h;
+    if (is_sample) t_next = t_sample;
     if (int rc = advance(w, t_next, is_sample)) return rc;
     if (is_sample) {
       updateMetrics(w);
@@ -651,11 +681,16 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
 extern "C" int ht_world_step(ht_world* w) {
   if (!w) return HT_EINVAL;
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_step: call ht_world_init first");
-  const double t_next = double(w->k + 1) * period(w);
-  if (w->t_run_end < t_next) w->t_run_end = t_next;
+  const double h = period(w);
+  const double t_sample = double(w->k + 1) * h;
+  if (w->t_run_end < t_sample) w->t_run_end = t_sample;
   if (w->k == 0 && !w->metrics_started) updateMetrics(w);
-  const int rc = advance(w, t_next, true);
-  if (rc) return rc;
+  for (;;) {  // PWM edges before the sample are stops of their own
+    const double t_edge = pwmNextEdge(w, currentState(w));
+    const bool is_sample = !(t_edge < t_sample - 1e-9 * h);
+    if (int rc = advance(w, is_sample ? t_sample : t_edge, is_sample)) return rc;
+    if (is_sample) break;
+  }
   updateMetrics(w);
   return HT_OK;
 }

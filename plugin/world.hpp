@@ -31,6 +31,7 @@ constexpr int kMaxHeat = 8;
 struct PlantInputs {
   double u_V[kMaxCircuits] = {0};   // valve commands per circuit
   double Q_in_W[kMaxHeat] = {0};    // heater powers per heat input
+  int pop[kMaxCircuits][2] = {{0}};  // poppet solenoid commands per circuit
   double v_ram_ms = 0;              // ram-air speed
   double T_amb_K = 298.15;          // ambient temperature
 };
@@ -42,6 +43,9 @@ struct ControllerMemory {
   ht_sensors sens{};
   double T_ref_K = 0;
   long samples = 0;
+  // PWM generator of the poppet runs (one latched pulse per period)
+  long pwm_n = -1;                  // index of the current PWM period
+  bool pwm_on = false;              // fan pulse on
 };
 
 struct RotorDef {
@@ -56,7 +60,10 @@ struct CircuitDef {
   ht_circuit_params p;
   hy_valve_params valve;
   hy_motor_params motor;
+  hy_poppet_params poppet;
+  bool is_poppet = false;
   int z_p = -1, z_x = -1;   // plant z indices of the load pressure and spool
+  int z_s[2] = {-1, -1};    // poppet openings
 };
 
 struct NodeDef {
@@ -141,6 +148,10 @@ struct ht_world {
   std::vector<ht::SignalDef> sigdefs;
   std::vector<double> sig;
   double t_run_end = 0, e0 = 0, t_reach = -1, emax = 0;
+  // fan speed band over each PWM period (poppet runs)
+  double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
+  bool band_have_last = false;
+  bool pwm = false;             // a PWM generator drives the fan's poppets
   std::vector<float> err_hist;   // |T_e - T_ref| at every sample (for e_ss)
   double stored0_J = 0;
   bool metrics_started = false;
@@ -157,6 +168,12 @@ int fail(ht_world* w, int code, const char* fmt, ...) __attribute__((format(prin
 // The controller sample: reads sensors through the I/O table, runs the control
 // law, writes actuators, and stores the held inputs in state s.
 void controlSample(ht_world* w, SimTK::State& s);
+
+// PWM of the poppet runs: the time of the next pulse edge (infinity if none),
+// the edge itself (at w->t), and the fan band's tracking at a stop.
+double pwmNextEdge(const ht_world* w, const SimTK::State& s);
+void pwmEdge(ht_world* w, SimTK::State& s);
+void pwmTrack(ht_world* w, const SimTK::State& s);
 
 // Evaluates every signal from state s into w->sig.
 void computeSignals(ht_world* w, const SimTK::State& s);

@@ -103,11 +103,17 @@ typedef struct ht_circuit_params {
   double p_min_Pa;      /* load-pressure floor (anti-cavitation make-up)     */
   double R_cav_Pa_s_m3; /* make-up resistance below the floor                */
   double p_L0_Pa;       /* initial load pressure                             */
+  /* valve type: the servo spool above, or two solenoid poppets in parallel
+   * whose open orifice equals the servo valve fully open (x_max) */
+  ht_valve_type valve_type;
+  double tau_open_s;    /* poppet opening time constant                      */
+  double tau_close_s;   /* poppet closing time constant                      */
 } ht_circuit_params;
 
 /* Adds a circuit named `name` driving `rotor` (signals "p_load_<name>_Pa",
- * "q_<name>_m3s", "power_<name>_W", "u_<name>_V", "x_<name>_m"). Its command
- * input is named "u_<name>_V". */
+ * "q_<name>_m3s", "power_<name>_W", "u_<name>_V", "x_<name>_m"; poppet
+ * circuits also "s1_<name>", "s2_<name>" (openings) and "duty_<name>"). Its
+ * command input is named "u_<name>_V". */
 ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
                            const ht_circuit_params* p);
 
@@ -216,6 +222,7 @@ typedef struct ht_controller_params {
   double T_ref_amplitude_K;
   double T_ref_period_s;
   double pwm_freq_Hz;       /* PWM frequency of the poppet valves              */
+  double duty_pump;         /* poppet runs: the pump's valves' duty (1: open)  */
 } ht_controller_params;
 
 /* Adds the controller; it reads the fan/pump/engine/radiator signals of the
