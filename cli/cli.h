@@ -99,5 +99,8 @@ int cmd_run(int argc, char** argv);
 int cmd_campaign(int argc, char** argv);
 int cmd_params(int argc, char** argv);
 int cmd_plot(int argc, char** argv);
+int cli_radiator(int argc, char** argv);
+int cli_bench(int argc, char** argv);
+int cli_virtual_bench(int argc, char** argv);
 
 #endif

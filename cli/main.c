@@ -103,6 +103,15 @@ static const cli_command k_commands[] = {
     {"campaign", cmd_campaign, "run the thesis tests 1-10 (Table 4.3) and compare with it"},
     {"plot", cmd_plot, "draw a results CSV as the thesis's four-panel figure (gnuplot)"},
     {"params", cmd_params, "list every parameter with unit, default, range and source"},
+    {"radiator", cli_radiator,
+     "radiator outlet temperatures vs air speed (Fig 4.5, e-NTU or Nusselt)\n"
+     "or with --profile the temperature along the tube (Fig 4.6)"},
+    {"bench", cli_bench,
+     "run the scenario's controller against a bench (modbus-tcp://HOST:PORT\n"
+     "or replay:FILE.csv), logging every period"},
+    {"virtual-bench", cli_virtual_bench,
+     "serve the simulated plant over Modbus/TCP (127.0.0.1:1502,\n"
+     "--lockstep or --realtime)"},
 };
 #define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))
 

@@ -59,6 +59,9 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->T_ref_period_s = V(K_TREF_PER);
   p->pwm_freq_Hz = V(K_PWM_FREQ);
   p->duty_pump = V(K_DUTY_PUMP);
+  p->u_fan_amp_V = V(K_U_FAN_AMP);
+  p->u_pump_amp_V = V(K_U_PUMP_AMP);
+  p->u_sine_freq_Hz = V(K_U_SINE_F);
   if (p->valve == HT_VALVE_POPPET) { /* footnote 2: the PID's output is the fan's duty */
     p->K_f_fan = V(K_KF_POP);
     p->K_P = V(K_KP_POP);

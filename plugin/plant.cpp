@@ -209,11 +209,16 @@ void controlSample(ht_world* w, State& s) {
   } else if (p.mode == HT_CONTROL_EXTERNAL) {
     act = w->external;
   } else {
-    act.u_fan_V = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, act.u_fan_V);
-    act.u_pump_V = ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, act.u_pump_V);
+    const double sn = std::sin(2.0 * M_PI * p.u_sine_freq_Hz * t);
+    act.u_fan_V = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, 0.0) + p.u_fan_amp_V * sn;
+    act.u_pump_V = ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, 0.0) + p.u_pump_amp_V * sn;
   }
   act.u_fan_V = clampd(act.u_fan_V, 0.0, 10.0);
   act.u_pump_V = clampd(act.u_pump_V, 0.0, 10.0);
+  if (p.valve == HT_VALVE_POPPET && p.mode == HT_CONTROL_OPEN_LOOP) {
+    act.duty_fan = act.u_fan_V / 10.0;  // open loop: 0-10 V asks for 0-100 % duty
+    act.duty_pump = p.duty_pump;
+  }
   act.duty_fan = clampd(act.duty_fan, 0.0, 1.0);
   act.duty_pump = clampd(act.duty_pump, 0.0, 1.0);
   if (w->pwm) {

@@ -263,9 +263,19 @@ long ht_results_rows(const ht_results* r) { return r ? r->rows : 0; }
 const char* ht_results_errmsg(const ht_results* r) { return r ? r->errmsg : ""; }
 
 #ifdef HT_HAVE_MATIO
+/* A 1 x n char array, stored as MATLAB does (UTF-16 code units; these
+ * strings are ASCII).  8-bit char data inside compressed structs does not read
+ * back with libmatio 1.5.23. */
 static matvar_t* mat_string(const char* name, const char* s) {
-  size_t dims[2] = {1, strlen(s)};
-  return Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UINT8, 2, dims, (void*)s, 0);
+  const size_t n = strlen(s);
+  unsigned short* w = malloc(sizeof(unsigned short) * (n ? n : 1));
+  if (!w) return NULL;
+  for (size_t i = 0; i < n; ++i) w[i] = (unsigned char)s[i];
+  size_t dims[2] = {1, n};
+  /* opt 0: matio copies the data */
+  matvar_t* v = Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UINT16, 2, dims, w, 0);
+  free(w);
+  return v;
 }
 
 /* A struct whose fields are names[i] holding strings values[i]. */

@@ -223,6 +223,9 @@ typedef struct ht_controller_params {
   double T_ref_period_s;
   double pwm_freq_Hz;       /* PWM frequency of the poppet valves              */
   double duty_pump;         /* poppet runs: the pump's valves' duty (1: open)  */
+  double u_fan_amp_V;       /* open loop: command = step schedule + amp sin(2 pi f t) */
+  double u_pump_amp_V;
+  double u_sine_freq_Hz;
 } ht_controller_params;
 
 /* Adds the controller; it reads the fan/pump/engine/radiator signals of the
