@@ -34,6 +34,7 @@ static ht_circuit_params circuit_params(const ht_config* c, double p_supply, dou
   p.valve_type = V(K_VALVE) > 0.5 ? HT_VALVE_POPPET : HT_VALVE_SERVO;
   p.tau_open_s = V(K_TAU_OPEN);
   p.tau_close_s = V(K_TAU_CLOSE);
+  p.servo_model = V(K_SERVO_MODEL) > 0.5;
   return p;
 }
 
@@ -89,8 +90,11 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   ht_node* ne = ht_node_add(w, "engine", V(K_CE), V(K_T_ENGINE0));
   ht_node* nr = ht_node_add(w, "radiator", V(K_CR), V(K_T_RADIATOR0));
   if (!ne || !nr) return HT_EINVAL;
-  const ht_coolant_params cool = {V(K_CC), V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W)};
-  const ht_air_params air = {V(K_EPS), V(K_CA), V(K_RHO_AIR), V(K_AFRONT), V(K_KV)};
+  const ht_coolant_params cool = {V(K_CC), V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W),
+                                  V(K_THERMO) > 0.5, V(K_THERMO_OPEN), V(K_THERMO_FULL),
+                                  V(K_THERMO_TAU), V(K_THERMO_LEAK)};
+  const ht_air_params air = {V(K_EPS), V(K_CA), V(K_RHO_AIR), V(K_AFRONT), V(K_KV),
+                             (int)(V(K_RAD_METHOD) + 0.5)};
   int rc;
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;

@@ -163,7 +163,10 @@ static int enum_value(const char* key, const char* text, double* out) {
     const char *key, *word;
     double v;
   } words[] = {{"valve", "servo", 0}, {"valve", "poppet", 1}, {"control", "pid", 0},
-               {"control", "open_loop", 1}, {"control", "open-loop", 1}, {"control", "external", 2}};
+               {"control", "open_loop", 1}, {"control", "open-loop", 1}, {"control", "external", 2},
+               {"radiator_method", "constant", 0}, {"radiator_method", "entu", 1},
+               {"radiator_method", "nusselt", 2}, {"servo_model", "proportional", 0},
+               {"servo_model", "electrohydraulic", 1}};
   for (size_t i = 0; i < sizeof words / sizeof words[0]; ++i)
     if (strcmp(words[i].key, key) == 0 && strcmp(words[i].word, text) == 0) {
       *out = words[i].v;

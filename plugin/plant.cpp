@@ -22,6 +22,8 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
     for (int j : c.z_s)
       if (j >= 0) z0[j] = 0.0;  // poppets start shut
   }
+  for (const CoolantDef& c : w_->coolant)
+    if (c.z_w >= 0) z0[c.z_w] = w_->nodes[c.hot].T0_K;
   for (const NodeDef& n : w_->nodes) z0[n.z_T] = n.T0_K;
   allocateZ(s, z0);
   PlantInputs in;
@@ -40,7 +42,14 @@ void PlantGuts::setZWeights(State& s) const {
     if (c.z_x >= 0) wz[c.z_x] = 1.0 / 1e-5;
     for (int j : c.z_s)
       if (j >= 0) wz[j] = 1.0 / 1e-3;
+    if (c.electro) {
+      wz[c.z_i] = 1.0 / 1e-3;
+      wz[c.z_xs] = 1.0 / 1e-5;
+      wz[c.z_vs] = 1.0 / 1e-3;
+    }
   }
+  for (const CoolantDef& c : w_->coolant)
+    if (c.z_w >= 0) wz[c.z_w] = 1.0 / 1e-3;
   for (const NodeDef& n : w_->nodes) wz[n.z_T] = 1.0 / 1e-3;
   for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
 }
@@ -56,6 +65,7 @@ static inline double motorSpeed(const ht_world* w, const Vector& u, int rotor) {
 
 static inline double spool(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i) {
   if (c.is_poppet) return 0.0;
+  if (c.electro) return z[c.z_xs] * c.p.x_max_m / c.eh_x_ref_m;
   return c.z_x >= 0 ? z[c.z_x] : hy_valve_spool_target(&c.valve, in.u_V[i]);
 }
 
@@ -65,6 +75,54 @@ static inline double valveFlow(const CircuitDef& c, const Vector& z, const Plant
   if (c.is_poppet)
     return hy_poppet_flow(&c.poppet, z[c.z_s[0]], dp) + hy_poppet_flow(&c.poppet, z[c.z_s[1]], dp);
   return hy_valve_flow(&c.valve, spool(c, z, in, i), dp);
+}
+
+// Share of the pump's flow that a thermostat sends through the radiator.
+static inline double thermostatShare(const CoolantDef& c, const Vector& z) {
+  if (c.z_w < 0) return 1.0;
+  double s = (z[c.z_w] - c.p.T_open_K) / (c.p.T_full_K - c.p.T_open_K);
+  s = s < 0 ? 0 : (s > 1 ? 1 : s);
+  return c.p.leak + (1.0 - c.p.leak) * s;
+}
+
+static inline double radiatorFlow(const ht_world* w, const CoolantDef& c, const Vector& u,
+                                  const Vector& z) {
+  return thermostatShare(c, z) * th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+}
+
+// Coolant flow through the radiator node's loop(s), for the heat-exchanger models.
+static inline double radiatorNodeFlow(const ht_world* w, int node, const Vector& u, const Vector& z) {
+  double m = 0;
+  for (const CoolantDef& c : w->coolant)
+    if (c.cold == node) m += radiatorFlow(w, c, u, z);
+  return m;
+}
+
+// Radiator-to-air heat: constant effectiveness on the radiator node's
+// temperature (eq. 2.36), or one of the heat-exchanger models fed with the
+// coolant at the temperature of the node upstream (the engine); in steady
+// state the radiator node then sits at the exchanger's outlet temperature.
+static inline double airHeat(const ht_world* w, const AirDef& a, const Vector& u, const Vector& z,
+                             const PlantInputs& in) {
+  const double Tr = z[w->nodes[a.node].z_T];
+  const double om = rotorSpeed(w, u, a.fan);
+  if (a.p.method == 0)
+    return th_air_heat(a.p.eps, th_air_mass_flow(&a.map, om, in.v_ram_ms), a.p.c_JkgK, Tr, in.T_amb_K);
+  const double m_c = radiatorNodeFlow(w, a.node, u, z);
+  const double V = th_air_speed(&a.map, om, in.v_ram_ms);
+  // the coolant enters at the temperature of the node that feeds the radiator
+  double T_in = Tr;
+  for (const CoolantDef& c : w->coolant)
+    if (c.cold == a.node) {
+      T_in = z[w->nodes[c.hot].z_T];
+      break;
+    }
+  if (!(m_c > 0) || !(V > 0) || T_in == in.T_amb_K) return 0.0;
+  const th_radiator_inputs ri = {T_in, in.T_amb_K, m_c, V};
+  th_radiator_out ro;
+  const int rc = a.p.method == 1 ? th_radiator_entu(&a.rad, &ri, &ro)
+                                 : th_radiator_nusselt(&a.rad, &ri, 1e-10, &ro);
+  return rc == TH_OK ? ro.Q_W : 0.0;
 }
 
 void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, Vector* zdot) const {
@@ -79,6 +137,14 @@ void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, V
     if (c.z_x >= 0) zd[c.z_x] = hy_valve_spool_rate(&c.valve, z[c.z_x], in.u_V[i]);
     if (c.is_poppet)
       for (int j = 0; j < 2; ++j) zd[c.z_s[j]] = hy_poppet_rate(&c.poppet, z[c.z_s[j]], in.pop[i][j]);
+    if (c.electro) {  // solenoid and spool, eqs. (2.1)-(2.5), at this circuit's pressures
+      const hy_servo_linear_state st = {z[c.z_i], z[c.z_xs], z[c.z_vs], pL, 0.0};
+      hy_servo_linear_state ds;
+      hy_servo_linear_rates(&c.eh, &st, hy_valve_clamp_command(&c.valve, in.u_V[i]), c.p.p_supply_Pa, &ds);
+      zd[c.z_i] = ds.i_A;
+      zd[c.z_xs] = ds.x_m;
+      zd[c.z_vs] = ds.v_m_s;
+    }
     P_hyd += hy_power(pL, Q);
   }
   for (const NodeDef& n : w->nodes) zd[n.z_T] = 0;
@@ -92,14 +158,14 @@ void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, V
     Q_out += h.Q_W;
   }
   for (const CoolantDef& c : w->coolant) {
-    const double m = th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+    const double m = radiatorFlow(w, c, u, z);
     const double Q = th_coolant_heat(m, c.c_JkgK, z[w->nodes[c.hot].z_T], z[w->nodes[c.cold].z_T]);
     zd[w->nodes[c.hot].z_T] -= Q;
     zd[w->nodes[c.cold].z_T] += Q;
+    if (c.z_w >= 0) zd[c.z_w] = (z[w->nodes[c.hot].z_T] - z[c.z_w]) / c.p.tau_wax_s;
   }
   for (const AirDef& a : w->air) {
-    const double m = th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
-    const double Q = th_air_heat(a.p.eps, m, a.p.c_JkgK, z[w->nodes[a.node].z_T], in.T_amb_K);
+    const double Q = airHeat(w, a, u, z, in);
     zd[w->nodes[a.node].z_T] -= Q;
     Q_air += Q;
   }
@@ -354,8 +420,21 @@ void computeSignals(ht_world* w, const State& s) {
       o[k++] = z[c.z_s[1]];
       o[k++] = int(i) == w->fan_circuit ? mem.act.duty_fan : mem.act.duty_pump;
     }
+    if (c.electro) {
+      o[k++] = z[c.z_xs];
+      o[k++] = z[c.z_i];
+      if (int(i) == w->fan_circuit) {
+        o[k++] = z[c.z_xs];
+        o[k++] = z[c.z_i];
+      }
+    }
     P += hy_power(pL, Q);
   }
+  for (const CoolantDef& c : w->coolant)
+    if (c.z_w >= 0) {
+      o[k++] = z[c.z_w];
+      o[k++] = thermostatShare(c, z);
+    }
   if (w->pwm) {
     o[k++] = w->band_have_last ? w->band_last_max : w->band_max;
     o[k++] = w->band_have_last ? w->band_last_min : w->band_min;
@@ -364,14 +443,13 @@ void computeSignals(ht_world* w, const State& s) {
   double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
   for (size_t i = 0; i < w->heat_in.size(); ++i) Q_in += in.Q_in_W[i];
   for (const CoolantDef& c : w->coolant) {
-    const double m = th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
-    m_c += m;
+    const double m = radiatorFlow(w, c, u, z);
+    m_c += th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
     Q_cool += th_coolant_heat(m, c.c_JkgK, z[w->nodes[c.hot].z_T], z[w->nodes[c.cold].z_T]);
   }
   for (const AirDef& a : w->air) {
-    const double m = th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
-    m_a += m;
-    Q_air += th_air_heat(a.p.eps, m, a.p.c_JkgK, z[w->nodes[a.node].z_T], in.T_amb_K);
+    m_a += th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
+    Q_air += airHeat(w, a, u, z, in);
   }
   o[k++] = P;
   o[k++] = Q_in;
@@ -414,7 +492,20 @@ void defineSignals(ht_world* w) {
       add("s2_" + c.name, "-");
       add("duty_" + c.name, "-");
     }
+    if (c.electro) {
+      add("x_spool_" + c.name + "_m", "m");
+      add("i_solenoid_" + c.name + "_A", "A");
+      if (c.name == "fan") {  // issue 4's column names (the fan's valve)
+        add("x_spool_m", "m");
+        add("i_solenoid_A", "A");
+      }
+    }
   }
+  for (const CoolantDef& c : w->coolant)
+    if (c.z_w >= 0) {
+      add("T_wax_K", "K");
+      add("thermostat_share", "-");
+    }
   if (w->pwm) {
     add("fan_rpm_max", "rpm");
     add("fan_rpm_min", "rpm");

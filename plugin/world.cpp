@@ -194,6 +194,13 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
   c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
                             p->R_cav_Pa_s_m3};
   c.is_poppet = p->valve_type == HT_VALVE_POPPET;
+  c.electro = !c.is_poppet && p->servo_model == 1;
+  if (c.electro) {
+    hy_servo_linear_params_thesis(&c.eh);
+    c.eh.rho_kgm3 = p->rho_kgm3;
+    // the spool at 10 V against its spring alone maps onto the orifice's x_max
+    c.eh_x_ref_m = hy_servo_linear_solenoid_force(&c.eh, p->u_max_V / c.eh.R_ohm) / c.eh.k_v_N_m;
+  }
   if (c.is_poppet) {
     HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
     // an open poppet passes what the servo spool passes fully open
@@ -230,7 +237,9 @@ extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_
   const int h = nodeIndex(w, hot), c = nodeIndex(w, cold), r = rotorIndex(w, pump);
   if (h < 0 || c < 0 || r < 0 || h == c) return fail(w, HT_EINVAL, "coolant loop: needs two distinct nodes and a pump rotor");
   if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
-  w->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}});
+  if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
+    return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
+  w->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
   return HT_OK;
 }
 
@@ -240,7 +249,10 @@ extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan
   if (n < 0 || r < 0) return fail(w, HT_EINVAL, "radiator air: needs a node and a fan rotor");
   if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
   if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
-  w->air.push_back(AirDef{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}});
+  if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
+  AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}, {}};
+  th_radiator_params_thesis(&a.rad);
+  w->air.push_back(a);
   return HT_OK;
 }
 
@@ -330,7 +342,13 @@ static void layout(ht_world* w) {
       c.z_s[0] = z++;
       c.z_s[1] = z++;
     }
+    if (c.electro) {
+      c.z_i = z++;
+      c.z_xs = z++;
+      c.z_vs = z++;
+    }
   }
+  for (CoolantDef& c : w->coolant) c.z_w = c.p.thermostat ? z++ : -1;
   for (NodeDef& n : w->nodes) n.z_T = z++;
   w->z_E_in = z++;
   w->z_E_air = z++;
@@ -419,6 +437,14 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
         w->ynames[nq + nu + z0 + c.z_s[j]] = "opening of poppet " + std::to_string(j + 1) + " of circuit " + c.name;
         w->atol[nq + nu + z0 + c.z_s[j]] = 1e-6;
       }
+    if (c.electro) {
+      w->ynames[nq + nu + z0 + c.z_i] = "solenoid current of circuit " + c.name;
+      w->ynames[nq + nu + z0 + c.z_xs] = "spool of circuit " + c.name;
+      w->ynames[nq + nu + z0 + c.z_vs] = "spool velocity of circuit " + c.name;
+      w->atol[nq + nu + z0 + c.z_i] = 1e-6;
+      w->atol[nq + nu + z0 + c.z_xs] = 1e-9;
+      w->atol[nq + nu + z0 + c.z_vs] = 1e-7;
+    }
     w->ynames[nq + nu + z0 + c.z_p] = "load pressure of circuit " + c.name;
     w->atol[nq + nu + z0 + c.z_p] = 10.0;
     if (c.z_x >= 0) {
@@ -426,6 +452,11 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
       w->atol[nq + nu + z0 + c.z_x] = 1e-9;
     }
   }
+  for (const CoolantDef& c : w->coolant)
+    if (c.z_w >= 0) {
+      w->ynames[nq + nu + z0 + c.z_w] = "thermostat wax temperature";
+      w->atol[nq + nu + z0 + c.z_w] = 1e-5;
+    }
   for (const NodeDef& n : w->nodes) {
     w->ynames[nq + nu + z0 + n.z_T] = "temperature of node " + n.name;
     w->atol[nq + nu + z0 + n.z_T] = 1e-5;

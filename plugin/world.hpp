@@ -18,8 +18,10 @@
 #include "ht_cvode.h"
 #include "ht_rotors.hpp"
 #include "hy_hydraulics.h"
+#include "hy_servo_linear.h"
 #include "hydrotherm/hydrotherm.h"
 #include "pid.h"
+#include "th_radiator.h"
 #include "th_thermal.h"
 
 namespace ht {
@@ -64,6 +66,10 @@ struct CircuitDef {
   bool is_poppet = false;
   int z_p = -1, z_x = -1;   // plant z indices of the load pressure and spool
   int z_s[2] = {-1, -1};    // poppet openings
+  bool electro = false;     // linearized electro-hydraulic servo valve
+  hy_servo_linear_params eh{};
+  double eh_x_ref_m = 0;    // its spool at 10 V against the spring alone
+  int z_i = -1, z_xs = -1, z_vs = -1;  // solenoid current, spool, spool velocity
 };
 
 struct NodeDef {
@@ -76,12 +82,15 @@ struct CoolantDef {
   int hot, cold, pump;
   double c_JkgK;
   th_coolant_params map;
+  ht_coolant_params p;
+  int z_w = -1;             // thermostat wax temperature
 };
 
 struct AirDef {
   int node, fan;
   ht_air_params p;
   th_air_params map;
+  th_radiator_params rad;   // Table 4.1 radiator (methods 1 and 2)
 };
 
 struct HeatDef {

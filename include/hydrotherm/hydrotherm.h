@@ -108,6 +108,11 @@ typedef struct ht_circuit_params {
   ht_valve_type valve_type;
   double tau_open_s;    /* poppet opening time constant                      */
   double tau_close_s;   /* poppet closing time constant                      */
+  /* servo valves only: 0 the spool follows the command (reduced model of
+   * chapter 2), 1 the linearized electro-hydraulic valve (solenoid circuit,
+   * solenoid and flow forces, spool mass-spring-damper, eqs. 2.1-2.5, Table
+   * 4.1) whose spool, scaled so that 10 V opens x_max, feeds eq. (2.34) */
+  int servo_model;
 } ht_circuit_params;
 
 /* Adds a circuit named `name` driving `rotor` (signals "p_load_<name>_Pa",
@@ -127,6 +132,14 @@ typedef struct ht_coolant_params {
   double gpm_per_rpm;   /* regression slope                                  */
   double gpm_offset;    /* regression intercept                              */
   double rho_kgm3;      /* coolant density                                   */
+  /* optional wax-element thermostat with a bypass (chapter 5): the share of
+   * the pump's flow through the radiator is leak + (1 - leak) * clamp((T_w -
+   * T_open)/(T_full - T_open)), T_w a first-order lag of the hot node */
+  int thermostat;       /* 0: none (all flow through the radiator)           */
+  double T_open_K;      /* starts to open                                    */
+  double T_full_K;      /* fully open                                        */
+  double tau_wax_s;     /* wax element time constant                         */
+  double leak;          /* share through the radiator when shut              */
 } ht_coolant_params;
 int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
                         const ht_coolant_params* p);
@@ -139,6 +152,10 @@ typedef struct ht_air_params {
   double rho_kgm3;      /* air density                                       */
   double A_front_m2;    /* frontal area                                      */
   double k_v_m_per_rad; /* air speed per fan speed                           */
+  /* 0: constant eps (eq. 2.36); 1: effectiveness-NTU (eqs. 2.9-2.16) and 2:
+   * Nusselt cross flow (eqs. 2.17-2.32) on Table 4.1's radiator, fed with
+   * coolant at the upstream (engine) node's temperature */
+  int method;
 } ht_air_params;
 int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p);
 
