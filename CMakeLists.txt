@@ -98,12 +98,44 @@ add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
 
+# --- install and export --------------------------------------------------------
+# find_package(hydrotherm) gives the imported target hydrotherm::hydrotherm (the C
+# library; its headers are include/hydrotherm/*.h, a C program includes
+# hydrotherm/hydrotherm.h); pkg-config hydrotherm gives the same flags.  Simbody,
+# SUNDIALS and the other dependencies are private to the shared library: a user
+# needs none of them.  The installed library finds libht_cvode beside itself
+# ($ORIGIN), the program finds both in ../lib.
+set_target_properties(hydrotherm_lib PROPERTIES EXPORT_NAME hydrotherm INSTALL_RPATH "$ORIGIN")
+set_target_properties(ht_cvode PROPERTIES INSTALL_RPATH "$ORIGIN")
+set_target_properties(hydrotherm PROPERTIES EXPORT_NAME hydrotherm_cli
+  INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS hydrotherm hydrotherm_lib ht_cvode
   EXPORT hydrothermTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES include/hydrotherm/hydrotherm.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
+file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h)
+install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
+install(DIRECTORY examples/thesis DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
+install(FILES examples/c/thesis_test1.c examples/c/CMakeLists.txt
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/c)
+set(HT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
+install(EXPORT hydrothermTargets NAMESPACE hydrotherm:: FILE hydrothermTargets.cmake
+  DESTINATION ${HT_CMAKE_DIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/hydrothermConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfig.cmake INSTALL_DESTINATION ${HT_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfigVersion.cmake DESTINATION ${HT_CMAKE_DIR})
+# hydrotherm.pc: the prefix is taken at install time (cmake --install --prefix)
+install(CODE "set(HT_PC_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+  set(HT_PC_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+  set(HT_PC_VERSION \"${PROJECT_VERSION}\")
+  set(HT_PC_IN \"${CMAKE_CURRENT_SOURCE_DIR}/cmake/hydrotherm.pc.in\")
+  set(HT_PC_OUT \"${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.pc.install\")")
+install(SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/hydrotherm_pc.cmake)
 
 if(HT_BUILD_TESTS)
   enable_testing()

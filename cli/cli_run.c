@@ -85,7 +85,7 @@ static const char* const k_columns[] = {
     "power_W",  "u_fan_V",       "u_pump_V",       "Q_in_W"};
 #define NCOLUMNS ((int)(sizeof k_columns / sizeof k_columns[0]))
 
-enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3, COL_FAN_MAX = -4, COL_FAN_MIN = -5 };
+enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3 };
 
 /* The rows of a run, written to up to two results files (CSV and MAT). */
 typedef struct run_writer {
@@ -97,11 +97,6 @@ typedef struct run_writer {
   double* row;        /* one row                                            */
   int i_power_fan;    /* for COL_POWER_SUM                                  */
   int i_power_pump;
-  int i_fan_rpm;      /* for the poppet fan band (-1: none)                 */
-  double band_T_s;    /* band window: one PWM period (0: no band columns)   */
-  double band_t0, band_hi, band_lo; /* current window                       */
-  double band_max, band_min;        /* last complete window                 */
-  int band_done;                    /* a window has completed               */
   long every;     /* write every n-th sample                            */
   long count;     /* samples seen                                       */
   long rows;      /* rows written                                       */
@@ -123,11 +118,11 @@ static double now_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* Chooses the columns: the required ones, the fan band of a poppet run, then
- * every other signal. */
-static int run_columns(run_writer* c, const ht_world* w, int band) {
+/* Chooses the columns: the required ones, then every other signal (for a
+ * poppet run these include the fan band fan_rpm_max / fan_rpm_min). */
+static int run_columns(run_writer* c, const ht_world* w) {
   const int ns = ht_world_signal_count(w);
-  const size_t cap = (size_t)(NCOLUMNS + 2 + (ns > 0 ? ns : 0));
+  const size_t cap = (size_t)(NCOLUMNS + (ns > 0 ? ns : 0));
   c->src = malloc(sizeof(int) * cap);
   c->names = malloc(sizeof(char*) * cap);
   c->units = malloc(sizeof(char*) * cap);
@@ -135,7 +130,6 @@ static int run_columns(run_writer* c, const ht_world* w, int band) {
   if (!c->src || !c->names || !c->units || !c->row) return -1;
   c->i_power_fan = ht_world_signal_index(w, "power_fan_W");
   c->i_power_pump = ht_world_signal_index(w, "power_pump_W");
-  c->i_fan_rpm = ht_world_signal_index(w, "fan_rpm");
   c->ncol = 0;
   for (int k = 0; k < NCOLUMNS; ++k) {
     int i = ht_world_signal_index(w, k_columns[k]);
@@ -158,15 +152,6 @@ static int run_columns(run_writer* c, const ht_world* w, int band) {
     c->units[c->ncol] = unit;
     c->src[c->ncol++] = i;
   }
-  if (band && c->i_fan_rpm >= 0) {
-    /* Figure 4.13b: the band the fan runs in under 1 Hz poppet pulses */
-    c->names[c->ncol] = "fan_rpm_max";
-    c->units[c->ncol] = "rpm";
-    c->src[c->ncol++] = COL_FAN_MAX;
-    c->names[c->ncol] = "fan_rpm_min";
-    c->units[c->ncol] = "rpm";
-    c->src[c->ncol++] = COL_FAN_MIN;
-  }
   for (int i = 0; i < ns; ++i) {
     int dup = 0;
     for (int k = 0; k < NCOLUMNS && !dup; ++k) dup = c->src[k] == i;
@@ -178,30 +163,6 @@ static int run_columns(run_writer* c, const ht_world* w, int band) {
   return 0;
 }
 
-/* Tracks the fan speed's max and min over each PWM period; the band columns
- * show the last complete period (the current one during the first). */
-static void band_update(run_writer* c, const ht_world* w) {
-  if (c->band_T_s <= 0 || c->i_fan_rpm < 0) return;
-  const double t = ht_world_time(w), v = ht_world_signal(w, c->i_fan_rpm);
-  if (c->count == 0) {
-    c->band_t0 = t;
-    c->band_hi = c->band_lo = c->band_max = c->band_min = v;
-  }
-  if (t >= c->band_t0 + c->band_T_s - 1e-9) {
-    c->band_max = c->band_hi;
-    c->band_min = c->band_lo;
-    c->band_t0 = t;
-    c->band_hi = c->band_lo = v;
-    c->band_done = 1;
-  }
-  if (v > c->band_hi) c->band_hi = v;
-  if (v < c->band_lo) c->band_lo = v;
-  if (!c->band_done) {
-    c->band_max = c->band_hi;
-    c->band_min = c->band_lo;
-  }
-}
-
 static int run_row(run_writer* c, const ht_world* w) {
   for (int k = 0; k < c->ncol; ++k) {
     double v;
@@ -211,8 +172,6 @@ static int run_row(run_writer* c, const ht_world* w) {
       v = ht_world_signal(w, c->i_power_fan) + ht_world_signal(w, c->i_power_pump);
       break;
     case COL_NAN: v = NAN; break;
-    case COL_FAN_MAX: v = c->band_max; break;
-    case COL_FAN_MIN: v = c->band_min; break;
     default: v = ht_world_signal(w, c->src[k]); break;
     }
     c->row[k] = v;
@@ -265,7 +224,6 @@ static void progress(run_writer* c, const ht_world* w, int final) {
 /* Called by ht_world_run after every controller sample (and at t = 0). */
 static int on_sample(ht_world* w, void* user) {
   run_writer* c = user;
-  band_update(c, w);
   if (c->count++ % c->every == 0) {
     if (run_row(c, w)) {
       c->failed = 1;
@@ -410,8 +368,6 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   opts.rtol = config_value(cfg, "rtol", opts.rtol);
   opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);
   opts.reinit_du_V = config_value(cfg, "reinit_du_V", opts.reinit_du_V);
-  const int poppet = config_value(cfg, "valve", 0.0) > 0.5;
-  const double pwm_Hz = config_value(cfg, "pwm_freq_Hz", 1.0);
 
   for (int j = 0; j < 2; ++j)
     if (paths[j] && cli_dir_writable(paths[j])) {
@@ -445,11 +401,10 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   run_writer c = {.every = spec->every > 0 ? spec->every : 1,
                   .label = spec->label,
                   .duration_s = res->duration_s,
-                  .wall0 = wall0,
-                  .band_T_s = poppet && pwm_Hz > 0 ? 1.0 / pwm_Hz : 0.0};
+                  .wall0 = wall0};
   c.progress = !spec->quiet && isatty(fileno(stderr));
   clock_gettime(CLOCK_MONOTONIC, &c.last);
-  if (run_columns(&c, w, poppet)) {
+  if (run_columns(&c, w)) {
     cli_error("out of memory");
     free(c.src), free(c.names), free(c.units), free(c.row);
     ht_world_free(&w);
@@ -605,8 +560,8 @@ static void run_usage(FILE* f) {
   fputs(
       "The results start with t_s, T_engine_K, T_radiator_K, T_ref_K, fan_rpm,\n"
       "pump_rpm, p_load_fan_Pa, p_load_pump_Pa, q_fan_m3s, q_pump_m3s, power_W,\n"
-      "u_fan_V, u_pump_V, Q_in_W; poppet runs add fan_rpm_max and fan_rpm_min (the\n"
-      "fan's band over each PWM period); then every other signal of the world.\n"
+      "u_fan_V, u_pump_V, Q_in_W, then every other signal of the world (poppet runs:\n"
+      "fan_rpm_max and fan_rpm_min, the fan's band over the PWM period).\n"
       "Metrics (Table 4.3): ess_K (max |T_engine - T_ref| over the last quarter),\n"
       "emax_K (max error after the engine first reaches the reference), pavg_W\n"
       "(average hydraulic power), and the solver counts steps, rhs_evals, jac_evals,\n"

@@ -196,9 +196,18 @@ static void script_run(FILE* g, const char* data, const csv_info* h, const char*
 
   fputs("\n# (d) total hydraulic power P_{L,f} Q_{L,f} + P_{L,p} Q_{L,p}\n"
         "set title '(d) Total power'\nset ylabel 'Power [W]'\nset key top right\n"
-        "set yrange [0:*]\nplot ",
+        "set yrange [0:*]\n",
         g);
-  if (has_col(h, "power_W"))
+  if (!(has_col(h, "power_W") && band)) fputs("plot ", g);
+  if (has_col(h, "power_W") && band)
+    /* Figure 4.13d: pulsed valves chop the power; show its running mean */
+    fputs("psum = 0; pn = 0\n"
+          "plot data every N using 't_s':'power_W' with lines lw 1 lc rgb '#b0b0b0' "
+          "title 'Total hydraulic power', \\\n"
+          "     data every N using 't_s':(psum = psum + column('power_W'), pn = pn + 1, "
+          "psum / pn) with lines lw 2 lc rgb '#404040' title 'Average (from t = 0)'\n",
+          g);
+  else if (has_col(h, "power_W"))
     fputs("data every N using 't_s':'power_W' with lines lw 1.5 lc rgb '#404040' "
           "title 'Total hydraulic power'\n",
           g);
