@@ -3,11 +3,10 @@
  *
  * The plant is the thesis bench (ht_bench_build) with control = external:
  * commands written to the holding registers are handed to the plant with
- * ht_world_set_actuators and held from its next sample on; the input registers
- * show ht_world_get_sensors after every step.  Because a sample's commands are
- * taken when the plant reaches it, a command written after the controller saw
- * the sensors at t_k acts from t_(k+1): the virtual bench has a transport
- * delay of one period (docs/register-map.md).
+ * ht_world_set_actuators, which applies them at the plant's current time; the
+ * input registers show ht_world_get_sensors after every step.  A command
+ * written after the controller saw the sensors at t_k acts from t_k, as in the
+ * in-process simulation (docs/register-map.md).
  *
  * Real time: ht_world_step on absolute CLOCK_MONOTONIC deadlines, requests
  * served in between (select with the time to the next deadline).  Lock-step:
@@ -144,11 +143,6 @@ static int build(const ht_config* c, vbench* b, char* err, size_t n) {
   if (ht_config_get(cc, "atol_scale", &v) == HT_OK) ro.atol_scale = v;
   if (ht_config_get(cc, "reinit_du_V", &v) == HT_OK) ro.reinit_du_V = v;
   if (ht_config_get(cc, "period_s", &v) == HT_OK) b->period_s = v;
-  /* ht_world_step re-syncs the Simbody state after every call, which leaves
-   * the operator right-hand side with a stale Instance-stage cache at the
-   * next step (a Simbody exception in multiplyByMInv): step through the
-   * realize path, which agrees with it to rounding. */
-  ro.rhs_path = HT_RHS_REALIZE;
   ht_config_free(&cc);
   /* before any command: valves closed, heaters off */
   ht_actuators idle;

@@ -316,11 +316,31 @@ extern "C" int ht_world_schedule_replace0(ht_world* w, const char* input, double
   return HT_OK;
 }
 
+static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b);
+
 extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
   if (!w || !a) return HT_EINVAL;
   if (!w->has_controller || w->ctrl.mode != HT_CONTROL_EXTERNAL)
     return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
   w->external = *a;
+  if (!w->initialized) return HT_OK;
+  // applied at once: the held inputs of the current state change now, and the
+  // integrator restarts if they jumped
+  State& s = w->integ ? w->integ->updAdvancedState() : w->state;
+  const PlantInputs before = getInputs(w, s);
+  ControllerMemory& mem = updMemory(w, s);
+  mem.act = *a;
+  mem.act.u_fan_V = std::min(std::max(a->u_fan_V, 0.0), 10.0);
+  mem.act.u_pump_V = std::min(std::max(a->u_pump_V, 0.0), 10.0);
+  w->active = &s;
+  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, w->t, &mem.act);
+  w->active = nullptr;
+  if (inputsJumped(w, before, getInputs(w, s))) {
+    ++w->reinits;
+    if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
+    if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
+  }
+  computeSignals(w, s);
   return HT_OK;
 }
 

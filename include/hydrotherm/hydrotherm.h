@@ -255,8 +255,9 @@ int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* i
  * "u_pump_V" (open-loop commands).  Steps must be added in time order per input. */
 int ht_world_schedule(ht_world* w, const char* input, double t_s, double value);
 
-/* External control: the commands the plant holds from the next sample on
- * (clamped to their ranges there).  For HT_CONTROL_EXTERNAL worlds. */
+/* External control: the commands the plant holds from now on (clamped to
+ * their ranges; after ht_world_init they take effect at the current time, and
+ * the integrator restarts if they jumped).  For HT_CONTROL_EXTERNAL worlds. */
 int ht_world_set_actuators(ht_world* w, const ht_actuators* a);
 /* The sensors the simulated plant shows at the current time. */
 int ht_world_get_sensors(const ht_world* w, ht_sensors* s);
