@@ -1,6 +1,8 @@
 // ht_rotors.cpp -- rotor bodies and the rotor/motor coupling force (ht_rotors.hpp).
 #include "ht_rotors.hpp"
 
+#include <cmath>
+
 using namespace SimTK;
 
 namespace ht {
@@ -41,6 +43,8 @@ void RotorCoupling::addMobilityForces(const double* q, const double* u, const do
   for (const RotorLoad& r : rotors_) {
     const double w = u[r.u_motor];
     f[r.u_motor] += -r.B_Nms_rad * w - r.T_load_Nm;
+    const int ul = r.u_hub >= 0 ? r.u_hub : r.u_motor;  // the blades carry the air load
+    f[ul] -= r.K_quad_Nms2 * u[ul] * std::fabs(u[ul]);
     if (r.u_hub >= 0) {  // torsional spring-damper between motor rotor and hub
       const double t_hub = r.k_hub_Nm_rad * (q[r.q_motor] - q[r.q_hub]) +
                            r.c_hub_Nms_rad * (w - u[r.u_hub]);

@@ -44,6 +44,7 @@ struct RotorLoad {
   double T_load_Nm;         // constant load torque
   double k_hub_Nm_rad;      // hub stiffness (compliant only)
   double c_hub_Nms_rad;     // hub damping (compliant only)
+  double K_quad_Nms2;       // quadratic load K w |w| (on the hub when compliant)
 };
 
 // A motor driving rotor `rotor`, with its load pressure at z[z_pressure] of

@@ -79,8 +79,9 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
 int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (!w || !c) return HT_EINVAL;
   const double J_fan = V(K_FAN_ASSY) > 0.5 ? 0.5 * V(K_M_FAN) * V(K_R_FAN) * V(K_R_FAN) : V(K_J_FAN);
-  ht_rotor_params fan = {J_fan, V(K_B_FAN), V(K_TL_FAN), 0.0, V(K_HUB_J), V(K_HUB_K), V(K_HUB_C)};
-  ht_rotor_params pump = {V(K_J_PUMP), V(K_B_PUMP), V(K_TL_PUMP), 0.0, 0.0, 0.0, 0.0};
+  ht_rotor_params fan = {J_fan, V(K_B_FAN), V(K_TL_FAN), 0.0, V(K_HUB_J), V(K_HUB_K), V(K_HUB_C),
+                         V(K_KQ_FAN)};
+  ht_rotor_params pump = {V(K_J_PUMP), V(K_B_PUMP), V(K_TL_PUMP), 0.0, 0.0, 0.0, 0.0, V(K_KQ_PUMP)};
   ht_rotor* rf = ht_rotor_add(w, "fan", &fan);
   ht_rotor* rp = ht_rotor_add(w, "pump", &pump);
   if (!rf || !rp) return HT_EINVAL;

@@ -147,6 +147,7 @@ extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_
   HT_REQUIRE(w, p, "rotor '%s': no parameters", name);
   HT_REQUIRE(w, p->J_kgm2 > 0 && std::isfinite(p->J_kgm2), "rotor '%s': J_kgm2 = %g: expected > 0", name, p->J_kgm2);
   HT_REQUIRE(w, p->B_Nms_rad >= 0, "rotor '%s': B_Nms_rad = %g: expected >= 0", name, p->B_Nms_rad);
+  HT_REQUIRE(w, p->K_quad_Nms2 >= 0, "rotor '%s': K_quad_Nms2 = %g: expected >= 0", name, p->K_quad_Nms2);
   HT_REQUIRE(w, p->k_hub_Nm_rad <= 0 || p->J_hub_kgm2 > 0, "rotor '%s': J_hub_kgm2 = %g: expected > 0 with a compliant hub", name, p->J_hub_kgm2);
   RotorDef r;
   r.name = name;
@@ -403,7 +404,7 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
     for (RotorDef& r : w->rotors) {
       r.bodies = addRotor(*w->matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
       loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.p.k_hub_Nm_rad,
-                                r.p.c_hub_Nms_rad});
+                                r.p.c_hub_Nms_rad, r.p.K_quad_Nms2});
     }
     for (const CircuitDef& c : w->circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
     w->coupling = new RotorCoupling(&w->plant->guts(), loads, drives);

@@ -119,6 +119,30 @@ static void test_step_8V_steady_state(void** st) {
   ht_config_free(&c);
 }
 
+/* Quadratic loads K w|w| with K = D p / w^2 taken at the M-file's 8 V point
+ * (computed here from the independent steady state) reproduce that point. */
+static void test_quadratic_loads_keep_8V_point(void** st) {
+  (void)st;
+  ht_config* ref = ht_config_create();
+  double rpm_f, p_f, rpm_p, p_p;
+  steady(ref, "fan", 8, &rpm_f, &p_f);
+  steady(ref, "pump", 8, &rpm_p, &p_p);
+  const double wf = rpm_f / RPM, wp = rpm_p / RPM;
+  ht_config* c = open_loop(8, 8);
+  set(c, "B_fan_Nms_rad", 0);
+  set(c, "B_pump_Nms_rad", 0);
+  set(c, "K_quad_fan_Nms2", key(ref, "D_fan_m3_rad") * p_f / (wf * wf));
+  set(c, "K_quad_pump_Nms2", key(ref, "D_pump_m3_rad") * p_p / (wp * wp));
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 30.0);
+  assert_true(fabs(sig(w, "fan_rpm") - rpm_f) / rpm_f < 1e-4);
+  assert_true(fabs(sig(w, "pump_rpm") - rpm_p) / rpm_p < 1e-4);
+  assert_true(fabs(sig(w, "p_load_fan_Pa") - p_f) / p_f < 1e-4);
+  ht_world_free(&w);
+  ht_config_free(&c);
+  ht_config_free(&ref);
+}
+
 /* Chapter 2: the pump's minimum command keeps it near 315 rpm in warm-up. */
 static void test_pump_floor_gives_315_rpm(void** st) {
   (void)st;
@@ -133,7 +157,7 @@ static void test_pump_floor_gives_315_rpm(void** st) {
 static void test_spin_down_exponential(void** st) {
   (void)st;
   ht_world* w = ht_world_create();
-  const ht_rotor_params rp = {2e-3, 5e-3, 0.0, 100.0, 0, 0, 0};
+  const ht_rotor_params rp = {2e-3, 5e-3, 0.0, 100.0, 0, 0, 0, 0};
   assert_non_null(ht_rotor_add(w, "r", &rp));
   ht_run_options o;
   ht_run_options_default(&o);
@@ -153,7 +177,7 @@ static void test_spin_down_exponential(void** st) {
 static void test_blocked_motor_pressure_rate(void** st) {
   (void)st;
   ht_world* w = ht_world_create();
-  const ht_rotor_params rp = {1e12, 0.0, 0.0, 0.0, 0, 0, 0};
+  const ht_rotor_params rp = {1e12, 0.0, 0.0, 0.0, 0, 0, 0, 0};
   ht_rotor* r = ht_rotor_add(w, "r", &rp);
   ht_circuit_params cp = {0};
   cp.p_supply_Pa = 7e6;
@@ -407,7 +431,7 @@ static void test_stiff_hub_is_one_rotor(void** st) {
 static void test_bad_parameters_refused(void** st) {
   (void)st;
   ht_world* w = ht_world_create();
-  const ht_rotor_params bad = {-1.0, 0.0, 0.0, 0.0, 0, 0, 0};
+  const ht_rotor_params bad = {-1.0, 0.0, 0.0, 0.0, 0, 0, 0, 0};
   assert_null(ht_rotor_add(w, "r", &bad));
   assert_non_null(strstr(ht_world_errmsg(w), "J_kgm2 = -1"));
   ht_world_free(&w);
@@ -418,6 +442,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_step_8V_steady_state),
       cmocka_unit_test(test_pump_floor_gives_315_rpm),
+      cmocka_unit_test(test_quadratic_loads_keep_8V_point),
       cmocka_unit_test(test_spin_down_exponential),
       cmocka_unit_test(test_blocked_motor_pressure_rate),
       cmocka_unit_test(test_energy_conservation),

@@ -73,12 +73,17 @@ static ht_circuit_params circuit(const ht_config* c, const char* p_s, const char
 
 /* Test 1 from components.  0 ok. */
 static int build(ht_world* w, const ht_config* c) {
-  const ht_rotor_params fan = {key(c, "J_fan_kgm2"),  key(c, "B_fan_Nms_rad"),
-                               key(c, "T_load_fan_Nm"), 0.0,
-                               key(c, "J_hub_kgm2"),  key(c, "k_hub_Nm_rad"),
-                               key(c, "c_hub_Nms_rad")};
-  const ht_rotor_params pump = {key(c, "J_pump_kgm2"), key(c, "B_pump_Nms_rad"),
-                                key(c, "T_load_pump_Nm"), 0.0, 0.0, 0.0, 0.0};
+  const ht_rotor_params fan = {.J_kgm2 = key(c, "J_fan_kgm2"),
+                               .B_Nms_rad = key(c, "B_fan_Nms_rad"),
+                               .T_load_Nm = key(c, "T_load_fan_Nm"),
+                               .J_hub_kgm2 = key(c, "J_hub_kgm2"),
+                               .k_hub_Nm_rad = key(c, "k_hub_Nm_rad"),
+                               .c_hub_Nms_rad = key(c, "c_hub_Nms_rad"),
+                               .K_quad_Nms2 = key(c, "K_quad_fan_Nms2")};
+  const ht_rotor_params pump = {.J_kgm2 = key(c, "J_pump_kgm2"),
+                                .B_Nms_rad = key(c, "B_pump_Nms_rad"),
+                                .T_load_Nm = key(c, "T_load_pump_Nm"),
+                                .K_quad_Nms2 = key(c, "K_quad_pump_Nms2")};
   ht_rotor* rf = ht_rotor_add(w, "fan", &fan);
   ht_rotor* rp = ht_rotor_add(w, "pump", &pump);
   if (!rf || !rp) return -1;

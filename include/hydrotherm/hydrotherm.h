@@ -74,6 +74,7 @@ typedef struct ht_rotor_params {
   double J_hub_kgm2;   /* hub/blade inertia when the hub is compliant         */
   double k_hub_Nm_rad; /* torsional stiffness of the hub coupling (<=0 rigid) */
   double c_hub_Nms_rad;/* torsional damping of the hub coupling               */
+  double K_quad_Nms2;  /* quadratic (fan/pump aerodynamic) load: K w |w|      */
 } ht_rotor_params;
 
 /* Adds a rotor named `name` (signals "<name>_rpm", "<name>_omega_rad_s"). */
