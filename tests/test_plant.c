@@ -427,6 +427,67 @@ static void test_stiff_hub_is_one_rotor(void** st) {
   ht_config_free(&c2);
 }
 
+/* Chapter 5's thermostat: coolant bypasses the radiator in warm-up, so the
+ * engine reaches the set point sooner; energy is still conserved. */
+static void test_thermostat_shortens_warmup(void** st) {
+  (void)st;
+  ht_config* c0 = ht_config_create();
+  ht_config* c1 = ht_config_create();
+  set(c1, "thermostat", 1);
+  ht_world* a = bench_world(c0, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b = bench_world(c1, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(a, 400.0);
+  run(b, 400.0);
+  ht_metrics ma, mb;
+  ht_world_get_metrics(a, &ma);
+  ht_world_get_metrics(b, &mb);
+  assert_true(ma.t_reach_s > 0 && mb.t_reach_s > 0);
+  assert_true(mb.t_reach_s < ma.t_reach_s - 10.0);
+  assert_true(fabs(mb.E_in_J - mb.E_air_J - mb.E_out_J - mb.E_stored_J) < 1e-3 * fabs(mb.E_stored_J));
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_config_free(&c0);
+  ht_config_free(&c1);
+}
+
+/* The e-NTU and Nusselt radiators in the coupled plant conserve energy too. */
+static void test_radiator_methods_conserve_energy(void** st) {
+  (void)st;
+  for (int m = 1; m <= 2; ++m) {
+    ht_config* c = ht_config_create();
+    set(c, "radiator_method", m);
+    ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+    run(w, 400.0);
+    ht_metrics mt;
+    ht_world_get_metrics(w, &mt);
+    assert_true(mt.E_air_J > 0);
+    assert_true(fabs(mt.E_in_J - mt.E_air_J - mt.E_out_J - mt.E_stored_J) < 1e-3 * fabs(mt.E_stored_J));
+    ht_world_free(&w);
+    ht_config_free(&c);
+  }
+}
+
+/* The electro-hydraulic servo valve in the coupled plant: in steady state the
+ * solenoid current is u/R (eq. 2.1), and with its spool scaled to x_max at
+ * 10 V the fan runs within 10 % of the reduced model's speed. */
+static void test_electrohydraulic_valve_in_plant(void** st) {
+  (void)st;
+  ht_config* c0 = open_loop(10, 10);
+  ht_config* c1 = open_loop(10, 10);
+  set(c1, "servo_model", 1);
+  ht_world* a = bench_world(c0, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  ht_world* b = bench_world(c1, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(a, 20.0);
+  run(b, 20.0);
+  assert_true(fabs(sig(b, "i_solenoid_A") - 10.0 / 4.3) < 1e-6);
+  assert_true(sig(b, "x_spool_m") > 0);
+  assert_true(fabs(sig(b, "fan_rpm") - sig(a, "fan_rpm")) < 0.1 * sig(a, "fan_rpm"));
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_config_free(&c0);
+  ht_config_free(&c1);
+}
+
 /* Bad component parameters are refused with a message naming the value. */
 static void test_bad_parameters_refused(void** st) {
   (void)st;
@@ -453,6 +514,9 @@ int main(void) {
       cmocka_unit_test(test_two_worlds_independent),
       cmocka_unit_test(test_test1_behaviour),
       cmocka_unit_test(test_stiff_hub_is_one_rotor),
+      cmocka_unit_test(test_thermostat_shortens_warmup),
+      cmocka_unit_test(test_radiator_methods_conserve_energy),
+      cmocka_unit_test(test_electrohydraulic_valve_in_plant),
       cmocka_unit_test(test_bad_parameters_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
