@@ -218,7 +218,7 @@ static int start(yd_plant* p) {
   char err[512] = "";
   p->cv = ht_cv_create(YD_NY, 0.0, p->y, yd_rhs, p, p->m.rtol, p->m.atol, err, sizeof err);
   if (!p->cv) {
-    snprintf(p->err, sizeof p->err, "yardstick: %s", err);
+    snprintf(p->err, sizeof p->err, "yardstick: %.480s", err);
     return -1;
   }
   if (p->m.jac_every_steps > 0) ht_cv_set_jac_every(p->cv, p->m.jac_every_steps);

@@ -8,7 +8,8 @@ dir=build
 opts=(-DHT_WERROR=ON)
 if [ "${1:-}" = "--sanitize" ]; then
   dir=build-asan
-  opts+=(-DHT_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug)
+  # -Werror is the normal build's gate; -O0 with sanitizers warns differently
+  opts=(-DHT_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug)
   # Simbody's and libmodbus' own allocations are not ours to fix
   export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
