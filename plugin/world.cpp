@@ -434,6 +434,7 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
            w->circuits[w->fan_circuit].is_poppet && w->fan_rotor >= 0;
   if (w->pwm && !(w->ctrl.pwm_freq_Hz > 0)) return fail(w, HT_EINVAL, "ht_world_init: pwm_freq_Hz must be > 0");
   defineSignals(w);
+  w->sig_e = ht_world_signal_index(w, "e_K");
   // names and absolute tolerances of the components of y = [q, u, z]
   const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
   const int z0 = int(w->state.getZStart(w->plant->getMySubsystemIndex()));
@@ -451,7 +452,6 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
       w->atol[nq + r.bodies.u_hub] = 1e-3;
     }
   }
-  (void)nu;
   for (const CircuitDef& c : w->circuits) {
     for (int j = 0; j < 2; ++j)
       if (c.z_s[j] >= 0) {
@@ -617,9 +617,7 @@ static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInp
 }
 
 static void updateMetrics(ht_world* w) {
-  static const char* kTe = "T_engine_K";
-  (void)kTe;
-  const int ie = ht_world_signal_index(w, "e_K");
+  const int ie = w->sig_e;  // looked up once at init
   if (ie < 0 || !w->has_controller || w->engine_node < 0) return;
   const double e = w->sig[ie], t = w->t;
   if (!w->metrics_started) {
@@ -650,8 +648,9 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   if (w->cv) {
     const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
     if (rc < 0) return solverFailure(w, t_next);
-    // Write u and z only: the state's time and (rigid) angles are synced at the
-    // end of a run (syncState), so Simbody's Time and Position stages stay valid.
+    // Write u and z only: the state's time and (rigid) angles are not kept in
+    // the State on this path (w->t and w->y hold them), so Simbody's Time and
+    // Position stages stay valid for the operator right-hand side.
     State& s = w->state;
     if (w->rhs_needs_q) {
       Vector& Q = s.updQ();
