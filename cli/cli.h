@@ -102,5 +102,7 @@ int cmd_plot(int argc, char** argv);
 int cli_radiator(int argc, char** argv);
 int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);
+int cmd_lag(int argc, char** argv);
+int cmd_characterize(int argc, char** argv);
 
 #endif

@@ -1,5 +1,6 @@
 /* cli_campaign.c -- `hydrotherm campaign`: the servo-valve tests 1-10 of
- * Frick (2007), Table 4.3, run from examples/thesis/testNN.yaml, printed side
+ * Frick (2007), Table 4.3, and the poppet-valve tests 11-20, Table 4.4 (--valves),
+ * run from examples/thesis/testNN.yaml, printed side
  * by side with the thesis's measured e_ss, e_max and P_avg, and written to
  * DIR/campaign.json and DIR/testNN.csv.
  *
@@ -26,7 +27,7 @@
 #define PATH_MAX 4096
 #endif
 
-/* Table 4.3: scenario and the bench's measured results. */
+/* Tables 4.3 and 4.4: scenario and the bench's measured results. */
 typedef struct thesis_test {
   int no;
   int sine;    /* 1: 322 + 1.11 sin(2 pi t/300) K, 0: fixed 322 K */
@@ -36,24 +37,35 @@ typedef struct thesis_test {
   double ess_K, emax_K, pavg_W;
 } thesis_test;
 
-static const thesis_test k_table43[10] = {
+/* Rows 11-20 are Table 4.4: the same profiles with solenoid poppet valves. */
+#define NTESTS 20
+static const thesis_test k_table43[NTESTS] = {
     {1, 0, 12, 0, 0, 0.15, 4.8, 159.13}, {2, 1, 12, 0, 0, 1.20, 4.1, 160.47},
     {3, 0, 8, 1, 0, 0.17, 3.9, 82.18},   {4, 1, 8, 1, 0, 1.30, 3.0, 95.15},
     {5, 0, 12, 0, 1, 0.20, 4.7, 111.18}, {6, 1, 12, 0, 1, 1.20, 4.0, 134.15},
     {7, 0, 8, 1, 1, 0.20, 3.6, 79.94},   {8, 1, 8, 1, 1, 1.20, 3.4, 84.26},
-    {9, 0, 8, 0, 0, 0.18, 3.4, 57.64},   {10, 1, 8, 0, 0, 1.20, 4.3, 72.18}};
+    {9, 0, 8, 0, 0, 0.18, 3.4, 57.64},   {10, 1, 8, 0, 0, 1.20, 4.3, 72.18},
+    {11, 0, 12, 0, 0, 0.19, 3.8, 122.52}, {12, 1, 12, 0, 0, 2.20, 4.1, 127.89},
+    {13, 0, 8, 1, 0, 2.42, 2.5, 74.64},   {14, 1, 8, 1, 0, 3.40, 4.6, 100.07},
+    {15, 0, 12, 0, 1, 0.40, 3.8, 93.36},  {16, 1, 12, 0, 1, 2.42, 4.6, 113.12},
+    {17, 0, 8, 1, 1, 2.40, 2.6, 69.35},   {18, 1, 8, 1, 1, 3.37, 3.6, 88.29},
+    {19, 0, 8, 0, 0, 2.48, 2.5, 65.85},   {20, 1, 8, 0, 0, 3.47, 3.6, 83.74}};
 
 static void campaign_usage(FILE* f) {
   fputs(
       "usage: hydrotherm campaign [OPTIONS]\n"
       "\n"
       "Runs the servo-valve tests of Table 4.3 (examples/thesis/test01.yaml ...\n"
-      "test10.yaml), prints e_ss, e_max and P_avg beside the thesis's measured values,\n"
+      "test10.yaml) and/or the poppet-valve tests of Table 4.4 (test11.yaml ...\n"
+      "test20.yaml), prints e_ss, e_max and P_avg beside the thesis's measured values,\n"
       "and writes DIR/campaign.json and DIR/testNN.csv.\n"
       "\n"
       "options:\n"
       "  --out DIR            output directory, created if missing (default: campaign)\n"
-      "  --tests LIST         tests to run, e.g. 1-10, 2,4,6 or 1-3,9 (default: 1-10)\n"
+      "  --tests LIST         tests to run (1-20), e.g. 1-10, 2,4,6 or 1-3,19\n"
+      "                       (default: as --valves)\n"
+      "  --valves KIND        servo: tests 1-10 (Table 4.3), poppet: tests 11-20\n"
+      "                       (Table 4.4), all: 1-20 (default: servo; --tests wins)\n"
       "  --set KEY=VALUE      override a key in every test (repeatable; SI units, see\n"
       "                       'hydrotherm params'), e.g. --set duration_s=400\n"
       "  --examples DIR       where testNN.yaml are (default: $HT_EXAMPLES_DIR, else\n"
@@ -75,9 +87,9 @@ static void campaign_usage(FILE* f) {
       f);
 }
 
-/* Parses "1-10", "2,4,6", "1-3,9" into want[1..10]; 0 ok. */
-static int parse_tests(const char* s, int want[11]) {
-  memset(want, 0, sizeof(int) * 11);
+/* Parses "1-10", "2,4,6", "1-3,9" into want[1..NTESTS]; 0 ok. */
+static int parse_tests(const char* s, int want[NTESTS + 1]) {
+  memset(want, 0, sizeof(int) * (NTESTS + 1));
   const char* p = s;
   int any = 0;
   while (*p) {
@@ -92,7 +104,7 @@ static int parse_tests(const char* s, int want[11]) {
       if (end == p) return -1;
       p = end;
     }
-    if (a < 1 || b > 10 || a > b) return -1;
+    if (a < 1 || b > NTESTS || a > b) return -1;
     for (long t = a; t <= b; ++t) want[t] = any = 1;
     if (*p == ',')
       ++p;
@@ -215,7 +227,7 @@ typedef struct outcome {
 } outcome;
 
 static void print_header(void) {
-  printf("                                 |        model           |   thesis (Table 4.3)\n");
+  printf("                                 |        model           |   thesis (Table 4.3/4.4)\n");
   printf(
       "test  ref    Q_in  disturbance   |  ess_K emax_K  pavg_W  |  ess_K emax_K  pavg_W   "
       "wall_s\n");
@@ -242,7 +254,7 @@ typedef struct campaign_doc {
 } campaign_doc;
 
 static void write_json(FILE* f, const campaign_doc* d) {
-  fputs("{\n  \"thesis\": \"Frick (2007), Table 4.3, servo-solenoid valves, PID\",\n", f);
+  fputs("{\n  \"thesis\": \"Frick (2007), Tables 4.3 (servo, 1-10) and 4.4 (poppet, 11-20), PID\",\n", f);
   fputs("  \"examples_dir\": ", f);
   cli_json_string(f, d->examples);
   fputs(",\n  \"integrator\": ", f);
@@ -254,7 +266,7 @@ static void write_json(FILE* f, const campaign_doc* d) {
   }
   fputs("],\n  \"tests\": [", f);
   int first = 1;
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < NTESTS; ++k) {
     const thesis_test* t = &k_table43[k];
     const outcome* o = &d->o[t->no];
     if (!o->ran) continue;
@@ -291,7 +303,7 @@ static int plot_one(const char* dir, const char* label, const char* csv) {
 }
 
 /* DIR/summary.csv (model and Table 4.3 per test) and DIR/summary.png. */
-static int plot_summary(const char* dir, const outcome* o, const int want[11]) {
+static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS + 1]) {
   char csv[PATH_MAX + 32], fig[PATH_MAX + 32], err[1024];
   if (fmt_path(csv, sizeof csv, "%s/summary.csv", dir) ||
       fmt_path(fig, sizeof fig, "%s/summary.png", dir)) {
@@ -302,7 +314,7 @@ static int plot_summary(const char* dir, const outcome* o, const int want[11]) {
   if (cli_file_open(&f, csv)) return -1;
   fputs("test,ess_K,emax_K,pavg_W,ess_K_thesis,emax_K_thesis,pavg_W_thesis\n", f.f);
   int n = 0;
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < NTESTS; ++k) {
     const thesis_test* t = &k_table43[k];
     const outcome* r = &o[t->no];
     if (!want[t->no] || !r->ran) continue;
@@ -329,14 +341,15 @@ static void write_json_cb(FILE* f, const void* arg) {
 
 int cmd_campaign(int argc, char** argv) {
   const char* out_dir = "campaign";
-  const char* tests = "1-10";
+  const char* tests = NULL;
+  const char* valves = "servo";
   const char* examples_opt = NULL;
   const char* integrator = NULL;
   const char* plot_dir = NULL;
   long every = 1;
   int quiet = 0, status = CLI_OK;
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
-  outcome* o = calloc(11, sizeof *o);
+  outcome* o = calloc(NTESTS + 1, sizeof *o);
   if (!sets || !o) {
     free(sets);
     free(o);
@@ -370,6 +383,11 @@ int cmd_campaign(int argc, char** argv) {
         status = CLI_BADINPUT;
       else
         tests = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--valves", &v)) != 0) {
+      if (m < 0)
+        status = CLI_BADINPUT;
+      else
+        valves = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--examples", &v)) != 0) {
       if (m < 0)
         status = CLI_BADINPUT;
@@ -394,11 +412,19 @@ int cmd_campaign(int argc, char** argv) {
   }
 
   /* Check everything before the first run. */
-  int want[11];
+  int want[NTESTS + 1];
   char examples[PATH_MAX + 64];
   ht_integrator integ;
+  if (status == CLI_OK && !tests) {
+    tests = !strcmp(valves, "servo") ? "1-10" : !strcmp(valves, "poppet") ? "11-20"
+            : !strcmp(valves, "all") ? "1-20" : NULL;
+    if (!tests) {
+      cli_error("--valves '%s': expected servo, poppet or all", valves);
+      status = CLI_BADINPUT;
+    }
+  }
   if (status == CLI_OK && parse_tests(tests, want)) {
-    cli_error("--tests '%s': expected test numbers 1-10 as a list or ranges, e.g. 1-10 or 2,4,6",
+    cli_error("--tests '%s': expected test numbers 1-20 as a list or ranges, e.g. 1-10 or 2,4,6",
               tests);
     status = CLI_BADINPUT;
   }
@@ -409,7 +435,7 @@ int cmd_campaign(int argc, char** argv) {
   if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
   if (status == CLI_OK && find_examples(examples_opt, examples, sizeof examples))
     status = CLI_BADINPUT;
-  for (int t = 1; t <= 10 && status == CLI_OK; ++t) {
+  for (int t = 1; t <= NTESTS && status == CLI_OK; ++t) {
     if (!want[t]) continue;
     if (fmt_path(o[t].yaml, sizeof o[t].yaml, "%s/test%02d.yaml", examples, t) ||
         fmt_path(o[t].csv, sizeof o[t].csv, "%s/test%02d.csv", out_dir, t)) {
@@ -436,7 +462,7 @@ int cmd_campaign(int argc, char** argv) {
 
   print_header();
   int failed = 0;
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < NTESTS; ++k) {
     const int t = k_table43[k].no;
     if (!want[t]) continue;
     char label[16];

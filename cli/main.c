@@ -100,7 +100,9 @@ static const cli_command k_commands[] = {
     {"run", cmd_run,
      "run one scenario (no FILE: thesis Test 1 on the built-in\n"
      "defaults) and write its results (CSV or MAT), metrics, figure"},
-    {"campaign", cmd_campaign, "run the thesis tests 1-10 (Table 4.3) and compare with it"},
+    {"campaign", cmd_campaign,
+     "run the thesis tests 1-10 (Table 4.3; --valves poppet: 11-20,\n"
+     "Table 4.4) and compare with it"},
     {"plot", cmd_plot, "draw a results CSV as the thesis's four-panel figure (gnuplot)"},
     {"params", cmd_params, "list every parameter with unit, default, range and source"},
     {"radiator", cli_radiator,
@@ -112,6 +114,8 @@ static const cli_command k_commands[] = {
     {"virtual-bench", cli_virtual_bench,
      "serve the simulated plant over Modbus/TCP (127.0.0.1:1502,\n"
      "--lockstep or --realtime)"},
+    {"lag", cmd_lag, "speed lag behind a sinusoidal valve command (Fig 3.6), J/f sweeps"},
+    {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
 };
 #define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))
 

@@ -1,0 +1,37 @@
+# test20.yaml -- Frick (2007), Table 4.4 row 20; Figure B.10.
+# Solenoid poppet valves (1 Hz PWM on the fan), PID, sinusoidal reference, 8 kW heat input, no disturbance.
+# Thesis (bench measurement): e_ss = 3.47 K, e_max = 3.6 K, P_avg = 83.74 W.
+# Same profile as test10.yaml (Table 4.3 row 10): reference, heat and
+# disturbance windows copied from it.
+#
+# Poppet runs: the PID output is the duty of a 1 Hz pulse on one fan poppet
+# (footnote 2 gains K_f_fan_poppet, K_P_poppet, K_I_poppet, K_D_poppet are the
+# defaults); the pump's poppets stay open (duty_pump = 1).
+# fan_assembly_inertia: 1 -- the fan must freewheel on its inertia through the
+# check valve while its poppet is shut (ch. 2).  With the model's 1.13 kg.cm^2
+# the freewheel time constant J/B is about 2 ms, so the model fan would stop
+# within every off-time; the real assembly (1/2 M R^2 = 1319 kg.cm^2, ch. 3)
+# gives J/B of about 2.5 s, which is what carries the fan through a pulse.
+# p_supply_pump_Pa: 891500 -- the thesis held the pump at 600 rpm with its
+# poppets open.  Steady state of the open pump circuit: p_L = B w / D =
+# 589.3 kPa at 600 rpm, flow D w + p_L/R_i through the open poppet needs
+# 302.2 kPa across it, so 891.5 kPa (a run gives 599.7 rpm at 891 kPa:
+# hydrotherm characterize --actuator pump --set valve=1 --supply-kPa 891).
+#
+# Sine tests ran 3000 s and began with the engine at or just below its
+# initial reference (T_e <= 322 K, chapter 4), hence 321.5 K (radiator 316 K).
+# Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+name: test20
+description: "Table 4.4 test 20: sine 322 + 1.11 sin(2 pi t/300 s) K, 8 kW, no disturbance, poppet valves"
+duration_s: 3000
+valve: poppet
+control: pid
+fan_assembly_inertia: 1
+p_supply_pump_Pa: 891500
+T_engine0_K: 321.5
+T_radiator0_K: 316
+T_ref_offset_K: 322
+T_ref_amplitude_K: 1.11
+T_ref_period_s: 300
+Q_in_W: 8000
+v_ram_ms: 0
