@@ -59,6 +59,7 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->T_ref_amplitude_K = V(K_TREF_AMP);
   p->T_ref_period_s = V(K_TREF_PER);
   p->pwm_freq_Hz = V(K_PWM_FREQ);
+  p->pwm_min_pulse_s = V(K_PWM_MIN);
   p->duty_pump = V(K_DUTY_PUMP);
   p->u_fan_amp_V = V(K_U_FAN_AMP);
   p->u_pump_amp_V = V(K_U_PUMP_AMP);

@@ -230,6 +230,8 @@ void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
   }
 }
 
+static double pulseLength(const ht_controller_params& p, double duty);
+
 static double clampd(double x, double lo, double hi) {
   if (!(x >= lo)) return lo;  // NaN -> lo
   return x > hi ? hi : x;
@@ -290,7 +292,8 @@ void controlSample(ht_world* w, State& s) {
   if (w->pwm) {
     // a shorter duty ends a pulse that has already lasted longer (latched PWM)
     const double T = 1.0 / p.pwm_freq_Hz;
-    if (mem.pwm_on && act.duty_fan < 1.0 && t >= (double(mem.pwm_n) + act.duty_fan) * T - 1e-12)
+    if (mem.pwm_on && act.duty_fan < 1.0 &&
+        t >= double(mem.pwm_n) * T + pulseLength(p, act.duty_fan) - 1e-12)
       mem.pwm_on = false;
     act.poppet[0] = mem.pwm_on ? 1 : 0;
     act.poppet[1] = 0;  // Figure D.12: the second valve of each motor stays off
@@ -304,13 +307,19 @@ void controlSample(ht_world* w, State& s) {
   mem.samples++;
 }
 
+// Length of the fan's pulse for a duty: duty T, but never shorter than the
+// shortest pulse the valve detects (a pulse that starts lasts at least that).
+static double pulseLength(const ht_controller_params& p, double duty) {
+  return std::max(duty / p.pwm_freq_Hz, p.pwm_min_pulse_s);
+}
+
 double pwmNextEdge(const ht_world* w, const State& s) {
   if (!w->pwm) return INFINITY;
   const ControllerMemory& m = getMemory(w, s);
   const double T = 1.0 / w->ctrl.pwm_freq_Hz;
   const double t_next_start = double(m.pwm_n + 1) * T;
   if (m.pwm_on && m.act.duty_fan < 1.0) {
-    const double t_off = (double(m.pwm_n) + m.act.duty_fan) * T;
+    const double t_off = double(m.pwm_n) * T + pulseLength(w->ctrl, m.act.duty_fan);
     if (t_off < t_next_start) return t_off;
   }
   return t_next_start;
@@ -337,7 +346,8 @@ void pwmEdge(ht_world* w, State& s) {
     w->band_min = 1e300;
     trackBand(w, s);
     m.pwm_n += 1;
-    m.pwm_on = m.act.duty_fan > 0.0;
+    // a pulse shorter than the valve's shortest detectable one is not given
+    m.pwm_on = m.act.duty_fan > 0.0 && m.act.duty_fan / w->ctrl.pwm_freq_Hz >= w->ctrl.pwm_min_pulse_s;
   } else {
     m.pwm_on = false;  // the off edge of the pulse
   }

@@ -240,6 +240,8 @@ typedef struct ht_controller_params {
   double T_ref_amplitude_K;
   double T_ref_period_s;
   double pwm_freq_Hz;       /* PWM frequency of the poppet valves              */
+  double pwm_min_pulse_s;   /* shortest pulse the poppets detect: a shorter duty
+                               gives no pulse; a pulse lasts at least this long */
   double duty_pump;         /* poppet runs: the pump's valves' duty (1: open)  */
   double u_fan_amp_V;       /* open loop: command = step schedule + amp sin(2 pi f t) */
   double u_pump_amp_V;
