@@ -17,6 +17,9 @@ file(GLOB HT_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
 foreach(src ${HT_CLI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} $<TARGET_FILE:hydrotherm> ${PROJECT_SOURCE_DIR})
+  if(HT_SANITIZE)  # programs built by the tests against the library need the same runtime
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+  endif()
 endforeach()
 # test_results reads MAT files back with libmatio's own reader.
 if(TARGET test_results)

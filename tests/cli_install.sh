@@ -20,7 +20,7 @@ libdir=$(dirname "$(find "$pfx" -name pkgconfig -type d | head -1)")
 [ -f "$libdir/cmake/hydrotherm/hydrothermConfig.cmake" ] || fail "no CMake package config"
 
 # 1. find_package(hydrotherm)
-cmake -S "$src/examples/c" -B "$tmp/ex" -DCMAKE_PREFIX_PATH="$pfx" >"$tmp/ex.log" 2>&1 ||
+cmake -S "$src/examples/c" -B "$tmp/ex" -DCMAKE_PREFIX_PATH="$pfx" ${HT_EXAMPLE_CFLAGS:+-DCMAKE_C_FLAGS="$HT_EXAMPLE_CFLAGS"} >"$tmp/ex.log" 2>&1 ||
   { cat "$tmp/ex.log" >&2; fail "configuring examples/c with find_package"; }
 cmake --build "$tmp/ex" >>"$tmp/ex.log" 2>&1 ||
   { cat "$tmp/ex.log" >&2; fail "building examples/c with find_package"; }
@@ -31,7 +31,7 @@ grep -q "PASS" <<<"$out" || fail "thesis_test1 (find_package) did not pass"
 # 2. pkg-config hydrotherm
 export PKG_CONFIG_PATH="$libdir/pkgconfig"
 pkg-config --exists hydrotherm || fail "pkg-config does not find hydrotherm"
-cc -std=c11 -Wall -Wextra -Werror -o "$tmp/tt1_pc" "$src/examples/c/thesis_test1.c" \
+cc -std=c11 -Wall -Wextra -Werror ${HT_EXAMPLE_CFLAGS:-} -o "$tmp/tt1_pc" "$src/examples/c/thesis_test1.c" \
   $(pkg-config --cflags --libs hydrotherm) -lm -Wl,-rpath,"$(pkg-config --variable=libdir hydrotherm)" ||
   fail "building thesis_test1 with pkg-config"
 out=$("$tmp/tt1_pc" 20) || { echo "$out" >&2; fail "thesis_test1 (pkg-config)"; }

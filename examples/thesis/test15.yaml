@@ -31,6 +31,10 @@ name: test15
 description: "Table 4.4 test 15: fixed 322 K, 12 kW, 35 kph ram air, poppet valves"
 duration_s: 2000
 valve: poppet
+# The valves' shortest detectable pulse (chapter 4: it "was allowing fan speeds
+# of up to 350 RPM"): 0.22 s is the pulse that gives a fan peak of 350 rpm in
+# this model (open loop, real fan inertia; see docs/poppet-and-lag.md).
+pwm_min_pulse_s: 0.22
 control: pid
 fan_assembly_inertia: 1
 p_supply_pump_Pa: 891500

@@ -25,6 +25,10 @@ name: test20
 description: "Table 4.4 test 20: sine 322 + 1.11 sin(2 pi t/300 s) K, 8 kW, no disturbance, poppet valves"
 duration_s: 3000
 valve: poppet
+# The valves' shortest detectable pulse (chapter 4: it "was allowing fan speeds
+# of up to 350 RPM"): 0.22 s is the pulse that gives a fan peak of 350 rpm in
+# this model (open loop, real fan inertia; see docs/poppet-and-lag.md).
+pwm_min_pulse_s: 0.22
 control: pid
 fan_assembly_inertia: 1
 p_supply_pump_Pa: 891500
