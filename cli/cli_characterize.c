@@ -14,6 +14,17 @@
 
 #include "cli.h"
 
+/* Draws the CSV's curves (ht_plot, HT_PLOT_CURVES); 0 ok. */
+static int plot_curves(const char* csv, const char* fig) {
+  char err[512];
+  if (ht_plot(csv, fig, HT_PLOT_CURVES, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return 1;
+  }
+  printf("wrote %s\n", fig);
+  return 0;
+}
+
 #define CHAR_MAX_P 16
 #define CHAR_MAX_N 201
 
@@ -112,6 +123,8 @@ static void char_usage(FILE* f) {
       "  --csv FILE           write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa\n"
       "                       per supply pressure\n"
       "  --t-max S            longest run per point (default 300 s)\n"
+      "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
+      "                       the script is kept as FIG.gp) (default: no figure)\n"
       "  -h, --help           this help\n"
       "\n"
       "exit status: 0 ok; 1 a run failed or did not settle; 2 bad input.\n",
@@ -124,6 +137,7 @@ int cmd_characterize(int argc, char** argv) {
   double t_max = 300.0;
   const char* supply = NULL;
   const char* csv = NULL;
+  const char* plot = NULL;
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
   int nsets = 0;
   if (!sets) return CLI_FAILED;
@@ -151,6 +165,9 @@ int cmd_characterize(int argc, char** argv) {
     } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else sets[nsets++] = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else plot = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else csv = v;
@@ -192,6 +209,10 @@ int cmd_characterize(int argc, char** argv) {
     }
   }
   if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
+  if (status == CLI_OK && plot && !csv) {
+    cli_error("characterize: --plot draws the CSV: give --csv FILE too");
+    status = CLI_BADINPUT;
+  }
   cli_file cf = {0};
   if (status == CLI_OK && csv && cli_file_open(&cf, csv)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
@@ -238,6 +259,7 @@ int cmd_characterize(int argc, char** argv) {
     else if (cli_file_commit(&cf)) failed = 1;
     else printf("wrote %s\n", csv);
   }
+  if (plot && !failed && plot_curves(csv, plot)) failed = 1;
   free(sets);
   if (status == CLI_BADINPUT) return status;
   if (failed) cli_error("characterize: a point failed or did not settle within --t-max %g s", t_max);

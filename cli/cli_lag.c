@@ -29,6 +29,17 @@
 
 #include "cli.h"
 
+/* Draws the CSV's curves (ht_plot, HT_PLOT_CURVES); 0 ok. */
+static int plot_curves(const char* csv, const char* fig) {
+  char err[512];
+  if (ht_plot(csv, fig, HT_PLOT_CURVES, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return 1;
+  }
+  printf("wrote %s\n", fig);
+  return 0;
+}
+
 #define LAG_SAMPLES_PER_PERIOD 1000
 #define LAG_MAX_SWEEP 64
 #define LAG_PI 3.14159265358979323846
@@ -224,6 +235,8 @@ static void lag_usage(FILE* f) {
       "                       phase_deg, amplitude_rpm (and mean_rpm)\n"
       "  --t-max S            give up on periodic steady state after S s (default 600)\n"
       "  --json               print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}\n"
+      "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
+      "                       the script is kept as FIG.gp) (default: no figure)\n"
       "  -h, --help           this help\n"
       "\n"
       "exit status: 0 ok; 1 a run failed or did not reach periodic steady state;\n"
@@ -268,6 +281,7 @@ int cmd_lag(int argc, char** argv) {
   lag_spec s = {.pump = -1, .offset_V = 5.0, .amp_V = 3.0, .freq_Hz = 1.0, .t_max_s = 600.0};
   int json = 0, sweep_J = 0, sweep_f = 0, status = CLI_OK;
   const char* csv = NULL;
+  const char* plot = NULL;
   const char* values = NULL;
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
   if (!sets) {
@@ -307,6 +321,9 @@ int cmd_lag(int argc, char** argv) {
       if (m < 0 || parse_double("--freq-Hz", v, 1e-3, 100.0, &s.freq_Hz)) status = CLI_BADINPUT;
     } else if ((m = cli_opt_value(argc, argv, &i, "--t-max", &v)) != 0) {
       if (m < 0 || parse_double("--t-max", v, 1e-3, 1e6, &s.t_max_s)) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else plot = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else csv = v;
@@ -325,6 +342,10 @@ int cmd_lag(int argc, char** argv) {
   }
   if (status == CLI_OK && sweep_J && sweep_f) {
     cli_error("lag: give --sweep-J or --sweep-freq, not both");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && plot && !csv) {
+    cli_error("lag: --plot draws the sweep's CSV: give --csv FILE too");
     status = CLI_BADINPUT;
   }
   if (status == CLI_OK && (csv || values) && !sweep_J && !sweep_f) {
@@ -446,6 +467,7 @@ int cmd_lag(int argc, char** argv) {
     else
       printf("wrote %s\n", csv);
   }
+  if (plot && !failed && plot_curves(csv, plot)) failed = 1;
   free(sets);
   if (status == CLI_BADINPUT) return status;
   return failed ? CLI_FAILED : CLI_OK;

@@ -96,7 +96,14 @@ static const char* ext_of(const char* path) {
   return (dot && (!slash || dot > slash)) ? dot : "";
 }
 
+/* summary: 0 the four-panel run figure, 1 the campaign bars, 2 curves. */
 static const char* terminal_for(const char* ext, int summary) {
+  if (summary == 2) {
+    if (strcasecmp(ext, ".png") == 0) return "pngcairo size 900,900 enhanced font ',10'";
+    if (strcasecmp(ext, ".svg") == 0) return "svg size 900,900 dynamic enhanced font 'sans,10'";
+    if (strcasecmp(ext, ".pdf") == 0) return "pdfcairo size 7in,7in enhanced font ',9'";
+    return NULL;
+  }
   if (strcasecmp(ext, ".png") == 0)
     return summary ? "pngcairo size 1400,500 enhanced font ',10'"
                    : "pngcairo size 1400,1000 enhanced font ',10'";
@@ -315,15 +322,54 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
   return HT_EIO;
 }
 
+/* Curves against the first column: the other columns are grouped by the
+ * name before their first '_' (lag_s | phase_deg | amplitude_rpm; rpm_<P>kPa |
+ * p_load_<P>kPa_Pa), one panel per group, one line per column. */
+static int script_curves(FILE* g, const char* data, const csv_info* h, char* err, size_t errlen) {
+  if (h->ncol < 2) {
+    set_err(err, errlen, "curves: expected an x column and at least one y column");
+    return HT_EINVAL;
+  }
+  char group[MAX_COLS][64];
+  int gof[MAX_COLS], ng = 0;
+  for (int i = 1; i < h->ncol; ++i) {
+    char k[64];
+    snprintf(k, sizeof k, "%.*s", (int)strcspn(h->col[i], "_"), h->col[i]);
+    int j = 0;
+    while (j < ng && strcmp(group[j], k) != 0) ++j;
+    if (j == ng) snprintf(group[ng++], sizeof group[0], "%s", k);
+    gof[i] = j;
+  }
+  const char* x = h->col[0];
+  const int logx = strcmp(x, "J_kgm2") == 0 || strcmp(x, "freq_Hz") == 0;
+  fputs("set datafile separator comma\ndata = ", g);
+  gp_quote(g, data);
+  fprintf(g, "\nset key autotitle columnhead noenhanced\nset grid\n%s", logx ? "set logscale x\n" : "");
+  fprintf(g, "set multiplot layout %d,1\nset xlabel '%s' noenhanced\n", ng, x);
+  for (int j = 0; j < ng; ++j) {
+    fprintf(g, "set ylabel '%s' noenhanced\nplot ", group[j]);
+    int first = 1;
+    for (int i = 1; i < h->ncol; ++i)
+      if (gof[i] == j) {
+        fprintf(g, "%sdata using 1:%d with linespoints lw 2", first ? "" : ", ", i + 1);
+        first = 0;
+      }
+    fputc('\n', g);
+  }
+  fputs("unset multiplot\n", g);
+  return HT_OK;
+}
+
 int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
             size_t errlen) {
   if (err && errlen) err[0] = '\0';
-  if (!csv_path || !out_path || (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY)) {
+  if (!csv_path || !out_path ||
+      (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY && kind != HT_PLOT_CURVES)) {
     set_err(err, errlen, "plot: expected a CSV, an output path and a plot kind");
     return HT_EINVAL;
   }
   const char* ext = ext_of(out_path);
-  const char* term = terminal_for(ext, kind == HT_PLOT_SUMMARY);
+  const char* term = terminal_for(ext, kind == HT_PLOT_SUMMARY ? 1 : kind == HT_PLOT_CURVES ? 2 : 0);
   if (!term) {
     set_err(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", out_path);
     return HT_EINVAL;
@@ -371,10 +417,12 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
         fputs("# Four panels after Frick (2007), Figure 4.10 (Figure 4.13: the fan band of a\n"
               "# poppet run, when the CSV has fan_rpm_max and fan_rpm_min).\n",
               g);
-      else
+      else if (kind == HT_PLOT_SUMMARY)
         fputs("# Campaign summary: model against the thesis's measured values (Tables 4.3, "
               "4.4).\n",
               g);
+      else
+        fputs("# Curves against the first column (Figures 3.5/3.6 style).\n", g);
       fprintf(g, "set terminal %s\nset output ", term);
       gp_quote(g, base_of(out_path));
       fputc('\n', g);
@@ -382,9 +430,11 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
         char title[512];
         snprintf(title, sizeof title, "%s", base_of(csv_path));
         script_run(g, data, h, title);
-      } else {
+      } else if (kind == HT_PLOT_SUMMARY) {
         rc = script_summary(g, data, h, "hydrotherm campaign against Frick (2007), Table 4.3",
                             err, errlen);
+      } else {
+        rc = script_curves(g, data, h, err, errlen);
       }
       if (fclose(g) != 0 && rc == HT_OK) {
         set_err(err, errlen, "writing '%s' failed: %s", path_gp, strerror(errno));

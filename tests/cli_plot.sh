@@ -36,6 +36,14 @@ grep -q ".png, .svg or .pdf" err.txt || fail "bad figure name: '$(cat err.txt)'"
 "$bin" plot nosuch.csv 2>/dev/null
 [ $? -eq 2 ] || fail "plot of a missing CSV: expected exit 2"
 
+# Figure 3.5-style curves: characterize's CSV drawn one panel per column group
+"$bin" characterize --actuator pump --points 3 --csv ch.csv --plot ch.png >/dev/null ||
+  fail "characterize --csv --plot"
+[ -s ch.png ] && [ -s ch.gp ] || fail "characterize --plot: no ch.png / ch.gp"
+grep -q "multiplot layout 2,1" ch.gp || fail "characterize --plot: expected two panels (rpm, p_load)"
+"$bin" characterize --actuator pump --points 3 --plot x.png 2>err.txt
+[ $? -eq 2 ] || fail "characterize --plot without --csv: expected exit 2"
+
 for c in run campaign plot params; do
   "$bin" "$c" --help >help.txt || fail "$c --help"
   grep -q "exit status" help.txt || fail "$c --help: no exit statuses"

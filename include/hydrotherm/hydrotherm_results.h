@@ -92,7 +92,11 @@ typedef enum ht_plot_kind {
   /* Campaign summary: grouped bars of e_ss, e_max and P_avg, model against the
    * thesis, from a CSV with the columns test, ess_K, emax_K, pavg_W,
    * ess_K_thesis, emax_K_thesis, pavg_W_thesis (one row per test). */
-  HT_PLOT_SUMMARY = 1
+  HT_PLOT_SUMMARY = 1,
+  /* Curves against the CSV's first column (log x for J_kgm2 and freq_Hz), one
+   * panel per group of columns sharing the name before their first '_'
+   * (`lag --sweep-J|--sweep-freq --csv`, `characterize --csv`). */
+  HT_PLOT_CURVES = 2
 } ht_plot_kind;
 
 /* Writes the gnuplot script beside out_path (its extension replaced by .gp)
