@@ -99,6 +99,9 @@ int cmd_run(int argc, char** argv);
 int cmd_campaign(int argc, char** argv);
 int cmd_params(int argc, char** argv);
 int cmd_plot(int argc, char** argv);
+/* Draws a CSV's curves against its first column (lag sweeps, characterize);
+ * prints what it wrote, 0 ok, else one error line and 1. */
+int cli_plot_curves(const char* csv, const char* fig);
 int cli_radiator(int argc, char** argv);
 int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);

@@ -14,17 +14,6 @@
 
 #include "cli.h"
 
-/* Draws the CSV's curves (ht_plot, HT_PLOT_CURVES); 0 ok. */
-static int plot_curves(const char* csv, const char* fig) {
-  char err[512];
-  if (ht_plot(csv, fig, HT_PLOT_CURVES, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
-    return 1;
-  }
-  printf("wrote %s\n", fig);
-  return 0;
-}
-
 #define CHAR_MAX_P 16
 #define CHAR_MAX_N 201
 
@@ -259,7 +248,7 @@ int cmd_characterize(int argc, char** argv) {
     else if (cli_file_commit(&cf)) failed = 1;
     else printf("wrote %s\n", csv);
   }
-  if (plot && !failed && plot_curves(csv, plot)) failed = 1;
+  if (plot && !failed && cli_plot_curves(csv, plot)) failed = 1;
   free(sets);
   if (status == CLI_BADINPUT) return status;
   if (failed) cli_error("characterize: a point failed or did not settle within --t-max %g s", t_max);

@@ -29,17 +29,6 @@
 
 #include "cli.h"
 
-/* Draws the CSV's curves (ht_plot, HT_PLOT_CURVES); 0 ok. */
-static int plot_curves(const char* csv, const char* fig) {
-  char err[512];
-  if (ht_plot(csv, fig, HT_PLOT_CURVES, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
-    return 1;
-  }
-  printf("wrote %s\n", fig);
-  return 0;
-}
-
 #define LAG_SAMPLES_PER_PERIOD 1000
 #define LAG_MAX_SWEEP 64
 #define LAG_PI 3.14159265358979323846
@@ -467,7 +456,7 @@ int cmd_lag(int argc, char** argv) {
     else
       printf("wrote %s\n", csv);
   }
-  if (plot && !failed && plot_curves(csv, plot)) failed = 1;
+  if (plot && !failed && cli_plot_curves(csv, plot)) failed = 1;
   free(sets);
   if (status == CLI_BADINPUT) return status;
   return failed ? CLI_FAILED : CLI_OK;

@@ -50,6 +50,16 @@ static void plot_usage(FILE* f) {
       f);
 }
 
+int cli_plot_curves(const char* csv, const char* fig) {
+  char err[512];
+  if (ht_plot(csv, fig, HT_PLOT_CURVES, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return 1;
+  }
+  printf("wrote %s\n", fig);
+  return 0;
+}
+
 int cmd_plot(int argc, char** argv) {
   const char* csv = NULL;
   const char* out = NULL;

@@ -31,15 +31,20 @@
 
 #define HIST_N 200000 /* 1 us bins of wake-up lateness; the last bin holds all above */
 
+void ht_actuators_safe_default(ht_actuators* a) {
+  memset(a, 0, sizeof *a);
+  a->u_fan_V = 10.0;
+  a->u_pump_V = 10.0;
+  a->Q_heater_W = 0.0;
+  a->duty_fan = 1.0;
+  a->duty_pump = 1.0;
+  for (int i = 0; i < 4; ++i) a->poppet[i] = 1;
+}
+
 void ht_bench_options_default(ht_bench_options* o) {
   memset(o, 0, sizeof *o);
   o->give_up_s = 5.0;
-  o->safe.u_fan_V = 10.0;
-  o->safe.u_pump_V = 10.0;
-  o->safe.Q_heater_W = 0.0;
-  o->safe.duty_fan = 1.0;
-  o->safe.duty_pump = 1.0;
-  for (int i = 0; i < 4; ++i) o->safe.poppet[i] = 1;
+  ht_actuators_safe_default(&o->safe);
 }
 
 static double clampd(double x, double lo, double hi) {

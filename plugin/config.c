@@ -110,8 +110,7 @@ void ht_config_free(ht_config** c) {
   *c = NULL;
 }
 
-static void set_err(char* err, size_t len, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
-static void set_err(char* err, size_t len, const char* fmt, ...) {
+void ht_format_error(char* err, size_t len, const char* fmt, ...) {
   if (!err || !len) return;
   va_list ap;
   va_start(ap, fmt);
@@ -123,13 +122,13 @@ static void unknown_key_err(const char* key, char* err, size_t errlen) {
   const char* s[3];
   const int n = ht_key_suggest(key, s, 3);
   if (n == 0)
-    set_err(err, errlen, "unknown key '%s' (see 'hydrotherm params')", key);
+    ht_format_error(err, errlen, "unknown key '%s' (see 'hydrotherm params')", key);
   else if (n == 1)
-    set_err(err, errlen, "unknown key '%s'; did you mean '%s'?", key, s[0]);
+    ht_format_error(err, errlen, "unknown key '%s'; did you mean '%s'?", key, s[0]);
   else if (n == 2)
-    set_err(err, errlen, "unknown key '%s'; did you mean '%s' or '%s'?", key, s[0], s[1]);
+    ht_format_error(err, errlen, "unknown key '%s'; did you mean '%s' or '%s'?", key, s[0], s[1]);
   else
-    set_err(err, errlen, "unknown key '%s'; did you mean '%s', '%s' or '%s'?", key, s[0], s[1],
+    ht_format_error(err, errlen, "unknown key '%s'; did you mean '%s', '%s' or '%s'?", key, s[0], s[1],
             s[2]);
 }
 
@@ -141,7 +140,7 @@ int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t
   }
   const ht_key_info* k = &k_keys[i];
   if (!isfinite(value) || value < k->min || value > k->max) {
-    set_err(err, errlen, "%s = %g is out of range: expected %g <= %s <= %g [%s]", key, value,
+    ht_format_error(err, errlen, "%s = %g is out of range: expected %g <= %s <= %g [%s]", key, value,
             k->min, key, k->max, k->unit);
     return HT_EINVAL;
   }
@@ -184,11 +183,11 @@ int ht_config_parse_value(const char* key, const char* text, double* out, char* 
   while (end && isspace((unsigned char)*end)) ++end;
   if (end == text || !end || *end != '\0' || errno == ERANGE) {
     if (strcmp(key, "valve") == 0)
-      set_err(err, errlen, "%s: '%s' is not a valve type: expected servo or poppet", key, text);
+      ht_format_error(err, errlen, "%s: '%s' is not a valve type: expected servo or poppet", key, text);
     else if (strcmp(key, "control") == 0)
-      set_err(err, errlen, "%s: '%s' is not a control mode: expected pid, open_loop or external", key, text);
+      ht_format_error(err, errlen, "%s: '%s' is not a control mode: expected pid, open_loop or external", key, text);
     else
-      set_err(err, errlen, "%s: '%s' is not a number", key, text);
+      ht_format_error(err, errlen, "%s: '%s' is not a number", key, text);
     return HT_EINVAL;
   }
   *out = v;
@@ -198,13 +197,13 @@ int ht_config_parse_value(const char* key, const char* text, double* out, char* 
 int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen) {
   const char* eq = strchr(arg, '=');
   if (!eq || eq == arg) {
-    set_err(err, errlen, "--set '%s': expected key=value", arg);
+    ht_format_error(err, errlen, "--set '%s': expected key=value", arg);
     return HT_EINVAL;
   }
   char key[128];
   const size_t n = (size_t)(eq - arg);
   if (n >= sizeof key) {
-    set_err(err, errlen, "--set '%s': key too long", arg);
+    ht_format_error(err, errlen, "--set '%s': key too long", arg);
     return HT_EINVAL;
   }
   memcpy(key, arg, n);

@@ -49,6 +49,10 @@ int ht_config_parse_value(const char* key, const char* text, double* out, char* 
 /* Value of a step schedule at time t (the last step with t_s <= t), or def. */
 double ht_schedule_value(const ht_schedule* s, double t, double def);
 
+/* snprintf into a caller's error buffer (err may be NULL). */
+void ht_format_error(char* err, size_t len, const char* fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
 /* Replaces the value of the t = 0 step of a world's input schedule. */
 int ht_world_schedule_replace0(ht_world* w, const char* input, double value);
 

@@ -21,6 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "config.h" /* ht_format_error */
 #include "hydrotherm/hydrotherm.h"
 
 #ifndef PATH_MAX
@@ -29,15 +30,6 @@
 
 #define MAX_COLS 256
 
-static void set_err(char* err, size_t len, const char* fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_err(char* err, size_t len, const char* fmt, ...) {
-  if (!err || !len) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, len, fmt, ap);
-  va_end(ap);
-}
 
 /* The header of a CSV: its column names, and its number of data lines. */
 typedef struct csv_info {
@@ -50,11 +42,11 @@ typedef struct csv_info {
 static int read_csv_info(const char* path, csv_info* h, char* err, size_t errlen) {
   FILE* f = fopen(path, "r");
   if (!f) {
-    set_err(err, errlen, "cannot read '%s': %s", path, strerror(errno));
+    ht_format_error(err, errlen, "cannot read '%s': %s", path, strerror(errno));
     return HT_EFILE;
   }
   if (!fgets(h->line, sizeof h->line, f)) {
-    set_err(err, errlen, "'%s' is empty: expected a header line of column names", path);
+    ht_format_error(err, errlen, "'%s' is empty: expected a header line of column names", path);
     fclose(f);
     return HT_EINVAL;
   }
@@ -230,7 +222,7 @@ static int script_summary(FILE* g, const char* data, const csv_info* h, const ch
                                      "pavg_W_thesis"};
   for (size_t i = 0; i < sizeof need / sizeof need[0]; ++i)
     if (!has_col(h, need[i])) {
-      set_err(err, errlen, "summary CSV has no column '%s' (expected test, ess_K, emax_K, "
+      ht_format_error(err, errlen, "summary CSV has no column '%s' (expected test, ess_K, emax_K, "
                            "pavg_W and their *_thesis values)",
               need[i]);
       return HT_EINVAL;
@@ -268,7 +260,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
   if (!prog || !*prog) prog = "gnuplot";
   int pfd[2];
   if (pipe(pfd) != 0) {
-    set_err(err, errlen, "cannot run gnuplot: %s", strerror(errno));
+    ht_format_error(err, errlen, "cannot run gnuplot: %s", strerror(errno));
     return HT_EIO;
   }
   fflush(NULL);
@@ -276,7 +268,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
   if (pid < 0) {
     close(pfd[0]);
     close(pfd[1]);
-    set_err(err, errlen, "cannot run gnuplot: %s", strerror(errno));
+    ht_format_error(err, errlen, "cannot run gnuplot: %s", strerror(errno));
     return HT_EIO;
   }
   if (pid == 0) {
@@ -305,7 +297,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return HT_OK;
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-    set_err(err, errlen,
+    ht_format_error(err, errlen,
             "'%s' not found: plots need gnuplot (Debian: apt-get install gnuplot-nox), or set "
             "HT_GNUPLOT to its path",
             prog);
@@ -317,7 +309,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
   while (*line == '\n' || *line == ' ') ++line;
   char first[512];
   snprintf(first, sizeof first, "%.*s", (int)strcspn(line, "\n"), line);
-  set_err(err, errlen, "gnuplot failed on '%s/%s'%s%s", dir, script, first[0] ? ": " : "",
+  ht_format_error(err, errlen, "gnuplot failed on '%s/%s'%s%s", dir, script, first[0] ? ": " : "",
           first);
   return HT_EIO;
 }
@@ -327,7 +319,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
  * p_load_<P>kPa_Pa), one panel per group, one line per column. */
 static int script_curves(FILE* g, const char* data, const csv_info* h, char* err, size_t errlen) {
   if (h->ncol < 2) {
-    set_err(err, errlen, "curves: expected an x column and at least one y column");
+    ht_format_error(err, errlen, "curves: expected an x column and at least one y column");
     return HT_EINVAL;
   }
   char group[MAX_COLS][64];
@@ -365,23 +357,23 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
   if (err && errlen) err[0] = '\0';
   if (!csv_path || !out_path ||
       (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY && kind != HT_PLOT_CURVES)) {
-    set_err(err, errlen, "plot: expected a CSV, an output path and a plot kind");
+    ht_format_error(err, errlen, "plot: expected a CSV, an output path and a plot kind");
     return HT_EINVAL;
   }
   const char* ext = ext_of(out_path);
   const char* term = terminal_for(ext, kind == HT_PLOT_SUMMARY ? 1 : kind == HT_PLOT_CURVES ? 2 : 0);
   if (!term) {
-    set_err(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", out_path);
+    ht_format_error(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", out_path);
     return HT_EINVAL;
   }
   csv_info* h = malloc(sizeof *h);
   if (!h) {
-    set_err(err, errlen, "out of memory");
+    ht_format_error(err, errlen, "out of memory");
     return HT_ENOMEM;
   }
   int rc = read_csv_info(csv_path, h, err, errlen);
   if (rc == HT_OK && kind == HT_PLOT_RUN && (!has_col(h, "t_s") || !has_col(h, "T_engine_K"))) {
-    set_err(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
+    ht_format_error(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
             csv_path);
     rc = HT_EINVAL;
   }
@@ -390,10 +382,10 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
     real_dir(out_path, odir);
     real_dir(csv_path, cdir);
     if (!odir[0]) {
-      set_err(err, errlen, "figure '%s': its directory does not exist", out_path);
+      ht_format_error(err, errlen, "figure '%s': its directory does not exist", out_path);
       rc = HT_EFILE;
     } else if (!cdir[0] || !realpath(csv_path, data)) {
-      set_err(err, errlen, "cannot read '%s': %s", csv_path, strerror(errno));
+      ht_format_error(err, errlen, "cannot read '%s': %s", csv_path, strerror(errno));
       rc = HT_EFILE;
     } else if (strcmp(odir, cdir) == 0) {
       snprintf(data, sizeof data, "%s", base_of(csv_path));
@@ -403,10 +395,10 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
   if (rc == HT_OK) {
     const char* b = base_of(out_path);
     snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
-    set_err(path_gp, sizeof path_gp, "%s/%s", odir, script);
+    ht_format_error(path_gp, sizeof path_gp, "%s/%s", odir, script);
     FILE* g = fopen(path_gp, "w");
     if (!g) {
-      set_err(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
+      ht_format_error(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
       rc = HT_EFILE;
     } else {
       fprintf(g,
@@ -437,7 +429,7 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
         rc = script_curves(g, data, h, err, errlen);
       }
       if (fclose(g) != 0 && rc == HT_OK) {
-        set_err(err, errlen, "writing '%s' failed: %s", path_gp, strerror(errno));
+        ht_format_error(err, errlen, "writing '%s' failed: %s", path_gp, strerror(errno));
         rc = HT_EFILE;
       }
     }

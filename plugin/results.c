@@ -18,6 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "config.h" /* ht_format_error */
 #include "hydrotherm/hydrotherm.h"
 
 #ifdef HT_HAVE_MATIO
@@ -39,15 +40,6 @@ struct ht_results {
   char errmsg[512];
 };
 
-static void set_err(char* err, size_t len, const char* fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_err(char* err, size_t len, const char* fmt, ...) {
-  if (!err || !len) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, len, fmt, ap);
-  va_end(ap);
-}
 
 static char* dup_str(const char* s) {
   const size_t n = strlen(s) + 1;
@@ -139,22 +131,22 @@ static void free_writer(ht_results* r) {
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
                             size_t errlen) {
   if (!path || !*path || !spec || spec->ncol <= 0 || !spec->names) {
-    set_err(err, errlen, "results file: expected a path and at least one column");
+    ht_format_error(err, errlen, "results file: expected a path and at least one column");
     return NULL;
   }
   ht_results* r = calloc(1, sizeof *r);
   if (!r) {
-    set_err(err, errlen, "out of memory");
+    ht_format_error(err, errlen, "out of memory");
     return NULL;
   }
   r->fmt = ht_results_format_of(path);
   if (strlen(path) >= sizeof r->path) {
-    set_err(err, errlen, "results file '%s': path too long", path);
+    ht_format_error(err, errlen, "results file '%s': path too long", path);
     free(r);
     return NULL;
   }
   if (r->fmt == HT_RESULTS_MAT && !ht_results_have_mat()) {
-    set_err(err, errlen, "results file '%s': this build has no MAT support (libmatio)", path);
+    ht_format_error(err, errlen, "results file '%s': this build has no MAT support (libmatio)", path);
     free(r);
     return NULL;
   }
@@ -171,14 +163,14 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
   }
   if (ok && spec->scenario) ok = (r->scenario = dup_str(spec->scenario)) != NULL;
   if (!ok) {
-    set_err(err, errlen, "out of memory");
+    ht_format_error(err, errlen, "out of memory");
     free_writer(r);
     return NULL;
   }
   if (r->fmt == HT_RESULTS_MAT) {
     for (int i = 0; i < r->ncol; ++i) {
       if (!valid_mat_name(r->names[i])) {
-        set_err(err, errlen,
+        ht_format_error(err, errlen,
                 "results file '%s': column '%s' is not a valid MAT variable name (a letter, "
                 "then letters, digits or '_', at most 63)",
                 path, r->names[i]);
@@ -187,7 +179,7 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
       }
       for (int j = 0; j < i; ++j)
         if (strcmp(r->names[i], r->names[j]) == 0) {
-          set_err(err, errlen, "results file '%s': column '%s' appears twice", path,
+          ht_format_error(err, errlen, "results file '%s': column '%s' appears twice", path,
                   r->names[i]);
           free_writer(r);
           return NULL;
@@ -198,7 +190,7 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
   snprintf(r->tmp, sizeof r->tmp, "%s.tmp.XXXXXX", path);
   const int fd = mkstemp(r->tmp);
   if (fd < 0) {
-    set_err(err, errlen, "cannot create '%s': %s", path, strerror(errno));
+    ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
     free_writer(r);
     return NULL;
   }
@@ -209,7 +201,7 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
   if (r->fmt == HT_RESULTS_CSV) {
     r->f = fdopen(fd, "w");
     if (!r->f) {
-      set_err(err, errlen, "cannot create '%s': %s", path, strerror(errno));
+      ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
       close(fd);
       unlink(r->tmp);
       free_writer(r);
@@ -235,7 +227,7 @@ int ht_results_write_row(ht_results* r, const double* row) {
     }
     fputc('\n', r->f);
     if (ferror(r->f)) {
-      set_err(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
+      ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
       return HT_EFILE;
     }
   } else {
@@ -244,7 +236,7 @@ int ht_results_write_row(ht_results* r, const double* row) {
       for (int k = 0; k < r->ncol; ++k) {
         double* p = realloc(r->cols[k], sizeof(double) * (size_t)cap);
         if (!p) {
-          set_err(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows", r->path,
+          ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows", r->path,
                    r->rows);
           return HT_ENOMEM;
         }
@@ -298,7 +290,7 @@ static matvar_t* mat_string_struct(const char* name, int n, char* const* names,
 static int write_mat(ht_results* r) {
   mat_t* mat = Mat_CreateVer(r->tmp, NULL, MAT_FT_MAT5);
   if (!mat) {
-    set_err(r->errmsg, sizeof r->errmsg, "cannot create MAT file '%s'", r->tmp);
+    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot create MAT file '%s'", r->tmp);
     return HT_EFILE;
   }
   int bad = 0;
@@ -328,7 +320,7 @@ static int write_mat(ht_results* r) {
   }
   if (Mat_Close(mat) != 0) bad = 1;
   if (bad) {
-    set_err(r->errmsg, sizeof r->errmsg, "writing MAT file '%s' failed", r->path);
+    ht_format_error(r->errmsg, sizeof r->errmsg, "writing MAT file '%s' failed", r->path);
     return HT_EFILE;
   }
   return HT_OK;
@@ -344,7 +336,7 @@ int ht_results_close(ht_results** rp, char* err, size_t errlen) {
     const int closed = fclose(r->f);
     r->f = NULL;
     if (bad || closed != 0) {
-      set_err(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
+      ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
       rc = HT_EFILE;
     }
   } else {
@@ -355,12 +347,12 @@ int ht_results_close(ht_results** rp, char* err, size_t errlen) {
 #endif
   }
   if (rc == HT_OK && rename(r->tmp, r->path) != 0) {
-    set_err(r->errmsg, sizeof r->errmsg, "cannot rename '%s' to '%s': %s", r->tmp, r->path,
+    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot rename '%s' to '%s': %s", r->tmp, r->path,
              strerror(errno));
     rc = HT_EFILE;
   }
   if (rc != HT_OK) {
-    set_err(err, errlen, "%s", r->errmsg);
+    ht_format_error(err, errlen, "%s", r->errmsg);
     unlink(r->tmp);
   }
   free_writer(r);

@@ -36,12 +36,7 @@ void ht_vbench_options_default(ht_vbench_options* o) {
   o->host = "127.0.0.1";
   o->port = 1502;
   o->watchdog_periods = 50;
-  o->safe.u_fan_V = 10.0;
-  o->safe.u_pump_V = 10.0;
-  o->safe.Q_heater_W = 0.0;
-  o->safe.duty_fan = 1.0;
-  o->safe.duty_pump = 1.0;
-  for (int i = 0; i < 4; ++i) o->safe.poppet[i] = 1;
+  ht_actuators_safe_default(&o->safe);
   o->open_tc_at_s = -1.0;
 }
 

@@ -21,27 +21,11 @@
 
 #include <cmocka.h>
 
+#include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 
 #define PI 3.14159265358979323846
-#define RPM (60.0 / (2.0 * PI))
 
-static double key(const ht_config* c, const char* k) {
-  double v = NAN;
-  assert_int_equal(ht_config_get(c, k, &v), HT_OK);
-  return v;
-}
-
-static void set(ht_config* c, const char* k, double v) {
-  char err[256];
-  if (ht_config_set(c, k, v, err, sizeof err) != HT_OK) fail_msg("%s", err);
-}
-
-static double sig(const ht_world* w, const char* name) {
-  double v = NAN;
-  if (ht_world_get(w, name, &v) != HT_OK) fail_msg("no signal %s", name);
-  return v;
-}
 
 static ht_world* bench(const ht_config* c) {
   ht_world* w = ht_world_create();

@@ -170,6 +170,10 @@ typedef struct ht_bench_options {
   volatile sig_atomic_t* report; /* set by SIGUSR1: print the jitter report, clear */
 } ht_bench_options;
 
+/* The default safe state: fan and pump full on (10 V, duty 100 %, poppets
+ * open), heaters off. */
+void ht_actuators_safe_default(ht_actuators* a);
+
 void ht_bench_options_default(ht_bench_options* o);
 
 /* Why a run ended. */
