@@ -341,7 +341,7 @@ extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
     if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
     if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
   }
-  computeSignals(w, s);
+  w->sig_dirty = true;
   return HT_OK;
 }
 
@@ -434,7 +434,6 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
            w->circuits[w->fan_circuit].is_poppet && w->fan_rotor >= 0;
   if (w->pwm && !(w->ctrl.pwm_freq_Hz > 0)) return fail(w, HT_EINVAL, "ht_world_init: pwm_freq_Hz must be > 0");
   defineSignals(w);
-  w->sig_e = ht_world_signal_index(w, "e_K");
   // names and absolute tolerances of the components of y = [q, u, z]
   const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
   const int z0 = int(w->state.getZStart(w->plant->getMySubsystemIndex()));
@@ -616,10 +615,14 @@ static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInp
   return a.v_ram_ms != b.v_ram_ms || a.T_amb_K != b.T_amb_K;
 }
 
+// The state the world is at now (CVODE path: u and z current, time in w->t).
+static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
+
 static void updateMetrics(ht_world* w) {
-  const int ie = w->sig_e;  // looked up once at init
-  if (ie < 0 || !w->has_controller || w->engine_node < 0) return;
-  const double e = w->sig[ie], t = w->t;
+  if (!w->has_controller || w->engine_node < 0) return;
+  const Vector& z = w->plant->guts().plantZ(currentState(w));
+  const double e = z[w->nodes[w->engine_node].z_T] - ht_pid_reference(&w->ctrl, w->t);
+  const double t = w->t;
   if (!w->metrics_started) {
     w->metrics_started = true;
     w->e0 = e;
@@ -669,7 +672,7 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
       ht_cv_reinit(w->cv, t_next, w->y.data());
       ++w->reinits;
     }
-    computeSignals(w, s);  // reads state variables only: no realization needed
+    w->sig_dirty = true;  // signals are evaluated when someone reads them
   } else {
     try {
       Integrator::SuccessfulStepStatus st;
@@ -689,7 +692,7 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
         ++w->reinits;
         w->integ->reinitialize(Stage::Dynamics, false);
       }
-      computeSignals(w, w->integ->getState());
+      w->sig_dirty = true;
     } catch (const std::exception& e) {
       return fail(w, HT_ESOLVER, "%s failed near t = %.9g s: %s", w->integ->getMethodName(), w->integ->getTime(), e.what());
     }
@@ -698,7 +701,6 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   return HT_OK;
 }
 
-static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
 
 static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
 
@@ -750,6 +752,16 @@ extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
 
 // ---- signals, statistics, metrics -----------------------------------------------
 
+// Signals are evaluated from the current state on the first read after a stop
+// (they read state variables only, so this needs no realization); runs whose
+// sample callback reads nothing pay nothing for them.
+static void ensureSignals(const ht_world* cw) {
+  ht_world* w = const_cast<ht_world*>(cw);
+  if (!w->sig_dirty || !w->initialized) return;
+  computeSignals(w, currentState(w));
+  w->sig_dirty = false;
+}
+
 extern "C" int ht_world_signal_count(const ht_world* w) { return w ? int(w->sigdefs.size()) : 0; }
 
 extern "C" const char* ht_world_signal_name(const ht_world* w, int i) {
@@ -768,12 +780,14 @@ extern "C" int ht_world_signal_index(const ht_world* w, const char* name) {
 }
 
 extern "C" double ht_world_signal(const ht_world* w, int i) {
+  if (w) ensureSignals(w);
   return (w && i >= 0 && i < int(w->sig.size())) ? w->sig[i] : NAN;
 }
 
 extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) {
   const int i = ht_world_signal_index(w, name);
   if (i < 0) return HT_ENOTFOUND;
+  ensureSignals(w);
   *value = w->sig[i];
   return HT_OK;
 }
@@ -803,6 +817,7 @@ extern "C" int ht_world_get_stats(const ht_world* w, ht_stats* s) {
 extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
   if (!w || !m) return HT_EINVAL;
   if (!w->initialized) return HT_ESTATE;
+  ensureSignals(w);
   *m = ht_metrics{};
   // e_ss: the largest |e| over the last quarter of the time simulated so far
   // (sample k is at k * period)

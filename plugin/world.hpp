@@ -156,7 +156,7 @@ struct ht_world {
   // ---- signals and metrics ----
   std::vector<ht::SignalDef> sigdefs;
   std::vector<double> sig;
-  int sig_e = -1;                // index of the tracking error signal
+  bool sig_dirty = true;         // sig[] is older than the state
   double t_run_end = 0, e0 = 0, t_reach = -1, emax = 0;
   // fan speed band over each PWM period (poppet runs)
   double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
