@@ -76,7 +76,7 @@ static void campaign_usage(FILE* f) {
       "  --every N            write every N-th controller sample to the CSVs (default: 1)\n"
       "  --plot DIR           draw DIR/testNN.png (four panels, Figure 4.10) for every\n"
       "                       test and DIR/summary.png, bars of e_ss [K], e_max [K] and\n"
-      "                       P_avg [W] against Table 4.3 (data in DIR/summary.csv);\n"
+      "                       P_avg [W] against Tables 4.3/4.4 (data in DIR/summary.csv);\n"
       "                       DIR is created if missing; needs gnuplot (default: none)\n"
       "  -q, --quiet          no progress line\n"
       "  -h, --help           this help\n"
@@ -302,7 +302,7 @@ static int plot_one(const char* dir, const char* label, const char* csv) {
   return 0;
 }
 
-/* DIR/summary.csv (model and Table 4.3 per test) and DIR/summary.png. */
+/* DIR/summary.csv (model and Table 4.3/4.4 per test) and DIR/summary.png. */
 static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS + 1]) {
   char csv[PATH_MAX + 32], fig[PATH_MAX + 32], err[1024];
   if (fmt_path(csv, sizeof csv, "%s/summary.csv", dir) ||

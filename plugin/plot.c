@@ -423,7 +423,7 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
         snprintf(title, sizeof title, "%s", base_of(csv_path));
         script_run(g, data, h, title);
       } else if (kind == HT_PLOT_SUMMARY) {
-        rc = script_summary(g, data, h, "hydrotherm campaign against Frick (2007), Table 4.3",
+        rc = script_summary(g, data, h, "hydrotherm campaign against Frick (2007), Tables 4.3 and 4.4",
                             err, errlen);
       } else {
         rc = script_curves(g, data, h, err, errlen);
