@@ -106,11 +106,11 @@ static const cli_command k_commands[] = {
     {"plot", cmd_plot, "draw a results CSV as the thesis's four-panel figure (gnuplot)"},
     {"params", cmd_params, "list every parameter with unit, default, range and source"},
     {"radiator", cli_radiator,
-     "radiator outlet temperatures vs air speed (Fig 4.5, e-NTU or Nusselt)\n"
-     "or with --profile the temperature along the tube (Fig 4.6)"},
+     "radiator outlet temperature vs air speed (Fig 4.5, e-NTU or\n"
+     "Nusselt); --profile: along the tube (Fig 4.6)"},
     {"bench", cli_bench,
-     "run the scenario's controller against a bench (modbus-tcp://HOST:PORT\n"
-     "or replay:FILE.csv), logging every period"},
+     "run the scenario's controller against a bench\n"
+     "(modbus-tcp://HOST:PORT or replay:FILE.csv), logging every period"},
     {"virtual-bench", cli_virtual_bench,
      "serve the simulated plant over Modbus/TCP (127.0.0.1:1502,\n"
      "--lockstep or --realtime)"},
@@ -136,10 +136,10 @@ static void usage(FILE* f) {
       "commands:\n",
       f);
   for (int i = 0; i < NCOMMANDS; ++i) {
-    fprintf(f, "  %-12s  ", k_commands[i].name);
+    fprintf(f, "  %-13s  ", k_commands[i].name);
     for (const char* p = k_commands[i].help; *p; ++p) {
       fputc(*p, f);
-      if (*p == '\n') fprintf(f, "  %-12s  ", "");
+      if (*p == '\n') fprintf(f, "  %-13s  ", "");
     }
     fputc('\n', f);
   }
