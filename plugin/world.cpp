@@ -385,6 +385,7 @@ static double storedHeat(const ht_world* w, const Vector& z) {
 }
 
 static int rhsCvode(double t, const double* y, double* ydot, void* user);
+static bool handleStop(ht_world* w, State& s, bool is_sample);
 
 extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   if (!w) return HT_EINVAL;
@@ -491,9 +492,7 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   // the first sample at t = 0 (and the first PWM period's start)
   w->t = 0;
   w->k = 0;
-  bool term = false;
-  w->handler->handleEvent(w->state, w->opts.rtol, term);
-  while (pwmNextEdge(w, w->state) <= 1e-12) pwmEdge(w, w->state);
+  handleStop(w, w->state, true);
   w->sys->realize(w->state, Stage::Acceleration);
   w->stored0_J = storedHeat(w, w->plant->guts().plantZ(w->state));
   computeSignals(w, w->state);
@@ -646,8 +645,20 @@ static int solverFailure(ht_world* w, double t_target) {
 
 // Integrates from w->t to t_next (a sample time if is_sample) and handles the
 // sample there.
-static int advance(ht_world* w, double t_next, bool is_sample) {
+// What happens at a stop at w->t, on either integrator's state: the controller
+// event (at samples), the PWM edges due, the fan band.  Returns whether an input
+// jumped (the integrator must restart).
+static bool handleStop(ht_world* w, State& s, bool is_sample) {
+  const PlantInputs before = getInputs(w, s);
   bool term = false;
+  if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
+  while (pwmNextEdge(w, s) <= w->t + 1e-12 * std::max(1.0, w->t)) pwmEdge(w, s);
+  pwmTrack(w, s);
+  w->sig_dirty = true;  // signals are evaluated when someone reads them
+  return inputsJumped(w, before, getInputs(w, s));
+}
+
+static int advance(ht_world* w, double t_next, bool is_sample) {
   if (w->cv) {
     const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
     if (rc < 0) return solverFailure(w, t_next);
@@ -664,15 +675,10 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
     Vector& Z = s.updZ();
     for (int i = 0; i < w->nzs; ++i) Z[i] = w->y[w->nq + w->nu + i];
     w->t = t_next;
-    const PlantInputs before = getInputs(w, s);
-    if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
-    while (pwmNextEdge(w, s) <= t_next + 1e-12 * std::max(1.0, t_next)) pwmEdge(w, s);
-    pwmTrack(w, s);
-    if (inputsJumped(w, before, getInputs(w, s))) {
+    if (handleStop(w, s, is_sample)) {
       ht_cv_reinit(w->cv, t_next, w->y.data());
       ++w->reinits;
     }
-    w->sig_dirty = true;  // signals are evaluated when someone reads them
   } else {
     try {
       Integrator::SuccessfulStepStatus st;
@@ -684,15 +690,11 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
       } while (w->integ->getTime() < t_next - 1e-12 * std::max(1.0, t_next));
       State& s = w->integ->updAdvancedState();
       w->t = t_next;
-      const PlantInputs before = getInputs(w, s);
-      if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
-      while (pwmNextEdge(w, s) <= t_next + 1e-12 * std::max(1.0, t_next)) pwmEdge(w, s);
-      pwmTrack(w, s);
-      if (is_sample || inputsJumped(w, before, getInputs(w, s))) {
+      // the Simbody integrators restart after every event, as TimeStepper does
+      if (handleStop(w, s, is_sample) || is_sample) {
         ++w->reinits;
         w->integ->reinitialize(Stage::Dynamics, false);
       }
-      w->sig_dirty = true;
     } catch (const std::exception& e) {
       return fail(w, HT_ESOLVER, "%s failed near t = %.9g s: %s", w->integ->getMethodName(), w->integ->getTime(), e.what());
     }
