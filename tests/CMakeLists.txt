@@ -1,13 +1,14 @@
 # Every tests/test_*.c is a cmocka program run by ctest.  They may use the
 # public API (hydrotherm_lib) and the pure C modules and internal headers.
 find_package(cmocka REQUIRED)
+find_package(Threads REQUIRED)
 file(GLOB HT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${HT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/plugin ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${HT_WARN})
-  target_link_libraries(${name} PRIVATE hydrotherm_lib ht_hydraulics ht_thermal cmocka ${M_LIB})
+  target_link_libraries(${name} PRIVATE hydrotherm_lib ht_hydraulics ht_thermal cmocka Threads::Threads ${M_LIB})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT
     "HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HT_BINARY_DIR=${PROJECT_BINARY_DIR};HT_CLI=$<TARGET_FILE:hydrotherm>")

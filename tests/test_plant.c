@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <pthread.h>
 
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
@@ -361,6 +362,48 @@ static void test_two_worlds_independent(void** st) {
   ht_config_free(&c2);
 }
 
+/* One plant per thread, run at the same time, gives what each gives alone. */
+typedef struct thread_run {
+  const ht_config* c;
+  double T_engine, fan_rpm;
+  int rc;
+} thread_run;
+
+static void* run_thread(void* arg) {
+  thread_run* r = arg;
+  ht_world* w = ht_world_create();
+  ht_run_options o;
+  ht_run_options_default(&o);
+  r->rc = ht_bench_build(w, r->c, NULL);
+  if (!r->rc) r->rc = ht_world_init(w, &o);
+  if (!r->rc) r->rc = ht_world_run(w, 300.0, NULL, NULL);
+  if (!r->rc) r->rc = ht_world_get(w, "T_engine_K", &r->T_engine);
+  if (!r->rc) r->rc = ht_world_get(w, "fan_rpm", &r->fan_rpm);
+  ht_world_free(&w);
+  return NULL;
+}
+
+static void test_worlds_in_threads(void** st) {
+  (void)st;
+  ht_config* c1 = ht_config_create();
+  ht_config* c2 = ht_config_create();
+  set(c2, "Q_in_W", 8000);
+  thread_run par[2] = {{c1, 0, 0, -1}, {c2, 0, 0, -1}}, seq[2] = {{c1, 0, 0, -1}, {c2, 0, 0, -1}};
+  pthread_t th[2];
+  for (int i = 0; i < 2; ++i) assert_int_equal(pthread_create(&th[i], NULL, run_thread, &par[i]), 0);
+  for (int i = 0; i < 2; ++i) assert_int_equal(pthread_join(th[i], NULL), 0);
+  for (int i = 0; i < 2; ++i) run_thread(&seq[i]);
+  for (int i = 0; i < 2; ++i) {
+    assert_int_equal(par[i].rc, HT_OK);
+    assert_int_equal(seq[i].rc, HT_OK);
+    assert_true(par[i].T_engine == seq[i].T_engine);
+    assert_true(par[i].fan_rpm == seq[i].fan_rpm);
+  }
+  assert_true(par[0].T_engine != par[1].T_engine);
+  ht_config_free(&c1);
+  ht_config_free(&c2);
+}
+
 /* Test 1 (Figure 4.10/4.11): warm-up with the fan off and the pump at its
  * floor until the engine reaches 322 K (about 200 s on the bench), an
  * overshoot, and settling at the set point: e_ss within Table 4.3's 0.2 K
@@ -496,6 +539,7 @@ int main(void) {
       cmocka_unit_test(test_restart_policy_accuracy),
       cmocka_unit_test(test_rhs_paths_agree),
       cmocka_unit_test(test_two_worlds_independent),
+      cmocka_unit_test(test_worlds_in_threads),
       cmocka_unit_test(test_test1_behaviour),
       cmocka_unit_test(test_stiff_hub_is_one_rotor),
       cmocka_unit_test(test_thermostat_shortens_warmup),
