@@ -11,7 +11,8 @@
  *
  * A fault (read or write failure, a sensor out of range, the bench out of
  * step) latches the safe state from the same period on; a link that stays
- * down longer than give_up_s (at once in lock-step) ends the run.  All memory
+ * down, or a bench that stays connected but answers no read, longer than
+ * give_up_s (at once in lock-step) ends the run.  All memory
  * (jitter histogram, stdio buffer via the header) is taken before the loop.
  */
 #define _GNU_SOURCE
@@ -61,6 +62,12 @@ static void clamp_actuators(ht_actuators* a) {
 }
 
 static double ts_s(const struct timespec* t) { return (double)t->tv_sec + 1e-9 * (double)t->tv_nsec; }
+
+static double wall_now(void) {
+  struct timespec n;
+  clock_gettime(CLOCK_MONOTONIC, &n);
+  return ts_s(&n);
+}
 
 static void ts_add(struct timespec* t, double s) {
   long long ns = (long long)t->tv_nsec + llround(s * 1e9);
@@ -175,7 +182,10 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   ht_actuators act;
   memset(&act, 0, sizeof act);
   int faulted = 0;
+  /* give-up clocks run on the monotonic wall clock: a period whose reads time
+   * out lasts longer than h, so controller time would understate the outage */
   double down_since = -1;
+  double silent_since = -1; /* reads failing (timing out) since then, link up or not */
   long step0 = -1;
   struct timespec start, deadline, now;
   clock_gettime(CLOCK_MONOTONIC, &start);
@@ -215,19 +225,27 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     why[0] = '\0';
     if (rc < 0) {
       snprintf(why, sizeof why, "%s", *ht_io_errmsg(io) ? ht_io_errmsg(io) : "sensor read failed");
-    } else if (ht_io_range_fault(io, &bad)) {
-      snprintf(why, sizeof why, "sensor %s out of range (open thermocouple or broken wire?)", bad);
-    } else if (!isfinite(s.T_engine_K)) {
-      snprintf(why, sizeof why, "sensor T_engine_K is not a number");
-    } else if (opt->lockstep && ht_io_bench_step(io) >= 0) {
-      if (step0 < 0) step0 = ht_io_bench_step(io);
-      if (ht_io_bench_step(io) != step0 + k)
-        snprintf(why, sizeof why, "the bench is out of step (step %ld, expected %ld)",
-                 ht_io_bench_step(io), step0 + k);
+      /* nothing was read: log not-a-number, not zeros */
+      s.T_engine_K = s.T_radiator_K = s.T_ambient_K = s.fan_rpm = s.pump_rpm = NAN;
+      s.coolant_kgs = s.p_fan_supply_Pa = s.p_fan_return_Pa = NAN;
+      s.p_pump_supply_Pa = s.p_pump_return_Pa = s.t_s = NAN;
+      if (silent_since < 0) silent_since = wall_now();
+    } else {
+      silent_since = -1;
+      if (ht_io_range_fault(io, &bad)) {
+        snprintf(why, sizeof why, "sensor %s out of range (open thermocouple or broken wire?)", bad);
+      } else if (!isfinite(s.T_engine_K)) {
+        snprintf(why, sizeof why, "sensor T_engine_K is not a number");
+      } else if (opt->lockstep && ht_io_bench_step(io) >= 0) {
+        if (step0 < 0) step0 = ht_io_bench_step(io);
+        if (ht_io_bench_step(io) != step0 + k)
+          snprintf(why, sizeof why, "the bench is out of step (step %ld, expected %ld)",
+                   ht_io_bench_step(io), step0 + k);
+      }
     }
     const int link_down = ht_io_link_down(io);
     if (link_down) {
-      if (down_since < 0) down_since = t;
+      if (down_since < 0) down_since = wall_now();
     } else
       down_since = -1;
     if (why[0] && !faulted) {
@@ -269,12 +287,18 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       fflush(L);
     }
     if (ht_io_link_down(io)) {
-      if (down_since < 0) down_since = t;
-      if (opt->lockstep || t - down_since >= give_up) {
+      if (down_since < 0) down_since = wall_now();
+      if (opt->lockstep || wall_now() - down_since >= give_up) {
         r->end = HT_BENCH_END_LOST;
         ++k;
         break;
       }
+    }
+    /* a bench that stays connected but silent is lost too */
+    if (silent_since >= 0 && (opt->lockstep || wall_now() - silent_since >= give_up)) {
+      r->end = HT_BENCH_END_LOST;
+      ++k;
+      break;
     }
     if (!opt->lockstep) {
       ts_add(&deadline, h);

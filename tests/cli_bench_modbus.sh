@@ -10,7 +10,10 @@
 #   (d) an open engine thermocouple injected on the bench side: safe state in
 #       the same period;
 #   (e) SIGTERM stops the controller cleanly with the safe state written;
-#   (f) a map that would write outside a range is refused at start.
+#   (f) a map that would write outside a range is refused at start;
+#   (g) the virtual bench frozen (SIGSTOP: connected but silent): the read
+#       times out, the safe state is logged, and after --give-up the run ends
+#       as a lost bench; rows without a reading log nan, not zeros.
 # Every wait is bounded; every process started is killed at the end.
 # usage: cli_bench_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
@@ -28,10 +31,7 @@ fail() {
   exit 1
 }
 
-if ! "$BIN" bench --help >/dev/null 2>&1; then
-  echo "SKIP: this hydrotherm has no 'bench' command (cli/main.c dispatch not added yet)"
-  exit 0
-fi
+"$BIN" bench --help >/dev/null 2>&1 || fail "this hydrotherm has no 'bench' command"
 
 free_port() {
   python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])' 2>/dev/null ||
@@ -196,4 +196,22 @@ printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$T/bad2.map"
 "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$SRC/examples/bench/io-module.map" \
   --listen 127.0.0.1:1 --until 0.001 2>/dev/null
 [ $? -ne 2 ] || fail "(f) the example map was refused"
+# ---- (g) the virtual bench frozen: connected but silent
+start_bench g --realtime
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
+  --give-up 0.5 --timeout 0.2 --out "$T/g.csv" >/dev/null 2>"$T/g.cerr" &
+CG=$!
+PIDS+=("$CG")
+wait_rows "$T/g.csv" 30 10
+kill -STOP "$VB_PID"
+wait_pid "$CG" 10
+kill -9 "$VB_PID"
+cat "$T/g.cerr"
+[ "$RC" -eq 1 ] || fail "(g) bench exited $RC, expected 1"
+grep -q '^hydrotherm: bench: lost the bench at t = .*timed out' "$T/g.cerr" || fail "(g) no 'lost the bench ... timed out' line"
+grep -q '^# fault at t_s=.*timed out.*safe state' "$T/g.csv" || fail "(g) the timeout is not in the log"
+check_parseable "$T/g.csv"
+last=$(grep '^[0-9]' "$T/g.csv" | tail -1)
+echo "$last" | awk -F, '{ exit !($2 == "nan" && $17 == 1 && $7 == 10 && $8 == 10 && $9 == 0) }' ||
+  fail "(g) the last row should be safe with no reading (nan): $last"
 echo "PASS"
