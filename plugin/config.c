@@ -144,6 +144,13 @@ int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t
             k->min, key, k->max, k->unit);
     return HT_EINVAL;
   }
+  /* disturbance windows ride on the base value: move their steps with it */
+  const int in = i == K_Q_IN ? HT_IN_Q_IN : i == K_V_RAM ? HT_IN_V_RAM : -1;
+  if (in >= 0) {
+    ht_schedule* s = &c->sched[in];
+    for (int j = 0; j < s->n; ++j)
+      if (s->on_base[j]) s->step[j].value += value - c->v[i];
+  }
   c->v[i] = value;
   c->set_by_user[i] = 1;
   return HT_OK;
@@ -228,7 +235,8 @@ int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int 
   return s->n;
 }
 
-int ht_config_add_step(ht_config* c, const char* input, double t_s, double value) {
+int ht_config_add_step_on_base(ht_config* c, const char* input, double t_s, double value,
+                               int on_base) {
   const int i = ht_input_index(input);
   if (i < 0) return HT_ENOTFOUND;
   ht_schedule* s = &c->sched[i];
@@ -238,13 +246,20 @@ int ht_config_add_step(ht_config* c, const char* input, double t_s, double value
   while (k > 0 && s->step[k - 1].t_s > t_s) --k;
   if (k > 0 && s->step[k - 1].t_s == t_s) {
     s->step[k - 1].value = value;
+    s->on_base[k - 1] = (unsigned char)(on_base != 0);
     return HT_OK;
   }
   memmove(&s->step[k + 1], &s->step[k], sizeof(ht_step) * (size_t)(s->n - k));
+  memmove(&s->on_base[k + 1], &s->on_base[k], (size_t)(s->n - k));
   s->step[k].t_s = t_s;
   s->step[k].value = value;
+  s->on_base[k] = (unsigned char)(on_base != 0);
   s->n++;
   return HT_OK;
+}
+
+int ht_config_add_step(ht_config* c, const char* input, double t_s, double value) {
+  return ht_config_add_step_on_base(c, input, t_s, value, 0);
 }
 
 double ht_schedule_value(const ht_schedule* s, double t, double def) {

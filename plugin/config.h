@@ -28,6 +28,10 @@ enum { HT_IN_Q_IN, HT_IN_V_RAM, HT_IN_T_AMB, HT_IN_U_FAN, HT_IN_U_PUMP, HT_NINPU
 typedef struct ht_schedule {
   int n;
   ht_step step[HT_MAX_STEPS];
+  /* 1 where a step's value is the key's base value plus an offset (a
+   * disturbance window over Q_in_W or v_ram_ms): setting the base key later
+   * moves such steps with it */
+  unsigned char on_base[HT_MAX_STEPS];
 } ht_schedule;
 
 struct ht_config {
@@ -45,6 +49,10 @@ const char* ht_input_name(int i);
 /* Parses a value text for key (numbers, or servo/poppet, pid/open_loop). */
 int ht_config_parse_value(const char* key, const char* text, double* out, char* err,
                           size_t errlen);
+
+/* ht_config_add_step with the on_base mark (see ht_schedule). */
+int ht_config_add_step_on_base(ht_config* c, const char* input, double t_s, double value,
+                               int on_base);
 
 /* Value of a step schedule at time t (the last step with t_s <= t), or def. */
 double ht_schedule_value(const ht_schedule* s, double t, double def);

@@ -192,6 +192,13 @@ static int read_item(loader* L, const char* list, const yaml_node_t* item, field
   return HT_OK;
 }
 
+static int add_step_on(loader* L, const yaml_node_t* at, const char* list, const char* input,
+                       double t_s, double v, int on_base) {
+  if (ht_config_add_step_on_base(L->c, input, t_s, v, on_base) != HT_OK)
+    return fail(L, at, list, "too many steps of '%s': expected at most %d", input, HT_MAX_STEPS);
+  return HT_OK;
+}
+
 static int add_step(loader* L, const yaml_node_t* at, const char* list, const char* input,
                     double t_s, double v) {
   if (ht_config_add_step(L->c, input, t_s, v) != HT_OK)
@@ -278,13 +285,17 @@ static int windows_to_steps(loader* L, const char* list, const char* input, cons
   }
   for (int k = 0; k < nt; ++k) {
     double v = base;
+    int on_base = 1; /* additive windows ride on the base; an exclusive one replaces it */
     for (int i = 0; i < nw; ++i)
-      if (w[i].t_on_s <= t[k] && t[k] < w[i].t_off_s) v = additive ? v + w[i].value : w[i].value;
+      if (w[i].t_on_s <= t[k] && t[k] < w[i].t_off_s) {
+        v = additive ? v + w[i].value : w[i].value;
+        if (!additive) on_base = 0;
+      }
     if (v < range->min || v > range->max)
       return fail(L, at[k], list,
                   "%s = %g at t = %g s is out of range: expected %g <= %s <= %g [%s]", input, v,
                   t[k], range->min, input, range->max, range->unit);
-    const int rc = add_step(L, at[k], list, input, t[k], v);
+    const int rc = add_step_on(L, at[k], list, input, t[k], v, on_base);
     if (rc) return rc;
   }
   return HT_OK;

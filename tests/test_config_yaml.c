@@ -174,6 +174,26 @@ static void expect_error(const char* text, int line, const char* want) {
   unlink(path);
 }
 
+/* --set of the base value after a file with disturbance windows: the
+ * additive heat window rides on the new base; the ram-air window keeps its
+ * own speed and the speed outside it follows the base. */
+static void test_windows_follow_the_base(void** st) {
+  (void)st;
+  char err[256];
+  ht_config* c = ht_config_create();
+  load_thesis(c, "test07.yaml"); /* 8 kW + 4 kW and 35 kph over 600-1100 s */
+  assert_int_equal(ht_config_set_arg(c, "Q_in_W=10000", err, sizeof err), HT_OK);
+  assert_int_equal(ht_config_set_arg(c, "v_ram_ms=2", err, sizeof err), HT_OK);
+  const ht_schedule* q = &c->sched[HT_IN_Q_IN];
+  const ht_schedule* r = &c->sched[HT_IN_V_RAM];
+  assert_true(ht_schedule_value(q, 100.0, get(c, "Q_in_W")) == 10000.0);
+  assert_true(ht_schedule_value(q, 700.0, get(c, "Q_in_W")) == 14000.0);
+  assert_true(ht_schedule_value(q, 1500.0, get(c, "Q_in_W")) == 10000.0);
+  assert_true(fabs(ht_schedule_value(r, 700.0, get(c, "v_ram_ms")) - 35.0 / 3.6) < 1e-12);
+  assert_true(ht_schedule_value(r, 1500.0, get(c, "v_ram_ms")) == 2.0);
+  ht_config_free(&c);
+}
+
 static void test_errors(void** st) {
   (void)st;
   expect_error("duration_s: 10\nQ_inn_W: 1\n", 2,
@@ -216,6 +236,7 @@ int main(void) {
       cmocka_unit_test(test_table_4_3),
       cmocka_unit_test(test_step_8V),
       cmocka_unit_test(test_windows_and_lists),
+      cmocka_unit_test(test_windows_follow_the_base),
       cmocka_unit_test(test_errors),
       cmocka_unit_test(test_missing_file),
   };
