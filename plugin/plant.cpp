@@ -54,23 +54,23 @@ void PlantGuts::setZWeights(State& s) const {
   for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
 }
 
-static inline double rotorSpeed(const ht_world* w, const Vector& u, int rotor) {
+static inline double rotorSpeed(const ht_world* w, const double* u, int rotor) {
   const RotorBodies& b = w->rotors[rotor].bodies;
   return u[b.u_hub >= 0 ? b.u_hub : b.u_motor];
 }
 
-static inline double motorSpeed(const ht_world* w, const Vector& u, int rotor) {
+static inline double motorSpeed(const ht_world* w, const double* u, int rotor) {
   return u[w->rotors[rotor].bodies.u_motor];
 }
 
-static inline double spool(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i) {
+static inline double spool(const CircuitDef& c, const double* z, const PlantInputs& in, int i) {
   if (c.is_poppet) return 0.0;
   if (c.electro) return z[c.z_xs] * c.p.x_max_m / c.eh_x_ref_m;
   return c.z_x >= 0 ? z[c.z_x] : hy_valve_spool_target(&c.valve, in.u_V[i]);
 }
 
 // Flow through the circuit's valve(s) into the motor line.
-static inline double valveFlow(const CircuitDef& c, const Vector& z, const PlantInputs& in, int i,
+static inline double valveFlow(const CircuitDef& c, const double* z, const PlantInputs& in, int i,
                                double dp) {
   if (c.is_poppet)
     return hy_poppet_flow(&c.poppet, z[c.z_s[0]], dp) + hy_poppet_flow(&c.poppet, z[c.z_s[1]], dp);
@@ -78,20 +78,20 @@ static inline double valveFlow(const CircuitDef& c, const Vector& z, const Plant
 }
 
 // Share of the pump's flow that a thermostat sends through the radiator.
-static inline double thermostatShare(const CoolantDef& c, const Vector& z) {
+static inline double thermostatShare(const CoolantDef& c, const double* z) {
   if (c.z_w < 0) return 1.0;
   double s = (z[c.z_w] - c.p.T_open_K) / (c.p.T_full_K - c.p.T_open_K);
   s = s < 0 ? 0 : (s > 1 ? 1 : s);
   return c.p.leak + (1.0 - c.p.leak) * s;
 }
 
-static inline double radiatorFlow(const ht_world* w, const CoolantDef& c, const Vector& u,
-                                  const Vector& z) {
+static inline double radiatorFlow(const ht_world* w, const CoolantDef& c, const double* u,
+                                  const double* z) {
   return thermostatShare(c, z) * th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
 }
 
 // Coolant flow through the radiator node's loop(s), for the heat-exchanger models.
-static inline double radiatorNodeFlow(const ht_world* w, int node, const Vector& u, const Vector& z) {
+static inline double radiatorNodeFlow(const ht_world* w, int node, const double* u, const double* z) {
   double m = 0;
   for (const CoolantDef& c : w->coolant)
     if (c.cold == node) m += radiatorFlow(w, c, u, z);
@@ -102,7 +102,7 @@ static inline double radiatorNodeFlow(const ht_world* w, int node, const Vector&
 // temperature (eq. 2.36), or one of the heat-exchanger models fed with the
 // coolant at the temperature of the node upstream (the engine); in steady
 // state the radiator node then sits at the exchanger's outlet temperature.
-static inline double airHeat(const ht_world* w, const AirDef& a, const Vector& u, const Vector& z,
+static inline double airHeat(const ht_world* w, const AirDef& a, const double* u, const double* z,
                              const PlantInputs& in) {
   const double Tr = z[w->nodes[a.node].z_T];
   const double om = rotorSpeed(w, u, a.fan);
@@ -125,9 +125,8 @@ static inline double airHeat(const ht_world* w, const AirDef& a, const Vector& u
   return rc == TH_OK ? ro.Q_W : 0.0;
 }
 
-void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, Vector* zdot) const {
+void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, double* zd) const {
   const ht_world* w = w_;
-  Vector& zd = *zdot;
   double P_hyd = 0;
   for (size_t i = 0; i < w->circuits.size(); ++i) {
     const CircuitDef& c = w->circuits[i];
@@ -177,8 +176,8 @@ void PlantGuts::rates(const Vector& u, const Vector& z, const PlantInputs& in, V
 }
 
 int PlantGuts::realizeSubsystemAccelerationImpl(const State& s) const {
-  rates(s.getU(), getZ(s), Value<PlantInputs>::downcast(getDiscreteVariable(s, inputs_)).get(),
-        &updZDot(s));
+  rates(&s.getU()[0], &getZ(s)[0], Value<PlantInputs>::downcast(getDiscreteVariable(s, inputs_)).get(),
+        &updZDot(s)[0]);
   return 0;
 }
 
@@ -208,8 +207,8 @@ ControllerMemory& updMemory(const ht_world* w, State& s) {
 }
 
 void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
-  const Vector& u = s.getU();
-  const Vector& z = w->plant->guts().plantZ(s);
+  const double* u = &s.getU()[0];
+  const double* z = &w->plant->guts().plantZ(s)[0];
   const PlantInputs& in = getInputs(w, s);
   *o = ht_sensors{};
   o->t_s = w->t;
@@ -326,7 +325,7 @@ double pwmNextEdge(const ht_world* w, const State& s) {
 }
 
 static void trackBand(ht_world* w, const State& s) {
-  const double rpm = rotorSpeed(w, s.getU(), w->fan_rotor) / kRadPerRpm;
+  const double rpm = rotorSpeed(w, &s.getU()[0], w->fan_rotor) / kRadPerRpm;
   if (rpm > w->band_max) w->band_max = rpm;
   if (rpm < w->band_min) w->band_min = rpm;
 }
@@ -397,8 +396,8 @@ static const ht_io_ops k_sim_ops = {sim_read, sim_write, sim_now, nullptr};
 ht_io simIo(ht_world* w) { return ht_io{w, &k_sim_ops}; }
 
 void computeSignals(ht_world* w, const State& s) {
-  const Vector& u = s.getU();
-  const Vector& z = w->plant->guts().plantZ(s);
+  const double* u = &s.getU()[0];
+  const double* z = &w->plant->guts().plantZ(s)[0];
   const PlantInputs& in = getInputs(w, s);
   const ControllerMemory& mem = getMemory(w, s);
   double* o = w->sig.data();

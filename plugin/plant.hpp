@@ -19,8 +19,7 @@ class PlantGuts : public SimTK::Subsystem::Guts, public ZSource {
 
   // The plant equations: z rates from the rotor speeds u, the plant z and the
   // inputs.  Shared by realizeAcceleration and the signal evaluation.
-  void rates(const SimTK::Vector& u, const SimTK::Vector& z, const PlantInputs& in,
-             SimTK::Vector* zdot) const;
+  void rates(const double* u, const double* z, const PlantInputs& in, double* zdot) const;
 
   SimTK::DiscreteVariableIndex inputsIndex() const { return inputs_; }
   SimTK::DiscreteVariableIndex memoryIndex() const { return memory_; }

@@ -438,6 +438,9 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   // names and absolute tolerances of the components of y = [q, u, z]
   const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
   const int z0 = int(w->state.getZStart(w->plant->getMySubsystemIndex()));
+  // the operator right-hand side takes the plant's z as all of y's z
+  if (z0 != 0 || w->state.getNZ() != w->nz)
+    return fail(w, HT_ESTATE, "ht_world_init: the plant subsystem's z is not all of the system's z");
   w->ynames.assign(ny, "?");
   w->atol.assign(ny, 1.0);
   for (const RotorDef& r : w->rotors) {
@@ -504,7 +507,6 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
     if (r.bodies.u_hub >= 0) w->rhs_needs_q = true;
   w->tau.resize(nu);
   w->udot.resize(nu);
-  w->zdot.resize(w->nzs);
   w->matter->realizeArticulatedBodyInertias(w->state);
   w->y.assign(ny, 0.0);
   const Vector& Y = w->state.getY();
@@ -578,7 +580,7 @@ static int rhsOperator(ht_world* w, const double* y, double* ydot) {
     w->sys->realize(w->state, Stage::Position);
     w->matter->realizeArticulatedBodyInertias(w->state);
   }
-  const int nq = w->nq, nu = w->nu, nz = w->nzs;
+  const int nq = w->nq, nu = w->nu;
   const double* q = y;
   const double* u = y + nq;
   const double* z = y + nq + nu;
@@ -586,12 +588,9 @@ static int rhsOperator(ht_world* w, const double* y, double* ydot) {
   for (int i = 0; i < nu; ++i) tau[i] = 0.0;
   w->coupling->addMobilityForces(q, u, z, tau);
   w->matter->multiplyByMInv(w->state, w->tau, w->udot);
-  const Vector uv(nu, u, true);  // views on CVODE's arrays, no copies
-  const Vector zv(nz, z, true);
-  w->plant->guts().rates(uv, zv, getInputs(w, w->state), &w->zdot);
+  w->plant->guts().rates(u, z, getInputs(w, w->state), ydot + nq + nu);
   for (int i = 0; i < nq; ++i) ydot[i] = u[i];  // qdot = u for pins
   for (int i = 0; i < nu; ++i) ydot[nq + i] = w->udot[i];
-  for (int i = 0; i < nz; ++i) ydot[nq + nu + i] = w->zdot[i];
   return 0;
 }
 

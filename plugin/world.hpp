@@ -148,7 +148,6 @@ struct ht_world {
   int nq = 0, nu = 0, nzs = 0;   // sizes of q, u, z in y
   bool rhs_needs_q = false;      // a q-dependent force (compliant hub) exists
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
-  SimTK::Vector zdot;            // scratch (nz)
   std::vector<std::string> ynames;
   long events = 0, reinits = 0, rhs_calls = 0;
   long k = 0;            // controller samples taken since t = 0
