@@ -287,7 +287,6 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
   w->has_controller = true;
   if (io && io->ops) {
     w->io = *io;
-    w->io_is_sim = false;
   }
   return HT_OK;
 }
@@ -597,7 +596,6 @@ static int rhsOperator(ht_world* w, const double* y, double* ydot) {
 static int rhsCvode(double t, const double* y, double* ydot, void* user) {
   ht_world* w = static_cast<ht_world*>(user);
   (void)t;  // the plant is autonomous between samples
-  ++w->rhs_calls;
   return w->opts.rhs_path == HT_RHS_REALIZE ? rhsRealize(w, y, ydot) : rhsOperator(w, y, ydot);
 }
 
@@ -709,7 +707,6 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
   if (!w) return HT_EINVAL;
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
   if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
-  w->t_run_end = t_end_s;
   w->err_hist.reserve(size_t(t_end_s / period(w)) + 2);
   if (w->k == 0 && !w->metrics_started) {
     updateMetrics(w);
@@ -737,7 +734,6 @@ extern "C" int ht_world_step(ht_world* w) {
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_step: call ht_world_init first");
   const double h = period(w);
   const double t_sample = double(w->k + 1) * h;
-  if (w->t_run_end < t_sample) w->t_run_end = t_sample;
   if (w->k == 0 && !w->metrics_started) updateMetrics(w);
   for (;;) {  // PWM edges before the sample are stops of their own
     const double t_edge = pwmNextEdge(w, currentState(w));

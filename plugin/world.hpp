@@ -119,7 +119,6 @@ struct ht_world {
   bool has_controller = false;
   ht_controller_params ctrl{};
   ht_io io{};
-  bool io_is_sim = true;
   ht_schedule sched[HT_NINPUTS]{};
   ht_actuators external{};                    // held commands (HT_CONTROL_EXTERNAL)
   double T_amb0_K = 298.15;
@@ -149,14 +148,14 @@ struct ht_world {
   bool rhs_needs_q = false;      // a q-dependent force (compliant hub) exists
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
   std::vector<std::string> ynames;
-  long events = 0, reinits = 0, rhs_calls = 0;
+  long events = 0, reinits = 0;
   long k = 0;            // controller samples taken since t = 0
   double t = 0;
   // ---- signals and metrics ----
   std::vector<ht::SignalDef> sigdefs;
   std::vector<double> sig;
   bool sig_dirty = true;         // sig[] is older than the state
-  double t_run_end = 0, e0 = 0, t_reach = -1, emax = 0;
+  double e0 = 0, t_reach = -1, emax = 0;
   // fan speed band over each PWM period (poppet runs)
   double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
   bool band_have_last = false;
