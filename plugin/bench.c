@@ -8,6 +8,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "config.h"
 
@@ -17,7 +18,7 @@ static ht_circuit_params circuit_params(const ht_config* c, double p_supply, dou
   ht_circuit_params p = {0};
   p.p_supply_Pa = p_supply;
   p.x_max_m = V(K_XMAX);
-  p.u_max_V = 10.0;
+  p.u_max_V = V(K_UFULL);
   p.Cd = V(K_CD);
   p.w_m = V(K_W);
   p.rho_kgm3 = V(K_RHO_OIL);
@@ -64,6 +65,7 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->u_fan_amp_V = V(K_U_FAN_AMP);
   p->u_pump_amp_V = V(K_U_PUMP_AMP);
   p->u_sine_freq_Hz = V(K_U_SINE_F);
+  p->u_full_V = V(K_UFULL);
   if (p->valve == HT_VALVE_POPPET) { /* footnote 2: the PID's output is the fan's duty */
     p->K_f_fan = V(K_KF_POP);
     p->K_P = V(K_KP_POP);
@@ -75,6 +77,45 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
     p->u_min_pump_V = 0.0;
     p->u_max_V = 1.0;
   }
+}
+
+/* The input schedules of the bench: each input's value at t = 0 from its
+ * scalar key, then the scenario's steps (a step at t = 0 replaces the key's
+ * value). */
+static int bench_schedules(const ht_config* c, ht_schedule out[HT_NINPUTS]) {
+  double v0[HT_NINPUTS];
+  v0[HT_IN_Q_IN] = V(K_Q_IN);
+  v0[HT_IN_V_RAM] = V(K_V_RAM);
+  v0[HT_IN_T_AMB] = V(K_T_AMB);
+  v0[HT_IN_U_FAN] = V(K_U_FAN0);
+  v0[HT_IN_U_PUMP] = V(K_U_PUMP0);
+  for (int i = 0; i < HT_NINPUTS; ++i) {
+    ht_schedule* o = &out[i];
+    memset(o, 0, sizeof *o);
+    o->step[o->n++] = (ht_step){0.0, v0[i]};
+    const ht_schedule* s = &c->sched[i];
+    for (int k = 0; k < s->n; ++k) {
+      if (s->step[k].t_s == 0.0)
+        o->step[0].value = s->step[k].value;
+      else if (o->n < HT_MAX_STEPS)
+        o->step[o->n++] = s->step[k];
+      else
+        return HT_EINVAL; /* more than HT_MAX_STEPS steps */
+    }
+  }
+  return HT_OK;
+}
+
+int ht_bench_controller_create(const ht_config* c, ht_controller* out) {
+  if (!c || !out) return HT_EINVAL;
+  ht_controller_params p;
+  ht_bench_controller_params(c, &p);
+  ht_schedule sched[HT_NINPUTS];
+  if (bench_schedules(c, sched)) return HT_EINVAL;
+  const ht_controller_schedules sc = {sched[HT_IN_Q_IN].n, sched[HT_IN_U_FAN].n, sched[HT_IN_U_PUMP].n,
+                                      sched[HT_IN_Q_IN].step, sched[HT_IN_U_FAN].step,
+                                      sched[HT_IN_U_PUMP].step, V(K_Q_IN)};
+  return ht_controller_create(&p, &sc, out);
 }
 
 int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
@@ -102,23 +143,12 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
   if ((rc = ht_heat_loss_add(w, nr, V(K_QOUT)))) return rc;
-  /* inputs at t = 0 from the scalar keys, then the scenario's steps */
-  if ((rc = ht_world_schedule(w, "T_amb_K", 0.0, V(K_T_AMB)))) return rc;
-  if ((rc = ht_world_schedule(w, "v_ram_ms", 0.0, V(K_V_RAM)))) return rc;
-  if ((rc = ht_world_schedule(w, "Q_in_W", 0.0, V(K_Q_IN)))) return rc;
-  if ((rc = ht_world_schedule(w, "u_fan_V", 0.0, V(K_U_FAN0)))) return rc;
-  if ((rc = ht_world_schedule(w, "u_pump_V", 0.0, V(K_U_PUMP0)))) return rc;
-  for (int i = 0; i < HT_NINPUTS; ++i) {
-    const ht_schedule* s = &c->sched[i];
-    for (int k = 0; k < s->n; ++k) {
-      /* a step at t = 0 replaces the scalar default given above */
-      if (s->step[k].t_s == 0.0) {
-        if ((rc = ht_world_schedule_replace0(w, ht_input_name(i), s->step[k].value))) return rc;
-        continue;
-      }
-      if ((rc = ht_world_schedule(w, ht_input_name(i), s->step[k].t_s, s->step[k].value))) return rc;
-    }
-  }
+  ht_schedule sched[HT_NINPUTS];
+  if ((rc = bench_schedules(c, sched))) return rc;
+  for (int i = 0; i < HT_NINPUTS; ++i)
+    for (int k = 0; k < sched[i].n; ++k)
+      if ((rc = ht_world_schedule(w, ht_input_name(i), sched[i].step[k].t_s, sched[i].step[k].value)))
+        return rc;
   ht_controller_params ctl;
   ht_bench_controller_params(c, &ctl);
   return ht_controller_add(w, &ctl, io);

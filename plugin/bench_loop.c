@@ -1,19 +1,25 @@
 /* bench_loop.c -- the controller loop that drives a bench through an ht_io.
  *
- * Each period: (wall mode) sleep to the absolute deadline on CLOCK_MONOTONIC
- * with clock_nanosleep(TIMER_ABSTIME) and record the wake-up lateness; read
- * the sensors; check them; run the scenario's controller exactly as the
- * simulated controller does (plant.cpp controlSample: T_ref from
- * ht_pid_reference, ht_pid_step, heater power from the Q_in_W schedule,
- * commands clamped to 0..10 V); write; log one CSV row and flush.  In
- * lock-step mode there is no sleeping: the command write is the bench's step
- * request, and the bench's step counter must follow the loop's.
+ * The loop is a clock, not a control law: each period it reads the sensors,
+ * checks them, runs the scenario's controller object (ht_controller: the same
+ * object and functions the simulation's event handler runs) and writes what
+ * the law returns.  Between samples it sleeps to the law's next output change
+ * (the PWM edges of the poppet drive) and writes it then.
+ *
+ * Wall mode: absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep with
+ * TIMER_ABSTIME), the wake-up lateness of each sample recorded.  Lock-step
+ * mode: no sleeping; each sample's write is the bench's request to advance one
+ * period (ht_io_ops.request_step), and the bench's step counter must follow the
+ * loop's.  The bench advances whole periods, so an output change between
+ * samples takes effect at the next sample's write (the law's state still sees
+ * it at its own time, so the commands at every sample equal the simulation's).
  *
  * A fault (read or write failure, a sensor out of range, the bench out of
- * step) latches the safe state from the same period on; a link that stays
- * down, or a bench that stays connected but answers no read, longer than
- * give_up_s (at once in lock-step) ends the run.  All memory
- * (jitter histogram, stdio buffer via the header) is taken before the loop.
+ * step, overrun_limit periods in a row that overran their deadline) latches
+ * the safe state from the same period on; a link that stays down, or a bench
+ * that stays connected but answers no read, longer than give_up_s (at once in
+ * lock-step) ends the run.  All memory (jitter histogram, the law's state,
+ * stdio buffer via the header) is taken before the loop.
  */
 #define _GNU_SOURCE
 #include "hydrotherm/hydrotherm.h"
@@ -45,20 +51,8 @@ void ht_actuators_safe_default(ht_actuators* a) {
 void ht_bench_options_default(ht_bench_options* o) {
   memset(o, 0, sizeof *o);
   o->give_up_s = 5.0;
+  o->overrun_limit = 10;
   ht_actuators_safe_default(&o->safe);
-}
-
-static double clampd(double x, double lo, double hi) {
-  if (!(x >= lo)) return lo; /* NaN -> lo */
-  return x > hi ? hi : x;
-}
-
-static void clamp_actuators(ht_actuators* a) {
-  a->u_fan_V = clampd(a->u_fan_V, 0.0, 10.0);
-  a->u_pump_V = clampd(a->u_pump_V, 0.0, 10.0);
-  a->Q_heater_W = clampd(a->Q_heater_W, 0.0, 1e6);
-  a->duty_fan = clampd(a->duty_fan, 0.0, 1.0);
-  a->duty_pump = clampd(a->duty_pump, 0.0, 1.0);
 }
 
 static double ts_s(const struct timespec* t) { return (double)t->tv_sec + 1e-9 * (double)t->tv_nsec; }
@@ -123,7 +117,48 @@ static void log_fault(const ht_bench_options* o, double t, const char* why, cons
 static const char k_cols[] =
     "t_s,T_engine_K,T_radiator_K,T_ref_K,fan_rpm,pump_rpm,u_fan_V,u_pump_V,Q_in_W,T_ambient_K,"
     "coolant_kgs,p_fan_supply_Pa,p_fan_return_Pa,p_pump_supply_Pa,p_pump_return_Pa,bench_t_s,"
-    "safe_state,late_us";
+    "safe_state,late_us,duty_fan,duty_pump,coil_fan_1,coil_fan_2,coil_pump_1,coil_pump_2";
+
+/* Sleeps until `start` + t_s on the monotonic clock (or the stop flag). */
+static void sleep_until(const ht_bench_options* o, const struct timespec* start, double t_s) {
+  struct timespec at = *start;
+  ts_add(&at, t_s);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL) == EINTR)
+    if (o->stop && *o->stop) break;
+}
+
+typedef struct loop {
+  const ht_controller* law;
+  double* x;              /* the law's state                                   */
+  ht_actuators act;       /* commands held                                     */
+  double u_full_V;
+} loop;
+
+/* The law's output changes due before t_until (exclusive), each applied at its
+ * time; with write, each written then (wall mode sleeps to it first). */
+static int law_events(loop* L, double t_until, ht_io* io, const ht_bench_options* o,
+                      const struct timespec* start, int write) {
+  const ht_controller* c = L->law;
+  if (!c->ops->next_event || !c->ops->event) return 0;
+  int n = 0;
+  for (;;) {
+    const double te = c->ops->next_event(c->content, L->x, t_until);
+    if (!(te < t_until)) break;
+    if (write && !o->lockstep) sleep_until(o, start, te);
+    c->ops->event(c->content, L->x, te, &L->act);
+    ht_actuators_clamp(&L->act, L->u_full_V);
+    ++n;
+    if (write && !o->lockstep && !ht_io_link_down(io)) io->ops->write_actuators(io->content, te, &L->act);
+    if (o->stop && *o->stop) break;
+  }
+  return n;
+}
+
+static int safe_write(ht_io* io, double t, const ht_actuators* safe, double u_full_V) {
+  ht_actuators a = *safe;
+  ht_actuators_clamp(&a, u_full_V);
+  return ht_io_link_down(io) ? HT_EIO : io->ops->write_actuators(io->content, t, &a);
+}
 
 int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_bench_result* r,
                  char* err, size_t n) {
@@ -137,16 +172,37 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   r->t_fault_s = -1;
   ht_controller_params p;
   ht_bench_controller_params(c, &p);
-  if (p.mode == HT_CONTROL_EXTERNAL) {
-    snprintf(err, n, "bench: the scenario's control is 'external': there is no controller to run");
+  ht_controller own = {0};
+  const ht_controller* law = opt->controller;
+  if (!law) {
+    if (p.mode == HT_CONTROL_EXTERNAL) {
+      snprintf(err, n, "bench: the scenario's control is 'external': there is no controller to run");
+      return HT_EINVAL;
+    }
+    if (ht_bench_controller_create(c, &own)) {
+      snprintf(err, n, "bench: the scenario's controller parameters make no control law");
+      return HT_EINVAL;
+    }
+    law = &own;
+  }
+  if (!law->ops || !law->ops->step || !law->ops->state_size) {
+    snprintf(err, n, "bench: the controller needs state_size and step");
     return HT_EINVAL;
   }
   const double h = p.period_s;
   const double duration = opt->duration_s > 0 ? opt->duration_s : c->v[K_DURATION];
   const long N = (long)floor(duration / h + 1e-9);
   const double give_up = opt->give_up_s > 0 ? opt->give_up_s : 5.0;
+  const int nx = law->ops->state_size(law->content);
+  loop L = {.law = law, .x = calloc((size_t)(nx > 0 ? nx : 1), sizeof(double)), .u_full_V = p.u_full_V};
   jitter j = {calloc(HIST_N, sizeof(unsigned)), 0, 0.0};
-  if (!j.hist) return HT_ENOMEM;
+  if (!j.hist || !L.x) {
+    free(j.hist);
+    free(L.x);
+    ht_controller_free(&own);
+    return HT_ENOMEM;
+  }
+  if (law->ops->reset) law->ops->reset(law->content, L.x);
 
   if (opt->lock_memory) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
@@ -166,27 +222,24 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
                         "CAP_SYS_NICE or an rtprio limit): running at normal priority\n",
               opt->rt_priority, strerror(errno));
   }
-  FILE* L = opt->log;
-  if (L) {
-    fprintf(L, "# hydrotherm %s bench log\n", ht_version());
-    fprintf(L, "# scenario: %s (%s)\n", ht_config_name(c), opt->scenario ? opt->scenario : "built-in");
-    fprintf(L, "# parameter set: %s\n", opt->params ? opt->params : "thesis bench (defaults)");
-    fprintf(L, "# io: %s, %s, period_s %g, duration_s %g\n", opt->io_uri ? opt->io_uri : "?",
-            opt->lockstep ? "lock-step" : "real time", h, duration);
-    fprintf(L, "%s\n", k_cols);
-    fflush(L);
+  FILE* Lg = opt->log;
+  if (Lg) {
+    fprintf(Lg, "# hydrotherm %s bench log\n", ht_version());
+    fprintf(Lg, "# scenario: %s (%s)\n", ht_config_name(c), opt->scenario ? opt->scenario : "built-in");
+    fprintf(Lg, "# parameter set: %s\n", opt->params ? opt->params : "thesis bench (defaults)");
+    fprintf(Lg, "# io: %s, %s, period_s %g, duration_s %g, controller %s\n", opt->io_uri ? opt->io_uri : "?",
+            opt->lockstep ? "lock-step" : "real time", h, duration, law->ops->name ? law->ops->name : "?");
+    fprintf(Lg, "%s\n", k_cols);
+    fflush(Lg);
   }
 
-  ht_pid_state st;
-  memset(&st, 0, sizeof st);
-  ht_actuators act;
-  memset(&act, 0, sizeof act);
   int faulted = 0;
   /* give-up clocks run on the monotonic wall clock: a period whose reads time
    * out lasts longer than h, so controller time would understate the outage */
   double down_since = -1;
   double silent_since = -1; /* reads failing (timing out) since then, link up or not */
   long step0 = -1;
+  long overran = 0;         /* periods in a row that overran their deadline */
   struct timespec start, deadline, now;
   clock_gettime(CLOCK_MONOTONIC, &start);
   deadline = start;
@@ -203,6 +256,10 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       fill_stats(&j, r);
       ht_bench_report(opt->msg ? opt->msg : stderr, r);
     }
+    const double t = (double)k * h;
+    /* output changes of the law due before this sample that no one has
+     * applied yet (lock-step, or after a fault): at their own times */
+    r->events += law_events(&L, t - 1e-9 * h, io, opt, &start, 0);
     double late = 0;
     if (!opt->lockstep) {
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, NULL) == EINTR) {
@@ -216,15 +273,15 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       j.n++;
       if (late > j.max_s) j.max_s = late;
     }
-    const double t = (double)k * h;
     ht_sensors s;
     memset(&s, 0, sizeof s);
     const int rc = io->ops->read_sensors(io->content, t, &s);
-    const char* bad = NULL;
+    ht_io_status st;
+    ht_io_get_status(io, &st);
     char why[256];
     why[0] = '\0';
     if (rc < 0) {
-      snprintf(why, sizeof why, "%s", *ht_io_errmsg(io) ? ht_io_errmsg(io) : "sensor read failed");
+      snprintf(why, sizeof why, "%s", *st.errmsg ? st.errmsg : "sensor read failed");
       /* nothing was read: log not-a-number, not zeros */
       s.T_engine_K = s.T_radiator_K = s.T_ambient_K = s.fan_rpm = s.pump_rpm = NAN;
       s.coolant_kgs = s.p_fan_supply_Pa = s.p_fan_return_Pa = NAN;
@@ -232,19 +289,21 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       if (silent_since < 0) silent_since = wall_now();
     } else {
       silent_since = -1;
-      if (ht_io_range_fault(io, &bad)) {
-        snprintf(why, sizeof why, "sensor %s out of range (open thermocouple or broken wire?)", bad);
+      if (st.range_fault) {
+        snprintf(why, sizeof why, "sensor %s out of range (open thermocouple or broken wire?)", st.range_fault);
       } else if (!isfinite(s.T_engine_K)) {
         snprintf(why, sizeof why, "sensor T_engine_K is not a number");
-      } else if (opt->lockstep && ht_io_bench_step(io) >= 0) {
-        if (step0 < 0) step0 = ht_io_bench_step(io);
-        if (ht_io_bench_step(io) != step0 + k)
-          snprintf(why, sizeof why, "the bench is out of step (step %ld, expected %ld)",
-                   ht_io_bench_step(io), step0 + k);
+      } else if (opt->lockstep && st.bench_step >= 0) {
+        if (step0 < 0) step0 = st.bench_step;
+        if (st.bench_step != step0 + k)
+          snprintf(why, sizeof why, "the bench is out of step (step %ld, expected %ld)", st.bench_step,
+                   step0 + k);
       }
     }
-    const int link_down = ht_io_link_down(io);
-    if (link_down) {
+    if (!why[0] && opt->overrun_limit > 0 && overran >= opt->overrun_limit)
+      snprintf(why, sizeof why, "%ld periods in a row overran their deadline (the bench or the link is too slow for period_s %g)",
+               overran, h);
+    if (st.link_down) {
       if (down_since < 0) down_since = wall_now();
     } else
       down_since = -1;
@@ -255,36 +314,41 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       log_fault(opt, t, why, &opt->safe);
     }
     const double T_ref = ht_pid_reference(&p, t);
+    int law_rc = 0;
     if (!faulted) {
-      act.Q_heater_W = ht_schedule_value(&c->sched[HT_IN_Q_IN], t, c->v[K_Q_IN]);
-      if (p.mode == HT_CONTROL_PID) {
-        ht_pid_out out;
-        ht_pid_step(&p, &st, s.T_engine_K, T_ref, &out);
-        act.u_fan_V = out.u_fan_V;
-        act.u_pump_V = out.u_pump_V;
-      } else {
-        act.u_fan_V = ht_schedule_value(&c->sched[HT_IN_U_FAN], t, c->v[K_U_FAN0]);
-        act.u_pump_V = ht_schedule_value(&c->sched[HT_IN_U_PUMP], t, c->v[K_U_PUMP0]);
-      }
-    } else {
-      act = opt->safe;
+      law_rc = law->ops->step(law->content, L.x, t, &s, &L.act);
+      ht_actuators_clamp(&L.act, L.u_full_V);
+      r->events += law_events(&L, t + 1e-12 * (t > 1 ? t : 1), io, opt, &start, 0);
     }
-    clamp_actuators(&act);
-    if (!link_down && io->ops->write_actuators(io->content, t, &act) < 0 && !faulted) {
+    if (law_rc < 0 && !faulted) {
       faulted = 1;
       r->t_fault_s = t;
-      snprintf(r->fault, sizeof r->fault, "%s", *ht_io_errmsg(io) ? ht_io_errmsg(io) : "command write failed");
+      snprintf(r->fault, sizeof r->fault, "the controller '%s' failed (code %d)", law->ops->name ? law->ops->name : "?", law_rc);
       log_fault(opt, t, r->fault, &opt->safe);
-      act = opt->safe;
-      clamp_actuators(&act);
-      if (!ht_io_link_down(io)) io->ops->write_actuators(io->content, t, &act);
     }
-    if (L) {
-      fprintf(L, "%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6f,%d,%.1f\n",
-              t, s.T_engine_K, s.T_radiator_K, T_ref, s.fan_rpm, s.pump_rpm, act.u_fan_V, act.u_pump_V,
-              act.Q_heater_W, s.T_ambient_K, s.coolant_kgs, s.p_fan_supply_Pa, s.p_fan_return_Pa,
-              s.p_pump_supply_Pa, s.p_pump_return_Pa, s.t_s, faulted, 1e6 * late);
-      fflush(L);
+    ht_actuators out = L.act;
+    if (faulted) {
+      out = opt->safe;
+      ht_actuators_clamp(&out, L.u_full_V);
+    }
+    if (opt->lockstep && io->ops->request_step) io->ops->request_step(io->content);
+    if (!st.link_down && io->ops->write_actuators(io->content, t, &out) < 0 && !faulted) {
+      faulted = 1;
+      r->t_fault_s = t;
+      ht_io_get_status(io, &st);
+      snprintf(r->fault, sizeof r->fault, "%s", *st.errmsg ? st.errmsg : "command write failed");
+      log_fault(opt, t, r->fault, &opt->safe);
+      out = opt->safe;
+      ht_actuators_clamp(&out, L.u_full_V);
+      safe_write(io, t, &opt->safe, L.u_full_V);
+    }
+    if (Lg) {
+      fprintf(Lg, "%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6f,%d,%.1f,%.6g,%.6g,%d,%d,%d,%d\n",
+              t, s.T_engine_K, s.T_radiator_K, T_ref, s.fan_rpm, s.pump_rpm, out.u_fan_V, out.u_pump_V,
+              out.Q_heater_W, s.T_ambient_K, s.coolant_kgs, s.p_fan_supply_Pa, s.p_fan_return_Pa,
+              s.p_pump_supply_Pa, s.p_pump_return_Pa, s.t_s, faulted, 1e6 * late, out.duty_fan,
+              out.duty_pump, out.poppet[0], out.poppet[1], out.poppet[2], out.poppet[3]);
+      fflush(Lg);
     }
     if (ht_io_link_down(io)) {
       if (down_since < 0) down_since = wall_now();
@@ -301,29 +365,34 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       break;
     }
     if (!opt->lockstep) {
+      /* the law's output changes before the next sample, at their times */
+      if (!faulted) r->events += law_events(&L, t + h - 1e-9 * h, io, opt, &start, 1);
       ts_add(&deadline, h);
       clock_gettime(CLOCK_MONOTONIC, &now);
       if (ts_s(&now) > ts_s(&deadline)) {
         r->overruns++;
+        overran++;
         /* more than a period behind: skip the missed deadlines rather than run
          * a burst of late samples */
         while (ts_s(&now) > ts_s(&deadline) + h) ts_add(&deadline, h);
+      } else {
+        overran = 0;
       }
     }
   }
   r->periods = k;
   if (r->end == HT_BENCH_END_DONE && faulted) r->end = HT_BENCH_END_FAULT;
   /* leave the bench in its safe state, whatever the end */
-  act = opt->safe;
-  clamp_actuators(&act);
-  if (!ht_io_link_down(io)) io->ops->write_actuators(io->content, (double)k * h, &act);
-  if (L) {
+  safe_write(io, (double)k * h, &opt->safe, L.u_full_V);
+  if (Lg) {
     const char* how[] = {"done", "stopped", "fault", "lost the bench"};
-    fprintf(L, "# end: %s after %ld periods; safe state written%s\n", how[r->end], k,
+    fprintf(Lg, "# end: %s after %ld periods; safe state written%s\n", how[r->end], k,
             ht_io_link_down(io) ? " (link down: not confirmed)" : "");
-    fflush(L);
+    fflush(Lg);
   }
   fill_stats(&j, r);
   free(j.hist);
+  free(L.x);
+  ht_controller_free(&own);
   return HT_OK;
 }

@@ -61,9 +61,6 @@ double ht_schedule_value(const ht_schedule* s, double t, double def);
 void ht_format_error(char* err, size_t len, const char* fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
-/* Replaces the value of the t = 0 step of a world's input schedule. */
-int ht_world_schedule_replace0(ht_world* w, const char* input, double value);
-
 /* The controller parameters of the thesis bench from a configuration. */
 void ht_bench_controller_params(const ht_config* c, ht_controller_params* p);
 

@@ -25,7 +25,7 @@
 
 /* io_replay.c */
 int ht_replay_open_(const char* path, ht_io* io, char* err, size_t errlen);
-const char* ht_replay_errmsg_(const ht_io* io);
+
 
 void ht_io_options_default(ht_io_options* o) {
   memset(o, 0, sizeof *o);
@@ -53,6 +53,8 @@ typedef struct mb_io {
   int in_lo, in_hi;       /* sensor block [in_lo, in_hi)                        */
   int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi)                     */
   uint32_t seq;           /* last sequence number written                      */
+  int lockstep;           /* seq advances on requested writes only             */
+  int step_requested;     /* the next write is a step request                  */
   int seq_started;        /* seq follows the bench's step counter from the first read */
   int link_down;          /* the socket is closed                              */
   double next_retry_s;    /* monotonic time of the next connection attempt      */
@@ -166,7 +168,10 @@ static int mb_write(void* content, double t_s, const ht_actuators* a) {
   ht_regmap_encode(map, HT_RC_POPPETS, bits, m->hold);
   ht_regmap_encode(map, HT_RC_DUTY_FAN, a->duty_fan, m->hold);
   ht_regmap_encode(map, HT_RC_DUTY_PUMP, a->duty_pump, m->hold);
-  m->seq++;
+  /* the sequence number is a heartbeat on every write; in lock-step it
+   * advances on step requests only (the bench steps while it is ahead) */
+  if (!m->lockstep || m->step_requested) m->seq++;
+  m->step_requested = 0;
   ht_regmap_encode(map, HT_RC_SEQ, (double)m->seq, m->hold);
   const int n = m->cmd_hi - m->cmd_lo;
   if (n > 0 && modbus_write_registers(m->ctx, m->cmd_lo, n, m->hold + m->cmd_lo) != n)
@@ -192,7 +197,23 @@ static void mb_close(void* content) {
   free(m);
 }
 
-static const ht_io_ops k_mb_ops = {mb_read, mb_write, mb_now, mb_close};
+static void mb_status(void* content, ht_io_status* st) {
+  const mb_io* m = content;
+  st->link_down = m->link_down;
+  st->range_fault = m->range_fault ? m->range_name : NULL;
+  st->bench_step = m->step;
+  st->bench_status = m->status;
+  st->errmsg = m->err;
+}
+
+static int mb_request_step(void* content) {
+  mb_io* m = content;
+  m->lockstep = 1;
+  m->step_requested = 1;
+  return 0;
+}
+
+static const ht_io_ops k_mb_ops = {mb_read, mb_write, mb_now, mb_close, mb_status, mb_request_step};
 
 static int parse_hostport(const char* s, char* host, size_t hn, int* port) {
   const char* colon = strrchr(s, ':');
@@ -273,8 +294,6 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   return HT_OK;
 }
 
-static mb_io* as_mb(const ht_io* io) { return io && io->ops == &k_mb_ops ? io->content : NULL; }
-
 #else /* no libmodbus */
 
 static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
@@ -282,17 +301,6 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   (void)io;
   snprintf(err, n, "io 'modbus-tcp://%s': this build has no libmodbus", hostport);
   return HT_EINVAL;
-}
-
-typedef struct mb_io {
-  char err[1];
-  int range_fault, link_down, status;
-  long step;
-  const char* range_name;
-} mb_io;
-static mb_io* as_mb(const ht_io* io) {
-  (void)io;
-  return NULL;
 }
 #endif
 
@@ -318,31 +326,45 @@ void ht_io_close(ht_io* io) {
   io->ops = NULL;
 }
 
+void ht_io_get_status(const ht_io* io, ht_io_status* st) {
+  st->link_down = 0;
+  st->range_fault = NULL;
+  st->bench_step = -1;
+  st->bench_status = -1;
+  st->errmsg = "";
+  if (io && io->ops && io->ops->status) io->ops->status(io->content, st);
+  if (!st->errmsg) st->errmsg = "";
+}
+
+/* The accessors below read the status op (kept for callers of the 0.1 API). */
 const char* ht_io_errmsg(const ht_io* io) {
-  const mb_io* m = as_mb(io);
-  if (m) return m->err;
-  const char* r = ht_replay_errmsg_(io);
-  return r ? r : "";
+  ht_io_status st;
+  ht_io_get_status(io, &st);
+  return st.errmsg;
 }
 
 int ht_io_range_fault(const ht_io* io, const char** name) {
-  const mb_io* m = as_mb(io);
-  if (!m || !m->range_fault) return 0;
-  if (name) *name = m->range_name;
+  ht_io_status st;
+  ht_io_get_status(io, &st);
+  if (!st.range_fault) return 0;
+  if (name) *name = st.range_fault;
   return 1;
 }
 
 int ht_io_link_down(const ht_io* io) {
-  const mb_io* m = as_mb(io);
-  return m ? m->link_down : 0;
+  ht_io_status st;
+  ht_io_get_status(io, &st);
+  return st.link_down;
 }
 
 long ht_io_bench_step(const ht_io* io) {
-  const mb_io* m = as_mb(io);
-  return m ? m->step : -1;
+  ht_io_status st;
+  ht_io_get_status(io, &st);
+  return st.bench_step;
 }
 
 int ht_io_bench_status(const ht_io* io) {
-  const mb_io* m = as_mb(io);
-  return m ? m->status : -1;
+  ht_io_status st;
+  ht_io_get_status(io, &st);
+  return st.bench_status;
 }

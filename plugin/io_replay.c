@@ -45,7 +45,9 @@ static void to_sensors(const double* r, ht_sensors* s) {
 static int replay_read(void* content, double t_s, ht_sensors* s) {
   replay_io* p = content;
   if (p->cursor > 0 && p->v[p->cursor * NF] > t_s) p->cursor = 0; /* time went back */
-  while (p->cursor + 1 < p->rows && p->v[(p->cursor + 1) * NF] <= t_s) p->cursor++;
+  /* a row counts as reached within rounding of its printed time */
+  const double tol = 1e-9 * (fabs(t_s) > 1.0 ? fabs(t_s) : 1.0);
+  while (p->cursor + 1 < p->rows && p->v[(p->cursor + 1) * NF] <= t_s + tol) p->cursor++;
   to_sensors(p->v + p->cursor * NF, s);
   return 0;
 }
@@ -72,11 +74,13 @@ static void replay_close(void* content) {
   free(p);
 }
 
-static const ht_io_ops k_replay_ops = {replay_read, replay_write, replay_now, replay_close};
-
-const char* ht_replay_errmsg_(const ht_io* io) {
-  return io && io->ops == &k_replay_ops ? ((const replay_io*)io->content)->err : NULL;
+static void replay_status(void* content, ht_io_status* st) {
+  const replay_io* p = content;
+  st->errmsg = p->err;
 }
+
+static const ht_io_ops k_replay_ops = {replay_read, replay_write, replay_now, replay_close,
+                                       replay_status, NULL};
 
 int ht_replay_open_(const char* path, ht_io* io, char* err, size_t n) {
   FILE* f = fopen(path, "r");

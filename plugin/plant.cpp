@@ -30,7 +30,13 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   in.T_amb_K = w_->T_amb0_K;
   for (size_t i = 0; i < w_->heat_in.size(); ++i) in.Q_in_W[i] = w_->heat_in[i].Q_W;
   inputs_ = allocateDiscreteVariable(s, Stage::Dynamics, new Value<PlantInputs>(in));
-  memory_ = allocateDiscreteVariable(s, Stage::Report, new Value<ControllerMemory>());
+  ControllerMemory mem;
+  if (w_->has_controller && w_->law.ops) {
+    mem.x.assign(size_t(std::max(0, w_->law.ops->state_size(w_->law.content))), 0.0);
+    if (w_->law.ops->reset) w_->law.ops->reset(w_->law.content, mem.x.data());
+  }
+  mem.act = w_->external0;
+  memory_ = allocateDiscreteVariable(s, Stage::Report, new Value<ControllerMemory>(mem));
   return 0;
 }
 
@@ -54,12 +60,12 @@ void PlantGuts::setZWeights(State& s) const {
   for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
 }
 
-static inline double rotorSpeed(const ht_world* w, const double* u, int rotor) {
+static inline double rotorSpeed(const Model* w, const double* u, int rotor) {
   const RotorBodies& b = w->rotors[rotor].bodies;
   return u[b.u_hub >= 0 ? b.u_hub : b.u_motor];
 }
 
-static inline double motorSpeed(const ht_world* w, const double* u, int rotor) {
+static inline double motorSpeed(const Model* w, const double* u, int rotor) {
   return u[w->rotors[rotor].bodies.u_motor];
 }
 
@@ -85,13 +91,13 @@ static inline double thermostatShare(const CoolantDef& c, const double* z) {
   return c.p.leak + (1.0 - c.p.leak) * s;
 }
 
-static inline double radiatorFlow(const ht_world* w, const CoolantDef& c, const double* u,
+static inline double radiatorFlow(const Model* w, const CoolantDef& c, const double* u,
                                   const double* z) {
   return thermostatShare(c, z) * th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
 }
 
 // Coolant flow through the radiator node's loop(s), for the heat-exchanger models.
-static inline double radiatorNodeFlow(const ht_world* w, int node, const double* u, const double* z) {
+static inline double radiatorNodeFlow(const Model* w, int node, const double* u, const double* z) {
   double m = 0;
   for (const CoolantDef& c : w->coolant)
     if (c.cold == node) m += radiatorFlow(w, c, u, z);
@@ -102,7 +108,7 @@ static inline double radiatorNodeFlow(const ht_world* w, int node, const double*
 // temperature (eq. 2.36), or one of the heat-exchanger models fed with the
 // coolant at the temperature of the node upstream (the engine); in steady
 // state the radiator node then sits at the exchanger's outlet temperature.
-static inline double airHeat(const ht_world* w, const AirDef& a, const double* u, const double* z,
+static inline double airHeat(const Model* w, const AirDef& a, const double* u, const double* z,
                              const PlantInputs& in) {
   const double Tr = z[w->nodes[a.node].z_T];
   const double om = rotorSpeed(w, u, a.fan);
@@ -126,7 +132,7 @@ static inline double airHeat(const ht_world* w, const AirDef& a, const double* u
 }
 
 void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, double* zd) const {
-  const ht_world* w = w_;
+  const Model* w = w_;
   double P_hyd = 0;
   for (size_t i = 0; i < w->circuits.size(); ++i) {
     const CircuitDef& c = w->circuits[i];
@@ -181,37 +187,38 @@ int PlantGuts::realizeSubsystemAccelerationImpl(const State& s) const {
   return 0;
 }
 
-const PlantInputs& getInputs(const ht_world* w, const State& s) {
-  const PlantGuts& g = w->plant->guts();
+const PlantInputs& getInputs(const Model& m, const State& s) {
+  const PlantGuts& g = m.plant->guts();
   return Value<PlantInputs>::downcast(s.getDiscreteVariable(g.getMySubsystemIndex(), g.inputsIndex()))
       .get();
 }
 
-PlantInputs& updInputs(const ht_world* w, State& s) {
-  const PlantGuts& g = w->plant->guts();
+PlantInputs& updInputs(const Model& m, State& s) {
+  const PlantGuts& g = m.plant->guts();
   return Value<PlantInputs>::updDowncast(s.updDiscreteVariable(g.getMySubsystemIndex(), g.inputsIndex()))
       .upd();
 }
 
-const ControllerMemory& getMemory(const ht_world* w, const State& s) {
-  const PlantGuts& g = w->plant->guts();
+const ControllerMemory& getMemory(const Model& m, const State& s) {
+  const PlantGuts& g = m.plant->guts();
   return Value<ControllerMemory>::downcast(s.getDiscreteVariable(g.getMySubsystemIndex(), g.memoryIndex()))
       .get();
 }
 
-ControllerMemory& updMemory(const ht_world* w, State& s) {
-  const PlantGuts& g = w->plant->guts();
+ControllerMemory& updMemory(const Model& m, State& s) {
+  const PlantGuts& g = m.plant->guts();
   return Value<ControllerMemory>::updDowncast(
              s.updDiscreteVariable(g.getMySubsystemIndex(), g.memoryIndex()))
       .upd();
 }
 
-void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
+void simSensors(const Model& m, const State& s, double t, ht_sensors* o) {
+  const Model* w = &m;
   const double* u = &s.getU()[0];
-  const double* z = &w->plant->guts().plantZ(s)[0];
-  const PlantInputs& in = getInputs(w, s);
+  const double* z = &m.plant->guts().plantZ(s)[0];
+  const PlantInputs& in = getInputs(m, s);
   *o = ht_sensors{};
-  o->t_s = w->t;
+  o->t_s = t;
   o->T_ambient_K = in.T_amb_K;
   if (w->engine_node >= 0) o->T_engine_K = z[w->nodes[w->engine_node].z_T];
   if (w->radiator_node >= 0) o->T_radiator_K = z[w->nodes[w->radiator_node].z_T];
@@ -229,185 +236,112 @@ void simSensors(const ht_world* w, const State& s, ht_sensors* o) {
   }
 }
 
-static double pulseLength(const ht_controller_params& p, double duty);
-
-static double clampd(double x, double lo, double hi) {
-  if (!(x >= lo)) return lo;  // NaN -> lo
-  return x > hi ? hi : x;
+// Commands into the held inputs: each circuit's valve command within its own
+// full command, the poppet outputs, the heater power.
+void simWrite(const Model& m, State& s, const ht_actuators* a) {
+  PlantInputs& in = updInputs(m, s);
+  if (m.fan_circuit >= 0) {
+    in.pop[m.fan_circuit][0] = a->poppet[0];
+    in.pop[m.fan_circuit][1] = a->poppet[1];
+    in.u_V[m.fan_circuit] = hy_valve_clamp_command(&m.circuits[m.fan_circuit].valve, a->u_fan_V);
+  }
+  if (m.pump_circuit >= 0) {
+    in.pop[m.pump_circuit][0] = a->poppet[2];
+    in.pop[m.pump_circuit][1] = a->poppet[3];
+    in.u_V[m.pump_circuit] = hy_valve_clamp_command(&m.circuits[m.pump_circuit].valve, a->u_pump_V);
+  }
+  if (!m.heat_in.empty()) in.Q_in_W[0] = a->Q_heater_W;
 }
 
-void controlSample(ht_world* w, State& s) {
-  const double t = w->t;  // the world's clock (the CVODE path keeps the state's time lazily)
-  ++w->events;
-  PlantInputs& in = updInputs(w, s);
+// The I/O of the controller: the simulated plant of state s, or a backend.
+static int ioRead(const Model& m, State& s, double t, const ht_io* io, ht_sensors* sens) {
+  if (!io) {
+    simSensors(m, s, t, sens);
+    return 0;
+  }
+  *sens = ht_sensors{};
+  return io->ops && io->ops->read_sensors ? io->ops->read_sensors(io->content, t, sens) : 0;
+}
+
+static void ioWrite(const Model& m, State& s, double t, const ht_io* io, const ht_actuators* a) {
+  if (!io)
+    simWrite(m, s, a);
+  else if (io->ops && io->ops->write_actuators)
+    io->ops->write_actuators(io->content, t, a);
+}
+
+static constexpr double kDue = 1e-12;  // an event within this (relative) of now is due now
+
+static bool eventDue(const Model& m, const ControllerMemory& mem, double t) {
+  const ht_controller& c = m.law;
+  if (!c.ops->next_event || !c.ops->event) return false;
+  return c.ops->next_event(c.content, mem.x.data(), t) <= t + kDue * std::max(1.0, t);
+}
+
+int controlSample(const Model& m, State& s, double t, const ht_io* io) {
+  PlantInputs& in = updInputs(m, s);
   // plant environment (exogenous): steps at their scheduled times
-  in.v_ram_ms = ht_schedule_value(&w->sched[HT_IN_V_RAM], t, in.v_ram_ms);
-  in.T_amb_K = ht_schedule_value(&w->sched[HT_IN_T_AMB], t, in.T_amb_K);
-  if (!w->has_controller) {  // a plant without controller follows the command schedules
-    if (w->fan_circuit >= 0)
-      in.u_V[w->fan_circuit] = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, in.u_V[w->fan_circuit]);
-    if (w->pump_circuit >= 0)
-      in.u_V[w->pump_circuit] =
-          ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, in.u_V[w->pump_circuit]);
-    if (!w->heat_in.empty())
-      in.Q_in_W[0] = ht_schedule_value(&w->sched[HT_IN_Q_IN], t, in.Q_in_W[0]);
-    return;
+  in.v_ram_ms = ht_schedule_value(&m.sched[HT_IN_V_RAM], t, in.v_ram_ms);
+  in.T_amb_K = ht_schedule_value(&m.sched[HT_IN_T_AMB], t, in.T_amb_K);
+  if (!m.has_controller) {  // a plant without controller follows the command schedules
+    if (m.fan_circuit >= 0)
+      in.u_V[m.fan_circuit] = ht_schedule_value(&m.sched[HT_IN_U_FAN], t, in.u_V[m.fan_circuit]);
+    if (m.pump_circuit >= 0)
+      in.u_V[m.pump_circuit] = ht_schedule_value(&m.sched[HT_IN_U_PUMP], t, in.u_V[m.pump_circuit]);
+    if (!m.heat_in.empty()) in.Q_in_W[0] = ht_schedule_value(&m.sched[HT_IN_Q_IN], t, in.Q_in_W[0]);
+    return 0;
   }
-  ControllerMemory& mem = updMemory(w, s);
-  const ht_controller_params& p = w->ctrl;
-  ht_sensors sens{};
-  w->active = &s;
-  if (w->io.ops && w->io.ops->read_sensors) w->io.ops->read_sensors(w->io.content, t, &sens);
+  ControllerMemory& mem = updMemory(m, s);
+  ht_sensors sens;
+  ioRead(m, s, t, io, &sens);
   ht_actuators act = mem.act;
-  act.Q_heater_W = ht_schedule_value(&w->sched[HT_IN_Q_IN], t,
-                                     w->heat_in.empty() ? 0.0 : w->heat_in[0].Q_W);
-  mem.T_ref_K = ht_pid_reference(&p, t);
-  if (p.mode == HT_CONTROL_PID && p.valve == HT_VALVE_POPPET) {
-    ht_pid_out out;  // footnote 2: the PID's output is the duty of the fan's pulse
-    ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
-    act.duty_fan = out.u_fan_V;
-    act.duty_pump = p.duty_pump;
-    act.u_fan_V = act.u_pump_V = 0.0;
-  } else if (p.mode == HT_CONTROL_PID) {
-    ht_pid_out out;
-    ht_pid_step(&p, &mem.pid, sens.T_engine_K, mem.T_ref_K, &out);
-    act.u_fan_V = out.u_fan_V;
-    act.u_pump_V = out.u_pump_V;
-  } else if (p.mode == HT_CONTROL_EXTERNAL) {
-    act = w->external;
-  } else {
-    const double sn = std::sin(2.0 * M_PI * p.u_sine_freq_Hz * t);
-    act.u_fan_V = ht_schedule_value(&w->sched[HT_IN_U_FAN], t, 0.0) + p.u_fan_amp_V * sn;
-    act.u_pump_V = ht_schedule_value(&w->sched[HT_IN_U_PUMP], t, 0.0) + p.u_pump_amp_V * sn;
-  }
-  act.u_fan_V = clampd(act.u_fan_V, 0.0, 10.0);
-  act.u_pump_V = clampd(act.u_pump_V, 0.0, 10.0);
-  if (p.valve == HT_VALVE_POPPET && p.mode == HT_CONTROL_OPEN_LOOP) {
-    act.duty_fan = act.u_fan_V / 10.0;  // open loop: 0-10 V asks for 0-100 % duty
-    act.duty_pump = p.duty_pump;
-  }
-  act.duty_fan = clampd(act.duty_fan, 0.0, 1.0);
-  act.duty_pump = clampd(act.duty_pump, 0.0, 1.0);
-  if (w->pwm) {
-    // a shorter duty ends a pulse that has already lasted longer (latched PWM)
-    const double T = 1.0 / p.pwm_freq_Hz;
-    if (mem.pwm_on && act.duty_fan < 1.0 &&
-        t >= double(mem.pwm_n) * T + pulseLength(p, act.duty_fan) - 1e-12)
-      mem.pwm_on = false;
-    act.poppet[0] = mem.pwm_on ? 1 : 0;
-    act.poppet[1] = 0;  // Figure D.12: the second valve of each motor stays off
-    act.poppet[2] = act.duty_pump > 0.0 ? 1 : 0;  // the pump's valves: open or shut
-    act.poppet[3] = 0;
-  }
-  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, t, &act);
-  w->active = nullptr;
+  const ht_controller& c = m.law;
+  const int rc = c.ops->step(c.content, mem.x.data(), t, &sens, &act);
+  ht_actuators_clamp(&act, m.ctrl.u_full_V);
+  while (eventDue(m, mem, t)) c.ops->event(c.content, mem.x.data(), t, &act);
+  ioWrite(m, s, t, io, &act);
   mem.act = act;
   mem.sens = sens;
   mem.samples++;
+  return rc;
 }
 
-// Length of the fan's pulse for a duty: duty T, but never shorter than the
-// shortest pulse the valve detects (a pulse that starts lasts at least that).
-static double pulseLength(const ht_controller_params& p, double duty) {
-  return std::max(duty / p.pwm_freq_Hz, p.pwm_min_pulse_s);
+void controlEvents(const Model& m, State& s, double t, const ht_io* io) {
+  if (!m.has_controller) return;
+  ControllerMemory& mem = updMemory(m, s);
+  if (!eventDue(m, mem, t)) return;
+  ht_actuators act = mem.act;
+  while (eventDue(m, mem, t)) m.law.ops->event(m.law.content, mem.x.data(), t, &act);
+  ht_actuators_clamp(&act, m.ctrl.u_full_V);
+  ioWrite(m, s, t, io, &act);
+  mem.act = act;
 }
 
-double pwmNextEdge(const ht_world* w, const State& s) {
-  if (!w->pwm) return INFINITY;
-  const ControllerMemory& m = getMemory(w, s);
-  const double T = 1.0 / w->ctrl.pwm_freq_Hz;
-  const double t_next_start = double(m.pwm_n + 1) * T;
-  if (m.pwm_on && m.act.duty_fan < 1.0) {
-    const double t_off = double(m.pwm_n) * T + pulseLength(w->ctrl, m.act.duty_fan);
-    if (t_off < t_next_start) return t_off;
-  }
-  return t_next_start;
+double controlNextEvent(const Model& m, const State& s, double t) {
+  if (!m.has_controller || !m.law.ops->next_event || !m.law.ops->event) return INFINITY;
+  return m.law.ops->next_event(m.law.content, getMemory(m, s).x.data(), t);
 }
 
-static void trackBand(ht_world* w, const State& s) {
-  const double rpm = rotorSpeed(w, &s.getU()[0], w->fan_rotor) / kRadPerRpm;
-  if (rpm > w->band_max) w->band_max = rpm;
-  if (rpm < w->band_min) w->band_min = rpm;
-}
-
-void pwmEdge(ht_world* w, State& s) {
-  ControllerMemory& m = updMemory(w, s);
-  const double T = 1.0 / w->ctrl.pwm_freq_Hz;
-  const double t = w->t;
-  trackBand(w, s);
-  if (t >= double(m.pwm_n + 1) * T - 1e-9 * T) {  // a period starts: roll the band over
-    if (m.pwm_n >= 0) {
-      w->band_last_max = w->band_max;
-      w->band_last_min = w->band_min;
-      w->band_have_last = true;
-    }
-    w->band_max = -1e300;
-    w->band_min = 1e300;
-    trackBand(w, s);
-    m.pwm_n += 1;
-    // a pulse shorter than the valve's shortest detectable one is not given
-    m.pwm_on = m.act.duty_fan > 0.0 && m.act.duty_fan / w->ctrl.pwm_freq_Hz >= w->ctrl.pwm_min_pulse_s;
-  } else {
-    m.pwm_on = false;  // the off edge of the pulse
-  }
-  m.act.poppet[0] = m.pwm_on ? 1 : 0;
-  w->active = &s;
-  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, t, &m.act);
-  w->active = nullptr;
-}
-
-void pwmTrack(ht_world* w, const State& s) {
-  if (w->pwm) trackBand(w, s);
-}
-
-// Simulated plant backend of the I/O table: sensors from the state being
-// handled, actuators into its held inputs.
-static int sim_read(void* content, double, ht_sensors* s) {
-  const ht_world* w = static_cast<const ht_world*>(content);
-  simSensors(w, *w->active, s);
-  return 0;
-}
-
-static int sim_write(void* content, double, const ht_actuators* a) {
-  ht_world* w = static_cast<ht_world*>(content);
-  PlantInputs& in = updInputs(w, *w->active);
-  if (w->fan_circuit >= 0) {
-    in.pop[w->fan_circuit][0] = a->poppet[0];
-    in.pop[w->fan_circuit][1] = a->poppet[1];
-  }
-  if (w->pump_circuit >= 0) {
-    in.pop[w->pump_circuit][0] = a->poppet[2];
-    in.pop[w->pump_circuit][1] = a->poppet[3];
-  }
-  if (w->fan_circuit >= 0) in.u_V[w->fan_circuit] = a->u_fan_V;
-  if (w->pump_circuit >= 0) in.u_V[w->pump_circuit] = a->u_pump_V;
-  if (!w->heat_in.empty()) in.Q_in_W[0] = a->Q_heater_W;
-  return 0;
-}
-
-static int sim_now(void* content, double* t) {
-  const ht_world* w = static_cast<const ht_world*>(content);
-  *t = w->t;
-  return 0;
-}
-
-static const ht_io_ops k_sim_ops = {sim_read, sim_write, sim_now, nullptr};
-
-ht_io simIo(ht_world* w) { return ht_io{w, &k_sim_ops}; }
-
-void computeSignals(ht_world* w, const State& s) {
+void computeSignals(const ht_world* world, const State& s, double* sig, size_t nsig) {
+  const Model* w = world->m.get();
+  const double t = world->t;
   const double* u = &s.getU()[0];
   const double* z = &w->plant->guts().plantZ(s)[0];
-  const PlantInputs& in = getInputs(w, s);
-  const ControllerMemory& mem = getMemory(w, s);
-  double* o = w->sig.data();
-  int k = 0;
-  o[k++] = w->t;
+  const PlantInputs& in = getInputs(*w, s);
+  const ControllerMemory& mem = getMemory(*w, s);
+  // every value goes through put(), which checks the size before writing
+  size_t k = 0;
+  auto put = [&](double v) {
+    assert(k < nsig);  // defineSignals and this list agree
+    if (k < nsig) sig[k] = v;
+    ++k;
+  };
+  put(t);
   for (size_t r = 0; r < w->rotors.size(); ++r) {
     const double om = rotorSpeed(w, u, int(r));
-    o[k++] = om / kRadPerRpm;
-    o[k++] = om;
-    if (w->rotors[r].bodies.u_hub >= 0) o[k++] = motorSpeed(w, u, int(r)) / kRadPerRpm;
+    put(om / kRadPerRpm);
+    put(om);
+    if (w->rotors[r].bodies.u_hub >= 0) put(motorSpeed(w, u, int(r)) / kRadPerRpm);
   }
   double P = 0;
   for (size_t i = 0; i < w->circuits.size(); ++i) {
@@ -417,38 +351,38 @@ void computeSignals(ht_world* w, const State& s) {
     const double Q = valveFlow(c, z, in, int(i), c.p.p_supply_Pa - pL);
     double pms, pmr;
     hy_port_pressures(c.p.p_supply_Pa, pL, &pms, &pmr);
-    o[k++] = pL;
-    o[k++] = Q;
-    o[k++] = hy_power(pL, Q);
-    o[k++] = in.u_V[i];
-    o[k++] = x;
-    o[k++] = pms;
-    o[k++] = pmr;
+    put(pL);
+    put(Q);
+    put(hy_power(pL, Q));
+    put(in.u_V[i]);
+    put(x);
+    put(pms);
+    put(pmr);
     if (c.is_poppet) {
-      o[k++] = z[c.z_s[0]];
-      o[k++] = z[c.z_s[1]];
-      o[k++] = int(i) == w->fan_circuit ? mem.act.duty_fan : mem.act.duty_pump;
+      put(z[c.z_s[0]]);
+      put(z[c.z_s[1]]);
+      put(int(i) == w->fan_circuit ? mem.act.duty_fan : mem.act.duty_pump);
     }
     if (c.electro) {
-      o[k++] = z[c.z_xs];
-      o[k++] = z[c.z_i];
+      put(z[c.z_xs]);
+      put(z[c.z_i]);
       if (int(i) == w->fan_circuit) {
-        o[k++] = z[c.z_xs];
-        o[k++] = z[c.z_i];
+        put(z[c.z_xs]);
+        put(z[c.z_i]);
       }
     }
     P += hy_power(pL, Q);
   }
   for (const CoolantDef& c : w->coolant)
     if (c.z_w >= 0) {
-      o[k++] = z[c.z_w];
-      o[k++] = thermostatShare(c, z);
+      put(z[c.z_w]);
+      put(thermostatShare(c, z));
     }
-  if (w->pwm) {
-    o[k++] = w->band_have_last ? w->band_last_max : w->band_max;
-    o[k++] = w->band_have_last ? w->band_last_min : w->band_min;
+  if (w->band) {
+    put(world->band_have_last ? world->band_last_max : world->band_max);
+    put(world->band_have_last ? world->band_last_min : world->band_min);
   }
-  for (const NodeDef& n : w->nodes) o[k++] = z[n.z_T];
+  for (const NodeDef& n : w->nodes) put(z[n.z_T]);
   double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
   for (size_t i = 0; i < w->heat_in.size(); ++i) Q_in += in.Q_in_W[i];
   for (const CoolantDef& c : w->coolant) {
@@ -460,27 +394,27 @@ void computeSignals(ht_world* w, const State& s) {
     m_a += th_air_mass_flow(&a.map, rotorSpeed(w, u, a.fan), in.v_ram_ms);
     Q_air += airHeat(w, a, u, z, in);
   }
-  o[k++] = P;
-  o[k++] = Q_in;
-  o[k++] = Q_air;
-  o[k++] = Q_cool;
-  o[k++] = m_c;
-  o[k++] = m_a;
-  o[k++] = in.v_ram_ms;
-  o[k++] = in.T_amb_K;
+  put(P);
+  put(Q_in);
+  put(Q_air);
+  put(Q_cool);
+  put(m_c);
+  put(m_a);
+  put(in.v_ram_ms);
+  put(in.T_amb_K);
   const double Te = w->engine_node >= 0 ? z[w->nodes[w->engine_node].z_T] : 0.0;
-  const double Tref = w->has_controller ? ht_pid_reference(&w->ctrl, w->t) : 0.0;
-  o[k++] = Tref;
-  o[k++] = Te - Tref;
-  o[k++] = z[w->z_E_in];
-  o[k++] = z[w->z_E_air];
-  o[k++] = z[w->z_E_out];
-  o[k++] = z[w->z_E_hyd];
-  assert(size_t(k) == w->sig.size());  // defineSignals and this list agree
+  const double Tref = w->has_controller ? ht_pid_reference(&w->ctrl, t) : 0.0;
+  put(Tref);
+  put(Te - Tref);
+  put(z[w->z_E_in]);
+  put(z[w->z_E_air]);
+  put(z[w->z_E_out]);
+  put(z[w->z_E_hyd]);
+  assert(k == nsig);
 }
 
 // The signal table, in the order computeSignals fills it.
-void defineSignals(ht_world* w) {
+void defineSignals(Model* w) {
   auto add = [w](const std::string& n, const char* unit) { w->sigdefs.push_back({n, unit}); };
   add("t_s", "s");
   for (const RotorDef& r : w->rotors) {
@@ -504,7 +438,7 @@ void defineSignals(ht_world* w) {
     if (c.electro) {
       add("x_spool_" + c.name + "_m", "m");
       add("i_solenoid_" + c.name + "_A", "A");
-      if (c.name == "fan") {  // issue 4's column names (the fan's valve)
+      if (int(&c - &w->circuits[0]) == w->fan_circuit) {  // the fan valve's short names
         add("x_spool_m", "m");
         add("i_solenoid_A", "A");
       }
@@ -515,7 +449,7 @@ void defineSignals(ht_world* w) {
       add("T_wax_K", "K");
       add("thermostat_share", "-");
     }
-  if (w->pwm) {
+  if (w->band) {
     add("fan_rpm_max", "rpm");
     add("fan_rpm_min", "rpm");
   }
@@ -534,7 +468,6 @@ void defineSignals(ht_world* w) {
   add("E_air_J", "J");
   add("E_out_J", "J");
   add("E_hyd_J", "J");
-  w->sig.assign(w->sigdefs.size(), 0.0);
 }
 
 }  // namespace ht

@@ -9,7 +9,7 @@ namespace ht {
 
 class PlantGuts : public SimTK::Subsystem::Guts, public ZSource {
  public:
-  explicit PlantGuts(const ht_world* w) : Guts("hydrotherm plant", HT_VERSION_STRING), w_(w) {}
+  explicit PlantGuts(const Model* m) : Guts("hydrotherm plant", HT_VERSION_STRING), w_(m) {}
   PlantGuts* cloneImpl() const override { return new PlantGuts(*this); }
   int realizeSubsystemTopologyImpl(SimTK::State& s) const override;
   // Unit changes per z for the Simbody integrators' error norm (after Model).
@@ -25,31 +25,33 @@ class PlantGuts : public SimTK::Subsystem::Guts, public ZSource {
   SimTK::DiscreteVariableIndex memoryIndex() const { return memory_; }
 
  private:
-  const ht_world* w_;
+  const Model* w_;
   mutable SimTK::DiscreteVariableIndex inputs_, memory_;
 };
 
 class PlantSubsystem : public SimTK::Subsystem {
  public:
-  PlantSubsystem(SimTK::MultibodySystem& sys, const ht_world* w) {
-    adoptSubsystemGuts(new PlantGuts(w));
+  PlantSubsystem(SimTK::MultibodySystem& sys, const Model* m) {
+    adoptSubsystemGuts(new PlantGuts(m));
     sys.adoptSubsystem(*this);
   }
   const PlantGuts& guts() const { return static_cast<const PlantGuts&>(getSubsystemGuts()); }
 };
 
-// The controller as a discrete-time event handler.  The CVODE runner calls
-// handleEvent at every sample time; Simbody's TimeStepper does the same for the
-// Simbody integrators.
+// The controller as a discrete-time event handler: each sample runs
+// controlSample on the state, with the simulated plant as its I/O.  Simbody's
+// TimeStepper calls it for the Simbody integrators; hydrotherm's own runners
+// call controlSample directly at the same times (with the world's I/O, and the
+// world's clock where the State's time is kept lazily).
 class ControllerHandler : public SimTK::PeriodicEventHandler {
  public:
-  ControllerHandler(ht_world* w, double period) : PeriodicEventHandler(period), w_(w) {}
+  ControllerHandler(const Model* m, double period) : PeriodicEventHandler(period), m_(m) {}
   void handleEvent(SimTK::State& s, SimTK::Real accuracy, bool& shouldTerminate) const override {
-    controlSample(w_, s);
+    if (controlSample(*m_, s, s.getTime(), nullptr) < 0) shouldTerminate = true;
   }
 
  private:
-  ht_world* w_;
+  const Model* m_;
 };
 
 }  // namespace ht

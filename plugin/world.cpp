@@ -20,8 +20,7 @@
 using namespace SimTK;
 
 namespace ht {
-ht_io simIo(ht_world* w);
-void defineSignals(ht_world* w);
+void defineSignals(Model* w);
 
 int fail(ht_world* w, int code, const char* fmt, ...) {
   char buf[1024];
@@ -37,6 +36,10 @@ int fail(ht_world* w, int code, const char* fmt, ...) {
 using namespace ht;
 
 ht_world::~ht_world() { ht_cv_free(&cv); }
+
+Model::~Model() {
+  if (law_owned) ht_controller_free(&law);
+}
 
 extern "C" {
 
@@ -64,8 +67,8 @@ extern "C" {
 ht_world* ht_world_create(void) {
   try {
     ht_world* w = new ht_world();
-    w->io = simIo(w);
-    ht_run_options_default(&w->opts);
+    w->m = std::make_shared<Model>();
+    ht_run_options_default(&w->m->opts);
     return w;
   } catch (...) {
     return nullptr;
@@ -115,13 +118,13 @@ int ht_integrator_from_name(const char* s, ht_integrator* out) {
 // Names are unique within a kind (a rotor and its circuit may share "fan").
 static bool nameTaken(const ht_world* w, const char* what, const char* name) {
   if (!std::strcmp(what, "rotor"))
-    for (const auto& r : w->rotors)
+    for (const auto& r : w->m->rotors)
       if (r.name == name) return true;
   if (!std::strcmp(what, "circuit"))
-    for (const auto& c : w->circuits)
+    for (const auto& c : w->m->circuits)
       if (c.name == name) return true;
   if (!std::strcmp(what, "node"))
-    for (const auto& n : w->nodes)
+    for (const auto& n : w->m->nodes)
       if (n.name == name) return true;
   return false;
 }
@@ -152,21 +155,21 @@ extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_
   RotorDef r;
   r.name = name;
   r.p = *p;
-  w->rotors.push_back(r);
-  const int idx = int(w->rotors.size()) - 1;
-  if (r.name == "fan") w->fan_rotor = idx;
-  if (r.name == "pump") w->pump_rotor = idx;
-  return reinterpret_cast<ht_rotor*>(static_cast<intptr_t>(idx + 1));
+  w->m->rotors.push_back(r);
+  const int idx = int(w->m->rotors.size()) - 1;
+  if (r.name == "fan") w->m->fan_rotor = idx;
+  if (r.name == "pump") w->m->pump_rotor = idx;
+  w->hrotors.push_back(ht_rotor{w, idx});
+  return &w->hrotors.back();
 }
 
+// A handle is good in the world that made it only.
 static int rotorIndex(const ht_world* w, const ht_rotor* r) {
-  const intptr_t i = reinterpret_cast<intptr_t>(r) - 1;
-  return (r && i >= 0 && i < intptr_t(w->rotors.size())) ? int(i) : -1;
+  return (r && r->w == w && r->idx >= 0 && r->idx < int(w->m->rotors.size())) ? r->idx : -1;
 }
 
 static int nodeIndex(const ht_world* w, const ht_node* n) {
-  const intptr_t i = reinterpret_cast<intptr_t>(n) - 1;
-  return (n && i >= 0 && i < intptr_t(w->nodes.size())) ? int(i) : -1;
+  return (n && n->w == w && n->idx >= 0 && n->idx < int(w->m->nodes.size())) ? n->idx : -1;
 }
 
 extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
@@ -175,7 +178,7 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
   const int ri = rotorIndex(w, rotor);
   HT_REQUIRE(w, ri >= 0, "circuit '%s': no such rotor", name);
   HT_REQUIRE(w, p, "circuit '%s': no parameters", name);
-  HT_REQUIRE(w, int(w->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
+  HT_REQUIRE(w, int(w->m->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
   HT_REQUIRE(w, p->p_supply_Pa >= 0, "circuit '%s': p_supply_Pa = %g: expected >= 0 (tank pressure)", name, p->p_supply_Pa);
   HT_REQUIRE(w, p->V_t_m3 > 0, "circuit '%s': V_t_m3 = %g: expected > 0", name, p->V_t_m3);
   HT_REQUIRE(w, p->beta_Pa > 0, "circuit '%s': beta_Pa = %g: expected > 0", name, p->beta_Pa);
@@ -208,22 +211,24 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     c.poppet = hy_poppet_params{hy_valve_coefficient(&c.valve) * p->x_max_m, p->tau_open_s,
                                 p->tau_close_s, p->dp_lam_Pa};
   }
-  w->circuits.push_back(c);
-  const int idx = int(w->circuits.size()) - 1;
-  if (c.name == "fan") w->fan_circuit = idx;
-  if (c.name == "pump") w->pump_circuit = idx;
-  return reinterpret_cast<ht_circuit*>(static_cast<intptr_t>(idx + 1));
+  w->m->circuits.push_back(c);
+  const int idx = int(w->m->circuits.size()) - 1;
+  if (c.name == "fan") w->m->fan_circuit = idx;
+  if (c.name == "pump") w->m->pump_circuit = idx;
+  w->hcircuits.push_back(ht_circuit{w, idx});
+  return &w->hcircuits.back();
 }
 
 extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K) {
   if (checkAdd(w, "node", name)) return nullptr;
   HT_REQUIRE(w, C_JK > 0 && std::isfinite(C_JK), "node '%s': C_JK = %g: expected > 0", name, C_JK);
   HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
-  w->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
-  const int idx = int(w->nodes.size()) - 1;
-  if (w->nodes.back().name == "engine") w->engine_node = idx;
-  if (w->nodes.back().name == "radiator") w->radiator_node = idx;
-  return reinterpret_cast<ht_node*>(static_cast<intptr_t>(idx + 1));
+  w->m->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
+  const int idx = int(w->m->nodes.size()) - 1;
+  if (w->m->nodes.back().name == "engine") w->m->engine_node = idx;
+  if (w->m->nodes.back().name == "radiator") w->m->radiator_node = idx;
+  w->hnodes.push_back(ht_node{w, idx});
+  return &w->hnodes.back();
 }
 
 static int checkLink(ht_world* w, const char* what) {
@@ -240,7 +245,7 @@ extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_
   if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
   if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
     return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
-  w->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
+  w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
   return HT_OK;
 }
 
@@ -253,7 +258,7 @@ extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan
   if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
   AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}, {}};
   th_radiator_params_thesis(&a.rad);
-  w->air.push_back(a);
+  w->m->air.push_back(a);
   return HT_OK;
 }
 
@@ -261,9 +266,9 @@ extern "C" int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W) {
   if (int rc = checkLink(w, "heat input")) return rc;
   const int n = nodeIndex(w, node);
   if (n < 0) return fail(w, HT_EINVAL, "heat input: no such node");
-  if (int(w->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
+  if (int(w->m->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
   if (!std::isfinite(Q0_W)) return fail(w, HT_EINVAL, "heat input: Q0_W is not finite");
-  w->heat_in.push_back(HeatDef{n, Q0_W});
+  w->m->heat_in.push_back(HeatDef{n, Q0_W});
   return HT_OK;
 }
 
@@ -272,22 +277,42 @@ extern "C" int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W) {
   const int n = nodeIndex(w, node);
   if (n < 0) return fail(w, HT_EINVAL, "heat loss: no such node");
   if (!std::isfinite(Q_W)) return fail(w, HT_EINVAL, "heat loss: Q_W is not finite");
-  w->heat_out.push_back(HeatDef{n, Q_W});
+  w->m->heat_out.push_back(HeatDef{n, Q_W});
   return HT_OK;
 }
 
 extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io) {
   if (int rc = checkLink(w, "controller")) return rc;
-  if (w->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
+  if (w->m->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
   if (!p || !(p->period_s > 0)) return fail(w, HT_EINVAL, "controller: period_s must be > 0");
   if (!(p->T_ref_period_s > 0)) return fail(w, HT_EINVAL, "controller: T_ref_period_s must be > 0");
   if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V) return fail(w, HT_EINVAL, "controller: u_max_V is below a command floor");
   if (p->int_max < p->int_min) return fail(w, HT_EINVAL, "controller: int_max < int_min");
-  w->ctrl = *p;
-  w->has_controller = true;
+  if (!(p->u_full_V >= 0)) return fail(w, HT_EINVAL, "controller: u_full_V = %g: expected >= 0", p->u_full_V);
+  ht_controller law;  // the built-in law is made at init, with the schedules
+  if (int rc = ht_controller_create(p, nullptr, &law))
+    return fail(w, rc, "controller: the parameters make no control law (period_s, T_ref_period_s and, for poppet valves, pwm_freq_Hz must be > 0)");
+  ht_controller_free(&law);
+  w->m->ctrl = *p;
+  if (!(w->m->ctrl.u_full_V > 0)) w->m->ctrl.u_full_V = 10.0;
+  w->m->has_controller = true;
+  w->m->law_owned = true;
   if (io && io->ops) {
     w->io = *io;
+    w->io_sim = false;
   }
+  return HT_OK;
+}
+
+extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
+  if (int rc = checkLink(w, "controller")) return rc;
+  if (!w->m->has_controller) return fail(w, HT_ESTATE, "ht_world_set_controller: add the controller (ht_controller_add) first");
+  if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
+    return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
+  if (!c->ops->next_event != !c->ops->event)
+    return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
+  w->m->law = *c;
+  w->m->law_owned = false;
   return HT_OK;
 }
 
@@ -295,47 +320,43 @@ extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, dou
   if (!w) return HT_EINVAL;
   const int i = input ? ht_input_index(input) : -1;
   if (i < 0) return fail(w, HT_ENOTFOUND, "schedule: unknown input '%s' (expected Q_in_W, v_ram_ms, T_amb_K, u_fan_V or u_pump_V)", input ? input : "");
-  ht_schedule& s = w->sched[i];
+  ht_schedule& s = w->m->sched[i];
   if (!std::isfinite(t_s) || !std::isfinite(value) || t_s < 0) return fail(w, HT_EINVAL, "schedule %s: t_s and value must be finite, t_s >= 0", input);
   if (s.n > 0 && t_s < s.step[s.n - 1].t_s) return fail(w, HT_EINVAL, "schedule %s: step at %g s is before the previous one", input, t_s);
   if (s.n >= HT_MAX_STEPS) return fail(w, HT_EINVAL, "schedule %s: at most %d steps", input, HT_MAX_STEPS);
   s.step[s.n++] = ht_step{t_s, value};
-  if (i == HT_IN_T_AMB && t_s == 0) w->T_amb0_K = value;
-  return HT_OK;
-}
-
-extern "C" int ht_world_schedule_replace0(ht_world* w, const char* input, double value) {
-  const int i = input ? ht_input_index(input) : -1;
-  if (!w || i < 0) return HT_EINVAL;
-  ht_schedule& s = w->sched[i];
-  if (s.n > 0 && s.step[0].t_s == 0.0)
-    s.step[0].value = value;
-  else
-    return ht_world_schedule(w, input, 0.0, value);
-  if (i == HT_IN_T_AMB) w->T_amb0_K = value;
+  if (i == HT_IN_T_AMB && t_s == 0) w->m->T_amb0_K = value;
   return HT_OK;
 }
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b);
 
+// The state the world is at now (CVODE path: u and z current, time in w->t).
+static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
+static State& updCurrentState(ht_world* w) { return w->integ ? w->integ->updAdvancedState() : w->state; }
+static const ht_io* controlIo(const ht_world* w) { return w->io_sim ? nullptr : &w->io; }
+
 extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
   if (!w || !a) return HT_EINVAL;
-  if (!w->has_controller || w->ctrl.mode != HT_CONTROL_EXTERNAL)
+  const Model& m = *w->m;
+  if (!m.has_controller || m.ctrl.mode != HT_CONTROL_EXTERNAL)
     return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
-  w->external = *a;
-  if (!w->initialized) return HT_OK;
+  ht_actuators act = *a;
+  ht_actuators_clamp(&act, m.ctrl.u_full_V);
+  if (!w->initialized) {
+    w->m->external0 = act;
+    return HT_OK;
+  }
   // applied at once: the held inputs of the current state change now, and the
   // integrator restarts if they jumped
-  State& s = w->integ ? w->integ->updAdvancedState() : w->state;
-  const PlantInputs before = getInputs(w, s);
-  ControllerMemory& mem = updMemory(w, s);
-  mem.act = *a;
-  mem.act.u_fan_V = std::min(std::max(a->u_fan_V, 0.0), 10.0);
-  mem.act.u_pump_V = std::min(std::max(a->u_pump_V, 0.0), 10.0);
-  w->active = &s;
-  if (w->io.ops && w->io.ops->write_actuators) w->io.ops->write_actuators(w->io.content, w->t, &mem.act);
-  w->active = nullptr;
-  if (inputsJumped(w, before, getInputs(w, s))) {
+  State& s = updCurrentState(w);
+  const PlantInputs before = getInputs(m, s);
+  updMemory(m, s).act = act;
+  if (w->io_sim)
+    simWrite(m, s, &act);
+  else if (w->io.ops && w->io.ops->write_actuators)
+    w->io.ops->write_actuators(w->io.content, w->t, &act);
+  if (inputsJumped(w, before, getInputs(m, s))) {
     ++w->reinits;
     if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
     if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
@@ -347,15 +368,15 @@ extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
 extern "C" int ht_world_get_sensors(const ht_world* w, ht_sensors* s) {
   if (!w || !s) return HT_EINVAL;
   if (!w->initialized) return HT_ESTATE;
-  simSensors(w, w->integ ? w->integ->getState() : w->state, s);
+  simSensors(*w->m, currentState(w), w->t, s);
   return HT_OK;
 }
 
 // ---- initialization ---------------------------------------------------------
 
-static void layout(ht_world* w) {
+static void layout(Model* m) {
   int z = 0;
-  for (CircuitDef& c : w->circuits) {
+  for (CircuitDef& c : m->circuits) {
     c.z_p = z++;
     c.z_x = (!c.is_poppet && c.p.tau_valve_s > 0) ? z++ : -1;
     if (c.is_poppet) {
@@ -368,162 +389,169 @@ static void layout(ht_world* w) {
       c.z_vs = z++;
     }
   }
-  for (CoolantDef& c : w->coolant) c.z_w = c.p.thermostat ? z++ : -1;
-  for (NodeDef& n : w->nodes) n.z_T = z++;
-  w->z_E_in = z++;
-  w->z_E_air = z++;
-  w->z_E_out = z++;
-  w->z_E_hyd = z++;
-  w->nz = z;
+  for (CoolantDef& c : m->coolant) c.z_w = c.p.thermostat ? z++ : -1;
+  for (NodeDef& n : m->nodes) n.z_T = z++;
+  m->z_E_in = z++;
+  m->z_E_air = z++;
+  m->z_E_out = z++;
+  m->z_E_hyd = z++;
+  m->nz = z;
 }
 
-static double storedHeat(const ht_world* w, const Vector& z) {
+static double storedHeat(const Model& m, const Vector& z) {
   double E = 0;
-  for (const NodeDef& n : w->nodes) E += n.C_JK * z[n.z_T];
+  for (const NodeDef& n : m.nodes) E += n.C_JK * z[n.z_T];
   return E;
+}
+
+// The built-in law of the controller parameters with the world's schedules.
+static int makeBuiltinLaw(ht_world* w) {
+  Model& m = *w->m;
+  const ht_schedule* S = m.sched;
+  ht_controller_schedules sc = {};
+  sc.n_Q_in = S[HT_IN_Q_IN].n;
+  sc.Q_in = S[HT_IN_Q_IN].step;
+  sc.n_u_fan = S[HT_IN_U_FAN].n;
+  sc.u_fan = S[HT_IN_U_FAN].step;
+  sc.n_u_pump = S[HT_IN_U_PUMP].n;
+  sc.u_pump = S[HT_IN_U_PUMP].step;
+  sc.Q_in0_W = m.heat_in.empty() ? 0.0 : m.heat_in[0].Q_W;
+  if (int rc = ht_controller_create(&m.ctrl, &sc, &m.law))
+    return fail(w, rc, "ht_world_init: the controller parameters make no control law");
+  return HT_OK;
+}
+
+// Names and absolute tolerances of the components of y = [q, u, z].
+static void nameStates(Model& m) {
+  const State& st = m.s0;
+  const int nq = st.getNQ(), nu = st.getNU(), ny = st.getNY();
+  const int z0 = nq + nu;
+  m.ynames.assign(ny, "?");
+  m.atol.assign(ny, 1.0);
+  auto name = [&](int i, const std::string& n, double atol) {
+    m.ynames[i] = n;
+    m.atol[i] = atol;
+  };
+  for (const RotorDef& r : m.rotors) {
+    name(r.bodies.q_motor, "angle of rotor " + r.name, 1e-2);
+    name(nq + r.bodies.u_motor, "speed of rotor " + r.name, 1e-3);
+    if (r.bodies.u_hub >= 0) {
+      name(r.bodies.q_hub, "angle of the hub of " + r.name, 1e-6);
+      name(nq + r.bodies.u_hub, "speed of the hub of " + r.name, 1e-3);
+    }
+  }
+  for (const CircuitDef& c : m.circuits) {
+    for (int j = 0; j < 2; ++j)
+      if (c.z_s[j] >= 0) name(z0 + c.z_s[j], "opening of poppet " + std::to_string(j + 1) + " of circuit " + c.name, 1e-6);
+    if (c.electro) {
+      name(z0 + c.z_i, "solenoid current of circuit " + c.name, 1e-6);
+      name(z0 + c.z_xs, "spool of circuit " + c.name, 1e-9);
+      name(z0 + c.z_vs, "spool velocity of circuit " + c.name, 1e-7);
+    }
+    name(z0 + c.z_p, "load pressure of circuit " + c.name, 10.0);
+    if (c.z_x >= 0) name(z0 + c.z_x, "spool of circuit " + c.name, 1e-9);
+  }
+  for (const CoolantDef& c : m.coolant)
+    if (c.z_w >= 0) name(z0 + c.z_w, "thermostat wax temperature", 1e-5);
+  for (const NodeDef& n : m.nodes) name(z0 + n.z_T, "temperature of node " + n.name, 1e-5);
+  const char* enames[4] = {"E_in", "E_air", "E_out", "E_hyd"};
+  const int eidx[4] = {m.z_E_in, m.z_E_air, m.z_E_out, m.z_E_hyd};
+  for (int i = 0; i < 4; ++i) name(z0 + eidx[i], std::string("energy integral ") + enames[i], 1.0);
+  for (double& a : m.atol) a *= m.opts.atol_scale;
+}
+
+// Compiles the model: layout, Simbody system, initial state, names.
+static int compileModel(ht_world* w) {
+  Model& m = *w->m;
+  if (m.has_controller && m.law_owned)
+    if (int rc = makeBuiltinLaw(w)) return rc;
+  try {
+    layout(&m);
+    m.sys = std::make_unique<MultibodySystem>();
+    m.matter = std::make_unique<SimbodyMatterSubsystem>(*m.sys);
+    m.forces = std::make_unique<GeneralForceSubsystem>(*m.sys);
+    m.plant = std::make_unique<PlantSubsystem>(*m.sys, &m);
+    std::vector<RotorLoad> loads;
+    std::vector<MotorDrive> drives;
+    for (RotorDef& r : m.rotors) {
+      r.bodies = addRotor(*m.matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
+      loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.p.k_hub_Nm_rad,
+                                r.p.c_hub_Nms_rad, r.p.K_quad_Nms2});
+    }
+    for (const CircuitDef& c : m.circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
+    m.coupling = new RotorCoupling(&m.plant->guts(), loads, drives);
+    Force::Custom(*m.forces, m.coupling);
+    m.handler = new ControllerHandler(&m, m.period());
+    m.sys->addEventHandler(m.handler);  // adopted by the system
+    m.s0 = m.sys->realizeTopology();
+    m.sys->realizeModel(m.s0);
+    m.plant->guts().setZWeights(m.s0);
+    for (size_t i = 0; i < m.rotors.size(); ++i) {
+      RotorDef& r = m.rotors[i];
+      resolveRotorIndices(*m.matter, m.s0, r.bodies);
+      RotorLoad& L = m.coupling->rotors()[i];
+      L.u_motor = r.bodies.u_motor;
+      L.u_hub = r.bodies.u_hub;
+      L.q_motor = r.bodies.q_motor;
+      L.q_hub = r.bodies.q_hub;
+      m.s0.updU()[r.bodies.u_motor] = r.p.omega0_rad_s;
+      if (r.bodies.u_hub >= 0) m.s0.updU()[r.bodies.u_hub] = r.p.omega0_rad_s;
+    }
+    m.sys->realize(m.s0, Stage::Acceleration);
+  } catch (const std::exception& e) {
+    return fail(w, HT_EINVAL, "ht_world_init: Simbody: %s", e.what());
+  }
+  m.band = m.has_controller && m.ctrl.valve == HT_VALVE_POPPET && m.fan_circuit >= 0 &&
+           m.circuits[m.fan_circuit].is_poppet && m.fan_rotor >= 0 && m.ctrl.pwm_freq_Hz > 0;
+  defineSignals(&m);
+  // the operator right-hand side takes the plant's z as all of y's z
+  if (m.s0.getZStart(m.plant->getMySubsystemIndex()) != 0 || m.s0.getNZ() != m.nz)
+    return fail(w, HT_ESTATE, "ht_world_init: the plant subsystem's z is not all of the system's z");
+  m.nq = m.s0.getNQ();
+  m.nu = m.s0.getNU();
+  m.nzs = m.s0.getNZ();
+  nameStates(m);
+  m.rhs_needs_q = false;
+  for (const RotorDef& r : m.rotors)
+    if (r.bodies.u_hub >= 0) m.rhs_needs_q = true;
+  m.stored0_J = storedHeat(m, m.plant->guts().plantZ(m.s0));
+  return HT_OK;
 }
 
 static int rhsCvode(double t, const double* y, double* ydot, void* user);
 static bool handleStop(ht_world* w, State& s, bool is_sample);
 
-extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
-  if (!w) return HT_EINVAL;
-  if (w->initialized) return fail(w, HT_ESTATE, "ht_world_init: already initialized");
-  if (w->rotors.empty()) return fail(w, HT_EINVAL, "ht_world_init: the world has no rotor");
-  if (opts) w->opts = *opts;
-  if (!(w->opts.rtol > 0) || !(w->opts.atol_scale > 0))
-    return fail(w, HT_EINVAL, "ht_world_init: rtol and atol_scale must be > 0");
-  try {
-    layout(w);
-    w->sys = std::make_unique<MultibodySystem>();
-    w->matter = std::make_unique<SimbodyMatterSubsystem>(*w->sys);
-    w->forces = std::make_unique<GeneralForceSubsystem>(*w->sys);
-    w->plant = std::make_unique<PlantSubsystem>(*w->sys, w);
-    std::vector<RotorLoad> loads;
-    std::vector<MotorDrive> drives;
-    for (RotorDef& r : w->rotors) {
-      r.bodies = addRotor(*w->matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
-      loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.p.k_hub_Nm_rad,
-                                r.p.c_hub_Nms_rad, r.p.K_quad_Nms2});
-    }
-    for (const CircuitDef& c : w->circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
-    w->coupling = new RotorCoupling(&w->plant->guts(), loads, drives);
-    Force::Custom(*w->forces, w->coupling);
-    const double period = w->has_controller ? w->ctrl.period_s : 0.01;
-    w->handler = new ControllerHandler(w, period);
-    w->sys->addEventHandler(w->handler);  // adopted by the system
-    w->state = w->sys->realizeTopology();
-    w->sys->realizeModel(w->state);
-    w->plant->guts().setZWeights(w->state);
-    for (size_t i = 0; i < w->rotors.size(); ++i) {
-      RotorDef& r = w->rotors[i];
-      resolveRotorIndices(*w->matter, w->state, r.bodies);
-      RotorLoad& L = w->coupling->rotors()[i];
-      L.u_motor = r.bodies.u_motor;
-      L.u_hub = r.bodies.u_hub;
-      L.q_motor = r.bodies.q_motor;
-      L.q_hub = r.bodies.q_hub;
-      w->state.updU()[r.bodies.u_motor] = r.p.omega0_rad_s;
-      if (r.bodies.u_hub >= 0) w->state.updU()[r.bodies.u_hub] = r.p.omega0_rad_s;
-    }
-    w->sys->realize(w->state, Stage::Acceleration);
-  } catch (const std::exception& e) {
-    return fail(w, HT_EINVAL, "ht_world_init: Simbody: %s", e.what());
-  }
-  w->pwm = w->has_controller && w->ctrl.valve == HT_VALVE_POPPET && w->fan_circuit >= 0 &&
-           w->circuits[w->fan_circuit].is_poppet && w->fan_rotor >= 0;
-  if (w->pwm && !(w->ctrl.pwm_freq_Hz > 0)) return fail(w, HT_EINVAL, "ht_world_init: pwm_freq_Hz must be > 0");
-  defineSignals(w);
-  // names and absolute tolerances of the components of y = [q, u, z]
-  const int nq = w->state.getNQ(), nu = w->state.getNU(), ny = w->state.getNY();
-  const int z0 = int(w->state.getZStart(w->plant->getMySubsystemIndex()));
-  // the operator right-hand side takes the plant's z as all of y's z
-  if (z0 != 0 || w->state.getNZ() != w->nz)
-    return fail(w, HT_ESTATE, "ht_world_init: the plant subsystem's z is not all of the system's z");
-  w->ynames.assign(ny, "?");
-  w->atol.assign(ny, 1.0);
-  for (const RotorDef& r : w->rotors) {
-    w->ynames[r.bodies.q_motor] = "angle of rotor " + r.name;
-    w->ynames[nq + r.bodies.u_motor] = "speed of rotor " + r.name;
-    w->atol[r.bodies.q_motor] = 1e-2;
-    w->atol[nq + r.bodies.u_motor] = 1e-3;
-    if (r.bodies.u_hub >= 0) {
-      w->ynames[r.bodies.q_hub] = "angle of the hub of " + r.name;
-      w->ynames[nq + r.bodies.u_hub] = "speed of the hub of " + r.name;
-      w->atol[r.bodies.q_hub] = 1e-6;
-      w->atol[nq + r.bodies.u_hub] = 1e-3;
-    }
-  }
-  for (const CircuitDef& c : w->circuits) {
-    for (int j = 0; j < 2; ++j)
-      if (c.z_s[j] >= 0) {
-        w->ynames[nq + nu + z0 + c.z_s[j]] = "opening of poppet " + std::to_string(j + 1) + " of circuit " + c.name;
-        w->atol[nq + nu + z0 + c.z_s[j]] = 1e-6;
-      }
-    if (c.electro) {
-      w->ynames[nq + nu + z0 + c.z_i] = "solenoid current of circuit " + c.name;
-      w->ynames[nq + nu + z0 + c.z_xs] = "spool of circuit " + c.name;
-      w->ynames[nq + nu + z0 + c.z_vs] = "spool velocity of circuit " + c.name;
-      w->atol[nq + nu + z0 + c.z_i] = 1e-6;
-      w->atol[nq + nu + z0 + c.z_xs] = 1e-9;
-      w->atol[nq + nu + z0 + c.z_vs] = 1e-7;
-    }
-    w->ynames[nq + nu + z0 + c.z_p] = "load pressure of circuit " + c.name;
-    w->atol[nq + nu + z0 + c.z_p] = 10.0;
-    if (c.z_x >= 0) {
-      w->ynames[nq + nu + z0 + c.z_x] = "spool of circuit " + c.name;
-      w->atol[nq + nu + z0 + c.z_x] = 1e-9;
-    }
-  }
-  for (const CoolantDef& c : w->coolant)
-    if (c.z_w >= 0) {
-      w->ynames[nq + nu + z0 + c.z_w] = "thermostat wax temperature";
-      w->atol[nq + nu + z0 + c.z_w] = 1e-5;
-    }
-  for (const NodeDef& n : w->nodes) {
-    w->ynames[nq + nu + z0 + n.z_T] = "temperature of node " + n.name;
-    w->atol[nq + nu + z0 + n.z_T] = 1e-5;
-  }
-  const char* enames[4] = {"E_in", "E_air", "E_out", "E_hyd"};
-  const int eidx[4] = {w->z_E_in, w->z_E_air, w->z_E_out, w->z_E_hyd};
-  for (int i = 0; i < 4; ++i) {
-    w->ynames[nq + nu + z0 + eidx[i]] = std::string("energy integral ") + enames[i];
-    w->atol[nq + nu + z0 + eidx[i]] = 1.0;
-  }
-  for (double& a : w->atol) a *= w->opts.atol_scale;
-  // the first sample at t = 0 (and the first PWM period's start)
+// Starts a run on the world's (compiled) model: the state at t = 0, the first
+// sample there, and the integrator.
+static int startData(ht_world* w) {
+  const Model& m = *w->m;
+  w->state = m.s0;
   w->t = 0;
   w->k = 0;
-  handleStop(w, w->state, true);
-  w->sys->realize(w->state, Stage::Acceleration);
-  w->stored0_J = storedHeat(w, w->plant->guts().plantZ(w->state));
-  computeSignals(w, w->state);
-  w->nq = nq;
-  w->nu = nu;
-  w->nzs = w->state.getNZ();
-  w->rhs_needs_q = false;
-  for (const RotorDef& r : w->rotors)
-    if (r.bodies.u_hub >= 0) w->rhs_needs_q = true;
-  w->tau.resize(nu);
-  w->udot.resize(nu);
-  w->matter->realizeArticulatedBodyInertias(w->state);
+  w->sig.assign(m.sigdefs.size(), 0.0);
+  handleStop(w, w->state, true);  // the first sample at t = 0 (and the first PWM period's start)
+  m.sys->realize(w->state, Stage::Acceleration);
+  w->tau.resize(m.nu);
+  w->udot.resize(m.nu);
+  m.matter->realizeArticulatedBodyInertias(w->state);
+  const int ny = w->state.getNY();
   w->y.assign(ny, 0.0);
   const Vector& Y = w->state.getY();
   for (int i = 0; i < ny; ++i) w->y[i] = Y[i];
   try {
-    if (w->opts.integrator == HT_INTEGRATOR_CVODE) {
+    if (m.opts.integrator == HT_INTEGRATOR_CVODE) {
       char err[512] = "";
-      w->cv = ht_cv_create(ny, 0.0, w->y.data(), rhsCvode, w, w->opts.rtol, w->atol.data(), err, sizeof err);
+      w->cv = ht_cv_create(ny, 0.0, w->y.data(), rhsCvode, w, m.opts.rtol, m.atol.data(), err, sizeof err);
       if (!w->cv) return fail(w, HT_ESOLVER, "%s", err);
-      if (w->opts.max_step_s > 0) ht_cv_set_max_step(w->cv, w->opts.max_step_s);
-      if (w->opts.jac_every_steps > 0) ht_cv_set_jac_every(w->cv, w->opts.jac_every_steps);
+      if (m.opts.max_step_s > 0) ht_cv_set_max_step(w->cv, m.opts.max_step_s);
+      if (m.opts.jac_every_steps > 0) ht_cv_set_jac_every(w->cv, m.opts.jac_every_steps);
     } else {
-      if (w->opts.integrator == HT_INTEGRATOR_RKM)
-        w->integ = std::make_unique<RungeKuttaMersonIntegrator>(*w->sys);
+      if (m.opts.integrator == HT_INTEGRATOR_RKM)
+        w->integ = std::make_unique<RungeKuttaMersonIntegrator>(*m.sys);
       else
-        w->integ = std::make_unique<CPodesIntegrator>(*w->sys, CPodes::BDF, CPodes::Newton);
-      w->integ->setAccuracy(w->opts.rtol);
-      if (w->opts.max_step_s > 0) w->integ->setMaximumStepSize(w->opts.max_step_s);
+        w->integ = std::make_unique<CPodesIntegrator>(*m.sys, CPodes::BDF, CPodes::Newton);
+      w->integ->setAccuracy(m.opts.rtol);
+      if (m.opts.max_step_s > 0) w->integ->setMaximumStepSize(m.opts.max_step_s);
       w->integ->setReturnEveryInternalStep(false);
       w->integ->initialize(w->state);
     }
@@ -531,6 +559,74 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
     return fail(w, HT_ESOLVER, "ht_world_init: integrator: %s", e.what());
   }
   w->initialized = true;
+  return HT_OK;
+}
+
+extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "ht_world_init: already initialized");
+  if (w->m->rotors.empty()) return fail(w, HT_EINVAL, "ht_world_init: the world has no rotor");
+  if (opts) w->m->opts = *opts;
+  if (!(w->m->opts.rtol > 0) || !(w->m->opts.atol_scale > 0))
+    return fail(w, HT_EINVAL, "ht_world_init: rtol and atol_scale must be > 0");
+  try {
+    if (int rc = compileModel(w)) return rc;
+    return startData(w);
+  } catch (const std::exception& e) {
+    return fail(w, HT_ENOMEM, "ht_world_init: %s", e.what());
+  }
+}
+
+extern "C" ht_world* ht_world_create_like(const ht_world* src) {
+  if (!src || !src->initialized) return nullptr;
+  try {
+    ht_world* w = new ht_world();
+    w->m = src->m;
+    if (startData(w)) {
+      delete w;
+      return nullptr;
+    }
+    return w;
+  } catch (...) {
+    return nullptr;
+  }
+}
+
+extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
+  if (!dst || !src) return HT_EINVAL;
+  if (!src->initialized || !dst->initialized) return fail(dst, HT_ESTATE, "ht_world_copy: both worlds must be initialized");
+  if (dst->m != src->m) return fail(dst, HT_EINVAL, "ht_world_copy: the worlds do not share a model (make one with ht_world_create_like)");
+  if (dst == src) return HT_OK;
+  if (bool(dst->cv) != bool(src->cv)) return fail(dst, HT_EINVAL, "ht_world_copy: the worlds use different integrators");
+  try {
+    dst->state = currentState(src);
+    dst->y = src->y;
+    dst->t = src->t;
+    dst->k = src->k;
+    dst->events = src->events;
+    dst->reinits = src->reinits;
+    dst->sig = src->sig;
+    dst->sig_dirty = true;
+    dst->e0 = src->e0;
+    dst->t_reach = src->t_reach;
+    dst->emax = src->emax;
+    dst->metrics_started = src->metrics_started;
+    dst->err_ring = src->err_ring;
+    dst->err_n = src->err_n;
+    dst->band_max = src->band_max;
+    dst->band_min = src->band_min;
+    dst->band_last_max = src->band_last_max;
+    dst->band_last_min = src->band_last_min;
+    dst->band_have_last = src->band_have_last;
+    dst->band_n = src->band_n;
+    if (dst->integ) dst->integ->initialize(dst->state);
+  } catch (const std::exception& e) {
+    return fail(dst, HT_ENOMEM, "ht_world_copy: %s", e.what());
+  }
+  // a checkpoint is a restart point: both continue from it with a fresh
+  // integrator history, so the copy repeats the original bit for bit
+  dst->restart = true;
+  const_cast<ht_world*>(src)->restart = true;
   return HT_OK;
 }
 
@@ -542,9 +638,10 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
 // samples only, and an evaluation writes u and z, which leaves Simbody's Time
 // and Position stages valid: realize(Acceleration) then starts at Velocity.
 static int rhsRealize(ht_world* w, const double* y, double* ydot) {
+  const Model& m = *w->m;
   State& s = w->state;
-  const int nq = w->nq, nu = w->nu, nz = w->nzs;
-  if (w->rhs_needs_q) {
+  const int nq = m.nq, nu = m.nu, nz = m.nzs;
+  if (m.rhs_needs_q) {
     Vector& Q = s.updQ();
     for (int i = 0; i < nq; ++i) Q[i] = y[i];
   }
@@ -553,7 +650,7 @@ static int rhsRealize(ht_world* w, const double* y, double* ydot) {
   Vector& Z = s.updZ();
   for (int i = 0; i < nz; ++i) Z[i] = y[nq + nu + i];
   try {
-    w->sys->realize(s, Stage::Acceleration);
+    m.sys->realize(s, Stage::Acceleration);
   } catch (const std::exception&) {
     return -1;
   }
@@ -575,49 +672,68 @@ static int rhsRealize(ht_world* w, const double* y, double* ydot) {
 // on pins about their own axes there are no velocity-dependent inertial forces,
 // so this equals the realize path to rounding (tests/test_plant.c checks it).
 static int rhsOperator(ht_world* w, const double* y, double* ydot) {
-  if (w->state.getSystemStage() < Stage::Position) {  // only if something backed it up
-    w->sys->realize(w->state, Stage::Position);
-    w->matter->realizeArticulatedBodyInertias(w->state);
+  const Model& m = *w->m;
+  try {
+    if (w->state.getSystemStage() < Stage::Position) {  // only if something backed it up
+      m.sys->realize(w->state, Stage::Position);
+      m.matter->realizeArticulatedBodyInertias(w->state);
+    }
+    const int nq = m.nq, nu = m.nu;
+    const double* q = y;
+    const double* u = y + nq;
+    const double* z = y + nq + nu;
+    double* tau = &w->tau[0];
+    for (int i = 0; i < nu; ++i) tau[i] = 0.0;
+    m.coupling->addMobilityForces(q, u, z, tau);
+    m.matter->multiplyByMInv(w->state, w->tau, w->udot);
+    m.plant->guts().rates(u, z, getInputs(m, w->state), ydot + nq + nu);
+    for (int i = 0; i < nq; ++i) ydot[i] = u[i];  // qdot = u for pins
+    for (int i = 0; i < nu; ++i) ydot[nq + i] = w->udot[i];
+  } catch (const std::exception&) {
+    return -1;  // no exception crosses into CVODE's C frames
   }
-  const int nq = w->nq, nu = w->nu;
-  const double* q = y;
-  const double* u = y + nq;
-  const double* z = y + nq + nu;
-  double* tau = &w->tau[0];
-  for (int i = 0; i < nu; ++i) tau[i] = 0.0;
-  w->coupling->addMobilityForces(q, u, z, tau);
-  w->matter->multiplyByMInv(w->state, w->tau, w->udot);
-  w->plant->guts().rates(u, z, getInputs(w, w->state), ydot + nq + nu);
-  for (int i = 0; i < nq; ++i) ydot[i] = u[i];  // qdot = u for pins
-  for (int i = 0; i < nu; ++i) ydot[nq + i] = w->udot[i];
   return 0;
 }
 
 static int rhsCvode(double t, const double* y, double* ydot, void* user) {
   ht_world* w = static_cast<ht_world*>(user);
   (void)t;  // the plant is autonomous between samples
-  return w->opts.rhs_path == HT_RHS_REALIZE ? rhsRealize(w, y, ydot) : rhsOperator(w, y, ydot);
+  return w->m->opts.rhs_path == HT_RHS_REALIZE ? rhsRealize(w, y, ydot) : rhsOperator(w, y, ydot);
 }
 
 // ---- running ----------------------------------------------------------------------
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b) {
-  for (size_t i = 0; i < w->circuits.size(); ++i)
-    if (std::fabs(a.u_V[i] - b.u_V[i]) > w->opts.reinit_du_V) return true;
-  for (size_t i = 0; i < w->heat_in.size(); ++i)
+  const Model& m = *w->m;
+  for (size_t i = 0; i < m.circuits.size(); ++i)
+    if (std::fabs(a.u_V[i] - b.u_V[i]) > m.opts.reinit_du_V) return true;
+  for (size_t i = 0; i < m.heat_in.size(); ++i)
     if (a.Q_in_W[i] != b.Q_in_W[i]) return true;
-  for (size_t i = 0; i < w->circuits.size(); ++i)
+  for (size_t i = 0; i < m.circuits.size(); ++i)
     if (a.pop[i][0] != b.pop[i][0] || a.pop[i][1] != b.pop[i][1]) return true;
   return a.v_ram_ms != b.v_ram_ms || a.T_amb_K != b.T_amb_K;
 }
 
-// The state the world is at now (CVODE path: u and z current, time in w->t).
-static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
+// Size of the |e| ring for runs up to t_end: the samples of its last quarter.
+static void sizeErrRing(ht_world* w, double t_end) {
+  const double h = w->m->period();
+  const size_t need = size_t(std::ceil(0.25 * t_end / h)) + 2;
+  if (w->err_ring.size() >= need) return;
+  // keep the newest samples in time order
+  std::vector<float> r(need, 0.0f);
+  const long n = std::min<long>(w->err_n, long(w->err_ring.size()));
+  for (long i = 0; i < n; ++i) {
+    const long k = w->err_n - n + i;
+    r[size_t(k) % need] = w->err_ring[size_t(k) % w->err_ring.size()];
+  }
+  w->err_ring.swap(r);
+}
 
 static void updateMetrics(ht_world* w) {
-  if (!w->has_controller || w->engine_node < 0) return;
-  const Vector& z = w->plant->guts().plantZ(currentState(w));
-  const double e = z[w->nodes[w->engine_node].z_T] - ht_pid_reference(&w->ctrl, w->t);
+  const Model& m = *w->m;
+  if (!m.has_controller || m.engine_node < 0) return;
+  const Vector& z = m.plant->guts().plantZ(currentState(w));
+  const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->t);
   const double t = w->t;
   if (!w->metrics_started) {
     w->metrics_started = true;
@@ -625,7 +741,9 @@ static void updateMetrics(ht_world* w) {
   }
   if (w->t_reach < 0 && (e * w->e0 <= 0 || w->e0 == 0)) w->t_reach = t;
   if (w->t_reach >= 0) w->emax = std::max(w->emax, std::fabs(e));
-  w->err_hist.push_back(float(std::fabs(e)));  // for e_ss over the last quarter
+  if (w->err_ring.empty()) sizeErrRing(w, std::max(t, 4.0 * m.period()));
+  w->err_ring[size_t(w->err_n) % w->err_ring.size()] = float(std::fabs(e));
+  ++w->err_n;
 }
 
 static int solverFailure(ht_world* w, double t_target) {
@@ -633,44 +751,77 @@ static int solverFailure(ht_world* w, double t_target) {
   ht_cv_get_stats(w->cv, &st);
   const int comp = ht_cv_worst_component(w->cv);
   const double tc = ht_cv_current_time(w->cv);
+  const std::vector<std::string>& yn = w->m->ynames;
   return fail(w, HT_ESOLVER,
               "CVODE failed at t = %.9g s on the way to %.9g s (last step %.3g s, order %d): %s; "
               "largest local error in y[%d] (%s)",
               tc, t_target, st.last_step, st.last_order, ht_cv_errmsg(w->cv), comp,
-              comp >= 0 && comp < int(w->ynames.size()) ? w->ynames[comp].c_str() : "?");
+              comp >= 0 && comp < int(yn.size()) ? yn[comp].c_str() : "?");
 }
 
-// Integrates from w->t to t_next (a sample time if is_sample) and handles the
-// sample there.
+// The fan band over each PWM period: the period containing t (a boundary
+// belongs to both) rolls the band over when it changes.
+static void trackBand(ht_world* w, const State& s) {
+  const Model& m = *w->m;
+  const RotorBodies& b = m.rotors[m.fan_rotor].bodies;
+  const double rpm = s.getU()[b.u_hub >= 0 ? b.u_hub : b.u_motor] * 60.0 / (2.0 * M_PI);
+  const long n = long(std::floor(w->t * m.ctrl.pwm_freq_Hz + 1e-9));
+  auto track = [w, rpm]() {
+    if (rpm > w->band_max) w->band_max = rpm;
+    if (rpm < w->band_min) w->band_min = rpm;
+  };
+  if (n != w->band_n) {
+    track();
+    if (w->band_n >= 0) {
+      w->band_last_max = w->band_max;
+      w->band_last_min = w->band_min;
+      w->band_have_last = true;
+    }
+    w->band_max = -1e300;
+    w->band_min = 1e300;
+    w->band_n = n;
+  }
+  track();
+}
+
 // What happens at a stop at w->t, on either integrator's state: the controller
-// event (at samples), the PWM edges due, the fan band.  Returns whether an input
-// jumped (the integrator must restart).
+// sample (at samples) or the law's events due (PWM edges), the fan band.
+// Returns whether an input jumped (the integrator must restart).
 static bool handleStop(ht_world* w, State& s, bool is_sample) {
-  const PlantInputs before = getInputs(w, s);
-  bool term = false;
-  if (is_sample) w->handler->handleEvent(s, w->opts.rtol, term);
-  while (pwmNextEdge(w, s) <= w->t + 1e-12 * std::max(1.0, w->t)) pwmEdge(w, s);
-  pwmTrack(w, s);
+  const Model& m = *w->m;
+  const PlantInputs before = getInputs(m, s);
+  if (is_sample) {
+    ++w->events;
+    controlSample(m, s, w->t, controlIo(w));
+  } else {
+    controlEvents(m, s, w->t, controlIo(w));
+  }
+  if (m.band) trackBand(w, s);
   w->sig_dirty = true;  // signals are evaluated when someone reads them
-  return inputsJumped(w, before, getInputs(w, s));
+  return inputsJumped(w, before, getInputs(m, s));
 }
 
 static int advance(ht_world* w, double t_next, bool is_sample) {
+  const Model& m = *w->m;
   if (w->cv) {
+    if (w->restart) {
+      ht_cv_reinit(w->cv, w->t, w->y.data());
+      w->restart = false;
+    }
     const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
     if (rc < 0) return solverFailure(w, t_next);
     // Write u and z only: the state's time and (rigid) angles are not kept in
     // the State on this path (w->t and w->y hold them), so Simbody's Time and
     // Position stages stay valid for the operator right-hand side.
     State& s = w->state;
-    if (w->rhs_needs_q) {
+    if (m.rhs_needs_q) {
       Vector& Q = s.updQ();
-      for (int i = 0; i < w->nq; ++i) Q[i] = w->y[i];
+      for (int i = 0; i < m.nq; ++i) Q[i] = w->y[i];
     }
     Vector& U = s.updU();
-    for (int i = 0; i < w->nu; ++i) U[i] = w->y[w->nq + i];
+    for (int i = 0; i < m.nu; ++i) U[i] = w->y[m.nq + i];
     Vector& Z = s.updZ();
-    for (int i = 0; i < w->nzs; ++i) Z[i] = w->y[w->nq + w->nu + i];
+    for (int i = 0; i < m.nzs; ++i) Z[i] = w->y[m.nq + m.nu + i];
     w->t = t_next;
     if (handleStop(w, s, is_sample)) {
       ht_cv_reinit(w->cv, t_next, w->y.data());
@@ -678,6 +829,10 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
     }
   } else {
     try {
+      if (w->restart) {
+        w->integ->reinitialize(Stage::Dynamics, false);
+        w->restart = false;
+      }
       Integrator::SuccessfulStepStatus st;
       do {
         st = w->integ->stepTo(t_next, t_next);
@@ -700,31 +855,33 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
   return HT_OK;
 }
 
-
-static double period(const ht_world* w) { return w->has_controller ? w->ctrl.period_s : 0.01; }
-
 extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user) {
   if (!w) return HT_EINVAL;
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
   if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
-  w->err_hist.reserve(size_t(t_end_s / period(w)) + 2);
-  if (w->k == 0 && !w->metrics_started) {
-    updateMetrics(w);
-    if (fn && fn(w, user)) return HT_OK;
-  }
-  const double h = period(w);
-  while (w->t < t_end_s - 1e-9 * h) {
-    const double t_sample = double(w->k + 1) * h;
-    const double t_edge = pwmNextEdge(w, currentState(w));
-    double t_next = std::min(t_sample, t_end_s);
-    if (t_edge < t_next - 1e-9 * h) t_next = t_edge;  // a PWM edge between samples
-    const bool is_sample = std::fabs(t_next - t_sample) <= 1e-9 * h;
-    if (is_sample) t_next = t_sample;
-    if (int rc = advance(w, t_next, is_sample)) return rc;
-    if (is_sample) {
+  try {
+    sizeErrRing(w, t_end_s);
+    if (w->k == 0 && !w->metrics_started) {
       updateMetrics(w);
-      if (fn && fn(w, user)) break;
+      if (fn && fn(w, user)) return HT_OK;
     }
+    const Model& m = *w->m;
+    const double h = m.period();
+    while (w->t < t_end_s - 1e-9 * h) {
+      const double t_sample = double(w->k + 1) * h;
+      const double t_edge = controlNextEvent(m, currentState(w), w->t);
+      double t_next = std::min(t_sample, t_end_s);
+      if (t_edge < t_next - 1e-9 * h) t_next = t_edge;  // an output change between samples
+      const bool is_sample = std::fabs(t_next - t_sample) <= 1e-9 * h;
+      if (is_sample) t_next = t_sample;
+      if (int rc = advance(w, t_next, is_sample)) return rc;
+      if (is_sample) {
+        updateMetrics(w);
+        if (fn && fn(w, user)) break;
+      }
+    }
+  } catch (const std::exception& e) {
+    return fail(w, HT_ENOMEM, "ht_world_run: %s", e.what());
   }
   return HT_OK;
 }
@@ -732,16 +889,21 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
 extern "C" int ht_world_step(ht_world* w) {
   if (!w) return HT_EINVAL;
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_step: call ht_world_init first");
-  const double h = period(w);
-  const double t_sample = double(w->k + 1) * h;
-  if (w->k == 0 && !w->metrics_started) updateMetrics(w);
-  for (;;) {  // PWM edges before the sample are stops of their own
-    const double t_edge = pwmNextEdge(w, currentState(w));
-    const bool is_sample = !(t_edge < t_sample - 1e-9 * h);
-    if (int rc = advance(w, is_sample ? t_sample : t_edge, is_sample)) return rc;
-    if (is_sample) break;
+  try {
+    const Model& m = *w->m;
+    const double h = m.period();
+    const double t_sample = double(w->k + 1) * h;
+    if (w->k == 0 && !w->metrics_started) updateMetrics(w);
+    for (;;) {  // output changes before the sample are stops of their own
+      const double t_edge = controlNextEvent(m, currentState(w), w->t);
+      const bool is_sample = !(t_edge < t_sample - 1e-9 * h);
+      if (int rc = advance(w, is_sample ? t_sample : t_edge, is_sample)) return rc;
+      if (is_sample) break;
+    }
+    updateMetrics(w);
+  } catch (const std::exception& e) {
+    return fail(w, HT_ENOMEM, "ht_world_step: %s", e.what());
   }
-  updateMetrics(w);
   return HT_OK;
 }
 
@@ -751,28 +913,30 @@ extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
 
 // Signals are evaluated from the current state on the first read after a stop
 // (they read state variables only, so this needs no realization); runs whose
-// sample callback reads nothing pay nothing for them.
+// sample callback reads nothing pay nothing for them.  The signal buffer is a
+// cache of the data (mutable, as Simbody's cache entries are).
 static void ensureSignals(const ht_world* cw) {
-  ht_world* w = const_cast<ht_world*>(cw);
-  if (!w->sig_dirty || !w->initialized) return;
-  computeSignals(w, currentState(w));
+  if (!cw->sig_dirty || !cw->initialized) return;
+  ht_world* w = const_cast<ht_world*>(cw);  // the cache only
+  computeSignals(w, currentState(w), w->sig.data(), w->sig.size());
   w->sig_dirty = false;
 }
 
-extern "C" int ht_world_signal_count(const ht_world* w) { return w ? int(w->sigdefs.size()) : 0; }
+extern "C" int ht_world_signal_count(const ht_world* w) { return w ? int(w->m->sigdefs.size()) : 0; }
 
 extern "C" const char* ht_world_signal_name(const ht_world* w, int i) {
-  return (w && i >= 0 && i < int(w->sigdefs.size())) ? w->sigdefs[i].name.c_str() : nullptr;
+  return (w && i >= 0 && i < int(w->m->sigdefs.size())) ? w->m->sigdefs[i].name.c_str() : nullptr;
 }
 
 extern "C" const char* ht_world_signal_unit(const ht_world* w, int i) {
-  return (w && i >= 0 && i < int(w->sigdefs.size())) ? w->sigdefs[i].unit.c_str() : nullptr;
+  return (w && i >= 0 && i < int(w->m->sigdefs.size())) ? w->m->sigdefs[i].unit.c_str() : nullptr;
 }
 
 extern "C" int ht_world_signal_index(const ht_world* w, const char* name) {
   if (!w || !name) return -1;
-  for (size_t i = 0; i < w->sigdefs.size(); ++i)
-    if (w->sigdefs[i].name == name) return int(i);
+  const std::vector<SignalDef>& d = w->m->sigdefs;
+  for (size_t i = 0; i < d.size(); ++i)
+    if (d[i].name == name) return int(i);
   return -1;
 }
 
@@ -783,7 +947,7 @@ extern "C" double ht_world_signal(const ht_world* w, int i) {
 
 extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) {
   const int i = ht_world_signal_index(w, name);
-  if (i < 0) return HT_ENOTFOUND;
+  if (i < 0 || !w->initialized) return HT_ENOTFOUND;
   ensureSignals(w);
   *value = w->sig[i];
   return HT_OK;
@@ -818,11 +982,12 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
   *m = ht_metrics{};
   // e_ss: the largest |e| over the last quarter of the time simulated so far
   // (sample k is at k * period)
-  const double h = period(w);
+  const double h = w->m->period();
   double ess = 0;
-  for (size_t k = w->err_hist.size(); k-- > 0;) {
+  const long kept = std::min<long>(w->err_n, long(w->err_ring.size()));
+  for (long k = w->err_n; k-- > w->err_n - kept;) {
     if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
-    ess = std::max(ess, double(w->err_hist[k]));
+    ess = std::max(ess, double(w->err_ring[size_t(k) % w->err_ring.size()]));
   }
   m->ess_K = ess;
   m->emax_K = w->emax;
@@ -835,8 +1000,6 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
   m->E_in_J = get("E_in_J");
   m->E_air_J = get("E_air_J");
   m->E_out_J = get("E_out_J");
-  double E = 0;
-  for (const NodeDef& n : w->nodes) E += n.C_JK * get(("T_" + n.name + "_K").c_str());
-  m->E_stored_J = E - w->stored0_J;
+  m->E_stored_J = storedHeat(*w->m, w->m->plant->guts().plantZ(currentState(w))) - w->m->stored0_J;
   return HT_OK;
 }

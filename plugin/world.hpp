@@ -10,6 +10,7 @@
 
 #include <Simbody.h>
 
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,16 +39,13 @@ struct PlantInputs {
   double T_amb_K = 298.15;          // ambient temperature
 };
 
-// Controller memory (a discrete variable): PID state and the last outputs.
+// Controller memory (a discrete variable of the State): the law's state x,
+// the commands held since the last sample or event, the last sensor reading.
 struct ControllerMemory {
-  ht_pid_state pid{};
+  std::vector<double> x;
   ht_actuators act{};
   ht_sensors sens{};
-  double T_ref_K = 0;
   long samples = 0;
-  // PWM generator of the poppet runs (one latched pulse per period)
-  long pwm_n = -1;                  // index of the current PWM period
-  bool pwm_on = false;              // fan pulse on
 };
 
 struct RotorDef {
@@ -107,62 +105,109 @@ class ControllerHandler;
 
 }  // namespace ht
 
-struct ht_world {
-  std::string err;
-  // ---- model (constant after init) ----
-  std::vector<ht::RotorDef> rotors;
-  std::vector<ht::CircuitDef> circuits;
-  std::vector<ht::NodeDef> nodes;
-  std::vector<ht::CoolantDef> coolant;
-  std::vector<ht::AirDef> air;
-  std::vector<ht::HeatDef> heat_in, heat_out;
+namespace ht {
+
+// The compiled model (MuJoCo's mjModel, Simbody's System): the components,
+// their layout in the state, the Simbody system and the control law.  Built by
+// the ht_*_add calls, constant after ht_world_init; worlds made from one world
+// (ht_world_create_like) share it.
+struct Model {
+  std::vector<RotorDef> rotors;
+  std::vector<CircuitDef> circuits;
+  std::vector<NodeDef> nodes;
+  std::vector<CoolantDef> coolant;
+  std::vector<AirDef> air;
+  std::vector<HeatDef> heat_in, heat_out;
   bool has_controller = false;
   ht_controller_params ctrl{};
-  ht_io io{};
+  ht_controller law{};                     // the control law (run by controlSample)
+  bool law_owned = false;                  // the built-in law (freed with the model)
   ht_schedule sched[HT_NINPUTS]{};
-  ht_actuators external{};                    // held commands (HT_CONTROL_EXTERNAL)
+  ht_actuators external0{};                // external commands given before init
   double T_amb0_K = 298.15;
-  // roles the controller uses (indices, -1: absent)
+  // roles the controller and the metrics use (indices, -1: absent)
   int fan_rotor = -1, pump_rotor = -1, fan_circuit = -1, pump_circuit = -1;
   int engine_node = -1, radiator_node = -1;
+  bool band = false;                       // the fan band is tracked (PWM poppet runs)
   // z layout of the plant subsystem
   int nz = 0, z_E_in = -1, z_E_air = -1, z_E_out = -1, z_E_hyd = -1;
-  // ---- Simbody ----
-  // Declaration order matters: members die in reverse order, and Simbody
-  // handles, the state and the integrator must die before the system.
+  // Simbody.  Declaration order matters: members die in reverse order, and
+  // Simbody handles and the state must die before the system.
   std::unique_ptr<SimTK::MultibodySystem> sys;
   std::unique_ptr<SimTK::SimbodyMatterSubsystem> matter;
   std::unique_ptr<SimTK::GeneralForceSubsystem> forces;
-  std::unique_ptr<ht::PlantSubsystem> plant;
-  ht::RotorCoupling* coupling = nullptr;     // owned by the force subsystem
-  ht::ControllerHandler* handler = nullptr;  // owned by sys
-  SimTK::State state;                        // current state (CVODE path)
-  SimTK::State* active = nullptr;            // state being handled by an event
-  std::unique_ptr<SimTK::Integrator> integ;
-  // ---- solver ----
-  bool initialized = false;
+  std::unique_ptr<PlantSubsystem> plant;
+  RotorCoupling* coupling = nullptr;       // owned by the force subsystem
+  ControllerHandler* handler = nullptr;    // owned by sys
+  SimTK::State s0;                         // the state at t = 0 before the first sample
   ht_run_options opts{};
+  std::vector<std::string> ynames;         // names of y = [q, u, z]
+  std::vector<double> atol;                // absolute tolerances of y
+  int nq = 0, nu = 0, nzs = 0;             // sizes of q, u, z in y
+  bool rhs_needs_q = false;                // a q-dependent force (compliant hub) exists
+  std::vector<SignalDef> sigdefs;
+  double stored0_J = 0;                    // sum C T at t = 0
+
+  Model() = default;
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
+  ~Model();
+  double period() const { return has_controller ? ctrl.period_s : 0.01; }
+};
+
+}  // namespace ht
+
+// Component handles: an index, good in the world that made it only.
+struct ht_rotor {
+  const ht_world* w;
+  int idx;
+};
+struct ht_circuit {
+  const ht_world* w;
+  int idx;
+};
+struct ht_node {
+  const ht_world* w;
+  int idx;
+};
+
+// A world: a model and the data of one run on it (MuJoCo's mjData, Simbody's
+// State): everything that changes during a run lives here, so a copy of it
+// (ht_world_copy) is a checkpoint.
+struct ht_world {
+  std::string err;
+  std::shared_ptr<ht::Model> m;  // built by this world until init, then shared
+  bool initialized = false;
+  ht_io io{};                    // the controller's I/O (the simulated plant by default)
+  bool io_sim = true;            // io is the simulated plant of this world
+  // ---- run data ----
+  SimTK::State state;            // current state (CVODE path)
+  std::unique_ptr<SimTK::Integrator> integ;
   ht_cv* cv = nullptr;
-  std::vector<double> y, atol;
-  int nq = 0, nu = 0, nzs = 0;   // sizes of q, u, z in y
-  bool rhs_needs_q = false;      // a q-dependent force (compliant hub) exists
+  std::vector<double> y;
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
-  std::vector<std::string> ynames;
+  bool restart = false;          // the integrator restarts at the next advance
   long events = 0, reinits = 0;
-  long k = 0;            // controller samples taken since t = 0
+  long k = 0;                    // controller samples taken since t = 0
   double t = 0;
-  // ---- signals and metrics ----
-  std::vector<ht::SignalDef> sigdefs;
   std::vector<double> sig;
   bool sig_dirty = true;         // sig[] is older than the state
   double e0 = 0, t_reach = -1, emax = 0;
+  bool metrics_started = false;
+  // e_ss: the largest |e| of the samples in the last quarter of the run.  The
+  // samples' |e| are kept in a ring sized at run start to the last quarter
+  // of its end time, so a long real-time run does not grow memory.
+  std::vector<float> err_ring;
+  long err_n = 0;                // samples pushed
   // fan speed band over each PWM period (poppet runs)
   double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
   bool band_have_last = false;
-  bool pwm = false;             // a PWM generator drives the fan's poppets
-  std::vector<float> err_hist;   // |T_e - T_ref| at every sample (for e_ss)
-  double stored0_J = 0;
-  bool metrics_started = false;
+  long band_n = -1;              // PWM period of band_max/min
+
+  // handles given out while building (stable addresses)
+  std::deque<ht_rotor> hrotors;
+  std::deque<ht_circuit> hcircuits;
+  std::deque<ht_node> hnodes;
 
   ht_world() = default;
   ~ht_world();
@@ -173,26 +218,30 @@ namespace ht {
 // Sets w->err from a printf format; returns code.
 int fail(ht_world* w, int code, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
 
-// The controller sample: reads sensors through the I/O table, runs the control
-// law, writes actuators, and stores the held inputs in state s.
-void controlSample(ht_world* w, SimTK::State& s);
+// The controller sample at time t on state s: the environment's scheduled
+// steps, then the control law: sensors read through io (NULL: the simulated
+// plant of s), the law's step and the events due now, the commands written
+// through io and held in s.  The controller event handler and the runners
+// call this one function.  Returns the law's code (<0: it failed).
+int controlSample(const Model& m, SimTK::State& s, double t, const ht_io* io);
+// The law's output changes due at t between samples (PWM edges), written
+// through io.
+void controlEvents(const Model& m, SimTK::State& s, double t, const ht_io* io);
+// Time of the law's next output change (infinity if none).
+double controlNextEvent(const Model& m, const SimTK::State& s, double t);
 
-// PWM of the poppet runs: the time of the next pulse edge (infinity if none),
-// the edge itself (at w->t), and the fan band's tracking at a stop.
-double pwmNextEdge(const ht_world* w, const SimTK::State& s);
-void pwmEdge(ht_world* w, SimTK::State& s);
-void pwmTrack(ht_world* w, const SimTK::State& s);
+// Evaluates every signal from state s at time t into sig (sized to sigdefs).
+void computeSignals(const ht_world* w, const SimTK::State& s, double* sig, size_t n);
 
-// Evaluates every signal from state s into w->sig.
-void computeSignals(ht_world* w, const SimTK::State& s);
+// Sensor readings of the simulated plant at state s, time t.
+void simSensors(const Model& m, const SimTK::State& s, double t, ht_sensors* out);
+// Writes commands into the held inputs of state s.
+void simWrite(const Model& m, SimTK::State& s, const ht_actuators* a);
 
-// Sensor readings of the simulated plant at state s.
-void simSensors(const ht_world* w, const SimTK::State& s, ht_sensors* out);
-
-const PlantInputs& getInputs(const ht_world* w, const SimTK::State& s);
-PlantInputs& updInputs(const ht_world* w, SimTK::State& s);
-const ControllerMemory& getMemory(const ht_world* w, const SimTK::State& s);
-ControllerMemory& updMemory(const ht_world* w, SimTK::State& s);
+const PlantInputs& getInputs(const Model& m, const SimTK::State& s);
+PlantInputs& updInputs(const Model& m, SimTK::State& s);
+const ControllerMemory& getMemory(const Model& m, const SimTK::State& s);
+ControllerMemory& updMemory(const Model& m, SimTK::State& s);
 
 }  // namespace ht
 

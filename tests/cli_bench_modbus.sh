@@ -81,7 +81,7 @@ wait_pid() {
 
 # every data row of a log has the header's number of fields
 check_parseable() {
-  awk -F, '/^#/ {next} !h {h = NF; next} NF != h {bad++} END {exit bad > 0 || h != 18}' "$1" ||
+  awk -F, '/^#/ {next} !h {h = NF; next} NF != h {bad++} END {exit bad > 0 || h != 24}' "$1" ||
     fail "$1 is not a parseable log"
 }
 

@@ -193,6 +193,7 @@ typedef struct ht_actuators {
   double Q_heater_W;        /* heater power asked for (stages x 2 kW on a bench) */
 } ht_actuators;
 
+struct ht_io_status;
 typedef struct ht_io_ops {
   /* Fill *s at (controller) time t_s.  0 ok, <0 failure (timeout, lost link). */
   int (*read_sensors)(void* content, double t_s, ht_sensors* s);
@@ -202,12 +203,32 @@ typedef struct ht_io_ops {
   int (*now)(void* content, double* t_s);
   /* Release the backend. */
   void (*close)(void* content);
+  /* What a bench loop needs to know after a call: link state, faults, the
+   * bench's counters (see ht_io_status).  May be NULL (nothing to report). */
+  void (*status)(void* content, struct ht_io_status* st);
+  /* Lock-step: makes the next write_actuators the bench's request to advance
+   * one period; writes without a request change the outputs only.  May be
+   * NULL (a backend without lock-step). */
+  int (*request_step)(void* content);
 } ht_io_ops;
+
+/* A backend's status (ht_io_ops.status). */
+typedef struct ht_io_status {
+  int link_down;            /* the link is down (reconnecting)                 */
+  const char* range_fault;  /* first sensor out of range in the last read, or NULL (borrowed) */
+  long bench_step;          /* the bench's period counter (-1: unknown)        */
+  int bench_status;         /* the bench's HT_BENCH_STATUS_* bits (-1: unknown) */
+  const char* errmsg;       /* the last failure, "" if none (borrowed)         */
+} ht_io_status;
 
 typedef struct ht_io {
   void* content;            /* backend state (owned by the backend)           */
   const ht_io_ops* ops;     /* its operations                                 */
 } ht_io;
+
+/* The status of io: what its status op reports, or "all well, nothing known"
+ * for a backend without one. */
+void ht_io_get_status(const ht_io* io, ht_io_status* st);
 
 /*------------------------------------------------------------------------------
  * Controller: a discrete-time event handler (PID of eq. 2.37, or an open-loop
@@ -246,12 +267,87 @@ typedef struct ht_controller_params {
   double u_fan_amp_V;       /* open loop: command = step schedule + amp sin(2 pi f t) */
   double u_pump_amp_V;
   double u_sine_freq_Hz;
+  double u_full_V;          /* the valves' full command: commands are held in
+                               0..u_full_V (10 V); 0 means 10 V                  */
 } ht_controller_params;
 
 /* Adds the controller; it reads the fan/pump/engine/radiator signals of the
  * world (rotors "fan", "pump", nodes "engine", "radiator").  io may be NULL
- * (the simulated plant); otherwise the world borrows it. */
+ * (the simulated plant); otherwise the world borrows it.  The control law is
+ * the built-in controller of p (ht_controller_create) unless
+ * ht_world_set_controller hands in another. */
 int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io);
+
+/*------------------------------------------------------------------------------
+ * The control law as an object: a content pointer (its constant parameters)
+ * and an ops table, in the style of ht_io.  Its time-varying state is
+ * state_size() doubles kept by whoever runs it: a discrete variable of the
+ * Simbody State in a simulation (so copying the State checkpoints it), an
+ * array of the loop on a bench.  The same object runs in `run` (the
+ * controller event handler), against the virtual bench and against a real
+ * bench (ht_bench_run): the runners are clocks, not control laws.
+ *
+ * Between samples a law may change its outputs at times it names (the PWM
+ * edges of the poppet drive): next_event gives the time of the next one,
+ * event applies it.  Simulations stop there; a wall-clock bench loop sleeps
+ * to it and writes the outputs.
+ *----------------------------------------------------------------------------*/
+typedef struct ht_controller_ops {
+  const char* name;         /* "pid", "pid-pwm", "open-loop", ... (for logs)   */
+  /* Number of state doubles (>= 0). */
+  int (*state_size)(const void* content);
+  /* The state at the start of a run. */
+  void (*reset)(const void* content, double* x);
+  /* One sample at time t_s with the sensors read now.  *a holds the commands
+   * held until now and receives those to hold from now on.  0 ok, <0 failure
+   * (the runner stops with an error). */
+  int (*step)(const void* content, double* x, double t_s, const ht_sensors* s, ht_actuators* a);
+  /* Time of the next output change between samples (<= t_s: one is due now;
+   * +inf: none).  May be NULL (a law that changes its outputs at samples only). */
+  double (*next_event)(const void* content, const double* x, double t_s);
+  /* Applies the change due at t_s to x and *a. */
+  void (*event)(const void* content, double* x, double t_s, ht_actuators* a);
+  /* Releases the content (NULL: nothing to release). */
+  void (*free)(void* content);
+} ht_controller_ops;
+
+typedef struct ht_controller {
+  void* content;            /* parameters of the law (owned by the controller) */
+  const ht_controller_ops* ops;
+} ht_controller;
+
+/* A step schedule entry: value of `input` from t_s on. */
+typedef struct ht_step {
+  double t_s;
+  double value;
+} ht_step;
+
+/* Schedules a built-in controller follows: the heater power it asks for
+ * (Q_in_W, stepped) and the open-loop commands (u_fan_V, u_pump_V). */
+typedef struct ht_controller_schedules {
+  int n_Q_in, n_u_fan, n_u_pump;                 /* steps in each              */
+  const ht_step* Q_in;                           /* heater power, W            */
+  const ht_step* u_fan;                          /* open-loop fan command, V   */
+  const ht_step* u_pump;                         /* open-loop pump command, V  */
+  double Q_in0_W;                                /* heater power before any step */
+} ht_controller_schedules;
+
+/* The built-in law of p: PID of eq. (2.37) on the servo valves, the PID's
+ * duty through the PWM poppet drive on the poppet valves, the open-loop
+ * schedule plus sines (through the PWM drive on poppets), or external
+ * commands (holds what ht_world_set_actuators wrote).  sched may be NULL. */
+int ht_controller_create(const ht_controller_params* p, const ht_controller_schedules* sched,
+                         ht_controller* out);
+/* Frees the content and clears *c. */
+void ht_controller_free(ht_controller* c);
+
+/* Runs `c` (borrowed: it must outlive the world) as the world's control law
+ * in place of the built-in one.  Before ht_world_init, after ht_controller_add. */
+int ht_world_set_controller(ht_world* w, const ht_controller* c);
+
+/* Holds commands in their ranges: valve commands in 0..u_full_V (NaN -> 0),
+ * duties in 0..1, heater power >= 0, poppet outputs 0 or 1. */
+void ht_actuators_clamp(ht_actuators* a, double u_full_V);
 
 /* Schedules a step of an input at time t_s: "Q_in_W" (heater power the
  * controller writes), "v_ram_ms", "T_amb_K" (plant environment), "u_fan_V",
@@ -312,6 +408,18 @@ int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user);
 /* Advances by exactly one controller period (a step of the discrete clock). */
 int ht_world_step(ht_world* w);
 
+/* Model and data.  An initialized world is a compiled model (components,
+ * layout, Simbody system, control law: constant) and the data of one run on
+ * it (State, solver, metrics, fan band, error history).  ht_world_create_like
+ * makes a new world on the same model, initialized at t = 0: cheap (no
+ * compilation), and independent of w (one per thread may run at the same
+ * time).  ht_world_copy copies the run data of src into dst (worlds of one
+ * model): a checkpoint, or its restore.  A copy is a restart point: both
+ * worlds continue with a fresh integrator history, so dst repeats what src does
+ * from there bit for bit.  NULL / a negative code (message in dst) on failure. */
+ht_world* ht_world_create_like(const ht_world* w);
+int ht_world_copy(ht_world* dst, const ht_world* src);
+
 double ht_world_time(const ht_world* w);
 
 /* Signals: read-only values at the current time, by index or by name. */
@@ -365,12 +473,6 @@ const ht_key_info* ht_key_at(int i);
 const ht_key_info* ht_key_find(const char* name);
 /* Up to n names closest to `name` (edit distance), for "did you mean". */
 int ht_key_suggest(const char* name, const char** out, int n);
-
-/* A step schedule entry: value of `input` from t_s on. */
-typedef struct ht_step {
-  double t_s;
-  double value;
-} ht_step;
 
 #define HT_MAX_STEPS 64
 

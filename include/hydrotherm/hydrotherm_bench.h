@@ -168,6 +168,10 @@ typedef struct ht_bench_options {
   const char* io_uri;     /* for the log header                               */
   volatile sig_atomic_t* stop;   /* set by SIGINT/SIGTERM: stop, write safe state */
   volatile sig_atomic_t* report; /* set by SIGUSR1: print the jitter report, clear */
+  const ht_controller* controller; /* the law to run (borrowed; NULL: the scenario's,
+                                      ht_bench_controller_create)             */
+  long overrun_limit;     /* this many periods in a row past their deadline are a
+                             fault (safe state); 0: never (default 10)         */
 } ht_bench_options;
 
 /* The default safe state: fan and pump full on (10 V, duty 100 %, poppets
@@ -195,10 +199,16 @@ typedef struct ht_bench_result {
   char fault[256];        /* its reason                                       */
   int rt_granted;         /* SCHED_FIFO was granted                           */
   int mlock_granted;      /* mlockall succeeded                               */
+  long events;            /* output changes of the law between samples (PWM edges) */
 } ht_bench_result;
 
-/* Runs the configuration's controller (PID or open loop, as `run` simulates it)
- * against io.  Faults (a failed read or write, a sensor out of range, a link
+/* The scenario's control law (the object `run` simulates: PID, PID duty through
+ * the PWM poppet drive, open-loop schedule and sines), with its heater and
+ * command schedules.  Free with ht_controller_free. */
+int ht_bench_controller_create(const ht_config* c, ht_controller* out);
+
+/* Runs a controller (o->controller, or the configuration's: the same object
+ * `run` simulates) against io.  Faults (a failed read or write, a sensor out of range, a link
  * down) write o->safe within the same period and latch it; they are logged
  * with time and reason.  Returns HT_OK when the loop ran (see r->end), or a
  * negative code with err filled when it could not start. */

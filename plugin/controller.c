@@ -1,0 +1,220 @@
+/* controller.c -- the built-in control laws as ht_controller objects.
+ *
+ * One law, wherever it runs: the Simbody event handler of a simulation and the
+ * bench loop call these same functions; they differ only in their clock and
+ * in where the sensors come from and the commands go.
+ *
+ * The state x (ht_controller_ops.state_size doubles) of the built-in law:
+ *   x[X_INTEG]   PID integrator I (before the intensity factor)
+ *   x[X_FILT]    low-passed error of the derivative filter
+ *   x[X_STARTED] 0 until the first sample has set the filter
+ *   x[X_PWM_N]   index of the current PWM period (-1 before the first)
+ *   x[X_PWM_ON]  1 while the fan's pulse is on
+ *   x[X_DUTY]    the fan duty held since the last sample (the PWM drive's input)
+ *
+ * The PWM poppet drive (poppet valves, Figure D.12): one pulse per period
+ * 1/pwm_freq_Hz that starts at the period's start and lasts duty/f, but never
+ * less than the shortest pulse the valves detect (pwm_min_pulse_s); a duty
+ * whose pulse would be shorter gives none.  A duty lowered during a pulse that
+ * has already lasted longer ends it at that sample (latched PWM).  The fan's
+ * second valve stays off; the pump's valves are open while its duty is > 0.
+ */
+#define _DEFAULT_SOURCE /* M_PI */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config.h"
+#include "hydrotherm/hydrotherm.h"
+#include "pid.h"
+
+enum { X_INTEG, X_FILT, X_STARTED, X_PWM_N, X_PWM_ON, X_DUTY, X_N };
+
+typedef struct builtin {
+  ht_controller_params p;
+  double u_full_V;              /* the valves' full command                    */
+  int pwm;                      /* the PWM poppet drive is on                  */
+  ht_schedule q_in, u_fan, u_pump;
+  double Q_in0_W;
+} builtin;
+
+static double clampd(double x, double lo, double hi) {
+  if (!(x >= lo)) return lo; /* NaN -> lo */
+  return x > hi ? hi : x;
+}
+
+void ht_actuators_clamp(ht_actuators* a, double u_full_V) {
+  const double u = u_full_V > 0 ? u_full_V : 10.0;
+  a->u_fan_V = clampd(a->u_fan_V, 0.0, u);
+  a->u_pump_V = clampd(a->u_pump_V, 0.0, u);
+  a->duty_fan = clampd(a->duty_fan, 0.0, 1.0);
+  a->duty_pump = clampd(a->duty_pump, 0.0, 1.0);
+  a->Q_heater_W = clampd(a->Q_heater_W, 0.0, INFINITY);
+  for (int i = 0; i < 4; ++i) a->poppet[i] = a->poppet[i] != 0;
+}
+
+/* ---- the PWM drive ------------------------------------------------------- */
+
+/* Length of the fan's pulse for a duty: duty T, never shorter than the
+ * shortest pulse the valves detect (a pulse that starts lasts at least that). */
+static double pulse_length(const ht_controller_params* p, double duty) {
+  const double L = duty / p->pwm_freq_Hz;
+  return L > p->pwm_min_pulse_s ? L : p->pwm_min_pulse_s;
+}
+
+static double pwm_next_edge(const ht_controller_params* p, const double* x) {
+  const double T = 1.0 / p->pwm_freq_Hz;
+  const double t_next_start = (x[X_PWM_N] + 1.0) * T;
+  if (x[X_PWM_ON] != 0.0 && x[X_DUTY] < 1.0) {
+    const double t_off = x[X_PWM_N] * T + pulse_length(p, x[X_DUTY]);
+    if (t_off < t_next_start) return t_off;
+  }
+  return t_next_start;
+}
+
+static void pwm_outputs(const double* x, ht_actuators* a) {
+  a->poppet[0] = x[X_PWM_ON] != 0.0;
+  a->poppet[1] = 0; /* Figure D.12: the second valve of each motor stays off */
+  a->poppet[2] = a->duty_pump > 0.0;
+  a->poppet[3] = 0;
+}
+
+/* A sample changes the duty: a shorter duty ends a pulse that has already
+ * lasted longer. */
+static void pwm_sample(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
+  const double T = 1.0 / p->pwm_freq_Hz;
+  x[X_DUTY] = a->duty_fan;
+  if (x[X_PWM_ON] != 0.0 && a->duty_fan < 1.0 &&
+      t >= x[X_PWM_N] * T + pulse_length(p, a->duty_fan) - 1e-12)
+    x[X_PWM_ON] = 0.0;
+  pwm_outputs(x, a);
+}
+
+/* The edge due at t: a period starts (a pulse starts unless the duty is too
+ * short to be detected), or the pulse ends. */
+static void pwm_edge(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
+  const double T = 1.0 / p->pwm_freq_Hz;
+  if (t >= (x[X_PWM_N] + 1.0) * T - 1e-9 * T) {
+    x[X_PWM_N] += 1.0;
+    x[X_PWM_ON] = x[X_DUTY] > 0.0 && x[X_DUTY] / p->pwm_freq_Hz >= p->pwm_min_pulse_s;
+  } else {
+    x[X_PWM_ON] = 0.0;
+  }
+  pwm_outputs(x, a);
+}
+
+/* ---- the built-in law -------------------------------------------------------- */
+
+static int builtin_state_size(const void* content) {
+  (void)content;
+  return X_N;
+}
+
+static void builtin_reset(const void* content, double* x) {
+  (void)content;
+  memset(x, 0, X_N * sizeof *x);
+  x[X_PWM_N] = -1.0;
+}
+
+static int builtin_step(const void* content, double* x, double t, const ht_sensors* s,
+                        ht_actuators* a) {
+  const builtin* b = content;
+  const ht_controller_params* p = &b->p;
+  if (p->mode == HT_CONTROL_EXTERNAL) return 0; /* holds what was written */
+  ht_actuators act = *a;
+  act.Q_heater_W = ht_schedule_value(&b->q_in, t, b->Q_in0_W);
+  if (p->mode == HT_CONTROL_PID) {
+    ht_pid_state st = {x[X_INTEG], x[X_FILT], x[X_STARTED] != 0.0};
+    ht_pid_out out;
+    ht_pid_step(p, &st, s->T_engine_K, ht_pid_reference(p, t), &out);
+    x[X_INTEG] = st.integ;
+    x[X_FILT] = st.filt;
+    x[X_STARTED] = st.started;
+    if (p->valve == HT_VALVE_POPPET) { /* footnote 2: the PID's output is the fan's duty */
+      act.duty_fan = out.u_fan_V;
+      act.duty_pump = p->duty_pump;
+      act.u_fan_V = act.u_pump_V = 0.0;
+    } else {
+      act.u_fan_V = out.u_fan_V;
+      act.u_pump_V = out.u_pump_V;
+    }
+  } else { /* open loop: the command schedule plus sines */
+    const double sn = sin(2.0 * M_PI * p->u_sine_freq_Hz * t);
+    act.u_fan_V = ht_schedule_value(&b->u_fan, t, 0.0) + p->u_fan_amp_V * sn;
+    act.u_pump_V = ht_schedule_value(&b->u_pump, t, 0.0) + p->u_pump_amp_V * sn;
+    if (p->valve == HT_VALVE_POPPET) {
+      /* 0..u_full asks for 0..100 % duty */
+      act.duty_fan = clampd(act.u_fan_V, 0.0, b->u_full_V) / b->u_full_V;
+      act.duty_pump = p->duty_pump;
+    }
+  }
+  ht_actuators_clamp(&act, b->u_full_V);
+  if (b->pwm) pwm_sample(p, x, t, &act);
+  *a = act;
+  return 0;
+}
+
+static double builtin_next_event(const void* content, const double* x, double t) {
+  const builtin* b = content;
+  (void)t;
+  return b->pwm ? pwm_next_edge(&b->p, x) : INFINITY;
+}
+
+static void builtin_event(const void* content, double* x, double t, ht_actuators* a) {
+  const builtin* b = content;
+  if (b->pwm) pwm_edge(&b->p, x, t, a);
+}
+
+static void builtin_free(void* content) { free(content); }
+
+static const ht_controller_ops k_builtin_ops[] = {
+    {"pid", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
+     builtin_free},
+    {"pid-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
+     builtin_free},
+    {"open-loop", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
+     builtin_event, builtin_free},
+    {"open-loop-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
+     builtin_event, builtin_free},
+    {"external", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
+     builtin_event, builtin_free},
+};
+
+static int copy_steps(ht_schedule* dst, const ht_step* src, int n) {
+  memset(dst, 0, sizeof *dst);
+  if (n < 0 || n > HT_MAX_STEPS || (n > 0 && !src)) return HT_EINVAL;
+  for (int i = 0; i < n; ++i) dst->step[i] = src[i];
+  dst->n = n;
+  return HT_OK;
+}
+
+int ht_controller_create(const ht_controller_params* p, const ht_controller_schedules* sc,
+                         ht_controller* out) {
+  if (!p || !out) return HT_EINVAL;
+  memset(out, 0, sizeof *out);
+  if (!(p->period_s > 0) || !(p->T_ref_period_s > 0)) return HT_EINVAL;
+  const int poppet = p->valve == HT_VALVE_POPPET;
+  if (poppet && p->mode != HT_CONTROL_EXTERNAL && !(p->pwm_freq_Hz > 0)) return HT_EINVAL;
+  builtin* b = calloc(1, sizeof *b);
+  if (!b) return HT_ENOMEM;
+  b->p = *p;
+  b->u_full_V = p->u_full_V > 0 ? p->u_full_V : 10.0;
+  b->pwm = poppet && p->mode != HT_CONTROL_EXTERNAL;
+  if (sc && (copy_steps(&b->q_in, sc->Q_in, sc->n_Q_in) || copy_steps(&b->u_fan, sc->u_fan, sc->n_u_fan) ||
+             copy_steps(&b->u_pump, sc->u_pump, sc->n_u_pump))) {
+    free(b);
+    return HT_EINVAL;
+  }
+  b->Q_in0_W = sc ? sc->Q_in0_W : 0.0;
+  int kind = p->mode == HT_CONTROL_EXTERNAL ? 4 : (p->mode == HT_CONTROL_PID ? 0 : 2) + poppet;
+  out->content = b;
+  out->ops = &k_builtin_ops[kind];
+  return HT_OK;
+}
+
+void ht_controller_free(ht_controller* c) {
+  if (!c) return;
+  if (c->ops && c->ops->free && c->content) c->ops->free(c->content);
+  c->content = NULL;
+  c->ops = NULL;
+}
