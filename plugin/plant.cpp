@@ -362,6 +362,8 @@ void computeSignals(const ht_world* world, const State& s, double* sig, size_t n
       put(z[c.z_s[0]]);
       put(z[c.z_s[1]]);
       put(int(i) == w->fan_circuit ? mem.act.duty_fan : mem.act.duty_pump);
+      put(in.pop[i][0]);
+      put(in.pop[i][1]);
     }
     if (c.electro) {
       put(z[c.z_xs]);
@@ -434,6 +436,8 @@ void defineSignals(Model* w) {
       add("s1_" + c.name, "-");
       add("s2_" + c.name, "-");
       add("duty_" + c.name, "-");
+      add("coil1_" + c.name, "-");  // the valves' digital outputs (1: energized)
+      add("coil2_" + c.name, "-");
     }
     if (c.electro) {
       add("x_spool_" + c.name + "_m", "m");

@@ -741,7 +741,10 @@ static void updateMetrics(ht_world* w) {
   }
   if (w->t_reach < 0 && (e * w->e0 <= 0 || w->e0 == 0)) w->t_reach = t;
   if (w->t_reach >= 0) w->emax = std::max(w->emax, std::fabs(e));
-  if (w->err_ring.empty()) sizeErrRing(w, std::max(t, 4.0 * m.period()));
+  // the ring holds the last quarter; a run stepped past what it was sized for
+  // doubles it (a few times in a whole run)
+  if (w->err_ring.size() < size_t(std::ceil(0.25 * t / m.period())) + 2)
+    sizeErrRing(w, std::max(2.0 * t, 4.0 * m.period()));
   w->err_ring[size_t(w->err_n) % w->err_ring.size()] = float(std::fabs(e));
   ++w->err_n;
 }

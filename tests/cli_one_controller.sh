@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# cli_one_controller.sh -- the controller that simulates is the one that drives
+# the bench.  For every shipped scenario (thesis tests 1-20, Figures 4.1 and
+# 4.9, open-loop sines on servo and poppet valves): `hydrotherm run` writes its
+# sensors and commands at every sample; its sensor columns are replayed to
+# `hydrotherm bench --io replay: --lockstep`; the commands the bench loop
+# writes (valve voltages, heater power, duties, the four coil outputs) must
+# equal, sample by sample, those the simulated controller computed, to the
+# bench log's printed precision (6 significant digits), or 1 uV: the replayed
+# temperatures carry 10 significant digits (5e-8 K at 322 K), which the PID's
+# gain (about 1 V/K) turns into a few 1e-8 V.
+# usage: cli_one_controller.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$2
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+D=${HT_ONE_CONTROLLER_S:-220}   # seconds of each scenario (22 000 samples)
+
+scenarios=("$SRC"/examples/thesis/test*.yaml "$SRC/examples/thesis/step_8V.yaml"
+  "$SRC/examples/thesis/fig4_1_step10V.yaml" "$SRC/examples/beyond/open_loop_sine.yaml"
+  "$SRC/examples/beyond/open_loop_sine_poppet.yaml")
+[ "${#scenarios[@]}" -ge 24 ] || fail "expected 24 scenarios, found ${#scenarios[@]}"
+pulsed=0
+for f in "${scenarios[@]}"; do
+  n=$(basename "$f" .yaml)
+  # fig4_1 is a 1 s step response; the others run D seconds
+  d=$D
+  grep -q '^duration_s: *[0-9.]*$' "$f" && { fd=$(sed -n 's/^duration_s: *//p' "$f"); awk -v a="$fd" -v b="$D" 'BEGIN{exit !(a < b)}' && d=$fd; }
+  "$BIN" run "$f" --set duration_s="$d" --out "$T/$n.sim.csv" >"$T/$n.run.out" 2>&1 || { cat "$T/$n.run.out"; fail "$n: run failed"; }
+  # the sensors the simulated controller read, as a replay file
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
+                     print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
+           { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," $c["fan_rpm"] "," $c["pump_rpm"] }' \
+    "$T/$n.sim.csv" >"$T/$n.replay.csv"
+  "$BIN" bench "$f" --io "replay:$T/$n.replay.csv" --lockstep --set duration_s="$d" --out "$T/$n.log.csv" \
+    >"$T/$n.bench.out" 2>&1 || { cat "$T/$n.bench.out"; fail "$n: bench failed"; }
+  # compare row by row: sim row k (t = k h) against bench row k
+  res=$(awk -F, '
+    function near(a, b,   d, m) { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); return d <= 1e-6 + 1e-5 * m }
+    BEGIN {
+      np = split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil1_fan coil2_fan coil1_pump coil2_pump", sp, " ")
+      split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil_fan_1 coil_fan_2 coil_pump_1 coil_pump_2", bp, " ")
+    }
+    FNR == 1 { file++ }
+    file == 1 && FNR == 1 { for (i = 1; i <= NF; ++i) sc[$i] = i; next }
+    file == 1 { ns++; for (p = 1; p <= np; ++p) if (sp[p] in sc) v[ns, p] = $sc[sp[p]]; next }
+    /^#/ { next }
+    file == 2 && !hb { for (i = 1; i <= NF; ++i) bc[$i] = i; hb = 1; next }
+    file == 2 {
+      nb++
+      for (p = 1; p <= np; ++p) {
+        if (!(sp[p] in sc)) continue
+        cmp++
+        if (!near(v[nb, p], $bc[bp[p]])) { bad++; if (!first) first = sprintf("t=%s %s sim %s bench %s", $bc["t_s"], sp[p], v[nb, p], $bc[bp[p]]) }
+      }
+    }
+    END { printf "%d %d %d %d %s\n", ns, nb, cmp, bad, first }' "$T/$n.sim.csv" "$T/$n.log.csv")
+  read -r ns nb cmp bad first <<<"$res"
+  echo "$n: $nb samples, $cmp values compared, $bad differ ${first:-}"
+  [ "$nb" -ge 1 ] && [ "$nb" -ge $((ns - 1)) ] || fail "$n: bench logged $nb samples, the run $ns"
+  [ "$bad" -eq 0 ] || fail "$n: the bench loop's commands differ from the simulated controller's ($first)"
+  case $n in
+    test1[1-9] | test20 | open_loop_sine_poppet)  # poppet: the fan pulses, the pump's valves stay open
+      # a duty whose 1 Hz pulse is longer than the shortest the valves detect
+      # gives pulses: the fan's coil is on at some samples, off at others
+      minp=$(sed -n 's/^pwm_min_pulse_s: *//p' "$f")
+      on=$(awk -F, -v minp="${minp:-0}" '/^#/ {next} !h {for (i = 1; i <= NF; ++i) c[$i] = i; h = 1; next}
+                    {f += $c["coil_fan_1"]; p += $c["coil_pump_1"]; n++; if ($c["duty_fan"] > minp + 0.02) d++}
+                    END {print f + 0, p + 0, n + 0, d + 0}' "$T/$n.log.csv")
+      read -r f p m d <<<"$on"
+      [ "$d" -eq 0 ] || { [ "$f" -gt 0 ] && [ "$f" -lt "$m" ]; } ||
+        fail "$n: the fan's coil never pulses ($f of $m samples on, $d with a detectable duty)"
+      [ "$d" -eq 0 ] || pulsed=$((pulsed + 1))
+      [ "$p" -eq "$m" ] || fail "$n: the pump's valves are not open at every sample ($p of $m)"
+      ;;
+  esac
+done
+# The same law over Modbus/TCP on loopback: the poppet open-loop scenario
+# drives the virtual bench's coil outputs in lock-step; the bench's pump spins
+# (its valves are open) and its fan follows the pulses, as in the simulation.
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+sc="$SRC/examples/beyond/open_loop_sine_poppet.yaml"
+"$BIN" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$T/vb.err" &
+vb=$!
+trap 'kill -9 $vb 2>/dev/null; rm -rf "$T"' EXIT
+for _ in $(seq 1 100); do grep -q "listening on" "$T/vb.err" && break; sleep 0.05; done
+grep -q "listening on" "$T/vb.err" || { cat "$T/vb.err"; fail "modbus: the virtual bench did not start"; }
+timeout 120 "$BIN" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set duration_s=30 \
+  --out "$T/mb.csv" >"$T/mb.out" 2>&1 || { cat "$T/mb.out"; fail "modbus: bench failed"; }
+kill $vb 2>/dev/null
+"$BIN" run "$sc" --set duration_s=30 --out "$T/mbref.csv" >/dev/null 2>&1 || fail "modbus: run failed"
+res=$(awk -F, 'FNR == 1 { file++ } /^#/ { next }
+  !h[file] { for (i = 1; i <= NF; ++i) c[file, $i] = i; h[file] = 1; next }
+  file == 1 && $c[1, "t_s"] >= 20 { rf += $c[1, "fan_rpm"]; rp += $c[1, "pump_rpm"]; nr++ }
+  file == 2 && $c[2, "t_s"] >= 20 { bf += $c[2, "fan_rpm"]; bp += $c[2, "pump_rpm"]; nb++
+                                    on += $c[2, "coil_fan_1"]; pump_open += $c[2, "coil_pump_1"] }
+  END { printf "%.2f %.2f %.2f %.2f %d %d %d\n", rf / nr, bf / nb, rp / nr, bp / nb, on, pump_open, nb }' \
+  "$T/mbref.csv" "$T/mb.csv")
+read -r rf bf rp bp on popen nb <<<"$res"
+echo "modbus lock-step, 20-30 s: fan mean $bf rpm (run $rf), pump mean $bp rpm (run $rp), fan coil on $on of $nb samples, pump valves open $popen"
+[ "$on" -gt 0 ] && [ "$on" -lt "$nb" ] || fail "modbus: the fan's coil output does not pulse"
+[ "$popen" -eq "$nb" ] || fail "modbus: the pump's valves are not open"
+# the bench's plant follows the coils: speeds within 2 % of the simulation's
+# (in lock-step a PWM edge between samples lands at the next sample, <= 10 ms late)
+awk -v a="$bf" -v b="$rf" -v c="$bp" -v d="$rp" 'BEGIN { exit !(b > 100 && d > 100 && (a - b) ^ 2 <= (0.02 * b) ^ 2 && (c - d) ^ 2 <= (0.02 * d) ^ 2) }' ||
+  fail "modbus: the bench's fan/pump ($bf/$bp rpm) do not follow the simulation's ($rf/$rp rpm)"
+
+[ "$pulsed" -ge 1 ] || fail "no poppet scenario pulsed its fan: the coil check checked nothing"
+echo "PASS: bench loop == simulated controller for ${#scenarios[@]} scenarios ($pulsed poppet runs pulsed)"
