@@ -129,12 +129,24 @@ static void test_quadratic_loads_keep_8V_point(void** st) {
 }
 
 /* Chapter 2: the pump's minimum command keeps it near 315 rpm in warm-up. */
+/* Test 1's warm-up (Figure 4.11): the engine below its set point, the fan off,
+ * the pump held at its floor u_min_pump_V.  The plant's pump settles at the
+ * thesis's 315 rpm (1 %), and at the speed an independent steady-state solve
+ * of the pump circuit at that command gives (1e-3). */
 static void test_pump_floor_gives_315_rpm(void** st) {
   (void)st;
   ht_config* c = ht_config_create();
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 60.0);
+  assert_true(sig(w, "T_engine_K") < key(c, "T_ref_offset_K") - 1.0);  /* still warming up */
+  assert_true(sig(w, "fan_rpm") < 1.0);
   double rpm, p;
   steady(c, "pump", key(c, "u_min_pump_V"), &rpm, &p);
-  assert_true(fabs(rpm - 315.0) / 315.0 < 0.01);
+  const double got = sig(w, "pump_rpm");
+  fprintf(stderr, "  warm-up pump %.2f rpm (steady solve %.2f, thesis 315)\n", got, rpm);
+  assert_true(fabs(got - 315.0) / 315.0 < 0.01);
+  assert_true(fabs(got - rpm) / rpm < 1e-3);
+  ht_world_free(&w);
   ht_config_free(&c);
 }
 
@@ -199,11 +211,15 @@ static void test_blocked_motor_pressure_rate(void** st) {
   ht_config_free(&c);
 }
 
-/* Conservation over a warm-up and control transient: integral of Q_in minus
- * heat to air minus Q_out equals the change of stored heat C_e dT_e + C_r dT_r
- * to 0.1 %.  The integrals are taken twice: from the solver's energy states,
- * and independently by the trapezoid rule on the sampled heat flows. */
+/* Conservation over a warm-up and control transient: the integral of Q_in
+ * minus the heat to air minus Q_out equals the change of stored heat
+ * C_e dT_e + C_r dT_r to 0.1 %.  The heat flows are computed here from the
+ * sampled state by eq. (2.36) -- Q_air = eps m_a c_a (T_r - T_amb), m_a =
+ * rho_a A k_v omega_fan -- and the heater's 12 kW, not read from the plant,
+ * and integrated by the trapezoid rule; the solver's own energy integrals
+ * must agree with them too. */
 typedef struct trap {
+  const ht_config* c;
   double t, qin, qair;
   double E_in, E_air;
   int started;
@@ -211,7 +227,12 @@ typedef struct trap {
 
 static int trap_cb(ht_world* w, void* user) {
   trap* z = user;
-  const double t = sig(w, "t_s"), qin = sig(w, "Q_in_W"), qair = sig(w, "Q_air_W");
+  const ht_config* c = z->c;
+  const double t = sig(w, "t_s");
+  const double qin = key(c, "Q_in_W");
+  const double m_a = key(c, "rho_air_kgm3") * key(c, "A_front_m2") * key(c, "k_v_m_per_rad") *
+                     sig(w, "fan_omega_rad_s");
+  const double qair = key(c, "eps") * m_a * key(c, "c_air_JkgK") * (sig(w, "T_radiator_K") - key(c, "T_amb_K"));
   if (z->started) {
     z->E_in += 0.5 * (qin + z->qin) * (t - z->t);
     z->E_air += 0.5 * (qair + z->qair) * (t - z->t);
@@ -230,14 +251,17 @@ static void test_energy_conservation(void** st) {
   const double Te0 = key(c, "T_engine0_K"), Tr0 = key(c, "T_radiator0_K");
   const double Qout = key(c, "Q_out_W");
   ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
-  trap z = {0};
+  trap z = {.c = c};
   const double T = 600.0;
   assert_int_equal(ht_world_run(w, T, trap_cb, &z), HT_OK);
   const double stored = Ce * (sig(w, "T_engine_K") - Te0) + Cr * (sig(w, "T_radiator_K") - Tr0);
-  const double lhs_states = sig(w, "E_in_J") - sig(w, "E_air_J") - sig(w, "E_out_J");
   const double lhs_trap = z.E_in - z.E_air - Qout * T;
-  assert_true(fabs(lhs_states - stored) < 1e-3 * fabs(stored));
+  fprintf(stderr, "  stored %.1f J, in - air - out (eq. 2.36, trapezoid) %.1f J, air by the solver %.1f J, here %.1f J\n",
+          stored, lhs_trap, sig(w, "E_air_J"), z.E_air);
+  assert_true(z.E_air > 0.05 * z.E_in);  /* the fan ran: the air term is not negligible */
   assert_true(fabs(lhs_trap - stored) < 1e-3 * fabs(stored));
+  assert_true(fabs(sig(w, "E_air_J") - z.E_air) < 1e-3 * z.E_air);
+  assert_true(fabs(sig(w, "E_in_J") - z.E_in) < 1e-6 * z.E_in);
   ht_world_free(&w);
   ht_config_free(&c);
 }

@@ -1,0 +1,310 @@
+/* test_model_data.c -- the model/data split and the controller object.
+ *
+ *   - a checkpoint (ht_world_copy) taken at t = 1000 s of Test 1 and restored
+ *     gives the same rest of the run bit for bit, sample by sample, whether
+ *     the original world continues or the copy does; the same for a poppet run
+ *     checkpointed in the middle of a PWM pulse (the law's state is in the
+ *     State);
+ *   - a world made on the same model (ht_world_create_like) runs exactly as a
+ *     world built from scratch; two of them on one model in two threads at the
+ *     same time give what each gives alone;
+ *   - a program's own control law (ht_world_set_controller) runs in the
+ *     simulation, and the same object drives the bench loop (ht_bench_run)
+ *     against a replay of the simulation's sensors, writing the same commands.
+ */
+#include <math.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <cmocka.h>
+
+#include "ht_test.h"
+#include "hydrotherm/hydrotherm.h"
+
+static ht_world* build(const ht_config* c) {
+  ht_world* w = ht_world_create();
+  assert_non_null(w);
+  if (ht_bench_build(w, c, NULL) != HT_OK) fail_msg("build: %s", ht_world_errmsg(w));
+  if (ht_world_init(w, NULL) != HT_OK) fail_msg("init: %s", ht_world_errmsg(w));
+  return w;
+}
+
+/* Every sample's engine temperature, fan speed and fan command. */
+typedef struct trace {
+  long n, cap;
+  double* v;
+} trace;
+
+static int record(ht_world* w, void* user) {
+  trace* tr = user;
+  if (tr->n + 3 > tr->cap) {
+    tr->cap = tr->cap ? 2 * tr->cap : 4096;
+    tr->v = realloc(tr->v, (size_t)tr->cap * sizeof(double));
+    assert_non_null(tr->v);
+  }
+  tr->v[tr->n++] = sig(w, "T_engine_K");
+  tr->v[tr->n++] = sig(w, "fan_rpm");
+  tr->v[tr->n++] = sig(w, "u_fan_V");
+  return 0;
+}
+
+static void same_trace(const trace* a, const trace* b) {
+  assert_true(a->n > 3);
+  assert_int_equal(a->n, b->n);
+  assert_memory_equal(a->v, b->v, (size_t)a->n * sizeof(double));
+}
+
+static void same_metrics(const ht_world* a, const ht_world* b) {
+  ht_metrics ma, mb;
+  assert_int_equal(ht_world_get_metrics(a, &ma), HT_OK);
+  assert_int_equal(ht_world_get_metrics(b, &mb), HT_OK);
+  assert_true(ma.ess_K == mb.ess_K && ma.emax_K == mb.emax_K && ma.pavg_W == mb.pavg_W);
+  assert_true(ma.E_stored_J == mb.E_stored_J && ma.t_reach_s == mb.t_reach_s);
+}
+
+static void checkpoint_case(ht_config* c, double t_ck, double t_end) {
+  ht_world* w = build(c);
+  assert_int_equal(ht_world_run(w, t_ck, NULL, NULL), HT_OK);
+  ht_world* ck = ht_world_create_like(w);
+  assert_non_null(ck);
+  assert_int_equal(ht_world_copy(ck, w), HT_OK); /* save */
+  trace first = {0}, again = {0}, other = {0};
+  assert_int_equal(ht_world_run(w, t_end, record, &first), HT_OK);
+  ht_metrics m1;
+  ht_world_get_metrics(w, &m1);
+  /* the copy continues on its own world exactly as the original did */
+  ht_world* w2 = ht_world_create_like(w);
+  assert_int_equal(ht_world_copy(w2, ck), HT_OK);
+  assert_int_equal(ht_world_run(w2, t_end, record, &other), HT_OK);
+  same_trace(&first, &other);
+  same_metrics(w, w2);
+  /* restore the original world and continue again */
+  assert_int_equal(ht_world_copy(w, ck), HT_OK);
+  assert_true(ht_world_time(w) == t_ck);
+  assert_int_equal(ht_world_run(w, t_end, record, &again), HT_OK);
+  same_trace(&first, &again);
+  ht_metrics m2;
+  ht_world_get_metrics(w, &m2);
+  assert_true(m1.ess_K == m2.ess_K && m1.pavg_W == m2.pavg_W && m1.emax_K == m2.emax_K);
+  fprintf(stderr, "  checkpoint at %g s, %ld samples after it equal; e_ss %.4f K, P_avg %.2f W\n", t_ck,
+          first.n / 3, m1.ess_K, m1.pavg_W);
+  free(first.v);
+  free(again.v);
+  free(other.v);
+  ht_world_free(&w2);
+  ht_world_free(&ck);
+  ht_world_free(&w);
+}
+
+static void test_checkpoint_test1(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  checkpoint_case(c, 1000.0, 2000.0);
+  ht_config_free(&c);
+}
+
+/* Test 11 (poppet valves, PWM at 1 Hz): a checkpoint at 500.155 s, between
+ * two samples in the middle of a PWM period. */
+static void test_checkpoint_poppet_mid_pulse(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  char err[512];
+  const char* src = getenv("HT_SOURCE_DIR");
+  char path[1024];
+  snprintf(path, sizeof path, "%s/examples/thesis/test11.yaml", src ? src : ".");
+  if (ht_config_load_yaml(c, path, err, sizeof err)) fail_msg("%s", err);
+  checkpoint_case(c, 500.155, 800.0);
+  ht_config_free(&c);
+}
+
+/* A world on the same model runs as one built from scratch. */
+static void test_create_like_equals_fresh(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* a = build(c);
+  assert_int_equal(ht_world_run(a, 300.0, NULL, NULL), HT_OK); /* a has run: b must not see it */
+  ht_world* b = ht_world_create_like(a);
+  ht_world* f = build(c);
+  trace tb = {0}, tf = {0};
+  assert_int_equal(ht_world_run(b, 400.0, record, &tb), HT_OK);
+  assert_int_equal(ht_world_run(f, 400.0, record, &tf), HT_OK);
+  same_trace(&tb, &tf);
+  same_metrics(b, f);
+  /* worlds of different models do not mix */
+  assert_true(ht_world_copy(f, b) < 0);
+  free(tb.v);
+  free(tf.v);
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_world_free(&f);
+  ht_config_free(&c);
+}
+
+typedef struct job {
+  ht_world* w;
+  trace tr;
+  int rc;
+} job;
+
+static void* run_job(void* arg) {
+  job* j = arg;
+  j->rc = ht_world_run(j->w, 300.0, record, &j->tr);
+  return NULL;
+}
+
+/* Two data on one model, one per thread at the same time. */
+static void test_one_model_two_threads(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* proto = build(c);
+  job par[2] = {{ht_world_create_like(proto), {0}, -1}, {ht_world_create_like(proto), {0}, -1}};
+  /* the second starts from another state: a checkpoint of a run at 100 s */
+  assert_int_equal(ht_world_run(proto, 100.0, NULL, NULL), HT_OK);
+  assert_int_equal(ht_world_copy(par[1].w, proto), HT_OK);
+  job seq[2] = {{ht_world_create_like(proto), {0}, -1}, {ht_world_create_like(proto), {0}, -1}};
+  assert_int_equal(ht_world_copy(seq[1].w, proto), HT_OK);
+  pthread_t th[2];
+  for (int i = 0; i < 2; ++i) assert_int_equal(pthread_create(&th[i], NULL, run_job, &par[i]), 0);
+  for (int i = 0; i < 2; ++i) assert_int_equal(pthread_join(th[i], NULL), 0);
+  for (int i = 0; i < 2; ++i) run_job(&seq[i]);
+  for (int i = 0; i < 2; ++i) {
+    assert_int_equal(par[i].rc, HT_OK);
+    same_trace(&par[i].tr, &seq[i].tr);
+    free(par[i].tr.v);
+    free(seq[i].tr.v);
+    ht_world_free(&par[i].w);
+    ht_world_free(&seq[i].w);
+  }
+  ht_world_free(&proto);
+  ht_config_free(&c);
+}
+
+/* A program's own law: a proportional fan command on the engine temperature
+ * with a fixed pump command, 12 kW asked of the heaters.  Its one state double
+ * counts its samples. */
+typedef struct p_law {
+  double T_set_K, gain_V_K, u_pump_V;
+} p_law;
+
+static int p_size(const void* c) {
+  (void)c;
+  return 1;
+}
+static void p_reset(const void* c, double* x) {
+  (void)c;
+  x[0] = 0;
+}
+static int p_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  const p_law* p = content;
+  (void)t;
+  a->u_fan_V = p->gain_V_K * (s->T_engine_K - p->T_set_K);
+  a->u_pump_V = p->u_pump_V;
+  a->Q_heater_W = 12000.0;
+  x[0] += 1;
+  return 0;
+}
+static const ht_controller_ops k_p_ops = {"p-fan", p_size, p_reset, p_step, NULL, NULL, NULL};
+
+typedef struct rows {
+  FILE* f;
+} rows;
+
+static int write_row(ht_world* w, void* user) {
+  rows* r = user;
+  fprintf(r->f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", sig(w, "t_s"), sig(w, "T_engine_K"),
+          sig(w, "T_radiator_K"), sig(w, "T_amb_K"), sig(w, "fan_rpm"), sig(w, "pump_rpm"), sig(w, "u_fan_V"),
+          sig(w, "u_pump_V"));
+  return 0;
+}
+
+static void test_own_controller_sim_and_bench(void** st) {
+  (void)st;
+  p_law law = {318.0, 2.0, 4.0};
+  const ht_controller ctl = {&law, &k_p_ops};
+  ht_config* c = ht_config_create();
+  set(c, "duration_s", 300);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &ctl), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  char rp[] = "/tmp/ht_own_ctlXXXXXX";
+  const int fd = mkstemp(rp);
+  assert_true(fd >= 0);
+  rows r = {fdopen(fd, "w")};
+  fprintf(r.f, "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm,u_fan,u_pump\n");
+  assert_int_equal(ht_world_run(w, 300.0, write_row, &r), HT_OK);
+  fclose(r.f);
+  /* in the simulation the law held the plant's commands at every sample */
+  const double T = sig(w, "T_engine_K");
+  assert_true(fabs(sig(w, "u_fan_V") - fmin(10.0, fmax(0.0, 2.0 * (T - 318.0)))) < 1e-12);
+  assert_true(sig(w, "u_pump_V") == 4.0);
+  assert_true(T > 318.0 && sig(w, "fan_rpm") > 100.0); /* the fan is cooling */
+  ht_world_free(&w);
+
+  /* the same object drives the bench loop against the simulation's sensors */
+  char uri[64];
+  snprintf(uri, sizeof uri, "replay:%s", rp);
+  ht_io io;
+  char err[512];
+  assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_OK);
+  char lp[] = "/tmp/ht_own_logXXXXXX";
+  const int lfd = mkstemp(lp);
+  assert_true(lfd >= 0);
+  ht_bench_options o;
+  ht_bench_options_default(&o);
+  o.lockstep = 1;
+  o.controller = &ctl;
+  o.log = fdopen(lfd, "w+");
+  ht_bench_result res;
+  assert_int_equal(ht_bench_run(c, &io, &o, &res, err, sizeof err), HT_OK);
+  ht_io_close(&io);
+  assert_int_equal(res.end, HT_BENCH_END_DONE);
+  assert_int_equal(res.periods, 30000);
+  /* compare the log's commands with the simulation's, sample by sample */
+  rewind(o.log);
+  FILE* sim = fopen(rp, "r");
+  char line[4096], sl[4096];
+  assert_non_null(fgets(sl, sizeof sl, sim));
+  long n = 0;
+  int header = 0;
+  while (fgets(line, sizeof line, o.log)) {
+    if (line[0] == '#') continue;
+    if (!header) {
+      header = 1;
+      continue;
+    }
+    assert_non_null(fgets(sl, sizeof sl, sim));
+    double v[24], s[8];
+    char* p = line;
+    for (int i = 0; i < 8; ++i) v[i] = strtod(p, &p), p += *p == ',';
+    char* q = sl;
+    for (int i = 0; i < 8; ++i) s[i] = strtod(q, &q), q += *q == ',';
+    /* log columns: t_s ... u_fan_V (6), u_pump_V (7); printed to 6 digits */
+    assert_true(fabs(v[0] - s[0]) < 1e-6);
+    assert_true(fabs(v[6] - s[6]) <= 1e-5 * fabs(s[6]) + 1e-9);
+    assert_true(fabs(v[7] - s[7]) <= 1e-5 * fabs(s[7]) + 1e-9);
+    ++n;
+  }
+  assert_int_equal(n, 30000);
+  fclose(sim);
+  fclose(o.log);
+  unlink(rp);
+  unlink(lp);
+  ht_config_free(&c);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_checkpoint_test1),
+      cmocka_unit_test(test_checkpoint_poppet_mid_pulse),
+      cmocka_unit_test(test_create_like_equals_fresh),
+      cmocka_unit_test(test_one_model_two_threads),
+      cmocka_unit_test(test_own_controller_sim_and_bench),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
