@@ -78,7 +78,7 @@ void cli_file_abort(cli_file* a) {
 
 /*------------------------------------------------------------- the CSV rows */
 
-/* Columns every results file has first, in this order (issue 2). */
+/* Columns every results file has first, in this order. */
 static const char* const k_columns[] = {
     "t_s",      "T_engine_K",    "T_radiator_K",   "T_ref_K",   "fan_rpm",
     "pump_rpm", "p_load_fan_Pa", "p_load_pump_Pa", "q_fan_m3s", "q_pump_m3s",

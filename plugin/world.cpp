@@ -115,6 +115,24 @@ int ht_integrator_from_name(const char* s, ht_integrator* out) {
 
 // ---- components -------------------------------------------------------------
 
+// No C++ exception crosses the C API: bodies that allocate run in guard(),
+// which turns an exception into an error code and a message.
+template <class R, class F>
+static R guard(const ht_world* cw, R on_error, F&& f) noexcept {
+  try {
+    return f();
+  } catch (const std::exception& e) {
+    if (cw) {
+      try {
+        cw->err = e.what();
+      } catch (...) {
+      }
+    }
+  } catch (...) {
+  }
+  return on_error;
+}
+
 // Names are unique within a kind (a rotor and its circuit may share "fan").
 static bool nameTaken(const ht_world* w, const char* what, const char* name) {
   if (!std::strcmp(what, "rotor"))
@@ -146,21 +164,23 @@ static int checkAdd(ht_world* w, const char* what, const char* name) {
   } while (0)
 
 extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_params* p) {
-  if (checkAdd(w, "rotor", name)) return nullptr;
-  HT_REQUIRE(w, p, "rotor '%s': no parameters", name);
-  HT_REQUIRE(w, p->J_kgm2 > 0 && std::isfinite(p->J_kgm2), "rotor '%s': J_kgm2 = %g: expected > 0", name, p->J_kgm2);
-  HT_REQUIRE(w, p->B_Nms_rad >= 0, "rotor '%s': B_Nms_rad = %g: expected >= 0", name, p->B_Nms_rad);
-  HT_REQUIRE(w, p->K_quad_Nms2 >= 0, "rotor '%s': K_quad_Nms2 = %g: expected >= 0", name, p->K_quad_Nms2);
-  HT_REQUIRE(w, p->k_hub_Nm_rad <= 0 || p->J_hub_kgm2 > 0, "rotor '%s': J_hub_kgm2 = %g: expected > 0 with a compliant hub", name, p->J_hub_kgm2);
-  RotorDef r;
-  r.name = name;
-  r.p = *p;
-  w->m->rotors.push_back(r);
-  const int idx = int(w->m->rotors.size()) - 1;
-  if (r.name == "fan") w->m->fan_rotor = idx;
-  if (r.name == "pump") w->m->pump_rotor = idx;
-  w->hrotors.push_back(ht_rotor{w, idx});
-  return &w->hrotors.back();
+  return guard<ht_rotor*>(w, nullptr, [&]() -> ht_rotor* {
+    if (checkAdd(w, "rotor", name)) return nullptr;
+    HT_REQUIRE(w, p, "rotor '%s': no parameters", name);
+    HT_REQUIRE(w, p->J_kgm2 > 0 && std::isfinite(p->J_kgm2), "rotor '%s': J_kgm2 = %g: expected > 0", name, p->J_kgm2);
+    HT_REQUIRE(w, p->B_Nms_rad >= 0, "rotor '%s': B_Nms_rad = %g: expected >= 0", name, p->B_Nms_rad);
+    HT_REQUIRE(w, p->K_quad_Nms2 >= 0, "rotor '%s': K_quad_Nms2 = %g: expected >= 0", name, p->K_quad_Nms2);
+    HT_REQUIRE(w, p->k_hub_Nm_rad <= 0 || p->J_hub_kgm2 > 0, "rotor '%s': J_hub_kgm2 = %g: expected > 0 with a compliant hub", name, p->J_hub_kgm2);
+    RotorDef r;
+    r.name = name;
+    r.p = *p;
+    w->m->rotors.push_back(r);
+    const int idx = int(w->m->rotors.size()) - 1;
+    if (r.name == "fan") w->m->fan_rotor = idx;
+    if (r.name == "pump") w->m->pump_rotor = idx;
+    w->hrotors.push_back(ht_rotor{w, idx});
+    return &w->hrotors.back();
+  });
 }
 
 // A handle is good in the world that made it only.
@@ -174,61 +194,65 @@ static int nodeIndex(const ht_world* w, const ht_node* n) {
 
 extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
                                       const ht_circuit_params* p) {
-  if (checkAdd(w, "circuit", name)) return nullptr;
-  const int ri = rotorIndex(w, rotor);
-  HT_REQUIRE(w, ri >= 0, "circuit '%s': no such rotor", name);
-  HT_REQUIRE(w, p, "circuit '%s': no parameters", name);
-  HT_REQUIRE(w, int(w->m->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
-  HT_REQUIRE(w, p->p_supply_Pa >= 0, "circuit '%s': p_supply_Pa = %g: expected >= 0 (tank pressure)", name, p->p_supply_Pa);
-  HT_REQUIRE(w, p->V_t_m3 > 0, "circuit '%s': V_t_m3 = %g: expected > 0", name, p->V_t_m3);
-  HT_REQUIRE(w, p->beta_Pa > 0, "circuit '%s': beta_Pa = %g: expected > 0", name, p->beta_Pa);
-  HT_REQUIRE(w, p->D_m3_rad > 0, "circuit '%s': D_m3_rad = %g: expected > 0", name, p->D_m3_rad);
-  HT_REQUIRE(w, p->R_i_Pa_s_m3 > 0, "circuit '%s': R_i_Pa_s_m3 = %g: expected > 0", name, p->R_i_Pa_s_m3);
-  HT_REQUIRE(w, p->R_cav_Pa_s_m3 > 0, "circuit '%s': R_cav_Pa_s_m3 = %g: expected > 0", name, p->R_cav_Pa_s_m3);
-  HT_REQUIRE(w, p->x_max_m > 0 && p->u_max_V > 0, "circuit '%s': x_max_m and u_max_V must be > 0", name);
-  HT_REQUIRE(w, p->rho_kgm3 > 0 && p->Cd > 0 && p->w_m > 0 && p->orifice_scale > 0, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name);
-  HT_REQUIRE(w, p->dp_lam_Pa > 0, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa);
-  HT_REQUIRE(w, p->tau_valve_s >= 0, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s);
-  CircuitDef c;
-  c.name = name;
-  c.rotor = ri;
-  c.p = *p;
-  c.valve = hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
-                            p->dp_lam_Pa, p->tau_valve_s};
-  c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
-                            p->R_cav_Pa_s_m3};
-  c.is_poppet = p->valve_type == HT_VALVE_POPPET;
-  c.electro = !c.is_poppet && p->servo_model == 1;
-  if (c.electro) {
-    hy_servo_linear_params_thesis(&c.eh);
-    c.eh.rho_kgm3 = p->rho_kgm3;
-    // the spool at 10 V against its spring alone maps onto the orifice's x_max
-    c.eh_x_ref_m = hy_servo_linear_solenoid_force(&c.eh, p->u_max_V / c.eh.R_ohm) / c.eh.k_v_N_m;
-  }
-  if (c.is_poppet) {
-    HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
-    // an open poppet passes what the servo spool passes fully open
-    c.poppet = hy_poppet_params{hy_valve_coefficient(&c.valve) * p->x_max_m, p->tau_open_s,
-                                p->tau_close_s, p->dp_lam_Pa};
-  }
-  w->m->circuits.push_back(c);
-  const int idx = int(w->m->circuits.size()) - 1;
-  if (c.name == "fan") w->m->fan_circuit = idx;
-  if (c.name == "pump") w->m->pump_circuit = idx;
-  w->hcircuits.push_back(ht_circuit{w, idx});
-  return &w->hcircuits.back();
+  return guard<ht_circuit*>(w, nullptr, [&]() -> ht_circuit* {
+    if (checkAdd(w, "circuit", name)) return nullptr;
+    const int ri = rotorIndex(w, rotor);
+    HT_REQUIRE(w, ri >= 0, "circuit '%s': no such rotor", name);
+    HT_REQUIRE(w, p, "circuit '%s': no parameters", name);
+    HT_REQUIRE(w, int(w->m->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
+    HT_REQUIRE(w, p->p_supply_Pa >= 0, "circuit '%s': p_supply_Pa = %g: expected >= 0 (tank pressure)", name, p->p_supply_Pa);
+    HT_REQUIRE(w, p->V_t_m3 > 0, "circuit '%s': V_t_m3 = %g: expected > 0", name, p->V_t_m3);
+    HT_REQUIRE(w, p->beta_Pa > 0, "circuit '%s': beta_Pa = %g: expected > 0", name, p->beta_Pa);
+    HT_REQUIRE(w, p->D_m3_rad > 0, "circuit '%s': D_m3_rad = %g: expected > 0", name, p->D_m3_rad);
+    HT_REQUIRE(w, p->R_i_Pa_s_m3 > 0, "circuit '%s': R_i_Pa_s_m3 = %g: expected > 0", name, p->R_i_Pa_s_m3);
+    HT_REQUIRE(w, p->R_cav_Pa_s_m3 > 0, "circuit '%s': R_cav_Pa_s_m3 = %g: expected > 0", name, p->R_cav_Pa_s_m3);
+    HT_REQUIRE(w, p->x_max_m > 0 && p->u_max_V > 0, "circuit '%s': x_max_m and u_max_V must be > 0", name);
+    HT_REQUIRE(w, p->rho_kgm3 > 0 && p->Cd > 0 && p->w_m > 0 && p->orifice_scale > 0, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name);
+    HT_REQUIRE(w, p->dp_lam_Pa > 0, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa);
+    HT_REQUIRE(w, p->tau_valve_s >= 0, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s);
+    CircuitDef c;
+    c.name = name;
+    c.rotor = ri;
+    c.p = *p;
+    c.valve = hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
+                              p->dp_lam_Pa, p->tau_valve_s};
+    c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
+                              p->R_cav_Pa_s_m3};
+    c.is_poppet = p->valve_type == HT_VALVE_POPPET;
+    c.electro = !c.is_poppet && p->servo_model == 1;
+    if (c.electro) {
+      hy_servo_linear_params_thesis(&c.eh);
+      c.eh.rho_kgm3 = p->rho_kgm3;
+      // the spool at 10 V against its spring alone maps onto the orifice's x_max
+      c.eh_x_ref_m = hy_servo_linear_solenoid_force(&c.eh, p->u_max_V / c.eh.R_ohm) / c.eh.k_v_N_m;
+    }
+    if (c.is_poppet) {
+      HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
+      // an open poppet passes what the servo spool passes fully open
+      c.poppet = hy_poppet_params{hy_valve_coefficient(&c.valve) * p->x_max_m, p->tau_open_s,
+                                  p->tau_close_s, p->dp_lam_Pa};
+    }
+    w->m->circuits.push_back(c);
+    const int idx = int(w->m->circuits.size()) - 1;
+    if (c.name == "fan") w->m->fan_circuit = idx;
+    if (c.name == "pump") w->m->pump_circuit = idx;
+    w->hcircuits.push_back(ht_circuit{w, idx});
+    return &w->hcircuits.back();
+  });
 }
 
 extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K) {
-  if (checkAdd(w, "node", name)) return nullptr;
-  HT_REQUIRE(w, C_JK > 0 && std::isfinite(C_JK), "node '%s': C_JK = %g: expected > 0", name, C_JK);
-  HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
-  w->m->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
-  const int idx = int(w->m->nodes.size()) - 1;
-  if (w->m->nodes.back().name == "engine") w->m->engine_node = idx;
-  if (w->m->nodes.back().name == "radiator") w->m->radiator_node = idx;
-  w->hnodes.push_back(ht_node{w, idx});
-  return &w->hnodes.back();
+  return guard<ht_node*>(w, nullptr, [&]() -> ht_node* {
+    if (checkAdd(w, "node", name)) return nullptr;
+    HT_REQUIRE(w, C_JK > 0 && std::isfinite(C_JK), "node '%s': C_JK = %g: expected > 0", name, C_JK);
+    HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
+    w->m->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
+    const int idx = int(w->m->nodes.size()) - 1;
+    if (w->m->nodes.back().name == "engine") w->m->engine_node = idx;
+    if (w->m->nodes.back().name == "radiator") w->m->radiator_node = idx;
+    w->hnodes.push_back(ht_node{w, idx});
+    return &w->hnodes.back();
+  });
 }
 
 static int checkLink(ht_world* w, const char* what) {
@@ -239,94 +263,108 @@ static int checkLink(ht_world* w, const char* what) {
 
 extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
                                    const ht_coolant_params* p) {
-  if (int rc = checkLink(w, "coolant loop")) return rc;
-  const int h = nodeIndex(w, hot), c = nodeIndex(w, cold), r = rotorIndex(w, pump);
-  if (h < 0 || c < 0 || r < 0 || h == c) return fail(w, HT_EINVAL, "coolant loop: needs two distinct nodes and a pump rotor");
-  if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
-  if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
-    return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
-  w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "coolant loop")) return rc;
+    const int h = nodeIndex(w, hot), c = nodeIndex(w, cold), r = rotorIndex(w, pump);
+    if (h < 0 || c < 0 || r < 0 || h == c) return fail(w, HT_EINVAL, "coolant loop: needs two distinct nodes and a pump rotor");
+    if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
+    if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
+      return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
+    w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p) {
-  if (int rc = checkLink(w, "radiator air")) return rc;
-  const int n = nodeIndex(w, radiator), r = rotorIndex(w, fan);
-  if (n < 0 || r < 0) return fail(w, HT_EINVAL, "radiator air: needs a node and a fan rotor");
-  if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
-  if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
-  if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
-  AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}, {}};
-  th_radiator_params_thesis(&a.rad);
-  w->m->air.push_back(a);
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "radiator air")) return rc;
+    const int n = nodeIndex(w, radiator), r = rotorIndex(w, fan);
+    if (n < 0 || r < 0) return fail(w, HT_EINVAL, "radiator air: needs a node and a fan rotor");
+    if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
+    if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
+    if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
+    AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}, {}};
+    th_radiator_params_thesis(&a.rad);
+    w->m->air.push_back(a);
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W) {
-  if (int rc = checkLink(w, "heat input")) return rc;
-  const int n = nodeIndex(w, node);
-  if (n < 0) return fail(w, HT_EINVAL, "heat input: no such node");
-  if (int(w->m->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
-  if (!std::isfinite(Q0_W)) return fail(w, HT_EINVAL, "heat input: Q0_W is not finite");
-  w->m->heat_in.push_back(HeatDef{n, Q0_W});
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "heat input")) return rc;
+    const int n = nodeIndex(w, node);
+    if (n < 0) return fail(w, HT_EINVAL, "heat input: no such node");
+    if (int(w->m->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
+    if (!std::isfinite(Q0_W)) return fail(w, HT_EINVAL, "heat input: Q0_W is not finite");
+    w->m->heat_in.push_back(HeatDef{n, Q0_W});
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W) {
-  if (int rc = checkLink(w, "heat loss")) return rc;
-  const int n = nodeIndex(w, node);
-  if (n < 0) return fail(w, HT_EINVAL, "heat loss: no such node");
-  if (!std::isfinite(Q_W)) return fail(w, HT_EINVAL, "heat loss: Q_W is not finite");
-  w->m->heat_out.push_back(HeatDef{n, Q_W});
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "heat loss")) return rc;
+    const int n = nodeIndex(w, node);
+    if (n < 0) return fail(w, HT_EINVAL, "heat loss: no such node");
+    if (!std::isfinite(Q_W)) return fail(w, HT_EINVAL, "heat loss: Q_W is not finite");
+    w->m->heat_out.push_back(HeatDef{n, Q_W});
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io) {
-  if (int rc = checkLink(w, "controller")) return rc;
-  if (w->m->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
-  if (!p || !(p->period_s > 0)) return fail(w, HT_EINVAL, "controller: period_s must be > 0");
-  if (!(p->T_ref_period_s > 0)) return fail(w, HT_EINVAL, "controller: T_ref_period_s must be > 0");
-  if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V) return fail(w, HT_EINVAL, "controller: u_max_V is below a command floor");
-  if (p->int_max < p->int_min) return fail(w, HT_EINVAL, "controller: int_max < int_min");
-  if (!(p->u_full_V >= 0)) return fail(w, HT_EINVAL, "controller: u_full_V = %g: expected >= 0", p->u_full_V);
-  ht_controller law;  // the built-in law is made at init, with the schedules
-  if (int rc = ht_controller_create(p, nullptr, &law))
-    return fail(w, rc, "controller: the parameters make no control law (period_s, T_ref_period_s and, for poppet valves, pwm_freq_Hz must be > 0)");
-  ht_controller_free(&law);
-  w->m->ctrl = *p;
-  if (!(w->m->ctrl.u_full_V > 0)) w->m->ctrl.u_full_V = 10.0;
-  w->m->has_controller = true;
-  w->m->law_owned = true;
-  if (io && io->ops) {
-    w->io = *io;
-    w->io_sim = false;
-  }
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "controller")) return rc;
+    if (w->m->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
+    if (!p || !(p->period_s > 0)) return fail(w, HT_EINVAL, "controller: period_s must be > 0");
+    if (!(p->T_ref_period_s > 0)) return fail(w, HT_EINVAL, "controller: T_ref_period_s must be > 0");
+    if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V) return fail(w, HT_EINVAL, "controller: u_max_V is below a command floor");
+    if (p->int_max < p->int_min) return fail(w, HT_EINVAL, "controller: int_max < int_min");
+    if (!(p->u_full_V >= 0)) return fail(w, HT_EINVAL, "controller: u_full_V = %g: expected >= 0", p->u_full_V);
+    ht_controller law;  // the built-in law is made at init, with the schedules
+    if (int rc = ht_controller_create(p, nullptr, &law))
+      return fail(w, rc, "controller: the parameters make no control law (period_s, T_ref_period_s and, for poppet valves, pwm_freq_Hz must be > 0)");
+    ht_controller_free(&law);
+    w->m->ctrl = *p;
+    if (!(w->m->ctrl.u_full_V > 0)) w->m->ctrl.u_full_V = 10.0;
+    w->m->has_controller = true;
+    w->m->law_owned = true;
+    if (io && io->ops) {
+      w->io = *io;
+      w->io_sim = false;
+    }
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
-  if (int rc = checkLink(w, "controller")) return rc;
-  if (!w->m->has_controller) return fail(w, HT_ESTATE, "ht_world_set_controller: add the controller (ht_controller_add) first");
-  if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
-    return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
-  if (!c->ops->next_event != !c->ops->event)
-    return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
-  w->m->law = *c;
-  w->m->law_owned = false;
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "controller")) return rc;
+    if (!w->m->has_controller) return fail(w, HT_ESTATE, "ht_world_set_controller: add the controller (ht_controller_add) first");
+    if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
+      return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
+    if (!c->ops->next_event != !c->ops->event)
+      return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
+    w->m->law = *c;
+    w->m->law_owned = false;
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, double value) {
-  if (!w) return HT_EINVAL;
-  const int i = input ? ht_input_index(input) : -1;
-  if (i < 0) return fail(w, HT_ENOTFOUND, "schedule: unknown input '%s' (expected Q_in_W, v_ram_ms, T_amb_K, u_fan_V or u_pump_V)", input ? input : "");
-  ht_schedule& s = w->m->sched[i];
-  if (!std::isfinite(t_s) || !std::isfinite(value) || t_s < 0) return fail(w, HT_EINVAL, "schedule %s: t_s and value must be finite, t_s >= 0", input);
-  if (s.n > 0 && t_s < s.step[s.n - 1].t_s) return fail(w, HT_EINVAL, "schedule %s: step at %g s is before the previous one", input, t_s);
-  if (s.n >= HT_MAX_STEPS) return fail(w, HT_EINVAL, "schedule %s: at most %d steps", input, HT_MAX_STEPS);
-  s.step[s.n++] = ht_step{t_s, value};
-  if (i == HT_IN_T_AMB && t_s == 0) w->m->T_amb0_K = value;
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w) return HT_EINVAL;
+    const int i = input ? ht_input_index(input) : -1;
+    if (i < 0) return fail(w, HT_ENOTFOUND, "schedule: unknown input '%s' (expected Q_in_W, v_ram_ms, T_amb_K, u_fan_V or u_pump_V)", input ? input : "");
+    ht_schedule& s = w->m->sched[i];
+    if (!std::isfinite(t_s) || !std::isfinite(value) || t_s < 0) return fail(w, HT_EINVAL, "schedule %s: t_s and value must be finite, t_s >= 0", input);
+    if (s.n > 0 && t_s < s.step[s.n - 1].t_s) return fail(w, HT_EINVAL, "schedule %s: step at %g s is before the previous one", input, t_s);
+    if (s.n >= HT_MAX_STEPS) return fail(w, HT_EINVAL, "schedule %s: at most %d steps", input, HT_MAX_STEPS);
+    s.step[s.n++] = ht_step{t_s, value};
+    if (i == HT_IN_T_AMB && t_s == 0) w->m->T_amb0_K = value;
+    return HT_OK;
+  });
 }
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b);
@@ -337,39 +375,43 @@ static State& updCurrentState(ht_world* w) { return w->integ ? w->integ->updAdva
 static const ht_io* controlIo(const ht_world* w) { return w->io_sim ? nullptr : &w->io; }
 
 extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
-  if (!w || !a) return HT_EINVAL;
-  const Model& m = *w->m;
-  if (!m.has_controller || m.ctrl.mode != HT_CONTROL_EXTERNAL)
-    return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
-  ht_actuators act = *a;
-  ht_actuators_clamp(&act, m.ctrl.u_full_V);
-  if (!w->initialized) {
-    w->m->external0 = act;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w || !a) return HT_EINVAL;
+    const Model& m = *w->m;
+    if (!m.has_controller || m.ctrl.mode != HT_CONTROL_EXTERNAL)
+      return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
+    ht_actuators act = *a;
+    ht_actuators_clamp(&act, m.ctrl.u_full_V);
+    if (!w->initialized) {
+      w->m->external0 = act;
+      return HT_OK;
+    }
+    // applied at once: the held inputs of the current state change now, and the
+    // integrator restarts if they jumped
+    State& s = updCurrentState(w);
+    const PlantInputs before = getInputs(m, s);
+    updMemory(m, s).act = act;
+    if (w->io_sim)
+      simWrite(m, s, &act);
+    else if (w->io.ops && w->io.ops->write_actuators)
+      w->io.ops->write_actuators(w->io.content, w->t, &act);
+    if (inputsJumped(w, before, getInputs(m, s))) {
+      ++w->reinits;
+      if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
+      if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
+    }
+    w->sig_dirty = true;
     return HT_OK;
-  }
-  // applied at once: the held inputs of the current state change now, and the
-  // integrator restarts if they jumped
-  State& s = updCurrentState(w);
-  const PlantInputs before = getInputs(m, s);
-  updMemory(m, s).act = act;
-  if (w->io_sim)
-    simWrite(m, s, &act);
-  else if (w->io.ops && w->io.ops->write_actuators)
-    w->io.ops->write_actuators(w->io.content, w->t, &act);
-  if (inputsJumped(w, before, getInputs(m, s))) {
-    ++w->reinits;
-    if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
-    if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
-  }
-  w->sig_dirty = true;
-  return HT_OK;
+  });
 }
 
 extern "C" int ht_world_get_sensors(const ht_world* w, ht_sensors* s) {
-  if (!w || !s) return HT_EINVAL;
-  if (!w->initialized) return HT_ESTATE;
-  simSensors(*w->m, currentState(w), w->t, s);
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w || !s) return HT_EINVAL;
+    if (!w->initialized) return HT_ESTATE;
+    simSensors(*w->m, currentState(w), w->t, s);
+    return HT_OK;
+  });
 }
 
 // ---- initialization ---------------------------------------------------------
@@ -626,7 +668,7 @@ extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
   // a checkpoint is a restart point: both continue from it with a fresh
   // integrator history, so the copy repeats the original bit for bit
   dst->restart = true;
-  const_cast<ht_world*>(src)->restart = true;
+  src->restart = true;
   return HT_OK;
 }
 
@@ -918,9 +960,8 @@ extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
 // (they read state variables only, so this needs no realization); runs whose
 // sample callback reads nothing pay nothing for them.  The signal buffer is a
 // cache of the data (mutable, as Simbody's cache entries are).
-static void ensureSignals(const ht_world* cw) {
-  if (!cw->sig_dirty || !cw->initialized) return;
-  ht_world* w = const_cast<ht_world*>(cw);  // the cache only
+static void ensureSignals(const ht_world* w) {
+  if (!w->sig_dirty || !w->initialized) return;
   computeSignals(w, currentState(w), w->sig.data(), w->sig.size());
   w->sig_dirty = false;
 }
@@ -949,11 +990,13 @@ extern "C" double ht_world_signal(const ht_world* w, int i) {
 }
 
 extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) {
-  const int i = ht_world_signal_index(w, name);
-  if (i < 0 || !w->initialized) return HT_ENOTFOUND;
-  ensureSignals(w);
-  *value = w->sig[i];
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    const int i = ht_world_signal_index(w, name);
+    if (i < 0 || !w->initialized) return HT_ENOTFOUND;
+    ensureSignals(w);
+    *value = w->sig[i];
+    return HT_OK;
+  });
 }
 
 extern "C" int ht_world_get_stats(const ht_world* w, ht_stats* s) {
@@ -979,30 +1022,32 @@ extern "C" int ht_world_get_stats(const ht_world* w, ht_stats* s) {
 }
 
 extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
-  if (!w || !m) return HT_EINVAL;
-  if (!w->initialized) return HT_ESTATE;
-  ensureSignals(w);
-  *m = ht_metrics{};
-  // e_ss: the largest |e| over the last quarter of the time simulated so far
-  // (sample k is at k * period)
-  const double h = w->m->period();
-  double ess = 0;
-  const long kept = std::min<long>(w->err_n, long(w->err_ring.size()));
-  for (long k = w->err_n; k-- > w->err_n - kept;) {
-    if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
-    ess = std::max(ess, double(w->err_ring[size_t(k) % w->err_ring.size()]));
-  }
-  m->ess_K = ess;
-  m->emax_K = w->emax;
-  m->t_reach_s = w->t_reach;
-  auto get = [w](const char* n) {
-    const int i = ht_world_signal_index(w, n);
-    return i >= 0 ? w->sig[i] : 0.0;
-  };
-  m->pavg_W = w->t > 0 ? get("E_hyd_J") / w->t : 0.0;
-  m->E_in_J = get("E_in_J");
-  m->E_air_J = get("E_air_J");
-  m->E_out_J = get("E_out_J");
-  m->E_stored_J = storedHeat(*w->m, w->m->plant->guts().plantZ(currentState(w))) - w->m->stored0_J;
-  return HT_OK;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w || !m) return HT_EINVAL;
+    if (!w->initialized) return HT_ESTATE;
+    ensureSignals(w);
+    *m = ht_metrics{};
+    // e_ss: the largest |e| over the last quarter of the time simulated so far
+    // (sample k is at k * period)
+    const double h = w->m->period();
+    double ess = 0;
+    const long kept = std::min<long>(w->err_n, long(w->err_ring.size()));
+    for (long k = w->err_n; k-- > w->err_n - kept;) {
+      if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
+      ess = std::max(ess, double(w->err_ring[size_t(k) % w->err_ring.size()]));
+    }
+    m->ess_K = ess;
+    m->emax_K = w->emax;
+    m->t_reach_s = w->t_reach;
+    auto get = [w](const char* n) {
+      const int i = ht_world_signal_index(w, n);
+      return i >= 0 ? w->sig[i] : 0.0;
+    };
+    m->pavg_W = w->t > 0 ? get("E_hyd_J") / w->t : 0.0;
+    m->E_in_J = get("E_in_J");
+    m->E_air_J = get("E_air_J");
+    m->E_out_J = get("E_out_J");
+    m->E_stored_J = storedHeat(*w->m, w->m->plant->guts().plantZ(currentState(w))) - w->m->stored0_J;
+    return HT_OK;
+  });
 }

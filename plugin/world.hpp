@@ -175,7 +175,7 @@ struct ht_node {
 // State): everything that changes during a run lives here, so a copy of it
 // (ht_world_copy) is a checkpoint.
 struct ht_world {
-  std::string err;
+  mutable std::string err;       // the last failure's message (set by const calls too)
   std::shared_ptr<ht::Model> m;  // built by this world until init, then shared
   bool initialized = false;
   ht_io io{};                    // the controller's I/O (the simulated plant by default)
@@ -186,12 +186,13 @@ struct ht_world {
   ht_cv* cv = nullptr;
   std::vector<double> y;
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
-  bool restart = false;          // the integrator restarts at the next advance
+  mutable bool restart = false;  // the integrator restarts at the next advance (a copy
+                                 // taken of this world sets it: solver bookkeeping)
   long events = 0, reinits = 0;
   long k = 0;                    // controller samples taken since t = 0
   double t = 0;
-  std::vector<double> sig;
-  bool sig_dirty = true;         // sig[] is older than the state
+  mutable std::vector<double> sig;  // signal cache, evaluated when read
+  mutable bool sig_dirty = true;    // sig[] is older than the state
   double e0 = 0, t_reach = -1, emax = 0;
   bool metrics_started = false;
   // e_ss: the largest |e| of the samples in the last quarter of the run.  The

@@ -78,7 +78,7 @@ static void steady(const ht_config* c, const char* which, double u, double* rpm,
   *rpm = D * *p / B * RPM;
 }
 
-/* DESIGN.md / issue 2: an 8 V step on both valves from rest gives the Figure
+/* DESIGN.md: an 8 V step on both valves from rest gives the Figure
  * 4.7/4.8 steady states of the M-file model: fan 955 rpm at 2.86 MPa, pump
  * 1290 rpm at 1.27 MPa (within 2 %), and the simulation settles on the
  * independently solved steady state to 1e-4. */
@@ -448,7 +448,7 @@ static void test_test1_behaviour(void** st) {
   assert_true(fabs(sig(w, "T_engine_K") - 322.0) < 0.2);
   ht_stats s;
   ht_world_get_stats(w, &s);
-  /* issue 2's target: at most 1.5 RHS evaluations per control period */
+  /* the core's target: at most 1.5 RHS evaluations per control period */
   assert_true((double)s.rhs_evals / (double)s.events <= 1.5);
   ht_world_free(&w);
   ht_config_free(&c);
