@@ -117,7 +117,7 @@ install(TARGETS hydrotherm hydrotherm_lib ht_cvode
 file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h)
 install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
 install(DIRECTORY examples/thesis DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
-install(FILES examples/c/thesis_test1.c examples/c/CMakeLists.txt
+install(FILES examples/c/thesis_test1.c examples/c/own_controller.c examples/c/CMakeLists.txt
   DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/c)
 set(HT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
 install(EXPORT hydrothermTargets NAMESPACE hydrotherm:: FILE hydrothermTargets.cmake

@@ -27,6 +27,10 @@ cmake --build "$tmp/ex" >>"$tmp/ex.log" 2>&1 ||
 out=$("$tmp/ex/thesis_test1" 20) || { echo "$out" >&2; fail "thesis_test1 (find_package)"; }
 echo "$out"
 grep -q "PASS" <<<"$out" || fail "thesis_test1 (find_package) did not pass"
+# a program's own control law (ht_controller) run by the installed library
+out=$("$tmp/ex/own_controller" 1500) || { echo "$out" >&2; fail "own_controller (find_package)"; }
+echo "$out"
+grep -q "PASS" <<<"$out" || fail "own_controller did not pass"
 
 # 2. pkg-config hydrotherm
 export PKG_CONFIG_PATH="$libdir/pkgconfig"
