@@ -21,3 +21,7 @@ target_link_libraries(ht_bench PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_h
 add_executable(ht_rhs_cost rhs_cost.c)
 target_compile_options(ht_rhs_cost PRIVATE ${HT_WARN})
 target_link_libraries(ht_rhs_cost PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+
+add_executable(ht_model_cost model_cost.c)
+target_compile_options(ht_model_cost PRIVATE ${HT_WARN})
+target_link_libraries(ht_model_cost PRIVATE hydrotherm_lib ${M_LIB})
