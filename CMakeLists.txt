@@ -114,9 +114,9 @@ install(TARGETS hydrotherm hydrotherm_lib ht_cvode
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h)
+file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.hpp)
 install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
-install(DIRECTORY examples/thesis DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
+install(DIRECTORY examples/thesis examples/simbody DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
 install(FILES examples/c/thesis_test1.c examples/c/own_controller.c examples/c/CMakeLists.txt
   DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/c)
 set(HT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)

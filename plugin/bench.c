@@ -124,8 +124,13 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   ht_rotor_params fan = {J_fan, V(K_B_FAN), V(K_TL_FAN), 0.0, V(K_HUB_J), V(K_HUB_K), V(K_HUB_C),
                          V(K_KQ_FAN)};
   ht_rotor_params pump = {V(K_J_PUMP), V(K_B_PUMP), V(K_TL_PUMP), 0.0, 0.0, 0.0, 0.0, V(K_KQ_PUMP)};
-  ht_rotor* rf = ht_rotor_add(w, "fan", &fan);
-  ht_rotor* rp = ht_rotor_add(w, "pump", &pump);
+  /* shafts of a program's own system named fan and pump serve as they are */
+  ht_rotor* rf = ht_world_shaft_(w, "fan");
+  ht_rotor* rp = ht_world_shaft_(w, "pump");
+  if (rf && ht_shaft_set_loads_(w, rf, &fan)) return HT_EINVAL;
+  if (rp && ht_shaft_set_loads_(w, rp, &pump)) return HT_EINVAL;
+  if (!rf) rf = ht_rotor_add(w, "fan", &fan);
+  if (!rp) rp = ht_rotor_add(w, "pump", &pump);
   if (!rf || !rp) return HT_EINVAL;
   const ht_circuit_params cf = circuit_params(c, V(K_PS_FAN), V(K_DM_FAN), V(K_VT_FAN));
   const ht_circuit_params cp = circuit_params(c, V(K_PS_PUMP), V(K_DM_PUMP), V(K_VT_PUMP));

@@ -61,6 +61,11 @@ double ht_schedule_value(const ht_schedule* s, double t, double def);
 void ht_format_error(char* err, size_t len, const char* fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
+/* Shafts of a program's own Simbody system (simbody.hpp) already in a world:
+ * ht_bench_build uses rotors "fan" and "pump" given so, with the scenario's loads. */
+ht_rotor* ht_world_shaft_(ht_world* w, const char* name);
+int ht_shaft_set_loads_(ht_world* w, ht_rotor* r, const ht_rotor_params* p);
+
 /* The controller parameters of the thesis bench from a configuration. */
 void ht_bench_controller_params(const ht_config* c, ht_controller_params* p);
 

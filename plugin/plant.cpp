@@ -322,9 +322,9 @@ double controlNextEvent(const Model& m, const State& s, double t) {
   return m.law.ops->next_event(m.law.content, getMemory(m, s).x.data(), t);
 }
 
-void computeSignals(const ht_world* world, const State& s, double* sig, size_t nsig) {
-  const Model* w = world->m.get();
-  const double t = world->t;
+void computeSignals(const Model& model, const State& s, double t, const BandView* band, double* sig,
+                    size_t nsig) {
+  const Model* w = &model;
   const double* u = &s.getU()[0];
   const double* z = &w->plant->guts().plantZ(s)[0];
   const PlantInputs& in = getInputs(*w, s);
@@ -381,8 +381,8 @@ void computeSignals(const ht_world* world, const State& s, double* sig, size_t n
       put(thermostatShare(c, z));
     }
   if (w->band) {
-    put(world->band_have_last ? world->band_last_max : world->band_max);
-    put(world->band_have_last ? world->band_last_min : world->band_min);
+    put(band ? band->max_rpm : NAN);
+    put(band ? band->min_rpm : NAN);
   }
   for (const NodeDef& n : w->nodes) put(z[n.z_T]);
   double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
@@ -422,7 +422,7 @@ void defineSignals(Model* w) {
   for (const RotorDef& r : w->rotors) {
     add(r.name + "_rpm", "rpm");
     add(r.name + "_omega_rad_s", "rad/s");
-    if (r.p.k_hub_Nm_rad > 0) add(r.name + "_motor_rpm", "rpm");
+    if (r.bodies.u_hub >= 0) add(r.name + "_motor_rpm", "rpm");  // drive and load apart
   }
   for (const CircuitDef& c : w->circuits) {
     add("p_load_" + c.name + "_Pa", "Pa");

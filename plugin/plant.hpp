@@ -3,6 +3,8 @@
 #ifndef HT_PLANT_HPP
 #define HT_PLANT_HPP
 
+#include <cmath>
+
 #include "world.hpp"
 
 namespace ht {
@@ -38,16 +40,30 @@ class PlantSubsystem : public SimTK::Subsystem {
   const PlantGuts& guts() const { return static_cast<const PlantGuts&>(getSubsystemGuts()); }
 };
 
-// The controller as a discrete-time event handler: each sample runs
-// controlSample on the state, with the simulated plant as its I/O.  Simbody's
-// TimeStepper calls it for the Simbody integrators; hydrotherm's own runners
-// call controlSample directly at the same times (with the world's I/O, and the
-// world's clock where the State's time is kept lazily).
+// The controller as a discrete-time event handler: at each sample it runs
+// controlSample on the state, with the simulated plant as its I/O; between
+// samples it is also due at the law's output changes (PWM edges) and applies
+// them.  Simbody's TimeStepper calls it when a program integrates its own
+// system (simbody.hpp); hydrotherm's own runners call controlSample and
+// controlEvents directly at the same times (with the world's I/O and clock).
 class ControllerHandler : public SimTK::PeriodicEventHandler {
  public:
   ControllerHandler(const Model* m, double period) : PeriodicEventHandler(period), m_(m) {}
+  SimTK::Real getNextEventTime(const SimTK::State& s, bool includeCurrentTime) const override {
+    const double ts = PeriodicEventHandler::getNextEventTime(s, includeCurrentTime);
+    const double te = controlNextEvent(*m_, s, s.getTime());
+    const bool ok = includeCurrentTime ? te >= s.getTime() : te > s.getTime();
+    return ok && te < ts ? te : ts;
+  }
   void handleEvent(SimTK::State& s, SimTK::Real accuracy, bool& shouldTerminate) const override {
-    if (controlSample(*m_, s, s.getTime(), nullptr) < 0) shouldTerminate = true;
+    (void)accuracy;
+    const double t = s.getTime(), h = getEventInterval();
+    const double k = std::floor(t / h + 0.5);
+    if (std::fabs(t - k * h) <= 1e-9 * h) {
+      if (controlSample(*m_, s, t, nullptr) < 0) shouldTerminate = true;
+    } else {
+      controlEvents(*m_, s, t, nullptr);
+    }
   }
 
  private:

@@ -183,6 +183,50 @@ extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_
   });
 }
 
+ht_rotor* ht::addShaft(ht_world* w, const char* name, MobilizedBodyIndex drive, int drive_u,
+                       MobilizedBodyIndex load, int load_u, const ht_rotor_params* p) {
+  return guard<ht_rotor*>(w, nullptr, [&]() -> ht_rotor* {
+    if (checkAdd(w, "rotor", name)) return nullptr;
+    HT_REQUIRE(w, p, "shaft '%s': no parameters", name);
+    HT_REQUIRE(w, drive.isValid() && drive_u >= 0 && load_u >= 0, "shaft '%s': no such mobility", name);
+    HT_REQUIRE(w, p->B_Nms_rad >= 0 && p->K_quad_Nms2 >= 0, "shaft '%s': B_Nms_rad and K_quad_Nms2 must be >= 0", name);
+    RotorDef r;
+    r.name = name;
+    r.p = *p;
+    r.external = true;
+    r.ext_body = drive;
+    r.ext_u = drive_u;
+    r.ext_load_body = load;
+    r.ext_load_u = load_u;
+    w->m->rotors.push_back(r);
+    const int idx = int(w->m->rotors.size()) - 1;
+    if (r.name == "fan") w->m->fan_rotor = idx;
+    if (r.name == "pump") w->m->pump_rotor = idx;
+    w->hrotors.push_back(ht_rotor{w, idx});
+    return &w->hrotors.back();
+  });
+}
+
+// A shaft of a program's system already in the world, by name (ht_bench_build
+// builds on it instead of adding a pin body), and its loads.
+extern "C" ht_rotor* ht_world_shaft_(ht_world* w, const char* name) {
+  if (!w || !name) return nullptr;
+  for (ht_rotor& h : w->hrotors)
+    if (w->m->rotors[size_t(h.idx)].external && w->m->rotors[size_t(h.idx)].name == name) return &h;
+  return nullptr;
+}
+
+extern "C" int ht_shaft_set_loads_(ht_world* w, ht_rotor* r, const ht_rotor_params* p) {
+  if (!w || !r || r->w != w || !p || w->initialized) return HT_EINVAL;
+  RotorDef& d = w->m->rotors[size_t(r->idx)];
+  if (!d.external) return HT_EINVAL;
+  d.p.B_Nms_rad = p->B_Nms_rad;
+  d.p.T_load_Nm = p->T_load_Nm;
+  d.p.K_quad_Nms2 = p->K_quad_Nms2;
+  d.p.omega0_rad_s = p->omega0_rad_s;
+  return HT_OK;
+}
+
 // A handle is good in the world that made it only.
 static int rotorIndex(const ht_world* w, const ht_rotor* r) {
   return (r && r->w == w && r->idx >= 0 && r->idx < int(w->m->rotors.size())) ? r->idx : -1;
@@ -502,61 +546,96 @@ static void nameStates(Model& m) {
   for (double& a : m.atol) a *= m.opts.atol_scale;
 }
 
-// Compiles the model: layout, Simbody system, initial state, names.
+namespace ht {
+
+void attachModel(Model& m, MultibodySystem& sys, SimbodyMatterSubsystem& matter, GeneralForceSubsystem& forces) {
+  layout(&m);
+  m.plant = std::make_unique<PlantSubsystem>(sys, &m);
+  std::vector<RotorLoad> loads;
+  std::vector<MotorDrive> drives;
+  for (RotorDef& r : m.rotors) {
+    if (!r.external) r.bodies = addRotor(matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
+    // a program's shaft: its own parts join drive and load (no hub of ours)
+    loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.external ? 0.0 : r.p.k_hub_Nm_rad,
+                              r.external ? 0.0 : r.p.c_hub_Nms_rad, r.p.K_quad_Nms2});
+  }
+  for (const CircuitDef& c : m.circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
+  m.coupling = new RotorCoupling(&m.plant->guts(), loads, drives);
+  Force::Custom(forces, m.coupling);
+  m.handler = new ControllerHandler(&m, m.period());
+  sys.addEventHandler(m.handler);  // adopted by the system
+}
+
+void resolveModel(Model& m, const SimbodyMatterSubsystem& matter, State& s) {
+  m.plant->guts().setZWeights(s);
+  for (size_t i = 0; i < m.rotors.size(); ++i) {
+    RotorDef& r = m.rotors[i];
+    if (r.external) {
+      const MobilizedBody& b = matter.getMobilizedBody(r.ext_body);
+      r.bodies.u_motor = int(b.getFirstUIndex(s)) + r.ext_u;
+      r.bodies.q_motor = int(b.getFirstQIndex(s)) + r.ext_u;
+      r.bodies.u_hub = r.bodies.q_hub = -1;
+      if (r.ext_load_body.isValid()) {
+        const MobilizedBody& l = matter.getMobilizedBody(r.ext_load_body);
+        const int ul = int(l.getFirstUIndex(s)) + r.ext_load_u;
+        if (ul != r.bodies.u_motor) {
+          r.bodies.u_hub = ul;
+          r.bodies.q_hub = int(l.getFirstQIndex(s)) + r.ext_load_u;
+        }
+      }
+    } else {
+      resolveRotorIndices(matter, s, r.bodies);
+    }
+    RotorLoad& L = m.coupling->rotors()[i];
+    L.u_motor = r.bodies.u_motor;
+    L.u_hub = r.bodies.u_hub;
+    L.q_motor = r.bodies.q_motor;
+    L.q_hub = r.bodies.q_hub;
+    s.updU()[r.bodies.u_motor] = r.p.omega0_rad_s;
+    if (r.bodies.u_hub >= 0) s.updU()[r.bodies.u_hub] = r.p.omega0_rad_s;
+  }
+  m.band = m.has_controller && m.ctrl.valve == HT_VALVE_POPPET && m.fan_circuit >= 0 &&
+           m.circuits[m.fan_circuit].is_poppet && m.fan_rotor >= 0 && m.ctrl.pwm_freq_Hz > 0;
+  m.sigdefs.clear();
+  defineSignals(&m);
+  m.nq = s.getNQ();
+  m.nu = s.getNU();
+  m.nzs = s.getNZ();
+  m.rhs_needs_q = false;
+  for (const RotorDef& r : m.rotors)
+    if (r.bodies.u_hub >= 0 || r.external) m.rhs_needs_q = true;
+  m.stored0_J = storedHeat(m, m.plant->guts().plantZ(s));
+}
+
+}  // namespace ht
+
+// Compiles the model on a system of its own: layout, Simbody system, initial
+// state, names.
+int ht::prepareLaw(ht_world* w) {
+  Model& m = *w->m;
+  if (m.has_controller && m.law_owned && !m.law.ops) return makeBuiltinLaw(w);
+  return HT_OK;
+}
+
 static int compileModel(ht_world* w) {
   Model& m = *w->m;
-  if (m.has_controller && m.law_owned)
-    if (int rc = makeBuiltinLaw(w)) return rc;
+  if (int rc = prepareLaw(w)) return rc;
   try {
-    layout(&m);
     m.sys = std::make_unique<MultibodySystem>();
     m.matter = std::make_unique<SimbodyMatterSubsystem>(*m.sys);
     m.forces = std::make_unique<GeneralForceSubsystem>(*m.sys);
-    m.plant = std::make_unique<PlantSubsystem>(*m.sys, &m);
-    std::vector<RotorLoad> loads;
-    std::vector<MotorDrive> drives;
-    for (RotorDef& r : m.rotors) {
-      r.bodies = addRotor(*m.matter, r.p.J_kgm2, r.p.k_hub_Nm_rad > 0, r.p.J_hub_kgm2);
-      loads.push_back(RotorLoad{-1, -1, -1, -1, r.p.B_Nms_rad, r.p.T_load_Nm, r.p.k_hub_Nm_rad,
-                                r.p.c_hub_Nms_rad, r.p.K_quad_Nms2});
-    }
-    for (const CircuitDef& c : m.circuits) drives.push_back(MotorDrive{c.rotor, c.z_p, c.motor});
-    m.coupling = new RotorCoupling(&m.plant->guts(), loads, drives);
-    Force::Custom(*m.forces, m.coupling);
-    m.handler = new ControllerHandler(&m, m.period());
-    m.sys->addEventHandler(m.handler);  // adopted by the system
+    attachModel(m, *m.sys, *m.matter, *m.forces);
     m.s0 = m.sys->realizeTopology();
     m.sys->realizeModel(m.s0);
-    m.plant->guts().setZWeights(m.s0);
-    for (size_t i = 0; i < m.rotors.size(); ++i) {
-      RotorDef& r = m.rotors[i];
-      resolveRotorIndices(*m.matter, m.s0, r.bodies);
-      RotorLoad& L = m.coupling->rotors()[i];
-      L.u_motor = r.bodies.u_motor;
-      L.u_hub = r.bodies.u_hub;
-      L.q_motor = r.bodies.q_motor;
-      L.q_hub = r.bodies.q_hub;
-      m.s0.updU()[r.bodies.u_motor] = r.p.omega0_rad_s;
-      if (r.bodies.u_hub >= 0) m.s0.updU()[r.bodies.u_hub] = r.p.omega0_rad_s;
-    }
+    resolveModel(m, *m.matter, m.s0);
     m.sys->realize(m.s0, Stage::Acceleration);
   } catch (const std::exception& e) {
     return fail(w, HT_EINVAL, "ht_world_init: Simbody: %s", e.what());
   }
-  m.band = m.has_controller && m.ctrl.valve == HT_VALVE_POPPET && m.fan_circuit >= 0 &&
-           m.circuits[m.fan_circuit].is_poppet && m.fan_rotor >= 0 && m.ctrl.pwm_freq_Hz > 0;
-  defineSignals(&m);
   // the operator right-hand side takes the plant's z as all of y's z
   if (m.s0.getZStart(m.plant->getMySubsystemIndex()) != 0 || m.s0.getNZ() != m.nz)
     return fail(w, HT_ESTATE, "ht_world_init: the plant subsystem's z is not all of the system's z");
-  m.nq = m.s0.getNQ();
-  m.nu = m.s0.getNU();
-  m.nzs = m.s0.getNZ();
   nameStates(m);
-  m.rhs_needs_q = false;
-  for (const RotorDef& r : m.rotors)
-    if (r.bodies.u_hub >= 0) m.rhs_needs_q = true;
-  m.stored0_J = storedHeat(m, m.plant->guts().plantZ(m.s0));
   return HT_OK;
 }
 
@@ -962,7 +1041,9 @@ extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
 // cache of the data (mutable, as Simbody's cache entries are).
 static void ensureSignals(const ht_world* w) {
   if (!w->sig_dirty || !w->initialized) return;
-  computeSignals(w, currentState(w), w->sig.data(), w->sig.size());
+  const BandView band = {w->band_have_last ? w->band_last_max : w->band_max,
+                         w->band_have_last ? w->band_last_min : w->band_min};
+  computeSignals(*w->m, currentState(w), w->t, &band, w->sig.data(), w->sig.size());
   w->sig_dirty = false;
 }
 

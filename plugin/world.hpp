@@ -52,6 +52,13 @@ struct RotorDef {
   std::string name;
   ht_rotor_params p;
   RotorBodies bodies;
+  // A shaft of a program's own system (simbody.hpp): the mobility `ext_u` of
+  // body `ext_body` instead of a pin body of ours (J_kgm2 and the hub unused).
+  bool external = false;
+  SimTK::MobilizedBodyIndex ext_body;      // drive: the motor's torque acts here
+  int ext_u = 0;
+  SimTK::MobilizedBodyIndex ext_load_body; // load: the flow maps read its speed
+  int ext_load_u = 0;                      // (invalid body: the drive itself)
 };
 
 struct CircuitDef {
@@ -216,6 +223,13 @@ struct ht_world {
 
 namespace ht {
 
+// Adds a rotor that is a mobility of a program's own system (simbody.hpp).
+ht_rotor* addShaft(ht_world* w, const char* name, SimTK::MobilizedBodyIndex drive, int drive_u,
+                   SimTK::MobilizedBodyIndex load, int load_u, const ht_rotor_params* p);
+// Makes the built-in control law (with the world's schedules) where no other
+// was handed in.  Part of ht_world_init; the plugin calls it too.
+int prepareLaw(ht_world* w);
+
 // Sets w->err from a printf format; returns code.
 int fail(ht_world* w, int code, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
 
@@ -231,8 +245,24 @@ void controlEvents(const Model& m, SimTK::State& s, double t, const ht_io* io);
 // Time of the law's next output change (infinity if none).
 double controlNextEvent(const Model& m, const SimTK::State& s, double t);
 
-// Evaluates every signal from state s at time t into sig (sized to sigdefs).
-void computeSignals(const ht_world* w, const SimTK::State& s, double* sig, size_t n);
+// The fan band over the last whole PWM period (NULL: none kept).
+struct BandView {
+  double max_rpm, min_rpm;
+};
+// Evaluates every signal of model m from state s at time t into sig (sized to
+// m.sigdefs).
+void computeSignals(const Model& m, const SimTK::State& s, double t, const BandView* band, double* sig,
+                    size_t n);
+
+// Adds the model's Simbody parts to a system: the plant subsystem (its z),
+// a pin body per rotor of ours, the coupling force element and the controller
+// event handler.  Fills m.sys-independent fields only; the system may be the
+// model's own or a program's (simbody.hpp).
+void attachModel(Model& m, SimTK::MultibodySystem& sys, SimTK::SimbodyMatterSubsystem& matter,
+                 SimTK::GeneralForceSubsystem& forces);
+// After realizeModel(s): state indices of the rotors, the coupling's loads,
+// initial rotor speeds and z weights into s, names and tolerances, signals.
+void resolveModel(Model& m, const SimTK::SimbodyMatterSubsystem& matter, SimTK::State& s);
 
 // Sensor readings of the simulated plant at state s, time t.
 void simSensors(const Model& m, const SimTK::State& s, double t, ht_sensors* out);

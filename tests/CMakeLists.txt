@@ -30,3 +30,17 @@ if(TARGET test_results)
     set_tests_properties(test_results PROPERTIES DISABLED TRUE)
   endif()
 endif()
+# The Simbody plugin (include/hydrotherm/simbody.hpp): C++ programs that
+# include Simbody headers are compiled without NDEBUG (see the top-level
+# CMakeLists.txt), as a user's would be.
+add_executable(test_simbody_plugin test_simbody_plugin.cpp)
+target_include_directories(test_simbody_plugin PRIVATE ${PROJECT_SOURCE_DIR}/include ${Simbody_INCLUDE_DIR})
+target_compile_options(test_simbody_plugin PRIVATE ${HT_WARN} -UNDEBUG)
+target_link_libraries(test_simbody_plugin PRIVATE hydrotherm_lib ${Simbody_LIBRARIES} cmocka)
+add_test(NAME test_simbody_plugin COMMAND test_simbody_plugin)
+# examples/simbody: the fan through a gear stage and a compliant shaft; checks itself
+add_executable(example_fan_gear ${PROJECT_SOURCE_DIR}/examples/simbody/fan_gear.cpp)
+target_include_directories(example_fan_gear PRIVATE ${PROJECT_SOURCE_DIR}/include ${Simbody_INCLUDE_DIR})
+target_compile_options(example_fan_gear PRIVATE ${HT_WARN} -UNDEBUG)
+target_link_libraries(example_fan_gear PRIVATE hydrotherm_lib ${Simbody_LIBRARIES})
+add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
