@@ -363,8 +363,11 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
     if (w->m->has_controller) return fail(w, HT_ESTATE, "controller: the world has one already");
     if (!p || !(p->period_s > 0)) return fail(w, HT_EINVAL, "controller: period_s must be > 0");
     if (!(p->T_ref_period_s > 0)) return fail(w, HT_EINVAL, "controller: T_ref_period_s must be > 0");
-    if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V) return fail(w, HT_EINVAL, "controller: u_max_V is below a command floor");
-    if (p->int_max < p->int_min) return fail(w, HT_EINVAL, "controller: int_max < int_min");
+    if (p->u_max_V < p->u_min_fan_V || p->u_max_V < p->u_min_pump_V)
+      return fail(w, HT_EINVAL, "controller: u_max_V = %g is below a command floor (u_min_fan_V = %g, u_min_pump_V = %g)",
+                  p->u_max_V, p->u_min_fan_V, p->u_min_pump_V);
+    if (p->int_max < p->int_min)
+      return fail(w, HT_EINVAL, "controller: int_min = %g is above int_max = %g (the integrator's saturation)", p->int_min, p->int_max);
     if (!(p->u_full_V >= 0)) return fail(w, HT_EINVAL, "controller: u_full_V = %g: expected >= 0", p->u_full_V);
     ht_controller law;  // the built-in law is made at init, with the schedules
     if (int rc = ht_controller_create(p, nullptr, &law))
@@ -740,6 +743,7 @@ extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
     dst->band_last_min = src->band_last_min;
     dst->band_have_last = src->band_have_last;
     dst->band_n = src->band_n;
+    dst->reversed = src->reversed;
     if (dst->integ) dst->integ->initialize(dst->state);
   } catch (const std::exception& e) {
     return fail(dst, HT_ENOMEM, "ht_world_copy: %s", e.what());
@@ -835,6 +839,8 @@ static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInp
   return a.v_ram_ms != b.v_ram_ms || a.T_amb_K != b.T_amb_K;
 }
 
+static constexpr double kReversedRadS = 2.0 * M_PI / 60.0;  // 1 rpm backwards
+
 // Size of the |e| ring for runs up to t_end: the samples of its last quarter.
 static void sizeErrRing(ht_world* w, double t_end) {
   const double h = w->m->period();
@@ -852,6 +858,10 @@ static void sizeErrRing(ht_world* w, double t_end) {
 
 static void updateMetrics(ht_world* w) {
   const Model& m = *w->m;
+  // a rotor driven backwards (by a load torque its motor cannot hold)
+  const Vector& u = currentState(w).getU();
+  for (const RotorDef& r : m.rotors)
+    if (u[r.bodies.u_motor] < -kReversedRadS) w->reversed = 1;
   if (!m.has_controller || m.engine_node < 0) return;
   const Vector& z = m.plant->guts().plantZ(currentState(w));
   const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->t);
@@ -1112,12 +1122,16 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
     // (sample k is at k * period)
     const double h = w->m->period();
     double ess = 0;
+    long in_window = 0;
     const long kept = std::min<long>(w->err_n, long(w->err_ring.size()));
     for (long k = w->err_n; k-- > w->err_n - kept;) {
       if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
       ess = std::max(ess, double(w->err_ring[size_t(k) % w->err_ring.size()]));
+      ++in_window;
     }
-    m->ess_K = ess;
+    // no sample in the last quarter (a run shorter than a few periods): no e_ss
+    m->ess_K = in_window > 0 && w->t > 0 ? ess : NAN;
+    m->reversed = w->reversed;
     m->emax_K = w->emax;
     m->t_reach_s = w->t_reach;
     auto get = [w](const char* n) {

@@ -211,6 +211,7 @@ struct ht_world {
   double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
   bool band_have_last = false;
   long band_n = -1;              // PWM period of band_max/min
+  int reversed = 0;              // a rotor turned backwards at a sample
 
   // handles given out while building (stable addresses)
   std::deque<ht_rotor> hrotors;

@@ -540,6 +540,68 @@ static void test_electrohydraulic_valve_in_plant(void** st) {
 }
 
 /* Bad component parameters are refused with a message naming the value. */
+/* Metrics over no data: a run shorter than one controller period has no
+ * sample in its last quarter, so no e_ss (NaN, not 0). */
+static void test_ess_of_no_samples_is_nan(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  set(c, "period_s", 100.0);
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 50.0);
+  ht_metrics m;
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  assert_true(isnan(m.ess_K));
+  run(w, 400.0); /* samples at 100..400 s: the last quarter (300..400 s) has two */
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  assert_true(isfinite(m.ess_K) && m.ess_K > 0);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* A rotor that a load torque turns backwards is flagged in the metrics: a
+ * pump whose valve stays shut (no controller, command 0 V) under a 0.5 N.m
+ * load turns backwards from rest; without the load it stays at rest. */
+static int reversed_after(double T_load_Nm, double* rpm) {
+  ht_config* c = ht_config_create();
+  ht_world* w = ht_world_create();
+  const ht_rotor_params rp = {.J_kgm2 = key(c, "J_pump_kgm2"), .B_Nms_rad = key(c, "B_pump_Nms_rad"),
+                              .T_load_Nm = T_load_Nm, .omega0_rad_s = 0.0};
+  ht_rotor* r = ht_rotor_add(w, "pump", &rp);
+  ht_circuit_params cp = {0};
+  cp.p_supply_Pa = key(c, "p_supply_pump_Pa");
+  cp.x_max_m = key(c, "x_max_m");
+  cp.u_max_V = 10.0;
+  cp.Cd = key(c, "Cd");
+  cp.w_m = key(c, "w_m");
+  cp.rho_kgm3 = key(c, "rho_oil_kgm3");
+  cp.orifice_scale = key(c, "orifice_scale");
+  cp.dp_lam_Pa = key(c, "dp_lam_Pa");
+  cp.D_m3_rad = key(c, "D_pump_m3_rad");
+  cp.R_i_Pa_s_m3 = key(c, "R_i_Pa_s_m3");
+  cp.V_t_m3 = key(c, "V_t_pump_m3");
+  cp.beta_Pa = key(c, "beta_Pa");
+  cp.p_min_Pa = key(c, "p_min_Pa");
+  cp.R_cav_Pa_s_m3 = key(c, "R_cav_Pa_s_m3");
+  assert_non_null(ht_circuit_add(w, "pump", r, &cp));
+  if (ht_world_init(w, NULL) != HT_OK) fail_msg("init: %s", ht_world_errmsg(w));
+  run(w, 5.0);
+  ht_metrics m;
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  *rpm = sig(w, "pump_rpm");
+  ht_world_free(&w);
+  ht_config_free(&c);
+  return m.reversed;
+}
+
+static void test_reversed_rotor_flagged(void** st) {
+  (void)st;
+  double rpm;
+  assert_int_equal(reversed_after(0.0, &rpm), 0);
+  assert_true(rpm >= -1.0);
+  assert_int_equal(reversed_after(0.5, &rpm), 1);
+  assert_true(rpm < -1.0);
+}
+
 static void test_bad_parameters_refused(void** st) {
   (void)st;
   ht_world* w = ht_world_create();
@@ -569,6 +631,8 @@ int main(void) {
       cmocka_unit_test(test_thermostat_shortens_warmup),
       cmocka_unit_test(test_radiator_methods_conserve_energy),
       cmocka_unit_test(test_electrohydraulic_valve_in_plant),
+      cmocka_unit_test(test_ess_of_no_samples_is_nan),
+      cmocka_unit_test(test_reversed_rotor_flagged),
       cmocka_unit_test(test_bad_parameters_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

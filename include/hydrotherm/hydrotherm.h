@@ -443,7 +443,8 @@ int ht_world_get_stats(const ht_world* w, ht_stats* s);
 
 /* Run metrics of Table 4.3. */
 typedef struct ht_metrics {
-  double ess_K;             /* max |T_e - T_ref| over the last quarter         */
+  double ess_K;             /* max |T_e - T_ref| over the samples of the last
+                               quarter (NaN: the last quarter has none)        */
   double emax_K;            /* max |T_e - T_ref| after T_e first reaches T_ref */
   double pavg_W;            /* (1/T) integral of P_L,f Q_L,f + P_L,p Q_L,p dt  */
   double t_reach_s;         /* when T_e first reached T_ref (-1: never)        */
@@ -451,6 +452,8 @@ typedef struct ht_metrics {
   double E_air_J;           /* integral of heat to air                         */
   double E_out_J;           /* integral of Q_out                               */
   double E_stored_J;        /* change of sum C T over the run                  */
+  int reversed;             /* 1: a rotor turned backwards (below -1 rpm) at a
+                               sample: a load torque its motor cannot hold      */
 } ht_metrics;
 int ht_world_get_metrics(const ht_world* w, ht_metrics* m);
 
