@@ -826,6 +826,66 @@ static int rhsCvode(double t, const double* y, double* ydot, void* user) {
   return w->m->opts.rhs_path == HT_RHS_REALIZE ? rhsRealize(w, y, ydot) : rhsOperator(w, y, ydot);
 }
 
+// ---- the plant as a function, for linearization ---------------------------------
+
+static const char* const k_lin_inputs[HT_LIN_NINPUTS] = {"u_fan_V", "u_pump_V", "Q_in_W", "v_ram_ms", "T_amb_K"};
+
+extern "C" const char* ht_lin_input_name_(int i) { return i >= 0 && i < HT_LIN_NINPUTS ? k_lin_inputs[i] : nullptr; }
+
+extern "C" int ht_world_state_size_(const ht_world* w) { return w && w->initialized ? int(w->y.size()) : 0; }
+
+extern "C" const char* ht_world_state_name_(const ht_world* w, int i) {
+  return w && i >= 0 && i < int(w->m->ynames.size()) ? w->m->ynames[size_t(i)].c_str() : nullptr;
+}
+
+extern "C" int ht_world_get_y_(const ht_world* w, double* y, double* in) {
+  if (!w || !w->initialized || !w->cv) return HT_ESTATE;
+  for (size_t i = 0; i < w->y.size(); ++i) y[i] = w->y[i];
+  if (in) {
+    const Model& m = *w->m;
+    const PlantInputs& pi = getInputs(m, w->state);
+    in[0] = m.fan_circuit >= 0 ? pi.u_V[m.fan_circuit] : 0.0;
+    in[1] = m.pump_circuit >= 0 ? pi.u_V[m.pump_circuit] : 0.0;
+    in[2] = m.heat_in.empty() ? 0.0 : pi.Q_in_W[0];
+    in[3] = pi.v_ram_ms;
+    in[4] = pi.T_amb_K;
+  }
+  return HT_OK;
+}
+
+extern "C" int ht_world_eval_(ht_world* w, const double* y, const double* in, double* ydot, double* sig) {
+  if (!w || !w->initialized || !w->cv) return HT_ESTATE;
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    const Model& m = *w->m;
+    State s = w->state;  // scratch: the world's own state is not touched
+    PlantInputs& pi = updInputs(m, s);
+    if (in) {
+      if (m.fan_circuit >= 0) pi.u_V[m.fan_circuit] = in[0];
+      if (m.pump_circuit >= 0) pi.u_V[m.pump_circuit] = in[1];
+      if (!m.heat_in.empty()) pi.Q_in_W[0] = in[2];
+      pi.v_ram_ms = in[3];
+      pi.T_amb_K = in[4];
+    }
+    Vector& Q = s.updQ();
+    for (int i = 0; i < m.nq; ++i) Q[i] = y[i];
+    Vector& U = s.updU();
+    for (int i = 0; i < m.nu; ++i) U[i] = y[m.nq + i];
+    Vector& Z = s.updZ();
+    for (int i = 0; i < m.nzs; ++i) Z[i] = y[m.nq + m.nu + i];
+    if (ydot) {
+      m.sys->realize(s, Stage::Acceleration);  // the realize path: the same equations as the integrator's
+      const Vector& QD = s.getQDot();
+      const Vector& UD = s.getUDot();
+      const Vector& ZD = s.getZDot();
+      for (int i = 0; i < m.nq; ++i) ydot[i] = QD[i];
+      for (int i = 0; i < m.nu; ++i) ydot[m.nq + i] = UD[i];
+      for (int i = 0; i < m.nzs; ++i) ydot[m.nq + m.nu + i] = ZD[i];
+    }
+    if (sig) computeSignals(m, s, w->t, nullptr, sig, m.sigdefs.size());
+    return HT_OK;
+  });
+}
+
 // ---- running ----------------------------------------------------------------------
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b) {

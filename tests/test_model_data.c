@@ -23,6 +23,7 @@
 #include <unistd.h>
 #include <cmocka.h>
 
+#include "config.h" /* ht_world_eval_ */
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 
@@ -298,6 +299,42 @@ static void test_own_controller_sim_and_bench(void** st) {
   ht_config_free(&c);
 }
 
+/* The plant as a function (ht_world_eval_, for linearization): at the state
+ * of a run, the engine temperature's rate is (Q_in - Q_coolant) / C_e with
+ * the heat flows of the signals at the same point; a changed input shows in
+ * the rate (more heat, faster warming) and the world itself is untouched. */
+static void test_eval_is_the_plant(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* w = build(c);
+  assert_int_equal(ht_world_run(w, 500.0, NULL, NULL), HT_OK);
+  const int n = ht_world_state_size_(w), ns = ht_world_signal_count(w);
+  double* y = calloc((size_t)n, sizeof *y);
+  double* yd = calloc((size_t)n, sizeof *yd);
+  double* sg = calloc((size_t)ns, sizeof *sg);
+  double in[HT_LIN_NINPUTS];
+  assert_int_equal(ht_world_get_y_(w, y, in), HT_OK);
+  assert_true(in[2] == key(c, "Q_in_W"));
+  assert_int_equal(ht_world_eval_(w, y, in, yd, sg), HT_OK);
+  int iT = -1;
+  for (int i = 0; i < n; ++i)
+    if (!strcmp(ht_world_state_name_(w, i), "temperature of node engine")) iT = i;
+  assert_true(iT >= 0);
+  const double Qin = sg[ht_world_signal_index(w, "Q_in_W")], Qc = sg[ht_world_signal_index(w, "Q_coolant_W")];
+  const double want = (Qin - Qc) / key(c, "C_engine_JK");
+  assert_true(fabs(yd[iT] - want) <= 1e-12 * fabs(Qin / key(c, "C_engine_JK")));
+  const double before = yd[iT];
+  in[2] += 1000.0;
+  assert_int_equal(ht_world_eval_(w, y, in, yd, NULL), HT_OK);
+  assert_true(fabs(yd[iT] - before - 1000.0 / key(c, "C_engine_JK")) < 1e-12);
+  assert_true(sig(w, "Q_in_W") == key(c, "Q_in_W")); /* the world's own inputs are unchanged */
+  free(y);
+  free(yd);
+  free(sg);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_checkpoint_test1),
@@ -305,6 +342,7 @@ int main(void) {
       cmocka_unit_test(test_create_like_equals_fresh),
       cmocka_unit_test(test_one_model_two_threads),
       cmocka_unit_test(test_own_controller_sim_and_bench),
+      cmocka_unit_test(test_eval_is_the_plant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
