@@ -253,16 +253,54 @@ static void vbench_usage(FILE* f) {
       "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
       "(docs/register-map.md), taking the commands a controller writes.\n"
       "\n"
-      "  --listen HOST:PORT  address to listen on (default 127.0.0.1:1502)\n"
+      "  --listen HOST:PORT  address to listen on (default 127.0.0.1:1502); a name\n"
+      "                      (localhost) or [IPV6]:PORT; every address it resolves\n"
+      "                      to is bound, and must be loopback unless --allow-remote\n"
+      "  --allow-remote      allow a listen address other hosts can reach\n"
+      "  --idle-timeout S    close a connection silent for S seconds (default 30)\n"
+      "  --frame-timeout S   close a connection whose request stays incomplete S s (default 1)\n"
       "  --realtime          advance the plant on the wall clock (default)\n"
       "  --lockstep          advance one period per step request (sequence register)\n"
       "  --set KEY=VALUE     override a parameter or scenario key (repeatable)\n"
       "  --map FILE          register map file; default built-in\n"
-      "  --watchdog N        no command for N periods: safe state (default 50)\n"
+      "  --watchdog N        no command for N periods: safe state, held until a reset\n"
+      "                      (bit 15 of holding register inject; default 50)\n"
       "  --open-thermocouple-at S  the engine thermocouple reads full scale from bench\n"
       "                      time S on (fault injection; also holding register 'inject')\n"
       "  --until S           stop serving at bench time S\n",
       f);
+}
+
+/* --listen HOST:PORT or [IPV6]:PORT into host and port; one error line. */
+static int split_listen(const char* v, char* host, size_t hn, int* port) {
+  const char* colon = NULL;
+  const char* h = v;
+  size_t len = 0;
+  if (v[0] == '[') {
+    const char* close = strchr(v, ']');
+    if (close && close[1] == ':') {
+      h = v + 1;
+      len = (size_t)(close - h);
+      colon = close + 1;
+    }
+  } else {
+    colon = strrchr(v, ':');
+    if (colon) len = (size_t)(colon - v);
+    if (colon && memchr(v, ':', len)) {
+      cli_error("--listen '%s': an IPv6 address goes in brackets: [ADDR]:PORT", v);
+      return -1;
+    }
+  }
+  char* end = NULL;
+  const long p = colon ? strtol(colon + 1, &end, 10) : 0;
+  if (!colon || len == 0 || len >= hn || end == colon + 1 || *end || p < 1 || p > 65535) {
+    cli_error("--listen '%s': expected HOST:PORT or [IPV6]:PORT with a port 1-65535", v);
+    return -1;
+  }
+  memcpy(host, h, len);
+  host[len] = '\0';
+  *port = (int)p;
+  return 0;
 }
 
 int cli_virtual_bench(int argc, char** argv) {
@@ -285,14 +323,15 @@ int cli_virtual_bench(int argc, char** argv) {
     }
     if ((m = cli_opt_value(argc, argv, &i, "--listen", &v)) != 0) {
       if (m < 0) return CLI_BADINPUT;
-      const char* colon = strrchr(v, ':');
-      long port = 0;
-      if (!colon || colon == v || (size_t)(colon - v) >= sizeof host ||
-          cli_parse_count("--listen port", colon + 1, 1, 65535, &port))
-        return (cli_error("--listen '%s': expected HOST:PORT", v), CLI_BADINPUT);
-      memcpy(host, v, (size_t)(colon - v));
-      host[colon - v] = '\0';
-      o.port = (int)port;
+      int port = 0;
+      if (split_listen(v, host, sizeof host, &port)) return CLI_BADINPUT;
+      o.port = port;
+    } else if (strcmp(argv[i], "--allow-remote") == 0) {
+      o.allow_remote = 1;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--idle-timeout", &v)) != 0) {
+      if (m < 0 || parse_double("--idle-timeout", v, 1e-3, 1e6, &o.idle_timeout_s)) return CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--frame-timeout", &v)) != 0) {
+      if (m < 0 || parse_double("--frame-timeout", v, 1e-3, 1e6, &o.frame_timeout_s)) return CLI_BADINPUT;
     } else if (strcmp(argv[i], "--lockstep") == 0) {
       o.lockstep = 1;
     } else if (strcmp(argv[i], "--realtime") == 0) {

@@ -8,28 +8,44 @@
  * written after the controller saw the sensors at t_k acts from t_k, as in the
  * in-process simulation (docs/register-map.md).
  *
+ * The server is the project's own (no libmodbus here): one poll() over the
+ * listening sockets and every connection, non-blocking sockets, a frame
+ * buffer per connection, so no client can hold up another; a connection that
+ * stays silent for idle_timeout_s, or leaves a request incomplete for
+ * frame_timeout_s, is closed; when every slot is taken, the least recently
+ * active connection that does not control the bench makes room.
+ *
+ * Writes are checked whole before anything is stored (docs/register-map.md,
+ * "Who may write what"): the command block is written in one request, by one
+ * controlling client (the first whose command write was accepted), with every
+ * value inside the map's range (otherwise exception 02, 03 or 06).  Only an
+ * accepted command write feeds the watchdog and reaches the plant.  A tripped
+ * watchdog holds the safe state until a reset (bit 15 of `inject`) followed
+ * by a new command write.
+ *
  * Real time: ht_world_step on absolute CLOCK_MONOTONIC deadlines, requests
- * served in between (select with the time to the next deadline).  Lock-step:
- * the plant advances one period each time the sequence register passes the
- * step counter (the controller's command write is its step request).  The
- * watchdog, armed by the first command, puts the plant in its safe state when
- * no command has arrived for watchdog_periods periods of wall time.
+ * served in between.  Lock-step: the plant advances one period each time the
+ * sequence register passes the step counter (the controller's command write is
+ * its step request).
  */
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE
 #include "hydrotherm/hydrotherm.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/select.h>
+#include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
-
-#ifdef HT_HAVE_MODBUS
-#include <modbus.h>
-#endif
 
 void ht_vbench_options_default(ht_vbench_options* o) {
   memset(o, 0, sizeof *o);
@@ -38,16 +54,9 @@ void ht_vbench_options_default(ht_vbench_options* o) {
   o->watchdog_periods = 50;
   ht_actuators_safe_default(&o->safe);
   o->open_tc_at_s = -1.0;
+  o->idle_timeout_s = 30.0;
+  o->frame_timeout_s = 1.0;
 }
-
-#ifndef HT_HAVE_MODBUS
-int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t n) {
-  (void)c;
-  (void)o;
-  snprintf(err, n, "virtual bench: this build has no libmodbus");
-  return HT_EINVAL;
-}
-#else
 
 static double mono_s(void) {
   struct timespec t;
@@ -55,22 +64,43 @@ static double mono_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+enum {
+  MAX_CLIENTS = 16,
+  MAX_LISTEN = 8,
+  ADU_MAX = 260,              /* MBAP 7 + PDU 253                                */
+  EX_FUNCTION = 1, EX_ADDRESS = 2, EX_VALUE = 3, EX_BUSY = 6
+};
+
+typedef struct conn {
+  int fd;
+  long id;                /* unique per connection (ownership)                 */
+  uint8_t buf[2 * ADU_MAX];
+  size_t len;             /* bytes of an incomplete request                    */
+  double t_active;        /* last complete request, or the accept              */
+  double t_partial;       /* first byte of the incomplete request (-1: none)   */
+} conn;
+
 typedef struct vbench {
   const ht_vbench_options* o;
   const ht_regmap* map;
   ht_world* w;
-  modbus_mapping_t* mb;
+  uint16_t* hold;         /* holding registers, by address                      */
+  uint16_t* in;           /* input registers                                    */
+  int hold_n, in_n;
+  int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi) (inject excluded)   */
+  int inj;                /* address of inject, -1 if the map has none          */
   double period_s;
   long k;                 /* periods advanced                                   */
   int tripped;            /* watchdog state                                     */
-  int armed;              /* a command has arrived                              */
-  double last_cmd_s;      /* monotonic time of the last command                 */
+  int armed;              /* a command has been applied since start or reset    */
+  double last_cmd_s;      /* monotonic time of the last applied command          */
+  long owner;             /* connection id of the controlling client (-1)       */
   ht_actuators cmd;       /* commands from the registers                        */
 } vbench;
 
-static void vmsg(const vbench* b, const char* fmt, double t, const char* tail) {
+static void vmsg(const vbench* b, const char* what) {
   if (!b->o->msg) return;
-  fprintf(b->o->msg, fmt, t, tail);
+  fprintf(b->o->msg, "hydrotherm: virtual-bench: t = %.3f s: %s\n", ht_world_time(b->w), what);
   fflush(b->o->msg);
 }
 
@@ -78,7 +108,7 @@ static void vmsg(const vbench* b, const char* fmt, double t, const char* tail) {
 static void publish(vbench* b) {
   ht_sensors s;
   ht_world_get_sensors(b->w, &s);
-  uint16_t* R = b->mb->tab_input_registers;
+  uint16_t* R = b->in;
   const ht_regmap* m = b->map;
   const double v[HT_RS_NSENSORS] = {ht_world_time(b->w), s.T_engine_K, s.T_radiator_K,
                                     s.T_ambient_K, s.fan_rpm, s.pump_rpm, s.coolant_kgs,
@@ -89,7 +119,7 @@ static void publish(vbench* b) {
   for (int sig = 0; sig < HT_RS_NSENSORS; ++sig) ht_regmap_encode(m, sig, v[sig], R);
   int inject = 0;
   if (m->e[HT_RC_INJECT].present)
-    inject = (int)ht_regmap_decode(m, HT_RC_INJECT, b->mb->tab_registers, NULL);
+    inject = (int)ht_regmap_decode(m, HT_RC_INJECT, b->hold, NULL);
   if (b->o->open_tc_at_s >= 0 && ht_world_time(b->w) >= b->o->open_tc_at_s - 1e-9)
     inject |= HT_BENCH_INJECT_OPEN_TC_ENGINE;
   if (inject & HT_BENCH_INJECT_OPEN_TC_ENGINE) ht_regmap_encode_full_scale(m, HT_RS_T_ENGINE, R);
@@ -97,7 +127,7 @@ static void publish(vbench* b) {
 }
 
 static void read_commands(vbench* b) {
-  const uint16_t* H = b->mb->tab_registers;
+  const uint16_t* H = b->hold;
   const ht_regmap* m = b->map;
   ht_actuators a;
   memset(&a, 0, sizeof a);
@@ -148,7 +178,332 @@ static int build(const ht_config* c, vbench* b, char* err, size_t n) {
   return rc;
 }
 
-#define MAX_CLIENTS 8
+/*------------------------------------------------------------ requests */
+
+static unsigned get16(const uint8_t* p) { return (unsigned)p[0] << 8 | p[1]; }
+static void put16(uint8_t* p, unsigned v) {
+  p[0] = (uint8_t)(v >> 8);
+  p[1] = (uint8_t)v;
+}
+
+/* The value a command register set decodes to lies in the map's range (half a
+ * count of rounding allowed); bit fields carry only their defined bits. */
+static int command_in_range(const vbench* b, int sig, const uint16_t* regs) {
+  const ht_reg_entry* e = &b->map->e[sig];
+  if (!e->present) return 1;
+  const double v = ht_regmap_decode(b->map, sig, regs, NULL);
+  const double tol = 0.5 * fabs(e->scale) * (1 + 1e-9);
+  if (!(v >= e->lo - tol && v <= e->hi + tol)) return 0;
+  if (sig == HT_RC_INJECT)
+    return ((unsigned)v & ~(unsigned)(HT_BENCH_INJECT_OPEN_TC_ENGINE | HT_BENCH_INJECT_OPEN_TC_RADIATOR |
+                                      HT_BENCH_INJECT_RESET)) == 0;
+  return 1;
+}
+
+/* A write of qty registers from addr (big-endian values in data) by client c.
+ * Returns 0 (done) or a Modbus exception code; nothing is stored on an
+ * exception.  *block is 1 when it was an accepted write of the command block. */
+static int write_regs(vbench* b, const conn* c, int addr, int qty, const uint8_t* data,
+                      int* block) {
+  *block = 0;
+  const int end = addr + qty;
+  if (addr < 0 || qty < 1 || end > b->hold_n) return EX_ADDRESS;
+  const int has_block = b->cmd_hi > b->cmd_lo;
+  const int touches_block = has_block && addr < b->cmd_hi && b->cmd_lo < end;
+  const int touches_inj = b->inj >= 0 && addr <= b->inj && b->inj < end;
+  if (touches_block) {
+    /* the whole block in one request; besides it, only inject */
+    if (addr > b->cmd_lo || end < b->cmd_hi) return EX_ADDRESS;
+    for (int a = addr; a < end; ++a)
+      if ((a < b->cmd_lo || a >= b->cmd_hi) && a != b->inj) return EX_ADDRESS;
+    if (b->owner >= 0 && b->owner != c->id) return EX_BUSY;
+  } else if (!(touches_inj && qty == 1)) {
+    return EX_ADDRESS; /* unmapped registers, or inject with unmapped ones */
+  }
+  /* check the values on a copy: nothing is stored unless all of it is valid */
+  uint16_t copy[ADU_MAX];
+  const int lo = addr;
+  for (int a = 0; a < qty; ++a) copy[a] = (uint16_t)get16(data + 2 * a);
+  uint16_t* img = malloc(sizeof *img * (size_t)b->hold_n);
+  if (!img) return EX_BUSY;
+  memcpy(img, b->hold, sizeof *img * (size_t)b->hold_n);
+  memcpy(img + lo, copy, sizeof *img * (size_t)qty);
+  int ex = 0;
+  for (int sig = HT_RS_NSENSORS; sig < HT_REG_NSIGNALS && !ex; ++sig) {
+    const ht_reg_entry* e = &b->map->e[sig];
+    if (!e->present) continue;
+    const int w = e->type >= HT_REG_U32 ? 2 : 1;
+    if (e->addr + w <= addr || e->addr >= end) continue;
+    if (!command_in_range(b, sig, img)) ex = EX_VALUE;
+  }
+  int reset = 0;
+  if (!ex && touches_inj) {
+    const unsigned v = (unsigned)ht_regmap_decode(b->map, HT_RC_INJECT, img, NULL);
+    if (v & HT_BENCH_INJECT_RESET) {
+      if (b->owner >= 0 && b->owner != c->id)
+        ex = EX_BUSY;
+      else {
+        reset = 1;
+        ht_regmap_encode(b->map, HT_RC_INJECT, (double)(v & ~(unsigned)HT_BENCH_INJECT_RESET), img);
+      }
+    }
+  }
+  if (!ex) memcpy(b->hold, img, sizeof *img * (size_t)b->hold_n);
+  free(img);
+  if (ex) return ex;
+  if (reset && b->tripped) {
+    b->tripped = 0;
+    b->armed = 0; /* safe state held until the next command write */
+    vmsg(b, "watchdog reset: safe state held until the next command write");
+  }
+  if (touches_block) {
+    *block = 1;
+    if (b->owner < 0) b->owner = c->id;
+  }
+  return 0;
+}
+
+/* Serves one request (a whole ADU of len bytes); writes the response into rsp
+ * and returns its length.  *cmd is 1 after an accepted write of the command
+ * block. */
+static size_t handle(vbench* b, const conn* c, const uint8_t* q, size_t len, uint8_t* rsp,
+                     int* cmd) {
+  *cmd = 0;
+  const uint8_t* pdu = q + 7;
+  const size_t pn = len - 7;
+  const uint8_t fc = pdu[0];
+  uint8_t* out = rsp + 7;
+  size_t on = 0;
+  int ex = 0;
+  switch (fc) {
+  case 0x03:
+  case 0x04: {
+    if (pn != 5) {
+      ex = EX_VALUE;
+      break;
+    }
+    const int addr = (int)get16(pdu + 1), qty = (int)get16(pdu + 3);
+    const int tn = fc == 0x03 ? b->hold_n : b->in_n;
+    const uint16_t* t = fc == 0x03 ? b->hold : b->in;
+    if (qty < 1 || qty > 125) ex = EX_VALUE;
+    else if (addr + qty > tn) ex = EX_ADDRESS;
+    else {
+      out[0] = fc;
+      out[1] = (uint8_t)(2 * qty);
+      for (int i = 0; i < qty; ++i) put16(out + 2 + 2 * i, t[addr + i]);
+      on = 2 + 2 * (size_t)qty;
+    }
+    break;
+  }
+  case 0x06: {
+    if (pn != 5) {
+      ex = EX_VALUE;
+      break;
+    }
+    ex = write_regs(b, c, (int)get16(pdu + 1), 1, pdu + 3, cmd);
+    if (!ex) {
+      memcpy(out, pdu, 5);
+      on = 5;
+    }
+    break;
+  }
+  case 0x10: {
+    const int qty = pn >= 6 ? (int)get16(pdu + 3) : 0;
+    if (pn < 6 || qty < 1 || qty > 123 || pdu[5] != 2 * qty || pn != 6 + 2 * (size_t)qty) {
+      ex = EX_VALUE;
+      break;
+    }
+    ex = write_regs(b, c, (int)get16(pdu + 1), qty, pdu + 6, cmd);
+    if (!ex) {
+      memcpy(out, pdu, 5);
+      on = 5;
+    }
+    break;
+  }
+  case 0x17: {
+    const int rqty = pn >= 10 ? (int)get16(pdu + 3) : 0, wqty = pn >= 10 ? (int)get16(pdu + 7) : 0;
+    if (pn < 10 || rqty < 1 || rqty > 125 || wqty < 1 || wqty > 121 || pdu[9] != 2 * wqty ||
+        pn != 10 + 2 * (size_t)wqty) {
+      ex = EX_VALUE;
+      break;
+    }
+    const int raddr = (int)get16(pdu + 1);
+    if (raddr + rqty > b->hold_n) { /* checked before the write is done */
+      ex = EX_ADDRESS;
+      break;
+    }
+    ex = write_regs(b, c, (int)get16(pdu + 5), wqty, pdu + 10, cmd);
+    if (!ex) {
+      out[0] = fc;
+      out[1] = (uint8_t)(2 * rqty);
+      for (int i = 0; i < rqty; ++i) put16(out + 2 + 2 * i, b->hold[raddr + i]);
+      on = 2 + 2 * (size_t)rqty;
+    }
+    break;
+  }
+  default: ex = EX_FUNCTION; break;
+  }
+  if (ex) {
+    out[0] = (uint8_t)(fc | 0x80);
+    out[1] = (uint8_t)ex;
+    on = 2;
+  }
+  memcpy(rsp, q, 4); /* transaction and protocol id */
+  put16(rsp + 4, (unsigned)(on + 1));
+  rsp[6] = q[6]; /* unit id */
+  return 7 + on;
+}
+
+/*------------------------------------------------------------ listening */
+
+static int is_loopback(const struct sockaddr* sa) {
+  if (sa->sa_family == AF_INET)
+    return (ntohl(((const struct sockaddr_in*)sa)->sin_addr.s_addr) >> 24) == 127;
+  if (sa->sa_family == AF_INET6) {
+    const struct in6_addr* a = &((const struct sockaddr_in6*)sa)->sin6_addr;
+    if (IN6_IS_ADDR_LOOPBACK(a)) return 1;
+    if (IN6_IS_ADDR_V4MAPPED(a)) return a->s6_addr[12] == 127;
+  }
+  return 0;
+}
+
+static void addr_text(const struct sockaddr* sa, socklen_t sl, char* out, size_t n) {
+  char h[NI_MAXHOST], p[NI_MAXSERV];
+  if (getnameinfo(sa, sl, h, sizeof h, p, sizeof p, NI_NUMERICHOST | NI_NUMERICSERV)) {
+    snprintf(out, n, "?");
+    return;
+  }
+  snprintf(out, n, sa->sa_family == AF_INET6 ? "[%s]:%s" : "%s:%s", h, p);
+}
+
+/* A host given as digits and dots must be a dotted-decimal IPv4 address
+ * (inet_aton would read 0127.0.0.1 as octal, 127.1 as 127.0.0.1). */
+static int numeric_but_not_dotted_quad(const char* h) {
+  if (!*h || strspn(h, "0123456789.") != strlen(h)) return 0;
+  struct in_addr a;
+  if (inet_pton(AF_INET, h, &a) != 1) return 1;
+  for (const char* p = h; *p; ++p) /* inet_pton refuses leading zeros on glibc; make sure */
+    if (*p == '0' && (p == h || p[-1] == '.') && p[1] >= '0' && p[1] <= '9') return 1;
+  return 0;
+}
+
+/* Resolves and binds; fills fds (nfd) and the text of what was bound. */
+static int listen_all(const ht_vbench_options* o, int* fds, int* nfd, char* bound, size_t bn,
+                      char* err, size_t n) {
+  const char* host0 = o->host && *o->host ? o->host : "127.0.0.1";
+  char host[256];
+  snprintf(host, sizeof host, "%s", host0);
+  const size_t hl = strlen(host);
+  if (hl >= 2 && host[0] == '[' && host[hl - 1] == ']') {
+    memmove(host, host + 1, hl - 2);
+    host[hl - 2] = '\0';
+  }
+  const int port = o->port > 0 ? o->port : 1502;
+  if (port > 65535) {
+    snprintf(err, n, "virtual bench: port %d: expected 1-65535", port);
+    return HT_EINVAL;
+  }
+  if (numeric_but_not_dotted_quad(host)) {
+    snprintf(err, n, "virtual bench: listen address '%s': expected a dotted-decimal IPv4 address "
+                     "without leading zeros (e.g. 127.0.0.1), an IPv6 address or a host name", host0);
+    return HT_EINVAL;
+  }
+  char ps[16];
+  snprintf(ps, sizeof ps, "%d", port);
+  struct addrinfo hints, *res = NULL;
+  memset(&hints, 0, sizeof hints);
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_NUMERICSERV;
+  const int gr = getaddrinfo(host, ps, &hints, &res);
+  if (gr) {
+    snprintf(err, n, "virtual bench: listen address '%s' does not resolve: %s", host0, gai_strerror(gr));
+    return HT_EINVAL;
+  }
+  int rc = HT_OK;
+  for (const struct addrinfo* ai = res; ai; ai = ai->ai_next)
+    if (!o->allow_remote && !is_loopback(ai->ai_addr)) {
+      char t[128];
+      addr_text(ai->ai_addr, ai->ai_addrlen, t, sizeof t);
+      snprintf(err, n, "virtual bench: listen address '%s' is %s, not loopback: "
+                       "--allow-remote is needed to serve other hosts", host0, t);
+      rc = HT_EINVAL;
+      break;
+    }
+  *nfd = 0;
+  size_t off = 0;
+  bound[0] = '\0';
+  int last_errno = 0;
+  for (const struct addrinfo* ai = res; ai && rc == HT_OK && *nfd < MAX_LISTEN; ai = ai->ai_next) {
+    char t[128];
+    addr_text(ai->ai_addr, ai->ai_addrlen, t, sizeof t);
+    if (strstr(bound, t)) continue; /* the same address twice */
+    const int fd = socket(ai->ai_family, ai->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, ai->ai_protocol);
+    if (fd < 0) {
+      last_errno = errno;
+      continue;
+    }
+    const int one = 1;
+    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (ai->ai_family == AF_INET6) setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one);
+    if (bind(fd, ai->ai_addr, ai->ai_addrlen) || listen(fd, MAX_CLIENTS)) {
+      last_errno = errno;
+      close(fd);
+      snprintf(err, n, "virtual bench: cannot listen on %s: %s", t, strerror(last_errno));
+      if (last_errno == EADDRNOTAVAIL || last_errno == EAFNOSUPPORT) continue; /* try the others */
+      rc = HT_EIO;
+      break;
+    }
+    fds[(*nfd)++] = fd;
+    if (off < bn) off += (size_t)snprintf(bound + off, bn - off, "%s%s", off ? ", " : "", t);
+  }
+  freeaddrinfo(res);
+  if (rc == HT_OK && *nfd == 0) {
+    if (!err[0])
+      snprintf(err, n, "virtual bench: cannot listen on '%s': %s", host0, strerror(last_errno));
+    rc = HT_EIO;
+  }
+  if (rc)
+    for (int i = 0; i < *nfd; ++i) close(fds[i]);
+  if (rc) *nfd = 0;
+  return rc;
+}
+
+/*------------------------------------------------------------ the server */
+
+static void drop(vbench* b, conn* cs, int* nc, int i) {
+  close(cs[i].fd);
+  if (cs[i].id == b->owner) b->owner = -1;
+  cs[i] = cs[--*nc];
+}
+
+/* Reads what a connection has, serves every complete request in it.
+ * Returns 0 to keep the connection, -1 to close it. */
+static int serve_conn(vbench* b, conn* c, double now, int* cmd) {
+  *cmd = 0;
+  const ssize_t r = recv(c->fd, c->buf + c->len, sizeof c->buf - c->len, 0);
+  if (r == 0) return -1;
+  if (r < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
+  if (c->len == 0) c->t_partial = now;
+  c->len += (size_t)r;
+  while (c->len >= 7) {
+    const unsigned proto = get16(c->buf + 2), ml = get16(c->buf + 4);
+    if (proto != 0 || ml < 2 || ml > ADU_MAX - 6) return -1; /* not Modbus/TCP: no way to resync */
+    const size_t fl = 6 + ml;
+    if (c->len < fl) break;
+    uint8_t rsp[ADU_MAX];
+    int applied = 0;
+    const size_t rn = handle(b, c, c->buf, fl, rsp, &applied);
+    if (applied) *cmd = 1;
+    if (send(c->fd, rsp, rn, MSG_NOSIGNAL) != (ssize_t)rn) return -1; /* not reading its answers */
+    memmove(c->buf, c->buf + fl, c->len - fl);
+    c->len -= fl;
+    c->t_active = now;
+    c->t_partial = now;
+  }
+  if (c->len == 0) c->t_partial = -1;
+  return 0;
+}
 
 int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t n) {
   if (!c) return HT_EINVAL;
@@ -163,40 +518,53 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     ht_regmap_default(&defmap);
     map = &defmap;
   }
+  if (err && n) err[0] = '\0';
   int rc = ht_regmap_check(map, err, n);
   if (rc) return rc;
+  int lfd[MAX_LISTEN], nl = 0;
+  char bound[512];
+  if ((rc = listen_all(o, lfd, &nl, bound, sizeof bound, err, n)) != 0) return rc;
   vbench b;
   memset(&b, 0, sizeof b);
   b.o = o;
   b.map = map;
-  if ((rc = build(c, &b, err, n)) != 0) {
+  b.owner = -1;
+  b.hold_n = ht_regmap_table_size(map, HT_REG_HOLDING);
+  b.in_n = ht_regmap_table_size(map, HT_REG_INPUT);
+  b.hold = calloc((size_t)b.hold_n + 1, sizeof *b.hold);
+  b.in = calloc((size_t)b.in_n + 1, sizeof *b.in);
+  b.cmd_lo = 1 << 30;
+  b.cmd_hi = 0;
+  b.inj = map->e[HT_RC_INJECT].present ? map->e[HT_RC_INJECT].addr : -1;
+  for (int s = HT_RS_NSENSORS; s < HT_REG_NSIGNALS; ++s) {
+    const ht_reg_entry* e = &map->e[s];
+    if (!e->present || s == HT_RC_INJECT) continue;
+    const int w = e->type >= HT_REG_U32 ? 2 : 1;
+    if (e->addr < b.cmd_lo) b.cmd_lo = e->addr;
+    if (e->addr + w > b.cmd_hi) b.cmd_hi = e->addr + w;
+  }
+  if (!b.hold || !b.in) rc = HT_ENOMEM;
+  if (!rc) rc = build(c, &b, err, n);
+  if (rc) {
+    for (int i = 0; i < nl; ++i) close(lfd[i]);
+    free(b.hold);
+    free(b.in);
     ht_world_free(&b.w);
     return rc;
-  }
-  const char* host = o->host ? o->host : "127.0.0.1";
-  const int port = o->port > 0 ? o->port : 1502;
-  modbus_t* ctx = modbus_new_tcp(host, port);
-  b.mb = modbus_mapping_new(0, 0, ht_regmap_table_size(map, HT_REG_HOLDING),
-                            ht_regmap_table_size(map, HT_REG_INPUT));
-  int server = ctx ? modbus_tcp_listen(ctx, MAX_CLIENTS) : -1;
-  if (!ctx || !b.mb || server < 0) {
-    snprintf(err, n, "virtual bench: cannot listen on %s:%d: %s", host, port, modbus_strerror(errno));
-    if (b.mb) modbus_mapping_free(b.mb);
-    if (ctx) modbus_free(ctx);
-    ht_world_free(&b.w);
-    return HT_EIO;
   }
   publish(&b);
   const long wd = o->watchdog_periods > 0 ? o->watchdog_periods : 50;
   const double wd_s = (double)wd * b.period_s;
+  const double idle_s = o->idle_timeout_s > 0 ? o->idle_timeout_s : 30.0;
+  const double frame_s = o->frame_timeout_s > 0 ? o->frame_timeout_s : 1.0;
   if (o->msg) {
-    fprintf(o->msg, "hydrotherm: virtual-bench: listening on %s:%d (%s, period %g s, watchdog %ld periods)\n",
-            host, port, o->lockstep ? "lock-step" : "real time", b.period_s, wd);
+    fprintf(o->msg, "hydrotherm: virtual-bench: listening on %s (%s, period %g s, watchdog %ld periods)\n",
+            bound, o->lockstep ? "lock-step" : "real time", b.period_s, wd);
     fflush(o->msg);
   }
-  int clients[MAX_CLIENTS];
-  int nclients = 0;
-  uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
+  conn cs[MAX_CLIENTS];
+  int nc = 0;
+  long next_id = 0;
   const double t0 = mono_s();
   double deadline = t0 + b.period_s;
   rc = HT_OK;
@@ -204,76 +572,102 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     if (o->t_end_s > 0 && ht_world_time(b.w) >= o->t_end_s - 1e-9) break;
     double now = mono_s();
     double wait = 0.05;
-    if (!o->lockstep) wait = deadline - now > 0 ? deadline - now : 0;
-    if (b.armed && !b.tripped && wd_s - (now - b.last_cmd_s) < wait)
-      wait = fmax(0, wd_s - (now - b.last_cmd_s));
-    fd_set rd;
-    FD_ZERO(&rd);
-    FD_SET(server, &rd);
-    int maxfd = server;
-    for (int i = 0; i < nclients; ++i) {
-      FD_SET(clients[i], &rd);
-      if (clients[i] > maxfd) maxfd = clients[i];
+    if (!o->lockstep) wait = fmin(wait, fmax(0, deadline - now));
+    if (b.armed && !b.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.last_cmd_s)));
+    for (int i = 0; i < nc; ++i) {
+      wait = fmin(wait, fmax(0, idle_s - (now - cs[i].t_active)));
+      if (cs[i].t_partial >= 0) wait = fmin(wait, fmax(0, frame_s - (now - cs[i].t_partial)));
     }
-    struct timeval tv = {(time_t)wait, (suseconds_t)((wait - floor(wait)) * 1e6)};
-    const int ns = select(maxfd + 1, &rd, NULL, NULL, &tv);
-    if (ns < 0 && errno != EINTR) {
-      snprintf(err, n, "virtual bench: select: %s", strerror(errno));
+    struct pollfd pf[MAX_LISTEN + MAX_CLIENTS];
+    for (int i = 0; i < nl; ++i) pf[i] = (struct pollfd){lfd[i], POLLIN, 0};
+    for (int i = 0; i < nc; ++i) pf[nl + i] = (struct pollfd){cs[i].fd, POLLIN, 0};
+    const int np = poll(pf, (nfds_t)(nl + nc), (int)ceil(wait * 1e3));
+    if (np < 0 && errno != EINTR) {
+      snprintf(err, n, "virtual bench: poll: %s", strerror(errno));
       rc = HT_EIO;
       break;
     }
-    if (ns > 0 && FD_ISSET(server, &rd)) {
-      int s = server;
-      const int fd = modbus_tcp_accept(ctx, &s);
-      if (fd >= 0) {
-        if (nclients < MAX_CLIENTS)
-          clients[nclients++] = fd;
-        else
-          close(fd);
-      }
+    now = mono_s();
+    /* the connections that were polled; new ones are served next round */
+    const int polled = nc;
+    int order[MAX_CLIENTS];
+    long ids[MAX_CLIENTS];
+    for (int i = 0; i < polled; ++i) {
+      order[i] = pf[nl + i].revents;
+      ids[i] = cs[i].id;
     }
-    for (int i = 0; ns > 0 && i < nclients; ++i) {
-      if (!FD_ISSET(clients[i], &rd)) continue;
-      modbus_set_socket(ctx, clients[i]);
-      const int len = modbus_receive(ctx, query);
-      if (len < 0) { /* closed or garbled: drop this client */
-        close(clients[i]);
-        clients[i] = clients[--nclients];
-        --i;
+    for (int p = 0; p < polled && np > 0 && rc == HT_OK; ++p) {
+      if (!(order[p] & (POLLIN | POLLERR | POLLHUP))) continue;
+      int i = 0;
+      while (i < nc && cs[i].id != ids[p]) ++i;
+      if (i == nc) continue;
+      int cmd = 0;
+      if (serve_conn(&b, &cs[i], now, &cmd)) {
+        drop(&b, cs, &nc, i);
         continue;
       }
-      if (len == 0) continue;
-      modbus_reply(ctx, query, len, b.mb);
-      const int hl = modbus_get_header_length(ctx);
-      const uint8_t fc = query[hl];
-      if (fc != 0x06 && fc != 0x10 && fc != 0x17) continue;
-      /* a command write: feed the watchdog, hand the commands to the plant */
-      b.last_cmd_s = mono_s();
-      b.armed = 1;
-      if (b.tripped) {
-        b.tripped = 0;
-        vmsg(&b, "hydrotherm: virtual-bench: t = %.3f s: %s\n", ht_world_time(b.w),
-             "commands again: watchdog cleared");
+      if (!cmd) {
+        publish(&b);
+        continue;
       }
-      read_commands(&b);
-      ht_world_set_actuators(b.w, &b.cmd);
+      /* an accepted command write: feed the watchdog, hand the commands to the
+       * plant -- unless the watchdog has tripped (safe state until a reset) */
+      if (!b.tripped) {
+        b.last_cmd_s = now;
+        b.armed = 1;
+        read_commands(&b);
+        ht_world_set_actuators(b.w, &b.cmd);
+      }
       if (o->lockstep && map->e[HT_RC_SEQ].present) {
-        const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.mb->tab_registers, NULL);
+        const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.hold, NULL);
         for (int guard = 0; (double)b.k < seq && guard < 1000 && rc == HT_OK; ++guard)
           rc = step(&b, err, n);
       }
       publish(&b);
     }
     if (rc) break;
-    now = mono_s();
+    for (int l = 0; l < nl && np > 0; ++l) {
+      if (!(pf[l].revents & POLLIN)) continue;
+      for (int guard = 0; guard < MAX_CLIENTS; ++guard) {
+        const int fd = accept(lfd[l], NULL, NULL);
+        if (fd < 0) break;
+        fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+        fcntl(fd, F_SETFD, FD_CLOEXEC);
+        if (nc == MAX_CLIENTS) { /* make room: the least recently active non-controller */
+          int victim = -1;
+          for (int i = 0; i < nc; ++i)
+            if (cs[i].id != b.owner && (victim < 0 || cs[i].t_active < cs[victim].t_active)) victim = i;
+          if (victim < 0) {
+            close(fd);
+            continue;
+          }
+          drop(&b, cs, &nc, victim);
+        }
+        const int one = 1;
+        setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        conn* nw = &cs[nc++];
+        nw->fd = fd;
+        nw->id = next_id++;
+        nw->len = 0;
+        nw->t_active = now;
+        nw->t_partial = -1;
+      }
+    }
+    /* per-connection timeouts */
+    for (int i = 0; i < nc; ++i)
+      if (now - cs[i].t_active > idle_s || (cs[i].t_partial >= 0 && now - cs[i].t_partial > frame_s)) {
+        drop(&b, cs, &nc, i);
+        --i;
+      }
     if (b.armed && !b.tripped && now - b.last_cmd_s > wd_s) {
       b.tripped = 1;
       ht_world_set_actuators(b.w, &o->safe);
-      char tail[200];
+      char tail[240];
       snprintf(tail, sizeof tail,
-               "watchdog tripped: no command for %ld periods (%.3f s): safe state (fan %g V, pump %g V, heaters %g W)",
+               "watchdog tripped: no command for %ld periods (%.3f s): safe state (fan %g V, pump %g V, "
+               "heaters %g W) until a reset",
                wd, wd_s, o->safe.u_fan_V, o->safe.u_pump_V, o->safe.Q_heater_W);
-      vmsg(&b, "hydrotherm: virtual-bench: t = %.3f s: %s\n", ht_world_time(b.w), tail);
+      vmsg(&b, tail);
       publish(&b);
     }
     if (!o->lockstep && now >= deadline) {
@@ -286,16 +680,15 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     }
     if (rc) break;
   }
-  for (int i = 0; i < nclients; ++i) close(clients[i]);
-  close(server);
-  modbus_mapping_free(b.mb);
-  modbus_free(ctx);
+  for (int i = 0; i < nc; ++i) close(cs[i].fd);
+  for (int i = 0; i < nl; ++i) close(lfd[i]);
   if (o->msg) {
     fprintf(o->msg, "hydrotherm: virtual-bench: stopped at t = %.3f s after %ld periods\n",
             ht_world_time(b.w), b.k);
     fflush(o->msg);
   }
+  free(b.hold);
+  free(b.in);
   ht_world_free(&b.w);
   return rc;
 }
-#endif

@@ -76,7 +76,9 @@ enum {
   HT_BENCH_STATUS_WATCHDOG = 1,  /* the watchdog has tripped: safe state held   */
   HT_BENCH_STATUS_LOCKSTEP = 2,  /* the bench advances only on step requests    */
   HT_BENCH_INJECT_OPEN_TC_ENGINE = 1,   /* engine thermocouple reads full scale */
-  HT_BENCH_INJECT_OPEN_TC_RADIATOR = 2  /* radiator thermocouple reads full scale */
+  HT_BENCH_INJECT_OPEN_TC_RADIATOR = 2, /* radiator thermocouple reads full scale */
+  HT_BENCH_INJECT_RESET = 0x8000        /* virtual bench: clear a tripped watchdog
+                                           (not stored; docs/register-map.md)   */
 };
 
 #define HT_REG_MAX_ADDR 9999    /* highest register address a map may use      */
@@ -221,12 +223,20 @@ typedef struct ht_vbench_options {
   double t_end_s;         /* > 0: stop serving at this bench time             */
   FILE* msg;              /* log lines (borrowed, may be NULL)                */
   volatile sig_atomic_t* stop; /* set by SIGINT/SIGTERM                       */
+  int allow_remote;       /* 1: host may resolve to a non-loopback address    */
+  double idle_timeout_s;  /* close a connection silent this long (0: 30 s)    */
+  double frame_timeout_s; /* close a connection whose request stays incomplete
+                             this long (0: 1 s)                               */
 } ht_vbench_options;
 
 void ht_vbench_options_default(ht_vbench_options* o);
 
 /* Builds the plant of c (with control = external), listens and serves it
- * until *stop or t_end_s.  Returns HT_OK, or a negative code with err. */
+ * until *stop or t_end_s.  host is resolved with getaddrinfo ("localhost",
+ * "::1" or "[::1]", "127.0.0.1"); every address it gives is bound, and each
+ * must be a loopback address unless allow_remote.  Returns HT_OK, or a
+ * negative code with err (HT_EINVAL: a host that does not resolve or is not
+ * allowed; HT_EIO: cannot listen). */
 int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t errlen);
 
 #ifdef __cplusplus
