@@ -1,27 +1,38 @@
-/* io_modbus.c -- the Modbus/TCP bench I/O backend (libmodbus client) and
- * ht_io_open, which picks a backend from a URI.
+/* io_modbus.c -- the Modbus/TCP bench I/O backend (client) and ht_io_open,
+ * which picks a backend from a URI.
  *
  * One read of the sensor block (input registers, split into requests of at
  * most 125) per sample, one write of the command block (holding registers,
  * the sequence number included) per sample.  Buffers are sized at open: the
- * per-sample calls do not allocate.  A failed request closes the link when
- * the socket is gone; the next read retries the connection with a delay that
- * doubles from backoff_min_s to backoff_max_s.  A read timeout flushes the
- * socket and keeps the link.
+ * per-sample calls do not allocate.
+ *
+ * The protocol is the project's own code over a plain socket, so every
+ * response is checked whole before it is used: the MBAP header (transaction
+ * id, protocol 0, a length that is that of the expected answer, the unit id),
+ * the function code, the byte count, the echo of a write (address and
+ * quantity).  A malformed response is a fault and closes the link (the stream
+ * cannot be trusted after it); so is bench time that goes backwards.  An
+ * exception answer is a fault and keeps the link.  A timeout keeps the link
+ * (a late answer is recognised by its transaction id and skipped) unless it
+ * cut a response in half.  A lost link is retried by the next read with a
+ * delay that doubles from backoff_min_s to backoff_max_s.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <time.h>
-
-#ifdef HT_HAVE_MODBUS
-#include <modbus.h>
-#endif
+#include <unistd.h>
 
 /* io_replay.c */
 int ht_replay_open_(const char* path, ht_io* io, char* err, size_t errlen);
@@ -40,12 +51,15 @@ static double mono_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-#ifdef HT_HAVE_MODBUS
+enum { MB_UNIT = 0xFF, MB_ADU_MAX = 260, MB_MAX_ADDRS = 4 };
 
 typedef struct mb_io {
-  modbus_t* ctx;          /* libmodbus context (TCP client)                    */
+  int fd;                 /* socket (-1: closed)                               */
   char host[128];
   int port;
+  struct sockaddr_storage addr[MB_MAX_ADDRS]; /* what host resolved to        */
+  socklen_t addr_len[MB_MAX_ADDRS];
+  int naddr;
   ht_regmap map;
   double timeout_s, backoff_min_s, backoff_max_s;
   uint16_t* in;           /* input-register image, by address                  */
@@ -54,6 +68,7 @@ typedef struct mb_io {
   int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi)                     */
   uint32_t seq;           /* last sequence number written                      */
   int seq_started;        /* seq follows the bench's step counter from the first read */
+  uint16_t tid;           /* last transaction id sent                          */
   int link_down;          /* the socket is closed                              */
   double next_retry_s;    /* monotonic time of the next connection attempt      */
   double backoff_s;       /* current delay                                      */
@@ -62,57 +77,241 @@ typedef struct mb_io {
   int status;             /* bench status bits (-1)                             */
   int range_fault;        /* last read had a sensor out of range                */
   const char* range_name;
+  double t_bench_last;    /* bench time of the last read (NAN: none)            */
   char err[512];
 } mb_io;
 
 static const ht_io_ops k_mb_ops;
 
-static int lost_errno(int e) {
-  return e == ECONNRESET || e == EPIPE || e == EBADF || e == ENOTCONN || e == ECONNREFUSED ||
-         e == ECONNABORTED || e == ENETUNREACH || e == EHOSTUNREACH;
+static void close_fd(mb_io* m) {
+  if (m->fd >= 0) close(m->fd);
+  m->fd = -1;
 }
 
 static void drop_link(mb_io* m, const char* what, int e) {
   snprintf(m->err, sizeof m->err, "lost the link to %s:%d (%s: %s)", m->host, m->port, what,
-           modbus_strerror(e));
-  modbus_close(m->ctx);
+           e ? strerror(e) : "connection closed");
+  close_fd(m);
   m->link_down = 1;
   m->backoff_s = m->backoff_min_s;
   m->next_retry_s = mono_s() + m->backoff_s;
 }
 
+/* Connects to the first address that answers within the timeout.  0 or -1
+ * with errno. */
+static int connect_any(mb_io* m) {
+  int e = ECONNREFUSED;
+  for (int i = 0; i < m->naddr; ++i) {
+    const int fd = socket(m->addr[i].ss_family, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+      e = errno;
+      continue;
+    }
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+    int r = connect(fd, (const struct sockaddr*)&m->addr[i], m->addr_len[i]);
+    if (r < 0 && errno == EINPROGRESS) {
+      struct pollfd pf = {fd, POLLOUT, 0};
+      r = poll(&pf, 1, (int)ceil(m->timeout_s * 1e3));
+      int so = 0;
+      socklen_t sl = sizeof so;
+      if (r == 1 && getsockopt(fd, SOL_SOCKET, SO_ERROR, &so, &sl) == 0 && so == 0)
+        r = 0;
+      else {
+        errno = r == 0 ? ETIMEDOUT : (so ? so : errno);
+        r = -1;
+      }
+    }
+    if (r == 0) {
+      const int one = 1;
+      setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+      m->fd = fd;
+      return 0;
+    }
+    e = errno;
+    close(fd);
+  }
+  errno = e;
+  return -1;
+}
+
 static int try_connect(mb_io* m) {
-  if (modbus_connect(m->ctx) == 0) {
+  if (connect_any(m) == 0) {
     m->link_down = 0;
     m->backoff_s = m->backoff_min_s;
     return 0;
   }
   const int e = errno;
-  modbus_close(m->ctx);
   snprintf(m->err, sizeof m->err, "cannot connect to %s:%d: %s (next try in %.2f s)", m->host,
-           m->port, modbus_strerror(e), m->backoff_s);
+           m->port, strerror(e), m->backoff_s);
   m->next_retry_s = mono_s() + m->backoff_s;
   m->backoff_s = fmin(2.0 * m->backoff_s, m->backoff_max_s);
   m->link_down = 1;
   return -1;
 }
 
-/* A request failed: a timeout keeps the link, anything else drops it. */
-static int request_failed(mb_io* m, const char* what) {
-  const int e = errno;
-  if (e == ETIMEDOUT) {
-    snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->timeout_s);
-    modbus_flush(m->ctx);
+/* Receives exactly n bytes before the deadline.  0, or -1 with errno
+ * (ETIMEDOUT; ECONNRESET when the peer closed); *got says how many came. */
+static int recv_all(int fd, uint8_t* p, size_t n, double deadline, size_t* got) {
+  *got = 0;
+  while (*got < n) {
+    const double left = deadline - mono_s();
+    if (left <= 0) {
+      errno = ETIMEDOUT;
+      return -1;
+    }
+    struct pollfd pf = {fd, POLLIN, 0};
+    const int r = poll(&pf, 1, (int)ceil(left * 1e3));
+    if (r < 0 && errno != EINTR) return -1;
+    if (r <= 0) continue;
+    const ssize_t k = recv(fd, p + *got, n - *got, 0);
+    if (k == 0) {
+      errno = ECONNRESET;
+      return -1;
+    }
+    if (k < 0) {
+      if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
+      return -1;
+    }
+    *got += (size_t)k;
+  }
+  return 0;
+}
+
+static unsigned get16(const uint8_t* p) { return (unsigned)p[0] << 8 | p[1]; }
+static void put16(uint8_t* p, unsigned v) {
+  p[0] = (uint8_t)(v >> 8);
+  p[1] = (uint8_t)v;
+}
+
+static const char* exception_name(int c) {
+  switch (c) {
+  case 1: return "illegal function";
+  case 2: return "illegal data address";
+  case 3: return "illegal data value";
+  case 4: return "server device failure";
+  case 6: return "server busy (another client controls the bench?)";
+  default: return "exception";
+  }
+}
+
+/* A malformed response: a fault, and the stream is closed. */
+static int malformed(mb_io* m, const char* what, const char* why) {
+  close_fd(m);
+  m->link_down = 1;
+  m->backoff_s = m->backoff_min_s;
+  m->next_retry_s = mono_s() + m->backoff_s;
+  snprintf(m->err, sizeof m->err, "malformed response from %s:%d (%s): %s; link closed", m->host,
+           m->port, what, why);
+  return HT_EIO;
+}
+
+/* One request/response.  pdu (pn bytes) is sent; the answer's PDU, which must
+ * be rn bytes long and carry the same function code, lands in rsp.  HT_OK or
+ * HT_EIO with m->err. */
+static int transact(mb_io* m, const uint8_t* pdu, size_t pn, uint8_t* rsp, size_t rn, const char* what) {
+  uint8_t q[MB_ADU_MAX];
+  const uint16_t tid = ++m->tid;
+  put16(q, tid);
+  put16(q + 2, 0);
+  put16(q + 4, (unsigned)(pn + 1));
+  q[6] = MB_UNIT;
+  memcpy(q + 7, pdu, pn);
+  const ssize_t s = send(m->fd, q, 7 + pn, MSG_NOSIGNAL);
+  if (s != (ssize_t)(7 + pn)) {
+    const int e = s < 0 ? errno : EPIPE;
+    drop_link(m, what, e == EAGAIN ? EPIPE : e);
     return HT_EIO;
   }
-  if (lost_errno(e) || e == 0)
-    drop_link(m, what, e);
-  else {
-    /* a protocol error (bad data, exception) leaves the stream uncertain */
-    snprintf(m->err, sizeof m->err, "%s failed: %s", what, modbus_strerror(e));
-    modbus_flush(m->ctx);
+  const double deadline = mono_s() + m->timeout_s;
+  for (;;) {
+    uint8_t h[7];
+    size_t got = 0;
+    if (recv_all(m->fd, h, 7, deadline, &got)) {
+      const int e = errno;
+      if (e == ETIMEDOUT && got == 0) {
+        snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->timeout_s);
+        return HT_EIO;
+      }
+      if (e == ETIMEDOUT) return malformed(m, what, "timed out in the middle of a response");
+      drop_link(m, what, e);
+      return HT_EIO;
+    }
+    const unsigned rtid = get16(h), proto = get16(h + 2), len = get16(h + 4);
+    char why[160];
+    if (proto != 0) {
+      snprintf(why, sizeof why, "protocol id %u, expected 0", proto);
+      return malformed(m, what, why);
+    }
+    if (len < 3 || len > MB_ADU_MAX - 6) {
+      snprintf(why, sizeof why, "MBAP length %u, expected 3..%d", len, MB_ADU_MAX - 6);
+      return malformed(m, what, why);
+    }
+    uint8_t body[MB_ADU_MAX];
+    if (recv_all(m->fd, body, len - 1, deadline, &got)) {
+      if (errno == ETIMEDOUT) return malformed(m, what, "timed out in the middle of a response");
+      drop_link(m, what, errno);
+      return HT_EIO;
+    }
+    if (rtid != tid) {
+      /* a late answer to a request that timed out: skip it */
+      if ((uint16_t)(tid - rtid) < 64) continue;
+      snprintf(why, sizeof why, "transaction id %u, expected %u", rtid, (unsigned)tid);
+      return malformed(m, what, why);
+    }
+    if (h[6] != MB_UNIT) {
+      snprintf(why, sizeof why, "unit id %u, expected %u", h[6], MB_UNIT);
+      return malformed(m, what, why);
+    }
+    if (body[0] == (pdu[0] | 0x80) && len == 3) {
+      snprintf(m->err, sizeof m->err, "%s: the bench answered exception %u (%s)", what, body[1],
+               exception_name(body[1]));
+      return HT_EIO;
+    }
+    if (body[0] != pdu[0]) {
+      snprintf(why, sizeof why, "function code 0x%02x, expected 0x%02x", body[0], pdu[0]);
+      return malformed(m, what, why);
+    }
+    if (len - 1 != rn) {
+      snprintf(why, sizeof why, "MBAP length %u, expected %zu for this answer", len, rn + 1);
+      return malformed(m, what, why);
+    }
+    memcpy(rsp, body, rn);
+    return HT_OK;
   }
-  return HT_EIO;
+}
+
+static int read_inputs(mb_io* m, int addr, int n) {
+  uint8_t pdu[5], rsp[MB_ADU_MAX];
+  pdu[0] = 0x04;
+  put16(pdu + 1, (unsigned)addr);
+  put16(pdu + 3, (unsigned)n);
+  const char* what = "reading the sensors";
+  if (transact(m, pdu, 5, rsp, 2 + 2 * (size_t)n, what)) return HT_EIO;
+  if (rsp[1] != 2 * n) {
+    char why[96];
+    snprintf(why, sizeof why, "byte count %u, expected %d", rsp[1], 2 * n);
+    return malformed(m, what, why);
+  }
+  for (int i = 0; i < n; ++i) m->in[addr + i] = (uint16_t)get16(rsp + 2 + 2 * i);
+  return HT_OK;
+}
+
+static int write_holding(mb_io* m, int addr, int n) {
+  uint8_t pdu[MB_ADU_MAX], rsp[5];
+  pdu[0] = 0x10;
+  put16(pdu + 1, (unsigned)addr);
+  put16(pdu + 3, (unsigned)n);
+  pdu[5] = (uint8_t)(2 * n);
+  for (int i = 0; i < n; ++i) put16(pdu + 6 + 2 * i, m->hold[addr + i]);
+  const char* what = "writing the commands";
+  if (transact(m, pdu, 6 + 2 * (size_t)n, rsp, 5, what)) return HT_EIO;
+  if (get16(rsp + 1) != (unsigned)addr || get16(rsp + 3) != (unsigned)n) {
+    char why[128];
+    snprintf(why, sizeof why, "the write echo says address %u, %u registers; written: %d, %d",
+             get16(rsp + 1), get16(rsp + 3), addr, n);
+    return malformed(m, what, why);
+  }
+  return HT_OK;
 }
 
 static int mb_read(void* content, double t_s, ht_sensors* s) {
@@ -126,8 +325,7 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
   }
   for (int a = m->in_lo; a < m->in_hi; a += 125) {
     const int n = m->in_hi - a < 125 ? m->in_hi - a : 125;
-    if (modbus_read_input_registers(m->ctx, a, n, m->in + a) != n)
-      return request_failed(m, "reading the sensors");
+    if (read_inputs(m, a, n)) return HT_EIO;
   }
   double* const field[HT_RS_NSENSORS] = {
       &s->t_s,          &s->T_engine_K,      &s->T_radiator_K,   &s->T_ambient_K,
@@ -146,6 +344,14 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
   }
   m->step = m->map.e[HT_RS_STEP].present ? (long)ht_regmap_decode(&m->map, HT_RS_STEP, m->in, NULL) : -1;
   m->status = m->map.e[HT_RS_STATUS].present ? (int)ht_regmap_decode(&m->map, HT_RS_STATUS, m->in, NULL) : -1;
+  if (m->map.e[HT_RS_T_S].present) {
+    const double tb = s->t_s, prev = m->t_bench_last;
+    m->t_bench_last = tb;
+    if (tb < prev) { /* NaN compares false */
+      snprintf(m->err, sizeof m->err, "bench time went backwards: %.3f s after %.3f s", tb, prev);
+      return HT_EIO;
+    }
+  }
   if (!m->seq_started) {
     m->seq = m->step >= 0 ? (uint32_t)m->step : 0;
     m->seq_started = 1;
@@ -169,8 +375,7 @@ static int mb_write(void* content, double t_s, const ht_actuators* a) {
   m->seq++;
   ht_regmap_encode(map, HT_RC_SEQ, (double)m->seq, m->hold);
   const int n = m->cmd_hi - m->cmd_lo;
-  if (n > 0 && modbus_write_registers(m->ctx, m->cmd_lo, n, m->hold + m->cmd_lo) != n)
-    return request_failed(m, "writing the commands");
+  if (n > 0 && write_holding(m, m->cmd_lo, n)) return HT_EIO;
   return 0;
 }
 
@@ -183,10 +388,7 @@ static int mb_now(void* content, double* t) {
 static void mb_close(void* content) {
   mb_io* m = content;
   if (!m) return;
-  if (m->ctx) {
-    modbus_close(m->ctx);
-    modbus_free(m->ctx);
-  }
+  close_fd(m);
   free(m->in);
   free(m->hold);
   free(m);
@@ -194,14 +396,29 @@ static void mb_close(void* content) {
 
 static const ht_io_ops k_mb_ops = {mb_read, mb_write, mb_now, mb_close};
 
+/* HOST:PORT or [IPV6]:PORT */
 static int parse_hostport(const char* s, char* host, size_t hn, int* port) {
-  const char* colon = strrchr(s, ':');
-  if (!colon || colon == s || (size_t)(colon - s) >= hn) return -1;
+  const char* colon;
+  const char* h = s;
+  size_t len;
+  if (s[0] == '[') {
+    const char* close = strchr(s, ']');
+    if (!close || close[1] != ':') return -1;
+    h = s + 1;
+    len = (size_t)(close - h);
+    colon = close + 1;
+  } else {
+    colon = strrchr(s, ':');
+    if (!colon) return -1;
+    len = (size_t)(colon - s);
+    if (memchr(s, ':', len)) return -1; /* IPv6 without brackets */
+  }
+  if (len == 0 || len >= hn) return -1;
   char* end = NULL;
   const long p = strtol(colon + 1, &end, 10);
   if (end == colon + 1 || *end || p < 1 || p > 65535) return -1;
-  memcpy(host, s, (size_t)(colon - s));
-  host[colon - s] = '\0';
+  memcpy(host, h, len);
+  host[len] = '\0';
   *port = (int)p;
   return 0;
 }
@@ -214,8 +431,11 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   }
   mb_io* m = calloc(1, sizeof *m);
   if (!m) return HT_ENOMEM;
+  m->fd = -1;
+  m->t_bench_last = NAN;
   if (parse_hostport(hostport, m->host, sizeof m->host, &m->port)) {
-    snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT with a port 1-65535", hostport);
+    snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT or "
+                     "modbus-tcp://[IPV6]:PORT with a port 1-65535", hostport);
     free(m);
     return HT_EINVAL;
   }
@@ -251,19 +471,35 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     free(m);
     return HT_EINVAL;
   }
+  char ps[16];
+  snprintf(ps, sizeof ps, "%d", m->port);
+  struct addrinfo hints, *res = NULL;
+  memset(&hints, 0, sizeof hints);
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_NUMERICSERV;
+  const int gr = getaddrinfo(m->host, ps, &hints, &res);
+  if (gr) {
+    snprintf(err, n, "io 'modbus-tcp://%s': host '%s' does not resolve: %s", hostport, m->host,
+             gai_strerror(gr));
+    free(m);
+    return HT_EINVAL;
+  }
+  for (const struct addrinfo* ai = res; ai && m->naddr < MB_MAX_ADDRS; ai = ai->ai_next) {
+    if (ai->ai_addrlen > sizeof m->addr[0]) continue;
+    memcpy(&m->addr[m->naddr], ai->ai_addr, ai->ai_addrlen);
+    m->addr_len[m->naddr++] = ai->ai_addrlen;
+  }
+  freeaddrinfo(res);
   m->in = calloc((size_t)ht_regmap_table_size(&m->map, HT_REG_INPUT) + 1, sizeof *m->in);
   m->hold = calloc((size_t)ht_regmap_table_size(&m->map, HT_REG_HOLDING) + 1, sizeof *m->hold);
-  m->ctx = modbus_new_tcp(m->host, m->port);
-  if (!m->in || !m->hold || !m->ctx) {
-    snprintf(err, n, "io 'modbus-tcp://%s': cannot create the Modbus context: %s", hostport,
-             modbus_strerror(errno));
+  if (!m->in || !m->hold) {
+    snprintf(err, n, "io 'modbus-tcp://%s': out of memory", hostport);
     mb_close(m);
     return HT_ENOMEM;
   }
-  const double to = m->timeout_s;
-  modbus_set_response_timeout(m->ctx, (uint32_t)to, (uint32_t)((to - floor(to)) * 1e6));
-  if (modbus_connect(m->ctx) != 0) {
-    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect: %s", hostport, modbus_strerror(errno));
+  if (connect_any(m) != 0) {
+    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect: %s", hostport, strerror(errno));
     mb_close(m);
     return HT_EIO;
   }
@@ -274,27 +510,6 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
 }
 
 static mb_io* as_mb(const ht_io* io) { return io && io->ops == &k_mb_ops ? io->content : NULL; }
-
-#else /* no libmodbus */
-
-static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
-  (void)o;
-  (void)io;
-  snprintf(err, n, "io 'modbus-tcp://%s': this build has no libmodbus", hostport);
-  return HT_EINVAL;
-}
-
-typedef struct mb_io {
-  char err[1];
-  int range_fault, link_down, status;
-  long step;
-  const char* range_name;
-} mb_io;
-static mb_io* as_mb(const ht_io* io) {
-  (void)io;
-  return NULL;
-}
-#endif
 
 int ht_io_open(const char* uri, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   if (!uri || !io) return HT_EINVAL;
