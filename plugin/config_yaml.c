@@ -25,6 +25,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <yaml.h>
 
 #define HT_KPH_MS (1.0 / 3.6) /* m/s per km/h */
@@ -462,6 +463,12 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
   FILE* f = fopen(path, "rb");
   if (!f) {
     if (err && errlen) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+    return HT_EFILE;
+  }
+  struct stat st; /* a directory opens, then reads as "input error" */
+  if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+    fclose(f);
+    if (err && errlen) snprintf(err, errlen, "%s: is a directory, expected a YAML scenario file", path);
     return HT_EFILE;
   }
   ht_config* d = ht_config_clone(c);

@@ -35,7 +35,7 @@
 #include <unistd.h>
 
 /* io_replay.c */
-int ht_replay_open_(const char* path, ht_io* io, char* err, size_t errlen);
+int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err, size_t errlen);
 const char* ht_replay_errmsg_(const ht_io* io);
 
 void ht_io_options_default(ht_io_options* o) {
@@ -516,7 +516,7 @@ int ht_io_open(const char* uri, const ht_io_options* o, ht_io* io, char* err, si
   io->content = NULL;
   io->ops = NULL;
   if (strncmp(uri, "modbus-tcp://", 13) == 0) return modbus_open(uri + 13, o, io, err, n);
-  if (strncmp(uri, "replay:", 7) == 0) return ht_replay_open_(uri + 7, io, err, n);
+  if (strncmp(uri, "replay:", 7) == 0) return ht_replay_open_(uri + 7, o ? o->map : NULL, io, err, n);
   if (strcmp(uri, "sim") == 0) {
     snprintf(err, n, "io 'sim': the simulated plant is the default of 'hydrotherm run'; "
                      "bench needs modbus-tcp://HOST:PORT or replay:FILE.csv");

@@ -4,7 +4,12 @@
  * The file has a header line of column names; those that name ht_sensors
  * fields (t_s, T_engine_K, T_radiator_K, T_ambient_K, fan_rpm, pump_rpm,
  * coolant_kgs, p_fan_supply_Pa, ...) are read, others are ignored, lines
- * starting with '#' are skipped (so a bench log replays as it is).  A read at
+ * starting with '#' are skipped (so a bench log replays as it is).  t_s and
+ * T_engine_K are required; a sensor column the file does not have reads NaN.
+ * Every row has the header's number of fields; every field read is a whole,
+ * finite number (or "nan": a period without a reading) inside the valid range
+ * the register map gives its signal -- otherwise the file is refused at open,
+ * naming file, line and column (docs/register-map.md, "Replay files").  A read at
  * time t returns the last row with t_s <= t (a step function; the first row
  * before it).  Commands are kept but go nowhere.  The whole file is read at
  * open; reads do not allocate.
@@ -12,10 +17,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 
 enum { NF = 11 };
@@ -78,39 +85,102 @@ const char* ht_replay_errmsg_(const ht_io* io) {
   return io && io->ops == &k_replay_ops ? ((const replay_io*)io->content)->err : NULL;
 }
 
-int ht_replay_open_(const char* path, ht_io* io, char* err, size_t n) {
+/* Splits line at commas in place (empty fields kept); strips the line end.
+ * Returns the number of fields (up to max). */
+static int split_fields(char* line, char** f, int max) {
+  line[strcspn(line, "\r\n")] = '\0';
+  int nf = 0;
+  for (char* p = line;; ++p) {
+    if (nf < max) f[nf] = p;
+    ++nf;
+    p = strchr(p, ',');
+    if (!p) break;
+    *p = '\0';
+  }
+  return nf;
+}
+
+/* A field as a number: the whole field, finite, or the word nan (a period
+ * without a reading in a bench log).  0 ok, -1 not a number. */
+static int field_number(const char* t, double* out) {
+  while (*t == ' ' || *t == '\t') ++t;
+  if (!*t) return -1;
+  char* end = NULL;
+  errno = 0;
+  const double v = strtod(t, &end);
+  while (*end == ' ' || *end == '\t') ++end;
+  if (end == t || *end) return -1;
+  if (isnan(v)) {
+    if (strncasecmp(t, "nan", 3) != 0 || (t[3] && t[3] != ' ' && t[3] != '\t')) return -1;
+  } else if (!isfinite(v) || (errno == ERANGE && fabs(v) > 1)) {
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err, size_t n) {
   FILE* f = fopen(path, "r");
   if (!f) {
     snprintf(err, n, "io 'replay:%s': cannot open the file", path);
     return HT_EFILE;
   }
+  ht_regmap defmap;
+  if (!map) {
+    ht_regmap_default(&defmap);
+    map = &defmap;
+  }
+  enum { MAXCOL = 512 };
   replay_io* p = calloc(1, sizeof *p);
   char* line = malloc(65536);
-  int col[512]; /* field index per CSV column, or -1 */
-  int ncol = 0, have_t = 0, rc = HT_OK;
+  char** fld = malloc(sizeof *fld * MAXCOL);
+  int col[MAXCOL]; /* field index per CSV column, or -1 */
+  int ncol = 0, rc = HT_OK;
   long cap = 0, lineno = 0;
-  if (!p || !line) {
+  if (!p || !line || !fld) {
     rc = HT_ENOMEM;
     goto done;
   }
   while (fgets(line, 65536, f)) {
     ++lineno;
+    if (!strchr(line, '\n') && !feof(f)) {
+      snprintf(err, n, "%s:%ld: line longer than 65535 characters", path, lineno);
+      rc = HT_EPARSE;
+      goto done;
+    }
     if (line[0] == '#' || line[0] == '\n' || line[0] == '\r') continue;
-    char* save = NULL;
+    const int nf = split_fields(line, fld, MAXCOL);
+    if (nf > MAXCOL) {
+      snprintf(err, n, "%s:%ld: %d columns, at most %d", path, lineno, nf, MAXCOL);
+      rc = HT_EPARSE;
+      goto done;
+    }
     if (ncol == 0) { /* header */
-      for (char* t = strtok_r(line, ",\r\n", &save); t && ncol < 512; t = strtok_r(NULL, ",\r\n", &save)) {
-        col[ncol] = -1;
+      int seen[NF] = {0};
+      for (int c = 0; c < nf; ++c) {
+        col[c] = -1;
         for (int i = 0; i < NF; ++i)
-          if (strcmp(t, k_fields[i]) == 0) col[ncol] = i;
-        if (col[ncol] == 0) have_t = 1;
-        ++ncol;
+          if (strcmp(fld[c], k_fields[i]) == 0) col[c] = i;
+        if (col[c] >= 0 && seen[col[c]]++) {
+          snprintf(err, n, "%s:%ld: column %d: %s appears twice in the header", path, lineno, c + 1,
+                   fld[c]);
+          rc = HT_EPARSE;
+          goto done;
+        }
       }
-      if (!have_t) {
-        snprintf(err, n, "io 'replay:%s': line %ld: the header has no t_s column", path, lineno);
-        rc = HT_EPARSE;
-        goto done;
-      }
+      ncol = nf;
+      for (int i = 0; i < 2 && !rc; ++i) /* t_s and T_engine_K */
+        if (!seen[i]) {
+          snprintf(err, n, "%s:%ld: the header has no %s column", path, lineno, k_fields[i]);
+          rc = HT_EPARSE;
+        }
+      if (rc) goto done;
       continue;
+    }
+    if (nf != ncol) {
+      snprintf(err, n, "%s:%ld: %d fields, the header has %d columns", path, lineno, nf, ncol);
+      rc = HT_EPARSE;
+      goto done;
     }
     if (p->rows == cap) {
       cap = cap ? 2 * cap : 1024;
@@ -122,34 +192,52 @@ int ht_replay_open_(const char* path, ht_io* io, char* err, size_t n) {
       p->v = nv;
     }
     double* r = p->v + p->rows * NF;
-    memset(r, 0, sizeof(double) * NF);
-    int c = 0;
-    for (char* t = strtok_r(line, ",\r\n", &save); t && c < ncol; t = strtok_r(NULL, ",\r\n", &save), ++c) {
+    for (int i = 0; i < NF; ++i) r[i] = NAN; /* a column the file does not have: no reading */
+    for (int c = 0; c < ncol; ++c) {
       if (col[c] < 0) continue;
-      char* end = NULL;
-      const double v = strtod(t, &end);
-      if (end == t) {
-        snprintf(err, n, "io 'replay:%s': line %ld: column %s: '%s' is not a number", path, lineno,
-                 k_fields[col[c]], t);
+      const int sig = col[c]; /* k_fields are the first NF register-map sensors */
+      const char* name = k_fields[sig];
+      double v;
+      if (field_number(fld[c], &v)) {
+        snprintf(err, n, "%s:%ld: column %d (%s): '%s' is not a finite number", path, lineno, c + 1,
+                 name, fld[c]);
         rc = HT_EPARSE;
         goto done;
       }
-      r[col[c]] = v;
+      const ht_reg_entry* e = &map->e[sig];
+      const int bad = sig == 0 ? !isfinite(v) || v < 0
+                               : e->present && !isnan(v) && (v < e->lo || v > e->hi);
+      if (bad) {
+        if (sig == 0)
+          snprintf(err, n, "%s:%ld: column %d (t_s): '%s': expected a finite time >= 0", path, lineno,
+                   c + 1, fld[c]);
+        else
+          snprintf(err, n, "%s:%ld: column %d (%s): %s is outside the valid range [%g, %g] of the "
+                           "register map (%s)", path, lineno, c + 1, name, fld[c], e->lo, e->hi,
+                   map->source);
+        rc = HT_EPARSE;
+        goto done;
+      }
+      r[sig] = v;
     }
     if (p->rows > 0 && r[0] < r[-NF]) {
-      snprintf(err, n, "io 'replay:%s': line %ld: t_s goes back in time", path, lineno);
+      snprintf(err, n, "%s:%ld: t_s goes back in time", path, lineno);
       rc = HT_EPARSE;
       goto done;
     }
     p->rows++;
   }
-  if (p->rows == 0) {
-    snprintf(err, n, "io 'replay:%s': no data rows", path);
+  if (ncol == 0) {
+    snprintf(err, n, "%s: no header line", path);
+    rc = HT_EPARSE;
+  } else if (p->rows == 0) {
+    snprintf(err, n, "%s: no data rows", path);
     rc = HT_EPARSE;
   }
 done:
   fclose(f);
   free(line);
+  free(fld);
   if (rc) {
     if (rc == HT_ENOMEM) snprintf(err, n, "io 'replay:%s': out of memory", path);
     replay_close(p);

@@ -10,11 +10,13 @@
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 static const char* const k_names[HT_REG_NSIGNALS] = {
     "t_s",         "T_engine_K",      "T_radiator_K",    "T_ambient_K",      "fan_rpm",
@@ -260,7 +262,14 @@ int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
   ht_regmap_default(m);
   FILE* f = fopen(path, "r");
   if (!f) {
-    snprintf(err, n, "register map '%s': cannot open", path);
+    snprintf(err, n, "register map '%s': cannot open: %s", path, strerror(errno));
+    return HT_EFILE;
+  }
+  struct stat st; /* a directory opens and reads as an empty file */
+  if (fstat(fileno(f), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode)) {
+    fclose(f);
+    snprintf(err, n, "register map '%s': %s, expected a map file", path,
+             S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
     return HT_EFILE;
   }
   snprintf(m->source, sizeof m->source, "%s", path);

@@ -137,8 +137,11 @@ void ht_io_options_default(ht_io_options* o);
 /* Opens "modbus-tcp://HOST:PORT" or "replay:FILE.csv" into *io.  A Modbus
  * backend connects here (a failure is returned) and reconnects with back-off
  * after losing the link.  A replay backend serves the rows of a CSV file with
- * a header of ht_sensors names (t_s, T_engine_K, ...; missing columns read 0)
- * as a step function of time and discards commands.  opts may be NULL. */
+ * a header of ht_sensors names (t_s and T_engine_K required; other missing
+ * columns read NaN) as a step function of time and discards commands; each
+ * field is parsed strictly and checked against the map's valid range (a bad
+ * file is refused with HT_EPARSE naming file, line and column).  opts may be
+ * NULL. */
 int ht_io_open(const char* uri, const ht_io_options* opts, ht_io* io, char* err, size_t errlen);
 /* Closes the backend and clears *io. */
 void ht_io_close(ht_io* io);
