@@ -161,11 +161,87 @@ static void test_replay(void** st) {
   assert_int_equal(ht_io_open("modbus-tcp://127.0.0.1", NULL, &io, err, sizeof err), HT_EINVAL);
 }
 
+/* Writes text to a temporary file; path receives its name. */
+static void write_tmp(char* path, const char* text) {
+  const int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  FILE* f = fdopen(fd, "w");
+  fputs(text, f);
+  fclose(f);
+}
+
+/* Each bad row is refused at open, naming the file, the line and the column
+ * (or the field count); a good file with a missing column reads NaN there. */
+static void test_replay_strict(void** st) {
+  (void)st;
+  static const struct {
+    const char* row;
+    const char* says;
+  } bad[] = {
+      {"0,330,,302,0,600", ":3: column 3 (T_radiator_K): '' is not a finite number"},
+      {"0,330,320,302,0", ":3: 5 fields, the header has 6 columns"},
+      {"0,330,320,302,0,600,7", ":3: 7 fields, the header has 6 columns"},
+      {"0,330abc,320,302,0,600", ":3: column 2 (T_engine_K): '330abc' is not a finite number"},
+      {"0,1e400,320,302,0,600", ":3: column 2 (T_engine_K): '1e400' is not a finite number"},
+      {"0,inf,320,302,0,600", ":3: column 2 (T_engine_K): 'inf' is not a finite number"},
+      {"0,330,320,302,0,9000", ":3: column 6 (pump_rpm): 9000 is outside the valid range [0, 5000]"},
+      {"0,100,320,302,0,600", ":3: column 2 (T_engine_K): 100 is outside the valid range [250, 450]"},
+      {"-1,330,320,302,0,600", ":3: column 1 (t_s): '-1': expected a finite time >= 0"},
+      {"nan,330,320,302,0,600", ":3: column 1 (t_s): 'nan': expected a finite time >= 0"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+    char path[] = "/tmp/ht_replay_XXXXXX", text[256], uri[64], err[512] = "";
+    snprintf(text, sizeof text, "# log\nt_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm\n%s\n",
+             bad[i].row);
+    write_tmp(path, text);
+    snprintf(uri, sizeof uri, "replay:%s", path);
+    ht_io io;
+    assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_EPARSE);
+    print_message("%s\n", err);
+    assert_non_null(strstr(err, path));
+    assert_non_null(strstr(err, bad[i].says));
+    unlink(path);
+  }
+  /* a header without T_engine_K, a header named twice */
+  const char* hdr[] = {"t_s,fan_rpm\n0,0\n", "t_s,T_engine_K,T_engine_K\n0,300,300\n"};
+  for (int i = 0; i < 2; ++i) {
+    char path[] = "/tmp/ht_replay_XXXXXX", uri[64], err[512] = "";
+    write_tmp(path, hdr[i]);
+    snprintf(uri, sizeof uri, "replay:%s", path);
+    ht_io io;
+    assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_EPARSE);
+    assert_non_null(strstr(err, i == 0 ? "no T_engine_K column" : "appears twice"));
+    unlink(path);
+  }
+  /* nan (a period without a reading in a bench log) is kept; absent columns read NaN */
+  char path[] = "/tmp/ht_replay_XXXXXX", uri[64], err[512] = "";
+  write_tmp(path, "t_s,T_engine_K,fan_rpm\n0,330,600\n1,nan,610\n");
+  snprintf(uri, sizeof uri, "replay:%s", path);
+  ht_io io;
+  assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_OK);
+  ht_sensors s;
+  assert_int_equal(io.ops->read_sensors(io.content, 0, &s), 0);
+  assert_true(s.T_engine_K == 330 && s.fan_rpm == 600 && isnan(s.T_radiator_K) && isnan(s.pump_rpm));
+  assert_int_equal(io.ops->read_sensors(io.content, 1, &s), 0);
+  assert_true(isnan(s.T_engine_K) && s.fan_rpm == 610);
+  ht_io_close(&io);
+  unlink(path);
+}
+
+static void test_map_directory_refused(void** st) {
+  (void)st;
+  ht_regmap m;
+  char err[512] = "";
+  assert_int_equal(ht_regmap_load(&m, "/tmp", err, sizeof err), HT_EFILE);
+  assert_non_null(strstr(err, "'/tmp': is a directory"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_default_valid), cmocka_unit_test(test_roundtrip),
       cmocka_unit_test(test_out_of_range),  cmocka_unit_test(test_refused),
       cmocka_unit_test(test_example_map),   cmocka_unit_test(test_replay),
+      cmocka_unit_test(test_replay_strict), cmocka_unit_test(test_map_directory_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
