@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# cli_bench_inputs.sh -- bad input to `virtual-bench`, `bench` and `run` is
+# refused in one line naming the thing, with exit status 2:
+#   --listen that does not resolve, 0127.0.0.1 / 127.1 (not dotted decimal),
+#   port 0, a bare IPv6 address, a non-loopback address without
+#   --allow-remote; a bench host that does not resolve; a directory given as
+#   scenario or register map; replay files with bad fields.
+# And what should work does: --listen localhost:P and [::1]:P serve, and a
+# bench connects to modbus-tcp://localhost:P and modbus-tcp://[::1]:P.
+# Every wait is bounded; every process started is killed at the end.
+# usage: cli_bench_inputs.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$2
+SCN="$SRC/examples/thesis/test01.yaml"
+T=$(mktemp -d)
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
+  rm -rf "$T"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+# refused WHAT EXPECT CMD... : exit 2, exactly one line on stderr containing EXPECT, nothing on stdout
+refused() {
+  local what=$1 expect=$2
+  shift 2
+  timeout 20 "$@" >"$T/out" 2>"$T/err"
+  local rc=$?
+  echo "$what: exit $rc: $(cat "$T/err")"
+  [ "$rc" -eq 2 ] || fail "$what: exit $rc, expected 2"
+  [ "$(wc -l <"$T/err")" -eq 1 ] || fail "$what: expected one line on stderr, got: $(cat "$T/err")"
+  grep -qF -- "$expect" "$T/err" || fail "$what: the message does not say '$expect'"
+  [ ! -s "$T/out" ] || fail "$what: printed on stdout: $(cat "$T/out")"
+  grep -q listening "$T/err" && fail "$what: says listening"
+  return 0
+}
+
+refused "listen garbage.host" "'garbage.host.invalid' does not resolve" \
+  "$BIN" virtual-bench "$SCN" --listen garbage.host.invalid:15020
+refused "listen 0127.0.0.1" "'0127.0.0.1': expected a dotted-decimal IPv4 address" \
+  "$BIN" virtual-bench "$SCN" --listen 0127.0.0.1:15020
+refused "listen 127.1" "'127.1': expected a dotted-decimal" "$BIN" virtual-bench "$SCN" --listen 127.1:15020
+refused "listen port 0" "--listen '127.0.0.1:0': expected HOST:PORT" "$BIN" virtual-bench "$SCN" --listen 127.0.0.1:0
+refused "listen ::1:P" "an IPv6 address goes in brackets" "$BIN" virtual-bench "$SCN" --listen ::1:15020
+refused "listen 0.0.0.0" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --listen 0.0.0.0:15020
+refused "listen [::]" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --listen '[::]:15020'
+refused "bench garbage.host" "host 'garbage.host.invalid' does not resolve" \
+  "$BIN" bench "$SCN" --io modbus-tcp://garbage.host.invalid:1502
+refused "run DIR" "$T: is a directory, expected a YAML scenario file" "$BIN" run "$T"
+refused "bench --map DIR" "register map '$T': is a directory" \
+  "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:1 --map "$T"
+refused "virtual-bench --map DIR" "register map '$T': is a directory" "$BIN" virtual-bench "$SCN" --map "$T"
+printf 't_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm\n0,330,,302,0,600\n' >"$T/r.csv"
+refused "replay empty field" "r.csv:2: column 3 (T_radiator_K): '' is not a finite number" \
+  "$BIN" bench "$SCN" --io "replay:$T/r.csv" --lockstep --duration 0.05
+printf 't_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm\n0,330abc,320,302,0,600\n' >"$T/r.csv"
+refused "replay 330abc" "r.csv:2: column 2 (T_engine_K): '330abc'" \
+  "$BIN" bench "$SCN" --io "replay:$T/r.csv" --lockstep --duration 0.05
+[ -e "$T/log.csv" ] && fail "a log was written for bad input"
+
+free_port() {
+  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])' 2>/dev/null ||
+    echo $((20000 + RANDOM % 20000))
+}
+
+# serves NAME LISTEN URIHOST : a lock-step virtual bench on LISTEN, a bench through URIHOST
+serves() {
+  local name=$1 listen=$2 urihost=$3 port
+  port=$(free_port)
+  "$BIN" virtual-bench "$SCN" --lockstep --listen "$listen:$port" 2>"$T/$name.err" &
+  local vb=$!
+  PIDS+=("$vb")
+  for _ in $(seq 1 100); do
+    grep -q "listening on" "$T/$name.err" 2>/dev/null && break
+    sleep 0.05
+  done
+  cat "$T/$name.err"
+  grep -q "listening on" "$T/$name.err" || fail "$name: the virtual bench did not listen within 5 s"
+  timeout 60 "$BIN" bench "$SCN" --io "modbus-tcp://$urihost:$port" --lockstep --duration 1 \
+    --out "$T/$name.csv" >/dev/null 2>"$T/$name.cerr" || {
+    cat "$T/$name.cerr"
+    fail "$name: bench against $urihost:$port exited $?"
+  }
+  kill "$vb"
+  [ "$(grep -c '^[0-9]' "$T/$name.csv")" -eq 100 ] || fail "$name: expected 100 rows"
+}
+serves localhost localhost localhost
+if python3 -c 'import socket; s=socket.socket(socket.AF_INET6); s.bind(("::1",0))' 2>/dev/null; then
+  serves ipv6 '[::1]' '[::1]'
+else
+  echo "no IPv6 loopback here: [::1] not tried"
+fi
+echo PASS
