@@ -15,7 +15,9 @@
  * exception answer is a fault and keeps the link.  A timeout keeps the link
  * (a late answer is recognised by its transaction id and skipped) unless it
  * cut a response in half.  A lost link is retried by the next read with a
- * delay that doubles from backoff_min_s to backoff_max_s.
+ * delay that doubles from backoff_min_s to backoff_max_s.  A bench whose
+ * status says its watchdog has tripped is reset at the first read of a run
+ * (a trip left by an earlier controller) and is a fault after that.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
@@ -78,6 +80,7 @@ typedef struct mb_io {
   int range_fault;        /* last read had a sensor out of range                */
   const char* range_name;
   double t_bench_last;    /* bench time of the last read (NAN: none)            */
+  int wrote;              /* a command write has succeeded on this backend      */
   char err[512];
 } mb_io;
 
@@ -314,6 +317,26 @@ static int write_holding(mb_io* m, int addr, int n) {
   return HT_OK;
 }
 
+/* Sets bit 15 of inject (the virtual bench's watchdog reset), keeping the
+ * other bits as they are. */
+static int reset_watchdog(mb_io* m) {
+  const ht_reg_entry* e = &m->map.e[HT_RC_INJECT];
+  if (e->type != HT_REG_U16 && e->type != HT_REG_S16) return HT_EINVAL;
+  uint8_t pdu[5], rsp[5];
+  pdu[0] = 0x03;
+  put16(pdu + 1, (unsigned)e->addr);
+  put16(pdu + 3, 1);
+  const char* what = "resetting the bench's watchdog";
+  if (transact(m, pdu, 5, rsp, 4, what)) return HT_EIO;
+  if (rsp[1] != 2) return malformed(m, what, "byte count is not 2");
+  const unsigned cur = get16(rsp + 2);
+  pdu[0] = 0x06;
+  put16(pdu + 3, (cur | HT_BENCH_INJECT_RESET) & 0xFFFFu);
+  if (transact(m, pdu, 5, rsp, 5, what)) return HT_EIO;
+  if (memcmp(rsp, pdu, 5) != 0) return malformed(m, what, "the write echo differs from the request");
+  return HT_OK;
+}
+
 static int mb_read(void* content, double t_s, ht_sensors* s) {
   mb_io* m = content;
   (void)t_s;
@@ -344,6 +367,19 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
   }
   m->step = m->map.e[HT_RS_STEP].present ? (long)ht_regmap_decode(&m->map, HT_RS_STEP, m->in, NULL) : -1;
   m->status = m->map.e[HT_RS_STATUS].present ? (int)ht_regmap_decode(&m->map, HT_RS_STATUS, m->in, NULL) : -1;
+  if (m->status >= 0 && (m->status & HT_BENCH_STATUS_WATCHDOG)) {
+    /* a watchdog tripped before this run began (a previous controller left):
+     * starting a run is the operator's reset; one that trips during the run
+     * is a fault -- the bench holds its safe state whatever is written */
+    if (!m->wrote && m->map.e[HT_RC_INJECT].present && reset_watchdog(m) == HT_OK) {
+      m->status &= ~HT_BENCH_STATUS_WATCHDOG;
+    } else {
+      if (m->link_down) return HT_EIO;
+      snprintf(m->err, sizeof m->err, "the bench's watchdog has tripped: it holds its safe state "
+                                      "(status bit 0)");
+      return HT_EIO;
+    }
+  }
   if (m->map.e[HT_RS_T_S].present) {
     const double tb = s->t_s, prev = m->t_bench_last;
     m->t_bench_last = tb;
@@ -376,6 +412,7 @@ static int mb_write(void* content, double t_s, const ht_actuators* a) {
   ht_regmap_encode(map, HT_RC_SEQ, (double)m->seq, m->hold);
   const int n = m->cmd_hi - m->cmd_lo;
   if (n > 0 && write_holding(m, m->cmd_lo, n)) return HT_EIO;
+  m->wrote = 1;
   return 0;
 }
 

@@ -8,6 +8,9 @@
  *     bench holds the safe state (status bit, and the fan spins up at 10 V);
  *     a command write does not clear it either; a reset by the controlling
  *     client does, and a reset by another client is refused (exception 06);
+ *   - the bench client resets a trip left by a previous controller when its
+ *     run starts (keeping the other inject bits) and reports one that trips
+ *     during its run as a fault;
  *   - command registers outside the map's range (heater 65535 W, poppet bit
  *     4, fan 10.001 V) and partial writes of the command block are refused
  *     with exception 03 / 02 and store nothing;
@@ -220,6 +223,49 @@ static void test_watchdog_fed_only_by_accepted_commands(void** st) {
   stop(&s);
 }
 
+/* The bench client (ht_io_open): a trip left by a previous controller is reset
+ * when a run starts; a trip during the run is a fault it reports. */
+static void test_client_and_tripped_watchdog(void** st) {
+  (void)st;
+  server s;
+  start(&s, "127.0.0.1", "127.0.0.1", 0, 10);
+  modbus_t* a = client(&s);
+  assert_int_equal(modbus_write_register(a, 16, HT_BENCH_INJECT_OPEN_TC_RADIATOR), 1);
+  assert_int_equal(write_block(a, 0.0, 5.0, 12000, 0, 0), 8);
+  modbus_close(a);
+  modbus_free(a);
+  a = client(&s);
+  int tripped = 0;
+  for (double t0 = mono_s(); mono_s() - t0 < 4 && !tripped; sleep_s(0.02))
+    tripped = status_bits(a) & HT_BENCH_STATUS_WATCHDOG;
+  assert_true(tripped);
+  char uri[64], err[512] = "";
+  snprintf(uri, sizeof uri, "modbus-tcp://127.0.0.1:%d", s.o.port);
+  ht_io io;
+  assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_OK);
+  ht_sensors sn;
+  ht_actuators act;
+  memset(&act, 0, sizeof act);
+  assert_int_equal(io.ops->read_sensors(io.content, 0, &sn), 0); /* reset at the start */
+  assert_int_equal(ht_io_bench_status(&io) & HT_BENCH_STATUS_WATCHDOG, 0);
+  assert_false(status_bits(a) & HT_BENCH_STATUS_WATCHDOG);
+  uint16_t inj = 0;
+  assert_int_equal(modbus_read_registers(a, 16, 1, &inj), 1);
+  assert_int_equal(inj, HT_BENCH_INJECT_OPEN_TC_RADIATOR); /* the other bits kept */
+  assert_int_equal(io.ops->write_actuators(io.content, 0, &act), 0);
+  tripped = 0;
+  for (double t0 = mono_s(); mono_s() - t0 < 4 && !tripped; sleep_s(0.02))
+    tripped = status_bits(a) & HT_BENCH_STATUS_WATCHDOG;
+  assert_true(tripped);
+  assert_true(io.ops->read_sensors(io.content, 1, &sn) < 0); /* during the run: a fault */
+  print_message("%s\n", ht_io_errmsg(&io));
+  assert_non_null(strstr(ht_io_errmsg(&io), "watchdog has tripped"));
+  ht_io_close(&io);
+  modbus_close(a);
+  modbus_free(a);
+  stop(&s);
+}
+
 static void test_out_of_range_and_partial_writes_refused(void** st) {
   (void)st;
   server s;
@@ -420,6 +466,7 @@ static void test_listen_addresses(void** st) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_watchdog_fed_only_by_accepted_commands),
+      cmocka_unit_test(test_client_and_tripped_watchdog),
       cmocka_unit_test(test_out_of_range_and_partial_writes_refused),
       cmocka_unit_test(test_one_controlling_client),
       cmocka_unit_test(test_idle_connections_do_not_lock_out),
