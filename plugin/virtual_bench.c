@@ -446,7 +446,7 @@ static int listen_all(const ht_vbench_options* o, int* fds, int* nfd, char* boun
     const int one = 1;
     setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     if (ai->ai_family == AF_INET6) setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one);
-    if (bind(fd, ai->ai_addr, ai->ai_addrlen) || listen(fd, MAX_CLIENTS)) {
+    if (bind(fd, ai->ai_addr, ai->ai_addrlen) || listen(fd, 64)) {
       last_errno = errno;
       close(fd);
       snprintf(err, n, "virtual bench: cannot listen on %s: %s", t, strerror(last_errno));

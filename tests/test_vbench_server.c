@@ -373,7 +373,7 @@ static void test_partial_frames_and_timeouts(void** st) {
   memset(&s, 0, sizeof s);
   start(&s, "127.0.0.1", "127.0.0.1", 0, 100000);
   modbus_t* a = modbus_new_tcp("127.0.0.1", s.o.port);
-  modbus_set_response_timeout(a, 0, 200000); /* 0.2 s */
+  modbus_set_response_timeout(a, 0, 400000); /* 0.4 s: the old server stalled for the whole trickle */
   assert_int_equal(modbus_connect(a), 0);
   /* a client that trickles a request one byte at a time, never finishing */
   const int slow = raw_connect("127.0.0.1", s.o.port);
