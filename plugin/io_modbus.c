@@ -1,40 +1,48 @@
-/* io_modbus.c -- the Modbus/TCP bench I/O backend (client) and ht_io_open,
- * which picks a backend from a URI.
+/* io_modbus.c -- the Modbus/TCP bench I/O backend (a libmodbus client) and
+ * ht_io_open, which picks a backend from a URI.
  *
  * One read of the sensor block (input registers, split into requests of at
  * most 125) per sample, one write of the command block (holding registers,
  * the sequence number included) per sample.  Buffers are sized at open: the
  * per-sample calls do not allocate.
  *
- * The protocol is the project's own code over a plain socket, so every
- * response is checked whole before it is used: the MBAP header (transaction
- * id, protocol 0, a length that is that of the expected answer, the unit id),
- * the function code, the byte count, the echo of a write (address and
- * quantity).  A malformed response is a fault and closes the link (the stream
- * cannot be trusted after it); so is bench time that goes backwards.  An
- * exception answer is a fault and keeps the link.  A timeout keeps the link
- * (a late answer is recognised by its transaction id and skipped) unless it
- * cut a response in half.  A lost link is retried by the next read with a
- * delay that doubles from backoff_min_s to backoff_max_s.  A bench whose
- * status says its watchdog has tripped is reset at the first read of a run
- * (a trip left by an earlier controller) and is a fault after that.
+ * libmodbus (a TCP context from modbus_new_tcp_pi) connects, reconnects and
+ * carries every request.  Its high-level calls accept some malformed answers
+ * (libmodbus 3.1.6 takes an MBAP length of 65535, or an FC16 echo naming
+ * another address), so each request goes out with modbus_send_raw_request and
+ * its answer comes back raw from modbus_receive_confirmation, and this file
+ * checks the answer whole before it is used: the MBAP header (transaction id,
+ * protocol 0, unit id, a length that is that of the answer received), the
+ * function code, the byte count, the echo of a write (address and quantity).
+ * A malformed answer is a fault and closes the link (the stream cannot be
+ * trusted after it); so is bench time that goes backwards.  An exception
+ * answer is a fault and keeps the link.  A timeout is a fault; the connection
+ * is closed and opened again at once (libmodbus sends every raw request with
+ * transaction id 0, so a late answer on the old connection could not be told
+ * from the next one), and the link stays up if that succeeds.  A lost link is
+ * retried by the next read with a delay that doubles from backoff_min_s to
+ * backoff_max_s.  The host is resolved with getaddrinfo at open (names,
+ * [IPv6]); a name that does not resolve is bad input.  A bench whose status
+ * says its watchdog has tripped is reset at the first read of a run (a trip
+ * left by an earlier controller) and is a fault after that.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
 
 #include <errno.h>
-#include <fcntl.h>
 #include <math.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
-#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <time.h>
-#include <unistd.h>
+
+#ifdef HT_HAVE_MODBUS
+#include <modbus.h>
+#endif
 
 /* io_replay.c */
 int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err, size_t errlen);
@@ -52,15 +60,43 @@ static double mono_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-enum { MB_UNIT = 0xFF, MB_ADU_MAX = 260, MB_MAX_ADDRS = 4 };
+/* HOST:PORT or [IPV6]:PORT */
+static int parse_hostport(const char* s, char* host, size_t hn, int* port) {
+  const char* colon;
+  const char* h = s;
+  size_t len;
+  if (s[0] == '[') {
+    const char* close = strchr(s, ']');
+    if (!close || close[1] != ':') return -1;
+    h = s + 1;
+    len = (size_t)(close - h);
+    colon = close + 1;
+  } else {
+    colon = strrchr(s, ':');
+    if (!colon) return -1;
+    len = (size_t)(colon - s);
+    if (memchr(s, ':', len)) return -1; /* IPv6 without brackets */
+  }
+  if (len == 0 || len >= hn) return -1;
+  char* end = NULL;
+  const long p = strtol(colon + 1, &end, 10);
+  if (end == colon + 1 || *end || p < 1 || p > 65535) return -1;
+  memcpy(host, h, len);
+  host[len] = '\0';
+  *port = (int)p;
+  return 0;
+}
+
+#ifdef HT_HAVE_MODBUS
+
+/* The unit id of every request (libmodbus's MODBUS_TCP_SLAVE). */
+enum { MB_UNIT = MODBUS_TCP_SLAVE };
 
 typedef struct mb_io {
-  int fd;                 /* socket (-1: closed)                               */
+  modbus_t* ctx;          /* libmodbus TCP context (client)                    */
   char host[128];
+  char port_s[8];
   int port;
-  struct sockaddr_storage addr[MB_MAX_ADDRS]; /* what host resolved to        */
-  socklen_t addr_len[MB_MAX_ADDRS];
-  int naddr;
   ht_regmap map;
   double timeout_s, backoff_min_s, backoff_max_s;
   uint16_t* in;           /* input-register image, by address                  */
@@ -71,7 +107,6 @@ typedef struct mb_io {
   int lockstep;           /* seq advances on requested writes only             */
   int step_requested;     /* the next write is a step request                  */
   int seq_started;        /* seq follows the bench's step counter from the first read */
-  uint16_t tid;           /* last transaction id sent                          */
   int link_down;          /* the socket is closed                              */
   double next_retry_s;    /* monotonic time of the next connection attempt      */
   double backoff_s;       /* current delay                                      */
@@ -87,98 +122,47 @@ typedef struct mb_io {
 
 static const ht_io_ops k_mb_ops;
 
-static void close_fd(mb_io* m) {
-  if (m->fd >= 0) close(m->fd);
-  m->fd = -1;
+/* Connects the context (libmodbus tries every address the host resolves to,
+ * each within the response timeout).  0, or -1 with errno. */
+static int mb_connect(mb_io* m) {
+  if (modbus_connect(m->ctx) != 0) {
+    const int e = errno;
+    modbus_close(m->ctx);
+    errno = e;
+    return -1;
+  }
+  /* libmodbus sets TCP_NODELAY on IPv4 sockets only */
+  const int one = 1;
+  setsockopt(modbus_get_socket(m->ctx), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  return 0;
 }
 
-static void drop_link(mb_io* m, const char* what, int e) {
-  snprintf(m->err, sizeof m->err, "lost the link to %s:%d (%s: %s)", m->host, m->port, what,
-           e ? strerror(e) : "connection closed");
-  close_fd(m);
+static void link_lost(mb_io* m) {
+  modbus_close(m->ctx);
   m->link_down = 1;
   m->backoff_s = m->backoff_min_s;
   m->next_retry_s = mono_s() + m->backoff_s;
 }
 
-/* Connects to the first address that answers within the timeout.  0 or -1
- * with errno. */
-static int connect_any(mb_io* m) {
-  int e = ECONNREFUSED;
-  for (int i = 0; i < m->naddr; ++i) {
-    const int fd = socket(m->addr[i].ss_family, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd < 0) {
-      e = errno;
-      continue;
-    }
-    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
-    int r = connect(fd, (const struct sockaddr*)&m->addr[i], m->addr_len[i]);
-    if (r < 0 && errno == EINPROGRESS) {
-      struct pollfd pf = {fd, POLLOUT, 0};
-      r = poll(&pf, 1, (int)ceil(m->timeout_s * 1e3));
-      int so = 0;
-      socklen_t sl = sizeof so;
-      if (r == 1 && getsockopt(fd, SOL_SOCKET, SO_ERROR, &so, &sl) == 0 && so == 0)
-        r = 0;
-      else {
-        errno = r == 0 ? ETIMEDOUT : (so ? so : errno);
-        r = -1;
-      }
-    }
-    if (r == 0) {
-      const int one = 1;
-      setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-      m->fd = fd;
-      return 0;
-    }
-    e = errno;
-    close(fd);
-  }
-  errno = e;
-  return -1;
+static void drop_link(mb_io* m, const char* what, int e) {
+  snprintf(m->err, sizeof m->err, "lost the link to %s:%d (%s: %s)", m->host, m->port, what,
+           e ? modbus_strerror(e) : "connection closed");
+  link_lost(m);
 }
 
 static int try_connect(mb_io* m) {
-  if (connect_any(m) == 0) {
+  if (mb_connect(m) == 0) {
     m->link_down = 0;
     m->backoff_s = m->backoff_min_s;
     return 0;
   }
   const int e = errno;
   snprintf(m->err, sizeof m->err, "cannot connect to %s:%d: %s (next try in %.2f s)", m->host,
-           m->port, strerror(e), m->backoff_s);
+           m->port, modbus_strerror(e), m->backoff_s);
   m->next_retry_s = mono_s() + m->backoff_s;
   m->backoff_s = fmin(2.0 * m->backoff_s, m->backoff_max_s);
   m->link_down = 1;
   return -1;
-}
-
-/* Receives exactly n bytes before the deadline.  0, or -1 with errno
- * (ETIMEDOUT; ECONNRESET when the peer closed); *got says how many came. */
-static int recv_all(int fd, uint8_t* p, size_t n, double deadline, size_t* got) {
-  *got = 0;
-  while (*got < n) {
-    const double left = deadline - mono_s();
-    if (left <= 0) {
-      errno = ETIMEDOUT;
-      return -1;
-    }
-    struct pollfd pf = {fd, POLLIN, 0};
-    const int r = poll(&pf, 1, (int)ceil(left * 1e3));
-    if (r < 0 && errno != EINTR) return -1;
-    if (r <= 0) continue;
-    const ssize_t k = recv(fd, p + *got, n - *got, 0);
-    if (k == 0) {
-      errno = ECONNRESET;
-      return -1;
-    }
-    if (k < 0) {
-      if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
-      return -1;
-    }
-    *got += (size_t)k;
-  }
-  return 0;
 }
 
 static unsigned get16(const uint8_t* p) { return (unsigned)p[0] << 8 | p[1]; }
@@ -200,108 +184,103 @@ static const char* exception_name(int c) {
 
 /* A malformed response: a fault, and the stream is closed. */
 static int malformed(mb_io* m, const char* what, const char* why) {
-  close_fd(m);
-  m->link_down = 1;
-  m->backoff_s = m->backoff_min_s;
-  m->next_retry_s = mono_s() + m->backoff_s;
+  link_lost(m);
   snprintf(m->err, sizeof m->err, "malformed response from %s:%d (%s): %s; link closed", m->host,
            m->port, what, why);
   return HT_EIO;
 }
 
-/* One request/response.  pdu (pn bytes) is sent; the answer's PDU, which must
- * be rn bytes long and carry the same function code, lands in rsp.  HT_OK or
- * HT_EIO with m->err. */
+/* One request/response through libmodbus.  pdu (pn bytes: function code and
+ * data) is sent with modbus_send_raw_request; the answer, received with
+ * modbus_receive_confirmation, is checked here.  For a read (function 03 or
+ * 04) the byte count must be rbytes; the answer's PDU lands in rsp (rn bytes:
+ * the length this request's answer has).  HT_OK or HT_EIO with m->err. */
 static int transact(mb_io* m, const uint8_t* pdu, size_t pn, uint8_t* rsp, size_t rn, const char* what) {
-  uint8_t q[MB_ADU_MAX];
-  const uint16_t tid = ++m->tid;
-  put16(q, tid);
-  put16(q + 2, 0);
-  put16(q + 4, (unsigned)(pn + 1));
-  q[6] = MB_UNIT;
-  memcpy(q + 7, pdu, pn);
-  const ssize_t s = send(m->fd, q, 7 + pn, MSG_NOSIGNAL);
-  if (s != (ssize_t)(7 + pn)) {
-    const int e = s < 0 ? errno : EPIPE;
-    drop_link(m, what, e == EAGAIN ? EPIPE : e);
+  uint8_t raw[MODBUS_MAX_PDU_LENGTH + 1];
+  raw[0] = MB_UNIT;
+  memcpy(raw + 1, pdu, pn);
+  if (modbus_send_raw_request(m->ctx, raw, (int)(pn + 1)) != (int)(7 + pn)) {
+    drop_link(m, what, errno == EMBBADDATA ? EPIPE : errno);
     return HT_EIO;
   }
-  const double deadline = mono_s() + m->timeout_s;
-  for (;;) {
-    uint8_t h[7];
-    size_t got = 0;
-    if (recv_all(m->fd, h, 7, deadline, &got)) {
-      const int e = errno;
-      if (e == ETIMEDOUT && got == 0) {
-        snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->timeout_s);
-        return HT_EIO;
-      }
-      if (e == ETIMEDOUT) return malformed(m, what, "timed out in the middle of a response");
+  uint8_t adu[MODBUS_TCP_MAX_ADU_LENGTH];
+  const int len = modbus_receive_confirmation(m->ctx, adu);
+  if (len < 0) {
+    const int e = errno;
+    if (e == EMBBADDATA) return malformed(m, what, "more data than a Modbus/TCP frame holds");
+    if (e != ETIMEDOUT) {
       drop_link(m, what, e);
       return HT_EIO;
     }
-    const unsigned rtid = get16(h), proto = get16(h + 2), len = get16(h + 4);
-    char why[160];
-    if (proto != 0) {
-      snprintf(why, sizeof why, "protocol id %u, expected 0", proto);
-      return malformed(m, what, why);
+    /* what came late, or half of it, must not be read as the next answer:
+     * a new connection */
+    modbus_close(m->ctx);
+    if (mb_connect(m) == 0) {
+      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->timeout_s);
+    } else {
+      const int ce = errno;
+      link_lost(m);
+      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s; reconnecting to %s:%d failed: %s",
+               what, m->timeout_s, m->host, m->port, modbus_strerror(ce));
     }
-    if (len < 3 || len > MB_ADU_MAX - 6) {
-      snprintf(why, sizeof why, "MBAP length %u, expected 3..%d", len, MB_ADU_MAX - 6);
-      return malformed(m, what, why);
-    }
-    uint8_t body[MB_ADU_MAX];
-    if (recv_all(m->fd, body, len - 1, deadline, &got)) {
-      if (errno == ETIMEDOUT) return malformed(m, what, "timed out in the middle of a response");
-      drop_link(m, what, errno);
-      return HT_EIO;
-    }
-    if (rtid != tid) {
-      /* a late answer to a request that timed out: skip it */
-      if ((uint16_t)(tid - rtid) < 64) continue;
-      snprintf(why, sizeof why, "transaction id %u, expected %u", rtid, (unsigned)tid);
-      return malformed(m, what, why);
-    }
-    if (h[6] != MB_UNIT) {
-      snprintf(why, sizeof why, "unit id %u, expected %u", h[6], MB_UNIT);
-      return malformed(m, what, why);
-    }
-    if (body[0] == (pdu[0] | 0x80) && len == 3) {
-      snprintf(m->err, sizeof m->err, "%s: the bench answered exception %u (%s)", what, body[1],
-               exception_name(body[1]));
-      return HT_EIO;
-    }
-    if (body[0] != pdu[0]) {
-      snprintf(why, sizeof why, "function code 0x%02x, expected 0x%02x", body[0], pdu[0]);
-      return malformed(m, what, why);
-    }
-    if (len - 1 != rn) {
-      snprintf(why, sizeof why, "MBAP length %u, expected %zu for this answer", len, rn + 1);
-      return malformed(m, what, why);
-    }
-    memcpy(rsp, body, rn);
-    return HT_OK;
+    return HT_EIO;
   }
+  char why[160];
+  /* libmodbus read the header, the function code and what the function
+   * code and byte count say follows: at least 8 bytes */
+  if (len < 8) return malformed(m, what, "a frame shorter than an MBAP header and a function code");
+  const unsigned tid = get16(adu), proto = get16(adu + 2), mlen = get16(adu + 4), unit = adu[6];
+  const uint8_t* body = adu + 7;
+  const size_t bn = (size_t)len - 7;
+  if (tid != 0) { /* the id libmodbus sends raw requests with */
+    snprintf(why, sizeof why, "transaction id %u, expected 0", tid);
+    return malformed(m, what, why);
+  }
+  if (proto != 0) {
+    snprintf(why, sizeof why, "protocol id %u, expected 0", proto);
+    return malformed(m, what, why);
+  }
+  if (unit != MB_UNIT) {
+    snprintf(why, sizeof why, "unit id %u, expected %u", unit, (unsigned)MB_UNIT);
+    return malformed(m, what, why);
+  }
+  if (body[0] == (pdu[0] | 0x80) && bn == 2 && mlen == 3) {
+    snprintf(m->err, sizeof m->err, "%s: the bench answered exception %u (%s)", what, body[1],
+             exception_name(body[1]));
+    return HT_EIO;
+  }
+  if (body[0] != pdu[0]) {
+    snprintf(why, sizeof why, "function code 0x%02x, expected 0x%02x", body[0], pdu[0]);
+    return malformed(m, what, why);
+  }
+  if ((pdu[0] == 0x03 || pdu[0] == 0x04) && (bn < 2 || body[1] != rn - 2)) {
+    snprintf(why, sizeof why, "byte count %u, expected %zu", bn < 2 ? 0u : body[1], rn - 2);
+    return malformed(m, what, why);
+  }
+  if (mlen != bn + 1) {
+    snprintf(why, sizeof why, "MBAP length %u, expected %zu for this answer", mlen, bn + 1);
+    return malformed(m, what, why);
+  }
+  if (bn != rn) {
+    snprintf(why, sizeof why, "%zu bytes of PDU, expected %zu", bn, rn);
+    return malformed(m, what, why);
+  }
+  memcpy(rsp, body, rn);
+  return HT_OK;
 }
 
 static int read_inputs(mb_io* m, int addr, int n) {
-  uint8_t pdu[5], rsp[MB_ADU_MAX];
+  uint8_t pdu[5], rsp[MODBUS_MAX_PDU_LENGTH];
   pdu[0] = 0x04;
   put16(pdu + 1, (unsigned)addr);
   put16(pdu + 3, (unsigned)n);
-  const char* what = "reading the sensors";
-  if (transact(m, pdu, 5, rsp, 2 + 2 * (size_t)n, what)) return HT_EIO;
-  if (rsp[1] != 2 * n) {
-    char why[96];
-    snprintf(why, sizeof why, "byte count %u, expected %d", rsp[1], 2 * n);
-    return malformed(m, what, why);
-  }
+  if (transact(m, pdu, 5, rsp, 2 + 2 * (size_t)n, "reading the sensors")) return HT_EIO;
   for (int i = 0; i < n; ++i) m->in[addr + i] = (uint16_t)get16(rsp + 2 + 2 * i);
   return HT_OK;
 }
 
 static int write_holding(mb_io* m, int addr, int n) {
-  uint8_t pdu[MB_ADU_MAX], rsp[5];
+  uint8_t pdu[MODBUS_MAX_PDU_LENGTH], rsp[5];
   pdu[0] = 0x10;
   put16(pdu + 1, (unsigned)addr);
   put16(pdu + 3, (unsigned)n);
@@ -329,7 +308,6 @@ static int reset_watchdog(mb_io* m) {
   put16(pdu + 3, 1);
   const char* what = "resetting the bench's watchdog";
   if (transact(m, pdu, 5, rsp, 4, what)) return HT_EIO;
-  if (rsp[1] != 2) return malformed(m, what, "byte count is not 2");
   const unsigned cur = get16(rsp + 2);
   pdu[0] = 0x06;
   put16(pdu + 3, (cur | HT_BENCH_INJECT_RESET) & 0xFFFFu);
@@ -429,7 +407,10 @@ static int mb_now(void* content, double* t) {
 static void mb_close(void* content) {
   mb_io* m = content;
   if (!m) return;
-  close_fd(m);
+  if (m->ctx) {
+    modbus_close(m->ctx);
+    modbus_free(m->ctx);
+  }
   free(m->in);
   free(m->hold);
   free(m);
@@ -453,33 +434,6 @@ static int mb_request_step(void* content) {
 
 static const ht_io_ops k_mb_ops = {mb_read, mb_write, mb_now, mb_close, mb_status, mb_request_step};
 
-/* HOST:PORT or [IPV6]:PORT */
-static int parse_hostport(const char* s, char* host, size_t hn, int* port) {
-  const char* colon;
-  const char* h = s;
-  size_t len;
-  if (s[0] == '[') {
-    const char* close = strchr(s, ']');
-    if (!close || close[1] != ':') return -1;
-    h = s + 1;
-    len = (size_t)(close - h);
-    colon = close + 1;
-  } else {
-    colon = strrchr(s, ':');
-    if (!colon) return -1;
-    len = (size_t)(colon - s);
-    if (memchr(s, ':', len)) return -1; /* IPv6 without brackets */
-  }
-  if (len == 0 || len >= hn) return -1;
-  char* end = NULL;
-  const long p = strtol(colon + 1, &end, 10);
-  if (end == colon + 1 || *end || p < 1 || p > 65535) return -1;
-  memcpy(host, h, len);
-  host[len] = '\0';
-  *port = (int)p;
-  return 0;
-}
-
 static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   ht_io_options def;
   if (!o) {
@@ -488,7 +442,6 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   }
   mb_io* m = calloc(1, sizeof *m);
   if (!m) return HT_ENOMEM;
-  m->fd = -1;
   m->t_bench_last = NAN;
   if (parse_hostport(hostport, m->host, sizeof m->host, &m->port)) {
     snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT or "
@@ -496,6 +449,7 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     free(m);
     return HT_EINVAL;
   }
+  snprintf(m->port_s, sizeof m->port_s, "%d", m->port);
   if (o->map)
     m->map = *o->map;
   else
@@ -528,35 +482,37 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     free(m);
     return HT_EINVAL;
   }
-  char ps[16];
-  snprintf(ps, sizeof ps, "%d", m->port);
+  /* resolved here, as libmodbus will at each connect, so that a name that
+   * does not resolve is bad input with its own message */
   struct addrinfo hints, *res = NULL;
   memset(&hints, 0, sizeof hints);
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
-  hints.ai_flags = AI_NUMERICSERV;
-  const int gr = getaddrinfo(m->host, ps, &hints, &res);
+  hints.ai_flags = AI_NUMERICSERV | AI_ADDRCONFIG;
+  const int gr = getaddrinfo(m->host, m->port_s, &hints, &res);
   if (gr) {
     snprintf(err, n, "io 'modbus-tcp://%s': host '%s' does not resolve: %s", hostport, m->host,
              gai_strerror(gr));
     free(m);
     return HT_EINVAL;
   }
-  for (const struct addrinfo* ai = res; ai && m->naddr < MB_MAX_ADDRS; ai = ai->ai_next) {
-    if (ai->ai_addrlen > sizeof m->addr[0]) continue;
-    memcpy(&m->addr[m->naddr], ai->ai_addr, ai->ai_addrlen);
-    m->addr_len[m->naddr++] = ai->ai_addrlen;
-  }
   freeaddrinfo(res);
   m->in = calloc((size_t)ht_regmap_table_size(&m->map, HT_REG_INPUT) + 1, sizeof *m->in);
   m->hold = calloc((size_t)ht_regmap_table_size(&m->map, HT_REG_HOLDING) + 1, sizeof *m->hold);
-  if (!m->in || !m->hold) {
-    snprintf(err, n, "io 'modbus-tcp://%s': out of memory", hostport);
+  m->ctx = modbus_new_tcp_pi(m->host, m->port_s);
+  if (!m->in || !m->hold || !m->ctx) {
+    snprintf(err, n, "io 'modbus-tcp://%s': cannot create the Modbus context: %s", hostport,
+             modbus_strerror(errno));
     mb_close(m);
     return HT_ENOMEM;
   }
-  if (connect_any(m) != 0) {
-    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect: %s", hostport, strerror(errno));
+  /* the whole answer within timeout_s (no separate per-byte timeout) */
+  const double to = m->timeout_s;
+  modbus_set_response_timeout(m->ctx, (uint32_t)to, (uint32_t)((to - floor(to)) * 1e6));
+  modbus_set_byte_timeout(m->ctx, 0, 0);
+  modbus_set_error_recovery(m->ctx, MODBUS_ERROR_RECOVERY_NONE);
+  if (mb_connect(m) != 0) {
+    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect: %s", hostport, modbus_strerror(errno));
     mb_close(m);
     return HT_EIO;
   }
@@ -565,6 +521,24 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   io->ops = &k_mb_ops;
   return HT_OK;
 }
+
+#else /* no libmodbus */
+
+static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
+  (void)o;
+  (void)io;
+  char host[128];
+  int port = 0;
+  if (parse_hostport(hostport, host, sizeof host, &port)) {
+    snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT or "
+                     "modbus-tcp://[IPV6]:PORT with a port 1-65535", hostport);
+    return HT_EINVAL;
+  }
+  snprintf(err, n, "io 'modbus-tcp://%s': this build has no libmodbus (the Modbus backend is not built)",
+           hostport);
+  return HT_EINVAL;
+}
+#endif
 
 int ht_io_open(const char* uri, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   if (!uri || !io) return HT_EINVAL;

@@ -8,20 +8,28 @@
  * written after the controller saw the sensors at t_k acts from t_k, as in the
  * in-process simulation (docs/register-map.md).
  *
- * The server is the project's own (no libmodbus here): one poll() over the
- * listening sockets and every connection, non-blocking sockets, a frame
- * buffer per connection, so no client can hold up another; a connection that
- * stays silent for idle_timeout_s, or leaves a request incomplete for
- * frame_timeout_s, is closed; when every slot is taken, the least recently
- * active connection that does not control the bench makes room.
+ * The protocol engine is libmodbus; the server around it is this file's: one
+ * poll() over the listening sockets (bound through getaddrinfo) and every
+ * connection, non-blocking sockets, a frame buffer per connection, so no
+ * client can hold up another.  Bytes are gathered until the MBAP header's
+ * length says a whole request is there; the request is checked against the
+ * policy below and then answered by libmodbus on that connection's socket
+ * (modbus_set_socket, then modbus_reply on the register mapping, a
+ * modbus_mapping_t, or modbus_reply_exception for a refused request).  A
+ * connection that stays silent for idle_timeout_s, or leaves a request
+ * incomplete for frame_timeout_s, is closed; when every slot is taken, the
+ * least recently active connection that does not control the bench makes
+ * room.
  *
- * Writes are checked whole before anything is stored (docs/register-map.md,
- * "Who may write what"): the command block is written in one request, by one
- * controlling client (the first whose command write was accepted), with every
- * value inside the map's range (otherwise exception 02, 03 or 06).  Only an
- * accepted command write feeds the watchdog and reaches the plant.  A tripped
- * watchdog holds the safe state until a reset (bit 15 of `inject`) followed
- * by a new command write.
+ * Writes are checked whole before libmodbus stores anything
+ * (docs/register-map.md, "Who may write what"): the command block is written
+ * in one request, by one controlling client (the first whose command write
+ * was accepted), with every value inside the map's range (otherwise
+ * exception 02, 03 or 06).  Only an accepted command write feeds the watchdog
+ * and reaches the plant.  A tripped watchdog holds the safe state until a
+ * reset (bit 15 of `inject`) followed by a new command write.  Without
+ * libmodbus (HT_HAVE_MODBUS undefined) the virtual bench is not built and
+ * says so.
  *
  * Real time: ht_world_step on absolute CLOCK_MONOTONIC deadlines, requests
  * served in between.  Lock-step: the plant advances one period each time the
@@ -47,6 +55,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#ifdef HT_HAVE_MODBUS
+#include <modbus.h>
+#endif
+
 void ht_vbench_options_default(ht_vbench_options* o) {
   memset(o, 0, sizeof *o);
   o->host = "127.0.0.1";
@@ -58,6 +70,15 @@ void ht_vbench_options_default(ht_vbench_options* o) {
   o->frame_timeout_s = 1.0;
 }
 
+#ifndef HT_HAVE_MODBUS
+int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t n) {
+  (void)c;
+  (void)o;
+  snprintf(err, n, "virtual bench: this build has no libmodbus (the virtual bench is not built)");
+  return HT_EINVAL;
+}
+#else
+
 static double mono_s(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
@@ -67,7 +88,7 @@ static double mono_s(void) {
 enum {
   MAX_CLIENTS = 16,
   MAX_LISTEN = 8,
-  ADU_MAX = 260,              /* MBAP 7 + PDU 253                                */
+  ADU_MAX = MODBUS_TCP_MAX_ADU_LENGTH, /* MBAP 7 + PDU 253                        */
   EX_FUNCTION = 1, EX_ADDRESS = 2, EX_VALUE = 3, EX_BUSY = 6
 };
 
@@ -84,8 +105,11 @@ typedef struct vbench {
   const ht_vbench_options* o;
   const ht_regmap* map;
   ht_world* w;
-  uint16_t* hold;         /* holding registers, by address                      */
-  uint16_t* in;           /* input registers                                    */
+  modbus_t* ctx;          /* libmodbus TCP context: answers on a connection's socket */
+  modbus_mapping_t* mb;   /* the register images libmodbus serves               */
+  uint16_t* hold;         /* holding registers, by address (mb->tab_registers)  */
+  uint16_t* in;           /* input registers (mb->tab_input_registers)          */
+  uint16_t* img;          /* scratch: the holding registers after a write       */
   int hold_n, in_n;
   int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi) (inject excluded)   */
   int inj;                /* address of inject, -1 if the map has none          */
@@ -200,12 +224,15 @@ static int command_in_range(const vbench* b, int sig, const uint16_t* regs) {
   return 1;
 }
 
-/* A write of qty registers from addr (big-endian values in data) by client c.
- * Returns 0 (done) or a Modbus exception code; nothing is stored on an
- * exception.  *block is 1 when it was an accepted write of the command block. */
-static int write_regs(vbench* b, const conn* c, int addr, int qty, const uint8_t* data,
-                      int* block) {
-  *block = 0;
+/* The policy for a write of qty registers from addr (big-endian values in
+ * data) by client c.  Returns 0 (accepted) or a Modbus exception code; nothing
+ * is stored here.  On acceptance b->img holds the holding registers as they
+ * are to be after the write (the reset bit of inject cleared: it is not
+ * stored), *block is 1 for a write of the command block and *reset 1 for a
+ * watchdog reset. */
+static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_t* data,
+                       int* block, int* reset) {
+  *block = *reset = 0;
   const int end = addr + qty;
   if (addr < 0 || qty < 1 || end > b->hold_n) return EX_ADDRESS;
   const int has_block = b->cmd_hi > b->cmd_lo;
@@ -220,138 +247,118 @@ static int write_regs(vbench* b, const conn* c, int addr, int qty, const uint8_t
   } else if (!(touches_inj && qty == 1)) {
     return EX_ADDRESS; /* unmapped registers, or inject with unmapped ones */
   }
-  /* check the values on a copy: nothing is stored unless all of it is valid */
-  uint16_t copy[ADU_MAX];
-  const int lo = addr;
-  for (int a = 0; a < qty; ++a) copy[a] = (uint16_t)get16(data + 2 * a);
-  uint16_t* img = malloc(sizeof *img * (size_t)b->hold_n);
-  if (!img) return EX_BUSY;
+  /* the values are checked on a copy of the image */
+  uint16_t* img = b->img;
   memcpy(img, b->hold, sizeof *img * (size_t)b->hold_n);
-  memcpy(img + lo, copy, sizeof *img * (size_t)qty);
-  int ex = 0;
-  for (int sig = HT_RS_NSENSORS; sig < HT_REG_NSIGNALS && !ex; ++sig) {
+  for (int a = 0; a < qty; ++a) img[addr + a] = (uint16_t)get16(data + 2 * a);
+  for (int sig = HT_RS_NSENSORS; sig < HT_REG_NSIGNALS; ++sig) {
     const ht_reg_entry* e = &b->map->e[sig];
     if (!e->present) continue;
     const int w = e->type >= HT_REG_U32 ? 2 : 1;
     if (e->addr + w <= addr || e->addr >= end) continue;
-    if (!command_in_range(b, sig, img)) ex = EX_VALUE;
+    if (!command_in_range(b, sig, img)) return EX_VALUE;
   }
-  int reset = 0;
-  if (!ex && touches_inj) {
+  if (touches_inj) {
     const unsigned v = (unsigned)ht_regmap_decode(b->map, HT_RC_INJECT, img, NULL);
     if (v & HT_BENCH_INJECT_RESET) {
-      if (b->owner >= 0 && b->owner != c->id)
-        ex = EX_BUSY;
-      else {
-        reset = 1;
-        ht_regmap_encode(b->map, HT_RC_INJECT, (double)(v & ~(unsigned)HT_BENCH_INJECT_RESET), img);
-      }
+      if (b->owner >= 0 && b->owner != c->id) return EX_BUSY;
+      *reset = 1;
+      ht_regmap_encode(b->map, HT_RC_INJECT, (double)(v & ~(unsigned)HT_BENCH_INJECT_RESET), img);
     }
   }
-  if (!ex) memcpy(b->hold, img, sizeof *img * (size_t)b->hold_n);
-  free(img);
-  if (ex) return ex;
-  if (reset && b->tripped) {
-    b->tripped = 0;
-    b->armed = 0; /* safe state held until the next command write */
-    vmsg(b, "watchdog reset: safe state held until the next command write");
-  }
-  if (touches_block) {
-    *block = 1;
-    if (b->owner < 0) b->owner = c->id;
-  }
+  *block = touches_block;
   return 0;
 }
 
-/* Serves one request (a whole ADU of len bytes); writes the response into rsp
- * and returns its length.  *cmd is 1 after an accepted write of the command
- * block. */
-static size_t handle(vbench* b, const conn* c, const uint8_t* q, size_t len, uint8_t* rsp,
-                     int* cmd) {
+/* Serves one request (a whole ADU of len bytes in q) on c's socket.  The
+ * policy looks at the request; libmodbus answers it: modbus_reply_exception
+ * for a refused one, modbus_reply on the register mapping for an accepted
+ * one (which for a write stores it).  The checks here cover every case in
+ * which modbus_reply would answer an exception itself, so it never does (its
+ * "illegal number of values" answers sleep and flush the socket).  Returns 0,
+ * or -1 when the answer could not be sent.  *cmd is 1 after an accepted write
+ * of the command block. */
+static int serve_request(vbench* b, const conn* c, uint8_t* q, size_t len, int* cmd) {
   *cmd = 0;
   const uint8_t* pdu = q + 7;
   const size_t pn = len - 7;
   const uint8_t fc = pdu[0];
-  uint8_t* out = rsp + 7;
-  size_t on = 0;
-  int ex = 0;
+  int ex = 0, waddr = 0, wqty = 0;
+  size_t woff = 0; /* offset of the values to write in the PDU */
   switch (fc) {
-  case 0x03:
-  case 0x04: {
+  case MODBUS_FC_READ_HOLDING_REGISTERS:
+  case MODBUS_FC_READ_INPUT_REGISTERS: {
     if (pn != 5) {
       ex = EX_VALUE;
       break;
     }
     const int addr = (int)get16(pdu + 1), qty = (int)get16(pdu + 3);
-    const int tn = fc == 0x03 ? b->hold_n : b->in_n;
-    const uint16_t* t = fc == 0x03 ? b->hold : b->in;
-    if (qty < 1 || qty > 125) ex = EX_VALUE;
+    const int tn = fc == MODBUS_FC_READ_HOLDING_REGISTERS ? b->hold_n : b->in_n;
+    if (qty < 1 || qty > MODBUS_MAX_READ_REGISTERS) ex = EX_VALUE;
     else if (addr + qty > tn) ex = EX_ADDRESS;
-    else {
-      out[0] = fc;
-      out[1] = (uint8_t)(2 * qty);
-      for (int i = 0; i < qty; ++i) put16(out + 2 + 2 * i, t[addr + i]);
-      on = 2 + 2 * (size_t)qty;
-    }
     break;
   }
-  case 0x06: {
+  case MODBUS_FC_WRITE_SINGLE_REGISTER:
     if (pn != 5) {
       ex = EX_VALUE;
       break;
     }
-    ex = write_regs(b, c, (int)get16(pdu + 1), 1, pdu + 3, cmd);
-    if (!ex) {
-      memcpy(out, pdu, 5);
-      on = 5;
-    }
+    waddr = (int)get16(pdu + 1);
+    wqty = 1;
+    woff = 3;
     break;
-  }
-  case 0x10: {
+  case MODBUS_FC_WRITE_MULTIPLE_REGISTERS: {
     const int qty = pn >= 6 ? (int)get16(pdu + 3) : 0;
-    if (pn < 6 || qty < 1 || qty > 123 || pdu[5] != 2 * qty || pn != 6 + 2 * (size_t)qty) {
+    if (pn < 6 || qty < 1 || qty > MODBUS_MAX_WRITE_REGISTERS || pdu[5] != 2 * qty ||
+        pn != 6 + 2 * (size_t)qty) {
       ex = EX_VALUE;
       break;
     }
-    ex = write_regs(b, c, (int)get16(pdu + 1), qty, pdu + 6, cmd);
-    if (!ex) {
-      memcpy(out, pdu, 5);
-      on = 5;
-    }
+    waddr = (int)get16(pdu + 1);
+    wqty = qty;
+    woff = 6;
     break;
   }
-  case 0x17: {
-    const int rqty = pn >= 10 ? (int)get16(pdu + 3) : 0, wqty = pn >= 10 ? (int)get16(pdu + 7) : 0;
-    if (pn < 10 || rqty < 1 || rqty > 125 || wqty < 1 || wqty > 121 || pdu[9] != 2 * wqty ||
-        pn != 10 + 2 * (size_t)wqty) {
+  case MODBUS_FC_WRITE_AND_READ_REGISTERS: {
+    const int rqty = pn >= 10 ? (int)get16(pdu + 3) : 0, qty = pn >= 10 ? (int)get16(pdu + 7) : 0;
+    if (pn < 10 || rqty < 1 || rqty > MODBUS_MAX_WR_READ_REGISTERS || qty < 1 ||
+        qty > MODBUS_MAX_WR_WRITE_REGISTERS || pdu[9] != 2 * qty || pn != 10 + 2 * (size_t)qty) {
       ex = EX_VALUE;
       break;
     }
-    const int raddr = (int)get16(pdu + 1);
-    if (raddr + rqty > b->hold_n) { /* checked before the write is done */
+    if ((int)get16(pdu + 1) + rqty > b->hold_n) { /* checked before the write is done */
       ex = EX_ADDRESS;
       break;
     }
-    ex = write_regs(b, c, (int)get16(pdu + 5), wqty, pdu + 10, cmd);
-    if (!ex) {
-      out[0] = fc;
-      out[1] = (uint8_t)(2 * rqty);
-      for (int i = 0; i < rqty; ++i) put16(out + 2 + 2 * i, b->hold[raddr + i]);
-      on = 2 + 2 * (size_t)rqty;
-    }
+    waddr = (int)get16(pdu + 5);
+    wqty = qty;
+    woff = 10;
     break;
   }
-  default: ex = EX_FUNCTION; break;
+  default: ex = EX_FUNCTION; break; /* coils, mask writes, ...: not served */
   }
-  if (ex) {
-    out[0] = (uint8_t)(fc | 0x80);
-    out[1] = (uint8_t)ex;
-    on = 2;
+  int block = 0, reset = 0;
+  if (!ex && wqty) ex = check_write(b, c, waddr, wqty, pdu + woff, &block, &reset);
+  modbus_set_socket(b->ctx, c->fd);
+  if (ex) return modbus_reply_exception(b->ctx, q, (unsigned)ex) < 0 ? -1 : 0;
+  /* what libmodbus stores is what the policy accepted (the reset bit cleared);
+   * a single-register write keeps its request, which is also its echo */
+  if (wqty && fc != MODBUS_FC_WRITE_SINGLE_REGISTER)
+    for (int i = 0; i < wqty; ++i) put16(q + 7 + woff + 2 * (size_t)i, b->img[waddr + i]);
+  const int sent = modbus_reply(b->ctx, q, (int)len, b->mb);
+  if (wqty) {
+    memcpy(b->hold + waddr, b->img + waddr, sizeof *b->hold * (size_t)wqty);
+    if (reset && b->tripped) {
+      b->tripped = 0;
+      b->armed = 0; /* safe state held until the next command write */
+      vmsg(b, "watchdog reset: safe state held until the next command write");
+    }
+    if (block) {
+      *cmd = 1;
+      if (b->owner < 0) b->owner = c->id;
+    }
   }
-  memcpy(rsp, q, 4); /* transaction and protocol id */
-  put16(rsp + 4, (unsigned)(on + 1));
-  rsp[6] = q[6]; /* unit id */
-  return 7 + on;
+  return sent < 0 ? -1 : 0;
 }
 
 /*------------------------------------------------------------ listening */
@@ -491,11 +498,10 @@ static int serve_conn(vbench* b, conn* c, double now, int* cmd) {
     if (proto != 0 || ml < 2 || ml > ADU_MAX - 6) return -1; /* not Modbus/TCP: no way to resync */
     const size_t fl = 6 + ml;
     if (c->len < fl) break;
-    uint8_t rsp[ADU_MAX];
     int applied = 0;
-    const size_t rn = handle(b, c, c->buf, fl, rsp, &applied);
+    const int sent = serve_request(b, c, c->buf, fl, &applied);
     if (applied) *cmd = 1;
-    if (send(c->fd, rsp, rn, MSG_NOSIGNAL) != (ssize_t)rn) return -1; /* not reading its answers */
+    if (sent) return -1; /* not reading its answers */
     memmove(c->buf, c->buf + fl, c->len - fl);
     c->len -= fl;
     c->t_active = now;
@@ -531,8 +537,18 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   b.owner = -1;
   b.hold_n = ht_regmap_table_size(map, HT_REG_HOLDING);
   b.in_n = ht_regmap_table_size(map, HT_REG_INPUT);
-  b.hold = calloc((size_t)b.hold_n + 1, sizeof *b.hold);
-  b.in = calloc((size_t)b.in_n + 1, sizeof *b.in);
+  /* one spare register in each table, as the images always had */
+  b.mb = modbus_mapping_new(0, 0, b.hold_n + 1, b.in_n + 1);
+  b.img = calloc((size_t)b.hold_n + 1, sizeof *b.img);
+  /* only to reply on the sockets this file accepts: never connects or listens */
+  b.ctx = modbus_new_tcp(NULL, 0);
+  if (b.mb) {
+    b.hold = b.mb->tab_registers;
+    b.in = b.mb->tab_input_registers;
+  }
+  /* never slept on: serve_request refuses what modbus_reply would answer with
+   * a sleep and a flush; should it ever, 1 ms, not 0.5 s */
+  if (b.ctx) modbus_set_response_timeout(b.ctx, 0, 1000);
   b.cmd_lo = 1 << 30;
   b.cmd_hi = 0;
   b.inj = map->e[HT_RC_INJECT].present ? map->e[HT_RC_INJECT].addr : -1;
@@ -543,12 +559,13 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     if (e->addr < b.cmd_lo) b.cmd_lo = e->addr;
     if (e->addr + w > b.cmd_hi) b.cmd_hi = e->addr + w;
   }
-  if (!b.hold || !b.in) rc = HT_ENOMEM;
+  if (!b.mb || !b.img || !b.ctx) rc = HT_ENOMEM;
   if (!rc) rc = build(c, &b, err, n);
   if (rc) {
     for (int i = 0; i < nl; ++i) close(lfd[i]);
-    free(b.hold);
-    free(b.in);
+    if (b.mb) modbus_mapping_free(b.mb);
+    if (b.ctx) modbus_free(b.ctx);
+    free(b.img);
     ht_world_free(&b.w);
     return rc;
   }
@@ -687,8 +704,11 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
             ht_world_time(b.w), b.k);
     fflush(o->msg);
   }
-  free(b.hold);
-  free(b.in);
+  modbus_mapping_free(b.mb);
+  modbus_set_socket(b.ctx, -1);
+  modbus_free(b.ctx);
+  free(b.img);
   ht_world_free(&b.w);
   return rc;
 }
+#endif /* HT_HAVE_MODBUS */

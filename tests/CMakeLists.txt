@@ -39,3 +39,7 @@ if(TARGET test_vbench_server)
     set_tests_properties(test_vbench_server PROPERTIES DISABLED TRUE)
   endif()
 endif()
+# test_io_modbus drives the libmodbus client backend (not built without libmodbus).
+if(TARGET test_io_modbus AND NOT MODBUS_FOUND)
+  set_tests_properties(test_io_modbus PROPERTIES DISABLED TRUE)
+endif()

@@ -8,8 +8,10 @@
  * write echo with the wrong address; a write echo with the wrong quantity; a
  * transaction id that is not the request's; a byte count that is not the
  * quantity asked for; an exception answer (the link is kept); bench time that
- * goes backwards.  A host that does not resolve is bad input (HT_EINVAL);
- * [::1]:PORT connects over IPv6.
+ * goes backwards.  An answer that comes after the timeout is not taken for
+ * the answer to the next request (the client reconnects; the bench here
+ * answers the late request first, as a slow bench would).  A host that does
+ * not resolve is bad input (HT_EINVAL); [::1]:PORT connects over IPv6.
  * Every wait is bounded (the fake bench gives up after 5 s).
  */
 #define _POSIX_C_SOURCE 200809L
@@ -34,7 +36,7 @@
 
 #include "hydrotherm/hydrotherm.h"
 
-enum mode { OK, LEN_65535, ECHO_ADDR, ECHO_COUNT, BAD_TID, BAD_BYTECOUNT, EXCEPTION, TIME_BACK };
+enum mode { OK, LEN_65535, ECHO_ADDR, ECHO_COUNT, BAD_TID, BAD_BYTECOUNT, EXCEPTION, TIME_BACK, LATE };
 
 typedef struct fake {
   enum mode mode;
@@ -72,6 +74,8 @@ static void put16(uint8_t* p, unsigned v) {
 static void* fake_main(void* arg) {
   fake* f = arg;
   const double deadline = mono_s() + 5;
+  /* LATE: a second connection is served after the first has gone */
+  for (int conn = 0; conn < (f->mode == LATE ? 2 : 1); ++conn) {
   struct pollfd pf = {f->lfd, POLLIN, 0};
   if (poll(&pf, 1, 5000) != 1) return NULL;
   const int fd = accept(f->lfd, NULL, NULL);
@@ -121,9 +125,14 @@ static void* fake_main(void* arg) {
     put16(r + 4, (unsigned)pn + 1);
     if (f->mode == LEN_65535 && fc == 0x04) put16(r + 4, 65535);
     if (f->mode == BAD_TID) put16(r, ((unsigned)q[0] << 8 | q[1]) + 1000);
+    if (f->mode == LATE && fc == 0x04 && f->reads == 1) {
+      struct timespec t = {1, 500000000}; /* 1.5 s: after the client's 1 s timeout */
+      nanosleep(&t, NULL);
+    }
     if (send(fd, r, 7 + pn, MSG_NOSIGNAL) != (ssize_t)(7 + pn)) break;
   }
   close(fd);
+  }
   return NULL;
 }
 
@@ -247,6 +256,27 @@ static void test_bench_time_backwards(void** st) {
   fake_stop(&f);
 }
 
+/* The first read's answer comes 1.5 s late (timeout 1 s): the read is a
+ * fault that keeps the link, and the next read returns the bench's answer to
+ * that read (bench time 2 s), not the late one (1 s). */
+static void test_late_answer_not_taken_for_the_next(void** st) {
+  (void)st;
+  fake f;
+  fake_start(&f, LATE, 0);
+  ht_io io;
+  open_io(&f, &io);
+  ht_sensors s;
+  assert_true(io.ops->read_sensors(io.content, 0, &s) < 0);
+  print_message("%s\n", ht_io_errmsg(&io));
+  assert_non_null(strstr(ht_io_errmsg(&io), "timed out"));
+  assert_int_equal(ht_io_link_down(&io), 0);
+  assert_int_equal(io.ops->read_sensors(io.content, 1, &s), 0);
+  print_message("the read after the timeout: bench time %.3f s\n", s.t_s);
+  assert_true(fabs(s.t_s - 2.0) < 1e-9);
+  ht_io_close(&io);
+  fake_stop(&f);
+}
+
 static void test_host_that_does_not_resolve(void** st) {
   (void)st;
   ht_io io;
@@ -263,6 +293,7 @@ int main(void) {
       cmocka_unit_test(test_well_formed),
       cmocka_unit_test(test_malformed_responses_are_faults),
       cmocka_unit_test(test_bench_time_backwards),
+      cmocka_unit_test(test_late_answer_not_taken_for_the_next),
       cmocka_unit_test(test_host_that_does_not_resolve),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -22,6 +22,9 @@
  *     (a controller with a 0.2 s timeout never times out), and it is closed
  *     after the frame timeout; an idle client is closed after the idle
  *     timeout; a frame that is not Modbus/TCP closes only its connection;
+ *   - functions other than 03, 04, 06, 16 and 23 (a mask write to a command
+ *     register, a coil write) get exception 01 and store nothing; read
+ *     quantities outside 1..125 get exception 03;
  *   - listen addresses: localhost and [::1] serve; a name that does not
  *     resolve, 0127.0.0.1 and a non-loopback address without allow_remote
  *     are refused before anything is bound.
@@ -433,6 +436,64 @@ static void test_partial_frames_and_timeouts(void** st) {
   stop(&s);
 }
 
+/* One raw request on fd; the answer's function code and first PDU byte (the
+ * exception code of an exception answer). */
+static void raw_request(int fd, const uint8_t* pdu, size_t pn, uint8_t* fc, uint8_t* b1) {
+  uint8_t q[64], r[300];
+  q[0] = 0x12;
+  q[1] = 0x34;
+  q[2] = q[3] = 0;
+  q[4] = 0;
+  q[5] = (uint8_t)(pn + 1);
+  q[6] = 0xFF;
+  memcpy(q + 7, pdu, pn);
+  assert_int_equal(send(fd, q, 7 + pn, MSG_NOSIGNAL), (ssize_t)(7 + pn));
+  struct pollfd p = {fd, POLLIN, 0};
+  assert_int_equal(poll(&p, 1, 2000), 1);
+  const ssize_t k = recv(fd, r, sizeof r, 0);
+  assert_true(k >= 9);
+  assert_int_equal(r[0], 0x12); /* the request's transaction id */
+  assert_int_equal(r[1], 0x34);
+  *fc = r[7];
+  *b1 = r[8];
+}
+
+/* Functions the bench does not serve are refused with exception 01 (a mask
+ * write would change a command register past the checks on writes), and
+ * read quantities outside 1..125 with exception 03; nothing is stored. */
+static void test_functions_not_served(void** st) {
+  (void)st;
+  server s;
+  start(&s, "127.0.0.1", "127.0.0.1", 1, 100000);
+  modbus_t* a = client(&s);
+  assert_int_equal(write_block(a, 1.0, 2.0, 3000, 0, 0), 8);
+  const int fd = raw_connect("127.0.0.1", s.o.port);
+  assert_true(fd >= 0);
+  uint8_t fc = 0, b1 = 0;
+  const uint8_t mask[7] = {0x16, 0, 2, 0, 0, 0xFF, 0xFF}; /* heater register: AND 0, OR 0xFFFF */
+  raw_request(fd, mask, sizeof mask, &fc, &b1);
+  assert_int_equal(fc, 0x96);
+  assert_int_equal(b1, 1);
+  const uint8_t coil[5] = {0x05, 0, 0, 0xFF, 0};
+  raw_request(fd, coil, sizeof coil, &fc, &b1);
+  assert_int_equal(fc, 0x85);
+  assert_int_equal(b1, 1);
+  const uint8_t none[5] = {0x03, 0, 0, 0, 0}, many[5] = {0x04, 0, 0, 0, 126};
+  raw_request(fd, none, sizeof none, &fc, &b1);
+  assert_int_equal(fc, 0x83);
+  assert_int_equal(b1, 3);
+  raw_request(fd, many, sizeof many, &fc, &b1);
+  assert_int_equal(fc, 0x84);
+  assert_int_equal(b1, 3);
+  uint16_t h[8];
+  assert_int_equal(modbus_read_registers(a, 0, 8, h), 8);
+  assert_int_equal(h[2], 3000);
+  close(fd);
+  modbus_close(a);
+  modbus_free(a);
+  stop(&s);
+}
+
 static void test_listen_addresses(void** st) {
   (void)st;
   server s;
@@ -471,6 +532,7 @@ int main(void) {
       cmocka_unit_test(test_one_controlling_client),
       cmocka_unit_test(test_idle_connections_do_not_lock_out),
       cmocka_unit_test(test_partial_frames_and_timeouts),
+      cmocka_unit_test(test_functions_not_served),
       cmocka_unit_test(test_listen_addresses),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
