@@ -44,3 +44,16 @@ target_include_directories(example_fan_gear PRIVATE ${PROJECT_SOURCE_DIR}/includ
 target_compile_options(example_fan_gear PRIVATE ${HT_WARN} -UNDEBUG)
 target_link_libraries(example_fan_gear PRIVATE hydrotherm_lib ${Simbody_LIBRARIES})
 add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
+# test_vbench_server talks to the virtual bench through libmodbus's own client.
+if(TARGET test_vbench_server)
+  if(MODBUS_FOUND)
+    target_link_libraries(test_vbench_server PRIVATE PkgConfig::MODBUS)
+  else()
+    set_target_properties(test_vbench_server PROPERTIES EXCLUDE_FROM_ALL TRUE)
+    set_tests_properties(test_vbench_server PROPERTIES DISABLED TRUE)
+  endif()
+endif()
+# test_io_modbus drives the libmodbus client backend (not built without libmodbus).
+if(TARGET test_io_modbus AND NOT MODBUS_FOUND)
+  set_tests_properties(test_io_modbus PROPERTIES DISABLED TRUE)
+endif()
