@@ -97,6 +97,15 @@ file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
+# `mpirun -n R hydrotherm sweep ...` (cli/cli_sweep.c, docs/scaling.md): on where MPI is found
+option(HT_MPI "Build the MPI sweep (mpirun -n R hydrotherm sweep) where MPI is found" ON)
+if(HT_MPI)
+  find_package(MPI COMPONENTS C)
+  if(MPI_C_FOUND)
+    target_link_libraries(hydrotherm PRIVATE MPI::MPI_C)
+    target_compile_definitions(hydrotherm PRIVATE HT_HAVE_MPI=1)
+  endif()
+endif()
 
 # --- install and export --------------------------------------------------------
 # find_package(hydrotherm) gives the imported target hydrotherm::hydrotherm (the C

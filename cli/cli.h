@@ -107,5 +107,32 @@ int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
 int cmd_characterize(int argc, char** argv);
+int cmd_sweep(int argc, char** argv);
+
+/*------------------------------------------------ independent runs in parallel */
+#define CLI_MAX_JOBS 256
+/* The machine's online cores (the --jobs default), 1..CLI_MAX_JOBS. */
+int cli_default_jobs(void);
+/* Parses a --jobs value (1..CLI_MAX_JOBS); 0 ok, reports and returns -1. */
+int cli_parse_jobs(const char* text, int* jobs);
+
+/* What cli_pool_run does with items 0..n-1.  work(i) runs on a worker thread
+ * and must touch only item i's data.  done(i) is called as each item
+ * finishes, in completion order, and emit(i) in item order as soon as i and
+ * every item before it are done; both one at a time (under the pool's lock).
+ * Either returning nonzero stops handing out items (those running finish and
+ * are not emitted).  next, when given, hands out the items instead of 0..n-1
+ * in order (-1: no more; under the lock) and emit is not called. */
+typedef struct cli_pool_ops {
+  void (*work)(long i, void* ctx);
+  int (*done)(long i, void* ctx);
+  int (*emit)(long i, void* ctx);
+  long (*next)(void* ctx);
+} cli_pool_ops;
+/* Runs the items on `jobs` threads (1: on the calling thread); an interrupt
+ * (SIGINT/SIGTERM) stops handing out items.  Returns the number emitted. */
+long cli_pool_run(long n, int jobs, const cli_pool_ops* ops, void* ctx);
+/* Silences cli_error (MPI ranks other than 0 report through rank 0). */
+void cli_error_mute(int mute);
 
 #endif

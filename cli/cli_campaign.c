@@ -78,7 +78,10 @@ static void campaign_usage(FILE* f) {
       "                       test and DIR/summary.png, bars of e_ss [K], e_max [K] and\n"
       "                       P_avg [W] against Tables 4.3/4.4 (data in DIR/summary.csv);\n"
       "                       DIR is created if missing; needs gnuplot (default: none)\n"
-      "  -q, --quiet          no progress line\n"
+      "  --jobs N             run N tests at a time, one world per thread; the\n"
+      "                       results are the same for every N, bit for bit, and\n"
+      "                       printed in test order (default: the machine's cores)\n"
+      "  -q, --quiet          no progress line (with --jobs above 1 there is none)\n"
       "  -h, --help           this help\n"
       "\n"
       "exit status: 0 every test ran; 1 a test failed (the others still run and are\n"
@@ -335,6 +338,50 @@ static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS
   return 0;
 }
 
+/* The runs of a campaign, one pool item per test (--jobs). */
+typedef struct campaign_job {
+  outcome* o;
+  int row[NTESTS]; /* item -> index into k_table43 */
+  int n;
+  const char* const* sets;
+  int nsets;
+  const char* integrator;
+  long every;
+  int quiet;
+  const char* plot_dir;
+  int failed;
+} campaign_job;
+
+static void campaign_work(long i, void* ctx) {
+  campaign_job* j = ctx;
+  const int t = k_table43[j->row[i]].no;
+  char label[16];
+  snprintf(label, sizeof label, "test%02d", t);
+  cli_run_spec spec = {.yaml_path = j->o[t].yaml,
+                       .sets = j->sets,
+                       .nsets = j->nsets,
+                       .csv_path = j->o[t].csv,
+                       .integrator = j->integrator,
+                       .every = j->every,
+                       .quiet = j->quiet,
+                       .label = label};
+  j->o[t].ran = 1;
+  j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
+}
+
+/* In test order: the table row and the figure. */
+static int campaign_emit(long i, void* ctx) {
+  campaign_job* j = ctx;
+  const thesis_test* tt = &k_table43[j->row[i]];
+  outcome* r = &j->o[tt->no];
+  if (r->status != CLI_OK) j->failed = 1;
+  print_row(tt, r);
+  char label[16];
+  snprintf(label, sizeof label, "test%02d", tt->no);
+  if (j->plot_dir && r->r.rows > 0 && plot_one(j->plot_dir, label, r->csv)) j->failed = 1;
+  return cli_interrupted();
+}
+
 static void write_json_cb(FILE* f, const void* arg) {
   write_json(f, arg);
 }
@@ -347,7 +394,7 @@ int cmd_campaign(int argc, char** argv) {
   const char* integrator = NULL;
   const char* plot_dir = NULL;
   long every = 1;
-  int quiet = 0, status = CLI_OK;
+  int quiet = 0, status = CLI_OK, jobs = cli_default_jobs();
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
   outcome* o = calloc(NTESTS + 1, sizeof *o);
   if (!sets || !o) {
@@ -405,6 +452,8 @@ int cmd_campaign(int argc, char** argv) {
         status = CLI_BADINPUT;
       else
         plot_dir = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
+      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
     } else {
       cli_error("campaign: unknown option '%s' (see 'hydrotherm campaign --help')", a);
       status = CLI_BADINPUT;
@@ -461,27 +510,13 @@ int cmd_campaign(int argc, char** argv) {
   }
 
   print_header();
-  int failed = 0;
-  for (int k = 0; k < NTESTS; ++k) {
-    const int t = k_table43[k].no;
-    if (!want[t]) continue;
-    char label[16];
-    snprintf(label, sizeof label, "test%02d", t);
-    cli_run_spec spec = {.yaml_path = o[t].yaml,
-                         .sets = sets,
-                         .nsets = nsets,
-                         .csv_path = o[t].csv,
-                         .integrator = integrator,
-                         .every = every,
-                         .quiet = quiet,
-                         .label = label};
-    o[t].ran = 1;
-    o[t].status = cli_run_scenario(&spec, &o[t].r);
-    if (o[t].status != CLI_OK) failed = 1;
-    print_row(&k_table43[k], &o[t]);
-    if (plot_dir && o[t].r.rows > 0 && plot_one(plot_dir, label, o[t].csv)) failed = 1;
-    if (cli_interrupted()) break;
-  }
+  campaign_job job = {.o = o, .sets = sets, .nsets = nsets, .integrator = integrator,
+                      .every = every, .quiet = quiet || jobs > 1, .plot_dir = plot_dir};
+  for (int k = 0; k < NTESTS; ++k)
+    if (want[k_table43[k].no]) job.row[job.n++] = k;
+  cli_pool_ops ops = {.work = campaign_work, .emit = campaign_emit};
+  cli_pool_run(job.n, jobs, &ops, &job);
+  int failed = job.failed;
   if (plot_dir && plot_summary(plot_dir, o, want)) failed = 1;
   campaign_doc doc = {examples, integrator, sets, nsets, o};
   write_json_cb(jf.f, &doc);

@@ -96,6 +96,50 @@ static int char_point(int pump, double p_supply_Pa, double frac, const char* con
   return st;
 }
 
+/* The grid's runs, one pool item per (position i, pressure j): i np + j. */
+typedef struct char_grid {
+  int pump;
+  const double* P;
+  int np;
+  long points;
+  const char* const* sets;
+  int nsets;
+  double t_max;
+  double (*rpm)[CHAR_MAX_P], (*pl)[CHAR_MAX_P];
+  int st[CHAR_MAX_N][CHAR_MAX_P], steady[CHAR_MAX_N][CHAR_MAX_P];
+  int failed, bad;
+} char_grid;
+
+static void char_work(long k, void* ctx) {
+  char_grid* g = ctx;
+  const long i = k / g->np, j = k % g->np;
+  const double frac = (double)i / (double)(g->points - 1);
+  g->steady[i][j] = 0;
+  g->st[i][j] = char_point(g->pump, g->P[j], frac, g->sets, g->nsets, g->t_max, &g->rpm[i][j],
+                           &g->pl[i][j], &g->steady[i][j]);
+}
+
+/* In grid order: the table, row by row; stops after the row of the first
+ * point that failed or did not settle. */
+static int char_emit(long k, void* ctx) {
+  char_grid* g = ctx;
+  const long i = k / g->np, j = k % g->np;
+  if (j == 0) printf("%8.3f", (double)i / (double)(g->points - 1));
+  if (g->st[i][j] != CLI_OK) {
+    g->failed = 1;
+    if (g->st[i][j] == CLI_BADINPUT) g->bad = 1;
+    printf("\n");
+    fflush(stdout);
+    return 1;
+  }
+  if (!g->steady[i][j]) g->failed = 1;
+  printf("  %10.1f%s", g->rpm[i][j], g->steady[i][j] ? "" : "?");
+  if (j + 1 < g->np) return 0;
+  printf("\n");
+  fflush(stdout);
+  return g->failed;
+}
+
 static void char_usage(FILE* f) {
   fputs(
       "usage: hydrotherm characterize --actuator fan|pump [OPTIONS]\n"
@@ -112,6 +156,9 @@ static void char_usage(FILE* f) {
       "  --csv FILE           write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa\n"
       "                       per supply pressure\n"
       "  --t-max S            longest run per point (default 300 s)\n"
+      "  --jobs N             run N points at a time, one world per thread; the table\n"
+      "                       and CSV are the same for every N, bit for bit (default:\n"
+      "                       the machine's cores)\n"
       "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
       "                       the script is kept as FIG.gp) (default: no figure)\n"
       "  -h, --help           this help\n"
@@ -121,7 +168,7 @@ static void char_usage(FILE* f) {
 }
 
 int cmd_characterize(int argc, char** argv) {
-  int pump = -1, status = CLI_OK;
+  int pump = -1, status = CLI_OK, jobs = cli_default_jobs();
   long points = 11;
   double t_max = 300.0;
   const char* supply = NULL;
@@ -157,6 +204,8 @@ int cmd_characterize(int argc, char** argv) {
     } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else plot = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
+      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
     } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else csv = v;
@@ -215,24 +264,12 @@ int cmd_characterize(int argc, char** argv) {
   printf("%8s", "x/x_max");
   for (int j = 0; j < np; ++j) printf("  %6.0f kPa", P[j] / 1e3);
   printf("\n");
-  for (long i = 0; i < points && !failed; ++i) {
-    const double frac = (double)i / (double)(points - 1);
-    printf("%8.3f", frac);
-    for (int j = 0; j < np; ++j) {
-      int steady = 0;
-      const int st = char_point(pump, P[j], frac, sets, nsets, t_max, &rpm[i][j], &pl[i][j],
-                                &steady);
-      if (st != CLI_OK) {
-        failed = 1;
-        if (st == CLI_BADINPUT) status = st;
-        break;
-      }
-      if (!steady) failed = 1;
-      printf("  %10.1f%s", rpm[i][j], steady ? "" : "?");
-    }
-    printf("\n");
-    fflush(stdout);
-  }
+  char_grid g = {.pump = pump, .P = P, .np = np, .points = points, .sets = sets,
+                 .nsets = nsets, .t_max = t_max, .rpm = rpm, .pl = pl};
+  cli_pool_ops ops = {.work = char_work, .emit = char_emit};
+  cli_pool_run(points * np, jobs, &ops, &g);
+  failed = g.failed;
+  if (g.bad) status = CLI_BADINPUT;
   if (cf.f) {
     fprintf(cf.f, "x_over_xmax");
     for (int j = 0; j < np; ++j) fprintf(cf.f, ",rpm_%.0fkPa", P[j] / 1e3);

@@ -199,6 +199,46 @@ static int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_r
   return CLI_OK;
 }
 
+/* A sweep's runs, one pool item per value (--jobs). */
+typedef struct lag_sweep {
+  const lag_spec* s;
+  const char* key;
+  const double* list;
+  int sweep_f;
+  FILE* csv;
+  lag_result r[LAG_MAX_SWEEP];
+  int st[LAG_MAX_SWEEP];
+  int failed, bad;
+} lag_sweep;
+
+static void lag_sweep_work(long i, void* ctx) {
+  lag_sweep* w = ctx;
+  lag_spec si = *w->s;
+  if (w->sweep_f) si.freq_Hz = w->list[i];
+  memset(&w->r[i], 0, sizeof w->r[i]);
+  w->st[i] = lag_run(&si, w->key, w->list[i], &w->r[i]);
+}
+
+/* In value order: the table row and the CSV line. */
+static int lag_sweep_emit(long i, void* ctx) {
+  lag_sweep* w = ctx;
+  const lag_result* r = &w->r[i];
+  if (w->st[i] != CLI_OK) {
+    w->failed = 1;
+    if (w->st[i] == CLI_BADINPUT) w->bad = 1;
+    printf("%12.6g %10s %10s %14s %10s\n", w->list[i], "-", "-", "-", "-");
+    return cli_interrupted();
+  }
+  printf("%12.6g %10.4f %10.2f %14.2f %10.2f%s\n", w->list[i], r->lag_s, r->phase_deg,
+         r->amplitude_rpm, r->mean_rpm, r->converged ? "" : "  (not periodic yet)");
+  fflush(stdout);
+  if (!r->converged) w->failed = 1;
+  if (w->csv)
+    fprintf(w->csv, "%.9g,%.9g,%.9g,%.9g,%.9g\n", w->list[i], r->lag_s, r->phase_deg,
+            r->amplitude_rpm, r->mean_rpm);
+  return 0;
+}
+
 static void lag_usage(FILE* f) {
   fputs(
       "usage: hydrotherm lag --actuator fan|pump [OPTIONS]\n"
@@ -223,6 +263,9 @@ static void lag_usage(FILE* f) {
       "  --csv FILE           write the sweep as CSV: J_kgm2 or freq_Hz, lag_s,\n"
       "                       phase_deg, amplitude_rpm (and mean_rpm)\n"
       "  --t-max S            give up on periodic steady state after S s (default 600)\n"
+      "  --jobs N             sweeps: run N values at a time, one world per thread;\n"
+      "                       the table and CSV are the same for every N, bit for bit\n"
+      "                       (default: the machine's cores)\n"
       "  --json               print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}\n"
       "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
       "                       the script is kept as FIG.gp) (default: no figure)\n"
@@ -268,7 +311,7 @@ static int parse_list(const char* opt, const char* text, double* v, int max) {
 
 int cmd_lag(int argc, char** argv) {
   lag_spec s = {.pump = -1, .offset_V = 5.0, .amp_V = 3.0, .freq_Hz = 1.0, .t_max_s = 600.0};
-  int json = 0, sweep_J = 0, sweep_f = 0, status = CLI_OK;
+  int json = 0, sweep_J = 0, sweep_f = 0, status = CLI_OK, jobs = cli_default_jobs();
   const char* csv = NULL;
   const char* plot = NULL;
   const char* values = NULL;
@@ -316,6 +359,8 @@ int cmd_lag(int argc, char** argv) {
     } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else csv = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
+      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
     } else if ((m = cli_opt_value(argc, argv, &i, "--values", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else values = v;
@@ -429,27 +474,11 @@ int cmd_lag(int argc, char** argv) {
          sweep_J ? "" : ", f swept");
   printf("%12s %10s %10s %14s %10s\n", col, "lag_s", "phase_deg", "amplitude_rpm", "mean_rpm");
   if (cf.f) fprintf(cf.f, "%s,lag_s,phase_deg,amplitude_rpm,mean_rpm\n", col);
-  int failed = 0;
-  for (int i = 0; i < nlist; ++i) {
-    lag_result r = {0};
-    lag_spec si = s;
-    if (sweep_f) si.freq_Hz = list[i];
-    const int st = lag_run(&si, key, list[i], &r);
-    if (st != CLI_OK) {
-      failed = 1;
-      if (st == CLI_BADINPUT) status = CLI_BADINPUT;
-      printf("%12.6g %10s %10s %14s %10s\n", list[i], "-", "-", "-", "-");
-      if (cli_interrupted()) break;
-      continue;
-    }
-    printf("%12.6g %10.4f %10.2f %14.2f %10.2f%s\n", list[i], r.lag_s, r.phase_deg,
-           r.amplitude_rpm, r.mean_rpm, r.converged ? "" : "  (not periodic yet)");
-    fflush(stdout);
-    if (!r.converged) failed = 1;
-    if (cf.f)
-      fprintf(cf.f, "%.9g,%.9g,%.9g,%.9g,%.9g\n", list[i], r.lag_s, r.phase_deg,
-              r.amplitude_rpm, r.mean_rpm);
-  }
+  lag_sweep sw = {.s = &s, .key = key, .list = list, .sweep_f = sweep_f, .csv = cf.f};
+  cli_pool_ops ops = {.work = lag_sweep_work, .emit = lag_sweep_emit};
+  cli_pool_run(nlist, jobs, &ops, &sw);
+  int failed = sw.failed;
+  if (sw.bad) status = CLI_BADINPUT;
   if (cf.f) {
     if (cli_file_commit(&cf))
       failed = 1;

@@ -28,12 +28,23 @@ int cli_interrupted(void) {
   return g_interrupted != 0;
 }
 
+/* Set once before any worker thread starts (MPI ranks other than 0). */
+static int g_error_mute = 0;
+
+void cli_error_mute(int mute) {
+  g_error_mute = mute;
+}
+
 void cli_error(const char* fmt, ...) {
+  if (g_error_mute) return;
   va_list ap;
   va_start(ap, fmt);
+  /* one line at a time when runs report from worker threads (--jobs) */
+  flockfile(stderr);
   fputs("hydrotherm: ", stderr);
   vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
+  funlockfile(stderr);
   va_end(ap);
 }
 
@@ -116,6 +127,9 @@ static const cli_command k_commands[] = {
      "--lockstep or --realtime)"},
     {"lag", cmd_lag, "speed lag behind a sinusoidal valve command (Fig 3.6), J/f sweeps"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
+    {"sweep", cmd_sweep,
+     "grid, Monte Carlo or Latin hypercube over any keys: one row of\n"
+     "metrics per point (--jobs threads; mpirun -n R for ranks)"},
 };
 #define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))
 

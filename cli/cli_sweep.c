@@ -1,0 +1,1417 @@
+/* cli_sweep.c -- `hydrotherm sweep`: many runs of one scenario over a set of
+ * points in key space, one row of metrics per point.
+ *
+ * Points.  --vary KEY=A:B:N gives N equally spaced values from A to B (both
+ * included); several --vary make the full-factorial grid, the last --vary
+ * varying fastest.  --monte-carlo N draws N points, each --dist KEY=... giving
+ * one coordinate: normal:MU:SD, uniform:A:B, lognormal:MU:SD (MU and SD of the
+ * log).  --lhs makes it a Latin hypercube: for every key the N points fall one
+ * in each of N equiprobable strata.
+ *
+ * Random numbers (our own, so a sweep is repeatable on any machine and for any
+ * --jobs or rank count).  Point p draws from its own xoshiro256** generator,
+ * seeded with four outputs of splitmix64 started at S ^ mix(p + 1) (S the
+ * --seed, mix the splitmix64 finalizer), so its values depend on (S, p) only.
+ * Each key takes one uniform u in (0, 1) from it, in --dist order: 53 bits,
+ * u = (r >> 11 + 0.5) 2^-53.  With --lhs, key k's strata are a Fisher-Yates
+ * permutation pi_k of 0..N-1 drawn from a generator seeded the same way from
+ * S ^ mix(~k), and u = (pi_k(p) + u') / N.  u goes through the inverse
+ * distribution function: uniform A + (B - A) u; normal MU + SD z(u), z the
+ * standard normal quantile (an Abramowitz-Stegun 26.2.23 start refined by
+ * Halley steps on erfc to full double precision); lognormal exp(MU + SD z(u)).
+ *
+ * Runs.  Each point is the scenario (FILE, then --set in order) with the
+ * point's values set last (ht_config_set), built with ht_bench_build and run
+ * for duration_s with the rtol, atol_scale and reinit_du_V keys, on its own
+ * world: a point's row does not depend on --jobs, on the rank that ran it or
+ * on what ran beside it.  A point whose value is refused (outside the key's
+ * range: status bad_value) or whose run fails (status failed) gets its row with
+ * the message; the sweep goes on.
+ *
+ * Output.  OUT.part is the journal: the header, then each row as its point
+ * finishes (completion order), flushed line by line.  At the end OUT is
+ * written in point order (CSV, or MAT with a numeric status column: 0 ok,
+ * 1 failed, 2 bad_value, no messages) and the journal removed.  --resume reads
+ * the journal (or a finished CSV OUT) and runs only the points missing from
+ * it, so a killed sweep loses the points that were running.  Numbers are
+ * printed in the shortest form that reads back to the same double.
+ *
+ * MPI (built with HT_MPI; active when started by mpirun/srun): rank 0 hands
+ * out point indices one at a time to whichever rank asks (dynamic balancing),
+ * runs points itself on a worker thread between requests, keeps the journal
+ * and writes the one output; rows travel as their CSV text.  docs/scaling.md.
+ */
+#define _XOPEN_SOURCE 700
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifdef HT_HAVE_MPI
+#include <mpi.h>
+#endif
+
+#define SW_MAX_KEYS 16
+#define SW_MAX_METRICS 24
+#define SW_MAX_POINTS 10000000L
+#define SW_ROW_MAX 4096
+
+/*------------------------------------------------------------------ numbers */
+
+/* Whole numbers below 1e15 as %.0f, else the shortest %.Ng (N = 1..17) that
+ * reads back to v; "nan", "inf", "-inf". */
+static void fmt_double(char* buf, size_t n, double v) {
+  if (isnan(v)) {
+    snprintf(buf, n, "nan");
+    return;
+  }
+  if (isinf(v)) {
+    snprintf(buf, n, v > 0 ? "inf" : "-inf");
+    return;
+  }
+  if (v == floor(v) && fabs(v) < 1e15) { /* whole numbers as such: 8000, not 8e+03 */
+    snprintf(buf, n, "%.0f", v);
+    return;
+  }
+  for (int p = 1; p <= 17; ++p) {
+    snprintf(buf, n, "%.*g", p, v);
+    if (strtod(buf, NULL) == v) return;
+  }
+}
+
+/*------------------------------------------------------- random numbers */
+
+static uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+static uint64_t splitmix64(uint64_t* x) {
+  *x += 0x9E3779B97F4A7C15ULL;
+  return mix64(*x);
+}
+
+typedef struct rng {
+  uint64_t s[4];
+} rng;
+
+static void rng_seed(rng* r, uint64_t seed, uint64_t stream) {
+  uint64_t x = seed ^ mix64(stream);
+  for (int i = 0; i < 4; ++i) r->s[i] = splitmix64(&x);
+}
+
+static uint64_t rotl(uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
+
+/* xoshiro256** */
+static uint64_t rng_next(rng* r) {
+  uint64_t* s = r->s;
+  const uint64_t out = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = rotl(s[3], 45);
+  return out;
+}
+
+/* Uniform in the open interval (0, 1). */
+static double rng_u01(rng* r) {
+  return ((double)(rng_next(r) >> 11) + 0.5) * 0x1.0p-53;
+}
+
+/* Standard normal quantile: z with Phi(z) = u, 0 < u < 1. */
+static double norm_quantile(double u) {
+  const int upper = u > 0.5;
+  const double q = upper ? 1.0 - u : u; /* the lower tail, computed accurately */
+  if (q <= 0.0) return upper ? INFINITY : -INFINITY;
+  const double t = sqrt(-2.0 * log(q));
+  double x = -(t - (2.515517 + 0.802853 * t + 0.010328 * t * t) /
+                       (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t));
+  for (int k = 0; k < 4; ++k) {
+    const double phi = exp(-0.5 * x * x) * 0.39894228040143267794;
+    if (!(phi > 0)) break;
+    const double d = (0.5 * erfc(-x * 0.70710678118654752440) - q) / phi;
+    x -= d / (1.0 + 0.5 * x * d);
+  }
+  return upper ? -x : x;
+}
+
+/*------------------------------------------------------------------ the spec */
+
+typedef enum { DIST_NORMAL, DIST_UNIFORM, DIST_LOGNORMAL } dist_kind;
+
+typedef struct sweep_key {
+  const char* name;
+  double a, b; /* grid A:B, or the distribution's two parameters */
+  long n;      /* grid points                                    */
+  dist_kind dist;
+} sweep_key;
+
+enum { M_DOUBLE, M_LONG };
+typedef struct metric_def {
+  const char* name;
+  int kind;
+  size_t off; /* in sweep_out */
+  const char* doc;
+} metric_def;
+
+/* What one point gave. */
+typedef struct sweep_out {
+  ht_metrics m;
+  ht_stats s;
+  double t_end_s;
+} sweep_out;
+
+#define MD(f) offsetof(sweep_out, m.f)
+#define SD(f) offsetof(sweep_out, s.f)
+static const metric_def k_metrics[] = {
+    {"ess_K", M_DOUBLE, MD(ess_K), "max |T_engine - T_ref| over the last quarter [K]"},
+    {"emax_K", M_DOUBLE, MD(emax_K), "max error after first reaching T_ref [K]"},
+    {"pavg_W", M_DOUBLE, MD(pavg_W), "average hydraulic power [W]"},
+    {"t_reach_s", M_DOUBLE, MD(t_reach_s), "when T_engine first reached T_ref (-1: never) [s]"},
+    {"E_in_J", M_DOUBLE, MD(E_in_J), "heat input [J]"},
+    {"E_air_J", M_DOUBLE, MD(E_air_J), "heat to air [J]"},
+    {"E_out_J", M_DOUBLE, MD(E_out_J), "Q_out [J]"},
+    {"E_stored_J", M_DOUBLE, MD(E_stored_J), "change of stored heat [J]"},
+    {"t_end_s", M_DOUBLE, offsetof(sweep_out, t_end_s), "simulated time reached [s]"},
+    {"steps", M_LONG, SD(steps), "integrator steps"},
+    {"rhs_evals", M_LONG, SD(rhs_evals), "right-hand-side evaluations"},
+    {"jac_evals", M_LONG, SD(jac_evals), "Jacobian evaluations"},
+    {"err_test_fails", M_LONG, SD(err_test_fails), "local error test failures"},
+    {"nonlin_fails", M_LONG, SD(nonlin_fails), "nonlinear solver failures"},
+    {"events", M_LONG, SD(events), "controller events"},
+    {"reinits", M_LONG, SD(reinits), "integrator restarts"},
+};
+#define NMETRICS ((int)(sizeof k_metrics / sizeof k_metrics[0]))
+#define DEFAULT_METRICS "ess_K,emax_K,pavg_W,t_reach_s,steps,rhs_evals,jac_evals"
+
+typedef struct sweep {
+  /* the scenario */
+  const char* yaml;
+  ht_config* base; /* defaults, FILE, --set (read only once the runs start) */
+  ht_integrator integ;
+  /* the points */
+  sweep_key key[SW_MAX_KEYS];
+  int nk;
+  int mc; /* 1: Monte Carlo / LHS, 0: grid */
+  int lhs;
+  uint64_t seed;
+  long npoints;
+  double* val; /* npoints x nk */
+  /* the row */
+  int metric[SW_MAX_METRICS];
+  int nm;
+  char header[SW_ROW_MAX];
+  /* output */
+  const char* out;
+  char part[4096 + 8];
+  int mat;
+  const char* keep_dir;
+  /* state of the runs */
+  pthread_mutex_t mu;
+  char** row;   /* per point: its CSV line (with '\n'), or NULL */
+  long* todo;   /* points to run, in order                     */
+  long ntodo, cursor;
+  long done_now, failed, failed_total, have;
+  FILE* journal;
+  int journal_bad;
+  int progress;
+  int shown;
+  double t0, last;
+  int interrupted;
+} sweep;
+
+static double now_s(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void sweep_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm sweep [FILE.yaml] (--vary KEY=A:B:N ... | --monte-carlo N\n"
+      "                        --dist KEY=SPEC ... [--seed S] [--lhs]) [OPTIONS]\n"
+      "\n"
+      "Runs the scenario (no FILE: thesis Test 1 on the built-in defaults) at every\n"
+      "point of a grid, a Monte Carlo sample or a Latin hypercube over any documented\n"
+      "keys ('hydrotherm params'), and writes one row per point: point, the varied\n"
+      "values, the metrics, status (ok, failed, bad_value) and message.  A failed\n"
+      "point is recorded and the sweep goes on.\n"
+      "\n"
+      "points:\n"
+      "  --vary KEY=A:B:N     N values from A to B, equally spaced, both included\n"
+      "                       (N = 1: A); several --vary: every combination, the last\n"
+      "                       one varying fastest\n"
+      "  --monte-carlo N      N random points, one coordinate per --dist\n"
+      "  --dist KEY=SPEC      normal:MU:SD | uniform:A:B | lognormal:MU:SD (MU, SD of\n"
+      "                       ln KEY), in the key's SI unit; a value outside the key's\n"
+      "                       range gives that point status bad_value\n"
+      "  --seed S             seed of the random points, 0..2^64-1 (default 1); point\n"
+      "                       p's values depend only on S and p (xoshiro256** seeded by\n"
+      "                       splitmix64), not on --jobs or the ranks\n"
+      "  --lhs                Latin hypercube: per key one point in each of N\n"
+      "                       equiprobable strata\n"
+      "\n"
+      "options:\n"
+      "  --set KEY=VALUE      override a key in every point (repeatable, SI units,\n"
+      "                       before the point's values), e.g. --set duration_s=400\n"
+      "  --metrics LIST       comma separated (default " DEFAULT_METRICS "):\n",
+      f);
+  for (int i = 0; i < NMETRICS; ++i) fprintf(f, "                         %-15s %s\n", k_metrics[i].name, k_metrics[i].doc);
+  fputs(
+      "  --out FILE           sweep.csv (default) or FILE.mat (numeric columns, status\n"
+      "                       0 ok, 1 failed, 2 bad_value); rows in point order.  While\n"
+      "                       it runs, FILE.part holds the rows finished so far\n"
+      "  --resume             keep the rows of FILE.part (or of a finished CSV FILE)\n"
+      "                       and run only the missing points; the sweep must be the\n"
+      "                       same (checked against the points' values)\n"
+      "  --plot FIG           FIG.png|svg|pdf through gnuplot (script kept as FIG.gp):\n"
+      "                       the first metric against the first key, or a colour map\n"
+      "                       over the first two keys (--plot-metric NAME to choose)\n"
+      "  --keep-runs DIR      also write each point's time series to\n"
+      "                       DIR/point_NNNNNN.csv (t_s and every signal of the world)\n"
+      "  --integrator NAME    cvode (default) | rkm | cpodes\n"
+      "  --jobs N             points at a time on this machine, one world per thread\n"
+      "                       (default: the machine's cores; under MPI: 1 per rank);\n"
+      "                       the output is the same for every N, byte for byte\n"
+      "  -q, --quiet          no progress line (default: on a terminal, points done,\n"
+      "                       failed, points/s and time left on stderr)\n"
+      "  -h, --help           this help\n"
+      "\n"
+      "MPI: mpirun -n R hydrotherm sweep ... spreads the points over R ranks (rank 0\n"
+      "hands them out one at a time and writes the one output, the same as one\n"
+      "machine's); see docs/scaling.md.\n"
+      "\n"
+      "exit status: 0 every point ok; 1 a point failed (its row says why; every other\n"
+      "point ran), the sweep was interrupted (rerun with --resume), or the output could\n"
+      "not be written; 2 bad input (nothing is run or written).\n",
+      f);
+}
+
+/*--------------------------------------------------------------- parsing */
+
+static const ht_key_info* find_key(const char* opt, const char* name) {
+  const ht_key_info* k = ht_key_find(name);
+  if (k) return k;
+  const char* sug[3];
+  const int ns = ht_key_suggest(name, sug, 3);
+  if (ns > 0)
+    cli_error("%s: unknown key '%s' (did you mean %s%s%s%s%s?)", opt, name, sug[0],
+              ns > 1 ? ", " : "", ns > 1 ? sug[1] : "", ns > 2 ? ", " : "", ns > 2 ? sug[2] : "");
+  else
+    cli_error("%s: unknown key '%s' (see 'hydrotherm params')", opt, name);
+  return NULL;
+}
+
+/* Splits "KEY=rest" into sw->key[nk].name (allocated copy kept in the
+ * argument: KEY points into arg) and returns rest, or NULL (reported). */
+static const char* split_key(const char* opt, const char* arg, char* name, size_t n) {
+  const char* eq = strchr(arg, '=');
+  if (!eq || eq == arg || (size_t)(eq - arg) >= n) {
+    cli_error("%s '%s': expected KEY=...", opt, arg);
+    return NULL;
+  }
+  memcpy(name, arg, (size_t)(eq - arg));
+  name[eq - arg] = '\0';
+  return eq + 1;
+}
+
+/* Up to 3 numbers separated by ':'; returns how many. */
+static int split_numbers(const char* s, double* v, int max) {
+  int n = 0;
+  while (n < max) {
+    char* end = NULL;
+    errno = 0;
+    v[n] = strtod(s, &end);
+    if (end == s || errno == ERANGE || !isfinite(v[n])) return -1;
+    ++n;
+    if (*end == '\0') return n;
+    if (*end != ':') return -1;
+    s = end + 1;
+  }
+  return -1;
+}
+
+static int add_key(sweep* sw, const char* opt, const char* arg, char names[][128]) {
+  if (sw->nk >= SW_MAX_KEYS) {
+    cli_error("%s: at most %d keys", opt, SW_MAX_KEYS);
+    return -1;
+  }
+  char* name = names[sw->nk];
+  const char* rest = split_key(opt, arg, name, 128);
+  if (!rest) return -1;
+  const ht_key_info* info = find_key(opt, name);
+  if (!info) return -1;
+  for (int k = 0; k < sw->nk; ++k)
+    if (!strcmp(sw->key[k].name, info->name)) {
+      cli_error("%s: key '%s' given twice", opt, name);
+      return -1;
+    }
+  sweep_key* k = &sw->key[sw->nk];
+  memset(k, 0, sizeof *k);
+  k->name = info->name;
+  double v[3];
+  if (!strcmp(opt, "--vary")) {
+    if (split_numbers(rest, v, 3) != 3 || v[2] != floor(v[2]) || v[2] < 1 || v[2] > 1e6) {
+      cli_error("--vary '%s': expected KEY=A:B:N (numbers, N a count from 1 to 1000000)", arg);
+      return -1;
+    }
+    for (int j = 0; j < 2; ++j)
+      if (!(v[j] >= info->min && v[j] <= info->max)) {
+        cli_error("--vary '%s': %s = %g is outside its range [%g, %g] %s", arg, info->name, v[j],
+                  info->min, info->max, info->unit);
+        return -1;
+      }
+    k->a = v[0];
+    k->b = v[1];
+    k->n = (long)v[2];
+  } else {
+    const char* colon = strchr(rest, ':');
+    const size_t kl = colon ? (size_t)(colon - rest) : strlen(rest);
+    if (kl == 6 && !strncmp(rest, "normal", 6))
+      k->dist = DIST_NORMAL;
+    else if (kl == 7 && !strncmp(rest, "uniform", 7))
+      k->dist = DIST_UNIFORM;
+    else if (kl == 9 && !strncmp(rest, "lognormal", 9))
+      k->dist = DIST_LOGNORMAL;
+    else {
+      cli_error("--dist '%s': expected KEY=normal:MU:SD, KEY=uniform:A:B or KEY=lognormal:MU:SD",
+                arg);
+      return -1;
+    }
+    if (!colon || split_numbers(colon + 1, v, 2) != 2) {
+      cli_error("--dist '%s': expected two numbers after the distribution, e.g. %s=%s:1:0.1", arg,
+                name, k->dist == DIST_UNIFORM ? "uniform" : "normal");
+      return -1;
+    }
+    if (k->dist == DIST_UNIFORM ? !(v[1] > v[0]) : !(v[1] > 0)) {
+      cli_error("--dist '%s': %s", arg,
+                k->dist == DIST_UNIFORM ? "expected A < B" : "expected SD > 0");
+      return -1;
+    }
+    k->a = v[0];
+    k->b = v[1];
+  }
+  sw->nk++;
+  return 0;
+}
+
+static int parse_metrics(sweep* sw, const char* list) {
+  sw->nm = 0;
+  const char* p = list;
+  while (*p) {
+    const char* c = strchr(p, ',');
+    const size_t n = c ? (size_t)(c - p) : strlen(p);
+    int found = -1;
+    for (int i = 0; i < NMETRICS && found < 0; ++i)
+      if (strlen(k_metrics[i].name) == n && !strncmp(k_metrics[i].name, p, n)) found = i;
+    if (found < 0 || sw->nm >= SW_MAX_METRICS) {
+      fprintf(stderr, "hydrotherm: --metrics '%s': unknown metric '%.*s': expected names from ",
+              list, (int)n, p);
+      for (int i = 0; i < NMETRICS; ++i)
+        fprintf(stderr, "%s%s", k_metrics[i].name, i + 1 < NMETRICS ? "," : "\n");
+      return -1;
+    }
+    sw->metric[sw->nm++] = found;
+    if (!c) break;
+    p = c + 1;
+  }
+  if (sw->nm == 0) {
+    cli_error("--metrics: no metric");
+    return -1;
+  }
+  return 0;
+}
+
+/*------------------------------------------------------------- the points */
+
+static int make_points(sweep* sw) {
+  long n = 1;
+  if (!sw->mc) {
+    for (int k = 0; k < sw->nk; ++k) {
+      if (n > SW_MAX_POINTS / sw->key[k].n) {
+        cli_error("--vary: more than %ld points", SW_MAX_POINTS);
+        return -1;
+      }
+      n *= sw->key[k].n;
+    }
+    sw->npoints = n;
+  }
+  const size_t nk = (size_t)sw->nk;
+  sw->val = malloc(sizeof(double) * (size_t)sw->npoints * (nk ? nk : 1));
+  if (!sw->val) {
+    cli_error("out of memory");
+    return -1;
+  }
+  if (!sw->mc) {
+    for (long p = 0; p < sw->npoints; ++p) {
+      long rest = p;
+      for (int k = sw->nk - 1; k >= 0; --k) {
+        const sweep_key* key = &sw->key[k];
+        const long i = rest % key->n;
+        rest /= key->n;
+        double v = key->a;
+        if (key->n > 1)
+          v = i == key->n - 1 ? key->b : key->a + (key->b - key->a) * (double)i / (double)(key->n - 1);
+        sw->val[(size_t)p * nk + (size_t)k] = v;
+      }
+    }
+    return 0;
+  }
+  long* perm = NULL;
+  if (sw->lhs) {
+    perm = malloc(sizeof(long) * (size_t)sw->npoints * nk);
+    if (!perm) {
+      cli_error("out of memory");
+      return -1;
+    }
+    for (int k = 0; k < sw->nk; ++k) {
+      long* pk = perm + (size_t)k * (size_t)sw->npoints;
+      for (long i = 0; i < sw->npoints; ++i) pk[i] = i;
+      rng r;
+      rng_seed(&r, sw->seed, ~(uint64_t)k);
+      for (long i = sw->npoints - 1; i > 0; --i) {
+        const long j = (long)(rng_next(&r) % (uint64_t)(i + 1));
+        const long t = pk[i];
+        pk[i] = pk[j];
+        pk[j] = t;
+      }
+    }
+  }
+  for (long p = 0; p < sw->npoints; ++p) {
+    rng r;
+    rng_seed(&r, sw->seed, (uint64_t)p + 1);
+    for (int k = 0; k < sw->nk; ++k) {
+      const sweep_key* key = &sw->key[k];
+      double u = rng_u01(&r);
+      if (perm) u = ((double)perm[(size_t)k * (size_t)sw->npoints + (size_t)p] + u) / (double)sw->npoints;
+      double v;
+      switch (key->dist) {
+      case DIST_UNIFORM: v = key->a + (key->b - key->a) * u; break;
+      case DIST_LOGNORMAL: v = exp(key->a + key->b * norm_quantile(u)); break;
+      default: v = key->a + key->b * norm_quantile(u); break;
+      }
+      sw->val[(size_t)p * nk + (size_t)k] = v;
+    }
+  }
+  free(perm);
+  return 0;
+}
+
+/*------------------------------------------------------------- one point */
+
+typedef struct keep_writer {
+  ht_results* r;
+  double* row;
+  int ns;
+  int failed;
+} keep_writer;
+
+typedef struct point_run {
+  keep_writer* keep;
+} point_run;
+
+static int point_sample(ht_world* w, void* user) {
+  point_run* pr = user;
+  if (pr->keep && pr->keep->r && !pr->keep->failed) {
+    keep_writer* k = pr->keep;
+    k->row[0] = ht_world_time(w);
+    for (int i = 0; i < k->ns; ++i) k->row[i + 1] = ht_world_signal(w, i);
+    if (ht_results_write_row(k->r, k->row) != HT_OK) k->failed = 1;
+  }
+  return cli_interrupted();
+}
+
+static double config_value(const ht_config* c, const char* key, double def) {
+  double v;
+  return ht_config_get(c, key, &v) == HT_OK ? v : def;
+}
+
+/* CSV field: quoted when it holds a comma, quote or line break. */
+static void csv_field(char* out, size_t n, const char* s) {
+  if (!strpbrk(s, ",\"\n\r")) {
+    snprintf(out, n, "%s", s);
+    return;
+  }
+  size_t j = 0;
+  if (j + 1 < n) out[j++] = '"';
+  for (; *s && j + 3 < n; ++s) {
+    const char ch = (*s == '\n' || *s == '\r') ? ' ' : *s;
+    if (ch == '"') out[j++] = '"';
+    out[j++] = ch;
+  }
+  if (j + 1 < n) out[j++] = '"';
+  out[j] = '\0';
+}
+
+/* Appends to buf (length *len, capacity SW_ROW_MAX). */
+static void cat(char* buf, size_t* len, const char* s) {
+  const size_t n = strlen(s);
+  if (*len + n + 1 >= SW_ROW_MAX) return;
+  memcpy(buf + *len, s, n + 1);
+  *len += n;
+}
+
+/* The point's leading fields "p,v1,...,vk" (also what --resume compares). */
+static void point_prefix(const sweep* sw, long p, char* buf, size_t* len) {
+  char num[64];
+  *len = 0;
+  buf[0] = '\0';
+  snprintf(num, sizeof num, "%ld", p);
+  cat(buf, len, num);
+  for (int k = 0; k < sw->nk; ++k) {
+    fmt_double(num, sizeof num, sw->val[(size_t)p * (size_t)sw->nk + (size_t)k]);
+    cat(buf, len, ",");
+    cat(buf, len, num);
+  }
+}
+
+/* Runs point p and formats its row into line (SW_ROW_MAX).  Returns 0, or -1
+ * when interrupted (no row: --resume runs it again). */
+static int run_point(const sweep* sw, long p, char* line) {
+  char err[1024] = "", msg[1200] = "";
+  const char* status = "ok";
+  sweep_out o;
+  memset(&o, 0, sizeof o);
+  int have = 0, interrupted = 0;
+  ht_config* c = ht_config_clone(sw->base);
+  ht_world* w = NULL;
+  keep_writer kw = {0};
+  if (!c) {
+    status = "failed";
+    snprintf(msg, sizeof msg, "out of memory");
+    goto row;
+  }
+  for (int k = 0; k < sw->nk; ++k) {
+    const double v = sw->val[(size_t)p * (size_t)sw->nk + (size_t)k];
+    if (ht_config_set(c, sw->key[k].name, v, err, sizeof err) != HT_OK) {
+      status = "bad_value";
+      snprintf(msg, sizeof msg, "%s", err); /* names the key, the value and the range */
+      goto row;
+    }
+  }
+  ht_run_options opts;
+  ht_run_options_default(&opts);
+  opts.integrator = sw->integ;
+  opts.rtol = config_value(c, "rtol", opts.rtol);
+  opts.atol_scale = config_value(c, "atol_scale", opts.atol_scale);
+  opts.reinit_du_V = config_value(c, "reinit_du_V", opts.reinit_du_V);
+  const double duration = config_value(c, "duration_s", 0.0);
+  w = ht_world_create();
+  int rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_world_init(w, &opts);
+  if (rc != HT_OK) {
+    status = rc == HT_EINVAL ? "bad_value" : "failed";
+    snprintf(msg, sizeof msg, "%s: %s", w ? "building the bench failed" : "out of memory",
+             w ? ht_world_errmsg(w) : "");
+    goto row;
+  }
+  if (sw->keep_dir) {
+    const int ns = ht_world_signal_count(w);
+    const char** names = malloc(sizeof(char*) * (size_t)(ns + 1));
+    const char** units = malloc(sizeof(char*) * (size_t)(ns + 1));
+    kw.row = malloc(sizeof(double) * (size_t)(ns + 1));
+    kw.ns = ns;
+    char path[4096 + 32];
+    snprintf(path, sizeof path, "%s/point_%06ld.csv", sw->keep_dir, p);
+    if (names && units && kw.row) {
+      names[0] = "t_s";
+      units[0] = "s";
+      for (int i = 0; i < ns; ++i) {
+        names[i + 1] = ht_world_signal_name(w, i);
+        units[i + 1] = ht_world_signal_unit(w, i);
+      }
+      const ht_results_spec rs = {ns + 1, names, units, ht_config_name(c)};
+      kw.r = ht_results_open(path, &rs, err, sizeof err);
+    }
+    free(names);
+    free(units);
+    if (!kw.r) {
+      status = "failed";
+      snprintf(msg, sizeof msg, "--keep-runs: %s", err[0] ? err : "out of memory");
+      goto row;
+    }
+  }
+  point_run pr = {sw->keep_dir ? &kw : NULL};
+  rc = ht_world_run(w, duration, point_sample, &pr);
+  o.t_end_s = ht_world_time(w);
+  if (ht_world_get_metrics(w, &o.m) == HT_OK && ht_world_get_stats(w, &o.s) == HT_OK) have = 1;
+  if (rc != HT_OK) {
+    status = "failed";
+    snprintf(msg, sizeof msg, "run failed at t = %g s: %s (%s)", o.t_end_s, ht_world_errmsg(w),
+             ht_code_name(rc));
+  } else if (cli_interrupted() && o.t_end_s < duration) {
+    interrupted = 1;
+  } else if (kw.failed) {
+    status = "failed";
+    snprintf(msg, sizeof msg, "--keep-runs: %s", ht_results_errmsg(kw.r));
+  }
+  if (kw.r && ht_results_close(&kw.r, err, sizeof err) != HT_OK && !strcmp(status, "ok")) {
+    status = "failed";
+    snprintf(msg, sizeof msg, "--keep-runs: %s", err);
+  }
+
+row:
+  if (kw.r) ht_results_abort(&kw.r);
+  free(kw.row);
+  ht_world_free(&w);
+  ht_config_free(&c);
+  if (interrupted) return -1;
+  size_t len;
+  point_prefix(sw, p, line, &len);
+  const int ok = !strcmp(status, "ok");
+  char num[64];
+  for (int j = 0; j < sw->nm; ++j) {
+    const metric_def* d = &k_metrics[sw->metric[j]];
+    if (d->kind == M_LONG) {
+      if (have)
+        snprintf(num, sizeof num, "%ld", *(const long*)((const char*)&o + d->off));
+      else
+        snprintf(num, sizeof num, "nan");
+    } else {
+      /* a failed run's Table 4.3 metrics mean nothing: nan; t_end_s says where */
+      const double v = *(const double*)((const char*)&o + d->off);
+      fmt_double(num, sizeof num,
+                 (have && (ok || d->off == offsetof(sweep_out, t_end_s))) ? v : NAN);
+    }
+    cat(line, &len, ",");
+    cat(line, &len, num);
+  }
+  char field[1400];
+  cat(line, &len, ",");
+  cat(line, &len, status);
+  cat(line, &len, ",");
+  csv_field(field, sizeof field, msg);
+  cat(line, &len, field);
+  cat(line, &len, "\n");
+  return 0;
+}
+
+/*------------------------------------------------------------- bookkeeping */
+
+static void fmt_eta(char* buf, size_t n, double s) {
+  if (!isfinite(s) || s < 0) {
+    snprintf(buf, n, "?");
+    return;
+  }
+  const long t = (long)(s + 0.5);
+  if (t >= 3600)
+    snprintf(buf, n, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60)
+    snprintf(buf, n, "%ldm%02lds", t / 60, t % 60);
+  else
+    snprintf(buf, n, "%lds", t);
+}
+
+/* Progress line on stderr; under sw->mu. */
+static void show_progress(sweep* sw, int final) {
+  if (!sw->progress) return;
+  const double t = now_s();
+  if (final) {
+    if (sw->shown) fputs("\r\033[K", stderr);
+    fflush(stderr);
+    return;
+  }
+  if (t - sw->last < 0.2) return;
+  sw->last = t;
+  const double el = t - sw->t0;
+  const double rate = el > 0 ? (double)sw->done_now / el : 0;
+  const long left = sw->ntodo - sw->done_now;
+  char eta[32];
+  fmt_eta(eta, sizeof eta, rate > 0 ? (double)left / rate : NAN);
+  fprintf(stderr, "\r\033[Ksweep: %ld/%ld points, %ld failed, %.2f points/s, %s left", sw->have,
+          sw->npoints, sw->failed_total, rate, eta);
+  fflush(stderr);
+  sw->shown = 1;
+}
+
+/* Status field of a row (after the metrics). */
+static const char* row_status(const sweep* sw, const char* line, char* buf, size_t n) {
+  const char* p = line;
+  for (int f = 0; f < 1 + sw->nk + sw->nm && p; ++f) {
+    p = strchr(p, ',');
+    if (p) ++p;
+  }
+  if (!p) return "";
+  const char* e = strchr(p, ',');
+  const size_t len = e ? (size_t)(e - p) : strcspn(p, "\n");
+  snprintf(buf, n, "%.*s", (int)(len < n ? len : n - 1), p);
+  return buf;
+}
+
+/* Records the row of point p (takes ownership of a copy); under no lock. */
+static void record_row(sweep* sw, long p, const char* line) {
+  char* copy = strdup(line);
+  char st[32];
+  pthread_mutex_lock(&sw->mu);
+  if (copy && p >= 0 && p < sw->npoints && !sw->row[p]) {
+    sw->row[p] = copy;
+    copy = NULL;
+    sw->have++;
+    sw->done_now++;
+    if (strcmp(row_status(sw, line, st, sizeof st), "ok")) {
+      sw->failed++;
+      sw->failed_total++;
+    }
+    if (sw->journal && !sw->journal_bad) {
+      if (fputs(line, sw->journal) == EOF || fflush(sw->journal) != 0) sw->journal_bad = 1;
+    }
+    show_progress(sw, 0);
+  }
+  pthread_mutex_unlock(&sw->mu);
+  free(copy);
+}
+
+/* Next point to run, or -1; takes sw->mu. */
+static long take_point(sweep* sw) {
+  pthread_mutex_lock(&sw->mu);
+  long p = -1;
+  if (!cli_interrupted() && sw->cursor < sw->ntodo) p = sw->todo[sw->cursor++];
+  pthread_mutex_unlock(&sw->mu);
+  return p;
+}
+
+/* Pool items are point indices handed out by next. */
+static long pool_next(void* ctx) {
+  return take_point(ctx);
+}
+
+static void pool_work(long p, void* ctx) {
+  sweep* sw = ctx;
+  char line[SW_ROW_MAX];
+  if (run_point(sw, p, line) == 0) record_row(sw, p, line);
+}
+
+/*------------------------------------------------------------ the journal */
+
+/* Reads a journal or a finished CSV: keeps rows whose point and values match
+ * this sweep.  0 ok (or no file), -1 reported (another sweep's file). */
+static int read_previous(sweep* sw, const char* path) {
+  FILE* f = fopen(path, "r");
+  if (!f) return 0;
+  char* line = malloc(SW_ROW_MAX * 2);
+  if (!line) {
+    fclose(f);
+    cli_error("out of memory");
+    return -1;
+  }
+  int status = 0;
+  long lineno = 0;
+  while (fgets(line, SW_ROW_MAX * 2, f)) {
+    ++lineno;
+    const size_t n = strlen(line);
+    if (n == 0 || line[n - 1] != '\n') break; /* a row cut by a kill */
+    if (lineno == 1) {
+      if (strcmp(line, sw->header) != 0) {
+        line[n - 1] = '\0';
+        cli_error("--resume: '%s' line 1 has the columns '%s': expected '%.*s' (another "
+                  "sweep's file: remove it or give another --out)",
+                  path, line, (int)strlen(sw->header) - 1, sw->header);
+        status = -1;
+        break;
+      }
+      continue;
+    }
+    char* end = NULL;
+    const long p = strtol(line, &end, 10);
+    if (end == line || *end != ',' || p < 0 || p >= sw->npoints) {
+      cli_error("--resume: '%s' line %ld: expected a point index 0..%ld first", path, lineno,
+                sw->npoints - 1);
+      status = -1;
+      break;
+    }
+    char prefix[SW_ROW_MAX];
+    size_t len;
+    point_prefix(sw, p, prefix, &len);
+    if (strncmp(line, prefix, len) != 0 || line[len] != ',') {
+      cli_error("--resume: '%s' line %ld: point %ld has other values than this sweep's "
+                "(%s): another sweep's file (other --vary, --dist, --seed?)",
+                path, lineno, p, prefix);
+      status = -1;
+      break;
+    }
+    if (sw->row[p]) continue;
+    sw->row[p] = strdup(line);
+    if (!sw->row[p]) {
+      cli_error("out of memory");
+      status = -1;
+      break;
+    }
+    sw->have++;
+    char st[32];
+    if (strcmp(row_status(sw, line, st, sizeof st), "ok")) sw->failed_total++;
+  }
+  free(line);
+  fclose(f);
+  return status;
+}
+
+/* A fresh journal: header and the rows kept, written aside and renamed. */
+static int open_journal(sweep* sw) {
+  char tmp[sizeof sw->part + 8];
+  snprintf(tmp, sizeof tmp, "%s.new", sw->part);
+  FILE* f = fopen(tmp, "w");
+  if (!f) {
+    cli_error("cannot create '%s': %s", tmp, strerror(errno));
+    return -1;
+  }
+  fputs(sw->header, f);
+  for (long p = 0; p < sw->npoints; ++p)
+    if (sw->row[p]) fputs(sw->row[p], f);
+  if (fflush(f) != 0 || ferror(f)) {
+    cli_error("writing '%s' failed: %s", tmp, strerror(errno));
+    fclose(f);
+    unlink(tmp);
+    return -1;
+  }
+  fclose(f);
+  if (rename(tmp, sw->part) != 0) {
+    cli_error("cannot rename '%s' to '%s': %s", tmp, sw->part, strerror(errno));
+    unlink(tmp);
+    return -1;
+  }
+  sw->journal = fopen(sw->part, "a");
+  if (!sw->journal) {
+    cli_error("cannot append to '%s': %s", sw->part, strerror(errno));
+    return -1;
+  }
+  return 0;
+}
+
+/*-------------------------------------------------------------- the output */
+
+static int write_csv(const sweep* sw, const char* path) {
+  cli_file f;
+  if (cli_file_open(&f, path)) return -1;
+  fputs(sw->header, f.f);
+  for (long p = 0; p < sw->npoints; ++p)
+    if (sw->row[p]) fputs(sw->row[p], f.f);
+  return cli_file_commit(&f);
+}
+
+static int write_mat(const sweep* sw, const char* path) {
+  const int ncol = 1 + sw->nk + sw->nm + 1;
+  const char* names[1 + SW_MAX_KEYS + SW_MAX_METRICS + 1];
+  const char* units[1 + SW_MAX_KEYS + SW_MAX_METRICS + 1];
+  int c = 0;
+  names[c] = "point";
+  units[c++] = "-";
+  for (int k = 0; k < sw->nk; ++k) {
+    const ht_key_info* info = ht_key_find(sw->key[k].name);
+    names[c] = sw->key[k].name;
+    units[c++] = info ? info->unit : "-";
+  }
+  for (int j = 0; j < sw->nm; ++j) {
+    names[c] = k_metrics[sw->metric[j]].name;
+    units[c++] = "-";
+  }
+  names[c] = "status";
+  units[c++] = "0 ok, 1 failed, 2 bad_value";
+  const ht_results_spec rs = {ncol, names, units, "sweep"};
+  char err[1024];
+  ht_results* r = ht_results_open(path, &rs, err, sizeof err);
+  if (!r) {
+    cli_error("%s", err);
+    return -1;
+  }
+  double row[1 + SW_MAX_KEYS + SW_MAX_METRICS + 1];
+  for (long p = 0; p < sw->npoints; ++p) {
+    if (!sw->row[p]) continue;
+    const char* s = sw->row[p];
+    for (int j = 0; j < ncol - 1; ++j) {
+      char* end = NULL;
+      row[j] = strtod(s, &end);
+      s = end && *end == ',' ? end + 1 : end;
+    }
+    row[ncol - 1] = !strncmp(s, "ok", 2) ? 0 : !strncmp(s, "failed", 6) ? 1 : 2;
+    if (ht_results_write_row(r, row) != HT_OK) {
+      cli_error("%s", ht_results_errmsg(r));
+      ht_results_abort(&r);
+      return -1;
+    }
+  }
+  if (ht_results_close(&r, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return -1;
+  }
+  return 0;
+}
+
+/* Writes s as a gnuplot single-quoted string. */
+static void gp_string(FILE* f, const char* s) {
+  fputc('\'', f);
+  for (; *s; ++s) {
+    if (*s == '\'') fputc('\'', f);
+    fputc(*s, f);
+  }
+  fputc('\'', f);
+}
+
+/* FIG.gp beside the figure, run with gnuplot in its directory. */
+static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metric) {
+  char gp[4096 + 8], dir[4096];
+  const char* dot = strrchr(fig, '.');
+  const char* slash = strrchr(fig, '/');
+  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
+  snprintf(gp, sizeof gp, "%.*s.gp", (int)stem, fig);
+  if (slash)
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash == fig ? 1 : slash - fig), fig);
+  else
+    snprintf(dir, sizeof dir, ".");
+  char csv_abs[8192], fig_abs[8192];
+  if (!realpath(csv, csv_abs)) snprintf(csv_abs, sizeof csv_abs, "%s", csv);
+  if (fig[0] == '/' || !getcwd(fig_abs, sizeof fig_abs))
+    snprintf(fig_abs, sizeof fig_abs, "%s", fig);
+  else {
+    const size_t l = strlen(fig_abs);
+    snprintf(fig_abs + l, sizeof fig_abs - l, "/%s", fig);
+  }
+  FILE* g = fopen(gp, "w");
+  if (!g) {
+    cli_error("--plot: cannot write '%s': %s", gp, strerror(errno));
+    return -1;
+  }
+  const char* ext = dot ? dot + 1 : "png";
+  const char* term = !strcmp(ext, "svg") ? "svg size 900,600"
+                     : !strcmp(ext, "pdf") ? "pdfcairo size 9in,6in"
+                                           : "pngcairo size 900,600";
+  const char* m = k_metrics[metric].name;
+  fprintf(g, "# hydrotherm sweep: %s over %s%s%s\n", m, sw->key[0].name, sw->nk > 1 ? " and " : "",
+          sw->nk > 1 ? sw->key[1].name : "");
+  fprintf(g, "set terminal %s\nset output ", term);
+  gp_string(g, fig_abs);
+  fputs("\nset datafile separator ','\nset grid\n", g);
+  fprintf(g, "set xlabel '%s'\n", sw->key[0].name);
+  if (sw->nk == 1) {
+    fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
+    gp_string(g, csv_abs);
+    fprintf(g, " using '%s':'%s' with linespoints pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m);
+  } else {
+    fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
+            sw->key[1].name, m);
+    gp_string(g, csv_abs);
+    fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 1.5 palette\n", sw->key[0].name,
+            sw->key[1].name, m);
+  }
+  if (fclose(g) != 0) {
+    cli_error("--plot: writing '%s' failed", gp);
+    return -1;
+  }
+  const char* prog = getenv("HT_GNUPLOT");
+  if (!prog || !*prog) prog = "gnuplot";
+  fflush(NULL);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    cli_error("--plot: cannot run gnuplot: %s", strerror(errno));
+    return -1;
+  }
+  if (pid == 0) {
+    if (chdir(dir) != 0) _exit(126);
+    const char* base = strrchr(gp, '/') ? strrchr(gp, '/') + 1 : gp;
+    execlp(prog, prog, base, (char*)NULL);
+    _exit(127);
+  }
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+    cli_error("--plot: gnuplot failed on '%s' (exit %d%s)", gp, WIFEXITED(st) ? WEXITSTATUS(st) : -1,
+              WIFEXITED(st) && WEXITSTATUS(st) == 127 ? ": gnuplot not found" : "");
+    return -1;
+  }
+  return 0;
+}
+
+/*------------------------------------------------------------------- MPI */
+
+#ifdef HT_HAVE_MPI
+enum { TAG_ROW = 1, TAG_NONE = 2, TAG_WORK = 3 };
+
+/* Started by mpirun or srun: the launcher's environment. */
+static int under_mpi(void) {
+  const char* off = getenv("HT_NO_MPI");
+  if (off && *off && strcmp(off, "0")) return 0;
+  return getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMIX_RANK") || getenv("PMI_RANK") ||
+         getenv("PMI_SIZE");
+}
+
+typedef struct local_pool {
+  sweep* sw;
+  int jobs;
+} local_pool;
+
+static void* local_pool_main(void* arg) {
+  local_pool* lp = arg;
+  cli_pool_ops ops = {.work = pool_work, .next = pool_next};
+  cli_pool_run(0, lp->jobs, &ops, lp->sw);
+  return NULL;
+}
+
+/* Rank 0: hand out points (the local workers take theirs from the same
+ * cursor), collect rows, until every other rank has been told to stop. */
+static void mpi_master(sweep* sw, int size, int jobs) {
+  local_pool lp = {sw, jobs};
+  pthread_t th;
+  const int threaded = pthread_create(&th, NULL, local_pool_main, &lp) == 0;
+  if (!threaded) cli_error("sweep: no worker thread on rank 0; it only hands out points");
+  int active = size - 1;
+  char* buf = malloc(SW_ROW_MAX);
+  while (active > 0 && buf) {
+    int flag = 0;
+    MPI_Status st;
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+    if (!flag) {
+      const struct timespec ts = {0, 200000}; /* 0.2 ms: leave the core to the workers */
+      nanosleep(&ts, NULL);
+      continue;
+    }
+    int n = 0;
+    MPI_Get_count(&st, MPI_CHAR, &n);
+    if (n < 0 || n >= SW_ROW_MAX) n = SW_ROW_MAX - 1;
+    MPI_Recv(buf, n, MPI_CHAR, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    buf[n] = '\0';
+    if (st.MPI_TAG == TAG_ROW) {
+      char* end = NULL;
+      const long p = strtol(buf, &end, 10);
+      record_row(sw, p, buf);
+    }
+    long next = take_point(sw);
+    MPI_Send(&next, 1, MPI_LONG, st.MPI_SOURCE, TAG_WORK, MPI_COMM_WORLD);
+    if (next < 0) --active;
+  }
+  free(buf);
+  if (threaded) pthread_join(th, NULL);
+}
+
+/* Other ranks: ask, run, send the row with the next request. */
+static void mpi_worker(sweep* sw) {
+  char line[SW_ROW_MAX];
+  int have_row = 0;
+  for (;;) {
+    if (have_row)
+      MPI_Send(line, (int)strlen(line), MPI_CHAR, 0, TAG_ROW, MPI_COMM_WORLD);
+    else
+      MPI_Send(line, 0, MPI_CHAR, 0, TAG_NONE, MPI_COMM_WORLD);
+    long p = -1;
+    MPI_Recv(&p, 1, MPI_LONG, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    if (p < 0) break;
+    have_row = run_point(sw, p, line) == 0;
+  }
+}
+#endif
+
+/*--------------------------------------------------------------- the command */
+
+int cmd_sweep(int argc, char** argv) {
+  sweep sw;
+  memset(&sw, 0, sizeof sw);
+  sw.out = "sweep.csv";
+  sw.seed = 1;
+  pthread_mutex_init(&sw.mu, NULL);
+  const char* metrics = DEFAULT_METRICS;
+  const char* plot = NULL;
+  const char* plot_metric = NULL;
+  const char* integrator = NULL;
+  int jobs = 0, quiet = 0, resume = 0, status = CLI_OK, nvary = 0, ndist = 0;
+  long mc_n = 0;
+  char names[SW_MAX_KEYS][128];
+  int rank = 0, size = 1, mpi = 0;
+#ifdef HT_HAVE_MPI
+  if (under_mpi()) {
+    int provided = 0;
+    if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) == MPI_SUCCESS) {
+      mpi = 1;
+      MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+      MPI_Comm_size(MPI_COMM_WORLD, &size);
+      if (rank != 0) cli_error_mute(1);
+    }
+  }
+#endif
+  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
+  int nsets = 0;
+  if (!sets) {
+    cli_error("out of memory");
+    status = CLI_FAILED;
+  }
+  for (int i = 1; i < argc && status == CLI_OK; ++i) {
+    const char* a = argv[i];
+    const char* v = NULL;
+    int m;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      if (rank == 0) sweep_usage(stdout);
+      status = -1;
+    } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+      quiet = 1;
+    } else if (!strcmp(a, "--lhs")) {
+      sw.lhs = 1;
+    } else if (!strcmp(a, "--resume")) {
+      resume = 1;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--vary", &v)) != 0) {
+      if (m < 0 || add_key(&sw, "--vary", v, names)) status = CLI_BADINPUT;
+      else ++nvary;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--dist", &v)) != 0) {
+      if (m < 0 || add_key(&sw, "--dist", v, names)) status = CLI_BADINPUT;
+      else ++ndist;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--monte-carlo", &v)) != 0) {
+      if (m < 0 || cli_parse_count("--monte-carlo", v, 1, SW_MAX_POINTS, &mc_n))
+        status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--seed", &v)) != 0) {
+      char* end = NULL;
+      errno = 0;
+      if (m > 0) sw.seed = strtoull(v, &end, 10);
+      if (m < 0 || end == v || *end || errno == ERANGE || v[0] == '-') {
+        if (m > 0) cli_error("--seed '%s': expected an integer from 0 to 2^64-1", v);
+        status = CLI_BADINPUT;
+      }
+    } else if ((m = cli_opt_value(argc, argv, &i, "--metrics", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else metrics = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else sw.out = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot-metric", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else plot_metric = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else plot = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--keep-runs", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else sw.keep_dir = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else integrator = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
+      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else sets[nsets++] = v;
+    } else if (a[0] == '-' && a[1] != '\0') {
+      cli_error("sweep: unknown option '%s' (see 'hydrotherm sweep --help')", a);
+      status = CLI_BADINPUT;
+    } else if (sw.yaml) {
+      cli_error("sweep: more than one scenario file ('%s' and '%s'): expected one", sw.yaml, a);
+      status = CLI_BADINPUT;
+    } else {
+      sw.yaml = a;
+    }
+  }
+  /* check everything before the first run */
+  if (status == CLI_OK && nvary && (ndist || mc_n)) {
+    cli_error("sweep: give --vary (a grid) or --monte-carlo with --dist, not both");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && !nvary && !mc_n) {
+    cli_error("sweep: no points: give --vary KEY=A:B:N or --monte-carlo N with --dist KEY=...");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && mc_n && !ndist) {
+    cli_error("sweep: --monte-carlo %ld needs at least one --dist KEY=...", mc_n);
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && ndist && !mc_n) {
+    cli_error("sweep: --dist needs --monte-carlo N");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && sw.lhs && !mc_n) {
+    cli_error("sweep: --lhs goes with --monte-carlo N");
+    status = CLI_BADINPUT;
+  }
+  sw.mc = mc_n > 0;
+  sw.npoints = mc_n;
+  if (status == CLI_OK && parse_metrics(&sw, metrics)) status = CLI_BADINPUT;
+  int plot_m = sw.nm > 0 ? sw.metric[0] : 0;
+  if (status == CLI_OK && plot_metric) {
+    plot_m = -1;
+    for (int i = 0; i < NMETRICS; ++i)
+      if (!strcmp(k_metrics[i].name, plot_metric)) plot_m = i;
+    if (plot_m < 0) {
+      cli_error("--plot-metric '%s': expected one of the metrics (see --metrics)", plot_metric);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && integrator && ht_integrator_from_name(integrator, &sw.integ) != HT_OK) {
+    cli_error("--integrator '%s': expected cvode, rkm or cpodes", integrator);
+    status = CLI_BADINPUT;
+  }
+  sw.mat = ht_results_format_of(sw.out) == HT_RESULTS_MAT;
+  if (status == CLI_OK && sw.mat && !ht_results_have_mat()) {
+    cli_error("--out '%s': this build has no MAT-file support (libmatio); write a .csv", sw.out);
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && (strlen(sw.out) + 8 > sizeof sw.part)) {
+    cli_error("--out '%s': path too long", sw.out);
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && cli_dir_writable(sw.out)) status = CLI_BADINPUT;
+  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
+  if (status == CLI_OK && sw.keep_dir) {
+    struct stat st;
+    if (stat(sw.keep_dir, &st) != 0 && mkdir(sw.keep_dir, 0777) != 0 && errno != EEXIST) {
+      cli_error("--keep-runs '%s': cannot create the directory: %s", sw.keep_dir, strerror(errno));
+      status = CLI_BADINPUT;
+    } else if (stat(sw.keep_dir, &st) != 0 || !S_ISDIR(st.st_mode) ||
+               access(sw.keep_dir, W_OK) != 0) {
+      cli_error("--keep-runs '%s': not a writable directory", sw.keep_dir);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK) {
+    sw.base = ht_config_create();
+    char err[1024];
+    if (!sw.base) {
+      cli_error("out of memory");
+      status = CLI_FAILED;
+    } else if (sw.yaml && ht_config_load_yaml(sw.base, sw.yaml, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    }
+    for (int i = 0; i < nsets && status == CLI_OK; ++i)
+      if (ht_config_set_arg(sw.base, sets[i], err, sizeof err) != HT_OK) {
+        cli_error("--set %s: %s", sets[i], err);
+        status = CLI_BADINPUT;
+      }
+  }
+  if (status == CLI_OK && make_points(&sw)) status = CLI_FAILED;
+  if (status == CLI_OK) {
+    size_t len = 0;
+    cat(sw.header, &len, "point");
+    for (int k = 0; k < sw.nk; ++k) {
+      cat(sw.header, &len, ",");
+      cat(sw.header, &len, sw.key[k].name);
+    }
+    for (int j = 0; j < sw.nm; ++j) {
+      cat(sw.header, &len, ",");
+      cat(sw.header, &len, k_metrics[sw.metric[j]].name);
+    }
+    cat(sw.header, &len, ",status,message\n");
+    snprintf(sw.part, sizeof sw.part, "%s.part", sw.out);
+    sw.row = calloc((size_t)sw.npoints, sizeof(char*));
+    sw.todo = malloc(sizeof(long) * (size_t)sw.npoints);
+    if (!sw.row || !sw.todo) {
+      cli_error("out of memory");
+      status = CLI_FAILED;
+    }
+  }
+  /* rank 0 alone reads and writes the files */
+  if (status == CLI_OK && rank == 0 && resume) {
+    struct stat st;
+    if (stat(sw.part, &st) == 0)
+      status = read_previous(&sw, sw.part) ? CLI_BADINPUT : CLI_OK;
+    else if (!sw.mat)
+      status = read_previous(&sw, sw.out) ? CLI_BADINPUT : CLI_OK;
+  }
+  if (status == CLI_OK && rank == 0) {
+    for (long p = 0; p < sw.npoints; ++p)
+      if (!sw.row[p]) sw.todo[sw.ntodo++] = p;
+    if (open_journal(&sw)) status = CLI_FAILED;
+  }
+#ifdef HT_HAVE_MPI
+  if (mpi) {
+    /* every rank checked the same input; rank 0's verdict (it also read the
+     * journal) decides for all */
+    int st0 = status;
+    MPI_Allreduce(&status, &st0, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    status = st0;
+  }
+#endif
+  if (status != CLI_OK) {
+    if (sw.journal) fclose(sw.journal);
+    goto out;
+  }
+
+  if (jobs <= 0) jobs = mpi ? 1 : cli_default_jobs();
+  sw.progress = rank == 0 && !quiet && isatty(fileno(stderr));
+  sw.t0 = sw.last = now_s();
+  if (rank == 0 && sw.have > 0 && !quiet)
+    fprintf(stderr, "hydrotherm: sweep: --resume: %ld of %ld points already in '%s'\n", sw.have,
+            sw.npoints, sw.part);
+  if (!mpi) {
+    cli_pool_ops ops = {.work = pool_work, .next = pool_next};
+    cli_pool_run(0, jobs, &ops, &sw);
+  }
+#ifdef HT_HAVE_MPI
+  else if (rank == 0) {
+    mpi_master(&sw, size, jobs);
+  } else {
+    mpi_worker(&sw);
+  }
+#endif
+  if (rank != 0) goto out;
+  pthread_mutex_lock(&sw.mu);
+  show_progress(&sw, 1);
+  pthread_mutex_unlock(&sw.mu);
+  fclose(sw.journal);
+  sw.journal = NULL;
+  if (sw.journal_bad) cli_error("writing '%s' failed: the rows are kept in memory", sw.part);
+  for (long p = 0; p < sw.npoints; ++p) {
+    if (!sw.row[p]) continue;
+    char st[32];
+    const char* s = row_status(&sw, sw.row[p], st, sizeof st);
+    if (strcmp(s, "ok")) {
+      const char* msg = strstr(sw.row[p], s) + strlen(s);
+      cli_error("sweep: point %ld %s: %.*s", p, s, (int)strcspn(msg + 1, "\n"), msg + 1);
+    }
+  }
+  if (sw.have < sw.npoints) {
+    cli_error("sweep: interrupted: %ld of %ld points done, kept in '%s'; run again with --resume",
+              sw.have, sw.npoints, sw.part);
+    status = CLI_FAILED;
+    goto out;
+  }
+  if ((sw.mat ? write_mat(&sw, sw.out) : write_csv(&sw, sw.out)) != 0) {
+    cli_error("sweep: the rows are kept in '%s'", sw.part);
+    status = CLI_FAILED;
+    goto out;
+  }
+  unlink(sw.part);
+  if (sw.failed_total > 0) status = CLI_FAILED;
+  if (!quiet)
+    printf("sweep: %ld points (%ld run now, %ld failed) -> %s\n", sw.npoints, sw.done_now,
+           sw.failed_total, sw.out);
+  if (plot) {
+    char csvp[4096 + 8];
+    const char* csv = sw.out;
+    if (sw.mat) {
+      const char* dot = strrchr(plot, '.');
+      snprintf(csvp, sizeof csvp, "%.*s.csv", (int)(dot ? (size_t)(dot - plot) : strlen(plot)),
+               plot);
+      csv = csvp;
+    }
+    if ((sw.mat && write_csv(&sw, csv)) || draw_plot(&sw, csv, plot, plot_m))
+      status = CLI_FAILED;
+    else if (!quiet)
+      printf("  figure: %s\n", plot);
+  }
+
+out:
+  if (status == -1) status = CLI_OK; /* --help */
+  if (sw.row)
+    for (long p = 0; p < sw.npoints; ++p) free(sw.row[p]);
+  free(sw.row);
+  free(sw.todo);
+  free(sw.val);
+  ht_config_free(&sw.base);
+  free(sets);
+  pthread_mutex_destroy(&sw.mu);
+#ifdef HT_HAVE_MPI
+  if (mpi) {
+    /* a rank that stopped early (interrupt) must not leave the others hanging */
+    MPI_Barrier(MPI_COMM_WORLD);
+    MPI_Finalize();
+  }
+#endif
+  return status;
+}
