@@ -992,7 +992,7 @@ static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metr
           sw->nk > 1 ? sw->key[1].name : "");
   fprintf(g, "set terminal %s\nset output ", term);
   gp_string(g, fig_abs);
-  fputs("\nset datafile separator ','\nset grid\n", g);
+  fputs("\nset termoption noenhanced\nset datafile separator ','\nset grid\n", g);
   fprintf(g, "set xlabel '%s'\n", sw->key[0].name);
   if (sw->nk == 1) {
     fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
@@ -1002,7 +1002,7 @@ static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metr
     fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
             sw->key[1].name, m);
     gp_string(g, csv_abs);
-    fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 1.5 palette\n", sw->key[0].name,
+    fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 3 palette\n", sw->key[0].name,
             sw->key[1].name, m);
   }
   if (fclose(g) != 0) {
