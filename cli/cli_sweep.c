@@ -229,6 +229,10 @@ typedef struct sweep {
   int journal_bad;
   int progress;
   int shown;
+  long* per_rank; /* MPI: rows recorded per rank (rank 0's local workers: 0) */
+  int nranks;
+  double serve_s; /* MPI: rank 0's time receiving, recording and answering */
+  long served;
   double t0, last;
   int interrupted;
 } sweep;
@@ -284,8 +288,9 @@ static void sweep_usage(FILE* f) {
       "                       DIR/point_NNNNNN.csv (t_s and every signal of the world)\n"
       "  --integrator NAME    cvode (default) | rkm | cpodes\n"
       "  --jobs N             points at a time on this machine, one world per thread\n"
-      "                       (default: the machine's cores; under MPI: 1 per rank);\n"
-      "                       the output is the same for every N, byte for byte\n"
+      "                       (default: the machine's cores; under MPI: 1 per rank;\n"
+      "                       --jobs 0 under MPI: rank 0 only hands out points); the\n"
+      "                       output is the same for every N, byte for byte\n"
       "  -q, --quiet          no progress line (default: on a terminal, points done,\n"
       "                       failed, points/s and time left on stderr)\n"
       "  -h, --help           this help\n"
@@ -751,14 +756,15 @@ static const char* row_status(const sweep* sw, const char* line, char* buf, size
   return buf;
 }
 
-/* Records the row of point p (takes ownership of a copy); under no lock. */
-static void record_row(sweep* sw, long p, const char* line) {
+/* Records the row of point p from rank `from` (keeps a copy); takes sw->mu. */
+static void record_row(sweep* sw, long p, const char* line, int from) {
   char* copy = strdup(line);
   char st[32];
   pthread_mutex_lock(&sw->mu);
   if (copy && p >= 0 && p < sw->npoints && !sw->row[p]) {
     sw->row[p] = copy;
     copy = NULL;
+    if (sw->per_rank && from >= 0 && from < sw->nranks) sw->per_rank[from]++;
     sw->have++;
     sw->done_now++;
     if (strcmp(row_status(sw, line, st, sizeof st), "ok")) {
@@ -791,7 +797,7 @@ static long pool_next(void* ctx) {
 static void pool_work(long p, void* ctx) {
   sweep* sw = ctx;
   char line[SW_ROW_MAX];
-  if (run_point(sw, p, line) == 0) record_row(sw, p, line);
+  if (run_point(sw, p, line) == 0) record_row(sw, p, line, 0);
 }
 
 /*------------------------------------------------------------ the journal */
@@ -1064,19 +1070,29 @@ static void* local_pool_main(void* arg) {
 static void mpi_master(sweep* sw, int size, int jobs) {
   local_pool lp = {sw, jobs};
   pthread_t th;
-  const int threaded = pthread_create(&th, NULL, local_pool_main, &lp) == 0;
-  if (!threaded) cli_error("sweep: no worker thread on rank 0; it only hands out points");
+  const int threaded = jobs > 0 && pthread_create(&th, NULL, local_pool_main, &lp) == 0;
+  if (jobs > 0 && !threaded) cli_error("sweep: no worker thread on rank 0; it only hands out points");
+  if (size == 1 && !threaded) {
+    cli_error("sweep: --jobs 0 on a single rank: nothing would run the points");
+    return;
+  }
   int active = size - 1;
   char* buf = malloc(SW_ROW_MAX);
+  long nap_ns = 10000;
   while (active > 0 && buf) {
     int flag = 0;
     MPI_Status st;
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
     if (!flag) {
-      const struct timespec ts = {0, 200000}; /* 0.2 ms: leave the core to the workers */
+      /* a blocking receive would spin (OpenMPI polls): nap instead, 10 us
+       * after a request doubling to 1 ms, leaving the core to the workers */
+      const struct timespec ts = {0, nap_ns};
       nanosleep(&ts, NULL);
+      if (nap_ns < 1000000) nap_ns *= 2;
       continue;
     }
+    nap_ns = 10000;
+    const double t_in = now_s();
     int n = 0;
     MPI_Get_count(&st, MPI_CHAR, &n);
     if (n < 0 || n >= SW_ROW_MAX) n = SW_ROW_MAX - 1;
@@ -1085,11 +1101,13 @@ static void mpi_master(sweep* sw, int size, int jobs) {
     if (st.MPI_TAG == TAG_ROW) {
       char* end = NULL;
       const long p = strtol(buf, &end, 10);
-      record_row(sw, p, buf);
+      record_row(sw, p, buf, st.MPI_SOURCE);
     }
     long next = take_point(sw);
     MPI_Send(&next, 1, MPI_LONG, st.MPI_SOURCE, TAG_WORK, MPI_COMM_WORLD);
     if (next < 0) --active;
+    sw->serve_s += now_s() - t_in;
+    sw->served++;
   }
   free(buf);
   if (threaded) pthread_join(th, NULL);
@@ -1124,7 +1142,7 @@ int cmd_sweep(int argc, char** argv) {
   const char* plot = NULL;
   const char* plot_metric = NULL;
   const char* integrator = NULL;
-  int jobs = 0, quiet = 0, resume = 0, status = CLI_OK, nvary = 0, ndist = 0;
+  int jobs = 0, quiet = 0, resume = 0, status = CLI_OK, nvary = 0, ndist = 0, serve_only = 0;
   long mc_n = 0;
   char names[SW_MAX_KEYS][128];
   int rank = 0, size = 1, mpi = 0;
@@ -1194,7 +1212,10 @@ int cmd_sweep(int argc, char** argv) {
       if (m < 0) status = CLI_BADINPUT;
       else integrator = v;
     } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
+      if (m > 0 && !strcmp(v, "0") && mpi)
+        serve_only = 1; /* rank 0 only hands out points */
+      else if (m < 0 || cli_parse_jobs(v, &jobs))
+        status = CLI_BADINPUT;
     } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
       if (m < 0) status = CLI_BADINPUT;
       else sets[nsets++] = v;
@@ -1227,6 +1248,10 @@ int cmd_sweep(int argc, char** argv) {
   }
   if (status == CLI_OK && sw.lhs && !mc_n) {
     cli_error("sweep: --lhs goes with --monte-carlo N");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && serve_only && size < 2) {
+    cli_error("sweep: --jobs 0 (rank 0 only hands out points) needs at least 2 ranks");
     status = CLI_BADINPUT;
   }
   sw.mc = mc_n > 0;
@@ -1332,7 +1357,11 @@ int cmd_sweep(int argc, char** argv) {
     goto out;
   }
 
-  if (jobs <= 0) jobs = mpi ? 1 : cli_default_jobs();
+  if (jobs <= 0) jobs = serve_only ? 0 : mpi ? 1 : cli_default_jobs();
+  if (mpi && rank == 0) {
+    sw.nranks = size;
+    sw.per_rank = calloc((size_t)size, sizeof(long));
+  }
   sw.progress = rank == 0 && !quiet && isatty(fileno(stderr));
   sw.t0 = sw.last = now_s();
   if (rank == 0 && sw.have > 0 && !quiet)
@@ -1381,6 +1410,12 @@ int cmd_sweep(int argc, char** argv) {
   if (!quiet)
     printf("sweep: %ld points (%ld run now, %ld failed) -> %s\n", sw.npoints, sw.done_now,
            sw.failed_total, sw.out);
+  if (!quiet && sw.per_rank) {
+    printf("  %d ranks; points run per rank:", size);
+    for (int r = 0; r < size; ++r) printf(" %ld", sw.per_rank[r]);
+    printf("; rank 0 served %ld requests, %.1f us each\n", sw.served,
+           sw.served ? 1e6 * sw.serve_s / (double)sw.served : 0.0);
+  }
   if (plot) {
     char csvp[4096 + 8];
     const char* csv = sw.out;
@@ -1402,6 +1437,7 @@ out:
     for (long p = 0; p < sw.npoints; ++p) free(sw.row[p]);
   free(sw.row);
   free(sw.todo);
+  free(sw.per_rank);
   free(sw.val);
   ht_config_free(&sw.base);
   free(sets);

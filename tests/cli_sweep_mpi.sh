@@ -18,13 +18,17 @@ fi
 # loopback only: never another network
 export OMPI_MCA_btl=self,tcp OMPI_MCA_btl_tcp_if_include=lo OMPI_MCA_oob_tcp_if_include=lo
 export OMPI_MCA_btl_vader_single_copy_mechanism=none
-mpi() { timeout 120 mpirun -n "$1" --oversubscribe --allow-run-as-root "${@:2}"; }
+mpi() { timeout 120 mpirun -n "$1" --bind-to none --oversubscribe --allow-run-as-root "${@:2}"; }
 
 grid=(--set duration_s=100 --vary Q_in_W=8000:12000:5 --vary K_P=0.5:0.8:2 -q)
 "$bin" sweep "${grid[@]}" --out one.csv --jobs 1 || fail "one-machine sweep exit $?"
 mpi 2 "$bin" sweep "${grid[@]}" --out two.csv || fail "mpirun -n 2 sweep exit $?"
 cmp -s one.csv two.csv || fail "mpirun -n 2 output differs: $(diff one.csv two.csv | head)"
 [ ! -e two.csv.part ] || fail "journal left after the MPI sweep"
+# rank 0 only hands out points (--jobs 0): rank 1 runs them all
+mpi 2 "$bin" sweep "${grid[@]/-q/--jobs=0}" --out serve.csv >serve.out || fail "--jobs 0 exit $?"
+cmp -s one.csv serve.csv || fail "mpirun -n 2 --jobs 0 output differs"
+grep -q "points run per rank: 0 10;" serve.out || fail "--jobs 0: rank 0 ran points: $(cat serve.out)"
 
 mc=(--set duration_s=20 --monte-carlo 9 --dist Q_in_W=normal:10000:800 --dist K_I=lognormal:-3.7:0.2
   --lhs --seed 11 -q)
