@@ -285,7 +285,8 @@ static void sweep_usage(FILE* f) {
       "                       the first metric against the first key, or a colour map\n"
       "                       over the first two keys (--plot-metric NAME to choose)\n"
       "  --keep-runs DIR      also write each point's time series to\n"
-      "                       DIR/point_NNNNNN.csv (t_s and every signal of the world)\n"
+      "                       DIR/point_NNNNNN.csv (every signal of the world, t_s\n"
+      "                       first, every controller sample)\n"
       "  --integrator NAME    cvode (default) | rkm | cpodes\n"
       "  --jobs N             points at a time on this machine, one world per thread\n"
       "                       (default: the machine's cores; under MPI: 1 per rank;\n"
@@ -521,6 +522,7 @@ typedef struct keep_writer {
   ht_results* r;
   double* row;
   int ns;
+  int tcol; /* 1: column 0 is the clock, the signals follow */
   int failed;
 } keep_writer;
 
@@ -533,7 +535,7 @@ static int point_sample(ht_world* w, void* user) {
   if (pr->keep && pr->keep->r && !pr->keep->failed) {
     keep_writer* k = pr->keep;
     k->row[0] = ht_world_time(w);
-    for (int i = 0; i < k->ns; ++i) k->row[i + 1] = ht_world_signal(w, i);
+    for (int i = 0; i < k->ns; ++i) k->row[i + k->tcol] = ht_world_signal(w, i);
     if (ht_results_write_row(k->r, k->row) != HT_OK) k->failed = 1;
   }
   return cli_interrupted();
@@ -632,13 +634,15 @@ static int run_point(const sweep* sw, long p, char* line) {
     char path[4096 + 32];
     snprintf(path, sizeof path, "%s/point_%06ld.csv", sw->keep_dir, p);
     if (names && units && kw.row) {
+      /* t_s first (from the clock when the world has no such signal) */
+      kw.tcol = ht_world_signal_index(w, "t_s") < 0;
       names[0] = "t_s";
       units[0] = "s";
       for (int i = 0; i < ns; ++i) {
-        names[i + 1] = ht_world_signal_name(w, i);
-        units[i + 1] = ht_world_signal_unit(w, i);
+        names[i + kw.tcol] = ht_world_signal_name(w, i);
+        units[i + kw.tcol] = ht_world_signal_unit(w, i);
       }
-      const ht_results_spec rs = {ns + 1, names, units, ht_config_name(c)};
+      const ht_results_spec rs = {ns + kw.tcol, names, units, ht_config_name(c)};
       kw.r = ht_results_open(path, &rs, err, sizeof err);
     }
     free(names);

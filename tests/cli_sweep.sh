@@ -130,6 +130,15 @@ cmp -s l1.csv l2.csv || fail "lag sweep CSV differs with --jobs 2"
 cmp -s h1.csv h2.csv || fail "characterize CSV differs with --jobs 2"
 [ "$(sed 's/h1.csv//' h1.txt)" = "$(sed 's/h2.csv//' h2.txt)" ] || fail "characterize table differs with --jobs 2"
 
+# --- --keep-runs: the time series of every point, the same rows ---------------------
+sweep --set duration_s=2 --vary Q_in_W=8000:12000:2 --out kr.csv --keep-runs kr -q || fail "--keep-runs exit $?"
+sweep --set duration_s=2 --vary Q_in_W=8000:12000:2 --out nk.csv -q || fail "sweep exit $?"
+cmp -s kr.csv nk.csv || fail "--keep-runs changed the rows"
+for p in 000000 000001; do
+  [ "$(head -1 kr/point_$p.csv | cut -d, -f1)" = t_s ] || fail "kr/point_$p.csv: no t_s column first"
+  [ "$(wc -l <kr/point_$p.csv)" -eq 202 ] || fail "kr/point_$p.csv: expected 201 samples"
+done
+
 # --- MAT output, figure ----------------------------------------------------------------
 if "$bin" sweep --help | grep -q "FILE.mat" && sweep --set duration_s=0.1 --vary K_P=0.5:0.8:2 --out s.mat -q 2>/dev/null; then
   [ -s s.mat ] || fail "no MAT file"
