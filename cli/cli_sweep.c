@@ -1007,7 +1007,8 @@ static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metr
   if (sw->nk == 1) {
     fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
     gp_string(g, csv_abs);
-    fprintf(g, " using '%s':'%s' with linespoints pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m);
+    fprintf(g, " using '%s':'%s' with %s pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m,
+            sw->mc ? "points" : "linespoints");
   } else {
     fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
             sw->key[1].name, m);
@@ -1147,6 +1148,7 @@ int cmd_sweep(int argc, char** argv) {
   const char* plot_metric = NULL;
   const char* integrator = NULL;
   int jobs = 0, quiet = 0, resume = 0, status = CLI_OK, nvary = 0, ndist = 0, serve_only = 0;
+  int journal_failed = 0;
   long mc_n = 0;
   char names[SW_MAX_KEYS][128];
   int rank = 0, size = 1, mpi = 0;
@@ -1342,23 +1344,31 @@ int cmd_sweep(int argc, char** argv) {
     else if (!sw.mat)
       status = read_previous(&sw, sw.out) ? CLI_BADINPUT : CLI_OK;
   }
-  if (status == CLI_OK && rank == 0) {
+  if (status == CLI_OK && rank == 0)
     for (long p = 0; p < sw.npoints; ++p)
       if (!sw.row[p]) sw.todo[sw.ntodo++] = p;
-    if (open_journal(&sw)) status = CLI_FAILED;
-  }
 #ifdef HT_HAVE_MPI
   if (mpi) {
-    /* every rank checked the same input; rank 0's verdict (it also read the
-     * journal) decides for all */
+    /* every rank checked the same input (rank 0 also the journal): the
+     * worst verdict decides for all; only rank 0 speaks */
     int st0 = status;
     MPI_Allreduce(&status, &st0, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    if (rank == 0 && status == CLI_OK && st0 != CLI_OK)
+      cli_error("sweep: another rank could not read the input (the scenario file must be "
+                "readable on every node; run it there alone to see the message)");
     status = st0;
   }
 #endif
-  if (status != CLI_OK) {
-    if (sw.journal) fclose(sw.journal);
-    goto out;
+  if (status != CLI_OK) goto out;
+  /* inputs are good: now the journal */
+  journal_failed = 0;
+  if (rank == 0 && open_journal(&sw)) {
+    journal_failed = 1;
+    sw.ntodo = 0; /* under MPI the other ranks are still told to stop */
+    if (!mpi) {
+      status = CLI_FAILED;
+      goto out;
+    }
   }
 
   if (jobs <= 0) jobs = serve_only ? 0 : mpi ? 1 : cli_default_jobs();
@@ -1383,6 +1393,10 @@ int cmd_sweep(int argc, char** argv) {
   }
 #endif
   if (rank != 0) goto out;
+  if (journal_failed) {
+    status = CLI_FAILED;
+    goto out;
+  }
   pthread_mutex_lock(&sw.mu);
   show_progress(&sw, 1);
   pthread_mutex_unlock(&sw.mu);
