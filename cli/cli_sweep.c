@@ -271,7 +271,8 @@ static void sweep_usage(FILE* f) {
       "options:\n"
       "  --set KEY=VALUE      override a key in every point (repeatable, SI units,\n"
       "                       before the point's values), e.g. --set duration_s=400\n"
-      "  --metrics LIST       comma separated (default " DEFAULT_METRICS "):\n",
+      "  --metrics LIST       comma separated, from the names below (default\n"
+      "                       ess_K,emax_K,pavg_W,t_reach_s,steps,rhs_evals,jac_evals)\n",
       f);
   for (int i = 0; i < NMETRICS; ++i) fprintf(f, "                         %-15s %s\n", k_metrics[i].name, k_metrics[i].doc);
   fputs(

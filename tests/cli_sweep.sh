@@ -149,6 +149,15 @@ if command -v gnuplot >/dev/null; then
   [ -s p.png ] && grep -q "palette" p.gp || fail "no 2-D map"
 fi
 
+# --- progress on a terminal (script gives the sweep a tty), none with --quiet -----------
+if command -v script >/dev/null; then
+  script -qec "$bin sweep --set duration_s=300 --vary Q_in_W=8000:12000:8 --jobs 1 --out tty.csv" /dev/null >tty.out 2>&1 </dev/null
+  grep -q "sweep: [0-9]*/8 points, 0 failed, [0-9.]* points/s, .* left" tty.out ||
+    fail "no progress line on a tty: $(tr '\r' '\n' <tty.out | head -5)"
+  script -qec "$bin sweep --set duration_s=300 --vary Q_in_W=8000:12000:8 --jobs 1 --out tty.csv -q" /dev/null >ttyq.out 2>&1 </dev/null
+  grep -q "points/s" ttyq.out && fail "progress line with --quiet"
+fi
+
 # --- bad input: one line, exit 2, nothing written ---------------------------------------
 expect_bad() {
   local want=$1
