@@ -365,7 +365,6 @@ static void campaign_work(long i, void* ctx) {
                        .every = j->every,
                        .quiet = j->quiet,
                        .label = label};
-  j->o[t].ran = 1;
   j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
 }
 
@@ -374,6 +373,7 @@ static int campaign_emit(long i, void* ctx) {
   campaign_job* j = ctx;
   const thesis_test* tt = &k_table43[j->row[i]];
   outcome* r = &j->o[tt->no];
+  r->ran = 1; /* reported: what ran beyond an interrupt is not */
   if (r->status != CLI_OK) j->failed = 1;
   print_row(tt, r);
   char label[16];
