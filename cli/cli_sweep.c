@@ -1267,10 +1267,10 @@ int cmd_sweep(int argc, char** argv) {
   int plot_m = sw.nm > 0 ? sw.metric[0] : 0;
   if (status == CLI_OK && plot_metric) {
     plot_m = -1;
-    for (int i = 0; i < NMETRICS; ++i)
-      if (!strcmp(k_metrics[i].name, plot_metric)) plot_m = i;
+    for (int j = 0; j < sw.nm; ++j)
+      if (!strcmp(k_metrics[sw.metric[j]].name, plot_metric)) plot_m = sw.metric[j];
     if (plot_m < 0) {
-      cli_error("--plot-metric '%s': expected one of the metrics (see --metrics)", plot_metric);
+      cli_error("--plot-metric '%s': expected one of the --metrics (%s)", plot_metric, metrics);
       status = CLI_BADINPUT;
     }
   }

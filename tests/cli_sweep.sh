@@ -179,4 +179,5 @@ expect_bad "not both" --vary Q_in_W=1:2:3 --monte-carlo 3 --dist K_P=uniform:0:1
 expect_bad "unknown metric" --vary Q_in_W=1:2:3 --metrics ess_K,foo
 expect_bad "no points" --set duration_s=1
 expect_bad "--jobs" --vary Q_in_W=1:2:3 --jobs 0
+expect_bad "--plot-metric" --vary K_P=0.5:0.6:2 --metrics ess_K --plot-metric steps
 echo PASS
