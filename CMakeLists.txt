@@ -43,8 +43,8 @@ foreach(_lib cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolnewton g
 endforeach()
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h REQUIRED)
 
-add_library(ht_cvode SHARED plugin/ht_cvode.c)
-target_include_directories(ht_cvode PRIVATE ${SUNDIALS_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/plugin)
+add_library(ht_cvode SHARED plugin/cvode/ht_cvode.c)
+target_include_directories(ht_cvode PRIVATE ${SUNDIALS_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/plugin/cvode)
 target_compile_options(ht_cvode PRIVATE ${HT_WARN} -fvisibility=hidden)
 target_compile_definitions(ht_cvode PRIVATE HT_CV_BUILD)
 target_link_libraries(ht_cvode PRIVATE ${SUNDIALS_STATIC_LIBS} ${M_LIB})
@@ -61,36 +61,8 @@ target_include_directories(ht_thermal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/thermal
 target_compile_options(ht_thermal PRIVATE ${HT_WARN})
 target_link_libraries(ht_thermal PUBLIC ${M_LIB})
 
-# --- the library (Simbody behind a C API) ------------------------------------
-file(GLOB HT_MECH_SRC CONFIGURE_DEPENDS mechanics/*.cpp)
-file(GLOB HT_PLUGIN_CXX CONFIGURE_DEPENDS plugin/*.cpp)
-file(GLOB HT_PLUGIN_C CONFIGURE_DEPENDS plugin/*.c)
-list(REMOVE_ITEM HT_PLUGIN_C ${CMAKE_CURRENT_SOURCE_DIR}/plugin/ht_cvode.c)
-add_library(hydrotherm_lib SHARED ${HT_MECH_SRC} ${HT_PLUGIN_CXX} ${HT_PLUGIN_C})
-set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-target_include_directories(hydrotherm_lib
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/plugin ${CMAKE_CURRENT_SOURCE_DIR}/mechanics ${Simbody_INCLUDE_DIR})
-# Debian builds Simbody without NDEBUG, and Simbody's inline StateImpl code
-# changes struct layout with NDEBUG (CacheEntryInfo's debug members).  C++ that
-# includes Simbody headers must therefore be compiled without NDEBUG, whatever
-# the build type, or Simbody's own calls land on our inline copies with the
-# other layout and crash in realizeTopology.  Only ht_* symbols are exported,
-# so no inline Simbody code of ours can interpose on Simbody's.
-target_compile_options(hydrotherm_lib PRIVATE ${HT_WARN} $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG>
-  $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
-target_link_options(hydrotherm_lib PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/plugin/exports.map)
-set_target_properties(hydrotherm_lib PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/exports.map)
-target_link_libraries(hydrotherm_lib PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} PkgConfig::YAML ${M_LIB})
-if(MODBUS_FOUND)
-  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
-  target_compile_definitions(hydrotherm_lib PRIVATE HT_HAVE_MODBUS=1)
-endif()
-if(MATIO_FOUND)
-  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
-  target_compile_definitions(hydrotherm_lib PRIVATE HT_HAVE_MATIO=1)
-endif()
+# --- the library (Simbody behind a C API): plugin/CMakeLists.txt -------------
+add_subdirectory(plugin)
 
 # --- the command-line program (public C API only) ----------------------------
 file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
@@ -115,10 +87,11 @@ endif()
 # needs none of them.  The installed library finds libht_cvode beside itself
 # ($ORIGIN), the program finds both in ../lib.
 set_target_properties(hydrotherm_lib PROPERTIES EXPORT_NAME hydrotherm INSTALL_RPATH "$ORIGIN")
+set_target_properties(hydrotherm_core PROPERTIES EXPORT_NAME core INSTALL_RPATH "$ORIGIN")
 set_target_properties(ht_cvode PROPERTIES INSTALL_RPATH "$ORIGIN")
 set_target_properties(hydrotherm PROPERTIES EXPORT_NAME hydrotherm_cli
   INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-install(TARGETS hydrotherm hydrotherm_lib ht_cvode
+install(TARGETS hydrotherm hydrotherm_lib hydrotherm_core ht_cvode
   EXPORT hydrothermTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -2,7 +2,8 @@
 # ht_rhs_cost (RHS cost per path, for callgrind).  bench/run.sh drives both.
 # Nothing here is a test: no timing is ever asserted.
 set(HT_BENCH_INCLUDES
-  ${PROJECT_SOURCE_DIR}/plugin ${PROJECT_SOURCE_DIR}/include
+  ${PROJECT_SOURCE_DIR}/plugin/base ${PROJECT_SOURCE_DIR}/plugin/control ${PROJECT_SOURCE_DIR}/plugin/scenario
+  ${PROJECT_SOURCE_DIR}/plugin/rig ${PROJECT_SOURCE_DIR}/plugin/cvode ${PROJECT_SOURCE_DIR}/include
   ${PROJECT_SOURCE_DIR}/hydraulics ${PROJECT_SOURCE_DIR}/thermal)
 
 # The yardstick calls CVODE only through libht_cvode (never -lsundials_*: the

@@ -23,7 +23,7 @@
 
 #include <stddef.h>
 
-#include "config.h"
+#include "rig.h"
 #include "hy_hydraulics.h"
 #include "pid.h"
 #include "th_thermal.h"

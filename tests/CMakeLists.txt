@@ -3,10 +3,14 @@
 find_package(cmocka REQUIRED)
 find_package(Threads REQUIRED)
 file(GLOB HT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+# the internal C headers tests may use (the C++ world headers are not among them)
+set(HT_TEST_INTERNAL_INCLUDES ${PROJECT_SOURCE_DIR}/plugin/base ${PROJECT_SOURCE_DIR}/plugin/control
+  ${PROJECT_SOURCE_DIR}/plugin/scenario ${PROJECT_SOURCE_DIR}/plugin/rig ${PROJECT_SOURCE_DIR}/plugin/world/api
+  ${PROJECT_SOURCE_DIR}/plugin/io ${PROJECT_SOURCE_DIR}/plugin/output)
 foreach(src ${HT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/plugin ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${HT_TEST_INTERNAL_INCLUDES} ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${HT_WARN})
   target_link_libraries(${name} PRIVATE hydrotherm_lib ht_hydraulics ht_thermal cmocka Threads::Threads ${M_LIB})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
@@ -57,3 +61,15 @@ endif()
 if(TARGET test_io_modbus AND NOT MODBUS_FOUND)
   set_tests_properties(test_io_modbus PROPERTIES DISABLED TRUE)
 endif()
+# The layers (plugin/CMakeLists.txt): include paths per folder, and the physics
+# library without libyaml/libmodbus/libmatio.
+set(HT_LAYER_ENV)
+foreach(part control scenario rig io output)
+  list(APPEND HT_LAYER_ENV "INC_${part}=$<JOIN:$<TARGET_PROPERTY:ht_${part},INCLUDE_DIRECTORIES>,:>")
+endforeach()
+add_test(NAME cli_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers.sh ${CMAKE_C_COMPILER}
+  $<TARGET_FILE:hydrotherm_core> ${PROJECT_SOURCE_DIR})
+if(HT_SANITIZE)
+  list(APPEND HT_LAYER_ENV "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+endif()
+set_tests_properties(cli_layers PROPERTIES ENVIRONMENT "${HT_LAYER_ENV}")

@@ -23,7 +23,7 @@
 #include <unistd.h>
 #include <cmocka.h>
 
-#include "config.h" /* ht_world_eval_ */
+#include "world_internal.h" /* ht_world_eval_ */
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 

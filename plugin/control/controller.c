@@ -24,7 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "config.h"
+#include "schedule.h"
 #include "hydrotherm/hydrotherm.h"
 #include "pid.h"
 

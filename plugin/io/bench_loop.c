@@ -33,7 +33,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
-#include "config.h"
+#include "rig.h"
 #include "pid.h"
 
 #define HIST_N 200000 /* 1 us bins of wake-up lateness; the last bin holds all above */

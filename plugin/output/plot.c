@@ -21,7 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "config.h" /* ht_format_error */
+#include "ht_base.h" /* ht_format_error */
 #include "hydrotherm/hydrotherm.h"
 
 #ifndef PATH_MAX

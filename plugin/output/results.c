@@ -18,7 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "config.h" /* ht_format_error */
+#include "ht_base.h" /* ht_format_error */
 #include "hydrotherm/hydrotherm.h"
 
 #ifdef HT_HAVE_MATIO

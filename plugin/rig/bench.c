@@ -10,7 +10,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "config.h"
+#include "rig.h"
+#include "world_internal.h"
 
 #define V(id) (c->v[id])
 

@@ -20,9 +20,6 @@ static const ht_key_info k_keys[HT_NKEYS] = {
 #undef HT_KEY
 };
 
-static const char* const k_inputs[HT_NINPUTS] = {"Q_in_W", "v_ram_ms", "T_amb_K", "u_fan_V",
-                                                 "u_pump_V"};
-
 int ht_key_count(void) { return HT_NKEYS; }
 
 const ht_key_info* ht_key_at(int i) { return (i >= 0 && i < HT_NKEYS) ? &k_keys[i] : NULL; }
@@ -37,14 +34,6 @@ const ht_key_info* ht_key_find(const char* name) {
   const int i = name ? key_index(name) : -1;
   return i < 0 ? NULL : &k_keys[i];
 }
-
-int ht_input_index(const char* name) {
-  for (int i = 0; i < HT_NINPUTS; ++i)
-    if (strcmp(k_inputs[i], name) == 0) return i;
-  return -1;
-}
-
-const char* ht_input_name(int i) { return (i >= 0 && i < HT_NINPUTS) ? k_inputs[i] : NULL; }
 
 /* Levenshtein distance, case-insensitive, for "did you mean". */
 static int edit_distance(const char* a, const char* b) {
@@ -108,14 +97,6 @@ void ht_config_free(ht_config** c) {
   if (!c) return;
   free(*c);
   *c = NULL;
-}
-
-void ht_format_error(char* err, size_t len, const char* fmt, ...) {
-  if (!err || !len) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, len, fmt, ap);
-  va_end(ap);
 }
 
 static void unknown_key_err(const char* key, char* err, size_t errlen) {
@@ -262,8 +243,3 @@ int ht_config_add_step(ht_config* c, const char* input, double t_s, double value
   return ht_config_add_step_on_base(c, input, t_s, value, 0);
 }
 
-double ht_schedule_value(const ht_schedule* s, double t, double def) {
-  double v = def;
-  for (int k = 0; k < s->n && s->step[k].t_s <= t; ++k) v = s->step[k].value;
-  return v;
-}

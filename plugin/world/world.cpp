@@ -41,26 +41,7 @@ Model::~Model() {
   if (law_owned) ht_controller_free(&law);
 }
 
-extern "C" {
 
-const char* ht_version(void) { return HT_VERSION_STRING; }
-
-const char* ht_code_name(int code) {
-  switch (code) {
-    case HT_OK: return "HT_OK";
-    case HT_EINVAL: return "HT_EINVAL";
-    case HT_ENOMEM: return "HT_ENOMEM";
-    case HT_ESTATE: return "HT_ESTATE";
-    case HT_ENOTFOUND: return "HT_ENOTFOUND";
-    case HT_ESOLVER: return "HT_ESOLVER";
-    case HT_EIO: return "HT_EIO";
-    case HT_EPARSE: return "HT_EPARSE";
-    case HT_EFILE: return "HT_EFILE";
-    default: return code > 0 ? "HT_INFO" : "HT_EUNKNOWN";
-  }
-}
-
-}  // extern "C"
 
 extern "C" {
 

@@ -15,13 +15,14 @@
 #include <string>
 #include <vector>
 
-#include "config.h"
+#include "schedule.h"
 #include "ht_cvode.h"
 #include "ht_rotors.hpp"
 #include "hy_hydraulics.h"
 #include "hy_servo_linear.h"
 #include "hydrotherm/hydrotherm.h"
 #include "pid.h"
+#include "world_internal.h"
 #include "th_radiator.h"
 #include "th_thermal.h"
 

@@ -1,0 +1,91 @@
+# plugin/: the library, one target per folder.
+#
+# Each folder is an OBJECT library whose include path names only the folders
+# it may use (USES), so a wrong include fails the build:
+#   base      error formatting, version                     uses: -
+#   control   the control law objects, PID, schedules        uses: base
+#   world     the Simbody plant, the model and run data,
+#             the runners, the Simbody plugin (C++)          uses: control, base,
+#                                                            mechanics, hydraulics, thermal, cvode
+#   scenario  the key table, --set, ht_config (no YAML)      uses: control, base
+#   rig       the thesis bench assembled from a scenario     uses: scenario, control, base, world/api
+#   yaml      scenario files (libyaml)                       uses: scenario, control, base
+#   io        bench I/O: Modbus, replay, register maps,
+#             the bench loop, the virtual bench              uses: rig, scenario, control, base
+#   output    results files (libmatio) and plots             uses: base
+# They make two shared libraries:
+#   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
+#                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
+#   libhydrotherm       yaml, io, output, on top of libhydrotherm_core
+# A program that uses only the physics links hydrotherm::core: no libyaml,
+# libmodbus or libmatio.  Both export only ht_* (and the C++ hydrotherm::
+# plugin classes).
+set(P ${CMAKE_CURRENT_SOURCE_DIR})
+set(HT_PUB ${PROJECT_SOURCE_DIR}/include)
+
+function(ht_part name)
+  cmake_parse_arguments(A "" "" "SOURCES;USES;LINK" ${ARGN})
+  add_library(${name} OBJECT ${A_SOURCES})
+  target_include_directories(${name} PRIVATE ${HT_PUB} ${A_USES})
+  target_compile_options(${name} PRIVATE ${HT_WARN})
+  if(A_LINK)
+    target_link_libraries(${name} PRIVATE ${A_LINK})
+  endif()
+endfunction()
+
+# Debian builds Simbody without NDEBUG, and Simbody's inline StateImpl code
+# changes struct layout with NDEBUG (CacheEntryInfo's debug members).  C++ that
+# includes Simbody headers must therefore be compiled without NDEBUG, whatever
+# the build type, or Simbody's own calls land on our inline copies with the
+# other layout and crash in realizeTopology.  Only ht_* symbols are exported,
+# so no inline Simbody code of ours can interpose on Simbody's.
+set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
+
+ht_part(ht_base SOURCES ${P}/base/base.c USES ${P}/base)
+ht_part(ht_control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c
+  USES ${P}/control ${P}/base)
+ht_part(ht_mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp
+  USES ${PROJECT_SOURCE_DIR}/mechanics ${PROJECT_SOURCE_DIR}/hydraulics LINK ${Simbody_LIBRARIES})
+target_compile_options(ht_mechanics PRIVATE ${HT_SIMBODY_CXX})
+ht_part(ht_world SOURCES ${P}/world/world.cpp ${P}/world/plant.cpp ${P}/world/simbody_plugin.cpp
+  ${P}/world/radiator_api.c
+  USES ${P}/world ${P}/world/api ${P}/control ${P}/base ${P}/cvode ${PROJECT_SOURCE_DIR}/mechanics
+  ${PROJECT_SOURCE_DIR}/hydraulics ${PROJECT_SOURCE_DIR}/thermal LINK ${Simbody_LIBRARIES})
+target_compile_options(ht_world PRIVATE ${HT_SIMBODY_CXX})
+ht_part(ht_scenario SOURCES ${P}/scenario/config.c USES ${P}/scenario ${P}/control ${P}/base)
+ht_part(ht_rig SOURCES ${P}/rig/bench.c USES ${P}/rig ${P}/scenario ${P}/control ${P}/base ${P}/world/api)
+ht_part(ht_yaml SOURCES ${P}/scenario/config_yaml.c USES ${P}/scenario ${P}/control ${P}/base
+  LINK PkgConfig::YAML)
+ht_part(ht_io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
+  ${P}/io/virtual_bench.c USES ${P}/io ${P}/rig ${P}/scenario ${P}/control ${P}/base)
+ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/output ${P}/base)
+if(MODBUS_FOUND)
+  target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
+  target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)
+endif()
+if(MATIO_FOUND)
+  target_link_libraries(ht_output PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(ht_output PRIVATE HT_HAVE_MATIO=1)
+endif()
+
+set(HT_EXPORTS ${P}/exports.map)
+add_library(hydrotherm_core SHARED $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control>
+  $<TARGET_OBJECTS:ht_mechanics> $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario>
+  $<TARGET_OBJECTS:ht_rig>)
+add_library(hydrotherm_lib SHARED $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>)
+set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
+set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
+foreach(t hydrotherm_core hydrotherm_lib)
+  target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${HT_PUB}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
+endforeach()
+target_link_libraries(hydrotherm_core PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
+target_link_libraries(hydrotherm_lib PUBLIC hydrotherm_core PRIVATE PkgConfig::YAML ${M_LIB})
+if(MODBUS_FOUND)
+  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
+endif()
+if(MATIO_FOUND)
+  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
+endif()

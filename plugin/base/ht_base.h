@@ -1,0 +1,19 @@
+/* ht_base.h -- what every part of the library may use: the error-message
+ * formatter.  Internal (programs see ht_code_name and ht_version in
+ * hydrotherm.h, which base.c defines too). */
+#ifndef HT_BASE_H
+#define HT_BASE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* snprintf into a caller's error buffer (err may be NULL). */
+void ht_format_error(char* err, size_t len, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,35 @@
+/* world_internal.h -- C entry points of the world for other parts of the
+ * library and its tests (not part of the public API). */
+#ifndef HT_WORLD_INTERNAL_H
+#define HT_WORLD_INTERNAL_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Shafts of a program's own Simbody system (simbody.hpp) already in a world:
+ * ht_bench_build uses rotors "fan" and "pump" given so, with the scenario's loads. */
+ht_rotor* ht_world_shaft_(ht_world* w, const char* name);
+int ht_shaft_set_loads_(ht_world* w, ht_rotor* r, const ht_rotor_params* p);
+
+/* The plant as a function (for linearization; CVODE worlds only).  y = [q, u,
+ * z] as the integrator sees it (ht_world_state_size_ entries, named by
+ * ht_world_state_name_); the held inputs are HT_LIN_NINPUTS values named by
+ * ht_lin_input_name_ (u_fan_V, u_pump_V, Q_in_W, v_ram_ms, T_amb_K).
+ * ht_world_get_y_ gives the current y and inputs (in may be NULL);
+ * ht_world_eval_ gives ydot = f(y, in) through Simbody's realize path and the
+ * signals at (y, in) (ydot or sig may be NULL) without touching the world's
+ * state. */
+enum { HT_LIN_NINPUTS = 5 };
+const char* ht_lin_input_name_(int i);
+int ht_world_state_size_(const ht_world* w);
+const char* ht_world_state_name_(const ht_world* w, int i);
+int ht_world_get_y_(const ht_world* w, double* y, double* in);
+int ht_world_eval_(ht_world* w, const double* y, const double* in, double* ydot, double* sig);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

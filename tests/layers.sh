@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# layers.sh -- the layers the build enforces.
+#   (a) each folder's include path (taken from its CMake target) admits the
+#       headers of the folders it may use and refuses those of the folders it
+#       may not: a wrong include fails to compile;
+#   (b) the physics library (libhydrotherm_core) needs no libyaml, libmodbus
+#       or libmatio, and a program built on it alone runs Test 1's plant.
+# usage: layers.sh CC CORE_LIB SOURCE_DIR  (and TARGET=INCLUDES pairs in the environment)
+set -u
+CC=$1
+CORE=$2
+SRC=$3
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+# compiles `#include HEADER` with a target's include path: 0 when it compiles
+try() {
+  local incs=$1 header=$2 flags=()
+  IFS=: read -r -a dirs <<<"$incs"
+  for d in "${dirs[@]}"; do flags+=(-I "$d"); done
+  printf '#include "%s"\nint ht_layers_probe;\n' "$header" >"$T/p.c"
+  "$CC" -std=c11 -fsyntax-only "${flags[@]}" "$T/p.c" 2>/dev/null
+}
+may() { try "$1" "$3" || fail "$2 may include $3, but its include path does not find it"; }
+mayNot() { ! try "$1" "$3" || fail "$2 must not include $3, but its include path finds it"; }
+
+may "$INC_control" control schedule.h
+may "$INC_control" control ht_base.h
+mayNot "$INC_control" control config.h
+mayNot "$INC_control" control rig.h
+mayNot "$INC_control" control world_internal.h
+mayNot "$INC_control" control results.h
+may "$INC_scenario" scenario config.h
+mayNot "$INC_scenario" scenario rig.h
+mayNot "$INC_scenario" scenario world_internal.h
+may "$INC_rig" rig world_internal.h
+mayNot "$INC_rig" rig hy_hydraulics.h
+mayNot "$INC_output" output config.h
+mayNot "$INC_output" output schedule.h
+mayNot "$INC_io" io world_internal.h
+mayNot "$INC_io" io hy_hydraulics.h
+may "$INC_io" io rig.h
+echo "include paths: each folder sees only what it may use"
+
+needed=$(readelf -d "$CORE" | grep NEEDED)
+for lib in libyaml libmodbus libmatio; do
+  grep -q "$lib" <<<"$needed" && fail "libhydrotherm_core needs $lib"
+done
+# a physics-only program: thesis bench from the built-in parameters, 60 s
+cat >"$T/phys.c" <<'C'
+#include <hydrotherm/hydrotherm.h>
+#include <stdio.h>
+int main(void) {
+  ht_config* c = ht_config_create();
+  ht_world* w = ht_world_create();
+  double T = 0, rpm = 0;
+  if (ht_bench_build(w, c, NULL) || ht_world_init(w, NULL) || ht_world_run(w, 60.0, NULL, NULL)) return 1;
+  ht_world_get(w, "T_engine_K", &T);
+  ht_world_get(w, "pump_rpm", &rpm);
+  printf("%.3f %.2f\n", T, rpm);
+  ht_world_free(&w);
+  ht_config_free(&c);
+  return 0;
+}
+C
+dir=$(dirname "$CORE")
+"$CC" -std=c11 ${HT_EXAMPLE_CFLAGS:-} -I "$SRC/include" -o "$T/phys" "$T/phys.c" -L "$dir" -lhydrotherm_core \
+  -Wl,-rpath,"$dir" || fail "a program on libhydrotherm_core alone does not build"
+out=$("$T/phys") || fail "the physics-only program failed"
+for lib in libyaml libmodbus libmatio; do
+  ldd "$T/phys" | grep -q "$lib" && fail "the physics-only program loads $lib"
+done
+read -r T_e rpm <<<"$out"
+# 60 s of warm-up: the engine above its 304.5 K start, the pump at its 315 rpm floor
+awk -v t="$T_e" -v r="$rpm" 'BEGIN { exit !(t > 305 && t < 322 && r > 311 && r < 319) }' ||
+  fail "the physics-only program's plant: T_engine $T_e K, pump $rpm rpm"
+echo "libhydrotherm_core: no libyaml, libmodbus, libmatio; a program on it alone: T_engine $T_e K, pump $rpm rpm at 60 s"
+echo PASS
