@@ -27,7 +27,8 @@ int cli_opt_value(int argc, char** argv, int* i, const char* name, const char** 
 /* Parses a positive integer option value; 0 ok, reports and returns -1. */
 int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* out);
 
-/* Nonzero once SIGINT/SIGTERM arrived: the run stops and keeps its data. */
+/* Nonzero once SIGINT/SIGTERM arrived: the run stops and keeps its data
+ * (cli_run_scenario also stops on SIGHUP, SIGPIPE, SIGALRM and SIGUSR1). */
 int cli_interrupted(void);
 
 /* What one scenario run is asked to do. */
@@ -42,6 +43,8 @@ typedef struct cli_run_spec {
   long every;             /* write every n-th controller sample (>= 1)    */
   int quiet;              /* no progress line                             */
   const char* label;      /* prefix of the progress line (may be NULL)    */
+  int compress;           /* MAT: zlib (--compress)                       */
+  int force;              /* write results over the size limit (--force)  */
 } cli_run_spec;
 
 /* What it gave. */
@@ -49,7 +52,10 @@ typedef struct cli_run_result {
   char name[128];    /* scenario name                                */
   double duration_s; /* simulated time asked for                     */
   double t_end_s;    /* simulated time reached                       */
-  long rows;         /* CSV rows written                             */
+  long rows;         /* CSV rows in the file (after a failed write: the
+                        complete rows it keeps)                      */
+  long rows_mat;     /* MAT rows in the file (0 when it failed)      */
+  int saved[2];      /* the CSV, the MAT file is in place            */
   ht_metrics metrics;
   ht_stats stats;
   double wall_s;    /* wall time of init + run                      */
@@ -71,11 +77,14 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent
 /* An output file written under a temporary name next to its target and
  * renamed into place by cli_file_commit, so a reader never sees half a file. */
 typedef struct cli_file {
-  FILE* f;             /* open on the temporary file                   */
+  FILE* f;             /* open on the temporary file (or the stream)   */
+  int stream;          /* path is a FIFO or character device: written
+                          straight through, nothing to rename         */
   char path[4096];     /* final name                                   */
   char tmp[4096 + 16]; /* temporary name                               */
 } cli_file;
-/* 0 ok; reports and returns -1 (the directory is missing or not writable). */
+/* 0 ok; reports and returns -1 (the directory is missing or not writable,
+ * the path is a directory or a dangling symlink: ht_output_resolve). */
 int cli_file_open(cli_file* a, const char* path);
 /* Closes and renames; 0 ok, reports and returns -1 (a write failed). */
 int cli_file_commit(cli_file* a);
@@ -90,6 +99,11 @@ void cli_json_string(FILE* f, const char* s);
 /* 0 when path names a figure ht_plot can draw (.png, .svg, .pdf) in a
  * writable directory; reports and returns -1. */
 int cli_check_figure_path(const char* path);
+
+/* 0 when path can take an output file (ht_output_resolve: a new or regular
+ * file in a writable directory, a symlink to one, or with allow_stream a FIFO
+ * or character device); reports, -1. */
+int cli_output_ok(const char* path, int allow_stream);
 
 /* 0 when the directory of path exists and is writable; reports, -1. */
 int cli_dir_writable(const char* path);

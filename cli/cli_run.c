@@ -13,23 +13,43 @@
 
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 /*------------------------------------------------------------- output files */
 
-int cli_file_open(cli_file* a, const char* path) {
-  memset(a, 0, sizeof *a);
-  if (!path || !*path || strlen(path) >= sizeof a->path) {
-    cli_error("output file '%s': expected a file name shorter than %zu characters",
-              path ? path : "", sizeof a->path);
+int cli_output_ok(const char* path, int allow_stream) {
+  char target[4096], err[1024];
+  int stream = 0;
+  if (ht_output_resolve(path, allow_stream, target, sizeof target, &stream, err, sizeof err) !=
+      HT_OK) {
+    cli_error("%s", err);
     return -1;
   }
-  snprintf(a->path, sizeof a->path, "%s", path);
-  snprintf(a->tmp, sizeof a->tmp, "%s.tmp.XXXXXX", path);
+  return 0;
+}
+
+int cli_file_open(cli_file* a, const char* path) {
+  memset(a, 0, sizeof *a);
+  char err[1024];
+  if (ht_output_resolve(path, 1, a->path, sizeof a->path, &a->stream, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return -1;
+  }
+  if (a->stream) { /* a FIFO or a character device: straight through */
+    a->f = fopen(a->path, "w");
+    if (!a->f) {
+      cli_error("cannot open '%s': %s", path, strerror(errno));
+      return -1;
+    }
+    return 0;
+  }
+  snprintf(a->tmp, sizeof a->tmp, "%s.tmp.XXXXXX", a->path);
   const int fd = mkstemp(a->tmp);
   if (fd < 0) {
     cli_error("cannot create '%s': %s", path, strerror(errno));
@@ -53,15 +73,18 @@ int cli_file_open(cli_file* a, const char* path) {
 
 int cli_file_commit(cli_file* a) {
   if (!a->f) return -1;
+  const int flushed = fflush(a->f);
+  const int e = errno;
   const int bad = ferror(a->f);
   const int closed = fclose(a->f);
   a->f = NULL;
-  if (bad || closed != 0) {
-    cli_error("writing '%s' failed: %s", a->path, strerror(errno));
-    unlink(a->tmp);
+  if (flushed != 0 || bad || closed != 0) {
+    cli_error("writing '%s' failed: %s%s", a->path, strerror(flushed != 0 ? e : errno),
+              a->stream ? "" : "; it is not written");
+    if (!a->stream) unlink(a->tmp);
     return -1;
   }
-  if (rename(a->tmp, a->path) != 0) {
+  if (!a->stream && rename(a->tmp, a->path) != 0) {
     cli_error("cannot rename '%s' to '%s': %s", a->tmp, a->path, strerror(errno));
     unlink(a->tmp);
     return -1;
@@ -73,7 +96,40 @@ void cli_file_abort(cli_file* a) {
   if (!a->f) return;
   fclose(a->f);
   a->f = NULL;
-  unlink(a->tmp);
+  if (!a->stream) unlink(a->tmp);
+}
+
+/*------------------------------------------------------------- signals */
+
+/* SIGINT and SIGTERM set main.c's flag (cli_interrupted); the other signals
+ * whose default would kill a run and lose its temporary files set this one.
+ * SIGXFSZ (over `ulimit -f`) is ignored, so the write returns EFBIG and the
+ * results writer keeps the complete rows. */
+static volatile sig_atomic_t g_run_signal = 0;
+
+static void on_run_signal(int sig) { g_run_signal = sig; }
+
+static void install_run_signals(void) {
+  static const int sigs[] = {SIGHUP, SIGPIPE, SIGALRM, SIGUSR1};
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sigemptyset(&sa.sa_mask);
+  sa.sa_handler = on_run_signal;
+  for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; ++i) sigaction(sigs[i], &sa, NULL);
+  sa.sa_handler = SIG_IGN;
+  sigaction(SIGXFSZ, &sa, NULL);
+}
+
+static int run_stopped(void) { return cli_interrupted() || g_run_signal != 0; }
+
+static const char* signal_name(int sig) {
+  switch (sig) {
+  case SIGHUP: return " by SIGHUP";
+  case SIGPIPE: return " by SIGPIPE";
+  case SIGALRM: return " by SIGALRM";
+  case SIGUSR1: return " by SIGUSR1";
+  default: return "";
+  }
 }
 
 /*------------------------------------------------------------- the CSV rows */
@@ -101,6 +157,8 @@ typedef struct run_writer {
   long count;     /* samples seen                                       */
   long rows;      /* rows written                                       */
   int failed;     /* a write failed                                     */
+  int failed_out; /* which writer (0 CSV, 1 MAT)                        */
+  double last_t;  /* time of the last row written (-inf: none)          */
   char failmsg[512];
   int stopped;    /* interrupted                                        */
   /* progress */
@@ -179,8 +237,10 @@ static int run_row(run_writer* c, const ht_world* w) {
   for (int j = 0; j < 2; ++j)
     if (c->out[j] && ht_results_write_row(c->out[j], c->row) != HT_OK) {
       snprintf(c->failmsg, sizeof c->failmsg, "%s", ht_results_errmsg(c->out[j]));
+      c->failed_out = j;
       return -1;
     }
+  c->last_t = ht_world_time(w);
   c->rows++;
   return 0;
 }
@@ -230,7 +290,7 @@ static int on_sample(ht_world* w, void* user) {
       return 1;
     }
   }
-  if (cli_interrupted()) {
+  if (run_stopped()) {
     c->stopped = 1;
     return 1;
   }
@@ -336,6 +396,42 @@ static double config_value(const ht_config* cfg, const char* key, double def) {
   return ht_config_get(cfg, key, &v) == HT_OK ? v : def;
 }
 
+/* The largest results file a run writes without --force, and the bytes a
+ * CSV value takes on average (Test 1: 76 620 681 bytes for 200 001 rows of 35
+ * columns = 10.9; a MAT value is 8 bytes, also held in memory until close). */
+#define RESULTS_LIMIT_BYTES 2e9
+#define CSV_BYTES_PER_VALUE 11.0
+
+/* Refuses (or, with --force, warns about) a results file over the limit. */
+static int check_size(const cli_run_spec* spec, double duration_s, double period_s, long every,
+                      int ncol) {
+  if (!(period_s > 0) || !(duration_s > 0)) return 0;
+  const double samples = floor(duration_s / period_s) + 1.0;
+  const double rows = floor((samples - 1.0) / (double)every) + 2.0; /* + the final state */
+  const char* paths[2] = {spec->csv_path, spec->mat_path};
+  const double per_value[2] = {CSV_BYTES_PER_VALUE, 8.0};
+  for (int j = 0; j < 2; ++j) {
+    if (!paths[j]) continue;
+    const double bytes = rows * ncol * per_value[j];
+    if (bytes <= RESULTS_LIMIT_BYTES) continue;
+    const double n_every = ceil((double)every * bytes / RESULTS_LIMIT_BYTES);
+    if (spec->force) {
+      fprintf(stderr,
+              "hydrotherm: warning: '%s' will be about %.3g GB (%.0f rows of %d columns), over "
+              "the %.0f GB limit (--force)\n",
+              paths[j], bytes / 1e9, rows, ncol, RESULTS_LIMIT_BYTES / 1e9);
+      continue;
+    }
+    cli_error("'%s' would be about %.3g GB (%.0f rows of %d columns, duration_s %g / period_s %g"
+              "%s), over the %.0f GB limit: write every N-th sample with --every N (N >= %.0f), "
+              "or pass --force",
+              paths[j], bytes / 1e9, rows, ncol, duration_s, period_s,
+              every > 1 ? ", --every" : "", RESULTS_LIMIT_BYTES / 1e9, n_every);
+    return -1;
+  }
+  return 0;
+}
+
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   memset(res, 0, sizeof *res);
   ht_run_options opts;
@@ -365,12 +461,13 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   else
     snprintf(res->name, sizeof res->name, "built-in Test 1");
   res->duration_s = config_value(cfg, "duration_s", 0.0);
+  const double period_s = config_value(cfg, "period_s", 0.0);
   opts.rtol = config_value(cfg, "rtol", opts.rtol);
   opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);
   opts.reinit_du_V = config_value(cfg, "reinit_du_V", opts.reinit_du_V);
 
   for (int j = 0; j < 2; ++j)
-    if (paths[j] && cli_dir_writable(paths[j])) {
+    if (paths[j] && cli_output_ok(paths[j], j == 0)) {
       ht_config_free(&cfg);
       return CLI_BADINPUT;
     }
@@ -401,7 +498,8 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   run_writer c = {.every = spec->every > 0 ? spec->every : 1,
                   .label = spec->label,
                   .duration_s = res->duration_s,
-                  .wall0 = wall0};
+                  .wall0 = wall0,
+                  .last_t = -INFINITY};
   c.progress = !spec->quiet && isatty(fileno(stderr));
   clock_gettime(CLOCK_MONOTONIC, &c.last);
   if (run_columns(&c, w)) {
@@ -409,6 +507,11 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     free(c.src), free(c.names), free(c.units), free(c.row);
     ht_world_free(&w);
     return CLI_FAILED;
+  }
+  if (check_size(spec, res->duration_s, period_s, c.every, c.ncol)) {
+    free(c.src), free(c.names), free(c.units), free(c.row);
+    ht_world_free(&w);
+    return CLI_BADINPUT;
   }
   const ht_results_spec rs = {c.ncol, c.names, c.units, res->name};
   for (int j = 0; j < 2 && status == CLI_OK; ++j) {
@@ -418,6 +521,12 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     if (!c.out[j]) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
+    } else if (j == 1) {
+      if (spec->compress) ht_results_set_compress(c.out[j], 1);
+      /* the expected rows, so the columns are not copied as they grow (a
+       * hint: a longer run still grows them) */
+      if (period_s > 0 && res->duration_s > 0 && res->duration_s / period_s < 1e9)
+        (void)ht_results_reserve(c.out[j], (long)(res->duration_s / period_s / (double)c.every) + 3);
     }
   }
   if (status != CLI_OK) {
@@ -427,11 +536,17 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return status;
   }
 
+  install_run_signals();
   rc = ht_world_run(w, res->duration_s, on_sample, &c);
   if (c.progress) progress(&c, w, 1);
   res->wall_s = now_s() - wall0;
   res->t_end_s = ht_world_time(w);
-  res->rows = c.rows;
+  /* the state the run ended in, when it is not the last row written (a run
+   * shorter than a controller period, a duration that is not a multiple of
+   * it, --every, an interrupt between written samples) */
+  if ((rc == HT_OK || c.stopped) && !c.failed &&
+      res->t_end_s - c.last_t > 1e-9 * fmax(1.0, fabs(res->t_end_s)) && run_row(&c, w))
+    c.failed = 1;
   if (rc != HT_OK) {
     /* the library's message names the time, the step size and the state
      * component; the rows up to the failure are kept */
@@ -439,10 +554,12 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
               res->t_end_s, ht_world_errmsg(w), ht_code_name(rc), res->t_end_s);
     status = CLI_FAILED;
   } else if (c.failed) {
-    cli_error("%s (at t = %g s)", c.failmsg, res->t_end_s);
+    /* the writer's message says what failed and what the file keeps */
+    cli_error("%s (the run stopped at t = %g s)", c.failmsg, res->t_end_s);
     status = CLI_FAILED;
   } else if (c.stopped) {
-    cli_error("%s: interrupted at t = %g s; the results so far are kept", where, res->t_end_s);
+    cli_error("%s: interrupted%s at t = %g s; the results so far are kept", where,
+              signal_name(g_run_signal), res->t_end_s);
     status = CLI_FAILED;
   }
   if (ht_world_get_metrics(w, &res->metrics) == HT_OK &&
@@ -450,17 +567,34 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     res->have_metrics = 1;
   free(c.src), free(c.names), free(c.units), free(c.row);
   ht_world_free(&w);
-  int committed = 1;
+  int csv_complete = 1;
   for (int j = 0; j < 2; ++j) {
     if (!c.out[j]) continue;
     char err[1024];
-    if (ht_results_close(&c.out[j], err, sizeof err) != HT_OK) {
-      cli_error("%s", err);
+    const int already = c.failed && c.failed_out == j; /* its message is out */
+    long saved = 0;
+    if (j == 0 && ht_results_flush(c.out[j]) != HT_OK && !already) {
+      cli_error("%s", ht_results_errmsg(c.out[j]));
       status = CLI_FAILED;
-      if (j == 0) committed = 0;
     }
+    if (j == 0) saved = ht_results_rows_saved(c.out[j]);
+    const long rows = ht_results_rows(c.out[j]);
+    const int flush_failed = j == 0 && saved < rows;
+    if (ht_results_close(&c.out[j], err, sizeof err) != HT_OK) {
+      if (!already && !flush_failed) cli_error("%s", err);
+      status = CLI_FAILED;
+      res->saved[j] = j == 0 && saved > 0;
+      if (j == 0) csv_complete = 0;
+    } else {
+      res->saved[j] = 1;
+      if (j == 1) saved = rows;
+    }
+    if (j == 0)
+      res->rows = saved;
+    else
+      res->rows_mat = res->saved[1] ? saved : 0;
   }
-  if (spec->plot_path && committed && res->rows > 0) {
+  if (spec->plot_path && res->saved[0] && csv_complete && res->rows > 0) {
     char err[1024];
     if (ht_plot(spec->csv_path, spec->plot_path, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
       cli_error("plot: %s", err);
@@ -537,7 +671,15 @@ static void run_usage(FILE* f) {
       "  --out FILE             results file, one row per written controller sample:\n"
       "                         FILE.csv (CSV) or FILE.mat (MAT v5: one double column\n"
       "                         vector per CSV column, structs units and meta); give it\n"
-      "                         twice for both (default: results.csv)\n"
+      "                         twice for both (default: results.csv).  A FIFO or a\n"
+      "                         character device (/dev/stdout) takes the CSV as it\n"
+      "                         goes; a symlink is followed (the file it points at is\n"
+      "                         replaced); a directory, a dangling symlink, the\n"
+      "                         scenario file or another extension are refused\n"
+      "  --compress             zlib-compress the .mat file (Test 1: 30 MB instead of\n"
+      "                         56 MB, several times slower to write; default: off)\n"
+      "  --force                write results over the 2 GB size limit (default: such a\n"
+      "                         run is refused before it starts; see --every)\n"
       "  --plot FIG             draw the four-panel figure (Frick 2007, Figure 4.10;\n"
       "                         4.13 for poppet runs) to FIG.png, FIG.svg or FIG.pdf\n"
       "                         with gnuplot; the script is kept as FIG.gp.  Uses the\n"
@@ -570,8 +712,13 @@ static void run_usage(FILE* f) {
       "exit status: 0 success; 1 the run failed (solver failure: the message gives\n"
       "the time, step size and state component; the rows computed so far are kept),\n"
       "was interrupted, or a file or figure could not be written; 2 bad input\n"
-      "(unknown option or key, value out of range, bad scenario file: nothing is\n"
-      "written).\n",
+      "(unknown option or key, value out of range, bad scenario file, an output\n"
+      "path that cannot take its file: nothing is written).  When a results write\n"
+      "fails (a full disk, a file size limit) the run stops with 1 and the CSV keeps\n"
+      "its header and every complete row (the message says how many); a MAT file\n"
+      "that could not be written completely is not put in place.  SIGINT, SIGTERM,\n"
+      "SIGHUP, SIGPIPE, SIGALRM and SIGUSR1 stop the run like a failure: the results\n"
+      "up to the signal, and the state it stopped in, are written.\n",
       f);
 }
 
@@ -591,18 +738,90 @@ static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
   else
     printf(" (never reached)\n");
   printf("  pavg_W   %10.3f  W   average hydraulic power\n", m->pavg_W);
+  if (!isfinite(m->ess_K) || !isfinite(m->pavg_W))
+    printf("  (nan: no samples to measure over, e.g. a run shorter than one controller "
+           "period)\n");
   printf("  steps %ld  rhs_evals %ld  jac_evals %ld  events %ld  err_test_fails %ld  reinits %ld\n",
          s->steps, s->rhs_evals, s->jac_evals, s->events, s->err_test_fails, s->reinits);
   if (s->events > 0)
     printf("  rhs_evals per controller period %.2f\n", (double)s->rhs_evals / (double)s->events);
-  if (spec->csv_path) printf("  results: %s (%ld rows)\n", spec->csv_path, r->rows);
-  if (spec->mat_path) printf("  results: %s (%ld rows)\n", spec->mat_path, r->rows);
+  if (spec->csv_path && r->saved[0]) printf("  results: %s (%ld rows)\n", spec->csv_path, r->rows);
+  if (spec->mat_path && r->saved[1])
+    printf("  results: %s (%ld rows)\n", spec->mat_path, r->rows_mat);
   if (r->plotted) printf("  figure: %s\n", spec->plot_path);
 }
 
 static void write_metrics(FILE* f, const cli_run_result* r) {
   cli_write_metrics_json(f, r, "");
   fputc('\n', f);
+}
+
+/* The same file: both exist and are one inode, or neither exists and the
+ * names are the same. */
+static int same_file(const char* a, const char* b) {
+  struct stat sa, sb;
+  const int ea = stat(a, &sa) == 0, eb = stat(b, &sb) == 0;
+  if (ea && eb) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  return !ea && !eb && strcmp(a, b) == 0;
+}
+
+static int has_ext(const char* path, const char* ext) {
+  const size_t n = strlen(path), k = strlen(ext);
+  const char* slash = strrchr(path, '/');
+  const char* base = slash ? slash + 1 : path;
+  return n > k && (size_t)(path + n - base) > k && strcasecmp(path + n - k, ext) == 0;
+}
+
+/* Up front, before anything runs: each output path can take its file
+ * (ht_output_resolve: not a directory, not a dangling symlink; a FIFO or
+ * character device only where it is written through), a results file that is
+ * a regular file ends in .csv or .mat, and no output is the scenario file or
+ * another output. */
+static int check_outputs(const cli_run_spec* spec, const char* metrics_path, int derived) {
+  const char* outs[3] = {spec->csv_path, spec->mat_path, metrics_path};
+  const char* what[3] = {derived ? "--plot's CSV" : "--out", "--out", "--metrics-json"};
+  for (int j = 0; j < 3; ++j) {
+    if (!outs[j]) continue;
+    char target[4096], err[1024];
+    int stream = 0;
+    if (ht_output_resolve(outs[j], j != 1, target, sizeof target, &stream, err, sizeof err) !=
+        HT_OK) {
+      if (j == 1 && strstr(err, "expected a regular file"))
+        cli_error("%s '%s': a MAT file needs a regular file (it is written at the end); write a "
+                  "CSV to a FIFO or device",
+                  what[j], outs[j]);
+      else
+        cli_error("%s", err);
+      return -1;
+    }
+    if (j < 2 && !stream && !has_ext(outs[j], ".csv") && !has_ext(outs[j], ".mat")) {
+      cli_error("--out '%s': unknown results file type: expected a name ending in .csv or .mat "
+                "(or a FIFO or character device, written as CSV)",
+                outs[j]);
+      return -1;
+    }
+    if (spec->yaml_path && same_file(outs[j], spec->yaml_path)) {
+      cli_error("%s '%s' is the scenario file: expected another name", what[j], outs[j]);
+      return -1;
+    }
+    for (int i = 0; i < j; ++i)
+      if (outs[i] && same_file(outs[i], outs[j])) {
+        cli_error("%s '%s' is also %s: expected two names", what[j], outs[j], what[i]);
+        return -1;
+      }
+  }
+  if (spec->plot_path) {
+    if (spec->yaml_path && same_file(spec->plot_path, spec->yaml_path)) {
+      cli_error("--plot '%s' is the scenario file: expected another name", spec->plot_path);
+      return -1;
+    }
+    for (int i = 0; i < 3; ++i)
+      if (outs[i] && same_file(outs[i], spec->plot_path)) {
+        cli_error("--plot '%s' is also %s: expected two names", spec->plot_path, what[i]);
+        return -1;
+      }
+  }
+  return 0;
 }
 
 int cmd_run(int argc, char** argv) {
@@ -661,6 +880,10 @@ int cmd_run(int argc, char** argv) {
     } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
       if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &spec.every))
         status = CLI_BADINPUT;
+    } else if (strcmp(a, "--compress") == 0) {
+      spec.compress = 1;
+    } else if (strcmp(a, "--force") == 0) {
+      spec.force = 1;
     } else if (a[0] == '-' && a[1] != '\0') {
       cli_error("run: unknown option '%s' (see 'hydrotherm run --help')", a);
       status = CLI_BADINPUT;
@@ -692,11 +915,24 @@ int cmd_run(int argc, char** argv) {
     }
     snprintf(derived_csv, sizeof derived_csv, "%.*s.csv", (int)stem, spec.plot_path);
     spec.csv_path = derived_csv;
+    struct stat st;
+    if (stat(derived_csv, &st) == 0) {
+      cli_error("--plot '%s' without a CSV --out would write '%s', which exists: give --out "
+                "'%s' to replace it, or another --out NAME.csv",
+                spec.plot_path, derived_csv, derived_csv);
+      free(sets);
+      return CLI_BADINPUT;
+    }
+  }
+  if (spec.compress && !spec.mat_path) {
+    cli_error("--compress: applies to a .mat results file, and none is asked for (--out NAME.mat)");
+    free(sets);
+    return CLI_BADINPUT;
   }
 
-  /* a metrics path in a missing or read-only directory is bad input, found
-   * before the run; the file itself is written (temp + rename) after it */
-  if (metrics_path && cli_dir_writable(metrics_path) != 0) {
+  /* every output path is checked before the run (nothing is created yet):
+   * the files themselves are written after it */
+  if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     free(sets);
     return CLI_BADINPUT;
   }

@@ -1,20 +1,26 @@
-/* results.c -- results files: CSV written as it goes, MAT v5 (libmatio)
- * buffered and written at close; both under a temporary name renamed into
- * place at close (hydrotherm_results.h).
+/* results.c -- results files: CSV written as it goes (own number formatting,
+ * a 1 MiB buffer, write(2) checked), MAT v5 (libmatio) buffered, written at
+ * close and read back; both under a temporary name renamed into place at
+ * close, or a CSV straight through to a FIFO or character device
+ * (hydrotherm_results.h).
  *
- * Invariants: a writer owns copies of its column names and units; the target
- * file is touched only by the final rename, so an aborted or failed writer
- * leaves whatever was there before (or nothing).
+ * Invariants: a writer owns copies of its column names and units; the buffer
+ * holds complete rows only; a regular target is touched only by the final
+ * rename, so an aborted or refused writer leaves whatever was there before (or
+ * nothing), and a CSV whose write failed holds complete rows only.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* O_CLOEXEC, realpath */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <fcntl.h>
+#include <limits.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -31,15 +37,26 @@ struct ht_results {
   char** names;       /* ncol column names (owned)                          */
   char** units;       /* ncol unit strings (owned)                          */
   char* scenario;     /* meta.scenario (owned, may be NULL)                 */
-  char path[4096];    /* final name                                         */
-  char tmp[4096 + 16];/* temporary name                                     */
-  FILE* f;            /* CSV: open on tmp                                   */
+  int compress;       /* MAT: zlib (ht_results_set_compress)                */
+  int stream;         /* CSV written straight to a FIFO or character device */
+  char path[4096];    /* final name (a symlink resolved to its target)      */
+  char tmp[4096 + 16];/* temporary name (unused when streaming)             */
+  int fd;             /* CSV: open on tmp or the stream; -1 when closed     */
+  char* buf;          /* CSV: complete rows not yet written                 */
+  size_t len, cap;    /* CSV: bytes in buf, its size                        */
+  long buf_rows;      /* CSV: data rows in buf (the header is not one)      */
+  size_t rowmax;      /* CSV: the longest a row can be                      */
+  off_t on_disk;      /* CSV: bytes written                                 */
+  long rows_on_disk;  /* CSV: complete rows written                         */
+  int failed;         /* CSV: a write failed; later rows are refused        */
+  double* last;       /* CSV: last value of each column ...                 */
+  char (*last_txt)[32]; /* ... and its text                                 */
+  unsigned char* last_len;
   double** cols;      /* MAT: ncol column buffers                           */
-  long cap;           /* MAT: rows allocated per column                     */
+  long cap_rows;      /* MAT: rows allocated per column                     */
   long rows;          /* rows written                                       */
-  char errmsg[512];
+  char errmsg[640];
 };
-
 
 static char* dup_str(const char* s) {
   const size_t n = strlen(s) + 1;
@@ -70,45 +87,108 @@ static int valid_mat_name(const char* s) {
   return 1;
 }
 
-/* Writes v with 10 significant digits, as "%.10g" would but several times
- * faster (a results file has millions of values); the last digit may differ
- * from printf's by one where two roundings meet.  Returns the length. */
-static int format_double(char* buf, size_t n, double v) {
-  static const double k_pow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                   1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+/* Powers of ten that are exact doubles. */
+static const double k_pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                 1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+/* 10^-13 ... 10^10 (nearest doubles below 1), to pick the exponent */
+static const double k_pow10_signed[] = {1e-13, 1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6,
+                                        1e-5,  1e-4,  1e-3,  1e-2,  1e-1, 1e0,  1e1,  1e2,
+                                        1e3,   1e4,   1e5,   1e6,   1e7,  1e8,  1e9,  1e10};
+
+static const char k_digits2[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/* a * 10^k (0 <= k <= 22, 10^k exact) rounded to the nearest integer, ties
+ * to even, exactly: the product is rounded once to x, and where x lies within
+ * 1e-6 of a half the exact residual a*10^k - x (fma) decides. */
+static long long scaled_round(double a, int k) {
+  const double p = k_pow10[k];
+  const double x = a * p;
+  long long m = (long long)x; /* floor: x > 0 */
+  const double frac = x - (double)m; /* exact: x < 2^35 */
+  if (fabs(frac - 0.5) > 1e-6) return frac > 0.5 ? m + 1 : m;
+  const double res = fma(a, p, -x); /* a*p = x + res exactly */
+  const double d = 0.5 - frac;      /* exact */
+  if (res > d || (res == d && (m & 1))) ++m;
+  return m;
+}
+
+int ht_results_format_double(char* buf, double v) {
   const double a = fabs(v);
-  if (v == 0.0) return snprintf(buf, n, "0");
-  if (!isfinite(v) || a < 1e-4 || a >= 1e10) return snprintf(buf, n, "%.10g", v);
-  int e = (int)floor(log10(a));
-  const int k = 9 - e; /* scale to a 10-digit integer */
-  long long m = llround(k >= 0 ? a * k_pow10[k] : a / k_pow10[-k]);
-  if (m >= 10000000000LL) { /* rounded up to 11 digits */
-    m /= 10;
-    ++e;
-  } else if (m < 1000000000LL) { /* log10 rounded up */
-    m = llround(k + 1 >= 0 ? a * k_pow10[k + 1] : a / k_pow10[-(k + 1)]);
-    --e;
+  if (v == 0.0) {
+    if (signbit(v)) {
+      memcpy(buf, "-0", 3);
+      return 2;
+    }
+    memcpy(buf, "0", 2);
+    return 1;
   }
-  char d[11];
-  for (int i = 9; i >= 0; --i) {
-    d[i] = (char)('0' + m % 10);
-    m /= 10;
+  if (!(a >= 1e-12 && a < 1e10)) return snprintf(buf, 32, "%.10g", v); /* nan, inf too */
+  /* decimal exponent e = floor(log10(a)): floor(be * log10(2)) from the
+   * binary exponent, or one more; then the rounded 10-digit mantissa m must
+   * lie in [1e9, 1e10) (it leaves only where a rounds up to a power of ten) */
+  uint64_t bits;
+  memcpy(&bits, &a, sizeof bits);
+  const int be = (int)((bits >> 52) & 0x7ff) - 1023; /* a = 1.f * 2^be (normal) */
+  int e = (be * 78913) >> 18;                        /* floor(be * log10(2)) */
+  if (a >= k_pow10_signed[e + 1 + 13]) ++e;
+  long long m = 0;
+  for (int it = 0;; ++it) {
+    if (9 - e < 0 || 9 - e > 22 || it == 3) return snprintf(buf, 32, "%.10g", v);
+    m = scaled_round(a, 9 - e);
+    if (m >= 10000000000LL)
+      ++e;
+    else if (m < 1000000000LL)
+      --e;
+    else
+      break;
   }
-  int nd = 10;
-  while (nd > 1 && d[nd - 1] == '0') --nd; /* significant digits left */
+  char d[32]; /* the 10 digits, then room for the fixed-size copies below */
+  int nd = 10; /* significant digits left once %g's trailing zeros go */
+  {
+    const uint32_t hi = (uint32_t)(m / 100000), lo = (uint32_t)(m % 100000);
+    const uint32_t h1 = hi / 10000, h2 = hi % 10000, l1 = lo / 10000, l2 = lo % 10000;
+    d[0] = (char)('0' + h1);
+    memcpy(d + 1, k_digits2 + 2 * (h2 / 100), 2);
+    memcpy(d + 3, k_digits2 + 2 * (h2 % 100), 2);
+    d[5] = (char)('0' + l1);
+    memcpy(d + 6, k_digits2 + 2 * (l2 / 100), 2);
+    memcpy(d + 8, k_digits2 + 2 * (l2 % 100), 2);
+    if (l2 % 10 == 0)
+      while (nd > 1 && d[nd - 1] == '0') --nd;
+  }
+  /* buf has 32 bytes and the text at most 17: digits are moved in fixed
+   * 16-byte copies (no library call) and the end is set by the count */
   char* p = buf;
   if (v < 0) *p++ = '-';
-  if (e >= 0) {
-    for (int i = 0; i <= e; ++i) *p++ = i < nd ? d[i] : '0';
+  if (e < -4) { /* %g's exponent form: d.ddde-XX */
+    memcpy(p + 1, d, 16);
+    p[0] = d[0];
+    p[1] = '.';
+    p += nd > 1 ? nd + 1 : 1;
+    const int x = -e;
+    p[0] = 'e';
+    p[1] = '-';
+    p[2] = (char)('0' + x / 10);
+    p[3] = (char)('0' + x % 10);
+    p += 4;
+  } else if (e >= 0) {
+    memcpy(p, d, 16);
+    p += e + 1;
     if (nd > e + 1) {
-      *p++ = '.';
-      for (int i = e + 1; i < nd; ++i) *p++ = d[i];
+      memcpy(p + 1, d + e + 1, 16);
+      p[0] = '.';
+      p += nd - e;
     }
   } else {
-    *p++ = '0';
-    *p++ = '.';
-    for (int i = 0; i < -e - 1; ++i) *p++ = '0';
-    for (int i = 0; i < nd; ++i) *p++ = d[i];
+    memcpy(p, "0.000000", 8);
+    p += 1 - e; /* "0." and -e-1 zeros */
+    memcpy(p, d, 16);
+    p += nd;
   }
   *p = '\0';
   return (int)(p - buf);
@@ -125,8 +205,91 @@ static void free_writer(ht_results* r) {
   free(r->units);
   free(r->cols);
   free(r->scenario);
+  free(r->buf);
+  free(r->last);
+  free(r->last_txt);
+  free(r->last_len);
   free(r);
 }
+
+/*------------------------------------------------------------ output paths */
+
+int ht_output_resolve(const char* path, int allow_stream, char* target, size_t n, int* stream,
+                      char* err, size_t errlen) {
+  if (stream) *stream = 0;
+  if (!path || !*path || !target || n == 0) {
+    ht_format_error(err, errlen, "output file: expected a file name");
+    return HT_EINVAL;
+  }
+  if (strlen(path) >= n) {
+    ht_format_error(err, errlen, "output file '%s': path too long", path);
+    return HT_EINVAL;
+  }
+  struct stat st;
+  if (stat(path, &st) == 0) { /* follows symlinks */
+    if (S_ISDIR(st.st_mode)) {
+      ht_format_error(err, errlen, "output file '%s' is a directory: expected a file name", path);
+      return HT_EINVAL;
+    }
+    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
+      if (!allow_stream) {
+        ht_format_error(err, errlen, "output file '%s' is a %s: expected a regular file", path,
+                        S_ISCHR(st.st_mode) ? "character device" : "FIFO");
+        return HT_EINVAL;
+      }
+      snprintf(target, n, "%s", path);
+      if (stream) *stream = 1;
+      return HT_OK;
+    }
+    if (!S_ISREG(st.st_mode)) {
+      ht_format_error(err, errlen, "output file '%s' is a %s: expected a regular file", path,
+                      S_ISBLK(st.st_mode) ? "block device" : S_ISSOCK(st.st_mode) ? "socket"
+                                                                                 : "special file");
+      return HT_EINVAL;
+    }
+    struct stat lst;
+    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
+      /* a symlink to a regular file: the file it points at is replaced, the
+       * link stays */
+      char real[PATH_MAX];
+      if (!realpath(path, real) || strlen(real) >= n) {
+        ht_format_error(err, errlen, "output file '%s': cannot resolve the symlink: %s", path,
+                        strerror(errno ? errno : ENAMETOOLONG));
+        return HT_EINVAL;
+      }
+      snprintf(target, n, "%s", real);
+    } else {
+      snprintf(target, n, "%s", path);
+    }
+  } else if (errno == ENOENT) {
+    struct stat lst;
+    if (lstat(path, &lst) == 0) {
+      ht_format_error(err, errlen,
+                      "output file '%s' is a symlink to a missing file: expected a file name or a "
+                      "link to an existing file",
+                      path);
+      return HT_EINVAL;
+    }
+    snprintf(target, n, "%s", path);
+  } else {
+    ht_format_error(err, errlen, "output file '%s': %s", path, strerror(errno));
+    return HT_EINVAL;
+  }
+  /* a regular file, new or replaced: its directory must take a new file */
+  char dir[PATH_MAX];
+  const char* slash = strrchr(target, '/');
+  if (!slash)
+    snprintf(dir, sizeof dir, ".");
+  else
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash == target ? 1 : slash - target), target);
+  if (access(dir, W_OK | X_OK) != 0) {
+    ht_format_error(err, errlen, "cannot create '%s': %s: %s", path, dir, strerror(errno));
+    return HT_EFILE;
+  }
+  return HT_OK;
+}
+
+/*------------------------------------------------------------ the writer */
 
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
                             size_t errlen) {
@@ -139,9 +302,10 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
     ht_format_error(err, errlen, "out of memory");
     return NULL;
   }
+  r->fd = -1;
   r->fmt = ht_results_format_of(path);
-  if (strlen(path) >= sizeof r->path) {
-    ht_format_error(err, errlen, "results file '%s': path too long", path);
+  if (ht_output_resolve(path, r->fmt == HT_RESULTS_CSV, r->path, sizeof r->path, &r->stream, err,
+                        errlen) != HT_OK) {
     free(r);
     return NULL;
   }
@@ -153,8 +317,15 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
   r->ncol = spec->ncol;
   r->names = calloc((size_t)r->ncol, sizeof(char*));
   r->units = calloc((size_t)r->ncol, sizeof(char*));
-  if (r->fmt == HT_RESULTS_MAT) r->cols = calloc((size_t)r->ncol, sizeof(double*));
-  int ok = r->names && r->units && (r->fmt != HT_RESULTS_MAT || r->cols);
+  int ok = r->names && r->units;
+  if (r->fmt == HT_RESULTS_MAT) {
+    ok = ok && (r->cols = calloc((size_t)r->ncol, sizeof(double*))) != NULL;
+  } else {
+    r->last = malloc(sizeof(double) * (size_t)r->ncol);
+    r->last_txt = malloc(sizeof r->last_txt[0] * (size_t)r->ncol);
+    r->last_len = calloc((size_t)r->ncol, 1);
+    ok = ok && r->last && r->last_txt && r->last_len;
+  }
   for (int i = 0; ok && i < r->ncol; ++i) {
     const char* u = spec->units && spec->units[i] ? spec->units[i] : "-";
     r->names[i] = dup_str(spec->names[i] ? spec->names[i] : "");
@@ -162,6 +333,16 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
     ok = r->names[i] && r->units[i];
   }
   if (ok && spec->scenario) ok = (r->scenario = dup_str(spec->scenario)) != NULL;
+  size_t header = 1;
+  for (int i = 0; ok && i < r->ncol; ++i) header += strlen(r->names[i]) + 1;
+  if (ok && r->fmt == HT_RESULTS_CSV) {
+    /* a value is at most 24 characters ("-1.234567891e-308"), plus its comma */
+    r->rowmax = 25 * (size_t)r->ncol + 1;
+    r->cap = (size_t)1 << 20;
+    if (r->cap < 4 * r->rowmax) r->cap = 4 * r->rowmax;
+    if (r->cap < header) r->cap = header;
+    ok = (r->buf = malloc(r->cap + 32)) != NULL; /* +32: a value is copied as 32 bytes */
+  }
   if (!ok) {
     ht_format_error(err, errlen, "out of memory");
     free_writer(r);
@@ -186,53 +367,126 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
         }
     }
   }
-  snprintf(r->path, sizeof r->path, "%s", path);
-  snprintf(r->tmp, sizeof r->tmp, "%s.tmp.XXXXXX", path);
-  const int fd = mkstemp(r->tmp);
-  if (fd < 0) {
-    ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
-    free_writer(r);
-    return NULL;
-  }
-  /* mkstemp makes the file 0600; give it the mode fopen would have */
-  const mode_t mask = umask(0);
-  umask(mask);
-  (void)fchmod(fd, 0666 & ~mask);
-  if (r->fmt == HT_RESULTS_CSV) {
-    r->f = fdopen(fd, "w");
-    if (!r->f) {
-      ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
-      close(fd);
-      unlink(r->tmp);
+  if (r->stream) {
+    /* a FIFO or a character device: written through, as it goes */
+    r->fd = open(r->path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (r->fd < 0) {
+      ht_format_error(err, errlen, "cannot open '%s': %s", path, strerror(errno));
       free_writer(r);
       return NULL;
     }
-    setvbuf(r->f, NULL, _IOFBF, 1 << 16);
-    for (int i = 0; i < r->ncol; ++i) fprintf(r->f, "%s%s", i ? "," : "", r->names[i]);
-    fputc('\n', r->f);
   } else {
-    close(fd); /* matio writes the file at close, under the temporary name */
+    snprintf(r->tmp, sizeof r->tmp, "%s.tmp.XXXXXX", r->path);
+    const int fd = mkstemp(r->tmp);
+    if (fd < 0) {
+      ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
+      free_writer(r);
+      return NULL;
+    }
+    /* mkstemp makes the file 0600; give it the mode open(O_CREAT) would have */
+    const mode_t mask = umask(0);
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    if (r->fmt == HT_RESULTS_CSV)
+      r->fd = fd;
+    else
+      close(fd); /* matio writes the file at close, under the temporary name */
+  }
+  if (r->fmt == HT_RESULTS_CSV) {
+    char* p = r->buf;
+    for (int i = 0; i < r->ncol; ++i) {
+      if (i) *p++ = ',';
+      const size_t k = strlen(r->names[i]);
+      memcpy(p, r->names[i], k);
+      p += k;
+    }
+    *p++ = '\n';
+    r->len = (size_t)(p - r->buf);
   }
   return r;
+}
+
+/* Writes the buffer out.  On a failure the file keeps only complete rows
+ * (a regular file is cut back to the end of the last complete one), later
+ * rows are refused and the message says how many rows the file holds. */
+static int csv_flush(ht_results* r) {
+  if (r->failed) return HT_EFILE;
+  size_t done = 0;
+  while (done < r->len) {
+    const ssize_t k = write(r->fd, r->buf + done, r->len - done);
+    if (k > 0) {
+      done += (size_t)k;
+      continue;
+    }
+    if (k < 0 && errno == EINTR) continue;
+    const int e = k < 0 ? errno : ENOSPC;
+    /* complete rows among what did get out */
+    size_t keep = 0;
+    long rows = 0;
+    for (size_t i = 0; i < done; ++i)
+      if (r->buf[i] == '\n') {
+        keep = i + 1;
+        ++rows;
+      }
+    const int header_out = r->on_disk > 0 || keep > 0;
+    if (r->on_disk == 0 && rows > 0) --rows; /* the header line */
+    r->rows_on_disk += rows;
+    r->failed = 1;
+    if (!r->stream) {
+      const int cut = ftruncate(r->fd, r->on_disk + (off_t)keep);
+      r->on_disk += (off_t)keep;
+      if (!header_out)
+        ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s; nothing was written",
+                        r->path, strerror(e));
+      else
+        ht_format_error(r->errmsg, sizeof r->errmsg,
+                        "writing '%s' failed: %s; it keeps the header and the first %ld complete "
+                        "rows%s",
+                        r->path, strerror(e), r->rows_on_disk,
+                        cut == 0 ? "" : " (and part of the next: it could not be cut back)");
+    } else {
+      r->on_disk += (off_t)done;
+      ht_format_error(r->errmsg, sizeof r->errmsg,
+                      "writing '%s' failed: %s; %ld complete rows reached it%s", r->path,
+                      strerror(e), r->rows_on_disk,
+                      done > keep ? ", then part of the next" : "");
+    }
+    r->len = 0;
+    r->buf_rows = 0;
+    return HT_EFILE;
+  }
+  r->rows_on_disk += r->buf_rows;
+  r->on_disk += (off_t)r->len;
+  r->len = 0;
+  r->buf_rows = 0;
+  return HT_OK;
 }
 
 int ht_results_write_row(ht_results* r, const double* row) {
   if (!r || !row) return HT_EINVAL;
   if (r->fmt == HT_RESULTS_CSV) {
-    char buf[32];
+    if (r->failed) return HT_EFILE;
+    if (r->cap - r->len < r->rowmax && csv_flush(r) != HT_OK) return HT_EFILE;
+    char* p = r->buf + r->len;
     for (int k = 0; k < r->ncol; ++k) {
-      const int n = format_double(buf, sizeof buf, row[k]);
-      if (k) fputc(',', r->f);
-      fwrite(buf, 1, (size_t)n, r->f);
+      if (k) *p++ = ',';
+      /* a column that repeats its value reuses its text (set points, heat
+       * input, zeros before the fan starts) */
+      if (r->rows > 0 && memcmp(&row[k], &r->last[k], sizeof(double)) == 0) {
+        memcpy(p, r->last_txt[k], 32); /* fixed size: two moves, not a call */
+      } else {
+        r->last[k] = row[k];
+        r->last_len[k] = (unsigned char)ht_results_format_double(p, row[k]);
+        memcpy(r->last_txt[k], p, 32);
+      }
+      p += r->last_len[k];
     }
-    fputc('\n', r->f);
-    if (ferror(r->f)) {
-      ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
-      return HT_EFILE;
-    }
+    *p++ = '\n';
+    r->len = (size_t)(p - r->buf);
+    r->buf_rows++;
   } else {
-    if (r->rows == r->cap) {
-      const long cap = r->cap ? 2 * r->cap : 4096;
+    if (r->rows == r->cap_rows) {
+      const long cap = r->cap_rows ? 2 * r->cap_rows : 4096;
       for (int k = 0; k < r->ncol; ++k) {
         double* p = realloc(r->cols[k], sizeof(double) * (size_t)cap);
         if (!p) {
@@ -242,7 +496,7 @@ int ht_results_write_row(ht_results* r, const double* row) {
         }
         r->cols[k] = p;
       }
-      r->cap = cap;
+      r->cap_rows = cap;
     }
     for (int k = 0; k < r->ncol; ++k) r->cols[k][r->rows] = row[k];
   }
@@ -250,7 +504,35 @@ int ht_results_write_row(ht_results* r, const double* row) {
   return HT_OK;
 }
 
+int ht_results_flush(ht_results* r) {
+  if (!r) return HT_EINVAL;
+  if (r->fmt != HT_RESULTS_CSV) return HT_OK;
+  return csv_flush(r);
+}
+
+int ht_results_reserve(ht_results* r, long rows) {
+  if (!r || rows < 0) return HT_EINVAL;
+  if (r->fmt != HT_RESULTS_MAT || rows <= r->cap_rows) return HT_OK;
+  for (int k = 0; k < r->ncol; ++k) {
+    double* p = realloc(r->cols[k], sizeof(double) * (size_t)rows);
+    if (!p) return HT_ENOMEM; /* the columns allocated so far stay valid */
+    r->cols[k] = p;
+  }
+  r->cap_rows = rows;
+  return HT_OK;
+}
+
+int ht_results_set_compress(ht_results* r, int on) {
+  if (!r || r->fmt != HT_RESULTS_MAT) return HT_EINVAL;
+  r->compress = on != 0;
+  return HT_OK;
+}
+
 long ht_results_rows(const ht_results* r) { return r ? r->rows : 0; }
+
+long ht_results_rows_saved(const ht_results* r) {
+  return (r && r->fmt == HT_RESULTS_CSV) ? r->rows_on_disk : 0;
+}
 
 const char* ht_results_errmsg(const ht_results* r) { return r ? r->errmsg : ""; }
 
@@ -287,10 +569,85 @@ static matvar_t* mat_string_struct(const char* name, int n, char* const* names,
   return st;
 }
 
+/* The string s is a 1 x n char array holding text. */
+static int mat_string_is(const matvar_t* v, const char* text) {
+  const size_t n = strlen(text);
+  if (!v || v->class_type != MAT_C_CHAR || v->rank != 2 || v->dims[0] * v->dims[1] != n) return 0;
+  if (n == 0) return 1;
+  if (!v->data) return 0;
+  if (v->data_type == MAT_T_UINT16 || v->data_type == MAT_T_UTF16) {
+    const unsigned short* w = v->data;
+    for (size_t i = 0; i < n; ++i)
+      if (w[i] != (unsigned char)text[i]) return 0;
+    return 1;
+  }
+  return memcmp(v->data, text, n) == 0;
+}
+
+static int mat_struct_is(matvar_t* st, const char* name, int n, char* const* fields,
+                         const char* const* values) {
+  if (!st || !st->name || strcmp(st->name, name) != 0 || st->class_type != MAT_C_STRUCT ||
+      (int)Mat_VarGetNumberOfFields(st) != n)
+    return 0;
+  for (int i = 0; i < n; ++i)
+    if (!mat_string_is(Mat_VarGetStructFieldByName(st, fields[i], 0), values[i])) return 0;
+  return 1;
+}
+
+/* The top-level elements of a MAT v5 file (a 128-byte header, then tag
+ * (type, bytes) + data, one per variable) must be n and end exactly at the
+ * end of the file: a write that failed part way leaves a shorter file. */
+static int mat_layout_ok(const char* path, int n) {
+  FILE* f = fopen(path, "rb");
+  if (!f) return 0;
+  struct stat st;
+  int ok = fstat(fileno(f), &st) == 0 && st.st_size >= 128;
+  long long off = 128;
+  for (int i = 0; ok && i < n; ++i) {
+    uint32_t tag[2];
+    ok = fseeko(f, (off_t)off, SEEK_SET) == 0 && fread(tag, sizeof tag, 1, f) == 1;
+    if (ok) off += 8 + (long long)tag[1];
+    ok = ok && off <= (long long)st.st_size;
+  }
+  fclose(f);
+  return ok && off == (long long)st.st_size;
+}
+
+/* libmatio does not report failed writes (a full disk gives a truncated
+ * file and success), so the file is read back and compared with what is in
+ * memory: every column bit for bit, the units and the meta strings. */
+static int verify_mat(ht_results* r, int nmeta, char* const* mfields, const char* const* mvalues) {
+  mat_t* mat = Mat_Open(r->tmp, MAT_ACC_RDONLY);
+  if (!mat) return 0;
+  int ok = 1;
+  for (int k = 0; k < r->ncol && ok; ++k) {
+    matvar_t* v = Mat_VarReadNext(mat);
+    ok = v && v->name && strcmp(v->name, r->names[k]) == 0 && v->class_type == MAT_C_DOUBLE &&
+         v->rank == 2 && v->dims[0] == (size_t)r->rows && v->dims[1] == 1 &&
+         (r->rows == 0 ||
+          (v->data && memcmp(v->data, r->cols[k], sizeof(double) * (size_t)r->rows) == 0));
+    if (v) Mat_VarFree(v);
+  }
+  if (ok) {
+    matvar_t* u = Mat_VarReadNext(mat);
+    ok = mat_struct_is(u, "units", r->ncol, r->names, (const char* const*)r->units);
+    if (u) Mat_VarFree(u);
+  }
+  if (ok) {
+    matvar_t* m = Mat_VarReadNext(mat);
+    ok = mat_struct_is(m, "meta", nmeta, mfields, mvalues);
+    if (m) Mat_VarFree(m);
+  }
+  Mat_Close(mat);
+  return ok;
+}
+
 static int write_mat(ht_results* r) {
+  const enum matio_compression z = r->compress ? MAT_COMPRESSION_ZLIB : MAT_COMPRESSION_NONE;
   mat_t* mat = Mat_CreateVer(r->tmp, NULL, MAT_FT_MAT5);
   if (!mat) {
-    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot create MAT file '%s'", r->tmp);
+    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot create MAT file '%s': %s", r->tmp,
+                    strerror(errno));
     return HT_EFILE;
   }
   int bad = 0;
@@ -300,27 +657,40 @@ static int write_mat(ht_results* r) {
     matvar_t* v = Mat_VarCreate(r->names[k], MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
                                 r->rows ? (void*)r->cols[k] : (void*)&k_empty,
                                 MAT_F_DONT_COPY_DATA);
-    bad = !v || Mat_VarWrite(mat, v, MAT_COMPRESSION_ZLIB) != 0;
+    bad = !v || Mat_VarWrite(mat, v, z) != 0;
     if (v) Mat_VarFree(v);
   }
   if (!bad) {
     matvar_t* u = mat_string_struct("units", r->ncol, r->names, (const char* const*)r->units);
-    bad = !u || Mat_VarWrite(mat, u, MAT_COMPRESSION_ZLIB) != 0;
+    bad = !u || Mat_VarWrite(mat, u, z) != 0;
     if (u) Mat_VarFree(u);
   }
+  char rows[32];
+  snprintf(rows, sizeof rows, "%ld", r->rows);
+  char* fields[] = {"scenario", "version", "rows", "format"};
+  const char* values[] = {r->scenario ? r->scenario : "", ht_version(), rows,
+                          "one double column vector per column; units in struct units"};
   if (!bad) {
-    char rows[32];
-    snprintf(rows, sizeof rows, "%ld", r->rows);
-    char* fields[] = {"scenario", "version", "rows", "format"};
-    const char* values[] = {r->scenario ? r->scenario : "", ht_version(), rows,
-                            "one double column vector per column; units in struct units"};
     matvar_t* m = mat_string_struct("meta", 4, fields, values);
-    bad = !m || Mat_VarWrite(mat, m, MAT_COMPRESSION_ZLIB) != 0;
+    bad = !m || Mat_VarWrite(mat, m, z) != 0;
     if (m) Mat_VarFree(m);
   }
   if (Mat_Close(mat) != 0) bad = 1;
+  /* uncompressed: the layout must account for every byte of the file;
+   * compressed: also read back (a zlib stream can be cut anywhere) */
+  if (!bad && (!mat_layout_ok(r->tmp, r->ncol + 2) ||
+               (r->compress && !verify_mat(r, 4, fields, values)))) {
+    struct stat st;
+    const long long size = stat(r->tmp, &st) == 0 ? (long long)st.st_size : -1;
+    ht_format_error(r->errmsg, sizeof r->errmsg,
+                    "writing MAT file '%s' failed: it did not read back complete (%lld bytes "
+                    "reached the disk: full, or over a file size limit?); no MAT file is written",
+                    r->path, size);
+    return HT_EFILE;
+  }
   if (bad) {
-    ht_format_error(r->errmsg, sizeof r->errmsg, "writing MAT file '%s' failed", r->path);
+    ht_format_error(r->errmsg, sizeof r->errmsg,
+                    "writing MAT file '%s' failed; no MAT file is written", r->path);
     return HT_EFILE;
   }
   return HT_OK;
@@ -330,31 +700,36 @@ static int write_mat(ht_results* r) {
 int ht_results_close(ht_results** rp, char* err, size_t errlen) {
   if (!rp || !*rp) return HT_EINVAL;
   ht_results* r = *rp;
-  int rc = HT_OK;
+  int rc = HT_OK, keep = 0;
   if (r->fmt == HT_RESULTS_CSV) {
-    const int bad = ferror(r->f);
-    const int closed = fclose(r->f);
-    r->f = NULL;
-    if (bad || closed != 0) {
-      ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path, strerror(errno));
+    rc = csv_flush(r);
+    /* a regular file keeps its complete rows even when a write failed */
+    keep = r->on_disk > 0;
+    if (r->fd >= 0 && close(r->fd) != 0 && rc == HT_OK) {
+      ht_format_error(r->errmsg, sizeof r->errmsg, "writing '%s' failed: %s", r->path,
+                      strerror(errno));
       rc = HT_EFILE;
+      keep = 0;
     }
+    r->fd = -1;
   } else {
 #ifdef HT_HAVE_MATIO
     rc = write_mat(r);
 #else
     rc = HT_EFILE;
 #endif
+    keep = rc == HT_OK;
   }
-  if (rc == HT_OK && rename(r->tmp, r->path) != 0) {
-    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot rename '%s' to '%s': %s", r->tmp, r->path,
-             strerror(errno));
-    rc = HT_EFILE;
+  if (!r->stream) {
+    if (keep && rename(r->tmp, r->path) != 0) {
+      ht_format_error(r->errmsg, sizeof r->errmsg, "cannot rename '%s' to '%s': %s", r->tmp,
+                      r->path, strerror(errno));
+      rc = HT_EFILE;
+      keep = 0;
+    }
+    if (!keep) unlink(r->tmp);
   }
-  if (rc != HT_OK) {
-    ht_format_error(err, errlen, "%s", r->errmsg);
-    unlink(r->tmp);
-  }
+  if (rc != HT_OK) ht_format_error(err, errlen, "%s", r->errmsg);
   free_writer(r);
   *rp = NULL;
   return rc;
@@ -363,8 +738,8 @@ int ht_results_close(ht_results** rp, char* err, size_t errlen) {
 void ht_results_abort(ht_results** rp) {
   if (!rp || !*rp) return;
   ht_results* r = *rp;
-  if (r->f) fclose(r->f);
-  unlink(r->tmp);
+  if (r->fd >= 0) close(r->fd);
+  if (!r->stream) unlink(r->tmp);
   free_writer(r);
   *rp = NULL;
 }

@@ -6,13 +6,33 @@
  *   - ".mat": MAT v5 (MATLAB, Octave, scipy.io.loadmat) through libmatio: one
  *     double column vector (rows x 1) per column under the column's name, a
  *     struct `units` whose fields are the column names holding unit strings,
- *     and a struct `meta` (scenario, version, rows).  Rows are buffered in
- *     memory and the file is written at close;
+ *     and a struct `meta` (scenario, version, rows).  Uncompressed unless the
+ *     writer is told ht_results_set_compress (zlib: Test 1's file is 30 MB instead
+ *     of 56 MB, and takes several times the simulation to write).
+ *     Rows are buffered in memory and the file is written at close, then
+ *     checked, since libmatio does not report failed writes: the sizes of its
+ *     variables must add up to the file's size, and a compressed file is read
+ *     back and compared with the rows in memory;
  *   - anything else: CSV, a header line of the column names, then one line per
- *     row, numbers with 10 significant digits, written as it goes.
- * Either way the data go to a temporary file beside the target that is renamed
- * into place by ht_results_close, so a reader never sees half a file; a run
- * that fails still closes its writer and keeps the rows up to the failure.
+ *     row.  Numbers are printed with 10 significant digits, the same text as
+ *     printf("%.10g") (correctly rounded, ties to even; "nan", "inf" and
+ *     "-inf" as printf spells them) but formatted without printf; rows are
+ *     buffered (1 MiB) and written with write(2), every write checked.
+ * Where the data go (ht_output_resolve):
+ *   - a new path or a regular file: a temporary file beside it
+ *     (path.tmp.XXXXXX), renamed into place by ht_results_close, so a reader
+ *     never sees half a file and a refused or aborted writer leaves what was
+ *     there;
+ *   - a symlink to a regular file: followed; the file it points at is
+ *     replaced (the link stays).  A symlink to nothing is refused;
+ *   - a FIFO or a character device (/dev/null, /dev/stdout on a pipe): a CSV
+ *     is written straight through, as it goes; a MAT file is refused;
+ *   - a directory, a block device or a socket: refused.
+ * When a CSV write fails (a full disk, a file size limit) the file keeps the
+ * header and every complete row written before the failure (a regular file is
+ * cut back to the end of the last complete row) and is still renamed into
+ * place; the message says how many rows it holds.  A MAT file that fails is
+ * not put in place.
  *
  * ht_plot draws a results CSV with gnuplot (gnuplot-nox): the four-panel
  * figure of Frick (2007), Figures 4.10 and 4.13, or the campaign summary bar
@@ -57,9 +77,24 @@ typedef struct ht_results_spec {
   const char* scenario;      /* scenario name for the meta struct, or NULL   */
 } ht_results_spec;
 
-/* Opens a writer on a temporary file next to path (path.tmp.XXXXXX).  Returns
- * NULL with a message in err when the directory is not writable, a name is
- * not a valid MAT variable name, MAT support is missing, or memory ran out. */
+/* Where output to path goes: HT_OK with *stream = 0 and target the regular
+ * file to replace (path, or the file a symlink points at), or *stream = 1
+ * (path is a FIFO or a character device, written through; only when
+ * allow_stream).  HT_EINVAL with a message for a directory, a dangling
+ * symlink, a block device, a socket, or a stream when !allow_stream;
+ * HT_EFILE when the directory is missing or not writable. */
+int ht_output_resolve(const char* path, int allow_stream, char* target, size_t n, int* stream,
+                      char* err, size_t errlen);
+
+/* v as printf("%.10g", v) prints it, formatted without printf; buf holds at
+ * least 32 characters.  Returns the length. */
+int ht_results_format_double(char* buf, double v);
+
+/* Opens a writer on a temporary file next to path (path.tmp.XXXXXX), or on
+ * path itself when it is a FIFO or a character device (CSV only).  Returns
+ * NULL with a message in err when ht_output_resolve refuses the path, the
+ * directory is not writable, a name is not a valid MAT variable name, MAT
+ * support is missing, or memory ran out. */
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
                             size_t errlen);
 
@@ -67,13 +102,32 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
  * HT_ENOMEM (MAT buffer), with a message in ht_results_errmsg. */
 int ht_results_write_row(ht_results* r, const double* row);
 
+/* MAT: allocates room for rows rows up front (the run's expected length),
+ * so the columns are not copied as they grow.  HT_OK (also for CSV, where it
+ * does nothing) or HT_ENOMEM. */
+int ht_results_reserve(ht_results* r, long rows);
+
+/* MAT: compress the variables with zlib (on nonzero); call before close.
+ * HT_OK; HT_EINVAL for a CSV writer. */
+int ht_results_set_compress(ht_results* r, int on);
+
 /* Rows written so far. */
 long ht_results_rows(const ht_results* r);
+
+/* CSV: writes out the buffered rows; HT_OK, or HT_EFILE after a failed write
+ * (message in ht_results_errmsg).  MAT: nothing to do (HT_OK). */
+int ht_results_flush(ht_results* r);
+
+/* CSV: complete rows known to be in the file (after ht_results_flush: all of
+ * them, or those kept after a failed write).  MAT: 0 (written at close). */
+long ht_results_rows_saved(const ht_results* r);
 const char* ht_results_errmsg(const ht_results* r);
 
-/* Finishes the file (MAT: writes it), renames it into place, frees the writer
- * and NULLs *r.  HT_OK, or HT_EFILE with a message in err (the temporary file
- * is removed). */
+/* Finishes the file (MAT: writes it and reads it back), renames it into
+ * place, frees the writer and NULLs *r.  HT_OK, or HT_EFILE with a message in
+ * err: a CSV whose write failed keeps its complete rows and is renamed into
+ * place all the same (the message says how many); a MAT file that failed is
+ * removed. */
 int ht_results_close(ht_results** r, char* err, size_t errlen);
 
 /* Drops the temporary file without renaming; frees and NULLs *r. */
