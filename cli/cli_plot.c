@@ -20,7 +20,7 @@ int cli_check_figure_path(const char* path) {
     cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", path);
     return -1;
   }
-  return cli_dir_writable(path);
+  return cli_output_ok(path, 0);
 }
 
 static void plot_usage(FILE* f) {
@@ -113,7 +113,9 @@ int cmd_plot(int argc, char** argv) {
   const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : HT_PLOT_RUN, err, sizeof err);
   if (rc != HT_OK) {
     cli_error("plot: %s", err);
-    return (rc == HT_EINVAL || rc == HT_EFILE) ? CLI_BADINPUT : CLI_FAILED;
+    /* the inputs were checked above: what fails now is a CSV that is not
+     * results (2), or writing the script or the figure (1) */
+    return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
   }
   printf("wrote %s (gnuplot script beside it)\n", out);
   return CLI_OK;

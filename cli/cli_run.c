@@ -780,6 +780,7 @@ static int has_ext(const char* path, const char* ext) {
 static int check_outputs(const cli_run_spec* spec, const char* metrics_path, int derived) {
   const char* outs[3] = {spec->csv_path, spec->mat_path, metrics_path};
   const char* what[3] = {derived ? "--plot's CSV" : "--out", "--out", "--metrics-json"};
+  int streams[3] = {0, 0, 0};
   for (int j = 0; j < 3; ++j) {
     if (!outs[j]) continue;
     char target[4096], err[1024];
@@ -800,23 +801,36 @@ static int check_outputs(const cli_run_spec* spec, const char* metrics_path, int
                 outs[j]);
       return -1;
     }
+    streams[j] = stream;
+    if (stream) continue; /* a FIFO or device (/dev/null twice is fine) */
     if (spec->yaml_path && same_file(outs[j], spec->yaml_path)) {
       cli_error("%s '%s' is the scenario file: expected another name", what[j], outs[j]);
       return -1;
     }
     for (int i = 0; i < j; ++i)
-      if (outs[i] && same_file(outs[i], outs[j])) {
+      if (outs[i] && !streams[i] && same_file(outs[i], outs[j])) {
         cli_error("%s '%s' is also %s: expected two names", what[j], outs[j], what[i]);
         return -1;
       }
   }
   if (spec->plot_path) {
+    char target[4096], err[1024];
+    int stream = 0;
+    if (spec->csv_path &&
+        ht_output_resolve(spec->csv_path, 1, target, sizeof target, &stream, err, sizeof err) ==
+            HT_OK &&
+        stream) {
+      cli_error("--plot '%s' draws from the CSV, and '%s' is a FIFO or device: give the figure "
+                "its own --out NAME.csv",
+                spec->plot_path, spec->csv_path);
+      return -1;
+    }
     if (spec->yaml_path && same_file(spec->plot_path, spec->yaml_path)) {
       cli_error("--plot '%s' is the scenario file: expected another name", spec->plot_path);
       return -1;
     }
     for (int i = 0; i < 3; ++i)
-      if (outs[i] && same_file(outs[i], spec->plot_path)) {
+      if (outs[i] && !streams[i] && same_file(outs[i], spec->plot_path)) {
         cli_error("--plot '%s' is also %s: expected two names", spec->plot_path, what[i]);
         return -1;
       }

@@ -254,10 +254,46 @@ static int script_summary(FILE* g, const char* data, const csv_info* h, const ch
   return HT_OK;
 }
 
+/* A figure file is complete: a PNG ends with its IEND chunk, an SVG with
+ * </svg>, a PDF has %%EOF in its last 64 bytes. */
+static int figure_complete(const char* path, const char* ext) {
+  FILE* f = fopen(path, "rb");
+  if (!f) return 0;
+  unsigned char tail[64];
+  size_t n = 0;
+  if (fseek(f, -(long)sizeof tail, SEEK_END) != 0) rewind(f);
+  n = fread(tail, 1, sizeof tail, f);
+  fclose(f);
+  if (strcasecmp(ext, ".png") == 0) {
+    static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+    return n >= 12 && memcmp(tail + n - 12, iend, 12) == 0;
+  }
+  while (n > 0 && (tail[n - 1] == '\n' || tail[n - 1] == '\r' || tail[n - 1] == ' ')) --n;
+  if (strcasecmp(ext, ".svg") == 0) return n >= 6 && memcmp(tail + n - 6, "</svg>", 6) == 0;
+  for (size_t i = 0; i + 5 <= n; ++i)
+    if (memcmp(tail + i, "%%EOF", 5) == 0) return 1;
+  return 0;
+}
+
 /* Runs gnuplot on script in dir; HT_OK, HT_ENOTFOUND or HT_EIO. */
-static int run_gnuplot(const char* dir, const char* script, char* err, size_t errlen) {
+static int run_gnuplot(const char* dir, const char* script, const char* out_tmp, char* err,
+                       size_t errlen) {
   const char* prog = getenv("HT_GNUPLOT");
   if (!prog || !*prog) prog = "gnuplot";
+  /* the script names the figure; this run writes it under a temporary name
+   * (ht_out, a gnuplot single-quoted string) that is checked and renamed */
+  char def[2 * PATH_MAX + 16];
+  {
+    size_t k = 0;
+    memcpy(def, "ht_out='", 8);
+    k = 8;
+    for (const char* q = out_tmp; *q && k + 4 < sizeof def; ++q) {
+      if (*q == '\'') def[k++] = '\'';
+      def[k++] = *q;
+    }
+    def[k++] = '\'';
+    def[k] = '\0';
+  }
   int pfd[2];
   if (pipe(pfd) != 0) {
     ht_format_error(err, errlen, "cannot run gnuplot: %s", strerror(errno));
@@ -277,7 +313,7 @@ static int run_gnuplot(const char* dir, const char* script, char* err, size_t er
     close(pfd[0]);
     close(pfd[1]);
     if (chdir(dir) != 0) _exit(126);
-    execlp(prog, prog, script, (char*)NULL);
+    execlp(prog, prog, "-e", def, script, (char*)NULL);
     _exit(errno == ENOENT ? 127 : 126);
   }
   close(pfd[1]);
@@ -377,9 +413,14 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
             csv_path);
     rc = HT_EINVAL;
   }
-  char odir[PATH_MAX], cdir[PATH_MAX], data[PATH_MAX], script[PATH_MAX + 8];
+  char odir[PATH_MAX], cdir[PATH_MAX], data[PATH_MAX], script[PATH_MAX + 8], target[PATH_MAX];
   if (rc == HT_OK) {
-    real_dir(out_path, odir);
+    /* a regular file or a new one; a symlink is followed */
+    rc = ht_output_resolve(out_path, 0, target, sizeof target, NULL, err, errlen);
+    if (rc == HT_EINVAL) rc = HT_EFILE;
+  }
+  if (rc == HT_OK) {
+    real_dir(target, odir);
     real_dir(csv_path, cdir);
     if (!odir[0]) {
       ht_format_error(err, errlen, "figure '%s': its directory does not exist", out_path);
@@ -391,12 +432,23 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
       snprintf(data, sizeof data, "%s", base_of(csv_path));
     }
   }
-  char path_gp[PATH_MAX + 16];
+  char path_gp[PATH_MAX + 16], gp_tmp[PATH_MAX + 32];
   if (rc == HT_OK) {
-    const char* b = base_of(out_path);
+    const char* b = base_of(target);
     snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
     ht_format_error(path_gp, sizeof path_gp, "%s/%s", odir, script);
-    FILE* g = fopen(path_gp, "w");
+    snprintf(gp_tmp, sizeof gp_tmp, "%s.tmp.XXXXXX", path_gp);
+    const int gfd = mkstemp(gp_tmp);
+    FILE* g = gfd >= 0 ? fdopen(gfd, "w") : NULL;
+    if (gfd >= 0 && !g) {
+      close(gfd);
+      unlink(gp_tmp);
+    }
+    if (g) {
+      const mode_t mask = umask(0);
+      umask(mask);
+      (void)fchmod(gfd, 0666 & ~mask);
+    }
     if (!g) {
       ht_format_error(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
       rc = HT_EFILE;
@@ -415,9 +467,9 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
               g);
       else
         fputs("# Curves against the first column (Figures 3.5/3.6 style).\n", g);
-      fprintf(g, "set terminal %s\nset output ", term);
-      gp_quote(g, base_of(out_path));
-      fputc('\n', g);
+      fprintf(g, "set terminal %s\nif (!exists('ht_out')) ht_out = ", term);
+      gp_quote(g, base_of(target));
+      fputs("\nset output ht_out\n", g);
       if (kind == HT_PLOT_RUN) {
         char title[512];
         snprintf(title, sizeof title, "%s", base_of(csv_path));
@@ -428,13 +480,51 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
       } else {
         rc = script_curves(g, data, h, err, errlen);
       }
-      if (fclose(g) != 0 && rc == HT_OK) {
-        ht_format_error(err, errlen, "writing '%s' failed: %s", path_gp, strerror(errno));
+      const int flushed = fflush(g) == 0 && !ferror(g);
+      const int e = errno;
+      if ((fclose(g) != 0 || !flushed) && rc == HT_OK) {
+        ht_format_error(err, errlen, "writing '%s' failed: %s", path_gp, strerror(flushed ? errno : e));
         rc = HT_EFILE;
       }
+      if (rc == HT_OK && rename(gp_tmp, path_gp) != 0) {
+        ht_format_error(err, errlen, "cannot rename '%s' to '%s': %s", gp_tmp, path_gp,
+                        strerror(errno));
+        rc = HT_EFILE;
+      }
+      if (rc != HT_OK) unlink(gp_tmp);
     }
   }
   free(h);
   if (rc != HT_OK) return rc;
-  return run_gnuplot(odir, script, err, errlen);
+  /* the figure: written by gnuplot under a temporary name, checked to be
+   * complete (gnuplot does not report a full disk), renamed into place */
+  char fig_tmp[PATH_MAX + 32];
+  snprintf(fig_tmp, sizeof fig_tmp, "%s/%s.tmp.XXXXXX", odir, base_of(target));
+  const int ffd = mkstemp(fig_tmp);
+  if (ffd < 0) {
+    ht_format_error(err, errlen, "cannot create '%s': %s", out_path, strerror(errno));
+    return HT_EFILE;
+  }
+  close(ffd);
+  {
+    const mode_t mask = umask(0);
+    umask(mask);
+    (void)chmod(fig_tmp, 0666 & ~mask);
+  }
+  rc = run_gnuplot(odir, script, base_of(fig_tmp), err, errlen);
+  if (rc == HT_OK && !figure_complete(fig_tmp, ext)) {
+    struct stat st;
+    const long long size = stat(fig_tmp, &st) == 0 ? (long long)st.st_size : -1;
+    ht_format_error(err, errlen,
+                    "figure '%s' was not written completely (%lld bytes: a full disk?); no figure "
+                    "is written",
+                    out_path, size);
+    rc = HT_EFILE;
+  }
+  if (rc == HT_OK && rename(fig_tmp, target) != 0) {
+    ht_format_error(err, errlen, "cannot rename '%s' to '%s': %s", fig_tmp, target, strerror(errno));
+    rc = HT_EFILE;
+  }
+  if (rc != HT_OK) unlink(fig_tmp);
+  return rc;
 }

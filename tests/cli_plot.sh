@@ -15,7 +15,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 [ -s r.csv ] && [ -s r.mat ] && [ -s fig.png ] && [ -s fig.gp ] || fail "run --plot: missing files"
 [ ! -s err.txt ] || fail "stderr is not a terminal, yet it got: $(cat err.txt)"
 ls | grep -q '\.tmp\.' && fail "temporary files left behind"
-grep -q "set output 'fig.png'" fig.gp || fail "script does not draw fig.png"
+grep -q "ht_out = 'fig.png'" fig.gp || fail "script does not draw fig.png"
 
 "$bin" run --set duration_s=10 --out only.mat --plot p.svg -q >/dev/null 2>&1 || fail "--out .mat --plot"
 [ -s p.svg ] && [ -s p.csv ] && [ -s only.mat ] || fail "--out only.mat --plot p.svg: files"

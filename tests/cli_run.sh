@@ -40,7 +40,7 @@ rows=$(($(wc -l <t8.csv) - 1))
 grep -q "^test08:" out.txt || fail "scenario name not printed: $(head -1 out.txt)"
 
 # SIGINT stops the run: exit 1, the rows so far are kept under the final name
-"$bin" run --set duration_s=100000 --quiet --out long.csv >out.txt 2>err.txt &
+"$bin" run --set duration_s=100000 --every 10 --quiet --out long.csv >out.txt 2>err.txt &
 pid=$!
 sleep 1.5
 kill -INT $pid

@@ -4,7 +4,11 @@
  * Subtests: a writer fed known rows (CSV and MAT from one row stream, values
  * compared at the CSV's 10 significant digits); the command-line program's
  * `run --out x.csv --out x.mat` on a short Test 1 (every column, every row);
- * refusals (a bad MAT name, a missing directory) leave no file behind.
+ * refusals (a bad MAT name, a missing directory) leave no file behind; the
+ * CSV number formatter gives printf("%.10g")'s text for millions of random
+ * values (ties, subnormals, huge, tiny, negative, NaN, inf); a compressed MAT
+ * file holds the same data; output paths (a FIFO written through, a symlink
+ * followed, a directory and a dangling link refused).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -13,7 +17,11 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -210,8 +218,189 @@ static void test_cli_run_csv_and_mat(void** st) {
   rmdir(dir);
 }
 
+/* xorshift64: repeatable random bits */
+static uint64_t g_rng = 0x9E3779B97F4A7C15ull;
+static uint64_t rnd(void) {
+  g_rng ^= g_rng << 13;
+  g_rng ^= g_rng >> 7;
+  g_rng ^= g_rng << 17;
+  return g_rng;
+}
+
+/* The formatter's text is printf("%.10g")'s, byte for byte: correctly
+ * rounded to 10 significant digits (ties to even), so a value read back
+ * equals the computed one rounded to the printed precision. */
+static void test_format_double_is_printf(void** st) {
+  (void)st;
+  char a[64], b[64];
+  long n = 0, bad = 0;
+  const double special[] = {0.0,     -0.0,   NAN,     -NAN,    INFINITY, -INFINITY,
+                            4.9e-324, -4.9e-324, 2.2250738585072009e-308, 1.7976931348623157e308,
+                            1e-12,   1e-5,   1e-4,    9.9999999995e-5, 0.99999999995, 9999999999.5,
+                            1e10,    322.0,  304.5,   12000.0, 1.63,     0.5e-4};
+  for (size_t i = 0; i < sizeof special / sizeof special[0]; ++i) {
+    ht_results_format_double(a, special[i]);
+    snprintf(b, sizeof b, "%.10g", special[i]);
+    if (strcmp(a, b) != 0) fail_msg("%.17g: '%s', printf '%s'", special[i], a, b);
+  }
+  for (long i = 0; i < 2000000; ++i) {
+    double v;
+    const uint64_t u = rnd();
+    switch (i % 6) {
+    case 0: memcpy(&v, &u, sizeof v); break; /* any bit pattern: subnormals, NaN, inf, huge */
+    case 1: /* log-uniform over 1e-15 .. 1e12 */
+      v = pow(10.0, -15.0 + 27.0 * (double)(u >> 11) / 9007199254740992.0);
+      break;
+    case 2: /* decimal ties at the 11th digit: x.xxxxxxxxx5 */
+      v = ((double)(u % 100000000000ull) + 0.5) / pow(10.0, (double)(rnd() % 22));
+      break;
+    case 3: /* short decimals (trailing zeros to drop) */
+      v = (double)(u % 100000ull) * pow(10.0, (double)(rnd() % 24) - 14.0);
+      break;
+    case 4: /* the size of the bench's signals */
+      v = 304.5 + 30.0 * sin(1e-3 * (double)i);
+      break;
+    default: { /* subnormals */
+      const uint64_t sub = u & 0x000FFFFFFFFFFFFFull;
+      memcpy(&v, &sub, sizeof v);
+    }
+    }
+    if (rnd() & 1) v = -v;
+    const int len = ht_results_format_double(a, v);
+    snprintf(b, sizeof b, "%.10g", v);
+    ++n;
+    if (strcmp(a, b) != 0 || len != (int)strlen(b)) {
+      if (bad < 5) print_message("%.17g: '%s', printf '%s'\n", v, a, b);
+      ++bad;
+    }
+  }
+  if (bad) fail_msg("%ld of %ld values differ from printf(\"%%.10g\")", bad, n);
+}
+
+/* --compress's file holds what the uncompressed one does. */
+static void test_mat_compressed(void** st) {
+  (void)st;
+  char dir[] = "/tmp/ht_results_z_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char csv[256], mat[256];
+  snprintf(csv, sizeof csv, "%s/z.csv", dir);
+  snprintf(mat, sizeof mat, "%s/z.mat", dir);
+  static const char* const names[] = {"t_s", "x"};
+  static const char* const units[] = {"s", "m"};
+  const ht_results_spec spec = {2, names, units, "z"};
+  char err[512];
+  ht_results* a = ht_results_open(csv, &spec, err, sizeof err);
+  ht_results* b = ht_results_open(mat, &spec, err, sizeof err);
+  assert_non_null(a);
+  assert_non_null(b);
+  assert_int_equal(ht_results_set_compress(a, 1), HT_EINVAL); /* CSV: no */
+  assert_int_equal(ht_results_set_compress(b, 1), HT_OK);
+  assert_int_equal(ht_results_reserve(b, 100), HT_OK); /* fewer than written: still grows */
+  for (int i = 0; i < 3000; ++i) {
+    const double row[2] = {0.01 * i, cos(0.01 * i)};
+    assert_int_equal(ht_results_write_row(a, row), HT_OK);
+    assert_int_equal(ht_results_write_row(b, row), HT_OK);
+  }
+  assert_int_equal(ht_results_flush(a), HT_OK);
+  assert_int_equal(ht_results_rows_saved(a), 3000);
+  assert_int_equal(ht_results_close(&a, err, sizeof err), HT_OK);
+  assert_int_equal(ht_results_close(&b, err, sizeof err), HT_OK);
+  compare(csv, mat, units);
+  unlink(csv);
+  unlink(mat);
+  rmdir(dir);
+}
+
+/* A CSV to a FIFO goes straight through (the FIFO stays a FIFO); a MAT file
+ * to it is refused; a symlink is followed (the file it points at is
+ * replaced, the link stays); a directory and a dangling link are refused. */
+static void test_output_paths(void** st) {
+  (void)st;
+  char dir[] = "/tmp/ht_results_p_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char fifo[256], link[256], real[256], dangling[256], path[300];
+  snprintf(fifo, sizeof fifo, "%s/fifo", dir);
+  snprintf(link, sizeof link, "%s/link.csv", dir);
+  snprintf(real, sizeof real, "%s/real.csv", dir);
+  snprintf(dangling, sizeof dangling, "%s/dangling.csv", dir);
+  assert_int_equal(mkfifo(fifo, 0600), 0);
+  static const char* const names[] = {"t_s", "x"};
+  const ht_results_spec spec = {2, names, NULL, NULL};
+  char err[512];
+  int pfd[2];
+  assert_int_equal(pipe(pfd), 0);
+  const pid_t pid = fork();
+  assert_true(pid >= 0);
+  if (pid == 0) { /* the reader: copies the FIFO into the pipe */
+    close(pfd[0]);
+    FILE* f = fopen(fifo, "r");
+    char buf[4096];
+    size_t k;
+    while (f && (k = fread(buf, 1, sizeof buf, f)) > 0)
+      if (write(pfd[1], buf, k) < 0) break;
+    _exit(0);
+  }
+  close(pfd[1]);
+  ht_results* r = ht_results_open(fifo, &spec, err, sizeof err);
+  assert_non_null(r);
+  for (int i = 0; i < 3; ++i) {
+    const double row[2] = {i, 0.5 * i};
+    assert_int_equal(ht_results_write_row(r, row), HT_OK);
+  }
+  assert_int_equal(ht_results_close(&r, err, sizeof err), HT_OK);
+  char got[256] = "";
+  size_t n = 0;
+  ssize_t k;
+  while ((k = read(pfd[0], got + n, sizeof got - 1 - n)) > 0) n += (size_t)k;
+  got[n] = '\0';
+  close(pfd[0]);
+  waitpid(pid, NULL, 0);
+  assert_string_equal(got, "t_s,x\n0,0\n1,0.5\n2,1\n");
+  struct stat sb;
+  assert_int_equal(lstat(fifo, &sb), 0);
+  assert_true(S_ISFIFO(sb.st_mode));
+  snprintf(path, sizeof path, "%s.mat", fifo);
+  assert_int_equal(symlink(fifo, path), 0); /* a .mat name on a FIFO */
+  assert_null(ht_results_open(path, &spec, err, sizeof err));
+  assert_non_null(strstr(err, "FIFO"));
+  unlink(path);
+
+  FILE* f = fopen(real, "w");
+  assert_non_null(f);
+  fputs("old\n", f);
+  fclose(f);
+  assert_int_equal(symlink("real.csv", link), 0);
+  r = ht_results_open(link, &spec, err, sizeof err);
+  assert_non_null(r);
+  const double row[2] = {1, 2};
+  assert_int_equal(ht_results_write_row(r, row), HT_OK);
+  assert_int_equal(ht_results_close(&r, err, sizeof err), HT_OK);
+  assert_int_equal(lstat(link, &sb), 0);
+  assert_true(S_ISLNK(sb.st_mode));
+  csv_data d;
+  csv_read(real, &d);
+  assert_int_equal(d.nrow, 1);
+  assert_int_equal(d.ncol, 2);
+  csv_free(&d);
+
+  assert_null(ht_results_open(dir, &spec, err, sizeof err));
+  assert_non_null(strstr(err, "directory"));
+  assert_int_equal(symlink("nowhere.csv", dangling), 0);
+  assert_null(ht_results_open(dangling, &spec, err, sizeof err));
+  assert_non_null(strstr(err, "missing"));
+  assert_int_not_equal(access(dangling, F_OK), 0); /* still dangling: nothing was created */
+  unlink(dangling);
+  unlink(link);
+  unlink(real);
+  unlink(fifo);
+  assert_int_equal(rmdir(dir), 0); /* no temporary file left */
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_format_double_is_printf),
+      cmocka_unit_test(test_mat_compressed),
+      cmocka_unit_test(test_output_paths),
       cmocka_unit_test(test_writer_roundtrip),
       cmocka_unit_test(test_refusals),
       cmocka_unit_test(test_cli_run_csv_and_mat),
