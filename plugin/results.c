@@ -21,6 +21,7 @@
 #include <strings.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -52,7 +53,9 @@ struct ht_results {
   double* last;       /* CSV: last value of each column ...                 */
   char (*last_txt)[32]; /* ... and its text                                 */
   unsigned char* last_len;
-  double** cols;      /* MAT: ncol column buffers                           */
+  double** cols;      /* MAT: ncol columns of cap_rows, cols[k] = store + k*cap_rows */
+  double* store;      /* MAT: one mapping holding every column              */
+  size_t store_bytes; /* its size                                           */
   long cap_rows;      /* MAT: rows allocated per column                     */
   long rows;          /* rows written                                       */
   char errmsg[640];
@@ -199,11 +202,11 @@ static void free_writer(ht_results* r) {
   for (int i = 0; i < r->ncol; ++i) {
     if (r->names) free(r->names[i]);
     if (r->units) free(r->units[i]);
-    if (r->cols) free(r->cols[i]);
   }
   free(r->names);
   free(r->units);
   free(r->cols);
+  if (r->store) munmap(r->store, r->store_bytes);
   free(r->scenario);
   free(r->buf);
   free(r->last);
@@ -462,6 +465,29 @@ static int csv_flush(ht_results* r) {
   return HT_OK;
 }
 
+/* MAT: room for cap rows in every column.  The columns live in one anonymous
+ * mapping, asked for transparent huge pages: a full Test 1 is 56 MB, and
+ * faulting it in 4 kB pages cost about a tenth of the run. */
+static int mat_grow(ht_results* r, long cap) {
+  if (cap <= r->cap_rows) return HT_OK;
+  const size_t bytes = sizeof(double) * (size_t)cap * (size_t)r->ncol;
+  void* m = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (m == MAP_FAILED) return HT_ENOMEM;
+#ifdef MADV_HUGEPAGE
+  (void)madvise(m, bytes, MADV_HUGEPAGE);
+#endif
+  double* store = m;
+  for (int k = 0; k < r->ncol; ++k) {
+    if (r->rows > 0) memcpy(store + (size_t)k * (size_t)cap, r->cols[k], sizeof(double) * (size_t)r->rows);
+    r->cols[k] = store + (size_t)k * (size_t)cap;
+  }
+  if (r->store) munmap(r->store, r->store_bytes);
+  r->store = store;
+  r->store_bytes = bytes;
+  r->cap_rows = cap;
+  return HT_OK;
+}
+
 int ht_results_write_row(ht_results* r, const double* row) {
   if (!r || !row) return HT_EINVAL;
   if (r->fmt == HT_RESULTS_CSV) {
@@ -485,18 +511,10 @@ int ht_results_write_row(ht_results* r, const double* row) {
     r->len = (size_t)(p - r->buf);
     r->buf_rows++;
   } else {
-    if (r->rows == r->cap_rows) {
-      const long cap = r->cap_rows ? 2 * r->cap_rows : 4096;
-      for (int k = 0; k < r->ncol; ++k) {
-        double* p = realloc(r->cols[k], sizeof(double) * (size_t)cap);
-        if (!p) {
-          ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows", r->path,
-                   r->rows);
-          return HT_ENOMEM;
-        }
-        r->cols[k] = p;
-      }
-      r->cap_rows = cap;
+    if (r->rows == r->cap_rows && mat_grow(r, r->cap_rows ? 2 * r->cap_rows : 4096) != HT_OK) {
+      ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows", r->path,
+                      r->rows);
+      return HT_ENOMEM;
     }
     for (int k = 0; k < r->ncol; ++k) r->cols[k][r->rows] = row[k];
   }
@@ -513,13 +531,7 @@ int ht_results_flush(ht_results* r) {
 int ht_results_reserve(ht_results* r, long rows) {
   if (!r || rows < 0) return HT_EINVAL;
   if (r->fmt != HT_RESULTS_MAT || rows <= r->cap_rows) return HT_OK;
-  for (int k = 0; k < r->ncol; ++k) {
-    double* p = realloc(r->cols[k], sizeof(double) * (size_t)rows);
-    if (!p) return HT_ENOMEM; /* the columns allocated so far stay valid */
-    r->cols[k] = p;
-  }
-  r->cap_rows = rows;
-  return HT_OK;
+  return mat_grow(r, rows); /* on failure the columns so far stay valid */
 }
 
 int ht_results_set_compress(ht_results* r, int on) {

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# bench/output.sh -- what writing results costs (issue 12, item 1).
+#
+#   bench/output.sh [--runs N] [--build DIR] [--dir DIR] [--duration S]
+#
+# Runs `hydrotherm run` on Test 1 (2000 s at 10 ms: 200 001 samples, 35
+# columns) N times (default 5) each way, in turn (so a load change on a shared
+# machine hits every variant alike), and prints the median wall time and the
+# median CPU time (user + sys) of the whole process, and each against the
+# simulation-only run:
+#   sim       --every 1000000000 --out sim.csv  (two rows: t = 0 and the end)
+#   csv       --out r.csv                       (every sample)
+#   mat       --out r.mat                       (every sample, uncompressed)
+#   mat+zlib  --out r.mat --compress
+#   null      --out /dev/null                   (formatting without the file system)
+# Files go to DIR (default: a temporary directory under /tmp, removed after).
+# Nothing here asserts a time.
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+src=$(dirname "$here")
+build=$src/build
+runs=5
+dir=""
+duration=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --runs) runs=$2; shift ;;
+    --build) build=$2; shift ;;
+    --dir) dir=$2; shift ;;
+    --duration) duration=$2; shift ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    *) echo "output.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
+bin=$build/hydrotherm
+[ -x "$bin" ] || { echo "output.sh: no $bin (build first: cmake --build $build -j2)" >&2; exit 2; }
+if [ -z "$dir" ]; then
+  dir=$(mktemp -d)
+  trap 'rm -rf "$dir"' EXIT
+fi
+set_args=()
+[ -n "$duration" ] && set_args=(--set "duration_s=$duration")
+
+names=(sim csv mat mat+zlib null)
+args_of() {
+  case "$1" in
+    sim) echo "--every 1000000000 --out $dir/sim.csv" ;;
+    csv) echo "--out $dir/r.csv" ;;
+    mat) echo "--out $dir/r.mat" ;;
+    mat+zlib) echo "--out $dir/rz.mat --compress" ;;
+    null) echo "--out /dev/null" ;;
+  esac
+}
+declare -A wall cpu
+for ((i = 0; i < runs; ++i)); do
+  for n in "${names[@]}"; do
+    # shellcheck disable=SC2046
+    /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$bin" run --quiet "${set_args[@]}" \
+      $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n failed" >&2; exit 1; }
+    read -r e u s <"$dir/time.txt"
+    wall[$n]+="$e "
+    cpu[$n]+="$(awk -v u="$u" -v s="$s" 'BEGIN { printf "%.2f", u + s }') "
+  done
+done
+median() { tr ' ' '\n' <<<"$1" | grep . | sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+sim_w=$(median "${wall[sim]}")
+sim_c=$(median "${cpu[sim]}")
+echo "Test 1${duration:+ for $duration s}, median of $runs runs each ($(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg) at the end)"
+printf '%-9s %8s %8s %9s %8s %12s\n' variant wall_s x_sim cpu_s x_sim bytes
+for n in "${names[@]}"; do
+  w=$(median "${wall[$n]}")
+  c=$(median "${cpu[$n]}")
+  case "$n" in
+    sim) f=$dir/sim.csv ;; csv) f=$dir/r.csv ;; mat) f=$dir/r.mat ;; mat+zlib) f=$dir/rz.mat ;; *) f="" ;;
+  esac
+  b=$([ -n "$f" ] && stat -c %s "$f" || echo -)
+  awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$b" 'BEGIN {
+    printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s\n", n, w, w / sw, c, c / sc, b }'
+done
