@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/output.sh -- what writing results costs (issue 12, item 1).
 #
-#   bench/output.sh [--runs N] [--build DIR] [--dir DIR] [--duration S]
+#   bench/output.sh [--runs N] [--build DIR] [--dir DIR] [--duration S] [--formats]
 #
 # Runs `hydrotherm run` on Test 1 (2000 s at 10 ms: 200 001 samples, 35
 # columns) N times (default 5) each way, in turn (so a load change on a shared
@@ -13,6 +13,8 @@
 #   mat       --out r.mat                       (every sample, uncompressed)
 #   mat+zlib  --out r.mat --compress
 #   null      --out /dev/null                   (formatting without the file system)
+# --formats also builds bench/mat_formats.c (cc + pkg-config matio) and times
+# one Test 1-sized data set written as MAT v5, MAT v7.3 (HDF5) and MAT v5+zlib.
 # Files go to DIR (default: a temporary directory under /tmp, removed after).
 # Nothing here asserts a time.
 set -euo pipefail
@@ -23,13 +25,15 @@ build=$src/build
 runs=5
 dir=""
 duration=""
+formats=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --runs) runs=$2; shift ;;
     --build) build=$2; shift ;;
     --dir) dir=$2; shift ;;
     --duration) duration=$2; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    --formats) formats=1 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "output.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -79,3 +83,11 @@ for n in "${names[@]}"; do
   awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$b" 'BEGIN {
     printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s\n", n, w, w / sw, c, c / sc, b }'
 done
+
+if [ $formats = 1 ]; then
+  echo
+  echo "MAT formats through libmatio, 35 x 200001 doubles, best of 3 (bench/mat_formats.c):"
+  # shellcheck disable=SC2046
+  cc -O2 -o "$dir/mat_formats" "$here/mat_formats.c" $(pkg-config --cflags --libs matio) -lm
+  "$dir/mat_formats" "$dir" 3
+fi
