@@ -107,7 +107,10 @@ void cli_file_abort(cli_file* a) {
  * results writer keeps the complete rows. */
 static volatile sig_atomic_t g_run_signal = 0;
 
-static void on_run_signal(int sig) { g_run_signal = sig; }
+static void on_run_signal(int sig) {
+  g_run_signal = sig;
+  raise(SIGINT); /* async-signal-safe: main.c's flag too, so campaign loops stop as well */
+}
 
 static void install_run_signals(void) {
   static const int sigs[] = {SIGHUP, SIGPIPE, SIGALRM, SIGUSR1};
