@@ -40,29 +40,40 @@ complete_csv() {
 run() { "$bin" run --quiet "$@"; }
 
 # ---- 1. devices, FIFOs, symlinks
-if mknod myfull c 1 7 2>/dev/null; then
-  run --set duration_s=2 --out myfull >out.txt 2>err.txt
+# Device nodes of our own (mknod, as root), never the system's: a program that
+# replaced what is at --out would otherwise replace /dev/full or /dev/null.
+# Without mknod, /dev/full and /dev/null are used only when /dev is not
+# writable to us (then nothing can replace them).
+full="" null=""
+if mknod myfull c 1 7 2>/dev/null && mknod mynull c 1 3 2>/dev/null; then
+  full=myfull null=mynull
+elif [ ! -w /dev ]; then
+  full=/dev/full null=/dev/null
+fi
+if [ -n "$full" ]; then
+  run --set duration_s=2 --out "$full" >out.txt 2>err.txt
   rc=$?
-  [ -c myfull ] || fail "--out on a character device replaced it: $(ls -l myfull)"
-  [ $rc -eq 1 ] || fail "--out /dev/full-like device: exit $rc, expected 1"
+  [ -c "$full" ] || fail "--out on a character device replaced it: $(ls -l "$full")"
+  [ $rc -eq 1 ] || fail "--out $full (a full device): exit $rc, expected 1"
   [ "$(wc -l <err.txt)" -eq 1 ] || fail "device full: $(wc -l <err.txt) error lines: $(cat err.txt)"
   grep -q "No space left" err.txt || fail "device full: message: $(cat err.txt)"
-  run --set duration_s=2 --metrics-json myfull --out r.csv >out.txt 2>err.txt
-  [ -c myfull ] || fail "--metrics-json on a character device replaced it"
-  rm -f myfull
-fi
-run --set duration_s=2 --out /dev/full >out.txt 2>err.txt
-rc=$?
-[ $rc -eq 1 ] || fail "--out /dev/full: exit $rc, expected 1"
-grep -q "results: /dev/full" out.txt && fail "--out /dev/full: reported as written: $(cat out.txt)"
-[ -c /dev/full ] || fail "/dev/full is no longer a device"
-if [ -w /dev/null ]; then
-  run --set duration_s=2 --out /dev/null --metrics-json /dev/null >out.txt 2>err.txt ||
-    fail "--out /dev/null: $(cat err.txt)"
-  [ -c /dev/null ] || fail "/dev/null is no longer a device"
+  grep -q "results: $full" out.txt && fail "--out $full: reported as written: $(cat out.txt)"
+  run --set duration_s=2 --out "$null" --metrics-json "$null" >out.txt 2>err.txt ||
+    fail "--out $null: $(cat err.txt)"
+  [ -c "$null" ] || fail "--out on the null device replaced it"
+  run --set duration_s=2 --out r.csv --metrics-json "$full" >out.txt 2>err.txt
+  [ $? -eq 1 ] || fail "--metrics-json on a full device: expected exit 1"
+  [ -c "$full" ] || fail "--metrics-json on a character device replaced it"
+  run --set duration_s=2 --out r.csv --plot "$null" >out.txt 2>err.txt
+  rc=$?
+  [ $rc -eq 2 ] || fail "--plot on a device: exit $rc, expected 2"
+  [ -c "$null" ] || fail "--plot on a device replaced it"
+  [ "$full" = myfull ] && rm -f myfull mynull
+else
+  echo "(no device nodes of our own and /dev is writable: the device part is skipped)"
 fi
 mkfifo pipe.csv
-cat pipe.csv >from_fifo.csv &
+timeout 60 cat pipe.csv >from_fifo.csv &
 reader=$!
 run --set duration_s=2 --out pipe.csv >out.txt 2>err.txt || fail "--out FIFO: $(cat err.txt)"
 wait $reader
@@ -83,10 +94,6 @@ rc=$?
 [ $rc -eq 2 ] || fail "--out dangling symlink: exit $rc, expected 2"
 grep -q "symlink" err.txt || fail "dangling symlink: message: $(cat err.txt)"
 [ -e nowhere.csv ] && fail "dangling symlink: its target was created"
-run --set duration_s=2 --out r.csv --plot /dev/null >out.txt 2>err.txt
-rc=$?
-[ $rc -eq 2 ] || fail "--plot /dev/null: exit $rc, expected 2"
-[ -c /dev/null ] || fail "/dev/null is no longer a device"
 echo old >r.png
 ln -s r.png fig_link.png
 run --set duration_s=2 --out r2.csv --plot fig_link.png >out.txt 2>err.txt ||
