@@ -437,6 +437,7 @@ static int check_size(const cli_run_spec* spec, double duration_s, double period
 
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   memset(res, 0, sizeof *res);
+  install_run_signals(); /* before any file exists: a signal stops the run at its first sample */
   ht_run_options opts;
   ht_run_options_default(&opts);
   if (spec->integrator && ht_integrator_from_name(spec->integrator, &opts.integrator) != HT_OK) {
@@ -539,7 +540,6 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return status;
   }
 
-  install_run_signals();
   rc = ht_world_run(w, res->duration_s, on_sample, &c);
   if (c.progress) progress(&c, w, 1);
   res->wall_s = now_s() - wall0;
@@ -687,11 +687,12 @@ static void run_usage(FILE* f) {
       "                         4.13 for poppet runs) to FIG.png, FIG.svg or FIG.pdf\n"
       "                         with gnuplot; the script is kept as FIG.gp.  Uses the\n"
       "                         CSV, or writes FIG.csv when only a .mat is asked for\n"
-      "                         (default: no figure)\n"
+      "                         (refused when FIG.csv exists) (default: no figure)\n"
       "  --metrics-json FILE    also write the metrics as JSON (default: none)\n"
       "  --integrator NAME      cvode (SUNDIALS BDF) | rkm (Simbody RungeKuttaMerson)\n"
       "                         | cpodes (Simbody CPodes) (default: cvode)\n"
-      "  --every N              write every N-th controller sample, N >= 1 (default: 1)\n"
+      "  --every N              write every N-th controller sample, N >= 1; the last\n"
+      "                         row is always the state at the end (default: 1)\n"
       "  -q, --quiet            no progress line (default: a progress line on stderr\n"
       "                         when it is a terminal and the run takes over a second:\n"
       "                         simulated time, percent, real-time factor, time left)\n"

@@ -201,7 +201,11 @@ for sig in HUP PIPE ALRM USR1 INT TERM; do
   rm -f s.csv s.mat
   "$bin" run --quiet --set duration_s=2000 --out s.csv --out s.mat >out.txt 2>err.txt &
   pid=$!
-  sleep 0.4
+  # once the run is under way: its CSV has passed the first 1 MiB buffer
+  for ((k = 0; k < 400; ++k)); do
+    [ "$(cat s.csv.tmp.* 2>/dev/null | wc -c)" -gt 1048576 ] && break
+    sleep 0.05
+  done
   kill -"$sig" $pid
   wait $pid
   rc=$?
