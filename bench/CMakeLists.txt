@@ -11,17 +11,17 @@ set(HT_BENCH_INCLUDES
 add_library(ht_yardstick STATIC yardstick.c)
 target_include_directories(ht_yardstick PUBLIC ${HT_BENCH_INCLUDES})
 target_compile_options(ht_yardstick PRIVATE ${HT_WARN})
-target_link_libraries(ht_yardstick PUBLIC hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+target_link_libraries(ht_yardstick PUBLIC hydrotherm_internal ${M_LIB})
 
 add_executable(ht_bench bench_main.c)
 target_compile_options(ht_bench PRIVATE ${HT_WARN})
 target_compile_definitions(ht_bench PRIVATE
   HT_BENCH_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples/thesis")
-target_link_libraries(ht_bench PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+target_link_libraries(ht_bench PRIVATE ht_yardstick hydrotherm_internal ${M_LIB})
 
 add_executable(ht_rhs_cost rhs_cost.c)
 target_compile_options(ht_rhs_cost PRIVATE ${HT_WARN})
-target_link_libraries(ht_rhs_cost PRIVATE ht_yardstick hydrotherm_lib ht_cvode ht_hydraulics ht_thermal ${M_LIB})
+target_link_libraries(ht_rhs_cost PRIVATE ht_yardstick hydrotherm_internal ${M_LIB})
 
 add_executable(ht_model_cost model_cost.c)
 target_compile_options(ht_model_cost PRIVATE ${HT_WARN})

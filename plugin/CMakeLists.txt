@@ -16,7 +16,7 @@
 # They make two shared libraries:
 #   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
 #                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
-#   libhydrotherm       yaml, io, output, on top of libhydrotherm_core
+#   libhydrotherm       all of them (yaml, io, output too)
 # A program that uses only the physics links hydrotherm::core: no libyaml,
 # libmodbus or libmatio.  Both export only ht_* (and the C++ hydrotherm::
 # plugin classes).
@@ -68,11 +68,40 @@ if(MATIO_FOUND)
   target_compile_definitions(ht_output PRIVATE HT_HAVE_MATIO=1)
 endif()
 
-set(HT_EXPORTS ${P}/exports.map)
-add_library(hydrotherm_core SHARED $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control>
-  $<TARGET_OBJECTS:ht_mechanics> $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario>
-  $<TARGET_OBJECTS:ht_rig>)
-add_library(hydrotherm_lib SHARED $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>)
+# The ABI: exactly the functions the public headers declare (and the C++
+# plugin classes of simbody.hpp), listed from the headers at configure time;
+# internal ht_* functions stay local.
+file(GLOB HT_PUBLIC_H CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h)
+set(HT_ABI)
+foreach(h ${HT_PUBLIC_H})
+  file(READ ${h} _text)
+  string(REGEX MATCHALL "[^a-zA-Z0-9_]ht_[a-z0-9_]+[ \t]*\\(" _calls "${_text}")
+  foreach(c ${_calls})
+    string(REGEX REPLACE "^[^h]*(ht_[a-z0-9_]+).*" "\\1" c "${c}")
+    list(APPEND HT_ABI ${c})
+  endforeach()
+endforeach()
+list(REMOVE_DUPLICATES HT_ABI)
+list(SORT HT_ABI)
+list(JOIN HT_ABI ";\n    " _abi)
+set(HT_EXPORTS ${CMAKE_CURRENT_BINARY_DIR}/exports.map)
+file(WRITE ${HT_EXPORTS}.in "/* generated from include/hydrotherm/*.h by plugin/CMakeLists.txt */\n{\n  global:\n    ${_abi};\n    extern \"C++\" {\n      hydrotherm::*;\n    };\n  local:\n    *;\n};\n")
+configure_file(${HT_EXPORTS}.in ${HT_EXPORTS} COPYONLY)
+
+set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TARGET_OBJECTS:ht_mechanics>
+  $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
+set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>)
+# libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
+# everything (it carries the core's objects too, so that no internal function
+# has to cross a library boundary); a program links one of them.
+add_library(hydrotherm_core SHARED ${HT_CORE_OBJECTS})
+add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
+# The same objects as a static archive for the tests and benchmarks, which
+# also call internal functions.
+add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
+target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
+target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
+  PkgConfig::YAML ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -80,12 +109,14 @@ set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
 foreach(t hydrotherm_core hydrotherm_lib)
   target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${HT_PUB}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
+  target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
-target_link_libraries(hydrotherm_core PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
-target_link_libraries(hydrotherm_lib PUBLIC hydrotherm_core PRIVATE PkgConfig::YAML ${M_LIB})
+target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
+  target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)
 endif()
 if(MATIO_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
+  target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MATIO)
 endif()

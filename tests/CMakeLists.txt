@@ -1,5 +1,7 @@
 # Every tests/test_*.c is a cmocka program run by ctest.  They may use the
-# public API (hydrotherm_lib) and the pure C modules and internal headers.
+# public API and the internal headers: they link hydrotherm_internal, the
+# library's objects as a static archive (the shared libraries export the
+# public API only).
 find_package(cmocka REQUIRED)
 find_package(Threads REQUIRED)
 file(GLOB HT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
@@ -12,7 +14,7 @@ foreach(src ${HT_TESTS})
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${HT_TEST_INTERNAL_INCLUDES} ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${HT_WARN})
-  target_link_libraries(${name} PRIVATE hydrotherm_lib ht_hydraulics ht_thermal cmocka Threads::Threads ${M_LIB})
+  target_link_libraries(${name} PRIVATE hydrotherm_internal cmocka Threads::Threads ${M_LIB})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT
     "HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HT_BINARY_DIR=${PROJECT_BINARY_DIR};HT_CLI=$<TARGET_FILE:hydrotherm>")

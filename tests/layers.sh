@@ -3,7 +3,8 @@
 #   (a) each folder's include path (taken from its CMake target) admits the
 #       headers of the folders it may use and refuses those of the folders it
 #       may not: a wrong include fails to compile;
-#   (b) the physics library (libhydrotherm_core) needs no libyaml, libmodbus
+#   (b) the shared libraries export exactly the public headers' functions;
+#   (c) the physics library (libhydrotherm_core) needs no libyaml, libmodbus
 #       or libmatio, and a program built on it alone runs Test 1's plant.
 # usage: layers.sh CC CORE_LIB SOURCE_DIR  (and TARGET=INCLUDES pairs in the environment)
 set -u
@@ -44,6 +45,21 @@ mayNot "$INC_io" io world_internal.h
 mayNot "$INC_io" io hy_hydraulics.h
 may "$INC_io" io rig.h
 echo "include paths: each folder sees only what it may use"
+
+# the ABI: every ht_ function the shared libraries export is declared in a
+# public header (internal ones stay local)
+for lib in "$CORE" "$(dirname "$CORE")/libhydrotherm.so"; do
+  for sym in $(nm -D --defined-only "$lib" | awk '$2 == "T" && $3 ~ /^ht_/ {print $3}'); do
+    grep -qE "[^a-zA-Z0-9_]$sym[[:space:]]*\(" "$SRC"/include/hydrotherm/*.h ||
+      fail "$(basename "$lib") exports $sym, which no public header declares"
+  done
+done
+n=$(nm -D --defined-only "$(dirname "$CORE")/libhydrotherm.so" | awk '$2 == "T" && $3 ~ /^ht_/' | wc -l)
+[ "$n" -ge 90 ] || fail "libhydrotherm exports only $n ht_ functions"
+for internal in ht_format_error ht_schedule_value ht_world_eval_ ht_bench_controller_params; do
+  nm -D --defined-only "$(dirname "$CORE")/libhydrotherm.so" | grep -qw "$internal" && fail "internal $internal is exported"
+done
+echo "ABI: the $n exported ht_ functions of libhydrotherm are the public headers' own"
 
 needed=$(readelf -d "$CORE" | grep NEEDED)
 for lib in libyaml libmodbus libmatio; do
