@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 static const ht_key_info k_keys[HT_NKEYS] = {
 #define HT_KEY(id, name, unit, def, lo, hi, src, doc) {name, unit, def, lo, hi, src, doc},
@@ -132,6 +133,93 @@ static void unknown_key_err(const char* key, char* err, size_t errlen) {
             s[2]);
 }
 
+/*------------------------------------------------------- enumerated keys */
+
+typedef struct enum_info {
+  int id;            /* key id                                  */
+  const char* noun;  /* "valve type", for messages              */
+  const char* names; /* "servo poppet", aliases after '|'       */
+} enum_info;
+
+static const enum_info k_enums[] = {
+#define HT_ENUM(id, noun, names) {id, noun, names},
+    HT_CONFIG_ENUMS(HT_ENUM)
+#undef HT_ENUM
+};
+
+static const enum_info* enum_of(int id) {
+  for (size_t i = 0; i < sizeof k_enums / sizeof k_enums[0]; ++i)
+    if (k_enums[i].id == id) return &k_enums[i];
+  return NULL;
+}
+
+int ht_key_enum_count(int id) {
+  const enum_info* e = enum_of(id);
+  if (!e) return 0;
+  int n = 1;
+  for (const char* p = e->names; *p; ++p) n += *p == ' ';
+  return n;
+}
+
+/* Copies the name (or alias) that starts at p up to the next ' ', '|' or end. */
+static size_t word_len(const char* p) { return strcspn(p, " |"); }
+
+int ht_key_enum_name(int id, int code, char* out, size_t n) {
+  const enum_info* e = enum_of(id);
+  if (!e || code < 0 || code >= ht_key_enum_count(id)) return HT_ENOTFOUND;
+  const char* p = e->names;
+  for (int k = 0; k < code; ++k) p = strchr(p, ' ') + 1;
+  snprintf(out, n, "%.*s", (int)word_len(p), p);
+  return HT_OK;
+}
+
+/* Code of a name or alias of an enumerated key (case-insensitive), or -1. */
+static int enum_code(const enum_info* e, const char* text) {
+  const size_t tl = strlen(text);
+  int code = 0;
+  for (const char* p = e->names; *p;) {
+    const size_t l = word_len(p);
+    if (l == tl && strncasecmp(p, text, l) == 0) return code;
+    p += l;
+    if (*p == ' ') ++code;
+    if (*p) ++p;
+  }
+  return -1;
+}
+
+/* "servo or poppet (or 0 or 1)" / "pid, open_loop or external (or 0, 1 or 2)" */
+static void enum_expected(int id, char* out, size_t n) {
+  const int m = ht_key_enum_count(id);
+  char names[256] = "", codes[64] = "", w[64];
+  for (int k = 0; k < m; ++k) {
+    const char* sep = k == 0 ? "" : k == m - 1 ? " or " : ", ";
+    ht_key_enum_name(id, k, w, sizeof w);
+    snprintf(names + strlen(names), sizeof names - strlen(names), "%s%s", sep, w);
+    snprintf(codes + strlen(codes), sizeof codes - strlen(codes), "%s%d", sep, k);
+  }
+  snprintf(out, n, "%s (or %s)", names, codes);
+}
+
+int ht_key_enum_expected(int id, char* out, size_t n) {
+  if (!enum_of(id)) return HT_ENOTFOUND;
+  enum_expected(id, out, n);
+  return HT_OK;
+}
+
+/* The one message for a bad value of an enumerated key. */
+static int enum_err(int id, const char* text, char* err, size_t errlen) {
+  char ex[320];
+  enum_expected(id, ex, sizeof ex);
+  ht_format_error(err, errlen, "%s: '%s' is not a %s: expected %s", k_keys[id].name, text,
+                  enum_of(id)->noun, ex);
+  return HT_EINVAL;
+}
+
+/* An enumerated key's value is an integer code in its range. */
+static int enum_value_ok(int id, double v) {
+  return isfinite(v) && v == floor(v) && v >= 0.0 && v < (double)ht_key_enum_count(id);
+}
+
 int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t errlen) {
   const int i = key_index(key);
   if (i < 0) {
@@ -143,6 +231,11 @@ int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t
     ht_format_error(err, errlen, "%s = %g is out of range: expected %g <= %s <= %g [%s]", key, value,
             k->min, key, k->max, k->unit);
     return HT_EINVAL;
+  }
+  if (enum_of(i) && !enum_value_ok(i, value)) {
+    char text[64];
+    snprintf(text, sizeof text, "%.15g", value);
+    return enum_err(i, text, err, errlen);
   }
   /* disturbance windows ride on the base value: move their steps with it */
   const int in = i == K_Q_IN ? HT_IN_Q_IN : i == K_V_RAM ? HT_IN_V_RAM : -1;
@@ -163,38 +256,25 @@ int ht_config_get(const ht_config* c, const char* key, double* value) {
   return HT_OK;
 }
 
-/* Named values accepted for the enumerated keys. */
-static int enum_value(const char* key, const char* text, double* out) {
-  static const struct {
-    const char *key, *word;
-    double v;
-  } words[] = {{"valve", "servo", 0}, {"valve", "poppet", 1}, {"control", "pid", 0},
-               {"control", "open_loop", 1}, {"control", "open-loop", 1}, {"control", "external", 2},
-               {"radiator_method", "constant", 0}, {"radiator_method", "entu", 1},
-               {"radiator_method", "nusselt", 2}, {"servo_model", "proportional", 0},
-               {"servo_model", "electrohydraulic", 1}};
-  for (size_t i = 0; i < sizeof words / sizeof words[0]; ++i)
-    if (strcmp(words[i].key, key) == 0 && strcmp(words[i].word, text) == 0) {
-      *out = words[i].v;
-      return 1;
-    }
-  return 0;
-}
-
 int ht_config_parse_value(const char* key, const char* text, double* out, char* err,
                           size_t errlen) {
-  if (enum_value(key, text, out)) return HT_OK;
+  const int id = key_index(key);
+  const enum_info* e = id >= 0 ? enum_of(id) : NULL;
+  if (e) {
+    const int code = enum_code(e, text);
+    if (code >= 0) {
+      *out = code;
+      return HT_OK;
+    }
+  }
   char* end = NULL;
   errno = 0;
   const double v = strtod(text, &end);
   while (end && isspace((unsigned char)*end)) ++end;
-  if (end == text || !end || *end != '\0' || errno == ERANGE) {
-    if (strcmp(key, "valve") == 0)
-      ht_format_error(err, errlen, "%s: '%s' is not a valve type: expected servo or poppet", key, text);
-    else if (strcmp(key, "control") == 0)
-      ht_format_error(err, errlen, "%s: '%s' is not a control mode: expected pid, open_loop or external", key, text);
-    else
-      ht_format_error(err, errlen, "%s: '%s' is not a number", key, text);
+  const int bad = end == text || !end || *end != '\0' || errno == ERANGE;
+  if (e && (bad || !enum_value_ok(id, v))) return enum_err(id, text, err, errlen);
+  if (bad) {
+    ht_format_error(err, errlen, "%s: '%s' is not a number", key, text);
     return HT_EINVAL;
   }
   *out = v;

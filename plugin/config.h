@@ -46,9 +46,27 @@ struct ht_config {
 int ht_input_index(const char* name);
 const char* ht_input_name(int i);
 
-/* Parses a value text for key (numbers, or servo/poppet, pid/open_loop). */
+/* Parses a value text for key: a number, or for an enumerated key
+ * (HT_CONFIG_ENUMS in config_keys.def) one of its names or an integer code. */
 int ht_config_parse_value(const char* key, const char* text, double* out, char* err,
                           size_t errlen);
+
+/* Enumerated keys (HT_CONFIG_ENUMS): the number of codes of key id (0 if the
+ * key is not an enumeration), the name of a code, and the "expected" text of
+ * messages ("servo or poppet (or 0 or 1)"). */
+int ht_key_enum_count(int id);
+int ht_key_enum_name(int id, int code, char* out, size_t n);
+int ht_key_enum_expected(int id, char* out, size_t n);
+
+/* ht_config_load_yaml from a buffer: name is used in messages and as the
+ * scenario's default name. */
+int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, size_t len,
+                            char* err, size_t errlen);
+
+/* Limits of a scenario file (config_yaml.c): its size in bytes and the nesting
+ * depth of its lists and mappings (a scenario needs 3). */
+#define HT_YAML_MAX_BYTES (1024 * 1024)
+#define HT_YAML_MAX_DEPTH 32
 
 /* ht_config_add_step with the on_base mark (see ht_schedule). */
 int ht_config_add_step_on_base(ht_config* c, const char* input, double t_s, double value,

@@ -2,7 +2,8 @@
  *
  * The file is one YAML mapping (libyaml's document API).  Its keys are:
  *   - any key of the table (config_keys.def) with a scalar value, at top level
- *     or inside a `params:` mapping (valve: servo|poppet, control: pid|open_loop);
+ *     or inside a `params:` mapping; an enumerated key (HT_CONFIG_ENUMS) takes
+ *     a name or an integer code (valve: poppet, control: open_loop);
  *   - `name:` and `description:` strings;
  *   - `heat_disturbance:` windows {t_on_s, t_off_s, dQ_W}: the heater power is
  *     Q_in_W plus the dQ_W of every active window (schedule "Q_in_W");
@@ -11,6 +12,8 @@
  *   - `commands:` steps {t_s, u_fan_V, u_pump_V} of the open-loop commands;
  *   - `ambient:` steps {t_s, T_K} of the ambient temperature ("T_amb_K").
  * A window is active for t_on_s <= t < t_off_s; it becomes two steps.
+ * A file larger than HT_YAML_MAX_BYTES or nested deeper than HT_YAML_MAX_DEPTH
+ * is refused before it is loaded (the depth as soon as the parser reaches it).
  *
  * Invariants: every error is one line "FILE:LINE: key 'KEY': what, expected
  * what" in err, and the caller's configuration is unchanged on error (the file
@@ -94,16 +97,14 @@ static int set_key(loader* L, const yaml_node_t* knode, const yaml_node_t* vnode
                 L->seen_line[id]);
   L->seen_line[id] = (int)knode->start_mark.line + 1;
   const char* text = scalar_text(vnode);
-  const int is_enum = strcmp(k->name, "valve") == 0 || strcmp(k->name, "control") == 0;
+  const int is_enum = ht_key_enum_count(id) > 0;
   double v;
-  char msg[256];
+  char msg[512];
   if (!text || !*text) {
     if (is_enum) {
-      /* config.c knows the words: take "expected ..." from its message */
-      ht_config_parse_value(k->name, "", &v, msg, sizeof msg);
-      const char* ex = strstr(msg, "expected ");
-      return fail(L, vnode, k->name, "got %s, %s", text ? "no value" : node_kind(vnode),
-                  ex ? ex : "expected a word");
+      ht_key_enum_expected(id, msg, sizeof msg);
+      return fail(L, vnode, k->name, "got %s, expected %s", text ? "no value" : node_kind(vnode),
+                  msg);
     }
     return fail(L, vnode, k->name, "got %s, expected a number in [%g, %g] %s",
                 text ? "no value" : node_kind(vnode), k->min, k->max, k->unit);
@@ -453,6 +454,102 @@ static int load_document(loader* L, const yaml_node_t* root) {
   return HT_OK;
 }
 
+/* Reports a libyaml parser error as "FILE:LINE:COL: YAML syntax error: ...". */
+static int syntax_error(loader* L, const yaml_parser_t* p) {
+  const yaml_mark_t m = p->problem_mark;
+  if (L->err && L->errlen)
+    snprintf(L->err, L->errlen, "%s:%lu:%lu: YAML syntax error: %s%s%s", L->path,
+             (unsigned long)m.line + 1, (unsigned long)m.column + 1,
+             p->problem ? p->problem : "unreadable", p->context ? " " : "",
+             p->context ? p->context : "");
+  return HT_EPARSE;
+}
+
+/* A first pass over the events: refuses lists and mappings nested deeper than
+ * HT_YAML_MAX_DEPTH as soon as the parser opens one (libyaml's time grows with
+ * the square of the depth, and a scenario needs 3 levels). */
+static int check_depth(loader* L, const char* data, size_t len) {
+  yaml_parser_t p;
+  if (!yaml_parser_initialize(&p)) return fail(L, NULL, NULL, "cannot initialize the YAML parser");
+  yaml_parser_set_input_string(&p, (const unsigned char*)data, len);
+  int rc = HT_OK, depth = 0, done = 0;
+  while (!done && rc == HT_OK) {
+    yaml_event_t ev;
+    if (!yaml_parser_parse(&p, &ev)) {
+      rc = syntax_error(L, &p);
+      break;
+    }
+    if (ev.type == YAML_MAPPING_START_EVENT || ev.type == YAML_SEQUENCE_START_EVENT) {
+      if (++depth > HT_YAML_MAX_DEPTH) {
+        if (L->err && L->errlen)
+          snprintf(L->err, L->errlen,
+                   "%s:%lu: lists and mappings nested deeper than %d levels: expected at most %d "
+                   "(a scenario needs 3)",
+                   L->path, (unsigned long)ev.start_mark.line + 1, HT_YAML_MAX_DEPTH,
+                   HT_YAML_MAX_DEPTH);
+        rc = HT_EPARSE;
+      }
+    } else if (ev.type == YAML_MAPPING_END_EVENT || ev.type == YAML_SEQUENCE_END_EVENT) {
+      --depth;
+    } else if (ev.type == YAML_STREAM_END_EVENT) {
+      done = 1;
+    }
+    yaml_event_delete(&ev);
+  }
+  yaml_parser_delete(&p);
+  return rc;
+}
+
+int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, size_t len,
+                            char* err, size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  if (!c || !name || (!data && len)) {
+    if (err && errlen) snprintf(err, errlen, "ht_config_load_yaml: no configuration or file");
+    return HT_EINVAL;
+  }
+  loader L = {.path = name, .err = err, .errlen = errlen};
+  if (len > HT_YAML_MAX_BYTES)
+    return fail(&L, NULL, NULL, "the file is larger than %d bytes: expected a scenario (a few kB)",
+                HT_YAML_MAX_BYTES);
+  int rc = check_depth(&L, data ? data : "", len);
+  if (rc) return rc;
+  ht_config* d = ht_config_clone(c);
+  if (!d) return fail(&L, NULL, NULL, "out of memory");
+  L.c = d;
+  yaml_parser_t parser;
+  yaml_document_t doc;
+  if (!yaml_parser_initialize(&parser)) {
+    rc = fail(&L, NULL, NULL, "cannot initialize the YAML parser");
+  } else {
+    yaml_parser_set_input_string(&parser, (const unsigned char*)(data ? data : ""), len);
+    if (!yaml_parser_load(&parser, &doc)) {
+      rc = syntax_error(&L, &parser);
+    } else {
+      L.doc = &doc;
+      rc = load_document(&L, yaml_document_get_root_node(&doc));
+      yaml_document_delete(&doc);
+      if (rc == HT_OK) {
+        /* a second document would be silently ignored: refuse it */
+        yaml_document_t more;
+        if (!yaml_parser_load(&parser, &more)) {
+          rc = syntax_error(&L, &parser);
+        } else {
+          const yaml_node_t* r2 = yaml_document_get_root_node(&more);
+          if (r2) rc = fail(&L, r2, NULL, "a second YAML document: expected one scenario per file");
+          yaml_document_delete(&more);
+        }
+      }
+    }
+    yaml_parser_delete(&parser);
+  }
+  if (rc == HT_OK) {
+    snprintf(d->source, sizeof d->source, "%s", name);
+    memcpy(c, d, sizeof *c);
+  }
+  ht_config_free(&d);
+  return rc;
+}
+
 int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen) {
   if (err && errlen) err[0] = '\0';
   if (!c || !path) {
@@ -464,56 +561,22 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
     if (err && errlen) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
     return HT_EFILE;
   }
-  ht_config* d = ht_config_clone(c);
-  if (!d) {
+  /* read at most one byte more than the limit: a FIFO or /dev/zero ends too */
+  char* buf = malloc(HT_YAML_MAX_BYTES + 1);
+  if (!buf) {
     fclose(f);
     if (err && errlen) snprintf(err, errlen, "%s: out of memory", path);
     return HT_ENOMEM;
   }
-  loader L = {.path = path, .c = d, .err = err, .errlen = errlen};
-  yaml_parser_t parser;
-  yaml_document_t doc;
-  int rc = HT_OK;
-  if (!yaml_parser_initialize(&parser)) {
-    rc = fail(&L, NULL, NULL, "cannot initialize the YAML parser");
-  } else {
-    yaml_parser_set_input_file(&parser, f);
-    if (!yaml_parser_load(&parser, &doc)) {
-      const yaml_mark_t m = parser.problem_mark;
-      if (err && errlen)
-        snprintf(err, errlen, "%s:%lu:%lu: YAML syntax error: %s%s%s", path,
-                 (unsigned long)m.line + 1, (unsigned long)m.column + 1,
-                 parser.problem ? parser.problem : "unreadable", parser.context ? " " : "",
-                 parser.context ? parser.context : "");
-      rc = HT_EPARSE;
-    } else {
-      L.doc = &doc;
-      rc = load_document(&L, yaml_document_get_root_node(&doc));
-      yaml_document_delete(&doc);
-      if (rc == HT_OK) {
-        /* a second document would be silently ignored: refuse it */
-        yaml_document_t more;
-        if (!yaml_parser_load(&parser, &more)) {
-          const yaml_mark_t m = parser.problem_mark;
-          if (err && errlen)
-            snprintf(err, errlen, "%s:%lu:%lu: YAML syntax error: %s", path,
-                     (unsigned long)m.line + 1, (unsigned long)m.column + 1,
-                     parser.problem ? parser.problem : "unreadable");
-          rc = HT_EPARSE;
-        } else {
-          const yaml_node_t* r2 = yaml_document_get_root_node(&more);
-          if (r2) rc = fail(&L, r2, NULL, "a second YAML document: expected one scenario per file");
-          yaml_document_delete(&more);
-        }
-      }
-    }
-    yaml_parser_delete(&parser);
-  }
+  const size_t len = fread(buf, 1, HT_YAML_MAX_BYTES + 1, f);
+  const int read_err = ferror(f) ? errno : 0;
   fclose(f);
-  if (rc == HT_OK) {
-    snprintf(d->source, sizeof d->source, "%s", path);
-    memcpy(c, d, sizeof *c);
+  if (read_err) {
+    free(buf);
+    if (err && errlen) snprintf(err, errlen, "%s: cannot read: %s", path, strerror(read_err));
+    return HT_EFILE;
   }
-  ht_config_free(&d);
+  const int rc = ht_config_load_yaml_mem(c, path, buf, len, err, errlen);
+  free(buf);
   return rc;
 }

@@ -141,6 +141,97 @@ static void test_set_arg(void** st) {
   ht_config_free(&c);
 }
 
+/* Issue 13 item 6: enumerations take integer codes or names, never fractions
+ * (valve=0.51 ran poppet, control=1.5 open loop), from --set and the API. */
+static void test_enumerations(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  assert_non_null(c);
+  char err[512];
+  static const char* const fractions[] = {"valve=0.51", "control=1.5", "servo_model=0.5",
+                                          "radiator_method=1.2", "thermostat=0.9",
+                                          "fan_assembly_inertia=0.01", "valve=1e-9"};
+  for (size_t i = 0; i < sizeof fractions / sizeof fractions[0]; ++i) {
+    err[0] = '\0';
+    if (ht_config_set_arg(c, fractions[i], err, sizeof err) != HT_EINVAL)
+      fail_msg("%s accepted", fractions[i]);
+    assert_non_null(strstr(err, "expected"));
+    assert_null(strchr(err, '\n'));
+  }
+  assert_int_equal(ht_config_set_arg(c, "control=1.5", err, sizeof err), HT_EINVAL);
+  assert_non_null(strstr(err, "control: '1.5' is not a control mode: expected pid, open_loop or "
+                              "external (or 0, 1 or 2)"));
+  assert_int_equal(ht_config_set_arg(c, "valve=0.51", err, sizeof err), HT_EINVAL);
+  assert_non_null(strstr(err, "expected servo or poppet (or 0 or 1)"));
+  /* the numeric API path too */
+  assert_int_equal(ht_config_set(c, "control", 1.5, err, sizeof err), HT_EINVAL);
+  assert_int_equal(ht_config_set(c, "thermostat", 0.5, err, sizeof err), HT_EINVAL);
+  /* integers and names of every enumeration */
+  static const struct {
+    const char* arg;
+    double v;
+  } good[] = {{"valve=1", 1},           {"valve=servo", 0},
+              {"control=2", 2},         {"control=external", 2},
+              {"control=open-loop", 1}, {"servo_model=electrohydraulic", 1},
+              {"servo_model=0", 0},     {"radiator_method=nusselt", 2},
+              {"radiator_method=entu", 1}, {"thermostat=on", 1},
+              {"thermostat=off", 0},    {"fan_assembly_inertia=true", 1},
+              {"fan_assembly_inertia=0", 0}};
+  for (size_t i = 0; i < sizeof good / sizeof good[0]; ++i) {
+    if (ht_config_set_arg(c, good[i].arg, err, sizeof err) != HT_OK) fail_msg("%s: %s", good[i].arg, err);
+    const char* eq = strchr(good[i].arg, '=');
+    char key[64];
+    snprintf(key, sizeof key, "%.*s", (int)(eq - good[i].arg), good[i].arg);
+    assert_true(get(c, key) == good[i].v);
+  }
+  /* the names of an enumeration are its codes 0 .. max: the table agrees with the ranges */
+  int n_enum = 0;
+  for (int i = 0; i < ht_key_count(); ++i) {
+    const int n = ht_key_enum_count(i);
+    if (!n) continue;
+    ++n_enum;
+    const ht_key_info* k = ht_key_at(i);
+    assert_true(k->min == 0.0);
+    assert_true(k->max == (double)(n - 1));
+    assert_true(k->def == floor(k->def));
+    for (int code = 0; code < n; ++code) {
+      char name[64], arg[160];
+      assert_int_equal(ht_key_enum_name(i, code, name, sizeof name), HT_OK);
+      snprintf(arg, sizeof arg, "%s=%s", k->name, name);
+      assert_int_equal(ht_config_set_arg(c, arg, err, sizeof err), HT_OK);
+      assert_true(get(c, k->name) == (double)code);
+    }
+  }
+  assert_int_equal(n_enum, 6);
+  ht_config_free(&c);
+}
+
+/* Issue 13 item 7: a load torque above the motor's stall torque D * p_supply
+ * (Table 4.2 at the thesis pressures) is refused: T_load_pump_Nm=10 drove the
+ * pump to -9628 rpm. */
+static void test_load_torque_ranges(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  char err[512];
+  assert_int_equal(ht_config_set_arg(c, "T_load_pump_Nm=10", err, sizeof err), HT_EINVAL);
+  assert_non_null(strstr(err, "T_load_pump_Nm"));
+  assert_int_equal(ht_config_set_arg(c, "T_load_fan_Nm=13", err, sizeof err), HT_EINVAL);
+  const ht_key_info* tp = ht_key_find("T_load_pump_Nm");
+  const ht_key_info* tf = ht_key_find("T_load_fan_Nm");
+  const ht_key_info* dp = ht_key_find("D_pump_m3_rad");
+  const ht_key_info* pp = ht_key_find("p_supply_pump_Pa");
+  const ht_key_info* df = ht_key_find("D_fan_m3_rad");
+  const ht_key_info* pf = ht_key_find("p_supply_fan_Pa");
+  assert_true(fabs(tp->max - dp->def * pp->def) <= 1e-12 * tp->max);
+  assert_true(fabs(tf->max - df->def * pf->def) <= 1e-12 * tf->max);
+  /* 3.49 N.m and 12.79 N.m (4F655 at 500 psi, 4F659 at 1000 psi) */
+  assert_true(fabs(tp->max - 3.4885) < 1e-3);
+  assert_true(fabs(tf->max - 12.785) < 1e-3);
+  assert_int_equal(ht_config_set_arg(c, "T_load_pump_Nm=3", err, sizeof err), HT_OK);
+  assert_int_equal(ht_config_set_arg(c, "T_load_fan_Nm=12", err, sizeof err), HT_OK);
+  ht_config_free(&c);
+}
+
 static void test_schedules(void** st) {
   (void)st;
   ht_config* c = ht_config_create();
@@ -254,6 +345,8 @@ int main(void) {
       cmocka_unit_test(test_set_range_checks),
       cmocka_unit_test(test_suggest),
       cmocka_unit_test(test_set_arg),
+      cmocka_unit_test(test_enumerations),
+      cmocka_unit_test(test_load_torque_ranges),
       cmocka_unit_test(test_schedules),
       cmocka_unit_test(test_defaults_vs_table_4_2),
   };

@@ -203,6 +203,16 @@ static void test_errors(void** st) {
                "expected 1e-09 <= J_fan_kgm2 <= 1000 [kg.m^2]");
   expect_error("T_amb_K: warm\n", 1, "key 'T_amb_K': 'warm' is not a number");
   expect_error("valve: hydraulic\n", 1, "expected servo or poppet");
+  /* issue 13 item 6: fractions of an enumeration */
+  expect_error("duration_s: 10\nvalve: 0.5\n", 2,
+               "key 'valve': '0.5' is not a valve type: expected servo or poppet (or 0 or 1)");
+  expect_error("params:\n  control: 1.5\n", 2,
+               "key 'control': '1.5' is not a control mode: expected pid, open_loop or external");
+  expect_error("radiator_method: 2.5\n", 1, "expected constant, entu or nusselt (or 0, 1 or 2)");
+  expect_error("thermostat: 0.3\n", 1, "key 'thermostat': '0.3' is not a switch: expected off or on");
+  expect_error("servo_model: []\n", 1, "got a list, expected proportional or electrohydraulic");
+  /* issue 13 item 7 */
+  expect_error("T_load_pump_Nm: 10\n", 1, "expected 0 <= T_load_pump_Nm <= 3.48853 [N.m]");
   expect_error("duration_s: 1\nduration_s: 2\n", 2, "given twice (first at line 1)");
   expect_error("heat_disturbance:\n  - {t_on_s: 7, t_off_s: 7, dQ_W: 1}\n", 2,
                "key 'heat_disturbance': window t_on_s = 7, t_off_s = 7: expected t_off_s > t_on_s");
@@ -219,6 +229,70 @@ static void test_errors(void** st) {
   expect_error("- 1\n- 2\n", 1, "expected a mapping");
   expect_error("", 1, "empty scenario");
   expect_error("duration_s: 1\n---\nduration_s: 2\n", 3, "second YAML document");
+}
+
+/* Issue 13 item 6: names and codes of the enumerations in a file. */
+static void test_enum_names(void** st) {
+  (void)st;
+  char path[64], err[512];
+  write_tmp(path, sizeof path,
+            "valve: poppet\ncontrol: open_loop\nparams:\n  radiator_method: nusselt\n"
+            "  servo_model: 1\n  thermostat: on\n  fan_assembly_inertia: yes\n");
+  ht_config* c = ht_config_create();
+  if (ht_config_load_yaml(c, path, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_true(get(c, "valve") == 1.0);
+  assert_true(get(c, "control") == 1.0);
+  assert_true(get(c, "radiator_method") == 2.0);
+  assert_true(get(c, "servo_model") == 1.0);
+  assert_true(get(c, "thermostat") == 1.0);
+  assert_true(get(c, "fan_assembly_inertia") == 1.0);
+  ht_config_free(&c);
+  unlink(path);
+}
+
+/* Issue 13 item 8: a 500 kB deeply nested flow mapping took 38.5 s to refuse;
+ * it is refused at the depth limit, which the message states, and a file over
+ * the size limit is refused before it is parsed. */
+static void test_limits(void** st) {
+  (void)st;
+  const size_t n = 500 * 1000 / 4;
+  char* text = malloc(4 * n + 1);
+  assert_non_null(text);
+  for (size_t i = 0; i < n; ++i) memcpy(text + 4 * i, "{a: ", 4);
+  text[4 * n] = '\0';
+  expect_error(text, 1, "nested deeper than 32 levels: expected at most 32");
+  /* the same with lists, on line 2 */
+  for (size_t i = 0; i < n; ++i) memcpy(text + 4 * i, "[[[[", 4);
+  text[0] = '\n';
+  expect_error(text, 2, "nested deeper than 32 levels");
+  /* 32 levels are fine for the parser (the loader then names the bad key) */
+  char ok[256] = "";
+  for (int i = 0; i < 31; ++i) strcat(ok, "[");
+  for (int i = 0; i < 31; ++i) strcat(ok, "]");
+  char doc[300];
+  snprintf(doc, sizeof doc, "commands: %s\n", ok);
+  expect_error(doc, 1, "key 'commands': an item is a list");
+  free(text);
+  /* over the size limit: a comment of 1 MiB */
+  const size_t big = HT_YAML_MAX_BYTES + 1;
+  char* pad = malloc(big + 1);
+  assert_non_null(pad);
+  memset(pad, ' ', big);
+  memcpy(pad, "duration_s: 10\n#", 16);
+  pad[big] = '\0';
+  expect_error(pad, 1, "larger than 1048576 bytes");
+  free(pad);
+}
+
+/* A directory is not a scenario (it said "YAML syntax error: input error"). */
+static void test_directory(void** st) {
+  (void)st;
+  char err[256];
+  ht_config* c = ht_config_create();
+  const int rc = ht_config_load_yaml(c, "/tmp", err, sizeof err);
+  assert_true(rc == HT_EFILE);
+  assert_non_null(strstr(err, "/tmp: cannot read: Is a directory"));
+  ht_config_free(&c);
 }
 
 static void test_missing_file(void** st) {
@@ -238,6 +312,9 @@ int main(void) {
       cmocka_unit_test(test_windows_and_lists),
       cmocka_unit_test(test_windows_follow_the_base),
       cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_enum_names),
+      cmocka_unit_test(test_limits),
+      cmocka_unit_test(test_directory),
       cmocka_unit_test(test_missing_file),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
