@@ -1,9 +1,17 @@
 #!/usr/bin/env bash
 # Builds hydrotherm with warnings as errors and runs every test (ctest).
-#   tools/test.sh             the normal build in build/
+#   tools/test.sh             the normal build in build/ (with a smoke run of
+#                             the fuzz targets, ctest fuzz_smoke)
 #   tools/test.sh --sanitize  AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/
+#   tools/test.sh --fuzz      the libFuzzer targets of fuzz/ (clang) in build-fuzz/,
+#                             each for FUZZ_SECONDS (default 60) seconds
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--fuzz" ]; then
+  cmake -S fuzz -B build-fuzz -DCMAKE_C_COMPILER="${CC_FUZZ:-clang}"
+  cmake --build build-fuzz -j2
+  exec bash fuzz/run.sh build-fuzz -max_total_time="${FUZZ_SECONDS:-60}"
+fi
 dir=build
 opts=(-DHT_WERROR=ON)
 if [ "${1:-}" = "--sanitize" ]; then
