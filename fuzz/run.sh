@@ -28,13 +28,14 @@ for t in scenario set_arg regmap replay; do
     regmap) seeds=("$src/examples/bench") ;;
     *) seeds=("$here/seeds/$t") ;;
   esac
+  [ -d "$here/regress/$t" ] && seeds+=("$here/regress/$t")
   rm -rf "$build/findings/$t"
   mkdir -p "$scratch/corpus_$t" "$build/findings/$t"
   log=$build/findings/$t.log
   # -timeout: an input taking 10 s is a finding (the 38 s nested mapping was one)
   "$bin" "$@" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
     -artifact_prefix="$build/findings/$t/" \
-    "$scratch/corpus_$t" "${seeds[@]}" "$here/regress/$t" >"$log" 2>&1
+    "$scratch/corpus_$t" "${seeds[@]}" >"$log" 2>&1
   rc=$?
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1)
