@@ -4,7 +4,8 @@
  * Properties: a refused file leaves the configuration byte for byte as it was
  * and the message is one line "NAME:LINE: ..."; an accepted one leaves every
  * key inside its documented range, enumerations at integer codes, and
- * schedules sorted in time. */
+ * schedules sorted in time, and loading the same file again over the result
+ * changes nothing (a file says what it sets, whatever came before). */
 #include "fuzz_util.h"
 
 #include "config.h"
@@ -35,6 +36,14 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (int j = 1; j < sc->n; ++j)
         HT_FUZZ_CHECK(sc->step[j - 1].t_s < sc->step[j].t_s, "schedule %d unsorted", s);
     }
+    ht_config* again = ht_config_clone(c);
+    HT_FUZZ_CHECK(ht_config_load_yaml_mem(again, "fuzz.yaml", (const char*)data, size, err,
+                                          sizeof err) == HT_OK,
+                  "accepted once, refused over its own result: %s", err);
+    HT_FUZZ_CHECK(memcmp(again->v, c->v, sizeof c->v) == 0, "a second load changed a value");
+    HT_FUZZ_CHECK(memcmp(again->sched, c->sched, sizeof c->sched) == 0,
+                  "a second load changed a schedule");
+    ht_config_free(&again);
   }
   ht_config_free(&c);
   return 0;

@@ -23,7 +23,9 @@ status=0
 for t in scenario set_arg regmap replay; do
   bin=$build/fuzz_$t
   [ -x "$bin" ] || { echo "FAIL: $bin not built"; status=1; continue; }
+  max_len=65536
   case $t in
+    set_arg) max_len=1024; seeds=("$here/seeds/$t") ;;
     scenario) seeds=("$src/examples/thesis" "$src/examples/beyond") ;;
     regmap) seeds=("$src/examples/bench") ;;
     *) seeds=("$here/seeds/$t") ;;
@@ -33,7 +35,7 @@ for t in scenario set_arg regmap replay; do
   mkdir -p "$scratch/corpus_$t" "$build/findings/$t"
   log=$build/findings/$t.log
   # -timeout: an input taking 10 s is a finding (the 38 s nested mapping was one)
-  "$bin" "$@" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
+  "$bin" "$@" -timeout=10 -rss_limit_mb=2048 -max_len=$max_len -print_final_stats=1 \
     -artifact_prefix="$build/findings/$t/" \
     "$scratch/corpus_$t" "${seeds[@]}" >"$log" 2>&1
   rc=$?

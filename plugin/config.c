@@ -69,8 +69,12 @@ static int edit_distance(const char* a, const char* b) {
 
 int ht_key_suggest(const char* name, const char** out, int n) {
   int dist[HT_NKEYS], order[HT_NKEYS];
+  /* a name is never closer than its length difference (less the substring
+   * bonus below), so keys beyond the limit need no distance computed */
+  const int far = (int)strlen(name) / 2 + 2 + 3;
   for (int i = 0; i < HT_NKEYS; ++i) {
-    dist[i] = edit_distance(name, k_keys[i].name);
+    const int dl = (int)strlen(name) - (int)strlen(k_keys[i].name);
+    dist[i] = (dl > far || -dl > far) ? 99 : edit_distance(name, k_keys[i].name);
     /* a shared prefix or substring counts as close */
     if (strstr(k_keys[i].name, name) || strstr(name, k_keys[i].name)) dist[i] -= 3;
     order[i] = i;
