@@ -165,7 +165,7 @@ int ht_key_enum_count(int id) {
   return n;
 }
 
-/* Copies the name (or alias) that starts at p up to the next ' ', '|' or end. */
+/* Length of the name (or alias) at p: up to the next ' ', '|' or the end. */
 static size_t word_len(const char* p) { return strcspn(p, " |"); }
 
 int ht_key_enum_name(int id, int code, char* out, size_t n) {

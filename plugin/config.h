@@ -63,10 +63,12 @@ int ht_key_enum_expected(int id, char* out, size_t n);
 int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, size_t len,
                             char* err, size_t errlen);
 
-/* Limits of a scenario file (config_yaml.c): its size in bytes and the nesting
- * depth of its lists and mappings (a scenario needs 3). */
+/* Limits of a scenario file (config_yaml.c): its size in bytes, the nesting
+ * depth of its lists and mappings (a scenario needs 3), and the number of
+ * anchors and of aliases (each). */
 #define HT_YAML_MAX_BYTES (1024 * 1024)
 #define HT_YAML_MAX_DEPTH 32
+#define HT_YAML_MAX_ANCHORS 256
 
 /* ht_config_add_step with the on_base mark (see ht_schedule). */
 int ht_config_add_step_on_base(ht_config* c, const char* input, double t_s, double value,

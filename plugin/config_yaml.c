@@ -12,8 +12,9 @@
  *   - `commands:` steps {t_s, u_fan_V, u_pump_V} of the open-loop commands;
  *   - `ambient:` steps {t_s, T_K} of the ambient temperature ("T_amb_K").
  * A window is active for t_on_s <= t < t_off_s; it becomes two steps.
- * A file larger than HT_YAML_MAX_BYTES or nested deeper than HT_YAML_MAX_DEPTH
- * is refused before it is loaded (the depth as soon as the parser reaches it).
+ * A file larger than HT_YAML_MAX_BYTES, nested deeper than HT_YAML_MAX_DEPTH or
+ * with more than HT_YAML_MAX_ANCHORS anchors or aliases is refused before it is
+ * loaded (the depth and the anchors as soon as the parser reaches them).
  *
  * Invariants: every error is one line "FILE:LINE: key 'KEY': what, expected
  * what" in err, and the caller's configuration is unchanged on error (the file
@@ -465,35 +466,55 @@ static int syntax_error(loader* L, const yaml_parser_t* p) {
   return HT_EPARSE;
 }
 
-/* A first pass over the events: refuses lists and mappings nested deeper than
- * HT_YAML_MAX_DEPTH as soon as the parser opens one (libyaml's time grows with
- * the square of the depth, and a scenario needs 3 levels). */
-static int check_depth(loader* L, const char* data, size_t len) {
+/* The first "FILE:LINE: ... limit" message of check_structure. */
+static int limit_error(loader* L, const yaml_event_t* ev, const char* what, int limit) {
+  if (L->err && L->errlen)
+    snprintf(L->err, L->errlen, "%s:%lu: %s: expected at most %d", L->path,
+             (unsigned long)ev->start_mark.line + 1, what, limit);
+  return HT_EPARSE;
+}
+
+/* A first pass over the events, before anything is loaded: refuses lists and
+ * mappings nested deeper than HT_YAML_MAX_DEPTH as soon as the parser opens
+ * one (libyaml's time grows with the square of the depth, and a scenario
+ * needs 3 levels), and more than HT_YAML_MAX_ANCHORS anchors or aliases
+ * (libyaml resolves each alias by a search through all anchors: 50 000 of
+ * each in a 1 MB file took 12 s of CPU). */
+static int check_structure(loader* L, const char* data, size_t len) {
   yaml_parser_t p;
   if (!yaml_parser_initialize(&p)) return fail(L, NULL, NULL, "cannot initialize the YAML parser");
   yaml_parser_set_input_string(&p, (const unsigned char*)data, len);
-  int rc = HT_OK, depth = 0, done = 0;
+  int rc = HT_OK, depth = 0, anchors = 0, aliases = 0, done = 0;
   while (!done && rc == HT_OK) {
     yaml_event_t ev;
     if (!yaml_parser_parse(&p, &ev)) {
       rc = syntax_error(L, &p);
       break;
     }
-    if (ev.type == YAML_MAPPING_START_EVENT || ev.type == YAML_SEQUENCE_START_EVENT) {
-      if (++depth > HT_YAML_MAX_DEPTH) {
-        if (L->err && L->errlen)
-          snprintf(L->err, L->errlen,
-                   "%s:%lu: lists and mappings nested deeper than %d levels: expected at most %d "
-                   "(a scenario needs 3)",
-                   L->path, (unsigned long)ev.start_mark.line + 1, HT_YAML_MAX_DEPTH,
-                   HT_YAML_MAX_DEPTH);
-        rc = HT_EPARSE;
-      }
-    } else if (ev.type == YAML_MAPPING_END_EVENT || ev.type == YAML_SEQUENCE_END_EVENT) {
-      --depth;
-    } else if (ev.type == YAML_STREAM_END_EVENT) {
-      done = 1;
+    const yaml_char_t* anchor = NULL;
+    switch (ev.type) {
+    case YAML_MAPPING_START_EVENT:
+      anchor = ev.data.mapping_start.anchor;
+      if (++depth > HT_YAML_MAX_DEPTH)
+        rc = limit_error(L, &ev, "lists and mappings nested too deep", HT_YAML_MAX_DEPTH);
+      break;
+    case YAML_SEQUENCE_START_EVENT:
+      anchor = ev.data.sequence_start.anchor;
+      if (++depth > HT_YAML_MAX_DEPTH)
+        rc = limit_error(L, &ev, "lists and mappings nested too deep", HT_YAML_MAX_DEPTH);
+      break;
+    case YAML_MAPPING_END_EVENT:
+    case YAML_SEQUENCE_END_EVENT: --depth; break;
+    case YAML_SCALAR_EVENT: anchor = ev.data.scalar.anchor; break;
+    case YAML_ALIAS_EVENT:
+      if (++aliases > HT_YAML_MAX_ANCHORS)
+        rc = limit_error(L, &ev, "too many aliases (*name)", HT_YAML_MAX_ANCHORS);
+      break;
+    case YAML_STREAM_END_EVENT: done = 1; break;
+    default: break;
     }
+    if (rc == HT_OK && anchor && ++anchors > HT_YAML_MAX_ANCHORS)
+      rc = limit_error(L, &ev, "too many anchors (&name)", HT_YAML_MAX_ANCHORS);
     yaml_event_delete(&ev);
   }
   yaml_parser_delete(&p);
@@ -511,7 +532,7 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
   if (len > HT_YAML_MAX_BYTES)
     return fail(&L, NULL, NULL, "the file is larger than %d bytes: expected a scenario (a few kB)",
                 HT_YAML_MAX_BYTES);
-  int rc = check_depth(&L, data ? data : "", len);
+  int rc = check_structure(&L, data ? data : "", len);
   if (rc) return rc;
   ht_config* d = ht_config_clone(c);
   if (!d) return fail(&L, NULL, NULL, "out of memory");

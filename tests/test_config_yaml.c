@@ -260,11 +260,11 @@ static void test_limits(void** st) {
   assert_non_null(text);
   for (size_t i = 0; i < n; ++i) memcpy(text + 4 * i, "{a: ", 4);
   text[4 * n] = '\0';
-  expect_error(text, 1, "nested deeper than 32 levels: expected at most 32");
+  expect_error(text, 1, "lists and mappings nested too deep: expected at most 32");
   /* the same with lists, on line 2 */
   for (size_t i = 0; i < n; ++i) memcpy(text + 4 * i, "[[[[", 4);
   text[0] = '\n';
-  expect_error(text, 2, "nested deeper than 32 levels");
+  expect_error(text, 2, "nested too deep: expected at most 32");
   /* 32 levels are fine for the parser (the loader then names the bad key) */
   char ok[256] = "";
   for (int i = 0; i < 31; ++i) strcat(ok, "[");
@@ -282,6 +282,33 @@ static void test_limits(void** st) {
   pad[big] = '\0';
   expect_error(pad, 1, "larger than 1048576 bytes");
   free(pad);
+}
+
+/* A 1 MB file of 50 000 anchors and 50 000 aliases took 12 s of CPU to
+ * refuse (libyaml looks each alias up through every anchor): at most 256 of
+ * each; a few are fine. */
+static void test_anchor_limit(void** st) {
+  (void)st;
+  const int n = 50000;
+  char* text = malloc((size_t)n * 20 + 64);
+  assert_non_null(text);
+  size_t k = (size_t)sprintf(text, "x: [");
+  for (int i = 0; i < n; ++i) k += (size_t)sprintf(text + k, "&a%d 1, ", i);
+  for (int i = 0; i < n; ++i) k += (size_t)sprintf(text + k, "*a%d, ", n - 1);
+  sprintf(text + k, "0]\n");
+  expect_error(text, 1, "too many anchors (&name): expected at most 256");
+  k = (size_t)sprintf(text, "x: [&a 1");
+  for (int i = 0; i < 300; ++i) k += (size_t)sprintf(text + k, ", *a");
+  sprintf(text + k, "]\n");
+  expect_error(text, 1, "too many aliases (*name): expected at most 256");
+  free(text);
+  char path[64], err[512];
+  write_tmp(path, sizeof path, "T_amb_K: &t 300.5\nT_engine0_K: *t\n");
+  ht_config* c = ht_config_create();
+  if (ht_config_load_yaml(c, path, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_true(get(c, "T_engine0_K") == 300.5);
+  ht_config_free(&c);
+  unlink(path);
 }
 
 /* A directory is not a scenario (it said "YAML syntax error: input error"). */
@@ -314,6 +341,7 @@ int main(void) {
       cmocka_unit_test(test_errors),
       cmocka_unit_test(test_enum_names),
       cmocka_unit_test(test_limits),
+      cmocka_unit_test(test_anchor_limit),
       cmocka_unit_test(test_directory),
       cmocka_unit_test(test_missing_file),
   };
