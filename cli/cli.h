@@ -108,4 +108,27 @@ int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
 int cmd_characterize(int argc, char** argv);
 
+/* linearize / bode: where the operating point is and what the model holds. */
+struct ht_linear;
+typedef struct cli_lin_spec {
+  const char* yaml_path;   /* scenario, or NULL (built-in Test 1)            */
+  const char** sets;       /* --set overrides                                */
+  int nsets;
+  int steady;              /* --steady: open loop to rest                    */
+  int have_at_time;
+  double at_time_s;        /* --at-time                                      */
+  double t_max_s;          /* --steady gives up here                         */
+  const char* inputs[64];
+  int ninputs;             /* 0: the default inputs                          */
+  const char* outputs[64];
+  int noutputs;            /* 0: the default outputs                         */
+} cli_lin_spec;
+/* Builds the scenario, finds the operating point, linearizes (reported). */
+int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
+/* The options linearize and bode share; 1 consumed, 0 not one, -1 bad (reported). */
+int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
+                   size_t buflen);
+int cmd_linearize(int argc, char** argv);
+int cmd_bode(int argc, char** argv);
+
 #endif

@@ -115,6 +115,9 @@ static const cli_command k_commands[] = {
      "serve the simulated plant over Modbus/TCP (127.0.0.1:1502,\n"
      "--lockstep or --realtime)"},
     {"lag", cmd_lag, "speed lag behind a sinusoidal valve command (Fig 3.6), J/f sweeps"},
+    {"linearize", cmd_linearize,
+     "state-space model (A, B, C, D) of the plant at an operating point,\n"
+     "eigenvalues and time constants"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
 };
 #define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))

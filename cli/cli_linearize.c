@@ -1,0 +1,333 @@
+/* cli_linearize.c -- `hydrotherm linearize`: the state-space model of the
+ * scenario's plant at an operating point (hydrotherm_linear.h), as text or
+ * JSON; and the operating-point helper `bode` shares.
+ *
+ * Operating point: --at-time S runs the scenario as it is (its controller, its
+ * schedules) to S and linearizes the plant there at the commands held then;
+ * --steady runs it open loop (control = 1: the scenario's fixed commands
+ * u_fan0_V, u_pump0_V and its input schedules) until the plant is at rest
+ * (ht_world_run_to_rest: the integrator to rest, not a nonlinear solver).
+ * Default: --at-time 0 (the scenario's initial state).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "hydrotherm/hydrotherm_linear.h"
+
+#define LIN_MAX_NAMES 64
+
+/* Splits a comma-separated list into names (pointers into buf). */
+static int split_list(const char* opt, const char* text, char* buf, size_t len, const char** v) {
+  if (strlen(text) >= len) {
+    cli_error("%s: list too long", opt);
+    return -1;
+  }
+  strcpy(buf, text);
+  int n = 0;
+  for (char* p = strtok(buf, ","); p; p = strtok(NULL, ",")) {
+    if (n >= LIN_MAX_NAMES) {
+      cli_error("%s: more than %d names", opt, LIN_MAX_NAMES);
+      return -1;
+    }
+    v[n++] = p;
+  }
+  if (n == 0) cli_error("%s '%s': expected names separated by commas", opt, text);
+  return n > 0 ? n : -1;
+}
+
+int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
+  ht_config* c = ht_config_create();
+  char err[1024] = "";
+  if (!c) {
+    cli_error("out of memory");
+    return CLI_FAILED;
+  }
+  if (s->yaml_path && ht_config_load_yaml(c, s->yaml_path, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    ht_config_free(&c);
+    return CLI_BADINPUT;
+  }
+  if (s->steady && ht_config_set(c, "control", 1.0, err, sizeof err) != HT_OK) {
+    cli_error("control = 1: %s", err);
+    ht_config_free(&c);
+    return CLI_FAILED;
+  }
+  for (int i = 0; i < s->nsets; ++i)
+    if (ht_config_set_arg(c, s->sets[i], err, sizeof err) != HT_OK) {
+      cli_error("--set %s: %s", s->sets[i], err);
+      ht_config_free(&c);
+      return CLI_BADINPUT;
+    }
+  ht_run_options o;
+  ht_run_options_default(&o);
+  double v;
+  if (ht_config_get(c, "rtol", &v) == HT_OK) o.rtol = v;
+  if (ht_config_get(c, "atol_scale", &v) == HT_OK) o.atol_scale = v;
+  if (ht_config_get(c, "reinit_du_V", &v) == HT_OK) o.reinit_du_V = v;
+  ht_world* w = ht_world_create();
+  if (!w) {
+    ht_config_free(&c);
+    cli_error("out of memory");
+    return CLI_FAILED;
+  }
+  const char* where = s->yaml_path ? s->yaml_path : "built-in Test 1";
+  int rc = ht_bench_build(w, c, NULL);
+  ht_config_free(&c);
+  if (rc == HT_OK) rc = ht_world_init(w, &o);
+  if (rc != HT_OK) {
+    cli_error("%s: building the bench failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
+    ht_world_free(&w);
+    return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
+  }
+  if (s->steady) {
+    double t = 0;
+    rc = ht_world_run_to_rest(w, s->t_max_s, &t);
+    if (rc != HT_OK) {
+      const char* why = ht_world_errmsg(w);
+      cli_error("%s: the plant did not come to rest within %g s with the fixed commands "
+                "u_fan0_V, u_pump0_V (--t-max, --set)%s%s", where, s->t_max_s, why[0] ? ": " : "", why);
+      ht_world_free(&w);
+      return CLI_FAILED;
+    }
+  } else if (s->at_time_s > 0) {
+    rc = ht_world_run(w, s->at_time_s, NULL, NULL);
+    if (rc != HT_OK) {
+      cli_error("%s: run to %g s failed: %s (%s)", where, s->at_time_s, ht_world_errmsg(w),
+                ht_code_name(rc));
+      ht_world_free(&w);
+      return CLI_FAILED;
+    }
+  }
+  err[0] = '\0';
+  rc = ht_linearize(w, s->inputs, s->ninputs, s->outputs, s->noutputs, L, err, sizeof err);
+  ht_world_free(&w);
+  if (rc != HT_OK) {
+    cli_error("linearize: %s", err[0] ? err : ht_code_name(rc));
+    return rc == HT_ENOTFOUND || rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
+  }
+  return CLI_OK;
+}
+
+/* Parses the options linearize and bode share; 1 consumed, 0 not ours, -1 bad. */
+int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
+                   size_t buflen) {
+  const char* v = NULL;
+  int m;
+  const char* a = argv[*i];
+  if (!strcmp(a, "--steady")) {
+    s->steady = 1;
+    return 1;
+  }
+  if ((m = cli_opt_value(argc, argv, i, "--at-time", &v)) != 0) {
+    char* end = NULL;
+    if (m < 0) return -1;
+    s->at_time_s = strtod(v, &end);
+    if (end == v || *end || !(s->at_time_s >= 0) || !isfinite(s->at_time_s)) {
+      cli_error("--at-time '%s': expected a time >= 0 s", v);
+      return -1;
+    }
+    s->have_at_time = 1;
+    return 1;
+  }
+  if ((m = cli_opt_value(argc, argv, i, "--t-max", &v)) != 0) {
+    char* end = NULL;
+    if (m < 0) return -1;
+    s->t_max_s = strtod(v, &end);
+    if (end == v || *end || !(s->t_max_s > 0) || !isfinite(s->t_max_s)) {
+      cli_error("--t-max '%s': expected a time > 0 s", v);
+      return -1;
+    }
+    return 1;
+  }
+  if ((m = cli_opt_value(argc, argv, i, "--set", &v)) != 0) {
+    if (m < 0) return -1;
+    s->sets[s->nsets++] = v;
+    return 1;
+  }
+  if (buf_in && (m = cli_opt_value(argc, argv, i, "--inputs", &v)) != 0) {
+    if (m < 0) return -1;
+    s->ninputs = split_list("--inputs", v, buf_in, buflen, s->inputs);
+    return s->ninputs < 0 ? -1 : 1;
+  }
+  if (buf_out && (m = cli_opt_value(argc, argv, i, "--outputs", &v)) != 0) {
+    if (m < 0) return -1;
+    s->noutputs = split_list("--outputs", v, buf_out, buflen, s->outputs);
+    return s->noutputs < 0 ? -1 : 1;
+  }
+  return 0;
+}
+
+static void json_matrix(FILE* f, const double* a, int rows, int cols) {
+  fputc('[', f);
+  for (int i = 0; i < rows; ++i) {
+    fputs(i ? ",\n    [" : "\n    [", f);
+    for (int j = 0; j < cols; ++j) {
+      if (j) fputs(", ", f);
+      cli_json_number(f, a[i * cols + j]);
+    }
+    fputc(']', f);
+  }
+  fputs(rows ? "\n  ]" : "]", f);
+}
+
+static void json_names(FILE* f, char* const* names, const char* const* units, const double* val,
+                       int n) {
+  fputc('[', f);
+  for (int i = 0; i < n; ++i) {
+    fputs(i ? ",\n    {\"name\": " : "\n    {\"name\": ", f);
+    cli_json_string(f, names[i]);
+    fputs(", \"unit\": ", f);
+    cli_json_string(f, units[i]);
+    fputs(", \"value\": ", f);
+    cli_json_number(f, val[i]);
+    fputc('}', f);
+  }
+  fputs(n ? "\n  ]" : "]", f);
+}
+
+static void write_json(FILE* f, const ht_linear* L, const cli_lin_spec* s) {
+  fputs("{\n  \"A\": ", f);
+  json_matrix(f, L->A, L->nx, L->nx);
+  fputs(",\n  \"B\": ", f);
+  json_matrix(f, L->B, L->nx, L->nu);
+  fputs(",\n  \"C\": ", f);
+  json_matrix(f, L->C, L->ny, L->nx);
+  fputs(",\n  \"D\": ", f);
+  json_matrix(f, L->D, L->ny, L->nu);
+  fputs(",\n  \"states\": ", f);
+  json_names(f, L->states, L->state_units, L->x0, L->nx);
+  fputs(",\n  \"inputs\": ", f);
+  json_names(f, L->inputs, L->input_units, L->u0, L->nu);
+  fputs(",\n  \"outputs\": ", f);
+  json_names(f, L->outputs, (const char* const*)L->output_units, L->y0, L->ny);
+  fputs(",\n  \"eigenvalues\": [", f);
+  for (int k = 0; k < L->nx; ++k) {
+    fputs(k ? ",\n    {\"re\": " : "\n    {\"re\": ", f);
+    cli_json_number(f, L->eig_re[k]);
+    fputs(", \"im\": ", f);
+    cli_json_number(f, L->eig_im[k]);
+    fputs(", \"state\": ", f);
+    cli_json_string(f, L->states[L->eig_state[k]]);
+    fputs(", \"time_constant_s\": ", f);
+    cli_json_number(f, L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY);
+    fputc('}', f);
+  }
+  fputs(L->nx ? "\n  ],\n" : "],\n", f);
+  fputs("  \"operating_point\": {\"t_s\": ", f);
+  cli_json_number(f, L->t_s);
+  fprintf(f, ", \"method\": \"%s\", \"max_rel_rate_per_s\": ",
+          s->steady ? "integrated to rest, open loop (control=1)" : "state of the run at t_s");
+  double r = 0;
+  for (int i = 0; i < L->nx; ++i)
+    r = fmax(r, fabs(L->xdot0[i]) / fmax(fabs(L->x0[i]), L->hstep[i] / 1e-5));
+  cli_json_number(f, r);
+  fprintf(f, ", \"angles_dropped\": %d}\n}\n", L->dropped);
+}
+
+static void write_text(FILE* f, const ht_linear* L, const cli_lin_spec* s) {
+  fprintf(f, "operating point: t = %g s (%s); %d states (%d entering nothing dropped: rotor angles, energy integrals), %d inputs, %d outputs\n",
+          L->t_s, s->steady ? "integrated to rest, open loop" : "state of the run", L->nx,
+          L->dropped, L->nu, L->ny);
+  fprintf(f, "%-4s %-44s %-6s %14s\n", "", "state", "unit", "value");
+  for (int i = 0; i < L->nx; ++i)
+    fprintf(f, "x%-3d %-44s %-6s %14.6g\n", i, L->states[i], L->state_units[i], L->x0[i]);
+  for (int k = 0; k < L->nu; ++k)
+    fprintf(f, "u%-3d %-44s %-6s %14.6g\n", k, L->inputs[k], L->input_units[k], L->u0[k]);
+  for (int k = 0; k < L->ny; ++k)
+    fprintf(f, "y%-3d %-44s %-6s %14.6g\n", k, L->outputs[k], L->output_units[k], L->y0[k]);
+  fprintf(f, "eigenvalues:\n%14s %14s %14s  %s\n", "re [1/s]", "im [rad/s]", "tau [s]", "state");
+  for (int k = 0; k < L->nx; ++k)
+    fprintf(f, "%14.6g %14.6g %14.6g  %s\n", L->eig_re[k], L->eig_im[k],
+            L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY, L->states[L->eig_state[k]]);
+}
+
+static void linearize_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm linearize [FILE.yaml] [OPTIONS]\n"
+      "\n"
+      "The linear model dx/dt = A x + B u, y = C x + D u of the scenario's plant (no\n"
+      "controller) at an operating point, by central differences of the right-hand\n"
+      "side the integrator calls (step per state: 1e-5 of its magnitude, at least a\n"
+      "floor of its kind), with its eigenvalues, time constants and the state each\n"
+      "belongs to most.  States that enter nothing (rotor angles,\n"
+      "energy integrals) are dropped.\n"
+      "\n"
+      "options:\n"
+      "  --at-time S        linearize at time S of the scenario's run (default 0)\n"
+      "  --steady           run it open loop (control=1, its fixed commands) until the\n"
+      "                     plant is at rest (the integrator to rest) and linearize there\n"
+      "  --t-max S          --steady gives up after S s (default 20000)\n"
+      "  --inputs LIST      of u_fan_V,u_pump_V,Q_in_W,v_ram_ms,T_amb_K (default the first 4)\n"
+      "  --outputs LIST     signal names (default T_engine_K,T_radiator_K,fan_rpm,pump_rpm)\n"
+      "  --set KEY=VALUE    override a key (repeatable)\n"
+      "  --out FILE.json    write the model as JSON (keys A, B, C, D row-major, states,\n"
+      "                     inputs, outputs, eigenvalues, operating_point)\n"
+      "  -h, --help         this help\n"
+      "\n"
+      "exit status: 0 ok; 1 the run failed or did not come to rest; 2 bad input.\n",
+      f);
+}
+
+int cmd_linearize(int argc, char** argv) {
+  cli_lin_spec s = {.t_max_s = 20000.0};
+  const char* sets[256];
+  s.sets = sets;
+  char bin[1024], bout[4096];
+  const char* out = NULL;
+  int status = CLI_OK;
+  if (argc > 256) {
+    cli_error("linearize: too many arguments");
+    return CLI_BADINPUT;
+  }
+  for (int i = 1; i < argc && status == CLI_OK; ++i) {
+    const char* a = argv[i];
+    const char* v = NULL;
+    int m;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      linearize_usage(stdout);
+      return CLI_OK;
+    }
+    if ((m = cli_lin_option(argc, argv, &i, &s, bin, bout, sizeof bout)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else out = v;
+    } else if (a[0] != '-' && !s.yaml_path) {
+      s.yaml_path = a;
+    } else {
+      cli_error("linearize: unknown option '%s' (see 'hydrotherm linearize --help')", a);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && s.steady && s.have_at_time) {
+    cli_error("linearize: give --at-time or --steady, not both");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && out) {
+    const size_t n = strlen(out);
+    if (n < 5 || strcmp(out + n - 5, ".json") != 0) {
+      cli_error("--out '%s': expected a .json file (MAT output is not written yet)", out);
+      status = CLI_BADINPUT;
+    }
+  }
+  cli_file cf = {0};
+  if (status == CLI_OK && out && cli_file_open(&cf, out)) status = CLI_BADINPUT;
+  if (status != CLI_OK) return status;
+  ht_linear L;
+  status = cli_lin_point(&s, &L);
+  if (status != CLI_OK) {
+    if (cf.f) cli_file_abort(&cf);
+    return status;
+  }
+  write_text(stdout, &L, &s);
+  if (cf.f) {
+    write_json(cf.f, &L, &s);
+    if (cli_file_commit(&cf)) status = CLI_FAILED;
+    else printf("wrote %s\n", out);
+  }
+  ht_linear_free(&L);
+  return status;
+}

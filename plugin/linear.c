@@ -1,0 +1,371 @@
+/* linear.c -- the linear model of a world's plant (hydrotherm_linear.h).
+ *
+ * Jacobians by central differences of ht_world_eval_ (the realize path of the
+ * Simbody system: the equations the integrator integrates).  The step of state
+ * i is h_i = 1e-5 max(|x_i|, s_i), s_i a floor of its kind (1 K, 1 rad/s, 1e4
+ * Pa, 1e-5 m, 1e-2 for a dimensionless opening); the truncation error of a
+ * central difference is O(h^2) of the curvature, the rounding error about
+ * 1e-16 |f| / h.  Inputs use 1e-5 max(|u|, s) likewise (0.1 V, 100 W, 0.1 m/s, 1 K).
+ * Eigenvalues: LAPACK dgeev (right eigenvectors); frequency response: zgesv.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "hydrotherm/hydrotherm_linear.h"
+
+#include <complex.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config.h"
+
+/* LAPACK (Fortran interface, liblapack). */
+extern void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda,
+                   double* wr, double* wi, double* vl, const int* ldvl, double* vr,
+                   const int* ldvr, double* work, const int* lwork, int* info);
+extern void zgesv_(const int* n, const int* nrhs, double _Complex* a, const int* lda, int* ipiv,
+                   double _Complex* b, const int* ldb, int* info);
+
+/* Unit and scale floor of a state from its name. */
+static const char* state_kind(const char* name, double* floor) {
+  if (strstr(name, "angle")) { *floor = 1.0; return "rad"; }
+  if (strstr(name, "energy")) { *floor = 1.0; return "J"; }
+  if (strstr(name, "speed") || strstr(name, "velocity") || strstr(name, "rate")) {
+    *floor = 1.0;
+    return "rad/s";
+  }
+  if (strstr(name, "temperature")) { *floor = 1.0; return "K"; }
+  if (strstr(name, "pressure")) { *floor = 1e4; return "Pa"; }
+  if (strstr(name, "spool") || strstr(name, "position")) { *floor = 1e-5; return "m"; }
+  if (strstr(name, "current")) { *floor = 1e-3; return "A"; }
+  *floor = 1e-2;
+  return "-";
+}
+
+static const char* const k_in_units[HT_LIN_NINPUTS] = {"V", "V", "W", "m/s", "K"};
+static const double k_in_floor[HT_LIN_NINPUTS] = {0.1, 0.1, 100.0, 0.1, 1.0};
+static const char* const k_default_outputs[] = {"T_engine_K", "T_radiator_K", "fan_rpm", "pump_rpm"};
+
+static char* dupstr(const char* s) {
+  const size_t n = strlen(s) + 1;
+  char* d = malloc(n);
+  if (d) memcpy(d, s, n);
+  return d;
+}
+
+static void free_names(char** v, int n) {
+  if (!v) return;
+  for (int i = 0; i < n; ++i) free(v[i]);
+  free(v);
+}
+
+void ht_linear_free(ht_linear* l) {
+  if (!l) return;
+  free(l->A); free(l->B); free(l->C); free(l->D);
+  free_names(l->states, l->nx);
+  free(l->state_units);
+  free_names(l->inputs, l->nu);
+  free(l->input_units);
+  free_names(l->outputs, l->ny);
+  free_names(l->output_units, l->ny);
+  free(l->x0); free(l->u0); free(l->y0); free(l->xdot0); free(l->hstep);
+  free(l->eig_re); free(l->eig_im); free(l->eig_state);
+  memset(l, 0, sizeof *l);
+}
+
+static int name_index(char* const* v, int n, const char* name) {
+  for (int i = 0; i < n; ++i)
+    if (!strcmp(v[i], name)) return i;
+  return -1;
+}
+int ht_linear_input_index(const ht_linear* l, const char* name) { return name_index(l->inputs, l->nu, name); }
+int ht_linear_output_index(const ht_linear* l, const char* name) { return name_index(l->outputs, l->ny, name); }
+int ht_linear_state_index(const ht_linear* l, const char* name) { return name_index(l->states, l->nx, name); }
+
+/* Eigenvalues and the dominant state of each (largest |v_i| / scale_i). */
+static int eigen(ht_linear* l) {
+  const int n = l->nx;
+  if (n == 0) return HT_OK;
+  double* a = malloc(sizeof(double) * (size_t)n * (size_t)n);
+  double* vr = malloc(sizeof(double) * (size_t)n * (size_t)n);
+  int lwork = 8 * n + 64, info = 0, one = 1;
+  double* work = malloc(sizeof(double) * (size_t)lwork);
+  if (!a || !vr || !work) {
+    free(a); free(vr); free(work);
+    return HT_ENOMEM;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) a[j * n + i] = l->A[i * n + j]; /* column-major */
+  double dummy = 0.0;
+  dgeev_("N", "V", &n, a, &n, l->eig_re, l->eig_im, &dummy, &one, vr, &n, work, &lwork, &info);
+  if (info != 0) {
+    free(a); free(vr); free(work);
+    return HT_ESOLVER;
+  }
+  for (int k = 0; k < n; ++k) {
+    /* a complex pair occupies columns k (real part) and k+1 (imaginary part) */
+    const int kr = (l->eig_im[k] != 0.0 && k > 0 && l->eig_im[k] == -l->eig_im[k - 1]) ? k - 1 : k;
+    const int complex_pair = l->eig_im[kr] != 0.0;
+    int best = 0;
+    double bv = -1.0;
+    for (int i = 0; i < n; ++i) {
+      const double re = vr[kr * n + i], im = complex_pair ? vr[(kr + 1) * n + i] : 0.0;
+      const double sc = fmax(fabs(l->x0[i]), l->hstep[i] / 1e-5);
+      const double v = hypot(re, im) / sc;
+      if (v > bv) {
+        bv = v;
+        best = i;
+      }
+    }
+    l->eig_state[k] = best;
+  }
+  free(a); free(vr); free(work);
+  return HT_OK;
+}
+
+int ht_linearize(ht_world* w, const char* const* inputs, int ninputs, const char* const* outputs,
+                 int noutputs, ht_linear* L, char* err, size_t errlen) {
+  memset(L, 0, sizeof *L);
+  const int n = ht_world_state_size_(w);
+  if (n <= 0) {
+    ht_format_error(err, errlen, "the world is not initialized (or not a CVODE world)");
+    return HT_ESTATE;
+  }
+  static const char* const def_in[] = {"u_fan_V", "u_pump_V", "Q_in_W", "v_ram_ms"};
+  if (!inputs || ninputs <= 0) {
+    inputs = def_in;
+    ninputs = 4;
+  }
+  if (!outputs || noutputs <= 0) {
+    outputs = k_default_outputs;
+    noutputs = 4;
+  }
+  int in_idx[HT_LIN_NINPUTS];
+  if (ninputs > HT_LIN_NINPUTS) {
+    ht_format_error(err, errlen, "at most %d inputs", HT_LIN_NINPUTS);
+    return HT_EINVAL;
+  }
+  for (int k = 0; k < ninputs; ++k) {
+    in_idx[k] = -1;
+    for (int i = 0; i < HT_LIN_NINPUTS; ++i)
+      if (!strcmp(inputs[k], ht_lin_input_name_(i))) in_idx[k] = i;
+    if (in_idx[k] < 0) {
+      ht_format_error(err, errlen, "input '%s': expected u_fan_V, u_pump_V, Q_in_W, v_ram_ms or T_amb_K",
+                      inputs[k]);
+      return HT_ENOTFOUND;
+    }
+  }
+  const int ns = ht_world_signal_count(w);
+  int* out_idx = malloc(sizeof(int) * (size_t)noutputs);
+  if (!out_idx) return HT_ENOMEM;
+  for (int k = 0; k < noutputs; ++k) {
+    out_idx[k] = ht_world_signal_index(w, outputs[k]);
+    if (out_idx[k] < 0) {
+      ht_format_error(err, errlen, "output '%s': no such signal", outputs[k]);
+      free(out_idx);
+      return HT_ENOTFOUND;
+    }
+  }
+  const int m = ninputs, p = noutputs;
+  /* full-size work arrays */
+  double* y = calloc((size_t)n, sizeof *y);
+  double* yp = calloc((size_t)n, sizeof *yp);
+  double* f0 = calloc((size_t)n, sizeof *f0);
+  double* fp = calloc((size_t)n, sizeof *fp);
+  double* fm = calloc((size_t)n, sizeof *fm);
+  double* s0 = calloc((size_t)ns, sizeof *s0);
+  double* sp = calloc((size_t)ns, sizeof *sp);
+  double* sm = calloc((size_t)ns, sizeof *sm);
+  double* h = calloc((size_t)n, sizeof *h);
+  double* Af = calloc((size_t)n * (size_t)n, sizeof *Af);
+  double* Bf = calloc((size_t)n * (size_t)(m ? m : 1), sizeof *Bf);
+  double* Cf = calloc((size_t)p * (size_t)n, sizeof *Cf);
+  double* Df = calloc((size_t)p * (size_t)(m ? m : 1), sizeof *Df);
+  int* keep = calloc((size_t)n, sizeof *keep);
+  int rc = HT_OK;
+  double in[HT_LIN_NINPUTS], inp[HT_LIN_NINPUTS];
+  if (!y || !yp || !f0 || !fp || !fm || !s0 || !sp || !sm || !h || !Af || !Bf || !Cf || !Df || !keep) {
+    rc = HT_ENOMEM;
+    goto done;
+  }
+  rc = ht_world_get_y_(w, y, in);
+  if (rc == HT_OK) rc = ht_world_eval_(w, y, in, f0, s0);
+  if (rc != HT_OK) goto done;
+  for (int j = 0; j < n && rc == HT_OK; ++j) {
+    double fl;
+    state_kind(ht_world_state_name_(w, j), &fl);
+    h[j] = 1e-5 * fmax(fabs(y[j]), fl);
+    memcpy(yp, y, sizeof(double) * (size_t)n);
+    yp[j] = y[j] + h[j];
+    rc = ht_world_eval_(w, yp, in, fp, sp);
+    yp[j] = y[j] - h[j];
+    if (rc == HT_OK) rc = ht_world_eval_(w, yp, in, fm, sm);
+    for (int i = 0; i < n; ++i) Af[i * n + j] = (fp[i] - fm[i]) / (2.0 * h[j]);
+    for (int k = 0; k < p; ++k) Cf[k * n + j] = (sp[out_idx[k]] - sm[out_idx[k]]) / (2.0 * h[j]);
+  }
+  for (int k = 0; k < m && rc == HT_OK; ++k) {
+    const int ii = in_idx[k];
+    const double hu = 1e-5 * fmax(fabs(in[ii]), k_in_floor[ii]);
+    memcpy(inp, in, sizeof in);
+    inp[ii] = in[ii] + hu;
+    rc = ht_world_eval_(w, y, inp, fp, sp);
+    inp[ii] = in[ii] - hu;
+    if (rc == HT_OK) rc = ht_world_eval_(w, y, inp, fm, sm);
+    for (int i = 0; i < n; ++i) Bf[i * m + k] = (fp[i] - fm[i]) / (2.0 * hu);
+    for (int r = 0; r < p; ++r) Df[r * m + k] = (sp[out_idx[r]] - sm[out_idx[r]]) / (2.0 * hu);
+  }
+  if (rc != HT_OK) goto done;
+  /* drop the states that enter nothing (rotor angles, energy integrals) */
+  int nx = 0;
+  for (int j = 0; j < n; ++j) {
+    int zero = 1;
+    for (int i = 0; i < n && zero; ++i)
+      if (Af[i * n + j] != 0.0) zero = 0;
+    for (int k = 0; k < p && zero; ++k)
+      if (Cf[k * n + j] != 0.0) zero = 0;
+    keep[j] = !zero;
+    nx += keep[j];
+  }
+  L->nx = nx;
+  L->nu = m;
+  L->ny = p;
+  L->dropped = n - nx;
+  L->t_s = ht_world_time(w);
+  L->A = calloc((size_t)nx * (size_t)nx + 1, sizeof(double));
+  L->B = calloc((size_t)nx * (size_t)m + 1, sizeof(double));
+  L->C = calloc((size_t)p * (size_t)nx + 1, sizeof(double));
+  L->D = calloc((size_t)p * (size_t)m + 1, sizeof(double));
+  L->states = calloc((size_t)nx + 1, sizeof(char*));
+  L->state_units = calloc((size_t)nx + 1, sizeof(char*));
+  L->inputs = calloc((size_t)m + 1, sizeof(char*));
+  L->input_units = calloc((size_t)m + 1, sizeof(char*));
+  L->outputs = calloc((size_t)p + 1, sizeof(char*));
+  L->output_units = calloc((size_t)p + 1, sizeof(char*));
+  L->x0 = calloc((size_t)nx + 1, sizeof(double));
+  L->xdot0 = calloc((size_t)nx + 1, sizeof(double));
+  L->hstep = calloc((size_t)nx + 1, sizeof(double));
+  L->u0 = calloc((size_t)m + 1, sizeof(double));
+  L->y0 = calloc((size_t)p + 1, sizeof(double));
+  L->eig_re = calloc((size_t)nx + 1, sizeof(double));
+  L->eig_im = calloc((size_t)nx + 1, sizeof(double));
+  L->eig_state = calloc((size_t)nx + 1, sizeof(int));
+  if (!L->A || !L->B || !L->C || !L->D || !L->states || !L->state_units || !L->inputs ||
+      !L->input_units || !L->outputs || !L->output_units || !L->x0 || !L->xdot0 || !L->hstep ||
+      !L->u0 || !L->y0 || !L->eig_re || !L->eig_im || !L->eig_state) {
+    rc = HT_ENOMEM;
+    goto done;
+  }
+  for (int j = 0, a = 0; j < n; ++j) {
+    if (!keep[j]) continue;
+    double fl;
+    const char* nm = ht_world_state_name_(w, j);
+    L->states[a] = dupstr(nm);
+    L->state_units[a] = state_kind(nm, &fl);
+    L->x0[a] = y[j];
+    L->xdot0[a] = f0[j];
+    L->hstep[a] = h[j];
+    for (int i = 0, b = 0; i < n; ++i)
+      if (keep[i]) L->A[b++ * nx + a] = Af[i * n + j];
+    for (int k = 0; k < p; ++k) L->C[k * nx + a] = Cf[k * n + j];
+    a++;
+  }
+  for (int i = 0, b = 0; i < n; ++i)
+    if (keep[i]) {
+      for (int k = 0; k < m; ++k) L->B[b * m + k] = Bf[i * m + k];
+      b++;
+    }
+  for (int k = 0; k < m; ++k) {
+    L->inputs[k] = dupstr(inputs[k]);
+    L->input_units[k] = k_in_units[in_idx[k]];
+    L->u0[k] = in[in_idx[k]];
+  }
+  for (int r = 0; r < p; ++r) {
+    L->outputs[r] = dupstr(outputs[r]);
+    const char* u = ht_world_signal_unit(w, out_idx[r]);
+    L->output_units[r] = dupstr(u ? u : "-");
+    L->y0[r] = s0[out_idx[r]];
+    for (int k = 0; k < m; ++k) L->D[r * m + k] = Df[r * m + k];
+  }
+  rc = eigen(L);
+done:
+  free(y); free(yp); free(f0); free(fp); free(fm); free(s0); free(sp); free(sm); free(h);
+  free(Af); free(Bf); free(Cf); free(Df); free(keep); free(out_idx);
+  if (rc != HT_OK) {
+    ht_linear_free(L);
+    if (rc == HT_ENOMEM) ht_format_error(err, errlen, "out of memory");
+    else if (err && !err[0]) ht_format_error(err, errlen, "%s: %s", ht_code_name(rc), ht_world_errmsg(w));
+  }
+  return rc;
+}
+
+int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s) {
+  const int n = ht_world_state_size_(w);
+  if (n <= 0) return HT_ESTATE;
+  double* y = calloc((size_t)n, sizeof *y);
+  double* f = calloc((size_t)n, sizeof *f);
+  if (!y || !f) {
+    free(y); free(f);
+    return HT_ENOMEM;
+  }
+  int rc = HT_ESOLVER;
+  for (;;) {
+    double in[HT_LIN_NINPUTS];
+    int r = ht_world_get_y_(w, y, in);
+    if (r == HT_OK) r = ht_world_eval_(w, y, in, f, NULL);
+    if (r != HT_OK) {
+      rc = r;
+      break;
+    }
+    int rest = 1;
+    for (int i = 0; i < n && rest; ++i) {
+      double fl;
+      const char* u = state_kind(ht_world_state_name_(w, i), &fl);
+      /* angles turn with the speed, energy integrals grow */
+      if (!strcmp(u, "rad") || strstr(ht_world_state_name_(w, i), "integral")) continue;
+      if (fabs(f[i]) * 100.0 > 1e-6 * fmax(fabs(y[i]), fl)) rest = 0;
+    }
+    if (rest) {
+      rc = HT_OK;
+      break;
+    }
+    const double t = ht_world_time(w);
+    if (t >= t_max_s) break;
+    r = ht_world_run(w, fmin(t + 50.0, t_max_s), NULL, NULL);
+    if (r != HT_OK) {
+      rc = r;
+      break;
+    }
+  }
+  if (t_rest_s) *t_rest_s = ht_world_time(w);
+  free(y);
+  free(f);
+  return rc;
+}
+
+int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega, double* re, double* im) {
+  if (!l || iu < 0 || iu >= l->nu || iy < 0 || iy >= l->ny) return HT_EINVAL;
+  const int n = l->nx, one = 1;
+  double _Complex g = l->D[iy * l->nu + iu];
+  if (n > 0) {
+    double _Complex* M = malloc(sizeof(double _Complex) * (size_t)n * (size_t)n);
+    double _Complex* b = malloc(sizeof(double _Complex) * (size_t)n);
+    int* ipiv = malloc(sizeof(int) * (size_t)n);
+    int info = 0;
+    if (!M || !b || !ipiv) {
+      free(M); free(b); free(ipiv);
+      return HT_ENOMEM;
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) M[j * n + i] = -l->A[i * n + j]; /* column-major */
+      M[i * n + i] += I * omega;
+      b[i] = l->B[i * l->nu + iu];
+    }
+    zgesv_(&n, &one, M, &n, ipiv, b, &n, &info);
+    if (info == 0)
+      for (int i = 0; i < n; ++i) g += l->C[iy * n + i] * b[i];
+    free(M); free(b); free(ipiv);
+    if (info != 0) return HT_ESOLVER;
+  }
+  *re = creal(g);
+  *im = cimag(g);
+  return HT_OK;
+}
