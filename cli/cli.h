@@ -106,6 +106,25 @@ int cli_radiator(int argc, char** argv);
 int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
+/* One time-domain lag measurement of `hydrotherm lag` (cli_lag.c): the
+ * Figure 3.6 set-up plus s->sets (and extra_key = extra, or NULL), driven by
+ * offset + amp sin(2 pi f t) to periodic steady state.  CLI_OK / CLI_FAILED /
+ * CLI_BADINPUT (reported). */
+typedef struct lag_spec {
+  int pump;             /* 0 fan, 1 pump                          */
+  const char** sets;    /* --set overrides, applied last          */
+  int nsets;
+  double offset_V, amp_V, freq_Hz;
+  double t_max_s;       /* give up on periodic steady state here  */
+} lag_spec;
+
+typedef struct lag_result {
+  double lag_s, phase_deg, amplitude_rpm, mean_rpm;
+  double t_end_s;       /* simulated time used                    */
+  int periods;          /* periods run                            */
+  int converged;        /* periodic steady state reached          */
+} lag_result;
+int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r);
 int cmd_characterize(int argc, char** argv);
 
 /* linearize / bode: where the operating point is and what the model holds. */

@@ -33,20 +33,7 @@
 #define LAG_MAX_SWEEP 64
 #define LAG_PI 3.14159265358979323846
 
-typedef struct lag_spec {
-  int pump;             /* 0 fan, 1 pump                          */
-  const char** sets;    /* --set overrides, applied last          */
-  int nsets;
-  double offset_V, amp_V, freq_Hz;
-  double t_max_s;       /* give up on periodic steady state here  */
-} lag_spec;
-
-typedef struct lag_result {
-  double lag_s, phase_deg, amplitude_rpm, mean_rpm;
-  double t_end_s;       /* simulated time used                    */
-  int periods;          /* periods run                            */
-  int converged;        /* periodic steady state reached          */
-} lag_result;
+/* lag_spec, lag_result: cli.h (bode --check calls lag_run) */
 
 /* Accumulates one period of samples and tests convergence. */
 typedef struct lag_acc {
@@ -136,7 +123,7 @@ static int lag_config(const lag_spec* s, ht_config** out, double* period_s) {
 }
 
 /* One lag measurement; extra = a further key=value (sweeps) or NULL. */
-static int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r) {
+int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r) {
   ht_config* c = NULL;
   double h;
   int st = lag_config(s, &c, &h);

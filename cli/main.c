@@ -118,6 +118,9 @@ static const cli_command k_commands[] = {
     {"linearize", cmd_linearize,
      "state-space model (A, B, C, D) of the plant at an operating point,\n"
      "eigenvalues and time constants"},
+    {"bode", cmd_bode,
+     "frequency response (magnitude, phase, lag) of the linear model;\n"
+     "--check against sines through the nonlinear plant"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
 };
 #define NCOMMANDS ((int)(sizeof k_commands / sizeof k_commands[0]))

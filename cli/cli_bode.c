@@ -1,0 +1,278 @@
+/* cli_bode.c -- `hydrotherm bode`: the frequency response of one input on one
+ * output from the linear model of the plant (hydrotherm_linear.h):
+ *   G(j w) = C (j w I - A)^-1 B + D    (LAPACK zgesv per frequency),
+ * magnitude |G|, phase arg G (unwrapped from the lowest frequency up) and the
+ * time lag -phase/w.  --check also drives the nonlinear plant with sines at a
+ * few of the frequencies, measured by `hydrotherm lag`'s own function
+ * (lag_run, cli_lag.c), and prints both.
+ *
+ * Operating point: without FILE, the Figure 3.6 set-up of `hydrotherm lag`
+ * (open loop, fan supply 6890 kPa, pump 3450 kPa, no heat, the input's valve
+ * at --offset-V and the other at 0 V, the --set overrides last) at rest; it
+ * also sets Q_out_W = 0 so that the thermal side, which plays no part in the
+ * rotors' response, comes to rest with the fan off; with
+ * FILE, the scenario at --steady (default) or --at-time S, as `linearize`.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "hydrotherm/hydrotherm_linear.h"
+
+#define BODE_PI 3.14159265358979323846
+#define BODE_MAX_FREQ 2000
+#define BODE_MAX_CHECK 5
+
+static void bode_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm bode [FILE.yaml] --input NAME --output NAME [OPTIONS]\n"
+      "\n"
+      "Frequency response of the linear model of the plant (see 'hydrotherm linearize'):\n"
+      "magnitude, phase and time lag (-phase/omega) of OUTPUT per unit of INPUT.\n"
+      "Without FILE: the Figure 3.6 set-up of 'hydrotherm lag' (open loop, fan supply\n"
+      "6890 kPa, pump 3450 kPa, no heat, the input's valve at --offset-V, the other\n"
+      "at 0 V) at rest.  With FILE: the scenario at rest (--steady, the default) or at\n"
+      "--at-time S.\n"
+      "\n"
+      "options:\n"
+      "  --input NAME       u_fan_V | u_pump_V | Q_in_W | v_ram_ms | T_amb_K (required)\n"
+      "  --output NAME      any signal, e.g. fan_rpm, T_engine_K (required)\n"
+      "  --freq-Hz A:B:N    N frequencies log-spaced from A to B Hz (default 0.01:10:31)\n"
+      "  --offset-V V       without FILE: the input valve's command (default 5)\n"
+      "  --set KEY=VALUE    override a key (repeatable)\n"
+      "  --steady | --at-time S | --t-max S   with FILE: the operating point (as linearize)\n"
+      "  --check            also run sines through the nonlinear plant at up to 5 of the\n"
+      "                     frequencies (as 'hydrotherm lag'; Figure 3.6 set-up only,\n"
+      "                     input u_fan_V/u_pump_V, output fan_rpm/pump_rpm)\n"
+      "  --amplitude-V V    --check: the sine's amplitude (default 3, as 'lag')\n"
+      "  --csv FILE         write freq_Hz, magnitude, magnitude_dB, phase_deg, lag_s\n"
+      "  --plot FIG         with --csv: draw its curves to FIG.png|svg|pdf (gnuplot)\n"
+      "  -h, --help         this help\n"
+      "\n"
+      "exit status: 0 ok; 1 a run failed; 2 bad input.\n",
+      f);
+}
+
+static int parse_freqs(const char* text, double* f, int* n) {
+  double a, b;
+  long k;
+  char tail;
+  if (sscanf(text, "%lf:%lf:%ld%c", &a, &b, &k, &tail) != 3 || !(a > 0) || !(b >= a) ||
+      !isfinite(b) || k < 1 || k > BODE_MAX_FREQ || (k == 1 && b != a)) {
+    cli_error("--freq-Hz '%s': expected A:B:N with 0 < A <= B Hz and 1 <= N <= %d (N = 1: A = B)",
+              text, BODE_MAX_FREQ);
+    return -1;
+  }
+  for (long i = 0; i < k; ++i)
+    f[i] = k == 1 ? a : a * pow(b / a, (double)i / (double)(k - 1));
+  *n = (int)k;
+  return 0;
+}
+
+int cmd_bode(int argc, char** argv) {
+  cli_lin_spec s = {.t_max_s = 20000.0};
+  const char** sets = malloc(sizeof(char*) * (size_t)(argc + 8));
+  static double freq[BODE_MAX_FREQ];
+  if (!sets) {
+    cli_error("out of memory");
+    return CLI_FAILED;
+  }
+  s.sets = sets;
+  const char* input = NULL;
+  const char* output = NULL;
+  const char* csv = NULL;
+  const char* plot = NULL;
+  double offset = 5.0, amp = 3.0;
+  int check = 0, nf = 0, status = CLI_OK;
+  char num[64];
+  /* the Figure 3.6 set-up comes first: the user's --set go after it */
+  char set_offset[64];
+  const char* fig36[] = {"control=1", "p_supply_fan_Pa=6890e3", "p_supply_pump_Pa=3450e3", "Q_in_W=0",
+                         "Q_out_W=0", NULL, NULL};
+  const int nfig = 7;
+  s.nsets = nfig;
+  for (int i = 1; i < argc && status == CLI_OK; ++i) {
+    const char* a = argv[i];
+    const char* v = NULL;
+    int m;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      bode_usage(stdout);
+      free(sets);
+      return CLI_OK;
+    } else if (!strcmp(a, "--check")) {
+      check = 1;
+    } else if ((m = cli_lin_option(argc, argv, &i, &s, NULL, NULL, 0)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--input", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else input = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--output", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else output = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--freq-Hz", &v)) != 0) {
+      if (m < 0 || parse_freqs(v, freq, &nf)) status = CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--offset-V", &v)) != 0) {
+      char* end = NULL;
+      if (m < 0) status = CLI_BADINPUT;
+      else if ((offset = strtod(v, &end)), end == v || *end || !(offset >= 0 && offset <= 10)) {
+        cli_error("--offset-V '%s': expected a command in [0, 10] V", v);
+        status = CLI_BADINPUT;
+      }
+    } else if ((m = cli_opt_value(argc, argv, &i, "--amplitude-V", &v)) != 0) {
+      char* end = NULL;
+      if (m < 0) status = CLI_BADINPUT;
+      else if ((amp = strtod(v, &end)), end == v || *end || !(amp > 0 && amp <= 10)) {
+        cli_error("--amplitude-V '%s': expected an amplitude in (0, 10] V", v);
+        status = CLI_BADINPUT;
+      }
+    } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else csv = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0) status = CLI_BADINPUT;
+      else plot = v;
+    } else if (a[0] != '-' && !s.yaml_path) {
+      s.yaml_path = a;
+    } else {
+      cli_error("bode: unknown option '%s' (see 'hydrotherm bode --help')", a);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && (!input || !output)) {
+    cli_error("bode: --input NAME and --output NAME are required");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && nf == 0) parse_freqs("0.01:10:31", freq, &nf);
+  if (status == CLI_OK && s.steady && s.have_at_time) {
+    cli_error("bode: give --at-time or --steady, not both");
+    status = CLI_BADINPUT;
+  }
+  int pump = -1;
+  if (status == CLI_OK && input) pump = !strcmp(input, "u_pump_V") ? 1 : !strcmp(input, "u_fan_V") ? 0 : -1;
+  if (status == CLI_OK && !s.yaml_path) {
+    if (pump < 0) {
+      cli_error("bode: without FILE (the Figure 3.6 set-up) --input is u_fan_V or u_pump_V, not '%s'", input);
+      status = CLI_BADINPUT;
+    } else if (s.have_at_time) {
+      cli_error("bode: --at-time goes with FILE (the Figure 3.6 set-up is taken at rest)");
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && check) {
+    const char* want = pump == 1 ? "pump_rpm" : "fan_rpm";
+    if (s.yaml_path) {
+      cli_error("bode: --check drives the Figure 3.6 set-up of 'hydrotherm lag': give no FILE (use --set)");
+      status = CLI_BADINPUT;
+    } else if (strcmp(output, want) != 0) {
+      cli_error("bode: --check measures the rotor speed: --output %s for --input %s", want, input);
+      status = CLI_BADINPUT;
+    } else if (offset - amp < 0 || offset + amp > 10) {
+      cli_error("bode: --offset-V %g +- --amplitude-V %g leaves 0..10 V: the valve would clip the sine",
+                offset, amp);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && plot && !csv) {
+    cli_error("bode: --plot draws the CSV: give --csv FILE too");
+    status = CLI_BADINPUT;
+  }
+  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
+  if (status != CLI_OK) {
+    free(sets);
+    return status;
+  }
+  const int nuser = s.nsets - nfig;
+  if (s.yaml_path) {
+    /* no Figure 3.6 prefix: shift the user's sets down */
+    memmove(sets, sets + nfig, sizeof(char*) * (size_t)nuser);
+    s.nsets = nuser;
+    if (!s.have_at_time) s.steady = 1;
+  } else {
+    snprintf(set_offset, sizeof set_offset, "%s=%.17g", pump ? "u_pump0_V" : "u_fan0_V", offset);
+    fig36[5] = set_offset;
+    fig36[6] = pump ? "u_fan0_V=0" : "u_pump0_V=0";
+    for (int k = 0; k < nfig; ++k) sets[k] = fig36[k];
+    s.steady = 1;
+  }
+  s.inputs[0] = input;
+  s.ninputs = 1;
+  s.outputs[0] = output;
+  s.noutputs = 1;
+  cli_file cf = {0};
+  if (csv && cli_file_open(&cf, csv)) {
+    free(sets);
+    return CLI_BADINPUT;
+  }
+  ht_linear L;
+  status = cli_lin_point(&s, &L);
+  if (status != CLI_OK) {
+    if (cf.f) cli_file_abort(&cf);
+    free(sets);
+    return status;
+  }
+  /* which frequencies --check runs: up to 5 spread over the list */
+  int chk[BODE_MAX_FREQ] = {0};
+  if (check) {
+    const int nc = nf < BODE_MAX_CHECK ? nf : BODE_MAX_CHECK;
+    for (int k = 0; k < nc; ++k) chk[nc == 1 ? 0 : (int)lround((double)k * (nf - 1) / (nc - 1))] = 1;
+  }
+  printf("bode: %s [%s] -> %s [%s] at t = %g s (%s)\n", input, L.input_units[0], output,
+         L.output_units[0], L.t_s, s.yaml_path ? (s.steady ? "at rest" : "state of the run") : "Figure 3.6 set-up at rest");
+  printf("%12s %14s %10s %11s %10s", "freq_Hz", "magnitude", "mag_dB", "phase_deg", "lag_s");
+  if (check) printf(" %11s %10s %14s", "sim_lag_s", "lag_diff", "sim_magnitude");
+  printf("\n");
+  if (cf.f) fprintf(cf.f, "freq_Hz,magnitude,magnitude_dB,phase_deg,lag_s%s\n", check ? ",sim_lag_s,sim_magnitude" : "");
+  double prev = NAN;
+  int failed = 0;
+  for (int k = 0; k < nf && !failed; ++k) {
+    const double w = 2.0 * BODE_PI * freq[k];
+    double re, im;
+    if (ht_linear_freqresp(&L, 0, 0, w, &re, &im) != HT_OK) {
+      cli_error("bode: (j w I - A) is singular at %g Hz", freq[k]);
+      failed = 1;
+      break;
+    }
+    double ph = atan2(im, re);
+    if (isfinite(prev)) {
+      while (ph - prev > BODE_PI) ph -= 2.0 * BODE_PI;
+      while (ph - prev < -BODE_PI) ph += 2.0 * BODE_PI;
+    }
+    prev = ph;
+    const double mag = hypot(re, im), lag = -ph / w;
+    snprintf(num, sizeof num, "%.6g", freq[k]);
+    printf("%12s %14.6g %10.3f %11.3f %10.5f", num, mag, 20.0 * log10(mag), ph * 180.0 / BODE_PI, lag);
+    double slag = NAN, smag = NAN;
+    if (chk[k]) {
+      lag_spec ls = {.pump = pump, .sets = sets + nfig, .nsets = nuser, .offset_V = offset,
+                     .amp_V = amp, .freq_Hz = freq[k], .t_max_s = fmax(600.0, 40.0 / freq[k])};
+      lag_result r = {0};
+      const int st = lag_run(&ls, NULL, 0.0, &r);
+      if (st == CLI_OK && r.converged) {
+        slag = r.lag_s;
+        smag = r.amplitude_rpm / amp;
+        printf(" %11.5f %9.2f%% %14.6g", slag, 100.0 * (slag - lag) / lag, smag);
+      } else {
+        printf(" %11s %10s %14s", "-", "-", "-");
+        failed = 1;
+      }
+    }
+    printf("\n");
+    fflush(stdout);
+    if (cf.f) {
+      fprintf(cf.f, "%.9g,%.9g,%.9g,%.9g,%.9g", freq[k], mag, 20.0 * log10(mag), ph * 180.0 / BODE_PI, lag);
+      if (check) fprintf(cf.f, ",%.9g,%.9g", slag, smag);
+      fputc('\n', cf.f);
+    }
+  }
+  ht_linear_free(&L);
+  free(sets);
+  if (cf.f) {
+    if (failed) cli_file_abort(&cf);
+    else if (cli_file_commit(&cf)) failed = 1;
+    else printf("wrote %s\n", csv);
+  }
+  if (plot && !failed && cli_plot_curves(csv, plot)) failed = 1;
+  return failed ? CLI_FAILED : CLI_OK;
+}
