@@ -10,6 +10,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "hydrotherm/hydrotherm_control.h"
 
 #include <errno.h>
 #include <math.h>
@@ -382,18 +383,33 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   }
   const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
   int rc = ht_bench_build(w, cfg, NULL);
+  /* the scenario's law when it is not the built-in one (controller = lqi) */
+  ht_controller law = {0};
+  double law_kind = 0;
+  if (rc == HT_OK && ht_config_get(cfg, "controller", &law_kind) == HT_OK && law_kind > 0.5) {
+    char lerr[512] = "";
+    rc = ht_lqi_create(cfg, &law, lerr, sizeof lerr);
+    if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
+    if (rc != HT_OK) {
+      cli_error("%s: %s", where, lerr[0] ? lerr : ht_world_errmsg(w));
+      ht_config_free(&cfg);
+      ht_world_free(&w);
+      ht_controller_free(&law);
+      return status_of(rc);
+    }
+  }
   ht_config_free(&cfg);
   if (rc != HT_OK) {
     cli_error("%s: building the bench failed: %s (%s)", where, ht_world_errmsg(w),
               ht_code_name(rc));
-    ht_world_free(&w);
+    ht_world_free(&w); ht_controller_free(&law);
     return status_of(rc);
   }
   const double wall0 = now_s();
   rc = ht_world_init(w, &opts);
   if (rc != HT_OK) {
     cli_error("%s: initialization failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
-    ht_world_free(&w);
+    ht_world_free(&w); ht_controller_free(&law);
     return status_of(rc);
   }
 
@@ -407,7 +423,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (run_columns(&c, w)) {
     cli_error("out of memory");
     free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w);
+    ht_world_free(&w); ht_controller_free(&law);
     return CLI_FAILED;
   }
   const ht_results_spec rs = {c.ncol, c.names, c.units, res->name};
@@ -423,7 +439,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (status != CLI_OK) {
     for (int j = 0; j < 2; ++j) ht_results_abort(&c.out[j]);
     free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w);
+    ht_world_free(&w); ht_controller_free(&law);
     return status;
   }
 
@@ -449,7 +465,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
       ht_world_get_stats(w, &res->stats) == HT_OK)
     res->have_metrics = 1;
   free(c.src), free(c.names), free(c.units), free(c.row);
-  ht_world_free(&w);
+  ht_world_free(&w); ht_controller_free(&law);
   int committed = 1;
   for (int j = 0; j < 2; ++j) {
     if (!c.out[j]) continue;

@@ -170,6 +170,7 @@ static int enum_value(const char* key, const char* text, double* out) {
     double v;
   } words[] = {{"valve", "servo", 0}, {"valve", "poppet", 1}, {"control", "pid", 0},
                {"control", "open_loop", 1}, {"control", "open-loop", 1}, {"control", "external", 2},
+               {"controller", "pid", 0}, {"controller", "lqi", 1},
                {"radiator_method", "constant", 0}, {"radiator_method", "entu", 1},
                {"radiator_method", "nusselt", 2}, {"servo_model", "proportional", 0},
                {"servo_model", "electrohydraulic", 1}};

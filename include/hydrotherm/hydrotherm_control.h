@@ -1,0 +1,28 @@
+/* hydrotherm_control.h -- model-based control laws. LQI control law (issue 11): LQR with integral action on the
+ * engine-temperature error, both valve commands, the hydraulic power in the
+ * cost, and a steady-state Kalman filter on the bench's sensors, designed on
+ * the linear model of the scenario's plant (hydrotherm_linear.h).  It is an
+ * ht_controller, so it runs in `run` (ht_world_set_controller) and on a bench
+ * (ht_bench_options.controller). */
+#ifndef HYDROTHERM_CONTROL_H
+#define HYDROTHERM_CONTROL_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The scenario's control law: the LQI for controller = lqi (servo valves
+ * only), else ht_bench_controller_create's.  HT_OK, HT_EINVAL (err says why),
+ * HT_ESOLVER (no operating point or the Riccati equation failed). */
+int ht_scenario_controller_create(const ht_config* c, ht_controller* out);
+
+/* The LQI law for c (designed now: a run of the plant to its operating point
+ * and a linearization there; about a second). */
+int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
