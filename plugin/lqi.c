@@ -2,8 +2,9 @@
  *
  * Design (ht_lqi_create), on the scenario itself:
  *  1. Operating point: the scenario with a constant reference T_ref_offset_K
- *     under its own PID, run to rest (ht_world_run_to_rest); u0 the commands
- *     held there.
+ *     and without its input schedules (disturbance windows, heat steps: the
+ *     base inputs Q_in_W, v_ram_ms) under its own PID, run to rest
+ *     (ht_world_run_to_rest); u0 the commands held there.
  *  2. Linear model there (ht_linearize): inputs u_fan_V, u_pump_V; outputs the
  *     bench's sensors T_engine_K, T_radiator_K, fan_rpm, pump_rpm and the
  *     hydraulic powers power_fan_W, power_pump_W.
@@ -424,6 +425,9 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   rc = (c2 && w) ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_config_set(c2, "T_ref_amplitude_K", 0.0, e2, sizeof e2);
   if (rc == HT_OK) rc = ht_config_set(c2, "control", 0.0, e2, sizeof e2);
+  /* the base point: without the disturbance windows and heat steps */
+  if (rc == HT_OK)
+    for (int i = 0; i < HT_NINPUTS; ++i) c2->sched[i].n = 0;
   if (rc == HT_OK) rc = ht_bench_build(w, c2, NULL);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   double t_rest = 0;
