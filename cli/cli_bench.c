@@ -10,6 +10,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "hydrotherm/hydrotherm_control.h"
 
 #include <signal.h>
 #include <stdlib.h>
@@ -220,7 +221,22 @@ int cli_bench(int argc, char** argv) {
   o.stop = &g_stop;
   o.report = &g_report;
   ht_bench_result r;
+  /* the scenario's law when it is not the built-in one (controller = lqi) */
+  ht_controller law = {0};
+  double law_kind = 0;
+  if (ht_config_get(c, "controller", &law_kind) == HT_OK && law_kind > 0.5) {
+    rc = ht_lqi_create(c, &law, err, sizeof err);
+    if (rc) {
+      cli_error("bench: %s", err);
+      ht_io_close(&io);
+      if (log) fclose(log);
+      ht_config_free(&c);
+      return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
+    }
+    o.controller = &law;
+  }
   rc = ht_bench_run(c, &io, &o, &r, err, sizeof err);
+  ht_controller_free(&law);
   ht_io_close(&io);
   if (log) fclose(log);
   ht_config_free(&c);
