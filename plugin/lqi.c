@@ -400,6 +400,10 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
     ht_format_error(err, errlen, "controller = lqi: servo valves only (valve = servo); the poppet drive is not done yet");
     return HT_EINVAL;
   }
+  if (ht_config_get(c, "control", &v) == HT_OK && v > 0.5) {
+    ht_format_error(err, errlen, "controller = lqi is a closed-loop law: it needs control = pid, not control = %g", v);
+    return HT_EINVAL;
+  }
   lqi* q = calloc(1, sizeof *q);
   if (!q) return HT_ENOMEM;
   ht_controller_params p;

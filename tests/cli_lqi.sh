@@ -58,6 +58,8 @@ st=$?
 [ "$st" -eq 2 ] || fail "lqi on poppet valves: exit $st, expected 2"
 [ "$(wc -l <err.txt)" -eq 1 ] || fail "lqi on poppet: stderr not one line: $(cat err.txt)"
 "$bin" run "$sc" --set controller=mpc --out x.csv >/dev/null 2>&1 && fail "controller=mpc accepted"
+"$bin" run "$sc" --set controller=lqi --set control=open_loop --out x.csv >/dev/null 2>err.txt
+[ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "lqi with control=open_loop: $(cat err.txt)"
 
 [ "$fails" -eq 0 ] && echo "cli_lqi: all passed"
 exit "$fails"
