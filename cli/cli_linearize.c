@@ -265,6 +265,8 @@ static void linearize_usage(FILE* f) {
       "  --set KEY=VALUE    override a key (repeatable)\n"
       "  --out FILE.json    write the model as JSON (keys A, B, C, D row-major, states,\n"
       "                     inputs, outputs, eigenvalues, operating_point)\n"
+      "  --out FILE.mat     or as MAT v5: A, B, C, D, x0, u0, y0, t_s, eigenvalues\n"
+      "                     (re, im, tau, 1-based state), states, inputs, outputs (cells)\n"
       "  -h, --help         this help\n"
       "\n"
       "exit status: 0 ok; 1 the run failed or did not come to rest; 2 bad input.\n",
@@ -277,7 +279,7 @@ int cmd_linearize(int argc, char** argv) {
   s.sets = sets;
   char bin[1024], bout[4096];
   const char* out = NULL;
-  int status = CLI_OK;
+  int status = CLI_OK, mat = 0;
   if (argc > 256) {
     cli_error("linearize: too many arguments");
     return CLI_BADINPUT;
@@ -308,13 +310,18 @@ int cmd_linearize(int argc, char** argv) {
   }
   if (status == CLI_OK && out) {
     const size_t n = strlen(out);
-    if (n < 5 || strcmp(out + n - 5, ".json") != 0) {
-      cli_error("--out '%s': expected a .json file (MAT output is not written yet)", out);
+    mat = n >= 4 && strcmp(out + n - 4, ".mat") == 0;
+    if (!mat && (n < 5 || strcmp(out + n - 5, ".json") != 0)) {
+      cli_error("--out '%s': expected a .json or .mat file", out);
+      status = CLI_BADINPUT;
+    } else if (mat && !ht_results_have_mat()) {
+      cli_error("--out '%s': this build has no MAT-file support (libmatio); write a .json", out);
       status = CLI_BADINPUT;
     }
   }
   cli_file cf = {0};
-  if (status == CLI_OK && out && cli_file_open(&cf, out)) status = CLI_BADINPUT;
+  if (status == CLI_OK && out && mat && cli_dir_writable(out)) status = CLI_BADINPUT;
+  if (status == CLI_OK && out && !mat && cli_file_open(&cf, out)) status = CLI_BADINPUT;
   if (status != CLI_OK) return status;
   ht_linear L;
   status = cli_lin_point(&s, &L);
@@ -323,6 +330,15 @@ int cmd_linearize(int argc, char** argv) {
     return status;
   }
   write_text(stdout, &L, &s);
+  if (mat) {
+    char err[512];
+    if (ht_linear_write_mat(&L, out, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_FAILED;
+    } else {
+      printf("wrote %s\n", out);
+    }
+  }
   if (cf.f) {
     write_json(cf.f, &L, &s);
     if (cli_file_commit(&cf)) status = CLI_FAILED;

@@ -17,6 +17,11 @@
 #include <string.h>
 
 #include "config.h"
+#ifdef HT_HAVE_MATIO
+#include <matio.h>
+#include <stdio.h>
+#include <unistd.h>
+#endif
 
 /* LAPACK (Fortran interface, liblapack). */
 extern void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda,
@@ -368,4 +373,82 @@ int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega, double*
   *re = creal(g);
   *im = cimag(g);
   return HT_OK;
+}
+
+#ifdef HT_HAVE_MATIO
+/* A double matrix from a row-major array (MAT is column-major). */
+static matvar_t* mat_matrix(const char* name, const double* a, int rows, int cols) {
+  double* t = malloc(sizeof(double) * (size_t)(rows * cols > 0 ? rows * cols : 1));
+  if (!t) return NULL;
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) t[j * rows + i] = a[i * cols + j];
+  size_t dims[2] = {(size_t)rows, (size_t)cols};
+  matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, t, 0);
+  free(t);
+  return v;
+}
+
+/* An n x 1 cell of strings (UTF-16 code units, as results.c writes). */
+static matvar_t* mat_names(const char* name, char* const* v, int n) {
+  size_t dims[2] = {(size_t)n, 1};
+  matvar_t** cells = calloc((size_t)n + 1, sizeof *cells);
+  if (!cells) return NULL;
+  for (int i = 0; i < n; ++i) {
+    const size_t len = strlen(v[i]);
+    unsigned short* w = malloc(sizeof(unsigned short) * (len ? len : 1));
+    if (!w) break;
+    for (size_t k = 0; k < len; ++k) w[k] = (unsigned char)v[i][k];
+    size_t d[2] = {1, len};
+    cells[i] = Mat_VarCreate(NULL, MAT_C_CHAR, MAT_T_UINT16, 2, d, w, 0);
+    free(w);
+  }
+  matvar_t* c = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, dims, cells, 0);
+  free(cells); /* the cell variable keeps the element pointers */
+  return c;
+}
+#endif
+
+int ht_linear_write_mat(const ht_linear* L, const char* path, char* err, size_t errlen) {
+#ifdef HT_HAVE_MATIO
+  char tmp[4200];
+  snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
+  mat_t* mat = Mat_CreateVer(tmp, NULL, MAT_FT_MAT5);
+  if (!mat) {
+    ht_format_error(err, errlen, "cannot create MAT file '%s'", tmp);
+    return HT_EFILE;
+  }
+  const int nx = L->nx;
+  double* eig = calloc((size_t)(nx > 0 ? nx : 1) * 4, sizeof(double));
+  double op[1] = {L->t_s};
+  int bad = !eig;
+  for (int k = 0; k < nx && eig; ++k) {
+    eig[k * 4 + 0] = L->eig_re[k];
+    eig[k * 4 + 1] = L->eig_im[k];
+    eig[k * 4 + 2] = L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY;
+    eig[k * 4 + 3] = L->eig_state[k] + 1; /* 1-based, as MATLAB indexes */
+  }
+  matvar_t* vars[] = {
+      mat_matrix("A", L->A, nx, nx), mat_matrix("B", L->B, nx, L->nu), mat_matrix("C", L->C, L->ny, nx),
+      mat_matrix("D", L->D, L->ny, L->nu), mat_matrix("x0", L->x0, nx, 1), mat_matrix("u0", L->u0, L->nu, 1),
+      mat_matrix("y0", L->y0, L->ny, 1), eig ? mat_matrix("eigenvalues", eig, nx, 4) : NULL,
+      mat_matrix("t_s", op, 1, 1), mat_names("states", L->states, nx), mat_names("inputs", L->inputs, L->nu),
+      mat_names("outputs", L->outputs, L->ny)};
+  for (size_t i = 0; i < sizeof vars / sizeof vars[0]; ++i) {
+    if (!vars[i] || Mat_VarWrite(mat, vars[i], MAT_COMPRESSION_NONE) != 0) bad = 1;
+    if (vars[i]) Mat_VarFree(vars[i]);
+  }
+  free(eig);
+  if (Mat_Close(mat) != 0) bad = 1;
+  if (bad || rename(tmp, path) != 0) {
+    remove(tmp);
+    ht_format_error(err, errlen, "writing MAT file '%s' failed", path);
+    return HT_EFILE;
+  }
+  return HT_OK;
+#else
+  (void)L;
+  (void)path;
+  ht_format_error(err, errlen, "this build has no MAT-file support (libmatio): write a .json");
+  return HT_EINVAL;
+#endif
 }

@@ -44,3 +44,8 @@ target_include_directories(example_fan_gear PRIVATE ${PROJECT_SOURCE_DIR}/includ
 target_compile_options(example_fan_gear PRIVATE ${HT_WARN} -UNDEBUG)
 target_link_libraries(example_fan_gear PRIVATE hydrotherm_lib ${Simbody_LIBRARIES})
 add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
+# test_linear reads the linear model's MAT file back with libmatio.
+if(TARGET test_linear AND MATIO_FOUND)
+  target_link_libraries(test_linear PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(test_linear PRIVATE HT_HAVE_MATIO=1)
+endif()

@@ -55,7 +55,9 @@ bad 2 --outputs no_such_signal
 bad 2 --steady --at-time 5
 bad 2 --at-time -1
 bad 2 --set nokey=1
-"$bin" linearize --out lin.mat >/dev/null 2>&1 && fail "--out lin.mat accepted"
+"$bin" linearize --out lin.mat >/dev/null || fail "--out lin.mat: exit $?"
+head -c 10 lin.mat | grep -q "^MATLAB 5.0" || fail "lin.mat is not a MAT v5 file"
+"$bin" linearize --out lin.txt >/dev/null 2>err.txt; [ $? -eq 2 ] && [ ! -e lin.txt ] || fail "--out lin.txt accepted"
 
 [ "$fails" -eq 0 ] && echo "cli_linearize: all passed"
 exit "$fails"

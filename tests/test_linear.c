@@ -2,18 +2,24 @@
  * issue 11): against the hand-derived single rotor and against the nonlinear
  * plant's response to a small step; the frequency response against its own
  * definition at omega = 0. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <cmocka.h>
 
 #include "config.h"
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 #include "hydrotherm/hydrotherm_linear.h"
+#ifdef HT_HAVE_MATIO
+#include <matio.h>
+#include <stdio.h>
+#endif
 
 /* The bench open loop at fixed commands, at rest. */
 static ht_world* at_rest(ht_config* c) {
@@ -228,12 +234,54 @@ static void test_static_gain(void** st) {
   ht_config_free(&c);
 }
 
+/* The MAT file holds A column-major as MATLAB reads it, and the names. */
+static void test_mat_file(void** st) {
+  (void)st;
+#ifdef HT_HAVE_MATIO
+  ht_config* c = open_loop(5.0, 5.0);
+  ht_world* w = at_rest(c);
+  ht_linear L;
+  char err[256] = "";
+  assert_int_equal(ht_linearize(w, NULL, 0, NULL, 0, &L, err, sizeof err), HT_OK);
+  char path[] = "/tmp/ht_test_linear_XXXXXX";
+  const int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  assert_int_equal(ht_linear_write_mat(&L, path, err, sizeof err), HT_OK);
+  mat_t* m = Mat_Open(path, MAT_ACC_RDONLY);
+  assert_non_null(m);
+  matvar_t* A = Mat_VarRead(m, "A");
+  assert_non_null(A);
+  assert_int_equal((int)A->dims[0], L.nx);
+  assert_int_equal((int)A->dims[1], L.nx);
+  const double* a = A->data;
+  for (int i = 0; i < L.nx; ++i)
+    for (int j = 0; j < L.nx; ++j) assert_true(a[j * L.nx + i] == L.A[i * L.nx + j]);
+  matvar_t* S = Mat_VarRead(m, "states");
+  assert_non_null(S);
+  assert_int_equal((int)S->dims[0], L.nx);
+  matvar_t* s0 = Mat_VarGetCell(S, 0);
+  assert_non_null(s0);
+  assert_int_equal((int)s0->dims[1], (int)strlen(L.states[0]));
+  Mat_VarFree(A);
+  Mat_VarFree(S);
+  Mat_Close(m);
+  remove(path);
+  ht_linear_free(&L);
+  ht_world_free(&w);
+  ht_config_free(&c);
+#else
+  skip();
+#endif
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_single_rotor_model_inertia),
       cmocka_unit_test(test_single_rotor_assembly_inertia),
       cmocka_unit_test(test_step_matches_nonlinear),
       cmocka_unit_test(test_static_gain),
+      cmocka_unit_test(test_mat_file),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

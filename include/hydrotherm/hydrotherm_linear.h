@@ -69,6 +69,12 @@ int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s);
 int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega_rad_s, double* re,
                        double* im);
 
+/* Writes the model as a MAT v5 file (libmatio): A, B, C, D, x0, u0, y0, t_s
+ * (doubles), eigenvalues (nx x 4: re, im, time constant, 1-based index of its
+ * state), states, inputs, outputs (cells of names).  Through a temporary file
+ * renamed into place.  HT_OK, HT_EFILE, or HT_EINVAL (a build without matio). */
+int ht_linear_write_mat(const ht_linear* l, const char* path, char* err, size_t errlen);
+
 /* Index of a name in the model's inputs / outputs / states, or -1. */
 int ht_linear_input_index(const ht_linear* l, const char* name);
 int ht_linear_output_index(const ht_linear* l, const char* name);
