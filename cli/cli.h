@@ -120,6 +120,25 @@ int cli_radiator(int argc, char** argv);
 int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
+/* One time-domain lag measurement of `hydrotherm lag` (cli_lag.c): the
+ * Figure 3.6 set-up plus s->sets (and extra_key = extra, or NULL), driven by
+ * offset + amp sin(2 pi f t) to periodic steady state.  CLI_OK / CLI_FAILED /
+ * CLI_BADINPUT (reported). */
+typedef struct lag_spec {
+  int pump;             /* 0 fan, 1 pump                          */
+  const char** sets;    /* --set overrides, applied last          */
+  int nsets;
+  double offset_V, amp_V, freq_Hz;
+  double t_max_s;       /* give up on periodic steady state here  */
+} lag_spec;
+
+typedef struct lag_result {
+  double lag_s, phase_deg, amplitude_rpm, mean_rpm;
+  double t_end_s;       /* simulated time used                    */
+  int periods;          /* periods run                            */
+  int converged;        /* periodic steady state reached          */
+} lag_result;
+int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r);
 int cmd_characterize(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 
@@ -148,5 +167,28 @@ typedef struct cli_pool_ops {
 long cli_pool_run(long n, int jobs, const cli_pool_ops* ops, void* ctx);
 /* Silences cli_error (MPI ranks other than 0 report through rank 0). */
 void cli_error_mute(int mute);
+
+/* linearize / bode: where the operating point is and what the model holds. */
+struct ht_linear;
+typedef struct cli_lin_spec {
+  const char* yaml_path;   /* scenario, or NULL (built-in Test 1)            */
+  const char** sets;       /* --set overrides                                */
+  int nsets;
+  int steady;              /* --steady: open loop to rest                    */
+  int have_at_time;
+  double at_time_s;        /* --at-time                                      */
+  double t_max_s;          /* --steady gives up here                         */
+  const char* inputs[64];
+  int ninputs;             /* 0: the default inputs                          */
+  const char* outputs[64];
+  int noutputs;            /* 0: the default outputs                         */
+} cli_lin_spec;
+/* Builds the scenario, finds the operating point, linearizes (reported). */
+int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
+/* The options linearize and bode share; 1 consumed, 0 not one, -1 bad (reported). */
+int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
+                   size_t buflen);
+int cmd_linearize(int argc, char** argv);
+int cmd_bode(int argc, char** argv);
 
 #endif

@@ -13,10 +13,11 @@
 #   io        bench I/O: Modbus, replay, register maps,
 #             the bench loop, the virtual bench              uses: rig, scenario, control, base
 #   output    results files (libmatio) and plots             uses: base
+#   linear    the linear plant, Bode, the LQI law (LAPACK)   uses: world/api, rig, scenario, control, base
 # They make two shared libraries:
 #   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
 #                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
-#   libhydrotherm       all of them (yaml, io, output too)
+#   libhydrotherm       all of them (yaml, io, output, linear too)
 # A program that uses only the physics links hydrotherm::core: no libyaml,
 # libmodbus or libmatio.  Both export only ht_* (and the C++ hydrotherm::
 # plugin classes).
@@ -59,6 +60,10 @@ ht_part(ht_yaml SOURCES ${P}/scenario/config_yaml.c USES ${P}/scenario ${P}/cont
 ht_part(ht_io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
   ${P}/io/virtual_bench.c USES ${P}/io ${P}/rig ${P}/scenario ${P}/control ${P}/base)
 ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/output ${P}/base)
+# LAPACK (liblapack-dev): dgeev/zgesv of the linear model, the LQI design
+find_package(LAPACK REQUIRED)
+ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lqi.c
+  USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
 if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)
@@ -66,6 +71,8 @@ endif()
 if(MATIO_FOUND)
   target_link_libraries(ht_output PRIVATE PkgConfig::MATIO)
   target_compile_definitions(ht_output PRIVATE HT_HAVE_MATIO=1)
+  target_link_libraries(ht_linear PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(ht_linear PRIVATE HT_HAVE_MATIO=1)
 endif()
 
 # The ABI: exactly the functions the public headers declare (and the C++
@@ -90,7 +97,8 @@ configure_file(${HT_EXPORTS}.in ${HT_EXPORTS} COPYONLY)
 
 set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TARGET_OBJECTS:ht_mechanics>
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
-set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>)
+set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
+  $<TARGET_OBJECTS:ht_linear>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.
@@ -101,7 +109,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML ${M_LIB})
+  PkgConfig::YAML LAPACK::LAPACK ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -111,7 +119,7 @@ foreach(t hydrotherm_core hydrotherm_lib)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
   target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
-target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML)
+target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML LAPACK::LAPACK)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)

@@ -8,7 +8,7 @@ file(GLOB HT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 # the internal C headers tests may use (the C++ world headers are not among them)
 set(HT_TEST_INTERNAL_INCLUDES ${PROJECT_SOURCE_DIR}/plugin/base ${PROJECT_SOURCE_DIR}/plugin/control
   ${PROJECT_SOURCE_DIR}/plugin/scenario ${PROJECT_SOURCE_DIR}/plugin/rig ${PROJECT_SOURCE_DIR}/plugin/world/api
-  ${PROJECT_SOURCE_DIR}/plugin/io ${PROJECT_SOURCE_DIR}/plugin/output)
+  ${PROJECT_SOURCE_DIR}/plugin/io ${PROJECT_SOURCE_DIR}/plugin/output ${PROJECT_SOURCE_DIR}/plugin/linear)
 foreach(src ${HT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -75,3 +75,8 @@ if(HT_SANITIZE)
   list(APPEND HT_LAYER_ENV "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
 endif()
 set_tests_properties(cli_layers PROPERTIES ENVIRONMENT "${HT_LAYER_ENV}")
+# test_linear reads the linear model's MAT file back with libmatio.
+if(TARGET test_linear AND MATIO_FOUND)
+  target_link_libraries(test_linear PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(test_linear PRIVATE HT_HAVE_MATIO=1)
+endif()

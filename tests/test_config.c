@@ -202,7 +202,7 @@ static void test_enumerations(void** st) {
       assert_true(get(c, k->name) == (double)code);
     }
   }
-  assert_int_equal(n_enum, 6);
+  assert_int_equal(n_enum, 7); /* valve, control, controller, fan_assembly_inertia, servo_model, radiator_method, thermostat */
   ht_config_free(&c);
 }
 
