@@ -660,7 +660,8 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
            {"events", s->events},
            {"err_test_fails", s->err_test_fails},
            {"nonlin_fails", s->nonlin_fails},
-           {"reinits", s->reinits}};
+           {"reinits", s->reinits},
+           {"reversed", m->reversed}};
   for (size_t i = 0; i < sizeof n / sizeof n[0]; ++i) {
     if (r->have_metrics)
       fprintf(f, ",\n%s  \"%s\": %ld", in, n[i].k, n[i].v);
@@ -762,6 +763,9 @@ static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
   if (!isfinite(m->ess_K) || !isfinite(m->pavg_W))
     printf("  (nan: no samples to measure over, e.g. a run shorter than one controller "
            "period)\n");
+  if (m->reversed)
+    printf("  warning: a rotor turned backwards (below -1 rpm): a load torque its motor "
+           "cannot hold\n");
   printf("  steps %ld  rhs_evals %ld  jac_evals %ld  events %ld  err_test_fails %ld  reinits %ld\n",
          s->steps, s->rhs_evals, s->jac_evals, s->events, s->err_test_fails, s->reinits);
   if (s->events > 0)

@@ -12,6 +12,7 @@
  *     simulation, and the same object drives the bench loop (ht_bench_run)
  *     against a replay of the simulation's sensors, writing the same commands.
  */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
@@ -20,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 #include <cmocka.h>
 
@@ -335,6 +337,53 @@ static void test_eval_is_the_plant(void** st) {
   ht_config_free(&c);
 }
 
+/* A law slower than its period (30 ms of work every 10 ms): the wall-clock
+ * bench loop overruns every period, and after overrun_limit periods in a row
+ * that is a fault -- safe state, logged -- rather than a run that silently
+ * falls behind. */
+static int slow_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  (void)content;
+  (void)x;
+  (void)t;
+  (void)s;
+  const struct timespec d = {0, 30 * 1000 * 1000};
+  nanosleep(&d, NULL);
+  a->u_fan_V = 5.0;
+  return 0;
+}
+static const ht_controller_ops k_slow_ops = {"slow", p_size, p_reset, slow_step, NULL, NULL, NULL};
+
+static void test_persistent_overruns_are_a_fault(void** st) {
+  (void)st;
+  char rp[] = "/tmp/ht_slowXXXXXX";
+  const int fd = mkstemp(rp);
+  assert_true(fd >= 0);
+  FILE* f = fdopen(fd, "w");
+  fprintf(f, "t_s,T_engine_K\n0,320\n");
+  fclose(f);
+  char uri[64], err[512];
+  snprintf(uri, sizeof uri, "replay:%s", rp);
+  ht_io io;
+  assert_int_equal(ht_io_open(uri, NULL, &io, err, sizeof err), HT_OK);
+  ht_config* c = ht_config_create();
+  const ht_controller ctl = {NULL, &k_slow_ops};
+  ht_bench_options o;
+  ht_bench_options_default(&o);
+  o.controller = &ctl;
+  o.duration_s = 0.5;
+  o.overrun_limit = 5;
+  ht_bench_result r;
+  assert_int_equal(ht_bench_run(c, &io, &o, &r, err, sizeof err), HT_OK);
+  ht_io_close(&io);
+  fprintf(stderr, "  %ld periods, %ld overruns, fault at %.2f s: %s\n", r.periods, r.overruns, r.t_fault_s, r.fault);
+  assert_int_equal(r.end, HT_BENCH_END_FAULT);
+  assert_non_null(strstr(r.fault, "overran"));
+  assert_true(r.overruns >= 5);
+  assert_true(r.t_fault_s >= 0.05 - 1e-9 && r.t_fault_s <= 0.5);
+  unlink(rp);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_checkpoint_test1),
@@ -343,6 +392,7 @@ int main(void) {
       cmocka_unit_test(test_one_model_two_threads),
       cmocka_unit_test(test_own_controller_sim_and_bench),
       cmocka_unit_test(test_eval_is_the_plant),
+      cmocka_unit_test(test_persistent_overruns_are_a_fault),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
