@@ -79,6 +79,7 @@ endif()
 # plugin classes of simbody.hpp), listed from the headers at configure time;
 # internal ht_* functions stay local.
 file(GLOB HT_PUBLIC_H CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HT_PUBLIC_H})  # a changed header re-lists
 set(HT_ABI)
 foreach(h ${HT_PUBLIC_H})
   file(READ ${h} _text)

@@ -191,7 +191,9 @@ static void test_blocked_motor_pressure_rate(void** st) {
   cp.beta_Pa = 6.9e8;
   cp.p_min_Pa = -1e5;
   cp.R_cav_Pa_s_m3 = 1e8;
-  assert_non_null(ht_circuit_add(w, "fan", r, &cp));
+  ht_circuit* k = ht_circuit_add(w, "fan", r, &cp);
+  assert_non_null(k);
+  assert_int_equal(ht_world_bind_circuit(w, HT_ROLE_FAN, k), HT_OK); /* the u_fan_V schedule drives it */
   ht_config* c = ht_config_create(); /* only for the open-loop command */
   assert_int_equal(ht_world_schedule(w, "u_fan_V", 0.0, 5.0), HT_OK);
   ht_run_options o;

@@ -95,7 +95,10 @@ static void duty0_fan_spins_down(void** st) {
   ht_rotor* r = ht_rotor_add(w, "fan", &rp);
   ht_circuit_params cp = fan_circuit(c, HT_VALVE_POPPET);
   cp.p_min_Pa = 0.0;
-  assert_non_null(ht_circuit_add(w, "fan", r, &cp));
+  ht_circuit* k = ht_circuit_add(w, "fan", r, &cp);
+  assert_non_null(k);
+  assert_int_equal(ht_world_bind_rotor(w, HT_ROLE_FAN, r), HT_OK);
+  assert_int_equal(ht_world_bind_circuit(w, HT_ROLE_FAN, k), HT_OK);
   ht_controller_params ctl = open_loop(HT_VALVE_POPPET, 0.01);
   assert_int_equal(ht_controller_add(w, &ctl, NULL), HT_OK);
   assert_int_equal(ht_world_schedule(w, "u_fan_V", 0.0, 0.0), HT_OK); /* duty 0 */
@@ -288,7 +291,10 @@ static ht_world* sine_world(const ht_config* c, double J, double amp_V, double f
   ht_rotor_params rp = {.J_kgm2 = J, .B_Nms_rad = key(c, "B_fan_Nms_rad")};
   ht_rotor* r = ht_rotor_add(w, "fan", &rp);
   ht_circuit_params cp = fan_circuit(c, HT_VALVE_SERVO);
-  assert_non_null(ht_circuit_add(w, "fan", r, &cp));
+  ht_circuit* k = ht_circuit_add(w, "fan", r, &cp);
+  assert_non_null(k);
+  assert_int_equal(ht_world_bind_rotor(w, HT_ROLE_FAN, r), HT_OK);
+  assert_int_equal(ht_world_bind_circuit(w, HT_ROLE_FAN, k), HT_OK);
   ht_controller_params ctl = open_loop(HT_VALVE_SERVO, h);
   ctl.u_fan_amp_V = amp_V;
   ctl.u_sine_freq_Hz = f_Hz;

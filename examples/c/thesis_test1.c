@@ -89,10 +89,17 @@ static int build(ht_world* w, const ht_config* c) {
   if (!rf || !rp) return -1;
   const ht_circuit_params cf = circuit(c, "p_supply_fan_Pa", "D_fan_m3_rad", "V_t_fan_m3");
   const ht_circuit_params cp = circuit(c, "p_supply_pump_Pa", "D_pump_m3_rad", "V_t_pump_m3");
-  if (!ht_circuit_add(w, "fan", rf, &cf) || !ht_circuit_add(w, "pump", rp, &cp)) return -1;
+  ht_circuit* kf = ht_circuit_add(w, "fan", rf, &cf);
+  ht_circuit* kp = ht_circuit_add(w, "pump", rp, &cp);
+  if (!kf || !kp) return -1;
   ht_node* ne = ht_node_add(w, "engine", key(c, "C_engine_JK"), key(c, "T_engine0_K"));
   ht_node* nr = ht_node_add(w, "radiator", key(c, "C_radiator_JK"), key(c, "T_radiator0_K"));
   if (!ne || !nr) return -1;
+  /* the roles the controller and the metrics read */
+  if (ht_world_bind_rotor(w, HT_ROLE_FAN, rf) || ht_world_bind_rotor(w, HT_ROLE_PUMP, rp) ||
+      ht_world_bind_circuit(w, HT_ROLE_FAN, kf) || ht_world_bind_circuit(w, HT_ROLE_PUMP, kp) ||
+      ht_world_bind_node(w, HT_ROLE_ENGINE, ne) || ht_world_bind_node(w, HT_ROLE_RADIATOR, nr))
+    return -1;
   /* fields not named here are 0: no thermostat, the default radiator model */
   const ht_coolant_params cool = {.c_JkgK = key(c, "c_coolant_JkgK"),
                                   .gpm_per_rpm = key(c, "gpm_per_rpm"),

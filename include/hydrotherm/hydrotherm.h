@@ -126,6 +126,21 @@ ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
 /* Adds a thermal node (signal "T_<name>_K"). */
 ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
 
+/* Roles: which rotor is the fan (whose speed the controller reads and whose
+ * band the poppet metrics track), which the pump, which circuits drive them,
+ * which nodes are the engine (the controlled temperature) and the radiator.
+ * Bound explicitly, before ht_world_init; a role left unbound is absent (no
+ * such sensor).  ht_bench_build binds the thesis bench's. */
+typedef enum ht_role {
+  HT_ROLE_FAN = 0,       /* rotor and circuit of the radiator fan             */
+  HT_ROLE_PUMP = 1,      /* rotor and circuit of the coolant pump             */
+  HT_ROLE_ENGINE = 2,    /* node: the engine (heater block)                   */
+  HT_ROLE_RADIATOR = 3   /* node: the radiator                                */
+} ht_role;
+int ht_world_bind_rotor(ht_world* w, ht_role role, ht_rotor* r);
+int ht_world_bind_circuit(ht_world* w, ht_role role, ht_circuit* c);
+int ht_world_bind_node(ht_world* w, ht_role role, ht_node* n);
+
 /* Coolant loop: heat m_c c_c (T_hot - T_cold) carried from `hot` to `cold`,
  * with m_c from the pump speed (Appendix E.2 regression, clipped at zero). */
 typedef struct ht_coolant_params {
@@ -271,8 +286,8 @@ typedef struct ht_controller_params {
                                0..u_full_V (10 V); 0 means 10 V                  */
 } ht_controller_params;
 
-/* Adds the controller; it reads the fan/pump/engine/radiator signals of the
- * world (rotors "fan", "pump", nodes "engine", "radiator").  io may be NULL
+/* Adds the controller; it reads the sensors of the rotors, circuits and
+ * nodes bound to the fan, pump, engine and radiator roles.  io may be NULL
  * (the simulated plant); otherwise the world borrows it.  The control law is
  * the built-in controller of p (ht_controller_create) unless
  * ht_world_set_controller hands in another. */

@@ -113,18 +113,21 @@ int ht_bench_controller_create(const ht_config* c, ht_controller* out) {
   ht_bench_controller_params(c, &p);
   ht_schedule sched[HT_NINPUTS];
   if (bench_schedules(c, sched)) return HT_EINVAL;
-  const ht_controller_schedules sc = {sched[HT_IN_Q_IN].n, sched[HT_IN_U_FAN].n, sched[HT_IN_U_PUMP].n,
-                                      sched[HT_IN_Q_IN].step, sched[HT_IN_U_FAN].step,
-                                      sched[HT_IN_U_PUMP].step, V(K_Q_IN)};
+  const ht_controller_schedules sc = {.n_Q_in = sched[HT_IN_Q_IN].n, .n_u_fan = sched[HT_IN_U_FAN].n,
+                                      .n_u_pump = sched[HT_IN_U_PUMP].n, .Q_in = sched[HT_IN_Q_IN].step,
+                                      .u_fan = sched[HT_IN_U_FAN].step, .u_pump = sched[HT_IN_U_PUMP].step,
+                                      .Q_in0_W = V(K_Q_IN)};
   return ht_controller_create(&p, &sc, out);
 }
 
 int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (!w || !c) return HT_EINVAL;
   const double J_fan = V(K_FAN_ASSY) > 0.5 ? 0.5 * V(K_M_FAN) * V(K_R_FAN) * V(K_R_FAN) : V(K_J_FAN);
-  ht_rotor_params fan = {J_fan, V(K_B_FAN), V(K_TL_FAN), 0.0, V(K_HUB_J), V(K_HUB_K), V(K_HUB_C),
-                         V(K_KQ_FAN)};
-  ht_rotor_params pump = {V(K_J_PUMP), V(K_B_PUMP), V(K_TL_PUMP), 0.0, 0.0, 0.0, 0.0, V(K_KQ_PUMP)};
+  const ht_rotor_params fan = {.J_kgm2 = J_fan, .B_Nms_rad = V(K_B_FAN), .T_load_Nm = V(K_TL_FAN),
+                               .omega0_rad_s = 0.0, .J_hub_kgm2 = V(K_HUB_J), .k_hub_Nm_rad = V(K_HUB_K),
+                               .c_hub_Nms_rad = V(K_HUB_C), .K_quad_Nms2 = V(K_KQ_FAN)};
+  const ht_rotor_params pump = {.J_kgm2 = V(K_J_PUMP), .B_Nms_rad = V(K_B_PUMP), .T_load_Nm = V(K_TL_PUMP),
+                                .K_quad_Nms2 = V(K_KQ_PUMP)};
   /* shafts of a program's own system named fan and pump serve as they are */
   ht_rotor* rf = ht_world_shaft_(w, "fan");
   ht_rotor* rp = ht_world_shaft_(w, "pump");
@@ -135,16 +138,24 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (!rf || !rp) return HT_EINVAL;
   const ht_circuit_params cf = circuit_params(c, V(K_PS_FAN), V(K_DM_FAN), V(K_VT_FAN));
   const ht_circuit_params cp = circuit_params(c, V(K_PS_PUMP), V(K_DM_PUMP), V(K_VT_PUMP));
-  if (!ht_circuit_add(w, "fan", rf, &cf) || !ht_circuit_add(w, "pump", rp, &cp)) return HT_EINVAL;
+  ht_circuit* kf = ht_circuit_add(w, "fan", rf, &cf);
+  ht_circuit* kp = ht_circuit_add(w, "pump", rp, &cp);
+  if (!kf || !kp) return HT_EINVAL;
   ht_node* ne = ht_node_add(w, "engine", V(K_CE), V(K_T_ENGINE0));
   ht_node* nr = ht_node_add(w, "radiator", V(K_CR), V(K_T_RADIATOR0));
   if (!ne || !nr) return HT_EINVAL;
-  const ht_coolant_params cool = {V(K_CC), V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W),
-                                  V(K_THERMO) > 0.5, V(K_THERMO_OPEN), V(K_THERMO_FULL),
-                                  V(K_THERMO_TAU), V(K_THERMO_LEAK)};
-  const ht_air_params air = {V(K_EPS), V(K_CA), V(K_RHO_AIR), V(K_AFRONT), V(K_KV),
-                             (int)(V(K_RAD_METHOD) + 0.5)};
   int rc;
+  if ((rc = ht_world_bind_rotor(w, HT_ROLE_FAN, rf)) || (rc = ht_world_bind_rotor(w, HT_ROLE_PUMP, rp)) ||
+      (rc = ht_world_bind_circuit(w, HT_ROLE_FAN, kf)) || (rc = ht_world_bind_circuit(w, HT_ROLE_PUMP, kp)) ||
+      (rc = ht_world_bind_node(w, HT_ROLE_ENGINE, ne)) || (rc = ht_world_bind_node(w, HT_ROLE_RADIATOR, nr)))
+    return rc;
+  const ht_coolant_params cool = {.c_JkgK = V(K_CC), .gpm_per_rpm = V(K_GPM_SLOPE), .gpm_offset = V(K_GPM_OFF),
+                                  .rho_kgm3 = V(K_RHO_W), .thermostat = V(K_THERMO) > 0.5,
+                                  .T_open_K = V(K_THERMO_OPEN), .T_full_K = V(K_THERMO_FULL),
+                                  .tau_wax_s = V(K_THERMO_TAU), .leak = V(K_THERMO_LEAK)};
+  const ht_air_params air = {.eps = V(K_EPS), .c_JkgK = V(K_CA), .rho_kgm3 = V(K_RHO_AIR),
+                             .A_front_m2 = V(K_AFRONT), .k_v_m_per_rad = V(K_KV),
+                             .method = (int)(V(K_RAD_METHOD) + 0.5)};
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;

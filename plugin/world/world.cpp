@@ -157,8 +157,6 @@ extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_
     r.p = *p;
     w->m->rotors.push_back(r);
     const int idx = int(w->m->rotors.size()) - 1;
-    if (r.name == "fan") w->m->fan_rotor = idx;
-    if (r.name == "pump") w->m->pump_rotor = idx;
     w->hrotors.push_back(ht_rotor{w, idx});
     return &w->hrotors.back();
   });
@@ -181,8 +179,6 @@ ht_rotor* ht::addShaft(ht_world* w, const char* name, MobilizedBodyIndex drive, 
     r.ext_load_u = load_u;
     w->m->rotors.push_back(r);
     const int idx = int(w->m->rotors.size()) - 1;
-    if (r.name == "fan") w->m->fan_rotor = idx;
-    if (r.name == "pump") w->m->pump_rotor = idx;
     w->hrotors.push_back(ht_rotor{w, idx});
     return &w->hrotors.back();
   });
@@ -215,6 +211,46 @@ static int rotorIndex(const ht_world* w, const ht_rotor* r) {
 
 static int nodeIndex(const ht_world* w, const ht_node* n) {
   return (n && n->w == w && n->idx >= 0 && n->idx < int(w->m->nodes.size())) ? n->idx : -1;
+}
+
+static int circuitIndex(const ht_world* w, const ht_circuit* c) {
+  return (c && c->w == w && c->idx >= 0 && c->idx < int(w->m->circuits.size())) ? c->idx : -1;
+}
+
+static int checkRole(ht_world* w, const char* what) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "%s: the world is initialized; bind roles before ht_world_init", what);
+  return HT_OK;
+}
+
+extern "C" int ht_world_bind_rotor(ht_world* w, ht_role role, ht_rotor* r) {
+  if (int rc = checkRole(w, "bind rotor")) return rc;
+  const int i = rotorIndex(w, r);
+  if (i < 0) return fail(w, HT_EINVAL, "bind rotor: not a rotor of this world");
+  if (role == HT_ROLE_FAN) w->m->fan_rotor = i;
+  else if (role == HT_ROLE_PUMP) w->m->pump_rotor = i;
+  else return fail(w, HT_EINVAL, "bind rotor '%s': a rotor is the fan or the pump", w->m->rotors[size_t(i)].name.c_str());
+  return HT_OK;
+}
+
+extern "C" int ht_world_bind_circuit(ht_world* w, ht_role role, ht_circuit* c) {
+  if (int rc = checkRole(w, "bind circuit")) return rc;
+  const int i = circuitIndex(w, c);
+  if (i < 0) return fail(w, HT_EINVAL, "bind circuit: not a circuit of this world");
+  if (role == HT_ROLE_FAN) w->m->fan_circuit = i;
+  else if (role == HT_ROLE_PUMP) w->m->pump_circuit = i;
+  else return fail(w, HT_EINVAL, "bind circuit '%s': a circuit drives the fan or the pump", w->m->circuits[size_t(i)].name.c_str());
+  return HT_OK;
+}
+
+extern "C" int ht_world_bind_node(ht_world* w, ht_role role, ht_node* n) {
+  if (int rc = checkRole(w, "bind node")) return rc;
+  const int i = nodeIndex(w, n);
+  if (i < 0) return fail(w, HT_EINVAL, "bind node: not a node of this world");
+  if (role == HT_ROLE_ENGINE) w->m->engine_node = i;
+  else if (role == HT_ROLE_RADIATOR) w->m->radiator_node = i;
+  else return fail(w, HT_EINVAL, "bind node '%s': a node is the engine or the radiator", w->m->nodes[size_t(i)].name.c_str());
+  return HT_OK;
 }
 
 extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
@@ -259,8 +295,6 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     }
     w->m->circuits.push_back(c);
     const int idx = int(w->m->circuits.size()) - 1;
-    if (c.name == "fan") w->m->fan_circuit = idx;
-    if (c.name == "pump") w->m->pump_circuit = idx;
     w->hcircuits.push_back(ht_circuit{w, idx});
     return &w->hcircuits.back();
   });
@@ -273,8 +307,6 @@ extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, doub
     HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
     w->m->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
     const int idx = int(w->m->nodes.size()) - 1;
-    if (w->m->nodes.back().name == "engine") w->m->engine_node = idx;
-    if (w->m->nodes.back().name == "radiator") w->m->radiator_node = idx;
     w->hnodes.push_back(ht_node{w, idx});
     return &w->hnodes.back();
   });
