@@ -79,6 +79,13 @@ wait_pid() {
   RC=$?
 }
 
+# logcols FILE AWK_BODY: runs AWK_BODY on the last data row of a bench log,
+# with c[NAME] the column of NAME (the log's header line)
+logcols() {
+  awk -F, '/^t_s,/ { for (i = 1; i <= NF; ++i) c[$i] = i; next } /^[0-9]/ { last = $0 }
+           END { $0 = last; '"$2"' }' "$1"
+}
+
 # every data row of a log has the header's number of fields
 check_parseable() {
   awk -F, '/^#/ {next} !h {h = NF; next} NF != h {bad++} END {exit bad > 0 || h != 24}' "$1" ||
@@ -135,7 +142,7 @@ check_parseable "$T/b.csv"
 grep -q '^# fault at t_s=.*lost the link' "$T/b.csv" || fail "(b) the fault is not in the log"
 grep -q '^# end: lost the bench' "$T/b.csv" || fail "(b) the log does not record the end"
 last=$(grep '^[0-9]' "$T/b.csv" | tail -1)
-echo "$last" | awk -F, '{ exit !($17 == 1 && $7 == 10 && $8 == 10 && $9 == 0) }' ||
+logcols "$T/b.csv" '{ exit !($c["safe_state"] == 1 && $c["u_fan_V"] == 10 && $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
   fail "(b) the last row is not in the safe state: $last"
 
 # ---- (c) the controller killed mid-run: the bench watchdog trips
@@ -164,8 +171,10 @@ cat "$T/d.cerr"
 [ "$RC" -eq 1 ] || fail "(d) bench exited $RC, expected 1"
 grep -q 'fault at t = 5.000 s: sensor T_engine_K out of range' "$T/d.cerr" || fail "(d) no fault line at t = 5 s"
 check_parseable "$T/d.csv"
-awk -F, '/^[0-9]/ { if ($1 < 4.9999 && $17 != 0) bad = "safe before the fault at " $1
-                    if ($1 > 4.9999 && ($17 != 1 || $7 != 10 || $8 != 10 || $9 != 0)) bad = "not safe at " $1 }
+awk -F, '/^t_s,/ { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+         /^[0-9]/ { if ($1 < 4.9999 && $c["safe_state"] != 0) bad = "safe before the fault at " $1
+                    if ($1 > 4.9999 && ($c["safe_state"] != 1 || $c["u_fan_V"] != 10 || $c["u_pump_V"] != 10 ||
+                                        $c["Q_in_W"] != 0)) bad = "not safe at " $1 }
          END { if (bad) { print bad; exit 1 } }' "$T/d.csv" || fail "(d) safe state not within one period"
 
 # ---- (e) SIGTERM stops the controller cleanly
@@ -212,6 +221,7 @@ grep -q '^hydrotherm: bench: lost the bench at t = .*timed out' "$T/g.cerr" || f
 grep -q '^# fault at t_s=.*timed out.*safe state' "$T/g.csv" || fail "(g) the timeout is not in the log"
 check_parseable "$T/g.csv"
 last=$(grep '^[0-9]' "$T/g.csv" | tail -1)
-echo "$last" | awk -F, '{ exit !($2 == "nan" && $17 == 1 && $7 == 10 && $8 == 10 && $9 == 0) }' ||
+logcols "$T/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
+                            $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
   fail "(g) the last row should be safe with no reading (nan): $last"
 echo "PASS"

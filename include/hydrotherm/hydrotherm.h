@@ -185,18 +185,27 @@ int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W);
  * of SUNDIALS' N_Vector: a content pointer and function pointers.  The default
  * backend is the simulated plant of the world.
  *----------------------------------------------------------------------------*/
+/* The bench's sensors, listed once: X(FIELD, ID, UNIT, MEANING).  ht_sensors,
+ * the register map's signals (HT_RS_<ID>), the Modbus and replay backends,
+ * the virtual bench and the bench log all follow this list, so a sensor is
+ * added here, in one line. */
+#define HT_SENSOR_LIST(X)                                                     \
+  X(t_s, T_S, "s", "time of the reading")                                     \
+  X(T_engine_K, T_ENGINE, "K", "engine (radiator inlet) temperature")         \
+  X(T_radiator_K, T_RADIATOR, "K", "radiator (outlet) temperature")           \
+  X(T_ambient_K, T_AMBIENT, "K", "ambient temperature")                       \
+  X(fan_rpm, FAN_RPM, "rpm", "fan speed (optical pick-up)")                   \
+  X(pump_rpm, PUMP_RPM, "rpm", "pump speed")                                  \
+  X(coolant_kgs, COOLANT, "kg/s", "coolant mass flow")                        \
+  X(p_fan_supply_Pa, P_FAN_SUP, "Pa", "fan motor supply-port pressure")       \
+  X(p_fan_return_Pa, P_FAN_RET, "Pa", "fan motor return-port pressure")       \
+  X(p_pump_supply_Pa, P_PUMP_SUP, "Pa", "pump motor supply-port pressure")    \
+  X(p_pump_return_Pa, P_PUMP_RET, "Pa", "pump motor return-port pressure")
+
 typedef struct ht_sensors {
-  double t_s;               /* time of the reading                            */
-  double T_engine_K;        /* engine (radiator inlet) temperature            */
-  double T_radiator_K;      /* radiator (outlet) temperature                  */
-  double T_ambient_K;       /* ambient temperature                            */
-  double fan_rpm;           /* fan speed (optical pick-up)                    */
-  double pump_rpm;          /* pump speed                                     */
-  double coolant_kgs;       /* coolant mass flow                              */
-  double p_fan_supply_Pa;   /* fan motor supply-port pressure                 */
-  double p_fan_return_Pa;   /* fan motor return-port pressure                 */
-  double p_pump_supply_Pa;  /* pump motor supply-port pressure                */
-  double p_pump_return_Pa;  /* pump motor return-port pressure                */
+#define HT_SENSOR_FIELD(field, id, unit, doc) double field;
+  HT_SENSOR_LIST(HT_SENSOR_FIELD)
+#undef HT_SENSOR_FIELD
 } ht_sensors;
 
 typedef struct ht_actuators {

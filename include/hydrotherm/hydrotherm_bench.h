@@ -46,17 +46,11 @@ typedef enum ht_reg_type {
 /* The signals a map places.  Sensors (input registers) carry the names of the
  * ht_sensors fields; commands (holding registers) those of ht_actuators. */
 typedef enum ht_reg_signal {
-  HT_RS_T_S = 0,        /* bench time, s                                       */
-  HT_RS_T_ENGINE,       /* K                                                   */
-  HT_RS_T_RADIATOR,     /* K                                                   */
-  HT_RS_T_AMBIENT,      /* K                                                   */
-  HT_RS_FAN_RPM,        /* rpm                                                 */
-  HT_RS_PUMP_RPM,       /* rpm                                                 */
-  HT_RS_COOLANT,        /* kg/s                                                */
-  HT_RS_P_FAN_SUP,      /* Pa                                                  */
-  HT_RS_P_FAN_RET,      /* Pa                                                  */
-  HT_RS_P_PUMP_SUP,     /* Pa                                                  */
-  HT_RS_P_PUMP_RET,     /* Pa                                                  */
+  /* the sensors of HT_SENSOR_LIST (hydrotherm.h), in its order: HT_RS_T_S
+   * (bench time), HT_RS_T_ENGINE, ..., HT_RS_P_PUMP_RET */
+#define HT_RS_ENUM(field, id, unit, doc) HT_RS_##id,
+  HT_SENSOR_LIST(HT_RS_ENUM)
+#undef HT_RS_ENUM
   HT_RS_STEP,           /* periods the bench has advanced (lock-step echo)     */
   HT_RS_STATUS,         /* bench status bits (HT_BENCH_STATUS_*)               */
   HT_RS_NSENSORS,

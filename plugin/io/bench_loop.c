@@ -114,10 +114,29 @@ static void log_fault(const ht_bench_options* o, double t, const char* why, cons
   }
 }
 
-static const char k_cols[] =
-    "t_s,T_engine_K,T_radiator_K,T_ref_K,fan_rpm,pump_rpm,u_fan_V,u_pump_V,Q_in_W,T_ambient_K,"
-    "coolant_kgs,p_fan_supply_Pa,p_fan_return_Pa,p_pump_supply_Pa,p_pump_return_Pa,bench_t_s,"
-    "safe_state,late_us,duty_fan,duty_pump,coil_fan_1,coil_fan_2,coil_pump_1,coil_pump_2";
+/* The log's columns: controller time, the sensors of HT_SENSOR_LIST (their
+ * own time stamp last, as bench_t_s), the reference, the commands written,
+ * the fault latch and the wake-up lateness. */
+static void log_header(FILE* L) {
+  fputs("t_s", L);
+#define HT_COL(f, id, unit, doc) if (strcmp(#f, "t_s")) fputs(","#f, L);
+  HT_SENSOR_LIST(HT_COL)
+#undef HT_COL
+  fputs(",bench_t_s,T_ref_K,u_fan_V,u_pump_V,Q_in_W,duty_fan,duty_pump,coil_fan_1,coil_fan_2,coil_pump_1,"
+        "coil_pump_2,safe_state,late_us\n", L);
+}
+
+static void log_row(FILE* L, double t, double T_ref, const ht_sensors* s, const ht_actuators* a, int faulted,
+                    double late_s) {
+  fprintf(L, "%.6f", t);
+#define HT_COL(f, id, unit, doc) if (strcmp(#f, "t_s")) fprintf(L, ",%.6g", s->f);
+  HT_SENSOR_LIST(HT_COL)
+#undef HT_COL
+  fprintf(L, ",%.6f,%.6g", s->t_s, T_ref);
+  fprintf(L, ",%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%d,%d,%d,%.1f\n", a->u_fan_V, a->u_pump_V, a->Q_heater_W,
+          a->duty_fan, a->duty_pump, a->poppet[0], a->poppet[1], a->poppet[2], a->poppet[3], faulted,
+          1e6 * late_s);
+}
 
 /* Sleeps until `start` + t_s on the monotonic clock (or the stop flag). */
 static void sleep_until(const ht_bench_options* o, const struct timespec* start, double t_s) {
@@ -229,7 +248,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     fprintf(Lg, "# parameter set: %s\n", opt->params ? opt->params : "thesis bench (defaults)");
     fprintf(Lg, "# io: %s, %s, period_s %g, duration_s %g, controller %s\n", opt->io_uri ? opt->io_uri : "?",
             opt->lockstep ? "lock-step" : "real time", h, duration, law->ops->name ? law->ops->name : "?");
-    fprintf(Lg, "%s\n", k_cols);
+    log_header(Lg);
     fflush(Lg);
   }
 
@@ -283,9 +302,9 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     if (rc < 0) {
       snprintf(why, sizeof why, "%s", *st.errmsg ? st.errmsg : "sensor read failed");
       /* nothing was read: log not-a-number, not zeros */
-      s.T_engine_K = s.T_radiator_K = s.T_ambient_K = s.fan_rpm = s.pump_rpm = NAN;
-      s.coolant_kgs = s.p_fan_supply_Pa = s.p_fan_return_Pa = NAN;
-      s.p_pump_supply_Pa = s.p_pump_return_Pa = s.t_s = NAN;
+#define HT_NAN(f, id, unit, doc) s.f = NAN;
+      HT_SENSOR_LIST(HT_NAN)
+#undef HT_NAN
       if (silent_since < 0) silent_since = wall_now();
     } else {
       silent_since = -1;
@@ -343,11 +362,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       safe_write(io, t, &opt->safe, L.u_full_V);
     }
     if (Lg) {
-      fprintf(Lg, "%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6f,%d,%.1f,%.6g,%.6g,%d,%d,%d,%d\n",
-              t, s.T_engine_K, s.T_radiator_K, T_ref, s.fan_rpm, s.pump_rpm, out.u_fan_V, out.u_pump_V,
-              out.Q_heater_W, s.T_ambient_K, s.coolant_kgs, s.p_fan_supply_Pa, s.p_fan_return_Pa,
-              s.p_pump_supply_Pa, s.p_pump_return_Pa, s.t_s, faulted, 1e6 * late, out.duty_fan,
-              out.duty_pump, out.poppet[0], out.poppet[1], out.poppet[2], out.poppet[3]);
+      log_row(Lg, t, T_ref, &s, &out, faulted, late);
       fflush(Lg);
     }
     if (ht_io_link_down(io)) {

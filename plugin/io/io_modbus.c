@@ -330,9 +330,10 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
     if (read_inputs(m, a, n)) return HT_EIO;
   }
   double* const field[HT_RS_NSENSORS] = {
-      &s->t_s,          &s->T_engine_K,      &s->T_radiator_K,   &s->T_ambient_K,
-      &s->fan_rpm,      &s->pump_rpm,        &s->coolant_kgs,    &s->p_fan_supply_Pa,
-      &s->p_fan_return_Pa, &s->p_pump_supply_Pa, &s->p_pump_return_Pa, NULL, NULL};
+#define HT_RS_FIELD(f, id, unit, doc) &s->f,
+      HT_SENSOR_LIST(HT_RS_FIELD)
+#undef HT_RS_FIELD
+      NULL, NULL}; /* step, status: not sensors */
   memset(s, 0, sizeof *s);
   for (int sig = 0; sig < HT_RS_NSENSORS; ++sig) {
     if (!m->map.e[sig].present) continue;

@@ -25,10 +25,15 @@
 #include <strings.h>
 #include <time.h>
 
-enum { NF = 11 };
+/* the sensors of HT_SENSOR_LIST, in its order */
+#define HT_COUNT(f, id, unit, doc) +1
+enum { NF = 0 HT_SENSOR_LIST(HT_COUNT) };
+#undef HT_COUNT
 static const char* const k_fields[NF] = {
-    "t_s",        "T_engine_K",  "T_radiator_K",    "T_ambient_K",     "fan_rpm",        "pump_rpm",
-    "coolant_kgs", "p_fan_supply_Pa", "p_fan_return_Pa", "p_pump_supply_Pa", "p_pump_return_Pa"};
+#define HT_NAME(f, id, unit, doc) #f,
+    HT_SENSOR_LIST(HT_NAME)
+#undef HT_NAME
+};
 
 typedef struct replay_io {
   double* v;          /* rows x NF values                                 */
@@ -42,10 +47,11 @@ typedef struct replay_io {
 static const ht_io_ops k_replay_ops;
 
 static void to_sensors(const double* r, ht_sensors* s) {
-  double* const f[NF] = {&s->t_s,         &s->T_engine_K,      &s->T_radiator_K,
-                         &s->T_ambient_K, &s->fan_rpm,         &s->pump_rpm,
-                         &s->coolant_kgs, &s->p_fan_supply_Pa, &s->p_fan_return_Pa,
-                         &s->p_pump_supply_Pa, &s->p_pump_return_Pa};
+  double* const f[NF] = {
+#define HT_FIELD(fl, id, unit, doc) &s->fl,
+      HT_SENSOR_LIST(HT_FIELD)
+#undef HT_FIELD
+  };
   for (int i = 0; i < NF; ++i) *f[i] = r[i];
 }
 

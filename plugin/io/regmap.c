@@ -19,9 +19,10 @@
 #include <sys/stat.h>
 
 static const char* const k_names[HT_REG_NSIGNALS] = {
-    "t_s",         "T_engine_K",      "T_radiator_K",    "T_ambient_K",      "fan_rpm",
-    "pump_rpm",    "coolant_kgs",     "p_fan_supply_Pa", "p_fan_return_Pa",  "p_pump_supply_Pa",
-    "p_pump_return_Pa", "step",       "status",          "u_fan_V",          "u_pump_V",
+#define HT_RS_NAME(field, id, unit, doc) #field,
+    HT_SENSOR_LIST(HT_RS_NAME)
+#undef HT_RS_NAME
+    "step",       "status",          "u_fan_V",          "u_pump_V",
     "Q_heater_W",  "poppets",         "duty_fan",        "duty_pump",        "seq",
     "inject"};
 
