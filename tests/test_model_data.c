@@ -274,23 +274,29 @@ static void test_own_controller_sim_and_bench(void** st) {
   char line[4096], sl[4096];
   assert_non_null(fgets(sl, sizeof sl, sim));
   long n = 0;
-  int header = 0;
+  int header = 0, iu = -1, ip = -1;
   while (fgets(line, sizeof line, o.log)) {
     if (line[0] == '#') continue;
-    if (!header) {
+    if (!header) { /* the log's columns by name */
       header = 1;
+      int k = 0;
+      for (char* tok = strtok(line, ",\n"); tok; tok = strtok(NULL, ",\n"), ++k) {
+        if (!strcmp(tok, "u_fan_V")) iu = k;
+        if (!strcmp(tok, "u_pump_V")) ip = k;
+      }
+      assert_true(iu > 0 && ip > 0 && iu < 64 && ip < 64);
       continue;
     }
     assert_non_null(fgets(sl, sizeof sl, sim));
-    double v[24], s[8];
+    double v[64], s[8];
     char* p = line;
-    for (int i = 0; i < 8; ++i) v[i] = strtod(p, &p), p += *p == ',';
+    for (int i = 0; i < 64 && *p; ++i) v[i] = strtod(p, &p), p += *p == ',';
     char* q = sl;
     for (int i = 0; i < 8; ++i) s[i] = strtod(q, &q), q += *q == ',';
-    /* log columns: t_s ... u_fan_V (6), u_pump_V (7); printed to 6 digits */
+    /* printed to 6 digits in the log */
     assert_true(fabs(v[0] - s[0]) < 1e-6);
-    assert_true(fabs(v[6] - s[6]) <= 1e-5 * fabs(s[6]) + 1e-9);
-    assert_true(fabs(v[7] - s[7]) <= 1e-5 * fabs(s[7]) + 1e-9);
+    assert_true(fabs(v[iu] - s[6]) <= 1e-5 * fabs(s[6]) + 1e-9);
+    assert_true(fabs(v[ip] - s[7]) <= 1e-5 * fabs(s[7]) + 1e-9);
     ++n;
   }
   assert_int_equal(n, 30000);
