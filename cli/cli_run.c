@@ -51,16 +51,10 @@ int cli_file_open(cli_file* a, const char* path) {
     return 0;
   }
   snprintf(a->tmp, sizeof a->tmp, "%s.tmp.XXXXXX", a->path);
-  const int fd = mkstemp(a->tmp);
+  const int fd = ht_file_create_temp(a->tmp);
   if (fd < 0) {
     cli_error("cannot create '%s': %s", path, strerror(errno));
     return -1;
-  }
-  /* mkstemp makes the file 0600; give it the mode fopen would have */
-  const mode_t mask = umask(0);
-  umask(mask);
-  if (fchmod(fd, 0666 & ~mask) != 0) {
-    /* not fatal: the file is still ours and readable by us */
   }
   a->f = fdopen(fd, "w");
   if (!a->f) {

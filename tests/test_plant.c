@@ -610,6 +610,21 @@ static void test_bad_parameters_refused(void** st) {
   const ht_rotor_params bad = {-1.0, 0.0, 0.0, 0.0, 0, 0, 0, 0};
   assert_null(ht_rotor_add(w, "r", &bad));
   assert_non_null(strstr(ht_world_errmsg(w), "J_kgm2 = -1"));
+  /* a handle belongs to the world that made it */
+  ht_world* other = ht_world_create();
+  const ht_rotor_params good = {.J_kgm2 = 1e-3, .B_Nms_rad = 0.01};
+  ht_rotor* mine = ht_rotor_add(other, "r", &good);
+  ht_node* node = ht_node_add(other, "n", 1000.0, 300.0);
+  assert_non_null(mine);
+  assert_non_null(node);
+  ht_circuit_params cp = {0};
+  assert_null(ht_circuit_add(w, "c", mine, &cp));
+  assert_non_null(strstr(ht_world_errmsg(w), "no such rotor"));
+  assert_int_not_equal(ht_world_bind_rotor(w, HT_ROLE_FAN, mine), HT_OK);
+  assert_int_not_equal(ht_world_bind_node(w, HT_ROLE_ENGINE, node), HT_OK);
+  assert_int_not_equal(ht_heat_input_add(w, node, 100.0), HT_OK);
+  assert_int_equal(ht_world_bind_rotor(other, HT_ROLE_FAN, mine), HT_OK);
+  ht_world_free(&other);
   ht_world_free(&w);
   assert_null(w);
 }

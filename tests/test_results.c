@@ -24,6 +24,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <pthread.h>
 #include <cmocka.h>
 #include <matio.h>
 
@@ -396,8 +397,71 @@ static void test_output_paths(void** st) {
   assert_int_equal(rmdir(dir), 0); /* no temporary file left */
 }
 
+/* Writers opened in one thread never change the process's umask, which every
+ * thread shares: another thread polling it (through /proc) must never see it
+ * differ, and a results file gets 0666 less the umask. */
+typedef struct umask_watch {
+  volatile int stop;
+  long polls, changed;
+  char expect[16];
+} umask_watch;
+
+static void* watch_umask(void* arg) {
+  umask_watch* u = arg;
+  char line[128];
+  while (!u->stop) {
+    FILE* f = fopen("/proc/self/status", "r");
+    if (!f) break;
+    while (fgets(line, sizeof line, f))
+      if (!strncmp(line, "Umask:", 6)) {
+        u->polls++;
+        if (!strstr(line, u->expect)) u->changed++;
+      }
+    fclose(f);
+  }
+  return NULL;
+}
+
+static void test_umask_untouched(void** st) {
+  (void)st;
+  FILE* probe = fopen("/proc/self/status", "r");
+  if (!probe) skip();
+  fclose(probe);
+  const mode_t old = umask(022);
+  umask_watch u = {0, 0, 0, "\t0022"};
+  pthread_t th;
+  assert_int_equal(pthread_create(&th, NULL, watch_umask, &u), 0);
+  char dir[] = "/tmp/ht_umaskXXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char path[256], err[256];
+  snprintf(path, sizeof path, "%s/r.csv", dir);
+  const char* names[] = {"t_s"};
+  const ht_results_spec spec = {1, names, NULL, NULL};
+  for (int i = 0; i < 3000; ++i) {
+    ht_results* r = ht_results_open(path, &spec, err, sizeof err);
+    assert_non_null(r);
+    ht_results_abort(&r);
+  }
+  u.stop = 1;
+  pthread_join(th, NULL);
+  ht_results* r = ht_results_open(path, &spec, err, sizeof err);
+  const double row[1] = {1.0};
+  assert_int_equal(ht_results_write_row(r, row), HT_OK);
+  assert_int_equal(ht_results_close(&r, err, sizeof err), HT_OK);
+  struct stat sb;
+  assert_int_equal(stat(path, &sb), 0);
+  assert_int_equal(sb.st_mode & 0777, 0644);
+  unlink(path);
+  rmdir(dir);
+  umask(old);
+  fprintf(stderr, "  umask polled %ld times while 3000 writers opened: changed %ld times\n", u.polls, u.changed);
+  assert_true(u.polls > 0);
+  assert_int_equal(u.changed, 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_umask_untouched),
       cmocka_unit_test(test_format_double_is_printf),
       cmocka_unit_test(test_mat_compressed),
       cmocka_unit_test(test_output_paths),

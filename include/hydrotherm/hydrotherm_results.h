@@ -90,6 +90,13 @@ int ht_output_resolve(const char* path, int allow_stream, char* target, size_t n
  * least 32 characters.  Returns the length. */
 int ht_results_format_double(char* buf, double v);
 
+/* Creates a new file from tmpl (a path ending in XXXXXX, replaced in place)
+ * with the mode open(O_CREAT, 0666) gives under the process's umask, and
+ * returns its descriptor (-1 and errno on failure).  Like mkstemp, but the
+ * file gets the usual permissions without anyone touching the umask, which is
+ * shared by every thread. */
+int ht_file_create_temp(char* tmpl);
+
 /* Opens a writer on a temporary file next to path (path.tmp.XXXXXX), or on
  * path itself when it is a FIFO or a character device (CSV only).  Returns
  * NULL with a message in err when ht_output_resolve refuses the path, the

@@ -1,8 +1,16 @@
 /* base.c -- version, return-code names and the error formatter (ht_base.h). */
+#define _GNU_SOURCE /* O_CLOEXEC, getrandom */
 #include "ht_base.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <string.h>
+#include <sys/random.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "hydrotherm/hydrotherm.h"
 
@@ -29,4 +37,31 @@ void ht_format_error(char* err, size_t len, const char* fmt, ...) {
   va_start(ap, fmt);
   vsnprintf(err, len, fmt, ap);
   va_end(ap);
+}
+
+/* A temporary file as open(O_CREAT | O_EXCL, 0666) makes it: the kernel
+ * applies the process's umask, so nobody has to read the umask (umask(0) +
+ * umask(mask) would leave every other thread's files world-writable in
+ * between). */
+int ht_file_create_temp(char* tmpl) {
+  static const char k_chars[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  const size_t n = tmpl ? strlen(tmpl) : 0;
+  if (n < 6 || strcmp(tmpl + n - 6, "XXXXXX") != 0) {
+    errno = EINVAL;
+    return -1;
+  }
+  for (unsigned attempt = 0; attempt < 100; ++attempt) {
+    unsigned char r[6];
+    if (getrandom(r, sizeof r, 0) != (ssize_t)sizeof r) { /* no entropy: time, pid, attempt */
+      struct timespec t;
+      clock_gettime(CLOCK_MONOTONIC, &t);
+      uint64_t x = (uint64_t)t.tv_nsec * 0x9E3779B97F4A7C15ull ^ (uint64_t)getpid() << 20 ^ attempt;
+      for (int i = 0; i < 6; ++i, x >>= 8) r[i] = (unsigned char)x;
+    }
+    for (int i = 0; i < 6; ++i) tmpl[n - 6 + i] = k_chars[r[i] % (sizeof k_chars - 1)];
+    const int fd = open(tmpl, O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC | O_NOCTTY, 0666);
+    if (fd >= 0 || errno != EEXIST) return fd;
+  }
+  errno = EEXIST;
+  return -1;
 }

@@ -438,16 +438,11 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
     snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
     ht_format_error(path_gp, sizeof path_gp, "%s/%s", odir, script);
     snprintf(gp_tmp, sizeof gp_tmp, "%s.tmp.XXXXXX", path_gp);
-    const int gfd = mkstemp(gp_tmp);
+    const int gfd = ht_file_create_temp(gp_tmp);
     FILE* g = gfd >= 0 ? fdopen(gfd, "w") : NULL;
     if (gfd >= 0 && !g) {
       close(gfd);
       unlink(gp_tmp);
-    }
-    if (g) {
-      const mode_t mask = umask(0);
-      umask(mask);
-      (void)fchmod(gfd, 0666 & ~mask);
     }
     if (!g) {
       ht_format_error(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
@@ -500,17 +495,12 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
    * complete (gnuplot does not report a full disk), renamed into place */
   char fig_tmp[PATH_MAX + 32];
   snprintf(fig_tmp, sizeof fig_tmp, "%s/%s.tmp.XXXXXX", odir, base_of(target));
-  const int ffd = mkstemp(fig_tmp);
+  const int ffd = ht_file_create_temp(fig_tmp);
   if (ffd < 0) {
     ht_format_error(err, errlen, "cannot create '%s': %s", out_path, strerror(errno));
     return HT_EFILE;
   }
   close(ffd);
-  {
-    const mode_t mask = umask(0);
-    umask(mask);
-    (void)chmod(fig_tmp, 0666 & ~mask);
-  }
   rc = run_gnuplot(odir, script, base_of(fig_tmp), err, errlen);
   if (rc == HT_OK && !figure_complete(fig_tmp, ext)) {
     struct stat st;

@@ -380,16 +380,12 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
     }
   } else {
     snprintf(r->tmp, sizeof r->tmp, "%s.tmp.XXXXXX", r->path);
-    const int fd = mkstemp(r->tmp);
+    const int fd = ht_file_create_temp(r->tmp);
     if (fd < 0) {
       ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
       free_writer(r);
       return NULL;
     }
-    /* mkstemp makes the file 0600; give it the mode open(O_CREAT) would have */
-    const mode_t mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
     if (r->fmt == HT_RESULTS_CSV)
       r->fd = fd;
     else
