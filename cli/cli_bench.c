@@ -221,11 +221,10 @@ int cli_bench(int argc, char** argv) {
   o.stop = &g_stop;
   o.report = &g_report;
   ht_bench_result r;
-  /* the scenario's law when it is not the built-in one (controller = lqi) */
+  /* the scenario's law: the object `run` simulates */
   ht_controller law = {0};
-  double law_kind = 0;
-  if (ht_config_get(c, "controller", &law_kind) == HT_OK && law_kind > 0.5) {
-    rc = ht_lqi_create(c, &law, err, sizeof err);
+  {
+    rc = ht_scenario_controller_create(c, &law, err, sizeof err);
     if (rc) {
       cli_error("bench: %s", err);
       ht_io_close(&io);

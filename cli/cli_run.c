@@ -478,12 +478,12 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   }
   const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
   int rc = ht_bench_build(w, cfg, NULL);
-  /* the scenario's law when it is not the built-in one (controller = lqi) */
+  /* the scenario's law: the object `bench` drives a bench with */
   ht_controller law = {0};
-  double law_kind = 0;
-  if (rc == HT_OK && ht_config_get(cfg, "controller", &law_kind) == HT_OK && law_kind > 0.5) {
+  double mode = 0;
+  if (rc == HT_OK && ht_config_get(cfg, "control", &mode) == HT_OK && mode < 1.5) {  /* not external */
     char lerr[512] = "";
-    rc = ht_lqi_create(cfg, &law, lerr, sizeof lerr);
+    rc = ht_scenario_controller_create(cfg, &law, lerr, sizeof lerr);
     if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
     if (rc != HT_OK) {
       cli_error("%s: %s", where, lerr[0] ? lerr : ht_world_errmsg(w));

@@ -17,13 +17,13 @@ static void test_selection(void** st) {
   (void)st;
   ht_config* c = ht_config_create();
   ht_controller a = {0}, b = {0};
-  assert_int_equal(ht_scenario_controller_create(c, &a), HT_OK);
+  assert_int_equal(ht_scenario_controller_create(c, &a, NULL, 0), HT_OK);
   assert_int_equal(ht_bench_controller_create(c, &b), HT_OK);
   assert_string_equal(a.ops->name, b.ops->name); /* pid stays the default */
   ht_controller_free(&a);
   ht_controller_free(&b);
   set(c, "controller", 1.0);
-  assert_int_equal(ht_scenario_controller_create(c, &a), HT_OK);
+  assert_int_equal(ht_scenario_controller_create(c, &a, NULL, 0), HT_OK);
   assert_string_equal(a.ops->name, "lqi");
   ht_controller_free(&a);
   char err[256];

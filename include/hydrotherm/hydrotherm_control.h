@@ -16,7 +16,7 @@ extern "C" {
 /* The scenario's control law: the LQI for controller = lqi (servo valves
  * only), else ht_bench_controller_create's.  HT_OK, HT_EINVAL (err says why),
  * HT_ESOLVER (no operating point or the Riccati equation failed). */
-int ht_scenario_controller_create(const ht_config* c, ht_controller* out);
+int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
 
 /* The LQI law for c (designed now: a run of the plant to its operating point
  * and a linearization there; about a second). */

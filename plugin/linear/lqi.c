@@ -464,8 +464,10 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   return HT_OK;
 }
 
-int ht_scenario_controller_create(const ht_config* c, ht_controller* out) {
+int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
   double v = 0;
-  if (c && ht_config_get(c, "controller", &v) == HT_OK && v > 0.5) return ht_lqi_create(c, out, NULL, 0);
-  return ht_bench_controller_create(c, out);
+  if (c && ht_config_get(c, "controller", &v) == HT_OK && v > 0.5) return ht_lqi_create(c, out, err, errlen);
+  const int rc = ht_bench_controller_create(c, out);
+  if (rc) ht_format_error(err, errlen, "the scenario's controller parameters make no control law");
+  return rc;
 }
