@@ -46,7 +46,7 @@ static void test_lqi_in_a_world(void** st) {
   set(c, "controller", 1.0);
   set(c, "T_engine0_K", 321.5);
   ht_controller law = {0};
-  assert_int_equal(ht_scenario_controller_create(c, &law), HT_OK);
+  assert_int_equal(ht_scenario_controller_create(c, &law, NULL, 0), HT_OK);
   ht_world* w = ht_world_create();
   assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
   assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
