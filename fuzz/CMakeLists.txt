@@ -14,6 +14,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   endif()
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+  pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
   set(CMAKE_C_STANDARD 11)
   if(NOT CMAKE_BUILD_TYPE)
     set(CMAKE_BUILD_TYPE RelWithDebInfo)
@@ -36,6 +37,14 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     target_link_libraries(fuzz_${t} PRIVATE ht_fuzz_parsers)
     target_link_options(fuzz_${t} PRIVATE ${san} -fsanitize=fuzzer)
   endforeach()
+  # the virtual bench's request policy: fuzz_vbench.c includes
+  # plugin/io/virtual_bench.c with HT_VBENCH_POLICY_ONLY (no plant, no
+  # server); libmodbus answers on a socketpair
+  add_executable(fuzz_vbench fuzz_vbench.c)
+  target_compile_options(fuzz_vbench PRIVATE -Wall -Wextra -Werror -Wno-unused-parameter)
+  target_compile_definitions(fuzz_vbench PRIVATE HT_HAVE_MODBUS=1)
+  target_link_libraries(fuzz_vbench PRIVATE ht_fuzz_parsers PkgConfig::MODBUS)
+  target_link_options(fuzz_vbench PRIVATE ${san} -fsanitize=fuzzer)
   return()
 endif()
 

@@ -31,13 +31,23 @@
  * libmodbus (HT_HAVE_MODBUS undefined) the virtual bench is not built and
  * says so.
  *
+ * The request policy is world-free and socket-free apart from the socket
+ * libmodbus answers on (vb_policy, vb_serve, vb_watchdog below): one complete
+ * request from a client id at a time, applied to the register images and the
+ * owner/watchdog state; what reaches the plant is left to the caller
+ * (vb_policy.cmd_due, and vb_watchdog's return).  fuzz/fuzz_vbench.c builds
+ * this file with HT_VBENCH_POLICY_ONLY, which leaves out the plant and the
+ * network server.
+ *
  * Real time: ht_world_step on absolute CLOCK_MONOTONIC deadlines, requests
  * served in between.  Lock-step: the plant advances one period each time the
  * sequence register passes the step counter (the controller's command write is
  * its step request).
  */
+#ifndef _GNU_SOURCE /* fuzz/fuzz_vbench.c includes this file after _GNU_SOURCE */
 #define _POSIX_C_SOURCE 200809L
 #define _DEFAULT_SOURCE
+#endif
 #include "hydrotherm/hydrotherm.h"
 
 #include <arpa/inet.h>
@@ -59,6 +69,7 @@
 #include <modbus.h>
 #endif
 
+#ifndef HT_VBENCH_POLICY_ONLY
 void ht_vbench_options_default(ht_vbench_options* o) {
   memset(o, 0, sizeof *o);
   o->host = "127.0.0.1";
@@ -77,13 +88,17 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   snprintf(err, n, "virtual bench: this build has no libmodbus (the virtual bench is not built)");
   return HT_EINVAL;
 }
-#else
+#endif
+#endif
 
+#ifdef HT_HAVE_MODBUS
+#ifndef HT_VBENCH_POLICY_ONLY
 static double mono_s(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
+#endif
 
 enum {
   MAX_CLIENTS = 16,
@@ -92,6 +107,90 @@ enum {
   EX_FUNCTION = 1, EX_ADDRESS = 2, EX_VALUE = 3, EX_BUSY = 6
 };
 
+/* The request policy's state: the register images and who controls them. */
+typedef struct vb_policy {
+  const ht_regmap* map;
+  modbus_t* ctx;          /* libmodbus TCP context: answers on a client's socket */
+  modbus_mapping_t* mb;   /* the register images libmodbus serves               */
+  uint16_t* hold;         /* holding registers, by address (mb->tab_registers)  */
+  uint16_t* in;           /* input registers (mb->tab_input_registers)          */
+  uint16_t* img;          /* scratch: the holding registers after a write       */
+  int hold_n, in_n;
+  int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi) (inject excluded)   */
+  int inj;                /* address of inject, -1 if the map has none          */
+  double wd_s;            /* watchdog time                                      */
+  long wd_periods;        /* the same in periods (for the message)              */
+  ht_actuators safe;      /* the safe state (for the message)                   */
+  int tripped;            /* watchdog state                                     */
+  int armed;              /* a command has been applied since start or reset    */
+  double last_cmd_s;      /* time of the last applied command                   */
+  long owner;             /* client id of the controlling client (-1)           */
+  ht_actuators cmd;       /* commands from the registers                        */
+  int cmd_due;            /* cmd is to be handed to the plant (set by vb_serve) */
+  void (*note)(void* user, const char* what); /* a line for the log, or NULL   */
+  void* user;
+} vb_policy;
+
+/* Sets up p for map (checked); the images and the scratch are allocated, the
+ * libmodbus context only answers on sockets it is given.  HT_OK or HT_ENOMEM;
+ * vb_policy_free in both cases. */
+static int vb_policy_init(vb_policy* p, const ht_regmap* map, double wd_s, long wd_periods,
+                          const ht_actuators* safe) {
+  memset(p, 0, sizeof *p);
+  p->map = map;
+  p->owner = -1;
+  p->wd_s = wd_s;
+  p->wd_periods = wd_periods;
+  if (safe) p->safe = *safe;
+  p->hold_n = ht_regmap_table_size(map, HT_REG_HOLDING);
+  p->in_n = ht_regmap_table_size(map, HT_REG_INPUT);
+  /* one spare register in each table, as the images always had */
+  p->mb = modbus_mapping_new(0, 0, p->hold_n + 1, p->in_n + 1);
+  p->img = calloc((size_t)p->hold_n + 1, sizeof *p->img);
+  /* only to reply on the sockets given: never connects or listens */
+  p->ctx = modbus_new_tcp(NULL, 0);
+  if (p->mb) {
+    p->hold = p->mb->tab_registers;
+    p->in = p->mb->tab_input_registers;
+  }
+  /* never slept on: serve_request refuses what modbus_reply would answer with
+   * a sleep and a flush; should it ever, 1 ms, not 0.5 s */
+  if (p->ctx) modbus_set_response_timeout(p->ctx, 0, 1000);
+  p->cmd_lo = 1 << 30;
+  p->cmd_hi = 0;
+  p->inj = map->e[HT_RC_INJECT].present ? map->e[HT_RC_INJECT].addr : -1;
+  for (int s = HT_RS_NSENSORS; s < HT_REG_NSIGNALS; ++s) {
+    const ht_reg_entry* e = &map->e[s];
+    if (!e->present || s == HT_RC_INJECT) continue;
+    const int w = e->type >= HT_REG_U32 ? 2 : 1;
+    if (e->addr < p->cmd_lo) p->cmd_lo = e->addr;
+    if (e->addr + w > p->cmd_hi) p->cmd_hi = e->addr + w;
+  }
+  return p->mb && p->img && p->ctx ? HT_OK : HT_ENOMEM;
+}
+
+static void vb_policy_free(vb_policy* p) {
+  if (p->mb) modbus_mapping_free(p->mb);
+  if (p->ctx) {
+    modbus_set_socket(p->ctx, -1);
+    modbus_free(p->ctx);
+  }
+  free(p->img);
+  p->mb = NULL;
+  p->ctx = NULL;
+  p->img = p->hold = p->in = NULL;
+}
+
+/* A client is gone: it controls nothing any more. */
+static void vb_client_gone(vb_policy* p, long client) {
+  if (client == p->owner) p->owner = -1;
+}
+
+static void vb_note(const vb_policy* p, const char* what) {
+  if (p->note) p->note(p->user, what);
+}
+
+#ifndef HT_VBENCH_POLICY_ONLY
 typedef struct conn {
   int fd;
   long id;                /* unique per connection (ownership)                 */
@@ -105,21 +204,9 @@ typedef struct vbench {
   const ht_vbench_options* o;
   const ht_regmap* map;
   ht_world* w;
-  modbus_t* ctx;          /* libmodbus TCP context: answers on a connection's socket */
-  modbus_mapping_t* mb;   /* the register images libmodbus serves               */
-  uint16_t* hold;         /* holding registers, by address (mb->tab_registers)  */
-  uint16_t* in;           /* input registers (mb->tab_input_registers)          */
-  uint16_t* img;          /* scratch: the holding registers after a write       */
-  int hold_n, in_n;
-  int cmd_lo, cmd_hi;     /* command block [cmd_lo, cmd_hi) (inject excluded)   */
-  int inj;                /* address of inject, -1 if the map has none          */
+  vb_policy p;            /* the register images, the owner, the watchdog       */
   double period_s;
   long k;                 /* periods advanced                                   */
-  int tripped;            /* watchdog state                                     */
-  int armed;              /* a command has been applied since start or reset    */
-  double last_cmd_s;      /* monotonic time of the last applied command          */
-  long owner;             /* connection id of the controlling client (-1)       */
-  ht_actuators cmd;       /* commands from the registers                        */
 } vbench;
 
 static void vmsg(const vbench* b, const char* what) {
@@ -128,29 +215,32 @@ static void vmsg(const vbench* b, const char* what) {
   fflush(b->o->msg);
 }
 
+static void vmsg_cb(void* user, const char* what) { vmsg((const vbench*)user, what); }
+
 /* Input registers from the plant's sensors (and the injected faults). */
 static void publish(vbench* b) {
   ht_sensors s;
   ht_world_get_sensors(b->w, &s);
-  uint16_t* R = b->in;
+  uint16_t* R = b->p.in;
   const ht_regmap* m = b->map;
   const double v[HT_RS_NSENSORS] = {ht_world_time(b->w), s.T_engine_K, s.T_radiator_K,
                                     s.T_ambient_K, s.fan_rpm, s.pump_rpm, s.coolant_kgs,
                                     s.p_fan_supply_Pa, s.p_fan_return_Pa, s.p_pump_supply_Pa,
                                     s.p_pump_return_Pa, (double)b->k,
-                                    (double)((b->tripped ? HT_BENCH_STATUS_WATCHDOG : 0) |
+                                    (double)((b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0) |
                                              (b->o->lockstep ? HT_BENCH_STATUS_LOCKSTEP : 0))};
   for (int sig = 0; sig < HT_RS_NSENSORS; ++sig) ht_regmap_encode(m, sig, v[sig], R);
   int inject = 0;
   if (m->e[HT_RC_INJECT].present)
-    inject = (int)ht_regmap_decode(m, HT_RC_INJECT, b->hold, NULL);
+    inject = (int)ht_regmap_decode(m, HT_RC_INJECT, b->p.hold, NULL);
   if (b->o->open_tc_at_s >= 0 && ht_world_time(b->w) >= b->o->open_tc_at_s - 1e-9)
     inject |= HT_BENCH_INJECT_OPEN_TC_ENGINE;
   if (inject & HT_BENCH_INJECT_OPEN_TC_ENGINE) ht_regmap_encode_full_scale(m, HT_RS_T_ENGINE, R);
   if (inject & HT_BENCH_INJECT_OPEN_TC_RADIATOR) ht_regmap_encode_full_scale(m, HT_RS_T_RADIATOR, R);
 }
+#endif
 
-static void read_commands(vbench* b) {
+static void read_commands(vb_policy* b) {
   const uint16_t* H = b->hold;
   const ht_regmap* m = b->map;
   ht_actuators a;
@@ -165,6 +255,7 @@ static void read_commands(vbench* b) {
   b->cmd = a;
 }
 
+#ifndef HT_VBENCH_POLICY_ONLY
 static int step(vbench* b, char* err, size_t n) {
   const int rc = ht_world_step(b->w);
   if (rc) {
@@ -201,6 +292,7 @@ static int build(const ht_config* c, vbench* b, char* err, size_t n) {
     snprintf(err, n, "virtual bench: %s", ht_world_errmsg(b->w));
   return rc;
 }
+#endif
 
 /*------------------------------------------------------------ requests */
 
@@ -212,7 +304,7 @@ static void put16(uint8_t* p, unsigned v) {
 
 /* The value a command register set decodes to lies in the map's range (half a
  * count of rounding allowed); bit fields carry only their defined bits. */
-static int command_in_range(const vbench* b, int sig, const uint16_t* regs) {
+static int command_in_range(const vb_policy* b, int sig, const uint16_t* regs) {
   const ht_reg_entry* e = &b->map->e[sig];
   if (!e->present) return 1;
   const double v = ht_regmap_decode(b->map, sig, regs, NULL);
@@ -230,7 +322,7 @@ static int command_in_range(const vbench* b, int sig, const uint16_t* regs) {
  * are to be after the write (the reset bit of inject cleared: it is not
  * stored), *block is 1 for a write of the command block and *reset 1 for a
  * watchdog reset. */
-static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_t* data,
+static int check_write(vb_policy* b, long client, int addr, int qty, const uint8_t* data,
                        int* block, int* reset) {
   *block = *reset = 0;
   const int end = addr + qty;
@@ -243,7 +335,7 @@ static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_
     if (addr > b->cmd_lo || end < b->cmd_hi) return EX_ADDRESS;
     for (int a = addr; a < end; ++a)
       if ((a < b->cmd_lo || a >= b->cmd_hi) && a != b->inj) return EX_ADDRESS;
-    if (b->owner >= 0 && b->owner != c->id) return EX_BUSY;
+    if (b->owner >= 0 && b->owner != client) return EX_BUSY;
   } else if (!(touches_inj && qty == 1)) {
     return EX_ADDRESS; /* unmapped registers, or inject with unmapped ones */
   }
@@ -261,7 +353,7 @@ static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_
   if (touches_inj) {
     const unsigned v = (unsigned)ht_regmap_decode(b->map, HT_RC_INJECT, img, NULL);
     if (v & HT_BENCH_INJECT_RESET) {
-      if (b->owner >= 0 && b->owner != c->id) return EX_BUSY;
+      if (b->owner >= 0 && b->owner != client) return EX_BUSY;
       *reset = 1;
       ht_regmap_encode(b->map, HT_RC_INJECT, (double)(v & ~(unsigned)HT_BENCH_INJECT_RESET), img);
     }
@@ -270,7 +362,7 @@ static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_
   return 0;
 }
 
-/* Serves one request (a whole ADU of len bytes in q) on c's socket.  The
+/* Serves one request (a whole ADU of len bytes in q) from client on socket fd.  The
  * policy looks at the request; libmodbus answers it: modbus_reply_exception
  * for a refused one, modbus_reply on the register mapping for an accepted
  * one (which for a write stores it).  The checks here cover every case in
@@ -278,7 +370,7 @@ static int check_write(vbench* b, const conn* c, int addr, int qty, const uint8_
  * "illegal number of values" answers sleep and flush the socket).  Returns 0,
  * or -1 when the answer could not be sent.  *cmd is 1 after an accepted write
  * of the command block. */
-static int serve_request(vbench* b, const conn* c, uint8_t* q, size_t len, int* cmd) {
+static int serve_request(vb_policy* b, long client, int fd, uint8_t* q, size_t len, int* cmd) {
   *cmd = 0;
   const uint8_t* pdu = q + 7;
   const size_t pn = len - 7;
@@ -338,8 +430,8 @@ static int serve_request(vbench* b, const conn* c, uint8_t* q, size_t len, int* 
   default: ex = EX_FUNCTION; break; /* coils, mask writes, ...: not served */
   }
   int block = 0, reset = 0;
-  if (!ex && wqty) ex = check_write(b, c, waddr, wqty, pdu + woff, &block, &reset);
-  modbus_set_socket(b->ctx, c->fd);
+  if (!ex && wqty) ex = check_write(b, client, waddr, wqty, pdu + woff, &block, &reset);
+  modbus_set_socket(b->ctx, fd);
   if (ex) return modbus_reply_exception(b->ctx, q, (unsigned)ex) < 0 ? -1 : 0;
   /* what libmodbus stores is what the policy accepted (the reset bit cleared);
    * a single-register write keeps its request, which is also its echo */
@@ -351,15 +443,51 @@ static int serve_request(vbench* b, const conn* c, uint8_t* q, size_t len, int* 
     if (reset && b->tripped) {
       b->tripped = 0;
       b->armed = 0; /* safe state held until the next command write */
-      vmsg(b, "watchdog reset: safe state held until the next command write");
+      vb_note(b, "watchdog reset: safe state held until the next command write");
     }
     if (block) {
       *cmd = 1;
-      if (b->owner < 0) b->owner = c->id;
+      if (b->owner < 0) b->owner = client;
     }
   }
   return sent < 0 ? -1 : 0;
 }
+
+/* The entry point of the policy: one complete Modbus/TCP request (MBAP +
+ * PDU, len = 6 + the MBAP length, at most ADU_MAX bytes, q writable) from
+ * client at time now (s, any monotonic clock), answered on socket fd.  An
+ * accepted write of the command block feeds the watchdog and, unless it has
+ * tripped, reads the commands into p->cmd and sets p->cmd_due (the caller
+ * hands p->cmd to the plant and clears it).  Returns 0, or -1 when the answer
+ * could not be sent; *cmd is 1 after an accepted write of the command block. */
+static int vb_serve(vb_policy* p, long client, int fd, uint8_t* q, size_t len, double now, int* cmd) {
+  const int sent = serve_request(p, client, fd, q, len, cmd);
+  if (*cmd && !p->tripped) {
+    p->last_cmd_s = now;
+    p->armed = 1;
+    read_commands(p);
+    p->cmd_due = 1;
+  }
+  return sent;
+}
+
+/* The watchdog at time now: trips when no command was applied for wd_s since
+ * the last one.  Returns 1 when it trips now (the caller puts the plant in the
+ * safe state), 0 otherwise. */
+static int vb_watchdog(vb_policy* p, double now) {
+  if (!(p->armed && !p->tripped && now - p->last_cmd_s > p->wd_s)) return 0;
+  p->tripped = 1;
+  p->cmd_due = 0;
+  char tail[240];
+  snprintf(tail, sizeof tail,
+           "watchdog tripped: no command for %ld periods (%.3f s): safe state (fan %g V, pump %g V, "
+           "heaters %g W) until a reset",
+           p->wd_periods, p->wd_s, p->safe.u_fan_V, p->safe.u_pump_V, p->safe.Q_heater_W);
+  vb_note(p, tail);
+  return 1;
+}
+
+#ifndef HT_VBENCH_POLICY_ONLY
 
 /*------------------------------------------------------------ listening */
 
@@ -480,7 +608,7 @@ static int listen_all(const ht_vbench_options* o, int* fds, int* nfd, char* boun
 
 static void drop(vbench* b, conn* cs, int* nc, int i) {
   close(cs[i].fd);
-  if (cs[i].id == b->owner) b->owner = -1;
+  vb_client_gone(&b->p, cs[i].id);
   cs[i] = cs[--*nc];
 }
 
@@ -499,7 +627,7 @@ static int serve_conn(vbench* b, conn* c, double now, int* cmd) {
     const size_t fl = 6 + ml;
     if (c->len < fl) break;
     int applied = 0;
-    const int sent = serve_request(b, c, c->buf, fl, &applied);
+    const int sent = vb_serve(&b->p, c->id, c->fd, c->buf, fl, now, &applied);
     if (applied) *cmd = 1;
     if (sent) return -1; /* not reading its answers */
     memmove(c->buf, c->buf + fl, c->len - fl);
@@ -534,44 +662,20 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   memset(&b, 0, sizeof b);
   b.o = o;
   b.map = map;
-  b.owner = -1;
-  b.hold_n = ht_regmap_table_size(map, HT_REG_HOLDING);
-  b.in_n = ht_regmap_table_size(map, HT_REG_INPUT);
-  /* one spare register in each table, as the images always had */
-  b.mb = modbus_mapping_new(0, 0, b.hold_n + 1, b.in_n + 1);
-  b.img = calloc((size_t)b.hold_n + 1, sizeof *b.img);
-  /* only to reply on the sockets this file accepts: never connects or listens */
-  b.ctx = modbus_new_tcp(NULL, 0);
-  if (b.mb) {
-    b.hold = b.mb->tab_registers;
-    b.in = b.mb->tab_input_registers;
-  }
-  /* never slept on: serve_request refuses what modbus_reply would answer with
-   * a sleep and a flush; should it ever, 1 ms, not 0.5 s */
-  if (b.ctx) modbus_set_response_timeout(b.ctx, 0, 1000);
-  b.cmd_lo = 1 << 30;
-  b.cmd_hi = 0;
-  b.inj = map->e[HT_RC_INJECT].present ? map->e[HT_RC_INJECT].addr : -1;
-  for (int s = HT_RS_NSENSORS; s < HT_REG_NSIGNALS; ++s) {
-    const ht_reg_entry* e = &map->e[s];
-    if (!e->present || s == HT_RC_INJECT) continue;
-    const int w = e->type >= HT_REG_U32 ? 2 : 1;
-    if (e->addr < b.cmd_lo) b.cmd_lo = e->addr;
-    if (e->addr + w > b.cmd_hi) b.cmd_hi = e->addr + w;
-  }
-  if (!b.mb || !b.img || !b.ctx) rc = HT_ENOMEM;
+  const long wd = o->watchdog_periods > 0 ? o->watchdog_periods : 50;
+  rc = vb_policy_init(&b.p, map, 0, wd, &o->safe);
+  b.p.note = vmsg_cb;
+  b.p.user = &b;
   if (!rc) rc = build(c, &b, err, n);
   if (rc) {
     for (int i = 0; i < nl; ++i) close(lfd[i]);
-    if (b.mb) modbus_mapping_free(b.mb);
-    if (b.ctx) modbus_free(b.ctx);
-    free(b.img);
+    vb_policy_free(&b.p);
     ht_world_free(&b.w);
     return rc;
   }
   publish(&b);
-  const long wd = o->watchdog_periods > 0 ? o->watchdog_periods : 50;
   const double wd_s = (double)wd * b.period_s;
+  b.p.wd_s = wd_s;
   const double idle_s = o->idle_timeout_s > 0 ? o->idle_timeout_s : 30.0;
   const double frame_s = o->frame_timeout_s > 0 ? o->frame_timeout_s : 1.0;
   if (o->msg) {
@@ -590,7 +694,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     double now = mono_s();
     double wait = 0.05;
     if (!o->lockstep) wait = fmin(wait, fmax(0, deadline - now));
-    if (b.armed && !b.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.last_cmd_s)));
+    if (b.p.armed && !b.p.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.p.last_cmd_s)));
     for (int i = 0; i < nc; ++i) {
       wait = fmin(wait, fmax(0, idle_s - (now - cs[i].t_active)));
       if (cs[i].t_partial >= 0) wait = fmin(wait, fmax(0, frame_s - (now - cs[i].t_partial)));
@@ -627,16 +731,14 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
         publish(&b);
         continue;
       }
-      /* an accepted command write: feed the watchdog, hand the commands to the
+      /* an accepted command write fed the watchdog; the commands go to the
        * plant -- unless the watchdog has tripped (safe state until a reset) */
-      if (!b.tripped) {
-        b.last_cmd_s = now;
-        b.armed = 1;
-        read_commands(&b);
-        ht_world_set_actuators(b.w, &b.cmd);
+      if (b.p.cmd_due) {
+        b.p.cmd_due = 0;
+        ht_world_set_actuators(b.w, &b.p.cmd);
       }
       if (o->lockstep && map->e[HT_RC_SEQ].present) {
-        const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.hold, NULL);
+        const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.p.hold, NULL);
         for (int guard = 0; (double)b.k < seq && guard < 1000 && rc == HT_OK; ++guard)
           rc = step(&b, err, n);
       }
@@ -653,7 +755,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
         if (nc == MAX_CLIENTS) { /* make room: the least recently active non-controller */
           int victim = -1;
           for (int i = 0; i < nc; ++i)
-            if (cs[i].id != b.owner && (victim < 0 || cs[i].t_active < cs[victim].t_active)) victim = i;
+            if (cs[i].id != b.p.owner && (victim < 0 || cs[i].t_active < cs[victim].t_active)) victim = i;
           if (victim < 0) {
             close(fd);
             continue;
@@ -676,15 +778,8 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
         drop(&b, cs, &nc, i);
         --i;
       }
-    if (b.armed && !b.tripped && now - b.last_cmd_s > wd_s) {
-      b.tripped = 1;
+    if (vb_watchdog(&b.p, now)) {
       ht_world_set_actuators(b.w, &o->safe);
-      char tail[240];
-      snprintf(tail, sizeof tail,
-               "watchdog tripped: no command for %ld periods (%.3f s): safe state (fan %g V, pump %g V, "
-               "heaters %g W) until a reset",
-               wd, wd_s, o->safe.u_fan_V, o->safe.u_pump_V, o->safe.Q_heater_W);
-      vmsg(&b, tail);
       publish(&b);
     }
     if (!o->lockstep && now >= deadline) {
@@ -704,11 +799,9 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
             ht_world_time(b.w), b.k);
     fflush(o->msg);
   }
-  modbus_mapping_free(b.mb);
-  modbus_set_socket(b.ctx, -1);
-  modbus_free(b.ctx);
-  free(b.img);
+  vb_policy_free(&b.p);
   ht_world_free(&b.w);
   return rc;
 }
+#endif /* HT_VBENCH_POLICY_ONLY */
 #endif /* HT_HAVE_MODBUS */
