@@ -223,12 +223,13 @@ static void publish(vbench* b) {
   ht_world_get_sensors(b->w, &s);
   uint16_t* R = b->p.in;
   const ht_regmap* m = b->map;
-  const double v[HT_RS_NSENSORS] = {ht_world_time(b->w), s.T_engine_K, s.T_radiator_K,
-                                    s.T_ambient_K, s.fan_rpm, s.pump_rpm, s.coolant_kgs,
-                                    s.p_fan_supply_Pa, s.p_fan_return_Pa, s.p_pump_supply_Pa,
-                                    s.p_pump_return_Pa, (double)b->k,
-                                    (double)((b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0) |
-                                             (b->o->lockstep ? HT_BENCH_STATUS_LOCKSTEP : 0))};
+  s.t_s = ht_world_time(b->w);  /* the bench's clock */
+  const double v[HT_RS_NSENSORS] = {
+#define HT_RS_VALUE(f, id, unit, doc) s.f,
+      HT_SENSOR_LIST(HT_RS_VALUE)
+#undef HT_RS_VALUE
+      (double)b->k,
+      (double)((b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0) | (b->o->lockstep ? HT_BENCH_STATUS_LOCKSTEP : 0))};
   for (int sig = 0; sig < HT_RS_NSENSORS; ++sig) ht_regmap_encode(m, sig, v[sig], R);
   int inject = 0;
   if (m->e[HT_RC_INJECT].present)
