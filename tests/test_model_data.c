@@ -390,6 +390,34 @@ static void test_persistent_overruns_are_a_fault(void** st) {
   ht_config_free(&c);
 }
 
+/* A law that fails (step returns < 0) stops the simulation at that sample with
+ * a message naming it and the time, as it puts a bench into its safe state. */
+static int failing_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  (void)content;
+  (void)s;
+  a->u_fan_V = 2.0;
+  x[0] += 1;
+  return t >= 1.0 - 1e-9 ? -7 : 0;
+}
+static const ht_controller_ops k_failing_ops = {"fails-at-1s", p_size, p_reset, failing_step, NULL, NULL, NULL};
+
+static void test_failing_law_stops_the_run(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  const ht_controller ctl = {NULL, &k_failing_ops};
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &ctl), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  assert_int_equal(ht_world_run(w, 5.0, NULL, NULL), HT_ESTATE);
+  fprintf(stderr, "  %s\n", ht_world_errmsg(w));
+  assert_non_null(strstr(ht_world_errmsg(w), "fails-at-1s"));
+  assert_non_null(strstr(ht_world_errmsg(w), "t = 1 s"));
+  assert_true(fabs(ht_world_time(w) - 1.0) < 1e-9);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_checkpoint_test1),
@@ -399,6 +427,7 @@ int main(void) {
       cmocka_unit_test(test_own_controller_sim_and_bench),
       cmocka_unit_test(test_eval_is_the_plant),
       cmocka_unit_test(test_persistent_overruns_are_a_fault),
+      cmocka_unit_test(test_failing_law_stops_the_run),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

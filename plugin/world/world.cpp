@@ -667,6 +667,9 @@ static int startData(ht_world* w) {
   w->k = 0;
   w->sig.assign(m.sigdefs.size(), 0.0);
   handleStop(w, w->state, true);  // the first sample at t = 0 (and the first PWM period's start)
+  if (w->law_rc)
+    return fail(w, HT_ESTATE, "ht_world_init: the controller '%s' failed at its first sample (code %d)",
+                m.law.ops && m.law.ops->name ? m.law.ops->name : "?", w->law_rc);
   m.sys->realize(w->state, Stage::Acceleration);
   w->tau.resize(m.nu);
   w->udot.resize(m.nu);
@@ -757,6 +760,8 @@ extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
     dst->band_have_last = src->band_have_last;
     dst->band_n = src->band_n;
     dst->reversed = src->reversed;
+    dst->law_rc = src->law_rc;
+    dst->law_t = src->law_t;
     if (dst->integ) dst->integ->initialize(dst->state);
   } catch (const std::exception& e) {
     return fail(dst, HT_ENOMEM, "ht_world_copy: %s", e.what());
@@ -999,7 +1004,11 @@ static bool handleStop(ht_world* w, State& s, bool is_sample) {
   const PlantInputs before = getInputs(m, s);
   if (is_sample) {
     ++w->events;
-    controlSample(m, s, w->t, controlIo(w));
+    const int rc = controlSample(m, s, w->t, controlIo(w));
+    if (rc < 0 && !w->law_rc) {  // the run stops after this stop (advance reports it)
+      w->law_rc = rc;
+      w->law_t = w->t;
+    }
   } else {
     controlEvents(m, s, w->t, controlIo(w));
   }
@@ -1059,6 +1068,11 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
     }
   }
   if (is_sample) ++w->k;
+  if (w->law_rc) {
+    const ht_controller& c = m.law;
+    return fail(w, HT_ESTATE, "the controller '%s' failed at t = %.9g s (code %d): the run stops there",
+                c.ops && c.ops->name ? c.ops->name : "?", w->law_t, w->law_rc);
+  }
   return HT_OK;
 }
 

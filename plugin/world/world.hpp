@@ -213,6 +213,8 @@ struct ht_world {
   bool band_have_last = false;
   long band_n = -1;              // PWM period of band_max/min
   int reversed = 0;              // a rotor turned backwards at a sample
+  int law_rc = 0;                // the law's step failed (<0) at time law_t: the run stops
+  double law_t = 0;
 
   // handles given out while building (stable addresses)
   std::deque<ht_rotor> hrotors;
