@@ -18,6 +18,8 @@ enum { CLI_OK = 0, CLI_FAILED = 1, CLI_BADINPUT = 2 };
 
 /* One-line error "hydrotherm: ..." on stderr. */
 void cli_error(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+/* A duration for progress lines: "1h02m", "3m05s", "12s" ("?" when not known). */
+void cli_format_duration(char* buf, size_t n, double s);
 
 /* Matches "--name VALUE" or "--name=VALUE" at argv[*i]; on a match sets *value,
  * advances *i past the value and returns 1.  A missing value is reported and

@@ -243,21 +243,6 @@ static int run_row(run_writer* c, const ht_world* w) {
   return 0;
 }
 
-/* "1h02m", "3m05s", "12s" */
-static void fmt_duration(char* buf, size_t n, double s) {
-  if (!isfinite(s) || s < 0) {
-    snprintf(buf, n, "?");
-    return;
-  }
-  const long t = (long)(s + 0.5);
-  if (t >= 3600)
-    snprintf(buf, n, "%ldh%02ldm", t / 3600, (t / 60) % 60);
-  else if (t >= 60)
-    snprintf(buf, n, "%ldm%02lds", t / 60, t % 60);
-  else
-    snprintf(buf, n, "%lds", t);
-}
-
 /* The progress line: simulated time, percent, real-time factor, time left.
  * Only on a terminal (c->progress), only once the run has taken a second. */
 static void progress(run_writer* c, const ht_world* w, int final) {
@@ -271,7 +256,7 @@ static void progress(run_writer* c, const ht_world* w, int final) {
   const double rtf = wall > 0 ? t / wall : 0.0;
   const double left = rtf > 0 ? (c->duration_s - t) / rtf : NAN;
   char eta[32];
-  fmt_duration(eta, sizeof eta, left);
+  cli_format_duration(eta, sizeof eta, left);
   fprintf(stderr, "\r\033[K%s%st = %.0f / %.0f s (%3.0f %%)  %.0fx real time  %s left",
           c->label ? c->label : "", c->label ? ": " : "", t, c->duration_s,
           c->duration_s > 0 ? 100.0 * t / c->duration_s : 100.0, rtf, eta);

@@ -711,20 +711,6 @@ row:
 
 /*------------------------------------------------------------- bookkeeping */
 
-static void fmt_eta(char* buf, size_t n, double s) {
-  if (!isfinite(s) || s < 0) {
-    snprintf(buf, n, "?");
-    return;
-  }
-  const long t = (long)(s + 0.5);
-  if (t >= 3600)
-    snprintf(buf, n, "%ldh%02ldm", t / 3600, (t / 60) % 60);
-  else if (t >= 60)
-    snprintf(buf, n, "%ldm%02lds", t / 60, t % 60);
-  else
-    snprintf(buf, n, "%lds", t);
-}
-
 /* Progress line on stderr; under sw->mu. */
 static void show_progress(sweep* sw, int final) {
   if (!sw->progress) return;
@@ -740,7 +726,7 @@ static void show_progress(sweep* sw, int final) {
   const double rate = el > 0 ? (double)sw->done_now / el : 0;
   const long left = sw->ntodo - sw->done_now;
   char eta[32];
-  fmt_eta(eta, sizeof eta, rate > 0 ? (double)left / rate : NAN);
+  cli_format_duration(eta, sizeof eta, rate > 0 ? (double)left / rate : NAN);
   fprintf(stderr, "\r\033[Ksweep: %ld/%ld points, %ld failed, %.2f points/s, %s left", sw->have,
           sw->npoints, sw->failed_total, rate, eta);
   fflush(stderr);

@@ -12,6 +12,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -30,6 +31,21 @@ int cli_interrupted(void) {
 
 /* Set once before any worker thread starts (MPI ranks other than 0). */
 static int g_error_mute = 0;
+
+/* "1h02m", "3m05s", "12s"; "?" for a time not known */
+void cli_format_duration(char* buf, size_t n, double s) {
+  if (!isfinite(s) || s < 0) {
+    snprintf(buf, n, "?");
+    return;
+  }
+  const long t = (long)(s + 0.5);
+  if (t >= 3600)
+    snprintf(buf, n, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60)
+    snprintf(buf, n, "%ldm%02lds", t / 60, t % 60);
+  else
+    snprintf(buf, n, "%lds", t);
+}
 
 void cli_error_mute(int mute) {
   g_error_mute = mute;

@@ -33,87 +33,8 @@
 
 #include <modbus.h>
 
+#include "ht_vbench_test.h"
 #include "hydrotherm/hydrotherm.h"
-
-static double mono_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static void sleep_s(double s) {
-  struct timespec t = {(time_t)s, (long)((s - floor(s)) * 1e9)};
-  nanosleep(&t, NULL);
-}
-
-static int free_port(void) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  struct sockaddr_in a;
-  memset(&a, 0, sizeof a);
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t l = sizeof a;
-  assert_int_equal(bind(fd, (struct sockaddr*)&a, sizeof a), 0);
-  assert_int_equal(getsockname(fd, (struct sockaddr*)&a, &l), 0);
-  close(fd);
-  return ntohs(a.sin_port);
-}
-
-typedef struct server {
-  ht_config* c;
-  ht_vbench_options o;
-  volatile sig_atomic_t stop;
-  pthread_t th;
-  int rc;
-  char err[512];
-} server;
-
-static void* server_main(void* p) {
-  server* s = p;
-  s->rc = ht_virtual_bench_run(s->c, &s->o, s->err, sizeof s->err);
-  return NULL;
-}
-
-static int raw_connect(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  struct sockaddr_in a;
-  memset(&a, 0, sizeof a);
-  a.sin_family = AF_INET;
-  a.sin_port = htons((uint16_t)port);
-  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-  if (connect(fd, (struct sockaddr*)&a, sizeof a)) {
-    close(fd);
-    return -1;
-  }
-  return fd;
-}
-
-static void start(server* s, long wd) {
-  memset(s, 0, sizeof *s);
-  s->c = ht_config_create();
-  assert_non_null(s->c);
-  ht_vbench_options_default(&s->o);
-  s->o.port = free_port();
-  s->o.watchdog_periods = wd;
-  s->o.stop = &s->stop;
-  assert_int_equal(pthread_create(&s->th, NULL, server_main, s), 0);
-  for (int i = 0; i < 200; ++i) {
-    const int fd = raw_connect(s->o.port);
-    if (fd >= 0) {
-      close(fd);
-      return;
-    }
-    sleep_s(0.02);
-  }
-  fail_msg("the virtual bench did not listen within 4 s: %s", s->err);
-}
-
-static void stop(server* s) {
-  s->stop = 1;
-  pthread_join(s->th, NULL);
-  ht_config_free(&s->c);
-  if (s->rc) fail_msg("virtual bench: %s", s->err);
-}
 
 static int status_bits(modbus_t* m) {
   uint16_t r[15]; /* status: input register 14 of the built-in map */
@@ -175,8 +96,8 @@ static int answers(int fd, int k) {
 static void test_command_then_reset_in_one_segment(void** st) {
   (void)st;
   server s;
-  start(&s, 10); /* real time, 10 periods = 0.1 s */
-  const int fd = raw_connect(s.o.port);
+  start(&s, "127.0.0.1", "127.0.0.1", 0, 10); /* real time, 10 periods = 0.1 s */
+  const int fd = raw_connect("127.0.0.1", s.o.port);
   assert_true(fd >= 0);
   uint8_t q[256], pdu[64];
   size_t n = 0;
