@@ -13,6 +13,7 @@
 #include <stdio.h>
 
 #include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_studies.h"
 
 enum { CLI_OK = 0, CLI_FAILED = 1, CLI_BADINPUT = 2 };
 
@@ -36,6 +37,7 @@ int cli_interrupted(void);
 /* What one scenario run is asked to do. */
 typedef struct cli_run_spec {
   const char* yaml_path;   /* scenario file, or NULL for built-in Test 1   */
+  const char* params_path; /* parameter overlay after the file, or NULL    */
   const char* const* sets; /* "key=value" overrides, applied in order      */
   int nsets;
   const char* csv_path;   /* results CSV (written via temp + rename), or NULL */
@@ -122,30 +124,11 @@ int cli_radiator(int argc, char** argv);
 int cli_bench(int argc, char** argv);
 int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
-/* One time-domain lag measurement of `hydrotherm lag` (cli_lag.c): the
- * Figure 3.6 set-up plus s->sets (and extra_key = extra, or NULL), driven by
- * offset + amp sin(2 pi f t) to periodic steady state.  CLI_OK / CLI_FAILED /
- * CLI_BADINPUT (reported). */
-typedef struct lag_spec {
-  int pump;             /* 0 fan, 1 pump                          */
-  const char** sets;    /* --set overrides, applied last          */
-  int nsets;
-  double offset_V, amp_V, freq_Hz;
-  double t_max_s;       /* give up on periodic steady state here  */
-} lag_spec;
-
-typedef struct lag_result {
-  double lag_s, phase_deg, amplitude_rpm, mean_rpm;
-  double t_end_s;       /* simulated time used                    */
-  int periods;          /* periods run                            */
-  int converged;        /* periodic steady state reached          */
-} lag_result;
-int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r);
 int cmd_characterize(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 
 /*------------------------------------------------ independent runs in parallel */
-#define CLI_MAX_JOBS 256
+#define CLI_MAX_JOBS HT_MAX_JOBS
 /* The machine's online cores (the --jobs default), 1..CLI_MAX_JOBS. */
 int cli_default_jobs(void);
 /* Parses a --jobs value (1..CLI_MAX_JOBS); 0 ok, reports and returns -1. */
@@ -167,6 +150,11 @@ typedef struct cli_pool_ops {
 /* Runs the items on `jobs` threads (1: on the calling thread); an interrupt
  * (SIGINT/SIGTERM) stops handing out items.  Returns the number emitted. */
 long cli_pool_run(long n, int jobs, const cli_pool_ops* ops, void* ctx);
+/* A studies' stop hook: cli_interrupted(). */
+int cli_stop(void* user);
+/* The exit status of a library code: HT_OK 0; bad input (HT_EINVAL, HT_EPARSE,
+ * HT_EFILE, HT_ENOTFOUND) 2; anything else 1. */
+int cli_status_of(int code);
 /* Silences cli_error (MPI ranks other than 0 report through rank 0). */
 void cli_error_mute(int mute);
 

@@ -4,7 +4,7 @@
  * magnitude |G|, phase arg G (unwrapped from the lowest frequency up) and the
  * time lag -phase/w.  --check also drives the nonlinear plant with sines at a
  * few of the frequencies, measured by `hydrotherm lag`'s own function
- * (lag_run, cli_lag.c), and prints both.
+ * (ht_lag_run, plugin/studies/lag.c), and prints both.
  *
  * Operating point: without FILE, the Figure 3.6 set-up of `hydrotherm lag`
  * (open loop, fan supply 6890 kPa, pump 3450 kPa, no heat, the input's valve
@@ -245,11 +245,20 @@ int cmd_bode(int argc, char** argv) {
     printf("%12s %14.6g %10.3f %11.3f %10.5f", num, mag, 20.0 * log10(mag), ph * 180.0 / BODE_PI, lag);
     double slag = NAN, smag = NAN;
     if (chk[k]) {
-      lag_spec ls = {.pump = pump, .sets = sets + nfig, .nsets = nuser, .offset_V = offset,
-                     .amp_V = amp, .freq_Hz = freq[k], .t_max_s = fmax(600.0, 40.0 / freq[k])};
-      lag_result r = {0};
-      const int st = lag_run(&ls, NULL, 0.0, &r);
-      if (st == CLI_OK && r.converged) {
+      ht_lag_options ls = HT_LAG_OPTIONS_INIT;
+      ls.pump = pump;
+      ls.sets = sets + nfig;
+      ls.nsets = nuser;
+      ls.offset_V = offset;
+      ls.amp_V = amp;
+      ls.freq_Hz = freq[k];
+      ls.t_max_s = fmax(600.0, 40.0 / freq[k]);
+      ls.stop = cli_stop;
+      ht_lag_result r = {0};
+      char lerr[1024];
+      const int st = ht_lag_run(&ls, &r, lerr, sizeof lerr);
+      if (st != HT_OK) cli_error("%s", lerr);
+      if (st == HT_OK && r.converged) {
         slag = r.lag_s;
         smag = r.amplitude_rpm / amp;
         printf(" %11.5f %9.2f%% %14.6g", slag, 100.0 * (slag - lag) / lag, smag);

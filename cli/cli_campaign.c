@@ -9,7 +9,10 @@
  * <executable's dir>/../share/hydrotherm/examples/thesis, and the source tree
  * this program was compiled from.  Every scenario (with the --set overrides) is
  * checked before the first run, so bad input stops the campaign before any
- * time is spent or any file is written.
+ * time is spent or any file is written.  The tests, the thesis's values and
+ * the parallel runs are the library's (ht_thesis_tests, ht_campaign_run:
+ * plugin/studies/campaign.c); this file finds the scenarios, runs each
+ * through cli_run_scenario (results CSVs, progress line) and prints.
  */
 #define _XOPEN_SOURCE 700
 #include "cli.h"
@@ -27,29 +30,8 @@
 #define PATH_MAX 4096
 #endif
 
-/* Tables 4.3 and 4.4: scenario and the bench's measured results. */
-typedef struct thesis_test {
-  int no;
-  int sine;    /* 1: 322 + 1.11 sin(2 pi t/300) K, 0: fixed 322 K */
-  double Q_kW; /* base heat input                                 */
-  int heat;    /* +4 kW heat disturbance                          */
-  int ram;     /* 35 kph ram-air disturbance                      */
-  double ess_K, emax_K, pavg_W;
-} thesis_test;
-
-/* Rows 11-20 are Table 4.4: the same profiles with solenoid poppet valves. */
-#define NTESTS 20
-static const thesis_test k_table43[NTESTS] = {
-    {1, 0, 12, 0, 0, 0.15, 4.8, 159.13}, {2, 1, 12, 0, 0, 1.20, 4.1, 160.47},
-    {3, 0, 8, 1, 0, 0.17, 3.9, 82.18},   {4, 1, 8, 1, 0, 1.30, 3.0, 95.15},
-    {5, 0, 12, 0, 1, 0.20, 4.7, 111.18}, {6, 1, 12, 0, 1, 1.20, 4.0, 134.15},
-    {7, 0, 8, 1, 1, 0.20, 3.6, 79.94},   {8, 1, 8, 1, 1, 1.20, 3.4, 84.26},
-    {9, 0, 8, 0, 0, 0.18, 3.4, 57.64},   {10, 1, 8, 0, 0, 1.20, 4.3, 72.18},
-    {11, 0, 12, 0, 0, 0.19, 3.8, 122.52}, {12, 1, 12, 0, 0, 2.20, 4.1, 127.89},
-    {13, 0, 8, 1, 0, 2.42, 2.5, 74.64},   {14, 1, 8, 1, 0, 3.40, 4.6, 100.07},
-    {15, 0, 12, 0, 1, 0.40, 3.8, 93.36},  {16, 1, 12, 0, 1, 2.42, 4.6, 113.12},
-    {17, 0, 8, 1, 1, 2.40, 2.6, 69.35},   {18, 1, 8, 1, 1, 3.37, 3.6, 88.29},
-    {19, 0, 8, 0, 0, 2.48, 2.5, 65.85},   {20, 1, 8, 0, 0, 3.47, 3.6, 83.74}};
+#define NTESTS HT_THESIS_TESTS
+typedef ht_thesis_test thesis_test;
 
 static void campaign_usage(FILE* f) {
   fputs(
@@ -88,33 +70,6 @@ static void campaign_usage(FILE* f) {
       "reported), or a figure could not be drawn; 2 bad input (nothing is run or\n"
       "written).\n",
       f);
-}
-
-/* Parses "1-10", "2,4,6", "1-3,9" into want[1..NTESTS]; 0 ok. */
-static int parse_tests(const char* s, int want[NTESTS + 1]) {
-  memset(want, 0, sizeof(int) * (NTESTS + 1));
-  const char* p = s;
-  int any = 0;
-  while (*p) {
-    char* end;
-    long a = strtol(p, &end, 10), b;
-    if (end == p) return -1;
-    p = end;
-    b = a;
-    if (*p == '-') {
-      ++p;
-      b = strtol(p, &end, 10);
-      if (end == p) return -1;
-      p = end;
-    }
-    if (a < 1 || b > NTESTS || a > b) return -1;
-    for (long t = a; t <= b; ++t) want[t] = any = 1;
-    if (*p == ',')
-      ++p;
-    else if (*p)
-      return -1;
-  }
-  return any ? 0 : -1;
 }
 
 /* snprintf for paths; -1 when the result would not fit. */
@@ -202,25 +157,6 @@ static int make_dir(const char* dir) {
   return -1;
 }
 
-/* Loads one scenario with the overrides into a scratch configuration. */
-static int check_scenario(const char* path, const char* const* sets, int nsets) {
-  ht_config* c = ht_config_create();
-  if (!c) return CLI_FAILED;
-  char err[1024];
-  int status = CLI_OK;
-  if (ht_config_load_yaml(c, path, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
-    status = CLI_BADINPUT;
-  }
-  for (int i = 0; i < nsets && status == CLI_OK; ++i)
-    if (ht_config_set_arg(c, sets[i], err, sizeof err) != HT_OK) {
-      cli_error("--set %s: %s", sets[i], err);
-      status = CLI_BADINPUT;
-    }
-  ht_config_free(&c);
-  return status;
-}
-
 typedef struct outcome {
   int ran;
   int status;
@@ -270,7 +206,7 @@ static void write_json(FILE* f, const campaign_doc* d) {
   fputs("],\n  \"tests\": [", f);
   int first = 1;
   for (int k = 0; k < NTESTS; ++k) {
-    const thesis_test* t = &k_table43[k];
+    const thesis_test* t = &ht_thesis_tests()[k];
     const outcome* o = &d->o[t->no];
     if (!o->ran) continue;
     fprintf(f, "%s\n    {\n      \"test\": %d,\n      \"reference\": \"%s\",\n", first ? "" : ",",
@@ -318,7 +254,7 @@ static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS
   fputs("test,ess_K,emax_K,pavg_W,ess_K_thesis,emax_K_thesis,pavg_W_thesis\n", f.f);
   int n = 0;
   for (int k = 0; k < NTESTS; ++k) {
-    const thesis_test* t = &k_table43[k];
+    const thesis_test* t = &ht_thesis_tests()[k];
     const outcome* r = &o[t->no];
     if (!want[t->no] || !r->ran) continue;
     const double nan = NAN;
@@ -338,13 +274,12 @@ static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS
   return 0;
 }
 
-/* The runs of a campaign, one pool item per test (--jobs). */
+/* The runs of a campaign, one item per test (ht_campaign_run, --jobs). */
 typedef struct campaign_job {
   outcome* o;
-  int row[NTESTS]; /* item -> index into k_table43 */
-  int n;
   const char* const* sets;
   int nsets;
+  const char* params;
   const char* integrator;
   long every;
   int quiet;
@@ -352,12 +287,15 @@ typedef struct campaign_job {
   int failed;
 } campaign_job;
 
-static void campaign_work(long i, void* ctx) {
+/* The library's runner: one test through cli_run_scenario (its CSV). */
+static void campaign_work(long k, ht_campaign_item* it, void* ctx) {
+  (void)k;
   campaign_job* j = ctx;
-  const int t = k_table43[j->row[i]].no;
+  const int t = it->test->no;
   char label[16];
   snprintf(label, sizeof label, "test%02d", t);
-  cli_run_spec spec = {.yaml_path = j->o[t].yaml,
+  cli_run_spec spec = {.yaml_path = it->yaml,
+                       .params_path = j->params,
                        .sets = j->sets,
                        .nsets = j->nsets,
                        .csv_path = j->o[t].csv,
@@ -366,12 +304,18 @@ static void campaign_work(long i, void* ctx) {
                        .quiet = j->quiet,
                        .label = label};
   j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
+  it->status = j->o[t].status == CLI_OK ? HT_OK : j->o[t].status == CLI_BADINPUT ? HT_EINVAL
+                                                                                  : HT_ESOLVER;
+  it->have_metrics = j->o[t].r.have_metrics;
+  it->metrics = j->o[t].r.metrics;
+  it->wall_s = j->o[t].r.wall_s;
 }
 
 /* In test order: the table row and the figure. */
-static int campaign_emit(long i, void* ctx) {
+static int campaign_emit(long k, const ht_campaign_item* it, void* ctx) {
+  (void)k;
   campaign_job* j = ctx;
-  const thesis_test* tt = &k_table43[j->row[i]];
+  const thesis_test* tt = it->test;
   outcome* r = &j->o[tt->no];
   r->ran = 1; /* reported: what ran beyond an interrupt is not */
   if (r->status != CLI_OK) j->failed = 1;
@@ -393,6 +337,7 @@ int cmd_campaign(int argc, char** argv) {
   const char* examples_opt = NULL;
   const char* integrator = NULL;
   const char* plot_dir = NULL;
+  const char* params = NULL;
   long every = 1;
   int quiet = 0, status = CLI_OK, jobs = cli_default_jobs();
   const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
@@ -464,17 +409,9 @@ int cmd_campaign(int argc, char** argv) {
   int want[NTESTS + 1];
   char examples[PATH_MAX + 64];
   ht_integrator integ;
-  if (status == CLI_OK && !tests) {
-    tests = !strcmp(valves, "servo") ? "1-10" : !strcmp(valves, "poppet") ? "11-20"
-            : !strcmp(valves, "all") ? "1-20" : NULL;
-    if (!tests) {
-      cli_error("--valves '%s': expected servo, poppet or all", valves);
-      status = CLI_BADINPUT;
-    }
-  }
-  if (status == CLI_OK && parse_tests(tests, want)) {
-    cli_error("--tests '%s': expected test numbers 1-20 as a list or ranges, e.g. 1-10 or 2,4,6",
-              tests);
+  char err[1024];
+  if (status == CLI_OK && ht_campaign_select(tests, valves, want, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
     status = CLI_BADINPUT;
   }
   if (status == CLI_OK && integrator && ht_integrator_from_name(integrator, &integ) != HT_OK) {
@@ -484,15 +421,31 @@ int cmd_campaign(int argc, char** argv) {
   if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
   if (status == CLI_OK && find_examples(examples_opt, examples, sizeof examples))
     status = CLI_BADINPUT;
-  for (int t = 1; t <= NTESTS && status == CLI_OK; ++t) {
-    if (!want[t]) continue;
-    if (fmt_path(o[t].yaml, sizeof o[t].yaml, "%s/test%02d.yaml", examples, t) ||
-        fmt_path(o[t].csv, sizeof o[t].csv, "%s/test%02d.csv", out_dir, t)) {
+  ht_campaign_options co = HT_CAMPAIGN_OPTIONS_INIT;
+  co.examples_dir = examples;
+  co.want = want;
+  co.params_path = params;
+  co.sets = sets;
+  co.nsets = nsets;
+  co.integrator = integrator;
+  co.jobs = jobs;
+  co.stop = cli_stop;
+  static ht_campaign_item items[NTESTS];
+  int nitems = 0;
+  if (status == CLI_OK) {
+    nitems = ht_campaign_prepare(&co, items, err, sizeof err);
+    if (nitems < 0) {
+      cli_error("%s", err);
+      status = cli_status_of(nitems);
+    }
+  }
+  for (int k = 0; k < nitems && status == CLI_OK; ++k) {
+    const int t = items[k].test->no;
+    snprintf(o[t].yaml, sizeof o[t].yaml, "%s", items[k].yaml);
+    if (fmt_path(o[t].csv, sizeof o[t].csv, "%s/test%02d.csv", out_dir, t)) {
       cli_error("--out or --examples: path too long");
       status = CLI_BADINPUT;
-      break;
     }
-    status = check_scenario(o[t].yaml, sets, nsets);
   }
   if (status == CLI_OK && make_dir(out_dir)) status = CLI_BADINPUT;
   if (status == CLI_OK && plot_dir && make_dir(plot_dir)) status = CLI_BADINPUT;
@@ -510,12 +463,16 @@ int cmd_campaign(int argc, char** argv) {
   }
 
   print_header();
-  campaign_job job = {.o = o, .sets = sets, .nsets = nsets, .integrator = integrator,
-                      .every = every, .quiet = quiet || jobs > 1, .plot_dir = plot_dir};
-  for (int k = 0; k < NTESTS; ++k)
-    if (want[k_table43[k].no]) job.row[job.n++] = k;
-  cli_pool_ops ops = {.work = campaign_work, .emit = campaign_emit};
-  cli_pool_run(job.n, jobs, &ops, &job);
+  campaign_job job = {.o = o, .sets = sets, .nsets = nsets, .params = params,
+                      .integrator = integrator, .every = every, .quiet = quiet || jobs > 1,
+                      .plot_dir = plot_dir};
+  co.run = campaign_work;
+  co.progress = campaign_emit;
+  co.user = &job;
+  if (ht_campaign_run(&co, items, nitems) < 0) {
+    cli_error("out of memory");
+    job.failed = 1;
+  }
   int failed = job.failed;
   if (plot_dir && plot_summary(plot_dir, o, want)) failed = 1;
   campaign_doc doc = {examples, integrator, sets, nsets, o};

@@ -1,11 +1,7 @@
 /* cli_characterize.c -- `hydrotherm characterize`: steady-state actuator speed
  * against spool position x/x_max for several supply pressures (Frick 2007,
- * Figure 3.5: fan at 3450, 5170, 6890 kPa; pump at 1720, 3450, 5170 kPa).
- *
- * Each point is an open-loop run of the thesis bench (control = 1, servo valves
- * unless --set valve=1) with the actuator's command held at 10 V x/x_max and the
- * other actuator's at 0 V, integrated until the speed over the last second
- * changed by less than 1e-4 rpm (at most --t-max).  Only the public API is used.
+ * Figure 3.5).  The study is the library's (ht_characterize:
+ * plugin/studies/characterize.c); this file parses the options and prints.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -14,127 +10,30 @@
 
 #include "cli.h"
 
-#define CHAR_MAX_P 16
-#define CHAR_MAX_N 201
-
-typedef struct char_acc {
-  int sig, sig_p;
-  double t_check, last, rpm, pL;
-  int steady;
-} char_acc;
-
-static int char_sample(ht_world* w, void* user) {
-  char_acc* a = user;
-  if (cli_interrupted()) return 1;
-  const double t = ht_world_time(w);
-  if (t + 1e-9 < a->t_check) return 0;
-  const double y = ht_world_signal(w, a->sig);
-  a->t_check = t + 1.0;
-  if (t >= 2.0 && fabs(y - a->last) < 1e-4) a->steady = 1;
-  a->last = y;
-  a->rpm = y;
-  a->pL = ht_world_signal(w, a->sig_p);
-  return a->steady;
-}
-
-/* Steady speed [rpm] and load pressure [Pa] at one point; CLI_* status. */
-static int char_point(int pump, double p_supply_Pa, double frac, const char* const* sets,
-                      int nsets, double t_max, double* rpm, double* pL, int* steady) {
-  char err[512];
-  ht_config* c = ht_config_create();
-  if (!c) return CLI_FAILED;
-  struct {
-    const char* k;
-    double v;
-  } base[] = {{"control", 1.0},
-              {"period_s", 0.01},
-              {"Q_in_W", 0.0},
-              {pump ? "u_pump0_V" : "u_fan0_V", 10.0 * frac},
-              {pump ? "u_fan0_V" : "u_pump0_V", 0.0},
-              {"duration_s", t_max}};
-  int st = CLI_OK;
-  for (size_t i = 0; i < sizeof base / sizeof base[0] && st == CLI_OK; ++i)
-    if (ht_config_set(c, base[i].k, base[i].v, err, sizeof err) != HT_OK) {
-      cli_error("characterize: %s = %g: %s", base[i].k, base[i].v, err);
-      st = CLI_BADINPUT;
-    }
-  for (int i = 0; i < nsets && st == CLI_OK; ++i)
-    if (ht_config_set_arg(c, sets[i], err, sizeof err) != HT_OK) {
-      cli_error("--set %s: %s", sets[i], err);
-      st = CLI_BADINPUT;
-    }
-  /* the supply pressure is the swept variable: it goes last */
-  if (st == CLI_OK &&
-      ht_config_set(c, pump ? "p_supply_pump_Pa" : "p_supply_fan_Pa", p_supply_Pa, err,
-                    sizeof err) != HT_OK) {
-    cli_error("--supply-kPa %g: %s", p_supply_Pa / 1e3, err);
-    st = CLI_BADINPUT;
-  }
-  if (st != CLI_OK) {
-    ht_config_free(&c);
-    return st;
-  }
-  ht_world* w = ht_world_create();
-  int rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
-  if (rc == HT_OK) rc = ht_world_init(w, NULL);
-  char_acc a = {0};
-  a.sig = ht_world_signal_index(w, pump ? "pump_rpm" : "fan_rpm");
-  a.sig_p = ht_world_signal_index(w, pump ? "p_load_pump_Pa" : "p_load_fan_Pa");
-  a.last = -1.0;
-  if (rc == HT_OK && (a.sig < 0 || a.sig_p < 0)) rc = HT_ENOTFOUND;
-  if (rc == HT_OK) rc = ht_world_run(w, t_max, char_sample, &a);
-  if (rc != HT_OK) {
-    cli_error("characterize: %s: %s", ht_code_name(rc), w ? ht_world_errmsg(w) : "no memory");
-    st = CLI_FAILED;
-  }
-  *rpm = a.rpm;
-  *pL = a.pL;
-  *steady = a.steady;
-  ht_world_free(&w);
-  ht_config_free(&c);
-  if (cli_interrupted()) st = CLI_FAILED;
-  return st;
-}
-
-/* The grid's runs, one pool item per (position i, pressure j): i np + j. */
-typedef struct char_grid {
-  int pump;
-  const double* P;
-  int np;
-  long points;
-  const char* const* sets;
-  int nsets;
-  double t_max;
-  double (*rpm)[CHAR_MAX_P], (*pl)[CHAR_MAX_P];
-  int st[CHAR_MAX_N][CHAR_MAX_P], steady[CHAR_MAX_N][CHAR_MAX_P];
-  int failed, bad;
-} char_grid;
-
-static void char_work(long k, void* ctx) {
-  char_grid* g = ctx;
-  const long i = k / g->np, j = k % g->np;
-  const double frac = (double)i / (double)(g->points - 1);
-  g->steady[i][j] = 0;
-  g->st[i][j] = char_point(g->pump, g->P[j], frac, g->sets, g->nsets, g->t_max, &g->rpm[i][j],
-                           &g->pl[i][j], &g->steady[i][j]);
-}
+#define CHAR_MAX_P HT_CHAR_MAX_SUPPLY
+#define CHAR_MAX_N HT_CHAR_MAX_POINTS
 
 /* In grid order: the table, row by row; stops after the row of the first
  * point that failed or did not settle. */
-static int char_emit(long k, void* ctx) {
-  char_grid* g = ctx;
-  const long i = k / g->np, j = k % g->np;
-  if (j == 0) printf("%8.3f", (double)i / (double)(g->points - 1));
-  if (g->st[i][j] != CLI_OK) {
+typedef struct char_print {
+  int np;
+  int failed, bad;
+} char_print;
+
+static int char_emit(const ht_char_point* p, void* user) {
+  char_print* g = user;
+  if (p->j == 0) printf("%8.3f", p->x);
+  if (p->status != HT_OK) {
     g->failed = 1;
-    if (g->st[i][j] == CLI_BADINPUT) g->bad = 1;
+    if (cli_status_of(p->status) == CLI_BADINPUT) g->bad = 1;
     printf("\n");
     fflush(stdout);
+    if (p->err && *p->err) cli_error("%s", p->err);
     return 1;
   }
-  if (!g->steady[i][j]) g->failed = 1;
-  printf("  %10.1f%s", g->rpm[i][j], g->steady[i][j] ? "" : "?");
-  if (j + 1 < g->np) return 0;
+  if (!p->steady) g->failed = 1;
+  printf("  %10.1f%s", p->rpm, p->steady ? "" : "?");
+  if (p->j + 1 < g->np) return 0;
   printf("\n");
   fflush(stdout);
   return g->failed;
@@ -226,8 +125,11 @@ int cmd_characterize(int argc, char** argv) {
   }
   double P[CHAR_MAX_P];
   int np = 0;
-  if (status == CLI_OK) {
-    const char* p = supply ? supply : pump ? "1720,3450,5170" : "3450,5170,6890";
+  if (status == CLI_OK && !supply) {
+    const ht_char_options d = {.pump = pump}; /* Figure 3.5's pressures */
+    np = ht_char_supplies(&d, P);
+  } else if (status == CLI_OK) {
+    const char* p = supply;
     while (*p && status == CLI_OK) {
       char* end = NULL;
       const double x = strtod(p, &end);
@@ -246,7 +148,25 @@ int cmd_characterize(int argc, char** argv) {
       status = CLI_BADINPUT;
     }
   }
-  if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
+  ht_char_options co = HT_CHAR_OPTIONS_INIT;
+  co.pump = pump;
+  co.supply_Pa = P;
+  co.nsupply = np;
+  co.points = points;
+  co.t_max_s = t_max;
+  co.sets = sets;
+  co.nsets = nsets;
+  co.jobs = jobs;
+  co.progress = char_emit;
+  co.stop = cli_stop;
+  char err[1024];
+  if (status == CLI_OK) {
+    const int rc = ht_char_check(&co, err, sizeof err);
+    if (rc != HT_OK) {
+      cli_error("%s", err);
+      status = cli_status_of(rc);
+    }
+  }
   if (status == CLI_OK && plot && !csv) {
     cli_error("characterize: --plot draws the CSV: give --csv FILE too");
     status = CLI_BADINPUT;
@@ -257,17 +177,21 @@ int cmd_characterize(int argc, char** argv) {
     free(sets);
     return status;
   }
-  static double rpm[CHAR_MAX_N][CHAR_MAX_P], pl[CHAR_MAX_N][CHAR_MAX_P];
+  static ht_char_point grid[CHAR_MAX_N * CHAR_MAX_P];
   int failed = 0;
   printf("%s steady-state speed [rpm] against spool position (Figure 3.5%s)\n",
          pump ? "pump" : "fan", pump ? "b" : "a");
   printf("%8s", "x/x_max");
   for (int j = 0; j < np; ++j) printf("  %6.0f kPa", P[j] / 1e3);
   printf("\n");
-  char_grid g = {.pump = pump, .P = P, .np = np, .points = points, .sets = sets,
-                 .nsets = nsets, .t_max = t_max, .rpm = rpm, .pl = pl};
-  cli_pool_ops ops = {.work = char_work, .emit = char_emit};
-  cli_pool_run(points * np, jobs, &ops, &g);
+  char_print g = {.np = np};
+  co.user = &g;
+  const long done = ht_characterize(&co, grid, err, sizeof err);
+  if (done < 0) {
+    cli_error("%s", err);
+    g.failed = 1;
+    if (cli_status_of((int)done) == CLI_BADINPUT) g.bad = 1;
+  }
   failed = g.failed;
   if (g.bad) status = CLI_BADINPUT;
   if (cf.f) {
@@ -277,8 +201,8 @@ int cmd_characterize(int argc, char** argv) {
     fputc('\n', cf.f);
     for (long i = 0; i < points; ++i) {
       fprintf(cf.f, "%.6g", (double)i / (double)(points - 1));
-      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", rpm[i][j]);
-      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", pl[i][j]);
+      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", grid[i * np + j].rpm);
+      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", grid[i * np + j].p_load_Pa);
       fputc('\n', cf.f);
     }
     if (failed) cli_file_abort(&cf);

@@ -1,24 +1,8 @@
-/* cli_pool.c -- independent runs on worker threads (--jobs N).
- *
- * Each run builds its own world from its own configuration (worlds share no
- * state: tests/test_plant.c checks that one world per thread gives bit for bit
- * what it gives alone), so a run's result does not depend on the thread it ran
- * on or on what ran beside it.  Results are delivered to the caller in item
- * order (emit), so what a command prints and writes is the same for every N.
- * With N = 1 the items run on the calling thread, one after the other.
- */
-#define _POSIX_C_SOURCE 200809L
+/* cli_pool.c -- the program's --jobs: the library's worker pool
+ * (ht_pool_run, plugin/studies/pool.c) stopped by SIGINT/SIGTERM. */
 #include "cli.h"
 
-#include <errno.h>
-#include <pthread.h>
-#include <stdlib.h>
-#include <unistd.h>
-
-int cli_default_jobs(void) {
-  const long n = sysconf(_SC_NPROCESSORS_ONLN);
-  return n >= 1 ? (n > CLI_MAX_JOBS ? CLI_MAX_JOBS : (int)n) : 1;
-}
+int cli_default_jobs(void) { return ht_default_jobs(); }
 
 int cli_parse_jobs(const char* text, int* jobs) {
   long v;
@@ -27,73 +11,26 @@ int cli_parse_jobs(const char* text, int* jobs) {
   return 0;
 }
 
-typedef struct pool {
-  long n;
-  const cli_pool_ops* ops;
-  void* ctx;
-  pthread_mutex_t mu;
-  long next;       /* next item to hand out (no ops->next)                  */
-  long emitted;    /* items emitted in order                               */
-  unsigned char* done;
-  int stop;        /* emit or done asked to stop, or interrupted            */
-} pool;
-
-/* Next item, or -1; under the lock. */
-static long take(pool* p) {
-  if (p->stop || cli_interrupted()) return -1;
-  if (p->ops->next) return p->ops->next(p->ctx);
-  return p->next < p->n ? p->next++ : -1;
+int cli_stop(void* user) {
+  (void)user;
+  return cli_interrupted();
 }
 
-/* Item i finished; under the lock. */
-static void finished(pool* p, long i) {
-  if (p->ops->done && p->ops->done(i, p->ctx)) p->stop = 1;
-  if (!p->done || i < 0 || i >= p->n) return;
-  p->done[i] = 1;
-  while (!p->stop && p->emitted < p->n && p->done[p->emitted]) {
-    if (p->ops->emit && p->ops->emit(p->emitted, p->ctx)) p->stop = 1;
-    p->emitted++;
+int cli_status_of(int code) {
+  switch (code) {
+    case HT_OK: return CLI_OK;
+    case HT_EINVAL:
+    case HT_EPARSE:
+    case HT_EFILE:
+    case HT_ENOTFOUND: return CLI_BADINPUT;
+    default: return CLI_FAILED;
   }
-}
-
-static void* worker(void* arg) {
-  pool* p = arg;
-  for (;;) {
-    pthread_mutex_lock(&p->mu);
-    const long i = take(p);
-    pthread_mutex_unlock(&p->mu);
-    if (i < 0) break;
-    p->ops->work(i, p->ctx);
-    pthread_mutex_lock(&p->mu);
-    finished(p, i);
-    pthread_mutex_unlock(&p->mu);
-  }
-  return NULL;
 }
 
 long cli_pool_run(long n, int jobs, const cli_pool_ops* ops, void* ctx) {
-  pool p = {.n = n, .ops = ops, .ctx = ctx};
-  if (!ops->next && n > 0) {
-    p.done = calloc((size_t)n, 1);
-    if (!p.done) {
-      cli_error("out of memory");
-      return -1;
-    }
-  }
-  pthread_mutex_init(&p.mu, NULL);
-  if (jobs <= 1) {
-    worker(&p);
-  } else {
-    pthread_t th[CLI_MAX_JOBS];
-    int started = 0;
-    for (int k = 0; k < jobs && k < CLI_MAX_JOBS; ++k) {
-      if (pthread_create(&th[started], NULL, worker, &p) != 0) break;
-      ++started;
-    }
-    if (started == 0) worker(&p); /* no thread to be had: run here */
-    for (int k = 0; k < started; ++k) pthread_join(th[k], NULL);
-  }
-  pthread_mutex_destroy(&p.mu);
-  free(p.done);
-  return p.emitted;
+  ht_pool_ops o = {.work = ops->work, .done = ops->done, .emit = ops->emit, .next = ops->next,
+                   .stop = cli_stop};
+  const long k = ht_pool_run(n, jobs, &o, ctx);
+  if (k < 0) cli_error("out of memory");
+  return k;
 }

@@ -14,10 +14,12 @@
 #             the bench loop, the virtual bench              uses: rig, scenario, control, base
 #   output    results files (libmatio) and plots             uses: base
 #   linear    the linear plant, Bode, the LQI law (LAPACK)   uses: world/api, rig, scenario, control, base
+#   studies   lag, characterization, campaign, --jobs pool   uses: world/api, rig, scenario, output,
+#                                                            control, base
 # They make two shared libraries:
 #   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
 #                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
-#   libhydrotherm       all of them (yaml, io, output, linear too)
+#   libhydrotherm       all of them (yaml, io, output, linear, studies too)
 # A program that uses only the physics links hydrotherm::core: no libyaml,
 # libmodbus or libmatio.  Both export only ht_* (and the C++ hydrotherm::
 # plugin classes).
@@ -64,6 +66,11 @@ ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/out
 find_package(LAPACK REQUIRED)
 ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lqi.c
   USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
+# studies: lag (Figure 3.6), characterization (Figure 3.5), the campaign of
+# Tables 4.3/4.4, and the worker pool of --jobs
+ht_part(ht_studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
+  ${P}/studies/characterize.c ${P}/studies/campaign.c
+  USES ${P}/studies ${P}/world/api ${P}/rig ${P}/scenario ${P}/output ${P}/control ${P}/base)
 if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)
@@ -99,7 +106,7 @@ configure_file(${HT_EXPORTS}.in ${HT_EXPORTS} COPYONLY)
 set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TARGET_OBJECTS:ht_mechanics>
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
 set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
-  $<TARGET_OBJECTS:ht_linear>)
+  $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_studies>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.

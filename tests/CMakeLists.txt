@@ -75,9 +75,11 @@ endif()
 # The layers (plugin/CMakeLists.txt): include paths per folder, and the physics
 # library without libyaml/libmodbus/libmatio.
 set(HT_LAYER_ENV)
-foreach(part control scenario rig io output)
+foreach(part control scenario rig io output studies)
   list(APPEND HT_LAYER_ENV "INC_${part}=$<JOIN:$<TARGET_PROPERTY:ht_${part},INCLUDE_DIRECTORIES>,:>")
 endforeach()
+# the program: its own include path and what the library hands it
+list(APPEND HT_LAYER_ENV "INC_cli=$<JOIN:$<TARGET_PROPERTY:hydrotherm,INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:hydrotherm_lib,INTERFACE_INCLUDE_DIRECTORIES>,:>")
 add_test(NAME cli_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers.sh ${CMAKE_C_COMPILER}
   $<TARGET_FILE:hydrotherm_core> ${PROJECT_SOURCE_DIR})
 if(HT_SANITIZE)

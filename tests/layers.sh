@@ -44,6 +44,12 @@ mayNot "$INC_output" output schedule.h
 mayNot "$INC_io" io world_internal.h
 mayNot "$INC_io" io hy_hydraulics.h
 may "$INC_io" io rig.h
+may "$INC_studies" studies rig.h
+may "$INC_studies" studies world_internal.h
+mayNot "$INC_studies" studies hy_hydraulics.h
+mayNot "$INC_studies" studies world.hpp
+may "$INC_cli" cli hydrotherm/hydrotherm_studies.h
+for h in ht_base.h config.h rig.h world_internal.h schedule.h results.h; do mayNot "$INC_cli" cli "$h"; done
 echo "include paths: each folder sees only what it may use"
 
 # the ABI: every ht_ function the shared libraries export is declared in a
