@@ -104,7 +104,7 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
   m->C_radiator_JK = V(K_CR);
   m->c_coolant_JkgK = V(K_CC);
   m->coolant = (th_coolant_params){V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W)};
-  m->air = (th_air_params){V(K_KV), V(K_RHO_AIR), V(K_AFRONT)};
+  m->air = (th_air_params){V(K_KV), V(K_RHO_AIR), V(K_AFRONT), 1.0 - V(K_KRAM)};
   m->eps = V(K_EPS);
   m->c_air_JkgK = V(K_CA);
   m->Q_out_W = V(K_QOUT);

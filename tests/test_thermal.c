@@ -39,6 +39,37 @@ static th_air_params air_from(const ht_config* c) {
   return a;
 }
 
+/* The effective ram-air coupling (k_ram = 1 - ram_loss): the face velocity is
+ * k_v w + k_ram v_ram, so the constant-eps radiator's conductance at a known
+ * face velocity is eps rho A (k_v w + k_ram v_ram) c_a; ram_loss = 0 is the
+ * one-for-one law exactly (same bits as v + v_ram). */
+static void test_ram_coupling(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  assert_non_null(c);
+  th_air_params a = air_from(c);
+  assert_true(a.ram_loss == 0.0);
+  const double w = 2.0 * PI * 10.0; /* 600 rpm: 2 m/s from the fan */
+  const double v_ram = 35.0 / 3.6;
+  assert_true(th_air_speed(&a, w, v_ram) == a.k_v_m_per_rad * w + v_ram);
+  const double ks[] = {0.0, 0.1, 0.25, 0.5, 1.0};
+  const double eps = cfg(c, "eps"), ca = cfg(c, "c_air_JkgK");
+  for (size_t i = 0; i < 5; ++i) {
+    a.ram_loss = 1.0 - ks[i];
+    const double v = 2.0 + ks[i] * v_ram; /* 0.2 m/s per rev/s times 10 rev/s */
+    assert_true(rel(th_air_speed(&a, w, v_ram), v) < 1e-12);
+    const double UA = eps * th_air_mass_flow(&a, w, v_ram) * ca;
+    const double UA_expected = eps * cfg(c, "rho_air_kgm3") * 4.1 * FT_M * FT_M * v * ca;
+    assert_true(rel(UA, UA_expected) < 1e-12);
+    assert_true(rel(th_air_heat(eps, th_air_mass_flow(&a, w, v_ram), ca, 320.0, 302.0), 18.0 * UA_expected) < 1e-12);
+    /* with the fan stopped ram air alone blows k_ram v_ram */
+    assert_true(fabs(th_air_speed(&a, 0.0, v_ram) - ks[i] * v_ram) < 1e-12);
+  }
+  /* the scenario key is k_ram, default 1 (the M-file's one-for-one law) */
+  assert_true(cfg(c, "k_ram") == 1.0);
+  ht_config_free(&c);
+}
+
 static th_coolant_params coolant_from(const ht_config* c) {
   th_coolant_params p = {.gpm_per_rpm = cfg(c, "gpm_per_rpm"),
                          .gpm_offset = cfg(c, "gpm_offset"),
@@ -192,6 +223,7 @@ static void test_two_node_steady_state(void** st) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_air_map),
+      cmocka_unit_test(test_ram_coupling),
       cmocka_unit_test(test_coolant_map),
       cmocka_unit_test(test_heat_helpers),
       cmocka_unit_test(test_two_node_steady_state),

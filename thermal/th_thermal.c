@@ -9,7 +9,7 @@
 
 double th_air_speed(const th_air_params* a, double omega_fan_rad_s, double v_ram_ms) {
   const double w = omega_fan_rad_s > 0.0 ? omega_fan_rad_s : 0.0;
-  const double v = a->k_v_m_per_rad * w + v_ram_ms;
+  const double v = a->k_v_m_per_rad * w + (1.0 - a->ram_loss) * v_ram_ms;
   return v > 0.0 ? v : 0.0;
 }
 

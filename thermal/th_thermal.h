@@ -16,11 +16,23 @@
 extern "C" {
 #endif
 
-/* Air through the radiator: v = k_v omega_fan + v_ram, m_a = rho_a A v. */
+/* Air through the radiator: v = k_v omega_fan + k_ram v_ram, m_a = rho_a A v,
+ * with k_ram = 1 - ram_loss.
+ *
+ * The fan and the ram air push the same air through the core in series: the
+ * ram pressure (a share of 1/2 rho v_ram^2) and the fan's pressure rise together
+ * overcome the core's resistance (~ 1/2 rho K v^2).  Pressures add, velocities
+ * do not, so a ram speed v_ram raises the face velocity by less than v_ram:
+ * with the fan stopped v = sqrt(eta/K) v_ram, and with the fan running the
+ * increase per unit of ram speed is smaller still (the fan's curve gives up
+ * pressure as the flow through it rises).  k_ram is that effective coupling,
+ * one constant for the operating range.  ram_loss = 0 (a zeroed struct, and
+ * the thesis's M-file) adds ram air one for one. */
 typedef struct th_air_params {
   double k_v_m_per_rad;  /* air speed per fan speed (0.2 m/s per rev/s, Fig. C.13) */
   double rho_air_kgm3;   /* air density                                           */
   double A_front_m2;     /* radiator frontal area                                 */
+  double ram_loss;       /* 1 - k_ram: share of the ram speed not seen at the face */
 } th_air_params;
 
 /* Coolant through the loop: linear regression of Appendix E.2 in gpm against rpm,

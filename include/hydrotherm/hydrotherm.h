@@ -172,6 +172,10 @@ typedef struct ht_air_params {
    * Nusselt cross flow (eqs. 2.17-2.32) on Table 4.1's radiator, fed with
    * coolant at the upstream (engine) node's temperature */
   int method;
+  /* Ram air and the fan in series through the core: the face velocity is
+   * k_v omega + (1 - ram_loss) v_ram.  0 (a zeroed struct) adds ram air one
+   * for one (the thesis's M-file); the scenario key k_ram = 1 - ram_loss. */
+  double ram_loss;
 } ht_air_params;
 int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p);
 

@@ -155,7 +155,7 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
                                   .tau_wax_s = V(K_THERMO_TAU), .leak = V(K_THERMO_LEAK)};
   const ht_air_params air = {.eps = V(K_EPS), .c_JkgK = V(K_CA), .rho_kgm3 = V(K_RHO_AIR),
                              .A_front_m2 = V(K_AFRONT), .k_v_m_per_rad = V(K_KV),
-                             .method = (int)(V(K_RAD_METHOD) + 0.5)};
+                             .method = (int)(V(K_RAD_METHOD) + 0.5), .ram_loss = 1.0 - V(K_KRAM)};
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;

@@ -340,7 +340,8 @@ extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan
     if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
     if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
     if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
-    AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2}, {}};
+    if (!(p->ram_loss >= 0 && p->ram_loss <= 1)) return fail(w, HT_EINVAL, "radiator air: ram_loss = %g: expected 0 <= ram_loss <= 1 (1 - k_ram)", p->ram_loss);
+    AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2, p->ram_loss}, {}};
     th_radiator_params_thesis(&a.rad);
     w->m->air.push_back(a);
     return HT_OK;
