@@ -126,6 +126,15 @@ ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
 /* Adds a thermal node (signal "T_<name>_K"). */
 ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
 
+/* The node's temperature sensor as a first-order low pass of time constant
+ * tau_s (a thermocouple and its filter, Figure D.9): one more continuous
+ * state, dT_s/dt = (T - T_s)/tau_s, starting at the node's T0; the sensors the
+ * controller and a virtual bench read (ht_world_get_sensors) show T_s, the
+ * signal "T_<name>_sensed_K" logs it.  tau_s = 0 (the default): the sensor
+ * reads the node's temperature itself and no state is added.  Before
+ * ht_world_init. */
+int ht_node_set_sensor_lag(ht_world* w, ht_node* n, double tau_s);
+
 /* Roles: which rotor is the fan (whose speed the controller reads and whose
  * band the poppet metrics track), which the pump, which circuits drive them,
  * which nodes are the engine (the controlled temperature) and the radiator.

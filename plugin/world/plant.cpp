@@ -24,7 +24,10 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   }
   for (const CoolantDef& c : w_->coolant)
     if (c.z_w >= 0) z0[c.z_w] = w_->nodes[c.hot].T0_K;
-  for (const NodeDef& n : w_->nodes) z0[n.z_T] = n.T0_K;
+  for (const NodeDef& n : w_->nodes) {
+    z0[n.z_T] = n.T0_K;
+    if (n.z_Ts >= 0) z0[n.z_Ts] = n.T0_K;  // the sensor starts at the node's temperature
+  }
   allocateZ(s, z0);
   PlantInputs in;
   in.T_amb_K = w_->T_amb0_K;
@@ -56,7 +59,10 @@ void PlantGuts::setZWeights(State& s) const {
   }
   for (const CoolantDef& c : w_->coolant)
     if (c.z_w >= 0) wz[c.z_w] = 1.0 / 1e-3;
-  for (const NodeDef& n : w_->nodes) wz[n.z_T] = 1.0 / 1e-3;
+  for (const NodeDef& n : w_->nodes) {
+    wz[n.z_T] = 1.0 / 1e-3;
+    if (n.z_Ts >= 0) wz[n.z_Ts] = 1.0 / 1e-3;
+  }
   for (int i : {w_->z_E_in, w_->z_E_air, w_->z_E_out, w_->z_E_hyd}) wz[i] = 1.0 / 1e2;
 }
 
@@ -174,7 +180,10 @@ void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, d
     zd[w->nodes[a.node].z_T] -= Q;
     Q_air += Q;
   }
-  for (const NodeDef& n : w->nodes) zd[n.z_T] /= n.C_JK;
+  for (const NodeDef& n : w->nodes) {
+    zd[n.z_T] /= n.C_JK;
+    if (n.z_Ts >= 0) zd[n.z_Ts] = (z[n.z_T] - z[n.z_Ts]) / n.tau_sensor_s;  // thermocouple lag
+  }
   zd[w->z_E_in] = Q_in;
   zd[w->z_E_air] = Q_air;
   zd[w->z_E_out] = Q_out;
@@ -212,6 +221,11 @@ ControllerMemory& updMemory(const Model& m, State& s) {
       .upd();
 }
 
+// What a node's temperature sensor reads: its lagged state, or the node itself.
+static inline double sensedTemperature(const NodeDef& n, const double* z) {
+  return z[n.z_Ts >= 0 ? n.z_Ts : n.z_T];
+}
+
 void simSensors(const Model& m, const State& s, double t, ht_sensors* o) {
   const Model* w = &m;
   const double* u = &s.getU()[0];
@@ -220,8 +234,8 @@ void simSensors(const Model& m, const State& s, double t, ht_sensors* o) {
   *o = ht_sensors{};
   o->t_s = t;
   o->T_ambient_K = in.T_amb_K;
-  if (w->engine_node >= 0) o->T_engine_K = z[w->nodes[w->engine_node].z_T];
-  if (w->radiator_node >= 0) o->T_radiator_K = z[w->nodes[w->radiator_node].z_T];
+  if (w->engine_node >= 0) o->T_engine_K = sensedTemperature(w->nodes[w->engine_node], z);
+  if (w->radiator_node >= 0) o->T_radiator_K = sensedTemperature(w->nodes[w->radiator_node], z);
   if (w->fan_rotor >= 0) o->fan_rpm = rotorSpeed(w, u, w->fan_rotor) / kRadPerRpm;
   if (w->pump_rotor >= 0) o->pump_rpm = rotorSpeed(w, u, w->pump_rotor) / kRadPerRpm;
   for (const CoolantDef& c : w->coolant)
@@ -385,6 +399,8 @@ void computeSignals(const Model& model, const State& s, double t, const BandView
     put(band ? band->min_rpm : NAN);
   }
   for (const NodeDef& n : w->nodes) put(z[n.z_T]);
+  for (const NodeDef& n : w->nodes)
+    if (n.z_Ts >= 0) put(z[n.z_Ts]);
   double Q_in = 0, m_c = 0, m_a = 0, Q_air = 0, Q_cool = 0;
   for (size_t i = 0; i < w->heat_in.size(); ++i) Q_in += in.Q_in_W[i];
   for (const CoolantDef& c : w->coolant) {
@@ -458,6 +474,8 @@ void defineSignals(Model* w) {
     add("fan_rpm_min", "rpm");
   }
   for (const NodeDef& n : w->nodes) add("T_" + n.name + "_K", "K");
+  for (const NodeDef& n : w->nodes)
+    if (n.tau_sensor_s > 0) add("T_" + n.name + "_sensed_K", "K");
   add("power_W", "W");
   add("Q_in_W", "W");
   add("Q_air_W", "W");

@@ -312,6 +312,17 @@ extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, doub
   });
 }
 
+extern "C" int ht_node_set_sensor_lag(ht_world* w, ht_node* n, double tau_s) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "node sensor lag: the world is initialized; set it before ht_world_init");
+  const int i = nodeIndex(w, n);
+  if (i < 0) return fail(w, HT_EINVAL, "node sensor lag: not a node of this world");
+  if (!(tau_s >= 0 && std::isfinite(tau_s)))
+    return fail(w, HT_EINVAL, "node '%s': sensor lag tau_s = %g: expected >= 0 s (0: none)", w->m->nodes[size_t(i)].name.c_str(), tau_s);
+  w->m->nodes[size_t(i)].tau_sensor_s = tau_s;
+  return HT_OK;
+}
+
 static int checkLink(ht_world* w, const char* what) {
   if (!w) return HT_EINVAL;
   if (w->initialized) return fail(w, HT_ESTATE, "%s: the world is initialized", what);
@@ -494,6 +505,7 @@ static void layout(Model* m) {
   }
   for (CoolantDef& c : m->coolant) c.z_w = c.p.thermostat ? z++ : -1;
   for (NodeDef& n : m->nodes) n.z_T = z++;
+  for (NodeDef& n : m->nodes) n.z_Ts = n.tau_sensor_s > 0 ? z++ : -1;
   m->z_E_in = z++;
   m->z_E_air = z++;
   m->z_E_out = z++;
@@ -557,6 +569,8 @@ static void nameStates(Model& m) {
   for (const CoolantDef& c : m.coolant)
     if (c.z_w >= 0) name(z0 + c.z_w, "thermostat wax temperature", 1e-5);
   for (const NodeDef& n : m.nodes) name(z0 + n.z_T, "temperature of node " + n.name, 1e-5);
+  for (const NodeDef& n : m.nodes)
+    if (n.z_Ts >= 0) name(z0 + n.z_Ts, "sensed temperature of node " + n.name, 1e-5);
   const char* enames[4] = {"E_in", "E_air", "E_out", "E_hyd"};
   const int eidx[4] = {m.z_E_in, m.z_E_air, m.z_E_out, m.z_E_hyd};
   for (int i = 0; i < 4; ++i) name(z0 + eidx[i], std::string("energy integral ") + enames[i], 1.0);

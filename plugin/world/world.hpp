@@ -82,6 +82,8 @@ struct NodeDef {
   std::string name;
   double C_JK, T0_K;
   int z_T = -1;
+  double tau_sensor_s = 0;  // its sensor's first-order lag (0: none)
+  int z_Ts = -1;            // the sensed temperature (a state when tau_sensor_s > 0)
 };
 
 struct CoolantDef {
