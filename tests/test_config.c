@@ -327,12 +327,13 @@ static void test_defaults_vs_table_4_2(void** st) {
     if (!(fabs(v - rows[i].table) <= rows[i].tol * rows[i].table))
       fail_msg("%s = %.6g, Table 4.2 says %.6g", rows[i].key, v, rows[i].table);
   }
-  /* Figure D.2 / footnote controller: K_P 0.65, K_I 0.025, K_D 1.1, K_f 0.4, 0.6/(s+0.6) */
+  /* Figure D.2 / footnote controller: K_P 0.65, K_I 0.025, K_D 1.1, K_f 0.4, and the
+   * derivative's block 0.6/(0.6 s + 0.6) = 1/(s + 1): its pole is 1 rad/s */
   assert_true(get(c, "K_P") == 0.65);
   assert_true(get(c, "K_I") == 0.025);
   assert_true(get(c, "K_D") == 1.1);
   assert_true(get(c, "K_f_fan") == 0.4 && get(c, "K_f_pump") == 0.4);
-  assert_true(get(c, "deriv_pole_rad_s") == 0.6);
+  assert_true(get(c, "deriv_pole_rad_s") == 0.6 / 0.6);
   assert_true(get(c, "u_max_V") == 10.0);
   /* 120 degF set point of Figure D.1 is 322 K */
   assert_true(fabs(get(c, "T_ref_offset_K") - (120.0 + 459.67) / 1.8) < 0.1);

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "pid.h"
+#include "rig.h"
 
 #define PI 3.14159265358979323846
 
@@ -144,6 +145,47 @@ static void test_derivative_filter(void** st) {
   assert_true(fabs(o.deriv) < 1e-12);
 }
 
+/* The bench's derivative filter is Figure D.2's block num/(den1 s + den0) =
+ * 0.6/(0.6 s + 0.6) after du/dt: unity gain num/den0 = 1, pole den0/den1 =
+ * 1 rad/s.  A unit error step at sample 1 gives the filtered derivative of
+ * s/(s + a) applied to the step: d(t) = a e^(-a t), sampled exactly by the
+ * law's discretization.  The pole read off its decay and its first value
+ * must be the block's, with the thesis bench's default parameters. */
+static void test_derivative_pole_figure_D2(void** st) {
+  (void)st;
+  const double num = 0.6, den1 = 0.6, den0 = 0.6; /* Figure D.2, Transfer Fcn4 */
+  const double pole = den0 / den1, gain = num / den0;
+  ht_config* c = ht_config_create();
+  ht_controller_params p;
+  ht_bench_controller_params(c, &p);
+  ht_config_free(&c);
+  assert_true(fabs(p.deriv_pole_rad_s - pole) < 1e-15);
+  /* only the derivative path, on the error in degF */
+  p.K_P = 0.0;
+  p.K_I = 0.0;
+  p.K_D = 1.0;
+  p.K_f_fan = 1.0;
+  p.u_min_fan_V = -1e9;
+  p.u_max_V = 1e9;
+  ht_pid_state s = {0};
+  ht_pid_out o;
+  ht_pid_step(&p, &s, 322.0, 322.0, &o); /* settled at zero error */
+  const double E = 1.0 / p.error_scale;  /* a 1 degF step */
+  ht_pid_step(&p, &s, 322.0 + E, 322.0, &o);
+  const double d0 = o.deriv;
+  assert_true(rel(d0, pole * gain * 1.0) < 1e-12); /* a E at the step */
+  const double dt = p.period_s;
+  const int ns[] = {10, 100, 300};
+  int k = 0;
+  for (int j = 0; j < 3; ++j) {
+    for (; k < ns[j]; ++k) ht_pid_step(&p, &s, 322.0 + E, 322.0, &o);
+    const double t = ns[j] * dt;
+    assert_true(rel(o.deriv, d0 * exp(-pole * t)) < 1e-9);
+    const double a_fit = -log(o.deriv / d0) / t;
+    if (fabs(a_fit - pole) > 1e-9) fail_msg("pole %.12g rad/s at t = %g s, Figure D.2: %g", a_fit, t, pole);
+  }
+}
+
 /* Clamps: fan floor 0 (off), pump floor u_min_pump (its minimum speed), ceiling 10 V. */
 static void test_output_clamps(void** st) {
   (void)st;
@@ -250,6 +292,7 @@ int main(void) {
       cmocka_unit_test(test_no_first_kick),
       cmocka_unit_test(test_integrator_and_windup),
       cmocka_unit_test(test_derivative_filter),
+      cmocka_unit_test(test_derivative_pole_figure_D2),
       cmocka_unit_test(test_output_clamps),
       cmocka_unit_test(test_intensity_factors),
       cmocka_unit_test(test_error_scale),

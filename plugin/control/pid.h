@@ -5,7 +5,8 @@
  * with e = error_scale (T_engine - T_ref), I the integral of K_I e held in
  * [int_min, int_max] (the lower bound is the thesis's anti-windup), and d the
  * derivative of e through the unity-gain low pass a/(s + a): with f a first-order
- * lag of e, d = a (e - f).  The state (I, f) is the caller's: nothing is hidden.
+ * lag of e, d = a (e - f).  Figure D.2's block after du/dt is 0.6/(0.6 s + 0.6)
+ * = 1/(s + 1), so the bench's a is 1 rad/s (deriv_pole_rad_s).  The state (I, f) is the caller's: nothing is hidden.
  */
 #ifndef HT_PID_H
 #define HT_PID_H
