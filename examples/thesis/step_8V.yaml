@@ -11,6 +11,9 @@
 #   cp_a = 0.25 BTU/(lbm.degF)  -> c_air_JkgK 1046.7
 #   Tinf = 78 degF              -> T_amb_K 298.7
 # Both temperatures start at 305 K, where the figure starts.
+# Thermal set: the M-file's (above), because Figure 4.9 compares that model
+# with the bench; the campaign tests (test01-20.yaml) use Table 4.2 with the
+# tests' own heat and ambient (docs/physics.md: the choice and its measurements).
 name: step_8V
 description: "Figure 4.9: warm-up with the pump at 2 V and the fan off, then 8 V on both valves at 300 s"
 duration_s: 1000

@@ -11,6 +11,11 @@
 # the last quarter (1500-2000 s) over which e_ss is taken, so the recovery
 # from the disturbance (300-400 s in the model) is over by then.
 # Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+# Thermal set: Table 4.2 (C_engine 90.69 kJ/K, c_air 1005.7 J/(kg.K)) with the
+# heater power of Table 4.3, not the M-file's (Q_in 11.29 kW, c_air 1046.7,
+# ambient 298.7 K, C_e 96.85 kJ/K), which are those of the Figure 4.9 run
+# (step_8V.yaml): 298.7 K is outside the 300-305 K the thesis gives for these
+# tests, and 12/8 kW are the tests' stated heat.  docs/physics.md measures both.
 name: test05
 description: "Table 4.3 test 5: fixed 322 K, 12 kW, 35 kph ram air"
 duration_s: 2000

@@ -25,6 +25,11 @@
 # figure's labels show those three segments; the window is the middle
 # third of the 3000 s run.
 # Ambient: the test cell stayed within 300-305 K; the default 302 K is used.
+# Thermal set: Table 4.2 (C_engine 90.69 kJ/K, c_air 1005.7 J/(kg.K)) with the
+# heater power of Table 4.3, not the M-file's (Q_in 11.29 kW, c_air 1046.7,
+# ambient 298.7 K, C_e 96.85 kJ/K), which are those of the Figure 4.9 run
+# (step_8V.yaml): 298.7 K is outside the 300-305 K the thesis gives for these
+# tests, and 12/8 kW are the tests' stated heat.  docs/physics.md measures both.
 name: test14
 description: "Table 4.4 test 14: sine 322 + 1.11 sin(2 pi t/300 s) K, 8 kW, 4 kW heat, poppet valves"
 duration_s: 3000
