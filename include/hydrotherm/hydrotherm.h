@@ -126,6 +126,15 @@ ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
 /* Adds a thermal node (signal "T_<name>_K"). */
 ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
 
+/* The node's temperature sensor as a first-order low pass of time constant
+ * tau_s (a thermocouple and its filter, Figure D.9): one more continuous
+ * state, dT_s/dt = (T - T_s)/tau_s, starting at the node's T0; the sensors the
+ * controller and a virtual bench read (ht_world_get_sensors) show T_s, the
+ * signal "T_<name>_sensed_K" logs it.  tau_s = 0 (the default): the sensor
+ * reads the node's temperature itself and no state is added.  Before
+ * ht_world_init. */
+int ht_node_set_sensor_lag(ht_world* w, ht_node* n, double tau_s);
+
 /* Roles: which rotor is the fan (whose speed the controller reads and whose
  * band the poppet metrics track), which the pump, which circuits drive them,
  * which nodes are the engine (the controlled temperature) and the radiator.
@@ -172,6 +181,10 @@ typedef struct ht_air_params {
    * Nusselt cross flow (eqs. 2.17-2.32) on Table 4.1's radiator, fed with
    * coolant at the upstream (engine) node's temperature */
   int method;
+  /* Ram air and the fan in series through the core: the face velocity is
+   * k_v omega + (1 - ram_loss) v_ram.  0 (a zeroed struct) adds ram air one
+   * for one (the thesis's M-file); the scenario key k_ram = 1 - ram_loss. */
+  double ram_loss;
 } ht_air_params;
 int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_air_params* p);
 

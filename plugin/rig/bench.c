@@ -145,6 +145,9 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   ht_node* nr = ht_node_add(w, "radiator", V(K_CR), V(K_T_RADIATOR0));
   if (!ne || !nr) return HT_EINVAL;
   int rc;
+  if (V(K_TAU_TC) > 0 && ((rc = ht_node_set_sensor_lag(w, ne, V(K_TAU_TC))) ||
+                          (rc = ht_node_set_sensor_lag(w, nr, V(K_TAU_TC)))))
+    return rc;
   if ((rc = ht_world_bind_rotor(w, HT_ROLE_FAN, rf)) || (rc = ht_world_bind_rotor(w, HT_ROLE_PUMP, rp)) ||
       (rc = ht_world_bind_circuit(w, HT_ROLE_FAN, kf)) || (rc = ht_world_bind_circuit(w, HT_ROLE_PUMP, kp)) ||
       (rc = ht_world_bind_node(w, HT_ROLE_ENGINE, ne)) || (rc = ht_world_bind_node(w, HT_ROLE_RADIATOR, nr)))
@@ -155,7 +158,7 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
                                   .tau_wax_s = V(K_THERMO_TAU), .leak = V(K_THERMO_LEAK)};
   const ht_air_params air = {.eps = V(K_EPS), .c_JkgK = V(K_CA), .rho_kgm3 = V(K_RHO_AIR),
                              .A_front_m2 = V(K_AFRONT), .k_v_m_per_rad = V(K_KV),
-                             .method = (int)(V(K_RAD_METHOD) + 0.5)};
+                             .method = (int)(V(K_RAD_METHOD) + 0.5), .ram_loss = 1.0 - V(K_KRAM)};
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
