@@ -143,6 +143,7 @@ typedef struct lag_result {
 int lag_run(const lag_spec* s, const char* extra_key, double extra, lag_result* r);
 int cmd_characterize(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
+int cmd_calibrate(int argc, char** argv);
 
 /*------------------------------------------------ independent runs in parallel */
 #define CLI_MAX_JOBS 256

@@ -149,6 +149,9 @@ static const cli_command k_commands[] = {
      "frequency response (magnitude, phase, lag) of the linear model;\n"
      "--check against sines through the nonlinear plant"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
+    {"calibrate", cmd_calibrate,
+     "fit parameters to measurements (metrics, bench logs): weighted least\n"
+     "squares, standard errors, correlations (docs/calibrate.md)"},
     {"sweep", cmd_sweep,
      "grid, Monte Carlo or Latin hypercube over any keys: one row of\n"
      "metrics per point (--jobs threads; mpirun -n R for ranks)"},

@@ -14,6 +14,7 @@
 #             the bench loop, the virtual bench              uses: rig, scenario, control, base
 #   output    results files (libmatio) and plots             uses: base
 #   linear    the linear plant, Bode, the LQI law (LAPACK)   uses: world/api, rig, scenario, control, base
+#   calib     targets files, the least-squares fit (GSL)     uses: scenario, control, base
 # They make two shared libraries:
 #   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
 #                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
@@ -64,6 +65,10 @@ ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/out
 find_package(LAPACK REQUIRED)
 ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lqi.c
   USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
+# GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+ht_part(ht_calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c
+  USES ${P}/calib ${P}/scenario ${P}/control ${P}/base LINK PkgConfig::YAML PkgConfig::GSL)
 if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)
@@ -99,7 +104,7 @@ configure_file(${HT_EXPORTS}.in ${HT_EXPORTS} COPYONLY)
 set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TARGET_OBJECTS:ht_mechanics>
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
 set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
-  $<TARGET_OBJECTS:ht_linear>)
+  $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_calib>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.
@@ -110,7 +115,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML LAPACK::LAPACK ${M_LIB})
+  PkgConfig::YAML LAPACK::LAPACK PkgConfig::GSL ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -120,7 +125,7 @@ foreach(t hydrotherm_core hydrotherm_lib)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
   target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
-target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML LAPACK::LAPACK)
+target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML LAPACK::LAPACK PkgConfig::GSL)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)

@@ -22,6 +22,7 @@
  * given once; a list given in the file replaces the schedule it defines.
  */
 #include "config.h"
+#include "ht_yaml.h"
 
 #include <errno.h>
 #include <math.h>
@@ -572,12 +573,9 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
   return rc;
 }
 
-int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen) {
-  if (err && errlen) err[0] = '\0';
-  if (!c || !path) {
-    if (err && errlen) snprintf(err, errlen, "ht_config_load_yaml: no configuration or path");
-    return HT_EINVAL;
-  }
+/* Reads a whole file of at most HT_YAML_MAX_BYTES + 1 bytes into *buf. */
+static int read_file(const char* path, const char* what, char** buf, size_t* len, char* err,
+                     size_t errlen) {
   FILE* f = fopen(path, "rb");
   if (!f) {
     if (err && errlen) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
@@ -586,25 +584,99 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
   struct stat st; /* a directory opens, then fails to read */
   if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
     fclose(f);
-    if (err && errlen) snprintf(err, errlen, "%s: is a directory, expected a YAML scenario file", path);
+    if (err && errlen) snprintf(err, errlen, "%s: is a directory, expected %s", path, what);
     return HT_EFILE;
   }
   /* read at most one byte more than the limit: a FIFO or /dev/zero ends too */
-  char* buf = malloc(HT_YAML_MAX_BYTES + 1);
-  if (!buf) {
+  *buf = malloc(HT_YAML_MAX_BYTES + 1);
+  if (!*buf) {
     fclose(f);
     if (err && errlen) snprintf(err, errlen, "%s: out of memory", path);
     return HT_ENOMEM;
   }
-  const size_t len = fread(buf, 1, HT_YAML_MAX_BYTES + 1, f);
+  *len = fread(*buf, 1, HT_YAML_MAX_BYTES + 1, f);
   const int read_err = ferror(f) ? errno : 0;
   fclose(f);
   if (read_err) {
-    free(buf);
+    free(*buf);
+    *buf = NULL;
     if (err && errlen) snprintf(err, errlen, "%s: cannot read: %s", path, strerror(read_err));
     return HT_EFILE;
   }
-  const int rc = ht_config_load_yaml_mem(c, path, buf, len, err, errlen);
+  return HT_OK;
+}
+
+int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  if (!c || !path) {
+    if (err && errlen) snprintf(err, errlen, "ht_config_load_yaml: no configuration or path");
+    return HT_EINVAL;
+  }
+  char* buf = NULL;
+  size_t len = 0;
+  int rc = read_file(path, "a YAML scenario file", &buf, &len, err, errlen);
+  if (rc != HT_OK) return rc;
+  rc = ht_config_load_yaml_mem(c, path, buf, len, err, errlen);
   free(buf);
   return rc;
+}
+
+/*------------------------------------------ shared with other YAML files */
+
+int ht_yaml_load_file(const char* path, yaml_document_t* doc, char* err, size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  char* buf = NULL;
+  size_t len = 0;
+  int rc = read_file(path, "a YAML file", &buf, &len, err, errlen);
+  if (rc != HT_OK) return rc;
+  loader L = {.path = path, .err = err, .errlen = errlen};
+  if (len > HT_YAML_MAX_BYTES) {
+    free(buf);
+    return fail(&L, NULL, NULL, "the file is larger than %d bytes: expected a few kB",
+                HT_YAML_MAX_BYTES);
+  }
+  rc = check_structure(&L, buf, len);
+  yaml_parser_t parser;
+  if (rc == HT_OK && !yaml_parser_initialize(&parser))
+    rc = fail(&L, NULL, NULL, "cannot initialize the YAML parser");
+  else if (rc == HT_OK) {
+    yaml_parser_set_input_string(&parser, (const unsigned char*)buf, len);
+    if (!yaml_parser_load(&parser, doc)) {
+      rc = syntax_error(&L, &parser);
+    } else {
+      yaml_document_t more;
+      if (!yaml_parser_load(&parser, &more)) {
+        rc = syntax_error(&L, &parser);
+      } else {
+        const yaml_node_t* r2 = yaml_document_get_root_node(&more);
+        if (r2) rc = fail(&L, r2, NULL, "a second YAML document: expected one per file");
+        yaml_document_delete(&more);
+      }
+      if (rc != HT_OK) yaml_document_delete(doc);
+    }
+    yaml_parser_delete(&parser);
+  }
+  free(buf);
+  return rc;
+}
+
+int ht_yaml_error(const char* path, const yaml_node_t* at, const char* key, char* err,
+                  size_t errlen, const char* fmt, ...) {
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  loader L = {.path = path, .err = err, .errlen = errlen};
+  return fail(&L, at, key, "%s", msg);
+}
+
+const char* ht_yaml_scalar(const yaml_node_t* n) { return scalar_text(n); }
+const char* ht_yaml_kind(const yaml_node_t* n) { return node_kind(n); }
+int ht_yaml_number(const char* text, double* out) { return parse_number(text, out); }
+
+int ht_yaml_unknown_key(const char* path, const yaml_node_t* at, const char* key,
+                        const char* extra, char* err, size_t errlen) {
+  loader L = {.path = path, .err = err, .errlen = errlen};
+  return unknown_key(&L, at, key, extra);
 }

@@ -1,0 +1,221 @@
+/* cli_calibrate.c -- `hydrotherm calibrate TARGETS.yaml`: fits parameters to
+ * measurements (the library's ht_calib, hydrotherm_calib.h; docs/calibrate.md).
+ *
+ * Prints one progress line per solver iteration on stderr and a summary on
+ * stdout; writes the parameter overlay (--out), the JSON report (--report)
+ * and, per time-series measurement, a figure of the measurement, the model at
+ * the start and the fitted model (--plot DIR).  Files go through
+ * cli_file_open/commit (temporary name, renamed into place).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+#include "hydrotherm/hydrotherm_calib.h"
+
+static void calibrate_usage(FILE* f) {
+  fputs(
+      "usage: hydrotherm calibrate TARGETS.yaml [--out fitted.yaml] [--report report.json]\n"
+      "                            [--plot DIR] [--jobs N] [--max-iter N] [--geodesic]\n"
+      "\n"
+      "Fits model parameters to measurements by weighted nonlinear least squares:\n"
+      "minimizes cost = sum ((model - target) / sigma)^2 over the parameters of the\n"
+      "targets file (GSL trust region, Levenberg-Marquardt), each kept inside its\n"
+      "bounds [lo, hi] by a change of variables (log: true fits log(value)).\n"
+      "\n"
+      "TARGETS.yaml (docs/calibrate.md):\n"
+      "  parameters:                          # any key of 'hydrotherm params'\n"
+      "    k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.03}\n"
+      "    C_engine_JK: {lo: 3e4, hi: 3e5, log: true}\n"
+      "  measurements:\n"
+      "    - {name: ess, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.05}\n"
+      "    - {name: fan, scenario: test01.yaml, metric: mean, signal: fan_rpm,\n"
+      "       window: [1500, 2000], target: 600, sigma: 30}\n"
+      "    - {name: Te, scenario: s.yaml, series: bench.log.csv, signal: T_engine_K,\n"
+      "       stride: 100, sigma: 0.02, set: {duration_s: 300}}\n"
+      "  metric: ess_K | emax_K | pavg_W (of the whole run) | mean | min | max (of\n"
+      "  signal over window) | value (of signal at t: T).  series: a CSV with a t_s\n"
+      "  column (a 'hydrotherm bench' log, '#' lines skipped) compared with the run's\n"
+      "  signal at the log's times (column: NAME if the log names it otherwise).\n"
+      "  Paths are relative to the targets file.\n"
+      "\n"
+      "options:\n"
+      "  --out FILE       the fitted values as a parameter overlay (YAML params:),\n"
+      "                   loadable over any scenario\n"
+      "  --report FILE    JSON: parameters {name: {value, stderr, initial}},\n"
+      "                   cost_initial, cost_final, residuals [{name, target, sigma,\n"
+      "                   initial, final}], evaluations, correlation, unidentifiable\n"
+      "  --plot DIR       per time series: DIR/NAME.png (measured, initial, fitted)\n"
+      "                   and the CSV and gnuplot script beside it\n"
+      "  --jobs N         scenario runs at the same time (default: the cores)\n"
+      "  --max-iter N     solver iterations at most (default 50)\n"
+      "  --geodesic       geodesic acceleration (off by default)\n"
+      "  -h, --help       this help\n"
+      "\n"
+      "Standard errors: s^2 (J^T W J)^-1 with s^2 = cost / (m - n) (the reduced\n"
+      "chi-square), J the Jacobian in the parameters at the fit.  Parameters whose\n"
+      "correlation exceeds 0.95 in magnitude, or that span a near-singular direction\n"
+      "of J^T W J, are named as not identifiable apart.\n"
+      "Exit status: 0 fitted, 1 a run or the solver failed, 2 bad input (one line\n"
+      "naming the file, line and key).\n",
+      f);
+}
+
+static void progress(const ht_calib* c, int it, double cost, void* user) {
+  (void)user;
+  fprintf(stderr, "calibrate: iteration %d  cost %.6g ", it, cost);
+  for (int j = 0; j < ht_calib_param_count(c) && j < 6; ++j) {
+    ht_calib_param p;
+    ht_calib_param_get(c, j, &p);
+    fprintf(stderr, " %s=%.6g", ht_calib_param_name(c, j), p.value);
+  }
+  ht_calib_summary s;
+  ht_calib_get_summary(c, &s);
+  fprintf(stderr, " (%ld evaluations, %ld runs)\n", s.evaluations, s.runs);
+}
+
+/* Writes through cli_file: fn(c, f). 0 ok. */
+static int write_with(const char* path, const ht_calib* c, int (*fn)(const ht_calib*, FILE*)) {
+  cli_file cf = {0};
+  if (cli_file_open(&cf, path)) return -1;
+  if (fn(c, cf.f) != HT_OK) {
+    cli_error("'%s': cannot write", path);
+    cli_file_abort(&cf);
+    return -1;
+  }
+  return cli_file_commit(&cf);
+}
+
+static int plot_series(const ht_calib* c, const char* dir) {
+  for (int k = 0; k < ht_calib_series_count(c); ++k) {
+    const char* name = ht_calib_series_name(c, k);
+    char csv[4096], png[4096];
+    snprintf(csv, sizeof csv, "%s/%s.csv", dir, name);
+    snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    cli_file cf = {0};
+    if (cli_file_open(&cf, csv)) return -1;
+    if (ht_calib_write_series(c, k, cf.f) != HT_OK) {
+      cli_file_abort(&cf);
+      cli_error("'%s': cannot write", csv);
+      return -1;
+    }
+    if (cli_file_commit(&cf)) return -1;
+    if (cli_plot_curves(csv, png)) return -1;
+  }
+  return 0;
+}
+
+int cmd_calibrate(int argc, char** argv) {
+  const char* targets = NULL;
+  const char* out = NULL;
+  const char* report = NULL;
+  const char* plot = NULL;
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.jobs = cli_default_jobs();
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    const char* v = NULL;
+    int m;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      calibrate_usage(stdout);
+      return CLI_OK;
+    } else if (!strcmp(a, "--geodesic")) {
+      o.geodesic = 1;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
+      if (m < 0) return CLI_BADINPUT;
+      out = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--report", &v)) != 0) {
+      if (m < 0) return CLI_BADINPUT;
+      report = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
+      if (m < 0) return CLI_BADINPUT;
+      plot = v;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
+      if (m < 0 || cli_parse_jobs(v, &o.jobs)) return CLI_BADINPUT;
+    } else if ((m = cli_opt_value(argc, argv, &i, "--max-iter", &v)) != 0) {
+      long n;
+      if (m < 0 || cli_parse_count("--max-iter", v, 1, 100000, &n)) return CLI_BADINPUT;
+      o.max_iter = (int)n;
+    } else if (a[0] == '-' && a[1]) {
+      cli_error("calibrate: unknown option '%s' (see 'hydrotherm calibrate --help')", a);
+      return CLI_BADINPUT;
+    } else if (targets) {
+      cli_error("calibrate: a second targets file '%s': expected one", a);
+      return CLI_BADINPUT;
+    } else {
+      targets = a;
+    }
+  }
+  if (!targets) {
+    cli_error("calibrate: no targets file (see 'hydrotherm calibrate --help')");
+    return CLI_BADINPUT;
+  }
+  /* outputs checked before anything runs */
+  if ((out && cli_output_ok(out, 1)) || (report && cli_output_ok(report, 1))) return CLI_BADINPUT;
+  if (plot) {
+    struct stat st;
+    if (stat(plot, &st) != 0 || !S_ISDIR(st.st_mode)) {
+      cli_error("--plot '%s': not a directory: expected an existing directory for the figures", plot);
+      return CLI_BADINPUT;
+    }
+    char probe[4096];
+    snprintf(probe, sizeof probe, "%s/x.png", plot);
+    if (cli_check_figure_path(probe)) return CLI_BADINPUT;
+  }
+  char err[2048];
+  ht_calib* c = NULL;
+  int rc = ht_calib_load(targets, &c, err, sizeof err);
+  if (rc != HT_OK) {
+    cli_error("%s", err);
+    return CLI_BADINPUT;
+  }
+  o.progress = progress;
+  rc = ht_calib_fit(c, &o);
+  if (rc != HT_OK) {
+    cli_error("%s", ht_calib_errmsg(c));
+    ht_calib_free(&c);
+    return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
+  }
+  ht_calib_summary s;
+  ht_calib_get_summary(c, &s);
+  printf("calibrate %s: %s after %d iterations, %ld evaluations (%ld runs, %.1f s)\n", targets,
+         ht_calib_status(c), s.iterations, s.evaluations, s.runs, s.wall_s);
+  printf("cost %.6g -> %.6g, chi2/dof %.4g (%d residuals, %d parameters)\n", s.cost_initial,
+         s.cost_final, s.chi2_reduced, ht_calib_residual_count(c), ht_calib_param_count(c));
+  printf("%-24s %14s %12s %14s\n", "parameter", "value", "stderr", "initial");
+  for (int j = 0; j < ht_calib_param_count(c); ++j) {
+    ht_calib_param p;
+    ht_calib_param_get(c, j, &p);
+    printf("%-24s %14.6g %12.3g %14.6g%s\n", ht_calib_param_name(c, j), p.value, p.stderr_,
+           p.initial, (p.value - p.lo) < 1e-6 * (p.hi - p.lo) || (p.hi - p.value) < 1e-6 * (p.hi - p.lo)
+                          ? "  at a bound"
+                          : "");
+  }
+  const int nr = ht_calib_residual_count(c);
+  if (nr <= 40) {
+    printf("%-24s %12s %10s %12s %12s\n", "measurement", "target", "sigma", "initial", "final");
+    for (int i = 0; i < nr; ++i) {
+      ht_calib_residual r;
+      ht_calib_residual_get(c, i, &r);
+      printf("%-24s %12.6g %10.3g %12.6g %12.6g\n", r.name, r.target, r.sigma, r.initial, r.final_);
+    }
+  }
+  const int ng = ht_calib_unidentifiable(c, 0, NULL, 0);
+  for (int k = 0; k < ng; ++k) {
+    char g[600];
+    ht_calib_unidentifiable(c, k, g, sizeof g);
+    printf("not identifiable apart: %s\n", g);
+  }
+  int status = CLI_OK;
+  if (out && write_with(out, c, ht_calib_write_overlay)) status = CLI_FAILED;
+  else if (out) printf("wrote %s\n", out);
+  if (report && write_with(report, c, ht_calib_write_report)) status = CLI_FAILED;
+  else if (report) printf("wrote %s\n", report);
+  if (plot && plot_series(c, plot)) status = CLI_FAILED;
+  ht_calib_free(&c);
+  return status;
+}

@@ -1,0 +1,78 @@
+/* calib.h -- the calibration (plugin/calib): targets file and fit, internal.
+ *
+ * A targets file becomes parameters (cparam), run groups (one scenario file
+ * plus its set: overrides; measurements of one group share its runs) and
+ * measurements (meas), each giving one residual or, for a time series, one
+ * per compared sample at offsets off .. off + n - 1 of the residual vector.
+ */
+#ifndef HT_CALIB_INTERNAL_H
+#define HT_CALIB_INTERNAL_H
+
+#include <pthread.h>
+
+#include "hydrotherm/hydrotherm_calib.h"
+
+#define HT_CALIB_MAX_PARAMS 32
+#define HT_CALIB_MAX_SERIES 1000000 /* compared samples of all series */
+
+typedef struct cparam {
+  char name[64];
+  double lo, hi;
+  int log_scale;
+  double initial, value, se;
+  double eval_min, eval_max;
+} cparam;
+
+typedef enum mkind { M_ESS, M_EMAX, M_PAVG, M_MEAN, M_MIN, M_MAX, M_VALUE, M_SERIES } mkind;
+
+typedef struct meas {
+  char name[128];
+  mkind kind;
+  int group;        /* run group                                   */
+  char signal[64];  /* signal of the run (kinds mean .. series)    */
+  double t0, t1;    /* window (mean/min/max); value: t1            */
+  double sigma;
+  int off, n;       /* residuals off .. off + n - 1                */
+  double* t;        /* series: times of the samples (n)            */
+  double* y;        /* the targets (n; a scalar: y[0])             */
+  char source[512]; /* series: the CSV file                        */
+} meas;
+
+typedef struct rgroup {
+  char scenario[4096]; /* path as opened ("" = built-in Test 1)    */
+  char sets[2048];     /* "k=v k=v" of set:, for equality           */
+  ht_config* cfg;      /* scenario + set:, before the parameters    */
+  double t_stop;       /* when no metric needs the whole run: the last time needed */
+  int full;            /* a metric needs the whole run              */
+} rgroup;
+
+struct ht_calib {
+  char path[4096];
+  cparam p[HT_CALIB_MAX_PARAMS];
+  int np;
+  rgroup* g;
+  int ng;
+  meas* m;
+  int nm;
+  int nres;            /* residuals                                 */
+  double fd_step;      /* forward-difference step in the solver's variables */
+  /* results */
+  int fitted;
+  double* r_init;      /* model values at the start (nres)          */
+  double* r_final;     /* and at the end                            */
+  double* corr;        /* np x np                                   */
+  char status[128];
+  char groups[8][512]; /* unidentifiable groups                     */
+  int ngroups;
+  ht_calib_summary sum;
+  char errmsg[6144];
+  pthread_mutex_t mu;  /* counters and eval ranges while runs go on */
+};
+
+/* fit.c: runs the group's scenario with parameter values p (np), writes the
+ * model values of the group's measurements into model[] (nres, only its
+ * entries).  HT_OK or an error with a message in err. */
+int ht_calib_run_group(ht_calib* c, int g, const double* p, double* model, char* err,
+                       size_t errlen);
+
+#endif

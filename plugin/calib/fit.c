@@ -1,0 +1,892 @@
+/* fit.c -- the weighted least-squares fit of a targets file (GSL).
+ *
+ * Why GSL's gsl_multifit_nlinear: it is in Debian (libgsl-dev), a C library
+ * (no C++ or build-time code generation as Ceres), its trust-region
+ * Levenberg-Marquardt takes a Jacobian we compute ourselves (so its columns
+ * can run in parallel), and it has what the report needs: the residual
+ * vector and J at the solution (the covariance is formed here from J^T W J
+ * in the physical parameters; gsl_eigen_symmv names the near-singular
+ * directions).
+ *
+ * The solver's variables x are not the parameters p: each parameter maps
+ * through a smooth bijection of the real line onto (lo, hi),
+ *     p = lo + (hi - lo) s(x)                 (log: false)
+ *     ln p = ln lo + (ln hi - ln lo) s(x)     (log: true),  s(x) = 1/(1 + e^-x),
+ * so no trial point or finite-difference step can leave the bounds; a
+ * parameter whose best value lies beyond a bound ends next to it.
+ *
+ * One evaluation = the scenario runs of every group with one parameter
+ * vector; runs of a Jacobian's columns (and of the groups) are independent
+ * tasks on `jobs` threads, each with its own configuration clone and world
+ * (the pattern of cli/cli_pool.c: worlds share nothing, so a result does not
+ * depend on the thread).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "calib.h"
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_vector.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "hydrotherm/hydrotherm_control.h"
+
+static double now_s(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/*-------------------------------------------------------- the transform */
+
+static double sigm(double x) { return 1.0 / (1.0 + exp(-x)); }
+
+static double p_of_x(const cparam* q, double x) {
+  const double s = sigm(x);
+  double p = q->log_scale ? exp(log(q->lo) + (log(q->hi) - log(q->lo)) * s)
+                          : q->lo + (q->hi - q->lo) * s;
+  return fmin(q->hi, fmax(q->lo, p)); /* rounding of exp/log */
+}
+
+static double x_of_p(const cparam* q, double p) {
+  const double u = q->log_scale ? (log(p) - log(q->lo)) / (log(q->hi) - log(q->lo))
+                                : (p - q->lo) / (q->hi - q->lo);
+  return log(u / (1.0 - u));
+}
+
+/*------------------------------------------------------------- one run */
+
+typedef struct collect {
+  ht_calib* c;
+  int g;
+  double* model;
+  int* sig;       /* per measurement: signal index in the world (-1: none) */
+  int* k;         /* per measurement: next sample of a series              */
+  double* acc;    /* per measurement: sum / min / max                      */
+  long* cnt;
+  double* vprev;  /* per measurement: the signal at the previous sample    */
+  double tprev;
+  int first;
+} collect;
+
+static int on_sample(ht_world* w, void* user) {
+  collect* s = user;
+  const ht_calib* c = s->c;
+  const double t = ht_world_time(w);
+  for (int i = 0; i < c->nm; ++i) {
+    const meas* m = &c->m[i];
+    if (m->group != s->g || s->sig[i] < 0) continue;
+    const double v = ht_world_signal(w, s->sig[i]);
+    switch (m->kind) {
+    case M_MEAN:
+    case M_MIN:
+    case M_MAX:
+      if (t >= m->t0 - 1e-9 && t <= m->t1 + 1e-9) {
+        if (s->cnt[i] == 0)
+          s->acc[i] = v;
+        else if (m->kind == M_MEAN)
+          s->acc[i] += v;
+        else if (m->kind == M_MIN)
+          s->acc[i] = fmin(s->acc[i], v);
+        else
+          s->acc[i] = fmax(s->acc[i], v);
+        s->cnt[i]++;
+      }
+      break;
+    case M_VALUE:
+    case M_SERIES: {
+      const double* ts = m->kind == M_VALUE ? &m->t1 : m->t;
+      while (s->k[i] < m->n && ts[s->k[i]] <= t + 1e-9) {
+        const double tk = ts[s->k[i]];
+        double val = v;
+        if (!s->first && t > s->tprev && tk < t)
+          val = s->vprev[i] + (v - s->vprev[i]) * (tk - s->tprev) / (t - s->tprev);
+        s->model[m->off + s->k[i]] = val;
+        s->k[i]++;
+      }
+      break;
+    }
+    default: break;
+    }
+    s->vprev[i] = v;
+  }
+  s->tprev = t;
+  s->first = 0;
+  const rgroup* g = &c->g[s->g];
+  return !g->full && t >= g->t_stop + 1e-9; /* nothing more to collect */
+}
+
+int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char* err,
+                       size_t errlen) {
+  const rgroup* g = &c->g[gi];
+  const char* where = g->scenario[0] ? g->scenario : "built-in Test 1";
+  ht_config* cfg = ht_config_clone(g->cfg);
+  if (!cfg) {
+    snprintf(err, errlen, "out of memory");
+    return HT_ENOMEM;
+  }
+  int outside = 0;
+  for (int j = 0; j < c->np; ++j) {
+    if (!(p[j] >= c->p[j].lo && p[j] <= c->p[j].hi)) outside = 1;
+    char msg[512];
+    if (ht_config_set(cfg, c->p[j].name, p[j], msg, sizeof msg) != HT_OK) {
+      snprintf(err, errlen, "%s: %s", where, msg);
+      ht_config_free(&cfg);
+      return HT_EINVAL;
+    }
+  }
+  pthread_mutex_lock(&c->mu);
+  c->sum.runs++;
+  c->sum.outside += outside;
+  for (int j = 0; j < c->np; ++j) {
+    c->p[j].eval_min = fmin(c->p[j].eval_min, p[j]);
+    c->p[j].eval_max = fmax(c->p[j].eval_max, p[j]);
+  }
+  pthread_mutex_unlock(&c->mu);
+
+  ht_run_options opts;
+  ht_run_options_default(&opts);
+  double v, duration = 0, mode = 0;
+  if (ht_config_get(cfg, "rtol", &v) == HT_OK) opts.rtol = v;
+  if (ht_config_get(cfg, "atol_scale", &v) == HT_OK) opts.atol_scale = v;
+  if (ht_config_get(cfg, "reinit_du_V", &v) == HT_OK) opts.reinit_du_V = v;
+  ht_config_get(cfg, "duration_s", &duration);
+  ht_world* w = ht_world_create();
+  ht_controller law = {0};
+  int rc = w ? ht_bench_build(w, cfg, NULL) : HT_ENOMEM;
+  if (rc == HT_OK && ht_config_get(cfg, "control", &mode) == HT_OK && mode < 1.5) {
+    char lerr[512] = "";
+    rc = ht_scenario_controller_create(cfg, &law, lerr, sizeof lerr);
+    if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
+    if (rc != HT_OK) snprintf(err, errlen, "%s: %s", where, lerr[0] ? lerr : ht_world_errmsg(w));
+  } else if (rc != HT_OK) {
+    snprintf(err, errlen, "%s: building the bench failed: %s", where, w ? ht_world_errmsg(w) : "out of memory");
+  }
+  ht_config_free(&cfg);
+  if (rc == HT_OK && (rc = ht_world_init(w, &opts)) != HT_OK)
+    snprintf(err, errlen, "%s: initialization failed: %s", where, ht_world_errmsg(w));
+  const int nm = c->nm;
+  collect s = {.c = c, .g = gi, .model = model, .first = 1};
+  s.sig = calloc((size_t)nm, sizeof *s.sig);
+  s.k = calloc((size_t)nm, sizeof *s.k);
+  s.acc = calloc((size_t)nm, sizeof *s.acc);
+  s.cnt = calloc((size_t)nm, sizeof *s.cnt);
+  s.vprev = calloc((size_t)nm, sizeof *s.vprev);
+  if (rc == HT_OK && (!s.sig || !s.k || !s.acc || !s.cnt || !s.vprev)) {
+    snprintf(err, errlen, "out of memory");
+    rc = HT_ENOMEM;
+  }
+  for (int i = 0; rc == HT_OK && i < nm; ++i) {
+    const meas* m = &c->m[i];
+    s.sig[i] = -1;
+    if (m->group != gi || m->kind < M_MEAN) continue;
+    s.sig[i] = ht_world_signal_index(w, m->signal);
+    if (s.sig[i] < 0) {
+      snprintf(err, errlen, "%s: measurement '%s': no signal '%s' (expected a column of 'hydrotherm run --out')",
+               c->path, m->name, m->signal);
+      rc = HT_EINVAL;
+    }
+  }
+  if (rc == HT_OK) {
+    rc = ht_world_run(w, duration, on_sample, &s);
+    if (rc != HT_OK)
+      snprintf(err, errlen, "%s: run failed at t = %g s: %s", where, ht_world_time(w), ht_world_errmsg(w));
+  }
+  ht_metrics met;
+  if (rc == HT_OK && ht_world_get_metrics(w, &met) != HT_OK) rc = HT_ESTATE;
+  for (int i = 0; rc == HT_OK && i < nm; ++i) {
+    const meas* m = &c->m[i];
+    if (m->group != gi) continue;
+    double out = NAN;
+    switch (m->kind) {
+    case M_ESS: out = met.ess_K; break;
+    case M_EMAX: out = met.emax_K; break;
+    case M_PAVG: out = met.pavg_W; break;
+    case M_MEAN: out = s.cnt[i] ? s.acc[i] / (double)s.cnt[i] : NAN; break;
+    case M_MIN:
+    case M_MAX: out = s.cnt[i] ? s.acc[i] : NAN; break;
+    default: break;
+    }
+    if (m->kind < M_VALUE) {
+      model[m->off] = out;
+      if (!isfinite(out)) {
+        snprintf(err, errlen, "%s: measurement '%s': the run gives no value (no sample in the window, "
+                 "or the engine never reached its reference)", c->path, m->name);
+        rc = HT_ESOLVER;
+      }
+    } else if (s.k[i] < m->n) {
+      snprintf(err, errlen, "%s: measurement '%s': the run ended at %g s before the sample at %g s",
+               c->path, m->name, ht_world_time(w), m->kind == M_VALUE ? m->t1 : m->t[s.k[i]]);
+      rc = HT_ESOLVER;
+    }
+  }
+  free(s.sig), free(s.k), free(s.acc), free(s.cnt), free(s.vprev);
+  ht_world_free(&w);
+  ht_controller_free(&law);
+  return rc;
+}
+
+/*------------------------------------------------------ parallel tasks */
+
+typedef struct task {
+  const double* p; /* parameter values                          */
+  int g;           /* group                                     */
+  double* model;   /* residual-sized model vector                */
+  int rc;
+  char err[1024];
+} task;
+
+typedef struct tpool {
+  ht_calib* c;
+  task* t;
+  int n, next;
+  pthread_mutex_t mu;
+} tpool;
+
+static void* worker(void* arg) {
+  tpool* P = arg;
+  for (;;) {
+    pthread_mutex_lock(&P->mu);
+    const int i = P->next < P->n ? P->next++ : -1;
+    pthread_mutex_unlock(&P->mu);
+    if (i < 0) return NULL;
+    task* t = &P->t[i];
+    t->rc = ht_calib_run_group(P->c, t->g, t->p, t->model, t->err, sizeof t->err);
+  }
+}
+
+/* Runs the tasks on up to jobs threads; HT_OK or the first failing task's code. */
+static int run_tasks(ht_calib* c, task* t, int n, int jobs) {
+  tpool P = {.c = c, .t = t, .n = n};
+  pthread_mutex_init(&P.mu, NULL);
+  if (jobs > n) jobs = n;
+  pthread_t th[64];
+  int started = 0;
+  for (int k = 0; jobs > 1 && k < jobs && k < 64; ++k)
+    if (pthread_create(&th[started], NULL, worker, &P) == 0) ++started;
+  if (started == 0) worker(&P);
+  for (int k = 0; k < started; ++k) pthread_join(th[k], NULL);
+  pthread_mutex_destroy(&P.mu);
+  for (int i = 0; i < n; ++i)
+    if (t[i].rc != HT_OK) {
+      snprintf(c->errmsg, sizeof c->errmsg, "%s", t[i].err);
+      return t[i].rc;
+    }
+  return HT_OK;
+}
+
+/*------------------------------------------------------------- the fit */
+
+typedef struct fitctx {
+  ht_calib* c;
+  int jobs;
+  int failed;   /* a run failed inside the solver: its code */
+  double xlast[HT_CALIB_MAX_PARAMS]; /* the last point f was run at ... */
+  double* flast;                     /* ... and its weighted residuals   */
+  int have_last;
+} fitctx;
+
+static void weighted(const ht_calib* c, const double* model, double* r) {
+  for (int i = 0; i < c->nm; ++i) {
+    const meas* m = &c->m[i];
+    for (int k = 0; k < m->n; ++k)
+      r[m->off + k] = (model[m->off + k] - m->y[k]) / m->sigma;
+  }
+}
+
+/* Model values at the parameter vectors P[0..nv-1] (each np long) into
+ * M[v * nres ...]: nv * ng runs in parallel. */
+static int eval_many(fitctx* F, const double* P, int nv, double* M) {
+  ht_calib* c = F->c;
+  task* t = calloc((size_t)(nv * c->ng), sizeof *t);
+  if (!t) return HT_ENOMEM;
+  for (int v = 0; v < nv; ++v)
+    for (int g = 0; g < c->ng; ++g)
+      t[v * c->ng + g] = (task){.p = P + (size_t)v * c->np, .g = g, .model = M + (size_t)v * c->nres};
+  const int rc = run_tasks(c, t, nv * c->ng, F->jobs);
+  free(t);
+  pthread_mutex_lock(&c->mu);
+  c->sum.evaluations += nv;
+  pthread_mutex_unlock(&c->mu);
+  return rc;
+}
+
+static void params_of(const ht_calib* c, const gsl_vector* x, double* p) {
+  for (int j = 0; j < c->np; ++j) p[j] = p_of_x(&c->p[j], gsl_vector_get(x, (size_t)j));
+}
+
+static int f_cb(const gsl_vector* x, void* user, gsl_vector* f) {
+  fitctx* F = user;
+  ht_calib* c = F->c;
+  double p[HT_CALIB_MAX_PARAMS];
+  params_of(c, x, p);
+  double* model = malloc((size_t)c->nres * sizeof *model);
+  if (!model) return GSL_ENOMEM;
+  const int rc = eval_many(F, p, 1, model);
+  if (rc == HT_OK) {
+    weighted(c, model, f->data);
+    /* GSL asks for the Jacobian at the point it accepted, which is the last
+     * one f was run at: the columns then need only their own runs */
+    if (F->flast) {
+      memcpy(F->flast, f->data, (size_t)c->nres * sizeof *F->flast);
+      for (int j = 0; j < c->np; ++j) F->xlast[j] = gsl_vector_get(x, (size_t)j);
+      F->have_last = 1;
+    }
+  }
+  free(model);
+  if (rc != HT_OK) {
+    F->failed = rc;
+    return GSL_EBADFUNC;
+  }
+  return GSL_SUCCESS;
+}
+
+/* Forward differences in x: the columns' runs in parallel (and f at x when
+ * it is not the point f was last run at). */
+static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
+  fitctx* F = user;
+  ht_calib* c = F->c;
+  const int np = c->np, m = c->nres;
+  int reuse = F->have_last && F->flast;
+  for (int j = 0; reuse && j < np; ++j) reuse = F->xlast[j] == gsl_vector_get(x, (size_t)j);
+  const int v0 = reuse ? 1 : 0; /* first vector to run */
+  double* P = malloc((size_t)(np + 1) * (size_t)np * sizeof *P);
+  double* M = malloc((size_t)(np + 1) * (size_t)m * sizeof *M);
+  double* r0 = malloc((size_t)m * sizeof *r0);
+  double* r1 = malloc((size_t)m * sizeof *r1);
+  double h[HT_CALIB_MAX_PARAMS];
+  int rc = (P && M && r0 && r1) ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) {
+    for (int v = 0; v <= np; ++v)
+      for (int j = 0; j < np; ++j) {
+        const double x0 = gsl_vector_get(x, (size_t)j);
+        double xj = x0;
+        if (v > 0 && j == v - 1) {
+          xj = x0 + c->fd_step * fmax(1.0, fabs(x0));
+          h[j] = xj - x0; /* the step as represented */
+        }
+        P[(size_t)v * np + j] = p_of_x(&c->p[j], xj);
+      }
+    rc = eval_many(F, P + (size_t)v0 * np, np + 1 - v0, M + (size_t)v0 * m);
+  }
+  if (rc == HT_OK) {
+    if (reuse)
+      memcpy(r0, F->flast, (size_t)m * sizeof *r0);
+    else
+      weighted(c, M, r0);
+    for (int j = 0; j < np; ++j) {
+      weighted(c, M + (size_t)(j + 1) * m, r1);
+      for (int i = 0; i < m; ++i) gsl_matrix_set(J, (size_t)i, (size_t)j, (r1[i] - r0[i]) / h[j]);
+    }
+  }
+  free(P), free(M), free(r0), free(r1);
+  if (rc != HT_OK) {
+    F->failed = rc;
+    return GSL_EBADFUNC;
+  }
+  return GSL_SUCCESS;
+}
+
+/* The Jacobian of the weighted residuals in the physical parameters at p
+ * (forward differences, stepping inwards from a bound). */
+static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */) {
+  ht_calib* c = F->c;
+  const int np = c->np, m = c->nres;
+  double* P = malloc((size_t)(np + 1) * (size_t)np * sizeof *P);
+  double* M = malloc((size_t)(np + 1) * (size_t)m * sizeof *M);
+  double* r0 = malloc((size_t)m * sizeof *r0);
+  double* r1 = malloc((size_t)m * sizeof *r1);
+  double h[HT_CALIB_MAX_PARAMS];
+  int rc = (P && M && r0 && r1) ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) {
+    for (int v = 0; v <= np; ++v)
+      for (int j = 0; j < np; ++j) P[(size_t)v * np + j] = p[j];
+    for (int j = 0; j < np; ++j) {
+      const cparam* q = &c->p[j];
+      double d = c->fd_step * (q->log_scale ? p[j] : fmin(q->hi - q->lo, fmax(fabs(p[j]), 1e-3 * (q->hi - q->lo))));
+      if (p[j] + d > q->hi) d = -d;
+      if (p[j] + d < q->lo) d = 0.5 * (q->hi - p[j]);
+      h[j] = d;
+      P[(size_t)(j + 1) * np + j] = p[j] + d;
+    }
+    rc = eval_many(F, P, np + 1, M);
+  }
+  if (rc == HT_OK) {
+    weighted(c, M, r0);
+    for (int j = 0; j < np; ++j) {
+      weighted(c, M + (size_t)(j + 1) * m, r1);
+      for (int i = 0; i < m; ++i) Jp[(size_t)i * np + j] = (r1[i] - r0[i]) / h[j];
+    }
+  }
+  free(P), free(M), free(r0), free(r1);
+  return rc;
+}
+
+/* Covariance, standard errors, correlations and unidentifiable groups from
+ * the physical Jacobian. */
+static void covariance(ht_calib* c, const double* Jp, double s2) {
+  const int np = c->np, m = c->nres;
+  gsl_matrix* A = gsl_matrix_calloc((size_t)np, (size_t)np);
+  gsl_matrix* V = gsl_matrix_alloc((size_t)np, (size_t)np);
+  gsl_vector* L = gsl_vector_alloc((size_t)np);
+  gsl_eigen_symmv_workspace* ws = gsl_eigen_symmv_alloc((size_t)np);
+  double d[HT_CALIB_MAX_PARAMS];
+  int noeffect[HT_CALIB_MAX_PARAMS] = {0};
+  for (int a = 0; a < np; ++a)
+    for (int b = 0; b < np; ++b) {
+      double s = 0;
+      for (int i = 0; i < m; ++i) s += Jp[(size_t)i * np + a] * Jp[(size_t)i * np + b];
+      gsl_matrix_set(A, (size_t)a, (size_t)b, s);
+    }
+  for (int a = 0; a < np; ++a) {
+    d[a] = sqrt(gsl_matrix_get(A, (size_t)a, (size_t)a));
+    if (!(d[a] > 0)) {
+      noeffect[a] = 1;
+      d[a] = 1;
+    }
+  }
+  for (int a = 0; a < np; ++a)
+    for (int b = 0; b < np; ++b)
+      gsl_matrix_set(A, (size_t)a, (size_t)b,
+                     noeffect[a] || noeffect[b] ? (a == b) : gsl_matrix_get(A, (size_t)a, (size_t)b) / (d[a] * d[b]));
+  gsl_eigen_symmv(A, L, V, ws);
+  gsl_eigen_symmv_sort(L, V, GSL_EIGEN_SORT_VAL_DESC);
+  const double lmax = gsl_vector_get(L, 0);
+  /* scaled inverse: sum over kept directions; dropped ones make their
+   * parameters undetermined */
+  double Ci[HT_CALIB_MAX_PARAMS][HT_CALIB_MAX_PARAMS] = {{0}};
+  int undetermined[HT_CALIB_MAX_PARAMS] = {0};
+  c->ngroups = 0;
+  for (int k = 0; k < np; ++k) {
+    const double l = gsl_vector_get(L, (size_t)k);
+    if (l > 1e-14 * lmax) {
+      for (int a = 0; a < np; ++a)
+        for (int b = 0; b < np; ++b)
+          Ci[a][b] += gsl_matrix_get(V, (size_t)a, (size_t)k) * gsl_matrix_get(V, (size_t)b, (size_t)k) / l;
+    } else {
+      for (int a = 0; a < np; ++a)
+        if (fabs(gsl_matrix_get(V, (size_t)a, (size_t)k)) > 0.1) undetermined[a] = 1;
+    }
+    if (l < 1e-10 * lmax && c->ngroups < 8) {
+      c->sum.near_singular = 1;
+      char* o = c->groups[c->ngroups];
+      size_t len = 0;
+      o[0] = '\0';
+      int cnt = 0;
+      for (int a = 0; a < np; ++a)
+        if (fabs(gsl_matrix_get(V, (size_t)a, (size_t)k)) > 0.1 && !noeffect[a])
+          len += (size_t)snprintf(o + len, len < 512 ? 512 - len : 0, "%s%s", cnt++ ? ", " : "", c->p[a].name);
+      if (cnt >= 2) {
+        snprintf(o + len, len < 512 ? 512 - len : 0,
+                 " (J^T W J near singular: eigenvalue ratio %.2g)", l / lmax);
+        c->ngroups++;
+      }
+    }
+  }
+  for (int a = 0; a < np; ++a) {
+    if (noeffect[a]) {
+      c->p[a].se = INFINITY;
+      if (c->ngroups < 8)
+        snprintf(c->groups[c->ngroups++], 512, "%s (no effect on any measurement)", c->p[a].name);
+      continue;
+    }
+    c->p[a].se = undetermined[a] ? INFINITY : sqrt(s2 * Ci[a][a]) / d[a];
+  }
+  for (int a = 0; a < np; ++a)
+    for (int b = 0; b < np; ++b) {
+      double r = (a == b) ? 1.0 : NAN;
+      if (a != b && !noeffect[a] && !noeffect[b] && Ci[a][a] > 0 && Ci[b][b] > 0)
+        r = Ci[a][b] / sqrt(Ci[a][a] * Ci[b][b]);
+      c->corr[a * np + b] = r;
+    }
+  for (int a = 0; a < np; ++a)
+    for (int b = a + 1; b < np; ++b) {
+      const double r = c->corr[a * np + b];
+      if (fabs(r) > 0.95 && c->ngroups < 8)
+        snprintf(c->groups[c->ngroups++], 512, "%s and %s (correlation %.4f)", c->p[a].name,
+                 c->p[b].name, r);
+    }
+  gsl_eigen_symmv_free(ws);
+  gsl_vector_free(L);
+  gsl_matrix_free(V);
+  gsl_matrix_free(A);
+}
+
+void ht_calib_options_default(ht_calib_options* o) {
+  memset(o, 0, sizeof *o);
+  o->jobs = 1;
+  o->max_iter = 50;
+  o->geodesic = 0;
+  o->xtol = 1e-6;
+  o->gtol = 1e-8;
+  o->ftol = 0.0;
+}
+
+static double sumsq(const double* r, int n) {
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += r[i] * r[i];
+  return s;
+}
+
+int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
+  if (!c) return HT_EINVAL;
+  ht_calib_options o;
+  if (opt)
+    o = *opt;
+  else
+    ht_calib_options_default(&o);
+  if (o.jobs < 1) o.jobs = 1;
+  const double wall0 = now_s();
+  const int np = c->np, m = c->nres;
+  memset(&c->sum, 0, sizeof c->sum);
+  for (int j = 0; j < np; ++j) {
+    c->p[j].eval_min = INFINITY;
+    c->p[j].eval_max = -INFINITY;
+  }
+  free(c->r_init), free(c->r_final), free(c->corr);
+  c->r_init = malloc((size_t)m * sizeof *c->r_init);
+  c->r_final = malloc((size_t)m * sizeof *c->r_final);
+  c->corr = malloc((size_t)np * (size_t)np * sizeof *c->corr);
+  double* Jp = malloc((size_t)m * (size_t)np * sizeof *Jp);
+  if (!c->r_init || !c->r_final || !c->corr || !Jp) {
+    free(Jp);
+    snprintf(c->errmsg, sizeof c->errmsg, "out of memory");
+    return HT_ENOMEM;
+  }
+  fitctx F = {.c = c, .jobs = o.jobs};
+  double p0[HT_CALIB_MAX_PARAMS];
+  for (int j = 0; j < np; ++j) p0[j] = c->p[j].initial;
+  /* the start: its model values (and a clear message if a run fails) */
+  int rc = eval_many(&F, p0, 1, c->r_init);
+  if (rc != HT_OK) {
+    free(Jp);
+    return rc;
+  }
+  double* w0 = malloc((size_t)m * sizeof *w0);
+  if (!w0) {
+    free(Jp);
+    return HT_ENOMEM;
+  }
+  weighted(c, c->r_init, w0);
+  c->sum.cost_initial = sumsq(w0, m);
+  free(w0);
+  if (o.progress) o.progress(c, 0, c->sum.cost_initial, o.user);
+
+  gsl_set_error_handler_off();
+  gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
+  fp.trs = o.geodesic ? gsl_multifit_nlinear_trs_lmaccel : gsl_multifit_nlinear_trs_lm;
+  gsl_multifit_nlinear_workspace* W =
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, (size_t)m, (size_t)np);
+  gsl_vector* x = gsl_vector_alloc((size_t)np);
+  F.flast = malloc((size_t)m * sizeof *F.flast);
+  if (!W || !x || !F.flast) {
+    if (W) gsl_multifit_nlinear_free(W);
+    if (x) gsl_vector_free(x);
+    free(F.flast);
+    free(Jp);
+    return HT_ENOMEM;
+  }
+  for (int j = 0; j < np; ++j) gsl_vector_set(x, (size_t)j, x_of_p(&c->p[j], p0[j]));
+  gsl_multifit_nlinear_fdf fdf = {.f = f_cb, .df = df_cb, .fvv = NULL, .n = (size_t)m,
+                                  .p = (size_t)np, .params = &F};
+  int st = gsl_multifit_nlinear_init(x, &fdf, W);
+  snprintf(c->status, sizeof c->status, "iteration limit (%d)", o.max_iter);
+  int iter = 0;
+  while (st == GSL_SUCCESS && iter < o.max_iter) {
+    st = gsl_multifit_nlinear_iterate(W);
+    if (F.failed) break;
+    if (st == GSL_ENOPROG) { /* no step lowers the cost: at the optimum to rounding */
+      snprintf(c->status, sizeof c->status, "converged (no further decrease)");
+      st = GSL_SUCCESS;
+      ++iter;
+      break;
+    }
+    if (st != GSL_SUCCESS) break;
+    ++iter;
+    const gsl_vector* f = gsl_multifit_nlinear_residual(W);
+    double chi2;
+    gsl_blas_ddot(f, f, &chi2);
+    if (o.progress) {
+      double pc[HT_CALIB_MAX_PARAMS];
+      params_of(c, gsl_multifit_nlinear_position(W), pc);
+      for (int j = 0; j < np; ++j) c->p[j].value = pc[j];
+      o.progress(c, iter, chi2, o.user);
+    }
+    int info = 0;
+    const int t = gsl_multifit_nlinear_test(o.xtol, o.gtol, o.ftol, &info, W);
+    if (t == GSL_SUCCESS) {
+      snprintf(c->status, sizeof c->status, "converged (%s)",
+               info == 1 ? "small step" : info == 2 ? "small gradient" : "small change of cost");
+      break;
+    }
+  }
+  if (F.failed || st != GSL_SUCCESS) {
+    rc = F.failed ? F.failed : HT_ESOLVER;
+    if (!F.failed)
+      snprintf(c->errmsg, sizeof c->errmsg, "%s: the solver stopped: %s", c->path, gsl_strerror(st));
+    gsl_multifit_nlinear_free(W);
+    gsl_vector_free(x);
+    free(Jp);
+    free(F.flast);
+    return rc;
+  }
+  free(F.flast);
+  F.flast = NULL;
+  c->sum.iterations = iter;
+  double p[HT_CALIB_MAX_PARAMS];
+  params_of(c, gsl_multifit_nlinear_position(W), p);
+  gsl_multifit_nlinear_free(W);
+  gsl_vector_free(x);
+  for (int j = 0; j < np; ++j) c->p[j].value = p[j];
+  /* the end: model values and the Jacobian in the parameters (one batch) */
+  rc = eval_many(&F, p, 1, c->r_final);
+  if (rc == HT_OK) rc = jac_physical(&F, p, Jp);
+  if (rc != HT_OK) {
+    free(Jp);
+    return rc;
+  }
+  double* wf = malloc((size_t)m * sizeof *wf);
+  if (!wf) {
+    free(Jp);
+    return HT_ENOMEM;
+  }
+  weighted(c, c->r_final, wf);
+  c->sum.cost_final = sumsq(wf, m);
+  free(wf);
+  c->sum.chi2_reduced = m > np ? c->sum.cost_final / (m - np) : NAN;
+  covariance(c, Jp, m > np ? c->sum.chi2_reduced : 1.0);
+  free(Jp);
+  c->sum.wall_s = now_s() - wall0;
+  c->fitted = 1;
+  return HT_OK;
+}
+
+/*------------------------------------------------------------ accessors */
+
+const char* ht_calib_errmsg(const ht_calib* c) { return c ? c->errmsg : "no calibration"; }
+const char* ht_calib_status(const ht_calib* c) { return c && c->fitted ? c->status : "not fitted"; }
+int ht_calib_param_count(const ht_calib* c) { return c ? c->np : 0; }
+const char* ht_calib_param_name(const ht_calib* c, int i) {
+  return c && i >= 0 && i < c->np ? c->p[i].name : NULL;
+}
+
+int ht_calib_param_get(const ht_calib* c, int i, ht_calib_param* out) {
+  if (!c || !out || i < 0 || i >= c->np) return HT_EINVAL;
+  const cparam* q = &c->p[i];
+  *out = (ht_calib_param){q->lo, q->hi, q->log_scale, q->initial, q->value, q->se, q->eval_min, q->eval_max};
+  return HT_OK;
+}
+
+double ht_calib_correlation(const ht_calib* c, int i, int j) {
+  if (!c || !c->fitted || i < 0 || j < 0 || i >= c->np || j >= c->np) return NAN;
+  return c->corr[i * c->np + j];
+}
+
+int ht_calib_unidentifiable(const ht_calib* c, int k, char* out, size_t n) {
+  if (!c || !c->fitted) return 0;
+  if (out && n && k >= 0 && k < c->ngroups) snprintf(out, n, "%s", c->groups[k]);
+  return c->ngroups;
+}
+
+int ht_calib_residual_count(const ht_calib* c) { return c ? c->nres : 0; }
+
+/* Measurement of residual i, and its sample index. */
+static const meas* meas_of(const ht_calib* c, int i, int* k) {
+  for (int j = 0; j < c->nm; ++j)
+    if (i >= c->m[j].off && i < c->m[j].off + c->m[j].n) {
+      *k = i - c->m[j].off;
+      return &c->m[j];
+    }
+  return NULL;
+}
+
+int ht_calib_residual_get(const ht_calib* c, int i, ht_calib_residual* r) {
+  if (!c || !r || i < 0 || i >= c->nres) return HT_EINVAL;
+  int k = 0;
+  const meas* m = meas_of(c, i, &k);
+  r->name = m->name;
+  r->target = m->y[k];
+  r->sigma = m->sigma;
+  r->initial = c->r_init ? c->r_init[i] : NAN;
+  r->final_ = c->fitted ? c->r_final[i] : NAN;
+  return HT_OK;
+}
+
+int ht_calib_get_summary(const ht_calib* c, ht_calib_summary* s) {
+  if (!c || !s) return HT_EINVAL;
+  *s = c->sum;
+  return HT_OK;
+}
+
+int ht_calib_series_count(const ht_calib* c) {
+  int n = 0;
+  for (int j = 0; c && j < c->nm; ++j) n += c->m[j].kind == M_SERIES;
+  return n;
+}
+
+static const meas* series_at(const ht_calib* c, int k) {
+  for (int j = 0; c && j < c->nm; ++j)
+    if (c->m[j].kind == M_SERIES && k-- == 0) return &c->m[j];
+  return NULL;
+}
+
+const char* ht_calib_series_name(const ht_calib* c, int k) {
+  const meas* m = series_at(c, k);
+  return m ? m->name : NULL;
+}
+
+/*------------------------------------------------------------- writers */
+
+static void jnum(FILE* f, double v) {
+  if (isfinite(v))
+    fprintf(f, "%.10g", v);
+  else
+    fputs("null", f);
+}
+
+static void jstr(FILE* f, const char* s) {
+  fputc('"', f);
+  for (; *s; ++s) {
+    const unsigned char ch = (unsigned char)*s;
+    if (ch == '"' || ch == '\\')
+      fprintf(f, "\\%c", ch);
+    else if (ch < 0x20)
+      fprintf(f, "\\u%04x", ch);
+    else
+      fputc(ch, f);
+  }
+  fputc('"', f);
+}
+
+int ht_calib_write_report(const ht_calib* c, FILE* f) {
+  if (!c || !f || !c->fitted) return HT_EINVAL;
+  fputs("{\n  \"targets\": ", f);
+  jstr(f, c->path);
+  fputs(",\n  \"status\": ", f);
+  jstr(f, c->status);
+  fputs(",\n  \"parameters\": {", f);
+  for (int j = 0; j < c->np; ++j) {
+    fprintf(f, "%s\n    ", j ? "," : "");
+    jstr(f, c->p[j].name);
+    fputs(": {\"value\": ", f);
+    jnum(f, c->p[j].value);
+    fputs(", \"stderr\": ", f);
+    jnum(f, c->p[j].se);
+    fputs(", \"initial\": ", f);
+    jnum(f, c->p[j].initial);
+    fputs("}", f);
+  }
+  fputs("\n  },\n  \"bounds\": {", f);
+  for (int j = 0; j < c->np; ++j) {
+    const cparam* q = &c->p[j];
+    fprintf(f, "%s\n    ", j ? "," : "");
+    jstr(f, q->name);
+    fputs(": {\"lo\": ", f);
+    jnum(f, q->lo);
+    fputs(", \"hi\": ", f);
+    jnum(f, q->hi);
+    fprintf(f, ", \"log\": %s, \"evaluated_min\": ", q->log_scale ? "true" : "false");
+    jnum(f, q->eval_min);
+    fputs(", \"evaluated_max\": ", f);
+    jnum(f, q->eval_max);
+    fputs("}", f);
+  }
+  fputs("\n  },\n  \"cost_initial\": ", f);
+  jnum(f, c->sum.cost_initial);
+  fputs(",\n  \"cost_final\": ", f);
+  jnum(f, c->sum.cost_final);
+  fputs(",\n  \"chi2_reduced\": ", f);
+  jnum(f, c->sum.chi2_reduced);
+  fprintf(f, ",\n  \"degrees_of_freedom\": %d", c->nres - c->np);
+  fputs(",\n  \"residuals\": [", f);
+  for (int i = 0; i < c->nres; ++i) {
+    ht_calib_residual r;
+    ht_calib_residual_get(c, i, &r);
+    int k = 0;
+    const meas* m = meas_of(c, i, &k);
+    fprintf(f, "%s\n    {\"name\": ", i ? "," : "");
+    if (m->kind == M_SERIES) {
+      char nm[192];
+      snprintf(nm, sizeof nm, "%s[t=%g]", m->name, m->t[k]);
+      jstr(f, nm);
+    } else {
+      jstr(f, m->name);
+    }
+    fputs(", \"target\": ", f);
+    jnum(f, r.target);
+    fputs(", \"sigma\": ", f);
+    jnum(f, r.sigma);
+    fputs(", \"initial\": ", f);
+    jnum(f, r.initial);
+    fputs(", \"final\": ", f);
+    jnum(f, r.final_);
+    fputs("}", f);
+  }
+  fprintf(f, "\n  ],\n  \"evaluations\": %ld,\n  \"runs\": %ld,\n  \"iterations\": %d,\n"
+             "  \"runs_outside_bounds\": %ld,\n  \"near_singular\": %s,\n  \"wall_s\": ",
+          c->sum.evaluations, c->sum.runs, c->sum.iterations, c->sum.outside,
+          c->sum.near_singular ? "true" : "false");
+  jnum(f, c->sum.wall_s);
+  fputs(",\n  \"correlation\": {\"names\": [", f);
+  for (int j = 0; j < c->np; ++j) {
+    if (j) fputs(", ", f);
+    jstr(f, c->p[j].name);
+  }
+  fputs("], \"matrix\": [", f);
+  for (int a = 0; a < c->np; ++a) {
+    fputs(a ? ", [" : "[", f);
+    for (int b = 0; b < c->np; ++b) {
+      if (b) fputs(", ", f);
+      jnum(f, c->corr[a * c->np + b]);
+    }
+    fputs("]", f);
+  }
+  fputs("]},\n  \"unidentifiable\": [", f);
+  for (int k = 0; k < c->ngroups; ++k) {
+    if (k) fputs(", ", f);
+    jstr(f, c->groups[k]);
+  }
+  fputs("]\n}\n", f);
+  return ferror(f) ? HT_EFILE : HT_OK;
+}
+
+int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
+  if (!c || !f || !c->fitted) return HT_EINVAL;
+  char date[64] = "";
+  const time_t now = time(NULL);
+  struct tm tm;
+  if (gmtime_r(&now, &tm)) strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", &tm);
+  fprintf(f, "# hydrotherm %s calibrate: parameters fitted to %s\n", ht_version(), c->path);
+  fprintf(f, "# %d measurements (%d residuals):", c->nm, c->nres);
+  for (int j = 0; j < c->nm; ++j) fprintf(f, "%s %s", j ? "," : "", c->m[j].name);
+  fprintf(f, "\n# cost %.6g -> %.6g (chi2/dof %.4g), %d iterations, %ld evaluations, %s\n",
+          c->sum.cost_initial, c->sum.cost_final, c->sum.chi2_reduced, c->sum.iterations,
+          c->sum.evaluations, c->status);
+  fprintf(f, "# %s\n# a parameter overlay: loaded over a scenario, it sets these keys only\n", date);
+  fputs("params:\n", f);
+  for (int j = 0; j < c->np; ++j)
+    fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].name, c->p[j].value,
+            c->p[j].se, c->p[j].initial);
+  return ferror(f) ? HT_EFILE : HT_OK;
+}
+
+int ht_calib_write_series(const ht_calib* c, int k, FILE* f) {
+  const meas* m = series_at(c, k);
+  if (!m || !f || !c->fitted) return HT_EINVAL;
+  char nm[128];
+  snprintf(nm, sizeof nm, "%s", m->name);
+  for (char* s = nm; *s; ++s)
+    if (*s == '_' || *s == ',' || *s == ' ') *s = '-';
+  fprintf(f, "t_s,%s_measured,%s_initial,%s_fitted\n", nm, nm, nm);
+  for (int i = 0; i < m->n; ++i)
+    fprintf(f, "%.10g,%.10g,%.10g,%.10g\n", m->t[i], m->y[i], c->r_init[m->off + i],
+            c->r_final[m->off + i]);
+  return ferror(f) ? HT_EFILE : HT_OK;
+}

@@ -1,0 +1,575 @@
+/* targets.c -- reads a calibration's targets file (docs/calibrate.md).
+ *
+ *   parameters:                      # keys of `hydrotherm params`
+ *     k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.03}
+ *     C_engine_JK: {lo: 3e4, hi: 3e5, log: true}
+ *   options: {fd_step: 1e-3}         # optional
+ *   measurements:
+ *     - {name: e_ss, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.05}
+ *     - {name: fan, scenario: s.yaml, metric: mean, signal: fan_rpm, window: [1500, 2000],
+ *        target: 600, sigma: 20, set: {Q_in_W: 11290}}
+ *     - {name: Te, scenario: s.yaml, series: log.csv, signal: T_engine_K, column: T_engine_K,
+ *        window: [0, 300], stride: 10, sigma: 0.02}
+ * Paths are relative to the targets file.  Errors go through the scenario
+ * loader's helpers (ht_yaml.h): one line "FILE:LINE: key 'KEY': ...".
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "calib.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config.h"
+#include "ht_yaml.h"
+
+typedef struct tl {
+  const char* path;
+  yaml_document_t* doc;
+  ht_calib* c;
+  char* err;
+  size_t errlen;
+} tl;
+
+#define FAIL(L, at, key, ...) ht_yaml_error((L)->path, (at), (key), (L)->err, (L)->errlen, __VA_ARGS__)
+
+static const yaml_node_t* node(tl* L, int id) { return yaml_document_get_node(L->doc, id); }
+
+/* Finds `key` in a mapping: the value node (and the key node in *kn), or NULL. */
+static const yaml_node_t* get(tl* L, const yaml_node_t* map, const char* key,
+                              const yaml_node_t** kn) {
+  for (yaml_node_pair_t* p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top; ++p) {
+    const char* k = ht_yaml_scalar(node(L, p->key));
+    if (k && strcmp(k, key) == 0) {
+      if (kn) *kn = node(L, p->key);
+      return node(L, p->value);
+    }
+  }
+  return NULL;
+}
+
+/* Every key of map is one of `allowed` (space separated) and given once. */
+static int check_fields(tl* L, const yaml_node_t* map, const char* what, const char* allowed) {
+  for (yaml_node_pair_t* p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top; ++p) {
+    const yaml_node_t* kn = node(L, p->key);
+    const char* k = ht_yaml_scalar(kn);
+    if (!k) return FAIL(L, kn, what, "a key is %s: expected one of %s", ht_yaml_kind(kn), allowed);
+    const size_t kl = strlen(k);
+    int ok = 0;
+    for (const char* a = allowed; *a;) {
+      const char* e = strchr(a, ' ');
+      const size_t al = e ? (size_t)(e - a) : strlen(a);
+      if (al == kl && strncmp(a, k, kl) == 0) ok = 1;
+      a += al + (e ? 1 : 0);
+    }
+    if (!ok) return FAIL(L, kn, what, "unknown field '%s': expected one of %s", k, allowed);
+    for (yaml_node_pair_t* q = map->data.mapping.pairs.start; q < p; ++q) {
+      const char* k2 = ht_yaml_scalar(node(L, q->key));
+      if (k2 && strcmp(k2, k) == 0)
+        return FAIL(L, kn, what, "field '%s' given twice (first at line %lu): expected one value",
+                    k, (unsigned long)node(L, q->key)->start_mark.line + 1);
+    }
+  }
+  return HT_OK;
+}
+
+/* A number field; *given = 0 when absent (required: an error). */
+static int num(tl* L, const yaml_node_t* map, const char* what, const char* field, int required,
+               double lo, double hi, double* out, int* given) {
+  const yaml_node_t* kn = NULL;
+  const yaml_node_t* v = get(L, map, field, &kn);
+  if (given) *given = v != NULL;
+  if (!v) {
+    if (required) return FAIL(L, map, what, "lacks '%s': expected %s: a number", field, field);
+    return HT_OK;
+  }
+  const char* text = ht_yaml_scalar(v);
+  double x;
+  if (ht_yaml_number(text, &x) != 0)
+    return FAIL(L, v, what, "%s: '%s' is not a number: expected a number in [%g, %g]", field,
+                text ? text : ht_yaml_kind(v), lo, hi);
+  if (x < lo || x > hi)
+    return FAIL(L, v, what, "%s = %g is out of range: expected %g <= %s <= %g", field, x, lo,
+                field, hi);
+  *out = x;
+  return HT_OK;
+}
+
+static int str(tl* L, const yaml_node_t* map, const char* what, const char* field, int required,
+               char* out, size_t n, const yaml_node_t** at) {
+  const yaml_node_t* v = get(L, map, field, NULL);
+  if (at) *at = v;
+  if (!v) {
+    if (required) return FAIL(L, map, what, "lacks '%s': expected %s: a name", field, field);
+    return HT_OK;
+  }
+  const char* text = ht_yaml_scalar(v);
+  if (!text || !*text)
+    return FAIL(L, v, what, "%s: got %s: expected a name", field, text ? "nothing" : ht_yaml_kind(v));
+  if (strlen(text) >= n)
+    return FAIL(L, v, what, "%s: too long: expected at most %zu characters", field, n - 1);
+  snprintf(out, n, "%s", text);
+  return HT_OK;
+}
+
+/* A path relative to the targets file. */
+static void relative(const char* base, const char* p, char* out, size_t n) {
+  const char* slash = strrchr(base, '/');
+  if (p[0] == '/' || !slash)
+    snprintf(out, n, "%s", p);
+  else
+    snprintf(out, n, "%.*s/%s", (int)(slash - base), base, p);
+}
+
+/*------------------------------------------------------------ parameters */
+
+static int read_params(tl* L, const yaml_node_t* pv) {
+  ht_calib* c = L->c;
+  if (pv->type != YAML_MAPPING_NODE)
+    return FAIL(L, pv, "parameters", "got %s: expected a mapping of KEY: {lo: .., hi: ..}",
+                ht_yaml_kind(pv));
+  for (yaml_node_pair_t* p = pv->data.mapping.pairs.start; p < pv->data.mapping.pairs.top; ++p) {
+    const yaml_node_t* kn = node(L, p->key);
+    const yaml_node_t* vn = node(L, p->value);
+    const char* key = ht_yaml_scalar(kn);
+    if (!key) return FAIL(L, kn, "parameters", "a key is %s: expected a parameter name", ht_yaml_kind(kn));
+    const ht_key_info* k = ht_key_find(key);
+    if (!k) return ht_yaml_unknown_key(L->path, kn, key, NULL, L->err, L->errlen);
+    int id = 0;
+    while (ht_key_at(id) != k) ++id;
+    if (ht_key_enum_count(id) > 0)
+      return FAIL(L, kn, key, "an enumerated key cannot be fitted: expected a continuous parameter");
+    for (int i = 0; i < c->np; ++i)
+      if (strcmp(c->p[i].name, key) == 0)
+        return FAIL(L, kn, key, "given twice: expected each parameter once");
+    if (c->np >= HT_CALIB_MAX_PARAMS)
+      return FAIL(L, kn, key, "too many parameters: expected at most %d", HT_CALIB_MAX_PARAMS);
+    if (vn->type != YAML_MAPPING_NODE)
+      return FAIL(L, vn, key, "got %s: expected {lo: L, hi: H} (optional log: true, initial: V)",
+                  ht_yaml_kind(vn));
+    int rc = check_fields(L, vn, key, "lo hi log initial");
+    if (rc) return rc;
+    cparam* q = &c->p[c->np];
+    memset(q, 0, sizeof *q);
+    snprintf(q->name, sizeof q->name, "%s", key);
+    int given = 0;
+    if ((rc = num(L, vn, key, "lo", 1, k->min, k->max, &q->lo, NULL)) ||
+        (rc = num(L, vn, key, "hi", 1, k->min, k->max, &q->hi, NULL)))
+      return rc;
+    if (!(q->hi > q->lo))
+      return FAIL(L, vn, key, "lo = %g, hi = %g: expected lo < hi", q->lo, q->hi);
+    const yaml_node_t* lg = get(L, vn, "log", NULL);
+    if (lg) {
+      const char* t = ht_yaml_scalar(lg);
+      if (t && (!strcmp(t, "true") || !strcmp(t, "yes") || !strcmp(t, "1")))
+        q->log_scale = 1;
+      else if (!t || (strcmp(t, "false") && strcmp(t, "no") && strcmp(t, "0")))
+        return FAIL(L, lg, key, "log: '%s': expected true or false", t ? t : ht_yaml_kind(lg));
+      if (q->log_scale && !(q->lo > 0))
+        return FAIL(L, lg, key, "log: true with lo = %g: expected lo > 0", q->lo);
+    }
+    if ((rc = num(L, vn, key, "initial", 0, k->min, k->max, &q->initial, &given))) return rc;
+    if (!given) {
+      q->initial = k->def;
+      if (!(q->initial > q->lo && q->initial < q->hi))
+        q->initial = q->log_scale ? sqrt(q->lo * q->hi) : 0.5 * (q->lo + q->hi);
+    } else if (!(q->initial > q->lo && q->initial < q->hi)) {
+      return FAIL(L, get(L, vn, "initial", NULL), key,
+                  "initial = %g: expected lo < initial < hi (%g, %g)", q->initial, q->lo, q->hi);
+    }
+    q->value = q->initial;
+    q->se = NAN;
+    q->eval_min = INFINITY;
+    q->eval_max = -INFINITY;
+    c->np++;
+  }
+  if (c->np == 0) return FAIL(L, pv, "parameters", "none given: expected at least one parameter");
+  return HT_OK;
+}
+
+/*---------------------------------------------------------- run groups */
+
+/* The group of (scenario, set:), made on first use. */
+static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml_node_t* sv,
+                    int* out) {
+  ht_calib* c = L->c;
+  char path[4096] = "";
+  if (scen[0]) relative(L->path, scen, path, sizeof path);
+  char sets[2048] = "";
+  if (sv) {
+    if (sv->type != YAML_MAPPING_NODE)
+      return FAIL(L, sv, "set", "got %s: expected a mapping KEY: VALUE", ht_yaml_kind(sv));
+    for (yaml_node_pair_t* p = sv->data.mapping.pairs.start; p < sv->data.mapping.pairs.top; ++p) {
+      const char* k = ht_yaml_scalar(node(L, p->key));
+      const char* v = ht_yaml_scalar(node(L, p->value));
+      if (!k || !v)
+        return FAIL(L, node(L, p->key), "set", "an entry is not KEY: VALUE: expected scalars");
+      const size_t len = strlen(sets);
+      snprintf(sets + len, sizeof sets - len, "%s%s=%s", len ? " " : "", k, v);
+    }
+  }
+  for (int g = 0; g < c->ng; ++g)
+    if (!strcmp(c->g[g].scenario, path) && !strcmp(c->g[g].sets, sets)) {
+      *out = g;
+      return HT_OK;
+    }
+  rgroup* ng = realloc(c->g, (size_t)(c->ng + 1) * sizeof *ng);
+  if (!ng) return FAIL(L, item, NULL, "out of memory");
+  c->g = ng;
+  rgroup* g = &c->g[c->ng];
+  memset(g, 0, sizeof *g);
+  snprintf(g->scenario, sizeof g->scenario, "%s", path);
+  snprintf(g->sets, sizeof g->sets, "%s", sets);
+  g->cfg = ht_config_create();
+  if (!g->cfg) return FAIL(L, item, NULL, "out of memory");
+  c->ng++;
+  char msg[1024];
+  if (path[0]) {
+    const int rc = ht_config_load_yaml(g->cfg, path, msg, sizeof msg);
+    if (rc != HT_OK) {
+      /* the scenario's own one-line message, prefixed by where it was named */
+      const yaml_node_t* sn = get(L, item, "scenario", NULL);
+      FAIL(L, sn, "scenario", "%s", msg);
+      return rc == HT_EFILE ? HT_EFILE : HT_EPARSE;
+    }
+  }
+  if (sv)
+    for (yaml_node_pair_t* p = sv->data.mapping.pairs.start; p < sv->data.mapping.pairs.top; ++p) {
+      const yaml_node_t* kn = node(L, p->key);
+      const char* k = ht_yaml_scalar(kn);
+      const char* v = ht_yaml_scalar(node(L, p->value));
+      if (!ht_key_find(k)) return ht_yaml_unknown_key(L->path, kn, k, NULL, L->err, L->errlen);
+      for (int i = 0; i < c->np; ++i)
+        if (!strcmp(c->p[i].name, k))
+          return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: only");
+      char arg[512];
+      snprintf(arg, sizeof arg, "%s=%s", k, v);
+      if (ht_config_set_arg(g->cfg, arg, msg, sizeof msg) != HT_OK)
+        return FAIL(L, node(L, p->value), k, "%s", msg);
+    }
+  double dur = 0;
+  ht_config_get(g->cfg, "duration_s", &dur);
+  g->t_stop = 0;
+  *out = c->ng - 1;
+  return HT_OK;
+}
+
+/*------------------------------------------------------------- CSV logs */
+
+/* Splits a CSV line in place into at most n fields; returns the count. */
+static int split(char* line, char** f, int n) {
+  int k = 0;
+  char* s = line;
+  while (k < n) {
+    f[k++] = s;
+    char* comma = strchr(s, ',');
+    if (!comma) break;
+    *comma = '\0';
+    s = comma + 1;
+  }
+  for (int i = 0; i < k; ++i) { /* trim */
+    while (isspace((unsigned char)*f[i])) ++f[i];
+    char* e = f[i] + strlen(f[i]);
+    while (e > f[i] && isspace((unsigned char)e[-1])) *--e = '\0';
+  }
+  return k;
+}
+
+#define MAX_COLS 512
+
+/* Reads column `col` of the CSV at times in [t0, t1], every stride-th row. */
+static int read_series(tl* L, const yaml_node_t* at, meas* m, const char* csv, const char* col,
+                       long stride) {
+  FILE* f = fopen(csv, "r");
+  if (!f) return FAIL(L, at, "series", "'%s': cannot open: %s", csv, strerror(errno));
+  char* line = NULL;
+  size_t cap = 0;
+  char* fld[MAX_COLS];
+  int it = -1, iy = -1, ncol = 0;
+  long lineno = 0, kept = 0, rows = 0, cap_n = 0;
+  int rc = HT_OK;
+  double tprev = -INFINITY;
+  while (getline(&line, &cap, f) > 0) {
+    ++lineno;
+    if (line[0] == '#' || line[0] == '\n' || line[0] == '\r') continue;
+    const int nf = split(line, fld, MAX_COLS);
+    if (it < 0) { /* the header */
+      ncol = nf;
+      for (int i = 0; i < nf; ++i) {
+        if (!strcmp(fld[i], "t_s")) it = i;
+        if (!strcmp(fld[i], col)) iy = i;
+      }
+      if (it < 0) {
+        rc = FAIL(L, at, "series", "'%s' line %ld: no column 't_s': expected a CSV with a t_s column",
+                  csv, lineno);
+        break;
+      }
+      if (iy < 0) {
+        rc = FAIL(L, at, "series", "'%s': no column '%s': expected one of its header's names", csv,
+                  col);
+        break;
+      }
+      continue;
+    }
+    if (nf != ncol) {
+      rc = FAIL(L, at, "series", "'%s' line %ld: %d fields: expected %d as in the header", csv,
+                lineno, nf, ncol);
+      break;
+    }
+    double t, y;
+    if (ht_yaml_number(fld[it], &t) != 0) {
+      rc = FAIL(L, at, "series", "'%s' line %ld: t_s '%s' is not a number: expected seconds", csv,
+                lineno, fld[it]);
+      break;
+    }
+    if (!(t > tprev)) {
+      rc = FAIL(L, at, "series", "'%s' line %ld: t_s = %g after %g: expected increasing times",
+                csv, lineno, t, tprev);
+      break;
+    }
+    tprev = t;
+    if (t < m->t0 || t > m->t1) continue;
+    if (ht_yaml_number(fld[iy], &y) != 0) continue; /* nan: a row without a reading */
+    if (rows++ % stride) continue;
+    if (kept >= HT_CALIB_MAX_SERIES) {
+      rc = FAIL(L, at, "series", "'%s': more than %d samples: expected fewer (stride: N)", csv,
+                HT_CALIB_MAX_SERIES);
+      break;
+    }
+    if (kept == cap_n) {
+      cap_n = cap_n ? 2 * cap_n : 256;
+      double* nt = realloc(m->t, (size_t)cap_n * sizeof *nt);
+      if (nt) m->t = nt;
+      double* ny = nt ? realloc(m->y, (size_t)cap_n * sizeof *ny) : NULL;
+      if (ny) m->y = ny;
+      if (!nt || !ny) {
+        rc = FAIL(L, at, "series", "out of memory");
+        break;
+      }
+    }
+    m->t[kept] = t;
+    m->y[kept] = y;
+    ++kept;
+  }
+  free(line);
+  fclose(f);
+  if (rc) return rc;
+  if (it < 0) return FAIL(L, at, "series", "'%s' is empty: expected a header with t_s", csv);
+  if (kept == 0)
+    return FAIL(L, at, "series", "'%s': no sample of '%s' in [%g, %g] s: expected at least one",
+                csv, col, m->t0, m->t1);
+  m->n = (int)kept;
+  return HT_OK;
+}
+
+/*---------------------------------------------------------- measurements */
+
+static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "value"};
+
+static int read_window(tl* L, const yaml_node_t* item, const char* what, double* t0, double* t1,
+                       int* given) {
+  const yaml_node_t* w = get(L, item, "window", NULL);
+  *given = w != NULL;
+  if (!w) return HT_OK;
+  if (w->type != YAML_SEQUENCE_NODE || w->data.sequence.items.top - w->data.sequence.items.start != 2)
+    return FAIL(L, w, what, "window: got %s: expected [t0, t1] in s", ht_yaml_kind(w));
+  double v[2];
+  for (int k = 0; k < 2; ++k) {
+    const char* t = ht_yaml_scalar(node(L, w->data.sequence.items.start[k]));
+    if (ht_yaml_number(t, &v[k]) != 0 || v[k] < 0)
+      return FAIL(L, w, what, "window: '%s' is not a time: expected [t0, t1] in s, t0 >= 0",
+                  t ? t : "a list");
+  }
+  if (!(v[1] >= v[0])) return FAIL(L, w, what, "window [%g, %g]: expected t0 <= t1", v[0], v[1]);
+  *t0 = v[0];
+  *t1 = v[1];
+  return HT_OK;
+}
+
+static int read_measurement(tl* L, const yaml_node_t* item, int index) {
+  ht_calib* c = L->c;
+  char what[160];
+  snprintf(what, sizeof what, "measurements[%d]", index);
+  if (item->type != YAML_MAPPING_NODE)
+    return FAIL(L, item, what, "got %s: expected a mapping {name, scenario, metric|series, ...}",
+                ht_yaml_kind(item));
+  int rc = check_fields(L, item, what,
+                        "name scenario set metric signal window t target sigma series column stride");
+  if (rc) return rc;
+  meas* nm = realloc(c->m, (size_t)(c->nm + 1) * sizeof *nm);
+  if (!nm) return FAIL(L, item, what, "out of memory");
+  c->m = nm;
+  meas* m = &c->m[c->nm++];
+  memset(m, 0, sizeof *m);
+  if ((rc = str(L, item, what, "name", 0, m->name, sizeof m->name, NULL))) return rc;
+  if (!m->name[0]) snprintf(m->name, sizeof m->name, "m%d", index);
+  snprintf(what, sizeof what, "%s", m->name);
+  for (int i = 0; i < c->nm - 1; ++i)
+    if (!strcmp(c->m[i].name, m->name))
+      return FAIL(L, get(L, item, "name", NULL), what, "name given twice: expected unique names");
+  char scen[4096] = "";
+  if ((rc = str(L, item, what, "scenario", 0, scen, sizeof scen, NULL))) return rc;
+  if ((rc = group_of(L, item, scen, get(L, item, "set", NULL), &m->group))) return rc;
+  rgroup* g = &c->g[m->group];
+  double dur = 0;
+  ht_config_get(g->cfg, "duration_s", &dur);
+
+  const yaml_node_t* mk = get(L, item, "metric", NULL);
+  const yaml_node_t* sk = get(L, item, "series", NULL);
+  if (!!mk == !!sk)
+    return FAIL(L, item, what, "%s: expected exactly one of metric: (ess_K, emax_K, pavg_W, mean, "
+                "min, max, value) or series: LOG.csv", mk ? "both metric and series" : "neither metric nor series");
+  if ((rc = num(L, item, what, "sigma", 1, 0, INFINITY, &m->sigma, NULL))) return rc;
+  if (!(m->sigma > 0))
+    return FAIL(L, get(L, item, "sigma", NULL), what, "sigma = %g: expected sigma > 0", m->sigma);
+  int have_sig = 0;
+  const yaml_node_t* sigat = NULL;
+  if ((rc = str(L, item, what, "signal", 0, m->signal, sizeof m->signal, &sigat))) return rc;
+  have_sig = m->signal[0] != 0;
+  int wgiven = 0;
+  m->t0 = 0;
+  m->t1 = dur;
+  if ((rc = read_window(L, item, what, &m->t0, &m->t1, &wgiven))) return rc;
+  if (m->t1 > dur)
+    return FAIL(L, get(L, item, "window", NULL), what,
+                "window ends at %g s after the run (duration_s %g): expected t1 <= duration_s",
+                m->t1, dur);
+
+  if (mk) {
+    const char* t = ht_yaml_scalar(mk);
+    int k = 0;
+    while (t && k < 7 && strcmp(t, k_metrics[k])) ++k;
+    if (!t || k == 7)
+      return FAIL(L, mk, what, "metric '%s': expected ess_K, emax_K, pavg_W, mean, min, max or value",
+                  t ? t : ht_yaml_kind(mk));
+    m->kind = (mkind)k;
+    if (get(L, item, "column", NULL) || get(L, item, "stride", NULL))
+      return FAIL(L, item, what, "column:/stride: belong to a series: expected them with series:");
+    if (m->kind >= M_MEAN && !have_sig)
+      return FAIL(L, item, what, "metric %s lacks 'signal': expected signal: NAME (e.g. fan_rpm)", t);
+    if (m->kind < M_MEAN && (have_sig || wgiven))
+      return FAIL(L, item, what, "metric %s is of the whole run: expected no signal: or window:", t);
+    if (m->kind == M_VALUE) {
+      int tg = 0;
+      if (wgiven) return FAIL(L, item, what, "metric value takes t: T, expected no window:");
+      if ((rc = num(L, item, what, "t", 1, 0, dur, &m->t1, &tg))) return rc;
+      m->t0 = m->t1;
+    } else if (get(L, item, "t", NULL)) {
+      return FAIL(L, item, what, "t: belongs to metric value: expected window: [t0, t1]");
+    }
+    m->n = 1;
+    m->y = malloc(sizeof *m->y);
+    if (!m->y) return FAIL(L, item, what, "out of memory");
+    if ((rc = num(L, item, what, "target", 1, -INFINITY, INFINITY, &m->y[0], NULL))) return rc;
+    if (m->kind < M_MEAN)
+      g->full = 1;
+    else if (m->t1 > g->t_stop)
+      g->t_stop = m->t1;
+  } else {
+    m->kind = M_SERIES;
+    if (!have_sig) return FAIL(L, item, what, "series lacks 'signal': expected signal: NAME");
+    if (get(L, item, "target", NULL) || get(L, item, "t", NULL))
+      return FAIL(L, item, what, "a series is its own target: expected no target: or t:");
+    char csv[512], col[64];
+    snprintf(col, sizeof col, "%s", m->signal);
+    if ((rc = str(L, item, what, "series", 1, csv, sizeof csv, NULL)) ||
+        (rc = str(L, item, what, "column", 0, col, sizeof col, NULL)))
+      return rc;
+    relative(L->path, csv, m->source, sizeof m->source);
+    double stride = 1;
+    if ((rc = num(L, item, what, "stride", 0, 1, 1e9, &stride, NULL))) return rc;
+    if (stride != floor(stride))
+      return FAIL(L, get(L, item, "stride", NULL), what, "stride %g: expected a whole number", stride);
+    if (!wgiven) m->t1 = dur;
+    if ((rc = read_series(L, sk, m, m->source, col, (long)stride))) return rc;
+    if (m->t[m->n - 1] > dur)
+      return FAIL(L, sk, what, "'%s' runs to %g s, past the run (duration_s %g): expected window: "
+                  "[t0, t1] with t1 <= duration_s", m->source, m->t[m->n - 1], dur);
+    if (m->t[m->n - 1] > g->t_stop) g->t_stop = m->t[m->n - 1];
+  }
+  /* the signal must exist: a scratch world of the group's scenario is not
+   * cheap enough here, so names are checked against the first run (fit.c) */
+  (void)sigat;
+  m->off = c->nres;
+  c->nres += m->n;
+  if (c->nres > HT_CALIB_MAX_SERIES)
+    return FAIL(L, item, what, "more than %d residuals: expected fewer (stride: N)", HT_CALIB_MAX_SERIES);
+  return HT_OK;
+}
+
+/*------------------------------------------------------------- the file */
+
+static int load_doc(tl* L, const yaml_node_t* root) {
+  if (!root || root->type != YAML_MAPPING_NODE)
+    return FAIL(L, root, NULL, "the file is %s: expected a mapping with parameters: and measurements:",
+                root ? ht_yaml_kind(root) : "empty");
+  int rc = check_fields(L, root, "targets", "name description parameters options measurements");
+  if (rc) return rc;
+  const yaml_node_t* pv = get(L, root, "parameters", NULL);
+  const yaml_node_t* mv = get(L, root, "measurements", NULL);
+  if (!pv) return FAIL(L, root, "parameters", "missing: expected parameters: {KEY: {lo: L, hi: H}}");
+  if (!mv) return FAIL(L, root, "measurements", "missing: expected measurements: [ ... ]");
+  if ((rc = read_params(L, pv))) return rc;
+  const yaml_node_t* ov = get(L, root, "options", NULL);
+  if (ov) {
+    if (ov->type != YAML_MAPPING_NODE)
+      return FAIL(L, ov, "options", "got %s: expected {fd_step: H}", ht_yaml_kind(ov));
+    if ((rc = check_fields(L, ov, "options", "fd_step")) ||
+        (rc = num(L, ov, "options", "fd_step", 0, 1e-9, 0.5, &L->c->fd_step, NULL)))
+      return rc;
+  }
+  if (mv->type != YAML_SEQUENCE_NODE)
+    return FAIL(L, mv, "measurements", "got %s: expected a list of measurements", ht_yaml_kind(mv));
+  int k = 0;
+  for (yaml_node_item_t* it = mv->data.sequence.items.start; it < mv->data.sequence.items.top; ++it)
+    if ((rc = read_measurement(L, node(L, *it), k++))) return rc;
+  if (k == 0) return FAIL(L, mv, "measurements", "empty: expected at least one measurement");
+  if (L->c->nres < L->c->np)
+    return FAIL(L, mv, "measurements", "%d residuals for %d parameters: expected at least as many "
+                "residuals as parameters", L->c->nres, L->c->np);
+  return HT_OK;
+}
+
+int ht_calib_load(const char* path, ht_calib** out, char* err, size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  if (!path || !out) return HT_EINVAL;
+  *out = NULL;
+  ht_calib* c = calloc(1, sizeof *c);
+  if (!c) return HT_ENOMEM;
+  snprintf(c->path, sizeof c->path, "%s", path);
+  c->fd_step = 1e-3;
+  pthread_mutex_init(&c->mu, NULL);
+  yaml_document_t doc;
+  int rc = ht_yaml_load_file(path, &doc, err, errlen);
+  if (rc != HT_OK) {
+    ht_calib_free(&c);
+    return rc;
+  }
+  tl L = {.path = path, .doc = &doc, .c = c, .err = err, .errlen = errlen};
+  rc = load_doc(&L, yaml_document_get_root_node(&doc));
+  yaml_document_delete(&doc);
+  if (rc != HT_OK) {
+    ht_calib_free(&c);
+    return rc;
+  }
+  *out = c;
+  return HT_OK;
+}
+
+void ht_calib_free(ht_calib** cp) {
+  if (!cp || !*cp) return;
+  ht_calib* c = *cp;
+  for (int g = 0; g < c->ng; ++g) ht_config_free(&c->g[g].cfg);
+  for (int k = 0; k < c->nm; ++k) free(c->m[k].t), free(c->m[k].y);
+  free(c->g);
+  free(c->m);
+  free(c->r_init);
+  free(c->r_final);
+  free(c->corr);
+  pthread_mutex_destroy(&c->mu);
+  free(c);
+  *cp = NULL;
+}
