@@ -499,10 +499,18 @@ static void covariance(ht_calib* c, const double* Jp, double s2) {
     }
     c->p[a].se = undetermined[a] ? INFINITY : sqrt(s2 * Ci[a][a]) / d[a];
   }
+  /* the direction of the smallest eigenvalue: where it was dropped, its
+   * (unbounded) variance dominates the correlation of the parameters in it */
+  const int kmin = np - 1;
+  const int dropped = gsl_vector_get(L, (size_t)kmin) <= 1e-14 * lmax;
   for (int a = 0; a < np; ++a)
     for (int b = 0; b < np; ++b) {
       double r = (a == b) ? 1.0 : NAN;
-      if (a != b && !noeffect[a] && !noeffect[b] && Ci[a][a] > 0 && Ci[b][b] > 0)
+      const double va = gsl_matrix_get(V, (size_t)a, (size_t)kmin);
+      const double vb = gsl_matrix_get(V, (size_t)b, (size_t)kmin);
+      if (a != b && dropped && fabs(va) > 0.1 && fabs(vb) > 0.1 && !noeffect[a] && !noeffect[b])
+        r = va * vb > 0 ? 1.0 : -1.0;
+      else if (a != b && !noeffect[a] && !noeffect[b] && Ci[a][a] > 0 && Ci[b][b] > 0)
         r = Ci[a][b] / sqrt(Ci[a][a] * Ci[b][b]);
       c->corr[a * np + b] = r;
     }
@@ -524,9 +532,9 @@ void ht_calib_options_default(ht_calib_options* o) {
   o->jobs = 1;
   o->max_iter = 50;
   o->geodesic = 0;
-  o->xtol = 1e-6;
-  o->gtol = 1e-8;
-  o->ftol = 0.0;
+  o->xtol = 1e-5;
+  o->gtol = 1e-6;
+  o->ftol = 1e-9;
 }
 
 static double sumsq(const double* r, int n) {

@@ -1,0 +1,324 @@
+/* test_calib.c -- `hydrotherm calibrate`'s library (plugin/calib).
+ *
+ * Data are made by the model with known parameters (the scenario's own
+ * k_v_m_per_rad = 0.04 and C_engine_JK = 80 000) plus seeded Gaussian noise
+ * (sigma 0.05 K), sampled every 5 s of a 400 s open-loop cool-down with the
+ * fan on, and of a warm-up with the fan off (that one sees C_engine_JK, not
+ * the air map).  Then:
+ *   - recovery: from 30 % off, each fitted value lies within 2 standard
+ *     errors of the truth, the reduced chi-square lies within 3 of its
+ *     standard deviations sqrt(2/dof) of 1 (the standard errors fit the
+ *     noise), nothing is reported unidentifiable, and --jobs 1 and 2 give
+ *     the same fit bit for bit;
+ *   - bounds: with the air map's upper bound below the truth the fit ends at
+ *     the bound, and no run had a parameter outside its bounds (the library
+ *     records the smallest and largest value it ran);
+ *   - an unidentifiable pair: rho_air_kgm3 and A_front_m2 enter only as
+ *     their product (the air mass flow): named, and their product is fitted;
+ *   - the overlay loads over a configuration with the fitted values;
+ *   - bad targets files: one line "FILE:LINE: key ..." and HT_EPARSE (HT_EFILE
+ *     for a file it names that cannot be read).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <cmocka.h>
+
+#include "ht_test.h"
+#include "hydrotherm/hydrotherm_calib.h"
+
+#define KV_TRUE 0.04
+#define CE_TRUE 80000.0
+#define NOISE_K 0.05
+
+static char g_dir[256];
+
+static void write_file(const char* name, const char* text) {
+  char p[512];
+  snprintf(p, sizeof p, "%s/%s", g_dir, name);
+  FILE* f = fopen(p, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+/* xorshift64* and Box-Muller: the same noise on every machine */
+static uint64_t g_rng = 0x9E3779B97F4A7C15ull;
+static double uniform01(void) {
+  g_rng ^= g_rng >> 12;
+  g_rng ^= g_rng << 25;
+  g_rng ^= g_rng >> 27;
+  return ((double)((g_rng * 2685821657736338717ull) >> 11) + 0.5) / 9007199254740992.0;
+}
+static double gauss(void) {
+  return sqrt(-2.0 * log(uniform01())) * cos(2.0 * HT_TEST_PI * uniform01());
+}
+
+typedef struct sampler {
+  FILE* f;
+} sampler;
+
+static int on_sample(ht_world* w, void* user) {
+  sampler* s = user;
+  const double t = ht_world_time(w);
+  const double k = round(t / 5.0);
+  if (t > 0 && fabs(t - 5.0 * k) < 1e-6)
+    fprintf(s->f, "%.10g,%.6f,%.6f\n", t, sig(w, "T_engine_K") + NOISE_K * gauss(),
+            sig(w, "T_radiator_K") + NOISE_K * gauss());
+  return 0;
+}
+
+/* Runs the scenario (with the fan at u_fan) and writes its noisy samples. */
+static void make_data(const char* csv, double u_fan) {
+  char p[512], err[512];
+  snprintf(p, sizeof p, "%s/syn.yaml", g_dir);
+  ht_config* c = ht_config_create();
+  if (ht_config_load_yaml(c, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(c, "u_fan0_V", u_fan);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  snprintf(p, sizeof p, "%s/%s", g_dir, csv);
+  sampler s = {fopen(p, "w")};
+  assert_non_null(s.f);
+  fprintf(s.f, "# synthetic: k_v_m_per_rad %g, C_engine_JK %g, noise %g K\nt_s,T_engine_K,T_radiator_K\n",
+          KV_TRUE, CE_TRUE, NOISE_K);
+  assert_int_equal(ht_world_run(w, key(c, "duration_s"), on_sample, &s), HT_OK);
+  fclose(s.f);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+static int setup(void** state) {
+  (void)state;
+  snprintf(g_dir, sizeof g_dir, "/tmp/ht_calib_XXXXXX");
+  if (!mkdtemp(g_dir)) return -1;
+  char text[512];
+  snprintf(text, sizeof text,
+           "name: syn\nduration_s: 400\nperiod_s: 0.1\ncontrol: open_loop\nu_fan0_V: 6\n"
+           "u_pump0_V: 6\nQ_in_W: 12000\nT_engine0_K: 330\nT_radiator0_K: 325\n"
+           "k_v_m_per_rad: %.17g\nC_engine_JK: %.17g\n",
+           KV_TRUE, CE_TRUE);
+  write_file("syn.yaml", text);
+  make_data("fan.csv", 6.0);
+  make_data("nofan.csv", 0.0);
+  return 0;
+}
+
+static int teardown(void** state) {
+  (void)state;
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
+static const char* k_meas =
+    "measurements:\n"
+    "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
+    "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n"
+    "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
+    "     set: {u_fan0_V: 0}}\n";
+
+static ht_calib* load(const char* name, const char* params) {
+  char text[2048], p[512], err[1024];
+  snprintf(text, sizeof text, "parameters:\n%s%s", params, k_meas);
+  write_file(name, text);
+  snprintf(p, sizeof p, "%s/%s", g_dir, name);
+  ht_calib* c = NULL;
+  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  return c;
+}
+
+static void fit(ht_calib* c, int jobs) {
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.jobs = jobs;
+  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+}
+
+static ht_calib_param param(const ht_calib* c, int i) {
+  ht_calib_param p;
+  assert_int_equal(ht_calib_param_get(c, i, &p), HT_OK);
+  return p;
+}
+
+static void check_inside(const ht_calib* c) {
+  ht_calib_summary s;
+  ht_calib_get_summary(c, &s);
+  assert_int_equal(s.outside, 0);
+  for (int i = 0; i < ht_calib_param_count(c); ++i) {
+    const ht_calib_param p = param(c, i);
+    assert_true(p.eval_min >= p.lo && p.eval_max <= p.hi);
+    assert_true(p.eval_max > p.eval_min); /* it did move */
+  }
+}
+
+static void test_recovery(void** state) {
+  (void)state;
+  const char* params =
+      "  k_v_m_per_rad: {lo: 0.005, hi: 0.2, initial: 0.052}\n"          /* +30 % */
+      "  C_engine_JK: {lo: 20000, hi: 400000, log: true, initial: 56000}\n"; /* -30 % */
+  ht_calib* c = load("recovery.yaml", params);
+  fit(c, 2);
+  const double truth[2] = {KV_TRUE, CE_TRUE};
+  for (int i = 0; i < 2; ++i) {
+    const ht_calib_param p = param(c, i);
+    printf("  %s: %.6g +- %.3g (truth %g, %.2f standard errors)\n", ht_calib_param_name(c, i),
+           p.value, p.stderr_, truth[i], (p.value - truth[i]) / p.stderr_);
+    assert_true(isfinite(p.stderr_) && p.stderr_ > 0);
+    assert_true(fabs(p.value - truth[i]) < 2.0 * p.stderr_);
+    /* and the error bars are not so wide that anything passes */
+    assert_true(p.stderr_ < 0.02 * truth[i]);
+  }
+  ht_calib_summary s;
+  ht_calib_get_summary(c, &s);
+  const int dof = ht_calib_residual_count(c) - 2;
+  printf("  chi2/dof %.4f (dof %d, spread %.3f), cost %.4g -> %.4g, %d iterations, %ld evaluations\n",
+         s.chi2_reduced, dof, sqrt(2.0 / dof), s.cost_initial, s.cost_final, s.iterations,
+         s.evaluations);
+  assert_int_equal(ht_calib_residual_count(c), 3 * 80);
+  assert_true(fabs(s.chi2_reduced - 1.0) < 3.0 * sqrt(2.0 / dof));
+  assert_true(s.cost_final < 1e-3 * s.cost_initial);
+  assert_int_equal(ht_calib_unidentifiable(c, 0, NULL, 0), 0);
+  assert_true(fabs(ht_calib_correlation(c, 0, 1)) < 0.95);
+  check_inside(c);
+
+  /* one thread: the same fit bit for bit */
+  ht_calib* c1 = load("recovery.yaml", params);
+  fit(c1, 1);
+  for (int i = 0; i < 2; ++i) {
+    assert_true(param(c1, i).value == param(c, i).value);
+    assert_true(param(c1, i).stderr_ == param(c, i).stderr_);
+  }
+
+  /* the overlay loads over a configuration with the fitted values */
+  char p[512], err[512];
+  snprintf(p, sizeof p, "%s/fitted.yaml", g_dir);
+  FILE* f = fopen(p, "w");
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_overlay(c, f), HT_OK);
+  fclose(f);
+  ht_config* cfg = ht_config_create();
+  if (ht_config_load_yaml(cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_true(key(cfg, "k_v_m_per_rad") == param(c, 0).value);
+  assert_true(key(cfg, "C_engine_JK") == param(c, 1).value);
+  assert_true(key(cfg, "Q_in_W") == ht_key_find("Q_in_W")->def); /* nothing else */
+  ht_config_free(&cfg);
+  ht_calib_free(&c1);
+  ht_calib_free(&c);
+}
+
+static void test_bounds(void** state) {
+  (void)state;
+  ht_calib* c = load("bounds.yaml",
+                     "  k_v_m_per_rad: {lo: 0.005, hi: 0.035, initial: 0.02}\n"
+                     "  C_engine_JK: {lo: 20000, hi: 400000, log: true, initial: 56000}\n");
+  fit(c, 2);
+  const ht_calib_param p = param(c, 0);
+  printf("  k_v_m_per_rad: %.8g (bound %g, truth %g); evaluated %.8g .. %.8g\n", p.value, p.hi,
+         KV_TRUE, p.eval_min, p.eval_max);
+  assert_true(p.hi - p.value < 1e-3 * (p.hi - p.lo));
+  check_inside(c);
+  ht_calib_free(&c);
+}
+
+static void test_unidentifiable(void** state) {
+  (void)state;
+  /* rho_air * A_front is what the data see: 1.0 * 0.38090 at the truth */
+  ht_calib* c = load("pair.yaml",
+                     "  rho_air_kgm3: {lo: 0.5, hi: 2.0, initial: 1.3}\n"
+                     "  A_front_m2: {lo: 0.1, hi: 1.0, initial: 0.27}\n");
+  fit(c, 2);
+  const int n = ht_calib_unidentifiable(c, 0, NULL, 0);
+  assert_true(n >= 1);
+  int named = 0;
+  for (int k = 0; k < n; ++k) {
+    char g[600];
+    ht_calib_unidentifiable(c, k, g, sizeof g);
+    printf("  not identifiable apart: %s\n", g);
+    named |= strstr(g, "rho_air_kgm3") && strstr(g, "A_front_m2");
+  }
+  assert_true(named);
+  assert_true(ht_calib_correlation(c, 0, 1) < -0.95); /* one up, the other down */
+  const double prod = param(c, 0).value * param(c, 1).value;
+  const double truth = ht_key_find("rho_air_kgm3")->def * ht_key_find("A_front_m2")->def;
+  printf("  product %.6g (truth %.6g)\n", prod, truth);
+  assert_true(fabs(prod / truth - 1.0) < 0.01);
+  check_inside(c);
+  ht_calib_free(&c);
+}
+
+/* A bad targets file: HT_EPARSE and one line starting "PATH:LINE:" that
+ * contains `what`. */
+static void refused_rc(const char* text, int line, const char* what, int want_rc) {
+  write_file("bad.yaml", text);
+  char p[512], err[2048], want[600];
+  snprintf(p, sizeof p, "%s/bad.yaml", g_dir);
+  ht_calib* c = NULL;
+  const int rc = ht_calib_load(p, &c, err, sizeof err);
+  printf("  %s\n", err);
+  assert_int_equal(rc, want_rc);
+  assert_null(c);
+  snprintf(want, sizeof want, "%s:%d:", p, line);
+  assert_true(strncmp(err, want, strlen(want)) == 0);
+  assert_null(strchr(err, '\n'));
+  assert_non_null(strstr(err, what));
+}
+
+static void refused(const char* text, int line, const char* what) {
+  refused_rc(text, line, what, HT_EPARSE);
+}
+
+static void test_errors(void** state) {
+  (void)state;
+  const char* m = "measurements:\n  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1}\n";
+  char t[1024];
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rd: {lo: 0.01, hi: 0.1}\n%s", m);
+  refused(t, 2, "did you mean 'k_v_m_per_rad'");
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.1, hi: 0.01}\n%s", m);
+  refused(t, 2, "expected lo < hi");
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: -1, hi: 0.1, log: true}\n%s", m);
+  refused(t, 2, "key 'k_v_m_per_rad'");
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.5}\n%s", m);
+  refused(t, 2, "expected lo < initial < hi");
+  snprintf(t, sizeof t, "parameters:\n  valve: {lo: 0, hi: 1}\n%s", m);
+  refused(t, 2, "enumerated");
+  const char* p = "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nmeasurements:\n";
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: e_ss, target: 0, sigma: 1}\n", p);
+  refused(t, 4, "metric 'e_ss': expected ess_K, emax_K");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0}\n", p);
+  refused(t, 4, "lacks 'sigma'");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: -1}\n", p);
+  refused(t, 4, "sigma");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, series: fan.csv, signal: T_engine_K,\n"
+                        "     column: T_eng, sigma: 1}\n", p);
+  refused(t, 4, "no column 'T_eng'");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: nothere.yaml, metric: ess_K, target: 0, sigma: 1}\n", p);
+  refused_rc(t, 4, "nothere.yaml: cannot open", HT_EFILE);
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: mean, signal: fan_rpm,\n"
+                        "     window: [0, 900], target: 0, sigma: 1}\n", p);
+  refused(t, 5, "expected t1 <= duration_s");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1,\n"
+                        "     set: {k_v_m_per_rad: 0.03}}\n", p);
+  refused(t, 5, "is a fitted parameter");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1, sgima: 2}\n", p);
+  refused(t, 4, "unknown field 'sgima'");
+  refused("parameters: [1, 2]\nmeasurements: []\n", 1, "expected a mapping");
+  refused("parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nmeasurements: [\n", 4, "YAML syntax error");
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_recovery),
+      cmocka_unit_test(test_bounds),
+      cmocka_unit_test(test_unidentifiable),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
