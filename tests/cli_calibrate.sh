@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# cli_calibrate.sh -- `hydrotherm calibrate` end to end.
+#   (a) a bench log recorded through the Modbus loopback (virtual bench in
+#       lock-step, its plant with C_engine_JK = 110 000; the controller runs
+#       Test 1 as shipped): calibrating C_engine_JK from the thesis's 90 690
+#       against the log's T_engine_K recovers the bench's value to 0.1 %;
+#   (b) the report has the keys of the issue, the overlay loads: a scenario
+#       with its params: block runs exactly as --set with the fitted value;
+#       --plot draws the series;
+#   (c) bad targets files: one line naming file:line, exit 2, nothing written.
+# usage: cli_calibrate.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$(cd "$2" && pwd)
+T=$(mktemp -d)
+VB=
+trap '[ -n "$VB" ] && kill -9 $VB 2>/dev/null; rm -rf "$T"' EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+"$BIN" calibrate --help | grep -q "cost_initial" || fail "--help does not describe the report"
+
+# ---- (a) a bench log over Modbus/TCP on loopback
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+"$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --listen "127.0.0.1:$port" --lockstep \
+  --set C_engine_JK=110000 2>"$T/vb.err" &
+VB=$!
+for _ in $(seq 1 100); do grep -q "listening on" "$T/vb.err" && break; sleep 0.05; done
+grep -q "listening on" "$T/vb.err" || { cat "$T/vb.err"; fail "the virtual bench did not start"; }
+timeout 120 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$port" --lockstep \
+  --set duration_s=120 --out "$T/bench.csv" >"$T/bench.out" 2>&1 || { cat "$T/bench.out"; fail "bench failed"; }
+kill $VB 2>/dev/null
+wait $VB 2>/dev/null
+VB=
+cat >"$T/targets.yaml" <<EOT
+# the bench's engine heat capacity from its warm-up (log quantized to 0.01 K)
+parameters:
+  C_engine_JK: {lo: 30000, hi: 300000, log: true}
+measurements:
+  - {name: T_engine, scenario: $SRC/examples/thesis/test01.yaml, set: {duration_s: 120},
+     series: bench.csv, signal: T_engine_K, stride: 100, sigma: 0.003}
+EOT
+mkdir "$T/fig"
+"$BIN" calibrate "$T/targets.yaml" --out "$T/fitted.yaml" --report "$T/report.json" --plot "$T/fig" \
+  --jobs 2 >"$T/cal.out" 2>"$T/cal.err" || { cat "$T/cal.out" "$T/cal.err"; fail "calibrate failed"; }
+cat "$T/cal.out"
+grep -q "^calibrate: iteration 1 " "$T/cal.err" || fail "no progress line per iteration"
+python3 - "$T/report.json" <<'EOT' || fail "(a)/(b) report"
+import json, sys
+r = json.load(open(sys.argv[1]))
+for k in ("parameters", "cost_initial", "cost_final", "residuals", "evaluations", "correlation",
+          "unidentifiable"):
+    assert k in r, k
+p = r["parameters"]["C_engine_JK"]
+assert set(p) == {"value", "stderr", "initial"}, p
+assert p["initial"] == 90690, p
+assert abs(p["value"] / 110000 - 1) < 1e-3, p          # the bench's value to 0.1 %
+assert 0 < p["stderr"] < 0.01 * p["value"], p
+res = r["residuals"]
+assert len(res) == 120 and set(res[0]) == {"name", "target", "sigma", "initial", "final"}, res[0]
+assert max(abs(x["final"] - x["target"]) for x in res) < 0.02     # two counts of the log
+assert r["cost_final"] < 1e-4 * r["cost_initial"], r
+assert r["evaluations"] > 2 and r["runs_outside_bounds"] == 0
+print("(a) C_engine_JK %.1f +- %.2f J/K (bench 110000, start 90690), cost %.4g -> %.4g, %d evaluations"
+      % (p["value"], p["stderr"], r["cost_initial"], r["cost_final"], r["evaluations"]))
+EOT
+[ -s "$T/fig/T_engine.png" ] && [ -s "$T/fig/T_engine.csv" ] || fail "(b) --plot drew nothing"
+ls "$T" "$T/fig" | grep -q '\.tmp\.' && fail "(b) a temporary file was left"
+
+# ---- (b) the overlay is a parameter set: loaded over a scenario it sets the fitted value
+grep -q "^# .*calibrate: parameters fitted to" "$T/fitted.yaml" || fail "(b) no comment header"
+v=$(awk '/^  C_engine_JK:/ { print $2 }' "$T/fitted.yaml")
+{ cat "$SRC/examples/thesis/test01.yaml"; grep -v '^#' "$T/fitted.yaml"; } >"$T/with_overlay.yaml"
+"$BIN" run "$T/with_overlay.yaml" --set duration_s=30 --out "$T/o.csv" >/dev/null 2>&1 || fail "(b) overlay run"
+"$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --set "C_engine_JK=$v" --out "$T/s.csv" \
+  >/dev/null 2>&1 || fail "(b) --set run"
+"$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --out "$T/d.csv" >/dev/null 2>&1 || fail "(b) run"
+cmp -s "$T/o.csv" "$T/s.csv" || fail "(b) the overlay does not give the fitted value"
+cmp -s "$T/o.csv" "$T/d.csv" && fail "(b) the overlay changed nothing"
+echo "(b) overlay C_engine_JK=$v: the same run as --set"
+
+# ---- (c) bad targets files
+bad() { # NAME LINE TEXT: exit 2 and one line "FILE:LINE:"
+  printf '%s\n' "$3" >"$T/$1.yaml"
+  "$BIN" calibrate "$T/$1.yaml" --out "$T/$1.out.yaml" >"$T/$1.o" 2>"$T/$1.e"
+  rc=$?
+  [ "$rc" -eq 2 ] || fail "(c) $1: exit $rc, expected 2"
+  [ "$(wc -l <"$T/$1.e")" -eq 1 ] || { cat "$T/$1.e"; fail "(c) $1: not one line"; }
+  grep -q "^hydrotherm: $T/$1.yaml:$2:" "$T/$1.e" || { cat "$T/$1.e"; fail "(c) $1: no file:line $2"; }
+  [ -e "$T/$1.out.yaml" ] && fail "(c) $1: wrote an output"
+  echo "(c) $(cat "$T/$1.e")"
+}
+bad unknown_key 2 $'parameters:\n  C_engine_J: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {scenario: x.yaml, metric: ess_K, target: 0, sigma: 1}'
+bad bad_bound 2 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: nope}\nmeasurements: []'
+bad no_sigma 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {metric: pavg_W, target: 150}'
+bad bad_column 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {series: bench.csv, signal: T_engine_K, column: Te, sigma: 1, set: {duration_s: 120}}'
+"$BIN" calibrate "$T/none.yaml" 2>/dev/null
+[ $? -eq 2 ] || fail "(c) a missing targets file: expected exit 2"
+echo "PASS: calibrate"
