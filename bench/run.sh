@@ -5,7 +5,8 @@
 #
 # 1. ht_bench: Test 1 and the campaign through Simbody and through the plain-C
 #    yardstick; table on stdout, JSON in DIR/bench-out/bench.json.
-#    Then bench/parallel.sh: campaign and sweep with --jobs 1/2 and mpirun -n 1/2.
+#    Then bench/parallel.sh: campaign and sweep with --jobs 1/2 and mpirun -n 1/2,
+#    and bench/calibrate.sh: a three-parameter calibration with --jobs 1/2.
 # 2. callgrind on ht_rhs_cost (Test 1, 20 s; 5 s with --quick) for the Simbody
 #    path, the yardstick path and the yardstick RHS alone in a loop, then
 #    instructions per RHS: total Ir / RHS evaluations, and the inclusive Ir of
@@ -46,6 +47,14 @@ if [ "${HT_BENCH_PARALLEL:-1}" != 0 ]; then
   cmake --build "$build" -j2 --target hydrotherm >/dev/null
   echo
   bash "$here/parallel.sh" "$build" "$out" $([ $quick = 1 ] && echo --quick)
+fi
+
+# 1c. a calibration: evaluations, runs and wall time (bench/calibrate.sh;
+#     HT_BENCH_CALIBRATE=0 skips it)
+if [ "${HT_BENCH_CALIBRATE:-1}" != 0 ]; then
+  cmake --build "$build" -j2 --target hydrotherm >/dev/null
+  echo
+  bash "$here/calibrate.sh" "$build" "$out" $([ $quick = 1 ] && echo --quick)
 fi
 
 [ $callgrind = 1 ] || exit 0
