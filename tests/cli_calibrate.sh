@@ -7,7 +7,10 @@
 #   (b) the report has the keys of the issue, the overlay loads: a scenario
 #       with its params: block runs exactly as --set with the fitted value;
 #       --plot draws the series;
-#   (c) bad targets files: one line naming file:line, exit 2, nothing written.
+#   (c) bad targets files: one line naming file:line, exit 2, nothing written;
+#   (d) a lag target (Figure 3.6's set-up, ht_lag_run): the pump's line volume
+#       fitted to the thesis's 0.08 s, and `hydrotherm lag` with the fitted
+#       value measures 0.080 s.
 # usage: cli_calibrate.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 BIN=$1
@@ -97,4 +100,17 @@ bad no_sigma 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n
 bad bad_column 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {series: bench.csv, signal: T_engine_K, column: Te, sigma: 1, set: {duration_s: 120}}'
 "$BIN" calibrate "$T/none.yaml" 2>/dev/null
 [ $? -eq 2 ] || fail "(c) a missing targets file: expected exit 2"
+
+# ---- (d) a lag target
+cat >"$T/lag.yaml" <<'EOT'
+parameters:
+  V_t_pump_m3: {lo: 1e-3, hi: 0.2, log: true, initial: 0.02}
+measurements:
+  - {name: pump_lag, metric: lag_s, actuator: pump, target: 0.08, sigma: 0.005}
+EOT
+"$BIN" calibrate "$T/lag.yaml" --out "$T/lag_fit.yaml" --jobs 2 >"$T/lag.out" 2>&1 || { cat "$T/lag.out"; fail "(d) calibrate"; }
+vt=$(awk '/^  V_t_pump_m3:/ { print $2 }' "$T/lag_fit.yaml")
+lag=$("$BIN" lag --actuator pump --set "V_t_pump_m3=$vt" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["lag_s"])')
+echo "(d) V_t_pump_m3 = $vt m^3 gives a pump lag of $lag s (target 0.08 s, from 0.223 s)"
+awk -v l="$lag" 'BEGIN { exit !(l > 0.0799 && l < 0.0801) }' || fail "(d) the fitted line volume gives $lag s"
 echo "PASS: calibrate"

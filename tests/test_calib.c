@@ -309,6 +309,10 @@ static void test_errors(void** state) {
   refused(t, 5, "is a fitted parameter");
   snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1, sgima: 2}\n", p);
   refused(t, 4, "unknown field 'sgima'");
+  snprintf(t, sizeof t, "%s  - {name: a, metric: lag_s, actuator: motor, target: 0.08, sigma: 0.01}\n", p);
+  refused(t, 4, "actuator 'motor': expected fan or pump");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: lag_s, actuator: fan, target: 0.2, sigma: 0.01}\n", p);
+  refused(t, 4, "expected no scenario");
   refused("parameters: [1, 2]\nmeasurements: []\n", 1, "expected a mapping");
   refused("parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nmeasurements: [\n", 4, "YAML syntax error");
 }

@@ -23,7 +23,7 @@ typedef struct cparam {
   double eval_min, eval_max;
 } cparam;
 
-typedef enum mkind { M_ESS, M_EMAX, M_PAVG, M_MEAN, M_MIN, M_MAX, M_VALUE, M_SERIES } mkind;
+typedef enum mkind { M_ESS, M_EMAX, M_PAVG, M_MEAN, M_MIN, M_MAX, M_VALUE, M_LAG, M_SERIES } mkind;
 
 typedef struct meas {
   char name[128];
@@ -44,6 +44,10 @@ typedef struct rgroup {
   ht_config* cfg;      /* scenario + set:, before the parameters    */
   double t_stop;       /* when no metric needs the whole run: the last time needed */
   int full;            /* a metric needs the whole run              */
+  int lag;             /* 1: a lag measurement of Figure 3.6's set-up
+                          (ht_lag_run), not a scenario run          */
+  int pump;            /* lag: 0 fan, 1 pump                         */
+  double offset_V, amp_V, freq_Hz;
 } rgroup;
 
 struct ht_calib {

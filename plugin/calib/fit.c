@@ -37,6 +37,7 @@
 #include <time.h>
 
 #include "hydrotherm/hydrotherm_control.h"
+#include "hydrotherm/hydrotherm_studies.h"
 
 static double now_s(void) {
   struct timespec t;
@@ -151,6 +152,44 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   }
   pthread_mutex_unlock(&c->mu);
 
+  if (g->lag) { /* Figure 3.6's set-up: set: and the parameters go last */
+    ht_config_free(&cfg);
+    char buf[sizeof g->sets];
+    snprintf(buf, sizeof buf, "%s", g->sets);
+    char pv[HT_CALIB_MAX_PARAMS][128];
+    const char* sets[HT_CALIB_MAX_PARAMS + 64];
+    int ns = 0;
+    char* save = NULL;
+    for (char* tok = strtok_r(buf, " ", &save); tok && ns < 64; tok = strtok_r(NULL, " ", &save))
+      sets[ns++] = tok;
+    for (int j = 0; j < c->np; ++j) {
+      snprintf(pv[j], sizeof pv[j], "%s=%.17g", c->p[j].name, p[j]);
+      sets[ns++] = pv[j];
+    }
+    ht_lag_options o = HT_LAG_OPTIONS_INIT;
+    o.pump = g->pump;
+    o.offset_V = g->offset_V;
+    o.amp_V = g->amp_V;
+    o.freq_Hz = g->freq_Hz;
+    o.sets = sets;
+    o.nsets = ns;
+    ht_lag_result r;
+    char lerr[1024] = "";
+    int rc = ht_lag_run(&o, &r, lerr, sizeof lerr);
+    for (int i = 0; i < c->nm; ++i) {
+      const meas* m = &c->m[i];
+      if (m->group != gi) continue;
+      if (rc != HT_OK)
+        snprintf(err, errlen, "%s: measurement '%s': %s", c->path, m->name, lerr);
+      else if (!r.converged) {
+        snprintf(err, errlen, "%s: measurement '%s': no periodic steady state within %g s",
+                 c->path, m->name, o.t_max_s);
+        rc = HT_ESOLVER;
+      } else
+        model[m->off] = r.lag_s;
+    }
+    return rc;
+  }
   ht_run_options opts;
   ht_run_options_default(&opts);
   double v, duration = 0, mode = 0;

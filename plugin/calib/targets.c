@@ -194,7 +194,7 @@ static int read_params(tl* L, const yaml_node_t* pv) {
 
 /* The group of (scenario, set:), made on first use. */
 static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml_node_t* sv,
-                    int* out) {
+                    int lag, int* out) {
   ht_calib* c = L->c;
   char path[4096] = "";
   if (scen[0]) relative(L->path, scen, path, sizeof path);
@@ -211,8 +211,8 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
       snprintf(sets + len, sizeof sets - len, "%s%s=%s", len ? " " : "", k, v);
     }
   }
-  for (int g = 0; g < c->ng; ++g)
-    if (!strcmp(c->g[g].scenario, path) && !strcmp(c->g[g].sets, sets)) {
+  for (int g = 0; g < c->ng && !lag; ++g)
+    if (!c->g[g].lag && !strcmp(c->g[g].scenario, path) && !strcmp(c->g[g].sets, sets)) {
       *out = g;
       return HT_OK;
     }
@@ -223,6 +223,7 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
   memset(g, 0, sizeof *g);
   snprintf(g->scenario, sizeof g->scenario, "%s", path);
   snprintf(g->sets, sizeof g->sets, "%s", sets);
+  g->lag = lag;
   g->cfg = ht_config_create();
   if (!g->cfg) return FAIL(L, item, NULL, "out of memory");
   c->ng++;
@@ -250,8 +251,6 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
       if (ht_config_set_arg(g->cfg, arg, msg, sizeof msg) != HT_OK)
         return FAIL(L, node(L, p->value), k, "%s", msg);
     }
-  double dur = 0;
-  ht_config_get(g->cfg, "duration_s", &dur);
   g->t_stop = 0;
   *out = c->ng - 1;
   return HT_OK;
@@ -367,7 +366,9 @@ static int read_series(tl* L, const yaml_node_t* at, meas* m, const char* csv, c
 
 /*---------------------------------------------------------- measurements */
 
-static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "value"};
+static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "value",
+                                        "lag_s"};
+#define N_METRICS 8
 
 static int read_window(tl* L, const yaml_node_t* item, const char* what, double* t0, double* t1,
                        int* given) {
@@ -397,7 +398,8 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     return FAIL(L, item, what, "got %s: expected a mapping {name, scenario, metric|series, ...}",
                 ht_yaml_kind(item));
   int rc = check_fields(L, item, what,
-                        "name scenario set metric signal window t target sigma series column stride");
+                        "name scenario set metric signal window t target sigma series column stride "
+                        "actuator offset_V amp_V freq_Hz");
   if (rc) return rc;
   meas* nm = realloc(c->m, (size_t)(c->nm + 1) * sizeof *nm);
   if (!nm) return FAIL(L, item, what, "out of memory");
@@ -412,7 +414,12 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
       return FAIL(L, get(L, item, "name", NULL), what, "name given twice: expected unique names");
   char scen[4096] = "";
   if ((rc = str(L, item, what, "scenario", 0, scen, sizeof scen, NULL))) return rc;
-  if ((rc = group_of(L, item, scen, get(L, item, "set", NULL), &m->group))) return rc;
+  const yaml_node_t* mk0 = get(L, item, "metric", NULL);
+  const int is_lag = mk0 && ht_yaml_scalar(mk0) && !strcmp(ht_yaml_scalar(mk0), "lag_s");
+  if (is_lag && scen[0])
+    return FAIL(L, get(L, item, "scenario", NULL), what,
+                "metric lag_s runs Figure 3.6's set-up: expected no scenario: (set: only)");
+  if ((rc = group_of(L, item, scen, get(L, item, "set", NULL), is_lag, &m->group))) return rc;
   rgroup* g = &c->g[m->group];
   double dur = 0;
   ht_config_get(g->cfg, "duration_s", &dur);
@@ -441,11 +448,38 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
   if (mk) {
     const char* t = ht_yaml_scalar(mk);
     int k = 0;
-    while (t && k < 7 && strcmp(t, k_metrics[k])) ++k;
-    if (!t || k == 7)
-      return FAIL(L, mk, what, "metric '%s': expected ess_K, emax_K, pavg_W, mean, min, max or value",
+    while (t && k < N_METRICS && strcmp(t, k_metrics[k])) ++k;
+    if (!t || k == N_METRICS)
+      return FAIL(L, mk, what,
+                  "metric '%s': expected ess_K, emax_K, pavg_W, mean, min, max, value or lag_s",
                   t ? t : ht_yaml_kind(mk));
     m->kind = (mkind)k;
+    const int lagf = get(L, item, "actuator", NULL) || get(L, item, "offset_V", NULL) ||
+                     get(L, item, "amp_V", NULL) || get(L, item, "freq_Hz", NULL);
+    if (m->kind != M_LAG && lagf)
+      return FAIL(L, item, what, "actuator/offset_V/amp_V/freq_Hz belong to metric lag_s: expected "
+                  "them only there");
+    if (m->kind == M_LAG) {
+      char act[16] = "";
+      if ((rc = str(L, item, what, "actuator", 1, act, sizeof act, NULL))) return rc;
+      if (strcmp(act, "fan") && strcmp(act, "pump"))
+        return FAIL(L, get(L, item, "actuator", NULL), what, "actuator '%s': expected fan or pump", act);
+      g->pump = !strcmp(act, "pump");
+      g->offset_V = 5.0, g->amp_V = 3.0, g->freq_Hz = 1.0; /* Figure 3.6 */
+      if ((rc = num(L, item, what, "offset_V", 0, 0, 10, &g->offset_V, NULL)) ||
+          (rc = num(L, item, what, "amp_V", 0, 0, 10, &g->amp_V, NULL)) ||
+          (rc = num(L, item, what, "freq_Hz", 0, 1e-3, 100, &g->freq_Hz, NULL)))
+        return rc;
+      if (have_sig || wgiven || get(L, item, "t", NULL))
+        return FAIL(L, item, what, "metric lag_s is of the rotor speed: expected no signal:, window: or t:");
+      m->n = 1;
+      m->y = malloc(sizeof *m->y);
+      if (!m->y) return FAIL(L, item, what, "out of memory");
+      if ((rc = num(L, item, what, "target", 1, 0, 1e3, &m->y[0], NULL))) return rc;
+      m->off = c->nres;
+      c->nres += 1;
+      return HT_OK;
+    }
     if (get(L, item, "column", NULL) || get(L, item, "stride", NULL))
       return FAIL(L, item, what, "column:/stride: belong to a series: expected them with series:");
     if (m->kind >= M_MEAN && !have_sig)
