@@ -49,6 +49,11 @@ may "$INC_studies" studies world_internal.h
 mayNot "$INC_studies" studies hy_hydraulics.h
 mayNot "$INC_studies" studies world.hpp
 may "$INC_cli" cli hydrotherm/hydrotherm_studies.h
+may "$INC_calib" calib ht_yaml.h
+may "$INC_calib" calib config.h
+mayNot "$INC_calib" calib rig.h
+mayNot "$INC_calib" calib world_internal.h
+may "$INC_cli" cli hydrotherm/hydrotherm_calib.h
 for h in ht_base.h config.h rig.h world_internal.h schedule.h results.h; do mayNot "$INC_cli" cli "$h"; done
 echo "include paths: each folder sees only what it may use"
 
