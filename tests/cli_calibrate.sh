@@ -98,6 +98,7 @@ bad unknown_key 2 $'parameters:\n  C_engine_J: {lo: 1e4, hi: 1e6}\nmeasurements:
 bad bad_bound 2 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: nope}\nmeasurements: []'
 bad no_sigma 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {metric: pavg_W, target: 150}'
 bad bad_column 4 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {series: bench.csv, signal: T_engine_K, column: Te, sigma: 1, set: {duration_s: 120}}'
+bad no_signal 5 $'parameters:\n  C_engine_JK: {lo: 1e4, hi: 1e6}\nmeasurements:\n  - {metric: mean, window: [0, 10], target: 1, sigma: 1,\n     signal: T_enigne_K, set: {duration_s: 10}}'
 "$BIN" calibrate "$T/none.yaml" 2>/dev/null
 [ $? -eq 2 ] || fail "(c) a missing targets file: expected exit 2"
 

@@ -36,6 +36,7 @@ typedef struct meas {
   double* t;        /* series: times of the samples (n)            */
   double* y;        /* the targets (n; a scalar: y[0])             */
   char source[512]; /* series: the CSV file                        */
+  int sig_line;     /* line of its signal: in the targets file       */
 } meas;
 
 typedef struct rgroup {

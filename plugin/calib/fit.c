@@ -17,9 +17,9 @@
  *
  * One evaluation = the scenario runs of every group with one parameter
  * vector; runs of a Jacobian's columns (and of the groups) are independent
- * tasks on `jobs` threads, each with its own configuration clone and world
- * (the pattern of cli/cli_pool.c: worlds share nothing, so a result does not
- * depend on the thread).
+ * tasks on `jobs` threads of the studies' pool (ht_pool_run), each with its
+ * own configuration clone and world (worlds share nothing, so a result does
+ * not depend on the thread).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "calib.h"
@@ -228,8 +228,8 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
     if (m->group != gi || m->kind < M_MEAN) continue;
     s.sig[i] = ht_world_signal_index(w, m->signal);
     if (s.sig[i] < 0) {
-      snprintf(err, errlen, "%s: measurement '%s': no signal '%s' (expected a column of 'hydrotherm run --out')",
-               c->path, m->name, m->signal);
+      snprintf(err, errlen, "%s:%d: key '%s': no signal '%s': expected a column of 'hydrotherm run --out'",
+               c->path, m->sig_line, m->name, m->signal);
       rc = HT_EINVAL;
     }
   }
@@ -282,40 +282,34 @@ typedef struct task {
   char err[1024];
 } task;
 
-typedef struct tpool {
+typedef struct tctx {
   ht_calib* c;
   task* t;
-  int n, next;
-  pthread_mutex_t mu;
-} tpool;
+} tctx;
 
-static void* worker(void* arg) {
-  tpool* P = arg;
-  for (;;) {
-    pthread_mutex_lock(&P->mu);
-    const int i = P->next < P->n ? P->next++ : -1;
-    pthread_mutex_unlock(&P->mu);
-    if (i < 0) return NULL;
-    task* t = &P->t[i];
-    t->rc = ht_calib_run_group(P->c, t->g, t->p, t->model, t->err, sizeof t->err);
-  }
+static void work(long i, void* user) {
+  tctx* T = user;
+  task* t = &T->t[i];
+  t->rc = ht_calib_run_group(T->c, t->g, t->p, t->model, t->err, sizeof t->err);
 }
 
-/* Runs the tasks on up to jobs threads; HT_OK or the first failing task's code. */
+/* Runs the tasks on up to jobs threads (the studies' worker pool,
+ * ht_pool_run); HT_OK or the first failing task's code. */
 static int run_tasks(ht_calib* c, task* t, int n, int jobs) {
-  tpool P = {.c = c, .t = t, .n = n};
-  pthread_mutex_init(&P.mu, NULL);
-  if (jobs > n) jobs = n;
-  pthread_t th[64];
-  int started = 0;
-  for (int k = 0; jobs > 1 && k < jobs && k < 64; ++k)
-    if (pthread_create(&th[started], NULL, worker, &P) == 0) ++started;
-  if (started == 0) worker(&P);
-  for (int k = 0; k < started; ++k) pthread_join(th[k], NULL);
-  pthread_mutex_destroy(&P.mu);
+  tctx T = {c, t};
+  const ht_pool_ops ops = {.work = work};
+  if (ht_pool_run(n, jobs < n ? jobs : n, &ops, &T) < 0) {
+    snprintf(c->errmsg, sizeof c->errmsg, "out of memory");
+    return HT_ENOMEM;
+  }
   for (int i = 0; i < n; ++i)
     if (t[i].rc != HT_OK) {
-      snprintf(c->errmsg, sizeof c->errmsg, "%s", t[i].err);
+      /* the message and the parameter values it ran with */
+      size_t len = (size_t)snprintf(c->errmsg, sizeof c->errmsg, "%s (with", t[i].err);
+      for (int j = 0; j < c->np && len < sizeof c->errmsg; ++j)
+        len += (size_t)snprintf(c->errmsg + len, sizeof c->errmsg - len, " %s=%.6g", c->p[j].name,
+                                t[i].p[j]);
+      if (len < sizeof c->errmsg) snprintf(c->errmsg + len, sizeof c->errmsg - len, ")");
       return t[i].rc;
     }
   return HT_OK;

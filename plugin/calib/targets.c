@@ -526,7 +526,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
   }
   /* the signal must exist: a scratch world of the group's scenario is not
    * cheap enough here, so names are checked against the first run (fit.c) */
-  (void)sigat;
+  m->sig_line = sigat ? (int)sigat->start_mark.line + 1 : 0;
   m->off = c->nres;
   c->nres += m->n;
   if (c->nres > HT_CALIB_MAX_SERIES)
