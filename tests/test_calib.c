@@ -16,6 +16,9 @@
  *   - an unidentifiable pair: rho_air_kgm3 and A_front_m2 enter only as
  *     their product (the air mass flow): named, and their product is fitted;
  *   - the overlay loads over a configuration with the fitted values;
+ *   - the metrics (mean, min, max over a window, a value between samples,
+ *     ess_K, emax_K, pavg_W) equal the same quantities taken from a run of
+ *     the world here;
  *   - bad targets files: one line "FILE:LINE: key ..." and HT_EPARSE (HT_EFILE
  *     for a file it names that cannot be read).
  */
@@ -214,6 +217,75 @@ static void test_recovery(void** state) {
   ht_calib_free(&c);
 }
 
+/* What the metrics of a run are, taken here from the world's samples. */
+typedef struct metric_acc {
+  double sum, mn, mx, tprev, vprev, value;
+  long n;
+} metric_acc;
+
+static int on_metric_sample(ht_world* w, void* user) {
+  metric_acc* a = user;
+  const double t = ht_world_time(w);
+  const double te = sig(w, "T_engine_K");
+  if (t >= 100 - 1e-9 && t <= 200 + 1e-9) a->sum += te, a->n++;
+  const double tr = sig(w, "T_radiator_K");
+  a->mn = fmin(a->mn, tr);
+  if (t <= 50 + 1e-9) a->mx = fmax(a->mx, sig(w, "fan_rpm"));
+  if (a->tprev < 123.45 && t >= 123.45)
+    a->value = a->vprev + (te - a->vprev) * (123.45 - a->tprev) / (t - a->tprev);
+  a->tprev = t;
+  a->vprev = te;
+  return 0;
+}
+
+static void test_metrics(void** state) {
+  (void)state;
+  char text[2048], p[512], err[1024];
+  snprintf(text, sizeof text,
+           "parameters:\n  k_v_m_per_rad: {lo: 0.005, hi: 0.2, initial: 0.05}\n"
+           "measurements:\n"
+           "  - {name: mean, scenario: syn.yaml, metric: mean, signal: T_engine_K, window: [100, 200], target: 0, sigma: 1}\n"
+           "  - {name: min, scenario: syn.yaml, metric: min, signal: T_radiator_K, target: 0, sigma: 1}\n"
+           "  - {name: max, scenario: syn.yaml, metric: max, signal: fan_rpm, window: [0, 50], target: 0, sigma: 1}\n"
+           "  - {name: value, scenario: syn.yaml, metric: value, signal: T_engine_K, t: 123.45, target: 0, sigma: 1}\n"
+           "  - {name: ess, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1}\n"
+           "  - {name: emax, scenario: syn.yaml, metric: emax_K, target: 0, sigma: 1}\n"
+           "  - {name: pavg, scenario: syn.yaml, metric: pavg_W, target: 0, sigma: 1}\n");
+  write_file("metrics.yaml", text);
+  snprintf(p, sizeof p, "%s/metrics.yaml", g_dir);
+  ht_calib* c = NULL;
+  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.max_iter = 1;
+  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+
+  snprintf(p, sizeof p, "%s/syn.yaml", g_dir);
+  ht_config* cfg = ht_config_create();
+  if (ht_config_load_yaml(cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(cfg, "k_v_m_per_rad", 0.05);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, cfg, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  metric_acc a = {.mn = INFINITY, .mx = -INFINITY, .tprev = -1};
+  assert_int_equal(ht_world_run(w, key(cfg, "duration_s"), on_metric_sample, &a), HT_OK);
+  ht_metrics m;
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  const double want[7] = {a.sum / (double)a.n, a.mn, a.mx, a.value, m.ess_K, m.emax_K, m.pavg_W};
+  assert_int_equal(ht_calib_residual_count(c), 7);
+  for (int i = 0; i < 7; ++i) {
+    ht_calib_residual r;
+    assert_int_equal(ht_calib_residual_get(c, i, &r), HT_OK);
+    printf("  %-6s %.10g (here %.10g)\n", r.name, r.initial, want[i]);
+    assert_true(isfinite(want[i]));
+    assert_true(fabs(r.initial - want[i]) <= 1e-9 * fmax(1.0, fabs(want[i])));
+  }
+  assert_true(a.mx > 100); /* the fan spun up inside the window */
+  ht_world_free(&w);
+  ht_config_free(&cfg);
+  ht_calib_free(&c);
+}
+
 static void test_bounds(void** state) {
   (void)state;
   ht_calib* c = load("bounds.yaml",
@@ -320,6 +392,7 @@ static void test_errors(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_metrics),
       cmocka_unit_test(test_recovery),
       cmocka_unit_test(test_bounds),
       cmocka_unit_test(test_unidentifiable),
