@@ -126,6 +126,7 @@ int cli_virtual_bench(int argc, char** argv);
 int cmd_lag(int argc, char** argv);
 int cmd_characterize(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
+int cmd_calibrate(int argc, char** argv);
 
 /*------------------------------------------------ independent runs in parallel */
 #define CLI_MAX_JOBS HT_MAX_JOBS
