@@ -14,6 +14,7 @@
 
 #include "hydrotherm/hydrotherm.h"
 #include "hydrotherm/hydrotherm_studies.h"
+#include "cli_opts.h"
 
 enum { CLI_OK = 0, CLI_FAILED = 1, CLI_BADINPUT = 2 };
 

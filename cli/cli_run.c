@@ -663,48 +663,10 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
 
 /*------------------------------------------------------------ the command */
 
-static void run_usage(FILE* f) {
+/* The help after the options: what a run lasts, writes and measures. */
+static void run_more(FILE* f) {
   const ht_key_info* dur = ht_key_find("duration_s");
   const ht_key_info* per = ht_key_find("period_s");
-  fputs(
-      "usage: hydrotherm run [FILE.yaml] [OPTIONS]\n"
-      "\n"
-      "Runs one scenario.  Without FILE it runs thesis Test 1 (fixed 322 K reference,\n"
-      "12 kW, servo valves, PID) on the built-in defaults.\n"
-      "\n"
-      "options:\n"
-      "  --set KEY=VALUE        override a parameter or scenario key, in the key's SI\n"
-      "                         unit (list: 'hydrotherm params'); repeatable, applied in\n"
-      "                         order after the file, e.g. --set duration_s=400\n"
-      "                         (default: none)\n"
-      "  --out FILE             results file, one row per written controller sample:\n"
-      "                         FILE.csv (CSV) or FILE.mat (MAT v5: one double column\n"
-      "                         vector per CSV column, structs units and meta); give it\n"
-      "                         twice for both (default: results.csv).  A FIFO or a\n"
-      "                         character device (/dev/stdout) takes the CSV as it\n"
-      "                         goes; a symlink is followed (the file it points at is\n"
-      "                         replaced); a directory, a dangling symlink, the\n"
-      "                         scenario file or another extension are refused\n"
-      "  --compress             zlib-compress the .mat file (Test 1: 30 MB instead of\n"
-      "                         56 MB, several times slower to write; default: off)\n"
-      "  --force                write results over the 2 GB size limit (default: such a\n"
-      "                         run is refused before it starts; see --every)\n"
-      "  --plot FIG             draw the four-panel figure (Frick 2007, Figure 4.10;\n"
-      "                         4.13 for poppet runs) to FIG.png, FIG.svg or FIG.pdf\n"
-      "                         with gnuplot; the script is kept as FIG.gp.  Uses the\n"
-      "                         CSV, or writes FIG.csv when only a .mat is asked for\n"
-      "                         (refused when FIG.csv exists) (default: no figure)\n"
-      "  --metrics-json FILE    also write the metrics as JSON (default: none)\n"
-      "  --integrator NAME      cvode (SUNDIALS BDF) | rkm (Simbody RungeKuttaMerson)\n"
-      "                         | cpodes (Simbody CPodes) (default: cvode)\n"
-      "  --every N              write every N-th controller sample, N >= 1; the last\n"
-      "                         row is always the state at the end (default: 1)\n"
-      "  -q, --quiet            no progress line (default: a progress line on stderr\n"
-      "                         when it is a terminal and the run takes over a second:\n"
-      "                         simulated time, percent, real-time factor, time left)\n"
-      "  -h, --help             this help\n"
-      "\n",
-      f);
   fprintf(f,
           "The run lasts duration_s (default %g s) on a controller period of period_s\n"
           "(default %g s); both are keys (--set).\n\n",
@@ -717,19 +679,38 @@ static void run_usage(FILE* f) {
       "Metrics (Table 4.3): ess_K (max |T_engine - T_ref| over the last quarter),\n"
       "emax_K (max error after the engine first reaches the reference), pavg_W\n"
       "(average hydraulic power), and the solver counts steps, rhs_evals, jac_evals,\n"
-      "events.\n"
-      "\n"
-      "exit status: 0 success; 1 the run failed (solver failure: the message gives\n"
-      "the time, step size and state component; the rows computed so far are kept),\n"
-      "was interrupted, or a file or figure could not be written; 2 bad input\n"
-      "(unknown option or key, value out of range, bad scenario file, an output\n"
-      "path that cannot take its file: nothing is written).  When a results write\n"
-      "fails (a full disk, a file size limit) the run stops with 1 and the CSV keeps\n"
-      "its header and every complete row (the message says how many); a MAT file\n"
-      "that could not be written completely is not put in place.  SIGINT, SIGTERM,\n"
-      "SIGHUP, SIGPIPE, SIGALRM and SIGUSR1 stop the run like a failure: the results\n"
-      "up to the signal, and the state it stopped in, are written.\n",
+      "events.\n",
       f);
+}
+
+static const char k_run_epilog[] =
+    "examples:\n"
+    "  hydrotherm run examples/thesis/test08.yaml --set duration_s=400\n"
+    "  hydrotherm run examples/thesis/test01.yaml --params fitted.yaml --metrics-json m.json\n"
+    "\n"
+    "exit status: 0 success; 1 the run failed (solver failure: the message gives\n"
+    "the time, step size and state component; the rows computed so far are kept),\n"
+    "was interrupted, or a file or figure could not be written; 2 bad input\n"
+    "(unknown option or key, value out of range, bad scenario file, an output\n"
+    "path that cannot take its file: nothing is written).  When a results write\n"
+    "fails (a full disk, a file size limit) the run stops with 1 and the CSV keeps\n"
+    "its header and every complete row (the message says how many); a MAT file\n"
+    "that could not be written completely is not put in place.  SIGINT, SIGTERM,\n"
+    "SIGHUP, SIGPIPE, SIGALRM and SIGUSR1 stop the run like a failure: the results\n"
+    "up to the signal, and the state it stopped in, are written.\n";
+
+/* --out: a CSV and a MAT file at most, told apart by the name */
+static int run_out(const cli_opt* o, const char* v, void* target) {
+  (void)o;
+  cli_run_spec* spec = target;
+  const char** slot = ht_results_format_of(v) == HT_RESULTS_MAT ? &spec->mat_path : &spec->csv_path;
+  if (*slot) {
+    cli_error("run: two %s results files ('%s' and '%s'): expected at most one CSV and one .mat",
+              slot == &spec->mat_path ? "MAT" : "CSV", *slot, v);
+    return -1;
+  }
+  *slot = v;
+  return 0;
 }
 
 static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
@@ -855,77 +836,63 @@ int cmd_run(int argc, char** argv) {
   cli_run_spec spec = {.every = 1};
   char derived_csv[4096];
   const char* metrics_path = NULL;
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
-  if (!sets) {
-    cli_error("out of memory");
-    return CLI_FAILED;
-  }
-  int nsets = 0, status = CLI_OK;
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-      run_usage(stdout);
-      free(sets);
-      return CLI_OK;
-    } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
-      spec.quiet = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        sets[nsets++] = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      const char** slot = NULL;
-      if (m > 0) slot = ht_results_format_of(v) == HT_RESULTS_MAT ? &spec.mat_path : &spec.csv_path;
-      if (m < 0) {
-        status = CLI_BADINPUT;
-      } else if (*slot) {
-        cli_error("run: two %s results files ('%s' and '%s'): expected at most one CSV and one "
-                  ".mat",
-                  slot == &spec.mat_path ? "MAT" : "CSV", *slot, v);
-        status = CLI_BADINPUT;
-      } else {
-        *slot = v;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        spec.plot_path = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--metrics-json", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        metrics_path = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        spec.integrator = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
-      if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &spec.every))
-        status = CLI_BADINPUT;
-    } else if (strcmp(a, "--compress") == 0) {
-      spec.compress = 1;
-    } else if (strcmp(a, "--force") == 0) {
-      spec.force = 1;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      cli_error("run: unknown option '%s' (see 'hydrotherm run --help')", a);
-      status = CLI_BADINPUT;
-    } else if (spec.yaml_path) {
-      cli_error("run: more than one scenario file ('%s' and '%s'): expected one", spec.yaml_path,
-                a);
-      status = CLI_BADINPUT;
-    } else {
-      spec.yaml_path = a;
-    }
-  }
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--out", .kind = CLI_CALL, .target = &spec, .arg = "FILE", .call = run_out,
+       .help = "results file, one row per written controller sample: FILE.csv (CSV) or FILE.mat "
+               "(MAT v5: one double column vector per CSV column, structs units and meta); give "
+               "it twice for both (default: results.csv).  A FIFO or a character device "
+               "(/dev/stdout) takes the CSV as it goes; a symlink is followed (the file it points "
+               "at is replaced); a directory, a dangling symlink, the scenario file or another "
+               "extension are refused"},
+      {.name = "--compress", .kind = CLI_FLAG, .target = &spec.compress,
+       .help = "zlib-compress the .mat file (Test 1: 30 MB instead of 56 MB, several times slower "
+               "to write; default: off)"},
+      {.name = "--force", .kind = CLI_FLAG, .target = &spec.force,
+       .help = "write results over the 2 GB size limit (default: such a run is refused before it "
+               "starts; see --every)"},
+      {.name = "--plot", .kind = CLI_STR, .target = &spec.plot_path, .arg = "FIG",
+       .help = "draw the four-panel figure (Frick 2007, Figure 4.10; 4.13 for poppet runs) to "
+               "FIG.png, FIG.svg or FIG.pdf with gnuplot; the script is kept as FIG.gp.  Uses the "
+               "CSV, or writes FIG.csv when only a .mat is asked for (refused when FIG.csv exists) "
+               "(default: no figure)"},
+      {.name = "--metrics-json", .kind = CLI_STR, .target = &metrics_path, .arg = "FILE",
+       .help = "also write the metrics as JSON (default: none)"},
+      {.name = "--integrator", .kind = CLI_STR, .target = &spec.integrator, .arg = "NAME",
+       .help = "cvode (SUNDIALS BDF) | rkm (Simbody RungeKuttaMerson) | cpodes (Simbody CPodes) "
+               "(default: cvode)"},
+      {.name = "--every", .kind = CLI_LONG, .target = &spec.every, .arg = "N", .lo = 1,
+       .hi = INFINITY,
+       .help = "write every N-th controller sample, N >= 1; the last row is always the state at "
+               "the end (default: 1)"},
+      {.name = "--quiet", .alias = "-q", .kind = CLI_FLAG, .target = &spec.quiet,
+       .help = "no progress line (default: a progress line on stderr when it is a terminal and "
+               "the run takes over a second: simulated time, percent, real-time factor, time "
+               "left)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  int npos = 0;
+  const cli_optset set = {
+      .command = "run",
+      .usage = "hydrotherm run [FILE.yaml] [OPTIONS]",
+      .about = "Runs one scenario.  Without FILE it runs thesis Test 1 (fixed 322 K reference,\n"
+               "12 kW, servo valves, PID) on the built-in defaults.\n",
+      .tables = tables,
+      .pos = &spec.yaml_path,
+      .max_pos = 1,
+      .npos = &npos,
+      .pos_name = "scenario file",
+      .more = run_more,
+      .epilog = k_run_epilog};
+  int status = cli_opts_parse(&set, argc, argv);
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
   if (status != CLI_OK) {
     free(sets);
-    return status;
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
+  spec.params_path = so.params;
   spec.sets = sets;
   spec.nsets = nsets;
   if (!spec.csv_path && !spec.mat_path) spec.csv_path = "results.csv";

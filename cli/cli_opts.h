@@ -1,0 +1,90 @@
+/* cli_opts.h -- the one option parser of the hydrotherm program.
+ *
+ * A command's options are a table (cli_opt: name, value kind, target, range,
+ * help text); cli_opts_parse parses argv against it and cli_opts_help writes
+ * the command's --help from the same table, so an option and its help live
+ * once.  Values are given as "--name VALUE" or "--name=VALUE".  Errors are one
+ * line, "hydrotherm CMD: --name: expected ..., got 'x'", and the command exits
+ * 2; an unknown option gets the nearest known one ("did you mean").
+ */
+#ifndef HT_CLI_OPTS_H
+#define HT_CLI_OPTS_H
+
+#include <stdio.h>
+
+typedef enum cli_kind {
+  CLI_END = 0, /* ends a table                                              */
+  CLI_FLAG,    /* int* target = 1                                           */
+  CLI_STR,     /* const char** target = the value (the last one given)      */
+  CLI_LONG,    /* long* target, an integer in [lo, hi]                      */
+  CLI_INT,     /* int* target, an integer in [lo, hi]                       */
+  CLI_NUM,     /* double* target, a number in [lo, hi]                      */
+  CLI_LIST,    /* cli_list* target: every value, in order (repeatable)      */
+  CLI_CHOICE,  /* int* target = the index of the value among arg "a|b|c"    */
+  CLI_CALL     /* call(opt, value, target): 0 ok, -1 reported (cli_opt_bad) */
+} cli_kind;
+
+/* The values of a repeatable option (pointers into argv). */
+typedef struct cli_list {
+  const char** v;
+  int n;
+} cli_list;
+void cli_list_free(cli_list* l);
+
+typedef struct cli_opt {
+  const char* name;  /* "--every"                                            */
+  const char* alias; /* "-q", or NULL                                        */
+  cli_kind kind;
+  void* target;
+  const char* arg;   /* the value's name in the help ("N", "FILE"); CLI_CHOICE:
+                        the choices "fan|pump"; NULL for a flag              */
+  const char* help;  /* wrapped to the terminal's 80 columns; "\n" breaks    */
+  double lo, hi;     /* CLI_LONG, CLI_INT, CLI_NUM: the accepted range       */
+  int (*call)(const struct cli_opt* o, const char* value, void* target);
+} cli_opt;
+
+/* A command: its usage, its tables and its positional arguments. */
+typedef struct cli_optset {
+  const char* command;            /* "run"                                      */
+  const char* usage;              /* "hydrotherm run [FILE.yaml] [OPTIONS]"     */
+  const char* about;              /* the paragraph(s) before the options        */
+  const cli_opt* const* tables;   /* NULL-terminated; each ends with CLI_END    */
+  const char** pos;               /* positional arguments go here ...           */
+  int max_pos;                    /* ... at most this many (0: none accepted)   */
+  int* npos;
+  const char* pos_name;           /* what one is, for errors ("scenario file")  */
+  void (*more)(FILE* f);          /* further help after the options, or NULL    */
+  const char* epilog;             /* the last paragraph(s): examples, exit status */
+} cli_optset;
+
+enum { CLI_OPTS_HELP = 3 }; /* --help was given and printed: exit 0 */
+
+/* Parses argv[1..argc-1]: CLI_OK, CLI_BADINPUT (reported), or CLI_OPTS_HELP. */
+int cli_opts_parse(const cli_optset* s, int argc, char** argv);
+/* Writes the command's help. */
+void cli_opts_help(const cli_optset* s, FILE* f);
+/* For CLI_CALL: reports "hydrotherm CMD: --name: expected WHAT, got 'value'"
+ * and returns -1. */
+int cli_opt_bad(const cli_opt* o, const char* value, const char* what);
+
+/* The options every command that runs a scenario shares: --set and --params.
+ * A run's configuration is built as: the defaults, the scenario file (or the
+ * study's own set-up), --params FILE, then the --set values in order. */
+typedef struct cli_scenario_opts {
+  cli_list sets;
+  const char* params;
+} cli_scenario_opts;
+#define CLI_SCENARIO_OPTS(s)                                                                    \
+  {.name = "--params", .kind = CLI_STR, .target = &(s)->params, .arg = "FILE",                  \
+   .help = "a parameter overlay, a YAML file of 'params: {key: value, ...}' (the --out of "     \
+           "'hydrotherm calibrate'), applied after the scenario file and before --set "         \
+           "(default: none)"},                                                                  \
+  {.name = "--set", .kind = CLI_LIST, .target = &(s)->sets, .arg = "KEY=VALUE",                 \
+   .help = "override a parameter or scenario key in its SI unit (list: 'hydrotherm params'); "  \
+           "repeatable, applied in order after the file and --params, e.g. --set "              \
+           "duration_s=400 (default: none)"}
+#define CLI_JOBS_HELP                                                                           \
+  "run N at a time, one world per thread; the results are the same for every N, bit for bit "   \
+  "(default: the machine's cores)"
+
+#endif
