@@ -33,44 +33,19 @@
 #define NTESTS HT_THESIS_TESTS
 typedef ht_thesis_test thesis_test;
 
-static void campaign_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm campaign [OPTIONS]\n"
-      "\n"
-      "Runs the servo-valve tests of Table 4.3 (examples/thesis/test01.yaml ...\n"
-      "test10.yaml) and/or the poppet-valve tests of Table 4.4 (test11.yaml ...\n"
-      "test20.yaml), prints e_ss, e_max and P_avg beside the thesis's measured values,\n"
-      "and writes DIR/campaign.json and DIR/testNN.csv.\n"
-      "\n"
-      "options:\n"
-      "  --out DIR            output directory, created if missing (default: campaign)\n"
-      "  --tests LIST         tests to run (1-20), e.g. 1-10, 2,4,6 or 1-3,19\n"
-      "                       (default: as --valves)\n"
-      "  --valves KIND        servo: tests 1-10 (Table 4.3), poppet: tests 11-20\n"
-      "                       (Table 4.4), all: 1-20 (default: servo; --tests wins)\n"
-      "  --set KEY=VALUE      override a key in every test (repeatable; SI units, see\n"
-      "                       'hydrotherm params'), e.g. --set duration_s=400\n"
-      "  --examples DIR       where testNN.yaml are (default: $HT_EXAMPLES_DIR, else\n"
-      "                       ./examples/thesis, else ../examples/thesis or\n"
-      "                       ../share/hydrotherm/examples/thesis beside the\n"
-      "                       executable, else the source tree it was built from)\n"
-      "  --integrator NAME    cvode (default) | rkm | cpodes\n"
-      "  --every N            write every N-th controller sample to the CSVs (default: 1)\n"
-      "  --plot DIR           draw DIR/testNN.png (four panels, Figure 4.10) for every\n"
-      "                       test and DIR/summary.png, bars of e_ss [K], e_max [K] and\n"
-      "                       P_avg [W] against Tables 4.3/4.4 (data in DIR/summary.csv);\n"
-      "                       DIR is created if missing; needs gnuplot (default: none)\n"
-      "  --jobs N             run N tests at a time, one world per thread; the\n"
-      "                       results are the same for every N, bit for bit, and\n"
-      "                       printed in test order (default: the machine's cores)\n"
-      "  -q, --quiet          no progress line (with --jobs above 1 there is none)\n"
-      "  -h, --help           this help\n"
-      "\n"
-      "exit status: 0 every test ran; 1 a test failed (the others still run and are\n"
-      "reported), or a figure could not be drawn; 2 bad input (nothing is run or\n"
-      "written).\n",
-      f);
-}
+static const char k_campaign_about[] =
+    "Runs the servo-valve tests of Table 4.3 (examples/thesis/test01.yaml ...\n"
+    "test10.yaml) and/or the poppet-valve tests of Table 4.4 (test11.yaml ...\n"
+    "test20.yaml), prints e_ss, e_max and P_avg beside the thesis's measured values,\n"
+    "and writes DIR/campaign.json and DIR/testNN.csv.\n";
+static const char k_campaign_epilog[] =
+    "examples:\n"
+    "  hydrotherm campaign --valves all --jobs 2\n"
+    "  hydrotherm campaign --tests 1-3 --params fitted.yaml --set duration_s=400\n"
+    "\n"
+    "exit status: 0 every test ran; 1 a test failed (the others still run and are\n"
+    "reported), or a figure could not be drawn; 2 bad input (nothing is run or\n"
+    "written).\n";
 
 /* snprintf for paths; -1 when the result would not fit. */
 static int fmt_path(char* out, size_t n, const char* fmt, ...)
@@ -337,72 +312,56 @@ int cmd_campaign(int argc, char** argv) {
   const char* examples_opt = NULL;
   const char* integrator = NULL;
   const char* plot_dir = NULL;
-  const char* params = NULL;
   long every = 1;
   int quiet = 0, status = CLI_OK, jobs = cli_default_jobs();
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      {.name = "--out", .kind = CLI_STR, .target = &out_dir, .arg = "DIR",
+       .help = "output directory, created if missing (default: campaign)"},
+      {.name = "--tests", .kind = CLI_STR, .target = &tests, .arg = "LIST",
+       .help = "tests to run (1-20), e.g. 1-10, 2,4,6 or 1-3,19 (default: as --valves)"},
+      {.name = "--valves", .kind = CLI_STR, .target = &valves, .arg = "KIND",
+       .help = "servo: tests 1-10 (Table 4.3), poppet: tests 11-20 (Table 4.4), all: 1-20 "
+               "(default: servo; --tests wins)"},
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--examples", .kind = CLI_STR, .target = &examples_opt, .arg = "DIR",
+       .help = "where testNN.yaml are (default: $HT_EXAMPLES_DIR, else ./examples/thesis, else "
+               "../examples/thesis or ../share/hydrotherm/examples/thesis beside the executable, "
+               "else the source tree it was built from)"},
+      {.name = "--integrator", .kind = CLI_STR, .target = &integrator, .arg = "NAME",
+       .help = "cvode (default) | rkm | cpodes"},
+      {.name = "--every", .kind = CLI_LONG, .target = &every, .arg = "N", .lo = 1, .hi = INFINITY,
+       .help = "write every N-th controller sample to the CSVs (default: 1)"},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot_dir, .arg = "DIR",
+       .help = "draw DIR/testNN.png (four panels, Figure 4.10) for every test and "
+               "DIR/summary.png, bars of e_ss [K], e_max [K] and P_avg [W] against Tables "
+               "4.3/4.4 (data in DIR/summary.csv); DIR is created if missing; needs gnuplot "
+               "(default: none)"},
+      {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
+       .help = "run N tests at a time, one world per thread; the results are the same for every "
+               "N, bit for bit, and printed in test order (default: the machine's cores)"},
+      {.name = "--quiet", .alias = "-q", .kind = CLI_FLAG, .target = &quiet,
+       .help = "no progress line (with --jobs above 1 there is none)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "campaign",
+                          .usage = "hydrotherm campaign [OPTIONS]",
+                          .about = k_campaign_about,
+                          .tables = tables,
+                          .epilog = k_campaign_epilog};
+  status = cli_opts_parse(&set, argc, argv);
+  if (status != CLI_OK) {
+    cli_list_free(&so.sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
+  }
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
+  const char* params = so.params;
   outcome* o = calloc(NTESTS + 1, sizeof *o);
-  if (!sets || !o) {
+  if (!o) {
     free(sets);
-    free(o);
     cli_error("out of memory");
     return CLI_FAILED;
-  }
-  int nsets = 0;
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-      campaign_usage(stdout);
-      free(sets);
-      free(o);
-      return CLI_OK;
-    } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
-      quiet = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        sets[nsets++] = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        out_dir = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--tests", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        tests = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--valves", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        valves = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--examples", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        examples_opt = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        integrator = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--every", &v)) != 0) {
-      if (m < 0 || cli_parse_count("--every", v, 1, 1000000000L, &every)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0)
-        status = CLI_BADINPUT;
-      else
-        plot_dir = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
-    } else {
-      cli_error("campaign: unknown option '%s' (see 'hydrotherm campaign --help')", a);
-      status = CLI_BADINPUT;
-    }
   }
 
   /* Check everything before the first run. */

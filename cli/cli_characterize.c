@@ -39,32 +39,14 @@ static int char_emit(const ht_char_point* p, void* user) {
   return g->failed;
 }
 
-static void char_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm characterize --actuator fan|pump [OPTIONS]\n"
-      "\n"
-      "Steady-state speed of the actuator against spool position x/x_max for each\n"
-      "supply pressure (Figure 3.5), from open-loop runs of the thesis bench.\n"
-      "\n"
-      "options:\n"
-      "  --actuator fan|pump  which rotor (required)\n"
-      "  --supply-kPa LIST    supply pressures [kPa], comma separated (default fan\n"
-      "                       3450,5170,6890; pump 1720,3450,5170)\n"
-      "  --points N           spool positions 0..1 (default 11)\n"
-      "  --set KEY=VALUE      override a key (repeatable, SI units)\n"
-      "  --csv FILE           write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa\n"
-      "                       per supply pressure\n"
-      "  --t-max S            longest run per point (default 300 s)\n"
-      "  --jobs N             run N points at a time, one world per thread; the table\n"
-      "                       and CSV are the same for every N, bit for bit (default:\n"
-      "                       the machine's cores)\n"
-      "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
-      "                       the script is kept as FIG.gp) (default: no figure)\n"
-      "  -h, --help           this help\n"
-      "\n"
-      "exit status: 0 ok; 1 a run failed or did not settle; 2 bad input.\n",
-      f);
-}
+static const char k_char_about[] =
+    "Steady-state speed of the actuator against spool position x/x_max for each\n"
+    "supply pressure (Figure 3.5), from open-loop runs of the thesis bench.\n";
+static const char k_char_epilog[] =
+    "examples:\n"
+    "  hydrotherm characterize --actuator fan --csv fan.csv --plot fan.png\n"
+    "\n"
+    "exit status: 0 ok; 1 a run failed or did not settle; 2 bad input.\n";
 
 int cmd_characterize(int argc, char** argv) {
   int pump = -1, status = CLI_OK, jobs = cli_default_jobs();
@@ -73,51 +55,38 @@ int cmd_characterize(int argc, char** argv) {
   const char* supply = NULL;
   const char* csv = NULL;
   const char* plot = NULL;
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
-  int nsets = 0;
-  if (!sets) return CLI_FAILED;
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      char_usage(stdout);
-      free(sets);
-      return CLI_OK;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--actuator", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else if (!strcmp(v, "fan")) pump = 0;
-      else if (!strcmp(v, "pump")) pump = 1;
-      else {
-        cli_error("--actuator '%s': expected fan or pump", v);
-        status = CLI_BADINPUT;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--supply-kPa", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else supply = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--points", &v)) != 0) {
-      if (m < 0 || cli_parse_count("--points", v, 2, CHAR_MAX_N, &points)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sets[nsets++] = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else plot = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else csv = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--t-max", &v)) != 0) {
-      char* end = NULL;
-      if (m < 0 || !((t_max = strtod(v, &end)) >= 3.0) || *end) {
-        cli_error("--t-max '%s': expected a time of at least 3 s", v ? v : "");
-        status = CLI_BADINPUT;
-      }
-    } else {
-      cli_error("characterize: unknown option '%s' (see 'hydrotherm characterize --help')", a);
-      status = CLI_BADINPUT;
-    }
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      {.name = "--actuator", .kind = CLI_CHOICE, .target = &pump, .arg = "fan|pump",
+       .help = "which rotor (required)"},
+      {.name = "--supply-kPa", .kind = CLI_STR, .target = &supply, .arg = "LIST",
+       .help = "supply pressures [kPa], comma separated (default: fan 3450,5170,6890; pump "
+               "1720,3450,5170)"},
+      {.name = "--points", .kind = CLI_LONG, .target = &points, .arg = "N", .lo = 2,
+       .hi = CHAR_MAX_N, .help = "spool positions 0..1 (default: 11)"},
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
+       .help = "write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa per supply pressure"},
+      {.name = "--t-max", .kind = CLI_NUM, .target = &t_max, .arg = "S", .lo = 3, .hi = INFINITY,
+       .help = "longest run per point [s] (default: 300)"},
+      {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
+       .help = "points: " CLI_JOBS_HELP},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
+       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot; the script is kept as "
+               "FIG.gp) (default: no figure)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "characterize",
+                          .usage = "hydrotherm characterize --actuator fan|pump [OPTIONS]",
+                          .about = k_char_about,
+                          .tables = tables,
+                          .epilog = k_char_epilog};
+  status = cli_opts_parse(&set, argc, argv);
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
+  if (status != CLI_OK) {
+    free(sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   if (status == CLI_OK && pump < 0) {
     cli_error("characterize: --actuator fan|pump is required");
@@ -154,6 +123,7 @@ int cmd_characterize(int argc, char** argv) {
   co.nsupply = np;
   co.points = points;
   co.t_max_s = t_max;
+  co.params_path = so.params;
   co.sets = sets;
   co.nsets = nsets;
   co.jobs = jobs;

@@ -38,53 +38,18 @@ static int lag_sweep_emit(const ht_lag_point* p, void* user) {
   return 0;
 }
 
-static void lag_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm lag --actuator fan|pump [OPTIONS]\n"
-      "\n"
-      "Drives the actuator's valve with OFFSET + AMPLITUDE sin(2 pi F t) (Figure 3.6:\n"
-      "5 + 3 sin(2 pi t) V, fan supply 6890 kPa, pump supply 3450 kPa), runs the\n"
-      "thesis bench open loop to periodic steady state, and reports the lag of the\n"
-      "rotor speed's fundamental behind the command (thesis: fan 0.23 s, pump 0.08 s).\n"
-      "\n"
-      "options:\n"
-      "  --actuator fan|pump  which rotor (required)\n"
-      "  --offset-V V         command offset [V] (default 5)\n"
-      "  --amplitude-V V      command amplitude [V] (default 3)\n"
-      "  --freq-Hz F          command frequency [Hz] (default 1)\n"
-      "  --set KEY=VALUE      override a key (repeatable, SI units; applied after the\n"
-      "                       Figure 3.6 settings), e.g. --set fan_assembly_inertia=1\n"
-      "  --sweep-J            table of lag against the rotor inertia [kg.m^2]\n"
-      "  --sweep-freq         table of lag against the command frequency [Hz]\n"
-      "  --values LIST        the sweep's values, comma separated (default J: model\n"
-      "                       inertia, 1e-3, 1e-2, 0.05, the fan assembly 1/2 M R^2,\n"
-      "                       0.3; default f: 0.1,0.2,0.5,1,2,5)\n"
-      "  --csv FILE           write the sweep as CSV: J_kgm2 or freq_Hz, lag_s,\n"
-      "                       phase_deg, amplitude_rpm (and mean_rpm)\n"
-      "  --t-max S            give up on periodic steady state after S s (default 600)\n"
-      "  --jobs N             sweeps: run N values at a time, one world per thread;\n"
-      "                       the table and CSV are the same for every N, bit for bit\n"
-      "                       (default: the machine's cores)\n"
-      "  --json               print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}\n"
-      "  --plot FIG           with --csv: draw its curves to FIG.png|svg|pdf (gnuplot;\n"
-      "                       the script is kept as FIG.gp) (default: no figure)\n"
-      "  -h, --help           this help\n"
-      "\n"
-      "exit status: 0 ok; 1 a run failed or did not reach periodic steady state;\n"
-      "2 bad input.\n",
-      f);
-}
-
-static int parse_double(const char* opt, const char* text, double lo, double hi, double* out) {
-  char* end = NULL;
-  const double v = strtod(text, &end);
-  if (end == text || *end != '\0' || !(v >= lo && v <= hi)) {
-    cli_error("%s '%s': expected a number in [%g, %g]", opt, text, lo, hi);
-    return -1;
-  }
-  *out = v;
-  return 0;
-}
+static const char k_lag_about[] =
+    "Drives the actuator's valve with OFFSET + AMPLITUDE sin(2 pi F t) (Figure 3.6:\n"
+    "5 + 3 sin(2 pi t) V, fan supply 6890 kPa, pump supply 3450 kPa), runs the\n"
+    "thesis bench open loop to periodic steady state, and reports the lag of the\n"
+    "rotor speed's fundamental behind the command (thesis: fan 0.23 s, pump 0.08 s).\n";
+static const char k_lag_epilog[] =
+    "examples:\n"
+    "  hydrotherm lag --actuator fan --json\n"
+    "  hydrotherm lag --actuator fan --sweep-J --csv lagJ.csv --plot lagJ.png\n"
+    "\n"
+    "exit status: 0 ok; 1 a run failed or did not reach periodic steady state;\n"
+    "2 bad input.\n";
 
 static int parse_list(const char* opt, const char* text, double* v, int max) {
   int n = 0;
@@ -116,61 +81,51 @@ int cmd_lag(int argc, char** argv) {
   const char* csv = NULL;
   const char* plot = NULL;
   const char* values = NULL;
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
-  int nsets = 0;
-  if (!sets) {
-    cli_error("out of memory");
-    return CLI_FAILED;
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      {.name = "--actuator", .kind = CLI_CHOICE, .target = &s.pump, .arg = "fan|pump",
+       .help = "which rotor (required)"},
+      {.name = "--offset-V", .kind = CLI_NUM, .target = &s.offset_V, .arg = "V", .lo = 0, .hi = 10,
+       .help = "command offset [V] (default: 5)"},
+      {.name = "--amplitude-V", .kind = CLI_NUM, .target = &s.amp_V, .arg = "V", .lo = 0, .hi = 10,
+       .help = "command amplitude [V] (default: 3)"},
+      {.name = "--freq-Hz", .kind = CLI_NUM, .target = &s.freq_Hz, .arg = "F", .lo = 1e-3,
+       .hi = 100, .help = "command frequency [Hz] (default: 1)"},
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--sweep-J", .kind = CLI_FLAG, .target = &sweep_J,
+       .help = "table of lag against the rotor inertia [kg.m^2]"},
+      {.name = "--sweep-freq", .kind = CLI_FLAG, .target = &sweep_f,
+       .help = "table of lag against the command frequency [Hz]"},
+      {.name = "--values", .kind = CLI_STR, .target = &values, .arg = "LIST",
+       .help = "the sweep's values, comma separated (default: J: model inertia, 1e-3, 1e-2, "
+               "0.05, the fan assembly 1/2 M R^2, 0.3; f: 0.1,0.2,0.5,1,2,5)"},
+      {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
+       .help = "write the sweep as CSV: J_kgm2 or freq_Hz, lag_s, phase_deg, amplitude_rpm (and "
+               "mean_rpm)"},
+      {.name = "--t-max", .kind = CLI_NUM, .target = &s.t_max_s, .arg = "S", .lo = 1e-3, .hi = 1e6,
+       .help = "give up on periodic steady state after S s (default: 600)"},
+      {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
+       .help = "sweeps: " CLI_JOBS_HELP},
+      {.name = "--json", .kind = CLI_FLAG, .target = &json,
+       .help = "print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}"},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
+       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot; the script is kept as "
+               "FIG.gp) (default: no figure)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "lag",
+                          .usage = "hydrotherm lag --actuator fan|pump [OPTIONS]",
+                          .about = k_lag_about,
+                          .tables = tables,
+                          .epilog = k_lag_epilog};
+  status = cli_opts_parse(&set, argc, argv);
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
+  if (status != CLI_OK) {
+    free(sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      lag_usage(stdout);
-      free(sets);
-      return CLI_OK;
-    } else if (!strcmp(a, "--json")) {
-      json = 1;
-    } else if (!strcmp(a, "--sweep-J")) {
-      sweep_J = 1;
-    } else if (!strcmp(a, "--sweep-freq")) {
-      sweep_f = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--actuator", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else if (!strcmp(v, "fan")) s.pump = 0;
-      else if (!strcmp(v, "pump")) s.pump = 1;
-      else {
-        cli_error("--actuator '%s': expected fan or pump", v);
-        status = CLI_BADINPUT;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sets[nsets++] = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--offset-V", &v)) != 0) {
-      if (m < 0 || parse_double("--offset-V", v, 0.0, 10.0, &s.offset_V)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--amplitude-V", &v)) != 0) {
-      if (m < 0 || parse_double("--amplitude-V", v, 0.0, 10.0, &s.amp_V)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--freq-Hz", &v)) != 0) {
-      if (m < 0 || parse_double("--freq-Hz", v, 1e-3, 100.0, &s.freq_Hz)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--t-max", &v)) != 0) {
-      if (m < 0 || parse_double("--t-max", v, 1e-3, 1e6, &s.t_max_s)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else plot = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else csv = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m < 0 || cli_parse_jobs(v, &jobs)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--values", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else values = v;
-    } else {
-      cli_error("lag: unknown option '%s' (see 'hydrotherm lag --help')", a);
-      status = CLI_BADINPUT;
-    }
-  }
+  s.params_path = so.params;
   s.sets = sets;
   s.nsets = nsets;
   if (status == CLI_OK && s.pump < 0) {
@@ -263,15 +218,15 @@ int cmd_lag(int argc, char** argv) {
   if (cf.f) fprintf(cf.f, "%s,lag_s,phase_deg,amplitude_rpm,mean_rpm\n", col);
   static ht_lag_point points[LAG_MAX_SWEEP];
   lag_print pr = {.csv = cf.f};
-  ht_lag_sweep_options so = HT_LAG_SWEEP_OPTIONS_INIT;
-  so.lag = s;
-  so.what = sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ;
-  so.values = list;
-  so.nvalues = nlist;
-  so.jobs = jobs;
-  so.progress = lag_sweep_emit;
-  so.user = &pr;
-  if (ht_lag_sweep(&so, points) < 0) {
+  ht_lag_sweep_options sw_o = HT_LAG_SWEEP_OPTIONS_INIT;
+  sw_o.lag = s;
+  sw_o.what = sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ;
+  sw_o.values = list;
+  sw_o.nvalues = nlist;
+  sw_o.jobs = jobs;
+  sw_o.progress = lag_sweep_emit;
+  sw_o.user = &pr;
+  if (ht_lag_sweep(&sw_o, points) < 0) {
     cli_error("out of memory");
     pr.failed = 1;
   }
