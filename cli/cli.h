@@ -163,6 +163,7 @@ void cli_error_mute(int mute);
 struct ht_linear;
 typedef struct cli_lin_spec {
   const char* yaml_path;   /* scenario, or NULL (built-in Test 1)            */
+  const char* params_path; /* --params overlay, or NULL                      */
   const char** sets;       /* --set overrides                                */
   int nsets;
   int steady;              /* --steady: open loop to rest                    */
@@ -176,9 +177,17 @@ typedef struct cli_lin_spec {
 } cli_lin_spec;
 /* Builds the scenario, finds the operating point, linearizes (reported). */
 int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
-/* The options linearize and bode share; 1 consumed, 0 not one, -1 bad (reported). */
-int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
-                   size_t buflen);
+/* The operating-point options linearize and bode share (at_time_s starts as
+ * NAN: cli_lin_finish sets have_at_time and 0). */
+#define CLI_LIN_POINT_OPTS(s)                                                                   \
+  {.name = "--at-time", .kind = CLI_NUM, .target = &(s)->at_time_s, .arg = "S", .lo = 0,        \
+   .hi = INFINITY, .help = "linearize at time S of the scenario's run (default: 0)"},           \
+  {.name = "--steady", .kind = CLI_FLAG, .target = &(s)->steady,                                \
+   .help = "run it open loop (control=1, its fixed commands) until the plant is at rest (the "  \
+           "integrator to rest) and linearize there"},                                         \
+  {.name = "--t-max", .kind = CLI_NUM, .target = &(s)->t_max_s, .arg = "S", .lo = 1e-9,         \
+   .hi = INFINITY, .help = "--steady gives up after S s (default: 20000)"}
+void cli_lin_finish(cli_lin_spec* s);
 int cmd_linearize(int argc, char** argv);
 int cmd_bode(int argc, char** argv);
 

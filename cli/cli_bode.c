@@ -25,35 +25,20 @@
 #define BODE_MAX_FREQ 2000
 #define BODE_MAX_CHECK 5
 
-static void bode_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm bode [FILE.yaml] --input NAME --output NAME [OPTIONS]\n"
-      "\n"
-      "Frequency response of the linear model of the plant (see 'hydrotherm linearize'):\n"
-      "magnitude, phase and time lag (-phase/omega) of OUTPUT per unit of INPUT.\n"
-      "Without FILE: the Figure 3.6 set-up of 'hydrotherm lag' (open loop, fan supply\n"
-      "6890 kPa, pump 3450 kPa, no heat, the input's valve at --offset-V, the other\n"
-      "at 0 V) at rest.  With FILE: the scenario at rest (--steady, the default) or at\n"
-      "--at-time S.\n"
-      "\n"
-      "options:\n"
-      "  --input NAME       u_fan_V | u_pump_V | Q_in_W | v_ram_ms | T_amb_K (required)\n"
-      "  --output NAME      any signal, e.g. fan_rpm, T_engine_K (required)\n"
-      "  --freq-Hz A:B:N    N frequencies log-spaced from A to B Hz (default 0.01:10:31)\n"
-      "  --offset-V V       without FILE: the input valve's command (default 5)\n"
-      "  --set KEY=VALUE    override a key (repeatable)\n"
-      "  --steady | --at-time S | --t-max S   with FILE: the operating point (as linearize)\n"
-      "  --check            also run sines through the nonlinear plant at up to 5 of the\n"
-      "                     frequencies (as 'hydrotherm lag'; Figure 3.6 set-up only,\n"
-      "                     input u_fan_V/u_pump_V, output fan_rpm/pump_rpm)\n"
-      "  --amplitude-V V    --check: the sine's amplitude (default 3, as 'lag')\n"
-      "  --csv FILE         write freq_Hz, magnitude, magnitude_dB, phase_deg, lag_s\n"
-      "  --plot FIG         with --csv: draw its curves to FIG.png|svg|pdf (gnuplot)\n"
-      "  -h, --help         this help\n"
-      "\n"
-      "exit status: 0 ok; 1 a run failed; 2 bad input.\n",
-      f);
-}
+static const char k_bode_about[] =
+    "Frequency response of the linear model of the plant (see 'hydrotherm linearize'):\n"
+    "magnitude, phase and time lag (-phase/omega) of OUTPUT per unit of INPUT.\n"
+    "Without FILE: the Figure 3.6 set-up of 'hydrotherm lag' (open loop, fan supply\n"
+    "6890 kPa, pump 3450 kPa, no heat, the input's valve at --offset-V, the other\n"
+    "at 0 V) at rest.  With FILE: the scenario at rest (--steady, the default) or at\n"
+    "--at-time S.\n";
+static const char k_bode_epilog[] =
+    "examples:\n"
+    "  hydrotherm bode --input u_fan_V --output fan_rpm --check\n"
+    "\n"
+    "exit status: 0 ok; 1 a run failed; 2 bad input.\n";
+
+static double* g_bode_freq; /* --freq-Hz's values (parsing is single-threaded) */
 
 static int parse_freqs(const char* text, double* f, int* n) {
   double a, b;
@@ -71,75 +56,77 @@ static int parse_freqs(const char* text, double* f, int* n) {
   return 0;
 }
 
+static int bode_freqs(const cli_opt* o, const char* v, void* target) {
+  (void)o;
+  return parse_freqs(v, g_bode_freq, target);
+}
+
 int cmd_bode(int argc, char** argv) {
-  cli_lin_spec s = {.t_max_s = 20000.0};
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc + 8));
+  cli_lin_spec s = {.t_max_s = 20000.0, .at_time_s = NAN};
   static double freq[BODE_MAX_FREQ];
-  if (!sets) {
-    cli_error("out of memory");
-    return CLI_FAILED;
-  }
-  s.sets = sets;
   const char* input = NULL;
   const char* output = NULL;
   const char* csv = NULL;
   const char* plot = NULL;
   double offset = 5.0, amp = 3.0;
-  int check = 0, nf = 0, status = CLI_OK;
+  int check = 0, nf = 0, status = CLI_OK, npos = 0;
   char num[64];
   /* the Figure 3.6 set-up comes first: the user's --set go after it */
   char set_offset[64];
   const char* fig36[] = {"control=1", "p_supply_fan_Pa=6890e3", "p_supply_pump_Pa=3450e3", "Q_in_W=0",
                          "Q_out_W=0", NULL, NULL};
   const int nfig = 7;
-  s.nsets = nfig;
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      bode_usage(stdout);
-      free(sets);
-      return CLI_OK;
-    } else if (!strcmp(a, "--check")) {
-      check = 1;
-    } else if ((m = cli_lin_option(argc, argv, &i, &s, NULL, NULL, 0)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--input", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else input = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--output", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else output = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--freq-Hz", &v)) != 0) {
-      if (m < 0 || parse_freqs(v, freq, &nf)) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--offset-V", &v)) != 0) {
-      char* end = NULL;
-      if (m < 0) status = CLI_BADINPUT;
-      else if ((offset = strtod(v, &end)), end == v || *end || !(offset >= 0 && offset <= 10)) {
-        cli_error("--offset-V '%s': expected a command in [0, 10] V", v);
-        status = CLI_BADINPUT;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--amplitude-V", &v)) != 0) {
-      char* end = NULL;
-      if (m < 0) status = CLI_BADINPUT;
-      else if ((amp = strtod(v, &end)), end == v || *end || !(amp > 0 && amp <= 10)) {
-        cli_error("--amplitude-V '%s': expected an amplitude in (0, 10] V", v);
-        status = CLI_BADINPUT;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--csv", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else csv = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else plot = v;
-    } else if (a[0] != '-' && !s.yaml_path) {
-      s.yaml_path = a;
-    } else {
-      cli_error("bode: unknown option '%s' (see 'hydrotherm bode --help')", a);
-      status = CLI_BADINPUT;
-    }
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      {.name = "--input", .kind = CLI_STR, .target = &input, .arg = "NAME",
+       .help = "u_fan_V | u_pump_V | Q_in_W | v_ram_ms | T_amb_K (required)"},
+      {.name = "--output", .kind = CLI_STR, .target = &output, .arg = "NAME",
+       .help = "any signal, e.g. fan_rpm, T_engine_K (required)"},
+      {.name = "--freq-Hz", .kind = CLI_CALL, .target = &nf, .arg = "A:B:N", .call = bode_freqs,
+       .help = "N frequencies log-spaced from A to B Hz (default: 0.01:10:31)"},
+      {.name = "--offset-V", .kind = CLI_NUM, .target = &offset, .arg = "V", .lo = 0, .hi = 10,
+       .help = "without FILE: the input valve's command (default: 5)"},
+      CLI_SCENARIO_OPTS(&so),
+      CLI_LIN_POINT_OPTS(&s),
+      {.name = "--check", .kind = CLI_FLAG, .target = &check,
+       .help = "also run sines through the nonlinear plant at up to 5 of the frequencies (as "
+               "'hydrotherm lag'; Figure 3.6 set-up only, input u_fan_V/u_pump_V, output "
+               "fan_rpm/pump_rpm)"},
+      {.name = "--amplitude-V", .kind = CLI_NUM, .target = &amp, .arg = "V", .lo = 1e-9, .hi = 10,
+       .help = "--check: the sine's amplitude (default: 3, as 'lag')"},
+      {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
+       .help = "write freq_Hz, magnitude, magnitude_dB, phase_deg, lag_s"},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
+       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "bode",
+                          .usage = "hydrotherm bode [FILE.yaml] --input NAME --output NAME [OPTIONS]",
+                          .about = k_bode_about,
+                          .tables = tables,
+                          .pos = &s.yaml_path,
+                          .max_pos = 1,
+                          .npos = &npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_bode_epilog};
+  g_bode_freq = freq;
+  status = cli_opts_parse(&set, argc, argv);
+  if (status != CLI_OK) {
+    cli_list_free(&so.sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
+  cli_lin_finish(&s);
+  s.params_path = so.params;
+  const char** sets = malloc(sizeof(char*) * (size_t)(so.sets.n + nfig));
+  if (!sets) {
+    cli_list_free(&so.sets);
+    cli_error("out of memory");
+    return CLI_FAILED;
+  }
+  for (int k = 0; k < so.sets.n; ++k) sets[nfig + k] = so.sets.v[k];
+  s.sets = sets;
+  s.nsets = nfig + so.sets.n;
+  cli_list_free(&so.sets);
   if (status == CLI_OK && (!input || !output)) {
     cli_error("bode: --input NAME and --output NAME are required");
     status = CLI_BADINPUT;

@@ -50,6 +50,11 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
     ht_config_free(&c);
     return CLI_BADINPUT;
   }
+  if (s->params_path && ht_config_load_yaml(c, s->params_path, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    ht_config_free(&c);
+    return CLI_BADINPUT;
+  }
   if (s->steady && ht_config_set(c, "control", 1.0, err, sizeof err) != HT_OK) {
     cli_error("control = 1: %s", err);
     ht_config_free(&c);
@@ -111,53 +116,9 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
   return CLI_OK;
 }
 
-/* Parses the options linearize and bode share; 1 consumed, 0 not ours, -1 bad. */
-int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
-                   size_t buflen) {
-  const char* v = NULL;
-  int m;
-  const char* a = argv[*i];
-  if (!strcmp(a, "--steady")) {
-    s->steady = 1;
-    return 1;
-  }
-  if ((m = cli_opt_value(argc, argv, i, "--at-time", &v)) != 0) {
-    char* end = NULL;
-    if (m < 0) return -1;
-    s->at_time_s = strtod(v, &end);
-    if (end == v || *end || !(s->at_time_s >= 0) || !isfinite(s->at_time_s)) {
-      cli_error("--at-time '%s': expected a time >= 0 s", v);
-      return -1;
-    }
-    s->have_at_time = 1;
-    return 1;
-  }
-  if ((m = cli_opt_value(argc, argv, i, "--t-max", &v)) != 0) {
-    char* end = NULL;
-    if (m < 0) return -1;
-    s->t_max_s = strtod(v, &end);
-    if (end == v || *end || !(s->t_max_s > 0) || !isfinite(s->t_max_s)) {
-      cli_error("--t-max '%s': expected a time > 0 s", v);
-      return -1;
-    }
-    return 1;
-  }
-  if ((m = cli_opt_value(argc, argv, i, "--set", &v)) != 0) {
-    if (m < 0) return -1;
-    s->sets[s->nsets++] = v;
-    return 1;
-  }
-  if (buf_in && (m = cli_opt_value(argc, argv, i, "--inputs", &v)) != 0) {
-    if (m < 0) return -1;
-    s->ninputs = split_list("--inputs", v, buf_in, buflen, s->inputs);
-    return s->ninputs < 0 ? -1 : 1;
-  }
-  if (buf_out && (m = cli_opt_value(argc, argv, i, "--outputs", &v)) != 0) {
-    if (m < 0) return -1;
-    s->noutputs = split_list("--outputs", v, buf_out, buflen, s->outputs);
-    return s->noutputs < 0 ? -1 : 1;
-  }
-  return 0;
+void cli_lin_finish(cli_lin_spec* s) {
+  s->have_at_time = !isnan(s->at_time_s);
+  if (!s->have_at_time) s->at_time_s = 0.0;
 }
 
 static void json_matrix(FILE* f, const double* a, int rows, int cols) {
@@ -244,65 +205,63 @@ static void write_text(FILE* f, const ht_linear* L, const cli_lin_spec* s) {
             L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY, L->states[L->eig_state[k]]);
 }
 
-static void linearize_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm linearize [FILE.yaml] [OPTIONS]\n"
-      "\n"
-      "The linear model dx/dt = A x + B u, y = C x + D u of the scenario's plant (no\n"
-      "controller) at an operating point, by central differences of the right-hand\n"
-      "side the integrator calls (step per state: 1e-5 of its magnitude, at least a\n"
-      "floor of its kind), with its eigenvalues, time constants and the state each\n"
-      "belongs to most.  States that enter nothing (rotor angles,\n"
-      "energy integrals) are dropped.\n"
-      "\n"
-      "options:\n"
-      "  --at-time S        linearize at time S of the scenario's run (default 0)\n"
-      "  --steady           run it open loop (control=1, its fixed commands) until the\n"
-      "                     plant is at rest (the integrator to rest) and linearize there\n"
-      "  --t-max S          --steady gives up after S s (default 20000)\n"
-      "  --inputs LIST      of u_fan_V,u_pump_V,Q_in_W,v_ram_ms,T_amb_K (default the first 4)\n"
-      "  --outputs LIST     signal names (default T_engine_K,T_radiator_K,fan_rpm,pump_rpm)\n"
-      "  --set KEY=VALUE    override a key (repeatable)\n"
-      "  --out FILE.json    write the model as JSON (keys A, B, C, D row-major, states,\n"
-      "                     inputs, outputs, eigenvalues, operating_point)\n"
-      "  --out FILE.mat     or as MAT v5: A, B, C, D, x0, u0, y0, t_s, eigenvalues\n"
-      "                     (re, im, tau, 1-based state), states, inputs, outputs (cells)\n"
-      "  -h, --help         this help\n"
-      "\n"
-      "exit status: 0 ok; 1 the run failed or did not come to rest; 2 bad input.\n",
-      f);
-}
+static const char k_lin_about[] =
+    "The linear model dx/dt = A x + B u, y = C x + D u of the scenario's plant (no\n"
+    "controller) at an operating point, by central differences of the right-hand\n"
+    "side the integrator calls (step per state: 1e-5 of its magnitude, at least a\n"
+    "floor of its kind), with its eigenvalues, time constants and the state each\n"
+    "belongs to most.  States that enter nothing (rotor angles,\n"
+    "energy integrals) are dropped.\n";
+static const char k_lin_epilog[] =
+    "examples:\n"
+    "  hydrotherm linearize examples/thesis/test01.yaml --at-time 1500 --out lin.json\n"
+    "\n"
+    "exit status: 0 ok; 1 the run failed or did not come to rest; 2 bad input.\n";
 
 int cmd_linearize(int argc, char** argv) {
-  cli_lin_spec s = {.t_max_s = 20000.0};
-  const char* sets[256];
-  s.sets = sets;
+  cli_lin_spec s = {.t_max_s = 20000.0, .at_time_s = NAN};
   char bin[1024], bout[4096];
   const char* out = NULL;
-  int status = CLI_OK, mat = 0;
-  if (argc > 256) {
-    cli_error("linearize: too many arguments");
-    return CLI_BADINPUT;
-  }
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      linearize_usage(stdout);
-      return CLI_OK;
-    }
-    if ((m = cli_lin_option(argc, argv, &i, &s, bin, bout, sizeof bout)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else out = v;
-    } else if (a[0] != '-' && !s.yaml_path) {
-      s.yaml_path = a;
-    } else {
-      cli_error("linearize: unknown option '%s' (see 'hydrotherm linearize --help')", a);
-      status = CLI_BADINPUT;
-    }
+  const char* inputs = NULL;
+  const char* outputs = NULL;
+  int status = CLI_OK, mat = 0, npos = 0;
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      CLI_LIN_POINT_OPTS(&s),
+      {.name = "--inputs", .kind = CLI_STR, .target = &inputs, .arg = "LIST",
+       .help = "of u_fan_V,u_pump_V,Q_in_W,v_ram_ms,T_amb_K (default: the first 4)"},
+      {.name = "--outputs", .kind = CLI_STR, .target = &outputs, .arg = "LIST",
+       .help = "signal names (default: T_engine_K,T_radiator_K,fan_rpm,pump_rpm)"},
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
+       .help = "FILE.json: the model as JSON (keys A, B, C, D row-major, states, inputs, outputs, "
+               "eigenvalues, operating_point); FILE.mat: as MAT v5: A, B, C, D, x0, u0, y0, t_s, "
+               "eigenvalues (re, im, tau, 1-based state), states, inputs, outputs (cells)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "linearize",
+                          .usage = "hydrotherm linearize [FILE.yaml] [OPTIONS]",
+                          .about = k_lin_about,
+                          .tables = tables,
+                          .pos = &s.yaml_path,
+                          .max_pos = 1,
+                          .npos = &npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_lin_epilog};
+  status = cli_opts_parse(&set, argc, argv);
+  s.sets = so.sets.v;
+  s.nsets = so.sets.n;
+  s.params_path = so.params;
+  cli_lin_finish(&s);
+  if (status == CLI_OK && inputs &&
+      (s.ninputs = split_list("--inputs", inputs, bin, sizeof bin, s.inputs)) < 0)
+    status = CLI_BADINPUT;
+  if (status == CLI_OK && outputs &&
+      (s.noutputs = split_list("--outputs", outputs, bout, sizeof bout, s.outputs)) < 0)
+    status = CLI_BADINPUT;
+  if (status != CLI_OK) {
+    cli_list_free(&so.sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   if (status == CLI_OK && s.steady && s.have_at_time) {
     cli_error("linearize: give --at-time or --steady, not both");
@@ -322,9 +281,13 @@ int cmd_linearize(int argc, char** argv) {
   cli_file cf = {0};
   if (status == CLI_OK && out && mat && cli_dir_writable(out)) status = CLI_BADINPUT;
   if (status == CLI_OK && out && !mat && cli_file_open(&cf, out)) status = CLI_BADINPUT;
-  if (status != CLI_OK) return status;
+  if (status != CLI_OK) {
+    cli_list_free(&so.sets);
+    return status;
+  }
   ht_linear L;
   status = cli_lin_point(&s, &L);
+  cli_list_free(&so.sets);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
     return status;
