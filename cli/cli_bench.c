@@ -41,50 +41,19 @@ static void install_signals(void) {
   sigaction(SIGPIPE, &sa, NULL);
 }
 
-static int parse_double(const char* opt, const char* text, double lo, double hi, double* out) {
-  char* end = NULL;
-  const double v = strtod(text, &end);
-  if (end == text || *end || !(v >= lo && v <= hi)) {
-    cli_error("%s '%s': expected a number in [%g, %g]", opt, text, lo, hi);
-    return -1;
-  }
-  *out = v;
-  return 0;
-}
-
-/* Shared: configuration from FILE.yaml and --set; map from --map. */
+/* Shared: configuration from FILE.yaml, --params and --set; map from --map. */
 typedef struct common_args {
   const char* yaml;
-  const char* sets[64];
-  int nsets;
+  int npos;
+  cli_scenario_opts so;
   const char* map_path;
-  char params[512];
+  char desc[512]; /* what the log's header says the parameters are */
 } common_args;
 
-/* 1 consumed, 0 not ours, -1 error */
-static int common_option(int argc, char** argv, int* i, common_args* a) {
-  const char* v = NULL;
-  int m;
-  if ((m = cli_opt_value(argc, argv, i, "--set", &v)) != 0) {
-    if (m < 0) return -1;
-    if (a->nsets >= 64) {
-      cli_error("--set: at most 64 overrides");
-      return -1;
-    }
-    a->sets[a->nsets++] = v;
-    return 1;
-  }
-  if ((m = cli_opt_value(argc, argv, i, "--map", &v)) != 0) {
-    if (m < 0) return -1;
-    a->map_path = v;
-    return 1;
-  }
-  if (argv[*i][0] != '-' && !a->yaml) {
-    a->yaml = argv[*i];
-    return 1;
-  }
-  return 0;
-}
+#define COMMON_OPTS(a)                                                                           \
+  CLI_SCENARIO_OPTS(&(a)->so),                                                                   \
+  {.name = "--map", .kind = CLI_STR, .target = &(a)->map_path, .arg = "FILE",                    \
+   .help = "register map file (docs/register-map.md) (default: built-in)"}
 
 static ht_config* load_config(common_args* a, ht_regmap* map) {
   char err[512];
@@ -98,16 +67,24 @@ static ht_config* load_config(common_args* a, ht_regmap* map) {
     ht_config_free(&c);
     return NULL;
   }
-  size_t off = (size_t)snprintf(a->params, sizeof a->params, "thesis bench");
-  for (int k = 0; k < a->nsets; ++k) {
-    if (ht_config_set_arg(c, a->sets[k], err, sizeof err)) {
+  size_t off = (size_t)snprintf(a->desc, sizeof a->desc, "thesis bench");
+  if (a->so.params) {
+    if (ht_config_load_yaml(c, a->so.params, err, sizeof err)) {
+      cli_error("%s", err);
+      ht_config_free(&c);
+      return NULL;
+    }
+    off += (size_t)snprintf(a->desc + off, sizeof a->desc - off, " + --params %s", a->so.params);
+  }
+  for (int k = 0; k < a->so.sets.n; ++k) {
+    if (ht_config_set_arg(c, a->so.sets.v[k], err, sizeof err)) {
       cli_error("--set %s", err);
       ht_config_free(&c);
       return NULL;
     }
-    if (off < sizeof a->params)
-      off += (size_t)snprintf(a->params + off, sizeof a->params - off, "%s%s", k ? " " : " + --set ",
-                              a->sets[k]);
+    if (off < sizeof a->desc)
+      off += (size_t)snprintf(a->desc + off, sizeof a->desc - off, "%s%s", k ? " " : " + --set ",
+                              a->so.sets.v[k]);
   }
   if (a->map_path) {
     if (ht_regmap_load(map, a->map_path, err, sizeof err)) {
@@ -120,79 +97,70 @@ static ht_config* load_config(common_args* a, ht_regmap* map) {
   return c;
 }
 
-static void bench_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm bench FILE.yaml --io URI [options]\n"
-      "\n"
-      "Runs the scenario's controller (the PID that 'run' simulates) against a bench:\n"
-      "reads the sensors, writes the commands, logs every period.\n"
-      "\n"
-      "  --io URI            modbus-tcp://HOST:PORT (an I/O module, PLC or\n"
-      "                      'hydrotherm virtual-bench') or replay:FILE.csv\n"
-      "  --out FILE          per-period CSV log, flushed every period (header lines '#')\n"
-      "  --set KEY=VALUE     override a parameter or scenario key (repeatable)\n"
-      "  --map FILE          register map file (docs/register-map.md); default built-in\n"
-      "  --lockstep          no wall pacing: each command write is the bench's step request\n"
-      "  --duration S        controller time to run (default: the scenario's duration_s)\n"
-      "  --timeout S         Modbus response timeout (default 0.5 s)\n"
-      "  --give-up S         end the run when the link stays down this long (default 5 s)\n"
-      "  --rt-priority N     ask for SCHED_FIFO priority N (1-99)\n"
-      "  --mlock             lock memory (mlockall)\n"
-      "\n"
-      "Faults (timeout, lost link, sensor out of range) write the safe state (fan and\n"
-      "pump 10 V, heaters off) in the same period and hold it.  SIGINT/SIGTERM stop\n"
-      "with the safe state written; SIGUSR1 prints the jitter report.\n"
-      "exit status: 0 done, 1 fault / lost bench / interrupted, 2 bad input\n",
-      f);
-}
+static const char k_bench_about[] =
+    "Runs the scenario's controller (the PID that 'run' simulates) against a bench:\n"
+    "reads the sensors, writes the commands, logs every period.\n";
+static const char k_bench_epilog[] =
+    "Faults (timeout, lost link, sensor out of range) write the safe state (fan and\n"
+    "pump 10 V, heaters off) in the same period and hold it.  SIGINT/SIGTERM stop\n"
+    "with the safe state written; SIGUSR1 prints the jitter report.\n"
+    "\n"
+    "examples:\n"
+    "  hydrotherm bench examples/thesis/test01.yaml --io modbus-tcp://127.0.0.1:1502 --out log.csv\n"
+    "\n"
+    "exit status: 0 done, 1 fault / lost bench / interrupted, 2 bad input\n";
 
 int cli_bench(int argc, char** argv) {
   common_args a;
   memset(&a, 0, sizeof a);
-  const char *uri = NULL, *out = NULL, *v = NULL;
+  const char *uri = NULL, *out = NULL;
   ht_bench_options o;
   ht_bench_options_default(&o);
   ht_io_options io_opt;
   ht_io_options_default(&io_opt);
-  for (int i = 1; i < argc; ++i) {
-    int m;
-    if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
-      bench_usage(stdout);
-      return CLI_OK;
-    }
-    if ((m = common_option(argc, argv, &i, &a)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      continue;
-    }
-    if ((m = cli_opt_value(argc, argv, &i, "--io", &uri)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &out)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-    } else if (strcmp(argv[i], "--lockstep") == 0) {
-      o.lockstep = 1;
-    } else if (strcmp(argv[i], "--mlock") == 0) {
-      o.lock_memory = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--duration", &v)) != 0) {
-      if (m < 0 || parse_double("--duration", v, 1e-6, 1e9, &o.duration_s)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--timeout", &v)) != 0) {
-      if (m < 0 || parse_double("--timeout", v, 1e-4, 60, &io_opt.timeout_s)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--give-up", &v)) != 0) {
-      if (m < 0 || parse_double("--give-up", v, 1e-3, 1e6, &o.give_up_s)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--rt-priority", &v)) != 0) {
-      long pr;
-      if (m < 0 || cli_parse_count("--rt-priority", v, 1, 99, &pr)) return CLI_BADINPUT;
-      o.rt_priority = (int)pr;
-    } else {
-      cli_error("bench: unknown option '%s' (see 'hydrotherm bench --help')", argv[i]);
-      return CLI_BADINPUT;
-    }
+  const cli_opt opts[] = {
+      {.name = "--io", .kind = CLI_STR, .target = &uri, .arg = "URI",
+       .help = "modbus-tcp://HOST:PORT (an I/O module, PLC or 'hydrotherm virtual-bench') or "
+               "replay:FILE.csv (required)"},
+      {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
+       .help = "per-period CSV log, flushed every period (header lines '#')"},
+      COMMON_OPTS(&a),
+      {.name = "--lockstep", .kind = CLI_FLAG, .target = &o.lockstep,
+       .help = "no wall pacing: each command write is the bench's step request"},
+      {.name = "--duration", .kind = CLI_NUM, .target = &o.duration_s, .arg = "S", .lo = 1e-6,
+       .hi = 1e9, .help = "controller time to run (default: the scenario's duration_s)"},
+      {.name = "--timeout", .kind = CLI_NUM, .target = &io_opt.timeout_s, .arg = "S", .lo = 1e-4,
+       .hi = 60, .help = "Modbus response timeout [s] (default: 0.5)"},
+      {.name = "--give-up", .kind = CLI_NUM, .target = &o.give_up_s, .arg = "S", .lo = 1e-3,
+       .hi = 1e6, .help = "end the run when the link stays down this long [s] (default: 5)"},
+      {.name = "--rt-priority", .kind = CLI_INT, .target = &o.rt_priority, .arg = "N", .lo = 1,
+       .hi = 99, .help = "ask for SCHED_FIFO priority N (1-99)"},
+      {.name = "--mlock", .kind = CLI_FLAG, .target = &o.lock_memory,
+       .help = "lock memory (mlockall)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "bench",
+                          .usage = "hydrotherm bench FILE.yaml --io URI [OPTIONS]",
+                          .about = k_bench_about,
+                          .tables = tables,
+                          .pos = &a.yaml,
+                          .max_pos = 1,
+                          .npos = &a.npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_bench_epilog};
+  const int st = cli_opts_parse(&set, argc, argv);
+  if (st != CLI_OK) {
+    cli_list_free(&a.so.sets);
+    return st == CLI_OPTS_HELP ? CLI_OK : st;
   }
   if (!uri) {
     cli_error("bench: --io URI is required (modbus-tcp://HOST:PORT or replay:FILE.csv)");
+    cli_list_free(&a.so.sets);
     return CLI_BADINPUT;
   }
   ht_regmap map;
   ht_config* c = load_config(&a, &map);
+  cli_list_free(&a.so.sets);
   if (!c) return CLI_BADINPUT;
   io_opt.map = &map;
   install_signals();
@@ -216,7 +184,7 @@ int cli_bench(int argc, char** argv) {
    * below (and the SCHED_FIFO / mlock messages; SIGUSR1 reports go to stderr) */
   o.msg = (o.rt_priority > 0 || o.lock_memory) ? stderr : NULL;
   o.scenario = a.yaml;
-  o.params = a.params;
+  o.params = a.desc;
   o.io_uri = uri;
   o.stop = &g_stop;
   o.report = &g_report;
@@ -261,30 +229,15 @@ int cli_bench(int argc, char** argv) {
   }
 }
 
-static void vbench_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm virtual-bench FILE.yaml [options]\n"
-      "\n"
-      "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
-      "(docs/register-map.md), taking the commands a controller writes.\n"
-      "\n"
-      "  --listen HOST:PORT  address to listen on (default 127.0.0.1:1502); a name\n"
-      "                      (localhost) or [IPV6]:PORT; every address it resolves\n"
-      "                      to is bound, and must be loopback unless --allow-remote\n"
-      "  --allow-remote      allow a listen address other hosts can reach\n"
-      "  --idle-timeout S    close a connection silent for S seconds (default 30)\n"
-      "  --frame-timeout S   close a connection whose request stays incomplete S s (default 1)\n"
-      "  --realtime          advance the plant on the wall clock (default)\n"
-      "  --lockstep          advance one period per step request (sequence register)\n"
-      "  --set KEY=VALUE     override a parameter or scenario key (repeatable)\n"
-      "  --map FILE          register map file; default built-in\n"
-      "  --watchdog N        no command for N periods: safe state, held until a reset\n"
-      "                      (bit 15 of holding register inject; default 50)\n"
-      "  --open-thermocouple-at S  the engine thermocouple reads full scale from bench\n"
-      "                      time S on (fault injection; also holding register 'inject')\n"
-      "  --until S           stop serving at bench time S\n",
-      f);
-}
+static const char k_vbench_about[] =
+    "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
+    "(docs/register-map.md), taking the commands a controller writes.\n";
+static const char k_vbench_epilog[] =
+    "examples:\n"
+    "  hydrotherm virtual-bench examples/thesis/test01.yaml --lockstep --until 300\n"
+    "\n"
+    "exit status: 0 served to the end or stopped, 1 the plant or the listener failed,\n"
+    "2 bad input\n";
 
 /* --listen HOST:PORT or [IPV6]:PORT into host and port; one error line. */
 static int split_listen(const char* v, char* host, size_t hn, int* port) {
@@ -318,52 +271,77 @@ static int split_listen(const char* v, char* host, size_t hn, int* port) {
   return 0;
 }
 
+typedef struct listen_addr {
+  char host[256];
+  int* port;
+} listen_addr;
+
+static int listen_opt(const cli_opt* opt, const char* v, void* target) {
+  (void)opt;
+  listen_addr* l = target;
+  return split_listen(v, l->host, sizeof l->host, l->port);
+}
+
 int cli_virtual_bench(int argc, char** argv) {
   common_args a;
   memset(&a, 0, sizeof a);
   ht_vbench_options o;
   ht_vbench_options_default(&o);
-  const char* v = NULL;
-  char host[256];
-  snprintf(host, sizeof host, "127.0.0.1");
-  for (int i = 1; i < argc; ++i) {
-    int m;
-    if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
-      vbench_usage(stdout);
-      return CLI_OK;
-    }
-    if ((m = common_option(argc, argv, &i, &a)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      continue;
-    }
-    if ((m = cli_opt_value(argc, argv, &i, "--listen", &v)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      int port = 0;
-      if (split_listen(v, host, sizeof host, &port)) return CLI_BADINPUT;
-      o.port = port;
-    } else if (strcmp(argv[i], "--allow-remote") == 0) {
-      o.allow_remote = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--idle-timeout", &v)) != 0) {
-      if (m < 0 || parse_double("--idle-timeout", v, 1e-3, 1e6, &o.idle_timeout_s)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--frame-timeout", &v)) != 0) {
-      if (m < 0 || parse_double("--frame-timeout", v, 1e-3, 1e6, &o.frame_timeout_s)) return CLI_BADINPUT;
-    } else if (strcmp(argv[i], "--lockstep") == 0) {
-      o.lockstep = 1;
-    } else if (strcmp(argv[i], "--realtime") == 0) {
-      o.lockstep = 0;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--watchdog", &v)) != 0) {
-      if (m < 0 || cli_parse_count("--watchdog", v, 1, 100000000, &o.watchdog_periods)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--open-thermocouple-at", &v)) != 0) {
-      if (m < 0 || parse_double("--open-thermocouple-at", v, 0, 1e9, &o.open_tc_at_s)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--until", &v)) != 0) {
-      if (m < 0 || parse_double("--until", v, 1e-6, 1e9, &o.t_end_s)) return CLI_BADINPUT;
-    } else {
-      cli_error("virtual-bench: unknown option '%s' (see 'hydrotherm virtual-bench --help')", argv[i]);
-      return CLI_BADINPUT;
-    }
+  listen_addr la = {.port = &o.port};
+  snprintf(la.host, sizeof la.host, "127.0.0.1");
+  char* host = la.host;
+  int realtime = 0;
+  const cli_opt opts[] = {
+      {.name = "--listen", .kind = CLI_CALL, .target = &la, .arg = "HOST:PORT", .call = listen_opt,
+       .help = "address to listen on (default: 127.0.0.1:1502); a name (localhost) or "
+               "[IPV6]:PORT; every address it resolves to is bound, and must be loopback unless "
+               "--allow-remote"},
+      {.name = "--allow-remote", .kind = CLI_FLAG, .target = &o.allow_remote,
+       .help = "allow a listen address other hosts can reach"},
+      {.name = "--idle-timeout", .kind = CLI_NUM, .target = &o.idle_timeout_s, .arg = "S",
+       .lo = 1e-3, .hi = 1e6, .help = "close a connection silent for S seconds (default: 30)"},
+      {.name = "--frame-timeout", .kind = CLI_NUM, .target = &o.frame_timeout_s, .arg = "S",
+       .lo = 1e-3, .hi = 1e6,
+       .help = "close a connection whose request stays incomplete S s (default: 1)"},
+      {.name = "--realtime", .kind = CLI_FLAG, .target = &realtime,
+       .help = "advance the plant on the wall clock (the default)"},
+      {.name = "--lockstep", .kind = CLI_FLAG, .target = &o.lockstep,
+       .help = "advance one period per step request (sequence register)"},
+      COMMON_OPTS(&a),
+      {.name = "--watchdog", .kind = CLI_LONG, .target = &o.watchdog_periods, .arg = "N", .lo = 1,
+       .hi = 100000000,
+       .help = "no command for N periods: safe state, held until a reset (bit 15 of holding "
+               "register inject) (default: 50)"},
+      {.name = "--open-thermocouple-at", .kind = CLI_NUM, .target = &o.open_tc_at_s, .arg = "S",
+       .lo = 0, .hi = 1e9,
+       .help = "the engine thermocouple reads full scale from bench time S on (fault injection; "
+               "also holding register 'inject')"},
+      {.name = "--until", .kind = CLI_NUM, .target = &o.t_end_s, .arg = "S", .lo = 1e-6, .hi = 1e9,
+       .help = "stop serving at bench time S"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "virtual-bench",
+                          .usage = "hydrotherm virtual-bench FILE.yaml [OPTIONS]",
+                          .about = k_vbench_about,
+                          .tables = tables,
+                          .pos = &a.yaml,
+                          .max_pos = 1,
+                          .npos = &a.npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_vbench_epilog};
+  const int st = cli_opts_parse(&set, argc, argv);
+  if (st != CLI_OK) {
+    cli_list_free(&a.so.sets);
+    return st == CLI_OPTS_HELP ? CLI_OK : st;
+  }
+  if (realtime && o.lockstep) {
+    cli_error("virtual-bench: give --lockstep or --realtime, not both");
+    cli_list_free(&a.so.sets);
+    return CLI_BADINPUT;
   }
   ht_regmap map;
   ht_config* c = load_config(&a, &map);
+  cli_list_free(&a.so.sets);
   if (!c) return CLI_BADINPUT;
   o.host = host;
   o.map = &map;
