@@ -7,21 +7,11 @@
 
 #include <string.h>
 
-static void params_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm params [--markdown]\n"
-      "\n"
-      "Lists every parameter and scalar scenario key: name, SI unit, default of the\n"
-      "thesis-bench set, accepted range, meaning and source in the thesis.  Any key\n"
-      "can be given in a scenario file or with 'hydrotherm run --set KEY=VALUE'.\n"
-      "\n"
-      "options:\n"
-      "  --markdown   write a Markdown reference page (docs/params.md) to stdout\n"
-      "  -h, --help   this help\n"
-      "\n"
-      "exit status: 0 success; 2 bad option.\n",
-      f);
-}
+static const char k_params_about[] =
+    "Lists every parameter and scalar scenario key: name, SI unit, default of the\n"
+    "thesis-bench set, accepted range, meaning and source in the thesis.  Any key\n"
+    "can be given in a scenario file, a --params overlay, or with\n"
+    "'hydrotherm run --set KEY=VALUE'.\n";
 
 /* A table cell: '|' escaped, newlines flattened. */
 static void md_cell(FILE* f, const char* s) {
@@ -107,18 +97,18 @@ static void print_markdown(FILE* f) {
 
 int cmd_params(int argc, char** argv) {
   int markdown = 0;
-  for (int i = 1; i < argc; ++i) {
-    if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
-      params_usage(stdout);
-      return CLI_OK;
-    }
-    if (strcmp(argv[i], "--markdown") == 0) {
-      markdown = 1;
-      continue;
-    }
-    cli_error("params: unknown option '%s' (see 'hydrotherm params --help')", argv[i]);
-    return CLI_BADINPUT;
-  }
+  const cli_opt opts[] = {
+      {.name = "--markdown", .kind = CLI_FLAG, .target = &markdown,
+       .help = "write a Markdown reference page (docs/params.md) to stdout"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "params",
+                          .usage = "hydrotherm params [--markdown]",
+                          .about = k_params_about,
+                          .tables = tables,
+                          .epilog = "exit status: 0 success; 2 bad option.\n"};
+  const int st = cli_opts_parse(&set, argc, argv);
+  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
   if (markdown)
     print_markdown(stdout);
   else

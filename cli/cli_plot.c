@@ -23,32 +23,21 @@ int cli_check_figure_path(const char* path) {
   return cli_output_ok(path, 0);
 }
 
-static void plot_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm plot RESULTS.csv [OPTIONS]\n"
-      "\n"
-      "Draws a results CSV of 'hydrotherm run' as the thesis's four-panel figure\n"
-      "(Frick 2007, Figure 4.10): (a) engine, radiator and reference temperatures [K],\n"
-      "(b) fan and pump speeds [rpm] (for poppet runs the fan band fan_rpm_max /\n"
-      "fan_rpm_min, Figure 4.13), (c) tracking error T_e - T_ref [K], (d) total\n"
-      "hydraulic power [W].  gnuplot draws it; the script is written beside the\n"
-      "figure (fig.png -> fig.gp) so it can be edited and redrawn.\n"
-      "\n"
-      "options:\n"
-      "  -o, --out FIG    figure file: .png (pngcairo), .svg or .pdf (pdfcairo)\n"
-      "                   (default: RESULTS with .png in place of .csv)\n"
-      "  --summary        RESULTS is a campaign summary.csv (test, ess_K, emax_K,\n"
-      "                   pavg_W and their *_thesis values): draw grouped bars of\n"
-      "                   e_ss [K], e_max [K], P_avg [W] against the thesis (default:\n"
-      "                   off)\n"
-      "  -h, --help       this help\n"
-      "\n"
-      "environment: HT_GNUPLOT  the gnuplot program (default: gnuplot on the PATH)\n"
-      "\n"
-      "exit status: 0 success; 1 gnuplot is missing or failed; 2 bad input (no such\n"
-      "CSV, not a results CSV, unknown figure type).\n",
-      f);
-}
+static const char k_plot_about[] =
+    "Draws a results CSV of 'hydrotherm run' as the thesis's four-panel figure\n"
+    "(Frick 2007, Figure 4.10): (a) engine, radiator and reference temperatures [K],\n"
+    "(b) fan and pump speeds [rpm] (for poppet runs the fan band fan_rpm_max /\n"
+    "fan_rpm_min, Figure 4.13), (c) tracking error T_e - T_ref [K], (d) total\n"
+    "hydraulic power [W].  gnuplot draws it; the script is written beside the\n"
+    "figure (fig.png -> fig.gp) so it can be edited and redrawn.\n";
+static const char k_plot_epilog[] =
+    "environment: HT_GNUPLOT  the gnuplot program (default: gnuplot on the PATH)\n"
+    "\n"
+    "examples:\n"
+    "  hydrotherm plot results.csv -o fig.png\n"
+    "\n"
+    "exit status: 0 success; 1 gnuplot is missing or failed; 2 bad input (no such\n"
+    "CSV, not a results CSV, unknown figure type).\n";
 
 int cli_plot_curves(const char* csv, const char* fig) {
   char err[512];
@@ -63,30 +52,28 @@ int cli_plot_curves(const char* csv, const char* fig) {
 int cmd_plot(int argc, char** argv) {
   const char* csv = NULL;
   const char* out = NULL;
-  int summary = 0;
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-      plot_usage(stdout);
-      return CLI_OK;
-    } else if (strcmp(a, "--summary") == 0) {
-      summary = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "-o", &v)) != 0 ||
-               (m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      out = v;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      cli_error("plot: unknown option '%s' (see 'hydrotherm plot --help')", a);
-      return CLI_BADINPUT;
-    } else if (csv) {
-      cli_error("plot: more than one CSV ('%s' and '%s'): expected one", csv, a);
-      return CLI_BADINPUT;
-    } else {
-      csv = a;
-    }
-  }
+  int summary = 0, npos = 0;
+  const cli_opt opts[] = {
+      {.name = "--out", .alias = "-o", .kind = CLI_STR, .target = &out, .arg = "FIG",
+       .help = "figure file: .png (pngcairo), .svg or .pdf (pdfcairo) (default: RESULTS with "
+               ".png in place of .csv)"},
+      {.name = "--summary", .kind = CLI_FLAG, .target = &summary,
+       .help = "RESULTS is a campaign summary.csv (test, ess_K, emax_K, pavg_W and their "
+               "*_thesis values): draw grouped bars of e_ss [K], e_max [K], P_avg [W] against "
+               "the thesis (default: off)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "plot",
+                          .usage = "hydrotherm plot RESULTS.csv [OPTIONS]",
+                          .about = k_plot_about,
+                          .tables = tables,
+                          .pos = &csv,
+                          .max_pos = 1,
+                          .npos = &npos,
+                          .pos_name = "CSV",
+                          .epilog = k_plot_epilog};
+  const int st = cli_opts_parse(&set, argc, argv);
+  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
   if (!csv) {
     cli_error("plot: expected a results CSV (see 'hydrotherm plot --help')");
     return CLI_BADINPUT;

@@ -15,28 +15,15 @@ int cli_radiator(int argc, char** argv);
 #define RAD_MAX_SPEEDS 100000
 #define RAD_MAX_PROFILE 10001
 
-static void radiator_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm radiator [OPTIONS]\n"
-      "\n"
-      "Steady heat exchange of the thesis radiator (Table 4.1) at a range of air\n"
-      "speeds: coolant and air outlet temperatures and heat flow (Figure 4.5), or\n"
-      "with --profile the mean coolant temperature along the tubes (Figure 4.6).\n"
-      "\n"
-      "options:\n"
-      "  --method entu|nusselt   heat-exchanger model (default entu; --profile\n"
-      "                          always uses nusselt)\n"
-      "  --air-speed A[:S:B]     air face speed in m/s, one value or start:step:stop\n"
-      "                          (default 0:0.25:4)\n"
-      "  --coolant-kgs M         coolant mass flow, kg/s (default 0.41)\n"
-      "  --T-coolant-in-K T      coolant inlet temperature, K (default 360)\n"
-      "  --T-air-in-K T          air inlet temperature, K (default 295.15)\n"
-      "  --profile               temperature along the tube instead of the outlets\n"
-      "  --profile-points N      points along the tube (default 11)\n"
-      "  --json                  JSON instead of a table\n"
-      "  -h, --help              this help\n",
-      f);
-}
+static const char k_rad_about[] =
+    "Steady heat exchange of the thesis radiator (Table 4.1) at a range of air\n"
+    "speeds: coolant and air outlet temperatures and heat flow (Figure 4.5), or\n"
+    "with --profile the mean coolant temperature along the tubes (Figure 4.6).\n";
+static const char k_rad_epilog[] =
+    "examples:\n"
+    "  hydrotherm radiator --method nusselt --air-speed 0:0.5:4 --json\n"
+    "\n"
+    "exit status: 0 success; 1 a point could not be solved; 2 bad input.\n";
 
 static int parse_number(const char* opt, const char* text, double* out) {
   char* end = NULL;
@@ -111,51 +98,31 @@ int cli_radiator(int argc, char** argv) {
   double m_c = 0.41, T_c_in = 360.0, T_a_in = 295.15;
   int json = 0, profile = 0;
   long npts = 11;
-  for (int i = 1; i < argc; ++i) {
-    const char* v = NULL;
-    int r;
-    if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
-      radiator_usage(stdout);
-      return CLI_OK;
-    }
-    if (strcmp(argv[i], "--json") == 0) {
-      json = 1;
-      continue;
-    }
-    if (strcmp(argv[i], "--profile") == 0) {
-      profile = 1;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--method", &v)) != 0) {
-      if (r < 0) return CLI_BADINPUT;
-      method_name = v;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--air-speed", &v)) != 0) {
-      if (r < 0) return CLI_BADINPUT;
-      speed_text = v;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--coolant-kgs", &v)) != 0) {
-      if (r < 0 || parse_number("--coolant-kgs", v, &m_c) != 0) return CLI_BADINPUT;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--T-coolant-in-K", &v)) != 0) {
-      if (r < 0 || parse_number("--T-coolant-in-K", v, &T_c_in) != 0) return CLI_BADINPUT;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--T-air-in-K", &v)) != 0) {
-      if (r < 0 || parse_number("--T-air-in-K", v, &T_a_in) != 0) return CLI_BADINPUT;
-      continue;
-    }
-    if ((r = cli_opt_value(argc, argv, &i, "--profile-points", &v)) != 0) {
-      if (r < 0 || cli_parse_count("--profile-points", v, 2, RAD_MAX_PROFILE, &npts) != 0)
-        return CLI_BADINPUT;
-      continue;
-    }
-    cli_error("radiator: unknown option '%s' (see 'hydrotherm radiator --help')", argv[i]);
-    return CLI_BADINPUT;
-  }
+  const cli_opt opts[] = {
+      {.name = "--method", .kind = CLI_STR, .target = &method_name, .arg = "entu|nusselt",
+       .help = "heat-exchanger model (default: entu; --profile always uses nusselt)"},
+      {.name = "--air-speed", .kind = CLI_STR, .target = &speed_text, .arg = "A[:S:B]",
+       .help = "air face speed in m/s, one value or start:step:stop (default: 0:0.25:4)"},
+      {.name = "--coolant-kgs", .kind = CLI_NUM, .target = &m_c, .arg = "M", .lo = -INFINITY,
+       .hi = INFINITY, .help = "coolant mass flow, kg/s (default: 0.41)"},
+      {.name = "--T-coolant-in-K", .kind = CLI_NUM, .target = &T_c_in, .arg = "T",
+       .lo = -INFINITY, .hi = INFINITY, .help = "coolant inlet temperature, K (default: 360)"},
+      {.name = "--T-air-in-K", .kind = CLI_NUM, .target = &T_a_in, .arg = "T", .lo = -INFINITY,
+       .hi = INFINITY, .help = "air inlet temperature, K (default: 295.15)"},
+      {.name = "--profile", .kind = CLI_FLAG, .target = &profile,
+       .help = "temperature along the tube instead of the outlets"},
+      {.name = "--profile-points", .kind = CLI_LONG, .target = &npts, .arg = "N", .lo = 2,
+       .hi = RAD_MAX_PROFILE, .help = "points along the tube (default: 11)"},
+      {.name = "--json", .kind = CLI_FLAG, .target = &json, .help = "JSON instead of a table"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "radiator",
+                          .usage = "hydrotherm radiator [OPTIONS]",
+                          .about = k_rad_about,
+                          .tables = tables,
+                          .epilog = k_rad_epilog};
+  const int st = cli_opts_parse(&set, argc, argv);
+  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
 
   ht_radiator_method method = HT_RADIATOR_ENTU;
   if (method_name && ht_radiator_method_parse(method_name, &method) != HT_OK) {
