@@ -180,6 +180,7 @@ int cli_opts_parse(const cli_optset* s, int argc, char** argv) {
     if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
       /* one write: a reader that stops early (grep -q) does not cut it */
       static char buf[1 << 16];
+      if (s->mute) return CLI_OPTS_HELP;
       setvbuf(stdout, buf, _IOFBF, sizeof buf);
       cli_opts_help(s, stdout);
       return CLI_OPTS_HELP;
@@ -280,9 +281,10 @@ static void wrap(FILE* f, const char* text, int col, int at) {
 void cli_opts_help(const cli_optset* s, FILE* f) {
   fprintf(f, "usage: %s\n\n", s->usage);
   if (s->about) fprintf(f, "%s\n", s->about);
-  fputs("options:\n", f);
   const int col = 25;
-  for (int t = 0; s->tables[t]; ++t)
+  if (!s->titles) fputs("options:\n", f);
+  for (int t = 0; s->tables[t]; ++t) {
+    if (s->titles && s->titles[t]) fprintf(f, "%s%s:\n", t ? "\n" : "", s->titles[t]);
     for (const cli_opt* o = s->tables[t]; o->kind != CLI_END; ++o) {
       char label[128];
       snprintf(label, sizeof label, "  %s%s%s%s%s", o->alias ? o->alias : "", o->alias ? ", " : "",
@@ -297,6 +299,7 @@ void cli_opts_help(const cli_optset* s, FILE* f) {
         wrap(f, o->help ? o->help : "", col, col);
       }
     }
+  }
   fprintf(f, "  -h, --help%*sthis help\n", col - 12, "");
   if (s->more) {
     fputc('\n', f);

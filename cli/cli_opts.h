@@ -49,6 +49,10 @@ typedef struct cli_optset {
   const char* usage;              /* "hydrotherm run [FILE.yaml] [OPTIONS]"     */
   const char* about;              /* the paragraph(s) before the options        */
   const cli_opt* const* tables;   /* NULL-terminated; each ends with CLI_END    */
+  const char* const* titles;      /* each table's heading in the help (NULL:
+                                     one "options:" for all)                    */
+  int mute;                       /* parse without printing the help (MPI ranks
+                                     other than 0)                              */
   const char** pos;               /* positional arguments go here ...           */
   int max_pos;                    /* ... at most this many (0: none accepted)   */
   int* npos;

@@ -243,69 +243,31 @@ static double now_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static void sweep_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm sweep [FILE.yaml] (--vary KEY=A:B:N ... | --monte-carlo N\n"
-      "                        --dist KEY=SPEC ... [--seed S] [--lhs]) [OPTIONS]\n"
-      "\n"
-      "Runs the scenario (no FILE: thesis Test 1 on the built-in defaults) at every\n"
-      "point of a grid, a Monte Carlo sample or a Latin hypercube over any documented\n"
-      "keys ('hydrotherm params'), and writes one row per point: point, the varied\n"
-      "values, the metrics, status (ok, failed, bad_value) and message.  A failed\n"
-      "point is recorded and the sweep goes on.\n"
-      "\n"
-      "points:\n"
-      "  --vary KEY=A:B:N     N values from A to B, equally spaced, both included\n"
-      "                       (N = 1: A); several --vary: every combination, the last\n"
-      "                       one varying fastest\n"
-      "  --monte-carlo N      N random points, one coordinate per --dist\n"
-      "  --dist KEY=SPEC      normal:MU:SD | uniform:A:B | lognormal:MU:SD (MU, SD of\n"
-      "                       ln KEY), in the key's SI unit; a value outside the key's\n"
-      "                       range gives that point status bad_value\n"
-      "  --seed S             seed of the random points, 0..2^64-1 (default 1); point\n"
-      "                       p's values depend only on S and p (xoshiro256** seeded by\n"
-      "                       splitmix64), not on --jobs or the ranks\n"
-      "  --lhs                Latin hypercube: per key one point in each of N\n"
-      "                       equiprobable strata\n"
-      "\n"
-      "options:\n"
-      "  --set KEY=VALUE      override a key in every point (repeatable, SI units,\n"
-      "                       before the point's values), e.g. --set duration_s=400\n"
-      "  --metrics LIST       comma separated, from the names below (default\n"
-      "                       ess_K,emax_K,pavg_W,t_reach_s,steps,rhs_evals,jac_evals)\n",
-      f);
-  for (int i = 0; i < NMETRICS; ++i) fprintf(f, "                         %-15s %s\n", k_metrics[i].name, k_metrics[i].doc);
-  fputs(
-      "  --out FILE           sweep.csv (default) or FILE.mat (numeric columns, status\n"
-      "                       0 ok, 1 failed, 2 bad_value); rows in point order.  While\n"
-      "                       it runs, FILE.part holds the rows finished so far\n"
-      "  --resume             keep the rows of FILE.part (or of a finished CSV FILE)\n"
-      "                       and run only the missing points; the sweep must be the\n"
-      "                       same (checked against the points' values)\n"
-      "  --plot FIG           FIG.png|svg|pdf through gnuplot (script kept as FIG.gp):\n"
-      "                       the first metric against the first key, or a colour map\n"
-      "                       over the first two keys (--plot-metric NAME to choose)\n"
-      "  --keep-runs DIR      also write each point's time series to\n"
-      "                       DIR/point_NNNNNN.csv (every signal of the world, t_s\n"
-      "                       first, every controller sample)\n"
-      "  --integrator NAME    cvode (default) | rkm | cpodes\n"
-      "  --jobs N             points at a time on this machine, one world per thread\n"
-      "                       (default: the machine's cores; under MPI: 1 per rank;\n"
-      "                       --jobs 0 under MPI: rank 0 only hands out points); the\n"
-      "                       output is the same for every N, byte for byte\n"
-      "  -q, --quiet          no progress line (default: on a terminal, points done,\n"
-      "                       failed, points/s and time left on stderr)\n"
-      "  -h, --help           this help\n"
-      "\n"
-      "MPI: mpirun -n R hydrotherm sweep ... spreads the points over R ranks (rank 0\n"
-      "hands them out one at a time and writes the one output, the same as one\n"
-      "machine's); see docs/scaling.md.\n"
-      "\n"
-      "exit status: 0 every point ok; 1 a point failed (its row says why; every other\n"
-      "point ran), the sweep was interrupted (rerun with --resume), or the output could\n"
-      "not be written; 2 bad input (nothing is run or written).\n",
-      f);
+static const char k_sweep_about[] =
+    "Runs the scenario (no FILE: thesis Test 1 on the built-in defaults) at every\n"
+    "point of a grid, a Monte Carlo sample or a Latin hypercube over any documented\n"
+    "keys ('hydrotherm params'), and writes one row per point: point, the varied\n"
+    "values, the metrics, status (ok, failed, bad_value) and message.  A failed\n"
+    "point is recorded and the sweep goes on.\n";
+
+/* The metrics --metrics may name. */
+static void sweep_more(FILE* f) {
+  fputs("metrics (--metrics):\n", f);
+  for (int i = 0; i < NMETRICS; ++i) fprintf(f, "  %-22s %s\n", k_metrics[i].name, k_metrics[i].doc);
 }
+
+static const char k_sweep_epilog[] =
+    "MPI: mpirun -n R hydrotherm sweep ... spreads the points over R ranks (rank 0\n"
+    "hands them out one at a time and writes the one output, the same as one\n"
+    "machine's); see docs/scaling.md.\n"
+    "\n"
+    "examples:\n"
+    "  hydrotherm sweep examples/thesis/test01.yaml --vary Q_in_W=8000:12000:5 --out s.csv\n"
+    "  hydrotherm sweep --monte-carlo 100 --dist J_fan_kgm2=lognormal:-9:0.2 --lhs\n"
+    "\n"
+    "exit status: 0 every point ok; 1 a point failed (its row says why; every other\n"
+    "point ran), the sweep was interrupted (rerun with --resume), or the output could\n"
+    "not be written; 2 bad input (nothing is run or written).\n";
 
 /*--------------------------------------------------------------- parsing */
 
@@ -1150,78 +1112,102 @@ int cmd_sweep(int argc, char** argv) {
     }
   }
 #endif
-  const char** sets = malloc(sizeof(char*) * (size_t)(argc > 0 ? argc : 1));
-  int nsets = 0;
-  if (!sets) {
-    cli_error("out of memory");
-    status = CLI_FAILED;
+  cli_scenario_opts so = {0};
+  cli_list vary = {0}, dist = {0};
+  const char* seed_text = NULL;
+  const char* jobs_text = NULL;
+  const cli_opt points_opts[] = {
+      {.name = "--vary", .kind = CLI_LIST, .target = &vary, .arg = "KEY=A:B:N",
+       .help = "N values from A to B, equally spaced, both included (N = 1: A); several --vary: "
+               "every combination, the last one varying fastest"},
+      {.name = "--monte-carlo", .kind = CLI_LONG, .target = &mc_n, .arg = "N", .lo = 1,
+       .hi = SW_MAX_POINTS, .help = "N random points, one coordinate per --dist"},
+      {.name = "--dist", .kind = CLI_LIST, .target = &dist, .arg = "KEY=SPEC",
+       .help = "normal:MU:SD | uniform:A:B | lognormal:MU:SD (MU, SD of ln KEY), in the key's SI "
+               "unit; a value outside the key's range gives that point status bad_value"},
+      {.name = "--seed", .kind = CLI_STR, .target = &seed_text, .arg = "S",
+       .help = "seed of the random points, 0..2^64-1 (default: 1); point p's values depend only "
+               "on S and p (xoshiro256** seeded by splitmix64), not on --jobs or the ranks"},
+      {.name = "--lhs", .kind = CLI_FLAG, .target = &sw.lhs,
+       .help = "Latin hypercube: per key one point in each of N equiprobable strata"},
+      {0}};
+  const cli_opt opts[] = {
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--metrics", .kind = CLI_STR, .target = &metrics, .arg = "LIST",
+       .help = "comma separated, from the metrics below (default: "
+               "ess_K,emax_K,pavg_W,t_reach_s,steps,rhs_evals,jac_evals)"},
+      {.name = "--out", .kind = CLI_STR, .target = &sw.out, .arg = "FILE",
+       .help = "sweep.csv (default) or FILE.mat (numeric columns, status 0 ok, 1 failed, 2 "
+               "bad_value); rows in point order.  While it runs, FILE.part holds the rows "
+               "finished so far"},
+      {.name = "--resume", .kind = CLI_FLAG, .target = &resume,
+       .help = "keep the rows of FILE.part (or of a finished CSV FILE) and run only the missing "
+               "points; the sweep must be the same (checked against the points' values)"},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
+       .help = "FIG.png|svg|pdf through gnuplot (script kept as FIG.gp): the first metric "
+               "against the first key, or a colour map over the first two keys (--plot-metric "
+               "NAME to choose)"},
+      {.name = "--plot-metric", .kind = CLI_STR, .target = &plot_metric, .arg = "NAME",
+       .help = "the metric --plot draws (default: the first of --metrics)"},
+      {.name = "--keep-runs", .kind = CLI_STR, .target = &sw.keep_dir, .arg = "DIR",
+       .help = "also write each point's time series to DIR/point_NNNNNN.csv (every signal of "
+               "the world, t_s first, every controller sample)"},
+      {.name = "--integrator", .kind = CLI_STR, .target = &integrator, .arg = "NAME",
+       .help = "cvode (default) | rkm | cpodes"},
+      {.name = "--jobs", .kind = CLI_STR, .target = &jobs_text, .arg = "N",
+       .help = "points at a time on this machine, one world per thread (default: the machine's "
+               "cores; under MPI: 1 per rank; --jobs 0 under MPI: rank 0 only hands out points); "
+               "the output is the same for every N, byte for byte"},
+      {.name = "--quiet", .alias = "-q", .kind = CLI_FLAG, .target = &quiet,
+       .help = "no progress line (default: on a terminal, points done, failed, points/s and "
+               "time left on stderr)"},
+      {0}};
+  const cli_opt* const tables[] = {points_opts, opts, NULL};
+  const char* const titles[] = {"points", "options"};
+  int npos = 0;
+  const cli_optset set = {
+      .command = "sweep",
+      .usage = "hydrotherm sweep [FILE.yaml] (--vary KEY=A:B:N ... | --monte-carlo N\n"
+               "                        --dist KEY=SPEC ... [--seed S] [--lhs]) [OPTIONS]",
+      .about = k_sweep_about,
+      .tables = tables,
+      .titles = titles,
+      .mute = rank != 0,
+      .pos = &sw.yaml,
+      .max_pos = 1,
+      .npos = &npos,
+      .pos_name = "scenario file",
+      .more = sweep_more,
+      .epilog = k_sweep_epilog};
+  status = cli_opts_parse(&set, argc, argv);
+  if (status == CLI_OPTS_HELP) status = -1;
+  for (int i = 0; i < vary.n && status == CLI_OK; ++i) {
+    if (add_key(&sw, "--vary", vary.v[i], names)) status = CLI_BADINPUT;
+    else ++nvary;
   }
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      if (rank == 0) sweep_usage(stdout);
-      status = -1;
-    } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-      quiet = 1;
-    } else if (!strcmp(a, "--lhs")) {
-      sw.lhs = 1;
-    } else if (!strcmp(a, "--resume")) {
-      resume = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--vary", &v)) != 0) {
-      if (m < 0 || add_key(&sw, "--vary", v, names)) status = CLI_BADINPUT;
-      else ++nvary;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--dist", &v)) != 0) {
-      if (m < 0 || add_key(&sw, "--dist", v, names)) status = CLI_BADINPUT;
-      else ++ndist;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--monte-carlo", &v)) != 0) {
-      if (m < 0 || cli_parse_count("--monte-carlo", v, 1, SW_MAX_POINTS, &mc_n))
-        status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--seed", &v)) != 0) {
-      char* end = NULL;
-      errno = 0;
-      if (m > 0) sw.seed = strtoull(v, &end, 10);
-      if (m < 0 || end == v || *end || errno == ERANGE || v[0] == '-') {
-        if (m > 0) cli_error("--seed '%s': expected an integer from 0 to 2^64-1", v);
-        status = CLI_BADINPUT;
-      }
-    } else if ((m = cli_opt_value(argc, argv, &i, "--metrics", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else metrics = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sw.out = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot-metric", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else plot_metric = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else plot = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--keep-runs", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sw.keep_dir = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--integrator", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else integrator = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m > 0 && !strcmp(v, "0") && mpi)
-        serve_only = 1; /* rank 0 only hands out points */
-      else if (m < 0 || cli_parse_jobs(v, &jobs))
-        status = CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--set", &v)) != 0) {
-      if (m < 0) status = CLI_BADINPUT;
-      else sets[nsets++] = v;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      cli_error("sweep: unknown option '%s' (see 'hydrotherm sweep --help')", a);
+  for (int i = 0; i < dist.n && status == CLI_OK; ++i) {
+    if (add_key(&sw, "--dist", dist.v[i], names)) status = CLI_BADINPUT;
+    else ++ndist;
+  }
+  cli_list_free(&vary);
+  cli_list_free(&dist);
+  if (status == CLI_OK && seed_text) {
+    char* end = NULL;
+    errno = 0;
+    sw.seed = strtoull(seed_text, &end, 10);
+    if (end == seed_text || *end || errno == ERANGE || seed_text[0] == '-') {
+      cli_error("sweep: --seed: expected an integer from 0 to 2^64-1, got '%s'", seed_text);
       status = CLI_BADINPUT;
-    } else if (sw.yaml) {
-      cli_error("sweep: more than one scenario file ('%s' and '%s'): expected one", sw.yaml, a);
-      status = CLI_BADINPUT;
-    } else {
-      sw.yaml = a;
     }
   }
+  if (status == CLI_OK && jobs_text) {
+    if (!strcmp(jobs_text, "0") && mpi)
+      serve_only = 1; /* rank 0 only hands out points */
+    else if (cli_parse_jobs(jobs_text, &jobs))
+      status = CLI_BADINPUT;
+  }
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
   /* check everything before the first run */
   if (status == CLI_OK && nvary && (ndist || mc_n)) {
     cli_error("sweep: give --vary (a grid) or --monte-carlo with --dist, not both");
@@ -1293,6 +1279,9 @@ int cmd_sweep(int argc, char** argv) {
       cli_error("out of memory");
       status = CLI_FAILED;
     } else if (sw.yaml && ht_config_load_yaml(sw.base, sw.yaml, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    } else if (so.params && ht_config_load_yaml(sw.base, so.params, err, sizeof err) != HT_OK) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
     }
