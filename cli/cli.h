@@ -14,6 +14,7 @@
 
 #include "hydrotherm/hydrotherm.h"
 #include "hydrotherm/hydrotherm_studies.h"
+#include "cli_opts.h"
 
 enum { CLI_OK = 0, CLI_FAILED = 1, CLI_BADINPUT = 2 };
 
@@ -22,7 +23,9 @@ void cli_error(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 /* A duration for progress lines: "1h02m", "3m05s", "12s" ("?" when not known). */
 void cli_format_duration(char* buf, size_t n, double s);
 
-/* Matches "--name VALUE" or "--name=VALUE" at argv[*i]; on a match sets *value,
+/* The commands parse with the option table (cli_opts.h); this older matcher
+ * stays for code not converted yet.
+ * Matches "--name VALUE" or "--name=VALUE" at argv[*i]; on a match sets *value,
  * advances *i past the value and returns 1.  A missing value is reported and
  * returns -1.  Returns 0 when argv[*i] is not this option. */
 int cli_opt_value(int argc, char** argv, int* i, const char* name, const char** value);
@@ -163,6 +166,7 @@ void cli_error_mute(int mute);
 struct ht_linear;
 typedef struct cli_lin_spec {
   const char* yaml_path;   /* scenario, or NULL (built-in Test 1)            */
+  const char* params_path; /* --params overlay, or NULL                      */
   const char** sets;       /* --set overrides                                */
   int nsets;
   int steady;              /* --steady: open loop to rest                    */
@@ -176,9 +180,17 @@ typedef struct cli_lin_spec {
 } cli_lin_spec;
 /* Builds the scenario, finds the operating point, linearizes (reported). */
 int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
-/* The options linearize and bode share; 1 consumed, 0 not one, -1 bad (reported). */
-int cli_lin_option(int argc, char** argv, int* i, cli_lin_spec* s, char* buf_in, char* buf_out,
-                   size_t buflen);
+/* The operating-point options linearize and bode share (at_time_s starts as
+ * NAN: cli_lin_finish sets have_at_time and 0). */
+#define CLI_LIN_POINT_OPTS(s)                                                                   \
+  {.name = "--at-time", .kind = CLI_NUM, .target = &(s)->at_time_s, .arg = "S", .lo = 0,        \
+   .hi = INFINITY, .help = "linearize at time S of the scenario's run (default: 0)"},           \
+  {.name = "--steady", .kind = CLI_FLAG, .target = &(s)->steady,                                \
+   .help = "run it open loop (control=1, its fixed commands) until the plant is at rest (the "  \
+           "integrator to rest) and linearize there"},                                         \
+  {.name = "--t-max", .kind = CLI_NUM, .target = &(s)->t_max_s, .arg = "S", .lo = 1e-9,         \
+   .hi = INFINITY, .help = "--steady gives up after S s (default: 20000)"}
+void cli_lin_finish(cli_lin_spec* s);
 int cmd_linearize(int argc, char** argv);
 int cmd_bode(int argc, char** argv);
 
