@@ -62,7 +62,8 @@ ht_part(ht_io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c $
 ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/output ${P}/base)
 # LAPACK (liblapack-dev): dgeev/zgesv of the linear model, the LQI design
 find_package(LAPACK REQUIRED)
-ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lqi.c
+ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
+  ${P}/linear/boxqp.c
   USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
 if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)

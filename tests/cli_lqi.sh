@@ -57,7 +57,8 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } NR == 2 { a = $c[
 st=$?
 [ "$st" -eq 2 ] || fail "lqi on poppet valves: exit $st, expected 2"
 [ "$(wc -l <err.txt)" -eq 1 ] || fail "lqi on poppet: stderr not one line: $(cat err.txt)"
-"$bin" run "$sc" --set controller=mpc --out x.csv >/dev/null 2>&1 && fail "controller=mpc accepted"
+"$bin" run "$sc" --set controller=mpcx --out x.csv >/dev/null 2>err.txt
+[ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "controller=mpcx: $(cat err.txt)"
 "$bin" run "$sc" --set controller=lqi --set control=open_loop --out x.csv >/dev/null 2>err.txt
 [ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "lqi with control=open_loop: $(cat err.txt)"
 

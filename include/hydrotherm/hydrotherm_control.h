@@ -13,14 +13,20 @@
 extern "C" {
 #endif
 
-/* The scenario's control law: the LQI for controller = lqi (servo valves
- * only), else ht_bench_controller_create's.  HT_OK, HT_EINVAL (err says why),
+/* The scenario's control law: the LQI for controller = lqi, the MPC for
+ * controller = mpc (both servo valves only), else ht_bench_controller_create's.  HT_OK, HT_EINVAL (err says why),
  * HT_ESOLVER (no operating point or the Riccati equation failed). */
 int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
 
 /* The LQI law for c (designed now: a run of the plant to its operating point
  * and a linearization there; about a second). */
 int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
+
+/* The MPC law for c (controller = mpc): a constrained finite-horizon LQ
+ * controller on the LQI's linear model, estimator and integral augmentation,
+ * solved as a bound-constrained QP every mpc_step_s (keys mpc_*, lq_weight_*;
+ * designed now, like the LQI). */
+int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,462 @@
+/* lq.c -- the pieces the linear-quadratic laws share (lq.h): the linear model
+ * of the scenario's plant, its discretization, the Kalman estimator, the
+ * integral augmentation, the stage cost, the Riccati solution and the LQ gain.
+ *
+ * The model (ht_lq_model_build), on the scenario itself:
+ *  1. Operating point: the scenario with a constant reference T_ref_offset_K
+ *     and without its input schedules (disturbance windows, heat steps: the
+ *     base inputs Q_in_W, v_ram_ms) under its own PID, run to rest
+ *     (ht_world_run_to_rest); u0 the commands held there.
+ *  2. Linear model there (ht_linearize): inputs u_fan_V, u_pump_V, Q_in_W;
+ *     outputs the bench's sensors T_engine_K, T_radiator_K, fan_rpm, pump_rpm
+ *     and the hydraulic powers power_fan_W, power_pump_W.
+ *  3. Zero-order-hold discretization at a step h: expm([[A, B], [0, 0]] h)
+ *     (scaling and squaring of a Taylor series); the heater column separately.
+ *  4. Kalman filter (steady state, predictor-corrector) on the four sensors
+ *     with measurement noise 0.05 K (both temperatures) and 2 rpm (both
+ *     speeds), standard deviations; process noise per sample sqrt(h) times
+ *     0.01 K/sqrt(s) on temperatures, 1 rad/s/sqrt(s) on speeds, 1e4
+ *     Pa/sqrt(s) on pressures.
+ *  5. Reference feedforward: the steady deviation (dx_r, du_r) per kelvin of
+ *     reference (A dx + B du = 0, dT_e = 1 K, du of least norm).
+ * The stage cost per step, on the augmented state z = [x; xi] (xi the
+ * integral of T_e - T_ref, K s):
+ *   ((T_e - T_ref)/w_e)^2 + (xi/w_i)^2 + ((P_f + P_p)/w_P)^2 + |(u - du_r r)/w_u|^2
+ * with the power deviation linearized (P = cP x + dP u) and du_r r the steady
+ * command shift a reference r needs (step 5; the LQI adds it as feedforward,
+ * the MPC sees it over its preview); w_e = 0.05 K,
+ * w_i = 1 K s, w_P = 100 W, w_u = 1 V by default (keys lq_weight_*).
+ * Riccati equations: the discrete algebraic Riccati equation solved by the
+ * structure-preserving doubling algorithm (Chu, Fan, Lin 2005), whose every
+ * step is LAPACK dgesv solves; converged when the relative change of the
+ * solution is below 1e-13.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "lq.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "rig.h"
+#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_linear.h"
+
+extern void dgesv_(const int* n, const int* nrhs, double* a, const int* lda, int* ipiv, double* b,
+                   const int* ldb, int* info);
+
+/* ---- small dense linear algebra (row-major) ---- */
+void ht_lq_mm(int n, int k, int m, const double* A, const double* B, double* C) { /* C = A B */
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) {
+      double s = 0;
+      for (int l = 0; l < k; ++l) s += A[i * k + l] * B[l * m + j];
+      C[i * m + j] = s;
+    }
+}
+void ht_lq_tr(int n, int m, const double* A, double* T) { /* T = A' (A n x m) */
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) T[j * n + i] = A[i * m + j];
+}
+int ht_lq_solve(int n, int m, const double* A, const double* B, double* X) {
+  double* a = malloc(sizeof(double) * (size_t)(n * n));
+  double* b = malloc(sizeof(double) * (size_t)(n * m));
+  int* ip = malloc(sizeof(int) * (size_t)n);
+  int info = -1;
+  if (a && b && ip) {
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) a[j * n + i] = A[i * n + j];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < m; ++j) b[j * n + i] = B[i * m + j];
+    dgesv_(&n, &m, a, &n, ip, b, &n, &info);
+    if (info == 0)
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < m; ++j) X[i * m + j] = b[j * n + i];
+  }
+  free(a);
+  free(b);
+  free(ip);
+  return info;
+}
+double* ht_lq_zeros(int n) { return calloc((size_t)(n > 0 ? n : 1), sizeof(double)); }
+#define mm ht_lq_mm
+#define tr ht_lq_tr
+#define solve ht_lq_solve
+#define zeros ht_lq_zeros
+
+/* expm(M), M n x n, by scaling, an 18-term Taylor series and squaring. */
+static int expm(int n, const double* M, double* E) {
+  double nrm = 0;
+  for (int i = 0; i < n; ++i) {
+    double r = 0;
+    for (int j = 0; j < n; ++j) r += fabs(M[i * n + j]);
+    nrm = fmax(nrm, r);
+  }
+  int s = 0;
+  while (nrm > 0.5 && s < 60) {
+    nrm *= 0.5;
+    ++s;
+  }
+  const double sc = ldexp(1.0, -s);
+  double* T = zeros(n * n);
+  double* P = zeros(n * n);
+  double* X = zeros(n * n);
+  if (!T || !P || !X) {
+    free(T); free(P); free(X);
+    return -1;
+  }
+  for (int i = 0; i < n * n; ++i) X[i] = M[i] * sc;
+  for (int i = 0; i < n; ++i) E[i * n + i] = 1.0, T[i * n + i] = 1.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      if (i != j) E[i * n + j] = 0.0;
+  for (int k = 1; k <= 18; ++k) {
+    mm(n, n, n, T, X, P);
+    for (int i = 0; i < n * n; ++i) T[i] = P[i] / k, E[i] += T[i];
+  }
+  for (int k = 0; k < s; ++k) {
+    mm(n, n, n, E, E, P);
+    memcpy(E, P, sizeof(double) * (size_t)(n * n));
+  }
+  free(T); free(P); free(X);
+  return 0;
+}
+
+/* The stabilizing solution X of the DARE
+ *   X = A'XA - A'XB (R + B'XB)^-1 B'XA + Q
+ * by doubling: A_k, G_k = B R^-1 B' ..., H_k -> X.  0 ok. */
+int ht_lq_dare(int n, int m, const double* A, const double* B, const double* Q, const double* R,
+               double* X) {
+  const size_t nn = (size_t)(n * n);
+  double *Ak = zeros(n * n), *G = zeros(n * n), *H = zeros(n * n), *W = zeros(n * n);
+  double *Bt = zeros(m * n), *RiBt = zeros(m * n), *T1 = zeros(n * n), *T2 = zeros(n * n);
+  double *T3 = zeros(n * n), *At = zeros(n * n), *Hn = zeros(n * n);
+  int rc = -1;
+  if (!Ak || !G || !H || !W || !Bt || !RiBt || !T1 || !T2 || !T3 || !At || !Hn) goto out;
+  memcpy(Ak, A, nn * sizeof(double));
+  memcpy(H, Q, nn * sizeof(double));
+  tr(n, m, B, Bt);
+  if (solve(m, n, R, Bt, RiBt)) goto out;
+  mm(n, m, n, B, RiBt, G);
+  for (int it = 0; it < 100; ++it) {
+    /* W = I + G H; T1 = W^-1 A; T2 = W^-1 G */
+    mm(n, n, n, G, H, W);
+    for (int i = 0; i < n; ++i) W[i * n + i] += 1.0;
+    if (solve(n, n, W, Ak, T1)) goto out;
+    if (solve(n, n, W, G, T2)) goto out;
+    tr(n, n, Ak, At);
+    /* H+ = H + A' H W^-1 A */
+    mm(n, n, n, H, T1, T3);
+    mm(n, n, n, At, T3, Hn);
+    for (size_t i = 0; i < nn; ++i) Hn[i] += H[i];
+    /* G+ = G + A W^-1 G A' */
+    mm(n, n, n, T2, At, T3);
+    mm(n, n, n, Ak, T3, W);
+    for (size_t i = 0; i < nn; ++i) G[i] += W[i];
+    /* A+ = A W^-1 A */
+    mm(n, n, n, Ak, T1, T3);
+    memcpy(Ak, T3, nn * sizeof(double));
+    double d = 0, s = 0;
+    for (size_t i = 0; i < nn; ++i) {
+      d = fmax(d, fabs(Hn[i] - H[i]));
+      s = fmax(s, fabs(Hn[i]));
+      H[i] = 0.5 * (Hn[i] + Hn[(i % (size_t)n) * (size_t)n + i / (size_t)n]); /* keep symmetric */
+    }
+    if (!isfinite(d)) goto out;
+    if (d <= 1e-13 * s) {
+      memcpy(X, H, nn * sizeof(double));
+      rc = 0;
+      goto out;
+    }
+  }
+out:
+  free(Ak); free(G); free(H); free(W); free(Bt); free(RiBt); free(T1); free(T2); free(T3);
+  free(At); free(Hn);
+  return rc;
+}
+
+/* ---- the model ---- */
+double ht_lq_reference(const ht_lq_model* m, double t) {
+  return m->T_off + m->T_amp * sin(2.0 * 3.14159265358979323846 * t / m->T_per);
+}
+
+int ht_lq_discretize(const ht_lq_model* m, double h, double* Ad, double* Bd, double* Bqd) {
+  const int n = m->nx, nu = HT_LQ_NU + 1, N2 = n + nu;
+  double *M = zeros(N2 * N2), *E = zeros(N2 * N2);
+  int rc = -1;
+  if (!M || !E) goto out;
+  /* the command columns as the LQI always had them, then the heater alone */
+  for (int pass = 0; pass < 2; ++pass) {
+    const int w = pass == 0 ? HT_LQ_NU : 1, N = n + w;
+    memset(M, 0, sizeof(double) * (size_t)(N2 * N2));
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) M[i * N + j] = m->A[i * n + j] * h;
+      for (int k = 0; k < w; ++k) M[i * N + n + k] = (pass == 0 ? m->B[i * HT_LQ_NU + k] : m->Bq[i]) * h;
+    }
+    if (expm(N, M, E)) goto out;
+    for (int i = 0; i < n; ++i) {
+      if (pass == 0) {
+        for (int j = 0; j < n; ++j) Ad[i * n + j] = E[i * N + j];
+        for (int k = 0; k < HT_LQ_NU; ++k) Bd[i * HT_LQ_NU + k] = E[i * N + n + k];
+      } else if (Bqd) {
+        Bqd[i] = E[i * N + n];
+      }
+    }
+    if (!Bqd) break;
+  }
+  rc = 0;
+out:
+  free(M);
+  free(E);
+  return rc;
+}
+
+void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const double* Bd, double* Az,
+                   double* Bz) {
+  const int n = m->nx, nz = n + 1, nu = HT_LQ_NU;
+  memset(Az, 0, sizeof(double) * (size_t)(nz * nz));
+  memset(Bz, 0, sizeof(double) * (size_t)(nz * nu));
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) Az[i * nz + j] = Ad[i * n + j];
+    for (int k = 0; k < nu; ++k) Bz[i * nu + k] = Bd[i * nu + k];
+  }
+  for (int j = 0; j < n; ++j) Az[n * nz + j] = h * m->C[0 * n + j];
+  Az[n * nz + n] = 1.0;
+  for (int k = 0; k < nu; ++k) Bz[n * nu + k] = h * m->D[0 * nu + k];
+}
+
+void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se) {
+  const int n = m->nx, nz = n + 1, nu = HT_LQ_NU;
+  memset(Sz, 0, sizeof(double) * (size_t)(HT_LQ_NR * nz));
+  memset(Su, 0, sizeof(double) * (size_t)(HT_LQ_NR * nu));
+  memset(se, 0, sizeof(double) * HT_LQ_NR);
+  const double ie = 1.0 / m->w_e_K, ii = 1.0 / m->w_i_Ks, iP = 1.0 / m->w_P_W, iu = 1.0 / m->w_u_V;
+  for (int j = 0; j < n; ++j) {
+    Sz[0 * nz + j] = ie * m->C[0 * n + j];
+    Sz[2 * nz + j] = iP * (m->C[4 * n + j] + m->C[5 * n + j]);
+  }
+  se[0] = ie;
+  Sz[1 * nz + n] = ii;
+  for (int k = 0; k < nu; ++k) {
+    Su[2 * nu + k] = iP * (m->D[4 * nu + k] + m->D[5 * nu + k]);
+    Su[(3 + k) * nu + k] = iu;
+    se[3 + k] = iu * m->dur[k]; /* the commands' cost is on u - du_r r */
+  }
+}
+
+int ht_lq_gain(const ht_lq_model* m, const double* Az, const double* Bz, double* K, double* Xout) {
+  const int nz = m->nx + 1, nu = HT_LQ_NU, nr = HT_LQ_NR;
+  double Sz[HT_LQ_NR * (HT_LQ_MAXX + 1)], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
+  double Szt[(HT_LQ_MAXX + 1) * HT_LQ_NR], Sut[HT_LQ_NU * HT_LQ_NR];
+  ht_lq_stage(m, Sz, Su, se);
+  tr(nr, nz, Sz, Szt);
+  tr(nr, nu, Su, Sut);
+  double *Q = zeros(nz * nz), *Nc = zeros(nz * nu), *X = zeros(nz * nz), *Abar = zeros(nz * nz);
+  double *Qbar = zeros(nz * nz), *RiNt = zeros(nu * nz), *T = zeros(nz * nz), *BtX = zeros(nu * nz);
+  double *Rhs = zeros(nu * nz), *Nt = zeros(nu * nz), *Bzt = zeros(nu * nz);
+  double R[HT_LQ_NU * HT_LQ_NU], S[HT_LQ_NU * HT_LQ_NU];
+  int rc = -1;
+  if (!Q || !Nc || !X || !Abar || !Qbar || !RiNt || !T || !BtX || !Rhs || !Nt || !Bzt) goto out;
+  mm(nz, nr, nz, Szt, Sz, Q);
+  mm(nz, nr, nu, Szt, Su, Nc);
+  mm(nu, nr, nu, Sut, Su, R);
+  /* cross term: Abar = Az - Bz R^-1 N', Qbar = Q - N R^-1 N' */
+  tr(nz, nu, Nc, Nt);
+  if (solve(nu, nz, R, Nt, RiNt)) goto out;
+  mm(nz, nu, nz, Bz, RiNt, T);
+  for (int i = 0; i < nz * nz; ++i) Abar[i] = Az[i] - T[i];
+  mm(nz, nu, nz, Nc, RiNt, T);
+  for (int i = 0; i < nz * nz; ++i) Qbar[i] = Q[i] - T[i];
+  if (ht_lq_dare(nz, nu, Abar, Bz, Qbar, R, X)) goto out;
+  /* K = (R + Bz' X Bz)^-1 (Bz' X Az + N') */
+  tr(nz, nu, Bz, Bzt);
+  mm(nu, nz, nz, Bzt, X, BtX);
+  mm(nu, nz, nu, BtX, Bz, S);
+  for (int i = 0; i < nu * nu; ++i) S[i] += R[i];
+  mm(nu, nz, nz, BtX, Az, Rhs);
+  for (int i = 0; i < nu * nz; ++i) Rhs[i] += Nt[i];
+  if (solve(nu, nz, S, Rhs, K)) goto out;
+  if (Xout) memcpy(Xout, X, sizeof(double) * (size_t)(nz * nz));
+  rc = 0;
+out:
+  free(Q); free(Nc); free(X); free(Abar); free(Qbar); free(RiNt); free(T); free(BtX); free(Rhs);
+  free(Nt); free(Bzt);
+  return rc;
+}
+
+void ht_lq_correct(const ht_lq_model* m, const double* xh, const double* u_prev, const ht_sensors* s,
+                   double* xc) {
+  const int n = m->nx;
+  const double y[HT_LQ_NY] = {s->T_engine_K - m->y0[0], s->T_radiator_K - m->y0[1],
+                              s->fan_rpm - m->y0[2], s->pump_rpm - m->y0[3]};
+  const double dup[HT_LQ_NU] = {u_prev[0] - m->u0[0], u_prev[1] - m->u0[1]};
+  double inn[HT_LQ_NY];
+  for (int r = 0; r < HT_LQ_NY; ++r) {
+    double v = y[r];
+    for (int j = 0; j < n; ++j) v -= m->Cm[r * n + j] * xh[j];
+    for (int k = 0; k < HT_LQ_NU; ++k) v -= m->Dm[r * HT_LQ_NU + k] * dup[k];
+    inn[r] = v;
+  }
+  for (int i = 0; i < n; ++i) {
+    double v = xh[i];
+    for (int r = 0; r < HT_LQ_NY; ++r) v += m->L[i * HT_LQ_NY + r] * inn[r];
+    xc[i] = v;
+  }
+}
+
+void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double* xh) {
+  const int n = m->nx;
+  for (int i = 0; i < n; ++i) {
+    double v = 0;
+    for (int j = 0; j < n; ++j) v += m->Ad[i * n + j] * xc[j];
+    for (int k = 0; k < HT_LQ_NU; ++k) v += m->Bd[i * HT_LQ_NU + k] * (u[k] - m->u0[k]);
+    xh[i] = v;
+  }
+}
+
+void ht_lq_model_free(ht_lq_model* m) {
+  if (!m) return;
+  free(m->A); free(m->B); free(m->Bq); free(m->C); free(m->D); free(m->Ad); free(m->Bd);
+  free(m->Cm); free(m->Dm); free(m->L); free(m->dxr);
+  ht_controller_free(&m->inner);
+  memset(m, 0, sizeof *m);
+}
+
+/* Kalman gain, reference feedforward: the model's design from its matrices. */
+static int design(ht_lq_model* q, const char* const* units, char* err, size_t errlen, const char* who) {
+  const int n = q->nx, m = HT_LQ_NU, ny = HT_LQ_NY;
+  int rc = HT_ESOLVER;
+  double *W = zeros(n * n), *V = zeros(ny * ny), *Pf = zeros(n * n), *At = zeros(n * n);
+  double *Ct = zeros(n * ny), *CP = zeros(ny * n), *Sy = zeros(ny * ny), *Lt = zeros(ny * n);
+  double *Ab = zeros(n * m);
+  if (!W || !V || !Pf || !At || !Ct || !CP || !Sy || !Lt || !Ab) {
+    rc = HT_ENOMEM;
+    goto out;
+  }
+  if (ht_lq_discretize(q, q->h, q->Ad, q->Bd, NULL)) goto out;
+  for (int r = 0; r < ny; ++r) {
+    for (int j = 0; j < n; ++j) q->Cm[r * n + j] = q->C[r * n + j];
+    for (int k = 0; k < m; ++k) q->Dm[r * m + k] = q->D[r * m + k];
+  }
+  /* Kalman filter: DARE on (Ad', Cm', W, V) */
+  for (int i = 0; i < n; ++i) {
+    const char* u = units[i];
+    const double sg = !strcmp(u, "K") ? 0.01 : !strcmp(u, "rad/s") ? 1.0 : !strcmp(u, "Pa") ? 1e4 : 1e-3;
+    W[i * n + i] = sg * sg * q->h;
+  }
+  const double sv[HT_LQ_NY] = {0.05, 0.05, 2.0, 2.0};
+  for (int r = 0; r < ny; ++r) V[r * ny + r] = sv[r] * sv[r];
+  tr(n, n, q->Ad, At);
+  tr(ny, n, q->Cm, Ct);
+  if (ht_lq_dare(n, ny, At, Ct, W, V, Pf)) {
+    ht_format_error(err, errlen, "%s: the Kalman filter's Riccati equation did not converge", who);
+    goto out;
+  }
+  /* L = Pf C' (C Pf C' + V)^-1, i.e. L' = Sy^-1 (C Pf) */
+  mm(ny, n, n, q->Cm, Pf, CP);
+  mm(ny, n, ny, CP, Ct, Sy);
+  for (int i = 0; i < ny * ny; ++i) Sy[i] += V[i];
+  if (solve(ny, n, Sy, CP, Lt)) goto out;
+  tr(ny, n, Lt, q->L);
+  /* feedforward: Ab = A^-1 B; the steady T_e gain per volt */
+  if (solve(n, m, q->A, q->B, Ab)) goto out;
+  double g[HT_LQ_NU];
+  for (int k = 0; k < m; ++k) {
+    double v = q->D[0 * m + k];
+    for (int j = 0; j < n; ++j) v -= q->C[j] * Ab[j * m + k];
+    g[k] = v; /* K of T_e per V at steady state */
+  }
+  const double gg = g[0] * g[0] + g[1] * g[1];
+  if (!(gg > 0)) goto out;
+  for (int k = 0; k < m; ++k) q->dur[k] = g[k] / gg;
+  for (int j = 0; j < n; ++j) q->dxr[j] = -(Ab[j * m + 0] * q->dur[0] + Ab[j * m + 1] * q->dur[1]);
+  rc = HT_OK;
+out:
+  free(W); free(V); free(Pf); free(At); free(Ct); free(CP); free(Sy); free(Lt); free(Ab);
+  if (rc == HT_ESOLVER && err && !err[0]) ht_format_error(err, errlen, "%s: a linear solve failed in the design", who);
+  return rc;
+}
+
+static double key_or(const ht_config* c, const char* k, double def) {
+  double v;
+  return ht_config_get(c, k, &v) == HT_OK ? v : def;
+}
+
+int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
+  memset(q, 0, sizeof *q);
+  ht_controller_params p;
+  ht_bench_controller_params(c, &p);
+  q->h = p.period_s;
+  q->T_off = p.T_ref_offset_K;
+  q->T_amp = p.T_ref_amplitude_K;
+  q->T_per = p.T_ref_period_s;
+  const double umax = p.u_full_V > 0 ? fmin(p.u_max_V, p.u_full_V) : p.u_max_V;
+  q->u_lo[0] = p.u_min_fan_V;
+  q->u_lo[1] = p.u_min_pump_V;
+  q->u_hi[0] = q->u_hi[1] = umax;
+  q->w_e_K = key_or(c, "lq_weight_e_K", 0.05);
+  q->w_i_Ks = key_or(c, "lq_weight_i_Ks", 1.0);
+  q->w_P_W = key_or(c, "lq_weight_P_W", 100.0);
+  q->w_u_V = key_or(c, "lq_weight_u_V", 1.0);
+  int rc = ht_bench_controller_create(c, &q->inner);
+  if (rc != HT_OK) return rc;
+  q->inner_n = q->inner.ops->state_size ? q->inner.ops->state_size(q->inner.content) : 0;
+  /* the operating point: the scenario at a constant reference under its PID, at rest */
+  ht_config* c2 = ht_config_clone(c);
+  ht_world* w = ht_world_create();
+  char e2[256];
+  rc = (c2 && w) ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_config_set(c2, "T_ref_amplitude_K", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c2, "control", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c2, "controller", 0.0, e2, sizeof e2);
+  /* the base point: without the disturbance windows and heat steps */
+  if (rc == HT_OK)
+    for (int i = 0; i < HT_NINPUTS; ++i) c2->sched[i].n = 0;
+  if (rc == HT_OK) rc = ht_bench_build(w, c2, NULL);
+  if (rc == HT_OK) rc = ht_world_init(w, NULL);
+  double t_rest = 0;
+  if (rc == HT_OK) {
+    rc = ht_world_run_to_rest(w, 50000.0, &t_rest);
+    if (rc != HT_OK)
+      ht_format_error(err, errlen, "controller = %s: no operating point: the plant under its PID at T_ref = %g K is not at rest by %g s",
+                      who, q->T_off, t_rest);
+  }
+  ht_linear L = {0};
+  static const char* const ins[] = {"u_fan_V", "u_pump_V", "Q_in_W"};
+  static const char* const outs[] = {"T_engine_K", "T_radiator_K", "fan_rpm", "pump_rpm", "power_fan_W", "power_pump_W"};
+  if (rc == HT_OK) rc = ht_linearize(w, ins, 3, outs, 6, &L, err, errlen);
+  if (rc == HT_OK && L.nx > HT_LQ_MAXX) rc = HT_EINVAL;
+  if (rc == HT_OK) {
+    const int n = L.nx;
+    q->nx = n;
+    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(6 * n);
+    q->D = zeros(6 * HT_LQ_NU); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
+    q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
+    q->dxr = zeros(n);
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr)
+      rc = HT_ENOMEM;
+  }
+  if (rc == HT_OK) {
+    const int n = L.nx;
+    memcpy(q->A, L.A, sizeof(double) * (size_t)(n * n));
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < HT_LQ_NU; ++k) q->B[i * HT_LQ_NU + k] = L.B[i * 3 + k];
+      q->Bq[i] = L.B[i * 3 + 2];
+    }
+    memcpy(q->C, L.C, sizeof(double) * (size_t)(6 * n));
+    for (int r = 0; r < 6; ++r)
+      for (int k = 0; k < HT_LQ_NU; ++k) q->D[r * HT_LQ_NU + k] = L.D[r * 3 + k];
+    for (int k = 0; k < HT_LQ_NU; ++k) q->u0[k] = L.u0[k];
+    q->Q0_W = L.u0[2];
+    for (int r = 0; r < HT_LQ_NY; ++r) q->y0[r] = L.y0[r];
+    rc = design(q, L.state_units, err, errlen, who);
+  }
+  ht_linear_free(&L);
+  ht_world_free(&w);
+  ht_config_free(&c2);
+  if (rc != HT_OK) {
+    if (err && !err[0]) ht_format_error(err, errlen, "controller = %s: design failed (%s)", who, ht_code_name(rc));
+    ht_lq_model_free(q);
+  }
+  return rc;
+}

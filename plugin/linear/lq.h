@@ -1,0 +1,88 @@
+/* lq.h -- what the linear-quadratic laws (LQI, lqi.c; MPC, mpc.c) share:
+ * the linear model of the scenario's plant at its operating point, its
+ * discretization, the Kalman estimator on the bench's sensors, the integral
+ * augmentation and the one stage cost.  Internal to plugin/linear.
+ *
+ * Deviation variables throughout: x = state - x0, u = command - u0, and the
+ * reference as r = T_ref - T_ref_offset_K.  Matrices are row-major. */
+#ifndef HT_LQ_H
+#define HT_LQ_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HT_LQ_NY 4 /* the sensors: T_e, T_r, fan_rpm, pump_rpm */
+#define HT_LQ_NU 2 /* u_fan_V, u_pump_V */
+#define HT_LQ_NR 5 /* stage-cost residuals: error, integral, power, two commands */
+#define HT_LQ_MAXX 60
+
+typedef struct ht_lq_model {
+  int nx;                     /* kept states of the linear model            */
+  double h;                   /* the controller period                      */
+  double *A, *B, *Bq;         /* continuous: nx*nx, nx*2, nx (Q_in_W)        */
+  double *C, *D;              /* outputs T_e, T_r, fan, pump, P_fan, P_pump: 6*nx, 6*2 */
+  double *Ad, *Bd;            /* ZOH at h: nx*nx, nx*2                       */
+  double *Cm, *Dm;            /* the sensors: 4*nx, 4*2                      */
+  double *L;                  /* steady Kalman gain nx*4                     */
+  double *dxr, dur[HT_LQ_NU]; /* steady deviation per kelvin of reference    */
+  double u0[HT_LQ_NU], y0[HT_LQ_NY], Q0_W;
+  double u_lo[HT_LQ_NU], u_hi[HT_LQ_NU];
+  double T_off, T_amp, T_per;
+  double w_e_K, w_i_Ks, w_P_W, w_u_V; /* the weights (keys lq_weight_*)     */
+  ht_controller inner;        /* the scenario's built-in law: heater power  */
+  int inner_n;
+} ht_lq_model;
+
+/* Builds the model of c (servo valves, control = pid): the operating point
+ * (the scenario at its constant reference and base inputs under its PID, at
+ * rest), the linearization there, the ZOH model at period_s, the Kalman gain
+ * and the reference feedforward.  who names the law in messages.  HT_OK, or a
+ * code with err. */
+int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* m, char* err, size_t errlen);
+void ht_lq_model_free(ht_lq_model* m);
+
+/* The refusals the model-based laws share (servo valves, control = pid):
+ * HT_OK or HT_EINVAL with err. */
+int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen);
+
+/* Reference temperature at t. */
+double ht_lq_reference(const ht_lq_model* m, double t);
+
+/* ZOH discretization at step h of (A, [B Bq]): Ad (n*n), Bd (n*2), Bqd (n, or NULL). */
+int ht_lq_discretize(const ht_lq_model* m, double h, double* Ad, double* Bd, double* Bqd);
+
+/* The integral augmentation at step h: z = [x; xi], xi+ = xi + h (T_e - T_ref):
+ * Az (nz*nz), Bz (nz*2) from Ad, Bd (nz = nx + 1). */
+void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const double* Bd, double* Az,
+                   double* Bz);
+
+/* The stage cost |Sz z + Su u - se r|^2 per step on the augmented state: Sz
+ * (5*nz), Su (5*2) and se (5: how the reference deviation enters each residual). */
+void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se);
+
+/* The LQ gain u = -K z for (Az, Bz) and the stage cost (Q = Sz'Sz, N =
+ * Sz'Su, R = Su'Su), and the Riccati solution X (nz*nz; may be NULL). */
+int ht_lq_gain(const ht_lq_model* m, const double* Az, const double* Bz, double* K, double* X);
+
+/* The estimator: xc = xh + L (y - Cm xh - Dm du_prev) (the corrected estimate
+ * from the sensors), and xh+ = Ad xc + Bd du (the prediction to the next sample). */
+void ht_lq_correct(const ht_lq_model* m, const double* xh, const double* u_prev, const ht_sensors* s,
+                   double* xc);
+void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double* xh);
+
+/* Dense helpers (row-major): C = A B; T = A'; X = A^-1 B (dgesv; 0 ok);
+ * a zeroed array; the stabilizing DARE solution by doubling (0 ok);
+ * Cholesky X = U'U in place (upper, dpotrf; 0 ok). */
+void ht_lq_mm(int n, int k, int m, const double* A, const double* B, double* C);
+void ht_lq_tr(int n, int m, const double* A, double* T);
+int ht_lq_solve(int n, int m, const double* A, const double* B, double* X);
+double* ht_lq_zeros(int n);
+int ht_lq_dare(int n, int m, const double* A, const double* B, const double* Q, const double* R, double* X);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

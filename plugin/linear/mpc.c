@@ -1,0 +1,408 @@
+/* mpc.c -- the MPC control law (controller = mpc; hydrotherm_control.h).
+ *
+ * Model, estimator and integral: the LQI's (lq.c): the linear model of the
+ * scenario's plant at its operating point, the steady Kalman filter on the
+ * four sensors run every controller sample, the integral of T_e - T_ref.
+ *
+ * Prediction: on a grid of mpc_step_s (hp), horizon mpc_horizon steps (N):
+ * the model discretized at hp (ht_lq_discretize, with the heater column) and
+ * augmented with the integral (ht_lq_augment).  The command changes only on
+ * that grid and is held between (the estimator still corrects and predicts
+ * every period_s).  Cost: the LQI's stage cost (ht_lq_stage: tracking error,
+ * integral, linearized hydraulic power, commands about their steady shift
+ * for the reference) over the N steps plus the terminal cost z_N' X z_N with
+ * X the Riccati solution of the same cost on the grid, so with no bound
+ * active the first move is the LQ law's on that grid (tests/test_mpc.c).
+ *
+ * Preview (mpc_preview = on): the reference T_ref(t + k hp) and the heater
+ * power of the scenario's Q_in schedule at t + k hp enter the prediction;
+ * off: both held at their values now.  Ram air and ambient are not previewed
+ * (the integral removes them).
+ *
+ * Constraints: bounds on the commands only, at every step of the horizon:
+ *   pump:  u_min_pump_V <= u_pump <= u_max (u_full_V)
+ *   fan:   max(u_min_fan_V, mpc_u_fan_on_V) <= u_fan <= u_max
+ * The fan-off region (the fan off below mpc_u_fan_on_V, where the linear
+ * model made at the running fan does not hold) is the fan's lower bound:
+ * when the QP holds the fan's first move at that bound with a positive
+ * multiplier (it would go lower), the fan is commanded off (u_min_fan_V).
+ *
+ * The QP: condensed, the predictions eliminated, the cost |M U + rho(z0,
+ * preview)|^2 over the 2N command deviations U: a bounded least-squares
+ * problem, solved as the QP 1/2 U'HU + g'U (H = M'M fixed at creation, g =
+ * M' rho per solve) by the project's own primal active-set solver on LAPACK's
+ * Cholesky (boxqp.c), warm-started from the previous solution shifted by one
+ * step.  Why not a library: Debian 12 packages neither OSQP nor qpOASES;
+ * Ipopt (coinor-libipopt-dev) is an interior-point NLP solver that cannot be
+ * warm-started well and costs far more per solve for 100 variables with only
+ * bounds; Ceres's bounded least squares is C++ with a large dependency tree.
+ * With only box constraints an active-set method ends in finitely many steps
+ * with the exact KKT point (checked in tests/test_mpc.c).
+ *
+ * Anti-windup: the integral stops while a first move sits at a bound the
+ * integral's term pushes further into (as the LQI's clamped commands).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "hydrotherm/hydrotherm_control.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "boxqp.h"
+#include "config.h"
+#include "lq.h"
+#include "mpc.h"
+
+extern void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info);
+
+typedef struct mpc {
+  ht_lq_model m;
+  int N, nz, nv, nrow, preview;
+  double hp;
+  double *Az, *Bz, *Bqz;         /* the grid model: nz*nz, nz*2, nz           */
+  double Sz[HT_LQ_NR * (HT_LQ_MAXX + 1)], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
+  double* Rx;                    /* terminal: X = Rx' Rx (upper), nz*nz        */
+  double* M;                     /* nrow x nv                                  */
+  double* H;                     /* nv x nv                                    */
+  double* Kp;                    /* LQ gain on the grid, 2 x nz                */
+  double lo[2], hi[2];           /* bounds on the deviations                   */
+  double u_off;                  /* the fan's off command                      */
+  int fan_off_region;            /* the fan's QP bound is above its floor      */
+  ht_schedule qs;                /* the heater schedule                        */
+  double Q_base;
+} mpc;
+
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, z0 nz][U nv][ws nv] */
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_N };
+static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
+
+static int mpc_state_size(const void* content) {
+  const mpc* q = content;
+  return base(q) + S_N + q->nz + 2 * q->nv;
+}
+
+static void mpc_reset(const void* content, double* x) {
+  const mpc* q = content;
+  memset(x, 0, sizeof(double) * (size_t)mpc_state_size(q));
+  x[q->m.nx + 1] = q->m.u0[0];
+  x[q->m.nx + 2] = q->m.u0[1];
+  if (q->m.inner.ops->reset) q->m.inner.ops->reset(q->m.inner.content, x + q->m.nx + 1 + HT_LQ_NU);
+  x[base(q) + S_K] = -1.0;
+}
+
+/* rho, the residuals of U = 0 from z0 at t (nrow) */
+static void free_response(const mpc* q, const double* z0, double t, double* rho) {
+  const int nz = q->nz, n = q->m.nx;
+  double z[HT_LQ_MAXX + 1], zn[HT_LQ_MAXX + 1];
+  memcpy(z, z0, sizeof(double) * (size_t)nz);
+  const double dr_now = ht_lq_reference(&q->m, t) - q->m.T_off;
+  const double dq_now = ht_schedule_value(&q->qs, t, q->Q_base) - q->m.Q0_W;
+  for (int k = 0; k < q->N; ++k) {
+    const double tk = t + k * q->hp;
+    const double dr = q->preview ? ht_lq_reference(&q->m, tk) - q->m.T_off : dr_now;
+    const double dq = q->preview ? ht_schedule_value(&q->qs, tk, q->Q_base) - q->m.Q0_W : dq_now;
+    for (int r = 0; r < HT_LQ_NR; ++r) {
+      double v = -q->se[r] * dr;
+      for (int j = 0; j < nz; ++j) v += q->Sz[r * nz + j] * z[j];
+      rho[k * HT_LQ_NR + r] = v;
+    }
+    for (int i = 0; i < nz; ++i) {
+      double v = q->Bqz[i] * dq;
+      for (int j = 0; j < nz; ++j) v += q->Az[i * nz + j] * z[j];
+      zn[i] = v;
+    }
+    zn[n] -= q->hp * dr;
+    memcpy(z, zn, sizeof(double) * (size_t)nz);
+  }
+  for (int r = 0; r < nz; ++r) {
+    double v = 0;
+    for (int j = 0; j < nz; ++j) v += q->Rx[r * nz + j] * z[j];
+    rho[q->N * HT_LQ_NR + r] = v;
+  }
+}
+
+static void linear_term(const mpc* q, const double* z0, double t, double* g, double* rho) {
+  free_response(q, z0, t, rho);
+  for (int c = 0; c < q->nv; ++c) {
+    double v = 0;
+    for (int r = 0; r < q->nrow; ++r) v += q->M[r * q->nv + c] * rho[r];
+    g[c] = v;
+  }
+}
+
+static void bounds(const mpc* q, int constrained, double* lo, double* hi) {
+  for (int k = 0; k < q->N; ++k)
+    for (int i = 0; i < 2; ++i) {
+      lo[2 * k + i] = constrained ? q->lo[i] : -1e30;
+      hi[2 * k + i] = constrained ? q->hi[i] : 1e30;
+    }
+}
+
+static int mpc_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  const mpc* q = content;
+  const ht_lq_model* m = &q->m;
+  const int n = m->nx, nz = q->nz, nv = q->nv, b0 = base(q);
+  ht_actuators ai = *a;
+  int rc = m->inner.ops->step(m->inner.content, x + n + 1 + HT_LQ_NU, t, s, &ai);
+  if (rc < 0) return rc;
+  double* xh = x;
+  double* xi = x + n;
+  double* up = x + n + 1;
+  double* st = x + b0;
+  double* z0s = st + S_N;
+  double* U = z0s + nz;
+  double* wsd = U + nv;
+  double xc[HT_LQ_MAXX];
+  ht_lq_correct(m, xh, up, s, xc);
+  const double ref = ht_lq_reference(m, t), e = s->T_engine_K - ref;
+  const double kidx = floor(t / q->hp + 1e-9);
+  double u[HT_LQ_NU] = {up[0], up[1]};
+  if (kidx > st[S_K]) {
+    /* a prediction step starts: solve the QP, warm-started one step on */
+    const int shift = st[S_K] < 0 ? 0 : (int)fmin(kidx - st[S_K], q->N);
+    double *g = malloc(sizeof(double) * (size_t)nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
+    double *lo = malloc(sizeof(double) * (size_t)nv), *hi = malloc(sizeof(double) * (size_t)nv);
+    double *lam = malloc(sizeof(double) * (size_t)nv), *Uw = malloc(sizeof(double) * (size_t)nv);
+    signed char* ws = malloc((size_t)nv);
+    if (!g || !rho || !lo || !hi || !lam || !Uw || !ws) {
+      free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
+      return HT_ENOMEM;
+    }
+    for (int j = 0; j < nv; ++j) {
+      const int src = j + 2 * shift < nv ? j + 2 * shift : nv - 2 + (j % 2);
+      Uw[j] = U[src];
+      ws[j] = (signed char)wsd[src];
+    }
+    memcpy(z0s, xc, sizeof(double) * (size_t)n);
+    z0s[n] = xi[0];
+    linear_term(q, z0s, t, g, rho);
+    bounds(q, 1, lo, hi);
+    ht_boxqp_info info;
+    rc = ht_boxqp_solve(nv, q->H, g, lo, hi, Uw, ws, lam, 20 * nv, &info);
+    if (rc == 0) {
+      memcpy(U, Uw, sizeof(double) * (size_t)nv);
+      for (int j = 0; j < nv; ++j) wsd[j] = ws[j];
+      st[S_K] = kidx;
+      st[S_IT] = info.iterations;
+      st[S_ACT] = info.active;
+      st[S_T] = t;
+      st[S_OFF] = q->fan_off_region && ws[0] < 0 && lam[0] > 0;
+      for (int k = 0; k < HT_LQ_NU; ++k) u[k] = m->u0[k] + U[k];
+      if (st[S_OFF] != 0.0) u[0] = q->u_off;
+    }
+    free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
+    if (rc != 0) return HT_ESOLVER;
+  }
+  /* the integral: not while a first move sits at a bound the integral pushes into */
+  int clamped = 0;
+  for (int k = 0; k < HT_LQ_NU; ++k) {
+    const double push = -q->Kp[k * nz + n] * e;
+    if ((wsd[k] < 0 && push < 0) || (wsd[k] > 0 && push > 0)) clamped = 1;
+  }
+  if (!clamped) xi[0] += m->h * e;
+  ht_lq_predict(m, xc, u, xh);
+  up[0] = u[0];
+  up[1] = u[1];
+  *a = ai;
+  a->u_fan_V = u[0];
+  a->u_pump_V = u[1];
+  return 0;
+}
+
+static void mpc_free(void* content) {
+  mpc* q = content;
+  if (!q) return;
+  free(q->Az); free(q->Bz); free(q->Bqz); free(q->Rx); free(q->M); free(q->H); free(q->Kp);
+  ht_lq_model_free(&q->m);
+  free(q);
+}
+
+static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, NULL, NULL, mpc_free};
+
+static double key_or(const ht_config* c, const char* k, double def) {
+  double v;
+  return ht_config_get(c, k, &v) == HT_OK ? v : def;
+}
+
+/* the grid model, the terminal cost, the condensed matrices */
+static int design(mpc* q) {
+  const int n = q->m.nx, nz = n + 1, nu = HT_LQ_NU, N = q->N, nv = 2 * N;
+  q->nz = nz;
+  q->nv = nv;
+  q->nrow = HT_LQ_NR * N + nz;
+  double *Ad = ht_lq_zeros(n * n), *Bd = ht_lq_zeros(n * nu), *Bqd = ht_lq_zeros(n);
+  double *X = ht_lq_zeros(nz * nz), *G = ht_lq_zeros(N * nz * nu), *T = ht_lq_zeros(nz * nu);
+  q->Az = ht_lq_zeros(nz * nz); q->Bz = ht_lq_zeros(nz * nu); q->Bqz = ht_lq_zeros(nz);
+  q->Rx = ht_lq_zeros(nz * nz); q->M = ht_lq_zeros(q->nrow * nv); q->H = ht_lq_zeros(nv * nv);
+  q->Kp = ht_lq_zeros(nu * nz);
+  int rc = HT_ENOMEM;
+  if (!Ad || !Bd || !Bqd || !X || !G || !T || !q->Az || !q->Bz || !q->Bqz || !q->Rx || !q->M || !q->H || !q->Kp)
+    goto out;
+  rc = HT_ESOLVER;
+  if (ht_lq_discretize(&q->m, q->hp, Ad, Bd, Bqd)) goto out;
+  ht_lq_augment(&q->m, q->hp, Ad, Bd, q->Az, q->Bz);
+  for (int i = 0; i < n; ++i) q->Bqz[i] = Bqd[i];
+  ht_lq_stage(&q->m, q->Sz, q->Su, q->se);
+  if (ht_lq_gain(&q->m, q->Az, q->Bz, q->Kp, X)) goto out;
+  /* X = Rx' Rx: dpotrf on the (symmetric) row-major X gives Rx upper in column-major,
+   * i.e. its transpose in row-major: take the lower triangle of the result */
+  {
+    double* F = ht_lq_zeros(nz * nz);
+    if (!F) goto out;
+    memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
+    int info = 0;
+    dpotrf_("U", &nz, F, &nz, &info);
+    if (info != 0) {
+      free(F);
+      goto out;
+    }
+    /* column-major upper U (F[i + j nz], i <= j): Rx[i][j] = U(i, j) */
+    for (int i = 0; i < nz; ++i)
+      for (int j = 0; j < nz; ++j) q->Rx[i * nz + j] = i <= j ? F[i + j * nz] : 0.0;
+    free(F);
+  }
+  /* G_l = Az^l Bz */
+  memcpy(G, q->Bz, sizeof(double) * (size_t)(nz * nu));
+  for (int l = 1; l < N; ++l) ht_lq_mm(nz, nz, nu, q->Az, G + (l - 1) * nz * nu, G + l * nz * nu);
+  /* M: residual rows of step k against the command of step j */
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j <= k; ++j)
+      for (int r = 0; r < HT_LQ_NR; ++r)
+        for (int c = 0; c < nu; ++c) {
+          double v;
+          if (j == k) {
+            v = q->Su[r * nu + c];
+          } else {
+            const double* Gl = G + (k - 1 - j) * nz * nu;
+            v = 0;
+            for (int i = 0; i < nz; ++i) v += q->Sz[r * nz + i] * Gl[i * nu + c];
+          }
+          q->M[(k * HT_LQ_NR + r) * nv + 2 * j + c] = v;
+        }
+  for (int j = 0; j < N; ++j) {
+    ht_lq_mm(nz, nz, nu, q->Rx, G + (N - 1 - j) * nz * nu, T);
+    for (int r = 0; r < nz; ++r)
+      for (int c = 0; c < nu; ++c) q->M[(N * HT_LQ_NR + r) * nv + 2 * j + c] = T[r * nu + c];
+  }
+  for (int i = 0; i < nv; ++i)
+    for (int j = i; j < nv; ++j) {
+      double v = 0;
+      for (int r = 0; r < q->nrow; ++r) v += q->M[r * nv + i] * q->M[r * nv + j];
+      q->H[i * nv + j] = q->H[j * nv + i] = v;
+    }
+  rc = HT_OK;
+out:
+  free(Ad); free(Bd); free(Bqd); free(X); free(G); free(T);
+  return rc;
+}
+
+int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  if (!c || !out) return HT_EINVAL;
+  if (err && errlen) err[0] = '\0';
+  int rc = ht_lq_check_config(c, "mpc", err, errlen);
+  if (rc != HT_OK) return rc;
+  mpc* q = calloc(1, sizeof *q);
+  if (!q) return HT_ENOMEM;
+  rc = ht_lq_model_build(c, "mpc", &q->m, err, errlen);
+  if (rc != HT_OK) {
+    free(q);
+    return rc;
+  }
+  q->N = (int)floor(key_or(c, "mpc_horizon", 50.0) + 0.5);
+  q->hp = fmax(key_or(c, "mpc_step_s", 2.0), q->m.h);
+  q->preview = key_or(c, "mpc_preview", 1.0) > 0.5;
+  q->qs = c->sched[HT_IN_Q_IN];
+  q->Q_base = key_or(c, "Q_in_W", q->m.Q0_W);
+  const double fan_on = key_or(c, "mpc_u_fan_on_V", 0.0);
+  q->u_off = q->m.u_lo[0];
+  q->fan_off_region = fan_on > q->m.u_lo[0];
+  const double lo_abs[2] = {fmax(q->m.u_lo[0], fan_on), q->m.u_lo[1]};
+  for (int k = 0; k < 2; ++k) {
+    q->lo[k] = lo_abs[k] - q->m.u0[k];
+    q->hi[k] = q->m.u_hi[k] - q->m.u0[k];
+    if (q->lo[k] > q->hi[k]) q->lo[k] = q->hi[k];
+  }
+  rc = design(q);
+  if (rc != HT_OK) {
+    ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
+    mpc_free(q);
+    return rc;
+  }
+  out->content = q;
+  out->ops = &k_mpc_ops;
+  return HT_OK;
+}
+
+/* ---- inspection (mpc.h) ---- */
+int ht_mpc_is(const ht_controller* c) { return c && c->ops == &k_mpc_ops; }
+
+int ht_mpc_get_dims(const ht_controller* c, ht_mpc_dims* d) {
+  if (!ht_mpc_is(c) || !d) return HT_EINVAL;
+  const mpc* q = c->content;
+  d->nz = q->nz;
+  d->N = q->N;
+  d->step_s = q->hp;
+  for (int k = 0; k < 2; ++k) d->lo[k] = q->lo[k], d->hi[k] = q->hi[k], d->u0[k] = q->m.u0[k];
+  d->u_off_V = q->u_off;
+  return HT_OK;
+}
+
+int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s) {
+  if (!ht_mpc_is(c) || !x || !s) return HT_EINVAL;
+  const mpc* q = c->content;
+  const double* st = x + base(q);
+  const double* z0 = st + S_N;
+  const double* U = z0 + q->nz;
+  memset(s, 0, sizeof *s);
+  s->solve_index = (long)st[S_K];
+  s->iterations = (int)st[S_IT];
+  s->active = (int)st[S_ACT];
+  s->fan_off = st[S_OFF] != 0.0;
+  s->t_solve_s = st[S_T];
+  s->du0[0] = U[0];
+  s->du0[1] = U[1];
+  if (s->solve_index < 0) return HT_OK;
+  double *g = malloc(sizeof(double) * (size_t)q->nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
+  double *lo = malloc(sizeof(double) * (size_t)q->nv), *hi = malloc(sizeof(double) * (size_t)q->nv);
+  int rc = HT_ENOMEM;
+  if (g && rho && lo && hi) {
+    linear_term(q, z0, st[S_T], g, rho);
+    bounds(q, 1, lo, hi);
+    /* relative to the gradient's scale */
+    double gs = 0;
+    for (int i = 0; i < q->nv; ++i) gs = fmax(gs, fabs(g[i]));
+    s->kkt = ht_boxqp_kkt(q->nv, q->H, g, lo, hi, U, 1e-12) / fmax(gs, 1e-300);
+    rc = HT_OK;
+  }
+  free(g); free(rho); free(lo); free(hi);
+  return rc;
+}
+
+int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du) {
+  if (!ht_mpc_is(c) || !z0 || !du) return HT_EINVAL;
+  const mpc* q = c->content;
+  const int nv = q->nv;
+  double *g = malloc(sizeof(double) * (size_t)nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
+  double *lo = malloc(sizeof(double) * (size_t)nv), *hi = malloc(sizeof(double) * (size_t)nv);
+  double* U = calloc((size_t)nv, sizeof(double));
+  signed char* ws = calloc((size_t)nv, 1);
+  int rc = HT_ENOMEM;
+  if (g && rho && lo && hi && U && ws) {
+    linear_term(q, z0, t, g, rho);
+    bounds(q, constrained, lo, hi);
+    ht_boxqp_info info;
+    rc = ht_boxqp_solve(nv, q->H, g, lo, hi, U, ws, NULL, 20 * nv, &info) == 0 && info.converged ? HT_OK : HT_ESOLVER;
+    du[0] = U[0];
+    du[1] = U[1];
+  }
+  free(g); free(rho); free(lo); free(hi); free(U); free(ws);
+  return rc;
+}
+
+int ht_mpc_lq_gain(const ht_controller* c, double* K) {
+  if (!ht_mpc_is(c) || !K) return HT_EINVAL;
+  const mpc* q = c->content;
+  memcpy(K, q->Kp, sizeof(double) * (size_t)(2 * q->nz));
+  return HT_OK;
+}

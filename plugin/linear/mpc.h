@@ -1,0 +1,46 @@
+/* mpc.h -- inspection of the MPC law (mpc.c) for tests and benchmarks.
+ * Internal to plugin/linear. */
+#ifndef HT_MPC_H
+#define HT_MPC_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct ht_mpc_dims {
+  int nz;           /* augmented state: the linear model's states + the integral */
+  int N;            /* horizon (prediction steps)                                  */
+  double step_s;    /* prediction step                                             */
+  double lo[2], hi[2]; /* the QP's bounds on the command deviations (fan, pump)   */
+  double u0[2];     /* the operating point's commands                              */
+  double u_off_V;   /* the fan command when the QP asks for the fan off            */
+} ht_mpc_dims;
+
+typedef struct ht_mpc_sample {
+  long solve_index; /* prediction steps solved so far - 1 (-1: none yet)          */
+  int iterations;   /* active-set iterations of the last solve                    */
+  int active;       /* bounds active at the last solution                         */
+  int fan_off;      /* 1: the last solve switched the fan off                     */
+  double t_solve_s; /* when                                                       */
+  double kkt;       /* the last solution's worst KKT violation (recomputed)       */
+  double du0[2];    /* its first move (command deviations)                        */
+} ht_mpc_sample;
+
+/* 1 if c is an MPC law. */
+int ht_mpc_is(const ht_controller* c);
+int ht_mpc_get_dims(const ht_controller* c, ht_mpc_dims* d);
+/* The last solve held in the law's state x, its KKT conditions recomputed
+ * from the stored initial state and time. */
+int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s);
+/* The QP's first move from augmented state z0 (deviations) at time t: with
+ * the bounds (constrained = 1) or without; the preview as the law has it. */
+int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du);
+/* The unconstrained LQ gain on the MPC's prediction grid (2 x nz): u = -K z. */
+int ht_mpc_lq_gain(const ht_controller* c, double* K);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
