@@ -1,0 +1,182 @@
+/* test_mpc.c -- the MPC law (controller = mpc, plugin/linear/mpc.c):
+ *  - in closed loop on Test 2's set-up (warm-up from 304.5 K with the fan
+ *    off from 312 K, then the sine reference), at every sample the commands are inside
+ *    the bounds (the fan either off or in [mpc_u_fan_on_V, u_max], the pump in
+ *    [u_min_pump_V, u_max]), and every QP solution satisfies the KKT
+ *    conditions of its problem, rebuilt from the stored initial state; bounds
+ *    are active in some solves (the test covers the constrained case);
+ *  - with a long horizon and no bound active, its first move is the
+ *    unconstrained LQ law's on the same grid (-K z), and the bounded solver
+ *    returns the same move when the bounds are not reached;
+ *  - the solver alone: a box QP with a known solution, KKT residual zero. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "ht_test.h"
+#include "boxqp.h"
+#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_control.h"
+#include "mpc.h"
+
+/* a law that runs the MPC and checks every sample */
+typedef struct checker {
+  ht_controller mpc;
+  ht_mpc_dims d;
+  double u_fan_on, u_min_pump, u_max;
+  long samples, solves, solves_active, fan_off_samples, out_of_bounds;
+  long last_index;
+  double worst_kkt;
+} checker;
+
+static int ck_size(const void* c) {
+  const checker* k = c;
+  return k->mpc.ops->state_size(k->mpc.content);
+}
+static void ck_reset(const void* c, double* x) {
+  const checker* k = c;
+  k->mpc.ops->reset(k->mpc.content, x);
+}
+static int ck_step(const void* c, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  checker* k = (checker*)c; /* single-threaded test: the counters live here */
+  const int rc = k->mpc.ops->step(k->mpc.content, x, t, s, a);
+  if (rc) return rc;
+  k->samples++;
+  const int fan_off = a->u_fan_V == k->d.u_off_V;
+  if (fan_off) k->fan_off_samples++;
+  if (!fan_off && (a->u_fan_V < k->u_fan_on - 1e-12 || a->u_fan_V > k->u_max + 1e-12)) k->out_of_bounds++;
+  if (a->u_pump_V < k->u_min_pump - 1e-12 || a->u_pump_V > k->u_max + 1e-12) k->out_of_bounds++;
+  ht_mpc_sample sm;
+  assert_int_equal(ht_mpc_inspect(&k->mpc, x, &sm), HT_OK);
+  if (sm.solve_index != k->last_index) {
+    k->last_index = sm.solve_index;
+    k->solves++;
+    if (sm.active > 0) k->solves_active++;
+    if (sm.kkt > k->worst_kkt) k->worst_kkt = sm.kkt;
+  }
+  return 0;
+}
+static const ht_controller_ops k_ck_ops = {"mpc-check", ck_size, ck_reset, ck_step, NULL, NULL, NULL};
+
+static void test_bounds_and_kkt(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  char err[512] = "";
+  assert_int_equal(ht_config_load_yaml(c, "examples/thesis/test02.yaml", err, sizeof err), HT_OK);
+  set(c, "controller", 2.0);
+  set(c, "duration_s", 600.0);
+  set(c, "T_engine0_K", 312.0); /* a warm-up first: fan off, pump at its floor */
+  set(c, "T_radiator0_K", 310.0);
+  checker k = {0};
+  k.last_index = -1;
+  k.u_fan_on = key(c, "mpc_u_fan_on_V");
+  k.u_min_pump = key(c, "u_min_pump_V");
+  k.u_max = key(c, "u_max_V");
+  assert_int_equal(ht_scenario_controller_create(c, &k.mpc, err, sizeof err), HT_OK);
+  assert_true(ht_mpc_is(&k.mpc));
+  assert_int_equal(ht_mpc_get_dims(&k.mpc, &k.d), HT_OK);
+  ht_controller law = {&k, &k_ck_ops};
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  assert_int_equal(ht_world_run(w, 600.0, NULL, NULL), HT_OK);
+  print_message("MPC, Test 2 set-up, 600 s: %ld samples, %ld solves (%ld with bounds active), fan off "
+                "%ld samples, out of bounds %ld, worst relative KKT violation %.3g\n",
+                k.samples, k.solves, k.solves_active, k.fan_off_samples, k.out_of_bounds, k.worst_kkt);
+  assert_int_equal(k.out_of_bounds, 0);
+  assert_true(k.samples >= 60000);
+  assert_true(k.solves >= (long)(600.0 / k.d.step_s));
+  assert_true(k.solves_active > 10);   /* the warm-up: fan off, pump at its floor */
+  assert_true(k.fan_off_samples > 1000);
+  assert_true(k.worst_kkt < 1e-9);
+  ht_world_free(&w);
+  ht_controller_free(&k.mpc);
+  ht_config_free(&c);
+}
+
+static void test_unconstrained_is_lq(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create(); /* Test 1: fixed reference, no heat steps */
+  set(c, "controller", 2.0);
+  set(c, "mpc_horizon", 200.0);
+  char err[512] = "";
+  ht_controller law = {0};
+  assert_int_equal(ht_mpc_create(c, &law, err, sizeof err), HT_OK);
+  ht_mpc_dims d;
+  assert_int_equal(ht_mpc_get_dims(&law, &d), HT_OK);
+  assert_int_equal(d.N, 200);
+  double K[2 * 64];
+  assert_int_equal(ht_mpc_lq_gain(&law, K), HT_OK);
+  const int nz = d.nz;
+  /* a few initial states: the engine 0.05 K hot, the radiator cool, some integral */
+  for (int trial = 0; trial < 3; ++trial) {
+    double z[64] = {0};
+    for (int i = 0; i < nz; ++i) z[i] = 1e-3 * sin(1.0 + i * (trial + 1.3));
+    z[nz - 3] = 0.05 * (trial + 1) / 3.0; /* T_engine (second to last of x) */
+    double du[2], dc[2], lq[2] = {0, 0};
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < nz; ++j) lq[k] -= K[k * nz + j] * z[j];
+    assert_int_equal(ht_mpc_first_move(&law, z, 0.0, 0, du), HT_OK);
+    assert_int_equal(ht_mpc_first_move(&law, z, 0.0, 1, dc), HT_OK);
+    print_message("z_e %.3g: LQ %.9g %.9g, MPC unconstrained %.9g %.9g, bounded %.9g %.9g\n",
+                  z[nz - 3], lq[0], lq[1], du[0], du[1], dc[0], dc[1]);
+    for (int k = 0; k < 2; ++k) {
+      assert_true(fabs(lq[k]) > 1e-4); /* the move is not trivially zero */
+      assert_true(fabs(du[k] - lq[k]) <= 1e-7 * fabs(lq[k]));
+      assert_true(dc[k] > d.lo[k] && dc[k] < d.hi[k]);
+      assert_true(fabs(dc[k] - du[k]) <= 1e-9 * fabs(lq[k]));
+    }
+  }
+  ht_controller_free(&law);
+  ht_config_free(&c);
+}
+
+/* min 1/2 |x - p|^2_H over a box: with H diagonal the answer is the clip of p */
+static void test_boxqp(void** st) {
+  (void)st;
+  enum { n = 6 };
+  double H[n * n] = {0}, g[n], lo[n], hi[n], x[n] = {0}, p[n] = {3, -2, 0.5, -0.25, 9, -9};
+  signed char ws[n] = {0};
+  for (int i = 0; i < n; ++i) {
+    H[i * n + i] = 1.0 + i;
+    g[i] = -H[i * n + i] * p[i];
+    lo[i] = -1.0;
+    hi[i] = 1.0;
+  }
+  ht_boxqp_info info;
+  assert_int_equal(ht_boxqp_solve(n, H, g, lo, hi, x, ws, NULL, 100, &info), 0);
+  assert_true(info.converged);
+  for (int i = 0; i < n; ++i) assert_true(fabs(x[i] - fmax(-1.0, fmin(1.0, p[i]))) < 1e-14);
+  assert_int_equal(info.active, 4);
+  assert_true(ht_boxqp_kkt(n, H, g, lo, hi, x, 1e-12) < 1e-12);
+  /* coupled: a dense H; the KKT conditions hold and a wrong point is caught */
+  double A[n * n];
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) A[i * n + j] = (i == j ? 4.0 : 0.0) + cos(1.0 + i * j);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      double v = 0;
+      for (int k = 0; k < n; ++k) v += A[k * n + i] * A[k * n + j];
+      H[i * n + j] = v;
+    }
+  for (int i = 0; i < n; ++i) g[i] = -10.0 * sin(2.0 + i), x[i] = 0, ws[i] = 0;
+  assert_int_equal(ht_boxqp_solve(n, H, g, lo, hi, x, ws, NULL, 100, &info), 0);
+  assert_true(info.converged);
+  assert_true(info.active > 0 && info.active < n);
+  assert_true(ht_boxqp_kkt(n, H, g, lo, hi, x, 1e-12) < 1e-10);
+  x[0] = fmax(lo[0], fmin(hi[0], x[0] + 0.01 * (x[0] > 0 ? -1 : 1)));
+  assert_true(ht_boxqp_kkt(n, H, g, lo, hi, x, 1e-12) > 1e-4);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_boxqp),
+      cmocka_unit_test(test_unconstrained_is_lq),
+      cmocka_unit_test(test_bounds_and_kkt),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
