@@ -26,3 +26,9 @@ target_link_libraries(ht_rhs_cost PRIVATE ht_yardstick hydrotherm_internal ${M_L
 add_executable(ht_model_cost model_cost.c)
 target_compile_options(ht_model_cost PRIVATE ${HT_WARN})
 target_link_libraries(ht_model_cost PRIVATE hydrotherm_lib ${M_LIB})
+
+# the MPC's solve time per sample (plugin/linear/mpc.h for the solve count)
+add_executable(ht_mpc_cost mpc_cost.c)
+target_compile_options(ht_mpc_cost PRIVATE ${HT_WARN})
+target_include_directories(ht_mpc_cost PRIVATE ${PROJECT_SOURCE_DIR}/plugin/linear)
+target_link_libraries(ht_mpc_cost PRIVATE hydrotherm_internal ${M_LIB})

@@ -5,6 +5,7 @@
 #
 # 1. ht_bench: Test 1 and the campaign through Simbody and through the plain-C
 #    yardstick; table on stdout, JSON in DIR/bench-out/bench.json.
+#    Then ht_mpc_cost: the MPC's solve time per sample over Test 2.
 #    Then bench/parallel.sh: campaign and sweep with --jobs 1/2 and mpirun -n 1/2.
 # 2. callgrind on ht_rhs_cost (Test 1, 20 s; 5 s with --quick) for the Simbody
 #    path, the yardstick path and the yardstick RHS alone in a loop, then
@@ -31,7 +32,7 @@ while [ $# -gt 0 ]; do
 done
 
 cmake -S "$src" -B "$build" -DHT_WERROR=ON >/dev/null
-cmake --build "$build" -j2 --target ht_bench ht_rhs_cost >/dev/null
+cmake --build "$build" -j2 --target ht_bench ht_rhs_cost ht_mpc_cost >/dev/null
 out=$build/bench-out
 mkdir -p "$out"
 
@@ -39,6 +40,10 @@ bench_args=(--json "$out/bench.json")
 [ $quick = 1 ] && bench_args+=(--quick)
 "$build/bench/ht_bench" "${bench_args[@]}" | tee "$out/bench.txt"
 echo "JSON: $out/bench.json"
+
+# 1a. the MPC's solve time per sample over Test 2 (bench/mpc_cost.c)
+echo
+(cd "$src" && "$build/bench/ht_mpc_cost" examples/thesis/test02.yaml) | tee "$out/mpc_cost.txt"
 
 # 1b. independent runs in parallel: campaign/sweep --jobs, sweep under mpirun
 #     (bench/parallel.sh; HT_BENCH_PARALLEL=0 skips it)
