@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # cli_lqi.sh -- the LQI and MPC laws (controller = lqi | mpc, plugin/linear/): on servo Test 2
-# (sinusoidal reference, 3000 s) each one's e_ss beats the PID's of the same run
+# (sinusoidal reference, 3000 s) and poppet Test 20 (the fan's duty through the
+# PWM drive) each one's e_ss beats the PID's of the same run
 # length; and the same law drives the bench loop: the simulation's sensors
 # replayed to `hydrotherm bench --io replay: --lockstep --set controller=lqi`
 # give the commands the simulated law computed, sample by sample (as
-# cli_one_controller.sh checks for the built-in law).  Bad input: lqi on
-# poppet valves exits 2, so does an unknown law.
+# cli_one_controller.sh checks for the built-in law).  Bad input: an unknown
+# law exits 2.
 # usage: cli_lqi.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 bin=$(realpath "$1")
@@ -18,22 +19,30 @@ fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 sc="$src/examples/thesis/test02.yaml"
 
 ess() { sed -n 's/^ *ess_K *\([0-9.e+-]*\) .*/\1/p' "$1"; }
-"$bin" run "$sc" --out pid.csv --every 100 >pid.txt 2>&1 || fail "pid run: exit $?"
+for t in test02 test20; do
+  "$bin" run "$src/examples/thesis/$t.yaml" --out pid.csv --every 100 >pid_$t.txt 2>&1 || fail "pid $t run: exit $?"
+done
 for law in lqi mpc; do
+ for sc in "$src/examples/thesis/test02.yaml" "$src/examples/thesis/test20.yaml"; do
+  t=$(basename "$sc" .yaml)
+  warm=()
   "$bin" run "$sc" --set controller=$law --out $law.csv --every 100 >$law.txt 2>&1 || fail "$law run: exit $?"
-  p=$(ess pid.txt)
+  p=$(ess pid_$t.txt)
   l=$(ess $law.txt)
-  echo "test02 e_ss: pid $p K, $law $l K"
+  echo "$(basename "$sc") e_ss: pid $p K, $law $l K"
   awk -v p="$p" -v l="$l" 'BEGIN { exit !(l > 0 && p > 0 && l < p) }' || fail "$law e_ss $l K does not beat pid $p K"
 
-  # the bench loop against a replay of the simulated sensors
+  # the bench loop against a replay of the simulated sensors (servo only: on
+  # the poppets the fan turns back to -10 rpm in the first pulses, which the
+  # register map's range [0, 5000] refuses in a replay)
+  [ "$t" = test20 ] && continue
   d=220
-  "$bin" run "$sc" --set controller=$law --set duration_s=$d --out sim.csv >/dev/null 2>&1 || fail "short run"
+  "$bin" run "$sc" --set controller=$law --set duration_s=$d "${warm[@]}" --out sim.csv >/dev/null 2>&1 || fail "short run"
   awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
                      print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
            { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," $c["fan_rpm"] "," $c["pump_rpm"] }' \
     sim.csv >replay.csv
-  "$bin" bench "$sc" --io replay:replay.csv --lockstep --set controller=$law --set duration_s=$d --out log.csv \
+  "$bin" bench "$sc" --io replay:replay.csv --lockstep --set controller=$law --set duration_s=$d "${warm[@]}" --out log.csv \
     >bench.out 2>&1 || { cat bench.out; fail "bench failed"; }
   res=$(awk -F, '
     function near(a, b,   d, m) { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); return d <= 1e-6 + 1e-5 * m }
@@ -51,13 +60,10 @@ for law in lqi mpc; do
   [ "$nb" -ge $((ns - 1)) ] && [ "$nb" -gt 1000 ] || fail "bench logged $nb samples, the run $ns"
   [ "${bad:-0}" -eq 0 ] || fail "the bench loop's $law commands differ from the simulated $law's ($first)"
   # the commands move (the law is not a constant)
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } NR == 2 { a = $c["u_fan_V"] }
-           { if ($c["u_fan_V"] != a) moved = 1 } END { exit !moved }' sim.csv || fail "$law fan command never moves"
+  awk -F, -v col=u_fan_V 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } NR == 2 { a = $c[col] }
+           { if ($c[col] != a) moved = 1 } END { exit !moved }' sim.csv || fail "$law fan command $col never moves"
 
-  "$bin" run "$sc" --set controller=$law --set valve=poppet --out x.csv >/dev/null 2>err.txt
-  st=$?
-  [ "$st" -eq 2 ] || fail "$law on poppet valves: exit $st, expected 2"
-  [ "$(wc -l <err.txt)" -eq 1 ] || fail "$law on poppet: stderr not one line: $(cat err.txt)"
+ done
 done
 "$bin" run "$sc" --set controller=mpcx --out x.csv >/dev/null 2>err.txt
 [ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "controller=mpcx: $(cat err.txt)"

@@ -27,9 +27,11 @@ static void test_selection(void** st) {
   assert_string_equal(a.ops->name, "lqi");
   ht_controller_free(&a);
   char err[256];
-  set(c, "valve", 1.0);
-  assert_int_equal(ht_lqi_create(c, &a, err, sizeof err), HT_EINVAL);
-  assert_non_null(strstr(err, "servo"));
+  set(c, "valve", 1.0); /* poppet valves: the fan's duty through the PWM drive */
+  assert_int_equal(ht_lqi_create(c, &a, err, sizeof err), HT_OK);
+  assert_string_equal(a.ops->name, "lqi");
+  assert_non_null(a.ops->next_event); /* the PWM edges */
+  ht_controller_free(&a);
   set(c, "valve", 0.0);
   set(c, "control", 1.0);
   assert_int_equal(ht_lqi_create(c, &a, err, sizeof err), HT_EINVAL);

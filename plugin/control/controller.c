@@ -24,6 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "drive.h"
 #include "schedule.h"
 #include "hydrotherm/hydrotherm.h"
 #include "pid.h"
@@ -179,6 +180,19 @@ static const ht_controller_ops k_builtin_ops[] = {
     {"external", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
      builtin_event, builtin_free},
 };
+
+int ht_controller_drive(const ht_controller* c, double* x, double t, ht_actuators* a) {
+  if (!c || !c->ops || c->ops->step != builtin_step || !x || !a) return HT_EINVAL;
+  const builtin* b = c->content;
+  a->Q_heater_W = ht_schedule_value(&b->q_in, t, b->Q_in0_W);
+  if (b->p.valve == HT_VALVE_POPPET) {
+    a->duty_pump = b->p.duty_pump;
+    a->u_fan_V = a->u_pump_V = 0.0;
+  }
+  ht_actuators_clamp(a, b->u_full_V);
+  if (b->pwm) pwm_sample(&b->p, x, t, a);
+  return HT_OK;
+}
 
 static int copy_steps(ht_schedule* dst, const ht_step* src, int n) {
   memset(dst, 0, sizeof *dst);

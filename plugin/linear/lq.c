@@ -38,6 +38,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "drive.h"
 #include "rig.h"
 #include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_linear.h"
@@ -173,6 +174,30 @@ out:
   free(Ak); free(G); free(H); free(W); free(Bt); free(RiBt); free(T1); free(T2); free(T3);
   free(At); free(Hn);
   return rc;
+}
+
+/* ---- the inner law ---- */
+int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a) {
+  if (m->poppet) return 0;
+  return m->inner.ops->step(m->inner.content, xin, t, s, a);
+}
+
+int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a) {
+  if (!m->poppet) {
+    a->u_fan_V = u[0];
+    a->u_pump_V = u[1];
+    return 0;
+  }
+  a->duty_fan = u[0] / m->u_full;
+  return ht_controller_drive(&m->inner, xin, t, a);
+}
+
+double ht_lq_next_event(const ht_lq_model* m, const double* xin, double t) {
+  return m->inner.ops->next_event ? m->inner.ops->next_event(m->inner.content, xin, t) : INFINITY;
+}
+
+void ht_lq_event(const ht_lq_model* m, double* xin, double t, ht_actuators* a) {
+  if (m->inner.ops->event) m->inner.ops->event(m->inner.content, xin, t, a);
 }
 
 /* ---- the model ---- */
@@ -382,6 +407,143 @@ static double key_or(const ht_config* c, const char* k, double def) {
   return ht_config_get(c, k, &v) == HT_OK ? v : def;
 }
 
+/* Averages of signals over [t_from, end] of a run. */
+typedef struct avg_acc {
+  double t_from;
+  int n;
+  const char* const* names;
+  double sum[6];
+  long count;
+} avg_acc;
+static int avg_cb(ht_world* w, void* user) {
+  avg_acc* a = user;
+  if (ht_world_time(w) < a->t_from) return 0;
+  for (int i = 0; i < a->n; ++i) {
+    double v = 0;
+    ht_world_get(w, a->names[i], &v);
+    a->sum[i] += v;
+  }
+  a->count++;
+  return 0;
+}
+
+/* A run of c2 (built here) for t_end with averages of names over the last
+ * t_avg; the world is kept in *wout when wout is given. */
+static int averaged_run(const ht_config* c2, double t_end, double t_avg, const char* const* names, int n,
+                        double* mean, ht_world** wout) {
+  ht_world* w = ht_world_create();
+  if (!w) return HT_ENOMEM;
+  avg_acc a = {t_end - t_avg, n, names, {0}, 0};
+  int rc = ht_bench_build(w, c2, NULL);
+  if (rc == HT_OK) rc = ht_world_init(w, NULL);
+  if (rc == HT_OK) rc = ht_world_run(w, t_end, avg_cb, &a);
+  if (rc == HT_OK && a.count == 0) rc = HT_ESOLVER;
+  for (int i = 0; rc == HT_OK && i < n; ++i) mean[i] = a.sum[i] / (double)a.count;
+  if (rc == HT_OK && wout)
+    *wout = w;
+  else
+    ht_world_free(&w);
+  return rc;
+}
+
+/* Poppet valves (PWM): the fan averaged over the pulses.  The model's states
+ * are the fan speed (averaged: first order to its steady speed at the duty,
+ * time constant the larger of one PWM period and the rotor's own), the
+ * engine and radiator temperatures (their rows and the fan column of the
+ * plant's own linearization at the end of the operating run); the fan's
+ * steady speed and the hydraulic power per duty from two open-loop runs at
+ * duties d0 -+ 0.05 (static: the power as a D term).  The command is the
+ * fan's duty times u_full_V; the pump's valves stay as duty_pump holds them. */
+static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
+  ht_config* c2 = ht_config_clone(c);
+  char e2[256];
+  int rc = c2 ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_config_set(c2, "T_ref_amplitude_K", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c2, "control", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c2, "controller", 0.0, e2, sizeof e2);
+  if (rc == HT_OK)
+    for (int i = 0; i < HT_NINPUTS; ++i) c2->sched[i].n = 0;
+  /* the operating point: the PID's PWM at the constant reference, averaged */
+  static const char* const names[] = {"duty_fan", "fan_omega_rad_s", "pump_rpm", "T_engine_K", "T_radiator_K", "power_W"};
+  double av[6] = {0};
+  ht_world* w = NULL;
+  if (rc == HT_OK) rc = averaged_run(c2, 4000.0, 500.0, names, 6, av, &w);
+  if (rc != HT_OK) {
+    ht_format_error(err, errlen, "controller = %s: no operating point: the poppet plant under its PID failed (%s)", who, ht_code_name(rc));
+    ht_config_free(&c2);
+    return rc;
+  }
+  ht_linear L = {0};
+  static const char* const ins[] = {"u_fan_V", "u_pump_V", "Q_in_W"};
+  static const char* const outs[] = {"T_engine_K"};
+  rc = ht_linearize(w, ins, 3, outs, 1, &L, err, errlen);
+  const int iw = rc == HT_OK ? ht_linear_state_index(&L, "speed of rotor fan") : -1;
+  const int ie = rc == HT_OK ? ht_linear_state_index(&L, "temperature of node engine") : -1;
+  const int ir = rc == HT_OK ? ht_linear_state_index(&L, "temperature of node radiator") : -1;
+  if (rc == HT_OK && (iw < 0 || ie < 0 || ir < 0)) {
+    ht_format_error(err, errlen, "controller = %s: the poppet plant has no fan speed or node temperatures to model", who);
+    rc = HT_EINVAL;
+  }
+  /* the fan's steady speed and the power per duty */
+  const double d0 = fmin(1.0, fmax(0.0, av[0]));
+  double da = fmax(0.0, d0 - 0.05), db = fmin(1.0, d0 + 0.05), oa[2] = {0}, ob[2] = {0};
+  static const char* const fn[] = {"fan_omega_rad_s", "power_W"};
+  ht_config* c3 = rc == HT_OK ? ht_config_clone(c2) : NULL;
+  if (rc == HT_OK && !c3) rc = HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_config_set(c3, "control", 1.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c3, "u_fan_amp_V", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", da * q->u_full, e2, sizeof e2);
+  if (rc == HT_OK) rc = averaged_run(c3, 40.0, 20.0, fn, 2, oa, NULL);
+  if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", db * q->u_full, e2, sizeof e2);
+  if (rc == HT_OK) rc = averaged_run(c3, 40.0, 20.0, fn, 2, ob, NULL);
+  const double kw = (ob[0] - oa[0]) / ((db - da) * q->u_full); /* rad/s per "V" */
+  const double kP = (ob[1] - oa[1]) / ((db - da) * q->u_full); /* W per "V" */
+  if (rc == HT_OK && !(kw > 0)) {
+    ht_format_error(err, errlen, "controller = %s: the fan's speed does not rise with its duty about %g", who, d0);
+    rc = HT_EINVAL;
+  }
+  if (rc == HT_OK) {
+    const int n = 3;
+    q->nx = n;
+    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(6 * n);
+    q->D = zeros(6 * HT_LQ_NU); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
+    q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
+    q->dxr = zeros(n);
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr)
+      rc = HT_ENOMEM;
+  }
+  if (rc == HT_OK) {
+    const int nl = L.nx, id[3] = {iw, ie, ir};
+    const double a_ww = L.A[iw * nl + iw];
+    const double tau = fmax(1.0 / key_or(c, "pwm_freq_Hz", 1.0), a_ww < 0 ? -1.0 / a_ww : 0.0);
+    q->A[0] = -1.0 / tau;
+    q->B[0 * HT_LQ_NU + 0] = kw / tau;
+    for (int i = 1; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) q->A[i * 3 + j] = L.A[id[i] * nl + id[j]];
+      q->Bq[i] = L.B[id[i] * 3 + 2];
+    }
+    q->C[0 * 3 + 1] = 1.0;                           /* T_engine   */
+    q->C[1 * 3 + 2] = 1.0;                           /* T_radiator */
+    q->C[2 * 3 + 0] = 60.0 / (2.0 * 3.14159265358979323846); /* fan rpm    */
+    q->D[4 * HT_LQ_NU + 0] = kP;                     /* power (as the fan's) */
+    q->u0[0] = d0 * q->u_full;
+    q->u0[1] = 0.0;
+    q->u_lo[1] = q->u_hi[1] = 0.0;                   /* the pump is not the law's */
+    q->Q0_W = L.u0[2];
+    q->y0[0] = av[3];
+    q->y0[1] = av[4];
+    q->y0[2] = av[1] * 60.0 / (2.0 * 3.14159265358979323846);
+    q->y0[3] = av[2];
+    static const char* const units[] = {"rad/s", "K", "K"};
+    rc = design(q, units, err, errlen, who);
+  }
+  ht_linear_free(&L);
+  ht_world_free(&w);
+  ht_config_free(&c3);
+  ht_config_free(&c2);
+  return rc;
+}
+
 int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
   memset(q, 0, sizeof *q);
   ht_controller_params p;
@@ -398,9 +560,23 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   q->w_i_Ks = key_or(c, "lq_weight_i_Ks", 1.0);
   q->w_P_W = key_or(c, "lq_weight_P_W", 100.0);
   q->w_u_V = key_or(c, "lq_weight_u_V", 1.0);
+  q->u_full = p.u_full_V > 0 ? p.u_full_V : 10.0;
+  q->poppet = p.valve == HT_VALVE_POPPET;
+  if (q->poppet) { /* the poppet PID's limits are duties (0..1) */
+    q->u_lo[0] = 0.0;
+    q->u_hi[0] = q->u_full * fmin(1.0, p.u_max_V);
+  }
   int rc = ht_bench_controller_create(c, &q->inner);
   if (rc != HT_OK) return rc;
   q->inner_n = q->inner.ops->state_size ? q->inner.ops->state_size(q->inner.content) : 0;
+  if (q->poppet) {
+    rc = build_poppet(c, who, q, err, errlen);
+    if (rc != HT_OK) {
+      if (err && !err[0]) ht_format_error(err, errlen, "controller = %s: design failed (%s)", who, ht_code_name(rc));
+      ht_lq_model_free(q);
+    }
+    return rc;
+  }
   /* the operating point: the scenario at a constant reference under its PID, at rest */
   ht_config* c2 = ht_config_clone(c);
   ht_world* w = ht_world_create();

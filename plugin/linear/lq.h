@@ -32,11 +32,16 @@ typedef struct ht_lq_model {
   double u_lo[HT_LQ_NU], u_hi[HT_LQ_NU];
   double T_off, T_amp, T_per;
   double w_e_K, w_i_Ks, w_P_W, w_u_V; /* the weights (keys lq_weight_*)     */
-  ht_controller inner;        /* the scenario's built-in law: heater power  */
+  ht_controller inner;        /* the scenario's built-in law: heater power,
+                                 on poppet valves the PWM drive             */
   int inner_n;
+  int poppet;                 /* poppet valves: the fan's command is its duty
+                                 times u_full_V (0..u_full "V"), the pump's
+                                 fixed (duty_pump)                          */
+  double u_full;
 } ht_lq_model;
 
-/* Builds the model of c (servo valves, control = pid): the operating point
+/* Builds the model of c (control = pid): the operating point
  * (the scenario at its constant reference and base inputs under its PID, at
  * rest), the linearization there, the ZOH model at period_s, the Kalman gain
  * and the reference feedforward.  who names the law in messages.  HT_OK, or a
@@ -44,9 +49,20 @@ typedef struct ht_lq_model {
 int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* m, char* err, size_t errlen);
 void ht_lq_model_free(ht_lq_model* m);
 
-/* The refusals the model-based laws share (servo valves, control = pid):
+/* The refusals the model-based laws share (control = pid):
  * HT_OK or HT_EINVAL with err. */
 int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen);
+
+/* The inner (built-in) law at a sample, before the law's commands: servo
+ * valves step it (its heater power); poppet valves nothing.  Then the law's
+ * commands u (fan, pump) into a: servo the valve voltages, poppet the fan's
+ * duty u[0]/u_full through the inner law's PWM drive with its heater power.
+ * xin: the inner law's state. */
+int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a);
+int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a);
+/* The inner law's events (the PWM edges), forwarded. */
+double ht_lq_next_event(const ht_lq_model* m, const double* xin, double t);
+void ht_lq_event(const ht_lq_model* m, double* xin, double t, ht_actuators* a);
 
 /* Reference temperature at t. */
 double ht_lq_reference(const ht_lq_model* m, double t);

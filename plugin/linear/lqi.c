@@ -48,8 +48,8 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   const ht_lq_model* m = &q->m;
   const int n = m->nx;
   /* the built-in law: the heater power it asks for */
-  ht_actuators ai = *a;
-  int rc = m->inner.ops->step(m->inner.content, x + n + 1 + HT_LQ_NU, t, s, &ai);
+  double* xin = x + n + 1 + HT_LQ_NU;
+  int rc = ht_lq_inner_before(m, xin, t, s, a);
   if (rc < 0) return rc;
   double* xh = x;
   double* xi = x + n;
@@ -73,10 +73,16 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   ht_lq_predict(m, xc, u, xh);
   up[0] = u[0];
   up[1] = u[1];
-  *a = ai;
-  a->u_fan_V = u[0];
-  a->u_pump_V = u[1];
-  return 0;
+  return ht_lq_apply(m, xin, t, u, a);
+}
+
+static double lqi_next_event(const void* content, const double* x, double t) {
+  const lqi* q = content;
+  return ht_lq_next_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t);
+}
+static void lqi_event(const void* content, double* x, double t, ht_actuators* a) {
+  const lqi* q = content;
+  ht_lq_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t, a);
 }
 
 static void lqi_free(void* content) {
@@ -87,15 +93,11 @@ static void lqi_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_lqi_ops = {"lqi", lqi_state_size, lqi_reset, lqi_step, NULL, NULL, lqi_free};
+static const ht_controller_ops k_lqi_ops = {"lqi", lqi_state_size, lqi_reset, lqi_step, lqi_next_event, lqi_event, lqi_free};
 
-/* The refusals both model-based laws share: servo valves, closed loop. */
+/* The refusals both model-based laws share: closed loop only. */
 int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen) {
   double v;
-  if (ht_config_get(c, "valve", &v) == HT_OK && v > 0.5) {
-    ht_format_error(err, errlen, "controller = %s: servo valves only (valve = servo); the poppet drive is not done yet", who);
-    return HT_EINVAL;
-  }
   if (ht_config_get(c, "control", &v) == HT_OK && v > 0.5) {
     ht_format_error(err, errlen, "controller = %s is a closed-loop law: it needs control = pid, not control = %g", who, v);
     return HT_EINVAL;

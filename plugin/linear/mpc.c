@@ -143,8 +143,8 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const mpc* q = content;
   const ht_lq_model* m = &q->m;
   const int n = m->nx, nz = q->nz, nv = q->nv, b0 = base(q);
-  ht_actuators ai = *a;
-  int rc = m->inner.ops->step(m->inner.content, x + n + 1 + HT_LQ_NU, t, s, &ai);
+  double* xin = x + n + 1 + HT_LQ_NU;
+  int rc = ht_lq_inner_before(m, xin, t, s, a);
   if (rc < 0) return rc;
   double* xh = x;
   double* xi = x + n;
@@ -204,10 +204,16 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   ht_lq_predict(m, xc, u, xh);
   up[0] = u[0];
   up[1] = u[1];
-  *a = ai;
-  a->u_fan_V = u[0];
-  a->u_pump_V = u[1];
-  return 0;
+  return ht_lq_apply(m, xin, t, u, a);
+}
+
+static double mpc_next_event(const void* content, const double* x, double t) {
+  const mpc* q = content;
+  return ht_lq_next_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t);
+}
+static void mpc_event(const void* content, double* x, double t, ht_actuators* a) {
+  const mpc* q = content;
+  ht_lq_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t, a);
 }
 
 static void mpc_free(void* content) {
@@ -218,7 +224,7 @@ static void mpc_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, NULL, NULL, mpc_free};
+static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, mpc_next_event, mpc_event, mpc_free};
 
 static double key_or(const ht_config* c, const char* k, double def) {
   double v;
