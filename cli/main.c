@@ -123,6 +123,7 @@ typedef struct cli_command {
   const char* help;
 } cli_command;
 
+int cmd_tune(int argc, char** argv); /* cli_tune.c */
 static const cli_command k_commands[] = {
     {"run", cmd_run,
      "run one scenario (no FILE: thesis Test 1 on the built-in\n"
@@ -149,6 +150,7 @@ static const cli_command k_commands[] = {
      "frequency response (magnitude, phase, lag) of the linear model;\n"
      "--check against sines through the nonlinear plant"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
+    {"tune", cmd_tune, "tune a controller's gains over scenarios (NLopt) for tracking error and power"},
     {"sweep", cmd_sweep,
      "grid, Monte Carlo or Latin hypercube over any keys: one row of\n"
      "metrics per point (--jobs threads; mpirun -n R for ranks)"},
