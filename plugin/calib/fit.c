@@ -358,6 +358,12 @@ static void params_of(const ht_calib* c, const gsl_vector* x, double* p) {
 static int f_cb(const gsl_vector* x, void* user, gsl_vector* f) {
   fitctx* F = user;
   ht_calib* c = F->c;
+  int same = F->have_last && F->flast;
+  for (int j = 0; same && j < c->np; ++j) same = F->xlast[j] == gsl_vector_get(x, (size_t)j);
+  if (same) { /* the start, run before the solver began */
+    memcpy(f->data, F->flast, (size_t)c->nres * sizeof *F->flast);
+    return GSL_SUCCESS;
+  }
   double p[HT_CALIB_MAX_PARAMS];
   params_of(c, x, p);
   double* model = malloc((size_t)c->nres * sizeof *model);
@@ -429,7 +435,7 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
 
 /* The Jacobian of the weighted residuals in the physical parameters at p
  * (forward differences, stepping inwards from a bound). */
-static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */) {
+static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */, double* model) {
   ht_calib* c = F->c;
   const int np = c->np, m = c->nres;
   double* P = malloc((size_t)(np + 1) * (size_t)np * sizeof *P);
@@ -452,6 +458,7 @@ static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */) 
     rc = eval_many(F, P, np + 1, M);
   }
   if (rc == HT_OK) {
+    memcpy(model, M, (size_t)m * sizeof *model);
     weighted(c, M, r0);
     for (int j = 0; j < np; ++j) {
       weighted(c, M + (size_t)(j + 1) * m, r1);
@@ -603,7 +610,8 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   }
   fitctx F = {.c = c, .jobs = o.jobs};
   double p0[HT_CALIB_MAX_PARAMS];
-  for (int j = 0; j < np; ++j) p0[j] = c->p[j].initial;
+  /* the start as the solver's variables represent it (to the last bit) */
+  for (int j = 0; j < np; ++j) p0[j] = p_of_x(&c->p[j], x_of_p(&c->p[j], c->p[j].initial));
   /* the start: its model values (and a clear message if a run fails) */
   int rc = eval_many(&F, p0, 1, c->r_init);
   if (rc != HT_OK) {
@@ -617,7 +625,6 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   }
   weighted(c, c->r_init, w0);
   c->sum.cost_initial = sumsq(w0, m);
-  free(w0);
   if (o.progress) o.progress(c, 0, c->sum.cost_initial, o.user);
 
   gsl_set_error_handler_off();
@@ -626,15 +633,19 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   gsl_multifit_nlinear_workspace* W =
       gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, (size_t)m, (size_t)np);
   gsl_vector* x = gsl_vector_alloc((size_t)np);
-  F.flast = malloc((size_t)m * sizeof *F.flast);
-  if (!W || !x || !F.flast) {
+  F.flast = w0; /* the start's residuals: GSL's first f is there */
+  if (!W || !x) {
     if (W) gsl_multifit_nlinear_free(W);
     if (x) gsl_vector_free(x);
     free(F.flast);
     free(Jp);
     return HT_ENOMEM;
   }
-  for (int j = 0; j < np; ++j) gsl_vector_set(x, (size_t)j, x_of_p(&c->p[j], p0[j]));
+  for (int j = 0; j < np; ++j) {
+    gsl_vector_set(x, (size_t)j, x_of_p(&c->p[j], c->p[j].initial));
+    F.xlast[j] = gsl_vector_get(x, (size_t)j);
+  }
+  F.have_last = 1;
   gsl_multifit_nlinear_fdf fdf = {.f = f_cb, .df = df_cb, .fvv = NULL, .n = (size_t)m,
                                   .p = (size_t)np, .params = &F};
   int st = gsl_multifit_nlinear_init(x, &fdf, W);
@@ -687,8 +698,7 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   gsl_vector_free(x);
   for (int j = 0; j < np; ++j) c->p[j].value = p[j];
   /* the end: model values and the Jacobian in the parameters (one batch) */
-  rc = eval_many(&F, p, 1, c->r_final);
-  if (rc == HT_OK) rc = jac_physical(&F, p, Jp);
+  rc = jac_physical(&F, p, Jp, c->r_final);
   if (rc != HT_OK) {
     free(Jp);
     return rc;
