@@ -385,8 +385,87 @@ static void test_errors(void** state) {
   refused(t, 4, "actuator 'motor': expected fan or pump");
   snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: lag_s, actuator: fan, target: 0.2, sigma: 0.01}\n", p);
   refused(t, 4, "expected no scenario");
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nfixed: {k_v_m_per_rad: 0.03}\n%s", m);
+  refused(t, 3, "is a fitted parameter");
+  snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nfixed: {C_engine: 9e4}\n%s", m);
+  refused(t, 3, "did you mean 'C_engine_JK'");
   refused("parameters: [1, 2]\nmeasurements: []\n", 1, "expected a mapping");
   refused("parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nmeasurements: [\n", 4, "YAML syntax error");
+}
+
+/* fixed: values are applied to every run before its set: and written into
+ * the overlay: a fit with fixed: {C_engine_JK: X} is the fit with set:
+ * {C_engine_JK: X} on every measurement, bit for bit; with a wrong fixed value
+ * k_v moves away from the truth (the value did reach the runs). */
+static void test_fixed(void** state) {
+  (void)state;
+  char text[2048], path[512], err[1024];
+  snprintf(text, sizeof text,
+           "parameters:\n  k_v_m_per_rad: {lo: 0.005, hi: 0.1, initial: %.17g}\n"
+           "measurements:\n"
+           "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05,\n"
+           "     set: {C_engine_JK: %.17g}}\n"
+           "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05,\n"
+           "     set: {C_engine_JK: %.17g}}\n"
+           "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
+           "     set: {C_engine_JK: %.17g, u_fan0_V: 0}}\n",
+           0.7 * KV_TRUE, CE_TRUE, CE_TRUE, CE_TRUE);
+  write_file("set_each.yaml", text);
+  snprintf(path, sizeof path, "%s/set_each.yaml", g_dir);
+  ht_calib* ref = NULL;
+  if (ht_calib_load(path, &ref, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  fit(ref, 2);
+
+  char params[512];
+  snprintf(params, sizeof params,
+           "  k_v_m_per_rad: {lo: 0.005, hi: 0.1, initial: %.17g}\nfixed: {C_engine_JK: %.17g}\n",
+           0.7 * KV_TRUE, CE_TRUE);
+  ht_calib* c = load("fixed.yaml", params);
+  fit(c, 2);
+  const ht_calib_param p = param(c, 0), r = param(ref, 0);
+  printf("  fixed C_e: k_v %.10g +- %.3g; set: on each measurement %.10g +- %.3g (truth %g)\n",
+         p.value, p.stderr_, r.value, r.stderr_, KV_TRUE);
+  assert_true(p.value == r.value && p.stderr_ == r.stderr_);
+  ht_calib_summary a, b;
+  ht_calib_get_summary(c, &a);
+  ht_calib_get_summary(ref, &b);
+  assert_true(a.cost_final == b.cost_final && a.evaluations == b.evaluations);
+  ht_calib_free(&ref);
+
+  char* out = NULL;
+  size_t len = 0;
+  FILE* f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_overlay(c, f), HT_OK);
+  fclose(f);
+  assert_non_null(strstr(out, "k_v_m_per_rad:"));
+  assert_non_null(strstr(out, "C_engine_JK: 80000"));
+  write_file("fixed_overlay.yaml", out);
+  free(out);
+  /* the overlay loads and sets both */
+  snprintf(path, sizeof path, "%s/fixed_overlay.yaml", g_dir);
+  ht_config* cfg = ht_config_create();
+  if (ht_config_load_yaml(cfg, path, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_true(key(cfg, "C_engine_JK") == CE_TRUE);
+  assert_true(fabs(key(cfg, "k_v_m_per_rad") - p.value) <= 1e-12 * p.value);
+  ht_config_free(&cfg);
+  ht_calib_free(&c);
+
+  snprintf(params, sizeof params,
+           "  k_v_m_per_rad: {lo: 0.005, hi: 0.1, initial: %.17g}\nfixed: {C_engine_JK: %.17g}\n",
+           0.7 * KV_TRUE, 0.75 * CE_TRUE);
+  c = load("fixed_wrong.yaml", params);
+  fit(c, 2);
+  const ht_calib_param q = param(c, 0);
+  ht_calib_summary w;
+  ht_calib_get_summary(c, &w);
+  printf("  C_e fixed 25 %% low: k_v %.8g +- %.3g, cost %.4g (at the true C_e %.4g)\n", q.value,
+         q.stderr_, w.cost_final, a.cost_final);
+  /* the misfit shows: k_v is pulled off by far more than the noise allows, and
+   * the cost is several times that of the true heat capacity */
+  assert_true(fabs(q.value - KV_TRUE) > 20 * p.stderr_);
+  assert_true(w.cost_final > 3 * a.cost_final);
+  ht_calib_free(&c);
 }
 
 int main(void) {
@@ -396,6 +475,7 @@ int main(void) {
       cmocka_unit_test(test_recovery),
       cmocka_unit_test(test_bounds),
       cmocka_unit_test(test_unidentifiable),
+      cmocka_unit_test(test_fixed),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -61,6 +61,7 @@ struct ht_calib {
   int nm;
   int nres;            /* residuals                                 */
   double fd_step;      /* forward-difference step in the solver's variables */
+  char fixed[2048];    /* "k=v k=v" of the file's fixed: (chosen, not fitted) */
   /* results */
   int fitted;
   double* r_init;      /* model values at the start (nres)          */

@@ -925,6 +925,16 @@ int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
   for (int j = 0; j < c->np; ++j)
     fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].name, c->p[j].value,
             c->p[j].se, c->p[j].initial);
+  /* the targets file's fixed: values, chosen rather than fitted, belong to the set */
+  char buf[sizeof c->fixed];
+  snprintf(buf, sizeof buf, "%s", c->fixed);
+  char* save = NULL;
+  for (char* tok = strtok_r(buf, " ", &save); tok; tok = strtok_r(NULL, " ", &save)) {
+    char* eq = strchr(tok, '=');
+    if (!eq) continue;
+    *eq = '\0';
+    fprintf(f, "  %s: %s   # fixed in the targets file (not fitted)\n", tok, eq + 1);
+  }
   return ferror(f) ? HT_EFILE : HT_OK;
 }
 

@@ -32,6 +32,7 @@ typedef struct tl {
   ht_calib* c;
   char* err;
   size_t errlen;
+  const yaml_node_t* fixed; /* the file's fixed: mapping, or NULL */
 } tl;
 
 #define FAIL(L, at, key, ...) ht_yaml_error((L)->path, (at), (key), (L)->err, (L)->errlen, __VA_ARGS__)
@@ -193,24 +194,53 @@ static int read_params(tl* L, const yaml_node_t* pv) {
 /*---------------------------------------------------------- run groups */
 
 /* The group of (scenario, set:), made on first use. */
+/* Appends the KEY=VALUE pairs of mapping `mv` (fixed: or set:) to sets. */
+static int sets_of(tl* L, const yaml_node_t* mv, const char* what, char* sets, size_t n) {
+  if (!mv) return HT_OK;
+  if (mv->type != YAML_MAPPING_NODE)
+    return FAIL(L, mv, what, "got %s: expected a mapping KEY: VALUE", ht_yaml_kind(mv));
+  for (yaml_node_pair_t* p = mv->data.mapping.pairs.start; p < mv->data.mapping.pairs.top; ++p) {
+    const char* k = ht_yaml_scalar(node(L, p->key));
+    const char* v = ht_yaml_scalar(node(L, p->value));
+    if (!k || !v)
+      return FAIL(L, node(L, p->key), what, "an entry is not KEY: VALUE: expected scalars");
+    const size_t len = strlen(sets);
+    snprintf(sets + len, n - len, "%s%s=%s", len ? " " : "", k, v);
+  }
+  return HT_OK;
+}
+
+/* Applies the pairs of mapping `mv` to cfg: each a known key, not a fitted one. */
+static int apply_sets(tl* L, const yaml_node_t* mv, ht_config* cfg) {
+  if (!mv) return HT_OK;
+  const ht_calib* c = L->c;
+  char msg[1024];
+  for (yaml_node_pair_t* p = mv->data.mapping.pairs.start; p < mv->data.mapping.pairs.top; ++p) {
+    const yaml_node_t* kn = node(L, p->key);
+    const char* k = ht_yaml_scalar(kn);
+    const char* v = ht_yaml_scalar(node(L, p->value));
+    if (!ht_key_find(k)) return ht_yaml_unknown_key(L->path, kn, k, NULL, L->err, L->errlen);
+    for (int i = 0; i < c->np; ++i)
+      if (!strcmp(c->p[i].name, k))
+        return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: only");
+    char arg[512];
+    snprintf(arg, sizeof arg, "%s=%s", k, v);
+    if (ht_config_set_arg(cfg, arg, msg, sizeof msg) != HT_OK)
+      return FAIL(L, node(L, p->value), k, "%s", msg);
+  }
+  return HT_OK;
+}
+
 static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml_node_t* sv,
                     int lag, int* out) {
   ht_calib* c = L->c;
   char path[4096] = "";
   if (scen[0]) relative(L->path, scen, path, sizeof path);
+  /* the file's fixed: values, then the measurement's set: (applied in this order) */
   char sets[2048] = "";
-  if (sv) {
-    if (sv->type != YAML_MAPPING_NODE)
-      return FAIL(L, sv, "set", "got %s: expected a mapping KEY: VALUE", ht_yaml_kind(sv));
-    for (yaml_node_pair_t* p = sv->data.mapping.pairs.start; p < sv->data.mapping.pairs.top; ++p) {
-      const char* k = ht_yaml_scalar(node(L, p->key));
-      const char* v = ht_yaml_scalar(node(L, p->value));
-      if (!k || !v)
-        return FAIL(L, node(L, p->key), "set", "an entry is not KEY: VALUE: expected scalars");
-      const size_t len = strlen(sets);
-      snprintf(sets + len, sizeof sets - len, "%s%s=%s", len ? " " : "", k, v);
-    }
-  }
+  int rc = sets_of(L, L->fixed, "fixed", sets, sizeof sets);
+  if (!rc) rc = sets_of(L, sv, "set", sets, sizeof sets);
+  if (rc) return rc;
   for (int g = 0; g < c->ng && !lag; ++g)
     if (!c->g[g].lag && !strcmp(c->g[g].scenario, path) && !strcmp(c->g[g].sets, sets)) {
       *out = g;
@@ -229,7 +259,7 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
   c->ng++;
   char msg[1024];
   if (path[0]) {
-    const int rc = ht_config_load_yaml(g->cfg, path, msg, sizeof msg);
+    rc = ht_config_load_yaml(g->cfg, path, msg, sizeof msg);
     if (rc != HT_OK) {
       /* the scenario's own one-line message, prefixed by where it was named */
       const yaml_node_t* sn = get(L, item, "scenario", NULL);
@@ -237,20 +267,7 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
       return rc == HT_EFILE ? HT_EFILE : HT_EPARSE;
     }
   }
-  if (sv)
-    for (yaml_node_pair_t* p = sv->data.mapping.pairs.start; p < sv->data.mapping.pairs.top; ++p) {
-      const yaml_node_t* kn = node(L, p->key);
-      const char* k = ht_yaml_scalar(kn);
-      const char* v = ht_yaml_scalar(node(L, p->value));
-      if (!ht_key_find(k)) return ht_yaml_unknown_key(L->path, kn, k, NULL, L->err, L->errlen);
-      for (int i = 0; i < c->np; ++i)
-        if (!strcmp(c->p[i].name, k))
-          return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: only");
-      char arg[512];
-      snprintf(arg, sizeof arg, "%s=%s", k, v);
-      if (ht_config_set_arg(g->cfg, arg, msg, sizeof msg) != HT_OK)
-        return FAIL(L, node(L, p->value), k, "%s", msg);
-    }
+  if ((rc = apply_sets(L, L->fixed, g->cfg)) || (rc = apply_sets(L, sv, g->cfg))) return rc;
   g->t_stop = 0;
   *out = c->ng - 1;
   return HT_OK;
@@ -540,13 +557,26 @@ static int load_doc(tl* L, const yaml_node_t* root) {
   if (!root || root->type != YAML_MAPPING_NODE)
     return FAIL(L, root, NULL, "the file is %s: expected a mapping with parameters: and measurements:",
                 root ? ht_yaml_kind(root) : "empty");
-  int rc = check_fields(L, root, "targets", "name description parameters options measurements");
+  int rc = check_fields(L, root, "targets", "name description parameters fixed options measurements");
   if (rc) return rc;
   const yaml_node_t* pv = get(L, root, "parameters", NULL);
   const yaml_node_t* mv = get(L, root, "measurements", NULL);
   if (!pv) return FAIL(L, root, "parameters", "missing: expected parameters: {KEY: {lo: L, hi: H}}");
   if (!mv) return FAIL(L, root, "measurements", "missing: expected measurements: [ ... ]");
   if ((rc = read_params(L, pv))) return rc;
+  /* fixed: values chosen, not fitted: applied to every run before its set:,
+   * and written into the overlay beside the fitted ones */
+  L->fixed = get(L, root, "fixed", NULL);
+  if (L->fixed) {
+    char tmp[2048] = "";
+    if ((rc = sets_of(L, L->fixed, "fixed", tmp, sizeof tmp))) return rc;
+    ht_config* scratch = ht_config_create();
+    if (!scratch) return FAIL(L, L->fixed, "fixed", "out of memory");
+    rc = apply_sets(L, L->fixed, scratch);
+    ht_config_free(&scratch);
+    if (rc) return rc;
+    snprintf(L->c->fixed, sizeof L->c->fixed, "%s", tmp);
+  }
   const yaml_node_t* ov = get(L, root, "options", NULL);
   if (ov) {
     if (ov->type != YAML_MAPPING_NODE)
