@@ -16,53 +16,38 @@
 #include "cli.h"
 #include "hydrotherm/hydrotherm_calib.h"
 
-static void calibrate_usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm calibrate TARGETS.yaml [--out fitted.yaml] [--report report.json]\n"
-      "                            [--plot DIR] [--jobs N] [--max-iter N] [--geodesic]\n"
-      "\n"
-      "Fits model parameters to measurements by weighted nonlinear least squares:\n"
-      "minimizes cost = sum ((model - target) / sigma)^2 over the parameters of the\n"
-      "targets file (GSL trust region, Levenberg-Marquardt), each kept inside its\n"
-      "bounds [lo, hi] by a change of variables (log: true fits log(value)).\n"
-      "\n"
-      "TARGETS.yaml (docs/calibrate.md):\n"
-      "  parameters:                          # any key of 'hydrotherm params'\n"
-      "    k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.03}\n"
-      "    C_engine_JK: {lo: 3e4, hi: 3e5, log: true}\n"
-      "  measurements:\n"
-      "    - {name: ess, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.05}\n"
-      "    - {name: fan, scenario: test01.yaml, metric: mean, signal: fan_rpm,\n"
-      "       window: [1500, 2000], target: 600, sigma: 30}\n"
-      "    - {name: Te, scenario: s.yaml, series: bench.log.csv, signal: T_engine_K,\n"
-      "       stride: 100, sigma: 0.02, set: {duration_s: 300}}\n"
-      "  metric: ess_K | emax_K | pavg_W (of the whole run) | mean | min | max (of\n"
-      "  signal over window) | value (of signal at t: T).  series: a CSV with a t_s\n"
-      "  column (a 'hydrotherm bench' log, '#' lines skipped) compared with the run's\n"
-      "  signal at the log's times (column: NAME if the log names it otherwise).\n"
-      "  Paths are relative to the targets file.\n"
-      "\n"
-      "options:\n"
-      "  --out FILE       the fitted values as a parameter overlay (YAML params:),\n"
-      "                   loadable over any scenario\n"
-      "  --report FILE    JSON: parameters {name: {value, stderr, initial}},\n"
-      "                   cost_initial, cost_final, residuals [{name, target, sigma,\n"
-      "                   initial, final}], evaluations, correlation, unidentifiable\n"
-      "  --plot DIR       per time series: DIR/NAME.png (measured, initial, fitted)\n"
-      "                   and the CSV and gnuplot script beside it\n"
-      "  --jobs N         scenario runs at the same time (default: the cores)\n"
-      "  --max-iter N     solver iterations at most (default 50)\n"
-      "  --geodesic       geodesic acceleration (off by default)\n"
-      "  -h, --help       this help\n"
-      "\n"
-      "Standard errors: s^2 (J^T W J)^-1 with s^2 = cost / (m - n) (the reduced\n"
-      "chi-square), J the Jacobian in the parameters at the fit.  Parameters whose\n"
-      "correlation exceeds 0.95 in magnitude, or that span a near-singular direction\n"
-      "of J^T W J, are named as not identifiable apart.\n"
-      "Exit status: 0 fitted, 1 a run or the solver failed, 2 bad input (one line\n"
-      "naming the file, line and key).\n",
-      f);
-}
+static const char k_about[] =
+    "Fits model parameters to measurements by weighted nonlinear least squares:\n"
+    "minimizes cost = sum ((model - target) / sigma)^2 over the parameters of the\n"
+    "targets file (GSL trust region, Levenberg-Marquardt), each kept inside its\n"
+    "bounds [lo, hi] by a change of variables (log: true fits log(value)).\n"
+    "\n"
+    "TARGETS.yaml (docs/calibrate.md):\n"
+    "  parameters:                          # any key of 'hydrotherm params'\n"
+    "    k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.03}\n"
+    "    C_engine_JK: {lo: 3e4, hi: 3e5, log: true}\n"
+    "  fixed: {B_fan_Nms_rad: 0}            # chosen, not fitted (optional)\n"
+    "  measurements:\n"
+    "    - {name: ess, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.05}\n"
+    "    - {name: fan, scenario: test01.yaml, metric: mean, signal: fan_rpm,\n"
+    "       window: [1500, 2000], target: 600, sigma: 30}\n"
+    "    - {name: Te, scenario: s.yaml, series: bench.log.csv, signal: T_engine_K,\n"
+    "       stride: 100, sigma: 0.02, set: {duration_s: 300}}\n"
+    "    - {name: pump_lag, metric: lag_s, actuator: pump, target: 0.08, sigma: 0.01}\n"
+    "  metric: ess_K | emax_K | pavg_W (of the whole run) | mean | min | max (of\n"
+    "  signal over window) | value (of signal at t: T) | lag_s (Figure 3.6's set-up).\n"
+    "  series: a CSV with a t_s column (a 'hydrotherm bench' log, '#' lines skipped)\n"
+    "  compared with the run's signal at the log's times (column: NAME if the log\n"
+    "  names it otherwise).  Paths are relative to the targets file.\n";
+
+static const char k_epilog[] =
+    "Standard errors: s^2 (J^T W J)^-1 with s^2 = cost / (m - n) (the reduced\n"
+    "chi-square), J the Jacobian in the parameters at the fit.  Parameters whose\n"
+    "correlation exceeds 0.95 in magnitude, or that span a near-singular direction\n"
+    "of J^T W J, are named as not identifiable apart.\n"
+    "Example: hydrotherm calibrate examples/thesis/targets_servo.yaml --out bench.yaml\n"
+    "Exit status: 0 fitted (also at the iteration limit: the status says so), 1 a\n"
+    "run or the solver failed, 2 bad input (one line naming the file, line and key).\n";
 
 static void progress(const ht_calib* c, int it, double cost, void* user) {
   (void)user;
@@ -116,40 +101,40 @@ int cmd_calibrate(int argc, char** argv) {
   ht_calib_options o;
   ht_calib_options_default(&o);
   o.jobs = cli_default_jobs();
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    const char* v = NULL;
-    int m;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      calibrate_usage(stdout);
-      return CLI_OK;
-    } else if (!strcmp(a, "--geodesic")) {
-      o.geodesic = 1;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--out", &v)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      out = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--report", &v)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      report = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--plot", &v)) != 0) {
-      if (m < 0) return CLI_BADINPUT;
-      plot = v;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--jobs", &v)) != 0) {
-      if (m < 0 || cli_parse_jobs(v, &o.jobs)) return CLI_BADINPUT;
-    } else if ((m = cli_opt_value(argc, argv, &i, "--max-iter", &v)) != 0) {
-      long n;
-      if (m < 0 || cli_parse_count("--max-iter", v, 1, 100000, &n)) return CLI_BADINPUT;
-      o.max_iter = (int)n;
-    } else if (a[0] == '-' && a[1]) {
-      cli_error("calibrate: unknown option '%s' (see 'hydrotherm calibrate --help')", a);
-      return CLI_BADINPUT;
-    } else if (targets) {
-      cli_error("calibrate: a second targets file '%s': expected one", a);
-      return CLI_BADINPUT;
-    } else {
-      targets = a;
-    }
-  }
+  long max_iter = o.max_iter;
+  const cli_opt opts[] = {
+      {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
+       .help = "the fitted values (and the targets file's fixed: values) as a parameter overlay "
+               "(YAML params:) that --params of every command loads (default: none)"},
+      {.name = "--report", .kind = CLI_STR, .target = &report, .arg = "FILE",
+       .help = "JSON: parameters {name: {value, stderr, initial}}, cost_initial, cost_final, "
+               "residuals [{name, target, sigma, initial, final}], evaluations, correlation, "
+               "unidentifiable (default: none)"},
+      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "DIR",
+       .help = "per time series: DIR/NAME.png (measured, initial, fitted) and the CSV and gnuplot "
+               "script beside it; DIR is made if its parent exists (default: no figures)"},
+      {.name = "--jobs", .kind = CLI_INT, .target = &o.jobs, .arg = "N", .lo = 1,
+       .hi = CLI_MAX_JOBS, .help = CLI_JOBS_HELP},
+      {.name = "--max-iter", .kind = CLI_LONG, .target = &max_iter, .arg = "N", .lo = 1,
+       .hi = 100000, .help = "solver iterations at most (default: 50)"},
+      {.name = "--geodesic", .kind = CLI_FLAG, .target = &o.geodesic,
+       .help = "geodesic acceleration (default: off; docs/calibrate.md says when it pays)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  int npos = 0;
+  const cli_optset set = {.command = "calibrate",
+                          .usage = "hydrotherm calibrate TARGETS.yaml [OPTIONS]",
+                          .about = k_about,
+                          .tables = tables,
+                          .pos = &targets,
+                          .max_pos = 1,
+                          .npos = &npos,
+                          .pos_name = "targets file",
+                          .epilog = k_epilog};
+  const int parsed = cli_opts_parse(&set, argc, argv);
+  if (parsed == CLI_OPTS_HELP) return CLI_OK;
+  if (parsed != CLI_OK) return CLI_BADINPUT;
+  o.max_iter = (int)max_iter;
   if (!targets) {
     cli_error("calibrate: no targets file (see 'hydrotherm calibrate --help')");
     return CLI_BADINPUT;
@@ -158,8 +143,9 @@ int cmd_calibrate(int argc, char** argv) {
   if ((out && cli_output_ok(out, 1)) || (report && cli_output_ok(report, 1))) return CLI_BADINPUT;
   if (plot) {
     struct stat st;
+    if (stat(plot, &st) != 0 && mkdir(plot, 0777) == 0) stat(plot, &st);
     if (stat(plot, &st) != 0 || !S_ISDIR(st.st_mode)) {
-      cli_error("--plot '%s': not a directory: expected an existing directory for the figures", plot);
+      cli_error("--plot '%s': not a directory: expected a directory for the figures (or a new one in an existing directory)", plot);
       return CLI_BADINPUT;
     }
     char probe[4096];
@@ -195,14 +181,34 @@ int cmd_calibrate(int argc, char** argv) {
                           ? "  at a bound"
                           : "");
   }
+  /* scalar measurements one per line; a time series as one line with its
+   * largest and root-mean-square deviations (every row is in --report) */
   const int nr = ht_calib_residual_count(c);
-  if (nr <= 40) {
-    printf("%-24s %12s %10s %12s %12s\n", "measurement", "target", "sigma", "initial", "final");
-    for (int i = 0; i < nr; ++i) {
-      ht_calib_residual r;
-      ht_calib_residual_get(c, i, &r);
+  printf("%-24s %12s %10s %12s %12s\n", "measurement", "target", "sigma", "initial", "final");
+  for (int i = 0; i < nr;) {
+    ht_calib_residual r;
+    ht_calib_residual_get(c, i, &r);
+    const char* br = strstr(r.name, "[t=");
+    if (!br) {
       printf("%-24s %12.6g %10.3g %12.6g %12.6g\n", r.name, r.target, r.sigma, r.initial, r.final_);
+      ++i;
+      continue;
     }
+    const size_t len = (size_t)(br - r.name);
+    double max0 = 0, max1 = 0, ss0 = 0, ss1 = 0;
+    int n = 0;
+    for (; i < nr; ++i, ++n) {
+      ht_calib_residual q;
+      ht_calib_residual_get(c, i, &q);
+      if (strncmp(q.name, r.name, len) || strncmp(q.name + len, "[t=", 3)) break;
+      const double d0 = fabs(q.initial - q.target), d1 = fabs(q.final_ - q.target);
+      max0 = fmax(max0, d0);
+      max1 = fmax(max1, d1);
+      ss0 += d0 * d0;
+      ss1 += d1 * d1;
+    }
+    printf("%-.*s: %d rows, |model - measured| max %.4g -> %.4g, rms %.4g -> %.4g\n", (int)len,
+           r.name, n, max0, max1, sqrt(ss0 / n), sqrt(ss1 / n));
   }
   const int ng = ht_calib_unidentifiable(c, 0, NULL, 0);
   for (int k = 0; k < ng; ++k) {

@@ -4,9 +4,9 @@
 #   eps, Q_out_W           the heat balance (Test 1's fan at ~600 rpm where the model
 #                          with Table 4.2 gives 797; docs/physics.md: the gap sits in the
 #                          heat balance, not in the air map)
-#   B_*, K_quad_*          the rotors' loads, linear + quadratic (fan aerodynamics,
-#                          centrifugal pump): the 8 V step pins B w + K w^2 at one speed,
-#                          Table 4.3's power the law below it
+#   K_quad_*               the rotors' loads, taken as purely quadratic (fixed: B = 0;
+#                          fan aerodynamics, centrifugal pump): the 8 V step pins
+#                          K w^2 = D p at one speed, Table 4.3's power the speeds below it
 #   k_ram                  the ram-air coupling (tests 5-8)
 #   V_t_fan_m3, V_t_pump_m3  the compressed line volumes (Figure 3.6's lags)
 # The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph; ambient 302 K,
@@ -20,15 +20,18 @@
 name: bench_servo
 description: "bench parameter set from the servo-valve tests (Table 4.3, Figs 3.6, 4.7-4.9)"
 parameters:
-  eps:              {lo: 0.3, hi: 1.0}
-  Q_out_W:          {lo: 0, hi: 6000}
-  B_fan_Nms_rad:    {lo: 0, hi: 0.1}
-  K_quad_fan_Nms2:  {lo: 0, hi: 2e-3}
-  B_pump_Nms_rad:   {lo: 0, hi: 0.02}
-  K_quad_pump_Nms2: {lo: 0, hi: 3e-4}
-  k_ram:            {lo: 0, hi: 1}
-  V_t_fan_m3:       {lo: 1e-3, hi: 0.5, log: true}
-  V_t_pump_m3:      {lo: 1e-3, hi: 0.5, log: true}
+  eps:              {lo: 0.3, hi: 1.0, initial: 0.85}
+  Q_out_W:          {lo: 0, hi: 6000, initial: 2500}
+  K_quad_fan_Nms2:  {lo: 1e-4, hi: 3e-3, log: true, initial: 5.31e-4}
+  K_quad_pump_Nms2: {lo: 1e-5, hi: 5e-4, log: true, initial: 7.03e-5}
+  k_ram:            {lo: 0, hi: 1, initial: 0.15}
+  V_t_fan_m3:       {lo: 1e-3, hi: 0.5, log: true, initial: 0.12}
+  V_t_pump_m3:      {lo: 1e-3, hi: 0.5, log: true, initial: 0.015}
+fixed:
+  # the rotors' loads purely quadratic (fan aerodynamics, centrifugal pump):
+  # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
+  B_fan_Nms_rad: 0
+  B_pump_Nms_rad: 0
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}
