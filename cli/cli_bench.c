@@ -69,8 +69,8 @@ static ht_config* load_config(common_args* a, ht_regmap* map) {
   }
   size_t off = (size_t)snprintf(a->desc, sizeof a->desc, "thesis bench");
   if (a->so.params) {
-    if (ht_config_load_yaml(c, a->so.params, err, sizeof err)) {
-      cli_error("%s", err);
+    if (ht_config_load_params(c, a->so.params, err, sizeof err)) {
+      cli_error("--params: %s", err);
       ht_config_free(&c);
       return NULL;
     }

@@ -50,8 +50,8 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
     ht_config_free(&c);
     return CLI_BADINPUT;
   }
-  if (s->params_path && ht_config_load_yaml(c, s->params_path, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
+  if (s->params_path && ht_config_load_params(c, s->params_path, err, sizeof err) != HT_OK) {
+    cli_error("--params: %s", err);
     ht_config_free(&c);
     return CLI_BADINPUT;
   }

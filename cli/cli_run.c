@@ -368,9 +368,9 @@ static int make_config(const cli_run_spec* spec, ht_config** out) {
   }
   if (spec->params_path) {
     char err[1024];
-    const int rc = ht_config_load_yaml(cfg, spec->params_path, err, sizeof err);
+    const int rc = ht_config_load_params(cfg, spec->params_path, err, sizeof err);
     if (rc != HT_OK) {
-      cli_error("%s", err[0] ? err : ht_code_name(rc));
+      cli_error("--params: %s", err[0] ? err : ht_code_name(rc));
       ht_config_free(&cfg);
       return CLI_BADINPUT;
     }

@@ -1281,8 +1281,8 @@ int cmd_sweep(int argc, char** argv) {
     } else if (sw.yaml && ht_config_load_yaml(sw.base, sw.yaml, err, sizeof err) != HT_OK) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
-    } else if (so.params && ht_config_load_yaml(sw.base, so.params, err, sizeof err) != HT_OK) {
-      cli_error("%s", err);
+    } else if (so.params && ht_config_load_params(sw.base, so.params, err, sizeof err) != HT_OK) {
+      cli_error("--params: %s", err);
       status = CLI_BADINPUT;
     }
     for (int i = 0; i < nsets && status == CLI_OK; ++i)

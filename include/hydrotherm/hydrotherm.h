@@ -517,6 +517,10 @@ int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
 /* Loads a YAML scenario file over c.  On failure err holds one line naming
  * the file, line, key and what was expected. */
 int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen);
+/* Loads a parameter overlay over c: a YAML file of `params: {key: value}`
+ * (any scenario key may be given), as ht_config_load_yaml, but c keeps its
+ * name (the scenario's).  A scenario's `params_file: FILE` loads one too. */
+int ht_config_load_params(ht_config* c, const char* path, char* err, size_t errlen);
 const char* ht_config_name(const ht_config* c);
 /* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
  * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */

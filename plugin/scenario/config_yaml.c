@@ -10,7 +10,14 @@
  *   - `ram_air:` windows {t_on_s, t_off_s, v_kph | v_ms}: the ram-air speed is
  *     the window's speed while it is active, v_ram_ms otherwise ("v_ram_ms");
  *   - `commands:` steps {t_s, u_fan_V, u_pump_V} of the open-loop commands;
- *   - `ambient:` steps {t_s, T_K} of the ambient temperature ("T_amb_K").
+ *   - `ambient:` steps {t_s, T_K} of the ambient temperature ("T_amb_K");
+ *   - `params_file: FILE` (top level): a parameter overlay (a YAML file of
+ *     `params: {key: value}`, as ht_config_load_params loads), its path
+ *     relative to this file's directory, loaded where the key appears: the
+ *     keys before it are overridden by it, the keys after it and the
+ *     `params:` mapping override it.  An overlay may include another; a file
+ *     that includes itself (directly or through others) is refused, as is a
+ *     chain deeper than HT_YAML_MAX_INCLUDES or a file that is not regular.
  * A window is active for t_on_s <= t < t_off_s; it becomes two steps.
  * A file larger than HT_YAML_MAX_BYTES, nested deeper than HT_YAML_MAX_DEPTH or
  * with more than HT_YAML_MAX_ANCHORS anchors or aliases is refused before it is
@@ -34,8 +41,22 @@
 
 #define HT_KPH_MS (1.0 / 3.6) /* m/s per km/h */
 
+#define HT_YAML_MAX_INCLUDES 16
+
+/* The files being loaded, innermost first (include loops). */
+typedef struct yaml_chain {
+  const char* path;
+  dev_t dev;
+  ino_t ino;
+  int have_id; /* dev and ino are known (a file, not a buffer)    */
+  int depth;
+  const struct yaml_chain* up;
+} yaml_chain;
+
 typedef struct loader {
   const char* path;     /* file name used in messages                  */
+  const yaml_chain* chain; /* this file and the ones including it      */
+  int keep_name;        /* an overlay: the configuration keeps its name */
   yaml_document_t* doc; /* the parsed document                         */
   ht_config* c;         /* the clone being filled                      */
   char* err;            /* message buffer (may be NULL)                */
@@ -344,8 +365,32 @@ static int read_ambient(loader* L, const yaml_node_t* kn, const yaml_node_t* vn)
 /*----------------------------------------------------------------- the file */
 
 static const char* const k_special[] = {"name",    "description", "params", "heat_disturbance",
-                                        "ram_air", "commands",    "ambient"};
-enum { S_NAME, S_DESCRIPTION, S_PARAMS, S_HEAT, S_RAM, S_COMMANDS, S_AMBIENT, S_N };
+                                        "ram_air", "commands",    "ambient", "params_file"};
+enum { S_NAME, S_DESCRIPTION, S_PARAMS, S_HEAT, S_RAM, S_COMMANDS, S_AMBIENT, S_PARAMS_FILE, S_N };
+
+static int load_path(ht_config* c, const char* path, int keep_name, const yaml_chain* up,
+                     char* err, size_t errlen);
+
+/* params_file: the overlay, loaded now over the configuration being filled. */
+static int include_params(loader* L, const yaml_node_t* kn, const yaml_node_t* vn) {
+  const char* text = scalar_text(vn);
+  if (!text || !*text)
+    return fail(L, vn, "params_file", "got %s: expected a file name", text ? "nothing" : node_kind(vn));
+  char path[4096];
+  const char* slash = strrchr(L->path, '/');
+  int n;
+  if (text[0] == '/' || !slash)
+    n = snprintf(path, sizeof path, "%s", text);
+  else
+    n = snprintf(path, sizeof path, "%.*s/%s", (int)(slash - L->path), L->path, text);
+  if (n < 0 || (size_t)n >= sizeof path)
+    return fail(L, vn, "params_file", "path too long: expected at most %zu characters", sizeof path - 1);
+  (void)kn;
+  char sub[1024] = "";
+  const int rc = load_path(L->c, path, 1, L->chain, sub, sizeof sub);
+  if (rc != HT_OK) return fail(L, vn, "params_file", "%s", sub);
+  return HT_OK;
+}
 
 static int read_string(loader* L, const yaml_node_t* kn, const yaml_node_t* vn, const char* key,
                        char* out, size_t outlen) {
@@ -368,6 +413,16 @@ static int read_keys(loader* L, const yaml_node_t* map, int top, const yaml_node
     if (top)
       for (s = 0; s < S_N && strcmp(k_special[s], key) != 0; ++s) {
       }
+    if (s == S_PARAMS_FILE) {
+      if (special[2 * s])
+        return fail(L, kn, key, "given twice (first at line %lu): expected one value",
+                    (unsigned long)special[2 * s]->start_mark.line + 1);
+      special[2 * s] = kn;
+      special[2 * s + 1] = vn;
+      const int rc = include_params(L, kn, vn); /* where it appears */
+      if (rc) return rc;
+      continue;
+    }
     if (s < S_N) {
       if (special[2 * s])
         return fail(L, kn, key, "given twice (first at line %lu): expected one value",
@@ -379,8 +434,8 @@ static int read_keys(loader* L, const yaml_node_t* map, int top, const yaml_node
     const int id = key_id(key);
     if (id < 0)
       return unknown_key(L, kn, key,
-                         top ? "name, description, params, heat_disturbance, ram_air, commands, "
-                               "ambient or "
+                         top ? "name, description, params, params_file, heat_disturbance, "
+                               "ram_air, commands, ambient or "
                              : NULL);
     const int rc = set_key(L, kn, vn, id);
     if (rc) return rc;
@@ -419,7 +474,7 @@ static int load_document(loader* L, const yaml_node_t* root) {
   if (special[2 * S_NAME] && (rc = read_string(L, special[2 * S_NAME], special[2 * S_NAME + 1],
                                                "name", L->c->name, sizeof L->c->name)))
     return rc;
-  if (!special[2 * S_NAME]) path_stem(L->path, L->c->name, sizeof L->c->name);
+  if (!special[2 * S_NAME] && !L->keep_name) path_stem(L->path, L->c->name, sizeof L->c->name);
   char desc[1024];
   if (special[2 * S_DESCRIPTION] &&
       (rc = read_string(L, special[2 * S_DESCRIPTION], special[2 * S_DESCRIPTION + 1],
@@ -522,14 +577,16 @@ static int check_structure(loader* L, const char* data, size_t len) {
   return rc;
 }
 
-int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, size_t len,
-                            char* err, size_t errlen) {
+static int load_mem(ht_config* c, const char* name, const char* data, size_t len, int keep_name,
+                    const yaml_chain* chain, char* err, size_t errlen) {
   if (err && errlen) err[0] = '\0';
   if (!c || !name || (!data && len)) {
     if (err && errlen) snprintf(err, errlen, "ht_config_load_yaml: no configuration or file");
     return HT_EINVAL;
   }
-  loader L = {.path = name, .err = err, .errlen = errlen};
+  const yaml_chain self = {.path = name, .depth = 1};
+  loader L = {.path = name, .err = err, .errlen = errlen, .chain = chain ? chain : &self,
+              .keep_name = keep_name};
   if (len > HT_YAML_MAX_BYTES)
     return fail(&L, NULL, NULL, "the file is larger than %d bytes: expected a scenario (a few kB)",
                 HT_YAML_MAX_BYTES);
@@ -565,18 +622,63 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
     yaml_parser_delete(&parser);
   }
   if (rc == HT_OK) {
-    snprintf(d->source, sizeof d->source, "%s", name);
+    if (!keep_name) snprintf(d->source, sizeof d->source, "%s", name);
     memcpy(c, d, sizeof *c);
   }
   ht_config_free(&d);
   return rc;
 }
 
-int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen) {
+int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, size_t len,
+                            char* err, size_t errlen) {
+  return load_mem(c, name, data, len, 0, NULL, err, errlen);
+}
+
+/* "a.yaml -> b.yaml -> a.yaml" from the chain (outermost first) */
+static void chain_text(const yaml_chain* ch, const char* last, char* out, size_t n) {
+  const char* names[HT_YAML_MAX_INCLUDES + 2];
+  int k = 0;
+  for (; ch && k < HT_YAML_MAX_INCLUDES + 1; ch = ch->up) names[k++] = ch->path;
+  size_t len = 0;
+  out[0] = '\0';
+  for (int i = k - 1; i >= 0 && len < n; --i)
+    len += (size_t)snprintf(out + len, n - len, "%s -> ", names[i]);
+  if (len < n) snprintf(out + len, n - len, "%s", last);
+}
+
+static int load_path(ht_config* c, const char* path, int keep_name, const yaml_chain* up,
+                     char* err, size_t errlen) {
   if (err && errlen) err[0] = '\0';
   if (!c || !path) {
     if (err && errlen) snprintf(err, errlen, "ht_config_load_yaml: no configuration or path");
     return HT_EINVAL;
+  }
+  yaml_chain self = {.path = path, .up = up, .depth = up ? up->depth + 1 : 1};
+  if (up) {
+    /* an included file: a regular file (a FIFO would block), not one being loaded */
+    struct stat st;
+    if (stat(path, &st) != 0) {
+      if (err && errlen) snprintf(err, errlen, "'%s': cannot open: %s", path, strerror(errno));
+      return HT_EFILE;
+    }
+    if (!S_ISREG(st.st_mode)) {
+      if (err && errlen) snprintf(err, errlen, "'%s': expected a regular file (a YAML overlay)", path);
+      return HT_EFILE;
+    }
+    for (const yaml_chain* ch = up; ch; ch = ch->up)
+      if (ch->have_id && ch->dev == st.st_dev && ch->ino == st.st_ino) {
+        char loop[1024];
+        chain_text(up, path, loop, sizeof loop);
+        if (err && errlen)
+          snprintf(err, errlen, "'%s' includes itself (%s): expected no include loop", path, loop);
+        return HT_EPARSE;
+      }
+    if (self.depth > HT_YAML_MAX_INCLUDES) {
+      if (err && errlen)
+        snprintf(err, errlen, "'%s': more than %d files deep: expected a shorter include chain",
+                 path, HT_YAML_MAX_INCLUDES);
+      return HT_EPARSE;
+    }
   }
   FILE* f = fopen(path, "rb");
   if (!f) {
@@ -584,7 +686,12 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
     return HT_EFILE;
   }
   struct stat st; /* a directory opens, then fails to read */
-  if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+  if (fstat(fileno(f), &st) == 0) {
+    self.dev = st.st_dev;
+    self.ino = st.st_ino;
+    self.have_id = 1;
+  }
+  if (self.have_id && S_ISDIR(st.st_mode)) {
     fclose(f);
     if (err && errlen) snprintf(err, errlen, "%s: is a directory, expected a YAML scenario file", path);
     return HT_EFILE;
@@ -604,7 +711,15 @@ int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen
     if (err && errlen) snprintf(err, errlen, "%s: cannot read: %s", path, strerror(read_err));
     return HT_EFILE;
   }
-  const int rc = ht_config_load_yaml_mem(c, path, buf, len, err, errlen);
+  const int rc = load_mem(c, path, buf, len, keep_name, &self, err, errlen);
   free(buf);
   return rc;
+}
+
+int ht_config_load_yaml(ht_config* c, const char* path, char* err, size_t errlen) {
+  return load_path(c, path, 0, NULL, err, errlen);
+}
+
+int ht_config_load_params(ht_config* c, const char* path, char* err, size_t errlen) {
+  return load_path(c, path, 1, NULL, err, errlen);
 }

@@ -13,9 +13,9 @@ int ht_study_overlay(ht_config* c, const char* params_path, const char* const* s
                      char* err, size_t errlen) {
   char e[1024];
   if (params_path) {
-    const int rc = ht_config_load_yaml(c, params_path, e, sizeof e);
+    const int rc = ht_config_load_params(c, params_path, e, sizeof e);
     if (rc != HT_OK) {
-      ht_format_error(err, errlen, "%s", e);
+      ht_format_error(err, errlen, "--params: %s", e);
       return rc;
     }
   }
