@@ -232,9 +232,9 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
                           int nsets, const char* integrator, ht_metrics* m, char* err,
                           size_t errlen);
 
-/* The configuration a study starts from: a copy of base (or the defaults),
- * then set-up; used by the studies, exposed for callers that build runs the
- * same way: loads params_path then the sets over c.  HT_OK or a code with err. */
+/* The last two steps of a study's configuration, for callers that build runs
+ * the same way: loads the overlay params_path (ht_config_load_params; NULL:
+ * none) and then the "key=value" sets over c.  HT_OK or a code with err. */
 int ht_study_overlay(ht_config* c, const char* params_path, const char* const* sets, int nsets,
                      char* err, size_t errlen);
 
