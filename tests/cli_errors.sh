@@ -81,7 +81,9 @@ expect_bad "campaign bad --set" "nosuchkey" -- \
 
 # every shipped scenario loads (bad input is found before a run, so a typo in a
 # scenario shows up here as exit 2; an integrator setting nobody has, as 2 too)
+# (targets_*.yaml are targets files of 'hydrotherm calibrate', not scenarios)
 for f in "$src"/examples/thesis/*.yaml; do
+  case $(basename "$f") in targets_*) continue ;; esac
   "$bin" run "$f" --set nosuchkey=1 --out out.csv 2>"$tmp/stderr"
   grep -q "nosuchkey" "$tmp/stderr" || fail "$(basename "$f") does not load: $(cat "$tmp/stderr")"
 done
