@@ -23,13 +23,6 @@ void cli_error(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 /* A duration for progress lines: "1h02m", "3m05s", "12s" ("?" when not known). */
 void cli_format_duration(char* buf, size_t n, double s);
 
-/* The commands parse with the option table (cli_opts.h); this older matcher
- * stays for code not converted yet.
- * Matches "--name VALUE" or "--name=VALUE" at argv[*i]; on a match sets *value,
- * advances *i past the value and returns 1.  A missing value is reported and
- * returns -1.  Returns 0 when argv[*i] is not this option. */
-int cli_opt_value(int argc, char** argv, int* i, const char* name, const char** value);
-
 /* Parses a positive integer option value; 0 ok, reports and returns -1. */
 int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* out);
 

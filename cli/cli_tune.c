@@ -28,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli_opts.h"
 #include "hydrotherm/hydrotherm_control.h"
 
 #define TUNE_MAX_SCEN 64
@@ -137,26 +138,26 @@ bad:
   return -1;
 }
 
-static void usage(FILE* f) {
-  fputs("usage: hydrotherm tune FILE.yaml... [--controller pid|lqi|mpc] [--weights e=W,m=W,p=W]\n"
-        "                       [--out gains.yaml] [--jobs N] [--max-evals N] [--set KEY=VALUE ...]\n"
-        "       hydrotherm tune FILE.yaml... --evaluate gains.yaml [--controller ...] [--set ...]\n"
-        "\n"
-        "Tunes a controller's gains over the scenarios (NLopt LN_BOBYQA, derivative-free) for\n"
-        "  J = mean over the scenarios of  w_e e_ss [K] + w_m e_max [K] + w_p P_avg [W]\n"
-        "Tuned: pid K_P, K_I, K_D (poppet valves: K_P_poppet, K_I_poppet, K_D_poppet);\n"
-        "lqi and mpc lq_weight_e_K, lq_weight_P_W, lq_weight_u_V; each within a factor 10\n"
-        "of its starting value.  The scenarios of one evaluation run in parallel.\n"
-        "\n"
-        "  --controller LAW   the law to tune (default: the scenarios' own, pid if none)\n"
-        "  --weights LIST     w_e, w_m, w_p (default e=1,m=0,p=0.002)\n"
-        "  --out FILE         the tuned parameters as a parameter overlay (params: mapping)\n"
-        "  --jobs N           worker threads (default: the machine's cores)\n"
-        "  --max-evals N      evaluations of J (default 40)\n"
-        "  --set KEY=VALUE    applied to every scenario first (also the starting values)\n"
-        "  --evaluate FILE    no tuning: J with the overlay FILE loaded over each scenario\n",
-        f);
+static int weights_opt(const cli_opt* o, const char* value, void* target) {
+  (void)o;
+  return parse_weights(value, target);
 }
+
+static const char k_about[] =
+    "Tunes a controller's gains over the scenarios (NLopt LN_BOBYQA, derivative-free) for\n"
+    "  J = mean over the scenarios of  w_e e_ss [K] + w_m e_max [K] + w_p P_avg [W]\n"
+    "Tuned: pid K_P, K_I, K_D (poppet valves: K_P_poppet, K_I_poppet, K_D_poppet);\n"
+    "lqi and mpc lq_weight_e_K, lq_weight_P_W, lq_weight_u_V; each within a factor 10\n"
+    "of its starting value.  The scenarios of one evaluation run in parallel.\n"
+    "With --evaluate FILE there is no tuning: J with the overlay FILE loaded over each\n"
+    "scenario.\n";
+
+static const char k_epilog[] =
+    "examples:\n"
+    "  hydrotherm tune examples/thesis/test02.yaml examples/thesis/test04.yaml --out gains.yaml\n"
+    "  hydrotherm run examples/thesis/test02.yaml --params gains.yaml\n"
+    "\n"
+    "exit status: 0 tuned (or evaluated); 1 a run failed; 2 bad input.\n";
 
 int cmd_tune(int argc, char** argv) {
   tune* T = calloc(1, sizeof *T);
@@ -165,54 +166,53 @@ int cmd_tune(int argc, char** argv) {
   T->wm = 0.0;
   T->wp = 0.002;
   T->jobs = cli_default_jobs();
-  const char* law = NULL;
   const char* out = NULL;
   const char* eval_file = NULL;
-  const char* sets[256];
-  int nsets = 0;
   long max_evals = 40;
   int status = CLI_OK;
-  for (int i = 1; i < argc && status == CLI_OK; ++i) {
-    const char* v = NULL;
-    int r;
-    if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
-      usage(stdout);
-      free(T);
-      return CLI_OK;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--controller", &v))) {
-      if (r < 0) status = CLI_BADINPUT;
-      else if (strcmp(v, "pid") && strcmp(v, "lqi") && strcmp(v, "mpc")) {
-        cli_error("--controller '%s': expected pid, lqi or mpc", v);
-        status = CLI_BADINPUT;
-      } else law = v;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--weights", &v))) {
-      if (r < 0 || parse_weights(v, T)) status = CLI_BADINPUT;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--out", &v))) {
-      if (r < 0) status = CLI_BADINPUT;
-      else out = v;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--evaluate", &v))) {
-      if (r < 0) status = CLI_BADINPUT;
-      else eval_file = v;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--jobs", &v))) {
-      if (r < 0 || cli_parse_jobs(v, &T->jobs)) status = CLI_BADINPUT;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--max-evals", &v))) {
-      if (r < 0 || cli_parse_count("--max-evals", v, 1, 100000, &max_evals)) status = CLI_BADINPUT;
-    } else if ((r = cli_opt_value(argc, argv, &i, "--set", &v))) {
-      if (r < 0) status = CLI_BADINPUT;
-      else if (nsets == 256) {
-        cli_error("--set: at most 256");
-        status = CLI_BADINPUT;
-      } else sets[nsets++] = v;
-    } else if (argv[i][0] == '-') {
-      cli_error("tune: unknown option '%s' (see 'hydrotherm tune --help')", argv[i]);
-      status = CLI_BADINPUT;
-    } else if (T->ns == TUNE_MAX_SCEN) {
-      cli_error("tune: at most %d scenarios", TUNE_MAX_SCEN);
-      status = CLI_BADINPUT;
-    } else {
-      T->files[T->ns++] = argv[i];
-    }
+  int law_i = -1;
+  static const char* const k_laws[] = {"pid", "lqi", "mpc"};
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      {.name = "--controller", .kind = CLI_CHOICE, .target = &law_i, .arg = "pid|lqi|mpc",
+       .help = "the law to tune (default: the scenarios' own, pid if none)"},
+      {.name = "--weights", .kind = CLI_CALL, .target = T, .arg = "e=W,m=W,p=W", .call = weights_opt,
+       .help = "w_e per K of e_ss, w_m per K of e_max, w_p per W of P_avg (default: "
+               "e=1,m=0,p=0.002: 1 K of steady-state error is worth 500 W)"},
+      {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
+       .help = "the tuned parameters as a parameter overlay (params: mapping) that --params of "
+               "every command loads (default: none)"},
+      {.name = "--evaluate", .kind = CLI_STR, .target = &eval_file, .arg = "FILE",
+       .help = "no tuning: J and each scenario's metrics with the overlay FILE loaded (default: "
+               "tune)"},
+      {.name = "--jobs", .kind = CLI_INT, .target = &T->jobs, .arg = "N", .lo = 1,
+       .hi = CLI_MAX_JOBS, .help = CLI_JOBS_HELP},
+      {.name = "--max-evals", .kind = CLI_LONG, .target = &max_evals, .arg = "N", .lo = 1,
+       .hi = 100000, .help = "evaluations of J (default: 40)"},
+      CLI_SCENARIO_OPTS(&so),
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  int npos = 0;
+  const cli_optset set = {.command = "tune",
+                          .usage = "hydrotherm tune FILE.yaml... [OPTIONS]",
+                          .about = k_about,
+                          .tables = tables,
+                          .pos = T->files,
+                          .max_pos = TUNE_MAX_SCEN,
+                          .npos = &npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_epilog};
+  const int parsed = cli_opts_parse(&set, argc, argv);
+  const char** sets = so.sets.v;
+  const int nsets = so.sets.n;
+  const char* law = law_i >= 0 ? k_laws[law_i] : NULL;
+  T->ns = npos;
+  if (parsed == CLI_OPTS_HELP) {
+    free(sets);
+    free(T);
+    return CLI_OK;
   }
+  if (parsed != CLI_OK) status = CLI_BADINPUT;
   if (status == CLI_OK && T->ns == 0) {
     cli_error("tune: no scenario file (see 'hydrotherm tune --help')");
     status = CLI_BADINPUT;
@@ -225,7 +225,8 @@ int cmd_tune(int argc, char** argv) {
       status = CLI_FAILED;
       break;
     }
-    if (ht_config_load_yaml(c, T->files[s], err, sizeof err) != HT_OK) {
+    if (ht_config_load_yaml(c, T->files[s], err, sizeof err) != HT_OK ||
+        (so.params && ht_config_load_params(c, so.params, err, sizeof err) != HT_OK)) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
       break;
@@ -260,7 +261,7 @@ int cmd_tune(int argc, char** argv) {
   }
   if (status == CLI_OK && eval_file) {
     for (int s = 0; s < T->ns && status == CLI_OK; ++s)
-      if (ht_config_load_yaml(T->base[s], eval_file, err, sizeof err) != HT_OK) {
+      if (ht_config_load_params(T->base[s], eval_file, err, sizeof err) != HT_OK) {
         cli_error("%s", err);
         status = CLI_BADINPUT;
       }
@@ -341,6 +342,7 @@ int cmd_tune(int argc, char** argv) {
     }
   }
   for (int s = 0; s < T->ns; ++s) ht_config_free(&T->base[s]);
+  free(sets);
   free(T);
   return status;
 }

@@ -64,23 +64,6 @@ void cli_error(const char* fmt, ...) {
   va_end(ap);
 }
 
-int cli_opt_value(int argc, char** argv, int* i, const char* name, const char** value) {
-  const char* a = argv[*i];
-  const size_t n = strlen(name);
-  if (strncmp(a, name, n) != 0) return 0;
-  if (a[n] == '=') {
-    *value = a + n + 1;
-    return 1;
-  }
-  if (a[n] != '\0') return 0;
-  if (*i + 1 >= argc) {
-    cli_error("option %s needs a value", name);
-    return -1;
-  }
-  *value = argv[++*i];
-  return 1;
-}
-
 int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* out) {
   char* end = NULL;
   errno = 0;

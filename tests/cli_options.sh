@@ -18,6 +18,8 @@ fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 value_for() {
   case "$1" in
     fan\|pump) echo fan ;;
+    pid\|lqi\|mpc) echo lqi ;;
+    e=W,m=W,p=W) echo e=1,m=0,p=0.002 ;;
     entu\|nusselt) echo entu ;;
     KEY=VALUE) echo duration_s=1 ;;
     KEY=A:B:N) echo Q_in_W=8000:9000:2 ;;
@@ -34,7 +36,7 @@ value_for() {
   esac
 }
 
-commands="run campaign lag characterize sweep linearize bode bench virtual-bench params plot radiator"
+commands="run campaign lag characterize sweep linearize bode bench virtual-bench params plot radiator calibrate tune"
 for c in $commands; do
   "$bin" "$c" --help >help.txt 2>err.txt || { fail "$c --help: exit $?: $(cat err.txt)"; continue; }
   grep -q "^usage: hydrotherm $c" help.txt || fail "$c --help: no usage line"
