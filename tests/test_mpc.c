@@ -61,21 +61,24 @@ static int ck_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
 }
 static const ht_controller_ops k_ck_ops = {"mpc-check", ck_size, ck_reset, ck_step, NULL, NULL, NULL};
 
-static void test_bounds_and_kkt(void** st) {
-  (void)st;
+/* overlay: a parameter set loaded over the scenario, or NULL */
+static void bounds_and_kkt(const char* overlay, int warm_up) {
   ht_config* c = ht_config_create();
   char err[512] = "";
   assert_int_equal(ht_config_load_yaml(c, "examples/thesis/test02.yaml", err, sizeof err), HT_OK);
+  if (overlay && ht_config_load_params(c, overlay, err, sizeof err) != HT_OK) fail_msg("%s", err);
   set(c, "controller", 2.0);
   set(c, "duration_s", 600.0);
-  set(c, "T_engine0_K", 312.0); /* a warm-up first: fan off, pump at its floor */
-  set(c, "T_radiator0_K", 310.0);
+  if (warm_up) {
+    set(c, "T_engine0_K", 312.0); /* a warm-up first: fan off, pump at its floor */
+    set(c, "T_radiator0_K", 310.0);
+  }
   checker k = {0};
   k.last_index = -1;
   k.u_fan_on = key(c, "mpc_u_fan_on_V");
   k.u_min_pump = key(c, "u_min_pump_V");
   k.u_max = key(c, "u_max_V");
-  assert_int_equal(ht_scenario_controller_create(c, &k.mpc, err, sizeof err), HT_OK);
+  if (ht_scenario_controller_create(c, &k.mpc, err, sizeof err) != HT_OK) fail_msg("%s", err);
   assert_true(ht_mpc_is(&k.mpc));
   assert_int_equal(ht_mpc_get_dims(&k.mpc, &k.d), HT_OK);
   ht_controller law = {&k, &k_ck_ops};
@@ -84,18 +87,35 @@ static void test_bounds_and_kkt(void** st) {
   assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
   assert_int_equal(ht_world_run(w, 600.0, NULL, NULL), HT_OK);
-  print_message("MPC, Test 2 set-up, 600 s: %ld samples, %ld solves (%ld with bounds active), fan off "
+  print_message("MPC, Test 2 set-up%s%s, 600 s: %ld samples, %ld solves (%ld with bounds active), fan off "
                 "%ld samples, out of bounds %ld, worst relative KKT violation %.3g\n",
-                k.samples, k.solves, k.solves_active, k.fan_off_samples, k.out_of_bounds, k.worst_kkt);
+                overlay ? " with " : "", overlay ? overlay : "", k.samples, k.solves, k.solves_active,
+                k.fan_off_samples, k.out_of_bounds, k.worst_kkt);
   assert_int_equal(k.out_of_bounds, 0);
   assert_true(k.samples >= 60000);
   assert_true(k.solves >= (long)(600.0 / k.d.step_s));
-  assert_true(k.solves_active > 10);   /* the warm-up: fan off, pump at its floor */
-  assert_true(k.fan_off_samples > 1000);
+  if (warm_up) {
+    assert_true(k.solves_active > 10); /* the warm-up: fan off, pump at its floor */
+    assert_true(k.fan_off_samples > 1000);
+  }
   assert_true(k.worst_kkt < 1e-9);
   ht_world_free(&w);
   ht_controller_free(&k.mpc);
   ht_config_free(&c);
+}
+
+static void test_bounds_and_kkt(void** st) {
+  (void)st;
+  bounds_and_kkt(NULL, 1);
+}
+
+/* The fitted bench set on Test 2 as it is (from 321.5 K): rotor loads purely
+ * quadratic (B = 0), where the terminal Riccati solution is only semidefinite
+ * (its Cholesky factor does not exist; the design factors it by eigenvalues,
+ * and failed before it did): the same checks hold. */
+static void test_bounds_and_kkt_bench_set(void** st) {
+  (void)st;
+  bounds_and_kkt("examples/thesis/bench.yaml", 0);
 }
 
 static void test_unconstrained_is_lq(void** st) {
@@ -177,6 +197,7 @@ int main(void) {
       cmocka_unit_test(test_boxqp),
       cmocka_unit_test(test_unconstrained_is_lq),
       cmocka_unit_test(test_bounds_and_kkt),
+      cmocka_unit_test(test_bounds_and_kkt_bench_set),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

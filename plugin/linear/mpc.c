@@ -55,6 +55,8 @@
 #include "mpc.h"
 
 extern void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info);
+extern void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda,
+                   double* w, double* work, const int* lwork, int* info);
 
 typedef struct mpc {
   ht_lq_model m;
@@ -259,13 +261,32 @@ static int design(mpc* q) {
     memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
     int info = 0;
     dpotrf_("U", &nz, F, &nz, &info);
-    if (info != 0) {
-      free(F);
-      goto out;
+    if (info == 0) {
+      /* column-major upper U (F[i + j nz], i <= j): Rx[i][j] = U(i, j) */
+      for (int i = 0; i < nz; ++i)
+        for (int j = 0; j < nz; ++j) q->Rx[i * nz + j] = i <= j ? F[i + j * nz] : 0.0;
+    } else {
+      /* X only positive semidefinite (a direction the stage cost does not see,
+       * e.g. a line pressure with undamped rotors): X = V L V', Rx = L^1/2 V'
+       * with the eigenvalues below zero (round-off) taken as zero */
+      memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
+      double w[HT_LQ_MAXX + 1], wq;
+      int lwork = -1;
+      dsyev_("V", "U", &nz, F, &nz, w, &wq, &lwork, &info);
+      lwork = info == 0 ? (int)wq : 0;
+      double* work = lwork > 0 ? malloc(sizeof(double) * (size_t)lwork) : NULL;
+      if (work) dsyev_("V", "U", &nz, F, &nz, w, work, &lwork, &info);
+      free(work);
+      if (!work || info != 0) {
+        free(F);
+        goto out;
+      }
+      /* column-major eigenvectors: V(j, i) = F[j + i nz] */
+      for (int i = 0; i < nz; ++i) {
+        const double r = w[i] > 0 ? sqrt(w[i]) : 0.0;
+        for (int j = 0; j < nz; ++j) q->Rx[i * nz + j] = r * F[j + i * nz];
+      }
     }
-    /* column-major upper U (F[i + j nz], i <= j): Rx[i][j] = U(i, j) */
-    for (int i = 0; i < nz; ++i)
-      for (int j = 0; j < nz; ++j) q->Rx[i * nz + j] = i <= j ? F[i + j * nz] : 0.0;
     free(F);
   }
   /* G_l = Az^l Bz */
