@@ -192,12 +192,34 @@ int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht
   return ht_controller_drive(&m->inner, xin, t, a);
 }
 
-double ht_lq_next_event(const ht_lq_model* m, const double* xin, double t) {
+void ht_lq_reset(const ht_lq_model* m, double* x) {
+  memset(x, 0, sizeof(double) * (size_t)(m->nx + 1));
+  x[m->nx + 1] = m->u0[0];
+  x[m->nx + 2] = m->u0[1];
+  if (m->inner.ops->reset) m->inner.ops->reset(m->inner.content, x + m->nx + 1 + HT_LQ_NU);
+}
+
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
+                 const double* u, double t, ht_actuators* a) {
+  const int n = m->nx;
+  if (!clamped) x[n] += m->h * e;
+  ht_lq_predict(m, xc, u, x);
+  x[n + 1] = u[0];
+  x[n + 2] = u[1];
+  return ht_lq_apply(m, x + n + 1 + HT_LQ_NU, t, u, a);
+}
+
+/* content begins with the model (lqi, mpc): a pointer to a struct is a pointer
+ * to its first member */
+double ht_lq_law_next_event(const void* content, const double* x, double t) {
+  const ht_lq_model* m = content;
+  const double* xin = x + m->nx + 1 + HT_LQ_NU;
   return m->inner.ops->next_event ? m->inner.ops->next_event(m->inner.content, xin, t) : INFINITY;
 }
 
-void ht_lq_event(const ht_lq_model* m, double* xin, double t, ht_actuators* a) {
-  if (m->inner.ops->event) m->inner.ops->event(m->inner.content, xin, t, a);
+void ht_lq_law_event(const void* content, double* x, double t, ht_actuators* a) {
+  const ht_lq_model* m = content;
+  if (m->inner.ops->event) m->inner.ops->event(m->inner.content, x + m->nx + 1 + HT_LQ_NU, t, a);
 }
 
 /* ---- the model ---- */

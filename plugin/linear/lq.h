@@ -60,9 +60,18 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
  * xin: the inner law's state. */
 int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a);
 int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a);
-/* The inner law's events (the PWM edges), forwarded. */
-double ht_lq_next_event(const ht_lq_model* m, const double* xin, double t);
-void ht_lq_event(const ht_lq_model* m, double* xin, double t, ht_actuators* a);
+/* A law's state begins with [xh nx][xi][u_prev 2][inner]: the estimate, the
+ * error integral, the commands of the last sample and the inner law's state. */
+void ht_lq_reset(const ht_lq_model* m, double* x);
+/* The end of a law's sample: the error integral grows by h e unless clamped
+ * (a command held at a bound the integral pushes into), the estimate xc is
+ * predicted to the next sample, the commands u are kept and applied. */
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
+                 const double* u, double t, ht_actuators* a);
+/* The inner law's events (the PWM edges), forwarded: ops of a law whose
+ * content begins with its ht_lq_model. */
+double ht_lq_law_next_event(const void* content, const double* x, double t);
+void ht_lq_law_event(const void* content, double* x, double t, ht_actuators* a);
 
 /* Reference temperature at t. */
 double ht_lq_reference(const ht_lq_model* m, double t);

@@ -17,6 +17,7 @@
 #include "hydrotherm/hydrotherm_control.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -28,6 +29,7 @@ typedef struct lqi {
   ht_lq_model m;
   double *Kx, Ki[HT_LQ_NU]; /* 2*nx, 2 */
 } lqi;
+_Static_assert(offsetof(lqi, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
 /* ---- the law ---- */
 static int lqi_state_size(const void* content) {
@@ -37,10 +39,7 @@ static int lqi_state_size(const void* content) {
 
 static void lqi_reset(const void* content, double* x) {
   const lqi* q = content;
-  memset(x, 0, sizeof(double) * (size_t)(q->m.nx + 1));
-  x[q->m.nx + 1] = q->m.u0[0];
-  x[q->m.nx + 2] = q->m.u0[1];
-  if (q->m.inner.ops->reset) q->m.inner.ops->reset(q->m.inner.content, x + q->m.nx + 1 + HT_LQ_NU);
+  ht_lq_reset(&q->m, x);
 }
 
 static int lqi_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
@@ -69,20 +68,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
     if (v != want && (-q->Ki[k] * e) * (want - v) > 0) clamped = 1;
     u[k] = v;
   }
-  if (!clamped) xi[0] += m->h * e;
-  ht_lq_predict(m, xc, u, xh);
-  up[0] = u[0];
-  up[1] = u[1];
-  return ht_lq_apply(m, xin, t, u, a);
-}
-
-static double lqi_next_event(const void* content, const double* x, double t) {
-  const lqi* q = content;
-  return ht_lq_next_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t);
-}
-static void lqi_event(const void* content, double* x, double t, ht_actuators* a) {
-  const lqi* q = content;
-  ht_lq_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t, a);
+  return ht_lq_finish(m, x, xc, e, clamped, u, t, a);
 }
 
 static void lqi_free(void* content) {
@@ -93,7 +79,7 @@ static void lqi_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_lqi_ops = {"lqi", lqi_state_size, lqi_reset, lqi_step, lqi_next_event, lqi_event, lqi_free};
+static const ht_controller_ops k_lqi_ops = {"lqi", lqi_state_size, lqi_reset, lqi_step, ht_lq_law_next_event, ht_lq_law_event, lqi_free};
 
 /* The refusals both model-based laws share: closed loop only. */
 int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen) {

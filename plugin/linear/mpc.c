@@ -46,6 +46,7 @@
 #include "hydrotherm/hydrotherm_control.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -74,6 +75,7 @@ typedef struct mpc {
   ht_schedule qs;                /* the heater schedule                        */
   double Q_base;
 } mpc;
+_Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
 /* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, z0 nz][U nv][ws nv] */
 enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_N };
@@ -87,9 +89,7 @@ static int mpc_state_size(const void* content) {
 static void mpc_reset(const void* content, double* x) {
   const mpc* q = content;
   memset(x, 0, sizeof(double) * (size_t)mpc_state_size(q));
-  x[q->m.nx + 1] = q->m.u0[0];
-  x[q->m.nx + 2] = q->m.u0[1];
-  if (q->m.inner.ops->reset) q->m.inner.ops->reset(q->m.inner.content, x + q->m.nx + 1 + HT_LQ_NU);
+  ht_lq_reset(&q->m, x);
   x[base(q) + S_K] = -1.0;
 }
 
@@ -202,20 +202,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     const double push = -q->Kp[k * nz + n] * e;
     if ((wsd[k] < 0 && push < 0) || (wsd[k] > 0 && push > 0)) clamped = 1;
   }
-  if (!clamped) xi[0] += m->h * e;
-  ht_lq_predict(m, xc, u, xh);
-  up[0] = u[0];
-  up[1] = u[1];
-  return ht_lq_apply(m, xin, t, u, a);
-}
-
-static double mpc_next_event(const void* content, const double* x, double t) {
-  const mpc* q = content;
-  return ht_lq_next_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t);
-}
-static void mpc_event(const void* content, double* x, double t, ht_actuators* a) {
-  const mpc* q = content;
-  ht_lq_event(&q->m, x + q->m.nx + 1 + HT_LQ_NU, t, a);
+  return ht_lq_finish(m, x, xc, e, clamped, u, t, a);
 }
 
 static void mpc_free(void* content) {
@@ -226,7 +213,7 @@ static void mpc_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, mpc_next_event, mpc_event, mpc_free};
+static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, ht_lq_law_next_event, ht_lq_law_event, mpc_free};
 
 static double key_or(const ht_config* c, const char* k, double def) {
   double v;
