@@ -20,6 +20,7 @@ cleanup() {
   rm -rf "$T"
 }
 trap cleanup EXIT
+. "$(dirname "$0")/vbench.sh"
 fail() {
   echo "FAIL: $*"
   exit 1
@@ -63,22 +64,14 @@ refused "replay 330abc" "r.csv:2: column 2 (T_engine_K): '330abc'" \
   "$BIN" bench "$SCN" --io "replay:$T/r.csv" --lockstep --duration 0.05
 [ -e "$T/log.csv" ] && fail "a log was written for bad input"
 
-free_port() {
-  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])' 2>/dev/null ||
-    echo $((20000 + RANDOM % 20000))
-}
-
 # serves NAME LISTEN URIHOST : a lock-step virtual bench on LISTEN, a bench through URIHOST
 serves() {
   local name=$1 listen=$2 urihost=$3 port
-  port=$(free_port)
+  port=$(ht_free_port)
   "$BIN" virtual-bench "$SCN" --lockstep --listen "$listen:$port" 2>"$T/$name.err" &
   local vb=$!
   PIDS+=("$vb")
-  for _ in $(seq 1 100); do
-    grep -q "listening on" "$T/$name.err" 2>/dev/null && break
-    sleep 0.05
-  done
+  ht_vbench_wait "$T/$name.err"
   cat "$T/$name.err"
   grep -q "listening on" "$T/$name.err" || fail "$name: the virtual bench did not listen within 5 s"
   timeout 60 "$BIN" bench "$SCN" --io "modbus-tcp://$urihost:$port" --lockstep --duration 1 \

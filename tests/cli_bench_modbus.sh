@@ -26,6 +26,7 @@ cleanup() {
   rm -rf "$T"
 }
 trap cleanup EXIT
+. "$(dirname "$0")/vbench.sh"
 fail() {
   echo "FAIL: $*"
   exit 1
@@ -33,23 +34,15 @@ fail() {
 
 "$BIN" bench --help >/dev/null 2>&1 || fail "this hydrotherm has no 'bench' command"
 
-free_port() {
-  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])' 2>/dev/null ||
-    echo $((20000 + RANDOM % 20000))
-}
-
 # start_bench NAME ARGS... : starts a virtual bench, sets PORT and VB_PID
 start_bench() {
   local name=$1
   shift
-  PORT=$(free_port)
+  PORT=$(ht_free_port)
   "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --listen "127.0.0.1:$PORT" "$@" 2>"$T/$name.err" &
   VB_PID=$!
   PIDS+=("$VB_PID")
-  for _ in $(seq 1 100); do
-    grep -q "listening on" "$T/$name.err" 2>/dev/null && return 0
-    sleep 0.05
-  done
+  ht_vbench_wait "$T/$name.err" && return 0
   cat "$T/$name.err"
   fail "$name: the virtual bench did not start listening within 5 s"
 }

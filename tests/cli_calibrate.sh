@@ -18,6 +18,7 @@ SRC=$(cd "$2" && pwd)
 T=$(mktemp -d)
 VB=
 trap '[ -n "$VB" ] && kill -9 $VB 2>/dev/null; rm -rf "$T"' EXIT
+. "$(dirname "$0")/vbench.sh"
 fail() {
   echo "FAIL: $*"
   exit 1
@@ -25,12 +26,11 @@ fail() {
 "$BIN" calibrate --help | grep -q "cost_initial" || fail "--help does not describe the report"
 
 # ---- (a) a bench log over Modbus/TCP on loopback
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+port=$(ht_free_port)
 "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --listen "127.0.0.1:$port" --lockstep \
   --set C_engine_JK=110000 2>"$T/vb.err" &
 VB=$!
-for _ in $(seq 1 100); do grep -q "listening on" "$T/vb.err" && break; sleep 0.05; done
-grep -q "listening on" "$T/vb.err" || { cat "$T/vb.err"; fail "the virtual bench did not start"; }
+ht_vbench_wait "$T/vb.err" || { cat "$T/vb.err"; fail "the virtual bench did not start"; }
 timeout 120 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$port" --lockstep \
   --set duration_s=120 --out "$T/bench.csv" >"$T/bench.out" 2>&1 || { cat "$T/bench.out"; fail "bench failed"; }
 kill $VB 2>/dev/null

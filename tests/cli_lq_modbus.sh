@@ -20,17 +20,17 @@ SRC=$2
 T=$(mktemp -d)
 vb=
 trap '[ -n "$vb" ] && kill -9 $vb 2>/dev/null; rm -rf "$T"' EXIT
+. "$(dirname "$0")/vbench.sh"
 fail() {
   echo "FAIL: $*"
   exit 1
 }
 sc="$SRC/examples/thesis/test02.yaml"
 for law in lqi mpc; do
-  port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+  port=$(ht_free_port)
   "$BIN" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$T/vb.err" &
   vb=$!
-  for _ in $(seq 1 100); do grep -q "listening on" "$T/vb.err" && break; sleep 0.05; done
-  grep -q "listening on" "$T/vb.err" || { cat "$T/vb.err"; fail "$law: the virtual bench did not start"; }
+  ht_vbench_wait "$T/vb.err" || { cat "$T/vb.err"; fail "$law: the virtual bench did not start"; }
   timeout 300 "$BIN" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set controller=$law \
     --set duration_s=120 --out "$T/mb.csv" >"$T/mb.out" 2>&1 || { cat "$T/mb.out"; fail "$law: bench failed"; }
   kill $vb 2>/dev/null

@@ -15,6 +15,7 @@ BIN=$1
 SRC=$2
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/vbench.sh"
 fail() {
   echo "FAIL: $*"
   exit 1
@@ -83,13 +84,12 @@ done
 # The same law over Modbus/TCP on loopback: the poppet open-loop scenario
 # drives the virtual bench's coil outputs in lock-step; the bench's pump spins
 # (its valves are open) and its fan follows the pulses, as in the simulation.
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+port=$(ht_free_port)
 sc="$SRC/examples/beyond/open_loop_sine_poppet.yaml"
 "$BIN" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$T/vb.err" &
 vb=$!
 trap 'kill -9 $vb 2>/dev/null; rm -rf "$T"' EXIT
-for _ in $(seq 1 100); do grep -q "listening on" "$T/vb.err" && break; sleep 0.05; done
-grep -q "listening on" "$T/vb.err" || { cat "$T/vb.err"; fail "modbus: the virtual bench did not start"; }
+ht_vbench_wait "$T/vb.err" || { cat "$T/vb.err"; fail "modbus: the virtual bench did not start"; }
 timeout 120 "$BIN" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set duration_s=30 \
   --out "$T/mb.csv" >"$T/mb.out" 2>&1 || { cat "$T/mb.out"; fail "modbus: bench failed"; }
 kill $vb 2>/dev/null
