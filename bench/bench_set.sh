@@ -39,6 +39,9 @@ S8=()
 if [ -n "$params" ]; then S8=(--set Q_in_W=12000 --set c_air_JkgK=1005.7 --set C_engine_JK=90690); fi
 "$ht" run "$ex/step_8V.yaml" "${P[@]}" "${S8[@]}" --every 2000 --quiet --out "$out/step_8V.csv" > /dev/null
 
+echo "bench_set: Test 11's fan band, every 3rd sample (the campaign's 1 s rows fall on one phase of the 1 Hz pulse)" >&2
+"$ht" run "$ex/test11.yaml" "${P[@]}" --every 3 --quiet --out "$out/test11_fine.csv" > /dev/null
+
 python3 - "$out" "$ex" "$label" "$lag_fan" "$lag_pump" <<'EOF'
 import csv, json, sys
 out, ex, label, lag_fan, lag_pump = sys.argv[1:6]
@@ -67,7 +70,7 @@ tab(range(1, 11), "servo test (fitted)")
 tab(range(11, 21), "poppet test (held out)")
 t1 = rows(f"{out}/campaign/test01.csv")
 t8 = rows(f"{out}/campaign/test08.csv")
-t11 = rows(f"{out}/campaign/test11.csv")
+t11 = rows(f"{out}/test11_fine.csv")
 dP8 = mean(col(t8, 'power_W', 1000, 2000)) - mean(col(t8, 'power_W', 500, 1000))
 s8 = rows(f"{out}/step_8V.csv")
 ref = rows(f"{ex}/fig4_9_mfile.csv")
@@ -92,7 +95,9 @@ L.append(f"| Test 11 below Test 1 in e_max and P_avg | {'yes' if e11['emax_K'] <
          f" ({e11['emax_K']:.2f} vs {e1['emax_K']:.2f} K, {e11['pavg_W']:.0f} vs {e1['pavg_W']:.0f} W) | yes (3.8 vs 4.8 K, 123 vs 159 W) |")
 if duty:
     L.append(f"| Test 11 fan duty, 1500-2000 s | {min(duty):.2f} .. {max(duty):.2f} | 0 .. 0.30 |")
-L.append(f"| Test 11 fan speed, 1500-2000 s: mean, band [rpm] | {mean(fan11):.0f}, {max(fan11) - min(fan11):.0f} | 553, about 250 |")
+# the band: the run's own fan_rpm_max - fan_rpm_min (the swing over each 1 s PWM period), averaged
+band11 = [a - b for a, b in zip(col(t11, 'fan_rpm_max', 1500, 2000), col(t11, 'fan_rpm_min', 1500, 2000))]
+L.append(f"| Test 11 fan speed, 1500-2000 s: mean, band [rpm] | {mean(fan11):.0f}, {mean(band11):.0f} | 553, about 250 |")
 text = "\n".join(L) + "\n"
 open(f"{out}/summary.md", "w").write(text)
 print(text)

@@ -2,7 +2,11 @@
 # bench/goals.sh -- the goal tables of issue 11: PID (thesis gains), tuned PID,
 # LQI and MPC on the thesis tests 1-20 (e_ss, e_max, P_avg of each run).
 #
-#   bench/goals.sh [BUILD_DIR] [OUT_DIR]     (defaults: build, BUILD_DIR/goals)
+#   bench/goals.sh [BUILD_DIR] [OUT_DIR] [PARAMS.yaml]
+#                      (defaults: build, BUILD_DIR/goals, the model's defaults)
+#
+# With PARAMS (e.g. examples/thesis/bench.yaml) every tune and run loads that
+# parameter overlay first (--params), so the PID is tuned on that set too.
 #
 # 1. The tuned PID: `hydrotherm tune` over the servo sine tests 2 and 4 and
 #    over the poppet sine tests 12 and 14 (full length, default weights
@@ -20,11 +24,13 @@ out=${2:-$build/goals}
 mkdir -p "$out"
 bin=$build/hydrotherm
 ex=$src/examples/thesis
+params=()
+if [ -n "${3:-}" ]; then params=(--params "$(realpath "$3")"); fi
 cd "$src"
 
-[ -f "$out/pid_servo.yaml" ] || "$bin" tune "$ex/test02.yaml" "$ex/test04.yaml" --max-evals 30 --jobs 2 \
+[ -f "$out/pid_servo.yaml" ] || "$bin" tune "$ex/test02.yaml" "$ex/test04.yaml" "${params[@]}" --max-evals 30 --jobs 2 \
   --out "$out/pid_servo.yaml" >"$out/tune_servo.txt" 2>"$out/tune_servo.log"
-[ -f "$out/pid_poppet.yaml" ] || "$bin" tune "$ex/test12.yaml" "$ex/test14.yaml" --max-evals 30 --jobs 2 \
+[ -f "$out/pid_poppet.yaml" ] || "$bin" tune "$ex/test12.yaml" "$ex/test14.yaml" "${params[@]}" --max-evals 30 --jobs 2 \
   --out "$out/pid_poppet.yaml" >"$out/tune_poppet.txt" 2>"$out/tune_poppet.log"
 sets_of() { awk '/^params:/ { p = 1; next } p { sub(":", "", $1); printf " --set %s=%s", $1, $2 }' "$1"; }
 tuned_servo=$(sets_of "$out/pid_servo.yaml")
@@ -43,12 +49,13 @@ run_one() {
     *) args="--set controller=$law" ;;
   esac
   # shellcheck disable=SC2086
-  "$bin" run "$ex/test$n.yaml" $args --out "$out/run_${law}_$n.csv" --every 1000 >"$out/run_${law}_$n.txt" 2>&1 || true
+  "$bin" run "$ex/test$n.yaml" $P $args --out "$out/run_${law}_$n.csv" --every 1000 >"$out/run_${law}_$n.txt" 2>&1 || true
   rm -f "$out/run_${law}_$n.csv"
-  echo "hydrotherm run examples/thesis/test$n.yaml $args" >"$out/cmd_${law}_$n.txt"
+  echo "hydrotherm run examples/thesis/test$n.yaml $P $args" >"$out/cmd_${law}_$n.txt"
 }
 export -f run_one
-export bin ex out tuned_servo tuned_poppet
+P="${params[*]:-}"
+export bin ex out tuned_servo tuned_poppet P
 printf '%s\n' "${jobs[@]}" | xargs -P 2 -L 1 bash -c 'run_one $0 $1'
 
 m() { sed -n "s/^ *$2 *\([0-9.e+-]*\) .*/\1/p" "$out/run_$1.txt"; }

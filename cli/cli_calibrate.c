@@ -52,7 +52,7 @@ static const char k_epilog[] =
 static void progress(const ht_calib* c, int it, double cost, void* user) {
   (void)user;
   fprintf(stderr, "calibrate: iteration %d  cost %.6g ", it, cost);
-  for (int j = 0; j < ht_calib_param_count(c) && j < 6; ++j) {
+  for (int j = 0; j < ht_calib_param_count(c); ++j) { /* every one: a hidden parameter hides a drift */
     ht_calib_param p;
     ht_calib_param_get(c, j, &p);
     fprintf(stderr, " %s=%.6g", ht_calib_param_name(c, j), p.value);

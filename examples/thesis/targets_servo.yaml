@@ -8,7 +8,9 @@
 #                          fan aerodynamics, centrifugal pump): the 8 V step pins
 #                          K w^2 = D p at one speed, Table 4.3's power the speeds below it
 #   k_ram                  the ram-air coupling (tests 5-8)
-#   V_t_fan_m3, V_t_pump_m3  the compressed line volumes (Figure 3.6's lags)
+#   V_t_fan_m3, V_t_pump_m3  the compressed line volumes (Figure 3.6's lags; the fan
+#                          with its real inertia, fixed below, so its lag comes from the
+#                          rotor and the line stays stiff enough for the poppet pulses)
 # The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph; ambient 302 K,
 # the middle of the cell's 300-305 K); Figure 4.9's run keeps its day's ambient
 # (298.7 K) and takes the heaters' nominal 12 kW with Table 4.2's c_air and C_engine.
@@ -25,13 +27,25 @@ parameters:
   K_quad_fan_Nms2:  {lo: 1e-4, hi: 3e-3, log: true, initial: 5.31e-4}
   K_quad_pump_Nms2: {lo: 1e-5, hi: 5e-4, log: true, initial: 7.03e-5}
   k_ram:            {lo: 0, hi: 1, initial: 0.15}
-  V_t_fan_m3:       {lo: 1e-3, hi: 0.5, log: true, initial: 0.12}
+  V_t_fan_m3:       {lo: 1e-5, hi: 0.5, log: true, initial: 1e-3}
   V_t_pump_m3:      {lo: 1e-3, hi: 0.5, log: true, initial: 0.015}
 fixed:
   # the rotors' loads purely quadratic (fan aerodynamics, centrifugal pump):
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
   B_fan_Nms_rad: 0
   B_pump_Nms_rad: 0
+  # one fan on the bench: its real assembly inertia (1/2 M R^2 = 1319 kg.cm^2,
+  # chapter 3) in every run, servo and poppet alike; the fan's lag then comes
+  # from the inertia, as the thesis's Figure 3.6 study says, not from the line
+  fan_assembly_inertia: 1
+  # Figure D.9's unity-gain low pass on each sensed temperature sat in the loop
+  # the bench ran (docs/physics.md)
+  tau_thermocouple_s: 1
+  # the bench's PID wound its integrator up during the warm-up: Figure 4.11's
+  # fan came on 15 s after the engine reached its set point, which the thesis
+  # puts down to integrator wind-up; int_min = -1.5 V gives that 15 s in Test 1
+  # (int_min 0: 3 s; -1: 11 s; -1.5: 15.0 s; README, "integrator wind-up")
+  int_min: -1.5
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}
