@@ -7,6 +7,8 @@
 #
 # With PARAMS (e.g. examples/thesis/bench.yaml) every tune and run loads that
 # parameter overlay first (--params), so the PID is tuned on that set too.
+# HT_GOALS_LAWS="lqi mpc" re-runs only those laws' runs and keeps the other
+# runs already in OUT_DIR (after a change to one law; default: all four).
 #
 # 1. The tuned PID: `hydrotherm tune` over the servo sine tests 2 and 4 and
 #    over the poppet sine tests 12 and 14 (full length, default weights
@@ -37,9 +39,9 @@ tuned_servo=$(sets_of "$out/pid_servo.yaml")
 tuned_poppet=$(sets_of "$out/pid_poppet.yaml")
 
 jobs=()
+laws=${HT_GOALS_LAWS:-pid tuned lqi mpc}
 for n in $(seq -w 1 20); do
-  tuned=$tuned_servo; [ "$n" -gt 10 ] && tuned=$tuned_poppet
-  jobs+=("pid $n" "tuned $n" "lqi $n" "mpc $n")
+  for law in $laws; do jobs+=("$law $n"); done
 done
 run_one() {
   law=$1 n=$2
