@@ -1,7 +1,10 @@
 /* test_lqi.c -- the LQI law through the C API (hydrotherm_control.h):
  * ht_scenario_controller_create gives the built-in law unless controller =
  * lqi; the LQI runs as a world's law (ht_world_set_controller) and holds the
- * engine at a fixed reference; bad configurations are refused. */
+ * engine at a fixed reference; bad configurations are refused; gain
+ * scheduling (lq_schedule = 1): one point without schedules, each point's
+ * design the single-point design at its inputs, and a heat step followed
+ * far more closely than by the single design. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,6 +15,7 @@
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 #include "hydrotherm/hydrotherm_control.h"
+#include "lqi.h"
 
 static void test_selection(void** st) {
   (void)st;
@@ -63,10 +67,169 @@ static void test_lqi_in_a_world(void** st) {
   ht_config_free(&c);
 }
 
+
+/* a run of a law on c to t_end: the largest |T_e - T_ref| after t_from, the
+ * largest change of a command between two samples after t_from, the end */
+typedef struct track {
+  double t_from, ref, emax, jump, u_prev[2];
+  double t_sw[2], jump_sw; /* the jumps at the samples of the switches apart */
+  int have_prev;
+} track;
+static int track_cb(ht_world* w, void* user) {
+  track* k = user;
+  if (ht_world_time(w) < k->t_from) return 0;
+  const double u[2] = {sig(w, "u_fan_V"), sig(w, "u_pump_V")};
+  k->emax = fmax(k->emax, fabs(sig(w, "T_engine_K") - k->ref));
+  const double t = ht_world_time(w);
+  const int at_sw = fabs(t - k->t_sw[0]) < 1e-6 || fabs(t - k->t_sw[1]) < 1e-6;
+  if (k->have_prev)
+    for (int i = 0; i < 2; ++i) {
+      double* j = at_sw ? &k->jump_sw : &k->jump;
+      *j = fmax(*j, fabs(u[i] - k->u_prev[i]));
+    }
+  k->u_prev[0] = u[0], k->u_prev[1] = u[1], k->have_prev = 1;
+  return 0;
+}
+static void run_law(const ht_config* c, double t_end, track* k, double* end3) {
+  ht_controller law = {0};
+  char err[512] = "";
+  if (ht_scenario_controller_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  k->ref = key(c, "T_ref_offset_K");
+  assert_int_equal(ht_world_run(w, t_end, track_cb, k), HT_OK);
+  if (end3) end3[0] = sig(w, "T_engine_K"), end3[1] = sig(w, "u_fan_V"), end3[2] = sig(w, "u_pump_V");
+  ht_world_free(&w);
+  ht_controller_free(&law);
+}
+static ht_config* load(const char* file) {
+  ht_config* c = ht_config_create();
+  char err[512] = "";
+  if (ht_config_load_yaml(c, file, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  return c;
+}
+
+/* Test 1 has no schedules: lq_schedule = 1 is one point, the same run. */
+static void test_schedule_one_point(void** st) {
+  (void)st;
+  ht_config* c = load("examples/thesis/test01.yaml");
+  set(c, "controller", 1.0);
+  double a[3], b[3];
+  track ka = {.t_from = 0}, kb = {.t_from = 0};
+  run_law(c, 400.0, &ka, a);
+  set(c, "lq_schedule", 1.0);
+  ht_controller law = {0};
+  assert_int_equal(ht_lqi_create(c, &law, NULL, 0), HT_OK);
+  assert_int_equal(ht_lqi_points(&law), 1);
+  ht_controller_free(&law);
+  run_law(c, 400.0, &kb, b);
+  for (int i = 0; i < 3; ++i) assert_true(fabs(a[i] - b[i]) <= 1e-12 * fmax(1.0, fabs(a[i])));
+  assert_true(ka.emax == kb.emax);
+  ht_config_free(&c);
+}
+
+static void assert_close(const double* a, const double* b, int n, const char* what) {
+  for (int i = 0; i < n; ++i)
+    if (!(fabs(a[i] - b[i]) <= 1e-12 * fmax(1e-300, fmax(fabs(a[i]), fabs(b[i]))) || a[i] == b[i]))
+      fail_msg("%s[%d]: scheduled %.17g, single %.17g", what, i, a[i], b[i]);
+}
+
+/* Test 8 (8 kW; 4 kW more and 35 kph ram air from 1000 to 2000 s): the grid
+ * {8, 12 kW} x {0, 35 kph}, and at each point the scheduled law's gain,
+ * operating point and Kalman gain are those of the single design made with
+ * that point's Q_in_W and v_ram_ms as the scenario's base inputs. */
+static void test_schedule_points_are_single_designs(void** st) {
+  (void)st;
+  ht_config* c = load("examples/thesis/test08.yaml");
+  set(c, "controller", 1.0);
+  set(c, "lq_schedule", 1.0);
+  ht_controller law = {0};
+  char err[512] = "";
+  if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_int_equal(ht_lqi_points(&law), 4);
+  int seen_base = 0, seen_ram_heat = 0;
+  double u_fan[4];
+  for (int i = 0; i < 4; ++i) {
+    ht_lqi_point_info p, s;
+    assert_int_equal(ht_lqi_point(&law, i, &p), HT_OK);
+    ht_config* c1 = load("examples/thesis/test08.yaml");
+    set(c1, "controller", 1.0);
+    set(c1, "Q_in_W", p.Q_in_W);
+    set(c1, "v_ram_ms", p.v_ram_ms);
+    ht_controller one = {0};
+    if (ht_lqi_create(c1, &one, err, sizeof err) != HT_OK) fail_msg("%s", err);
+    assert_int_equal(ht_lqi_points(&one), 1);
+    assert_int_equal(ht_lqi_point(&one, 0, &s), HT_OK);
+    assert_int_equal(p.nx, s.nx);
+    assert_close(p.Kx, s.Kx, 2 * p.nx, "Kx");
+    assert_close(p.Ki, s.Ki, 2, "Ki");
+    assert_close(p.u0, s.u0, 2, "u0");
+    assert_close(p.x0, s.x0, p.nx, "x0");
+    assert_close(p.L, s.L, 4 * p.nx, "L");
+    seen_base += p.base && p.Q_in_W == 8000.0 && p.v_ram_ms == 0.0;
+    seen_ram_heat += p.Q_in_W == 12000.0 && fabs(p.v_ram_ms - 35.0 / 3.6) < 1e-9;
+    u_fan[i] = p.u0[0];
+    print_message("point %d: Q_in %g W, v_ram %g m/s: u0 %.3f V, %.3f V\n", i, p.Q_in_W, p.v_ram_ms, p.u0[0], p.u0[1]);
+    ht_controller_free(&one);
+    ht_config_free(&c1);
+  }
+  assert_int_equal(seen_base, 1);
+  assert_int_equal(seen_ram_heat, 1);
+  /* the points are different plants: 4 kW more needs a faster fan */
+  ht_lqi_point_info p0, p1;
+  for (int i = 0; i < 4; ++i) {
+    assert_int_equal(ht_lqi_point(&law, i, &p0), HT_OK);
+    for (int j = 0; j < 4; ++j) {
+      assert_int_equal(ht_lqi_point(&law, j, &p1), HT_OK);
+      if (p0.v_ram_ms == p1.v_ram_ms && p1.Q_in_W > p0.Q_in_W) assert_true(u_fan[j] > u_fan[i] + 0.1);
+    }
+  }
+  ht_controller_free(&law);
+  ht_config_free(&c);
+}
+
+/* Test 3 (8 kW, fixed 322 K, 4 kW more from 600 to 1100 s): over the heat
+ * step on and off the scheduled law holds the engine far closer than the
+ * single design (which meets the step with its integral alone).  The
+ * commands jump at the switches (the new point's steady commands: a
+ * feedforward of the known step), and only there: the estimate, moved into
+ * the new point's coordinates, needs no correction afterwards (without the
+ * move the Kalman filter would correct the points' difference of states over
+ * the following samples). */
+static void test_schedule_heat_step(void** st) {
+  (void)st;
+  ht_config* c = load("examples/thesis/test03.yaml");
+  set(c, "controller", 1.0);
+  track k0 = {.t_from = 500, .t_sw = {600, 1100}}, k1 = {.t_from = 500, .t_sw = {600, 1100}};
+  run_law(c, 1400.0, &k0, NULL);
+  set(c, "lq_schedule", 1.0);
+  run_law(c, 1400.0, &k1, NULL);
+  ht_controller law = {0};
+  assert_int_equal(ht_lqi_create(c, &law, NULL, 0), HT_OK);
+  assert_int_equal(ht_lqi_points(&law), 2);
+  ht_lqi_point_info a, b;
+  assert_int_equal(ht_lqi_point(&law, 0, &a), HT_OK);
+  assert_int_equal(ht_lqi_point(&law, 1, &b), HT_OK);
+  const double du0 = fmax(fabs(a.u0[0] - b.u0[0]), fabs(a.u0[1] - b.u0[1]));
+  ht_controller_free(&law);
+  print_message("Test 3, 500-1400 s: e_max %.3f K single, %.3f K scheduled; largest command change per sample "
+                "%.3f V, %.3f V, at the switches %.3f V, %.3f V (steady commands differ by %.3f V)\n", k0.emax, k1.emax,
+                k0.jump, k1.jump, k0.jump_sw, k1.jump_sw, du0);
+  assert_true(k1.emax < 0.25 * k0.emax);
+  assert_true(k1.jump_sw > 0.5 * du0);
+  assert_true(k1.jump < 0.05 * du0);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
       cmocka_unit_test(test_lqi_in_a_world),
+      cmocka_unit_test(test_schedule_one_point),
+      cmocka_unit_test(test_schedule_points_are_single_designs),
+      cmocka_unit_test(test_schedule_heat_step),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

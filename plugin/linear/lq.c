@@ -201,9 +201,16 @@ void ht_lq_reset(const ht_lq_model* m, double* x) {
 
 int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
                  const double* u, double t, ht_actuators* a) {
+  double xn[HT_LQ_MAXX];
+  ht_lq_predict(m, xc, u, xn);
+  return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
+}
+
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e, int clamped,
+                    const double* u, double t, ht_actuators* a) {
   const int n = m->nx;
   if (!clamped) x[n] += m->h * e;
-  ht_lq_predict(m, xc, u, x);
+  memcpy(x, xn, sizeof(double) * (size_t)n);
   x[n + 1] = u[0];
   x[n + 2] = u[1];
   return ht_lq_apply(m, x + n + 1 + HT_LQ_NU, t, u, a);
@@ -267,9 +274,10 @@ void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const doubl
     for (int j = 0; j < n; ++j) Az[i * nz + j] = Ad[i * n + j];
     for (int k = 0; k < nu; ++k) Bz[i * nu + k] = Bd[i * nu + k];
   }
-  for (int j = 0; j < n; ++j) Az[n * nz + j] = h * m->C[0 * n + j];
+  /* the law integrates the error of the sensed T_e (row 6) */
+  for (int j = 0; j < n; ++j) Az[n * nz + j] = h * m->C[6 * n + j];
   Az[n * nz + n] = 1.0;
-  for (int k = 0; k < nu; ++k) Bz[n * nu + k] = h * m->D[0 * nu + k];
+  for (int k = 0; k < nu; ++k) Bz[n * nu + k] = h * m->D[6 * nu + k];
 }
 
 void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se) {
@@ -363,7 +371,7 @@ void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, doub
 
 void ht_lq_model_free(ht_lq_model* m) {
   if (!m) return;
-  free(m->A); free(m->B); free(m->Bq); free(m->C); free(m->D); free(m->Ad); free(m->Bd);
+  free(m->A); free(m->B); free(m->Bq); free(m->C); free(m->D); free(m->x0); free(m->Ad); free(m->Bd);
   free(m->Cm); free(m->Dm); free(m->L); free(m->dxr);
   ht_controller_free(&m->inner);
   memset(m, 0, sizeof *m);
@@ -381,9 +389,12 @@ static int design(ht_lq_model* q, const char* const* units, char* err, size_t er
     goto out;
   }
   if (ht_lq_discretize(q, q->h, q->Ad, q->Bd, NULL)) goto out;
+  /* the sensors: the sensed temperatures (rows 6, 7: the thermocouples'
+   * states when they lag), the speeds (rows 2, 3) */
+  static const int rows[HT_LQ_NY] = {6, 7, 2, 3};
   for (int r = 0; r < ny; ++r) {
-    for (int j = 0; j < n; ++j) q->Cm[r * n + j] = q->C[r * n + j];
-    for (int k = 0; k < m; ++k) q->Dm[r * m + k] = q->D[r * m + k];
+    for (int j = 0; j < n; ++j) q->Cm[r * n + j] = q->C[rows[r] * n + j];
+    for (int k = 0; k < m; ++k) q->Dm[r * m + k] = q->D[rows[r] * m + k];
   }
   /* Kalman filter: DARE on (Ad', Cm', W, V) */
   for (int i = 0; i < n; ++i) {
@@ -527,11 +538,11 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
   if (rc == HT_OK) {
     const int n = 3;
     q->nx = n;
-    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(6 * n);
-    q->D = zeros(6 * HT_LQ_NU); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
+    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
+    q->D = zeros(HT_LQ_NC * HT_LQ_NU); q->x0 = zeros(n); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
     q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
     q->dxr = zeros(n);
-    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr)
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0)
       rc = HT_ENOMEM;
   }
   if (rc == HT_OK) {
@@ -547,6 +558,11 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     q->C[0 * 3 + 1] = 1.0;                           /* T_engine   */
     q->C[1 * 3 + 2] = 1.0;                           /* T_radiator */
     q->C[2 * 3 + 0] = 60.0 / (2.0 * 3.14159265358979323846); /* fan rpm    */
+    q->C[6 * 3 + 1] = 1.0;                           /* sensed: not lagged here */
+    q->C[7 * 3 + 2] = 1.0;
+    q->x0[0] = av[1];
+    q->x0[1] = av[3];
+    q->x0[2] = av[4];
     q->D[4 * HT_LQ_NU + 0] = kP;                     /* power (as the fan's) */
     q->u0[0] = d0 * q->u_full;
     q->u0[1] = 0.0;
@@ -621,17 +637,21 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   }
   ht_linear L = {0};
   static const char* const ins[] = {"u_fan_V", "u_pump_V", "Q_in_W"};
-  static const char* const outs[] = {"T_engine_K", "T_radiator_K", "fan_rpm", "pump_rpm", "power_fan_W", "power_pump_W"};
-  if (rc == HT_OK) rc = ht_linearize(w, ins, 3, outs, 6, &L, err, errlen);
+  /* with thermocouple lag the sensors read its states (T_*_sensed_K) */
+  static const char* const outs[] = {"T_engine_K", "T_radiator_K", "fan_rpm", "pump_rpm", "power_fan_W", "power_pump_W",
+                                     "T_engine_sensed_K", "T_radiator_sensed_K"};
+  const int lag = key_or(c, "tau_thermocouple_s", 0.0) > 0;
+  const int ny = lag ? 8 : 6;
+  if (rc == HT_OK) rc = ht_linearize(w, ins, 3, outs, ny, &L, err, errlen);
   if (rc == HT_OK && L.nx > HT_LQ_MAXX) rc = HT_EINVAL;
   if (rc == HT_OK) {
     const int n = L.nx;
     q->nx = n;
-    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(6 * n);
-    q->D = zeros(6 * HT_LQ_NU); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
+    q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
+    q->D = zeros(HT_LQ_NC * HT_LQ_NU); q->x0 = zeros(n); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
     q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
     q->dxr = zeros(n);
-    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr)
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0)
       rc = HT_ENOMEM;
   }
   if (rc == HT_OK) {
@@ -641,12 +661,16 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
       for (int k = 0; k < HT_LQ_NU; ++k) q->B[i * HT_LQ_NU + k] = L.B[i * 3 + k];
       q->Bq[i] = L.B[i * 3 + 2];
     }
-    memcpy(q->C, L.C, sizeof(double) * (size_t)(6 * n));
-    for (int r = 0; r < 6; ++r)
-      for (int k = 0; k < HT_LQ_NU; ++k) q->D[r * HT_LQ_NU + k] = L.D[r * 3 + k];
+    memcpy(q->x0, L.x0, sizeof(double) * (size_t)n);
+    for (int r = 0; r < HT_LQ_NC; ++r) {
+      const int src = r < ny ? r : r - 6; /* no lag: the sensed rows are T_e's, T_r's */
+      for (int j = 0; j < n; ++j) q->C[r * n + j] = L.C[src * n + j];
+      for (int k = 0; k < HT_LQ_NU; ++k) q->D[r * HT_LQ_NU + k] = L.D[src * 3 + k];
+    }
     for (int k = 0; k < HT_LQ_NU; ++k) q->u0[k] = L.u0[k];
     q->Q0_W = L.u0[2];
     for (int r = 0; r < HT_LQ_NY; ++r) q->y0[r] = L.y0[r];
+    if (lag) q->y0[0] = L.y0[6], q->y0[1] = L.y0[7];
     rc = design(q, L.state_units, err, errlen, who);
   }
   ht_linear_free(&L);
@@ -657,4 +681,92 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
     ht_lq_model_free(q);
   }
   return rc;
+}
+
+/* ---- gain scheduling ---- */
+static int add_value(double* g, int* n, double v) {
+  for (int i = 0; i < *n; ++i)
+    if (g[i] == v) return 0;
+  if (*n >= HT_LQ_MAXG) return -1;
+  int i = *n;
+  while (i > 0 && g[i - 1] > v) { /* keep ascending */
+    g[i] = g[i - 1];
+    --i;
+  }
+  g[i] = v;
+  ++*n;
+  return 0;
+}
+
+int ht_lq_sched_init(const ht_config* c, const char* who, ht_lq_sched* s, char* err, size_t errlen) {
+  memset(s, 0, sizeof *s);
+  s->Q_base = key_or(c, "Q_in_W", 0.0);
+  s->v_base = key_or(c, "v_ram_ms", 0.0);
+  s->qs = c->sched[HT_IN_Q_IN];
+  s->vs = c->sched[HT_IN_V_RAM];
+  s->Qg[0] = s->Q_base;
+  s->vg[0] = s->v_base;
+  s->nq = s->nv = 1;
+  if (key_or(c, "lq_schedule", 0.0) > 0.5) {
+    for (int k = 0; k < s->qs.n; ++k)
+      if (add_value(s->Qg, &s->nq, s->qs.step[k].value)) {
+        ht_format_error(err, errlen, "controller = %s, lq_schedule = 1: the Q_in schedule has more than %d distinct heater powers", who, HT_LQ_MAXG);
+        return HT_EINVAL;
+      }
+    for (int k = 0; k < s->vs.n; ++k)
+      if (add_value(s->vg, &s->nv, s->vs.step[k].value)) {
+        ht_format_error(err, errlen, "controller = %s, lq_schedule = 1: the ram-air schedule has more than %d distinct speeds", who, HT_LQ_MAXG);
+        return HT_EINVAL;
+      }
+  }
+  int iq = 0, iv = 0;
+  while (s->Qg[iq] != s->Q_base) ++iq;
+  while (s->vg[iv] != s->v_base) ++iv;
+  s->base = iq * s->nv + iv;
+  return HT_OK;
+}
+
+ht_config* ht_lq_sched_config(const ht_config* c, const ht_lq_sched* s, int i) {
+  ht_config* c2 = ht_config_clone(c);
+  char e2[256];
+  if (c2 && (ht_config_set(c2, "Q_in_W", s->Qg[i / s->nv], e2, sizeof e2) != HT_OK ||
+             ht_config_set(c2, "v_ram_ms", s->vg[i % s->nv], e2, sizeof e2) != HT_OK))
+    ht_config_free(&c2);
+  return c2;
+}
+
+/* the interval of v on the grid g (n): lower index and the weight of the upper */
+static void bracket(const double* g, int n, double v, int* i0, double* f) {
+  *i0 = 0;
+  *f = 0.0;
+  if (n < 2 || !(v > g[0])) return;
+  if (v >= g[n - 1]) {
+    *i0 = n - 1;
+    return;
+  }
+  int i = 0;
+  while (v >= g[i + 1]) ++i;
+  *i0 = i;
+  *f = (v - g[i]) / (g[i + 1] - g[i]);
+}
+
+int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w) {
+  if (s->nq * s->nv == 1) {
+    idx[0] = 0;
+    w[0] = 1.0;
+    return 1;
+  }
+  int iq, iv;
+  double fq, fv;
+  bracket(s->Qg, s->nq, ht_schedule_value(&s->qs, t, s->Q_base), &iq, &fq);
+  bracket(s->vg, s->nv, ht_schedule_value(&s->vs, t, s->v_base), &iv, &fv);
+  int k = 0;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      const double wa = a ? fq : 1.0 - fq, wb = b ? fv : 1.0 - fv;
+      if (!(wa * wb > 0)) continue;
+      idx[k] = (iq + a) * s->nv + iv + b;
+      w[k++] = wa * wb;
+    }
+  return k;
 }

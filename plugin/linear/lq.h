@@ -9,6 +9,7 @@
 #define HT_LQ_H
 
 #include "hydrotherm/hydrotherm.h"
+#include "schedule.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -18,12 +19,18 @@ extern "C" {
 #define HT_LQ_NU 2 /* u_fan_V, u_pump_V */
 #define HT_LQ_NR 5 /* stage-cost residuals: error, integral, power, two commands */
 #define HT_LQ_MAXX 60
+#define HT_LQ_NC 8 /* the model's outputs (rows of C, D) */
+#define HT_LQ_MAXG 8 /* values per scheduling variable */
 
 typedef struct ht_lq_model {
   int nx;                     /* kept states of the linear model            */
   double h;                   /* the controller period                      */
   double *A, *B, *Bq;         /* continuous: nx*nx, nx*2, nx (Q_in_W)        */
-  double *C, *D;              /* outputs T_e, T_r, fan, pump, P_fan, P_pump: 6*nx, 6*2 */
+  double *C, *D;              /* outputs T_e, T_r, fan, pump, P_fan, P_pump and
+                                 the sensed T_e, T_r (the thermocouples'
+                                 lagged states when tau_thermocouple_s > 0,
+                                 else rows 0, 1): HT_LQ_NC*nx, HT_LQ_NC*2   */
+  double *x0;                 /* the operating point's states (nx)          */
   double *Ad, *Bd;            /* ZOH at h: nx*nx, nx*2                       */
   double *Cm, *Dm;            /* the sensors: 4*nx, 4*2                      */
   double *L;                  /* steady Kalman gain nx*4                     */
@@ -49,6 +56,28 @@ typedef struct ht_lq_model {
 int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* m, char* err, size_t errlen);
 void ht_lq_model_free(ht_lq_model* m);
 
+/* Gain scheduling (key lq_schedule): design points on the grid of the
+ * scenario's distinct heater powers (Q_in_W and the values of its Q_in
+ * schedule) times its distinct ram-air speeds (v_ram_ms and its v_ram
+ * schedule); at a sample the point is read off the scenario's schedules at
+ * t, the inputs a bench's controller knows there too (it commands the heater
+ * power; the ram-air fan runs the test's schedule); not the measured state,
+ * whose own dynamics the laws already model.  Bilinear weights on the grid. */
+typedef struct ht_lq_sched {
+  int nq, nv;                          /* grid (1 x 1: one point)            */
+  double Qg[HT_LQ_MAXG], vg[HT_LQ_MAXG]; /* ascending                        */
+  int base;                            /* the point of the base inputs       */
+  ht_schedule qs, vs;                  /* the scenario's schedules           */
+  double Q_base, v_base;
+} ht_lq_sched;
+/* The grid of c (one point unless lq_schedule = 1): HT_OK or HT_EINVAL with err. */
+int ht_lq_sched_init(const ht_config* c, const char* who, ht_lq_sched* s, char* err, size_t errlen);
+static inline int ht_lq_sched_points(const ht_lq_sched* s) { return s->nq * s->nv; }
+/* A clone of c with the base inputs of point i (index iq * nv + iv), or NULL. */
+ht_config* ht_lq_sched_config(const ht_config* c, const ht_lq_sched* s, int i);
+/* The points at t and their weights (sum 1): the count (1..4). */
+int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w);
+
 /* The refusals the model-based laws share (control = pid):
  * HT_OK or HT_EINVAL with err. */
 int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen);
@@ -68,6 +97,9 @@ void ht_lq_reset(const ht_lq_model* m, double* x);
  * predicted to the next sample, the commands u are kept and applied. */
 int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
                  const double* u, double t, ht_actuators* a);
+/* The same with the predicted estimate xn given (a scheduled law's blend). */
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e, int clamped,
+                    const double* u, double t, ht_actuators* a);
 /* The inner law's events (the PWM edges), forwarded: ops of a law whose
  * content begins with its ht_lq_model. */
 double ht_lq_law_next_event(const void* content, const double* x, double t);

@@ -24,10 +24,13 @@
 #include "hydrotherm/hydrotherm_bench.h"
 #include "ht_base.h"
 #include "lq.h"
+#include "lqi.h"
 
 typedef struct lqi {
   ht_lq_model m;
   double *Kx, Ki[HT_LQ_NU]; /* 2*nx, 2 */
+  ht_lq_sched sc;           /* the design points (lq_schedule)              */
+  struct lqi** pt;          /* their laws, pt[sc.base] = this; NULL: one    */
 } lqi;
 _Static_assert(offsetof(lqi, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
@@ -42,6 +45,17 @@ static void lqi_reset(const void* content, double* x) {
   ht_lq_reset(&q->m, x);
 }
 
+/* one point's command before its bounds from its corrected estimate xc (its
+ * own deviation coordinates) */
+static void point_command(const lqi* q, const double* xc, double xi, double dr, double* v) {
+  const ht_lq_model* m = &q->m;
+  for (int k = 0; k < HT_LQ_NU; ++k) {
+    double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi;
+    for (int j = 0; j < m->nx; ++j) u -= q->Kx[k * m->nx + j] * (xc[j] - m->dxr[j] * dr);
+    v[k] = u;
+  }
+}
+
 static int lqi_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
   const lqi* q = content;
   const ht_lq_model* m = &q->m;
@@ -53,27 +67,63 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   double* xh = x;
   double* xi = x + n;
   double* up = x + n + 1;
-  double xc[HT_LQ_MAXX];
-  ht_lq_correct(m, xh, up, s, xc);
   const double ref = ht_lq_reference(m, t), dr = ref - m->T_off, e = s->T_engine_K - ref;
+  /* the design points at t: the estimate xh is kept about the base point's
+   * x0; each point corrects, commands and predicts in its own deviation
+   * coordinates, x - x0_p, and the results are blended by the weights */
+  int idx[4];
+  double wt[4];
+  const int np = q->pt ? ht_lq_sched_weights(&q->sc, t, idx, wt) : 1;
+  if (!q->pt) idx[0] = 0, wt[0] = 1.0;
+  double xc[HT_LQ_MAXX], xcp[4][HT_LQ_MAXX], want[HT_LQ_NU] = {0, 0}, Ki[HT_LQ_NU] = {0, 0};
+  const lqi* pp[4];
+  for (int i = 0; i < np; ++i) {
+    pp[i] = q->pt ? q->pt[idx[i]] : q;
+    const ht_lq_model* pm = &pp[i]->m;
+    double v[HT_LQ_NU];
+    if (pp[i] == q) {
+      ht_lq_correct(m, xh, up, s, xcp[i]);
+    } else {
+      double d[HT_LQ_MAXX];
+      for (int j = 0; j < n; ++j) d[j] = xh[j] + m->x0[j] - pm->x0[j];
+      ht_lq_correct(pm, d, up, s, xcp[i]);
+    }
+    point_command(pp[i], xcp[i], xi[0], dr, v);
+    if (np == 1) {
+      want[0] = v[0], want[1] = v[1], Ki[0] = pp[i]->Ki[0], Ki[1] = pp[i]->Ki[1];
+    } else {
+      for (int k = 0; k < HT_LQ_NU; ++k) want[k] += wt[i] * v[k], Ki[k] += wt[i] * pp[i]->Ki[k];
+    }
+  }
   double u[HT_LQ_NU];
   int clamped = 0;
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    double v = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi[0];
-    for (int j = 0; j < n; ++j) v -= q->Kx[k * n + j] * (xc[j] - m->dxr[j] * dr);
-    const double want = v;
+    double v = want[k];
     if (!(v >= m->u_lo[k])) v = m->u_lo[k];
     if (v > m->u_hi[k]) v = m->u_hi[k];
     /* the integrator winds a clamped command further when -Ki e pushes past */
-    if (v != want && (-q->Ki[k] * e) * (want - v) > 0) clamped = 1;
+    if (v != want[k] && (-Ki[k] * e) * (want[k] - v) > 0) clamped = 1;
     u[k] = v;
   }
-  return ht_lq_finish(m, x, xc, e, clamped, u, t, a);
+  if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], e, clamped, u, t, a);
+  /* the blended prediction, about the base point */
+  double xn[HT_LQ_MAXX];
+  memset(xn, 0, sizeof(double) * (size_t)n);
+  for (int i = 0; i < np; ++i) {
+    const ht_lq_model* pm = &pp[i]->m;
+    ht_lq_predict(pm, xcp[i], u, xc);
+    for (int j = 0; j < n; ++j) xn[j] += wt[i] * (xc[j] + pm->x0[j] - m->x0[j]);
+  }
+  return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
 }
 
 static void lqi_free(void* content) {
   lqi* q = content;
   if (!q) return;
+  if (q->pt)
+    for (int i = 0; i < ht_lq_sched_points(&q->sc); ++i)
+      if (q->pt[i] != q) lqi_free(q->pt[i]);
+  free(q->pt);
   free(q->Kx);
   ht_lq_model_free(&q->m);
   free(q);
@@ -91,18 +141,10 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
   return HT_OK;
 }
 
-int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
-  if (!c || !out) return HT_EINVAL;
-  if (err && errlen) err[0] = '\0';
-  int rc = ht_lq_check_config(c, "lqi", err, errlen);
+/* The model and the gain of c at its base inputs into q. */
+static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
+  int rc = ht_lq_model_build(c, "lqi", &q->m, err, errlen);
   if (rc != HT_OK) return rc;
-  lqi* q = calloc(1, sizeof *q);
-  if (!q) return HT_ENOMEM;
-  rc = ht_lq_model_build(c, "lqi", &q->m, err, errlen);
-  if (rc != HT_OK) {
-    free(q);
-    return rc;
-  }
   const int n = q->m.nx, nz = n + 1;
   double *Az = ht_lq_zeros(nz * nz), *Bz = ht_lq_zeros(nz * HT_LQ_NU), *K = ht_lq_zeros(HT_LQ_NU * nz);
   q->Kx = ht_lq_zeros(HT_LQ_NU * n);
@@ -122,12 +164,82 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   free(Az);
   free(Bz);
   free(K);
+  return rc;
+}
+
+int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  if (!c || !out) return HT_EINVAL;
+  if (err && errlen) err[0] = '\0';
+  int rc = ht_lq_check_config(c, "lqi", err, errlen);
+  if (rc != HT_OK) return rc;
+  lqi* q = calloc(1, sizeof *q);
+  if (!q) return HT_ENOMEM;
+  rc = ht_lq_sched_init(c, "lqi", &q->sc, err, errlen);
+  if (rc == HT_OK) rc = lqi_design(c, q, err, errlen);
+  const int np = ht_lq_sched_points(&q->sc);
+  if (rc == HT_OK && np > 1) {
+    /* one design per point of the grid, each at its inputs */
+    q->pt = calloc((size_t)np, sizeof *q->pt);
+    if (!q->pt) rc = HT_ENOMEM;
+    for (int i = 0; rc == HT_OK && i < np; ++i) {
+      if (i == q->sc.base) {
+        q->pt[i] = q;
+        continue;
+      }
+      ht_config* ci = ht_lq_sched_config(c, &q->sc, i);
+      lqi* p = ci ? calloc(1, sizeof *p) : NULL;
+      if (!p) rc = HT_ENOMEM;
+      if (rc == HT_OK) {
+        p->sc = q->sc;
+        p->sc.nq = p->sc.nv = 1;
+        rc = lqi_design(ci, p, err, errlen);
+        q->pt[i] = p;
+      } else {
+        free(p);
+      }
+      if (rc == HT_OK && p->m.nx != q->m.nx) {
+        ht_format_error(err, errlen, "lqi: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
+                        q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
+        rc = HT_EINVAL;
+      }
+      ht_config_free(&ci);
+    }
+  }
   if (rc != HT_OK) {
     lqi_free(q);
     return rc;
   }
   out->content = q;
   out->ops = &k_lqi_ops;
+  return HT_OK;
+}
+
+/* ---- inspection (lqi.h) ---- */
+static const lqi* lqi_of(const ht_controller* c) {
+  return c && c->ops == &k_lqi_ops ? c->content : NULL;
+}
+
+int ht_lqi_points(const ht_controller* c) {
+  const lqi* q = lqi_of(c);
+  return q ? ht_lq_sched_points(&q->sc) : 0;
+}
+
+int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p) {
+  const lqi* q = lqi_of(c);
+  if (!q || !p || i < 0 || i >= ht_lq_sched_points(&q->sc)) return HT_EINVAL;
+  const lqi* d = q->pt ? q->pt[i] : q;
+  p->nx = d->m.nx;
+  p->Q_in_W = q->sc.Qg[i / q->sc.nv];
+  p->v_ram_ms = q->sc.vg[i % q->sc.nv];
+  p->Kx = d->Kx;
+  p->Ki[0] = d->Ki[0];
+  p->Ki[1] = d->Ki[1];
+  p->u0[0] = d->m.u0[0];
+  p->u0[1] = d->m.u0[1];
+  p->x0 = d->m.x0;
+  p->L = d->m.L;
+  p->Cm = d->m.Cm;
+  p->base = i == q->sc.base;
   return HT_OK;
 }
 

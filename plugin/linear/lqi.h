@@ -1,0 +1,32 @@
+/* lqi.h -- inspection of the LQI law (lqi.c) for tests: its design points.
+ * Internal to plugin/linear. */
+#ifndef HT_LQI_H
+#define HT_LQI_H
+
+#include "hydrotherm/hydrotherm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct ht_lqi_point_info {
+  int nx;                 /* the linear model's states                     */
+  double Q_in_W, v_ram_ms; /* the point's inputs                           */
+  int base;               /* 1: the scenario's base inputs                 */
+  const double* Kx;       /* gain on the estimate, 2 x nx (the law's)      */
+  double Ki[2];           /* gain on the error integral                    */
+  double u0[2];           /* the point's commands                          */
+  const double* x0;       /* its states (nx)                               */
+  const double* L;        /* its Kalman gain, nx x 4                       */
+  const double* Cm;       /* its sensor rows, 4 x nx                       */
+} ht_lqi_point_info;
+
+/* The number of design points of an LQI law (1: not scheduled; 0: not an LQI). */
+int ht_lqi_points(const ht_controller* c);
+/* Point i (iq * n_v + iv on the grid of heater powers x ram-air speeds). */
+int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
