@@ -8,7 +8,10 @@
  *  - with a long horizon and no bound active, its first move is the
  *    unconstrained LQ law's on the same grid (-K z), and the bounded solver
  *    returns the same move when the bounds are not reached;
- *  - the solver alone: a box QP with a known solution, KKT residual zero. */
+ *  - the solver alone: a box QP with a known solution, KKT residual zero;
+ *  - scheduled (lq_schedule = 1): each point's gain and QP the single design
+ *    at its inputs, and the bounds and KKT checks through the switches of
+ *    Test 7 (heat and ram air from 600 to 1100 s). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -30,6 +33,7 @@ typedef struct checker {
   long samples, solves, solves_active, fan_off_samples, out_of_bounds;
   long last_index;
   double worst_kkt;
+  long solves_at[16];       /* solves per design point */
 } checker;
 
 static int ck_size(const void* c) {
@@ -56,19 +60,21 @@ static int ck_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
     k->solves++;
     if (sm.active > 0) k->solves_active++;
     if (sm.kkt > k->worst_kkt) k->worst_kkt = sm.kkt;
+    if (sm.point >= 0 && sm.point < 16) k->solves_at[sm.point]++;
   }
   return 0;
 }
 static const ht_controller_ops k_ck_ops = {"mpc-check", ck_size, ck_reset, ck_step, NULL, NULL, NULL};
 
 /* overlay: a parameter set loaded over the scenario, or NULL */
-static void bounds_and_kkt(const char* overlay, int warm_up) {
+static void bounds_and_kkt_run(const char* file, double t_end, int schedule, const char* overlay, int warm_up) {
   ht_config* c = ht_config_create();
   char err[512] = "";
-  assert_int_equal(ht_config_load_yaml(c, "examples/thesis/test02.yaml", err, sizeof err), HT_OK);
+  assert_int_equal(ht_config_load_yaml(c, file, err, sizeof err), HT_OK);
   if (overlay && ht_config_load_params(c, overlay, err, sizeof err) != HT_OK) fail_msg("%s", err);
   set(c, "controller", 2.0);
-  set(c, "duration_s", 600.0);
+  set(c, "duration_s", t_end);
+  set(c, "lq_schedule", schedule);
   if (warm_up) {
     set(c, "T_engine0_K", 312.0); /* a warm-up first: fan off, pump at its floor */
     set(c, "T_radiator0_K", 310.0);
@@ -86,14 +92,23 @@ static void bounds_and_kkt(const char* overlay, int warm_up) {
   assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
   assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
-  assert_int_equal(ht_world_run(w, 600.0, NULL, NULL), HT_OK);
-  print_message("MPC, Test 2 set-up%s%s, 600 s: %ld samples, %ld solves (%ld with bounds active), fan off "
-                "%ld samples, out of bounds %ld, worst relative KKT violation %.3g\n",
-                overlay ? " with " : "", overlay ? overlay : "", k.samples, k.solves, k.solves_active,
-                k.fan_off_samples, k.out_of_bounds, k.worst_kkt);
+  assert_int_equal(ht_world_run(w, t_end, NULL, NULL), HT_OK);
+  print_message("MPC, %s%s%s%s, %g s: %ld samples, %ld solves (%ld with bounds active), fan off "
+                "%ld samples, out of bounds %ld, worst relative KKT violation %.3g\n", file,
+                schedule ? " scheduled" : "", overlay ? " with " : "", overlay ? overlay : "", t_end, k.samples,
+                k.solves, k.solves_active, k.fan_off_samples, k.out_of_bounds, k.worst_kkt);
   assert_int_equal(k.out_of_bounds, 0);
-  assert_true(k.samples >= 60000);
-  assert_true(k.solves >= (long)(600.0 / k.d.step_s));
+  assert_true(k.samples >= (long)(t_end * 100.0));
+  assert_true(k.solves >= (long)(t_end / k.d.step_s));
+  const int np = ht_mpc_points(&k.mpc);
+  if (schedule) { /* the switches happened: solves at more than one point */
+    int used = 0;
+    for (int i = 0; i < np && i < 16; ++i) {
+      print_message("  point %d: %ld solves\n", i, k.solves_at[i]);
+      used += k.solves_at[i] > 50;
+    }
+    assert_true(used >= 2);
+  }
   if (warm_up) {
     assert_true(k.solves_active > 10); /* the warm-up: fan off, pump at its floor */
     assert_true(k.fan_off_samples > 1000);
@@ -101,6 +116,73 @@ static void bounds_and_kkt(const char* overlay, int warm_up) {
   assert_true(k.worst_kkt < 1e-9);
   ht_world_free(&w);
   ht_controller_free(&k.mpc);
+  ht_config_free(&c);
+}
+
+static void bounds_and_kkt(const char* overlay, int warm_up) {
+  bounds_and_kkt_run("examples/thesis/test02.yaml", 600.0, 0, overlay, warm_up);
+}
+
+/* Test 7 scheduled to 1300 s: the heat and ram-air window of 600-1100 s
+ * switches the design point twice; the same checks at every sample. */
+static void test_bounds_and_kkt_scheduled(void** st) {
+  (void)st;
+  bounds_and_kkt_run("examples/thesis/test07.yaml", 1300.0, 1, NULL, 1);
+}
+
+static void close_all(const double* a, const double* b, int n, const char* what) {
+  for (int i = 0; i < n; ++i)
+    if (!(a[i] == b[i] || fabs(a[i] - b[i]) <= 1e-12 * fmax(fabs(a[i]), fabs(b[i]))))
+      fail_msg("%s[%d]: scheduled %.17g, single %.17g", what, i, a[i], b[i]);
+}
+
+/* Test 8's grid {8, 12 kW} x {0, 35 kph}: at each point the scheduled law's
+ * LQ gain, QP Hessian, bounds and commands are the single design's made with
+ * that point's Q_in_W and v_ram_ms as the base inputs; Test 1 (no schedules)
+ * has one point. */
+static void test_scheduled_points_are_single_designs(void** st) {
+  (void)st;
+  char err[512] = "";
+  ht_config* c = ht_config_create();
+  assert_int_equal(ht_config_load_yaml(c, "examples/thesis/test08.yaml", err, sizeof err), HT_OK);
+  set(c, "controller", 2.0);
+  set(c, "lq_schedule", 1.0);
+  ht_controller law = {0};
+  if (ht_mpc_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_int_equal(ht_mpc_points(&law), 4);
+  for (int i = 0; i < 4; ++i) {
+    double Q, v;
+    ht_mpc_dims d, d1;
+    const double *K, *H, *K1, *H1;
+    assert_int_equal(ht_mpc_point(&law, i, &Q, &v, &d, &K, &H), HT_OK);
+    ht_config* c1 = ht_config_create();
+    assert_int_equal(ht_config_load_yaml(c1, "examples/thesis/test08.yaml", err, sizeof err), HT_OK);
+    set(c1, "controller", 2.0);
+    set(c1, "Q_in_W", Q);
+    set(c1, "v_ram_ms", v);
+    ht_controller one = {0};
+    if (ht_mpc_create(c1, &one, err, sizeof err) != HT_OK) fail_msg("%s", err);
+    assert_int_equal(ht_mpc_points(&one), 1);
+    assert_int_equal(ht_mpc_point(&one, 0, NULL, NULL, &d1, &K1, &H1), HT_OK);
+    assert_int_equal(d.nz, d1.nz);
+    assert_int_equal(d.N, d1.N);
+    close_all(K, K1, 2 * d.nz, "K");
+    close_all(H, H1, 4 * d.N * d.N, "H");
+    close_all(d.lo, d1.lo, 2, "lo");
+    close_all(d.hi, d1.hi, 2, "hi");
+    close_all(d.u0, d1.u0, 2, "u0");
+    print_message("point %d: Q_in %g W, v_ram %g m/s: u0 %.3f V, %.3f V\n", i, Q, v, d.u0[0], d.u0[1]);
+    ht_controller_free(&one);
+    ht_config_free(&c1);
+  }
+  ht_controller_free(&law);
+  ht_config_free(&c);
+  c = ht_config_create(); /* Test 1: no schedules */
+  set(c, "controller", 2.0);
+  set(c, "lq_schedule", 1.0);
+  assert_int_equal(ht_mpc_create(c, &law, err, sizeof err), HT_OK);
+  assert_int_equal(ht_mpc_points(&law), 1);
+  ht_controller_free(&law);
   ht_config_free(&c);
 }
 
@@ -198,6 +280,8 @@ int main(void) {
       cmocka_unit_test(test_unconstrained_is_lq),
       cmocka_unit_test(test_bounds_and_kkt),
       cmocka_unit_test(test_bounds_and_kkt_bench_set),
+      cmocka_unit_test(test_scheduled_points_are_single_designs),
+      cmocka_unit_test(test_bounds_and_kkt_scheduled),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

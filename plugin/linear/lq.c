@@ -520,6 +520,10 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
   /* the fan's steady speed and the power per duty */
   const double d0 = fmin(1.0, fmax(0.0, av[0]));
   double da = fmax(0.0, d0 - 0.05), db = fmin(1.0, d0 + 0.05), oa[2] = {0}, ob[2] = {0};
+  /* a fan held off (d0 = 0, e.g. under ram air): the upper duty must give
+   * pulses the valves pass (pwm_min_pulse_s) */
+  const double dmin = key_or(c, "pwm_min_pulse_s", 0.0) * key_or(c, "pwm_freq_Hz", 1.0);
+  if (db <= dmin) db = fmin(1.0, dmin + 0.05);
   static const char* const fn[] = {"fan_omega_rad_s", "power_W"};
   ht_config* c3 = rc == HT_OK ? ht_config_clone(c2) : NULL;
   if (rc == HT_OK && !c3) rc = HT_ENOMEM;

@@ -74,11 +74,14 @@ typedef struct mpc {
   int fan_off_region;            /* the fan's QP bound is above its floor      */
   ht_schedule qs;                /* the heater schedule                        */
   double Q_base;
+  ht_lq_sched sc;                /* the design points (lq_schedule)            */
+  struct mpc** pt;               /* their laws, pt[sc.base] = this; NULL: one  */
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, z0 nz][U nv][ws nv] */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_N };
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, z0 nz][U nv][ws nv]
+ * (z0 and U in the coordinates of the point of the last solve) */
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_N };
 static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -91,6 +94,27 @@ static void mpc_reset(const void* content, double* x) {
   memset(x, 0, sizeof(double) * (size_t)mpc_state_size(q));
   ht_lq_reset(&q->m, x);
   x[base(q) + S_K] = -1.0;
+  x[base(q) + S_P] = q->pt ? q->sc.base : 0;
+}
+
+/* The design point at t: the one of the largest weight (the schedules are
+ * steps, so at any t one point has weight 1); its index in *ip. */
+static const struct mpc* point_at(const mpc* q, double t, int* ip) {
+  if (!q->pt) {
+    *ip = 0;
+    return q;
+  }
+  int idx[4];
+  double w[4];
+  const int k = ht_lq_sched_weights(&q->sc, t, idx, w);
+  int best = 0;
+  for (int i = 1; i < k; ++i)
+    if (w[i] > w[best]) best = i;
+  *ip = idx[best];
+  return q->pt[idx[best]];
+}
+static const struct mpc* point_of(const mpc* q, double i) {
+  return q->pt ? q->pt[(int)i] : q;
 }
 
 /* rho, the residuals of U = 0 from z0 at t (nrow) */
@@ -142,11 +166,11 @@ static void bounds(const mpc* q, int constrained, double* lo, double* hi) {
 }
 
 static int mpc_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
-  const mpc* q = content;
-  const ht_lq_model* m = &q->m;
-  const int n = m->nx, nz = q->nz, nv = q->nv, b0 = base(q);
+  const mpc* q0 = content;
+  const ht_lq_model* m0 = &q0->m;
+  const int n = m0->nx, nz = q0->nz, nv = q0->nv, b0 = base(q0);
   double* xin = x + n + 1 + HT_LQ_NU;
-  int rc = ht_lq_inner_before(m, xin, t, s, a);
+  int rc = ht_lq_inner_before(m0, xin, t, s, a);
   if (rc < 0) return rc;
   double* xh = x;
   double* xi = x + n;
@@ -155,14 +179,28 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   double* z0s = st + S_N;
   double* U = z0s + nz;
   double* wsd = U + nv;
+  /* the point at t; the estimate xh is kept about the base point's x0, the
+   * point's law works in its own deviation coordinates x - x0_p */
+  int ip;
+  const mpc* q = point_at(q0, t, &ip);
+  const ht_lq_model* m = &q->m;
   double xc[HT_LQ_MAXX];
-  ht_lq_correct(m, xh, up, s, xc);
+  if (q == q0) {
+    ht_lq_correct(m, xh, up, s, xc);
+  } else {
+    double d[HT_LQ_MAXX];
+    for (int j = 0; j < n; ++j) d[j] = xh[j] + m0->x0[j] - m->x0[j];
+    ht_lq_correct(m, d, up, s, xc);
+  }
   const double ref = ht_lq_reference(m, t), e = s->T_engine_K - ref;
   const double kidx = floor(t / q->hp + 1e-9);
   double u[HT_LQ_NU] = {up[0], up[1]};
   if (kidx > st[S_K]) {
-    /* a prediction step starts: solve the QP, warm-started one step on */
+    /* a prediction step starts: solve the QP, warm-started one step on (in
+     * the new point's coordinates after a switch) */
     const int shift = st[S_K] < 0 ? 0 : (int)fmin(kidx - st[S_K], q->N);
+    const mpc* qprev = point_of(q0, st[S_P]);
+    const int moved = qprev != q;
     double *g = malloc(sizeof(double) * (size_t)nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
     double *lo = malloc(sizeof(double) * (size_t)nv), *hi = malloc(sizeof(double) * (size_t)nv);
     double *lam = malloc(sizeof(double) * (size_t)nv), *Uw = malloc(sizeof(double) * (size_t)nv);
@@ -173,8 +211,8 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     }
     for (int j = 0; j < nv; ++j) {
       const int src = j + 2 * shift < nv ? j + 2 * shift : nv - 2 + (j % 2);
-      Uw[j] = U[src];
-      ws[j] = (signed char)wsd[src];
+      Uw[j] = U[src] + (moved ? qprev->m.u0[j % 2] - m->u0[j % 2] : 0.0);
+      ws[j] = moved ? 0 : (signed char)wsd[src];
     }
     memcpy(z0s, xc, sizeof(double) * (size_t)n);
     z0s[n] = xi[0];
@@ -189,6 +227,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
       st[S_IT] = info.iterations;
       st[S_ACT] = info.active;
       st[S_T] = t;
+      st[S_P] = ip;
       st[S_OFF] = q->fan_off_region && ws[0] < 0 && lam[0] > 0;
       for (int k = 0; k < HT_LQ_NU; ++k) u[k] = m->u0[k] + U[k];
       if (st[S_OFF] != 0.0) u[0] = q->u_off;
@@ -197,17 +236,26 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     if (rc != 0) return HT_ESOLVER;
   }
   /* the integral: not while a first move sits at a bound the integral pushes into */
+  const mpc* qs = point_of(q0, st[S_P]);
   int clamped = 0;
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    const double push = -q->Kp[k * nz + n] * e;
+    const double push = -qs->Kp[k * nz + n] * e;
     if ((wsd[k] < 0 && push < 0) || (wsd[k] > 0 && push > 0)) clamped = 1;
   }
-  return ht_lq_finish(m, x, xc, e, clamped, u, t, a);
+  if (q == q0) return ht_lq_finish(m0, x, xc, e, clamped, u, t, a);
+  double xn[HT_LQ_MAXX];
+  ht_lq_predict(m, xc, u, xn);
+  for (int j = 0; j < n; ++j) xn[j] += m->x0[j] - m0->x0[j];
+  return ht_lq_finish_at(m0, x, xn, e, clamped, u, t, a);
 }
 
 static void mpc_free(void* content) {
   mpc* q = content;
   if (!q) return;
+  if (q->pt)
+    for (int i = 0; i < ht_lq_sched_points(&q->sc); ++i)
+      if (q->pt[i] != q) mpc_free(q->pt[i]);
+  free(q->pt);
   free(q->Az); free(q->Bz); free(q->Bqz); free(q->Rx); free(q->M); free(q->H); free(q->Kp);
   ht_lq_model_free(&q->m);
   free(q);
@@ -311,18 +359,11 @@ out:
   return rc;
 }
 
-int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
-  if (!c || !out) return HT_EINVAL;
-  if (err && errlen) err[0] = '\0';
-  int rc = ht_lq_check_config(c, "mpc", err, errlen);
+/* The law of cm's base inputs into q; the heater schedule and its base (the
+ * preview) from c. */
+static int mpc_build(const ht_config* c, const ht_config* cm, mpc* q, char* err, size_t errlen) {
+  int rc = ht_lq_model_build(cm, "mpc", &q->m, err, errlen);
   if (rc != HT_OK) return rc;
-  mpc* q = calloc(1, sizeof *q);
-  if (!q) return HT_ENOMEM;
-  rc = ht_lq_model_build(c, "mpc", &q->m, err, errlen);
-  if (rc != HT_OK) {
-    free(q);
-    return rc;
-  }
   q->N = (int)floor(key_or(c, "mpc_horizon", 50.0) + 0.5);
   q->hp = fmax(key_or(c, "mpc_step_s", 2.0), q->m.h);
   q->preview = key_or(c, "mpc_preview", 1.0) > 0.5;
@@ -338,8 +379,50 @@ int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errl
     if (q->lo[k] > q->hi[k]) q->lo[k] = q->hi[k];
   }
   rc = design(q);
+  if (rc != HT_OK) ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
+  return rc;
+}
+
+int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  if (!c || !out) return HT_EINVAL;
+  if (err && errlen) err[0] = '\0';
+  int rc = ht_lq_check_config(c, "mpc", err, errlen);
+  if (rc != HT_OK) return rc;
+  mpc* q = calloc(1, sizeof *q);
+  if (!q) return HT_ENOMEM;
+  rc = ht_lq_sched_init(c, "mpc", &q->sc, err, errlen);
+  if (rc == HT_OK) rc = mpc_build(c, c, q, err, errlen);
+  const int np = ht_lq_sched_points(&q->sc);
+  if (rc == HT_OK && np > 1) {
+    /* one design per point of the grid, each at its inputs */
+    q->pt = calloc((size_t)np, sizeof *q->pt);
+    if (!q->pt) rc = HT_ENOMEM;
+    for (int i = 0; rc == HT_OK && i < np; ++i) {
+      if (i == q->sc.base) {
+        q->pt[i] = q;
+        continue;
+      }
+      ht_config* ci = ht_lq_sched_config(c, &q->sc, i);
+      mpc* p = ci ? calloc(1, sizeof *p) : NULL;
+      if (!p) rc = HT_ENOMEM;
+      if (rc == HT_OK) {
+        p->sc = q->sc;
+        p->sc.nq = p->sc.nv = 1;
+        rc = mpc_build(c, ci, p, err, errlen);
+        q->pt[i] = p;
+      } else {
+        free(p);
+      }
+      if (rc == HT_OK && p->m.nx != q->m.nx) {
+        ht_format_error(err, errlen, "mpc: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
+                        q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
+        rc = HT_EINVAL;
+      }
+      ht_config_free(&ci);
+    }
+  }
   if (rc != HT_OK) {
-    ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
+    if (err && !err[0]) ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
     mpc_free(q);
     return rc;
   }
@@ -376,7 +459,9 @@ int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s) {
   s->t_solve_s = st[S_T];
   s->du0[0] = U[0];
   s->du0[1] = U[1];
+  s->point = (int)st[S_P];
   if (s->solve_index < 0) return HT_OK;
+  q = point_of(q, st[S_P]);
   double *g = malloc(sizeof(double) * (size_t)q->nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
   double *lo = malloc(sizeof(double) * (size_t)q->nv), *hi = malloc(sizeof(double) * (size_t)q->nv);
   int rc = HT_ENOMEM;
@@ -418,5 +503,28 @@ int ht_mpc_lq_gain(const ht_controller* c, double* K) {
   if (!ht_mpc_is(c) || !K) return HT_EINVAL;
   const mpc* q = c->content;
   memcpy(K, q->Kp, sizeof(double) * (size_t)(2 * q->nz));
+  return HT_OK;
+}
+
+int ht_mpc_points(const ht_controller* c) {
+  return ht_mpc_is(c) ? ht_lq_sched_points(&((const mpc*)c->content)->sc) : 0;
+}
+
+int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, ht_mpc_dims* d,
+                 const double** K, const double** H) {
+  if (!ht_mpc_is(c) || i < 0 || i >= ht_mpc_points(c)) return HT_EINVAL;
+  const mpc* q0 = c->content;
+  const mpc* q = point_of(q0, i);
+  if (Q_in_W) *Q_in_W = q0->sc.Qg[i / q0->sc.nv];
+  if (v_ram_ms) *v_ram_ms = q0->sc.vg[i % q0->sc.nv];
+  if (d) {
+    d->nz = q->nz;
+    d->N = q->N;
+    d->step_s = q->hp;
+    for (int k = 0; k < 2; ++k) d->lo[k] = q->lo[k], d->hi[k] = q->hi[k], d->u0[k] = q->m.u0[k];
+    d->u_off_V = q->u_off;
+  }
+  if (K) *K = q->Kp;
+  if (H) *H = q->H;
   return HT_OK;
 }

@@ -26,6 +26,7 @@ typedef struct ht_mpc_sample {
   double t_solve_s; /* when                                                       */
   double kkt;       /* the last solution's worst KKT violation (recomputed)       */
   double du0[2];    /* its first move (command deviations)                        */
+  int point;        /* the design point it was solved at (lq_schedule; 0: one)    */
 } ht_mpc_sample;
 
 /* 1 if c is an MPC law. */
@@ -39,6 +40,11 @@ int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s);
 int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du);
 /* The unconstrained LQ gain on the MPC's prediction grid (2 x nz): u = -K z. */
 int ht_mpc_lq_gain(const ht_controller* c, double* K);
+/* Design points (lq_schedule = 1; 1: one, 0: not an MPC); point i's inputs,
+ * dims, LQ gain on the grid (2 x nz) and its QP's Hessian (nv x nv, nv = 2 N). */
+int ht_mpc_points(const ht_controller* c);
+int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, ht_mpc_dims* d,
+                 const double** K, const double** H);
 
 #ifdef __cplusplus
 }
