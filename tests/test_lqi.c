@@ -4,7 +4,8 @@
  * engine at a fixed reference; bad configurations are refused; gain
  * scheduling (lq_schedule = 1): one point without schedules, each point's
  * design the single-point design at its inputs, and a heat step followed
- * far more closely than by the single design. */
+ * far more closely than by the single design; with lagging thermocouples
+ * the estimate of the true engine temperature is right. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -139,7 +140,9 @@ static void assert_close(const double* a, const double* b, int n, const char* wh
 /* Test 8 (8 kW; 4 kW more and 35 kph ram air from 1000 to 2000 s): the grid
  * {8, 12 kW} x {0, 35 kph}, and at each point the scheduled law's gain,
  * operating point and Kalman gain are those of the single design made with
- * that point's Q_in_W and v_ram_ms as the scenario's base inputs. */
+ * that point's Q_in_W and v_ram_ms as the scenario's base inputs; at 8 kW
+ * with ram air the fan is off and the engine below the reference (no
+ * operating point): there the base point's design. */
 static void test_schedule_points_are_single_designs(void** st) {
   (void)st;
   ht_config* c = load("examples/thesis/test08.yaml");
@@ -163,6 +166,19 @@ static void test_schedule_points_are_single_designs(void** st) {
     assert_int_equal(ht_lqi_points(&one), 1);
     assert_int_equal(ht_lqi_point(&one, 0, &s), HT_OK);
     assert_int_equal(p.nx, s.nx);
+    if (!p.own) { /* the fan off at these inputs, the reference not held: the base's design */
+      ht_lqi_point_info b;
+      assert_int_equal(ht_lqi_point(&law, 0, &b), HT_OK);
+      assert_true(b.base);
+      assert_true(s.u0[0] <= 1e-9);
+      assert_close(p.Kx, b.Kx, 2 * p.nx, "Kx (base)");
+      print_message("point %d: Q_in %g W, v_ram %g m/s: the base point's design (single: u0 %.3f V, %.3f V)\n", i,
+                    p.Q_in_W, p.v_ram_ms, s.u0[0], s.u0[1]);
+      u_fan[i] = NAN;
+      ht_controller_free(&one);
+      ht_config_free(&c1);
+      continue;
+    }
     assert_close(p.Kx, s.Kx, 2 * p.nx, "Kx");
     assert_close(p.Ki, s.Ki, 2, "Ki");
     assert_close(p.u0, s.u0, 2, "u0");
@@ -183,7 +199,7 @@ static void test_schedule_points_are_single_designs(void** st) {
     assert_int_equal(ht_lqi_point(&law, i, &p0), HT_OK);
     for (int j = 0; j < 4; ++j) {
       assert_int_equal(ht_lqi_point(&law, j, &p1), HT_OK);
-      if (p0.v_ram_ms == p1.v_ram_ms && p1.Q_in_W > p0.Q_in_W) assert_true(u_fan[j] > u_fan[i] + 0.1);
+      if (p0.v_ram_ms == p1.v_ram_ms && p1.Q_in_W > p0.Q_in_W && p0.own && p1.own) assert_true(u_fan[j] > u_fan[i] + 0.1);
     }
   }
   ht_controller_free(&law);
@@ -223,6 +239,76 @@ static void test_schedule_heat_step(void** st) {
   ht_config_free(&c);
 }
 
+/* a law that runs an LQI and keeps its estimate of the engine temperature
+ * for the sample now (the prediction its state holds before the step) */
+typedef struct est_law {
+  ht_controller lqi;
+  double est, t;
+} est_law;
+static int el_size(const void* c) {
+  const est_law* k = c;
+  return k->lqi.ops->state_size(k->lqi.content);
+}
+static void el_reset(const void* c, double* x) {
+  const est_law* k = c;
+  k->lqi.ops->reset(k->lqi.content, x);
+}
+static int el_step(const void* c, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  est_law* k = (est_law*)c; /* single-threaded test */
+  assert_int_equal(ht_lqi_estimate(&k->lqi, x, &k->est), HT_OK);
+  k->t = t;
+  return k->lqi.ops->step(k->lqi.content, x, t, s, a);
+}
+static const ht_controller_ops k_el_ops = {"lqi-estimate", el_size, el_reset, el_step, NULL, NULL, NULL};
+typedef struct est_track {
+  est_law* law;
+  double t_from, worst, worst_sensor;
+} est_track;
+static int est_cb(ht_world* w, void* user) {
+  est_track* k = user;
+  if (ht_world_time(w) < k->t_from || k->law->t != ht_world_time(w)) return 0;
+  const double T = sig(w, "T_engine_K");
+  k->worst = fmax(k->worst, fabs(k->law->est - T));
+  double Ts = T;
+  if (ht_world_get(w, "T_engine_sensed_K", &Ts) == HT_OK) k->worst_sensor = fmax(k->worst_sensor, fabs(Ts - T));
+  return 0;
+}
+
+/* Test 2 (12 kW, the sine reference) with thermocouples of 5 s and 20 s
+ * (tau_thermocouple_s): the sensors lag the engine by 0.1-1 K as it follows
+ * the sine; the estimator's model reads the sensors as the thermocouples'
+ * states, so its estimate of the true engine temperature is off by well
+ * under that lag (a model reading them as the node temperatures estimated
+ * the sensor's value, an error as large as the lag: 0.128 K at 5 s, 0.997 K
+ * at 20 s, measured). */
+static void estimate_with_lag(double tau, double ratio) {
+  ht_config* c = load("examples/thesis/test02.yaml");
+  set(c, "controller", 1.0);
+  set(c, "tau_thermocouple_s", tau);
+  est_law k = {0};
+  char err[512] = "";
+  if (ht_lqi_create(c, &k.lqi, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_controller law = {&k, &k_el_ops};
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  est_track tr = {&k, 500.0, 0.0, 0.0};
+  assert_int_equal(ht_world_run(w, 1400.0, est_cb, &tr), HT_OK);
+  print_message("Test 2, tau_thermocouple_s = %g, 500-1400 s: the sensor lags the engine by up to %.3f K, the "
+                "LQI's estimate of the engine is off by up to %.4f K\n", tau, tr.worst_sensor, tr.worst);
+  assert_true(tr.worst_sensor > 0.1);
+  assert_true(tr.worst < ratio * tr.worst_sensor);
+  ht_world_free(&w);
+  ht_controller_free(&k.lqi);
+  ht_config_free(&c);
+}
+static void test_estimate_with_thermocouple_lag(void** st) {
+  (void)st;
+  estimate_with_lag(5.0, 0.6);
+  estimate_with_lag(20.0, 0.3);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
@@ -230,6 +316,7 @@ int main(void) {
       cmocka_unit_test(test_schedule_one_point),
       cmocka_unit_test(test_schedule_points_are_single_designs),
       cmocka_unit_test(test_schedule_heat_step),
+      cmocka_unit_test(test_estimate_with_thermocouple_lag),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

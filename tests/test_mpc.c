@@ -138,8 +138,10 @@ static void close_all(const double* a, const double* b, int n, const char* what)
 
 /* Test 8's grid {8, 12 kW} x {0, 35 kph}: at each point the scheduled law's
  * LQ gain, QP Hessian, bounds and commands are the single design's made with
- * that point's Q_in_W and v_ram_ms as the base inputs; Test 1 (no schedules)
- * has one point. */
+ * that point's Q_in_W and v_ram_ms as the base inputs, but at 8 kW with ram
+ * air (the fan off, the engine below the reference: no operating point),
+ * where it is the base point's (point 0); Test 1 (no schedules) has one
+ * point. */
 static void test_scheduled_points_are_single_designs(void** st) {
   (void)st;
   char err[512] = "";
@@ -154,7 +156,8 @@ static void test_scheduled_points_are_single_designs(void** st) {
     double Q, v;
     ht_mpc_dims d, d1;
     const double *K, *H, *K1, *H1;
-    assert_int_equal(ht_mpc_point(&law, i, &Q, &v, &d, &K, &H), HT_OK);
+    int own;
+    assert_int_equal(ht_mpc_point(&law, i, &Q, &v, &own, &d, &K, &H), HT_OK);
     ht_config* c1 = ht_config_create();
     assert_int_equal(ht_config_load_yaml(c1, "examples/thesis/test08.yaml", err, sizeof err), HT_OK);
     set(c1, "controller", 2.0);
@@ -163,7 +166,18 @@ static void test_scheduled_points_are_single_designs(void** st) {
     ht_controller one = {0};
     if (ht_mpc_create(c1, &one, err, sizeof err) != HT_OK) fail_msg("%s", err);
     assert_int_equal(ht_mpc_points(&one), 1);
-    assert_int_equal(ht_mpc_point(&one, 0, NULL, NULL, &d1, &K1, &H1), HT_OK);
+    assert_int_equal(ht_mpc_point(&one, 0, NULL, NULL, NULL, &d1, &K1, &H1), HT_OK);
+    if (!own) { /* the fan off at these inputs, the reference not held: the base's design */
+      print_message("point %d: Q_in %g W, v_ram %g m/s: the base point's design (single: u0 %.3f V, %.3f V)\n", i, Q, v,
+                    d1.u0[0], d1.u0[1]);
+      assert_true(d1.u0[0] <= 1e-9);
+      const double* Kb;
+      assert_int_equal(ht_mpc_point(&law, 0, NULL, NULL, NULL, NULL, &Kb, NULL), HT_OK);
+      close_all(K, Kb, 2 * d.nz, "K (base)");
+      ht_controller_free(&one);
+      ht_config_free(&c1);
+      continue;
+    }
     assert_int_equal(d.nz, d1.nz);
     assert_int_equal(d.N, d1.N);
     close_all(K, K1, 2 * d.nz, "K");

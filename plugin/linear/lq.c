@@ -202,7 +202,7 @@ void ht_lq_reset(const ht_lq_model* m, double* x) {
 int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
                  const double* u, double t, ht_actuators* a) {
   double xn[HT_LQ_MAXX];
-  ht_lq_predict(m, xc, u, xn);
+  ht_lq_predict(m, xc, u, t, xn);
   return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
 }
 
@@ -359,10 +359,11 @@ void ht_lq_correct(const ht_lq_model* m, const double* xh, const double* u_prev,
   }
 }
 
-void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double* xh) {
+void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double t, double* xh) {
   const int n = m->nx;
+  const double dq = m->qs ? ht_schedule_value(m->qs, t, m->Q_base) - m->Q0_W : 0.0;
   for (int i = 0; i < n; ++i) {
-    double v = 0;
+    double v = dq != 0.0 ? m->Bqd[i] * dq : 0.0;
     for (int j = 0; j < n; ++j) v += m->Ad[i * n + j] * xc[j];
     for (int k = 0; k < HT_LQ_NU; ++k) v += m->Bd[i * HT_LQ_NU + k] * (u[k] - m->u0[k]);
     xh[i] = v;
@@ -372,13 +373,14 @@ void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, doub
 void ht_lq_model_free(ht_lq_model* m) {
   if (!m) return;
   free(m->A); free(m->B); free(m->Bq); free(m->C); free(m->D); free(m->x0); free(m->Ad); free(m->Bd);
-  free(m->Cm); free(m->Dm); free(m->L); free(m->dxr);
+  free(m->Cm); free(m->Dm); free(m->L); free(m->dxr); free(m->Bqd);
   ht_controller_free(&m->inner);
   memset(m, 0, sizeof *m);
 }
 
 /* Kalman gain, reference feedforward: the model's design from its matrices. */
-static int design(ht_lq_model* q, const char* const* units, char* err, size_t errlen, const char* who) {
+static int design(ht_lq_model* q, const char* const* units, char* const* names, char* err, size_t errlen,
+                  const char* who) {
   const int n = q->nx, m = HT_LQ_NU, ny = HT_LQ_NY;
   int rc = HT_ESOLVER;
   double *W = zeros(n * n), *V = zeros(ny * ny), *Pf = zeros(n * n), *At = zeros(n * n);
@@ -388,7 +390,7 @@ static int design(ht_lq_model* q, const char* const* units, char* err, size_t er
     rc = HT_ENOMEM;
     goto out;
   }
-  if (ht_lq_discretize(q, q->h, q->Ad, q->Bd, NULL)) goto out;
+  if (ht_lq_discretize(q, q->h, q->Ad, q->Bd, q->Bqd)) goto out;
   /* the sensors: the sensed temperatures (rows 6, 7: the thermocouples'
    * states when they lag), the speeds (rows 2, 3) */
   static const int rows[HT_LQ_NY] = {6, 7, 2, 3};
@@ -399,7 +401,11 @@ static int design(ht_lq_model* q, const char* const* units, char* err, size_t er
   /* Kalman filter: DARE on (Ad', Cm', W, V) */
   for (int i = 0; i < n; ++i) {
     const char* u = units[i];
-    const double sg = !strcmp(u, "K") ? 0.01 : !strcmp(u, "rad/s") ? 1.0 : !strcmp(u, "Pa") ? 1e4 : 1e-3;
+    /* a thermocouple's state is its exact filter of the node's temperature:
+     * (almost) no process noise of its own, so the filter explains the
+     * sensors by the node temperatures */
+    const int tc = names && !strncmp(names[i], "sensed ", 7);
+    const double sg = tc ? 1e-5 : !strcmp(u, "K") ? 0.01 : !strcmp(u, "rad/s") ? 1.0 : !strcmp(u, "Pa") ? 1e4 : 1e-3;
     W[i * n + i] = sg * sg * q->h;
   }
   const double sv[HT_LQ_NY] = {0.05, 0.05, 2.0, 2.0};
@@ -545,8 +551,8 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
     q->D = zeros(HT_LQ_NC * HT_LQ_NU); q->x0 = zeros(n); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
     q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
-    q->dxr = zeros(n);
-    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0)
+    q->dxr = zeros(n); q->Bqd = zeros(n);
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0 || !q->Bqd)
       rc = HT_ENOMEM;
   }
   if (rc == HT_OK) {
@@ -577,7 +583,7 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     q->y0[2] = av[1] * 60.0 / (2.0 * 3.14159265358979323846);
     q->y0[3] = av[2];
     static const char* const units[] = {"rad/s", "K", "K"};
-    rc = design(q, units, err, errlen, who);
+    rc = design(q, units, NULL, err, errlen, who);
   }
   ht_linear_free(&L);
   ht_world_free(&w);
@@ -654,8 +660,8 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
     q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
     q->D = zeros(HT_LQ_NC * HT_LQ_NU); q->x0 = zeros(n); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
     q->Cm = zeros(HT_LQ_NY * n); q->Dm = zeros(HT_LQ_NY * HT_LQ_NU); q->L = zeros(n * HT_LQ_NY);
-    q->dxr = zeros(n);
-    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0)
+    q->dxr = zeros(n); q->Bqd = zeros(n);
+    if (!q->A || !q->B || !q->Bq || !q->C || !q->D || !q->Ad || !q->Bd || !q->Cm || !q->Dm || !q->L || !q->dxr || !q->x0 || !q->Bqd)
       rc = HT_ENOMEM;
   }
   if (rc == HT_OK) {
@@ -675,7 +681,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
     q->Q0_W = L.u0[2];
     for (int r = 0; r < HT_LQ_NY; ++r) q->y0[r] = L.y0[r];
     if (lag) q->y0[0] = L.y0[6], q->y0[1] = L.y0[7];
-    rc = design(q, L.state_units, err, errlen, who);
+    rc = design(q, L.state_units, L.states, err, errlen, who);
   }
   ht_linear_free(&L);
   ht_world_free(&w);
@@ -688,6 +694,8 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
 }
 
 /* ---- gain scheduling ---- */
+int ht_lq_holds_reference(const ht_lq_model* m) { return fabs(m->y0[0] - m->T_off) <= 0.5; }
+
 static int add_value(double* g, int* n, double v) {
   for (int i = 0; i < *n; ++i)
     if (g[i] == v) return 0;

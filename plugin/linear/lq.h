@@ -34,6 +34,12 @@ typedef struct ht_lq_model {
   double *Ad, *Bd;            /* ZOH at h: nx*nx, nx*2                       */
   double *Cm, *Dm;            /* the sensors: 4*nx, 4*2                      */
   double *L;                  /* steady Kalman gain nx*4                     */
+  double *Bqd;                /* ZOH at h of the heater column (nx)          */
+  const ht_schedule* qs;      /* the heater power the law's inner law asks
+                                 for (its Q_in schedule over Q_base; set by
+                                 the law), a known input of the estimator's
+                                 prediction; NULL: held at Q0_W            */
+  double Q_base;
   double *dxr, dur[HT_LQ_NU]; /* steady deviation per kelvin of reference    */
   double u0[HT_LQ_NU], y0[HT_LQ_NY], Q0_W;
   double u_lo[HT_LQ_NU], u_hi[HT_LQ_NU];
@@ -77,6 +83,12 @@ static inline int ht_lq_sched_points(const ht_lq_sched* s) { return s->nq * s->n
 ht_config* ht_lq_sched_config(const ht_config* c, const ht_lq_sched* s, int i);
 /* The points at t and their weights (sum 1): the count (1..4). */
 int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w);
+
+/* 1 if the operating point of m holds the reference (its engine within
+ * 0.5 K of T_ref_offset_K); a point where the PID could not (the fan off and
+ * the engine cold under ram air) is no design point: a scheduled law uses
+ * the base point's design there. */
+int ht_lq_holds_reference(const ht_lq_model* m);
 
 /* The refusals the model-based laws share (control = pid):
  * HT_OK or HT_EINVAL with err. */
@@ -125,10 +137,11 @@ void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se);
 int ht_lq_gain(const ht_lq_model* m, const double* Az, const double* Bz, double* K, double* X);
 
 /* The estimator: xc = xh + L (y - Cm xh - Dm du_prev) (the corrected estimate
- * from the sensors), and xh+ = Ad xc + Bd du (the prediction to the next sample). */
+ * from the sensors), and xh+ = Ad xc + Bd du + Bqd dQ (the prediction from
+ * the sample at t to the next, dQ the heater power at t less Q0_W). */
 void ht_lq_correct(const ht_lq_model* m, const double* xh, const double* u_prev, const ht_sensors* s,
                    double* xc);
-void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double* xh);
+void ht_lq_predict(const ht_lq_model* m, const double* xc, const double* u, double t, double* xh);
 
 /* Dense helpers (row-major): C = A B; T = A'; X = A^-1 B (dgesv; 0 ok);
  * a zeroed array; the stabilizing DARE solution by doubling (0 ok);

@@ -111,7 +111,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   memset(xn, 0, sizeof(double) * (size_t)n);
   for (int i = 0; i < np; ++i) {
     const ht_lq_model* pm = &pp[i]->m;
-    ht_lq_predict(pm, xcp[i], u, xc);
+    ht_lq_predict(pm, xcp[i], u, t, xc);
     for (int j = 0; j < n; ++j) xn[j] += wt[i] * (xc[j] + pm->x0[j] - m->x0[j]);
   }
   return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
@@ -176,6 +176,7 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   if (!q) return HT_ENOMEM;
   rc = ht_lq_sched_init(c, "lqi", &q->sc, err, errlen);
   if (rc == HT_OK) rc = lqi_design(c, q, err, errlen);
+  if (rc == HT_OK) q->m.qs = &q->sc.qs, q->m.Q_base = q->sc.Q_base;
   const int np = ht_lq_sched_points(&q->sc);
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
@@ -193,11 +194,17 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
         p->sc = q->sc;
         p->sc.nq = p->sc.nv = 1;
         rc = lqi_design(ci, p, err, errlen);
+        p->m.qs = &q->sc.qs, p->m.Q_base = q->sc.Q_base;
         q->pt[i] = p;
       } else {
         free(p);
       }
-      if (rc == HT_OK && p->m.nx != q->m.nx) {
+      if (rc == HT_OK && !ht_lq_holds_reference(&p->m)) { /* no design point: the base's */
+        lqi_free(p);
+        q->pt[i] = q;
+        p = NULL;
+      }
+      if (rc == HT_OK && p && p->m.nx != q->m.nx) {
         ht_format_error(err, errlen, "lqi: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
                         q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
         rc = HT_EINVAL;
@@ -240,6 +247,7 @@ int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p) {
   p->L = d->m.L;
   p->Cm = d->m.Cm;
   p->base = i == q->sc.base;
+  p->own = i == q->sc.base || d != q;
   return HT_OK;
 }
 
@@ -250,4 +258,15 @@ int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* 
   const int rc = ht_bench_controller_create(c, out);
   if (rc) ht_format_error(err, errlen, "the scenario's controller parameters make no control law");
   return rc;
+}
+
+int ht_lqi_estimate(const ht_controller* c, const double* x, double* T_engine_K) {
+  const lqi* q = lqi_of(c);
+  if (!q || !x || !T_engine_K) return HT_EINVAL;
+  const ht_lq_model* m = &q->m;
+  double v = m->y0[0];
+  for (int j = 0; j < m->nx; ++j) v += m->C[j] * x[j];
+  for (int k = 0; k < HT_LQ_NU; ++k) v += m->D[k] * (x[m->nx + 1 + k] - m->u0[k]);
+  *T_engine_K = v;
+  return HT_OK;
 }

@@ -13,6 +13,8 @@ typedef struct ht_lqi_point_info {
   int nx;                 /* the linear model's states                     */
   double Q_in_W, v_ram_ms; /* the point's inputs                           */
   int base;               /* 1: the scenario's base inputs                 */
+  int own;                /* 1: its own design; 0: the base point's (the
+                             reference is not held at its inputs)          */
   const double* Kx;       /* gain on the estimate, 2 x nx (the law's)      */
   double Ki[2];           /* gain on the error integral                    */
   double u0[2];           /* the point's commands                          */
@@ -25,6 +27,11 @@ typedef struct ht_lqi_point_info {
 int ht_lqi_points(const ht_controller* c);
 /* Point i (iq * n_v + iv on the grid of heater powers x ram-air speeds). */
 int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p);
+
+/* The law's estimate of the true engine temperature held in its state x
+ * (between samples: the prediction for the next one), from the base point's
+ * model: y0 + C x^ of its T_engine_K row. */
+int ht_lqi_estimate(const ht_controller* c, const double* x, double* T_engine_K);
 
 #ifdef __cplusplus
 }

@@ -244,7 +244,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   }
   if (q == q0) return ht_lq_finish(m0, x, xc, e, clamped, u, t, a);
   double xn[HT_LQ_MAXX];
-  ht_lq_predict(m, xc, u, xn);
+  ht_lq_predict(m, xc, u, t, xn);
   for (int j = 0; j < n; ++j) xn[j] += m->x0[j] - m0->x0[j];
   return ht_lq_finish_at(m0, x, xn, e, clamped, u, t, a);
 }
@@ -369,6 +369,8 @@ static int mpc_build(const ht_config* c, const ht_config* cm, mpc* q, char* err,
   q->preview = key_or(c, "mpc_preview", 1.0) > 0.5;
   q->qs = c->sched[HT_IN_Q_IN];
   q->Q_base = key_or(c, "Q_in_W", q->m.Q0_W);
+  q->m.qs = &q->qs; /* the estimator's known heater power */
+  q->m.Q_base = q->Q_base;
   const double fan_on = key_or(c, "mpc_u_fan_on_V", 0.0);
   q->u_off = q->m.u_lo[0];
   q->fan_off_region = fan_on > q->m.u_lo[0];
@@ -413,7 +415,12 @@ int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errl
       } else {
         free(p);
       }
-      if (rc == HT_OK && p->m.nx != q->m.nx) {
+      if (rc == HT_OK && !ht_lq_holds_reference(&p->m)) { /* no design point: the base's */
+        mpc_free(p);
+        q->pt[i] = q;
+        p = NULL;
+      }
+      if (rc == HT_OK && p && p->m.nx != q->m.nx) {
         ht_format_error(err, errlen, "mpc: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
                         q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
         rc = HT_EINVAL;
@@ -510,13 +517,14 @@ int ht_mpc_points(const ht_controller* c) {
   return ht_mpc_is(c) ? ht_lq_sched_points(&((const mpc*)c->content)->sc) : 0;
 }
 
-int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, ht_mpc_dims* d,
+int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, int* own, ht_mpc_dims* d,
                  const double** K, const double** H) {
   if (!ht_mpc_is(c) || i < 0 || i >= ht_mpc_points(c)) return HT_EINVAL;
   const mpc* q0 = c->content;
   const mpc* q = point_of(q0, i);
   if (Q_in_W) *Q_in_W = q0->sc.Qg[i / q0->sc.nv];
   if (v_ram_ms) *v_ram_ms = q0->sc.vg[i % q0->sc.nv];
+  if (own) *own = i == q0->sc.base || q != q0;
   if (d) {
     d->nz = q->nz;
     d->N = q->N;

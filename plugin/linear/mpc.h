@@ -41,9 +41,11 @@ int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int co
 /* The unconstrained LQ gain on the MPC's prediction grid (2 x nz): u = -K z. */
 int ht_mpc_lq_gain(const ht_controller* c, double* K);
 /* Design points (lq_schedule = 1; 1: one, 0: not an MPC); point i's inputs,
- * dims, LQ gain on the grid (2 x nz) and its QP's Hessian (nv x nv, nv = 2 N). */
+ * whether it has its own design (0: the base point's, the reference not held
+ * at its inputs), dims, LQ gain on the grid (2 x nz) and its QP's Hessian
+ * (nv x nv, nv = 2 N).  Any output may be NULL. */
 int ht_mpc_points(const ht_controller* c);
-int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, ht_mpc_dims* d,
+int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms, int* own, ht_mpc_dims* d,
                  const double** K, const double** H);
 
 #ifdef __cplusplus
