@@ -117,6 +117,7 @@ static void test_schedule_one_point(void** st) {
   (void)st;
   ht_config* c = load("examples/thesis/test01.yaml");
   set(c, "controller", 1.0);
+  set(c, "lq_schedule", 0.0);
   double a[3], b[3];
   track ka = {.t_from = 0}, kb = {.t_from = 0};
   run_law(c, 400.0, &ka, a);
@@ -159,6 +160,7 @@ static void test_schedule_points_are_single_designs(void** st) {
     assert_int_equal(ht_lqi_point(&law, i, &p), HT_OK);
     ht_config* c1 = load("examples/thesis/test08.yaml");
     set(c1, "controller", 1.0);
+    set(c1, "lq_schedule", 0.0);
     set(c1, "Q_in_W", p.Q_in_W);
     set(c1, "v_ram_ms", p.v_ram_ms);
     ht_controller one = {0};
@@ -218,6 +220,7 @@ static void test_schedule_heat_step(void** st) {
   (void)st;
   ht_config* c = load("examples/thesis/test03.yaml");
   set(c, "controller", 1.0);
+  set(c, "lq_schedule", 0.0);
   track k0 = {.t_from = 500, .t_sw = {600, 1100}}, k1 = {.t_from = 500, .t_sw = {600, 1100}};
   run_law(c, 1400.0, &k0, NULL);
   set(c, "lq_schedule", 1.0);
@@ -275,14 +278,15 @@ static int est_cb(ht_world* w, void* user) {
 }
 
 /* Test 2 (12 kW, the sine reference) with thermocouples of 5 s and 20 s
- * (tau_thermocouple_s): the sensors lag the engine by 0.1-1 K as it follows
+ * (tau_thermocouple_s), and Test 20 (poppet valves, 8 kW, the sine) with 5 s:
+ * the sensors lag the engine by 0.1-1 K as it follows
  * the sine; the estimator's model reads the sensors as the thermocouples'
  * states, so its estimate of the true engine temperature is off by well
  * under that lag (a model reading them as the node temperatures estimated
  * the sensor's value, an error as large as the lag: 0.128 K at 5 s, 0.997 K
- * at 20 s, measured). */
-static void estimate_with_lag(double tau, double ratio) {
-  ht_config* c = load("examples/thesis/test02.yaml");
+ * at 20 s, on Test 20 0.277 K, measured). */
+static void estimate_with_lag(const char* file, double tau, double ratio) {
+  ht_config* c = load(file);
   set(c, "controller", 1.0);
   set(c, "tau_thermocouple_s", tau);
   est_law k = {0};
@@ -295,8 +299,8 @@ static void estimate_with_lag(double tau, double ratio) {
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
   est_track tr = {&k, 500.0, 0.0, 0.0};
   assert_int_equal(ht_world_run(w, 1400.0, est_cb, &tr), HT_OK);
-  print_message("Test 2, tau_thermocouple_s = %g, 500-1400 s: the sensor lags the engine by up to %.3f K, the "
-                "LQI's estimate of the engine is off by up to %.4f K\n", tau, tr.worst_sensor, tr.worst);
+  print_message("%s, tau_thermocouple_s = %g, 500-1400 s: the sensor lags the engine by up to %.3f K, the "
+                "LQI's estimate of the engine is off by up to %.4f K\n", file, tau, tr.worst_sensor, tr.worst);
   assert_true(tr.worst_sensor > 0.1);
   assert_true(tr.worst < ratio * tr.worst_sensor);
   ht_world_free(&w);
@@ -305,8 +309,9 @@ static void estimate_with_lag(double tau, double ratio) {
 }
 static void test_estimate_with_thermocouple_lag(void** st) {
   (void)st;
-  estimate_with_lag(5.0, 0.6);
-  estimate_with_lag(20.0, 0.3);
+  estimate_with_lag("examples/thesis/test02.yaml", 5.0, 0.6);
+  estimate_with_lag("examples/thesis/test02.yaml", 20.0, 0.3);
+  estimate_with_lag("examples/thesis/test20.yaml", 5.0, 0.6); /* poppet: 0.277 K without */
 }
 
 int main(void) {

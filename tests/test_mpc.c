@@ -161,6 +161,7 @@ static void test_scheduled_points_are_single_designs(void** st) {
     ht_config* c1 = ht_config_create();
     assert_int_equal(ht_config_load_yaml(c1, "examples/thesis/test08.yaml", err, sizeof err), HT_OK);
     set(c1, "controller", 2.0);
+    set(c1, "lq_schedule", 0.0);
     set(c1, "Q_in_W", Q);
     set(c1, "v_ram_ms", v);
     ht_controller one = {0};

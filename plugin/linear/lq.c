@@ -379,7 +379,7 @@ void ht_lq_model_free(ht_lq_model* m) {
 }
 
 /* Kalman gain, reference feedforward: the model's design from its matrices. */
-static int design(ht_lq_model* q, const char* const* units, char* const* names, char* err, size_t errlen,
+static int design(ht_lq_model* q, const char* const* units, const char* const* names, char* err, size_t errlen,
                   const char* who) {
   const int n = q->nx, m = HT_LQ_NU, ny = HT_LQ_NY;
   int rc = HT_ESOLVER;
@@ -545,8 +545,11 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     ht_format_error(err, errlen, "controller = %s: the fan's speed does not rise with its duty about %g", who, d0);
     rc = HT_EINVAL;
   }
+  /* with thermocouple lag two more states: the sensed T_e, T_r (first order
+   * to the node's temperature), which the sensors read */
+  const double tc = key_or(c, "tau_thermocouple_s", 0.0);
+  const int n = tc > 0 ? 5 : 3;
   if (rc == HT_OK) {
-    const int n = 3;
     q->nx = n;
     q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
     q->D = zeros(HT_LQ_NC * HT_LQ_NU); q->x0 = zeros(n); q->Ad = zeros(n * n); q->Bd = zeros(n * HT_LQ_NU);
@@ -562,17 +565,27 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     q->A[0] = -1.0 / tau;
     q->B[0 * HT_LQ_NU + 0] = kw / tau;
     for (int i = 1; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) q->A[i * 3 + j] = L.A[id[i] * nl + id[j]];
+      for (int j = 0; j < 3; ++j) q->A[i * n + j] = L.A[id[i] * nl + id[j]];
       q->Bq[i] = L.B[id[i] * 3 + 2];
     }
-    q->C[0 * 3 + 1] = 1.0;                           /* T_engine   */
-    q->C[1 * 3 + 2] = 1.0;                           /* T_radiator */
-    q->C[2 * 3 + 0] = 60.0 / (2.0 * 3.14159265358979323846); /* fan rpm    */
-    q->C[6 * 3 + 1] = 1.0;                           /* sensed: not lagged here */
-    q->C[7 * 3 + 2] = 1.0;
+    q->C[0 * n + 1] = 1.0;                           /* T_engine   */
+    q->C[1 * n + 2] = 1.0;                           /* T_radiator */
+    q->C[2 * n + 0] = 60.0 / (2.0 * 3.14159265358979323846); /* fan rpm    */
     q->x0[0] = av[1];
     q->x0[1] = av[3];
     q->x0[2] = av[4];
+    if (n == 5) {
+      for (int i = 3; i < 5; ++i) {
+        q->A[i * n + i] = -1.0 / tc;
+        q->A[i * n + (i - 2)] = 1.0 / tc;
+        q->x0[i] = q->x0[i - 2];
+      }
+      q->C[6 * n + 3] = 1.0;                         /* the sensed temperatures */
+      q->C[7 * n + 4] = 1.0;
+    } else {
+      q->C[6 * n + 1] = 1.0;                         /* sensed: not lagged */
+      q->C[7 * n + 2] = 1.0;
+    }
     q->D[4 * HT_LQ_NU + 0] = kP;                     /* power (as the fan's) */
     q->u0[0] = d0 * q->u_full;
     q->u0[1] = 0.0;
@@ -582,8 +595,9 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     q->y0[1] = av[4];
     q->y0[2] = av[1] * 60.0 / (2.0 * 3.14159265358979323846);
     q->y0[3] = av[2];
-    static const char* const units[] = {"rad/s", "K", "K"};
-    rc = design(q, units, NULL, err, errlen, who);
+    static const char* const units[] = {"rad/s", "K", "K", "K", "K"};
+    static const char* const snames[] = {"fan", "engine", "radiator", "sensed engine", "sensed radiator"};
+    rc = design(q, units, snames, err, errlen, who);
   }
   ht_linear_free(&L);
   ht_world_free(&w);
@@ -681,7 +695,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
     q->Q0_W = L.u0[2];
     for (int r = 0; r < HT_LQ_NY; ++r) q->y0[r] = L.y0[r];
     if (lag) q->y0[0] = L.y0[6], q->y0[1] = L.y0[7];
-    rc = design(q, L.state_units, L.states, err, errlen, who);
+    rc = design(q, L.state_units, (const char* const*)L.states, err, errlen, who);
   }
   ht_linear_free(&L);
   ht_world_free(&w);
