@@ -16,6 +16,7 @@
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 #include "hydrotherm/hydrotherm_control.h"
+#include "lq.h"
 #include "lqi.h"
 
 static void test_selection(void** st) {
@@ -314,10 +315,51 @@ static void test_estimate_with_thermocouple_lag(void** st) {
   estimate_with_lag("examples/thesis/test20.yaml", 5.0, 0.6); /* poppet: 0.277 K without */
 }
 
+/* The schedule's weights on the grid {8, 12 kW} x {0, 10 m/s}: at a grid
+ * value one point with weight 1, between them bilinear (continuous in the
+ * scheduling variables), outside the grid its edge. */
+static void test_schedule_weights(void** st) {
+  (void)st;
+  ht_lq_sched s;
+  memset(&s, 0, sizeof s);
+  s.nq = s.nv = 2;
+  s.Qg[0] = 8000, s.Qg[1] = 12000, s.vg[0] = 0, s.vg[1] = 10;
+  s.Q_base = 8000, s.v_base = 0;
+  const double Qs[] = {8000, 12000, 9000, 13000, 11999.999}, vs[] = {0, 10, 2.5, -1, 10};
+  s.qs.n = s.vs.n = 5;
+  for (int k = 0; k < 5; ++k) {
+    s.qs.step[k].t_s = s.vs.step[k].t_s = 10.0 * k;
+    s.qs.step[k].value = Qs[k];
+    s.vs.step[k].value = vs[k];
+  }
+  int idx[4];
+  double w[4];
+  /* t = 0: the base point; 10: (12 kW, 10 m/s) */
+  assert_int_equal(ht_lq_sched_weights(&s, 0.0, idx, w), 1);
+  assert_int_equal(idx[0], 0);
+  assert_true(w[0] == 1.0);
+  assert_int_equal(ht_lq_sched_weights(&s, 10.0, idx, w), 1);
+  assert_int_equal(idx[0], 3);
+  /* 9 kW, 2.5 m/s: weights (0.75, 0.25) x (0.75, 0.25) */
+  assert_int_equal(ht_lq_sched_weights(&s, 20.0, idx, w), 4);
+  double want[4] = {0.75 * 0.75, 0.75 * 0.25, 0.25 * 0.75, 0.25 * 0.25}, got[4] = {0};
+  for (int i = 0; i < 4; ++i) got[idx[i]] = w[i];
+  for (int i = 0; i < 4; ++i) assert_true(fabs(got[i] - want[i]) < 1e-15);
+  /* outside: 13 kW, -1 m/s -> the edge point (12 kW, 0) */
+  assert_int_equal(ht_lq_sched_weights(&s, 30.0, idx, w), 1);
+  assert_int_equal(idx[0], 2);
+  /* just below 12 kW: nearly all on the 12 kW points */
+  const int k = ht_lq_sched_weights(&s, 40.0, idx, w);
+  double w12 = 0;
+  for (int i = 0; i < k; ++i) w12 += idx[i] / 2 == 1 ? w[i] : 0.0;
+  assert_true(fabs(w12 - 1.0) < 1e-6);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
       cmocka_unit_test(test_lqi_in_a_world),
+      cmocka_unit_test(test_schedule_weights),
       cmocka_unit_test(test_schedule_one_point),
       cmocka_unit_test(test_schedule_points_are_single_designs),
       cmocka_unit_test(test_schedule_heat_step),
