@@ -26,6 +26,16 @@
  * command shift a reference r needs (step 5; the LQI adds it as feedforward,
  * the MPC sees it over its preview); w_e = 0.05 K,
  * w_i = 1 K s, w_P = 100 W, w_u = 1 V by default (keys lq_weight_*).
+ * Thermocouple lag (tau_thermocouple_s > 0): the plant's sensed temperatures
+ * are states of the linearization (T_*_sensed_K); the sensors' rows of the
+ * estimator and the integral's row read them (model rows 6, 7), the
+ * tracking cost the true T_e; the averaged poppet model adds the two first
+ * order states itself.  The estimator's prediction takes the heater power of
+ * the law's Q_in schedule as a known input (m->qs).
+ * Gain scheduling (lq_schedule; ht_lq_sched_*): the grid of the scenario's
+ * heater powers x ram-air speeds, one model per point made as above with the
+ * point's inputs as the base inputs (ht_lq_sched_config), the point at t read
+ * off the scenario's schedules (lqi.c, mpc.c blend or switch).
  * Riccati equations: the discrete algebraic Riccati equation solved by the
  * structure-preserving doubling algorithm (Chu, Fan, Lin 2005), whose every
  * step is LAPACK dgesv solves; converged when the relative change of the

@@ -12,6 +12,12 @@
  * command further, predict the estimate to the next sample.  The heater power
  * comes from the scenario's built-in law (stepped along, its valve commands
  * discarded), so heat schedules are kept.
+ *
+ * Scheduled (lq_schedule = 1, lq.h): one design per grid point; at a sample
+ * the laws of the points of nonzero weight each correct the estimate in
+ * their own deviation coordinates (the estimate is kept about the base
+ * point's states), command and predict, and the commands and predictions
+ * are blended by the weights.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"

@@ -39,6 +39,12 @@
  * With only box constraints an active-set method ends in finitely many steps
  * with the exact KKT point (checked in tests/test_mpc.c).
  *
+ * Scheduled (lq_schedule = 1, lq.h): one such law per grid point; at a
+ * sample the point of the largest weight corrects the estimate (kept about
+ * the base point's states) in its own coordinates, solves its QP and
+ * predicts; at a switch the warm start is moved into the new point's
+ * command coordinates and its working set cleared.
+ *
  * Anti-windup: the integral stops while a first move sits at a bound the
  * integral's term pushes further into (as the LQI's clamped commands).
  */
