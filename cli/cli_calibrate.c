@@ -119,6 +119,12 @@ int cmd_calibrate(int argc, char** argv) {
        .hi = 100000, .help = "solver iterations at most (default: 50)"},
       {.name = "--geodesic", .kind = CLI_FLAG, .target = &o.geodesic,
        .help = "geodesic acceleration (default: off; docs/calibrate.md says when it pays)"},
+      {.name = "--no-skip", .kind = CLI_FLAG, .target = &o.no_skip,
+       .help = "run every scenario of every evaluation, also where the inputs are those of a run "
+               "already made (default: reuse it; the fit is the same bit for bit)"},
+      {.name = "--final-runs", .kind = CLI_FLAG, .target = &o.final_runs,
+       .help = "the final Jacobian (covariance) by its own runs (default: from the solver's last "
+               "Jacobian at the same point; docs/calibrate.md)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   int npos = 0;
@@ -170,6 +176,8 @@ int cmd_calibrate(int argc, char** argv) {
   ht_calib_get_summary(c, &s);
   printf("calibrate %s: %s after %d iterations, %ld evaluations (%ld runs, %.1f s)\n", targets,
          ht_calib_status(c), s.iterations, s.evaluations, s.runs, s.wall_s);
+  printf("runs: %ld made, %ld results reused from a run with the same inputs; CPU %.1f s\n", s.runs,
+         s.runs_reused, s.cpu_s);
   printf("cost %.6g -> %.6g, chi2/dof %.4g (%d residuals, %d parameters)\n", s.cost_initial,
          s.cost_final, s.chi2_reduced, ht_calib_residual_count(c), ht_calib_param_count(c));
   printf("%-24s %14s %12s %14s\n", "parameter", "value", "stderr", "initial");

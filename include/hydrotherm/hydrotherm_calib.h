@@ -48,6 +48,16 @@ typedef struct ht_calib_options {
   double xtol, gtol, ftol; /* gsl_multifit_nlinear_test tolerances       */
   ht_calib_progress_fn progress;
   void* user;
+  /* 1: run every group of every evaluation (no reuse of a run whose inputs
+   * did not change, no skipping of the groups a parameter cannot reach);
+   * the fit is the same bit for bit, only slower (for tests and benches) */
+  int no_skip;
+  /* 1: the final Jacobian in the physical parameters by its own runs, as
+   * before; 0 (default): its columns from the solver's last Jacobian (at the
+   * same point, a forward difference in each parameter with the step the
+   * solver's variable took), and runs only for a column whose step there was
+   * below a tenth of the physical one (a parameter at a bound) */
+  int final_runs;
 } ht_calib_options;
 void ht_calib_options_default(ht_calib_options* o);
 
@@ -94,6 +104,9 @@ typedef struct ht_calib_summary {
   long outside;       /* runs with a parameter outside its bounds (0)       */
   int near_singular;  /* J^T W J near singular                             */
   double wall_s;      /* wall time of the fit                               */
+  long runs_reused;   /* group results taken from a run with the same inputs
+                         (not counted in runs)                              */
+  double cpu_s;       /* CPU time of the process during the fit (user + sys) */
 } ht_calib_summary;
 int ht_calib_get_summary(const ht_calib* c, ht_calib_summary* s);
 

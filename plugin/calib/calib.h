@@ -73,6 +73,14 @@ struct ht_calib {
   ht_calib_summary sum;
   char errmsg[6144];
   pthread_mutex_t mu;  /* counters and eval ranges while runs go on */
+  /* run accounting and reuse (fit.c) */
+  unsigned char* reach; /* ng x np: 0 where parameter j cannot change group g's
+                           results (reach_of); 1 elsewhere                  */
+  double* gcost;        /* per group: CPU s of its last run (longest first) */
+  double* gcpu;         /* per group: CPU s of all its runs                 */
+  long* gruns;          /* per group: its runs                              */
+  long ph_evals[4], ph_runs[4], ph_reused[4]; /* per phase (fit.c: PH_*)     */
+  double ph_cpu[4];
 };
 
 /* fit.c: runs the group's scenario with parameter values p (np), writes the

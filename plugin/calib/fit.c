@@ -20,6 +20,16 @@
  * tasks on `jobs` threads of the studies' pool (ht_pool_run), each with its
  * own configuration clone and world (worlds share nothing, so a result does
  * not depend on the thread).
+ *
+ * A run is a deterministic function of its group and the parameter values
+ * that reach it, so a run whose inputs did not change is not repeated: each
+ * group's result is kept under the values of the parameters that can reach it
+ * (reach_of: k_ram cannot reach a run without ram air), and a task whose key
+ * is kept (the base point of a Jacobian, its columns for a parameter that
+ * cannot reach the group, the final base point) takes the kept values instead
+ * of a run: the same numbers bit for bit (options.no_skip runs them all; a
+ * test compares).  The runs of a batch go to the threads longest first (each
+ * group's last CPU time).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "calib.h"
@@ -34,15 +44,34 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
+#include "config.h" /* the keys (K_V_RAM) and the input schedules of a group's configuration */
 #include "hydrotherm/hydrotherm_control.h"
 #include "hydrotherm/hydrotherm_studies.h"
+
+/* phases of the fit, for the run accounting */
+enum { PH_START, PH_TRIAL, PH_JAC, PH_FINAL, PH_N };
+static const char* const k_phase[PH_N] = {"start", "trial", "jacobian", "final"};
 
 static double now_s(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double thread_cpu_s(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double process_cpu_s(void) {
+  struct rusage u;
+  if (getrusage(RUSAGE_SELF, &u) != 0) return 0.0;
+  return (double)u.ru_utime.tv_sec + 1e-6 * (double)u.ru_utime.tv_usec +
+         (double)u.ru_stime.tv_sec + 1e-6 * (double)u.ru_stime.tv_usec;
 }
 
 /*-------------------------------------------------------- the transform */
@@ -68,6 +97,8 @@ typedef struct collect {
   ht_calib* c;
   int g;
   double* model;
+  int* mi;        /* the group's measurements that read a signal  */
+  int nmi;
   int* sig;       /* per measurement: signal index in the world (-1: none) */
   int* k;         /* per measurement: next sample of a series              */
   double* acc;    /* per measurement: sum / min / max                      */
@@ -81,9 +112,9 @@ static int on_sample(ht_world* w, void* user) {
   collect* s = user;
   const ht_calib* c = s->c;
   const double t = ht_world_time(w);
-  for (int i = 0; i < c->nm; ++i) {
+  for (int q = 0; q < s->nmi; ++q) {
+    const int i = s->mi[q];
     const meas* m = &c->m[i];
-    if (m->group != s->g || s->sig[i] < 0) continue;
     const double v = ht_world_signal(w, s->sig[i]);
     switch (m->kind) {
     case M_MEAN:
@@ -218,7 +249,8 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   s.acc = calloc((size_t)nm, sizeof *s.acc);
   s.cnt = calloc((size_t)nm, sizeof *s.cnt);
   s.vprev = calloc((size_t)nm, sizeof *s.vprev);
-  if (rc == HT_OK && (!s.sig || !s.k || !s.acc || !s.cnt || !s.vprev)) {
+  s.mi = calloc((size_t)nm, sizeof *s.mi);
+  if (rc == HT_OK && (!s.sig || !s.k || !s.acc || !s.cnt || !s.vprev || !s.mi)) {
     snprintf(err, errlen, "out of memory");
     rc = HT_ENOMEM;
   }
@@ -232,6 +264,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
                c->path, m->sig_line, m->name, m->signal);
       rc = HT_EINVAL;
     }
+    if (rc == HT_OK) s.mi[s.nmi++] = i;
   }
   if (rc == HT_OK) {
     rc = ht_world_run(w, duration, on_sample, &s);
@@ -266,7 +299,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
       rc = HT_ESOLVER;
     }
   }
-  free(s.sig), free(s.k), free(s.acc), free(s.cnt), free(s.vprev);
+  free(s.sig), free(s.k), free(s.acc), free(s.cnt), free(s.vprev), free(s.mi);
   ht_world_free(&w);
   ht_controller_free(&law);
   return rc;
@@ -278,6 +311,10 @@ typedef struct task {
   const double* p; /* parameter values                          */
   int g;           /* group                                     */
   double* model;   /* residual-sized model vector                */
+  double key[HT_CALIB_MAX_PARAMS]; /* the values that reach the group */
+  int from;        /* -1: run; else a kept result (cache index) */
+  int dup;         /* -1; else an earlier task of the batch with the same key */
+  double cpu;      /* CPU s of its run                          */
   int rc;
   char err[1024];
 } task;
@@ -285,45 +322,100 @@ typedef struct task {
 typedef struct tctx {
   ht_calib* c;
   task* t;
+  const int* order; /* the tasks to run, longest first */
+  long n, next;
 } tctx;
 
 static void work(long i, void* user) {
   tctx* T = user;
   task* t = &T->t[i];
+  const double c0 = thread_cpu_s();
   t->rc = ht_calib_run_group(T->c, t->g, t->p, t->model, t->err, sizeof t->err);
+  t->cpu = thread_cpu_s() - c0;
 }
 
-/* Runs the tasks on up to jobs threads (the studies' worker pool,
- * ht_pool_run); HT_OK or the first failing task's code. */
-static int run_tasks(ht_calib* c, task* t, int n, int jobs) {
-  tctx T = {c, t};
-  const ht_pool_ops ops = {.work = work};
+static long next_task(void* user) { /* under the pool's lock */
+  tctx* T = user;
+  return T->next < T->n ? T->order[T->next++] : -1;
+}
+
+/* Runs the tasks order[0..n-1] on up to jobs threads (the studies' worker
+ * pool, ht_pool_run), handed out in that order; HT_OK or the first failing
+ * task's code. */
+static int run_tasks(ht_calib* c, task* t, const int* order, int n, int jobs) {
+  if (n == 0) return HT_OK;
+  tctx T = {c, t, order, n, 0};
+  const ht_pool_ops ops = {.work = work, .next = next_task};
   if (ht_pool_run(n, jobs < n ? jobs : n, &ops, &T) < 0) {
     snprintf(c->errmsg, sizeof c->errmsg, "out of memory");
     return HT_ENOMEM;
   }
-  for (int i = 0; i < n; ++i)
-    if (t[i].rc != HT_OK) {
+  for (int k = 0; k < n; ++k) {
+    const task* ti = &t[order[k]];
+    if (ti->rc != HT_OK) {
       /* the message and the parameter values it ran with */
-      size_t len = (size_t)snprintf(c->errmsg, sizeof c->errmsg, "%s (with", t[i].err);
+      size_t len = (size_t)snprintf(c->errmsg, sizeof c->errmsg, "%s (with", ti->err);
       for (int j = 0; j < c->np && len < sizeof c->errmsg; ++j)
         len += (size_t)snprintf(c->errmsg + len, sizeof c->errmsg - len, " %s=%.6g", c->p[j].name,
-                                t[i].p[j]);
+                                ti->p[j]);
       if (len < sizeof c->errmsg) snprintf(c->errmsg + len, sizeof c->errmsg - len, ")");
-      return t[i].rc;
+      return ti->rc;
     }
+  }
   return HT_OK;
+}
+
+/*------------------------------------------------ what reaches a group */
+
+/* 0 where parameter j provably cannot change a run of group g, bit for bit:
+ * k_ram enters the model only as (1 - ram_loss) * v_ram in th_air_speed
+ * (thermal/th_thermal.c; ram_loss = 1 - k_ram, plugin/rig/bench.c), and a
+ * finite number times a zero ram speed is a zero that leaves the sum
+ * k_v w + 0 as it is; so where the group's ram-air input is zero at t = 0 and
+ * at every step of its schedule (and v_ram_ms itself is not fitted, which
+ * would move it), no value of k_ram changes anything.  A lag group's
+ * configuration differs from g->cfg only by the lag's set-up, which sets no
+ * ram air.  1 everywhere else. */
+static int reach_of(const ht_calib* c, int g, int j) {
+  if (strcmp(c->p[j].name, "k_ram") != 0) return 1;
+  for (int k = 0; k < c->np; ++k)
+    if (!strcmp(c->p[k].name, "v_ram_ms")) return 1;
+  const ht_config* cfg = c->g[g].cfg;
+  if (cfg->v[K_V_RAM] != 0.0) return 1;
+  const ht_schedule* s = &cfg->sched[HT_IN_V_RAM];
+  for (int k = 0; k < s->n; ++k)
+    if (s->step[k].value != 0.0) return 1;
+  return 0;
 }
 
 /*------------------------------------------------------------- the fit */
 
+/* A kept result: group g's model values (its entries of a residual-sized
+ * vector, packed in measurement order) for the parameter values key (those
+ * that reach it; 0 elsewhere). */
+typedef struct kept {
+  int g;
+  double key[HT_CALIB_MAX_PARAMS];
+  double* model;
+} kept;
+
 typedef struct fitctx {
   ht_calib* c;
   int jobs;
+  int no_skip;
   int failed;   /* a run failed inside the solver: its code */
   double xlast[HT_CALIB_MAX_PARAMS]; /* the last point f was run at ... */
   double* flast;                     /* ... and its weighted residuals   */
   int have_last;
+  kept* kept;                        /* results by group and inputs      */
+  int nkept;
+  /* the solver's last Jacobian: at xjac, weighted residual differences
+   * D (nres x np, column j: r(p + dp_j e_j) - r(p)) and the steps dp (in
+   * the physical parameters) */
+  int have_jac;
+  double xjac[HT_CALIB_MAX_PARAMS];
+  double dp[HT_CALIB_MAX_PARAMS];
+  double* D;
 } fitctx;
 
 static void weighted(const ht_calib* c, const double* model, double* r) {
@@ -334,17 +426,126 @@ static void weighted(const ht_calib* c, const double* model, double* r) {
   }
 }
 
-/* Model values at the parameter vectors P[0..nv-1] (each np long) into
- * M[v * nres ...]: nv * ng runs in parallel. */
-static int eval_many(fitctx* F, const double* P, int nv, double* M) {
+/* Copies group g's entries of a residual-sized model vector. */
+static void copy_group(const ht_calib* c, int g, double* dst, const double* src) {
+  for (int i = 0; i < c->nm; ++i)
+    if (c->m[i].group == g) memcpy(dst + c->m[i].off, src + c->m[i].off, (size_t)c->m[i].n * sizeof *dst);
+}
+
+/* Group g's entries packed (pack = 1: from the residual-sized v into p) or
+ * unpacked (0: from p into v). */
+static size_t pack_group(const ht_calib* c, int g, double* v, double* p, int pack) {
+  size_t k = 0;
+  for (int i = 0; i < c->nm; ++i)
+    if (c->m[i].group == g) {
+      const size_t n = (size_t)c->m[i].n;
+      if (p) memcpy(pack ? p + k : v + c->m[i].off, pack ? v + c->m[i].off : p + k, n * sizeof *v);
+      k += n;
+    }
+  return k;
+}
+
+static int find_kept(const fitctx* F, int g, const double* key) {
+  for (int k = F->nkept - 1; k >= 0; --k)
+    if (F->kept[k].g == g && !memcmp(F->kept[k].key, key, (size_t)F->c->np * sizeof *key)) return k;
+  return -1;
+}
+
+/* Keeps a run's result; the oldest half goes when (np + 32) ng are kept (a
+ * result not found only costs its run again). */
+static int keep(fitctx* F, int g, const double* key, double* model) {
   ht_calib* c = F->c;
-  task* t = calloc((size_t)(nv * c->ng), sizeof *t);
-  if (!t) return HT_ENOMEM;
+  const int cap = (c->np + 32) * c->ng;
+  if (F->nkept == cap) {
+    const int drop = cap / 2;
+    for (int k = 0; k < drop; ++k) free(F->kept[k].model);
+    memmove(F->kept, F->kept + drop, (size_t)(F->nkept - drop) * sizeof *F->kept);
+    F->nkept -= drop;
+  }
+  if (!F->kept) {
+    F->kept = malloc((size_t)cap * sizeof *F->kept);
+    if (!F->kept) return HT_ENOMEM;
+  }
+  kept* k = &F->kept[F->nkept];
+  const size_t n = pack_group(c, g, model, NULL, 1);
+  k->model = malloc((n ? n : 1) * sizeof *k->model);
+  if (!k->model) return HT_ENOMEM;
+  k->g = g;
+  memcpy(k->key, key, (size_t)c->np * sizeof *key);
+  pack_group(c, g, model, k->model, 1);
+  F->nkept++;
+  return HT_OK;
+}
+
+static void free_kept(fitctx* F) {
+  for (int k = 0; k < F->nkept; ++k) free(F->kept[k].model);
+  free(F->kept);
+  F->kept = NULL;
+  F->nkept = 0;
+}
+
+/* Model values at the parameter vectors P[0..nv-1] (each np long) into
+ * M[v * nres ...]: the nv * ng group results, the ones not kept run in
+ * parallel, longest first. */
+static int eval_many(fitctx* F, const double* P, int nv, double* M, int phase) {
+  ht_calib* c = F->c;
+  const int n = nv * c->ng, np = c->np;
+  task* t = calloc((size_t)n, sizeof *t);
+  int* order = malloc((size_t)(n ? n : 1) * sizeof *order);
+  if (!t || !order) {
+    free(t), free(order);
+    return HT_ENOMEM;
+  }
+  int nrun = 0;
   for (int v = 0; v < nv; ++v)
-    for (int g = 0; g < c->ng; ++g)
-      t[v * c->ng + g] = (task){.p = P + (size_t)v * c->np, .g = g, .model = M + (size_t)v * c->nres};
-  const int rc = run_tasks(c, t, nv * c->ng, F->jobs);
-  free(t);
+    for (int g = 0; g < c->ng; ++g) {
+      const int i = v * c->ng + g;
+      t[i].p = P + (size_t)v * np;
+      t[i].g = g;
+      t[i].model = M + (size_t)v * c->nres;
+      t[i].from = t[i].dup = -1;
+      for (int j = 0; j < np; ++j) t[i].key[j] = c->reach[g * np + j] ? t[i].p[j] : 0.0;
+      if (!F->no_skip) {
+        t[i].from = find_kept(F, g, t[i].key);
+        if (t[i].from >= 0) { /* now: keep() below may move the kept results */
+          pack_group(c, g, t[i].model, F->kept[t[i].from].model, 0);
+          c->ph_reused[phase]++;
+          c->sum.runs_reused++;
+        }
+        for (int e = g; t[i].from < 0 && e < i; e += c->ng) /* the same group earlier in the batch */
+          if (t[e].from < 0 && t[e].dup < 0 && !memcmp(t[e].key, t[i].key, (size_t)np * sizeof *t[i].key))
+            t[i].dup = e;
+      }
+      if (t[i].from < 0 && t[i].dup < 0) order[nrun++] = i;
+    }
+  /* longest first (each group's last run; ties in task order) */
+  for (int a = 1; a < nrun; ++a) {
+    const int x = order[a];
+    int b = a;
+    while (b > 0 && c->gcost[t[order[b - 1]].g] < c->gcost[t[x].g]) {
+      order[b] = order[b - 1];
+      --b;
+    }
+    order[b] = x;
+  }
+  int rc = run_tasks(c, t, order, nrun, F->jobs);
+  for (int k = 0; rc == HT_OK && k < nrun; ++k) {
+    const task* ti = &t[order[k]];
+    c->ph_runs[phase]++;
+    c->ph_cpu[phase] += ti->cpu;
+    c->gcost[ti->g] = ti->cpu;
+    c->gcpu[ti->g] += ti->cpu;
+    c->gruns[ti->g]++;
+    if (!F->no_skip) rc = keep(F, ti->g, ti->key, ti->model);
+  }
+  for (int i = 0; rc == HT_OK && i < n; ++i)
+    if (t[i].dup >= 0) {
+      copy_group(c, t[i].g, t[i].model, t[t[i].dup].model);
+      c->ph_reused[phase]++;
+      c->sum.runs_reused++;
+    }
+  free(t), free(order);
+  c->ph_evals[phase] += nv;
   pthread_mutex_lock(&c->mu);
   c->sum.evaluations += nv;
   pthread_mutex_unlock(&c->mu);
@@ -368,7 +569,7 @@ static int f_cb(const gsl_vector* x, void* user, gsl_vector* f) {
   params_of(c, x, p);
   double* model = malloc((size_t)c->nres * sizeof *model);
   if (!model) return GSL_ENOMEM;
-  const int rc = eval_many(F, p, 1, model);
+  const int rc = eval_many(F, p, 1, model, PH_TRIAL);
   if (rc == HT_OK) {
     weighted(c, model, f->data);
     /* GSL asks for the Jacobian at the point it accepted, which is the last
@@ -388,7 +589,8 @@ static int f_cb(const gsl_vector* x, void* user, gsl_vector* f) {
 }
 
 /* Forward differences in x: the columns' runs in parallel (and f at x when
- * it is not the point f was last run at). */
+ * it is not the point f was last run at).  Kept: the differences of the
+ * weighted residuals and the physical steps, for the final Jacobian. */
 static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
   fitctx* F = user;
   ht_calib* c = F->c;
@@ -413,8 +615,9 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
         }
         P[(size_t)v * np + j] = p_of_x(&c->p[j], xj);
       }
-    rc = eval_many(F, P + (size_t)v0 * np, np + 1 - v0, M + (size_t)v0 * m);
+    rc = eval_many(F, P + (size_t)v0 * np, np + 1 - v0, M + (size_t)v0 * m, PH_JAC);
   }
+  F->have_jac = 0;
   if (rc == HT_OK) {
     if (reuse)
       memcpy(r0, F->flast, (size_t)m * sizeof *r0);
@@ -422,8 +625,15 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
       weighted(c, M, r0);
     for (int j = 0; j < np; ++j) {
       weighted(c, M + (size_t)(j + 1) * m, r1);
-      for (int i = 0; i < m; ++i) gsl_matrix_set(J, (size_t)i, (size_t)j, (r1[i] - r0[i]) / h[j]);
+      for (int i = 0; i < m; ++i) {
+        const double d = r1[i] - r0[i];
+        gsl_matrix_set(J, (size_t)i, (size_t)j, d / h[j]);
+        if (F->D) F->D[(size_t)i * np + j] = d;
+      }
+      F->dp[j] = P[(size_t)(j + 1) * np + j] - P[j];
+      F->xjac[j] = gsl_vector_get(x, (size_t)j);
     }
+    F->have_jac = F->D != NULL;
   }
   free(P), free(M), free(r0), free(r1);
   if (rc != HT_OK) {
@@ -433,9 +643,14 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
   return GSL_SUCCESS;
 }
 
-/* The Jacobian of the weighted residuals in the physical parameters at p
- * (forward differences, stepping inwards from a bound). */
-static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */, double* model) {
+/* The Jacobian of the weighted residuals in the physical parameters at p =
+ * p(x): forward differences, stepping inwards from a bound.  Unless
+ * final_runs, a column comes from the solver's last Jacobian when that was
+ * at x and its physical step dp_j there is at least a tenth of this one's
+ * (then the column is (r(p + dp_j e_j) - r(p)) / dp_j, a forward difference
+ * in p_j with the step dp_j: no new runs); the other columns run. */
+static int jac_physical(fitctx* F, const double* p, const double* x, int final_runs,
+                        double* Jp /* nres x np */, double* model) {
   ht_calib* c = F->c;
   const int np = c->np, m = c->nres;
   double* P = malloc((size_t)(np + 1) * (size_t)np * sizeof *P);
@@ -443,25 +658,40 @@ static int jac_physical(fitctx* F, const double* p, double* Jp /* nres x np */, 
   double* r0 = malloc((size_t)m * sizeof *r0);
   double* r1 = malloc((size_t)m * sizeof *r1);
   double h[HT_CALIB_MAX_PARAMS];
+  int col[HT_CALIB_MAX_PARAMS]; /* the vector its column ran at; -1: from the solver's */
+  int merge = !final_runs && F->have_jac;
+  for (int j = 0; merge && j < np; ++j) merge = F->xjac[j] == x[j];
   int rc = (P && M && r0 && r1) ? HT_OK : HT_ENOMEM;
+  int nv = 1;
   if (rc == HT_OK) {
-    for (int v = 0; v <= np; ++v)
-      for (int j = 0; j < np; ++j) P[(size_t)v * np + j] = p[j];
+    for (int j = 0; j < np; ++j) P[j] = p[j];
     for (int j = 0; j < np; ++j) {
       const cparam* q = &c->p[j];
       double d = c->fd_step * (q->log_scale ? p[j] : fmin(q->hi - q->lo, fmax(fabs(p[j]), 1e-3 * (q->hi - q->lo))));
       if (p[j] + d > q->hi) d = -d;
       if (p[j] + d < q->lo) d = 0.5 * (q->hi - p[j]);
+      if (merge && fabs(F->dp[j]) >= 0.1 * fabs(d)) {
+        h[j] = F->dp[j];
+        col[j] = -1;
+        continue;
+      }
       h[j] = d;
-      P[(size_t)(j + 1) * np + j] = p[j] + d;
+      col[j] = nv;
+      for (int k = 0; k < np; ++k) P[(size_t)nv * np + k] = p[k];
+      P[(size_t)nv * np + j] = p[j] + d;
+      nv++;
     }
-    rc = eval_many(F, P, np + 1, M);
+    rc = eval_many(F, P, nv, M, PH_FINAL);
   }
   if (rc == HT_OK) {
     memcpy(model, M, (size_t)m * sizeof *model);
     weighted(c, M, r0);
     for (int j = 0; j < np; ++j) {
-      weighted(c, M + (size_t)(j + 1) * m, r1);
+      if (col[j] < 0) {
+        for (int i = 0; i < m; ++i) Jp[(size_t)i * np + j] = F->D[(size_t)i * np + j] / h[j];
+        continue;
+      }
+      weighted(c, M + (size_t)col[j] * m, r1);
       for (int i = 0; i < m; ++i) Jp[(size_t)i * np + j] = (r1[i] - r0[i]) / h[j];
     }
   }
@@ -591,38 +821,51 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   else
     ht_calib_options_default(&o);
   if (o.jobs < 1) o.jobs = 1;
-  const double wall0 = now_s();
-  const int np = c->np, m = c->nres;
+  const double wall0 = now_s(), cpu0 = process_cpu_s();
+  const int np = c->np, m = c->nres, ng = c->ng;
   memset(&c->sum, 0, sizeof c->sum);
+  memset(c->ph_evals, 0, sizeof c->ph_evals);
+  memset(c->ph_runs, 0, sizeof c->ph_runs);
+  memset(c->ph_reused, 0, sizeof c->ph_reused);
+  memset(c->ph_cpu, 0, sizeof c->ph_cpu);
   for (int j = 0; j < np; ++j) {
     c->p[j].eval_min = INFINITY;
     c->p[j].eval_max = -INFINITY;
   }
   free(c->r_init), free(c->r_final), free(c->corr);
+  free(c->reach), free(c->gcost), free(c->gcpu), free(c->gruns);
   c->r_init = malloc((size_t)m * sizeof *c->r_init);
   c->r_final = malloc((size_t)m * sizeof *c->r_final);
   c->corr = malloc((size_t)np * (size_t)np * sizeof *c->corr);
+  c->reach = malloc((size_t)(ng * np) * sizeof *c->reach);
+  c->gcost = calloc((size_t)ng, sizeof *c->gcost);
+  c->gcpu = calloc((size_t)ng, sizeof *c->gcpu);
+  c->gruns = calloc((size_t)ng, sizeof *c->gruns);
   double* Jp = malloc((size_t)m * (size_t)np * sizeof *Jp);
-  if (!c->r_init || !c->r_final || !c->corr || !Jp) {
-    free(Jp);
+  double* w0 = malloc((size_t)m * sizeof *w0);
+  fitctx F = {.c = c, .jobs = o.jobs, .no_skip = o.no_skip};
+  F.D = malloc((size_t)m * (size_t)np * sizeof *F.D);
+  gsl_multifit_nlinear_workspace* W = NULL;
+  gsl_vector* x = NULL;
+  int rc = HT_OK;
+  if (!c->r_init || !c->r_final || !c->corr || !c->reach || !c->gcost || !c->gcpu || !c->gruns ||
+      !Jp || !w0 || !F.D) {
     snprintf(c->errmsg, sizeof c->errmsg, "out of memory");
-    return HT_ENOMEM;
+    rc = HT_ENOMEM;
+    goto out;
   }
-  fitctx F = {.c = c, .jobs = o.jobs};
+  for (int g = 0; g < ng; ++g) {
+    for (int j = 0; j < np; ++j) c->reach[g * np + j] = (unsigned char)(o.no_skip || reach_of(c, g, j));
+    /* the first batch's order: longer simulated runs first */
+    double d = 0;
+    ht_config_get(c->g[g].cfg, "duration_s", &d);
+    c->gcost[g] = c->g[g].lag ? 0.0 : c->g[g].full ? d : fmin(d, c->g[g].t_stop);
+  }
   double p0[HT_CALIB_MAX_PARAMS];
   /* the start as the solver's variables represent it (to the last bit) */
   for (int j = 0; j < np; ++j) p0[j] = p_of_x(&c->p[j], x_of_p(&c->p[j], c->p[j].initial));
   /* the start: its model values (and a clear message if a run fails) */
-  int rc = eval_many(&F, p0, 1, c->r_init);
-  if (rc != HT_OK) {
-    free(Jp);
-    return rc;
-  }
-  double* w0 = malloc((size_t)m * sizeof *w0);
-  if (!w0) {
-    free(Jp);
-    return HT_ENOMEM;
-  }
+  if ((rc = eval_many(&F, p0, 1, c->r_init, PH_START)) != HT_OK) goto out;
   weighted(c, c->r_init, w0);
   c->sum.cost_initial = sumsq(w0, m);
   if (o.progress) o.progress(c, 0, c->sum.cost_initial, o.user);
@@ -630,16 +873,13 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   gsl_set_error_handler_off();
   gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
   fp.trs = o.geodesic ? gsl_multifit_nlinear_trs_lmaccel : gsl_multifit_nlinear_trs_lm;
-  gsl_multifit_nlinear_workspace* W =
-      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, (size_t)m, (size_t)np);
-  gsl_vector* x = gsl_vector_alloc((size_t)np);
+  W = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, (size_t)m, (size_t)np);
+  x = gsl_vector_alloc((size_t)np);
   F.flast = w0; /* the start's residuals: GSL's first f is there */
+  w0 = NULL;
   if (!W || !x) {
-    if (W) gsl_multifit_nlinear_free(W);
-    if (x) gsl_vector_free(x);
-    free(F.flast);
-    free(Jp);
-    return HT_ENOMEM;
+    rc = HT_ENOMEM;
+    goto out;
   }
   for (int j = 0; j < np; ++j) {
     gsl_vector_set(x, (size_t)j, x_of_p(&c->p[j], c->p[j].initial));
@@ -683,40 +923,35 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
     rc = F.failed ? F.failed : HT_ESOLVER;
     if (!F.failed)
       snprintf(c->errmsg, sizeof c->errmsg, "%s: the solver stopped: %s", c->path, gsl_strerror(st));
-    gsl_multifit_nlinear_free(W);
-    gsl_vector_free(x);
-    free(Jp);
-    free(F.flast);
-    return rc;
+    goto out;
   }
-  free(F.flast);
-  F.flast = NULL;
   c->sum.iterations = iter;
-  double p[HT_CALIB_MAX_PARAMS];
-  params_of(c, gsl_multifit_nlinear_position(W), p);
-  gsl_multifit_nlinear_free(W);
-  gsl_vector_free(x);
+  double p[HT_CALIB_MAX_PARAMS], xf[HT_CALIB_MAX_PARAMS];
+  const gsl_vector* pos = gsl_multifit_nlinear_position(W);
+  for (int j = 0; j < np; ++j) xf[j] = gsl_vector_get(pos, (size_t)j);
+  params_of(c, pos, p);
   for (int j = 0; j < np; ++j) c->p[j].value = p[j];
   /* the end: model values and the Jacobian in the parameters (one batch) */
-  rc = jac_physical(&F, p, Jp, c->r_final);
-  if (rc != HT_OK) {
-    free(Jp);
-    return rc;
-  }
+  if ((rc = jac_physical(&F, p, xf, o.final_runs, Jp, c->r_final)) != HT_OK) goto out;
   double* wf = malloc((size_t)m * sizeof *wf);
   if (!wf) {
-    free(Jp);
-    return HT_ENOMEM;
+    rc = HT_ENOMEM;
+    goto out;
   }
   weighted(c, c->r_final, wf);
   c->sum.cost_final = sumsq(wf, m);
   free(wf);
   c->sum.chi2_reduced = m > np ? c->sum.cost_final / (m - np) : NAN;
   covariance(c, Jp, m > np ? c->sum.chi2_reduced : 1.0);
-  free(Jp);
   c->sum.wall_s = now_s() - wall0;
+  c->sum.cpu_s = process_cpu_s() - cpu0;
   c->fitted = 1;
-  return HT_OK;
+out:
+  if (W) gsl_multifit_nlinear_free(W);
+  if (x) gsl_vector_free(x);
+  free(F.flast), free(F.D), free(w0), free(Jp);
+  free_kept(&F);
+  return rc;
 }
 
 /*------------------------------------------------------------ accessors */
@@ -885,7 +1120,35 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
           c->sum.evaluations, c->sum.runs, c->sum.iterations, c->sum.outside,
           c->sum.near_singular ? "true" : "false");
   jnum(f, c->sum.wall_s);
-  fputs(",\n  \"correlation\": {\"names\": [", f);
+  fprintf(f, ",\n  \"cpu_s\": ");
+  jnum(f, c->sum.cpu_s);
+  fprintf(f, ",\n  \"runs_reused\": %ld,\n  \"phases\": {", c->sum.runs_reused);
+  for (int k = 0; k < PH_N; ++k) {
+    fprintf(f, "%s\n    \"%s\": {\"evaluations\": %ld, \"runs\": %ld, \"reused\": %ld, \"run_cpu_s\": ",
+            k ? "," : "", k_phase[k], c->ph_evals[k], c->ph_runs[k], c->ph_reused[k]);
+    jnum(f, c->ph_cpu[k]);
+    fputs("}", f);
+  }
+  fputs("\n  },\n  \"groups\": [", f);
+  for (int g = 0; g < c->ng; ++g) {
+    const rgroup* gr = &c->g[g];
+    char what[160];
+    snprintf(what, sizeof what, "lag_s %s", gr->pump ? "pump" : "fan");
+    fprintf(f, "%s\n    {\"scenario\": ", g ? "," : "");
+    jstr(f, gr->lag ? what : gr->scenario[0] ? gr->scenario : "built-in Test 1");
+    fputs(", \"set\": ", f);
+    jstr(f, gr->sets);
+    fputs(", \"unreached\": [", f);
+    for (int j = 0, n = 0; j < c->np; ++j)
+      if (c->reach && !c->reach[g * c->np + j]) {
+        if (n++) fputs(", ", f);
+        jstr(f, c->p[j].name);
+      }
+    fprintf(f, "], \"runs\": %ld, \"run_cpu_s\": ", c->gruns ? c->gruns[g] : 0L);
+    jnum(f, c->gcpu ? c->gcpu[g] : NAN);
+    fputs("}", f);
+  }
+  fputs("\n  ],\n  \"correlation\": {\"names\": [", f);
   for (int j = 0; j < c->np; ++j) {
     if (j) fputs(", ", f);
     jstr(f, c->p[j].name);

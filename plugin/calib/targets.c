@@ -633,6 +633,7 @@ void ht_calib_free(ht_calib** cp) {
   free(c->r_init);
   free(c->r_final);
   free(c->corr);
+  free(c->reach), free(c->gcost), free(c->gcpu), free(c->gruns);
   pthread_mutex_destroy(&c->mu);
   free(c);
   *cp = NULL;
