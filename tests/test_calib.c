@@ -20,7 +20,14 @@
  *     ess_K, emax_K, pavg_W) equal the same quantities taken from a run of
  *     the world here;
  *   - bad targets files: one line "FILE:LINE: key ..." and HT_EPARSE (HT_EFILE
- *     for a file it names that cannot be read).
+ *     for a file it names that cannot be read);
+ *   - reuse: a fit that reuses the runs whose inputs did not change (and skips
+ *     k_ram where there is no ram air) is, bit for bit, the fit that runs
+ *     everything (--no-skip), with fewer runs; k_ram reaches a run whose ram
+ *     air starts after t = 0 or is set by set: (a column skipped there would
+ *     make it "no effect" and change the fit); a run without ram air is the
+ *     same bit for bit for any k_ram; the final Jacobian from the solver's
+ *     last one ends at the same values bit for bit, its standard errors close.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <setjmp.h>
@@ -468,6 +475,147 @@ static void test_fixed(void** state) {
   ht_calib_free(&c);
 }
 
+/* T_engine_K at every sample of a scenario of g_dir with k_ram = k (n at most). */
+static int engine_series(const char* scen, double k, double* out, int n) {
+  char p[512], err[512];
+  snprintf(p, sizeof p, "%s/%s", g_dir, scen);
+  ht_config* c = ht_config_create();
+  if (ht_config_load_yaml(c, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(c, "k_ram", k);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  int i = 0;
+  while (i < n && ht_world_time(w) < key(c, "duration_s") - 1e-9) {
+    assert_int_equal(ht_world_step(w), HT_OK);
+    out[i++] = sig(w, "T_engine_K");
+  }
+  ht_world_free(&w);
+  ht_config_free(&c);
+  return i;
+}
+
+static ht_calib* fit_with(const char* path, int no_skip, int final_runs) {
+  char err[1024];
+  ht_calib* c = NULL;
+  if (ht_calib_load(path, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.jobs = 2;
+  o.no_skip = no_skip;
+  o.final_runs = final_runs;
+  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+  return c;
+}
+
+static void test_reuse(void** state) {
+  (void)state;
+  /* ram air only after t = 0: 10 m/s from 150 s to 300 s */
+  write_file("ram.yaml",
+             "name: ram\nduration_s: 400\nperiod_s: 0.1\ncontrol: open_loop\nu_fan0_V: 6\n"
+             "u_pump0_V: 6\nQ_in_W: 12000\nT_engine0_K: 330\nT_radiator0_K: 325\nv_ram_ms: 0\n"
+             "k_v_m_per_rad: 0.04\nC_engine_JK: 80000\nk_ram: 0.4\n"
+             "ram_air:\n  - {t_on_s: 150, t_off_s: 300, v_ms: 10}\n");
+  /* the structural fact the skipping rests on: without ram air k_ram changes
+   * nothing, bit for bit; with it, it does */
+  static double a[4001], b[4001];
+  const int na = engine_series("syn.yaml", 0.1, a, 4001), nb = engine_series("syn.yaml", 0.9, b, 4001);
+  assert_int_equal(na, 4000);
+  assert_int_equal(na, nb);
+  assert_memory_equal(a, b, (size_t)na * sizeof *a);
+  engine_series("ram.yaml", 0.1, a, 4001);
+  engine_series("ram.yaml", 0.9, b, 4001);
+  assert_memory_equal(a, b, 1500 * sizeof *a); /* before the ram air */
+  assert_true(fabs(a[2000] - b[2000]) > 1e-3);
+
+  /* data of the ram scenario (k_ram 0.4) */
+  char p[512];
+  snprintf(p, sizeof p, "%s/ram.csv", g_dir);
+  FILE* f = fopen(p, "w");
+  assert_non_null(f);
+  fputs("t_s,T_engine_K\n", f);
+  engine_series("ram.yaml", 0.4, a, 4001);
+  for (int i = 49; i < 4000; i += 50) fprintf(f, "%.10g,%.6f\n", 0.1 * (i + 1), a[i] + NOISE_K * gauss());
+  fclose(f);
+  write_file("reuse.yaml",
+             "parameters:\n"
+             "  k_v_m_per_rad: {lo: 0.005, hi: 0.2, initial: 0.052}\n"
+             "  k_ram: {lo: 0, hi: 1, initial: 0.7}\n"
+             "measurements:\n"
+             "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
+             "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n"
+             "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
+             "     set: {u_fan0_V: 0}}\n"
+             "  - {name: Te_ram, scenario: ram.yaml, series: ram.csv, signal: T_engine_K, sigma: 0.05}\n"
+             "  - {name: Te_set, scenario: syn.yaml, metric: mean, signal: T_engine_K, target: 320,\n"
+             "     sigma: 100, set: {v_ram_ms: 3}}\n");
+  snprintf(p, sizeof p, "%s/reuse.yaml", g_dir);
+  ht_calib* all = fit_with(p, 1, 1);   /* every run made, the final Jacobian by runs */
+  ht_calib* kept = fit_with(p, 0, 1);  /* reused, the final Jacobian by runs */
+  ht_calib* merged = fit_with(p, 0, 0); /* the default */
+  ht_calib_summary sa, sk, sm;
+  ht_calib_get_summary(all, &sa);
+  ht_calib_get_summary(kept, &sk);
+  ht_calib_get_summary(merged, &sm);
+  printf("  every run: %d iterations, %ld evaluations, %ld runs; reusing: %ld runs + %ld reused; "
+         "final Jacobian from the solver's: %ld runs + %ld reused\n",
+         sa.iterations, sa.evaluations, sa.runs, sk.runs, sk.runs_reused, sm.runs, sm.runs_reused);
+  /* the same fit, bit for bit */
+  assert_int_equal(sa.iterations, sk.iterations);
+  assert_int_equal(sa.evaluations, sk.evaluations);
+  assert_true(sa.cost_final == sk.cost_final && sa.cost_initial == sk.cost_initial);
+  for (int i = 0; i < 2; ++i) {
+    assert_true(param(all, i).value == param(kept, i).value);
+    assert_true(param(all, i).stderr_ == param(kept, i).stderr_);
+    assert_true(param(all, i).eval_min == param(kept, i).eval_min);
+    assert_true(param(all, i).eval_max == param(kept, i).eval_max);
+  }
+  assert_true(ht_calib_correlation(all, 0, 1) == ht_calib_correlation(kept, 0, 1));
+  for (int i = 0; i < ht_calib_residual_count(all); ++i) {
+    ht_calib_residual x, y;
+    ht_calib_residual_get(all, i, &x);
+    ht_calib_residual_get(kept, i, &y);
+    assert_true(x.initial == y.initial && x.final_ == y.final_);
+  }
+  /* the same tasks: each run or reused; fewer runs */
+  assert_int_equal(sa.runs_reused, 0);
+  assert_int_equal(sk.runs + sk.runs_reused, sa.runs);
+  assert_true(sk.runs_reused > 0 && sk.runs < sa.runs);
+  /* k_ram is fitted (a skipped column of the ram group would leave it with no
+   * effect: an infinite standard error) and recovered */
+  const ht_calib_param kr = param(kept, 1);
+  printf("  k_ram %.4g +- %.3g (truth 0.4)\n", kr.value, kr.stderr_);
+  assert_true(isfinite(kr.stderr_) && kr.stderr_ > 0 && fabs(kr.value - 0.4) < 2 * kr.stderr_);
+  /* which groups k_ram cannot reach: the two without ram air, not the one with
+   * ram air after t = 0, nor the one with v_ram_ms set */
+  char* out = NULL;
+  size_t len = 0;
+  f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_report(kept, f), HT_OK);
+  fclose(f);
+  int unreached = 0;
+  for (const char* q = out; (q = strstr(q, "\"unreached\": [\"k_ram\"]")); ++q) ++unreached;
+  assert_int_equal(unreached, 2);
+  assert_non_null(strstr(out, "\"phases\""));
+  free(out);
+  /* the final Jacobian from the solver's last one: the same values bit for
+   * bit (the solver's path is the same), standard errors within 5 %, fewer runs */
+  assert_int_equal(sm.evaluations + 2, sk.evaluations);
+  assert_true(sm.runs < sk.runs);
+  for (int i = 0; i < 2; ++i) {
+    const ht_calib_param x = param(kept, i), y = param(merged, i);
+    printf("  %s: stderr %.6g (final Jacobian by runs) %.6g (from the solver's)\n",
+           ht_calib_param_name(kept, i), x.stderr_, y.stderr_);
+    assert_true(x.value == y.value);
+    assert_true(fabs(y.stderr_ - x.stderr_) < 0.05 * x.stderr_);
+  }
+  assert_true(sm.cost_final == sk.cost_final);
+  ht_calib_free(&all);
+  ht_calib_free(&kept);
+  ht_calib_free(&merged);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_errors),
@@ -476,6 +624,7 @@ int main(void) {
       cmocka_unit_test(test_bounds),
       cmocka_unit_test(test_unidentifiable),
       cmocka_unit_test(test_fixed),
+      cmocka_unit_test(test_reuse),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }
