@@ -7,11 +7,14 @@
  * the start and the fitted model (--plot DIR).  Files go through
  * cli_file_open/commit (temporary name, renamed into place).
  */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "hydrotherm/hydrotherm_calib.h"
@@ -46,8 +49,12 @@ static const char k_epilog[] =
     "correlation exceeds 0.95 in magnitude, or that span a near-singular direction\n"
     "of J^T W J, are named as not identifiable apart.\n"
     "Example: hydrotherm calibrate examples/thesis/targets_servo.yaml --out bench.yaml\n"
+    "Ctrl-C (SIGINT) or SIGTERM: the fit stops after the iteration under way and\n"
+    "prints and writes (--out, --report, --plot) its best point so far, status\n"
+    "\"interrupted\"; a second signal quits at once.\n"
     "Exit status: 0 fitted (also at the iteration limit: the status says so), 1 a\n"
-    "run or the solver failed, 2 bad input (one line naming the file, line and key).\n";
+    "run or the solver failed, or interrupted (the files are written), 2 bad input\n"
+    "(one line naming the file, line and key).\n";
 
 static void progress(const ht_calib* c, int it, double cost, void* user) {
   (void)user;
@@ -60,6 +67,32 @@ static void progress(const ht_calib* c, int it, double cost, void* user) {
   ht_calib_summary s;
   ht_calib_get_summary(c, &s);
   fprintf(stderr, " (%ld evaluations, %ld runs)\n", s.evaluations, s.runs);
+}
+
+/* SIGINT/SIGTERM: the fit ends after the iteration under way, at its best
+ * point, and writes what it was asked to (status "interrupted"); the handler
+ * resets itself (SA_RESETHAND), so a second signal ends the program at once. */
+static volatile sig_atomic_t g_cal_stop = 0;
+static void on_cal_signal(int sig) {
+  (void)sig;
+  g_cal_stop = 1;
+  static const char msg[] =
+      "\ncalibrate: stopping after this iteration (the best point so far is kept; again to quit now)\n";
+  ssize_t w = write(2, msg, sizeof msg - 1);
+  (void)w;
+}
+static int cal_stop(void* user) {
+  (void)user;
+  return g_cal_stop != 0 || cli_interrupted();
+}
+static void install_cal_signals(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sigemptyset(&sa.sa_mask);
+  sa.sa_handler = on_cal_signal;
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
 }
 
 /* Writes through cli_file: fn(c, f). 0 ok. */
@@ -117,6 +150,11 @@ int cmd_calibrate(int argc, char** argv) {
        .hi = CLI_MAX_JOBS, .help = CLI_JOBS_HELP},
       {.name = "--max-iter", .kind = CLI_LONG, .target = &max_iter, .arg = "N", .lo = 1,
        .hi = 100000, .help = "solver iterations at most (default: 50)"},
+      {.name = "--cost-tol", .kind = CLI_NUM, .target = &o.cost_tol, .arg = "X", .lo = 0,
+       .hi = 1e9,
+       .help = "also stop when an iteration lowers the cost (chi-square) by less than X: the "
+               "step moved the parameters by about sqrt(X) standard errors; 0 = off (default: "
+               "0.001)"},
       {.name = "--geodesic", .kind = CLI_FLAG, .target = &o.geodesic,
        .help = "geodesic acceleration (default: off; docs/calibrate.md says when it pays)"},
       {.name = "--no-skip", .kind = CLI_FLAG, .target = &o.no_skip,
@@ -166,6 +204,8 @@ int cmd_calibrate(int argc, char** argv) {
     return CLI_BADINPUT;
   }
   o.progress = progress;
+  o.stop = cal_stop;
+  install_cal_signals();
   rc = ht_calib_fit(c, &o);
   if (rc != HT_OK) {
     cli_error("%s", ht_calib_errmsg(c));
@@ -230,6 +270,7 @@ int cmd_calibrate(int argc, char** argv) {
   if (report && write_with(report, c, ht_calib_write_report)) status = CLI_FAILED;
   else if (report) printf("wrote %s\n", report);
   if (plot && plot_series(c, plot)) status = CLI_FAILED;
+  if (g_cal_stop || cli_interrupted()) status = CLI_FAILED; /* written, but not a finished fit */
   ht_calib_free(&c);
   return status;
 }

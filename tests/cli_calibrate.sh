@@ -114,4 +114,21 @@ vt=$(awk '/^  V_t_pump_m3:/ { print $2 }' "$T/lag_fit.yaml")
 lag=$("$BIN" lag --actuator pump --set "V_t_pump_m3=$vt" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["lag_s"])')
 echo "(d) V_t_pump_m3 = $vt m^3 gives a pump lag of $lag s (target 0.08 s, from 0.223 s)"
 awk -v l="$lag" 'BEGIN { exit !(l > 0.0799 && l < 0.0801) }' || fail "(d) the fitted line volume gives $lag s"
+# ---- (e) Ctrl-C: the fit stops after the iteration under way and still writes
+# its best point (status "interrupted", exit 1); without the handler the
+# program's own SIGINT flag was never read and the fit ran to its end
+"$BIN" calibrate "$T/targets.yaml" --cost-tol 0 --max-iter 200 --out "$T/int.yaml" --report "$T/int.json" \
+  --jobs 1 >"$T/int.out" 2>"$T/int.err" &
+CP=$!
+for _ in $(seq 1 600); do grep -q "^calibrate: iteration 0 " "$T/int.err" && break; sleep 0.1; done
+kill -INT $CP
+wait $CP
+rc=$?
+cat "$T/int.err" | tail -2
+[ "$rc" -eq 1 ] || fail "(e) interrupted calibrate: exit $rc, expected 1"
+grep -q "interrupted (not converged) after" "$T/int.out" || { cat "$T/int.out"; fail "(e) no interrupted status"; }
+grep -q "^  C_engine_JK: " "$T/int.yaml" || fail "(e) no overlay written"
+python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert 'interrupted' in r['status'], r['status']" \
+  "$T/int.json" || fail "(e) report"
+echo "(e) $(head -1 "$T/int.out")"
 echo "PASS: calibrate"

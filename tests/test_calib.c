@@ -616,6 +616,77 @@ static void test_reuse(void** state) {
   ht_calib_free(&merged);
 }
 
+
+/* The cost test and the stop callback end a fit early, at a point the full fit
+ * would also have passed through: the same first iteration bit for bit. */
+static int stop_now(void* user) {
+  ++*(int*)user;
+  return 1;
+}
+static void test_cost_tol_and_stop(void** state) {
+  (void)state;
+  const char* params =
+      "  k_v_m_per_rad: {lo: 0.005, hi: 0.2, initial: 0.052}\n"
+      "  C_engine_JK: {lo: 20000, hi: 400000, log: true, initial: 56000}\n";
+  ht_calib_options o;
+  ht_calib_summary s;
+  /* the reference: one iteration at most */
+  ht_calib* c1 = load("tol1.yaml", params);
+  ht_calib_options_default(&o);
+  assert_true(o.cost_tol == 1e-3);
+  o.max_iter = 1;
+  o.cost_tol = 0;
+  if (ht_calib_fit(c1, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c1));
+  /* a cost tolerance no iteration can beat: it stops after the first, there */
+  ht_calib* ct = load("tol2.yaml", params);
+  ht_calib_options_default(&o);
+  o.cost_tol = 1e12;
+  if (ht_calib_fit(ct, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(ct));
+  ht_calib_get_summary(ct, &s);
+  printf("  cost_tol 1e12: %s, %d iterations\n", ht_calib_status(ct), s.iterations);
+  assert_int_equal(s.iterations, 1);
+  assert_non_null(strstr(ht_calib_status(ct), "converged (cost change"));
+  /* a stop asked for at the first chance: the same point, status interrupted */
+  ht_calib* cs = load("tol3.yaml", params);
+  ht_calib_options_default(&o);
+  int calls = 0;
+  o.stop = stop_now;
+  o.user = &calls;
+  if (ht_calib_fit(cs, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(cs));
+  ht_calib_get_summary(cs, &s);
+  printf("  stop: %s, %d iterations, %d calls\n", ht_calib_status(cs), s.iterations, calls);
+  assert_int_equal(s.iterations, 1);
+  assert_int_equal(calls, 1);
+  assert_non_null(strstr(ht_calib_status(cs), "interrupted"));
+  for (int i = 0; i < 2; ++i) {
+    assert_true(param(ct, i).value == param(c1, i).value);
+    assert_true(param(cs, i).value == param(c1, i).value);
+    assert_true(isfinite(param(cs, i).stderr_)); /* the results are all there */
+  }
+  /* the default tolerance ends the synthetic recovery no farther from the full
+   * fit than a small fraction of a standard error */
+  ht_calib* cd = load("tol4.yaml", params);
+  ht_calib_options_default(&o);
+  if (ht_calib_fit(cd, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(cd));
+  ht_calib* c0 = load("tol5.yaml", params);
+  ht_calib_options_default(&o);
+  o.cost_tol = 0;
+  if (ht_calib_fit(c0, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c0));
+  ht_calib_summary sd, s0;
+  ht_calib_get_summary(cd, &sd);
+  ht_calib_get_summary(c0, &s0);
+  printf("  default: %s after %d; off: %s after %d\n", ht_calib_status(cd), sd.iterations,
+         ht_calib_status(c0), s0.iterations);
+  assert_true(sd.iterations <= s0.iterations);
+  for (int i = 0; i < 2; ++i)
+    assert_true(fabs(param(cd, i).value - param(c0, i).value) < 0.1 * param(c0, i).stderr_);
+  ht_calib_free(&c1);
+  ht_calib_free(&ct);
+  ht_calib_free(&cs);
+  ht_calib_free(&cd);
+  ht_calib_free(&c0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_errors),
@@ -625,6 +696,7 @@ int main(void) {
       cmocka_unit_test(test_unidentifiable),
       cmocka_unit_test(test_fixed),
       cmocka_unit_test(test_reuse),
+      cmocka_unit_test(test_cost_tol_and_stop),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

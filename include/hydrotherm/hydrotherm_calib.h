@@ -58,6 +58,14 @@ typedef struct ht_calib_options {
    * solver's variable took), and runs only for a column whose step there was
    * below a tenth of the physical one (a parameter at a bound) */
   int final_runs;
+  /* the fit also ends when an iteration lowers the cost (chi-square) by less
+   * than cost_tol: its step moved the parameters by about sqrt(cost_tol)
+   * standard errors (1e-3: 0.03); 0 turns the test off.  Default 1e-3. */
+  double cost_tol;
+  /* called after each iteration; nonzero ends the fit there, at the best point
+   * so far, with the status "interrupted" (the results are those of a fit
+   * stopped at the iteration limit).  NULL: never. */
+  int (*stop)(void* user);
 } ht_calib_options;
 void ht_calib_options_default(ht_calib_options* o);
 

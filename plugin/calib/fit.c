@@ -805,6 +805,7 @@ void ht_calib_options_default(ht_calib_options* o) {
   o->xtol = 1e-5;
   o->gtol = 1e-6;
   o->ftol = 1e-9;
+  o->cost_tol = 1e-3;
 }
 
 static double sumsq(const double* r, int n) {
@@ -891,6 +892,7 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   int st = gsl_multifit_nlinear_init(x, &fdf, W);
   snprintf(c->status, sizeof c->status, "iteration limit (%d)", o.max_iter);
   int iter = 0;
+  double chi2_prev = c->sum.cost_initial;
   while (st == GSL_SUCCESS && iter < o.max_iter) {
     st = gsl_multifit_nlinear_iterate(W);
     if (F.failed) break;
@@ -916,6 +918,18 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
     if (t == GSL_SUCCESS) {
       snprintf(c->status, sizeof c->status, "converged (%s)",
                info == 1 ? "small step" : info == 2 ? "small gradient" : "small change of cost");
+      break;
+    }
+    /* GSL's tests are on the solver's variables; this one is on the cost in
+     * chi-square units, where 1 is one standard error */
+    if (o.cost_tol > 0 && chi2_prev - chi2 < o.cost_tol) {
+      snprintf(c->status, sizeof c->status, "converged (cost change %.2g below %g)",
+               chi2_prev - chi2, o.cost_tol);
+      break;
+    }
+    chi2_prev = chi2;
+    if (o.stop && o.stop(o.user)) {
+      snprintf(c->status, sizeof c->status, "interrupted (not converged)");
       break;
     }
   }
