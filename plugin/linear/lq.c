@@ -762,6 +762,33 @@ int ht_lq_sched_init(const ht_config* c, const char* who, ht_lq_sched* s, char* 
   return HT_OK;
 }
 
+int ht_lq_sched_design(const ht_config* c, const ht_lq_sched* s, const char* who, void* base,
+                       void** pts, ht_lq_point_design design_at, void (*free_content)(void*),
+                       char* err, size_t errlen) {
+  const ht_lq_model* bm = base;
+  int rc = HT_OK;
+  for (int i = 0; rc == HT_OK && i < ht_lq_sched_points(s); ++i) {
+    pts[i] = base;
+    if (i == s->base) continue;
+    ht_config* ci = ht_lq_sched_config(c, s, i);
+    if (!ci) return HT_ENOMEM;
+    void* p = design_at(c, ci, base, err, errlen, &rc);
+    ht_config_free(&ci);
+    if (!p) return rc != HT_OK ? rc : HT_ENOMEM;
+    pts[i] = p;
+    const ht_lq_model* pm = p;
+    if (rc == HT_OK && !ht_lq_holds_reference(pm)) { /* no design point: the base's */
+      free_content(p);
+      pts[i] = base;
+    } else if (rc == HT_OK && pm->nx != bm->nx) {
+      ht_format_error(err, errlen, "%s: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
+                      who, s->Qg[i / s->nv], s->vg[i % s->nv], pm->nx, bm->nx);
+      rc = HT_EINVAL;
+    }
+  }
+  return rc;
+}
+
 ht_config* ht_lq_sched_config(const ht_config* c, const ht_lq_sched* s, int i) {
   ht_config* c2 = ht_config_clone(c);
   char e2[256];

@@ -81,6 +81,16 @@ int ht_lq_sched_init(const ht_config* c, const char* who, ht_lq_sched* s, char* 
 static inline int ht_lq_sched_points(const ht_lq_sched* s) { return s->nq * s->nv; }
 /* A clone of c with the base inputs of point i (index iq * nv + iv), or NULL. */
 ht_config* ht_lq_sched_config(const ht_config* c, const ht_lq_sched* s, int i);
+/* The per-point designs of a scheduled law (lqi.c, mpc.c), one place for both:
+ * pts[i] = base at the base point and at a point whose operating point does
+ * not hold the reference, else design_at(c, the clone at point i, base) -- a
+ * new content that starts with its ht_lq_model, kept in pts[i] also when its
+ * design failed (the owner's free releases it).  who names the law in errors. */
+typedef void* (*ht_lq_point_design)(const ht_config* c, const ht_config* ci, const void* base,
+                                    char* err, size_t errlen, int* rc);
+int ht_lq_sched_design(const ht_config* c, const ht_lq_sched* s, const char* who, void* base,
+                       void** pts, ht_lq_point_design design_at, void (*free_content)(void*),
+                       char* err, size_t errlen);
 /* The points at t and their weights (sum 1): the count (1..4). */
 int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w);
 

@@ -36,7 +36,7 @@ typedef struct lqi {
   ht_lq_model m;
   double *Kx, Ki[HT_LQ_NU]; /* 2*nx, 2 */
   ht_lq_sched sc;           /* the design points (lq_schedule)              */
-  struct lqi** pt;          /* their laws, pt[sc.base] = this; NULL: one    */
+  void** pt;                /* their laws (lqi), pt[sc.base] = this; NULL: one */
 } lqi;
 _Static_assert(offsetof(lqi, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
@@ -173,6 +173,23 @@ static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
   return rc;
 }
 
+/* One point's law (ht_lq_sched_design): the design at its inputs ci. */
+static void* lqi_point(const ht_config* c, const ht_config* ci, const void* base, char* err,
+                       size_t errlen, int* rc) {
+  (void)c;
+  const lqi* q = base;
+  lqi* p = calloc(1, sizeof *p);
+  if (!p) {
+    *rc = HT_ENOMEM;
+    return NULL;
+  }
+  p->sc = q->sc;
+  p->sc.nq = p->sc.nv = 1;
+  *rc = lqi_design(ci, p, err, errlen);
+  p->m.qs = &q->sc.qs, p->m.Q_base = q->sc.Q_base;
+  return p;
+}
+
 int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
   if (!c || !out) return HT_EINVAL;
   if (err && errlen) err[0] = '\0';
@@ -187,36 +204,8 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
     q->pt = calloc((size_t)np, sizeof *q->pt);
-    if (!q->pt) rc = HT_ENOMEM;
-    for (int i = 0; rc == HT_OK && i < np; ++i) {
-      if (i == q->sc.base) {
-        q->pt[i] = q;
-        continue;
-      }
-      ht_config* ci = ht_lq_sched_config(c, &q->sc, i);
-      lqi* p = ci ? calloc(1, sizeof *p) : NULL;
-      if (!p) rc = HT_ENOMEM;
-      if (rc == HT_OK) {
-        p->sc = q->sc;
-        p->sc.nq = p->sc.nv = 1;
-        rc = lqi_design(ci, p, err, errlen);
-        p->m.qs = &q->sc.qs, p->m.Q_base = q->sc.Q_base;
-        q->pt[i] = p;
-      } else {
-        free(p);
-      }
-      if (rc == HT_OK && !ht_lq_holds_reference(&p->m)) { /* no design point: the base's */
-        lqi_free(p);
-        q->pt[i] = q;
-        p = NULL;
-      }
-      if (rc == HT_OK && p && p->m.nx != q->m.nx) {
-        ht_format_error(err, errlen, "lqi: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
-                        q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
-        rc = HT_EINVAL;
-      }
-      ht_config_free(&ci);
-    }
+    rc = q->pt ? ht_lq_sched_design(c, &q->sc, "lqi", q, q->pt, lqi_point, lqi_free, err, errlen)
+               : HT_ENOMEM;
   }
   if (rc != HT_OK) {
     lqi_free(q);

@@ -81,7 +81,7 @@ typedef struct mpc {
   ht_schedule qs;                /* the heater schedule                        */
   double Q_base;
   ht_lq_sched sc;                /* the design points (lq_schedule)            */
-  struct mpc** pt;               /* their laws, pt[sc.base] = this; NULL: one  */
+  void** pt;                     /* their laws (mpc), pt[sc.base] = this; NULL: one */
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
@@ -391,6 +391,21 @@ static int mpc_build(const ht_config* c, const ht_config* cm, mpc* q, char* err,
   return rc;
 }
 
+/* One point's law (ht_lq_sched_design): the design at its inputs ci. */
+static void* mpc_point(const ht_config* c, const ht_config* ci, const void* base, char* err,
+                       size_t errlen, int* rc) {
+  const mpc* q = base;
+  mpc* p = calloc(1, sizeof *p);
+  if (!p) {
+    *rc = HT_ENOMEM;
+    return NULL;
+  }
+  p->sc = q->sc;
+  p->sc.nq = p->sc.nv = 1;
+  *rc = mpc_build(c, ci, p, err, errlen);
+  return p;
+}
+
 int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
   if (!c || !out) return HT_EINVAL;
   if (err && errlen) err[0] = '\0';
@@ -404,35 +419,8 @@ int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
     q->pt = calloc((size_t)np, sizeof *q->pt);
-    if (!q->pt) rc = HT_ENOMEM;
-    for (int i = 0; rc == HT_OK && i < np; ++i) {
-      if (i == q->sc.base) {
-        q->pt[i] = q;
-        continue;
-      }
-      ht_config* ci = ht_lq_sched_config(c, &q->sc, i);
-      mpc* p = ci ? calloc(1, sizeof *p) : NULL;
-      if (!p) rc = HT_ENOMEM;
-      if (rc == HT_OK) {
-        p->sc = q->sc;
-        p->sc.nq = p->sc.nv = 1;
-        rc = mpc_build(c, ci, p, err, errlen);
-        q->pt[i] = p;
-      } else {
-        free(p);
-      }
-      if (rc == HT_OK && !ht_lq_holds_reference(&p->m)) { /* no design point: the base's */
-        mpc_free(p);
-        q->pt[i] = q;
-        p = NULL;
-      }
-      if (rc == HT_OK && p && p->m.nx != q->m.nx) {
-        ht_format_error(err, errlen, "mpc: lq_schedule: the linear model at Q_in_W = %g, v_ram_ms = %g has %d states, at the base inputs %d",
-                        q->sc.Qg[i / q->sc.nv], q->sc.vg[i % q->sc.nv], p->m.nx, q->m.nx);
-        rc = HT_EINVAL;
-      }
-      ht_config_free(&ci);
-    }
+    rc = q->pt ? ht_lq_sched_design(c, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
+               : HT_ENOMEM;
   }
   if (rc != HT_OK) {
     if (err && !err[0]) ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
