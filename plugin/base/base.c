@@ -39,6 +39,14 @@ void ht_format_error(char* err, size_t len, const char* fmt, ...) {
   va_end(ap);
 }
 
+static double ts_seconds(clockid_t id) {
+  struct timespec t;
+  clock_gettime(id, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+double ht_monotonic_s(void) { return ts_seconds(CLOCK_MONOTONIC); }
+double ht_thread_cpu_s(void) { return ts_seconds(CLOCK_THREAD_CPUTIME_ID); }
+
 /* A temporary file as open(O_CREAT | O_EXCL, 0666) makes it: the kernel
  * applies the process's umask, so nobody has to read the umask (umask(0) +
  * umask(mask) would leave every other thread's files world-writable in

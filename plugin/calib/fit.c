@@ -47,6 +47,7 @@
 #include <sys/resource.h>
 #include <time.h>
 
+#include "ht_base.h"
 #include "config.h" /* the keys (K_V_RAM) and the input schedules of a group's configuration */
 #include "hydrotherm/hydrotherm_control.h"
 #include "hydrotherm/hydrotherm_studies.h"
@@ -54,18 +55,6 @@
 /* phases of the fit, for the run accounting */
 enum { PH_START, PH_TRIAL, PH_JAC, PH_FINAL, PH_N };
 static const char* const k_phase[PH_N] = {"start", "trial", "jacobian", "final"};
-
-static double now_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double thread_cpu_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static double process_cpu_s(void) {
   struct rusage u;
@@ -329,9 +318,9 @@ typedef struct tctx {
 static void work(long i, void* user) {
   tctx* T = user;
   task* t = &T->t[i];
-  const double c0 = thread_cpu_s();
+  const double c0 = ht_thread_cpu_s();
   t->rc = ht_calib_run_group(T->c, t->g, t->p, t->model, t->err, sizeof t->err);
-  t->cpu = thread_cpu_s() - c0;
+  t->cpu = ht_thread_cpu_s() - c0;
 }
 
 static long next_task(void* user) { /* under the pool's lock */
@@ -822,7 +811,7 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   else
     ht_calib_options_default(&o);
   if (o.jobs < 1) o.jobs = 1;
-  const double wall0 = now_s(), cpu0 = process_cpu_s();
+  const double wall0 = ht_monotonic_s(), cpu0 = process_cpu_s();
   const int np = c->np, m = c->nres, ng = c->ng;
   memset(&c->sum, 0, sizeof c->sum);
   memset(c->ph_evals, 0, sizeof c->ph_evals);
@@ -957,7 +946,7 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   free(wf);
   c->sum.chi2_reduced = m > np ? c->sum.cost_final / (m - np) : NAN;
   covariance(c, Jp, m > np ? c->sum.chi2_reduced : 1.0);
-  c->sum.wall_s = now_s() - wall0;
+  c->sum.wall_s = ht_monotonic_s() - wall0;
   c->sum.cpu_s = process_cpu_s() - cpu0;
   c->fitted = 1;
 out:

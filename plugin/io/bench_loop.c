@@ -33,6 +33,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
+#include "ht_base.h"
 #include "rig.h"
 #include "pid.h"
 
@@ -57,11 +58,6 @@ void ht_bench_options_default(ht_bench_options* o) {
 
 static double ts_s(const struct timespec* t) { return (double)t->tv_sec + 1e-9 * (double)t->tv_nsec; }
 
-static double wall_now(void) {
-  struct timespec n;
-  clock_gettime(CLOCK_MONOTONIC, &n);
-  return ts_s(&n);
-}
 
 static void ts_add(struct timespec* t, double s) {
   long long ns = (long long)t->tv_nsec + llround(s * 1e9);
@@ -305,7 +301,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
 #define HT_NAN(f, id, unit, doc) s.f = NAN;
       HT_SENSOR_LIST(HT_NAN)
 #undef HT_NAN
-      if (silent_since < 0) silent_since = wall_now();
+      if (silent_since < 0) silent_since = ht_monotonic_s();
     } else {
       silent_since = -1;
       if (st.range_fault) {
@@ -323,7 +319,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       snprintf(why, sizeof why, "%ld periods in a row overran their deadline (the bench or the link is too slow for period_s %g)",
                overran, h);
     if (st.link_down) {
-      if (down_since < 0) down_since = wall_now();
+      if (down_since < 0) down_since = ht_monotonic_s();
     } else
       down_since = -1;
     if (why[0] && !faulted) {
@@ -366,15 +362,15 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       fflush(Lg);
     }
     if (ht_io_link_down(io)) {
-      if (down_since < 0) down_since = wall_now();
-      if (opt->lockstep || wall_now() - down_since >= give_up) {
+      if (down_since < 0) down_since = ht_monotonic_s();
+      if (opt->lockstep || ht_monotonic_s() - down_since >= give_up) {
         r->end = HT_BENCH_END_LOST;
         ++k;
         break;
       }
     }
     /* a bench that stays connected but silent is lost too */
-    if (silent_since >= 0 && (opt->lockstep || wall_now() - silent_since >= give_up)) {
+    if (silent_since >= 0 && (opt->lockstep || ht_monotonic_s() - silent_since >= give_up)) {
       r->end = HT_BENCH_END_LOST;
       ++k;
       break;

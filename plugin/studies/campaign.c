@@ -118,12 +118,6 @@ typedef struct campaign_job {
   ht_campaign_item* items;
 } campaign_job;
 
-static double wall_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void campaign_work(long k, void* ctx) {
   campaign_job* j = ctx;
   ht_campaign_item* it = &j->items[k];
@@ -131,11 +125,11 @@ static void campaign_work(long k, void* ctx) {
     j->o->run(k, it, j->o->user);
     return;
   }
-  const double t0 = wall_now();
+  const double t0 = ht_monotonic_s();
   it->status = ht_study_run_scenario(it->yaml, j->o->params_path, j->o->sets, j->o->nsets,
                                      j->o->integrator, &it->metrics, it->err, sizeof it->err);
   it->have_metrics = it->status == HT_OK;
-  it->wall_s = wall_now() - t0;
+  it->wall_s = ht_monotonic_s() - t0;
 }
 
 static int campaign_emit(long k, void* ctx) {
