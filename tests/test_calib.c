@@ -623,6 +623,12 @@ static int stop_now(void* user) {
   ++*(int*)user;
   return 1;
 }
+/* load(name, params) fitted with the options o */
+static ht_calib* fit_opts(const char* name, const char* params, const ht_calib_options* o) {
+  ht_calib* c = load(name, params);
+  if (ht_calib_fit(c, o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+  return c;
+}
 static void test_cost_tol_and_stop(void** state) {
   (void)state;
   const char* params =
@@ -631,28 +637,25 @@ static void test_cost_tol_and_stop(void** state) {
   ht_calib_options o;
   ht_calib_summary s;
   /* the reference: one iteration at most */
-  ht_calib* c1 = load("tol1.yaml", params);
   ht_calib_options_default(&o);
   assert_true(o.cost_tol == 1e-3);
   o.max_iter = 1;
   o.cost_tol = 0;
-  if (ht_calib_fit(c1, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c1));
+  ht_calib* c1 = fit_opts("tol1.yaml", params, &o);
   /* a cost tolerance no iteration can beat: it stops after the first, there */
-  ht_calib* ct = load("tol2.yaml", params);
   ht_calib_options_default(&o);
   o.cost_tol = 1e12;
-  if (ht_calib_fit(ct, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(ct));
+  ht_calib* ct = fit_opts("tol2.yaml", params, &o);
   ht_calib_get_summary(ct, &s);
   printf("  cost_tol 1e12: %s, %d iterations\n", ht_calib_status(ct), s.iterations);
   assert_int_equal(s.iterations, 1);
   assert_non_null(strstr(ht_calib_status(ct), "converged (cost change"));
   /* a stop asked for at the first chance: the same point, status interrupted */
-  ht_calib* cs = load("tol3.yaml", params);
   ht_calib_options_default(&o);
   int calls = 0;
   o.stop = stop_now;
   o.user = &calls;
-  if (ht_calib_fit(cs, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(cs));
+  ht_calib* cs = fit_opts("tol3.yaml", params, &o);
   ht_calib_get_summary(cs, &s);
   printf("  stop: %s, %d iterations, %d calls\n", ht_calib_status(cs), s.iterations, calls);
   assert_int_equal(s.iterations, 1);
@@ -665,13 +668,10 @@ static void test_cost_tol_and_stop(void** state) {
   }
   /* the default tolerance ends the synthetic recovery no farther from the full
    * fit than a small fraction of a standard error */
-  ht_calib* cd = load("tol4.yaml", params);
   ht_calib_options_default(&o);
-  if (ht_calib_fit(cd, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(cd));
-  ht_calib* c0 = load("tol5.yaml", params);
-  ht_calib_options_default(&o);
+  ht_calib* cd = fit_opts("tol4.yaml", params, &o);
   o.cost_tol = 0;
-  if (ht_calib_fit(c0, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c0));
+  ht_calib* c0 = fit_opts("tol5.yaml", params, &o);
   ht_calib_summary sd, s0;
   ht_calib_get_summary(cd, &sd);
   ht_calib_get_summary(c0, &s0);
