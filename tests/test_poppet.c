@@ -141,6 +141,51 @@ static void duty100_equals_servo_fully_open(void** st) {
   ht_config_free(&c);
 }
 
+/* pump_open_rad_s: the supply that ht_circuit_open_supply solves for holds the
+ * open pump at the asked speed in the integrated world, whatever its loads
+ * (the defaults' viscous B, the bench set's quadratic K_quad, both with a
+ * constant torque): the algebraic steady state against the integrator. */
+static void open_pump_holds_its_speed(void** st) {
+  (void)st;
+  const double w600 = 600.0 / RPM;
+  const struct {
+    double B, K, T;
+  } loads[] = {{-1.0, 0.0, 0.0}, {0.0, 6.53e-5, 0.0}, {0.004, 3e-5, 0.3}};
+  for (size_t i = 0; i < sizeof loads / sizeof loads[0]; ++i) {
+    ht_config* c = ht_config_create();
+    set(c, "control", 1);
+    set(c, "valve", 1);
+    set(c, "Q_in_W", 0.0);
+    set(c, "u_fan0_V", 0.0);
+    if (loads[i].B >= 0) set(c, "B_pump_Nms_rad", loads[i].B);
+    set(c, "K_quad_pump_Nms2", loads[i].K);
+    set(c, "T_load_pump_Nm", loads[i].T);
+    set(c, "pump_open_rad_s", w600);
+    ht_world* w = bench(c);
+    run(w, 20.0, NULL, NULL);
+    assert_true(fabs(sig(w, "pump_omega_rad_s") - w600) < 1e-6 * w600);
+    const double ps = sig(w, "p_pump_supply_port_Pa") + sig(w, "p_pump_return_port_Pa");
+    if (i == 0) /* the defaults: p_L = B w / D = 589.3 kPa and 302.2 kPa across the poppet */
+      assert_true(fabs(ps - 891.5e3) < 0.5e3);
+    ht_world_free(&w);
+    /* without the key the supply is p_supply_pump_Pa, and the speed is another */
+    set(c, "pump_open_rad_s", 0.0);
+    w = bench(c);
+    run(w, 20.0, NULL, NULL);
+    assert_true(fabs(sig(w, "p_pump_supply_port_Pa") + sig(w, "p_pump_return_port_Pa") -
+                     key(c, "p_supply_pump_Pa")) < 1e-6 * key(c, "p_supply_pump_Pa"));
+    assert_true(fabs(sig(w, "pump_omega_rad_s") - w600) > 0.1 * w600);
+    ht_world_free(&w);
+    ht_config_free(&c);
+  }
+  /* bad parameters are refused, not solved */
+  ht_circuit_params cp = {0};
+  ht_rotor_params rp = {0};
+  double ps = -1.0;
+  assert_int_equal(ht_circuit_open_supply(&cp, &rp, w600, &ps), HT_EINVAL);
+  assert_true(ps == -1.0);
+}
+
 typedef struct avg_acc {
   double t0, sum;
   long n;
@@ -401,6 +446,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(duty0_fan_spins_down),
       cmocka_unit_test(duty100_equals_servo_fully_open),
+      cmocka_unit_test(open_pump_holds_its_speed),
       cmocka_unit_test(mean_speed_rises_with_duty),
       cmocka_unit_test(pulse_edges_land_on_their_times),
       cmocka_unit_test(lag_first_order_atan),

@@ -12,11 +12,14 @@
 # the freewheel time constant J/B is about 2 ms, so the model fan would stop
 # within every off-time; the real assembly (1/2 M R^2 = 1319 kg.cm^2, ch. 3)
 # gives J/B of about 2.5 s, which is what carries the fan through a pulse.
-# p_supply_pump_Pa: 891500 -- the thesis held the pump at 600 rpm with its
-# poppets open.  Steady state of the open pump circuit: p_L = B w / D =
-# 589.3 kPa at 600 rpm, flow D w + p_L/R_i through the open poppet needs
-# 302.2 kPa across it, so 891.5 kPa (a run gives 599.7 rpm at 891 kPa:
-# hydrotherm characterize --actuator pump --set valve=1 --supply-kPa 891).
+# pump_open_rad_s: 62.8319 (600 rpm) -- the thesis held the pump at 600 rpm
+# with its poppets open.  The supply pressure that does so is solved from the
+# steady state of the open pump circuit under the run's own loads
+# (ht_circuit_open_supply): p_L carries the load through D, the poppet passes
+# D w + p_L/R_i.  On the built-in defaults that is 891.5 kPa (p_L = B w / D =
+# 589.3 kPa, 302.2 kPa across the poppet); under a parameter overlay with other
+# pump loads (examples/thesis/bench.yaml: 556 kPa) it follows them, so the
+# pump runs at 600 rpm with either set.
 #
 # Sine tests ran 3000 s and began with the engine at or just below its
 # initial reference (T_e <= 322 K, chapter 4), hence 321.5 K (radiator 316 K).
@@ -40,7 +43,7 @@ valve: poppet
 pwm_min_pulse_s: 0.22
 control: pid
 fan_assembly_inertia: 1
-p_supply_pump_Pa: 891500
+pump_open_rad_s: 62.8319
 T_engine0_K: 321.5
 T_radiator0_K: 316
 T_ref_offset_K: 322

@@ -123,6 +123,17 @@ typedef struct ht_circuit_params {
 ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
                            const ht_circuit_params* p);
 
+/* The supply pressure at which a circuit whose valve is held fully open (the
+ * servo spool at x_max, or one poppet open: the thesis's drive leaves each
+ * motor's second poppet shut, Figure D.12) turns its rotor steadily at
+ * omega_rad_s against the rotor's loads B w + K_quad w^2 + T_load: the load
+ * pressure p_L carries the loads through D_m, the line swallows D_m w + p_L/R_i,
+ * and the open valve passes that flow at the drop found by bisection on the
+ * same orifice law the world integrates.  (The thesis's poppet tests held the
+ * pump at 600 rpm this way, Table 4.4.)  HT_EINVAL for bad parameters. */
+int ht_circuit_open_supply(const ht_circuit_params* c, const ht_rotor_params* r, double omega_rad_s,
+                           double* p_supply_Pa);
+
 /* Adds a thermal node (signal "T_<name>_K"). */
 ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
 

@@ -137,7 +137,10 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (!rp) rp = ht_rotor_add(w, "pump", &pump);
   if (!rf || !rp) return HT_EINVAL;
   const ht_circuit_params cf = circuit_params(c, V(K_PS_FAN), V(K_DM_FAN), V(K_VT_FAN));
-  const ht_circuit_params cp = circuit_params(c, V(K_PS_PUMP), V(K_DM_PUMP), V(K_VT_PUMP));
+  ht_circuit_params cp = circuit_params(c, V(K_PS_PUMP), V(K_DM_PUMP), V(K_VT_PUMP));
+  if (cp.valve_type == HT_VALVE_POPPET && V(K_PUMP_OPEN_W) > 0 &&
+      ht_circuit_open_supply(&cp, &pump, V(K_PUMP_OPEN_W), &cp.p_supply_Pa))
+    return HT_EINVAL;
   ht_circuit* kf = ht_circuit_add(w, "fan", rf, &cf);
   ht_circuit* kp = ht_circuit_add(w, "pump", rp, &cp);
   if (!kf || !kp) return HT_EINVAL;

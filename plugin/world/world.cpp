@@ -253,6 +253,20 @@ extern "C" int ht_world_bind_node(ht_world* w, ht_role role, ht_node* n) {
   return HT_OK;
 }
 
+// The hydraulics layer's models of a circuit's parameters (one place for the
+// world's circuits and for ht_circuit_open_supply).
+static hy_valve_params valveModel(const ht_circuit_params* p) {
+  return hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
+                         p->dp_lam_Pa, p->tau_valve_s};
+}
+static hy_motor_params motorModel(const ht_circuit_params* p) {
+  return hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa, p->R_cav_Pa_s_m3};
+}
+static hy_poppet_params poppetModel(const ht_circuit_params* p) {
+  const hy_valve_params v = valveModel(p);
+  return hy_poppet_params{hy_valve_coefficient(&v) * p->x_max_m, p->tau_open_s, p->tau_close_s, p->dp_lam_Pa};
+}
+
 extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
                                       const ht_circuit_params* p) {
   return guard<ht_circuit*>(w, nullptr, [&]() -> ht_circuit* {
@@ -275,10 +289,8 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     c.name = name;
     c.rotor = ri;
     c.p = *p;
-    c.valve = hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
-                              p->dp_lam_Pa, p->tau_valve_s};
-    c.motor = hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa,
-                              p->R_cav_Pa_s_m3};
+    c.valve = valveModel(p);
+    c.motor = motorModel(p);
     c.is_poppet = p->valve_type == HT_VALVE_POPPET;
     c.electro = !c.is_poppet && p->servo_model == 1;
     if (c.electro) {
@@ -290,14 +302,46 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     if (c.is_poppet) {
       HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
       // an open poppet passes what the servo spool passes fully open
-      c.poppet = hy_poppet_params{hy_valve_coefficient(&c.valve) * p->x_max_m, p->tau_open_s,
-                                  p->tau_close_s, p->dp_lam_Pa};
+      c.poppet = poppetModel(p);
     }
     w->m->circuits.push_back(c);
     const int idx = int(w->m->circuits.size()) - 1;
     w->hcircuits.push_back(ht_circuit{w, idx});
     return &w->hcircuits.back();
   });
+}
+
+extern "C" int ht_circuit_open_supply(const ht_circuit_params* c, const ht_rotor_params* r,
+                                      double omega_rad_s, double* p_supply_Pa) {
+  if (!c || !r || !p_supply_Pa || !(omega_rad_s >= 0) || !std::isfinite(omega_rad_s)) return HT_EINVAL;
+  if (!(c->D_m3_rad > 0 && c->R_i_Pa_s_m3 > 0 && c->x_max_m > 0 && c->Cd > 0 && c->w_m > 0 &&
+        c->rho_kgm3 > 0 && c->orifice_scale > 0 && c->dp_lam_Pa > 0))
+    return HT_EINVAL;
+  const hy_motor_params m = motorModel(c);
+  const hy_valve_params v = valveModel(c);
+  const hy_poppet_params pp = poppetModel(c);
+  const bool poppet = c->valve_type == HT_VALVE_POPPET;
+  // steady rotor: the motor's torque D p_L carries the loads (a hub's spring
+  // carries the same torque and adds none)
+  const double w = omega_rad_s;
+  const double p_L = (r->B_Nms_rad * w + r->K_quad_Nms2 * w * w + r->T_load_Nm) / c->D_m3_rad;
+  const double Q = hy_motor_flow(&m, w, p_L);  // what the line swallows at p_L
+  auto open_flow = [&](double dp) {
+    return poppet ? hy_poppet_flow(&pp, 1.0, dp) : hy_valve_flow(&v, c->x_max_m, dp);
+  };
+  // the open valve's flow rises monotonically with its drop: bracket, then bisect
+  double lo = 0.0, hi = c->dp_lam_Pa;
+  for (int k = 0; open_flow(hi) < Q; ++k) {
+    if (k > 200) return HT_EINVAL;
+    lo = hi;
+    hi *= 2.0;
+  }
+  for (int k = 0; k < 200 && hi - lo > 1e-9 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (open_flow(mid) < Q ? lo : hi) = mid;
+  }
+  *p_supply_Pa = p_L + 0.5 * (lo + hi);
+  return HT_OK;
 }
 
 extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K) {
