@@ -383,9 +383,6 @@ static void test_errors(void** state) {
   snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: mean, signal: fan_rpm,\n"
                         "     window: [0, 900], target: 0, sigma: 1}\n", p);
   refused(t, 5, "expected t1 <= duration_s");
-  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1,\n"
-                        "     set: {k_v_m_per_rad: 0.03}}\n", p);
-  refused(t, 5, "is a fitted parameter");
   snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1, sgima: 2}\n", p);
   refused(t, 4, "unknown field 'sgima'");
   snprintf(t, sizeof t, "%s  - {name: a, metric: lag_s, actuator: motor, target: 0.08, sigma: 0.01}\n", p);
@@ -473,6 +470,70 @@ static void test_fixed(void** state) {
   assert_true(fabs(q.value - KV_TRUE) > 20 * p.stderr_);
   assert_true(w.cost_final > 3 * a.cost_final);
   ht_calib_free(&c);
+}
+
+/* A measurement's set: names its experiment's conditions and wins over a
+ * fitted parameter of the same key: the run keeps the set: value and the
+ * parameter does not reach it.  C_engine_JK is fitted from the fan runs (30 %
+ * off at the start); the fan-off run pins it at 0.8 of the truth.  Its
+ * residuals then depend on nothing fitted (the fan is off: k_v multiplies a
+ * zero speed), so they are the same at the start and at the end, bit for bit;
+ * if the fitted value reached that run they would move with C_e.  The fit
+ * still recovers the truth from the fan runs, and the report names the pinned
+ * group's unreached parameter. */
+static void test_set_pins_a_fitted_key(void** state) {
+  (void)state;
+  char text[2048], path[512], err[1024];
+  snprintf(text, sizeof text,
+           "parameters:\n  k_v_m_per_rad: {lo: 0.005, hi: 0.1, initial: %.17g}\n"
+           "  C_engine_JK: {lo: 2e4, hi: 4e5, initial: %.17g}\n"
+           "measurements:\n"
+           "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
+           "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n"
+           "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
+           "     set: {u_fan0_V: 0, C_engine_JK: %.17g}}\n",
+           0.7 * KV_TRUE, 1.3 * CE_TRUE, 0.8 * CE_TRUE);
+  write_file("pin.yaml", text);
+  snprintf(path, sizeof path, "%s/pin.yaml", g_dir);
+  ht_calib* c = NULL;
+  if (ht_calib_load(path, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  fit(c, 2);
+  const ht_calib_param kv = param(c, 0), ce = param(c, 1);
+  printf("  pinned C_e on the fan-off run: k_v %.6g +- %.3g, C_e %.6g +- %.3g (truth %g, %g)\n",
+         kv.value, kv.stderr_, ce.value, ce.stderr_, KV_TRUE, CE_TRUE);
+  assert_true(fabs(ce.value - 1.3 * CE_TRUE) > 0.2 * CE_TRUE); /* C_e did move */
+  assert_true(fabs(ce.value - CE_TRUE) < 2 * ce.stderr_ && fabs(kv.value - KV_TRUE) < 2 * kv.stderr_);
+  int pinned = 0;
+  ht_calib_residual r;
+  for (int i = 0; ht_calib_residual_get(c, i, &r) == HT_OK; ++i) {
+    if (strcmp(r.name, "Te_nofan") != 0) continue; /* the model, with the pinned C_e */
+    ++pinned;
+    assert_true(r.initial == r.final_);
+  }
+  assert_true(pinned > 10);
+  char* out = NULL;
+  size_t len = 0;
+  FILE* f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_report(c, f), HT_OK);
+  fclose(f);
+  const char* u = strstr(out, "\"unreached\": [\"C_engine_JK\"]");
+  assert_non_null(u);
+  assert_null(strstr(u + 1, "\"unreached\": [\"C_engine_JK\"]"));
+  free(out);
+  ht_calib_free(&c);
+  /* a key both fitted and fixed: is refused, naming it */
+  snprintf(text, sizeof text,
+           "parameters:\n  C_engine_JK: {lo: 2e4, hi: 4e5}\nfixed: {C_engine_JK: 8e4}\n"
+           "measurements:\n"
+           "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n");
+  write_file("pin_bad.yaml", text);
+  snprintf(path, sizeof path, "%s/pin_bad.yaml", g_dir);
+  assert_int_equal(ht_calib_load(path, &c, err, sizeof err), HT_EPARSE);
+  printf("  %s\n", err);
+  assert_non_null(strstr(err, "pin_bad.yaml:3:"));
+  assert_non_null(strstr(err, "C_engine_JK"));
+  assert_non_null(strstr(err, "is a fitted parameter"));
 }
 
 /* T_engine_K at every sample of a scenario of g_dir with k_ram = k (n at most). */
@@ -695,6 +756,7 @@ int main(void) {
       cmocka_unit_test(test_bounds),
       cmocka_unit_test(test_unidentifiable),
       cmocka_unit_test(test_fixed),
+      cmocka_unit_test(test_set_pins_a_fitted_key),
       cmocka_unit_test(test_reuse),
       cmocka_unit_test(test_cost_tol_and_stop),
   };

@@ -45,6 +45,10 @@ typedef struct rgroup {
   ht_config* cfg;      /* scenario + set:, before the parameters    */
   double t_stop;       /* when no metric needs the whole run: the last time needed */
   int full;            /* a metric needs the whole run              */
+  unsigned char pin[HT_CALIB_MAX_PARAMS]; /* 1: the group's set: names that
+                          fitted key, so the run keeps the set: value
+                          (the experiment's condition, e.g. its day's
+                          ambient) and the parameter cannot reach it    */
   int lag;             /* 1: a lag measurement of Figure 3.6's set-up
                           (ht_lag_run), not a scenario run          */
   int pump;            /* lag: 0 fan, 1 pump                         */

@@ -156,6 +156,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   int outside = 0;
   for (int j = 0; j < c->np; ++j) {
     if (!(p[j] >= c->p[j].lo && p[j] <= c->p[j].hi)) outside = 1;
+    if (g->pin[j]) continue; /* the measurement's set: keeps its value */
     char msg[512];
     if (ht_config_set(cfg, c->p[j].name, p[j], msg, sizeof msg) != HT_OK) {
       snprintf(err, errlen, "%s: %s", where, msg);
@@ -183,6 +184,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
     for (char* tok = strtok_r(buf, " ", &save); tok && ns < 64; tok = strtok_r(NULL, " ", &save))
       sets[ns++] = tok;
     for (int j = 0; j < c->np; ++j) {
+      if (g->pin[j]) continue;
       snprintf(pv[j], sizeof pv[j], "%s=%.17g", c->p[j].name, p[j]);
       sets[ns++] = pv[j];
     }
@@ -364,8 +366,10 @@ static int run_tasks(ht_calib* c, task* t, const int* order, int n, int jobs) {
  * at every step of its schedule (and v_ram_ms itself is not fitted, which
  * would move it), no value of k_ram changes anything.  A lag group's
  * configuration differs from g->cfg only by the lag's set-up, which sets no
- * ram air.  1 everywhere else. */
+ * ram air.  And no parameter reaches a group whose set: names its key: the
+ * run keeps the set: value.  1 everywhere else. */
 static int reach_of(const ht_calib* c, int g, int j) {
+  if (c->g[g].pin[j]) return 0; /* its set: names the key (ht_calib_run_group) */
   if (strcmp(c->p[j].name, "k_ram") != 0) return 1;
   for (int k = 0; k < c->np; ++k)
     if (!strcmp(c->p[k].name, "v_ram_ms")) return 1;

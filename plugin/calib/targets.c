@@ -210,8 +210,10 @@ static int sets_of(tl* L, const yaml_node_t* mv, const char* what, char* sets, s
   return HT_OK;
 }
 
-/* Applies the pairs of mapping `mv` to cfg: each a known key, not a fitted one. */
-static int apply_sets(tl* L, const yaml_node_t* mv, ht_config* cfg) {
+/* Applies the pairs of mapping `mv` to cfg: each a known key.  fixed: may not
+ * name a fitted key (chosen or fitted, not both); a measurement's set: may: it
+ * is that experiment's condition and pins the key for its runs (rgroup.pin). */
+static int apply_sets(tl* L, const yaml_node_t* mv, int pins, ht_config* cfg) {
   if (!mv) return HT_OK;
   const ht_calib* c = L->c;
   char msg[1024];
@@ -220,9 +222,10 @@ static int apply_sets(tl* L, const yaml_node_t* mv, ht_config* cfg) {
     const char* k = ht_yaml_scalar(kn);
     const char* v = ht_yaml_scalar(node(L, p->value));
     if (!ht_key_find(k)) return ht_yaml_unknown_key(L->path, kn, k, NULL, L->err, L->errlen);
-    for (int i = 0; i < c->np; ++i)
+    for (int i = 0; i < c->np && !pins; ++i)
       if (!strcmp(c->p[i].name, k))
-        return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: only");
+        return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: or fixed:, "
+                    "not both");
     char arg[512];
     snprintf(arg, sizeof arg, "%s=%s", k, v);
     if (ht_config_set_arg(cfg, arg, msg, sizeof msg) != HT_OK)
@@ -267,7 +270,8 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
       return rc == HT_EFILE ? HT_EFILE : HT_EPARSE;
     }
   }
-  if ((rc = apply_sets(L, L->fixed, g->cfg)) || (rc = apply_sets(L, sv, g->cfg))) return rc;
+  if ((rc = apply_sets(L, L->fixed, 0, g->cfg)) || (rc = apply_sets(L, sv, 1, g->cfg))) return rc;
+  for (int j = 0; j < c->np && sv; ++j) g->pin[j] = get(L, sv, c->p[j].name, NULL) != NULL;
   g->t_stop = 0;
   *out = c->ng - 1;
   return HT_OK;
@@ -572,7 +576,7 @@ static int load_doc(tl* L, const yaml_node_t* root) {
     if ((rc = sets_of(L, L->fixed, "fixed", tmp, sizeof tmp))) return rc;
     ht_config* scratch = ht_config_create();
     if (!scratch) return FAIL(L, L->fixed, "fixed", "out of memory");
-    rc = apply_sets(L, L->fixed, scratch);
+    rc = apply_sets(L, L->fixed, 0, scratch);
     ht_config_free(&scratch);
     if (rc) return rc;
     snprintf(L->c->fixed, sizeof L->c->fixed, "%s", tmp);
