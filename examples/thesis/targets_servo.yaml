@@ -11,9 +11,10 @@
 #   V_t_fan_m3, V_t_pump_m3  the compressed line volumes (Figure 3.6's lags; the fan
 #                          with its real inertia, fixed below, so its lag comes from the
 #                          rotor and the line stays stiff enough for the poppet pulses)
-# The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph; ambient 302 K,
-# the middle of the cell's 300-305 K); Figure 4.9's run keeps its day's ambient
-# (298.7 K) and takes the heaters' nominal 12 kW with Table 4.2's c_air and C_engine.
+# The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph); Figure 4.9's
+# run keeps its day's ambient (298.7 K, the M-file's: its set: pins T_amb_K, so the
+# fitted cell value does not reach it) and takes the heaters' nominal 12 kW with
+# Table 4.2's c_air and C_engine.
 # sigma: Table 4.3 prints e_ss to 0.01 K on one run: 0.1 K; e_max 0.5 K; P_avg 10 %;
 # "about 600 and 800 rpm": 50 rpm; Figures 4.7/4.8: the model matched within 1.6 %
 # (speeds) and 0.3-1 % (pressures): 2 %; Figure 4.9: within 1.6 K, so 0.8 K;
@@ -46,6 +47,13 @@ fixed:
   # puts down to integrator wind-up; int_min = -1.5 V gives that 15 s in Test 1
   # (int_min 0: 3 s; -1: 11 s; -1.5: 15.0 s; README, "integrator wind-up")
   int_min: -1.5
+  # the test cell's air during Table 4.3's tests, which the thesis gives only as
+  # "within 300-305 K" (Test 1's fan moves about 30 rpm per K): fitted inside
+  # those bounds it ran to the lower one (cost 625.7 -> 237.5 at 300.0002 K,
+  # interrupted after 11 iterations while it crept along the bound; the previous
+  # set at 302 K ended at 399.9), so it is fixed at 300 K.  Figure 4.9's runs keep
+  # their day's 298.7 K through set: below.
+  T_amb_K: 300
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}
@@ -84,7 +92,7 @@ measurements:
   # Figures 4.7/4.8: the 8 V step's steady speeds and load pressures (the M-file's
   # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / ~1 %), and the
   # pump's 450 rpm at 2 V (Figure 4.9's caption)
-  - {name: fan8V, scenario: step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
+  - {name: fan8V, scenario: step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690, T_amb_K: 298.7}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
   - {name: pump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 600, target: 1289.7, sigma: 26}
   - {name: pfan8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_fan_Pa, t: 600, target: 2.8648e6, sigma: 5.7e4}
   - {name: ppump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_pump_Pa, t: 600, target: 1.2667e6, sigma: 2.5e4}
