@@ -209,6 +209,38 @@ static void test_schedule_points_are_single_designs(void** st) {
   ht_config_free(&c);
 }
 
+/* A scheduled point whose operating point holds the reference but where the
+ * commands have no steady gain on T_e has no design of its own: the base
+ * point's serves there, and the law is made.  The case that showed it: Test 15
+ * (poppet, 12 kW, 35 kph ram air) on the bench set with the pump at the
+ * 891.5 kPa of the defaults (754 rpm on this set's quadratic load): at the
+ * ram-air point the fan's duty sits where it has no authority.  Before, the
+ * whole law failed ("a linear solve failed in the design").  (The single
+ * design made with these inputs as the base lands on the other side of that
+ * edge, duty 0.217, and is made.) */
+static void test_schedule_point_without_gain(void** st) {
+  (void)st;
+  ht_config* c = load("examples/thesis/test15.yaml");
+  char err[512] = "";
+  if (ht_config_load_yaml(c, "examples/thesis/bench.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(c, "pump_open_rad_s", 0.0);
+  set(c, "p_supply_pump_Pa", 891500.0);
+  set(c, "controller", 1.0);
+  set(c, "lq_schedule", 1.0);
+  ht_controller law = {0};
+  if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_int_equal(ht_lqi_points(&law), 2);
+  int fell_back = 0;
+  for (int i = 0; i < 2; ++i) {
+    ht_lqi_point_info p;
+    assert_int_equal(ht_lqi_point(&law, i, &p), HT_OK);
+    if (p.v_ram_ms > 0) fell_back += !p.own;
+  }
+  assert_int_equal(fell_back, 1);
+  ht_controller_free(&law);
+  ht_config_free(&c);
+}
+
 /* Test 3 (8 kW, fixed 322 K, 4 kW more from 600 to 1100 s): over the heat
  * step on and off the scheduled law holds the engine far closer than the
  * single design (which meets the step with its integral alone).  The
@@ -362,6 +394,7 @@ int main(void) {
       cmocka_unit_test(test_schedule_weights),
       cmocka_unit_test(test_schedule_one_point),
       cmocka_unit_test(test_schedule_points_are_single_designs),
+      cmocka_unit_test(test_schedule_point_without_gain),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
   };

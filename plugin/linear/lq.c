@@ -441,7 +441,12 @@ static int design(ht_lq_model* q, const char* const* units, const char* const* n
     g[k] = v; /* K of T_e per V at steady state */
   }
   const double gg = g[0] * g[0] + g[1] * g[1];
-  if (!(gg > 0)) goto out;
+  if (!(gg > 0)) {
+    ht_format_error(err, errlen, "%s: at the operating point (T_e %.3f K, commands %.3g and %.3g) the commands have "
+                    "no steady gain on the engine temperature: no design there", who, q->y0[0], q->u0[0], q->u0[1]);
+    rc = HT_LQ_ENOGAIN;
+    goto out;
+  }
   for (int k = 0; k < m; ++k) q->dur[k] = g[k] / gg;
   for (int j = 0; j < n; ++j) q->dxr[j] = -(Ab[j * m + 0] * q->dur[0] + Ab[j * m + 1] * q->dur[1]);
   rc = HT_OK;
@@ -616,6 +621,18 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
   return rc;
 }
 
+/* The end of ht_lq_model_build: on failure the model is freed, keeping only
+ * whether the cause was no steady gain (HT_ESOLVER either way). */
+static int build_failed(ht_lq_model* q, int rc, const char* who, char* err, size_t errlen) {
+  if (rc == HT_OK) return rc;
+  const int no_gain = rc == HT_LQ_ENOGAIN;
+  if (no_gain) rc = HT_ESOLVER;
+  if (err && !err[0]) ht_format_error(err, errlen, "controller = %s: design failed (%s)", who, ht_code_name(rc));
+  ht_lq_model_free(q);
+  q->no_gain = no_gain;
+  return rc;
+}
+
 int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
   memset(q, 0, sizeof *q);
   ht_controller_params p;
@@ -643,11 +660,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   q->inner_n = q->inner.ops->state_size ? q->inner.ops->state_size(q->inner.content) : 0;
   if (q->poppet) {
     rc = build_poppet(c, who, q, err, errlen);
-    if (rc != HT_OK) {
-      if (err && !err[0]) ht_format_error(err, errlen, "controller = %s: design failed (%s)", who, ht_code_name(rc));
-      ht_lq_model_free(q);
-    }
-    return rc;
+    return build_failed(q, rc, who, err, errlen);
   }
   /* the operating point: the scenario at a constant reference under its PID, at rest */
   ht_config* c2 = ht_config_clone(c);
@@ -710,11 +723,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   ht_linear_free(&L);
   ht_world_free(&w);
   ht_config_free(&c2);
-  if (rc != HT_OK) {
-    if (err && !err[0]) ht_format_error(err, errlen, "controller = %s: design failed (%s)", who, ht_code_name(rc));
-    ht_lq_model_free(q);
-  }
-  return rc;
+  return build_failed(q, rc, who, err, errlen);
 }
 
 /* ---- gain scheduling ---- */
@@ -777,7 +786,12 @@ int ht_lq_sched_design(const ht_config* c, const ht_lq_sched* s, const char* who
     if (!p) return rc != HT_OK ? rc : HT_ENOMEM;
     pts[i] = p;
     const ht_lq_model* pm = p;
-    if (rc == HT_OK && !ht_lq_holds_reference(pm)) { /* no design point: the base's */
+    if (rc == HT_ESOLVER && pm->no_gain) { /* no authority at its operating point: the base's */
+      free_content(p);
+      pts[i] = base;
+      rc = HT_OK;
+      if (err && errlen) err[0] = '\0';
+    } else if (rc == HT_OK && !ht_lq_holds_reference(pm)) { /* no design point: the base's */
       free_content(p);
       pts[i] = base;
     } else if (rc == HT_OK && pm->nx != bm->nx) {

@@ -52,7 +52,16 @@ typedef struct ht_lq_model {
                                  times u_full_V (0..u_full "V"), the pump's
                                  fixed (duty_pump)                          */
   double u_full;
+  int no_gain;                /* set by a failed ht_lq_model_build (the rest
+                                 is freed) whose operating point held the
+                                 reference but gave the commands no steady
+                                 gain on T_e: no design there, the fan
+                                 without authority (e.g. a duty at the edge
+                                 of the shortest pulse)                      */
 } ht_lq_model;
+
+/* design()'s code for the no_gain case; ht_lq_model_build returns HT_ESOLVER. */
+enum { HT_LQ_ENOGAIN = -100 };
 
 /* Builds the model of c (control = pid): the operating point
  * (the scenario at its constant reference and base inputs under its PID, at
