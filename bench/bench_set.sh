@@ -96,6 +96,9 @@ L.append(f"| Test 11 below Test 1 in e_max and P_avg | {'yes' if e11['emax_K'] <
          f" ({e11['emax_K']:.2f} vs {e1['emax_K']:.2f} K, {e11['pavg_W']:.0f} vs {e1['pavg_W']:.0f} W) | yes (3.8 vs 4.8 K, 123 vs 159 W) |")
 if duty:
     L.append(f"| Test 11 fan duty, 1500-2000 s | {min(duty):.2f} .. {max(duty):.2f} | 0 .. 0.30 |")
+# the poppet tests held the pump at 600 rpm with its poppets open (Table 4.4; pump_open_rad_s)
+pp = [mean(col(rows(f"{out}/campaign/test{n:02d}.csv"), 'pump_rpm', 500, 2000)) for n in range(11, 21)]
+L.append(f"| poppet tests 11-20: pump, mean 500-2000 s [rpm] | {min(pp):.1f} .. {max(pp):.1f} | 600 |")
 # the band: the run's own fan_rpm_max - fan_rpm_min (the swing over each 1 s PWM period), averaged
 band11 = [a - b for a, b in zip(col(t11, 'fan_rpm_max', 1500, 2000), col(t11, 'fan_rpm_min', 1500, 2000))]
 L.append(f"| Test 11 fan speed, 1500-2000 s: mean, band [rpm] | {mean(fan11):.0f}, {mean(band11):.0f} | 553, about 250 |")
