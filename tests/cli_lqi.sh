@@ -22,6 +22,7 @@ ess() { sed -n 's/^ *ess_K *\([0-9.e+-]*\) .*/\1/p' "$1"; }
 for t in test02 test20; do
   "$bin" run "$src/examples/thesis/$t.yaml" --out pid.csv --every 100 >pid_$t.txt 2>&1 || fail "pid $t run: exit $?"
 done
+turned_back=0  # poppet runs whose fan turned back below -1 rpm (the replay's |fan_rpm|)
 for law in lqi mpc; do
  for sc in "$src/examples/thesis/test02.yaml" "$src/examples/thesis/test20.yaml"; do
   t=$(basename "$sc" .yaml)
@@ -32,39 +33,61 @@ for law in lqi mpc; do
   echo "$(basename "$sc") e_ss: pid $p K, $law $l K"
   awk -v p="$p" -v l="$l" 'BEGIN { exit !(l > 0 && p > 0 && l < p) }' || fail "$law e_ss $l K does not beat pid $p K"
 
-  # the bench loop against a replay of the simulated sensors (servo only: on
-  # the poppets the fan turns back to -10 rpm in the first pulses, which the
-  # register map's range [0, 5000] refuses in a replay)
-  [ "$t" = test20 ] && continue
+  # the bench loop against a replay of the simulated sensors, on the servo and
+  # the poppet valves.  The speed pick-ups read the speed's magnitude (the
+  # poppet fan turns back to about -10 rpm in its first pulses, drawn through
+  # the check valve): the replay gets |fan_rpm|, what the bench's counter would
+  # have logged and what the simulated sensor reads
   d=220
   "$bin" run "$sc" --set controller=$law --set duration_s=$d "${warm[@]}" --out sim.csv >/dev/null 2>&1 || fail "short run"
   awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
                      print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
-           { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," $c["fan_rpm"] "," $c["pump_rpm"] }' \
+           function mag(x) { return x < 0 ? -x : x }
+           { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," mag($c["fan_rpm"]) "," mag($c["pump_rpm"]) }' \
     sim.csv >replay.csv
   "$bin" bench "$sc" --io replay:replay.csv --lockstep --set controller=$law --set duration_s=$d "${warm[@]}" --out log.csv \
     >bench.out 2>&1 || { cat bench.out; fail "bench failed"; }
+  # row by row: the commands, and on the poppets the duties and the four coils
   res=$(awk -F, '
     function near(a, b,   d, m) { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); return d <= 1e-6 + 1e-5 * m }
+    BEGIN {
+      np = split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil1_fan coil2_fan coil1_pump coil2_pump", sp, " ")
+      split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil_fan_1 coil_fan_2 coil_pump_1 coil_pump_2", bp, " ")
+    }
     FNR == 1 { file++ }
     file == 1 && FNR == 1 { for (i = 1; i <= NF; ++i) sc[$i] = i; next }
-    file == 1 { ns++; f[ns] = $sc["u_fan_V"]; p[ns] = $sc["u_pump_V"]; q[ns] = $sc["Q_in_W"]; next }
+    file == 1 { ns++; for (p = 1; p <= np; ++p) if (sp[p] in sc) v[ns, p] = $sc[sp[p]]; next }
     /^#/ { next }
     file == 2 && !hb { for (i = 1; i <= NF; ++i) bc[$i] = i; hb = 1; next }
     file == 2 { nb++
-      if (!near(f[nb], $bc["u_fan_V"]) || !near(p[nb], $bc["u_pump_V"]) || !near(q[nb], $bc["Q_in_W"])) {
-        bad++; if (!first) first = sprintf("t=%s sim %s %s bench %s %s", $bc["t_s"], f[nb], p[nb], $bc["u_fan_V"], $bc["u_pump_V"]) } }
-    END { printf "%d %d %d %s\n", ns, nb, bad, first }' sim.csv log.csv)
-  read -r ns nb bad first <<<"$res"
-  echo "$law bench replay: $nb samples, $bad differ ${first:-}"
+      for (p = 1; p <= np; ++p) {
+        if (!(sp[p] in sc)) continue
+        cmp++
+        if (!near(v[nb, p], $bc[bp[p]])) { bad++; if (!first) first = sprintf("t=%s %s sim %s bench %s", $bc["t_s"], sp[p], v[nb, p], $bc[bp[p]]) }
+      } }
+    END { printf "%d %d %d %d %s\n", ns, nb, cmp, bad, first }' sim.csv log.csv)
+  read -r ns nb cmp bad first <<<"$res"
+  echo "$law bench replay ($t): $nb samples, $cmp values compared, $bad differ ${first:-}"
   [ "$nb" -ge $((ns - 1)) ] && [ "$nb" -gt 1000 ] || fail "bench logged $nb samples, the run $ns"
   [ "${bad:-0}" -eq 0 ] || fail "the bench loop's $law commands differ from the simulated $law's ($first)"
   # the commands move (the law is not a constant)
-  awk -F, -v col=u_fan_V 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } NR == 2 { a = $c[col] }
+  # the commands move (the law is not a constant): the fan's voltage, on the
+  # poppets its duty
+  col=u_fan_V
+  [ "$t" = test20 ] && col=duty_fan
+  awk -F, -v col=$col 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } NR == 2 { a = $c[col] }
            { if ($c[col] != a) moved = 1 } END { exit !moved }' sim.csv || fail "$law fan command $col never moves"
+  if [ "$t" = test20 ]; then  # its pulses reached the coil; did the fan turn back?
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+             { if ($c["coil1_fan"] > 0.5) on = 1 } END { exit !on }' sim.csv ||
+      fail "$law on the poppets: the fan's coil never pulsed"
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+             { if ($c["fan_rpm"] < -1) back = 1 } END { exit !back }' sim.csv && turned_back=$((turned_back + 1))
+  fi
 
  done
 done
+[ "$turned_back" -ge 1 ] || fail "no poppet run turned its fan back: the replay's |fan_rpm| was not exercised"
 "$bin" run "$sc" --set controller=mpcx --out x.csv >/dev/null 2>err.txt
 [ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "controller=mpcx: $(cat err.txt)"
 "$bin" run "$sc" --set controller=lqi --set control=open_loop --out x.csv >/dev/null 2>err.txt

@@ -236,8 +236,11 @@ void simSensors(const Model& m, const State& s, double t, ht_sensors* o) {
   o->T_ambient_K = in.T_amb_K;
   if (w->engine_node >= 0) o->T_engine_K = sensedTemperature(w->nodes[w->engine_node], z);
   if (w->radiator_node >= 0) o->T_radiator_K = sensedTemperature(w->nodes[w->radiator_node], z);
-  if (w->fan_rotor >= 0) o->fan_rpm = rotorSpeed(w, u, w->fan_rotor) / kRadPerRpm;
-  if (w->pump_rotor >= 0) o->pump_rpm = rotorSpeed(w, u, w->pump_rotor) / kRadPerRpm;
+  // the speed pick-ups count pulses (docs/register-map.md): they read the
+  // speed's magnitude, also while a rotor turns back (a freewheeling fan
+  // behind a shut poppet, drawn back through its check valve)
+  if (w->fan_rotor >= 0) o->fan_rpm = std::fabs(rotorSpeed(w, u, w->fan_rotor)) / kRadPerRpm;
+  if (w->pump_rotor >= 0) o->pump_rpm = std::fabs(rotorSpeed(w, u, w->pump_rotor)) / kRadPerRpm;
   for (const CoolantDef& c : w->coolant)
     o->coolant_kgs += th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
   if (w->fan_circuit >= 0) {
