@@ -40,32 +40,11 @@ for law in lqi mpc; do
   # have logged and what the simulated sensor reads
   d=220
   "$bin" run "$sc" --set controller=$law --set duration_s=$d "${warm[@]}" --out sim.csv >/dev/null 2>&1 || fail "short run"
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
-                     print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
-           function mag(x) { return x < 0 ? -x : x }
-           { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," mag($c["fan_rpm"]) "," mag($c["pump_rpm"]) }' \
-    sim.csv >replay.csv
+  awk -F, -f "$src/tests/replay_sensors.awk" sim.csv >replay.csv
   "$bin" bench "$sc" --io replay:replay.csv --lockstep --set controller=$law --set duration_s=$d "${warm[@]}" --out log.csv \
     >bench.out 2>&1 || { cat bench.out; fail "bench failed"; }
   # row by row: the commands, and on the poppets the duties and the four coils
-  res=$(awk -F, '
-    function near(a, b,   d, m) { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); return d <= 1e-6 + 1e-5 * m }
-    BEGIN {
-      np = split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil1_fan coil2_fan coil1_pump coil2_pump", sp, " ")
-      split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil_fan_1 coil_fan_2 coil_pump_1 coil_pump_2", bp, " ")
-    }
-    FNR == 1 { file++ }
-    file == 1 && FNR == 1 { for (i = 1; i <= NF; ++i) sc[$i] = i; next }
-    file == 1 { ns++; for (p = 1; p <= np; ++p) if (sp[p] in sc) v[ns, p] = $sc[sp[p]]; next }
-    /^#/ { next }
-    file == 2 && !hb { for (i = 1; i <= NF; ++i) bc[$i] = i; hb = 1; next }
-    file == 2 { nb++
-      for (p = 1; p <= np; ++p) {
-        if (!(sp[p] in sc)) continue
-        cmp++
-        if (!near(v[nb, p], $bc[bp[p]])) { bad++; if (!first) first = sprintf("t=%s %s sim %s bench %s", $bc["t_s"], sp[p], v[nb, p], $bc[bp[p]]) }
-      } }
-    END { printf "%d %d %d %d %s\n", ns, nb, cmp, bad, first }' sim.csv log.csv)
+  res=$(awk -F, -f "$src/tests/replay_compare.awk" sim.csv log.csv)
   read -r ns nb cmp bad first <<<"$res"
   echo "$law bench replay ($t): $nb samples, $cmp values compared, $bad differ ${first:-}"
   [ "$nb" -ge $((ns - 1)) ] && [ "$nb" -gt 1000 ] || fail "bench logged $nb samples, the run $ns"

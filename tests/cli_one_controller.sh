@@ -34,33 +34,11 @@ for f in "${scenarios[@]}"; do
   grep -q '^duration_s: *[0-9.]*$' "$f" && { fd=$(sed -n 's/^duration_s: *//p' "$f"); awk -v a="$fd" -v b="$D" 'BEGIN{exit !(a < b)}' && d=$fd; }
   "$BIN" run "$f" --set duration_s="$d" --out "$T/$n.sim.csv" >"$T/$n.run.out" 2>&1 || { cat "$T/$n.run.out"; fail "$n: run failed"; }
   # the sensors the simulated controller read, as a replay file
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
-                     print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
-           { print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," $c["fan_rpm"] "," $c["pump_rpm"] }' \
-    "$T/$n.sim.csv" >"$T/$n.replay.csv"
+  awk -F, -f "$SRC/tests/replay_sensors.awk" "$T/$n.sim.csv" >"$T/$n.replay.csv"
   "$BIN" bench "$f" --io "replay:$T/$n.replay.csv" --lockstep --set duration_s="$d" --out "$T/$n.log.csv" \
     >"$T/$n.bench.out" 2>&1 || { cat "$T/$n.bench.out"; fail "$n: bench failed"; }
   # compare row by row: sim row k (t = k h) against bench row k
-  res=$(awk -F, '
-    function near(a, b,   d, m) { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); return d <= 1e-6 + 1e-5 * m }
-    BEGIN {
-      np = split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil1_fan coil2_fan coil1_pump coil2_pump", sp, " ")
-      split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil_fan_1 coil_fan_2 coil_pump_1 coil_pump_2", bp, " ")
-    }
-    FNR == 1 { file++ }
-    file == 1 && FNR == 1 { for (i = 1; i <= NF; ++i) sc[$i] = i; next }
-    file == 1 { ns++; for (p = 1; p <= np; ++p) if (sp[p] in sc) v[ns, p] = $sc[sp[p]]; next }
-    /^#/ { next }
-    file == 2 && !hb { for (i = 1; i <= NF; ++i) bc[$i] = i; hb = 1; next }
-    file == 2 {
-      nb++
-      for (p = 1; p <= np; ++p) {
-        if (!(sp[p] in sc)) continue
-        cmp++
-        if (!near(v[nb, p], $bc[bp[p]])) { bad++; if (!first) first = sprintf("t=%s %s sim %s bench %s", $bc["t_s"], sp[p], v[nb, p], $bc[bp[p]]) }
-      }
-    }
-    END { printf "%d %d %d %d %s\n", ns, nb, cmp, bad, first }' "$T/$n.sim.csv" "$T/$n.log.csv")
+  res=$(awk -F, -f "$SRC/tests/replay_compare.awk" "$T/$n.sim.csv" "$T/$n.log.csv")
   read -r ns nb cmp bad first <<<"$res"
   echo "$n: $nb samples, $cmp values compared, $bad differ ${first:-}"
   [ "$nb" -ge 1 ] && [ "$nb" -ge $((ns - 1)) ] || fail "$n: bench logged $nb samples, the run $ns"

@@ -1,0 +1,9 @@
+# replay_sensors.awk -- the sensors a simulated controller read, from a run's
+# results CSV, as a `hydrotherm bench --io replay:` file.  The speed pick-ups
+# read the speed's magnitude (docs/register-map.md): a poppet fan drawn back
+# through its check valve reads positive.  Used by cli_one_controller.sh and
+# cli_lqi.sh:  awk -F, -f tests/replay_sensors.awk RUN.csv > REPLAY.csv
+function mag(x) { return x < 0 ? -x : x }
+NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
+          print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }
+{ print $c["t_s"] "," $c["T_engine_K"] "," $c["T_radiator_K"] "," $c["T_amb_K"] "," mag($c["fan_rpm"]) "," mag($c["pump_rpm"]) }
