@@ -59,6 +59,19 @@ for f in "${scenarios[@]}"; do
       ;;
   esac
 done
+# With the bench set's lagged thermocouples (tau_thermocouple_s = 1 s) the law
+# reads the filters' states: the replay carries those (T_*_sensed_K), and the
+# bench loop again writes the run's commands
+sc="$SRC/examples/thesis/test02.yaml"
+"$BIN" run "$sc" --params "$SRC/examples/thesis/bench.yaml" --set duration_s=60 --out "$T/lag.sim.csv" \
+  >/dev/null 2>&1 || fail "lagged: run failed"
+head -1 "$T/lag.sim.csv" | grep -q T_engine_sensed_K || fail "lagged: the run has no sensed temperature: the lag was not exercised"
+awk -F, -f "$SRC/tests/replay_sensors.awk" "$T/lag.sim.csv" >"$T/lag.replay.csv"
+"$BIN" bench "$sc" --params "$SRC/examples/thesis/bench.yaml" --io "replay:$T/lag.replay.csv" --lockstep \
+  --set duration_s=60 --out "$T/lag.log.csv" >"$T/lag.bench.out" 2>&1 || { cat "$T/lag.bench.out"; fail "lagged: bench failed"; }
+read -r ns nb cmp bad first <<<"$(awk -F, -f "$SRC/tests/replay_compare.awk" "$T/lag.sim.csv" "$T/lag.log.csv")"
+echo "lagged thermocouples (bench set, test02): $nb samples, $cmp values compared, $bad differ ${first:-}"
+[ "$nb" -ge $((ns - 1)) ] && [ "$cmp" -gt 0 ] && [ "${bad:-0}" -eq 0 ] || fail "lagged: the bench loop's commands differ ($first)"
 # The same law over Modbus/TCP on loopback: the poppet open-loop scenario
 # drives the virtual bench's coil outputs in lock-step; the bench's pump spins
 # (its valves are open) and its fan follows the pulses, as in the simulation.
