@@ -267,6 +267,31 @@ static hy_poppet_params poppetModel(const ht_circuit_params* p) {
   return hy_poppet_params{hy_valve_coefficient(&v) * p->x_max_m, p->tau_open_s, p->tau_close_s, p->dp_lam_Pa};
 }
 
+// What is wrong with a circuit's parameters other than its supply pressure
+// (the message in msg, 1), or 0: one check for ht_circuit_add and for
+// ht_circuit_open_supply, which computes the supply.
+static int circuitParamsBad(const ht_circuit_params* p, const char* name, char* msg, size_t n) {
+  const char* k = nullptr;
+  double v = 0;
+  if (!(p->V_t_m3 > 0)) k = "V_t_m3", v = p->V_t_m3;
+  else if (!(p->beta_Pa > 0)) k = "beta_Pa", v = p->beta_Pa;
+  else if (!(p->D_m3_rad > 0)) k = "D_m3_rad", v = p->D_m3_rad;
+  else if (!(p->R_i_Pa_s_m3 > 0)) k = "R_i_Pa_s_m3", v = p->R_i_Pa_s_m3;
+  else if (!(p->R_cav_Pa_s_m3 > 0)) k = "R_cav_Pa_s_m3", v = p->R_cav_Pa_s_m3;
+  if (k) return std::snprintf(msg, n, "circuit '%s': %s = %g: expected > 0", name, k, v), 1;
+  if (!(p->x_max_m > 0 && p->u_max_V > 0))
+    return std::snprintf(msg, n, "circuit '%s': x_max_m and u_max_V must be > 0", name), 1;
+  if (!(p->rho_kgm3 > 0 && p->Cd > 0 && p->w_m > 0 && p->orifice_scale > 0))
+    return std::snprintf(msg, n, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name), 1;
+  if (!(p->dp_lam_Pa > 0))
+    return std::snprintf(msg, n, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa), 1;
+  if (!(p->tau_valve_s >= 0))
+    return std::snprintf(msg, n, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s), 1;
+  if (p->valve_type == HT_VALVE_POPPET && !(p->tau_open_s > 0 && p->tau_close_s > 0))
+    return std::snprintf(msg, n, "circuit '%s': tau_open_s and tau_close_s must be > 0", name), 1;
+  return 0;
+}
+
 extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* rotor,
                                       const ht_circuit_params* p) {
   return guard<ht_circuit*>(w, nullptr, [&]() -> ht_circuit* {
@@ -276,15 +301,8 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     HT_REQUIRE(w, p, "circuit '%s': no parameters", name);
     HT_REQUIRE(w, int(w->m->circuits.size()) < kMaxCircuits, "circuit '%s': at most %d circuits", name, kMaxCircuits);
     HT_REQUIRE(w, p->p_supply_Pa >= 0, "circuit '%s': p_supply_Pa = %g: expected >= 0 (tank pressure)", name, p->p_supply_Pa);
-    HT_REQUIRE(w, p->V_t_m3 > 0, "circuit '%s': V_t_m3 = %g: expected > 0", name, p->V_t_m3);
-    HT_REQUIRE(w, p->beta_Pa > 0, "circuit '%s': beta_Pa = %g: expected > 0", name, p->beta_Pa);
-    HT_REQUIRE(w, p->D_m3_rad > 0, "circuit '%s': D_m3_rad = %g: expected > 0", name, p->D_m3_rad);
-    HT_REQUIRE(w, p->R_i_Pa_s_m3 > 0, "circuit '%s': R_i_Pa_s_m3 = %g: expected > 0", name, p->R_i_Pa_s_m3);
-    HT_REQUIRE(w, p->R_cav_Pa_s_m3 > 0, "circuit '%s': R_cav_Pa_s_m3 = %g: expected > 0", name, p->R_cav_Pa_s_m3);
-    HT_REQUIRE(w, p->x_max_m > 0 && p->u_max_V > 0, "circuit '%s': x_max_m and u_max_V must be > 0", name);
-    HT_REQUIRE(w, p->rho_kgm3 > 0 && p->Cd > 0 && p->w_m > 0 && p->orifice_scale > 0, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name);
-    HT_REQUIRE(w, p->dp_lam_Pa > 0, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa);
-    HT_REQUIRE(w, p->tau_valve_s >= 0, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s);
+    char bad[256];
+    HT_REQUIRE(w, !circuitParamsBad(p, name, bad, sizeof bad), "%s", bad);
     CircuitDef c;
     c.name = name;
     c.rotor = ri;
@@ -300,7 +318,6 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
       c.eh_x_ref_m = hy_servo_linear_solenoid_force(&c.eh, p->u_max_V / c.eh.R_ohm) / c.eh.k_v_N_m;
     }
     if (c.is_poppet) {
-      HT_REQUIRE(w, p->tau_open_s > 0 && p->tau_close_s > 0, "circuit '%s': tau_open_s and tau_close_s must be > 0", name);
       // an open poppet passes what the servo spool passes fully open
       c.poppet = poppetModel(p);
     }
@@ -314,9 +331,8 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
 extern "C" int ht_circuit_open_supply(const ht_circuit_params* c, const ht_rotor_params* r,
                                       double omega_rad_s, double* p_supply_Pa) {
   if (!c || !r || !p_supply_Pa || !(omega_rad_s >= 0) || !std::isfinite(omega_rad_s)) return HT_EINVAL;
-  if (!(c->D_m3_rad > 0 && c->R_i_Pa_s_m3 > 0 && c->x_max_m > 0 && c->Cd > 0 && c->w_m > 0 &&
-        c->rho_kgm3 > 0 && c->orifice_scale > 0 && c->dp_lam_Pa > 0))
-    return HT_EINVAL;
+  char bad[256];
+  if (circuitParamsBad(c, "open", bad, sizeof bad)) return HT_EINVAL;
   const hy_motor_params m = motorModel(c);
   const hy_valve_params v = valveModel(c);
   const hy_poppet_params pp = poppetModel(c);
