@@ -109,6 +109,7 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
   m->c_air_JkgK = V(K_CA);
   m->Q_out_W = V(K_QOUT);
   m->Q_heater0_W = V(K_Q_IN);
+  m->heater_eta = V(K_HEATER_EFF);
   ht_bench_controller_params(c, &m->ctl);
   if (build_schedules(c, m)) {
     if (err) snprintf(err, errlen, "yardstick: more than %d steps in a schedule", HT_MAX_STEPS);
@@ -163,7 +164,7 @@ int yd_rhs(double t, const double* y, double* ydot, void* user) {
   const double m_a = th_air_mass_flow(&m->air, y[YD_OMEGA_FAN], in->v_ram_ms);
   const double Q_a = th_air_heat(m->eps, m_a, m->c_air_JkgK, Tr, in->T_amb_K);
   /* sums in PlantGuts::rates' order */
-  ydot[YD_T_ENGINE] = (in->Q_in_W - Q_c) / m->C_engine_JK;
+  ydot[YD_T_ENGINE] = (m->heater_eta * in->Q_in_W - Q_c) / m->C_engine_JK;
   ydot[YD_T_RADIATOR] = (-m->Q_out_W + Q_c - Q_a) / m->C_radiator_JK;
   ydot[YD_E_HYD] = P_hyd;
   ++p->rhs_calls;

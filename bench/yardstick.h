@@ -51,6 +51,7 @@ typedef struct yd_model {
   double c_air_JkgK;             /* air specific heat                            */
   double Q_out_W;                /* constant loss from the radiator              */
   double Q_heater0_W;            /* heater default (the heat input's Q0)         */
+  double heater_eta;             /* share of it that reaches the engine          */
   ht_controller_params ctl;      /* controller (ht_bench_controller_params)      */
   ht_schedule sched[HT_NINPUTS]; /* input schedules as ht_bench_build makes them */
   double rtol;                   /* relative tolerance                           */

@@ -246,9 +246,12 @@ static int trap_cb(ht_world* w, void* user) {
   return 0;
 }
 
-static void test_energy_conservation(void** st) {
-  (void)st;
+/* eta is heater_efficiency: the engine gets eta Q_in, and the heaters' loss
+ * (1 - eta) Q_in joins Q_out in the solver's E_out_J. */
+static void energy_conservation(double eta) {
   ht_config* c = ht_config_create();
+  char err[256];
+  assert_int_equal(ht_config_set(c, "heater_efficiency", eta, err, sizeof err), HT_OK);
   const double Ce = key(c, "C_engine_JK"), Cr = key(c, "C_radiator_JK");
   const double Te0 = key(c, "T_engine0_K"), Tr0 = key(c, "T_radiator0_K");
   const double Qout = key(c, "Q_out_W");
@@ -257,15 +260,27 @@ static void test_energy_conservation(void** st) {
   const double T = 600.0;
   assert_int_equal(ht_world_run(w, T, trap_cb, &z), HT_OK);
   const double stored = Ce * (sig(w, "T_engine_K") - Te0) + Cr * (sig(w, "T_radiator_K") - Tr0);
-  const double lhs_trap = z.E_in - z.E_air - Qout * T;
-  fprintf(stderr, "  stored %.1f J, in - air - out (eq. 2.36, trapezoid) %.1f J, air by the solver %.1f J, here %.1f J\n",
-          stored, lhs_trap, sig(w, "E_air_J"), z.E_air);
+  const double lhs_trap = eta * z.E_in - z.E_air - Qout * T;
+  const double out = Qout * T + (1.0 - eta) * z.E_in;
+  fprintf(stderr, "  eta %.2f: stored %.1f J, eta in - air - out (eq. 2.36, trapezoid) %.1f J, air by the solver %.1f J, here %.1f J\n",
+          eta, stored, lhs_trap, sig(w, "E_air_J"), z.E_air);
   assert_true(z.E_air > 0.05 * z.E_in);  /* the fan ran: the air term is not negligible */
   assert_true(fabs(lhs_trap - stored) < 1e-3 * fabs(stored));
   assert_true(fabs(sig(w, "E_air_J") - z.E_air) < 1e-3 * z.E_air);
   assert_true(fabs(sig(w, "E_in_J") - z.E_in) < 1e-6 * z.E_in);
+  assert_true(fabs(sig(w, "E_out_J") - out) < 1e-6 * out);
   ht_world_free(&w);
   ht_config_free(&c);
+}
+
+static void test_energy_conservation(void** st) {
+  (void)st;
+  energy_conservation(1.0);
+}
+
+static void test_energy_conservation_heater_loss(void** st) {
+  (void)st;
+  energy_conservation(0.8);
 }
 
 /* The three integrators on the same plant, in one process (the SUNDIALS 6 /
@@ -637,6 +652,7 @@ int main(void) {
       cmocka_unit_test(test_spin_down_exponential),
       cmocka_unit_test(test_blocked_motor_pressure_rate),
       cmocka_unit_test(test_energy_conservation),
+      cmocka_unit_test(test_energy_conservation_heater_loss),
       cmocka_unit_test(test_integrators_agree_step),
       cmocka_unit_test(test_integrators_agree_test1),
       cmocka_unit_test(test_restart_policy_accuracy),

@@ -202,6 +202,11 @@ int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan, const ht_
 /* Heat input into a node (input "Q_in_W", the heater power) and a constant
  * loss out of a node (Q_out: heat lost to random air flow). */
 int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W);
+/* The share eta (0 < eta <= 1, default 1) of the heat inputs on this node that
+ * reaches it: the node gets eta Q_in, the rest (1 - eta) Q_in is lost to the
+ * surroundings and counted with the losses (E_out_J).  The input "Q_in_W"
+ * stays the heater's own power.  HT_EINVAL if no heat input is on the node. */
+int ht_heat_input_set_efficiency(ht_world* w, ht_node* node, double eta);
 int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W);
 
 /*------------------------------------------------------------------------------

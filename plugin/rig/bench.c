@@ -3,7 +3,8 @@
  * Fan and pump rotors, each driven by its own hydraulic circuit (separate supply
  * pressures, Figure 2.2); an engine node heated by the heaters and a radiator
  * node cooled by the fan's air; the coolant loop driven by the pump; the
- * constant loss Q_out from the radiator (eq. 2.36); the controller.  Parameter
+ * constant loss Q_out from the radiator (eq. 2.36) and the heaters' own loss
+ * (1 - heater_efficiency) Q_in from the engine; the controller.  Parameter
  * values come from the configuration (config_keys.def documents each source).
  */
 #include <math.h>
@@ -165,6 +166,7 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
+  if ((rc = ht_heat_input_set_efficiency(w, ne, V(K_HEATER_EFF)))) return rc;
   if ((rc = ht_heat_loss_add(w, nr, V(K_QOUT)))) return rc;
   ht_schedule sched[HT_NINPUTS];
   if ((rc = bench_schedules(c, sched))) return rc;

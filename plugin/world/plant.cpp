@@ -161,8 +161,10 @@ void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, d
   for (const NodeDef& n : w->nodes) zd[n.z_T] = 0;
   double Q_in = 0, Q_air = 0, Q_out = 0;
   for (size_t i = 0; i < w->heat_in.size(); ++i) {
-    zd[w->nodes[w->heat_in[i].node].z_T] += in.Q_in_W[i];
+    const HeatDef& h = w->heat_in[i];
+    zd[w->nodes[h.node].z_T] += h.eta * in.Q_in_W[i];
     Q_in += in.Q_in_W[i];
+    Q_out += (1.0 - h.eta) * in.Q_in_W[i];  // the heater's losses to the cell
   }
   for (const HeatDef& h : w->heat_out) {
     zd[w->nodes[h.node].z_T] -= h.Q_W;

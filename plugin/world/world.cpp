@@ -431,6 +431,20 @@ extern "C" int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W) {
   });
 }
 
+extern "C" int ht_heat_input_set_efficiency(ht_world* w, ht_node* node, double eta) {
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "heat input efficiency")) return rc;
+    const int n = nodeIndex(w, node);
+    if (n < 0) return fail(w, HT_EINVAL, "heat input efficiency: no such node");
+    if (!(eta > 0.0 && eta <= 1.0)) return fail(w, HT_EINVAL, "heat input efficiency: %g is not in (0, 1]", eta);
+    bool found = false;
+    for (HeatDef& h : w->m->heat_in)
+      if (h.node == n) h.eta = eta, found = true;
+    if (!found) return fail(w, HT_EINVAL, "heat input efficiency: no heat input on the node");
+    return HT_OK;
+  });
+}
+
 extern "C" int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (int rc = checkLink(w, "heat loss")) return rc;

@@ -104,6 +104,7 @@ struct AirDef {
 struct HeatDef {
   int node;
   double Q_W;
+  double eta = 1.0;  // heat inputs: the share that reaches the node
 };
 
 struct SignalDef {
