@@ -29,6 +29,7 @@ static const char k_about[] =
     "  parameters:                          # any key of 'hydrotherm params'\n"
     "    k_v_m_per_rad: {lo: 0.01, hi: 0.1, initial: 0.03}\n"
     "    C_engine_JK: {lo: 3e4, hi: 3e5, log: true}\n"
+    "    T_amb_day2: {key: T_amb_K, lo: 295, hi: 310, only: [Te]}  # Te's runs alone\n"
     "  fixed: {B_fan_Nms_rad: 0}            # chosen, not fitted (optional)\n"
     "  measurements:\n"
     "    - {name: ess, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.05}\n"

@@ -44,6 +44,7 @@
 #include "hydrotherm/hydrotherm_calib.h"
 
 #define KV_TRUE 0.04
+#define T_WARM 305.0 /* the warm day's cell (the scenario's default is 302 K) */
 #define CE_TRUE 80000.0
 #define NOISE_K 0.05
 
@@ -84,13 +85,15 @@ static int on_sample(ht_world* w, void* user) {
   return 0;
 }
 
-/* Runs the scenario (with the fan at u_fan) and writes its noisy samples. */
-static void make_data(const char* csv, double u_fan) {
+/* Runs the scenario (with the fan at u_fan and, unless NAN, the cell's air at
+ * T_amb) and writes its noisy samples. */
+static void make_data_amb(const char* csv, double u_fan, double T_amb) {
   char p[512], err[512];
   snprintf(p, sizeof p, "%s/syn.yaml", g_dir);
   ht_config* c = ht_config_create();
   if (ht_config_load_yaml(c, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
   set(c, "u_fan0_V", u_fan);
+  if (!isnan(T_amb)) set(c, "T_amb_K", T_amb);
   ht_world* w = ht_world_create();
   assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
@@ -105,6 +108,8 @@ static void make_data(const char* csv, double u_fan) {
   ht_config_free(&c);
 }
 
+static void make_data(const char* csv, double u_fan) { make_data_amb(csv, u_fan, NAN); }
+
 static int setup(void** state) {
   (void)state;
   snprintf(g_dir, sizeof g_dir, "/tmp/ht_calib_XXXXXX");
@@ -118,6 +123,7 @@ static int setup(void** state) {
   write_file("syn.yaml", text);
   make_data("fan.csv", 6.0);
   make_data("nofan.csv", 0.0);
+  make_data_amb("warm.csv", 6.0, T_WARM); /* another day: the cell 3 K warmer */
   return 0;
 }
 
@@ -536,6 +542,76 @@ static void test_set_pins_a_fitted_key(void** state) {
   assert_non_null(strstr(err, "is a fitted parameter"));
 }
 
+/* A parameter with only: fits one experiment's own condition: the warm day's
+ * cell air (T_WARM, unknown to the fit) for the two series of that day alone,
+ * while k_v and C_e are fitted to all three.  All three come back within 2
+ * standard errors of the truth, the warm-day ambient moved from its start, it
+ * reaches none of the other runs (the report's unreached), and the overlay
+ * does not carry it as a key of the set.  Without only: the ambient would be
+ * the scenario's 302 K on the warm day and the fit could not reach T_WARM. */
+static void test_only_fits_one_days_condition(void** state) {
+  (void)state;
+  char text[2048], path[512], err[1024];
+  snprintf(text, sizeof text,
+           "parameters:\n  k_v_m_per_rad: {lo: 0.005, hi: 0.1, initial: %.17g}\n"
+           "  C_engine_JK: {lo: 2e4, hi: 4e5, initial: %.17g}\n"
+           "  T_amb_warm: {key: T_amb_K, lo: 295, hi: 315, initial: 300, only: [Te_warm, Tr_warm]}\n"
+           "measurements:\n"
+           "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
+           "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n"
+           "  - {name: Te_warm, scenario: syn.yaml, series: warm.csv, signal: T_engine_K, sigma: 0.05,\n"
+           "     set: {duration_s: 400}}\n"
+           "  - {name: Tr_warm, scenario: syn.yaml, series: warm.csv, signal: T_radiator_K, sigma: 0.05,\n"
+           "     set: {duration_s: 400}}\n",
+           0.7 * KV_TRUE, 1.3 * CE_TRUE);
+  write_file("only.yaml", text);
+  snprintf(path, sizeof path, "%s/only.yaml", g_dir);
+  ht_calib* c = NULL;
+  if (ht_calib_load(path, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  fit(c, 2);
+  const ht_calib_param kv = param(c, 0), ce = param(c, 1), ta = param(c, 2);
+  printf("  k_v %.6g +- %.3g, C_e %.6g +- %.3g, warm day's ambient %.4f +- %.3g K (truth %g, %g, %g)\n",
+         kv.value, kv.stderr_, ce.value, ce.stderr_, ta.value, ta.stderr_, KV_TRUE, CE_TRUE, T_WARM);
+  assert_true(fabs(ta.value - 300.0) > 2.0); /* it moved */
+  assert_true(fabs(ta.value - T_WARM) < 2 * ta.stderr_);
+  assert_true(fabs(kv.value - KV_TRUE) < 2 * kv.stderr_ && fabs(ce.value - CE_TRUE) < 2 * ce.stderr_);
+  check_inside(c);
+  char* out = NULL;
+  size_t len = 0;
+  FILE* f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_report(c, f), HT_OK);
+  fclose(f);
+  assert_non_null(strstr(out, "\"key\": \"T_amb_K\", \"only\": \"Te_warm Tr_warm\""));
+  const char* u = strstr(out, "\"unreached\": [\"T_amb_warm\"]"); /* the fan.csv runs */
+  assert_non_null(u);
+  assert_null(strstr(u + 1, "\"unreached\": [\"T_amb_warm\"]")); /* and no other */
+  free(out);
+  f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(ht_calib_write_overlay(c, f), HT_OK);
+  fclose(f);
+  assert_null(strstr(out, "\n  T_amb_K:"));
+  assert_null(strstr(out, "\n  T_amb_warm:"));
+  assert_non_null(strstr(out, "# T_amb_warm = "));
+  free(out);
+  ht_calib_free(&c);
+  /* the errors, each naming the file's line */
+  const char* head = "parameters:\n  C_engine_JK: {lo: 2e4, hi: 4e5}\n";
+  const char* meas =
+      "measurements:\n"
+      "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
+      "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n";
+  snprintf(text, sizeof text, "%s  Ta: {key: T_amb_K, lo: 295, hi: 315, only: [Te]}\n%s", head, meas);
+  refused(text, 3, "shares its runs");
+  snprintf(text, sizeof text, "%s  Ta: {key: T_amb_K, lo: 295, hi: 315, only: [Tx]}\n%s", head, meas);
+  refused(text, 3, "no measurement named 'Tx'");
+  snprintf(text, sizeof text, "%s  Ta: {key: T_amb_K, lo: 295, hi: 315}\n%s", head, meas);
+  refused(text, 3, "key: is given without only:");
+  snprintf(text, sizeof text, "%s  Ta: {key: T_nope, lo: 295, hi: 315, only: [Te, Tr]}\n%s", head, meas);
+  refused(text, 3, "T_nope");
+}
+
 /* T_engine_K at every sample of a scenario of g_dir with k_ram = k (n at most). */
 static int engine_series(const char* scen, double k, double* out, int n) {
   char p[512], err[512];
@@ -757,6 +833,7 @@ int main(void) {
       cmocka_unit_test(test_unidentifiable),
       cmocka_unit_test(test_fixed),
       cmocka_unit_test(test_set_pins_a_fitted_key),
+      cmocka_unit_test(test_only_fits_one_days_condition),
       cmocka_unit_test(test_reuse),
       cmocka_unit_test(test_cost_tol_and_stop),
   };

@@ -16,7 +16,14 @@
 #define HT_CALIB_MAX_SERIES 1000000 /* compared samples of all series */
 
 typedef struct cparam {
-  char name[64];
+  char name[64];       /* the parameter's name (= key unless it has only:)  */
+  char key[64];        /* the configuration key it sets                     */
+  int scoped;          /* only: given: it reaches those measurements' runs
+                          only (there it wins over an unscoped parameter of
+                          the same key, which those runs do not see), e.g.
+                          one day's ambient; not written to the overlay     */
+  char only[1024];     /* the only: measurement names, space-separated     */
+  int only_line;       /* line of only: in the targets file                 */
   double lo, hi;
   int log_scale;
   double initial, value, se;

@@ -158,7 +158,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
     if (!(p[j] >= c->p[j].lo && p[j] <= c->p[j].hi)) outside = 1;
     if (g->pin[j]) continue; /* the measurement's set: keeps its value */
     char msg[512];
-    if (ht_config_set(cfg, c->p[j].name, p[j], msg, sizeof msg) != HT_OK) {
+    if (ht_config_set(cfg, c->p[j].key, p[j], msg, sizeof msg) != HT_OK) {
       snprintf(err, errlen, "%s: %s", where, msg);
       ht_config_free(&cfg);
       return HT_EINVAL;
@@ -185,7 +185,7 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
       sets[ns++] = tok;
     for (int j = 0; j < c->np; ++j) {
       if (g->pin[j]) continue;
-      snprintf(pv[j], sizeof pv[j], "%s=%.17g", c->p[j].name, p[j]);
+      snprintf(pv[j], sizeof pv[j], "%s=%.17g", c->p[j].key, p[j]);
       sets[ns++] = pv[j];
     }
     ht_lag_options o = HT_LAG_OPTIONS_INIT;
@@ -366,13 +366,15 @@ static int run_tasks(ht_calib* c, task* t, const int* order, int n, int jobs) {
  * at every step of its schedule (and v_ram_ms itself is not fitted, which
  * would move it), no value of k_ram changes anything.  A lag group's
  * configuration differs from g->cfg only by the lag's set-up, which sets no
- * ram air.  And no parameter reaches a group whose set: names its key: the
- * run keeps the set: value.  1 everywhere else. */
+ * ram air.  And no parameter reaches a group whose set: names its key (the
+ * run keeps the set: value), a group outside its only: list, or a group where
+ * a parameter of the same key with only: wins (rgroup.pin, targets.c).  1
+ * everywhere else. */
 static int reach_of(const ht_calib* c, int g, int j) {
-  if (c->g[g].pin[j]) return 0; /* its set: names the key (ht_calib_run_group) */
-  if (strcmp(c->p[j].name, "k_ram") != 0) return 1;
+  if (c->g[g].pin[j]) return 0; /* set: or only: keeps it out (ht_calib_run_group) */
+  if (strcmp(c->p[j].key, "k_ram") != 0) return 1;
   for (int k = 0; k < c->np; ++k)
-    if (!strcmp(c->p[k].name, "v_ram_ms")) return 1;
+    if (!strcmp(c->p[k].key, "v_ram_ms")) return 1;
   const ht_config* cfg = c->g[g].cfg;
   if (cfg->v[K_V_RAM] != 0.0) return 1;
   const ht_schedule* s = &cfg->sched[HT_IN_V_RAM];
@@ -1074,6 +1076,12 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     jnum(f, c->p[j].se);
     fputs(", \"initial\": ", f);
     jnum(f, c->p[j].initial);
+    if (c->p[j].scoped) {
+      fputs(", \"key\": ", f);
+      jstr(f, c->p[j].key);
+      fputs(", \"only\": ", f);
+      jstr(f, c->p[j].only);
+    }
     fputs("}", f);
   }
   fputs("\n  },\n  \"bounds\": {", f);
@@ -1193,8 +1201,14 @@ int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
   fprintf(f, "# %s\n# a parameter overlay: loaded over a scenario, it sets these keys only\n", date);
   fputs("params:\n", f);
   for (int j = 0; j < c->np; ++j)
-    fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].name, c->p[j].value,
-            c->p[j].se, c->p[j].initial);
+    if (!c->p[j].scoped)
+      fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].name, c->p[j].value,
+              c->p[j].se, c->p[j].initial);
+  /* a parameter with only: is those experiments' own condition, not the set's */
+  for (int j = 0; j < c->np; ++j)
+    if (c->p[j].scoped)
+      fprintf(f, "  # %s = %.17g +- %.3g (initial %.6g): %s of %s only, not part of the set\n",
+              c->p[j].name, c->p[j].value, c->p[j].se, c->p[j].initial, c->p[j].key, c->p[j].only);
   /* the targets file's fixed: values, chosen rather than fitted, belong to the set */
   char buf[sizeof c->fixed];
   snprintf(buf, sizeof buf, "%s", c->fixed);

@@ -137,8 +137,20 @@ static int read_params(tl* L, const yaml_node_t* pv) {
     const yaml_node_t* vn = node(L, p->value);
     const char* key = ht_yaml_scalar(kn);
     if (!key) return FAIL(L, kn, "parameters", "a key is %s: expected a parameter name", ht_yaml_kind(kn));
-    const ht_key_info* k = ht_key_find(key);
-    if (!k) return ht_yaml_unknown_key(L->path, kn, key, NULL, L->err, L->errlen);
+    /* NAME: {key: KEY, only: [measurement, ...], ...} fits KEY for those
+     * measurements' runs alone (one experiment's own condition) */
+    const yaml_node_t* keyn = vn->type == YAML_MAPPING_NODE ? get(L, vn, "key", NULL) : NULL;
+    const yaml_node_t* onlyn = vn->type == YAML_MAPPING_NODE ? get(L, vn, "only", NULL) : NULL;
+    if (keyn && !onlyn)
+      return FAIL(L, keyn, key, "key: is given without only:, expected only: [measurement, ...] (a parameter "
+                  "with its own name fits its key for those measurements alone)");
+    const char* cfgkey = key;
+    if (keyn && !(cfgkey = ht_yaml_scalar(keyn)))
+      return FAIL(L, keyn, key, "key: is %s: expected a parameter key", ht_yaml_kind(keyn));
+    const ht_key_info* k = ht_key_find(cfgkey);
+    if (!k) return ht_yaml_unknown_key(L->path, keyn ? keyn : kn, cfgkey, NULL, L->err, L->errlen);
+    if (strlen(key) >= sizeof c->p[0].name)
+      return FAIL(L, kn, key, "name longer than %zu characters", sizeof c->p[0].name - 1);
     int id = 0;
     while (ht_key_at(id) != k) ++id;
     if (ht_key_enum_count(id) > 0)
@@ -151,11 +163,34 @@ static int read_params(tl* L, const yaml_node_t* pv) {
     if (vn->type != YAML_MAPPING_NODE)
       return FAIL(L, vn, key, "got %s: expected {lo: L, hi: H} (optional log: true, initial: V)",
                   ht_yaml_kind(vn));
-    int rc = check_fields(L, vn, key, "lo hi log initial");
+    int rc = check_fields(L, vn, key, "lo hi log initial key only");
     if (rc) return rc;
     cparam* q = &c->p[c->np];
     memset(q, 0, sizeof *q);
     snprintf(q->name, sizeof q->name, "%s", key);
+    snprintf(q->key, sizeof q->key, "%s", cfgkey);
+    if (onlyn) {
+      if (onlyn->type != YAML_SEQUENCE_NODE || onlyn->data.sequence.items.start == onlyn->data.sequence.items.top)
+        return FAIL(L, onlyn, key, "only: is %s: expected a list of measurement names",
+                    onlyn->type == YAML_SEQUENCE_NODE ? "empty" : ht_yaml_kind(onlyn));
+      size_t len = 0;
+      for (yaml_node_item_t* it = onlyn->data.sequence.items.start; it < onlyn->data.sequence.items.top; ++it) {
+        const yaml_node_t* mn = node(L, *it);
+        const char* mname = ht_yaml_scalar(mn);
+        if (!mname || !mname[0] || strchr(mname, ' '))
+          return FAIL(L, mn, key, "only: an entry is %s: expected a measurement name", mname ? "not one word" : ht_yaml_kind(mn));
+        int w = snprintf(q->only + len, sizeof q->only - len, "%s%s", len ? " " : "", mname);
+        if (w < 0 || (size_t)w >= sizeof q->only - len)
+          return FAIL(L, onlyn, key, "only: too long a list: expected at most %zu characters", sizeof q->only - 1);
+        len += (size_t)w;
+      }
+      q->scoped = 1;
+      q->only_line = (int)onlyn->start_mark.line + 1;
+    }
+    for (int i = 0; i < c->np && !q->scoped; ++i)
+      if (!c->p[i].scoped && !strcmp(c->p[i].key, cfgkey))
+        return FAIL(L, kn, key, "sets the key of parameter '%s' as well: expected each key once "
+                    "(or only: for a parameter of its own)", c->p[i].name);
     int given = 0;
     if ((rc = num(L, vn, key, "lo", 1, k->min, k->max, &q->lo, NULL)) ||
         (rc = num(L, vn, key, "hi", 1, k->min, k->max, &q->hi, NULL)))
@@ -223,7 +258,7 @@ static int apply_sets(tl* L, const yaml_node_t* mv, int pins, ht_config* cfg) {
     const char* v = ht_yaml_scalar(node(L, p->value));
     if (!ht_key_find(k)) return ht_yaml_unknown_key(L->path, kn, k, NULL, L->err, L->errlen);
     for (int i = 0; i < c->np && !pins; ++i)
-      if (!strcmp(c->p[i].name, k))
+      if (!c->p[i].scoped && !strcmp(c->p[i].key, k))
         return FAIL(L, kn, k, "is a fitted parameter: expected it under parameters: or fixed:, "
                     "not both");
     char arg[512];
@@ -271,7 +306,7 @@ static int group_of(tl* L, const yaml_node_t* item, const char* scen, const yaml
     }
   }
   if ((rc = apply_sets(L, L->fixed, 0, g->cfg)) || (rc = apply_sets(L, sv, 1, g->cfg))) return rc;
-  for (int j = 0; j < c->np && sv; ++j) g->pin[j] = get(L, sv, c->p[j].name, NULL) != NULL;
+  for (int j = 0; j < c->np && sv; ++j) g->pin[j] = get(L, sv, c->p[j].key, NULL) != NULL;
   g->t_stop = 0;
   *out = c->ng - 1;
   return HT_OK;
@@ -555,6 +590,70 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
   return HT_OK;
 }
 
+/*------------------------------------------------- scoped parameters */
+
+/* A parameter with only: reaches the run groups of its measurements and no
+ * other; there an unscoped parameter of the same key is pinned out (the
+ * scoped one wins).  A group whose measurements are partly in the list would
+ * need two values at once and is refused, as are two scoped parameters of
+ * one key on one group. */
+static int resolve_scopes(tl* L, const yaml_node_t* pv) {
+  ht_calib* c = L->c;
+  for (int j = 0; j < c->np; ++j) {
+    cparam* q = &c->p[j];
+    if (!q->scoped) continue;
+    const yaml_node_t* at = NULL;
+    for (yaml_node_pair_t* p = pv->data.mapping.pairs.start; p < pv->data.mapping.pairs.top; ++p) {
+      const char* nm = ht_yaml_scalar(node(L, p->key));
+      if (nm && !strcmp(nm, q->name)) at = get(L, node(L, p->value), "only", NULL);
+    }
+    unsigned char* in = calloc((size_t)c->ng + 1, 1);
+    if (!in) return FAIL(L, at, q->name, "out of memory");
+    char buf[sizeof q->only];
+    snprintf(buf, sizeof buf, "%s", q->only);
+    char* save = NULL;
+    for (char* t = strtok_r(buf, " ", &save); t; t = strtok_r(NULL, " ", &save)) {
+      int found = -1;
+      for (int k = 0; k < c->nm && found < 0; ++k)
+        if (!strcmp(c->m[k].name, t)) found = k;
+      if (found < 0) {
+        free(in);
+        return FAIL(L, at, q->name, "only: no measurement named '%s': expected names from measurements:", t);
+      }
+      in[c->m[found].group] = 1;
+    }
+    for (int k = 0; k < c->nm; ++k) {
+      const meas* m = &c->m[k];
+      if (!in[m->group]) continue;
+      int listed = 0;
+      snprintf(buf, sizeof buf, "%s", q->only);
+      for (char* t = strtok_r(buf, " ", &save); t && !listed; t = strtok_r(NULL, " ", &save))
+        listed = !strcmp(t, m->name);
+      if (listed) continue;
+      free(in);
+      return FAIL(L, at, q->name, "only: '%s' shares its runs (same scenario and set:) with a listed "
+                  "measurement but is not listed: expected all of that run's measurements or none", m->name);
+    }
+    for (int g = 0; g < c->ng; ++g) {
+      if (!in[g]) {
+        c->g[g].pin[j] = 1; /* out of scope: the run does not see it */
+        continue;
+      }
+      for (int i = 0; i < c->np; ++i) {
+        if (i == j || strcmp(c->p[i].key, q->key)) continue;
+        if (c->p[i].scoped && !c->g[g].pin[i] && i < j) {
+          free(in);
+          return FAIL(L, at, q->name, "reaches a run that parameter '%s' (key %s) reaches too: "
+                      "expected one parameter per key on a run", c->p[i].name, q->key);
+        }
+        if (!c->p[i].scoped) c->g[g].pin[i] = 1; /* the scoped one wins there */
+      }
+    }
+    free(in);
+  }
+  return HT_OK;
+}
+
 /*------------------------------------------------------------- the file */
 
 static int load_doc(tl* L, const yaml_node_t* root) {
@@ -595,6 +694,7 @@ static int load_doc(tl* L, const yaml_node_t* root) {
   for (yaml_node_item_t* it = mv->data.sequence.items.start; it < mv->data.sequence.items.top; ++it)
     if ((rc = read_measurement(L, node(L, *it), k++))) return rc;
   if (k == 0) return FAIL(L, mv, "measurements", "empty: expected at least one measurement");
+  if ((rc = resolve_scopes(L, pv))) return rc;
   if (L->c->nres < L->c->np)
     return FAIL(L, mv, "measurements", "%d residuals for %d parameters: expected at least as many "
                 "residuals as parameters", L->c->nres, L->c->np);
