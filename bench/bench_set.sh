@@ -33,11 +33,16 @@ lag_pump=$("$ht" lag --actuator pump --json "${P[@]}" | sed -n 's/.*"lag_s": *\(
 
 echo "bench_set: Figure 4.9 and the 8 V step" >&2
 # the bench's heaters at their nominal 12 kW with Table 4.2's c_air and C_engine,
-# the day's ambient of step_8V.yaml, 298.7 K (as targets_servo.yaml runs it; given
-# with --set because an overlay's fitted cell ambient T_amb_K would replace the
-# scenario's); without a parameter set: the M-file's own run
+# and that day's cell air as targets_servo.yaml runs it: the fitted T_amb_fig49
+# that the overlay carries as a comment ("# T_amb_fig49 = X"; a parameter of
+# Figure 4.9's runs only, not of the set), else step_8V.yaml's 298.7 K.  Given
+# with --set because the overlay's cell ambient T_amb_K would replace the
+# scenario's.  Without a parameter set: the M-file's own run.
 S8=()
-if [ -n "$params" ]; then S8=(--set Q_in_W=12000 --set c_air_JkgK=1005.7 --set C_engine_JK=90690 --set T_amb_K=298.7); fi
+if [ -n "$params" ]; then
+  t49=$(sed -n 's/^ *# T_amb_fig49 = \([0-9.eE+-]*\).*/\1/p' "$params" | head -1)
+  S8=(--set Q_in_W=12000 --set c_air_JkgK=1005.7 --set C_engine_JK=90690 --set "T_amb_K=${t49:-298.7}")
+fi
 "$ht" run "$ex/step_8V.yaml" "${P[@]}" "${S8[@]}" --every 2000 --quiet --out "$out/step_8V.csv" > /dev/null
 
 echo "bench_set: Test 11's fan band, every 3rd sample (the campaign's 1 s rows fall on one phase of the 1 Hz pulse)" >&2

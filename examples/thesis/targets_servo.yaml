@@ -11,10 +11,11 @@
 #   V_t_fan_m3, V_t_pump_m3  the compressed line volumes (Figure 3.6's lags; the fan
 #                          with its real inertia, fixed below, so its lag comes from the
 #                          rotor and the line stays stiff enough for the poppet pulses)
+#   heater_efficiency      the share of the heaters' power that reaches the coolant
+#   T_amb_fig49            Figure 4.9's day's cell air (its runs only)
 # The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph); Figure 4.9's
-# run keeps its day's ambient (298.7 K, the M-file's: its set: pins T_amb_K, so the
-# fitted cell value does not reach it) and takes the heaters' nominal 12 kW with
-# Table 4.2's c_air and C_engine.
+# runs take the heaters' nominal 12 kW with Table 4.2's c_air and C_engine, and
+# their own day's ambient T_amb_fig49.
 # sigma: Table 4.3 prints e_ss to 0.01 K on one run: 0.1 K; e_max 0.5 K; P_avg 10 %;
 # "about 600 and 800 rpm": 50 rpm; Figures 4.7/4.8: the model matched within 1.6 %
 # (speeds) and 0.3-1 % (pressures): 2 %; Figure 4.9: within 1.6 K, so 0.8 K;
@@ -24,12 +25,21 @@ name: bench_servo
 description: "bench parameter set from the servo-valve tests (Table 4.3, Figs 3.6, 4.7-4.9)"
 parameters:
   eps:              {lo: 0.3, hi: 1.0, initial: 0.85}
-  Q_out_W:          {lo: 0, hi: 6000, initial: 2500}
-  K_quad_fan_Nms2:  {lo: 1e-4, hi: 3e-3, log: true, initial: 5.31e-4}
-  K_quad_pump_Nms2: {lo: 1e-5, hi: 5e-4, log: true, initial: 7.03e-5}
-  k_ram:            {lo: 0, hi: 1, initial: 0.15}
-  V_t_fan_m3:       {lo: 1e-5, hi: 0.5, log: true, initial: 1e-3}
-  V_t_pump_m3:      {lo: 1e-3, hi: 0.5, log: true, initial: 0.015}
+  Q_out_W:          {lo: 0, hi: 6000, initial: 1400}
+  K_quad_fan_Nms2:  {lo: 1e-4, hi: 3e-3, log: true, initial: 5.3e-4}
+  K_quad_pump_Nms2: {lo: 1e-5, hi: 5e-4, log: true, initial: 7.0e-5}
+  k_ram:            {lo: 0, hi: 1, initial: 0.05}
+  V_t_fan_m3:       {lo: 1e-5, hi: 0.5, log: true, initial: 5e-4}
+  V_t_pump_m3:      {lo: 1e-3, hi: 0.5, log: true, initial: 0.012}
+  # the share of the heaters' rated power that reaches the coolant: the M-file's
+  # modeller gave 10.7 BTU/s for the 12 kW heaters (0.94, docs/physics.md); a
+  # factor, unlike Q_out, scales the 8 kW tests' heat as it does the 12 kW ones'
+  heater_efficiency: {lo: 0.5, hi: 1.0, initial: 0.95}
+  # Figure 4.9's day: its cell air, which the M-file took as 78 degF (298.7 K),
+  # fitted for that day's runs alone (only:), beside the fixed Table 4.3 cell
+  # below.  Held at 298.7 K it pulled the whole set: the 8 V step's cooling and
+  # Table 4.3's powers cannot both be met (README, "the Figure 4.9 day")
+  T_amb_fig49:      {key: T_amb_K, lo: 295, hi: 310, initial: 301, only: [fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49]}
 fixed:
   # the rotors' loads purely quadratic (fan aerodynamics, centrifugal pump):
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
@@ -51,8 +61,8 @@ fixed:
   # "within 300-305 K" (Test 1's fan moves about 30 rpm per K): fitted inside
   # those bounds it ran to the lower one (cost 625.7 -> 237.5 at 300.0002 K,
   # interrupted after 11 iterations while it crept along the bound; the previous
-  # set at 302 K ended at 399.9), so it is fixed at 300 K.  Figure 4.9's runs keep
-  # their day's 298.7 K through set: below.
+  # set at 302 K ended at 399.9), so it is fixed at 300 K.  Figure 4.9's runs
+  # have their own day's ambient, T_amb_fig49 above.
   T_amb_K: 300
 measurements:
   # Table 4.3, servo tests 1-10
@@ -92,7 +102,7 @@ measurements:
   # Figures 4.7/4.8: the 8 V step's steady speeds and load pressures (the M-file's
   # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / ~1 %), and the
   # pump's 450 rpm at 2 V (Figure 4.9's caption)
-  - {name: fan8V, scenario: step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690, T_amb_K: 298.7}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
+  - {name: fan8V, scenario: step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
   - {name: pump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 600, target: 1289.7, sigma: 26}
   - {name: pfan8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_fan_Pa, t: 600, target: 2.8648e6, sigma: 5.7e4}
   - {name: ppump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_pump_Pa, t: 600, target: 1.2667e6, sigma: 2.5e4}
