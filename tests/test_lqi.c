@@ -209,20 +209,24 @@ static void test_schedule_points_are_single_designs(void** st) {
   ht_config_free(&c);
 }
 
-/* A scheduled point whose operating point holds the reference but where the
- * commands have no steady gain on T_e has no design of its own: the base
- * point's serves there, and the law is made.  The case that showed it: Test 15
- * (poppet, 12 kW, 35 kph ram air) on the bench set with the pump at the
- * 891.5 kPa of the defaults (754 rpm on this set's quadratic load): at the
- * ram-air point the fan's duty sits where it has no authority.  Before, the
- * whole law failed ("a linear solve failed in the design").  (The single
- * design made with these inputs as the base lands on the other side of that
- * edge, duty 0.217, and is made.) */
-static void test_schedule_point_without_gain(void** st) {
+/* A poppet point whose operating run ends between pulses, with the fan
+ * standing (a short duty: the fan coasts to a stop within the period), is
+ * linearized where the fan turns at its mean speed, not at the run's end: a
+ * standing fan moves no air, its column of the plant's linearization is zero,
+ * and the point had no steady gain and no design of its own.  The case that
+ * showed it: Test 15 (poppet, 12 kW, 35 kph ram air) on the bench set of
+ * 96147f9 (tests/data_bench_96147f9.yaml) with the pump at the defaults'
+ * 891.5 kPa; its ram-air point fell back to the base design.  Now every point
+ * has its own design, and the scheduled law holds the engine through the ram
+ * air's switches on and off (600 and 1100 s) within 0.1 K and within half the
+ * single design's largest error (one point, at the base inputs).  A point
+ * that still has no gain would fall back to the base design (lq.c,
+ * HT_LQ_ENOGAIN). */
+static void test_poppet_point_at_a_standing_fan(void** st) {
   (void)st;
   ht_config* c = load("examples/thesis/test15.yaml");
   char err[512] = "";
-  if (ht_config_load_yaml(c, "examples/thesis/bench.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
+  if (ht_config_load_yaml(c, "tests/data_bench_96147f9.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
   set(c, "pump_open_rad_s", 0.0);
   set(c, "p_supply_pump_Pa", 891500.0);
   set(c, "controller", 1.0);
@@ -230,14 +234,20 @@ static void test_schedule_point_without_gain(void** st) {
   ht_controller law = {0};
   if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
   assert_int_equal(ht_lqi_points(&law), 2);
-  int fell_back = 0;
   for (int i = 0; i < 2; ++i) {
     ht_lqi_point_info p;
     assert_int_equal(ht_lqi_point(&law, i, &p), HT_OK);
-    if (p.v_ram_ms > 0) fell_back += !p.own;
+    print_message("point %d: v_ram %g m/s: %s, u0 %.3f V\n", i, p.v_ram_ms, p.own ? "own design" : "the base design", p.u0[0]);
+    assert_true(p.own);
   }
-  assert_int_equal(fell_back, 1);
   ht_controller_free(&law);
+  track k1 = {.t_from = 500}, k0 = {.t_from = 500};
+  run_law(c, 1400.0, &k1, NULL);
+  set(c, "lq_schedule", 0.0);
+  run_law(c, 1400.0, &k0, NULL);
+  print_message("Test 15, 500-1400 s: e_max %.3f K scheduled, %.3f K single\n", k1.emax, k0.emax);
+  assert_true(k1.emax < 0.1);
+  assert_true(k1.emax < 0.5 * k0.emax);
   ht_config_free(&c);
 }
 
@@ -394,7 +404,7 @@ int main(void) {
       cmocka_unit_test(test_schedule_weights),
       cmocka_unit_test(test_schedule_one_point),
       cmocka_unit_test(test_schedule_points_are_single_designs),
-      cmocka_unit_test(test_schedule_point_without_gain),
+      cmocka_unit_test(test_poppet_point_at_a_standing_fan),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
   };

@@ -500,11 +500,29 @@ static int averaged_run(const ht_config* c2, double t_end, double t_avg, const c
   return rc;
 }
 
+/* Steps w (controller samples) until signal `name` crosses `mean` or has
+ * reached it, for at most `span` seconds; HT_OK also when it never does
+ * (then w is where it stopped). */
+static int step_to_mean(ht_world* w, const char* name, double mean, double span) {
+  const int i = ht_world_signal_index(w, name);
+  if (i < 0) return HT_OK;
+  const double t_stop = ht_world_time(w) + span;
+  double prev = ht_world_signal(w, i) - mean;
+  while (prev != 0.0 && ht_world_time(w) < t_stop) {
+    const int rc = ht_world_step(w);
+    if (rc != HT_OK) return rc;
+    const double now = ht_world_signal(w, i) - mean;
+    prev = now;
+  }
+  return HT_OK;
+}
+
 /* Poppet valves (PWM): the fan averaged over the pulses.  The model's states
  * are the fan speed (averaged: first order to its steady speed at the duty,
  * time constant the larger of one PWM period and the rotor's own), the
  * engine and radiator temperatures (their rows and the fan column of the
- * plant's own linearization at the end of the operating run); the fan's
+ * plant's own linearization after the operating run, where the fan turns at
+ * its mean speed); the fan's
  * steady speed and the hydraulic power per duty from two open-loop runs at
  * duties d0 -+ 0.05 (static: the power as a D term).  The command is the
  * fan's duty times u_full_V; the pump's valves stay as duty_pump holds them. */
@@ -527,10 +545,17 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     ht_config_free(&c2);
     return rc;
   }
+  /* linearize where the fan turns at its mean speed: between pulses a fan on a
+   * short duty coasts to a stop, and a standing fan moves no air, so the end
+   * of the run can fall where the plant's fan column is zero (Test 14 on the
+   * bench set: 0 rad/s at t = 4000 s, mean 38 rad/s, no steady gain, no
+   * design).  A pulsing fan passes its mean twice a period; near the shortest
+   * pulse (pwm_min_pulse_s) the PID's duty skips periods, so up to 20 */
+  if (rc == HT_OK) rc = step_to_mean(w, "fan_omega_rad_s", av[1], 20.0 / key_or(c, "pwm_freq_Hz", 1.0));
   ht_linear L = {0};
   static const char* const ins[] = {"u_fan_V", "u_pump_V", "Q_in_W"};
   static const char* const outs[] = {"T_engine_K"};
-  rc = ht_linearize(w, ins, 3, outs, 1, &L, err, errlen);
+  if (rc == HT_OK) rc = ht_linearize(w, ins, 3, outs, 1, &L, err, errlen);
   const int iw = rc == HT_OK ? ht_linear_state_index(&L, "speed of rotor fan") : -1;
   const int ie = rc == HT_OK ? ht_linear_state_index(&L, "temperature of node engine") : -1;
   const int ir = rc == HT_OK ? ht_linear_state_index(&L, "temperature of node radiator") : -1;
