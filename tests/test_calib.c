@@ -164,6 +164,18 @@ static ht_calib_param param(const ht_calib* c, int i) {
   return p;
 }
 
+/* What write (ht_calib_write_report or _overlay) writes for c, as a string
+ * (free it). */
+static char* written(const ht_calib* c, int (*write)(const ht_calib*, FILE*)) {
+  char* out = NULL;
+  size_t len = 0;
+  FILE* f = open_memstream(&out, &len);
+  assert_non_null(f);
+  assert_int_equal(write(c, f), HT_OK);
+  fclose(f);
+  return out;
+}
+
 static void check_inside(const ht_calib* c) {
   ht_calib_summary s;
   ht_calib_get_summary(c, &s);
@@ -442,12 +454,7 @@ static void test_fixed(void** state) {
   assert_true(a.cost_final == b.cost_final && a.evaluations == b.evaluations);
   ht_calib_free(&ref);
 
-  char* out = NULL;
-  size_t len = 0;
-  FILE* f = open_memstream(&out, &len);
-  assert_non_null(f);
-  assert_int_equal(ht_calib_write_overlay(c, f), HT_OK);
-  fclose(f);
+  char* out = written(c, ht_calib_write_overlay);
   assert_non_null(strstr(out, "k_v_m_per_rad:"));
   assert_non_null(strstr(out, "C_engine_JK: 80000"));
   write_file("fixed_overlay.yaml", out);
@@ -517,12 +524,7 @@ static void test_set_pins_a_fitted_key(void** state) {
     assert_true(r.initial == r.final_);
   }
   assert_true(pinned > 10);
-  char* out = NULL;
-  size_t len = 0;
-  FILE* f = open_memstream(&out, &len);
-  assert_non_null(f);
-  assert_int_equal(ht_calib_write_report(c, f), HT_OK);
-  fclose(f);
+  char* out = written(c, ht_calib_write_report);
   const char* u = strstr(out, "\"unreached\": [\"C_engine_JK\"]");
   assert_non_null(u);
   assert_null(strstr(u + 1, "\"unreached\": [\"C_engine_JK\"]"));
@@ -576,21 +578,13 @@ static void test_only_fits_one_days_condition(void** state) {
   assert_true(fabs(ta.value - T_WARM) < 2 * ta.stderr_);
   assert_true(fabs(kv.value - KV_TRUE) < 2 * kv.stderr_ && fabs(ce.value - CE_TRUE) < 2 * ce.stderr_);
   check_inside(c);
-  char* out = NULL;
-  size_t len = 0;
-  FILE* f = open_memstream(&out, &len);
-  assert_non_null(f);
-  assert_int_equal(ht_calib_write_report(c, f), HT_OK);
-  fclose(f);
+  char* out = written(c, ht_calib_write_report);
   assert_non_null(strstr(out, "\"key\": \"T_amb_K\", \"only\": \"Te_warm Tr_warm\""));
   const char* u = strstr(out, "\"unreached\": [\"T_amb_warm\"]"); /* the fan.csv runs */
   assert_non_null(u);
   assert_null(strstr(u + 1, "\"unreached\": [\"T_amb_warm\"]")); /* and no other */
   free(out);
-  f = open_memstream(&out, &len);
-  assert_non_null(f);
-  assert_int_equal(ht_calib_write_overlay(c, f), HT_OK);
-  fclose(f);
+  out = written(c, ht_calib_write_overlay);
   assert_null(strstr(out, "\n  T_amb_K:"));
   assert_null(strstr(out, "\n  T_amb_warm:"));
   assert_non_null(strstr(out, "# T_amb_warm = "));
@@ -725,12 +719,7 @@ static void test_reuse(void** state) {
   assert_true(isfinite(kr.stderr_) && kr.stderr_ > 0 && fabs(kr.value - 0.4) < 2 * kr.stderr_);
   /* which groups k_ram cannot reach: the two without ram air, not the one with
    * ram air after t = 0, nor the one with v_ram_ms set */
-  char* out = NULL;
-  size_t len = 0;
-  f = open_memstream(&out, &len);
-  assert_non_null(f);
-  assert_int_equal(ht_calib_write_report(kept, f), HT_OK);
-  fclose(f);
+  char* out = written(kept, ht_calib_write_report);
   int unreached = 0;
   for (const char* q = out; (q = strstr(q, "\"unreached\": [\"k_ram\"]")); ++q) ++unreached;
   assert_int_equal(unreached, 2);
