@@ -23,7 +23,6 @@ typedef struct cparam {
                           the same key, which those runs do not see), e.g.
                           one day's ambient; not written to the overlay     */
   char only[1024];     /* the only: measurement names, space-separated     */
-  int only_line;       /* line of only: in the targets file                 */
   double lo, hi;
   int log_scale;
   double initial, value, se;

@@ -185,7 +185,6 @@ static int read_params(tl* L, const yaml_node_t* pv) {
         len += (size_t)w;
       }
       q->scoped = 1;
-      q->only_line = (int)onlyn->start_mark.line + 1;
     }
     for (int i = 0; i < c->np && !q->scoped; ++i)
       if (!c->p[i].scoped && !strcmp(c->p[i].key, cfgkey))
