@@ -512,6 +512,7 @@ static int step_to_mean(ht_world* w, const char* name, double mean, double span)
     const int rc = ht_world_step(w);
     if (rc != HT_OK) return rc;
     const double now = ht_world_signal(w, i) - mean;
+    if ((now <= 0.0) != (prev <= 0.0)) break; /* crossed */
     prev = now;
   }
   return HT_OK;
