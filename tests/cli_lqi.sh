@@ -49,7 +49,6 @@ for law in lqi mpc; do
   echo "$law bench replay ($t): $nb samples, $cmp values compared, $bad differ ${first:-}"
   [ "$nb" -ge $((ns - 1)) ] && [ "$nb" -gt 1000 ] || fail "bench logged $nb samples, the run $ns"
   [ "${bad:-0}" -eq 0 ] || fail "the bench loop's $law commands differ from the simulated $law's ($first)"
-  # the commands move (the law is not a constant)
   # the commands move (the law is not a constant): the fan's voltage, on the
   # poppets its duty
   col=u_fan_V

@@ -606,8 +606,10 @@ static int resolve_scopes(tl* L, const yaml_node_t* pv) {
       const char* nm = ht_yaml_scalar(node(L, p->key));
       if (nm && !strcmp(nm, q->name)) at = get(L, node(L, p->value), "only", NULL);
     }
-    unsigned char* in = calloc((size_t)c->ng + 1, 1);
+    /* in[g]: the group reaches a listed measurement; listed[k]: measurement k is listed */
+    unsigned char* in = calloc((size_t)(c->ng + c->nm) + 1, 1);
     if (!in) return FAIL(L, at, q->name, "out of memory");
+    unsigned char* listed = in + c->ng;
     char buf[sizeof q->only];
     snprintf(buf, sizeof buf, "%s", q->only);
     char* save = NULL;
@@ -619,16 +621,12 @@ static int resolve_scopes(tl* L, const yaml_node_t* pv) {
         free(in);
         return FAIL(L, at, q->name, "only: no measurement named '%s': expected names from measurements:", t);
       }
+      listed[found] = 1;
       in[c->m[found].group] = 1;
     }
     for (int k = 0; k < c->nm; ++k) {
       const meas* m = &c->m[k];
-      if (!in[m->group]) continue;
-      int listed = 0;
-      snprintf(buf, sizeof buf, "%s", q->only);
-      for (char* t = strtok_r(buf, " ", &save); t && !listed; t = strtok_r(NULL, " ", &save))
-        listed = !strcmp(t, m->name);
-      if (listed) continue;
+      if (!in[m->group] || listed[k]) continue;
       free(in);
       return FAIL(L, at, q->name, "only: '%s' shares its runs (same scenario and set:) with a listed "
                   "measurement but is not listed: expected all of that run's measurements or none", m->name);
