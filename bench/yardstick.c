@@ -84,6 +84,16 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
                V(K_TAU_VALVE), V(K_HUB_K), V(K_CONTROL));
     return NULL;
   }
+  const int rad = (int)(V(K_RAD_METHOD) + 0.5);
+  if (rad == 1 || rad == 2 || V(K_THERMO) > 0.5 || V(K_TAU_TC) > 0) {
+    if (err)
+      snprintf(err, errlen,
+               "yardstick: only the constant-effectiveness radiator (radiator_method 0 or 3), no "
+               "thermostat and no thermocouple lag (radiator_method = %d, thermostat = %g, "
+               "tau_thermocouple_s = %g)",
+               rad, V(K_THERMO), V(K_TAU_TC));
+    return NULL;
+  }
   yd_plant* p = calloc(1, sizeof *p);
   if (!p) {
     if (err) snprintf(err, errlen, "yardstick: out of memory");
@@ -106,8 +116,10 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
   m->coolant = (th_coolant_params){V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W)};
   m->air = (th_air_params){V(K_KV), V(K_RHO_AIR), V(K_AFRONT), 1.0 - V(K_KRAM)};
   m->eps = V(K_EPS);
+  m->radiator_inlet = (int)(V(K_RAD_METHOD) + 0.5) == 3;
   m->c_air_JkgK = V(K_CA);
   m->Q_out_W = V(K_QOUT);
+  m->UA_out_WK = V(K_UA_OUT);
   m->Q_heater0_W = V(K_Q_IN);
   m->heater_eta = V(K_HEATER_EFF);
   ht_bench_controller_params(c, &m->ctl);
@@ -162,10 +174,14 @@ int yd_rhs(double t, const double* y, double* ydot, void* user) {
   const double m_c = th_coolant_mass_flow(&m->coolant, y[YD_OMEGA_PUMP]);
   const double Q_c = th_coolant_heat(m_c, m->c_coolant_JkgK, Te, Tr);
   const double m_a = th_air_mass_flow(&m->air, y[YD_OMEGA_FAN], in->v_ram_ms);
-  const double Q_a = th_air_heat(m->eps, m_a, m->c_air_JkgK, Tr, in->T_amb_K);
+  /* radiator_method 0 on the radiator node, 3 on the coolant inlet with C_min */
+  const double Q_a = m->radiator_inlet
+                         ? m->eps * fmin(m_a * m->c_air_JkgK, m_c * m->c_coolant_JkgK) * (Te - in->T_amb_K)
+                         : th_air_heat(m->eps, m_a, m->c_air_JkgK, Tr, in->T_amb_K);
   /* sums in PlantGuts::rates' order */
   ydot[YD_T_ENGINE] = (m->heater_eta * in->Q_in_W - Q_c) / m->C_engine_JK;
-  ydot[YD_T_RADIATOR] = (-m->Q_out_W + Q_c - Q_a) / m->C_radiator_JK;
+  const double Q_o = m->Q_out_W + m->UA_out_WK * (Tr - in->T_amb_K);
+  ydot[YD_T_RADIATOR] = (-Q_o + Q_c - Q_a) / m->C_radiator_JK;
   ydot[YD_E_HYD] = P_hyd;
   ++p->rhs_calls;
   return 0;

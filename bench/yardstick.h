@@ -48,8 +48,10 @@ typedef struct yd_model {
   th_coolant_params coolant;     /* pump speed -> coolant mass flow              */
   th_air_params air;             /* fan speed (+ ram) -> air mass flow           */
   double eps;                    /* radiator effectiveness                       */
+  int radiator_inlet;            /* radiator_method 3: eps on the coolant inlet  */
   double c_air_JkgK;             /* air specific heat                            */
   double Q_out_W;                /* constant loss from the radiator              */
+  double UA_out_WK;              /* conductance of that loss to the cell air      */
   double Q_heater0_W;            /* heater default (the heat input's Q0)         */
   double heater_eta;             /* share of it that reaches the engine          */
   ht_controller_params ctl;      /* controller (ht_bench_controller_params)      */

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # cli_physics_keys.sh -- the physics keys of issue 10 (k_ram, K_quad_*_Nms2,
-# tau_thermocouple_s) from the command line: each at its default gives the
-# same bytes as a run that does not name it; away from it the run changes
-# where it should (ram air; the sensed columns); `linearize` names the
-# thermocouple states and their 1 s poles; out-of-range values exit 2.
+# tau_thermocouple_s, radiator_method, UA_out_WK, heater_efficiency) from the
+# command line: each at its default gives the same bytes as a run that does
+# not name it; away from it the run changes where it should (ram air; the
+# sensed columns); `linearize` names the thermocouple states and their 1 s
+# poles; out-of-range values exit 2.
 # usage: cli_physics_keys.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 bin=$(realpath "$1")
@@ -19,7 +20,8 @@ t15="$src/examples/thesis/test15.yaml"
 common=(--set duration_s=800 --every 50 -q)
 "$bin" run "$t15" "${common[@]}" --out plain.csv >/dev/null 2>&1 || fail "plain run: exit $?"
 "$bin" run "$t15" "${common[@]}" --set k_ram=1 --set tau_thermocouple_s=0 --set K_quad_fan_Nms2=0 \
-  --set K_quad_pump_Nms2=0 --out named.csv >/dev/null 2>&1 || fail "named defaults: exit $?"
+  --set K_quad_pump_Nms2=0 --set radiator_method=constant --set UA_out_WK=0 --set heater_efficiency=1 \
+  --out named.csv >/dev/null 2>&1 || fail "named defaults: exit $?"
 cmp -s plain.csv named.csv || fail "the keys at their defaults change the results"
 "$bin" run "$t15" "${common[@]}" --set k_ram=0.2 --out kram.csv >/dev/null 2>&1 || fail "k_ram=0.2: exit $?"
 python3 - <<'PY' || fail "k_ram=0.2: expected the same warm-up and less ram air after 600 s"

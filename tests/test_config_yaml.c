@@ -208,7 +208,7 @@ static void test_errors(void** st) {
                "key 'valve': '0.5' is not a valve type: expected servo or poppet (or 0 or 1)");
   expect_error("params:\n  control: 1.5\n", 2,
                "key 'control': '1.5' is not a control mode: expected pid, open_loop or external");
-  expect_error("radiator_method: 2.5\n", 1, "expected constant, entu or nusselt (or 0, 1 or 2)");
+  expect_error("radiator_method: 2.5\n", 1, "expected constant, entu, nusselt or inlet (or 0, 1, 2 or 3)");
   expect_error("thermostat: 0.3\n", 1, "key 'thermostat': '0.3' is not a switch: expected off or on");
   expect_error("servo_model: []\n", 1, "got a list, expected proportional or electrohydraulic");
   /* issue 13 item 7 */

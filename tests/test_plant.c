@@ -217,13 +217,15 @@ static void test_blocked_motor_pressure_rate(void** st) {
  * minus the heat to air minus Q_out equals the change of stored heat
  * C_e dT_e + C_r dT_r to 0.1 %.  The heat flows are computed here from the
  * sampled state by eq. (2.36) -- Q_air = eps m_a c_a (T_r - T_amb), m_a =
- * rho_a A k_v omega_fan -- and the heater's 12 kW, not read from the plant,
- * and integrated by the trapezoid rule; the solver's own energy integrals
- * must agree with them too. */
+ * rho_a A k_v omega_fan; with radiator_method 3 eps min(m_a c_a, m_c c_c)
+ * (T_e - T_amb), m_c from the pump speed by Appendix E.2's regression -- the
+ * loss Q_out + UA_out (T_r - T_amb) and the heater's 12 kW, not read from the
+ * plant, and integrated by the trapezoid rule; the solver's own energy
+ * integrals must agree with them too. */
 typedef struct trap {
   const ht_config* c;
-  double t, qin, qair;
-  double E_in, E_air;
+  double t, qin, qair, qua;
+  double E_in, E_air, E_ua;
   int started;
 } trap;
 
@@ -234,24 +236,36 @@ static int trap_cb(ht_world* w, void* user) {
   const double qin = key(c, "Q_in_W");
   const double m_a = key(c, "rho_air_kgm3") * key(c, "A_front_m2") * key(c, "k_v_m_per_rad") *
                      sig(w, "fan_omega_rad_s");
-  const double qair = key(c, "eps") * m_a * key(c, "c_air_JkgK") * (sig(w, "T_radiator_K") - key(c, "T_amb_K"));
+  const double T_amb = key(c, "T_amb_K");
+  double qair = key(c, "eps") * m_a * key(c, "c_air_JkgK") * (sig(w, "T_radiator_K") - T_amb);
+  if (key(c, "radiator_method") == 3) {
+    const double gpm = key(c, "gpm_per_rpm") * sig(w, "pump_rpm") + key(c, "gpm_offset");
+    const double m_c = gpm > 0 ? key(c, "rho_coolant_kgm3") * gpm * 3.785411784e-3 / 60.0 : 0.0;
+    qair = key(c, "eps") * fmin(m_a * key(c, "c_air_JkgK"), m_c * key(c, "c_coolant_JkgK")) *
+           (sig(w, "T_engine_K") - T_amb);
+  }
+  const double qua = key(c, "UA_out_WK") * (sig(w, "T_radiator_K") - T_amb);
   if (z->started) {
     z->E_in += 0.5 * (qin + z->qin) * (t - z->t);
     z->E_air += 0.5 * (qair + z->qair) * (t - z->t);
+    z->E_ua += 0.5 * (qua + z->qua) * (t - z->t);
   }
   z->started = 1;
   z->t = t;
   z->qin = qin;
   z->qair = qair;
+  z->qua = qua;
   return 0;
 }
 
 /* eta is heater_efficiency: the engine gets eta Q_in, and the heaters' loss
  * (1 - eta) Q_in joins Q_out in the solver's E_out_J. */
-static void energy_conservation(double eta) {
+static void energy_conservation(double eta, int method, double UA) {
   ht_config* c = ht_config_create();
   char err[256];
   assert_int_equal(ht_config_set(c, "heater_efficiency", eta, err, sizeof err), HT_OK);
+  assert_int_equal(ht_config_set(c, "radiator_method", method, err, sizeof err), HT_OK);
+  assert_int_equal(ht_config_set(c, "UA_out_WK", UA, err, sizeof err), HT_OK);
   const double Ce = key(c, "C_engine_JK"), Cr = key(c, "C_radiator_JK");
   const double Te0 = key(c, "T_engine0_K"), Tr0 = key(c, "T_radiator0_K");
   const double Qout = key(c, "Q_out_W");
@@ -260,27 +274,35 @@ static void energy_conservation(double eta) {
   const double T = 600.0;
   assert_int_equal(ht_world_run(w, T, trap_cb, &z), HT_OK);
   const double stored = Ce * (sig(w, "T_engine_K") - Te0) + Cr * (sig(w, "T_radiator_K") - Tr0);
-  const double lhs_trap = eta * z.E_in - z.E_air - Qout * T;
-  const double out = Qout * T + (1.0 - eta) * z.E_in;
+  const double lhs_trap = eta * z.E_in - z.E_air - Qout * T - z.E_ua;
+  const double out = Qout * T + z.E_ua + (1.0 - eta) * z.E_in;
   fprintf(stderr, "  eta %.2f: stored %.1f J, eta in - air - out (eq. 2.36, trapezoid) %.1f J, air by the solver %.1f J, here %.1f J\n",
           eta, stored, lhs_trap, sig(w, "E_air_J"), z.E_air);
   assert_true(z.E_air > 0.05 * z.E_in);  /* the fan ran: the air term is not negligible */
   assert_true(fabs(lhs_trap - stored) < 1e-3 * fabs(stored));
   assert_true(fabs(sig(w, "E_air_J") - z.E_air) < 1e-3 * z.E_air);
   assert_true(fabs(sig(w, "E_in_J") - z.E_in) < 1e-6 * z.E_in);
-  assert_true(fabs(sig(w, "E_out_J") - out) < 1e-6 * out);
+  assert_true(fabs(sig(w, "E_out_J") - out) < (UA > 0 ? 1e-3 : 1e-6) * out);
+  if (UA > 0) assert_true(z.E_ua > 0.05 * Qout * T); /* the conductance took a share worth testing */
   ht_world_free(&w);
   ht_config_free(&c);
 }
 
 static void test_energy_conservation(void** st) {
   (void)st;
-  energy_conservation(1.0);
+  energy_conservation(1.0, 0, 0.0);
 }
 
 static void test_energy_conservation_heater_loss(void** st) {
   (void)st;
-  energy_conservation(0.8);
+  energy_conservation(0.8, 0, 0.0);
+}
+
+/* radiator_method 3 (eq. 2.36 on the coolant inlet) and a loss conductance:
+ * the air heat computed here on T_e, and the loss on T_r, balance the store. */
+static void test_energy_conservation_inlet_conductance(void** st) {
+  (void)st;
+  energy_conservation(1.0, 3, 60.0);
 }
 
 /* The three integrators on the same plant, in one process (the SUNDIALS 6 /
@@ -518,10 +540,11 @@ static void test_thermostat_shortens_warmup(void** st) {
   ht_config_free(&c1);
 }
 
-/* The e-NTU and Nusselt radiators in the coupled plant conserve energy too. */
+/* The e-NTU, Nusselt and inlet-temperature radiators in the coupled plant
+ * conserve energy too. */
 static void test_radiator_methods_conserve_energy(void** st) {
   (void)st;
-  for (int m = 1; m <= 2; ++m) {
+  for (int m = 1; m <= 3; ++m) {
     ht_config* c = ht_config_create();
     set(c, "radiator_method", m);
     ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
@@ -653,6 +676,7 @@ int main(void) {
       cmocka_unit_test(test_blocked_motor_pressure_rate),
       cmocka_unit_test(test_energy_conservation),
       cmocka_unit_test(test_energy_conservation_heater_loss),
+      cmocka_unit_test(test_energy_conservation_inlet_conductance),
       cmocka_unit_test(test_integrators_agree_step),
       cmocka_unit_test(test_integrators_agree_test1),
       cmocka_unit_test(test_restart_policy_accuracy),

@@ -180,17 +180,20 @@ typedef struct ht_coolant_params {
 int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
                         const ht_coolant_params* p);
 
-/* Radiator air side: eps m_a c_a (T_node - T_amb), m_a from the fan speed plus
- * ram air (inputs "v_ram_ms" and "T_amb_K"). */
+/* Radiator air side: eps m_a c_a (T - T_amb), m_a from the fan speed plus ram
+ * air (inputs "v_ram_ms" and "T_amb_K"), T the radiator node's temperature
+ * (method 0) or the coolant's as it enters (method 3). */
 typedef struct ht_air_params {
   double eps;           /* radiator effectiveness (eq. 2.36)                 */
   double c_JkgK;        /* air specific heat                                 */
   double rho_kgm3;      /* air density                                       */
   double A_front_m2;    /* frontal area                                      */
   double k_v_m_per_rad; /* air speed per fan speed                           */
-  /* 0: constant eps (eq. 2.36); 1: effectiveness-NTU (eqs. 2.9-2.16) and 2:
-   * Nusselt cross flow (eqs. 2.17-2.32) on Table 4.1's radiator, fed with
-   * coolant at the upstream (engine) node's temperature */
+  /* 0: constant eps on the radiator node's temperature; 1: effectiveness-NTU
+   * (eqs. 2.9-2.16) and 2: Nusselt cross flow (eqs. 2.17-2.32) on Table 4.1's
+   * radiator; 3: constant eps on the inlet temperature, eq. (2.36) as printed
+   * (eps m_a c_a (T_e - T_amb), the definition of eq. 2.9).  Methods 1-3 take
+   * the coolant at the upstream (engine) node's temperature. */
   int method;
   /* Ram air and the fan in series through the core: the face velocity is
    * k_v omega + (1 - ram_loss) v_ram.  0 (a zeroed struct) adds ram air one
@@ -208,6 +211,10 @@ int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W);
  * stays the heater's own power.  HT_EINVAL if no heat input is on the node. */
 int ht_heat_input_set_efficiency(ht_world* w, ht_node* node, double eta);
 int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W);
+/* A conductance UA >= 0 (W/K, default 0) on the losses of this node: each
+ * then takes Q_W + UA (T_node - T_amb), so the node loses in proportion to
+ * how far it stands above the cell air.  HT_EINVAL if no loss is on the node. */
+int ht_heat_loss_set_conductance(ht_world* w, ht_node* node, double UA_WK);
 
 /*------------------------------------------------------------------------------
  * Bench I/O: what the controller sees and writes.  An ops table in the style

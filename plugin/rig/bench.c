@@ -168,6 +168,7 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
   if ((rc = ht_heat_input_set_efficiency(w, ne, V(K_HEATER_EFF)))) return rc;
   if ((rc = ht_heat_loss_add(w, nr, V(K_QOUT)))) return rc;
+  if ((rc = ht_heat_loss_set_conductance(w, nr, V(K_UA_OUT)))) return rc;
   ht_schedule sched[HT_NINPUTS];
   if ((rc = bench_schedules(c, sched))) return rc;
   for (int i = 0; i < HT_NINPUTS; ++i)

@@ -111,24 +111,31 @@ static inline double radiatorNodeFlow(const Model* w, int node, const double* u,
 }
 
 // Radiator-to-air heat: constant effectiveness on the radiator node's
-// temperature (eq. 2.36), or one of the heat-exchanger models fed with the
-// coolant at the temperature of the node upstream (the engine); in steady
-// state the radiator node then sits at the exchanger's outlet temperature.
+// temperature (method 0) or on the coolant's inlet temperature (method 3, eq.
+// 2.36 as printed), or one of the heat-exchanger models fed with the coolant
+// at the temperature of the node upstream (the engine); in steady state the
+// radiator node then sits at the exchanger's outlet temperature.
 static inline double airHeat(const Model* w, const AirDef& a, const double* u, const double* z,
                              const PlantInputs& in) {
   const double Tr = z[w->nodes[a.node].z_T];
   const double om = rotorSpeed(w, u, a.fan);
   if (a.p.method == 0)
     return th_air_heat(a.p.eps, th_air_mass_flow(&a.map, om, in.v_ram_ms), a.p.c_JkgK, Tr, in.T_amb_K);
-  const double m_c = radiatorNodeFlow(w, a.node, u, z);
-  const double V = th_air_speed(&a.map, om, in.v_ram_ms);
   // the coolant enters at the temperature of the node that feeds the radiator
-  double T_in = Tr;
+  double T_in = Tr, c_c = 0;
   for (const CoolantDef& c : w->coolant)
     if (c.cold == a.node) {
       T_in = z[w->nodes[c.hot].z_T];
+      c_c = c.c_JkgK;
       break;
     }
+  const double m_c = radiatorNodeFlow(w, a.node, u, z);
+  if (a.p.method == 3) {  // eq. (2.36) on eq. (2.9)'s C_min: the air's, unless the coolant's is smaller
+    const double C_a = th_air_mass_flow(&a.map, om, in.v_ram_ms) * a.p.c_JkgK;
+    const double C_c = m_c * c_c;
+    return a.p.eps * std::min(C_a, C_c) * (T_in - in.T_amb_K);
+  }
+  const double V = th_air_speed(&a.map, om, in.v_ram_ms);
   if (!(m_c > 0) || !(V > 0) || T_in == in.T_amb_K) return 0.0;
   const th_radiator_inputs ri = {T_in, in.T_amb_K, m_c, V};
   th_radiator_out ro;
@@ -167,8 +174,9 @@ void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, d
     Q_out += (1.0 - h.eta) * in.Q_in_W[i];  // the heater's losses to the cell
   }
   for (const HeatDef& h : w->heat_out) {
-    zd[w->nodes[h.node].z_T] -= h.Q_W;
-    Q_out += h.Q_W;
+    const double Q = h.Q_W + h.UA_WK * (z[w->nodes[h.node].z_T] - in.T_amb_K);
+    zd[w->nodes[h.node].z_T] -= Q;
+    Q_out += Q;
   }
   for (const CoolantDef& c : w->coolant) {
     const double m = radiatorFlow(w, c, u, z);

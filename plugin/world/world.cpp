@@ -410,7 +410,8 @@ extern "C" int ht_radiator_air_add(ht_world* w, ht_node* radiator, ht_rotor* fan
     if (n < 0 || r < 0) return fail(w, HT_EINVAL, "radiator air: needs a node and a fan rotor");
     if (!p || p->eps < 0 || p->eps > 1) return fail(w, HT_EINVAL, "radiator air: eps = %g: expected 0 <= eps <= 1", p ? p->eps : 0.0);
     if (p->c_JkgK <= 0 || p->rho_kgm3 <= 0 || p->A_front_m2 <= 0) return fail(w, HT_EINVAL, "radiator air: c_JkgK, rho_kgm3 and A_front_m2 must be > 0");
-    if (p->method < 0 || p->method > 2) return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps), 1 (e-NTU) or 2 (Nusselt)", p->method);
+    if (p->method < 0 || p->method > 3)
+      return fail(w, HT_EINVAL, "radiator air: method = %d: expected 0 (constant eps on the node), 1 (e-NTU), 2 (Nusselt) or 3 (constant eps on the coolant inlet)", p->method);
     if (!(p->ram_loss >= 0 && p->ram_loss <= 1)) return fail(w, HT_EINVAL, "radiator air: ram_loss = %g: expected 0 <= ram_loss <= 1 (1 - k_ram)", p->ram_loss);
     AirDef a{n, r, *p, th_air_params{p->k_v_m_per_rad, p->rho_kgm3, p->A_front_m2, p->ram_loss}, {}};
     th_radiator_params_thesis(&a.rad);
@@ -452,6 +453,21 @@ extern "C" int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W) {
     if (n < 0) return fail(w, HT_EINVAL, "heat loss: no such node");
     if (!std::isfinite(Q_W)) return fail(w, HT_EINVAL, "heat loss: Q_W is not finite");
     w->m->heat_out.push_back(HeatDef{n, Q_W});
+    return HT_OK;
+  });
+}
+
+extern "C" int ht_heat_loss_set_conductance(ht_world* w, ht_node* node, double UA_WK) {
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "heat loss conductance")) return rc;
+    const int n = nodeIndex(w, node);
+    if (n < 0) return fail(w, HT_EINVAL, "heat loss conductance: no such node");
+    if (!(UA_WK >= 0.0 && std::isfinite(UA_WK)))
+      return fail(w, HT_EINVAL, "heat loss conductance: UA = %g W/K: expected >= 0", UA_WK);
+    bool found = false;
+    for (HeatDef& h : w->m->heat_out)
+      if (h.node == n) h.UA_WK = UA_WK, found = true;
+    if (!found) return fail(w, HT_EINVAL, "heat loss conductance: no heat loss on the node");
     return HT_OK;
   });
 }

@@ -105,6 +105,7 @@ struct HeatDef {
   int node;
   double Q_W;
   double eta = 1.0;  // heat inputs: the share that reaches the node
+  double UA_WK = 0.0; // losses: the conductance to the cell air (Q_W + UA (T - T_amb))
 };
 
 struct SignalDef {
