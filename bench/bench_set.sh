@@ -44,13 +44,23 @@ if [ -n "$params" ]; then
   S8=(--set Q_in_W=12000 --set c_air_JkgK=1005.7 --set C_engine_JK=90690 --set "T_amb_K=${t49:-298.7}")
 fi
 "$ht" run "$ex/step_8V.yaml" "${P[@]}" "${S8[@]}" --every 2000 --quiet --out "$out/step_8V.csv" > /dev/null
+# the M-file curve Figure 4.9 is compared with: the one of the set's own reading of
+# eq. (2.36) (radiator_method 3 or inlet: fig4_9_mfile_inlet.csv; docs/physics.md)
+fig49=fig4_9_mfile.csv
+if [ -n "$params" ] && grep -Eq '^ *radiator_method: *(3|inlet)\b' "$params"; then
+  fig49=fig4_9_mfile_inlet.csv
+fi
+
+echo "bench_set: the poppets' shortest pulse against the thesis's 350 rpm" >&2
+pulse=$(bash "$here/bench/min_pulse.sh" "$build" ${params:+"$params"})
+pulse=${pulse%%$'\n'*}
 
 echo "bench_set: Test 11's fan band, every 3rd sample (the campaign's 1 s rows fall on one phase of the 1 Hz pulse)" >&2
 "$ht" run "$ex/test11.yaml" "${P[@]}" --every 3 --quiet --out "$out/test11_fine.csv" > /dev/null
 
-python3 - "$out" "$ex" "$label" "$lag_fan" "$lag_pump" <<'EOF'
+python3 - "$out" "$ex" "$label" "$lag_fan" "$lag_pump" "$fig49" "$pulse" <<'EOF'
 import csv, json, sys
-out, ex, label, lag_fan, lag_pump = sys.argv[1:6]
+out, ex, label, lag_fan, lag_pump, fig49, pulse = sys.argv[1:8]
 def rows(p):
     with open(p) as f:
         return [r for r in csv.DictReader(l for l in f if not l.startswith('#'))]
@@ -79,7 +89,7 @@ t8 = rows(f"{out}/campaign/test08.csv")
 t11 = rows(f"{out}/test11_fine.csv")
 dP8 = mean(col(t8, 'power_W', 1000, 2000)) - mean(col(t8, 'power_W', 500, 1000))
 s8 = rows(f"{out}/step_8V.csv")
-ref = rows(f"{ex}/fig4_9_mfile.csv")
+ref = rows(f"{ex}/{fig49}")
 by_t = {round(float(r['t_s'])): r for r in s8}
 dev = max(max(abs(float(by_t[round(float(r['t_s']))]['T_engine_K']) - float(r['T_engine_K'])),
               abs(float(by_t[round(float(r['t_s']))]['T_radiator_K']) - float(r['T_radiator_K'])))
@@ -94,7 +104,7 @@ L.append(f"| fan / pump lag, Figure 3.6 [s] | {float(lag_fan):.3f} / {float(lag_
 L.append(f"| 8 V step: fan, pump at 600 s [rpm] | {at(600, 'fan_rpm'):.0f} / {at(600, 'pump_rpm'):.0f} | M-file 955 / 1290 (bench within 1.6 % / 1.0 %) |")
 L.append(f"| 8 V step: fan, pump load pressure [MPa] | {at(600, 'p_load_fan_Pa') / 1e6:.3f} / {at(600, 'p_load_pump_Pa') / 1e6:.3f} | M-file 2.865 / 1.267 (bench within 0.3 % / ~1 %) |")
 L.append(f"| pump at 2 V (t = 240 s) [rpm] | {at(240, 'pump_rpm'):.0f} | 450 |")
-L.append(f"| Figure 4.9: largest distance from the M-file's curve [K] | {dev:.2f} | the M-file is within 1.6 K of the bench |")
+L.append(f"| Figure 4.9: largest distance from the M-file's curve ({fig49}) [K] | {dev:.2f} | the M-file is within 1.6 K of the bench |")
 L.append(f"| Test 8: power during the disturbance minus before [W] | {dP8:+.0f} | about +45 |")
 e1, e11 = tests[1]['model'], tests[11]['model']
 L.append(f"| Test 11 below Test 1 in e_max and P_avg | {'yes' if e11['emax_K'] < e1['emax_K'] and e11['pavg_W'] < e1['pavg_W'] else 'no'}"
@@ -107,6 +117,7 @@ L.append(f"| poppet tests 11-20: pump, mean 500-2000 s [rpm] | {min(pp):.1f} .. 
 # the band: the run's own fan_rpm_max - fan_rpm_min (the swing over each 1 s PWM period), averaged
 band11 = [a - b for a, b in zip(col(t11, 'fan_rpm_max', 1500, 2000), col(t11, 'fan_rpm_min', 1500, 2000))]
 L.append(f"| Test 11 fan speed, 1500-2000 s: mean, band [rpm] | {mean(fan11):.0f}, {mean(band11):.0f} | 553, about 250 |")
+L.append(f"| the poppets' shortest pulse for a 350 rpm fan peak (bench/min_pulse.sh) | {pulse.split(' gives')[0]} | \"up to 350 RPM\" |")
 text = "\n".join(L) + "\n"
 open(f"{out}/summary.md", "w").write(text)
 print(text)

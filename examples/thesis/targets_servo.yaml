@@ -13,6 +13,9 @@
 #                          rotor and the line stays stiff enough for the poppet pulses)
 #   heater_efficiency      the share of the heaters' power that reaches the coolant
 #   T_amb_fig49            Figure 4.9's day's cell air (its runs only)
+# The radiator is eq. (2.36) as the thesis prints it: eps on the coolant's inlet
+# temperature, T_e - T_amb (radiator_method 3, docs/physics.md); Figure 4.9's
+# M-file curve is the same model's (fig4_9_mfile_inlet.csv).
 # The conditions are the tests' own (Table 4.3: 12/8 kW, 4 kW, 35 kph); Figure 4.9's
 # runs take the heaters' nominal 12 kW with Table 4.2's c_air and C_engine, and
 # their own day's ambient T_amb_fig49.
@@ -24,8 +27,8 @@
 name: bench_servo
 description: "bench parameter set from the servo-valve tests (Table 4.3, Figs 3.6, 4.7-4.9)"
 parameters:
-  eps:              {lo: 0.3, hi: 1.0, initial: 0.85}
-  Q_out_W:          {lo: 0, hi: 6000, initial: 1400}
+  eps:              {lo: 0.3, hi: 1.0, initial: 0.6}
+  Q_out_W:          {lo: 0, hi: 6000, initial: 730}
   K_quad_fan_Nms2:  {lo: 1e-4, hi: 3e-3, log: true, initial: 5.3e-4}
   K_quad_pump_Nms2: {lo: 1e-5, hi: 5e-4, log: true, initial: 7.0e-5}
   k_ram:            {lo: 0, hi: 1, initial: 0.05}
@@ -34,13 +37,19 @@ parameters:
   # the share of the heaters' rated power that reaches the coolant: the M-file's
   # modeller gave 10.7 BTU/s for the 12 kW heaters (0.94, docs/physics.md); a
   # factor, unlike Q_out, scales the 8 kW tests' heat as it does the 12 kW ones'
-  heater_efficiency: {lo: 0.5, hi: 1.0, initial: 0.95}
+  heater_efficiency: {lo: 0.5, hi: 1.0, initial: 0.88}
   # Figure 4.9's day: its cell air, which the M-file took as 78 degF (298.7 K),
   # fitted for that day's runs alone (only:), beside the fixed Table 4.3 cell
   # below.  Held at 298.7 K it pulled the whole set: the 8 V step's cooling and
   # Table 4.3's powers cannot both be met (README, "the Figure 4.9 day")
-  T_amb_fig49:      {key: T_amb_K, lo: 295, hi: 310, initial: 301, only: [fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49]}
+  T_amb_fig49:      {key: T_amb_K, lo: 295, hi: 310, initial: 296, only: [fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49]}
 fixed:
+  # eq. (2.36) as printed: the air takes eps m_a c_a (T_e - T_amb), with the
+  # coolant's inlet temperature, as eq. (2.9) defines eps (docs/physics.md).
+  # The reading of the earlier sets, eps on the radiator node (0), fitted this
+  # file to a cost of 154.7 against 171.6 here, but held out the poppet tests
+  # far worse (README, "Eq. (2.36) read as printed")
+  radiator_method: 3
   # the rotors' loads purely quadratic (fan aerodynamics, centrifugal pump):
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
   B_fan_Nms_rad: 0
@@ -64,6 +73,13 @@ fixed:
   # set at 302 K ended at 399.9), so it is fixed at 300 K.  Figure 4.9's runs
   # have their own day's ambient, T_amb_fig49 above.
   T_amb_K: 300
+  # the poppet valves' shortest pulse, for the held-out poppet runs only (no
+  # servo run pulses): the thesis gives it as the pulse that "was allowing fan
+  # speeds of up to 350 RPM"; on this set's fan that is 0.0382 s
+  # (bash bench/min_pulse.sh build examples/thesis/bench.yaml, rerun after a
+  # refit).  The poppet scenarios' 0.22 s is that pulse on the built-in
+  # defaults' viscous fan load; on this set it gives a 677 rpm peak
+  pwm_min_pulse_s: 0.0382
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}
@@ -108,8 +124,8 @@ measurements:
   - {name: ppump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_pump_Pa, t: 600, target: 1.2667e6, sigma: 2.5e4}
   - {name: pump2V, scenario: step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 250, target: 450, sigma: 20}
   # Figure 4.9: within 1.6 K of the M-file's curve (engine and radiator, every 40 s)
-  - {name: Te49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile.csv, signal: T_engine_K, stride: 2, sigma: 0.8}
-  - {name: Tr49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile.csv, signal: T_radiator_K, stride: 2, sigma: 0.8}
+  - {name: Te49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile_inlet.csv, signal: T_engine_K, stride: 2, sigma: 0.8}
+  - {name: Tr49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile_inlet.csv, signal: T_radiator_K, stride: 2, sigma: 0.8}
   # Figure 3.6: the speed lags at 1 Hz
   - {name: fan_lag, metric: lag_s, actuator: fan, target: 0.23, sigma: 0.01}
   - {name: pump_lag, metric: lag_s, actuator: pump, target: 0.08, sigma: 0.01}
