@@ -6,6 +6,7 @@
 # the pulse that gives it depends on the fan's load and line in the set.
 #
 #   bash bench/min_pulse.sh BUILD [PARAMS.yaml] [RPM]
+#   HT_PULSE_AT=L bash bench/min_pulse.sh BUILD [PARAMS.yaml]   # only the peak for a pulse of L s
 #
 # Open loop, one fan poppet pulsed at 1 Hz with a pulse of L seconds (duty L),
 # the real fan inertia, the pump open at 600 rpm (the poppet scenarios'
@@ -33,6 +34,11 @@ import csv, sys
 print(max(float(r["fan_rpm"]) for r in csv.DictReader(open(sys.argv[1])) if float(r["t_s"]) > 50))
 PY
 }
+
+if [ -n "${HT_PULSE_AT:-}" ]; then
+  peak "$HT_PULSE_AT"
+  exit 0
+fi
 
 lo=0.005 hi=0.5
 p_lo=$(peak $lo) p_hi=$(peak $hi)
