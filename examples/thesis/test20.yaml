@@ -18,7 +18,7 @@
 # (ht_circuit_open_supply): p_L carries the load through D, the poppet passes
 # D w + p_L/R_i.  On the built-in defaults that is 891.5 kPa (p_L = B w / D =
 # 589.3 kPa, 302.2 kPa across the poppet); under a parameter overlay with other
-# pump loads (examples/thesis/bench.yaml: 556 kPa) it follows them, so the
+# pump loads (an earlier examples/thesis/bench.yaml: 556 kPa) it follows them, so the
 # pump runs at 600 rpm with either set.
 #
 # Sine tests ran 3000 s and began with the engine at or just below its
