@@ -251,6 +251,27 @@ static void test_poppet_point_at_a_standing_fan(void** st) {
   ht_config_free(&c);
 }
 
+/* Where the poppet design linearizes: at the fan's first crossing of its mean
+ * speed after the operating run (a pulsing fan passes its mean twice a
+ * period), not wherever a PWM phase happens to leave it.  Test 11 on the
+ * bench set: the fan swings about 120 rpm (12.6 rad/s) per pulse, so a
+ * linearization at an arbitrary phase is several rad/s from the mean, while
+ * one controller sample after the crossing it is within a fraction of one
+ * rad/s (the fan gains at most about 0.5 rad/s per 10 ms sample on a pulse). */
+static void test_poppet_linearizes_at_the_mean_speed(void** st) {
+  (void)st;
+  ht_config* c = load("examples/thesis/test11.yaml");
+  char err[512] = "";
+  if (ht_config_load_yaml(c, "examples/thesis/bench.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_lq_model m;
+  if (ht_lq_model_build(c, "lqi", &m, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  print_message("fan mean %.3f rad/s, at the linearization %.3f rad/s\n", m.omega_fan_mean, m.omega_fan_lin);
+  assert_true(m.omega_fan_mean > 30.0); /* the fan pulses: a mean to cross */
+  assert_true(fabs(m.omega_fan_lin - m.omega_fan_mean) < 0.5);
+  ht_lq_model_free(&m);
+  ht_config_free(&c);
+}
+
 /* Test 3 (8 kW, fixed 322 K, 4 kW more from 600 to 1100 s): over the heat
  * step on and off the scheduled law holds the engine far closer than the
  * single design (which meets the step with its integral alone).  The
@@ -405,6 +426,7 @@ int main(void) {
       cmocka_unit_test(test_schedule_one_point),
       cmocka_unit_test(test_schedule_points_are_single_designs),
       cmocka_unit_test(test_poppet_point_at_a_standing_fan),
+      cmocka_unit_test(test_poppet_linearizes_at_the_mean_speed),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
   };

@@ -553,6 +553,11 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
    * design).  A pulsing fan passes its mean twice a period; near the shortest
    * pulse (pwm_min_pulse_s) the PID's duty skips periods, so up to 20 */
   if (rc == HT_OK) rc = step_to_mean(w, "fan_omega_rad_s", av[1], 20.0 / key_or(c, "pwm_freq_Hz", 1.0));
+  if (rc == HT_OK) {
+    const int iw_sig = ht_world_signal_index(w, "fan_omega_rad_s");
+    q->omega_fan_mean = av[1];
+    q->omega_fan_lin = iw_sig >= 0 ? ht_world_signal(w, iw_sig) : 0.0;
+  }
   ht_linear L = {0};
   static const char* const ins[] = {"u_fan_V", "u_pump_V", "Q_in_W"};
   static const char* const outs[] = {"T_engine_K"};

@@ -52,6 +52,10 @@ typedef struct ht_lq_model {
                                  times u_full_V (0..u_full "V"), the pump's
                                  fixed (duty_pump)                          */
   double u_full;
+  double omega_fan_mean;      /* poppet valves: the fan's mean speed over the
+                                 operating run, and its speed where the plant
+                                 was linearized (rad/s; 0 on servo valves) */
+  double omega_fan_lin;
   int no_gain;                /* set by a failed ht_lq_model_build (the rest
                                  is freed) whose operating point held the
                                  reference but gave the commands no steady
