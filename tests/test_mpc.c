@@ -289,9 +289,43 @@ static void test_boxqp(void** st) {
   assert_true(ht_boxqp_kkt(n, H, g, lo, hi, x, 1e-12) > 1e-4);
 }
 
+/* An ill-conditioned H (the Hilbert matrix of order 8, condition ~1e10, times
+ * 1e4): the minimum is inside the box, one Newton step away.  A second step
+ * from there is rounding alone and need not fall below a fixed step
+ * tolerance; the solver stops on the full step and converges in two
+ * iterations (before: it stepped to max_iter without converging, and the MPC
+ * used that point: a relative KKT violation of 2.85e-6 on Test 7 with
+ * radiator_method 3). */
+static void test_boxqp_ill_conditioned(void** st) {
+  (void)st;
+  enum { n = 8 };
+  double H[n * n], g[n], lo[n], hi[n], x[n] = {0}, xs[n];
+  signed char ws[n] = {0};
+  for (int i = 0; i < n; ++i) {
+    xs[i] = 0.5 - 0.1 * i; /* the minimum */
+    lo[i] = -10.0;
+    hi[i] = 10.0;
+    for (int j = 0; j < n; ++j) H[i * n + j] = 1e4 / (i + j + 1.0);
+  }
+  for (int i = 0; i < n; ++i) {
+    g[i] = 0;
+    for (int j = 0; j < n; ++j) g[i] -= H[i * n + j] * xs[j];
+  }
+  ht_boxqp_info info;
+  assert_int_equal(ht_boxqp_solve(n, H, g, lo, hi, x, ws, NULL, 100, &info), 0);
+  print_message("ill-conditioned: %d iterations, converged %d\n", info.iterations, info.converged);
+  assert_true(info.converged);
+  assert_true(info.iterations <= 3);
+  assert_int_equal(info.active, 0);
+  double gs = 0;
+  for (int i = 0; i < n; ++i) gs = fmax(gs, fabs(g[i]));
+  assert_true(ht_boxqp_kkt(n, H, g, lo, hi, x, 1e-12) < 1e-9 * gs);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_boxqp),
+      cmocka_unit_test(test_boxqp_ill_conditioned),
       cmocka_unit_test(test_unconstrained_is_lq),
       cmocka_unit_test(test_bounds_and_kkt),
       cmocka_unit_test(test_bounds_and_kkt_bench_set),

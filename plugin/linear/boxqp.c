@@ -36,6 +36,11 @@ int ht_boxqp_solve(int n, const double* H, const double* g, const double* lo, co
   }
   double scale = 0;
   for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(H[i * n + i]));
+  /* after a full Newton step on the free set x is that working set's minimum:
+   * the next step would be rounding alone, which on an ill-conditioned H_FF
+   * need not fall below any fixed tolerance (the solver then stepped to
+   * max_iter without converging), so the multipliers are checked at once */
+  int at_min = 0;
   for (int it = 0; it < max_iter; ++it) {
     inf.iterations = it + 1;
     gradient(n, H, g, x, gr);
@@ -44,7 +49,7 @@ int ht_boxqp_solve(int n, const double* H, const double* g, const double* lo, co
       if (ws[i] == 0) fi[nf++] = i;
     memset(p, 0, sizeof(double) * (size_t)n);
     double pmax = 0, xmax = 0;
-    if (nf > 0) {
+    if (nf > 0 && !at_min) {
       /* H_FF p_F = -grad_F (column-major = row-major for a symmetric matrix) */
       for (int a = 0; a < nf; ++a)
         for (int b = 0; b < nf; ++b) Hf[a * nf + b] = H[fi[a] * n + fi[b]];
@@ -66,8 +71,9 @@ int ht_boxqp_solve(int n, const double* H, const double* g, const double* lo, co
       }
       free(b);
     }
-    if (pmax <= 1e-12 * (1.0 + xmax)) {
+    if (at_min || pmax <= 1e-12 * (1.0 + xmax)) {
       /* at the minimum on this working set: check the multipliers */
+      at_min = 0;
       int worst = -1;
       double wl = -1e-10 * (1.0 + scale);
       for (int i = 0; i < n; ++i) {
@@ -101,6 +107,8 @@ int ht_boxqp_solve(int n, const double* H, const double* g, const double* lo, co
     if (block >= 0) {
       ws[block] = side;
       x[block] = side < 0 ? lo[block] : hi[block];
+    } else {
+      at_min = 1; /* the full step: the minimum on this working set */
     }
   }
   gradient(n, H, g, x, gr);
