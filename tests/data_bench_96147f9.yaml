@@ -17,3 +17,4 @@ params:
   tau_thermocouple_s: 1   # fixed in the targets file (not fitted)
   int_min: -1.5   # fixed in the targets file (not fitted)
   T_amb_K: 300   # fixed in the targets file (not fitted)
+  radiator_method: 0   # added: the reading of eq. (2.36) this set was fitted with (eps on the radiator node)

@@ -44,9 +44,11 @@ static ht_config* open_loop(double u_fan, double u_pump) {
 static void test_ram_coupling_in_plant(void** st) {
   (void)st;
   ht_config* a = open_loop(5, 5);
+  set(a, "radiator_method", 0); /* the air heat below is taken on T_r */
   set(a, "v_ram_ms", 10.0);
   set(a, "k_ram", 0.4);
   ht_config* b = open_loop(5, 5);
+  set(b, "radiator_method", 0);
   set(b, "v_ram_ms", 4.0);
   ht_world* wa = bench(a);
   ht_world* wb = bench(b);

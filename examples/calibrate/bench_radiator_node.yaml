@@ -1,10 +1,11 @@
 # bench_radiator_node.yaml -- the bench set as shipped before the radiator was read as eq. (2.36)
 # prints it (commit 67c96a5): fitted to examples/thesis/targets_servo.yaml with radiator_method 0
 # (eps on the radiator node, T_r - T_amb) and Figure 4.9's series fig4_9_mfile.csv.  Kept for the
-# README's comparison of the two readings ("Eq. (2.36) read as printed").  One line is added to
+# README's comparison of the two readings ("Eq. (2.36) read as printed").  Two lines are added to
 # what shipped: pwm_min_pulse_s, the shortest poppet pulse, which this set needs for the thesis's
-# 350 rpm (bench/min_pulse.sh build examples/calibrate/bench_radiator_node.yaml); the set shipped
-# without it, and the poppet scenarios' 0.22 s gave 677 rpm.
+# 350 rpm (bench/min_pulse.sh build examples/calibrate/bench_radiator_node.yaml; the set shipped
+# without it, and the poppet scenarios' 0.22 s gave 677 rpm), and radiator_method: 0, the reading
+# it was fitted with, so that it keeps it whatever the built-in default.
 # hydrotherm 0.1.0 calibrate: parameters fitted to examples/thesis/targets_servo.yaml
 # 41 measurements (91 residuals): ess1, emax1, pavg1, ess2, emax2, pavg2, ess3, emax3, pavg3, ess4, emax4, pavg4, ess5, emax5, pavg5, ess6, emax6, pavg6, ess7, emax7, pavg7, ess8, emax8, pavg8, ess9, emax9, pavg9, ess10, emax10, pavg10, fan1, pump1, fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49, fan_lag, pump_lag
 # cost 159.911 -> 154.731 (chi2/dof 1.887), 3 iterations, 43 evaluations, converged (no further decrease)
@@ -27,3 +28,4 @@ params:
   int_min: -1.5   # fixed in the targets file (not fitted)
   T_amb_K: 300   # fixed in the targets file (not fitted)
   pwm_min_pulse_s: 0.0383   # added: bench/min_pulse.sh (the thesis's 350 rpm on this set)
+  radiator_method: 0   # added: the reading of eq. (2.36) this set was fitted with (eps on the radiator node)
