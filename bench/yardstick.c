@@ -116,7 +116,7 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
   m->coolant = (th_coolant_params){V(K_GPM_SLOPE), V(K_GPM_OFF), V(K_RHO_W)};
   m->air = (th_air_params){V(K_KV), V(K_RHO_AIR), V(K_AFRONT), 1.0 - V(K_KRAM)};
   m->eps = V(K_EPS);
-  m->radiator_inlet = (int)(V(K_RAD_METHOD) + 0.5) == 3;
+  m->radiator_inlet = rad == 3;
   m->c_air_JkgK = V(K_CA);
   m->Q_out_W = V(K_QOUT);
   m->UA_out_WK = V(K_UA_OUT);
@@ -174,9 +174,9 @@ int yd_rhs(double t, const double* y, double* ydot, void* user) {
   const double m_c = th_coolant_mass_flow(&m->coolant, y[YD_OMEGA_PUMP]);
   const double Q_c = th_coolant_heat(m_c, m->c_coolant_JkgK, Te, Tr);
   const double m_a = th_air_mass_flow(&m->air, y[YD_OMEGA_FAN], in->v_ram_ms);
-  /* radiator_method 0 on the radiator node, 3 on the coolant inlet with C_min */
+  /* radiator_method 0 on the radiator node, 3 on the coolant inlet */
   const double Q_a = m->radiator_inlet
-                         ? m->eps * fmin(m_a * m->c_air_JkgK, m_c * m->c_coolant_JkgK) * (Te - in->T_amb_K)
+                         ? th_air_heat_inlet(m->eps, m_a, m->c_air_JkgK, m_c, m->c_coolant_JkgK, Te, in->T_amb_K)
                          : th_air_heat(m->eps, m_a, m->c_air_JkgK, Tr, in->T_amb_K);
   /* sums in PlantGuts::rates' order */
   ydot[YD_T_ENGINE] = (m->heater_eta * in->Q_in_W - Q_c) / m->C_engine_JK;

@@ -29,3 +29,8 @@ double th_coolant_heat(double m_c_kgs, double c_c_JkgK, double T_hot_K, double T
 double th_air_heat(double eps, double m_a_kgs, double c_a_JkgK, double T_r_K, double T_amb_K) {
   return eps * m_a_kgs * c_a_JkgK * (T_r_K - T_amb_K);
 }
+
+double th_air_heat_inlet(double eps, double m_a_kgs, double c_a_JkgK, double m_c_kgs, double c_c_JkgK,
+                         double T_in_K, double T_amb_K) {
+  return eps * fmin(m_a_kgs * c_a_JkgK, m_c_kgs * c_c_JkgK) * (T_in_K - T_amb_K);
+}

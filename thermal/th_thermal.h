@@ -61,9 +61,15 @@ double th_coolant_mass_flow(const th_coolant_params* c, double omega_pump_rad_s)
 /* Coolant heat transport from a hot node to a cold one: m_c c_c (T_hot - T_cold). */
 double th_coolant_heat(double m_c_kgs, double c_c_JkgK, double T_hot_K, double T_cold_K);
 
-/* Radiator-to-air heat with constant effectiveness, eq. (2.36):
- * eps m_a c_a (T_r - T_amb). */
+/* Radiator-to-air heat with constant effectiveness on the radiator node,
+ * eps m_a c_a (T_r - T_amb) (radiator_method 0). */
 double th_air_heat(double eps, double m_a_kgs, double c_a_JkgK, double T_r_K, double T_amb_K);
+
+/* Eq. (2.36) as printed (radiator_method 3, docs/physics.md): eps on the
+ * coolant's inlet temperature, with eq. (2.9)'s C_min,
+ * eps min(m_a c_a, m_c c_c) (T_in - T_amb). */
+double th_air_heat_inlet(double eps, double m_a_kgs, double c_a_JkgK, double m_c_kgs, double c_c_JkgK,
+                         double T_in_K, double T_amb_K);
 
 #ifdef __cplusplus
 }

@@ -130,11 +130,9 @@ static inline double airHeat(const Model* w, const AirDef& a, const double* u, c
       break;
     }
   const double m_c = radiatorNodeFlow(w, a.node, u, z);
-  if (a.p.method == 3) {  // eq. (2.36) on eq. (2.9)'s C_min: the air's, unless the coolant's is smaller
-    const double C_a = th_air_mass_flow(&a.map, om, in.v_ram_ms) * a.p.c_JkgK;
-    const double C_c = m_c * c_c;
-    return a.p.eps * std::min(C_a, C_c) * (T_in - in.T_amb_K);
-  }
+  if (a.p.method == 3)
+    return th_air_heat_inlet(a.p.eps, th_air_mass_flow(&a.map, om, in.v_ram_ms), a.p.c_JkgK, m_c, c_c, T_in,
+                             in.T_amb_K);
   const double V = th_air_speed(&a.map, om, in.v_ram_ms);
   if (!(m_c > 0) || !(V > 0) || T_in == in.T_amb_K) return 0.0;
   const th_radiator_inputs ri = {T_in, in.T_amb_K, m_c, V};
