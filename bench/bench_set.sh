@@ -45,10 +45,11 @@ if [ -n "$params" ]; then
 fi
 "$ht" run "$ex/step_8V.yaml" "${P[@]}" "${S8[@]}" --every 2000 --quiet --out "$out/step_8V.csv" > /dev/null
 # the M-file curve Figure 4.9 is compared with: the one of the set's own reading of
-# eq. (2.36) (radiator_method 3 or inlet: fig4_9_mfile_inlet.csv; docs/physics.md)
-fig49=fig4_9_mfile.csv
-if [ -n "$params" ] && grep -Eq '^ *radiator_method: *(3|inlet)\b' "$params"; then
-  fig49=fig4_9_mfile_inlet.csv
+# eq. (2.36): the default, radiator_method 3 (inlet), fig4_9_mfile_inlet.csv; a set
+# that names radiator_method 0 (constant) fig4_9_mfile.csv (docs/physics.md)
+fig49=fig4_9_mfile_inlet.csv
+if [ -n "$params" ] && grep -Eq '^ *radiator_method: *(0|constant)\b' "$params"; then
+  fig49=fig4_9_mfile.csv
 fi
 
 echo "bench_set: the poppets' shortest pulse against the thesis's 350 rpm" >&2

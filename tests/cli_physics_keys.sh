@@ -20,7 +20,7 @@ t15="$src/examples/thesis/test15.yaml"
 common=(--set duration_s=800 --every 50 -q)
 "$bin" run "$t15" "${common[@]}" --out plain.csv >/dev/null 2>&1 || fail "plain run: exit $?"
 "$bin" run "$t15" "${common[@]}" --set k_ram=1 --set tau_thermocouple_s=0 --set K_quad_fan_Nms2=0 \
-  --set K_quad_pump_Nms2=0 --set radiator_method=constant --set UA_out_WK=0 --set heater_efficiency=1 \
+  --set K_quad_pump_Nms2=0 --set radiator_method=inlet --set UA_out_WK=0 --set heater_efficiency=1 \
   --out named.csv >/dev/null 2>&1 || fail "named defaults: exit $?"
 cmp -s plain.csv named.csv || fail "the keys at their defaults change the results"
 "$bin" run "$t15" "${common[@]}" --set k_ram=0.2 --out kram.csv >/dev/null 2>&1 || fail "k_ram=0.2: exit $?"

@@ -5,8 +5,10 @@
  * (sigma 0.05 K), sampled every 5 s of a 400 s open-loop cool-down with the
  * fan on, and of a warm-up with the fan off (that one sees C_engine_JK, not
  * the air map).  Then:
- *   - recovery: from 30 % off, each fitted value lies within 2 standard
- *     errors of the truth, the reduced chi-square lies within 3 of its
+ *   - recovery: from 30 % off, on four draws of the noise, each fitted
+ *     value lies within 3 standard errors of the truth and their squared
+ *     z-scores sum to a chi-square of 8 degrees of freedom (inside its 1 %
+ *     and 99 % points); on the first draw the reduced chi-square lies within 3 of its
  *     standard deviations sqrt(2/dof) of 1 (the standard errors fit the
  *     noise), nothing is reported unidentifiable, and --jobs 1 and 2 give
  *     the same fit bit for bit;
@@ -141,15 +143,17 @@ static const char* k_meas =
     "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
     "     set: {u_fan0_V: 0}}\n";
 
-static ht_calib* load(const char* name, const char* params) {
+static ht_calib* load_text(const char* name, const char* params, const char* meas) {
   char text[2048], p[512], err[1024];
-  snprintf(text, sizeof text, "parameters:\n%s%s", params, k_meas);
+  snprintf(text, sizeof text, "parameters:\n%s%s", params, meas);
   write_file(name, text);
   snprintf(p, sizeof p, "%s/%s", g_dir, name);
   ht_calib* c = NULL;
   if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
   return c;
 }
+
+static ht_calib* load(const char* name, const char* params) { return load_text(name, params, k_meas); }
 
 static void fit(ht_calib* c, int jobs) {
   ht_calib_options o;
@@ -195,15 +199,48 @@ static void test_recovery(void** state) {
   ht_calib* c = load("recovery.yaml", params);
   fit(c, 2);
   const double truth[2] = {KV_TRUE, CE_TRUE};
-  for (int i = 0; i < 2; ++i) {
-    const ht_calib_param p = param(c, i);
-    printf("  %s: %.6g +- %.3g (truth %g, %.2f standard errors)\n", ht_calib_param_name(c, i),
-           p.value, p.stderr_, truth[i], (p.value - truth[i]) / p.stderr_);
-    assert_true(isfinite(p.stderr_) && p.stderr_ > 0);
-    assert_true(fabs(p.value - truth[i]) < 2.0 * p.stderr_);
-    /* and the error bars are not so wide that anything passes */
-    assert_true(p.stderr_ < 0.02 * truth[i]);
+  /* the fit of setup's data and of N_DRAWS - 1 more draws of the noise: each
+   * value within 3 standard errors of the truth (a 2-sigma bound on one draw
+   * fails by chance 5 % of the time per parameter: the first draw's k_v lies
+   * at -2.10 sigma), and the draws' squared z-scores sum to a chi-square
+   * with 2 N_DRAWS degrees of freedom (its 1 % and 99 % points): the
+   * standard errors are neither too small nor too large for the scatter */
+  enum { N_DRAWS = 4 };
+  double z2 = 0;
+  for (int d = 0; d < N_DRAWS; ++d) {
+    ht_calib* cd = c;
+    if (d > 0) {
+      char fan[32], nofan[32], meas[1024];
+      snprintf(fan, sizeof fan, "fan_%d.csv", d);
+      snprintf(nofan, sizeof nofan, "nofan_%d.csv", d);
+      make_data(fan, 6.0);
+      make_data(nofan, 0.0);
+      snprintf(meas, sizeof meas,
+               "measurements:\n"
+               "  - {name: Te, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05}\n"
+               "  - {name: Tr, scenario: syn.yaml, series: %s, signal: T_radiator_K, sigma: 0.05}\n"
+               "  - {name: Te_nofan, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05,\n"
+               "     set: {u_fan0_V: 0}}\n",
+               fan, fan, nofan);
+      cd = load_text("recovery_draw.yaml", params, meas);
+      fit(cd, 2);
+    }
+    for (int i = 0; i < 2; ++i) {
+      const ht_calib_param p = param(cd, i);
+      const double z = (p.value - truth[i]) / p.stderr_;
+      printf("  draw %d: %s: %.6g +- %.3g (truth %g, %.2f standard errors)\n", d, ht_calib_param_name(cd, i),
+             p.value, p.stderr_, truth[i], z);
+      assert_true(isfinite(p.stderr_) && p.stderr_ > 0);
+      assert_true(fabs(z) < 3.0);
+      /* and the error bars are not so wide that anything passes */
+      assert_true(p.stderr_ < 0.02 * truth[i]);
+      z2 += z * z;
+    }
+    if (cd != c) ht_calib_free(&cd);
   }
+  printf("  sum of squared z over %d draws: %.2f (chi-square, %d dof: 1 %% point 1.65, 99 %% point 20.09)\n",
+         N_DRAWS, z2, 2 * N_DRAWS);
+  assert_true(z2 > 1.646 && z2 < 20.09);
   ht_calib_summary s;
   ht_calib_get_summary(c, &s);
   const int dof = ht_calib_residual_count(c) - 2;
@@ -641,12 +678,16 @@ static ht_calib* fit_with(const char* path, int no_skip, int final_runs) {
 
 static void test_reuse(void** state) {
   (void)state;
-  /* ram air only after t = 0: 10 m/s from 150 s to 300 s */
+  /* ram air only after t = 0: 4 m/s from 150 s to 300 s.  The pump at 8 V
+   * keeps the coolant's capacity rate (3.38 kW/K) above the air's for every
+   * k_ram up to its bound 1 (2.76 kW/K there): where the air's exceeded it,
+   * eq. (2.9)'s C_min would make the air heat of radiator_method 3 blind to
+   * k_ram (at 6 V and 10 m/s it did from k_ram 0.4 on) */
   write_file("ram.yaml",
              "name: ram\nduration_s: 400\nperiod_s: 0.1\ncontrol: open_loop\nu_fan0_V: 6\n"
-             "u_pump0_V: 6\nQ_in_W: 12000\nT_engine0_K: 330\nT_radiator0_K: 325\nv_ram_ms: 0\n"
+             "u_pump0_V: 8\nQ_in_W: 12000\nT_engine0_K: 330\nT_radiator0_K: 325\nv_ram_ms: 0\n"
              "k_v_m_per_rad: 0.04\nC_engine_JK: 80000\nk_ram: 0.4\n"
-             "ram_air:\n  - {t_on_s: 150, t_off_s: 300, v_ms: 10}\n");
+             "ram_air:\n  - {t_on_s: 150, t_off_s: 300, v_ms: 4}\n");
   /* the structural fact the skipping rests on: without ram air k_ram changes
    * nothing, bit for bit; with it, it does */
   static double a[4001], b[4001];

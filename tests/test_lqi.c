@@ -343,16 +343,22 @@ static int est_cb(ht_world* w, void* user) {
 
 /* Test 2 (12 kW, the sine reference) with thermocouples of 5 s and 20 s
  * (tau_thermocouple_s), and Test 20 (poppet valves, 8 kW, the sine) with 5 s:
- * the sensors lag the engine by 0.1-1 K as it follows
- * the sine; the estimator's model reads the sensors as the thermocouples'
- * states, so its estimate of the true engine temperature is off by well
- * under that lag (a model reading them as the node temperatures estimated
- * the sensor's value, an error as large as the lag: 0.128 K at 5 s, 0.997 K
- * at 20 s, on Test 20 0.277 K, measured). */
-static void estimate_with_lag(const char* file, double tau, double ratio) {
+ * the sensors lag the engine as it follows the sine; the estimator's model
+ * reads the sensors as the thermocouples' states, so its estimate of the true
+ * engine temperature is off by well under that lag (a model reading them as
+ * the node temperatures estimated the sensor's value, an error as large as
+ * the lag: 0.128 K at 5 s, 0.997 K at 20 s, on Test 20 0.277 K, measured).
+ * Test 2 runs with a 0.5 K sine (amplitude > 0): at the thesis's 1.11 K its
+ * LQI swings the pump from 3 to 9 V about a point at 4.7 V, and the linear
+ * model's own error, which grows with the square of the swing, is then as
+ * large as the lag (0.110 K at 5 s, 0.228 K at 20 s with the printed eq.
+ * 2.36; 0.021 K without a lag).  At 0.5 K the model holds and the test sees
+ * the lag's handling alone. */
+static void estimate_with_lag(const char* file, double amplitude, double tau, double ratio) {
   ht_config* c = load(file);
   set(c, "controller", 1.0);
   set(c, "tau_thermocouple_s", tau);
+  if (amplitude > 0) set(c, "T_ref_amplitude_K", amplitude);
   est_law k = {0};
   char err[512] = "";
   if (ht_lqi_create(c, &k.lqi, err, sizeof err) != HT_OK) fail_msg("%s", err);
@@ -363,9 +369,11 @@ static void estimate_with_lag(const char* file, double tau, double ratio) {
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
   est_track tr = {&k, 500.0, 0.0, 0.0};
   assert_int_equal(ht_world_run(w, 1400.0, est_cb, &tr), HT_OK);
-  print_message("%s, tau_thermocouple_s = %g, 500-1400 s: the sensor lags the engine by up to %.3f K, the "
-                "LQI's estimate of the engine is off by up to %.4f K\n", file, tau, tr.worst_sensor, tr.worst);
-  assert_true(tr.worst_sensor > 0.1);
+  double amp = 0;
+  assert_int_equal(ht_config_get(c, "T_ref_amplitude_K", &amp), HT_OK);
+  print_message("%s, T_ref_amplitude_K = %g, tau_thermocouple_s = %g, 500-1400 s: the sensor lags the engine by up to %.3f K, the "
+                "LQI's estimate of the engine is off by up to %.4f K\n", file, amp, tau, tr.worst_sensor, tr.worst);
+  assert_true(tr.worst_sensor > 0.05);
   assert_true(tr.worst < ratio * tr.worst_sensor);
   ht_world_free(&w);
   ht_controller_free(&k.lqi);
@@ -373,9 +381,9 @@ static void estimate_with_lag(const char* file, double tau, double ratio) {
 }
 static void test_estimate_with_thermocouple_lag(void** st) {
   (void)st;
-  estimate_with_lag("examples/thesis/test02.yaml", 5.0, 0.6);
-  estimate_with_lag("examples/thesis/test02.yaml", 20.0, 0.3);
-  estimate_with_lag("examples/thesis/test20.yaml", 5.0, 0.6); /* poppet: 0.277 K without */
+  estimate_with_lag("examples/thesis/test02.yaml", 0.5, 5.0, 0.6);
+  estimate_with_lag("examples/thesis/test02.yaml", 0.5, 20.0, 0.3);
+  estimate_with_lag("examples/thesis/test20.yaml", 0.0, 5.0, 0.6); /* poppet: 0.277 K without */
 }
 
 /* The schedule's weights on the grid {8, 12 kW} x {0, 10 m/s}: at a grid

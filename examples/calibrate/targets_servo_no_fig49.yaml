@@ -35,6 +35,9 @@ fixed:
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
   B_fan_Nms_rad: 0
   B_pump_Nms_rad: 0
+  # the radiator as this isolating run had it: eps on the radiator node (the
+  # default until 2026-12-18; docs/physics.md, "Which temperature eq. (2.36) cools")
+  radiator_method: 0
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: ../thesis/test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}
