@@ -11,7 +11,10 @@
  *     (V_t / beta) dp_L/dt = Q_valve(x, p_s - p_L) - D_m w - p_L / R_i
  *   engine and radiator nodes, eqs. (2.35), (2.36):
  *     C_e dT_e/dt = Q_in - m_c c_c (T_e - T_r)
- *     C_r dT_r/dt = m_c c_c (T_e - T_r) - eps m_a c_a (T_r - T_amb) - Q_out
+ *     C_r dT_r/dt = m_c c_c (T_e - T_r) - eps m_a c_a (T_e - T_amb) - Q_out
+ *   (eq. 2.36 as printed: eps on the coolant's inlet temperature, capped at
+ *   the coolant's capacity rate, radiator_method 3, the configuration's
+ *   default; a zeroed ht_air_params.method is 0, eps on T_r)
  *   with m_c from the pump speed (Appendix E.2 regression, clipped at 0) and
  *   m_a = rho_a A_front k_v w_fan (+ ram air, none in Test 1);
  *   PID controller, eq. (2.37), every period_s on e = T_e - T_ref, T_ref = 322 K,
@@ -100,7 +103,7 @@ static int build(ht_world* w, const ht_config* c) {
       ht_world_bind_circuit(w, HT_ROLE_FAN, kf) || ht_world_bind_circuit(w, HT_ROLE_PUMP, kp) ||
       ht_world_bind_node(w, HT_ROLE_ENGINE, ne) || ht_world_bind_node(w, HT_ROLE_RADIATOR, nr))
     return -1;
-  /* fields not named here are 0: no thermostat, the default radiator model */
+  /* fields not named here are 0: no thermostat, ram air one for one */
   const ht_coolant_params cool = {.c_JkgK = key(c, "c_coolant_JkgK"),
                                   .gpm_per_rpm = key(c, "gpm_per_rpm"),
                                   .gpm_offset = key(c, "gpm_offset"),
@@ -109,7 +112,8 @@ static int build(ht_world* w, const ht_config* c) {
                              .c_JkgK = key(c, "c_air_JkgK"),
                              .rho_kgm3 = key(c, "rho_air_kgm3"),
                              .A_front_m2 = key(c, "A_front_m2"),
-                             .k_v_m_per_rad = key(c, "k_v_m_per_rad")};
+                             .k_v_m_per_rad = key(c, "k_v_m_per_rad"),
+                             .method = (int)key(c, "radiator_method")};
   if (ht_coolant_loop_add(w, ne, nr, rp, &cool) || ht_radiator_air_add(w, nr, rf, &air) ||
       ht_heat_input_add(w, ne, key(c, "Q_in_W")) || ht_heat_loss_add(w, nr, key(c, "Q_out_W")))
     return -1;
