@@ -85,13 +85,13 @@ yd_plant* yd_create(const ht_config* c, char* err, size_t errlen) {
     return NULL;
   }
   const int rad = (int)(V(K_RAD_METHOD) + 0.5);
-  if (rad == 1 || rad == 2 || V(K_THERMO) > 0.5 || V(K_TAU_TC) > 0) {
+  if (rad == 1 || rad == 2 || V(K_THERMO) > 0.5 || V(K_TAU_TC) > 0 || V(K_V_HOSE) > 0) {
     if (err)
       snprintf(err, errlen,
                "yardstick: only the constant-effectiveness radiator (radiator_method 0 or 3), no "
-               "thermostat and no thermocouple lag (radiator_method = %d, thermostat = %g, "
-               "tau_thermocouple_s = %g)",
-               rad, V(K_THERMO), V(K_TAU_TC));
+               "thermostat, no thermocouple lag and no return hose (radiator_method = %d, "
+               "thermostat = %g, tau_thermocouple_s = %g, V_hose_m3 = %g)",
+               rad, V(K_THERMO), V(K_TAU_TC), V(K_V_HOSE));
     return NULL;
   }
   yd_plant* p = calloc(1, sizeof *p);

@@ -540,6 +540,77 @@ static void test_thermostat_shortens_warmup(void** st) {
   ht_config_free(&c1);
 }
 
+/* The return hose (V_hose_m3, n_hose_cells): the coolant runs radiator ->
+ * hose1 -> ... -> hoseN -> engine.  (1) Energy: E_in - E_air - E_out equals
+ * the heat stored in every node, hose cells included (the metrics' E_stored
+ * sums C T over the nodes; the RHS's advection must neither make nor lose
+ * heat).  (2) In a steady ramp (fan off, pump held, the engine warming)
+ * each cell lags its inflow by its own time constant, so the last cell lags
+ * the radiator by rho V / m_c: T_r - T_N = (rho V / m_c) dT_r/dt, the plug
+ * flow's delay, to 1 %.  (3) At rest the hose changes nothing: the same T_e
+ * and T_r with and without it (its cells sit at T_r). */
+static void test_return_hose(void** st) {
+  (void)st;
+  const double V = 0.01;
+  ht_config* c = ht_config_create();
+  set(c, "V_hose_m3", V);
+  ht_world* w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 600.0);
+  ht_metrics mt;
+  ht_world_get_metrics(w, &mt);
+  const int n = (int)key(c, "n_hose_cells");
+  const double Ch = key(c, "rho_coolant_kgm3") * key(c, "c_coolant_JkgK") * V / n;
+  double hose = 0;
+  for (int i = 1; i <= n; ++i) {
+    char name[32];
+    snprintf(name, sizeof name, "T_hose%d_K", i);
+    hose += Ch * (sig(w, name) - key(c, "T_radiator0_K"));
+  }
+  fprintf(stderr, "  hose of %g L in %d cells: stores %.1f kJ of %.1f kJ; in - air - out %.1f kJ\n", V * 1e3, n,
+          hose / 1e3, mt.E_stored_J / 1e3, (mt.E_in_J - mt.E_air_J - mt.E_out_J) / 1e3);
+  assert_true(mt.E_air_J > 0.05 * mt.E_in_J);
+  assert_true(hose > 0.1 * mt.E_stored_J); /* the cells hold a share worth testing */
+  assert_true(fabs(mt.E_in_J - mt.E_air_J - mt.E_out_J - mt.E_stored_J) < 1e-3 * fabs(mt.E_stored_J));
+  ht_world_free(&w);
+
+  /* (2) the ramp: open loop, fan off, pump at 6 V */
+  set(c, "control", 1.0);
+  set(c, "u_fan0_V", 0.0);
+  set(c, "u_pump0_V", 6.0);
+  w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+  run(w, 599.0);
+  const double Tr_before = sig(w, "T_radiator_K");
+  run(w, 600.0);
+  char last[32];
+  snprintf(last, sizeof last, "T_hose%d_K", n);
+  const double tau = key(c, "rho_coolant_kgm3") * V / sig(w, "m_coolant_kgs");
+  const double lag = sig(w, "T_radiator_K") - sig(w, last);
+  run(w, 601.0);
+  const double rate = (sig(w, "T_radiator_K") - Tr_before) / 2.0;
+  fprintf(stderr, "  ramp %.5f K/s, m_c %.4f kg/s: T_r - T_hose%d %.5f K, rho V / m_c * dT_r/dt %.5f K (delay %.2f s)\n",
+          rate, sig(w, "m_coolant_kgs"), n, lag, tau * rate, tau);
+  assert_true(rate > 0.01);
+  assert_true(fabs(lag - tau * rate) < 0.01 * tau * rate);
+  ht_world_free(&w);
+
+  /* (3) at rest, with and without the hose (open loop, sampled every 1 s) */
+  set(c, "u_fan0_V", 6.0);
+  set(c, "period_s", 1.0);
+  double T[2][2];
+  for (int k = 0; k < 2; ++k) {
+    set(c, "V_hose_m3", k ? V : 0.0);
+    w = bench_world(c, HT_INTEGRATOR_CVODE, HT_RHS_OPERATOR);
+    run(w, 20000.0); /* some 100 of the slowest thermal time constants */
+    T[k][0] = sig(w, "T_engine_K");
+    T[k][1] = sig(w, "T_radiator_K");
+    ht_world_free(&w);
+  }
+  fprintf(stderr, "  at rest: T_e %.6f / %.6f K, T_r %.6f / %.6f K (without / with the hose)\n", T[0][0], T[1][0],
+          T[0][1], T[1][1]);
+  assert_true(fabs(T[0][0] - T[1][0]) < 1e-4 && fabs(T[0][1] - T[1][1]) < 1e-4);
+  ht_config_free(&c);
+}
+
 /* The e-NTU, Nusselt and inlet-temperature radiators in the coupled plant
  * conserve energy too. */
 static void test_radiator_methods_conserve_energy(void** st) {
@@ -687,6 +758,7 @@ int main(void) {
       cmocka_unit_test(test_stiff_hub_is_one_rotor),
       cmocka_unit_test(test_thermostat_shortens_warmup),
       cmocka_unit_test(test_radiator_methods_conserve_energy),
+      cmocka_unit_test(test_return_hose),
       cmocka_unit_test(test_electrohydraulic_valve_in_plant),
       cmocka_unit_test(test_ess_of_no_samples_is_nan),
       cmocka_unit_test(test_reversed_rotor_flagged),

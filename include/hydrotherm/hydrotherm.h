@@ -179,6 +179,13 @@ typedef struct ht_coolant_params {
 } ht_coolant_params;
 int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_rotor* pump,
                         const ht_coolant_params* p);
+/* Routes the loop's return (cold -> hot) through node `through`, after the
+ * nodes already added: the radiator's flow m then runs hot -> cold -> each
+ * return node in turn -> hot, and each node gains m c (T_upstream - T_node).
+ * A chain of N cells of capacity rho c V/N is plug flow through a hose of
+ * volume V, a transport delay rho V/m, as N grows (the scenario keys
+ * V_hose_m3 and n_hose_cells).  `through` must be in no other loop. */
+int ht_coolant_loop_add_return(ht_world* w, ht_node* hot, ht_node* cold, ht_node* through);
 
 /* Radiator air side: eps m_a c_a (T - T_amb), m_a from the fan speed plus ram
  * air (inputs "v_ram_ms" and "T_amb_K"), T the radiator node's temperature

@@ -164,6 +164,17 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
                              .A_front_m2 = V(K_AFRONT), .k_v_m_per_rad = V(K_KV),
                              .method = (int)(V(K_RAD_METHOD) + 0.5), .ram_loss = 1.0 - V(K_KRAM)};
   if ((rc = ht_coolant_loop_add(w, ne, nr, rp, &cool))) return rc;
+  /* the return hose: n cells of rho c V / n, at the radiator's initial temperature */
+  if (V(K_V_HOSE) > 0) {
+    const int n = (int)(V(K_N_HOSE) + 0.5);
+    for (int i = 0; i < n; ++i) {
+      char name[32];
+      snprintf(name, sizeof name, "hose%d", i + 1);
+      ht_node* h = ht_node_add(w, name, V(K_RHO_W) * V(K_CC) * V(K_V_HOSE) / n, V(K_T_RADIATOR0));
+      if (!h) return HT_EINVAL;
+      if ((rc = ht_coolant_loop_add_return(w, ne, nr, h))) return rc;
+    }
+  }
   if ((rc = ht_radiator_air_add(w, nr, rf, &air))) return rc;
   if ((rc = ht_heat_input_add(w, ne, V(K_Q_IN)))) return rc;
   if ((rc = ht_heat_input_set_efficiency(w, ne, V(K_HEATER_EFF)))) return rc;

@@ -178,9 +178,17 @@ void PlantGuts::rates(const double* u, const double* z, const PlantInputs& in, d
   }
   for (const CoolantDef& c : w->coolant) {
     const double m = radiatorFlow(w, c, u, z);
-    const double Q = th_coolant_heat(m, c.c_JkgK, z[w->nodes[c.hot].z_T], z[w->nodes[c.cold].z_T]);
-    zd[w->nodes[c.hot].z_T] -= Q;
-    zd[w->nodes[c.cold].z_T] += Q;
+    // the flow hot -> cold -> ret... -> hot: each node gains what its inflow
+    // brings above its own temperature (without return nodes: hot <-> cold)
+    int up = c.hot;
+    auto advect = [&](int n) {
+      const double Q = th_coolant_heat(m, c.c_JkgK, z[w->nodes[up].z_T], z[w->nodes[n].z_T]);
+      zd[w->nodes[n].z_T] += Q;
+      up = n;
+    };
+    advect(c.cold);
+    for (int n : c.ret) advect(n);
+    advect(c.hot);
     if (c.z_w >= 0) zd[c.z_w] = (z[w->nodes[c.hot].z_T] - z[c.z_w]) / c.p.tau_wax_s;
   }
   for (const AirDef& a : w->air) {

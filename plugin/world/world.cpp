@@ -10,6 +10,7 @@
 // reinitialized after each event.
 #include "world.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -398,7 +399,25 @@ extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_
     if (!p || p->c_JkgK <= 0 || p->rho_kgm3 <= 0) return fail(w, HT_EINVAL, "coolant loop: c_JkgK and rho_kgm3 must be > 0");
     if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
       return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
-    w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1});
+    w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1, {}});
+    return HT_OK;
+  });
+}
+
+extern "C" int ht_coolant_loop_add_return(ht_world* w, ht_node* hot, ht_node* cold, ht_node* through) {
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (int rc = checkLink(w, "coolant return")) return rc;
+    const int h = nodeIndex(w, hot), c = nodeIndex(w, cold), t = nodeIndex(w, through);
+    if (h < 0 || c < 0 || t < 0) return fail(w, HT_EINVAL, "coolant return: needs three nodes");
+    CoolantDef* loop = nullptr;
+    for (CoolantDef& d : w->m->coolant) {
+      if (d.hot == t || d.cold == t || std::find(d.ret.begin(), d.ret.end(), t) != d.ret.end())
+        return fail(w, HT_EINVAL, "coolant return: node '%s' is already in a coolant loop", w->m->nodes[t].name.c_str());
+      if (d.hot == h && d.cold == c) loop = &d;
+    }
+    if (!loop) return fail(w, HT_EINVAL, "coolant return: no coolant loop from '%s' to '%s'", w->m->nodes[h].name.c_str(),
+                            w->m->nodes[c].name.c_str());
+    loop->ret.push_back(t);
     return HT_OK;
   });
 }

@@ -92,6 +92,7 @@ struct CoolantDef {
   th_coolant_params map;
   ht_coolant_params p;
   int z_w = -1;             // thermostat wax temperature
+  std::vector<int> ret;     // return path cold -> ret[0] -> ... -> hot (hose cells)
 };
 
 struct AirDef {
