@@ -1,9 +1,9 @@
 # targets_servo.yaml -- the bench parameter set: fitted to the thesis's servo-valve
 # measurements only (Frick 2007), so that the poppet tests 11-20 (Table 4.4) can
 # validate it.  What is fitted and why:
-#   eps, Q_out_W           the heat balance (Test 1's fan at ~600 rpm where the model
-#                          with Table 4.2 gives 797; docs/physics.md: the gap sits in the
-#                          heat balance, not in the air map)
+#   eps, Q_out_W           the heat balance (Test 1's fan at ~600 rpm; the model with
+#                          Table 4.2 gives 621 with eq. 2.36 as printed, 797 with eps on
+#                          the radiator node; docs/physics.md)
 #   K_quad_*               the rotors' loads, taken as purely quadratic (fixed: B = 0;
 #                          fan aerodynamics, centrifugal pump): the 8 V step pins
 #                          K w^2 = D p at one speed, Table 4.3's power the speeds below it
