@@ -136,16 +136,19 @@ static int teardown(void** state) {
   return system(cmd) == 0 ? 0 : -1;
 }
 
-static const char* k_meas =
-    "measurements:\n"
-    "  - {name: Te, scenario: syn.yaml, series: fan.csv, signal: T_engine_K, sigma: 0.05}\n"
-    "  - {name: Tr, scenario: syn.yaml, series: fan.csv, signal: T_radiator_K, sigma: 0.05}\n"
-    "  - {name: Te_nofan, scenario: syn.yaml, series: nofan.csv, signal: T_engine_K, sigma: 0.05,\n"
-    "     set: {u_fan0_V: 0}}\n";
-
-static ht_calib* load_text(const char* name, const char* params, const char* meas) {
+/* Loads a targets file `name` of the parameters `params` and the three
+ * measurements of a draw: the engine and radiator of the fan-on series `fan`,
+ * the engine of the fan-off series `nofan`. */
+static ht_calib* load_series(const char* name, const char* params, const char* fan, const char* nofan) {
   char text[2048], p[512], err[1024];
-  snprintf(text, sizeof text, "parameters:\n%s%s", params, meas);
+  snprintf(text, sizeof text,
+           "parameters:\n%s"
+           "measurements:\n"
+           "  - {name: Te, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05}\n"
+           "  - {name: Tr, scenario: syn.yaml, series: %s, signal: T_radiator_K, sigma: 0.05}\n"
+           "  - {name: Te_nofan, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05,\n"
+           "     set: {u_fan0_V: 0}}\n",
+           params, fan, fan, nofan);
   write_file(name, text);
   snprintf(p, sizeof p, "%s/%s", g_dir, name);
   ht_calib* c = NULL;
@@ -153,7 +156,7 @@ static ht_calib* load_text(const char* name, const char* params, const char* mea
   return c;
 }
 
-static ht_calib* load(const char* name, const char* params) { return load_text(name, params, k_meas); }
+static ht_calib* load(const char* name, const char* params) { return load_series(name, params, "fan.csv", "nofan.csv"); }
 
 static void fit(ht_calib* c, int jobs) {
   ht_calib_options o;
@@ -210,19 +213,12 @@ static void test_recovery(void** state) {
   for (int d = 0; d < N_DRAWS; ++d) {
     ht_calib* cd = c;
     if (d > 0) {
-      char fan[32], nofan[32], meas[1024];
+      char fan[32], nofan[32];
       snprintf(fan, sizeof fan, "fan_%d.csv", d);
       snprintf(nofan, sizeof nofan, "nofan_%d.csv", d);
       make_data(fan, 6.0);
       make_data(nofan, 0.0);
-      snprintf(meas, sizeof meas,
-               "measurements:\n"
-               "  - {name: Te, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05}\n"
-               "  - {name: Tr, scenario: syn.yaml, series: %s, signal: T_radiator_K, sigma: 0.05}\n"
-               "  - {name: Te_nofan, scenario: syn.yaml, series: %s, signal: T_engine_K, sigma: 0.05,\n"
-               "     set: {u_fan0_V: 0}}\n",
-               fan, fan, nofan);
-      cd = load_text("recovery_draw.yaml", params, meas);
+      cd = load_series("recovery_draw.yaml", params, fan, nofan);
       fit(cd, 2);
     }
     for (int i = 0; i < 2; ++i) {
