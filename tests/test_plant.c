@@ -517,6 +517,12 @@ static void test_stiff_hub_is_one_rotor(void** st) {
   ht_config_free(&c2);
 }
 
+/* The solver's energy integrals balance the heat stored in the nodes:
+ * E_in - E_air - E_out = E_stored to 0.1 %. */
+static void assert_energy_balance(const ht_metrics* m) {
+  assert_true(fabs(m->E_in_J - m->E_air_J - m->E_out_J - m->E_stored_J) < 1e-3 * fabs(m->E_stored_J));
+}
+
 /* Chapter 5's thermostat: coolant bypasses the radiator in warm-up, so the
  * engine reaches the set point sooner; energy is still conserved. */
 static void test_thermostat_shortens_warmup(void** st) {
@@ -533,7 +539,7 @@ static void test_thermostat_shortens_warmup(void** st) {
   ht_world_get_metrics(b, &mb);
   assert_true(ma.t_reach_s > 0 && mb.t_reach_s > 0);
   assert_true(mb.t_reach_s < ma.t_reach_s - 10.0);
-  assert_true(fabs(mb.E_in_J - mb.E_air_J - mb.E_out_J - mb.E_stored_J) < 1e-3 * fabs(mb.E_stored_J));
+  assert_energy_balance(&mb);
   ht_world_free(&a);
   ht_world_free(&b);
   ht_config_free(&c0);
@@ -570,7 +576,7 @@ static void test_return_hose(void** st) {
           hose / 1e3, mt.E_stored_J / 1e3, (mt.E_in_J - mt.E_air_J - mt.E_out_J) / 1e3);
   assert_true(mt.E_air_J > 0.05 * mt.E_in_J);
   assert_true(hose > 0.1 * mt.E_stored_J); /* the cells hold a share worth testing */
-  assert_true(fabs(mt.E_in_J - mt.E_air_J - mt.E_out_J - mt.E_stored_J) < 1e-3 * fabs(mt.E_stored_J));
+  assert_energy_balance(&mt);
   ht_world_free(&w);
 
   /* (2) the ramp: open loop, fan off, pump at 6 V */
@@ -623,7 +629,7 @@ static void test_radiator_methods_conserve_energy(void** st) {
     ht_metrics mt;
     ht_world_get_metrics(w, &mt);
     assert_true(mt.E_air_J > 0);
-    assert_true(fabs(mt.E_in_J - mt.E_air_J - mt.E_out_J - mt.E_stored_J) < 1e-3 * fabs(mt.E_stored_J));
+    assert_energy_balance(&mt);
     ht_world_free(&w);
     ht_config_free(&c);
   }
