@@ -75,17 +75,16 @@ int cli_check_sets(const char* const* sets, int nsets);
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent);
 
 /* An output file written under a temporary name next to its target and
- * renamed into place by cli_file_commit, so a reader never sees half a file. */
-typedef struct cli_file {
-  FILE* f;             /* open on the temporary file (or the stream)   */
-  int stream;          /* path is a FIFO or character device: written
-                          straight through, nothing to rename         */
-  char path[4096];     /* final name                                   */
-  char tmp[4096 + 16]; /* temporary name                               */
-} cli_file;
-/* 0 ok; reports and returns -1 (the directory is missing or not writable,
- * the path is a directory or a dangling symlink: ht_output_resolve). */
+ * renamed into place by cli_file_commit, so a reader never sees half a file
+ * (the library's ht_outfile: hydrotherm_files.h has the rules). */
+typedef ht_outfile cli_file;
+/* 0 ok; reports and returns -1 (ht_outfile_open: the directory is missing or
+ * not writable, the path is a directory, a dangling symlink or an input of
+ * this run).  A FIFO or character device is written through. */
 int cli_file_open(cli_file* a, const char* path);
+/* The same with the option's name for messages and the extensions a regular
+ * file must end in ("csv", "yaml yml"; NULL: any). */
+int cli_file_open_as(cli_file* a, const char* path, const char* what, const char* exts);
 /* Closes and renames; 0 ok, reports and returns -1 (a write failed). */
 int cli_file_commit(cli_file* a);
 /* Closes and removes the temporary file. */

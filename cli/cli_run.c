@@ -35,64 +35,27 @@ int cli_output_ok(const char* path, int allow_stream) {
   return 0;
 }
 
-int cli_file_open(cli_file* a, const char* path) {
-  memset(a, 0, sizeof *a);
+int cli_file_open(cli_file* a, const char* path) { return cli_file_open_as(a, path, NULL, NULL); }
+
+int cli_file_open_as(cli_file* a, const char* path, const char* what, const char* exts) {
   char err[1024];
-  if (ht_output_resolve(path, 1, a->path, sizeof a->path, &a->stream, err, sizeof err) != HT_OK) {
+  if (ht_outfile_open(a, path, what, exts, 1, err, sizeof err) != HT_OK) {
     cli_error("%s", err);
-    return -1;
-  }
-  if (a->stream) { /* a FIFO or a character device: straight through */
-    a->f = fopen(a->path, "w");
-    if (!a->f) {
-      cli_error("cannot open '%s': %s", path, strerror(errno));
-      return -1;
-    }
-    return 0;
-  }
-  snprintf(a->tmp, sizeof a->tmp, "%s.tmp.XXXXXX", a->path);
-  const int fd = ht_file_create_temp(a->tmp);
-  if (fd < 0) {
-    cli_error("cannot create '%s': %s", path, strerror(errno));
-    return -1;
-  }
-  a->f = fdopen(fd, "w");
-  if (!a->f) {
-    cli_error("cannot create '%s': %s", path, strerror(errno));
-    close(fd);
-    unlink(a->tmp);
     return -1;
   }
   return 0;
 }
 
 int cli_file_commit(cli_file* a) {
-  if (!a->f) return -1;
-  const int flushed = fflush(a->f);
-  const int e = errno;
-  const int bad = ferror(a->f);
-  const int closed = fclose(a->f);
-  a->f = NULL;
-  if (flushed != 0 || bad || closed != 0) {
-    cli_error("writing '%s' failed: %s%s", a->path, strerror(flushed != 0 ? e : errno),
-              a->stream ? "" : "; it is not written");
-    if (!a->stream) unlink(a->tmp);
-    return -1;
-  }
-  if (!a->stream && rename(a->tmp, a->path) != 0) {
-    cli_error("cannot rename '%s' to '%s': %s", a->tmp, a->path, strerror(errno));
-    unlink(a->tmp);
+  char err[1024];
+  if (ht_outfile_commit(a, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
     return -1;
   }
   return 0;
 }
 
-void cli_file_abort(cli_file* a) {
-  if (!a->f) return;
-  fclose(a->f);
-  a->f = NULL;
-  if (!a->stream) unlink(a->tmp);
-}
+void cli_file_abort(cli_file* a) { ht_outfile_abort(a); }
 
 /*------------------------------------------------------------- signals */
 

@@ -25,7 +25,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   # ht_io_open (built without libmodbus: the network side is not fuzzed here)
   add_library(ht_fuzz_parsers STATIC ${src}/plugin/scenario/config.c ${src}/plugin/scenario/config_yaml.c
     ${src}/plugin/io/regmap.c ${src}/plugin/io/io_replay.c ${src}/plugin/io/io_modbus.c
-    ${src}/plugin/base/base.c ${src}/plugin/control/schedule.c)
+    ${src}/plugin/base/base.c ${src}/plugin/base/files.c ${src}/plugin/control/schedule.c)
   target_include_directories(ht_fuzz_parsers PUBLIC ${src}/include ${src}/plugin/scenario ${src}/plugin/io
     ${src}/plugin/control ${src}/plugin/base)
   target_compile_options(ht_fuzz_parsers PUBLIC ${san} -fsanitize=fuzzer-no-link

@@ -52,7 +52,7 @@ refused "listen 0.0.0.0" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" 
 refused "listen [::]" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --listen '[::]:15020'
 refused "bench garbage.host" "host 'garbage.host.invalid' does not resolve" \
   "$BIN" bench "$SCN" --io modbus-tcp://garbage.host.invalid:1502
-refused "run DIR" "$T: is a directory, expected a YAML scenario file" "$BIN" run "$T"
+refused "run DIR" "$T: is a directory: expected a regular file (a YAML scenario file)" "$BIN" run "$T"
 refused "bench --map DIR" "register map '$T': is a directory" \
   "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:1 --map "$T"
 refused "virtual-bench --map DIR" "register map '$T': is a directory" "$BIN" virtual-bench "$SCN" --map "$T"

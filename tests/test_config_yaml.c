@@ -318,7 +318,7 @@ static void test_directory(void** st) {
   ht_config* c = ht_config_create();
   const int rc = ht_config_load_yaml(c, "/tmp", err, sizeof err);
   assert_true(rc == HT_EFILE);
-  assert_non_null(strstr(err, "/tmp: is a directory, expected a YAML scenario file"));
+  assert_non_null(strstr(err, "/tmp: is a directory: expected a regular file (a YAML scenario file)"));
   ht_config_free(&c);
 }
 

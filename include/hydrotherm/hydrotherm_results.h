@@ -20,7 +20,7 @@
  *     buffered (1 MiB) and written with write(2), every write checked.
  * Where the data go (ht_output_resolve):
  *   - a new path or a regular file: a temporary file beside it
- *     (path.tmp.XXXXXX), renamed into place by ht_results_close, so a reader
+ *     (path.tmp.PID.XXXXXX, ht_output_temp), renamed into place by ht_results_close, so a reader
  *     never sees half a file and a refused or aborted writer leaves what was
  *     there;
  *   - a symlink to a regular file: followed; the file it points at is
@@ -45,6 +45,7 @@
 #include <stddef.h>
 
 #include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -77,27 +78,11 @@ typedef struct ht_results_spec {
   const char* scenario;      /* scenario name for the meta struct, or NULL   */
 } ht_results_spec;
 
-/* Where output to path goes: HT_OK with *stream = 0 and target the regular
- * file to replace (path, or the file a symlink points at), or *stream = 1
- * (path is a FIFO or a character device, written through; only when
- * allow_stream).  HT_EINVAL with a message for a directory, a dangling
- * symlink, a block device, a socket, or a stream when !allow_stream;
- * HT_EFILE when the directory is missing or not writable. */
-int ht_output_resolve(const char* path, int allow_stream, char* target, size_t n, int* stream,
-                      char* err, size_t errlen);
-
 /* v as printf("%.10g", v) prints it, formatted without printf; buf holds at
  * least 32 characters.  Returns the length. */
 int ht_results_format_double(char* buf, double v);
 
-/* Creates a new file from tmpl (a path ending in XXXXXX, replaced in place)
- * with the mode open(O_CREAT, 0666) gives under the process's umask, and
- * returns its descriptor (-1 and errno on failure).  Like mkstemp, but the
- * file gets the usual permissions without anyone touching the umask, which is
- * shared by every thread. */
-int ht_file_create_temp(char* tmpl);
-
-/* Opens a writer on a temporary file next to path (path.tmp.XXXXXX), or on
+/* Opens a writer on a temporary file next to path (path.tmp.PID.XXXXXX, ht_output_temp), or on
  * path itself when it is a FIFO or a character device (CSV only).  Returns
  * NULL with a message in err when ht_output_resolve refuses the path, the
  * directory is not writable, a name is not a valid MAT variable name, MAT

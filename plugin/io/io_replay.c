@@ -16,6 +16,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>
 #include <math.h>
@@ -130,9 +131,10 @@ static const ht_io_ops k_replay_ops = {replay_read, replay_write, replay_now, re
                                        replay_status, NULL};
 
 int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err, size_t n) {
-  FILE* f = fopen(path, "r");
+  char why[1024];
+  FILE* f = ht_input_open(path, "a replay log", HT_INPUT_MAX_CSV, why, sizeof why);
   if (!f) {
-    snprintf(err, n, "io 'replay:%s': cannot open the file", path);
+    snprintf(err, n, "io 'replay:%s': %s", path, why);
     return HT_EFILE;
   }
   ht_regmap defmap;
@@ -142,19 +144,19 @@ int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err
   }
   enum { MAXCOL = 512 };
   replay_io* p = calloc(1, sizeof *p);
-  char* line = malloc(65536);
+  char* line = NULL;
+  size_t line_cap = 0;
+  ssize_t got;
   char** fld = malloc(sizeof *fld * MAXCOL);
   int col[MAXCOL]; /* field index per CSV column, or -1 */
   int ncol = 0, rc = HT_OK;
   long cap = 0, lineno = 0;
-  if (!p || !line || !fld) {
+  if (!p || !fld) {
     rc = HT_ENOMEM;
     goto done;
   }
-  while (fgets(line, 65536, f)) {
-    ++lineno;
-    if (!strchr(line, '\n') && !feof(f)) {
-      snprintf(err, n, "%s:%ld: line longer than 65535 characters", path, lineno);
+  while ((got = ht_input_getline(f, path, &line, &line_cap, &lineno, err, n)) != 0) {
+    if (got < 0) {
       rc = HT_EPARSE;
       goto done;
     }

@@ -9,6 +9,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>
 #include <math.h>
@@ -261,23 +262,24 @@ static int parse_num(const char* s, double* out) {
 
 int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
   ht_regmap_default(m);
-  FILE* f = fopen(path, "r");
+  char why[1024];
+  FILE* f = ht_input_open(path, "a register map", HT_INPUT_MAX_YAML, why, sizeof why);
   if (!f) {
-    snprintf(err, n, "register map '%s': cannot open: %s", path, strerror(errno));
-    return HT_EFILE;
-  }
-  struct stat st; /* a directory opens and reads as an empty file */
-  if (fstat(fileno(f), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode)) {
-    fclose(f);
-    snprintf(err, n, "register map '%s': %s, expected a map file", path,
-             S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
+    snprintf(err, n, "register map %s", why);
     return HT_EFILE;
   }
   snprintf(m->source, sizeof m->source, "%s", path);
-  char line[512];
+  char* line = NULL;
+  size_t line_cap = 0;
+  long lineno_l = 0;
   int lineno = 0, rc = HT_OK;
-  while (fgets(line, sizeof line, f)) {
-    ++lineno;
+  ssize_t got;
+  while ((got = ht_input_getline(f, path, &line, &line_cap, &lineno_l, err, n)) != 0) {
+    if (got < 0) {
+      rc = HT_EPARSE;
+      break;
+    }
+    lineno = (int)lineno_l;
     char* hash = strchr(line, '#');
     if (hash) *hash = '\0';
     char* tok[9];
@@ -343,6 +345,7 @@ int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
     m->e[sig] = e;
   }
   fclose(f);
+  free(line);
   if (rc == HT_OK) rc = ht_regmap_check(m, err, n);
   return rc;
 }

@@ -432,13 +432,12 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
       snprintf(data, sizeof data, "%s", base_of(csv_path));
     }
   }
-  char path_gp[PATH_MAX + 16], gp_tmp[PATH_MAX + 32];
+  char path_gp[PATH_MAX + 16], gp_tmp[PATH_MAX + 80];
   if (rc == HT_OK) {
     const char* b = base_of(target);
     snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
     ht_format_error(path_gp, sizeof path_gp, "%s/%s", odir, script);
-    snprintf(gp_tmp, sizeof gp_tmp, "%s.tmp.XXXXXX", path_gp);
-    const int gfd = ht_file_create_temp(gp_tmp);
+    const int gfd = ht_output_temp(path_gp, gp_tmp, sizeof gp_tmp);
     FILE* g = gfd >= 0 ? fdopen(gfd, "w") : NULL;
     if (gfd >= 0 && !g) {
       close(gfd);
@@ -493,9 +492,9 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
   if (rc != HT_OK) return rc;
   /* the figure: written by gnuplot under a temporary name, checked to be
    * complete (gnuplot does not report a full disk), renamed into place */
-  char fig_tmp[PATH_MAX + 32];
-  snprintf(fig_tmp, sizeof fig_tmp, "%s/%s.tmp.XXXXXX", odir, base_of(target));
-  const int ffd = ht_file_create_temp(fig_tmp);
+  char fig_tmp[2 * PATH_MAX + 64], fig_path[2 * PATH_MAX + 2];
+  snprintf(fig_path, sizeof fig_path, "%s/%s", odir, base_of(target));
+  const int ffd = ht_output_temp(fig_path, fig_tmp, sizeof fig_tmp);
   if (ffd < 0) {
     ht_format_error(err, errlen, "cannot create '%s': %s", out_path, strerror(errno));
     return HT_EFILE;

@@ -41,7 +41,7 @@ struct ht_results {
   int compress;       /* MAT: zlib (ht_results_set_compress)                */
   int stream;         /* CSV written straight to a FIFO or character device */
   char path[4096];    /* final name (a symlink resolved to its target)      */
-  char tmp[4096 + 16];/* temporary name (unused when streaming)             */
+  char tmp[4096 + 64];/* temporary name (unused when streaming)             */
   int fd;             /* CSV: open on tmp or the stream; -1 when closed     */
   char* buf;          /* CSV: complete rows not yet written                 */
   size_t len, cap;    /* CSV: bytes in buf, its size                        */
@@ -217,81 +217,6 @@ static void free_writer(ht_results* r) {
 
 /*------------------------------------------------------------ output paths */
 
-int ht_output_resolve(const char* path, int allow_stream, char* target, size_t n, int* stream,
-                      char* err, size_t errlen) {
-  if (stream) *stream = 0;
-  if (!path || !*path || !target || n == 0) {
-    ht_format_error(err, errlen, "output file: expected a file name");
-    return HT_EINVAL;
-  }
-  if (strlen(path) >= n) {
-    ht_format_error(err, errlen, "output file '%s': path too long", path);
-    return HT_EINVAL;
-  }
-  struct stat st;
-  if (stat(path, &st) == 0) { /* follows symlinks */
-    if (S_ISDIR(st.st_mode)) {
-      ht_format_error(err, errlen, "output file '%s' is a directory: expected a file name", path);
-      return HT_EINVAL;
-    }
-    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
-      if (!allow_stream) {
-        ht_format_error(err, errlen, "output file '%s' is a %s: expected a regular file", path,
-                        S_ISCHR(st.st_mode) ? "character device" : "FIFO");
-        return HT_EINVAL;
-      }
-      snprintf(target, n, "%s", path);
-      if (stream) *stream = 1;
-      return HT_OK;
-    }
-    if (!S_ISREG(st.st_mode)) {
-      ht_format_error(err, errlen, "output file '%s' is a %s: expected a regular file", path,
-                      S_ISBLK(st.st_mode) ? "block device" : S_ISSOCK(st.st_mode) ? "socket"
-                                                                                 : "special file");
-      return HT_EINVAL;
-    }
-    struct stat lst;
-    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
-      /* a symlink to a regular file: the file it points at is replaced, the
-       * link stays */
-      char real[PATH_MAX];
-      if (!realpath(path, real) || strlen(real) >= n) {
-        ht_format_error(err, errlen, "output file '%s': cannot resolve the symlink: %s", path,
-                        strerror(errno ? errno : ENAMETOOLONG));
-        return HT_EINVAL;
-      }
-      snprintf(target, n, "%s", real);
-    } else {
-      snprintf(target, n, "%s", path);
-    }
-  } else if (errno == ENOENT) {
-    struct stat lst;
-    if (lstat(path, &lst) == 0) {
-      ht_format_error(err, errlen,
-                      "output file '%s' is a symlink to a missing file: expected a file name or a "
-                      "link to an existing file",
-                      path);
-      return HT_EINVAL;
-    }
-    snprintf(target, n, "%s", path);
-  } else {
-    ht_format_error(err, errlen, "output file '%s': %s", path, strerror(errno));
-    return HT_EINVAL;
-  }
-  /* a regular file, new or replaced: its directory must take a new file */
-  char dir[PATH_MAX];
-  const char* slash = strrchr(target, '/');
-  if (!slash)
-    snprintf(dir, sizeof dir, ".");
-  else
-    snprintf(dir, sizeof dir, "%.*s", (int)(slash == target ? 1 : slash - target), target);
-  if (access(dir, W_OK | X_OK) != 0) {
-    ht_format_error(err, errlen, "cannot create '%s': %s: %s", path, dir, strerror(errno));
-    return HT_EFILE;
-  }
-  return HT_OK;
-}
-
 /*------------------------------------------------------------ the writer */
 
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
@@ -379,8 +304,7 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
       return NULL;
     }
   } else {
-    snprintf(r->tmp, sizeof r->tmp, "%s.tmp.XXXXXX", r->path);
-    const int fd = ht_file_create_temp(r->tmp);
+    const int fd = ht_output_temp(r->path, r->tmp, sizeof r->tmp);
     if (fd < 0) {
       ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
       free_writer(r);

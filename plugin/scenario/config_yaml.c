@@ -30,6 +30,7 @@
  */
 #include "config.h"
 #include "ht_yaml.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>
 #include <math.h>
@@ -453,6 +454,14 @@ static void path_stem(const char* path, char* out, size_t outlen) {
   if (n >= outlen) n = outlen - 1;
   memcpy(out, b, n);
   out[n] = '\0';
+  /* the name reaches log headers and file names: what ht_name_check refuses
+   * becomes '_' */
+  for (size_t i = 0; i < n; ++i) {
+    char one[3] = {'a', out[i], '\0'}, e[8];
+    if (ht_name_check("", one, e, sizeof e) != HT_OK) out[i] = '_';
+  }
+  if (out[0] == ' ' || out[0] == '.' || out[0] == '-') out[0] = '_';
+  if (out[0] == '\0') snprintf(out, outlen, "scenario");
 }
 
 static int load_document(loader* L, const yaml_node_t* root) {
@@ -475,6 +484,11 @@ static int load_document(loader* L, const yaml_node_t* root) {
   if (special[2 * S_NAME] && (rc = read_string(L, special[2 * S_NAME], special[2 * S_NAME + 1],
                                                "name", L->c->name, sizeof L->c->name)))
     return rc;
+  if (special[2 * S_NAME]) {
+    char why[256];
+    if (ht_name_check("the scenario's name", L->c->name, why, sizeof why) != HT_OK)
+      return fail(L, special[2 * S_NAME + 1], "name", "%s", why);
+  }
   if (!special[2 * S_NAME] && !L->keep_name) path_stem(L->path, L->c->name, sizeof L->c->name);
   char desc[1024];
   if (special[2 * S_DESCRIPTION] &&
@@ -635,37 +649,14 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
   return load_mem(c, name, data, len, 0, NULL, err, errlen);
 }
 
-/* Reads a whole file of at most HT_YAML_MAX_BYTES + 1 bytes into *buf; its
- * device and inode in *st (for include loops). */
+/* Reads a whole file (ht_input_read: a regular file, no NUL byte; one byte
+ * more than HT_YAML_MAX_BYTES is read so that the caller's size message
+ * speaks) into *buf; its device and inode in *st (for include loops). */
 static int read_file(const char* path, const char* what, char** buf, size_t* len,
                      struct stat* st, char* err, size_t errlen) {
-  FILE* f = fopen(path, "rb");
-  if (!f) {
-    if (err && errlen) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-    return HT_EFILE;
-  }
-  /* a directory opens, then fails to read */
-  if (fstat(fileno(f), st) == 0 && S_ISDIR(st->st_mode)) {
-    fclose(f);
-    if (err && errlen) snprintf(err, errlen, "%s: is a directory, expected %s", path, what);
-    return HT_EFILE;
-  }
-  /* read at most one byte more than the limit: a FIFO or /dev/zero ends too */
-  *buf = malloc(HT_YAML_MAX_BYTES + 1);
-  if (!*buf) {
-    fclose(f);
-    if (err && errlen) snprintf(err, errlen, "%s: out of memory", path);
-    return HT_ENOMEM;
-  }
-  *len = fread(*buf, 1, HT_YAML_MAX_BYTES + 1, f);
-  const int read_err = ferror(f) ? errno : 0;
-  fclose(f);
-  if (read_err) {
-    free(*buf);
-    *buf = NULL;
-    if (err && errlen) snprintf(err, errlen, "%s: cannot read: %s", path, strerror(read_err));
-    return HT_EFILE;
-  }
+  const int rc = ht_input_read(path, what, 0, buf, len, err, errlen);
+  if (rc != HT_OK) return rc;
+  if (stat(path, st) != 0) memset(st, 0, sizeof *st);
   return HT_OK;
 }
 
