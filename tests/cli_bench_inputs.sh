@@ -53,9 +53,9 @@ refused "listen [::]" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --l
 refused "bench garbage.host" "host 'garbage.host.invalid' does not resolve" \
   "$BIN" bench "$SCN" --io modbus-tcp://garbage.host.invalid:1502
 refused "run DIR" "$T: is a directory: expected a regular file (a YAML scenario file)" "$BIN" run "$T"
-refused "bench --map DIR" "register map '$T': is a directory" \
+refused "bench --map DIR" "register map $T: is a directory" \
   "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:1 --map "$T"
-refused "virtual-bench --map DIR" "register map '$T': is a directory" "$BIN" virtual-bench "$SCN" --map "$T"
+refused "virtual-bench --map DIR" "register map $T: is a directory" "$BIN" virtual-bench "$SCN" --map "$T"
 printf 't_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm\n0,330,,302,0,600\n' >"$T/r.csv"
 refused "replay empty field" "r.csv:2: column 3 (T_radiator_K): '' is not a finite number" \
   "$BIN" bench "$SCN" --io "replay:$T/r.csv" --lockstep --duration 0.05
