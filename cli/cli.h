@@ -26,9 +26,11 @@ void cli_format_duration(char* buf, size_t n, double s);
 /* Parses a positive integer option value; 0 ok, reports and returns -1. */
 int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* out);
 
-/* Nonzero once SIGINT/SIGTERM arrived: the run stops and keeps its data
- * (cli_run_scenario also stops on SIGHUP, SIGPIPE, SIGALRM and SIGUSR1). */
+/* Nonzero once SIGINT, SIGTERM, SIGHUP, SIGPIPE, SIGALRM or SIGUSR1 arrived
+ * (main.c installs the one policy for every command): the run stops and
+ * keeps its data.  cli_signal_name: " by SIGHUP" (or "" before a signal). */
 int cli_interrupted(void);
+const char* cli_signal_name(void);
 
 /* What one scenario run is asked to do. */
 typedef struct cli_run_spec {

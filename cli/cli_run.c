@@ -59,39 +59,8 @@ void cli_file_abort(cli_file* a) { ht_outfile_abort(a); }
 
 /*------------------------------------------------------------- signals */
 
-/* SIGINT and SIGTERM set main.c's flag (cli_interrupted); the other signals
- * whose default would kill a run and lose its temporary files set this one.
- * SIGXFSZ (over `ulimit -f`) is ignored, so the write returns EFBIG and the
- * results writer keeps the complete rows. */
-static volatile sig_atomic_t g_run_signal = 0;
-
-static void on_run_signal(int sig) {
-  g_run_signal = sig;
-  raise(SIGINT); /* async-signal-safe: main.c's flag too, so campaign loops stop as well */
-}
-
-static void install_run_signals(void) {
-  static const int sigs[] = {SIGHUP, SIGPIPE, SIGALRM, SIGUSR1};
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sigemptyset(&sa.sa_mask);
-  sa.sa_handler = on_run_signal;
-  for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; ++i) sigaction(sigs[i], &sa, NULL);
-  sa.sa_handler = SIG_IGN;
-  sigaction(SIGXFSZ, &sa, NULL);
-}
-
-static int run_stopped(void) { return cli_interrupted() || g_run_signal != 0; }
-
-static const char* signal_name(int sig) {
-  switch (sig) {
-  case SIGHUP: return " by SIGHUP";
-  case SIGPIPE: return " by SIGPIPE";
-  case SIGALRM: return " by SIGALRM";
-  case SIGUSR1: return " by SIGUSR1";
-  default: return "";
-  }
-}
+/* main.c's one signal policy: every stopping signal sets cli_interrupted. */
+static int run_stopped(void) { return cli_interrupted(); }
 
 /*------------------------------------------------------------- the CSV rows */
 
@@ -389,7 +358,6 @@ static int check_size(const cli_run_spec* spec, double duration_s, double period
 
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   memset(res, 0, sizeof *res);
-  install_run_signals(); /* before any file exists: a signal stops the run at its first sample */
   ht_run_options opts;
   ht_run_options_default(&opts);
   if (spec->integrator && ht_integrator_from_name(spec->integrator, &opts.integrator) != HT_OK) {
@@ -529,7 +497,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     status = CLI_FAILED;
   } else if (c.stopped) {
     cli_error("%s: interrupted%s at t = %g s; the results so far are kept", where,
-              signal_name(g_run_signal), res->t_end_s);
+              cli_signal_name(), res->t_end_s);
     status = CLI_FAILED;
   }
   if (ht_world_get_metrics(w, &res->metrics) == HT_OK &&

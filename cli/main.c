@@ -20,13 +20,38 @@
  * set a flag, and the sample callback polls it to stop the run cleanly. */
 static volatile sig_atomic_t g_interrupted = 0;
 
-static void on_signal(int sig) {
-  (void)sig;
-  g_interrupted = 1;
-}
+static void on_signal(int sig) { g_interrupted = sig; }
 
 int cli_interrupted(void) {
   return g_interrupted != 0;
+}
+
+const char* cli_signal_name(void) {
+  switch (g_interrupted) {
+  case SIGINT: return " by SIGINT";
+  case SIGTERM: return " by SIGTERM";
+  case SIGHUP: return " by SIGHUP";
+  case SIGPIPE: return " by SIGPIPE";
+  case SIGALRM: return " by SIGALRM";
+  case SIGUSR1: return " by SIGUSR1";
+  default: return "";
+  }
+}
+
+/* The one signal policy of every command: SIGINT, SIGTERM and the signals
+ * whose default would kill a run and lose its temporary files and its best
+ * point so far (SIGHUP, SIGPIPE, SIGALRM, SIGUSR1) set the flag, and every
+ * long loop polls it.  SIGXFSZ (over `ulimit -f`) is ignored, so the write
+ * returns EFBIG and is reported like a full disk. */
+static void install_signals(void) {
+  static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE, SIGALRM, SIGUSR1};
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sigemptyset(&sa.sa_mask);
+  sa.sa_handler = on_signal;
+  for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; ++i) sigaction(sigs[i], &sa, NULL);
+  sa.sa_handler = SIG_IGN;
+  sigaction(SIGXFSZ, &sa, NULL);
 }
 
 /* Set once before any worker thread starts (MPI ranks other than 0). */
@@ -206,12 +231,7 @@ int main(int argc, char** argv) {
     return CLI_OK;
   }
 
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
+  install_signals();
 
   const cli_command* c = find_command(cmd);
   if (c) return c->fn(argc - 1, argv + 1);
