@@ -856,7 +856,18 @@ int cmd_run(int argc, char** argv) {
   }
 
   /* every output path is checked before the run (nothing is created yet):
-   * the files themselves are written after it */
+   * the files themselves are written after it.  The scenario is read first,
+   * so that its files (the overlay, its params_file: includes) are noted as
+   * inputs no output may replace. */
+  {
+    ht_config* scratch = NULL;
+    const int rc = make_config(&spec, &scratch);
+    ht_config_free(&scratch);
+    if (rc != CLI_OK) {
+      free(sets);
+      return rc;
+    }
+  }
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     free(sets);
     return CLI_BADINPUT;

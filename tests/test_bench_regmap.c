@@ -233,7 +233,7 @@ static void test_map_directory_refused(void** st) {
   ht_regmap m;
   char err[512] = "";
   assert_int_equal(ht_regmap_load(&m, "/tmp", err, sizeof err), HT_EFILE);
-  assert_non_null(strstr(err, "'/tmp': is a directory"));
+  assert_non_null(strstr(err, "/tmp: is a directory"));
 }
 
 int main(void) {

@@ -148,6 +148,39 @@ static void test_create_like_equals_fresh(void** st) {
   ht_config_free(&c);
 }
 
+/* A compiled model is read-only: after ht_world_init every call that would
+ * change it fails with HT_ESTATE and changes nothing, so a world made like it
+ * afterwards runs as a fresh one (a schedule step added after init used to
+ * be taken and written into the shared model). */
+static void test_compiled_model_is_read_only(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  ht_world* a = build(c);
+  assert_int_equal(ht_world_schedule(a, "Q_in_W", 100.0, 1000.0), HT_ESTATE);
+  assert_int_equal(ht_world_schedule(a, "u_fan_V", 0.0, 10.0), HT_ESTATE);
+  ht_rotor_params rp = {.J_kgm2 = 1e-3};
+  assert_null(ht_rotor_add(a, "extra", &rp));
+  assert_null(ht_node_add(a, "extra", 1e4, 300.0));
+  ht_controller_params cp;
+  memset(&cp, 0, sizeof cp);
+  cp.period_s = 0.01;
+  cp.T_ref_period_s = 1.0;
+  assert_int_equal(ht_controller_add(a, &cp, NULL), HT_ESTATE);
+  ht_world* b = ht_world_create_like(a);
+  ht_world* f = build(c);
+  trace tb = {0}, tf = {0};
+  assert_int_equal(ht_world_run(b, 400.0, record, &tb), HT_OK);
+  assert_int_equal(ht_world_run(f, 400.0, record, &tf), HT_OK);
+  same_trace(&tb, &tf);
+  same_metrics(b, f);
+  free(tb.v);
+  free(tf.v);
+  ht_world_free(&a);
+  ht_world_free(&b);
+  ht_world_free(&f);
+  ht_config_free(&c);
+}
+
 typedef struct job {
   ht_world* w;
   trace tr;
@@ -423,6 +456,7 @@ int main(void) {
       cmocka_unit_test(test_checkpoint_test1),
       cmocka_unit_test(test_checkpoint_poppet_mid_pulse),
       cmocka_unit_test(test_create_like_equals_fresh),
+      cmocka_unit_test(test_compiled_model_is_read_only),
       cmocka_unit_test(test_one_model_two_threads),
       cmocka_unit_test(test_own_controller_sim_and_bench),
       cmocka_unit_test(test_eval_is_the_plant),

@@ -387,14 +387,17 @@ int ht_output_temp(const char* target, char* tmp, size_t n) {
 
 int ht_outfile_check(const char* path, const char* what, const char* exts, int allow_stream,
                      char* err, size_t errlen) {
-  if (!what) what = "output file";
   char target[4096], e[1024];
   int stream = 0;
   const int rc = ht_output_resolve(path, allow_stream, target, sizeof target, &stream, e, sizeof e);
   if (rc != HT_OK) {
-    ht_format_error(err, errlen, "%s: %s", what, e);
+    if (what)
+      ht_format_error(err, errlen, "%s: %s", what, e);
+    else
+      ht_format_error(err, errlen, "%s", e);
     return rc;
   }
+  if (!what) what = "output file";
   if (!stream && exts && !ht_path_has_ext(path, exts)) {
     char list[256];
     size_t k = 0;

@@ -710,7 +710,11 @@ static int load_path(ht_config* c, const char* path, int keep_name, const yaml_c
   size_t len = 0;
   struct stat st;
   memset(&st, 0, sizeof st);
-  int rc = read_file(path, "a YAML scenario file", &buf, &len, &st, err, errlen);
+  int rc = read_file(path,
+                     up          ? "a params_file: overlay"
+                     : keep_name ? "a YAML parameter overlay"
+                                 : "a YAML scenario file",
+                     &buf, &len, &st, err, errlen);
   if (rc != HT_OK) return rc;
   self.dev = st.st_dev;
   self.ino = st.st_ino;

@@ -536,6 +536,10 @@ extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
 extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, double value) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (!w) return HT_EINVAL;
+    // the schedules are part of the model, shared by every world made like
+    // this one: a compiled model does not change
+    if (w->initialized)
+      return fail(w, HT_ESTATE, "schedule %s: the world is initialized (its model is compiled and shared); add steps before ht_world_init", input ? input : "");
     const int i = input ? ht_input_index(input) : -1;
     if (i < 0) return fail(w, HT_ENOTFOUND, "schedule: unknown input '%s' (expected Q_in_W, v_ram_ms, T_amb_K, u_fan_V or u_pump_V)", input ? input : "");
     ht_schedule& s = w->m->sched[i];

@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# cli_files_hostile.sh -- the one set of file and name rules
+# (include/hydrotherm/hydrotherm_files.h) as `run` and `bench` meet them:
+#   - a FIFO, /dev/zero or a directory as scenario, --params overlay or
+#     register map is refused at once (exit 2, one line), never blocks;
+#   - a NUL byte in a scenario is refused with its line and column;
+#   - a scenario name with a newline or a '/' is refused where it enters (it
+#     would write a fake header row into the bench log);
+#   - an output that is an input of the run (the scenario, the --params
+#     overlay, a params_file: include) is refused before the run, with exit 2,
+#     the input unchanged and no results file written;
+#   - a temporary file left by a killed run (kill -9) is removed by the next
+#     run of the same output.
+# usage: cli_files_hostile.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$2
+T=$(mktemp -d)
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
+  rm -rf "$T"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+cd "$T" || exit 1
+
+# refused WHAT EXPECT CMD... : exit 2 within 10 s, one line on stderr with EXPECT
+refused() {
+  local what=$1 expect=$2
+  shift 2
+  timeout 10 "$@" >out 2>err
+  local rc=$?
+  echo "$what: exit $rc: $(head -c 300 err)"
+  [ "$rc" -eq 2 ] || fail "$what: exit $rc, expected 2 (124: it blocked)"
+  [ "$(wc -l <err)" -eq 1 ] || fail "$what: expected one line on stderr, got: $(cat err)"
+  grep -qF -- "$expect" err || fail "$what: the message does not say '$expect'"
+}
+
+printf 'params:\n  Q_in_W: 9000\n' >ov.yaml
+printf 'name: inc\nparams_file: ov.yaml\nduration_s: 2\n' >inc.yaml
+cp ov.yaml ov.orig
+cp inc.yaml inc.orig
+mkfifo fifo
+
+# inputs that are not regular files
+refused "scenario FIFO" "fifo: is a FIFO: expected a regular file" "$BIN" run fifo
+refused "--params FIFO" "fifo: is a FIFO: expected a regular file (a YAML parameter overlay)" \
+  "$BIN" run --params fifo
+refused "scenario /dev/zero" "/dev/zero: is a character device" "$BIN" run /dev/zero
+refused "--params /dev/zero" "/dev/zero: is a character device" "$BIN" run --params /dev/zero
+printf 'name: x\nparams_file: fifo\n' >incfifo.yaml
+refused "params_file: FIFO" "expected a regular file" "$BIN" run incfifo.yaml
+refused "bench --map FIFO" "fifo: is a FIFO" "$BIN" bench "$SRC/examples/thesis/test01.yaml" \
+  --io replay:none.csv --map fifo
+refused "bench replay FIFO" "fifo: is a FIFO" "$BIN" bench "$SRC/examples/thesis/test01.yaml" \
+  --io replay:fifo
+
+# a NUL byte: line and column
+printf 'name: nul\nduration_s: 2\x00\n' >nul.yaml
+refused "NUL in a scenario" "nul.yaml:2: column 14: a NUL byte" "$BIN" run nul.yaml
+
+# names that would leave their place
+printf 'name: "t\\n# t_s,T_engine_K\\n0,999"\nduration_s: 2\n' >nl.yaml
+refused "newline in a name" "the scenario's name" "$BIN" run nl.yaml
+printf 'name: "../../x"\nduration_s: 2\n' >sl.yaml
+refused "'/' in a name" "'/' at character 3" "$BIN" run sl.yaml
+# the bench log: the same scenario is refused before any log exists
+refused "bench with a newline in the name" "the scenario's name" "$BIN" bench nl.yaml \
+  --io replay:none.csv --out log.csv
+[ ! -e log.csv ] || fail "bench wrote a log for a refused scenario"
+
+# outputs over inputs: refused up front, the inputs unchanged, nothing written
+refused "--metrics-json over --params" "is a YAML parameter overlay 'ov.yaml'" \
+  "$BIN" run --params ov.yaml --metrics-json ov.yaml --set duration_s=2 --out r1.csv
+[ ! -e r1.csv ] || fail "the refused run wrote r1.csv"
+refused "--metrics-json over a params_file: include" "is a params_file: overlay 'ov.yaml'" \
+  "$BIN" run inc.yaml --metrics-json ov.yaml --out r2.csv
+[ ! -e r2.csv ] || fail "the refused run wrote r2.csv"
+refused "--out over the scenario" "is a YAML scenario file 'inc.yaml'" \
+  "$BIN" run inc.yaml --out inc.yaml
+ln -s ov.yaml link.csv
+refused "--out through a symlink to the overlay" "is a YAML parameter overlay" \
+  "$BIN" run --params ov.yaml --set duration_s=2 --out link.csv
+cmp -s ov.yaml ov.orig || fail "ov.yaml was changed"
+cmp -s inc.yaml inc.orig || fail "inc.yaml was changed"
+
+# a killed run's temporary file is removed by the next run of the same output
+"$BIN" run --set duration_s=20000 --every 10 --out k.csv >/dev/null 2>&1 &
+kp=$!
+PIDS+=("$kp")
+for _ in $(seq 1 200); do
+  ls k.csv.tmp.* >/dev/null 2>&1 && break
+  sleep 0.05
+done
+ls k.csv.tmp.* >/dev/null 2>&1 || fail "the long run made no temporary file"
+kill -9 "$kp"
+wait "$kp" 2>/dev/null
+stale=$(ls k.csv.tmp.*)
+echo "left by kill -9: $stale"
+"$BIN" run --set duration_s=1 --out k.csv >/dev/null 2>err || fail "the next run failed: $(cat err)"
+[ -s k.csv ] || fail "the next run wrote no k.csv"
+if ls k.csv.tmp.* >/dev/null 2>&1; then fail "the stale temporary file is still there: $(ls k.csv.tmp.*)"; fi
+# a temporary file of a process that still runs is left alone
+sleep 30 &
+lp=$!
+PIDS+=("$lp")
+: >"k.csv.tmp.$lp.abcdef"
+"$BIN" run --set duration_s=1 --out k.csv >/dev/null 2>&1 || fail "run with a live temp failed"
+[ -e "k.csv.tmp.$lp.abcdef" ] || fail "a running process's temporary file was removed"
+echo "1 passed, 0 failed"
