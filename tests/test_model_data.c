@@ -1,10 +1,12 @@
 /* test_model_data.c -- the model/data split and the controller object.
  *
- *   - a checkpoint (ht_world_copy) taken at t = 1000 s of Test 1 and restored
- *     gives the same rest of the run bit for bit, sample by sample, whether
- *     the original world continues or the copy does; the same for a poppet run
- *     checkpointed in the middle of a PWM pulse (the law's state is in the
- *     State);
+ *   - a checkpoint (ht_world_copy) taken at t = 1000 s of Test 1 leaves the
+ *     run it is taken from as it would have been without it, and the copy
+ *     (and a copy of the copy) continues exactly as that run: bit for bit,
+ *     sample by sample and in the whole data at the end (ht_world_data_diff_
+ *     compares every field); the same for a poppet run checkpointed in the
+ *     middle of a PWM pulse (the law's state is in the State), whose integrator
+ *     restarts at every edge;
  *   - a world made on the same model (ht_world_create_like) runs exactly as a
  *     world built from scratch; two of them on one model in two threads at the
  *     same time give what each gives alone;
@@ -70,38 +72,58 @@ static void same_metrics(const ht_world* a, const ht_world* b) {
   assert_true(ma.E_stored_J == mb.E_stored_J && ma.t_reach_s == mb.t_reach_s);
 }
 
+/* The whole data of two worlds are the same bit for bit. */
+static void same_data(const ht_world* a, const ht_world* b, const char* what) {
+  char field[128] = "";
+  if (ht_world_data_diff_(a, b, field, sizeof field) != 0)
+    fail_msg("%s: the data differ first in '%s'", what, field);
+}
+
+/* A checkpoint at t_ck: the run it is taken from goes on as if none had been
+ * taken, and the copy (and a copy of the copy) goes on exactly as the run
+ * does, sample by sample and in the whole data at the end. */
 static void checkpoint_case(ht_config* c, double t_ck, double t_end) {
+  ht_world* ref = build(c); /* no copy ever taken */
+  trace tref = {0};
+  assert_int_equal(ht_world_run(ref, t_ck, NULL, NULL), HT_OK);
+  assert_int_equal(ht_world_run(ref, t_end, record, &tref), HT_OK);
+
   ht_world* w = build(c);
   assert_int_equal(ht_world_run(w, t_ck, NULL, NULL), HT_OK);
   ht_world* ck = ht_world_create_like(w);
+  ht_world* ck2 = ht_world_create_like(w);
   assert_non_null(ck);
-  assert_int_equal(ht_world_copy(ck, w), HT_OK); /* save */
-  trace first = {0}, again = {0}, other = {0};
+  assert_non_null(ck2);
+  assert_int_equal(ht_world_copy(ck, w), HT_OK);   /* save */
+  same_data(ck, w, "the copy just taken");
+  assert_int_equal(ht_world_copy(ck2, ck), HT_OK); /* a copy of the copy */
+  same_data(ck2, w, "the copy of the copy");
+  assert_true(ht_world_time(ck) == t_ck);
+  trace first = {0}, other = {0}, third = {0};
   assert_int_equal(ht_world_run(w, t_end, record, &first), HT_OK);
+  /* the source: untouched by the copy */
+  same_trace(&tref, &first);
+  same_data(w, ref, "the source after a copy against a run without one");
+  /* the restored copies continue exactly as the source */
+  assert_int_equal(ht_world_run(ck, t_end, record, &other), HT_OK);
+  same_trace(&tref, &other);
+  same_data(ck, ref, "the restored copy");
+  assert_int_equal(ht_world_run(ck2, t_end, record, &third), HT_OK);
+  same_trace(&tref, &third);
+  same_data(ck2, ref, "the copy of the copy, restored");
+  same_metrics(w, ref);
   ht_metrics m1;
   ht_world_get_metrics(w, &m1);
-  /* the copy continues on its own world exactly as the original did */
-  ht_world* w2 = ht_world_create_like(w);
-  assert_int_equal(ht_world_copy(w2, ck), HT_OK);
-  assert_int_equal(ht_world_run(w2, t_end, record, &other), HT_OK);
-  same_trace(&first, &other);
-  same_metrics(w, w2);
-  /* restore the original world and continue again */
-  assert_int_equal(ht_world_copy(w, ck), HT_OK);
-  assert_true(ht_world_time(w) == t_ck);
-  assert_int_equal(ht_world_run(w, t_end, record, &again), HT_OK);
-  same_trace(&first, &again);
-  ht_metrics m2;
-  ht_world_get_metrics(w, &m2);
-  assert_true(m1.ess_K == m2.ess_K && m1.pavg_W == m2.pavg_W && m1.emax_K == m2.emax_K);
   fprintf(stderr, "  checkpoint at %g s, %ld samples after it equal; e_ss %.4f K, P_avg %.2f W\n", t_ck,
           first.n / 3, m1.ess_K, m1.pavg_W);
+  free(tref.v);
   free(first.v);
-  free(again.v);
   free(other.v);
-  ht_world_free(&w2);
+  free(third.v);
+  ht_world_free(&ck2);
   ht_world_free(&ck);
   ht_world_free(&w);
+  ht_world_free(&ref);
 }
 
 static void test_checkpoint_test1(void** st) {

@@ -453,6 +453,9 @@ typedef struct ht_run_options {
   double reinit_du_V;       /* restart CVODE when a command jumps more than this;
                                smaller jumps are left to the error test         */
   double max_step_s;        /* largest step (0: no limit beyond events)        */
+  double checkpoint_every_s;/* CVODE: restart at the first sample this long after
+                               the last restart, which bounds what a copy
+                               (ht_world_copy) replays (0: never; default)     */
 } ht_run_options;
 
 void ht_run_options_default(ht_run_options* o);
@@ -481,9 +484,17 @@ int ht_world_step(ht_world* w);
  * makes a new world on the same model, initialized at t = 0: cheap (no
  * compilation), and independent of w (one per thread may run at the same
  * time).  ht_world_copy copies the run data of src into dst (worlds of one
- * model): a checkpoint, or its restore.  A copy is a restart point: both
- * worlds continue with a fresh integrator history, so dst repeats what src does
- * from there bit for bit.  NULL / a negative code (message in dst) on failure. */
+ * model): a checkpoint, or its restore.  src is only read: it goes on exactly
+ * as it would have without the copy, and dst goes on exactly as src does, bit
+ * for bit (CVODE on the simulated plant).  CVODE's step history cannot be
+ * copied through its API, so dst rebuilds it by replaying src's run from the
+ * last point where src's CVODE started afresh or restarted (t = 0; an input
+ * jump at least 10 s after the previous such point; every
+ * ht_run_options.checkpoint_every_s when set): a copy costs up to that much
+ * simulated time.  With Simbody's integrators, or a controller whose I/O is
+ * not the simulated plant (which cannot be replayed), dst restarts its
+ * integrator from the copied state instead and agrees with src to the
+ * integrator's tolerance.  NULL / a negative code (message in dst) on failure. */
 ht_world* ht_world_create_like(const ht_world* w);
 int ht_world_copy(ht_world* dst, const ht_world* src);
 

@@ -137,6 +137,16 @@ void ht_cv_set_max_step(ht_cv* cv, double hmax) { CVodeSetMaxStep(cv->mem, hmax)
 
 void ht_cv_set_jac_every(ht_cv* cv, long steps) { CVodeSetJacEvalFrequency(cv->mem, steps); }
 
+void ht_cv_add_counters(ht_cv* cv, const ht_cv_stats* add) {
+  cv->before.steps += add->steps;
+  cv->before.rhs_evals += add->rhs_evals;
+  cv->before.rhs_evals_jac += add->rhs_evals_jac;
+  cv->before.jac_evals += add->jac_evals;
+  cv->before.err_test_fails += add->err_test_fails;
+  cv->before.nonlin_fails += add->nonlin_fails;
+  cv->before.nonlin_iters += add->nonlin_iters;
+}
+
 void ht_cv_get_stats(const ht_cv* cv, ht_cv_stats* s) {
   raw_stats(cv, s);
   s->steps += cv->before.steps;

@@ -44,6 +44,9 @@ HT_CV_API void ht_cv_set_max_step(ht_cv* cv, double hmax);
 /* Steps between Jacobian re-evaluations (CVodeSetJacEvalFrequency). */
 HT_CV_API void ht_cv_set_jac_every(ht_cv* cv, long steps);
 HT_CV_API void ht_cv_get_stats(const ht_cv* cv, ht_cv_stats* s);
+/* Adds add's counters to the ones ht_cv_get_stats reports (a copy's solver,
+ * rebuilt by a replay, takes over the counters of the run it copies). */
+HT_CV_API void ht_cv_add_counters(ht_cv* cv, const ht_cv_stats* add);
 /* Index of the component with the largest weighted local error estimate. */
 HT_CV_API int ht_cv_worst_component(const ht_cv* cv);
 HT_CV_API double ht_cv_current_time(const ht_cv* cv);

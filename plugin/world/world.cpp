@@ -15,6 +15,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <type_traits>
 
 #include "plant.hpp"
 
@@ -73,6 +74,7 @@ void ht_run_options_default(ht_run_options* o) {
   o->max_step_s = 0.0;
   o->rhs_path = HT_RHS_OPERATOR;
   o->jac_every_steps = 1000;
+  o->checkpoint_every_s = 0.0;
 }
 
 const char* ht_integrator_name(ht_integrator i) {
@@ -554,7 +556,7 @@ extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, dou
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b);
 
-// The state the world is at now (CVODE path: u and z current, time in w->t).
+// The state the world is at now (CVODE path: u and z current, time in w->d.t).
 static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
 static State& updCurrentState(ht_world* w) { return w->integ ? w->integ->updAdvancedState() : w->state; }
 static const ht_io* controlIo(const ht_world* w) { return w->io_sim ? nullptr : &w->io; }
@@ -572,17 +574,24 @@ extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
       return HT_OK;
     }
     // applied at once: the held inputs of the current state change now, and the
-    // integrator restarts if they jumped
+    // integrator restarts if they jumped; a copy replays the write
+    if (!w->replaying) {
+      ReplayEntry e;
+      e.t = w->d.t;
+      e.actuators = true;
+      e.act = act;
+      w->replay_log.push_back(e);
+    }
     State& s = updCurrentState(w);
     const PlantInputs before = getInputs(m, s);
     updMemory(m, s).act = act;
     if (w->io_sim)
       simWrite(m, s, &act);
     else if (w->io.ops && w->io.ops->write_actuators)
-      w->io.ops->write_actuators(w->io.content, w->t, &act);
+      w->io.ops->write_actuators(w->io.content, w->d.t, &act);
     if (inputsJumped(w, before, getInputs(m, s))) {
-      ++w->reinits;
-      if (w->cv) ht_cv_reinit(w->cv, w->t, w->y.data());
+      ++w->d.reinits;
+      if (w->cv) ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
       if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
     }
     w->sig_dirty = true;
@@ -594,7 +603,7 @@ extern "C" int ht_world_get_sensors(const ht_world* w, ht_sensors* s) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (!w || !s) return HT_EINVAL;
     if (!w->initialized) return HT_ESTATE;
-    simSensors(*w->m, currentState(w), w->t, s);
+    simSensors(*w->m, currentState(w), w->d.t, s);
     return HT_OK;
   });
 }
@@ -786,33 +795,60 @@ static int compileModel(ht_world* w) {
 static int rhsCvode(double t, const double* y, double* ydot, void* user);
 static bool handleStop(ht_world* w, State& s, bool is_sample);
 
+// A new CVODE for the world at (d.t, d.y), as at t = 0.
+static int freshCvode(ht_world* w) {
+  const Model& m = *w->m;
+  ht_cv_free(&w->cv);
+  char err[512] = "";
+  w->cv = ht_cv_create(int(w->d.y.size()), w->d.t, w->d.y.data(), rhsCvode, w, m.opts.rtol, m.atol.data(), err, sizeof err);
+  if (!w->cv) return fail(w, HT_ESOLVER, "%s", err);
+  if (m.opts.max_step_s > 0) ht_cv_set_max_step(w->cv, m.opts.max_step_s);
+  if (m.opts.jac_every_steps > 0) ht_cv_set_jac_every(w->cv, m.opts.jac_every_steps);
+  return HT_OK;
+}
+
+// Makes the world's present the start of its CVODE history (a copy replays
+// from here).  The e_ss ring is not kept: it does not steer the run, and the
+// copy takes the source's.
+static void setAnchor(ht_world* w, bool fresh) {
+  const Model& m = *w->m;
+  auto a = std::make_shared<Anchor>();
+  a->state_time = w->state.getTime();
+  a->Y = w->state.getY();
+  a->inputs = getInputs(m, w->state);
+  a->memory = getMemory(m, w->state);
+  std::vector<float> ring;
+  ring.swap(w->d.err_ring);  // not copied: it does not steer the run
+  a->d = w->d;
+  ring.swap(w->d.err_ring);
+  a->fresh = fresh;
+  w->anchor = std::move(a);
+  w->replay_log.clear();
+}
+
 // Starts a run on the world's (compiled) model: the state at t = 0, the first
 // sample there, and the integrator.
 static int startData(ht_world* w) {
   const Model& m = *w->m;
   w->state = m.s0;
-  w->t = 0;
-  w->k = 0;
+  w->d.t = 0;
+  w->d.k = 0;
   w->sig.assign(m.sigdefs.size(), 0.0);
   handleStop(w, w->state, true);  // the first sample at t = 0 (and the first PWM period's start)
-  if (w->law_rc)
+  if (w->d.law_rc)
     return fail(w, HT_ESTATE, "ht_world_init: the controller '%s' failed at its first sample (code %d)",
-                m.law.ops && m.law.ops->name ? m.law.ops->name : "?", w->law_rc);
+                m.law.ops && m.law.ops->name ? m.law.ops->name : "?", w->d.law_rc);
   m.sys->realize(w->state, Stage::Acceleration);
   w->tau.resize(m.nu);
   w->udot.resize(m.nu);
   m.matter->realizeArticulatedBodyInertias(w->state);
   const int ny = w->state.getNY();
-  w->y.assign(ny, 0.0);
+  w->d.y.assign(ny, 0.0);
   const Vector& Y = w->state.getY();
-  for (int i = 0; i < ny; ++i) w->y[i] = Y[i];
+  for (int i = 0; i < ny; ++i) w->d.y[i] = Y[i];
   try {
     if (m.opts.integrator == HT_INTEGRATOR_CVODE) {
-      char err[512] = "";
-      w->cv = ht_cv_create(ny, 0.0, w->y.data(), rhsCvode, w, m.opts.rtol, m.atol.data(), err, sizeof err);
-      if (!w->cv) return fail(w, HT_ESOLVER, "%s", err);
-      if (m.opts.max_step_s > 0) ht_cv_set_max_step(w->cv, m.opts.max_step_s);
-      if (m.opts.jac_every_steps > 0) ht_cv_set_jac_every(w->cv, m.opts.jac_every_steps);
+      if (int rc = freshCvode(w)) return rc;
     } else {
       if (m.opts.integrator == HT_INTEGRATOR_RKM)
         w->integ = std::make_unique<RungeKuttaMersonIntegrator>(*m.sys);
@@ -827,6 +863,8 @@ static int startData(ht_world* w) {
     return fail(w, HT_ESOLVER, "ht_world_init: integrator: %s", e.what());
   }
   w->initialized = true;
+  w->replay_log.clear();
+  if (w->cv) setAnchor(w, true);  // CVODE's history starts here
   return HT_OK;
 }
 
@@ -860,6 +898,66 @@ extern "C" ht_world* ht_world_create_like(const ht_world* src) {
   }
 }
 
+const char* RunData::firstDifference(const RunData& o) const {
+  auto same = [](const auto& p, const auto& q) -> bool {
+    using T = std::decay_t<decltype(p)>;
+    if constexpr (std::is_arithmetic_v<T>) {
+      return std::memcmp(&p, &q, sizeof p) == 0;
+    } else {
+      return p.size() == q.size() && (p.empty() || std::memcmp(p.data(), q.data(), sizeof p[0] * p.size()) == 0);
+    }
+  };
+#define HT_RUN_DATA_COMPARE(type, name, init) \
+  if (!same(name, o.name)) return #name;
+  HT_RUN_DATA_FIELDS(HT_RUN_DATA_COMPARE)
+#undef HT_RUN_DATA_COMPARE
+  return nullptr;
+}
+
+// Rebuilds src's CVODE history in dst: dst starts from src's anchor and runs
+// through the same stops (the samples and the law's edges come by
+// themselves; the other stops and the commands written from outside are in
+// src's replay log).  dst's data then is src's, and its CVODE has taken the
+// same steps, so both continue bit for bit alike.
+static int replayInto(ht_world* dst, const ht_world* src) {
+  const Anchor& a = *src->anchor;
+  const Model& m = *dst->m;
+  State& s = dst->state;  // the same model's State: its variables are set, its cache follows
+  s.setTime(a.state_time);
+  s.updY() = a.Y;
+  updInputs(m, s) = a.inputs;
+  updMemory(m, s) = a.memory;
+  dst->d = a.d;
+  if (a.fresh) {
+    if (int rc = freshCvode(dst)) return rc;
+  } else {
+    ht_cv_reinit(dst->cv, dst->d.t, dst->d.y.data());
+  }
+  dst->restart = false;
+  dst->replaying = true;
+  int rc = HT_OK;
+  for (const ReplayEntry& e : src->replay_log) {
+    if (e.t > dst->d.t && (rc = ht_world_run(dst, e.t, nullptr, nullptr))) break;
+    if (e.actuators && (rc = ht_world_set_actuators(dst, &e.act))) break;
+  }
+  if (!rc && src->d.t > dst->d.t) rc = ht_world_run(dst, src->d.t, nullptr, nullptr);
+  dst->replaying = false;
+  if (rc) return rc;
+  if (dst->d.k != src->d.k || dst->d.t != src->d.t || dst->d.y != src->d.y)
+    return fail(dst, HT_ESTATE, "ht_world_copy: the replay from t = %.9g s reached t = %.9g s (sample %ld), not the source's t = %.9g s (sample %ld)",
+                a.d.t, dst->d.t, dst->d.k, src->d.t, src->d.k);
+  // the counters: dst's solver took the steps since the anchor; the ones
+  // before it are src's
+  ht_cv_stats cs, cd;
+  ht_cv_get_stats(src->cv, &cs);
+  ht_cv_get_stats(dst->cv, &cd);
+  ht_cv_stats add = {cs.steps - cd.steps, cs.rhs_evals - cd.rhs_evals, cs.rhs_evals_jac - cd.rhs_evals_jac,
+                     cs.jac_evals - cd.jac_evals, cs.err_test_fails - cd.err_test_fails,
+                     cs.nonlin_fails - cd.nonlin_fails, cs.nonlin_iters - cd.nonlin_iters, 0, 0.0};
+  ht_cv_add_counters(dst->cv, &add);
+  return HT_OK;
+}
+
 extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
   if (!dst || !src) return HT_EINVAL;
   if (!src->initialized || !dst->initialized) return fail(dst, HT_ESTATE, "ht_world_copy: both worlds must be initialized");
@@ -867,38 +965,63 @@ extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
   if (dst == src) return HT_OK;
   if (bool(dst->cv) != bool(src->cv)) return fail(dst, HT_EINVAL, "ht_world_copy: the worlds use different integrators");
   try {
+    // CVODE on the simulated plant: the history is rebuilt by a replay, and
+    // dst continues exactly as src does.  Otherwise (Simbody's integrators,
+    // or a controller whose I/O is not this world's plant and cannot be
+    // replayed) dst restarts its integrator from the copied state.  Either
+    // way src is only read.
+    const bool replay = src->cv && src->anchor && src->io_sim && dst->io_sim;
+    if (replay)
+      if (int rc = replayInto(dst, src)) return rc;
     dst->state = currentState(src);
-    dst->y = src->y;
-    dst->t = src->t;
-    dst->k = src->k;
-    dst->events = src->events;
-    dst->reinits = src->reinits;
-    dst->sig = src->sig;
+    dst->d = src->d;
     dst->sig_dirty = true;
-    dst->e0 = src->e0;
-    dst->t_reach = src->t_reach;
-    dst->emax = src->emax;
-    dst->metrics_started = src->metrics_started;
-    dst->err_ring = src->err_ring;
-    dst->err_n = src->err_n;
-    dst->band_max = src->band_max;
-    dst->band_min = src->band_min;
-    dst->band_last_max = src->band_last_max;
-    dst->band_last_min = src->band_last_min;
-    dst->band_have_last = src->band_have_last;
-    dst->band_n = src->band_n;
-    dst->reversed = src->reversed;
-    dst->law_rc = src->law_rc;
-    dst->law_t = src->law_t;
-    if (dst->integ) dst->integ->initialize(dst->state);
+    if (replay) {
+      dst->anchor = src->anchor;
+      dst->replay_log = src->replay_log;
+      dst->restart = false;
+    } else {
+      if (dst->integ) dst->integ->initialize(dst->state);
+      dst->restart = true;
+      if (dst->cv) setAnchor(dst, false);  // dst's history starts at its restart
+    }
   } catch (const std::exception& e) {
     return fail(dst, HT_ENOMEM, "ht_world_copy: %s", e.what());
   }
-  // a checkpoint is a restart point: both continue from it with a fresh
-  // integrator history, so the copy repeats the original bit for bit
-  dst->restart = true;
-  src->restart = true;
   return HT_OK;
+}
+
+extern "C" int ht_world_data_diff_(const ht_world* a, const ht_world* b, char* what, size_t n) {
+  if (!a || !b || !a->initialized || !b->initialized) return HT_EINVAL;
+  auto say = [&](const char* s) {
+    if (what && n) std::snprintf(what, n, "%s", s);
+    return 1;
+  };
+  if (const char* f = a->d.firstDifference(b->d)) return say(f);
+  const State& sa = currentState(a);
+  const State& sb = currentState(b);
+  if (sa.getNY() != sb.getNY()) return say("state size");
+  for (int i = 0; i < sa.getNY(); ++i)
+    if (std::memcmp(&sa.getY()[i], &sb.getY()[i], sizeof(double)) != 0) return say("State y");
+  const Model& m = *a->m;
+  if (std::memcmp(&getInputs(m, sa), &getInputs(m, sb), sizeof(PlantInputs)) != 0) return say("held inputs");
+  const int ns = ht_world_signal_count(a);
+  for (int i = 0; i < ns; ++i) {
+    const double x = ht_world_signal(a, i), y = ht_world_signal(b, i);
+    if (std::memcmp(&x, &y, sizeof x) != 0) return say(ht_world_signal_name(a, i));
+  }
+  ht_stats s1, s2;
+  ht_world_get_stats(a, &s1);
+  ht_world_get_stats(b, &s2);
+  if (std::memcmp(&s1, &s2, sizeof s1) != 0) return say("solver counters");
+  ht_metrics m1, m2;
+  std::memset(&m1, 0, sizeof m1);
+  std::memset(&m2, 0, sizeof m2);
+  ht_world_get_metrics(a, &m1);
+  ht_world_get_metrics(b, &m2);
+  if (std::memcmp(&m1, &m2, sizeof m1) != 0) return say("metrics");
+  if (what && n) what[0] = '\0';
+  return 0;
 }
 
 // ---- the right-hand side through Simbody ----------------------------------------
@@ -978,7 +1101,7 @@ static const char* const k_lin_inputs[HT_LIN_NINPUTS] = {"u_fan_V", "u_pump_V", 
 
 extern "C" const char* ht_lin_input_name_(int i) { return i >= 0 && i < HT_LIN_NINPUTS ? k_lin_inputs[i] : nullptr; }
 
-extern "C" int ht_world_state_size_(const ht_world* w) { return w && w->initialized ? int(w->y.size()) : 0; }
+extern "C" int ht_world_state_size_(const ht_world* w) { return w && w->initialized ? int(w->d.y.size()) : 0; }
 
 extern "C" const char* ht_world_state_name_(const ht_world* w, int i) {
   return w && i >= 0 && i < int(w->m->ynames.size()) ? w->m->ynames[size_t(i)].c_str() : nullptr;
@@ -986,7 +1109,7 @@ extern "C" const char* ht_world_state_name_(const ht_world* w, int i) {
 
 extern "C" int ht_world_get_y_(const ht_world* w, double* y, double* in) {
   if (!w || !w->initialized || !w->cv) return HT_ESTATE;
-  for (size_t i = 0; i < w->y.size(); ++i) y[i] = w->y[i];
+  for (size_t i = 0; i < w->d.y.size(); ++i) y[i] = w->d.y[i];
   if (in) {
     const Model& m = *w->m;
     const PlantInputs& pi = getInputs(m, w->state);
@@ -1027,7 +1150,7 @@ extern "C" int ht_world_eval_(ht_world* w, const double* y, const double* in, do
       for (int i = 0; i < m.nu; ++i) ydot[m.nq + i] = UD[i];
       for (int i = 0; i < m.nzs; ++i) ydot[m.nq + m.nu + i] = ZD[i];
     }
-    if (sig) computeSignals(m, s, w->t, nullptr, sig, m.sigdefs.size());
+    if (sig) computeSignals(m, s, w->d.t, nullptr, sig, m.sigdefs.size());
     return HT_OK;
   });
 }
@@ -1051,15 +1174,15 @@ static constexpr double kReversedRadS = 2.0 * M_PI / 60.0;  // 1 rpm backwards
 static void sizeErrRing(ht_world* w, double t_end) {
   const double h = w->m->period();
   const size_t need = size_t(std::ceil(0.25 * t_end / h)) + 2;
-  if (w->err_ring.size() >= need) return;
+  if (w->d.err_ring.size() >= need) return;
   // keep the newest samples in time order
   std::vector<float> r(need, 0.0f);
-  const long n = std::min<long>(w->err_n, long(w->err_ring.size()));
+  const long n = std::min<long>(w->d.err_n, long(w->d.err_ring.size()));
   for (long i = 0; i < n; ++i) {
-    const long k = w->err_n - n + i;
-    r[size_t(k) % need] = w->err_ring[size_t(k) % w->err_ring.size()];
+    const long k = w->d.err_n - n + i;
+    r[size_t(k) % need] = w->d.err_ring[size_t(k) % w->d.err_ring.size()];
   }
-  w->err_ring.swap(r);
+  w->d.err_ring.swap(r);
 }
 
 static void updateMetrics(ht_world* w) {
@@ -1067,23 +1190,23 @@ static void updateMetrics(ht_world* w) {
   // a rotor driven backwards (by a load torque its motor cannot hold)
   const Vector& u = currentState(w).getU();
   for (const RotorDef& r : m.rotors)
-    if (u[r.bodies.u_motor] < -kReversedRadS) w->reversed = 1;
+    if (u[r.bodies.u_motor] < -kReversedRadS) w->d.reversed = 1;
   if (!m.has_controller || m.engine_node < 0) return;
   const Vector& z = m.plant->guts().plantZ(currentState(w));
-  const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->t);
-  const double t = w->t;
-  if (!w->metrics_started) {
-    w->metrics_started = true;
-    w->e0 = e;
+  const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->d.t);
+  const double t = w->d.t;
+  if (!w->d.metrics_started) {
+    w->d.metrics_started = true;
+    w->d.e0 = e;
   }
-  if (w->t_reach < 0 && (e * w->e0 <= 0 || w->e0 == 0)) w->t_reach = t;
-  if (w->t_reach >= 0) w->emax = std::max(w->emax, std::fabs(e));
+  if (w->d.t_reach < 0 && (e * w->d.e0 <= 0 || w->d.e0 == 0)) w->d.t_reach = t;
+  if (w->d.t_reach >= 0) w->d.emax = std::max(w->d.emax, std::fabs(e));
   // the ring holds the last quarter; a run stepped past what it was sized for
   // doubles it (a few times in a whole run)
-  if (w->err_ring.size() < size_t(std::ceil(0.25 * t / m.period())) + 2)
+  if (w->d.err_ring.size() < size_t(std::ceil(0.25 * t / m.period())) + 2)
     sizeErrRing(w, std::max(2.0 * t, 4.0 * m.period()));
-  w->err_ring[size_t(w->err_n) % w->err_ring.size()] = float(std::fabs(e));
-  ++w->err_n;
+  w->d.err_ring[size_t(w->d.err_n) % w->d.err_ring.size()] = float(std::fabs(e));
+  ++w->d.err_n;
 }
 
 static int solverFailure(ht_world* w, double t_target) {
@@ -1105,40 +1228,40 @@ static void trackBand(ht_world* w, const State& s) {
   const Model& m = *w->m;
   const RotorBodies& b = m.rotors[m.fan_rotor].bodies;
   const double rpm = s.getU()[b.u_hub >= 0 ? b.u_hub : b.u_motor] * 60.0 / (2.0 * M_PI);
-  const long n = long(std::floor(w->t * m.ctrl.pwm_freq_Hz + 1e-9));
+  const long n = long(std::floor(w->d.t * m.ctrl.pwm_freq_Hz + 1e-9));
   auto track = [w, rpm]() {
-    if (rpm > w->band_max) w->band_max = rpm;
-    if (rpm < w->band_min) w->band_min = rpm;
+    if (rpm > w->d.band_max) w->d.band_max = rpm;
+    if (rpm < w->d.band_min) w->d.band_min = rpm;
   };
-  if (n != w->band_n) {
+  if (n != w->d.band_n) {
     track();
-    if (w->band_n >= 0) {
-      w->band_last_max = w->band_max;
-      w->band_last_min = w->band_min;
-      w->band_have_last = true;
+    if (w->d.band_n >= 0) {
+      w->d.band_last_max = w->d.band_max;
+      w->d.band_last_min = w->d.band_min;
+      w->d.band_have_last = true;
     }
-    w->band_max = -1e300;
-    w->band_min = 1e300;
-    w->band_n = n;
+    w->d.band_max = -1e300;
+    w->d.band_min = 1e300;
+    w->d.band_n = n;
   }
   track();
 }
 
-// What happens at a stop at w->t, on either integrator's state: the controller
+// What happens at a stop at w->d.t, on either integrator's state: the controller
 // sample (at samples) or the law's events due (PWM edges), the fan band.
 // Returns whether an input jumped (the integrator must restart).
 static bool handleStop(ht_world* w, State& s, bool is_sample) {
   const Model& m = *w->m;
   const PlantInputs before = getInputs(m, s);
   if (is_sample) {
-    ++w->events;
-    const int rc = controlSample(m, s, w->t, controlIo(w));
-    if (rc < 0 && !w->law_rc) {  // the run stops after this stop (advance reports it)
-      w->law_rc = rc;
-      w->law_t = w->t;
+    ++w->d.events;
+    const int rc = controlSample(m, s, w->d.t, controlIo(w));
+    if (rc < 0 && !w->d.law_rc) {  // the run stops after this stop (advance reports it)
+      w->d.law_rc = rc;
+      w->d.law_t = w->d.t;
     }
   } else {
-    controlEvents(m, s, w->t, controlIo(w));
+    controlEvents(m, s, w->d.t, controlIo(w));
   }
   if (m.band) trackBand(w, s);
   w->sig_dirty = true;  // signals are evaluated when someone reads them
@@ -1147,29 +1270,36 @@ static bool handleStop(ht_world* w, State& s, bool is_sample) {
 
 static int advance(ht_world* w, double t_next, bool is_sample) {
   const Model& m = *w->m;
+  bool anchor_now = false;  // CVODE restarted here: a new start of its history
   if (w->cv) {
     if (w->restart) {
-      ht_cv_reinit(w->cv, w->t, w->y.data());
+      ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
       w->restart = false;
+      if (!w->replaying) setAnchor(w, false);
     }
-    const int rc = ht_cv_advance(w->cv, t_next, w->y.data());
+    const int rc = ht_cv_advance(w->cv, t_next, w->d.y.data());
     if (rc < 0) return solverFailure(w, t_next);
     // Write u and z only: the state's time and (rigid) angles are not kept in
-    // the State on this path (w->t and w->y hold them), so Simbody's Time and
+    // the State on this path (w->d.t and w->d.y hold them), so Simbody's Time and
     // Position stages stay valid for the operator right-hand side.
     State& s = w->state;
     if (m.rhs_needs_q) {
       Vector& Q = s.updQ();
-      for (int i = 0; i < m.nq; ++i) Q[i] = w->y[i];
+      for (int i = 0; i < m.nq; ++i) Q[i] = w->d.y[i];
     }
     Vector& U = s.updU();
-    for (int i = 0; i < m.nu; ++i) U[i] = w->y[m.nq + i];
+    for (int i = 0; i < m.nu; ++i) U[i] = w->d.y[m.nq + i];
     Vector& Z = s.updZ();
-    for (int i = 0; i < m.nzs; ++i) Z[i] = w->y[m.nq + m.nu + i];
-    w->t = t_next;
-    if (handleStop(w, s, is_sample)) {
-      ht_cv_reinit(w->cv, t_next, w->y.data());
-      ++w->reinits;
+    for (int i = 0; i < m.nzs; ++i) Z[i] = w->d.y[m.nq + m.nu + i];
+    w->d.t = t_next;
+    const bool jumped = handleStop(w, s, is_sample);
+    const double since = t_next - (w->anchor ? w->anchor->d.t : 0.0);
+    const bool forced = is_sample && !w->replaying && m.opts.checkpoint_every_s > 0 &&
+                        since >= m.opts.checkpoint_every_s - 1e-9 * m.period();
+    if (jumped || forced) {
+      ht_cv_reinit(w->cv, t_next, w->d.y.data());
+      ++w->d.reinits;
+      anchor_now = !w->replaying && (forced || since >= kAnchorGapS);
     }
   } else {
     try {
@@ -1185,21 +1315,22 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
                       w->integ->getTime(), w->integ->getTerminationReasonString(w->integ->getTerminationReason()).c_str());
       } while (w->integ->getTime() < t_next - 1e-12 * std::max(1.0, t_next));
       State& s = w->integ->updAdvancedState();
-      w->t = t_next;
+      w->d.t = t_next;
       // the Simbody integrators restart after every event, as TimeStepper does
       if (handleStop(w, s, is_sample) || is_sample) {
-        ++w->reinits;
+        ++w->d.reinits;
         w->integ->reinitialize(Stage::Dynamics, false);
       }
     } catch (const std::exception& e) {
       return fail(w, HT_ESOLVER, "%s failed near t = %.9g s: %s", w->integ->getMethodName(), w->integ->getTime(), e.what());
     }
   }
-  if (is_sample) ++w->k;
-  if (w->law_rc) {
+  if (is_sample) ++w->d.k;
+  if (anchor_now) setAnchor(w, false);
+  if (w->d.law_rc) {
     const ht_controller& c = m.law;
     return fail(w, HT_ESTATE, "the controller '%s' failed at t = %.9g s (code %d): the run stops there",
-                c.ops && c.ops->name ? c.ops->name : "?", w->law_t, w->law_rc);
+                c.ops && c.ops->name ? c.ops->name : "?", w->d.law_t, w->d.law_rc);
   }
   return HT_OK;
 }
@@ -1207,22 +1338,28 @@ static int advance(ht_world* w, double t_next, bool is_sample) {
 extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* user) {
   if (!w) return HT_EINVAL;
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
-  if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
+  if (!std::isfinite(t_end_s) || t_end_s < w->d.t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->d.t);
   try {
     sizeErrRing(w, t_end_s);
-    if (w->k == 0 && !w->metrics_started) {
+    if (w->d.k == 0 && !w->d.metrics_started) {
       updateMetrics(w);
       if (fn && fn(w, user)) return HT_OK;
     }
     const Model& m = *w->m;
     const double h = m.period();
-    while (w->t < t_end_s - 1e-9 * h) {
-      const double t_sample = double(w->k + 1) * h;
-      const double t_edge = controlNextEvent(m, currentState(w), w->t);
+    while (w->d.t < t_end_s - 1e-9 * h) {
+      const double t_sample = double(w->d.k + 1) * h;
+      const double t_edge = controlNextEvent(m, currentState(w), w->d.t);
       double t_next = std::min(t_sample, t_end_s);
-      if (t_edge < t_next - 1e-9 * h) t_next = t_edge;  // an output change between samples
+      const bool edge = t_edge < t_next - 1e-9 * h;
+      if (edge) t_next = t_edge;  // an output change between samples
       const bool is_sample = std::fabs(t_next - t_sample) <= 1e-9 * h;
       if (is_sample) t_next = t_sample;
+      if (!is_sample && !edge && !w->replaying) {  // the run's end between samples: a stop of its own
+        ReplayEntry e;
+        e.t = t_next;
+        w->replay_log.push_back(e);
+      }
       if (int rc = advance(w, t_next, is_sample)) return rc;
       if (is_sample) {
         updateMetrics(w);
@@ -1241,10 +1378,10 @@ extern "C" int ht_world_step(ht_world* w) {
   try {
     const Model& m = *w->m;
     const double h = m.period();
-    const double t_sample = double(w->k + 1) * h;
-    if (w->k == 0 && !w->metrics_started) updateMetrics(w);
+    const double t_sample = double(w->d.k + 1) * h;
+    if (w->d.k == 0 && !w->d.metrics_started) updateMetrics(w);
     for (;;) {  // output changes before the sample are stops of their own
-      const double t_edge = controlNextEvent(m, currentState(w), w->t);
+      const double t_edge = controlNextEvent(m, currentState(w), w->d.t);
       const bool is_sample = !(t_edge < t_sample - 1e-9 * h);
       if (int rc = advance(w, is_sample ? t_sample : t_edge, is_sample)) return rc;
       if (is_sample) break;
@@ -1256,7 +1393,7 @@ extern "C" int ht_world_step(ht_world* w) {
   return HT_OK;
 }
 
-extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
+extern "C" double ht_world_time(const ht_world* w) { return w ? w->d.t : 0.0; }
 
 // ---- signals, statistics, metrics -----------------------------------------------
 
@@ -1266,9 +1403,9 @@ extern "C" double ht_world_time(const ht_world* w) { return w ? w->t : 0.0; }
 // cache of the data (mutable, as Simbody's cache entries are).
 static void ensureSignals(const ht_world* w) {
   if (!w->sig_dirty || !w->initialized) return;
-  const BandView band = {w->band_have_last ? w->band_last_max : w->band_max,
-                         w->band_have_last ? w->band_last_min : w->band_min};
-  computeSignals(*w->m, currentState(w), w->t, &band, w->sig.data(), w->sig.size());
+  const BandView band = {w->d.band_have_last ? w->d.band_last_max : w->d.band_max,
+                         w->d.band_have_last ? w->d.band_last_min : w->d.band_min};
+  computeSignals(*w->m, currentState(w), w->d.t, &band, w->sig.data(), w->sig.size());
   w->sig_dirty = false;
 }
 
@@ -1308,8 +1445,8 @@ extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) 
 extern "C" int ht_world_get_stats(const ht_world* w, ht_stats* s) {
   if (!w || !s) return HT_EINVAL;
   *s = ht_stats{};
-  s->events = w->events;
-  s->reinits = w->reinits;
+  s->events = w->d.events;
+  s->reinits = w->d.reinits;
   if (w->cv) {
     ht_cv_stats c;
     ht_cv_get_stats(w->cv, &c);
@@ -1338,22 +1475,22 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
     const double h = w->m->period();
     double ess = 0;
     long in_window = 0;
-    const long kept = std::min<long>(w->err_n, long(w->err_ring.size()));
-    for (long k = w->err_n; k-- > w->err_n - kept;) {
-      if (double(k) * h < 0.75 * w->t - 1e-9 * h) break;
-      ess = std::max(ess, double(w->err_ring[size_t(k) % w->err_ring.size()]));
+    const long kept = std::min<long>(w->d.err_n, long(w->d.err_ring.size()));
+    for (long k = w->d.err_n; k-- > w->d.err_n - kept;) {
+      if (double(k) * h < 0.75 * w->d.t - 1e-9 * h) break;
+      ess = std::max(ess, double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]));
       ++in_window;
     }
     // no sample in the last quarter (a run shorter than a few periods): no e_ss
-    m->ess_K = in_window > 0 && w->t > 0 ? ess : NAN;
-    m->reversed = w->reversed;
-    m->emax_K = w->emax;
-    m->t_reach_s = w->t_reach;
+    m->ess_K = in_window > 0 && w->d.t > 0 ? ess : NAN;
+    m->reversed = w->d.reversed;
+    m->emax_K = w->d.emax;
+    m->t_reach_s = w->d.t_reach;
     auto get = [w](const char* n) {
       const int i = ht_world_signal_index(w, n);
       return i >= 0 ? w->sig[i] : 0.0;
     };
-    m->pavg_W = w->t > 0 ? get("E_hyd_J") / w->t : 0.0;
+    m->pavg_W = w->d.t > 0 ? get("E_hyd_J") / w->d.t : 0.0;
     m->E_in_J = get("E_in_J");
     m->E_air_J = get("E_air_J");
     m->E_out_J = get("E_out_J");

@@ -184,6 +184,71 @@ struct ht_node {
   int idx;
 };
 
+namespace ht {
+
+// Everything of one run that changes as it runs, besides the Simbody State
+// (which holds the law's state, the held inputs and the continuous states).
+// One list: the struct, its comparison and the copy come from it, so no field
+// can be left out of a copy or a comparison.
+#define HT_RUN_DATA_FIELDS(X)                                                                  \
+  X(std::vector<double>, y, {})        /* the integration vector (CVODE path)             */ \
+  X(double, t, 0.0)                    /* time                                            */ \
+  X(long, k, 0)                        /* controller samples taken since t = 0            */ \
+  X(long, events, 0)                   /* stops at samples                                */ \
+  X(long, reinits, 0)                  /* integrator restarts on input jumps              */ \
+  X(double, e0, 0.0)                   /* the error at the first sample                   */ \
+  X(double, t_reach, -1.0)             /* when the error first crossed zero (-1: never)   */ \
+  X(double, emax, 0.0)                 /* the largest |e| since then                      */ \
+  X(bool, metrics_started, false)                                                             \
+  /* e_ss: the largest |e| of the samples in the last quarter of the run, kept in a ring */  \
+  /* sized to the last quarter of its end time (a long real-time run does not grow)      */  \
+  X(std::vector<float>, err_ring, {})                                                         \
+  X(long, err_n, 0)                    /* samples pushed into the ring                    */ \
+  /* the fan speed band over each PWM period (poppet runs) */                                 \
+  X(double, band_max, -1e300)                                                                 \
+  X(double, band_min, 1e300)                                                                  \
+  X(double, band_last_max, 0.0)                                                               \
+  X(double, band_last_min, 0.0)                                                               \
+  X(bool, band_have_last, false)                                                              \
+  X(long, band_n, -1)                  /* PWM period of band_max/min                      */ \
+  X(int, reversed, 0)                  /* a rotor turned backwards at a sample            */ \
+  X(int, law_rc, 0)                    /* the law's step failed (<0) at law_t: the run stops */ \
+  X(double, law_t, 0.0)
+
+struct RunData {
+#define HT_RUN_DATA_DECLARE(type, name, init) type name = init;
+  HT_RUN_DATA_FIELDS(HT_RUN_DATA_DECLARE)
+#undef HT_RUN_DATA_DECLARE
+  // The first field that differs from o bit for bit (its name), or nullptr.
+  const char* firstDifference(const RunData& o) const;
+};
+
+// Where a world's CVODE history starts: what the State holds there (its time,
+// continuous states, held inputs and the law's memory: the State's variables,
+// without its cache) and the run data, and how CVODE was started (afresh at
+// t = 0, else restarted).
+struct Anchor {
+  double state_time = 0;
+  SimTK::Vector Y;
+  PlantInputs inputs;
+  ControllerMemory memory;
+  RunData d;
+  bool fresh = false;
+};
+
+// What a replay repeats between samples: a stop at t that was not a sample
+// (the end of a run), or commands written from outside at t.
+struct ReplayEntry {
+  double t = 0;
+  bool actuators = false;
+  ht_actuators act{};
+};
+
+// A replay starts a new anchor on an input jump this long after the last one.
+constexpr double kAnchorGapS = 10.0;
+
+}  // namespace ht
+
 // A world: a model and the data of one run on it (MuJoCo's mjData, Simbody's
 // State): everything that changes during a run lives here, so a copy of it
 // (ht_world_copy) is a checkpoint.
@@ -193,33 +258,24 @@ struct ht_world {
   bool initialized = false;
   ht_io io{};                    // the controller's I/O (the simulated plant by default)
   bool io_sim = true;            // io is the simulated plant of this world
-  // ---- run data ----
+  // ---- run data: everything of one run that changes, copied as one ----
   SimTK::State state;            // current state (CVODE path)
+  ht::RunData d;                 // time, samples, y, metrics, fan band, e_ss ring
+  // ---- the solver and what rebuilds its history on a copy ----
   std::unique_ptr<SimTK::Integrator> integ;
   ht_cv* cv = nullptr;
-  std::vector<double> y;
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
-  mutable bool restart = false;  // the integrator restarts at the next advance (a copy
-                                 // taken of this world sets it: solver bookkeeping)
-  long events = 0, reinits = 0;
-  long k = 0;                    // controller samples taken since t = 0
-  double t = 0;
+  mutable bool restart = false;  // the integrator restarts at the next advance
+  // CVODE's history cannot be copied through its API, so a copy rebuilds it:
+  // it replays the run from the last anchor (a point where this world's CVODE
+  // started afresh: t = 0, a restart on an input jump at least
+  // kAnchorGapS after the previous anchor, or every checkpoint_every_s) through
+  // the stops that were not samples and the commands written from outside.
+  std::shared_ptr<const ht::Anchor> anchor;
+  std::vector<ht::ReplayEntry> replay_log;
+  bool replaying = false;        // a copy is replaying: no log, no new anchor
   mutable std::vector<double> sig;  // signal cache, evaluated when read
   mutable bool sig_dirty = true;    // sig[] is older than the state
-  double e0 = 0, t_reach = -1, emax = 0;
-  bool metrics_started = false;
-  // e_ss: the largest |e| of the samples in the last quarter of the run.  The
-  // samples' |e| are kept in a ring sized at run start to the last quarter
-  // of its end time, so a long real-time run does not grow memory.
-  std::vector<float> err_ring;
-  long err_n = 0;                // samples pushed
-  // fan speed band over each PWM period (poppet runs)
-  double band_max = -1e300, band_min = 1e300, band_last_max = 0, band_last_min = 0;
-  bool band_have_last = false;
-  long band_n = -1;              // PWM period of band_max/min
-  int reversed = 0;              // a rotor turned backwards at a sample
-  int law_rc = 0;                // the law's step failed (<0) at time law_t: the run stops
-  double law_t = 0;
 
   // handles given out while building (stable addresses)
   std::deque<ht_rotor> hrotors;

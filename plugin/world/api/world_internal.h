@@ -29,6 +29,12 @@ const char* ht_world_state_name_(const ht_world* w, int i);
 int ht_world_get_y_(const ht_world* w, double* y, double* in);
 int ht_world_eval_(ht_world* w, const double* y, const double* in, double* ydot, double* sig);
 
+/* 0 when the two worlds' data are the same bit for bit (every field of the
+ * run data, the State's continuous states and held inputs, every signal, the
+ * solver counters and the metrics); else 1 with the first that differs named
+ * in what. */
+int ht_world_data_diff_(const ht_world* a, const ht_world* b, char* what, size_t n);
+
 #ifdef __cplusplus
 }
 #endif
