@@ -555,6 +555,7 @@ extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, dou
 }
 
 static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInputs& b);
+static void setAnchor(ht_world* w, bool fresh);
 
 // The state the world is at now (CVODE path: u and z current, time in w->d.t).
 static const State& currentState(const ht_world* w) { return w->integ ? w->integ->getState() : w->state; }
@@ -589,10 +590,15 @@ extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
       simWrite(m, s, &act);
     else if (w->io.ops && w->io.ops->write_actuators)
       w->io.ops->write_actuators(w->io.content, w->d.t, &act);
-    if (inputsJumped(w, before, getInputs(m, s))) {
+    const bool jumped = inputsJumped(w, before, getInputs(m, s));
+    // a long log (commands written every period that never jump, as a
+    // virtual bench does) is cut by a restart: a copy replays at most this many
+    const bool cut = w->cv && !w->replaying && w->replay_log.size() >= kMaxReplayLog;
+    if (jumped || cut) {
       ++w->d.reinits;
       if (w->cv) ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
       if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
+      if (w->cv && !w->replaying && (cut || w->d.t - w->anchor->d.t >= kAnchorGapS)) setAnchor(w, false);
     }
     w->sig_dirty = true;
     return HT_OK;

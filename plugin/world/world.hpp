@@ -246,6 +246,9 @@ struct ReplayEntry {
 
 // A replay starts a new anchor on an input jump this long after the last one.
 constexpr double kAnchorGapS = 10.0;
+// ... and after this many entries of its replay log (commands written from
+// outside that never jump).
+constexpr size_t kMaxReplayLog = 4096;
 
 }  // namespace ht
 
