@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/calib_time.sh -- what the full calibration of the bench set costs (issue 10's goal:
+# bench/calib_time.sh -- what the full calibration of the bench set costs (the goal:
 # examples/thesis/targets_servo.yaml within 5 minutes on 2 cores).
 #
 #   bench/calib_time.sh BUILD_DIR OUT_DIR [CALIBRATE OPTIONS...]

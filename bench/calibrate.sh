@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/calibrate.sh -- what a calibration costs (issue 10).
+# bench/calibrate.sh -- what a calibration costs.
 #
 #   bench/calibrate.sh BUILD_DIR OUT_DIR [--quick]
 #

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/goals.sh -- the goal tables of issue 11: PID (thesis gains), tuned PID,
+# bench/goals.sh -- the goal tables of the model-based control laws: PID (thesis gains), tuned PID,
 # LQI and MPC on the thesis tests 1-20 (e_ss, e_max, P_avg of each run).
 #
 #   bench/goals.sh [BUILD_DIR] [OUT_DIR] [PARAMS.yaml]

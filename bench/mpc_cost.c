@@ -1,4 +1,4 @@
-/* mpc_cost.c -- the MPC's solve time per sample (issue 11: it must fit in
+/* mpc_cost.c -- the MPC's solve time per sample (it must fit in
  * the controller period; the worst case over Test 2).
  *
  * Runs a scenario (default examples/thesis/test02.yaml, 3000 s) with

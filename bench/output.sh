@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/output.sh -- what writing results costs (issue 12, item 1).
+# bench/output.sh -- what writing results costs.
 #
 #   bench/output.sh [--runs N] [--build DIR] [--dir DIR] [--duration S] [--formats]
 #

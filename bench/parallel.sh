@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/parallel.sh -- independent runs in parallel (issue 12, --jobs and MPI).
+# bench/parallel.sh -- independent runs in parallel (--jobs and MPI).
 #
 #   bench/parallel.sh BUILD_DIR OUT_DIR [--quick]
 #

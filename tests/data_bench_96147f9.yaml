@@ -1,7 +1,6 @@
 # hydrotherm 0.1.0 calibrate: parameters fitted to examples/thesis/targets_servo.yaml
 # 41 measurements (91 residuals): ess1, emax1, pavg1, ess2, emax2, pavg2, ess3, emax3, pavg3, ess4, emax4, pavg4, ess5, emax5, pavg5, ess6, emax6, pavg6, ess7, emax7, pavg7, ess8, emax8, pavg8, ess9, emax9, pavg9, ess10, emax10, pavg10, fan1, pump1, fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49, fan_lag, pump_lag
 # cost 647.722 -> 237.498 (chi2/dof 2.827), 5 iterations, 55 evaluations, converged (cost change 1e-05 below 0.001)
-# 2026-12-15 17:14 UTC
 # a parameter overlay: loaded over a scenario, it sets these keys only
 params:
   eps: 0.74383182510399548   # +- 0.021 (initial 0.85)

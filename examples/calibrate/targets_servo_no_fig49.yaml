@@ -35,8 +35,8 @@ fixed:
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
   B_fan_Nms_rad: 0
   B_pump_Nms_rad: 0
-  # the radiator as this isolating run had it: eps on the radiator node (the
-  # default until 2026-12-18; docs/physics.md, "Which temperature eq. (2.36) cools")
+  # the radiator as this isolating run had it: eps on the radiator node (an
+  # earlier default; docs/physics.md, "Which temperature eq. (2.36) cools")
   radiator_method: 0
 measurements:
   # Table 4.3, servo tests 1-10
