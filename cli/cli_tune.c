@@ -1,5 +1,5 @@
 /* cli_tune.c -- `hydrotherm tune`: a controller's gains tuned over one or
- * more scenarios for a cost of tracking error and hydraulic power (issue 11).
+ * more scenarios for a cost of tracking error and hydraulic power.
  *
  *   J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
  *

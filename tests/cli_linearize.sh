@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cli_linearize.sh -- `hydrotherm linearize`: the JSON keys of issue 11 with
+# cli_linearize.sh -- `hydrotherm linearize`: the JSON keys of the linear model with
 # consistent shapes, eigenvalues all stable at an open-loop rest point, the
 # --inputs/--outputs selection, and bad input (exit 2, one line, no file).
 # usage: cli_linearize.sh HYDROTHERM_BINARY SOURCE_DIR

@@ -1,6 +1,5 @@
 #!/usr/bin/env bash
-# cli_outputs.sh -- `hydrotherm run`'s output files under hostile conditions
-# (issue 13, items 1-5 and 8):
+# cli_outputs.sh -- `hydrotherm run`'s output files under hostile conditions:
 #  1. a character device (mknod c 1 7, /dev/null), a FIFO, a symlink at --out,
 #     --metrics-json, --plot: devices and FIFOs are written through and stay
 #     what they are; a symlink is followed (the link stays); a dangling link
@@ -15,7 +14,7 @@
 #     CSV and the MAT file complete up to the signal, no *.tmp.* left;
 #  5. a run shorter than a controller period, or not a multiple of it, ends
 #     with the state at duration_s;
-#  8. a run whose results would pass the size limit is refused up front.
+#  6. a run whose results would pass the size limit is refused up front.
 # usage: cli_outputs.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 bin=$(realpath "$1")
@@ -231,7 +230,7 @@ run --set duration_s=2 --every 7 --out e7.csv >out.txt 2>err.txt || fail "--ever
 run --set duration_s=2 --out e1.csv >out.txt 2>err.txt
 [ "$(lines e1.csv)" -eq 202 ] || fail "duration a multiple of the period: $(lines e1.csv) lines, expected 202 (no repeated row)"
 
-# ---- 8. the size limit
+# ---- 6. the size limit
 run --set duration_s=1e7 --out huge.csv >out.txt 2>err.txt
 rc=$?
 [ $rc -eq 2 ] || fail "duration_s=1e7: exit $rc, expected 2"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cli_physics_keys.sh -- the physics keys of issue 10 (k_ram, K_quad_*_Nms2,
+# cli_physics_keys.sh -- the physics keys of docs/physics.md (k_ram, K_quad_*_Nms2,
 # tau_thermocouple_s, radiator_method, UA_out_WK, heater_efficiency) from the
 # command line: each at its default gives the same bytes as a run that does
 # not name it; away from it the run changes where it should (ram air; the

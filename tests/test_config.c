@@ -141,7 +141,7 @@ static void test_set_arg(void** st) {
   ht_config_free(&c);
 }
 
-/* Issue 13 item 6: enumerations take integer codes or names, never fractions
+/* Enumerations take integer codes or names, never fractions
  * (valve=0.51 ran poppet, control=1.5 open loop), from --set and the API. */
 static void test_enumerations(void** st) {
   (void)st;
@@ -206,7 +206,7 @@ static void test_enumerations(void** st) {
   ht_config_free(&c);
 }
 
-/* Issue 13 item 7: a load torque above the motor's stall torque D * p_supply
+/* A load torque above the motor's stall torque D * p_supply
  * (Table 4.2 at the thesis pressures) is refused: T_load_pump_Nm=10 drove the
  * pump to -9628 rpm. */
 static void test_load_torque_ranges(void** st) {

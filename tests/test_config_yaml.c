@@ -203,7 +203,7 @@ static void test_errors(void** st) {
                "expected 1e-09 <= J_fan_kgm2 <= 1000 [kg.m^2]");
   expect_error("T_amb_K: warm\n", 1, "key 'T_amb_K': 'warm' is not a number");
   expect_error("valve: hydraulic\n", 1, "expected servo or poppet");
-  /* issue 13 item 6: fractions of an enumeration */
+  /* fractions of an enumeration */
   expect_error("duration_s: 10\nvalve: 0.5\n", 2,
                "key 'valve': '0.5' is not a valve type: expected servo or poppet (or 0 or 1)");
   expect_error("params:\n  control: 1.5\n", 2,
@@ -211,7 +211,7 @@ static void test_errors(void** st) {
   expect_error("radiator_method: 2.5\n", 1, "expected constant, entu, nusselt or inlet (or 0, 1, 2 or 3)");
   expect_error("thermostat: 0.3\n", 1, "key 'thermostat': '0.3' is not a switch: expected off or on");
   expect_error("servo_model: []\n", 1, "got a list, expected proportional or electrohydraulic");
-  /* issue 13 item 7 */
+  /* a load torque above the motor's stall torque */
   expect_error("T_load_pump_Nm: 10\n", 1, "expected 0 <= T_load_pump_Nm <= 3.48853 [N.m]");
   expect_error("duration_s: 1\nduration_s: 2\n", 2, "given twice (first at line 1)");
   expect_error("heat_disturbance:\n  - {t_on_s: 7, t_off_s: 7, dQ_W: 1}\n", 2,
@@ -231,7 +231,7 @@ static void test_errors(void** st) {
   expect_error("duration_s: 1\n---\nduration_s: 2\n", 3, "second YAML document");
 }
 
-/* Issue 13 item 6: names and codes of the enumerations in a file. */
+/* Names and codes of the enumerations in a file. */
 static void test_enum_names(void** st) {
   (void)st;
   char path[64], err[512];
@@ -250,7 +250,7 @@ static void test_enum_names(void** st) {
   unlink(path);
 }
 
-/* Issue 13 item 8: a 500 kB deeply nested flow mapping took 38.5 s to refuse;
+/* A 500 kB deeply nested flow mapping took 38.5 s to refuse;
  * it is refused at the depth limit, which the message states, and a file over
  * the size limit is refused before it is parsed. */
 static void test_limits(void** st) {

@@ -1,5 +1,5 @@
-/* test_linear.c -- the linear model of the plant (hydrotherm_linear.h,
- * issue 11): against the hand-derived single rotor and against the nonlinear
+/* test_linear.c -- the linear model of the plant (hydrotherm_linear.h):
+ * against the hand-derived single rotor and against the nonlinear
  * plant's response to a small step; the frequency response against its own
  * definition at omega = 0. */
 #define _POSIX_C_SOURCE 200809L

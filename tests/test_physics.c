@@ -1,7 +1,8 @@
-/* test_physics.c -- the physics keys of issue 10 (ram-air coupling k_ram,
- * linear + quadratic rotor loads, the thermocouple lag of Figure D.9) in the
- * coupled plant: each against an analytic result worked out here, and each
- * at its default against the law it replaces.
+/* test_physics.c -- the physics keys for fitting the model to the bench
+ * (docs/physics.md: ram-air coupling k_ram, linear + quadratic rotor loads,
+ * the thermocouple lag of Figure D.9) in the coupled plant: each against an
+ * analytic result worked out here, and each at its default against the law it
+ * replaces.
  */
 #include <math.h>
 #include <setjmp.h>

@@ -1,4 +1,4 @@
-/* hydrotherm_calib.h -- calibrating the model to measurements (issue 10).
+/* hydrotherm_calib.h -- calibrating the model to measurements.
  *
  * A targets file (YAML, docs/calibrate.md) names the parameters to fit (keys
  * of `hydrotherm params`, each with bounds and optionally a log scale) and the

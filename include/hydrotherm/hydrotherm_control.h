@@ -1,4 +1,4 @@
-/* hydrotherm_control.h -- model-based control laws (issue 11).  The LQI law: LQR with integral action on the
+/* hydrotherm_control.h -- model-based control laws.  The LQI law: LQR with integral action on the
  * engine-temperature error, both valve commands, the hydraulic power in the
  * cost, and a steady-state Kalman filter on the bench's sensors, designed on
  * the linear model of the scenario's plant (hydrotherm_linear.h).  It is an

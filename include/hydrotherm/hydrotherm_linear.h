@@ -1,5 +1,5 @@
 /* hydrotherm_linear.h -- the linear model of a world's plant at an operating
- * point (issue 11): state-space matrices by central finite differences of the
+ * point: state-space matrices by central finite differences of the
  * same right-hand side the integrator calls, its eigenvalues, and its frequency
  * response.
  *

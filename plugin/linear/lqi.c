@@ -1,4 +1,4 @@
-/* lqi.c -- the LQI control law (hydrotherm_control.h; issue 11).
+/* lqi.c -- the LQI control law (hydrotherm_control.h).
  *
  * Design (ht_lqi_create) on the shared linear model of lq.c (operating point,
  * linearization, ZOH at the controller period h, Kalman filter, reference
