@@ -73,7 +73,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);
 
-/* Writes the metrics of a run as one JSON object (keys of the issue). */
+/* Writes the metrics of a run as one JSON object (`--metrics-json`). */
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent);
 
 /* An output file written under a temporary name next to its target and

@@ -4,7 +4,7 @@
 #       lock-step, its plant with C_engine_JK = 110 000; the controller runs
 #       Test 1 as shipped): calibrating C_engine_JK from the thesis's 90 690
 #       against the log's T_engine_K recovers the bench's value to 0.1 %;
-#   (b) the report has the keys of the issue, the overlay loads: a scenario
+#   (b) the report has the keys docs/calibrate.md lists, the overlay loads: a scenario
 #       with its params: block runs exactly as --set with the fitted value;
 #       --plot draws the series;
 #   (c) bad targets files: one line naming file:line, exit 2, nothing written;
