@@ -36,7 +36,8 @@ find_library(M_LIB m)
 # Debian's libSimTKmath exports old SUNDIALS symbols (N_VNew_Serial, ...) for
 # CPodes.  The code that calls SUNDIALS 6 lives in libht_cvode.so, which links
 # SUNDIALS' static archives with hidden visibility, --exclude-libs,ALL and
-# -Bsymbolic and exports only ht_cv_* (DESIGN.md, "Known trap").
+# -Bsymbolic and exports only ht_cv_* (docs/design-notes.md, "Linking SUNDIALS 6
+# beside Simbody").
 foreach(_lib cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolnewton generic)
   find_library(SUNDIALS_${_lib}_STATIC NAMES libsundials_${_lib}.a REQUIRED)
   list(APPEND SUNDIALS_STATIC_LIBS ${SUNDIALS_${_lib}_STATIC})

@@ -33,7 +33,7 @@ void hy_servo_linear_params_thesis(hy_servo_linear_params* p) {
    * 43.6 N and 0.83 mm.  Neither is Figure 4.1.) */
   p->mu_H_m = 4.0 * SL_PI * 1e-7 * LBF_N;
   /* Spool.  Mass: Table 4.1 prints "146 kg", which is grams (nomenclature:
-   * "m_s g"; DESIGN.md); the M-file's 10 lbm is an estimate it never uses
+   * "m_s g"; docs/design-notes.md); the M-file's 10 lbm is an estimate it never uses
    * consistently.  0.146 kg.  The spool is so overdamped (zeta ~ 40) that its
    * response is set by b_v/k_v = 0.13 s whatever the mass. */
   p->m_s_kg = 0.146;
@@ -59,7 +59,7 @@ void hy_servo_linear_params_thesis(hy_servo_linear_params* p) {
    * units and carried into SI unchanged:
    *   kq = 0.07 C_d w sqrt(P_s/rho) = 20.79 in^2/s  (P_s 2000 psi; rho in
    *        lbm/in^3 without g_c, so this is sqrt(386.09) = 19.65 times smaller
-   *        than the same formula in consistent units -- DESIGN.md; it is the
+   *        than the same formula in consistent units -- docs/design-notes.md; it is the
    *        value that produced Figures 4.2-4.3),
    *   kc = 0.07 pi w c^2 / (32 mu) = 2.70e-4 in^5/(lbf s), c = 0.0002 in,
    *        mu = 2e-6 lbf s/in^2.
@@ -73,7 +73,7 @@ void hy_servo_linear_params_thesis(hy_servo_linear_params* p) {
    * = 4.03e12 Pa s/m^3 (Table 4.1: 400 N s/cm^5); D_m = 0.388 in^3/rev =
    * 1.01 cm^3/rad (Table 4.1); J_m = 0.01 lbf in s^2 = 11.3 kg cm^2 (Table 4.1);
    * B_m = 0.47 lbf in s/rad = 0.0531 N m s/rad (it multiplies rad/s and gives
-   * lbf in; Table 4.1's "0.82 N s/cm" is a mis-conversion, DESIGN.md). */
+   * lbf in; Table 4.1's "0.82 N s/cm" is a mis-conversion, docs/design-notes.md). */
   p->R_i_Pa_s_m3 = 9506.97 * LBF_N / (IN_M * IN_M * IN_M * IN_M * IN_M);
   p->D_m_m3_rad = 0.388 / (2.0 * SL_PI) * IN_M * IN_M * IN_M;
   p->J_kgm2 = 0.01 * LBF_N * IN_M;

@@ -372,7 +372,7 @@ static ss_result steady_mfile(int fan) {
   return r;
 }
 
-/* DESIGN.md: fan ~955 rpm at ~2.86 MPa, pump ~1290 rpm at ~1.27 MPa (2 %). */
+/* Figures 4.7/4.8: fan ~955 rpm at ~2.86 MPa, pump ~1290 rpm at ~1.27 MPa (2 %). */
 static void test_steady_state_8V(void** st) {
   (void)st;
   ht_config* c = ht_config_create();
@@ -456,7 +456,7 @@ static void test_hydraulic_defaults_vs_mfile(void** st) {
   ht_config_free(&c);
 }
 
-/* DESIGN.md: Table 4.2's SI values in the ideal orifice law (no calibration)
+/* Table 4.2's SI values in the ideal orifice law (no calibration)
  * drive the fan near 2280 rpm with p_L almost at supply. */
 static void test_uncalibrated_orifice(void** st) {
   (void)st;

@@ -78,7 +78,7 @@ static void steady(const ht_config* c, const char* which, double u, double* rpm,
   *rpm = D * *p / B * RPM;
 }
 
-/* DESIGN.md: an 8 V step on both valves from rest gives the Figure
+/* An 8 V step on both valves from rest gives the Figure
  * 4.7/4.8 steady states of the M-file model: fan 955 rpm at 2.86 MPa, pump
  * 1290 rpm at 1.27 MPa (within 2 %), and the simulation settles on the
  * independently solved steady state to 1e-4. */
@@ -306,7 +306,7 @@ static void test_energy_conservation_inlet_conductance(void** st) {
 }
 
 /* The three integrators on the same plant, in one process (the SUNDIALS 6 /
- * Simbody symbol trap of DESIGN.md): CVODE, RungeKuttaMerson and CPodes agree
+ * Simbody symbol trap of docs/design-notes.md): CVODE, RungeKuttaMerson and CPodes agree
  * on the step response and on the first 250 s of Test 1 (warm-up and the fan
  * cutting in).  Here CVODE restarts at every command change, as the Simbody
  * integrators do after each event. */

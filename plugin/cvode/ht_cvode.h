@@ -2,7 +2,8 @@
  *
  * libht_cvode.so links SUNDIALS 6's static archives privately and exports only
  * these functions, so that they cannot collide with the old SUNDIALS copy inside
- * Simbody's libSimTKmath (DESIGN.md, "Known trap").  The interface speaks plain
+ * Simbody's libSimTKmath (docs/design-notes.md, "Linking SUNDIALS 6 beside
+ * Simbody").  The interface speaks plain
  * C arrays: no SUNDIALS type crosses it.
  */
 #ifndef HT_CVODE_H
