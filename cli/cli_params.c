@@ -44,7 +44,7 @@ static void print_markdown(FILE* f) {
       "     tests/cli_params_doc.sh fails when this page and the key table differ. -->\n"
       "\n"
       "Every parameter and scalar scenario key of hydrotherm, from the key table\n"
-      "`plugin/config_keys.def`.  Values are SI (the unit column); defaults are the\n"
+      "`plugin/scenario/config_keys.def`.  Values are SI (the unit column); defaults are the\n"
       "built-in *thesis bench* set (Frick 2007, Table 4.2 and the Appendix C M-file\n"
       "converted to SI; the defaults are thesis Test 1).  A value outside its range\n"
       "is refused.  Any key can be set\n"
