@@ -2,8 +2,9 @@
 # cli_clean_text.sh -- what a user reads carries no development history: the
 # public headers (include/), README.md, docs/*.md, bench/README.md and the
 # output of `hydrotherm params` (plain and --markdown) name no issue number
-# ("issue 11"), no citation of a design file that is not in the repository
-# (the design notes are docs/design-notes.md) and no date (20NN-NN-NN).
+# ("issue" and a number), no citation of a design file that is not in the
+# repository (the design notes are docs/design-notes.md) and no date
+# (20NN-NN-NN).
 # usage: cli_clean_text.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 bin=$(realpath "$1")
