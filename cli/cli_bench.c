@@ -239,35 +239,17 @@ static const char k_vbench_epilog[] =
     "exit status: 0 served to the end or stopped, 1 the plant or the listener failed,\n"
     "2 bad input\n";
 
-/* --listen HOST:PORT or [IPV6]:PORT into host and port; one error line. */
+/* --listen [HOST:]PORT or [IPV6]:PORT into host and port (the library's one
+ * address parser, as for --io modbus-tcp://); one error line. */
 static int split_listen(const char* v, char* host, size_t hn, int* port) {
-  const char* colon = NULL;
-  const char* h = v;
-  size_t len = 0;
-  if (v[0] == '[') {
-    const char* close = strchr(v, ']');
-    if (close && close[1] == ':') {
-      h = v + 1;
-      len = (size_t)(close - h);
-      colon = close + 1;
-    }
-  } else {
-    colon = strrchr(v, ':');
-    if (colon) len = (size_t)(colon - v);
-    if (colon && memchr(v, ':', len)) {
-      cli_error("--listen '%s': an IPv6 address goes in brackets: [ADDR]:PORT", v);
-      return -1;
-    }
-  }
-  char* end = NULL;
-  const long p = colon ? strtol(colon + 1, &end, 10) : 0;
-  if (!colon || len == 0 || len >= hn || end == colon + 1 || *end || p < 1 || p > 65535) {
-    cli_error("--listen '%s': expected HOST:PORT or [IPV6]:PORT with a port 1-65535", v);
+  ht_net_addr na;
+  char err[512];
+  if (ht_net_addr_parse(v, 1, &na, err, sizeof err)) {
+    cli_error("--listen %s", err);
     return -1;
   }
-  memcpy(host, h, len);
-  host[len] = '\0';
-  *port = (int)p;
+  snprintf(host, hn, "%s", na.host);
+  *port = na.port;
   return 0;
 }
 
@@ -292,10 +274,11 @@ int cli_virtual_bench(int argc, char** argv) {
   char* host = la.host;
   int realtime = 0;
   const cli_opt opts[] = {
-      {.name = "--listen", .kind = CLI_CALL, .target = &la, .arg = "HOST:PORT", .call = listen_opt,
-       .help = "address to listen on (default: 127.0.0.1:1502); a name (localhost) or "
-               "[IPV6]:PORT; every address it resolves to is bound, and must be loopback unless "
-               "--allow-remote"},
+      {.name = "--listen", .kind = CLI_CALL, .target = &la, .arg = "[HOST:]PORT", .call = listen_opt,
+       .help = "address to listen on (default: 127.0.0.1:1502; PORT alone: 127.0.0.1); dotted "
+               "decimal IPv4, [IPV6] (an IPv4-mapped [::ffff:a.b.c.d] is used as a.b.c.d) or a "
+               "name (localhost); every address it resolves to is bound, and must be loopback "
+               "unless --allow-remote"},
       {.name = "--allow-remote", .kind = CLI_FLAG, .target = &o.allow_remote,
        .help = "allow a listen address other hosts can reach"},
       {.name = "--idle-timeout", .kind = CLI_NUM, .target = &o.idle_timeout_s, .arg = "S",

@@ -5,8 +5,10 @@
 #   port 0, a bare IPv6 address, a non-loopback address without
 #   --allow-remote; a bench host that does not resolve; a directory given as
 #   scenario or register map; replay files with bad fields.
-# And what should work does: --listen localhost:P and [::1]:P serve, and a
-# bench connects to modbus-tcp://localhost:P and modbus-tcp://[::1]:P.
+# The bench's --io refuses the same IPv4 forms (octal, hex, short) and ports.
+# And what should work does: --listen localhost:P, [::1]:P and
+# [::ffff:127.0.0.1]:P serve, and a bench connects to modbus-tcp://localhost:P,
+# modbus-tcp://[::1]:P and modbus-tcp://[::ffff:127.0.0.1]:P.
 # Every wait is bounded; every process started is killed at the end.
 # usage: cli_bench_inputs.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
@@ -46,12 +48,23 @@ refused "listen garbage.host" "'garbage.host.invalid' does not resolve" \
 refused "listen 0127.0.0.1" "'0127.0.0.1': expected a dotted-decimal IPv4 address" \
   "$BIN" virtual-bench "$SCN" --listen 0127.0.0.1:15020
 refused "listen 127.1" "'127.1': expected a dotted-decimal" "$BIN" virtual-bench "$SCN" --listen 127.1:15020
-refused "listen port 0" "--listen '127.0.0.1:0': expected HOST:PORT" "$BIN" virtual-bench "$SCN" --listen 127.0.0.1:0
+refused "listen port 0" "--listen '127.0.0.1:0': port '0': expected a decimal number 1-65535" "$BIN" virtual-bench "$SCN" --listen 127.0.0.1:0
 refused "listen ::1:P" "an IPv6 address goes in brackets" "$BIN" virtual-bench "$SCN" --listen ::1:15020
 refused "listen 0.0.0.0" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --listen 0.0.0.0:15020
 refused "listen [::]" "--allow-remote is needed" "$BIN" virtual-bench "$SCN" --listen '[::]:15020'
 refused "bench garbage.host" "host 'garbage.host.invalid' does not resolve" \
   "$BIN" bench "$SCN" --io modbus-tcp://garbage.host.invalid:1502
+# the bench's --io goes through the same address parser as --listen: no octal,
+# hex or short IPv4 forms (inet_aton would connect 0127.0.0.1 to 87.0.0.1)
+for h in 0127.0.0.1 0x7f.0.0.1 127.1 2130706433 127.0.0.01; do
+  refused "bench --io $h" "'$h': expected a dotted-decimal IPv4 address" \
+    "$BIN" bench "$SCN" --io "modbus-tcp://$h:15020" --duration 0.1
+done
+refused "bench --io port 0" "port '0': expected a decimal number 1-65535" \
+  "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:0 --duration 0.1
+refused "bench --io port 65536" "port '65536': expected a decimal number 1-65535" \
+  "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:65536 --duration 0.1
+refused "listen 0x7f.0.0.1" "'0x7f.0.0.1': expected a dotted-decimal" "$BIN" virtual-bench "$SCN" --listen 0x7f.0.0.1:15020
 refused "run DIR" "$T: is a directory, expected a YAML scenario file" "$BIN" run "$T"
 refused "bench --map DIR" "register map '$T': is a directory" \
   "$BIN" bench "$SCN" --io modbus-tcp://127.0.0.1:1 --map "$T"
@@ -83,6 +96,10 @@ serves() {
   [ "$(grep -c '^[0-9]' "$T/$name.csv")" -eq 100 ] || fail "$name: expected 100 rows"
 }
 serves localhost localhost localhost
+# an IPv4-mapped IPv6 address is the IPv4 address it maps, on both sides; the
+# virtual bench says what it bound
+serves v4mapped '[::ffff:127.0.0.1]' '[::ffff:127.0.0.1]'
+grep -q 'listening on 127.0.0.1:' "$T/v4mapped.err" || fail "v4mapped: the address bound is not reported as 127.0.0.1"
 if python3 -c 'import socket; s=socket.socket(socket.AF_INET6); s.bind(("::1",0))' 2>/dev/null; then
   serves ipv6 '[::1]' '[::1]'
 else

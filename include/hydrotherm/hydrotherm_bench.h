@@ -117,6 +117,29 @@ double ht_regmap_decode(const ht_regmap* m, int sig, const uint16_t* regs, int* 
 void ht_regmap_encode_full_scale(const ht_regmap* m, int sig, uint16_t* regs);
 
 /*------------------------------------------------------------------------------
+ * Network addresses (`--io modbus-tcp://HOST:PORT`, `--listen [HOST:]PORT`)
+ *----------------------------------------------------------------------------*/
+typedef struct ht_net_addr {
+  char host[256];         /* the address to use: numeric ("127.0.0.1", "::1";
+                             an IPv4-mapped [::ffff:a.b.c.d] as a.b.c.d) or a
+                             host name the caller resolves                    */
+  int port;               /* 1-65535                                           */
+  int family;             /* 4 or 6 for a numeric address, 0 for a host name   */
+  int numeric;            /* host is a numeric address                         */
+  int v4mapped;           /* given as an IPv4-mapped IPv6 address              */
+} ht_net_addr;
+
+/* Parses HOST:PORT or [IPV6]:PORT (and PORT alone, meaning 127.0.0.1, when
+ * port_optional).  An IPv4 address must be dotted decimal (four numbers
+ * 0-255, no leading zeros): octal (0127.0.0.1), hex (0x7f.0.0.1) and short
+ * forms (127.1, 2130706433) are refused, not reinterpreted; an IPv6 address
+ * goes in brackets; a port is decimal 1-65535.  HT_EINVAL with one line in
+ * err (naming the value and what was expected) for anything else. */
+int ht_net_addr_parse(const char* s, int port_optional, ht_net_addr* a, char* err, size_t errlen);
+/* "127.0.0.1:1502" or "[::1]:1502" */
+int ht_net_addr_format(const ht_net_addr* a, char* out, size_t n);
+
+/*------------------------------------------------------------------------------
  * Backends from a URI
  *----------------------------------------------------------------------------*/
 typedef struct ht_io_options {
@@ -137,6 +160,25 @@ void ht_io_options_default(ht_io_options* o);
  * file is refused with HT_EPARSE naming file, line and column).  opts may be
  * NULL. */
 int ht_io_open(const char* uri, const ht_io_options* opts, ht_io* io, char* err, size_t errlen);
+/* What ht_io_write_confirmed could establish. */
+enum {
+  HT_WRITE_NOT_CONFIRMED = 0, /* no acknowledged write (why says what failed)   */
+  HT_WRITE_ACKED = 1,         /* the backend took the write but cannot read it
+                                 back (replay, a program's own backend)        */
+  HT_WRITE_READ_BACK = 2      /* acknowledged, and the bench's holding registers
+                                 read back equal to what was written          */
+};
+/* Writes the (clamped) commands a and confirms them.  Modbus: an FC16 write
+ * whose echo is checked, then an FC03 read of the command block compared
+ * register by register; at most two attempts, the second on a new connection
+ * (also when the link was down), all within budget_s of wall time (<= 0: six
+ * response timeouts).  Returns HT_WRITE_*; why gets one line when the result is
+ * not HT_WRITE_READ_BACK. */
+int ht_io_write_confirmed(ht_io* io, double t_s, const ht_actuators* a, double budget_s, char* why,
+                          size_t n);
+/* The response timeout of a Modbus backend (0 for others). */
+double ht_io_timeout_s(const ht_io* io);
+
 /* Closes the backend and clears *io. */
 void ht_io_close(ht_io* io);
 /* The last failure of a backend opened by ht_io_open ("" if none). */

@@ -27,8 +27,10 @@
  * left by an earlier controller) and is a fault after that.
  */
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE /* inet_aton: to refuse what it would take */
 #include "hydrotherm/hydrotherm.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
 #include <math.h>
 #include <netdb.h>
@@ -38,6 +40,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <time.h>
 
 #ifdef HT_HAVE_MODBUS
@@ -60,31 +63,153 @@ static double mono_s(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* HOST:PORT or [IPV6]:PORT */
-static int parse_hostport(const char* s, char* host, size_t hn, int* port) {
-  const char* colon;
+/*------------------------------------------------------------ addresses
+ * The one parser of network addresses: `--io modbus-tcp://HOST:PORT` and
+ * `virtual-bench --listen [HOST:]PORT` (ht_net_addr_parse, hydrotherm_bench.h).
+ * An IPv4 address is four decimal numbers 0-255 without leading zeros; what
+ * inet_aton would also take (0127.0.0.1 as octal, 0x7f.0.0.1, 127.1,
+ * 2130706433) is refused, never reinterpreted.  An IPv6 address goes in
+ * brackets; an IPv4-mapped one ([::ffff:127.0.0.1]) is used as the IPv4
+ * address it maps.  Anything else must be a host name (letters, digits, '-'
+ * and '.'), resolved by the caller. */
+
+static int dotted_quad(const char* h, size_t len) {
+  int parts = 0;
+  size_t i = 0;
+  while (i < len) {
+    size_t d = 0;
+    unsigned v = 0;
+    while (i + d < len && h[i + d] >= '0' && h[i + d] <= '9' && d < 4) {
+      v = 10 * v + (unsigned)(h[i + d] - '0');
+      ++d;
+    }
+    if (d == 0 || d > 3 || v > 255 || (d > 1 && h[i] == '0')) return 0;
+    i += d;
+    ++parts;
+    if (i == len) break;
+    if (h[i] != '.' || parts == 4) return 0;
+    ++i;
+    if (i == len) return 0; /* a trailing dot */
+  }
+  return parts == 4;
+}
+
+static const char k_expect_v4[] =
+    "expected a dotted-decimal IPv4 address (four decimal numbers 0-255 without leading zeros, "
+    "e.g. 127.0.0.1: no octal, hex or short forms), an [IPV6] address in brackets or a host name";
+
+int ht_net_addr_parse(const char* s, int port_optional, ht_net_addr* a, char* err, size_t n) {
+  if (!s || !a) return HT_EINVAL;
+  memset(a, 0, sizeof *a);
   const char* h = s;
-  size_t len;
+  size_t hl = 0;
+  const char* ps = NULL;
+  int bracket = 0;
   if (s[0] == '[') {
     const char* close = strchr(s, ']');
-    if (!close || close[1] != ':') return -1;
+    if (!close || (close[1] != ':' && close[1] != '\0')) {
+      snprintf(err, n, "'%s': expected [IPV6]:PORT (an IPv6 address in brackets, then ':' and a port 1-65535)", s);
+      return HT_EINVAL;
+    }
     h = s + 1;
-    len = (size_t)(close - h);
-    colon = close + 1;
+    hl = (size_t)(close - h);
+    ps = close[1] == ':' ? close + 2 : NULL;
+    bracket = 1;
   } else {
-    colon = strrchr(s, ':');
-    if (!colon) return -1;
-    len = (size_t)(colon - s);
-    if (memchr(s, ':', len)) return -1; /* IPv6 without brackets */
+    const char* colon = strchr(s, ':');
+    if (colon && strchr(colon + 1, ':')) {
+      snprintf(err, n, "'%s': an IPv6 address goes in brackets: [ADDR]:PORT", s);
+      return HT_EINVAL;
+    }
+    if (colon) {
+      hl = (size_t)(colon - s);
+      ps = colon + 1;
+    } else if (port_optional && *s && strspn(s, "0123456789") == strlen(s)) {
+      ps = s; /* PORT alone */
+      h = NULL;
+    } else {
+      hl = strlen(s);
+    }
   }
-  if (len == 0 || len >= hn) return -1;
-  char* end = NULL;
-  const long p = strtol(colon + 1, &end, 10);
-  if (end == colon + 1 || *end || p < 1 || p > 65535) return -1;
-  memcpy(host, h, len);
-  host[len] = '\0';
-  *port = (int)p;
-  return 0;
+  if (!ps) {
+    snprintf(err, n, "'%s': expected %s with a port 1-65535", s,
+             port_optional ? "[HOST:]PORT, HOST:PORT or [IPV6]:PORT" : "HOST:PORT or [IPV6]:PORT");
+    return HT_EINVAL;
+  }
+  {
+    size_t d = strspn(ps, "0123456789");
+    long p = 0;
+    if (d > 0 && d <= 5 && ps[d] == '\0') p = strtol(ps, NULL, 10);
+    if (d == 0 || ps[d] != '\0' || d > 5 || p < 1 || p > 65535) {
+      snprintf(err, n, "'%s': port '%s': expected a decimal number 1-65535", s, ps);
+      return HT_EINVAL;
+    }
+    a->port = (int)p;
+  }
+  if (!h) { /* PORT alone: the loopback address */
+    snprintf(a->host, sizeof a->host, "127.0.0.1");
+    a->family = 4;
+    a->numeric = 1;
+    return HT_OK;
+  }
+  if (hl == 0 || hl >= sizeof a->host) {
+    snprintf(err, n, "'%s': %s", s, hl ? "the host is too long" : "no host before the port");
+    return HT_EINVAL;
+  }
+  char host[sizeof a->host];
+  memcpy(host, h, hl);
+  host[hl] = '\0';
+  if (bracket) {
+    struct in6_addr a6;
+    if (strchr(host, '%') || inet_pton(AF_INET6, host, &a6) != 1) {
+      snprintf(err, n, "'%s': '%s' is not an IPv6 address (expected e.g. [::1]:PORT)", s, host);
+      return HT_EINVAL;
+    }
+    if (IN6_IS_ADDR_V4MAPPED(&a6)) {
+      /* used as the IPv4 address it maps (an IPv6 socket with IPV6_V6ONLY
+       * cannot bind it, and it reaches only IPv4 peers anyway) */
+      const char* dot = strrchr(host, ':');
+      if (dot && strchr(dot, '.') && !dotted_quad(dot + 1, strlen(dot + 1))) {
+        snprintf(err, n, "'%s': the IPv4 part of '%s': %s", s, host, k_expect_v4);
+        return HT_EINVAL;
+      }
+      struct in_addr a4;
+      memcpy(&a4, a6.s6_addr + 12, 4);
+      inet_ntop(AF_INET, &a4, a->host, sizeof a->host);
+      a->family = 4;
+      a->v4mapped = 1;
+    } else {
+      inet_ntop(AF_INET6, &a6, a->host, sizeof a->host);
+      a->family = 6;
+    }
+    a->numeric = 1;
+    return HT_OK;
+  }
+  struct in_addr a4;
+  /* digits and dots, or anything inet_aton reads as a number (0x7f.1): an
+   * IPv4 address, and then only in dotted decimal */
+  if (strspn(host, "0123456789.") == hl || inet_aton(host, &a4)) {
+    if (!dotted_quad(host, hl)) {
+      snprintf(err, n, "'%s': %s", host, k_expect_v4);
+      return HT_EINVAL;
+    }
+    inet_pton(AF_INET, host, &a4);
+    inet_ntop(AF_INET, &a4, a->host, sizeof a->host);
+    a->family = 4;
+    a->numeric = 1;
+    return HT_OK;
+  }
+  if (strspn(host, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-.") != hl ||
+      host[0] == '-' || host[0] == '.') {
+    snprintf(err, n, "'%s': %s", host, k_expect_v4);
+    return HT_EINVAL;
+  }
+  memcpy(a->host, host, hl + 1);
+  return HT_OK;
+}
+
+int ht_net_addr_format(const ht_net_addr* a, char* out, size_t n) {
+  return snprintf(out, n, a->family == 6 ? "[%s]:%d" : "%s:%d", a->host, a->port);
 }
 
 #ifdef HT_HAVE_MODBUS
@@ -94,11 +219,15 @@ enum { MB_UNIT = MODBUS_TCP_SLAVE };
 
 typedef struct mb_io {
   modbus_t* ctx;          /* libmodbus TCP context (client)                    */
-  char host[128];
+  char host[256];         /* the address used (numeric, or a host name)        */
   char port_s[8];
   int port;
+  int v6;                 /* host is a numeric IPv6 address                    */
+  char peer[300];         /* the address connected to, numeric ("127.0.0.1:1502") */
   ht_regmap map;
   double timeout_s, backoff_min_s, backoff_max_s;
+  double cur_timeout_s;   /* the response timeout in force (timeout_s, or less
+                             within a bounded confirmation)                    */
   uint16_t* in;           /* input-register image, by address                  */
   uint16_t* hold;         /* holding-register image, by address                */
   int in_lo, in_hi;       /* sensor block [in_lo, in_hi)                        */
@@ -133,8 +262,30 @@ static int mb_connect(mb_io* m) {
   }
   /* libmodbus sets TCP_NODELAY on IPv4 sockets only */
   const int one = 1;
-  setsockopt(modbus_get_socket(m->ctx), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  const int fd = modbus_get_socket(m->ctx);
+  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  /* a send never blocks longer than a response may take (a bench that stops
+   * reading fills the socket buffer) */
+  struct timeval tv = {(time_t)m->timeout_s, (suseconds_t)((m->timeout_s - floor(m->timeout_s)) * 1e6)};
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  /* what is reported is the address connected to */
+  struct sockaddr_storage ss;
+  socklen_t sl = sizeof ss;
+  char h[NI_MAXHOST], ps[NI_MAXSERV];
+  if (getpeername(fd, (struct sockaddr*)&ss, &sl) == 0 &&
+      getnameinfo((struct sockaddr*)&ss, sl, h, sizeof h, ps, sizeof ps, NI_NUMERICHOST | NI_NUMERICSERV) == 0)
+    snprintf(m->peer, sizeof m->peer, ss.ss_family == AF_INET6 ? "[%s]:%s" : "%s:%s", h, ps);
   return 0;
+}
+
+/* The response timeout of the next transactions (the whole answer: libmodbus
+ * waits for the rest of an answer within what is left of it; no per-byte
+ * timeout), also the connect timeout. */
+static void set_timeout(mb_io* m, double to) {
+  if (to < 1e-3) to = 1e-3;
+  m->cur_timeout_s = to;
+  modbus_set_response_timeout(m->ctx, (uint32_t)to, (uint32_t)((to - floor(to)) * 1e6));
+  modbus_set_byte_timeout(m->ctx, 0, 0);
 }
 
 static void link_lost(mb_io* m) {
@@ -145,7 +296,7 @@ static void link_lost(mb_io* m) {
 }
 
 static void drop_link(mb_io* m, const char* what, int e) {
-  snprintf(m->err, sizeof m->err, "lost the link to %s:%d (%s: %s)", m->host, m->port, what,
+  snprintf(m->err, sizeof m->err, "lost the link to %s (%s: %s)", m->peer, what,
            e ? modbus_strerror(e) : "connection closed");
   link_lost(m);
 }
@@ -157,8 +308,8 @@ static int try_connect(mb_io* m) {
     return 0;
   }
   const int e = errno;
-  snprintf(m->err, sizeof m->err, "cannot connect to %s:%d: %s (next try in %.2f s)", m->host,
-           m->port, modbus_strerror(e), m->backoff_s);
+  snprintf(m->err, sizeof m->err, "cannot connect to %s: %s (next try in %.2f s)", m->peer,
+           modbus_strerror(e), m->backoff_s);
   m->next_retry_s = mono_s() + m->backoff_s;
   m->backoff_s = fmin(2.0 * m->backoff_s, m->backoff_max_s);
   m->link_down = 1;
@@ -185,8 +336,8 @@ static const char* exception_name(int c) {
 /* A malformed response: a fault, and the stream is closed. */
 static int malformed(mb_io* m, const char* what, const char* why) {
   link_lost(m);
-  snprintf(m->err, sizeof m->err, "malformed response from %s:%d (%s): %s; link closed", m->host,
-           m->port, what, why);
+  snprintf(m->err, sizeof m->err, "malformed response from %s (%s): %s; link closed", m->peer,
+           what, why);
   return HT_EIO;
 }
 
@@ -216,12 +367,12 @@ static int transact(mb_io* m, const uint8_t* pdu, size_t pn, uint8_t* rsp, size_
      * a new connection */
     modbus_close(m->ctx);
     if (mb_connect(m) == 0) {
-      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->timeout_s);
+      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s", what, m->cur_timeout_s);
     } else {
       const int ce = errno;
       link_lost(m);
-      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s; reconnecting to %s:%d failed: %s",
-               what, m->timeout_s, m->host, m->port, modbus_strerror(ce));
+      snprintf(m->err, sizeof m->err, "%s timed out after %.3f s; reconnecting to %s failed: %s",
+               what, m->cur_timeout_s, m->peer, modbus_strerror(ce));
     }
     return HT_EIO;
   }
@@ -399,6 +550,87 @@ static int mb_write(void* content, double t_s, const ht_actuators* a) {
   return 0;
 }
 
+/* FC03 of the command block: the registers of every command signal must read
+ * back as written (seq is left out: a PLC may keep its own). */
+static int read_back(mb_io* m, char* why, size_t n) {
+  const int lo = m->cmd_lo, cnt = m->cmd_hi - m->cmd_lo;
+  if (cnt <= 0) return 0;
+  uint8_t pdu[5], rsp[MODBUS_MAX_PDU_LENGTH];
+  pdu[0] = 0x03;
+  put16(pdu + 1, (unsigned)lo);
+  put16(pdu + 3, (unsigned)cnt);
+  if (transact(m, pdu, 5, rsp, 2 + 2 * (size_t)cnt, "reading the commands back")) {
+    snprintf(why, n, "%s", m->err);
+    return -1;
+  }
+  for (int sig = HT_RC_U_FAN; sig <= HT_RC_DUTY_PUMP; ++sig) {
+    const ht_reg_entry* e = &m->map.e[sig];
+    if (!e->present) continue;
+    const int w = e->type >= HT_REG_U32 ? 2 : 1;
+    for (int j = 0; j < w; ++j) {
+      const int ad = e->addr + j;
+      const unsigned got = get16(rsp + 2 + 2 * (ad - lo));
+      if (got != m->hold[ad]) {
+        snprintf(why, n, "holding register %d (%s) reads back %u, written %u", ad, ht_reg_signal_name(sig),
+                 got, (unsigned)m->hold[ad]);
+        return -1;
+      }
+    }
+  }
+  return 0;
+}
+
+/* Writes a and confirms it (ht_io_write_confirmed): at most two attempts,
+ * the second on a new connection, each transaction (and connect) within what
+ * is left of budget. */
+static int mb_confirm(mb_io* m, double t, const ht_actuators* a, double budget, char* why, size_t n) {
+  const double t_end = mono_s() + budget;
+  char msg[2][512] = {"", ""};
+  int ok = 0, tries = 0;
+  for (int attempt = 0; attempt < 2 && !ok; ++attempt) {
+    double left = t_end - mono_s();
+    if (left < 2e-3) break;
+    ++tries;
+    set_timeout(m, fmin(m->timeout_s, left));
+    if (attempt > 0 && !m->link_down) link_lost(m); /* the retry on a new connection */
+    if (m->link_down && mb_connect(m) != 0) {
+      snprintf(msg[attempt], sizeof msg[attempt], "cannot connect to %s: %s", m->peer, modbus_strerror(errno));
+      link_lost(m);
+      continue;
+    }
+    m->link_down = 0;
+    if (mb_write(m, t, a) != 0) {
+      snprintf(msg[attempt], sizeof msg[attempt], "%s", m->err);
+      continue;
+    }
+    left = t_end - mono_s();
+    if (left < 2e-3) {
+      snprintf(msg[attempt], sizeof msg[attempt], "no time left to read the commands back");
+      continue;
+    }
+    set_timeout(m, fmin(m->timeout_s, left));
+    if (read_back(m, msg[attempt], sizeof msg[attempt]) != 0) continue;
+    ok = 1;
+  }
+  set_timeout(m, m->timeout_s);
+  if (ok) {
+    m->backoff_s = m->backoff_min_s;
+    if (why && n) why[0] = '\0';
+    return HT_WRITE_READ_BACK;
+  }
+  if (!m->link_down) link_lost(m); /* nothing on this connection can be trusted */
+  if (why && n) {
+    if (tries == 0)
+      snprintf(why, n, "no time left within %.3f s", budget);
+    else if (tries == 1)
+      snprintf(why, n, "%s (no time left for a retry within %.3f s)", msg[0], budget);
+    else
+      snprintf(why, n, "%s; retried on a new connection: %s (within %.3f s)", msg[0], msg[1], budget);
+  }
+  snprintf(m->err, sizeof m->err, "%s", why && n ? why : "the write was not confirmed");
+  return HT_WRITE_NOT_CONFIRMED;
+}
+
 static int mb_now(void* content, double* t) {
   const mb_io* m = content;
   *t = mono_s() - m->t0_s;
@@ -444,12 +676,19 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   mb_io* m = calloc(1, sizeof *m);
   if (!m) return HT_ENOMEM;
   m->t_bench_last = NAN;
-  if (parse_hostport(hostport, m->host, sizeof m->host, &m->port)) {
-    snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT or "
-                     "modbus-tcp://[IPV6]:PORT with a port 1-65535", hostport);
+  ht_net_addr na;
+  char perr[400];
+  if (ht_net_addr_parse(hostport, 0, &na, perr, sizeof perr)) {
+    snprintf(err, n, "io 'modbus-tcp://%s': %s", hostport, perr);
     free(m);
     return HT_EINVAL;
   }
+  /* the address used: a numeric one normalized (an IPv4-mapped address as
+   * the IPv4 address it maps), so libmodbus's getaddrinfo cannot read it
+   * another way */
+  snprintf(m->host, sizeof m->host, "%s", na.host);
+  m->port = na.port;
+  m->v6 = na.family == 6;
   snprintf(m->port_s, sizeof m->port_s, "%d", m->port);
   if (o->map)
     m->map = *o->map;
@@ -508,12 +747,12 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     return HT_ENOMEM;
   }
   /* the whole answer within timeout_s (no separate per-byte timeout) */
-  const double to = m->timeout_s;
-  modbus_set_response_timeout(m->ctx, (uint32_t)to, (uint32_t)((to - floor(to)) * 1e6));
-  modbus_set_byte_timeout(m->ctx, 0, 0);
+  snprintf(m->peer, sizeof m->peer, m->v6 ? "[%s]:%d" : "%s:%d", m->host, m->port);
+  set_timeout(m, m->timeout_s);
   modbus_set_error_recovery(m->ctx, MODBUS_ERROR_RECOVERY_NONE);
   if (mb_connect(m) != 0) {
-    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect: %s", hostport, modbus_strerror(errno));
+    snprintf(err, n, "io 'modbus-tcp://%s': cannot connect to %s: %s", hostport, m->peer,
+             modbus_strerror(errno));
     mb_close(m);
     return HT_EIO;
   }
@@ -528,11 +767,10 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
 static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   (void)o;
   (void)io;
-  char host[128];
-  int port = 0;
-  if (parse_hostport(hostport, host, sizeof host, &port)) {
-    snprintf(err, n, "io 'modbus-tcp://%s': expected modbus-tcp://HOST:PORT or "
-                     "modbus-tcp://[IPV6]:PORT with a port 1-65535", hostport);
+  ht_net_addr na;
+  char perr[400];
+  if (ht_net_addr_parse(hostport, 0, &na, perr, sizeof perr)) {
+    snprintf(err, n, "io 'modbus-tcp://%s': %s", hostport, perr);
     return HT_EINVAL;
   }
   snprintf(err, n, "io 'modbus-tcp://%s': this build has no libmodbus (the Modbus backend is not built)",
@@ -554,6 +792,40 @@ int ht_io_open(const char* uri, const ht_io_options* o, ht_io* io, char* err, si
   }
   snprintf(err, n, "io '%s': expected modbus-tcp://HOST:PORT or replay:FILE.csv", uri);
   return HT_EINVAL;
+}
+
+int ht_io_write_confirmed(ht_io* io, double t_s, const ht_actuators* a, double budget_s, char* why,
+                          size_t n) {
+  if (why && n) why[0] = '\0';
+  if (!io || !io->ops || !io->ops->write_actuators || !a) {
+    if (why && n) snprintf(why, n, "no backend to write to");
+    return HT_WRITE_NOT_CONFIRMED;
+  }
+#ifdef HT_HAVE_MODBUS
+  if (io->ops == &k_mb_ops) {
+    mb_io* m = io->content;
+    return mb_confirm(m, t_s, a, budget_s > 0 ? budget_s : 6.0 * m->timeout_s, why, n);
+  }
+#endif
+  if (ht_io_link_down(io)) {
+    if (why && n) snprintf(why, n, "the link is down: %s", ht_io_errmsg(io));
+    return HT_WRITE_NOT_CONFIRMED;
+  }
+  if (io->ops->write_actuators(io->content, t_s, a) < 0) {
+    const char* e = ht_io_errmsg(io);
+    if (why && n) snprintf(why, n, "%s", *e ? e : "the write failed");
+    return HT_WRITE_NOT_CONFIRMED;
+  }
+  if (why && n) snprintf(why, n, "written; this backend cannot read it back");
+  return HT_WRITE_ACKED;
+}
+
+double ht_io_timeout_s(const ht_io* io) {
+#ifdef HT_HAVE_MODBUS
+  if (io && io->ops == &k_mb_ops) return ((const mb_io*)io->content)->timeout_s;
+#endif
+  (void)io;
+  return 0.0;
 }
 
 void ht_io_close(ht_io* io) {

@@ -512,38 +512,25 @@ static void addr_text(const struct sockaddr* sa, socklen_t sl, char* out, size_t
   snprintf(out, n, sa->sa_family == AF_INET6 ? "[%s]:%s" : "%s:%s", h, p);
 }
 
-/* A host given as digits and dots must be a dotted-decimal IPv4 address
- * (inet_aton would read 0127.0.0.1 as octal, 127.1 as 127.0.0.1). */
-static int numeric_but_not_dotted_quad(const char* h) {
-  if (!*h || strspn(h, "0123456789.") != strlen(h)) return 0;
-  struct in_addr a;
-  if (inet_pton(AF_INET, h, &a) != 1) return 1;
-  for (const char* p = h; *p; ++p) /* inet_pton refuses leading zeros on glibc; make sure */
-    if (*p == '0' && (p == h || p[-1] == '.') && p[1] >= '0' && p[1] <= '9') return 1;
-  return 0;
-}
-
 /* Resolves and binds; fills fds (nfd) and the text of what was bound. */
 static int listen_all(const ht_vbench_options* o, int* fds, int* nfd, char* bound, size_t bn,
                       char* err, size_t n) {
   const char* host0 = o->host && *o->host ? o->host : "127.0.0.1";
-  char host[256];
-  snprintf(host, sizeof host, "%s", host0);
-  const size_t hl = strlen(host);
-  if (hl >= 2 && host[0] == '[' && host[hl - 1] == ']') {
-    memmove(host, host + 1, hl - 2);
-    host[hl - 2] = '\0';
-  }
   const int port = o->port > 0 ? o->port : 1502;
   if (port > 65535) {
     snprintf(err, n, "virtual bench: port %d: expected 1-65535", port);
     return HT_EINVAL;
   }
-  if (numeric_but_not_dotted_quad(host)) {
-    snprintf(err, n, "virtual bench: listen address '%s': expected a dotted-decimal IPv4 address "
-                     "without leading zeros (e.g. 127.0.0.1), an IPv6 address or a host name", host0);
+  /* the one address parser of --io and --listen (io_modbus.c): dotted
+   * decimal only, IPv6 in brackets, an IPv4-mapped address as IPv4 */
+  char spec[300], perr[400];
+  snprintf(spec, sizeof spec, host0[0] != '[' && strchr(host0, ':') ? "[%s]:%d" : "%s:%d", host0, port);
+  ht_net_addr na;
+  if (ht_net_addr_parse(spec, 0, &na, perr, sizeof perr)) {
+    snprintf(err, n, "virtual bench: listen address %s", perr);
     return HT_EINVAL;
   }
+  const char* host = na.host;
   char ps[16];
   snprintf(ps, sizeof ps, "%d", port);
   struct addrinfo hints, *res = NULL;
