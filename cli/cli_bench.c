@@ -101,9 +101,13 @@ static const char k_bench_about[] =
     "Runs the scenario's controller (the PID that 'run' simulates) against a bench:\n"
     "reads the sensors, writes the commands, logs every period.\n";
 static const char k_bench_epilog[] =
-    "Faults (timeout, lost link, sensor out of range) write the safe state (fan and\n"
-    "pump 10 V, heaters off) in the same period and hold it.  SIGINT/SIGTERM stop\n"
-    "with the safe state written; SIGUSR1 prints the jitter report.\n"
+    "Faults (timeout, malformed answer, lost link, sensor out of range, the loop\n"
+    "--give-up seconds behind its schedule) write the safe state (fan and pump 10 V,\n"
+    "heaters off) in the same period, confirm it (read back; one retry on a new\n"
+    "connection, within 6 x --timeout) and hold it; a safe state that cannot be\n"
+    "confirmed ends the run at once and is reported as NOT confirmed.  Every\n"
+    "--timeout bounds a whole answer (not each byte).  SIGINT/SIGTERM stop with\n"
+    "the safe state written and confirmed; SIGUSR1 prints the jitter report.\n"
     "\n"
     "examples:\n"
     "  hydrotherm bench examples/thesis/test01.yaml --io modbus-tcp://127.0.0.1:1502 --out log.csv\n"
@@ -130,9 +134,10 @@ int cli_bench(int argc, char** argv) {
       {.name = "--duration", .kind = CLI_NUM, .target = &o.duration_s, .arg = "S", .lo = 1e-6,
        .hi = 1e9, .help = "controller time to run (default: the scenario's duration_s)"},
       {.name = "--timeout", .kind = CLI_NUM, .target = &io_opt.timeout_s, .arg = "S", .lo = 1e-4,
-       .hi = 60, .help = "Modbus response timeout [s] (default: 0.5)"},
+       .hi = 60, .help = "Modbus response timeout [s], for the whole answer (default: 0.5)"},
       {.name = "--give-up", .kind = CLI_NUM, .target = &o.give_up_s, .arg = "S", .lo = 1e-3,
-       .hi = 1e6, .help = "end the run when the link stays down this long [s] (default: 5)"},
+       .hi = 1e6, .help = "end the run when the link stays down, the reads fail or the loop runs behind "
+               "its schedule this long [s] (default: 5)"},
       {.name = "--rt-priority", .kind = CLI_INT, .target = &o.rt_priority, .arg = "N", .lo = 1,
        .hi = 99, .help = "ask for SCHED_FIFO priority N (1-99)"},
       {.name = "--mlock", .kind = CLI_FLAG, .target = &o.lock_memory,
@@ -212,19 +217,34 @@ int cli_bench(int argc, char** argv) {
     return CLI_BADINPUT;
   }
   ht_bench_report(stdout, &r);
+  /* what is said about the safe state is what was established: written and
+   * read back, written (a replay cannot read back), or NOT confirmed */
+  const char* kept_in = out ? ", log kept in " : "";
+  const char* kept = out ? out : "";
+  char safe[512];
+  if (r.safe_confirmed == HT_WRITE_NOT_CONFIRMED)
+    snprintf(safe, sizeof safe, "safe state NOT confirmed: %s", r.safe_note);
+  else
+    snprintf(safe, sizeof safe, "safe state %s", r.safe_confirmed == HT_WRITE_READ_BACK
+                                                     ? "written and confirmed (read back)"
+                                                     : "written (replay: nothing to read back)");
   switch (r.end) {
-  case HT_BENCH_END_DONE: return CLI_OK;
+  case HT_BENCH_END_DONE:
+    if (r.safe_confirmed != HT_WRITE_NOT_CONFIRMED) return CLI_OK;
+    cli_error("bench: done after %ld periods, but the %s%s%s", r.periods, safe, kept_in, kept);
+    return CLI_FAILED;
   case HT_BENCH_END_STOPPED:
-    cli_error("bench: interrupted after %ld periods; safe state written%s%s", r.periods,
-              out ? ", log kept in " : "", out ? out : "");
+    cli_error("bench: interrupted after %ld periods; %s%s%s", r.periods, safe, kept_in, kept);
     return CLI_FAILED;
   case HT_BENCH_END_LOST:
-    cli_error("bench: lost the bench at t = %.3f s: %s; safe state held%s%s", r.t_fault_s, r.fault,
-              out ? ", log kept in " : "", out ? out : "");
+    if (r.t_fault_s >= 0)
+      cli_error("bench: lost the bench at t = %.3f s: %s; %s%s%s", r.t_fault_s, r.fault, safe, kept_in, kept);
+    else
+      cli_error("bench: lost the bench after %ld periods; %s%s%s", r.periods, safe, kept_in, kept);
     return CLI_FAILED;
   default:
-    cli_error("bench: fault at t = %.3f s: %s; safe state written and held to the end", r.t_fault_s,
-              r.fault);
+    cli_error("bench: fault at t = %.3f s: %s; %s%s%s", r.t_fault_s, r.fault, safe,
+              r.safe_confirmed == HT_WRITE_NOT_CONFIRMED ? "" : ", held to the end", "");
     return CLI_FAILED;
   }
 }

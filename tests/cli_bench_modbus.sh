@@ -182,7 +182,7 @@ wait_pid "$CE" 5
 kill "$VB_PID"
 [ "$RC" -eq 1 ] || fail "(e) bench exited $RC after SIGTERM, expected 1"
 grep -q 'interrupted' "$T/e.cerr" || fail "(e) no interrupted line"
-grep -q '^# end: stopped .* safe state written$' "$T/e.csv" || fail "(e) the log does not record the safe stop"
+grep -q '^# end: stopped .* safe state written and confirmed (read back)$' "$T/e.csv" || fail "(e) the log does not record the safe stop"
 check_parseable "$T/e.csv"
 
 # ---- (f) a map that would write outside a range is refused at start

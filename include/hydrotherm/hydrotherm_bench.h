@@ -200,7 +200,9 @@ typedef struct ht_bench_options {
   int lockstep;           /* 1: one period per step request, no wall pacing   */
   int rt_priority;        /* > 0: ask for SCHED_FIFO at this priority         */
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
-  double give_up_s;       /* end the run after the link is down this long (0: 5 s) */
+  double give_up_s;       /* end the run after the link is down, the reads fail, or
+                             the loop runs behind its wall-clock schedule this
+                             long (0: 5 s)                                     */
   ht_actuators safe;      /* the safe state (default fan, pump 10 V, heaters off) */
   FILE* log;              /* per-period CSV log, flushed every period (borrowed, may be NULL) */
   FILE* msg;              /* fault and report lines (borrowed, may be NULL)   */
@@ -241,6 +243,10 @@ typedef struct ht_bench_result {
   int rt_granted;         /* SCHED_FIFO was granted                           */
   int mlock_granted;      /* mlockall succeeded                               */
   long events;            /* output changes of the law between samples (PWM edges) */
+  int safe_confirmed;     /* the safe state at the end of the run: HT_WRITE_READ_BACK
+                             (written, read back), HT_WRITE_ACKED (written; the
+                             backend cannot read back) or HT_WRITE_NOT_CONFIRMED */
+  char safe_note[384];    /* why it is not confirmed ("" when it is)           */
 } ht_bench_result;
 
 /* The scenario's control law (the object `run` simulates: PID, PID duty through
@@ -250,8 +256,12 @@ int ht_bench_controller_create(const ht_config* c, ht_controller* out);
 
 /* Runs a controller (o->controller, or the configuration's: the same object
  * `run` simulates) against io.  Faults (a failed read or write, a sensor out of range, a link
- * down) write o->safe within the same period and latch it; they are logged
- * with time and reason.  Returns HT_OK when the loop ran (see r->end), or a
+ * down, the loop give_up_s behind its schedule) write o->safe within the same
+ * period and confirm it (ht_io_write_confirmed: read back, one retry on a new
+ * connection, within six response timeouts), then hold it; they are logged
+ * with time and reason.  A safe state that cannot be confirmed ends the run
+ * at once (r->safe_confirmed = HT_WRITE_NOT_CONFIRMED, r->safe_note says why).
+ * Every run ends with the safe state written and confirmed the same way.  Returns HT_OK when the loop ran (see r->end), or a
  * negative code with err filled when it could not start. */
 int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* o, ht_bench_result* r,
                  char* err, size_t errlen);

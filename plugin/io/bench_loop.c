@@ -99,13 +99,34 @@ void ht_bench_report(FILE* f, const ht_bench_result* r) {
 
 static void log_fault(const ht_bench_options* o, double t, const char* why, const ht_actuators* s) {
   if (o->log) {
-    fprintf(o->log, "# fault at t_s=%.6f: %s; safe state: u_fan_V=%g u_pump_V=%g Q_in_W=%g\n", t, why,
-            s->u_fan_V, s->u_pump_V, s->Q_heater_W);
+    fprintf(o->log, "# fault at t_s=%.6f: %s; writing the safe state: u_fan_V=%g u_pump_V=%g Q_in_W=%g\n", t,
+            why, s->u_fan_V, s->u_pump_V, s->Q_heater_W);
     fflush(o->log);
   }
   if (o->msg) {
-    fprintf(o->msg, "hydrotherm: bench: t = %.3f s: fault: %s: safe state (fan %g V, pump %g V, heaters %g W)\n",
+    fprintf(o->msg, "hydrotherm: bench: t = %.3f s: fault: %s: writing the safe state (fan %g V, pump %g V, heaters %g W)\n",
             t, why, s->u_fan_V, s->u_pump_V, s->Q_heater_W);
+    fflush(o->msg);
+  }
+}
+
+/* What a confirmation established, in the words of the log and the CLI. */
+static const char* safe_words(int c) {
+  return c == HT_WRITE_READ_BACK ? "written and confirmed (read back)"
+         : c == HT_WRITE_ACKED   ? "written (this backend cannot read it back)"
+                                 : "NOT confirmed";
+}
+
+static void log_safe(const ht_bench_options* o, double t, int c, const char* why) {
+  if (o->log) {
+    if (c == HT_WRITE_NOT_CONFIRMED)
+      fprintf(o->log, "# safe state NOT confirmed at t_s=%.6f: %s\n", t, why);
+    else
+      fprintf(o->log, "# safe state %s at t_s=%.6f\n", safe_words(c), t);
+    fflush(o->log);
+  }
+  if (o->msg && c == HT_WRITE_NOT_CONFIRMED) {
+    fprintf(o->msg, "hydrotherm: bench: t = %.3f s: safe state NOT confirmed: %s\n", t, why);
     fflush(o->msg);
   }
 }
@@ -167,12 +188,6 @@ static int law_events(loop* L, double t_until, ht_io* io, const ht_bench_options
     if (o->stop && *o->stop) break;
   }
   return n;
-}
-
-static int safe_write(ht_io* io, double t, const ht_actuators* safe, double u_full_V) {
-  ht_actuators a = *safe;
-  ht_actuators_clamp(&a, u_full_V);
-  return ht_io_link_down(io) ? HT_EIO : io->ops->write_actuators(io->content, t, &a);
 }
 
 int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_bench_result* r,
@@ -249,6 +264,14 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   }
 
   int faulted = 0;
+  int safe_held = 0;        /* the safe state has been confirmed since the fault */
+  int unconfirmed = 0;      /* the run ends: the safe state could not be confirmed */
+  /* a confirmation: two attempts of a connect, a write and a read-back, each
+   * within the response timeout (0: the backend's own) */
+  const double T_io = ht_io_timeout_s(io);
+  const double confirm_budget = T_io > 0 ? 6.0 * T_io : 0.0;
+  char cwhy[384];
+  r->safe_confirmed = HT_WRITE_NOT_CONFIRMED;
   /* give-up clocks run on the monotonic wall clock: a period whose reads time
    * out lasts longer than h, so controller time would understate the outage */
   double down_since = -1;
@@ -315,6 +338,19 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
                    step0 + k);
       }
     }
+    /* a bench (or link) too slow for the period: the loop falls behind its
+     * wall-clock schedule; give_up_s behind ends the run (a fault first) */
+    int too_slow = 0;
+    if (!opt->lockstep) {
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      const double behind = ts_s(&now) - ts_s(&start) - t;
+      if (behind > give_up) {
+        too_slow = 1;
+        if (!why[0])
+          snprintf(why, sizeof why, "the loop is %.3f s behind its schedule at period %ld (the bench or the link is too slow for period_s %g)",
+                   behind, k, h);
+      }
+    }
     if (!why[0] && opt->overrun_limit > 0 && overran >= opt->overrun_limit)
       snprintf(why, sizeof why, "%ld periods in a row overran their deadline (the bench or the link is too slow for period_s %g)",
                overran, h);
@@ -342,24 +378,47 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       log_fault(opt, t, r->fault, &opt->safe);
     }
     ht_actuators out = L.act;
-    if (faulted) {
-      out = opt->safe;
-      ht_actuators_clamp(&out, L.u_full_V);
-    }
     if (opt->lockstep && io->ops->request_step) io->ops->request_step(io->content);
-    if (!st.link_down && io->ops->write_actuators(io->content, t, &out) < 0 && !faulted) {
+    if (!faulted && (st.link_down || io->ops->write_actuators(io->content, t, &out) < 0)) {
       faulted = 1;
       r->t_fault_s = t;
       ht_io_get_status(io, &st);
       snprintf(r->fault, sizeof r->fault, "%s", *st.errmsg ? st.errmsg : "command write failed");
       log_fault(opt, t, r->fault, &opt->safe);
+    }
+    if (faulted) {
       out = opt->safe;
       ht_actuators_clamp(&out, L.u_full_V);
-      safe_write(io, t, &opt->safe, L.u_full_V);
+      /* the safe state is confirmed once (written, read back); held by a
+       * write every period; a hold write that fails is confirmed again (on a
+       * new connection) */
+      int confirm = !safe_held;
+      if (safe_held && (ht_io_link_down(io) || io->ops->write_actuators(io->content, t, &out) < 0)) confirm = 1;
+      if (confirm) {
+        const int cres = ht_io_write_confirmed(io, t, &out, confirm_budget, cwhy, sizeof cwhy);
+        if (!safe_held || cres == HT_WRITE_NOT_CONFIRMED) log_safe(opt, t, cres, cwhy);
+        r->safe_confirmed = cres;
+        if (cres == HT_WRITE_NOT_CONFIRMED) {
+          snprintf(r->safe_note, sizeof r->safe_note, "%s", cwhy);
+          unconfirmed = 1;
+        } else {
+          safe_held = 1;
+        }
+      }
     }
     if (Lg) {
       log_row(Lg, t, T_ref, &s, &out, faulted, late);
       fflush(Lg);
+    }
+    if (unconfirmed) { /* nothing more this run can do for the bench */
+      r->end = HT_BENCH_END_LOST;
+      ++k;
+      break;
+    }
+    if (too_slow) {
+      r->end = HT_BENCH_END_LOST;
+      ++k;
+      break;
     }
     if (ht_io_link_down(io)) {
       if (down_since < 0) down_since = ht_monotonic_s();
@@ -393,12 +452,18 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   }
   r->periods = k;
   if (r->end == HT_BENCH_END_DONE && faulted) r->end = HT_BENCH_END_FAULT;
-  /* leave the bench in its safe state, whatever the end */
-  safe_write(io, (double)k * h, &opt->safe, L.u_full_V);
+  /* leave the bench in its safe state, whatever the end (unless that is
+   * what just failed): written and confirmed */
+  if (!unconfirmed) {
+    ht_actuators a = opt->safe;
+    ht_actuators_clamp(&a, L.u_full_V);
+    r->safe_confirmed = ht_io_write_confirmed(io, (double)k * h, &a, confirm_budget, cwhy, sizeof cwhy);
+    snprintf(r->safe_note, sizeof r->safe_note, "%s", r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? cwhy : "");
+  }
   if (Lg) {
     const char* how[] = {"done", "stopped", "fault", "lost the bench"};
-    fprintf(Lg, "# end: %s after %ld periods; safe state written%s\n", how[r->end], k,
-            ht_io_link_down(io) ? " (link down: not confirmed)" : "");
+    fprintf(Lg, "# end: %s after %ld periods; safe state %s%s%s\n", how[r->end], k, safe_words(r->safe_confirmed),
+            r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? ": " : "", r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? r->safe_note : "");
     fflush(Lg);
   }
   fill_stats(&j, r);
