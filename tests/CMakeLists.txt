@@ -91,3 +91,8 @@ if(TARGET test_linear AND MATIO_FOUND)
   target_link_libraries(test_linear PRIVATE PkgConfig::MATIO)
   target_compile_definitions(test_linear PRIVATE HT_HAVE_MATIO=1)
 endif()
+# test_bench_hostile runs `hydrotherm bench` against a hostile Modbus/TCP bench
+# of its own (raw sockets): nothing to run without libmodbus.
+if(TARGET test_bench_hostile AND NOT MODBUS_FOUND)
+  set_tests_properties(test_bench_hostile PROPERTIES DISABLED TRUE)
+endif()
