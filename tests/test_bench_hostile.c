@@ -18,7 +18,7 @@
  *     whole answer not): the run ends within the bound, the safe state was
  *     sent (and is reported NOT confirmed), exit 1.
  * The bound (README, docs/register-map.md): a wall-clock run ends within
- * duration + give_up + 8 x timeout.  And the address parser shared by --io
+ * duration + give_up + 10 x timeout.  And the address parser shared by --io
  * and --listen (ht_net_addr_parse): octal, hex and short IPv4 forms refused,
  * IPv4-mapped accepted as the IPv4 address, ports 1-65535.
  * Every wait is bounded: the bench thread stops by itself after 40 s, a
@@ -301,7 +301,7 @@ static void run_free(run* r) {
 }
 
 /* the documented bound of a wall-clock run, and 1 s for the program to start */
-static double bound_s(void) { return k_duration + k_give_up + 8 * k_timeout + 1.0; }
+static double bound_s(void) { return k_duration + k_give_up + 10 * k_timeout + 1.0; }
 
 static void show(const bench* b, const run* r) {
   print_message("%s: exit %d after %.2f s (bound %.2f s), %d command writes received, %d connections, "

@@ -15,10 +15,16 @@
  * it at its own time, so the commands at every sample equal the simulation's).
  *
  * A fault (read or write failure, a sensor out of range, the bench out of
- * step, overrun_limit periods in a row that overran their deadline) latches
- * the safe state from the same period on; a link that stays down, or a bench
- * that stays connected but answers no read, longer than give_up_s (at once in
- * lock-step) ends the run.  All memory (jitter histogram, the law's state,
+ * step, overrun_limit periods in a row that overran their deadline, the loop
+ * give_up_s behind its wall-clock schedule) latches the safe state from the
+ * same period on.  The safe state is confirmed (ht_io_write_confirmed: written,
+ * read back, one retry on a new connection, within six response timeouts),
+ * then written every period and confirmed again when such a write fails; one
+ * that cannot be confirmed ends the run at once and r->safe_confirmed says so.
+ * A link that stays down, or a bench that stays connected but answers no read,
+ * longer than give_up_s (at once in lock-step), or the loop give_up_s behind
+ * its schedule, ends the run; every end confirms the safe state (unless the
+ * last period just did).  All memory (jitter histogram, the law's state,
  * stdio buffer via the header) is taken before the loop.
  */
 #define _GNU_SOURCE
@@ -271,6 +277,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   const double T_io = ht_io_timeout_s(io);
   const double confirm_budget = T_io > 0 ? 6.0 * T_io : 0.0;
   char cwhy[384];
+  long confirmed_k = -1;    /* the period of the last confirmation */
   r->safe_confirmed = HT_WRITE_NOT_CONFIRMED;
   /* give-up clocks run on the monotonic wall clock: a period whose reads time
    * out lasts longer than h, so controller time would understate the outage */
@@ -398,6 +405,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
         const int cres = ht_io_write_confirmed(io, t, &out, confirm_budget, cwhy, sizeof cwhy);
         if (!safe_held || cres == HT_WRITE_NOT_CONFIRMED) log_safe(opt, t, cres, cwhy);
         r->safe_confirmed = cres;
+        confirmed_k = k;
         if (cres == HT_WRITE_NOT_CONFIRMED) {
           snprintf(r->safe_note, sizeof r->safe_note, "%s", cwhy);
           unconfirmed = 1;
@@ -454,7 +462,9 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   if (r->end == HT_BENCH_END_DONE && faulted) r->end = HT_BENCH_END_FAULT;
   /* leave the bench in its safe state, whatever the end (unless that is
    * what just failed): written and confirmed */
-  if (!unconfirmed) {
+  if (!unconfirmed && !(confirmed_k == k - 1 && r->safe_confirmed != HT_WRITE_NOT_CONFIRMED)) {
+    /* (a confirmation in the last period stands: the end is not delayed by
+     * a second one) */
     ht_actuators a = opt->safe;
     ht_actuators_clamp(&a, L.u_full_V);
     r->safe_confirmed = ht_io_write_confirmed(io, (double)k * h, &a, confirm_budget, cwhy, sizeof cwhy);

@@ -21,8 +21,14 @@
  * transaction id 0, so a late answer on the old connection could not be told
  * from the next one), and the link stays up if that succeeds.  A lost link is
  * retried by the next read with a delay that doubles from backoff_min_s to
- * backoff_max_s.  The host is resolved with getaddrinfo at open (names,
- * [IPv6]); a name that does not resolve is bad input.  A bench whose status
+ * backoff_max_s.  The response timeout covers a whole answer (libmodbus waits
+ * for the rest of it within what is left; no byte timeout); sends and
+ * connects are bounded by it too.  ht_io_write_confirmed writes a command set
+ * and reads the command block back (FC03), with one retry on a new connection,
+ * within a time budget: how the bench loop confirms its safe state.  The
+ * address goes through ht_net_addr_parse (below: dotted-decimal IPv4 only,
+ * [IPv6], IPv4-mapped used as IPv4); a host name is resolved with getaddrinfo
+ * at open, and one that does not resolve is bad input.  A bench whose status
  * says its watchdog has tripped is reset at the first read of a run (a trip
  * left by an earlier controller) and is a fault after that.
  */
