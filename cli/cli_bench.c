@@ -177,12 +177,21 @@ int cli_bench(int argc, char** argv) {
     ht_config_free(&c);
     return rc == HT_EIO ? CLI_FAILED : CLI_BADINPUT;
   }
+  /* the log is written under its own name as the run goes (an operator
+   * reads it while it grows; a kill keeps it); the files module's checks
+   * refuse the scenario, the overlay, the replay log, the map, a directory,
+   * a dangling symlink and another extension */
   FILE* log = NULL;
-  if (out && !(log = fopen(out, "w"))) {
-    cli_error("bench: cannot create '%s'", out);
-    ht_io_close(&io);
-    ht_config_free(&c);
-    return CLI_BADINPUT;
+  cli_file lf = {0};
+  if (out) {
+    char ferr[1024];
+    if (ht_outfile_open(&lf, out, "--out", "csv", HT_OUT_STREAM | HT_OUT_IN_PLACE, ferr, sizeof ferr) != HT_OK) {
+      cli_error("bench: %s", ferr);
+      ht_io_close(&io);
+      ht_config_free(&c);
+      return CLI_BADINPUT;
+    }
+    log = lf.f;
   }
   o.log = log;
   /* fault events go to the log's '#' lines; stderr gets the one summary line
@@ -201,7 +210,7 @@ int cli_bench(int argc, char** argv) {
     if (rc) {
       cli_error("bench: %s", err);
       ht_io_close(&io);
-      if (log) fclose(log);
+      if (log) ht_outfile_abort(&lf);
       ht_config_free(&c);
       return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
     }
@@ -210,7 +219,20 @@ int cli_bench(int argc, char** argv) {
   rc = ht_bench_run(c, &io, &o, &r, err, sizeof err);
   ht_controller_free(&law);
   ht_io_close(&io);
-  if (log) fclose(log);
+  int log_bad = 0;
+  if (log) {
+    char ferr[1024];
+    if (rc == HT_OK && r.log_errno) {
+      cli_error("bench: writing the log '%s' failed: %s: it keeps its header and %ld complete "
+                "period rows (cut back to its last complete line)",
+                out, strerror(r.log_errno), r.log_rows);
+      log_bad = 1;
+    }
+    if (ht_outfile_commit(&lf, ferr, sizeof ferr) != HT_OK && !log_bad) {
+      cli_error("bench: %s", ferr);
+      log_bad = 1;
+    }
+  }
   ht_config_free(&c);
   if (rc) {
     cli_error("bench: %s", err);
@@ -230,7 +252,7 @@ int cli_bench(int argc, char** argv) {
                                                      : "written (replay: nothing to read back)");
   switch (r.end) {
   case HT_BENCH_END_DONE:
-    if (r.safe_confirmed != HT_WRITE_NOT_CONFIRMED) return CLI_OK;
+    if (r.safe_confirmed != HT_WRITE_NOT_CONFIRMED) return log_bad ? CLI_FAILED : CLI_OK;
     cli_error("bench: done after %ld periods, but the %s%s%s", r.periods, safe, kept_in, kept);
     return CLI_FAILED;
   case HT_BENCH_END_STOPPED:

@@ -39,7 +39,7 @@ int cli_file_open(cli_file* a, const char* path) { return cli_file_open_as(a, pa
 
 int cli_file_open_as(cli_file* a, const char* path, const char* what, const char* exts) {
   char err[1024];
-  if (ht_outfile_open(a, path, what, exts, 1, err, sizeof err) != HT_OK) {
+  if (ht_outfile_open(a, path, what, exts, HT_OUT_STREAM, err, sizeof err) != HT_OK) {
     cli_error("%s", err);
     return -1;
   }

@@ -111,4 +111,45 @@ PIDS+=("$lp")
 : >"k.csv.tmp.$lp.abcdef"
 "$BIN" run --set duration_s=1 --out k.csv >/dev/null 2>&1 || fail "run with a live temp failed"
 [ -e "k.csv.tmp.$lp.abcdef" ] || fail "a running process's temporary file was removed"
+# the bench log (--out): written in place as it goes, under the same rules
+"$BIN" run --set duration_s=30 --out sim.csv >/dev/null 2>err || fail "run for the replay: $(cat err)"
+awk -F, -f "$SRC/tests/replay_sensors.awk" sim.csv >r.csv
+cp r.csv r.orig
+SCN="$SRC/examples/thesis/test01.yaml"
+refused "bench --out over the replay log" "is a replay log 'r.csv'" \
+  "$BIN" bench "$SCN" --io replay:r.csv --lockstep --out r.csv
+cmp -s r.csv r.orig || fail "the replay log was changed"
+cp "$SCN" sc.yaml
+cp sc.yaml sc.orig
+refused "bench --out over the scenario" "is a YAML scenario file 'sc.yaml'" \
+  "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out sc.yaml
+refused "bench --out over the --params overlay" "is a YAML parameter overlay 'ov.yaml'" \
+  "$BIN" bench sc.yaml --params ov.yaml --io replay:r.csv --lockstep --out ov.yaml
+cmp -s sc.yaml sc.orig || fail "the scenario was changed"
+cmp -s ov.yaml ov.orig || fail "the overlay was changed"
+ln -s nowhere/x.csv dangling.csv
+refused "bench --out a dangling symlink" "symlink to a missing file" \
+  "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out dangling.csv
+[ ! -e nowhere ] || fail "the dangling link's target directory was created"
+refused "bench --out log.txt" "expected a name ending in .csv" \
+  "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out log.txt
+
+# a log that hits a file size limit (as a full disk): exit 1, one line saying
+# how many rows are kept, and the file ends with its last complete row
+(ulimit -f 16; "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out full.csv >out 2>err)
+rc=$?
+echo "bench over ulimit -f 16: exit $rc: $(cat err)"
+[ "$rc" -eq 1 ] || fail "bench with a full log: exit $rc, expected 1"
+grep -q "writing the log 'full.csv' failed: File too large: it keeps its header and [0-9]* complete period rows" err ||
+  fail "the message does not say what the log keeps: $(cat err)"
+kept=$(sed -n 's/.*header and \([0-9]*\) complete period rows.*/\1/p' err)
+rows=$(grep -vc '^#' full.csv)
+rows=$((rows - 1)) # the column header
+[ "$rows" -eq "$kept" ] || fail "the log has $rows rows, the message says $kept"
+[ "$kept" -gt 10 ] || fail "only $kept rows kept"
+[ "$(tail -c 1 full.csv | od -An -c | tr -d ' ')" = '\n' ] || fail "the log ends mid-row"
+hdr=$(grep -v '^#' full.csv | head -1 | awk -F, '{print NF}')
+last=$(tail -1 full.csv | awk -F, '{print NF}')
+[ "$hdr" -eq "$last" ] || fail "the last row has $last fields, the header $hdr"
+[ "$(stat -c %s full.csv)" -le 16384 ] || fail "the log is larger than the limit"
 echo "1 passed, 0 failed"

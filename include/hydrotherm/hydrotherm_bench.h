@@ -247,6 +247,10 @@ typedef struct ht_bench_result {
                              (written, read back), HT_WRITE_ACKED (written; the
                              backend cannot read back) or HT_WRITE_NOT_CONFIRMED */
   char safe_note[384];    /* why it is not confirmed ("" when it is)           */
+  long log_rows;          /* period rows in the log (o->log)                  */
+  int log_errno;          /* a log write failed (errno; 0: none): the log was cut
+                             back to its last complete line and stopped there,
+                             the run went on                                  */
 } ht_bench_result;
 
 /* The scenario's control law (the object `run` simulates: PID, PID duty through

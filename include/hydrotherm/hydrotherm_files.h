@@ -80,22 +80,33 @@ void ht_input_forget_all(void);
 
 /*------------------------------------------------------------------ outputs */
 
-/* An output file written under a temporary name and renamed into place. */
+/* How ht_outfile_open writes (flags; 0: a regular file only, under a
+ * temporary name renamed into place at commit). */
+enum {
+  HT_OUT_STREAM = 1,  /* a FIFO or character device is written through       */
+  HT_OUT_IN_PLACE = 2 /* a regular file is written under its own name as it
+                         goes (a log read while it grows, kept by a kill):
+                         the same checks, no temporary file, no rename       */
+};
+
+/* An output file written under a temporary name and renamed into place (or,
+ * HT_OUT_IN_PLACE, under its own name). */
 typedef struct ht_outfile {
   FILE* f;             /* open on the temporary file (or the stream)       */
   int stream;          /* a FIFO or character device: written through      */
   int failed;          /* a write failed (ht_outfile_printf returns -1)    */
+  int in_place;        /* written under its own name (HT_OUT_IN_PLACE)     */
   char path[4096];     /* the file that is replaced (a symlink resolved)   */
   char tmp[4096 + 64]; /* the temporary name                               */
 } ht_outfile;
 
 /* Opens an output: ht_output_resolve's rules (no directory, no dangling link,
- * no input of this run; a FIFO or device only with allow_stream), then the
+ * no input of this run; a FIFO or device only with HT_OUT_STREAM in flags), then the
  * extension: exts is a space-separated list ("csv mat", "yaml yml") one of
  * which a regular file's name must end in (NULL: any).  `what` names the
  * option in messages ("--out").  HT_OK, or HT_EINVAL / HT_EFILE with err. */
 int ht_outfile_open(ht_outfile* o, const char* path, const char* what, const char* exts,
-                    int allow_stream, char* err, size_t errlen);
+                    int flags, char* err, size_t errlen);
 
 /* printf into the file; the first failed write sets o->failed.  0 or -1. */
 int ht_outfile_printf(ht_outfile* o, const char* fmt, ...) __attribute__((format(printf, 2, 3)));

@@ -417,8 +417,9 @@ int ht_outfile_check(const char* path, const char* what, const char* exts, int a
 }
 
 int ht_outfile_open(ht_outfile* o, const char* path, const char* what, const char* exts,
-                    int allow_stream, char* err, size_t errlen) {
+                    int flags, char* err, size_t errlen) {
   memset(o, 0, sizeof *o);
+  const int allow_stream = (flags & HT_OUT_STREAM) != 0;
   int rc = ht_outfile_check(path, what, exts, allow_stream, err, errlen);
   if (rc != HT_OK) return rc;
   char e[1024];
@@ -432,6 +433,17 @@ int ht_outfile_open(ht_outfile* o, const char* path, const char* what, const cha
     o->f = fd >= 0 ? fdopen(fd, "w") : NULL;
     if (!o->f) {
       ht_format_error(err, errlen, "cannot open '%s': %s", path, strerror(errno));
+      if (fd >= 0) close(fd);
+      return HT_EFILE;
+    }
+    return HT_OK;
+  }
+  if (flags & HT_OUT_IN_PLACE) {
+    o->in_place = 1;
+    const int fd = open(o->path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOCTTY, 0666);
+    o->f = fd >= 0 ? fdopen(fd, "w") : NULL;
+    if (!o->f) {
+      ht_format_error(err, errlen, "cannot create '%s': %s", path, strerror(errno));
       if (fd >= 0) close(fd);
       return HT_EFILE;
     }
@@ -475,6 +487,7 @@ int ht_outfile_commit(ht_outfile* o, char* err, size_t errlen) {
   const int e1 = errno;
   const int bad = ferror(o->f) || o->failed;
   int synced = 0;
+  const int direct = o->stream || o->in_place; /* nothing to rename */
   if (!o->stream && flushed == 0 && !bad) synced = fsync(fileno(o->f));
   const int e2 = errno;
   const int closed = fclose(o->f);
@@ -483,11 +496,11 @@ int ht_outfile_commit(ht_outfile* o, char* err, size_t errlen) {
   if (flushed != 0 || bad || synced != 0 || closed != 0) {
     const int e = flushed != 0 ? e1 : synced != 0 ? e2 : closed != 0 ? e3 : EIO;
     ht_format_error(err, errlen, "writing '%s' failed: %s%s", o->path, strerror(e ? e : EIO),
-                    o->stream ? "" : "; it is not written (an existing file is left as it was)");
-    if (!o->stream) unlink(o->tmp);
+                    direct ? "" : "; it is not written (an existing file is left as it was)");
+    if (!direct) unlink(o->tmp);
     return HT_EIO;
   }
-  if (!o->stream && rename(o->tmp, o->path) != 0) {
+  if (!direct && rename(o->tmp, o->path) != 0) {
     ht_format_error(err, errlen, "cannot rename '%s' to '%s': %s", o->tmp, o->path,
                     strerror(errno));
     unlink(o->tmp);
@@ -500,7 +513,7 @@ void ht_outfile_abort(ht_outfile* o) {
   if (!o || !o->f) return;
   fclose(o->f);
   o->f = NULL;
-  if (!o->stream) unlink(o->tmp);
+  if (!o->stream && !o->in_place) unlink(o->tmp);
 }
 
 /*------------------------------------------------------------ names */

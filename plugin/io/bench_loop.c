@@ -34,6 +34,7 @@
 #include <math.h>
 #include <sched.h>
 #include <stdio.h>
+#include <stdio_ext.h> /* __fpurge */
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -103,11 +104,38 @@ void ht_bench_report(FILE* f, const ht_bench_result* r) {
   fflush(f);
 }
 
-static void log_fault(const ht_bench_options* o, double t, const char* why, const ht_actuators* s) {
-  if (o->log) {
-    fprintf(o->log, "# fault at t_s=%.6f: %s; writing the safe state: u_fan_V=%g u_pump_V=%g Q_in_W=%g\n", t,
+/* The log: every period's lines are flushed; a write that fails (a full
+ * disk, a file size limit) cuts the file back to its last complete line,
+ * stops the log and is reported (the run goes on: the bench is served). */
+typedef struct blog {
+  FILE* f;    /* NULL: no log, or it stopped */
+  off_t good; /* the file ends here after the last complete flush */
+  long rows;  /* period rows in the file */
+  int err;    /* errno of the write that failed (0: none) */
+} blog;
+
+static void blog_sync(blog* b, int row) {
+  if (!b->f) return;
+  errno = 0;
+  if (fflush(b->f) != 0 || ferror(b->f)) {
+    b->err = errno ? errno : EIO;
+    __fpurge(b->f); /* what did not reach the file never will */
+    if (ftruncate(fileno(b->f), b->good) != 0) b->err = errno;
+    fseeko(b->f, b->good, SEEK_SET);
+    clearerr(b->f);
+    b->f = NULL;
+    return;
+  }
+  const off_t at = ftello(b->f);
+  if (at >= 0) b->good = at;
+  if (row) ++b->rows;
+}
+
+static void log_fault(const ht_bench_options* o, blog* lg, double t, const char* why, const ht_actuators* s) {
+  if (lg->f) {
+    fprintf(lg->f, "# fault at t_s=%.6f: %s; writing the safe state: u_fan_V=%g u_pump_V=%g Q_in_W=%g\n", t,
             why, s->u_fan_V, s->u_pump_V, s->Q_heater_W);
-    fflush(o->log);
+    blog_sync(lg, 0);
   }
   if (o->msg) {
     fprintf(o->msg, "hydrotherm: bench: t = %.3f s: fault: %s: writing the safe state (fan %g V, pump %g V, heaters %g W)\n",
@@ -123,13 +151,13 @@ static const char* safe_words(int c) {
                                  : "NOT confirmed";
 }
 
-static void log_safe(const ht_bench_options* o, double t, int c, const char* why) {
-  if (o->log) {
+static void log_safe(const ht_bench_options* o, blog* lg, double t, int c, const char* why) {
+  if (lg->f) {
     if (c == HT_WRITE_NOT_CONFIRMED)
-      fprintf(o->log, "# safe state NOT confirmed at t_s=%.6f: %s\n", t, why);
+      fprintf(lg->f, "# safe state NOT confirmed at t_s=%.6f: %s\n", t, why);
     else
-      fprintf(o->log, "# safe state %s at t_s=%.6f\n", safe_words(c), t);
-    fflush(o->log);
+      fprintf(lg->f, "# safe state %s at t_s=%.6f\n", safe_words(c), t);
+    blog_sync(lg, 0);
   }
   if (o->msg && c == HT_WRITE_NOT_CONFIRMED) {
     fprintf(o->msg, "hydrotherm: bench: t = %.3f s: safe state NOT confirmed: %s\n", t, why);
@@ -258,15 +286,26 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
                         "CAP_SYS_NICE or an rtprio limit): running at normal priority\n",
               opt->rt_priority, strerror(errno));
   }
-  FILE* Lg = opt->log;
+  blog lg = {.f = opt->log};
+  if (lg.f) {
+    const off_t at = ftello(lg.f);
+    lg.good = at > 0 ? at : 0;
+  }
+  FILE* Lg = lg.f;
   if (Lg) {
+    /* names from the command line and the files reach the header as one
+     * printable line each */
+    char scn[512], par[512], uri[512];
+    ht_printable(scn, sizeof scn, opt->scenario ? opt->scenario : "built-in");
+    ht_printable(par, sizeof par, opt->params ? opt->params : "thesis bench (defaults)");
+    ht_printable(uri, sizeof uri, opt->io_uri ? opt->io_uri : "?");
     fprintf(Lg, "# hydrotherm %s bench log\n", ht_version());
-    fprintf(Lg, "# scenario: %s (%s)\n", ht_config_name(c), opt->scenario ? opt->scenario : "built-in");
-    fprintf(Lg, "# parameter set: %s\n", opt->params ? opt->params : "thesis bench (defaults)");
-    fprintf(Lg, "# io: %s, %s, period_s %g, duration_s %g, controller %s\n", opt->io_uri ? opt->io_uri : "?",
+    fprintf(Lg, "# scenario: %s (%s)\n", ht_config_name(c), scn);
+    fprintf(Lg, "# parameter set: %s\n", par);
+    fprintf(Lg, "# io: %s, %s, period_s %g, duration_s %g, controller %s\n", uri,
             opt->lockstep ? "lock-step" : "real time", h, duration, law->ops->name ? law->ops->name : "?");
     log_header(Lg);
-    fflush(Lg);
+    blog_sync(&lg, 0);
   }
 
   int faulted = 0;
@@ -369,7 +408,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       faulted = 1;
       r->t_fault_s = t;
       snprintf(r->fault, sizeof r->fault, "%s", why);
-      log_fault(opt, t, why, &opt->safe);
+      log_fault(opt, &lg, t, why, &opt->safe);
     }
     const double T_ref = ht_pid_reference(&p, t);
     int law_rc = 0;
@@ -382,7 +421,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       faulted = 1;
       r->t_fault_s = t;
       snprintf(r->fault, sizeof r->fault, "the controller '%s' failed (code %d)", law->ops->name ? law->ops->name : "?", law_rc);
-      log_fault(opt, t, r->fault, &opt->safe);
+      log_fault(opt, &lg, t, r->fault, &opt->safe);
     }
     ht_actuators out = L.act;
     if (opt->lockstep && io->ops->request_step) io->ops->request_step(io->content);
@@ -391,7 +430,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       r->t_fault_s = t;
       ht_io_get_status(io, &st);
       snprintf(r->fault, sizeof r->fault, "%s", *st.errmsg ? st.errmsg : "command write failed");
-      log_fault(opt, t, r->fault, &opt->safe);
+      log_fault(opt, &lg, t, r->fault, &opt->safe);
     }
     if (faulted) {
       out = opt->safe;
@@ -403,7 +442,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       if (safe_held && (ht_io_link_down(io) || io->ops->write_actuators(io->content, t, &out) < 0)) confirm = 1;
       if (confirm) {
         const int cres = ht_io_write_confirmed(io, t, &out, confirm_budget, cwhy, sizeof cwhy);
-        if (!safe_held || cres == HT_WRITE_NOT_CONFIRMED) log_safe(opt, t, cres, cwhy);
+        if (!safe_held || cres == HT_WRITE_NOT_CONFIRMED) log_safe(opt, &lg, t, cres, cwhy);
         r->safe_confirmed = cres;
         confirmed_k = k;
         if (cres == HT_WRITE_NOT_CONFIRMED) {
@@ -414,9 +453,9 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
         }
       }
     }
-    if (Lg) {
-      log_row(Lg, t, T_ref, &s, &out, faulted, late);
-      fflush(Lg);
+    if (lg.f) {
+      log_row(lg.f, t, T_ref, &s, &out, faulted, late);
+      blog_sync(&lg, 1);
     }
     if (unconfirmed) { /* nothing more this run can do for the bench */
       r->end = HT_BENCH_END_LOST;
@@ -470,12 +509,14 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     r->safe_confirmed = ht_io_write_confirmed(io, (double)k * h, &a, confirm_budget, cwhy, sizeof cwhy);
     snprintf(r->safe_note, sizeof r->safe_note, "%s", r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? cwhy : "");
   }
-  if (Lg) {
+  if (lg.f) {
     const char* how[] = {"done", "stopped", "fault", "lost the bench"};
-    fprintf(Lg, "# end: %s after %ld periods; safe state %s%s%s\n", how[r->end], k, safe_words(r->safe_confirmed),
+    fprintf(lg.f, "# end: %s after %ld periods; safe state %s%s%s\n", how[r->end], k, safe_words(r->safe_confirmed),
             r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? ": " : "", r->safe_confirmed == HT_WRITE_NOT_CONFIRMED ? r->safe_note : "");
-    fflush(Lg);
+    blog_sync(&lg, 0);
   }
+  r->log_rows = lg.rows;
+  r->log_errno = lg.err;
   fill_stats(&j, r);
   free(j.hist);
   free(L.x);
