@@ -8,8 +8,10 @@
  * cli_file_open/commit (temporary name, renamed into place).
  */
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE /* realpath */
+#include <errno.h>
+#include <limits.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,9 +52,9 @@ static const char k_epilog[] =
     "correlation exceeds 0.95 in magnitude, or that span a near-singular direction\n"
     "of J^T W J, are named as not identifiable apart.\n"
     "Example: hydrotherm calibrate examples/thesis/targets_servo.yaml --out bench.yaml\n"
-    "Ctrl-C (SIGINT) or SIGTERM: the fit stops after the iteration under way and\n"
-    "prints and writes (--out, --report, --plot) its best point so far, status\n"
-    "\"interrupted\"; a second signal quits at once.\n"
+    "Ctrl-C (SIGINT), SIGTERM, SIGHUP, SIGPIPE, SIGALRM or SIGUSR1: the fit stops\n"
+    "after the iteration under way and prints and writes (--out, --report, --plot)\n"
+    "its best point so far, status \"interrupted\".\n"
     "Exit status: 0 fitted (also at the iteration limit: the status says so), 1 a\n"
     "run or the solver failed, or interrupted (the files are written), 2 bad input\n"
     "(one line naming the file, line and key).\n";
@@ -70,36 +72,28 @@ static void progress(const ht_calib* c, int it, double cost, void* user) {
   fprintf(stderr, " (%ld evaluations, %ld runs)\n", s.evaluations, s.runs);
 }
 
-/* SIGINT/SIGTERM: the fit ends after the iteration under way, at its best
- * point, and writes what it was asked to (status "interrupted"); the handler
- * resets itself (SA_RESETHAND), so a second signal ends the program at once. */
-static volatile sig_atomic_t g_cal_stop = 0;
-static void on_cal_signal(int sig) {
-  (void)sig;
-  g_cal_stop = 1;
-  static const char msg[] =
-      "\ncalibrate: stopping after this iteration (the best point so far is kept; again to quit now)\n";
-  ssize_t w = write(2, msg, sizeof msg - 1);
-  (void)w;
-}
+/* Signals: main.c's one policy (SIGINT, SIGTERM, SIGHUP, SIGPIPE, SIGALRM,
+ * SIGUSR1 set cli_interrupted).  The fit polls it after each iteration: it
+ * ends there, at its best point so far, and writes what it was asked to
+ * (status "interrupted"; exit 1). */
 static int cal_stop(void* user) {
   (void)user;
-  return g_cal_stop != 0 || cli_interrupted();
-}
-static void install_cal_signals(void) {
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sigemptyset(&sa.sa_mask);
-  sa.sa_handler = on_cal_signal;
-  sa.sa_flags = SA_RESETHAND;
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
+  static int said = 0;
+  if (!cli_interrupted()) return 0;
+  if (!said) {
+    said = 1;
+    fprintf(stderr, "\ncalibrate: stopped%s: ending after this iteration (the best point so far "
+            "is kept and written)\n", cli_signal_name());
+  }
+  return 1;
 }
 
-/* Writes through cli_file: fn(c, f). 0 ok. */
-static int write_with(const char* path, const ht_calib* c, int (*fn)(const ht_calib*, FILE*)) {
+/* Writes through cli_file (the files module: temporary name, renamed into
+ * place; the extensions exts): fn(c, f). 0 ok. */
+static int write_with(const char* path, const char* what, const char* exts, const ht_calib* c,
+                      int (*fn)(const ht_calib*, FILE*)) {
   cli_file cf = {0};
-  if (cli_file_open(&cf, path)) return -1;
+  if (cli_file_open_as(&cf, path, what, exts)) return -1;
   if (fn(c, cf.f) != HT_OK) {
     cli_error("'%s': cannot write", path);
     cli_file_abort(&cf);
@@ -108,14 +102,31 @@ static int write_with(const char* path, const ht_calib* c, int (*fn)(const ht_ca
   return cli_file_commit(&cf);
 }
 
+/* DIR/NAME.EXT of series k (its name was checked where the targets file
+ * named it: no '/', no control byte; checked again here, where it becomes a
+ * file name). 0 ok, reports and -1. */
+static int plot_path(const ht_calib* c, int k, const char* dir, const char* ext, char* out,
+                     size_t n) {
+  const char* name = ht_calib_series_name(c, k);
+  char err[512];
+  if (ht_name_check("measurement name", name, err, sizeof err) != HT_OK) {
+    cli_error("calibrate: --plot: %s", err);
+    return -1;
+  }
+  if ((size_t)snprintf(out, n, "%s/%s.%s", dir, name, ext) >= n) {
+    cli_error("calibrate: --plot '%s': path too long", dir);
+    return -1;
+  }
+  return 0;
+}
+
 static int plot_series(const ht_calib* c, const char* dir) {
   for (int k = 0; k < ht_calib_series_count(c); ++k) {
-    const char* name = ht_calib_series_name(c, k);
     char csv[4096], png[4096];
-    snprintf(csv, sizeof csv, "%s/%s.csv", dir, name);
-    snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    if (plot_path(c, k, dir, "csv", csv, sizeof csv) || plot_path(c, k, dir, "png", png, sizeof png))
+      return -1;
     cli_file cf = {0};
-    if (cli_file_open(&cf, csv)) return -1;
+    if (cli_file_open_as(&cf, csv, "--plot", "csv")) return -1;
     if (ht_calib_write_series(c, k, cf.f) != HT_OK) {
       cli_file_abort(&cf);
       cli_error("'%s': cannot write", csv);
@@ -123,6 +134,57 @@ static int plot_series(const ht_calib* c, const char* dir) {
     }
     if (cli_file_commit(&cf)) return -1;
     if (cli_plot_curves(csv, png)) return -1;
+  }
+  return 0;
+}
+
+/* The outputs, up front (after the targets file, its scenarios, their
+ * params_file: includes and the series were read and so noted as inputs):
+ * each through the files module's rules and extensions; no two the same
+ * file.  0 ok; reports and -1. */
+typedef struct outlist {
+  char target[3 + 3 * 64][8192];
+  char what[3 + 3 * 64][64];
+  int n;
+} outlist;
+
+static int check_out(outlist* L, const char* path, const char* what, const char* exts,
+                     int allow_stream) {
+  char err[2048];
+  if (ht_outfile_check(path, what, exts, allow_stream, err, sizeof err) != HT_OK) {
+    cli_error("calibrate: %s", err);
+    return -1;
+  }
+  char target[4096];
+  int stream = 0;
+  if (ht_output_resolve(path, allow_stream, target, sizeof target, &stream, err, sizeof err) != HT_OK) {
+    cli_error("calibrate: %s: %s", what, err);
+    return -1;
+  }
+  if (stream) return 0; /* a FIFO or device: written through, may be shared */
+  /* the same file: the same name once the directory is resolved */
+  char dir[4096], full[8192];
+  const char* slash = strrchr(target, '/');
+  const char* base = slash ? slash + 1 : target;
+  if (slash) {
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - target), target);
+    if (!dir[0]) snprintf(dir, sizeof dir, "/");
+  } else {
+    snprintf(dir, sizeof dir, ".");
+  }
+  char real[4096];
+  if (!realpath(dir, real)) snprintf(real, sizeof real, "%s", dir);
+  snprintf(full, sizeof full, "%s/%s", real, base);
+  for (int i = 0; i < L->n; ++i)
+    if (!strcmp(L->target[i], full)) {
+      cli_error("calibrate: %s '%s' is the file %s names as well: expected different files",
+                what, path, L->what[i]);
+      return -1;
+    }
+  if (L->n < (int)(sizeof L->target / sizeof L->target[0])) {
+    snprintf(L->target[L->n], sizeof L->target[0], "%s", full);
+    snprintf(L->what[L->n], sizeof L->what[0], "%s", what);
+    L->n++;
   }
   return 0;
 }
@@ -184,19 +246,9 @@ int cmd_calibrate(int argc, char** argv) {
     cli_error("calibrate: no targets file (see 'hydrotherm calibrate --help')");
     return CLI_BADINPUT;
   }
-  /* outputs checked before anything runs */
-  if ((out && cli_output_ok(out, 1)) || (report && cli_output_ok(report, 1))) return CLI_BADINPUT;
-  if (plot) {
-    struct stat st;
-    if (stat(plot, &st) != 0 && mkdir(plot, 0777) == 0) stat(plot, &st);
-    if (stat(plot, &st) != 0 || !S_ISDIR(st.st_mode)) {
-      cli_error("--plot '%s': not a directory: expected a directory for the figures (or a new one in an existing directory)", plot);
-      return CLI_BADINPUT;
-    }
-    char probe[4096];
-    snprintf(probe, sizeof probe, "%s/x.png", plot);
-    if (cli_check_figure_path(probe)) return CLI_BADINPUT;
-  }
+  /* the targets file first: it, its scenarios (and their params_file:
+   * includes) and its series are read, and so noted as inputs, which no
+   * output may replace; nothing is written before every output is checked */
   char err[2048];
   ht_calib* c = NULL;
   int rc = ht_calib_load(targets, &c, err, sizeof err);
@@ -204,11 +256,63 @@ int cmd_calibrate(int argc, char** argv) {
     cli_error("%s", err);
     return CLI_BADINPUT;
   }
+  const int nseries = ht_calib_series_count(c);
+  int made_dir = 0;
+  outlist* ol = calloc(1, sizeof *ol);
+  if (!ol) {
+    cli_error("calibrate: out of memory");
+    ht_calib_free(&c);
+    return CLI_FAILED;
+  }
+  int bad = (out && check_out(ol, out, "--out", "yaml yml", 1)) ||
+            (report && check_out(ol, report, "--report", "json", 1));
+  if (!bad && plot) {
+    struct stat st;
+    if (nseries == 0) {
+      cli_error("calibrate: --plot '%s': the targets file has no series measurement: expected "
+                "--plot only with a series: target (it draws the series)", plot);
+      bad = 1;
+    } else if (stat(plot, &st) == 0 ? !S_ISDIR(st.st_mode) : errno != ENOENT) {
+      cli_error("calibrate: --plot '%s': not a directory: expected a directory for the figures (or "
+                "a new one in an existing directory)", plot);
+      bad = 1;
+    } else if (stat(plot, &st) != 0) {
+      /* a new directory: its parent must take it */
+      if (cli_dir_writable(plot)) bad = 1;
+      else if (mkdir(plot, 0777) != 0) {
+        cli_error("calibrate: --plot '%s': cannot make the directory: %s", plot, strerror(errno));
+        bad = 1;
+      } else {
+        made_dir = 1;
+      }
+    }
+    /* every file it will hold: NAME.csv, NAME.gp, NAME.png */
+    for (int k = 0; !bad && k < nseries; ++k) {
+      static const char* const ext[3] = {"csv", "gp", "png"};
+      for (int e = 0; !bad && e < 3; ++e) {
+        char path[4096];
+        bad = plot_path(c, k, plot, ext[e], path, sizeof path) ||
+              check_out(ol, path, "--plot", ext[e], 0) || (e == 2 && cli_check_figure_path(path));
+      }
+    }
+    if (bad && made_dir) rmdir(plot);
+  }
+  free(ol);
+  if (bad) {
+    ht_calib_free(&c);
+    return CLI_BADINPUT;
+  }
+  for (int k = 0; k < nseries; ++k) {
+    const long d = ht_calib_series_dropped(c, k);
+    if (d > 0)
+      fprintf(stderr, "calibrate: %s: %ld rows of its log lie outside its window: and are not "
+              "compared\n", ht_calib_series_name(c, k), d);
+  }
   o.progress = progress;
   o.stop = cal_stop;
-  install_cal_signals();
   rc = ht_calib_fit(c, &o);
   if (rc != HT_OK) {
+    if (made_dir) rmdir(plot); /* nothing drawn: no empty folder left */
     cli_error("%s", ht_calib_errmsg(c));
     ht_calib_free(&c);
     return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
@@ -265,13 +369,27 @@ int cmd_calibrate(int argc, char** argv) {
     ht_calib_unidentifiable(c, k, g, sizeof g);
     printf("not identifiable apart: %s\n", g);
   }
+  /* a parameter that ends next to a bound: the data may want a value beyond
+   * it (within 1e-3 of its range, where the logistic change of variables
+   * leaves a fitted value that lies beyond) */
+  for (int j = 0; j < ht_calib_param_count(c); ++j) {
+    ht_calib_param p;
+    ht_calib_param_get(c, j, &p);
+    const double tol = 1e-3 * (p.hi - p.lo);
+    const int at_lo = p.value - p.lo <= tol, at_hi = p.hi - p.value <= tol;
+    if (at_lo || at_hi)
+      fprintf(stderr, "calibrate: warning: parameter %s ends at %.6g, next to its %s bound %.6g "
+              "(within 1e-3 of its range [%g, %g]): the best value may lie beyond it\n",
+              ht_calib_param_name(c, j), p.value, at_lo ? "lower" : "upper", at_lo ? p.lo : p.hi,
+              p.lo, p.hi);
+  }
   int status = CLI_OK;
-  if (out && write_with(out, c, ht_calib_write_overlay)) status = CLI_FAILED;
+  if (out && write_with(out, "--out", "yaml yml", c, ht_calib_write_overlay)) status = CLI_FAILED;
   else if (out) printf("wrote %s\n", out);
-  if (report && write_with(report, c, ht_calib_write_report)) status = CLI_FAILED;
+  if (report && write_with(report, "--report", "json", c, ht_calib_write_report)) status = CLI_FAILED;
   else if (report) printf("wrote %s\n", report);
   if (plot && plot_series(c, plot)) status = CLI_FAILED;
-  if (g_cal_stop || cli_interrupted()) status = CLI_FAILED; /* written, but not a finished fit */
+  if (cli_interrupted()) status = CLI_FAILED; /* written, but not a finished fit */
   ht_calib_free(&c);
   return status;
 }

@@ -130,6 +130,9 @@ int ht_calib_write_overlay(const ht_calib* c, FILE* f);
 int ht_calib_series_count(const ht_calib* c);
 const char* ht_calib_series_name(const ht_calib* c, int k);
 int ht_calib_write_series(const ht_calib* c, int k, FILE* f);
+/* The rows of series k's log that its window: left out (not compared; 0
+ * without a window, where every row must lie inside the run). */
+long ht_calib_series_dropped(const ht_calib* c, int k);
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,13 @@
 
 #define HT_CALIB_MAX_PARAMS 32
 #define HT_CALIB_MAX_SERIES 1000000 /* compared samples of all series */
+/* Entry limits of a measurement (targets.c): sigma above HT_CALIB_MIN_SIGMA,
+ * and |target| / sigma (every series value too) below HT_CALIB_MAX_WEIGHTED,
+ * so that each weighted residual squared, and their sum over at most
+ * HT_CALIB_MAX_SERIES residuals, is finite for model values of the same
+ * order. */
+#define HT_CALIB_MIN_SIGMA 1e-150
+#define HT_CALIB_MAX_WEIGHTED 1e150
 
 typedef struct cparam {
   char name[64];       /* the parameter's name (= key unless it has only:)  */
@@ -42,6 +49,7 @@ typedef struct meas {
   double* t;        /* series: times of the samples (n)            */
   double* y;        /* the targets (n; a scalar: y[0])             */
   char source[512]; /* series: the CSV file                        */
+  long dropped;     /* series: rows outside the window: (not compared) */
   int sig_line;     /* line of its signal: in the targets file       */
 } meas;
 

@@ -40,6 +40,7 @@
 #include <gsl/gsl_matrix.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <gsl/gsl_vector.h>
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -421,6 +422,37 @@ static void weighted(const ht_calib* c, const double* model, double* r) {
   }
 }
 
+/* A weighted residual vector whose sum of squares is finite: HT_OK.  Else
+ * HT_ESOLVER with a message naming the first measurement whose weighted
+ * residual (model - target) / sigma or its square is not finite (an
+ * infinite cost would compare as no worse than any other and end the fit
+ * "converged"). */
+static int finite_cost(ht_calib* c, const double* model, const double* r, const char* when) {
+  double s = 0;
+  for (int i = 0; i < c->nres; ++i) s += r[i] * r[i];
+  if (isfinite(s)) return HT_OK;
+  for (int i = 0; i < c->nm; ++i) {
+    const meas* m = &c->m[i];
+    for (int k = 0; k < m->n; ++k) {
+      const double w = r[m->off + k];
+      if (isfinite(w * w) && isfinite(s)) continue;
+      char shown[160];
+      ht_printable(shown, sizeof shown, c->path);
+      pthread_mutex_lock(&c->mu);
+      snprintf(c->errmsg, sizeof c->errmsg,
+               "%s: measurement '%s'%s: at %s the weighted residual (model %g - target %g) / "
+               "sigma %g = %g has no finite square: the cost is not finite, the fit failed",
+               shown, m->name, m->kind == M_SERIES ? " (a series row)" : "", when,
+               model ? model[m->off + k] : NAN, m->y[k], m->sigma, w);
+      pthread_mutex_unlock(&c->mu);
+      return HT_ESOLVER;
+    }
+  }
+  snprintf(c->errmsg, sizeof c->errmsg, "%s: the cost at %s is not finite (%g): the fit failed",
+           c->path, when, s);
+  return HT_ESOLVER;
+}
+
 /* Copies group g's entries of a residual-sized model vector. */
 static void copy_group(const ht_calib* c, int g, double* dst, const double* src) {
   for (int i = 0; i < c->nm; ++i)
@@ -564,9 +596,12 @@ static int f_cb(const gsl_vector* x, void* user, gsl_vector* f) {
   params_of(c, x, p);
   double* model = malloc((size_t)c->nres * sizeof *model);
   if (!model) return GSL_ENOMEM;
-  const int rc = eval_many(F, p, 1, model, PH_TRIAL);
+  int rc = eval_many(F, p, 1, model, PH_TRIAL);
   if (rc == HT_OK) {
     weighted(c, model, f->data);
+    rc = finite_cost(c, model, f->data, "a trial point");
+  }
+  if (rc == HT_OK) {
     /* GSL asks for the Jacobian at the point it accepted, which is the last
      * one f was run at: the columns then need only their own runs */
     if (F->flast) {
@@ -618,8 +653,9 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
       memcpy(r0, F->flast, (size_t)m * sizeof *r0);
     else
       weighted(c, M, r0);
-    for (int j = 0; j < np; ++j) {
+    for (int j = 0; j < np && rc == HT_OK; ++j) {
       weighted(c, M + (size_t)(j + 1) * m, r1);
+      if ((rc = finite_cost(c, M + (size_t)(j + 1) * m, r1, "a Jacobian column")) != HT_OK) break;
       for (int i = 0; i < m; ++i) {
         const double d = r1[i] - r0[i];
         gsl_matrix_set(J, (size_t)i, (size_t)j, d / h[j]);
@@ -628,7 +664,7 @@ static int df_cb(const gsl_vector* x, void* user, gsl_matrix* J) {
       F->dp[j] = P[(size_t)(j + 1) * np + j] - P[j];
       F->xjac[j] = gsl_vector_get(x, (size_t)j);
     }
-    F->have_jac = F->D != NULL;
+    F->have_jac = rc == HT_OK && F->D != NULL;
   }
   free(P), free(M), free(r0), free(r1);
   if (rc != HT_OK) {
@@ -863,6 +899,7 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
   /* the start: its model values (and a clear message if a run fails) */
   if ((rc = eval_many(&F, p0, 1, c->r_init, PH_START)) != HT_OK) goto out;
   weighted(c, c->r_init, w0);
+  if ((rc = finite_cost(c, c->r_init, w0, "the start")) != HT_OK) goto out;
   c->sum.cost_initial = sumsq(w0, m);
   if (o.progress) o.progress(c, 0, c->sum.cost_initial, o.user);
 
@@ -948,8 +985,10 @@ int ht_calib_fit(ht_calib* c, const ht_calib_options* opt) {
     goto out;
   }
   weighted(c, c->r_final, wf);
+  rc = finite_cost(c, c->r_final, wf, "the end");
   c->sum.cost_final = sumsq(wf, m);
   free(wf);
+  if (rc != HT_OK) goto out;
   c->sum.chi2_reduced = m > np ? c->sum.cost_final / (m - np) : NAN;
   covariance(c, Jp, m > np ? c->sum.chi2_reduced : 1.0);
   c->sum.wall_s = ht_monotonic_s() - wall0;
@@ -1035,6 +1074,11 @@ static const meas* series_at(const ht_calib* c, int k) {
 const char* ht_calib_series_name(const ht_calib* c, int k) {
   const meas* m = series_at(c, k);
   return m ? m->name : NULL;
+}
+
+long ht_calib_series_dropped(const ht_calib* c, int k) {
+  const meas* m = series_at(c, k);
+  return m ? m->dropped : 0;
 }
 
 /*------------------------------------------------------------- writers */
@@ -1186,29 +1230,50 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
   return ferror(f) ? HT_EFILE : HT_OK;
 }
 
+/* 1 when s can be written as a plain YAML scalar as it is: a number or a
+ * word of letters, digits and _ . + - */
+static int plain_scalar(const char* s) {
+  if (!*s) return 0;
+  for (const char* p = s; *p; ++p)
+    if (!isalnum((unsigned char)*p) && !strchr("_.+-", *p)) return 0;
+  return 1;
+}
+
 int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
   if (!c || !f || !c->fitted) return HT_EINVAL;
   char date[64] = "";
   const time_t now = time(NULL);
   struct tm tm;
   if (gmtime_r(&now, &tm)) strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", &tm);
-  fprintf(f, "# hydrotherm %s calibrate: parameters fitted to %s\n", ht_version(), c->path);
+  /* comment lines: every name through ht_printable (checked where it
+   * entered, but no newline may leave a comment whatever the caller did) */
+  char shown[4096];
+  ht_printable(shown, sizeof shown, c->path);
+  fprintf(f, "# hydrotherm %s calibrate: parameters fitted to %s\n", ht_version(), shown);
   fprintf(f, "# %d measurements (%d residuals):", c->nm, c->nres);
-  for (int j = 0; j < c->nm; ++j) fprintf(f, "%s %s", j ? "," : "", c->m[j].name);
+  for (int j = 0; j < c->nm; ++j) {
+    ht_printable(shown, sizeof shown, c->m[j].name);
+    fprintf(f, "%s %s", j ? "," : "", shown);
+  }
   fprintf(f, "\n# cost %.6g -> %.6g (chi2/dof %.4g), %d iterations, %ld evaluations, %s\n",
           c->sum.cost_initial, c->sum.cost_final, c->sum.chi2_reduced, c->sum.iterations,
           c->sum.evaluations, c->status);
   fprintf(f, "# %s\n# a parameter overlay: loaded over a scenario, it sets these keys only\n", date);
   fputs("params:\n", f);
+  /* an unscoped parameter's name is its key: a key of the table */
   for (int j = 0; j < c->np; ++j)
     if (!c->p[j].scoped)
-      fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].name, c->p[j].value,
+      fprintf(f, "  %s: %.17g   # +- %.3g (initial %.6g)\n", c->p[j].key, c->p[j].value,
               c->p[j].se, c->p[j].initial);
   /* a parameter with only: is those experiments' own condition, not the set's */
   for (int j = 0; j < c->np; ++j)
-    if (c->p[j].scoped)
+    if (c->p[j].scoped) {
+      char nm[sizeof c->p[j].name], only[sizeof c->p[j].only];
+      ht_printable(nm, sizeof nm, c->p[j].name);
+      ht_printable(only, sizeof only, c->p[j].only);
       fprintf(f, "  # %s = %.17g +- %.3g (initial %.6g): %s of %s only, not part of the set\n",
-              c->p[j].name, c->p[j].value, c->p[j].se, c->p[j].initial, c->p[j].key, c->p[j].only);
+              nm, c->p[j].value, c->p[j].se, c->p[j].initial, c->p[j].key, only);
+    }
   /* the targets file's fixed: values, chosen rather than fitted, belong to the set */
   char buf[sizeof c->fixed];
   snprintf(buf, sizeof buf, "%s", c->fixed);
@@ -1217,7 +1282,14 @@ int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
     char* eq = strchr(tok, '=');
     if (!eq) continue;
     *eq = '\0';
-    fprintf(f, "  %s: %s   # fixed in the targets file (not fitted)\n", tok, eq + 1);
+    /* the key is one of the table (checked where it entered); the value is
+     * written plain when it is a number or a word, else quoted */
+    fprintf(f, "  %s: ", tok);
+    if (plain_scalar(eq + 1))
+      fputs(eq + 1, f);
+    else
+      ht_quote_yaml(f, eq + 1);
+    fputs("   # fixed in the targets file (not fitted)\n", f);
   }
   return ferror(f) ? HT_EFILE : HT_OK;
 }

@@ -25,6 +25,7 @@
 
 #include "config.h"
 #include "ht_yaml.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 typedef struct tl {
   const char* path;
@@ -116,6 +117,16 @@ static int str(tl* L, const yaml_node_t* map, const char* what, const char* fiel
   return HT_OK;
 }
 
+/* A name that reaches a file name, a gnuplot script, the overlay or the
+ * report (a measurement's, a parameter's, an only: entry, the file's name:):
+ * ht_name_check where it enters, "FILE:LINE: key 'KEY': ..." when refused. */
+static int name_ok(tl* L, const yaml_node_t* at, const char* key, const char* what,
+                   const char* name) {
+  char msg[512];
+  if (ht_name_check(what, name, msg, sizeof msg) != HT_OK) return FAIL(L, at, key, "%s", msg);
+  return HT_OK;
+}
+
 /* A path relative to the targets file. */
 static void relative(const char* base, const char* p, char* out, size_t n) {
   const char* slash = strrchr(base, '/');
@@ -137,6 +148,8 @@ static int read_params(tl* L, const yaml_node_t* pv) {
     const yaml_node_t* vn = node(L, p->value);
     const char* key = ht_yaml_scalar(kn);
     if (!key) return FAIL(L, kn, "parameters", "a key is %s: expected a parameter name", ht_yaml_kind(kn));
+    int rc0 = name_ok(L, kn, "parameters", "parameter name", key);
+    if (rc0) return rc0;
     /* NAME: {key: KEY, only: [measurement, ...], ...} fits KEY for those
      * measurements' runs alone (one experiment's own condition) */
     const yaml_node_t* keyn = vn->type == YAML_MAPPING_NODE ? get(L, vn, "key", NULL) : NULL;
@@ -177,6 +190,7 @@ static int read_params(tl* L, const yaml_node_t* pv) {
       for (yaml_node_item_t* it = onlyn->data.sequence.items.start; it < onlyn->data.sequence.items.top; ++it) {
         const yaml_node_t* mn = node(L, *it);
         const char* mname = ht_yaml_scalar(mn);
+        if (mname && (rc = name_ok(L, mn, "only", "measurement name", mname))) return rc;
         if (!mname || !mname[0] || strchr(mname, ' '))
           return FAIL(L, mn, key, "only: an entry is %s: expected a measurement name", mname ? "not one word" : ht_yaml_kind(mn));
         int w = snprintf(q->only + len, sizeof q->only - len, "%s%s", len ? " " : "", mname);
@@ -334,11 +348,24 @@ static int split(char* line, char** f, int n) {
 
 #define MAX_COLS 512
 
-/* Reads column `col` of the CSV at times in [t0, t1], every stride-th row. */
+/* Reads column `col` of the CSV at times in [t0, t1], every stride-th row.
+ * The file goes through ht_input_open (a regular file of at most
+ * HT_INPUT_MAX_CSV bytes: a FIFO or /dev/zero is refused before it blocks or
+ * grows) and ht_input_getline (a NUL byte is refused with its line and
+ * column).  A column name given twice is refused (naming both columns).
+ * Without window: every row must lie inside the run [0, duration_s] (a row
+ * outside is refused with its line and time); with window: the rows outside
+ * it are the ones the window leaves out (m->dropped counts them). */
 static int read_series(tl* L, const yaml_node_t* at, meas* m, const char* csv, const char* col,
-                       long stride) {
-  FILE* f = fopen(csv, "r");
-  if (!f) return FAIL(L, at, "series", "'%s': cannot open: %s", csv, strerror(errno));
+                       long stride, int windowed, double dur) {
+  char shown[256], scol[128], msg[1024];
+  ht_printable(shown, sizeof shown, csv);
+  ht_printable(scol, sizeof scol, col);
+  FILE* f = ht_input_open(csv, "a series CSV", HT_INPUT_MAX_CSV, msg, sizeof msg);
+  if (!f) {
+    FAIL(L, at, "series", "%s", msg);
+    return HT_EFILE;
+  }
   char* line = NULL;
   size_t cap = 0;
   char* fld[MAX_COLS];
@@ -346,50 +373,82 @@ static int read_series(tl* L, const yaml_node_t* at, meas* m, const char* csv, c
   long lineno = 0, kept = 0, rows = 0, cap_n = 0;
   int rc = HT_OK;
   double tprev = -INFINITY;
-  while (getline(&line, &cap, f) > 0) {
-    ++lineno;
+  m->dropped = 0;
+  for (;;) {
+    const ssize_t len = ht_input_getline(f, csv, &line, &cap, &lineno, msg, sizeof msg);
+    if (len < 0) {
+      rc = FAIL(L, at, "series", "%s", msg);
+      break;
+    }
+    if (len == 0) break;
     if (line[0] == '#' || line[0] == '\n' || line[0] == '\r') continue;
     const int nf = split(line, fld, MAX_COLS);
     if (it < 0) { /* the header */
       ncol = nf;
-      for (int i = 0; i < nf; ++i) {
+      for (int i = 0; i < nf && rc == HT_OK; ++i) {
+        for (int j = 0; j < i; ++j)
+          if (!strcmp(fld[i], fld[j])) {
+            char nm[128];
+            ht_printable(nm, sizeof nm, fld[i]);
+            rc = FAIL(L, at, "series", "'%s' line %ld: column %d '%s' has the name of column %d: "
+                      "expected each column name once", shown, lineno, i + 1, nm, j + 1);
+            break;
+          }
         if (!strcmp(fld[i], "t_s")) it = i;
         if (!strcmp(fld[i], col)) iy = i;
       }
+      if (rc) break;
       if (it < 0) {
         rc = FAIL(L, at, "series", "'%s' line %ld: no column 't_s': expected a CSV with a t_s column",
-                  csv, lineno);
+                  shown, lineno);
         break;
       }
       if (iy < 0) {
-        rc = FAIL(L, at, "series", "'%s': no column '%s': expected one of its header's names", csv,
-                  col);
+        rc = FAIL(L, at, "series", "'%s': no column '%s': expected one of its header's names", shown,
+                  scol);
         break;
       }
       continue;
     }
     if (nf != ncol) {
-      rc = FAIL(L, at, "series", "'%s' line %ld: %d fields: expected %d as in the header", csv,
+      rc = FAIL(L, at, "series", "'%s' line %ld: %d fields: expected %d as in the header", shown,
                 lineno, nf, ncol);
       break;
     }
     double t, y;
     if (ht_yaml_number(fld[it], &t) != 0) {
-      rc = FAIL(L, at, "series", "'%s' line %ld: t_s '%s' is not a number: expected seconds", csv,
-                lineno, fld[it]);
+      char v[64];
+      ht_printable(v, sizeof v, fld[it]);
+      rc = FAIL(L, at, "series", "'%s' line %ld: t_s '%s' is not a number: expected seconds", shown,
+                lineno, v);
       break;
     }
     if (!(t > tprev)) {
       rc = FAIL(L, at, "series", "'%s' line %ld: t_s = %g after %g: expected increasing times",
-                csv, lineno, t, tprev);
+                shown, lineno, t, tprev);
       break;
     }
     tprev = t;
-    if (t < m->t0 || t > m->t1) continue;
+    if (!windowed && (t < 0 || t > dur)) {
+      rc = FAIL(L, at, "series", "'%s' line %ld: t_s = %g is outside the run [0, %g] s "
+                "(duration_s): expected times inside it (set: {duration_s: ...}), or window: "
+                "[t0, t1] to compare a part of the log", shown, lineno, t, dur);
+      break;
+    }
+    if (t < m->t0 || t > m->t1) {
+      ++m->dropped;
+      continue;
+    }
     if (ht_yaml_number(fld[iy], &y) != 0) continue; /* nan: a row without a reading */
+    if (!(fabs(y) / m->sigma < HT_CALIB_MAX_WEIGHTED)) {
+      rc = FAIL(L, at, "series", "'%s' line %ld: %s = %g with sigma %g: expected |value| / sigma "
+                "below %g (a finite sum of squares)", shown, lineno, scol, y, m->sigma,
+                HT_CALIB_MAX_WEIGHTED);
+      break;
+    }
     if (rows++ % stride) continue;
     if (kept >= HT_CALIB_MAX_SERIES) {
-      rc = FAIL(L, at, "series", "'%s': more than %d samples: expected fewer (stride: N)", csv,
+      rc = FAIL(L, at, "series", "'%s': more than %d samples: expected fewer (stride: N)", shown,
                 HT_CALIB_MAX_SERIES);
       break;
     }
@@ -411,15 +470,24 @@ static int read_series(tl* L, const yaml_node_t* at, meas* m, const char* csv, c
   free(line);
   fclose(f);
   if (rc) return rc;
-  if (it < 0) return FAIL(L, at, "series", "'%s' is empty: expected a header with t_s", csv);
+  if (it < 0) return FAIL(L, at, "series", "'%s' is empty: expected a header with t_s", shown);
   if (kept == 0)
     return FAIL(L, at, "series", "'%s': no sample of '%s' in [%g, %g] s: expected at least one",
-                csv, col, m->t0, m->t1);
+                shown, scol, m->t0, m->t1);
   m->n = (int)kept;
   return HT_OK;
 }
 
 /*---------------------------------------------------------- measurements */
+
+/* A target the weighted residual (model - target) / sigma can be formed of
+ * and squared and summed without overflow: |target| / sigma below
+ * HT_CALIB_MAX_WEIGHTED (sigma itself is above HT_CALIB_MIN_SIGMA). */
+static int target_ok(tl* L, const yaml_node_t* at, const char* what, double y, double sigma) {
+  if (fabs(y) / sigma < HT_CALIB_MAX_WEIGHTED) return HT_OK;
+  return FAIL(L, at, what, "target %g with sigma %g: |target| / sigma = %g: expected below %g "
+              "(a finite sum of squares)", y, sigma, fabs(y) / sigma, HT_CALIB_MAX_WEIGHTED);
+}
 
 static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "value",
                                         "lag_s"};
@@ -462,6 +530,8 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
   meas* m = &c->m[c->nm++];
   memset(m, 0, sizeof *m);
   if ((rc = str(L, item, what, "name", 0, m->name, sizeof m->name, NULL))) return rc;
+  if (m->name[0] && (rc = name_ok(L, get(L, item, "name", NULL), "name", "measurement name", m->name)))
+    return rc;
   if (!m->name[0]) snprintf(m->name, sizeof m->name, "m%d", index);
   snprintf(what, sizeof what, "%s", m->name);
   for (int i = 0; i < c->nm - 1; ++i)
@@ -485,8 +555,10 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     return FAIL(L, item, what, "%s: expected exactly one of metric: (ess_K, emax_K, pavg_W, mean, "
                 "min, max, value) or series: LOG.csv", mk ? "both metric and series" : "neither metric nor series");
   if ((rc = num(L, item, what, "sigma", 1, 0, INFINITY, &m->sigma, NULL))) return rc;
-  if (!(m->sigma > 0))
-    return FAIL(L, get(L, item, "sigma", NULL), what, "sigma = %g: expected sigma > 0", m->sigma);
+  if (!(m->sigma > HT_CALIB_MIN_SIGMA))
+    return FAIL(L, get(L, item, "sigma", NULL), what,
+                "sigma = %g: expected sigma > %g (a standard uncertainty in the measurement's unit)",
+                m->sigma, HT_CALIB_MIN_SIGMA);
   int have_sig = 0;
   const yaml_node_t* sigat = NULL;
   if ((rc = str(L, item, what, "signal", 0, m->signal, sizeof m->signal, &sigat))) return rc;
@@ -530,7 +602,9 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
       m->n = 1;
       m->y = malloc(sizeof *m->y);
       if (!m->y) return FAIL(L, item, what, "out of memory");
-      if ((rc = num(L, item, what, "target", 1, 0, 1e3, &m->y[0], NULL))) return rc;
+      if ((rc = num(L, item, what, "target", 1, 0, 1e3, &m->y[0], NULL)) ||
+          (rc = target_ok(L, get(L, item, "target", NULL), what, m->y[0], m->sigma)))
+        return rc;
       m->off = c->nres;
       c->nres += 1;
       return HT_OK;
@@ -553,6 +627,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     m->y = malloc(sizeof *m->y);
     if (!m->y) return FAIL(L, item, what, "out of memory");
     if ((rc = num(L, item, what, "target", 1, -INFINITY, INFINITY, &m->y[0], NULL))) return rc;
+    if ((rc = target_ok(L, get(L, item, "target", NULL), what, m->y[0], m->sigma))) return rc;
     if (m->kind < M_MEAN)
       g->full = 1;
     else if (m->t1 > g->t_stop)
@@ -573,7 +648,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     if (stride != floor(stride))
       return FAIL(L, get(L, item, "stride", NULL), what, "stride %g: expected a whole number", stride);
     if (!wgiven) m->t1 = dur;
-    if ((rc = read_series(L, sk, m, m->source, col, (long)stride))) return rc;
+    if ((rc = read_series(L, sk, m, m->source, col, (long)stride, wgiven, dur))) return rc;
     if (m->t[m->n - 1] > dur)
       return FAIL(L, sk, what, "'%s' runs to %g s, past the run (duration_s %g): expected window: "
                   "[t0, t1] with t1 <= duration_s", m->source, m->t[m->n - 1], dur);
@@ -659,6 +734,12 @@ static int load_doc(tl* L, const yaml_node_t* root) {
                 root ? ht_yaml_kind(root) : "empty");
   int rc = check_fields(L, root, "targets", "name description parameters fixed options measurements");
   if (rc) return rc;
+  const yaml_node_t* nv = get(L, root, "name", NULL);
+  if (nv) {
+    const char* t = ht_yaml_scalar(nv);
+    if (!t) return FAIL(L, nv, "name", "got %s: expected a name", ht_yaml_kind(nv));
+    if ((rc = name_ok(L, nv, "name", "targets name", t))) return rc;
+  }
   const yaml_node_t* pv = get(L, root, "parameters", NULL);
   const yaml_node_t* mv = get(L, root, "measurements", NULL);
   if (!pv) return FAIL(L, root, "parameters", "missing: expected parameters: {KEY: {lo: L, hi: H}}");
