@@ -25,13 +25,16 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   # ht_io_open (built without libmodbus: the network side is not fuzzed here)
   add_library(ht_fuzz_parsers STATIC ${src}/plugin/scenario/config.c ${src}/plugin/scenario/config_yaml.c
     ${src}/plugin/io/regmap.c ${src}/plugin/io/io_replay.c ${src}/plugin/io/io_modbus.c
-    ${src}/plugin/base/base.c ${src}/plugin/base/files.c ${src}/plugin/control/schedule.c)
+    ${src}/plugin/base/base.c ${src}/plugin/base/files.c ${src}/plugin/control/schedule.c
+    ${src}/plugin/calib/targets.c)
   target_include_directories(ht_fuzz_parsers PUBLIC ${src}/include ${src}/plugin/scenario ${src}/plugin/io
-    ${src}/plugin/control ${src}/plugin/base)
+    ${src}/plugin/control ${src}/plugin/base ${src}/plugin/calib)
   target_compile_options(ht_fuzz_parsers PUBLIC ${san} -fsanitize=fuzzer-no-link
     PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-unused-function)
-  target_link_libraries(ht_fuzz_parsers PUBLIC PkgConfig::YAML m)
-  foreach(t scenario set_arg regmap replay)
+  find_package(Threads REQUIRED)
+  target_link_libraries(ht_fuzz_parsers PUBLIC PkgConfig::YAML Threads::Threads m)
+  # calib: the targets-file reader and its series reader (plugin/calib/targets.c)
+  foreach(t scenario set_arg regmap replay calib)
     add_executable(fuzz_${t} fuzz_${t}.c)
     target_compile_options(fuzz_${t} PRIVATE -Wall -Wextra -Werror)
     target_link_libraries(fuzz_${t} PRIVATE ht_fuzz_parsers)

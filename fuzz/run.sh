@@ -20,7 +20,7 @@ scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 export TMPDIR=$scratch
 status=0
-for t in scenario set_arg regmap replay vbench; do
+for t in scenario set_arg regmap replay vbench calib; do
   bin=$build/fuzz_$t
   [ -x "$bin" ] || { echo "FAIL: $bin not built"; status=1; continue; }
   max_len=65536
