@@ -82,8 +82,8 @@ static int cal_stop(void* user) {
   if (!cli_interrupted()) return 0;
   if (!said) {
     said = 1;
-    fprintf(stderr, "\ncalibrate: stopped%s: ending after this iteration (the best point so far "
-            "is kept and written)\n", cli_signal_name());
+    fprintf(stderr, "calibrate: stopped%s: the fit ends after the iteration that was under way, "
+            "at its best point so far (printed and written)\n", cli_signal_name());
   }
   return 1;
 }
