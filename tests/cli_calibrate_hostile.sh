@@ -139,7 +139,7 @@ cp tj.yaml tj.yaml.orig
 cp log.json log.json.orig
 expect2 out_targets "--out: output file .t.yaml. is a YAML file .t.yaml. read by this run" "$BIN" calibrate t.yaml --out t.yaml
 expect2 out_scenario "--out: output file .sc.yaml. is a YAML scenario file .sc.yaml. read by this run" "$BIN" calibrate t.yaml --out sc.yaml
-expect2 out_include "--out: output file .inc.yaml. is a YAML scenario file .inc.yaml. read by this run" "$BIN" calibrate t.yaml --out inc.yaml
+expect2 out_include "--out: output file .inc.yaml. is a params_file: overlay .inc.yaml. read by this run" "$BIN" calibrate t.yaml --out inc.yaml
 expect2 report_csv "--report: output file .r.csv. is a series CSV .r.csv. read by this run" \
   "$BIN" calibrate t.yaml --report r.csv
 expect2 report_ext "--report 'rep.txt': unknown file type: expected a name ending in .json" \

@@ -256,9 +256,9 @@ static const double k_duration = 2, k_give_up = 1, k_timeout = 0.5;
 static void run_bench(int port, run* out) {
   const char* cli = getenv("HT_CLI");
   if (!cli) skip();
-  char uri[64], dur[16], gu[16], to[16], errp[] = "/tmp/ht_hostile_err_XXXXXX", logp[] = "/tmp/ht_hostile_log_XXXXXX";
+  char uri[64], dur[16], gu[16], to[16], errp[] = "/tmp/ht_hostile_err_XXXXXX", logp[] = "/tmp/ht_hostile_log_XXXXXX.csv";
   close(mkstemp(errp));
-  close(mkstemp(logp));
+  close(mkstemps(logp, 4));
   snprintf(uri, sizeof uri, "modbus-tcp://127.0.0.1:%d", port);
   snprintf(dur, sizeof dur, "%g", k_duration);
   snprintf(gu, sizeof gu, "%g", k_give_up);
