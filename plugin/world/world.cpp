@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -1043,10 +1044,17 @@ static bool inputsJumped(const ht_world* w, const PlantInputs& a, const PlantInp
 
 static constexpr double kReversedRadS = 2.0 * M_PI / 60.0;  // 1 rpm backwards
 
-// Size of the |e| ring for runs up to t_end: the samples of its last quarter.
-static void sizeErrRing(ht_world* w, double t_end) {
+// Entries of the |e| ring a run start reserves at most (4 MB); beyond them
+// the ring grows with the time simulated (updateMetrics), never with the
+// time asked for.
+static constexpr size_t kErrRingStart = size_t(1) << 20;
+
+// Size of the |e| ring for runs up to t_end: the samples of its last quarter
+// (at most `cap` entries).
+static void sizeErrRing(ht_world* w, double t_end, size_t cap = SIZE_MAX) {
   const double h = w->m->period();
-  const size_t need = size_t(std::ceil(0.25 * t_end / h)) + 2;
+  const double want = std::ceil(0.25 * t_end / h) + 2.0;
+  const size_t need = want < double(cap) ? size_t(want) : cap;
   if (w->err_ring.size() >= need) return;
   // keep the newest samples in time order
   std::vector<float> r(need, 0.0f);
@@ -1205,7 +1213,10 @@ extern "C" int ht_world_run(ht_world* w, double t_end_s, ht_sample_fn fn, void* 
   if (!w->initialized) return fail(w, HT_ESTATE, "ht_world_run: call ht_world_init first");
   if (!std::isfinite(t_end_s) || t_end_s < w->t) return fail(w, HT_EINVAL, "ht_world_run: t_end_s = %g is before the current time %g", t_end_s, w->t);
   try {
-    sizeErrRing(w, t_end_s);
+    // what the end time needs, up to kErrRingStart: a run of 1e7 s at 10 ms
+    // starts at once and the ring grows as the run goes (the metric needs
+    // the samples of the last quarter of the time simulated so far)
+    sizeErrRing(w, t_end_s, std::max(kErrRingStart, w->err_ring.size()));
     if (w->k == 0 && !w->metrics_started) {
       updateMetrics(w);
       if (fn && fn(w, user)) return HT_OK;

@@ -210,7 +210,9 @@ struct ht_world {
   bool metrics_started = false;
   // e_ss: the largest |e| of the samples in the last quarter of the run.  The
   // samples' |e| are kept in a ring sized at run start to the last quarter
-  // of its end time, so a long real-time run does not grow memory.
+  // of its end time, at most 2^20 entries (4 MB): a run asked for longer
+  // doubles it as the simulated time needs, so memory follows the time
+  // simulated, not the time asked for (a run of 1e7 s starts at once).
   std::vector<float> err_ring;
   long err_n = 0;                // samples pushed
   // fan speed band over each PWM period (poppet runs)
