@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_lin.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
 #define BODE_PI 3.14159265358979323846
@@ -40,14 +41,22 @@ static const char k_bode_epilog[] =
 
 static double* g_bode_freq; /* --freq-Hz's values (parsing is single-threaded) */
 
+/* The documented range of --freq-Hz: the plant's time constants run from
+ * milliseconds (pressures) to hours (the engine), so 1 uHz .. 1 kHz covers
+ * them; beyond it the response is numerically 0 or its DC value. */
+#define BODE_F_MIN 1e-6
+#define BODE_F_MAX 1e3
+
 static int parse_freqs(const char* text, double* f, int* n) {
   double a, b;
   long k;
   char tail;
-  if (sscanf(text, "%lf:%lf:%ld%c", &a, &b, &k, &tail) != 3 || !(a > 0) || !(b >= a) ||
-      !isfinite(b) || k < 1 || k > BODE_MAX_FREQ || (k == 1 && b != a)) {
-    cli_error("--freq-Hz '%s': expected A:B:N with 0 < A <= B Hz and 1 <= N <= %d (N = 1: A = B)",
-              text, BODE_MAX_FREQ);
+  if (sscanf(text, "%lf:%lf:%ld%c", &a, &b, &k, &tail) != 3 || !isfinite(a) || !isfinite(b) ||
+      !(a >= BODE_F_MIN) || !(b <= BODE_F_MAX) || k < 1 || k > BODE_MAX_FREQ ||
+      (k == 1 ? b != a : !(a < b))) {
+    cli_error("--freq-Hz '%s': expected A:B:N with %g <= A < B <= %g Hz and 2 <= N <= %d (or "
+              "A:A:1)",
+              text, BODE_F_MIN, BODE_F_MAX, BODE_MAX_FREQ);
     return -1;
   }
   for (long i = 0; i < k; ++i)
@@ -83,7 +92,7 @@ int cmd_bode(int argc, char** argv) {
       {.name = "--output", .kind = CLI_STR, .target = &output, .arg = "NAME",
        .help = "any signal, e.g. fan_rpm, T_engine_K (required)"},
       {.name = "--freq-Hz", .kind = CLI_CALL, .target = &nf, .arg = "A:B:N", .call = bode_freqs,
-       .help = "N frequencies log-spaced from A to B Hz (default: 0.01:10:31)"},
+       .help = "N frequencies log-spaced from A to B Hz, 1e-6 <= A < B <= 1000 (default: 0.01:10:31)"},
       {.name = "--offset-V", .kind = CLI_NUM, .target = &offset, .arg = "V", .lo = 0, .hi = 10,
        .help = "without FILE: the input valve's command (default: 5)"},
       CLI_SCENARIO_OPTS(&so),
@@ -165,7 +174,6 @@ int cmd_bode(int argc, char** argv) {
     cli_error("bode: --plot draws the CSV: give --csv FILE too");
     status = CLI_BADINPUT;
   }
-  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     free(sets);
     return status;
@@ -187,13 +195,20 @@ int cmd_bode(int argc, char** argv) {
   s.ninputs = 1;
   s.outputs[0] = output;
   s.noutputs = 1;
+  /* the scenario first (its files are inputs of the run), then the outputs
+   * against them, then the run to the operating point */
+  ht_config* c = NULL;
+  status = cli_lin_load(&s, &c);
+  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
   cli_file cf = {0};
-  if (csv && cli_file_open(&cf, csv)) {
+  if (status == CLI_OK && csv && cli_file_open_as(&cf, csv, "--csv", "csv")) status = CLI_BADINPUT;
+  if (status != CLI_OK) {
+    ht_config_free(&c);
     free(sets);
-    return CLI_BADINPUT;
+    return status;
   }
   ht_linear L;
-  status = cli_lin_point(&s, &L);
+  status = cli_lin_run(&s, &c, &L);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
     free(sets);

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_lin.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
 #define LIN_MAX_NAMES 64
@@ -38,7 +39,8 @@ static int split_list(const char* opt, const char* text, char* buf, size_t len, 
   return n > 0 ? n : -1;
 }
 
-int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
+int cli_lin_load(const cli_lin_spec* s, ht_config** out) {
+  *out = NULL;
   ht_config* c = ht_config_create();
   char err[1024] = "";
   if (!c) {
@@ -66,6 +68,30 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
       ht_config_free(&c);
       return CLI_BADINPUT;
     }
+  /* the operating point lies on the scenario's run: 0 <= S <= duration_s */
+  double dur = 0;
+  ht_config_get(c, "duration_s", &dur);
+  if (s->have_at_time && !(s->at_time_s >= 0 && s->at_time_s <= dur)) {
+    cli_error("--at-time %g: expected a time of the scenario's run, 0 <= S <= duration_s = %g s",
+              s->at_time_s, dur);
+    ht_config_free(&c);
+    return CLI_BADINPUT;
+  }
+  *out = c;
+  return CLI_OK;
+}
+
+/* The run to the operating point stops at an interrupt. */
+static int lin_sample(ht_world* w, void* user) {
+  (void)w;
+  (void)user;
+  return cli_interrupted();
+}
+
+int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
+  ht_config* c = *cp;
+  *cp = NULL;
+  char err[1024] = "";
   ht_run_options o;
   ht_run_options_default(&o);
   double v;
@@ -89,7 +115,13 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
   }
   if (s->steady) {
     double t = 0;
-    rc = ht_world_run_to_rest(w, s->t_max_s, &t);
+    rc = ht_world_run_to_rest_stop(w, s->t_max_s, cli_stop, NULL, &t);
+    if (rc != HT_OK && cli_interrupted()) {
+      cli_error("%s: interrupted%s at t = %g s on the way to rest: nothing linearized", where,
+                cli_signal_name(), t);
+      ht_world_free(&w);
+      return CLI_FAILED;
+    }
     if (rc != HT_OK) {
       const char* why = ht_world_errmsg(w);
       cli_error("%s: the plant did not come to rest within %g s with the fixed commands "
@@ -98,7 +130,13 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
       return CLI_FAILED;
     }
   } else if (s->at_time_s > 0) {
-    rc = ht_world_run(w, s->at_time_s, NULL, NULL);
+    rc = ht_world_run(w, s->at_time_s, lin_sample, NULL);
+    if (rc == HT_OK && cli_interrupted()) {
+      cli_error("%s: interrupted%s at t = %g s on the way to --at-time %g s: nothing linearized",
+                where, cli_signal_name(), ht_world_time(w), s->at_time_s);
+      ht_world_free(&w);
+      return CLI_FAILED;
+    }
     if (rc != HT_OK) {
       cli_error("%s: run to %g s failed: %s (%s)", where, s->at_time_s, ht_world_errmsg(w),
                 ht_code_name(rc));
@@ -114,6 +152,12 @@ int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
     return rc == HT_ENOTFOUND || rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
   }
   return CLI_OK;
+}
+
+int cli_lin_point(const cli_lin_spec* s, ht_linear* L) {
+  ht_config* c = NULL;
+  const int st = cli_lin_load(s, &c);
+  return st != CLI_OK ? st : cli_lin_run(s, &c, L);
 }
 
 void cli_lin_finish(cli_lin_spec* s) {
@@ -267,26 +311,34 @@ int cmd_linearize(int argc, char** argv) {
     cli_error("linearize: give --at-time or --steady, not both");
     status = CLI_BADINPUT;
   }
+  /* the scenario first (its files are inputs of the run), then the output
+   * against them, then the run */
+  ht_config* c = NULL;
+  if (status == CLI_OK) status = cli_lin_load(&s, &c);
   if (status == CLI_OK && out) {
-    const size_t n = strlen(out);
-    mat = n >= 4 && strcmp(out + n - 4, ".mat") == 0;
-    if (!mat && (n < 5 || strcmp(out + n - 5, ".json") != 0)) {
-      cli_error("--out '%s': expected a .json or .mat file", out);
-      status = CLI_BADINPUT;
-    } else if (mat && !ht_results_have_mat()) {
+    mat = ht_path_has_ext(out, "mat");
+    if (mat && !ht_results_have_mat()) {
       cli_error("--out '%s': this build has no MAT-file support (libmatio); write a .json", out);
       status = CLI_BADINPUT;
     }
   }
   cli_file cf = {0};
-  if (status == CLI_OK && out && mat && cli_dir_writable(out)) status = CLI_BADINPUT;
-  if (status == CLI_OK && out && !mat && cli_file_open(&cf, out)) status = CLI_BADINPUT;
+  if (status == CLI_OK && out && mat) {
+    char err[1024];
+    if (ht_outfile_check(out, "--out", "mat", 0, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && out && !mat && cli_file_open_as(&cf, out, "--out", "json mat"))
+    status = CLI_BADINPUT;
   if (status != CLI_OK) {
+    ht_config_free(&c);
     cli_list_free(&so.sets);
     return status;
   }
   ht_linear L;
-  status = cli_lin_point(&s, &L);
+  status = cli_lin_run(&s, &c, &L);
   cli_list_free(&so.sets);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);

@@ -63,6 +63,11 @@ void ht_linear_free(ht_linear* l);
  * scale), checked every 50 s of simulated time, up to t_max_s.  HT_OK at rest
  * (*t_rest_s the time), HT_ESOLVER if it does not come to rest. */
 int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s);
+/* The same with a stop hook, asked at every controller sample: when it
+ * returns nonzero the run stops there and this returns HT_ESTATE (*t_rest_s
+ * the time reached).  stop NULL: ht_world_run_to_rest. */
+int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* user), void* user,
+                              double* t_rest_s);
 
 /* Frequency response G(j omega) from input iu to output iy: C (j omega I -
  * A)^-1 B + D (LAPACK zgesv).  HT_OK or HT_EINVAL. */
@@ -72,7 +77,9 @@ int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega_rad_s, d
 /* Writes the model as a MAT v5 file (libmatio): A, B, C, D, x0, u0, y0, t_s
  * (doubles), eigenvalues (nx x 4: re, im, time constant, 1-based index of its
  * state), states, inputs, outputs (cells of names).  Through a temporary file
- * renamed into place.  HT_OK, HT_EFILE, or HT_EINVAL (a build without matio). */
+ * renamed into place, under the files module's rules (hydrotherm_files.h:
+ * no directory, dangling link or input of this process).  HT_OK, HT_EFILE,
+ * or HT_EINVAL (such a path, or a build without matio). */
 int ht_linear_write_mat(const ht_linear* l, const char* path, char* err, size_t errlen);
 
 /* Index of a name in the model's inputs / outputs / states, or -1. */

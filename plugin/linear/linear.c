@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "ht_base.h"
+#include "hydrotherm/hydrotherm_files.h"
 #include "world_internal.h"
 #ifdef HT_HAVE_MATIO
 #include <matio.h>
@@ -303,7 +304,26 @@ done:
   return rc;
 }
 
+typedef struct rest_stop {
+  int (*stop)(void*);
+  void* user;
+  int asked;
+} rest_stop;
+
+static int rest_sample(ht_world* w, void* user) {
+  (void)w;
+  rest_stop* r = user;
+  if (r->stop(r->user)) r->asked = 1;
+  return r->asked;
+}
+
 int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s) {
+  return ht_world_run_to_rest_stop(w, t_max_s, NULL, NULL, t_rest_s);
+}
+
+int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* user), void* user,
+                              double* t_rest_s) {
+  rest_stop rs = {stop, user, 0};
   const int n = ht_world_state_size_(w);
   if (n <= 0) return HT_ESTATE;
   double* y = calloc((size_t)n, sizeof *y);
@@ -335,9 +355,13 @@ int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s) {
     }
     const double t = ht_world_time(w);
     if (t >= t_max_s) break;
-    r = ht_world_run(w, fmin(t + 50.0, t_max_s), NULL, NULL);
+    r = ht_world_run(w, fmin(t + 50.0, t_max_s), stop ? rest_sample : NULL, &rs);
     if (r != HT_OK) {
       rc = r;
+      break;
+    }
+    if (rs.asked) {
+      rc = HT_ESTATE;
       break;
     }
   }
@@ -411,10 +435,21 @@ static matvar_t* mat_names(const char* name, char* const* v, int n) {
 
 int ht_linear_write_mat(const ht_linear* L, const char* path, char* err, size_t errlen) {
 #ifdef HT_HAVE_MATIO
-  char tmp[4200];
-  snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
+  /* the files module's rules: no directory, dangling link or input of the
+   * run; a temporary file beside the target, renamed into place */
+  char target[4096], tmp[4096 + 64];
+  int stream = 0;
+  int rc = ht_output_resolve(path, 0, target, sizeof target, &stream, err, errlen);
+  if (rc != HT_OK) return rc;
+  const int fd = ht_output_temp(target, tmp, sizeof tmp);
+  if (fd < 0) {
+    ht_format_error(err, errlen, "cannot create a temporary file beside '%s'", path);
+    return HT_EFILE;
+  }
+  close(fd);
   mat_t* mat = Mat_CreateVer(tmp, NULL, MAT_FT_MAT5);
   if (!mat) {
+    remove(tmp);
     ht_format_error(err, errlen, "cannot create MAT file '%s'", tmp);
     return HT_EFILE;
   }
@@ -440,7 +475,7 @@ int ht_linear_write_mat(const ht_linear* L, const char* path, char* err, size_t 
   }
   free(eig);
   if (Mat_Close(mat) != 0) bad = 1;
-  if (bad || rename(tmp, path) != 0) {
+  if (bad || rename(tmp, target) != 0) {
     remove(tmp);
     ht_format_error(err, errlen, "writing MAT file '%s' failed", path);
     return HT_EFILE;
