@@ -54,6 +54,13 @@ typedef struct tune {
   nlopt_opt opt;
 } tune;
 
+/* A scenario's run stops at an interrupt. */
+static int run_sample(ht_world* w, void* user) {
+  (void)w;
+  (void)user;
+  return cli_interrupted();
+}
+
 static void run_one(long i, void* ctx) {
   tune* T = ctx;
   ht_config* c = ht_config_clone(T->base[i]);
@@ -63,14 +70,20 @@ static void run_one(long i, void* ctx) {
   for (int k = 0; rc == HT_OK && k < TUNE_NP; ++k) rc = ht_config_set(c, T->keys[k], T->p[k], err, 256);
   ht_controller law = {0};
   ht_world* w = NULL;
-  if (rc == HT_OK) rc = ht_scenario_controller_create(c, &law, err, 256);
+  /* an LQI or MPC is designed here: the design stops at an interrupt too */
+  const ht_design_options design = {cli_stop, NULL};
+  if (rc == HT_OK) rc = ht_scenario_controller_design(c, &design, &law, err, 256);
   if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_bench_build(w, c, NULL);
   if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   double dur = 0;
   if (rc == HT_OK) ht_config_get(c, "duration_s", &dur);
-  if (rc == HT_OK) rc = ht_world_run(w, dur, NULL, NULL);
+  if (rc == HT_OK) rc = ht_world_run(w, dur, run_sample, NULL);
+  if (rc == HT_OK && cli_interrupted()) {
+    snprintf(err, 256, "interrupted%s", cli_signal_name());
+    rc = HT_ESTATE;
+  }
   if (rc == HT_OK) rc = ht_world_get_metrics(w, &T->met[i]);
   if (rc != HT_OK && !err[0] && w) snprintf(err, 256, "%s", ht_world_errmsg(w));
   T->rc[i] = rc;
@@ -118,23 +131,49 @@ static double objective(unsigned n, const double* x, double* grad, void* data) {
   return J;
 }
 
+/* --weights: e=W,m=W,p=W, each key at most once, at least one; each W
+ * finite, 0 <= W <= TUNE_W_MAX (J must stay finite: a failed run costs
+ * 1e6). */
+#define TUNE_W_MAX 1e6
 static int parse_weights(const char* s, tune* T) {
   char buf[256];
-  snprintf(buf, sizeof buf, "%s", s);
-  for (char* tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-    char* eq = strchr(tok, '=');
-    char* end = NULL;
-    if (!eq) goto bad;
-    const double v = strtod(eq + 1, &end);
-    if (end == eq + 1 || *end || !(v >= 0) || !isfinite(v)) goto bad;
-    if (eq - tok == 1 && tok[0] == 'e') T->we = v;
-    else if (eq - tok == 1 && tok[0] == 'm') T->wm = v;
-    else if (eq - tok == 1 && tok[0] == 'p') T->wp = v;
-    else goto bad;
+  char what[128] = "";
+  int seen[3] = {0, 0, 0}, n = 0;
+  double w[3] = {T->we, T->wm, T->wp};
+  if (strlen(s) >= sizeof buf) {
+    snprintf(what, sizeof what, "too long");
+    goto bad;
   }
+  snprintf(buf, sizeof buf, "%s", s);
+  for (char* p = buf;; ++n) {
+    char* c = strchr(p, ',');
+    if (c) *c = '\0';
+    char* eq = strchr(p, '=');
+    const int k = eq && eq - p == 1 ? (p[0] == 'e' ? 0 : p[0] == 'm' ? 1 : p[0] == 'p' ? 2 : -1) : -1;
+    if (k < 0) {
+      snprintf(what, sizeof what, "'%.40s' is not e=W, m=W or p=W", p);
+      goto bad;
+    }
+    if (seen[k]++) {
+      snprintf(what, sizeof what, "%c given twice", p[0]);
+      goto bad;
+    }
+    char* end = NULL;
+    const double v = strtod(eq + 1, &end);
+    if (end == eq + 1 || *end || !isfinite(v) || !(v >= 0) || v > TUNE_W_MAX) {
+      snprintf(what, sizeof what, "%c = '%.40s' is not a number from 0 to 1e6", p[0], eq + 1);
+      goto bad;
+    }
+    w[k] = v;
+    if (!c) break;
+    p = c + 1;
+  }
+  T->we = w[0], T->wm = w[1], T->wp = w[2];
   return 0;
 bad:
-  cli_error("--weights '%s': expected e=W,m=W,p=W (non-negative numbers; e per K of e_ss, m per K of e_max, p per W of P_avg)", s);
+  cli_error("--weights '%s': %s: expected e=W,m=W,p=W, each key once (at least one), W a "
+            "number from 0 to 1e6 (e per K of e_ss, m per K of e_max, p per W of P_avg)",
+            s, what);
   return -1;
 }
 
@@ -177,7 +216,7 @@ int cmd_tune(int argc, char** argv) {
       {.name = "--controller", .kind = CLI_CHOICE, .target = &law_i, .arg = "pid|lqi|mpc",
        .help = "the law to tune (default: the scenarios' own, pid if none)"},
       {.name = "--weights", .kind = CLI_CALL, .target = T, .arg = "e=W,m=W,p=W", .call = weights_opt,
-       .help = "w_e per K of e_ss, w_m per K of e_max, w_p per W of P_avg (default: "
+       .help = "w_e per K of e_ss, w_m per K of e_max, w_p per W of P_avg, each from 0 to 1e6, each key at most once (default: "
                "e=1,m=0,p=0.002: 1 K of steady-state error is worth 500 W)"},
       {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
        .help = "the tuned parameters as a parameter overlay (params: mapping) that --params of "
@@ -284,6 +323,18 @@ int cmd_tune(int argc, char** argv) {
         status = CLI_BADINPUT;
       }
   }
+  /* the output after every input is read (the scenarios, --params,
+   * --evaluate: an overlay over one of them is refused), before any run */
+  ht_outfile of = {0};
+  int have_of = 0;
+  if (status == CLI_OK && out && !eval_file) {
+    if (cli_file_open_as(&of, out, "--out", "yaml yml")) status = CLI_BADINPUT;
+    else have_of = 1;
+  }
+  if (status == CLI_OK && out && eval_file) {
+    cli_error("tune: --out writes the tuned gains: --evaluate tunes nothing");
+    status = CLI_BADINPUT;
+  }
   if (status == CLI_OK && !eval_file) {
     T->best_J = INFINITY;
     const double J0 = evaluate(T, T->p0);
@@ -302,7 +353,8 @@ int cmd_tune(int argc, char** argv) {
     nlopt_set_min_objective(opt, objective, T);
     nlopt_set_maxeval(opt, (int)max_evals);
     nlopt_set_xtol_rel(opt, 1e-3);
-    const nlopt_result res = nlopt_optimize(opt, x, &fx);
+    /* interrupted in the first evaluation: no search */
+    const nlopt_result res = T->failed ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &fx);
     nlopt_destroy(opt);
     T->opt = NULL;
     if (T->failed) {
@@ -316,31 +368,24 @@ int cmd_tune(int argc, char** argv) {
                T->best_met[s].ess_K, m0[s].emax_K, T->best_met[s].emax_K, m0[s].pavg_W, T->best_met[s].pavg_W);
       printf("  J %.10g -> %.10g\n", J0, T->best_J);
       for (int k = 0; k < TUNE_NP; ++k) printf("  %s %.6g -> %.10g\n", T->keys[k], T->p0[k], T->best_p[k]);
-      if (out) {
-        char tmp[4096];
-        snprintf(tmp, sizeof tmp, "%s.tmp", out);
-        FILE* f = fopen(tmp, "w");
-        if (!f) {
-          cli_error("--out '%s': cannot write", out);
-          status = CLI_FAILED;
-        } else {
-          fprintf(f, "# hydrotherm tune: J = mean over the scenarios of %g e_ss_K + %g e_max_K + %g P_avg_W = %.10g\n",
-                  T->we, T->wm, T->wp, T->best_J);
-          fprintf(f, "# scenarios:");
-          for (int s = 0; s < T->ns; ++s) fprintf(f, " %s", T->files[s]);
-          fprintf(f, "\nparams:\n");
-          for (int k = 0; k < TUNE_NP; ++k) fprintf(f, "  %s: %.17g\n", T->keys[k], T->best_p[k]);
-          if (fclose(f) != 0 || rename(tmp, out) != 0) {
-            cli_error("--out '%s': write failed", out);
-            remove(tmp);
-            status = CLI_FAILED;
-          } else {
-            printf("  overlay: %s\n", out);
-          }
+      if (have_of) {
+        char name[4096];
+        ht_outfile_printf(&of, "# hydrotherm tune: J = mean over the scenarios of %g e_ss_K + %g e_max_K + %g P_avg_W = %.10g\n",
+                          T->we, T->wm, T->wp, T->best_J);
+        ht_outfile_printf(&of, "# scenarios:");
+        for (int s = 0; s < T->ns; ++s) {
+          ht_printable(name, sizeof name, T->files[s]); /* a comment line stays one line */
+          ht_outfile_printf(&of, " %s", name);
         }
+        ht_outfile_printf(&of, "\nparams:\n");
+        for (int k = 0; k < TUNE_NP; ++k) ht_outfile_printf(&of, "  %s: %.17g\n", T->keys[k], T->best_p[k]);
+        have_of = 0;
+        if (cli_file_commit(&of)) status = CLI_FAILED;
+        else printf("  overlay: %s\n", out);
       }
     }
   }
+  if (have_of) cli_file_abort(&of);
   for (int s = 0; s < T->ns; ++s) ht_config_free(&T->base[s]);
   free(sets);
   free(T);

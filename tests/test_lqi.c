@@ -264,7 +264,7 @@ static void test_poppet_linearizes_at_the_mean_speed(void** st) {
   char err[512] = "";
   if (ht_config_load_yaml(c, "examples/thesis/bench.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
   ht_lq_model m;
-  if (ht_lq_model_build(c, "lqi", &m, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  if (ht_lq_model_build(c, "lqi", NULL, &m, err, sizeof err) != HT_OK) fail_msg("%s", err);
   print_message("fan mean %.3f rad/s, at the linearization %.3f rad/s\n", m.omega_fan_mean, m.omega_fan_lin);
   assert_true(m.omega_fan_mean > 30.0); /* the fan pulses: a mean to cross */
   assert_true(fabs(m.omega_fan_lin - m.omega_fan_mean) < 0.5);

@@ -20,6 +20,27 @@ extern "C" {
  * HT_ESOLVER (no operating point or the Riccati equation failed). */
 int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
 
+/* What a design may be told.  stop(user) is asked between the controller
+ * samples of the design's runs of the plant (the operating point, the
+ * poppet valves' averaged runs) and between the points of a schedule:
+ * nonzero ends the design with HT_ESTATE and "design interrupted" in err
+ * (an interrupted program: the CLI passes its signal flag).  stop NULL:
+ * never stopped. */
+typedef struct ht_design_options {
+  int (*stop)(void* user);
+  void* user;
+} ht_design_options;
+
+/* ht_scenario_controller_create with design options (o NULL: none).  Also
+ * HT_ESTATE when o->stop ended the design.  The model-based laws need
+ * period_s >= HT_LQ_PERIOD_MIN_S (HT_EINVAL otherwise): their operating
+ * point is a run of the plant to rest at that period (about 5 s of design at
+ * 1e-3 s, 0.5 s at the default 10 ms), and the thesis's controller ran at
+ * 10 ms. */
+#define HT_LQ_PERIOD_MIN_S 1e-3
+int ht_scenario_controller_design(const ht_config* c, const ht_design_options* o,
+                                  ht_controller* out, char* err, size_t errlen);
+
 /* The LQI law for c (designed now: a run of the plant to its operating point
  * and a linearization there; about a second). */
 int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);

@@ -463,6 +463,8 @@ static double key_or(const ht_config* c, const char* k, double def) {
 
 /* Averages of signals over [t_from, end] of a run. */
 typedef struct avg_acc {
+  const ht_design_options* o;
+  int stopped;
   double t_from;
   int n;
   const char* const* names;
@@ -471,6 +473,7 @@ typedef struct avg_acc {
 } avg_acc;
 static int avg_cb(ht_world* w, void* user) {
   avg_acc* a = user;
+  if (ht_lq_stopped(a->o)) return a->stopped = 1;
   if (ht_world_time(w) < a->t_from) return 0;
   for (int i = 0; i < a->n; ++i) {
     double v = 0;
@@ -483,14 +486,15 @@ static int avg_cb(ht_world* w, void* user) {
 
 /* A run of c2 (built here) for t_end with averages of names over the last
  * t_avg; the world is kept in *wout when wout is given. */
-static int averaged_run(const ht_config* c2, double t_end, double t_avg, const char* const* names, int n,
-                        double* mean, ht_world** wout) {
+static int averaged_run(const ht_config* c2, const ht_design_options* o, double t_end, double t_avg,
+                        const char* const* names, int n, double* mean, ht_world** wout) {
   ht_world* w = ht_world_create();
   if (!w) return HT_ENOMEM;
-  avg_acc a = {t_end - t_avg, n, names, {0}, 0};
+  avg_acc a = {o, 0, t_end - t_avg, n, names, {0}, 0};
   int rc = ht_bench_build(w, c2, NULL);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   if (rc == HT_OK) rc = ht_world_run(w, t_end, avg_cb, &a);
+  if (rc == HT_OK && a.stopped) rc = HT_ESTATE;
   if (rc == HT_OK && a.count == 0) rc = HT_ESOLVER;
   for (int i = 0; rc == HT_OK && i < n; ++i) mean[i] = a.sum[i] / (double)a.count;
   if (rc == HT_OK && wout)
@@ -503,12 +507,14 @@ static int averaged_run(const ht_config* c2, double t_end, double t_avg, const c
 /* Steps w (controller samples) until signal `name` crosses `mean` or has
  * reached it, for at most `span` seconds; HT_OK also when it never does
  * (then w is where it stopped). */
-static int step_to_mean(ht_world* w, const char* name, double mean, double span) {
+static int step_to_mean(ht_world* w, const ht_design_options* o, const char* name, double mean,
+                        double span) {
   const int i = ht_world_signal_index(w, name);
   if (i < 0) return HT_OK;
   const double t_stop = ht_world_time(w) + span;
   double prev = ht_world_signal(w, i) - mean;
   while (prev != 0.0 && ht_world_time(w) < t_stop) {
+    if (ht_lq_stopped(o)) return HT_ESTATE;
     const int rc = ht_world_step(w);
     if (rc != HT_OK) return rc;
     const double now = ht_world_signal(w, i) - mean;
@@ -527,7 +533,8 @@ static int step_to_mean(ht_world* w, const char* name, double mean, double span)
  * steady speed and the hydraulic power per duty from two open-loop runs at
  * duties d0 -+ 0.05 (static: the power as a D term).  The command is the
  * fan's duty times u_full_V; the pump's valves stay as duty_pump holds them. */
-static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
+static int build_poppet(const ht_config* c, const char* who, const ht_design_options* o, ht_lq_model* q,
+                        char* err, size_t errlen) {
   ht_config* c2 = ht_config_clone(c);
   char e2[256];
   int rc = c2 ? HT_OK : HT_ENOMEM;
@@ -540,7 +547,12 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
   static const char* const names[] = {"duty_fan", "fan_omega_rad_s", "pump_rpm", "T_engine_K", "T_radiator_K", "power_W"};
   double av[6] = {0};
   ht_world* w = NULL;
-  if (rc == HT_OK) rc = averaged_run(c2, 4000.0, 500.0, names, 6, av, &w);
+  if (rc == HT_OK) rc = averaged_run(c2, o, 4000.0, 500.0, names, 6, av, &w);
+  if (rc == HT_ESTATE && ht_lq_stopped(o)) {
+    ht_format_error(err, errlen, "controller = %s: design interrupted", who);
+    ht_config_free(&c2);
+    return rc;
+  }
   if (rc != HT_OK) {
     ht_format_error(err, errlen, "controller = %s: no operating point: the poppet plant under its PID failed (%s)", who, ht_code_name(rc));
     ht_config_free(&c2);
@@ -552,7 +564,7 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
    * bench set: 0 rad/s at t = 4000 s, mean 38 rad/s, no steady gain, no
    * design).  A pulsing fan passes its mean twice a period; near the shortest
    * pulse (pwm_min_pulse_s) the PID's duty skips periods, so up to 20 */
-  if (rc == HT_OK) rc = step_to_mean(w, "fan_omega_rad_s", av[1], 20.0 / key_or(c, "pwm_freq_Hz", 1.0));
+  if (rc == HT_OK) rc = step_to_mean(w, o, "fan_omega_rad_s", av[1], 20.0 / key_or(c, "pwm_freq_Hz", 1.0));
   if (rc == HT_OK) {
     const int iw_sig = ht_world_signal_index(w, "fan_omega_rad_s");
     q->omega_fan_mean = av[1];
@@ -582,9 +594,9 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
   if (rc == HT_OK) rc = ht_config_set(c3, "control", 1.0, e2, sizeof e2);
   if (rc == HT_OK) rc = ht_config_set(c3, "u_fan_amp_V", 0.0, e2, sizeof e2);
   if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", da * q->u_full, e2, sizeof e2);
-  if (rc == HT_OK) rc = averaged_run(c3, 40.0, 20.0, fn, 2, oa, NULL);
+  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, oa, NULL);
   if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", db * q->u_full, e2, sizeof e2);
-  if (rc == HT_OK) rc = averaged_run(c3, 40.0, 20.0, fn, 2, ob, NULL);
+  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, ob, NULL);
   const double kw = (ob[0] - oa[0]) / ((db - da) * q->u_full); /* rad/s per "V" */
   const double kP = (ob[1] - oa[1]) / ((db - da) * q->u_full); /* W per "V" */
   if (rc == HT_OK && !(kw > 0)) {
@@ -645,6 +657,7 @@ static int build_poppet(const ht_config* c, const char* who, ht_lq_model* q, cha
     static const char* const snames[] = {"fan", "engine", "radiator", "sensed engine", "sensed radiator"};
     rc = design(q, units, snames, err, errlen, who);
   }
+  if (rc == HT_ESTATE && ht_lq_stopped(o)) ht_format_error(err, errlen, "controller = %s: design interrupted", who);
   ht_linear_free(&L);
   ht_world_free(&w);
   ht_config_free(&c3);
@@ -664,7 +677,10 @@ static int build_failed(ht_lq_model* q, int rc, const char* who, char* err, size
   return rc;
 }
 
-int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char* err, size_t errlen) {
+int ht_lq_stopped(const ht_design_options* o) { return o && o->stop && o->stop(o->user); }
+
+int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_options* o, ht_lq_model* q,
+                      char* err, size_t errlen) {
   memset(q, 0, sizeof *q);
   ht_controller_params p;
   ht_bench_controller_params(c, &p);
@@ -690,7 +706,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   if (rc != HT_OK) return rc;
   q->inner_n = q->inner.ops->state_size ? q->inner.ops->state_size(q->inner.content) : 0;
   if (q->poppet) {
-    rc = build_poppet(c, who, q, err, errlen);
+    rc = build_poppet(c, who, o, q, err, errlen);
     return build_failed(q, rc, who, err, errlen);
   }
   /* the operating point: the scenario at a constant reference under its PID, at rest */
@@ -708,8 +724,10 @@ int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* q, char*
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   double t_rest = 0;
   if (rc == HT_OK) {
-    rc = ht_world_run_to_rest(w, 50000.0, &t_rest);
-    if (rc != HT_OK)
+    rc = ht_world_run_to_rest_stop(w, 50000.0, o ? o->stop : NULL, o ? o->user : NULL, &t_rest);
+    if (rc == HT_ESTATE && ht_lq_stopped(o))
+      ht_format_error(err, errlen, "controller = %s: design interrupted at t = %g s of the run to the operating point", who, t_rest);
+    else if (rc != HT_OK)
       ht_format_error(err, errlen, "controller = %s: no operating point: the plant under its PID at T_ref = %g K is not at rest by %g s",
                       who, q->T_off, t_rest);
   }
@@ -810,6 +828,10 @@ int ht_lq_sched_design(const ht_config* c, const ht_lq_sched* s, const char* who
   for (int i = 0; rc == HT_OK && i < ht_lq_sched_points(s); ++i) {
     pts[i] = base;
     if (i == s->base) continue;
+    if (ht_lq_stopped(s->design)) {
+      ht_format_error(err, errlen, "controller = %s: design interrupted", who);
+      return HT_ESTATE;
+    }
     ht_config* ci = ht_lq_sched_config(c, s, i);
     if (!ci) return HT_ENOMEM;
     void* p = design_at(c, ci, base, err, errlen, &rc);

@@ -10,6 +10,7 @@
 
 #include "hydrotherm/hydrotherm.h"
 #include "schedule.h"
+#include "hydrotherm/hydrotherm_control.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,7 +73,15 @@ enum { HT_LQ_ENOGAIN = -100 };
  * rest), the linearization there, the ZOH model at period_s, the Kalman gain
  * and the reference feedforward.  who names the law in messages.  HT_OK, or a
  * code with err. */
-int ht_lq_model_build(const ht_config* c, const char* who, ht_lq_model* m, char* err, size_t errlen);
+int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_options* o, ht_lq_model* m,
+                      char* err, size_t errlen);
+/* 1 when o's stop hook asks the design to end (o may be NULL). */
+int ht_lq_stopped(const ht_design_options* o);
+/* The LQI and the MPC with design options (ht_scenario_controller_design). */
+int ht_lqi_create_opts(const ht_config* c, const ht_design_options* o, ht_controller* out, char* err,
+                       size_t errlen);
+int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_controller* out, char* err,
+                       size_t errlen);
 void ht_lq_model_free(ht_lq_model* m);
 
 /* Gain scheduling (key lq_schedule): design points on the grid of the
@@ -88,6 +97,8 @@ typedef struct ht_lq_sched {
   int base;                            /* the point of the base inputs       */
   ht_schedule qs, vs;                  /* the scenario's schedules           */
   double Q_base, v_base;
+  const ht_design_options* design;     /* while designing: the stop hook
+                                          (NULL after the create returns) */
 } ht_lq_sched;
 /* The grid of c (one point unless lq_schedule = 1): HT_OK or HT_EINVAL with err. */
 int ht_lq_sched_init(const ht_config* c, const char* who, ht_lq_sched* s, char* err, size_t errlen);

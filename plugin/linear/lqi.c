@@ -144,12 +144,16 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
     ht_format_error(err, errlen, "controller = %s is a closed-loop law: it needs control = pid, not control = %g", who, v);
     return HT_EINVAL;
   }
+  if (ht_config_get(c, "period_s", &v) == HT_OK && !(v >= HT_LQ_PERIOD_MIN_S)) {
+    ht_format_error(err, errlen, "controller = %s: period_s = %g s: expected >= %g s for a model-based law (its design runs the plant to rest at that period)", who, v, HT_LQ_PERIOD_MIN_S);
+    return HT_EINVAL;
+  }
   return HT_OK;
 }
 
 /* The model and the gain of c at its base inputs into q. */
 static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
-  int rc = ht_lq_model_build(c, "lqi", &q->m, err, errlen);
+  int rc = ht_lq_model_build(c, "lqi", q->sc.design, &q->m, err, errlen);
   if (rc != HT_OK) return rc;
   const int n = q->m.nx, nz = n + 1;
   double *Az = ht_lq_zeros(nz * nz), *Bz = ht_lq_zeros(nz * HT_LQ_NU), *K = ht_lq_zeros(HT_LQ_NU * nz);
@@ -191,6 +195,11 @@ static void* lqi_point(const ht_config* c, const ht_config* ci, const void* base
 }
 
 int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  return ht_lqi_create_opts(c, NULL, out, err, errlen);
+}
+
+int ht_lqi_create_opts(const ht_config* c, const ht_design_options* o, ht_controller* out, char* err,
+                       size_t errlen) {
   if (!c || !out) return HT_EINVAL;
   if (err && errlen) err[0] = '\0';
   int rc = ht_lq_check_config(c, "lqi", err, errlen);
@@ -198,6 +207,7 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   lqi* q = calloc(1, sizeof *q);
   if (!q) return HT_ENOMEM;
   rc = ht_lq_sched_init(c, "lqi", &q->sc, err, errlen);
+  q->sc.design = o;
   if (rc == HT_OK) rc = lqi_design(c, q, err, errlen);
   if (rc == HT_OK) q->m.qs = &q->sc.qs, q->m.Q_base = q->sc.Q_base;
   const int np = ht_lq_sched_points(&q->sc);
@@ -207,6 +217,10 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
     rc = q->pt ? ht_lq_sched_design(c, &q->sc, "lqi", q, q->pt, lqi_point, lqi_free, err, errlen)
                : HT_ENOMEM;
   }
+  q->sc.design = NULL;
+  if (q->pt)
+    for (int i = 0; i < np; ++i)
+      if (q->pt[i]) ((lqi*)q->pt[i])->sc.design = NULL;
   if (rc != HT_OK) {
     lqi_free(q);
     return rc;
@@ -247,9 +261,14 @@ int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p) {
 }
 
 int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  return ht_scenario_controller_design(c, NULL, out, err, errlen);
+}
+
+int ht_scenario_controller_design(const ht_config* c, const ht_design_options* o,
+                                  ht_controller* out, char* err, size_t errlen) {
   double v = 0;
-  if (c && ht_config_get(c, "controller", &v) == HT_OK && v > 1.5) return ht_mpc_create(c, out, err, errlen);
-  if (c && v > 0.5) return ht_lqi_create(c, out, err, errlen);
+  if (c && ht_config_get(c, "controller", &v) == HT_OK && v > 1.5) return ht_mpc_create_opts(c, o, out, err, errlen);
+  if (c && v > 0.5) return ht_lqi_create_opts(c, o, out, err, errlen);
   const int rc = ht_bench_controller_create(c, out);
   if (rc) ht_format_error(err, errlen, "the scenario's controller parameters make no control law");
   return rc;

@@ -368,7 +368,7 @@ out:
 /* The law of cm's base inputs into q; the heater schedule and its base (the
  * preview) from c. */
 static int mpc_build(const ht_config* c, const ht_config* cm, mpc* q, char* err, size_t errlen) {
-  int rc = ht_lq_model_build(cm, "mpc", &q->m, err, errlen);
+  int rc = ht_lq_model_build(cm, "mpc", q->sc.design, &q->m, err, errlen);
   if (rc != HT_OK) return rc;
   q->N = (int)floor(key_or(c, "mpc_horizon", 50.0) + 0.5);
   q->hp = fmax(key_or(c, "mpc_step_s", 2.0), q->m.h);
@@ -407,6 +407,11 @@ static void* mpc_point(const ht_config* c, const ht_config* ci, const void* base
 }
 
 int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen) {
+  return ht_mpc_create_opts(c, NULL, out, err, errlen);
+}
+
+int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_controller* out, char* err,
+                       size_t errlen) {
   if (!c || !out) return HT_EINVAL;
   if (err && errlen) err[0] = '\0';
   int rc = ht_lq_check_config(c, "mpc", err, errlen);
@@ -414,6 +419,7 @@ int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errl
   mpc* q = calloc(1, sizeof *q);
   if (!q) return HT_ENOMEM;
   rc = ht_lq_sched_init(c, "mpc", &q->sc, err, errlen);
+  q->sc.design = o;
   if (rc == HT_OK) rc = mpc_build(c, c, q, err, errlen);
   const int np = ht_lq_sched_points(&q->sc);
   if (rc == HT_OK && np > 1) {
@@ -422,6 +428,10 @@ int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errl
     rc = q->pt ? ht_lq_sched_design(c, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
                : HT_ENOMEM;
   }
+  q->sc.design = NULL;
+  if (q->pt)
+    for (int i = 0; i < np; ++i)
+      if (q->pt[i]) ((mpc*)q->pt[i])->sc.design = NULL;
   if (rc != HT_OK) {
     if (err && !err[0]) ht_format_error(err, errlen, "mpc: the design failed (%s)", ht_code_name(rc));
     mpc_free(q);
