@@ -33,7 +33,13 @@
  * written in point order (CSV, or MAT with a numeric status column: 0 ok,
  * 1 failed, 2 bad_value, no messages) and the journal removed.  --resume reads
  * the journal (or a finished CSV OUT) and runs only the points missing from
- * it, so a killed sweep loses the points that were running.  Numbers are
+ * it, so a killed sweep loses the points that were running; every row read is
+ * checked (cli_sweep_journal.c) and a bad one refused (exit 2, its line and
+ * field), a row cut by a kill at the end is dropped and the journal is
+ * appended to in place.  Without --resume an existing journal is refused.
+ * Every output (OUT, OUT.part, --plot's figure, script and CSV) is checked
+ * against the files module's rules after the scenario is read and before any
+ * point runs.  Numbers are
  * printed in the shortest form that reads back to the same double.
  *
  * MPI (built with HT_MPI; active when started by mpirun/srun): rank 0 hands
@@ -43,6 +49,7 @@
  */
 #define _XOPEN_SOURCE 700
 #include "cli.h"
+#include "cli_sweep_journal.h"
 
 #include <errno.h>
 #include <math.h>
@@ -61,31 +68,12 @@
 
 #define SW_MAX_KEYS 16
 #define SW_MAX_METRICS 24
-#define SW_MAX_POINTS 10000000L
+#define SW_MAX_POINTS 1000000L /* rows are kept in memory: about 200 bytes each */
 #define SW_ROW_MAX 4096
 
 /*------------------------------------------------------------------ numbers */
 
-/* Whole numbers below 1e15 as %.0f, else the shortest %.Ng (N = 1..17) that
- * reads back to v; "nan", "inf", "-inf". */
-static void fmt_double(char* buf, size_t n, double v) {
-  if (isnan(v)) {
-    snprintf(buf, n, "nan");
-    return;
-  }
-  if (isinf(v)) {
-    snprintf(buf, n, v > 0 ? "inf" : "-inf");
-    return;
-  }
-  if (v == floor(v) && fabs(v) < 1e15) { /* whole numbers as such: 8000, not 8e+03 */
-    snprintf(buf, n, "%.0f", v);
-    return;
-  }
-  for (int p = 1; p <= 17; ++p) {
-    snprintf(buf, n, "%.*g", p, v);
-    if (strtod(buf, NULL) == v) return;
-  }
-}
+#define fmt_double swj_fmt_double
 
 /*------------------------------------------------------- random numbers */
 
@@ -406,12 +394,16 @@ static int parse_metrics(sweep* sw, const char* list) {
 
 /*------------------------------------------------------------- the points */
 
+/* 0; -1 more than SW_MAX_POINTS (reported); -2 out of memory (reported). */
 static int make_points(sweep* sw) {
   long n = 1;
   if (!sw->mc) {
+    double total = 1;
+    for (int k = 0; k < sw->nk; ++k) total *= (double)sw->key[k].n;
     for (int k = 0; k < sw->nk; ++k) {
       if (n > SW_MAX_POINTS / sw->key[k].n) {
-        cli_error("--vary: more than %ld points", SW_MAX_POINTS);
+        cli_error("--vary: the grid has %.0f points: expected at most %ld (the rows are kept in "
+                  "memory; split the sweep)", total, SW_MAX_POINTS);
         return -1;
       }
       n *= sw->key[k].n;
@@ -422,7 +414,7 @@ static int make_points(sweep* sw) {
   sw->val = malloc(sizeof(double) * (size_t)sw->npoints * (nk ? nk : 1));
   if (!sw->val) {
     cli_error("out of memory");
-    return -1;
+    return -2;
   }
   if (!sw->mc) {
     for (long p = 0; p < sw->npoints; ++p) {
@@ -444,7 +436,7 @@ static int make_points(sweep* sw) {
     perm = malloc(sizeof(long) * (size_t)sw->npoints * nk);
     if (!perm) {
       cli_error("out of memory");
-      return -1;
+      return -2;
     }
     for (int k = 0; k < sw->nk; ++k) {
       long* pk = perm + (size_t)k * (size_t)sw->npoints;
@@ -755,95 +747,117 @@ static void pool_work(long p, void* ctx) {
 
 /*------------------------------------------------------------ the journal */
 
-/* Reads a journal or a finished CSV: keeps rows whose point and values match
- * this sweep.  0 ok (or no file), -1 reported (another sweep's file). */
-static int read_previous(sweep* sw, const char* path) {
-  FILE* f = fopen(path, "r");
-  if (!f) return 0;
-  char* line = malloc(SW_ROW_MAX * 2);
-  if (!line) {
-    fclose(f);
-    cli_error("out of memory");
+static const double* point_values(const void* user, long p) {
+  const sweep* sw = user;
+  return sw->val + (size_t)p * (size_t)sw->nk;
+}
+
+/* Reads a journal or a finished CSV (ht_input_getline) and keeps its rows.
+ * Every row is checked (swj_check_row: the field count, the point's values
+ * against the point it claims to be, the numbers, the status, the quotes; a
+ * point twice only with the same row); a
+ * last line without its newline is a row cut by a kill and is dropped (*keep
+ * is the length of the complete lines).  0, or -1 reported (exit 2). */
+static int read_previous(sweep* sw, const char* path, long long* keep) {
+  char err[1024];
+  *keep = 0;
+  FILE* f = ht_input_open(path, "a sweep journal", HT_INPUT_MAX_CSV, err, sizeof err);
+  if (!f) {
+    cli_error("--resume: %s", err);
     return -1;
   }
-  int status = 0;
+  int metric_count[SW_MAX_METRICS];
+  const char* names[1 + SW_MAX_KEYS + SW_MAX_METRICS + 2];
+  int c = 0;
+  names[c++] = "point";
+  for (int k = 0; k < sw->nk; ++k) names[c++] = sw->key[k].name;
+  for (int j = 0; j < sw->nm; ++j) {
+    names[c++] = k_metrics[sw->metric[j]].name;
+    metric_count[j] = k_metrics[sw->metric[j]].kind == M_LONG;
+  }
+  names[c++] = "status";
+  names[c++] = "message";
+  const swj_spec spec = {sw->npoints, sw->nk, sw->nm, metric_count, names, point_values, sw};
+  char* line = NULL;
+  size_t cap = 0;
   long lineno = 0;
-  while (fgets(line, SW_ROW_MAX * 2, f)) {
-    ++lineno;
-    const size_t n = strlen(line);
-    if (n == 0 || line[n - 1] != '\n') break; /* a row cut by a kill */
+  int status = 0;
+  ssize_t n;
+  while ((n = ht_input_getline(f, path, &line, &cap, &lineno, err, sizeof err)) > 0) {
+    if (line[n - 1] != '\n') break; /* a row cut by a kill */
     if (lineno == 1) {
       if (strcmp(line, sw->header) != 0) {
         line[n - 1] = '\0';
+        char shown[256];
+        ht_printable(shown, sizeof shown, line);
         cli_error("--resume: '%s' line 1 has the columns '%s': expected '%.*s' (another "
                   "sweep's file: remove it or give another --out)",
-                  path, line, (int)strlen(sw->header) - 1, sw->header);
+                  path, shown, (int)strlen(sw->header) - 1, sw->header);
         status = -1;
         break;
       }
+      *keep += n;
       continue;
     }
-    char* end = NULL;
-    const long p = strtol(line, &end, 10);
-    if (end == line || *end != ',' || p < 0 || p >= sw->npoints) {
-      cli_error("--resume: '%s' line %ld: expected a point index 0..%ld first", path, lineno,
-                sw->npoints - 1);
+    long p = -1;
+    int st = SWJ_OK;
+    if (swj_check_row(&spec, line, (size_t)n - 1, &p, &st, err, sizeof err) != 0) {
+      cli_error("--resume: '%s' line %ld: %s (not a row this sweep wrote: remove the file or "
+                "give another --out)", path, lineno, err);
       status = -1;
       break;
     }
-    char prefix[SW_ROW_MAX];
-    size_t len;
-    point_prefix(sw, p, prefix, &len);
-    if (strncmp(line, prefix, len) != 0 || line[len] != ',') {
-      cli_error("--resume: '%s' line %ld: point %ld has other values than this sweep's "
-                "(%s): another sweep's file (other --vary, --dist, --seed?)",
-                path, lineno, p, prefix);
+    if (sw->row[p]) { /* the same row twice is harmless; two rows of a point are not */
+      if (!strcmp(sw->row[p], line)) {
+        *keep += n;
+        continue;
+      }
+      cli_error("--resume: '%s' line %ld: point %ld again with another row (not a file this "
+                "sweep wrote: remove it or give another --out)", path, lineno, p);
       status = -1;
       break;
     }
-    if (sw->row[p]) continue;
     sw->row[p] = strdup(line);
     if (!sw->row[p]) {
       cli_error("out of memory");
       status = -1;
       break;
     }
+    *keep += n;
     sw->have++;
-    char st[32];
-    if (strcmp(row_status(sw, line, st, sizeof st), "ok")) sw->failed_total++;
+    if (st != SWJ_OK) sw->failed_total++;
+  }
+  if (n < 0 && status == 0) {
+    cli_error("--resume: %s", err);
+    status = -1;
   }
   free(line);
   fclose(f);
   return status;
 }
 
-/* A fresh journal: header and the rows kept, written aside and renamed. */
-static int open_journal(sweep* sw) {
-  char tmp[sizeof sw->part + 8];
-  snprintf(tmp, sizeof tmp, "%s.new", sw->part);
-  FILE* f = fopen(tmp, "w");
-  if (!f) {
-    cli_error("cannot create '%s': %s", tmp, strerror(errno));
-    return -1;
-  }
-  fputs(sw->header, f);
-  for (long p = 0; p < sw->npoints; ++p)
-    if (sw->row[p]) fputs(sw->row[p], f);
-  if (fflush(f) != 0 || ferror(f)) {
-    cli_error("writing '%s' failed: %s", tmp, strerror(errno));
-    fclose(f);
-    unlink(tmp);
-    return -1;
-  }
-  fclose(f);
-  if (rename(tmp, sw->part) != 0) {
-    cli_error("cannot rename '%s' to '%s': %s", tmp, sw->part, strerror(errno));
-    unlink(tmp);
+/* The journal: a new one (header and the rows kept, through the files
+ * module), or with --resume the one read, cut back to its complete lines and
+ * appended to in place.  0, or -1 reported. */
+static int open_journal(sweep* sw, int resumed, long long keep) {
+  if (!resumed) {
+    cli_file jf;
+    if (cli_file_open_as(&jf, sw->part, "the journal", "part")) return -1;
+    ht_outfile_printf(&jf, "%s", sw->header);
+    for (long p = 0; p < sw->npoints; ++p)
+      if (sw->row[p]) ht_outfile_printf(&jf, "%s", sw->row[p]);
+    if (cli_file_commit(&jf)) return -1;
+  } else if (truncate(sw->part, (off_t)keep) != 0) {
+    cli_error("cannot cut '%s' back to its complete rows: %s", sw->part, strerror(errno));
     return -1;
   }
   sw->journal = fopen(sw->part, "a");
   if (!sw->journal) {
     cli_error("cannot append to '%s': %s", sw->part, strerror(errno));
+    return -1;
+  }
+  if (resumed && keep == 0 && (fputs(sw->header, sw->journal) == EOF || fflush(sw->journal))) {
+    cli_error("writing '%s' failed: %s", sw->part, strerror(errno));
     return -1;
   }
   return 0;
@@ -853,7 +867,7 @@ static int open_journal(sweep* sw) {
 
 static int write_csv(const sweep* sw, const char* path) {
   cli_file f;
-  if (cli_file_open(&f, path)) return -1;
+  if (cli_file_open_as(&f, path, "--out", "csv")) return -1;
   fputs(sw->header, f.f);
   for (long p = 0; p < sw->npoints; ++p)
     if (sw->row[p]) fputs(sw->row[p], f.f);
@@ -908,23 +922,29 @@ static int write_mat(const sweep* sw, const char* path) {
   return 0;
 }
 
-/* Writes s as a gnuplot single-quoted string. */
-static void gp_string(FILE* f, const char* s) {
-  fputc('\'', f);
-  for (; *s; ++s) {
-    if (*s == '\'') fputc('\'', f);
-    fputc(*s, f);
-  }
-  fputc('\'', f);
+/* FIG.gp: the gnuplot script kept beside the figure. */
+static void plot_script_path(const char* fig, char* gp, size_t n) {
+  const char* dot = strrchr(fig, '.');
+  const char* slash = strrchr(fig, '/');
+  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
+  snprintf(gp, n, "%.*s.gp", (int)stem, fig);
 }
 
-/* FIG.gp beside the figure, run with gnuplot in its directory. */
+/* The CSV --plot draws from when --out is a MAT file: FIG.csv. */
+static void plot_csv_path(const char* fig, char* csv, size_t n) {
+  const char* dot = strrchr(fig, '.');
+  const char* slash = strrchr(fig, '/');
+  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
+  snprintf(csv, n, "%.*s.csv", (int)stem, fig);
+}
+
+/* FIG.gp beside the figure (through the files module), run with gnuplot in
+ * its directory. */
 static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metric) {
   char gp[4096 + 8], dir[4096];
   const char* dot = strrchr(fig, '.');
   const char* slash = strrchr(fig, '/');
-  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
-  snprintf(gp, sizeof gp, "%.*s.gp", (int)stem, fig);
+  plot_script_path(fig, gp, sizeof gp);
   if (slash)
     snprintf(dir, sizeof dir, "%.*s", (int)(slash == fig ? 1 : slash - fig), fig);
   else
@@ -937,11 +957,13 @@ static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metr
     const size_t l = strlen(fig_abs);
     snprintf(fig_abs + l, sizeof fig_abs - l, "/%s", fig);
   }
-  FILE* g = fopen(gp, "w");
-  if (!g) {
-    cli_error("--plot: cannot write '%s': %s", gp, strerror(errno));
+  char err[1024];
+  ht_outfile go;
+  if (ht_outfile_open(&go, gp, "--plot", "gp", 0, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
     return -1;
   }
+  FILE* g = go.f;
   const char* ext = dot ? dot + 1 : "png";
   const char* term = !strcmp(ext, "svg") ? "svg size 900,600"
                      : !strcmp(ext, "pdf") ? "pdfcairo size 9in,6in"
@@ -950,23 +972,23 @@ static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metr
   fprintf(g, "# hydrotherm sweep: %s over %s%s%s\n", m, sw->key[0].name, sw->nk > 1 ? " and " : "",
           sw->nk > 1 ? sw->key[1].name : "");
   fprintf(g, "set terminal %s\nset output ", term);
-  gp_string(g, fig_abs);
+  ht_quote_gnuplot(g, fig_abs);
   fputs("\nset termoption noenhanced\nset datafile separator ','\nset grid\n", g);
   fprintf(g, "set xlabel '%s'\n", sw->key[0].name);
   if (sw->nk == 1) {
     fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
-    gp_string(g, csv_abs);
+    ht_quote_gnuplot(g, csv_abs);
     fprintf(g, " using '%s':'%s' with %s pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m,
             sw->mc ? "points" : "linespoints");
   } else {
     fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
             sw->key[1].name, m);
-    gp_string(g, csv_abs);
+    ht_quote_gnuplot(g, csv_abs);
     fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 3 palette\n", sw->key[0].name,
             sw->key[1].name, m);
   }
-  if (fclose(g) != 0) {
-    cli_error("--plot: writing '%s' failed", gp);
+  if (ht_outfile_commit(&go, err, sizeof err) != HT_OK) {
+    cli_error("--plot: %s", err);
     return -1;
   }
   const char* prog = getenv("HT_GNUPLOT");
@@ -1259,8 +1281,6 @@ int cmd_sweep(int argc, char** argv) {
     cli_error("--out '%s': path too long", sw.out);
     status = CLI_BADINPUT;
   }
-  if (status == CLI_OK && cli_dir_writable(sw.out)) status = CLI_BADINPUT;
-  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
   if (status == CLI_OK && sw.keep_dir) {
     struct stat st;
     if (stat(sw.keep_dir, &st) != 0 && mkdir(sw.keep_dir, 0777) != 0 && errno != EEXIST) {
@@ -1291,7 +1311,36 @@ int cmd_sweep(int argc, char** argv) {
         status = CLI_BADINPUT;
       }
   }
-  if (status == CLI_OK && make_points(&sw)) status = CLI_FAILED;
+  /* the outputs, after the inputs are read (the scenario, --params: an
+   * output over one of them is refused) and before any run */
+  snprintf(sw.part, sizeof sw.part, "%s.part", sw.out);
+  if (status == CLI_OK && rank == 0) {
+    char err[1024], gp[4096 + 8], csvp[4096 + 8];
+    if (ht_outfile_check(sw.out, "--out", "csv mat", !sw.mat, err, sizeof err) != HT_OK ||
+        ht_outfile_check(sw.part, "--out", "part", 0, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    } else if (plot && cli_check_figure_path(plot)) {
+      status = CLI_BADINPUT;
+    } else if (plot) {
+      plot_script_path(plot, gp, sizeof gp);
+      plot_csv_path(plot, csvp, sizeof csvp);
+      if (ht_outfile_check(gp, "--plot", "gp", 0, err, sizeof err) != HT_OK ||
+          (sw.mat && ht_outfile_check(csvp, "--plot", "csv", 0, err, sizeof err) != HT_OK)) {
+        cli_error("%s", err);
+        status = CLI_BADINPUT;
+      }
+    }
+    struct stat st;
+    if (status == CLI_OK && !resume && lstat(sw.part, &st) == 0) {
+      cli_error("sweep: '%s' exists: --resume to continue it, or remove it", sw.part);
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK) {
+    const int mp = make_points(&sw); /* -1 too many points (bad input), -2 out of memory */
+    if (mp) status = mp == -1 ? CLI_BADINPUT : CLI_FAILED;
+  }
   if (status == CLI_OK) {
     size_t len = 0;
     cat(sw.header, &len, "point");
@@ -1304,7 +1353,6 @@ int cmd_sweep(int argc, char** argv) {
       cat(sw.header, &len, k_metrics[sw.metric[j]].name);
     }
     cat(sw.header, &len, ",status,message\n");
-    snprintf(sw.part, sizeof sw.part, "%s.part", sw.out);
     sw.row = calloc((size_t)sw.npoints, sizeof(char*));
     sw.todo = malloc(sizeof(long) * (size_t)sw.npoints);
     if (!sw.row || !sw.todo) {
@@ -1313,12 +1361,25 @@ int cmd_sweep(int argc, char** argv) {
     }
   }
   /* rank 0 alone reads and writes the files */
+  int resumed = 0, from_out = 0;
+  long long keep = 0;
   if (status == CLI_OK && rank == 0 && resume) {
     struct stat st;
-    if (stat(sw.part, &st) == 0)
-      status = read_previous(&sw, sw.part) ? CLI_BADINPUT : CLI_OK;
-    else if (!sw.mat)
-      status = read_previous(&sw, sw.out) ? CLI_BADINPUT : CLI_OK;
+    if (lstat(sw.part, &st) == 0) {
+      status = read_previous(&sw, sw.part, &keep) ? CLI_BADINPUT : CLI_OK;
+      resumed = 1;
+    } else if (!sw.mat && stat(sw.out, &st) == 0 && S_ISREG(st.st_mode)) {
+      /* a finished sweep's CSV: every point, or it is not one (it is an
+       * input now and is not written over) */
+      status = read_previous(&sw, sw.out, &keep) ? CLI_BADINPUT : CLI_OK;
+      from_out = 1;
+      if (status == CLI_OK && sw.have < sw.npoints) {
+        cli_error("--resume: '%s' has %ld of the %ld points and no journal '%s': not this "
+                  "sweep's finished output (remove it or give another --out)",
+                  sw.out, sw.have, sw.npoints, sw.part);
+        status = CLI_BADINPUT;
+      }
+    }
   }
   if (status == CLI_OK && rank == 0)
     for (long p = 0; p < sw.npoints; ++p)
@@ -1338,7 +1399,7 @@ int cmd_sweep(int argc, char** argv) {
   if (status != CLI_OK) goto out;
   /* inputs are good: now the journal */
   journal_failed = 0;
-  if (rank == 0 && open_journal(&sw)) {
+  if (rank == 0 && !from_out && open_journal(&sw, resumed, keep)) {
     journal_failed = 1;
     sw.ntodo = 0; /* under MPI the other ranks are still told to stop */
     if (!mpi) {
@@ -1376,7 +1437,7 @@ int cmd_sweep(int argc, char** argv) {
   pthread_mutex_lock(&sw.mu);
   show_progress(&sw, 1);
   pthread_mutex_unlock(&sw.mu);
-  fclose(sw.journal);
+  if (sw.journal) fclose(sw.journal);
   sw.journal = NULL;
   if (sw.journal_bad) cli_error("writing '%s' failed: the rows are kept in memory", sw.part);
   for (long p = 0; p < sw.npoints; ++p) {
@@ -1389,17 +1450,18 @@ int cmd_sweep(int argc, char** argv) {
     }
   }
   if (sw.have < sw.npoints) {
-    cli_error("sweep: interrupted: %ld of %ld points done, kept in '%s'; run again with --resume",
-              sw.have, sw.npoints, sw.part);
+    cli_error("sweep: interrupted%s: %ld of %ld points done, kept in '%s'; run again with "
+              "--resume", cli_signal_name(), sw.have, sw.npoints, sw.part);
     status = CLI_FAILED;
     goto out;
   }
-  if ((sw.mat ? write_mat(&sw, sw.out) : write_csv(&sw, sw.out)) != 0) {
+  /* resumed from a finished CSV: it holds every point already */
+  if (!from_out && (sw.mat ? write_mat(&sw, sw.out) : write_csv(&sw, sw.out)) != 0) {
     cli_error("sweep: the rows are kept in '%s'", sw.part);
     status = CLI_FAILED;
     goto out;
   }
-  unlink(sw.part);
+  if (!from_out) unlink(sw.part);
   if (sw.failed_total > 0) status = CLI_FAILED;
   if (!quiet)
     printf("sweep: %ld points (%ld run now, %ld failed) -> %s\n", sw.npoints, sw.done_now,
@@ -1414,9 +1476,7 @@ int cmd_sweep(int argc, char** argv) {
     char csvp[4096 + 8];
     const char* csv = sw.out;
     if (sw.mat) {
-      const char* dot = strrchr(plot, '.');
-      snprintf(csvp, sizeof csvp, "%.*s.csv", (int)(dot ? (size_t)(dot - plot) : strlen(plot)),
-               plot);
+      plot_csv_path(plot, csvp, sizeof csvp);
       csv = csvp;
     }
     if ((sw.mat && write_csv(&sw, csv)) || draw_plot(&sw, csv, plot, plot_m))
