@@ -50,7 +50,7 @@ static int bad(const swj_spec* s, int field, const char* f, size_t n, const char
 /* 1 when [f, f + n) is the canonical text of a number (swj_fmt_double). */
 static int canonical_number(const char* f, size_t n) {
   char buf[64], txt[64];
-  if (n == 0 || n >= sizeof txt) return 0;
+  if (n == 0 || n >= sizeof txt || memchr(f, '\0', n)) return 0;
   memcpy(txt, f, n);
   txt[n] = '\0';
   char* end = NULL;
@@ -64,7 +64,7 @@ static int canonical_number(const char* f, size_t n) {
 static int canonical_count(const char* f, size_t n) {
   char buf[32], txt[32];
   if (n == 3 && !memcmp(f, "nan", 3)) return 1;
-  if (n == 0 || n >= sizeof txt) return 0;
+  if (n == 0 || n >= sizeof txt || memchr(f, '\0', n)) return 0;
   memcpy(txt, f, n);
   txt[n] = '\0';
   char* end = NULL;
@@ -92,7 +92,8 @@ int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, 
     if (i == 0) {
       char txt[32], buf[32];
       char* e = NULL;
-      if (n == 0 || n >= sizeof txt) return bad(s, i, p, n, "a point index", err, errlen);
+      if (n == 0 || n >= sizeof txt || memchr(p, '\0', n))
+        return bad(s, i, p, n, "a point index", err, errlen);
       memcpy(txt, p, n);
       txt[n] = '\0';
       errno = 0;
@@ -143,12 +144,13 @@ int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, 
         if (i + 1 != n) return bad(s, nfix, p, n, "nothing after the closing quote", err, errlen);
         break;
       }
-      if (p[i] == '\n' || p[i] == '\r') return bad(s, nfix, p, n, "no line break", err, errlen);
+      if (p[i] == '\n' || p[i] == '\r' || p[i] == '\0')
+        return bad(s, nfix, p, n, "no line break or NUL", err, errlen);
       ++i;
     }
   } else {
     for (size_t i = 0; i < n; ++i)
-      if (p[i] == '"' || p[i] == ',' || p[i] == '\n' || p[i] == '\r')
+      if (p[i] == '"' || p[i] == ',' || p[i] == '\n' || p[i] == '\r' || p[i] == '\0')
         return bad(s, nfix, p, n, "a message without comma or quote, or a quoted one", err, errlen);
   }
   if (*status == SWJ_OK && n != 0)

@@ -37,6 +37,12 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     target_link_libraries(fuzz_${t} PRIVATE ht_fuzz_parsers)
     target_link_options(fuzz_${t} PRIVATE ${san} -fsanitize=fuzzer)
   endforeach()
+  # the sweep's journal rows (cli/cli_sweep_journal.c: plain C, no library calls)
+  add_executable(fuzz_sweep_journal fuzz_sweep_journal.c ${src}/cli/cli_sweep_journal.c)
+  target_include_directories(fuzz_sweep_journal PRIVATE ${src}/cli)
+  target_compile_options(fuzz_sweep_journal PRIVATE -Wall -Wextra -Werror)
+  target_link_libraries(fuzz_sweep_journal PRIVATE ht_fuzz_parsers)
+  target_link_options(fuzz_sweep_journal PRIVATE ${san} -fsanitize=fuzzer)
   # the virtual bench's request policy: fuzz_vbench.c includes
   # plugin/io/virtual_bench.c with HT_VBENCH_POLICY_ONLY (no plant, no
   # server); libmodbus answers on a socketpair
