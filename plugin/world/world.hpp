@@ -201,7 +201,8 @@ namespace ht {
   X(double, emax, 0.0)                 /* the largest |e| since then                      */ \
   X(bool, metrics_started, false)                                                             \
   /* e_ss: the largest |e| of the samples in the last quarter of the run, kept in a ring */  \
-  /* sized to the last quarter of its end time (a long real-time run does not grow)      */  \
+  /* sized at a run's start to the last quarter of its end time, at most 2^20 entries    */  \
+  /* (4 MB), then doubled as the simulated time needs: memory follows the time simulated */  \
   X(std::vector<float>, err_ring, {})                                                         \
   X(long, err_n, 0)                    /* samples pushed into the ring                    */ \
   /* the fan speed band over each PWM period (poppet runs) */                                 \
