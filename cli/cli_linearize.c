@@ -16,6 +16,7 @@
 
 #include "cli.h"
 #include "cli_lin.h"
+#include "hydrotherm/hydrotherm_control.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
 #define LIN_MAX_NAMES 64
@@ -105,11 +106,14 @@ int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
     return CLI_FAILED;
   }
   const char* where = s->yaml_path ? s->yaml_path : "built-in Test 1";
-  int rc = ht_bench_build(w, c, NULL);
+  /* the scenario's law runs the plant to the operating point */
+  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
+  char berr[512] = "";
+  int rc = ht_scenario_build(w, c, NULL, &dopt, berr, sizeof berr);
   ht_config_free(&c);
   if (rc == HT_OK) rc = ht_world_init(w, &o);
   if (rc != HT_OK) {
-    cli_error("%s: building the bench failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
+    cli_error("%s: %s (%s)", where, berr[0] ? berr : ht_world_errmsg(w), ht_code_name(rc));
     ht_world_free(&w);
     return rc == HT_EINVAL ? CLI_BADINPUT : CLI_FAILED;
   }

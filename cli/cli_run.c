@@ -402,34 +402,22 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return CLI_FAILED;
   }
   const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
-  int rc = ht_bench_build(w, cfg, NULL);
-  /* the scenario's law: the object `bench` drives a bench with */
-  ht_controller law = {0};
-  double mode = 0;
-  if (rc == HT_OK && ht_config_get(cfg, "control", &mode) == HT_OK && mode < 1.5) {  /* not external */
-    char lerr[512] = "";
-    rc = ht_scenario_controller_create(cfg, &law, lerr, sizeof lerr);
-    if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
-    if (rc != HT_OK) {
-      cli_error("%s: %s", where, lerr[0] ? lerr : ht_world_errmsg(w));
-      ht_config_free(&cfg);
-      ht_world_free(&w);
-      ht_controller_free(&law);
-      return status_of(rc);
-    }
-  }
+  /* the scenario's world with its law (the object `bench` drives a bench
+   * with), designed now for lqi and mpc: a signal stops the design too */
+  char lerr[512] = "";
+  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
+  int rc = ht_scenario_build(w, cfg, NULL, &dopt, lerr, sizeof lerr);
   ht_config_free(&cfg);
   if (rc != HT_OK) {
-    cli_error("%s: building the bench failed: %s (%s)", where, ht_world_errmsg(w),
-              ht_code_name(rc));
-    ht_world_free(&w); ht_controller_free(&law);
+    cli_error("%s: %s (%s)", where, lerr[0] ? lerr : ht_world_errmsg(w), ht_code_name(rc));
+    ht_world_free(&w);
     return status_of(rc);
   }
   const double wall0 = now_s();
   rc = ht_world_init(w, &opts);
   if (rc != HT_OK) {
     cli_error("%s: initialization failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
-    ht_world_free(&w); ht_controller_free(&law);
+    ht_world_free(&w);
     return status_of(rc);
   }
 
@@ -444,7 +432,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (run_columns(&c, w)) {
     cli_error("out of memory");
     free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w); ht_controller_free(&law);
+    ht_world_free(&w);
     return CLI_FAILED;
   }
   if (check_size(spec, res->duration_s, period_s, c.every, c.ncol)) {
@@ -471,7 +459,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (status != CLI_OK) {
     for (int j = 0; j < 2; ++j) ht_results_abort(&c.out[j]);
     free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w); ht_controller_free(&law);
+    ht_world_free(&w);
     return status;
   }
 
@@ -505,7 +493,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     res->have_metrics = 1;
   free(c.src), free(c.names), free(c.units), free(c.row);
   ht_world_free(&w);
-  ht_controller_free(&law);
+
   int csv_complete = 1;
   for (int j = 0; j < 2; ++j) {
     if (!c.out[j]) continue;

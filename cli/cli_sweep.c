@@ -49,6 +49,7 @@
  */
 #define _XOPEN_SOURCE 700
 #include "cli.h"
+#include "hydrotherm/hydrotherm_control.h"
 #include "cli_sweep_journal.h"
 
 #include <errno.h>
@@ -572,12 +573,14 @@ static int run_point(const sweep* sw, long p, char* line) {
   opts.reinit_du_V = config_value(c, "reinit_du_V", opts.reinit_du_V);
   const double duration = config_value(c, "duration_s", 0.0);
   w = ht_world_create();
-  int rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
+  /* the point's own law (lqi and mpc are designed for each point) */
+  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
+  char berr[512] = "";
+  int rc = w ? ht_scenario_build(w, c, NULL, &dopt, berr, sizeof berr) : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_world_init(w, &opts);
   if (rc != HT_OK) {
     status = rc == HT_EINVAL ? "bad_value" : "failed";
-    snprintf(msg, sizeof msg, "%s: %s", w ? "building the bench failed" : "out of memory",
-             w ? ht_world_errmsg(w) : "");
+    snprintf(msg, sizeof msg, "%s", w ? (berr[0] ? berr : ht_world_errmsg(w)) : "out of memory");
     goto row;
   }
   if (sw->keep_dir) {

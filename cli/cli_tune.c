@@ -68,14 +68,11 @@ static void run_one(long i, void* ctx) {
   err[0] = '\0';
   int rc = c ? HT_OK : HT_ENOMEM;
   for (int k = 0; rc == HT_OK && k < TUNE_NP; ++k) rc = ht_config_set(c, T->keys[k], T->p[k], err, 256);
-  ht_controller law = {0};
   ht_world* w = NULL;
   /* an LQI or MPC is designed here: the design stops at an interrupt too */
   const ht_design_options design = {cli_stop, NULL};
-  if (rc == HT_OK) rc = ht_scenario_controller_design(c, &design, &law, err, 256);
   if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
-  if (rc == HT_OK) rc = ht_bench_build(w, c, NULL);
-  if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
+  if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   double dur = 0;
   if (rc == HT_OK) ht_config_get(c, "duration_s", &dur);
@@ -88,7 +85,6 @@ static void run_one(long i, void* ctx) {
   if (rc != HT_OK && !err[0] && w) snprintf(err, 256, "%s", ht_world_errmsg(w));
   T->rc[i] = rc;
   ht_world_free(&w);
-  ht_controller_free(&law);
   ht_config_free(&c);
 }
 

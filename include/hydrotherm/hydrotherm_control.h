@@ -41,6 +41,16 @@ typedef struct ht_design_options {
 int ht_scenario_controller_design(const ht_config* c, const ht_design_options* o,
                                   ht_controller* out, char* err, size_t errlen);
 
+/* The scenario's world: the thesis bench (ht_bench_build) with the law the
+ * scenario names (controller: pid, lqi or mpc; designed now, with o's stop
+ * hook) in charge unless the controller is external (control = 2).  The
+ * world owns the law.  Every front-end builds a scenario's world with this
+ * one call (ht_bench_build refuses a scenario that names lqi or mpc rather
+ * than running the PID in its place).  io: as in ht_controller_add.  HT_OK,
+ * or a code with err (and ht_world_errmsg) saying why. */
+int ht_scenario_build(ht_world* w, const ht_config* c, const ht_io* io, const ht_design_options* o,
+                      char* err, size_t errlen);
+
 /* The LQI law for c (designed now: a run of the plant to its operating point
  * and a linearization there; about a second). */
 int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);

@@ -215,22 +215,16 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   }
   ht_run_options opts;
   ht_run_options_default(&opts);
-  double v, duration = 0, mode = 0;
+  double v, duration = 0;
   if (ht_config_get(cfg, "rtol", &v) == HT_OK) opts.rtol = v;
   if (ht_config_get(cfg, "atol_scale", &v) == HT_OK) opts.atol_scale = v;
   if (ht_config_get(cfg, "reinit_du_V", &v) == HT_OK) opts.reinit_du_V = v;
   ht_config_get(cfg, "duration_s", &duration);
   ht_world* w = ht_world_create();
-  ht_controller law = {0};
-  int rc = w ? ht_bench_build(w, cfg, NULL) : HT_ENOMEM;
-  if (rc == HT_OK && ht_config_get(cfg, "control", &mode) == HT_OK && mode < 1.5) {
-    char lerr[512] = "";
-    rc = ht_scenario_controller_create(cfg, &law, lerr, sizeof lerr);
-    if (rc == HT_OK) rc = ht_world_set_controller(w, &law);
-    if (rc != HT_OK) snprintf(err, errlen, "%s: %s", where, lerr[0] ? lerr : ht_world_errmsg(w));
-  } else if (rc != HT_OK) {
-    snprintf(err, errlen, "%s: building the bench failed: %s", where, w ? ht_world_errmsg(w) : "out of memory");
-  }
+  char lerr[512] = "";
+  int rc = w ? ht_scenario_build(w, cfg, NULL, NULL, lerr, sizeof lerr) : HT_ENOMEM;
+  if (rc != HT_OK)
+    snprintf(err, errlen, "%s: %s", where, w ? (lerr[0] ? lerr : ht_world_errmsg(w)) : "out of memory");
   ht_config_free(&cfg);
   if (rc == HT_OK && (rc = ht_world_init(w, &opts)) != HT_OK)
     snprintf(err, errlen, "%s: initialization failed: %s", where, ht_world_errmsg(w));
@@ -293,7 +287,6 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   }
   free(s.sig), free(s.k), free(s.acc), free(s.cnt), free(s.vprev), free(s.mi);
   ht_world_free(&w);
-  ht_controller_free(&law);
   return rc;
 }
 

@@ -28,6 +28,7 @@
 #include <string.h>
 
 #include "hydrotherm/hydrotherm_bench.h"
+#include "world_internal.h" /* ht_world_adopt_controller_ */
 #include "ht_base.h"
 #include "lq.h"
 #include "lqi.h"
@@ -271,6 +272,36 @@ int ht_scenario_controller_design(const ht_config* c, const ht_design_options* o
   if (c && v > 0.5) return ht_lqi_create_opts(c, o, out, err, errlen);
   const int rc = ht_bench_controller_create(c, out);
   if (rc) ht_format_error(err, errlen, "the scenario's controller parameters make no control law");
+  return rc;
+}
+
+int ht_scenario_build(ht_world* w, const ht_config* c, const ht_io* io, const ht_design_options* o,
+                      char* err, size_t errlen) {
+  if (!w || !c) return HT_EINVAL;
+  double mode = 0, law_kind = 0;
+  ht_config_get(c, "control", &mode);
+  ht_config_get(c, "controller", &law_kind);
+  /* the plant and the controller's parameters are the scenario's; the law
+   * goes in once it is designed */
+  ht_config* plant = ht_config_clone(c);
+  if (!plant) return HT_ENOMEM;
+  char e2[256];
+  int rc = ht_config_set(plant, "controller", 0.0, e2, sizeof e2);
+  if (rc == HT_OK) rc = ht_bench_build(w, plant, io);
+  ht_config_free(&plant);
+  if (rc != HT_OK) {
+    ht_format_error(err, errlen, "building the bench failed: %s", ht_world_errmsg(w));
+    return rc;
+  }
+  /* open loop runs the built-in law's schedules and sines; external takes
+   * its commands from outside: a law to design only in closed loop */
+  if (mode > 0.5 || law_kind < 0.5) return HT_OK;
+  ht_controller law = {0};
+  rc = ht_scenario_controller_design(c, o, &law, err, errlen);
+  if (rc == HT_OK && (rc = ht_world_adopt_controller_(w, &law)) != HT_OK)
+    ht_format_error(err, errlen, "%s", ht_world_errmsg(w));
+  ht_controller_free(&law);
+  if (rc != HT_OK && err && errlen) ht_world_fail_(w, rc, err);
   return rc;
 }
 

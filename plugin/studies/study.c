@@ -3,6 +3,7 @@
  * library's runner of one scenario. */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
 
 #include <stdio.h>
 #include <string.h>
@@ -55,7 +56,8 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
   if (ht_config_get(c, "reinit_du_V", &v) == HT_OK) o.reinit_du_V = v;
   ht_config_get(c, "duration_s", &duration);
   ht_world* w = ht_world_create();
-  rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
+  char berr[512] = "";
+  rc = w ? ht_scenario_build(w, c, NULL, NULL, berr, sizeof berr) : HT_ENOMEM; /* with the scenario's law */
   if (rc == HT_OK) rc = ht_world_init(w, &o);
   if (rc == HT_OK) rc = ht_world_run(w, duration, NULL, NULL);
   if (rc == HT_OK) rc = ht_world_get_metrics(w, m);

@@ -536,6 +536,19 @@ extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
   });
 }
 
+extern "C" int ht_world_adopt_controller_(ht_world* w, ht_controller* c) {
+  const int rc = ht_world_set_controller(w, c);
+  if (rc == HT_OK) {
+    w->m->law_owned = true;
+    std::memset(c, 0, sizeof *c);
+  }
+  return rc;
+}
+
+extern "C" int ht_world_fail_(ht_world* w, int code, const char* msg) {
+  return w ? fail(w, code, "%s", msg ? msg : "") : code;
+}
+
 extern "C" int ht_world_schedule(ht_world* w, const char* input, double t_s, double value) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (!w) return HT_EINVAL;

@@ -29,6 +29,15 @@ const char* ht_world_state_name_(const ht_world* w, int i);
 int ht_world_get_y_(const ht_world* w, double* y, double* in);
 int ht_world_eval_(ht_world* w, const double* y, const double* in, double* ydot, double* sig);
 
+/* Hands a control law to the world, which frees it with its model (the law
+ * a scenario names, made by ht_scenario_build); *c is emptied.  As
+ * ht_world_set_controller otherwise. */
+int ht_world_adopt_controller_(ht_world* w, ht_controller* c);
+
+/* Sets the world's error message (ht_world_errmsg) from a part that builds
+ * it; returns code. */
+int ht_world_fail_(ht_world* w, int code, const char* msg);
+
 /* 0 when the two worlds' data are the same bit for bit (every field of the
  * run data, the State's continuous states and held inputs, every signal, the
  * solver counters and the metrics); else 1 with the first that differs named
