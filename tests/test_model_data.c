@@ -280,6 +280,31 @@ static int write_row(ht_world* w, void* user) {
   return 0;
 }
 
+/* A scenario that names a model-based law never runs the PID in its place:
+ * ht_bench_build cannot design it, so the world refuses to initialize until
+ * a law is handed in (ht_scenario_build does, and so may a program). */
+static void test_named_law_is_never_replaced(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  char err[256];
+  assert_int_equal(ht_config_set_arg(c, "controller=lqi", err, sizeof err), HT_OK);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_EINVAL);
+  assert_non_null(strstr(ht_world_errmsg(w), "controller lqi"));
+  assert_non_null(strstr(ht_world_errmsg(w), "ht_scenario_build"));
+  ht_world_free(&w);
+  /* a program's own law is taken */
+  w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  static p_law pl = {322.0, 2.0, 5.0};
+  ht_controller own = {&pl, &k_p_ops};
+  assert_int_equal(ht_world_set_controller(w, &own), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 static void test_own_controller_sim_and_bench(void** st) {
   (void)st;
   p_law law = {318.0, 2.0, 4.0};
@@ -479,6 +504,7 @@ int main(void) {
       cmocka_unit_test(test_checkpoint_poppet_mid_pulse),
       cmocka_unit_test(test_create_like_equals_fresh),
       cmocka_unit_test(test_compiled_model_is_read_only),
+      cmocka_unit_test(test_named_law_is_never_replaced),
       cmocka_unit_test(test_one_model_two_threads),
       cmocka_unit_test(test_own_controller_sim_and_bench),
       cmocka_unit_test(test_eval_is_the_plant),

@@ -278,9 +278,8 @@ int ht_scenario_controller_design(const ht_config* c, const ht_design_options* o
 int ht_scenario_build(ht_world* w, const ht_config* c, const ht_io* io, const ht_design_options* o,
                       char* err, size_t errlen) {
   if (!w || !c) return HT_EINVAL;
-  double mode = 0, law_kind = 0;
+  double mode = 0;
   ht_config_get(c, "control", &mode);
-  ht_config_get(c, "controller", &law_kind);
   /* the plant and the controller's parameters are the scenario's; the law
    * goes in once it is designed */
   ht_config* plant = ht_config_clone(c);
@@ -293,9 +292,9 @@ int ht_scenario_build(ht_world* w, const ht_config* c, const ht_io* io, const ht
     ht_format_error(err, errlen, "building the bench failed: %s", ht_world_errmsg(w));
     return rc;
   }
-  /* open loop runs the built-in law's schedules and sines; external takes
-   * its commands from outside: a law to design only in closed loop */
-  if (mode > 0.5 || law_kind < 0.5) return HT_OK;
+  /* external takes its commands from outside; otherwise the scenario's law
+   * (the design refuses a model-based law in open loop) */
+  if (mode > 1.5) return HT_OK;
   ht_controller law = {0};
   rc = ht_scenario_controller_design(c, o, &law, err, errlen);
   if (rc == HT_OK && (rc = ht_world_adopt_controller_(w, &law)) != HT_OK)

@@ -124,15 +124,10 @@ int ht_bench_controller_create(const ht_config* c, ht_controller* out) {
 int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (!w || !c) return HT_EINVAL;
   /* the model-based laws are designed on the linear plant, a layer above
-   * this one: a scenario that names one is built by ht_scenario_build, never
-   * run with the PID in its place */
-  if (V(K_CONTROL) < 0.5 && V(K_CONTROLLER) > 0.5)
-    return ht_world_fail_(w, HT_EINVAL,
-                          V(K_CONTROLLER) > 1.5
-                              ? "controller mpc: a model-based law; build the scenario with "
-                                "ht_scenario_build (hydrotherm_control.h), which designs it"
-                              : "controller lqi: a model-based law; build the scenario with "
-                                "ht_scenario_build (hydrotherm_control.h), which designs it");
+   * this one: a scenario that names one gets it from ht_scenario_build (or a
+   * program's ht_world_set_controller), never the PID in its place: the
+   * world refuses to initialize until a law is set */
+  const int model_law = V(K_CONTROL) < 1.5 && V(K_CONTROLLER) > 0.5;
   const double J_fan = V(K_FAN_ASSY) > 0.5 ? 0.5 * V(K_M_FAN) * V(K_R_FAN) * V(K_R_FAN) : V(K_J_FAN);
   const ht_rotor_params fan = {.J_kgm2 = J_fan, .B_Nms_rad = V(K_B_FAN), .T_load_Nm = V(K_TL_FAN),
                                .omega0_rad_s = 0.0, .J_hub_kgm2 = V(K_HUB_J), .k_hub_Nm_rad = V(K_HUB_K),
@@ -198,5 +193,8 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
         return rc;
   ht_controller_params ctl;
   ht_bench_controller_params(c, &ctl);
-  return ht_controller_add(w, &ctl, io);
+  if ((rc = ht_controller_add(w, &ctl, io))) return rc;
+  if (model_law)
+    ht_world_require_law_(w, V(K_CONTROLLER) > 1.5 ? "controller mpc" : "controller lqi");
+  return HT_OK;
 }

@@ -532,6 +532,7 @@ extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
       return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
     w->m->law = *c;
     w->m->law_owned = false;
+    w->m->law_required.clear();
     return HT_OK;
   });
 }
@@ -543,6 +544,10 @@ extern "C" int ht_world_adopt_controller_(ht_world* w, ht_controller* c) {
     std::memset(c, 0, sizeof *c);
   }
   return rc;
+}
+
+extern "C" void ht_world_require_law_(ht_world* w, const char* what) {
+  if (w && !w->initialized && what) w->m->law_required = what;
 }
 
 extern "C" int ht_world_fail_(ht_world* w, int code, const char* msg) {
@@ -892,6 +897,9 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   if (!w) return HT_EINVAL;
   if (w->initialized) return fail(w, HT_ESTATE, "ht_world_init: already initialized");
   if (w->m->rotors.empty()) return fail(w, HT_EINVAL, "ht_world_init: the world has no rotor");
+  if (!w->m->law_required.empty())
+    return fail(w, HT_EINVAL, "ht_world_init: the scenario names %s, a model-based law the bench builder does not make: build it with ht_scenario_build (hydrotherm_control.h), which designs it, or hand in a law with ht_world_set_controller",
+                w->m->law_required.c_str());
   if (opts) w->m->opts = *opts;
   if (!(w->m->opts.rtol > 0) || !(w->m->opts.atol_scale > 0))
     return fail(w, HT_EINVAL, "ht_world_init: rtol and atol_scale must be > 0");

@@ -154,6 +154,7 @@ struct Model {
   ControllerHandler* handler = nullptr;    // owned by sys
   SimTK::State s0;                         // the state at t = 0 before the first sample
   ht_run_options opts{};
+  std::string law_required;  // a law the configuration names and no one set yet ("controller lqi")
   std::vector<std::string> ynames;         // names of y = [q, u, z]
   std::vector<double> atol;                // absolute tolerances of y
   int nq = 0, nu = 0, nzs = 0;             // sizes of q, u, z in y

@@ -34,6 +34,11 @@ int ht_world_eval_(ht_world* w, const double* y, const double* in, double* ydot,
  * ht_world_set_controller otherwise. */
 int ht_world_adopt_controller_(ht_world* w, ht_controller* c);
 
+/* The configuration names a law this part cannot make (what: "controller
+ * lqi"): ht_world_init fails until a law is set (ht_world_set_controller,
+ * ht_scenario_build), so the built-in law never runs in its place. */
+void ht_world_require_law_(ht_world* w, const char* what);
+
 /* Sets the world's error message (ht_world_errmsg) from a part that builds
  * it; returns code. */
 int ht_world_fail_(ht_world* w, int code, const char* msg);
