@@ -3,8 +3,11 @@
  * simulated plant served over Modbus/TCP).
  *
  * Both build the configuration as `run` does (defaults, YAML file, --set in
- * order), install their own SIGINT/SIGTERM (stop cleanly) and SIGUSR1
- * (jitter report) handlers, and turn the library's result into one line and
+ * order), keep main.c's signal policy with two documented differences (the
+ * bench loop reads its own flags: SIGINT, SIGTERM, SIGHUP and SIGALRM stop it
+ * cleanly, with the safe state written; SIGUSR1 prints the jitter report
+ * instead of stopping; SIGPIPE is ignored, a dead peer being an error
+ * return), and turn the library's result into one line and
  * an exit status: 0 done, 1 a fault, a lost bench or an interruption (the log
  * up to there is kept), 2 bad input.
  */
@@ -35,6 +38,8 @@ static void install_signals(void) {
   sa.sa_handler = on_stop; /* no SA_RESTART: a blocking call returns EINTR */
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
+  sigaction(SIGHUP, &sa, NULL);  /* a closed terminal must not leave the bench unsafe */
+  sigaction(SIGALRM, &sa, NULL);
   sa.sa_handler = on_report;
   sigaction(SIGUSR1, &sa, NULL);
   sa.sa_handler = SIG_IGN; /* a dead peer is an error return, not a signal */

@@ -63,8 +63,12 @@ ht_part(ht_yaml SOURCES ${P}/scenario/config_yaml.c USES ${P}/scenario ${P}/cont
 ht_part(ht_io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
   ${P}/io/virtual_bench.c USES ${P}/io ${P}/rig ${P}/scenario ${P}/control ${P}/base)
 ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/output ${P}/base)
-# LAPACK (liblapack-dev): dgeev/zgesv of the linear model, the LQI design
+# LAPACK (liblapack-dev) through its C interface (liblapacke-dev, lapacke.h):
+# dgeev/zgesv of the linear model, dgesv of the LQ design, dpotrf/dpotrs of
+# the MPC's QP
 find_package(LAPACK REQUIRED)
+find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
+find_library(LAPACKE_LIBRARY lapacke REQUIRED)
 ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
   ${P}/linear/boxqp.c
   USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
@@ -123,7 +127,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML LAPACK::LAPACK PkgConfig::GSL ${M_LIB})
+  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -133,7 +137,7 @@ foreach(t hydrotherm_core hydrotherm_lib)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
   target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
-target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML LAPACK::LAPACK PkgConfig::GSL)
+target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)

@@ -134,6 +134,31 @@ refused "bench --out a dangling symlink" "symlink to a missing file" \
 refused "bench --out log.txt" "expected a name ending in .csv" \
   "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out log.txt
 
+# SIGHUP (a closed terminal) stops the bench as SIGINT does: the safe state
+# is written and confirmed and the log says so (it used to kill the process,
+# leaving the bench at its last commands); against a virtual bench on loopback
+. "$SRC/tests/vbench.sh"
+port=$(ht_free_port)
+"$BIN" virtual-bench sc.yaml --listen "127.0.0.1:$port" 2>vb.err &
+vp=$!
+PIDS+=("$vp")
+ht_vbench_wait vb.err || fail "the virtual bench did not listen: $(cat vb.err)"
+"$BIN" bench sc.yaml --io "modbus-tcp://127.0.0.1:$port" --duration 30 --out hup.csv >/dev/null 2>err &
+bp=$!
+PIDS+=("$bp")
+for _ in $(seq 1 200); do
+  [ "$(grep -vc '^#' hup.csv 2>/dev/null || echo 0)" -gt 20 ] && break
+  sleep 0.05
+done
+kill -HUP "$bp"
+wait "$bp"
+rc=$?
+kill "$vp" 2>/dev/null
+echo "bench on SIGHUP: exit $rc: $(cat err)"
+[ "$rc" -eq 1 ] || fail "bench on SIGHUP: exit $rc, expected 1"
+grep -q "^# end: stopped after [0-9]* periods; safe state written and confirmed" hup.csv ||
+  fail "the log does not end with the safe state confirmed: $(tail -2 hup.csv)"
+
 # a log that hits a file size limit (as a full disk): exit 1, one line saying
 # how many rows are kept, and the file ends with its last complete row
 (ulimit -f 16; "$BIN" bench sc.yaml --io replay:r.csv --lockstep --out full.csv >out 2>err)

@@ -40,7 +40,7 @@ extern "C" {
 #endif
 
 /* Size limits (bytes) of the kinds of input file. */
-#define HT_INPUT_MAX_YAML (16L * 1024 * 1024)         /* scenario, overlay, targets, map */
+#define HT_INPUT_MAX_YAML (1L * 1024 * 1024)          /* scenario, overlay, targets, map */
 #define HT_INPUT_MAX_CSV (2048L * 1024 * 1024)        /* series, replay logs, journals   */
 #define HT_INPUT_MAX_LINE (1L * 1024 * 1024)          /* one line of a text input        */
 #define HT_NAME_MAX 100                               /* characters of a checked name    */

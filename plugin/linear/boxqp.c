@@ -5,9 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-extern void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info);
-extern void dpotrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda,
-                    double* b, const int* ldb, int* info);
+#include <lapacke.h> /* LAPACK through its C interface (liblapacke) */
 
 static void gradient(int n, const double* H, const double* g, const double* x, double* gr) {
   for (int i = 0; i < n; ++i) {
@@ -57,9 +55,8 @@ int ht_boxqp_solve(int n, const double* H, const double* g, const double* lo, co
       double* b = malloc(sizeof(double) * (size_t)nf);
       if (!b) goto out;
       for (int a = 0; a < nf; ++a) b[a] = -rhs[fi[a]];
-      int info_l = 0, one = 1;
-      dpotrf_("U", &nf, Hf, &nf, &info_l);
-      if (info_l == 0) dpotrs_("U", &nf, &one, Hf, &nf, b, &nf, &info_l);
+      int info_l = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', nf, Hf, nf);
+      if (info_l == 0) info_l = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nf, 1, Hf, nf, b, nf);
       if (info_l != 0) {
         free(b);
         goto out;

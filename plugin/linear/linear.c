@@ -24,13 +24,8 @@
 #include <stdio.h>
 #include <unistd.h>
 #endif
+#include <lapacke.h> /* LAPACK through its C interface (liblapacke) */
 
-/* LAPACK (Fortran interface, liblapack). */
-extern void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda,
-                   double* wr, double* wi, double* vl, const int* ldvl, double* vr,
-                   const int* ldvr, double* work, const int* lwork, int* info);
-extern void zgesv_(const int* n, const int* nrhs, double _Complex* a, const int* lda, int* ipiv,
-                   double _Complex* b, const int* ldb, int* info);
 
 /* Unit and scale floor of a state from its name. */
 static const char* state_kind(const char* name, double* floor) {
@@ -94,7 +89,7 @@ static int eigen(ht_linear* l) {
   if (n == 0) return HT_OK;
   double* a = malloc(sizeof(double) * (size_t)n * (size_t)n);
   double* vr = malloc(sizeof(double) * (size_t)n * (size_t)n);
-  int lwork = 8 * n + 64, info = 0, one = 1;
+  int lwork = 8 * n + 64, info = 0;
   double* work = malloc(sizeof(double) * (size_t)lwork);
   if (!a || !vr || !work) {
     free(a); free(vr); free(work);
@@ -103,7 +98,10 @@ static int eigen(ht_linear* l) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) a[j * n + i] = l->A[i * n + j]; /* column-major */
   double dummy = 0.0;
-  dgeev_("N", "V", &n, a, &n, l->eig_re, l->eig_im, &dummy, &one, vr, &n, work, &lwork, &info);
+  /* the _work form: LAPACK's own routine on column-major data, with this
+   * workspace (no query, no transposition) */
+  info = LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'V', n, a, n, l->eig_re, l->eig_im, &dummy, 1, vr, n,
+                            work, lwork);
   if (info != 0) {
     free(a); free(vr); free(work);
     return HT_ESOLVER;
@@ -373,7 +371,7 @@ int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* use
 
 int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega, double* re, double* im) {
   if (!l || iu < 0 || iu >= l->nu || iy < 0 || iy >= l->ny) return HT_EINVAL;
-  const int n = l->nx, one = 1;
+  const int n = l->nx;
   double _Complex g = l->D[iy * l->nu + iu];
   if (n > 0) {
     double _Complex* M = malloc(sizeof(double _Complex) * (size_t)n * (size_t)n);
@@ -389,7 +387,7 @@ int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega, double*
       M[i * n + i] += I * omega;
       b[i] = l->B[i * l->nu + iu];
     }
-    zgesv_(&n, &one, M, &n, ipiv, b, &n, &info);
+    info = LAPACKE_zgesv_work(LAPACK_COL_MAJOR, n, 1, M, n, ipiv, b, n);
     if (info == 0)
       for (int i = 0; i < n; ++i) g += l->C[iy * n + i] * b[i];
     free(M); free(b); free(ipiv);

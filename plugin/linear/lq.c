@@ -44,6 +44,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "lq.h"
 
+#include <lapacke.h> /* LAPACK through its C interface (liblapacke) */
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,8 +55,6 @@
 #include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
-extern void dgesv_(const int* n, const int* nrhs, double* a, const int* lda, int* ipiv, double* b,
-                   const int* ldb, int* info);
 
 /* ---- small dense linear algebra (row-major) ---- */
 void ht_lq_mm(int n, int k, int m, const double* A, const double* B, double* C) { /* C = A B */
@@ -79,7 +79,7 @@ int ht_lq_solve(int n, int m, const double* A, const double* B, double* X) {
       for (int j = 0; j < n; ++j) a[j * n + i] = A[i * n + j];
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < m; ++j) b[j * n + i] = B[i * m + j];
-    dgesv_(&n, &m, a, &n, ip, b, &n, &info);
+    info = LAPACKE_dgesv_work(LAPACK_COL_MAJOR, n, m, a, n, ip, b, n);
     if (info == 0)
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < m; ++j) X[i * m + j] = b[j * n + i];

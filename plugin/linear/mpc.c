@@ -61,9 +61,7 @@
 #include "lq.h"
 #include "mpc.h"
 
-extern void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info);
-extern void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda,
-                   double* w, double* work, const int* lwork, int* info);
+#include <lapacke.h> /* LAPACK through its C interface (liblapacke) */
 
 typedef struct mpc {
   ht_lq_model m;
@@ -301,7 +299,7 @@ static int design(mpc* q) {
     if (!F) goto out;
     memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
     int info = 0;
-    dpotrf_("U", &nz, F, &nz, &info);
+    info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', nz, F, nz);
     if (info == 0) {
       /* column-major upper U (F[i + j nz], i <= j): Rx[i][j] = U(i, j) */
       for (int i = 0; i < nz; ++i)
@@ -312,11 +310,10 @@ static int design(mpc* q) {
        * with the eigenvalues below zero (round-off) taken as zero */
       memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
       double w[HT_LQ_MAXX + 1], wq;
-      int lwork = -1;
-      dsyev_("V", "U", &nz, F, &nz, w, &wq, &lwork, &info);
-      lwork = info == 0 ? (int)wq : 0;
+      info = LAPACKE_dsyev_work(LAPACK_COL_MAJOR, 'V', 'U', nz, F, nz, w, &wq, -1); /* workspace query */
+      const int lwork = info == 0 ? (int)wq : 0;
       double* work = lwork > 0 ? malloc(sizeof(double) * (size_t)lwork) : NULL;
-      if (work) dsyev_("V", "U", &nz, F, &nz, w, work, &lwork, &info);
+      if (work) info = LAPACKE_dsyev_work(LAPACK_COL_MAJOR, 'V', 'U', nz, F, nz, w, work, lwork);
       free(work);
       if (!work || info != 0) {
         free(F);

@@ -649,12 +649,12 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
   return load_mem(c, name, data, len, 0, NULL, err, errlen);
 }
 
-/* Reads a whole file (ht_input_read: a regular file, no NUL byte; one byte
- * more than HT_YAML_MAX_BYTES is read so that the caller's size message
- * speaks) into *buf; its device and inode in *st (for include loops). */
+/* Reads a whole file (ht_input_read: a regular file of at most
+ * HT_YAML_MAX_BYTES, no NUL byte) into *buf; its device and inode in *st (for
+ * include loops). */
 static int read_file(const char* path, const char* what, char** buf, size_t* len,
                      struct stat* st, char* err, size_t errlen) {
-  const int rc = ht_input_read(path, what, 0, buf, len, err, errlen);
+  const int rc = ht_input_read(path, what, HT_YAML_MAX_BYTES, buf, len, err, errlen);
   if (rc != HT_OK) return rc;
   if (stat(path, st) != 0) memset(st, 0, sizeof *st);
   return HT_OK;
