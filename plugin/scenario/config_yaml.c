@@ -654,7 +654,9 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
  * include loops). */
 static int read_file(const char* path, const char* what, char** buf, size_t* len,
                      struct stat* st, char* err, size_t errlen) {
-  const int rc = ht_input_read(path, what, HT_YAML_MAX_BYTES, buf, len, err, errlen);
+  /* one byte more than the parser takes: a file just over it gets the
+   * parser's message (with its line), a larger one is not read at all */
+  const int rc = ht_input_read(path, what, HT_YAML_MAX_BYTES + 1, buf, len, err, errlen);
   if (rc != HT_OK) return rc;
   if (stat(path, st) != 0) memset(st, 0, sizeof *st);
   return HT_OK;
