@@ -654,9 +654,16 @@ int ht_config_load_yaml_mem(ht_config* c, const char* name, const char* data, si
  * include loops). */
 static int read_file(const char* path, const char* what, char** buf, size_t* len,
                      struct stat* st, char* err, size_t errlen) {
-  /* one byte more than the parser takes: a file just over it gets the
-   * parser's message (with its line), a larger one is not read at all */
-  const int rc = ht_input_read(path, what, HT_YAML_MAX_BYTES + 1, buf, len, err, errlen);
+  /* a file over the parser's limit is not read at all; the message is the
+   * parser's (with its line) */
+  struct stat pre;
+  if (stat(path, &pre) == 0 && S_ISREG(pre.st_mode) && pre.st_size > HT_YAML_MAX_BYTES) {
+    if (err && errlen)
+      snprintf(err, errlen, "%s:1: the file is larger than %d bytes: expected a few kB", path,
+               HT_YAML_MAX_BYTES);
+    return HT_EPARSE;
+  }
+  const int rc = ht_input_read(path, what, HT_YAML_MAX_BYTES, buf, len, err, errlen);
   if (rc != HT_OK) return rc;
   if (stat(path, st) != 0) memset(st, 0, sizeof *st);
   return HT_OK;
