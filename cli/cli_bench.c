@@ -31,6 +31,12 @@ static void on_report(int sig) {
   g_report = 1;
 }
 
+/* The LQI/MPC design before the run stops on the bench's own flag. */
+static int bench_stopped(void* user) {
+  (void)user;
+  return g_stop != 0;
+}
+
 static void install_signals(void) {
   struct sigaction sa;
   memset(&sa, 0, sizeof sa);
@@ -211,7 +217,8 @@ int cli_bench(int argc, char** argv) {
   /* the scenario's law: the object `run` simulates */
   ht_controller law = {0};
   {
-    rc = ht_scenario_controller_create(c, &law, err, sizeof err);
+    const ht_design_options dopt = {.stop = bench_stopped, .user = NULL};
+    rc = ht_scenario_controller_design(c, &dopt, &law, err, sizeof err);
     if (rc) {
       cli_error("bench: %s", err);
       ht_io_close(&io);
