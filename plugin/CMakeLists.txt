@@ -1,39 +1,124 @@
 # plugin/: the library, one target per folder.
 #
-# Each folder is an OBJECT library whose include path names only the folders
-# it may use (USES), so a wrong include fails the build:
-#   base      error formatting, version                     uses: -
-#   control   the control law objects, PID, schedules        uses: base
-#   world     the Simbody plant, the model and run data,
-#             the runners, the Simbody plugin (C++)          uses: control, base,
-#                                                            mechanics, hydraulics, thermal, cvode
-#   scenario  the key table, --set, ht_config (no YAML)      uses: control, base
-#   rig       the thesis bench assembled from a scenario     uses: scenario, control, base, world/api
-#   yaml      scenario files (libyaml)                       uses: scenario, control, base
-#   io        bench I/O: Modbus, replay, register maps,
-#             the bench loop, the virtual bench              uses: rig, scenario, control, base
-#   output    results files (libmatio) and plots             uses: base
-#   linear    the linear plant, Bode, the LQI law (LAPACK)   uses: world/api, rig, scenario, control, base
-#   studies   lag, characterization, campaign, --jobs pool   uses: world/api, rig, scenario, output,
-#                                                            control, base
-#   calib     targets files, the least-squares fit (GSL)     uses: scenario, control, base
+# The layers: ONE table (ht_layer below).  Each row is a layer:
+#   HEADERS  its public headers (include/hydrotherm/)
+#   DIR      its folder of internal headers (plugin/DIR unless absolute),
+#            which a layer that USES it gets; OWN: more folders of its own
+#   USES     the layers whose internal and public headers it may include and
+#            whose functions it may call
+#   API      the layers whose public headers only it may include and whose
+#            public functions it may call
+# A layer's include path (ht_part) is its own folders, the DIRs of its USES,
+# and build/plugin/include-<layer>/ holding exactly the public headers of
+# itself, its USES and its API (symlinks made at configure time), never
+# include/ itself: a wrong include fails to compile.  tests/layers.sh checks
+# the include paths; tests/layers_symbols.sh checks that each layer's objects
+# call only functions of itself, its USES and its API, and that
+# docs/architecture.md ("Layers") lists these edges.  The edges are the real
+# graph: every one is a call or a type a layer's sources use.
+#
 # They make two shared libraries:
 #   libhydrotherm_core  base, control, world, scenario, rig with mechanics/,
-#                       hydraulics/, thermal/ and libht_cvode: needs Simbody only
-#   libhydrotherm       all of them (yaml, io, output, linear, studies, calib too)
+#                       hydraulics/, thermal/ and libht_cvode: needs Simbody
+#                       only; its header is hydrotherm_core.h
+#   libhydrotherm       all of them (yaml, io, output, linear, studies, calib
+#                       too); hydrotherm.h and the feature headers
 # A program that uses only the physics links hydrotherm::core: no libyaml,
 # libmodbus or libmatio.  Both export only ht_* (and the C++ hydrotherm::
 # plugin classes).
 set(P ${CMAKE_CURRENT_SOURCE_DIR})
 set(HT_PUB ${PROJECT_SOURCE_DIR}/include)
+set(HT_LAYERS)
+macro(ht_layer name)
+  cmake_parse_arguments(L "" "" "HEADERS;DIR;OWN;USES;API" ${ARGN})
+  list(APPEND HT_LAYERS ${name})
+  set(HT_LAYER_${name}_HEADERS ${L_HEADERS})
+  set(HT_LAYER_${name}_USES ${L_USES})
+  set(HT_LAYER_${name}_API ${L_API})
+  foreach(_v DIR OWN)
+    set(HT_LAYER_${name}_${_v})
+    foreach(_d ${L_${_v}})
+      if(NOT IS_ABSOLUTE ${_d})
+        set(_d ${P}/${_d})
+      endif()
+      list(APPEND HT_LAYER_${name}_${_v} ${_d})
+    endforeach()
+  endforeach()
+endmacro()
 
+#        layer      public headers                                 internal headers
+#                   may use (internal and public)                  may use (public only)
+ht_layer(hydraulics DIR ${PROJECT_SOURCE_DIR}/hydraulics)
+ht_layer(thermal    DIR ${PROJECT_SOURCE_DIR}/thermal)
+ht_layer(cvode      DIR cvode)
+ht_layer(mechanics  DIR ${PROJECT_SOURCE_DIR}/mechanics
+                    USES hydraulics)
+ht_layer(base       HEADERS hydrotherm_base.h hydrotherm_files.h       DIR base)
+ht_layer(control    HEADERS hydrotherm_controller.h                    DIR control
+                    USES base)
+ht_layer(world      HEADERS hydrotherm_world.h hydrotherm_radiator.h simbody.hpp DIR world/api OWN world
+                    USES control base cvode mechanics hydraulics thermal)
+ht_layer(scenario   HEADERS hydrotherm_config.h                        DIR scenario
+                    USES control base)
+ht_layer(yaml       HEADERS hydrotherm_config_yaml.h                   DIR scenario
+                    USES scenario control base)
+ht_layer(rig        HEADERS hydrotherm_rig.h                           DIR rig
+                    USES world scenario control base)
+ht_layer(io         HEADERS hydrotherm_bench.h                         DIR io
+                    USES rig scenario control base
+                    API world)
+ht_layer(output     HEADERS hydrotherm_results.h                       DIR output
+                    USES base)
+ht_layer(linear     HEADERS hydrotherm_linear.h hydrotherm_control.h   DIR linear
+                    USES world rig scenario control base)
+ht_layer(studies    HEADERS hydrotherm_studies.h                       DIR studies
+                    USES world rig scenario control base
+                    API yaml linear)
+ht_layer(calib      HEADERS hydrotherm_calib.h                         DIR calib
+                    USES yaml scenario control base
+                    API world linear studies)
+
+# Every public header belongs to exactly one layer.
+file(GLOB _all_pub RELATIVE ${HT_PUB}/hydrotherm CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h ${HT_PUB}/hydrotherm/*.hpp)
+set(_owned)
+foreach(l ${HT_LAYERS})
+  list(APPEND _owned ${HT_LAYER_${l}_HEADERS})
+endforeach()
+# the umbrellas: hydrotherm.h (everything a program has always included) and
+# hydrotherm_core.h (libhydrotherm_core's); no layer's include path has them
+list(APPEND _owned hydrotherm.h hydrotherm_core.h)
+foreach(h ${_all_pub})
+  list(FIND _owned ${h} _i)
+  if(_i LESS 0)
+    message(FATAL_ERROR "include/hydrotherm/${h} is in no layer of plugin/CMakeLists.txt")
+  endif()
+endforeach()
+
+# ht_part(LAYER SOURCES ... [LINK ...]): the OBJECT library ht_LAYER, with the
+# include path of its row of the table.
 function(ht_part name)
-  cmake_parse_arguments(A "" "" "SOURCES;USES;LINK" ${ARGN})
-  add_library(${name} OBJECT ${A_SOURCES})
-  target_include_directories(${name} PRIVATE ${HT_PUB} ${A_USES})
-  target_compile_options(${name} PRIVATE ${HT_WARN})
+  cmake_parse_arguments(A "" "" "SOURCES;LINK" ${ARGN})
+  set(_inc ${CMAKE_CURRENT_BINARY_DIR}/include-${name})
+  file(REMOVE_RECURSE ${_inc})
+  file(MAKE_DIRECTORY ${_inc}/hydrotherm)
+  set(_dirs ${HT_LAYER_${name}_DIR} ${HT_LAYER_${name}_OWN})
+  set(_headers ${HT_LAYER_${name}_HEADERS})
+  foreach(u ${HT_LAYER_${name}_USES})
+    list(APPEND _dirs ${HT_LAYER_${u}_DIR})
+    list(APPEND _headers ${HT_LAYER_${u}_HEADERS})
+  endforeach()
+  foreach(u ${HT_LAYER_${name}_API})
+    list(APPEND _headers ${HT_LAYER_${u}_HEADERS})
+  endforeach()
+  list(REMOVE_DUPLICATES _dirs)
+  foreach(h ${_headers})
+    file(CREATE_LINK ${HT_PUB}/hydrotherm/${h} ${_inc}/hydrotherm/${h} SYMBOLIC)
+  endforeach()
+  add_library(ht_${name} OBJECT ${A_SOURCES})
+  target_include_directories(ht_${name} PRIVATE ${_inc} ${_dirs})
+  target_compile_options(ht_${name} PRIVATE ${HT_WARN})
   if(A_LINK)
-    target_link_libraries(${name} PRIVATE ${A_LINK})
+    target_link_libraries(ht_${name} PRIVATE ${A_LINK})
   endif()
 endfunction()
 
@@ -45,38 +130,51 @@ endfunction()
 # so no inline Simbody code of ours can interpose on Simbody's.
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
-ht_part(ht_base SOURCES ${P}/base/base.c ${P}/base/files.c USES ${P}/base)
-ht_part(ht_control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c
-  USES ${P}/control ${P}/base)
-ht_part(ht_mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp
-  USES ${PROJECT_SOURCE_DIR}/mechanics ${PROJECT_SOURCE_DIR}/hydraulics LINK ${Simbody_LIBRARIES})
+ht_part(base SOURCES ${P}/base/base.c ${P}/base/files.c)
+ht_part(control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c)
+ht_part(mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_mechanics PRIVATE ${HT_SIMBODY_CXX})
-ht_part(ht_world SOURCES ${P}/world/world.cpp ${P}/world/plant.cpp ${P}/world/simbody_plugin.cpp
-  ${P}/world/radiator_api.c
-  USES ${P}/world ${P}/world/api ${P}/control ${P}/base ${P}/cvode ${PROJECT_SOURCE_DIR}/mechanics
-  ${PROJECT_SOURCE_DIR}/hydraulics ${PROJECT_SOURCE_DIR}/thermal LINK ${Simbody_LIBRARIES})
+ht_part(world SOURCES ${P}/world/world.cpp ${P}/world/plant.cpp ${P}/world/simbody_plugin.cpp
+  ${P}/world/radiator_api.c LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_world PRIVATE ${HT_SIMBODY_CXX})
-ht_part(ht_scenario SOURCES ${P}/scenario/config.c USES ${P}/scenario ${P}/control ${P}/base)
-ht_part(ht_rig SOURCES ${P}/rig/bench.c USES ${P}/rig ${P}/scenario ${P}/control ${P}/base ${P}/world/api)
-ht_part(ht_yaml SOURCES ${P}/scenario/config_yaml.c USES ${P}/scenario ${P}/control ${P}/base
-  LINK PkgConfig::YAML)
-ht_part(ht_io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
-  ${P}/io/virtual_bench.c USES ${P}/io ${P}/rig ${P}/scenario ${P}/control ${P}/base)
-ht_part(ht_output SOURCES ${P}/output/results.c ${P}/output/plot.c USES ${P}/output ${P}/base)
+ht_part(scenario SOURCES ${P}/scenario/config.c)
+ht_part(rig SOURCES ${P}/rig/bench.c)
+ht_part(yaml SOURCES ${P}/scenario/config_yaml.c LINK PkgConfig::YAML)
+ht_part(io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
+  ${P}/io/virtual_bench.c)
+ht_part(output SOURCES ${P}/output/results.c ${P}/output/plot.c)
 # LAPACK (liblapack-dev): dgeev/zgesv of the linear model, the LQI design
 find_package(LAPACK REQUIRED)
-ht_part(ht_linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
-  ${P}/linear/boxqp.c
-  USES ${P}/linear ${P}/world/api ${P}/rig ${P}/scenario ${P}/control ${P}/base)
+ht_part(linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
+  ${P}/linear/boxqp.c)
 # studies: lag (Figure 3.6), characterization (Figure 3.5), the campaign of
 # Tables 4.3/4.4, and the worker pool of --jobs
-ht_part(ht_studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
-  ${P}/studies/characterize.c ${P}/studies/campaign.c
-  USES ${P}/studies ${P}/world/api ${P}/rig ${P}/scenario ${P}/output ${P}/control ${P}/base)
+ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
+  ${P}/studies/characterize.c ${P}/studies/campaign.c)
 # GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
-ht_part(ht_calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c
-  USES ${P}/calib ${P}/scenario ${P}/control ${P}/base LINK PkgConfig::YAML PkgConfig::GSL)
+ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
+
+# The table for tests/layers_symbols.sh, one line per layer:
+#   LAYER|USES|API|the files defining its symbols
+set(_rows)
+foreach(l ${HT_LAYERS})
+  if(TARGET ht_${l})
+    get_target_property(_type ht_${l} TYPE)
+    if(_type STREQUAL "OBJECT_LIBRARY")
+      set(_files "$<JOIN:$<TARGET_OBJECTS:ht_${l}>, >")
+    else()
+      set(_files "$<TARGET_FILE:ht_${l}>")
+    endif()
+  else()
+    set(_files "")
+  endif()
+  string(JOIN " " _u ${HT_LAYER_${l}_USES})
+  string(JOIN " " _a ${HT_LAYER_${l}_API})
+  list(APPEND _rows "${l}|${_u}|${_a}|${_files}")
+endforeach()
+string(JOIN "\n" _rows ${_rows})
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/layers.txt CONTENT "${_rows}\n")
 if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)

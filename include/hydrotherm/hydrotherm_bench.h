@@ -1,5 +1,5 @@
 /* hydrotherm_bench.h -- Bench I/O backends (Modbus/TCP, replay), the virtual bench and the real-time controller loop.
- * Included by hydrotherm.h; programs include hydrotherm.h only.
+ * Included by hydrotherm.h (which a program includes).
  *
  * The controller reads sensors and writes actuators through an ht_io (the ops
  * table of hydrotherm.h).  This header adds:
@@ -22,11 +22,15 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_rig.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* The status of io: what its status op reports, or "all well, nothing known"
+ * for a backend without one. */
+void ht_io_get_status(const ht_io* io, ht_io_status* st);
 
 /*------------------------------------------------------------------------------
  * Register map
@@ -252,11 +256,6 @@ typedef struct ht_bench_result {
                              back to its last complete line and stopped there,
                              the run went on                                  */
 } ht_bench_result;
-
-/* The scenario's control law (the object `run` simulates: PID, PID duty through
- * the PWM poppet drive, open-loop schedule and sines), with its heater and
- * command schedules.  Free with ht_controller_free. */
-int ht_bench_controller_create(const ht_config* c, ht_controller* out);
 
 /* Runs a controller (o->controller, or the configuration's: the same object
  * `run` simulates) against io.  Faults (a failed read or write, a sensor out of range, a link

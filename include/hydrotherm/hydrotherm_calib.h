@@ -23,7 +23,7 @@
 
 #include <stdio.h>
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_base.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -8,7 +8,8 @@
 #ifndef HYDROTHERM_CONTROL_H
 #define HYDROTHERM_CONTROL_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_config.h"
+#include "hydrotherm/hydrotherm_world.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -35,6 +35,8 @@
 #include <stdio.h>
 #include <sys/types.h>
 
+#include "hydrotherm/hydrotherm_base.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif

@@ -19,7 +19,7 @@
 #ifndef HYDROTHERM_LINEAR_H
 #define HYDROTHERM_LINEAR_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_world.h"
 
 #ifdef __cplusplus
 extern "C" {

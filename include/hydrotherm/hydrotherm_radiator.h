@@ -1,5 +1,5 @@
 /* hydrotherm_radiator.h -- Radiator heat-exchanger models: effectiveness-NTU and Nusselt cross-flow.
- * Included by hydrotherm.h; programs include hydrotherm.h only.
+ * Included by hydrotherm.h (which a program includes).
  *
  * Steady heat exchange of the thesis radiator (Frick 2007, Table 4.1: a Ford
  * 6.8 L engine radiator, 0.686 m tubes, water coolant) at one operating point,
@@ -10,7 +10,7 @@
 #ifndef HYDROTHERM_RADIATOR_H
 #define HYDROTHERM_RADIATOR_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_base.h"
 
 #ifdef __cplusplus
 extern "C" {

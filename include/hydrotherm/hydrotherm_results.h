@@ -1,5 +1,5 @@
 /* hydrotherm_results.h -- Result files: CSV, MAT (libmatio) and plots (gnuplot).
- * Included by hydrotherm.h; programs include hydrotherm.h only.
+ * Included by hydrotherm.h (which a program includes).
  *
  * A results writer (ht_results) takes one row of doubles per sample under a
  * fixed list of named columns with units.  The format follows the file name:
@@ -44,7 +44,7 @@
 
 #include <stddef.h>
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_base.h"
 #include "hydrotherm/hydrotherm_files.h"
 
 #ifdef __cplusplus

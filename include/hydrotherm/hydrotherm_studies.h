@@ -20,7 +20,10 @@
 #ifndef HYDROTHERM_STUDIES_H
 #define HYDROTHERM_STUDIES_H
 
-#include "hydrotherm/hydrotherm.h"
+#include <stddef.h>
+
+#include "hydrotherm/hydrotherm_config.h"
+#include "hydrotherm/hydrotherm_world.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -29,7 +29,14 @@
 
 #include <memory>
 
+// The C API: all of it (hydrotherm.h) for a program; inside the library the
+// world layer sees its own headers only (plugin/CMakeLists.txt), and there
+// hydrotherm_world.h is what the plugin classes need.
+#if __has_include("hydrotherm/hydrotherm.h")
 #include "hydrotherm/hydrotherm.h"
+#else
+#include "hydrotherm/hydrotherm_world.h"
+#endif
 
 namespace hydrotherm {
 

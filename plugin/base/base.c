@@ -12,7 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_base.h"
 
 const char* ht_version(void) { return HT_VERSION_STRING; }
 

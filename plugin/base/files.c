@@ -16,7 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_base.h"
 #include "ht_base.h"
 
 /*------------------------------------------------------------ noted inputs */

@@ -11,6 +11,7 @@
 #include <pthread.h>
 
 #include "hydrotherm/hydrotherm_calib.h"
+#include "hydrotherm/hydrotherm_config_yaml.h"
 
 #define HT_CALIB_MAX_PARAMS 32
 #define HT_CALIB_MAX_SERIES 1000000 /* compared samples of all series */

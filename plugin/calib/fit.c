@@ -51,6 +51,7 @@
 #include "ht_base.h"
 #include "config.h" /* the keys (K_V_RAM) and the input schedules of a group's configuration */
 #include "hydrotherm/hydrotherm_control.h"
+#include "hydrotherm/hydrotherm_files.h"
 #include "hydrotherm/hydrotherm_studies.h"
 
 /* phases of the fit, for the run accounting */

@@ -26,7 +26,7 @@
 
 #include "drive.h"
 #include "schedule.h"
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_controller.h"
 #include "pid.h"
 
 enum { X_INTEG, X_FILT, X_STARTED, X_PWM_N, X_PWM_ON, X_DUTY, X_N };

@@ -4,7 +4,7 @@
 #ifndef HT_DRIVE_H
 #define HT_DRIVE_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_controller.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -11,7 +11,7 @@
 #ifndef HT_PID_H
 #define HT_PID_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_controller.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -8,7 +8,7 @@
 #ifndef HT_SCHEDULE_H
 #define HT_SCHEDULE_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_controller.h"
 
 #ifdef __cplusplus
 extern "C" {

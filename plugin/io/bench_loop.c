@@ -28,7 +28,8 @@
  * stdio buffer via the header) is taken before the loop.
  */
 #define _GNU_SOURCE
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>
 #include <math.h>

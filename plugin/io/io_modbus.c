@@ -34,7 +34,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #define _DEFAULT_SOURCE /* inet_aton: to refuse what it would take */
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_bench.h"
 
 #include <arpa/inet.h>
 #include <errno.h>

@@ -15,7 +15,7 @@
  * open; reads do not allocate.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>

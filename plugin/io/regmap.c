@@ -8,7 +8,7 @@
  * the block of command registers a controller writes.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>

@@ -48,7 +48,7 @@
 #define _POSIX_C_SOURCE 200809L
 #define _DEFAULT_SOURCE
 #endif
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_bench.h"
 
 #include <arpa/inet.h>
 #include <errno.h>

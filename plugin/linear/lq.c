@@ -50,7 +50,7 @@
 
 #include "drive.h"
 #include "rig.h"
-#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
 extern void dgesv_(const int* n, const int* nrhs, double* a, const int* lda, int* ipiv, double* b,

@@ -8,7 +8,7 @@
 #ifndef HT_LQ_H
 #define HT_LQ_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "schedule.h"
 #include "hydrotherm/hydrotherm_control.h"
 

@@ -27,7 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "world_internal.h" /* ht_world_adopt_controller_ */
 #include "ht_base.h"
 #include "lq.h"

@@ -3,7 +3,7 @@
 #ifndef HT_LQI_H
 #define HT_LQI_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_control.h"
 
 #ifdef __cplusplus
 extern "C" {

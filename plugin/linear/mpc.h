@@ -3,7 +3,7 @@
 #ifndef HT_MPC_H
 #define HT_MPC_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_control.h"
 
 #ifdef __cplusplus
 extern "C" {

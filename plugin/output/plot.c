@@ -22,7 +22,7 @@
 #include <unistd.h>
 
 #include "ht_base.h" /* ht_format_error */
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_results.h"
 
 #ifndef PATH_MAX
 #define PATH_MAX 4096

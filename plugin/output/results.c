@@ -26,7 +26,7 @@
 #include <unistd.h>
 
 #include "ht_base.h" /* ht_format_error */
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_results.h"
 
 #ifdef HT_HAVE_MATIO
 #include <matio.h>

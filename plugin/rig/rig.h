@@ -4,6 +4,7 @@
 #define HT_RIG_H
 
 #include "config.h"
+#include "hydrotherm/hydrotherm_rig.h"
 
 #ifdef __cplusplus
 extern "C" {

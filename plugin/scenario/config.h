@@ -8,7 +8,7 @@
 #define HT_CONFIG_INTERNAL_H
 
 #include "ht_base.h"
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_config.h"
 #include "schedule.h"
 
 #ifdef __cplusplus

@@ -30,6 +30,7 @@
  */
 #include "config.h"
 #include "ht_yaml.h"
+#include "hydrotherm/hydrotherm_config_yaml.h"
 #include "hydrotherm/hydrotherm_files.h"
 
 #include <errno.h>

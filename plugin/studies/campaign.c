@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_config_yaml.h"
 #include "ht_base.h"
 
 /* Tables 4.3 and 4.4: scenario and the bench's measured results. */

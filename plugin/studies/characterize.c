@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "ht_base.h"
 
 typedef struct char_acc {

@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "ht_base.h"
 
 #define LAG_SAMPLES_PER_PERIOD 1000

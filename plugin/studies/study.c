@@ -3,6 +3,7 @@
  * library's runner of one scenario. */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_config_yaml.h"
 #include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
 
 #include <stdio.h>

@@ -1,6 +1,6 @@
 /* radiator_api.c -- the public radiator C API (hydrotherm_radiator.h) over the
  * pure models of thermal/th_radiator.h, on the Table 4.1 radiator. */
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_radiator.h"
 #include "th_radiator.h"
 
 #include <stddef.h>

@@ -20,7 +20,7 @@
 #include "ht_rotors.hpp"
 #include "hy_hydraulics.h"
 #include "hy_servo_linear.h"
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_world.h"
 #include "pid.h"
 #include "world_internal.h"
 #include "th_radiator.h"

@@ -3,7 +3,7 @@
 #ifndef HT_WORLD_INTERNAL_H
 #define HT_WORLD_INTERNAL_H
 
-#include "hydrotherm/hydrotherm.h"
+#include "hydrotherm/hydrotherm_world.h"
 
 #ifdef __cplusplus
 extern "C" {

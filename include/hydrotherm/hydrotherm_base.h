@@ -1,0 +1,36 @@
+/* hydrotherm_base.h -- the version and the return codes (plugin/base).
+ * Every other header includes it; hydrotherm.h includes them all */
+#ifndef HYDROTHERM_BASE_H
+#define HYDROTHERM_BASE_H
+
+#include <stddef.h>
+
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HT_VERSION_STRING "0.1.0"
+const char* ht_version(void);
+
+/*------------------------------------------------------------------------------
+ * Return codes
+ *----------------------------------------------------------------------------*/
+enum {
+  HT_OK = 0,
+  HT_EINVAL = -1,    /* a bad argument or parameter value                   */
+  HT_ENOMEM = -2,    /* out of memory                                       */
+  HT_ESTATE = -3,    /* called in the wrong order (e.g. add after init)     */
+  HT_ENOTFOUND = -4, /* no such name (signal, parameter, component)         */
+  HT_ESOLVER = -5,   /* the integrator failed                               */
+  HT_EIO = -6,       /* a bench I/O backend failed (timeout, lost link)     */
+  HT_EPARSE = -7,    /* a scenario or map file could not be read            */
+  HT_EFILE = -8      /* a file could not be opened or written               */
+};
+const char* ht_code_name(int code);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HYDROTHERM_BASE_H */

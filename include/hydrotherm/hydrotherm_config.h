@@ -1,0 +1,56 @@
+/* hydrotherm_config.h -- the thesis bench's parameters and scenarios (plugin/scenario):
+ * the key table, ht_config, --set.  Scenario files: hydrotherm_config_yaml.h */
+#ifndef HYDROTHERM_CONFIG_H
+#define HYDROTHERM_CONFIG_H
+
+#include <stddef.h>
+
+#include "hydrotherm/hydrotherm_base.h"
+#include "hydrotherm/hydrotherm_controller.h" /* ht_step */
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*------------------------------------------------------------------------------
+ * The thesis bench: parameters, scenarios, and the assembly.
+ *----------------------------------------------------------------------------*/
+
+/* One documented configuration key (a parameter or a scalar scenario key). */
+typedef struct ht_key_info {
+  const char* name;         /* key, as in --set and scenario files            */
+  const char* unit;         /* SI unit ("-" for none)                          */
+  double def;               /* default of the thesis-bench set                 */
+  double min, max;          /* physical range accepted                         */
+  const char* source;       /* where the value comes from in the thesis        */
+  const char* doc;          /* one-line meaning                                */
+} ht_key_info;
+
+int ht_key_count(void);
+const ht_key_info* ht_key_at(int i);
+const ht_key_info* ht_key_find(const char* name);
+/* Up to n names closest to `name` (edit distance), for "did you mean". */
+int ht_key_suggest(const char* name, const char** out, int n);
+
+typedef struct ht_config ht_config; /* parameter values + scenario (opaque) */
+
+ht_config* ht_config_create(void);           /* thesis-bench defaults          */
+ht_config* ht_config_clone(const ht_config* c);
+void ht_config_free(ht_config** c);
+/* Sets a scalar key; refuses unknown keys and values outside the range, with
+ * a message in err (err may be NULL). */
+int ht_config_set(ht_config* c, const char* key, double value, char* err, size_t errlen);
+int ht_config_get(const ht_config* c, const char* key, double* value);
+/* Parses "key=value" as given to --set. */
+int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
+const char* ht_config_name(const ht_config* c);
+/* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
+ * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */
+int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n);
+int ht_config_add_step(ht_config* c, const char* input, double t_s, double value);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HYDROTHERM_CONFIG_H */
