@@ -46,8 +46,9 @@ macro(ht_layer name)
   endforeach()
 endmacro()
 
-#        layer      public headers                                 internal headers
-#                   may use (internal and public)                  may use (public only)
+#        layer      public headers (HEADERS), internal headers (DIR, OWN)
+#                   USES: may use (internal and public)
+#                   API:  may use (public only)
 ht_layer(hydraulics DIR ${PROJECT_SOURCE_DIR}/hydraulics)
 ht_layer(thermal    DIR ${PROJECT_SOURCE_DIR}/thermal)
 ht_layer(cvode      DIR cvode)
@@ -156,7 +157,7 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
 
 # The table for tests/layers_symbols.sh, one line per layer:
-#   LAYER|USES|API|the files defining its symbols
+#   LAYER|USES|API|its public headers|the files of its objects
 set(_rows)
 foreach(l ${HT_LAYERS})
   if(TARGET ht_${l})
@@ -171,7 +172,8 @@ foreach(l ${HT_LAYERS})
   endif()
   string(JOIN " " _u ${HT_LAYER_${l}_USES})
   string(JOIN " " _a ${HT_LAYER_${l}_API})
-  list(APPEND _rows "${l}|${_u}|${_a}|${_files}")
+  string(JOIN " " _h ${HT_LAYER_${l}_HEADERS})
+  list(APPEND _rows "${l}|${_u}|${_a}|${_h}|${_files}")
 endforeach()
 string(JOIN "\n" _rows ${_rows})
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/layers.txt CONTENT "${_rows}\n")

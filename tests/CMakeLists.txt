@@ -86,6 +86,10 @@ if(HT_SANITIZE)
   list(APPEND HT_LAYER_ENV "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
 endif()
 set_tests_properties(cli_layers PROPERTIES ENVIRONMENT "${HT_LAYER_ENV}")
+# The layer table's edges on the objects (nm: each layer calls only the layers
+# it may use) and in docs/architecture.md
+add_test(NAME cli_layers_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers_symbols.sh
+  ${PROJECT_BINARY_DIR}/plugin/layers.txt ${PROJECT_SOURCE_DIR})
 # test_linear reads the linear model's MAT file back with libmatio.
 if(TARGET test_linear AND MATIO_FOUND)
   target_link_libraries(test_linear PRIVATE PkgConfig::MATIO)
