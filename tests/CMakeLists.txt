@@ -75,7 +75,7 @@ endif()
 # The layers (plugin/CMakeLists.txt): include paths per folder, and the physics
 # library without libyaml/libmodbus/libmatio.
 set(HT_LAYER_ENV)
-foreach(part control scenario rig io output studies calib)
+foreach(part base control world scenario rig io output linear studies calib)
   list(APPEND HT_LAYER_ENV "INC_${part}=$<JOIN:$<TARGET_PROPERTY:ht_${part},INCLUDE_DIRECTORIES>,:>")
 endforeach()
 # the program: its own include path and what the library hands it

@@ -55,7 +55,36 @@ mayNot "$INC_calib" calib rig.h
 mayNot "$INC_calib" calib world_internal.h
 may "$INC_cli" cli hydrotherm/hydrotherm_calib.h
 for h in ht_base.h config.h rig.h world_internal.h schedule.h results.h; do mayNot "$INC_cli" cli "$h"; done
+# the public headers: each layer's include path holds only those of the layers
+# it may use (plugin/CMakeLists.txt), never the umbrella hydrotherm.h
+may "$INC_base" base hydrotherm/hydrotherm_files.h
+mayNot "$INC_base" base hydrotherm/hydrotherm_controller.h
+may "$INC_control" control hydrotherm/hydrotherm_controller.h
+for h in hydrotherm.h hydrotherm_core.h hydrotherm_world.h hydrotherm_config.h hydrotherm_rig.h hydrotherm_bench.h; do
+  mayNot "$INC_control" control "hydrotherm/$h"
+done
+mayNot "$INC_world" world hydrotherm/hydrotherm_config.h
+mayNot "$INC_scenario" scenario hydrotherm/hydrotherm_world.h
+mayNot "$INC_output" output hydrotherm/hydrotherm_world.h
+may "$INC_io" io hydrotherm/hydrotherm_world.h
+mayNot "$INC_io" io hydrotherm/hydrotherm_results.h
+mayNot "$INC_linear" linear hydrotherm/hydrotherm_bench.h
+mayNot "$INC_calib" calib hydrotherm/hydrotherm_rig.h
+may "$INC_cli" cli hydrotherm/hydrotherm.h
 echo "include paths: each folder sees only what it may use"
+
+# no include cycle: no public header includes the umbrellas (hydrotherm.h
+# includes hydrotherm_core.h), and each compiles on its own, in C and C++
+for h in "$SRC"/include/hydrotherm/*.h; do
+  b=$(basename "$h")
+  [ "$b" = hydrotherm.h ] && continue
+  grep -q '#include "hydrotherm/hydrotherm.h"' "$h" && fail "$b includes hydrotherm.h"
+  [ "$b" != hydrotherm_core.h ] && grep -q '#include "hydrotherm/hydrotherm_core.h"' "$h" && fail "$b includes hydrotherm_core.h"
+  printf '#include "hydrotherm/%s"\nint ht_layers_probe;\n' "$b" >"$T/h.c"
+  "$CC" -std=c11 -Wall -Wextra -Werror -fsyntax-only -I "$SRC/include" "$T/h.c" || fail "$b does not compile on its own"
+  "$CC" -x c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -I "$SRC/include" "$T/h.c" || fail "$b does not compile on its own as C++"
+done
+echo "public headers: no cycle, each compiles on its own"
 
 # the ABI: every ht_ function the shared libraries export is declared in a
 # public header (internal ones stay local)
@@ -72,13 +101,22 @@ for internal in ht_format_error ht_schedule_value ht_world_eval_ ht_bench_contro
 done
 echo "ABI: the $n exported ht_ functions of libhydrotherm are the public headers' own"
 
+# hydrotherm_core.h declares what libhydrotherm_core provides
+core_h=$("$CC" -E -P -I "$SRC/include" -x c - <<<'#include <hydrotherm/hydrotherm_core.h>' 2>/dev/null |
+  grep -oE '[^a-zA-Z0-9_]ht_[a-z0-9_]+[[:space:]]*\(' | grep -oE 'ht_[a-z0-9_]+' | sort -u)
+[ -n "$core_h" ] || fail "hydrotherm_core.h declares nothing"
+for sym in $core_h; do
+  nm -D --defined-only "$CORE" | awk '{print $3}' | grep -qx "$sym" || fail "hydrotherm_core.h declares $sym, which libhydrotherm_core does not export"
+done
+echo "hydrotherm_core.h: its $(wc -w <<<"$core_h") functions are libhydrotherm_core's"
+
 needed=$(readelf -d "$CORE" | grep NEEDED)
 for lib in libyaml libmodbus libmatio; do
   grep -q "$lib" <<<"$needed" && fail "libhydrotherm_core needs $lib"
 done
 # a physics-only program: thesis bench from the built-in parameters, 60 s
 cat >"$T/phys.c" <<'C'
-#include <hydrotherm/hydrotherm.h>
+#include <hydrotherm/hydrotherm_core.h>
 #include <stdio.h>
 int main(void) {
   ht_config* c = ht_config_create();
