@@ -52,7 +52,7 @@
 
 #include "drive.h"
 #include "rig.h"
-#include "hydrotherm/hydrotherm_bench.h"
+#include "hydrotherm/hydrotherm_rig.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
 
