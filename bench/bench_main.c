@@ -58,12 +58,6 @@ typedef struct trace {
   int sig;                 /* signal index of T_engine_K (Simbody path)        */
 } trace;
 
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void trace_push(trace* tr, double v) {
   if (tr->n < tr->cap) tr->T[tr->n] = v;
   tr->n++;
@@ -92,11 +86,11 @@ static void run_simbody(const ht_config* c, double t_end, trace* tr, path_result
   o.rtol = cfg(c, "rtol");
   o.atol_scale = cfg(c, "atol_scale");
   o.reinit_du_V = cfg(c, "reinit_du_V");
-  const double t0 = now_s();
+  const double t0 = ht_monotonic_s();
   ht_world* w = ht_world_create();
   int rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
   if (!rc) rc = ht_world_init(w, &o);
-  const double t1 = now_s();
+  const double t1 = ht_monotonic_s();
   if (rc) {
     snprintf(r->err, sizeof r->err, "simbody build/init: %s: %s", ht_code_name(rc), ht_world_errmsg(w));
     ht_world_free(&w);
@@ -105,7 +99,7 @@ static void run_simbody(const ht_config* c, double t_end, trace* tr, path_result
   tr->n = 0;
   tr->sig = ht_world_signal_index(w, "T_engine_K");
   rc = ht_world_run(w, t_end, sb_sample, tr);
-  const double t2 = now_s();
+  const double t2 = ht_monotonic_s();
   if (rc) {
     snprintf(r->err, sizeof r->err, "simbody run: %s: %s", ht_code_name(rc), ht_world_errmsg(w));
     ht_world_free(&w);
@@ -133,17 +127,17 @@ static void run_simbody(const ht_config* c, double t_end, trace* tr, path_result
 }
 
 static void run_yardstick(const ht_config* c, double t_end, trace* tr, path_result* r) {
-  const double t0 = now_s();
+  const double t0 = ht_monotonic_s();
   char err[512] = "";
   yd_plant* p = yd_create(c, err, sizeof err);
-  const double t1 = now_s();
+  const double t1 = ht_monotonic_s();
   if (!p) {
     snprintf(r->err, sizeof r->err, "%s", err);
     return;
   }
   tr->n = 0;
   const int rc = yd_run(p, t_end, yd_sample, tr);
-  const double t2 = now_s();
+  const double t2 = ht_monotonic_s();
   if (rc) {
     snprintf(r->err, sizeof r->err, "%s", yd_errmsg(p));
     yd_free(&p);

@@ -92,11 +92,6 @@ int cli_file_commit(cli_file* a);
 /* Closes and removes the temporary file. */
 void cli_file_abort(cli_file* a);
 
-/* Prints a JSON number, or null when not finite. */
-void cli_json_number(FILE* f, double v);
-/* Prints a JSON string with escapes. */
-void cli_json_string(FILE* f, const char* s);
-
 /* 0 when path names a figure ht_plot can draw (.png, .svg, .pdf) in a
  * writable directory; reports and returns -1. */
 int cli_check_figure_path(const char* path);

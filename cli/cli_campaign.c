@@ -170,13 +170,13 @@ typedef struct campaign_doc {
 static void write_json(FILE* f, const campaign_doc* d) {
   fputs("{\n  \"thesis\": \"Frick (2007), Tables 4.3 (servo, 1-10) and 4.4 (poppet, 11-20), PID\",\n", f);
   fputs("  \"examples_dir\": ", f);
-  cli_json_string(f, d->examples);
+  ht_json_string(f, d->examples);
   fputs(",\n  \"integrator\": ", f);
-  cli_json_string(f, d->integrator ? d->integrator : "cvode");
+  ht_json_string(f, d->integrator ? d->integrator : "cvode");
   fputs(",\n  \"sets\": [", f);
   for (int i = 0; i < d->nsets; ++i) {
     if (i) fputs(", ", f);
-    cli_json_string(f, d->sets[i]);
+    ht_json_string(f, d->sets[i]);
   }
   fputs("],\n  \"tests\": [", f);
   int first = 1;
@@ -190,9 +190,9 @@ static void write_json(FILE* f, const campaign_doc* d) {
     fprintf(f, "      \"Q_in_kW\": %g,\n      \"heat_disturbance\": %s,\n      \"ram_air\": %s,\n",
             t->Q_kW, t->heat ? "true" : "false", t->ram ? "true" : "false");
     fputs("      \"file\": ", f);
-    cli_json_string(f, o->yaml);
+    ht_json_string(f, o->yaml);
     fputs(",\n      \"csv\": ", f);
-    cli_json_string(f, o->csv);
+    ht_json_string(f, o->csv);
     fprintf(f, ",\n      \"status\": \"%s\",\n      \"model\": ",
             o->status == CLI_OK ? "ok" : "failed");
     cli_write_metrics_json(f, &o->r, "      ");

@@ -185,13 +185,13 @@ int cmd_lag(int argc, char** argv) {
     if (status == CLI_OK) {
       if (json) {
         fputs("{\"lag_s\": ", stdout);
-        cli_json_number(stdout, r.lag_s);
+        ht_json_number(stdout, r.lag_s);
         fputs(", \"phase_deg\": ", stdout);
-        cli_json_number(stdout, r.phase_deg);
+        ht_json_number(stdout, r.phase_deg);
         fputs(", \"amplitude_rpm\": ", stdout);
-        cli_json_number(stdout, r.amplitude_rpm);
+        ht_json_number(stdout, r.amplitude_rpm);
         fputs(", \"mean_rpm\": ", stdout);
-        cli_json_number(stdout, r.mean_rpm);
+        ht_json_number(stdout, r.mean_rpm);
         printf(", \"periods\": %d, \"converged\": %s}\n", r.periods, r.converged ? "true" : "false");
       } else {
         printf("%s: command %g + %g sin(2 pi %g t) V\n", name, s.offset_V, s.amp_V, s.freq_Hz);

@@ -175,7 +175,7 @@ static void json_matrix(FILE* f, const double* a, int rows, int cols) {
     fputs(i ? ",\n    [" : "\n    [", f);
     for (int j = 0; j < cols; ++j) {
       if (j) fputs(", ", f);
-      cli_json_number(f, a[i * cols + j]);
+      ht_json_number(f, a[i * cols + j]);
     }
     fputc(']', f);
   }
@@ -187,11 +187,11 @@ static void json_names(FILE* f, char* const* names, const char* const* units, co
   fputc('[', f);
   for (int i = 0; i < n; ++i) {
     fputs(i ? ",\n    {\"name\": " : "\n    {\"name\": ", f);
-    cli_json_string(f, names[i]);
+    ht_json_string(f, names[i]);
     fputs(", \"unit\": ", f);
-    cli_json_string(f, units[i]);
+    ht_json_string(f, units[i]);
     fputs(", \"value\": ", f);
-    cli_json_number(f, val[i]);
+    ht_json_number(f, val[i]);
     fputc('}', f);
   }
   fputs(n ? "\n  ]" : "]", f);
@@ -215,24 +215,24 @@ static void write_json(FILE* f, const ht_linear* L, const cli_lin_spec* s) {
   fputs(",\n  \"eigenvalues\": [", f);
   for (int k = 0; k < L->nx; ++k) {
     fputs(k ? ",\n    {\"re\": " : "\n    {\"re\": ", f);
-    cli_json_number(f, L->eig_re[k]);
+    ht_json_number(f, L->eig_re[k]);
     fputs(", \"im\": ", f);
-    cli_json_number(f, L->eig_im[k]);
+    ht_json_number(f, L->eig_im[k]);
     fputs(", \"state\": ", f);
-    cli_json_string(f, L->states[L->eig_state[k]]);
+    ht_json_string(f, L->states[L->eig_state[k]]);
     fputs(", \"time_constant_s\": ", f);
-    cli_json_number(f, L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY);
+    ht_json_number(f, L->eig_re[k] != 0.0 ? -1.0 / L->eig_re[k] : INFINITY);
     fputc('}', f);
   }
   fputs(L->nx ? "\n  ],\n" : "],\n", f);
   fputs("  \"operating_point\": {\"t_s\": ", f);
-  cli_json_number(f, L->t_s);
+  ht_json_number(f, L->t_s);
   fprintf(f, ", \"method\": \"%s\", \"max_rel_rate_per_s\": ",
           s->steady ? "integrated to rest, open loop (control=1)" : "state of the run at t_s");
   double r = 0;
   for (int i = 0; i < L->nx; ++i)
     r = fmax(r, fabs(L->xdot0[i]) / fmax(fabs(L->x0[i]), L->hstep[i] / 1e-5));
-  cli_json_number(f, r);
+  ht_json_number(f, r);
   fprintf(f, ", \"angles_dropped\": %d}\n}\n", L->dropped);
 }
 

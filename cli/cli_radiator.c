@@ -151,7 +151,7 @@ int cli_radiator(int argc, char** argv) {
   if (!profile) {
     if (json) {
       fputs("{\"method\": ", stdout);
-      cli_json_string(stdout, ht_radiator_method_name(method));
+      ht_json_string(stdout, ht_radiator_method_name(method));
       fputs(", \"points\": [", stdout);
     } else
       printf("# method %s, coolant %g kg/s at %g K, air at %g K\n"
@@ -165,19 +165,19 @@ int cli_radiator(int argc, char** argv) {
       if (rc != HT_OK) return report(rc, &in);
       if (json) {
         fputs(k ? ", {\"air_speed_ms\": " : "{\"air_speed_ms\": ", stdout);
-        cli_json_number(stdout, in.air_speed_ms);
+        ht_json_number(stdout, in.air_speed_ms);
         fputs(", \"T_coolant_out_K\": ", stdout);
-        cli_json_number(stdout, pt.T_coolant_out_K);
+        ht_json_number(stdout, pt.T_coolant_out_K);
         fputs(", \"T_air_out_K\": ", stdout);
-        cli_json_number(stdout, pt.T_air_out_K);
+        ht_json_number(stdout, pt.T_air_out_K);
         fputs(", \"Q_W\": ", stdout);
-        cli_json_number(stdout, pt.Q_W);
+        ht_json_number(stdout, pt.Q_W);
         fputs(", \"UA_W_K\": ", stdout);
-        cli_json_number(stdout, pt.UA_W_K);
+        ht_json_number(stdout, pt.UA_W_K);
         fputs(", \"eps\": ", stdout);
-        cli_json_number(stdout, pt.eps);
+        ht_json_number(stdout, pt.eps);
         fputs(", \"NTU\": ", stdout);
-        cli_json_number(stdout, pt.NTU);
+        ht_json_number(stdout, pt.NTU);
         printf(", \"terms\": %d}", pt.terms);
       } else {
         printf("%14.4f %16.4f %12.4f %10.1f %11.3f %7.4f %8.4f %6d\n", in.air_speed_ms,
@@ -211,16 +211,16 @@ int cli_radiator(int argc, char** argv) {
     fputs("{\"method\": \"nusselt\", \"x_m\": [", stdout);
     for (long j = 0; j < npts; ++j) {
       if (j) fputs(", ", stdout);
-      cli_json_number(stdout, x[j]);
+      ht_json_number(stdout, x[j]);
     }
     fputs("], \"profiles\": [", stdout);
     for (long k = 0; k < count; ++k) {
       fputs(k ? ", {\"air_speed_ms\": " : "{\"air_speed_ms\": ", stdout);
-      cli_json_number(stdout, a + (double)k * s);
+      ht_json_number(stdout, a + (double)k * s);
       printf(", \"terms\": %d, \"T_coolant_K\": [", terms[k]);
       for (long j = 0; j < npts; ++j) {
         if (j) fputs(", ", stdout);
-        cli_json_number(stdout, T[k * npts + j]);
+        ht_json_number(stdout, T[k * npts + j]);
       }
       fputs("]}", stdout);
     }

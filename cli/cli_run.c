@@ -97,14 +97,8 @@ typedef struct run_writer {
   const char* label;
   double duration_s;
   double wall0;
-  struct timespec last;
+  double last;    /* wall time of the last progress line (ht_monotonic_s) */
 } run_writer;
-
-static double now_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* Chooses the columns: the required ones, then every other signal (for a
  * poppet run these include the fan band fan_rpm_max / fan_rpm_min). */
@@ -183,7 +177,7 @@ static void progress(run_writer* c, const ht_world* w, int final) {
     fflush(stderr);
     return;
   }
-  const double t = ht_world_time(w), wall = now_s() - c->wall0;
+  const double t = ht_world_time(w), wall = ht_monotonic_s() - c->wall0;
   if (wall < 1.0) return;
   const double rtf = wall > 0 ? t / wall : 0.0;
   const double left = rtf > 0 ? (c->duration_s - t) / rtf : NAN;
@@ -210,11 +204,8 @@ static int on_sample(ht_world* w, void* user) {
     return 1;
   }
   if (c->progress && (c->count & 255) == 0) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    const double dt =
-        (double)(t.tv_sec - c->last.tv_sec) + 1e-9 * (double)(t.tv_nsec - c->last.tv_nsec);
-    if (dt > 0.2) {
+    const double t = ht_monotonic_s();
+    if (t - c->last > 0.2) {
       c->last = t;
       progress(c, w, 0);
     }
@@ -413,7 +404,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     ht_world_free(&w);
     return status_of(rc);
   }
-  const double wall0 = now_s();
+  const double wall0 = ht_monotonic_s();
   rc = ht_world_init(w, &opts);
   if (rc != HT_OK) {
     cli_error("%s: initialization failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
@@ -428,7 +419,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
                   .wall0 = wall0,
                   .last_t = -INFINITY};
   c.progress = !spec->quiet && isatty(fileno(stderr));
-  clock_gettime(CLOCK_MONOTONIC, &c.last);
+  c.last = ht_monotonic_s();
   if (run_columns(&c, w)) {
     cli_error("out of memory");
     free(c.src), free(c.names), free(c.units), free(c.row);
@@ -465,7 +456,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
 
   rc = ht_world_run(w, res->duration_s, on_sample, &c);
   if (c.progress) progress(&c, w, 1);
-  res->wall_s = now_s() - wall0;
+  res->wall_s = ht_monotonic_s() - wall0;
   res->t_end_s = ht_world_time(w);
   /* the state the run ended in, when it is not the last row written (a run
    * shorter than a controller period, a duration that is not a multiple of
@@ -537,11 +528,11 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
   const ht_metrics* m = &r->metrics;
   const ht_stats* s = &r->stats;
   fprintf(f, "{\n%s  \"name\": ", in);
-  cli_json_string(f, r->name);
+  ht_json_string(f, r->name);
   fprintf(f, ",\n%s  \"duration_s\": ", in);
-  cli_json_number(f, r->duration_s);
+  ht_json_number(f, r->duration_s);
   fprintf(f, ",\n%s  \"t_end_s\": ", in);
-  cli_json_number(f, r->t_end_s);
+  ht_json_number(f, r->t_end_s);
   const double nan = NAN;
   const struct {
     const char* k;
@@ -556,7 +547,7 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
            {"E_stored_J", r->have_metrics ? m->E_stored_J : nan}};
   for (size_t i = 0; i < sizeof d / sizeof d[0]; ++i) {
     fprintf(f, ",\n%s  \"%s\": ", in, d[i].k);
-    cli_json_number(f, d[i].v);
+    ht_json_number(f, d[i].v);
   }
   const struct {
     const char* k;
@@ -576,7 +567,7 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
       fprintf(f, ",\n%s  \"%s\": null", in, n[i].k);
   }
   fprintf(f, ",\n%s  \"wall_s\": ", in);
-  cli_json_number(f, r->wall_s);
+  ht_json_number(f, r->wall_s);
   fprintf(f, "\n%s}", in);
 }
 

@@ -226,12 +226,6 @@ typedef struct sweep {
   int interrupted;
 } sweep;
 
-static double now_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 static const char k_sweep_about[] =
     "Runs the scenario (no FILE: thesis Test 1 on the built-in defaults) at every\n"
     "point of a grid, a Monte Carlo sample or a Latin hypercube over any documented\n"
@@ -671,7 +665,7 @@ row:
 /* Progress line on stderr; under sw->mu. */
 static void show_progress(sweep* sw, int final) {
   if (!sw->progress) return;
-  const double t = now_s();
+  const double t = ht_monotonic_s();
   if (final) {
     if (sw->shown) fputs("\r\033[K", stderr);
     fflush(stderr);
@@ -1071,7 +1065,7 @@ static void mpi_master(sweep* sw, int size, int jobs) {
       continue;
     }
     nap_ns = 10000;
-    const double t_in = now_s();
+    const double t_in = ht_monotonic_s();
     int n = 0;
     MPI_Get_count(&st, MPI_CHAR, &n);
     if (n < 0 || n >= SW_ROW_MAX) n = SW_ROW_MAX - 1;
@@ -1085,7 +1079,7 @@ static void mpi_master(sweep* sw, int size, int jobs) {
     long next = take_point(sw);
     MPI_Send(&next, 1, MPI_LONG, st.MPI_SOURCE, TAG_WORK, MPI_COMM_WORLD);
     if (next < 0) --active;
-    sw->serve_s += now_s() - t_in;
+    sw->serve_s += ht_monotonic_s() - t_in;
     sw->served++;
   }
   free(buf);
@@ -1417,7 +1411,7 @@ int cmd_sweep(int argc, char** argv) {
     sw.per_rank = calloc((size_t)size, sizeof(long));
   }
   sw.progress = rank == 0 && !quiet && isatty(fileno(stderr));
-  sw.t0 = sw.last = now_s();
+  sw.t0 = sw.last = ht_monotonic_s();
   if (rank == 0 && sw.have > 0 && !quiet)
     fprintf(stderr, "hydrotherm: sweep: --resume: %ld of %ld points already in '%s'\n", sw.have,
             sw.npoints, sw.part);

@@ -101,27 +101,6 @@ int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* o
   return 0;
 }
 
-void cli_json_number(FILE* f, double v) {
-  if (isfinite(v))
-    fprintf(f, "%.10g", v);
-  else
-    fputs("null", f);
-}
-
-void cli_json_string(FILE* f, const char* s) {
-  fputc('"', f);
-  for (; s && *s; ++s) {
-    const unsigned char ch = (unsigned char)*s;
-    if (ch == '"' || ch == '\\')
-      fprintf(f, "\\%c", ch);
-    else if (ch < 0x20)
-      fprintf(f, "\\u%04x", ch);
-    else
-      fputc(ch, f);
-  }
-  fputc('"', f);
-}
-
 /* The subcommands.  To add one: a cmd_<name>(argc, argv) in its own cli_<name>.c,
  * its declaration in cli.h, and one line here (name, function, one-line help;
  * the help may run over several lines, each indented like the first). */

@@ -45,7 +45,7 @@ endfunction()
 # so no inline Simbody code of ours can interpose on Simbody's.
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
-ht_part(ht_base SOURCES ${P}/base/base.c ${P}/base/files.c USES ${P}/base)
+ht_part(ht_base SOURCES ${P}/base/base.c ${P}/base/files.c ${P}/base/json.c USES ${P}/base)
 ht_part(ht_control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c
   USES ${P}/control ${P}/base)
 ht_part(ht_mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp

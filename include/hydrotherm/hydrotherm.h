@@ -34,6 +34,10 @@ extern "C" {
 
 #define HT_VERSION_STRING "0.1.0"
 const char* ht_version(void);
+/* Seconds on CLOCK_MONOTONIC: the one clock of wall-time measurements (the
+ * difference of two calls; the library's timings and the program's progress
+ * lines read it). */
+double ht_monotonic_s(void);
 
 /*------------------------------------------------------------------------------
  * Return codes

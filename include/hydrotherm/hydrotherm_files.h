@@ -24,7 +24,8 @@
  *     name, a generated script, a YAML file or a log header (a scenario's name,
  *     a measurement's name) is checked where it enters: 1..HT_NAME_MAX
  *     characters, letters, digits, space and _ - . + : ( ) [ ] , = @ %, not
- *     starting with a space, '.' or '-'.  Where it leaves it is quoted anyway.
+ *     starting with a space, '.' or '-'.  Where it leaves it is quoted anyway
+ *     (ht_quote_yaml, ht_quote_gnuplot, ht_json_string).
  *
  * All functions are safe to call from several threads.
  */
@@ -165,6 +166,15 @@ void ht_quote_gnuplot(FILE* f, const char* s);
 /* Copies s into out with every byte outside 0x20..0x7e replaced by '?': for
  * one-line messages and comment lines. */
 void ht_printable(char* out, size_t n, const char* s);
+
+/*------------------------------------------------------------------ JSON */
+
+/* The one JSON writer of the library and the program.  ht_json_string writes
+ * s as a JSON string: \" \\ and \u00XX for control bytes (NULL: ""), other
+ * bytes as they are.  ht_json_number writes v with the fewest significant
+ * digits (at most 17) that read back as v, or null when v is not finite. */
+void ht_json_string(FILE* f, const char* s);
+void ht_json_number(FILE* f, double v);
 
 #ifdef __cplusplus
 }

@@ -1076,48 +1076,27 @@ long ht_calib_series_dropped(const ht_calib* c, int k) {
 
 /*------------------------------------------------------------- writers */
 
-static void jnum(FILE* f, double v) {
-  if (isfinite(v))
-    fprintf(f, "%.10g", v);
-  else
-    fputs("null", f);
-}
-
-static void jstr(FILE* f, const char* s) {
-  fputc('"', f);
-  for (; *s; ++s) {
-    const unsigned char ch = (unsigned char)*s;
-    if (ch == '"' || ch == '\\')
-      fprintf(f, "\\%c", ch);
-    else if (ch < 0x20)
-      fprintf(f, "\\u%04x", ch);
-    else
-      fputc(ch, f);
-  }
-  fputc('"', f);
-}
-
 int ht_calib_write_report(const ht_calib* c, FILE* f) {
   if (!c || !f || !c->fitted) return HT_EINVAL;
   fputs("{\n  \"targets\": ", f);
-  jstr(f, c->path);
+  ht_json_string(f, c->path);
   fputs(",\n  \"status\": ", f);
-  jstr(f, c->status);
+  ht_json_string(f, c->status);
   fputs(",\n  \"parameters\": {", f);
   for (int j = 0; j < c->np; ++j) {
     fprintf(f, "%s\n    ", j ? "," : "");
-    jstr(f, c->p[j].name);
+    ht_json_string(f, c->p[j].name);
     fputs(": {\"value\": ", f);
-    jnum(f, c->p[j].value);
+    ht_json_number(f, c->p[j].value);
     fputs(", \"stderr\": ", f);
-    jnum(f, c->p[j].se);
+    ht_json_number(f, c->p[j].se);
     fputs(", \"initial\": ", f);
-    jnum(f, c->p[j].initial);
+    ht_json_number(f, c->p[j].initial);
     if (c->p[j].scoped) {
       fputs(", \"key\": ", f);
-      jstr(f, c->p[j].key);
+      ht_json_string(f, c->p[j].key);
       fputs(", \"only\": ", f);
-      jstr(f, c->p[j].only);
+      ht_json_string(f, c->p[j].only);
     }
     fputs("}", f);
   }
@@ -1125,23 +1104,23 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
   for (int j = 0; j < c->np; ++j) {
     const cparam* q = &c->p[j];
     fprintf(f, "%s\n    ", j ? "," : "");
-    jstr(f, q->name);
+    ht_json_string(f, q->name);
     fputs(": {\"lo\": ", f);
-    jnum(f, q->lo);
+    ht_json_number(f, q->lo);
     fputs(", \"hi\": ", f);
-    jnum(f, q->hi);
+    ht_json_number(f, q->hi);
     fprintf(f, ", \"log\": %s, \"evaluated_min\": ", q->log_scale ? "true" : "false");
-    jnum(f, q->eval_min);
+    ht_json_number(f, q->eval_min);
     fputs(", \"evaluated_max\": ", f);
-    jnum(f, q->eval_max);
+    ht_json_number(f, q->eval_max);
     fputs("}", f);
   }
   fputs("\n  },\n  \"cost_initial\": ", f);
-  jnum(f, c->sum.cost_initial);
+  ht_json_number(f, c->sum.cost_initial);
   fputs(",\n  \"cost_final\": ", f);
-  jnum(f, c->sum.cost_final);
+  ht_json_number(f, c->sum.cost_final);
   fputs(",\n  \"chi2_reduced\": ", f);
-  jnum(f, c->sum.chi2_reduced);
+  ht_json_number(f, c->sum.chi2_reduced);
   fprintf(f, ",\n  \"degrees_of_freedom\": %d", c->nres - c->np);
   fputs(",\n  \"residuals\": [", f);
   for (int i = 0; i < c->nres; ++i) {
@@ -1153,32 +1132,32 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     if (m->kind == M_SERIES) {
       char nm[192];
       snprintf(nm, sizeof nm, "%s[t=%g]", m->name, m->t[k]);
-      jstr(f, nm);
+      ht_json_string(f, nm);
     } else {
-      jstr(f, m->name);
+      ht_json_string(f, m->name);
     }
     fputs(", \"target\": ", f);
-    jnum(f, r.target);
+    ht_json_number(f, r.target);
     fputs(", \"sigma\": ", f);
-    jnum(f, r.sigma);
+    ht_json_number(f, r.sigma);
     fputs(", \"initial\": ", f);
-    jnum(f, r.initial);
+    ht_json_number(f, r.initial);
     fputs(", \"final\": ", f);
-    jnum(f, r.final_);
+    ht_json_number(f, r.final_);
     fputs("}", f);
   }
   fprintf(f, "\n  ],\n  \"evaluations\": %ld,\n  \"runs\": %ld,\n  \"iterations\": %d,\n"
              "  \"runs_outside_bounds\": %ld,\n  \"near_singular\": %s,\n  \"wall_s\": ",
           c->sum.evaluations, c->sum.runs, c->sum.iterations, c->sum.outside,
           c->sum.near_singular ? "true" : "false");
-  jnum(f, c->sum.wall_s);
+  ht_json_number(f, c->sum.wall_s);
   fprintf(f, ",\n  \"cpu_s\": ");
-  jnum(f, c->sum.cpu_s);
+  ht_json_number(f, c->sum.cpu_s);
   fprintf(f, ",\n  \"runs_reused\": %ld,\n  \"phases\": {", c->sum.runs_reused);
   for (int k = 0; k < PH_N; ++k) {
     fprintf(f, "%s\n    \"%s\": {\"evaluations\": %ld, \"runs\": %ld, \"reused\": %ld, \"run_cpu_s\": ",
             k ? "," : "", k_phase[k], c->ph_evals[k], c->ph_runs[k], c->ph_reused[k]);
-    jnum(f, c->ph_cpu[k]);
+    ht_json_number(f, c->ph_cpu[k]);
     fputs("}", f);
   }
   fputs("\n  },\n  \"groups\": [", f);
@@ -1187,37 +1166,37 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     char what[160];
     snprintf(what, sizeof what, "lag_s %s", gr->pump ? "pump" : "fan");
     fprintf(f, "%s\n    {\"scenario\": ", g ? "," : "");
-    jstr(f, gr->lag ? what : gr->scenario[0] ? gr->scenario : "built-in Test 1");
+    ht_json_string(f, gr->lag ? what : gr->scenario[0] ? gr->scenario : "built-in Test 1");
     fputs(", \"set\": ", f);
-    jstr(f, gr->sets);
+    ht_json_string(f, gr->sets);
     fputs(", \"unreached\": [", f);
     for (int j = 0, n = 0; j < c->np; ++j)
       if (c->reach && !c->reach[g * c->np + j]) {
         if (n++) fputs(", ", f);
-        jstr(f, c->p[j].name);
+        ht_json_string(f, c->p[j].name);
       }
     fprintf(f, "], \"runs\": %ld, \"run_cpu_s\": ", c->gruns ? c->gruns[g] : 0L);
-    jnum(f, c->gcpu ? c->gcpu[g] : NAN);
+    ht_json_number(f, c->gcpu ? c->gcpu[g] : NAN);
     fputs("}", f);
   }
   fputs("\n  ],\n  \"correlation\": {\"names\": [", f);
   for (int j = 0; j < c->np; ++j) {
     if (j) fputs(", ", f);
-    jstr(f, c->p[j].name);
+    ht_json_string(f, c->p[j].name);
   }
   fputs("], \"matrix\": [", f);
   for (int a = 0; a < c->np; ++a) {
     fputs(a ? ", [" : "[", f);
     for (int b = 0; b < c->np; ++b) {
       if (b) fputs(", ", f);
-      jnum(f, c->corr[a * c->np + b]);
+      ht_json_number(f, c->corr[a * c->np + b]);
     }
     fputs("]", f);
   }
   fputs("]},\n  \"unidentifiable\": [", f);
   for (int k = 0; k < c->ngroups; ++k) {
     if (k) fputs(", ", f);
-    jstr(f, c->groups[k]);
+    ht_json_string(f, c->groups[k]);
   }
   fputs("]\n}\n", f);
   return ferror(f) ? HT_EFILE : HT_OK;
