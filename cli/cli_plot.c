@@ -1,6 +1,6 @@
 /* cli_plot.c -- `hydrotherm plot`: the four-panel figure of a results CSV
  * (Frick 2007, Figure 4.10; Figure 4.13 with the fan band of a poppet run), or
- * a campaign summary chart, through gnuplot (ht_plot).  Also the figure-path
+ * a campaign summary chart, or any CSV's curves, through gnuplot (ht_plot).  Also the figure-path
  * check that run and campaign make before they spend any time.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -35,6 +35,7 @@ static const char k_plot_epilog[] =
     "\n"
     "examples:\n"
     "  hydrotherm plot results.csv -o fig.png\n"
+    "  hydrotherm plot lag.csv --curves -o lag.svg\n"
     "\n"
     "exit status: 0 success; 1 gnuplot is missing or failed; 2 bad input (no such\n"
     "CSV, not a results CSV, unknown figure type).\n";
@@ -52,7 +53,7 @@ int cli_plot_curves(const char* csv, const char* fig) {
 int cmd_plot(int argc, char** argv) {
   const char* csv = NULL;
   const char* out = NULL;
-  int summary = 0, npos = 0;
+  int summary = 0, curves = 0, npos = 0;
   const cli_opt opts[] = {
       {.name = "--out", .alias = "-o", .kind = CLI_STR, .target = &out, .arg = "FIG",
        .help = "figure file: .png (pngcairo), .svg or .pdf (pdfcairo) (default: RESULTS with "
@@ -61,6 +62,10 @@ int cmd_plot(int argc, char** argv) {
        .help = "RESULTS is a campaign summary.csv (test, ess_K, emax_K, pavg_W and their "
                "*_thesis values): draw grouped bars of e_ss [K], e_max [K], P_avg [W] against "
                "the thesis (default: off)"},
+      {.name = "--curves", .kind = CLI_FLAG, .target = &curves,
+       .help = "RESULTS is any CSV with a header line: draw its columns against the first, one "
+               "panel per group of columns sharing the name before their first '_' (what lag "
+               "and characterize --plot draw) (default: off)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "plot",
@@ -76,6 +81,10 @@ int cmd_plot(int argc, char** argv) {
   if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
   if (!csv) {
     cli_error("plot: expected a results CSV (see 'hydrotherm plot --help')");
+    return CLI_BADINPUT;
+  }
+  if (summary && curves) {
+    cli_error("plot: --summary and --curves: expected one of them");
     return CLI_BADINPUT;
   }
   if (access(csv, R_OK) != 0) {
@@ -97,7 +106,8 @@ int cmd_plot(int argc, char** argv) {
   }
   if (cli_check_figure_path(out)) return CLI_BADINPUT;
   char err[1024];
-  const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : HT_PLOT_RUN, err, sizeof err);
+  const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : curves ? HT_PLOT_CURVES : HT_PLOT_RUN,
+                         err, sizeof err);
   if (rc != HT_OK) {
     cli_error("plot: %s", err);
     /* the inputs were checked above: what fails now is a CSV that is not

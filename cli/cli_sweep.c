@@ -59,7 +59,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -935,79 +934,59 @@ static void plot_csv_path(const char* fig, char* csv, size_t n) {
   snprintf(csv, n, "%.*s.csv", (int)stem, fig);
 }
 
-/* FIG.gp beside the figure (through the files module), run with gnuplot in
- * its directory. */
+/* The --plot figure's script (ht_plot_draw writes its header and terminal). */
+typedef struct sweep_plot {
+  const sweep* sw;
+  int metric;
+} sweep_plot;
+
+static int sweep_plot_body(FILE* g, const char* data, void* ctx, char* err, size_t errlen) {
+  (void)err, (void)errlen;
+  const sweep_plot* p = ctx;
+  const sweep* sw = p->sw;
+  const char* m = k_metrics[p->metric].name;
+  fputs("set termoption noenhanced\nset datafile separator ','\nset grid\nset xlabel ", g);
+  ht_quote_gnuplot(g, sw->key[0].name);
+  fputs("\nset ylabel ", g);
+  ht_quote_gnuplot(g, sw->nk == 1 ? m : sw->key[1].name);
+  if (sw->nk > 1) {
+    fputs("\nset cblabel ", g);
+    ht_quote_gnuplot(g, m);
+    fputs("\nset palette rgb 33,13,10", g);
+  }
+  fputs("\nset key off\nplot ", g);
+  ht_quote_gnuplot(g, data);
+  fputs(" using ", g);
+  ht_quote_gnuplot(g, sw->key[0].name);
+  fputc(':', g);
+  if (sw->nk > 1) {
+    ht_quote_gnuplot(g, sw->key[1].name);
+    fputc(':', g);
+  }
+  ht_quote_gnuplot(g, m);
+  fputs(sw->nk > 1 ? " with points pt 5 ps 3 palette\n"
+        : sw->mc   ? " with points pt 7 lc rgb '#0060a0'\n"
+                   : " with linespoints pt 7 lc rgb '#0060a0'\n",
+        g);
+  return HT_OK;
+}
+
+/* The figure through the one gnuplot runner (FIG.gp kept beside it). */
 static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metric) {
-  char gp[4096 + 8], dir[4096];
-  const char* dot = strrchr(fig, '.');
-  const char* slash = strrchr(fig, '/');
-  plot_script_path(fig, gp, sizeof gp);
-  if (slash)
-    snprintf(dir, sizeof dir, "%.*s", (int)(slash == fig ? 1 : slash - fig), fig);
-  else
-    snprintf(dir, sizeof dir, ".");
-  char csv_abs[8192], fig_abs[8192];
-  if (!realpath(csv, csv_abs)) snprintf(csv_abs, sizeof csv_abs, "%s", csv);
-  if (fig[0] == '/' || !getcwd(fig_abs, sizeof fig_abs))
-    snprintf(fig_abs, sizeof fig_abs, "%s", fig);
-  else {
-    const size_t l = strlen(fig_abs);
-    snprintf(fig_abs + l, sizeof fig_abs - l, "/%s", fig);
-  }
+  char about[512];
+  snprintf(about, sizeof about, "hydrotherm sweep: %s over %s%s%s", k_metrics[metric].name,
+           sw->key[0].name, sw->nk > 1 ? " and " : "", sw->nk > 1 ? sw->key[1].name : "");
+  sweep_plot p = {.sw = sw, .metric = metric};
+  const ht_plot_script s = {
+      .csv = csv,
+      .who = "sweep --plot",
+      .about = about,
+      .terminal = {"pngcairo size 900,600", "svg size 900,600", "pdfcairo size 9in,6in"},
+      .body = sweep_plot_body,
+      .ctx = &p};
   char err[1024];
-  ht_outfile go;
-  if (ht_outfile_open(&go, gp, "--plot", "gp", 0, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
-    return -1;
-  }
-  FILE* g = go.f;
-  const char* ext = dot ? dot + 1 : "png";
-  const char* term = !strcmp(ext, "svg") ? "svg size 900,600"
-                     : !strcmp(ext, "pdf") ? "pdfcairo size 9in,6in"
-                                           : "pngcairo size 900,600";
-  const char* m = k_metrics[metric].name;
-  fprintf(g, "# hydrotherm sweep: %s over %s%s%s\n", m, sw->key[0].name, sw->nk > 1 ? " and " : "",
-          sw->nk > 1 ? sw->key[1].name : "");
-  fprintf(g, "set terminal %s\nset output ", term);
-  ht_quote_gnuplot(g, fig_abs);
-  fputs("\nset termoption noenhanced\nset datafile separator ','\nset grid\n", g);
-  fprintf(g, "set xlabel '%s'\n", sw->key[0].name);
-  if (sw->nk == 1) {
-    fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
-    ht_quote_gnuplot(g, csv_abs);
-    fprintf(g, " using '%s':'%s' with %s pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m,
-            sw->mc ? "points" : "linespoints");
-  } else {
-    fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
-            sw->key[1].name, m);
-    ht_quote_gnuplot(g, csv_abs);
-    fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 3 palette\n", sw->key[0].name,
-            sw->key[1].name, m);
-  }
-  if (ht_outfile_commit(&go, err, sizeof err) != HT_OK) {
+  if (ht_plot_draw(fig, &s, err, sizeof err) != HT_OK) {
     cli_error("--plot: %s", err);
-    return -1;
-  }
-  const char* prog = getenv("HT_GNUPLOT");
-  if (!prog || !*prog) prog = "gnuplot";
-  fflush(NULL);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    cli_error("--plot: cannot run gnuplot: %s", strerror(errno));
-    return -1;
-  }
-  if (pid == 0) {
-    if (chdir(dir) != 0) _exit(126);
-    const char* base = strrchr(gp, '/') ? strrchr(gp, '/') + 1 : gp;
-    execlp(prog, prog, base, (char*)NULL);
-    _exit(127);
-  }
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-    cli_error("--plot: gnuplot failed on '%s' (exit %d%s)", gp, WIFEXITED(st) ? WEXITSTATUS(st) : -1,
-              WIFEXITED(st) && WEXITSTATUS(st) == 127 ? ": gnuplot not found" : "");
     return -1;
   }
   return 0;

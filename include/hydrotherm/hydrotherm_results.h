@@ -154,6 +154,31 @@ typedef enum ht_plot_kind {
 int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
             size_t errlen);
 
+/* The one gnuplot runner: ht_plot draws through it, and so does every other
+ * figure (a sweep's, a program's own).  ht_plot_draw writes out_path's script
+ * (its extension replaced by .gp) beside it through the files module: a
+ * header of '#' comment lines (every byte outside 0x20..0x7e as '?'), `set
+ * terminal` for the extension, `set output ht_out` (the figure's base name
+ * unless gnuplot is given another), then what body writes.  It runs gnuplot in
+ * the figure's directory with ht_out set to a temporary name, checks the
+ * figure is complete and renames it into place; gnuplot's first error line is
+ * the message when it fails.  A figure or CSV name with a control byte (a
+ * newline) is refused (HT_EINVAL): gnuplot could not be given it intact.
+ * body must write every string through ht_quote_gnuplot (hydrotherm_files.h);
+ * it returns HT_OK or an error code with err (nothing is drawn).  Returns as
+ * ht_plot does. */
+typedef struct ht_plot_script {
+  const char* csv;         /* the CSV the script reads, or NULL                  */
+  const char* who;         /* the header's "(...)": what wrote it (NULL: ht_plot) */
+  const char* about;       /* comment lines after the header ('\n'-separated), or NULL */
+  const char* terminal[3]; /* gnuplot terminal for .png, .svg and .pdf (NULL: refused) */
+  /* data: the CSV's name as the script refers to it (its base name when it
+   * sits beside the figure, else its absolute path; "" without a CSV) */
+  int (*body)(FILE* g, const char* data, void* ctx, char* err, size_t errlen);
+  void* ctx;
+} ht_plot_script;
+int ht_plot_draw(const char* out_path, const ht_plot_script* s, char* err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

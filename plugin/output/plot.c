@@ -72,16 +72,6 @@ static int has_col(const csv_info* h, const char* name) {
   return 0;
 }
 
-/* Writes s as a gnuplot single-quoted string ('' stands for '). */
-static void gp_quote(FILE* f, const char* s) {
-  fputc('\'', f);
-  for (; *s; ++s) {
-    if (*s == '\'') fputc('\'', f);
-    fputc(*s, f);
-  }
-  fputc('\'', f);
-}
-
 static const char* ext_of(const char* path) {
   const char* slash = strrchr(path, '/');
   const char* dot = strrchr(path, '.');
@@ -124,12 +114,12 @@ static void script_run(FILE* g, const char* data, const csv_info* h, const char*
   const long every = h->rows > 60000 ? (h->rows + 59999) / 60000 : 1;
   fputs("set datafile separator comma\n", g);
   fputs("data = ", g);
-  gp_quote(g, data);
+  ht_quote_gnuplot(g, data);
   fputc('\n', g);
   fprintf(g, "# every N-th row (%ld rows in the file)\nN = %ld\n", h->rows, every);
   fputs("set grid\nset xlabel 'Time [s]'\nset key box opaque samplen 2\n", g);
   fputs("set multiplot layout 2,2 title ", g);
-  gp_quote(g, title);
+  ht_quote_gnuplot(g, title);
   fputs(" font ',12'\n", g);
 
   fputs("\n# (a) temperatures\nset title '(a) Temperatures'\nset ylabel 'Temperature [K]'\n"
@@ -228,13 +218,13 @@ static int script_summary(FILE* g, const char* data, const csv_info* h, const ch
       return HT_EINVAL;
     }
   fputs("set datafile separator comma\ndata = ", g);
-  gp_quote(g, data);
+  ht_quote_gnuplot(g, data);
   fputs("\nset style data histograms\nset style histogram clustered gap 1\n"
         "set style fill solid 0.85 border -1\nset boxwidth 0.9\nset grid ytics\n"
         "set key top right\nset yrange [0:*]\nset xtics nomirror\n",
         g);
   fputs("set multiplot layout 1,3 title ", g);
-  gp_quote(g, title);
+  ht_quote_gnuplot(g, title);
   fputs(" font ',12'\n", g);
   static const struct {
     const char* col;
@@ -243,12 +233,17 @@ static int script_summary(FILE* g, const char* data, const csv_info* h, const ch
                {"emax_K", "Maximum error e_{max} [K]"},
                {"pavg_W", "Average power P_{avg} [W]"}};
   for (int i = 0; i < 3; ++i) {
-    fprintf(g, "\nset title '%s'\nset ylabel '%s'\nset xlabel 'Test'\n", panel[i].label,
-            panel[i].label);
-    fprintf(g,
-            "plot data using '%s':xtic(1) title 'model' lc rgb '#0060c0', \\\n"
-            "     data using '%s_thesis' title 'thesis' lc rgb '#c08000'\n",
-            panel[i].col, panel[i].col);
+    char thesis[64];
+    snprintf(thesis, sizeof thesis, "%s_thesis", panel[i].col);
+    fputs("\nset title ", g);
+    ht_quote_gnuplot(g, panel[i].label);
+    fputs("\nset ylabel ", g);
+    ht_quote_gnuplot(g, panel[i].label);
+    fputs("\nset xlabel 'Test'\nplot data using ", g);
+    ht_quote_gnuplot(g, panel[i].col);
+    fputs(":xtic(1) title 'model' lc rgb '#0060c0', \\\n     data using ", g);
+    ht_quote_gnuplot(g, thesis);
+    fputs(" title 'thesis' lc rgb '#c08000'\n", g);
   }
   fputs("unset multiplot\n", g);
   return HT_OK;
@@ -371,11 +366,15 @@ static int script_curves(FILE* g, const char* data, const csv_info* h, char* err
   const char* x = h->col[0];
   const int logx = strcmp(x, "J_kgm2") == 0 || strcmp(x, "freq_Hz") == 0;
   fputs("set datafile separator comma\ndata = ", g);
-  gp_quote(g, data);
+  ht_quote_gnuplot(g, data);
   fprintf(g, "\nset key autotitle columnhead noenhanced\nset grid\n%s", logx ? "set logscale x\n" : "");
-  fprintf(g, "set multiplot layout %d,1\nset xlabel '%s' noenhanced\n", ng, x);
+  fprintf(g, "set multiplot layout %d,1\nset xlabel ", ng);
+  ht_quote_gnuplot(g, x);
+  fputs(" noenhanced\n", g);
   for (int j = 0; j < ng; ++j) {
-    fprintf(g, "set ylabel '%s' noenhanced\nplot ", group[j]);
+    fputs("set ylabel ", g);
+    ht_quote_gnuplot(g, group[j]);
+    fputs(" noenhanced\nplot ", g);
     int first = 1;
     for (int i = 1; i < h->ncol; ++i)
       if (gof[i] == j) {
@@ -388,112 +387,128 @@ static int script_curves(FILE* g, const char* data, const csv_info* h, char* err
   return HT_OK;
 }
 
-int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
-            size_t errlen) {
+/* 1 when s holds a byte outside 0x20..0x7e other than the UTF-8 range (a
+ * newline, a tab, an escape): such a name cannot be given to gnuplot intact. */
+static int has_control(const char* s) {
+  for (const unsigned char* p = (const unsigned char*)s; *p; ++p)
+    if (*p < 0x20 || *p == 0x7f) return 1;
+  return 0;
+}
+
+/* The index of ext in ht_plot_script.terminal (.png .svg .pdf), or -1. */
+static int terminal_index(const char* ext) {
+  static const char* const k_ext[3] = {".png", ".svg", ".pdf"};
+  for (int i = 0; i < 3; ++i)
+    if (strcasecmp(ext, k_ext[i]) == 0) return i;
+  return -1;
+}
+
+/* A '#' comment line: "# " and s with every byte outside 0x20..0x7e as '?'. */
+static void comment_line(FILE* g, const char* s) {
+  char line[3 * PATH_MAX];
+  ht_printable(line, sizeof line, s);
+  fprintf(g, "# %s\n", line);
+}
+
+int ht_plot_draw(const char* out_path, const ht_plot_script* s, char* err, size_t errlen) {
   if (err && errlen) err[0] = '\0';
-  if (!csv_path || !out_path ||
-      (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY && kind != HT_PLOT_CURVES)) {
-    ht_format_error(err, errlen, "plot: expected a CSV, an output path and a plot kind");
+  if (!out_path || !s || !s->body) {
+    ht_format_error(err, errlen, "plot: expected a figure path and a script");
     return HT_EINVAL;
   }
+  char shown[512];
   const char* ext = ext_of(out_path);
-  const char* term = terminal_for(ext, kind == HT_PLOT_SUMMARY ? 1 : kind == HT_PLOT_CURVES ? 2 : 0);
-  if (!term) {
-    ht_format_error(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", out_path);
+  const int ti = terminal_index(ext);
+  if (ti < 0 || !s->terminal[ti]) {
+    ht_printable(shown, sizeof shown, out_path);
+    ht_format_error(err, errlen, "figure '%s': expected a .png, .svg or .pdf file name", shown);
     return HT_EINVAL;
   }
-  csv_info* h = malloc(sizeof *h);
-  if (!h) {
-    ht_format_error(err, errlen, "out of memory");
-    return HT_ENOMEM;
+  /* names go into the script as gnuplot strings and comments: a control
+   * byte (a newline) would end either, so such a name is refused */
+  if (has_control(out_path) || (s->csv && has_control(s->csv))) {
+    ht_printable(shown, sizeof shown, has_control(out_path) ? out_path : s->csv);
+    ht_format_error(err, errlen, "%s '%s': a control character (newline, tab) in the name: "
+                    "expected a name gnuplot can be given",
+                    has_control(out_path) ? "figure" : "CSV", shown);
+    return HT_EINVAL;
   }
-  int rc = read_csv_info(csv_path, h, err, errlen);
-  if (rc == HT_OK && kind == HT_PLOT_RUN && (!has_col(h, "t_s") || !has_col(h, "T_engine_K"))) {
-    ht_format_error(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
-            csv_path);
-    rc = HT_EINVAL;
-  }
-  char odir[PATH_MAX], cdir[PATH_MAX], data[PATH_MAX], script[PATH_MAX + 8], target[PATH_MAX];
-  if (rc == HT_OK) {
-    /* a regular file or a new one; a symlink is followed */
-    rc = ht_output_resolve(out_path, 0, target, sizeof target, NULL, err, errlen);
-    if (rc == HT_EINVAL) rc = HT_EFILE;
-  }
-  if (rc == HT_OK) {
-    real_dir(target, odir);
-    real_dir(csv_path, cdir);
-    if (!odir[0]) {
-      ht_format_error(err, errlen, "figure '%s': its directory does not exist", out_path);
-      rc = HT_EFILE;
-    } else if (!cdir[0] || !realpath(csv_path, data)) {
-      ht_format_error(err, errlen, "cannot read '%s': %s", csv_path, strerror(errno));
-      rc = HT_EFILE;
-    } else if (strcmp(odir, cdir) == 0) {
-      snprintf(data, sizeof data, "%s", base_of(csv_path));
-    }
-  }
-  char path_gp[PATH_MAX + 16], gp_tmp[PATH_MAX + 80];
-  if (rc == HT_OK) {
-    const char* b = base_of(target);
-    snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
-    ht_format_error(path_gp, sizeof path_gp, "%s/%s", odir, script);
-    const int gfd = ht_output_temp(path_gp, gp_tmp, sizeof gp_tmp);
-    FILE* g = gfd >= 0 ? fdopen(gfd, "w") : NULL;
-    if (gfd >= 0 && !g) {
-      close(gfd);
-      unlink(gp_tmp);
-    }
-    if (!g) {
-      ht_format_error(err, errlen, "cannot write the gnuplot script '%s': %s", path_gp, strerror(errno));
-      rc = HT_EFILE;
-    } else {
-      fprintf(g,
-              "# %s -- written by hydrotherm %s (ht_plot) from %s.\n"
-              "# Edit and redraw with: cd '%s' && gnuplot %s\n",
-              script, ht_version(), base_of(csv_path), odir, script);
-      if (kind == HT_PLOT_RUN)
-        fputs("# Four panels after Frick (2007), Figure 4.10 (Figure 4.13: the fan band of a\n"
-              "# poppet run, when the CSV has fan_rpm_max and fan_rpm_min).\n",
-              g);
-      else if (kind == HT_PLOT_SUMMARY)
-        fputs("# Campaign summary: model against the thesis's measured values (Tables 4.3, "
-              "4.4).\n",
-              g);
-      else
-        fputs("# Curves against the first column (Figures 3.5/3.6 style).\n", g);
-      fprintf(g, "set terminal %s\nif (!exists('ht_out')) ht_out = ", term);
-      gp_quote(g, base_of(target));
-      fputs("\nset output ht_out\n", g);
-      if (kind == HT_PLOT_RUN) {
-        char title[512];
-        snprintf(title, sizeof title, "%s", base_of(csv_path));
-        script_run(g, data, h, title);
-      } else if (kind == HT_PLOT_SUMMARY) {
-        rc = script_summary(g, data, h, "hydrotherm campaign against Frick (2007), Tables 4.3 and 4.4",
-                            err, errlen);
-      } else {
-        rc = script_curves(g, data, h, err, errlen);
-      }
-      const int flushed = fflush(g) == 0 && !ferror(g);
-      const int e = errno;
-      if ((fclose(g) != 0 || !flushed) && rc == HT_OK) {
-        ht_format_error(err, errlen, "writing '%s' failed: %s", path_gp, strerror(flushed ? errno : e));
-        rc = HT_EFILE;
-      }
-      if (rc == HT_OK && rename(gp_tmp, path_gp) != 0) {
-        ht_format_error(err, errlen, "cannot rename '%s' to '%s': %s", gp_tmp, path_gp,
-                        strerror(errno));
-        rc = HT_EFILE;
-      }
-      if (rc != HT_OK) unlink(gp_tmp);
-    }
-  }
-  free(h);
+  char odir[PATH_MAX], cdir[PATH_MAX], data[PATH_MAX], target[PATH_MAX];
+  /* a regular file or a new one; a symlink is followed */
+  int rc = ht_output_resolve(out_path, 0, target, sizeof target, NULL, err, errlen);
+  if (rc == HT_EINVAL) rc = HT_EFILE;
   if (rc != HT_OK) return rc;
+  real_dir(target, odir);
+  if (!odir[0]) {
+    ht_format_error(err, errlen, "figure '%s': its directory does not exist", out_path);
+    return HT_EFILE;
+  }
+  data[0] = '\0';
+  if (s->csv) {
+    real_dir(s->csv, cdir);
+    if (!cdir[0] || !realpath(s->csv, data)) {
+      ht_format_error(err, errlen, "cannot read '%s': %s", s->csv, strerror(errno));
+      return HT_EFILE;
+    }
+    if (strcmp(odir, cdir) == 0) snprintf(data, sizeof data, "%s", base_of(s->csv));
+  }
+  if (has_control(odir) || has_control(data)) {
+    ht_printable(shown, sizeof shown, has_control(odir) ? odir : data);
+    ht_format_error(err, errlen, "'%s': a control character (newline, tab) in the directory's "
+                    "name: expected a name gnuplot can be given", shown);
+    return HT_EINVAL;
+  }
+
+  /* the script, FIG.gp beside the figure, through the files module */
+  char script[PATH_MAX + 8], path_gp[2 * PATH_MAX + 16];
+  const char* b = base_of(target);
+  snprintf(script, sizeof script, "%.*s.gp", (int)(strlen(b) - strlen(ext)), b);
+  snprintf(path_gp, sizeof path_gp, "%s/%s", odir, script);
+  ht_outfile go;
+  rc = ht_outfile_open(&go, path_gp, "the gnuplot script", "gp", 0, err, errlen);
+  if (rc != HT_OK) return HT_EFILE;
+  FILE* g = go.f;
+  char line[3 * PATH_MAX];
+  snprintf(line, sizeof line, "%s -- written by hydrotherm %s (%s)%s%s.", script, ht_version(),
+           s->who ? s->who : "ht_plot", s->csv ? " from " : "", s->csv ? base_of(s->csv) : "");
+  comment_line(g, line);
+  for (const char* a = s->about; a && *a;) {
+    const size_t n = strcspn(a, "\n");
+    snprintf(line, sizeof line, "%.*s", (int)n, a);
+    comment_line(g, line);
+    a += n + (a[n] == '\n');
+  }
+  {
+    /* a shell command: the directory in single quotes ('\'' for a quote) */
+    char q[2 * PATH_MAX];
+    size_t k = 0;
+    for (const char* p = odir; *p && k + 5 < sizeof q; ++p) {
+      if (*p == '\'') {
+        memcpy(q + k, "'\\''", 4);
+        k += 4;
+      } else {
+        q[k++] = *p;
+      }
+    }
+    q[k] = '\0';
+    char cd[sizeof q + sizeof script + 64];
+    snprintf(cd, sizeof cd, "Edit and redraw with: cd '%s' && gnuplot %s", q, script);
+    comment_line(g, cd);
+  }
+  fprintf(g, "set terminal %s\nif (!exists('ht_out')) ht_out = ", s->terminal[ti]);
+  ht_quote_gnuplot(g, b);
+  fputs("\nset output ht_out\n", g);
+  rc = s->body(g, data, s->ctx, err, errlen);
+  if (rc != HT_OK) {
+    ht_outfile_abort(&go);
+    return rc;
+  }
+  if (ht_outfile_commit(&go, err, errlen) != HT_OK) return HT_EFILE;
+
   /* the figure: written by gnuplot under a temporary name, checked to be
    * complete (gnuplot does not report a full disk), renamed into place */
   char fig_tmp[2 * PATH_MAX + 64], fig_path[2 * PATH_MAX + 2];
-  snprintf(fig_path, sizeof fig_path, "%s/%s", odir, base_of(target));
+  snprintf(fig_path, sizeof fig_path, "%s/%s", odir, b);
   const int ffd = ht_output_temp(fig_path, fig_tmp, sizeof fig_tmp);
   if (ffd < 0) {
     ht_format_error(err, errlen, "cannot create '%s': %s", out_path, strerror(errno));
@@ -515,5 +530,67 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
     rc = HT_EFILE;
   }
   if (rc != HT_OK) unlink(fig_tmp);
+  return rc;
+}
+
+/* ht_plot's kinds as scripts for ht_plot_draw. */
+typedef struct plot_job {
+  ht_plot_kind kind;
+  const char* csv;
+  const csv_info* h;
+} plot_job;
+
+static int plot_body(FILE* g, const char* data, void* ctx, char* err, size_t errlen) {
+  const plot_job* j = ctx;
+  if (j->kind == HT_PLOT_RUN) {
+    script_run(g, data, j->h, base_of(j->csv));
+    return HT_OK;
+  }
+  if (j->kind == HT_PLOT_SUMMARY)
+    return script_summary(g, data, j->h,
+                          "hydrotherm campaign against Frick (2007), Tables 4.3 and 4.4", err,
+                          errlen);
+  return script_curves(g, data, j->h, err, errlen);
+}
+
+int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
+            size_t errlen) {
+  if (err && errlen) err[0] = '\0';
+  if (!csv_path || !out_path ||
+      (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY && kind != HT_PLOT_CURVES)) {
+    ht_format_error(err, errlen, "plot: expected a CSV, an output path and a plot kind");
+    return HT_EINVAL;
+  }
+  const int layout = kind == HT_PLOT_SUMMARY ? 1 : kind == HT_PLOT_CURVES ? 2 : 0;
+  ht_plot_script s = {
+      .csv = csv_path,
+      .terminal = {terminal_for(".png", layout), terminal_for(".svg", layout),
+                   terminal_for(".pdf", layout)},
+      .about = kind == HT_PLOT_RUN
+                   ? "Four panels after Frick (2007), Figure 4.10 (Figure 4.13: the fan band of a\n"
+                     "poppet run, when the CSV has fan_rpm_max and fan_rpm_min)."
+               : kind == HT_PLOT_SUMMARY
+                   ? "Campaign summary: model against the thesis's measured values (Tables 4.3, "
+                     "4.4)."
+                   : "Curves against the first column (Figures 3.5/3.6 style).",
+      .body = plot_body};
+  if (terminal_index(ext_of(out_path)) < 0) return ht_plot_draw(out_path, &s, err, errlen);
+  csv_info* h = malloc(sizeof *h);
+  if (!h) {
+    ht_format_error(err, errlen, "out of memory");
+    return HT_ENOMEM;
+  }
+  int rc = read_csv_info(csv_path, h, err, errlen);
+  if (rc == HT_OK && kind == HT_PLOT_RUN && (!has_col(h, "t_s") || !has_col(h, "T_engine_K"))) {
+    ht_format_error(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
+            csv_path);
+    rc = HT_EINVAL;
+  }
+  if (rc == HT_OK) {
+    plot_job job = {.kind = kind, .csv = csv_path, .h = h};
+    s.ctx = &job;
+    rc = ht_plot_draw(out_path, &s, err, errlen);
+  }
+  free(h);
   return rc;
 }
