@@ -92,9 +92,20 @@ int cli_file_commit(cli_file* a);
 /* Closes and removes the temporary file. */
 void cli_file_abort(cli_file* a);
 
-/* 0 when path names a figure ht_plot can draw (.png, .svg, .pdf) in a
- * writable directory; reports and returns -1. */
+/* 0 when path names a figure ht_plot can draw (.png, .svg, .pdf; no control
+ * byte in the name) in a writable directory, and its script FIG.gp can be
+ * written beside it; reports and returns -1. */
 int cli_check_figure_path(const char* path);
+/* The outputs of a study that writes a CSV and may draw its curves (lag,
+ * characterize, bode), checked before any run and after the inputs are
+ * loaded: --plot needs --csv, the figure (cli_check_figure_path), then the
+ * CSV opened into cf ("csv").  0 ok; reports (one line) and returns -1 with
+ * nothing created. */
+int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_file* cf);
+/* An output directory (campaign --out/--plot, calibrate --plot): an existing
+ * directory, or a new one in a writable directory, made here (*made = 1).
+ * 0 ok; reports (`opt 'DIR': ...`) and returns -1, nothing made. */
+int cli_out_dir(const char* opt, const char* dir, int* made);
 
 /* 0 when path can take an output file (ht_output_resolve: a new or regular
  * file in a writable directory, a symlink to one, or with allow_stream a FIFO

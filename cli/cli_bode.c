@@ -170,10 +170,6 @@ int cmd_bode(int argc, char** argv) {
       status = CLI_BADINPUT;
     }
   }
-  if (status == CLI_OK && plot && !csv) {
-    cli_error("bode: --plot draws the CSV: give --csv FILE too");
-    status = CLI_BADINPUT;
-  }
   if (status != CLI_OK) {
     free(sets);
     return status;
@@ -199,9 +195,8 @@ int cmd_bode(int argc, char** argv) {
    * against them, then the run to the operating point */
   ht_config* c = NULL;
   status = cli_lin_load(&s, &c);
-  if (status == CLI_OK && plot && cli_check_figure_path(plot)) status = CLI_BADINPUT;
   cli_file cf = {0};
-  if (status == CLI_OK && csv && cli_file_open_as(&cf, csv, "--csv", "csv")) status = CLI_BADINPUT;
+  if (status == CLI_OK && cli_curves_outputs("bode", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     ht_config_free(&c);
     free(sets);

@@ -267,24 +267,12 @@ int cmd_calibrate(int argc, char** argv) {
   int bad = (out && check_out(ol, out, "--out", "yaml yml", 1)) ||
             (report && check_out(ol, report, "--report", "json", 1));
   if (!bad && plot) {
-    struct stat st;
     if (nseries == 0) {
       cli_error("calibrate: --plot '%s': the targets file has no series measurement: expected "
                 "--plot only with a series: target (it draws the series)", plot);
       bad = 1;
-    } else if (stat(plot, &st) == 0 ? !S_ISDIR(st.st_mode) : errno != ENOENT) {
-      cli_error("calibrate: --plot '%s': not a directory: expected a directory for the figures (or "
-                "a new one in an existing directory)", plot);
+    } else if (cli_out_dir("calibrate: --plot", plot, &made_dir)) {
       bad = 1;
-    } else if (stat(plot, &st) != 0) {
-      /* a new directory: its parent must take it */
-      if (cli_dir_writable(plot)) bad = 1;
-      else if (mkdir(plot, 0777) != 0) {
-        cli_error("calibrate: --plot '%s': cannot make the directory: %s", plot, strerror(errno));
-        bad = 1;
-      } else {
-        made_dir = 1;
-      }
     }
     /* every file it will hold: NAME.csv, NAME.gp, NAME.png */
     for (int k = 0; !bad && k < nseries; ++k) {

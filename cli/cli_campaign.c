@@ -126,12 +126,6 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
   return -1;
 }
 
-static int make_dir(const char* dir) {
-  if (mkdir(dir, 0777) == 0 || (errno == EEXIST && is_dir(dir))) return 0;
-  cli_error("--out '%s': cannot create the directory: %s", dir, strerror(errno));
-  return -1;
-}
-
 typedef struct outcome {
   int ran;
   int status;
@@ -225,7 +219,7 @@ static int plot_summary(const char* dir, const outcome* o, const int want[NTESTS
     return -1;
   }
   cli_file f;
-  if (cli_file_open(&f, csv)) return -1;
+  if (cli_file_open_as(&f, csv, "--plot", "csv")) return -1;
   fputs("test,ess_K,emax_K,pavg_W,ess_K_thesis,emax_K_thesis,pavg_W_thesis\n", f.f);
   int n = 0;
   for (int k = 0; k < NTESTS; ++k) {
@@ -406,16 +400,52 @@ int cmd_campaign(int argc, char** argv) {
       status = CLI_BADINPUT;
     }
   }
-  if (status == CLI_OK && make_dir(out_dir)) status = CLI_BADINPUT;
-  if (status == CLI_OK && plot_dir && make_dir(plot_dir)) status = CLI_BADINPUT;
+  /* the outputs, against the inputs just loaded, before the first run: the
+   * directories (made here, removed again when a file in them is refused),
+   * every results CSV, campaign.json, and with --plot every figure */
+  int made_out = 0, made_plot = 0;
+  if (status == CLI_OK && cli_out_dir("--out", out_dir, &made_out)) status = CLI_BADINPUT;
+  if (status == CLI_OK && plot_dir && cli_out_dir("--plot", plot_dir, &made_plot))
+    status = CLI_BADINPUT;
+  for (int k = 0; k < nitems && status == CLI_OK; ++k) {
+    const int t = items[k].test->no;
+    char fig[PATH_MAX + 32];
+    if (ht_outfile_check(o[t].csv, "--out", "csv", 1, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    } else if (plot_dir && fmt_path(fig, sizeof fig, "%s/test%02d.png", plot_dir, t)) {
+      cli_error("--plot '%s': path too long", plot_dir);
+      status = CLI_BADINPUT;
+    } else if (plot_dir && cli_check_figure_path(fig)) {
+      status = CLI_BADINPUT;
+    }
+  }
+  if (status == CLI_OK && plot_dir) {
+    char csv[PATH_MAX + 32], fig[PATH_MAX + 32];
+    if (fmt_path(csv, sizeof csv, "%s/summary.csv", plot_dir) ||
+        fmt_path(fig, sizeof fig, "%s/summary.png", plot_dir)) {
+      cli_error("--plot '%s': path too long", plot_dir);
+      status = CLI_BADINPUT;
+    } else if (cli_check_figure_path(fig)) {
+      status = CLI_BADINPUT;
+    } else if (ht_outfile_check(csv, "--plot", "csv", 1, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    }
+  }
   char json_path[PATH_MAX + 32];
   cli_file jf = {0};
   if (status == CLI_OK) {
-    if (fmt_path(json_path, sizeof json_path, "%s/campaign.json", out_dir) ||
-        cli_file_open(&jf, json_path))
+    if (fmt_path(json_path, sizeof json_path, "%s/campaign.json", out_dir)) {
+      cli_error("--out '%s': path too long", out_dir);
       status = CLI_BADINPUT;
+    } else if (cli_file_open_as(&jf, json_path, "--out", "json")) {
+      status = CLI_BADINPUT;
+    }
   }
   if (status != CLI_OK) {
+    if (made_plot) rmdir(plot_dir);
+    if (made_out) rmdir(out_dir);
     free(sets);
     free(o);
     return status;

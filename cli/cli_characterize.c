@@ -137,12 +137,8 @@ int cmd_characterize(int argc, char** argv) {
       status = cli_status_of(rc);
     }
   }
-  if (status == CLI_OK && plot && !csv) {
-    cli_error("characterize: --plot draws the CSV: give --csv FILE too");
-    status = CLI_BADINPUT;
-  }
   cli_file cf = {0};
-  if (status == CLI_OK && csv && cli_file_open(&cf, csv)) status = CLI_BADINPUT;
+  if (status == CLI_OK && cli_curves_outputs("characterize", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     free(sets);
     return status;

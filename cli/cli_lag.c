@@ -136,10 +136,6 @@ int cmd_lag(int argc, char** argv) {
     cli_error("lag: give --sweep-J or --sweep-freq, not both");
     status = CLI_BADINPUT;
   }
-  if (status == CLI_OK && plot && !csv) {
-    cli_error("lag: --plot draws the sweep's CSV: give --csv FILE too");
-    status = CLI_BADINPUT;
-  }
   if (status == CLI_OK && (csv || values) && !sweep_J && !sweep_f) {
     cli_error("lag: --csv and --values go with --sweep-J or --sweep-freq");
     status = CLI_BADINPUT;
@@ -170,7 +166,7 @@ int cmd_lag(int argc, char** argv) {
     }
   }
   cli_file cf = {0};
-  if (status == CLI_OK && csv && cli_file_open(&cf, csv)) status = CLI_BADINPUT;
+  if (status == CLI_OK && cli_curves_outputs("lag", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     free(sets);
     return status;

@@ -15,12 +15,38 @@ int cli_check_figure_path(const char* path) {
   const char* slash = strrchr(path, '/');
   const char* dot = strrchr(path, '.');
   const char* ext = (dot && (!slash || dot > slash)) ? dot : "";
+  char shown[512];
+  ht_printable(shown, sizeof shown, path);
   if (strcasecmp(ext, ".png") != 0 && strcasecmp(ext, ".svg") != 0 &&
       strcasecmp(ext, ".pdf") != 0) {
-    cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", path);
+    cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", shown);
     return -1;
   }
-  return cli_output_ok(path, 0);
+  for (const unsigned char* p = (const unsigned char*)path; *p; ++p)
+    if (*p < 0x20 || *p == 0x7f) {
+      cli_error("figure '%s': a control character (newline, tab) in the name: expected a name "
+                "gnuplot can be given", shown);
+      return -1;
+    }
+  if (cli_output_ok(path, 0)) return -1;
+  /* the script ht_plot_draw keeps beside it: FIG.gp */
+  char gp[4096 + 8], err[1024];
+  snprintf(gp, sizeof gp, "%.*s.gp", (int)(ext - path), path);
+  if (ht_outfile_check(gp, "--plot", "gp", 0, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return -1;
+  }
+  return 0;
+}
+
+int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_file* cf) {
+  if (plot && !csv) {
+    cli_error("%s: --plot draws the CSV: give --csv FILE too", cmd);
+    return -1;
+  }
+  if (plot && cli_check_figure_path(plot)) return -1;
+  if (csv && cli_file_open_as(cf, csv, "--csv", "csv")) return -1;
+  return 0;
 }
 
 static const char k_plot_about[] =

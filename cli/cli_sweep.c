@@ -918,14 +918,6 @@ static int write_mat(const sweep* sw, const char* path) {
   return 0;
 }
 
-/* FIG.gp: the gnuplot script kept beside the figure. */
-static void plot_script_path(const char* fig, char* gp, size_t n) {
-  const char* dot = strrchr(fig, '.');
-  const char* slash = strrchr(fig, '/');
-  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
-  snprintf(gp, n, "%.*s.gp", (int)stem, fig);
-}
-
 /* The CSV --plot draws from when --out is a MAT file: FIG.csv. */
 static void plot_csv_path(const char* fig, char* csv, size_t n) {
   const char* dot = strrchr(fig, '.');
@@ -1291,18 +1283,16 @@ int cmd_sweep(int argc, char** argv) {
    * output over one of them is refused) and before any run */
   snprintf(sw.part, sizeof sw.part, "%s.part", sw.out);
   if (status == CLI_OK && rank == 0) {
-    char err[1024], gp[4096 + 8], csvp[4096 + 8];
+    char err[1024], csvp[4096 + 8];
     if (ht_outfile_check(sw.out, "--out", "csv mat", !sw.mat, err, sizeof err) != HT_OK ||
         ht_outfile_check(sw.part, "--out", "part", 0, err, sizeof err) != HT_OK) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
     } else if (plot && cli_check_figure_path(plot)) {
       status = CLI_BADINPUT;
-    } else if (plot) {
-      plot_script_path(plot, gp, sizeof gp);
+    } else if (plot && sw.mat) { /* cli_check_figure_path checked FIG.gp too */
       plot_csv_path(plot, csvp, sizeof csvp);
-      if (ht_outfile_check(gp, "--plot", "gp", 0, err, sizeof err) != HT_OK ||
-          (sw.mat && ht_outfile_check(csvp, "--plot", "csv", 0, err, sizeof err) != HT_OK)) {
+      if (ht_outfile_check(csvp, "--plot", "csv", 0, err, sizeof err) != HT_OK) {
         cli_error("%s", err);
         status = CLI_BADINPUT;
       }

@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 /* The one piece of mutable static state: a signal handler can do nothing but
  * set a flag, and the sample callback polls it to stop the run cleanly. */
@@ -98,6 +99,28 @@ int cli_parse_count(const char* opt, const char* text, long lo, long hi, long* o
     return -1;
   }
   *out = v;
+  return 0;
+}
+
+int cli_out_dir(const char* opt, const char* dir, int* made) {
+  struct stat st;
+  *made = 0;
+  if (stat(dir, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return 0;
+    cli_error("%s '%s': not a directory: expected a directory (or a new one in an existing "
+              "directory)", opt, dir);
+    return -1;
+  }
+  if (errno != ENOENT) {
+    cli_error("%s '%s': %s", opt, dir, strerror(errno));
+    return -1;
+  }
+  if (cli_dir_writable(dir)) return -1; /* a new directory: its parent must take it */
+  if (mkdir(dir, 0777) != 0) {
+    cli_error("%s '%s': cannot make the directory: %s", opt, dir, strerror(errno));
+    return -1;
+  }
+  *made = 1;
   return 0;
 }
 
