@@ -73,6 +73,17 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);
 
+/* Number members of a JSON object (ht_json_number: null when not finite):
+ * `first` before the first, `lead` before each other ("{", ", "). */
+typedef struct cli_json_num {
+  const char* name;
+  double v;
+} cli_json_num;
+void cli_json_nums(FILE* f, const char* first, const char* lead, const cli_json_num* d,
+                   size_t n);
+/* A JSON array of numbers: [v0, v1, ...]. */
+void cli_json_array(FILE* f, const double* v, long n);
+
 /* Writes the metrics of a run as one JSON object (`--metrics-json`). */
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent);
 
@@ -102,6 +113,11 @@ int cli_check_figure_path(const char* path);
  * CSV opened into cf ("csv").  0 ok; reports (one line) and returns -1 with
  * nothing created. */
 int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_file* cf);
+/* Their --plot option (target: a const char*). */
+#define CLI_CURVES_PLOT_OPT(var)                                                                \
+  {.name = "--plot", .kind = CLI_STR, .target = (var), .arg = "FIG",                            \
+   .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot; the script is kept as "   \
+           "FIG.gp) (default: no figure)"}
 /* An output directory (campaign --out/--plot, calibrate --plot): an existing
  * directory, or a new one in a writable directory, made here (*made = 1).
  * 0 ok; reports (`opt 'DIR': ...`) and returns -1, nothing made. */

@@ -105,8 +105,7 @@ int cmd_bode(int argc, char** argv) {
        .help = "--check: the sine's amplitude (default: 3, as 'lag')"},
       {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
        .help = "write freq_Hz, magnitude, magnitude_dB, phase_deg, lag_s"},
-      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
-       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot)"},
+      CLI_CURVES_PLOT_OPT(&plot),
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "bode",

@@ -71,9 +71,7 @@ int cmd_characterize(int argc, char** argv) {
        .help = "longest run per point [s] (default: 300)"},
       {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
        .help = "points: " CLI_JOBS_HELP},
-      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
-       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot; the script is kept as "
-               "FIG.gp) (default: no figure)"},
+      CLI_CURVES_PLOT_OPT(&plot),
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "characterize",

@@ -108,9 +108,7 @@ int cmd_lag(int argc, char** argv) {
        .help = "sweeps: " CLI_JOBS_HELP},
       {.name = "--json", .kind = CLI_FLAG, .target = &json,
        .help = "print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}"},
-      {.name = "--plot", .kind = CLI_STR, .target = &plot, .arg = "FIG",
-       .help = "with --csv: draw its curves to FIG.png|svg|pdf (gnuplot; the script is kept as "
-               "FIG.gp) (default: no figure)"},
+      CLI_CURVES_PLOT_OPT(&plot),
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "lag",
@@ -180,14 +178,11 @@ int cmd_lag(int argc, char** argv) {
     status = cli_status_of(rc);
     if (status == CLI_OK) {
       if (json) {
-        fputs("{\"lag_s\": ", stdout);
-        ht_json_number(stdout, r.lag_s);
-        fputs(", \"phase_deg\": ", stdout);
-        ht_json_number(stdout, r.phase_deg);
-        fputs(", \"amplitude_rpm\": ", stdout);
-        ht_json_number(stdout, r.amplitude_rpm);
-        fputs(", \"mean_rpm\": ", stdout);
-        ht_json_number(stdout, r.mean_rpm);
+        const cli_json_num d[] = {{"lag_s", r.lag_s},
+                                  {"phase_deg", r.phase_deg},
+                                  {"amplitude_rpm", r.amplitude_rpm},
+                                  {"mean_rpm", r.mean_rpm}};
+        cli_json_nums(stdout, "{", ", ", d, sizeof d / sizeof d[0]);
         printf(", \"periods\": %d, \"converged\": %s}\n", r.periods, r.converged ? "true" : "false");
       } else {
         printf("%s: command %g + %g sin(2 pi %g t) V\n", name, s.offset_V, s.amp_V, s.freq_Hz);

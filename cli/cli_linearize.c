@@ -172,12 +172,8 @@ void cli_lin_finish(cli_lin_spec* s) {
 static void json_matrix(FILE* f, const double* a, int rows, int cols) {
   fputc('[', f);
   for (int i = 0; i < rows; ++i) {
-    fputs(i ? ",\n    [" : "\n    [", f);
-    for (int j = 0; j < cols; ++j) {
-      if (j) fputs(", ", f);
-      ht_json_number(f, a[i * cols + j]);
-    }
-    fputc(']', f);
+    fputs(i ? ",\n    " : "\n    ", f);
+    cli_json_array(f, a + (size_t)i * (size_t)cols, cols);
   }
   fputs(rows ? "\n  ]" : "]", f);
 }

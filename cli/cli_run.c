@@ -524,6 +524,25 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   return status;
 }
 
+void cli_json_nums(FILE* f, const char* first, const char* lead, const cli_json_num* d,
+                   size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    fputs(i ? lead : first, f);
+    ht_json_string(f, d[i].name);
+    fputs(": ", f);
+    ht_json_number(f, d[i].v);
+  }
+}
+
+void cli_json_array(FILE* f, const double* v, long n) {
+  fputc('[', f);
+  for (long i = 0; i < n; ++i) {
+    if (i) fputs(", ", f);
+    ht_json_number(f, v[i]);
+  }
+  fputc(']', f);
+}
+
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
   const ht_metrics* m = &r->metrics;
   const ht_stats* s = &r->stats;
@@ -534,10 +553,7 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
   fprintf(f, ",\n%s  \"t_end_s\": ", in);
   ht_json_number(f, r->t_end_s);
   const double nan = NAN;
-  const struct {
-    const char* k;
-    double v;
-  } d[] = {{"ess_K", r->have_metrics ? m->ess_K : nan},
+  const cli_json_num d[] = {{"ess_K", r->have_metrics ? m->ess_K : nan},
            {"emax_K", r->have_metrics ? m->emax_K : nan},
            {"pavg_W", r->have_metrics ? m->pavg_W : nan},
            {"t_reach_s", r->have_metrics ? m->t_reach_s : nan},
@@ -545,10 +561,9 @@ void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
            {"E_air_J", r->have_metrics ? m->E_air_J : nan},
            {"E_out_J", r->have_metrics ? m->E_out_J : nan},
            {"E_stored_J", r->have_metrics ? m->E_stored_J : nan}};
-  for (size_t i = 0; i < sizeof d / sizeof d[0]; ++i) {
-    fprintf(f, ",\n%s  \"%s\": ", in, d[i].k);
-    ht_json_number(f, d[i].v);
-  }
+  char lead[64];
+  snprintf(lead, sizeof lead, ",\n%s  ", in);
+  cli_json_nums(f, lead, lead, d, sizeof d / sizeof d[0]);
   const struct {
     const char* k;
     long v;
