@@ -406,6 +406,38 @@ typedef struct umask_watch {
   char expect[16];
 } umask_watch;
 
+/* The one JSON writer: numbers read back bit for bit (at most 17 digits),
+ * null for what JSON cannot hold, strings escaped. */
+static void test_json_writer(void** st) {
+  (void)st;
+  char* buf = NULL;
+  size_t len = 0;
+  const double v[] = {0.1, 1.0 / 3.0, 353.0206947538244, -2.5e-300, 6.02214076e23,
+                      nextafter(1.0, 2.0), 5e-324, 0.0, 1e21, 123456789012345678.0};
+  for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
+    FILE* f = open_memstream(&buf, &len);
+    assert_non_null(f);
+    ht_json_number(f, v[i]);
+    fclose(f);
+    assert_true(strtod(buf, NULL) == v[i]);
+    assert_true(strlen(buf) <= 24);
+    free(buf);
+  }
+  FILE* f = open_memstream(&buf, &len);
+  ht_json_number(f, 0.1);
+  fputc(' ', f);
+  ht_json_number(f, NAN);
+  fputc(' ', f);
+  ht_json_number(f, -INFINITY);
+  fputc(' ', f);
+  ht_json_string(f, "a\"b\\c\nd\x01\x7f" "e");
+  fputc(' ', f);
+  ht_json_string(f, NULL);
+  fclose(f);
+  assert_string_equal(buf, "0.1 null null \"a\\\"b\\\\c\\u000ad\\u0001\\u007fe\" \"\"");
+  free(buf);
+}
+
 static void* watch_umask(void* arg) {
   umask_watch* u = arg;
   char line[128];
@@ -462,6 +494,7 @@ static void test_umask_untouched(void** st) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_umask_untouched),
+      cmocka_unit_test(test_json_writer),
       cmocka_unit_test(test_format_double_is_printf),
       cmocka_unit_test(test_mat_compressed),
       cmocka_unit_test(test_output_paths),
