@@ -11,6 +11,20 @@
 #include <strings.h>
 #include <unistd.h>
 
+/* A name with a control byte (a newline) cannot reach a gnuplot script
+ * intact: refused, one line. */
+static int refuse_control(const char* what, const char* path) {
+  for (const unsigned char* p = (const unsigned char*)path; *p; ++p)
+    if (*p < 0x20 || *p == 0x7f) {
+      char shown[512];
+      ht_printable(shown, sizeof shown, path);
+      cli_error("%s '%s': a control character (newline, tab) in the name: expected a name "
+                "gnuplot can be given", what, shown);
+      return -1;
+    }
+  return 0;
+}
+
 int cli_check_figure_path(const char* path) {
   const char* slash = strrchr(path, '/');
   const char* dot = strrchr(path, '.');
@@ -22,13 +36,7 @@ int cli_check_figure_path(const char* path) {
     cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", shown);
     return -1;
   }
-  for (const unsigned char* p = (const unsigned char*)path; *p; ++p)
-    if (*p < 0x20 || *p == 0x7f) {
-      cli_error("figure '%s': a control character (newline, tab) in the name: expected a name "
-                "gnuplot can be given", shown);
-      return -1;
-    }
-  if (cli_output_ok(path, 0)) return -1;
+  if (refuse_control("figure", path) || cli_output_ok(path, 0)) return -1;
   /* the script ht_plot_draw keeps beside it: FIG.gp */
   char gp[4096 + 8], err[1024];
   snprintf(gp, sizeof gp, "%.*s.gp", (int)(ext - path), path);
@@ -44,7 +52,7 @@ int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_f
     cli_error("%s: --plot draws the CSV: give --csv FILE too", cmd);
     return -1;
   }
-  if (plot && cli_check_figure_path(plot)) return -1;
+  if (plot && (cli_check_figure_path(plot) || refuse_control("--csv", csv))) return -1;
   if (csv && cli_file_open_as(cf, csv, "--csv", "csv")) return -1;
   return 0;
 }

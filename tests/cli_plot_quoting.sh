@@ -6,9 +6,11 @@
 #     `hydrotherm plot --curves`: the figure draws, no PWNED file appears;
 #   - a CSV file name and a figure directory with a single quote: the figure
 #     draws (run figure and curves), no PWNED;
+#   - characterize --csv "c'h.csv" --plot "c'h.png": drawn;
 #   - a CSV file name with newlines (`n'<LF>system 'touch PWNED'<LF>#.csv`),
-#     which would end the script's header comment: exit 2 with one line, no
-#     figure, no script, no PWNED.
+#     which would end the script's header comment, given to plot or as
+#     characterize --csv with --plot: exit 2 with one line (characterize before
+#     its runs), no figure, no script, no PWNED.
 # usage: cli_plot_quoting.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 BIN=$1
@@ -51,6 +53,11 @@ cp cols.csv "d'ir/c'ols.csv"
 "$BIN" plot "it's.csv" -o "d'ir/r.pdf" >/dev/null 2>err.txt ||
   fail "plot of it's.csv into d'ir: exit $?: $(cat err.txt)"
 [ -s "d'ir/r.pdf" ] || fail "plot into d'ir: no figure"
+# the curves of a study (characterize --csv --plot) under names with quotes
+"$BIN" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "c'h.csv" --plot "c'h.png" \
+  >/dev/null 2>err.txt || fail "characterize --csv c'h.csv --plot c'h.png: exit $?: $(cat err.txt)"
+[ -s "c'h.png" ] && [ -s "c'h.gp" ] || fail "characterize --plot c'h.png: no figure / script"
+no_system "c'h.gp" "characterize --plot c'h.png"
 pwned "quotes in file names"
 
 # a CSV file name with newlines: refused, nothing drawn
@@ -67,6 +74,13 @@ for args in "-o nl.png" ""; do
   [ "$(wc -l <err.txt)" -eq 1 ] || fail "plot of a CSV named with newlines: not one line: $(cat err.txt)"
   grep -q "control character" err.txt || fail "plot of a CSV named with newlines: '$(cat err.txt)'"
 done
+# ... and as a study's --csv with --plot: refused before the run
+"$BIN" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "$nl.csv" --plot nl.png \
+  >out.txt 2>err.txt
+rc=$?
+pwned "characterize --csv named with newlines"
+[ $rc -eq 2 ] || fail "characterize --csv named with newlines --plot: exit $rc, expected 2: $(cat err.txt)"
+[ ! -s out.txt ] || fail "characterize --csv named with newlines: it ran: $(head -c 200 out.txt)"
 [ ! -e nl.png ] && [ ! -e nl.gp ] && [ ! -e "$nl.png" ] && [ ! -e "$nl.gp" ] ||
   fail "plot of a CSV named with newlines: a figure or script was written"
 ls | grep -q '\.tmp\.' && fail "temporary files left behind"
