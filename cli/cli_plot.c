@@ -1,6 +1,6 @@
 /* cli_plot.c -- `hydrotherm plot`: the four-panel figure of a results CSV
  * (Frick 2007, Figure 4.10; Figure 4.13 with the fan band of a poppet run), or
- * a campaign summary chart, through gnuplot (ht_plot).  Also the figure-path
+ * a campaign summary chart, or any CSV's curves, through gnuplot (ht_plot).  Also the figure-path
  * check that run and campaign make before they spend any time.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -11,16 +11,50 @@
 #include <strings.h>
 #include <unistd.h>
 
+/* A name with a control byte (a newline) cannot reach a gnuplot script
+ * intact: refused, one line. */
+static int refuse_control(const char* what, const char* path) {
+  for (const unsigned char* p = (const unsigned char*)path; *p; ++p)
+    if (*p < 0x20 || *p == 0x7f) {
+      char shown[512];
+      ht_printable(shown, sizeof shown, path);
+      cli_error("%s '%s': a control character (newline, tab) in the name: expected a name "
+                "gnuplot can be given", what, shown);
+      return -1;
+    }
+  return 0;
+}
+
 int cli_check_figure_path(const char* path) {
   const char* slash = strrchr(path, '/');
   const char* dot = strrchr(path, '.');
   const char* ext = (dot && (!slash || dot > slash)) ? dot : "";
+  char shown[512];
+  ht_printable(shown, sizeof shown, path);
   if (strcasecmp(ext, ".png") != 0 && strcasecmp(ext, ".svg") != 0 &&
       strcasecmp(ext, ".pdf") != 0) {
-    cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", path);
+    cli_error("figure '%s': expected a file name ending in .png, .svg or .pdf", shown);
     return -1;
   }
-  return cli_output_ok(path, 0);
+  if (refuse_control("figure", path) || cli_output_ok(path, 0)) return -1;
+  /* the script ht_plot_draw keeps beside it: FIG.gp */
+  char gp[4096 + 8], err[1024];
+  snprintf(gp, sizeof gp, "%.*s.gp", (int)(ext - path), path);
+  if (ht_outfile_check(gp, "--plot", "gp", 0, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return -1;
+  }
+  return 0;
+}
+
+int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_file* cf) {
+  if (plot && !csv) {
+    cli_error("%s: --plot draws the CSV: give --csv FILE too", cmd);
+    return -1;
+  }
+  if (plot && (cli_check_figure_path(plot) || refuse_control("--csv", csv))) return -1;
+  if (csv && cli_file_open_as(cf, csv, "--csv", "csv")) return -1;
+  return 0;
 }
 
 static const char k_plot_about[] =
@@ -35,6 +69,7 @@ static const char k_plot_epilog[] =
     "\n"
     "examples:\n"
     "  hydrotherm plot results.csv -o fig.png\n"
+    "  hydrotherm plot lag.csv --curves -o lag.svg\n"
     "\n"
     "exit status: 0 success; 1 gnuplot is missing or failed; 2 bad input (no such\n"
     "CSV, not a results CSV, unknown figure type).\n";
@@ -52,7 +87,7 @@ int cli_plot_curves(const char* csv, const char* fig) {
 int cmd_plot(int argc, char** argv) {
   const char* csv = NULL;
   const char* out = NULL;
-  int summary = 0, npos = 0;
+  int summary = 0, curves = 0, npos = 0;
   const cli_opt opts[] = {
       {.name = "--out", .alias = "-o", .kind = CLI_STR, .target = &out, .arg = "FIG",
        .help = "figure file: .png (pngcairo), .svg or .pdf (pdfcairo) (default: RESULTS with "
@@ -61,6 +96,10 @@ int cmd_plot(int argc, char** argv) {
        .help = "RESULTS is a campaign summary.csv (test, ess_K, emax_K, pavg_W and their "
                "*_thesis values): draw grouped bars of e_ss [K], e_max [K], P_avg [W] against "
                "the thesis (default: off)"},
+      {.name = "--curves", .kind = CLI_FLAG, .target = &curves,
+       .help = "RESULTS is any CSV with a header line: draw its columns against the first, one "
+               "panel per group of columns sharing the name before their first '_' (what lag "
+               "and characterize --plot draw) (default: off)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "plot",
@@ -76,6 +115,10 @@ int cmd_plot(int argc, char** argv) {
   if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
   if (!csv) {
     cli_error("plot: expected a results CSV (see 'hydrotherm plot --help')");
+    return CLI_BADINPUT;
+  }
+  if (summary && curves) {
+    cli_error("plot: --summary and --curves: expected one of them");
     return CLI_BADINPUT;
   }
   if (access(csv, R_OK) != 0) {
@@ -97,7 +140,8 @@ int cmd_plot(int argc, char** argv) {
   }
   if (cli_check_figure_path(out)) return CLI_BADINPUT;
   char err[1024];
-  const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : HT_PLOT_RUN, err, sizeof err);
+  const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : curves ? HT_PLOT_CURVES : HT_PLOT_RUN,
+                         err, sizeof err);
   if (rc != HT_OK) {
     cli_error("plot: %s", err);
     /* the inputs were checked above: what fails now is a CSV that is not

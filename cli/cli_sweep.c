@@ -59,7 +59,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -225,12 +224,6 @@ typedef struct sweep {
   double t0, last;
   int interrupted;
 } sweep;
-
-static double now_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static const char k_sweep_about[] =
     "Runs the scenario (no FILE: thesis Test 1 on the built-in defaults) at every\n"
@@ -671,7 +664,7 @@ row:
 /* Progress line on stderr; under sw->mu. */
 static void show_progress(sweep* sw, int final) {
   if (!sw->progress) return;
-  const double t = now_s();
+  const double t = ht_monotonic_s();
   if (final) {
     if (sw->shown) fputs("\r\033[K", stderr);
     fflush(stderr);
@@ -925,14 +918,6 @@ static int write_mat(const sweep* sw, const char* path) {
   return 0;
 }
 
-/* FIG.gp: the gnuplot script kept beside the figure. */
-static void plot_script_path(const char* fig, char* gp, size_t n) {
-  const char* dot = strrchr(fig, '.');
-  const char* slash = strrchr(fig, '/');
-  const size_t stem = (dot && (!slash || dot > slash)) ? (size_t)(dot - fig) : strlen(fig);
-  snprintf(gp, n, "%.*s.gp", (int)stem, fig);
-}
-
 /* The CSV --plot draws from when --out is a MAT file: FIG.csv. */
 static void plot_csv_path(const char* fig, char* csv, size_t n) {
   const char* dot = strrchr(fig, '.');
@@ -941,79 +926,59 @@ static void plot_csv_path(const char* fig, char* csv, size_t n) {
   snprintf(csv, n, "%.*s.csv", (int)stem, fig);
 }
 
-/* FIG.gp beside the figure (through the files module), run with gnuplot in
- * its directory. */
+/* The --plot figure's script (ht_plot_draw writes its header and terminal). */
+typedef struct sweep_plot {
+  const sweep* sw;
+  int metric;
+} sweep_plot;
+
+static int sweep_plot_body(FILE* g, const char* data, void* ctx, char* err, size_t errlen) {
+  (void)err, (void)errlen;
+  const sweep_plot* p = ctx;
+  const sweep* sw = p->sw;
+  const char* m = k_metrics[p->metric].name;
+  fputs("set termoption noenhanced\nset datafile separator ','\nset grid\nset xlabel ", g);
+  ht_quote_gnuplot(g, sw->key[0].name);
+  fputs("\nset ylabel ", g);
+  ht_quote_gnuplot(g, sw->nk == 1 ? m : sw->key[1].name);
+  if (sw->nk > 1) {
+    fputs("\nset cblabel ", g);
+    ht_quote_gnuplot(g, m);
+    fputs("\nset palette rgb 33,13,10", g);
+  }
+  fputs("\nset key off\nplot ", g);
+  ht_quote_gnuplot(g, data);
+  fputs(" using ", g);
+  ht_quote_gnuplot(g, sw->key[0].name);
+  fputc(':', g);
+  if (sw->nk > 1) {
+    ht_quote_gnuplot(g, sw->key[1].name);
+    fputc(':', g);
+  }
+  ht_quote_gnuplot(g, m);
+  fputs(sw->nk > 1 ? " with points pt 5 ps 3 palette\n"
+        : sw->mc   ? " with points pt 7 lc rgb '#0060a0'\n"
+                   : " with linespoints pt 7 lc rgb '#0060a0'\n",
+        g);
+  return HT_OK;
+}
+
+/* The figure through the one gnuplot runner (FIG.gp kept beside it). */
 static int draw_plot(const sweep* sw, const char* csv, const char* fig, int metric) {
-  char gp[4096 + 8], dir[4096];
-  const char* dot = strrchr(fig, '.');
-  const char* slash = strrchr(fig, '/');
-  plot_script_path(fig, gp, sizeof gp);
-  if (slash)
-    snprintf(dir, sizeof dir, "%.*s", (int)(slash == fig ? 1 : slash - fig), fig);
-  else
-    snprintf(dir, sizeof dir, ".");
-  char csv_abs[8192], fig_abs[8192];
-  if (!realpath(csv, csv_abs)) snprintf(csv_abs, sizeof csv_abs, "%s", csv);
-  if (fig[0] == '/' || !getcwd(fig_abs, sizeof fig_abs))
-    snprintf(fig_abs, sizeof fig_abs, "%s", fig);
-  else {
-    const size_t l = strlen(fig_abs);
-    snprintf(fig_abs + l, sizeof fig_abs - l, "/%s", fig);
-  }
+  char about[512];
+  snprintf(about, sizeof about, "hydrotherm sweep: %s over %s%s%s", k_metrics[metric].name,
+           sw->key[0].name, sw->nk > 1 ? " and " : "", sw->nk > 1 ? sw->key[1].name : "");
+  sweep_plot p = {.sw = sw, .metric = metric};
+  const ht_plot_script s = {
+      .csv = csv,
+      .who = "sweep --plot",
+      .about = about,
+      .terminal = {"pngcairo size 900,600", "svg size 900,600", "pdfcairo size 9in,6in"},
+      .body = sweep_plot_body,
+      .ctx = &p};
   char err[1024];
-  ht_outfile go;
-  if (ht_outfile_open(&go, gp, "--plot", "gp", 0, err, sizeof err) != HT_OK) {
-    cli_error("%s", err);
-    return -1;
-  }
-  FILE* g = go.f;
-  const char* ext = dot ? dot + 1 : "png";
-  const char* term = !strcmp(ext, "svg") ? "svg size 900,600"
-                     : !strcmp(ext, "pdf") ? "pdfcairo size 9in,6in"
-                                           : "pngcairo size 900,600";
-  const char* m = k_metrics[metric].name;
-  fprintf(g, "# hydrotherm sweep: %s over %s%s%s\n", m, sw->key[0].name, sw->nk > 1 ? " and " : "",
-          sw->nk > 1 ? sw->key[1].name : "");
-  fprintf(g, "set terminal %s\nset output ", term);
-  ht_quote_gnuplot(g, fig_abs);
-  fputs("\nset termoption noenhanced\nset datafile separator ','\nset grid\n", g);
-  fprintf(g, "set xlabel '%s'\n", sw->key[0].name);
-  if (sw->nk == 1) {
-    fprintf(g, "set ylabel '%s'\nset key off\nplot ", m);
-    ht_quote_gnuplot(g, csv_abs);
-    fprintf(g, " using '%s':'%s' with %s pt 7 lc rgb '#0060a0'\n", sw->key[0].name, m,
-            sw->mc ? "points" : "linespoints");
-  } else {
-    fprintf(g, "set ylabel '%s'\nset cblabel '%s'\nset key off\nset palette rgb 33,13,10\nplot ",
-            sw->key[1].name, m);
-    ht_quote_gnuplot(g, csv_abs);
-    fprintf(g, " using '%s':'%s':'%s' with points pt 5 ps 3 palette\n", sw->key[0].name,
-            sw->key[1].name, m);
-  }
-  if (ht_outfile_commit(&go, err, sizeof err) != HT_OK) {
+  if (ht_plot_draw(fig, &s, err, sizeof err) != HT_OK) {
     cli_error("--plot: %s", err);
-    return -1;
-  }
-  const char* prog = getenv("HT_GNUPLOT");
-  if (!prog || !*prog) prog = "gnuplot";
-  fflush(NULL);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    cli_error("--plot: cannot run gnuplot: %s", strerror(errno));
-    return -1;
-  }
-  if (pid == 0) {
-    if (chdir(dir) != 0) _exit(126);
-    const char* base = strrchr(gp, '/') ? strrchr(gp, '/') + 1 : gp;
-    execlp(prog, prog, base, (char*)NULL);
-    _exit(127);
-  }
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-    cli_error("--plot: gnuplot failed on '%s' (exit %d%s)", gp, WIFEXITED(st) ? WEXITSTATUS(st) : -1,
-              WIFEXITED(st) && WEXITSTATUS(st) == 127 ? ": gnuplot not found" : "");
     return -1;
   }
   return 0;
@@ -1071,7 +1036,7 @@ static void mpi_master(sweep* sw, int size, int jobs) {
       continue;
     }
     nap_ns = 10000;
-    const double t_in = now_s();
+    const double t_in = ht_monotonic_s();
     int n = 0;
     MPI_Get_count(&st, MPI_CHAR, &n);
     if (n < 0 || n >= SW_ROW_MAX) n = SW_ROW_MAX - 1;
@@ -1085,7 +1050,7 @@ static void mpi_master(sweep* sw, int size, int jobs) {
     long next = take_point(sw);
     MPI_Send(&next, 1, MPI_LONG, st.MPI_SOURCE, TAG_WORK, MPI_COMM_WORLD);
     if (next < 0) --active;
-    sw->serve_s += now_s() - t_in;
+    sw->serve_s += ht_monotonic_s() - t_in;
     sw->served++;
   }
   free(buf);
@@ -1318,18 +1283,16 @@ int cmd_sweep(int argc, char** argv) {
    * output over one of them is refused) and before any run */
   snprintf(sw.part, sizeof sw.part, "%s.part", sw.out);
   if (status == CLI_OK && rank == 0) {
-    char err[1024], gp[4096 + 8], csvp[4096 + 8];
+    char err[1024], csvp[4096 + 8];
     if (ht_outfile_check(sw.out, "--out", "csv mat", !sw.mat, err, sizeof err) != HT_OK ||
         ht_outfile_check(sw.part, "--out", "part", 0, err, sizeof err) != HT_OK) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
     } else if (plot && cli_check_figure_path(plot)) {
       status = CLI_BADINPUT;
-    } else if (plot) {
-      plot_script_path(plot, gp, sizeof gp);
+    } else if (plot && sw.mat) { /* cli_check_figure_path checked FIG.gp too */
       plot_csv_path(plot, csvp, sizeof csvp);
-      if (ht_outfile_check(gp, "--plot", "gp", 0, err, sizeof err) != HT_OK ||
-          (sw.mat && ht_outfile_check(csvp, "--plot", "csv", 0, err, sizeof err) != HT_OK)) {
+      if (ht_outfile_check(csvp, "--plot", "csv", 0, err, sizeof err) != HT_OK) {
         cli_error("%s", err);
         status = CLI_BADINPUT;
       }
@@ -1417,7 +1380,7 @@ int cmd_sweep(int argc, char** argv) {
     sw.per_rank = calloc((size_t)size, sizeof(long));
   }
   sw.progress = rank == 0 && !quiet && isatty(fileno(stderr));
-  sw.t0 = sw.last = now_s();
+  sw.t0 = sw.last = ht_monotonic_s();
   if (rank == 0 && sw.have > 0 && !quiet)
     fprintf(stderr, "hydrotherm: sweep: --resume: %ld of %ld points already in '%s'\n", sw.have,
             sw.npoints, sw.part);

@@ -131,7 +131,7 @@ endfunction()
 # so no inline Simbody code of ours can interpose on Simbody's.
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
-ht_part(base SOURCES ${P}/base/base.c ${P}/base/files.c)
+ht_part(base SOURCES ${P}/base/base.c ${P}/base/files.c ${P}/base/json.c)
 ht_part(control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c)
 ht_part(mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_mechanics PRIVATE ${HT_SIMBODY_CXX})
