@@ -59,6 +59,8 @@ refused "bench --map FIFO" "fifo: is a FIFO" "$BIN" bench "$SRC/examples/thesis/
 refused "bench replay FIFO" "fifo: is a FIFO" "$BIN" bench "$SRC/examples/thesis/test01.yaml" \
   --io replay:fifo
 
+refused "plot FIFO" "fifo: is a FIFO: expected a regular file (a results CSV)" "$BIN" plot fifo -o f.png
+
 # a NUL byte: line and column
 printf 'name: nul\nduration_s: 2\x00\n' >nul.yaml
 refused "NUL in a scenario" "nul.yaml:2: column 14: a NUL byte" "$BIN" run nul.yaml

@@ -40,10 +40,12 @@ typedef struct csv_info {
 } csv_info;
 
 static int read_csv_info(const char* path, csv_info* h, char* err, size_t errlen) {
-  FILE* f = fopen(path, "r");
+  /* the files module's reader: a FIFO or a device is refused, never waited on */
+  char why[1024];
+  FILE* f = ht_input_open(path, "a results CSV", HT_INPUT_MAX_CSV, why, sizeof why);
   if (!f) {
-    ht_format_error(err, errlen, "cannot read '%s': %s", path, strerror(errno));
-    return HT_EFILE;
+    ht_format_error(err, errlen, "cannot read %s", why);
+    return HT_EINVAL; /* the input: bad input, not a failed write */
   }
   if (!fgets(h->line, sizeof h->line, f)) {
     ht_format_error(err, errlen, "'%s' is empty: expected a header line of column names", path);
