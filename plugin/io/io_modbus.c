@@ -671,7 +671,12 @@ static int mb_request_step(void* content) {
   return 0;
 }
 
-static const ht_io_ops k_mb_ops = {mb_read, mb_write, mb_now, mb_close, mb_status, mb_request_step};
+static const ht_io_ops k_mb_ops = {.read_sensors = mb_read,
+                                   .write_actuators = mb_write,
+                                   .now = mb_now,
+                                   .close = mb_close,
+                                   .status = mb_status,
+                                   .request_step = mb_request_step};
 
 static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   ht_io_options def;

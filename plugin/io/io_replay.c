@@ -127,8 +127,11 @@ static int field_number(const char* t, double* out) {
   return 0;
 }
 
-static const ht_io_ops k_replay_ops = {replay_read, replay_write, replay_now, replay_close,
-                                       replay_status, NULL};
+static const ht_io_ops k_replay_ops = {.read_sensors = replay_read,
+                                       .write_actuators = replay_write,
+                                       .now = replay_now,
+                                       .close = replay_close,
+                                       .status = replay_status};
 
 int ht_replay_open_(const char* path, const ht_regmap* map, ht_io* io, char* err, size_t n) {
   char why[1024];
