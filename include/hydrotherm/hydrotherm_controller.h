@@ -163,6 +163,34 @@ void ht_controller_free(ht_controller* c);
  * duties in 0..1, heater power >= 0, poppet outputs 0 or 1. */
 void ht_actuators_clamp(ht_actuators* a, double u_full_V);
 
+/*------------------------------------------------------------------------------
+ * Running a law: the one sequence every runner (the simulation's controller
+ * sample and event stops, the bench loop) follows.
+ *----------------------------------------------------------------------------*/
+/* One sample of c at t_s: step (x, s, *a as ht_controller_ops.step), then the
+ * commands held in their ranges (ht_actuators_clamp with u_full_V).  The
+ * output changes due now are not applied: ht_controller_due_events.  Returns
+ * step's code (<0: the law failed; *a is clamped anyway). */
+int ht_controller_sample(const ht_controller* c, double* x, double t_s, const ht_sensors* s,
+                         double u_full_V, ht_actuators* a);
+
+/* What a runner does around each output change between samples (either
+ * may be NULL): before(ctx, te) just before the change due at te is applied
+ * (a wall-clock loop sleeps to te); after(ctx, te, a) with the new commands
+ * (a loop writes them); after returning nonzero ends the drain. */
+typedef struct ht_controller_edge_hooks {
+  void (*before)(void* ctx, double t_s);
+  int (*after)(void* ctx, double t_s, const ht_actuators* a);
+  void* ctx;
+} ht_controller_edge_hooks;
+
+/* Applies c's output changes due before t_until_s (next_event < t_until_s),
+ * in order, each at its own time te (event(x, te, a)) and clamped with
+ * u_full_V.  hooks may be NULL.  Returns the number of changes applied (0 for
+ * a law without next_event/event). */
+int ht_controller_due_events(const ht_controller* c, double* x, double t_until_s, double u_full_V,
+                             ht_actuators* a, const ht_controller_edge_hooks* hooks);
+
 #ifdef __cplusplus
 }
 #endif

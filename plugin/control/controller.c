@@ -54,6 +54,31 @@ void ht_actuators_clamp(ht_actuators* a, double u_full_V) {
   for (int i = 0; i < 4; ++i) a->poppet[i] = a->poppet[i] != 0;
 }
 
+/* ---- running a law --------------------------------------------------------- */
+
+int ht_controller_sample(const ht_controller* c, double* x, double t, const ht_sensors* s,
+                         double u_full_V, ht_actuators* a) {
+  const int rc = c->ops->step(c->content, x, t, s, a);
+  ht_actuators_clamp(a, u_full_V);
+  return rc;
+}
+
+int ht_controller_due_events(const ht_controller* c, double* x, double t_until, double u_full_V,
+                             ht_actuators* a, const ht_controller_edge_hooks* hooks) {
+  if (!c->ops->next_event || !c->ops->event) return 0;
+  int n = 0;
+  for (;;) {
+    const double te = c->ops->next_event(c->content, x, t_until);
+    if (!(te < t_until)) break;
+    if (hooks && hooks->before) hooks->before(hooks->ctx, te);
+    c->ops->event(c->content, x, te, a);
+    ht_actuators_clamp(a, u_full_V);
+    ++n;
+    if (hooks && hooks->after && hooks->after(hooks->ctx, te, a)) break;
+  }
+  return n;
+}
+
 /* ---- the PWM drive ------------------------------------------------------- */
 
 /* Length of the fan's pulse for a duty: duty T, never shorter than the

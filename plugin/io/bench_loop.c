@@ -205,24 +205,38 @@ typedef struct loop {
   double u_full_V;
 } loop;
 
+typedef struct edge_ctx {
+  ht_io* io;
+  const ht_bench_options* o;
+  const struct timespec* start;
+} edge_ctx;
+
+static void edge_sleep(void* ctx, double te) {
+  const edge_ctx* e = ctx;
+  sleep_until(e->o, e->start, te);
+}
+
+static int edge_write(void* ctx, double te, const ht_actuators* a) {
+  const edge_ctx* e = ctx;
+  if (!ht_io_link_down(e->io)) e->io->ops->write_actuators(e->io->content, te, a);
+  return e->o->stop && *e->o->stop;
+}
+
+static int edge_stop(void* ctx, double te, const ht_actuators* a) {
+  (void)te;
+  (void)a;
+  const edge_ctx* e = ctx;
+  return e->o->stop && *e->o->stop;
+}
+
 /* The law's output changes due before t_until (exclusive), each applied at its
  * time; with write, each written then (wall mode sleeps to it first). */
 static int law_events(loop* L, double t_until, ht_io* io, const ht_bench_options* o,
                       const struct timespec* start, int write) {
-  const ht_controller* c = L->law;
-  if (!c->ops->next_event || !c->ops->event) return 0;
-  int n = 0;
-  for (;;) {
-    const double te = c->ops->next_event(c->content, L->x, t_until);
-    if (!(te < t_until)) break;
-    if (write && !o->lockstep) sleep_until(o, start, te);
-    c->ops->event(c->content, L->x, te, &L->act);
-    ht_actuators_clamp(&L->act, L->u_full_V);
-    ++n;
-    if (write && !o->lockstep && !ht_io_link_down(io)) io->ops->write_actuators(io->content, te, &L->act);
-    if (o->stop && *o->stop) break;
-  }
-  return n;
+  edge_ctx e = {io, o, start};
+  const int wall = write && !o->lockstep;
+  const ht_controller_edge_hooks hooks = {wall ? edge_sleep : NULL, wall ? edge_write : edge_stop, &e};
+  return ht_controller_due_events(L->law, L->x, t_until, L->u_full_V, &L->act, &hooks);
 }
 
 int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_bench_result* r,
@@ -414,8 +428,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     const double T_ref = ht_pid_reference(&p, t);
     int law_rc = 0;
     if (!faulted) {
-      law_rc = law->ops->step(law->content, L.x, t, &s, &L.act);
-      ht_actuators_clamp(&L.act, L.u_full_V);
+      law_rc = ht_controller_sample(law, L.x, t, &s, L.u_full_V, &L.act);
       r->events += law_events(&L, t + 1e-12 * (t > 1 ? t : 1), io, opt, &start, 0);
     }
     if (law_rc < 0 && !faulted) {

@@ -305,11 +305,8 @@ static void ioWrite(const Model& m, State& s, double t, const ht_io* io, const h
 
 static constexpr double kDue = 1e-12;  // an event within this (relative) of now is due now
 
-static bool eventDue(const Model& m, const ControllerMemory& mem, double t) {
-  const ht_controller& c = m.law;
-  if (!c.ops->next_event || !c.ops->event) return false;
-  return c.ops->next_event(c.content, mem.x.data(), t) <= t + kDue * std::max(1.0, t);
-}
+// The law's output changes are due now (at t) when they are due before this
+static double dueUntil(double t) { return t + kDue * std::max(1.0, t); }
 
 int controlSample(const Model& m, State& s, double t, const ht_io* io) {
   PlantInputs& in = updInputs(m, s);
@@ -328,10 +325,8 @@ int controlSample(const Model& m, State& s, double t, const ht_io* io) {
   ht_sensors sens;
   ioRead(m, s, t, io, &sens);
   ht_actuators act = mem.act;
-  const ht_controller& c = m.law;
-  const int rc = c.ops->step(c.content, mem.x.data(), t, &sens, &act);
-  ht_actuators_clamp(&act, m.ctrl.u_full_V);
-  while (eventDue(m, mem, t)) c.ops->event(c.content, mem.x.data(), t, &act);
+  const int rc = ht_controller_sample(&m.law, mem.x.data(), t, &sens, m.ctrl.u_full_V, &act);
+  ht_controller_due_events(&m.law, mem.x.data(), dueUntil(t), m.ctrl.u_full_V, &act, nullptr);
   ioWrite(m, s, t, io, &act);
   mem.act = act;
   mem.sens = sens;
@@ -342,10 +337,8 @@ int controlSample(const Model& m, State& s, double t, const ht_io* io) {
 void controlEvents(const Model& m, State& s, double t, const ht_io* io) {
   if (!m.has_controller) return;
   ControllerMemory& mem = updMemory(m, s);
-  if (!eventDue(m, mem, t)) return;
   ht_actuators act = mem.act;
-  while (eventDue(m, mem, t)) m.law.ops->event(m.law.content, mem.x.data(), t, &act);
-  ht_actuators_clamp(&act, m.ctrl.u_full_V);
+  if (ht_controller_due_events(&m.law, mem.x.data(), dueUntil(t), m.ctrl.u_full_V, &act, nullptr) == 0) return;
   ioWrite(m, s, t, io, &act);
   mem.act = act;
 }
