@@ -69,7 +69,7 @@ static int tm_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
   }
   return rc;
 }
-static const ht_controller_ops k_tm_ops = {"mpc-timed", tm_size, tm_reset, tm_step, NULL, NULL, NULL};
+static const ht_controller_ops k_tm_ops = {.name = "mpc-timed", .state_size = tm_size, .reset = tm_reset, .step = tm_step};
 
 static int cmp(const void* a, const void* b) {
   const double x = *(const double*)a, y = *(const double*)b;

@@ -326,7 +326,7 @@ static int el_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
   k->t = t;
   return k->lqi.ops->step(k->lqi.content, x, t, s, a);
 }
-static const ht_controller_ops k_el_ops = {"lqi-estimate", el_size, el_reset, el_step, NULL, NULL, NULL};
+static const ht_controller_ops k_el_ops = {.name = "lqi-estimate", .state_size = el_size, .reset = el_reset, .step = el_step};
 typedef struct est_track {
   est_law* law;
   double t_from, worst, worst_sensor;

@@ -266,7 +266,7 @@ static int p_step(const void* content, double* x, double t, const ht_sensors* s,
   x[0] += 1;
   return 0;
 }
-static const ht_controller_ops k_p_ops = {"p-fan", p_size, p_reset, p_step, NULL, NULL, NULL};
+static const ht_controller_ops k_p_ops = {.name = "p-fan", .state_size = p_size, .reset = p_reset, .step = p_step};
 
 typedef struct rows {
   FILE* f;
@@ -437,7 +437,7 @@ static int slow_step(const void* content, double* x, double t, const ht_sensors*
   a->u_fan_V = 5.0;
   return 0;
 }
-static const ht_controller_ops k_slow_ops = {"slow", p_size, p_reset, slow_step, NULL, NULL, NULL};
+static const ht_controller_ops k_slow_ops = {.name = "slow", .state_size = p_size, .reset = p_reset, .step = slow_step};
 
 static void test_persistent_overruns_are_a_fault(void** st) {
   (void)st;
@@ -479,7 +479,7 @@ static int failing_step(const void* content, double* x, double t, const ht_senso
   x[0] += 1;
   return t >= 1.0 - 1e-9 ? -7 : 0;
 }
-static const ht_controller_ops k_failing_ops = {"fails-at-1s", p_size, p_reset, failing_step, NULL, NULL, NULL};
+static const ht_controller_ops k_failing_ops = {.name = "fails-at-1s", .state_size = p_size, .reset = p_reset, .step = failing_step};
 
 static void test_failing_law_stops_the_run(void** st) {
   (void)st;

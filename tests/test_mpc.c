@@ -64,7 +64,7 @@ static int ck_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
   }
   return 0;
 }
-static const ht_controller_ops k_ck_ops = {"mpc-check", ck_size, ck_reset, ck_step, NULL, NULL, NULL};
+static const ht_controller_ops k_ck_ops = {.name = "mpc-check", .state_size = ck_size, .reset = ck_reset, .step = ck_step};
 
 /* overlay: a parameter set loaded over the scenario, or NULL */
 static void bounds_and_kkt_run(const char* file, double t_end, int schedule, const char* overlay, int warm_up) {

@@ -49,8 +49,8 @@ static int onoff_step(const void* content, double* x, double t, const ht_sensors
   return 0;
 }
 
-static const ht_controller_ops k_onoff_ops = {"on-off fan", onoff_size, onoff_reset, onoff_step,
-                                              NULL, NULL, NULL};
+static const ht_controller_ops k_onoff_ops = {
+    .name = "on-off fan", .state_size = onoff_size, .reset = onoff_reset, .step = onoff_step};
 
 typedef struct check {
   double T_lo, T_hi, t_reach;

@@ -124,6 +124,11 @@ typedef struct ht_controller_ops {
   void (*event)(const void* content, double* x, double t_s, ht_actuators* a);
   /* Releases the content (NULL: nothing to release). */
   void (*free)(void* content);
+  /* The temperature the law holds T_engine to at t_s, K (T_ref: the runners'
+   * error metrics e_ss/e_max/t_reach, the results' T_ref_K and e_K, the bench
+   * log's T_ref_K).  May be NULL, or return NaN: a law without a reference
+   * (T_ref_K and e_K are then NaN, and so are e_ss and e_max; t_reach is -1). */
+  double (*reference)(const void* content, const double* x, double t_s);
 } ht_controller_ops;
 
 typedef struct ht_controller {
@@ -171,6 +176,9 @@ void ht_actuators_clamp(ht_actuators* a, double u_full_V);
  * commands held in their ranges (ht_actuators_clamp with u_full_V).  The
  * output changes due now are not applied: ht_controller_due_events.  Returns
  * step's code (<0: the law failed; *a is clamped anyway). */
+/* c's reference at t_s (ht_controller_ops.reference), NaN if it has none. */
+double ht_controller_reference(const ht_controller* c, const double* x, double t_s);
+
 int ht_controller_sample(const ht_controller* c, double* x, double t_s, const ht_sensors* s,
                          double u_full_V, ht_actuators* a);
 

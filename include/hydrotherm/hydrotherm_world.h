@@ -329,10 +329,13 @@ typedef struct ht_stats {
 } ht_stats;
 int ht_world_get_stats(const ht_world* w, ht_stats* s);
 
-/* Run metrics of Table 4.3. */
+/* Run metrics of Table 4.3.  T_ref is the control law's reference
+ * (ht_controller_ops.reference; the built-in law's: the scenario's T_ref(t)); a
+ * law without one gives ess_K and emax_K NaN and t_reach_s -1. */
 typedef struct ht_metrics {
   double ess_K;             /* max |T_e - T_ref| over the samples of the last
-                               quarter (NaN: the last quarter has none)        */
+                               quarter (NaN: the last quarter has none, or the
+                               law has no reference)                           */
   double emax_K;            /* max |T_e - T_ref| after T_e first reaches T_ref */
   double pavg_W;            /* (1/T) integral of P_L,f Q_L,f + P_L,p Q_L,p dt  */
   double t_reach_s;         /* when T_e first reached T_ref (-1: never)        */

@@ -56,6 +56,10 @@ void ht_actuators_clamp(ht_actuators* a, double u_full_V) {
 
 /* ---- running a law --------------------------------------------------------- */
 
+double ht_controller_reference(const ht_controller* c, const double* x, double t) {
+  return c && c->ops && c->ops->reference ? c->ops->reference(c->content, x, t) : NAN;
+}
+
 int ht_controller_sample(const ht_controller* c, double* x, double t, const ht_sensors* s,
                          double u_full_V, ht_actuators* a) {
   const int rc = c->ops->step(c->content, x, t, s, a);
@@ -193,17 +197,30 @@ static void builtin_event(const void* content, double* x, double t, ht_actuators
 
 static void builtin_free(void* content) { free(content); }
 
+/* the scenario's T_ref(t), whatever the mode (the metrics of an open-loop run
+ * measure against it too) */
+static double builtin_reference(const void* content, const double* x, double t) {
+  const builtin* b = content;
+  (void)x;
+  return ht_pid_reference(&b->p, t);
+}
+
 static const ht_controller_ops k_builtin_ops[] = {
-    {"pid", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
-     builtin_free},
-    {"pid-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
-     builtin_free},
-    {"open-loop", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
-    {"open-loop-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
-    {"external", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
+    {.name = "pid", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "pid-pwm", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "open-loop", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "open-loop-pwm", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "external", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
 };
 
 int ht_controller_drive(const ht_controller* c, double* x, double t, ht_actuators* a) {

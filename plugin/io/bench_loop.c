@@ -425,7 +425,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       snprintf(r->fault, sizeof r->fault, "%s", why);
       log_fault(opt, &lg, t, why, &opt->safe);
     }
-    const double T_ref = ht_pid_reference(&p, t);
+    const double T_ref = ht_controller_reference(law, L.x, t); /* NaN: the law has none */
     int law_rc = 0;
     if (!faulted) {
       law_rc = ht_controller_sample(law, L.x, t, &s, L.u_full_V, &L.act);

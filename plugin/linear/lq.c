@@ -239,6 +239,11 @@ void ht_lq_law_event(const void* content, double* x, double t, ht_actuators* a) 
   if (m->inner.ops->event) m->inner.ops->event(m->inner.content, x + m->nx + 1 + HT_LQ_NU, t, a);
 }
 
+double ht_lq_law_reference(const void* content, const double* x, double t) {
+  (void)x;
+  return ht_lq_reference(content, t);
+}
+
 /* ---- the model ---- */
 double ht_lq_reference(const ht_lq_model* m, double t) {
   return m->T_off + m->T_amp * sin(2.0 * 3.14159265358979323846 * t / m->T_per);

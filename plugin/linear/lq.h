@@ -150,6 +150,9 @@ int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e,
  * content begins with its ht_lq_model. */
 double ht_lq_law_next_event(const void* content, const double* x, double t);
 void ht_lq_law_event(const void* content, double* x, double t, ht_actuators* a);
+/* The laws' reference op: ht_lq_reference, the T_ref(t) their error integral
+ * tracks (the scenario's, the built-in law's to the bit). */
+double ht_lq_law_reference(const void* content, const double* x, double t);
 
 /* Reference temperature at t. */
 double ht_lq_reference(const ht_lq_model* m, double t);

@@ -136,7 +136,10 @@ static void lqi_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_lqi_ops = {"lqi", lqi_state_size, lqi_reset, lqi_step, ht_lq_law_next_event, ht_lq_law_event, lqi_free};
+static const ht_controller_ops k_lqi_ops = {.name = "lqi", .state_size = lqi_state_size, .reset = lqi_reset,
+                                            .step = lqi_step, .next_event = ht_lq_law_next_event,
+                                            .event = ht_lq_law_event, .free = lqi_free,
+                                            .reference = ht_lq_law_reference};
 
 /* The refusals both model-based laws share: closed loop only. */
 int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t errlen) {

@@ -265,7 +265,10 @@ static void mpc_free(void* content) {
   free(q);
 }
 
-static const ht_controller_ops k_mpc_ops = {"mpc", mpc_state_size, mpc_reset, mpc_step, ht_lq_law_next_event, ht_lq_law_event, mpc_free};
+static const ht_controller_ops k_mpc_ops = {.name = "mpc", .state_size = mpc_state_size, .reset = mpc_reset,
+                                            .step = mpc_step, .next_event = ht_lq_law_next_event,
+                                            .event = ht_lq_law_event, .free = mpc_free,
+                                            .reference = ht_lq_law_reference};
 
 static double key_or(const ht_config* c, const char* k, double def) {
   double v;

@@ -1228,8 +1228,11 @@ static void updateMetrics(ht_world* w) {
     if (u[r.bodies.u_motor] < -kReversedRadS) w->d.reversed = 1;
   if (!m.has_controller || m.engine_node < 0) return;
   const Vector& z = m.plant->guts().plantZ(currentState(w));
-  const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->d.t);
   const double t = w->d.t;
+  // the law's reference (NaN: the law has none, and e_ss/e_max are NaN)
+  const double T_ref = ht_controller_reference(&m.law, getMemory(m, currentState(w)).x.data(), t);
+  const double e = z[m.nodes[m.engine_node].z_T] - T_ref;
+  if (std::isnan(T_ref)) w->d.emax = NAN;
   if (!w->d.metrics_started) {
     w->d.metrics_started = true;
     w->d.e0 = e;
@@ -1516,7 +1519,8 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
     const long kept = std::min<long>(w->d.err_n, long(w->d.err_ring.size()));
     for (long k = w->d.err_n; k-- > w->d.err_n - kept;) {
       if (double(k) * h < 0.75 * w->d.t - 1e-9 * h) break;
-      ess = std::max(ess, double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]));
+      const double ek = double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]);
+      ess = std::isnan(ek) ? ek : std::max(ess, ek);  // a law without a reference: NaN
       ++in_window;
     }
     // no sample in the last quarter (a run shorter than a few periods): no e_ss
