@@ -159,11 +159,96 @@ static void test_bench_log_reference(void** st) {
   ht_config_free(&c);
 }
 
+/* A law with its own period, 0.05 s: it counts its samples (in the content)
+ * and holds the heaters at 5 kW */
+typedef struct slow_law {
+  long* samples;
+} slow_law;
+static int slow_size(const void* c) {
+  (void)c;
+  return 0;
+}
+static int slow_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  (void)x;
+  (void)t;
+  (void)s;
+  ++*((const slow_law*)content)->samples;
+  a->Q_heater_W = 5000.0;
+  return 0;
+}
+static double slow_period(const void* content) {
+  (void)content;
+  return 0.05;
+}
+static const ht_controller_ops k_slow_ops = {
+    .name = "20 Hz", .state_size = slow_size, .step = slow_step, .period_s = slow_period};
+
+/* with no ht_controller_add: a world of one heated node (and an idle rotor)
+ * runs the law at 20 Hz */
+static void test_law_with_its_own_period(void** st) {
+  (void)st;
+  long n = 0;
+  slow_law law = {&n};
+  const ht_controller ctl = {&law, &k_slow_ops};
+  ht_world* w = ht_world_create();
+  const ht_rotor_params rp = {.J_kgm2 = 0.1, .B_Nms_rad = 0.01};
+  assert_non_null(ht_rotor_add(w, "idle", &rp));
+  ht_node* ne = ht_node_add(w, "engine", 1e5, 300.0);
+  assert_non_null(ne);
+  assert_int_equal(ht_heat_input_add(w, ne, 0.0), HT_OK);
+  assert_int_equal(ht_world_bind_node(w, HT_ROLE_ENGINE, ne), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &ctl), HT_OK);
+  if (ht_world_init(w, NULL) != HT_OK) fail_msg("%s", ht_world_errmsg(w));
+  assert_int_equal(ht_world_run(w, 10.0, NULL, NULL), HT_OK);
+  assert_int_equal(n, 201); /* t = 0, 0.05, ..., 10 */
+  ht_stats stats;
+  assert_int_equal(ht_world_get_stats(w, &stats), HT_OK);
+  assert_int_equal(stats.events, 201);
+  /* the law's 5 kW heated the node: 50 kJ into 100 kJ/K */
+  assert_true(fabs(sig(w, "T_engine_K") - 300.5) < 1e-6);
+  ht_world_free(&w);
+
+  /* a law without a period still needs the controller added first */
+  const ht_controller none = {&law, &k_noref_ops};
+  w = ht_world_create();
+  assert_int_equal(ht_world_set_controller(w, &none), HT_ESTATE);
+  ht_world_free(&w);
+
+  /* on a bench too it runs at its own period, not the scenario's 0.01 s */
+  ht_config* c = ht_config_create();
+  double a = 0, b = 0;
+  n = 0;
+  assert_int_equal(bench_tref(c, &ctl, &a, &b), 2); /* 0.1 s at 20 Hz */
+  assert_int_equal(n, 2);
+  /* and in a world built with the scenario's controller */
+  set(c, "duration_s", 2.0);
+  w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &ctl), HT_OK);
+  n = 0;
+  assert_int_equal(ht_world_init(w, NULL), HT_OK); /* the sample at t = 0 */
+  assert_int_equal(ht_world_run(w, 2.0, NULL, NULL), HT_OK);
+  assert_int_equal(n, 41);
+  ht_world_free(&w);
+  /* a law without a period handed in after it runs at the scenario's again */
+  w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &ctl), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &none), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  assert_int_equal(ht_world_run(w, 1.0, NULL, NULL), HT_OK);
+  assert_int_equal(ht_world_get_stats(w, &stats), HT_OK);
+  assert_int_equal(stats.events, 101);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_builtin_reference),
       cmocka_unit_test(test_law_without_reference),
       cmocka_unit_test(test_bench_log_reference),
+      cmocka_unit_test(test_law_with_its_own_period),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

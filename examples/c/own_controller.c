@@ -5,7 +5,10 @@
  * band around 322 K (an on/off thermostat, as a contrast to the thesis's PID);
  * the pump's valve held at 6 V; the heaters asked for 12 kW.  Its state is one
  * double (the fan on or off), which hydrotherm keeps in the Simbody State in a
- * simulation and in the bench loop's array on a bench.
+ * simulation and in the bench loop's array on a bench.  It samples at its own
+ * period (0.1 s: a thermostat needs no 100 Hz), which both runners take from
+ * its ops table, and holds the engine to its set point: that is its reference
+ * (T_ref_K, and the metrics' e_ss and e_max).
  *
  *   own_controller [SECONDS]                simulates the thesis bench (Test 1's
  *                                           plant) for SECONDS (default 1500)
@@ -24,7 +27,7 @@
 #include <string.h>
 
 typedef struct onoff {
-  double T_set_K, band_K, u_on_V, u_pump_V, Q_W;
+  double T_set_K, band_K, u_on_V, u_pump_V, Q_W, period_s;
 } onoff;
 
 static int onoff_size(const void* c) {
@@ -49,8 +52,21 @@ static int onoff_step(const void* content, double* x, double t, const ht_sensors
   return 0;
 }
 
-static const ht_controller_ops k_onoff_ops = {
-    .name = "on-off fan", .state_size = onoff_size, .reset = onoff_reset, .step = onoff_step};
+static double onoff_reference(const void* content, const double* x, double t) {
+  (void)x;
+  (void)t;
+  return ((const onoff*)content)->T_set_K;
+}
+
+static double onoff_period(const void* content) { return ((const onoff*)content)->period_s; }
+
+/* no PWM edges between samples (next_event, event), nothing to free */
+static const ht_controller_ops k_onoff_ops = {.name = "on-off fan",
+                                              .state_size = onoff_size,
+                                              .reset = onoff_reset,
+                                              .step = onoff_step,
+                                              .reference = onoff_reference,
+                                              .period_s = onoff_period};
 
 typedef struct check {
   double T_lo, T_hi, t_reach;
@@ -74,7 +90,7 @@ static int watch(ht_world* w, void* user) {
 
 int main(int argc, char** argv) {
   const double T_end = argc > 1 ? atof(argv[1]) : 1500.0;
-  onoff law = {322.0, 1.0, 8.0, 6.0, 12000.0};
+  onoff law = {.T_set_K = 322.0, .band_K = 1.0, .u_on_V = 8.0, .u_pump_V = 6.0, .Q_W = 12000.0, .period_s = 0.1};
   const ht_controller ctl = {&law, &k_onoff_ops};
   char err[512];
   ht_config* c = ht_config_create();
@@ -115,9 +131,14 @@ int main(int argc, char** argv) {
   }
   ht_metrics m;
   ht_world_get_metrics(w, &m);
-  printf("on-off fan, simulated %.0f s: reached 322 K at %.1f s, then %.3f..%.3f K, P_avg %.1f W\n", T_end,
-         k.t_reach, k.T_lo, k.T_hi, m.pavg_W);
-  const int ok = k.t_reach > 0 && !k.bad_command && k.T_lo > 322.0 - 0.5 - 1.0 && k.T_hi < 322.0 + 0.5 + 1.0;
+  ht_stats st;
+  ht_world_get_stats(w, &st);
+  printf("on-off fan, simulated %.0f s (%ld samples): reached 322 K at %.1f s, then %.3f..%.3f K, e_ss %.3f K, P_avg %.1f W\n",
+         T_end, st.events, k.t_reach, k.T_lo, k.T_hi, m.ess_K, m.pavg_W);
+  /* every 0.1 s, t = 0 included */
+  const long samples = (long)floor(T_end / law.period_s + 1e-9) + 1;
+  const int ok = k.t_reach > 0 && !k.bad_command && k.T_lo > 322.0 - 0.5 - 1.0 && k.T_hi < 322.0 + 0.5 + 1.0 &&
+                 st.events == samples && m.ess_K < 0.5 + 1.0;
   printf("%s\n", ok ? "PASS" : "FAIL");
   ht_world_free(&w);
   ht_config_free(&c);

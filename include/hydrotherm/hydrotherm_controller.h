@@ -129,6 +129,11 @@ typedef struct ht_controller_ops {
    * log's T_ref_K).  May be NULL, or return NaN: a law without a reference
    * (T_ref_K and e_K are then NaN, and so are e_ss and e_max; t_reach is -1). */
   double (*reference)(const void* content, const double* x, double t_s);
+  /* The law's sample period, s.  May be NULL, or return 0: the period of the
+   * controller parameters (ht_controller_params.period_s, the scenario's
+   * period_s).  A law that gives one runs at it in a world and on a bench, and
+   * ht_world_set_controller takes it without a prior ht_controller_add. */
+  double (*period_s)(const void* content);
 } ht_controller_ops;
 
 typedef struct ht_controller {
@@ -178,6 +183,9 @@ void ht_actuators_clamp(ht_actuators* a, double u_full_V);
  * step's code (<0: the law failed; *a is clamped anyway). */
 /* c's reference at t_s (ht_controller_ops.reference), NaN if it has none. */
 double ht_controller_reference(const ht_controller* c, const double* x, double t_s);
+
+/* c's own sample period (ht_controller_ops.period_s), 0 if it gives none. */
+double ht_controller_period(const ht_controller* c);
 
 int ht_controller_sample(const ht_controller* c, double* x, double t_s, const ht_sensors* s,
                          double u_full_V, ht_actuators* a);

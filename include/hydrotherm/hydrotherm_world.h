@@ -223,7 +223,11 @@ typedef struct ht_io {
 int ht_controller_add(ht_world* w, const ht_controller_params* p, const ht_io* io);
 
 /* Runs `c` (borrowed: it must outlive the world) as the world's control law
- * in place of the built-in one.  Before ht_world_init, after ht_controller_add. */
+ * in place of the built-in one.  Before ht_world_init.  A law that gives its
+ * own period (ht_controller_ops.period_s > 0) runs at it; it needs no
+ * ht_controller_add (the world then adds a controller of default parameters
+ * reading the simulated plant; a later ht_controller_add fails).  A law that
+ * gives none runs at the period of the controller added before. */
 int ht_world_set_controller(ht_world* w, const ht_controller* c);
 
 /* Schedules a step of an input at time t_s: "Q_in_W" (heater power the

@@ -60,6 +60,10 @@ double ht_controller_reference(const ht_controller* c, const double* x, double t
   return c && c->ops && c->ops->reference ? c->ops->reference(c->content, x, t) : NAN;
 }
 
+double ht_controller_period(const ht_controller* c) {
+  return c && c->ops && c->ops->period_s ? c->ops->period_s(c->content) : 0.0;
+}
+
 int ht_controller_sample(const ht_controller* c, double* x, double t, const ht_sensors* s,
                          double u_full_V, ht_actuators* a) {
   const int rc = c->ops->step(c->content, x, t, s, a);

@@ -268,7 +268,8 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     snprintf(err, n, "bench: the controller needs state_size and step");
     return HT_EINVAL;
   }
-  const double h = p.period_s;
+  /* the law's own period, or the scenario's */
+  const double h = ht_controller_period(law) > 0 ? ht_controller_period(law) : p.period_s;
   const double duration = opt->duration_s > 0 ? opt->duration_s : c->v[K_DURATION];
   const long N = (long)floor(duration / h + 1e-9);
   const double give_up = opt->give_up_s > 0 ? opt->give_up_s : 5.0;

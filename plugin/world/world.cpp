@@ -511,6 +511,7 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
       return fail(w, rc, "controller: the parameters make no control law (period_s, T_ref_period_s and, for poppet valves, pwm_freq_Hz must be > 0)");
     ht_controller_free(&law);
     w->m->ctrl = *p;
+    w->m->params_period_s = p->period_s;
     if (!(w->m->ctrl.u_full_V > 0)) w->m->ctrl.u_full_V = 10.0;
     w->m->has_controller = true;
     w->m->law_owned = true;
@@ -525,11 +526,28 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
 extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (int rc = checkLink(w, "controller")) return rc;
-    if (!w->m->has_controller) return fail(w, HT_ESTATE, "ht_world_set_controller: add the controller (ht_controller_add) first");
     if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
       return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
     if (!c->ops->next_event != !c->ops->event)
       return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
+    const double h = ht_controller_period(c);
+    if (!(h >= 0 && std::isfinite(h)))
+      return fail(w, HT_EINVAL, "ht_world_set_controller: the law's period_s = %g: expected > 0 (or 0: the controller's)", h);
+    if (!w->m->has_controller) {
+      if (!(h > 0))
+        return fail(w, HT_ESTATE, "ht_world_set_controller: the law gives no period: add the controller (ht_controller_add) first");
+      // a controller of default parameters on the simulated plant: the law's
+      // period, servo valves, 10 V commands (the built-in law never runs)
+      ht_controller_params p{};
+      p.mode = HT_CONTROL_PID;
+      p.valve = HT_VALVE_SERVO;
+      p.period_s = h;
+      p.T_ref_period_s = 1.0;
+      p.u_max_V = 10.0;
+      p.u_full_V = 10.0;
+      if (int rc = ht_controller_add(w, &p, nullptr)) return rc;
+    }
+    w->m->ctrl.period_s = h > 0 ? h : w->m->params_period_s;
     w->m->law = *c;
     w->m->law_owned = false;
     w->m->law_required.clear();

@@ -132,7 +132,8 @@ struct Model {
   std::vector<AirDef> air;
   std::vector<HeatDef> heat_in, heat_out;
   bool has_controller = false;
-  ht_controller_params ctrl{};
+  ht_controller_params ctrl{};             // period_s: the law's own if it gives one
+  double params_period_s = 0;              // the period ht_controller_add was given
   ht_controller law{};                     // the control law (run by controlSample)
   bool law_owned = false;                  // the built-in law (freed with the model)
   ht_schedule sched[HT_NINPUTS]{};
