@@ -43,7 +43,6 @@
 
 #include "ht_base.h"
 #include "rig.h"
-#include "pid.h"
 
 #define HIST_N 200000 /* 1 us bins of wake-up lateness; the last bin holds all above */
 
