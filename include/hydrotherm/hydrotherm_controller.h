@@ -124,6 +124,16 @@ typedef struct ht_controller_ops {
   void (*event)(const void* content, double* x, double t_s, ht_actuators* a);
   /* Releases the content (NULL: nothing to release). */
   void (*free)(void* content);
+  /* The temperature the law holds T_engine to at t_s, K (T_ref: the runners'
+   * error metrics e_ss/e_max/t_reach, the results' T_ref_K and e_K, the bench
+   * log's T_ref_K).  May be NULL, or return NaN: a law without a reference
+   * (T_ref_K and e_K are then NaN, and so are e_ss and e_max; t_reach is -1). */
+  double (*reference)(const void* content, const double* x, double t_s);
+  /* The law's sample period, s.  May be NULL, or return 0: the period of the
+   * controller parameters (ht_controller_params.period_s, the scenario's
+   * period_s).  A law that gives one runs at it in a world and on a bench, and
+   * ht_world_set_controller takes it without a prior ht_controller_add. */
+  double (*period_s)(const void* content);
 } ht_controller_ops;
 
 typedef struct ht_controller {
@@ -162,6 +172,40 @@ void ht_controller_free(ht_controller* c);
 /* Holds commands in their ranges: valve commands in 0..u_full_V (NaN -> 0),
  * duties in 0..1, heater power >= 0, poppet outputs 0 or 1. */
 void ht_actuators_clamp(ht_actuators* a, double u_full_V);
+
+/*------------------------------------------------------------------------------
+ * Running a law: the one sequence every runner (the simulation's controller
+ * sample and event stops, the bench loop) follows.
+ *----------------------------------------------------------------------------*/
+/* One sample of c at t_s: step (x, s, *a as ht_controller_ops.step), then the
+ * commands held in their ranges (ht_actuators_clamp with u_full_V).  The
+ * output changes due now are not applied: ht_controller_due_events.  Returns
+ * step's code (<0: the law failed; *a is clamped anyway). */
+/* c's reference at t_s (ht_controller_ops.reference), NaN if it has none. */
+double ht_controller_reference(const ht_controller* c, const double* x, double t_s);
+
+/* c's own sample period (ht_controller_ops.period_s), 0 if it gives none. */
+double ht_controller_period(const ht_controller* c);
+
+int ht_controller_sample(const ht_controller* c, double* x, double t_s, const ht_sensors* s,
+                         double u_full_V, ht_actuators* a);
+
+/* What a runner does around each output change between samples (either
+ * may be NULL): before(ctx, te) just before the change due at te is applied
+ * (a wall-clock loop sleeps to te); after(ctx, te, a) with the new commands
+ * (a loop writes them); after returning nonzero ends the drain. */
+typedef struct ht_controller_edge_hooks {
+  void (*before)(void* ctx, double t_s);
+  int (*after)(void* ctx, double t_s, const ht_actuators* a);
+  void* ctx;
+} ht_controller_edge_hooks;
+
+/* Applies c's output changes due before t_until_s (next_event < t_until_s),
+ * in order, each at its own time te (event(x, te, a)) and clamped with
+ * u_full_V.  hooks may be NULL.  Returns the number of changes applied (0 for
+ * a law without next_event/event). */
+int ht_controller_due_events(const ht_controller* c, double* x, double t_until_s, double u_full_V,
+                             ht_actuators* a, const ht_controller_edge_hooks* hooks);
 
 #ifdef __cplusplus
 }

@@ -54,6 +54,39 @@ void ht_actuators_clamp(ht_actuators* a, double u_full_V) {
   for (int i = 0; i < 4; ++i) a->poppet[i] = a->poppet[i] != 0;
 }
 
+/* ---- running a law --------------------------------------------------------- */
+
+double ht_controller_reference(const ht_controller* c, const double* x, double t) {
+  return c && c->ops && c->ops->reference ? c->ops->reference(c->content, x, t) : NAN;
+}
+
+double ht_controller_period(const ht_controller* c) {
+  return c && c->ops && c->ops->period_s ? c->ops->period_s(c->content) : 0.0;
+}
+
+int ht_controller_sample(const ht_controller* c, double* x, double t, const ht_sensors* s,
+                         double u_full_V, ht_actuators* a) {
+  const int rc = c->ops->step(c->content, x, t, s, a);
+  ht_actuators_clamp(a, u_full_V);
+  return rc;
+}
+
+int ht_controller_due_events(const ht_controller* c, double* x, double t_until, double u_full_V,
+                             ht_actuators* a, const ht_controller_edge_hooks* hooks) {
+  if (!c->ops->next_event || !c->ops->event) return 0;
+  int n = 0;
+  for (;;) {
+    const double te = c->ops->next_event(c->content, x, t_until);
+    if (!(te < t_until)) break;
+    if (hooks && hooks->before) hooks->before(hooks->ctx, te);
+    c->ops->event(c->content, x, te, a);
+    ht_actuators_clamp(a, u_full_V);
+    ++n;
+    if (hooks && hooks->after && hooks->after(hooks->ctx, te, a)) break;
+  }
+  return n;
+}
+
 /* ---- the PWM drive ------------------------------------------------------- */
 
 /* Length of the fan's pulse for a duty: duty T, never shorter than the
@@ -168,17 +201,30 @@ static void builtin_event(const void* content, double* x, double t, ht_actuators
 
 static void builtin_free(void* content) { free(content); }
 
+/* the scenario's T_ref(t), whatever the mode (the metrics of an open-loop run
+ * measure against it too) */
+static double builtin_reference(const void* content, const double* x, double t) {
+  const builtin* b = content;
+  (void)x;
+  return ht_pid_reference(&b->p, t);
+}
+
 static const ht_controller_ops k_builtin_ops[] = {
-    {"pid", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
-     builtin_free},
-    {"pid-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event, builtin_event,
-     builtin_free},
-    {"open-loop", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
-    {"open-loop-pwm", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
-    {"external", builtin_state_size, builtin_reset, builtin_step, builtin_next_event,
-     builtin_event, builtin_free},
+    {.name = "pid", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "pid-pwm", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "open-loop", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "open-loop-pwm", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
+    {.name = "external", .state_size = builtin_state_size, .reset = builtin_reset, .step = builtin_step,
+     .next_event = builtin_next_event, .event = builtin_event, .free = builtin_free,
+     .reference = builtin_reference},
 };
 
 int ht_controller_drive(const ht_controller* c, double* x, double t, ht_actuators* a) {

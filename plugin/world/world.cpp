@@ -511,6 +511,7 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
       return fail(w, rc, "controller: the parameters make no control law (period_s, T_ref_period_s and, for poppet valves, pwm_freq_Hz must be > 0)");
     ht_controller_free(&law);
     w->m->ctrl = *p;
+    w->m->params_period_s = p->period_s;
     if (!(w->m->ctrl.u_full_V > 0)) w->m->ctrl.u_full_V = 10.0;
     w->m->has_controller = true;
     w->m->law_owned = true;
@@ -525,11 +526,28 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
 extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (int rc = checkLink(w, "controller")) return rc;
-    if (!w->m->has_controller) return fail(w, HT_ESTATE, "ht_world_set_controller: add the controller (ht_controller_add) first");
     if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
       return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
     if (!c->ops->next_event != !c->ops->event)
       return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
+    const double h = ht_controller_period(c);
+    if (!(h >= 0 && std::isfinite(h)))
+      return fail(w, HT_EINVAL, "ht_world_set_controller: the law's period_s = %g: expected > 0 (or 0: the controller's)", h);
+    if (!w->m->has_controller) {
+      if (!(h > 0))
+        return fail(w, HT_ESTATE, "ht_world_set_controller: the law gives no period: add the controller (ht_controller_add) first");
+      // a controller of default parameters on the simulated plant: the law's
+      // period, servo valves, 10 V commands (the built-in law never runs)
+      ht_controller_params p{};
+      p.mode = HT_CONTROL_PID;
+      p.valve = HT_VALVE_SERVO;
+      p.period_s = h;
+      p.T_ref_period_s = 1.0;
+      p.u_max_V = 10.0;
+      p.u_full_V = 10.0;
+      if (int rc = ht_controller_add(w, &p, nullptr)) return rc;
+    }
+    w->m->ctrl.period_s = h > 0 ? h : w->m->params_period_s;
     w->m->law = *c;
     w->m->law_owned = false;
     w->m->law_required.clear();
@@ -1228,8 +1246,11 @@ static void updateMetrics(ht_world* w) {
     if (u[r.bodies.u_motor] < -kReversedRadS) w->d.reversed = 1;
   if (!m.has_controller || m.engine_node < 0) return;
   const Vector& z = m.plant->guts().plantZ(currentState(w));
-  const double e = z[m.nodes[m.engine_node].z_T] - ht_pid_reference(&m.ctrl, w->d.t);
   const double t = w->d.t;
+  // the law's reference (NaN: the law has none, and e_ss/e_max are NaN)
+  const double T_ref = ht_controller_reference(&m.law, getMemory(m, currentState(w)).x.data(), t);
+  const double e = z[m.nodes[m.engine_node].z_T] - T_ref;
+  if (std::isnan(T_ref)) w->d.emax = NAN;
   if (!w->d.metrics_started) {
     w->d.metrics_started = true;
     w->d.e0 = e;
@@ -1516,7 +1537,8 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
     const long kept = std::min<long>(w->d.err_n, long(w->d.err_ring.size()));
     for (long k = w->d.err_n; k-- > w->d.err_n - kept;) {
       if (double(k) * h < 0.75 * w->d.t - 1e-9 * h) break;
-      ess = std::max(ess, double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]));
+      const double ek = double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]);
+      ess = std::isnan(ek) ? ek : std::max(ess, ek);  // a law without a reference: NaN
       ++in_window;
     }
     // no sample in the last quarter (a run shorter than a few periods): no e_ss
