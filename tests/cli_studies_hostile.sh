@@ -158,15 +158,25 @@ signal_case "sweep" HUP 1.5 "interrupted by SIGHUP" "$bin" sweep sc.yaml --vary 
 ls ./*.tmp.* >/dev/null 2>&1 && fail "temporary files left: $(ls ./*.tmp.*)"
 
 # --- a run of 1e7 s starts at once and stays small (the e_ss ring grows with
-# the time simulated, not the time asked for)
-"$bin" run --set duration_s=1e7 --every 1000000000 --out long.csv >long.out 2>long.err &
-pid=$!
-sleep 2
-hwm=$(awk '/VmHWM/ { print $2 }' "/proc/$pid/status" 2>/dev/null || echo 0)
-kill -TERM "$pid"
-wait_rc "$pid" 10
-[ "$rc" = 1 ] || fail "run of 1e7 s: expected exit 1 after SIGTERM, got '$rc': $(cat long.err)"
-[ "${hwm:-0}" -gt 0 ] && [ "$hwm" -lt 204800 ] || fail "run of 1e7 s: peak memory ${hwm} kB (expected < 200 MB)"
+# the time simulated, not the time asked for): after 2 s its peak memory is
+# within 50 MB of a run asked for 1e4 s on the same binary (an ASan build
+# takes more of both; the old ring of a 1e7 s run alone took 1 GB)
+peak_after_2s() { # DURATION CSV -> VmHWM in kB after 2 s, then SIGTERM
+  "$bin" run --set duration_s="$1" --every 1000000000 --out "$2" >/dev/null 2>"$2.err" &
+  local p=$!
+  sleep 2
+  awk '/VmHWM/ { print $2 }' "/proc/$p/status" 2>/dev/null || echo 0
+  kill -TERM "$p"
+  wait_rc "$p" 10
+  echo "$rc" >"$2.rc"
+}
+ref=$(peak_after_2s 1e4 short.csv)
+hwm=$(peak_after_2s 1e7 long.csv)
+rc=$(cat long.csv.rc)
+echo "peak memory after 2 s: ${hwm} kB asked 1e7 s, ${ref} kB asked 1e4 s"
+[ "$rc" = 1 ] || fail "run of 1e7 s: expected exit 1 after SIGTERM, got '$rc': $(cat long.csv.err)"
+[ "${hwm:-0}" -gt 0 ] && [ "${ref:-0}" -gt 0 ] && [ "$hwm" -lt $((ref + 51200)) ] ||
+  fail "run of 1e7 s: peak memory ${hwm} kB against ${ref} kB for 1e4 s (expected within 50 MB)"
 t_last=$(tail -1 long.csv | cut -d, -f1)
 awk -v t="$t_last" 'BEGIN { exit !(t > 10) }' || fail "run of 1e7 s: reached only t = $t_last s in 2 s"
 [ "$nfail" -eq 0 ] || { echo "$nfail checks failed" >&2; exit 1; }

@@ -209,7 +209,8 @@ static void test_law_with_its_own_period(void** st) {
   ht_world_free(&w);
 
   /* a law without a period still needs the controller added first */
-  const ht_controller none = {&law, &k_noref_ops};
+  static p_law plain = {322.0, 2.0, 5.0};
+  const ht_controller none = {&plain, &k_noref_ops};
   w = ht_world_create();
   assert_int_equal(ht_world_set_controller(w, &none), HT_ESTATE);
   ht_world_free(&w);
