@@ -160,6 +160,12 @@ int ht_path_has_ext(const char* path, const char* exts);
  * HT_EINVAL with "... : expected ..." in err. */
 int ht_name_check(const char* what, const char* name, char* err, size_t errlen);
 
+/* Replaces what ht_name_check refuses in a name derived from something else
+ * (a file name, say): every character outside the set becomes '_', a refused
+ * first character too (the length is left as it is; an empty name stays
+ * empty). */
+void ht_name_sanitize(char* name);
+
 /* Writes s as a double-quoted YAML scalar (escapes \ " and control bytes). */
 void ht_quote_yaml(FILE* f, const char* s);
 /* Writes s as a single-quoted gnuplot string ('' for a quote; control bytes

@@ -385,11 +385,13 @@ int ht_output_temp(const char* target, char* tmp, size_t n) {
   return ht_file_create_temp(tmp);
 }
 
-int ht_outfile_check(const char* path, const char* what, const char* exts, int allow_stream,
-                     char* err, size_t errlen) {
-  char target[4096], e[1024];
-  int stream = 0;
-  const int rc = ht_output_resolve(path, allow_stream, target, sizeof target, &stream, e, sizeof e);
+/* ht_outfile_check's rules, with the file that is replaced in target and
+ * whether it is a stream (for ht_outfile_open, which then resolves nothing
+ * again). */
+static int check_output(const char* path, const char* what, const char* exts, int allow_stream,
+                        char* target, size_t n, int* stream, char* err, size_t errlen) {
+  char e[1024];
+  const int rc = ht_output_resolve(path, allow_stream, target, n, stream, e, sizeof e);
   if (rc != HT_OK) {
     if (what)
       ht_format_error(err, errlen, "%s: %s", what, e);
@@ -398,7 +400,7 @@ int ht_outfile_check(const char* path, const char* what, const char* exts, int a
     return rc;
   }
   if (!what) what = "output file";
-  if (!stream && exts && !ht_path_has_ext(path, exts)) {
+  if (!*stream && exts && !ht_path_has_ext(path, exts)) {
     char list[256];
     size_t k = 0;
     list[0] = '\0';
@@ -416,18 +418,19 @@ int ht_outfile_check(const char* path, const char* what, const char* exts, int a
   return HT_OK;
 }
 
+int ht_outfile_check(const char* path, const char* what, const char* exts, int allow_stream,
+                     char* err, size_t errlen) {
+  char target[4096];
+  int stream = 0;
+  return check_output(path, what, exts, allow_stream, target, sizeof target, &stream, err, errlen);
+}
+
 int ht_outfile_open(ht_outfile* o, const char* path, const char* what, const char* exts,
                     int flags, char* err, size_t errlen) {
   memset(o, 0, sizeof *o);
-  const int allow_stream = (flags & HT_OUT_STREAM) != 0;
-  int rc = ht_outfile_check(path, what, exts, allow_stream, err, errlen);
+  const int rc = check_output(path, what, exts, (flags & HT_OUT_STREAM) != 0, o->path,
+                              sizeof o->path, &o->stream, err, errlen);
   if (rc != HT_OK) return rc;
-  char e[1024];
-  rc = ht_output_resolve(path, allow_stream, o->path, sizeof o->path, &o->stream, e, sizeof e);
-  if (rc != HT_OK) {
-    ht_format_error(err, errlen, "%s", e);
-    return rc;
-  }
   if (o->stream) {
     const int fd = open(o->path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
     o->f = fd >= 0 ? fdopen(fd, "w") : NULL;
@@ -558,6 +561,14 @@ int ht_name_check(const char* what, const char* name, char* err, size_t errlen) 
     return HT_EINVAL;
   }
   return HT_OK;
+}
+
+void ht_name_sanitize(char* name) {
+  if (!name) return;
+  const size_t n = strlen(name);
+  for (size_t i = 0; i < n; ++i)
+    if (!name_char_ok((unsigned char)name[i])) name[i] = '_';
+  if (name[0] == ' ' || name[0] == '.' || name[0] == '-') name[0] = '_';
 }
 
 void ht_quote_yaml(FILE* f, const char* s) {

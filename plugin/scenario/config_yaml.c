@@ -455,13 +455,8 @@ static void path_stem(const char* path, char* out, size_t outlen) {
   if (n >= outlen) n = outlen - 1;
   memcpy(out, b, n);
   out[n] = '\0';
-  /* the name reaches log headers and file names: what ht_name_check refuses
-   * becomes '_' */
-  for (size_t i = 0; i < n; ++i) {
-    char one[3] = {'a', out[i], '\0'}, e[8];
-    if (ht_name_check("", one, e, sizeof e) != HT_OK) out[i] = '_';
-  }
-  if (out[0] == ' ' || out[0] == '.' || out[0] == '-') out[0] = '_';
+  /* the name reaches log headers and file names */
+  ht_name_sanitize(out);
   if (out[0] == '\0') snprintf(out, outlen, "scenario");
 }
 
