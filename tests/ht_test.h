@@ -28,4 +28,29 @@ static inline double sig(const ht_world* w, const char* name) {
   return v;
 }
 
+/* A program's own law for the tests: a proportional fan command on the
+ * engine temperature with a fixed pump command, 12 kW asked of the heaters.
+ * Its one state double counts its samples. */
+typedef struct p_law {
+  double T_set_K, gain_V_K, u_pump_V;
+} p_law;
+
+static inline int p_size(const void* c) {
+  (void)c;
+  return 1;
+}
+static inline void p_reset(const void* c, double* x) {
+  (void)c;
+  x[0] = 0;
+}
+static inline int p_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
+  const p_law* p = content;
+  (void)t;
+  a->u_fan_V = p->gain_V_K * (s->T_engine_K - p->T_set_K);
+  a->u_pump_V = p->u_pump_V;
+  a->Q_heater_W = 12000.0;
+  x[0] += 1;
+  return 0;
+}
+
 #endif

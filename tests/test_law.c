@@ -14,28 +14,6 @@
 #include "ht_test.h"
 #include "hydrotherm/hydrotherm.h"
 
-/* a proportional fan command on T_engine - T_set; x[0] counts the samples */
-typedef struct p_law {
-  double T_set_K, gain_V_K, u_pump_V;
-} p_law;
-
-static int p_size(const void* c) {
-  (void)c;
-  return 1;
-}
-static void p_reset(const void* c, double* x) {
-  (void)c;
-  x[0] = 0;
-}
-static int p_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
-  const p_law* p = content;
-  (void)t;
-  a->u_fan_V = p->gain_V_K * (s->T_engine_K - p->T_set_K);
-  a->u_pump_V = p->u_pump_V;
-  a->Q_heater_W = 12000.0;
-  x[0] += 1;
-  return 0;
-}
 static double p_reference(const void* content, const double* x, double t) {
   (void)x;
   (void)t;

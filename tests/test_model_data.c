@@ -242,30 +242,6 @@ static void test_one_model_two_threads(void** st) {
   ht_config_free(&c);
 }
 
-/* A program's own law: a proportional fan command on the engine temperature
- * with a fixed pump command, 12 kW asked of the heaters.  Its one state double
- * counts its samples. */
-typedef struct p_law {
-  double T_set_K, gain_V_K, u_pump_V;
-} p_law;
-
-static int p_size(const void* c) {
-  (void)c;
-  return 1;
-}
-static void p_reset(const void* c, double* x) {
-  (void)c;
-  x[0] = 0;
-}
-static int p_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
-  const p_law* p = content;
-  (void)t;
-  a->u_fan_V = p->gain_V_K * (s->T_engine_K - p->T_set_K);
-  a->u_pump_V = p->u_pump_V;
-  a->Q_heater_W = 12000.0;
-  x[0] += 1;
-  return 0;
-}
 static const ht_controller_ops k_p_ops = {.name = "p-fan", .state_size = p_size, .reset = p_reset, .step = p_step};
 
 typedef struct rows {
