@@ -47,6 +47,8 @@ typedef struct cli_run_spec {
   const char* label;      /* prefix of the progress line (may be NULL)    */
   int compress;           /* MAT: zlib (--compress)                       */
   int force;              /* write results over the size limit (--force)  */
+  const ht_config* cfg;   /* the configuration already built from the above
+                             (make it once: cli_run_make_config), or NULL */
 } cli_run_spec;
 
 /* What it gave. */
@@ -69,6 +71,10 @@ typedef struct cli_run_result {
  * interrupted: the CSV keeps what was computed) or CLI_BADINPUT (nothing is
  * written).  Errors are printed. */
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
+
+/* Builds the configuration of a spec (scenario, overlay, --set in order);
+ * CLI_OK, or CLI_BADINPUT / CLI_FAILED (reported). */
+int cli_run_make_config(const cli_run_spec* spec, ht_config** out);
 
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);

@@ -273,8 +273,7 @@ int cli_check_sets(const char* const* sets, int nsets) {
   return rc;
 }
 
-/* Builds the configuration of a spec; CLI_OK or CLI_BADINPUT (reported). */
-static int make_config(const cli_run_spec* spec, ht_config** out) {
+int cli_run_make_config(const cli_run_spec* spec, ht_config** out) {
   ht_config* cfg = ht_config_create();
   if (!cfg) {
     cli_error("out of memory");
@@ -369,7 +368,15 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     return CLI_BADINPUT;
 
   ht_config* cfg = NULL;
-  int status = make_config(spec, &cfg);
+  int status = CLI_OK;
+  if (spec->cfg) {
+    if (!(cfg = ht_config_clone(spec->cfg))) {
+      cli_error("out of memory");
+      return CLI_FAILED;
+    }
+  } else {
+    status = cli_run_make_config(spec, &cfg);
+  }
   if (status != CLI_OK) return status;
   if (spec->yaml_path)
     snprintf(res->name, sizeof res->name, "%s", ht_config_name(cfg));
@@ -853,21 +860,24 @@ int cmd_run(int argc, char** argv) {
    * the files themselves are written after it.  The scenario is read first,
    * so that its files (the overlay, its params_file: includes) are noted as
    * inputs no output may replace. */
+  ht_config* cfg = NULL;
   {
-    ht_config* scratch = NULL;
-    const int rc = make_config(&spec, &scratch);
-    ht_config_free(&scratch);
+    const int rc = cli_run_make_config(&spec, &cfg);
     if (rc != CLI_OK) {
       free(sets);
       return rc;
     }
   }
+  spec.cfg = cfg; /* read once: the run takes this configuration */
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
+    ht_config_free(&cfg);
     free(sets);
     return CLI_BADINPUT;
   }
   cli_run_result r;
   status = cli_run_scenario(&spec, &r);
+  ht_config_free(&cfg);
+  spec.cfg = NULL;
   if (status == CLI_BADINPUT) {
     free(sets);
     return status;

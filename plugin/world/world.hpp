@@ -271,7 +271,7 @@ struct ht_world {
   std::unique_ptr<SimTK::Integrator> integ;
   ht_cv* cv = nullptr;
   SimTK::Vector tau, udot;       // scratch of the operator right-hand side (nu)
-  mutable bool restart = false;  // the integrator restarts at the next advance
+  bool restart = false;          // the integrator restarts at the next advance
   // CVODE's history cannot be copied through its API, so a copy rebuilds it:
   // it replays the run from the last anchor (a point where this world's CVODE
   // started afresh: t = 0, a restart on an input jump at least
