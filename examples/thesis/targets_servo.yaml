@@ -20,8 +20,9 @@
 # runs take the heaters' nominal 12 kW with Table 4.2's c_air and C_engine, and
 # their own day's ambient T_amb_fig49.
 # sigma: Table 4.3 prints e_ss to 0.01 K on one run: 0.1 K; e_max 0.5 K; P_avg 10 %;
-# "about 600 and 800 rpm": 50 rpm; Figures 4.7/4.8: the model matched within 1.6 %
-# (speeds) and 0.3-1 % (pressures): 2 %; Figure 4.9: within 1.6 K, so 0.8 K;
+# "about 600 and 800 rpm": 50 rpm; Figures 4.7/4.8: the M-file matched the bench
+# within 1.6 % / 1.0 % (speeds) and 0.3 % / 0.2 % (pressures): 2 %; Figure 4.9: the
+# M-file is within 1.6 K of the bench, so 0.8 K on the project's re-run of the M-file;
 # Figure 3.6's lags read to 0.01 s.
 #   hydrotherm calibrate examples/thesis/targets_servo.yaml --out bench.yaml --report r.json --jobs 2
 name: bench_servo
@@ -40,8 +41,10 @@ parameters:
   heater_efficiency: {lo: 0.5, hi: 1.0, initial: 0.88}
   # Figure 4.9's day: its cell air, which the M-file took as 78 degF (298.7 K),
   # fitted for that day's runs alone (only:), beside the fixed Table 4.3 cell
-  # below.  Held at 298.7 K it pulled the whole set: the 8 V step's cooling and
-  # Table 4.3's powers cannot both be met (README, "the Figure 4.9 day")
+  # below.  Held at 298.7 K it pulled the whole set (README, "What had pulled the
+  # fit").  Its targets are the M-file's re-run, so the fitted value absorbs the
+  # model's distance from the M-file as much as that day's weather (on the
+  # shipped set it lies below both 298.7 K and Table 4.3's 300-305 K)
   T_amb_fig49:      {key: T_amb_K, lo: 295, hi: 310, initial: 296, only: [fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49]}
 fixed:
   # eq. (2.36) as printed: the air takes eps m_a c_a (T_e - T_amb), with the
@@ -116,14 +119,15 @@ measurements:
   - {name: fan1, scenario: test01.yaml, metric: mean, signal: fan_rpm, window: [1500, 2000], target: 600, sigma: 50}
   - {name: pump1, scenario: test01.yaml, metric: mean, signal: pump_rpm, window: [1500, 2000], target: 800, sigma: 50}
   # Figures 4.7/4.8: the 8 V step's steady speeds and load pressures (the M-file's
-  # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / ~1 %), and the
+  # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / 0.2 %), and the
   # pump's 450 rpm at 2 V (Figure 4.9's caption)
   - {name: fan8V, scenario: step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
   - {name: pump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 600, target: 1289.7, sigma: 26}
   - {name: pfan8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_fan_Pa, t: 600, target: 2.8648e6, sigma: 5.7e4}
   - {name: ppump8V, scenario: step_8V.yaml, set: *f49, metric: value, signal: p_load_pump_Pa, t: 600, target: 1.2667e6, sigma: 2.5e4}
   - {name: pump2V, scenario: step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 250, target: 450, sigma: 20}
-  # Figure 4.9: within 1.6 K of the M-file's curve (engine and radiator, every 40 s)
+  # Figure 4.9: the project's re-run of the M-file (engine and radiator, every 40 s);
+  # the thesis puts the M-file within 1.6 K of the bench
   - {name: Te49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile_inlet.csv, signal: T_engine_K, stride: 2, sigma: 0.8}
   - {name: Tr49, scenario: step_8V.yaml, set: *f49, series: fig4_9_mfile_inlet.csv, signal: T_radiator_K, stride: 2, sigma: 0.8}
   # Figure 3.6: the speed lags at 1 Hz
