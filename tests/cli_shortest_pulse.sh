@@ -30,6 +30,8 @@ check() { # label pulse [params]
 
 check "test19.yaml on the defaults" "$(pulse_of "$src/examples/thesis/test19.yaml")"
 check "examples/thesis/bench.yaml" "$(pulse_of "$src/examples/thesis/bench.yaml")" "$src/examples/thesis/bench.yaml"
+check "examples/calibrate/bench_loop_gain.yaml" "$(pulse_of "$src/examples/calibrate/bench_loop_gain.yaml")" \
+  "$src/examples/calibrate/bench_loop_gain.yaml"
 # and the check can fail: the scenarios' pulse under the bench set is far off
 peak=$(HT_PULSE_AT=0.22 bash "$src/bench/min_pulse.sh" "$build" "$src/examples/thesis/bench.yaml")
 python3 -c "import sys; sys.exit(0 if $peak > 1.2 * 350 else 1)" ||
