@@ -67,7 +67,7 @@ static int build_schedules(const ht_config* c, yd_model* m) {
 static void valve_motor(const ht_config* c, double D, double V_t, hy_valve_params* v,
                         hy_motor_params* mo) {
   *v = (hy_valve_params){V(K_XMAX), 10.0, V(K_CD), V(K_W), V(K_RHO_OIL), V(K_OSCALE), V(K_DPLAM),
-                         V(K_TAU_VALVE)};
+                         V(K_TAU_VALVE), V(K_DEADBAND)};
   *mo = (hy_motor_params){D, V(K_RI), V_t, V(K_BETA), V(K_PMIN), V(K_RCAV)};
 }
 

@@ -9,6 +9,11 @@ double hy_valve_clamp_command(const hy_valve_params* v, double u_V) {
 }
 
 double hy_valve_spool_target(const hy_valve_params* v, double u_V) {
+  const double db = v->deadband_V;
+  if (db > 0.0) {
+    const double u = hy_valve_clamp_command(v, u_V) - db;
+    return u > 0.0 ? v->x_max_m * u / (v->u_max_V - db) : 0.0;
+  }
   return v->x_max_m * hy_valve_clamp_command(v, u_V) / v->u_max_V;
 }
 

@@ -26,6 +26,9 @@ typedef struct hy_valve_params {
                             reproduces the thesis M-file (see params.c)          */
   double dp_lam_Pa;      /* pressure scale of the laminar region near dp = 0     */
   double tau_s;          /* first-order spool lag; 0: spool follows at once      */
+  double deadband_V;     /* command below which the spool does not move; above
+                            it the stroke is x_max (u - deadband)/(u_max -
+                            deadband), so u_max still opens it fully (0: none) */
 } hy_valve_params;
 
 /* Motor line and gear motor, eqs. (2.33) and (2.8). */

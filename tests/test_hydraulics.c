@@ -56,6 +56,7 @@ static hy_valve_params valve_from(const ht_config* c) {
   v.orifice_scale = cfg(c, "orifice_scale");
   v.dp_lam_Pa = cfg(c, "dp_lam_Pa");
   v.tau_s = cfg(c, "tau_valve_s");
+  v.deadband_V = cfg(c, "valve_deadband_V");
   return v;
 }
 

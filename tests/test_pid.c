@@ -286,6 +286,68 @@ static void test_state_is_callers(void** st) {
   assert_true(a.integ == a2.integ && a.filt == a2.filt);
 }
 
+/* The PWM poppet drive's first pulse for an open-loop duty (10 V = 100 %):
+ * its on-time over the first period, from the drive's own edges. */
+static double first_pulse(double duty, double min_pulse_s, int min_floor, double duty_step) {
+  ht_controller_params p = base();
+  p.mode = HT_CONTROL_OPEN_LOOP;
+  p.valve = HT_VALVE_POPPET;
+  p.pwm_min_pulse_s = min_pulse_s;
+  p.pwm_min_floor = min_floor;
+  p.pwm_duty_step = duty_step;
+  p.duty_pump = 1.0;
+  p.u_full_V = 10.0;
+  const ht_step u[] = {{0.0, 10.0 * duty}};
+  const ht_controller_schedules sc = {.n_u_fan = 1, .u_fan = u};
+  ht_controller c;
+  assert_int_equal(ht_controller_create(&p, &sc, &c), HT_OK);
+  double x[16];
+  assert_true(c.ops->state_size(c.content) <= 16);
+  c.ops->reset(c.content, x);
+  ht_actuators a = {0};
+  ht_sensors s = {0};
+  double on = 0.0, t_on = NAN;
+  for (int k = 0; k < 100; ++k) { /* the first 1 s period, 0.01 s samples */
+    const double t = 0.01 * k;
+    assert_int_equal(ht_controller_sample(&c, x, t, &s, 10.0, &a), 0);
+    if (a.poppet[0] && isnan(t_on)) t_on = t;
+    if (!a.poppet[0] && !isnan(t_on)) on += t - t_on, t_on = NAN;
+    double te = c.ops->next_event(c.content, x, t + 0.01);
+    while (te < t + 0.01) {
+      c.ops->event(c.content, x, te, &a);
+      if (a.poppet[0] && isnan(t_on)) t_on = te;
+      if (!a.poppet[0] && !isnan(t_on)) on += te - t_on, t_on = NAN;
+      te = c.ops->next_event(c.content, x, t + 0.01);
+    }
+  }
+  if (!isnan(t_on)) on += 1.0 - t_on;
+  ht_controller_free(&c);
+  return on;
+}
+
+/* The shortest pulse: a duty whose pulse would be shorter gives none
+ * (pwm_min_floor 0, skipped) or the shortest pulse (pwm_min_floor 1); a
+ * longer one is its own length either way; a zero duty gives none. */
+static void test_pwm_min_pulse_floor(void** st) {
+  (void)st;
+  assert_true(fabs(first_pulse(0.3, 0.0, 0, 0.0) - 0.3) < 1e-9);
+  assert_true(first_pulse(0.02, 0.1, 0, 0.0) == 0.0);
+  assert_true(fabs(first_pulse(0.02, 0.1, 1, 0.0) - 0.1) < 1e-9);
+  assert_true(fabs(first_pulse(0.3, 0.1, 0, 0.0) - 0.3) < 1e-9);
+  assert_true(fabs(first_pulse(0.3, 0.1, 1, 0.0) - 0.3) < 1e-9);
+  assert_true(first_pulse(0.0, 0.1, 1, 0.0) == 0.0);
+}
+
+/* The duty resolution: the pulse is the duty rounded to the nearest step. */
+static void test_pwm_duty_step(void** st) {
+  (void)st;
+  assert_true(fabs(first_pulse(0.234, 0.0, 0, 0.0) - 0.234) < 1e-9);
+  assert_true(fabs(first_pulse(0.234, 0.0, 0, 0.05) - 0.25) < 1e-9);
+  assert_true(fabs(first_pulse(0.22, 0.0, 0, 0.05) - 0.2) < 1e-9);
+  assert_true(first_pulse(0.02, 0.0, 0, 0.05) == 0.0); /* rounds to no pulse */
+  assert_true(fabs(first_pulse(0.99, 0.0, 0, 0.05) - 1.0) < 1e-9);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_proportional),
@@ -298,6 +360,8 @@ int main(void) {
       cmocka_unit_test(test_error_scale),
       cmocka_unit_test(test_reference_sine),
       cmocka_unit_test(test_state_is_callers),
+      cmocka_unit_test(test_pwm_min_pulse_floor),
+      cmocka_unit_test(test_pwm_duty_step),
   };
   return cmocka_run_group_tests_name("pid", tests, NULL, NULL);
 }

@@ -85,6 +85,10 @@ typedef struct ht_controller_params {
   double pwm_freq_Hz;       /* PWM frequency of the poppet valves              */
   double pwm_min_pulse_s;   /* shortest pulse the poppets detect: a shorter duty
                                gives no pulse; a pulse lasts at least this long */
+  int pwm_min_floor;        /* 1: a duty > 0 whose pulse would be shorter than
+                               pwm_min_pulse_s gives that pulse instead of none */
+  double pwm_duty_step;     /* the drive's duty resolution: the duty is rounded
+                               to a multiple of it (0: continuous)              */
   double duty_pump;         /* poppet runs: the pump's valves' duty (1: open)  */
   double u_fan_amp_V;       /* open loop: command = step schedule + amp sin(2 pi f t) */
   double u_pump_amp_V;

@@ -49,6 +49,7 @@ typedef struct ht_circuit_params {
   double orifice_scale; /* calibration factor on the ideal orifice law       */
   double dp_lam_Pa;     /* laminar regularization of the square root         */
   double tau_valve_s;   /* first-order spool lag (0: none)                   */
+  double deadband_V;    /* servo spool: command deadband (0: none)           */
   /* motor line and motor, eqs. (2.33), (2.8) */
   double D_m3_rad;      /* motor displacement                                */
   double R_i_Pa_s_m3;   /* internal leakage resistance                       */

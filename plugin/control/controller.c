@@ -15,9 +15,11 @@
  * The PWM poppet drive (poppet valves, Figure D.12): one pulse per period
  * 1/pwm_freq_Hz that starts at the period's start and lasts duty/f, but never
  * less than the shortest pulse the valves detect (pwm_min_pulse_s); a duty
- * whose pulse would be shorter gives none.  A duty lowered during a pulse that
- * has already lasted longer ends it at that sample (latched PWM).  The fan's
- * second valve stays off; the pump's valves are open while its duty is > 0.
+ * whose pulse would be shorter gives none, or with pwm_min_floor that shortest
+ * pulse.  The duty is first rounded to the drive's resolution (pwm_duty_step,
+ * 0: continuous).  A duty lowered during a pulse that has already lasted
+ * longer ends it at that sample (latched PWM).  The fan's second valve stays
+ * off; the pump's valves are open while its duty is > 0.
  */
 #define _DEFAULT_SOURCE /* M_PI */
 #include <math.h>
@@ -89,6 +91,12 @@ int ht_controller_due_events(const ht_controller* c, double* x, double t_until, 
 
 /* ---- the PWM drive ------------------------------------------------------- */
 
+/* The duty the drive makes: rounded to its resolution, if it has one. */
+static double pwm_duty(const ht_controller_params* p, double duty) {
+  if (!(p->pwm_duty_step > 0.0) || duty >= 1.0) return duty;
+  return fmin(1.0, p->pwm_duty_step * floor(duty / p->pwm_duty_step + 0.5));
+}
+
 /* Length of the fan's pulse for a duty: duty T, never shorter than the
  * shortest pulse the valves detect (a pulse that starts lasts at least that). */
 static double pulse_length(const ht_controller_params* p, double duty) {
@@ -117,9 +125,9 @@ static void pwm_outputs(const double* x, ht_actuators* a) {
  * lasted longer. */
 static void pwm_sample(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
   const double T = 1.0 / p->pwm_freq_Hz;
-  x[X_DUTY] = a->duty_fan;
-  if (x[X_PWM_ON] != 0.0 && a->duty_fan < 1.0 &&
-      t >= x[X_PWM_N] * T + pulse_length(p, a->duty_fan) - 1e-12)
+  const double duty = pwm_duty(p, a->duty_fan);
+  x[X_DUTY] = duty;
+  if (x[X_PWM_ON] != 0.0 && duty < 1.0 && t >= x[X_PWM_N] * T + pulse_length(p, duty) - 1e-12)
     x[X_PWM_ON] = 0.0;
   pwm_outputs(x, a);
 }
@@ -130,7 +138,8 @@ static void pwm_edge(const ht_controller_params* p, double* x, double t, ht_actu
   const double T = 1.0 / p->pwm_freq_Hz;
   if (t >= (x[X_PWM_N] + 1.0) * T - 1e-9 * T) {
     x[X_PWM_N] += 1.0;
-    x[X_PWM_ON] = x[X_DUTY] > 0.0 && x[X_DUTY] / p->pwm_freq_Hz >= p->pwm_min_pulse_s;
+    x[X_PWM_ON] = x[X_DUTY] > 0.0 &&
+                  (p->pwm_min_floor || x[X_DUTY] / p->pwm_freq_Hz >= p->pwm_min_pulse_s);
   } else {
     x[X_PWM_ON] = 0.0;
   }

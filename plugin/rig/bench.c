@@ -27,6 +27,7 @@ static ht_circuit_params circuit_params(const ht_config* c, double p_supply, dou
   p.orifice_scale = V(K_OSCALE);
   p.dp_lam_Pa = V(K_DPLAM);
   p.tau_valve_s = V(K_TAU_VALVE);
+  p.deadband_V = V(K_DEADBAND);
   p.D_m3_rad = D;
   p.R_i_Pa_s_m3 = V(K_RI);
   p.V_t_m3 = V_t;
@@ -63,6 +64,8 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->T_ref_period_s = V(K_TREF_PER);
   p->pwm_freq_Hz = V(K_PWM_FREQ);
   p->pwm_min_pulse_s = V(K_PWM_MIN);
+  p->pwm_min_floor = V(K_PWM_MIN_FLOOR) > 0.5;
+  p->pwm_duty_step = V(K_PWM_DUTY_STEP);
   p->duty_pump = V(K_DUTY_PUMP);
   p->u_fan_amp_V = V(K_U_FAN_AMP);
   p->u_pump_amp_V = V(K_U_PUMP_AMP);

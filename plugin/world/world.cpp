@@ -261,7 +261,7 @@ extern "C" int ht_world_bind_node(ht_world* w, ht_role role, ht_node* n) {
 // world's circuits and for ht_circuit_open_supply).
 static hy_valve_params valveModel(const ht_circuit_params* p) {
   return hy_valve_params{p->x_max_m, p->u_max_V, p->Cd, p->w_m, p->rho_kgm3, p->orifice_scale,
-                         p->dp_lam_Pa, p->tau_valve_s};
+                         p->dp_lam_Pa, p->tau_valve_s, p->deadband_V};
 }
 static hy_motor_params motorModel(const ht_circuit_params* p) {
   return hy_motor_params{p->D_m3_rad, p->R_i_Pa_s_m3, p->V_t_m3, p->beta_Pa, p->p_min_Pa, p->R_cav_Pa_s_m3};
@@ -289,6 +289,8 @@ static int circuitParamsBad(const ht_circuit_params* p, const char* name, char* 
     return std::snprintf(msg, n, "circuit '%s': Cd, w_m, rho_kgm3 and orifice_scale must be > 0", name), 1;
   if (!(p->dp_lam_Pa > 0))
     return std::snprintf(msg, n, "circuit '%s': dp_lam_Pa = %g: expected > 0", name, p->dp_lam_Pa), 1;
+  if (!(p->deadband_V >= 0 && p->deadband_V < p->u_max_V))
+    return std::snprintf(msg, n, "circuit '%s': deadband_V = %g: expected 0 <= deadband_V < u_max_V", name, p->deadband_V), 1;
   if (!(p->tau_valve_s >= 0))
     return std::snprintf(msg, n, "circuit '%s': tau_valve_s = %g: expected >= 0", name, p->tau_valve_s), 1;
   if (p->valve_type == HT_VALVE_POPPET && !(p->tau_open_s > 0 && p->tau_close_s > 0))
