@@ -108,6 +108,20 @@ static void test_coefficient(void** st) {
   assert_true(rel(hy_valve_coefficient(&v), K_expected(&v)) < 1e-14);
 }
 
+/* The command deadband: the spool stays shut up to it, then opens linearly to
+ * x_max at the full command; without one the stroke is x_max u / u_max. */
+static void test_spool_deadband(void** st) {
+  (void)st;
+  hy_valve_params v = test_valve();
+  assert_true(rel(hy_valve_spool_target(&v, 5.5), v.x_max_m * 0.55) < 1e-14);
+  v.deadband_V = 1.0;
+  assert_true(hy_valve_spool_target(&v, 0.5) == 0.0);
+  assert_true(hy_valve_spool_target(&v, 1.0) == 0.0);
+  assert_true(rel(hy_valve_spool_target(&v, 5.5), v.x_max_m * 4.5 / 9.0) < 1e-14);
+  assert_true(rel(hy_valve_spool_target(&v, 10.0), v.x_max_m) < 1e-14);
+  assert_true(rel(hy_valve_spool_target(&v, 12.0), v.x_max_m) < 1e-14);
+}
+
 /* Far from dp = 0 the flow is the ideal orifice K x sqrt(dp).  The laminar
  * region changes it by a relative (dp_lam/dp)^2 / 4 at most. */
 static void test_flow_far_from_zero(void** st) {
@@ -475,6 +489,7 @@ static void test_uncalibrated_orifice(void** st) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_coefficient),
+      cmocka_unit_test(test_spool_deadband),
       cmocka_unit_test(test_flow_far_from_zero),
       cmocka_unit_test(test_flow_odd),
       cmocka_unit_test(test_flow_laminar_region),
