@@ -76,7 +76,7 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
     p->K_P = V(K_KP_POP);
     p->K_I = V(K_KI_POP);
     p->K_D = V(K_KD_POP);
-    p->int_min = 0.0;
+    p->int_min = V(K_INT_MIN_POP);
     p->int_max = 1.0;
     p->u_min_fan_V = 0.0;
     p->u_min_pump_V = 0.0;
