@@ -3,16 +3,10 @@
  *
  *   J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
  *
- * (the run's own metrics; --weights e=W,m=W,p=W, default e=1,m=0,p=0.002:
- * 1 K of steady-state error is worth 500 W).  The tuned parameters:
- *   pid, servo valves:  K_P, K_I, K_D
- *   pid, poppet valves: K_P_poppet, K_I_poppet, K_D_poppet
- *   lqi, mpc:           lq_weight_e_K, lq_weight_P_W, lq_weight_u_V
- * each as the log of its ratio to the starting value (the scenario's, or
- * --set), within a factor 10 either way, by NLopt's derivative-free BOBYQA
- * (LN_BOBYQA; --max-evals evaluations of J).  One evaluation runs every
- * scenario on its own worker thread (--jobs), each with its own
- * configuration and world.  The result is a parameter overlay
+ * The tuning is the library's (ht_tune_run, hydrotherm_studies.h: which
+ * gains, the NLopt search, one evaluation's runs on --jobs threads); this
+ * file reads the scenarios (each FILE, --params, --controller, --set),
+ * prints each evaluation and the result, and writes the overlay
  *   params:
  *     K_P: ...
  * which ht_config_load_yaml loads over a scenario; --evaluate FILE runs the
@@ -23,159 +17,46 @@
 #include "cli.h"
 
 #include <math.h>
-#include <nlopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cli_opts.h"
-#include "hydrotherm/hydrotherm_control.h"
-
-#define TUNE_MAX_SCEN 64
-#define TUNE_NP 3
+#include "hydrotherm/hydrotherm_studies.h"
 
 typedef struct tune {
-  int ns;
-  ht_config* base[TUNE_MAX_SCEN];
-  const char* files[TUNE_MAX_SCEN];
-  const char* keys[TUNE_NP];
-  double p0[TUNE_NP];
-  double we, wm, wp;
+  ht_config* base[HT_TUNE_MAX_SCEN];
+  const char* files[HT_TUNE_MAX_SCEN];
+  double w[3]; /* e, m, p */
   int jobs;
-  /* one evaluation */
-  double p[TUNE_NP];
-  ht_metrics met[TUNE_MAX_SCEN];
-  int rc[TUNE_MAX_SCEN];
-  char err[TUNE_MAX_SCEN][256];
-  int evals;
-  double best_J, best_p[TUNE_NP];
-  ht_metrics best_met[TUNE_MAX_SCEN];
-  int failed;
-  nlopt_opt opt;
 } tune;
-
-/* A scenario's run stops at an interrupt. */
-static int run_sample(ht_world* w, void* user) {
-  (void)w;
-  (void)user;
-  return cli_interrupted();
-}
-
-static void run_one(long i, void* ctx) {
-  tune* T = ctx;
-  ht_config* c = ht_config_clone(T->base[i]);
-  char* err = T->err[i];
-  err[0] = '\0';
-  int rc = c ? HT_OK : HT_ENOMEM;
-  for (int k = 0; rc == HT_OK && k < TUNE_NP; ++k) rc = ht_config_set(c, T->keys[k], T->p[k], err, 256);
-  ht_world* w = NULL;
-  /* an LQI or MPC is designed here: the design stops at an interrupt too */
-  const ht_design_options design = {cli_stop, NULL};
-  if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
-  if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
-  if (rc == HT_OK) rc = ht_world_init(w, NULL);
-  double dur = 0;
-  if (rc == HT_OK) ht_config_get(c, "duration_s", &dur);
-  if (rc == HT_OK) rc = ht_world_run(w, dur, run_sample, NULL);
-  if (rc == HT_OK && cli_interrupted()) {
-    snprintf(err, 256, "interrupted%s", cli_signal_name());
-    rc = HT_ESTATE;
-  }
-  if (rc == HT_OK) rc = ht_world_get_metrics(w, &T->met[i]);
-  if (rc != HT_OK && !err[0] && w) snprintf(err, 256, "%s", ht_world_errmsg(w));
-  T->rc[i] = rc;
-  ht_world_free(&w);
-  ht_config_free(&c);
-}
-
-static double cost_of(const tune* T, const ht_metrics* m) {
-  double J = 0;
-  for (int s = 0; s < T->ns; ++s) J += T->we * m[s].ess_K + T->wm * m[s].emax_K + T->wp * m[s].pavg_W;
-  return J / T->ns;
-}
-
-/* J at parameters p (absolute values); a failed run: +1e6 */
-static double evaluate(tune* T, const double* p) {
-  memcpy(T->p, p, sizeof T->p);
-  const cli_pool_ops ops = {run_one, NULL, NULL, NULL};
-  cli_pool_run(T->ns, T->jobs, &ops, T);
-  if (cli_interrupted()) T->failed = 1;
-  for (int s = 0; s < T->ns; ++s)
-    if (T->rc[s] != HT_OK) {
-      cli_error("tune: %s: %s (%s) at %s=%g %s=%g %s=%g", T->files[s], T->err[s], ht_code_name(T->rc[s]),
-                T->keys[0], p[0], T->keys[1], p[1], T->keys[2], p[2]);
-      return 1e6;
-    }
-  return cost_of(T, T->met);
-}
-
-static double objective(unsigned n, const double* x, double* grad, void* data) {
-  (void)grad;
-  tune* T = data;
-  double p[TUNE_NP];
-  for (unsigned k = 0; k < n; ++k) p[k] = T->p0[k] * exp(x[k]);
-  const double J = evaluate(T, p);
-  T->evals++;
-  if (J < T->best_J) {
-    T->best_J = J;
-    memcpy(T->best_p, p, sizeof p);
-    memcpy(T->best_met, T->met, sizeof(ht_metrics) * (size_t)T->ns);
-  }
-  fprintf(stderr, "tune: evaluation %d: J = %.6g (%s %.5g, %s %.5g, %s %.5g)\n", T->evals, J, T->keys[0], p[0],
-          T->keys[1], p[1], T->keys[2], p[2]);
-  if (T->failed && T->opt) nlopt_force_stop(T->opt);
-  return J;
-}
-
-/* --weights: e=W,m=W,p=W, each key at most once, at least one; each W
- * finite, 0 <= W <= TUNE_W_MAX (J must stay finite: a failed run costs
- * 1e6). */
-#define TUNE_W_MAX 1e6
-static int parse_weights(const char* s, tune* T) {
-  char buf[256];
-  char what[128] = "";
-  int seen[3] = {0, 0, 0}, n = 0;
-  double w[3] = {T->we, T->wm, T->wp};
-  if (strlen(s) >= sizeof buf) {
-    snprintf(what, sizeof what, "too long");
-    goto bad;
-  }
-  snprintf(buf, sizeof buf, "%s", s);
-  for (char* p = buf;; ++n) {
-    char* c = strchr(p, ',');
-    if (c) *c = '\0';
-    char* eq = strchr(p, '=');
-    const int k = eq && eq - p == 1 ? (p[0] == 'e' ? 0 : p[0] == 'm' ? 1 : p[0] == 'p' ? 2 : -1) : -1;
-    if (k < 0) {
-      snprintf(what, sizeof what, "'%.40s' is not e=W, m=W or p=W", p);
-      goto bad;
-    }
-    if (seen[k]++) {
-      snprintf(what, sizeof what, "%c given twice", p[0]);
-      goto bad;
-    }
-    char* end = NULL;
-    const double v = strtod(eq + 1, &end);
-    if (end == eq + 1 || *end || !isfinite(v) || !(v >= 0) || v > TUNE_W_MAX) {
-      snprintf(what, sizeof what, "%c = '%.40s' is not a number from 0 to 1e6", p[0], eq + 1);
-      goto bad;
-    }
-    w[k] = v;
-    if (!c) break;
-    p = c + 1;
-  }
-  T->we = w[0], T->wm = w[1], T->wp = w[2];
-  return 0;
-bad:
-  cli_error("--weights '%s': %s: expected e=W,m=W,p=W, each key once (at least one), W a "
-            "number from 0 to 1e6 (e per K of e_ss, m per K of e_max, p per W of P_avg)",
-            s, what);
-  return -1;
-}
 
 static int weights_opt(const cli_opt* o, const char* value, void* target) {
   (void)o;
-  return parse_weights(value, target);
+  tune* T = target;
+  char err[512];
+  if (ht_tune_parse_weights(value, T->w, err, sizeof err) != HT_OK) {
+    cli_error("%s", err);
+    return -1;
+  }
+  return 0;
+}
+
+/* A failed run's line (the evaluation goes on with J = 1e6), and the
+ * optimizer's evaluations on stderr. */
+static int tune_progress(const ht_tune_eval* e, void* user) {
+  const ht_tune_options* o = user;
+  const char* keys[HT_TUNE_NP];
+  double p0[HT_TUNE_NP];
+  ht_tune_keys(o->scen[0], keys, p0);
+  if (e->failed_scen >= 0)
+    cli_error("tune: %s: %s%s (%s) at %s=%g %s=%g %s=%g", o->names[e->failed_scen], e->err,
+              e->code == HT_ESTATE && !strcmp(e->err, "interrupted") ? cli_signal_name() : "",
+              ht_code_name(e->code), keys[0], e->p[0], keys[1], e->p[1], keys[2], e->p[2]);
+  if (e->index > 0)
+    fprintf(stderr, "tune: evaluation %d: J = %.6g (%s %.5g, %s %.5g, %s %.5g)\n", e->index, e->J,
+            keys[0], e->p[0], keys[1], e->p[1], keys[2], e->p[2]);
+  return 0;
 }
 
 static const char k_about[] =
@@ -196,14 +77,20 @@ static const char k_epilog[] =
 
 int cmd_tune(int argc, char** argv) {
   tune* T = calloc(1, sizeof *T);
-  if (!T) return CLI_FAILED;
-  T->we = 1.0;
-  T->wm = 0.0;
-  T->wp = 0.002;
+  ht_tune_result* R = calloc(1, sizeof *R);
+  if (!T || !R) {
+    free(T);
+    free(R);
+    return CLI_FAILED;
+  }
+  ht_tune_options o = HT_TUNE_OPTIONS_INIT;
+  T->w[0] = o.w_e;
+  T->w[1] = o.w_m;
+  T->w[2] = o.w_p;
   T->jobs = cli_default_jobs();
   const char* out = NULL;
   const char* eval_file = NULL;
-  long max_evals = 40;
+  long max_evals = o.max_evals;
   int status = CLI_OK;
   int law_i = -1;
   static const char* const k_laws[] = {"pid", "lqi", "mpc"};
@@ -233,7 +120,7 @@ int cmd_tune(int argc, char** argv) {
                           .about = k_about,
                           .tables = tables,
                           .pos = T->files,
-                          .max_pos = TUNE_MAX_SCEN,
+                          .max_pos = HT_TUNE_MAX_SCEN,
                           .npos = &npos,
                           .pos_name = "scenario file",
                           .epilog = k_epilog};
@@ -241,20 +128,20 @@ int cmd_tune(int argc, char** argv) {
   const char** sets = so.sets.v;
   const int nsets = so.sets.n;
   const char* law = law_i >= 0 ? k_laws[law_i] : NULL;
-  T->ns = npos;
+  const int ns = npos;
   if (parsed == CLI_OPTS_HELP) {
     free(sets);
     free(T);
+    free(R);
     return CLI_OK;
   }
   if (parsed != CLI_OK) status = CLI_BADINPUT;
-  if (status == CLI_OK && T->ns == 0) {
+  if (status == CLI_OK && ns == 0) {
     cli_error("tune: no scenario file (see 'hydrotherm tune --help')");
     status = CLI_BADINPUT;
   }
   char err[1024];
-  double valve0 = -1;
-  for (int s = 0; status == CLI_OK && s < T->ns; ++s) {
+  for (int s = 0; status == CLI_OK && s < ns; ++s) {
     ht_config* c = T->base[s] = ht_config_create();
     if (!c) {
       status = CLI_FAILED;
@@ -266,7 +153,9 @@ int cmd_tune(int argc, char** argv) {
       status = CLI_BADINPUT;
       break;
     }
-    if (law && ht_config_set_arg(c, !strcmp(law, "pid") ? "controller=pid" : !strcmp(law, "lqi") ? "controller=lqi" : "controller=mpc", err, sizeof err) != HT_OK) {
+    char law_set[32];
+    snprintf(law_set, sizeof law_set, "controller=%s", law ? law : "");
+    if (law && ht_config_set_arg(c, law_set, err, sizeof err) != HT_OK) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
     }
@@ -275,49 +164,45 @@ int cmd_tune(int argc, char** argv) {
         cli_error("--set %s", err);
         status = CLI_BADINPUT;
       }
-    double valve = 0, ctl = 0;
-    ht_config_get(c, "valve", &valve);
-    ht_config_get(c, "controller", &ctl);
-    if (status == CLI_OK && s > 0 && valve != valve0) {
-      cli_error("tune: %s: valve differs from %s's: tune servo and poppet scenarios separately", T->files[s], T->files[0]);
-      status = CLI_BADINPUT;
-    }
-    valve0 = valve;
-    if (status == CLI_OK && s == 0) {
-      if (ctl > 0.5) {
-        T->keys[0] = "lq_weight_e_K", T->keys[1] = "lq_weight_P_W", T->keys[2] = "lq_weight_u_V";
-      } else if (valve > 0.5) {
-        T->keys[0] = "K_P_poppet", T->keys[1] = "K_I_poppet", T->keys[2] = "K_D_poppet";
-      } else {
-        T->keys[0] = "K_P", T->keys[1] = "K_I", T->keys[2] = "K_D";
-      }
-      for (int k = 0; k < TUNE_NP; ++k) ht_config_get(c, T->keys[k], &T->p0[k]);
-    }
+  }
+  o.scen = (const ht_config* const*)T->base;
+  o.names = T->files;
+  o.nscen = ns;
+  o.w_e = T->w[0];
+  o.w_m = T->w[1];
+  o.w_p = T->w[2];
+  o.max_evals = (int)max_evals;
+  o.jobs = T->jobs;
+  o.progress = tune_progress;
+  o.stop = cli_stop;
+  o.user = &o;
+  int rc = HT_OK;
+  if (status == CLI_OK && (rc = ht_tune_check(&o, !eval_file, err, sizeof err)) != HT_OK) {
+    cli_error("%s", err);
+    status = cli_status_of(rc);
   }
   if (status == CLI_OK && eval_file) {
-    for (int s = 0; s < T->ns && status == CLI_OK; ++s)
+    for (int s = 0; s < ns && status == CLI_OK; ++s)
       if (ht_config_load_params(T->base[s], eval_file, err, sizeof err) != HT_OK) {
         cli_error("%s", err);
         status = CLI_BADINPUT;
       }
-    double p[TUNE_NP];
-    for (int k = 0; status == CLI_OK && k < TUNE_NP; ++k) ht_config_get(T->base[0], T->keys[k], &p[k]);
-    if (status == CLI_OK) {
-      const double J = evaluate(T, p);
-      if (J >= 1e6) status = CLI_FAILED;
-      else {
-        for (int s = 0; s < T->ns; ++s)
-          printf("%s: e_ss %.4f K, e_max %.4f K, P_avg %.2f W\n", T->files[s], T->met[s].ess_K, T->met[s].emax_K,
-                 T->met[s].pavg_W);
+    /* the first scenario's gains (the overlay's) on every scenario */
+    const char* keys[HT_TUNE_NP];
+    double p[HT_TUNE_NP];
+    if (status == CLI_OK) ht_tune_keys(T->base[0], keys, p);
+    if (status == CLI_OK && !out) {
+      double J = 0;
+      if ((rc = ht_tune_evaluate(&o, p, &J, R->m, err, sizeof err)) != HT_OK) {
+        cli_error("%s", err);
+        status = CLI_FAILED;
+      } else {
+        for (int s = 0; s < ns; ++s)
+          printf("%s: e_ss %.4f K, e_max %.4f K, P_avg %.2f W\n", T->files[s], R->m[s].ess_K,
+                 R->m[s].emax_K, R->m[s].pavg_W);
         printf("J = %.10g\n", J);
       }
     }
-  } else if (status == CLI_OK) {
-    for (int k = 0; k < TUNE_NP; ++k)
-      if (!(T->p0[k] > 0)) {
-        cli_error("tune: %s = %g: the start must be positive (the search is on its logarithm)", T->keys[k], T->p0[k]);
-        status = CLI_BADINPUT;
-      }
   }
   /* the output after every input is read (the scenarios, --params,
    * --evaluate: an overlay over one of them is refused), before any run */
@@ -332,49 +217,30 @@ int cmd_tune(int argc, char** argv) {
     status = CLI_BADINPUT;
   }
   if (status == CLI_OK && !eval_file) {
-    T->best_J = INFINITY;
-    const double J0 = evaluate(T, T->p0);
-    ht_metrics m0[TUNE_MAX_SCEN];
-    memcpy(m0, T->met, sizeof(ht_metrics) * (size_t)T->ns);
-    T->best_J = J0;
-    memcpy(T->best_p, T->p0, sizeof T->p0);
-    memcpy(T->best_met, T->met, sizeof(ht_metrics) * (size_t)T->ns);
-    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, TUNE_NP);
-    double lb[TUNE_NP], ub[TUNE_NP], x[TUNE_NP] = {0}, step[TUNE_NP], fx = 0;
-    for (int k = 0; k < TUNE_NP; ++k) lb[k] = -log(10.0), ub[k] = log(10.0), step[k] = 0.5;
-    nlopt_set_lower_bounds(opt, lb);
-    nlopt_set_upper_bounds(opt, ub);
-    nlopt_set_initial_step(opt, step);
-    T->opt = opt;
-    nlopt_set_min_objective(opt, objective, T);
-    nlopt_set_maxeval(opt, (int)max_evals);
-    nlopt_set_xtol_rel(opt, 1e-3);
-    /* interrupted in the first evaluation: no search */
-    const nlopt_result res = T->failed ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &fx);
-    nlopt_destroy(opt);
-    T->opt = NULL;
-    if (T->failed) {
-      cli_error("tune: interrupted after %d evaluations", T->evals);
-      status = CLI_FAILED;
+    rc = ht_tune_run(&o, R, err, sizeof err);
+    if (rc != HT_OK) {
+      cli_error("%s", err);
+      status = rc == HT_ESTATE ? CLI_FAILED : cli_status_of(rc);
     } else {
       printf("tune: %d evaluations (NLopt LN_BOBYQA, result %d), J = mean of %g e_ss + %g e_max + %g P_avg\n",
-             T->evals + 1, (int)res, T->we, T->wm, T->wp);
-      for (int s = 0; s < T->ns; ++s)
-        printf("  %s: e_ss %.4f -> %.4f K, e_max %.4f -> %.4f K, P_avg %.2f -> %.2f W\n", T->files[s], m0[s].ess_K,
-               T->best_met[s].ess_K, m0[s].emax_K, T->best_met[s].emax_K, m0[s].pavg_W, T->best_met[s].pavg_W);
-      printf("  J %.10g -> %.10g\n", J0, T->best_J);
-      for (int k = 0; k < TUNE_NP; ++k) printf("  %s %.6g -> %.10g\n", T->keys[k], T->p0[k], T->best_p[k]);
+             R->evals, R->nlopt_result, o.w_e, o.w_m, o.w_p);
+      for (int s = 0; s < ns; ++s)
+        printf("  %s: e_ss %.4f -> %.4f K, e_max %.4f -> %.4f K, P_avg %.2f -> %.2f W\n", T->files[s],
+               R->m0[s].ess_K, R->m[s].ess_K, R->m0[s].emax_K, R->m[s].emax_K, R->m0[s].pavg_W,
+               R->m[s].pavg_W);
+      printf("  J %.10g -> %.10g\n", R->J0, R->J);
+      for (int k = 0; k < HT_TUNE_NP; ++k) printf("  %s %.6g -> %.10g\n", R->keys[k], R->p0[k], R->p[k]);
       if (have_of) {
         char name[4096];
         ht_outfile_printf(&of, "# hydrotherm tune: J = mean over the scenarios of %g e_ss_K + %g e_max_K + %g P_avg_W = %.10g\n",
-                          T->we, T->wm, T->wp, T->best_J);
+                          o.w_e, o.w_m, o.w_p, R->J);
         ht_outfile_printf(&of, "# scenarios:");
-        for (int s = 0; s < T->ns; ++s) {
+        for (int s = 0; s < ns; ++s) {
           ht_printable(name, sizeof name, T->files[s]); /* a comment line stays one line */
           ht_outfile_printf(&of, " %s", name);
         }
         ht_outfile_printf(&of, "\nparams:\n");
-        for (int k = 0; k < TUNE_NP; ++k) ht_outfile_printf(&of, "  %s: %.17g\n", T->keys[k], T->best_p[k]);
+        for (int k = 0; k < HT_TUNE_NP; ++k) ht_outfile_printf(&of, "  %s: %.17g\n", R->keys[k], R->p[k]);
         have_of = 0;
         if (cli_file_commit(&of)) status = CLI_FAILED;
         else printf("  overlay: %s\n", out);
@@ -382,8 +248,9 @@ int cmd_tune(int argc, char** argv) {
     }
   }
   if (have_of) cli_file_abort(&of);
-  for (int s = 0; s < T->ns; ++s) ht_config_free(&T->base[s]);
+  for (int s = 0; s < ns; ++s) ht_config_free(&T->base[s]);
   free(sets);
   free(T);
+  free(R);
   return status;
 }

@@ -1,5 +1,6 @@
-/* fuzz_sweep_journal.c -- the row check of a sweep's journal (swj_check_row,
- * cli/cli_sweep_journal.c), as `hydrotherm sweep --resume` reads it.
+/* fuzz_sweep_journal.c -- the row check of a sweep's journal
+ * (ht_sweep_check_row, plugin/studies/sweep_row.c), as ht_sweep_resume and
+ * `hydrotherm sweep --resume` read it.
  *
  * The sweep: 12 points of two keys (a 4 x 3 grid), metrics ess_K (a number)
  * and steps (a count).  The input is split at newlines into rows.
@@ -9,7 +10,7 @@
  * writes for what it holds (it reads back to the same text). */
 #include "fuzz_util.h"
 
-#include "cli_sweep_journal.h"
+#include "hydrotherm/hydrotherm_studies.h"
 
 #include <math.h>
 
@@ -24,7 +25,7 @@ static const double* values(const void* user, long p) {
   return g_val + p * NK;
 }
 
-/* The message field as the sweep writes it (csv_field in cli_sweep.c). */
+/* The message field as the sweep writes it (csv_field in plugin/studies/sweep.c). */
 static size_t write_field(char* out, size_t n, const char* s, size_t len) {
   size_t j = 0;
   int q = 0;
@@ -48,7 +49,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   static const int count[NM] = {0, 1};
   static const char* const names[] = {"point", "Q_in_W", "K_P", "ess_K", "steps", "status", "message"};
-  const swj_spec spec = {NP, NK, NM, count, names, values, NULL};
+  const ht_sweep_rowspec spec = {NP, NK, NM, count, names, values, NULL};
   const char* s = (const char*)data;
   const char* end = s + size;
   while (s < end) {
@@ -57,18 +58,18 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     long p = -1;
     int st = -1;
     char err[512] = "";
-    const int rc = swj_check_row(&spec, s, len, &p, &st, err, sizeof err);
-    if (rc != 0) {
+    const int rc = ht_sweep_check_row(&spec, s, len, &p, &st, err, sizeof err);
+    if (rc != HT_OK) {
       HT_FUZZ_CHECK(ht_fuzz_one_line(err), "refused without a one-line message: '%s'", err);
       HT_FUZZ_CHECK(strstr(err, "field ") == err, "message names no field: '%s'", err);
     } else {
       HT_FUZZ_CHECK(p >= 0 && p < NP, "accepted point %ld", p);
-      HT_FUZZ_CHECK(st == SWJ_OK || st == SWJ_FAILED || st == SWJ_BAD_VALUE, "status %d", st);
+      HT_FUZZ_CHECK(st == HT_SWEEP_OK || st == HT_SWEEP_FAILED || st == HT_SWEEP_BAD_VALUE, "status %d", st);
       HT_FUZZ_CHECK(memchr(s, '\r', len) == NULL, "accepted a carriage return");
       /* the values are the point's, as written */
       char want[256], v0[64], v1[64];
-      swj_fmt_double(v0, sizeof v0, g_val[p * NK]);
-      swj_fmt_double(v1, sizeof v1, g_val[p * NK + 1]);
+      ht_sweep_fmt_double(v0, sizeof v0, g_val[p * NK]);
+      ht_sweep_fmt_double(v1, sizeof v1, g_val[p * NK + 1]);
       const int w = snprintf(want, sizeof want, "%ld,%s,%s,", p, v0, v1);
       HT_FUZZ_CHECK(len >= (size_t)w && memcmp(s, want, (size_t)w) == 0, "point %ld's values", p);
       /* the message unquoted and written again gives the same field */
@@ -92,7 +93,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const int plain_quoted = mlen >= 2 && c[0] == '"' && b == m;
       HT_FUZZ_CHECK(plain_quoted || (b == mlen && memcmp(back, c, mlen) == 0),
                     "message field does not read back: '%.*s'", (int)mlen, c);
-      if (st == SWJ_OK) HT_FUZZ_CHECK(mlen == 0, "ok with a message");
+      if (st == HT_SWEEP_OK) HT_FUZZ_CHECK(mlen == 0, "ok with a message");
     }
     s += len + (nl ? 1 : 0);
   }

@@ -152,12 +152,16 @@ find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
 find_library(LAPACKE_LIBRARY lapacke REQUIRED)
 ht_part(linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
   ${P}/linear/boxqp.c)
-# studies: lag (Figure 3.6), characterization (Figure 3.5), the campaign of
-# Tables 4.3/4.4, and the worker pool of --jobs
-ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
-  ${P}/studies/characterize.c ${P}/studies/campaign.c)
-# GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib)
+# GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib),
+# the sweep's random points (generator, quantiles, shuffle; plugin/studies)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+# NLopt (libnlopt-dev): tune's derivative-free optimizer (plugin/studies/tune.c)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+# studies: lag (Figure 3.6), characterization (Figure 3.5), the campaign of
+# Tables 4.3/4.4, sweep and tune, and the worker pool of --jobs
+ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
+  ${P}/studies/characterize.c ${P}/studies/campaign.c ${P}/studies/sweep.c
+  ${P}/studies/sweep_row.c ${P}/studies/tune.c LINK PkgConfig::GSL PkgConfig::NLOPT)
 ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
 
 # The table for tests/layers_symbols.sh, one line per layer:
@@ -227,7 +231,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL ${M_LIB})
+  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL PkgConfig::NLOPT ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -237,7 +241,8 @@ foreach(t hydrotherm_core hydrotherm_lib)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
   target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
-target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL)
+target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL
+  PkgConfig::NLOPT)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)

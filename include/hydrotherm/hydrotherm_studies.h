@@ -241,6 +241,238 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
 int ht_study_overlay(ht_config* c, const char* params_path, const char* const* sets, int nsets,
                      char* err, size_t errlen);
 
+/*================================================ sweep and tune */
+/* Error convention of this section (the same as the rest of the studies):
+ * a function returns HT_OK or a negative ht code (HT_EINVAL / HT_EPARSE bad
+ * input: nothing was run; HT_EFILE a file could not be read; HT_ENOMEM;
+ * HT_ESTATE stopped) and writes one line, without a newline, into the
+ * caller's err (errlen bytes; err may be NULL).  Functions that count return
+ * the count (>= 0) or such a code. */
+
+/*------------------------------------------------ sweep: the definition */
+/* Points in key space.  A grid: each key n values from a to b, equally
+ * spaced, both included (n = 1: a); several keys give every combination, the
+ * last key varying fastest.  Random: random_n points, each key drawn from its
+ * distribution; lhs makes it a Latin hypercube (per key one point in each of
+ * the random_n equiprobable strata).
+ *
+ * Random numbers (GSL).  One generator, gsl_rng_mt19937, seeded with
+ * gsl_rng_set(r, seed) (seed 0..2^32-1; GSL takes 0 as its default seed 4357),
+ * is drawn in this order: with lhs, first one permutation pi_k of 0..N-1 per
+ * key k (in key order): pi_k[i] = i, then gsl_ran_shuffle(r, pi_k, N,
+ * sizeof(long)); then for point p = 0..N-1 and key k = 0..nk-1 in turn one
+ * u = gsl_rng_uniform_pos(r) (in (0, 1), 32 bits), with lhs replaced by
+ * (pi_k[p] + u) / N.  u goes through the distribution's quantile function:
+ * uniform a + (b - a) u (gsl_cdf_flat_Pinv(u, a, b)), normal
+ * gsl_cdf_gaussian_Pinv(u, sd) + mu, lognormal gsl_cdf_lognormal_Pinv(u, mu,
+ * sd) (mu and sd of the log).  So without lhs point p's values depend on the
+ * seed, p and the keys only (not on N, on the threads or on the MPI ranks):
+ * every caller computes all points up front (ht_sweep_points). */
+#define HT_SWEEP_MAX_KEYS 16
+#define HT_SWEEP_MAX_METRICS 24
+#define HT_SWEEP_MAX_POINTS 1000000L /* rows are kept in memory */
+#define HT_SWEEP_ROW_MAX 4096        /* one row of text, with its newline */
+#define HT_SWEEP_SEED_MAX 4294967295UL
+enum { HT_SWEEP_GRID = 0, HT_SWEEP_NORMAL = 1, HT_SWEEP_UNIFORM = 2, HT_SWEEP_LOGNORMAL = 3 };
+typedef struct ht_sweep_key {
+  const char* name; /* the key table's name (ht_key_find)                  */
+  int kind;         /* HT_SWEEP_GRID or a distribution                     */
+  double a, b;      /* grid a..b; normal/lognormal mu, sd; uniform a, b    */
+  long n;           /* grid values                                         */
+} ht_sweep_key;
+typedef struct ht_sweep_def {
+  ht_sweep_key key[HT_SWEEP_MAX_KEYS];
+  int nk;
+  long random_n; /* > 0: random points (every key a distribution); 0: grid */
+  int lhs;
+  unsigned long seed;
+  int metric[HT_SWEEP_MAX_METRICS]; /* indices into the metric table      */
+  int nm;
+} ht_sweep_def;
+#define HT_SWEEP_DEFAULT_METRICS "ess_K,emax_K,pavg_W,t_reach_s,steps,rhs_evals,jac_evals"
+#define HT_SWEEP_DEF_INIT {.seed = 1}
+
+/* Adds a grid key from "KEY=A:B:N" (--vary) or a random key from "KEY=SPEC",
+ * SPEC normal:MU:SD | uniform:A:B | lognormal:MU:SD (--dist); an unknown key
+ * is named with the closest ones. */
+int ht_sweep_add_vary(ht_sweep_def* d, const char* arg, char* err, size_t errlen);
+int ht_sweep_add_dist(ht_sweep_def* d, const char* arg, char* err, size_t errlen);
+/* "S", 0..HT_SWEEP_SEED_MAX, into d->seed. */
+int ht_sweep_parse_seed(ht_sweep_def* d, const char* text, char* err, size_t errlen);
+/* A comma separated list of metric names (NULL: the default) into d->metric. */
+int ht_sweep_parse_metrics(ht_sweep_def* d, const char* list, char* err, size_t errlen);
+/* The definition as a whole (grid or random, not both; random needs keys;
+ * lhs needs random) and its number of points (<= HT_SWEEP_MAX_POINTS). */
+long ht_sweep_count(const ht_sweep_def* d, char* err, size_t errlen);
+/* The values of every point, val[p * nk + k] (room for count x nk). */
+int ht_sweep_points(const ht_sweep_def* d, double* val, char* err, size_t errlen);
+
+/* The metrics a row may carry: index 0..ht_sweep_metric_count()-1. */
+int ht_sweep_metric_count(void);
+const char* ht_sweep_metric_name(int i);
+const char* ht_sweep_metric_doc(int i);
+int ht_sweep_metric_is_count(int i); /* 1: an integer count, 0: a number */
+
+/*------------------------------------------------ sweep: rows */
+/* A row is  point,v_1..v_nk,m_1..m_nm,status,message  with point as %ld, the
+ * values and numbers as ht_sweep_fmt_double prints them (nan for none), the
+ * counts as %ld (nan for none), status ok | failed | bad_value, message empty
+ * for ok, else a CSV field (quoted when it holds a comma or quote).  A failed
+ * run's numbers are nan except t_end_s. */
+enum { HT_SWEEP_OK = 0, HT_SWEEP_FAILED = 1, HT_SWEEP_BAD_VALUE = 2 };
+/* Whole numbers below 1e15 as %.0f, else the shortest %.Ng (N = 1..17) that
+ * reads back to v; "nan", "inf", "-inf". */
+void ht_sweep_fmt_double(char* buf, size_t n, double v);
+/* What a row must look like for one sweep (ht_sweep_check_row). */
+typedef struct ht_sweep_rowspec {
+  long npoints;
+  int nk, nm;
+  const int* metric_count;  /* nm: 1 when metric j is a count             */
+  const char* const* names; /* 1 + nk + nm + 2 column names, for messages  */
+  const double* (*values)(const void* user, long p); /* point p's nk values */
+  const void* user;
+} ht_sweep_rowspec;
+/* Checks one row (len bytes, without its newline): HT_OK with *point and
+ * *status (HT_SWEEP_*), or HT_EPARSE with err naming the field ("field 3
+ * (ess_K): expected ..., got 'abc'").  Plain C, no other library call. */
+int ht_sweep_check_row(const ht_sweep_rowspec* s, const char* line, size_t len, long* point,
+                       int* status, char* err, size_t errlen);
+
+/*------------------------------------------------ sweep: running */
+/* Each point is a copy of base with the point's values set last
+ * (ht_config_set: a refused value gives status bad_value), built with
+ * ht_scenario_build (its own law; lqi and mpc are designed per point) and run
+ * for duration_s with the rtol, atol_scale and reinit_du_V keys.  Points that
+ * differ only in run data (every key duration_s) share one compiled model:
+ * each point's world is ht_world_create_like of it (share_model; the rows
+ * are the same bit for bit).  A point's row depends on the point only. */
+typedef struct ht_sweep_progress {
+  long point;       /* the point just recorded                             */
+  const char* row;  /* its row                                             */
+  int status;       /* HT_SWEEP_*                                          */
+  long have, npoints, run_now, todo, failed; /* counts so far              */
+} ht_sweep_progress;
+/* Per point, on its worker thread, around the run (e.g. a time series
+ * file): open after the world is initialized (nonzero: the point fails with
+ * err), sample after each controller sample (nonzero: it failed; no more
+ * samples), close at the end, also after a failed run (failed: a sample
+ * failed; nonzero or a failed sample: a point whose run went well fails with
+ * err). */
+typedef struct ht_sweep_hooks {
+  int (*open)(long p, ht_world* w, const ht_config* c, void* user, void** run, char* err,
+              size_t errlen);
+  int (*sample)(void* run, ht_world* w);
+  int (*close)(void* run, int failed, char* err, size_t errlen);
+  void* user;
+} ht_sweep_hooks;
+typedef struct ht_sweep_options {
+  const ht_sweep_def* def;
+  const ht_config* base;   /* the scenario (borrowed, only read)            */
+  ht_integrator integrator;
+  int share_model;         /* 1: points of one model share it (default)     */
+  const ht_sweep_hooks* hooks; /* NULL: none                                */
+  /* as each point finishes (completion order; e.g. the journal), one at a
+   * time under the sweep's lock */
+  void (*recorded)(const ht_sweep_progress* p, void* user);
+  /* in point order, as soon as a point and every one before it have rows;
+   * nonzero stops */
+  int (*progress)(const ht_sweep_progress* p, void* user);
+  int (*stop)(void* user); /* asked between samples and points              */
+  void* user;
+} ht_sweep_options;
+#define HT_SWEEP_OPTIONS_INIT {.def = NULL, .integrator = HT_INTEGRATOR_CVODE, .share_model = 1}
+
+typedef struct ht_sweep ht_sweep;
+/* Checks the definition, computes the points and the header; nothing runs. */
+int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t errlen);
+void ht_sweep_free(ht_sweep** s);
+long ht_sweep_npoints(const ht_sweep* s);
+const double* ht_sweep_values(const ht_sweep* s, long p); /* nk values     */
+const char* ht_sweep_header(const ht_sweep* s);           /* with '\n'     */
+const char* ht_sweep_row(const ht_sweep* s, long p);      /* NULL: none yet */
+/* Point p's status (HT_SWEEP_*; -1: no row yet) and its message field
+ * (through the end of the line). */
+int ht_sweep_row_status(const ht_sweep* s, long p, const char** message);
+/* Counts: rows held, rows recorded by this process's runs (ht_sweep_record),
+ * rows not ok. */
+void ht_sweep_counts(const ht_sweep* s, long* have, long* run_now, long* failed);
+/* Reads the rows of a journal or finished CSV written for this sweep
+ * (header checked, every row ht_sweep_check_row'd and against its point, a
+ * point twice only with the same row; a last line without a newline is a row
+ * cut by a kill and dropped: *keep is the length of the complete lines). */
+int ht_sweep_resume(ht_sweep* s, const char* path, long long* keep, char* err, size_t errlen);
+/* The points left, in point order: the rule every runner (threads, MPI
+ * ranks) takes its next point by.  -1: none left, or stop asked. */
+long ht_sweep_take(ht_sweep* s);
+/* Runs point p into row (HT_SWEEP_ROW_MAX bytes).  HT_OK, or HT_ESTATE when
+ * stopped (no row: the point is still missing). */
+int ht_sweep_run_point(ht_sweep* s, long p, char* row);
+/* Keeps row as point p's (a point run here or elsewhere); the recorded and
+ * progress callbacks follow.  HT_OK; HT_EINVAL (p out of range or held). */
+int ht_sweep_record(ht_sweep* s, long p, const char* row);
+/* Takes, runs and records the points left on jobs threads.  Returns the
+ * number run, or HT_ENOMEM. */
+long ht_sweep_run(ht_sweep* s, int jobs);
+
+/*------------------------------------------------ tune */
+/* A controller's three gains tuned over scenarios for
+ *     J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
+ * (a failed run: J = HT_TUNE_FAILED_J).  The gains: pid on servo valves K_P,
+ * K_I, K_D; pid on poppets K_P_poppet, K_I_poppet, K_D_poppet; lqi and mpc
+ * lq_weight_e_K, lq_weight_P_W, lq_weight_u_V; each searched as the log of
+ * its ratio to the start (the first scenario's value) within a factor 10
+ * either way by NLopt's LN_BOBYQA (initial step 0.5, xtol_rel 1e-3).  One
+ * evaluation runs the scenarios on jobs threads, each its own world: the
+ * gains are part of the compiled model (the law), so every evaluation builds
+ * new models. */
+#define HT_TUNE_MAX_SCEN 64
+#define HT_TUNE_NP 3
+#define HT_TUNE_FAILED_J 1e6
+#define HT_TUNE_W_MAX 1e6
+typedef struct ht_tune_eval {
+  int index;           /* 0: the start; 1.. the optimizer's evaluations      */
+  double p[HT_TUNE_NP];
+  double J;
+  int failed_scen;     /* the first scenario whose run failed, or -1         */
+  int code;            /* its code                                           */
+  const char* err;     /* its message (valid during the callback)            */
+} ht_tune_eval;
+typedef struct ht_tune_options {
+  const ht_config* const* scen; /* the scenarios, fully configured           */
+  const char* const* names;     /* their names (files), for messages         */
+  int nscen;                    /* 1..HT_TUNE_MAX_SCEN                       */
+  double w_e, w_m, w_p;         /* 0..HT_TUNE_W_MAX                          */
+  int max_evals;
+  int jobs;
+  int (*progress)(const ht_tune_eval* e, void* user); /* each evaluation     */
+  int (*stop)(void* user);
+  void* user;
+} ht_tune_options;
+#define HT_TUNE_OPTIONS_INIT {.w_e = 1.0, .w_m = 0.0, .w_p = 0.002, .max_evals = 40, .jobs = 1}
+typedef struct ht_tune_result {
+  const char* keys[HT_TUNE_NP];
+  double p0[HT_TUNE_NP], p[HT_TUNE_NP]; /* start and best                  */
+  double J0, J;
+  ht_metrics m0[HT_TUNE_MAX_SCEN], m[HT_TUNE_MAX_SCEN];
+  int evals;                            /* evaluations of J, the start's too */
+  int nlopt_result;
+} ht_tune_result;
+/* "e=W,m=W,p=W", each key at most once, at least one, into w[3] (which keeps
+ * the weights not given). */
+int ht_tune_parse_weights(const char* s, double w[3], char* err, size_t errlen);
+/* The gains tuned for scenario c and their values there. */
+void ht_tune_keys(const ht_config* c, const char* keys[HT_TUNE_NP], double p[HT_TUNE_NP]);
+/* Checks the options: the scenarios agree on the valves, the weights are in
+ * range; with need_start, the start values are positive. */
+int ht_tune_check(const ht_tune_options* o, int need_start, char* err, size_t errlen);
+/* J with the gains p (NULL: each scenario's own); m[nscen] the metrics.
+ * HT_OK, or the code of the first failed run with err. */
+int ht_tune_evaluate(const ht_tune_options* o, const double* p, double* J, ht_metrics* m,
+                     char* err, size_t errlen);
+/* Tunes.  HT_OK, HT_ESTATE when stopped (r->evals says after how many), or
+ * bad options. */
+int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,6 +1,9 @@
-/* cli_sweep_journal.c -- the rows of a sweep's journal (cli_sweep_journal.h). */
+/* sweep_row.c -- the text of a sweep's rows (hydrotherm_studies.h, "sweep:
+ * rows"): the number format and the check of a row read back from a journal
+ * or a finished CSV.  Plain C with no other library call, so that fuzz/
+ * builds it alone (fuzz_sweep_journal.c). */
 #define _POSIX_C_SOURCE 200809L
-#include "cli_sweep_journal.h"
+#include "hydrotherm/hydrotherm_studies.h"
 
 #include <errno.h>
 #include <math.h>
@@ -8,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void swj_fmt_double(char* buf, size_t n, double v) {
+void ht_sweep_fmt_double(char* buf, size_t n, double v) {
   if (isnan(v)) {
     snprintf(buf, n, "nan");
     return;
@@ -37,14 +40,15 @@ static void shown(char* out, size_t cap, const char* f, size_t n) {
   out[j] = '\0';
 }
 
-static int bad(const swj_spec* s, int field, const char* f, size_t n, const char* expected,
+static int bad(const ht_sweep_rowspec* s, int field, const char* f, size_t n, const char* expected,
                char* err, size_t errlen) {
   char v[64];
   shown(v, sizeof v, f, n);
   const int ncol = 1 + s->nk + s->nm + 2;
-  snprintf(err, errlen, "field %d (%s): expected %s, got '%s'", field + 1,
+  if (err && errlen > 0)
+    snprintf(err, errlen, "field %d (%s): expected %s, got '%s'", field + 1,
            field < ncol && s->names ? s->names[field] : "?", expected, v);
-  return -1;
+  return HT_EPARSE;
 }
 
 /* 1 when [f, f + n) is the canonical text of a number (swj_fmt_double). */
@@ -56,7 +60,7 @@ static int canonical_number(const char* f, size_t n) {
   char* end = NULL;
   const double v = strtod(txt, &end);
   if (*end) return 0;
-  swj_fmt_double(buf, sizeof buf, v);
+  ht_sweep_fmt_double(buf, sizeof buf, v);
   return strcmp(buf, txt) == 0;
 }
 
@@ -75,7 +79,7 @@ static int canonical_count(const char* f, size_t n) {
   return strcmp(buf, txt) == 0;
 }
 
-int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, int* status,
+int ht_sweep_check_row(const ht_sweep_rowspec* s, const char* line, size_t len, long* point, int* status,
                   char* err, size_t errlen) {
   const int nfix = 1 + s->nk + s->nm + 1; /* fields before the message */
   const char* p = line;
@@ -107,7 +111,7 @@ int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, 
     } else if (i <= s->nk) {
       char want[64];
       const double* v = s->values(s->user, pt);
-      swj_fmt_double(want, sizeof want, v[i - 1]);
+      ht_sweep_fmt_double(want, sizeof want, v[i - 1]);
       if (strlen(want) != n || memcmp(want, p, n) != 0) {
         char what[192];
         snprintf(what, sizeof what,
@@ -123,9 +127,9 @@ int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, 
                                       : "a number as the sweep writes it (finite, nan, inf, -inf)",
                    err, errlen);
     } else {
-      if (n == 2 && !memcmp(p, "ok", 2)) *status = SWJ_OK;
-      else if (n == 6 && !memcmp(p, "failed", 6)) *status = SWJ_FAILED;
-      else if (n == 9 && !memcmp(p, "bad_value", 9)) *status = SWJ_BAD_VALUE;
+      if (n == 2 && !memcmp(p, "ok", 2)) *status = HT_SWEEP_OK;
+      else if (n == 6 && !memcmp(p, "failed", 6)) *status = HT_SWEEP_FAILED;
+      else if (n == 9 && !memcmp(p, "bad_value", 9)) *status = HT_SWEEP_BAD_VALUE;
       else return bad(s, i, p, n, "ok, failed or bad_value", err, errlen);
     }
     p = c + 1;
@@ -153,8 +157,8 @@ int swj_check_row(const swj_spec* s, const char* line, size_t len, long* point, 
       if (p[i] == '"' || p[i] == ',' || p[i] == '\n' || p[i] == '\r' || p[i] == '\0')
         return bad(s, nfix, p, n, "a message without comma or quote, or a quoted one", err, errlen);
   }
-  if (*status == SWJ_OK && n != 0)
+  if (*status == HT_SWEEP_OK && n != 0)
     return bad(s, nfix, p, n, "no message after status ok", err, errlen);
   *point = pt;
-  return 0;
+  return HT_OK;
 }

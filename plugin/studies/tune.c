@@ -1,0 +1,296 @@
+/* tune.c -- a controller's three gains tuned over scenarios for a cost of
+ * tracking error and hydraulic power (hydrotherm_studies.h, "tune").
+ *
+ *   J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
+ *
+ * NLopt's LN_BOBYQA searches x_k = ln(p_k / p0_k) in [-ln 10, ln 10].  One
+ * evaluation of J runs every scenario, with the gains set last, on its own
+ * world (ht_pool_run over the scenarios); the metrics are the runs' own.
+ * The gains are part of a world's compiled model (its control law; lqi and
+ * mpc are designed from them), so an evaluation cannot reuse the models of
+ * the one before: each scenario is built anew.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
+
+#include <math.h>
+#include <nlopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ht_base.h"
+
+int ht_tune_parse_weights(const char* s, double w_io[3], char* err, size_t errlen) {
+  char buf[256];
+  char what[128] = "";
+  int seen[3] = {0, 0, 0};
+  double w[3] = {w_io[0], w_io[1], w_io[2]};
+  if (strlen(s) >= sizeof buf) {
+    snprintf(what, sizeof what, "too long");
+    goto bad;
+  }
+  snprintf(buf, sizeof buf, "%s", s);
+  for (char* p = buf;;) {
+    char* c = strchr(p, ',');
+    if (c) *c = '\0';
+    char* eq = strchr(p, '=');
+    const int k =
+        eq && eq - p == 1 ? (p[0] == 'e' ? 0 : p[0] == 'm' ? 1 : p[0] == 'p' ? 2 : -1) : -1;
+    if (k < 0) {
+      snprintf(what, sizeof what, "'%.40s' is not e=W, m=W or p=W", p);
+      goto bad;
+    }
+    if (seen[k]++) {
+      snprintf(what, sizeof what, "%c given twice", p[0]);
+      goto bad;
+    }
+    char* end = NULL;
+    const double v = strtod(eq + 1, &end);
+    if (end == eq + 1 || *end || !isfinite(v) || !(v >= 0) || v > HT_TUNE_W_MAX) {
+      snprintf(what, sizeof what, "%c = '%.40s' is not a number from 0 to 1e6", p[0], eq + 1);
+      goto bad;
+    }
+    w[k] = v;
+    if (!c) break;
+    p = c + 1;
+  }
+  memcpy(w_io, w, sizeof w);
+  return HT_OK;
+bad:
+  ht_format_error(err, errlen,
+                  "--weights '%s': %s: expected e=W,m=W,p=W, each key once (at least one), W a "
+                  "number from 0 to 1e6 (e per K of e_ss, m per K of e_max, p per W of P_avg)",
+                  s, what);
+  return HT_EINVAL;
+}
+
+void ht_tune_keys(const ht_config* c, const char* keys[HT_TUNE_NP], double p[HT_TUNE_NP]) {
+  double valve = 0, ctl = 0;
+  ht_config_get(c, "valve", &valve);
+  ht_config_get(c, "controller", &ctl);
+  static const char* const k_lq[] = {"lq_weight_e_K", "lq_weight_P_W", "lq_weight_u_V"};
+  static const char* const k_poppet[] = {"K_P_poppet", "K_I_poppet", "K_D_poppet"};
+  static const char* const k_servo[] = {"K_P", "K_I", "K_D"};
+  const char* const* k = ctl > 0.5 ? k_lq : valve > 0.5 ? k_poppet : k_servo;
+  for (int i = 0; i < HT_TUNE_NP; ++i) {
+    keys[i] = k[i];
+    p[i] = NAN;
+    ht_config_get(c, k[i], &p[i]);
+  }
+}
+
+int ht_tune_check(const ht_tune_options* o, int need_start, char* err, size_t errlen) {
+  if (!o || o->nscen < 1 || o->nscen > HT_TUNE_MAX_SCEN || !o->scen) {
+    ht_format_error(err, errlen, "tune: expected 1 to %d scenarios", HT_TUNE_MAX_SCEN);
+    return HT_EINVAL;
+  }
+  const double w[3] = {o->w_e, o->w_m, o->w_p};
+  for (int k = 0; k < 3; ++k)
+    if (!(w[k] >= 0 && w[k] <= HT_TUNE_W_MAX)) {
+      ht_format_error(err, errlen, "tune: weight %c = %g: expected 0 to 1e6", "emp"[k], w[k]);
+      return HT_EINVAL;
+    }
+  double valve0 = 0;
+  ht_config_get(o->scen[0], "valve", &valve0);
+  for (int s = 1; s < o->nscen; ++s) {
+    double valve = 0;
+    ht_config_get(o->scen[s], "valve", &valve);
+    if (valve != valve0) {
+      ht_format_error(err, errlen,
+                      "tune: %s: valve differs from %s's: tune servo and poppet scenarios separately",
+                      o->names ? o->names[s] : "a scenario", o->names ? o->names[0] : "the first");
+      return HT_EINVAL;
+    }
+  }
+  if (need_start) {
+    const char* keys[HT_TUNE_NP];
+    double p0[HT_TUNE_NP];
+    ht_tune_keys(o->scen[0], keys, p0);
+    for (int k = 0; k < HT_TUNE_NP; ++k)
+      if (!(p0[k] > 0)) {
+        ht_format_error(err, errlen,
+                        "tune: %s = %g: the start must be positive (the search is on its logarithm)",
+                        keys[k], p0[k]);
+        return HT_EINVAL;
+      }
+  }
+  return HT_OK;
+}
+
+/*------------------------------------------------------------- one evaluation */
+
+typedef struct eval_ctx {
+  const ht_tune_options* o;
+  const char* keys[HT_TUNE_NP];
+  double p0[HT_TUNE_NP]; /* the first scenario's gains */
+  const double* p; /* NULL: each scenario's own gains */
+  ht_metrics* m;
+  int rc[HT_TUNE_MAX_SCEN];
+  char err[HT_TUNE_MAX_SCEN][256];
+} eval_ctx;
+
+static int run_sample(ht_world* w, void* user) {
+  (void)w;
+  const ht_tune_options* o = user;
+  return o->stop && o->stop(o->user);
+}
+
+static void run_one(long i, void* ctx) {
+  eval_ctx* E = ctx;
+  const ht_tune_options* o = E->o;
+  ht_config* c = ht_config_clone(o->scen[i]);
+  char* err = E->err[i];
+  err[0] = '\0';
+  int rc = c ? HT_OK : HT_ENOMEM;
+  for (int k = 0; rc == HT_OK && E->p && k < HT_TUNE_NP; ++k)
+    rc = ht_config_set(c, E->keys[k], E->p[k], err, 256);
+  ht_world* w = NULL;
+  /* an LQI or MPC is designed here: the design stops when asked too */
+  const ht_design_options design = {o->stop, o->user};
+  if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
+  if (rc == HT_OK) rc = ht_world_init(w, NULL);
+  double dur = 0;
+  if (rc == HT_OK) ht_config_get(c, "duration_s", &dur);
+  if (rc == HT_OK) rc = ht_world_run(w, dur, run_sample, (void*)o);
+  if (rc == HT_OK && o->stop && o->stop(o->user)) {
+    snprintf(err, 256, "interrupted");
+    rc = HT_ESTATE;
+  }
+  if (rc == HT_OK) rc = ht_world_get_metrics(w, &E->m[i]);
+  if (rc != HT_OK && !err[0] && w) snprintf(err, 256, "%s", ht_world_errmsg(w));
+  E->rc[i] = rc;
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
+/* J of one evaluation into *J; the first failed scenario (or -1). */
+static int evaluate(const ht_tune_options* o, const double* p, double* J, ht_metrics* m,
+                    eval_ctx* E) {
+  memset(E, 0, sizeof *E);
+  E->o = o;
+  E->p = p;
+  E->m = m;
+  ht_tune_keys(o->scen[0], E->keys, E->p0);
+  const ht_pool_ops ops = {.work = run_one};
+  if (ht_pool_run(o->nscen, o->jobs, &ops, E) < 0) {
+    for (int s = 0; s < o->nscen; ++s) E->rc[s] = HT_ENOMEM;
+  }
+  for (int s = 0; s < o->nscen; ++s)
+    if (E->rc[s] != HT_OK) {
+      *J = HT_TUNE_FAILED_J;
+      return s;
+    }
+  double sum = 0;
+  for (int s = 0; s < o->nscen; ++s)
+    sum += o->w_e * m[s].ess_K + o->w_m * m[s].emax_K + o->w_p * m[s].pavg_W;
+  *J = sum / o->nscen;
+  return -1;
+}
+
+int ht_tune_evaluate(const ht_tune_options* o, const double* p, double* J, ht_metrics* m,
+                     char* err, size_t errlen) {
+  const int rc0 = ht_tune_check(o, 0, err, errlen);
+  if (rc0 != HT_OK) return rc0;
+  eval_ctx* E = malloc(sizeof *E);
+  if (!E) return HT_ENOMEM;
+  const int bad = evaluate(o, p, J, m, E);
+  int rc = HT_OK;
+  if (bad >= 0) {
+    rc = E->rc[bad];
+    const double* q = p ? p : E->p0;
+    ht_format_error(err, errlen, "tune: %s: %s (%s) at %s=%g %s=%g %s=%g",
+                    o->names ? o->names[bad] : "scenario", E->err[bad], ht_code_name(rc),
+                    E->keys[0], q[0], E->keys[1], q[1], E->keys[2], q[2]);
+  }
+  free(E);
+  return rc;
+}
+
+/*------------------------------------------------------------- the search */
+
+typedef struct tune_ctx {
+  const ht_tune_options* o;
+  ht_tune_result* r;
+  ht_metrics met[HT_TUNE_MAX_SCEN];
+  eval_ctx E;
+  nlopt_opt opt;
+  int stopped;
+} tune_ctx;
+
+/* Evaluates at p, hands the evaluation to progress, keeps the best. */
+static double eval_at(tune_ctx* T, const double* p) {
+  const ht_tune_options* o = T->o;
+  ht_tune_result* r = T->r;
+  double J;
+  const int bad = evaluate(o, p, &J, T->met, &T->E);
+  ht_tune_eval e = {.index = r->evals, .J = J, .failed_scen = bad, .code = HT_OK, .err = NULL};
+  memcpy(e.p, p, sizeof e.p);
+  if (bad >= 0) {
+    e.code = T->E.rc[bad];
+    e.err = T->E.err[bad];
+  }
+  r->evals++;
+  if (J < r->J || r->evals == 1) {
+    r->J = J;
+    memcpy(r->p, p, sizeof r->p);
+    memcpy(r->m, T->met, sizeof(ht_metrics) * (size_t)o->nscen);
+  }
+  if (o->progress && o->progress(&e, o->user)) T->stopped = 1;
+  if (o->stop && o->stop(o->user)) T->stopped = 1;
+  if (T->stopped && T->opt) nlopt_force_stop(T->opt);
+  return J;
+}
+
+static double objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)grad;
+  tune_ctx* T = data;
+  double p[HT_TUNE_NP];
+  for (unsigned k = 0; k < n; ++k) p[k] = T->r->p0[k] * exp(x[k]);
+  return eval_at(T, p);
+}
+
+int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t errlen) {
+  memset(r, 0, sizeof *r);
+  const int rc0 = ht_tune_check(o, 1, err, errlen);
+  if (rc0 != HT_OK) return rc0;
+  if (o->max_evals < 1) {
+    ht_format_error(err, errlen, "tune: max_evals %d: expected at least 1", o->max_evals);
+    return HT_EINVAL;
+  }
+  tune_ctx* T = calloc(1, sizeof *T);
+  if (!T) return HT_ENOMEM;
+  T->o = o;
+  T->r = r;
+  ht_tune_keys(o->scen[0], r->keys, r->p0);
+  r->J = INFINITY;
+  r->J0 = eval_at(T, r->p0);
+  memcpy(r->m0, T->met, sizeof(ht_metrics) * (size_t)o->nscen);
+  nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, HT_TUNE_NP);
+  if (!opt) {
+    free(T);
+    return HT_ENOMEM;
+  }
+  double lb[HT_TUNE_NP], ub[HT_TUNE_NP], x[HT_TUNE_NP] = {0}, step[HT_TUNE_NP], fx = 0;
+  for (int k = 0; k < HT_TUNE_NP; ++k) lb[k] = -log(10.0), ub[k] = log(10.0), step[k] = 0.5;
+  nlopt_set_lower_bounds(opt, lb);
+  nlopt_set_upper_bounds(opt, ub);
+  nlopt_set_initial_step(opt, step);
+  T->opt = opt;
+  nlopt_set_min_objective(opt, objective, T);
+  nlopt_set_maxeval(opt, o->max_evals);
+  nlopt_set_xtol_rel(opt, 1e-3);
+  /* stopped in the first evaluation: no search */
+  const nlopt_result res = T->stopped ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &fx);
+  nlopt_destroy(opt);
+  r->nlopt_result = (int)res;
+  const int stopped = T->stopped;
+  free(T);
+  if (stopped) {
+    ht_format_error(err, errlen, "tune: interrupted after %d evaluations", r->evals - 1);
+    return HT_ESTATE;
+  }
+  return HT_OK;
+}
