@@ -32,3 +32,9 @@ add_executable(ht_mpc_cost mpc_cost.c)
 target_compile_options(ht_mpc_cost PRIVATE ${HT_WARN})
 target_include_directories(ht_mpc_cost PRIVATE ${PROJECT_SOURCE_DIR}/plugin/linear)
 target_link_libraries(ht_mpc_cost PRIVATE hydrotherm_internal ${M_LIB})
+
+# what a sweep point costs besides its run: new data on a shared model, a new
+# model (bench/README.md)
+add_executable(ht_sweep_cost sweep_cost.c)
+target_compile_options(ht_sweep_cost PRIVATE ${HT_WARN})
+target_link_libraries(ht_sweep_cost PRIVATE hydrotherm_lib ${M_LIB})

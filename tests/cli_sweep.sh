@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# hydrotherm sweep: grid values, Monte Carlo repeatability with a seed, Latin
+# hydrotherm sweep: grid values, Monte Carlo repeatability with a seed and
+# its documented draws (pinned), Latin
 # hypercube strata, failed points recorded, --resume after a killed sweep and
 # after a cut journal, --jobs 2 byte for byte equal to --jobs 1 (also for
 # campaign, lag --sweep-freq and characterize), bad input.
@@ -38,6 +39,13 @@ cmp -s mc1.csv mc3.csv && fail "seeds 42 and 43 gave the same rows"
 # uniform values inside [A, B), and all distinct
 awk -F, 'NR > 1 && !($3 >= 0.5 && $3 < 0.8) { exit 1 }' mc1.csv || fail "uniform values outside [0.5, 0.8)"
 [ "$(awk -F, 'NR > 1 { print $3 }' mc1.csv | sort -u | wc -l)" -eq 12 ] || fail "repeated uniform values"
+# the documented sequence (GSL mt19937 seeded with S; tests/test_sweep.c
+# recomputes it with GSL): seed 42's first two points, pinned
+sweep --set duration_s=0.1 --monte-carlo 2 --dist Q_in_W=normal:10000:500 --dist K_P=uniform:0.5:0.8 \
+  --dist K_I=lognormal:-3.7:0.2 --seed 42 --metrics steps --out pin.csv -q || fail "pinned mc exit $?"
+[ "$(cut -d, -f1-4 pin.csv | tail -2 | tr '\n' ' ')" = \
+  "0,9840.07380370175,0.7389628952601925,0.03440215317959149 1,9548.823684287538,0.7195981814991683,0.02884640243773413 " ] ||
+  fail "seed 42's points are not the documented draws: $(cat pin.csv)"
 # normal: 400 points (1 s runs) have mean and sd near MU and SD (5 sigma bounds)
 sweep --set duration_s=0.1 --monte-carlo 400 --dist Q_in_W=normal:10000:500 --metrics steps --seed 5 \
   --out n.csv -q || fail "normal mc exit $?"

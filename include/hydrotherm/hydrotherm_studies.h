@@ -263,8 +263,8 @@ int ht_study_overlay(ht_config* c, const char* params_path, const char* const* s
  * sizeof(long)); then for point p = 0..N-1 and key k = 0..nk-1 in turn one
  * u = gsl_rng_uniform_pos(r) (in (0, 1), 32 bits), with lhs replaced by
  * (pi_k[p] + u) / N.  u goes through the distribution's quantile function:
- * uniform a + (b - a) u (gsl_cdf_flat_Pinv(u, a, b)), normal
- * gsl_cdf_gaussian_Pinv(u, sd) + mu, lognormal gsl_cdf_lognormal_Pinv(u, mu,
+ * uniform gsl_cdf_flat_Pinv(u, a, b) = (1 - u) a + u b, normal
+ * mu + gsl_cdf_gaussian_Pinv(u, sd), lognormal gsl_cdf_lognormal_Pinv(u, mu,
  * sd) (mu and sd of the log).  So without lhs point p's values depend on the
  * seed, p and the keys only (not on N, on the threads or on the MPI ranks):
  * every caller computes all points up front (ht_sweep_points). */
@@ -396,6 +396,8 @@ int ht_sweep_row_status(const ht_sweep* s, long p, const char** message);
 /* Counts: rows held, rows recorded by this process's runs (ht_sweep_record),
  * rows not ok. */
 void ht_sweep_counts(const ht_sweep* s, long* have, long* run_now, long* failed);
+/* Models compiled so far (with share_model and only run-data keys: at most 1). */
+long ht_sweep_models(const ht_sweep* s);
 /* Reads the rows of a journal or finished CSV written for this sweep
  * (header checked, every row ht_sweep_check_row'd and against its point, a
  * point twice only with the same row; a last line without a newline is a row

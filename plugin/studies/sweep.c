@@ -368,6 +368,7 @@ struct ht_sweep {
   long* todo;
   long ntodo, cursor, emitted;
   long have, run_now, failed;
+  long models; /* compiled (build) */
   int stopped;
   /* the shared model (share): built by the first point that needs it */
   pthread_mutex_t model_mu;
@@ -663,6 +664,14 @@ static double config_value(const ht_config* c, const char* key, double def) {
   return ht_config_get(c, key, &v) == HT_OK ? v : def;
 }
 
+long ht_sweep_models(const ht_sweep* s) {
+  ht_sweep* m = (ht_sweep*)s; /* the lock only */
+  pthread_mutex_lock(&m->mu);
+  const long n = s->models;
+  pthread_mutex_unlock(&m->mu);
+  return n;
+}
+
 static void run_options(const ht_sweep* s, const ht_config* c, ht_run_options* opts) {
   ht_run_options_default(opts);
   opts->integrator = s->o.integrator;
@@ -673,7 +682,10 @@ static void run_options(const ht_sweep* s, const ht_config* c, ht_run_options* o
 
 /* A new model of configuration c: *w built and initialized, or a code with
  * msg. */
-static int build(const ht_sweep* s, const ht_config* c, ht_world** w, char* msg, size_t n) {
+static int build(ht_sweep* s, const ht_config* c, ht_world** w, char* msg, size_t n) {
+  pthread_mutex_lock(&s->mu);
+  s->models++;
+  pthread_mutex_unlock(&s->mu);
   ht_run_options opts;
   run_options(s, c, &opts);
   *w = ht_world_create();
