@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cli_tune.sh -- `hydrotherm tune` (cli/cli_tune.c): the PID's gains over two
+# cli_tune.sh -- `hydrotherm tune` (cli/cli_tune.c, ht_tune_run of plugin/studies/tune.c): the PID's gains over two
 # servo scenarios (600 s of tests 2 and 4, 5 evaluations) on two threads:
 # the tuned cost is not above the start's; the overlay it writes, loaded over
 # the scenarios (--evaluate), gives that cost again to all printed digits and
