@@ -10,8 +10,8 @@
  *   - the definition's parsers refuse bad specs with one line naming them;
  *   - the runs: rows the same for 1 and 2 threads, the progress callback in
  *     point order, every row one the journal check accepts; points that
- *     differ only in duration_s give the same rows on one shared model as on
- *     a model each; a journal read back gives the rows and leaves the missing
+ *     differ only in duration_s give the same rows on their group's shared
+ *     model (one model per group) as on a model each; a journal read back gives the rows and leaves the missing
  *     points in order for ht_sweep_take, a bad row is refused naming its line
  *     and field; a stop hook stops the handing out;
  *   - tune: the weights parser, the gains per law, the valve check, and J of
@@ -294,8 +294,8 @@ static void test_threads_and_order(void** state) {
   ht_config_free(&base);
 }
 
-/* duration_s only: one model shared (create_like) gives the rows a model
- * per point gives. */
+/* Points that differ only in duration_s: one model per group (create_like)
+ * gives the rows a model per point gives. */
 static void test_shared_model(void** state) {
   (void)state;
   ht_config* base = ht_config_create();
@@ -311,6 +311,21 @@ static void test_shared_model(void** state) {
   assert_string_equal(shared, own);
   assert_int_equal(m1, 1);
   assert_int_equal(m0, 3);
+  free(shared);
+  free(own);
+  /* a grid of a model key and duration_s (duration_s first: the groups
+   * interleave): one model per Q_in_W */
+  ht_sweep_def g = HT_SWEEP_DEF_INIT;
+  assert_int_equal(ht_sweep_add_vary(&g, "duration_s=1:2:2", err, sizeof err), HT_OK);
+  assert_int_equal(ht_sweep_add_vary(&g, "Q_in_W=8000:12000:3", err, sizeof err), HT_OK);
+  assert_int_equal(ht_sweep_parse_metrics(&g, "ess_K,pavg_W,t_end_s,steps,rhs_evals", err,
+                                          sizeof err), HT_OK);
+  seen s3 = {0}, s4 = {0};
+  shared = run_sweep(base, &g, 2, 1, &s3, &m1);
+  own = run_sweep(base, &g, 2, 0, &s4, &m0);
+  assert_string_equal(shared, own);
+  assert_int_equal(m1, 3);
+  assert_int_equal(m0, 6);
   free(shared);
   free(own);
   ht_config_free(&base);

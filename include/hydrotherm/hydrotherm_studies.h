@@ -343,9 +343,13 @@ int ht_sweep_check_row(const ht_sweep_rowspec* s, const char* line, size_t len, 
  * (ht_config_set: a refused value gives status bad_value), built with
  * ht_scenario_build (its own law; lqi and mpc are designed per point) and run
  * for duration_s with the rtol, atol_scale and reinit_du_V keys.  Points that
- * differ only in run data (every key duration_s) share one compiled model:
- * each point's world is ht_world_create_like of it (share_model; the rows
- * are the same bit for bit).  A point's row depends on the point only. */
+ * differ only in run data (the keys ht_world_run is given: duration_s) share
+ * one compiled model: the first of such a group to run builds it and each
+ * point's world is ht_world_create_like of it (share_model; a random sweep
+ * shares only when every key is run data; at most 64 models are kept at
+ * once).  The rows are the same bit for bit either way; the model is freed
+ * once every point of its group has a row.  A point's row depends on the
+ * point only. */
 typedef struct ht_sweep_progress {
   long point;       /* the point just recorded                             */
   const char* row;  /* its row                                             */
@@ -396,7 +400,8 @@ int ht_sweep_row_status(const ht_sweep* s, long p, const char** message);
 /* Counts: rows held, rows recorded by this process's runs (ht_sweep_record),
  * rows not ok. */
 void ht_sweep_counts(const ht_sweep* s, long* have, long* run_now, long* failed);
-/* Models compiled so far (with share_model and only run-data keys: at most 1). */
+/* Models compiled so far (with share_model: one per group of points that
+ * differ only in run data, as long as at most 64 are kept at once). */
 long ht_sweep_models(const ht_sweep* s);
 /* Reads the rows of a journal or finished CSV written for this sweep
  * (header checked, every row ht_sweep_check_row'd and against its point, a

@@ -7,8 +7,15 @@
  * computed once, up front, from GSL's generator and quantile functions in
  * the order the header documents; a point's row then depends on the point
  * alone: its own configuration, its own world (or its own data on a model
- * shared with points that differ only in run data), whatever thread or MPI
- * rank runs it.
+ * shared with the points that differ from it only in run data), whatever
+ * thread or MPI rank runs it.
+ *
+ * Shared models.  The points of one group (the same values of every key but
+ * the run-data keys, i.e. duration_s) need the same compiled model: the first
+ * point of a group to run builds it (from its own configuration) and every
+ * point of the group runs on ht_world_create_like of it.  A group's model is
+ * freed when all its points have rows; at most HT_SWEEP_LIVE_MODELS are kept
+ * at once (past that a point builds its own, as without share_model).
  *
  * State.  The rows are kept in memory (row[p], NULL while missing); todo
  * lists the missing points in order and cursor is the next one handed out
@@ -356,13 +363,24 @@ int ht_sweep_points(const ht_sweep_def* d, double* val, char* err, size_t errlen
 
 /*------------------------------------------------------------- the sweep */
 
+#define HT_SWEEP_LIVE_MODELS 64
+
+/* The model of a group of points. */
+typedef struct model_slot {
+  ht_world* w; /* built and initialized (NULL: not yet, failed, or freed) */
+  char* err;   /* failed: its message */
+  int rc;
+  int state;   /* 0 none, 1 being built, 2 built (or failed), 3 not kept */
+  long left;   /* points of the group without a row */
+} model_slot;
+
 struct ht_sweep {
   ht_sweep_options o;
   ht_sweep_def def;
   long npoints;
   double* val; /* npoints x nk */
   char header[HT_SWEEP_ROW_MAX];
-  int share; /* every point on the one model */
+  int share; /* points of a group share its model */
   pthread_mutex_t mu;
   char** row;
   long* todo;
@@ -370,11 +388,10 @@ struct ht_sweep {
   long have, run_now, failed;
   long models; /* compiled (build) */
   int stopped;
-  /* the shared model (share): built by the first point that needs it */
-  pthread_mutex_t model_mu;
-  int model_tried, model_rc;
-  ht_world* model;
-  char model_err[1024];
+  /* the groups' models (share), under mu; model_cv: one was built */
+  pthread_cond_t model_cv;
+  model_slot* slot;
+  long nslots, live;
 };
 
 /* Appends s to buf (length *len, capacity HT_SWEEP_ROW_MAX). */
@@ -387,6 +404,31 @@ static void cat(char* buf, size_t* len, const char* s) {
 
 /* The keys that are run data, not model: what ht_world_run is given. */
 static int data_key(const char* name) { return !strcmp(name, "duration_s"); }
+
+/* Point p's group: the mixed-radix index of its model keys' grid indices. */
+static long group_of(const ht_sweep* s, long p) {
+  if (s->def.random_n) return 0;
+  long idx[HT_SWEEP_MAX_KEYS];
+  long rest = p;
+  for (int k = s->def.nk - 1; k >= 0; --k) {
+    idx[k] = rest % s->def.key[k].n;
+    rest /= s->def.key[k].n;
+  }
+  long g = 0;
+  for (int k = 0; k < s->def.nk; ++k)
+    if (!data_key(s->def.key[k].name)) g = g * s->def.key[k].n + idx[k];
+  return g;
+}
+
+/* Point p has its row: its group needs the model one point less; under mu. */
+static void group_done(ht_sweep* s, long p) {
+  if (!s->share) return;
+  model_slot* m = &s->slot[group_of(s, p)];
+  if (--m->left <= 0 && m->state == 2 && m->w) {
+    ht_world_free(&m->w);
+    s->live--;
+  }
+}
 
 int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t errlen) {
   *out = NULL;
@@ -410,7 +452,7 @@ int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t
   s->o.def = &s->def;
   s->npoints = np;
   pthread_mutex_init(&s->mu, NULL);
-  pthread_mutex_init(&s->model_mu, NULL);
+  pthread_cond_init(&s->model_cv, NULL);
   const size_t nk = (size_t)s->def.nk;
   s->val = malloc(sizeof(double) * (size_t)np * (nk ? nk : 1));
   s->row = calloc((size_t)np, sizeof(char*));
@@ -436,9 +478,25 @@ int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t
     cat(s->header, &len, k_metrics[s->def.metric[j]].name);
   }
   cat(s->header, &len, ",status,message\n");
-  s->share = o->share_model;
-  for (int k = 0; k < s->def.nk; ++k)
-    if (!data_key(s->def.key[k].name)) s->share = 0;
+  /* groups: the grid's model keys' values (random points: only when every
+   * key is run data, one group) */
+  int ndata = 0;
+  long groups = 1;
+  for (int k = 0; k < s->def.nk; ++k) {
+    if (data_key(s->def.key[k].name)) ++ndata;
+    else if (!s->def.random_n) groups *= s->def.key[k].n;
+  }
+  s->share = o->share_model && ndata > 0 && (!s->def.random_n || ndata == s->def.nk);
+  if (s->share) {
+    s->nslots = groups;
+    s->slot = calloc((size_t)groups, sizeof *s->slot);
+    if (!s->slot) {
+      ht_sweep_free(&s);
+      ht_format_error(err, errlen, "out of memory");
+      return HT_ENOMEM;
+    }
+    for (long p = 0; p < np; ++p) s->slot[group_of(s, p)].left++;
+  }
   s->ntodo = np;
   for (long p = 0; p < np; ++p) s->todo[p] = p;
   *out = s;
@@ -453,9 +511,13 @@ void ht_sweep_free(ht_sweep** sp) {
   free(s->row);
   free(s->todo);
   free(s->val);
-  ht_world_free(&s->model);
+  for (long i = 0; s->slot && i < s->nslots; ++i) {
+    ht_world_free(&s->slot[i].w);
+    free(s->slot[i].err);
+  }
+  free(s->slot);
   pthread_mutex_destroy(&s->mu);
-  pthread_mutex_destroy(&s->model_mu);
+  pthread_cond_destroy(&s->model_cv);
   free(s);
   *sp = NULL;
 }
@@ -592,6 +654,7 @@ int ht_sweep_resume(ht_sweep* s, const char* path, long long* keep, char* err, s
     *keep += n;
     s->have++;
     if (st != HT_SWEEP_OK) s->failed++;
+    group_done(s, p);
   }
   if (n < 0 && rc == HT_OK) {
     ht_format_error(err, errlen, "--resume: %s", e);
@@ -627,6 +690,7 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
   s->run_now++;
   const int st = row_status(s, line);
   if (st != HT_SWEEP_OK) s->failed++;
+  group_done(s, p);
   ht_sweep_progress pr = {p, copy, st, s->have, s->npoints, s->run_now, s->ntodo, s->failed};
   if (s->o.recorded) s->o.recorded(&pr, s->o.user);
   while (s->emitted < s->npoints && s->row[s->emitted]) {
@@ -699,25 +763,48 @@ static int build(ht_sweep* s, const ht_config* c, ht_world** w, char* msg, size_
   return rc;
 }
 
-/* The world of a point on the shared model (built once, from base). */
-static int shared_world(ht_sweep* s, ht_world** w, char* msg, size_t n) {
-  pthread_mutex_lock(&s->model_mu);
-  if (!s->model_tried) {
-    s->model_tried = 1;
-    s->model_rc = build(s, s->o.base, &s->model, s->model_err, sizeof s->model_err);
-    if (s->model_rc != HT_OK) ht_world_free(&s->model);
+/* Point p's world on its group's model (built by the first point of the
+ * group from its configuration c); a point past HT_SWEEP_LIVE_MODELS builds
+ * its own. */
+static int group_world(ht_sweep* s, long p, const ht_config* c, ht_world** w, char* msg,
+                       size_t n) {
+  pthread_mutex_lock(&s->mu);
+  model_slot* m = &s->slot[group_of(s, p)];
+  while (m->state == 1) pthread_cond_wait(&s->model_cv, &s->mu);
+  if (m->state == 0 && s->live >= HT_SWEEP_LIVE_MODELS) m->state = 3;
+  if (m->state == 3) {
+    pthread_mutex_unlock(&s->mu);
+    return build(s, c, w, msg, n);
   }
-  int rc = s->model_rc;
+  if (m->state == 0) {
+    m->state = 1;
+    s->live++;
+    pthread_mutex_unlock(&s->mu);
+    ht_world* model = NULL;
+    char e[1024] = "";
+    const int rc = build(s, c, &model, e, sizeof e);
+    if (rc != HT_OK) ht_world_free(&model);
+    pthread_mutex_lock(&s->mu);
+    m->w = model;
+    m->rc = rc;
+    if (rc != HT_OK) {
+      m->err = strdup(e);
+      s->live--;
+    }
+    m->state = 2;
+    pthread_cond_broadcast(&s->model_cv);
+  }
+  int rc = m->rc;
   if (rc == HT_OK) {
-    *w = ht_world_create_like(s->model);
+    *w = m->w ? ht_world_create_like(m->w) : NULL;
     if (!*w) {
       rc = HT_ENOMEM;
       snprintf(msg, n, "out of memory");
     }
   } else {
-    snprintf(msg, n, "%s", s->model_err);
+    snprintf(msg, n, "%s", m->err ? m->err : "out of memory");
   }
-  pthread_mutex_unlock(&s->model_mu);
+  pthread_mutex_unlock(&s->mu);
   return rc;
 }
 
@@ -762,7 +849,7 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
     }
   }
   const double duration = config_value(c, "duration_s", 0.0);
-  int rc = s->share ? shared_world(s, &w, msg, sizeof msg) : build(s, c, &w, msg, sizeof msg);
+  int rc = s->share ? group_world(s, p, c, &w, msg, sizeof msg) : build(s, c, &w, msg, sizeof msg);
   if (rc != HT_OK) {
     status = rc == HT_EINVAL ? "bad_value" : "failed";
     goto row;
