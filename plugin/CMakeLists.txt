@@ -135,7 +135,7 @@ ht_part(base SOURCES ${P}/base/base.c ${P}/base/files.c ${P}/base/json.c)
 ht_part(control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c)
 ht_part(mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_mechanics PRIVATE ${HT_SIMBODY_CXX})
-ht_part(world SOURCES ${P}/world/world.cpp ${P}/world/plant.cpp ${P}/world/simbody_plugin.cpp
+ht_part(world SOURCES ${P}/world/world.cpp ${P}/world/plant.cpp ${P}/world/channels.cpp ${P}/world/simbody_plugin.cpp
   ${P}/world/radiator_api.c LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_world PRIVATE ${HT_SIMBODY_CXX})
 ht_part(scenario SOURCES ${P}/scenario/config.c)

@@ -134,6 +134,17 @@ typedef struct ht_controller_ops {
    * period_s).  A law that gives one runs at it in a world and on a bench, and
    * ht_world_set_controller takes it without a prior ht_controller_add. */
   double (*period_s)(const void* content);
+  /* One sample on the model's own sensor and actuator vectors, for a model
+   * that is not the thesis bench (several fans, ...): y holds the ny sensor
+   * readings by id, u the nu commands held until now by id and receives those
+   * to hold (each then held in its channel's range).  Ids come from the
+   * world's ht_world_sensor_* / ht_world_actuator_* (hydrotherm_world.h),
+   * found once when the law is set up.  May be NULL.  A world runs it in place
+   * of step, on the simulated plant only, and such a law has no
+   * next_event/event; step may then be NULL (a bench loop, which speaks
+   * ht_sensors, needs step). */
+  int (*step_vector)(const void* content, double* x, double t_s, const double* y, int ny, double* u,
+                     int nu);
 } ht_controller_ops;
 
 typedef struct ht_controller {

@@ -177,6 +177,105 @@ int ht_heat_loss_add(ht_world* w, ht_node* node, double Q_W);
 int ht_heat_loss_set_conductance(ht_world* w, ht_node* node, double UA_WK);
 
 /*------------------------------------------------------------------------------
+ * Sensors and actuators of the model: vectors sized by its components.
+ *
+ * Each component added brings its channels, in the order added: a rotor its
+ * speed sensor; a circuit its port, load pressure and flow sensors and its
+ * command and two coil actuators; a node its temperature sensor; a heat
+ * input its power actuator; the first coolant loop the coolant flow sensor;
+ * the world itself (at ht_world_create) the ambient temperature sensor.  A
+ * channel's id is its index in its vector, fixed when the component is added
+ * (a later component never moves it), so a program finds an id once (by
+ * kind and component, by role, or by name) and then addresses the vector by
+ * integer: ht_world_read_sensors, ht_world_sensor, ht_world_read_actuators,
+ * ht_world_write_actuators, and a law's step_vector (hydrotherm_controller.h).
+ *
+ * The thesis bench's ht_sensors and ht_actuators are a binding of these
+ * vectors through the roles (ht_world_bind_*): T_engine_K is the temperature
+ * sensor of the node bound to HT_ROLE_ENGINE, fan_rpm the speed sensor of
+ * the rotor bound to HT_ROLE_FAN, u_fan_V the command of the fan's circuit,
+ * poppet[0..3] the coils of the fan's and the pump's circuits, Q_heater_W the
+ * first heat input's power.  duty_fan and duty_pump are the built-in law's
+ * PWM drive's own, no actuator of the plant.  A field whose role is unbound
+ * reads 0 and writes nowhere.
+ *----------------------------------------------------------------------------*/
+typedef enum ht_sensor_kind {
+  HT_SENSOR_SPEED = 0,           /* rotor: speed magnitude, rpm (a pulse pick-up) */
+  HT_SENSOR_TEMPERATURE = 1,     /* node: temperature, K (the lagged reading when
+                                    the node has a sensor lag)                  */
+  HT_SENSOR_PRESSURE_SUPPLY = 2, /* circuit: motor supply-port pressure, Pa    */
+  HT_SENSOR_PRESSURE_RETURN = 3, /* circuit: motor return-port pressure, Pa    */
+  HT_SENSOR_PRESSURE_LOAD = 4,   /* circuit: load pressure p_L across the motor, Pa */
+  HT_SENSOR_FLOW = 5,            /* circuit: flow through its valve(s), m^3/s  */
+  HT_SENSOR_COOLANT_FLOW = 6,    /* world: coolant mass flow of all loops, kg/s */
+  HT_SENSOR_AMBIENT = 7          /* world: ambient (cell air) temperature, K   */
+} ht_sensor_kind;
+
+typedef enum ht_actuator_kind {
+  HT_ACTUATOR_COMMAND = 0,  /* circuit: valve command, V (0..its u_max_V); a
+                               poppet circuit holds it (signal u_<name>_V) only */
+  HT_ACTUATOR_COIL1 = 1,    /* circuit: first solenoid output, 0 or 1 (a poppet
+                               circuit's first valve; a servo circuit holds it) */
+  HT_ACTUATOR_COIL2 = 2,    /* circuit: second solenoid output, 0 or 1         */
+  HT_ACTUATOR_HEATER = 3    /* heat input: the power asked for, W (>= 0); its
+                               component is its node                          */
+} ht_actuator_kind;
+
+/* One channel of the sensor or actuator vector. */
+typedef struct ht_channel_info {
+  int kind;            /* ht_sensor_kind or ht_actuator_kind                  */
+  int component;       /* index of its rotor, circuit or node (ht_rotor_id,
+                          ht_circuit_id, ht_node_id); -1: the world's own      */
+  const char* name;    /* unique within the vector (borrowed from the world)  */
+  const char* unit;    /* "rpm", "K", "Pa", "m^3/s", "kg/s", "V", "-", "W"     */
+  double lo, hi;       /* actuators: the range a command is held in (a coil: a
+                          value >= 0.5 energizes it); sensors: -inf, +inf      */
+  int signal;          /* the world signal of the same quantity (ht_world_signal;
+                          signed where a speed sensor reads the magnitude), -1
+                          before ht_world_init                                 */
+} ht_channel_info;
+
+/* A component's index within its kind (rotors, circuits, nodes in the order
+ * added), -1 for NULL. */
+int ht_rotor_id(const ht_rotor* r);
+int ht_circuit_id(const ht_circuit* c);
+int ht_node_id(const ht_node* n);
+
+/* The sensor vector: its size, a channel's description (HT_EINVAL for a bad
+ * id), and an id by kind and component (component -1 for the world's own
+ * channels), by role (the component bound to role; the world's own channels
+ * ignore it), or by name.  <0 when there is none.  Any time, before or after
+ * ht_world_init. */
+int ht_world_sensor_count(const ht_world* w);
+int ht_world_sensor_info(const ht_world* w, int id, ht_channel_info* info);
+int ht_world_sensor_find(const ht_world* w, ht_sensor_kind kind, int component);
+int ht_world_sensor_role(const ht_world* w, ht_sensor_kind kind, ht_role role);
+int ht_world_sensor_index(const ht_world* w, const char* name);
+
+/* The actuator vector, likewise (a heater's component is its node: the first
+ * heat input on it; HT_ACTUATOR_HEATER by role: the first heat input). */
+int ht_world_actuator_count(const ht_world* w);
+int ht_world_actuator_info(const ht_world* w, int id, ht_channel_info* info);
+int ht_world_actuator_find(const ht_world* w, ht_actuator_kind kind, int component);
+int ht_world_actuator_role(const ht_world* w, ht_actuator_kind kind, ht_role role);
+int ht_world_actuator_index(const ht_world* w, const char* name);
+
+/* The sensors of the simulated plant at the current time into y[0..n-1], n
+ * the sensor count (HT_EINVAL otherwise); after ht_world_init (HT_ESTATE).
+ * No allocation, no name lookup. */
+int ht_world_read_sensors(const ht_world* w, double* y, int n);
+/* One sensor's reading now (NaN for a bad id or an uninitialized world). */
+double ht_world_sensor(const ht_world* w, int id);
+/* The commands the simulated plant holds now into u[0..n-1], n the actuator
+ * count. */
+int ht_world_read_actuators(const ht_world* w, double* u, int n);
+/* External control by vector: the commands the plant holds from now on, each
+ * held in its channel's range, as ht_world_set_actuators (HT_CONTROL_EXTERNAL
+ * worlds; before ht_world_init they are the commands at t = 0).  The
+ * bound fields of the world's ht_actuators follow. */
+int ht_world_write_actuators(ht_world* w, const double* u, int n);
+
+/*------------------------------------------------------------------------------
  * Bench I/O: where the controller reads its sensors and writes its actuators.
  * An ops table in the style of SUNDIALS' N_Vector: a content pointer and
  * function pointers.  The default backend is the simulated plant of the world;

@@ -14,6 +14,9 @@ namespace ht {
 
 static constexpr double kRadPerRpm = 2.0 * M_PI / 60.0;
 
+static void holdActuator(const Model& m, PlantInputs& in, int id, double v);
+static double actuatorValue(const Model& m, const PlantInputs& in, int id);
+
 int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   Vector z0(w_->nz, 0.0);
   for (const CircuitDef& c : w_->circuits) {
@@ -39,6 +42,12 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
     if (w_->law.ops->reset) w_->law.ops->reset(w_->law.content, mem.x.data());
   }
   mem.act = w_->external0;
+  if (!w_->external0_u.empty()) {  // commands written as the vector before init
+    for (size_t id = 0; id < w_->actuators.size(); ++id) holdActuator(*w_, in, int(id), w_->external0_u[id]);
+    std::vector<double> u(w_->actuators.size());
+    for (size_t id = 0; id < u.size(); ++id) u[id] = actuatorValue(*w_, in, int(id));
+    bindActuators(*w_, u.data(), &mem.act);
+  }
   memory_ = allocateDiscreteVariable(s, Stage::Report, new Value<ControllerMemory>(mem));
   return 0;
 }
@@ -242,48 +251,133 @@ static inline double sensedTemperature(const NodeDef& n, const double* z) {
   return z[n.z_Ts >= 0 ? n.z_Ts : n.z_T];
 }
 
+// One sensor's reading: the plant's quantity of its kind at its component.
+static double sensorValue(const Model* w, const ChannelDef& ch, const double* u, const double* z,
+                          const PlantInputs& in) {
+  switch (ch.kind) {
+    case HT_SENSOR_SPEED:
+      // the speed pick-ups count pulses (docs/register-map.md): they read the
+      // speed's magnitude, also while a rotor turns back (a freewheeling fan
+      // behind a shut poppet, drawn back through its check valve)
+      return std::fabs(rotorSpeed(w, u, ch.at)) / kRadPerRpm;
+    case HT_SENSOR_TEMPERATURE:
+      return sensedTemperature(w->nodes[size_t(ch.at)], z);
+    case HT_SENSOR_PRESSURE_SUPPLY:
+    case HT_SENSOR_PRESSURE_RETURN: {
+      const CircuitDef& c = w->circuits[size_t(ch.at)];
+      double ps, pr;
+      hy_port_pressures(c.p.p_supply_Pa, z[c.z_p], &ps, &pr);
+      return ch.kind == HT_SENSOR_PRESSURE_SUPPLY ? ps : pr;
+    }
+    case HT_SENSOR_PRESSURE_LOAD:
+      return z[w->circuits[size_t(ch.at)].z_p];
+    case HT_SENSOR_FLOW: {
+      const CircuitDef& c = w->circuits[size_t(ch.at)];
+      return valveFlow(c, z, in, ch.at, c.p.p_supply_Pa - z[c.z_p]);
+    }
+    case HT_SENSOR_COOLANT_FLOW: {
+      double m = 0;
+      for (const CoolantDef& c : w->coolant) m += th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
+      return m;
+    }
+    case HT_SENSOR_AMBIENT:
+      return in.T_amb_K;
+    default:
+      return NAN;
+  }
+}
+
+void readSensors(const Model& m, const State& s, double* y) {
+  const double* u = &s.getU()[0];
+  const double* z = &m.plant->guts().plantZ(s)[0];
+  const PlantInputs& in = getInputs(m, s);
+  for (size_t id = 0; id < m.sensors.size(); ++id) y[id] = sensorValue(&m, m.sensors[id], u, z, in);
+}
+
+double readSensor(const Model& m, const State& s, int id) {
+  return sensorValue(&m, m.sensors[size_t(id)], &s.getU()[0], &m.plant->guts().plantZ(s)[0], getInputs(m, s));
+}
+
 void simSensors(const Model& m, const State& s, double t, ht_sensors* o) {
-  const Model* w = &m;
   const double* u = &s.getU()[0];
   const double* z = &m.plant->guts().plantZ(s)[0];
   const PlantInputs& in = getInputs(m, s);
   *o = ht_sensors{};
   o->t_s = t;
-  o->T_ambient_K = in.T_amb_K;
-  if (w->engine_node >= 0) o->T_engine_K = sensedTemperature(w->nodes[w->engine_node], z);
-  if (w->radiator_node >= 0) o->T_radiator_K = sensedTemperature(w->nodes[w->radiator_node], z);
-  // the speed pick-ups count pulses (docs/register-map.md): they read the
-  // speed's magnitude, also while a rotor turns back (a freewheeling fan
-  // behind a shut poppet, drawn back through its check valve)
-  if (w->fan_rotor >= 0) o->fan_rpm = std::fabs(rotorSpeed(w, u, w->fan_rotor)) / kRadPerRpm;
-  if (w->pump_rotor >= 0) o->pump_rpm = std::fabs(rotorSpeed(w, u, w->pump_rotor)) / kRadPerRpm;
-  for (const CoolantDef& c : w->coolant)
-    o->coolant_kgs += th_coolant_mass_flow(&c.map, rotorSpeed(w, u, c.pump));
-  if (w->fan_circuit >= 0) {
-    const CircuitDef& c = w->circuits[w->fan_circuit];
-    hy_port_pressures(c.p.p_supply_Pa, z[c.z_p], &o->p_fan_supply_Pa, &o->p_fan_return_Pa);
-  }
-  if (w->pump_circuit >= 0) {
-    const CircuitDef& c = w->circuits[w->pump_circuit];
-    hy_port_pressures(c.p.p_supply_Pa, z[c.z_p], &o->p_pump_supply_Pa, &o->p_pump_return_Pa);
+  char* base = reinterpret_cast<char*>(o);
+  for (const FieldBinding& b : m.bind_sensors)
+    *reinterpret_cast<double*>(base + b.off) = sensorValue(&m, m.sensors[size_t(b.id)], u, z, in);
+}
+
+// The value an actuator holds for a command v: a valve command within its
+// circuit's full command (NaN: 0), a coil energized from 0.5 on, a heater's
+// power >= 0 (NaN: 0).
+double heldActuator(const Model& m, int id, double v) {
+  const ChannelDef& ch = m.actuators[size_t(id)];
+  switch (ch.kind) {
+    case HT_ACTUATOR_COMMAND:
+      return hy_valve_clamp_command(&m.circuits[size_t(ch.at)].valve, v);
+    case HT_ACTUATOR_COIL1:
+    case HT_ACTUATOR_COIL2:
+      return v >= 0.5 ? 1.0 : 0.0;
+    default:
+      return v >= 0 ? v : 0.0;
   }
 }
 
-// Commands into the held inputs: each circuit's valve command within its own
-// full command, the poppet outputs, the heater power.
+static void holdActuator(const Model& m, PlantInputs& in, int id, double v) {
+  const ChannelDef& ch = m.actuators[size_t(id)];
+  const double h = heldActuator(m, id, v);
+  switch (ch.kind) {
+    case HT_ACTUATOR_COMMAND: in.u_V[ch.at] = h; break;
+    case HT_ACTUATOR_COIL1: in.pop[ch.at][0] = int(h); break;
+    case HT_ACTUATOR_COIL2: in.pop[ch.at][1] = int(h); break;
+    case HT_ACTUATOR_HEATER: in.Q_in_W[ch.at] = h; break;
+    default: break;
+  }
+}
+
+static double actuatorValue(const Model& m, const PlantInputs& in, int id) {
+  const ChannelDef& ch = m.actuators[size_t(id)];
+  switch (ch.kind) {
+    case HT_ACTUATOR_COMMAND: return in.u_V[ch.at];
+    case HT_ACTUATOR_COIL1: return in.pop[ch.at][0];
+    case HT_ACTUATOR_COIL2: return in.pop[ch.at][1];
+    case HT_ACTUATOR_HEATER: return in.Q_in_W[ch.at];
+    default: return NAN;
+  }
+}
+
+void readActuators(const Model& m, const State& s, double* u) {
+  const PlantInputs& in = getInputs(m, s);
+  for (size_t id = 0; id < m.actuators.size(); ++id) u[id] = actuatorValue(m, in, int(id));
+}
+
+void writeActuators(const Model& m, State& s, const double* u) {
+  PlantInputs& in = updInputs(m, s);
+  for (size_t id = 0; id < m.actuators.size(); ++id) holdActuator(m, in, int(id), u[id]);
+}
+
+void bindActuators(const Model& m, const double* u, ht_actuators* a) {
+  char* base = reinterpret_cast<char*>(a);
+  for (const FieldBinding& b : m.bind_actuators) {
+    if (b.is_int)
+      *reinterpret_cast<int*>(base + b.off) = u[b.id] >= 0.5;
+    else
+      *reinterpret_cast<double*>(base + b.off) = u[b.id];
+  }
+}
+
+// Commands into the held inputs through the binding: each bound circuit's
+// valve command within its own full command, its coils, the heater power.
 void simWrite(const Model& m, State& s, const ht_actuators* a) {
   PlantInputs& in = updInputs(m, s);
-  if (m.fan_circuit >= 0) {
-    in.pop[m.fan_circuit][0] = a->poppet[0];
-    in.pop[m.fan_circuit][1] = a->poppet[1];
-    in.u_V[m.fan_circuit] = hy_valve_clamp_command(&m.circuits[m.fan_circuit].valve, a->u_fan_V);
+  const char* base = reinterpret_cast<const char*>(a);
+  for (const FieldBinding& b : m.bind_actuators) {
+    const double v = b.is_int ? double(*reinterpret_cast<const int*>(base + b.off))
+                              : *reinterpret_cast<const double*>(base + b.off);
+    holdActuator(m, in, b.id, v);
   }
-  if (m.pump_circuit >= 0) {
-    in.pop[m.pump_circuit][0] = a->poppet[2];
-    in.pop[m.pump_circuit][1] = a->poppet[3];
-    in.u_V[m.pump_circuit] = hy_valve_clamp_command(&m.circuits[m.pump_circuit].valve, a->u_pump_V);
-  }
-  if (!m.heat_in.empty()) in.Q_in_W[0] = a->Q_heater_W;
 }
 
 // The I/O of the controller: the simulated plant of state s, or a backend.
@@ -308,6 +402,26 @@ static constexpr double kDue = 1e-12;  // an event within this (relative) of now
 // The law's output changes are due now (at t) when they are due before this
 static double dueUntil(double t) { return t + kDue * std::max(1.0, t); }
 
+// A sample of a law on the vectors (the simulated plant only: ht_world_init
+// refuses another I/O): the sensor vector, the held commands, the law, the new
+// commands held in their ranges; the thesis struct views follow the binding.
+// The scratch vectors are per thread (worlds on one model run in parallel).
+static int vectorSample(const Model& m, State& s, double t, ControllerMemory& mem) {
+  thread_local std::vector<double> y, u;
+  y.resize(m.sensors.size());
+  u.resize(m.actuators.size());
+  readSensors(m, s, y.data());
+  readActuators(m, s, u.data());
+  const int rc = m.law.ops->step_vector(m.law.content, mem.x.data(), t, y.data(), int(y.size()), u.data(),
+                                        int(u.size()));
+  writeActuators(m, s, u.data());
+  readActuators(m, s, u.data());
+  bindActuators(m, u.data(), &mem.act);
+  simSensors(m, s, t, &mem.sens);
+  mem.samples++;
+  return rc;
+}
+
 int controlSample(const Model& m, State& s, double t, const ht_io* io) {
   PlantInputs& in = updInputs(m, s);
   // plant environment (exogenous): steps at their scheduled times
@@ -322,6 +436,7 @@ int controlSample(const Model& m, State& s, double t, const ht_io* io) {
     return 0;
   }
   ControllerMemory& mem = updMemory(m, s);
+  if (m.law.ops->step_vector) return vectorSample(m, s, t, mem);
   ht_sensors sens;
   ioRead(m, s, t, io, &sens);
   ht_actuators act = mem.act;

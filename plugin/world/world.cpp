@@ -53,6 +53,7 @@ ht_world* ht_world_create(void) {
     ht_world* w = new ht_world();
     w->m = std::make_shared<Model>();
     ht_run_options_default(&w->m->opts);
+    addWorldChannels(*w->m);
     return w;
   } catch (...) {
     return nullptr;
@@ -161,6 +162,7 @@ extern "C" ht_rotor* ht_rotor_add(ht_world* w, const char* name, const ht_rotor_
     r.p = *p;
     w->m->rotors.push_back(r);
     const int idx = int(w->m->rotors.size()) - 1;
+    addRotorChannels(*w->m, idx);
     w->hrotors.push_back(ht_rotor{w, idx});
     return &w->hrotors.back();
   });
@@ -183,6 +185,7 @@ ht_rotor* ht::addShaft(ht_world* w, const char* name, MobilizedBodyIndex drive, 
     r.ext_load_u = load_u;
     w->m->rotors.push_back(r);
     const int idx = int(w->m->rotors.size()) - 1;
+    addRotorChannels(*w->m, idx);
     w->hrotors.push_back(ht_rotor{w, idx});
     return &w->hrotors.back();
   });
@@ -327,6 +330,7 @@ extern "C" ht_circuit* ht_circuit_add(ht_world* w, const char* name, ht_rotor* r
     }
     w->m->circuits.push_back(c);
     const int idx = int(w->m->circuits.size()) - 1;
+    addCircuitChannels(*w->m, idx);
     w->hcircuits.push_back(ht_circuit{w, idx});
     return &w->hcircuits.back();
   });
@@ -371,6 +375,7 @@ extern "C" ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, doub
     HT_REQUIRE(w, T0_K > 0 && std::isfinite(T0_K), "node '%s': T0_K = %g: expected > 0 K", name, T0_K);
     w->m->nodes.push_back(NodeDef{name, C_JK, T0_K, -1});
     const int idx = int(w->m->nodes.size()) - 1;
+    addNodeChannels(*w->m, idx);
     w->hnodes.push_back(ht_node{w, idx});
     return &w->hnodes.back();
   });
@@ -403,6 +408,7 @@ extern "C" int ht_coolant_loop_add(ht_world* w, ht_node* hot, ht_node* cold, ht_
     if (p->thermostat && !(p->T_full_K > p->T_open_K && p->tau_wax_s > 0 && p->leak >= 0 && p->leak <= 1))
       return fail(w, HT_EINVAL, "coolant loop: thermostat needs T_full_K > T_open_K, tau_wax_s > 0 and 0 <= leak <= 1");
     w->m->coolant.push_back(CoolantDef{h, c, r, p->c_JkgK, th_coolant_params{p->gpm_per_rpm, p->gpm_offset, p->rho_kgm3}, *p, -1, {}});
+    addCoolantChannels(*w->m);
     return HT_OK;
   });
 }
@@ -450,6 +456,7 @@ extern "C" int ht_heat_input_add(ht_world* w, ht_node* node, double Q0_W) {
     if (int(w->m->heat_in.size()) >= kMaxHeat) return fail(w, HT_EINVAL, "heat input: at most %d", kMaxHeat);
     if (!std::isfinite(Q0_W)) return fail(w, HT_EINVAL, "heat input: Q0_W is not finite");
     w->m->heat_in.push_back(HeatDef{n, Q0_W});
+    addHeatInputChannels(*w->m, int(w->m->heat_in.size()) - 1);
     return HT_OK;
   });
 }
@@ -526,10 +533,12 @@ extern "C" int ht_controller_add(ht_world* w, const ht_controller_params* p, con
 extern "C" int ht_world_set_controller(ht_world* w, const ht_controller* c) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (int rc = checkLink(w, "controller")) return rc;
-    if (!c || !c->ops || !c->ops->step || !c->ops->state_size)
-      return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step");
+    if (!c || !c->ops || !(c->ops->step || c->ops->step_vector) || !c->ops->state_size)
+      return fail(w, HT_EINVAL, "ht_world_set_controller: the controller needs state_size and step (or step_vector)");
     if (!c->ops->next_event != !c->ops->event)
       return fail(w, HT_EINVAL, "ht_world_set_controller: next_event and event go together");
+    if (c->ops->step_vector && c->ops->next_event)
+      return fail(w, HT_EINVAL, "ht_world_set_controller: a law on the sensor and actuator vectors (step_vector) has no next_event/event");
     const double h = ht_controller_period(c);
     if (!(h >= 0 && std::isfinite(h)))
       return fail(w, HT_EINVAL, "ht_world_set_controller: the law's period_s = %g: expected > 0 (or 0: the controller's)", h);
@@ -599,46 +608,77 @@ static const State& currentState(const ht_world* w) { return w->integ ? w->integ
 static State& updCurrentState(ht_world* w) { return w->integ ? w->integ->updAdvancedState() : w->state; }
 static const ht_io* controlIo(const ht_world* w) { return w->io_sim ? nullptr : &w->io; }
 
+// Commands written from outside into an external world: the thesis struct *a,
+// or (u not NULL) the actuator vector, of which the held struct's bound
+// fields follow.
+static int writeExternal(ht_world* w, const char* who, const ht_actuators* a, const double* u) {
+  const Model& m = *w->m;
+  if (!m.has_controller || m.ctrl.mode != HT_CONTROL_EXTERNAL)
+    return fail(w, HT_ESTATE, "%s: the world's controller is not external", who);
+  ht_actuators act;
+  std::vector<double> uv;
+  if (u) {
+    uv.resize(m.actuators.size());
+    for (size_t id = 0; id < uv.size(); ++id) uv[id] = heldActuator(m, int(id), u[id]);
+    act = w->initialized ? getMemory(m, currentState(w)).act : m.external0;
+    bindActuators(m, uv.data(), &act);
+  } else {
+    act = *a;
+    ht_actuators_clamp(&act, m.ctrl.u_full_V);
+  }
+  if (!w->initialized) {
+    w->m->external0 = act;
+    if (u) w->m->external0_u = uv;
+    return HT_OK;
+  }
+  // applied at once: the held inputs of the current state change now, and the
+  // integrator restarts if they jumped; a copy replays the write
+  if (!w->replaying) {
+    ReplayEntry e;
+    e.t = w->d.t;
+    e.actuators = true;
+    e.act = act;
+    e.u = uv;
+    w->replay_log.push_back(std::move(e));
+  }
+  State& s = updCurrentState(w);
+  const PlantInputs before = getInputs(m, s);
+  updMemory(m, s).act = act;
+  if (w->io_sim) {
+    if (u)
+      writeActuators(m, s, uv.data());
+    else
+      simWrite(m, s, &act);
+  } else if (w->io.ops && w->io.ops->write_actuators) {
+    w->io.ops->write_actuators(w->io.content, w->d.t, &act);
+  }
+  const bool jumped = inputsJumped(w, before, getInputs(m, s));
+  // a long log (commands written every period that never jump, as a
+  // virtual bench does) is cut by a restart: a copy replays at most this many
+  const bool cut = w->cv && !w->replaying && w->replay_log.size() >= kMaxReplayLog;
+  if (jumped || cut) {
+    ++w->d.reinits;
+    if (w->cv) ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
+    if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
+    if (w->cv && !w->replaying && (cut || w->d.t - w->anchor->d.t >= kAnchorGapS)) setAnchor(w, false);
+  }
+  w->sig_dirty = true;
+  return HT_OK;
+}
+
 extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (!w || !a) return HT_EINVAL;
-    const Model& m = *w->m;
-    if (!m.has_controller || m.ctrl.mode != HT_CONTROL_EXTERNAL)
-      return fail(w, HT_ESTATE, "ht_world_set_actuators: the world's controller is not external");
-    ht_actuators act = *a;
-    ht_actuators_clamp(&act, m.ctrl.u_full_V);
-    if (!w->initialized) {
-      w->m->external0 = act;
-      return HT_OK;
-    }
-    // applied at once: the held inputs of the current state change now, and the
-    // integrator restarts if they jumped; a copy replays the write
-    if (!w->replaying) {
-      ReplayEntry e;
-      e.t = w->d.t;
-      e.actuators = true;
-      e.act = act;
-      w->replay_log.push_back(e);
-    }
-    State& s = updCurrentState(w);
-    const PlantInputs before = getInputs(m, s);
-    updMemory(m, s).act = act;
-    if (w->io_sim)
-      simWrite(m, s, &act);
-    else if (w->io.ops && w->io.ops->write_actuators)
-      w->io.ops->write_actuators(w->io.content, w->d.t, &act);
-    const bool jumped = inputsJumped(w, before, getInputs(m, s));
-    // a long log (commands written every period that never jump, as a
-    // virtual bench does) is cut by a restart: a copy replays at most this many
-    const bool cut = w->cv && !w->replaying && w->replay_log.size() >= kMaxReplayLog;
-    if (jumped || cut) {
-      ++w->d.reinits;
-      if (w->cv) ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
-      if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
-      if (w->cv && !w->replaying && (cut || w->d.t - w->anchor->d.t >= kAnchorGapS)) setAnchor(w, false);
-    }
-    w->sig_dirty = true;
-    return HT_OK;
+    return writeExternal(w, "ht_world_set_actuators", a, nullptr);
+  });
+}
+
+extern "C" int ht_world_write_actuators(ht_world* w, const double* u, int n) {
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w || !u) return HT_EINVAL;
+    if (n != int(w->m->actuators.size()))
+      return fail(w, HT_EINVAL, "ht_world_write_actuators: %d commands for %d actuators", n, int(w->m->actuators.size()));
+    return writeExternal(w, "ht_world_write_actuators", nullptr, u);
   });
 }
 
@@ -649,6 +689,25 @@ extern "C" int ht_world_get_sensors(const ht_world* w, ht_sensors* s) {
     simSensors(*w->m, currentState(w), w->d.t, s);
     return HT_OK;
   });
+}
+
+extern "C" int ht_world_read_sensors(const ht_world* w, double* y, int n) {
+  if (!w || !y || n != int(w->m->sensors.size())) return HT_EINVAL;
+  if (!w->initialized) return HT_ESTATE;
+  readSensors(*w->m, currentState(w), y);
+  return HT_OK;
+}
+
+extern "C" double ht_world_sensor(const ht_world* w, int id) {
+  if (!w || !w->initialized || id < 0 || id >= int(w->m->sensors.size())) return NAN;
+  return readSensor(*w->m, currentState(w), id);
+}
+
+extern "C" int ht_world_read_actuators(const ht_world* w, double* u, int n) {
+  if (!w || !u || n != int(w->m->actuators.size())) return HT_EINVAL;
+  if (!w->initialized) return HT_ESTATE;
+  readActuators(*w->m, currentState(w), u);
+  return HT_OK;
 }
 
 // ---- initialization ---------------------------------------------------------
@@ -794,6 +853,7 @@ void resolveModel(Model& m, const SimbodyMatterSubsystem& matter, State& s) {
            m.circuits[m.fan_circuit].is_poppet && m.fan_rotor >= 0 && m.ctrl.pwm_freq_Hz > 0;
   m.sigdefs.clear();
   defineSignals(&m);
+  bindThesis(m);
   m.nq = s.getNQ();
   m.nu = s.getNU();
   m.nzs = s.getNZ();
@@ -918,6 +978,9 @@ extern "C" int ht_world_init(ht_world* w, const ht_run_options* opts) {
   if (!w->m->law_required.empty())
     return fail(w, HT_EINVAL, "ht_world_init: the scenario names %s, a model-based law the bench builder does not make: build it with ht_scenario_build (hydrotherm_control.h), which designs it, or hand in a law with ht_world_set_controller",
                 w->m->law_required.c_str());
+  if (w->m->has_controller && w->m->law.ops && w->m->law.ops->step_vector && !w->io_sim)
+    return fail(w, HT_EINVAL, "ht_world_init: the law '%s' reads the sensor vector of the simulated plant; the controller's I/O is a bench backend (which speaks ht_sensors: give the law a step)",
+                w->m->law.ops->name ? w->m->law.ops->name : "?");
   if (opts) w->m->opts = *opts;
   if (!(w->m->opts.rtol > 0) || !(w->m->opts.atol_scale > 0))
     return fail(w, HT_EINVAL, "ht_world_init: rtol and atol_scale must be > 0");
@@ -984,7 +1047,9 @@ static int replayInto(ht_world* dst, const ht_world* src) {
   int rc = HT_OK;
   for (const ReplayEntry& e : src->replay_log) {
     if (e.t > dst->d.t && (rc = ht_world_run(dst, e.t, nullptr, nullptr))) break;
-    if (e.actuators && (rc = ht_world_set_actuators(dst, &e.act))) break;
+    if (e.actuators && (rc = e.u.empty() ? ht_world_set_actuators(dst, &e.act)
+                                         : ht_world_write_actuators(dst, e.u.data(), int(e.u.size()))))
+      break;
   }
   if (!rc && src->d.t > dst->d.t) rc = ht_world_run(dst, src->d.t, nullptr, nullptr);
   dst->replaying = false;

@@ -10,6 +10,7 @@
 
 #include <Simbody.h>
 
+#include <cmath>
 #include <deque>
 #include <memory>
 #include <string>
@@ -60,6 +61,7 @@ struct RotorDef {
   int ext_u = 0;
   SimTK::MobilizedBodyIndex ext_load_body; // load: the flow maps read its speed
   int ext_load_u = 0;                      // (invalid body: the drive itself)
+  int s_speed = -1;                        // its speed sensor (id)
 };
 
 struct CircuitDef {
@@ -76,6 +78,9 @@ struct CircuitDef {
   hy_servo_linear_params eh{};
   double eh_x_ref_m = 0;    // its spool at 10 V against the spring alone
   int z_i = -1, z_xs = -1, z_vs = -1;  // solenoid current, spool, spool velocity
+  // its channels (ids): port, load pressure and flow sensors; command and coils
+  int s_p_supply = -1, s_p_return = -1, s_p_load = -1, s_flow = -1;
+  int a_command = -1, a_coil[2] = {-1, -1};
 };
 
 struct NodeDef {
@@ -84,6 +89,7 @@ struct NodeDef {
   int z_T = -1;
   double tau_sensor_s = 0;  // its sensor's first-order lag (0: none)
   int z_Ts = -1;            // the sensed temperature (a state when tau_sensor_s > 0)
+  int s_T = -1;             // its temperature sensor (id)
 };
 
 struct CoolantDef {
@@ -107,10 +113,33 @@ struct HeatDef {
   double Q_W;
   double eta = 1.0;  // heat inputs: the share that reaches the node
   double UA_WK = 0.0; // losses: the conductance to the cell air (Q_W + UA (T - T_amb))
+  int a_power = -1;   // heat inputs: its power actuator (id)
 };
 
 struct SignalDef {
   std::string name, unit;
+};
+
+// One channel of the sensor or actuator vector: what it measures or drives
+// (an ht_sensor_kind or ht_actuator_kind), on which component (its index in
+// its kind; -1: the world's own), its name and unit, the range a command is
+// held in, and the signal of the same quantity (resolved at init).
+struct ChannelDef {
+  int kind = 0;
+  int comp = -1;
+  int at = -1;  // where its value lives: comp, a heater's heat input index
+  std::string name, unit;
+  double lo = -INFINITY, hi = INFINITY;
+  int signal = -1;
+};
+
+// The thesis bench's struct fields bound to channel ids (built at init from
+// the roles: bindThesis): a field at byte offset `off` of ht_sensors or
+// ht_actuators, an int field (the poppet outputs) or a double.
+struct FieldBinding {
+  size_t off;
+  bool is_int;
+  int id;
 };
 
 class PlantSubsystem;
@@ -138,10 +167,16 @@ struct Model {
   bool law_owned = false;                  // the built-in law (freed with the model)
   ht_schedule sched[HT_NINPUTS]{};
   ht_actuators external0{};                // external commands given before init
+  std::vector<double> external0_u;         // ... as the actuator vector (empty: none)
   double T_amb0_K = 298.15;
   // roles the controller and the metrics use (indices, -1: absent)
   int fan_rotor = -1, pump_rotor = -1, fan_circuit = -1, pump_circuit = -1;
   int engine_node = -1, radiator_node = -1;
+  // the sensor and actuator vectors (a channel per component quantity, in the
+  // order the components were added) and the thesis bench's binding of them
+  std::vector<ChannelDef> sensors, actuators;
+  int s_ambient = -1, s_coolant = -1;      // the world's own sensors (ids)
+  std::vector<FieldBinding> bind_sensors, bind_actuators;
   bool band = false;                       // the fan band is tracked (PWM poppet runs)
   // z layout of the plant subsystem
   int nz = 0, z_E_in = -1, z_E_air = -1, z_E_out = -1, z_E_hyd = -1;
@@ -245,6 +280,7 @@ struct ReplayEntry {
   double t = 0;
   bool actuators = false;
   ht_actuators act{};
+  std::vector<double> u;  // written as the actuator vector (ht_world_write_actuators) when not empty
 };
 
 // A replay starts a new anchor on an input jump this long after the last one.
@@ -335,10 +371,39 @@ void attachModel(Model& m, SimTK::MultibodySystem& sys, SimTK::SimbodyMatterSubs
 // initial rotor speeds and z weights into s, names and tolerances, signals.
 void resolveModel(Model& m, const SimTK::SimbodyMatterSubsystem& matter, SimTK::State& s);
 
-// Sensor readings of the simulated plant at state s, time t.
+// Sensor readings of the simulated plant at state s, time t: the thesis
+// bench's binding of the sensor vector.
 void simSensors(const Model& m, const SimTK::State& s, double t, ht_sensors* out);
-// Writes commands into the held inputs of state s.
+// Writes commands into the held inputs of state s through the binding.
 void simWrite(const Model& m, SimTK::State& s, const ht_actuators* a);
+// The sensor vector of the simulated plant at state s (y: m.sensors.size()).
+void readSensors(const Model& m, const SimTK::State& s, double* y);
+// One sensor's reading at state s.
+double readSensor(const Model& m, const SimTK::State& s, int id);
+// The actuator vector the held inputs of s hold (u: m.actuators.size()).
+void readActuators(const Model& m, const SimTK::State& s, double* u);
+// Holds the actuator vector u in the inputs of s (each in its range).
+void writeActuators(const Model& m, SimTK::State& s, const double* u);
+// The value actuator id holds when v is written (v held in its range).
+double heldActuator(const Model& m, int id, double v);
+// The bound fields of *a from the actuator vector u (the others unchanged).
+void bindActuators(const Model& m, const double* u, ht_actuators* a);
+// The id of the sensor (actuator) of kind on the component bound to role, -1.
+int sensorRole(const Model& m, int kind, int role);
+int actuatorRole(const Model& m, int kind, int role);
+// The channels a component brings (channels.cpp), appended as it is added.
+int addSensor(Model& m, int kind, int comp, const std::string& name, const char* unit);
+int addActuator(Model& m, int kind, int comp, int at, const std::string& name, const char* unit, double lo,
+                double hi);
+void addWorldChannels(Model& m);
+void addRotorChannels(Model& m, int rotor);
+void addCircuitChannels(Model& m, int circuit);
+void addNodeChannels(Model& m, int node);
+void addHeatInputChannels(Model& m, int heat_input);
+void addCoolantChannels(Model& m);
+// Builds the thesis bench's binding from the roles and the channels' signals
+// (part of ht_world_init, after the signals are defined).
+void bindThesis(Model& m);
 
 const PlantInputs& getInputs(const Model& m, const SimTK::State& s);
 PlantInputs& updInputs(const Model& m, SimTK::State& s);
