@@ -15,7 +15,6 @@ namespace ht {
 static constexpr double kRadPerRpm = 2.0 * M_PI / 60.0;
 
 static void holdActuator(const Model& m, PlantInputs& in, int id, double v);
-static double actuatorValue(const Model& m, const PlantInputs& in, int id);
 
 int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   Vector z0(w_->nz, 0.0);
@@ -35,6 +34,9 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
   PlantInputs in;
   in.T_amb_K = w_->T_amb0_K;
   for (size_t i = 0; i < w_->heat_in.size(); ++i) in.Q_in_W[i] = w_->heat_in[i].Q_W;
+  // commands written as the vector before init (the bound fields of the
+  // law's held struct follow in resolveModel, once the binding is built)
+  for (size_t id = 0; id < w_->external0_u.size(); ++id) holdActuator(*w_, in, int(id), w_->external0_u[id]);
   inputs_ = allocateDiscreteVariable(s, Stage::Dynamics, new Value<PlantInputs>(in));
   ControllerMemory mem;
   if (w_->has_controller && w_->law.ops) {
@@ -42,12 +44,6 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
     if (w_->law.ops->reset) w_->law.ops->reset(w_->law.content, mem.x.data());
   }
   mem.act = w_->external0;
-  if (!w_->external0_u.empty()) {  // commands written as the vector before init
-    for (size_t id = 0; id < w_->actuators.size(); ++id) holdActuator(*w_, in, int(id), w_->external0_u[id]);
-    std::vector<double> u(w_->actuators.size());
-    for (size_t id = 0; id < u.size(); ++id) u[id] = actuatorValue(*w_, in, int(id));
-    bindActuators(*w_, u.data(), &mem.act);
-  }
   memory_ = allocateDiscreteVariable(s, Stage::Report, new Value<ControllerMemory>(mem));
   return 0;
 }

@@ -626,9 +626,10 @@ static int writeExternal(ht_world* w, const char* who, const ht_actuators* a, co
     act = *a;
     ht_actuators_clamp(&act, m.ctrl.u_full_V);
   }
-  if (!w->initialized) {
+  if (!w->initialized) {  // the commands at t = 0: the last write's fields hold
     w->m->external0 = act;
     if (u) w->m->external0_u = uv;
+    w->m->external0_vector_last = u != nullptr;
     return HT_OK;
   }
   // applied at once: the held inputs of the current state change now, and the
@@ -854,6 +855,11 @@ void resolveModel(Model& m, const SimbodyMatterSubsystem& matter, State& s) {
   m.sigdefs.clear();
   defineSignals(&m);
   bindThesis(m);
+  if (m.external0_vector_last) {  // the vector written last before init: the held struct's bound fields follow
+    std::vector<double> u(m.actuators.size());
+    readActuators(m, s, u.data());
+    bindActuators(m, u.data(), &updMemory(m, s).act);
+  }
   m.nq = s.getNQ();
   m.nu = s.getNU();
   m.nzs = s.getNZ();

@@ -168,6 +168,7 @@ struct Model {
   ht_schedule sched[HT_NINPUTS]{};
   ht_actuators external0{};                // external commands given before init
   std::vector<double> external0_u;         // ... as the actuator vector (empty: none)
+  bool external0_vector_last = false;      // the vector was written after the struct
   double T_amb0_K = 298.15;
   // roles the controller and the metrics use (indices, -1: absent)
   int fan_rotor = -1, pump_rotor = -1, fan_circuit = -1, pump_circuit = -1;
