@@ -365,6 +365,9 @@ static void test_external_vector(void** st) {
 static void test_thesis_binding(void** st) {
   (void)st;
   ht_config* c = ht_config_create();
+  set(c, "T_engine0_K", 324.0); /* above T_ref: the PID drives the fan */
+  set(c, "T_radiator0_K", 320.0);
+  set(c, "K_f_pump", 0.3); /* the PID commands the fan and the pump apart */
   ht_world* w = ht_world_create();
   assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
   assert_int_equal(ht_world_init(w, NULL), HT_OK);
@@ -376,7 +379,11 @@ static void test_thesis_binding(void** st) {
   assert_true(ny <= 64 && nu <= 64);
   assert_int_equal(ht_world_read_sensors(w, y, ny), HT_OK);
   assert_int_equal(ht_world_read_actuators(w, u, nu), HT_OK);
-  assert_true(s.fan_rpm != s.pump_rpm && s.T_engine_K != s.T_radiator_K); /* the checks tell them apart */
+  /* the checks tell the fields apart */
+  assert_true(s.fan_rpm > 100.0 && s.pump_rpm > 100.0 && s.fan_rpm != s.pump_rpm);
+  assert_true(s.T_engine_K != s.T_radiator_K);
+  assert_true(s.p_fan_supply_Pa != s.p_fan_return_Pa && s.p_pump_supply_Pa != s.p_pump_return_Pa);
+  assert_true(s.p_fan_supply_Pa != s.p_pump_supply_Pa && s.coolant_kgs > 0);
   struct {
     double v;
     ht_sensor_kind kind;
@@ -404,7 +411,15 @@ static void test_thesis_binding(void** st) {
   /* the PID's commands: the struct the law holds is the binding of the held inputs */
   assert_true(sig(w, "u_fan_V") == u[ht_world_actuator_role(w, HT_ACTUATOR_COMMAND, HT_ROLE_FAN)]);
   assert_true(sig(w, "u_pump_V") == u[ht_world_actuator_role(w, HT_ACTUATOR_COMMAND, HT_ROLE_PUMP)]);
-  assert_true(sig(w, "u_fan_V") != sig(w, "u_pump_V"));
+  printf("PID at 30 s: u_fan %.6g V, u_pump %.6g V, fan %.6g rpm, pump %.6g rpm\n", sig(w, "u_fan_V"),
+         sig(w, "u_pump_V"), s.fan_rpm, s.pump_rpm);
+  /* the PID's fan command is K_f_fan = 0.4 times its output, the pump's K_f_pump
+   * = 0.3 times it (eq. 2.37, inside the floors and the ceiling): the struct's
+   * u_fan_V reached the fan's circuit, u_pump_V the pump's */
+  const double uf = u[ht_world_actuator_role(w, HT_ACTUATOR_COMMAND, HT_ROLE_FAN)];
+  const double up = u[ht_world_actuator_role(w, HT_ACTUATOR_COMMAND, HT_ROLE_PUMP)];
+  assert_true(uf > 1.0 && uf < 9.0);
+  assert_true(fabs(0.3 * uf - 0.4 * up) <= 1e-12 * uf);
   assert_true(sig(w, "Q_in_W") == u[ht_world_actuator_role(w, HT_ACTUATOR_HEATER, HT_ROLE_ENGINE)]);
   ht_world_free(&w);
   ht_config_free(&c);
