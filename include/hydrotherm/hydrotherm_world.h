@@ -230,9 +230,11 @@ typedef struct ht_channel_info {
   const char* unit;    /* "rpm", "K", "Pa", "m^3/s", "kg/s", "V", "-", "W"     */
   double lo, hi;       /* actuators: the range a command is held in (a coil: a
                           value >= 0.5 energizes it); sensors: -inf, +inf      */
-  int signal;          /* the world signal of the same quantity (ht_world_signal;
-                          signed where a speed sensor reads the magnitude), -1
-                          before ht_world_init                                 */
+  int signal;          /* the world signal of the quantity at the component
+                          (ht_world_signal index): a speed signed (the sensor
+                          reads its magnitude), a node's own temperature (a
+                          lagged reading's signal is T_<node>_sensed_K); -1
+                          before ht_world_init or if none                      */
 } ht_channel_info;
 
 /* A component's index within its kind (rotors, circuits, nodes in the order
@@ -251,6 +253,10 @@ int ht_world_sensor_info(const ht_world* w, int id, ht_channel_info* info);
 int ht_world_sensor_find(const ht_world* w, ht_sensor_kind kind, int component);
 int ht_world_sensor_role(const ht_world* w, ht_sensor_kind kind, ht_role role);
 int ht_world_sensor_index(const ht_world* w, const char* name);
+/* The signal of sensor id's quantity (ht_channel_info.signal), -1 if none:
+ * a role's signal at set-up, e.g. ht_world_sensor_signal(w,
+ * ht_world_sensor_role(w, HT_SENSOR_SPEED, HT_ROLE_FAN)). */
+int ht_world_sensor_signal(const ht_world* w, int id);
 
 /* The actuator vector, likewise (a heater's component is its node: the first
  * heat input on it; HT_ACTUATOR_HEATER by role: the first heat input). */

@@ -45,7 +45,15 @@ static const char* state_kind(const char* name, double* floor) {
 
 static const char* const k_in_units[HT_LIN_NINPUTS] = {"V", "V", "W", "m/s", "K"};
 static const double k_in_floor[HT_LIN_NINPUTS] = {0.1, 0.1, 100.0, 0.1, 1.0};
-static const char* const k_default_outputs[] = {"T_engine_K", "T_radiator_K", "fan_rpm", "pump_rpm"};
+/* The default outputs by role: the signals of the engine's and the radiator's
+ * temperatures and of the fan's and the pump's speeds. */
+static const struct {
+  ht_sensor_kind kind;
+  ht_role role;
+} k_default_outputs[] = {{HT_SENSOR_TEMPERATURE, HT_ROLE_ENGINE},
+                         {HT_SENSOR_TEMPERATURE, HT_ROLE_RADIATOR},
+                         {HT_SENSOR_SPEED, HT_ROLE_FAN},
+                         {HT_SENSOR_SPEED, HT_ROLE_PUMP}};
 
 static char* dupstr(const char* s) {
   const size_t n = strlen(s) + 1;
@@ -140,8 +148,18 @@ int ht_linearize(ht_world* w, const char* const* inputs, int ninputs, const char
     inputs = def_in;
     ninputs = 4;
   }
+  const char* def_out[4];
   if (!outputs || noutputs <= 0) {
-    outputs = k_default_outputs;
+    for (int k = 0; k < 4; ++k) {
+      const int id = ht_world_sensor_role(w, k_default_outputs[k].kind, k_default_outputs[k].role);
+      def_out[k] = ht_world_signal_name(w, ht_world_sensor_signal(w, id));
+      if (!def_out[k]) {
+        ht_format_error(err, errlen, "default outputs: no %s %s bound (ht_world_bind_*)",
+                        k < 2 ? (k ? "radiator" : "engine") : (k == 2 ? "fan" : "pump"), k < 2 ? "node" : "rotor");
+        return HT_ENOTFOUND;
+      }
+    }
+    outputs = def_out;
     noutputs = 4;
   }
   int in_idx[HT_LIN_NINPUTS];

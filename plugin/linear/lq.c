@@ -473,6 +473,7 @@ typedef struct avg_acc {
   double t_from;
   int n;
   const char* const* names;
+  int idx[6];  /* the names' signals, resolved once */
   double sum[6];
   long count;
 } avg_acc;
@@ -480,11 +481,7 @@ static int avg_cb(ht_world* w, void* user) {
   avg_acc* a = user;
   if (ht_lq_stopped(a->o)) return a->stopped = 1;
   if (ht_world_time(w) < a->t_from) return 0;
-  for (int i = 0; i < a->n; ++i) {
-    double v = 0;
-    ht_world_get(w, a->names[i], &v);
-    a->sum[i] += v;
-  }
+  for (int i = 0; i < a->n; ++i) a->sum[i] += a->idx[i] >= 0 ? ht_world_signal(w, a->idx[i]) : 0.0;
   a->count++;
   return 0;
 }
@@ -495,9 +492,10 @@ static int averaged_run(const ht_config* c2, const ht_design_options* o, double 
                         const char* const* names, int n, double* mean, ht_world** wout) {
   ht_world* w = ht_world_create();
   if (!w) return HT_ENOMEM;
-  avg_acc a = {o, 0, t_end - t_avg, n, names, {0}, 0};
+  avg_acc a = {o, 0, t_end - t_avg, n, names, {0}, {0}, 0};
   int rc = ht_bench_build(w, c2, NULL);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
+  for (int i = 0; i < n; ++i) a.idx[i] = ht_world_signal_index(w, names[i]);
   if (rc == HT_OK) rc = ht_world_run(w, t_end, avg_cb, &a);
   if (rc == HT_OK && a.stopped) rc = HT_ESTATE;
   if (rc == HT_OK && a.count == 0) rc = HT_ESOLVER;

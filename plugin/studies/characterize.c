@@ -127,8 +127,9 @@ static int char_point(const ht_char_options* o, ht_char_point* p, char* err, siz
   rc = w ? ht_bench_build(w, c, NULL) : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
   char_acc a = {.stop = o->stop, .user = o->user, .last = -1.0};
-  a.sig = ht_world_signal_index(w, o->pump ? "pump_rpm" : "fan_rpm");
-  a.sig_p = ht_world_signal_index(w, o->pump ? "p_load_pump_Pa" : "p_load_fan_Pa");
+  const ht_role role = o->pump ? HT_ROLE_PUMP : HT_ROLE_FAN;
+  a.sig = ht_world_sensor_signal(w, ht_world_sensor_role(w, HT_SENSOR_SPEED, role));
+  a.sig_p = ht_world_sensor_signal(w, ht_world_sensor_role(w, HT_SENSOR_PRESSURE_LOAD, role));
   if (rc == HT_OK && (a.sig < 0 || a.sig_p < 0)) rc = HT_ENOTFOUND;
   if (rc == HT_OK) rc = ht_world_run(w, o->t_max_s, char_sample, &a);
   if (rc != HT_OK) {

@@ -164,7 +164,7 @@ int ht_lag_run(const ht_lag_options* s, ht_lag_result* r, char* err, size_t errl
   o.reinit_du_V = 0.0;
   if (rc == HT_OK) rc = ht_world_init(w, &o);
   lag_acc a = {.stop = s->stop, .user = s->user};
-  a.sig = ht_world_signal_index(w, s->pump ? "pump_rpm" : "fan_rpm");
+  a.sig = ht_world_sensor_signal(w, ht_world_sensor_role(w, HT_SENSOR_SPEED, s->pump ? HT_ROLE_PUMP : HT_ROLE_FAN));
   a.n = LAG_SAMPLES_PER_PERIOD;
   a.w = 2.0 * LAG_PI * s->freq_Hz;
   if (rc == HT_OK && a.sig < 0) rc = HT_ENOTFOUND;

@@ -107,10 +107,10 @@ int actuatorRole(const Model& m, int kind, int role) {
   return comp < 0 ? -1 : findChannel(m.actuators, kind, comp);
 }
 
-// The signal that logs a channel's quantity (its name), "" if none.
+// The signal of a channel's quantity at its component (its name), "" if none:
+// a speed signed, a node's own temperature (a lagged sensor's reading is
+// T_<node>_sensed_K).
 static std::string signalName(const Model& m, bool sensor, const ChannelDef& c) {
-  if (sensor && c.kind == HT_SENSOR_TEMPERATURE && m.nodes[size_t(c.comp)].tau_sensor_s > 0)
-    return "T_" + m.nodes[size_t(c.comp)].name + "_sensed_K";
   if (!sensor && (c.kind == HT_ACTUATOR_COIL1 || c.kind == HT_ACTUATOR_COIL2) && !m.circuits[size_t(c.comp)].is_poppet)
     return "";
   if (!sensor && c.kind == HT_ACTUATOR_HEATER) return m.heat_in.size() == 1 ? "Q_in_W" : "";
@@ -234,6 +234,10 @@ int ht_world_actuator_role(const ht_world* w, ht_actuator_kind kind, ht_role rol
 }
 
 int ht_world_sensor_index(const ht_world* w, const char* name) { return w ? byName(w->m->sensors, name) : -1; }
+
+int ht_world_sensor_signal(const ht_world* w, int id) {
+  return w && id >= 0 && id < int(w->m->sensors.size()) ? w->m->sensors[size_t(id)].signal : -1;
+}
 int ht_world_actuator_index(const ht_world* w, const char* name) { return w ? byName(w->m->actuators, name) : -1; }
 
 }  // extern "C"
