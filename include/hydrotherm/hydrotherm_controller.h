@@ -23,7 +23,10 @@ typedef enum ht_valve_type {
 /* The bench's sensors, listed once: X(FIELD, ID, UNIT, MEANING).  ht_sensors,
  * the register map's signals (HT_RS_<ID>), the Modbus and replay backends,
  * the virtual bench and the bench log all follow this list, so a sensor is
- * added here, in one line. */
+ * added here, in one line.  In a world these structs are the thesis bench's
+ * binding of the model's sensor and actuator vectors through the roles
+ * (hydrotherm_world.h: ht_world_sensor_role); a model of other components (two
+ * fans, ...) is read and written by id, through step_vector below. */
 #define HT_SENSOR_LIST(X)                                                     \
   X(t_s, T_S, "s", "time of the reading")                                     \
   X(T_engine_K, T_ENGINE, "K", "engine (radiator inlet) temperature")         \

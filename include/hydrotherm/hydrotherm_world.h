@@ -277,8 +277,10 @@ double ht_world_sensor(const ht_world* w, int id);
 int ht_world_read_actuators(const ht_world* w, double* u, int n);
 /* External control by vector: the commands the plant holds from now on, each
  * held in its channel's range, as ht_world_set_actuators (HT_CONTROL_EXTERNAL
- * worlds; before ht_world_init they are the commands at t = 0).  The
- * bound fields of the world's ht_actuators follow. */
+ * worlds; before ht_world_init they are the commands at t = 0, the later of
+ * this and ht_world_set_actuators holding the bound fields).  The bound
+ * fields of the world's ht_actuators follow (and are what a bench backend
+ * given as the controller's I/O receives). */
 int ht_world_write_actuators(ht_world* w, const double* u, int n);
 
 /*------------------------------------------------------------------------------
