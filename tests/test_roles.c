@@ -261,6 +261,15 @@ static void test_two_fans(void** st) {
   ht_sensors s;
   assert_int_equal(ht_world_get_sensors(two.w, &s), HT_OK);
   assert_true(s.fan_rpm == a && s.pump_rpm == sig(two.w, "pump_rpm"));
+  /* a checkpoint of the world under the law on the vectors goes on bit for bit alike */
+  ht_world* cp = ht_world_create_like(two.w);
+  assert_non_null(cp);
+  assert_int_equal(ht_world_copy(cp, two.w), HT_OK);
+  assert_int_equal(ht_world_run(two.w, T + 1.0, NULL, NULL), HT_OK);
+  assert_int_equal(ht_world_run(cp, T + 1.0, NULL, NULL), HT_OK);
+  char what[128];
+  if (ht_world_data_diff_(two.w, cp, what, sizeof what)) fail_msg("the copy differs: %s", what);
+  ht_world_free(&cp);
   ht_world_free(&one8.w);
   ht_world_free(&one3.w);
   ht_world_free(&two.w);
@@ -425,6 +434,29 @@ static void test_thesis_binding(void** st) {
   ht_config_free(&c);
 }
 
+/* With thermocouple lag the engine's temperature sensor reads the lagged
+ * state (the struct's T_engine_K and the signal T_engine_sensed_K), while
+ * its channel's signal is the node's own temperature. */
+static void test_lagged_sensor(void** st) {
+  (void)st;
+  ht_config* c = ht_config_create();
+  set(c, "tau_thermocouple_s", 5.0);
+  set(c, "Q_in_W", 20000.0); /* the engine warms: the lag shows */
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  assert_int_equal(ht_world_run(w, 20.0, NULL, NULL), HT_OK);
+  const int id = ht_world_sensor_role(w, HT_SENSOR_TEMPERATURE, HT_ROLE_ENGINE);
+  ht_sensors s;
+  assert_int_equal(ht_world_get_sensors(w, &s), HT_OK);
+  assert_true(sig(w, "T_engine_K") > sig(w, "T_engine_sensed_K")); /* the sensor trails the node */
+  assert_true(ht_world_sensor(w, id) == sig(w, "T_engine_sensed_K"));
+  assert_true(s.T_engine_K == sig(w, "T_engine_sensed_K"));
+  assert_int_equal(ht_world_sensor_signal(w, id), ht_world_signal_index(w, "T_engine_K"));
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 /* A law on the vectors reads the simulated plant: a bench backend as the
  * controller's I/O is refused at init, as is a law with neither step. */
 static int io_read(void* c, double t, ht_sensors* s) {
@@ -469,6 +501,7 @@ int main(void) {
       cmocka_unit_test(test_symmetry_and_heat),
       cmocka_unit_test(test_external_vector),
       cmocka_unit_test(test_thesis_binding),
+      cmocka_unit_test(test_lagged_sensor),
       cmocka_unit_test(test_vector_law_refusals),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
