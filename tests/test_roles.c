@@ -13,8 +13,10 @@
  *     equal speeds;
  *   - the radiator's heat to air is eq. (2.36) with constant effectiveness
  *     summed over the two paths, each at its own fan's speed;
- *   - the energy of the whole plant balances: E_in = E_air + E_out + E_stored.
- * And the thesis bench's ht_sensors / ht_actuators are the binding of the
+ *   - the energy of the whole plant balances: E_in = E_air + E_out + E_stored;
+ *   - a checkpoint (ht_world_copy) of such a world goes on bit for bit alike.
+ * External control writes the same vector (ht_world_write_actuators).  And
+ * the thesis bench's ht_sensors / ht_actuators are the binding of the
  * same vectors through the roles: each field is its role's channel and the
  * signal of its name.
  *
@@ -109,7 +111,7 @@ typedef struct fans_rig {
 /* Builds nfans (1 or 2) fans on the radiator, the pump and the two nodes;
  * binds the thesis roles (the first fan is HT_ROLE_FAN); sets the law with
  * its ids found by kind and component. */
-static void build(fans_rig* r, int nfans, double uA, double uB, const ht_controller* law_override) {
+static void build(fans_rig* r, int nfans, double uA, double uB) {
   memset(r, 0, sizeof *r);
   ht_config* c = ht_config_create();
   ht_world* w = ht_world_create();
@@ -163,7 +165,7 @@ static void build(fans_rig* r, int nfans, double uA, double uB, const ht_control
   l->Q_W = 12000.0;
   l->seen_rpm = r->seen_rpm;
   r->ctl = (ht_controller){l, &k_fans_ops};
-  assert_int_equal(ht_world_set_controller(w, law_override ? law_override : &r->ctl), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &r->ctl), HT_OK);
   ht_config_free(&c);
 }
 
@@ -180,7 +182,7 @@ static int rel_close(double a, double b, double rtol) { return fabs(a - b) <= rt
 static void test_channels(void** st) {
   (void)st;
   fans_rig r;
-  build(&r, 2, 8.0, 3.0, NULL);
+  build(&r, 2, 8.0, 3.0);
   ht_world* w = r.w;
   /* ambient; per fan: speed + 4 circuit sensors; pump: 5; nodes: 2; coolant: 1 */
   assert_int_equal(ht_world_sensor_count(w), 1 + 5 + 5 + 5 + 2 + 1);
@@ -229,10 +231,10 @@ static void test_two_fans(void** st) {
   (void)st;
   const double T = 20.0;
   fans_rig one8, one3, two, swapped;
-  build(&one8, 1, 8.0, 0.0, NULL);
-  build(&one3, 1, 3.0, 0.0, NULL);
-  build(&two, 2, 8.0, 3.0, NULL);
-  build(&swapped, 2, 3.0, 8.0, NULL);
+  build(&one8, 1, 8.0, 0.0);
+  build(&one3, 1, 3.0, 0.0);
+  build(&two, 2, 8.0, 3.0);
+  build(&swapped, 2, 3.0, 8.0);
   run(&one8, T);
   run(&one3, T);
   run(&two, T);
@@ -282,7 +284,7 @@ static void test_two_fans(void** st) {
 static void test_symmetry_and_heat(void** st) {
   (void)st;
   fans_rig r;
-  build(&r, 2, 6.0, 6.0, NULL);
+  build(&r, 2, 6.0, 6.0);
   run(&r, 60.0);
   ht_world* w = r.w;
   const int ny = ht_world_sensor_count(w);
@@ -471,7 +473,7 @@ static void test_vector_law_refusals(void** st) {
   static const ht_controller_ops on_vectors = {.name = "on vectors", .state_size = fl_size, .step_vector = fl_step,
                                                .period_s = fl_period};
   fans_rig r;
-  build(&r, 1, 1.0, 0.0, NULL);
+  build(&r, 1, 1.0, 0.0);
   const ht_controller bad = {&r.law, &none};
   assert_int_equal(ht_world_set_controller(r.w, &bad), HT_EINVAL);
   ht_world_free(&r.w);
