@@ -23,7 +23,10 @@ typedef enum ht_valve_type {
 /* The bench's sensors, listed once: X(FIELD, ID, UNIT, MEANING).  ht_sensors,
  * the register map's signals (HT_RS_<ID>), the Modbus and replay backends,
  * the virtual bench and the bench log all follow this list, so a sensor is
- * added here, in one line. */
+ * added here, in one line.  In a world these structs are the thesis bench's
+ * binding of the model's sensor and actuator vectors through the roles
+ * (hydrotherm_world.h: ht_world_sensor_role); a model of other components (two
+ * fans, ...) is read and written by id, through step_vector below. */
 #define HT_SENSOR_LIST(X)                                                     \
   X(t_s, T_S, "s", "time of the reading")                                     \
   X(T_engine_K, T_ENGINE, "K", "engine (radiator inlet) temperature")         \
@@ -138,6 +141,17 @@ typedef struct ht_controller_ops {
    * period_s).  A law that gives one runs at it in a world and on a bench, and
    * ht_world_set_controller takes it without a prior ht_controller_add. */
   double (*period_s)(const void* content);
+  /* One sample on the model's own sensor and actuator vectors, for a model
+   * that is not the thesis bench (several fans, ...): y holds the ny sensor
+   * readings by id, u the nu commands held until now by id and receives those
+   * to hold (each then held in its channel's range).  Ids come from the
+   * world's ht_world_sensor_* / ht_world_actuator_* (hydrotherm_world.h),
+   * found once when the law is set up.  May be NULL.  A world runs it in place
+   * of step, on the simulated plant only, and such a law has no
+   * next_event/event; step may then be NULL (a bench loop, which speaks
+   * ht_sensors, needs step). */
+  int (*step_vector)(const void* content, double* x, double t_s, const double* y, int ny, double* u,
+                     int nu);
 } ht_controller_ops;
 
 typedef struct ht_controller {
