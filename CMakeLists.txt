@@ -70,6 +70,9 @@ file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
+# --version compares the library's revision with its own (plugin/CMakeLists.txt: ht_revision)
+target_include_directories(hydrotherm PRIVATE ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(hydrotherm ht_revision)
 # hydrotherm tune (cli/cli_tune.c): NLopt's derivative-free optimizers (libnlopt-dev)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 target_link_libraries(hydrotherm PRIVATE PkgConfig::NLOPT)
@@ -83,13 +86,38 @@ if(HT_MPI)
   endif()
 endif()
 
+# --- the manual page and the bash completion -----------------------------------
+# Written by the program from its option tables (cli/cli_doc.c), the ones
+# `hydrotherm COMMAND --help` prints: one source for --help, man and completion.
+set(HT_MAN ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.1)
+set(HT_COMPLETION ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.bash)
+foreach(_doc "HT_MAN;--man" "HT_COMPLETION;--completion;bash")
+  list(POP_FRONT _doc _var)
+  add_custom_command(OUTPUT ${${_var}}
+    COMMAND ${CMAKE_COMMAND} -DHT_EXE=$<TARGET_FILE:hydrotherm> "-DHT_ARGS=${_doc}" -DHT_OUT=${${_var}}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake
+    DEPENDS hydrotherm ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake VERBATIM)
+endforeach()
+add_custom_target(ht_docs ALL DEPENDS ${HT_MAN} ${HT_COMPLETION})
+
 # --- install and export --------------------------------------------------------
-# find_package(hydrotherm) gives the imported target hydrotherm::hydrotherm (the C
-# library; its headers are include/hydrotherm/*.h, a C program includes
-# hydrotherm/hydrotherm.h); pkg-config hydrotherm gives the same flags.  Simbody,
-# SUNDIALS and the other dependencies are private to the shared library: a user
-# needs none of them.  The installed library finds libht_cvode beside itself
-# ($ORIGIN), the program finds both in ../lib.
+# find_package(hydrotherm) gives the imported targets hydrotherm::hydrotherm
+# (the whole library) and hydrotherm::core (the physics and the control law);
+# their headers are include/hydrotherm/*.h, a C program includes
+# hydrotherm/hydrotherm.h.  Both hand a C++ program that includes
+# hydrotherm/simbody.hpp what it needs: Simbody's include directories and
+# libraries (its imported targets; hydrothermConfig.cmake finds Simbody) and
+# -UNDEBUG (Debian's Simbody is built without NDEBUG; simbody.hpp's build
+# note).  SUNDIALS, libyaml, LAPACK and the others stay private to the shared
+# libraries.  pkg-config: hydrotherm (C), hydrotherm-core (a Simbody program:
+# Requires: simbody).  The installed libraries find libht_cvode beside them
+# ($ORIGIN), the program finds them in ../lib; a program built with
+# pkg-config gets -rpath to the prefix's libdir unless that is a system
+# directory (docs/install.md).
+foreach(t hydrotherm_core hydrotherm_lib)
+  target_link_libraries(${t} INTERFACE ${Simbody_LIBRARIES})
+  target_compile_options(${t} INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG>)
+endforeach()
 set_target_properties(hydrotherm_lib PROPERTIES EXPORT_NAME hydrotherm INSTALL_RPATH "$ORIGIN")
 set_target_properties(hydrotherm_core PROPERTIES EXPORT_NAME core INSTALL_RPATH "$ORIGIN")
 set_target_properties(ht_cvode PROPERTIES INSTALL_RPATH "$ORIGIN")
@@ -102,9 +130,19 @@ install(TARGETS hydrotherm hydrotherm_lib hydrotherm_core ht_cvode
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.hpp)
 install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
-install(DIRECTORY examples/thesis examples/simbody DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
+# the examples, each folder with the CMakeLists.txt that builds it against the prefix
+install(DIRECTORY examples/thesis examples/beyond examples/calibrate examples/bench
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples)
 install(FILES examples/c/thesis_test1.c examples/c/own_controller.c examples/c/CMakeLists.txt
   DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/c)
+install(FILES examples/simbody/fan_gear.cpp examples/simbody/CMakeLists.txt
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/simbody)
+# the manual, the completion (bash-completion loads it by the command's name) and the documents
+install(FILES ${HT_MAN} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${HT_COMPLETION} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME hydrotherm)
+install(FILES README.md LICENSE NOTICE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 set(HT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
 install(EXPORT hydrothermTargets NAMESPACE hydrotherm:: FILE hydrothermTargets.cmake
   DESTINATION ${HT_CMAKE_DIR})
@@ -115,12 +153,14 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfigVer
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/hydrothermConfigVersion.cmake DESTINATION ${HT_CMAKE_DIR})
-# hydrotherm.pc: the prefix is taken at install time (cmake --install --prefix)
+# hydrotherm.pc and hydrotherm-core.pc: the prefix is taken at install time
+# (cmake --install --prefix); the linker's own directories need no -rpath
 install(CODE "set(HT_PC_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
   set(HT_PC_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
   set(HT_PC_VERSION \"${PROJECT_VERSION}\")
-  set(HT_PC_IN \"${CMAKE_CURRENT_SOURCE_DIR}/cmake/hydrotherm.pc.in\")
-  set(HT_PC_OUT \"${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.pc.install\")")
+  set(HT_PC_SYSTEM_DIRS \"${CMAKE_C_IMPLICIT_LINK_DIRECTORIES};${CMAKE_PLATFORM_IMPLICIT_LINK_DIRECTORIES}\")
+  set(HT_PC_SRC \"${CMAKE_CURRENT_SOURCE_DIR}/cmake\")
+  set(HT_PC_BIN \"${CMAKE_CURRENT_BINARY_DIR}\")")
 install(SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/hydrotherm_pc.cmake)
 
 if(HT_BUILD_TESTS)

@@ -10,6 +10,14 @@
 
 /* The command being parsed, for the messages (parsing is single-threaded). */
 static const char* g_command = "";
+/* The manual's and the completion's writer (cli_opts_doc), or NULL. */
+static void (*g_doc)(const cli_optset* s, void* ctx);
+static void* g_doc_ctx;
+
+void cli_opts_doc(void (*fn)(const cli_optset* s, void* ctx), void* ctx) {
+  g_doc = fn;
+  g_doc_ctx = ctx;
+}
 
 void cli_list_free(cli_list* l) {
   free(l->v);
@@ -180,6 +188,10 @@ int cli_opts_parse(const cli_optset* s, int argc, char** argv) {
     if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
       /* one write: a reader that stops early (grep -q) does not cut it */
       static char buf[1 << 16];
+      if (g_doc) {
+        g_doc(s, g_doc_ctx);
+        return CLI_OPTS_HELP;
+      }
       if (s->mute) return CLI_OPTS_HELP;
       setvbuf(stdout, buf, _IOFBF, sizeof buf);
       cli_opts_help(s, stdout);

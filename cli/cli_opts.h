@@ -67,6 +67,11 @@ enum { CLI_OPTS_HELP = 3 }; /* --help was given and printed: exit 0 */
 int cli_opts_parse(const cli_optset* s, int argc, char** argv);
 /* Writes the command's help. */
 void cli_opts_help(const cli_optset* s, FILE* f);
+/* While fn is set (cli_doc.c), a command's --help hands its option set to fn
+ * instead of printing the help (and returns CLI_OPTS_HELP as for --help): the
+ * manual page and the completion are written from the tables --help prints.
+ * NULL ends it. */
+void cli_opts_doc(void (*fn)(const cli_optset* s, void* ctx), void* ctx);
 /* For CLI_CALL: reports "hydrotherm CMD: --name: expected WHAT, got 'value'"
  * and returns -1. */
 int cli_opt_bad(const cli_opt* o, const char* value, const char* what);

@@ -7,6 +7,8 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "cli_doc.h"
+#include "ht_version_info.h" /* generated: cmake/ht_revision.cmake */
 
 #include <errno.h>
 #include <math.h>
@@ -126,12 +128,9 @@ int cli_out_dir(const char* opt, const char* dir, int* made) {
 
 /* The subcommands.  To add one: a cmd_<name>(argc, argv) in its own cli_<name>.c,
  * its declaration in cli.h, and one line here (name, function, one-line help;
- * the help may run over several lines, each indented like the first). */
-typedef struct cli_command {
-  const char* name;
-  int (*fn)(int argc, char** argv);
-  const char* help;
-} cli_command;
+ * the help may run over several lines, each indented like the first).  The
+ * top-level --help, the manual page and the bash completion are written from
+ * this table and the commands' option tables (cli_doc.h). */
 
 int cmd_tune(int argc, char** argv); /* cli_tune.c */
 static const cli_command k_commands[] = {
@@ -176,38 +175,76 @@ static const cli_command* find_command(const char* name) {
   return NULL;
 }
 
-static void usage(FILE* f) {
-  fputs(
-      "usage: hydrotherm COMMAND [OPTIONS]\n"
-      "\n"
-      "Simulates the hydraulically actuated engine-cooling system of Frick (Clemson,\n"
-      "2007): fan and pump on hydraulic motors, servo or poppet valves, engine and\n"
-      "radiator, PID temperature control.  SI units throughout (K, W, Pa, m^3/s, s).\n"
-      "\n"
-      "commands:\n",
-      f);
-  for (int i = 0; i < NCOMMANDS; ++i) {
-    fprintf(f, "  %-13s  ", k_commands[i].name);
-    for (const char* p = k_commands[i].help; *p; ++p) {
-      fputc(*p, f);
-      if (*p == '\n') fprintf(f, "  %-13s  ", "");
-    }
-    fputc('\n', f);
+/* The program as --help, the manual page and the completion show it. */
+static const cli_opt k_top_opts[] = {
+    {.name = "--help", .alias = "-h", .kind = CLI_FLAG,
+     .help = "this help; 'hydrotherm COMMAND --help' lists a command's\n"
+             "options with their units and defaults"},
+    {.name = "--version", .kind = CLI_FLAG,
+     .help = "print the version and the git revision it was built from"},
+    {.name = "--man", .kind = CLI_FLAG,
+     .help = "write the manual page (roff) made from the option tables\n"
+             "(man -l <(hydrotherm --man))"},
+    {.name = "--completion", .kind = CLI_CHOICE, .arg = "bash",
+     .help = "write the bash completion script made from the option\n"
+             "tables (source <(hydrotherm --completion bash))"},
+    {0}};
+static const cli_program k_program = {
+    .summary = "simulate the hydraulically actuated engine-cooling system of Frick (Clemson, 2007)",
+    .about = "Simulates the hydraulically actuated engine-cooling system of Frick (Clemson,\n"
+             "2007): fan and pump on hydraulic motors, servo or poppet valves, engine and\n"
+             "radiator, PID temperature control.  SI units throughout (K, W, Pa, m^3/s, s).\n",
+    .commands = k_commands,
+    .ncommands = NCOMMANDS,
+    .opts = k_top_opts,
+    .exit_status =
+        "  0  success\n"
+        "  1  a run failed (solver failure, interrupted, a file or figure could not be\n"
+        "     written); the results computed up to the failure are kept\n"
+        "  2  bad input (unknown command, option or key, value out of range, bad\n"
+        "     scenario file); nothing is written\n"};
+
+/* An indented help text whose "\n" continue at column col. */
+static void put_help(FILE* f, const char* help, int col) {
+  for (const char* p = help; *p; ++p) {
+    fputc(*p, f);
+    if (*p == '\n') fprintf(f, "%*s", col, "");
   }
-  fputs(
-      "\n"
-      "options:\n"
-      "  -h, --help    this help; 'hydrotherm COMMAND --help' lists a command's\n"
-      "                options with their units and defaults\n"
-      "  --version     print the version\n"
-      "\n"
-      "exit status:\n"
-      "  0  success\n"
-      "  1  a run failed (solver failure, interrupted, a file or figure could not be\n"
-      "     written); the results computed up to the failure are kept\n"
-      "  2  bad input (unknown command, option or key, value out of range, bad\n"
-      "     scenario file); nothing is written\n",
-      f);
+  fputc('\n', f);
+}
+
+static void usage(FILE* f) {
+  const cli_program* p = &k_program;
+  fprintf(f, "usage: hydrotherm COMMAND [OPTIONS]\n\n%s\ncommands:\n", p->about);
+  for (int i = 0; i < p->ncommands; ++i) {
+    fprintf(f, "  %-13s  ", p->commands[i].name);
+    put_help(f, p->commands[i].help, 17);
+  }
+  fputs("\noptions:\n", f);
+  for (const cli_opt* o = p->opts; o->kind != CLI_END; ++o) {
+    char label[64];
+    snprintf(label, sizeof label, "%s%s%s%s%s", o->alias ? o->alias : "", o->alias ? ", " : "",
+             o->name, o->arg ? " " : "", o->arg ? o->arg : "");
+    if (strlen(label) > 12)
+      fprintf(f, "  %s\n%16s", label, "");
+    else
+      fprintf(f, "  %-12s  ", label);
+    put_help(f, o->help, 16);
+  }
+  fprintf(f, "\nexit status:\n%s", p->exit_status);
+}
+
+/* --version: the library's version and revision (and the program's own when
+ * the library it loaded was built from another). */
+static int print_version(void) {
+  printf("hydrotherm %s (revision %s)\n", ht_version(), ht_revision());
+  if (strcmp(ht_version(), HT_VERSION) || strcmp(ht_revision(), HT_REVISION))
+    printf("the program itself: hydrotherm %s (revision %s)\n", HT_VERSION, HT_REVISION);
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    cli_error("--version: writing the output failed");
+    return CLI_FAILED;
+  }
+  return CLI_OK;
 }
 
 int main(int argc, char** argv) {
@@ -228,9 +265,18 @@ int main(int argc, char** argv) {
     usage(stdout);
     return CLI_OK;
   }
-  if (strcmp(cmd, "--version") == 0) {
-    printf("hydrotherm %s\n", ht_version());
-    return CLI_OK;
+  if (strcmp(cmd, "--version") == 0) return print_version();
+  if (strcmp(cmd, "--man") == 0) return cli_doc_man(&k_program, stdout);
+  if (strcmp(cmd, "--completion") == 0) {
+    if (argc < 3)
+      cli_error("--completion: expected a shell: bash");
+    else if (strcmp(argv[2], "bash") != 0)
+      cli_error("--completion: expected bash, got '%s'", argv[2]);
+    else if (argc > 3)
+      cli_error("--completion bash: unexpected argument '%s'", argv[3]);
+    else
+      return cli_doc_bash(&k_program, stdout);
+    return CLI_BADINPUT;
   }
 
   install_signals();

@@ -131,7 +131,17 @@ endfunction()
 # so no inline Simbody code of ours can interpose on Simbody's.
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
-ht_part(base SOURCES ${P}/base/base.c ${P}/base/files.c ${P}/base/json.c)
+ht_part(base SOURCES ${P}/base/base.c ${P}/base/version.c ${P}/base/files.c ${P}/base/json.c)
+# version.c's header (HT_VERSION, HT_REVISION): cmake/ht_revision.cmake runs at
+# every build and rewrites it only when the git revision changed
+find_package(Git QUIET)
+set(HT_VERSION_INFO ${PROJECT_BINARY_DIR}/generated/ht_version_info.h)
+add_custom_target(ht_revision
+  COMMAND ${CMAKE_COMMAND} -DHT_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DHT_GIT=${GIT_EXECUTABLE}
+    -DHT_VERSION=${PROJECT_VERSION} -DHT_OUT=${HT_VERSION_INFO} -P ${PROJECT_SOURCE_DIR}/cmake/ht_revision.cmake
+  BYPRODUCTS ${HT_VERSION_INFO} VERBATIM)
+add_dependencies(ht_base ht_revision)
+target_include_directories(ht_base PRIVATE ${PROJECT_BINARY_DIR}/generated)
 ht_part(control SOURCES ${P}/control/controller.c ${P}/control/pid.c ${P}/control/schedule.c)
 ht_part(mechanics SOURCES ${PROJECT_SOURCE_DIR}/mechanics/ht_rotors.cpp LINK ${Simbody_LIBRARIES})
 target_compile_options(ht_mechanics PRIVATE ${HT_SIMBODY_CXX})

@@ -45,10 +45,11 @@ target_compile_options(test_simbody_plugin PRIVATE ${HT_WARN} -UNDEBUG)
 target_link_libraries(test_simbody_plugin PRIVATE hydrotherm_lib ${Simbody_LIBRARIES} cmocka)
 add_test(NAME test_simbody_plugin COMMAND test_simbody_plugin)
 # examples/simbody: the fan through a gear stage and a compliant shaft; checks itself
+# (hydrotherm_core alone: it brings Simbody and -UNDEBUG, as the installed
+# hydrotherm::core does for examples/simbody/CMakeLists.txt)
 add_executable(example_fan_gear ${PROJECT_SOURCE_DIR}/examples/simbody/fan_gear.cpp)
-target_include_directories(example_fan_gear PRIVATE ${PROJECT_SOURCE_DIR}/include ${Simbody_INCLUDE_DIR})
-target_compile_options(example_fan_gear PRIVATE ${HT_WARN} -UNDEBUG)
-target_link_libraries(example_fan_gear PRIVATE hydrotherm_lib ${Simbody_LIBRARIES})
+target_compile_options(example_fan_gear PRIVATE ${HT_WARN})
+target_link_libraries(example_fan_gear PRIVATE hydrotherm_core)
 add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
 # test_vbench_server talks to the virtual bench through libmodbus's own client.
 if(TARGET test_vbench_server)

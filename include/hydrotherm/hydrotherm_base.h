@@ -10,8 +10,12 @@
 extern "C" {
 #endif
 
-#define HT_VERSION_STRING "0.1.0"
+/* The version, "0.1.0" (the top CMakeLists.txt's project(VERSION), the one
+ * place it is written), and the git revision the library was built from
+ * (`git describe --always --dirty`, "unknown" when built outside a git tree).
+ * `hydrotherm --version` prints both. */
 const char* ht_version(void);
+const char* ht_revision(void);
 /* Seconds on CLOCK_MONOTONIC: the one clock of wall-time measurements (the
  * difference of two calls; the library's timings and the program's progress
  * lines read it). */

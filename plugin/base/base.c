@@ -1,4 +1,4 @@
-/* base.c -- version, return-code names and the error formatter (ht_base.h). */
+/* base.c -- return-code names and the error formatter (ht_base.h). */
 #define _GNU_SOURCE /* O_CLOEXEC, getrandom */
 #include "ht_base.h"
 
@@ -13,8 +13,6 @@
 #include <unistd.h>
 
 #include "hydrotherm/hydrotherm_base.h"
-
-const char* ht_version(void) { return HT_VERSION_STRING; }
 
 const char* ht_code_name(int code) {
   switch (code) {

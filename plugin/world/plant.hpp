@@ -11,7 +11,7 @@ namespace ht {
 
 class PlantGuts : public SimTK::Subsystem::Guts, public ZSource {
  public:
-  explicit PlantGuts(const Model* m) : Guts("hydrotherm plant", HT_VERSION_STRING), w_(m) {}
+  explicit PlantGuts(const Model* m) : Guts("hydrotherm plant", ht_version()), w_(m) {}
   PlantGuts* cloneImpl() const override { return new PlantGuts(*this); }
   int realizeSubsystemTopologyImpl(SimTK::State& s) const override;
   // Unit changes per z for the Simbody integrators' error norm (after Model).
