@@ -19,6 +19,7 @@ typedef struct doc_walk {
 
 static void doc_take(const cli_optset* s, void* ctx) {
   doc_walk* w = ctx;
+  if (w->seen) return; /* the command's own set is the first it parses */
   w->seen = 1;
   w->write(s, w->ctx);
 }
@@ -140,9 +141,15 @@ static void roff_opt(FILE* f, const cli_opt* o, int fill) {
 static const cli_opt k_help_opt = {.name = "--help", .alias = "-h", .kind = CLI_FLAG,
                                    .help = "this help"};
 
+typedef struct man_out {
+  FILE* f;
+  int failed; /* a command's further help could not be taken (reported) */
+} man_out;
+
 /* A command's section: its usage, text and options, as its --help has them. */
 static void man_command(const cli_optset* s, void* ctx) {
-  FILE* f = ctx;
+  man_out* out = ctx;
+  FILE* f = out->f;
   fprintf(f, ".SH \"hydrotherm %s\"\n", s->command);
   fputs(".nf\n", f);
   for (const char* p = s->usage; p && *p;) {
@@ -168,9 +175,12 @@ static void man_command(const cli_optset* s, void* ctx) {
     char* buf = NULL;
     size_t len = 0;
     FILE* m = open_memstream(&buf, &len);
-    if (m) {
-      s->more(m);
-      if (fclose(m) == 0 && buf) roff_prose(f, buf);
+    if (m) s->more(m);
+    if (!m || fclose(m) != 0 || !buf) {
+      cli_error("--man: %s: its further help could not be taken (out of memory)", s->command);
+      out->failed = 1;
+    } else {
+      roff_prose(f, buf);
     }
     free(buf);
   }
@@ -211,8 +221,9 @@ int cli_doc_man(const cli_program* p, FILE* f) {
   fputs(".SH OPTIONS\n", f);
   /* their help is wrapped by hand for the terminal, as the commands' */
   for (const cli_opt* o = p->opts; o->kind != CLI_END; ++o) roff_opt(f, o, 1);
+  man_out out = {.f = f, .failed = 0};
   for (int i = 0; i < p->ncommands; ++i)
-    if (doc_command("--man", &p->commands[i], man_command, f)) return CLI_FAILED;
+    if (doc_command("--man", &p->commands[i], man_command, &out) || out.failed) return CLI_FAILED;
   fputs(".SH \"EXIT STATUS\"\n", f);
   roff_prose(f, p->exit_status);
   fputs(".SH \"SEE ALSO\"\n", f);

@@ -6,10 +6,19 @@
 #   cmake -DHT_SOURCE_DIR=... -DHT_GIT=... -DHT_VERSION=... -DHT_OUT=... -P ht_revision.cmake
 set(rev "")
 if(HT_GIT)
-  execute_process(COMMAND "${HT_GIT}" -C "${HT_SOURCE_DIR}" describe --always --dirty
-    OUTPUT_VARIABLE rev RESULT_VARIABLE rc OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(NOT rc EQUAL 0)
-    set(rev "")
+  # the source tree's own repository only (not one it was unpacked inside)
+  execute_process(COMMAND "${HT_GIT}" -C "${HT_SOURCE_DIR}" rev-parse --show-toplevel
+    OUTPUT_VARIABLE top RESULT_VARIABLE rc OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  get_filename_component(src "${HT_SOURCE_DIR}" REALPATH)
+  if(rc EQUAL 0)
+    get_filename_component(top "${top}" REALPATH)
+  endif()
+  if(rc EQUAL 0 AND top STREQUAL src)
+    execute_process(COMMAND "${HT_GIT}" -C "${HT_SOURCE_DIR}" describe --always --dirty
+      OUTPUT_VARIABLE rev RESULT_VARIABLE rc OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(NOT rc EQUAL 0)
+      set(rev "")
+    endif()
   endif()
 endif()
 if(rev STREQUAL "" OR NOT rev MATCHES "^[A-Za-z0-9._+-]+$")

@@ -15,7 +15,7 @@
 #   4. (the Python package against the prefix: its section below);
 #   5. the installed program runs, and --version gives the version of the top
 #      CMakeLists.txt and the git revision (a commit of the source tree, or
-#      "unknown" outside a git tree);
+#      "unknown" when the source tree is not a git repository's top);
 #   6. the manual page renders (man -l, no groff warnings) with a section for
 #      every command `hydrotherm --help` lists, holding every option that
 #      command's --help lists;
@@ -98,13 +98,14 @@ version=$(sed -nE 's/^project\(hydrotherm VERSION ([0-9.]+).*/\1/p' "$src/CMakeL
 [ "$(wc -l <"$tmp/version.txt")" -eq 1 ] || fail "--version: the program and its library differ: $(cat "$tmp/version.txt")"
 rev=$(sed -nE "s/^hydrotherm $version \(revision ([^ ]+)\)\$/\1/p" "$tmp/version.txt")
 [ -n "$rev" ] || fail "--version: expected 'hydrotherm $version (revision REV)', got '$(cat "$tmp/version.txt")'"
-if git -C "$src" rev-parse --git-dir >/dev/null 2>&1; then
+top=$(git -C "$src" rev-parse --show-toplevel 2>/dev/null) || top=
+if [ -n "$top" ] && [ "$(realpath "$top")" = "$src" ]; then
   hash=${rev%-dirty}
   [[ $hash =~ -g([0-9a-f]+)$ ]] && hash=${BASH_REMATCH[1]}
   git -C "$src" cat-file -e "$hash^{commit}" 2>/dev/null ||
     fail "--version: revision '$rev' is no commit of $src"
 else
-  [ "$rev" = unknown ] || fail "--version: revision '$rev' outside a git tree (expected unknown)"
+  [ "$rev" = unknown ] || fail "--version: revision '$rev' of a source tree that is no git repository's top (expected unknown)"
 fi
 echo "ok: $(cat "$tmp/version.txt")"
 

@@ -10,10 +10,11 @@
 extern "C" {
 #endif
 
-/* The version, "0.1.0" (the top CMakeLists.txt's project(VERSION), the one
- * place it is written), and the git revision the library was built from
- * (`git describe --always --dirty`, "unknown" when built outside a git tree).
- * `hydrotherm --version` prints both. */
+/* The version, "MAJOR.MINOR.PATCH" (the top CMakeLists.txt's
+ * project(VERSION), the one place it is written), and the git revision the
+ * library was built from (`git describe --always --dirty`, "unknown" when the
+ * sources are not a git checkout of their own).  `hydrotherm --version`
+ * prints both. */
 const char* ht_version(void);
 const char* ht_revision(void);
 /* Seconds on CLOCK_MONOTONIC: the one clock of wall-time measurements (the
