@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # cli_clean_text.sh -- what a user reads carries no development history: the
 # public headers (include/), README.md, docs/*.md, bench/README.md and the
-# output of `hydrotherm params` (plain and --markdown) name no issue number
+# output of `hydrotherm params` (plain and --markdown) and the manual page
+# (`hydrotherm --man`: every command's help) name no issue number
 # ("issue" and a number), no citation of a design file that is not in the
 # repository (the design notes are docs/design-notes.md) and no date
 # (20NN-NN-NN).
@@ -14,6 +15,7 @@ trap 'rm -rf "$tmp"' EXIT
 
 "$bin" params >"$tmp/params.txt" || { echo "FAIL: hydrotherm params failed"; exit 1; }
 "$bin" params --markdown >"$tmp/params.md" || { echo "FAIL: hydrotherm params --markdown failed"; exit 1; }
+"$bin" --man >"$tmp/man.roff" || { echo "FAIL: hydrotherm --man failed"; exit 1; }
 
 passed=0
 failed=0
@@ -37,6 +39,7 @@ for f in $headers; do check "${f#"$src"/}" "$f"; done
 for f in "$src/README.md" "$src"/docs/*.md "$src/bench/README.md"; do check "${f#"$src"/}" "$f"; done
 check "hydrotherm params" "$tmp/params.txt"
 check "hydrotherm params --markdown" "$tmp/params.md"
+check "hydrotherm --man" "$tmp/man.roff"
 
 echo "cli_clean_text: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

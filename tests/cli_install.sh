@@ -167,6 +167,12 @@ expect "out.csv outdir" run --out ou
 expect "outdir" campaign --out ou
 expect "out.csv outdir" run ou
 expect "bash" --completion ""
+# a shell it does not write for: one line, exit 2
+rc=0
+"$hy" --completion zsh >/dev/null 2>"$tmp/err.txt" || rc=$?
+[ "$rc" -eq 2 ] || fail "--completion zsh: exit $rc, expected 2"
+grep -qxF "hydrotherm: --completion: expected bash, got 'zsh'" "$tmp/err.txt" ||
+  fail "--completion zsh: $(cat "$tmp/err.txt")"
 for c in $commands; do
   want=$(help_opts "$c" | sort | tr '\n' ' ' | sed 's/ $//')
   expect "$want" "$c" -
