@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # cli_clean_text.sh -- what a user reads carries no development history: the
-# public headers (include/), README.md, docs/*.md, bench/README.md and the
-# output of `hydrotherm params` (plain and --markdown) and the manual page
-# (`hydrotherm --man`: every command's help) name no issue number
+# public headers (include/), README.md, CHANGELOG.md, docs/*.md,
+# bench/README.md, the output of `hydrotherm params` (plain and --markdown)
+# and the manual page (`hydrotherm --man`: every command's help) name no issue number
 # ("issue" and a number), no citation of a design file that is not in the
 # repository (the design notes are docs/design-notes.md) and no date
 # (20NN-NN-NN).
@@ -36,7 +36,7 @@ check() {
 headers=$(find "$src/include" -type f \( -name '*.h' -o -name '*.hpp' \) | sort)
 [ -n "$headers" ] || { echo "FAIL: no headers under $src/include"; exit 1; }
 for f in $headers; do check "${f#"$src"/}" "$f"; done
-for f in "$src/README.md" "$src"/docs/*.md "$src/bench/README.md"; do check "${f#"$src"/}" "$f"; done
+for f in "$src/README.md" "$src/CHANGELOG.md" "$src"/docs/*.md "$src/bench/README.md"; do check "${f#"$src"/}" "$f"; done
 check "hydrotherm params" "$tmp/params.txt"
 check "hydrotherm params --markdown" "$tmp/params.md"
 check "hydrotherm --man" "$tmp/man.roff"
