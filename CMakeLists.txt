@@ -70,9 +70,6 @@ file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
-# --version compares the library's revision with its own (plugin/CMakeLists.txt: ht_revision)
-target_include_directories(hydrotherm PRIVATE ${PROJECT_BINARY_DIR}/generated)
-add_dependencies(hydrotherm ht_revision)
 # hydrotherm tune (cli/cli_tune.c): NLopt's derivative-free optimizers (libnlopt-dev)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 target_link_libraries(hydrotherm PRIVATE PkgConfig::NLOPT)
@@ -86,25 +83,11 @@ if(HT_MPI)
   endif()
 endif()
 
-# --- the manual page and the bash completion -----------------------------------
-# Written by the program from its option tables (cli/cli_doc.c), the ones
-# `hydrotherm COMMAND --help` prints: one source for --help, man and completion.
-set(HT_MAN ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.1)
-set(HT_COMPLETION ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.bash)
-foreach(_doc "HT_MAN;--man" "HT_COMPLETION;--completion;bash")
-  list(POP_FRONT _doc _var)
-  add_custom_command(OUTPUT ${${_var}}
-    COMMAND ${CMAKE_COMMAND} -DHT_EXE=$<TARGET_FILE:hydrotherm> "-DHT_ARGS=${_doc}" -DHT_OUT=${${_var}}
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake
-    DEPENDS hydrotherm ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake VERBATIM)
-endforeach()
-add_custom_target(ht_docs ALL DEPENDS ${HT_MAN} ${HT_COMPLETION})
-
 # --- install and export --------------------------------------------------------
-# find_package(hydrotherm) gives the imported targets hydrotherm::hydrotherm
-# (the whole library) and hydrotherm::core (the physics and the control law);
-# their headers are include/hydrotherm/*.h, a C program includes
-# hydrotherm/hydrotherm.h.  Both hand a C++ program that includes
+# find_package(hydrotherm) gives the imported target hydrotherm::hydrotherm (the C
+# library; its headers are include/hydrotherm/*.h, a C program includes
+# hydrotherm/hydrotherm.h) and hydrotherm::core (the physics and the control
+# law alone).  Both hand a C++ program that includes
 # hydrotherm/simbody.hpp what it needs: Simbody's include directories and
 # libraries (its imported targets; hydrothermConfig.cmake finds Simbody) and
 # -UNDEBUG (Debian's Simbody is built without NDEBUG; simbody.hpp's build
@@ -137,10 +120,7 @@ install(FILES examples/c/thesis_test1.c examples/c/own_controller.c examples/c/C
   DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/c)
 install(FILES examples/simbody/fan_gear.cpp examples/simbody/CMakeLists.txt
   DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrotherm/examples/simbody)
-# the manual, the completion (bash-completion loads it by the command's name) and the documents
-install(FILES ${HT_MAN} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
-install(FILES ${HT_COMPLETION} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
-  RENAME hydrotherm)
+# the documents (the manual page and the completion: below)
 install(FILES README.md LICENSE NOTICE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 set(HT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
@@ -162,6 +142,27 @@ install(CODE "set(HT_PC_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
   set(HT_PC_SRC \"${CMAKE_CURRENT_SOURCE_DIR}/cmake\")
   set(HT_PC_BIN \"${CMAKE_CURRENT_BINARY_DIR}\")")
 install(SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/hydrotherm_pc.cmake)
+
+# --- the manual page and the bash completion -----------------------------------
+# Written by the program from its option tables (cli/cli_doc.c), the ones
+# `hydrotherm COMMAND --help` prints: one source for --help, man and completion.
+set(HT_MAN ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.1)
+set(HT_COMPLETION ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm.bash)
+foreach(_doc "HT_MAN;--man" "HT_COMPLETION;--completion;bash")
+  list(POP_FRONT _doc _var)
+  add_custom_command(OUTPUT ${${_var}}
+    COMMAND ${CMAKE_COMMAND} -DHT_EXE=$<TARGET_FILE:hydrotherm> "-DHT_ARGS=${_doc}" -DHT_OUT=${${_var}}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake
+    DEPENDS hydrotherm ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ht_doc_gen.cmake VERBATIM)
+endforeach()
+add_custom_target(ht_docs ALL DEPENDS ${HT_MAN} ${HT_COMPLETION})
+# the bash-completion package loads it by the command's name
+install(FILES ${HT_MAN} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${HT_COMPLETION} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME hydrotherm)
+# --version compares the library's revision with its own (plugin/CMakeLists.txt: ht_revision)
+target_include_directories(hydrotherm PRIVATE ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(hydrotherm ht_revision)
 
 if(HT_BUILD_TESTS)
   enable_testing()
