@@ -49,6 +49,7 @@ typedef struct cli_run_spec {
   int force;              /* write results over the size limit (--force)  */
   const ht_config* cfg;   /* the configuration already built from the above
                              (make it once: cli_run_make_config), or NULL */
+  const char* metrics_path; /* the metrics JSON (--metrics-json), or NULL */
 } cli_run_spec;
 
 /* What it gave. */
@@ -65,9 +66,11 @@ typedef struct cli_run_result {
   double wall_s;    /* wall time of init + run                      */
   int have_metrics; /* metrics and stats are valid                  */
   int plotted;      /* the figure was drawn                         */
+  ht_run_result run; /* what the library's run gave                  */
 } cli_run_result;
 
-/* Runs one scenario end to end.  Returns CLI_OK, CLI_FAILED (solver failure or
+/* Runs one scenario end to end: parse, one library call (ht_run_config into
+ * the results, progress and metrics sinks), print.  Returns CLI_OK, CLI_FAILED (solver failure or
  * interrupted: the CSV keeps what was computed) or CLI_BADINPUT (nothing is
  * written).  Errors are printed. */
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);

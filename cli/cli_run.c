@@ -1,16 +1,17 @@
 /* cli_run.c -- `hydrotherm run`: one scenario from file (or the built-in
  * Test 1) to a results CSV, metrics on stdout and an optional metrics JSON.
  *
- * Flow: configuration (defaults, YAML file, --set in order) -> world ->
- * ht_bench_build -> run options (rtol, atol_scale, reinit_du_V keys and
- * --integrator) -> ht_world_init -> ht_world_run with a sample callback that
- * writes one CSV row per controller sample.  Bad input is found before any
- * file is created; the CSV is written to a temporary file and renamed at the
- * end, also after a solver failure (the rows computed so far are kept).
+ * Flow: options -> configuration (defaults, YAML file, --params, --set in
+ * order) -> the output checks -> one library call, ht_run_config, into the
+ * sinks of the results files, the progress line and the metrics JSON
+ * (hydrotherm_run.h: the world, its law, the columns, the rows, the end
+ * state, the size limit) -> the metrics on stdout and the figure.  Bad input
+ * is found before any file is created; the results are written under a
+ * temporary name and renamed at the end, also after a solver failure (the
+ * rows computed so far are kept).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
-#include "hydrotherm/hydrotherm_control.h"
 
 #include <errno.h>
 #include <math.h>
@@ -57,160 +58,42 @@ int cli_file_commit(cli_file* a) {
 
 void cli_file_abort(cli_file* a) { ht_outfile_abort(a); }
 
-/*------------------------------------------------------------- signals */
+/*------------------------------------------------------------- the run's hooks */
 
 /* main.c's one signal policy: every stopping signal sets cli_interrupted. */
-static int run_stopped(void) { return cli_interrupted(); }
+static int run_stop(void* user) {
+  (void)user;
+  return cli_interrupted();
+}
 
-/*------------------------------------------------------------- the CSV rows */
+static void run_warn(const char* msg, void* user) {
+  (void)user;
+  fprintf(stderr, "hydrotherm: warning: %s\n", msg);
+}
 
-/* Columns every results file has first, in this order. */
-static const char* const k_columns[] = {
-    "t_s",      "T_engine_K",    "T_radiator_K",   "T_ref_K",   "fan_rpm",
-    "pump_rpm", "p_load_fan_Pa", "p_load_pump_Pa", "q_fan_m3s", "q_pump_m3s",
-    "power_W",  "u_fan_V",       "u_pump_V",       "Q_in_W"};
-#define NCOLUMNS ((int)(sizeof k_columns / sizeof k_columns[0]))
-
-enum { COL_TIME = -1, COL_POWER_SUM = -2, COL_NAN = -3 };
-
-/* The rows of a run, written to up to two results files (CSV and MAT). */
-typedef struct run_writer {
-  ht_results* out[2]; /* CSV and/or MAT writer (NULL: none)                  */
-  int ncol;
-  int* src;           /* signal index per column, or COL_*                  */
-  const char** names; /* column names (borrowed from the world or static)   */
-  const char** units; /* column units                                       */
-  double* row;        /* one row                                            */
-  int i_power_fan;    /* for COL_POWER_SUM                                  */
-  int i_power_pump;
-  long every;     /* write every n-th sample                            */
-  long count;     /* samples seen                                       */
-  long rows;      /* rows written                                       */
-  int failed;     /* a write failed                                     */
-  int failed_out; /* which writer (0 CSV, 1 MAT)                        */
-  double last_t;  /* time of the last row written (-inf: none)          */
-  char failmsg[512];
-  int stopped;    /* interrupted                                        */
-  /* progress */
-  int progress;
-  int shown;      /* the progress line is on the terminal               */
+/* The progress line: simulated time, percent, real-time factor, time left;
+ * only on a terminal, once the run has taken a second. */
+typedef struct progress_line {
   const char* label;
   double duration_s;
-  double wall0;
-  double last;    /* wall time of the last progress line (ht_monotonic_s) */
-} run_writer;
+  int shown; /* the line is on the terminal */
+} progress_line;
 
-/* Chooses the columns: the required ones, then every other signal (for a
- * poppet run these include the fan band fan_rpm_max / fan_rpm_min). */
-static int run_columns(run_writer* c, const ht_world* w) {
-  const int ns = ht_world_signal_count(w);
-  const size_t cap = (size_t)(NCOLUMNS + (ns > 0 ? ns : 0));
-  c->src = malloc(sizeof(int) * cap);
-  c->names = malloc(sizeof(char*) * cap);
-  c->units = malloc(sizeof(char*) * cap);
-  c->row = malloc(sizeof(double) * cap);
-  if (!c->src || !c->names || !c->units || !c->row) return -1;
-  c->i_power_fan = ht_world_signal_index(w, "power_fan_W");
-  c->i_power_pump = ht_world_signal_index(w, "power_pump_W");
-  c->ncol = 0;
-  for (int k = 0; k < NCOLUMNS; ++k) {
-    int i = ht_world_signal_index(w, k_columns[k]);
-    const char* unit = i >= 0 ? ht_world_signal_unit(w, i) : "-";
-    if (i < 0) {
-      if (strcmp(k_columns[k], "t_s") == 0) {
-        i = COL_TIME;
-        unit = "s";
-      } else if (strcmp(k_columns[k], "power_W") == 0 && c->i_power_fan >= 0 &&
-                 c->i_power_pump >= 0) {
-        i = COL_POWER_SUM;
-        unit = "W";
-      } else {
-        fprintf(stderr, "hydrotherm: warning: the world has no signal '%s'; its column is nan\n",
-                k_columns[k]);
-        i = COL_NAN;
-      }
-    }
-    c->names[c->ncol] = k_columns[k];
-    c->units[c->ncol] = unit;
-    c->src[c->ncol++] = i;
-  }
-  for (int i = 0; i < ns; ++i) {
-    int dup = 0;
-    for (int k = 0; k < NCOLUMNS && !dup; ++k) dup = c->src[k] == i;
-    if (dup) continue;
-    c->names[c->ncol] = ht_world_signal_name(w, i);
-    c->units[c->ncol] = ht_world_signal_unit(w, i);
-    c->src[c->ncol++] = i;
-  }
-  return 0;
-}
-
-static int run_row(run_writer* c, const ht_world* w) {
-  for (int k = 0; k < c->ncol; ++k) {
-    double v;
-    switch (c->src[k]) {
-    case COL_TIME: v = ht_world_time(w); break;
-    case COL_POWER_SUM:
-      v = ht_world_signal(w, c->i_power_fan) + ht_world_signal(w, c->i_power_pump);
-      break;
-    case COL_NAN: v = NAN; break;
-    default: v = ht_world_signal(w, c->src[k]); break;
-    }
-    c->row[k] = v;
-  }
-  for (int j = 0; j < 2; ++j)
-    if (c->out[j] && ht_results_write_row(c->out[j], c->row) != HT_OK) {
-      snprintf(c->failmsg, sizeof c->failmsg, "%s", ht_results_errmsg(c->out[j]));
-      c->failed_out = j;
-      return -1;
-    }
-  c->last_t = ht_world_time(w);
-  c->rows++;
-  return 0;
-}
-
-/* The progress line: simulated time, percent, real-time factor, time left.
- * Only on a terminal (c->progress), only once the run has taken a second. */
-static void progress(run_writer* c, const ht_world* w, int final) {
+static void on_progress(double t, double fraction, double rtf, int final, void* user) {
+  progress_line* p = user;
   if (final) {
-    if (c->shown) fputs("\r\033[K", stderr);
+    if (p->shown) fputs("\r\033[K", stderr);
     fflush(stderr);
     return;
   }
-  const double t = ht_world_time(w), wall = ht_monotonic_s() - c->wall0;
-  if (wall < 1.0) return;
-  const double rtf = wall > 0 ? t / wall : 0.0;
-  const double left = rtf > 0 ? (c->duration_s - t) / rtf : NAN;
+  const double left = rtf > 0 ? (p->duration_s - t) / rtf : NAN;
   char eta[32];
   cli_format_duration(eta, sizeof eta, left);
   fprintf(stderr, "\r\033[K%s%st = %.0f / %.0f s (%3.0f %%)  %.0fx real time  %s left",
-          c->label ? c->label : "", c->label ? ": " : "", t, c->duration_s,
-          c->duration_s > 0 ? 100.0 * t / c->duration_s : 100.0, rtf, eta);
+          p->label ? p->label : "", p->label ? ": " : "", t, p->duration_s, 100.0 * fraction, rtf,
+          eta);
   fflush(stderr);
-  c->shown = 1;
-}
-
-/* Called by ht_world_run after every controller sample (and at t = 0). */
-static int on_sample(ht_world* w, void* user) {
-  run_writer* c = user;
-  if (c->count++ % c->every == 0) {
-    if (run_row(c, w)) {
-      c->failed = 1;
-      return 1;
-    }
-  }
-  if (run_stopped()) {
-    c->stopped = 1;
-    return 1;
-  }
-  if (c->progress && (c->count & 255) == 0) {
-    const double t = ht_monotonic_s();
-    if (t - c->last > 0.2) {
-      c->last = t;
-      progress(c, w, 0);
-    }
-  }
-  return 0;
+  p->shown = 1;
 }
 
 /*------------------------------------------------------------- one scenario */
@@ -310,50 +193,8 @@ static double config_value(const ht_config* cfg, const char* key, double def) {
   return ht_config_get(cfg, key, &v) == HT_OK ? v : def;
 }
 
-/* The largest results file a run writes without --force, and the bytes a
- * CSV value takes on average (Test 1: 76 620 681 bytes for 200 001 rows of 35
- * columns = 10.9; a MAT value is 8 bytes, also held in memory until close). */
-#define RESULTS_LIMIT_BYTES 2e9
-#define CSV_BYTES_PER_VALUE 11.0
-
-/* Refuses (or, with --force, warns about) a results file over the limit. */
-static int check_size(const cli_run_spec* spec, double duration_s, double period_s, long every,
-                      int ncol) {
-  if (!(period_s > 0) || !(duration_s > 0)) return 0;
-  const double samples = floor(duration_s / period_s) + 1.0;
-  const double rows = floor((samples - 1.0) / (double)every) + 2.0; /* + the final state */
-  const char* paths[2] = {spec->csv_path, spec->mat_path};
-  const double per_value[2] = {CSV_BYTES_PER_VALUE, 8.0};
-  for (int j = 0; j < 2; ++j) {
-    if (!paths[j]) continue;
-    const double bytes = rows * ncol * per_value[j];
-    if (bytes <= RESULTS_LIMIT_BYTES) continue;
-    const double n_every = ceil((double)every * bytes / RESULTS_LIMIT_BYTES);
-    if (spec->force) {
-      fprintf(stderr,
-              "hydrotherm: warning: '%s' will be about %.3g GB (%.0f rows of %d columns), over "
-              "the %.0f GB limit (--force)\n",
-              paths[j], bytes / 1e9, rows, ncol, RESULTS_LIMIT_BYTES / 1e9);
-      continue;
-    }
-    cli_error("'%s' would be about %.3g GB (%.0f rows of %d columns, duration_s %g / period_s %g"
-              "%s), over the %.0f GB limit: write every N-th sample with --every N (N >= %.0f), "
-              "or pass --force",
-              paths[j], bytes / 1e9, rows, ncol, duration_s, period_s,
-              every > 1 ? ", --every" : "", RESULTS_LIMIT_BYTES / 1e9, n_every);
-    return -1;
-  }
-  return 0;
-}
-
 int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   memset(res, 0, sizeof *res);
-  ht_run_options opts;
-  ht_run_options_default(&opts);
-  if (spec->integrator && ht_integrator_from_name(spec->integrator, &opts.integrator) != HT_OK) {
-    cli_error("--integrator '%s': expected cvode, rkm or cpodes", spec->integrator);
-    return CLI_BADINPUT;
-  }
   const char* paths[2] = {spec->csv_path, spec->mat_path};
   if (!paths[0] && !paths[1]) {
     cli_error("run: no results file to write");
@@ -378,147 +219,92 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     status = cli_run_make_config(spec, &cfg);
   }
   if (status != CLI_OK) return status;
-  if (spec->yaml_path)
-    snprintf(res->name, sizeof res->name, "%s", ht_config_name(cfg));
-  else
-    snprintf(res->name, sizeof res->name, "built-in Test 1");
+  snprintf(res->name, sizeof res->name, "%s",
+           spec->yaml_path ? ht_config_name(cfg) : "built-in Test 1");
   res->duration_s = config_value(cfg, "duration_s", 0.0);
-  const double period_s = config_value(cfg, "period_s", 0.0);
-  opts.rtol = config_value(cfg, "rtol", opts.rtol);
-  opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);
-  opts.reinit_du_V = config_value(cfg, "reinit_du_V", opts.reinit_du_V);
-
   for (int j = 0; j < 2; ++j)
     if (paths[j] && cli_output_ok(paths[j], j == 0)) {
       ht_config_free(&cfg);
       return CLI_BADINPUT;
     }
-  ht_world* w = ht_world_create();
-  if (!w) {
-    cli_error("out of memory");
-    ht_config_free(&cfg);
-    return CLI_FAILED;
-  }
-  const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
-  /* the scenario's world with its law (the object `bench` drives a bench
-   * with), designed now for lqi and mpc: a signal stops the design too */
-  char lerr[512] = "";
-  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
-  int rc = ht_scenario_build(w, cfg, NULL, &dopt, lerr, sizeof lerr);
-  ht_config_free(&cfg);
-  if (rc != HT_OK) {
-    cli_error("%s: %s (%s)", where, lerr[0] ? lerr : ht_world_errmsg(w), ht_code_name(rc));
-    ht_world_free(&w);
-    return status_of(rc);
-  }
-  const double wall0 = ht_monotonic_s();
-  rc = ht_world_init(w, &opts);
-  if (rc != HT_OK) {
-    cli_error("%s: initialization failed: %s (%s)", where, ht_world_errmsg(w), ht_code_name(rc));
-    ht_world_free(&w);
-    return status_of(rc);
-  }
 
-  /* Inputs are good: now create the outputs. */
-  run_writer c = {.every = spec->every > 0 ? spec->every : 1,
-                  .label = spec->label,
-                  .duration_s = res->duration_s,
-                  .wall0 = wall0,
-                  .last_t = -INFINITY};
-  c.progress = !spec->quiet && isatty(fileno(stderr));
-  c.last = ht_monotonic_s();
-  if (run_columns(&c, w)) {
-    cli_error("out of memory");
-    free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w);
-    return CLI_FAILED;
-  }
-  if (check_size(spec, res->duration_s, period_s, c.every, c.ncol)) {
-    free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w);
-    return CLI_BADINPUT;
-  }
-  const ht_results_spec rs = {c.ncol, c.names, c.units, res->name};
-  for (int j = 0; j < 2 && status == CLI_OK; ++j) {
-    if (!paths[j]) continue;
-    char err[1024];
-    c.out[j] = ht_results_open(paths[j], &rs, err, sizeof err);
-    if (!c.out[j]) {
-      cli_error("%s", err);
-      status = CLI_BADINPUT;
-    } else if (j == 1) {
-      if (spec->compress) ht_results_set_compress(c.out[j], 1);
-      /* the expected rows, so the columns are not copied as they grow (a
-       * hint: a longer run still grows them) */
-      if (period_s > 0 && res->duration_s > 0 && res->duration_s / period_s < 1e9)
-        (void)ht_results_reserve(c.out[j], (long)(res->duration_s / period_s / (double)c.every) + 3);
-    }
-  }
-  if (status != CLI_OK) {
-    for (int j = 0; j < 2; ++j) ht_results_abort(&c.out[j]);
-    free(c.src), free(c.names), free(c.units), free(c.row);
-    ht_world_free(&w);
-    return status;
-  }
-
-  rc = ht_world_run(w, res->duration_s, on_sample, &c);
-  if (c.progress) progress(&c, w, 1);
-  res->wall_s = ht_monotonic_s() - wall0;
-  res->t_end_s = ht_world_time(w);
-  /* the state the run ended in, when it is not the last row written (a run
-   * shorter than a controller period, a duration that is not a multiple of
-   * it, --every, an interrupt between written samples) */
-  if ((rc == HT_OK || c.stopped) && !c.failed &&
-      res->t_end_s - c.last_t > 1e-9 * fmax(1.0, fabs(res->t_end_s)) && run_row(&c, w))
-    c.failed = 1;
-  if (rc != HT_OK) {
-    /* the library's message names the time, the step size and the state
-     * component; the rows up to the failure are kept */
-    cli_error("%s: run failed at t = %g s: %s (%s); results up to t = %g s are kept", where,
-              res->t_end_s, ht_world_errmsg(w), ht_code_name(rc), res->t_end_s);
-    status = CLI_FAILED;
-  } else if (c.failed) {
-    /* the writer's message says what failed and what the file keeps */
-    cli_error("%s (the run stopped at t = %g s)", c.failmsg, res->t_end_s);
-    status = CLI_FAILED;
-  } else if (c.stopped) {
-    cli_error("%s: interrupted%s at t = %g s; the results so far are kept", where,
-              cli_signal_name(), res->t_end_s);
-    status = CLI_FAILED;
-  }
-  if (ht_world_get_metrics(w, &res->metrics) == HT_OK &&
-      ht_world_get_stats(w, &res->stats) == HT_OK)
-    res->have_metrics = 1;
-  free(c.src), free(c.names), free(c.units), free(c.row);
-  ht_world_free(&w);
-
-  int csv_complete = 1;
+  /* the sinks: the results files (formatted on writer threads), the
+   * progress line, the metrics JSON */
+  ht_sink* sinks[4] = {NULL, NULL, NULL, NULL};
+  int n = 0, i_file[2] = {-1, -1};
+  progress_line pl = {.label = spec->label, .duration_s = res->duration_s};
+  int oom = 0;
   for (int j = 0; j < 2; ++j) {
-    if (!c.out[j]) continue;
-    char err[1024];
-    const int already = c.failed && c.failed_out == j; /* its message is out */
-    long saved = 0;
-    if (j == 0 && ht_results_flush(c.out[j]) != HT_OK && !already) {
-      cli_error("%s", ht_results_errmsg(c.out[j]));
-      status = CLI_FAILED;
-    }
-    if (j == 0) saved = ht_results_rows_saved(c.out[j]);
-    const long rows = ht_results_rows(c.out[j]);
-    const int flush_failed = j == 0 && saved < rows;
-    if (ht_results_close(&c.out[j], err, sizeof err) != HT_OK) {
-      if (!already && !flush_failed) cli_error("%s", err);
-      status = CLI_FAILED;
-      res->saved[j] = j == 0 && saved > 0;
-      if (j == 0) csv_complete = 0;
-    } else {
-      res->saved[j] = 1;
-      if (j == 1) saved = rows;
-    }
-    if (j == 0)
-      res->rows = saved;
-    else
-      res->rows_mat = res->saved[1] ? saved : 0;
+    if (!paths[j]) continue;
+    ht_sink_results_options o = HT_SINK_RESULTS_OPTIONS_INIT;
+    o.compress = j == 1 && spec->compress;
+    o.force = spec->force;
+    i_file[j] = n;
+    oom |= !(sinks[n++] = ht_sink_results(paths[j], &o));
   }
+  if (!spec->quiet && isatty(fileno(stderr)))
+    oom |= !(sinks[n++] = ht_sink_progress(on_progress, &pl, 0.2, 1.0));
+  if (spec->metrics_path) oom |= !(sinks[n++] = ht_sink_metrics(spec->metrics_path));
+  const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
+  ht_run_result rr;
+  if (!oom) {
+    const ht_run_spec rs = {.name = res->name,
+                            .where = where,
+                            .integrator = spec->integrator,
+                            .every = spec->every > 0 ? spec->every : 1,
+                            .stop = run_stop,
+                            .warn = run_warn};
+    ht_run_config(cfg, &rs, sinks, n, &rr);
+  }
+  ht_config_free(&cfg);
+  if (oom) {
+    cli_error("out of memory");
+    for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    return CLI_FAILED;
+  }
+  res->run = rr;
+  if (!rr.started) {
+    /* refused before anything ran (bad input: nothing is written) */
+    cli_error("%s", rr.err);
+    for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    if (rr.failed_sink >= 0) return rr.status == HT_ENOMEM ? CLI_FAILED : CLI_BADINPUT;
+    return status_of(rr.status);
+  }
+  res->t_end_s = rr.t_end_s;
+  res->wall_s = rr.wall_s;
+  res->metrics = rr.metrics;
+  res->stats = rr.stats;
+  res->have_metrics = rr.have_metrics;
+  /* the first failure (the solver's, a file's), or the interrupt; then what
+   * each other sink could not finish */
+  int told = -1;
+  if (rr.stopped) {
+    cli_error("%s: interrupted%s at t = %g s; the results so far are kept", where,
+              cli_signal_name(), rr.t_end_s);
+    status = CLI_FAILED;
+  } else if (rr.status != HT_OK) {
+    cli_error("%s", rr.err);
+    told = rr.failed_sink;
+    status = CLI_FAILED;
+  }
+  for (int j = 0; j < n; ++j)
+    if (j != told && ht_sink_errmsg(sinks[j])[0]) {
+      cli_error("%s", ht_sink_errmsg(sinks[j]));
+      status = CLI_FAILED;
+    }
+  int csv_complete = 0;
+  for (int j = 0; j < 2; ++j) {
+    if (i_file[j] < 0) continue;
+    const ht_sink* s = sinks[i_file[j]];
+    res->saved[j] = ht_sink_results_in_place(s);
+    if (j == 0) {
+      res->rows = ht_sink_results_saved(s);
+      csv_complete = res->saved[0] && !ht_sink_errmsg(s)[0];
+    } else {
+      res->rows_mat = ht_sink_results_saved(s);
+    }
+  }
+  for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
   if (spec->plot_path && res->saved[0] && csv_complete && res->rows > 0) {
     char err[1024];
     if (ht_plot(spec->csv_path, spec->plot_path, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
@@ -530,6 +316,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   }
   return status;
 }
+
 
 void cli_json_nums(FILE* f, const char* first, const char* lead, const cli_json_num* d,
                    size_t n) {
@@ -551,47 +338,9 @@ void cli_json_array(FILE* f, const double* v, long n) {
 }
 
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
-  const ht_metrics* m = &r->metrics;
-  const ht_stats* s = &r->stats;
-  fprintf(f, "{\n%s  \"name\": ", in);
-  ht_json_string(f, r->name);
-  fprintf(f, ",\n%s  \"duration_s\": ", in);
-  ht_json_number(f, r->duration_s);
-  fprintf(f, ",\n%s  \"t_end_s\": ", in);
-  ht_json_number(f, r->t_end_s);
-  const double nan = NAN;
-  const cli_json_num d[] = {{"ess_K", r->have_metrics ? m->ess_K : nan},
-           {"emax_K", r->have_metrics ? m->emax_K : nan},
-           {"pavg_W", r->have_metrics ? m->pavg_W : nan},
-           {"t_reach_s", r->have_metrics ? m->t_reach_s : nan},
-           {"E_in_J", r->have_metrics ? m->E_in_J : nan},
-           {"E_air_J", r->have_metrics ? m->E_air_J : nan},
-           {"E_out_J", r->have_metrics ? m->E_out_J : nan},
-           {"E_stored_J", r->have_metrics ? m->E_stored_J : nan}};
-  char lead[64];
-  snprintf(lead, sizeof lead, ",\n%s  ", in);
-  cli_json_nums(f, lead, lead, d, sizeof d / sizeof d[0]);
-  const struct {
-    const char* k;
-    long v;
-  } n[] = {{"steps", s->steps},
-           {"rhs_evals", s->rhs_evals},
-           {"jac_evals", s->jac_evals},
-           {"events", s->events},
-           {"err_test_fails", s->err_test_fails},
-           {"nonlin_fails", s->nonlin_fails},
-           {"reinits", s->reinits},
-           {"reversed", m->reversed}};
-  for (size_t i = 0; i < sizeof n / sizeof n[0]; ++i) {
-    if (r->have_metrics)
-      fprintf(f, ",\n%s  \"%s\": %ld", in, n[i].k, n[i].v);
-    else
-      fprintf(f, ",\n%s  \"%s\": null", in, n[i].k);
-  }
-  fprintf(f, ",\n%s  \"wall_s\": ", in);
-  ht_json_number(f, r->wall_s);
-  fprintf(f, "\n%s}", in);
+  ht_run_write_metrics_json(f, &r->run, in);
 }
+
 
 /*------------------------------------------------------------ the command */
 
@@ -675,11 +424,6 @@ static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
   if (spec->mat_path && r->saved[1])
     printf("  results: %s (%ld rows)\n", spec->mat_path, r->rows_mat);
   if (r->plotted) printf("  figure: %s\n", spec->plot_path);
-}
-
-static void write_metrics(FILE* f, const cli_run_result* r) {
-  cli_write_metrics_json(f, r, "");
-  fputc('\n', f);
 }
 
 /* The same file: both exist and are one inode, or neither exists and the
@@ -869,6 +613,7 @@ int cmd_run(int argc, char** argv) {
     }
   }
   spec.cfg = cfg; /* read once: the run takes this configuration */
+  spec.metrics_path = metrics_path;
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     ht_config_free(&cfg);
     free(sets);
@@ -883,15 +628,6 @@ int cmd_run(int argc, char** argv) {
     return status;
   }
   print_metrics(&spec, &r);
-  cli_file mf;
-  if (metrics_path) {
-    if (cli_file_open(&mf, metrics_path) == 0) {
-      write_metrics(mf.f, &r);
-      if (cli_file_commit(&mf)) status = CLI_FAILED;
-    } else {
-      status = CLI_FAILED;
-    }
-  }
   free(sets);
   return status;
 }

@@ -75,6 +75,9 @@ ht_layer(linear     HEADERS hydrotherm_linear.h hydrotherm_control.h   DIR linea
 ht_layer(studies    HEADERS hydrotherm_studies.h                       DIR studies
                     USES world rig scenario control base
                     API yaml linear)
+ht_layer(run        HEADERS hydrotherm_run.h                           DIR run
+                    USES base
+                    API world scenario control output linear)
 ht_layer(calib      HEADERS hydrotherm_calib.h                         DIR calib
                     USES yaml scenario control base
                     API world linear studies)
@@ -156,6 +159,9 @@ ht_part(linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c $
 # Tables 4.3/4.4, and the worker pool of --jobs
 ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
   ${P}/studies/characterize.c ${P}/studies/campaign.c)
+# run: one scenario's run into sinks (results files on a writer thread,
+# progress, live samples, metrics)
+ht_part(run SOURCES ${P}/run/run.c ${P}/run/sink_results.c)
 # GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
@@ -216,7 +222,8 @@ configure_file(${HT_EXPORTS}.in ${HT_EXPORTS} COPYONLY)
 set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TARGET_OBJECTS:ht_mechanics>
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
 set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
-  $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_studies> $<TARGET_OBJECTS:ht_calib>)
+  $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_studies> $<TARGET_OBJECTS:ht_run>
+  $<TARGET_OBJECTS:ht_calib>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.

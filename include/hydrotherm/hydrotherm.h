@@ -27,7 +27,8 @@
  * hydrotherm_core.h (what libhydrotherm_core provides: hydrotherm_base.h,
  * _controller.h, _world.h, _radiator.h, _config.h, _rig.h), scenario files
  * (hydrotherm_config_yaml.h), bench I/O (hydrotherm_bench.h), result files
- * (hydrotherm_results.h, hydrotherm_files.h).  Model-based control, the
+ * (hydrotherm_results.h, hydrotherm_files.h) and runs into sinks
+ * (hydrotherm_run.h).  Model-based control, the
  * linear model, the studies and calibration have their own headers
  * (hydrotherm_control.h, _linear.h, _studies.h, _calib.h).  No header
  * includes this one: each includes the headers of what it uses.
@@ -39,5 +40,6 @@
 #include "hydrotherm/hydrotherm_config_yaml.h"
 #include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_results.h"
+#include "hydrotherm/hydrotherm_run.h"
 
 #endif /* HYDROTHERM_H */
