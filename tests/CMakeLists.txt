@@ -28,14 +28,16 @@ foreach(src ${HT_CLI_TESTS})
     set_tests_properties(${name} PROPERTIES ENVIRONMENT "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
   endif()
 endforeach()
-# test_results reads MAT files back with libmatio's own reader.
-if(TARGET test_results)
-  if(MATIO_FOUND)
-    target_link_libraries(test_results PRIVATE PkgConfig::MATIO)
-  else()
-    set_tests_properties(test_results PROPERTIES DISABLED TRUE)
+# test_results and test_run read MAT files back with libmatio's own reader.
+foreach(t test_results test_run)
+  if(TARGET ${t})
+    if(MATIO_FOUND)
+      target_link_libraries(${t} PRIVATE PkgConfig::MATIO)
+    else()
+      set_tests_properties(${t} PROPERTIES DISABLED TRUE)
+    endif()
   endif()
-endif()
+endforeach()
 # The Simbody plugin (include/hydrotherm/simbody.hpp): C++ programs that
 # include Simbody headers are compiled without NDEBUG (see the top-level
 # CMakeLists.txt), as a user's would be.
