@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/output.sh -- what writing results costs.
 #
-#   bench/output.sh [--runs N] [--build DIR] [--dir DIR] [--duration S] [--formats]
+#   bench/output.sh [--runs N] [--build DIR] [--before DIR] [--dir DIR] [--duration S] [--formats]
 #
 # Runs `hydrotherm run` on Test 1 (2000 s at 10 ms: 200 001 samples, 35
 # columns) N times (default 5) each way, in turn (so a load change on a shared
@@ -13,6 +13,10 @@
 #   mat       --out r.mat                       (every sample, uncompressed)
 #   mat+zlib  --out r.mat --compress
 #   null      --out /dev/null                   (formatting without the file system)
+# --before DIR also times DIR/hydrotherm (another build's program, with its
+# libraries in DIR: LD_LIBRARY_PATH=DIR), each of its runs next to the same
+# run of this build, and prints its table under "before", each variant against
+# its own simulation-only run.
 # --formats also builds bench/mat_formats.c (cc + pkg-config matio) and times
 # one Test 1-sized data set written as MAT v5, MAT v7.3 (HDF5) and MAT v5+zlib.
 # Files go to DIR (default: a temporary directory under /tmp, removed after).
@@ -23,6 +27,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 src=$(dirname "$here")
 build=$src/build
 runs=5
+before=""
 dir=""
 duration=""
 formats=0
@@ -30,16 +35,18 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --runs) runs=$2; shift ;;
     --build) build=$2; shift ;;
+    --before) before=$2; shift ;;
     --dir) dir=$2; shift ;;
     --duration) duration=$2; shift ;;
     --formats) formats=1 ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "output.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
 done
 bin=$build/hydrotherm
 [ -x "$bin" ] || { echo "output.sh: no $bin (build first: cmake --build $build -j2)" >&2; exit 2; }
+[ -z "$before" ] || [ -x "$before/hydrotherm" ] || { echo "output.sh: no $before/hydrotherm" >&2; exit 2; }
 if [ -z "$dir" ]; then
   dir=$(mktemp -d)
   trap 'rm -rf "$dir"' EXIT
@@ -57,31 +64,41 @@ args_of() {
     null) echo "--out /dev/null" ;;
   esac
 }
+builds=(now)
+[ -n "$before" ] && builds+=(before)
 declare -A wall cpu
 for ((i = 0; i < runs; ++i)); do
   for n in "${names[@]}"; do
-    # shellcheck disable=SC2046
-    /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$bin" run --quiet "${set_args[@]}" \
-      $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n failed" >&2; exit 1; }
-    read -r e u s <"$dir/time.txt"
-    wall[$n]+="$e "
-    cpu[$n]+="$(awk -v u="$u" -v s="$s" 'BEGIN { printf "%.2f", u + s }') "
+    for b in "${builds[@]}"; do
+      exe=$bin
+      env=()
+      if [ "$b" = before ]; then exe=$before/hydrotherm; env=(env "LD_LIBRARY_PATH=$before"); fi
+      # shellcheck disable=SC2046
+      "${env[@]}" /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$exe" run --quiet "${set_args[@]}" \
+        $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n ($b) failed" >&2; exit 1; }
+      read -r e u s <"$dir/time.txt"
+      wall[$b.$n]+="$e "
+      cpu[$b.$n]+="$(awk -v u="$u" -v s="$s" 'BEGIN { printf "%.2f", u + s }') "
+    done
   done
 done
 median() { tr ' ' '\n' <<<"$1" | grep . | sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
-sim_w=$(median "${wall[sim]}")
-sim_c=$(median "${cpu[sim]}")
 echo "Test 1${duration:+ for $duration s}, median of $runs runs each ($(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg) at the end)"
-printf '%-9s %8s %8s %9s %8s %12s\n' variant wall_s x_sim cpu_s x_sim bytes
-for n in "${names[@]}"; do
-  w=$(median "${wall[$n]}")
-  c=$(median "${cpu[$n]}")
-  case "$n" in
-    sim) f=$dir/sim.csv ;; csv) f=$dir/r.csv ;; mat) f=$dir/r.mat ;; mat+zlib) f=$dir/rz.mat ;; *) f="" ;;
-  esac
-  b=$([ -n "$f" ] && stat -c %s "$f" || echo -)
-  awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$b" 'BEGIN {
-    printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s\n", n, w, w / sw, c, c / sc, b }'
+for b in "${builds[@]}"; do
+  [ "${#builds[@]}" -gt 1 ] && echo "$b: $([ "$b" = before ] && echo "$before/hydrotherm" || echo "$bin")"
+  sim_w=$(median "${wall[$b.sim]}")
+  sim_c=$(median "${cpu[$b.sim]}")
+  printf '%-9s %8s %8s %9s %8s %12s\n' variant wall_s x_sim cpu_s x_sim bytes
+  for n in "${names[@]}"; do
+    w=$(median "${wall[$b.$n]}")
+    c=$(median "${cpu[$b.$n]}")
+    case "$n" in
+      sim) f=$dir/sim.csv ;; csv) f=$dir/r.csv ;; mat) f=$dir/r.mat ;; mat+zlib) f=$dir/rz.mat ;; *) f="" ;;
+    esac
+    sz=$([ -n "$f" ] && stat -c %s "$f" || echo -)
+    awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$sz" 'BEGIN {
+      printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s\n", n, w, w / sw, c, c / sc, b }'
+  done
 done
 
 if [ $formats = 1 ]; then

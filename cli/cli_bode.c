@@ -2,7 +2,7 @@
  * output from the linear model of the plant (hydrotherm_linear.h):
  *   G(j w) = C (j w I - A)^-1 B + D    (LAPACK zgesv per frequency),
  * magnitude |G|, phase arg G (unwrapped from the lowest frequency up) and the
- * time lag -phase/w.  --check also drives the nonlinear plant with sines at a
+ * time lag -phase/w (ht_bode_response, plugin/studies/bode.c).  --check also drives the nonlinear plant with sines at a
  * few of the frequencies, measured by `hydrotherm lag`'s own function
  * (ht_lag_run, plugin/studies/lag.c), and prints both.
  *
@@ -22,7 +22,6 @@
 #include "cli_lin.h"
 #include "hydrotherm/hydrotherm_linear.h"
 
-#define BODE_PI 3.14159265358979323846
 #define BODE_MAX_FREQ 2000
 #define BODE_MAX_CHECK 5
 
@@ -59,8 +58,7 @@ static int parse_freqs(const char* text, double* f, int* n) {
               text, BODE_F_MIN, BODE_F_MAX, BODE_MAX_FREQ);
     return -1;
   }
-  for (long i = 0; i < k; ++i)
-    f[i] = k == 1 ? a : a * pow(b / a, (double)i / (double)(k - 1));
+  ht_bode_freqs(a, b, (int)k, f);
   *n = (int)k;
   return 0;
 }
@@ -220,25 +218,22 @@ int cmd_bode(int argc, char** argv) {
   if (check) printf(" %11s %10s %14s", "sim_lag_s", "lag_diff", "sim_magnitude");
   printf("\n");
   if (cf.f) fprintf(cf.f, "freq_Hz,magnitude,magnitude_dB,phase_deg,lag_s%s\n", check ? ",sim_lag_s,sim_magnitude" : "");
-  double prev = NAN;
+  /* the response (the library's), then --check's runs as each line goes out */
+  static ht_bode_point pts[BODE_MAX_FREQ];
+  char berr[256] = "";
+  const int ndone = ht_bode_response(&L, 0, 0, freq, nf, pts, berr, sizeof berr);
   int failed = 0;
   for (int k = 0; k < nf && !failed; ++k) {
-    const double w = 2.0 * BODE_PI * freq[k];
-    double re, im;
-    if (ht_linear_freqresp(&L, 0, 0, w, &re, &im) != HT_OK) {
-      cli_error("bode: (j w I - A) is singular at %g Hz", freq[k]);
+    if (k == ndone) {
+      cli_error("bode: %s", berr);
       failed = 1;
       break;
     }
-    double ph = atan2(im, re);
-    if (isfinite(prev)) {
-      while (ph - prev > BODE_PI) ph -= 2.0 * BODE_PI;
-      while (ph - prev < -BODE_PI) ph += 2.0 * BODE_PI;
-    }
-    prev = ph;
-    const double mag = hypot(re, im), lag = -ph / w;
+    const ht_bode_point* p = &pts[k];
+    const double lag = p->lag_s;
     snprintf(num, sizeof num, "%.6g", freq[k]);
-    printf("%12s %14.6g %10.3f %11.3f %10.5f", num, mag, 20.0 * log10(mag), ph * 180.0 / BODE_PI, lag);
+    printf("%12s %14.6g %10.3f %11.3f %10.5f", num, p->magnitude, p->magnitude_dB, p->phase_deg,
+           lag);
     double slag = NAN, smag = NAN;
     if (chk[k]) {
       ht_lag_options ls = HT_LAG_OPTIONS_INIT;
@@ -266,7 +261,8 @@ int cmd_bode(int argc, char** argv) {
     printf("\n");
     fflush(stdout);
     if (cf.f) {
-      fprintf(cf.f, "%.9g,%.9g,%.9g,%.9g,%.9g", freq[k], mag, 20.0 * log10(mag), ph * 180.0 / BODE_PI, lag);
+      fprintf(cf.f, "%.9g,%.9g,%.9g,%.9g,%.9g", freq[k], p->magnitude, p->magnitude_dB,
+              p->phase_deg, lag);
       if (check) fprintf(cf.f, ",%.9g,%.9g", slag, smag);
       fputc('\n', cf.f);
     }

@@ -159,6 +159,8 @@ ht_part(linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c $
 # Tables 4.3/4.4, and the worker pool of --jobs
 ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
   ${P}/studies/characterize.c ${P}/studies/campaign.c)
+# the frequency response of a linear model (bode)
+target_sources(ht_studies PRIVATE ${P}/studies/bode.c)
 # run: one scenario's run into sinks (results files on a writer thread,
 # progress, live samples, metrics)
 ht_part(run SOURCES ${P}/run/run.c ${P}/run/sink_results.c)

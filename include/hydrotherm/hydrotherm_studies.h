@@ -125,6 +125,24 @@ typedef struct ht_lag_sweep_options {
  * of points run and handed on, or HT_ENOMEM. */
 int ht_lag_sweep(const ht_lag_sweep_options* o, ht_lag_point* points);
 
+/*------------------------------------------------ frequency response (bode) */
+/* One frequency of a linear model's response (hydrotherm_linear.h). */
+typedef struct ht_bode_point {
+  double freq_Hz;
+  double magnitude;    /* |G(j w)|, output units per input unit              */
+  double magnitude_dB; /* 20 log10 |G|                                       */
+  double phase_deg;    /* arg G, unwrapped from the first frequency on       */
+  double lag_s;        /* -phase / w                                         */
+} ht_bode_point;
+/* n frequencies log-spaced from a to b Hz (n = 1: a) into f. */
+void ht_bode_freqs(double a_Hz, double b_Hz, int n, double* f);
+/* The response of input iu on output iy of l at freq_Hz[0..n-1] into pts.
+ * Returns the number of points computed: n, or fewer with err naming the
+ * frequency where (j w I - A) is singular. */
+struct ht_linear;
+int ht_bode_response(const struct ht_linear* l, int iu, int iy, const double* freq_Hz, int n,
+                     ht_bode_point* pts, char* err, size_t errlen);
+
 /*------------------------------------------------ characterization (Figure 3.5) */
 /* Steady speed against spool position x/x_max = i/(points-1) for each supply
  * pressure: open-loop runs (control = 1) with the actuator's command at

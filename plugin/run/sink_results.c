@@ -29,9 +29,14 @@
  * 200 001 rows of 35 columns = 10.9); a MAT value is 8 bytes, also held in
  * memory until the file is written at the end. */
 #define CSV_BYTES_PER_VALUE 11.0
-/* The queue: about 64 KiB a block, 16 blocks. */
+/* The queue: about 64 KiB a block, 128 blocks (8 MiB: Test 1's rows of 35
+ * columns, 30 000 of them, some 75 ms of the simulation, so a writer that
+ * waits for a core on a busy machine seldom holds the simulation up).  The
+ * writer is woken once WAKE_BLOCKS are committed (or at the end), not at
+ * every block. */
 #define BLOCK_BYTES 65536
-#define NBLOCKS 16
+#define NBLOCKS 128
+#define WAKE_BLOCKS 8
 
 typedef struct results_sink {
   char path[4096];
@@ -87,7 +92,7 @@ static void commit(results_sink* s, int wait) {
   pthread_mutex_lock(&s->mu);
   s->fill[s->wblk] = s->cur;
   s->count++;
-  pthread_cond_signal(&s->cv_full);
+  if (s->count >= WAKE_BLOCKS) pthread_cond_signal(&s->cv_full);
   s->wblk = (s->wblk + 1) % NBLOCKS;
   s->cur = 0;
   if (wait)
