@@ -74,7 +74,7 @@ ht_layer(linear     HEADERS hydrotherm_linear.h hydrotherm_control.h   DIR linea
                     USES world rig scenario control base)
 ht_layer(studies    HEADERS hydrotherm_studies.h                       DIR studies
                     USES world rig scenario control base
-                    API yaml linear)
+                    API yaml linear run)
 ht_layer(run        HEADERS hydrotherm_run.h                           DIR run
                     USES base
                     API world scenario control output linear)

@@ -2,7 +2,8 @@
  *
  * Subtests:
  *   sinks_agree     a CSV (writer thread), a CSV (no thread), a CSV of every
- *                   7th sample, a MAT file and a live callback from one run:
+ *                   7th sample, two MAT files (written in row and through
+ *                   the writer thread) and a live callback from one run:
  *                   every CSV cell is the %.10g text of the live sample's
  *                   value, every MAT double is the live value bit for bit,
  *                   the threaded CSV is byte for byte the unthreaded one and
@@ -153,25 +154,28 @@ static void tmp_path(char* buf, size_t n, const char* name) {
 static void test_sinks_agree(void** st) {
   (void)st;
   ht_config* c = test1(3.0);
-  char csv[4096], csv1[4096], csv7[4096], mat[4096], direct[4096];
+  char csv[4096], csv1[4096], csv7[4096], mat[4096], matt[4096], direct[4096];
   tmp_path(csv, sizeof csv, "a.csv");
   tmp_path(csv1, sizeof csv1, "a1.csv");
   tmp_path(csv7, sizeof csv7, "a7.csv");
   tmp_path(mat, sizeof mat, "a.mat");
+  tmp_path(matt, sizeof matt, "at.mat");
   tmp_path(direct, sizeof direct, "direct.csv");
   ht_sink_results_options unthreaded = HT_SINK_RESULTS_OPTIONS_INIT;
   unthreaded.threaded = 0;
   ht_sink_results_options seventh = HT_SINK_RESULTS_OPTIONS_INIT;
   seventh.every = 7;
+  ht_sink_results_options threaded = HT_SINK_RESULTS_OPTIONS_INIT;
+  threaded.threaded = 1;
   live l = {.stop_at_s = INFINITY};
-  ht_sink* s[5] = {ht_sink_results(csv, NULL), ht_sink_results(csv1, &unthreaded),
-                   ht_sink_results(csv7, &seventh), ht_sink_results(mat, NULL),
-                   ht_sink_live(on_live, &l, 1)};
-  for (int j = 0; j < 5; ++j) assert_non_null(s[j]);
+  ht_sink* s[6] = {ht_sink_results(csv, NULL),        ht_sink_results(csv1, &unthreaded),
+                   ht_sink_results(csv7, &seventh),    ht_sink_results(mat, NULL),
+                   ht_sink_live(on_live, &l, 1),       ht_sink_results(matt, &threaded)};
+  for (int j = 0; j < 6; ++j) assert_non_null(s[j]);
   ht_run_spec spec = HT_RUN_SPEC_INIT;
   spec.where = "test";
   ht_run_result r;
-  if (ht_run_config(c, &spec, s, 5, &r) != HT_OK) fail_msg("run: %s", r.err);
+  if (ht_run_config(c, &spec, s, 6, &r) != HT_OK) fail_msg("run: %s", r.err);
   assert_true(r.started);
   assert_false(r.stopped);
   assert_true(fabs(r.t_end_s - 3.0) < 1e-9);
@@ -217,22 +221,28 @@ static void test_sinks_agree(void** st) {
   assert_memory_equal(a, dd, (size_t)la);
   free(a), free(b), free(dd);
 
-  /* the MAT file: each column is the live values, bit for bit */
-  mat_t* m = Mat_Open(mat, MAT_ACC_RDONLY);
-  assert_non_null(m);
-  for (int k = 0; k < cols.ncol; ++k) {
-    matvar_t* v = Mat_VarRead(m, cols.names[k]);
-    if (!v) fail_msg("'%s' has no variable '%s'", mat, cols.names[k]);
-    assert_int_equal(v->dims[0], (size_t)l.n);
-    const double* x = v->data;
-    for (long i = 0; i < l.n; ++i) {
-      const double y = l.v[(size_t)i * (size_t)l.ncol + (size_t)k];
-      if (memcmp(&x[i], &y, sizeof y) != 0)
-        fail_msg("MAT %s row %ld: %.17g, the live sample gives %.17g", cols.names[k], i, x[i], y);
+  /* the MAT files (written in row, and through the writer thread): each
+   * column is the live values, bit for bit */
+  const char* mats[2] = {mat, matt};
+  for (int f = 0; f < 2; ++f) {
+    mat_t* m = Mat_Open(mats[f], MAT_ACC_RDONLY);
+    assert_non_null(m);
+    for (int k = 0; k < cols.ncol; ++k) {
+      matvar_t* v = Mat_VarRead(m, cols.names[k]);
+      if (!v) fail_msg("'%s' has no variable '%s'", mats[f], cols.names[k]);
+      assert_int_equal(v->dims[0], (size_t)l.n);
+      const double* x = v->data;
+      for (long i = 0; i < l.n; ++i) {
+        const double y = l.v[(size_t)i * (size_t)l.ncol + (size_t)k];
+        if (memcmp(&x[i], &y, sizeof y) != 0)
+          fail_msg("'%s' %s row %ld: %.17g, the live sample gives %.17g", mats[f], cols.names[k],
+                   i, x[i], y);
+      }
+      Mat_VarFree(v);
     }
-    Mat_VarFree(v);
+    Mat_Close(m);
+    assert_int_equal(ht_sink_results_saved(s[f == 0 ? 3 : 5]), l.n);
   }
-  Mat_Close(m);
 
   /* ht_run_world on a world built here: the same samples, bit for bit */
   live l2 = {.stop_at_s = INFINITY};
@@ -243,7 +253,7 @@ static void test_sinks_agree(void** st) {
   ht_sink_free(&s2);
   free(l2.v);
 
-  for (int j = 0; j < 5; ++j) ht_sink_free(&s[j]);
+  for (int j = 0; j < 6; ++j) ht_sink_free(&s[j]);
   assert_null(s[0]);
   free(names), free(units), free(want), free(l.v);
   ht_world_free(&w);

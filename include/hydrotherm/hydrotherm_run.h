@@ -26,11 +26,12 @@
  * = ceil(samples / every) + (1 when the final state is new).
  *
  * Threads and ownership.  ht_run_* call begin, row and end on the calling
- * thread (the simulation's), in sink order.  A results sink
+ * thread (the simulation's), in sink order.  A CSV results sink
  * (ht_sink_results) formats on its own writer thread: row() copies the values
  * into a fixed block of a bounded queue (it waits when the queue is full, so
- * memory stays bounded); the writer thread formats the CSV or fills the MAT
- * columns.  A failed write on the writer thread stops the run at the next row
+ * memory stays bounded); the writer thread formats the rows and writes them
+ * (a MAT sink copies a row into its columns in row() unless told to use the
+ * thread too).  A failed write on the writer thread stops the run at the next row
  * with the writer's message; every row queued before end() is written, so an
  * interrupted run keeps its rows.  A sink is created by its ht_sink_* function
  * and freed by ht_sink_free; a run borrows it.  One sink serves one run at a
@@ -114,10 +115,16 @@ long ht_sink_rows(const ht_sink* s);
 typedef struct ht_sink_results_options {
   int compress;   /* MAT: zlib                                              */
   int force;      /* write over the size limit (a warning)                  */
-  int threaded;   /* format on a writer thread (default 1; 0: in row)       */
+  int threaded;   /* 1: rows go through a writer thread; 0: written in row;
+                     HT_SINK_THREAD_AUTO (the default): a CSV on a writer
+                     thread (formatting is what a CSV row costs), a MAT file
+                     in row (a MAT row is a copy into its columns, no dearer
+                     than the copy into the queue)                          */
   long every;     /* 0: the run's                                           */
 } ht_sink_results_options;
-#define HT_SINK_RESULTS_OPTIONS_INIT {.compress = 0, .force = 0, .threaded = 1, .every = 0}
+#define HT_SINK_THREAD_AUTO (-1)
+#define HT_SINK_RESULTS_OPTIONS_INIT                                                         \
+  {.compress = 0, .force = 0, .threaded = HT_SINK_THREAD_AUTO, .every = 0}
 ht_sink* ht_sink_results(const char* path, const ht_sink_results_options* o);
 /* After end: the complete rows the file holds (a CSV whose write failed: those
  * it keeps; a MAT file that failed: 0) and whether it is in place. */

@@ -1,5 +1,5 @@
 /* sink_results.c -- the results sink: a CSV or MAT file through ht_results,
- * formatted on a writer thread (hydrotherm_run.h).
+ * a CSV formatted on a writer thread (hydrotherm_run.h).
  *
  * The queue is a ring of nblocks fixed blocks of block_rows rows.  The
  * simulation thread fills the block after the committed ones (wblk) and
@@ -45,6 +45,7 @@ typedef struct results_sink {
   long saved;             /* after end: complete rows in the file           */
   int in_place;           /* after end: the file is in place                */
   int reported;           /* a row returned the writer's failure to the run */
+  int threaded;           /* this run's rows go through the writer thread   */
   /* the writer thread and its queue (o.threaded) */
   int ncol, block_rows;
   double* mem;            /* NBLOCKS * block_rows * ncol values             */
@@ -199,7 +200,10 @@ static int results_begin(void* content, const ht_run_columns* c, char* err, size
     if (c->period_s > 0 && c->duration_s > 0 && c->duration_s / c->period_s < 1e9)
       (void)ht_results_reserve(s->r, (long)(c->duration_s / c->period_s / (double)c->every) + 3);
   }
-  if (s->o.threaded && writer_start(s, c->ncol) != HT_OK) {
+  s->threaded = s->o.threaded == HT_SINK_THREAD_AUTO
+                    ? ht_results_format_of(s->path) != HT_RESULTS_MAT
+                    : s->o.threaded != 0;
+  if (s->threaded && writer_start(s, c->ncol) != HT_OK) {
     ht_results_abort(&s->r);
     ht_format_error(err, errlen, "'%s': out of memory for the writer thread", s->path);
     return HT_ENOMEM;
@@ -209,7 +213,7 @@ static int results_begin(void* content, const ht_run_columns* c, char* err, size
 
 static int results_row(void* content, const double* v, char* err, size_t errlen) {
   results_sink* s = content;
-  if (!s->o.threaded) {
+  if (!s->threaded) {
     if (ht_results_write_row(s->r, v) == HT_OK) return HT_OK;
     ht_format_error(err, errlen, "%s", ht_results_errmsg(s->r));
     s->reported = 1;

@@ -1,10 +1,10 @@
 /* study.c -- what the studies share: the configuration order (defaults or a
  * copy of base, the study's set-up, the parameter overlay, the sets) and the
- * library's runner of one scenario. */
+ * library's runner of one scenario (ht_run_config, metrics only). */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
 #include "hydrotherm/hydrotherm_config_yaml.h"
-#include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
+#include "hydrotherm/hydrotherm_run.h" /* ht_run_config */
 
 #include <stdio.h>
 #include <string.h>
@@ -35,12 +35,6 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
                           int nsets, const char* integrator, ht_metrics* m, char* err,
                           size_t errlen) {
   char e[1024];
-  ht_run_options o;
-  ht_run_options_default(&o);
-  if (integrator && ht_integrator_from_name(integrator, &o.integrator) != HT_OK) {
-    ht_format_error(err, errlen, "--integrator '%s': expected cvode, rkm or cpodes", integrator);
-    return HT_EINVAL;
-  }
   ht_config* c = ht_config_create();
   if (!c) return HT_ENOMEM;
   int rc = HT_OK;
@@ -51,22 +45,18 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
     ht_config_free(&c);
     return rc;
   }
-  double v, duration = 0;
-  if (ht_config_get(c, "rtol", &v) == HT_OK) o.rtol = v;
-  if (ht_config_get(c, "atol_scale", &v) == HT_OK) o.atol_scale = v;
-  if (ht_config_get(c, "reinit_du_V", &v) == HT_OK) o.reinit_du_V = v;
-  ht_config_get(c, "duration_s", &duration);
-  ht_world* w = ht_world_create();
-  char berr[512] = "";
-  rc = w ? ht_scenario_build(w, c, NULL, NULL, berr, sizeof berr) : HT_ENOMEM; /* with the scenario's law */
-  if (rc == HT_OK) rc = ht_world_init(w, &o);
-  if (rc == HT_OK) rc = ht_world_run(w, duration, NULL, NULL);
-  if (rc == HT_OK) rc = ht_world_get_metrics(w, m);
-  if (rc != HT_OK)
-    ht_format_error(err, errlen, "%s: %s: %s", yaml ? yaml : "built-in Test 1", ht_code_name(rc),
-                    w ? ht_world_errmsg(w) : "out of memory");
-  ht_world_free(&w);
+  /* the one run path, into no sinks: the metrics only */
+  ht_run_spec spec = HT_RUN_SPEC_INIT;
+  spec.where = yaml ? yaml : "built-in Test 1";
+  spec.integrator = integrator;
+  ht_run_result r;
+  rc = ht_run_config(c, &spec, NULL, 0, &r);
   ht_config_free(&c);
-  return rc;
+  if (rc == HT_OK && !r.have_metrics) rc = HT_ESTATE;
+  if (rc != HT_OK) {
+    ht_format_error(err, errlen, "%s", r.err[0] ? r.err : ht_code_name(rc));
+    return rc;
+  }
+  *m = r.metrics;
+  return HT_OK;
 }
-
