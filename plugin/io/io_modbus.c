@@ -63,12 +63,6 @@ void ht_io_options_default(ht_io_options* o) {
   o->backoff_max_s = 2.0;
 }
 
-static double mono_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /*------------------------------------------------------------ addresses
  * The one parser of network addresses: `--io modbus-tcp://HOST:PORT` and
  * `virtual-bench --listen [HOST:]PORT` (ht_net_addr_parse, hydrotherm_bench.h).
@@ -298,7 +292,7 @@ static void link_lost(mb_io* m) {
   modbus_close(m->ctx);
   m->link_down = 1;
   m->backoff_s = m->backoff_min_s;
-  m->next_retry_s = mono_s() + m->backoff_s;
+  m->next_retry_s = ht_monotonic_s() + m->backoff_s;
 }
 
 static void drop_link(mb_io* m, const char* what, int e) {
@@ -316,7 +310,7 @@ static int try_connect(mb_io* m) {
   const int e = errno;
   snprintf(m->err, sizeof m->err, "cannot connect to %s: %s (next try in %.2f s)", m->peer,
            modbus_strerror(e), m->backoff_s);
-  m->next_retry_s = mono_s() + m->backoff_s;
+  m->next_retry_s = ht_monotonic_s() + m->backoff_s;
   m->backoff_s = fmin(2.0 * m->backoff_s, m->backoff_max_s);
   m->link_down = 1;
   return -1;
@@ -479,7 +473,7 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
   m->range_fault = 0;
   m->range_name = NULL;
   if (m->link_down) {
-    if (mono_s() < m->next_retry_s) return HT_EIO; /* m->err still says why */
+    if (ht_monotonic_s() < m->next_retry_s) return HT_EIO; /* m->err still says why */
     if (try_connect(m)) return HT_EIO;
   }
   for (int a = m->in_lo; a < m->in_hi; a += 125) {
@@ -590,11 +584,11 @@ static int read_back(mb_io* m, char* why, size_t n) {
  * the second on a new connection, each transaction (and connect) within what
  * is left of budget. */
 static int mb_confirm(mb_io* m, double t, const ht_actuators* a, double budget, char* why, size_t n) {
-  const double t_end = mono_s() + budget;
+  const double t_end = ht_monotonic_s() + budget;
   char msg[2][512] = {"", ""};
   int ok = 0, tries = 0;
   for (int attempt = 0; attempt < 2 && !ok; ++attempt) {
-    double left = t_end - mono_s();
+    double left = t_end - ht_monotonic_s();
     if (left < 2e-3) break;
     ++tries;
     set_timeout(m, fmin(m->timeout_s, left));
@@ -609,7 +603,7 @@ static int mb_confirm(mb_io* m, double t, const ht_actuators* a, double budget, 
       snprintf(msg[attempt], sizeof msg[attempt], "%s", m->err);
       continue;
     }
-    left = t_end - mono_s();
+    left = t_end - ht_monotonic_s();
     if (left < 2e-3) {
       snprintf(msg[attempt], sizeof msg[attempt], "no time left to read the commands back");
       continue;
@@ -639,7 +633,7 @@ static int mb_confirm(mb_io* m, double t, const ht_actuators* a, double budget, 
 
 static int mb_now(void* content, double* t) {
   const mb_io* m = content;
-  *t = mono_s() - m->t0_s;
+  *t = ht_monotonic_s() - m->t0_s;
   return 0;
 }
 
@@ -767,7 +761,7 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     mb_close(m);
     return HT_EIO;
   }
-  m->t0_s = mono_s();
+  m->t0_s = ht_monotonic_s();
   io->content = m;
   io->ops = &k_mb_ops;
   return HT_OK;

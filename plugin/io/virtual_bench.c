@@ -92,13 +92,6 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
 #endif
 
 #ifdef HT_HAVE_MODBUS
-#ifndef HT_VBENCH_POLICY_ONLY
-static double mono_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-#endif
 
 enum {
   MAX_CLIENTS = 16,
@@ -674,12 +667,12 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   conn cs[MAX_CLIENTS];
   int nc = 0;
   long next_id = 0;
-  const double t0 = mono_s();
+  const double t0 = ht_monotonic_s();
   double deadline = t0 + b.period_s;
   rc = HT_OK;
   while (!(o->stop && *o->stop)) {
     if (o->t_end_s > 0 && ht_world_time(b.w) >= o->t_end_s - 1e-9) break;
-    double now = mono_s();
+    double now = ht_monotonic_s();
     double wait = 0.05;
     if (!o->lockstep) wait = fmin(wait, fmax(0, deadline - now));
     if (b.p.armed && !b.p.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.p.last_cmd_s)));
@@ -696,7 +689,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
       rc = HT_EIO;
       break;
     }
-    now = mono_s();
+    now = ht_monotonic_s();
     /* the connections that were polled; new ones are served next round */
     const int polled = nc;
     int order[MAX_CLIENTS];
