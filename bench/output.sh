@@ -2,6 +2,7 @@
 # bench/output.sh -- what writing results costs.
 #
 #   bench/output.sh [--runs N] [--build DIR] [--before DIR] [--dir DIR] [--duration S] [--formats]
+#                   [--threads]
 #
 # Runs `hydrotherm run` on Test 1 (2000 s at 10 ms: 200 001 samples, 35
 # columns) N times (default 5) each way, in turn (so a load change on a shared
@@ -17,6 +18,10 @@
 # libraries in DIR: LD_LIBRARY_PATH=DIR), each of its runs next to the same
 # run of this build, and prints its table under "before", each variant against
 # its own simulation-only run.
+# --threads (needs perf) also samples each run's CPU by thread (perf record -e
+# task-clock) and prints the median CPU time of the main thread, the one that
+# simulates: with a core free for the writer thread this is the run's wall
+# time, whatever else shares the machine.
 # --formats also builds bench/mat_formats.c (cc + pkg-config matio) and times
 # one Test 1-sized data set written as MAT v5, MAT v7.3 (HDF5) and MAT v5+zlib.
 # Files go to DIR (default: a temporary directory under /tmp, removed after).
@@ -31,6 +36,7 @@ before=""
 dir=""
 duration=""
 formats=0
+threads=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --runs) runs=$2; shift ;;
@@ -39,7 +45,8 @@ while [ $# -gt 0 ]; do
     --dir) dir=$2; shift ;;
     --duration) duration=$2; shift ;;
     --formats) formats=1 ;;
-    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+    --threads) threads=1 ;;
+    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
     *) echo "output.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -47,6 +54,7 @@ done
 bin=$build/hydrotherm
 [ -x "$bin" ] || { echo "output.sh: no $bin (build first: cmake --build $build -j2)" >&2; exit 2; }
 [ -z "$before" ] || [ -x "$before/hydrotherm" ] || { echo "output.sh: no $before/hydrotherm" >&2; exit 2; }
+[ $threads = 0 ] || command -v perf >/dev/null || { echo "output.sh: --threads needs perf" >&2; exit 2; }
 if [ -z "$dir" ]; then
   dir=$(mktemp -d)
   trap 'rm -rf "$dir"' EXIT
@@ -66,17 +74,25 @@ args_of() {
 }
 builds=(now)
 [ -n "$before" ] && builds+=(before)
-declare -A wall cpu
+declare -A wall cpu main
 for ((i = 0; i < runs; ++i)); do
   for n in "${names[@]}"; do
     for b in "${builds[@]}"; do
       exe=$bin
       env=()
       if [ "$b" = before ]; then exe=$before/hydrotherm; env=(env "LD_LIBRARY_PATH=$before"); fi
+      prof=()
+      [ $threads = 1 ] && prof=(perf record -q -e task-clock -F 1000 -o "$dir/perf.data" --)
       # shellcheck disable=SC2046
-      "${env[@]}" /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$exe" run --quiet "${set_args[@]}" \
-        $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n ($b) failed" >&2; exit 1; }
+      "${env[@]}" "${prof[@]}" /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$exe" run --quiet \
+        "${set_args[@]}" $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n ($b) failed" >&2; exit 1; }
       read -r e u s <"$dir/time.txt"
+      if [ $threads = 1 ]; then
+        # the main thread: the lowest thread id of the hydrotherm process
+        main[$b.$n]+="$(perf report -i "$dir/perf.data" --sort pid --stdio -F period,pid 2>/dev/null |
+          awk '$2 ~ /:hydrotherm$/ { split($2, a, ":"); if (!t || a[1] + 0 < t) { t = a[1] + 0; v = $1 } }
+               END { printf "%.3f", v / 1e9 }') "
+      fi
       wall[$b.$n]+="$e "
       cpu[$b.$n]+="$(awk -v u="$u" -v s="$s" 'BEGIN { printf "%.2f", u + s }') "
     done
@@ -88,7 +104,10 @@ for b in "${builds[@]}"; do
   [ "${#builds[@]}" -gt 1 ] && echo "$b: $([ "$b" = before ] && echo "$before/hydrotherm" || echo "$bin")"
   sim_w=$(median "${wall[$b.sim]}")
   sim_c=$(median "${cpu[$b.sim]}")
-  printf '%-9s %8s %8s %9s %8s %12s\n' variant wall_s x_sim cpu_s x_sim bytes
+  printf '%-9s %8s %8s %9s %8s %12s' variant wall_s x_sim cpu_s x_sim bytes
+  [ $threads = 1 ] && printf ' %10s %8s' main_cpu_s x_sim
+  echo
+  sim_m=$([ $threads = 1 ] && median "${main[$b.sim]}" || echo 0)
   for n in "${names[@]}"; do
     w=$(median "${wall[$b.$n]}")
     c=$(median "${cpu[$b.$n]}")
@@ -97,7 +116,12 @@ for b in "${builds[@]}"; do
     esac
     sz=$([ -n "$f" ] && stat -c %s "$f" || echo -)
     awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$sz" 'BEGIN {
-      printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s\n", n, w, w / sw, c, c / sc, b }'
+      printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s", n, w, w / sw, c, c / sc, b }'
+    if [ $threads = 1 ]; then
+      m=$(median "${main[$b.$n]}")
+      awk -v m="$m" -v sm="$sim_m" 'BEGIN { printf " %10.3f %8.2f", m, m / sm }'
+    fi
+    echo
   done
 done
 
