@@ -12,13 +12,14 @@
  * ht_results's own rule) and `failed` tells the simulation thread, which
  * stops at its next row.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* MAP_ANONYMOUS, MADV_HUGEPAGE */
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 #include "ht_base.h" /* ht_format_error */
 #include "hydrotherm/hydrotherm_results.h"
@@ -48,7 +49,8 @@ typedef struct results_sink {
   int threaded;           /* this run's rows go through the writer thread   */
   /* the writer thread and its queue (o.threaded) */
   int ncol, block_rows;
-  double* mem;            /* NBLOCKS * block_rows * ncol values             */
+  double* mem;            /* NBLOCKS * block_rows * ncol values (mapped)    */
+  size_t mem_bytes;       /* its size                                       */
   int fill[NBLOCKS];      /* rows in each committed block                   */
   int head, count;        /* committed blocks (under mu)                    */
   int wblk, cur;          /* the simulation thread's block and its rows     */
@@ -60,6 +62,11 @@ typedef struct results_sink {
   atomic_int failed;      /* a write failed: werr holds the message         */
   char werr[1024];
 } results_sink;
+
+static void queue_free(results_sink* s) {
+  if (s->mem) munmap(s->mem, s->mem_bytes);
+  s->mem = NULL;
+}
 
 /* The writer thread. */
 static void* writer_main(void* arg) {
@@ -111,6 +118,7 @@ static void writer_stop(results_sink* s) {
   pthread_mutex_unlock(&s->mu);
   pthread_join(s->th, NULL);
   s->thread_on = 0;
+  queue_free(s);
   pthread_mutex_destroy(&s->mu);
   pthread_cond_destroy(&s->cv_full);
   pthread_cond_destroy(&s->cv_free);
@@ -120,9 +128,16 @@ static int writer_start(results_sink* s, int ncol) {
   s->ncol = ncol;
   s->block_rows = BLOCK_BYTES / (int)sizeof(double) / (ncol > 0 ? ncol : 1);
   if (s->block_rows < 16) s->block_rows = 16;
-  free(s->mem);
-  s->mem = malloc(sizeof(double) * (size_t)NBLOCKS * (size_t)s->block_rows * (size_t)ncol);
-  if (!s->mem) return HT_ENOMEM;
+  queue_free(s);
+  /* one mapping asked for huge pages: the simulation thread's first touch of
+   * the queue costs a few page faults, not one per 4 kB */
+  s->mem_bytes = sizeof(double) * (size_t)NBLOCKS * (size_t)s->block_rows * (size_t)ncol;
+  void* m = mmap(NULL, s->mem_bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (m == MAP_FAILED) return HT_ENOMEM;
+#ifdef MADV_HUGEPAGE
+  (void)madvise(m, s->mem_bytes, MADV_HUGEPAGE);
+#endif
+  s->mem = m;
   s->head = s->count = s->wblk = s->cur = s->done = 0;
   atomic_store(&s->failed, 0);
   s->werr[0] = '\0';
@@ -274,7 +289,7 @@ static void results_free(void* content) {
   if (!s) return;
   writer_stop(s);
   ht_results_abort(&s->r);
-  free(s->mem);
+  queue_free(s);
   free(s);
 }
 
