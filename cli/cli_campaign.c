@@ -12,7 +12,8 @@
  * time is spent or any file is written.  The tests, the thesis's values and
  * the parallel runs are the library's (ht_thesis_tests, ht_campaign_run:
  * plugin/studies/campaign.c); this file finds the scenarios, runs each
- * through cli_run_scenario (results CSVs, progress line) and prints.
+ * through cli_run_scenario (the library's run, ht_run_config, into the results
+ * CSV and the progress line) and prints.
  */
 #define _XOPEN_SOURCE 700
 #include "cli.h"

@@ -192,8 +192,7 @@ static int run_world(ht_world* w, double duration_s, double period_s, const ht_r
   c.next = malloc(sizeof(long) * nn);
   c.every = malloc(sizeof(long) * nn);
   c.last_t = malloc(sizeof(double) * nn);
-  int* begun = calloc(nn, sizeof(int));
-  if (c.ncol < 0 || !c.row || !c.next || !c.every || !c.last_t || !begun) {
+  if (c.ncol < 0 || !c.row || !c.next || !c.every || !c.last_t) {
     ht_format_error(r->err, sizeof r->err, "%s: out of memory", where);
     r->status = HT_ENOMEM;
     goto done;
@@ -232,7 +231,6 @@ static int run_world(ht_world* w, double duration_s, double period_s, const ht_r
       }
       goto done;
     }
-    begun[j] = 1;
   }
 
   r->started = 1;
@@ -284,7 +282,7 @@ static int run_world(ht_world* w, double duration_s, double period_s, const ht_r
 
 done:
   free(names), free(units), free(src);
-  free(c.row), free(c.next), free(c.every), free(c.last_t), free(begun);
+  free(c.row), free(c.next), free(c.every), free(c.last_t);
   return r->status;
 }
 
