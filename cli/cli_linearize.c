@@ -94,11 +94,7 @@ int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
   *cp = NULL;
   char err[1024] = "";
   ht_run_options o;
-  ht_run_options_default(&o);
-  double v;
-  if (ht_config_get(c, "rtol", &v) == HT_OK) o.rtol = v;
-  if (ht_config_get(c, "atol_scale", &v) == HT_OK) o.atol_scale = v;
-  if (ht_config_get(c, "reinit_du_V", &v) == HT_OK) o.reinit_du_V = v;
+  (void)ht_run_options_of(c, NULL, &o, err, sizeof err); /* the scenario's keys */
   ht_world* w = ht_world_create();
   if (!w) {
     ht_config_free(&c);

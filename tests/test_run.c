@@ -18,7 +18,8 @@
  *                   the live sample's text;
  *   dev_full        a CSV to /dev/full: the run fails with the message;
  *   size_limit      a run over 2 GB is refused before it starts (nothing
- *                   created, the message names --every); with force it warns.
+ *                   created, the message names --every); with force it warns;
+ *   options_of      the run options come from the scenario's keys.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -384,6 +385,24 @@ static void test_size_limit(void** st) {
   ht_config_free(&c);
 }
 
+static void test_options_of(void** st) {
+  (void)st;
+  ht_config* c = test1(10.0);
+  set(c, "rtol", 2e-7);
+  set(c, "atol_scale", 3.0);
+  set(c, "reinit_du_V", 0.25);
+  ht_run_options o;
+  char err[256] = "";
+  assert_int_equal(ht_run_options_of(c, "rkm", &o, err, sizeof err), HT_OK);
+  assert_true(o.rtol == 2e-7 && o.atol_scale == 3.0 && o.reinit_du_V == 0.25);
+  ht_integrator rkm;
+  assert_int_equal(ht_integrator_from_name("rkm", &rkm), HT_OK);
+  assert_int_equal(o.integrator, rkm);
+  assert_int_equal(ht_run_options_of(c, "euler", &o, err, sizeof err), HT_EINVAL);
+  if (!strstr(err, "'euler'")) fail_msg("message: %s", err);
+  ht_config_free(&c);
+}
+
 int main(void) {
   char dir[] = "/tmp/test_run.XXXXXX";
   if (!mkdtemp(dir)) return 1;
@@ -391,7 +410,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sinks_agree), cmocka_unit_test(test_stop_keeps),
       cmocka_unit_test(test_writer_error), cmocka_unit_test(test_dev_full),
-      cmocka_unit_test(test_size_limit)};
+      cmocka_unit_test(test_size_limit), cmocka_unit_test(test_options_of)};
   const int rc = cmocka_run_group_tests(tests, NULL, NULL);
   char cmd[256];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);

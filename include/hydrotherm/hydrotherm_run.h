@@ -184,6 +184,12 @@ enum { HT_RUN_COL_TIME = -1, HT_RUN_COL_POWER_SUM = -2, HT_RUN_COL_NAN = -3 };
 int ht_run_columns_of(const ht_world* w, const char*** names, const char*** units, int** src,
                       void (*warn)(const char* msg, void* user), void* user);
 
+/* The run options of scenario c: the defaults, then its keys rtol,
+ * atol_scale and reinit_du_V, and integrator (cvode (NULL) | rkm | cpodes).
+ * HT_OK, or HT_EINVAL with err (an unknown integrator). */
+int ht_run_options_of(const ht_config* c, const char* integrator, ht_run_options* o, char* err,
+                      size_t errlen);
+
 /* Runs scenario c to its duration_s: the world of ht_scenario_build (the law
  * the scenario names, designed now; the stop hook also ends a design), the
  * run options from its keys rtol, atol_scale and reinit_du_V and the spec's

@@ -309,6 +309,19 @@ static double config_value(const ht_config* c, const char* key, double def) {
   return ht_config_get(c, key, &v) == HT_OK ? v : def;
 }
 
+int ht_run_options_of(const ht_config* c, const char* integrator, ht_run_options* o, char* err,
+                      size_t errlen) {
+  ht_run_options_default(o);
+  if (integrator && ht_integrator_from_name(integrator, &o->integrator) != HT_OK) {
+    ht_format_error(err, errlen, "--integrator '%s': expected cvode, rkm or cpodes", integrator);
+    return HT_EINVAL;
+  }
+  o->rtol = config_value(c, "rtol", o->rtol);
+  o->atol_scale = config_value(c, "atol_scale", o->atol_scale);
+  o->reinit_du_V = config_value(c, "reinit_du_V", o->reinit_du_V);
+  return HT_OK;
+}
+
 int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const* sinks, int n,
                   ht_run_result* r) {
   const ht_run_spec def = HT_RUN_SPEC_INIT;
@@ -320,15 +333,8 @@ int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const*
     return r->status = HT_EINVAL;
   }
   ht_run_options opts;
-  ht_run_options_default(&opts);
-  if (spec->integrator && ht_integrator_from_name(spec->integrator, &opts.integrator) != HT_OK) {
-    ht_format_error(r->err, sizeof r->err, "--integrator '%s': expected cvode, rkm or cpodes",
-                    spec->integrator);
-    return r->status = HT_EINVAL;
-  }
-  opts.rtol = config_value(cfg, "rtol", opts.rtol);
-  opts.atol_scale = config_value(cfg, "atol_scale", opts.atol_scale);
-  opts.reinit_du_V = config_value(cfg, "reinit_du_V", opts.reinit_du_V);
+  const int orc = ht_run_options_of(cfg, spec->integrator, &opts, r->err, sizeof r->err);
+  if (orc != HT_OK) return r->status = orc;
   r->duration_s = config_value(cfg, "duration_s", 0.0);
   const double period_s = config_value(cfg, "period_s", 0.0);
   ht_world* w = ht_world_create();
