@@ -291,7 +291,7 @@ static void test_stop_keeps(void** st) {
 
 static void test_writer_error(void** st) {
   (void)st;
-  ht_config* c = test1(200.0);
+  ht_config* c = test1(2000.0);
   char csv[4096];
   tmp_path(csv, sizeof csv, "full.csv");
   live l = {.stop_at_s = INFINITY};
@@ -309,10 +309,12 @@ static void test_writer_error(void** st) {
   assert_int_equal(r.failed_sink, 1);
   if (!strstr(r.err, "complete rows") || !strstr(r.err, "(the run stopped at t = "))
     fail_msg("message: %s", r.err);
-  /* stopped at the next row after the failure, long before the end: a block
-   * queue holds at most a few thousand rows */
-  assert_true(r.t_end_s < 200.0);
-  assert_true(l.n < 20001);
+  /* stopped at the next row after the failure: the second 1 MiB buffer (row
+   * 5 461 of about 384 bytes) fails, and the simulation runs at most the
+   * queue (128 blocks of 234 rows) and a block ahead of the writer, so it
+   * stops before row 35 700 (t = 357 s), whatever the scheduling */
+  if (!(r.t_end_s < 400.0)) fail_msg("the run went on to t = %g s after the failure", r.t_end_s);
+  assert_true(l.n < 40001);
   const long saved = ht_sink_results_saved(s[1]);
   assert_true(saved > 0);
   assert_true(ht_sink_results_in_place(s[1]));
@@ -332,12 +334,14 @@ static void test_writer_error(void** st) {
 static void test_dev_full(void** st) {
   (void)st;
   if (access("/dev/full", W_OK) != 0) skip();
-  ht_config* c = test1(200.0);
+  ht_config* c = test1(2000.0);
   ht_sink* s = ht_sink_results("/dev/full", NULL);
   ht_run_result r;
   assert_int_equal(ht_run_config(c, NULL, &s, 1, &r), HT_EFILE);
-  if (!strstr(r.err, "/dev/full")) fail_msg("message: %s", r.err);
-  assert_true(r.t_end_s < 200.0);
+  if (!strstr(r.err, "/dev/full") || !strstr(r.err, "(the run stopped at t = "))
+    fail_msg("message: %s", r.err);
+  /* the first 1 MiB write fails (row 2 731): the run stops within the queue */
+  if (!(r.t_end_s < 400.0)) fail_msg("the run went on to t = %g s after the failure", r.t_end_s);
   assert_int_equal(ht_sink_results_saved(s), 0);
   ht_sink_free(&s);
   ht_config_free(&c);
