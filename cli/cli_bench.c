@@ -14,10 +14,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 #include "hydrotherm/hydrotherm_control.h"
+#include "cli_view.h"
 
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static volatile sig_atomic_t g_stop = 0;
 static volatile sig_atomic_t g_report = 0;
@@ -133,6 +135,9 @@ int cli_bench(int argc, char** argv) {
   ht_bench_options_default(&o);
   ht_io_options io_opt;
   ht_io_options_default(&io_opt);
+  cli_view cv;
+  memset(&cv, 0, sizeof cv);
+  double linger = 0;
   const cli_opt opts[] = {
       {.name = "--io", .kind = CLI_STR, .target = &uri, .arg = "URI",
        .help = "modbus-tcp://HOST:PORT (an I/O module, PLC or 'hydrotherm virtual-bench') or "
@@ -153,6 +158,12 @@ int cli_bench(int argc, char** argv) {
        .hi = 99, .help = "ask for SCHED_FIFO priority N (1-99)"},
       {.name = "--mlock", .kind = CLI_FLAG, .target = &o.lock_memory,
        .help = "lock memory (mlockall)"},
+      CLI_VIEW_OPTS(&cv),
+      {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
+       .help = "with --view: allow an address other hosts can reach"},
+      {.name = "--view-linger", .kind = CLI_NUM, .target = &linger, .arg = "S", .lo = 0, .hi = 1e6,
+       .help = "with --view: keep serving the page S seconds after the run (a signal ends it) "
+               "(default: 0)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "bench",
@@ -228,7 +239,28 @@ int cli_bench(int argc, char** argv) {
     }
     o.controller = &law;
   }
+  if (cli_view_start(&cv, c, "bench", ht_config_name(c), law.ops && law.ops->name ? law.ops->name : "?", a.desc)) {
+    ht_controller_free(&law);
+    ht_io_close(&io);
+    if (log) ht_outfile_abort(&lf);
+    ht_config_free(&c);
+    return CLI_BADINPUT;
+  }
+  if (cv.v) {
+    o.on_period = cli_view_bench_period;
+    o.period_user = &cv;
+    if (cv.control) {
+      o.trip = &cv.trip;
+      o.watchdog_reset = &cv.wd_reset;
+    }
+  }
   rc = ht_bench_run(c, &io, &o, &r, err, sizeof err);
+  /* the page keeps showing the end of the run */
+  for (double w = 0; cv.v && w < linger && !g_stop; w += 0.05) {
+    const struct timespec ts = {0, 50 * 1000 * 1000};
+    nanosleep(&ts, NULL);
+  }
+  cli_view_stop(&cv);
   ht_controller_free(&law);
   ht_io_close(&io);
   int log_bad = 0;

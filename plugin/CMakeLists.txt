@@ -81,6 +81,8 @@ ht_layer(run        HEADERS hydrotherm_run.h                           DIR run
 ht_layer(calib      HEADERS hydrotherm_calib.h                         DIR calib
                     USES yaml scenario control base
                     API world linear studies)
+ht_layer(view       HEADERS hydrotherm_view.h                          DIR view
+                    USES base)
 
 # Every public header belongs to exactly one layer.
 file(GLOB _all_pub RELATIVE ${HT_PUB}/hydrotherm CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h ${HT_PUB}/hydrotherm/*.hpp)
@@ -181,6 +183,18 @@ target_sources(ht_studies PRIVATE ${P}/studies/bode.c)
 # progress, live samples, metrics)
 ht_part(run SOURCES ${P}/run/run.c ${P}/run/sink_results.c)
 ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
+# view: the live bench console (the sample ring, the request policy, the HTTP
+# server on libmicrohttpd); its page (plugin/view/page.html) is embedded
+pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
+find_package(Threads REQUIRED)
+set(HT_VIEW_PAGE_H ${CMAKE_CURRENT_BINARY_DIR}/generated-view/view_page.h)
+add_custom_command(OUTPUT ${HT_VIEW_PAGE_H}
+  COMMAND ${CMAKE_COMMAND} -DIN=${P}/view/page.html -DOUT=${HT_VIEW_PAGE_H} -DNAME=k_view_page
+    -P ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake
+  DEPENDS ${P}/view/page.html ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake VERBATIM)
+ht_part(view SOURCES ${P}/view/ring.c ${P}/view/policy.c ${P}/view/view.c ${HT_VIEW_PAGE_H}
+  LINK PkgConfig::MHD Threads::Threads)
+target_include_directories(ht_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated-view)
 
 # The table for tests/layers_symbols.sh, one line per layer:
 #   LAYER|USES|API|its public headers|the files of its objects
@@ -239,7 +253,7 @@ set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TAR
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
 set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
   $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_studies> $<TARGET_OBJECTS:ht_run>
-  $<TARGET_OBJECTS:ht_calib>)
+  $<TARGET_OBJECTS:ht_calib> $<TARGET_OBJECTS:ht_view>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.
@@ -250,7 +264,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL PkgConfig::NLOPT ${M_LIB})
+  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL PkgConfig::NLOPT PkgConfig::MHD Threads::Threads ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -261,7 +275,7 @@ foreach(t hydrotherm_core hydrotherm_lib)
   target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
 endforeach()
 target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL
-  PkgConfig::NLOPT)
+  PkgConfig::NLOPT PkgConfig::MHD Threads::Threads)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)

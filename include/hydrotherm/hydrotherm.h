@@ -41,5 +41,6 @@
 #include "hydrotherm/hydrotherm_bench.h"
 #include "hydrotherm/hydrotherm_results.h"
 #include "hydrotherm/hydrotherm_run.h"
+#include "hydrotherm/hydrotherm_view.h"
 
 #endif /* HYDROTHERM_H */

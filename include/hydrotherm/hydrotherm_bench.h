@@ -196,9 +196,28 @@ int ht_io_link_down(const ht_io* io);
 long ht_io_bench_step(const ht_io* io);
 int ht_io_bench_status(const ht_io* io);
 
+/* Asks a Modbus bench to clear its tripped watchdog (bit 15 of holding
+ * register inject).  HT_EINVAL for a backend without one, HT_EIO when the
+ * write failed. */
+int ht_io_reset_watchdog(ht_io* io);
+
 /*------------------------------------------------------------------------------
  * The controller loop
  *----------------------------------------------------------------------------*/
+/* What one period read and wrote, for a per-period hook (a live view). */
+typedef struct ht_bench_period {
+  double t_s;             /* controller time                                  */
+  double T_ref_K;         /* the law's reference (NaN: none)                  */
+  const ht_sensors* s;    /* what was read (NaN: nothing read)                */
+  const ht_actuators* a;  /* what was written (the safe state after a fault)  */
+  int faulted;            /* the safe state is latched                        */
+  int link_down;          /* the link is down                                 */
+  int range_fault;        /* a sensor is out of range                         */
+  int bench_status;       /* HT_BENCH_STATUS_* from the bench (-1: unknown)   */
+  double late_s;          /* wake-up lateness of this period                  */
+  long overruns;          /* overruns so far                                  */
+} ht_bench_period;
+
 typedef struct ht_bench_options {
   double duration_s;      /* controller time to run (<= 0: the scenario's)    */
   int lockstep;           /* 1: one period per step request, no wall pacing   */
@@ -219,6 +238,14 @@ typedef struct ht_bench_options {
                                       ht_bench_controller_create)             */
   long overrun_limit;     /* this many periods in a row past their deadline are a
                              fault (safe state); 0: never (default 10)         */
+  /* called at the end of every period, on the loop's thread: it must not
+   * block, allocate or lock (a view copies into its lock-free ring) */
+  void (*on_period)(const ht_bench_period* p, void* user);
+  void* period_user;
+  volatile sig_atomic_t* trip;           /* set by an operator (a view's safe-state
+                                            button): a fault, the safe state; logged */
+  volatile sig_atomic_t* watchdog_reset; /* set by an operator: the bench's watchdog
+                                            reset is written and logged, then cleared */
 } ht_bench_options;
 
 /* The default safe state: fan and pump full on (10 V, duty 100 %, poppets

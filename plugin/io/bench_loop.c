@@ -425,6 +425,24 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       snprintf(r->fault, sizeof r->fault, "%s", why);
       log_fault(opt, &lg, t, why, &opt->safe);
     }
+    /* the operator's safe state (a view's button): a fault like any other */
+    if (opt->trip && *opt->trip && !faulted && !why[0])
+      snprintf(why, sizeof why, "the operator asked for the safe state (view console)");
+    if (why[0] && !faulted) {
+      faulted = 1;
+      r->t_fault_s = t;
+      snprintf(r->fault, sizeof r->fault, "%s", why);
+      log_fault(opt, &lg, t, why, &opt->safe);
+    }
+    if (opt->watchdog_reset && *opt->watchdog_reset) {
+      *opt->watchdog_reset = 0;
+      const int wr = ht_io_reset_watchdog(io);
+      if (lg.f) {
+        fprintf(lg.f, "# operator at t_s=%.6f: watchdog reset requested (view console): %s\n", t,
+                wr == HT_OK ? "written" : wr == HT_EINVAL ? "this backend has no watchdog" : "the write failed");
+        blog_sync(&lg, 0);
+      }
+    }
     const double T_ref = ht_controller_reference(law, L.x, t); /* NaN: the law has none */
     int law_rc = 0;
     if (!faulted) {
@@ -470,6 +488,12 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     if (lg.f) {
       log_row(lg.f, t, T_ref, &s, &out, faulted, late);
       blog_sync(&lg, 1);
+    }
+    if (opt->on_period) {
+      const ht_bench_period bp = {.t_s = t, .T_ref_K = T_ref, .s = &s, .a = &out, .faulted = faulted,
+                                  .link_down = st.link_down, .range_fault = st.range_fault != NULL,
+                                  .bench_status = st.bench_status, .late_s = late, .overruns = r->overruns};
+      opt->on_period(&bp, opt->period_user);
     }
     if (unconfirmed) { /* nothing more this run can do for the bench */
       r->end = HT_BENCH_END_LOST;

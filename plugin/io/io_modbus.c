@@ -672,6 +672,13 @@ static const ht_io_ops k_mb_ops = {.read_sensors = mb_read,
                                    .status = mb_status,
                                    .request_step = mb_request_step};
 
+int ht_io_reset_watchdog(ht_io* io) {
+  if (!io || io->ops != &k_mb_ops || !io->content) return HT_EINVAL;
+  mb_io* m = io->content;
+  if (m->link_down || !m->map.e[HT_RC_INJECT].present) return HT_EIO;
+  return reset_watchdog(m) == HT_OK ? HT_OK : HT_EIO;
+}
+
 static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, char* err, size_t n) {
   ht_io_options def;
   if (!o) {
