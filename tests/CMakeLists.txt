@@ -109,3 +109,7 @@ endif()
 # run; `tools/test.sh --all` (CI and the README's test command) runs them.
 set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
+# the browser test of the bench console skips (77) without chromium and selenium
+if(TEST cli_view)
+  set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
