@@ -45,6 +45,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_compile_options(fuzz_sweep_journal PRIVATE -Wall -Wextra -Werror)
   target_link_libraries(fuzz_sweep_journal PRIVATE ht_fuzz_parsers)
   target_link_options(fuzz_sweep_journal PRIVATE ${san} -fsanitize=fuzzer)
+  # the bench console's request policy (plugin/view/policy.c: plain C)
+  add_executable(fuzz_view fuzz_view.c ${src}/plugin/view/policy.c)
+  target_compile_options(fuzz_view PRIVATE -Wall -Wextra -Werror)
+  target_link_libraries(fuzz_view PRIVATE ht_fuzz_parsers)
+  target_link_options(fuzz_view PRIVATE ${san} -fsanitize=fuzzer)
   # the virtual bench's request policy: fuzz_vbench.c includes
   # plugin/io/virtual_bench.c with HT_VBENCH_POLICY_ONLY (no plant, no
   # server); libmodbus answers on a socketpair

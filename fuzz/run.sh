@@ -20,13 +20,14 @@ scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 export TMPDIR=$scratch
 status=0
-for t in scenario set_arg regmap replay vbench calib sweep_journal; do
+for t in scenario set_arg regmap replay vbench calib sweep_journal view; do
   bin=$build/fuzz_$t
   [ -x "$bin" ] || { echo "FAIL: $bin not built"; status=1; continue; }
   max_len=65536
   case $t in
     set_arg) max_len=1024; seeds=("$here/seeds/$t") ;;
     vbench) max_len=4096; seeds=("$here/seeds/$t") ;;
+    view) max_len=4096; seeds=("$here/seeds/$t") ;;
     sweep_journal) max_len=8192; seeds=("$here/seeds/$t") ;;
     scenario) seeds=("$src/examples/thesis" "$src/examples/beyond") ;;
     regmap) seeds=("$src/examples/bench") ;;
