@@ -359,6 +359,8 @@ int cli_virtual_bench(int argc, char** argv) {
   snprintf(la.host, sizeof la.host, "127.0.0.1");
   char* host = la.host;
   int realtime = 0;
+  cli_view cv;
+  memset(&cv, 0, sizeof cv);
   const cli_opt opts[] = {
       {.name = "--listen", .kind = CLI_CALL, .target = &la, .arg = "[HOST:]PORT", .call = listen_opt,
        .help = "address to listen on (default: 127.0.0.1:1502; PORT alone: 127.0.0.1); dotted "
@@ -387,6 +389,9 @@ int cli_virtual_bench(int argc, char** argv) {
                "also holding register 'inject')"},
       {.name = "--until", .kind = CLI_NUM, .target = &o.t_end_s, .arg = "S", .lo = 1e-6, .hi = 1e9,
        .help = "stop serving at bench time S"},
+      {.name = "--view", .kind = CLI_STR, .target = &cv.spec, .arg = "[ADDR:]PORT",
+       .help = "serve the live console of the plant (read-only) on http://ADDR:PORT/ (ADDR default "
+               "127.0.0.1; loopback only unless --allow-remote)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "virtual-bench",
@@ -417,8 +422,18 @@ int cli_virtual_bench(int argc, char** argv) {
   o.msg = stderr;
   o.stop = &g_stop;
   install_signals();
+  cv.allow_remote = o.allow_remote;
+  if (cli_view_start(&cv, c, "virtual bench", ht_config_name(c), "external (the plant alone)", a.desc)) {
+    ht_config_free(&c);
+    return CLI_BADINPUT;
+  }
+  if (cv.v) {
+    o.on_step = cli_view_bench_period;
+    o.step_user = &cv;
+  }
   char err[512];
   const int rc = ht_virtual_bench_run(c, &o, err, sizeof err);
+  cli_view_stop(&cv);
   ht_config_free(&c);
   if (rc) {
     cli_error("%s", err);

@@ -316,6 +316,12 @@ typedef struct ht_vbench_options {
   double idle_timeout_s;  /* close a connection silent this long (0: 30 s)    */
   double frame_timeout_s; /* close a connection whose request stays incomplete
                              this long (0: 1 s)                               */
+  /* called after every period the plant advanced, on the server's thread,
+   * with the plant's sensors and the commands it ran on (faulted: the
+   * watchdog holds the safe state; T_ref_K NaN); must not block (a view
+   * copies into its ring) */
+  void (*on_step)(const ht_bench_period* p, void* user);
+  void* step_user;
 } ht_vbench_options;
 
 void ht_vbench_options_default(ht_vbench_options* o);

@@ -259,6 +259,14 @@ static int step(vbench* b, char* err, size_t n) {
   }
   b->k++;
   publish(b);
+  if (b->o->on_step) {
+    ht_sensors s;
+    ht_world_get_sensors(b->w, &s);
+    s.t_s = ht_world_time(b->w);
+    const ht_bench_period bp = {.t_s = s.t_s, .T_ref_K = NAN, .s = &s, .a = b->p.tripped ? &b->o->safe : &b->p.cmd,
+                                .faulted = b->p.tripped, .bench_status = b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0};
+    b->o->on_step(&bp, b->o->step_user);
+  }
   return HT_OK;
 }
 
