@@ -50,6 +50,7 @@ typedef struct cli_run_spec {
   const ht_config* cfg;   /* the configuration already built from the above
                              (make it once: cli_run_make_config), or NULL */
   const char* metrics_path; /* the metrics JSON (--metrics-json), or NULL */
+  struct cli_view* view;  /* a started live console (run --view), or NULL   */
 } cli_run_spec;
 
 /* What it gave. */

@@ -12,6 +12,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "cli_view.h"
 
 #include <errno.h>
 #include <math.h>
@@ -61,6 +62,35 @@ void cli_file_abort(cli_file* a) { ht_outfile_abort(a); }
 /*------------------------------------------------------------- the run's hooks */
 
 /* main.c's one signal policy: every stopping signal sets cli_interrupted. */
+/* run --view: the live sink copies each sample into the view's ring */
+typedef struct run_live {
+  cli_view* cv;
+  int ready;
+  int i[12]; /* t_s T_engine_K T_ref_K T_radiator_K fan_rpm pump_rpm u_fan_V u_pump_V duty_fan duty_pump Q_in_W power_W */
+} run_live;
+
+static int on_live(const ht_run_columns* c, const double* v, void* user) {
+  run_live* L = user;
+  static const char* const want[12] = {"t_s", "T_engine_K", "T_ref_K", "T_radiator_K", "fan_rpm", "pump_rpm",
+                                       "u_fan_V", "u_pump_V", "duty_fan", "duty_pump", "Q_in_W", "power_W"};
+  if (!L->ready) {
+    for (int k = 0; k < 12; ++k) {
+      L->i[k] = -1;
+      for (int j = 0; j < c->ncol; ++j)
+        if (strcmp(c->names[j], want[k]) == 0) L->i[k] = j;
+    }
+    L->ready = 1;
+  }
+  double x[12];
+  for (int k = 0; k < 12; ++k) x[k] = L->i[k] >= 0 ? v[L->i[k]] : NAN;
+  const ht_view_sample s = {.t_s = x[0], .T_engine_K = x[1], .T_ref_K = x[2], .T_radiator_K = x[3],
+                            .fan_rpm = x[4], .pump_rpm = x[5], .u_fan_V = x[6], .u_pump_V = x[7],
+                            .duty_fan = x[8], .duty_pump = x[9], .Q_heater_W = x[10], .P_hyd_W = x[11],
+                            .late_us = NAN, .overruns = NAN, .flags = 0, .coils = 0};
+  cli_view_push(L->cv, &s);
+  return 0;
+}
+
 static int run_stop(void* user) {
   (void)user;
   return cli_interrupted();
@@ -230,7 +260,8 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
 
   /* the sinks: the results files (formatted on writer threads), the
    * progress line, the metrics JSON */
-  ht_sink* sinks[4] = {NULL, NULL, NULL, NULL};
+  ht_sink* sinks[5] = {NULL, NULL, NULL, NULL, NULL};
+  run_live live = {.cv = spec->view};
   int n = 0, i_file[2] = {-1, -1};
   progress_line pl = {.label = spec->label, .duration_s = res->duration_s};
   int oom = 0;
@@ -245,6 +276,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (!spec->quiet && isatty(fileno(stderr)))
     oom |= !(sinks[n++] = ht_sink_progress(on_progress, &pl, 0.2, 1.0));
   if (spec->metrics_path) oom |= !(sinks[n++] = ht_sink_metrics(spec->metrics_path));
+  if (spec->view) oom |= !(sinks[n++] = ht_sink_live(on_live, &live, 1));
   const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
   ht_run_result rr;
   if (!oom) {
@@ -513,6 +545,8 @@ int cmd_run(int argc, char** argv) {
   char derived_csv[4096];
   const char* metrics_path = NULL;
   cli_scenario_opts so = {0};
+  cli_view cv;
+  memset(&cv, 0, sizeof cv);
   const cli_opt opts[] = {
       CLI_SCENARIO_OPTS(&so),
       {.name = "--out", .kind = CLI_CALL, .target = &spec, .arg = "FILE", .call = run_out,
@@ -542,6 +576,9 @@ int cmd_run(int argc, char** argv) {
        .hi = INFINITY,
        .help = "write every N-th controller sample, N >= 1; the last row is always the state at "
                "the end (default: 1)"},
+      CLI_VIEW_OPTS(&cv),
+      {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
+       .help = "with --view: allow an address other hosts can reach"},
       {.name = "--quiet", .alias = "-q", .kind = CLI_FLAG, .target = &spec.quiet,
        .help = "no progress line (default: a progress line on stderr when it is a terminal and "
                "the run takes over a second: simulated time, percent, real-time factor, time "
@@ -619,8 +656,22 @@ int cmd_run(int argc, char** argv) {
     free(sets);
     return CLI_BADINPUT;
   }
+  if (cv.control) {
+    cli_error("--view-control: a simulation has no bench to put in its safe state (run --view is read-only)");
+    ht_config_free(&cfg);
+    free(sets);
+    return CLI_BADINPUT;
+  }
+  if (cli_view_start(&cv, cfg, "run", ht_config_name(cfg), "simulation", spec.yaml_path ? spec.yaml_path : "built-in")) {
+    ht_config_free(&cfg);
+    free(sets);
+    return CLI_BADINPUT;
+  }
+  if (cv.v) spec.view = &cv;
   cli_run_result r;
   status = cli_run_scenario(&spec, &r);
+  cli_view_stop(&cv);
+  spec.view = NULL;
   ht_config_free(&cfg);
   spec.cfg = NULL;
   if (status == CLI_BADINPUT) {
