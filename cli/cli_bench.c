@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 static volatile sig_atomic_t g_stop = 0;
 static volatile sig_atomic_t g_report = 0;
@@ -138,6 +139,7 @@ int cli_bench(int argc, char** argv) {
   cli_view cv;
   memset(&cv, 0, sizeof cv);
   double linger = 0;
+  int quiet = 0;
   const cli_opt opts[] = {
       {.name = "--io", .kind = CLI_STR, .target = &uri, .arg = "URI",
        .help = "modbus-tcp://HOST:PORT (an I/O module, PLC or 'hydrotherm virtual-bench') or "
@@ -161,6 +163,9 @@ int cli_bench(int argc, char** argv) {
       CLI_VIEW_OPTS(&cv),
       {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
        .help = "with --view: allow an address other hosts can reach"},
+      {.name = "--quiet", .alias = "-q", .kind = CLI_FLAG, .target = &quiet,
+       .help = "no status line (default: on a terminal, one live line on stderr: time, T_engine, "
+               "error, speeds, commands, faults, overruns)"},
       {.name = "--view-linger", .kind = CLI_NUM, .target = &linger, .arg = "S", .lo = 0, .hi = 1e6,
        .help = "with --view: keep serving the page S seconds after the run (a signal ends it) "
                "(default: 0)"},
@@ -246,15 +251,19 @@ int cli_bench(int argc, char** argv) {
     ht_config_free(&c);
     return CLI_BADINPUT;
   }
-  if (cv.v) {
+  if (!quiet && isatty(fileno(stderr))) cli_view_tty_start(&cv);
+  if (cv.v || cv.tty) {
     o.on_period = cli_view_bench_period;
     o.period_user = &cv;
+  }
+  if (cv.v) {
     if (cv.control) {
       o.trip = &cv.trip;
       o.watchdog_reset = &cv.wd_reset;
     }
   }
   rc = ht_bench_run(c, &io, &o, &r, err, sizeof err);
+  cli_view_tty_stop(&cv);
   /* the page keeps showing the end of the run */
   for (double w = 0; cv.v && w < linger && !g_stop; w += 0.05) {
     const struct timespec ts = {0, 50 * 1000 * 1000};

@@ -15,6 +15,11 @@ static void on_action(int action, void* user) {
 
 int cli_view_start(cli_view* cv, const ht_config* c, const char* source, const char* title,
                    const char* controller, const char* params) {
+  cv->D_fan_m3_rad = cv->D_pump_m3_rad = NAN;
+  if (c) {
+    ht_config_get(c, "D_fan_m3_rad", &cv->D_fan_m3_rad);
+    ht_config_get(c, "D_pump_m3_rad", &cv->D_pump_m3_rad);
+  }
   if (!cv->spec) {
     if (cv->control) {
       cli_error("--view-control needs --view [ADDR:]PORT");
@@ -27,11 +32,6 @@ int cli_view_start(cli_view* cv, const ht_config* c, const char* source, const c
   if (ht_net_addr_parse(cv->spec, 1, &na, err, sizeof err) || !na.numeric) {
     cli_error("--view %s", na.numeric || err[0] ? err : "needs a numeric address (127.0.0.1, [::1])");
     return -1;
-  }
-  cv->D_fan_m3_rad = cv->D_pump_m3_rad = NAN;
-  if (c) {
-    ht_config_get(c, "D_fan_m3_rad", &cv->D_fan_m3_rad);
-    ht_config_get(c, "D_pump_m3_rad", &cv->D_pump_m3_rad);
   }
   cv->ring = ht_view_ring_create(14); /* 16384 samples: 2.7 min at 100 Hz */
   if (!cv->ring) {
@@ -102,7 +102,55 @@ void cli_view_bench_period(const ht_bench_period* p, void* user) {
       .flags = flags,
       .coils = (a->poppet[0] ? 1 : 0) | (a->poppet[1] ? 2 : 0) | (a->poppet[2] ? 4 : 0) | (a->poppet[3] ? 8 : 0),
   };
-  ht_view_ring_push(cv->ring, &v);
+  if (cv->ring) ht_view_ring_push(cv->ring, &v);
+  if (cv->tty) ht_view_ring_push(cv->tty, &v);
+}
+
+static void* tty_main(void* arg) {
+  cli_view* cv = arg;
+  ht_view_sample s, last;
+  int have = 0;
+  while (!cv->tty_quit) {
+    while (ht_view_ring_pop(cv->tty, &s, NULL)) {
+      last = s;
+      have = 1;
+    }
+    if (have) {
+      const int fl = (int)last.flags;
+      char faults[96];
+      snprintf(faults, sizeof faults, "%s%s%s%s", fl & HT_VIEW_FAULT ? " SAFE-STATE" : "",
+               fl & HT_VIEW_SENSOR ? " SENSOR" : "", fl & HT_VIEW_LINK_DOWN ? " LINK-DOWN" : "",
+               fl & HT_VIEW_WATCHDOG ? " WATCHDOG" : "");
+      fprintf(stderr, "\rt %8.2f s  T_e %7.2f K  e %+6.2f K  fan %5.0f pump %5.0f rpm  u %4.2f/%4.2f V  "
+                      "duty %3.2f/%3.2f  Q %5.0f W  faults:%s  overruns %.0f\033[K",
+              last.t_s, last.T_engine_K, last.T_engine_K - last.T_ref_K, last.fan_rpm, last.pump_rpm, last.u_fan_V,
+              last.u_pump_V, last.duty_fan, last.duty_pump, last.Q_heater_W, faults[0] ? faults : " none",
+              last.overruns);
+      fflush(stderr);
+    }
+    const struct timespec ts = {0, 250 * 1000 * 1000};
+    nanosleep(&ts, NULL);
+  }
+  if (have) fputs("\n", stderr);
+  return NULL;
+}
+
+int cli_view_tty_start(cli_view* cv) {
+  cv->tty = ht_view_ring_create(4);
+  if (!cv->tty) return -1;
+  cv->tty_quit = 0;
+  if (pthread_create(&cv->tty_thread, NULL, tty_main, cv) != 0) {
+    ht_view_ring_free(&cv->tty);
+    return -1;
+  }
+  return 0;
+}
+
+void cli_view_tty_stop(cli_view* cv) {
+  if (!cv->tty) return;
+  cv->tty_quit = 1;
+  pthread_join(cv->tty_thread, NULL);
+  ht_view_ring_free(&cv->tty);
 }
 
 void cli_view_stop(cli_view* cv) {

@@ -4,6 +4,7 @@
 #ifndef CLI_VIEW_H
 #define CLI_VIEW_H
 
+#include <pthread.h>
 #include <signal.h>
 
 #include "hydrotherm/hydrotherm.h"
@@ -17,6 +18,9 @@ typedef struct cli_view {
   double D_fan_m3_rad, D_pump_m3_rad; /* for the hydraulic power at the motors  */
   volatile sig_atomic_t trip;         /* the safe-state button was pressed      */
   volatile sig_atomic_t wd_reset;     /* the watchdog-reset button was pressed  */
+  ht_view_ring* tty;       /* the terminal's status line: its own small ring     */
+  pthread_t tty_thread;
+  volatile int tty_quit;
 } cli_view;
 
 #define CLI_VIEW_OPTS(cv)                                                                        \
@@ -37,5 +41,10 @@ void cli_view_bench_period(const ht_bench_period* p, void* user);
 /* Pushes a sample (from any one producer thread). */
 void cli_view_push(cli_view* cv, const ht_view_sample* s);
 void cli_view_stop(cli_view* cv);
+/* The one status line on stderr (a terminal), redrawn 4 times a second from
+ * the samples of cli_view_bench_period, by a thread of its own (the loop
+ * never writes to the terminal).  0 ok, -1 (no thread: no line). */
+int cli_view_tty_start(cli_view* cv);
+void cli_view_tty_stop(cli_view* cv);
 
 #endif
