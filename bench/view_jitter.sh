@@ -57,9 +57,10 @@ one() { # MODE -> prints the bench's jitter line
   [ -n "$brpid" ] && { kill "$brpid" 2>/dev/null; wait "$brpid" 2>/dev/null; }
   kill "$vpid" 2>/dev/null
   wait "$vpid" 2>/dev/null
-  local line
+  local line seen=
   line=$(grep "^bench:" "$T/b.out")
-  echo "$mode: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')"
+  [ "$mode" = browsers ] && seen=" [$(grep -o '[0-9]* pages open' "$T/br.out" || echo 'the browsers did not open')]"
+  echo "$mode: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')$seen"
 }
 for mode in none view browsers; do
   : >"$T/p99.$mode"

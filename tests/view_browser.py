@@ -222,6 +222,8 @@ try:
     d.find_element("id", "token").send_keys(token)
     d.find_element("id", "safe").click()
     wait_for(lambda: "operator asked for the safe state" in text(log), 10, "the operator's fault in the log")
+    if not re.search(r"^# operator at t_s=[0-9.]+: safe state requested \(view console\)$", text(log), re.M):
+        fail("the log has no line for the operator's action")
     wait_for(lambda: d.find_element("id", "fault").get_attribute("data-state") == "on", 10, "the fault indicator")
     if d.execute_script("return window.htView.lastAction") != 200:
         fail("the button's POST was not accepted")

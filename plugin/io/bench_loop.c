@@ -339,6 +339,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   double silent_since = -1; /* reads failing (timing out) since then, link up or not */
   long step0 = -1;
   long overran = 0;         /* periods in a row that overran their deadline */
+  int trip_seen = 0;        /* the operator's safe-state request has been logged */
   struct timespec start, deadline, now;
   clock_gettime(CLOCK_MONOTONIC, &start);
   deadline = start;
@@ -425,9 +426,17 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
       snprintf(r->fault, sizeof r->fault, "%s", why);
       log_fault(opt, &lg, t, why, &opt->safe);
     }
-    /* the operator's safe state (a view's button): a fault like any other */
-    if (opt->trip && *opt->trip && !faulted && !why[0])
-      snprintf(why, sizeof why, "the operator asked for the safe state (view console)");
+    /* the operator's safe state (a view's button): logged when seen, then a
+     * fault like any other (unless the safe state is already held) */
+    if (opt->trip && *opt->trip && !trip_seen) {
+      trip_seen = 1;
+      if (lg.f) {
+        fprintf(lg.f, "# operator at t_s=%.6f: safe state requested (view console)%s\n", t,
+                faulted ? ": already held" : "");
+        blog_sync(&lg, 0);
+      }
+      if (!faulted && !why[0]) snprintf(why, sizeof why, "the operator asked for the safe state (view console)");
+    }
     if (why[0] && !faulted) {
       faulted = 1;
       r->t_fault_s = t;
