@@ -15,7 +15,10 @@ end.
       not trip the bench; a GET of the action is refused (405); the page's
       safe-state button with the token trips the bench (the log's fault line
       names the operator) and the fault indicator turns on; a long URL is
-      refused (414); a read-only view refuses the action (403).
+      refused (414); a read-only view refuses the action (403);
+  (c) six clients that ask for /events and never read do not grow the
+      bench's memory (RSS within 4 MB over 4 s of a lock-step run); a
+      seventh connection from the same address is closed unanswered.
 usage: view_browser.py HYDROTHERM_BINARY SOURCE_DIR
 """
 import http.client
@@ -243,6 +246,36 @@ try:
         fail("a read-only view did not refuse the action")
     print("ok (b): refused without the token, with a wrong one, a foreign Origin or Host (403), a GET (405), "
           "a long URL (414), on a read-only view (403); the button with the token tripped the bench")
+    # (c) clients that ask for the events and never read: the bench's memory
+    # stays put; one connection more than the per-address limit is closed
+    def rss_kb():
+        for line in text("/proc/%d/status" % bench.pid).splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+        return 0
+    stalled = []
+    for _ in range(6):
+        k = socket.create_connection(("127.0.0.1", vport), timeout=5)
+        k.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        k.sendall(b"GET /events HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % vport)
+        stalled.append(k)
+    time.sleep(1.0)
+    rss0 = rss_kb()
+    time.sleep(4.0)  # the run goes on (lock-step: thousands of samples a second)
+    rss1 = rss_kb()
+    if rss1 - rss0 > 4096:
+        fail("six clients that do not read grew the bench from %d to %d kB" % (rss0, rss1))
+    extra = socket.create_connection(("127.0.0.1", vport), timeout=5)
+    extra.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % vport)
+    try:
+        got = extra.recv(100)
+    except (ConnectionResetError, socket.timeout):
+        got = b""
+    if got:
+        fail("a seventh connection from one address was served: %r" % got[:40])
+    for k in stalled + [extra]:
+        k.close()
+    print("ok (c): six stalled clients: the bench's RSS %d -> %d kB; a seventh connection closed" % (rss0, rss1))
     print("PASS")
 finally:
     for d in drivers:
