@@ -258,6 +258,9 @@ try:
         k = socket.create_connection(("127.0.0.1", vport), timeout=5)
         k.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
         k.sendall(b"GET /events HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % vport)
+        head = k.recv(12)  # its answer begins; from now on it is not read
+        if not head.startswith(b"HTTP/1.1 200"):
+            fail("stalled client %d was not served: %r" % (len(stalled) + 1, head))
         stalled.append(k)
     time.sleep(1.0)
     rss0 = rss_kb()

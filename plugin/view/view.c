@@ -9,7 +9,9 @@
  * buffers under the mutex; a connection's own memory is one formatted chunk,
  * so a client that stops reading holds one chunk and then is closed by the
  * connection timeout, never grows anything.  Nothing here touches the
- * control loop except through the ring and the on_action callback.
+ * control loop except through the ring and the on_action callback.  The
+ * connection threads have 256 KiB stacks: under the loop's mlockall each locks
+ * that much, not the default 8 MiB.
  */
 #define _GNU_SOURCE
 #include "hydrotherm/hydrotherm_view.h"
@@ -503,7 +505,8 @@ int ht_view_start(const ht_view_options* o, ht_view_ring* ring, ht_view** out, c
                           NULL, NULL, on_request, v, MHD_OPTION_LISTEN_SOCKET, v->fd,
                           MHD_OPTION_CONNECTION_LIMIT, lim, MHD_OPTION_PER_IP_CONNECTION_LIMIT, per_ip,
                           MHD_OPTION_CONNECTION_TIMEOUT, tmo, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
-                          (size_t)32768, MHD_OPTION_END);
+                          (size_t)32768, MHD_OPTION_THREAD_STACK_SIZE, (size_t)(256 * 1024), MHD_OPTION_END);
+  if (v->d) v->fd = -1; /* the daemon closes its listening socket when it stops */
   if (!v->d) {
     snprintf(err, n, "view: libmicrohttpd could not start on %s", v->self);
     ht_view_stop(&v);
