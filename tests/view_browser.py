@@ -15,7 +15,8 @@ end.
       not trip the bench; a GET of the action is refused (405); the page's
       safe-state button with the token trips the bench (the log's fault line
       names the operator) and the fault indicator turns on; a long URL is
-      refused (414); a read-only view refuses the action (403);
+      refused (414); the watchdog reset with the token is written and
+      logged without a fault; a read-only view refuses the action (403);
   (c) six clients that ask for /events and never read do not grow the
       bench's memory (RSS within 4 MB over 4 s of a lock-step run); a
       seventh connection from the same address is closed unanswered.
@@ -218,6 +219,13 @@ try:
     time.sleep(0.3)
     if "# fault" in text(log):
         fail("a refused request tripped the bench: " + re.search(r"# fault.*", text(log)).group(0))
+    # the watchdog reset with the token: written to the bench and logged, no fault
+    if request(vport, "POST", "/api/watchdog-reset", {"X-HT-Token": token}) != 200:
+        fail("the watchdog reset with the token was not accepted")
+    wait_for(lambda: re.search(r"^# operator at t_s=[0-9.]+: watchdog reset requested \(view console\): written$",
+                               text(log), re.M), 10, "the watchdog reset in the log")
+    if "# fault" in text(log):
+        fail("the watchdog reset tripped the bench")
     d = browser()
     drivers.append(d)
     d.get("http://%s/" % self_host)
