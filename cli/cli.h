@@ -49,6 +49,8 @@ typedef struct cli_run_spec {
   int force;              /* write results over the size limit (--force)  */
   const ht_config* cfg;   /* the configuration already built from the above
                              (make it once: cli_run_make_config), or NULL */
+  const ht_config* design; /* the configuration the law is designed on
+                             (cli_design_config), or NULL: cfg's */
 } cli_run_spec;
 
 /* What it gave. */

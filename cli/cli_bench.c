@@ -133,6 +133,7 @@ int cli_bench(int argc, char** argv) {
   ht_bench_options_default(&o);
   ht_io_options io_opt;
   ht_io_options_default(&io_opt);
+  cli_design_opts dso = {0};
   const cli_opt opts[] = {
       {.name = "--io", .kind = CLI_STR, .target = &uri, .arg = "URI",
        .help = "modbus-tcp://HOST:PORT (an I/O module, PLC or 'hydrotherm virtual-bench') or "
@@ -140,6 +141,7 @@ int cli_bench(int argc, char** argv) {
       {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
        .help = "per-period CSV log, flushed every period (header lines '#')"},
       COMMON_OPTS(&a),
+      CLI_DESIGN_OPTS(&dso),
       {.name = "--lockstep", .kind = CLI_FLAG, .target = &o.lockstep,
        .help = "no wall pacing: each command write is the bench's step request"},
       {.name = "--duration", .kind = CLI_NUM, .target = &o.duration_s, .arg = "S", .lo = 1e-6,
@@ -167,16 +169,21 @@ int cli_bench(int argc, char** argv) {
   const int st = cli_opts_parse(&set, argc, argv);
   if (st != CLI_OK) {
     cli_list_free(&a.so.sets);
+    cli_list_free(&dso.sets);
     return st == CLI_OPTS_HELP ? CLI_OK : st;
   }
   if (!uri) {
     cli_error("bench: --io URI is required (modbus-tcp://HOST:PORT or replay:FILE.csv)");
     cli_list_free(&a.so.sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
   ht_regmap map;
   ht_config* c = load_config(&a, &map);
   cli_list_free(&a.so.sets);
+  ht_config* dcfg = NULL;
+  if (c && cli_design_config(a.yaml, &dso, &dcfg) != CLI_OK) ht_config_free(&c);
+  cli_list_free(&dso.sets);
   if (!c) return CLI_BADINPUT;
   io_opt.map = &map;
   install_signals();
@@ -186,6 +193,7 @@ int cli_bench(int argc, char** argv) {
   if (rc) {
     cli_error("bench: %s", err);
     ht_config_free(&c);
+    ht_config_free(&dcfg);
     return rc == HT_EIO ? CLI_FAILED : CLI_BADINPUT;
   }
   /* the log is written under its own name as the run goes (an operator
@@ -200,6 +208,7 @@ int cli_bench(int argc, char** argv) {
       cli_error("bench: %s", ferr);
       ht_io_close(&io);
       ht_config_free(&c);
+      ht_config_free(&dcfg);
       return CLI_BADINPUT;
     }
     log = lf.f;
@@ -217,8 +226,9 @@ int cli_bench(int argc, char** argv) {
   /* the scenario's law: the object `run` simulates */
   ht_controller law = {0};
   {
-    const ht_design_options dopt = {.stop = bench_stopped, .user = NULL};
+    const ht_design_options dopt = {.stop = bench_stopped, .user = NULL, .design = dcfg};
     rc = ht_scenario_controller_design(c, &dopt, &law, err, sizeof err);
+    ht_config_free(&dcfg);
     if (rc) {
       cli_error("bench: %s", err);
       ht_io_close(&io);

@@ -307,3 +307,11 @@ void cli_opts_help(const cli_optset* s, FILE* f) {
   }
   if (s->epilog) fprintf(f, "\n%s", s->epilog);
 }
+
+int cli_design_config(const char* yaml_path, const cli_design_opts* d, ht_config** out) {
+  *out = NULL;
+  if (!d->params && d->sets.n == 0) return CLI_OK;
+  const cli_run_spec spec = {.yaml_path = yaml_path, .params_path = d->params, .sets = d->sets.v,
+                             .nsets = d->sets.n};
+  return cli_run_make_config(&spec, out);
+}

@@ -12,6 +12,8 @@
 
 #include <stdio.h>
 
+#include "hydrotherm/hydrotherm_config.h"
+
 typedef enum cli_kind {
   CLI_END = 0, /* ends a table                                              */
   CLI_FLAG,    /* int* target = 1                                           */
@@ -87,6 +89,29 @@ typedef struct cli_scenario_opts {
    .help = "override a parameter or scenario key in its SI unit (list: 'hydrotherm params'); "  \
            "repeatable, applied in order after the file and --params, e.g. --set "              \
            "duration_s=400 (default: none)"}
+/* Design and plant apart, on every command that runs a law: --design-params
+ * and --design-set make the configuration the law is designed on (the
+ * scenario file, then these in place of the run's --params and --set;
+ * ht_design_options.design: the law's own keys stay the run's); without
+ * them the law is designed on the run's configuration. */
+typedef struct cli_design_opts {
+  cli_list sets;
+  const char* params;
+} cli_design_opts;
+#define CLI_DESIGN_OPTS(s)                                                                      \
+  {.name = "--design-params", .kind = CLI_STR, .target = &(s)->params, .arg = "FILE",           \
+   .help = "design the control law on the scenario with this overlay in place of --params "     \
+           "and --set; the plant runs with them (lqi, mpc: the operating point and linear "    \
+           "model; the law's own keys, its reference and heat stay the run's) (default: the "  \
+           "law is designed on the run's plant)"},                                              \
+  {.name = "--design-set", .kind = CLI_LIST, .target = &(s)->sets, .arg = "KEY=VALUE",          \
+   .help = "as --set, for the plant the law is designed on (with --design-params, in place "    \
+           "of the run's --params and --set); repeatable (default: none)"}
+/* The design configuration of a scenario file (NULL: the defaults) and d:
+ * *out NULL when d names nothing.  CLI_OK or CLI_BADINPUT / CLI_FAILED
+ * (reported). */
+int cli_design_config(const char* yaml_path, const cli_design_opts* d, ht_config** out);
+
 #define CLI_JOBS_HELP                                                                           \
   "run N at a time, one world per thread; the results are the same for every N, bit for bit "   \
   "(default: the machine's cores)"

@@ -403,7 +403,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   /* the scenario's world with its law (the object `bench` drives a bench
    * with), designed now for lqi and mpc: a signal stops the design too */
   char lerr[512] = "";
-  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
+  const ht_design_options dopt = {.stop = cli_stop, .user = NULL, .design = spec->design};
   int rc = ht_scenario_build(w, cfg, NULL, &dopt, lerr, sizeof lerr);
   ht_config_free(&cfg);
   if (rc != HT_OK) {
@@ -769,8 +769,10 @@ int cmd_run(int argc, char** argv) {
   char derived_csv[4096];
   const char* metrics_path = NULL;
   cli_scenario_opts so = {0};
+  cli_design_opts dso = {0};
   const cli_opt opts[] = {
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&dso),
       {.name = "--out", .kind = CLI_CALL, .target = &spec, .arg = "FILE", .call = run_out,
        .help = "results file, one row per written controller sample: FILE.csv (CSV) or FILE.mat "
                "(MAT v5: one double column vector per CSV column, structs units and meta); give "
@@ -822,6 +824,7 @@ int cmd_run(int argc, char** argv) {
   const int nsets = so.sets.n;
   if (status != CLI_OK) {
     free(sets);
+    cli_list_free(&dso.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   spec.params_path = so.params;
@@ -837,6 +840,8 @@ int cmd_run(int argc, char** argv) {
     if (stem + 5 > sizeof derived_csv) {
       cli_error("--plot '%s': path too long", spec.plot_path);
       free(sets);
+      cli_list_free(&dso.sets);
+    cli_list_free(&dso.sets);
       return CLI_BADINPUT;
     }
     snprintf(derived_csv, sizeof derived_csv, "%.*s.csv", (int)stem, spec.plot_path);
@@ -847,12 +852,15 @@ int cmd_run(int argc, char** argv) {
                 "'%s' to replace it, or another --out NAME.csv",
                 spec.plot_path, derived_csv, derived_csv);
       free(sets);
+      cli_list_free(&dso.sets);
+    cli_list_free(&dso.sets);
       return CLI_BADINPUT;
     }
   }
   if (spec.compress && !spec.mat_path) {
     cli_error("--compress: applies to a .mat results file, and none is asked for (--out NAME.mat)");
     free(sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
 
@@ -865,18 +873,30 @@ int cmd_run(int argc, char** argv) {
     const int rc = cli_run_make_config(&spec, &cfg);
     if (rc != CLI_OK) {
       free(sets);
+      cli_list_free(&dso.sets);
       return rc;
     }
   }
   spec.cfg = cfg; /* read once: the run takes this configuration */
+  ht_config* dcfg = NULL;
+  if (cli_design_config(spec.yaml_path, &dso, &dcfg) != CLI_OK) {
+    ht_config_free(&cfg);
+    cli_list_free(&dso.sets);
+    free(sets);
+    return CLI_BADINPUT;
+  }
+  cli_list_free(&dso.sets);
+  spec.design = dcfg;
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     ht_config_free(&cfg);
+    ht_config_free(&dcfg);
     free(sets);
     return CLI_BADINPUT;
   }
   cli_run_result r;
   status = cli_run_scenario(&spec, &r);
   ht_config_free(&cfg);
+  ht_config_free(&dcfg);
   spec.cfg = NULL;
   if (status == CLI_BADINPUT) {
     free(sets);

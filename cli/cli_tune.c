@@ -70,7 +70,7 @@ static void run_one(long i, void* ctx) {
   for (int k = 0; rc == HT_OK && k < TUNE_NP; ++k) rc = ht_config_set(c, T->keys[k], T->p[k], err, 256);
   ht_world* w = NULL;
   /* an LQI or MPC is designed here: the design stops at an interrupt too */
-  const ht_design_options design = {cli_stop, NULL};
+  const ht_design_options design = {cli_stop, NULL, NULL};
   if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);

@@ -30,6 +30,15 @@ int ht_scenario_controller_create(const ht_config* c, ht_controller* out, char* 
 typedef struct ht_design_options {
   int (*stop)(void* user);
   void* user;
+  /* The configuration the law is designed on (borrowed; NULL: the run's
+   * own).  Its plant, base inputs and schedules make the operating point and
+   * the linear model; the law itself stays the run's: the keys that choose
+   * and tune it (controller, control, period_s, T_ref_*, lq_*, mpc_*) are
+   * taken from the run's configuration, and so are the heater power the law
+   * asks for (its built-in law's Q_in schedule) and, on poppet valves, the
+   * PWM drive.  Its valve type must be the run's (HT_EINVAL otherwise).
+   * The PID is designed on nothing and ignores it. */
+  const ht_config* design;
 } ht_design_options;
 
 /* ht_scenario_controller_create with design options (o NULL: none).  Also

@@ -684,6 +684,64 @@ static int build_failed(ht_lq_model* q, int rc, const char* who, char* err, size
 
 int ht_lq_stopped(const ht_design_options* o) { return o && o->stop && o->stop(o->user); }
 
+/* the keys that choose and tune a law: a law designed on another
+ * configuration keeps the run's */
+static const char* const k_law_keys[] = {
+    "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
+    "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
+    "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview"};
+
+int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
+                        size_t errlen) {
+  *d = NULL;
+  if (!o || !o->design) return HT_OK;
+  double vr = 0, vd = 0;
+  ht_config_get(c, "valve", &vr);
+  ht_config_get(o->design, "valve", &vd);
+  if (vr != vd) {
+    ht_format_error(err, errlen, "the design configuration has valve = %g, the run valve = %g: a law is designed on a plant of its own valves", vd, vr);
+    return HT_EINVAL;
+  }
+  ht_config* x = ht_config_clone(o->design);
+  if (!x) return HT_ENOMEM;
+  for (size_t i = 0; i < sizeof k_law_keys / sizeof k_law_keys[0]; ++i) {
+    double v;
+    char e2[256];
+    if (ht_config_get(c, k_law_keys[i], &v) != HT_OK || ht_config_set(x, k_law_keys[i], v, e2, sizeof e2) != HT_OK) {
+      ht_format_error(err, errlen, "the design configuration: %s: %s", k_law_keys[i], e2);
+      ht_config_free(&x);
+      return HT_EINVAL;
+    }
+  }
+  *d = x;
+  return HT_OK;
+}
+
+int ht_lq_bind_run(ht_lq_model* m, ht_lq_sched* s, const ht_config* c, char* err, size_t errlen) {
+  ht_controller in = {0};
+  int rc = ht_bench_controller_create(c, &in);
+  if (rc != HT_OK) {
+    ht_format_error(err, errlen, "the run's parameters make no built-in law");
+    return rc;
+  }
+  const int n = in.ops->state_size ? in.ops->state_size(in.content) : 0;
+  if (n != m->inner_n) {
+    ht_controller_free(&in);
+    ht_format_error(err, errlen, "the run's built-in law has %d states, the design's %d", n, m->inner_n);
+    return HT_EINVAL;
+  }
+  ht_controller_free(&m->inner);
+  m->inner = in;
+  if (s) {
+    s->qs = c->sched[HT_IN_Q_IN];
+    s->vs = c->sched[HT_IN_V_RAM];
+    s->Q_base = key_or(c, "Q_in_W", 0.0);
+    s->v_base = key_or(c, "v_ram_ms", 0.0);
+    m->Q_base = s->Q_base;
+  }
+  return HT_OK;
+}
+
 int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_options* o, ht_lq_model* q,
                       char* err, size_t errlen) {
   memset(q, 0, sizeof *q);

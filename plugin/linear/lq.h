@@ -23,6 +23,7 @@ extern "C" {
 #define HT_LQ_NC 8 /* the model's outputs (rows of C, D) */
 #define HT_LQ_MAXG 8 /* values per scheduling variable */
 
+struct ht_lq_sched;
 typedef struct ht_lq_model {
   int nx;                     /* kept states of the linear model            */
   double h;                   /* the controller period                      */
@@ -83,6 +84,21 @@ int ht_lqi_create_opts(const ht_config* c, const ht_design_options* o, ht_contro
 int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_controller* out, char* err,
                        size_t errlen);
 void ht_lq_model_free(ht_lq_model* m);
+
+/* Design and plant apart (ht_design_options.design): the configuration a
+ * law of the run c is designed on, in *d (the caller frees it): NULL when o
+ * names none (the law is designed on c), else a clone of o->design with c's
+ * law keys (the one list of them: controller, control, period_s, T_ref_*,
+ * lq_*, mpc_*).  HT_OK, HT_EINVAL (the valve types differ; err says so) or
+ * HT_ENOMEM. */
+int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
+                        size_t errlen);
+/* The run's part of a law designed on another configuration: m's built-in
+ * law (the heater power it asks for, the PWM drive) made from the run's c in
+ * place of the design's, and, when s is given, the schedules the law reads
+ * its point and its known heater power off (s->qs, vs, Q_base, v_base; m's
+ * Q_base).  HT_OK, HT_EINVAL (the built-in laws differ in state) or a code. */
+int ht_lq_bind_run(ht_lq_model* m, struct ht_lq_sched* s, const ht_config* c, char* err, size_t errlen);
 
 /* Gain scheduling (key lq_schedule): design points on the grid of the
  * scenario's distinct heater powers (Q_in_W and the values of its Q_in

@@ -208,19 +208,32 @@ int ht_lqi_create_opts(const ht_config* c, const ht_design_options* o, ht_contro
   if (err && errlen) err[0] = '\0';
   int rc = ht_lq_check_config(c, "lqi", err, errlen);
   if (rc != HT_OK) return rc;
+  /* designed on o's design configuration (NULL: on c) */
+  ht_config* dc = NULL;
+  rc = ht_lq_design_config(c, o, &dc, err, errlen);
+  if (rc != HT_OK) return rc;
+  const ht_config* cd = dc ? dc : c;
   lqi* q = calloc(1, sizeof *q);
-  if (!q) return HT_ENOMEM;
-  rc = ht_lq_sched_init(c, "lqi", &q->sc, err, errlen);
+  if (!q) {
+    ht_config_free(&dc);
+    return HT_ENOMEM;
+  }
+  rc = ht_lq_sched_init(cd, "lqi", &q->sc, err, errlen);
   q->sc.design = o;
-  if (rc == HT_OK) rc = lqi_design(c, q, err, errlen);
+  if (rc == HT_OK) rc = lqi_design(cd, q, err, errlen);
   if (rc == HT_OK) q->m.qs = &q->sc.qs, q->m.Q_base = q->sc.Q_base;
   const int np = ht_lq_sched_points(&q->sc);
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
     q->pt = calloc((size_t)np, sizeof *q->pt);
-    rc = q->pt ? ht_lq_sched_design(c, &q->sc, "lqi", q, q->pt, lqi_point, lqi_free, err, errlen)
+    rc = q->pt ? ht_lq_sched_design(cd, &q->sc, "lqi", q, q->pt, lqi_point, lqi_free, err, errlen)
                : HT_ENOMEM;
   }
+  /* the run's heater power and schedules on a law designed elsewhere */
+  if (rc == HT_OK && dc) rc = ht_lq_bind_run(&q->m, &q->sc, c, err, errlen);
+  if (rc == HT_OK && dc && q->pt)
+    for (int i = 0; i < np; ++i) ((lqi*)q->pt[i])->m.Q_base = q->sc.Q_base;
+  ht_config_free(&dc);
   q->sc.design = NULL;
   if (q->pt)
     for (int i = 0; i < np; ++i)

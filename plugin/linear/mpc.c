@@ -416,18 +416,35 @@ int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_contro
   if (err && errlen) err[0] = '\0';
   int rc = ht_lq_check_config(c, "mpc", err, errlen);
   if (rc != HT_OK) return rc;
+  /* designed on o's design configuration (NULL: on c) */
+  ht_config* dc = NULL;
+  rc = ht_lq_design_config(c, o, &dc, err, errlen);
+  if (rc != HT_OK) return rc;
+  const ht_config* cd = dc ? dc : c;
   mpc* q = calloc(1, sizeof *q);
-  if (!q) return HT_ENOMEM;
-  rc = ht_lq_sched_init(c, "mpc", &q->sc, err, errlen);
+  if (!q) {
+    ht_config_free(&dc);
+    return HT_ENOMEM;
+  }
+  rc = ht_lq_sched_init(cd, "mpc", &q->sc, err, errlen);
   q->sc.design = o;
-  if (rc == HT_OK) rc = mpc_build(c, c, q, err, errlen);
+  if (rc == HT_OK) rc = mpc_build(c, cd, q, err, errlen);
   const int np = ht_lq_sched_points(&q->sc);
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
     q->pt = calloc((size_t)np, sizeof *q->pt);
-    rc = q->pt ? ht_lq_sched_design(c, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
+    rc = q->pt ? ht_lq_sched_design(cd, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
                : HT_ENOMEM;
   }
+  /* the run's heater power and schedules on a law designed elsewhere (the
+   * preview's heater schedule is the run's: mpc_build read it off c) */
+  if (rc == HT_OK && dc) rc = ht_lq_bind_run(&q->m, &q->sc, c, err, errlen);
+  if (rc == HT_OK && dc && q->pt)
+    for (int i = 0; i < np; ++i) {
+      mpc* p = q->pt[i];
+      p->qs = q->qs, p->Q_base = q->Q_base, p->m.Q_base = q->Q_base;
+    }
+  ht_config_free(&dc);
   q->sc.design = NULL;
   if (q->pt)
     for (int i = 0; i < np; ++i)
