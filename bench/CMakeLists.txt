@@ -32,3 +32,9 @@ add_executable(ht_mpc_cost mpc_cost.c)
 target_compile_options(ht_mpc_cost PRIVATE ${HT_WARN})
 target_include_directories(ht_mpc_cost PRIVATE ${PROJECT_SOURCE_DIR}/plugin/linear)
 target_link_libraries(ht_mpc_cost PRIVATE hydrotherm_internal ${M_LIB})
+# its timed MPC is the law (the PWM edges and the reference forwarded):
+# tests/mpc_cost_events.sh
+if(HT_BUILD_TESTS)
+  add_test(NAME mpc_cost_events COMMAND bash ${PROJECT_SOURCE_DIR}/tests/mpc_cost_events.sh
+    $<TARGET_FILE:ht_mpc_cost> $<TARGET_FILE:hydrotherm> ${PROJECT_SOURCE_DIR})
+endif()

@@ -3,7 +3,8 @@
  *
  * Runs a scenario (default examples/thesis/test02.yaml, 3000 s) with
  * controller = mpc in a world, the law wrapped so that each sample's step is
- * timed (CLOCK_MONOTONIC); a sample at which the law solved its QP (a new
+ * timed (CLOCK_MONOTONIC; its events, the poppet valves' PWM edges, and its
+ * reference forwarded as the law has them); a sample at which the law solved its QP (a new
  * prediction step: ht_mpc_inspect) counts as a solve.  Prints the number of
  * solves, the active-set iterations (mean, max: machine-independent), the
  * solve-sample time (wall: worst, mean, median; and the thread's CPU time,
@@ -69,7 +70,23 @@ static int tm_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
   }
   return rc;
 }
-static const ht_controller_ops k_tm_ops = {.name = "mpc-timed", .state_size = tm_size, .reset = tm_reset, .step = tm_step};
+/* the law's events (the poppet valves' PWM edges) and its reference, as the
+ * law has them: the timed law is the law */
+static double tm_next_event(const void* c, const double* x, double t) {
+  const timer* k = c;
+  return k->mpc.ops->next_event ? k->mpc.ops->next_event(k->mpc.content, x, t) : INFINITY;
+}
+static void tm_event(const void* c, double* x, double t, ht_actuators* a) {
+  const timer* k = c;
+  if (k->mpc.ops->event) k->mpc.ops->event(k->mpc.content, x, t, a);
+}
+static double tm_reference(const void* c, const double* x, double t) {
+  const timer* k = c;
+  return k->mpc.ops->reference ? k->mpc.ops->reference(k->mpc.content, x, t) : NAN;
+}
+static const ht_controller_ops k_tm_ops = {.name = "mpc-timed", .state_size = tm_size, .reset = tm_reset,
+                                           .step = tm_step, .next_event = tm_next_event, .event = tm_event,
+                                           .reference = tm_reference};
 
 static int cmp(const void* a, const void* b) {
   const double x = *(const double*)a, y = *(const double*)b;

@@ -104,5 +104,5 @@ endif()
 # The slow tests (over 30 s on a quiet 2-core machine, the LQI/MPC designs on
 # every test of the campaign): `tools/test.sh` leaves them out for a quick
 # run; `tools/test.sh --all` (CI and the README's test command) runs them.
-set(HT_SLOW_TESTS test_lqi cli_lqi)
+set(HT_SLOW_TESTS test_lqi cli_lqi cli_robust)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)

@@ -209,21 +209,35 @@ void ht_lq_reset(const ht_lq_model* m, double* x) {
   if (m->inner.ops->reset) m->inner.ops->reset(m->inner.content, x + m->nx + 1 + HT_LQ_NU);
 }
 
-int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
-                 const double* u, double t, ht_actuators* a) {
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, const double* u,
+                 double t, ht_actuators* a) {
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
-  return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
+  return ht_lq_finish_at(m, x, xn, dxi, u, t, a);
 }
 
-int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e, int clamped,
-                    const double* u, double t, ht_actuators* a) {
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, const double* u,
+                    double t, ht_actuators* a) {
   const int n = m->nx;
-  if (!clamped) x[n] += m->h * e;
+  x[n] += dxi;
   memcpy(x, xn, sizeof(double) * (size_t)n);
   x[n + 1] = u[0];
   x[n + 2] = u[1];
   return ht_lq_apply(m, x + n + 1 + HT_LQ_NU, t, u, a);
+}
+
+int ht_lq_held(const int* at_bound, const double* push) {
+  int held = 0;
+  for (int k = 0; k < HT_LQ_NU; ++k)
+    if ((at_bound[k] < 0 && push[k] < 0) || (at_bound[k] > 0 && push[k] > 0)) held |= 1 << k;
+  return held;
+}
+
+int ht_lq_ranged(const ht_lq_model* m) {
+  int r = 0;
+  for (int k = 0; k < HT_LQ_NU; ++k)
+    if (m->u_hi[k] > m->u_lo[k]) r |= 1 << k;
+  return r;
 }
 
 /* content begins with the model (lqi, mpc): a pointer to a struct is a pointer

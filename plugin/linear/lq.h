@@ -154,14 +154,23 @@ int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht
 /* A law's state begins with [xh nx][xi][u_prev 2][inner]: the estimate, the
  * error integral, the commands of the last sample and the inner law's state. */
 void ht_lq_reset(const ht_lq_model* m, double* x);
-/* The end of a law's sample: the error integral grows by h e unless clamped
- * (a command held at a bound the integral pushes into), the estimate xc is
- * predicted to the next sample, the commands u are kept and applied. */
-int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
-                 const double* u, double t, ht_actuators* a);
+/* The end of a law's sample: the error integral grows by dxi (the law's
+ * anti-windup: h e, or 0 while no command can take the integral's push),
+ * the estimate xc is predicted to the next sample, the commands u are kept
+ * and applied. */
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, const double* u,
+                 double t, ht_actuators* a);
 /* The same with the predicted estimate xn given (a scheduled law's blend). */
-int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e, int clamped,
-                    const double* u, double t, ht_actuators* a);
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, const double* u,
+                    double t, ht_actuators* a);
+/* Anti-windup, one rule for both laws: command k is held when it sits at a
+ * bound (at_bound[k]: -1 lower, +1 upper, 0 free) that an integral's term
+ * push[k] (the command change it asks for, sign only) drives it further
+ * into.  Returns the mask of held commands (bit k). */
+int ht_lq_held(const int* at_bound, const double* push);
+/* The mask of the commands with a range (lower < upper bound; not the
+ * poppet laws' pump). */
+int ht_lq_ranged(const ht_lq_model* m);
 /* The inner law's events (the PWM edges), forwarded: ops of a law whose
  * content begins with its ht_lq_model. */
 double ht_lq_law_next_event(const void* content, const double* x, double t);

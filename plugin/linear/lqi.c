@@ -8,8 +8,11 @@
  *
  * Runtime, per sample: correct the state estimate with the sensors, command
  * u = u0 + du_r r - K_x (x^ - dx_r r) - K_i xi clamped to [floor, u_max]
- * (the PID's floors), integrate the error unless that would wind a clamped
- * command further, predict the estimate to the next sample.  The heater power
+ * (the PID's floors), integrate the error, each command's integral apart
+ * (ht_lq_held: one held at a bound its integral pushes into stops its own,
+ * the other goes on; the pump has almost no steady-state gain on T_e, so
+ * with it at a bound the fan's integral holds the reference), predict the
+ * estimate to the next sample.  The heater power
  * comes from the scenario's built-in law (stepped along, its valve commands
  * discarded), so heat schedules are kept.
  *
@@ -32,32 +35,43 @@
 #include "ht_base.h"
 #include "lq.h"
 #include "lqi.h"
+#include "rig.h" /* ht_bench_controller_params */
 
 typedef struct lqi {
   ht_lq_model m;
   double *Kx, Ki[HT_LQ_NU]; /* 2*nx, 2 */
+  double kt;                /* the fan's trim: V per K s of its integral (the
+                               built-in PID's integral gain on the fan, the
+                               sign that cools a hot engine)               */
   ht_lq_sched sc;           /* the design points (lq_schedule)              */
   void** pt;                /* their laws (lqi), pt[sc.base] = this; NULL: one */
 } lqi;
 _Static_assert(offsetof(lqi, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
 /* ---- the law ---- */
+/* the state: [xh nx][xi][u_prev 2][inner][xt][reached]: the LQ law's error
+ * integral xi, the fan's trim integral xt, and 1 once the engine has reached
+ * the reference (the end of the warm-up) */
+static int lqi_off_trim(const lqi* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
+
 static int lqi_state_size(const void* content) {
   const lqi* q = content;
-  return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n;
+  return lqi_off_trim(q) + 2;
 }
 
 static void lqi_reset(const void* content, double* x) {
   const lqi* q = content;
   ht_lq_reset(&q->m, x);
+  x[lqi_off_trim(q)] = 0.0;
+  x[lqi_off_trim(q) + 1] = 0.0;
 }
 
 /* one point's command before its bounds from its corrected estimate xc (its
- * own deviation coordinates) */
-static void point_command(const lqi* q, const double* xc, double xi, double dr, double* v) {
+ * own deviation coordinates), the integral xi and the fan's trim xt */
+static void point_command(const lqi* q, const double* xc, double xi, double xt, double dr, double* v) {
   const ht_lq_model* m = &q->m;
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi;
+    double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi + (k == 0 ? q->kt * xt : 0.0);
     for (int j = 0; j < m->nx; ++j) u -= q->Kx[k * m->nx + j] * (xc[j] - m->dxr[j] * dr);
     v[k] = u;
   }
@@ -74,6 +88,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   double* xh = x;
   double* xi = x + n;
   double* up = x + n + 1;
+  double* xt = x + lqi_off_trim(q);
   const double ref = ht_lq_reference(m, t), dr = ref - m->T_off, e = s->T_engine_K - ref;
   /* the design points at t: the estimate xh is kept about the base point's
    * x0; each point corrects, commands and predicts in its own deviation
@@ -95,24 +110,42 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
       for (int j = 0; j < n; ++j) d[j] = xh[j] + m->x0[j] - pm->x0[j];
       ht_lq_correct(pm, d, up, s, xcp[i]);
     }
-    point_command(pp[i], xcp[i], xi[0], dr, v);
+    point_command(pp[i], xcp[i], xi[0], xt[0], dr, v);
     if (np == 1) {
       want[0] = v[0], want[1] = v[1], Ki[0] = pp[i]->Ki[0], Ki[1] = pp[i]->Ki[1];
     } else {
       for (int k = 0; k < HT_LQ_NU; ++k) want[k] += wt[i] * v[k], Ki[k] += wt[i] * pp[i]->Ki[k];
     }
   }
-  double u[HT_LQ_NU];
-  int clamped = 0;
+  double u[HT_LQ_NU], push[HT_LQ_NU];
+  int at[HT_LQ_NU];
   for (int k = 0; k < HT_LQ_NU; ++k) {
     double v = want[k];
     if (!(v >= m->u_lo[k])) v = m->u_lo[k];
     if (v > m->u_hi[k]) v = m->u_hi[k];
-    /* the integrator winds a clamped command further when -Ki e pushes past */
-    if (v != want[k] && (-Ki[k] * e) * (want[k] - v) > 0) clamped = 1;
+    at[k] = v == want[k] ? 0 : want[k] < v ? -1 : 1;
+    push[k] = -Ki[k] * e;
     u[k] = v;
   }
-  if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], e, clamped, u, t, a);
+  /* anti-windup: the LQ law's integral stops while a command is held at a
+   * bound it pushes into (ht_lq_held).  Its gain is almost all the pump's
+   * (the pump is the fast valve), which has almost no steady gain on T_e:
+   * with the pump held (at its ceiling on a plant that needs more cooling
+   * than the design's, at its floor on one that needs less) the integral
+   * would leave a steady offset, so then the fan's trim integrates the
+   * error, unless the fan is itself held at a bound the trim pushes into.
+   * What it gathered in the warm-up (the engine below the reference, the
+   * pump at its floor) is dropped when the engine first reaches the
+   * reference: held over, it would keep the fan off for an overshoot */
+  if (e >= 0 && xt[1] == 0.0) xt[0] = 0.0, xt[1] = 1.0;
+  const int held = ht_lq_held(at, push);
+  const double dxi = held ? 0.0 : m->h * e;
+  if (held & 2) {
+    const int at_t[HT_LQ_NU] = {at[0], 0};
+    const double push_t[HT_LQ_NU] = {q->kt * e, 0.0};
+    if (!(ht_lq_held(at_t, push_t) & 1)) xt[0] += m->h * e;
+  }
+  if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], dxi, u, t, a);
   /* the blended prediction, about the base point */
   double xn[HT_LQ_MAXX];
   memset(xn, 0, sizeof(double) * (size_t)n);
@@ -121,7 +154,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
     ht_lq_predict(pm, xcp[i], u, t, xc);
     for (int j = 0; j < n; ++j) xn[j] += wt[i] * (xc[j] + pm->x0[j] - m->x0[j]);
   }
-  return ht_lq_finish_at(m, x, xn, e, clamped, u, t, a);
+  return ht_lq_finish_at(m, x, xn, dxi, u, t, a);
 }
 
 static void lqi_free(void* content) {
@@ -175,6 +208,12 @@ static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
       for (int j = 0; j < n; ++j) q->Kx[k * n + j] = K[k * nz + j];
       q->Ki[k] = K[k * nz + n];
     }
+  if (rc == HT_OK) {
+    ht_controller_params p;
+    ht_bench_controller_params(c, &p);
+    const double kt = p.K_f_fan * p.K_I * p.error_scale * (q->m.poppet ? q->m.u_full : 1.0);
+    q->kt = q->m.dur[0] < 0 ? kt : -kt; /* dur has the sign of the fan's steady gain */
+  }
   free(Az);
   free(Bz);
   free(K);

@@ -45,8 +45,11 @@
  * predicts; at a switch the warm start is moved into the new point's
  * command coordinates and its working set cleared.
  *
- * Anti-windup: the integral stops while a first move sits at a bound the
- * integral's term pushes further into (as the LQI's clamped commands).
+ * Anti-windup (ht_lq_held): the integral stops only while every first move
+ * sits at a bound the integral's term pushes further into; with the pump
+ * at its bound the integral goes on through the fan, whose bounds the QP
+ * knows, so a fixed reference is held on a plant the law was not designed
+ * on while the fan has range.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"
@@ -239,18 +242,23 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  /* the integral: not while a first move sits at a bound the integral pushes into */
+  /* the integral: on while one command can take its push (the QP keeps the
+   * other at its bound and moves this one), held when every first move sits
+   * at a bound the integral pushes into */
   const mpc* qs = point_of(q0, st[S_P]);
-  int clamped = 0;
+  int at[HT_LQ_NU];
+  double push[HT_LQ_NU];
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    const double push = -qs->Kp[k * nz + n] * e;
-    if ((wsd[k] < 0 && push < 0) || (wsd[k] > 0 && push > 0)) clamped = 1;
+    push[k] = -qs->Kp[k * nz + n] * e;
+    at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
   }
-  if (q == q0) return ht_lq_finish(m0, x, xc, e, clamped, u, t, a);
+  const int ranged = ht_lq_ranged(m);
+  const double dxi = (ht_lq_held(at, push) & ranged) == ranged ? 0.0 : m0->h * e;
+  if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
   for (int j = 0; j < n; ++j) xn[j] += m->x0[j] - m0->x0[j];
-  return ht_lq_finish_at(m0, x, xn, e, clamped, u, t, a);
+  return ht_lq_finish_at(m0, x, xn, dxi, u, t, a);
 }
 
 static void mpc_free(void* content) {

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# cli_robust.sh -- the model-based laws on plants they were not designed on (a shortened
+# bench/robust.sh): LQI and MPC designed on the scenario file (--design-set names the law only),
+# run on a radiator 30 % less effective, 50 % more heat and both valves' flow gain doubled.  On
+# fixed-reference Test 1 neither keeps an offset (e_ss <= 0.05 K: the integral goes on through the
+# fan while the pump sits at its bound); on sine Test 2 both stay stable (e_max below 3 K).  And the
+# design options themselves: designing on the run's own configuration is the run without them,
+# bit for bit; the design on the file differs from the design on the run's plant; a bad
+# --design-set key is refused (exit 2).
+# usage: cli_robust.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+bin=$(realpath "$1")
+src=$(realpath "$2")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp" || exit 1
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+ex=$src/examples/thesis
+metric() { sed -n "s/^ *$1 *\([0-9.e+-]*\) .*/\1/p" "$2"; }
+le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 <= b + 0) }'; }
+
+for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
+  for law in lqi mpc; do
+    for t in 01 02; do
+      "$bin" run "$ex/test$t.yaml" --set controller=$law --set "$plant" --design-set controller=$law \
+        --out r.csv --every 100 -q >m.txt 2>&1 || fail "test$t $law $plant: exit $?: $(cat m.txt)"
+      e=$(metric ess_K m.txt)
+      x=$(metric emax_K m.txt)
+      echo "test$t, $law designed on the file, run with $plant: e_ss $e K, e_max $x K"
+      if [ $t = 01 ]; then
+        le "$e" 0.05 || fail "test01 $law on $plant: e_ss $e K > 0.05 K (a steady offset)"
+      else
+        le "$x" 3.0 || fail "test02 $law on $plant: e_max $x K"
+      fi
+    done
+  done
+done
+
+# designed on the run's own configuration: the run without the design options, bit for bit
+sc=$ex/test01.yaml
+"$bin" run "$sc" --set controller=lqi --set duration_s=400 --out a.csv -q >a.txt 2>&1 || fail "run a"
+"$bin" run "$sc" --set controller=lqi --set duration_s=400 --design-set controller=lqi \
+  --design-set duration_s=400 --out b.csv -q >b.txt 2>&1 || fail "run b"
+cmp -s a.csv b.csv || fail "designed on the run's own configuration, the results differ"
+# on a changed plant the design on the file is another law than the design on the plant
+"$bin" run "$sc" --set controller=lqi --set eps=0.483 --set duration_s=400 --out c.csv -q >c.txt 2>&1 || fail "run c"
+"$bin" run "$sc" --set controller=lqi --set eps=0.483 --set duration_s=400 --design-set controller=lqi \
+  --out d.csv -q >d.txt 2>&1 || fail "run d"
+cmp -s c.csv d.csv && fail "designed on the file or on the run's plant: the same results"
+"$bin" run "$sc" --set controller=lqi --design-set nokey=1 --out e.csv >/dev/null 2>err.txt
+[ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "--design-set nokey=1: $(cat err.txt)"
+
+[ "$fails" -eq 0 ] && echo "cli_robust: all passed"
+exit "$fails"
