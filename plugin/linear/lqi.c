@@ -8,11 +8,12 @@
  *
  * Runtime, per sample: correct the state estimate with the sensors, command
  * u = u0 + du_r r - K_x (x^ - dx_r r) - K_i xi clamped to [floor, u_max]
- * (the PID's floors), integrate the error, each command's integral apart
- * (ht_lq_held: one held at a bound its integral pushes into stops its own,
- * the other goes on; the pump has almost no steady-state gain on T_e, so
- * with it at a bound the fan's integral holds the reference), predict the
- * estimate to the next sample.  The heater power
+ * (the PID's floors), integrate the error unless that would wind a held
+ * command further (ht_lq_held), predict the estimate to the next sample.
+ * The integral's gain is almost all the pump's, which has almost no steady
+ * gain on T_e: while the pump is held at a bound, a trim integral on the fan
+ * (the built-in PID's integral gain) takes the steady work, so a fixed
+ * reference is held on a plant the law was not designed on.  The heater power
  * comes from the scenario's built-in law (stepped along, its valve commands
  * discarded), so heat schedules are kept.
  *

@@ -46,10 +46,10 @@
  * command coordinates and its working set cleared.
  *
  * Anti-windup (ht_lq_held): the integral stops only while every first move
- * sits at a bound the integral's term pushes further into; with the pump
- * at its bound the integral goes on through the fan, whose bounds the QP
- * knows, so a fixed reference is held on a plant the law was not designed
- * on while the fan has range.
+ * sits at a bound the integral pushes further into (on the fan: the way its
+ * steady gain removes the error); with the pump at its bound the integral
+ * goes on through the fan, whose bounds the QP knows, so a fixed reference
+ * is held on a plant the law was not designed on while the fan has range.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"
@@ -86,9 +86,11 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, z0 nz][U nv][ws nv]
- * (z0 and U in the coordinates of the point of the last solve) */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_N };
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, z0 nz][U nv][ws nv]
+ * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
+ * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
+ * engine has reached the reference or the fan has left its floor) */
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_N };
 static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -242,18 +244,32 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  /* the integral: on while one command can take its push (the QP keeps the
-   * other at its bound and moves this one), held when every first move sits
-   * at a bound the integral pushes into */
   const mpc* qs = point_of(q0, st[S_P]);
-  int at[HT_LQ_NU];
+  /* the integral: after the warm-up on while a command with a steady gain
+   * on T_e (the fan; the pump has almost none) is free to take its push,
+   * the way that gain removes the error (-du_r e: the fan cools a hot
+   * engine), held while every such first move sits at a bound that push
+   * drives it into: with the pump at its bound the integral goes on and the
+   * QP, which knows the bounds, moves the fan.  In the warm-up (the engine
+   * below the reference, the fan off and the pump at its floor until the
+   * fan leaves its floor or the engine reaches the reference) held while
+   * any first move sits at a bound the integral's term in the LQ gain
+   * pushes into, as it would gather the warm-up's error for an overshoot */
+  int at[HT_LQ_NU], work = 0, held_lq = 0;
   double push[HT_LQ_NU];
+  const int ranged = ht_lq_ranged(m);
   for (int k = 0; k < HT_LQ_NU; ++k) {
     push[k] = -qs->Kp[k * nz + n] * e;
     at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
+    if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
-  const int ranged = ht_lq_ranged(m);
-  const double dxi = (ht_lq_held(at, push) & ranged) == ranged ? 0.0 : m0->h * e;
+  held_lq = ht_lq_held(at, push);
+  if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
+  if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
+  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = -m->dur[k] * e;
+  if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : held_lq != 0;
+  const double dxi = stop ? 0.0 : m0->h * e;
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
