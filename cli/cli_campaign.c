@@ -253,6 +253,7 @@ typedef struct campaign_job {
   long every;
   int quiet;
   const char* plot_dir;
+  const cli_design_opts* design; /* --design-params, --design-set */
   int failed;
 } campaign_job;
 
@@ -272,7 +273,11 @@ static void campaign_work(long k, ht_campaign_item* it, void* ctx) {
                        .every = j->every,
                        .quiet = j->quiet,
                        .label = label};
-  j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
+  ht_config* dcfg = NULL; /* the test's design configuration */
+  j->o[t].status = cli_design_config(it->yaml, j->design, &dcfg);
+  spec.design = dcfg;
+  if (j->o[t].status == CLI_OK) j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
+  ht_config_free(&dcfg);
   it->status = j->o[t].status == CLI_OK ? HT_OK : j->o[t].status == CLI_BADINPUT ? HT_EINVAL
                                                                                   : HT_ESOLVER;
   it->have_metrics = j->o[t].r.have_metrics;
@@ -309,6 +314,7 @@ int cmd_campaign(int argc, char** argv) {
   long every = 1;
   int quiet = 0, status = CLI_OK, jobs = cli_default_jobs();
   cli_scenario_opts so = {0};
+  cli_design_opts dso = {0};
   const cli_opt opts[] = {
       {.name = "--out", .kind = CLI_STR, .target = &out_dir, .arg = "DIR",
        .help = "output directory, created if missing (default: campaign)"},
@@ -318,6 +324,7 @@ int cmd_campaign(int argc, char** argv) {
        .help = "servo: tests 1-10 (Table 4.3), poppet: tests 11-20 (Table 4.4), all: 1-20 "
                "(default: servo; --tests wins)"},
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&dso),
       {.name = "--examples", .kind = CLI_STR, .target = &examples_opt, .arg = "DIR",
        .help = "where testNN.yaml are (default: $HT_EXAMPLES_DIR, else ./examples/thesis, else "
                "../examples/thesis or ../share/hydrotherm/examples/thesis beside the executable, "
@@ -346,6 +353,7 @@ int cmd_campaign(int argc, char** argv) {
   status = cli_opts_parse(&set, argc, argv);
   if (status != CLI_OK) {
     cli_list_free(&so.sets);
+    cli_list_free(&dso.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   const char** sets = so.sets.v;
@@ -354,6 +362,7 @@ int cmd_campaign(int argc, char** argv) {
   outcome* o = calloc(NTESTS + 1, sizeof *o);
   if (!o) {
     free(sets);
+    cli_list_free(&dso.sets);
     cli_error("out of memory");
     return CLI_FAILED;
   }
@@ -372,6 +381,7 @@ int cmd_campaign(int argc, char** argv) {
     status = CLI_BADINPUT;
   }
   if (status == CLI_OK && cli_check_sets(sets, nsets) != CLI_OK) status = CLI_BADINPUT;
+  if (status == CLI_OK && cli_check_sets(dso.sets.v, dso.sets.n) != CLI_OK) status = CLI_BADINPUT;
   if (status == CLI_OK && find_examples(examples_opt, examples, sizeof examples))
     status = CLI_BADINPUT;
   ht_campaign_options co = HT_CAMPAIGN_OPTIONS_INIT;
@@ -447,6 +457,7 @@ int cmd_campaign(int argc, char** argv) {
     if (made_plot) rmdir(plot_dir);
     if (made_out) rmdir(out_dir);
     free(sets);
+    cli_list_free(&dso.sets);
     free(o);
     return status;
   }
@@ -454,7 +465,7 @@ int cmd_campaign(int argc, char** argv) {
   print_header();
   campaign_job job = {.o = o, .sets = sets, .nsets = nsets, .params = params,
                       .integrator = integrator, .every = every, .quiet = quiet || jobs > 1,
-                      .plot_dir = plot_dir};
+                      .plot_dir = plot_dir, .design = &dso};
   co.run = campaign_work;
   co.progress = campaign_emit;
   co.user = &job;
@@ -471,6 +482,7 @@ int cmd_campaign(int argc, char** argv) {
   else
     printf("wrote %s and the results CSVs in %s/\n", json_path, out_dir);
   free(sets);
+  cli_list_free(&dso.sets);
   free(o);
   return failed ? CLI_FAILED : CLI_OK;
 }
