@@ -253,7 +253,8 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
                             .integrator = spec->integrator,
                             .every = spec->every > 0 ? spec->every : 1,
                             .stop = run_stop,
-                            .warn = run_warn};
+                            .warn = run_warn,
+                            .design = spec->design};
     ht_run_config(cfg, &rs, sinks, n, &rr);
   }
   ht_config_free(&cfg);
@@ -513,8 +514,10 @@ int cmd_run(int argc, char** argv) {
   char derived_csv[4096];
   const char* metrics_path = NULL;
   cli_scenario_opts so = {0};
+  cli_design_opts dso = {0};
   const cli_opt opts[] = {
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&dso),
       {.name = "--out", .kind = CLI_CALL, .target = &spec, .arg = "FILE", .call = run_out,
        .help = "results file, one row per written controller sample: FILE.csv (CSV) or FILE.mat "
                "(MAT v5: one double column vector per CSV column, structs units and meta); give "
@@ -566,6 +569,7 @@ int cmd_run(int argc, char** argv) {
   const int nsets = so.sets.n;
   if (status != CLI_OK) {
     free(sets);
+    cli_list_free(&dso.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   spec.params_path = so.params;
@@ -581,6 +585,7 @@ int cmd_run(int argc, char** argv) {
     if (stem + 5 > sizeof derived_csv) {
       cli_error("--plot '%s': path too long", spec.plot_path);
       free(sets);
+      cli_list_free(&dso.sets);
       return CLI_BADINPUT;
     }
     snprintf(derived_csv, sizeof derived_csv, "%.*s.csv", (int)stem, spec.plot_path);
@@ -591,12 +596,14 @@ int cmd_run(int argc, char** argv) {
                 "'%s' to replace it, or another --out NAME.csv",
                 spec.plot_path, derived_csv, derived_csv);
       free(sets);
+      cli_list_free(&dso.sets);
       return CLI_BADINPUT;
     }
   }
   if (spec.compress && !spec.mat_path) {
     cli_error("--compress: applies to a .mat results file, and none is asked for (--out NAME.mat)");
     free(sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
 
@@ -609,19 +616,31 @@ int cmd_run(int argc, char** argv) {
     const int rc = cli_run_make_config(&spec, &cfg);
     if (rc != CLI_OK) {
       free(sets);
+      cli_list_free(&dso.sets);
       return rc;
     }
   }
   spec.cfg = cfg; /* read once: the run takes this configuration */
   spec.metrics_path = metrics_path;
+  ht_config* dcfg = NULL;
+  if (cli_design_config(spec.yaml_path, &dso, &dcfg) != CLI_OK) {
+    ht_config_free(&cfg);
+    cli_list_free(&dso.sets);
+    free(sets);
+    return CLI_BADINPUT;
+  }
+  cli_list_free(&dso.sets);
+  spec.design = dcfg;
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     ht_config_free(&cfg);
+    ht_config_free(&dcfg);
     free(sets);
     return CLI_BADINPUT;
   }
   cli_run_result r;
   status = cli_run_scenario(&spec, &r);
   ht_config_free(&cfg);
+  ht_config_free(&dcfg);
   spec.cfg = NULL;
   if (status == CLI_BADINPUT) {
     free(sets);

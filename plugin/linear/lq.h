@@ -23,6 +23,7 @@ extern "C" {
 #define HT_LQ_NC 8 /* the model's outputs (rows of C, D) */
 #define HT_LQ_MAXG 8 /* values per scheduling variable */
 
+struct ht_lq_sched;
 typedef struct ht_lq_model {
   int nx;                     /* kept states of the linear model            */
   double h;                   /* the controller period                      */
@@ -84,6 +85,21 @@ int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_contro
                        size_t errlen);
 void ht_lq_model_free(ht_lq_model* m);
 
+/* Design and plant apart (ht_design_options.design): the configuration a
+ * law of the run c is designed on, in *d (the caller frees it): NULL when o
+ * names none (the law is designed on c), else a clone of o->design with c's
+ * law keys (the one list of them: controller, control, period_s, T_ref_*,
+ * lq_*, mpc_*).  HT_OK, HT_EINVAL (the valve types differ; err says so) or
+ * HT_ENOMEM. */
+int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
+                        size_t errlen);
+/* The run's part of a law designed on another configuration: m's built-in
+ * law (the heater power it asks for, the PWM drive) made from the run's c in
+ * place of the design's, and, when s is given, the schedules the law reads
+ * its point and its known heater power off (s->qs, vs, Q_base, v_base; m's
+ * Q_base).  HT_OK, HT_EINVAL (the built-in laws differ in state) or a code. */
+int ht_lq_bind_run(ht_lq_model* m, struct ht_lq_sched* s, const ht_config* c, char* err, size_t errlen);
+
 /* Gain scheduling (key lq_schedule): design points on the grid of the
  * scenario's distinct heater powers (Q_in_W and the values of its Q_in
  * schedule) times its distinct ram-air speeds (v_ram_ms and its v_ram
@@ -138,14 +154,23 @@ int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht
 /* A law's state begins with [xh nx][xi][u_prev 2][inner]: the estimate, the
  * error integral, the commands of the last sample and the inner law's state. */
 void ht_lq_reset(const ht_lq_model* m, double* x);
-/* The end of a law's sample: the error integral grows by h e unless clamped
- * (a command held at a bound the integral pushes into), the estimate xc is
- * predicted to the next sample, the commands u are kept and applied. */
-int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double e, int clamped,
-                 const double* u, double t, ht_actuators* a);
+/* The end of a law's sample: the error integral grows by dxi (the law's
+ * anti-windup: h e, or 0 while no command can take the integral's push),
+ * the estimate xc is predicted to the next sample, the commands u are kept
+ * and applied. */
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, const double* u,
+                 double t, ht_actuators* a);
 /* The same with the predicted estimate xn given (a scheduled law's blend). */
-int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double e, int clamped,
-                    const double* u, double t, ht_actuators* a);
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, const double* u,
+                    double t, ht_actuators* a);
+/* Anti-windup, one rule for both laws: command k is held when it sits at a
+ * bound (at_bound[k]: -1 lower, +1 upper, 0 free) that an integral's term
+ * push[k] (the command change it asks for, sign only) drives it further
+ * into.  Returns the mask of held commands (bit k). */
+int ht_lq_held(const int* at_bound, const double* push);
+/* The mask of the commands with a range (lower < upper bound; not the
+ * poppet laws' pump). */
+int ht_lq_ranged(const ht_lq_model* m);
 /* The inner law's events (the PWM edges), forwarded: ops of a law whose
  * content begins with its ht_lq_model. */
 double ht_lq_law_next_event(const void* content, const double* x, double t);
