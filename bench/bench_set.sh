@@ -6,8 +6,8 @@
 #   bash bench/bench_set.sh BUILD OUT [PARAMS.yaml]
 #
 # Without PARAMS the model's defaults (the M-file's set) are measured.  Writes
-# OUT/campaign/ (the campaign's JSON and CSVs), OUT/summary.md (the tables the
-# README shows) and prints the summary.  Every number comes from a hydrotherm
+# OUT/campaign/ (the campaign's JSON and CSVs), OUT/summary.md (the tables
+# docs/fidelity.md shows) and prints the summary.  Every number comes from a hydrotherm
 # command run here; the commands are printed in the summary.
 set -euo pipefail
 build=${1:?usage: bench_set.sh BUILD OUT [PARAMS.yaml]}

@@ -1,6 +1,6 @@
 # fuzz/ -- libFuzzer targets of the parsers (clang only).
 #
-# Standalone (what tools/test.sh --fuzz and the README use):
+# Standalone (what tools/test.sh --fuzz and docs/testing.md use):
 #   cmake -S fuzz -B build-fuzz -DCMAKE_C_COMPILER=clang && cmake --build build-fuzz
 # From the top-level project (HT_FUZZ, with the tests): builds this directory
 # with clang as an external project and adds the ctest `fuzz_smoke`, a few

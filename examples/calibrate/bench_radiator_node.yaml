@@ -1,7 +1,7 @@
 # bench_radiator_node.yaml -- the bench set as shipped before the radiator was read as eq. (2.36)
 # prints it (commit 67c96a5): fitted to examples/thesis/targets_servo.yaml with radiator_method 0
 # (eps on the radiator node, T_r - T_amb) and Figure 4.9's series fig4_9_mfile.csv.  Kept for the
-# README's comparison of the two readings ("Eq. (2.36) read as printed").  Two lines are added to
+# comparison of the two readings in docs/fidelity.md ("Eq. (2.36) read as printed").  Two lines are added to
 # what shipped: pwm_min_pulse_s, the shortest poppet pulse, which this set needs for the thesis's
 # 350 rpm (bench/min_pulse.sh build examples/calibrate/bench_radiator_node.yaml; the set shipped
 # without it, and the poppet scenarios' 0.22 s gave 677 rpm), and radiator_method: 0, the reading

@@ -1,6 +1,6 @@
 # targets_servo_no_fig49.yaml -- examples/thesis/targets_servo.yaml without its
 # Figure 4.9 series (Te49, Tr49): the run that isolates what Figure 4.9's day
-# does to the fit (README, "A bench parameter set fitted to the servo tests").
+# does to the fit (docs/fidelity.md, "A bench parameter set fitted to the servo tests").
 #   hydrotherm calibrate examples/calibrate/targets_servo_no_fig49.yaml --jobs 2
 # targets_servo.yaml -- the bench parameter set: fitted to the thesis's servo-valve
 # measurements only (Frick 2007), so that the poppet tests 11-20 (Table 4.4) can

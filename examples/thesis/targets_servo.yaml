@@ -41,8 +41,8 @@ parameters:
   heater_efficiency: {lo: 0.5, hi: 1.0, initial: 0.88}
   # Figure 4.9's day: its cell air, which the M-file took as 78 degF (298.7 K),
   # fitted for that day's runs alone (only:), beside the fixed Table 4.3 cell
-  # below.  Held at 298.7 K it pulled the whole set (README, "What had pulled the
-  # fit").  Its targets are the M-file's re-run, so the fitted value absorbs the
+  # below.  Held at 298.7 K it pulled the whole set (docs/fidelity.md, "What had
+  # pulled the fit").  Its targets are the M-file's re-run, so the fitted value absorbs the
   # model's distance from the M-file as much as that day's weather (on the
   # shipped set it lies below both 298.7 K and Table 4.3's 300-305 K)
   T_amb_fig49:      {key: T_amb_K, lo: 295, hi: 310, initial: 296, only: [fan8V, pump8V, pfan8V, ppump8V, pump2V, Te49, Tr49]}
@@ -51,7 +51,7 @@ fixed:
   # coolant's inlet temperature, as eq. (2.9) defines eps (docs/physics.md).
   # The reading of the earlier sets, eps on the radiator node (0), fitted this
   # file to a cost of 154.7 against 171.6 here, but held out the poppet tests
-  # far worse (README, "Eq. (2.36) read as printed")
+  # far worse (docs/fidelity.md, "Eq. (2.36) read as printed")
   radiator_method: 3
   # the rotors' loads purely quadratic (fan aerodynamics, centrifugal pump):
   # the 8 V step pins K w^2 = D p at one speed; the M-file's viscous B is off
@@ -67,7 +67,7 @@ fixed:
   # the bench's PID wound its integrator up during the warm-up: Figure 4.11's
   # fan came on 15 s after the engine reached its set point, which the thesis
   # puts down to integrator wind-up; int_min = -1.5 V gives that 15 s in Test 1
-  # (int_min 0: 3 s; -1: 11 s; -1.5: 15.0 s; README, "integrator wind-up")
+  # (int_min 0: 3 s; -1: 11 s; -1.5: 15.0 s; docs/fidelity.md, "integrator wind-up")
   int_min: -1.5
   # the test cell's air during Table 4.3's tests, which the thesis gives only as
   # "within 300-305 K" (Test 1's fan moves about 30 rpm per K): fitted inside
