@@ -119,7 +119,7 @@ static void script_run(FILE* g, const char* data, const csv_info* h, const char*
   ht_quote_gnuplot(g, data);
   fputc('\n', g);
   fprintf(g, "# every N-th row (%ld rows in the file)\nN = %ld\n", h->rows, every);
-  fputs("set grid\nset xlabel 'Time [s]'\nset key box opaque samplen 2\n", g);
+  fputs("set grid\nset xlabel 'Time [s]'\nset key box opaque samplen 2 width 2\n", g);
   fputs("set multiplot layout 2,2 title ", g);
   ht_quote_gnuplot(g, title);
   fputs(" font ',12'\n", g);
