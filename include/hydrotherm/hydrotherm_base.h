@@ -24,6 +24,20 @@ double ht_monotonic_s(void);
 
 /*------------------------------------------------------------------------------
  * Return codes
+ *
+ * The one error convention of the library.  A call that can fail returns
+ * HT_OK or one of the negative codes below; a call that counts or finds
+ * returns the count or index (>= 0) or such a code.  Its message is one line
+ * without a newline, naming the file, line, key or value and what was
+ * expected, and it goes to one of two places:
+ *   - the caller's (char* err, size_t errlen), for a call that works on what
+ *     it is handed (configurations, files, studies, runs, fits, designs);
+ *   - the object's own *_errmsg (ht_world_errmsg, ht_results_errmsg,
+ *     ht_sink_errmsg, ...), for a call on an object that outlives it; the
+ *     message stays until the next failing call on that object.
+ * A constructor returns NULL on failure: with its message in err when it
+ * takes one, else only when memory ran out.  Nothing in the library exits,
+ * prints or throws across the C boundary.
  *----------------------------------------------------------------------------*/
 enum {
   HT_OK = 0,
