@@ -80,6 +80,31 @@ if(HT_MPI)
   endif()
 endif()
 
+# --- the Python package (python/: `import hydrotherm`, public C API only) -----
+# On by default where Debian's python3 with numpy and pybind11 are found
+# (python3-dev, python3-pybind11, python3-numpy; tools/debian-packages.txt).
+# The package needs the system python3 (/usr/bin/python3), not one first on a
+# PATH without numpy: -DPython3_EXECUTABLE=/usr/bin/python3 chooses it.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+set(_ht_py_ok OFF)
+if(Python3_FOUND AND Python3_NumPy_FOUND)
+  find_package(pybind11 CONFIG HINTS ${Python3_SITELIB}/pybind11/share/cmake/pybind11
+    /usr/lib/python3/dist-packages/pybind11/share/cmake/pybind11)
+  if(pybind11_FOUND)
+    set(_ht_py_ok ON)
+  endif()
+endif()
+option(HT_PYTHON "Build the Python package (import hydrotherm)" ${_ht_py_ok})
+if(HT_PYTHON)
+  if(NOT _ht_py_ok)
+    message(FATAL_ERROR "HT_PYTHON: needs python3 with numpy (python3-dev, python3-numpy) and pybind11 (python3-pybind11)")
+  endif()
+  add_subdirectory(python)
+endif()
+
 # --- install and export --------------------------------------------------------
 # find_package(hydrotherm) gives the imported target hydrotherm::hydrotherm (the C
 # library; its headers are include/hydrotherm/*.h, a C program includes
