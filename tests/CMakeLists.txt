@@ -109,3 +109,16 @@ endif()
 # run; `tools/test.sh --all` (CI and the README's test command) runs them.
 set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle cli_robust)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
+
+# The Python package (python/): pytest on Debian's python3 against the module
+# in build/python and the program built here (python/tests: the package's
+# results against the CLI's, bit for bit).  The full-length runs are slow.
+if(HT_PYTHON)
+  set(HT_PY_TEST_ENV "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HT_CLI=$<TARGET_FILE:hydrotherm>;HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
+  add_test(NAME python_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+    -m "not slow" ${PROJECT_SOURCE_DIR}/python/tests)
+  add_test(NAME python_pytest_slow COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+    -m slow ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python_pytest python_pytest_slow PROPERTIES ENVIRONMENT "${HT_PY_TEST_ENV}")
+  set_tests_properties(python_pytest_slow PROPERTIES LABELS slow)
+endif()

@@ -228,6 +228,9 @@ int law_step(const void* content, double* x, double t, const ht_sensors* s, ht_a
   } catch (py::error_already_set& e) {
     e.restore();
     L->store_error();
+  } catch (py::builtin_exception& e) {
+    e.set_error();
+    L->store_error();
   } catch (std::exception& e) {
     PyErr_SetString(PyExc_TypeError, e.what());
     L->store_error();
@@ -373,8 +376,11 @@ py::tuple world_run(World& W, double t_end, long every) {
   R.every = every;
   R.ncol = ht_world_signal_count(W.w);
   const double t0 = ht_world_time(W.w);
-  if (W.period_s > 0 && t_end > t0 && (t_end - t0) / W.period_s < 1e9)
-    R.data.reserve((size_t)((t_end - t0) / W.period_s / (double)every + 3) * (size_t)R.ncol);
+  // the rows expected, reserved up to 256 MB (a longer run grows its buffer)
+  if (W.period_s > 0 && t_end > t0) {
+    const double rows = (t_end - t0) / W.period_s / (double)every + 3.0;
+    R.data.reserve((size_t)std::fmin(rows * R.ncol, 32e6));
+  }
   int rc;
   {
     py::gil_scoped_release r;

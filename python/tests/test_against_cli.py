@@ -1,0 +1,180 @@
+"""Python results against the C program's: the same scenario run by
+`hydrotherm run` (CSV, metrics JSON) and `hydrotherm linearize` (JSON) and by
+the package give the same numbers, bit for bit."""
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+import hydrotherm as ht
+from conftest import run_cli, scenario_path
+
+
+def fmt10(v):
+    """The results CSV's rule: %.10g (plugin/output/results.c)."""
+    return "%.10g" % v
+
+
+def same_text(ours, theirs):
+    if ours == theirs:
+        return True
+    # C prints a NaN with its sign bit as -nan
+    return ours == "nan" and theirs in ("nan", "-nan")
+
+
+def compare_with_csv(df, csv_path):
+    import pandas as pd
+    csv = pd.read_csv(csv_path, dtype=str, comment="#", keep_default_na=False)
+    assert sorted(csv.columns) == sorted(df.columns), "the columns differ"
+    assert len(csv) == len(df), "rows: CLI %d, Python %d" % (len(csv), len(df))
+    bad = 0
+    for name in csv.columns:
+        ours = list(map(fmt10, df[name].tolist()))
+        theirs = csv[name].tolist()
+        if ours == theirs:
+            continue
+        for i, (a, b) in enumerate(zip(ours, theirs)):
+            if not same_text(a, b):
+                bad += 1
+                if bad < 5:
+                    print("row %d %s: Python %s, CLI %s" % (i, name, a, b))
+    assert bad == 0, "%d cells differ" % bad
+
+
+def compare_metrics(m, json_path):
+    with open(json_path) as f:
+        want = json.load(f)
+    for key in ("ess_K", "emax_K", "pavg_W", "t_reach_s", "E_in_J", "E_air_J", "E_out_J",
+                "E_stored_J", "steps", "rhs_evals", "jac_evals", "events", "err_test_fails",
+                "nonlin_fails", "reinits", "reversed"):
+        if want[key] is None:
+            assert not math.isfinite(m[key]), key
+        else:
+            assert m[key] == want[key], "%s: Python %r, CLI %r" % (key, m[key], want[key])
+    assert set(m.units) == set(m)
+
+
+def check_run_equals_cli(name, cli, tmp_path, sets):
+    path = scenario_path(name)
+    csv, js = tmp_path / "r.csv", tmp_path / "m.json"
+    args = [a for k, v in sets.items() for a in ("--set", "%s=%r" % (k, v))]
+    run_cli(cli, "run", path, *args, "--out", str(csv), "--metrics-json", str(js), "-q")
+    df = ht.Scenario(path, set=sets).run()
+    assert df.attrs["units"]["T_engine_K"] == "K"
+    assert df.attrs["units"]["p_load_fan_Pa"] == "Pa"
+    compare_with_csv(df, csv)
+    compare_metrics(df.attrs["metrics"], js)
+
+
+@pytest.mark.parametrize("name", ["test01.yaml", "test11.yaml"])
+def test_run_equals_cli(name, cli, tmp_path):
+    """Test 1 (servo valves) and Test 11 (poppet valves), 300 s: every cell
+    of the DataFrame, printed by the CSV's rule, is the CLI's CSV cell, and the
+    metrics are the CLI's metrics JSON's."""
+    check_run_equals_cli(name, cli, tmp_path, {"duration_s": 300})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["test01.yaml", "test11.yaml"])
+def test_full_run_equals_cli(name, cli, tmp_path):
+    """The same over the scenarios' whole 2000 s."""
+    check_run_equals_cli(name, cli, tmp_path, {})
+
+
+def test_overlay_and_sets_equal_cli(source, cli, tmp_path):
+    """A parameter overlay and --set values as the CLI applies them."""
+    path = scenario_path("test01.yaml")
+    params = os.path.join(source, "examples", "calibrate", "bench_radiator_node.yaml")
+    csv, js = tmp_path / "r.csv", tmp_path / "m.json"
+    run_cli(cli, "run", path, "--params", params, "--set", "duration_s=200", "--set", "K_P=1.5",
+            "--out", str(csv), "--metrics-json", str(js), "-q")
+    sc = ht.Scenario(path, params=params).set(duration_s=200).set_arg("K_P=1.5")
+    assert sc["K_P"] == 1.5
+    df = sc.run()
+    compare_with_csv(df, csv)
+    compare_metrics(df.attrs["metrics"], js)
+
+
+def test_array_is_the_frame():
+    sc = ht.Scenario(scenario_path("test01.yaml"), set={"duration_s": 50})
+    data, names, units = sc.run(array=True)
+    df = sc.run()
+    assert list(df.columns) == names
+    assert np.array_equal(df.to_numpy(), data, equal_nan=True)
+    assert data.shape == (5001, len(names))
+    assert dict(zip(names, units)) == df.attrs["units"]
+
+
+def test_branch_is_identical():
+    """A copy at 1000 s run to 2000 s equals its source run to 2000 s, and
+    both equal one uninterrupted run."""
+    sc = ht.Scenario(scenario_path("test01.yaml"))
+    whole = sc.world().run(2000)
+    w = sc.world()
+    first = w.run(1000)
+    b = w.copy()
+    assert b.time == w.time == 1000
+    rest_a = w.run(2000)
+    rest_b = b.run(2000)
+    assert np.array_equal(rest_a.to_numpy(), rest_b.to_numpy(), equal_nan=True)
+    joined = np.vstack([first.to_numpy(), rest_a.to_numpy()])
+    assert np.array_equal(joined, whole.to_numpy(), equal_nan=True)
+    assert w.metrics() == b.metrics()
+
+
+@pytest.mark.parametrize("steady", [False, True])
+def test_linearize_equals_cli(cli, tmp_path, steady):
+    """numpy A, B, C, D are `hydrotherm linearize`'s (JSON prints each
+    double in the fewest digits that read back as it)."""
+    path = scenario_path("test01.yaml")
+    out = tmp_path / "lin.json"
+    if steady:
+        run_cli(cli, "linearize", path, "--steady", "--set", "u_fan0_V=5", "--set", "u_pump0_V=5",
+                "--out", str(out))
+        sc = ht.Scenario(path).set(control=1, u_fan0_V=5, u_pump0_V=5)
+        w = sc.world()
+        w.run_to_rest(20000)
+    else:
+        run_cli(cli, "linearize", path, "--at-time", "500", "--inputs", "u_fan_V,u_pump_V,Q_in_W",
+                "--outputs", "T_engine_K,fan_rpm", "--out", str(out))
+        w = ht.Scenario(path).world()
+        w.run(500, every=1 << 40)
+    with open(out) as f:
+        want = json.load(f)
+    lin = w.linearize(*([] if steady else (["u_fan_V", "u_pump_V", "Q_in_W"],
+                                           ["T_engine_K", "fan_rpm"])))
+    for k in "ABCD":
+        m = getattr(lin, k)
+        ref = np.array(want[k], dtype=float).reshape(m.shape)
+        assert np.array_equal(m, ref), k
+    assert lin.states == [s["name"] for s in want["states"]]
+    assert lin.inputs == [s["name"] for s in want["inputs"]]
+    assert lin.outputs == [s["name"] for s in want["outputs"]]
+    assert np.array_equal(lin.x0, [s["value"] for s in want["states"]])
+    assert lin.t_s == want["operating_point"]["t_s"]
+
+
+def test_errors_carry_the_library_message(cli):
+    r = run_cli(cli, "run", "--set", "K_P=-5", "--out", "/dev/null", check=False)
+    assert r.returncode == 2
+    with pytest.raises(ht.Error) as e:
+        ht.Scenario().set(K_P=-5)
+    msg = str(e.value)
+    assert msg and "\n" not in msg
+    assert msg in r.stderr
+    with pytest.raises(ht.Error) as e:
+        ht.Scenario("no-such-file.yaml")
+    assert "no-such-file.yaml" in str(e.value)
+    with pytest.raises(ht.Error):
+        ht.Scenario().world().signal("no_such_signal")
+
+
+def test_scenario_pickles():
+    import pickle
+    sc = ht.Scenario(scenario_path("test01.yaml"), set={"duration_s": 30}).add_step("Q_in_W", 10, 8000)
+    back = pickle.loads(pickle.dumps(sc))
+    assert back.schedule("Q_in_W") == sc.schedule("Q_in_W")
+    assert (8000.0 in [v for _, v in back.schedule("Q_in_W")])
+    assert back["duration_s"] == 30
