@@ -122,3 +122,17 @@ if(HT_PYTHON)
   set_tests_properties(python_pytest python_pytest_slow PROPERTIES ENVIRONMENT "${HT_PY_TEST_ENV}")
   set_tests_properties(python_pytest_slow PROPERTIES LABELS slow)
 endif()
+# The notebook (examples/python/tour.ipynb) executed cell by cell by Debian's
+# jupyter-nbconvert (kernel: /usr/bin/python3); a failing cell fails the test.
+if(HT_PYTHON)
+  find_program(HT_NBCONVERT jupyter-nbconvert)
+  if(HT_NBCONVERT)
+    add_test(NAME python_notebook COMMAND ${HT_NBCONVERT} --to notebook --execute
+      --ExecutePreprocessor.timeout=900 --output-dir ${PROJECT_BINARY_DIR}/python/notebooks
+      ${PROJECT_SOURCE_DIR}/examples/python/tour.ipynb)
+    set_tests_properties(python_notebook PROPERTIES LABELS slow ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYDEVD_DISABLE_FILE_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
+  else()
+    message(STATUS "jupyter-nbconvert not found: the notebook test (python_notebook) is left out")
+  endif()
+endif()
