@@ -176,6 +176,14 @@ class Scenario:
         """Runs the scenario to duration (default duration_s): a DataFrame
         (df.attrs["units"], df.attrs["metrics"]), or with array=True the
         tuple (rows x columns array, names, units)."""
+        if controller is None and duration is None and hasattr(_c, "run_config"):
+            # the library's run of a scenario, as `hydrotherm run` makes it
+            data, names, units, res = _c.run_config(self.config(), every, integrator or "")
+            if array:
+                return data, names, units
+            out = _frame(data, names, units, self.name)
+            out.attrs["metrics"] = Metrics(res.get("metrics", {}))
+            return out
         w = self.world(controller=controller, integrator=integrator)
         out = w.run(duration, every=every, array=array)
         if not array:
@@ -290,7 +298,8 @@ def sweep(scenario, jobs=None, mp_context=None, **grid):
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=mp_context) as ex:
         results = list(ex.map(_run_metrics, [scenario] * len(points), points))
     df = pd.DataFrame([{**p, **m} for p, m in zip(points, results)])
-    units = {k: scenario.config() and keys().loc[k, "unit"] for k in names}
+    table = keys()
+    units = {k: table.loc[k, "unit"] for k in names}
     units.update(METRIC_UNITS)
     df.attrs["units"] = units
     return df

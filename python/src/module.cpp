@@ -26,6 +26,12 @@
 #include "hydrotherm/hydrotherm_control.h"
 #include "hydrotherm/hydrotherm_linear.h"
 #include "hydrotherm/hydrotherm_studies.h"
+#if __has_include("hydrotherm/hydrotherm_run.h")
+#include "hydrotherm/hydrotherm_run.h"
+#define HT_PY_HAVE_RUN 1
+#else
+#define HT_PY_HAVE_RUN 0
+#endif
 
 namespace py = pybind11;
 
@@ -348,9 +354,122 @@ std::vector<std::string> signal_units(const World& W) {
 }
 
 // ---- the run: the one place a run's rows are taken -----------------------------
-// Columns: every signal of the world in its order.  Rows: every `every`-th
-// controller sample from the start of this call (t = 0 once), and the state
-// the run ends in when it is not the last row.
+// A run hands its rows to Python as one rows x columns array (the buffer is
+// the array's: no copy) with the columns' names and units.
+py::array_t<double> rows_array(std::vector<double>&& data, int ncol) {
+  const py::ssize_t nrow = (py::ssize_t)(data.size() / (size_t)std::max(ncol, 1));
+  auto* buf = new std::vector<double>(std::move(data));
+  py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  return py::array_t<double>({nrow, (py::ssize_t)ncol},
+                             {(py::ssize_t)(ncol * sizeof(double)), (py::ssize_t)sizeof(double)},
+                             buf->data(), owner);
+}
+
+// The rows expected, reserved up to 256 MB (a longer run grows its buffer).
+void reserve_rows(std::vector<double>& v, double t0, double t_end, double period_s, long every,
+                  int ncol) {
+  if (period_s > 0 && t_end > t0)
+    v.reserve((size_t)std::fmin(((t_end - t0) / period_s / (double)every + 3.0) * ncol, 32e6));
+}
+
+#if HT_PY_HAVE_RUN
+// The library's run (hydrotherm_run.h) into a sink of ours: the columns of
+// every results file (ht_run_columns_of), every `every`-th sample and the end
+// state; the stop hook looks for Ctrl-C every kInterruptEvery samples.
+struct frame_sink {
+  std::vector<double> data;
+  std::vector<std::string> names, units;
+  int ncol = 0;
+  double t0 = 0;
+  long count = 0;
+  interrupt_check ic;
+};
+
+int frame_begin(void* content, const ht_run_columns* c, char* err, size_t errlen) {
+  (void)err, (void)errlen;
+  auto* F = static_cast<frame_sink*>(content);
+  F->ncol = c->ncol;
+  F->names.assign(c->names, c->names + c->ncol);
+  F->units.assign(c->units, c->units + c->ncol);
+  reserve_rows(F->data, F->t0, c->duration_s, c->period_s, c->every > 0 ? c->every : 1, c->ncol);
+  return HT_OK;
+}
+
+int frame_row(void* content, const double* v, char* err, size_t errlen) {
+  (void)err, (void)errlen;
+  auto* F = static_cast<frame_sink*>(content);
+  F->data.insert(F->data.end(), v, v + F->ncol);
+  return HT_OK;
+}
+
+const ht_sink_ops k_frame_ops = {frame_begin, frame_row, nullptr, nullptr};
+
+int frame_stop(void* user) {
+  auto* F = static_cast<frame_sink*>(user);
+  return ++F->count % kInterruptEvery == 0 && F->ic.check() ? 1 : 0;
+}
+
+// Runs into the frame sink: the world W (ht_run_world) or, W NULL, the
+// scenario cfg (ht_run_config: the world, its law and its run options are the
+// library's).  The rows as (array, names, units, run result).
+py::tuple run_to_frame(World* W, const Config* cfg, double t_end, long every,
+                       const std::string& integrator) {
+  if (every < 1) throw py::value_error("every: expected an integer >= 1");
+  frame_sink F;
+  F.t0 = W ? ht_world_time(W->w) : 0.0;
+  ht_sink* sink = ht_sink_create(&k_frame_ops, &F, every, 1);
+  if (!sink) throw std::bad_alloc();
+  ht_run_spec spec = {};
+  spec.every = every;
+  spec.stop = frame_stop;
+  spec.user = &F;
+  spec.integrator = integrator.empty() ? nullptr : integrator.c_str();
+  ht_run_result r;
+  {
+    py::gil_scoped_release g;
+    if (W) {
+      spec.name = W->name.c_str();
+      ht_run_world(W->w, t_end, W->period_s, &spec, &sink, 1, &r);
+    } else {
+      ht_run_config(cfg->c, &spec, &sink, 1, &r);
+    }
+  }
+  ht_sink_free(&sink);
+  F.ic.reraise();
+  if (W && W->law) W->law->reraise();
+  if (r.status != HT_OK) fail(r.status, r.err);
+  py::dict res;
+  res["t_end_s"] = r.t_end_s;
+  res["samples"] = r.samples;
+  res["wall_s"] = r.wall_s;
+  if (r.have_metrics) {
+    py::dict m;
+    m["ess_K"] = r.metrics.ess_K, m["emax_K"] = r.metrics.emax_K, m["pavg_W"] = r.metrics.pavg_W;
+    m["t_reach_s"] = r.metrics.t_reach_s, m["E_in_J"] = r.metrics.E_in_J;
+    m["E_air_J"] = r.metrics.E_air_J, m["E_out_J"] = r.metrics.E_out_J;
+    m["E_stored_J"] = r.metrics.E_stored_J, m["reversed"] = r.metrics.reversed;
+    m["steps"] = r.stats.steps, m["rhs_evals"] = r.stats.rhs_evals;
+    m["jac_evals"] = r.stats.jac_evals, m["err_test_fails"] = r.stats.err_test_fails;
+    m["nonlin_fails"] = r.stats.nonlin_fails, m["events"] = r.stats.events;
+    m["reinits"] = r.stats.reinits;
+    res["metrics"] = m;
+  }
+  const int ncol = F.ncol;
+  return py::make_tuple(rows_array(std::move(F.data), ncol), F.names, F.units, res);
+}
+
+py::tuple world_run(World& W, double t_end, long every) {
+  py::tuple t = run_to_frame(&W, nullptr, t_end, every, "");
+  return py::make_tuple(t[0], t[1], t[2]);
+}
+
+py::tuple config_run(const Config& cfg, long every, const std::string& integrator) {
+  return run_to_frame(nullptr, &cfg, 0.0, every, integrator);
+}
+#else
+// Before the library's run: every signal of the world in its order; every
+// `every`-th controller sample from the start of this call (t = 0 once), and
+// the state the run ends in when it is not the last row.
 struct run_rows {
   std::vector<double> data;
   int ncol = 0;
@@ -375,12 +494,7 @@ py::tuple world_run(World& W, double t_end, long every) {
   run_rows R;
   R.every = every;
   R.ncol = ht_world_signal_count(W.w);
-  const double t0 = ht_world_time(W.w);
-  // the rows expected, reserved up to 256 MB (a longer run grows its buffer)
-  if (W.period_s > 0 && t_end > t0) {
-    const double rows = (t_end - t0) / W.period_s / (double)every + 3.0;
-    R.data.reserve((size_t)std::fmin(rows * R.ncol, 32e6));
-  }
+  reserve_rows(R.data, ht_world_time(W.w), t_end, W.period_s, every, R.ncol);
   int rc;
   {
     py::gil_scoped_release r;
@@ -391,14 +505,10 @@ py::tuple world_run(World& W, double t_end, long every) {
   R.ic.reraise();
   if (W.law) W.law->reraise();
   if (rc != HT_OK) fail(rc, W.errmsg());
-  const py::ssize_t nrow = (py::ssize_t)(R.data.size() / (size_t)std::max(R.ncol, 1));
-  auto* buf = new std::vector<double>(std::move(R.data));
-  py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<double>*>(p); });
-  py::array_t<double> a({nrow, (py::ssize_t)R.ncol},
-                        {(py::ssize_t)(R.ncol * sizeof(double)), (py::ssize_t)sizeof(double)},
-                        buf->data(), owner);
-  return py::make_tuple(a, signal_names(W), signal_units(W));
+  const int ncol = R.ncol;
+  return py::make_tuple(rows_array(std::move(R.data), ncol), signal_names(W), signal_units(W));
 }
+#endif
 
 std::unique_ptr<World> world_copy(const World& W) {
   auto C = std::make_unique<World>();
@@ -921,6 +1031,11 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def_readonly("period_s", &World::period_s)
       .def_readonly("name", &World::name);
 
+#if HT_PY_HAVE_RUN
+  m.def("run_config", &config_run, py::arg("config"), py::arg("every") = 1,
+        py::arg("integrator") = "",
+        "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
+#endif
   m.def("keys", &keys);
   m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V"), py::arg("amp_V"),
         py::arg("freq_Hz"), py::arg("t_max_s"), py::arg("base") = nullptr);
