@@ -40,12 +40,12 @@ namespace {
 // ---------------------------------------------------------------- errors
 // hydrotherm.Error: the library's one-line message; .code is the code's name.
 struct ht_error : std::runtime_error {
-  explicit ht_error(const std::string& m) : std::runtime_error(m) {}
+  int code;
+  ht_error(int c, const std::string& m) : std::runtime_error(m), code(c) {}
 };
 
 [[noreturn]] void fail(int code, const std::string& msg) {
-  (void)code;
-  throw ht_error(msg.empty() ? std::string(ht_code_name(code)) : msg);
+  throw ht_error(code, msg.empty() ? std::string(ht_code_name(code)) : msg);
 }
 
 // A stop hook that asks Python whether a signal (Ctrl-C) arrived.  Called
@@ -956,7 +956,22 @@ py::dict law_cost(py::object controller, long n) {
 
 PYBIND11_MODULE(_hydrotherm, m) {
   m.doc() = "hydrotherm's C library (libhydrotherm) for Python: see the package hydrotherm";
-  py::register_exception<ht_error>(m, "Error", PyExc_RuntimeError);
+  // hydrotherm.Error(message) with .code, the library's code name (HT_EINVAL, ...)
+  m.attr("Error") = py::reinterpret_steal<py::object>(
+      PyErr_NewExceptionWithDoc("hydrotherm._hydrotherm.Error",
+                                "a failure of the library: its one-line message; .code names "
+                                "the return code (HT_EINVAL, HT_EPARSE, HT_ESOLVER, ...)",
+                                PyExc_RuntimeError, nullptr));
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const ht_error& e) {
+      py::object cls = py::module_::import("hydrotherm._hydrotherm").attr("Error");
+      py::object err = cls(e.what());
+      err.attr("code") = ht_code_name(e.code);
+      PyErr_SetObject(cls.ptr(), err.ptr());
+    }
+  });
   m.attr("version") = ht_version();
 
   py::class_<Config>(m, "Config", "a scenario's configuration (ht_config): defaults, YAML, overlays, keys")

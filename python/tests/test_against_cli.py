@@ -162,11 +162,13 @@ def test_errors_carry_the_library_message(cli):
     with pytest.raises(ht.Error) as e:
         ht.Scenario().set(K_P=-5)
     msg = str(e.value)
+    assert e.value.code == "HT_EINVAL"
     assert msg and "\n" not in msg
     assert msg in r.stderr
     with pytest.raises(ht.Error) as e:
         ht.Scenario("no-such-file.yaml")
     assert "no-such-file.yaml" in str(e.value)
+    assert e.value.code in ("HT_EFILE", "HT_EPARSE")
     with pytest.raises(ht.Error):
         ht.Scenario().world().signal("no_such_signal")
 
