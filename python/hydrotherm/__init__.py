@@ -7,6 +7,26 @@ from Python, on the C library libhydrotherm.
     w = sc.world(); w.run(1000)        # a world you step, copy, linearize
     m = w.metrics()                    # dict, m.units the units
 
+A control law written in Python is any object with
+
+    period              its sample period, s (the world and the bench loop run it there)
+    step(t, sensors)    -> an Actuators, a dict of some of its fields (u_fan_V,
+                        u_pump_V, duty_fan, duty_pump, Q_heater_W, poppet; the
+                        others are held) or None (all held); sensors is a
+                        Sensors (T_engine_K, fan_rpm, ..., sensor_units)
+    reference(t)        optional: the temperature it holds T_engine to (T_ref_K,
+                        the error metrics)
+    state_size, reset(x), step(t, sensors, x)
+                        optional: state the runner keeps (a numpy view), so that
+                        World.copy carries it; state in the object's attributes
+                        is not copied
+
+handed to Scenario.run/world(controller=...) or bench_run(controller=...).  It
+runs with the GIL taken once per period: about 3 us a period through the
+library's controller ops (controller_cost; bench/python_run.sh), about 1 us
+more per period than the built-in PID in Test 1's run.  An exception in it
+stops the run and is raised to the caller.
+
 A Scenario is a recipe (a YAML file, parameter overlays, key=value sets, input
 steps) replayed on the library's configuration whenever a world is built, so
 it can be pickled to worker processes (sweep, run_many).  Errors of the

@@ -180,3 +180,17 @@ def test_scenario_pickles():
     assert back.schedule("Q_in_W") == sc.schedule("Q_in_W")
     assert (8000.0 in [v for _, v in back.schedule("Q_in_W")])
     assert back["duration_s"] == 30
+
+
+def test_scenario_built_in_python_equals_the_file(cli, tmp_path):
+    """Test 5 built in Python (the defaults, its keys, its ram-air window as
+    input steps) runs as the CLI runs examples/thesis/test05.yaml."""
+    csv, js = tmp_path / "r.csv", tmp_path / "m.json"
+    run_cli(cli, "run", scenario_path("test05.yaml"), "--set", "duration_s=1200", "--out", str(csv),
+            "--metrics-json", str(js), "-q")
+    sc = ht.Scenario().set(duration_s=1200, T_engine0_K=304.5, T_radiator0_K=304.5,
+                           T_ref_offset_K=322, T_ref_amplitude_K=0, Q_in_W=12000, v_ram_ms=0)
+    sc.add_step("v_ram_ms", 600, 35 / 3.6).add_step("v_ram_ms", 1100, 0)
+    df = sc.run()
+    compare_with_csv(df, csv)
+    compare_metrics(df.attrs["metrics"], js)
