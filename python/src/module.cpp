@@ -260,8 +260,18 @@ double law_reference(const void* content, const double* x, double t) {
 
 double law_period(const void* content) { return static_cast<const PyLaw*>(content)->period; }
 
-const ht_controller_ops k_pylaw_ops = {"python", law_state_size, law_reset, law_step, nullptr,
-                                       nullptr,  nullptr,        law_reference, law_period};
+// by field: members the table gains later stay NULL (optional)
+ht_controller_ops pylaw_ops() {
+  ht_controller_ops o{};
+  o.name = "python";
+  o.state_size = law_state_size;
+  o.reset = law_reset;
+  o.step = law_step;
+  o.reference = law_reference;
+  o.period_s = law_period;
+  return o;
+}
+const ht_controller_ops k_pylaw_ops = pylaw_ops();
 
 std::shared_ptr<PyLaw> make_law(py::object obj) {
   auto L = std::make_shared<PyLaw>();
@@ -402,7 +412,13 @@ int frame_row(void* content, const double* v, char* err, size_t errlen) {
   return HT_OK;
 }
 
-const ht_sink_ops k_frame_ops = {frame_begin, frame_row, nullptr, nullptr};
+ht_sink_ops frame_ops() {
+  ht_sink_ops o{};
+  o.begin = frame_begin;
+  o.row = frame_row;
+  return o;
+}
+const ht_sink_ops k_frame_ops = frame_ops();
 
 int frame_stop(void* user) {
   auto* F = static_cast<frame_sink*>(user);
