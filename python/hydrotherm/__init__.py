@@ -196,7 +196,7 @@ class Scenario:
         """Runs the scenario to duration (default duration_s): a DataFrame
         (df.attrs["units"], df.attrs["metrics"]), or with array=True the
         tuple (rows x columns array, names, units)."""
-        if controller is None and duration is None and hasattr(_c, "run_config"):
+        if controller is None and duration is None:
             # the library's run of a scenario, as `hydrotherm run` makes it
             data, names, units, res = _c.run_config(self.config(), every, integrator or "")
             if array:

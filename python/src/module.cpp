@@ -26,12 +26,7 @@
 #include "hydrotherm/hydrotherm_control.h"
 #include "hydrotherm/hydrotherm_linear.h"
 #include "hydrotherm/hydrotherm_studies.h"
-#if __has_include("hydrotherm/hydrotherm_run.h")
 #include "hydrotherm/hydrotherm_run.h"
-#define HT_PY_HAVE_RUN 1
-#else
-#define HT_PY_HAVE_RUN 0
-#endif
 
 namespace py = pybind11;
 
@@ -303,17 +298,14 @@ struct World {
   std::string errmsg() const { return w ? ht_world_errmsg(w) : ""; }
 };
 
-// The run options a scenario's keys give (rtol, atol_scale, reinit_du_V), as
-// `hydrotherm run` takes them.
+// The run options of a scenario (its keys rtol, atol_scale, reinit_du_V and
+// the integrator), as every run of the library takes them.
 ht_run_options options_of(const Config& cfg, const std::string& integrator) {
   ht_run_options o;
-  ht_run_options_default(&o);
-  if (!integrator.empty() && ht_integrator_from_name(integrator.c_str(), &o.integrator) != HT_OK)
-    fail(HT_EINVAL, "integrator '" + integrator + "': expected cvode, rkm or cpodes");
-  double v;
-  if (ht_config_get(cfg.c, "rtol", &v) == HT_OK) o.rtol = v;
-  if (ht_config_get(cfg.c, "atol_scale", &v) == HT_OK) o.atol_scale = v;
-  if (ht_config_get(cfg.c, "reinit_du_V", &v) == HT_OK) o.reinit_du_V = v;
+  char err[512] = "";
+  const int rc = ht_run_options_of(cfg.c, integrator.empty() ? nullptr : integrator.c_str(), &o,
+                                   err, sizeof err);
+  if (rc != HT_OK) fail(rc, err);
   return o;
 }
 
@@ -382,7 +374,6 @@ void reserve_rows(std::vector<double>& v, double t0, double t_end, double period
     v.reserve((size_t)std::fmin(((t_end - t0) / period_s / (double)every + 3.0) * ncol, 32e6));
 }
 
-#if HT_PY_HAVE_RUN
 // The library's run (hydrotherm_run.h) into a sink of ours: the columns of
 // every results file (ht_run_columns_of), every `every`-th sample and the end
 // state; the stop hook looks for Ctrl-C every kInterruptEvery samples.
@@ -482,49 +473,6 @@ py::tuple world_run(World& W, double t_end, long every) {
 py::tuple config_run(const Config& cfg, long every, const std::string& integrator) {
   return run_to_frame(nullptr, &cfg, 0.0, every, integrator);
 }
-#else
-// Before the library's run: every signal of the world in its order; every
-// `every`-th controller sample from the start of this call (t = 0 once), and
-// the state the run ends in when it is not the last row.
-struct run_rows {
-  std::vector<double> data;
-  int ncol = 0;
-  long every = 1, count = 0;
-  double last_t = -INFINITY;
-  interrupt_check ic;
-  void take(const ht_world* w) {
-    for (int i = 0; i < ncol; ++i) data.push_back(ht_world_signal(w, i));
-    last_t = ht_world_time(w);
-  }
-};
-
-int on_sample(ht_world* w, void* user) {
-  auto* R = static_cast<run_rows*>(user);
-  if (R->count % R->every == 0) R->take(w);
-  if (++R->count % kInterruptEvery == 0 && R->ic.check()) return 1;
-  return 0;
-}
-
-py::tuple world_run(World& W, double t_end, long every) {
-  if (every < 1) throw py::value_error("every: expected an integer >= 1");
-  run_rows R;
-  R.every = every;
-  R.ncol = ht_world_signal_count(W.w);
-  reserve_rows(R.data, ht_world_time(W.w), t_end, W.period_s, every, R.ncol);
-  int rc;
-  {
-    py::gil_scoped_release r;
-    rc = ht_world_run(W.w, t_end, on_sample, &R);
-    const double t = ht_world_time(W.w);
-    if (rc == HT_OK && t - R.last_t > 1e-9 * std::fmax(1.0, std::fabs(t))) R.take(W.w);
-  }
-  R.ic.reraise();
-  if (W.law) W.law->reraise();
-  if (rc != HT_OK) fail(rc, W.errmsg());
-  const int ncol = R.ncol;
-  return py::make_tuple(rows_array(std::move(R.data), ncol), signal_names(W), signal_units(W));
-}
-#endif
 
 std::unique_ptr<World> world_copy(const World& W) {
   auto C = std::make_unique<World>();
@@ -1062,11 +1010,9 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def_readonly("period_s", &World::period_s)
       .def_readonly("name", &World::name);
 
-#if HT_PY_HAVE_RUN
   m.def("run_config", &config_run, py::arg("config"), py::arg("every") = 1,
         py::arg("integrator") = "",
         "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
-#endif
   m.def("keys", &keys);
   m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V"), py::arg("amp_V"),
         py::arg("freq_Hz"), py::arg("t_max_s"), py::arg("base") = nullptr);

@@ -27,7 +27,7 @@ def same_text(ours, theirs):
 def compare_with_csv(df, csv_path):
     import pandas as pd
     csv = pd.read_csv(csv_path, dtype=str, comment="#", keep_default_na=False)
-    assert sorted(csv.columns) == sorted(df.columns), "the columns differ"
+    assert list(csv.columns) == list(df.columns), "the columns differ"
     assert len(csv) == len(df), "rows: CLI %d, Python %d" % (len(csv), len(df))
     bad = 0
     for name in csv.columns:
