@@ -22,9 +22,9 @@ A control law written in Python is any object with
                         is not copied
 
 handed to Scenario.run/world(controller=...) or bench_run(controller=...).  It
-runs with the GIL taken once per period: about 3 us a period through the
+runs with the GIL taken once per period: about 1.5 us a period through the
 library's controller ops (controller_cost; bench/python_run.sh), about 1 us
-more per period than the built-in PID in Test 1's run.  An exception in it
+more CPU per period than the built-in PID in Test 1's run.  An exception in it
 stops the run and is raised to the caller.
 
 A Scenario is a recipe (a YAML file, parameter overlays, key=value sets, input
