@@ -18,6 +18,8 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <atomic>
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -863,12 +865,26 @@ py::dict bench_run(const Config& cfg, const std::string& uri, py::object control
   volatile sig_atomic_t stop = 0;
   o.stop = &stop;
   ht_bench_result r;
+  // The loop runs on a thread of its own: this (the main) thread looks for
+  // Ctrl-C every 50 ms and raises the loop's stop flag (the loop then writes
+  // the safe state and ends as stopped); the bench loop's stop is a flag.
+  interrupt_check ic;
   {
     py::gil_scoped_release g;
-    rc = ht_bench_run(cfg.c, &io, &o, &r, err, sizeof err);
+    std::atomic<bool> finished{false};
+    std::thread th([&] {
+      rc = ht_bench_run(cfg.c, &io, &o, &r, err, sizeof err);
+      finished = true;
+    });
+    while (!finished) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (!finished && !stop && ic.check()) stop = 1;
+    }
+    th.join();
     ht_io_close(&io);
   }
   std::string text = log ? read_tmp(log) : "";
+  ic.reraise();
   if (law) law->reraise();
   if (rc != HT_OK) fail(rc, err);
   static const char* ends[] = {"done", "stopped", "fault", "lost"};

@@ -155,3 +155,25 @@ def test_ctrl_c_stops_a_run(source):
     assert p.returncode == 3, out
     t = float(out.split()[-1])
     assert 0 < t < 1e6
+
+
+def test_ctrl_c_stops_a_bench_run():
+    """SIGINT during a bench run: the loop stops (safe state written) and the
+    caller gets KeyboardInterrupt; the virtual bench is stopped on the way out."""
+    code = ("import hydrotherm as ht, sys\n"
+            "sc = ht.Scenario(set={'duration_s': 1e5})\n"
+            "with ht.VirtualBench(sc) as vb:\n"
+            "    print('running', flush=True)\n"
+            "    try:\n"
+            "        ht.bench_run(sc, vb.uri, duration=1e5)\n"
+            "    except KeyboardInterrupt:\n"
+            "        print('interrupted', flush=True)\n"
+            "        sys.exit(3)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "running"
+    import time
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode == 3, out
+    assert out.strip() == "interrupted"
