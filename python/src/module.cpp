@@ -327,7 +327,9 @@ std::unique_ptr<World> world_build(const Config& cfg, py::object controller,
   char err[1024] = "";
   {
     py::gil_scoped_release r;
-    const ht_design_options dopt = {interrupt_check::stop, &ic};
+    ht_design_options dopt{};
+    dopt.stop = interrupt_check::stop;
+    dopt.user = &ic;
     rc = ht_scenario_build(W->w, cfg.c, nullptr, &dopt, err, sizeof err);
     if (rc == HT_OK && W->law) {
       rc = ht_world_set_controller(W->w, &W->law->law);
