@@ -109,3 +109,30 @@ endif()
 # run; `tools/test.sh --all` (CI and the README's test command) runs them.
 set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle cli_robust)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
+
+# The Python package (python/): pytest on Debian's python3 against the module
+# in build/python and the program built here (python/tests: the package's
+# results against the CLI's, bit for bit).  The full-length runs are slow.
+if(HT_PYTHON)
+  set(HT_PY_TEST_ENV "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HT_CLI=$<TARGET_FILE:hydrotherm>;HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
+  add_test(NAME python_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+    -m "not slow" ${PROJECT_SOURCE_DIR}/python/tests)
+  add_test(NAME python_pytest_slow COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+    -m slow ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python_pytest python_pytest_slow PROPERTIES ENVIRONMENT "${HT_PY_TEST_ENV}")
+  set_tests_properties(python_pytest_slow PROPERTIES LABELS slow)
+endif()
+# The notebook (examples/python/tour.ipynb) executed cell by cell by Debian's
+# jupyter-nbconvert (kernel: /usr/bin/python3); a failing cell fails the test.
+if(HT_PYTHON)
+  find_program(HT_NBCONVERT jupyter-nbconvert)
+  if(HT_NBCONVERT)
+    add_test(NAME python_notebook COMMAND ${HT_NBCONVERT} --to notebook --execute
+      --ExecutePreprocessor.timeout=900 --output-dir ${PROJECT_BINARY_DIR}/python/notebooks
+      ${PROJECT_SOURCE_DIR}/examples/python/tour.ipynb)
+    set_tests_properties(python_notebook PROPERTIES LABELS slow ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYDEVD_DISABLE_FILE_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
+  else()
+    message(STATUS "jupyter-nbconvert not found: the notebook test (python_notebook) is left out")
+  endif()
+endif()
