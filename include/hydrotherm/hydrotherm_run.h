@@ -172,6 +172,8 @@ typedef struct ht_run_spec {
                                 so far are kept, status HT_OK, stopped = 1)  */
   void (*warn)(const char* msg, void* user); /* warnings (NULL: dropped)      */
   void* user;
+  const ht_config* design;   /* the configuration the law is designed on (NULL:
+                                the run's own; ht_design_options.design)   */
 } ht_run_spec;
 #define HT_RUN_SPEC_INIT {.where = NULL, .integrator = NULL, .every = 1}
 

@@ -45,8 +45,11 @@
  * predicts; at a switch the warm start is moved into the new point's
  * command coordinates and its working set cleared.
  *
- * Anti-windup: the integral stops while a first move sits at a bound the
- * integral's term pushes further into (as the LQI's clamped commands).
+ * Anti-windup (ht_lq_held): the integral stops only while every first move
+ * sits at a bound the integral pushes further into (on the fan: the way its
+ * steady gain removes the error); with the pump at its bound the integral
+ * goes on through the fan, whose bounds the QP knows, so a fixed reference
+ * is held on a plant the law was not designed on while the fan has range.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"
@@ -83,9 +86,11 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, z0 nz][U nv][ws nv]
- * (z0 and U in the coordinates of the point of the last solve) */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_N };
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, z0 nz][U nv][ws nv]
+ * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
+ * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
+ * engine has reached the reference or the fan has left its floor) */
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_N };
 static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -239,18 +244,37 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  /* the integral: not while a first move sits at a bound the integral pushes into */
   const mpc* qs = point_of(q0, st[S_P]);
-  int clamped = 0;
+  /* the integral: after the warm-up on while a command with a steady gain
+   * on T_e (the fan; the pump has almost none) is free to take its push,
+   * the way that gain removes the error (-du_r e: the fan cools a hot
+   * engine), held while every such first move sits at a bound that push
+   * drives it into: with the pump at its bound the integral goes on and the
+   * QP, which knows the bounds, moves the fan.  In the warm-up (the engine
+   * below the reference, the fan off and the pump at its floor until the
+   * fan leaves its floor or the engine reaches the reference) held while
+   * any first move sits at a bound the integral's term in the LQ gain
+   * pushes into, as it would gather the warm-up's error for an overshoot */
+  int at[HT_LQ_NU], work = 0, held_lq = 0;
+  double push[HT_LQ_NU];
+  const int ranged = ht_lq_ranged(m);
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    const double push = -qs->Kp[k * nz + n] * e;
-    if ((wsd[k] < 0 && push < 0) || (wsd[k] > 0 && push > 0)) clamped = 1;
+    push[k] = -qs->Kp[k * nz + n] * e;
+    at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
+    if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
-  if (q == q0) return ht_lq_finish(m0, x, xc, e, clamped, u, t, a);
+  held_lq = ht_lq_held(at, push);
+  if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
+  if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
+  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = -m->dur[k] * e;
+  if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : held_lq != 0;
+  const double dxi = stop ? 0.0 : m0->h * e;
+  if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
   for (int j = 0; j < n; ++j) xn[j] += m->x0[j] - m0->x0[j];
-  return ht_lq_finish_at(m0, x, xn, e, clamped, u, t, a);
+  return ht_lq_finish_at(m0, x, xn, dxi, u, t, a);
 }
 
 static void mpc_free(void* content) {
@@ -416,18 +440,35 @@ int ht_mpc_create_opts(const ht_config* c, const ht_design_options* o, ht_contro
   if (err && errlen) err[0] = '\0';
   int rc = ht_lq_check_config(c, "mpc", err, errlen);
   if (rc != HT_OK) return rc;
+  /* designed on o's design configuration (NULL: on c) */
+  ht_config* dc = NULL;
+  rc = ht_lq_design_config(c, o, &dc, err, errlen);
+  if (rc != HT_OK) return rc;
+  const ht_config* cd = dc ? dc : c;
   mpc* q = calloc(1, sizeof *q);
-  if (!q) return HT_ENOMEM;
-  rc = ht_lq_sched_init(c, "mpc", &q->sc, err, errlen);
+  if (!q) {
+    ht_config_free(&dc);
+    return HT_ENOMEM;
+  }
+  rc = ht_lq_sched_init(cd, "mpc", &q->sc, err, errlen);
   q->sc.design = o;
-  if (rc == HT_OK) rc = mpc_build(c, c, q, err, errlen);
+  if (rc == HT_OK) rc = mpc_build(c, cd, q, err, errlen);
   const int np = ht_lq_sched_points(&q->sc);
   if (rc == HT_OK && np > 1) {
     /* one design per point of the grid, each at its inputs */
     q->pt = calloc((size_t)np, sizeof *q->pt);
-    rc = q->pt ? ht_lq_sched_design(c, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
+    rc = q->pt ? ht_lq_sched_design(cd, &q->sc, "mpc", q, q->pt, mpc_point, mpc_free, err, errlen)
                : HT_ENOMEM;
   }
+  /* the run's heater power and schedules on a law designed elsewhere (the
+   * preview's heater schedule is the run's: mpc_build read it off c) */
+  if (rc == HT_OK && dc) rc = ht_lq_bind_run(&q->m, &q->sc, c, err, errlen);
+  if (rc == HT_OK && dc && q->pt)
+    for (int i = 0; i < np; ++i) {
+      mpc* p = q->pt[i];
+      p->qs = q->qs, p->Q_base = q->Q_base, p->m.Q_base = q->Q_base;
+    }
+  ht_config_free(&dc);
   q->sc.design = NULL;
   if (q->pt)
     for (int i = 0; i < np; ++i)

@@ -345,7 +345,7 @@ int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const*
   /* the scenario's world with its law, designed now for lqi and mpc: the
    * stop hook stops the design too */
   char lerr[512] = "";
-  const ht_design_options dopt = {.stop = spec->stop, .user = spec->user};
+  const ht_design_options dopt = {.stop = spec->stop, .user = spec->user, .design = spec->design};
   int rc = ht_scenario_build(w, cfg, NULL, &dopt, lerr, sizeof lerr);
   if (rc != HT_OK) {
     ht_format_error(r->err, sizeof r->err, "%s: %s (%s)", where,
