@@ -104,10 +104,15 @@ if(TARGET test_bench_hostile AND NOT MODBUS_FOUND)
   set_tests_properties(test_bench_hostile PROPERTIES DISABLED TRUE)
 endif()
 
-# The slow tests (over 30 s on a quiet 2-core machine, the LQI/MPC designs on
-# every test of the campaign): `tools/test.sh` leaves them out for a quick
-# run; `tools/test.sh --all` (CI and the README's test command) runs them.
-set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle cli_robust)
+# The slow tests: `tools/test.sh` leaves them out for a quick run (about 120 s
+# of ctest on a quiet 2-core machine); `tools/test.sh --all` (CI and the
+# README's test command) runs them.  They are the LQI/MPC designs on every test
+# of the campaign (test_lqi, cli_lqi), the robustness matrix and the poppet
+# cycle, and three checks of the build and the install rather than of the
+# code a developer changes most (cli_install: an install and its examples
+# built against it; cli_layers: every layer's include path compiled; the
+# browser test of the bench console, below).
+set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle cli_robust cli_install cli_layers)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
 
 # The Python package (python/): pytest on Debian's python3 against the module
@@ -138,5 +143,5 @@ if(HT_PYTHON)
 endif()
 # the browser test of the bench console skips (77) without chromium and selenium
 if(TEST cli_view)
-  set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slow)
 endif()
