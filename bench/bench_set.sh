@@ -103,9 +103,9 @@ L.append("|---|---|---|")
 L.append(f"| Test 1 fan / pump, mean 1500-2000 s [rpm] | {mean(col(t1, 'fan_rpm', 1500, 2000)):.0f} / {mean(col(t1, 'pump_rpm', 1500, 2000)):.0f} | about 600 / 800 |")
 L.append(f"| fan / pump lag, Figure 3.6 [s] | {float(lag_fan):.3f} / {float(lag_pump):.3f} | 0.23 / 0.08 |")
 L.append(f"| 8 V step: fan, pump at 600 s [rpm] | {at(600, 'fan_rpm'):.0f} / {at(600, 'pump_rpm'):.0f} | M-file 955 / 1290 (bench within 1.6 % / 1.0 %) |")
-L.append(f"| 8 V step: fan, pump load pressure [MPa] | {at(600, 'p_load_fan_Pa') / 1e6:.3f} / {at(600, 'p_load_pump_Pa') / 1e6:.3f} | M-file 2.865 / 1.267 (bench within 0.3 % / ~1 %) |")
+L.append(f"| 8 V step: fan, pump load pressure [MPa] | {at(600, 'p_load_fan_Pa') / 1e6:.3f} / {at(600, 'p_load_pump_Pa') / 1e6:.3f} | M-file 2.865 / 1.267 (bench within 0.3 % / 0.2 %) |")
 L.append(f"| pump at 2 V (t = 240 s) [rpm] | {at(240, 'pump_rpm'):.0f} | 450 |")
-L.append(f"| Figure 4.9: largest distance from the M-file's curve ({fig49}) [K] | {dev:.2f} | the M-file is within 1.6 K of the bench |")
+L.append(f"| Figure 4.9: largest distance from the project's re-run of the M-file ({fig49}) [K] | {dev:.2f} (against the M-file, not the bench) | the M-file is within 1.6 K of the bench |")
 L.append(f"| Test 8: power during the disturbance minus before [W] | {dP8:+.0f} | about +45 |")
 e1, e11 = tests[1]['model'], tests[11]['model']
 L.append(f"| Test 11 below Test 1 in e_max and P_avg | {'yes' if e11['emax_K'] < e1['emax_K'] and e11['pavg_W'] < e1['pavg_W'] else 'no'}"
