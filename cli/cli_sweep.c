@@ -20,8 +20,8 @@
  * appended to in place.  Without --resume an existing journal is refused.
  * Every output (OUT, OUT.part, --plot's figure, script and CSV) is checked
  * against the files module's rules after the scenario is read and before any
- * point runs.  --keep-runs writes each point's time series through the
- * library's per-point hooks.
+ * point runs.  --keep-runs is the library's: each point's results file, the
+ * columns `hydrotherm run` writes.
  *
  * MPI (built with HT_MPI; active when started by mpirun/srun): rank 0 hands
  * out point indices one at a time to whichever rank asks (dynamic balancing:
@@ -102,76 +102,6 @@ static const char k_sweep_epilog[] =
     "exit status: 0 every point ok; 1 a point failed (its row says why; every other\n"
     "point ran), the sweep was interrupted (rerun with --resume), or the output could\n"
     "not be written; 2 bad input (nothing is run or written).\n";
-
-/*------------------------------------------------------------- --keep-runs */
-
-typedef struct keep_writer {
-  ht_results* r;
-  double* row;
-  int ns;
-  int tcol; /* 1: column 0 is the clock, the signals follow */
-} keep_writer;
-
-/* DIR/point_NNNNNN.csv: t_s first (from the clock when the world has no such
- * signal), then every signal of the world. */
-static int keep_open(long p, ht_world* w, const ht_config* c, void* user, void** run, char* err,
-                     size_t errlen) {
-  const char* dir = user;
-  keep_writer* k = calloc(1, sizeof *k);
-  const int ns = ht_world_signal_count(w);
-  const char** names = malloc(sizeof(char*) * (size_t)(ns + 1));
-  const char** units = malloc(sizeof(char*) * (size_t)(ns + 1));
-  char e[1024] = "";
-  if (k) k->row = malloc(sizeof(double) * (size_t)(ns + 1));
-  if (k && k->row && names && units) {
-    char path[4096 + 32];
-    snprintf(path, sizeof path, "%s/point_%06ld.csv", dir, p);
-    k->ns = ns;
-    k->tcol = ht_world_signal_index(w, "t_s") < 0;
-    names[0] = "t_s";
-    units[0] = "s";
-    for (int i = 0; i < ns; ++i) {
-      names[i + k->tcol] = ht_world_signal_name(w, i);
-      units[i + k->tcol] = ht_world_signal_unit(w, i);
-    }
-    const ht_results_spec rs = {ns + k->tcol, names, units, ht_config_name(c)};
-    k->r = ht_results_open(path, &rs, e, sizeof e);
-  }
-  free(names);
-  free(units);
-  if (!k || !k->r) {
-    snprintf(err, errlen, "--keep-runs: %s", e[0] ? e : "out of memory");
-    if (k) free(k->row);
-    free(k);
-    return -1;
-  }
-  *run = k;
-  return 0;
-}
-
-static int keep_sample(void* run, ht_world* w) {
-  keep_writer* k = run;
-  k->row[0] = ht_world_time(w);
-  for (int i = 0; i < k->ns; ++i) k->row[i + k->tcol] = ht_world_signal(w, i);
-  return ht_results_write_row(k->r, k->row) != HT_OK;
-}
-
-static int keep_close(void* run, int failed, char* err, size_t errlen) {
-  keep_writer* k = run;
-  char e[1024];
-  int bad = 0;
-  if (failed) {
-    snprintf(err, errlen, "--keep-runs: %s", ht_results_errmsg(k->r));
-    bad = 1;
-  } else if (ht_results_close(&k->r, e, sizeof e) != HT_OK) {
-    snprintf(err, errlen, "--keep-runs: %s", e);
-    bad = 1;
-  }
-  if (k->r) ht_results_abort(&k->r);
-  free(k->row);
-  free(k);
-  return bad;
-}
 
 /*------------------------------------------------------------- bookkeeping */
 
@@ -658,13 +588,12 @@ int cmd_sweep(int argc, char** argv) {
       status = CLI_BADINPUT;
     }
   }
-  const ht_sweep_hooks keep = {keep_open, keep_sample, keep_close, (void*)sw.keep_dir};
   if (status == CLI_OK) {
     ht_sweep_options o = HT_SWEEP_OPTIONS_INIT;
     o.def = &sw.def;
     o.base = sw.base;
     o.integrator = integ;
-    o.hooks = sw.keep_dir ? &keep : NULL;
+    o.keep_dir = sw.keep_dir;
     o.recorded = on_recorded;
     o.stop = cli_stop;
     o.user = &sw;

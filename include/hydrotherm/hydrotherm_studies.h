@@ -374,25 +374,29 @@ typedef struct ht_sweep_progress {
   int status;       /* HT_SWEEP_*                                          */
   long have, npoints, run_now, todo, failed; /* counts so far              */
 } ht_sweep_progress;
-/* Per point, on its worker thread, around the run (e.g. a time series
- * file): open after the world is initialized (nonzero: the point fails with
- * err), sample after each controller sample (nonzero: it failed; no more
- * samples), close at the end, also after a failed run (failed: a sample
- * failed; nonzero or a failed sample: a point whose run went well fails with
- * err). */
-typedef struct ht_sweep_hooks {
-  int (*open)(long p, ht_world* w, const ht_config* c, void* user, void** run, char* err,
-              size_t errlen);
-  int (*sample)(void* run, ht_world* w);
-  int (*close)(void* run, int failed, char* err, size_t errlen);
-  void* user;
-} ht_sweep_hooks;
+/* Per point, the sinks of its run besides the sweep's own (hydrotherm_run.h:
+ * every point runs through ht_run_world, as `hydrotherm run` does).  Called
+ * on the point's worker thread once its world is initialized; up to max
+ * sinks into out, which the sweep frees after the run.  Returns their number
+ * (0..max), or a negative code with err (the point fails, nothing is run).
+ * A sink's failure fails the point with its message (the row says where the
+ * run stopped). */
+struct ht_sink;
+#define HT_SWEEP_MAX_SINKS 8
+typedef int (*ht_sweep_sinks_fn)(long p, const ht_config* c, void* user, struct ht_sink** out,
+                                 int max, char* err, size_t errlen);
 typedef struct ht_sweep_options {
   const ht_sweep_def* def;
   const ht_config* base;   /* the scenario (borrowed, only read)            */
   ht_integrator integrator;
   int share_model;         /* 1: points of one model share it (default)     */
-  const ht_sweep_hooks* hooks; /* NULL: none                                */
+  /* each point's results file: keep_dir/point_NNNNNN.<keep_ext> (csv (NULL)
+   * or mat), the columns and rows of `hydrotherm run`'s (ht_sink_results);
+   * NULL: none */
+  const char* keep_dir;
+  const char* keep_ext;
+  ht_sweep_sinks_fn sinks; /* a program's own per-point sinks (NULL: none)   */
+  void* sinks_user;
   /* as each point finishes (completion order; e.g. the journal), one at a
    * time under the sweep's lock */
   void (*recorded)(const ht_sweep_progress* p, void* user);

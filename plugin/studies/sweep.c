@@ -26,6 +26,7 @@
 #include "hydrotherm/hydrotherm_studies.h"
 #include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
 #include "hydrotherm/hydrotherm_files.h"
+#include "hydrotherm/hydrotherm_run.h" /* ht_run_world, the sinks */
 
 #include <errno.h>
 #include <gsl/gsl_cdf.h>
@@ -707,22 +708,6 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
 
 /*------------------------------------------------------------- one point */
 
-typedef struct point_run {
-  const ht_sweep* s;
-  const ht_sweep_hooks* hooks;
-  void* run;
-  int sample_failed;
-  int stopped;
-} point_run;
-
-static int point_sample(ht_world* w, void* user) {
-  point_run* pr = user;
-  if (pr->run && pr->hooks->sample && !pr->sample_failed && pr->hooks->sample(pr->run, w))
-    pr->sample_failed = 1;
-  if (pr->s->o.stop && pr->s->o.stop(pr->s->o.user)) pr->stopped = 1;
-  return pr->stopped;
-}
-
 static double config_value(const ht_config* c, const char* key, double def) {
   double v;
   return ht_config_get(c, key, &v) == HT_OK ? v : def;
@@ -825,6 +810,32 @@ static void csv_field(char* out, size_t n, const char* str) {
   out[j] = '\0';
 }
 
+/* The point's sinks: its kept results file and the program's own. */
+static int point_sinks(const ht_sweep* s, long p, const ht_config* c, ht_sink** sk, char* err,
+                       size_t errlen) {
+  int n = 0;
+  if (s->o.keep_dir) {
+    char path[4096 + 64];
+    snprintf(path, sizeof path, "%s/point_%06ld.%s", s->o.keep_dir, p,
+             s->o.keep_ext ? s->o.keep_ext : "csv");
+    const ht_sink_results_options ro = HT_SINK_RESULTS_OPTIONS_INIT;
+    if (!(sk[n] = ht_sink_results(path, &ro))) {
+      ht_format_error(err, errlen, "'%s': out of memory", path);
+      return HT_ENOMEM;
+    }
+    ++n;
+  }
+  if (s->o.sinks) {
+    const int k = s->o.sinks(p, c, s->o.sinks_user, sk + n, HT_SWEEP_MAX_SINKS - 1, err, errlen);
+    if (k < 0) {
+      for (int j = 0; j < n; ++j) ht_sink_free(&sk[j]);
+      return k;
+    }
+    n += k < HT_SWEEP_MAX_SINKS - 1 ? k : HT_SWEEP_MAX_SINKS - 1;
+  }
+  return n;
+}
+
 int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   char err[1024] = "", msg[1200] = "";
   const char* status = "ok";
@@ -833,7 +844,8 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   int have = 0, interrupted = 0;
   ht_config* c = ht_config_clone(s->o.base);
   ht_world* w = NULL;
-  point_run pr = {.s = s, .hooks = s->o.hooks};
+  ht_sink* sk[HT_SWEEP_MAX_SINKS] = {0};
+  int nsk = 0;
   const int nk = s->def.nk;
   if (!c) {
     status = "failed";
@@ -854,33 +866,38 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
     status = rc == HT_EINVAL ? "bad_value" : "failed";
     goto row;
   }
-  if (pr.hooks && pr.hooks->open &&
-      pr.hooks->open(p, w, c, pr.hooks->user, &pr.run, err, sizeof err) != 0) {
+  if ((nsk = point_sinks(s, p, c, sk, err, sizeof err)) < 0) {
     status = "failed";
     snprintf(msg, sizeof msg, "%s", err);
-    pr.run = NULL;
+    nsk = 0;
     goto row;
   }
-  rc = ht_world_run(w, duration, point_sample, &pr);
-  o.t_end_s = ht_world_time(w);
-  if (ht_world_get_metrics(w, &o.m) == HT_OK && ht_world_get_stats(w, &o.s) == HT_OK) have = 1;
+  /* the one run path (hydrotherm_run.h), as `hydrotherm run` takes it */
+  ht_run_spec spec = HT_RUN_SPEC_INIT;
+  spec.name = ht_config_name(c);
+  spec.stop = s->o.stop;
+  spec.user = s->o.user;
+  ht_run_result r;
+  rc = ht_run_world(w, duration, config_value(c, "period_s", 0.0), &spec, sk, nsk, &r);
+  o.t_end_s = r.started ? r.t_end_s : ht_world_time(w);
+  if (r.have_metrics) {
+    o.m = r.metrics;
+    o.s = r.stats;
+    have = 1;
+  }
   if (rc != HT_OK) {
     status = "failed";
-    snprintf(msg, sizeof msg, "run failed at t = %g s: %s (%s)", o.t_end_s, ht_world_errmsg(w),
-             ht_code_name(rc));
-  } else if (pr.stopped && o.t_end_s < duration) {
+    if (r.failed_sink >= 0 || !r.started) /* a sink's message names its file */
+      snprintf(msg, sizeof msg, "%s", r.err);
+    else
+      snprintf(msg, sizeof msg, "run failed at t = %g s: %s (%s)", o.t_end_s, ht_world_errmsg(w),
+               ht_code_name(rc));
+  } else if (r.stopped && o.t_end_s < duration) {
     interrupted = 1;
-  }
-  if (pr.run) {
-    err[0] = '\0';
-    const int bad = pr.hooks->close(pr.run, pr.sample_failed, err, sizeof err);
-    if ((bad || pr.sample_failed) && !strcmp(status, "ok") && !interrupted) {
-      status = "failed";
-      snprintf(msg, sizeof msg, "%s", err);
-    }
   }
 
 row:
+  for (int j = 0; j < nsk; ++j) ht_sink_free(&sk[j]);
   ht_world_free(&w);
   ht_config_free(&c);
   if (interrupted) return HT_ESTATE;

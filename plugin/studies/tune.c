@@ -12,7 +12,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
-#include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
+#include "hydrotherm/hydrotherm_run.h" /* ht_run_config */
 
 #include <math.h>
 #include <nlopt.h>
@@ -131,12 +131,6 @@ typedef struct eval_ctx {
   char err[HT_TUNE_MAX_SCEN][256];
 } eval_ctx;
 
-static int run_sample(ht_world* w, void* user) {
-  (void)w;
-  const ht_tune_options* o = user;
-  return o->stop && o->stop(o->user);
-}
-
 static void run_one(long i, void* ctx) {
   eval_ctx* E = ctx;
   const ht_tune_options* o = E->o;
@@ -146,23 +140,32 @@ static void run_one(long i, void* ctx) {
   int rc = c ? HT_OK : HT_ENOMEM;
   for (int k = 0; rc == HT_OK && E->p && k < HT_TUNE_NP; ++k)
     rc = ht_config_set(c, E->keys[k], E->p[k], err, 256);
-  ht_world* w = NULL;
-  /* an LQI or MPC is designed here: the design stops when asked too */
-  const ht_design_options design = {.stop = o->stop, .user = o->user, .design = NULL};
-  if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
-  if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
-  if (rc == HT_OK) rc = ht_world_init(w, NULL);
-  double dur = 0;
-  if (rc == HT_OK) ht_config_get(c, "duration_s", &dur);
-  if (rc == HT_OK) rc = ht_world_run(w, dur, run_sample, (void*)o);
-  if (rc == HT_OK && o->stop && o->stop(o->user)) {
-    snprintf(err, 256, "interrupted");
-    rc = HT_ESTATE;
+  if (rc == HT_OK) {
+    /* the one run path, into no sinks: `hydrotherm run`'s metrics; an LQI or
+     * MPC is designed there, and the design stops when asked too */
+    ht_run_spec spec = HT_RUN_SPEC_INIT;
+    spec.where = o->names ? o->names[i] : "scenario";
+    spec.stop = o->stop;
+    spec.user = o->user;
+    ht_run_result r;
+    rc = ht_run_config(c, &spec, NULL, 0, &r);
+    if (rc == HT_OK && (r.stopped || (o->stop && o->stop(o->user)))) {
+      snprintf(err, 256, "interrupted");
+      rc = HT_ESTATE;
+    } else if (rc == HT_OK && !r.have_metrics) {
+      rc = HT_ESTATE;
+    }
+    if (rc == HT_OK) {
+      E->m[i] = r.metrics;
+    } else if (!err[0]) {
+      /* the message without the scenario's name, which the caller puts first */
+      const size_t n = strlen(spec.where);
+      const char* m = r.err;
+      if (!strncmp(m, spec.where, n) && !strncmp(m + n, ": ", 2)) m += n + 2;
+      ht_format_error(err, 256, "%s", m[0] ? m : ht_code_name(rc));
+    }
   }
-  if (rc == HT_OK) rc = ht_world_get_metrics(w, &E->m[i]);
-  if (rc != HT_OK && !err[0] && w) snprintf(err, 256, "%s", ht_world_errmsg(w));
   E->rc[i] = rc;
-  ht_world_free(&w);
   ht_config_free(&c);
 }
 
