@@ -142,9 +142,12 @@ cmp -s h1.csv h2.csv || fail "characterize CSV differs with --jobs 2"
 sweep --set duration_s=2 --vary Q_in_W=8000:12000:2 --out kr.csv --keep-runs kr -q || fail "--keep-runs exit $?"
 sweep --set duration_s=2 --vary Q_in_W=8000:12000:2 --out nk.csv -q || fail "sweep exit $?"
 cmp -s kr.csv nk.csv || fail "--keep-runs changed the rows"
-for p in 000000 000001; do
-  [ "$(head -1 kr/point_$p.csv | cut -d, -f1)" = t_s ] || fail "kr/point_$p.csv: no t_s column first"
+# each point's file is the one `run` writes for that point (the same run path and sink)
+for pq in 000000:8000 000001:12000; do
+  p=${pq%%:*} q=${pq#*:}
   [ "$(wc -l <kr/point_$p.csv)" -eq 202 ] || fail "kr/point_$p.csv: expected 201 samples"
+  "$bin" run --set duration_s=2 --set Q_in_W=$q --out kr_run.csv -q >/dev/null || fail "run Q_in_W=$q"
+  cmp -s kr/point_$p.csv kr_run.csv || fail "kr/point_$p.csv differs from run's results for Q_in_W=$q"
 done
 
 # --- MAT output, figure ----------------------------------------------------------------
