@@ -60,7 +60,8 @@ P="${params[*]:-}"
 export bin ex out tuned_servo tuned_poppet P
 printf '%s\n' "${jobs[@]}" | xargs -P 2 -L 1 bash -c 'run_one $0 $1'
 
-m() { sed -n "s/^ *$2 *\([0-9.e+-]*\) .*/\1/p" "$out/run_$1.txt"; }
+. "$src/tests/lib.sh" # ht_metric
+m() { ht_metric "$2" "$out/run_$1.txt"; }
 {
   echo "| test | PID e_ss / e_max / P_avg | tuned PID | LQI | MPC |"
   echo "|---|---|---|---|---|"

@@ -69,11 +69,11 @@ run_one() {
 export -f run_one
 xargs -P 2 -I{} bash -c 'run_one "$0" {}' "$out" <"$jobs_file"
 
+. "$src/tests/lib.sh" # ht_metric
 cell() {
   local f=$out/$1.txt
   if grep -q '^fail' "$f"; then echo "fail"; return; fi
-  awk '/ess_K/ { e = $2 } /emax_K/ { m = $2 } /pavg_W/ { p = $2 }
-       END { printf "%.2f / %.2f / %.0f", e, m, p }' "$f"
+  printf '%.2f / %.2f / %.0f' "$(ht_metric ess_K "$f")" "$(ht_metric emax_K "$f")" "$(ht_metric pavg_W "$f")"
 }
 {
   echo "| test | plant | PID e_ss / e_max K / P_avg W | LQI | MPC |"

@@ -5,13 +5,8 @@
 # and 1); the CSV columns; --check prints both; bad input exits 2.
 # usage: cli_bode.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 for J in 0 1; do
   "$bin" bode --input u_fan_V --output fan_rpm --freq-Hz 1:1:1 --set fan_assembly_inertia=$J \
@@ -34,12 +29,7 @@ grep -q 'sim_lag_s' chk.txt || fail "--check prints no time-domain column: $(cat
 # the engine temperature lags the heat: the phase falls with frequency
 awk -F, 'NR > 2 && $4 >= prev { bad = 1 } NR > 1 { prev = $4 } END { exit bad }' t.csv || fail "phase not falling: $(cat t.csv)"
 
-bad() {
-  "$bin" bode "$@" >/dev/null 2>err.txt
-  local st=$?
-  [ "$st" -eq 2 ] || fail "bode $*: exit $st, expected 2"
-  [ "$(wc -l <err.txt)" -eq 1 ] || fail "bode $*: stderr not one line: $(cat err.txt)"
-}
+bad() { ht_refused "bode $*" "$bin" bode "$@"; }
 bad --input u_fan_V
 bad --input u_fan_V --output fan_rpm --freq-Hz 2:1:3
 bad --input u_fan_V --output pump_rpm --check
@@ -49,5 +39,4 @@ bad --input u_fan_V --output fan_rpm --check --offset-V 8
 bad --input u_fan_V --output nope
 bad --input u_fan_V --output fan_rpm --plot x.png
 
-[ "$fails" -eq 0 ] && echo "cli_bode: all passed"
-exit "$fails"
+ht_finish cli_bode

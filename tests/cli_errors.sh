@@ -4,14 +4,8 @@
 # key's range, a suggestion), and no output file created.
 # usage: cli_errors.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 # expect_bad NAME PATTERN... -- CMD: exit 2, every PATTERN on stderr (one
 # line), and nothing but the inputs left in the directory.

@@ -31,6 +31,7 @@ src=$(realpath "$2")
 build=$(dirname "$bin")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+. "$src/tests/lib.sh" # ht_commands
 fail() { echo "FAIL: $*" >&2; exit 1; }
 unset LD_LIBRARY_PATH
 
@@ -110,7 +111,7 @@ fi
 echo "ok: $(cat "$tmp/version.txt")"
 
 # the commands `hydrotherm --help` lists, and the options `hydrotherm CMD --help` lists
-commands=$("$hy" --help | awk '/^commands:/ {on = 1; next} /^$/ {on = 0} on && /^  [a-z]/ {print $1}')
+commands=$(ht_commands "$hy")
 [ "$(wc -w <<<"$commands")" -ge 10 ] || fail "hydrotherm --help lists too few commands: $commands"
 help_opts() { # CMD: each option name (and alias) its --help lists, one a line
   "$hy" "$1" --help | grep -E '^  (-[a-zA-Z], )?--[A-Za-z]' |

@@ -7,12 +7,8 @@
 # option is listed twice.
 # usage: cli_options.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "${2:-.}"
 
 # a value of the kind the help's metavar names
 value_for() {
@@ -36,7 +32,9 @@ value_for() {
   esac
 }
 
-commands="run campaign lag characterize sweep linearize bode bench virtual-bench params plot radiator calibrate tune"
+# every command of the program's command table (as `hydrotherm --help` lists it)
+commands=$(ht_commands "$bin")
+[ "$(wc -w <<<"$commands")" -ge 10 ] || fail "hydrotherm --help lists too few commands: $commands"
 for c in $commands; do
   "$bin" "$c" --help >help.txt 2>err.txt || { fail "$c --help: exit $?: $(cat err.txt)"; continue; }
   grep -q "^usage: hydrotherm $c" help.txt || fail "$c --help: no usage line"

@@ -9,29 +9,22 @@
 # --design-set key is refused (exit 2).
 # usage: cli_robust.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 ex=$src/examples/thesis
-metric() { sed -n "s/^ *$1 *\([0-9.e+-]*\) .*/\1/p" "$2"; }
-le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 <= b + 0) }'; }
 
 for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
   for law in lqi mpc; do
     for t in 01 02; do
       "$bin" run "$ex/test$t.yaml" --set controller=$law --set "$plant" --design-set controller=$law \
         --out r.csv --every 100 -q >m.txt 2>&1 || fail "test$t $law $plant: exit $?: $(cat m.txt)"
-      e=$(metric ess_K m.txt)
-      x=$(metric emax_K m.txt)
+      e=$(ht_metric ess_K m.txt)
+      x=$(ht_metric emax_K m.txt)
       echo "test$t, $law designed on the file, run with $plant: e_ss $e K, e_max $x K"
       if [ $t = 01 ]; then
-        le "$e" 0.05 || fail "test01 $law on $plant: e_ss $e K > 0.05 K (a steady offset)"
+        ht_le "$e" 0.05 || fail "test01 $law on $plant: e_ss $e K > 0.05 K (a steady offset)"
       else
-        le "$x" 3.0 || fail "test02 $law on $plant: e_max $x K"
+        ht_le "$x" 3.0 || fail "test02 $law on $plant: e_max $x K"
       fi
     done
   done
@@ -51,5 +44,4 @@ cmp -s c.csv d.csv && fail "designed on the file or on the run's plant: the same
 "$bin" run "$sc" --set controller=lqi --design-set nokey=1 --out e.csv >/dev/null 2>err.txt
 [ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "--design-set nokey=1: $(cat err.txt)"
 
-[ "$fails" -eq 0 ] && echo "cli_robust: all passed"
-exit "$fails"
+ht_finish cli_robust
