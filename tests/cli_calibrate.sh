@@ -48,6 +48,7 @@ mkdir "$T/fig"
 "$BIN" calibrate "$T/targets.yaml" --out "$T/fitted.yaml" --report "$T/report.json" --plot "$T/fig" \
   --jobs 2 >"$T/cal.out" 2>"$T/cal.err" || { cat "$T/cal.out" "$T/cal.err"; fail "calibrate failed"; }
 cat "$T/cal.out"
+! grep -qE '[0-9]{4}-[0-9]{2}-[0-9]{2}|UTC' "$T/fitted.yaml" || fail "the overlay carries a date: $(grep -E 'UTC' "$T/fitted.yaml")"
 grep -q "^calibrate: iteration 1 " "$T/cal.err" || fail "no progress line per iteration"
 python3 - "$T/report.json" <<'EOT' || fail "(a)/(b) report"
 import json, sys

@@ -1214,10 +1214,6 @@ static int plain_scalar(const char* s) {
 
 int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
   if (!c || !f || !c->fitted) return HT_EINVAL;
-  char date[64] = "";
-  const time_t now = time(NULL);
-  struct tm tm;
-  if (gmtime_r(&now, &tm)) strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", &tm);
   /* comment lines: every name through ht_printable (checked where it
    * entered, but no newline may leave a comment whatever the caller did) */
   char shown[4096];
@@ -1231,7 +1227,8 @@ int ht_calib_write_overlay(const ht_calib* c, FILE* f) {
   fprintf(f, "\n# cost %.6g -> %.6g (chi2/dof %.4g), %d iterations, %ld evaluations, %s\n",
           c->sum.cost_initial, c->sum.cost_final, c->sum.chi2_reduced, c->sum.iterations,
           c->sum.evaluations, c->status);
-  fprintf(f, "# %s\n# a parameter overlay: loaded over a scenario, it sets these keys only\n", date);
+  /* no date or host: the same fit writes the same file */
+  fputs("# a parameter overlay: loaded over a scenario, it sets these keys only\n", f);
   fputs("params:\n", f);
   /* an unscoped parameter's name is its key: a key of the table */
   for (int j = 0; j < c->np; ++j)
