@@ -123,7 +123,9 @@ int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
       return CLI_FAILED;
     }
     if (rc != HT_OK) {
-      const char* why = ht_world_errmsg(w);
+      char moving[256] = "";
+      const char* why = rc == HT_ESOLVER && ht_world_unrest(w, moving, sizeof moving) == 1
+                            ? moving : ht_world_errmsg(w);
       cli_error("%s: the plant did not come to rest within %g s with the fixed commands "
                 "u_fan0_V, u_pump0_V (--t-max, --set)%s%s", where, s->t_max_s, why[0] ? ": " : "", why);
       ht_world_free(&w);

@@ -59,5 +59,13 @@ bad 2 --set nokey=1
 head -c 10 lin.mat | grep -q "^MATLAB 5.0" || fail "lin.mat is not a MAT v5 file"
 "$bin" linearize --out lin.txt >/dev/null 2>err.txt; [ $? -eq 2 ] && [ ! -e lin.txt ] || fail "--out lin.txt accepted"
 
+# the scenario's own fixed commands (0 V: pump and fan stopped) leave 12 kW with no way out:
+# no rest, and the message names the state that keeps moving (exit 1, no file)
+"$bin" linearize "$src/examples/thesis/test01.yaml" --steady --t-max 500 --out nr.json >/dev/null 2>err.txt
+st=$?
+[ $st -eq 1 ] && [ ! -e nr.json ] || fail "no rest: exit $st, expected 1 and no file"
+grep -q "did not come to rest within 500 s.*temperature of node engine = .* K still changing by 0.13[0-9]* K/s at t = 500 s" err.txt ||
+  fail "no rest: the message does not name the engine's rising temperature: $(cat err.txt)"
+
 [ "$fails" -eq 0 ] && echo "cli_linearize: all passed"
 exit "$fails"

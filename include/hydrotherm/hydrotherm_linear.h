@@ -68,6 +68,10 @@ int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s);
  * the time reached).  stop NULL: ht_world_run_to_rest. */
 int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* user), void* user,
                               double* t_rest_s);
+/* Why w is not at rest: the state furthest from it (by the test above), its
+ * value and rate, into msg ("" at rest).  1 not at rest, 0 at rest, or a
+ * negative code. */
+int ht_world_unrest(ht_world* w, char* msg, size_t n);
 
 /* Frequency response G(j omega) from input iu to output iy: C (j omega I -
  * A)^-1 B + D (LAPACK zgesv).  HT_OK or HT_EINVAL. */

@@ -337,6 +337,31 @@ int ht_world_run_to_rest(ht_world* w, double t_max_s, double* t_rest_s) {
   return ht_world_run_to_rest_stop(w, t_max_s, NULL, NULL, t_rest_s);
 }
 
+/* Whether w is at rest (every state's rate times 100 s at most 1e-6 of its
+ * scale; angles and energy integrals left out) into *rest, and the state
+ * furthest from it (the largest such ratio) into *worst and *ratio; HT_OK or
+ * a negative code. */
+static int rest_ratio(ht_world* w, double* y, double* f, int n, int* rest, int* worst,
+                      double* ratio) {
+  double in[HT_LIN_NINPUTS];
+  int r = ht_world_get_y_(w, y, in);
+  if (r == HT_OK) r = ht_world_eval_(w, y, in, f, NULL);
+  if (r != HT_OK) return r;
+  *rest = 1;
+  *worst = -1;
+  *ratio = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double fl;
+    const char* u = state_kind(ht_world_state_name_(w, i), &fl);
+    /* angles turn with the speed, energy integrals grow */
+    if (!strcmp(u, "rad") || strstr(ht_world_state_name_(w, i), "integral")) continue;
+    if (fabs(f[i]) * 100.0 > 1e-6 * fmax(fabs(y[i]), fl)) *rest = 0;
+    const double q = fabs(f[i]) * 100.0 / (1e-6 * fmax(fabs(y[i]), fl));
+    if (q > *ratio || *worst < 0) *worst = i, *ratio = q;
+  }
+  return HT_OK;
+}
+
 int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* user), void* user,
                               double* t_rest_s) {
   rest_stop rs = {stop, user, 0};
@@ -350,20 +375,12 @@ int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* use
   }
   int rc = HT_ESOLVER;
   for (;;) {
-    double in[HT_LIN_NINPUTS];
-    int r = ht_world_get_y_(w, y, in);
-    if (r == HT_OK) r = ht_world_eval_(w, y, in, f, NULL);
+    int rest, worst;
+    double ratio;
+    int r = rest_ratio(w, y, f, n, &rest, &worst, &ratio);
     if (r != HT_OK) {
       rc = r;
       break;
-    }
-    int rest = 1;
-    for (int i = 0; i < n && rest; ++i) {
-      double fl;
-      const char* u = state_kind(ht_world_state_name_(w, i), &fl);
-      /* angles turn with the speed, energy integrals grow */
-      if (!strcmp(u, "rad") || strstr(ht_world_state_name_(w, i), "integral")) continue;
-      if (fabs(f[i]) * 100.0 > 1e-6 * fmax(fabs(y[i]), fl)) rest = 0;
     }
     if (rest) {
       rc = HT_OK;
@@ -385,6 +402,27 @@ int ht_world_run_to_rest_stop(ht_world* w, double t_max_s, int (*stop)(void* use
   free(y);
   free(f);
   return rc;
+}
+
+int ht_world_unrest(ht_world* w, char* msg, size_t n) {
+  if (msg && n) msg[0] = '\0';
+  const int ns = ht_world_state_size_(w);
+  if (ns <= 0) return HT_ESTATE;
+  double* y = calloc((size_t)ns, sizeof *y);
+  double* f = calloc((size_t)ns, sizeof *f);
+  int rest = 1, worst = -1;
+  double ratio = 0;
+  int rc = (!y || !f) ? HT_ENOMEM : rest_ratio(w, y, f, ns, &rest, &worst, &ratio);
+  if (rc == HT_OK && !rest && worst >= 0) {
+    double fl;
+    const char* name = ht_world_state_name_(w, worst);
+    const char* u = state_kind(name, &fl);
+    ht_format_error(msg, n, "%s = %.6g %s still changing by %.3g %s/s at t = %g s", name, y[worst],
+                    u, f[worst], u, ht_world_time(w));
+  }
+  free(y);
+  free(f);
+  return rc == HT_OK ? !rest : rc;
 }
 
 int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega, double* re, double* im) {
