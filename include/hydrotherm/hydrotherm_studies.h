@@ -75,6 +75,9 @@ typedef struct ht_lag_options {
 } ht_lag_options;
 #define HT_LAG_OPTIONS_INIT \
   {.pump = 0, .offset_V = 5.0, .amp_V = 3.0, .freq_Hz = 1.0, .t_max_s = 600.0}
+/* The same defaults from a call (for front-ends in languages without C's
+ * designated initializers: C++, Python). */
+void ht_lag_options_default(ht_lag_options* o);
 /* The thesis's measured lags (Figure 3.6) [s]. */
 #define HT_LAG_THESIS_FAN_S 0.23
 #define HT_LAG_THESIS_PUMP_S 0.08

@@ -80,6 +80,11 @@ static int lag_sample(ht_world* w, void* user) {
   return 0;
 }
 
+void ht_lag_options_default(ht_lag_options* o) {
+  const ht_lag_options d = HT_LAG_OPTIONS_INIT;
+  *o = d;
+}
+
 int ht_lag_config(const ht_lag_options* s, ht_config** out, char* err, size_t errlen) {
   *out = NULL;
   if (!(s->freq_Hz > 0) || !(s->t_max_s > 0)) {

@@ -50,7 +50,7 @@ sensor_units = dict(_c.sensor_units)
 
 __all__ = [
     "Scenario", "World", "Error", "Sensors", "Actuators", "Metrics", "Linear", "keys",
-    "sweep", "run_many", "calibrate", "lag", "lag_sweep", "VirtualBench", "bench_run",
+    "sweep", "run_many", "calibrate", "lag", "lag_defaults", "lag_sweep", "VirtualBench", "bench_run",
     "controller_cost", "METRIC_UNITS", "sensor_units",
 ]
 
@@ -326,15 +326,22 @@ def sweep(scenario, jobs=None, mp_context=None, **grid):
 
 
 # ---------------------------------------------------------------- studies
-def lag(actuator="fan", offset_V=5.0, amp_V=3.0, freq_Hz=1.0, t_max_s=600.0, base=None):
+def lag_defaults():
+    """The lag study's defaults, the library's (ht_lag_options_default): a dict
+    offset_V, amp_V, freq_Hz, t_max_s."""
+    return _c.lag_defaults()
+
+
+def lag(actuator="fan", offset_V=None, amp_V=None, freq_Hz=None, t_max_s=None, base=None):
     """The lag of the rotor speed behind a sine command (Figure 3.6,
-    ht_lag_run): a dict lag_s, phase_deg, amplitude_rpm, mean_rpm, ..."""
+    ht_lag_run): a dict lag_s, phase_deg, amplitude_rpm, mean_rpm, ...
+    A value not given is the library's default (lag_defaults())."""
     return _c.lag_run(_pump(actuator), offset_V, amp_V, freq_Hz, t_max_s,
                       base.config() if base is not None else None)
 
 
-def lag_sweep(actuator="fan", what="J", values=None, offset_V=5.0, amp_V=3.0, freq_Hz=1.0,
-              t_max_s=600.0, base=None, jobs=None):
+def lag_sweep(actuator="fan", what="J", values=None, offset_V=None, amp_V=None, freq_Hz=None,
+              t_max_s=None, base=None, jobs=None):
     """The lag over the actuator's inertia (what="J", kg m^2) or the
     frequency (what="f", Hz) (ht_lag_sweep, on threads): a DataFrame."""
     import pandas as pd

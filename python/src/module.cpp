@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <atomic>
@@ -624,16 +625,30 @@ py::list keys() {
 }
 
 // ---------------------------------------------------------------- lag study
-ht_lag_options lag_options(bool pump, double offset, double amp, double freq, double t_max,
-                           const Config* base) {
-  ht_lag_options o{}; // HT_LAG_OPTIONS_INIT's fields (its designated initializer is C)
+using opt_double = std::optional<double>;
+// the library's defaults (ht_lag_options_default), then the values given
+ht_lag_options lag_options(bool pump, opt_double offset, opt_double amp, opt_double freq,
+                           opt_double t_max, const Config* base) {
+  ht_lag_options o;
+  ht_lag_options_default(&o);
   o.pump = pump ? 1 : 0;
-  o.offset_V = offset;
-  o.amp_V = amp;
-  o.freq_Hz = freq;
-  o.t_max_s = t_max;
+  if (offset) o.offset_V = *offset;
+  if (amp) o.amp_V = *amp;
+  if (freq) o.freq_Hz = *freq;
+  if (t_max) o.t_max_s = *t_max;
   o.base = base ? base->c : nullptr;
   return o;
+}
+
+py::dict lag_defaults() {
+  ht_lag_options o;
+  ht_lag_options_default(&o);
+  py::dict d;
+  d["offset_V"] = o.offset_V;
+  d["amp_V"] = o.amp_V;
+  d["freq_Hz"] = o.freq_Hz;
+  d["t_max_s"] = o.t_max_s;
+  return d;
 }
 
 py::dict lag_dict(const ht_lag_result& r) {
@@ -648,7 +663,8 @@ py::dict lag_dict(const ht_lag_result& r) {
   return d;
 }
 
-py::dict lag_run(bool pump, double offset, double amp, double freq, double t_max, const Config* base) {
+py::dict lag_run(bool pump, opt_double offset, opt_double amp, opt_double freq, opt_double t_max,
+                 const Config* base) {
   ht_lag_options o = lag_options(pump, offset, amp, freq, t_max, base);
   interrupt_check ic;
   o.stop = interrupt_check::stop;
@@ -665,8 +681,8 @@ py::dict lag_run(bool pump, double offset, double amp, double freq, double t_max
   return lag_dict(r);
 }
 
-py::list lag_sweep(bool pump, const std::string& what, std::vector<double> values, double offset,
-                   double amp, double freq, double t_max, const Config* base, int jobs) {
+py::list lag_sweep(bool pump, const std::string& what, std::vector<double> values, opt_double offset,
+                   opt_double amp, opt_double freq, opt_double t_max, const Config* base, int jobs) {
   ht_lag_sweep_options s{};
   s.lag = lag_options(pump, offset, amp, freq, t_max, base);
   if (what == "J") s.what = HT_LAG_SWEEP_J;
@@ -1032,10 +1048,13 @@ PYBIND11_MODULE(_hydrotherm, m) {
         py::arg("integrator") = "",
         "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
   m.def("keys", &keys);
-  m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V"), py::arg("amp_V"),
-        py::arg("freq_Hz"), py::arg("t_max_s"), py::arg("base") = nullptr);
+  m.def("lag_defaults", &lag_defaults, "the lag study's defaults (ht_lag_options_default)");
+  m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V") = py::none(),
+        py::arg("amp_V") = py::none(), py::arg("freq_Hz") = py::none(),
+        py::arg("t_max_s") = py::none(), py::arg("base") = nullptr);
   m.def("lag_sweep", &lag_sweep, py::arg("pump"), py::arg("what"), py::arg("values"),
-        py::arg("offset_V"), py::arg("amp_V"), py::arg("freq_Hz"), py::arg("t_max_s"),
+        py::arg("offset_V") = py::none(), py::arg("amp_V") = py::none(),
+        py::arg("freq_Hz") = py::none(), py::arg("t_max_s") = py::none(),
         py::arg("base") = nullptr, py::arg("jobs") = 1);
   m.def("default_jobs", &ht_default_jobs);
 

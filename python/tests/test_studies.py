@@ -42,6 +42,15 @@ def test_lag_sweep_equals_cli(cli, tmp_path):
         assert np.allclose(want[a], got[b], rtol=1e-8, atol=0), a
     one = ht.lag("fan")
     assert one["converged"] and 0.1 < one["lag_s"] < 0.5
+    # the package's defaults are the library's, which the CLI's help shows too
+    d = ht.lag_defaults()
+    import subprocess, re
+    help_text = subprocess.run([str(cli), "lag", "--help"], capture_output=True, text=True).stdout
+    for opt, key in (("--offset-V", "offset_V"), ("--amplitude-V", "amp_V"),
+                     ("--freq-Hz", "freq_Hz"), ("--t-max", "t_max_s")):
+        m = re.search(re.escape(opt) + r" [^\n]*(?:\n {20,}[^\n]*)*?\(default: ([0-9.e+-]+)\)", help_text)
+        assert m and float(m.group(1)) == d[key], (opt, d)
+    assert ht.lag("fan", freq_Hz=d["freq_Hz"]) == one
 
 
 def test_calibrate_against_a_log_equals_cli(cli, tmp_path):
