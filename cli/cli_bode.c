@@ -6,12 +6,10 @@
  * few of the frequencies, measured by `hydrotherm lag`'s own function
  * (ht_lag_run, plugin/studies/lag.c), and prints both.
  *
- * Operating point: without FILE, the Figure 3.6 set-up of `hydrotherm lag`
- * (open loop, fan supply 6890 kPa, pump 3450 kPa, no heat, the input's valve
- * at --offset-V and the other at 0 V, the --set overrides last) at rest; it
- * also sets Q_out_W = 0 so that the thermal side, which plays no part in the
- * rotors' response, comes to rest with the fan off; with
- * FILE, the scenario at --steady (default) or --at-time S, as `linearize`.
+ * Operating point: without FILE, the library's Figure 3.6 set-up of `hydrotherm
+ * lag` held at --offset-V (ht_lag_rest_config: open loop, no heat, no heat
+ * loss; --params and --set after it) at rest; with FILE, the scenario at
+ * --steady (default) or --at-time S, as `linearize`.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -78,11 +76,6 @@ int cmd_bode(int argc, char** argv) {
   double offset = 5.0, amp = 3.0;
   int check = 0, nf = 0, status = CLI_OK, npos = 0;
   char num[64];
-  /* the Figure 3.6 set-up comes first: the user's --set go after it */
-  char set_offset[64];
-  const char* fig36[] = {"control=1", "p_supply_fan_Pa=6890e3", "p_supply_pump_Pa=3450e3", "Q_in_W=0",
-                         "Q_out_W=0", NULL, NULL};
-  const int nfig = 7;
   cli_scenario_opts so = {0};
   const cli_opt opts[] = {
       {.name = "--input", .kind = CLI_STR, .target = &input, .arg = "NAME",
@@ -123,16 +116,8 @@ int cmd_bode(int argc, char** argv) {
   }
   cli_lin_finish(&s);
   s.params_path = so.params;
-  const char** sets = malloc(sizeof(char*) * (size_t)(so.sets.n + nfig));
-  if (!sets) {
-    cli_list_free(&so.sets);
-    cli_error("out of memory");
-    return CLI_FAILED;
-  }
-  for (int k = 0; k < so.sets.n; ++k) sets[nfig + k] = so.sets.v[k];
-  s.sets = sets;
-  s.nsets = nfig + so.sets.n;
-  cli_list_free(&so.sets);
+  s.sets = (const char**)so.sets.v;
+  s.nsets = so.sets.n;
   if (status == CLI_OK && (!input || !output)) {
     cli_error("bode: --input NAME and --output NAME are required");
     status = CLI_BADINPUT;
@@ -168,20 +153,23 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   if (status != CLI_OK) {
-    free(sets);
+    cli_list_free(&so.sets);
     return status;
   }
-  const int nuser = s.nsets - nfig;
+  /* without FILE, the library's Figure 3.6 set-up held at --offset-V
+   * (ht_lag_rest_config), the same that --check's runs take */
+  ht_lag_options lo;
+  ht_lag_options_default(&lo);
+  lo.pump = pump;
+  lo.offset_V = offset;
+  lo.amp_V = amp;
+  lo.params_path = s.params_path;
+  lo.sets = s.sets;
+  lo.nsets = s.nsets;
+  lo.stop = cli_stop;
   if (s.yaml_path) {
-    /* no Figure 3.6 prefix: shift the user's sets down */
-    memmove(sets, sets + nfig, sizeof(char*) * (size_t)nuser);
-    s.nsets = nuser;
     if (!s.have_at_time) s.steady = 1;
   } else {
-    snprintf(set_offset, sizeof set_offset, "%s=%.17g", pump ? "u_pump0_V" : "u_fan0_V", offset);
-    fig36[5] = set_offset;
-    fig36[6] = pump ? "u_fan0_V=0" : "u_pump0_V=0";
-    for (int k = 0; k < nfig; ++k) sets[k] = fig36[k];
     s.steady = 1;
   }
   s.inputs[0] = input;
@@ -191,19 +179,28 @@ int cmd_bode(int argc, char** argv) {
   /* the scenario first (its files are inputs of the run), then the outputs
    * against them, then the run to the operating point */
   ht_config* c = NULL;
-  status = cli_lin_load(&s, &c);
+  if (s.yaml_path) {
+    status = cli_lin_load(&s, &c);
+  } else {
+    char lerr[1024];
+    const int lrc = ht_lag_rest_config(&lo, &c, lerr, sizeof lerr);
+    if (lrc != HT_OK) {
+      cli_error("%s", lerr);
+      status = lrc == HT_ENOMEM ? CLI_FAILED : CLI_BADINPUT;
+    }
+  }
   cli_file cf = {0};
   if (status == CLI_OK && cli_curves_outputs("bode", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     ht_config_free(&c);
-    free(sets);
+    cli_list_free(&so.sets);
     return status;
   }
   ht_linear L;
   status = cli_lin_run(&s, &c, &L);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
-    free(sets);
+    cli_list_free(&so.sets);
     return status;
   }
   /* which frequencies --check runs: up to 5 spread over the list */
@@ -236,15 +233,9 @@ int cmd_bode(int argc, char** argv) {
            lag);
     double slag = NAN, smag = NAN;
     if (chk[k]) {
-      ht_lag_options ls = HT_LAG_OPTIONS_INIT;
-      ls.pump = pump;
-      ls.sets = sets + nfig;
-      ls.nsets = nuser;
-      ls.offset_V = offset;
-      ls.amp_V = amp;
+      ht_lag_options ls = lo;
       ls.freq_Hz = freq[k];
       ls.t_max_s = fmax(600.0, 40.0 / freq[k]);
-      ls.stop = cli_stop;
       ht_lag_result r = {0};
       char lerr[1024];
       const int st = ht_lag_run(&ls, &r, lerr, sizeof lerr);
@@ -268,7 +259,7 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   ht_linear_free(&L);
-  free(sets);
+  cli_list_free(&so.sets);
   if (cf.f) {
     if (failed) cli_file_abort(&cf);
     else if (cli_file_commit(&cf)) failed = 1;

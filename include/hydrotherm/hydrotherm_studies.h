@@ -93,6 +93,12 @@ typedef struct ht_lag_result {
  * builds the configuration of a lag run; the caller frees it.  HT_OK or
  * HT_EINVAL / HT_EPARSE with err. */
 int ht_lag_config(const ht_lag_options* o, ht_config** out, char* err, size_t errlen);
+/* The operating point of the set-up's linear model (bode): the same set-up
+ * with the command held at offset_V (no sine, amp_V, freq_Hz and t_max_s
+ * unused) and no heat loss (Q_out_W = 0: the thermal side, which plays no
+ * part in the rotors' response, comes to rest with the fan off), then
+ * params_path, the sets and extra_key.  The caller frees it. */
+int ht_lag_rest_config(const ht_lag_options* o, ht_config** out, char* err, size_t errlen);
 /* One lag measurement.  HT_OK (r->converged says whether periodic steady
  * state was reached), HT_EINVAL (bad input, or t_max_s holds no complete
  * period), HT_ESOLVER etc. (the run failed), or HT_ESTATE when stop asked. */

@@ -85,6 +85,59 @@ void ht_lag_options_default(ht_lag_options* o) {
   *o = d;
 }
 
+/* The Figure 3.6 set-up over c: open loop, the supplies, no heat, the
+ * actuator's command at offset_V (with sine: + amp_V sin(2 pi f t), the
+ * controller period 1/(LAG_SAMPLES_PER_PERIOD f) and duration t_max_s; without:
+ * held, and no heat loss either, Q_out_W = 0), the other's at 0 V. */
+static int lag_setup(const ht_lag_options* s, int sine, ht_config* c, char* err, size_t errlen) {
+  char e[512];
+  struct {
+    const char* k;
+    double v;
+  } base[] = {
+      {"control", 1.0},
+      {"p_supply_fan_Pa", 6890e3},  /* Figure 3.6a */
+      {"p_supply_pump_Pa", 3450e3}, /* Figure 3.6b */
+      {"Q_in_W", 0.0},              /* no heat: the thermal side plays no part */
+      {s->pump ? "u_pump0_V" : "u_fan0_V", s->offset_V},
+      {s->pump ? "u_fan0_V" : "u_pump0_V", 0.0},
+      /* held: the thermal side comes to rest with the fan off too */
+      {sine ? NULL : "Q_out_W", 0.0},
+      {sine ? "period_s" : NULL, sine ? 1.0 / (s->freq_Hz * LAG_SAMPLES_PER_PERIOD) : 0.0},
+      {sine ? "u_sine_freq_Hz" : NULL, s->freq_Hz},
+      {sine ? (s->pump ? "u_pump_amp_V" : "u_fan_amp_V") : NULL, s->amp_V},
+      {sine ? "duration_s" : NULL, s->t_max_s},
+  };
+  for (size_t i = 0; i < sizeof base / sizeof base[0]; ++i)
+    if (base[i].k && ht_config_set(c, base[i].k, base[i].v, e, sizeof e) != HT_OK) {
+      ht_format_error(err, errlen, "lag: %s = %g: %s", base[i].k, base[i].v, e);
+      return HT_EINVAL;
+    }
+  return HT_OK;
+}
+
+/* The set-up, then the overlay and the sets (and extra_key). */
+static int lag_build(const ht_lag_options* s, int sine, ht_config** out, char* err, size_t errlen) {
+  char e[512];
+  ht_config* c = s->base ? ht_config_clone(s->base) : ht_config_create();
+  if (!c) {
+    ht_format_error(err, errlen, "out of memory");
+    return HT_ENOMEM;
+  }
+  int rc = lag_setup(s, sine, c, err, errlen);
+  if (rc == HT_OK) rc = ht_study_overlay(c, s->params_path, s->sets, s->nsets, err, errlen);
+  if (rc == HT_OK && s->extra_key && ht_config_set(c, s->extra_key, s->extra, e, sizeof e) != HT_OK) {
+    ht_format_error(err, errlen, "lag: %s = %g: %s", s->extra_key, s->extra, e);
+    rc = HT_EINVAL;
+  }
+  if (rc != HT_OK) {
+    ht_config_free(&c);
+    return rc;
+  }
+  *out = c;
+  return HT_OK;
+}
+
 int ht_lag_config(const ht_lag_options* s, ht_config** out, char* err, size_t errlen) {
   *out = NULL;
   if (!(s->freq_Hz > 0) || !(s->t_max_s > 0)) {
@@ -103,45 +156,16 @@ int ht_lag_config(const ht_lag_options* s, ht_config** out, char* err, size_t er
                     s->offset_V, s->amp_V);
     return HT_EINVAL;
   }
-  char e[512];
-  ht_config* c = s->base ? ht_config_clone(s->base) : ht_config_create();
-  if (!c) {
-    ht_format_error(err, errlen, "out of memory");
-    return HT_ENOMEM;
+  return lag_build(s, 1, out, err, errlen);
+}
+
+int ht_lag_rest_config(const ht_lag_options* s, ht_config** out, char* err, size_t errlen) {
+  *out = NULL;
+  if (!(s->offset_V >= 0.0 && s->offset_V <= 10.0)) {
+    ht_format_error(err, errlen, "lag: offset %g V: expected 0 to 10 V", s->offset_V);
+    return HT_EINVAL;
   }
-  const double h = 1.0 / (s->freq_Hz * LAG_SAMPLES_PER_PERIOD);
-  struct {
-    const char* k;
-    double v;
-  } base[] = {
-      {"control", 1.0},
-      {"period_s", h},
-      {"u_sine_freq_Hz", s->freq_Hz},
-      {"p_supply_fan_Pa", 6890e3},  /* Figure 3.6a */
-      {"p_supply_pump_Pa", 3450e3}, /* Figure 3.6b */
-      {"Q_in_W", 0.0},              /* no heat: the thermal side plays no part */
-      {s->pump ? "u_pump0_V" : "u_fan0_V", s->offset_V},
-      {s->pump ? "u_pump_amp_V" : "u_fan_amp_V", s->amp_V},
-      {s->pump ? "u_fan0_V" : "u_pump0_V", 0.0},
-      {"duration_s", s->t_max_s},
-  };
-  for (size_t i = 0; i < sizeof base / sizeof base[0]; ++i)
-    if (ht_config_set(c, base[i].k, base[i].v, e, sizeof e) != HT_OK) {
-      ht_format_error(err, errlen, "lag: %s = %g: %s", base[i].k, base[i].v, e);
-      ht_config_free(&c);
-      return HT_EINVAL;
-    }
-  int rc = ht_study_overlay(c, s->params_path, s->sets, s->nsets, err, errlen);
-  if (rc == HT_OK && s->extra_key && ht_config_set(c, s->extra_key, s->extra, e, sizeof e) != HT_OK) {
-    ht_format_error(err, errlen, "lag: %s = %g: %s", s->extra_key, s->extra, e);
-    rc = HT_EINVAL;
-  }
-  if (rc != HT_OK) {
-    ht_config_free(&c);
-    return rc;
-  }
-  *out = c;
-  return HT_OK;
+  return lag_build(s, 0, out, err, errlen);
 }
 
 int ht_lag_run(const ht_lag_options* s, ht_lag_result* r, char* err, size_t errlen) {
