@@ -56,8 +56,6 @@ typedef struct sweep {
   char part[4096 + 8];
   int mat;
   const char* keep_dir;
-  FILE* journal; /* written under the library's lock (recorded) */
-  int journal_bad;
   /* the progress line */
   int progress;
   int shown;
@@ -127,98 +125,14 @@ static void show_progress(sweep* sw, const ht_sweep_progress* p, int final) {
   sw->shown = 1;
 }
 
-/* A row just recorded (completion order, under the library's lock): into the
- * journal, flushed, and the progress line. */
-static void on_recorded(const ht_sweep_progress* p, void* user) {
-  sweep* sw = user;
-  if (sw->journal && !sw->journal_bad &&
-      (fputs(p->row, sw->journal) == EOF || fflush(sw->journal) != 0))
-    sw->journal_bad = 1;
-  show_progress(sw, p, 0);
-}
+/* A row just recorded (completion order, under the library's lock, after
+ * the library appended it to the journal): the progress line. */
+static void on_recorded(const ht_sweep_progress* p, void* user) { show_progress(user, p, 0); }
 
-/* The journal: a new one (header and the rows kept, through the files
- * module), or with --resume the one read, cut back to its complete lines and
- * appended to in place.  0, or -1 reported. */
-static int open_journal(sweep* sw, int resumed, long long keep) {
-  const char* header = ht_sweep_header(sw->s);
-  if (!resumed) {
-    cli_file jf;
-    if (cli_file_open_as(&jf, sw->part, "the journal", "part")) return -1;
-    ht_outfile_printf(&jf, "%s", header);
-    for (long p = 0; p < ht_sweep_npoints(sw->s); ++p)
-      if (ht_sweep_row(sw->s, p)) ht_outfile_printf(&jf, "%s", ht_sweep_row(sw->s, p));
-    if (cli_file_commit(&jf)) return -1;
-  } else if (truncate(sw->part, (off_t)keep) != 0) {
-    cli_error("cannot cut '%s' back to its complete rows: %s", sw->part, strerror(errno));
-    return -1;
-  }
-  sw->journal = fopen(sw->part, "a");
-  if (!sw->journal) {
-    cli_error("cannot append to '%s': %s", sw->part, strerror(errno));
-    return -1;
-  }
-  if (resumed && keep == 0 && (fputs(header, sw->journal) == EOF || fflush(sw->journal))) {
-    cli_error("writing '%s' failed: %s", sw->part, strerror(errno));
-    return -1;
-  }
-  return 0;
-}
-
-/*-------------------------------------------------------------- the output */
-
-static int write_csv(const sweep* sw, const char* path) {
-  cli_file f;
-  if (cli_file_open_as(&f, path, "--out", "csv")) return -1;
-  fputs(ht_sweep_header(sw->s), f.f);
-  for (long p = 0; p < ht_sweep_npoints(sw->s); ++p)
-    if (ht_sweep_row(sw->s, p)) fputs(ht_sweep_row(sw->s, p), f.f);
-  return cli_file_commit(&f);
-}
-
-static int write_mat(const sweep* sw, const char* path) {
-  const ht_sweep_def* d = &sw->def;
-  const int ncol = 1 + d->nk + d->nm + 1;
-  const char* names[1 + HT_SWEEP_MAX_KEYS + HT_SWEEP_MAX_METRICS + 1];
-  const char* units[1 + HT_SWEEP_MAX_KEYS + HT_SWEEP_MAX_METRICS + 1];
-  int c = 0;
-  names[c] = "point";
-  units[c++] = "-";
-  for (int k = 0; k < d->nk; ++k) {
-    const ht_key_info* info = ht_key_find(d->key[k].name);
-    names[c] = d->key[k].name;
-    units[c++] = info ? info->unit : "-";
-  }
-  for (int j = 0; j < d->nm; ++j) {
-    names[c] = ht_sweep_metric_name(d->metric[j]);
-    units[c++] = "-";
-  }
-  names[c] = "status";
-  units[c++] = "0 ok, 1 failed, 2 bad_value";
-  const ht_results_spec rs = {ncol, names, units, "sweep"};
+/* The table into path (the library's writer), or reported: 0 or -1. */
+static int write_table(const sweep* sw, const char* path, const char* what) {
   char err[1024];
-  ht_results* r = ht_results_open(path, &rs, err, sizeof err);
-  if (!r) {
-    cli_error("%s", err);
-    return -1;
-  }
-  double row[1 + HT_SWEEP_MAX_KEYS + HT_SWEEP_MAX_METRICS + 1];
-  for (long p = 0; p < ht_sweep_npoints(sw->s); ++p) {
-    const char* s = ht_sweep_row(sw->s, p);
-    if (!s) continue;
-    for (int j = 0; j < ncol - 1; ++j) {
-      char* end = NULL;
-      row[j] = strtod(s, &end);
-      s = end && *end == ',' ? end + 1 : end;
-    }
-    row[ncol - 1] = ht_sweep_row_status(sw->s, p, NULL);
-    if (ht_results_write_row(r, row) != HT_OK) {
-      cli_error("%s", ht_results_errmsg(r));
-      ht_results_abort(&r);
-      return -1;
-    }
-  }
-  if (ht_results_close(&r, err, sizeof err) != HT_OK) {
+  if (ht_sweep_write(sw->s, path, what, err, sizeof err) != HT_OK) {
     cli_error("%s", err);
     return -1;
   }
@@ -639,7 +553,9 @@ int cmd_sweep(int argc, char** argv) {
 #endif
   if (status != CLI_OK) goto out;
   /* inputs are good: now the journal */
-  if (rank == 0 && !from_out && open_journal(&sw, resumed, keep_bytes)) {
+  if (rank == 0 && !from_out &&
+      (rc = ht_sweep_journal_open(sw.s, sw.part, resumed, keep_bytes, err, sizeof err)) != HT_OK) {
+    cli_error("%s", err);
     journal_failed = 1;
     if (!mpi) {
       status = CLI_FAILED;
@@ -684,9 +600,7 @@ int cmd_sweep(int argc, char** argv) {
     goto out;
   }
   show_progress(&sw, NULL, 1);
-  if (sw.journal) fclose(sw.journal);
-  sw.journal = NULL;
-  if (sw.journal_bad) cli_error("writing '%s' failed: the rows are kept in memory", sw.part);
+  if (ht_sweep_journal_close(sw.s, err, sizeof err) != HT_OK) cli_error("%s", err);
   for (long p = 0; p < npoints; ++p) {
     const char* msg = NULL;
     const int st = ht_sweep_row_status(sw.s, p, &msg);
@@ -703,7 +617,7 @@ int cmd_sweep(int argc, char** argv) {
     goto out;
   }
   /* resumed from a finished CSV: it holds every point already */
-  if (!from_out && (sw.mat ? write_mat(&sw, sw.out) : write_csv(&sw, sw.out)) != 0) {
+  if (!from_out && write_table(&sw, sw.out, "--out") != 0) {
     cli_error("sweep: the rows are kept in '%s'", sw.part);
     status = CLI_FAILED;
     goto out;
@@ -729,7 +643,7 @@ int cmd_sweep(int argc, char** argv) {
       plot_csv_path(plot, csvp, sizeof csvp);
       csv = csvp;
     }
-    if ((sw.mat && write_csv(&sw, csv)) || draw_plot(&sw, csv, plot, plot_m))
+    if ((sw.mat && write_table(&sw, csv, "--out")) || draw_plot(&sw, csv, plot, plot_m))
       status = CLI_FAILED;
     else if (!quiet)
       printf("  figure: %s\n", plot);
@@ -737,7 +651,6 @@ int cmd_sweep(int argc, char** argv) {
 
 out:
   if (status == -1) status = CLI_OK; /* --help */
-  if (sw.journal) fclose(sw.journal);
   ht_sweep_free(&sw.s);
   free(sw.per_rank);
   ht_config_free(&sw.base);

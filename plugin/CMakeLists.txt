@@ -74,7 +74,7 @@ ht_layer(linear     HEADERS hydrotherm_linear.h hydrotherm_control.h   DIR linea
                     USES world rig scenario control base)
 ht_layer(studies    HEADERS hydrotherm_studies.h                       DIR studies
                     USES world rig scenario control base
-                    API yaml linear run)
+                    API yaml linear run output)
 ht_layer(run        HEADERS hydrotherm_run.h                           DIR run
                     USES base
                     API world scenario control output linear)
@@ -176,7 +176,7 @@ pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 # Tables 4.3/4.4, sweep and tune, and the worker pool of --jobs
 ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
   ${P}/studies/characterize.c ${P}/studies/campaign.c ${P}/studies/sweep.c
-  ${P}/studies/sweep_row.c ${P}/studies/tune.c LINK PkgConfig::GSL PkgConfig::NLOPT)
+  ${P}/studies/sweep_row.c ${P}/studies/sweep_out.c ${P}/studies/tune.c LINK PkgConfig::GSL PkgConfig::NLOPT)
 # the frequency response of a linear model (bode)
 target_sources(ht_studies PRIVATE ${P}/studies/bode.c)
 # run: one scenario's run into sinks (results files on a writer thread,

@@ -422,6 +422,7 @@ typedef struct ht_sweep ht_sweep;
 int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t errlen);
 void ht_sweep_free(ht_sweep** s);
 long ht_sweep_npoints(const ht_sweep* s);
+const ht_sweep_def* ht_sweep_definition(const ht_sweep* s); /* its copy     */
 const double* ht_sweep_values(const ht_sweep* s, long p); /* nk values     */
 const char* ht_sweep_header(const ht_sweep* s);           /* with '\n'     */
 const char* ht_sweep_row(const ht_sweep* s, long p);      /* NULL: none yet */
@@ -451,6 +452,29 @@ int ht_sweep_record(ht_sweep* s, long p, const char* row);
 /* Takes, runs and records the points left on jobs threads.  Returns the
  * number run, or HT_ENOMEM. */
 long ht_sweep_run(ht_sweep* s, int jobs);
+
+/*------------------------------------------------ sweep: files */
+/* The journal at path: each row recorded from now on is appended to it and
+ * flushed (completion order, under the sweep's lock, before the recorded
+ * callback), so a killed sweep keeps every finished point.  A new journal
+ * (resumed 0) is written through the files module (the header and the rows
+ * held; "part" names: OUT.part) and renamed into place before it is appended
+ * to; a resumed one (ht_sweep_resume's file) is cut back to its keep bytes of
+ * complete lines (the header written when nothing was kept).  HT_OK or a
+ * code with err.  A failed append does not stop the sweep: the rows stay in
+ * memory and ht_sweep_journal_close says so. */
+int ht_sweep_journal_open(ht_sweep* s, const char* path, int resumed, long long keep, char* err,
+                          size_t errlen);
+/* Closes the journal (the sweep's free does too).  HT_OK, or HT_EFILE when
+ * an append failed ("writing 'PATH' failed: the rows are kept in memory"). */
+int ht_sweep_journal_close(ht_sweep* s, char* err, size_t errlen);
+/* The table in point order (the rows held): path ending in .mat a MAT file
+ * (ht_results: one column per field, status 0 ok, 1 failed, 2 bad_value, no
+ * messages), else the CSV of the header and rows through the files module
+ * (what names the file in messages, e.g. "--out"; a FIFO is written
+ * through).  HT_OK or a code with err. */
+int ht_sweep_write(const ht_sweep* s, const char* path, const char* what, char* err,
+                   size_t errlen);
 
 /*------------------------------------------------ tune */
 /* A controller's three gains tuned over scenarios for

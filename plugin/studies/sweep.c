@@ -37,6 +37,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <unistd.h> /* truncate */
 
 #include "ht_base.h"
 
@@ -393,6 +395,10 @@ struct ht_sweep {
   pthread_cond_t model_cv;
   model_slot* slot;
   long nslots, live;
+  /* the journal (ht_sweep_journal_open), appended to under mu */
+  FILE* journal;
+  char journal_path[4096];
+  int journal_bad;
 };
 
 /* Appends s to buf (length *len, capacity HT_SWEEP_ROW_MAX). */
@@ -517,6 +523,7 @@ void ht_sweep_free(ht_sweep** sp) {
     free(s->slot[i].err);
   }
   free(s->slot);
+  if (s->journal) fclose(s->journal);
   pthread_mutex_destroy(&s->mu);
   pthread_cond_destroy(&s->model_cv);
   free(s);
@@ -524,6 +531,7 @@ void ht_sweep_free(ht_sweep** sp) {
 }
 
 long ht_sweep_npoints(const ht_sweep* s) { return s->npoints; }
+const ht_sweep_def* ht_sweep_definition(const ht_sweep* s) { return &s->def; }
 const double* ht_sweep_values(const ht_sweep* s, long p) {
   return p >= 0 && p < s->npoints ? s->val + (size_t)p * (size_t)s->def.nk : NULL;
 }
@@ -692,6 +700,9 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
   const int st = row_status(s, line);
   if (st != HT_SWEEP_OK) s->failed++;
   group_done(s, p);
+  if (s->journal && !s->journal_bad &&
+      (fputs(copy, s->journal) == EOF || fflush(s->journal) != 0))
+    s->journal_bad = 1;
   ht_sweep_progress pr = {p, copy, st, s->have, s->npoints, s->run_now, s->ntodo, s->failed};
   if (s->o.recorded) s->o.recorded(&pr, s->o.user);
   while (s->emitted < s->npoints && s->row[s->emitted]) {
@@ -704,6 +715,59 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
   }
   pthread_mutex_unlock(&s->mu);
   return HT_OK;
+}
+
+/*------------------------------------------------------------- the journal */
+
+int ht_sweep_journal_open(ht_sweep* s, const char* path, int resumed, long long keep, char* err,
+                          size_t errlen) {
+  const char* header = s->header;
+  if (s->journal) {
+    ht_format_error(err, errlen, "'%s': the sweep has a journal already", path);
+    return HT_ESTATE;
+  }
+  if (!resumed) {
+    ht_outfile jf;
+    int rc = ht_outfile_open(&jf, path, "the journal", "part", HT_OUT_STREAM, err, errlen);
+    if (rc != HT_OK) return rc;
+    ht_outfile_printf(&jf, "%s", header);
+    for (long p = 0; p < s->npoints; ++p)
+      if (s->row[p]) ht_outfile_printf(&jf, "%s", s->row[p]);
+    if ((rc = ht_outfile_commit(&jf, err, errlen)) != HT_OK) return rc;
+  } else if (truncate(path, (off_t)keep) != 0) {
+    ht_format_error(err, errlen, "cannot cut '%s' back to its complete rows: %s", path,
+                    strerror(errno));
+    return HT_EFILE;
+  }
+  FILE* f = fopen(path, "a");
+  if (!f) {
+    ht_format_error(err, errlen, "cannot append to '%s': %s", path, strerror(errno));
+    return HT_EFILE;
+  }
+  if (resumed && keep == 0 && (fputs(header, f) == EOF || fflush(f))) {
+    ht_format_error(err, errlen, "writing '%s' failed: %s", path, strerror(errno));
+    fclose(f);
+    return HT_EFILE;
+  }
+  pthread_mutex_lock(&s->mu);
+  s->journal = f;
+  s->journal_bad = 0;
+  snprintf(s->journal_path, sizeof s->journal_path, "%s", path);
+  pthread_mutex_unlock(&s->mu);
+  return HT_OK;
+}
+
+int ht_sweep_journal_close(ht_sweep* s, char* err, size_t errlen) {
+  pthread_mutex_lock(&s->mu);
+  FILE* f = s->journal;
+  int bad = s->journal_bad;
+  s->journal = NULL;
+  pthread_mutex_unlock(&s->mu);
+  if (!f) return HT_OK;
+  if (fclose(f) != 0) bad = 1;
+  if (!bad) return HT_OK;
+  ht_format_error(err, errlen, "writing '%s' failed: the rows are kept in memory", s->journal_path);
+  return HT_EFILE;
 }
 
 /*------------------------------------------------------------- one point */
