@@ -231,16 +231,7 @@ int cmd_tune(int argc, char** argv) {
       printf("  J %.10g -> %.10g\n", R->J0, R->J);
       for (int k = 0; k < HT_TUNE_NP; ++k) printf("  %s %.6g -> %.10g\n", R->keys[k], R->p0[k], R->p[k]);
       if (have_of) {
-        char name[4096];
-        ht_outfile_printf(&of, "# hydrotherm tune: J = mean over the scenarios of %g e_ss_K + %g e_max_K + %g P_avg_W = %.10g\n",
-                          o.w_e, o.w_m, o.w_p, R->J);
-        ht_outfile_printf(&of, "# scenarios:");
-        for (int s = 0; s < ns; ++s) {
-          ht_printable(name, sizeof name, T->files[s]); /* a comment line stays one line */
-          ht_outfile_printf(&of, " %s", name);
-        }
-        ht_outfile_printf(&of, "\nparams:\n");
-        for (int k = 0; k < HT_TUNE_NP; ++k) ht_outfile_printf(&of, "  %s: %.17g\n", R->keys[k], R->p[k]);
+        ht_tune_write_overlay(&o, R, of.f); /* a failed write fails the commit */
         have_of = 0;
         if (cli_file_commit(&of)) status = CLI_FAILED;
         else printf("  overlay: %s\n", out);

@@ -21,6 +21,7 @@
 #define HYDROTHERM_STUDIES_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "hydrotherm/hydrotherm_config.h"
 #include "hydrotherm/hydrotherm_world.h"
@@ -534,6 +535,11 @@ int ht_tune_evaluate(const ht_tune_options* o, const double* p, double* J, ht_me
 /* Tunes.  HT_OK, HT_ESTATE when stopped (r->evals says after how many), or
  * bad options. */
 int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t errlen);
+/* The tuned gains as a parameter overlay (`params: {key: value}`, 17
+ * significant digits) under comment lines naming J's weights and value and
+ * the scenarios (o->names, through ht_printable: one line each), to f.
+ * HT_OK, or HT_EFILE when a write failed. */
+int ht_tune_write_overlay(const ht_tune_options* o, const ht_tune_result* r, FILE* f);
 
 #ifdef __cplusplus
 }

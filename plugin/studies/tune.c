@@ -12,6 +12,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
+#include "hydrotherm/hydrotherm_files.h" /* ht_printable */
 #include "hydrotherm/hydrotherm_run.h" /* ht_run_config */
 
 #include <math.h>
@@ -296,4 +297,19 @@ int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t e
     return HT_ESTATE;
   }
   return HT_OK;
+}
+
+int ht_tune_write_overlay(const ht_tune_options* o, const ht_tune_result* r, FILE* f) {
+  if (!o || !r || !f) return HT_EINVAL;
+  char name[4096];
+  fprintf(f, "# hydrotherm tune: J = mean over the scenarios of %g e_ss_K + %g e_max_K + %g P_avg_W = %.10g\n",
+          o->w_e, o->w_m, o->w_p, r->J);
+  fprintf(f, "# scenarios:");
+  for (int s = 0; s < o->nscen; ++s) {
+    ht_printable(name, sizeof name, o->names ? o->names[s] : "?"); /* a comment stays one line */
+    fprintf(f, " %s", name);
+  }
+  fprintf(f, "\nparams:\n");
+  for (int k = 0; k < HT_TUNE_NP; ++k) fprintf(f, "  %s: %.17g\n", r->keys[k], r->p[k]);
+  return ferror(f) ? HT_EFILE : HT_OK;
 }
