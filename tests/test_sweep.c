@@ -14,6 +14,9 @@
  *     model (one model per group) as on a model each; a journal read back gives the rows and leaves the missing
  *     points in order for ht_sweep_take, a bad row is refused naming its line
  *     and field; a stop hook stops the handing out;
+ *   - every point runs through the run path: a program's sinks see each
+ *     sample, leave the rows as they are, and fail the point with their
+ *     message; the journal and the table file hold the header and the rows;
  *   - tune: the weights parser, the gains per law, the valve check, and J of
  *     an evaluation is the documented mean of the runs' own metrics.
  */
@@ -32,6 +35,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
+#include "hydrotherm/hydrotherm_run.h" /* the sinks */
 #include "hydrotherm/hydrotherm_studies.h"
 
 static void def_random(ht_sweep_def* d, long n, const char* const* dists, int nd) {
@@ -396,6 +400,123 @@ static void test_resume_and_take(void** state) {
   ht_config_free(&base);
 }
 
+/*------------------------------------------------------------- the run path */
+
+/* A sink of the test's own: counts rows, keeps the last time, and fails at
+ * row fail_at (0: never). */
+typedef struct count_sink {
+  long rows, fail_at;
+  double last_t;
+  int ncol_ok;
+} count_sink;
+static int cs_begin(void* c, const ht_run_columns* cols, char* err, size_t n) {
+  (void)err, (void)n;
+  ((count_sink*)c)->ncol_ok = cols->ncol > 14 && !strcmp(cols->names[0], "t_s");
+  return HT_OK;
+}
+static int cs_row(void* c, const double* v, char* err, size_t n) {
+  count_sink* k = c;
+  if (k->fail_at && ++k->rows == k->fail_at) {
+    snprintf(err, n, "the test's sink fails here");
+    return HT_EFILE;
+  }
+  if (!k->fail_at) k->rows++;
+  k->last_t = v[0];
+  return HT_OK;
+}
+static const ht_sink_ops k_count_ops = {.begin = cs_begin, .row = cs_row};
+typedef struct sinks_ctx {
+  count_sink k[4];
+  long fail_at;
+} sinks_ctx;
+static int make_sinks(long p, const ht_config* c, void* user, struct ht_sink** out, int max,
+                      char* err, size_t errlen) {
+  (void)c, (void)err, (void)errlen;
+  sinks_ctx* x = user;
+  assert_true(p >= 0 && p < 4 && max >= 1);
+  x->k[p].fail_at = x->fail_at;
+  out[0] = ht_sink_create(&k_count_ops, &x->k[p], 0, 1);
+  return out[0] ? 1 : HT_ENOMEM;
+}
+
+static char* slurp(const char* path) {
+  FILE* f = fopen(path, "rb");
+  assert_non_null(f);
+  static char buf[1 << 16];
+  const size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return strdup(buf);
+}
+
+/* Each point runs through ht_run_world: a program's sinks see every sample
+ * of its run (t = 0 .. duration_s) and leave the rows as they are without
+ * them; a sink that fails fails its point with its message, where the run
+ * stopped; the journal and the table file hold the header and the rows. */
+static void test_run_path_and_files(void** state) {
+  (void)state;
+  ht_config* base = ht_config_create();
+  char err[1024];
+  assert_int_equal(ht_config_set(base, "duration_s", 0.5, err, sizeof err), HT_OK);
+  ht_sweep_def d = HT_SWEEP_DEF_INIT;
+  assert_int_equal(ht_sweep_add_vary(&d, "Q_in_W=8000:12000:2", err, sizeof err), HT_OK);
+  assert_int_equal(ht_sweep_parse_metrics(&d, "ess_K,t_end_s,steps", err, sizeof err), HT_OK);
+  ht_sweep_options o = HT_SWEEP_OPTIONS_INIT;
+  o.def = &d;
+  o.base = base;
+  ht_sweep* plain = NULL;
+  assert_int_equal(ht_sweep_create(&o, &plain, err, sizeof err), HT_OK);
+  assert_int_equal(ht_sweep_run(plain, 1), 2);
+  sinks_ctx x = {0};
+  o.sinks = make_sinks;
+  o.sinks_user = &x;
+  ht_sweep* with = NULL;
+  assert_int_equal(ht_sweep_create(&o, &with, err, sizeof err), HT_OK);
+  char jpath[] = "/tmp/test_sweep_journal_XXXXXX";
+  const int fd = mkstemp(jpath);
+  assert_true(fd >= 0);
+  close(fd);
+  unlink(jpath); /* a new journal: the files module creates it */
+  char part[64];
+  snprintf(part, sizeof part, "%s.part", jpath);
+  assert_int_equal(ht_sweep_journal_open(with, part, 0, 0, err, sizeof err), HT_OK);
+  assert_int_equal(ht_sweep_run(with, 1), 2);
+  assert_int_equal(ht_sweep_journal_close(with, err, sizeof err), HT_OK);
+  for (long p = 0; p < 2; ++p) {
+    assert_string_equal(ht_sweep_row(plain, p), ht_sweep_row(with, p));
+    assert_int_equal(x.k[p].rows, 51); /* 0.5 s at 10 ms, t = 0 included */
+    assert_true(x.k[p].ncol_ok);
+    assert_true(fabs(x.k[p].last_t - 0.5) < 1e-9);
+  }
+  /* journal (completion order = point order on one thread) and table */
+  char want[2 * HT_SWEEP_ROW_MAX + 512];
+  snprintf(want, sizeof want, "%s%s%s", ht_sweep_header(with), ht_sweep_row(with, 0),
+           ht_sweep_row(with, 1));
+  char* j = slurp(part);
+  assert_string_equal(j, want);
+  free(j);
+  char csv[64];
+  snprintf(csv, sizeof csv, "%s.csv", jpath);
+  assert_int_equal(ht_sweep_write(with, csv, "--out", err, sizeof err), HT_OK);
+  j = slurp(csv);
+  assert_string_equal(j, want);
+  free(j);
+  unlink(part);
+  unlink(csv);
+  ht_sweep_free(&with);
+  /* a sink that fails at its 3rd row: the point failed, with its message */
+  memset(&x, 0, sizeof x);
+  x.fail_at = 3;
+  assert_int_equal(ht_sweep_create(&o, &with, err, sizeof err), HT_OK);
+  char row[HT_SWEEP_ROW_MAX];
+  assert_int_equal(ht_sweep_run_point(with, 0, row), HT_OK);
+  if (!strstr(row, ",0.02,") || !strstr(row, ",failed,the test's sink fails here"))
+    fail_msg("%s", row);
+  ht_sweep_free(&with);
+  ht_sweep_free(&plain);
+  ht_config_free(&base);
+}
+
 /*------------------------------------------------------------- tune */
 
 static void test_tune(void** state) {
@@ -456,6 +577,7 @@ int main(void) {
       cmocka_unit_test(test_lhs),                  cmocka_unit_test(test_grid_and_parsing),
       cmocka_unit_test(test_threads_and_order),    cmocka_unit_test(test_shared_model),
       cmocka_unit_test(test_resume_and_take),      cmocka_unit_test(test_tune),
+      cmocka_unit_test(test_run_path_and_files),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
