@@ -26,6 +26,7 @@
 #include "hydrotherm/hydrotherm_studies.h"
 #include "hydrotherm/hydrotherm_control.h" /* ht_scenario_build */
 #include "hydrotherm/hydrotherm_files.h"
+#include "hydrotherm/hydrotherm_run.h" /* ht_run_world, the sinks */
 
 #include <errno.h>
 #include <gsl/gsl_cdf.h>
@@ -36,6 +37,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <unistd.h> /* truncate */
 
 #include "ht_base.h"
 
@@ -392,6 +395,10 @@ struct ht_sweep {
   pthread_cond_t model_cv;
   model_slot* slot;
   long nslots, live;
+  /* the journal (ht_sweep_journal_open), appended to under mu */
+  FILE* journal;
+  char journal_path[4096];
+  int journal_bad;
 };
 
 /* Appends s to buf (length *len, capacity HT_SWEEP_ROW_MAX). */
@@ -516,6 +523,7 @@ void ht_sweep_free(ht_sweep** sp) {
     free(s->slot[i].err);
   }
   free(s->slot);
+  if (s->journal) fclose(s->journal);
   pthread_mutex_destroy(&s->mu);
   pthread_cond_destroy(&s->model_cv);
   free(s);
@@ -523,6 +531,7 @@ void ht_sweep_free(ht_sweep** sp) {
 }
 
 long ht_sweep_npoints(const ht_sweep* s) { return s->npoints; }
+const ht_sweep_def* ht_sweep_definition(const ht_sweep* s) { return &s->def; }
 const double* ht_sweep_values(const ht_sweep* s, long p) {
   return p >= 0 && p < s->npoints ? s->val + (size_t)p * (size_t)s->def.nk : NULL;
 }
@@ -691,6 +700,9 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
   const int st = row_status(s, line);
   if (st != HT_SWEEP_OK) s->failed++;
   group_done(s, p);
+  if (s->journal && !s->journal_bad &&
+      (fputs(copy, s->journal) == EOF || fflush(s->journal) != 0))
+    s->journal_bad = 1;
   ht_sweep_progress pr = {p, copy, st, s->have, s->npoints, s->run_now, s->ntodo, s->failed};
   if (s->o.recorded) s->o.recorded(&pr, s->o.user);
   while (s->emitted < s->npoints && s->row[s->emitted]) {
@@ -705,23 +717,60 @@ int ht_sweep_record(ht_sweep* s, long p, const char* line) {
   return HT_OK;
 }
 
-/*------------------------------------------------------------- one point */
+/*------------------------------------------------------------- the journal */
 
-typedef struct point_run {
-  const ht_sweep* s;
-  const ht_sweep_hooks* hooks;
-  void* run;
-  int sample_failed;
-  int stopped;
-} point_run;
-
-static int point_sample(ht_world* w, void* user) {
-  point_run* pr = user;
-  if (pr->run && pr->hooks->sample && !pr->sample_failed && pr->hooks->sample(pr->run, w))
-    pr->sample_failed = 1;
-  if (pr->s->o.stop && pr->s->o.stop(pr->s->o.user)) pr->stopped = 1;
-  return pr->stopped;
+int ht_sweep_journal_open(ht_sweep* s, const char* path, int resumed, long long keep, char* err,
+                          size_t errlen) {
+  const char* header = s->header;
+  if (s->journal) {
+    ht_format_error(err, errlen, "'%s': the sweep has a journal already", path);
+    return HT_ESTATE;
+  }
+  if (!resumed) {
+    ht_outfile jf;
+    int rc = ht_outfile_open(&jf, path, "the journal", "part", HT_OUT_STREAM, err, errlen);
+    if (rc != HT_OK) return rc;
+    ht_outfile_printf(&jf, "%s", header);
+    for (long p = 0; p < s->npoints; ++p)
+      if (s->row[p]) ht_outfile_printf(&jf, "%s", s->row[p]);
+    if ((rc = ht_outfile_commit(&jf, err, errlen)) != HT_OK) return rc;
+  } else if (truncate(path, (off_t)keep) != 0) {
+    ht_format_error(err, errlen, "cannot cut '%s' back to its complete rows: %s", path,
+                    strerror(errno));
+    return HT_EFILE;
+  }
+  FILE* f = fopen(path, "a");
+  if (!f) {
+    ht_format_error(err, errlen, "cannot append to '%s': %s", path, strerror(errno));
+    return HT_EFILE;
+  }
+  if (resumed && keep == 0 && (fputs(header, f) == EOF || fflush(f))) {
+    ht_format_error(err, errlen, "writing '%s' failed: %s", path, strerror(errno));
+    fclose(f);
+    return HT_EFILE;
+  }
+  pthread_mutex_lock(&s->mu);
+  s->journal = f;
+  s->journal_bad = 0;
+  snprintf(s->journal_path, sizeof s->journal_path, "%s", path);
+  pthread_mutex_unlock(&s->mu);
+  return HT_OK;
 }
+
+int ht_sweep_journal_close(ht_sweep* s, char* err, size_t errlen) {
+  pthread_mutex_lock(&s->mu);
+  FILE* f = s->journal;
+  int bad = s->journal_bad;
+  s->journal = NULL;
+  pthread_mutex_unlock(&s->mu);
+  if (!f) return HT_OK;
+  if (fclose(f) != 0) bad = 1;
+  if (!bad) return HT_OK;
+  ht_format_error(err, errlen, "writing '%s' failed: the rows are kept in memory", s->journal_path);
+  return HT_EFILE;
+}
+
+/*------------------------------------------------------------- one point */
 
 static double config_value(const ht_config* c, const char* key, double def) {
   double v;
@@ -825,6 +874,32 @@ static void csv_field(char* out, size_t n, const char* str) {
   out[j] = '\0';
 }
 
+/* The point's sinks: its kept results file and the program's own. */
+static int point_sinks(const ht_sweep* s, long p, const ht_config* c, ht_sink** sk, char* err,
+                       size_t errlen) {
+  int n = 0;
+  if (s->o.keep_dir) {
+    char path[4096 + 64];
+    snprintf(path, sizeof path, "%s/point_%06ld.%s", s->o.keep_dir, p,
+             s->o.keep_ext ? s->o.keep_ext : "csv");
+    const ht_sink_results_options ro = HT_SINK_RESULTS_OPTIONS_INIT;
+    if (!(sk[n] = ht_sink_results(path, &ro))) {
+      ht_format_error(err, errlen, "'%s': out of memory", path);
+      return HT_ENOMEM;
+    }
+    ++n;
+  }
+  if (s->o.sinks) {
+    const int k = s->o.sinks(p, c, s->o.sinks_user, sk + n, HT_SWEEP_MAX_SINKS - 1, err, errlen);
+    if (k < 0) {
+      for (int j = 0; j < n; ++j) ht_sink_free(&sk[j]);
+      return k;
+    }
+    n += k < HT_SWEEP_MAX_SINKS - 1 ? k : HT_SWEEP_MAX_SINKS - 1;
+  }
+  return n;
+}
+
 int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   char err[1024] = "", msg[1200] = "";
   const char* status = "ok";
@@ -833,7 +908,8 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   int have = 0, interrupted = 0;
   ht_config* c = ht_config_clone(s->o.base);
   ht_world* w = NULL;
-  point_run pr = {.s = s, .hooks = s->o.hooks};
+  ht_sink* sk[HT_SWEEP_MAX_SINKS] = {0};
+  int nsk = 0;
   const int nk = s->def.nk;
   if (!c) {
     status = "failed";
@@ -854,33 +930,38 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
     status = rc == HT_EINVAL ? "bad_value" : "failed";
     goto row;
   }
-  if (pr.hooks && pr.hooks->open &&
-      pr.hooks->open(p, w, c, pr.hooks->user, &pr.run, err, sizeof err) != 0) {
+  if ((nsk = point_sinks(s, p, c, sk, err, sizeof err)) < 0) {
     status = "failed";
     snprintf(msg, sizeof msg, "%s", err);
-    pr.run = NULL;
+    nsk = 0;
     goto row;
   }
-  rc = ht_world_run(w, duration, point_sample, &pr);
-  o.t_end_s = ht_world_time(w);
-  if (ht_world_get_metrics(w, &o.m) == HT_OK && ht_world_get_stats(w, &o.s) == HT_OK) have = 1;
+  /* the one run path (hydrotherm_run.h), as `hydrotherm run` takes it */
+  ht_run_spec spec = HT_RUN_SPEC_INIT;
+  spec.name = ht_config_name(c);
+  spec.stop = s->o.stop;
+  spec.user = s->o.user;
+  ht_run_result r;
+  rc = ht_run_world(w, duration, config_value(c, "period_s", 0.0), &spec, sk, nsk, &r);
+  o.t_end_s = r.started ? r.t_end_s : ht_world_time(w);
+  if (r.have_metrics) {
+    o.m = r.metrics;
+    o.s = r.stats;
+    have = 1;
+  }
   if (rc != HT_OK) {
     status = "failed";
-    snprintf(msg, sizeof msg, "run failed at t = %g s: %s (%s)", o.t_end_s, ht_world_errmsg(w),
-             ht_code_name(rc));
-  } else if (pr.stopped && o.t_end_s < duration) {
+    if (r.failed_sink >= 0 || !r.started) /* a sink's message names its file */
+      snprintf(msg, sizeof msg, "%s", r.err);
+    else
+      snprintf(msg, sizeof msg, "run failed at t = %g s: %s (%s)", o.t_end_s, ht_world_errmsg(w),
+               ht_code_name(rc));
+  } else if (r.stopped && o.t_end_s < duration) {
     interrupted = 1;
-  }
-  if (pr.run) {
-    err[0] = '\0';
-    const int bad = pr.hooks->close(pr.run, pr.sample_failed, err, sizeof err);
-    if ((bad || pr.sample_failed) && !strcmp(status, "ok") && !interrupted) {
-      status = "failed";
-      snprintf(msg, sizeof msg, "%s", err);
-    }
   }
 
 row:
+  for (int j = 0; j < nsk; ++j) ht_sink_free(&sk[j]);
   ht_world_free(&w);
   ht_config_free(&c);
   if (interrupted) return HT_ESTATE;
