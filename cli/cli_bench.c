@@ -69,6 +69,15 @@ typedef struct common_args {
   {.name = "--map", .kind = CLI_STR, .target = &(a)->map_path, .arg = "FILE",                    \
    .help = "register map file (docs/register-map.md) (default: built-in)"}
 
+/* the real-time requests of bench and virtual-bench (the library asks for
+ * them and says what it got: ht_bench_options, ht_vbench_options) */
+#define RT_OPTS(prio, lock)                                                                      \
+  {.name = "--rt-priority", .kind = CLI_INT, .target = (prio), .arg = "N", .lo = 1, .hi = 99,    \
+   .help = "ask for SCHED_FIFO priority N (1-99) for the paced loop (real time only; a refusal "  \
+           "is reported and the run goes on at normal priority)"},                               \
+  {.name = "--mlock", .kind = CLI_FLAG, .target = (lock),                                        \
+   .help = "lock memory (mlockall; a refusal is reported and the run goes on)"}
+
 static ht_config* load_config(common_args* a, ht_regmap* map) {
   char err[512];
   ht_config* c = ht_config_create();
@@ -158,10 +167,7 @@ int cli_bench(int argc, char** argv) {
       {.name = "--give-up", .kind = CLI_NUM, .target = &o.give_up_s, .arg = "S", .lo = 1e-3,
        .hi = 1e6, .help = "end the run when the link stays down, the reads fail or the loop runs behind "
                "its schedule this long [s] (default: 5)"},
-      {.name = "--rt-priority", .kind = CLI_INT, .target = &o.rt_priority, .arg = "N", .lo = 1,
-       .hi = 99, .help = "ask for SCHED_FIFO priority N (1-99)"},
-      {.name = "--mlock", .kind = CLI_FLAG, .target = &o.lock_memory,
-       .help = "lock memory (mlockall)"},
+      RT_OPTS(&o.rt_priority, &o.lock_memory),
       CLI_VIEW_OPTS(&cv),
       {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
        .help = "with --view: allow an address other hosts can reach"},
@@ -338,8 +344,14 @@ static const char k_vbench_about[] =
     "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
     "(docs/register-map.md), taking the commands a controller writes.\n";
 static const char k_vbench_epilog[] =
+    "The bench serves until SIGINT/SIGTERM; with --once or --until it exits by itself\n"
+    "once the controller has gone (it controlled, disconnected, and no client has been\n"
+    "connected for the watchdog time: a controller that reconnects carries on).\n"
+    "\n"
     "examples:\n"
-    "  hydrotherm virtual-bench examples/thesis/test01.yaml --lockstep --until 300\n"
+    "  hydrotherm virtual-bench examples/thesis/test01.yaml --lockstep --once &\n"
+    "  hydrotherm bench examples/thesis/test01.yaml --io modbus-tcp://127.0.0.1:1502 --lockstep\n"
+    "  hydrotherm virtual-bench examples/thesis/test01.yaml --rt-priority 40 --mlock --once\n"
     "\n"
     "exit status: 0 served to the end or stopped, 1 the plant or the listener failed,\n"
     "2 bad input\n";
@@ -407,7 +419,14 @@ int cli_virtual_bench(int argc, char** argv) {
        .help = "the engine thermocouple reads full scale from bench time S on (fault injection; "
                "also holding register 'inject')"},
       {.name = "--until", .kind = CLI_NUM, .target = &o.t_end_s, .arg = "S", .lo = 1e-6, .hi = 1e9,
-       .help = "stop serving at bench time S"},
+       .help = "the plant stops at bench time S; then serve until the controller has gone (as "
+               "--once: its last write and read-back are answered), or exit at once when nobody "
+               "is in control"},
+      {.name = "--once", .kind = CLI_FLAG, .target = &o.once,
+       .help = "serve one controller: exit (status 0) once a client has controlled the bench "
+               "and no client has been connected since for the watchdog time (default: serve "
+               "until SIGINT/SIGTERM)"},
+      RT_OPTS(&o.rt_priority, &o.lock_memory),
       {.name = "--view", .kind = CLI_STR, .target = &cv.spec, .arg = "[ADDR:]PORT",
        .help = "serve the live console of the plant (read-only) on http://ADDR:PORT/ (ADDR default "
                "127.0.0.1; loopback only unless --allow-remote)"},

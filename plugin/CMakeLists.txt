@@ -157,7 +157,7 @@ ht_part(scenario SOURCES ${P}/scenario/config.c)
 ht_part(rig SOURCES ${P}/rig/bench.c)
 ht_part(yaml SOURCES ${P}/scenario/config_yaml.c LINK PkgConfig::YAML)
 ht_part(io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
-  ${P}/io/virtual_bench.c)
+  ${P}/io/virtual_bench.c ${P}/io/realtime.c)
 ht_part(output SOURCES ${P}/output/results.c ${P}/output/plot.c)
 # LAPACK (liblapack-dev) through its C interface (liblapacke-dev, lapacke.h):
 # dgeev/zgesv of the linear model, dgesv of the LQ design, dpotrf/dpotrs/dsyev

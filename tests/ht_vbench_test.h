@@ -48,6 +48,7 @@ typedef struct server {
   volatile sig_atomic_t stop;
   pthread_t th;
   int rc;
+  volatile int done;      /* ht_virtual_bench_run has returned */
   char err[512];
   char host[64];
 } server;
@@ -55,6 +56,7 @@ typedef struct server {
 static void* server_main(void* p) {
   server* s = p;
   s->rc = ht_virtual_bench_run(s->c, &s->o, s->err, sizeof s->err);
+  __atomic_store_n(&s->done, 1, __ATOMIC_SEQ_CST);
   return NULL;
 }
 
@@ -84,9 +86,10 @@ static int raw_connect(const char* host, int port) {
   return fd;
 }
 
-/* Starts the virtual bench (Test 1) on a free loopback port; waits until it
- * accepts connections on probe (an address). */
-static void start(server* s, const char* host, const char* probe, int lockstep, long wd) {
+/* Starts the virtual bench (Test 1) on a free loopback port, with once
+ * (ht_vbench_options); waits until it accepts connections on probe (an
+ * address). */
+static void start_once(server* s, const char* host, const char* probe, int lockstep, long wd, int once) {
   memset(s, 0, sizeof *s);
   s->c = ht_config_create();
   assert_non_null(s->c);
@@ -97,6 +100,7 @@ static void start(server* s, const char* host, const char* probe, int lockstep, 
   s->o.lockstep = lockstep;
   s->o.watchdog_periods = wd;
   s->o.stop = &s->stop;
+  s->o.once = once;
   assert_int_equal(pthread_create(&s->th, NULL, server_main, s), 0);
   for (int i = 0; i < 200; ++i) {
     const int fd = raw_connect(probe, s->o.port);
@@ -107,6 +111,11 @@ static void start(server* s, const char* host, const char* probe, int lockstep, 
     sleep_s(0.02);
   }
   fail_msg("the virtual bench did not listen within 4 s: %s", s->err);
+}
+
+/* Starts it serving until stopped. */
+static void start(server* s, const char* host, const char* probe, int lockstep, long wd) {
+  start_once(s, host, probe, lockstep, wd, 0);
 }
 
 static void stop(server* s) {

@@ -16,6 +16,9 @@
  *     with exception 03 / 02 and store nothing;
  *   - one controlling client: a second writer gets exception 06, may read,
  *     and takes over once the first has gone;
+ *   - once: the server ends by itself after its controller has gone and no
+ *     client has been connected for the watchdog time, not while a client is
+ *     still connected, and not sooner than the watchdog time;
  *   - more idle connections than the server has slots do not lock the
  *     controller out;
  *   - a client trickling a never-complete request does not stall the others
@@ -232,6 +235,41 @@ static void test_one_controlling_client(void** st) {
   stop(&s);
 }
 
+/* once: the server ends by itself when the controller has gone and no client
+ * has been connected for the watchdog time; a client still connected (the
+ * controller about to come back on a new connection) holds it up.  Only
+ * lower bounds on time are asserted (a loaded machine ends it later, never
+ * sooner). */
+static void test_once_ends_when_the_controller_has_gone(void** st) {
+  (void)st;
+  server s;
+  start_once(&s, "127.0.0.1", "127.0.0.1", 1, 50, 1); /* lock-step, watchdog 50 periods = 0.5 s */
+  const double wd_s = 50 * 0.01;
+  modbus_t* a = client(&s);
+  modbus_t* b = client(&s); /* connected, not in control */
+  assert_int_equal(write_block(a, 1.0, 2.0, 3000, 0, 1), 8);
+  modbus_close(a);
+  modbus_free(a);
+  sleep_s(3 * wd_s);
+  assert_false(__atomic_load_n(&s.done, __ATOMIC_SEQ_CST)); /* b holds it up */
+  int ok = 0;
+  for (double t0 = mono_s(); mono_s() - t0 < 5 && !ok; sleep_s(0.02))
+    ok = write_block(b, 3.0, 3.0, 1000, 0, 2) == 8;
+  assert_true(ok); /* b takes control: the controller back */
+  modbus_close(b);
+  modbus_free(b);
+  const double t_closed = mono_s();
+  double t_done = -1;
+  for (; mono_s() - t_closed < 30 && t_done < 0; sleep_s(0.01))
+    if (__atomic_load_n(&s.done, __ATOMIC_SEQ_CST)) t_done = mono_s();
+  if (t_done < 0) fail_msg("the virtual bench with once still serves 30 s after its controller left");
+  print_message("once: ended %.3f s after the controller left (watchdog %.3f s)\n", t_done - t_closed, wd_s);
+  assert_true(t_done - t_closed >= wd_s - 1e-3);
+  pthread_join(s.th, NULL);
+  ht_config_free(&s.c);
+  if (s.rc) fail_msg("virtual bench: %s", s.err);
+}
+
 static void test_idle_connections_do_not_lock_out(void** st) {
   (void)st;
   server s;
@@ -433,6 +471,7 @@ int main(void) {
       cmocka_unit_test(test_client_and_tripped_watchdog),
       cmocka_unit_test(test_out_of_range_and_partial_writes_refused),
       cmocka_unit_test(test_one_controlling_client),
+      cmocka_unit_test(test_once_ends_when_the_controller_has_gone),
       cmocka_unit_test(test_idle_connections_do_not_lock_out),
       cmocka_unit_test(test_partial_frames_and_timeouts),
       cmocka_unit_test(test_functions_not_served),

@@ -309,7 +309,17 @@ typedef struct ht_vbench_options {
   ht_actuators safe;      /* the bench's safe state                           */
   const ht_regmap* map;   /* NULL: built-in                                   */
   double open_tc_at_s;    /* >= 0: the engine thermocouple opens at this bench time */
-  double t_end_s;         /* > 0: stop serving at this bench time             */
+  double t_end_s;         /* > 0: the plant stops at this bench time; then the
+                             server answers until the controller has gone (as
+                             once), so its last write and read-back are served,
+                             and stops (at once when nobody controls)          */
+  int once;               /* 1: stop once a client has controlled the bench and
+                             no client has been connected since for the
+                             watchdog time (a controller that reconnects after
+                             a timeout carries on)                            */
+  int rt_priority;        /* > 0: SCHED_FIFO at this priority for the server's
+                             thread (real time only; as ht_bench_options)     */
+  int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
   FILE* msg;              /* log lines (borrowed, may be NULL)                */
   volatile sig_atomic_t* stop; /* set by SIGINT/SIGTERM                       */
   int allow_remote;       /* 1: host may resolve to a non-loopback address    */
@@ -327,9 +337,12 @@ typedef struct ht_vbench_options {
 void ht_vbench_options_default(ht_vbench_options* o);
 
 /* Builds the plant of c (with control = external), listens and serves it
- * until *stop or t_end_s.  host is resolved with getaddrinfo ("localhost",
- * "::1" or "[::1]", "127.0.0.1"); every address it gives is bound, and each
- * must be a loopback address unless allow_remote.  Returns HT_OK, or a
+ * until *stop (or, with once or t_end_s, until the controller has gone).
+ * host is resolved with getaddrinfo ("localhost", "::1" or "[::1]",
+ * "127.0.0.1"); every address it gives is bound, and each must be a loopback
+ * address unless allow_remote.  With rt_priority or lock_memory the server's
+ * thread asks for them once the plant is built (refusals on msg, the run goes
+ * on: the bench loop's policy and messages).  Returns HT_OK, or a
  * negative code with err (HT_EINVAL: a host that does not resolve or is not
  * allowed; HT_EIO: cannot listen). */
 int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t errlen);

@@ -33,15 +33,14 @@
 
 #include <errno.h>
 #include <math.h>
-#include <sched.h>
 #include <stdio.h>
 #include <stdio_ext.h> /* __fpurge */
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include <time.h>
 
 #include "ht_base.h"
+#include "realtime.h"
 #include "rig.h"
 
 #define HIST_N 200000 /* 1 us bins of wake-up lateness; the last bin holds all above */
@@ -283,24 +282,10 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   }
   if (law->ops->reset) law->ops->reset(law->content, L.x);
 
-  if (opt->lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
-      r->mlock_granted = 1;
-    else if (opt->msg)
-      fprintf(opt->msg, "hydrotherm: bench: memory locking not permitted (%s; needs CAP_IPC_LOCK or a "
-                        "memlock limit): running unlocked\n", strerror(errno));
-  }
-  if (opt->rt_priority > 0 && !opt->lockstep) {
-    struct sched_param sp;
-    memset(&sp, 0, sizeof sp);
-    sp.sched_priority = opt->rt_priority;
-    if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0)
-      r->rt_granted = 1;
-    else if (opt->msg)
-      fprintf(opt->msg, "hydrotherm: bench: SCHED_FIFO priority %d not permitted (%s; needs "
-                        "CAP_SYS_NICE or an rtprio limit): running at normal priority\n",
-              opt->rt_priority, strerror(errno));
-  }
+  /* after every allocation the loop makes; the view's threads (started
+   * before) keep their normal priority */
+  ht_realtime_request("bench", opt->rt_priority, opt->lock_memory, !opt->lockstep, opt->msg, &r->rt_granted,
+                      &r->mlock_granted);
   blog lg = {.f = opt->log};
   if (lg.f) {
     const off_t at = ftello(lg.f);

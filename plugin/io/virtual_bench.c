@@ -43,6 +43,15 @@
  * served in between.  Lock-step: the plant advances one period each time the
  * sequence register passes the step counter (the controller's command write is
  * its step request).
+ *
+ * The end: a signal (*stop) at once; with once or t_end_s, when the
+ * controller has gone: a client has controlled the bench and no client has
+ * been connected since for the watchdog time, the time after which the bench
+ * itself counts a controller as lost (a controller that reconnects after a
+ * timeout carries on; a client still connected holds the server up).  At t_end_s the
+ * plant stops advancing and the server goes on answering, so the
+ * controller's last safe-state write and its read-back are served; nobody in
+ * control then: it stops at once.
  */
 #ifndef _GNU_SOURCE /* fuzz/fuzz_vbench.c includes this file after _GNU_SOURCE */
 #define _POSIX_C_SOURCE 200809L
@@ -67,6 +76,10 @@
 
 #ifdef HT_HAVE_MODBUS
 #include <modbus.h>
+#endif
+
+#ifndef HT_VBENCH_POLICY_ONLY
+#include "realtime.h"
 #endif
 
 #ifndef HT_VBENCH_POLICY_ONLY
@@ -667,6 +680,9 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   b.p.wd_s = wd_s;
   const double idle_s = o->idle_timeout_s > 0 ? o->idle_timeout_s : 30.0;
   const double frame_s = o->frame_timeout_s > 0 ? o->frame_timeout_s : 1.0;
+  /* the plant built, before the first request; a view's threads (started
+   * by the caller before) keep their normal priority */
+  ht_realtime_request("virtual-bench", o->rt_priority, o->lock_memory, !o->lockstep, o->msg, NULL, NULL);
   if (o->msg) {
     fprintf(o->msg, "hydrotherm: virtual-bench: listening on %s (%s, period %g s, watchdog %ld periods)\n",
             bound, o->lockstep ? "lock-step" : "real time", b.period_s, wd);
@@ -677,12 +693,35 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   long next_id = 0;
   const double t0 = ht_monotonic_s();
   double deadline = t0 + b.period_s;
+  const int until_gone = o->once || o->t_end_s > 0;
+  int ended = 0;          /* the plant has reached t_end_s                        */
+  int controlled = 0;     /* a client has controlled the bench                   */
+  double gone_at = -1;    /* since when nobody is connected after a controller (-1) */
+  const char* why = "a signal";
   rc = HT_OK;
   while (!(o->stop && *o->stop)) {
-    if (o->t_end_s > 0 && ht_world_time(b.w) >= o->t_end_s - 1e-9) break;
     double now = ht_monotonic_s();
+    if (!ended && o->t_end_s > 0 && ht_world_time(b.w) >= o->t_end_s - 1e-9) {
+      ended = 1;
+      if (b.p.owner < 0) {
+        why = "t_end reached, nobody in control";
+        break;
+      }
+      vmsg(&b, "t_end reached: the plant stops; serving until the controller has gone");
+    }
+    if (b.p.owner >= 0 || nc > 0) {
+      controlled |= b.p.owner >= 0;
+      gone_at = -1;
+    } else if (controlled && gone_at < 0) {
+      gone_at = now;
+    }
+    if (until_gone && gone_at >= 0 && now - gone_at >= wd_s) {
+      why = "the controller has gone";
+      break;
+    }
     double wait = 0.05;
-    if (!o->lockstep) wait = fmin(wait, fmax(0, deadline - now));
+    if (!o->lockstep && !ended) wait = fmin(wait, fmax(0, deadline - now));
+    if (until_gone && gone_at >= 0) wait = fmin(wait, fmax(0, wd_s - (now - gone_at)));
     if (b.p.armed && !b.p.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.p.last_cmd_s)));
     for (int i = 0; i < nc; ++i) {
       wait = fmin(wait, fmax(0, idle_s - (now - cs[i].t_active)));
@@ -726,7 +765,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
         b.p.cmd_due = 0;
         ht_world_set_actuators(b.w, &b.p.cmd);
       }
-      if (o->lockstep && map->e[HT_RC_SEQ].present) {
+      if (o->lockstep && !ended && map->e[HT_RC_SEQ].present) {
         const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.p.hold, NULL);
         for (int guard = 0; (double)b.k < seq && guard < 1000 && rc == HT_OK; ++guard)
           rc = step(&b, err, n);
@@ -771,7 +810,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
       ht_world_set_actuators(b.w, &o->safe);
       publish(&b);
     }
-    if (!o->lockstep && now >= deadline) {
+    if (!o->lockstep && !ended && now >= deadline) {
       /* catch up at most a few periods, then re-anchor to the wall clock */
       for (int guard = 0; now >= deadline && guard < 5 && rc == HT_OK; ++guard) {
         rc = step(&b, err, n);
@@ -784,8 +823,8 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   for (int i = 0; i < nc; ++i) close(cs[i].fd);
   for (int i = 0; i < nl; ++i) close(lfd[i]);
   if (o->msg) {
-    fprintf(o->msg, "hydrotherm: virtual-bench: stopped at t = %.3f s after %ld periods\n",
-            ht_world_time(b.w), b.k);
+    fprintf(o->msg, "hydrotherm: virtual-bench: stopped at t = %.3f s after %ld periods (%s)\n",
+            ht_world_time(b.w), b.k, rc ? "a failure" : why);
     fflush(o->msg);
   }
   vb_policy_free(&b.p);

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# cli_realtime.sh -- `bench` and `virtual-bench` ask for SCHED_FIFO and locked
+# memory through one library function: each says the same thing, word for
+# word but its own name and priority, whatever this machine allows:
+#   (a) as the test runs (granted as root or with an rtprio/memlock limit,
+#       refused otherwise): the same grant or refusal lines from both;
+#   (b) with CAP_SYS_NICE and CAP_IPC_LOCK dropped and the rtprio limit 0
+#       (setpriv, prlimit; skipped when they cannot drop them): both refuse,
+#       with the errno text and what would permit it, and run on;
+#   (c) in lock-step neither asks (nothing waits for the clock), and says so.
+# Every wait is bounded; every process started is killed at the end.
+# usage: cli_realtime.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+BIN=$1
+SRC=$2
+SCN=$SRC/examples/thesis/test01.yaml
+T=$(mktemp -d)
+PIDS=()
+trap 'for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done; rm -rf "$T"' EXIT
+. "$(dirname "$0")/vbench.sh"
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+# pair NAME MODE PREFIX... : a virtual bench (--once) and a bench against it,
+# both with the real-time options, under the command PREFIX (may be empty);
+# leaves the lines each printed about them in $T/NAME.vb and $T/NAME.b with
+# the program's name and the priority replaced by WHO and PRIO
+pair() {
+  local name=$1 mode=$2
+  shift 2
+  local port vb rc
+  port=$(ht_free_port)
+  "$@" "$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$port" $mode --once --rt-priority 40 --mlock \
+    2>"$T/$name.vberr" &
+  vb=$!
+  PIDS+=("$vb")
+  ht_vbench_wait "$T/$name.vberr" || { cat "$T/$name.vberr"; fail "($name) the virtual bench did not start"; }
+  timeout 60 "$@" "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$port" $mode --duration 0.3 \
+    --rt-priority 50 --mlock >"$T/$name.out" 2>"$T/$name.berr"
+  rc=$?
+  [ "$rc" -eq 0 ] || { cat "$T/$name.berr"; fail "($name) bench exited $rc"; }
+  for _ in $(seq 1 600); do kill -0 "$vb" 2>/dev/null || break; sleep 0.05; done
+  kill -0 "$vb" 2>/dev/null && fail "($name) the virtual bench (--once) did not end after the bench"
+  wait "$vb" || fail "($name) the virtual bench exited $?"
+  sed -n 's/^hydrotherm: virtual-bench: \(.*\(SCHED_FIFO\|memory\).*\)$/WHO: \1/p' "$T/$name.vberr" |
+    sed 's/priority 40/priority PRIO/' >"$T/$name.vb"
+  sed -n 's/^hydrotherm: bench: \(.*\(SCHED_FIFO\|memory\).*\)$/WHO: \1/p' "$T/$name.berr" |
+    sed 's/priority 50/priority PRIO/' >"$T/$name.b"
+  echo "($name) bench:"
+  cat "$T/$name.berr"
+  echo "($name) virtual-bench:"
+  cat "$T/$name.vberr"
+  [ -s "$T/$name.b" ] || fail "($name) bench said nothing about SCHED_FIFO or memory"
+  diff "$T/$name.b" "$T/$name.vb" || fail "($name) bench and virtual-bench say different things"
+}
+
+# (a) as this machine allows
+pair a ""
+if grep -q 'granted SCHED_FIFO' "$T/a.b"; then
+  grep -q ', SCHED_FIFO' "$T/a.out" || fail "(a) granted, but the jitter line does not say SCHED_FIFO"
+else
+  grep -q 'SCHED_FIFO priority PRIO not permitted (.*; needs CAP_SYS_NICE or an rtprio limit): running at normal priority' \
+    "$T/a.b" || fail "(a) neither granted nor refused in so many words"
+fi
+
+# (b) refused: the capabilities dropped, the rtprio limit 0
+drop=(setpriv --inh-caps=-sys_nice,-ipc_lock --bounding-set=-sys_nice,-ipc_lock -- prlimit --rtprio=0:0 --)
+if command -v setpriv >/dev/null && command -v prlimit >/dev/null && "${drop[@]}" true 2>/dev/null &&
+  ! "${drop[@]}" chrt -f 1 true 2>/dev/null; then
+  pair b "" "${drop[@]}"
+  grep -qx 'WHO: SCHED_FIFO priority PRIO not permitted (Operation not permitted; needs CAP_SYS_NICE or an rtprio limit): running at normal priority' \
+    "$T/b.b" || fail "(b) no refusal of SCHED_FIFO"
+  grep -q 'SCHED_FIFO' "$T/b.out" && fail "(b) refused, but the jitter line says SCHED_FIFO"
+else
+  echo "(b) skipped: cannot drop CAP_SYS_NICE here (setpriv, prlimit)"
+fi
+
+# (c) lock-step: not asked for, said so
+pair c --lockstep
+grep -qx 'WHO: lock-step: SCHED_FIFO not asked for (nothing waits for the clock): running at normal priority' "$T/c.b" ||
+  fail "(c) lock-step did not say that it does not ask for SCHED_FIFO"
+echo "PASS"
