@@ -1,5 +1,9 @@
-"""view_browsers.py URL N SECONDS -- keeps N headless Chromium pages open on
-URL for SECONDS (bench/view_jitter.sh: browsers attached to a bench's view).
+"""view_browsers.py URL N SECONDS [GO_FILE] -- keeps N headless Chromium pages
+open on URL for SECONDS (bench/view_jitter.sh: browsers attached to a bench's
+view).  With GO_FILE the browsers are started first on a blank page ("N
+browsers ready"), and load URL once GO_FILE exists (at most 300 s later), so
+that their start-up is not part of what is measured; "N pages open in S s"
+once each page shows a live sample.
 Needs Debian's chromium, chromium-driver and python3-selenium (/usr/bin/python3)."""
 import os
 import sys
@@ -11,6 +15,7 @@ from selenium.webdriver.chrome.options import Options
 from selenium.webdriver.chrome.service import Service
 
 url, n, secs = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+go = sys.argv[4] if len(sys.argv) > 4 else None
 tmp = tempfile.mkdtemp(prefix="ht_browsers_")
 ds = []
 try:
@@ -19,10 +24,28 @@ try:
         for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                   "--window-size=1400,1000", "--user-data-dir=%s/%d" % (tmp, i)):
             o.add_argument(a)
-        d = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=o)
+        o.page_load_strategy = "none"  # get() returns at once: the pages load side by side
+        ds.append(webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=o))
+    if go:
+        print("view_browsers: %d browsers ready" % len(ds), flush=True)
+        end = time.time() + 300
+        while not os.path.exists(go) and time.time() < end:
+            time.sleep(0.02)
+    t0 = time.time()
+    for d in ds:
         d.get(url)
-        ds.append(d)
-    print("view_browsers: %d pages open on %s" % (len(ds), url), flush=True)
+    # open: the page has a live sample (at most 120 s)
+    end = time.time() + 120
+    left = list(ds)
+    def live(d):
+        try:
+            return d.execute_script("return !!(window.htView && window.htView.last)")
+        except Exception:  # still navigating
+            return False
+    while left and time.time() < end:
+        left = [d for d in left if not live(d)]
+        time.sleep(0.05)
+    print("view_browsers: %d pages open on %s in %.1f s" % (len(ds) - len(left), url, time.time() - t0), flush=True)
     time.sleep(secs)
 finally:
     for d in ds:
