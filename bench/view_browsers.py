@@ -6,6 +6,7 @@ that their start-up is not part of what is measured; "N pages open in S s"
 once each page shows a live sample.
 Needs Debian's chromium, chromium-driver and python3-selenium (/usr/bin/python3)."""
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -18,6 +19,9 @@ url, n, secs = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
 go = sys.argv[4] if len(sys.argv) > 4 else None
 tmp = tempfile.mkdtemp(prefix="ht_browsers_")
 ds = []
+# a SIGTERM (view_jitter.sh ends the browsers so) quits them on the way out:
+# without it the browsers outlive this script
+signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
 try:
     for i in range(n):
         o = Options()

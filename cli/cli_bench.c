@@ -346,7 +346,7 @@ static const char k_vbench_about[] =
 static const char k_vbench_epilog[] =
     "The bench serves until SIGINT/SIGTERM; with --once or --until it exits by itself\n"
     "once the controller has gone (it controlled, disconnected, and no client has been\n"
-    "connected for the watchdog time: a controller that reconnects carries on).\n"
+    "connected for 2 s: a controller that reconnects carries on).\n"
     "\n"
     "examples:\n"
     "  hydrotherm virtual-bench examples/thesis/test01.yaml --lockstep --once &\n"
@@ -424,8 +424,8 @@ int cli_virtual_bench(int argc, char** argv) {
                "is in control"},
       {.name = "--once", .kind = CLI_FLAG, .target = &o.once,
        .help = "serve one controller: exit (status 0) once a client has controlled the bench "
-               "and no client has been connected since for the watchdog time (default: serve "
-               "until SIGINT/SIGTERM)"},
+               "and no client has been connected since for 2 s (the longest wait of bench --io "
+               "between two connection attempts) (default: serve until SIGINT/SIGTERM)"},
       RT_OPTS(&o.rt_priority, &o.lock_memory),
       {.name = "--view", .kind = CLI_STR, .target = &cv.spec, .arg = "[ADDR:]PORT",
        .help = "serve the live console of the plant (read-only) on http://ADDR:PORT/ (ADDR default "

@@ -3,17 +3,23 @@
 # over Modbus/TCP on loopback (a real libmodbus server and client).
 #   (a) Test 1 shortened to 60 s in lock-step: the logged temperatures match
 #       `hydrotherm run` of the same scenario within one count of the map
-#       (0.01 K);
+#       (0.01 K); the virtual bench (--once) ends by itself, status 0, once
+#       the bench has gone;
 #   (b) the virtual bench killed mid-run: the controller reports the lost
 #       bench in one line, exits 1, the log is intact and ends in safe state;
-#   (c) the controller killed mid-run: the virtual bench's watchdog trips;
+#   (c) the controller killed mid-run: the virtual bench's watchdog trips, and
+#       with --once it ends by itself;
 #   (d) an open engine thermocouple injected on the bench side: safe state in
 #       the same period;
 #   (e) SIGTERM stops the controller cleanly with the safe state written;
 #   (f) a map that would write outside a range is refused at start;
 #   (g) the virtual bench frozen (SIGSTOP: connected but silent): the read
 #       times out, the safe state is logged, and after --give-up the run ends
-#       as a lost bench; rows without a reading log nan, not zeros.
+#       as a lost bench; rows without a reading log nan, not zeros;
+#   (h) virtual-bench --until S and bench --duration S in lock-step: the plant
+#       stops at S and the bench's last safe-state write is still answered
+#       (written and confirmed), then the virtual bench ends by itself;
+#       nobody in control at S: it ends at once.
 # Every wait is bounded; every process started is killed at the end.
 # usage: cli_bench_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
@@ -85,14 +91,23 @@ check_parseable() {
     fail "$1 is not a parseable log"
 }
 
+# vbench_ended NAME : the virtual bench VB_PID ends by itself (within 60 s),
+# status 0, because its controller has gone
+vbench_ended() {
+  wait_pid "$VB_PID" 60
+  [ "$RC" -eq 0 ] || { cat "$T/$1.err"; fail "($1) the virtual bench exited $RC"; }
+  grep -q 'virtual-bench: stopped at .* (the controller has gone)$' "$T/$1.err" ||
+    { cat "$T/$1.err"; fail "($1) the virtual bench does not say that its controller has gone"; }
+}
+
 # ---- (a) lock-step Test 1, 60 s, against the in-process simulation
-start_bench a --lockstep
+start_bench a --lockstep --once
 timeout 120 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" \
   --lockstep --set duration_s=60 --out "$T/a.csv" >"$T/a.out" 2>"$T/a.cerr" || {
   cat "$T/a.cerr"
   fail "(a) bench exited $?"
 }
-kill "$VB_PID"
+vbench_ended a
 timeout 120 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=60 --out "$T/ref.csv" >/dev/null 2>&1 ||
   fail "(a) run failed"
 grep -q '^# hydrotherm .* bench log' "$T/a.csv" || fail "(a) no version header"
@@ -139,7 +154,7 @@ logcols "$T/b.csv" '{ exit !($c["safe_state"] == 1 && $c["u_fan_V"] == 10 && $c[
   fail "(b) the last row is not in the safe state: $last"
 
 # ---- (c) the controller killed mid-run: the bench watchdog trips
-start_bench c --lockstep --watchdog 20
+start_bench c --lockstep --watchdog 20 --once
 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
   --duration 2000 --out "$T/c.csv" >/dev/null 2>&1 &
 CC=$!
@@ -152,7 +167,7 @@ for _ in $(seq 1 100); do
 done
 grep 'watchdog' "$T/c.err"
 grep -q 'virtual-bench: t = .* watchdog tripped' "$T/c.err" || fail "(c) the watchdog did not trip within 5 s"
-kill "$VB_PID"
+vbench_ended c
 
 # ---- (d) an open thermocouple injected on the bench side
 start_bench d --lockstep --open-thermocouple-at 5
@@ -217,4 +232,17 @@ last=$(grep '^[0-9]' "$T/g.csv" | tail -1)
 logcols "$T/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
                             $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
   fail "(g) the last row should be safe with no reading (nan): $last"
+
+# ---- (h) --until: the plant stops, the last write is answered, then it ends
+start_bench h --lockstep --until 5
+timeout 60 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 5 --out "$T/h.csv" >/dev/null 2>"$T/h.cerr" || { cat "$T/h.cerr"; fail "(h) bench exited $?"; }
+grep -q '^# end: done after 500 periods; safe state written and confirmed (read back)$' "$T/h.csv" ||
+  fail "(h) the bench's last write was not answered: $(grep '^# end' "$T/h.csv")"
+grep -q 't = 5.000 s: t_end reached: the plant stops' "$T/h.err" || fail "(h) the plant did not stop at 5 s"
+vbench_ended h
+start_bench h2 --realtime --until 0.05
+wait_pid "$VB_PID" 30
+[ "$RC" -eq 0 ] && grep -q 'stopped at t = 0.050 s .*(t_end reached, nobody in control)$' "$T/h2.err" ||
+  { cat "$T/h2.err"; fail "(h) nobody in control at --until: exit $RC"; }
 echo "PASS"

@@ -40,7 +40,10 @@ pair() {
   timeout 60 "$@" "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$port" $mode --duration 0.3 \
     --rt-priority 50 --mlock >"$T/$name.out" 2>"$T/$name.berr"
   rc=$?
-  [ "$rc" -eq 0 ] || { cat "$T/$name.berr"; fail "($name) bench exited $rc"; }
+  # at normal priority on a loaded machine a real-time run may overrun and
+  # end in the safe state (1): that is the run, not the messages tested here
+  [ "$rc" -eq 0 ] || { [ "$rc" -eq 1 ] && grep -q '^hydrotherm: bench: fault at' "$T/$name.berr"; } ||
+    { cat "$T/$name.berr"; fail "($name) bench exited $rc"; }
   for _ in $(seq 1 600); do kill -0 "$vb" 2>/dev/null || break; sleep 0.05; done
   kill -0 "$vb" 2>/dev/null && fail "($name) the virtual bench (--once) did not end after the bench"
   wait "$vb" || fail "($name) the virtual bench exited $?"

@@ -17,8 +17,8 @@
  *   - one controlling client: a second writer gets exception 06, may read,
  *     and takes over once the first has gone;
  *   - once: the server ends by itself after its controller has gone and no
- *     client has been connected for the watchdog time, not while a client is
- *     still connected, and not sooner than the watchdog time;
+ *     client has been connected for the bench client's longest reconnection
+ *     wait, not while a client is still connected, and not sooner;
  *   - more idle connections than the server has slots do not lock the
  *     controller out;
  *   - a client trickling a never-complete request does not stall the others
@@ -236,21 +236,24 @@ static void test_one_controlling_client(void** st) {
 }
 
 /* once: the server ends by itself when the controller has gone and no client
- * has been connected for the watchdog time; a client still connected (the
+ * has been connected for the bench client's longest wait between connection
+ * attempts (ht_io_options.backoff_max_s); a client still connected (the
  * controller about to come back on a new connection) holds it up.  Only
  * lower bounds on time are asserted (a loaded machine ends it later, never
  * sooner). */
 static void test_once_ends_when_the_controller_has_gone(void** st) {
   (void)st;
   server s;
-  start_once(&s, "127.0.0.1", "127.0.0.1", 1, 50, 1); /* lock-step, watchdog 50 periods = 0.5 s */
-  const double wd_s = 50 * 0.01;
+  start_once(&s, "127.0.0.1", "127.0.0.1", 1, 100000, 1); /* lock-step, the watchdog out of the way */
+  ht_io_options io;
+  ht_io_options_default(&io);
+  const double gone_s = io.backoff_max_s;
   modbus_t* a = client(&s);
   modbus_t* b = client(&s); /* connected, not in control */
   assert_int_equal(write_block(a, 1.0, 2.0, 3000, 0, 1), 8);
   modbus_close(a);
   modbus_free(a);
-  sleep_s(3 * wd_s);
+  sleep_s(1.5 * gone_s);
   assert_false(__atomic_load_n(&s.done, __ATOMIC_SEQ_CST)); /* b holds it up */
   int ok = 0;
   for (double t0 = mono_s(); mono_s() - t0 < 5 && !ok; sleep_s(0.02))
@@ -263,8 +266,8 @@ static void test_once_ends_when_the_controller_has_gone(void** st) {
   for (; mono_s() - t_closed < 30 && t_done < 0; sleep_s(0.01))
     if (__atomic_load_n(&s.done, __ATOMIC_SEQ_CST)) t_done = mono_s();
   if (t_done < 0) fail_msg("the virtual bench with once still serves 30 s after its controller left");
-  print_message("once: ended %.3f s after the controller left (watchdog %.3f s)\n", t_done - t_closed, wd_s);
-  assert_true(t_done - t_closed >= wd_s - 1e-3);
+  print_message("once: ended %.3f s after the controller left (%.3f s without a client)\n", t_done - t_closed, gone_s);
+  assert_true(t_done - t_closed >= gone_s - 1e-3);
   pthread_join(s.th, NULL);
   ht_config_free(&s.c);
   if (s.rc) fail_msg("virtual bench: %s", s.err);

@@ -1,8 +1,12 @@
 """view_browser.py -- the bench console (bench --view) in headless Chromium.
 
 Run by tests/cli_view.sh.  Everything listens on 127.0.0.1, on ports free
-when chosen; every wait is bounded; every process started is killed at the
-end.
+when chosen (chosen again when another program takes one before the bind);
+every wait is bounded, and a run is waited for as long as its log grows (a
+loaded machine makes it slow, not wrong); every virtual bench runs with
+--once and must end by itself, status 0, once its bench has gone; every
+process started is killed at the end; a failure prints what the programs
+said.
   (a) a lock-step virtual bench whose engine thermocouple opens at 450 s and
       bench --view over 600 s: the page loads; after the run the charts' last
       values (window.htView.last, canvas data-last) are the bench log's last
@@ -45,6 +49,14 @@ procs = []
 
 def fail(msg):
     print("FAIL: " + msg)
+    # what the programs said, to tell a failure of the view from one of the
+    # machine (a process that could not start, a port taken)
+    for name in sorted(os.listdir(TMP)):
+        if name.endswith(".err"):
+            lines = text(os.path.join(TMP, name)).splitlines()
+            print("--- %s (last lines):" % name)
+            for line in lines[-6:]:
+                print("    " + line)
     sys.exit(1)
 
 
@@ -61,6 +73,40 @@ def start(args, name):
     p = subprocess.Popen([BIN] + args, stdout=err, stderr=err)
     procs.append(p)
     return p, err.name
+
+
+def start_listening(make_args, name, ready, secs):
+    """Starts the program make_args(port) on a port free when chosen, until its
+    stderr has ready(port); a port taken by another program between the
+    choice and the bind (other tests run beside this one) is chosen again.
+    Returns (process, stderr file, port)."""
+    for attempt in range(5):
+        port = free_port()
+        p, err = start(make_args(port), "%s_%d" % (name, attempt))
+        end = time.time() + secs
+        while time.time() < end:
+            if ready(port) in text(err):
+                return p, err, port
+            if p.poll() is not None:
+                break
+            time.sleep(0.05)
+        if p.poll() is None or "in use" not in text(err):
+            fail("timed out (%g s) waiting for %s to listen" % (secs, name) if p.poll() is None else
+                 "%s exited %d before it listened: %s" % (name, p.returncode, text(err).strip()))
+    fail("%s found no free port in 5 tries" % name)
+
+
+def wait_progress(pred, count, stall_s, what):
+    """Waits until pred(), as long as count() keeps growing: a loaded machine
+    makes a run slower, not stuck; stall_s without progress is a failure."""
+    last, t_last = count(), time.time()
+    while not pred():
+        n = count()
+        if n != last:
+            last, t_last = n, time.time()
+        elif time.time() - t_last > stall_s:
+            fail("no progress for %g s (at %s) waiting for %s" % (stall_s, last, what))
+        time.sleep(0.05)
 
 
 def wait_for(pred, secs, what):
@@ -82,10 +128,33 @@ def text(path):
 
 
 def vbench(extra):
-    port = free_port()
-    _, err = start(["virtual-bench", SCN, "--listen", "127.0.0.1:%d" % port, "--lockstep"] + extra, "vb%d" % port)
-    wait_for(lambda: "listening on" in text(err), 10, "the virtual bench to listen")
+    """A lock-step virtual bench that ends by itself when its controller has
+    gone (--once).  Its watchdog is wall time: in lock-step a loaded machine
+    can leave the controller without the processor for longer than the
+    default 0.5 s, which would trip it (a fault of the bench, not of the
+    view), so it is 60 s here."""
+    p, err, port = start_listening(lambda port: ["virtual-bench", SCN, "--listen", "127.0.0.1:%d" % port,
+                                                 "--lockstep", "--once", "--watchdog", "6000"] + extra,
+                                   "vb%d" % len(vbs), lambda port: "listening on", 60)
+    vbs.append((p, err))
     return port
+
+
+def vbench_ended(p, err):
+    """The virtual bench (--once) ends by itself, status 0, once its bench has gone."""
+    try:
+        rc = p.wait(90)
+    except subprocess.TimeoutExpired:
+        fail("the virtual bench (--once) still serves 90 s after its bench has gone")
+    if rc != 0 or "(the controller has gone)" not in text(err):
+        fail("the virtual bench (--once) ended with %d: %s" % (rc, text(err).strip().splitlines()[-1:]))
+
+
+def bench_view(vb, args, name):
+    """bench --view on a free port against the virtual bench on port vb."""
+    return start_listening(lambda port: ["bench", SCN, "--io", "modbus-tcp://127.0.0.1:%d" % vb, "--lockstep"] + args +
+                           ["--view", "127.0.0.1:%d" % port], name,
+                           lambda port: "view on http://127.0.0.1:%d/" % port, 60)
 
 
 def log_rows(path):
@@ -132,18 +201,16 @@ def close_to(a, b):
 
 
 drivers = []
+vbs = []
 try:
     # (a) the charts follow the log; the open thermocouple lights the fault
     vb = vbench(["--open-thermocouple-at", "450"])
-    vport = free_port()
     log = os.path.join(TMP, "a.csv")
-    bench, berr = start(["bench", SCN, "--io", "modbus-tcp://127.0.0.1:%d" % vb, "--lockstep", "--duration", "600",
-                         "--out", log, "--view", "127.0.0.1:%d" % vport, "--view-linger", "120"], "bench_a")
-    wait_for(lambda: "view on http://127.0.0.1:%d/" % vport in text(berr), 10, "the view's URL on the terminal")
+    bench, berr, vport = bench_view(vb, ["--duration", "600", "--out", log, "--view-linger", "600"], "bench_a")
     d = browser()
     drivers.append(d)
     d.get("http://127.0.0.1:%d/" % vport)
-    wait_for(lambda: "# end:" in text(log), 60, "the bench run to end")
+    wait_progress(lambda: "# end:" in text(log), lambda: len(text(log)), 30, "the bench run to end")
     rows = log_rows(log)
     if len(rows) < 2:
         fail("the log has %d rows" % len(rows))
@@ -189,16 +256,15 @@ try:
     if v2["n"] < 500:
         fail("the reloaded page has %d samples of a 600 s run (1 Hz history)" % v2["n"])
     bench.send_signal(signal.SIGTERM)
-    bench.wait(10)
+    bench.wait(30)
+    vbench_ended(*vbs[-1])
     print("ok (a): the page's last sample is the log's at t = %s s; fault and sensor on; first fault at %s s "
           "(log %s s); %d samples again after a reload" % (last["t"], t_first, t_fault, v2["n"]))
 
     # (b) control: the token, the Host and the Origin
     vb = vbench([])
-    vport = free_port()
     log = os.path.join(TMP, "b.csv")
-    bench, berr = start(["bench", SCN, "--io", "modbus-tcp://127.0.0.1:%d" % vb, "--lockstep", "--duration", "100000",
-                         "--out", log, "--view", "127.0.0.1:%d" % vport, "--view-control"], "bench_b")
+    bench, berr, vport = bench_view(vb, ["--duration", "100000", "--out", log, "--view-control"], "bench_b")
     m = wait_for(lambda: re.search(r"control token ([0-9a-f]{32})", text(berr)), 10, "the control token")
     token = m.group(1)
     self_host = "127.0.0.1:%d" % vport
@@ -239,16 +305,15 @@ try:
     if d.execute_script("return window.htView.lastAction") != 200:
         fail("the button's POST was not accepted")
     bench.send_signal(signal.SIGTERM)
-    rc = bench.wait(20)
+    rc = bench.wait(30)
+    vbench_ended(*vbs[-1])
     if rc != 1:
         fail("bench after the operator's safe state exited %d, expected 1 (a fault)" % rc)
     if "safe state requested from 127.0.0.1" not in text(berr):
         fail("the terminal does not say who asked for the safe state")
     # a read-only view refuses the action whatever the token
     vb = vbench([])
-    vport = free_port()
-    bench, berr = start(["bench", SCN, "--io", "modbus-tcp://127.0.0.1:%d" % vb, "--lockstep", "--duration", "100000",
-                         "--view", "127.0.0.1:%d" % vport], "bench_c")
+    bench, berr, vport = bench_view(vb, ["--duration", "100000"], "bench_c")
     wait_for(lambda: "read-only" in text(berr), 10, "the read-only view")
     if request(vport, "POST", "/api/safe-state", {"X-HT-Token": token}) != 403:
         fail("a read-only view did not refuse the action")
@@ -286,6 +351,9 @@ try:
         fail("a seventh connection from one address was served: %r" % got[:40])
     for k in stalled + [extra]:
         k.close()
+    bench.send_signal(signal.SIGTERM)
+    bench.wait(30)
+    vbench_ended(*vbs[-1])
     print("ok (c): six stalled clients: the bench's RSS %d -> %d kB; a seventh connection closed" % (rss0, rss1))
     print("PASS")
 finally:

@@ -314,9 +314,10 @@ typedef struct ht_vbench_options {
                              once), so its last write and read-back are served,
                              and stops (at once when nobody controls)          */
   int once;               /* 1: stop once a client has controlled the bench and
-                             no client has been connected since for the
-                             watchdog time (a controller that reconnects after
-                             a timeout carries on)                            */
+                             no client has been connected since for the bench
+                             client's longest wait between connection attempts
+                             (ht_io_options.backoff_max_s, 2 s: a controller
+                             that reconnects carries on)                      */
   int rt_priority;        /* > 0: SCHED_FIFO at this priority for the server's
                              thread (real time only; as ht_bench_options)     */
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */

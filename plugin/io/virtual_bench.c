@@ -46,12 +46,12 @@
  *
  * The end: a signal (*stop) at once; with once or t_end_s, when the
  * controller has gone: a client has controlled the bench and no client has
- * been connected since for the watchdog time, the time after which the bench
- * itself counts a controller as lost (a controller that reconnects after a
- * timeout carries on; a client still connected holds the server up).  At t_end_s the
- * plant stops advancing and the server goes on answering, so the
- * controller's last safe-state write and its read-back are served; nobody in
- * control then: it stops at once.
+ * been connected since for the bench client's longest wait between two
+ * connection attempts (ht_io_options.backoff_max_s, 2 s), so a controller
+ * that reconnects after a timeout or a lost link carries on; a client still
+ * connected holds the server up.  At t_end_s the plant stops advancing and
+ * the server goes on answering, so the controller's last safe-state write
+ * and its read-back are served; nobody in control then: it stops at once.
  */
 #ifndef _GNU_SOURCE /* fuzz/fuzz_vbench.c includes this file after _GNU_SOURCE */
 #define _POSIX_C_SOURCE 200809L
@@ -80,9 +80,7 @@
 
 #ifndef HT_VBENCH_POLICY_ONLY
 #include "realtime.h"
-#endif
 
-#ifndef HT_VBENCH_POLICY_ONLY
 void ht_vbench_options_default(ht_vbench_options* o) {
   memset(o, 0, sizeof *o);
   o->host = "127.0.0.1";
@@ -694,6 +692,9 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   const double t0 = ht_monotonic_s();
   double deadline = t0 + b.period_s;
   const int until_gone = o->once || o->t_end_s > 0;
+  ht_io_options client;
+  ht_io_options_default(&client);
+  const double gone_s = client.backoff_max_s; /* a reconnecting controller is back by then */
   int ended = 0;          /* the plant has reached t_end_s                        */
   int controlled = 0;     /* a client has controlled the bench                   */
   double gone_at = -1;    /* since when nobody is connected after a controller (-1) */
@@ -715,13 +716,13 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     } else if (controlled && gone_at < 0) {
       gone_at = now;
     }
-    if (until_gone && gone_at >= 0 && now - gone_at >= wd_s) {
+    if (until_gone && gone_at >= 0 && now - gone_at >= gone_s) {
       why = "the controller has gone";
       break;
     }
     double wait = 0.05;
     if (!o->lockstep && !ended) wait = fmin(wait, fmax(0, deadline - now));
-    if (until_gone && gone_at >= 0) wait = fmin(wait, fmax(0, wd_s - (now - gone_at)));
+    if (until_gone && gone_at >= 0) wait = fmin(wait, fmax(0, gone_s - (now - gone_at)));
     if (b.p.armed && !b.p.tripped) wait = fmin(wait, fmax(0, wd_s - (now - b.p.last_cmd_s)));
     for (int i = 0; i < nc; ++i) {
       wait = fmin(wait, fmax(0, idle_s - (now - cs[i].t_active)));
