@@ -70,6 +70,10 @@ file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
+# `hydrotherm fmu` copies the FMU's shared object (plugin/CMakeLists.txt)
+add_dependencies(hydrotherm hydrotherm_fmi2)
+# hydrotherm_add_fmu(): an FMU written at build time
+include(cmake/hydrotherm_fmu.cmake)
 # `mpirun -n R hydrotherm sweep ...` (cli/cli_sweep.c, docs/scaling.md): on where MPI is found
 option(HT_MPI "Build the MPI sweep (mpirun -n R hydrotherm sweep) where MPI is found" ON)
 if(HT_MPI)
@@ -137,6 +141,9 @@ install(TARGETS hydrotherm hydrotherm_lib hydrotherm_core ht_cvode
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# the FMU's shared object, where `hydrotherm fmu` looks for it (beside libhydrotherm)
+install(TARGETS hydrotherm_fmi2 LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/hydrotherm-fmu)
+install(FILES cmake/hydrotherm_fmu.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
 file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.hpp)
 install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)
 # the examples, each folder with the CMakeLists.txt that builds it against the prefix

@@ -133,6 +133,7 @@ int cli_out_dir(const char* opt, const char* dir, int* made) {
  * this table and the commands' option tables (cli_doc.h). */
 
 int cmd_tune(int argc, char** argv); /* cli_tune.c */
+int cmd_fmu(int argc, char** argv);  /* cli_fmu.c */
 static const cli_command k_commands[] = {
     {"run", cmd_run,
      "run one scenario (no FILE: thesis Test 1 on the built-in\n"
@@ -162,6 +163,9 @@ static const cli_command k_commands[] = {
     {"calibrate", cmd_calibrate,
      "fit parameters to measurements (metrics, bench logs): weighted least\n"
      "squares, standard errors, correlations (docs/calibrate.md)"},
+    {"fmu", cmd_fmu,
+     "the scenario's plant as an FMI 2.0 co-simulation FMU (FMPy,\n"
+     "OpenModelica, Simulink; docs/fmu.md)"},
     {"tune", cmd_tune, "tune a controller's gains over scenarios (NLopt) for tracking error and power"},
     {"sweep", cmd_sweep,
      "grid, Monte Carlo or Latin hypercube over any keys: one row of\n"

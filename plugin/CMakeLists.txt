@@ -83,6 +83,12 @@ ht_layer(calib      HEADERS hydrotherm_calib.h                         DIR calib
                     API world linear studies)
 ht_layer(view       HEADERS hydrotherm_view.h                          DIR view
                     USES base)
+# fmu/: the FMU writer (in libhydrotherm) and the FMU's own shared object
+# (libhydrotherm_fmi2, linked to libhydrotherm): public API only
+ht_layer(fmu        HEADERS hydrotherm_fmu.h                           DIR ${PROJECT_SOURCE_DIR}/fmu
+                    API world scenario yaml control linear run base)
+ht_layer(fmi2       DIR ${PROJECT_SOURCE_DIR}/fmu/fmi
+                    API fmu world scenario yaml control linear run base)
 
 # Every public header belongs to exactly one layer.
 file(GLOB _all_pub RELATIVE ${HT_PUB}/hydrotherm CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h ${HT_PUB}/hydrotherm/*.hpp)
@@ -195,6 +201,16 @@ add_custom_command(OUTPUT ${HT_VIEW_PAGE_H}
 ht_part(view SOURCES ${P}/view/ring.c ${P}/view/policy.c ${P}/view/view.c ${HT_VIEW_PAGE_H}
   LINK PkgConfig::MHD Threads::Threads)
 target_include_directories(ht_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated-view)
+# fmu: the variables, the model description, the store-only ZIP and the
+# writer of `hydrotherm fmu` (docs/fmu.md)
+set(F ${PROJECT_SOURCE_DIR}/fmu)
+ht_part(fmu SOURCES ${F}/fmu_vars.c ${F}/fmu_zip.c ${F}/fmu_write.c)
+# fmi2: the FMU's shared object (FMI 2.0 co-simulation), which the writer
+# copies into the FMU as binaries/linux64/NAME.so; it is built beside
+# libhydrotherm in hydrotherm-fmu/ (HT_FMU_RUNTIME_DIR), where the writer
+# finds it, and exports only the fmi2* functions
+ht_part(fmi2 SOURCES ${F}/fmi/fmi2_cs.c)
+target_compile_options(ht_fmi2 PRIVATE -fvisibility=hidden)
 
 # The table for tests/layers_symbols.sh, one line per layer:
 #   LAYER|USES|API|its public headers|the files of its objects
@@ -253,7 +269,7 @@ set(HT_CORE_OBJECTS $<TARGET_OBJECTS:ht_base> $<TARGET_OBJECTS:ht_control> $<TAR
   $<TARGET_OBJECTS:ht_world> $<TARGET_OBJECTS:ht_scenario> $<TARGET_OBJECTS:ht_rig>)
 set(HT_REST_OBJECTS $<TARGET_OBJECTS:ht_yaml> $<TARGET_OBJECTS:ht_io> $<TARGET_OBJECTS:ht_output>
   $<TARGET_OBJECTS:ht_linear> $<TARGET_OBJECTS:ht_studies> $<TARGET_OBJECTS:ht_run>
-  $<TARGET_OBJECTS:ht_calib> $<TARGET_OBJECTS:ht_view>)
+  $<TARGET_OBJECTS:ht_calib> $<TARGET_OBJECTS:ht_view> $<TARGET_OBJECTS:ht_fmu>)
 # libhydrotherm_core: the physics and the control law alone.  libhydrotherm:
 # everything (it carries the core's objects too, so that no internal function
 # has to cross a library boundary); a program links one of them.
@@ -284,3 +300,10 @@ if(MATIO_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MATIO)
 endif()
+
+# The FMU's shared object (fmu/fmi): the fmi2* functions on libhydrotherm.
+add_library(hydrotherm_fmi2 SHARED $<TARGET_OBJECTS:ht_fmi2>)
+target_link_libraries(hydrotherm_fmi2 PRIVATE hydrotherm_lib ${M_LIB})
+target_link_options(hydrotherm_fmi2 PRIVATE -Wl,--no-undefined)
+set_target_properties(hydrotherm_fmi2 PROPERTIES OUTPUT_NAME hydrotherm_fmi2
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm-fmu INSTALL_RPATH "$ORIGIN/..")

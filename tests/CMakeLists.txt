@@ -78,7 +78,7 @@ endif()
 # The layers (plugin/CMakeLists.txt): include paths per folder, and the physics
 # library without libyaml/libmodbus/libmatio.
 set(HT_LAYER_ENV)
-foreach(part base control world scenario rig io output linear studies calib)
+foreach(part base control world scenario rig io output linear studies calib fmu fmi2)
   list(APPEND HT_LAYER_ENV "INC_${part}=$<JOIN:$<TARGET_PROPERTY:ht_${part},INCLUDE_DIRECTORIES>,:>")
 endforeach()
 # the program: its own include path and what the library hands it
@@ -145,3 +145,23 @@ endif()
 if(TEST cli_view)
   set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slow)
 endif()
+
+# The FMU (fmu/, docs/fmu.md): Test 1's FMU written at build time by
+# hydrotherm_add_fmu (cmake/hydrotherm_fmu.cmake); tests/fmu.sh copies it out
+# of the build tree, checks the archive and its XML against the standard's
+# rules (fmu_check.py), the libraries it resolves (ldd, LD_LIBRARY_PATH
+# empty), and runs it through a test importer of its own (fmu_importer.c:
+# dlopen, nothing of hydrotherm linked) against `hydrotherm run`.  fmu: 300 s
+# of Test 1; fmu_full: the whole 2000 s (slow).
+add_executable(fmu_importer fmu_importer.c)
+target_include_directories(fmu_importer PRIVATE ${PROJECT_SOURCE_DIR}/fmu/fmi)
+target_compile_options(fmu_importer PRIVATE ${HT_WARN})
+target_link_libraries(fmu_importer PRIVATE ${CMAKE_DL_LIBS} Threads::Threads ${M_LIB})
+hydrotherm_add_fmu(fmu_test1 SCENARIO ${PROJECT_SOURCE_DIR}/examples/thesis/test01.yaml
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/Test1.fmu)
+foreach(t fmu fmu_full)
+  add_test(NAME ${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fmu.sh $<TARGET_FILE:hydrotherm>
+    ${PROJECT_SOURCE_DIR} $<TARGET_FILE:fmu_importer> ${CMAKE_CURRENT_BINARY_DIR}/Test1.fmu
+    ${PROJECT_BINARY_DIR} $<IF:$<STREQUAL:${t},fmu>,300,2000>)
+endforeach()
+set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)

@@ -55,6 +55,14 @@ mayNot "$INC_calib" calib rig.h
 mayNot "$INC_calib" calib world_internal.h
 may "$INC_cli" cli hydrotherm/hydrotherm_calib.h
 for h in ht_base.h config.h rig.h world_internal.h schedule.h results.h; do mayNot "$INC_cli" cli "$h"; done
+# fmu/ (the FMU writer) and fmu/fmi (the FMU's shared object): public headers only
+may "$INC_fmu" fmu fmu_internal.h
+may "$INC_fmu" fmu hydrotherm/hydrotherm_world.h
+may "$INC_fmu" fmu hydrotherm/hydrotherm_control.h
+for h in ht_base.h config.h rig.h world_internal.h schedule.h hydrotherm/hydrotherm_bench.h; do mayNot "$INC_fmu" fmu "$h"; done
+may "$INC_fmi2" fmi2 fmi2.h
+may "$INC_fmi2" fmi2 hydrotherm/hydrotherm_fmu.h
+for h in fmu_internal.h ht_base.h config.h world_internal.h hydrotherm/hydrotherm_studies.h; do mayNot "$INC_fmi2" fmi2 "$h"; done
 # the public headers: each layer's include path holds only those of the layers
 # it may use (plugin/CMakeLists.txt), never the umbrella hydrotherm.h
 may "$INC_base" base hydrotherm/hydrotherm_files.h

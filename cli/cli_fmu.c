@@ -1,0 +1,68 @@
+/* cli_fmu.c -- `hydrotherm fmu`: the scenario's plant as an FMI 2.0
+ * co-simulation FMU (hydrotherm_fmu.h, docs/fmu.md).  Parses, calls
+ * ht_fmu_write, prints. */
+#include <string.h>
+
+#include "cli.h"
+#include "hydrotherm/hydrotherm_fmu.h"
+
+static const char k_fmu_about[] =
+    "Writes the scenario's plant (its configuration after --params and --set, its\n"
+    "controller) as an FMI 2.0 co-simulation FMU for x86_64-linux: modelDescription.xml,\n"
+    "binaries/linux64/NAME.so with libhydrotherm beside it, and the scenario's files\n"
+    "under resources/.  Inputs: the actuators (valve commands, coils, heater power),\n"
+    "which drive the plant when the Boolean parameter external_control is true;\n"
+    "outputs: every signal of the world and e_ss, e_max, P_avg so far; parameters:\n"
+    "every continuous key of 'hydrotherm params' (docs/fmu.md).\n";
+static const char k_fmu_epilog[] =
+    "examples:\n"
+    "  hydrotherm fmu examples/thesis/test01.yaml --out Test1.fmu\n"
+    "  hydrotherm fmu examples/thesis/test08.yaml --set duration_s=400 --out Test8.fmu\n"
+    "\n"
+    "exit status: 0 written; 1 it could not be written; 2 bad input.\n";
+
+int cmd_fmu(int argc, char** argv) {
+  const char* pos[1] = {NULL};
+  const char* out = NULL;
+  int npos = 0;
+  cli_scenario_opts so = {0};
+  const cli_opt opts[] = {
+      CLI_SCENARIO_OPTS(&so),
+      {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "NAME.fmu",
+       .help = "the FMU to write; NAME (letters, digits, _) is its model identifier, the name "
+               "of its shared object (required)"},
+      {0}};
+  const cli_opt* const tables[] = {opts, NULL};
+  const cli_optset set = {.command = "fmu",
+                          .usage = "hydrotherm fmu [SCENARIO.yaml] --out NAME.fmu [OPTIONS]",
+                          .about = k_fmu_about,
+                          .tables = tables,
+                          .pos = pos,
+                          .max_pos = 1,
+                          .npos = &npos,
+                          .pos_name = "scenario file",
+                          .epilog = k_fmu_epilog};
+  int status = cli_opts_parse(&set, argc, argv);
+  if (status == CLI_OK && !out) {
+    cli_error("fmu: --out NAME.fmu is required");
+    status = CLI_BADINPUT;
+  }
+  if (status != CLI_OK) {
+    cli_list_free(&so.sets);
+    return status == CLI_OPTS_HELP ? CLI_OK : status;
+  }
+  const ht_fmu_spec spec = {.scenario_path = pos[0],
+                            .params_path = so.params,
+                            .sets = so.sets.v,
+                            .nsets = so.sets.n,
+                            .out_path = out};
+  char err[2048] = "";
+  const int rc = ht_fmu_write(&spec, err, sizeof err);
+  cli_list_free(&so.sets);
+  if (rc != HT_OK) {
+    cli_error("%s", err);
+    return rc == HT_EINVAL || rc == HT_EPARSE || rc == HT_ENOTFOUND ? CLI_BADINPUT : CLI_FAILED;
+  }
+  printf("wrote %s\n", out);
+  return CLI_OK;
+}

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# fmu.sh -- Test 1's FMU (written at build time by hydrotherm_add_fmu) out of
+# the build tree: its archive and XML by the standard's rules and the
+# checked-in value references (fmu_check.py), the libraries it resolves with
+# LD_LIBRARY_PATH empty (none in the build or source tree), and runs through
+# the test importer (fmu_importer.c, dlopen only) against `hydrotherm run`:
+# communication steps of 0.01 s and 0.37 s (metrics within 1e-6 relative,
+# temperatures within 1e-6 K: their ends are controller samples, which the
+# run stops at too), 0.0137 s (neither the period nor a multiple of it: the
+# integrator also stops at each step's end, so its steps differ from the
+# run's; within 10 x rtol (1e-6) x 350 K = 3.5e-3 K and 1e-3 relative), a state serialized halfway and restored in
+# a second instance (bit for bit, also under external control), two instances
+# on two threads (bit for bit), and the error paths through the logger.
+# usage: fmu.sh HYDROTHERM SOURCE_DIR FMU_IMPORTER TEST1.fmu BUILD_DIR DURATION_S
+set -u
+HT=$1
+SRC=$2
+IMP=$3
+FMU=$4
+BUILD=$5
+DUR=$6
+T=$(mktemp -d /tmp/ht_fmu.XXXXXX)
+trap 'rm -rf "$T"' EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+PY=/usr/bin/python3
+[ -s "$FMU" ] || fail "$FMU was not written"
+cp "$FMU" "$T/Test1.fmu"
+"$PY" "$SRC/tests/fmu_check.py" "$T/Test1.fmu" "$T/x" "$SRC/tests/fmu_vr.txt" || fail "fmu_check.py"
+so="$T/x/binaries/linux64/Test1.so"
+deps=$(LD_LIBRARY_PATH= ldd "$so") || fail "ldd $so"
+echo "$deps" | grep -q "not found" && fail "ldd: $(echo "$deps" | grep "not found")"
+for d in "$BUILD" "$SRC"; do
+  real=$(cd "$d" && pwd -P)
+  echo "$deps" | grep -q -- "=> $real/" && fail "a library resolves into $real: $(echo "$deps" | grep -- "=> $real/")"
+done
+echo "$deps" | grep -q "libhydrotherm.so.0 => $T/x/binaries/linux64/" || fail "libhydrotherm does not come from the FMU: $deps"
+echo "ldd (LD_LIBRARY_PATH empty): libhydrotherm and libht_cvode from the FMU's binaries/linux64, nothing from the build tree"
+export LD_LIBRARY_PATH=
+
+"$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$DUR" --out "$T/run.csv" \
+  --metrics-json "$T/run.json" >"$T/run.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run.log")"
+for h in 0.01 0.37; do
+  "$IMP" "$T/x" run "$h" "$DUR" "$T/fmu_$h.csv" >"$T/fmu_$h.txt" || fail "fmu_importer run $h: $(cat "$T/fmu_$h.txt")"
+  "$PY" "$SRC/tests/fmu_compare.py" "$T/run.csv" "$T/run.json" "$T/fmu_$h.csv" "$T/fmu_$h.txt" \
+    "Test 1 to $DUR s, steps of $h s" || fail "the FMU with steps of $h s differs from hydrotherm run"
+done
+# a step that is not a multiple of the period: extra stops of the integrator
+short=$(awk -v d="$DUR" 'BEGIN {print d < 600 ? d : 600}')
+"$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$short" --out "$T/run_s.csv" \
+  --metrics-json "$T/run_s.json" >"$T/run_s.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run_s.log")"
+"$IMP" "$T/x" run 0.0137 "$short" "$T/fmu_0137.csv" >"$T/fmu_0137.txt" || fail "fmu_importer run 0.0137"
+"$PY" "$SRC/tests/fmu_compare.py" "$T/run_s.csv" "$T/run_s.json" "$T/fmu_0137.csv" "$T/fmu_0137.txt" \
+  "Test 1 to $short s, steps of 0.0137 s" 3.5e-3 1e-3 || fail "the FMU with steps of 0.0137 s"
+half=$(awk -v d="$DUR" 'BEGIN {print d / 2}')
+"$IMP" "$T/x" save 0.37 "$half" "$DUR" || fail "serialized state"
+"$IMP" "$T/x" save 0.25 "$half" "$DUR" ext || fail "serialized state under external control"
+"$IMP" "$T/x" threads 0.5 "$short" || fail "threads"
+"$IMP" "$T/x" errors || fail "errors"
+echo "PASS"
