@@ -61,7 +61,13 @@ int ht_fmu_variables(const ht_config* c, const ht_world* w, ht_fmu_var** out, ch
     errf(err, errlen, "ht_fmu_variables: the world is not initialized");
     return HT_ESTATE;
   }
-  const size_t cap = (size_t)(nk + na + ns + NMETRICS + 1);
+  static const char* const k_env[][2] = {
+#define HT_FMU_ENV_INFO(name, doc) {name, doc},
+      HT_WORLD_ENVIRONMENT_LIST(HT_FMU_ENV_INFO)
+#undef HT_FMU_ENV_INFO
+  };
+  const int nenv = (int)(sizeof k_env / sizeof k_env[0]);
+  const size_t cap = (size_t)(nk + na + ns + NMETRICS + 1 + nenv);
   ht_fmu_var* v = calloc(cap, sizeof *v);
   double* u0 = malloc(sizeof(double) * (size_t)(na > 0 ? na : 1));
   if (!v || !u0) {
@@ -145,6 +151,20 @@ int ht_fmu_variables(const ht_config* c, const ht_world* w, ht_fmu_var** out, ch
   x->min = 0;
   x->max = 1;
   x->doc = "true: the importer drives the actuators (u.*); false: the scenario's controller";
+  for (int i = 0; i < nenv; ++i) {
+    const int sig = ht_world_signal_index(w, k_env[i][0]);
+    if (sig < 0) continue; /* a world without it */
+    x = &v[n++];
+    snprintf(x->name, sizeof x->name, "u.%s", k_env[i][0]);
+    x->vr = HT_FMU_VR_ENV + (unsigned)i;
+    x->kind = HT_FMU_ENV;
+    x->index = i;
+    x->unit = unit_or_null(ht_world_signal_unit(w, sig));
+    x->start = ht_world_signal(w, sig);
+    x->min = -INFINITY;
+    x->max = INFINITY;
+    x->doc = k_env[i][1];
+  }
   *out = v;
   return n;
 }
@@ -283,7 +303,7 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
   for (int i = 0; i < n; ++i) {
     const ht_fmu_var* x = &v[i];
     const char* causality = x->kind == HT_FMU_PARAM || x->kind == HT_FMU_SWITCH ? "parameter"
-                            : x->kind == HT_FMU_INPUT                           ? "input"
+                            : x->kind == HT_FMU_INPUT || x->kind == HT_FMU_ENV  ? "input"
                                                                                 : "output";
     const char* variability = x->kind == HT_FMU_PARAM || x->kind == HT_FMU_SWITCH ? "fixed"
                               : x->discrete ? "discrete" : "continuous";
@@ -307,7 +327,7 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
       }
       if (isfinite(x->min)) sb_printf(&b, " min=\""), sb_num(&b, x->min), sb_printf(&b, "\"");
       if (isfinite(x->max)) sb_printf(&b, " max=\""), sb_num(&b, x->max), sb_printf(&b, "\"");
-      if (x->kind == HT_FMU_PARAM || x->kind == HT_FMU_INPUT)
+      if (x->kind == HT_FMU_PARAM || x->kind == HT_FMU_INPUT || x->kind == HT_FMU_ENV)
         sb_printf(&b, " start=\""), sb_num(&b, x->start), sb_printf(&b, "\"");
       sb_printf(&b, "/>");
     }

@@ -9,7 +9,8 @@
 # run stops at too), 0.0137 s (neither the period nor a multiple of it: the
 # integrator also stops at each step's end, so its steps differ from the
 # run's; within 10 x rtol (1e-6) x 350 K = 3.5e-3 K and 1e-3 relative), a state serialized halfway and restored in
-# a second instance (bit for bit, also under external control), two instances
+# a second instance (bit for bit, also under external control with the
+# environment inputs stepped), the environment inputs reaching the plant, two instances
 # on two threads (bit for bit), and the error paths through the logger.
 # usage: fmu.sh HYDROTHERM SOURCE_DIR FMU_IMPORTER TEST1.fmu BUILD_DIR DURATION_S
 set -u
@@ -58,5 +59,6 @@ half=$(awk -v d="$DUR" 'BEGIN {print d / 2}')
 "$IMP" "$T/x" save 0.37 "$half" "$DUR" || fail "serialized state"
 "$IMP" "$T/x" save 0.25 "$half" "$DUR" ext || fail "serialized state under external control"
 "$IMP" "$T/x" threads 0.5 "$short" || fail "threads"
+"$IMP" "$T/x" env 0.5 "$short" || fail "environment inputs"
 "$IMP" "$T/x" errors || fail "errors"
 echo "PASS"

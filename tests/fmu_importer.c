@@ -11,9 +11,12 @@
  *                            output equal bit for bit at every point; then A
  *                            rewound to the in-memory state taken at T_SAVE
  *                            and run again: equal to its first pass.  ext:
- *                            external_control, the valves driven by sines
+ *                            external_control, the valves driven by sines and
+ *                            the environment stepped
  *   threads H STOP           two instances on two threads and one alone: the
  *                            same outputs bit for bit
+ *   env H STOP               the environment inputs (u.T_amb_K, u.v_ram_ms) reach
+ *                            the plant and hold
  *   errors                   errors reach the logger and return fmi2Error
  */
 #define _POSIX_C_SOURCE 200809L
@@ -161,6 +164,10 @@ static void drive(const fmu* f, fmi2Component c, double t) {
   const fmi2ValueReference vr[2] = {vr_of(f, "u.u_fan_V"), vr_of(f, "u.u_pump_V")};
   const double u[2] = {5 + 3 * sin(0.011 * t), 4 + 2 * sin(0.017 * t + 1)};
   ok(f->fmi2SetReal(c, vr, 2, u), "fmi2SetReal inputs");
+  /* the environment steps too */
+  const fmi2ValueReference ve[2] = {vr_of(f, "u.T_amb_K"), vr_of(f, "u.v_ram_ms")};
+  const double e[2] = {t < 50 ? 302 : 306, t < 80 ? 0 : 2.5};
+  ok(f->fmi2SetReal(c, ve, 2, e), "fmi2SetReal environment");
 }
 
 /* steps from t to t_end by h (the last one shorter), checking each */
@@ -316,6 +323,35 @@ static int cmd_threads(const fmu* f, double h, double stop) {
   return 0;
 }
 
+/* the environment inputs reach the plant: from STOP/2 on, T_amb 310 K and
+ * ram air 3 m/s (the scenario's law in charge) */
+static int cmd_env(const fmu* f, double h, double stop) {
+  fmi2Component a = start(f, "base", 0), b = start(f, "env", 0);
+  double t = step_to(f, a, 0, stop / 2, h, 0, NULL, NULL, NULL);
+  step_to(f, b, 0, stop / 2, h, 0, NULL, NULL, NULL);
+  const fmi2ValueReference ve[2] = {vr_of(f, "u.T_amb_K"), vr_of(f, "u.v_ram_ms")};
+  const double e[2] = {310, 3};
+  ok(f->fmi2SetReal(b, ve, 2, e), "fmi2SetReal environment");
+  step_to(f, a, t, stop, h, 0, NULL, NULL, NULL);
+  step_to(f, b, t, stop, h, 0, NULL, NULL, NULL);
+  const fmi2ValueReference y[4] = {vr_of(f, "y.T_amb_K"), vr_of(f, "y.v_ram_ms"), vr_of(f, "y.Q_air_W"),
+                                   vr_of(f, "y.T_radiator_K")};
+  double ya[4], yb[4], back[2];
+  ok(f->fmi2GetReal(a, y, 4, ya), "fmi2GetReal");
+  ok(f->fmi2GetReal(b, y, 4, yb), "fmi2GetReal");
+  ok(f->fmi2GetReal(b, ve, 2, back), "fmi2GetReal inputs");
+  if (yb[0] != 310 || yb[1] != 3 || back[0] != 310 || back[1] != 3)
+    die("the environment inputs do not hold: T_amb %g, v_ram %g", yb[0], yb[1]);
+  if (ya[0] == 310 || !(fabs(yb[3] - ya[3]) > 0.1) || !(fabs(yb[2] - ya[2]) > 1))
+    die("the environment did not reach the plant: T_radiator %g (base %g)", yb[3], ya[3]);
+  printf("environment inputs: from t = %g s T_amb 310 K, ram air 3 m/s: y.T_amb_K %g, y.v_ram_ms %g; "
+         "T_radiator %.6g K (base %.6g K), Q_air %.6g W (base %.6g W) at %g s\n",
+         t, yb[0], yb[1], yb[3], ya[3], yb[2], ya[2], stop);
+  finish(f, a);
+  finish(f, b);
+  return 0;
+}
+
 static void expect_error(fmi2Status s, const char* what) {
   const int before = g_logged;
   (void)before;
@@ -374,6 +410,8 @@ int main(int argc, char** argv) {
     rc = cmd_save(&f, atof(argv[3]), atof(argv[4]), atof(argv[5]), argc == 7 && strcmp(argv[6], "ext") == 0);
   else if (strcmp(m, "threads") == 0 && argc == 5)
     rc = cmd_threads(&f, atof(argv[3]), atof(argv[4]));
+  else if (strcmp(m, "env") == 0 && argc == 5)
+    rc = cmd_env(&f, atof(argv[3]), atof(argv[4]));
   else if (strcmp(m, "errors") == 0)
     rc = cmd_errors(&f);
   else

@@ -8,7 +8,8 @@
  * controller's samples and the PWM edges inside the step by itself.
  *
  * FMU state.  An instance logs what it did to its world since t = 0: each
- * command write (time, vector) and each run's end time.  That log, the
+ * command write (time, vector), each environment input set (time, value)
+ * and each run's end time.  That log, the
  * parameters and the inputs are the state: replaying the log on a world built
  * from the same parameters makes the same calls in the same order, so the
  * replayed world is the original bit for bit.  fmi2GetFMUstate also keeps a
@@ -37,11 +38,18 @@
 
 typedef enum { S_INSTANTIATED, S_INIT, S_STEP, S_TERMINATED, S_ERROR } inst_state;
 
-enum { LOG_RUN = 0, LOG_WRITE = 1 };
+/* LOG_ENV + i: environment input i set (its value: one double) */
+enum { LOG_RUN = 0, LOG_WRITE = 1, LOG_ENV = 2 };
+static const char* const k_env[] = {
+#define ENV_NAME(name, doc) name,
+    HT_WORLD_ENVIRONMENT_LIST(ENV_NAME)
+#undef ENV_NAME
+};
+#define NENV ((int)(sizeof k_env / sizeof k_env[0]))
 typedef struct log_entry {
   int kind;
   double t;
-  size_t u; /* LOG_WRITE: offset of its commands in the log's values */
+  size_t u; /* LOG_WRITE: offset of its commands in the log's values; LOG_ENV: of its value */
 } log_entry;
 typedef struct run_log {
   log_entry* e;
@@ -69,6 +77,8 @@ typedef struct inst {
   int na, ns;
   double* u;          /* the inputs as set                                 */
   double* held;       /* the commands last written to the world            */
+  double amb[NENV];   /* the environment inputs as set ...                  */
+  double amb_held[NENV]; /* ... and as the world holds them                */
   double t;
   inst_state st;
   run_log log;
@@ -83,6 +93,7 @@ typedef struct fmu_state {
   int external;
   double* u;
   double* held;
+  double amb[NENV], amb_held[NENV];
   double t;
   inst_state st;
   run_log log;
@@ -125,7 +136,8 @@ static int log_add(run_log* l, int kind, double t, const double* u, int na) {
   e->kind = kind;
   e->t = t;
   e->u = l->nu;
-  if (kind == LOG_WRITE) {
+  if (kind >= LOG_WRITE) {
+    if (kind >= LOG_ENV) na = 1;
     if (l->nu + (size_t)na > l->capu) {
       size_t cap = l->capu ? 2 * l->capu : 1024;
       while (cap < l->nu + (size_t)na) cap *= 2;
@@ -356,6 +368,10 @@ static int inst_setup(inst* c) {
   if (c->na > 0 && ht_world_read_actuators(c->w, c->held, c->na) != HT_OK)
     return FAIL(c, "%s", ht_world_errmsg(c->w)), -1;
   memcpy(c->u, c->held, sizeof *c->u * (size_t)c->na);
+  for (int i = 0; i < NENV; ++i) {
+    const int sig = ht_world_signal_index(c->w, k_env[i]);
+    c->amb[i] = c->amb_held[i] = sig >= 0 ? ht_world_signal(c->w, sig) : NAN;
+  }
   c->t = 0;
   c->st = S_INSTANTIATED;
   return 0;
@@ -485,6 +501,7 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[],
     switch (x->kind) {
     case HT_FMU_PARAM: value[i] = param_value(c, x->index); break;
     case HT_FMU_INPUT: value[i] = c->u[x->index]; break;
+    case HT_FMU_ENV: value[i] = c->amb[x->index]; break;
     case HT_FMU_OUTPUT: value[i] = ht_world_signal(c->w, x->index); break;
     case HT_FMU_METRIC:
       if (!have_m && ht_world_get_metrics(c->w, &m) != HT_OK)
@@ -515,9 +532,11 @@ EXPORT fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[],
                     x->min, x->name, x->max);
       c->pval[x->index] = value[i];
       c->pset[x->index] = 1;
-    } else if (x->kind == HT_FMU_INPUT) {
+    } else if (x->kind == HT_FMU_INPUT || x->kind == HT_FMU_ENV) {
       if (!isfinite(value[i])) return FAIL(c, "fmi2SetReal: %s = %g: expected a finite value", x->name, value[i]);
-      c->u[x->index] = value[i];
+      if (x->kind == HT_FMU_ENV && x->index == 0 && !(value[i] > 0))
+        return FAIL(c, "fmi2SetReal: %s = %g: expected a temperature > 0 K", x->name, value[i]);
+      (x->kind == HT_FMU_INPUT ? c->u : c->amb)[x->index] = value[i];
     } else {
       return FAIL(c, "fmi2SetReal: %s is an output", x->name);
     }
@@ -582,8 +601,16 @@ EXPORT fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[
 
 /*------------------------------------------------------------- stepping */
 
-/* Writes the inputs that changed (external control) at the current time. */
+/* Writes the inputs that changed at the current time: the environment, and
+ * the commands under external control. */
 static int write_inputs(inst* c) {
+  for (int i = 0; i < NENV; ++i) {
+    if (c->amb[i] == c->amb_held[i] || isnan(c->amb[i])) continue;
+    if (ht_world_set_environment(c->w, k_env[i], c->amb[i]) != HT_OK)
+      return FAIL(c, "u.%s = %g at t = %.9g s: %s", k_env[i], c->amb[i], c->t, ht_world_errmsg(c->w)), -1;
+    c->amb_held[i] = c->amb[i];
+    if (log_add(&c->log, LOG_ENV + i, c->t, &c->amb[i], 1)) return FAIL(c, "out of memory"), -1;
+  }
   if (!c->external || c->na == 0) return 0;
   if (memcmp(c->u, c->held, sizeof *c->u * (size_t)c->na) == 0) return 0;
   if (ht_world_write_actuators(c->w, c->u, c->na) != HT_OK)
@@ -716,6 +743,8 @@ EXPORT fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate* out) {
   memcpy(s->pset, c->pset, (size_t)c->nk);
   memcpy(s->u, c->u, sizeof *s->u * (size_t)c->na);
   memcpy(s->held, c->held, sizeof *s->held * (size_t)c->na);
+  memcpy(s->amb, c->amb, sizeof s->amb);
+  memcpy(s->amb_held, c->amb_held, sizeof s->amb_held);
   s->external = c->external;
   s->t = c->t;
   s->st = c->st;
@@ -741,6 +770,7 @@ static ht_world* replay(inst* c, const fmu_state* s) {
   for (size_t i = 0; i < s->log.n; ++i) {
     const log_entry* e = &s->log.e[i];
     const int rc = e->kind == LOG_WRITE ? ht_world_write_actuators(w, s->log.u + e->u, s->na)
+                   : e->kind >= LOG_ENV ? ht_world_set_environment(w, k_env[e->kind - LOG_ENV], s->log.u[e->u])
                                         : ht_world_run(w, e->t, NULL, NULL);
     if (rc != HT_OK) {
       FAIL(c, "fmi2SetFMUstate: the replay to t = %.9g s failed: %s", e->t, ht_world_errmsg(w));
@@ -778,6 +808,8 @@ EXPORT fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
   memcpy(c->pset, s->pset, (size_t)c->nk);
   memcpy(c->u, s->u, sizeof *c->u * (size_t)c->na);
   memcpy(c->held, s->held, sizeof *c->held * (size_t)c->na);
+  memcpy(c->amb, s->amb, sizeof c->amb);
+  memcpy(c->amb_held, s->amb_held, sizeof c->amb_held);
   c->external = s->external;
   c->t = s->t;
   c->st = s->st == S_INSTANTIATED || s->st == S_INIT ? s->st : S_STEP;
@@ -796,8 +828,9 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate* state) {
 
 /* The serialized form (this machine's byte order and doubles: an FMU for
  * x86_64-linux): "HTFMI2S1", nk, na, external, st, t, pset[nk], pval[nk],
- * u[na], held[na], n, then per entry kind (u32), t (double) and, for a
- * write, its na commands. */
+ * u[na], held[na], env[NENV], amb_held[NENV], n, then per entry kind
+ * (u32), t (double) and, for a write, its na commands, for an environment
+ * input its value. */
 static const char k_ser_magic[8] = {'H', 'T', 'F', 'M', 'I', '2', 'S', '1'};
 
 typedef struct wbuf {
@@ -822,11 +855,14 @@ static size_t serialize(const fmu_state* s, fmi2Byte* out, size_t cap) {
   put(&b, s->pval, sizeof *s->pval * (size_t)s->nk);
   put(&b, s->u, sizeof *s->u * (size_t)s->na);
   put(&b, s->held, sizeof *s->held * (size_t)s->na);
+  put(&b, s->amb, sizeof s->amb);
+  put(&b, s->amb_held, sizeof s->amb_held);
   put_u32(&b, (uint32_t)s->log.n);
   for (size_t i = 0; i < s->log.n; ++i) {
     put_u32(&b, (uint32_t)s->log.e[i].kind);
     put(&b, &s->log.e[i].t, sizeof(double));
     if (s->log.e[i].kind == LOG_WRITE) put(&b, s->log.u + s->log.e[i].u, sizeof(double) * (size_t)s->na);
+    if (s->log.e[i].kind >= LOG_ENV) put(&b, s->log.u + s->log.e[i].u, sizeof(double));
   }
   return b.n;
 }
@@ -891,6 +927,8 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[
   get(&b, s->pval, sizeof *s->pval * nk);
   get(&b, s->u, sizeof *s->u * na);
   get(&b, s->held, sizeof *s->held * na);
+  get(&b, s->amb, sizeof s->amb);
+  get(&b, s->amb_held, sizeof s->amb_held);
   const uint32_t n = get_u32(&b);
   double* u = malloc(sizeof *u * (na ? na : 1));
   if (!u) {
@@ -902,7 +940,8 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[
     double t;
     get(&b, &t, sizeof t);
     if (kind == LOG_WRITE) get(&b, u, sizeof *u * na);
-    if (kind > LOG_WRITE) b.bad = 1;
+    if (kind >= LOG_ENV) get(&b, u, sizeof *u);
+    if (kind >= LOG_ENV + NENV) b.bad = 1;
     if (!b.bad && log_add(&s->log, (int)kind, t, u, (int)na)) b.bad = 1;
   }
   free(u);

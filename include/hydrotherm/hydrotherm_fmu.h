@@ -14,7 +14,10 @@
  *               drives them;
  *   inputs      the world's actuator vector (ht_world_actuator_info): valve
  *               commands, coil outputs, heater power; their start is what the
- *               plant holds at t = 0;
+ *               plant holds at t = 0; and the environment
+ *               (HT_WORLD_ENVIRONMENT_LIST: ambient temperature, ram-air
+ *               speed), which holds the importer's value from the first
+ *               change on, whoever drives the actuators;
  *   outputs     every world signal (ht_world_signal_name/_unit): temperatures,
  *               speeds, pressures, flows, powers, energies; and the run
  *               metrics so far (HT_FMU_METRIC_LIST).
@@ -42,6 +45,7 @@ extern "C" {
 #define HT_FMU_VR_OUTPUT 3000000u   /* + the signal index                    */
 #define HT_FMU_VR_METRIC 4000000u   /* + the metric's index below            */
 #define HT_FMU_VR_SWITCH 5000000u   /* external_control                      */
+#define HT_FMU_VR_ENV 6000000u      /* + the index in HT_WORLD_ENVIRONMENT_LIST */
 
 /* The run metrics an FMU reports so far: X(NAME, UNIT, FIELD of ht_metrics,
  * MEANING).  Append only (the index is the value reference's). */
@@ -56,12 +60,14 @@ typedef enum ht_fmu_kind {
   HT_FMU_INPUT = 1,   /* an actuator (index: its id)                         */
   HT_FMU_OUTPUT = 2,  /* a world signal (index: its signal index)            */
   HT_FMU_METRIC = 3,  /* a metric (index: in HT_FMU_METRIC_LIST)             */
-  HT_FMU_SWITCH = 4   /* external_control (Boolean parameter)                */
+  HT_FMU_SWITCH = 4,  /* external_control (Boolean parameter)                */
+  HT_FMU_ENV = 5      /* an environment input (index: in
+                         HT_WORLD_ENVIRONMENT_LIST; ht_world_set_environment) */
 } ht_fmu_kind;
 
 typedef struct ht_fmu_var {
   char name[112];      /* the FMI name: p.KEY, u.ACTUATOR, y.SIGNAL, y.METRIC,
-                          external_control                                    */
+                          external_control, u.T_amb_K, u.v_ram_ms             */
   unsigned vr;         /* value reference                                     */
   ht_fmu_kind kind;
   int index;           /* in the list the variable comes from                 */
@@ -74,7 +80,8 @@ typedef struct ht_fmu_var {
 } ht_fmu_var;
 
 /* The variables of the FMU of configuration c whose world w is built from c
- * (ht_scenario_build) and initialized; in value-reference order.  *out is
+ * (ht_scenario_build) and initialized; in value-reference order (parameters,
+ * actuators, signals, metrics, external_control, environment).  *out is
  * malloc'd (free it); returns the count or a negative code with err. */
 int ht_fmu_variables(const ht_config* c, const ht_world* w, ht_fmu_var** out, char* err,
                      size_t errlen);

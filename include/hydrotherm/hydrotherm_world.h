@@ -343,6 +343,18 @@ int ht_world_set_controller(ht_world* w, const ht_controller* c);
  * "u_pump_V" (open-loop commands).  Steps must be added in time order per input. */
 int ht_world_schedule(ht_world* w, const char* input, double t_s, double value);
 
+/* The plant's environment from outside, at the current time: "T_amb_K" (the
+ * ambient temperature, K > 0) or "v_ram_ms" (the ram-air speed) holds value
+ * from now on, and the scenario's schedule of that input no longer applies
+ * (an FMU's input).  After ht_world_init (before it, schedule a step at t = 0);
+ * the integrator restarts if it jumped; a copy (ht_world_copy) replays it. */
+int ht_world_set_environment(ht_world* w, const char* input, double value);
+/* The environment inputs ht_world_set_environment takes, X(NAME, MEANING):
+ * each is also the world signal of that name (its value and unit). */
+#define HT_WORLD_ENVIRONMENT_LIST(X)          \
+  X("T_amb_K", "ambient (cell air) temperature") \
+  X("v_ram_ms", "ram-air speed through the radiator")
+
 /* External control: the commands the plant holds from now on (clamped to
  * their ranges; after ht_world_init they take effect at the current time, and
  * the integrator restarts if they jumped).  For HT_CONTROL_EXTERNAL worlds. */

@@ -421,8 +421,8 @@ static int vectorSample(const Model& m, State& s, double t, ControllerMemory& me
 int controlSample(const Model& m, State& s, double t, const ht_io* io) {
   PlantInputs& in = updInputs(m, s);
   // plant environment (exogenous): steps at their scheduled times
-  in.v_ram_ms = ht_schedule_value(&m.sched[HT_IN_V_RAM], t, in.v_ram_ms);
-  in.T_amb_K = ht_schedule_value(&m.sched[HT_IN_T_AMB], t, in.T_amb_K);
+  if (!in.v_ram_held) in.v_ram_ms = ht_schedule_value(&m.sched[HT_IN_V_RAM], t, in.v_ram_ms);
+  if (!in.T_amb_held) in.T_amb_K = ht_schedule_value(&m.sched[HT_IN_T_AMB], t, in.T_amb_K);
   if (!m.has_controller) {  // a plant without controller follows the command schedules
     if (m.fan_circuit >= 0)
       in.u_V[m.fan_circuit] = ht_schedule_value(&m.sched[HT_IN_U_FAN], t, in.u_V[m.fan_circuit]);

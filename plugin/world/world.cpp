@@ -669,6 +669,47 @@ static int writeExternal(ht_world* w, const char* who, const ht_actuators* a, co
   return HT_OK;
 }
 
+extern "C" int ht_world_set_environment(ht_world* w, const char* input, double value) {
+  return guard<int>(w, HT_ENOMEM, [&]() -> int {
+    if (!w) return HT_EINVAL;
+    const int i = input ? ht_input_index(input) : -1;
+    if (i != HT_IN_T_AMB && i != HT_IN_V_RAM)
+      return fail(w, HT_ENOTFOUND, "ht_world_set_environment: '%s': expected T_amb_K or v_ram_ms", input ? input : "");
+    if (!w->initialized)
+      return fail(w, HT_ESTATE, "ht_world_set_environment: before ht_world_init the environment is the model's (ht_world_schedule)");
+    if (!std::isfinite(value) || (i == HT_IN_T_AMB && !(value > 0)))
+      return fail(w, HT_EINVAL, "ht_world_set_environment: %s = %g: expected a finite value%s", input, value,
+                  i == HT_IN_T_AMB ? " > 0 K" : "");
+    const Model& m = *w->m;
+    if (!w->replaying) {  // a copy replays it
+      ReplayEntry e;
+      e.t = w->d.t;
+      e.env = i;
+      e.env_value = value;
+      w->replay_log.push_back(std::move(e));
+    }
+    State& s = updCurrentState(w);
+    const PlantInputs before = getInputs(m, s);
+    PlantInputs& in = updInputs(m, s);
+    if (i == HT_IN_T_AMB) {
+      in.T_amb_K = value;
+      in.T_amb_held = 1;
+    } else {
+      in.v_ram_ms = value;
+      in.v_ram_held = 1;
+    }
+    const bool cut = w->cv && !w->replaying && w->replay_log.size() >= kMaxReplayLog;
+    if (inputsJumped(w, before, getInputs(m, s)) || cut) {
+      ++w->d.reinits;
+      if (w->cv) ht_cv_reinit(w->cv, w->d.t, w->d.y.data());
+      if (w->integ) w->integ->reinitialize(Stage::Dynamics, false);
+      if (w->cv && !w->replaying && (cut || w->d.t - w->anchor->d.t >= kAnchorGapS)) setAnchor(w, false);
+    }
+    w->sig_dirty = true;
+    return HT_OK;
+  });
+}
+
 extern "C" int ht_world_set_actuators(ht_world* w, const ht_actuators* a) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     if (!w || !a) return HT_EINVAL;
@@ -1057,6 +1098,8 @@ static int replayInto(ht_world* dst, const ht_world* src) {
     if (e.t > dst->d.t && (rc = ht_world_run(dst, e.t, nullptr, nullptr))) break;
     if (e.actuators && (rc = e.u.empty() ? ht_world_set_actuators(dst, &e.act)
                                          : ht_world_write_actuators(dst, e.u.data(), int(e.u.size()))))
+      break;
+    if (e.env >= 0 && (rc = ht_world_set_environment(dst, e.env == HT_IN_T_AMB ? "T_amb_K" : "v_ram_ms", e.env_value)))
       break;
   }
   if (!rc && src->d.t > dst->d.t) rc = ht_world_run(dst, src->d.t, nullptr, nullptr);

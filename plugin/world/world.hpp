@@ -39,6 +39,9 @@ struct PlantInputs {
   int pop[kMaxCircuits][2] = {{0}};  // poppet solenoid commands per circuit
   double v_ram_ms = 0;              // ram-air speed
   double T_amb_K = 298.15;          // ambient temperature
+  // set from outside (ht_world_set_environment): the schedule no longer
+  // applies to it
+  int v_ram_held = 0, T_amb_held = 0;
 };
 
 // Controller memory (a discrete variable of the State): the law's state x,
@@ -282,6 +285,8 @@ struct ReplayEntry {
   bool actuators = false;
   ht_actuators act{};
   std::vector<double> u;  // written as the actuator vector (ht_world_write_actuators) when not empty
+  int env = -1;           // >= 0: ht_world_set_environment of this input (HT_IN_*) ...
+  double env_value = 0;   // ... to this value
 };
 
 // A replay starts a new anchor on an input jump this long after the last one.
