@@ -71,7 +71,7 @@ add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
 # `hydrotherm fmu` copies the FMU's shared object (plugin/CMakeLists.txt)
-add_dependencies(hydrotherm hydrotherm_fmi2)
+add_dependencies(hydrotherm hydrotherm_fmi2 hydrotherm_fmi3)
 # hydrotherm_add_fmu(): an FMU written at build time
 include(cmake/hydrotherm_fmu.cmake)
 # `mpirun -n R hydrotherm sweep ...` (cli/cli_sweep.c, docs/scaling.md): on where MPI is found
@@ -142,7 +142,7 @@ install(TARGETS hydrotherm hydrotherm_lib hydrotherm_core ht_cvode
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 # the FMU's shared object, where `hydrotherm fmu` looks for it (beside libhydrotherm)
-install(TARGETS hydrotherm_fmi2 LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/hydrotherm-fmu)
+install(TARGETS hydrotherm_fmi2 hydrotherm_fmi3 LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/hydrotherm-fmu)
 install(FILES cmake/hydrotherm_fmu.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hydrotherm)
 file(GLOB HT_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/hydrotherm/*.hpp)
 install(FILES ${HT_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrotherm)

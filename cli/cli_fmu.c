@@ -8,7 +8,7 @@
 
 static const char k_fmu_about[] =
     "Writes the scenario's plant (its configuration after --params and --set, its\n"
-    "controller) as an FMI 2.0 co-simulation FMU for x86_64-linux: modelDescription.xml,\n"
+    "controller) as an FMI 2.0 (or 3.0) co-simulation FMU for x86_64-linux: modelDescription.xml,\n"
     "binaries/linux64/NAME.so with libhydrotherm beside it, and the scenario's files\n"
     "under resources/.  Inputs: the actuators (valve commands, coils, heater power),\n"
     "which drive the plant when the Boolean parameter external_control is true;\n"
@@ -24,13 +24,16 @@ static const char k_fmu_epilog[] =
 int cmd_fmu(int argc, char** argv) {
   const char* pos[1] = {NULL};
   const char* out = NULL;
-  int npos = 0;
+  int npos = 0, version = 2;
   cli_scenario_opts so = {0};
   const cli_opt opts[] = {
       CLI_SCENARIO_OPTS(&so),
       {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "NAME.fmu",
        .help = "the FMU to write; NAME (letters, digits, _) is its model identifier, the name "
                "of its shared object (required)"},
+      {.name = "--fmi-version", .kind = CLI_INT, .target = &version, .arg = "N", .lo = 2, .hi = 3,
+       .help = "2: FMI 2.0 co-simulation (binaries/linux64); 3: FMI 3.0 co-simulation "
+               "(binaries/x86_64-linux) (default: 2)"},
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   const cli_optset set = {.command = "fmu",
@@ -55,7 +58,8 @@ int cmd_fmu(int argc, char** argv) {
                             .params_path = so.params,
                             .sets = so.sets.v,
                             .nsets = so.sets.n,
-                            .out_path = out};
+                            .out_path = out,
+                            .fmi_version = version};
   char err[2048] = "";
   const int rc = ht_fmu_write(&spec, err, sizeof err);
   cli_list_free(&so.sets);

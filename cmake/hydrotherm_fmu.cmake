@@ -1,11 +1,11 @@
 # hydrotherm_add_fmu(TARGET OUTPUT NAME.fmu [SCENARIO FILE.yaml] [PARAMS P.yaml]
-#                    [SET KEY=VALUE ...] [HYDROTHERM program])
+#                    [SET KEY=VALUE ...] [FMI_VERSION 2|3] [HYDROTHERM program])
 # A target that writes the FMU of a scenario at build time with
 # `hydrotherm fmu` (docs/fmu.md); it is rebuilt when the scenario, the
 # overlay or the program change.  HYDROTHERM: the program to run (default:
 # the hydrotherm target of this build, or the one found on the PATH).
 function(hydrotherm_add_fmu target)
-  cmake_parse_arguments(A "" "OUTPUT;SCENARIO;PARAMS;HYDROTHERM" "SET" ${ARGN})
+  cmake_parse_arguments(A "" "OUTPUT;SCENARIO;PARAMS;HYDROTHERM;FMI_VERSION" "SET" ${ARGN})
   if(NOT A_OUTPUT)
     message(FATAL_ERROR "hydrotherm_add_fmu(${target}): OUTPUT NAME.fmu is required")
   endif()
@@ -14,7 +14,7 @@ function(hydrotherm_add_fmu target)
     set(_dep)
   elseif(TARGET hydrotherm)
     set(_prog $<TARGET_FILE:hydrotherm>)
-    set(_dep hydrotherm hydrotherm_fmi2)
+    set(_dep hydrotherm hydrotherm_fmi2 hydrotherm_fmi3)
   else()
     find_program(_prog hydrotherm REQUIRED)
     set(_dep)
@@ -31,11 +31,16 @@ function(hydrotherm_add_fmu target)
     list(APPEND _args --params ${_p})
     list(APPEND _deps ${_p})
   endif()
+  if(A_FMI_VERSION)
+    list(APPEND _args --fmi-version ${A_FMI_VERSION})
+  endif()
   foreach(kv ${A_SET})
     list(APPEND _args --set ${kv})
   endforeach()
   get_filename_component(_out ${A_OUTPUT} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_BINARY_DIR})
-  add_custom_command(OUTPUT ${_out} COMMAND ${_prog} ${_args} --out ${_out}
+  get_filename_component(_dir ${_out} DIRECTORY)
+  add_custom_command(OUTPUT ${_out} COMMAND ${CMAKE_COMMAND} -E make_directory ${_dir}
+    COMMAND ${_prog} ${_args} --out ${_out}
     DEPENDS ${_deps} COMMENT "hydrotherm fmu: ${_out}" VERBATIM)
   add_custom_target(${target} ALL DEPENDS ${_out})
 endfunction()

@@ -248,10 +248,15 @@ static int unit_seen(const char** units, int n, const char* u) {
   return 0;
 }
 
-int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* id,
+int ht_fmu_model_description(const ht_config* c, const ht_world* w, int fmi_version, const char* id,
                              const char* guid, char** xml, size_t* len, char* err, size_t errlen) {
   *xml = NULL;
   *len = 0;
+  const int v3 = fmi_version == 3;
+  if (fmi_version != 2 && fmi_version != 3) {
+    errf(err, errlen, "FMI version %d: expected 2 or 3", fmi_version);
+    return HT_EINVAL;
+  }
   ht_fmu_var* v = NULL;
   const int n = ht_fmu_variables(c, w, &v, err, errlen);
   if (n < 0) return n;
@@ -264,25 +269,37 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
   int nu = 0;
   for (int i = 0; i < n; ++i)
     if (v[i].unit && !unit_seen(units, nu, v[i].unit)) units[nu++] = v[i].unit;
+  const char** u2 = realloc(units, sizeof(char*) * (size_t)(nu + 1));
+  if (u2) units = u2;
+  if (v3 && u2 && !unit_seen(units, nu, "s")) units[nu++] = "s"; /* time's */
   double dur = 0, period = 0;
   ht_config_get(c, "duration_s", &dur);
   ht_config_get(c, "period_s", &period);
   sbuf b = {0};
   sb_printf(&b, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-  sb_printf(&b, "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"");
+  sb_printf(&b, "<fmiModelDescription fmiVersion=\"%s\" modelName=\"", v3 ? "3.0" : "2.0");
   sb_esc(&b, ht_config_name(c) && ht_config_name(c)[0] ? ht_config_name(c) : id);
-  sb_printf(&b, "\" guid=\"%s\" description=\"hydrotherm: the hydraulically actuated "
+  sb_printf(&b, "\" %s=\"%s\" description=\"hydrotherm: the hydraulically actuated "
                 "engine-cooling plant of Frick (Clemson, 2007)\" author=\"hydrotherm\" "
                 "version=\"%s\" generationTool=\"hydrotherm %s (%s)\" "
-                "variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n",
-            guid, ht_version(), ht_version(), ht_revision());
+                "variableNamingConvention=\"structured\"%s>\n",
+            v3 ? "instantiationToken" : "guid", guid, ht_version(), ht_version(), ht_revision(),
+            v3 ? "" : " numberOfEventIndicators=\"0\"");
   sb_printf(&b, "  <CoSimulation modelIdentifier=\"");
   sb_esc(&b, id);
-  sb_printf(&b, "\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" "
-                "canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" "
-                "canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" "
-                "canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" "
-                "canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
+  if (v3)
+    sb_printf(&b, "\" needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" "
+                  "canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" "
+                  "providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\" "
+                  "canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" "
+                  "providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" "
+                  "hasEventMode=\"false\"/>\n");
+  else
+    sb_printf(&b, "\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" "
+                  "canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" "
+                  "canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" "
+                  "canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" "
+                  "canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
   sb_printf(&b, "  <UnitDefinitions>\n");
   for (int i = 0; i < nu; ++i) {
     sb_printf(&b, "    <Unit name=\"");
@@ -300,6 +317,10 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
   sb_printf(&b, "\" stepSize=\"");
   sb_num(&b, period);
   sb_printf(&b, "\"/>\n  <ModelVariables>\n");
+  /* FMI 3.0: the independent variable, time (value reference 0: no list's) */
+  if (v3)
+    sb_printf(&b, "    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\" "
+                  "variability=\"continuous\" unit=\"s\" description=\"simulated time\"/>\n");
   for (int i = 0; i < n; ++i) {
     const ht_fmu_var* x = &v[i];
     const char* causality = x->kind == HT_FMU_PARAM || x->kind == HT_FMU_SWITCH ? "parameter"
@@ -307,7 +328,12 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
                                                                                 : "output";
     const char* variability = x->kind == HT_FMU_PARAM || x->kind == HT_FMU_SWITCH ? "fixed"
                               : x->discrete ? "discrete" : "continuous";
-    sb_printf(&b, "    <!-- %d --><ScalarVariable name=\"", i + 1);
+    const int has_start = x->kind == HT_FMU_PARAM || x->kind == HT_FMU_INPUT || x->kind == HT_FMU_ENV ||
+                          x->kind == HT_FMU_SWITCH;
+    if (v3)
+      sb_printf(&b, "    <!-- %d --><%s name=\"", i + 2, x->boolean ? "Boolean" : "Float64");
+    else
+      sb_printf(&b, "    <!-- %d --><ScalarVariable name=\"", i + 1);
     sb_esc(&b, x->name);
     sb_printf(&b, "\" valueReference=\"%u\" causality=\"%s\" variability=\"%s\"", x->vr, causality,
               variability);
@@ -315,11 +341,11 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
     if (x->kind == HT_FMU_OUTPUT || x->kind == HT_FMU_METRIC) sb_printf(&b, " initial=\"calculated\"");
     sb_printf(&b, " description=\"");
     sb_esc(&b, x->doc);
-    sb_printf(&b, "\">\n      ");
+    sb_printf(&b, "\"");
+    if (!v3) sb_printf(&b, ">\n      <%s", x->boolean ? "Boolean" : "Real");
     if (x->boolean) {
-      sb_printf(&b, "<Boolean start=\"%s\"/>", x->start != 0 ? "true" : "false");
+      sb_printf(&b, " start=\"%s\"", x->start != 0 ? "true" : "false");
     } else {
-      sb_printf(&b, "<Real");
       if (x->unit) {
         sb_printf(&b, " unit=\"");
         sb_esc(&b, x->unit);
@@ -327,21 +353,30 @@ int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* 
       }
       if (isfinite(x->min)) sb_printf(&b, " min=\""), sb_num(&b, x->min), sb_printf(&b, "\"");
       if (isfinite(x->max)) sb_printf(&b, " max=\""), sb_num(&b, x->max), sb_printf(&b, "\"");
-      if (x->kind == HT_FMU_PARAM || x->kind == HT_FMU_INPUT || x->kind == HT_FMU_ENV)
-        sb_printf(&b, " start=\""), sb_num(&b, x->start), sb_printf(&b, "\"");
-      sb_printf(&b, "/>");
+      if (has_start) sb_printf(&b, " start=\""), sb_num(&b, x->start), sb_printf(&b, "\"");
     }
-    sb_printf(&b, "\n    </ScalarVariable>\n");
+    sb_printf(&b, v3 ? "/>\n" : "/>\n    </ScalarVariable>\n");
   }
-  sb_printf(&b, "  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-  for (int i = 0; i < n; ++i)
-    if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
-      sb_printf(&b, "      <Unknown index=\"%d\"/>\n", i + 1);
-  sb_printf(&b, "    </Outputs>\n    <InitialUnknowns>\n");
-  for (int i = 0; i < n; ++i)
-    if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
-      sb_printf(&b, "      <Unknown index=\"%d\"/>\n", i + 1);
-  sb_printf(&b, "    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+  sb_printf(&b, "  </ModelVariables>\n  <ModelStructure>\n");
+  if (v3) {
+    for (int i = 0; i < n; ++i)
+      if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
+        sb_printf(&b, "    <Output valueReference=\"%u\"/>\n", v[i].vr);
+    for (int i = 0; i < n; ++i)
+      if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
+        sb_printf(&b, "    <InitialUnknown valueReference=\"%u\"/>\n", v[i].vr);
+  } else {
+    sb_printf(&b, "    <Outputs>\n");
+    for (int i = 0; i < n; ++i)
+      if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
+        sb_printf(&b, "      <Unknown index=\"%d\"/>\n", i + 1);
+    sb_printf(&b, "    </Outputs>\n    <InitialUnknowns>\n");
+    for (int i = 0; i < n; ++i)
+      if (v[i].kind == HT_FMU_OUTPUT || v[i].kind == HT_FMU_METRIC)
+        sb_printf(&b, "      <Unknown index=\"%d\"/>\n", i + 1);
+    sb_printf(&b, "    </InitialUnknowns>\n");
+  }
+  sb_printf(&b, "  </ModelStructure>\n</fmiModelDescription>\n");
   free(units);
   free(v);
   if (b.oom) {

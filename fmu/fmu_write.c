@@ -160,8 +160,10 @@ static void guid_of(const char* text, size_t len, char* out, size_t n) {
 
 int ht_fmu_write(const ht_fmu_spec* s, char* err, size_t errlen) {
   if (!s) return errf(err, errlen, HT_EINVAL, "ht_fmu_write: no spec");
-  if (s->fmi_version != 0 && s->fmi_version != 2)
-    return errf(err, errlen, HT_EINVAL, "--fmi-version %d: expected 2", s->fmi_version);
+  if (s->fmi_version != 0 && s->fmi_version != 2 && s->fmi_version != 3)
+    return errf(err, errlen, HT_EINVAL, "--fmi-version %d: expected 2 or 3", s->fmi_version);
+  const int ver = s->fmi_version ? s->fmi_version : 2;
+  const char* platform = ver == 3 ? "x86_64-linux" : "linux64";
   char id[80];
   int rc = check_identifier(s->out_path, id, sizeof id, err, errlen);
   if (rc != HT_OK) return rc;
@@ -237,13 +239,13 @@ int ht_fmu_write(const ht_fmu_spec* s, char* err, size_t errlen) {
   }
   /* the GUID: a hash of the description with a zero GUID */
   char guid[64];
-  if ((rc = ht_fmu_model_description(c, w, id, "{00000000-0000-0000-0000-000000000000}", &xml,
+  if ((rc = ht_fmu_model_description(c, w, ver, id, "{00000000-0000-0000-0000-000000000000}", &xml,
                                      &xml_len, err, errlen)) != HT_OK)
     goto done;
   guid_of(xml, xml_len, guid, sizeof guid);
   free(xml);
   xml = NULL;
-  if ((rc = ht_fmu_model_description(c, w, id, guid, &xml, &xml_len, err, errlen)) != HT_OK) goto done;
+  if ((rc = ht_fmu_model_description(c, w, ver, id, guid, &xml, &xml_len, err, errlen)) != HT_OK) goto done;
 
   /* the runtime and the project's libraries it needs */
   found_libs fl = {"", ""};
@@ -259,7 +261,7 @@ int ht_fmu_write(const ht_fmu_spec* s, char* err, size_t errlen) {
     snprintf(rt_path, sizeof rt_path, "%s", fl.hydrotherm);
     char* slash = strrchr(rt_path, '/');
     snprintf(slash ? slash + 1 : rt_path, sizeof rt_path - (size_t)(slash ? slash + 1 - rt_path : 0),
-             "%s/libhydrotherm_fmi2.so", HT_FMU_RUNTIME_DIR);
+             "%s/libhydrotherm_fmi%d.so", HT_FMU_RUNTIME_DIR, ver);
   }
   if (!fl.hydrotherm[0] || !fl.cvode[0]) {
     rc = errf(err, errlen, HT_ESTATE, "ht_fmu_write: cannot find libhydrotherm and libht_cvode among the loaded libraries");
@@ -292,11 +294,12 @@ int ht_fmu_write(const ht_fmu_spec* s, char* err, size_t errlen) {
   char guidtxt[96];
   const int gl = snprintf(guidtxt, sizeof guidtxt, "%s\n", guid);
   rc = ht_zip_add(z, "modelDescription.xml", xml, xml_len);
-  snprintf(name, sizeof name, "binaries/linux64/%s.so", id);
+  snprintf(name, sizeof name, "binaries/%s/%s.so", platform, id);
   if (!rc) rc = ht_zip_add(z, name, rt, rt_len);
-  snprintf(name, sizeof name, "binaries/linux64/%s", libname);
+  snprintf(name, sizeof name, "binaries/%s/%s", platform, libname);
   if (!rc) rc = ht_zip_add(z, name, lib, lib_len);
-  if (!rc) rc = ht_zip_add(z, "binaries/linux64/libht_cvode.so", cv, cv_len);
+  snprintf(name, sizeof name, "binaries/%s/libht_cvode.so", platform);
+  if (!rc) rc = ht_zip_add(z, name, cv, cv_len);
   if (!rc && scen) rc = ht_zip_add(z, "resources/scenario.yaml", scen, scen_len);
   if (!rc && params) rc = ht_zip_add(z, "resources/params.yaml", params, params_len);
   if (!rc && s->nsets > 0) rc = ht_zip_add(z, "resources/set.yaml", sets, strlen(sets));

@@ -89,6 +89,8 @@ ht_layer(fmu        HEADERS hydrotherm_fmu.h                           DIR ${PRO
                     API world scenario yaml control linear run base)
 ht_layer(fmi2       DIR ${PROJECT_SOURCE_DIR}/fmu/fmi
                     API fmu world scenario yaml control linear run base)
+ht_layer(fmi3       DIR ${PROJECT_SOURCE_DIR}/fmu/fmi
+                    API fmu world scenario yaml control linear run base)
 
 # Every public header belongs to exactly one layer.
 file(GLOB _all_pub RELATIVE ${HT_PUB}/hydrotherm CONFIGURE_DEPENDS ${HT_PUB}/hydrotherm/*.h ${HT_PUB}/hydrotherm/*.hpp)
@@ -211,6 +213,9 @@ ht_part(fmu SOURCES ${F}/fmu_vars.c ${F}/fmu_zip.c ${F}/fmu_write.c)
 # finds it, and exports only the fmi2* functions
 ht_part(fmi2 SOURCES ${F}/fmi/fmi2_cs.c)
 target_compile_options(ht_fmi2 PRIVATE -fvisibility=hidden)
+# fmi3: FMI 3.0 co-simulation, the same instance behind the fmi3* functions
+ht_part(fmi3 SOURCES ${F}/fmi/fmi3_cs.c)
+target_compile_options(ht_fmi3 PRIVATE -fvisibility=hidden)
 
 # The table for tests/layers_symbols.sh, one line per layer:
 #   LAYER|USES|API|its public headers|the files of its objects
@@ -301,9 +306,11 @@ if(MATIO_FOUND)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MATIO)
 endif()
 
-# The FMU's shared object (fmu/fmi): the fmi2* functions on libhydrotherm.
-add_library(hydrotherm_fmi2 SHARED $<TARGET_OBJECTS:ht_fmi2>)
-target_link_libraries(hydrotherm_fmi2 PRIVATE hydrotherm_lib ${M_LIB})
-target_link_options(hydrotherm_fmi2 PRIVATE -Wl,--no-undefined)
-set_target_properties(hydrotherm_fmi2 PROPERTIES OUTPUT_NAME hydrotherm_fmi2
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm-fmu INSTALL_RPATH "$ORIGIN/..")
+# The FMU's shared objects (fmu/fmi): the fmi2* / fmi3* functions on libhydrotherm.
+foreach(v 2 3)
+  add_library(hydrotherm_fmi${v} SHARED $<TARGET_OBJECTS:ht_fmi${v}>)
+  target_link_libraries(hydrotherm_fmi${v} PRIVATE hydrotherm_lib ${M_LIB})
+  target_link_options(hydrotherm_fmi${v} PRIVATE -Wl,--no-undefined)
+  set_target_properties(hydrotherm_fmi${v} PROPERTIES OUTPUT_NAME hydrotherm_fmi${v}
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/hydrotherm-fmu INSTALL_RPATH "$ORIGIN/..")
+endforeach()

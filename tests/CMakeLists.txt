@@ -157,11 +157,18 @@ add_executable(fmu_importer fmu_importer.c)
 target_include_directories(fmu_importer PRIVATE ${PROJECT_SOURCE_DIR}/fmu/fmi)
 target_compile_options(fmu_importer PRIVATE ${HT_WARN})
 target_link_libraries(fmu_importer PRIVATE ${CMAKE_DL_LIBS} Threads::Threads ${M_LIB})
+add_executable(fmu3_importer fmu3_importer.c)
+target_include_directories(fmu3_importer PRIVATE ${PROJECT_SOURCE_DIR}/fmu/fmi)
+target_compile_options(fmu3_importer PRIVATE ${HT_WARN})
+target_link_libraries(fmu3_importer PRIVATE ${CMAKE_DL_LIBS} ${M_LIB})
 hydrotherm_add_fmu(fmu_test1 SCENARIO ${PROJECT_SOURCE_DIR}/examples/thesis/test01.yaml
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/Test1.fmu)
+hydrotherm_add_fmu(fmu3_test1 SCENARIO ${PROJECT_SOURCE_DIR}/examples/thesis/test01.yaml FMI_VERSION 3
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fmi3/Test1.fmu)
 foreach(t fmu fmu_full)
   add_test(NAME ${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fmu.sh $<TARGET_FILE:hydrotherm>
     ${PROJECT_SOURCE_DIR} $<TARGET_FILE:fmu_importer> ${CMAKE_CURRENT_BINARY_DIR}/Test1.fmu
-    ${PROJECT_BINARY_DIR} $<IF:$<STREQUAL:${t},fmu>,300,2000>)
+    ${PROJECT_BINARY_DIR} $<IF:$<STREQUAL:${t},fmu>,300,2000>
+    $<TARGET_FILE:fmu3_importer> ${CMAKE_CURRENT_BINARY_DIR}/fmi3/Test1.fmu)
 endforeach()
 set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)

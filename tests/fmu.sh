@@ -12,7 +12,10 @@
 # a second instance (bit for bit, also under external control with the
 # environment inputs stepped), the environment inputs reaching the plant, two instances
 # on two threads (bit for bit), and the error paths through the logger.
+# The FMI 3.0 FMU of Test 1 the same way: its rules, ldd, steps of 0.01 s and
+# 0.37 s against the run, a serialized state restored bit for bit.
 # usage: fmu.sh HYDROTHERM SOURCE_DIR FMU_IMPORTER TEST1.fmu BUILD_DIR DURATION_S
+#               FMU3_IMPORTER TEST1_FMI3.fmu
 set -u
 HT=$1
 SRC=$2
@@ -20,6 +23,8 @@ IMP=$3
 FMU=$4
 BUILD=$5
 DUR=$6
+IMP3=$7
+FMU3=$8
 T=$(mktemp -d /tmp/ht_fmu.XXXXXX)
 trap 'rm -rf "$T"' EXIT
 fail() {
@@ -31,14 +36,21 @@ PY=/usr/bin/python3
 cp "$FMU" "$T/Test1.fmu"
 "$PY" "$SRC/tests/fmu_check.py" "$T/Test1.fmu" "$T/x" "$SRC/tests/fmu_vr.txt" || fail "fmu_check.py"
 so="$T/x/binaries/linux64/Test1.so"
-deps=$(LD_LIBRARY_PATH= ldd "$so") || fail "ldd $so"
-echo "$deps" | grep -q "not found" && fail "ldd: $(echo "$deps" | grep "not found")"
-for d in "$BUILD" "$SRC"; do
-  real=$(cd "$d" && pwd -P)
-  echo "$deps" | grep -q -- "=> $real/" && fail "a library resolves into $real: $(echo "$deps" | grep -- "=> $real/")"
-done
-echo "$deps" | grep -q "libhydrotherm.so.0 => $T/x/binaries/linux64/" || fail "libhydrotherm does not come from the FMU: $deps"
-echo "ldd (LD_LIBRARY_PATH empty): libhydrotherm and libht_cvode from the FMU's binaries/linux64, nothing from the build tree"
+# the libraries: none from the build or source tree, the project's from the FMU
+check_ldd() {
+  local so=$1 dir
+  dir=$(dirname "$so")
+  deps=$(LD_LIBRARY_PATH= ldd "$so") || fail "ldd $so"
+  echo "$deps" | grep -q "not found" && fail "ldd: $(echo "$deps" | grep "not found")"
+  for d in "$BUILD" "$SRC"; do
+    real=$(cd "$d" && pwd -P)
+    echo "$deps" | grep -q -- "=> $real/" && fail "a library resolves into $real: $(echo "$deps" | grep -- "=> $real/")"
+  done
+  echo "$deps" | grep -q "libhydrotherm.so.0 => $dir/" || fail "libhydrotherm does not come from the FMU: $deps"
+  echo "$deps" | grep -q "libht_cvode.so => $dir/" || fail "libht_cvode does not come from the FMU: $deps"
+  echo "ldd (LD_LIBRARY_PATH empty): libhydrotherm and libht_cvode from the FMU's $(basename "$dir"), nothing from the build tree"
+}
+check_ldd "$so"
 export LD_LIBRARY_PATH=
 
 "$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$DUR" --out "$T/run.csv" \
@@ -61,4 +73,15 @@ half=$(awk -v d="$DUR" 'BEGIN {print d / 2}')
 "$IMP" "$T/x" threads 0.5 "$short" || fail "threads"
 "$IMP" "$T/x" env 0.5 "$short" || fail "environment inputs"
 "$IMP" "$T/x" errors || fail "errors"
+# FMI 3.0
+[ -s "$FMU3" ] || fail "$FMU3 was not written"
+cp "$FMU3" "$T/Test1_3.fmu"
+"$PY" "$SRC/tests/fmu_check.py" "$T/Test1_3.fmu" "$T/x3" "$SRC/tests/fmu_vr.txt" || fail "fmu_check.py (FMI 3.0)"
+check_ldd "$T/x3/binaries/x86_64-linux/Test1.so"
+for h in 0.01 0.37; do
+  "$IMP3" "$T/x3" run "$h" "$DUR" "$T/fmu3_$h.csv" >"$T/fmu3_$h.txt" || fail "fmu3_importer run $h: $(cat "$T/fmu3_$h.txt")"
+  "$PY" "$SRC/tests/fmu_compare.py" "$T/run.csv" "$T/run.json" "$T/fmu3_$h.csv" "$T/fmu3_$h.txt" \
+    "FMI 3.0: Test 1 to $DUR s, steps of $h s" || fail "the FMI 3.0 FMU with steps of $h s differs from hydrotherm run"
+done
+"$IMP3" "$T/x3" save 0.37 "$half" "$DUR" || fail "FMI 3.0 serialized state"
 echo "PASS"

@@ -4,6 +4,7 @@ states for its archive and modelDescription.xml, and its value references
 against the checked-in list.
 
 usage: fmu_check.py NAME.fmu DEST_DIR VR_LIST [--write-vr]
+  (FMI 2.0 or 3.0; an FMI 3.0 FMU has the same references, and time)
   unpacks the FMU into DEST_DIR (CRC-32 of each member checked) and checks:
   the archive's layout; unique variable names and value references; the
   causality/variability/initial combinations of the standard's tables;
@@ -38,6 +39,92 @@ def num(s):
     return float(s.replace("INF", "inf"))
 
 
+TYPES3 = {"Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
+          "UInt64", "Boolean", "String", "Binary", "Enumeration", "Clock"}
+
+
+def check3(root, names, vr_list, write_vr):
+    """FMI 3.0 (sections 2.4.7, 2.4.8): typed variables, one independent
+    variable, ModelStructure by value reference."""
+    for a in ("modelName", "instantiationToken"):
+        if not root.get(a):
+            fail(f"fmiModelDescription has no {a}")
+    cs = root.find("CoSimulation")
+    if cs is None or not cs.get("modelIdentifier"):
+        fail("no CoSimulation element with a modelIdentifier")
+        return
+    mid = cs.get("modelIdentifier")
+    if f"binaries/x86_64-linux/{mid}.so" not in names:
+        fail(f"binaries/x86_64-linux/{mid}.so is not in the archive")
+    units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
+    mv = root.find("ModelVariables")
+    seen_names, seen_vr = set(), set()
+    outputs, initial_unknowns, independents = [], [], 0
+    pairs = {}
+    for i, v in enumerate(list(mv), start=1):
+        if v.tag not in TYPES3:
+            fail(f"variable {i}: element {v.tag}")
+            continue
+        name, vr = v.get("name"), v.get("valueReference")
+        caus = v.get("causality", "local")
+        var = v.get("variability", "continuous" if v.tag in ("Float32", "Float64") else "discrete")
+        where = f"variable {i} ({name})"
+        if name in seen_names or vr in seen_vr:
+            fail(f"{where}: the name or value reference {vr} is not unique")
+        seen_names.add(name)
+        seen_vr.add(vr)
+        pairs[name] = vr
+        if caus == "independent":
+            independents += 1
+            if v.tag not in ("Float32", "Float64") or v.get("start") is not None:
+                fail(f"{where}: the independent variable is a float without start")
+            continue
+        if caus not in CAUSALITIES | {"structuralParameter"} or var not in VARIABILITIES:
+            fail(f"{where}: causality {caus} / variability {var} unknown")
+            continue
+        if caus not in ALLOWED[var] and not (caus == "structuralParameter" and var in ("fixed", "tunable")):
+            fail(f"{where}: causality {caus} with variability {var} is not allowed")
+        if var == "continuous" and v.tag not in ("Float32", "Float64"):
+            fail(f"{where}: only float variables may be continuous")
+        start = v.get("start")
+        initial = v.get("initial")
+        if caus in ("parameter", "input") and start is None:
+            fail(f"{where}: a {caus} needs a start value")
+        if caus == "output":
+            if initial in (None, "calculated") and start is not None:
+                fail(f"{where}: a calculated output has no start value")
+            outputs.append(vr)
+            if initial in (None, "approx", "calculated"):
+                initial_unknowns.append(vr)
+        if v.tag in ("Float32", "Float64"):
+            lo, hi = num(v.get("min", "-inf")), num(v.get("max", "inf"))
+            if lo > hi or (start is not None and not (lo <= num(start) <= hi)):
+                fail(f"{where}: start {start} outside [{lo}, {hi}]")
+            u = v.get("unit")
+            if u is not None and u not in units:
+                fail(f"{where}: unit '{u}' is not in UnitDefinitions")
+    if independents != 1:
+        fail(f"{independents} independent variables, expected exactly 1")
+    ms = root.find("ModelStructure")
+    got_out = [u.get("valueReference") for u in ms.findall("Output")]
+    got_init = [u.get("valueReference") for u in ms.findall("InitialUnknown")]
+    if got_out != outputs:
+        fail(f"ModelStructure lists {len(got_out)} Output elements, expected the {len(outputs)} outputs in order")
+    if got_init != initial_unknowns:
+        fail(f"ModelStructure lists {len(got_init)} InitialUnknown elements, expected {len(initial_unknowns)}")
+    n = 0
+    for line in open(vr_list):
+        if line.startswith("#") or not line.strip():
+            continue
+        name, vr = line.split()
+        n += 1
+        if pairs.get(name) != vr:
+            fail(f"{vr_list}: variable {name} (value reference {vr}): FMI 3.0 has {pairs.get(name)}")
+    if not errors:
+        print(f"FMI 3.0: {len(pairs)} variables (the {n} of {vr_list} with their references, and time), "
+              f"{len(units)} units, the standard's rules hold")
+
+
 def main():
     fmu, dest, vr_list = sys.argv[1:4]
     write_vr = "--write-vr" in sys.argv[4:]
@@ -48,6 +135,8 @@ def main():
         names = z.namelist()
         z.extractall(dest)
     root = ET.parse(f"{dest}/modelDescription.xml").getroot()
+    if root.tag == "fmiModelDescription" and root.get("fmiVersion") == "3.0":
+        return check3(root, names, vr_list, write_vr)
     if root.tag != "fmiModelDescription" or root.get("fmiVersion") != "2.0":
         fail("the root is not fmiModelDescription fmiVersion 2.0")
     for a in ("modelName", "guid"):

@@ -34,7 +34,11 @@
 #include "hydrotherm/hydrotherm_fmu.h"
 #include "hydrotherm/hydrotherm_run.h"
 
-#define EXPORT __attribute__((visibility("default")))
+/* fmi3_cs.c includes this file with its fmi2 functions hidden */
+#ifndef HT_FMI2_EXPORT
+#define HT_FMI2_EXPORT __attribute__((visibility("default")))
+#endif
+#define EXPORT HT_FMI2_EXPORT
 
 typedef enum { S_INSTANTIATED, S_INIT, S_STEP, S_TERMINATED, S_ERROR } inst_state;
 

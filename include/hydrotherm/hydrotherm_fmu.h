@@ -1,6 +1,7 @@
 /* hydrotherm_fmu.h -- the plant as a Functional Mock-up Unit (fmu/): the FMU's
  * variables, made from the library's own lists, and the writer of an FMI 2.0
- * co-simulation FMU (`hydrotherm fmu`, docs/fmu.md).  In libhydrotherm.
+ * co-simulation FMU, or an FMI 3.0 one (`hydrotherm fmu`, docs/fmu.md).  In
+ * libhydrotherm.
  *
  * The variables of a scenario's FMU come from three lists of the library and
  * one of this header, never from a list of names written for the FMU:
@@ -96,13 +97,14 @@ typedef struct ht_fmu_spec {
                                 identifier: letters, digits, _)               */
   const char* runtime_path;  /* the FMU's shared object (NULL: the one installed
                                 beside libhydrotherm, HT_FMU_RUNTIME_DIR)     */
-  int fmi_version;           /* 2 (0: 2)                                      */
+  int fmi_version;           /* 2 or 3 (0: 2)                                 */
 } ht_fmu_spec;
 
 /* The folder beside libhydrotherm that holds the FMU's shared objects. */
 #define HT_FMU_RUNTIME_DIR "hydrotherm-fmu"
 
-/* Writes the FMU: modelDescription.xml, binaries/linux64/NAME.so (the runtime)
+/* Writes the FMU: modelDescription.xml, binaries/linux64/NAME.so (FMI 3.0:
+ * binaries/x86_64-linux/NAME.so; the runtime libhydrotherm_fmi2.so or _fmi3.so)
  * with the project's shared libraries it needs beside it (their RUNPATH set to
  * $ORIGIN; the Debian libraries they need are the machine's: docs/fmu.md), and
  * resources/ (the scenario, the overlay, the --set values as an overlay, the
@@ -111,9 +113,10 @@ typedef struct ht_fmu_spec {
 int ht_fmu_write(const ht_fmu_spec* spec, char* err, size_t errlen);
 
 /* The modelDescription.xml of configuration c (and its initialized world w)
- * for model identifier id and GUID guid, malloc'd in *xml (its length in
- * *len).  HT_OK or a code with err. */
-int ht_fmu_model_description(const ht_config* c, const ht_world* w, const char* id,
+ * for FMI fmi_version (2 or 3), model identifier id and GUID (FMI 3.0: the
+ * instantiation token) guid, malloc'd in *xml (its length in *len).  HT_OK or
+ * a code with err. */
+int ht_fmu_model_description(const ht_config* c, const ht_world* w, int fmi_version, const char* id,
                              const char* guid, char** xml, size_t* len, char* err, size_t errlen);
 
 #ifdef __cplusplus
