@@ -94,7 +94,7 @@ while IFS='|' read -r layer uses api headers files; do
   [ -n "$api" ] && line="$line + API: $api"
   echo "$line"
 done <"$tab" | sort >"$T/want"
-sed -n '/^## Layers/,/^## /p' "$doc" | grep -E '^ +[a-z]+ +-> ' | tr -s ' ' | sed 's/^ //; s/ $//' | sort >"$T/have"
+sed -n '/^## Layers/,/^## /p' "$doc" | grep -E '^ +[a-z][a-z0-9]* +-> ' | tr -s ' ' | sed 's/^ //; s/ $//' | sort >"$T/have"
 if ! cmp -s "$T/want" "$T/have"; then
   echo "FAIL: docs/architecture.md (\"Layers\") does not list the layer table's edges:"
   diff "$T/want" "$T/have" | sed -n 's/^< /  missing in the docs: /p; s/^> /  not in the table: /p'
