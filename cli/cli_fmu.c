@@ -65,7 +65,10 @@ int cmd_fmu(int argc, char** argv) {
   cli_list_free(&so.sets);
   if (rc != HT_OK) {
     cli_error("%s", err);
-    return rc == HT_EINVAL || rc == HT_EPARSE || rc == HT_ENOTFOUND ? CLI_BADINPUT : CLI_FAILED;
+    /* a file, key or value refused (before anything is written) is bad input;
+     * memory, the solver or a missing runtime is a failure */
+    return rc == HT_ENOMEM || rc == HT_ESOLVER || rc == HT_ESTATE || rc == HT_EIO ? CLI_FAILED
+                                                                                 : CLI_BADINPUT;
   }
   printf("wrote %s\n", out);
   return CLI_OK;

@@ -7,15 +7,11 @@
 #include "fmu_internal.h"
 
 uint32_t ht_crc32(const void* data, size_t len) {
-  static uint32_t table[256];
-  static int ready; /* a race writes the same values */
-  if (!ready) {
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      table[i] = c;
-    }
-    ready = 1;
+  uint32_t table[256]; /* per call: no shared state between threads */
+  for (uint32_t i = 0; i < 256; ++i) {
+    uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[i] = c;
   }
   const unsigned char* p = data;
   uint32_t c = 0xFFFFFFFFu;

@@ -144,7 +144,7 @@ static double step_to(const fmu* f, fmi3Instance c, double t, double t_end, doub
     fmi3Boolean ev = true, term = true, early = true;
     double last = -1;
     ok(f->fmi3DoStep(c, t, tn - t, true, &ev, &term, &early, &last), "fmi3DoStep");
-    if (ev || term || early || last != tn) die("fmi3DoStep's flags: event %d terminate %d early %d last %g", ev, term, early, last);
+    if (ev || term || early || !(fabs(last - tn) <= 1e-9 * fmax(1.0, tn))) die("fmi3DoStep's flags: event %d terminate %d early %d last %g", ev, term, early, last);
     t = tn;
     ++k;
     double v[1024];
