@@ -31,7 +31,7 @@ int cmd_fmu(int argc, char** argv) {
       {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "NAME.fmu",
        .help = "the FMU to write; NAME (letters, digits, _) is its model identifier, the name "
                "of its shared object (required)"},
-      {.name = "--fmi-version", .kind = CLI_INT, .target = &version, .arg = "N", .lo = 2, .hi = 3,
+      {.name = "--fmi-version", .kind = CLI_INT, .target = &version, .arg = "VERSION", .lo = 2, .hi = 3,
        .help = "2: FMI 2.0 co-simulation (binaries/linux64); 3: FMI 3.0 co-simulation "
                "(binaries/x86_64-linux) (default: 2)"},
       {0}};

@@ -31,6 +31,7 @@ value_for() {
     LIST) echo 1 ;;
     KIND) echo servo ;;
     NAME) echo cvode ;;
+    VERSION) echo 3 ;;
     FILE | FIG | DIR) echo x.csv ;;
     *) echo 5 ;;
   esac
