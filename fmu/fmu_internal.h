@@ -9,8 +9,9 @@
 #include "hydrotherm/hydrotherm_config.h"
 #include "hydrotherm/hydrotherm_world.h"
 
-/* 1 when a key's values are integer codes (not an FMU parameter). */
-int ht_fmu_key_is_code(const ht_key_info* k);
+/* 1 for the key the Boolean parameter external_control stands for
+ * (control: the scenario's law or external commands), which is no p.KEY. */
+int ht_fmu_key_is_switch(const ht_key_info* k);
 /* Metric i of HT_FMU_METRIC_LIST. */
 double ht_fmu_metric_value(const ht_metrics* m, int i);
 

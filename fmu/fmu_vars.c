@@ -19,10 +19,7 @@ static void errf(char* err, size_t n, const char* fmt, ...) {
   va_end(ap);
 }
 
-int ht_fmu_key_is_code(const ht_key_info* k) {
-  return strcmp(k->unit, "-") == 0 && k->def == floor(k->def) && k->min == floor(k->min) &&
-         k->max == floor(k->max) && k->max - k->min <= 1000;
-}
+int ht_fmu_key_is_switch(const ht_key_info* k) { return strcmp(k->name, "control") == 0; }
 
 static const char* unit_or_null(const char* u) {
   return !u || !u[0] || strcmp(u, "-") == 0 ? NULL : u;
@@ -78,7 +75,7 @@ int ht_fmu_variables(const ht_config* c, const ht_world* w, ht_fmu_var** out, ch
   int n = 0;
   for (int i = 0; i < nk; ++i) {
     const ht_key_info* k = ht_key_at(i);
-    if (ht_fmu_key_is_code(k)) continue;
+    if (ht_fmu_key_is_switch(k)) continue; /* external_control */
     ht_fmu_var* x = &v[n++];
     snprintf(x->name, sizeof x->name, "p.%s", k->name);
     x->vr = HT_FMU_VR_PARAM + (unsigned)i;

@@ -5,14 +5,13 @@
  *
  * The variables of a scenario's FMU come from three lists of the library and
  * one of this header, never from a list of names written for the FMU:
- *   parameters  every key of the key table (ht_key_at) whose values are not
- *               integer codes (unit "-" and an integer default and range of
- *               at most 1000 codes: valve, control, controller, flags); start
- *               the scenario's value, min/max the key's range; fixed (the
- *               model is compiled when the instance is initialized);
- *               one more, external_control (Boolean): the importer writes the
- *               actuators (the scenario's control = 2) or the scenario's law
- *               drives them;
+ *   parameters  every key of the key table (ht_key_at) but control: start the
+ *               scenario's value, min/max the key's range (an enumerated key
+ *               or a flag takes its integer codes, as in --set); fixed (the
+ *               model is compiled when the instance is initialized); and in
+ *               control's place external_control (Boolean): the importer
+ *               writes the actuators (control = external) or the scenario's
+ *               law drives them;
  *   inputs      the world's actuator vector (ht_world_actuator_info): valve
  *               commands, coil outputs, heater power; their start is what the
  *               plant holds at t = 0; and the environment
