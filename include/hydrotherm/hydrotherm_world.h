@@ -100,6 +100,14 @@ ht_node* ht_node_add(ht_world* w, const char* name, double C_JK, double T0_K);
  * ht_world_init. */
 int ht_node_set_sensor_lag(ht_world* w, ht_node* n, double tau_s);
 
+/* A command delay: every valve command the simulated plant is given (the
+ * voltages of servo valves and the coils of poppet valves, by a law or from
+ * outside) reaches the valves delay_s later, as a transport delay between the
+ * controller and the valves; the heater power is not delayed.  The world
+ * stops where a delayed command falls due.  0 (the default): none.  Before
+ * ht_world_init; a bench backend's I/O is not delayed. */
+int ht_world_set_command_delay(ht_world* w, double delay_s);
+
 /* Roles: which rotor is the fan (whose speed the controller reads and whose
  * band the poppet metrics track), which the pump, which circuits drive them,
  * which nodes are the engine (the controlled temperature) and the radiator.

@@ -160,6 +160,7 @@ int ht_bench_build(ht_world* w, const ht_config* c, const ht_io* io) {
   if (V(K_TAU_TC) > 0 && ((rc = ht_node_set_sensor_lag(w, ne, V(K_TAU_TC))) ||
                           (rc = ht_node_set_sensor_lag(w, nr, V(K_TAU_TC)))))
     return rc;
+  if (V(K_CMD_DELAY) > 0 && (rc = ht_world_set_command_delay(w, V(K_CMD_DELAY)))) return rc;
   if ((rc = ht_world_bind_rotor(w, HT_ROLE_FAN, rf)) || (rc = ht_world_bind_rotor(w, HT_ROLE_PUMP, rp)) ||
       (rc = ht_world_bind_circuit(w, HT_ROLE_FAN, kf)) || (rc = ht_world_bind_circuit(w, HT_ROLE_PUMP, kp)) ||
       (rc = ht_world_bind_node(w, HT_ROLE_ENGINE, ne)) || (rc = ht_world_bind_node(w, HT_ROLE_RADIATOR, nr)))

@@ -5,8 +5,10 @@
 // thermal node T, then the energy integrals E_in, E_air, E_out, E_hyd.
 #include "plant.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 
 using namespace SimTK;
 
@@ -349,9 +351,65 @@ void readActuators(const Model& m, const State& s, double* u) {
   for (size_t id = 0; id < m.actuators.size(); ++id) u[id] = actuatorValue(m, in, int(id));
 }
 
-void writeActuators(const Model& m, State& s, const double* u) {
+// The valves' part of the held inputs (what a command delay holds back).
+static void valvesInto(DelayedValves& d, const PlantInputs& in) {
+  std::memcpy(d.u_V, in.u_V, sizeof d.u_V);
+  std::memcpy(d.pop, in.pop, sizeof d.pop);
+}
+static void valvesFrom(PlantInputs& in, const DelayedValves& d) {
+  std::memcpy(in.u_V, d.u_V, sizeof in.u_V);
+  std::memcpy(in.pop, d.pop, sizeof in.pop);
+}
+
+// The one door of commands into the simulated plant: write(next) holds them
+// in a copy of the inputs; without a command delay that is the held inputs
+// themselves, with one the heater power goes in now and the valves' part
+// (voltages and coils, servo and poppet alike) joins the queue, due at
+// t + command_delay_s (applied by applyDue, the world stopping there).  The
+// commands written at t = 0 are the valves' from the start, as if held before
+// the run.
+template <class F>
+static void driveValves(const Model& m, State& s, double t, F write) {
   PlantInputs& in = updInputs(m, s);
-  for (size_t id = 0; id < m.actuators.size(); ++id) holdActuator(m, in, int(id), u[id]);
+  if (!(m.command_delay_s > 0) || t <= 0) {  // the first sample's commands: held since before the run
+    write(in);
+    return;
+  }
+  ControllerMemory& mem = updMemory(m, s);
+  DelayedValves last;
+  valvesInto(last, in);
+  if (!mem.pending.empty()) last = mem.pending.back();
+  PlantInputs next = in;
+  valvesFrom(next, last);
+  write(next);
+  DelayedValves d;
+  valvesInto(d, next);
+  d.t_due = t + m.command_delay_s;
+  DelayedValves now;
+  valvesInto(now, in);
+  valvesFrom(next, now);
+  in = next;  // all but the valves now
+  if (std::memcmp(d.u_V, last.u_V, sizeof d.u_V) != 0 || std::memcmp(d.pop, last.pop, sizeof d.pop) != 0)
+    mem.pending.push_back(d);
+}
+
+// The delayed valve commands due by t into the held inputs; 1 if any.
+static bool applyDue(const Model& m, State& s, double t) {
+  if (!(m.command_delay_s > 0)) return false;
+  ControllerMemory& mem = updMemory(m, s);
+  bool any = false;
+  while (!mem.pending.empty() && mem.pending.front().t_due <= t) {
+    valvesFrom(updInputs(m, s), mem.pending.front());
+    mem.pending.pop_front();
+    any = true;
+  }
+  return any;
+}
+
+void writeActuators(const Model& m, State& s, double t, const double* u) {
+  driveValves(m, s, t, [&](PlantInputs& in) {
+    for (size_t id = 0; id < m.actuators.size(); ++id) holdActuator(m, in, int(id), u[id]);
+  });
 }
 
 void bindActuators(const Model& m, const double* u, ht_actuators* a) {
@@ -366,14 +424,15 @@ void bindActuators(const Model& m, const double* u, ht_actuators* a) {
 
 // Commands into the held inputs through the binding: each bound circuit's
 // valve command within its own full command, its coils, the heater power.
-void simWrite(const Model& m, State& s, const ht_actuators* a) {
-  PlantInputs& in = updInputs(m, s);
-  const char* base = reinterpret_cast<const char*>(a);
-  for (const FieldBinding& b : m.bind_actuators) {
-    const double v = b.is_int ? double(*reinterpret_cast<const int*>(base + b.off))
-                              : *reinterpret_cast<const double*>(base + b.off);
-    holdActuator(m, in, b.id, v);
-  }
+void simWrite(const Model& m, State& s, double t, const ht_actuators* a) {
+  driveValves(m, s, t, [&](PlantInputs& in) {
+    const char* base = reinterpret_cast<const char*>(a);
+    for (const FieldBinding& b : m.bind_actuators) {
+      const double v = b.is_int ? double(*reinterpret_cast<const int*>(base + b.off))
+                                : *reinterpret_cast<const double*>(base + b.off);
+      holdActuator(m, in, b.id, v);
+    }
+  });
 }
 
 // The I/O of the controller: the simulated plant of state s, or a backend.
@@ -388,7 +447,7 @@ static int ioRead(const Model& m, State& s, double t, const ht_io* io, ht_sensor
 
 static void ioWrite(const Model& m, State& s, double t, const ht_io* io, const ht_actuators* a) {
   if (!io)
-    simWrite(m, s, a);
+    simWrite(m, s, t, a);
   else if (io->ops && io->ops->write_actuators)
     io->ops->write_actuators(io->content, t, a);
 }
@@ -410,7 +469,7 @@ static int vectorSample(const Model& m, State& s, double t, ControllerMemory& me
   readActuators(m, s, u.data());
   const int rc = m.law.ops->step_vector(m.law.content, mem.x.data(), t, y.data(), int(y.size()), u.data(),
                                         int(u.size()));
-  writeActuators(m, s, u.data());
+  writeActuators(m, s, t, u.data());
   readActuators(m, s, u.data());
   bindActuators(m, u.data(), &mem.act);
   simSensors(m, s, t, &mem.sens);
@@ -431,6 +490,7 @@ int controlSample(const Model& m, State& s, double t, const ht_io* io) {
     if (!m.heat_in.empty()) in.Q_in_W[0] = ht_schedule_value(&m.sched[HT_IN_Q_IN], t, in.Q_in_W[0]);
     return 0;
   }
+  applyDue(m, s, dueUntil(t));  // the delayed commands due now reach the valves before the sample
   ControllerMemory& mem = updMemory(m, s);
   if (m.law.ops->step_vector) return vectorSample(m, s, t, mem);
   ht_sensors sens;
@@ -447,6 +507,7 @@ int controlSample(const Model& m, State& s, double t, const ht_io* io) {
 
 void controlEvents(const Model& m, State& s, double t, const ht_io* io) {
   if (!m.has_controller) return;
+  applyDue(m, s, dueUntil(t));
   ControllerMemory& mem = updMemory(m, s);
   ht_actuators act = mem.act;
   if (ht_controller_due_events(&m.law, mem.x.data(), dueUntil(t), m.ctrl.u_full_V, &act, nullptr) == 0) return;
@@ -455,8 +516,11 @@ void controlEvents(const Model& m, State& s, double t, const ht_io* io) {
 }
 
 double controlNextEvent(const Model& m, const State& s, double t) {
-  if (!m.has_controller || !m.law.ops->next_event || !m.law.ops->event) return INFINITY;
-  return m.law.ops->next_event(m.law.content, getMemory(m, s).x.data(), t);
+  if (!m.has_controller) return INFINITY;
+  const ControllerMemory& mem = getMemory(m, s);
+  const double due = mem.pending.empty() ? INFINITY : mem.pending.front().t_due;
+  if (!m.law.ops->next_event || !m.law.ops->event) return due;
+  return std::min(due, m.law.ops->next_event(m.law.content, mem.x.data(), t));
 }
 
 void computeSignals(const Model& model, const State& s, double t, const BandView* band, double* sig,

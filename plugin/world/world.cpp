@@ -394,6 +394,15 @@ extern "C" int ht_node_set_sensor_lag(ht_world* w, ht_node* n, double tau_s) {
   return HT_OK;
 }
 
+extern "C" int ht_world_set_command_delay(ht_world* w, double delay_s) {
+  if (!w) return HT_EINVAL;
+  if (w->initialized) return fail(w, HT_ESTATE, "command delay: the world is initialized; set it before ht_world_init");
+  if (!(delay_s >= 0 && std::isfinite(delay_s)))
+    return fail(w, HT_EINVAL, "command delay: delay_s = %g: expected >= 0 s (0: none)", delay_s);
+  w->m->command_delay_s = delay_s;
+  return HT_OK;
+}
+
 static int checkLink(ht_world* w, const char* what) {
   if (!w) return HT_EINVAL;
   if (w->initialized) return fail(w, HT_ESTATE, "%s: the world is initialized", what);
@@ -649,9 +658,9 @@ static int writeExternal(ht_world* w, const char* who, const ht_actuators* a, co
   updMemory(m, s).act = act;
   if (w->io_sim) {
     if (u)
-      writeActuators(m, s, uv.data());
+      writeActuators(m, s, w->d.t, uv.data());
     else
-      simWrite(m, s, &act);
+      simWrite(m, s, w->d.t, &act);
   } else if (w->io.ops && w->io.ops->write_actuators) {
     w->io.ops->write_actuators(w->io.content, w->d.t, &act);
   }

@@ -41,13 +41,24 @@ struct PlantInputs {
   double T_amb_K = 298.15;          // ambient temperature
 };
 
+// Valve commands on their way to the valves (ht_world_set_command_delay):
+// what the valves hold from t_due on.
+struct DelayedValves {
+  double t_due = 0;
+  double u_V[kMaxCircuits] = {0};
+  int pop[kMaxCircuits][2] = {{0}};
+};
+
 // Controller memory (a discrete variable of the State): the law's state x,
-// the commands held since the last sample or event, the last sensor reading.
+// the commands held since the last sample or event, the last sensor reading,
+// and the valve commands written but not yet due (oldest first; empty
+// without a command delay).
 struct ControllerMemory {
   std::vector<double> x;
   ht_actuators act{};
   ht_sensors sens{};
   long samples = 0;
+  std::deque<DelayedValves> pending;
 };
 
 struct RotorDef {
@@ -163,6 +174,7 @@ struct Model {
   bool has_controller = false;
   ht_controller_params ctrl{};             // period_s: the law's own if it gives one
   double params_period_s = 0;              // the period ht_controller_add was given
+  double command_delay_s = 0;              // valve commands reach the valves this much later
   ht_controller law{};                     // the control law (run by controlSample)
   bool law_owned = false;                  // the built-in law (freed with the model)
   ht_schedule sched[HT_NINPUTS]{};
@@ -350,7 +362,8 @@ int controlSample(const Model& m, SimTK::State& s, double t, const ht_io* io);
 // The law's output changes due at t between samples (PWM edges), written
 // through io.
 void controlEvents(const Model& m, SimTK::State& s, double t, const ht_io* io);
-// Time of the law's next output change (infinity if none).
+// Time of the law's next output change or of the next delayed valve command
+// due (infinity if none).
 double controlNextEvent(const Model& m, const SimTK::State& s, double t);
 
 // The fan band over the last whole PWM period (NULL: none kept).
@@ -376,15 +389,16 @@ void resolveModel(Model& m, const SimTK::SimbodyMatterSubsystem& matter, SimTK::
 // bench's binding of the sensor vector.
 void simSensors(const Model& m, const SimTK::State& s, double t, ht_sensors* out);
 // Writes commands into the held inputs of state s through the binding.
-void simWrite(const Model& m, SimTK::State& s, const ht_actuators* a);
+void simWrite(const Model& m, SimTK::State& s, double t, const ht_actuators* a);
 // The sensor vector of the simulated plant at state s (y: m.sensors.size()).
 void readSensors(const Model& m, const SimTK::State& s, double* y);
 // One sensor's reading at state s.
 double readSensor(const Model& m, const SimTK::State& s, int id);
 // The actuator vector the held inputs of s hold (u: m.actuators.size()).
 void readActuators(const Model& m, const SimTK::State& s, double* u);
-// Holds the actuator vector u in the inputs of s (each in its range).
-void writeActuators(const Model& m, SimTK::State& s, const double* u);
+// Holds the actuator vector u written at t in the inputs of s (each in its
+// range; the valves' part at t + command_delay_s).
+void writeActuators(const Model& m, SimTK::State& s, double t, const double* u);
 // The value actuator id holds when v is written (v held in its range).
 double heldActuator(const Model& m, int id, double v);
 // The bound fields of *a from the actuator vector u (the others unchanged).
