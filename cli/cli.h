@@ -221,5 +221,6 @@ int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
 void cli_lin_finish(cli_lin_spec* s);
 int cmd_linearize(int argc, char** argv);
 int cmd_bode(int argc, char** argv);
+int cmd_margins(int argc, char** argv); /* cli_margins.c */
 
 #endif

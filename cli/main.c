@@ -158,6 +158,9 @@ static const cli_command k_commands[] = {
     {"bode", cmd_bode,
      "frequency response (magnitude, phase, lag) of the linear model;\n"
      "--check against sines through the nonlinear plant"},
+    {"margins", cmd_margins,
+     "gain, phase and delay margins of the control loops (PID, LQI, MPC)\n"
+     "from the linear model, broken at each valve"},
     {"characterize", cmd_characterize, "steady speed vs spool position per supply pressure (Fig 3.5)"},
     {"calibrate", cmd_calibrate,
      "fit parameters to measurements (metrics, bench logs): weighted least\n"

@@ -166,7 +166,7 @@ find_package(LAPACK REQUIRED)
 find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
 find_library(LAPACKE_LIBRARY lapacke REQUIRED)
 ht_part(linear SOURCES ${P}/linear/linear.c ${P}/linear/lq.c ${P}/linear/lqi.c ${P}/linear/mpc.c
-  ${P}/linear/boxqp.c)
+  ${P}/linear/boxqp.c ${P}/linear/margins.c)
 # GSL (libgsl-dev): the calibration's nonlinear least squares (plugin/calib),
 # the sweep's random points (generator, quantiles, shuffle; plugin/studies)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)

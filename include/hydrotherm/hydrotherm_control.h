@@ -10,6 +10,7 @@
 
 #include "hydrotherm/hydrotherm_config.h"
 #include "hydrotherm/hydrotherm_world.h"
+#include "hydrotherm/hydrotherm_linear.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -70,6 +71,31 @@ int ht_lqi_create(const ht_config* c, ht_controller* out, char* err, size_t errl
  * solved as a bound-constrained QP every mpc_step_s (keys mpc_*, lq_weight_*;
  * designed now, like the LQI). */
 int ht_mpc_create(const ht_config* c, ht_controller* out, char* err, size_t errlen);
+
+/* Stability margins of the scenario's control loops (servo valves): the
+ * law the scenario names (controller = pid, lqi or mpc; designed as `run`
+ * designs it, with o's design configuration) on the linear model of its plant
+ * at its operating point (the PID's at rest at the constant reference, the
+ * one the LQI and the MPC are designed at), sampled at period_s, broken at
+ * the fan's valve and at the pump's with the other loop closed, and both
+ * delayed together (as command_delay_s delays them).  Each law as its linear
+ * part: the PID without its clamps and anti-windup (a command at a clamp at
+ * the operating point gives its loop no gain), the LQI's estimator, gain and
+ * integral, the MPC as its unconstrained LQ gain on its prediction grid,
+ * moved every mpc_step_s and held, on the same estimator (ht_sampled_loop's
+ * hold).  The base point of a scheduled law.  The design and the analysis
+ * leave command_delay_s out (the delay margin is what it may be).  HT_OK, or
+ * a code with err. */
+typedef struct ht_law_margins {
+  int law;                /* 0 pid, 1 lqi, 2 mpc                              */
+  double T_s;             /* the rate the loop is analysed at (period_s, or the
+                             MPC's step)                                      */
+  double u0_V[2];         /* the commands at the operating point (fan, pump)  */
+  ht_margins valve[2];    /* broken at the fan's valve, at the pump's         */
+  ht_margins both;        /* both delayed together                            */
+} ht_law_margins;
+int ht_scenario_margins(const ht_config* c, const ht_design_options* o, ht_law_margins* out, char* err,
+                        size_t errlen);
 
 #ifdef __cplusplus
 }

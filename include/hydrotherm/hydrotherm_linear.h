@@ -82,6 +82,52 @@ int ht_linear_freqresp(const ht_linear* l, int iu, int iy, double omega_rad_s, d
  * or HT_EINVAL (such a path, or a build without matio). */
 int ht_linear_write_mat(const ht_linear* l, const char* path, char* err, size_t errlen);
 
+/* ---- Stability margins of a sampled loop ----
+ *
+ * A plant sampled at period h (zero-order hold): x+ = Ad x + Bd u, and at
+ * each sample the sensors y = Cd x + Dd u_prev (u_prev the input held over
+ * the period that just ended); a discrete controller at the same rate whose
+ * candidate command is c = Cc q + Dc y and whose state moves q+ = Ac q + Bc y
+ * + Ec u (u the command it gave).  The command moves every hold-th sample
+ * (1: every sample; an MPC that moves once per prediction step: its step
+ * over h) and is held between, so the loop is analysed at the lifted rate
+ * T = hold h, exactly (the plant and the controller's state over T from the
+ * sampled model, no approximation of the hold).  Row-major matrices. */
+typedef struct ht_sampled_loop {
+  int nx, nu, ny, nq;
+  const double *Ad, *Bd, *Cd, *Dd;       /* nx*nx, nx*nu, ny*nx, ny*nu  */
+  const double *Ac, *Bc, *Cc, *Dc, *Ec;  /* nq*nq, nq*ny, nu*nq, nu*ny, nq*nu */
+  double h_s;
+  int hold;
+} ht_sampled_loop;
+
+/* Margins of the loop broken at one plant input (the others closed), or the
+ * delay margin of all inputs delayed together.  The loop gain is L = -g
+ * with g the return of a unit signal injected at the broken input(s) (for
+ * all inputs: the eigenvalues of the return matrix, the characteristic
+ * loci).  Frequencies in (0, pi/T). */
+typedef struct ht_margins {
+  int stable;          /* the nominal closed loop (all loops closed) is stable */
+  int crossovers;      /* gain crossovers |L| = 1 found                    */
+  double wc_rad_s;     /* the crossover of the smallest delay margin (NAN: none) */
+  double pm_deg;       /* phase margin there, in (-180, 180]               */
+  double dm_s;         /* delay margin: the smallest delay that puts a crossover
+                          on -1, (arg of -L + 180 deg mod 360)/w_c over the
+                          crossovers (+inf: no crossover)                   */
+  double gm_dB;        /* gain margin: -20 log10 |L| at the phase crossover
+                          (L real negative) with |L| < 1 nearest 1 (+inf: none) */
+  double w180_rad_s;   /* that phase crossover (NAN: none)                  */
+  double gm_low_dB;    /* the gain reduction margin: -20 log10 |L| at a phase
+                          crossover with |L| > 1 (negative; -inf: none)     */
+} ht_margins;
+
+/* k: the input broken (0..nu-1) or -1 (all together: only stable,
+ * crossovers, wc_rad_s, dm_s and pm_deg are set).  HT_OK, HT_EINVAL (sizes,
+ * hold < 1, err says which), HT_ENOMEM, HT_ESOLVER (LAPACK failed). */
+int ht_sampled_loop_margins(const ht_sampled_loop* L, int k, ht_margins* out, char* err, size_t errlen);
+/* L(e^{j w T}) of the loop broken at input k (L = -g; k as above but >= 0). */
+int ht_sampled_loop_response(const ht_sampled_loop* L, int k, double w_rad_s, double* re, double* im);
+
 /* Index of a name in the model's inputs / outputs / states, or -1. */
 int ht_linear_input_index(const ht_linear* l, const char* name);
 int ht_linear_output_index(const ht_linear* l, const char* name);

@@ -292,6 +292,14 @@ static const lqi* lqi_of(const ht_controller* c) {
   return c && c->ops == &k_lqi_ops ? c->content : NULL;
 }
 
+const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx, const double** Ki) {
+  const lqi* q = lqi_of(c);
+  if (!q) return NULL;
+  if (Kx) *Kx = q->Kx;
+  if (Ki) *Ki = q->Ki;
+  return &q->m;
+}
+
 int ht_lqi_points(const ht_controller* c) {
   const lqi* q = lqi_of(c);
   return q ? ht_lq_sched_points(&q->sc) : 0;

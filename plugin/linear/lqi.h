@@ -5,6 +5,8 @@
 
 #include "hydrotherm/hydrotherm_control.h"
 
+struct ht_lq_model; /* lq.h */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -27,6 +29,10 @@ typedef struct ht_lqi_point_info {
 int ht_lqi_points(const ht_controller* c);
 /* Point i (iq * n_v + iv on the grid of heater powers x ram-air speeds). */
 int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p);
+
+/* The base point's model and gain of an LQI law (u = u0 - Kx x^ - Ki xi in
+ * deviations; Kx 2 x nx, Ki 2), or NULL if c is not an LQI. */
+const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx, const double** Ki);
 
 /* The law's estimate of the true engine temperature held in its state x
  * (between samples: the prediction for the next one), from the base point's

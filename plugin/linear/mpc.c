@@ -551,6 +551,10 @@ int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int co
   return rc;
 }
 
+const struct ht_lq_model* ht_mpc_model(const ht_controller* c) {
+  return ht_mpc_is(c) ? &((const mpc*)c->content)->m : NULL;
+}
+
 int ht_mpc_lq_gain(const ht_controller* c, double* K) {
   if (!ht_mpc_is(c) || !K) return HT_EINVAL;
   const mpc* q = c->content;

@@ -5,6 +5,8 @@
 
 #include "hydrotherm/hydrotherm_control.h"
 
+struct ht_lq_model; /* lq.h */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -38,6 +40,8 @@ int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s);
 /* The QP's first move from augmented state z0 (deviations) at time t: with
  * the bounds (constrained = 1) or without; the preview as the law has it. */
 int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du);
+/* The base point's model of an MPC law (its estimator's), or NULL. */
+const struct ht_lq_model* ht_mpc_model(const ht_controller* c);
 /* The unconstrained LQ gain on the MPC's prediction grid (2 x nz): u = -K z. */
 int ht_mpc_lq_gain(const ht_controller* c, double* K);
 /* Design points (lq_schedule = 1; 1: one, 0: not an MPC); point i's inputs,
