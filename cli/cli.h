@@ -53,6 +53,9 @@ typedef struct cli_run_spec {
   const ht_config* design; /* the configuration the law is designed on
                              (cli_design_config), or NULL: cfg's */
   struct cli_view* view;  /* a started live console (run --view), or NULL   */
+  const char* set_opt;    /* the options sets and params_path came from, in
+                             errors (NULL: "--set", "--params")             */
+  const char* params_opt;
 } cli_run_spec;
 
 /* What it gave. */

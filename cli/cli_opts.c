@@ -324,6 +324,6 @@ int cli_design_config(const char* yaml_path, const cli_design_opts* d, ht_config
   *out = NULL;
   if (!d->params && d->sets.n == 0) return CLI_OK;
   const cli_run_spec spec = {.yaml_path = yaml_path, .params_path = d->params, .sets = d->sets.v,
-                             .nsets = d->sets.n};
+                             .nsets = d->sets.n, .set_opt = "--design-set", .params_opt = "--design-params"};
   return cli_run_make_config(&spec, out);
 }

@@ -155,7 +155,8 @@ static int status_of(int code) {
                                                                           : CLI_FAILED;
 }
 
-static int apply_sets(ht_config* cfg, const char* const* sets, int nsets) {
+static int apply_sets_as(ht_config* cfg, const char* const* sets, int nsets, const char* opt) {
+  const size_t ol = strlen(opt);
   for (int i = 0; i < nsets; ++i) {
     char err[512];
     if (ht_config_set_arg(cfg, sets[i], err, sizeof err) != HT_OK) {
@@ -166,13 +167,17 @@ static int apply_sets(ht_config* cfg, const char* const* sets, int nsets) {
       if (kl && strncmp(err, sets[i], kl) == 0 && err[kl] == ':' && err[kl + 1] == ' ')
         m = err + kl + 2;
       if (strncmp(err, "--set", 5) == 0)
-        cli_error("%s", err);
+        cli_error("%s%s", opt, err + 5);
       else
-        cli_error("--set %s: %s", sets[i], m);
+        cli_error("%.*s %s: %s", (int)ol, opt, sets[i], m);
       return -1;
     }
   }
   return 0;
+}
+
+static int apply_sets(ht_config* cfg, const char* const* sets, int nsets) {
+  return apply_sets_as(cfg, sets, nsets, "--set");
 }
 
 int cli_check_sets(const char* const* sets, int nsets) {
@@ -205,12 +210,12 @@ int cli_run_make_config(const cli_run_spec* spec, ht_config** out) {
     char err[1024];
     const int rc = ht_config_load_params(cfg, spec->params_path, err, sizeof err);
     if (rc != HT_OK) {
-      cli_error("--params: %s", err[0] ? err : ht_code_name(rc));
+      cli_error("%s: %s", spec->params_opt ? spec->params_opt : "--params", err[0] ? err : ht_code_name(rc));
       ht_config_free(&cfg);
       return CLI_BADINPUT;
     }
   }
-  if (apply_sets(cfg, spec->sets, spec->nsets)) {
+  if (apply_sets_as(cfg, spec->sets, spec->nsets, spec->set_opt ? spec->set_opt : "--set")) {
     ht_config_free(&cfg);
     return CLI_BADINPUT;
   }
