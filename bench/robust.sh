@@ -5,20 +5,22 @@
 #
 #   bench/robust.sh [BUILD_DIR] [OUT_DIR]      (defaults: build, BUILD_DIR/robust)
 #
-# HT_ROBUST_TESTS="01 02" and HT_ROBUST_PLANTS="eps heat" run a part of it.
+# HT_ROBUST_TESTS="01 02" and HT_ROBUST_PLANTS="eps heat" run a part of it; HT_ROBUST_LAW_SETS
+# adds --set options to the LQI's and MPC's runs (their own keys, e.g. "--set lq_weight_u_V=0.3").
 #
 # Each run: `hydrotherm run examples/thesis/testNN.yaml --set controller=LAW PLANT
 # --design-set controller=LAW` -- the --design-set names the law only, so the law is designed on
 # the scenario file without the plant's --params/--set (the PID is designed on nothing).  The
 # plants (PLANT):
-#   bench     --params examples/thesis/bench.yaml (the refitted bench set)
+#   bench     --params examples/calibrate/bench_loop_gain.yaml (the bench set with the loop gain
+#             fitted to the data)
 #   eps       --set eps=0.483                 (radiator effectiveness -30 %, default 0.69)
 #   heat      --set Q_in_W=18000              (heat +50 %: the law asks for 18 kW, designed at 12)
 #   ram       --set v_ram_ms=9.7222           (35 kph ram air, not in the design)
 #   gain      --set orifice_scale=0.1017928   (both valves' flow gain x2)
 #   lag       --set tau_thermocouple_s=5      (5 s thermocouple lag, the design has none)
-#   combined  all of bench, eps, heat, ram, gain and lag at once
-# A 3 s command delay has no key in the model: it is not in the matrix.
+#   delay     --set command_delay_s=3         (a 3 s delay between the controller and the valves)
+#   combined  all of bench, eps, heat, ram, gain, lag and delay at once
 # OUT/robust.md: one row per test and plant, each law's e_ss / e_max / P_avg ("fail": the run
 # failed).  Nothing is asserted here; tests/cli_robust.sh checks a shortened matrix.
 set -euo pipefail
@@ -30,19 +32,22 @@ mkdir -p "$out"
 bin=$build/hydrotherm
 ex=$src/examples/thesis
 tests=${HT_ROBUST_TESTS:-01 02 11 12}
-plants=${HT_ROBUST_PLANTS:-bench eps heat ram gain lag combined}
+plants=${HT_ROBUST_PLANTS:-bench eps heat ram gain lag delay combined}
+law_sets=${HT_ROBUST_LAW_SETS:-}
+bench_set=$src/examples/calibrate/bench_loop_gain.yaml
 
 plant_args() {
   case $1 in
-    bench) echo "--params $ex/bench.yaml" ;;
+    bench) echo "--params $bench_set" ;;
     eps) echo "--set eps=0.483" ;;
     heat) echo "--set Q_in_W=18000" ;;
     ram) echo "--set v_ram_ms=9.7222" ;;
     gain) echo "--set orifice_scale=0.1017928" ;;
     lag) echo "--set tau_thermocouple_s=5" ;;
+    delay) echo "--set command_delay_s=3" ;;
     combined)
-      echo "--params $ex/bench.yaml --set eps=0.483 --set Q_in_W=18000 --set v_ram_ms=9.7222" \
-        "--set orifice_scale=0.1017928 --set tau_thermocouple_s=5" ;;
+      echo "--params $bench_set --set eps=0.483 --set Q_in_W=18000 --set v_ram_ms=9.7222" \
+        "--set orifice_scale=0.1017928 --set tau_thermocouple_s=5 --set command_delay_s=3" ;;
     *) echo "robust.sh: unknown plant '$1'" >&2; exit 2 ;;
   esac
 }
@@ -55,7 +60,9 @@ for t in $tests; do
     for law in pid lqi mpc; do
       design=""
       [ "$law" = pid ] || design="--design-set controller=$law"
-      cmd="$bin run $ex/test$t.yaml --set controller=$law $(plant_args "$p") $design --out $out/run_${t}_${p}_$law.csv -q"
+      extra=""
+      [ "$law" = pid ] || extra=$law_sets
+      cmd="$bin run $ex/test$t.yaml --set controller=$law $extra $(plant_args "$p") $design --out $out/run_${t}_${p}_$law.csv -q"
       echo "$cmd" >"$out/${t}_${p}_$law.cmd"
       echo "${t}_${p}_$law" >>"$jobs_file"
     done

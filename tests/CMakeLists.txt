@@ -112,7 +112,7 @@ endif()
 # code a developer changes most (cli_install: an install and its examples
 # built against it; cli_layers: every layer's include path compiled; the
 # browser test of the bench console, below).
-set(HT_SLOW_TESTS test_lqi cli_lqi cli_poppet_cycle cli_robust cli_install cli_layers)
+set(HT_SLOW_TESTS test_lqi test_margins_delay cli_lqi cli_poppet_cycle cli_robust cli_install cli_layers)
 set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
 
 # The Python package (python/): pytest on Debian's python3 against the module
