@@ -36,7 +36,7 @@ value_for() {
   esac
 }
 
-commands="run campaign lag characterize sweep linearize bode bench virtual-bench params plot radiator calibrate tune"
+commands="run campaign lag characterize sweep linearize bode margins bench virtual-bench params plot radiator calibrate tune"
 for c in $commands; do
   "$bin" "$c" --help >help.txt 2>err.txt || { fail "$c --help: exit $?: $(cat err.txt)"; continue; }
   grep -q "^usage: hydrotherm $c" help.txt || fail "$c --help: no usage line"

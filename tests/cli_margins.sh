@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# cli_margins.sh -- `hydrotherm margins`: the three loops of Test 1's LQI are printed with their
+# crossover, phase, delay and gain margins, the pump valve's delay margin within the range
+# test_margins_delay checks against the nonlinear plant (2.5-3.2 s); the design options are
+# run's: designed on the run's own configuration they change nothing (the same text), designed
+# on the scenario file while the plant has a radiator 30 % less effective they give other
+# margins than the law designed on that plant; a bad --design-set value is refused under its own
+# name (exit 2, one line); a poppet scenario is refused (exit 2).
+# usage: cli_margins.sh HYDROTHERM_BINARY SOURCE_DIR
+set -u
+bin=$(realpath "$1")
+src=$(realpath "$2")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp" || exit 1
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+sc=$src/examples/thesis/test01.yaml
+
+"$bin" margins "$sc" --set controller=lqi >a.txt 2>err.txt || fail "margins lqi: exit $?: $(cat err.txt)"
+cat a.txt
+for row in "fan valve" "pump valve" "both valves"; do
+  grep -q "^$row " a.txt || fail "no row '$row'"
+done
+grep -q "nominal closed loop stable" a.txt || fail "the nominal loop is not reported stable"
+dm=$(awk '/^pump valve/ { print $5 }' a.txt)
+awk -v d="$dm" 'BEGIN { exit !(d >= 2.5 && d <= 3.2) }' || fail "pump valve delay margin '$dm' s: expected 2.5-3.2 s"
+
+"$bin" margins "$sc" --set controller=lqi --design-set controller=lqi >b.txt 2>err.txt || fail "design on itself: exit $?"
+cmp -s a.txt b.txt || fail "designed on the run's own configuration, the margins differ: $(diff a.txt b.txt)"
+"$bin" margins "$sc" --set controller=lqi --set eps=0.483 >c.txt 2>err.txt || fail "eps: exit $?"
+"$bin" margins "$sc" --set controller=lqi --set eps=0.483 --design-set controller=lqi >d.txt 2>err.txt ||
+  fail "eps designed on the file: exit $?"
+cmp -s c.txt d.txt && fail "designed on the file or on the run's plant: the same margins"
+
+"$bin" margins "$sc" --set controller=lqi --design-set eps=abc >/dev/null 2>err.txt
+rc=$?
+[ $rc -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] && grep -q -- "--design-set eps=abc" err.txt ||
+  fail "--design-set eps=abc: exit $rc: $(cat err.txt)"
+"$bin" margins "$src/examples/thesis/test11.yaml" >/dev/null 2>err.txt
+rc=$?
+[ $rc -eq 2 ] && grep -q poppet err.txt || fail "a poppet scenario: exit $rc: $(cat err.txt)"
+
+[ "$fails" -eq 0 ] && echo "cli_margins: all passed"
+exit "$fails"
