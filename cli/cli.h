@@ -208,6 +208,8 @@ typedef struct cli_lin_spec {
   int ninputs;             /* 0: the default inputs                          */
   const char* outputs[64];
   int noutputs;            /* 0: the default outputs                         */
+  cli_design_opts design;  /* --design-params, --design-set: the law that runs
+                              the plant to --at-time designed apart          */
 } cli_lin_spec;
 /* Builds the scenario, finds the operating point, linearizes (reported). */
 int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);

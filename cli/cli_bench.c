@@ -336,7 +336,10 @@ int cli_bench(int argc, char** argv) {
 
 static const char k_vbench_about[] =
     "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
-    "(docs/register-map.md), taking the commands a controller writes.\n";
+    "(docs/register-map.md), taking the commands a controller writes.  It runs a\n"
+    "plant, not a law: --params and --set make that plant; the law that drives it\n"
+    "is the one of 'hydrotherm bench', whose --design-params and --design-set design\n"
+    "it on another plant.\n";
 static const char k_vbench_epilog[] =
     "examples:\n"
     "  hydrotherm virtual-bench examples/thesis/test01.yaml --lockstep --until 300\n"

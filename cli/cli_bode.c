@@ -94,6 +94,7 @@ int cmd_bode(int argc, char** argv) {
       {.name = "--offset-V", .kind = CLI_NUM, .target = &offset, .arg = "V", .lo = 0, .hi = 10,
        .help = "without FILE: the input valve's command (default: 5)"},
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&s.design),
       CLI_LIN_POINT_OPTS(&s),
       {.name = "--check", .kind = CLI_FLAG, .target = &check,
        .help = "also run sines through the nonlinear plant at up to 5 of the frequencies (as "
@@ -118,14 +119,14 @@ int cmd_bode(int argc, char** argv) {
   g_bode_freq = freq;
   status = cli_opts_parse(&set, argc, argv);
   if (status != CLI_OK) {
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   cli_lin_finish(&s);
   s.params_path = so.params;
   const char** sets = malloc(sizeof(char*) * (size_t)(so.sets.n + nfig));
   if (!sets) {
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     cli_error("out of memory");
     return CLI_FAILED;
   }
@@ -168,7 +169,7 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   if (status != CLI_OK) {
-    free(sets);
+    free(sets), cli_list_free(&s.design.sets);
     return status;
   }
   const int nuser = s.nsets - nfig;
@@ -196,14 +197,14 @@ int cmd_bode(int argc, char** argv) {
   if (status == CLI_OK && cli_curves_outputs("bode", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     ht_config_free(&c);
-    free(sets);
+    free(sets), cli_list_free(&s.design.sets);
     return status;
   }
   ht_linear L;
   status = cli_lin_run(&s, &c, &L);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
-    free(sets);
+    free(sets), cli_list_free(&s.design.sets);
     return status;
   }
   /* which frequencies --check runs: up to 5 spread over the list */
@@ -268,7 +269,7 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   ht_linear_free(&L);
-  free(sets);
+  free(sets), cli_list_free(&s.design.sets);
   if (cf.f) {
     if (failed) cli_file_abort(&cf);
     else if (cli_file_commit(&cf)) failed = 1;

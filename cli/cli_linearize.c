@@ -102,11 +102,19 @@ int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
     return CLI_FAILED;
   }
   const char* where = s->yaml_path ? s->yaml_path : "built-in Test 1";
-  /* the scenario's law runs the plant to the operating point */
-  const ht_design_options dopt = {.stop = cli_stop, .user = NULL};
+  /* the scenario's law runs the plant to the operating point (designed on
+   * the design options' configuration, if any) */
+  ht_config* dc = NULL;
+  if (cli_design_config(s->yaml_path, &s->design, &dc) != CLI_OK) {
+    ht_config_free(&c);
+    ht_world_free(&w);
+    return CLI_BADINPUT;
+  }
+  const ht_design_options dopt = {.stop = cli_stop, .user = NULL, .design = dc};
   char berr[512] = "";
   int rc = ht_scenario_build(w, c, NULL, &dopt, berr, sizeof berr);
   ht_config_free(&c);
+  ht_config_free(&dc);
   if (rc == HT_OK) rc = ht_world_init(w, &o);
   if (rc != HT_OK) {
     cli_error("%s: %s (%s)", where, berr[0] ? berr : ht_world_errmsg(w), ht_code_name(rc));
@@ -273,6 +281,7 @@ int cmd_linearize(int argc, char** argv) {
       {.name = "--outputs", .kind = CLI_STR, .target = &outputs, .arg = "LIST",
        .help = "signal names (default: T_engine_K,T_radiator_K,fan_rpm,pump_rpm)"},
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&s.design),
       {.name = "--out", .kind = CLI_STR, .target = &out, .arg = "FILE",
        .help = "FILE.json: the model as JSON (keys A, B, C, D row-major, states, inputs, outputs, "
                "eigenvalues, operating_point); FILE.mat: as MAT v5: A, B, C, D, x0, u0, y0, t_s, "
@@ -300,7 +309,7 @@ int cmd_linearize(int argc, char** argv) {
       (s.noutputs = split_list("--outputs", outputs, bout, sizeof bout, s.outputs)) < 0)
     status = CLI_BADINPUT;
   if (status != CLI_OK) {
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   if (status == CLI_OK && s.steady && s.have_at_time) {
@@ -330,12 +339,12 @@ int cmd_linearize(int argc, char** argv) {
     status = CLI_BADINPUT;
   if (status != CLI_OK) {
     ht_config_free(&c);
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status;
   }
   ht_linear L;
   status = cli_lin_run(&s, &c, &L);
-  cli_list_free(&so.sets);
+  cli_list_free(&so.sets), cli_list_free(&s.design.sets);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
     return status;

@@ -489,6 +489,8 @@ int cmd_sweep(int argc, char** argv) {
   }
 #endif
   cli_scenario_opts so = {0};
+  cli_design_opts dso = {0};
+  ht_config* design = NULL;
   cli_list vary = {0}, dist = {0};
   const char* seed_text = NULL;
   const char* jobs_text = NULL;
@@ -510,6 +512,7 @@ int cmd_sweep(int argc, char** argv) {
       {0}};
   const cli_opt opts[] = {
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&dso),
       {.name = "--metrics", .kind = CLI_STR, .target = &metrics, .arg = "LIST",
        .help = "comma separated, from the metrics below (default: " HT_SWEEP_DEFAULT_METRICS ")"},
       {.name = "--out", .kind = CLI_STR, .target = &sw.out, .arg = "FILE",
@@ -632,6 +635,8 @@ int cmd_sweep(int argc, char** argv) {
       status = CLI_BADINPUT;
     } else if ((rc = ht_study_overlay(sw.base, so.params, sets, nsets, err, sizeof err)) != HT_OK) {
       status = lib_error(rc, err);
+    } else if (cli_design_config(sw.yaml, &dso, &design) != CLI_OK) {
+      status = CLI_BADINPUT;
     }
   }
   /* the outputs, after the inputs are read (the scenario, --params: an
@@ -668,6 +673,7 @@ int cmd_sweep(int argc, char** argv) {
     o.recorded = on_recorded;
     o.stop = cli_stop;
     o.user = &sw;
+    o.design = design;
     if ((rc = ht_sweep_create(&o, &sw.s, err, sizeof err)) != HT_OK) status = lib_error(rc, err);
   }
   /* rank 0 alone reads and writes the files */
@@ -812,6 +818,8 @@ out:
   ht_sweep_free(&sw.s);
   free(sw.per_rank);
   ht_config_free(&sw.base);
+  ht_config_free(&design);
+  cli_list_free(&dso.sets);
   free(sets);
 #ifdef HT_HAVE_MPI
   if (mpi) {

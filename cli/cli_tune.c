@@ -26,6 +26,7 @@
 
 typedef struct tune {
   ht_config* base[HT_TUNE_MAX_SCEN];
+  ht_config* design[HT_TUNE_MAX_SCEN]; /* --design-*: each file's (NULL: none) */
   const char* files[HT_TUNE_MAX_SCEN];
   double w[3]; /* e, m, p */
   int jobs;
@@ -95,6 +96,7 @@ int cmd_tune(int argc, char** argv) {
   int law_i = -1;
   static const char* const k_laws[] = {"pid", "lqi", "mpc"};
   cli_scenario_opts so = {0};
+  cli_design_opts dso = {0};
   const cli_opt opts[] = {
       {.name = "--controller", .kind = CLI_CHOICE, .target = &law_i, .arg = "pid|lqi|mpc",
        .help = "the law to tune (default: the scenarios' own, pid if none)"},
@@ -112,6 +114,7 @@ int cmd_tune(int argc, char** argv) {
       {.name = "--max-evals", .kind = CLI_LONG, .target = &max_evals, .arg = "N", .lo = 1,
        .hi = 100000, .help = "evaluations of J (default: 40)"},
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&dso),
       {0}};
   const cli_opt* const tables[] = {opts, NULL};
   int npos = 0;
@@ -130,6 +133,7 @@ int cmd_tune(int argc, char** argv) {
   const char* law = law_i >= 0 ? k_laws[law_i] : NULL;
   const int ns = npos;
   if (parsed == CLI_OPTS_HELP) {
+    cli_list_free(&dso.sets);
     free(sets);
     free(T);
     free(R);
@@ -165,6 +169,12 @@ int cmd_tune(int argc, char** argv) {
         status = CLI_BADINPUT;
       }
   }
+  /* design and plant apart: each file's law designed on the file with the
+   * design options, tuned on the file with the run's */
+  for (int s = 0; status == CLI_OK && s < ns; ++s)
+    status = cli_design_config(T->files[s], &dso, &T->design[s]);
+  cli_list_free(&dso.sets);
+  if (status == CLI_OK && T->design[0]) o.design = (const ht_config* const*)T->design;
   o.scen = (const ht_config* const*)T->base;
   o.names = T->files;
   o.nscen = ns;
@@ -248,7 +258,7 @@ int cmd_tune(int argc, char** argv) {
     }
   }
   if (have_of) cli_file_abort(&of);
-  for (int s = 0; s < ns; ++s) ht_config_free(&T->base[s]);
+  for (int s = 0; s < ns; ++s) ht_config_free(&T->base[s]), ht_config_free(&T->design[s]);
   free(sets);
   free(T);
   free(R);

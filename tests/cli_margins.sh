@@ -5,7 +5,8 @@
 # run's: designed on the run's own configuration they change nothing (the same text), designed
 # on the scenario file while the plant has a radiator 30 % less effective they give other
 # margins than the law designed on that plant; a bad --design-set value is refused under its own
-# name (exit 2, one line); a poppet scenario is refused (exit 2).
+# name (exit 2, one line); a poppet scenario is refused (exit 2).  linearize takes the design
+# options the same way.
 # usage: cli_margins.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 bin=$(realpath "$1")
@@ -40,6 +41,18 @@ rc=$?
 "$bin" margins "$src/examples/thesis/test11.yaml" >/dev/null 2>err.txt
 rc=$?
 [ $rc -eq 2 ] && grep -q poppet err.txt || fail "a poppet scenario: exit $rc: $(cat err.txt)"
+
+# linearize takes the design options as run does: the LQI that runs Test 1 to 50 s designed on the
+# run's own configuration is the same model, bit for bit; designed on the file while the plant
+# has the radiator 30 % less effective, another one
+lin() { "$bin" linearize "$sc" --set controller=lqi --set duration_s=50 --at-time 50 "$@" >/dev/null 2>err.txt ||
+  fail "linearize $*: exit $?: $(cat err.txt)"; }
+lin --out la.json
+lin --design-set controller=lqi --design-set duration_s=50 --out lb.json
+cmp -s la.json lb.json || fail "linearize designed on the run's own configuration: another model"
+lin --set eps=0.483 --out lc.json
+lin --set eps=0.483 --design-set controller=lqi --out ld.json
+cmp -s lc.json ld.json && fail "linearize designed on the file or on the run's plant: the same model"
 
 [ "$fails" -eq 0 ] && echo "cli_margins: all passed"
 exit "$fails"

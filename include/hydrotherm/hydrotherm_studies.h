@@ -401,6 +401,9 @@ typedef struct ht_sweep_options {
   int (*progress)(const ht_sweep_progress* p, void* user);
   int (*stop)(void* user); /* asked between samples and points              */
   void* user;
+  /* the configuration every point's law is designed on (borrowed; NULL:
+   * each point's own): ht_design_options.design */
+  const ht_config* design;
 } ht_sweep_options;
 #define HT_SWEEP_OPTIONS_INIT {.def = NULL, .integrator = HT_INTEGRATOR_CVODE, .share_model = 1}
 
@@ -472,6 +475,11 @@ typedef struct ht_tune_options {
   int (*progress)(const ht_tune_eval* e, void* user); /* each evaluation     */
   int (*stop)(void* user);
   void* user;
+  /* per scenario, the configuration its law is designed on (NULL, or an
+   * entry NULL: the scenario's own): ht_design_options.design, the law's
+   * keys (the gains tuned) staying the scenario's, so the law is tuned over
+   * the scenarios' plants while designed on these */
+  const ht_config* const* design;
 } ht_tune_options;
 #define HT_TUNE_OPTIONS_INIT {.w_e = 1.0, .w_m = 0.0, .w_p = 0.002, .max_evals = 40, .jobs = 1}
 typedef struct ht_tune_result {

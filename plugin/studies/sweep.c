@@ -754,7 +754,7 @@ static int build(ht_sweep* s, const ht_config* c, ht_world** w, char* msg, size_
   run_options(s, c, &opts);
   *w = ht_world_create();
   /* the point's own law (lqi and mpc are designed for each point) */
-  const ht_design_options dopt = {.stop = s->o.stop, .user = s->o.user};
+  const ht_design_options dopt = {.stop = s->o.stop, .user = s->o.user, .design = s->o.design};
   char berr[512] = "";
   int rc = *w ? ht_scenario_build(*w, c, NULL, &dopt, berr, sizeof berr) : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_world_init(*w, &opts);

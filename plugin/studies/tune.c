@@ -148,7 +148,7 @@ static void run_one(long i, void* ctx) {
     rc = ht_config_set(c, E->keys[k], E->p[k], err, 256);
   ht_world* w = NULL;
   /* an LQI or MPC is designed here: the design stops when asked too */
-  const ht_design_options design = {.stop = o->stop, .user = o->user, .design = NULL};
+  const ht_design_options design = {.stop = o->stop, .user = o->user, .design = o->design ? o->design[i] : NULL};
   if (rc == HT_OK) rc = (w = ht_world_create()) ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_scenario_build(w, c, NULL, &design, err, 256);
   if (rc == HT_OK) rc = ht_world_init(w, NULL);
