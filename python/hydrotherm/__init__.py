@@ -187,24 +187,27 @@ class Scenario:
         """An input's step schedule as a list of (t_s, value)."""
         return self.config().schedule(input)
 
-    def world(self, controller=None, integrator=None):
+    def world(self, controller=None, integrator=None, design=None):
         """The scenario's world, built and initialized at t = 0 (the law the
-        scenario names, or `controller`: an object with period and step)."""
-        return World(self, controller=controller, integrator=integrator)
+        scenario names, or `controller`: an object with period and step).
+        design: a Scenario the model-based law is designed on (its plant, the
+        law's own keys staying this one's), as --design-params/--design-set."""
+        return World(self, controller=controller, integrator=integrator, design=design)
 
-    def run(self, duration=None, every=1, controller=None, integrator=None, array=False):
+    def run(self, duration=None, every=1, controller=None, integrator=None, array=False, design=None):
         """Runs the scenario to duration (default duration_s): a DataFrame
         (df.attrs["units"], df.attrs["metrics"]), or with array=True the
-        tuple (rows x columns array, names, units)."""
+        tuple (rows x columns array, names, units).  design: as world()."""
+        dc = design.config() if design is not None else None
         if controller is None and duration is None:
             # the library's run of a scenario, as `hydrotherm run` makes it
-            data, names, units, res = _c.run_config(self.config(), every, integrator or "")
+            data, names, units, res = _c.run_config(self.config(), every, integrator or "", dc)
             if array:
                 return data, names, units
             out = _frame(data, names, units, self.name)
             out.attrs["metrics"] = Metrics(res.get("metrics", {}))
             return out
-        w = self.world(controller=controller, integrator=integrator)
+        w = self.world(controller=controller, integrator=integrator, design=design)
         out = w.run(duration, every=every, array=array)
         if not array:
             out.attrs["metrics"] = w.metrics()
@@ -232,12 +235,13 @@ class World:
     """A scenario's world at its current time: run it on, copy it (a branch),
     read its signals and metrics, linearize it."""
 
-    def __init__(self, scenario=None, controller=None, integrator=None, _w=None):
+    def __init__(self, scenario=None, controller=None, integrator=None, _w=None, design=None):
         if _w is not None:
             self._w = _w
             return
         scenario = scenario if scenario is not None else Scenario()
-        self._w = _c.World(scenario.config(), controller, integrator or "")
+        dc = design.config() if design is not None else None
+        self._w = _c.World(scenario.config(), controller, integrator or "", dc)
 
     @property
     def time(self):

@@ -312,7 +312,7 @@ ht_run_options options_of(const Config& cfg, const std::string& integrator) {
 }
 
 std::unique_ptr<World> world_build(const Config& cfg, py::object controller,
-                                   const std::string& integrator) {
+                                   const std::string& integrator, const Config* design) {
   auto W = std::make_unique<World>();
   W->w = ht_world_create();
   if (!W->w) throw std::bad_alloc();
@@ -330,6 +330,7 @@ std::unique_ptr<World> world_build(const Config& cfg, py::object controller,
     ht_design_options dopt{};
     dopt.stop = interrupt_check::stop;
     dopt.user = &ic;
+    dopt.design = design ? design->c : nullptr; // designed apart: the law on `design`, the plant cfg's
     rc = ht_scenario_build(W->w, cfg.c, nullptr, &dopt, err, sizeof err);
     if (rc == HT_OK && W->law) {
       rc = ht_world_set_controller(W->w, &W->law->law);
@@ -423,7 +424,7 @@ int frame_stop(void* user) {
 // Runs into the frame sink: the world W (ht_run_world) or, W NULL, the
 // scenario cfg (ht_run_config: the world, its law and its run options are the
 // library's).  The rows as (array, names, units, run result).
-py::tuple run_to_frame(World* W, const Config* cfg, double t_end, long every,
+py::tuple run_to_frame(World* W, const Config* cfg, const Config* design, double t_end, long every,
                        const std::string& integrator) {
   if (every < 1) throw py::value_error("every: expected an integer >= 1");
   frame_sink F;
@@ -435,6 +436,7 @@ py::tuple run_to_frame(World* W, const Config* cfg, double t_end, long every,
   spec.stop = frame_stop;
   spec.user = &F;
   spec.integrator = integrator.empty() ? nullptr : integrator.c_str();
+  spec.design = design ? design->c : nullptr; // the law designed apart (ht_run_spec.design)
   ht_run_result r;
   {
     py::gil_scoped_release g;
@@ -470,12 +472,12 @@ py::tuple run_to_frame(World* W, const Config* cfg, double t_end, long every,
 }
 
 py::tuple world_run(World& W, double t_end, long every) {
-  py::tuple t = run_to_frame(&W, nullptr, t_end, every, "");
+  py::tuple t = run_to_frame(&W, nullptr, nullptr, t_end, every, "");
   return py::make_tuple(t[0], t[1], t[2]);
 }
 
-py::tuple config_run(const Config& cfg, long every, const std::string& integrator) {
-  return run_to_frame(nullptr, &cfg, 0.0, every, integrator);
+py::tuple config_run(const Config& cfg, long every, const std::string& integrator, const Config* design) {
+  return run_to_frame(nullptr, &cfg, design, 0.0, every, integrator);
 }
 
 std::unique_ptr<World> world_copy(const World& W) {
@@ -1011,7 +1013,7 @@ PYBIND11_MODULE(_hydrotherm, m) {
 
   py::class_<World>(m, "World", "a scenario's world (ht_scenario_build + ht_world_init)")
       .def(py::init(&world_build), py::arg("config"), py::arg("controller") = py::none(),
-           py::arg("integrator") = "")
+           py::arg("integrator") = "", py::arg("design") = nullptr)
       .def("run", &world_run, py::arg("t_end"), py::arg("every") = 1,
            "runs to t_end: (rows x signals array, names, units)")
       .def("copy", &world_copy)
@@ -1029,7 +1031,7 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def_readonly("name", &World::name);
 
   m.def("run_config", &config_run, py::arg("config"), py::arg("every") = 1,
-        py::arg("integrator") = "",
+        py::arg("integrator") = "", py::arg("design") = nullptr,
         "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
   m.def("keys", &keys);
   m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V"), py::arg("amp_V"),

@@ -194,3 +194,26 @@ def test_scenario_built_in_python_equals_the_file(cli, tmp_path):
     df = sc.run()
     compare_with_csv(df, csv)
     compare_metrics(df.attrs["metrics"], js)
+
+
+def test_design_apart_equals_cli(cli, tmp_path):
+    """Design and plant apart: Test 1's LQI designed on the scenario file and
+    run on a radiator 30 % less effective (design=Scenario(file) with the law
+    named), as `run --set eps=0.483 --design-set controller=lqi` gives it, bit
+    for bit; the world's path (World(design=...)) gives the same metrics, and
+    the law designed on the run's own plant is another one."""
+    path = scenario_path("test01.yaml")
+    csv, js = tmp_path / "r.csv", tmp_path / "m.json"
+    sets = {"duration_s": 300, "controller": 1, "eps": 0.483}
+    run_cli(cli, "run", path, "--set", "duration_s=300", "--set", "controller=lqi", "--set", "eps=0.483",
+            "--design-set", "controller=lqi", "--out", str(csv), "--metrics-json", str(js), "-q")
+    run = ht.Scenario(path, set=sets)
+    design = ht.Scenario(path, set={"controller": 1})
+    df = run.run(design=design)
+    compare_with_csv(df, csv)
+    compare_metrics(df.attrs["metrics"], js)
+    w = run.world(design=design)
+    w.run(300)
+    assert w.metrics()["ess_K"] == df.attrs["metrics"]["ess_K"]
+    own = run.run()
+    assert own.attrs["metrics"]["emax_K"] != df.attrs["metrics"]["emax_K"]
