@@ -3,7 +3,8 @@
 # bench/robust.sh): LQI and MPC designed on the scenario file (--design-set names the law only),
 # run on a radiator 30 % less effective, 50 % more heat and both valves' flow gain doubled.  On
 # fixed-reference Test 1 neither keeps an offset (e_ss <= 0.05 K: the integral goes on through the
-# fan while the pump sits at its bound); on sine Test 2 both stay stable (e_max below 3 K).  And the
+# fan while the pump sits at its bound); on sine Test 2 both stay stable (e_max below 3 K); with a
+# 3 s command delay and lq_weight_u_V 0.3 neither keeps an offset on Test 1.  And the
 # design options themselves: designing on the run's own configuration is the run without them,
 # bit for bit; the design on the file differs from the design on the run's plant; a bad
 # --design-set key is refused (exit 2).
@@ -35,6 +36,17 @@ for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
       fi
     done
   done
+done
+
+# a 3 s command delay, beyond the default laws' delay margin (2.9-3.4 s, docs/control.md "Robust
+# margins"): with the commands' cost scale lq_weight_u_V 0.3 (delay margins >= 10.6 s) both laws
+# hold Test 1 without an offset
+for law in lqi mpc; do
+  "$bin" run "$ex/test01.yaml" --set controller=$law --set lq_weight_u_V=0.3 --set command_delay_s=3 \
+    --design-set controller=$law --out r.csv --every 100 -q >m.txt 2>&1 || fail "test01 $law delay: exit $?: $(cat m.txt)"
+  e=$(metric ess_K m.txt)
+  echo "test01, $law with lq_weight_u_V 0.3, run with a 3 s command delay: e_ss $e K"
+  le "$e" 0.05 || fail "test01 $law with a 3 s command delay: e_ss $e K > 0.05 K"
 done
 
 # designed on the run's own configuration: the run without the design options, bit for bit
