@@ -53,6 +53,9 @@ typedef struct cli_run_spec {
   const ht_config* design; /* the configuration the law is designed on
                              (cli_design_config), or NULL: cfg's */
   struct cli_view* view;  /* a started live console (run --view), or NULL   */
+  const char* set_opt;    /* the options sets and params_path came from, in
+                             errors (NULL: "--set", "--params")             */
+  const char* params_opt;
 } cli_run_spec;
 
 /* What it gave. */
@@ -205,6 +208,8 @@ typedef struct cli_lin_spec {
   int ninputs;             /* 0: the default inputs                          */
   const char* outputs[64];
   int noutputs;            /* 0: the default outputs                         */
+  cli_design_opts design;  /* --design-params, --design-set: the law that runs
+                              the plant to --at-time designed apart          */
 } cli_lin_spec;
 /* Builds the scenario, finds the operating point, linearizes (reported). */
 int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
@@ -221,5 +226,6 @@ int cli_lin_point(const cli_lin_spec* s, struct ht_linear* L);
 void cli_lin_finish(cli_lin_spec* s);
 int cmd_linearize(int argc, char** argv);
 int cmd_bode(int argc, char** argv);
+int cmd_margins(int argc, char** argv); /* cli_margins.c */
 
 #endif

@@ -342,7 +342,10 @@ int cli_bench(int argc, char** argv) {
 
 static const char k_vbench_about[] =
     "Serves the scenario's simulated plant over Modbus/TCP through the register map\n"
-    "(docs/register-map.md), taking the commands a controller writes.\n";
+    "(docs/register-map.md), taking the commands a controller writes.  It runs a\n"
+    "plant, not a law: --params and --set make that plant; the law that drives it\n"
+    "is the one of 'hydrotherm bench', whose --design-params and --design-set design\n"
+    "it on another plant.\n";
 static const char k_vbench_epilog[] =
     "The bench serves until SIGINT/SIGTERM; with --once or --until it exits by itself\n"
     "once the controller has gone (it controlled, disconnected, and no client has been\n"

@@ -87,6 +87,7 @@ int cmd_bode(int argc, char** argv) {
       {.name = "--offset-V", .kind = CLI_NUM, .target = &offset, .arg = "V", .lo = 0, .hi = 10,
        .help = "without FILE: the input valve's command (default: 5)"},
       CLI_SCENARIO_OPTS(&so),
+      CLI_DESIGN_OPTS(&s.design),
       CLI_LIN_POINT_OPTS(&s),
       {.name = "--check", .kind = CLI_FLAG, .target = &check,
        .help = "also run sines through the nonlinear plant at up to 5 of the frequencies (as "
@@ -111,7 +112,7 @@ int cmd_bode(int argc, char** argv) {
   g_bode_freq = freq;
   status = cli_opts_parse(&set, argc, argv);
   if (status != CLI_OK) {
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
   cli_lin_finish(&s);
@@ -153,7 +154,7 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   if (status != CLI_OK) {
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status;
   }
   /* without FILE, the library's Figure 3.6 set-up held at --offset-V
@@ -193,14 +194,14 @@ int cmd_bode(int argc, char** argv) {
   if (status == CLI_OK && cli_curves_outputs("bode", csv, plot, &cf)) status = CLI_BADINPUT;
   if (status != CLI_OK) {
     ht_config_free(&c);
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status;
   }
   ht_linear L;
   status = cli_lin_run(&s, &c, &L);
   if (status != CLI_OK) {
     if (cf.f) cli_file_abort(&cf);
-    cli_list_free(&so.sets);
+    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
     return status;
   }
   /* which frequencies --check runs: up to 5 spread over the list */
@@ -259,7 +260,7 @@ int cmd_bode(int argc, char** argv) {
     }
   }
   ht_linear_free(&L);
-  cli_list_free(&so.sets);
+  cli_list_free(&so.sets), cli_list_free(&s.design.sets);
   if (cf.f) {
     if (failed) cli_file_abort(&cf);
     else if (cli_file_commit(&cf)) failed = 1;

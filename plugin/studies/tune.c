@@ -148,6 +148,7 @@ static void run_one(long i, void* ctx) {
     spec.where = o->names ? o->names[i] : "scenario";
     spec.stop = o->stop;
     spec.user = o->user;
+    spec.design = o->design ? o->design[i] : NULL;
     ht_run_result r;
     rc = ht_run_config(c, &spec, NULL, 0, &r);
     if (rc == HT_OK && (r.stopped || (o->stop && o->stop(o->user)))) {
