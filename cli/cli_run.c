@@ -278,6 +278,18 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   if (spec->metrics_path) oom |= !(sinks[n++] = ht_sink_metrics(spec->metrics_path));
   if (spec->view) oom |= !(sinks[n++] = ht_sink_live(on_live, &live, 1));
   const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
+  /* the outputs' header: the files with their hashes, the --set list */
+  ht_run_meta meta;
+  {
+    char err[1024];
+    if (ht_run_meta_inputs(&meta, "results", spec->yaml_path, spec->params_path, spec->sets,
+                           spec->nsets, err, sizeof err) != HT_OK) {
+      cli_error("%s", err);
+      ht_config_free(&cfg);
+      for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+      return CLI_BADINPUT;
+    }
+  }
   ht_run_result rr;
   if (!oom) {
     const ht_run_spec rs = {.name = res->name,
@@ -286,7 +298,8 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
                             .every = spec->every > 0 ? spec->every : 1,
                             .stop = run_stop,
                             .warn = run_warn,
-                            .design = spec->design};
+                            .design = spec->design,
+                            .meta = &meta};
     ht_run_config(cfg, &rs, sinks, n, &rr);
   }
   ht_config_free(&cfg);

@@ -136,7 +136,8 @@ endfunction()
 # so no inline Simbody code of ours can interpose on Simbody's.
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
-ht_part(base SOURCES ${P}/base/base.c ${P}/base/version.c ${P}/base/files.c ${P}/base/json.c)
+ht_part(base SOURCES ${P}/base/base.c ${P}/base/version.c ${P}/base/files.c ${P}/base/json.c
+                     ${P}/base/meta.c)
 # version.c's header (HT_VERSION, HT_REVISION): cmake/ht_revision.cmake runs at
 # every build and rewrites it only when the git revision changed
 find_package(Git QUIET)

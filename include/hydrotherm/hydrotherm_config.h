@@ -44,6 +44,9 @@ int ht_config_get(const ht_config* c, const char* key, double* value);
 /* Parses "key=value" as given to --set. */
 int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
 const char* ht_config_name(const ht_config* c);
+/* The value of key as a word: an enumerated key's name for its code
+ * ("poppet", "lqi"), else the number.  HT_OK, or HT_ENOTFOUND (no such key). */
+int ht_config_word(const ht_config* c, const char* key, char* out, size_t n);
 /* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
  * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */
 int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n);

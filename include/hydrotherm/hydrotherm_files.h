@@ -184,6 +184,84 @@ void ht_printable(char* out, size_t n, const char* s);
 void ht_json_string(FILE* f, const char* s);
 void ht_json_number(FILE* f, double v);
 
+/* The one number format for what a machine reads back (JSON, a sweep's rows,
+ * the header lines of a results file): a whole number below 1e15 as such
+ * (8000, not 8e+03), else the fewest significant digits (1..17) that strtod
+ * reads back as v (0.9, not 0.90000000000000002); "nan", "inf", "-inf".
+ * Returns the length snprintf would; buf of 32 bytes always suffices. */
+int ht_format_shortest(char* buf, size_t n, double v);
+
+/* v rounded to 15 significant digits: a value computed as a + (b - a) * i / m
+ * loses the last bits' noise (0.1 + 0.2 -> 0.3), so a grid of decimal
+ * steps holds the decimals it was asked for. */
+double ht_round_decimal(double v);
+
+/*------------------------------------------------------------------ run meta */
+
+/* What an output says about the run that made it: filled once
+ * (ht_run_meta_inputs by the front-end, the rest by the run) and given to
+ * every output, which writes the one field list of ht_run_meta_fields:
+ *   - a results CSV and a bench log: '#' lines before the column names,
+ *       # hydrotherm results            (or: bench log)
+ *       # version: 0.9.0
+ *       # scenario_sha256: 3f0c...      (64 hex digits, as sha256sum prints)
+ *       # rtol: 1e-06
+ *     a text field as it is ("" leaves "# name:"), a number in
+ *     ht_format_shortest; the --set arguments as one field `sets`, separated
+ *     by spaces (a space inside one is written '?'), and their count `nsets`;
+ *   - a MAT file: the struct `meta`, a text field as a char array, a number
+ *     as a double;
+ *   - the metrics JSON: the object "meta", numbers as numbers.
+ * Every text is printable (bytes outside 0x20..0x7e as '?').  A number not
+ * known is -1 (rtol, atol_scale, period_s, duration_s); a path not given is
+ * "" with "" for its hash. */
+typedef struct ht_run_meta {
+  char kind[32];             /* "results", "bench log"                        */
+  char version[32];          /* ht_version()                                  */
+  char revision[64];         /* ht_revision()                                 */
+  char scenario[128];        /* the scenario's name                           */
+  char scenario_path[1024];  /* the scenario file ("": the built-in Test 1)   */
+  char scenario_sha256[65];  /* its SHA-256, lower-case hex ("" without)      */
+  char overlay_path[1024];   /* the parameter overlay (--params; "": none)    */
+  char overlay_sha256[65];
+  char sets[2048];           /* the --set arguments in order, space-separated */
+  int nsets;
+  char integrator[16];       /* cvode | rkm | cpodes                          */
+  double rtol, atol_scale;   /* the solver's tolerances                       */
+  char controller[32];       /* the law: pid, lqi, mpc, open_loop, external   */
+  double period_s;           /* controller period                             */
+  double duration_s;         /* the time the run is asked to reach            */
+  char date[32];             /* when the run started, UTC, ISO 8601 (Z)       */
+} ht_run_meta;
+
+/* One field: a text (text != NULL) or a number. */
+typedef struct ht_meta_field {
+  const char* name;
+  const char* text;
+  double num;
+} ht_meta_field;
+#define HT_RUN_META_NFIELDS 16
+
+/* Clears m and fills what the front-end knows: kind ("results" when NULL),
+ * the version, the revision, the date (now), the scenario file and the overlay
+ * (each may be NULL) with their SHA-256 (ht_sha256_file), and the nsets --set
+ * arguments.  HT_OK; HT_EFILE (a file cannot be read) or HT_EINVAL (the sets
+ * do not fit) with err. */
+int ht_run_meta_inputs(ht_run_meta* m, const char* kind, const char* scenario_path,
+                       const char* overlay_path, const char* const* sets, int nsets, char* err,
+                       size_t errlen);
+/* The fields of m in their order (at most HT_RUN_META_NFIELDS, pointing into
+ * m); returns their number. */
+int ht_run_meta_fields(const ht_run_meta* m, ht_meta_field* f);
+/* The '#' lines into buf (as snprintf: the length they need); written to a
+ * stream by ht_run_meta_write (HT_OK, HT_EFILE). */
+int ht_run_meta_format(const ht_run_meta* m, char* buf, size_t n);
+int ht_run_meta_write(FILE* f, const ht_run_meta* m);
+
+/* The SHA-256 of a regular file (read as ht_input_open does) as 64
+ * lower-case hex digits.  HT_OK, or HT_EFILE with err. */
+int ht_sha256_file(const char* path, char hex[65], char* err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

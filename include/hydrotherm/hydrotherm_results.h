@@ -6,15 +6,23 @@
  *   - ".mat": MAT v5 (MATLAB, Octave, scipy.io.loadmat) through libmatio: one
  *     double column vector (rows x 1) per column under the column's name, a
  *     struct `units` whose fields are the column names holding unit strings,
- *     and a struct `meta` (scenario, version, rows).  Uncompressed unless the
- *     writer is told ht_results_set_compress (zlib: Test 1's file is 30 MB instead
- *     of 56 MB, and takes several times the simulation to write).
- *     Rows are buffered in memory and the file is written at close, then
- *     checked, since libmatio does not report failed writes: the sizes of its
- *     variables must add up to the file's size, and a compressed file is read
- *     back and compared with the rows in memory;
- *   - anything else: CSV, a header line of the column names, then one line per
- *     row.  Numbers are printed with 10 significant digits, the same text as
+ *     and a struct `meta`: the fields of the run's ht_run_meta (text as char
+ *     arrays, numbers as doubles; ht_results_set_meta), else scenario and
+ *     version; then rows (a double) and format.  Uncompressed unless the
+ *     writer is told ht_results_set_compress (zlib: Test 1's file is 30 MB
+ *     instead of 56 MB, and takes several times the simulation to write).
+ *     Uncompressed, the columns are laid out in the file for the rows
+ *     ht_results_reserve announced (4096 without), and every 4096 rows go
+ *     with one pwrite(2) per column into their places (a longer file is laid
+ *     out anew, data moved in the file; at close the layout is fitted to the
+ *     rows written, which moves nothing when the announcement was right);
+ *     `units` and `meta` are written by libmatio into a second temporary file
+ *     and appended.  Every write is checked, and the sizes of the variables
+ *     must add up to the file's size.  Compressed, rows are buffered in
+ *     memory and the file is written by libmatio at close and read back
+ *     (libmatio does not report failed writes) and compared with the rows;
+ *   - anything else: CSV: the '#' lines of the run's meta, a header line of
+ *     the column names, then one line per row.  Numbers are printed with 10 significant digits, the same text as
  *     printf("%.10g") (correctly rounded, ties to even; "nan", "inf" and
  *     "-inf" as printf spells them) but formatted without printf; rows are
  *     buffered (1 MiB) and written with write(2), every write checked.
@@ -89,6 +97,12 @@ int ht_results_format_double(char* buf, double v);
  * support is missing, or memory ran out. */
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
                             size_t errlen);
+
+/* The run's description (hydrotherm_files.h), copied: a CSV's '#' lines
+ * before the column names, the fields of the MAT meta struct (without it: no
+ * '#' lines, meta holds scenario and version).  Before the first row: HT_OK;
+ * HT_EINVAL after it. */
+int ht_results_set_meta(ht_results* r, const ht_run_meta* meta);
 
 /* Appends one row of ncol values.  HT_OK, or HT_EFILE (a write failed) /
  * HT_ENOMEM (MAT buffer), with a message in ht_results_errmsg. */

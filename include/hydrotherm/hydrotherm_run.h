@@ -45,6 +45,7 @@
 
 #include "hydrotherm/hydrotherm_base.h"
 #include "hydrotherm/hydrotherm_config.h"
+#include "hydrotherm/hydrotherm_files.h" /* ht_run_meta */
 #include "hydrotherm/hydrotherm_world.h"
 
 #ifdef __cplusplus
@@ -62,6 +63,10 @@ typedef struct ht_run_columns {
   double duration_s;         /* the time the run is asked to reach           */
   double period_s;           /* controller period (0: not known)             */
   long every;                /* this sink takes every n-th sample            */
+  const ht_run_meta* meta;   /* what the outputs say about the run (never
+                                NULL; valid during the run)                  */
+  const ht_config* config;   /* the run's configuration, or NULL (ht_run_world);
+                                valid during the run                          */
 } ht_run_columns;
 
 /* What a run gave; handed to every sink's end. */
@@ -80,6 +85,7 @@ typedef struct ht_run_result {
   ht_stats stats;
   char name[128];        /* the scenario's name                              */
   char err[1024];        /* one line on failure ("" otherwise)               */
+  ht_run_meta meta;      /* what the outputs said about the run              */
 } ht_run_result;
 
 /*------------------------------------------------------------------------------
@@ -151,13 +157,38 @@ ht_sink* ht_sink_live(ht_live_fn fn, void* user, long every);
 
 /* The metrics at the end: written as the JSON object of
  * ht_run_write_metrics_json to path (through ht_outfile: renamed into place),
- * whatever the run's status. */
+ * whatever the run's status, with "meta" (the run's ht_run_meta) and
+ * "params" (the keys whose values differ from the defaults of the key table,
+ * ht_key_at, name: value) when the run had a configuration. */
 ht_sink* ht_sink_metrics(const char* path);
 
-/* The metrics object: name, duration_s, t_end_s, ess_K, emax_K, pavg_W,
- * t_reach_s, E_in_J, E_air_J, E_out_J, E_stored_J, the solver counts and
- * wall_s (null where there are no metrics); indent before every line but the
- * first. */
+/* The run's metrics, the one list: X(name, unit, description) for the
+ * numbers of ht_metrics, then the solver counts of ht_stats and the rotor
+ * flag (integers).  The metrics JSON, the Python package's Metrics.units and
+ * docs/outputs.md are made from it. */
+#define HT_RUN_METRICS(X)                                                              \
+  X(ess_K, "K", "steady-state error: max |T_e - T_ref| over the last quarter")        \
+  X(emax_K, "K", "max |T_e - T_ref| after T_e first reaches T_ref")                   \
+  X(pavg_W, "W", "average hydraulic power, (1/T) integral of P_L Q_L dt")            \
+  X(t_reach_s, "s", "when T_e first reached T_ref (-1: never)")                       \
+  X(E_in_J, "J", "heat input, integral of Q_in dt")                                   \
+  X(E_air_J, "J", "heat to the air, integral")                                        \
+  X(E_out_J, "J", "heat out, integral of Q_out dt")                                   \
+  X(E_stored_J, "J", "change of sum C T over the run")
+#define HT_RUN_COUNTS(X)                                                               \
+  X(steps, "-", "integrator steps")                                                   \
+  X(rhs_evals, "-", "right-hand-side evaluations")                                    \
+  X(jac_evals, "-", "Jacobian evaluations")                                           \
+  X(events, "-", "discontinuities handled (valve switches, input steps)")             \
+  X(err_test_fails, "-", "error-test failures")                                       \
+  X(nonlin_fails, "-", "nonlinear-solver failures")                                   \
+  X(reinits, "-", "integrator restarts")                                              \
+  X(reversed, "-", "1: a rotor turned backwards at a sample")
+
+/* The metrics object: name, duration_s, t_end_s, the HT_RUN_METRICS (null
+ * where there are no metrics), the HT_RUN_COUNTS, wall_s, then "units" (every
+ * number's unit, from the lists) and "meta" (r->meta's fields); indent before
+ * every line but the first. */
 void ht_run_write_metrics_json(FILE* f, const ht_run_result* r, const char* indent);
 
 /*------------------------------------------------------------------------------
@@ -174,6 +205,11 @@ typedef struct ht_run_spec {
   void* user;
   const ht_config* design;   /* the configuration the law is designed on (NULL:
                                 the run's own; ht_design_options.design)   */
+  const ht_run_meta* meta;   /* the front-end's part of the outputs' header
+                                (ht_run_meta_inputs: the files, --set; NULL:
+                                none); the run fills in the rest (scenario,
+                                integrator, tolerances, controller, period,
+                                duration) and hands it to every sink           */
 } ht_run_spec;
 #define HT_RUN_SPEC_INIT {.where = NULL, .integrator = NULL, .every = 1}
 

@@ -338,8 +338,7 @@ int ht_sweep_metric_is_count(int i); /* 1: an integer count, 0: a number */
  * for ok, else a CSV field (quoted when it holds a comma or quote).  A failed
  * run's numbers are nan except t_end_s. */
 enum { HT_SWEEP_OK = 0, HT_SWEEP_FAILED = 1, HT_SWEEP_BAD_VALUE = 2 };
-/* Whole numbers below 1e15 as %.0f, else the shortest %.Ng (N = 1..17) that
- * reads back to v; "nan", "inf", "-inf". */
+/* ht_format_shortest (hydrotherm_files.h): the library's one number format. */
 void ht_sweep_fmt_double(char* buf, size_t n, double v);
 /* What a row must look like for one sweep (ht_sweep_check_row). */
 typedef struct ht_sweep_rowspec {

@@ -2,6 +2,7 @@
  * escapes, numbers that read back as the same double, null for what JSON
  * cannot hold. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -21,16 +22,32 @@ void ht_json_string(FILE* f, const char* s) {
   fputc('"', f);
 }
 
+int ht_format_shortest(char* buf, size_t n, double v) {
+  if (isnan(v)) return snprintf(buf, n, "nan");
+  if (isinf(v)) return snprintf(buf, n, v > 0 ? "inf" : "-inf");
+  if (v == floor(v) && fabs(v) < 1e15) /* whole numbers as such: 8000, not 8e+03 */
+    return snprintf(buf, n, "%.0f", v);
+  int len = 0;
+  for (int p = 1; p <= 17; ++p) {
+    len = snprintf(buf, n, "%.*g", p, v);
+    if (strtod(buf, NULL) == v) break;
+  }
+  return len;
+}
+
+double ht_round_decimal(double v) {
+  if (!isfinite(v) || v == 0.0) return v;
+  char buf[40];
+  snprintf(buf, sizeof buf, "%.15g", v);
+  return strtod(buf, NULL);
+}
+
 void ht_json_number(FILE* f, double v) {
   if (!isfinite(v)) {
     fputs("null", f);
     return;
   }
-  /* the fewest significant digits (15..17) that strtod reads back as v */
   char buf[40];
-  for (int digits = 15; digits <= 17; ++digits) {
-    snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (digits == 17 || strtod(buf, NULL) == v) break;
-  }
+  ht_format_shortest(buf, sizeof buf, v);
   fputs(buf, f);
 }

@@ -58,8 +58,24 @@ struct ht_results {
   size_t store_bytes; /* its size                                           */
   long cap_rows;      /* MAT: rows allocated per column                     */
   long rows;          /* rows written                                       */
+  int has_meta;       /* meta is the run's                                  */
+  size_t header_len;  /* CSV: bytes of the '#' lines and the column names   */
+  long header_lines;  /* CSV: their lines                                   */
+  ht_run_meta meta;   /* the spec's meta (copied)                           */
+  /* MAT written as it goes (uncompressed): the columns laid out in the file
+   * for file_rows rows, chunk_rows rows per column buffered in chunk */
+  int mat_mode;       /* 0 not decided, 1 in memory (compressed), 2 streamed */
+  int mfd;            /* streamed: the temporary file                       */
+  long hint_rows;     /* ht_results_reserve                                 */
+  long file_rows;     /* rows the file is laid out for                      */
+  long flushed;       /* rows in the file                                   */
+  double* chunk;      /* ncol x MAT_CHUNK rows, column by column            */
+  int chunk_fill;     /* rows in chunk                                      */
   char errmsg[640];
 };
+
+/* Rows per column written with one pwrite (32 KiB). */
+#define MAT_CHUNK 4096
 
 static char* dup_str(const char* s) {
   const size_t n = strlen(s) + 1;
@@ -212,12 +228,40 @@ static void free_writer(ht_results* r) {
   free(r->last);
   free(r->last_txt);
   free(r->last_len);
+  free(r->chunk);
+  if (r->mfd >= 0) close(r->mfd);
   free(r);
 }
 
 /*------------------------------------------------------------ output paths */
 
 /*------------------------------------------------------------ the writer */
+
+/* The CSV's header into the empty buffer: the meta's '#' lines, the column
+ * names. */
+static int csv_header(ht_results* r) {
+  size_t need = 2 + (r->has_meta ? (size_t)ht_run_meta_format(&r->meta, NULL, 0) : 0);
+  for (int i = 0; i < r->ncol; ++i) need += strlen(r->names[i]) + 1;
+  if (need > r->cap) {
+    char* b = realloc(r->buf, need + 32);
+    if (!b) return HT_ENOMEM;
+    r->buf = b;
+    r->cap = need;
+  }
+  char* p = r->buf;
+  if (r->has_meta) p += ht_run_meta_format(&r->meta, p, r->cap);
+  for (int i = 0; i < r->ncol; ++i) {
+    if (i) *p++ = ',';
+    const size_t k = strlen(r->names[i]);
+    memcpy(p, r->names[i], k);
+    p += k;
+  }
+  *p++ = '\n';
+  r->len = r->header_len = (size_t)(p - r->buf);
+  r->header_lines = 0;
+  for (size_t i = 0; i < r->len; ++i) r->header_lines += r->buf[i] == '\n';
+  return HT_OK;
+}
 
 ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char* err,
                             size_t errlen) {
@@ -231,6 +275,7 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
     return NULL;
   }
   r->fd = -1;
+  r->mfd = -1;
   r->fmt = ht_results_format_of(path);
   if (ht_output_resolve(path, r->fmt == HT_RESULTS_CSV, r->path, sizeof r->path, &r->stream, err,
                         errlen) != HT_OK) {
@@ -316,17 +361,20 @@ ht_results* ht_results_open(const char* path, const ht_results_spec* spec, char*
       close(fd); /* matio writes the file at close, under the temporary name */
   }
   if (r->fmt == HT_RESULTS_CSV) {
-    char* p = r->buf;
-    for (int i = 0; i < r->ncol; ++i) {
-      if (i) *p++ = ',';
-      const size_t k = strlen(r->names[i]);
-      memcpy(p, r->names[i], k);
-      p += k;
+    if (csv_header(r) != HT_OK) {
+      ht_format_error(err, errlen, "out of memory");
+      ht_results_abort(&r);
+      return NULL;
     }
-    *p++ = '\n';
-    r->len = (size_t)(p - r->buf);
   }
   return r;
+}
+
+int ht_results_set_meta(ht_results* r, const ht_run_meta* meta) {
+  if (!r || !meta || r->rows > 0 || r->on_disk > 0) return HT_EINVAL;
+  r->meta = *meta;
+  r->has_meta = 1;
+  return r->fmt == HT_RESULTS_CSV ? csv_header(r) : HT_OK;
 }
 
 /* Writes the buffer out.  On a failure the file keeps only complete rows
@@ -351,8 +399,9 @@ static int csv_flush(ht_results* r) {
         keep = i + 1;
         ++rows;
       }
-    const int header_out = r->on_disk > 0 || keep > 0;
-    if (r->on_disk == 0 && rows > 0) --rows; /* the header line */
+    const int header_out = r->on_disk > 0 || keep >= r->header_len;
+    if (r->on_disk == 0) rows = rows > r->header_lines ? rows - r->header_lines : 0; /* the header */
+    if (!header_out) keep = 0; /* a part of the header is no file */
     r->rows_on_disk += rows;
     r->failed = 1;
     if (!r->stream) {
@@ -408,6 +457,160 @@ static int mat_grow(ht_results* r, long cap) {
   return HT_OK;
 }
 
+/*------------------------------------------------------------ MAT, streamed
+ *
+ * A MAT v5 file is a 128-byte header, then one element per variable.  A
+ * column of R doubles is the element
+ *   miMATRIX tag (14, bytes), array flags (miUINT32: mxDOUBLE_CLASS, 0),
+ *   dimensions (miINT32: R, 1), name (miINT8, padded to 8), real part
+ *   (miDOUBLE, 8 R bytes)
+ * so with R known every column has its place, and a block of rows is one
+ * pwrite per column.  The header and the structs after the columns come from
+ * libmatio (a second file, appended), in the byte order it writes: ours. */
+
+static size_t mat_name_bytes(const char* name) { return 8 + ((strlen(name) + 7) & ~(size_t)7); }
+
+/* Bytes of column k's element before its data, and its whole size. */
+static size_t mat_col_head(const ht_results* r, int k) { return 8 + 16 + 16 + mat_name_bytes(r->names[k]) + 8; }
+static off_t mat_col_start(const ht_results* r, int k, long rows) {
+  off_t o = 128;
+  for (int j = 0; j < k; ++j) o += (off_t)(mat_col_head(r, j) + 8 * (size_t)rows);
+  return o;
+}
+
+static int pwrite_all(int fd, const void* p, size_t n, off_t at) {
+  const char* c = p;
+  while (n > 0) {
+    const ssize_t k = pwrite(fd, c, n, at);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) {
+      if (k == 0) errno = ENOSPC;
+      return -1;
+    }
+    c += k, n -= (size_t)k, at += k;
+  }
+  return 0;
+}
+
+static int pread_all(int fd, void* p, size_t n, off_t at) {
+  char* c = p;
+  while (n > 0) {
+    const ssize_t k = pread(fd, c, n, at);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) return -1;
+    c += k, n -= (size_t)k, at += k;
+  }
+  return 0;
+}
+
+static int mat_fail(ht_results* r, const char* what) {
+  const int e = errno;
+  r->failed = 1;
+  ht_format_error(r->errmsg, sizeof r->errmsg,
+                  "writing MAT file '%s' failed (%s): %s; no MAT file is written", r->path, what,
+                  strerror(e));
+  return HT_EFILE;
+}
+
+/* Column k's element head for rows rows, written at its place. */
+static int mat_write_head(ht_results* r, int k, long rows) {
+  unsigned char h[8 + 16 + 16 + 8 + 64 + 8];
+  const size_t nb = mat_name_bytes(r->names[k]), len = strlen(r->names[k]);
+  const size_t head = mat_col_head(r, k);
+  uint32_t w[10];
+  w[0] = 14;                                       /* miMATRIX */
+  w[1] = (uint32_t)(head - 8 + 8 * (size_t)rows);
+  w[2] = 6, w[3] = 8, w[4] = 6, w[5] = 0;          /* miUINT32: mxDOUBLE_CLASS */
+  w[6] = 5, w[7] = 8, w[8] = (uint32_t)rows, w[9] = 1; /* miINT32 dims */
+  memcpy(h, w, 40);
+  const uint32_t nt[2] = {1, (uint32_t)len}; /* miINT8 */
+  memcpy(h + 40, nt, 8);
+  memset(h + 48, 0, nb - 8);
+  memcpy(h + 48, r->names[k], len);
+  const uint32_t dt[2] = {9, (uint32_t)(8 * (size_t)rows)}; /* miDOUBLE */
+  memcpy(h + 40 + nb, dt, 8);
+  return pwrite_all(r->mfd, h, head, mat_col_start(r, k, rows));
+}
+
+/* Lays the file out for rows rows: the rows in the file move to their new
+ * places (every column moves the same way, so the order of the columns, and
+ * of the pieces of one, keeps a move from overwriting data not yet moved),
+ * the heads are rewritten and the file cut to its end. */
+static int mat_layout(ht_results* r, long rows) {
+  if (rows == r->file_rows && r->flushed > 0) return HT_OK;
+  const int grow = rows > r->file_rows;
+  const size_t piece = 1 << 20;
+  char* buf = r->flushed > 0 ? malloc(piece) : NULL;
+  if (r->flushed > 0 && !buf) return mat_fail(r, "out of memory");
+  for (int i = 0; i < r->ncol && r->flushed > 0; ++i) {
+    const int k = grow ? r->ncol - 1 - i : i;
+    const off_t from = mat_col_start(r, k, r->file_rows) + (off_t)mat_col_head(r, k);
+    const off_t to = mat_col_start(r, k, rows) + (off_t)mat_col_head(r, k);
+    if (from == to) continue;
+    const size_t n = 8 * (size_t)r->flushed;
+    for (size_t done = 0; done < n;) {
+      const size_t m = n - done < piece ? n - done : piece;
+      const size_t at = grow ? n - done - m : done; /* growing: from the end */
+      if (pread_all(r->mfd, buf, m, from + (off_t)at) != 0 ||
+          pwrite_all(r->mfd, buf, m, to + (off_t)at) != 0) {
+        free(buf);
+        return mat_fail(r, "moving a column");
+      }
+      done += m;
+    }
+  }
+  free(buf);
+  r->file_rows = rows;
+  for (int k = 0; k < r->ncol; ++k)
+    if (mat_write_head(r, k, rows) != 0) return mat_fail(r, "a column's head");
+  if (ftruncate(r->mfd, mat_col_start(r, r->ncol, rows)) != 0) return mat_fail(r, "its size");
+  return HT_OK;
+}
+
+/* The chunk's rows into the file; at_end: laid out for exactly the rows. */
+static int mat_flush(ht_results* r, int at_end) {
+  if (r->failed) return HT_EFILE;
+  if (r->chunk_fill == 0) return HT_OK;
+  const long need = r->flushed + r->chunk_fill;
+  if (need > r->file_rows || r->flushed == 0) {
+    long cap = r->file_rows > 0 ? 2 * r->file_rows : (r->hint_rows > 0 ? r->hint_rows : MAT_CHUNK);
+    if (cap < need || at_end) cap = need;
+    if (mat_layout(r, cap) != HT_OK) return HT_EFILE;
+  }
+  for (int k = 0; k < r->ncol; ++k) {
+    const off_t at = mat_col_start(r, k, r->file_rows) + (off_t)mat_col_head(r, k) +
+                     8 * (off_t)r->flushed;
+    if (pwrite_all(r->mfd, r->chunk + (size_t)k * MAT_CHUNK, 8 * (size_t)r->chunk_fill, at) != 0)
+      return mat_fail(r, "a block of rows");
+  }
+  r->flushed = need;
+  r->chunk_fill = 0;
+  return HT_OK;
+}
+
+/* At the first row: streamed unless compressed. */
+static int mat_decide(ht_results* r) {
+  if (r->compress) {
+    r->mat_mode = 1;
+    if (r->hint_rows > 0) (void)mat_grow(r, r->hint_rows);
+    return HT_OK;
+  }
+  r->chunk = malloc(sizeof(double) * MAT_CHUNK * (size_t)r->ncol);
+  if (!r->chunk) {
+    ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory", r->path);
+    return HT_ENOMEM;
+  }
+  r->mfd = open(r->tmp, O_RDWR | O_CLOEXEC);
+  if (r->mfd < 0) {
+    free(r->chunk);
+    r->chunk = NULL;
+    ht_format_error(r->errmsg, sizeof r->errmsg, "cannot open '%s': %s", r->tmp, strerror(errno));
+    return HT_EFILE;
+  }
+  r->mat_mode = 2;
+  return HT_OK;
+}
+
 int ht_results_write_row(ht_results* r, const double* row) {
   if (!r || !row) return HT_EINVAL;
   if (r->fmt == HT_RESULTS_CSV) {
@@ -431,12 +634,23 @@ int ht_results_write_row(ht_results* r, const double* row) {
     r->len = (size_t)(p - r->buf);
     r->buf_rows++;
   } else {
-    if (r->rows == r->cap_rows && mat_grow(r, r->cap_rows ? 2 * r->cap_rows : 4096) != HT_OK) {
-      ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows", r->path,
-                      r->rows);
-      return HT_ENOMEM;
+    if (!r->mat_mode && mat_decide(r) != HT_OK) return HT_ENOMEM;
+    if (r->mat_mode == 2) {
+      if (r->failed) return HT_EFILE;
+      double* c = r->chunk + r->chunk_fill;
+      for (int k = 0; k < r->ncol; ++k, c += MAT_CHUNK) *c = row[k];
+      if (++r->chunk_fill == MAT_CHUNK && mat_flush(r, 0) != HT_OK) {
+        r->rows++; /* the row was taken; the file failed */
+        return HT_EFILE;
+      }
+    } else {
+      if (r->rows == r->cap_rows && mat_grow(r, r->cap_rows ? 2 * r->cap_rows : 4096) != HT_OK) {
+        ht_format_error(r->errmsg, sizeof r->errmsg, "'%s': out of memory after %ld rows",
+                        r->path, r->rows);
+        return HT_ENOMEM;
+      }
+      for (int k = 0; k < r->ncol; ++k) r->cols[k][r->rows] = row[k];
     }
-    for (int k = 0; k < r->ncol; ++k) r->cols[k][r->rows] = row[k];
   }
   r->rows++;
   return HT_OK;
@@ -450,12 +664,14 @@ int ht_results_flush(ht_results* r) {
 
 int ht_results_reserve(ht_results* r, long rows) {
   if (!r || rows < 0) return HT_EINVAL;
-  if (r->fmt != HT_RESULTS_MAT || rows <= r->cap_rows) return HT_OK;
+  if (r->fmt != HT_RESULTS_MAT) return HT_OK;
+  if (r->rows == 0) r->hint_rows = rows; /* the layout, decided at the first row */
+  if (r->mat_mode != 1 || rows <= r->cap_rows) return HT_OK;
   return mat_grow(r, rows); /* on failure the columns so far stay valid */
 }
 
 int ht_results_set_compress(ht_results* r, int on) {
-  if (!r || r->fmt != HT_RESULTS_MAT) return HT_EINVAL;
+  if (!r || r->fmt != HT_RESULTS_MAT || r->rows > 0) return HT_EINVAL;
   r->compress = on != 0;
   return HT_OK;
 }
@@ -501,6 +717,45 @@ static matvar_t* mat_string_struct(const char* name, int n, char* const* names,
   return st;
 }
 
+/* The fields of the meta struct: the run's meta (or scenario and version),
+ * rows, format. */
+#define MAT_META_MAX (HT_RUN_META_NFIELDS + 4)
+static int mat_meta_fields(const ht_results* r, ht_meta_field* f) {
+  int n = 0;
+  if (r->has_meta) {
+    n = ht_run_meta_fields(&r->meta, f);
+  } else {
+    f[n++] = (ht_meta_field){.name = "scenario", .text = r->scenario ? r->scenario : ""};
+    f[n++] = (ht_meta_field){.name = "version", .text = ht_version()};
+  }
+  f[n++] = (ht_meta_field){.name = "rows", .num = (double)r->rows};
+  f[n++] = (ht_meta_field){.name = "format",
+                           .text = "one double column vector per column; units in struct units"};
+  return n;
+}
+
+static matvar_t* mat_double(const char* name, double x) {
+  size_t dims[2] = {1, 1};
+  return Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &x, 0);
+}
+
+static matvar_t* mat_meta_struct(int n, const ht_meta_field* f) {
+  const char* names[MAT_META_MAX];
+  for (int i = 0; i < n; ++i) names[i] = f[i].name;
+  size_t dims[2] = {1, 1};
+  matvar_t* st = Mat_VarCreateStruct("meta", 2, dims, names, (unsigned)n);
+  if (!st) return NULL;
+  for (int i = 0; i < n; ++i) {
+    matvar_t* v = f[i].text ? mat_string(f[i].name, f[i].text) : mat_double(f[i].name, f[i].num);
+    if (!v) {
+      Mat_VarFree(st);
+      return NULL;
+    }
+    Mat_VarSetStructFieldByIndex(st, (size_t)i, 0, v);
+  }
+  return st;
+}
+
 /* The string s is a 1 x n char array holding text. */
 static int mat_string_is(const matvar_t* v, const char* text) {
   const size_t n = strlen(text);
@@ -514,6 +769,22 @@ static int mat_string_is(const matvar_t* v, const char* text) {
     return 1;
   }
   return memcmp(v->data, text, n) == 0;
+}
+
+static int mat_meta_is(matvar_t* st, int n, const ht_meta_field* f) {
+  if (!st || !st->name || strcmp(st->name, "meta") != 0 || st->class_type != MAT_C_STRUCT ||
+      (int)Mat_VarGetNumberOfFields(st) != n)
+    return 0;
+  for (int i = 0; i < n; ++i) {
+    const matvar_t* v = Mat_VarGetStructFieldByName(st, f[i].name, 0);
+    if (f[i].text) {
+      if (!mat_string_is(v, f[i].text)) return 0;
+    } else if (!v || v->class_type != MAT_C_DOUBLE || !v->data ||
+               memcmp(v->data, &f[i].num, sizeof(double)) != 0) {
+      return 0;
+    }
+  }
+  return 1;
 }
 
 static int mat_struct_is(matvar_t* st, const char* name, int n, char* const* fields,
@@ -548,7 +819,7 @@ static int mat_layout_ok(const char* path, int n) {
 /* libmatio does not report failed writes (a full disk gives a truncated
  * file and success), so the file is read back and compared with what is in
  * memory: every column bit for bit, the units and the meta strings. */
-static int verify_mat(ht_results* r, int nmeta, char* const* mfields, const char* const* mvalues) {
+static int verify_mat(ht_results* r, int nmeta, const ht_meta_field* mf) {
   mat_t* mat = Mat_Open(r->tmp, MAT_ACC_RDONLY);
   if (!mat) return 0;
   int ok = 1;
@@ -567,14 +838,70 @@ static int verify_mat(ht_results* r, int nmeta, char* const* mfields, const char
   }
   if (ok) {
     matvar_t* m = Mat_VarReadNext(mat);
-    ok = mat_struct_is(m, "meta", nmeta, mfields, mvalues);
+    ok = mat_meta_is(m, nmeta, mf);
     if (m) Mat_VarFree(m);
   }
   Mat_Close(mat);
   return ok;
 }
 
+/* The streamed file completed: the last rows, the layout fitted to the rows,
+ * then libmatio's header and structs (written to a second temporary file)
+ * copied in. */
+static int write_mat_streamed(ht_results* r) {
+  if (mat_flush(r, 1) != HT_OK || mat_layout(r, r->rows) != HT_OK) return HT_EFILE;
+  char tail[sizeof r->tmp];
+  const int tfd = ht_output_temp(r->path, tail, sizeof tail);
+  if (tfd < 0) return mat_fail(r, "a temporary file");
+  close(tfd);
+  int bad = 0;
+  mat_t* mat = Mat_CreateVer(tail, NULL, MAT_FT_MAT5);
+  if (!mat) bad = 1;
+  if (!bad) {
+    matvar_t* u = mat_string_struct("units", r->ncol, r->names, (const char* const*)r->units);
+    bad = !u || Mat_VarWrite(mat, u, MAT_COMPRESSION_NONE) != 0;
+    if (u) Mat_VarFree(u);
+  }
+  ht_meta_field mf[MAT_META_MAX];
+  const int nmeta = mat_meta_fields(r, mf);
+  if (!bad) {
+    matvar_t* m = mat_meta_struct(nmeta, mf);
+    bad = !m || Mat_VarWrite(mat, m, MAT_COMPRESSION_NONE) != 0;
+    if (m) Mat_VarFree(m);
+  }
+  if (mat && Mat_Close(mat) != 0) bad = 1;
+  const off_t end = mat_col_start(r, r->ncol, r->rows);
+  char* buf = NULL;
+  struct stat st;
+  const int t = bad ? -1 : open(tail, O_RDONLY | O_CLOEXEC);
+  bad = t < 0 || fstat(t, &st) != 0 || st.st_size < 128 ||
+        !(buf = malloc((size_t)st.st_size)) || pread_all(t, buf, (size_t)st.st_size, 0) != 0;
+  if (t >= 0) close(t);
+  unlink(tail);
+  if (bad) {
+    free(buf);
+    errno = errno ? errno : EIO;
+    return mat_fail(r, "the units and meta structs");
+  }
+  bad = pwrite_all(r->mfd, buf, 128, 0) != 0 ||
+        pwrite_all(r->mfd, buf + 128, (size_t)st.st_size - 128, end) != 0;
+  free(buf);
+  if (bad) return mat_fail(r, "the units and meta structs");
+  const int c = close(r->mfd);
+  r->mfd = -1;
+  if (c != 0) return mat_fail(r, "closing it");
+  if (!mat_layout_ok(r->tmp, r->ncol + 2)) {
+    ht_format_error(r->errmsg, sizeof r->errmsg,
+                    "writing MAT file '%s' failed: it did not read back complete; no MAT file is "
+                    "written", r->path);
+    return HT_EFILE;
+  }
+  return HT_OK;
+}
+
 static int write_mat(ht_results* r) {
+  if (!r->mat_mode && mat_decide(r) != HT_OK) return HT_EFILE;
+  if (r->mat_mode == 2) return write_mat_streamed(r);
   const enum matio_compression z = r->compress ? MAT_COMPRESSION_ZLIB : MAT_COMPRESSION_NONE;
   mat_t* mat = Mat_CreateVer(r->tmp, NULL, MAT_FT_MAT5);
   if (!mat) {
@@ -597,13 +924,10 @@ static int write_mat(ht_results* r) {
     bad = !u || Mat_VarWrite(mat, u, z) != 0;
     if (u) Mat_VarFree(u);
   }
-  char rows[32];
-  snprintf(rows, sizeof rows, "%ld", r->rows);
-  char* fields[] = {"scenario", "version", "rows", "format"};
-  const char* values[] = {r->scenario ? r->scenario : "", ht_version(), rows,
-                          "one double column vector per column; units in struct units"};
+  ht_meta_field mf[MAT_META_MAX];
+  const int nmeta = mat_meta_fields(r, mf);
   if (!bad) {
-    matvar_t* m = mat_string_struct("meta", 4, fields, values);
+    matvar_t* m = mat_meta_struct(nmeta, mf);
     bad = !m || Mat_VarWrite(mat, m, z) != 0;
     if (m) Mat_VarFree(m);
   }
@@ -611,7 +935,7 @@ static int write_mat(ht_results* r) {
   /* uncompressed: the layout must account for every byte of the file;
    * compressed: also read back (a zlib stream can be cut anywhere) */
   if (!bad && (!mat_layout_ok(r->tmp, r->ncol + 2) ||
-               (r->compress && !verify_mat(r, 4, fields, values)))) {
+               (r->compress && !verify_mat(r, nmeta, mf)))) {
     struct stat st;
     const long long size = stat(r->tmp, &st) == 0 ? (long long)st.st_size : -1;
     ht_format_error(r->errmsg, sizeof r->errmsg,

@@ -7,7 +7,7 @@
  * only then; a sink gets end exactly when its begin succeeded; r->err holds
  * the first failure, and r->failed_sink the sink it came from.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _POSIX_C_SOURCE 200809L /* open_memstream */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -177,8 +177,23 @@ static int on_sample(ht_world* w, void* user) {
   return 0;
 }
 
+/* The meta the sinks get: the front-end's (or none), with what the run knows. */
+static void meta_of(const ht_run_spec* spec, const char* name, double duration_s,
+                    double period_s, ht_run_meta* m) {
+  if (spec->meta)
+    *m = *spec->meta;
+  else
+    (void)ht_run_meta_inputs(m, NULL, NULL, NULL, NULL, 0, NULL, 0); /* no files: cannot fail */
+  ht_printable(m->scenario, sizeof m->scenario, name ? name : "");
+  m->duration_s = duration_s;
+  m->period_s = period_s > 0 ? period_s : -1.0;
+  if (!m->integrator[0] && spec->integrator)
+    ht_printable(m->integrator, sizeof m->integrator, spec->integrator);
+}
+
 static int run_world(ht_world* w, double duration_s, double period_s, const ht_run_spec* spec,
-                     ht_sink* const* sinks, int n, ht_run_result* r, double wall0) {
+                     ht_sink* const* sinks, int n, ht_run_result* r, double wall0,
+                     const ht_config* cfg) {
   const char* where = spec->where ? spec->where : r->name;
   run_ctx c = {.w = w, .spec = spec, .sinks = sinks, .n = n, .failed_sink = -1};
   const char** names = NULL;
@@ -198,6 +213,7 @@ static int run_world(ht_world* w, double duration_s, double period_s, const ht_r
     goto done;
   }
   c.src = src;
+  if (!r->meta.version[0]) meta_of(spec, r->name, duration_s, period_s, &r->meta);
   c.i_fan = ht_world_signal_index(w, "power_fan_W");
   c.i_pump = ht_world_signal_index(w, "power_pump_W");
 
@@ -216,7 +232,9 @@ static int run_world(ht_world* w, double duration_s, double period_s, const ht_r
                                  .scenario = r->name,
                                  .duration_s = duration_s,
                                  .period_s = period_s,
-                                 .every = c.every[j]};
+                                 .every = c.every[j],
+                                 .meta = &r->meta,
+                                 .config = cfg};
     const int rc = s->ops->begin ? s->ops->begin(s->content, &cols, s->err, sizeof s->err) : HT_OK;
     if (rc > 0) {
       if (spec->warn && s->err[0]) spec->warn(s->err, spec->user);
@@ -301,7 +319,7 @@ int ht_run_world(ht_world* w, double duration_s, double period_s, const ht_run_s
     ht_format_error(r->err, sizeof r->err, "ht_run_world: no world or no sinks");
     return r->status = HT_EINVAL;
   }
-  return run_world(w, duration_s, period_s, spec, sinks, n, r, ht_monotonic_s());
+  return run_world(w, duration_s, period_s, spec, sinks, n, r, ht_monotonic_s(), NULL);
 }
 
 static double config_value(const ht_config* c, const char* key, double def) {
@@ -362,7 +380,16 @@ int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const*
     return r->status = rc;
   }
   const double duration_s = r->duration_s;
-  rc = run_world(w, duration_s, period_s, spec, sinks, n, r, wall0);
+  /* the outputs' header: the front-end's part and the run's */
+  meta_of(spec, r->name, duration_s, period_s, &r->meta);
+  snprintf(r->meta.integrator, sizeof r->meta.integrator, "%s", ht_integrator_name(opts.integrator));
+  r->meta.rtol = opts.rtol;
+  r->meta.atol_scale = opts.atol_scale;
+  char law[32] = "", sub[32] = "";
+  ht_config_word(cfg, "control", law, sizeof law);
+  if (strcmp(law, "pid") == 0) ht_config_word(cfg, "controller", sub, sizeof sub);
+  ht_printable(r->meta.controller, sizeof r->meta.controller, sub[0] ? sub : law);
+  rc = run_world(w, duration_s, period_s, spec, sinks, n, r, wall0, cfg);
   ht_world_free(&w);
   return rc;
 }
@@ -462,7 +489,9 @@ ht_sink* ht_sink_live(ht_live_fn fn, void* user, long every) {
 
 /*------------------------------------------------------------- metrics */
 
-void ht_run_write_metrics_json(FILE* f, const ht_run_result* r, const char* in) {
+/* The metrics object; params: the "params" member's text, or NULL. */
+static void write_metrics_json(FILE* f, const ht_run_result* r, const char* in,
+                               const char* params) {
   const ht_metrics* m = &r->metrics;
   const ht_stats* s = &r->stats;
   const int have = r->have_metrics;
@@ -473,43 +502,110 @@ void ht_run_write_metrics_json(FILE* f, const ht_run_result* r, const char* in) 
   ht_json_number(f, r->duration_s);
   fprintf(f, ",\n%s  \"t_end_s\": ", in);
   ht_json_number(f, r->t_end_s);
-  const struct {
-    const char* k;
-    double v;
-  } d[] = {{"ess_K", m->ess_K},         {"emax_K", m->emax_K},   {"pavg_W", m->pavg_W},
-           {"t_reach_s", m->t_reach_s}, {"E_in_J", m->E_in_J},   {"E_air_J", m->E_air_J},
-           {"E_out_J", m->E_out_J},     {"E_stored_J", m->E_stored_J}};
-  for (size_t i = 0; i < sizeof d / sizeof d[0]; ++i) {
-    fprintf(f, ",\n%s  ", in);
-    ht_json_string(f, d[i].k);
-    fputs(": ", f);
-    ht_json_number(f, have ? d[i].v : NAN);
-  }
+#define NUMBER(k, unit, doc)                                                    \
+  fprintf(f, ",\n%s  \"" #k "\": ", in);                                       \
+  ht_json_number(f, have ? m->k : NAN);
+  HT_RUN_METRICS(NUMBER)
+#undef NUMBER
+  /* the counts: ht_stats's, and ht_metrics's rotor flag */
   const struct {
     const char* k;
     long v;
-  } n[] = {{"steps", s->steps},
-           {"rhs_evals", s->rhs_evals},
-           {"jac_evals", s->jac_evals},
-           {"events", s->events},
-           {"err_test_fails", s->err_test_fails},
-           {"nonlin_fails", s->nonlin_fails},
-           {"reinits", s->reinits},
-           {"reversed", m->reversed}};
+  } n[] = {
+#define COUNT(k, unit, doc) {#k, 0},
+      HT_RUN_COUNTS(COUNT)
+#undef COUNT
+  };
+  const long v[] = {s->steps,        s->rhs_evals,    s->jac_evals, s->events,
+                    s->err_test_fails, s->nonlin_fails, s->reinits,   m->reversed};
+  _Static_assert(sizeof n / sizeof n[0] == sizeof v / sizeof v[0], "HT_RUN_COUNTS and its values");
   for (size_t i = 0; i < sizeof n / sizeof n[0]; ++i) {
     if (have)
-      fprintf(f, ",\n%s  \"%s\": %ld", in, n[i].k, n[i].v);
+      fprintf(f, ",\n%s  \"%s\": %ld", in, n[i].k, v[i]);
     else
       fprintf(f, ",\n%s  \"%s\": null", in, n[i].k);
   }
   fprintf(f, ",\n%s  \"wall_s\": ", in);
   ht_json_number(f, r->wall_s);
+  /* every number's unit */
+  fprintf(f, ",\n%s  \"units\": {\"duration_s\": \"s\", \"t_end_s\": \"s\"", in);
+#define UNIT(k, unit, doc) fprintf(f, ", \"" #k "\": \"" unit "\"");
+  HT_RUN_METRICS(UNIT)
+  HT_RUN_COUNTS(UNIT)
+#undef UNIT
+  fputs(", \"wall_s\": \"s\"}", f);
+  if (r->meta.version[0]) {
+    ht_meta_field mf[HT_RUN_META_NFIELDS];
+    const int nf = ht_run_meta_fields(&r->meta, mf);
+    fprintf(f, ",\n%s  \"meta\": {", in);
+    for (int i = 0; i < nf; ++i) {
+      fputs(i ? ", " : "", f);
+      ht_json_string(f, mf[i].name);
+      fputs(": ", f);
+      if (mf[i].text)
+        ht_json_string(f, mf[i].text);
+      else
+        ht_json_number(f, mf[i].num);
+    }
+    fputc('}', f);
+  }
+  if (params) fprintf(f, ",\n%s  \"params\": %s", in, params);
   fprintf(f, "\n%s}", in);
+}
+
+void ht_run_write_metrics_json(FILE* f, const ht_run_result* r, const char* in) {
+  write_metrics_json(f, r, in, NULL);
 }
 
 typedef struct metrics_sink {
   char path[4096];
+  char* params; /* the "params" object of this run (NULL: none)          */
 } metrics_sink;
+
+/* The keys whose values differ from the key table's defaults, as a JSON
+ * object (malloc'd). */
+static char* params_json(const ht_config* cfg) {
+  char* buf = NULL;
+  size_t len = 0;
+  FILE* f = open_memstream(&buf, &len);
+  if (!f) return NULL;
+  fputc('{', f);
+  int first = 1;
+  for (int i = 0; i < ht_key_count(); ++i) {
+    const ht_key_info* k = ht_key_at(i);
+    double v;
+    if (ht_config_get(cfg, k->name, &v) != HT_OK || v == k->def || (isnan(v) && isnan(k->def)))
+      continue;
+    fputs(first ? "" : ", ", f);
+    first = 0;
+    ht_json_string(f, k->name);
+    fputs(": ", f);
+    ht_json_number(f, v);
+  }
+  fputc('}', f);
+  if (fclose(f) != 0) {
+    free(buf);
+    return NULL;
+  }
+  return buf;
+}
+
+static int metrics_begin(void* content, const ht_run_columns* c, char* err, size_t errlen) {
+  metrics_sink* m = content;
+  free(m->params);
+  m->params = NULL;
+  if (c->config && !(m->params = params_json(c->config))) {
+    ht_format_error(err, errlen, "--metrics-json: out of memory");
+    return HT_ENOMEM;
+  }
+  return HT_OK;
+}
+
+static void metrics_free(void* content) {
+  metrics_sink* m = content;
+  if (m) free(m->params);
+  free(m);
+}
 
 static int metrics_row(void* content, const double* v, char* err, size_t errlen) {
   (void)content, (void)v, (void)err, (void)errlen;
@@ -522,12 +618,13 @@ static int metrics_end(void* content, const ht_run_result* r, char* err, size_t 
   ht_outfile o;
   int rc = ht_outfile_open(&o, m->path, "--metrics-json", NULL, HT_OUT_STREAM, err, errlen);
   if (rc != HT_OK) return rc;
-  ht_run_write_metrics_json(o.f, r, "");
+  write_metrics_json(o.f, r, "", m->params);
   fputc('\n', o.f);
   return ht_outfile_commit(&o, err, errlen);
 }
 
-static const ht_sink_ops k_metrics_ops = {.row = metrics_row, .end = metrics_end, .free = free};
+static const ht_sink_ops k_metrics_ops = {
+    .begin = metrics_begin, .row = metrics_row, .end = metrics_end, .free = metrics_free};
 
 ht_sink* ht_sink_metrics(const char* path) {
   if (!path || strlen(path) >= sizeof((metrics_sink*)0)->path) return NULL;

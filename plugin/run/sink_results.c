@@ -208,6 +208,11 @@ static int results_begin(void* content, const ht_run_columns* c, char* err, size
     ht_format_error(err, errlen, "%s", e);
     return HT_EINVAL;
   }
+  if (c->meta && ht_results_set_meta(s->r, c->meta) != HT_OK) {
+    ht_results_abort(&s->r);
+    ht_format_error(err, errlen, "'%s': out of memory", s->path);
+    return HT_ENOMEM;
+  }
   if (ht_results_format_of(s->path) == HT_RESULTS_MAT) {
     if (s->o.compress) ht_results_set_compress(s->r, 1);
     /* the expected rows, so the columns are not copied as they grow (a hint:

@@ -158,6 +158,17 @@ int ht_key_enum_name(int id, int code, char* out, size_t n) {
   return HT_OK;
 }
 
+int ht_config_word(const ht_config* c, const char* key, char* out, size_t n) {
+  const int id = key ? key_index(key) : -1;
+  if (!c || id < 0 || !out || !n) return HT_ENOTFOUND;
+  const double v = c->v[id];
+  if (ht_key_enum_count(id) > 0 && v == floor(v) &&
+      ht_key_enum_name(id, (int)v, out, n) == HT_OK)
+    return HT_OK;
+  snprintf(out, n, "%.17g", v);
+  return HT_OK;
+}
+
 /* Code of a name or alias of an enumerated key (case-insensitive), or -1. */
 static int enum_code(const enum_info* e, const char* text) {
   const size_t tl = strlen(text);

@@ -322,7 +322,8 @@ int ht_sweep_points(const ht_sweep_def* d, double* val, char* err, size_t errlen
         double v = key->a;
         if (key->n > 1)
           v = i == key->n - 1 ? key->b
-                              : key->a + (key->b - key->a) * (double)i / (double)(key->n - 1);
+                              : ht_round_decimal(key->a + (key->b - key->a) * (double)i /
+                                                              (double)(key->n - 1));
         val[(size_t)p * nk + (size_t)k] = v;
       }
     }

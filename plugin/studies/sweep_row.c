@@ -1,8 +1,9 @@
 /* sweep_row.c -- the text of a sweep's rows (hydrotherm_studies.h, "sweep:
  * rows"): the number format and the check of a row read back from a journal
- * or a finished CSV.  Plain C with no other library call, so that fuzz/
- * builds it alone (fuzz_sweep_journal.c). */
+ * or a finished CSV.  Plain C calling only the base layer's number format
+ * (plugin/base/json.c), so that fuzz/ builds the two alone (fuzz_sweep_journal.c). */
 #define _POSIX_C_SOURCE 200809L
+#include "hydrotherm/hydrotherm_files.h" /* ht_format_shortest */
 #include "hydrotherm/hydrotherm_studies.h"
 
 #include <errno.h>
@@ -11,24 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void ht_sweep_fmt_double(char* buf, size_t n, double v) {
-  if (isnan(v)) {
-    snprintf(buf, n, "nan");
-    return;
-  }
-  if (isinf(v)) {
-    snprintf(buf, n, v > 0 ? "inf" : "-inf");
-    return;
-  }
-  if (v == floor(v) && fabs(v) < 1e15) { /* whole numbers as such: 8000, not 8e+03 */
-    snprintf(buf, n, "%.0f", v);
-    return;
-  }
-  for (int p = 1; p <= 17; ++p) {
-    snprintf(buf, n, "%.*g", p, v);
-    if (strtod(buf, NULL) == v) return;
-  }
-}
+void ht_sweep_fmt_double(char* buf, size_t n, double v) { (void)ht_format_shortest(buf, n, v); }
 
 /* The field [f, f + n) for a message: at most 40 bytes, bytes outside
  * 0x20..0x7e as '?'. */
