@@ -47,7 +47,9 @@ static void csv_read(const char* path, csv_data* d) {
   FILE* f = fopen(path, "r");
   assert_non_null(f);
   static char line[1 << 16];
-  assert_non_null(fgets(line, sizeof line, f));
+  do /* the '#' lines of a run's results file */
+    assert_non_null(fgets(line, sizeof line, f));
+  while (line[0] == '#');
   line[strcspn(line, "\r\n")] = '\0';
   for (char* tok = strtok(line, ","); tok; tok = strtok(NULL, ",")) d->names[d->ncol++] = strdup(tok);
   long cap = 1024;

@@ -93,6 +93,7 @@ static long check_csv(const char* path, const ht_run_columns* cols, const live* 
   if (len == 0 || b[len - 1] != '\n') fail_msg("'%s': does not end in a complete line", path);
   char* save = NULL;
   char* line = strtok_r(b, "\n", &save);
+  while (line && line[0] == '#') line = strtok_r(NULL, "\n", &save); /* the run's meta */
   assert_non_null(line);
   /* the header */
   {
@@ -212,6 +213,7 @@ static void test_sinks_agree(void** st) {
   const ht_results_spec rs = {cols.ncol, cols.names, cols.units, NULL};
   ht_results* d = ht_results_open(direct, &rs, err, sizeof err);
   if (!d) fail_msg("%s", err);
+  assert_int_equal(ht_results_set_meta(d, &r.meta), HT_OK); /* the run's header */
   for (long i = 0; i < l.n; ++i)
     assert_int_equal(ht_results_write_row(d, l.v + (size_t)i * (size_t)l.ncol), HT_OK);
   assert_int_equal(ht_results_close(&d, err, sizeof err), HT_OK);

@@ -30,8 +30,8 @@
  * (ht_sink_results) formats on its own writer thread: row() copies the values
  * into a fixed block of a bounded queue (it waits when the queue is full, so
  * memory stays bounded); the writer thread formats the rows and writes them
- * (a MAT sink copies a row into its columns in row() unless told to use the
- * thread too).  A failed write on the writer thread stops the run at the next row
+ * (so does an uncompressed MAT sink; a compressed one copies a row into its
+ * columns in memory in row() unless told to use the thread too).  A failed write on the writer thread stops the run at the next row
  * with the writer's message; every row queued before end() is written, so an
  * interrupted run keeps its rows.  A sink is created by its ht_sink_* function
  * and freed by ht_sink_free; a run borrows it.  One sink serves one run at a
@@ -122,10 +122,12 @@ typedef struct ht_sink_results_options {
   int compress;   /* MAT: zlib                                              */
   int force;      /* write over the size limit (a warning)                  */
   int threaded;   /* 1: rows go through a writer thread; 0: written in row;
-                     HT_SINK_THREAD_AUTO (the default): a CSV on a writer
-                     thread (formatting is what a CSV row costs), a MAT file
-                     in row (a MAT row is a copy into its columns, no dearer
-                     than the copy into the queue)                          */
+                     HT_SINK_THREAD_AUTO (the default): a CSV and an
+                     uncompressed MAT file on a writer thread (formatting,
+                     and the MAT file's transposing and pwrite, are what a
+                     row costs), a compressed MAT file in row (its row is a
+                     copy into the columns in memory, no dearer than the copy
+                     into the queue)                                        */
   long every;     /* 0: the run's                                           */
 } ht_sink_results_options;
 #define HT_SINK_THREAD_AUTO (-1)

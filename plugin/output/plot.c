@@ -47,7 +47,12 @@ static int read_csv_info(const char* path, csv_info* h, char* err, size_t errlen
     ht_format_error(err, errlen, "cannot read %s", why);
     return HT_EINVAL; /* the input: bad input, not a failed write */
   }
-  if (!fgets(h->line, sizeof h->line, f)) {
+  /* the '#' lines before the column names (a results file's header) */
+  int got;
+  while ((got = fgets(h->line, sizeof h->line, f) != NULL) && h->line[0] == '#')
+    if (!strchr(h->line, '\n')) /* a long one: the rest of it */
+      for (int ch; (ch = fgetc(f)) != EOF && ch != '\n';) {}
+  if (!got) {
     ht_format_error(err, errlen, "'%s' is empty: expected a header line of column names", path);
     fclose(f);
     return HT_EINVAL;

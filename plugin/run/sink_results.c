@@ -215,13 +215,19 @@ static int results_begin(void* content, const ht_run_columns* c, char* err, size
   }
   if (ht_results_format_of(s->path) == HT_RESULTS_MAT) {
     if (s->o.compress) ht_results_set_compress(s->r, 1);
-    /* the expected rows, so the columns are not copied as they grow (a hint:
-     * a longer run still grows them) */
-    if (c->period_s > 0 && c->duration_s > 0 && c->duration_s / c->period_s < 1e9)
-      (void)ht_results_reserve(s->r, (long)(c->duration_s / c->period_s / (double)c->every) + 3);
+    /* the rows the run will give (hydrotherm_run.h: ceil(samples / every),
+     * and the end state when it is not the last of them), so the file is
+     * laid out once (a hint: another count lays it out anew) */
+    if (c->period_s > 0 && c->duration_s > 0 && c->duration_s / c->period_s < 1e9) {
+      const double d = c->duration_s, p = c->period_s;
+      const long last = (long)floor(d / p + 1e-9); /* the last sample's index */
+      const long taken = last / c->every;          /* the last taken, / every */
+      const int final_new = (double)(taken * c->every) * p < d - 1e-9 * fmax(1.0, d);
+      (void)ht_results_reserve(s->r, taken + 1 + final_new);
+    }
   }
   s->threaded = s->o.threaded == HT_SINK_THREAD_AUTO
-                    ? ht_results_format_of(s->path) != HT_RESULTS_MAT
+                    ? !(ht_results_format_of(s->path) == HT_RESULTS_MAT && s->o.compress)
                     : s->o.threaded != 0;
   if (s->threaded && writer_start(s, c->ncol) != HT_OK) {
     ht_results_abort(&s->r);
