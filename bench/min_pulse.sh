@@ -31,7 +31,7 @@ peak() {
     { echo "min_pulse: the run with a $1 s pulse failed" >&2; exit 1; }
   python3 - "$tmp/p.csv" <<'PY'
 import csv, sys
-print(max(float(r["fan_rpm"]) for r in csv.DictReader(open(sys.argv[1])) if float(r["t_s"]) > 50))
+print(max(float(r["fan_rpm"]) for r in csv.DictReader(l for l in open(sys.argv[1]) if l[0] != "#") if float(r["t_s"]) > 50))
 PY
 }
 

@@ -358,18 +358,10 @@ int cmd_calibrate(int argc, char** argv) {
     printf("not identifiable apart: %s\n", g);
   }
   /* a parameter that ends next to a bound: the data may want a value beyond
-   * it (within 1e-3 of its range, where the logistic change of variables
-   * leaves a fitted value that lies beyond) */
+   * it (the report says the same) */
   for (int j = 0; j < ht_calib_param_count(c); ++j) {
-    ht_calib_param p;
-    ht_calib_param_get(c, j, &p);
-    const double tol = 1e-3 * (p.hi - p.lo);
-    const int at_lo = p.value - p.lo <= tol, at_hi = p.hi - p.value <= tol;
-    if (at_lo || at_hi)
-      fprintf(stderr, "calibrate: warning: parameter %s ends at %.6g, next to its %s bound %.6g "
-              "(within 1e-3 of its range [%g, %g]): the best value may lie beyond it\n",
-              ht_calib_param_name(c, j), p.value, at_lo ? "lower" : "upper", at_lo ? p.lo : p.hi,
-              p.lo, p.hi);
+    char w[512];
+    if (ht_calib_bound_warning(c, j, w, sizeof w) > 0) fprintf(stderr, "calibrate: warning: %s\n", w);
   }
   int status = CLI_OK;
   if (out && write_with(out, "--out", "yaml yml", c, ht_calib_write_overlay)) status = CLI_FAILED;

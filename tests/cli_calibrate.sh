@@ -79,8 +79,10 @@ v=$(awk '/^  C_engine_JK:/ { print $2 }' "$T/fitted.yaml")
 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --set "C_engine_JK=$v" --out "$T/s.csv" \
   >/dev/null 2>&1 || fail "(b) --set run"
 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --out "$T/d.csv" >/dev/null 2>&1 || fail "(b) run"
-cmp -s "$T/o.csv" "$T/s.csv" || fail "(b) the overlay does not give the fitted value"
-cmp -s "$T/o.csv" "$T/d.csv" && fail "(b) the overlay changed nothing"
+# the rows after the '#' lines (the run's meta: its files and --set differ)
+rows() { grep -v '^#' "$1"; }
+cmp -s <(rows "$T/o.csv") <(rows "$T/s.csv") || fail "(b) the overlay does not give the fitted value"
+cmp -s <(rows "$T/o.csv") <(rows "$T/d.csv") && fail "(b) the overlay changed nothing"
 echo "(b) overlay C_engine_JK=$v: the same run as --set"
 
 # ---- (c) bad targets files

@@ -192,10 +192,10 @@ expect2 series_nul "nul.csv:3: column 5: a NUL byte" "$BIN" calibrate t.yaml
 printf 't_s,T_engine_K,T_engine_K\n0,304.5,1\n1,304.6,2\n' >dup.csv
 targets t.yaml Te dup.csv
 expect2 series_dup "column 3 'T_engine_K' has the name of column 2" "$BIN" calibrate t.yaml
-awk -F, 'NR == 1 || NR % 100 == 2 { print $1 "," $2 } END { print "30,305" }' "$T/r.csv" >late.csv
+awk -F, 'NR == 1 || NR % 100 == 2 { print $1 "," $2 } END { print "30,305" }' <(grep -v "^#" "$T/r.csv") >late.csv
 targets t.yaml Te late.csv
 expect2 series_late "late.csv' line 23: t_s = 30 is outside the run \[0, 20\]" "$BIN" calibrate t.yaml
-{ echo 't_s,T_engine_K'; echo '-1,304'; awk -F, 'NR > 1 && NR % 100 == 2 { print $1 "," $2 }' "$T/r.csv"; } >early.csv
+{ echo 't_s,T_engine_K'; echo '-1,304'; awk -F, 'NR > 1 && NR % 100 == 2 { print $1 "," $2 }' <(grep -v "^#" "$T/r.csv"); } >early.csv
 targets t.yaml Te early.csv
 expect2 series_early "early.csv' line 2: t_s = -1 is outside the run" "$BIN" calibrate t.yaml
 targets t.yaml Te late.csv ", window: [0, 10]"
@@ -272,9 +272,17 @@ parameters:
 measurements:
   - {name: Te, scenario: sc.yaml, series: r.csv, signal: T_engine_K, stride: 10, sigma: 0.01}
 EOT
-"$BIN" calibrate t.yaml >b.out 2>b.err || fail "bound: exit $?"
-grep -q "^calibrate: warning: parameter C_engine_JK ends at 6.*upper bound 60000" b.err ||
+"$BIN" calibrate t.yaml --report b.json >b.out 2>b.err || fail "bound: exit $?"
+grep -q "^calibrate: warning: parameter C_engine_JK ends at 6.*upper bound 60000 (within 1 % of" b.err ||
   fail "bound: no warning: $(grep -v iteration b.err | head -2)"
+# the report says it too: the parameter's at_bound and the same line in warnings
+python3 - b.json b.err <<'PY' || fail "bound: the report does not carry the warning"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["parameters"]["C_engine_JK"]["at_bound"] == "upper", r["parameters"]
+w = [l.split("calibrate: warning: ", 1)[1].strip() for l in open(sys.argv[2]) if "warning: parameter" in l]
+assert r["warnings"] == w, (r["warnings"], w)
+PY
 grep "warning" b.err | sed 's/^/ok: bound: /'
 cat >m.yaml <<'EOT'
 parameters:

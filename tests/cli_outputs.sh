@@ -30,11 +30,12 @@ cd "$tmp" || exit 1
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 notmp() { ls -A "${1:-.}" | grep -q '\.tmp\.' && fail "$2: temporary file left: $(ls -A "${1:-.}")"; }
-lines() { wc -l <"$1" | tr -d ' '; }
+# the lines of a results CSV after its '#' header lines (the run's meta)
+lines() { grep -vc '^#' "$1"; }
 # every line of a CSV has as many fields as its header and ends with a newline
 complete_csv() {
   [ -s "$1" ] && [ "$(tail -c 1 "$1" | od -An -c | tr -d ' ')" = '\n' ] &&
-    awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$1"
+    awk -F, '/^#/ { next } !n { n = NF } NF != n { bad = 1 } END { exit bad }' "$1"
 }
 run() { "$bin" run --quiet "$@"; }
 

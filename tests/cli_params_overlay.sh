@@ -20,7 +20,9 @@ cd "$tmp" || exit 1
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 t01=$src/examples/thesis/test01.yaml
-nowall() { grep -v '"wall_s"' "$1"; }
+# the metrics without what differs between two runs of the same values: the
+# wall time, the meta (the date, the files and --set that gave the values)
+nowall() { grep -v '"wall_s"\|"meta"' "$1"; }
 
 mkdir sub
 printf '# a fitted set\nparams:\n  J_fan_kgm2: 0.01\n  Q_in_W: 10000\n  B_fan_Nms_rad: 0.06\n' >sub/over.yaml
@@ -58,7 +60,7 @@ run sub/t01_after.yaml --set duration_s=300 --metrics-json after.json || fail "p
   fail "campaign --params: exit $?"
 "$bin" campaign --tests 3 --set duration_s=150 --set J_fan_kgm2=0.01 --set Q_in_W=10000 \
   --set B_fan_Nms_rad=0.06 --out cs -q --jobs 1 >/dev/null
-cmp -s cp/test03.csv cs/test03.csv || fail "campaign --params: test03.csv differs from --set"
+cmp -s <(grep -v '^#' cp/test03.csv) <(grep -v '^#' cs/test03.csv) || fail "campaign --params: test03.csv differs from --set"
 
 # bad input: one line naming the file, exit 2, nothing written
 expect_bad() {

@@ -22,12 +22,12 @@ common=(--set duration_s=800 --every 50 -q)
 "$bin" run "$t15" "${common[@]}" --set k_ram=1 --set tau_thermocouple_s=0 --set K_quad_fan_Nms2=0 \
   --set K_quad_pump_Nms2=0 --set radiator_method=inlet --set UA_out_WK=0 --set heater_efficiency=1 \
   --out named.csv >/dev/null 2>&1 || fail "named defaults: exit $?"
-cmp -s plain.csv named.csv || fail "the keys at their defaults change the results"
+cmp -s <(grep -v '^#' plain.csv) <(grep -v '^#' named.csv) || fail "the keys at their defaults change the results"
 "$bin" run "$t15" "${common[@]}" --set k_ram=0.2 --out kram.csv >/dev/null 2>&1 || fail "k_ram=0.2: exit $?"
 python3 - <<'PY' || fail "k_ram=0.2: expected the same warm-up and less ram air after 600 s"
 import csv
-a = {float(r["t_s"]): r for r in csv.DictReader(open("plain.csv"))}
-b = {float(r["t_s"]): r for r in csv.DictReader(open("kram.csv"))}
+a = {float(r["t_s"]): r for r in csv.DictReader(l for l in open("plain.csv") if l[0] != "#")}
+b = {float(r["t_s"]): r for r in csv.DictReader(l for l in open("kram.csv") if l[0] != "#")}
 assert a.keys() == b.keys()
 for t in a:
     ma, mb = float(a[t]["m_air_kgs"]), float(b[t]["m_air_kgs"])
@@ -42,13 +42,13 @@ PY
   fail "tau_thermocouple_s=1: exit $?"
 python3 - <<'PY' || fail "tau_thermocouple_s=1: sensed columns"
 import csv
-rows = list(csv.DictReader(open("tc.csv")))
+rows = list(csv.DictReader(l for l in open("tc.csv") if l[0] != "#"))
 r = rows[-1]
 assert "T_engine_sensed_K" in r and "T_radiator_sensed_K" in r
 lag = float(r["T_engine_K"]) - float(r["T_engine_sensed_K"])
 assert 0.01 < lag < 0.5, lag                  # about the warm-up rate times 1 s
 PY
-head -1 plain.csv | grep -q sensed && fail "the default run has sensed columns"
+grep -v '^#' plain.csv | head -1 | grep -q sensed && fail "the default run has sensed columns"
 
 "$bin" linearize --steady --set tau_thermocouple_s=1 --set control=1 --set u_fan0_V=5 --set u_pump0_V=5 \
   --out lin.json >lin.txt || fail "linearize with the lag: exit $?"

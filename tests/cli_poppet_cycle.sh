@@ -39,7 +39,7 @@ run() { # name test [--set ...]
 tail_of() {
   python3 - "$1" <<'PY'
 import csv, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if l[0] != "#"))
 t_end = float(rows[-1]["t_s"])
 q = [r for r in rows if float(r["t_s"]) >= 0.75 * t_end]
 e = [float(r["T_engine_K"]) - float(r["T_ref_K"]) for r in q]

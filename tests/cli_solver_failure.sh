@@ -23,7 +23,7 @@ grep -q "largest local error in y\[[0-9]*\] (" err.txt || fail "no state compone
 grep -q "results up to t = " err.txt || fail "does not say what was kept: $(cat err.txt)"
 [ -s r.csv ] || fail "no results kept"
 t_fail=$(sed -n 's/.*run failed at t = \([0-9.]*\) s.*/\1/p' err.txt)
-awk -F, -v tf="$t_fail" 'NR == 1 { if ($1 != "t_s") exit 1; next }
+awk -F, -v tf="$t_fail" '/^#/ { next } !hdr { hdr = 1; if ($1 != "t_s") exit 1; next }
   { if (NF < 14) exit 2; last = $1 } END { if (last + 0.011 < tf || last > tf + 1e-9) exit 3 }' r.csv ||
   fail "results CSV malformed or not up to t = $t_fail s"
 echo PASS

@@ -11,9 +11,9 @@ BEGIN {
   split("u_fan_V u_pump_V Q_in_W duty_fan duty_pump coil_fan_1 coil_fan_2 coil_pump_1 coil_pump_2", bp, " ")
 }
 FNR == 1 { file++ }
-file == 1 && FNR == 1 { for (i = 1; i <= NF; ++i) sc[$i] = i; next }
+/^#/ { next } # the '#' lines of both files (the run's meta, the bench log's)
+file == 1 && !hs { for (i = 1; i <= NF; ++i) sc[$i] = i; hs = 1; next }
 file == 1 { ns++; for (p = 1; p <= np; ++p) if (sp[p] in sc) v[ns, p] = $sc[sp[p]]; next }
-/^#/ { next }
 file == 2 && !hb { for (i = 1; i <= NF; ++i) bc[$i] = i; hb = 1; next }
 file == 2 {
   nb++

@@ -6,7 +6,8 @@
 # valve reads positive.  Used by cli_one_controller.sh and cli_lqi.sh:
 #   awk -F, -f tests/replay_sensors.awk RUN.csv > REPLAY.csv
 function mag(x) { return x < 0 ? -x : x }
-NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i
+/^#/ { next } # the run's meta
+!hdr { hdr = 1; for (i = 1; i <= NF; ++i) c[$i] = i
           te = ("T_engine_sensed_K" in c) ? "T_engine_sensed_K" : "T_engine_K"
           tr = ("T_radiator_sensed_K" in c) ? "T_radiator_sensed_K" : "T_radiator_K"
           print "t_s,T_engine_K,T_radiator_K,T_ambient_K,fan_rpm,pump_rpm"; next }

@@ -87,6 +87,16 @@ typedef struct ht_calib_param {
   double eval_min, eval_max; /* smallest and largest value run          */
 } ht_calib_param;
 int ht_calib_param_get(const ht_calib* c, int i, ht_calib_param* p);
+/* A fitted value within HT_CALIB_NEAR_BOUND of its bound range (hi - lo) of
+ * a bound: the data may want a value beyond it.  -1 the lower bound, +1 the
+ * upper, 0 neither (or not fitted).  The report (ht_calib_write_report) gives
+ * it per parameter ("at_bound") and as a line of "warnings"; `calibrate`
+ * prints the same line on stderr (ht_calib_bound_warning). */
+#define HT_CALIB_NEAR_BOUND 0.01
+int ht_calib_at_bound(const ht_calib* c, int i);
+/* The warning for parameter i ("" when it is not at a bound); returns its
+ * length. */
+int ht_calib_bound_warning(const ht_calib* c, int i, char* out, size_t n);
 /* Correlation of parameters i and j (NaN before a fit). */
 double ht_calib_correlation(const ht_calib* c, int i, int j);
 /* Parameters the data cannot tell apart: the pairs with |correlation| >

@@ -1077,6 +1077,29 @@ long ht_calib_series_dropped(const ht_calib* c, int k) {
 
 /*------------------------------------------------------------- writers */
 
+int ht_calib_at_bound(const ht_calib* c, int i) {
+  if (!c || !c->fitted || i < 0 || i >= c->np) return 0;
+  const cparam* q = &c->p[i];
+  const double tol = HT_CALIB_NEAR_BOUND * (q->hi - q->lo);
+  if (q->value - q->lo <= tol) return -1;
+  if (q->hi - q->value <= tol) return 1;
+  return 0;
+}
+
+int ht_calib_bound_warning(const ht_calib* c, int i, char* out, size_t n) {
+  const int b = ht_calib_at_bound(c, i);
+  if (!b) {
+    if (n) out[0] = '\0';
+    return 0;
+  }
+  const cparam* q = &c->p[i];
+  return snprintf(out, n,
+                  "parameter %s ends at %.6g, next to its %s bound %.6g (within %g %% of its "
+                  "range [%g, %g]): the best value may lie beyond it",
+                  q->name, q->value, b < 0 ? "lower" : "upper", b < 0 ? q->lo : q->hi,
+                  100 * HT_CALIB_NEAR_BOUND, q->lo, q->hi);
+}
+
 int ht_calib_write_report(const ht_calib* c, FILE* f) {
   if (!c || !f || !c->fitted) return HT_EINVAL;
   fputs("{\n  \"targets\": ", f);
@@ -1093,6 +1116,8 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     ht_json_number(f, c->p[j].se);
     fputs(", \"initial\": ", f);
     ht_json_number(f, c->p[j].initial);
+    const int b = ht_calib_at_bound(c, j);
+    fprintf(f, ", \"at_bound\": %s", b < 0 ? "\"lower\"" : b > 0 ? "\"upper\"" : "null");
     if (c->p[j].scoped) {
       fputs(", \"key\": ", f);
       ht_json_string(f, c->p[j].key);
@@ -1116,7 +1141,14 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     ht_json_number(f, q->eval_max);
     fputs("}", f);
   }
-  fputs("\n  },\n  \"cost_initial\": ", f);
+  fputs("\n  },\n  \"warnings\": [", f);
+  for (int j = 0, nw = 0; j < c->np; ++j) {
+    char w[512];
+    if (ht_calib_bound_warning(c, j, w, sizeof w) <= 0) continue;
+    fputs(nw++ ? ",\n    " : "\n    ", f);
+    ht_json_string(f, w);
+  }
+  fputs("],\n  \"cost_initial\": ", f);
   ht_json_number(f, c->sum.cost_initial);
   fputs(",\n  \"cost_final\": ", f);
   ht_json_number(f, c->sum.cost_final);
