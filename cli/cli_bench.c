@@ -196,6 +196,16 @@ int cli_bench(int argc, char** argv) {
   }
   ht_regmap map;
   ht_config* c = load_config(&a, &map);
+  /* the log's header: the files with their hashes, the --set list */
+  ht_run_meta meta;
+  if (c) {
+    char merr[1024];
+    if (ht_run_meta_inputs(&meta, "bench log", a.yaml, a.so.params, (const char* const*)a.so.sets.v,
+                           a.so.sets.n, merr, sizeof merr) != HT_OK) {
+      cli_error("bench: %s", merr);
+      ht_config_free(&c);
+    }
+  }
   cli_list_free(&a.so.sets);
   ht_config* dcfg = NULL;
   if (c && cli_design_config(a.yaml, &dso, &dcfg) != CLI_OK) ht_config_free(&c);
@@ -235,6 +245,7 @@ int cli_bench(int argc, char** argv) {
   o.msg = (o.rt_priority > 0 || o.lock_memory) ? stderr : NULL;
   o.scenario = a.yaml;
   o.params = a.desc;
+  o.meta = &meta;
   o.io_uri = uri;
   o.stop = &g_stop;
   o.report = &g_report;
@@ -434,6 +445,16 @@ int cli_virtual_bench(int argc, char** argv) {
   }
   ht_regmap map;
   ht_config* c = load_config(&a, &map);
+  /* the log's header: the files with their hashes, the --set list */
+  ht_run_meta meta;
+  if (c) {
+    char merr[1024];
+    if (ht_run_meta_inputs(&meta, "bench log", a.yaml, a.so.params, (const char* const*)a.so.sets.v,
+                           a.so.sets.n, merr, sizeof merr) != HT_OK) {
+      cli_error("bench: %s", merr);
+      ht_config_free(&c);
+    }
+  }
   cli_list_free(&a.so.sets);
   if (!c) return CLI_BADINPUT;
   o.host = host;

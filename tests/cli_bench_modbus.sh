@@ -97,7 +97,8 @@ timeout 120 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=60 --
   fail "(a) run failed"
 grep -q '^# hydrotherm .* bench log' "$T/a.csv" || fail "(a) no version header"
 grep -q '^# scenario: test01' "$T/a.csv" || fail "(a) no scenario header"
-grep -q '^# parameter set: .*duration_s=60' "$T/a.csv" || fail "(a) no parameter-set header"
+grep -q "^# sets: .*duration_s=60" "$T/a.csv" || fail "(a) no --set list in the header"
+grep -q "^# parameter set: .*duration_s=60" "$T/a.csv" || fail "(a) no parameter-set header"
 check_parseable "$T/a.csv"
 rows=$(grep -c '^[0-9]' "$T/a.csv")
 [ "$rows" -eq 6000 ] || fail "(a) $rows rows, expected 6000"

@@ -56,7 +56,7 @@ for k in ("parameters", "cost_initial", "cost_final", "residuals", "evaluations"
           "unidentifiable"):
     assert k in r, k
 p = r["parameters"]["C_engine_JK"]
-assert set(p) == {"value", "stderr", "initial"}, p
+assert set(p) == {"value", "stderr", "initial", "at_bound"} and p["at_bound"] is None, p
 assert p["initial"] == 90690, p
 assert abs(p["value"] / 110000 - 1) < 1e-3, p          # the bench's value to 0.1 %
 assert 0 < p["stderr"] < 0.01 * p["value"], p

@@ -65,7 +65,7 @@ done
 sc="$SRC/examples/thesis/test02.yaml"
 "$BIN" run "$sc" --params "$SRC/examples/thesis/bench.yaml" --set duration_s=60 --out "$T/lag.sim.csv" \
   >/dev/null 2>&1 || fail "lagged: run failed"
-head -1 "$T/lag.sim.csv" | grep -q T_engine_sensed_K || fail "lagged: the run has no sensed temperature: the lag was not exercised"
+grep -v "^#" "$T/lag.sim.csv" | head -1 | grep -q T_engine_sensed_K || fail "lagged: the run has no sensed temperature: the lag was not exercised"
 awk -F, -f "$SRC/tests/replay_sensors.awk" "$T/lag.sim.csv" >"$T/lag.replay.csv"
 "$BIN" bench "$sc" --params "$SRC/examples/thesis/bench.yaml" --io "replay:$T/lag.replay.csv" --lockstep \
   --set duration_s=60 --out "$T/lag.log.csv" >"$T/lag.bench.out" 2>&1 || { cat "$T/lag.bench.out"; fail "lagged: bench failed"; }

@@ -242,6 +242,47 @@ run --set duration_s=1e7 --out huge.mat >out.txt 2>err.txt
 [ $? -eq 2 ] || fail "duration_s=1e7 MAT: expected exit 2"
 notmp . "size limit"
 
+# ---- the run's meta: the '#' lines parse back to the run's inputs
+mkdir meta && cd meta || exit 1
+printf 'params:\n  C_engine_JK: 95000\n' >over.yaml
+scn="$src/examples/thesis/test01.yaml"
+run "$scn" --params over.yaml --set duration_s=2 --set rtol=1e-7 --integrator rkm --out m.csv \
+  --out m.mat --metrics-json m.json >out.txt 2>err.txt || fail "meta run: $(cat err.txt)"
+field() { sed -n "s/^# $1: *//p" m.csv; }
+[ "$(head -1 m.csv | cut -d' ' -f1-2)" = "# hydrotherm" ] || fail "meta: first line $(head -1 m.csv)"
+[ "$(field scenario_path)" = "$scn" ] || fail "meta: scenario_path '$(field scenario_path)'"
+[ "$(field scenario_sha256)" = "$(sha256sum "$scn" | cut -d' ' -f1)" ] ||
+  fail "meta: scenario hash $(field scenario_sha256), sha256sum says $(sha256sum "$scn")"
+[ "$(field overlay_path)" = over.yaml ] || fail "meta: overlay_path '$(field overlay_path)'"
+[ "$(field overlay_sha256)" = "$(sha256sum over.yaml | cut -d' ' -f1)" ] || fail "meta: overlay hash"
+[ "$(field sets)" = "duration_s=2 rtol=1e-7" ] && [ "$(field nsets)" = 2 ] || fail "meta: sets '$(field sets)'"
+[ "$(field integrator)" = rkm ] && [ "$(field rtol)" = 1e-07 ] || fail "meta: integrator, rtol"
+[ "$(field controller)" = pid ] && [ "$(field period_s)" = 0.01 ] && [ "$(field duration_s)" = 2 ] ||
+  fail "meta: controller, period, duration"
+[ "$(field version)" = "$("$bin" --version | awk '{ print $2 }')" ] || fail "meta: version '$(field version)'"
+field date | grep -qE '^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}Z$' || fail "meta: date '$(field date)'"
+grep -v '^#' m.csv | head -1 | grep -q '^t_s,' || fail "meta: the column names do not follow the '#' lines"
+# the metrics JSON: the same meta (numbers as numbers), units from the one
+# metric list, the keys that differ from the defaults
+/usr/bin/python3 - m.json m.csv <<'PY' || fail "meta: metrics JSON"
+import json, sys
+m = json.load(open(sys.argv[1]))
+csv = {l[2:].split(":", 1)[0]: l[2:].split(":", 1)[1].strip() for l in open(sys.argv[2])
+       if l.startswith("# ") and ":" in l}
+meta = m["meta"]
+for k, v in meta.items():
+    if isinstance(v, str):
+        assert v == csv[k], (k, v, csv[k])
+    else:
+        assert isinstance(v, (int, float)) and v == float(csv[k]), (k, v, csv[k])
+assert meta["rtol"] == 1e-7 and meta["nsets"] == 2
+assert m["params"] == {"C_engine_JK": 95000, "duration_s": 2, "rtol": 1e-7}, m["params"]
+u = m["units"]
+assert u["ess_K"] == "K" and u["pavg_W"] == "W" and u["t_reach_s"] == "s" and u["E_in_J"] == "J", u
+assert set(u) == set(m) - {"name", "units", "meta", "params"}, set(m) ^ set(u)
+PY
+cd .. && rm -rf meta
+
 if [ $fails -ne 0 ]; then
   echo "$fails failure(s)"
   exit 1

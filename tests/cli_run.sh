@@ -19,7 +19,7 @@ rc=$?
 [ -f results.csv ] || fail "no results.csv in the current directory"
 want="t_s,T_engine_K,T_radiator_K,T_ref_K,fan_rpm,pump_rpm,p_load_fan_Pa,p_load_pump_Pa,q_fan_m3s,q_pump_m3s,power_W,u_fan_V,u_pump_V,Q_in_W"
 # the '#' lines of the run's meta, then the column names
-head -1 results.csv | grep -qx "# hydrotherm results" || fail "CSV meta: $(head -1 results.csv)"
+head -1 results.csv | grep -qx "# hydrotherm .* results" || fail "CSV meta: $(head -1 results.csv)"
 grep -v '^#' results.csv | head -1 | grep -q "^$want" ||
   fail "CSV header: $(grep -v '^#' results.csv | head -1 | cut -c1-200)"
 rows=$(($(grep -vc '^#' results.csv) - 1))

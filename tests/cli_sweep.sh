@@ -122,9 +122,12 @@ sweep "${grid[@]}" -q --out j2.csv --jobs 2 || fail "--jobs 2 exit $?"
 cmp -s full.csv j2.csv || fail "sweep --jobs 2 differs from --jobs 1"
 "$bin" campaign --tests 1-4 --set duration_s=150 --out c1 --jobs 1 -q >c1.txt || fail "campaign --jobs 1"
 "$bin" campaign --tests 1-4 --set duration_s=150 --out c2 --jobs 2 -q >c2.txt || fail "campaign --jobs 2"
-for t in 01 02 03 04; do cmp -s c1/test$t.csv c2/test$t.csv || fail "campaign test$t.csv differs with --jobs 2"; done
+# the rows (the '#' lines carry each run's start time)
+for t in 01 02 03 04; do
+  cmp -s <(grep -v '^#' c1/test$t.csv) <(grep -v '^#' c2/test$t.csv) || fail "campaign test$t.csv differs with --jobs 2"
+done
 # everything but the wall times and the directory name
-norm() { grep -v '"wall_s"' "$1" | sed 's|c[12]/|cX/|g'; }
+norm() { grep -v '"wall_s"\|"meta"' "$1" | sed 's|c[12]/|cX/|g'; }
 [ "$(norm c1/campaign.json)" = "$(norm c2/campaign.json)" ] || fail "campaign.json differs with --jobs 2"
 cut -c1-60 c1.txt | sed 's|c1/|cX/|g' >c1.cut
 cut -c1-60 c2.txt | sed 's|c2/|cX/|g' >c2.cut
@@ -188,4 +191,11 @@ expect_bad "unknown metric" --vary Q_in_W=1:2:3 --metrics ess_K,foo
 expect_bad "no points" --set duration_s=1
 expect_bad "--jobs" --vary Q_in_W=1:2:3 --jobs 0
 expect_bad "--plot-metric" --vary K_P=0.5:0.6:2 --metrics ess_K --plot-metric steps
+
+# a grid of decimal steps holds its decimals, printed shortest: 0.3, not
+# 0.30000000000000004 (0.1 + 0.8 * 2 / 8 in doubles)
+sweep --vary K_P=0.1:0.9:9 --set duration_s=0.5 --metrics ess_K --out dec.csv -q >/dev/null 2>&1 ||
+  fail "decimal grid: exit $?"
+got=$(cut -d, -f2 dec.csv | tail -n +2 | tr '\n' ' ')
+[ "$got" = "0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 " ] || fail "decimal grid: K_P values '$got'"
 echo PASS

@@ -22,6 +22,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "hydrotherm/hydrotherm_files.h" /* ht_run_meta */
 #include "hydrotherm/hydrotherm_rig.h"
 
 #ifdef __cplusplus
@@ -232,6 +233,10 @@ typedef struct ht_bench_options {
   const char* scenario;   /* for the log header                               */
   const char* params;     /* parameter set name for the log header            */
   const char* io_uri;     /* for the log header                               */
+  const ht_run_meta* meta;/* the log header's run meta (hydrotherm_files.h: the
+                             files with their SHA-256, --set; NULL: none); the
+                             loop fills in the scenario, controller, period and
+                             duration and writes its '#' lines, kind "bench log" */
   volatile sig_atomic_t* stop;   /* set by SIGINT/SIGTERM: stop, write safe state */
   volatile sig_atomic_t* report; /* set by SIGUSR1: print the jitter report, clear */
   const ht_controller* controller; /* the law to run (borrowed; NULL: the scenario's,

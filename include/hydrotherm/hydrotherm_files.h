@@ -202,7 +202,7 @@ double ht_round_decimal(double v);
  * (ht_run_meta_inputs by the front-end, the rest by the run) and given to
  * every output, which writes the one field list of ht_run_meta_fields:
  *   - a results CSV and a bench log: '#' lines before the column names,
- *       # hydrotherm results            (or: bench log)
+ *       # hydrotherm 0.9.0 results      (or: bench log)
  *       # version: 0.9.0
  *       # scenario_sha256: 3f0c...      (64 hex digits, as sha256sum prints)
  *       # rtol: 1e-06

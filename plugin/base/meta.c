@@ -181,7 +181,7 @@ int ht_run_meta_format(const ht_run_meta* m, char* buf, size_t n) {
     const int k_ = snprintf(buf + (len < n ? len : n), len < n ? n - len : 0, __VA_ARGS__); \
     if (k_ > 0) len += (size_t)k_;                                                  \
   } while (0)
-  PUT("# hydrotherm %s\n", m->kind);
+  PUT("# hydrotherm %s %s\n", m->version, m->kind);
   for (int i = 0; i < nf; ++i) {
     if (f[i].text) {
       PUT("# %s:%s%s\n", f[i].name, f[i].text[0] ? " " : "", f[i].text);

@@ -314,8 +314,20 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     ht_printable(scn, sizeof scn, opt->scenario ? opt->scenario : "built-in");
     ht_printable(par, sizeof par, opt->params ? opt->params : "thesis bench (defaults)");
     ht_printable(uri, sizeof uri, opt->io_uri ? opt->io_uri : "?");
-    fprintf(Lg, "# hydrotherm %s bench log\n", ht_version());
-    fprintf(Lg, "# scenario: %s (%s)\n", ht_config_name(c), scn);
+    /* the one header of a run's outputs (hydrotherm_files.h), then the
+     * bench's own lines */
+    ht_run_meta m;
+    if (opt->meta)
+      m = *opt->meta;
+    else
+      (void)ht_run_meta_inputs(&m, NULL, NULL, NULL, NULL, 0, NULL, 0); /* no files */
+    snprintf(m.kind, sizeof m.kind, "bench log");
+    ht_printable(m.scenario, sizeof m.scenario, ht_config_name(c));
+    ht_printable(m.controller, sizeof m.controller, law->ops->name ? law->ops->name : "?");
+    m.period_s = h;
+    m.duration_s = duration;
+    ht_run_meta_write(Lg, &m);
+    fprintf(Lg, "# scenario file: %s\n", scn);
     fprintf(Lg, "# parameter set: %s\n", par);
     fprintf(Lg, "# io: %s, %s, period_s %g, duration_s %g, controller %s\n", uri,
             opt->lockstep ? "lock-step" : "real time", h, duration, law->ops->name ? law->ops->name : "?");
