@@ -85,7 +85,8 @@ for ((i = 0; i < runs; ++i)); do
       [ $threads = 1 ] && prof=(perf record -q -e task-clock -F 1000 -o "$dir/perf.data" --)
       # shellcheck disable=SC2046
       "${env[@]}" "${prof[@]}" /usr/bin/time -o "$dir/time.txt" -f "%e %U %S" "$exe" run --quiet \
-        "${set_args[@]}" $(args_of "$n") >/dev/null 2>&1 || { echo "output.sh: run $n ($b) failed" >&2; exit 1; }
+        "${set_args[@]}" $(args_of "$n") >/dev/null 2>"$dir/err.txt" ||
+        { echo "output.sh: run $n ($b) failed: $(cat "$dir/err.txt")" >&2; exit 1; }
       read -r e u s <"$dir/time.txt"
       if [ $threads = 1 ]; then
         # the main thread: the lowest thread id of the hydrotherm process

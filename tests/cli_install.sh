@@ -12,7 +12,9 @@
 #      which finds hydrotherm only (hydrotherm::core brings Simbody's headers,
 #      libraries and -UNDEBUG), and passes its gear check; fan_gear.cpp built
 #      with `pkg-config hydrotherm-core` (Requires: simbody) starts;
-#   4. (the Python package against the prefix: its section below);
+#   4. the Python package installed into the prefix imports with only
+#      PYTHONPATH set to the prefix's dist-packages (hydrotherm.__file__ under
+#      the prefix, no build tree on sys.path) and runs 5 s of Test 1;
 #   5. the installed program runs, and --version gives the version of the top
 #      CMakeLists.txt and the git revision (a commit of the source tree, or
 #      "unknown" when the source tree is not a git repository's top);
@@ -86,8 +88,33 @@ c++ ${HT_EXAMPLE_CFLAGS:-} -o "$tmp/fan_pc" "$ex/simbody/fan_gear.cpp" $(pkg-con
 out=$("$tmp/fan_pc" 0 2>&1) || true
 grep -q "t_s  motor_rpm" <<<"$out" || fail "fan_gear (pkg-config) did not start: $out"
 
-# 4. the Python package against the prefix
-# (its build and run against "$pfx" go here, with the Python package)
+# 4. the Python package against the prefix: cmake --install put it in the
+# prefix's dist-packages; Debian's python3 imports it from there with only
+# PYTHONPATH set (no build tree on the path: run from the temporary
+# directory), the module finds the installed libhydrotherm by its RPATH, and a
+# short scenario runs
+if [ -d "$build/python/hydrotherm" ]; then
+  init=$(find "$pfx" -path '*-packages/hydrotherm/__init__.py' | head -1)
+  [ -n "$init" ] || fail "the Python package is not installed under $pfx"
+  site=$(dirname "$(dirname "$init")")
+  out=$(cd "$tmp" && env -u PYTHONHOME PYTHONPATH="$site" PYTHONNOUSERSITE=1 /usr/bin/python3 - "$pfx" "$build" <<'PY'
+import os, sys
+pfx, build = (os.path.realpath(p) for p in sys.argv[1:3])
+import hydrotherm as ht
+f = os.path.realpath(ht.__file__)
+assert f.startswith(pfx + os.sep), f"hydrotherm from {f}, not under {pfx}"
+assert os.path.realpath(ht._c.__file__).startswith(pfx + os.sep), ht._c.__file__
+assert not any(os.path.realpath(p or ".").startswith(build) for p in sys.path), sys.path
+df = ht.Scenario(set={"duration_s": 5}).run()
+assert len(df) == 501 and df.attrs["units"]["T_engine_K"] == "K", (len(df), df.attrs)
+assert abs(df["t_s"].iloc[-1] - 5) < 1e-9 and df["T_engine_K"].iloc[-1] > df["T_engine_K"].iloc[0]
+print(f"python: hydrotherm {ht.__version__} from {os.path.dirname(f)}: {len(df)} rows of Test 1")
+PY
+  ) || fail "the installed Python package: $out"
+  echo "$out"
+else
+  echo "(this build has no Python package: HT_PYTHON off)"
+fi
 
 # 5. the installed program without the build tree
 hy=$pfx/bin/hydrotherm

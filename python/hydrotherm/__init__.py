@@ -54,13 +54,9 @@ __all__ = [
     "controller_cost", "METRIC_UNITS", "sensor_units",
 ]
 
-# The units of ht_metrics (hydrotherm_world.h) and of the solver counts.
-METRIC_UNITS = {
-    "ess_K": "K", "emax_K": "K", "pavg_W": "W", "t_reach_s": "s", "E_in_J": "J",
-    "E_air_J": "J", "E_out_J": "J", "E_stored_J": "J", "reversed": "-",
-    "steps": "-", "rhs_evals": "-", "jac_evals": "-", "err_test_fails": "-",
-    "nonlin_fails": "-", "events": "-", "reinits": "-",
-}
+# The units of the run's metrics and solver counts: the library's one list
+# (HT_RUN_METRICS and HT_RUN_COUNTS, hydrotherm_run.h), as the metrics JSON.
+METRIC_UNITS = {name: unit for name, unit, _doc in _c.metric_table}
 
 
 class Metrics(dict):

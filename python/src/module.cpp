@@ -500,14 +500,9 @@ py::dict world_metrics(const World& W) {
   const int rc = ht_world_get_metrics(W.w, &m);
   if (rc != HT_OK) fail(rc, W.errmsg());
   py::dict d;
-  d["ess_K"] = m.ess_K;
-  d["emax_K"] = m.emax_K;
-  d["pavg_W"] = m.pavg_W;
-  d["t_reach_s"] = m.t_reach_s;
-  d["E_in_J"] = m.E_in_J;
-  d["E_air_J"] = m.E_air_J;
-  d["E_out_J"] = m.E_out_J;
-  d["E_stored_J"] = m.E_stored_J;
+#define HT_PY_METRIC(name, unit, doc) d[#name] = m.name;
+  HT_RUN_METRICS(HT_PY_METRIC)
+#undef HT_PY_METRIC
   d["reversed"] = m.reversed;
   return d;
 }
@@ -983,6 +978,15 @@ PYBIND11_MODULE(_hydrotherm, m) {
              s.T_engine_K, s.fan_rpm, s.pump_rpm);
     return std::string(b);
   });
+  // the run's metrics and counts, the one list (HT_RUN_METRICS, hydrotherm_run.h)
+  m.attr("metric_table") = [] {
+    py::list l;
+#define HT_PY_METRIC(name, unit, doc) l.append(py::make_tuple(#name, unit, doc));
+    HT_RUN_METRICS(HT_PY_METRIC)
+    HT_RUN_COUNTS(HT_PY_METRIC)
+#undef HT_PY_METRIC
+    return l;
+  }();
   m.attr("sensor_units") = [] {
     py::dict d;
 #define HT_PY_SENSOR_UNIT(field, id, unit, doc) d[#field] = unit;
