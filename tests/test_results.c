@@ -203,6 +203,40 @@ static void test_cli_run_csv_and_mat(void** st) {
            csv, mat);
   assert_int_equal(system(cmd), 0);
   compare(csv, mat, NULL);
+  /* the run's meta in the MAT file: numbers as 1 x 1 doubles, text as char
+   * arrays, as the CSV's '#' lines give them (streamed and compressed alike) */
+  char matz[256];
+  snprintf(matz, sizeof matz, "%s/z.mat", dir);
+  snprintf(cmd, sizeof cmd, "'%s' run --set duration_s=20 --out '%s' --compress -q >/dev/null", cli,
+           matz);
+  assert_int_equal(system(cmd), 0);
+  const char* mats[2] = {mat, matz};
+  for (int f = 0; f < 2; ++f) {
+    mat_t* mm = Mat_Open(mats[f], MAT_ACC_RDONLY);
+    assert_non_null(mm);
+    matvar_t* meta = Mat_VarRead(mm, "meta");
+    assert_non_null(meta);
+    const char* num[] = {"rows", "duration_s", "period_s", "rtol", "nsets"};
+    const double want[] = {2001, 20, 0.01, 1e-6, 1};
+    for (int i = 0; i < 5; ++i) {
+      matvar_t* v = Mat_VarGetStructFieldByName(meta, num[i], 0);
+      if (!v || v->class_type != MAT_C_DOUBLE || v->dims[0] * v->dims[1] != 1)
+        fail_msg("%s: meta.%s is not a 1 x 1 double", mats[f], num[i]);
+      if (*(const double*)v->data != want[i])
+        fail_msg("%s: meta.%s = %.17g, expected %.17g", mats[f], num[i], *(const double*)v->data,
+                 want[i]);
+    }
+    char* t = mat_string_field(meta, "sets");
+    assert_non_null(t);
+    assert_string_equal(t, "duration_s=20");
+    free(t);
+    t = mat_string_field(meta, "integrator");
+    assert_non_null(t);
+    assert_string_equal(t, "cvode");
+    free(t);
+    Mat_VarFree(meta);
+    Mat_Close(mm);
+  }
   /* a few units by name */
   mat_t* m = Mat_Open(mat, MAT_ACC_RDONLY);
   assert_non_null(m);
@@ -218,6 +252,7 @@ static void test_cli_run_csv_and_mat(void** st) {
   Mat_Close(m);
   unlink(csv);
   unlink(mat);
+  unlink(matz);
   rmdir(dir);
 }
 
