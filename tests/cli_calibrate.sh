@@ -57,7 +57,7 @@ for k in ("parameters", "cost_initial", "cost_final", "residuals", "evaluations"
           "unidentifiable"):
     assert k in r, k
 p = r["parameters"]["C_engine_JK"]
-assert set(p) == {"value", "stderr", "initial"}, p
+assert set(p) == {"value", "stderr", "initial", "at_bound"} and p["at_bound"] is None, p
 assert p["initial"] == 90690, p
 assert abs(p["value"] / 110000 - 1) < 1e-3, p          # the bench's value to 0.1 %
 assert 0 < p["stderr"] < 0.01 * p["value"], p
@@ -80,8 +80,10 @@ v=$(awk '/^  C_engine_JK:/ { print $2 }' "$T/fitted.yaml")
 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --set "C_engine_JK=$v" --out "$T/s.csv" \
   >/dev/null 2>&1 || fail "(b) --set run"
 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=30 --out "$T/d.csv" >/dev/null 2>&1 || fail "(b) run"
-cmp -s "$T/o.csv" "$T/s.csv" || fail "(b) the overlay does not give the fitted value"
-cmp -s "$T/o.csv" "$T/d.csv" && fail "(b) the overlay changed nothing"
+# the rows after the '#' lines (the run's meta: its files and --set differ)
+rows() { grep -v '^#' "$1"; }
+cmp -s <(rows "$T/o.csv") <(rows "$T/s.csv") || fail "(b) the overlay does not give the fitted value"
+cmp -s <(rows "$T/o.csv") <(rows "$T/d.csv") && fail "(b) the overlay changed nothing"
 echo "(b) overlay C_engine_JK=$v: the same run as --set"
 
 # ---- (c) bad targets files
