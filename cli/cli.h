@@ -82,6 +82,11 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
  * CLI_OK, or CLI_BADINPUT / CLI_FAILED (reported). */
 int cli_run_make_config(const cli_run_spec* spec, ht_config** out);
 
+/* What a run's parameters are, for a log header or a figure's title:
+ * "thesis bench", then " + --params FILE" and " + --set k=v k=v" as given. */
+void cli_param_set(char* out, size_t n, const char* params_path, const char* const* sets,
+                   int nsets);
+
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);
 

@@ -81,25 +81,19 @@ static ht_config* load_config(common_args* a, ht_regmap* map) {
     ht_config_free(&c);
     return NULL;
   }
-  size_t off = (size_t)snprintf(a->desc, sizeof a->desc, "thesis bench");
-  if (a->so.params) {
-    if (ht_config_load_params(c, a->so.params, err, sizeof err)) {
-      cli_error("--params: %s", err);
-      ht_config_free(&c);
-      return NULL;
-    }
-    off += (size_t)snprintf(a->desc + off, sizeof a->desc - off, " + --params %s", a->so.params);
+  if (a->so.params && ht_config_load_params(c, a->so.params, err, sizeof err)) {
+    cli_error("--params: %s", err);
+    ht_config_free(&c);
+    return NULL;
   }
-  for (int k = 0; k < a->so.sets.n; ++k) {
+  for (int k = 0; k < a->so.sets.n; ++k)
     if (ht_config_set_arg(c, a->so.sets.v[k], err, sizeof err)) {
       cli_error("--set %s", err);
       ht_config_free(&c);
       return NULL;
     }
-    if (off < sizeof a->desc)
-      off += (size_t)snprintf(a->desc + off, sizeof a->desc - off, "%s%s", k ? " " : " + --set ",
-                              a->so.sets.v[k]);
-  }
+  cli_param_set(a->desc, sizeof a->desc, a->so.params, (const char* const*)a->so.sets.v,
+                a->so.sets.n);
   if (a->map_path) {
     if (ht_regmap_load(map, a->map_path, err, sizeof err)) {
       cli_error("%s", err);

@@ -58,17 +58,24 @@ int cli_curves_outputs(const char* cmd, const char* csv, const char* plot, cli_f
 }
 
 static const char k_plot_about[] =
-    "Draws a results CSV of 'hydrotherm run' as the thesis's four-panel figure\n"
-    "(Frick 2007, Figure 4.10): (a) engine, radiator and reference temperatures [K],\n"
-    "(b) fan and pump speeds [rpm] (for poppet runs the fan band fan_rpm_max /\n"
-    "fan_rpm_min, Figure 4.13), (c) tracking error T_e - T_ref [K], (d) total\n"
-    "hydraulic power [W].  gnuplot draws it; the script is written beside the\n"
-    "figure (fig.png -> fig.gp) so it can be edited and redrawn.\n";
+    "Draws a results CSV of 'hydrotherm run' or a bench log of 'hydrotherm bench'\n"
+    "as a column of panels on one time axis (after Frick 2007, Figures 4.10 and\n"
+    "4.13): temperatures [K, and degC on the right] with T_ref +- e_ss, the\n"
+    "tracking error, fan and pump speeds [rpm], valve commands [V] or poppet\n"
+    "duties with the heater power [kW], the hydraulic power [W] and its running\n"
+    "mean; the panels a file's columns cannot draw are left out.  The title is the\n"
+    "scenario and its parameter set (the file's '# scenario:' and '# parameter\n"
+    "set:' lines, else --scenario, --params and --set); the disturbance windows\n"
+    "(the scenario's heat, ram-air and ambient schedules with --scenario, else\n"
+    "where the file's Q_in_W, v_ram_ms or T_amb_K column leaves its first value)\n"
+    "are shaded across all panels.  gnuplot draws it; the script is written\n"
+    "beside the figure (fig.png -> fig.gp) so it can be edited and redrawn.\n";
 static const char k_plot_epilog[] =
     "environment: HT_GNUPLOT  the gnuplot program (default: gnuplot on the PATH)\n"
     "\n"
     "examples:\n"
     "  hydrotherm plot results.csv -o fig.png\n"
+    "  hydrotherm plot log.csv --scenario examples/thesis/test13.yaml -o log.png\n"
     "  hydrotherm plot lag.csv --curves -o lag.svg\n"
     "\n"
     "exit status: 0 success; 1 gnuplot is missing or failed; 2 bad input (no such\n"
@@ -84,11 +91,21 @@ int cli_plot_curves(const char* csv, const char* fig) {
   return 0;
 }
 
+static int plot_with(const char* csv, const char* out, const char* scenario,
+                     const cli_scenario_opts* so, int summary, int curves);
+
 int cmd_plot(int argc, char** argv) {
   const char* csv = NULL;
   const char* out = NULL;
+  const char* scenario = NULL;
+  cli_scenario_opts so = {0};
   int summary = 0, curves = 0, npos = 0;
   const cli_opt opts[] = {
+      {.name = "--scenario", .kind = CLI_STR, .target = &scenario, .arg = "FILE",
+       .help = "the scenario the CSV was made with: its name and description title the "
+               "figure when the CSV's header does not, and its disturbance windows are shaded "
+               "(default: the CSV's own header and columns)"},
+      CLI_SCENARIO_OPTS(&so),
       {.name = "--out", .alias = "-o", .kind = CLI_STR, .target = &out, .arg = "FIG",
        .help = "figure file: .png (pngcairo), .svg or .pdf (pdfcairo) (default: RESULTS with "
                ".png in place of .csv)"},
@@ -112,13 +129,29 @@ int cmd_plot(int argc, char** argv) {
                           .pos_name = "CSV",
                           .epilog = k_plot_epilog};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
+  if (st != CLI_OK) {
+    cli_list_free(&so.sets);
+    return st == CLI_OPTS_HELP ? CLI_OK : st;
+  }
+  const int rc = plot_with(csv, out, scenario, &so, summary, curves);
+  cli_list_free(&so.sets);
+  return rc;
+}
+
+static int plot_with(const char* csv, const char* out, const char* scenario,
+                     const cli_scenario_opts* so, int summary, int curves) {
   if (!csv) {
     cli_error("plot: expected a results CSV (see 'hydrotherm plot --help')");
     return CLI_BADINPUT;
   }
   if (summary && curves) {
     cli_error("plot: --summary and --curves: expected one of them");
+    return CLI_BADINPUT;
+  }
+  const int with_scenario = scenario || so->params || so->sets.n > 0;
+  if (with_scenario && (summary || curves)) {
+    cli_error("plot: --scenario, --params and --set title a run's figure: expected none of "
+              "them with --%s", summary ? "summary" : "curves");
     return CLI_BADINPUT;
   }
   if (access(csv, R_OK) != 0) {
@@ -140,8 +173,19 @@ int cmd_plot(int argc, char** argv) {
   }
   if (cli_check_figure_path(out)) return CLI_BADINPUT;
   char err[1024];
-  const int rc = ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : curves ? HT_PLOT_CURVES : HT_PLOT_RUN,
-                         err, sizeof err);
+  ht_config* cfg = NULL;
+  char params[1024] = "";
+  if (with_scenario) {
+    const cli_run_spec rs = {.yaml_path = scenario, .params_path = so->params,
+                             .sets = so->sets.v, .nsets = so->sets.n};
+    const int made = cli_run_make_config(&rs, &cfg);
+    if (made != CLI_OK) return made;
+    cli_param_set(params, sizeof params, so->params, so->sets.v, so->sets.n);
+  }
+  const int rc = summary || curves
+                     ? ht_plot(csv, out, summary ? HT_PLOT_SUMMARY : HT_PLOT_CURVES, err, sizeof err)
+                     : ht_run_plot(csv, out, cfg, with_scenario ? params : NULL, err, sizeof err);
+  ht_config_free(&cfg);
   if (rc != HT_OK) {
     cli_error("plot: %s", err);
     /* the inputs were checked above: what fails now is a CSV that is not

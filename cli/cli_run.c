@@ -175,6 +175,14 @@ static int apply_sets(ht_config* cfg, const char* const* sets, int nsets) {
   return 0;
 }
 
+void cli_param_set(char* out, size_t n, const char* params_path, const char* const* sets,
+                   int nsets) {
+  size_t off = (size_t)snprintf(out, n, "thesis bench");
+  if (params_path && off < n) off += (size_t)snprintf(out + off, n - off, " + --params %s", params_path);
+  for (int k = 0; k < nsets && off < n; ++k)
+    off += (size_t)snprintf(out + off, n - off, "%s%s", k ? " " : " + --set ", sets[k]);
+}
+
 int cli_check_sets(const char* const* sets, int nsets) {
   ht_config* cfg = ht_config_create();
   if (!cfg) {
@@ -289,10 +297,10 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
                             .design = spec->design};
     ht_run_config(cfg, &rs, sinks, n, &rr);
   }
-  ht_config_free(&cfg);
   if (oom) {
     cli_error("out of memory");
     for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    ht_config_free(&cfg);
     return CLI_FAILED;
   }
   res->run = rr;
@@ -300,6 +308,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     /* refused before anything ran (bad input: nothing is written) */
     cli_error("%s", rr.err);
     for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    ht_config_free(&cfg);
     if (rr.failed_sink >= 0) return rr.status == HT_ENOMEM ? CLI_FAILED : CLI_BADINPUT;
     return status_of(rr.status);
   }
@@ -339,14 +348,17 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   }
   for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
   if (spec->plot_path && res->saved[0] && csv_complete && res->rows > 0) {
-    char err[1024];
-    if (ht_plot(spec->csv_path, spec->plot_path, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
+    /* the figure: the scenario's title and windows, the parameter set */
+    char err[1024], params[1024];
+    cli_param_set(params, sizeof params, spec->params_path, spec->sets, spec->nsets);
+    if (ht_run_plot(spec->csv_path, spec->plot_path, cfg, params, err, sizeof err) != HT_OK) {
       cli_error("plot: %s", err);
       status = CLI_FAILED;
     } else {
       res->plotted = 1;
     }
   }
+  ht_config_free(&cfg);
   return status;
 }
 

@@ -158,7 +158,7 @@ ht_part(rig SOURCES ${P}/rig/bench.c)
 ht_part(yaml SOURCES ${P}/scenario/config_yaml.c LINK PkgConfig::YAML)
 ht_part(io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
   ${P}/io/virtual_bench.c)
-ht_part(output SOURCES ${P}/output/results.c ${P}/output/plot.c)
+ht_part(output SOURCES ${P}/output/results.c ${P}/output/plot.c ${P}/output/plot_run.c)
 # LAPACK (liblapack-dev) through its C interface (liblapacke-dev, lapacke.h):
 # dgeev/zgesv of the linear model, dgesv of the LQ design, dpotrf/dpotrs/dsyev
 # of the MPC
@@ -181,7 +181,7 @@ ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/la
 target_sources(ht_studies PRIVATE ${P}/studies/bode.c)
 # run: one scenario's run into sinks (results files on a writer thread,
 # progress, live samples, metrics)
-ht_part(run SOURCES ${P}/run/run.c ${P}/run/sink_results.c)
+ht_part(run SOURCES ${P}/run/run.c ${P}/run/sink_results.c ${P}/run/run_plot.c)
 ht_part(calib SOURCES ${P}/calib/targets.c ${P}/calib/fit.c LINK PkgConfig::YAML PkgConfig::GSL)
 # view: the live bench console (the sample ring, the request policy, the HTTP
 # server on libmicrohttpd); its page (plugin/view/page.html) is embedded

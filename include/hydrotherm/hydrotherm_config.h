@@ -44,10 +44,27 @@ int ht_config_get(const ht_config* c, const char* key, double* value);
 /* Parses "key=value" as given to --set. */
 int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
 const char* ht_config_name(const ht_config* c);
+/* The scenario file's `description:` ("" when it has none), printable. */
+const char* ht_config_description(const ht_config* c);
 /* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
  * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */
 int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n);
 int ht_config_add_step(ht_config* c, const char* input, double t_s, double value);
+
+/* A disturbance window: a stretch of the run in which an input of the plant's
+ * surroundings (the heater power Q_in_W, the ram-air speed v_ram_ms, the
+ * ambient temperature T_amb_K) holds a value other than its key's (the
+ * scenario's heat_disturbance, ram_air and ambient lists, added steps). */
+typedef struct ht_disturbance {
+  const char* input;      /* "Q_in_W", "v_ram_ms" or "T_amb_K" (static)      */
+  double t_on_s, t_off_s; /* [t_on_s, t_off_s); t_off_s = duration_s when it
+                             lasts to the end                                */
+  double value, base;     /* the input's value in the window and its key's   */
+} ht_disturbance;
+/* The scenario's disturbance windows from its schedules, by input (Q_in_W,
+ * v_ram_ms, T_amb_K) and in time order, those that start before duration_s.
+ * Returns how many there are; fills up to n (out may be NULL). */
+int ht_config_disturbances(const ht_config* c, ht_disturbance* out, int n);
 
 #ifdef __cplusplus
 }

@@ -129,11 +129,8 @@ void ht_results_abort(ht_results** r);
  * Plots
  *----------------------------------------------------------------------------*/
 typedef enum ht_plot_kind {
-  /* Four panels of Figure 4.10: (a) T_engine_K, T_radiator_K and T_ref_K;
-   * (b) fan_rpm and pump_rpm, plus the fan band fan_rpm_max / fan_rpm_min of
-   * Figure 4.13 when the CSV has those columns (poppet runs); (c) tracking
-   * error e_K (T_engine - T_ref, or computed from the temperatures); (d) total
-   * hydraulic power power_W. */
+  /* The panels of a run (ht_plot_panel_at: Figure 4.10's four and the valves
+   * and heater), from a results CSV or a bench log: see ht_plot_run. */
   HT_PLOT_RUN = 0,
   /* Campaign summary: grouped bars of e_ss, e_max and P_avg, model against the
    * thesis, from a CSV with the columns test, ess_K, emax_K, pavg_W,
@@ -153,6 +150,116 @@ typedef enum ht_plot_kind {
  * installed) or HT_EIO (gnuplot failed; its first error line is in err). */
 int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
             size_t errlen);
+
+/*------------------------------------------------------------------------------
+ * The figure of a run: its panels, one table
+ *
+ * A run's figure is a column of panels against time, each from a results
+ * CSV's or a bench log's columns by name.  The table is the library's one
+ * list of panels and traces: gnuplot draws it (ht_plot_run) and so does the
+ * Python package (hydrotherm.plot, matplotlib).  The rules both follow:
+ *   - a trace is drawn when its columns are in the file (a LINE whose column
+ *     is missing is column_a - column_b when those two are there);
+ *   - a panel with alt traces draws them in place of its other left-axis
+ *     traces when one of their columns holds a nonzero value (a poppet run's
+ *     duties instead of its servo commands), with ylabel_alt on its axis;
+ *   - a panel with no trace to draw is left out;
+ *   - the disturbance windows are shaded across every panel (ht_plot_run);
+ *   - the ranges leave the legend a strip free of data: an axis from 0 (and
+ *     every right axis but a y2_celsius one) spans 0 to 1.3 x its largest
+ *     value, the legend at the top right; a y_error axis spans -1.22 m to
+ *     1.1 m, m = max(e_max, e_ss, 0.1 K) when e_max is known (the warm-up off
+ *     scale); any other spans its data's range widened by 0.1 of it above and
+ *     0.22 below; those two with the legend at the bottom right.
+ * Labels are gnuplot enhanced text: X_{ab} a subscript, nothing else.
+ *----------------------------------------------------------------------------*/
+typedef enum ht_plot_trace_kind {
+  HT_PLOT_LINE = 0, /* column against t_s                                      */
+  HT_PLOT_FILL = 1, /* the area between column and column_b                    */
+  HT_PLOT_ESS = 2,  /* column (0 when NULL) +- e_ss, the largest |T_e - T_ref|
+                       over the last quarter of the file's time (ht_metrics'
+                       ess_K), shaded                                          */
+  HT_PLOT_MEAN = 3  /* the running mean of column from the first row (its last
+                       value is the run's average: pavg_W of power_W)         */
+} ht_plot_trace_kind;
+
+typedef struct ht_plot_trace {
+  int kind;              /* ht_plot_trace_kind                                 */
+  const char* column;    /* the column (NULL: none, HT_PLOT_ESS only)          */
+  const char* column_a;  /* LINE: column_a - column_b stands in for a missing  */
+  const char* column_b;  /*   column (e_K); FILL: column_b is the other edge   */
+  const char* label;     /* the legend's text                                  */
+  const char* color;     /* "#rrggbb"                                          */
+  double width;          /* line width in points (FILL: 0)                     */
+  int dashed;            /* 1: a dashed line                                   */
+  int right;             /* 1: on the panel's right axis                       */
+  int alt;               /* 1: an alternative left-axis trace (see above)      */
+  double scale;          /* the values are multiplied by it (W -> kW: 1e-3)    */
+} ht_plot_trace;
+
+typedef struct ht_plot_panel {
+  const char* title;      /* "Temperatures"                                     */
+  const char* ylabel;     /* the left axis                                      */
+  const char* ylabel_alt; /* the left axis when the alt traces are drawn, or NULL */
+  const char* y2label;    /* the right axis, or NULL (none)                     */
+  int y2_celsius;         /* 1: the right axis is the left one in degrees C     */
+  int y_from_zero;        /* 1: the left axis starts at 0 (see the ranges)      */
+  int y_error;            /* 1: a tracking error's axis (see the ranges)        */
+  int ntraces;
+  const ht_plot_trace* traces;
+} ht_plot_panel;
+
+/* The panels in figure order (temperatures, tracking error, speeds, valves
+ * and heater, hydraulic power); i outside 0..count-1: NULL. */
+int ht_plot_panel_count(void);
+const ht_plot_panel* ht_plot_panel_at(int i);
+
+/* A shaded window of the figure: [t_on_s, t_off_s) and what it is. */
+typedef struct ht_plot_window {
+  double t_on_s, t_off_s;
+  char label[64];
+} ht_plot_window;
+
+/* The window label of an input away from its base value: "heat +4 kW"
+ * (Q_in_W), "ram air 9.72 m/s" (v_ram_ms), "ambient 310 K" (T_amb_K,
+ * T_ambient_K), else "NAME = VALUE".  Returns out. */
+char* ht_plot_window_label(char* out, size_t n, const char* input, double value, double base);
+
+/* The windows of a logged input column: the stretches of rows in which v
+ * differs from its first value v[0] (NaN rows are skipped), each as a window
+ * labelled by ht_plot_window_label; the last lasts to t[n-1].  Returns how
+ * many there are, fills up to max (out may be NULL). */
+int ht_plot_windows_of(const char* input, const double* t, const double* v, long n,
+                       ht_plot_window* out, int max);
+
+/* What a run's figure says beyond its data.  Every field may be NULL/0. */
+typedef struct ht_plot_info {
+  const char* scenario;  /* the title: the scenario's name and description,
+                            when the CSV has no '# scenario:' header line
+                            (else the CSV's file name)                      */
+  const char* description; /* added to the title when the CSV's header has
+                            no '# description:' line                       */
+  const char* params;    /* the parameter set (overlay file, --set list), when
+                            the CSV has no '# parameter set:' line (or
+                            '# params:' / '# overlay:' and '# set:')        */
+  const ht_plot_window* windows; /* the windows to shade (the scenario's     */
+  int nwindows;          /*   schedule); have_windows 0: those of the CSV's
+                              Q_in_W, v_ram_ms and T_amb_K / T_ambient_K
+                              columns (ht_plot_windows_of)                  */
+  int have_windows;
+} ht_plot_info;
+
+/* Draws the figure of a run from a results CSV or a bench log: any number of
+ * '#' lines before the column header (their '# key: value' lines give the
+ * title and the parameter set), '#' lines after it are skipped; one panel per
+ * ht_plot_panel_at that its columns can draw, stacked on one time axis, the
+ * temperatures also in degrees C on the right, the heater power in kW on the
+ * valves' right axis, the windows shaded across all panels and labelled in
+ * the first, the legends inside their boxes.  Rows past 60 000 are thinned
+ * (every N-th row).  Returns as ht_plot (HT_EINVAL: no t_s or T_engine_K
+ * column). */
+int ht_plot_run(const char* csv_path, const char* out_path, const ht_plot_info* info, char* err,
+                size_t errlen);
 
 /* The one gnuplot runner: ht_plot draws through it, and so does every other
  * figure (a sweep's, a program's own).  ht_plot_draw writes out_path's script

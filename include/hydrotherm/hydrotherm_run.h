@@ -208,6 +208,22 @@ int ht_run_config(const ht_config* c, const ht_run_spec* spec, ht_sink* const* s
 int ht_run_world(ht_world* w, double duration_s, double period_s, const ht_run_spec* spec,
                  ht_sink* const* sinks, int n, ht_run_result* r);
 
+/*------------------------------------------------------------------------------
+ * A run's figure
+ *----------------------------------------------------------------------------*/
+/* The disturbance windows of scenario c (ht_config_disturbances) as a
+ * figure's shaded windows, labelled by ht_plot_window_label.  Returns how many
+ * there are; fills up to n. */
+struct ht_plot_window; /* hydrotherm_results.h */
+int ht_run_plot_windows(const ht_config* c, struct ht_plot_window* out, int n);
+
+/* ht_plot_run with what scenario c knows: its name and description for the
+ * title (when the CSV's header has none), its disturbance windows shaded
+ * (c NULL: those of the CSV's columns); params: the parameter set shown
+ * ("thesis bench + --params fit.yaml + --set K_P=2"), or NULL. */
+int ht_run_plot(const char* csv_path, const char* out_path, const ht_config* c,
+                const char* params, char* err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -47,7 +47,12 @@ static int read_csv_info(const char* path, csv_info* h, char* err, size_t errlen
     ht_format_error(err, errlen, "cannot read %s", why);
     return HT_EINVAL; /* the input: bad input, not a failed write */
   }
-  if (!fgets(h->line, sizeof h->line, f)) {
+  /* '#' lines before the header (what wrote the file, its scenario) */
+  int got;
+  while ((got = fgets(h->line, sizeof h->line, f) != NULL) && h->line[0] == '#')
+    while (!strchr(h->line, '\n') && fgets(h->line, sizeof h->line, f)) {
+    }
+  if (!got) {
     ht_format_error(err, errlen, "'%s' is empty: expected a header line of column names", path);
     fclose(f);
     return HT_EINVAL;
@@ -110,101 +115,6 @@ static void real_dir(const char* path, char* out) {
   char tmp[PATH_MAX];
   snprintf(tmp, sizeof tmp, "%s", path);
   if (!realpath(dirname(tmp), out)) out[0] = '\0';
-}
-
-static void script_run(FILE* g, const char* data, const csv_info* h, const char* title) {
-  const long every = h->rows > 60000 ? (h->rows + 59999) / 60000 : 1;
-  fputs("set datafile separator comma\n", g);
-  fputs("data = ", g);
-  ht_quote_gnuplot(g, data);
-  fputc('\n', g);
-  fprintf(g, "# every N-th row (%ld rows in the file)\nN = %ld\n", h->rows, every);
-  fputs("set grid\nset xlabel 'Time [s]'\nset key box opaque samplen 2 width 2\n", g);
-  fputs("set multiplot layout 2,2 title ", g);
-  ht_quote_gnuplot(g, title);
-  fputs(" font ',12'\n", g);
-
-  fputs("\n# (a) temperatures\nset title '(a) Temperatures'\nset ylabel 'Temperature [K]'\n"
-        "set key bottom right\nplot ",
-        g);
-  int first = 1;
-  if (has_col(h, "T_ref_K")) {
-    fputs("data every N using 't_s':'T_ref_K' with lines lw 2 dt 2 lc rgb 'black' "
-          "title 'Set point T_{ref}'",
-          g);
-    first = 0;
-  }
-  fprintf(g, "%sdata every N using 't_s':'T_engine_K' with lines lw 2 lc rgb '#c00000' "
-             "title 'Engine T_e'",
-          first ? "" : ", \\\n     ");
-  if (has_col(h, "T_radiator_K"))
-    fputs(", \\\n     data every N using 't_s':'T_radiator_K' with lines lw 2 lc rgb '#0060c0' "
-          "title 'Radiator T_r'",
-          g);
-  fputc('\n', g);
-
-  fputs("\n# (b) actuator speeds\nset title '(b) Actuator speeds'\nset ylabel 'Speed [rpm]'\n"
-        "set key top right\nset yrange [0:*]\nplot ",
-        g);
-  const int band = has_col(h, "fan_rpm_max") && has_col(h, "fan_rpm_min");
-  first = 1;
-  if (band) {
-    fputs("data every N using 't_s':'fan_rpm_max' with lines lw 1.5 lc rgb '#208020' "
-          "title 'Fan speed (upper bound)', \\\n     "
-          "data every N using 't_s':'fan_rpm_min' with lines lw 1.5 dt 3 lc rgb '#208020' "
-          "title 'Fan speed (lower bound)'",
-          g);
-    first = 0;
-  } else if (has_col(h, "fan_rpm")) {
-    fputs("data every N using 't_s':'fan_rpm' with lines lw 1.5 lc rgb '#208020' "
-          "title 'Fan speed {/Symbol w}_f'",
-          g);
-    first = 0;
-  }
-  if (has_col(h, "pump_rpm")) {
-    fprintf(g, "%sdata every N using 't_s':'pump_rpm' with lines lw 1.5 lc rgb '#8040a0' "
-               "title 'Pump speed {/Symbol w}_p'",
-            first ? "" : ", \\\n     ");
-    first = 0;
-  }
-  if (first) fputs("NaN notitle", g);
-  fputs("\nset yrange [*:*]\n", g);
-
-  fputs("\n# (c) tracking error T_e - T_ref\nset title '(c) Tracking error'\n"
-        "set ylabel 'T_e - T_{ref} [K]'\nset key bottom right\nplot ",
-        g);
-  if (has_col(h, "e_K"))
-    fputs("data every N using 't_s':'e_K' with lines lw 1.5 lc rgb '#c00000' "
-          "title 'e = T_e - T_{ref}'",
-          g);
-  else if (has_col(h, "T_ref_K"))
-    fputs("data every N using 't_s':(column('T_engine_K') - column('T_ref_K')) with lines "
-          "lw 1.5 lc rgb '#c00000' title 'e = T_e - T_{ref}'",
-          g);
-  else
-    fputs("NaN title 'no T_ref_K column'", g);
-  fputs(", 0 with lines lc rgb 'black' notitle\n", g);
-
-  fputs("\n# (d) total hydraulic power P_{L,f} Q_{L,f} + P_{L,p} Q_{L,p}\n"
-        "set title '(d) Total power'\nset ylabel 'Power [W]'\nset key top right\n"
-        "set yrange [0:*]\n",
-        g);
-  if (!(has_col(h, "power_W") && band)) fputs("plot ", g);
-  if (has_col(h, "power_W") && band)
-    /* Figure 4.13d: pulsed valves chop the power; show its running mean */
-    fputs("psum = 0; pn = 0\n"
-          "plot data every N using 't_s':'power_W' with lines lw 1 lc rgb '#b0b0b0' "
-          "title 'Total hydraulic power', \\\n"
-          "     data every N using 't_s':(psum = psum + column('power_W'), pn = pn + 1, "
-          "psum / pn) with lines lw 2 lc rgb '#404040' title 'Average (from t = 0)'\n",
-          g);
-  else if (has_col(h, "power_W"))
-    fputs("data every N using 't_s':'power_W' with lines lw 1.5 lc rgb '#404040' "
-          "title 'Total hydraulic power'\n",
-          g);
-  else
-    fputs("NaN title 'no power_W column'\n", g);
-  fputs("set yrange [*:*]\nunset multiplot\n", g);
 }
 
 static int script_summary(FILE* g, const char* data, const csv_info* h, const char* title,
@@ -544,10 +454,6 @@ typedef struct plot_job {
 
 static int plot_body(FILE* g, const char* data, void* ctx, char* err, size_t errlen) {
   const plot_job* j = ctx;
-  if (j->kind == HT_PLOT_RUN) {
-    script_run(g, data, j->h, base_of(j->csv));
-    return HT_OK;
-  }
   if (j->kind == HT_PLOT_SUMMARY)
     return script_summary(g, data, j->h,
                           "hydrotherm campaign against Frick (2007), Tables 4.3 and 4.4", err,
@@ -558,6 +464,7 @@ static int plot_body(FILE* g, const char* data, void* ctx, char* err, size_t err
 int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char* err,
             size_t errlen) {
   if (err && errlen) err[0] = '\0';
+  if (kind == HT_PLOT_RUN) return ht_plot_run(csv_path, out_path, NULL, err, errlen);
   if (!csv_path || !out_path ||
       (kind != HT_PLOT_RUN && kind != HT_PLOT_SUMMARY && kind != HT_PLOT_CURVES)) {
     ht_format_error(err, errlen, "plot: expected a CSV, an output path and a plot kind");
@@ -583,11 +490,6 @@ int ht_plot(const char* csv_path, const char* out_path, ht_plot_kind kind, char*
     return HT_ENOMEM;
   }
   int rc = read_csv_info(csv_path, h, err, errlen);
-  if (rc == HT_OK && kind == HT_PLOT_RUN && (!has_col(h, "t_s") || !has_col(h, "T_engine_K"))) {
-    ht_format_error(err, errlen, "'%s' is not a hydrotherm results CSV: expected columns t_s and T_engine_K",
-            csv_path);
-    rc = HT_EINVAL;
-  }
   if (rc == HT_OK) {
     plot_job job = {.kind = kind, .csv = csv_path, .h = h};
     s.ctx = &job;

@@ -291,6 +291,34 @@ int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen) {
 }
 
 const char* ht_config_name(const ht_config* c) { return c->name; }
+const char* ht_config_description(const ht_config* c) { return c->description; }
+
+int ht_config_disturbances(const ht_config* c, ht_disturbance* out, int n) {
+  static const struct {
+    int input, key;
+  } k_dist[] = {{HT_IN_Q_IN, K_Q_IN}, {HT_IN_V_RAM, K_V_RAM}, {HT_IN_T_AMB, K_T_AMB}};
+  const double end = c->v[K_DURATION];
+  int count = 0;
+  for (size_t d = 0; d < sizeof k_dist / sizeof k_dist[0]; ++d) {
+    const ht_schedule* s = &c->sched[k_dist[d].input];
+    const double base = c->v[k_dist[d].key];
+    /* the value holds from one step to the next; a window is a stretch
+     * (one or more steps at one value) off the base value */
+    for (int k = 0; k < s->n; ++k) {
+      const double v = s->step[k].value, t0 = s->step[k].t_s;
+      if (v == base || t0 >= end) continue;
+      int j = k + 1;
+      while (j < s->n && s->step[j].value == v) ++j;
+      const double t1 = j < s->n && s->step[j].t_s < end ? s->step[j].t_s : end;
+      if (out && count < n)
+        out[count] = (ht_disturbance){.input = ht_input_name(k_dist[d].input),
+                                      .t_on_s = t0, .t_off_s = t1, .value = v, .base = base};
+      ++count;
+      k = j - 1;
+    }
+  }
+  return count;
+}
 
 int ht_config_schedule(const ht_config* c, const char* input, ht_step* out, int n) {
   const int i = ht_input_index(input);

@@ -30,6 +30,7 @@ struct ht_config {
   unsigned char set_by_user[HT_NKEYS];/* 1 where a file or --set gave it     */
   ht_schedule sched[HT_NINPUTS];     /* step schedules of the inputs          */
   char name[128];                    /* scenario name                         */
+  char description[512];             /* the file's description: ("" none)     */
   char source[512];                  /* file it was loaded from (or "")       */
 };
 

@@ -491,6 +491,11 @@ static int load_document(loader* L, const yaml_node_t* root) {
       (rc = read_string(L, special[2 * S_DESCRIPTION], special[2 * S_DESCRIPTION + 1],
                         "description", desc, sizeof desc)))
     return rc;
+  /* a scenario's description (a figure's title); an overlay's stays its own */
+  if (special[2 * S_DESCRIPTION] && !L->keep_name)
+    ht_printable(L->c->description, sizeof L->c->description, desc);
+  else if (!L->keep_name)
+    L->c->description[0] = '\0';
 
   /* Lists replace the schedules they define; windows use the final base values. */
   window w[HT_MAX_WINDOWS];
