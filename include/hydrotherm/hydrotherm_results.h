@@ -209,6 +209,11 @@ typedef struct ht_plot_panel {
   const ht_plot_trace* traces;
 } ht_plot_panel;
 
+/* The legend's strip of the ranges above. */
+#define HT_PLOT_FROM_ZERO_TOP 1.3 /* an axis from 0: to 1.3 x its largest value */
+#define HT_PLOT_STRIP_ABOVE 0.1   /* the others: 0.1 x the span above the data */
+#define HT_PLOT_STRIP_BELOW 0.22  /*   and 0.22 x below it                    */
+
 /* The panels in figure order (temperatures, tracking error, speeds, valves
  * and heater, hydraulic power); i outside 0..count-1: NULL. */
 int ht_plot_panel_count(void);
@@ -225,12 +230,21 @@ typedef struct ht_plot_window {
  * T_ambient_K), else "NAME = VALUE".  Returns out. */
 char* ht_plot_window_label(char* out, size_t n, const char* input, double value, double base);
 
+/* The input columns whose windows ht_plot_run shades when it is given none:
+ * Q_in_W, v_ram_ms, T_amb_K, T_ambient_K (a bench log's); NULL past them. */
+const char* ht_plot_window_input(int i);
+
 /* The windows of a logged input column: the stretches of rows in which v
  * differs from its first value v[0] (NaN rows are skipped), each as a window
  * labelled by ht_plot_window_label; the last lasts to t[n-1].  Returns how
  * many there are, fills up to max (out may be NULL). */
 int ht_plot_windows_of(const char* input, const double* t, const double* v, long n,
                        ht_plot_window* out, int max);
+
+/* e_ss and e_max of a tracking error e(t) (n samples): the largest |e| over
+ * the last quarter of the time span and after e first reaches 0 (T_e reaches
+ * T_ref), as ht_metrics' ess_K and emax_K; NaN when there is none. */
+void ht_plot_error_stats(const double* t, const double* e, long n, double* ess, double* emax);
 
 /* What a run's figure says beyond its data.  Every field may be NULL/0. */
 typedef struct ht_plot_info {

@@ -134,6 +134,8 @@ int ht_plot_windows_of(const char* input, const double* t, const double* v, long
 static const char* const k_inputs[] = {"Q_in_W", "v_ram_ms", "T_amb_K", "T_ambient_K"};
 #define N_INPUTS N_OF(k_inputs)
 
+const char* ht_plot_window_input(int i) { return i >= 0 && i < N_INPUTS ? k_inputs[i] : NULL; }
+
 typedef struct run_csv {
   char* header;            /* the column header line (owned)              */
   const char* col[MAX_COLS];
@@ -180,9 +182,7 @@ static int dvec_push(dvec* d, double x) {
   return 0;
 }
 
-/* The largest |e| after e first reaches 0 (T_e reaches T_ref) and over the
- * last quarter of the time span: ht_metrics' emax_K and ess_K. */
-static void error_stats(const double* t, const double* e, long n, double* ess, double* emax) {
+void ht_plot_error_stats(const double* t, const double* e, long n, double* ess, double* emax) {
   *ess = *emax = NAN;
   if (n <= 0) return;
   const double tq = t[0] + 0.75 * (t[n - 1] - t[0]);
@@ -306,7 +306,7 @@ static int read_run_csv(const char* path, run_csv* h, char* err, size_t errlen) 
   if (rc == HT_OK) {
     h->t_first = tv.v[0];
     h->t_last = tv.v[tv.n - 1];
-    error_stats(tv.v, ev.v, ev.n, &h->ess, &h->emax);
+    ht_plot_error_stats(tv.v, ev.v, ev.n, &h->ess, &h->emax);
     h->nwin = 0;
     for (int k = 0; k < N_INPUTS; ++k)
       if (iin[k] >= 0) {
@@ -486,11 +486,8 @@ static void title_lines(const run_job* j, char* t1, size_t n1, char* t2, size_t 
 #define BOTTOM_RESERVED 0.045
 #define PANEL_TITLE 0.024
 #define PANEL_TICS 0.02
-/* the legend's strip: an axis from 0 goes to 1.3 x the largest value (the
- * legend at the top), the others 0.1 x the span above the data and 0.22 x
- * below it (the legend at the bottom) */
-#define KEY_STRIP 0.1
-#define KEY_STRIP_TOP 1.3
+#define KEY_STRIP HT_PLOT_STRIP_ABOVE
+#define KEY_STRIP_TOP HT_PLOT_FROM_ZERO_TOP
 
 static int run_body(FILE* g, const char* data, void* ctx, char* err, size_t errlen) {
   (void)err;
@@ -584,10 +581,10 @@ static int run_body(FILE* g, const char* data, void* ctx, char* err, size_t errl
       double m = h->emax;
       if (isfinite(h->ess) && h->ess > m) m = h->ess;
       if (m < 0.1) m = 0.1;
-      fprintf(g, "set yrange [%.6g:%.6g]\n", -(1.0 + 2.2 * KEY_STRIP) * m, (1.0 + KEY_STRIP) * m);
+      fprintf(g, "set yrange [%.6g:%.6g]\n", -(1.0 + HT_PLOT_STRIP_BELOW) * m, (1.0 + KEY_STRIP) * m);
     } else if (isfinite(lo) && isfinite(hi) && hi > lo) {
       const double span = hi - lo;
-      fprintf(g, "set yrange [%.6g:%.6g]\n", lo - KEY_STRIP * 2.2 * span, hi + KEY_STRIP * span);
+      fprintf(g, "set yrange [%.6g:%.6g]\n", lo - HT_PLOT_STRIP_BELOW * span, hi + KEY_STRIP * span);
     } else {
       fputs("set yrange [*:*]\n", g);
     }

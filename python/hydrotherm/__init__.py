@@ -44,6 +44,7 @@ import numpy as np
 
 from . import _hydrotherm as _c
 from ._hydrotherm import Actuators, Error, Sensors
+from .figure import panel_titles, plot, read_csv
 
 __version__ = _c.version
 sensor_units = dict(_c.sensor_units)
@@ -51,7 +52,7 @@ sensor_units = dict(_c.sensor_units)
 __all__ = [
     "Scenario", "World", "Error", "Sensors", "Actuators", "Metrics", "Linear", "keys",
     "sweep", "run_many", "calibrate", "lag", "lag_sweep", "VirtualBench", "bench_run",
-    "controller_cost", "METRIC_UNITS", "sensor_units",
+    "controller_cost", "METRIC_UNITS", "sensor_units", "plot", "read_csv", "panel_titles",
 ]
 
 # The units of ht_metrics (hydrotherm_world.h) and of the solver counts.

@@ -114,6 +114,15 @@ struct Config {
     const char* n = ht_config_name(c);
     return n ? n : "";
   }
+  std::string description() const { return ht_config_description(c); }
+  // the scenario's disturbance windows for a figure (ht_run_plot_windows)
+  py::list plot_windows() const {
+    ht_plot_window w[64];
+    const int n = ht_run_plot_windows(c, w, 64);
+    py::list out;
+    for (int k = 0; k < n && k < 64; ++k) out.append(py::make_tuple(w[k].t_on_s, w[k].t_off_s, std::string(w[k].label)));
+    return out;
+  }
   std::vector<std::pair<double, double>> schedule(const std::string& input) const {
     ht_step s[HT_MAX_STEPS];
     const int n = ht_config_schedule(c, input.c_str(), s, HT_MAX_STEPS);
@@ -936,6 +945,67 @@ py::dict law_cost(py::object controller, long n) {
 
 } // namespace
 
+// ---------------------------------------------------------------- figures
+// The panel table of a run's figure (ht_plot_panel_at): the one list the
+// gnuplot figure and hydrotherm.plot both draw.
+py::list plot_panels() {
+  py::list out;
+  auto s = [](const char* x) { return x ? py::object(py::str(x)) : py::object(py::none()); };
+  for (int i = 0; i < ht_plot_panel_count(); ++i) {
+    const ht_plot_panel* p = ht_plot_panel_at(i);
+    py::list traces;
+    for (int k = 0; k < p->ntraces; ++k) {
+      const ht_plot_trace& t = p->traces[k];
+      static const char* const kinds[] = {"line", "fill", "ess", "mean"};
+      py::dict d;
+      d["kind"] = kinds[t.kind];
+      d["column"] = s(t.column);
+      d["column_a"] = s(t.column_a);
+      d["column_b"] = s(t.column_b);
+      d["label"] = s(t.label);
+      d["color"] = s(t.color);
+      d["width"] = t.width;
+      d["dashed"] = bool(t.dashed);
+      d["right"] = bool(t.right);
+      d["alt"] = bool(t.alt);
+      d["scale"] = t.scale != 0.0 ? t.scale : 1.0;
+      traces.append(d);
+    }
+    py::dict d;
+    d["title"] = s(p->title);
+    d["ylabel"] = s(p->ylabel);
+    d["ylabel_alt"] = s(p->ylabel_alt);
+    d["y2label"] = s(p->y2label);
+    d["y2_celsius"] = bool(p->y2_celsius);
+    d["y_from_zero"] = bool(p->y_from_zero);
+    d["y_error"] = bool(p->y_error);
+    d["traces"] = traces;
+    out.append(d);
+  }
+  return out;
+}
+
+using darray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// The windows of a logged input column (ht_plot_windows_of).
+py::list plot_windows_of(const std::string& input, darray t, darray v) {
+  if (t.size() != v.size()) throw std::invalid_argument("plot_windows_of: t and v differ in length");
+  const int n = ht_plot_windows_of(input.c_str(), t.data(), v.data(), (long)t.size(), nullptr, 0);
+  std::vector<ht_plot_window> w((size_t)(n > 0 ? n : 1));
+  ht_plot_windows_of(input.c_str(), t.data(), v.data(), (long)t.size(), w.data(), n);
+  py::list out;
+  for (int k = 0; k < n; ++k) out.append(py::make_tuple(w[k].t_on_s, w[k].t_off_s, std::string(w[k].label)));
+  return out;
+}
+
+// e_ss and e_max of a tracking error (ht_plot_error_stats).
+py::tuple plot_error_stats(darray t, darray e) {
+  if (t.size() != e.size()) throw std::invalid_argument("plot_error_stats: t and e differ in length");
+  double ess, emax;
+  ht_plot_error_stats(t.data(), e.data(), (long)t.size(), &ess, &emax);
+  return py::make_tuple(ess, emax);
+}
+
 PYBIND11_MODULE(_hydrotherm, m) {
   m.doc() = "hydrotherm's C library (libhydrotherm) for Python: see the package hydrotherm";
   // hydrotherm.Error(message) with .code, the library's code name (HT_EINVAL, ...)
@@ -964,6 +1034,8 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def("set_arg", &Config::set_arg)
       .def("get", &Config::get)
       .def("name", &Config::name)
+      .def("description", &Config::description)
+      .def("plot_windows", &Config::plot_windows)
       .def("schedule", &Config::schedule)
       .def("add_step", &Config::add_step)
       .def("clone", &Config::clone);
@@ -1032,6 +1104,19 @@ PYBIND11_MODULE(_hydrotherm, m) {
         py::arg("integrator") = "",
         "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
   m.def("keys", &keys);
+  m.def("plot_panels", &plot_panels);
+  {
+    py::list inputs;
+    for (int i = 0; ht_plot_window_input(i); ++i) inputs.append(ht_plot_window_input(i));
+    m.attr("plot_window_inputs") = inputs;
+    py::dict r;
+    r["from_zero_top"] = HT_PLOT_FROM_ZERO_TOP;
+    r["strip_above"] = HT_PLOT_STRIP_ABOVE;
+    r["strip_below"] = HT_PLOT_STRIP_BELOW;
+    m.attr("plot_ranges") = r;
+  }
+  m.def("plot_windows_of", &plot_windows_of, py::arg("input"), py::arg("t"), py::arg("v"));
+  m.def("plot_error_stats", &plot_error_stats, py::arg("t"), py::arg("e"));
   m.def("lag_run", &lag_run, py::arg("pump"), py::arg("offset_V"), py::arg("amp_V"),
         py::arg("freq_Hz"), py::arg("t_max_s"), py::arg("base") = nullptr);
   m.def("lag_sweep", &lag_sweep, py::arg("pump"), py::arg("what"), py::arg("values"),
