@@ -44,7 +44,8 @@ int ht_config_get(const ht_config* c, const char* key, double* value);
 /* Parses "key=value" as given to --set. */
 int ht_config_set_arg(ht_config* c, const char* arg, char* err, size_t errlen);
 const char* ht_config_name(const ht_config* c);
-/* The scenario file's `description:` ("" when it has none), printable. */
+/* The scenario file's `description:`, printable ("" when it has none; the
+ * built-in defaults: "the built-in Test 1 (...)"). */
 const char* ht_config_description(const ht_config* c);
 /* Input step schedules of the scenario: "Q_in_W", "v_ram_ms", "T_amb_K",
  * "u_fan_V", "u_pump_V". Returns the number of steps, fills up to n. */

@@ -201,7 +201,7 @@ void ht_plot_error_stats(const double* t, const double* e, long n, double* ess, 
 /* Reads the file: header, meta lines, the columns' facts, the windows. */
 static int read_run_csv(const char* path, run_csv* h, char* err, size_t errlen) {
   char why[1024];
-  FILE* f = ht_input_open(path, "a results CSV or bench log", HT_INPUT_MAX_CSV, why, sizeof why);
+  FILE* f = ht_input_open(path, "a results CSV", HT_INPUT_MAX_CSV, why, sizeof why);
   if (!f) {
     ht_format_error(err, errlen, "cannot read %s", why);
     return HT_EINVAL;
