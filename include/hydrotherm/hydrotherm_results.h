@@ -34,9 +34,10 @@
  * place; the message says how many rows it holds.  A MAT file that fails is
  * not put in place.
  *
- * ht_plot draws a results CSV with gnuplot (gnuplot-nox): the four-panel
- * figure of Frick (2007), Figures 4.10 and 4.13, or the campaign summary bar
- * chart.  The gnuplot script is kept beside the figure (fig.png -> fig.gp) so
+ * ht_plot draws a results CSV or a bench log with gnuplot (gnuplot-nox): a
+ * run's figure (ht_plot_run: the panels of Frick (2007), Figures 4.10 and
+ * 4.13, and the valves and heater), the campaign summary bar chart, or any
+ * CSV's curves.  The gnuplot script is kept beside the figure (fig.png -> fig.gp) so
  * it can be edited and re-run with `gnuplot fig.gp`.
  */
 #ifndef HYDROTHERM_RESULTS_H
