@@ -40,7 +40,7 @@ typedef struct cli_run_spec {
   int nsets;
   const char* csv_path;   /* results CSV (written via temp + rename), or NULL */
   const char* mat_path;   /* results MAT file (same columns), or NULL     */
-  const char* plot_path;  /* four-panel figure from the CSV, or NULL      */
+  const char* plot_path;  /* the run's figure from the CSV, or NULL       */
   const char* integrator; /* "cvode" | "rkm" | "cpodes", NULL: default     */
   long every;             /* write every n-th controller sample (>= 1)    */
   int quiet;              /* no progress line                             */

@@ -335,7 +335,7 @@ int cmd_campaign(int argc, char** argv) {
       {.name = "--every", .kind = CLI_LONG, .target = &every, .arg = "N", .lo = 1, .hi = INFINITY,
        .help = "write every N-th controller sample to the CSVs (default: 1)"},
       {.name = "--plot", .kind = CLI_STR, .target = &plot_dir, .arg = "DIR",
-       .help = "draw DIR/testNN.png (four panels, Figure 4.10) for every test and "
+       .help = "draw DIR/testNN.png (the run's figure, Figures 4.10/4.13) for every test and "
                "DIR/summary.png, bars of e_ss [K], e_max [K] and P_avg [W] against Tables "
                "4.3/4.4 (data in DIR/summary.csv); DIR is created if missing; needs gnuplot "
                "(default: none)"},

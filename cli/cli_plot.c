@@ -1,5 +1,5 @@
-/* cli_plot.c -- `hydrotherm plot`: the four-panel figure of a results CSV
- * (Frick 2007, Figure 4.10; Figure 4.13 with the fan band of a poppet run), or
+/* cli_plot.c -- `hydrotherm plot`: the figure of a run from a results CSV or a
+ * bench log (ht_run_plot: Frick 2007, Figures 4.10 and 4.13, and more), or
  * a campaign summary chart, or any CSV's curves, through gnuplot (ht_plot).  Also the figure-path
  * check that run and campaign make before they spend any time.
  */

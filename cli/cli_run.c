@@ -578,8 +578,9 @@ int cmd_run(int argc, char** argv) {
        .help = "write results over the 2 GB size limit (default: such a run is refused before it "
                "starts; see --every)"},
       {.name = "--plot", .kind = CLI_STR, .target = &spec.plot_path, .arg = "FIG",
-       .help = "draw the four-panel figure (Frick 2007, Figure 4.10; 4.13 for poppet runs) to "
-               "FIG.png, FIG.svg or FIG.pdf with gnuplot; the script is kept as FIG.gp.  Uses the "
+       .help = "draw the run's figure (the panels of Frick 2007, Figures 4.10/4.13, and the "
+               "valves and heater; titled with the scenario and its parameter set, its "
+               "disturbance windows shaded) to FIG.png, FIG.svg or FIG.pdf with gnuplot; the script is kept as FIG.gp.  Uses the "
                "CSV, or writes FIG.csv when only a .mat is asked for (refused when FIG.csv exists) "
                "(default: no figure)"},
       {.name = "--metrics-json", .kind = CLI_STR, .target = &metrics_path, .arg = "FILE",

@@ -140,7 +140,7 @@ static const cli_command k_commands[] = {
     {"campaign", cmd_campaign,
      "run the thesis tests 1-10 (Table 4.3; --valves poppet: 11-20,\n"
      "Table 4.4) and compare with it"},
-    {"plot", cmd_plot, "draw a results CSV as the thesis's four-panel figure (gnuplot)"},
+    {"plot", cmd_plot, "draw a results CSV or a bench log as a run's figure (gnuplot)"},
     {"params", cmd_params, "list every parameter with unit, default, range and source"},
     {"radiator", cli_radiator,
      "radiator outlet temperature vs air speed (Fig 4.5, e-NTU or\n"

@@ -85,7 +85,7 @@ static const char* ext_of(const char* path) {
   return (dot && (!slash || dot > slash)) ? dot : "";
 }
 
-/* summary: 0 the four-panel run figure, 1 the campaign bars, 2 curves. */
+/* summary: 1 the campaign bars, 2 curves (0: unused; ht_plot_run sizes its own). */
 static const char* terminal_for(const char* ext, int summary) {
   if (summary == 2) {
     if (strcasecmp(ext, ".png") == 0) return "pngcairo size 900,900 enhanced font ',10'";

@@ -259,6 +259,22 @@ static int read_run_csv(const char* path, run_csv* h, char* err, size_t errlen) 
   const int ie = col_of(h, "e_K"), ite = col_of(h, "T_engine_K"), itr = col_of(h, "T_ref_K");
   int iin[N_INPUTS];
   for (int k = 0; k < N_INPUTS; ++k) iin[k] = col_of(h, k_inputs[k]);
+  /* the columns the table, the windows and e_ss use: only those are parsed */
+  unsigned char need[MAX_COLS] = {0};
+  need[it] = need[ite] = 1;
+  if (ie >= 0) need[ie] = 1;
+  if (itr >= 0) need[itr] = 1;
+  for (int k = 0; k < N_INPUTS; ++k)
+    if (iin[k] >= 0) need[iin[k]] = 1;
+  for (int q = 0; q < N_PANELS; ++q)
+    for (int k = 0; k < k_panels[q].ntraces; ++k) {
+      const ht_plot_trace* t = &k_panels[q].traces[k];
+      const char* cols[3] = {t->column, t->column_a, t->column_b};
+      for (int m = 0; m < 3; ++m) {
+        const int c = col_of(h, cols[m]);
+        if (c >= 0) need[c] = 1;
+      }
+    }
   for (int i = 0; i < h->ncol; ++i) {
     h->nonzero[i] = 0;
     h->vmin[i] = h->vmax[i] = NAN;
@@ -274,8 +290,11 @@ static int read_run_csv(const char* path, run_csv* h, char* err, size_t errlen) 
     char* p = line;
     for (int i = 0; i < h->ncol; ++i) {
       char* end = p;
-      row[i] = strtod(p, &end);
-      if (end == p) row[i] = NAN;
+      row[i] = NAN;
+      if (need[i]) {
+        row[i] = strtod(p, &end);
+        if (end == p) row[i] = NAN;
+      }
       p = strchr(end, ',');
       if (!p) {
         for (int j = i + 1; j < h->ncol; ++j) row[j] = NAN;
