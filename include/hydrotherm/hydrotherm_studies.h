@@ -21,6 +21,7 @@
 #define HYDROTHERM_STUDIES_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "hydrotherm/hydrotherm_config.h"
 #include "hydrotherm/hydrotherm_world.h"
@@ -75,6 +76,9 @@ typedef struct ht_lag_options {
 } ht_lag_options;
 #define HT_LAG_OPTIONS_INIT \
   {.pump = 0, .offset_V = 5.0, .amp_V = 3.0, .freq_Hz = 1.0, .t_max_s = 600.0}
+/* The same defaults from a call (for front-ends in languages without C's
+ * designated initializers: C++, Python). */
+void ht_lag_options_default(ht_lag_options* o);
 /* The thesis's measured lags (Figure 3.6) [s]. */
 #define HT_LAG_THESIS_FAN_S 0.23
 #define HT_LAG_THESIS_PUMP_S 0.08
@@ -90,6 +94,12 @@ typedef struct ht_lag_result {
  * builds the configuration of a lag run; the caller frees it.  HT_OK or
  * HT_EINVAL / HT_EPARSE with err. */
 int ht_lag_config(const ht_lag_options* o, ht_config** out, char* err, size_t errlen);
+/* The operating point of the set-up's linear model (bode): the same set-up
+ * with the command held at offset_V (no sine, amp_V, freq_Hz and t_max_s
+ * unused) and no heat loss (Q_out_W = 0: the thermal side, which plays no
+ * part in the rotors' response, comes to rest with the fan off), then
+ * params_path, the sets and extra_key.  The caller frees it. */
+int ht_lag_rest_config(const ht_lag_options* o, ht_config** out, char* err, size_t errlen);
 /* One lag measurement.  HT_OK (r->converged says whether periodic steady
  * state was reached), HT_EINVAL (bad input, or t_max_s holds no complete
  * period), HT_ESOLVER etc. (the run failed), or HT_ESTATE when stop asked. */
@@ -374,25 +384,29 @@ typedef struct ht_sweep_progress {
   int status;       /* HT_SWEEP_*                                          */
   long have, npoints, run_now, todo, failed; /* counts so far              */
 } ht_sweep_progress;
-/* Per point, on its worker thread, around the run (e.g. a time series
- * file): open after the world is initialized (nonzero: the point fails with
- * err), sample after each controller sample (nonzero: it failed; no more
- * samples), close at the end, also after a failed run (failed: a sample
- * failed; nonzero or a failed sample: a point whose run went well fails with
- * err). */
-typedef struct ht_sweep_hooks {
-  int (*open)(long p, ht_world* w, const ht_config* c, void* user, void** run, char* err,
-              size_t errlen);
-  int (*sample)(void* run, ht_world* w);
-  int (*close)(void* run, int failed, char* err, size_t errlen);
-  void* user;
-} ht_sweep_hooks;
+/* Per point, the sinks of its run besides the sweep's own (hydrotherm_run.h:
+ * every point runs through ht_run_world, as `hydrotherm run` does).  Called
+ * on the point's worker thread once its world is initialized; up to max
+ * sinks into out, which the sweep frees after the run.  Returns their number
+ * (0..max), or a negative code with err (the point fails, nothing is run).
+ * A sink's failure fails the point with its message (the row says where the
+ * run stopped). */
+struct ht_sink;
+#define HT_SWEEP_MAX_SINKS 8
+typedef int (*ht_sweep_sinks_fn)(long p, const ht_config* c, void* user, struct ht_sink** out,
+                                 int max, char* err, size_t errlen);
 typedef struct ht_sweep_options {
   const ht_sweep_def* def;
   const ht_config* base;   /* the scenario (borrowed, only read)            */
   ht_integrator integrator;
   int share_model;         /* 1: points of one model share it (default)     */
-  const ht_sweep_hooks* hooks; /* NULL: none                                */
+  /* each point's results file: keep_dir/point_NNNNNN.<keep_ext> (csv (NULL)
+   * or mat), the columns and rows of `hydrotherm run`'s (ht_sink_results);
+   * NULL: none */
+  const char* keep_dir;
+  const char* keep_ext;
+  ht_sweep_sinks_fn sinks; /* a program's own per-point sinks (NULL: none)   */
+  void* sinks_user;
   /* as each point finishes (completion order; e.g. the journal), one at a
    * time under the sweep's lock */
   void (*recorded)(const ht_sweep_progress* p, void* user);
@@ -409,6 +423,7 @@ typedef struct ht_sweep ht_sweep;
 int ht_sweep_create(const ht_sweep_options* o, ht_sweep** out, char* err, size_t errlen);
 void ht_sweep_free(ht_sweep** s);
 long ht_sweep_npoints(const ht_sweep* s);
+const ht_sweep_def* ht_sweep_definition(const ht_sweep* s); /* its copy     */
 const double* ht_sweep_values(const ht_sweep* s, long p); /* nk values     */
 const char* ht_sweep_header(const ht_sweep* s);           /* with '\n'     */
 const char* ht_sweep_row(const ht_sweep* s, long p);      /* NULL: none yet */
@@ -438,6 +453,29 @@ int ht_sweep_record(ht_sweep* s, long p, const char* row);
 /* Takes, runs and records the points left on jobs threads.  Returns the
  * number run, or HT_ENOMEM. */
 long ht_sweep_run(ht_sweep* s, int jobs);
+
+/*------------------------------------------------ sweep: files */
+/* The journal at path: each row recorded from now on is appended to it and
+ * flushed (completion order, under the sweep's lock, before the recorded
+ * callback), so a killed sweep keeps every finished point.  A new journal
+ * (resumed 0) is written through the files module (the header and the rows
+ * held; "part" names: OUT.part) and renamed into place before it is appended
+ * to; a resumed one (ht_sweep_resume's file) is cut back to its keep bytes of
+ * complete lines (the header written when nothing was kept).  HT_OK or a
+ * code with err.  A failed append does not stop the sweep: the rows stay in
+ * memory and ht_sweep_journal_close says so. */
+int ht_sweep_journal_open(ht_sweep* s, const char* path, int resumed, long long keep, char* err,
+                          size_t errlen);
+/* Closes the journal (the sweep's free does too).  HT_OK, or HT_EFILE when
+ * an append failed ("writing 'PATH' failed: the rows are kept in memory"). */
+int ht_sweep_journal_close(ht_sweep* s, char* err, size_t errlen);
+/* The table in point order (the rows held): path ending in .mat a MAT file
+ * (ht_results: one column per field, status 0 ok, 1 failed, 2 bad_value, no
+ * messages), else the CSV of the header and rows through the files module
+ * (what names the file in messages, e.g. "--out"; a FIFO is written
+ * through).  HT_OK or a code with err. */
+int ht_sweep_write(const ht_sweep* s, const char* path, const char* what, char* err,
+                   size_t errlen);
 
 /*------------------------------------------------ tune */
 /* A controller's three gains tuned over scenarios for
@@ -497,6 +535,11 @@ int ht_tune_evaluate(const ht_tune_options* o, const double* p, double* J, ht_me
 /* Tunes.  HT_OK, HT_ESTATE when stopped (r->evals says after how many), or
  * bad options. */
 int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t errlen);
+/* The tuned gains as a parameter overlay (`params: {key: value}`, 17
+ * significant digits) under comment lines naming J's weights and value and
+ * the scenarios (o->names, through ht_printable: one line each), to f.
+ * HT_OK, or HT_EFILE when a write failed. */
+int ht_tune_write_overlay(const ht_tune_options* o, const ht_tune_result* r, FILE* f);
 
 #ifdef __cplusplus
 }
