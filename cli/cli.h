@@ -40,7 +40,7 @@ typedef struct cli_run_spec {
   int nsets;
   const char* csv_path;   /* results CSV (written via temp + rename), or NULL */
   const char* mat_path;   /* results MAT file (same columns), or NULL     */
-  const char* plot_path;  /* four-panel figure from the CSV, or NULL      */
+  const char* plot_path;  /* the run's figure from the CSV, or NULL       */
   const char* integrator; /* "cvode" | "rkm" | "cpodes", NULL: default     */
   long every;             /* write every n-th controller sample (>= 1)    */
   int quiet;              /* no progress line                             */
@@ -84,6 +84,11 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res);
 /* Builds the configuration of a spec (scenario, overlay, --set in order);
  * CLI_OK, or CLI_BADINPUT / CLI_FAILED (reported). */
 int cli_run_make_config(const cli_run_spec* spec, ht_config** out);
+
+/* What a run's parameters are, for a log header or a figure's title:
+ * "thesis bench", then " + --params FILE" and " + --set k=v k=v" as given. */
+void cli_param_set(char* out, size_t n, const char* params_path, const char* const* sets,
+                   int nsets);
 
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);

@@ -180,6 +180,14 @@ static int apply_sets(ht_config* cfg, const char* const* sets, int nsets) {
   return apply_sets_as(cfg, sets, nsets, "--set");
 }
 
+void cli_param_set(char* out, size_t n, const char* params_path, const char* const* sets,
+                   int nsets) {
+  size_t off = (size_t)snprintf(out, n, "thesis bench");
+  if (params_path && off < n) off += (size_t)snprintf(out + off, n - off, " + --params %s", params_path);
+  for (int k = 0; k < nsets && off < n; ++k)
+    off += (size_t)snprintf(out + off, n - off, "%s%s", k ? " " : " + --set ", sets[k]);
+}
+
 int cli_check_sets(const char* const* sets, int nsets) {
   ht_config* cfg = ht_config_create();
   if (!cfg) {
@@ -307,10 +315,10 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
                             .meta = &meta};
     ht_run_config(cfg, &rs, sinks, n, &rr);
   }
-  ht_config_free(&cfg);
   if (oom) {
     cli_error("out of memory");
     for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    ht_config_free(&cfg);
     return CLI_FAILED;
   }
   res->run = rr;
@@ -318,6 +326,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     /* refused before anything ran (bad input: nothing is written) */
     cli_error("%s", rr.err);
     for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
+    ht_config_free(&cfg);
     if (rr.failed_sink >= 0) return rr.status == HT_ENOMEM ? CLI_FAILED : CLI_BADINPUT;
     return status_of(rr.status);
   }
@@ -357,14 +366,17 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   }
   for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
   if (spec->plot_path && res->saved[0] && csv_complete && res->rows > 0) {
-    char err[1024];
-    if (ht_plot(spec->csv_path, spec->plot_path, HT_PLOT_RUN, err, sizeof err) != HT_OK) {
+    /* the figure: the scenario's title and windows, the parameter set */
+    char err[1024], params[1024];
+    cli_param_set(params, sizeof params, spec->params_path, spec->sets, spec->nsets);
+    if (ht_run_plot(spec->csv_path, spec->plot_path, cfg, params, err, sizeof err) != HT_OK) {
       cli_error("plot: %s", err);
       status = CLI_FAILED;
     } else {
       res->plotted = 1;
     }
   }
+  ht_config_free(&cfg);
   return status;
 }
 
@@ -584,8 +596,9 @@ int cmd_run(int argc, char** argv) {
        .help = "write results over the 2 GB size limit (default: such a run is refused before it "
                "starts; see --every)"},
       {.name = "--plot", .kind = CLI_STR, .target = &spec.plot_path, .arg = "FIG",
-       .help = "draw the four-panel figure (Frick 2007, Figure 4.10; 4.13 for poppet runs) to "
-               "FIG.png, FIG.svg or FIG.pdf with gnuplot; the script is kept as FIG.gp.  Uses the "
+       .help = "draw the run's figure (the panels of Frick 2007, Figures 4.10/4.13, and the "
+               "valves and heater; titled with the scenario and its parameter set, its "
+               "disturbance windows shaded) to FIG.png, FIG.svg or FIG.pdf with gnuplot; the script is kept as FIG.gp.  Uses the "
                "CSV, or writes FIG.csv when only a .mat is asked for (refused when FIG.csv exists) "
                "(default: no figure)"},
       {.name = "--metrics-json", .kind = CLI_STR, .target = &metrics_path, .arg = "FILE",
