@@ -517,7 +517,15 @@ int cmd_sweep(int argc, char** argv) {
     o.stop = cli_stop;
     o.user = &sw;
     o.design = design;
-    if ((rc = ht_sweep_create(&o, &sw.s, err, sizeof err)) != HT_OK) status = lib_error(rc, err);
+    /* what each kept point's file says: the scenario, the overlay, the --set
+     * list (the point adds its values) */
+    static ht_run_meta meta;
+    if ((rc = ht_run_meta_inputs(&meta, NULL, sw.yaml, so.params, sets, nsets, err, sizeof err)) !=
+        HT_OK)
+      status = lib_error(rc, err);
+    o.meta = &meta;
+    if (status == CLI_OK && (rc = ht_sweep_create(&o, &sw.s, err, sizeof err)) != HT_OK)
+      status = lib_error(rc, err);
   }
   /* rank 0 alone reads and writes the files */
   int resumed = 0, from_out = 0;

@@ -76,7 +76,7 @@ head -1 log.csv | grep -q '^#' || fail "the bench log has no '#' header lines"
 # a PNG of the terminal's size: the IHDR's width and height (bytes 17-24)
 size=$(od -An -tu1 -j16 -N8 log.png | awk '{ printf "%dx%d", ($1*2^24+$2*2^16+$3*2^8+$4), ($5*2^24+$6*2^16+$7*2^8+$8) }')
 [ "$size" = "1300x1500" ] || fail "log.png is $size, expected 1300x1500"
-grep -q "^set label 101 'figtest (" log.gp || fail "the bench log's title is not its '# scenario:' line"
+grep -q "^set label 101 'figtest[': ]" log.gp || fail "the bench log's title is not its '# scenario:' line"
 grep -q "^set object 1 rect from 20, graph 0 to 40" log.gp || fail "the bench log: no heat window"
 grep -q "^set title 'Hydraulic power'" log.gp && fail "the bench log has no power column, yet a power panel"
 grep -q "^set title 'Valve commands and heater power'" log.gp || fail "the bench log: no valve panel"

@@ -37,9 +37,9 @@ done
 for law in lqi mpc; do
   "$bin" run "$ex/test01.yaml" --set controller=$law --set lq_weight_u_V=0.3 --set command_delay_s=3 \
     --design-set controller=$law --out r.csv --every 100 -q >m.txt 2>&1 || fail "test01 $law delay: exit $?: $(cat m.txt)"
-  e=$(metric ess_K m.txt)
+  e=$(ht_metric ess_K m.txt)
   echo "test01, $law with lq_weight_u_V 0.3, run with a 3 s command delay: e_ss $e K"
-  le "$e" 0.05 || fail "test01 $law with a 3 s command delay: e_ss $e K > 0.05 K"
+  ht_le "$e" 0.05 || fail "test01 $law with a 3 s command delay: e_ss $e K > 0.05 K"
 done
 
 # designed on the run's own configuration: the run without the design options, bit for bit
@@ -47,12 +47,12 @@ sc=$ex/test01.yaml
 "$bin" run "$sc" --set controller=lqi --set duration_s=400 --out a.csv -q >a.txt 2>&1 || fail "run a"
 "$bin" run "$sc" --set controller=lqi --set duration_s=400 --design-set controller=lqi \
   --design-set duration_s=400 --out b.csv -q >b.txt 2>&1 || fail "run b"
-cmp -s a.csv b.csv || fail "designed on the run's own configuration, the results differ"
+cmp -s <(grep -v "^#" a.csv) <(grep -v "^#" b.csv) || fail "designed on the run's own configuration, the results differ"
 # on a changed plant the design on the file is another law than the design on the plant
 "$bin" run "$sc" --set controller=lqi --set eps=0.483 --set duration_s=400 --out c.csv -q >c.txt 2>&1 || fail "run c"
 "$bin" run "$sc" --set controller=lqi --set eps=0.483 --set duration_s=400 --design-set controller=lqi \
   --out d.csv -q >d.txt 2>&1 || fail "run d"
-cmp -s c.csv d.csv && fail "designed on the file or on the run's plant: the same results"
+cmp -s <(grep -v "^#" c.csv) <(grep -v "^#" d.csv) && fail "designed on the file or on the run's plant: the same results"
 "$bin" run "$sc" --set controller=lqi --design-set nokey=1 --out e.csv >/dev/null 2>err.txt
 [ $? -eq 2 ] && [ "$(wc -l <err.txt)" -eq 1 ] || fail "--design-set nokey=1: $(cat err.txt)"
 

@@ -148,9 +148,16 @@ cmp -s kr.csv nk.csv || fail "--keep-runs changed the rows"
 # each point's file is the one `run` writes for that point (the same run path and sink)
 for pq in 000000:8000 000001:12000; do
   p=${pq%%:*} q=${pq#*:}
-  [ "$(wc -l <kr/point_$p.csv)" -eq 202 ] || fail "kr/point_$p.csv: expected 201 samples"
+  [ "$(grep -vc '^#' kr/point_$p.csv)" -eq 202 ] || fail "kr/point_$p.csv: expected 201 samples"
   "$bin" run --set duration_s=2 --set Q_in_W=$q --out kr_run.csv -q >/dev/null || fail "run Q_in_W=$q"
-  cmp -s kr/point_$p.csv kr_run.csv || fail "kr/point_$p.csv differs from run's results for Q_in_W=$q"
+  cmp -s <(grep -v '^#' kr/point_$p.csv) <(grep -v '^#' kr_run.csv) ||
+    fail "kr/point_$p.csv differs from run's results for Q_in_W=$q"
+  # its header names the point: the sweep's --set and the point's value, as run's does
+  grep -qx "# sets: duration_s=2 Q_in_W=$q" kr/point_$p.csv ||
+    fail "kr/point_$p.csv: its header does not name the point's --set values"
+  diff <(grep '^# \(sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr/point_$p.csv) \
+    <(grep '^# \(sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr_run.csv) >/dev/null ||
+    fail "kr/point_$p.csv: its header differs from run's for Q_in_W=$q"
 done
 
 # --- MAT output, figure ----------------------------------------------------------------

@@ -17,7 +17,10 @@ sparse = len(sys.argv) > 6
 
 def read(path, tcol):
     with open(path) as f:
-        head = f.readline().strip().split(",")
+        line = f.readline()
+        while line.startswith("#"):  # a results file's header lines
+            line = f.readline()
+        head = line.strip().split(",")
         cols = {n: i for i, n in enumerate(head)}
         rows = {}
         for line in f:

@@ -230,6 +230,12 @@ int ht_run_columns_of(const ht_world* w, const char*** names, const char*** unit
 int ht_run_options_of(const ht_config* c, const char* integrator, ht_run_options* o, char* err,
                       size_t errlen);
 
+/* The run's part of an outputs' header that the configuration and the run
+ * options give: the integrator, the tolerances and the law's name (what
+ * ht_run_config adds to the front-end's ht_run_meta; a study running a world
+ * of c through ht_run_world adds it so). */
+void ht_run_meta_config(ht_run_meta* m, const ht_config* c, const ht_run_options* opts);
+
 /* Runs scenario c to its duration_s: the world of ht_scenario_build (the law
  * the scenario names, designed now; the stop hook also ends a design), the
  * run options from its keys rtol, atol_scale and reinit_du_V and the spec's

@@ -417,6 +417,12 @@ typedef struct ht_sweep_options {
   /* the configuration every point's law is designed on (borrowed; NULL:
    * each point's own): ht_design_options.design */
   const ht_config* design;
+  /* what a point's results file (keep_dir, a program's sinks) says about
+   * its run (borrowed; NULL: nothing of the files): the front-end's
+   * ht_run_meta_inputs of the scenario, the overlay and the --set list; each
+   * point adds its values to the sets and the configuration's part
+   * (ht_run_meta_config) */
+  const struct ht_run_meta* meta;
 } ht_sweep_options;
 #define HT_SWEEP_OPTIONS_INIT {.def = NULL, .integrator = HT_INTEGRATOR_CVODE, .share_model = 1}
 

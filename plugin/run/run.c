@@ -340,6 +340,16 @@ int ht_run_options_of(const ht_config* c, const char* integrator, ht_run_options
   return HT_OK;
 }
 
+void ht_run_meta_config(ht_run_meta* m, const ht_config* cfg, const ht_run_options* opts) {
+  snprintf(m->integrator, sizeof m->integrator, "%s", ht_integrator_name(opts->integrator));
+  m->rtol = opts->rtol;
+  m->atol_scale = opts->atol_scale;
+  char law[32] = "", sub[32] = "";
+  ht_config_word(cfg, "control", law, sizeof law);
+  if (strcmp(law, "pid") == 0) ht_config_word(cfg, "controller", sub, sizeof sub);
+  ht_printable(m->controller, sizeof m->controller, sub[0] ? sub : law);
+}
+
 int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const* sinks, int n,
                   ht_run_result* r) {
   const ht_run_spec def = HT_RUN_SPEC_INIT;
@@ -382,13 +392,7 @@ int ht_run_config(const ht_config* cfg, const ht_run_spec* spec, ht_sink* const*
   const double duration_s = r->duration_s;
   /* the outputs' header: the front-end's part and the run's */
   meta_of(spec, r->name, duration_s, period_s, &r->meta);
-  snprintf(r->meta.integrator, sizeof r->meta.integrator, "%s", ht_integrator_name(opts.integrator));
-  r->meta.rtol = opts.rtol;
-  r->meta.atol_scale = opts.atol_scale;
-  char law[32] = "", sub[32] = "";
-  ht_config_word(cfg, "control", law, sizeof law);
-  if (strcmp(law, "pid") == 0) ht_config_word(cfg, "controller", sub, sizeof sub);
-  ht_printable(r->meta.controller, sizeof r->meta.controller, sub[0] ? sub : law);
+  ht_run_meta_config(&r->meta, cfg, &opts);
   rc = run_world(w, duration_s, period_s, spec, sinks, n, r, wall0, cfg);
   ht_world_free(&w);
   return rc;

@@ -901,6 +901,32 @@ static int point_sinks(const ht_sweep* s, long p, const ht_config* c, ht_sink** 
   return n;
 }
 
+/* What point p's outputs say about its run: the front-end's meta, the
+ * point's values as more --set arguments, the configuration's part. */
+static void point_meta(const ht_sweep* s, long p, const ht_config* c, ht_run_meta* m) {
+  if (s->o.meta)
+    *m = *s->o.meta;
+  else
+    (void)ht_run_meta_inputs(m, NULL, NULL, NULL, NULL, 0, NULL, 0); /* no files: cannot fail */
+  for (int k = 0; k < s->def.nk; ++k) {
+    char num[40];
+    ht_format_shortest(num, sizeof num, s->val[(size_t)p * (size_t)s->def.nk + (size_t)k]);
+    const size_t used = strlen(m->sets);
+    const int need = snprintf(m->sets + used, sizeof m->sets - used, "%s%s=%s", used ? " " : "",
+                              s->def.key[k].name, num);
+    if (need < 0 || (size_t)need >= sizeof m->sets - used) {
+      m->sets[used] = '\0'; /* no room: the sets so far */
+      break;
+    }
+    m->nsets++;
+  }
+  ht_run_options ro;
+  if (ht_run_options_of(c, NULL, &ro, NULL, 0) == HT_OK) {
+    ro.integrator = s->o.integrator;
+    ht_run_meta_config(m, c, &ro);
+  }
+}
+
 int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   char err[1024] = "", msg[1200] = "";
   const char* status = "ok";
@@ -942,6 +968,9 @@ int ht_sweep_run_point(ht_sweep* s, long p, char* line) {
   spec.name = ht_config_name(c);
   spec.stop = s->o.stop;
   spec.user = s->o.user;
+  ht_run_meta meta;
+  point_meta(s, p, c, &meta);
+  spec.meta = &meta;
   ht_run_result r;
   rc = ht_run_world(w, duration, config_value(c, "period_s", 0.0), &spec, sk, nsk, &r);
   o.t_end_s = r.started ? r.t_end_s : ht_world_time(w);
