@@ -3,15 +3,17 @@
 #
 # bench --rt-priority 50 --mlock at the scenario's 100 Hz against a real-time
 # virtual bench (virtual-bench --rt-priority 40 --mlock --once: it says
-# whether SCHED_FIFO was granted), on loopback, in RUNS rounds of three runs
-# each, interleaved so that a drift of the machine's load hits all three
-# alike: without a view, with --view and nobody watching, with --view and N
-# headless Chromium pages attached (bench/view_browsers.py; the browsers are
-# started before the run and load the page once the view is up, so their
-# start-up is not measured).  Prints each run's jitter line, `uptime` before
-# and after, and per kind the median p99 and the spread (min-max) of the
-# p99s, the overruns, and the differences to the run without a view of the
-# same round (median and min-max).  A measurement, not a test: nothing is
+# whether SCHED_FIFO was granted), on loopback, in RUNS rounds of four runs
+# each, interleaved so that a drift of the machine's load hits all four
+# alike: without a view; with --view and nobody watching; with --view and N
+# clients that read the event stream without drawing it (curl -N: the view's
+# streaming alone); with --view and N headless Chromium pages attached
+# (bench/view_browsers.py: streaming and drawing; the browsers are started
+# before the run and load the page once the view is up, so their start-up
+# is not measured).  Prints each run's jitter line, `uptime` before and
+# after, and per kind the median p99 and the spread (min-max) of the p99s,
+# the overruns, and the differences to the run without a view of the same
+# round (median and min-max).  A measurement, not a test: nothing is
 # asserted.
 # usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--build DIR]
 set -u
@@ -40,7 +42,7 @@ wait_for() {
   for _ in $(seq 1 $(($3 * 20))); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.05; done
   return 1
 }
-echo "# view_jitter: $runs rounds x 3 runs x ${secs} s at 100 Hz, $nb browsers; $(nproc) cores"
+echo "# view_jitter: $runs rounds x 4 runs x ${secs} s at 100 Hz, $nb browsers; $(nproc) cores"
 echo "# before: $(uptime)"
 
 one() { # MODE -> prints the bench's jitter line
@@ -71,7 +73,16 @@ one() { # MODE -> prints the bench's jitter line
     touch "$T/go"
     wait_for "$T/br.out" "pages open" 130
   fi
+  local cpids=()
+  if [ "$mode" = clients ]; then # the stream read as fast as it comes, nothing drawn
+    wait_for "$T/b.err" "view on" 10
+    for _ in $(seq "$nb"); do
+      curl -sN "http://127.0.0.1:$bp/events" >/dev/null 2>&1 &
+      cpids+=($!)
+    done
+  fi
   wait "$bpid"
+  for c in "${cpids[@]}"; do kill "$c" 2>/dev/null; wait "$c" 2>/dev/null; done
   [ -n "$brpid" ] && { kill "$brpid" 2>/dev/null; wait "$brpid" 2>/dev/null; }
   # the virtual bench ends by itself (--once) once the bench has gone
   for _ in $(seq 1 100); do kill -0 "$vpid" 2>/dev/null || break; sleep 0.05; done
@@ -84,7 +95,7 @@ one() { # MODE -> prints the bench's jitter line
   echo "$mode: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
 }
 for r in $(seq "$runs"); do
-  for mode in none view browsers; do
+  for mode in none view clients browsers; do
     l=$(one "$mode")
     echo "$r $l"
     echo "$r $l" >>"$T/lines"
@@ -101,7 +112,7 @@ for line in open(sys.argv[1]):
         p99.setdefault(mode.rstrip(":"), {})[int(r)] = float(m.group(1))
         over.setdefault(mode.rstrip(":"), {})[int(r)] = int(m.group(2))
 base = p99.get("none", {})
-for mode in ("none", "view", "browsers"):
+for mode in ("none", "view", "clients", "browsers"):
     v = p99.get(mode, {})
     if not v:
         print("%-8s no runs" % mode)
