@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "fmi3.h"
+#include "fmu_import_util.h"
 
 typedef struct fmu {
 #define HT_FMI3_PTR(name, ret, args) name##TYPE* name;
@@ -30,45 +31,16 @@ typedef struct fmu {
   int* is_output;
 } fmu;
 
-static void die(const char* fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("FAIL: ", stdout);
-  vprintf(fmt, ap);
-  fputc('\n', stdout);
-  va_end(ap);
-  exit(1);
-}
 
 static void logmsg(fmi3InstanceEnvironment env, fmi3Status s, fmi3String cat, fmi3String msg) {
   (void)env;
   fprintf(stderr, "%s status %d: %s\n", cat, (int)s, msg);
 }
 
-static int attr(const char* p, const char* key, char* out, size_t n) {
-  const char* end = strchr(p, '>');
-  char pat[64];
-  snprintf(pat, sizeof pat, " %s=\"", key);
-  const char* a = strstr(p, pat);
-  if (!a || (end && a > end)) return -1;
-  a += strlen(pat);
-  const char* q = strchr(a, '"');
-  if (!q || (size_t)(q - a) >= n) return -1;
-  memcpy(out, a, (size_t)(q - a));
-  out[q - a] = '\0';
-  return 0;
-}
-
 static void load(fmu* f, const char* dir) {
   memset(f, 0, sizeof *f);
   char path[4300];
-  snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-  FILE* x = fopen(path, "rb");
-  if (!x) die("%s: cannot open", path);
-  static char xml[1 << 22];
-  const size_t n = fread(xml, 1, sizeof xml - 1, x);
-  fclose(x);
-  xml[n] = '\0';
+  const char* xml = read_model_description(dir, path, sizeof path);
   const char* root = strstr(xml, "<fmiModelDescription");
   const char* cs = strstr(xml, "<CoSimulation");
   if (!root || !cs || attr(root, "instantiationToken", f->token, sizeof f->token) ||

@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "fmi2.h"
+#include "fmu_import_util.h"
 
 typedef struct fmu {
 #define HT_FMI2_PTR(name, ret, args) name##TYPE* name;
@@ -57,42 +58,11 @@ static void logger(fmi2ComponentEnvironment env, fmi2String inst, fmi2Status s, 
 }
 static const fmi2CallbackFunctions k_cb = {logger, calloc, free, NULL, NULL};
 
-static void die(const char* fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("FAIL: ", stdout);
-  vprintf(fmt, ap);
-  fputc('\n', stdout);
-  va_end(ap);
-  exit(1);
-}
-
-/* attribute `key` of the tag starting at p (up to its '>') */
-static int attr(const char* p, const char* key, char* out, size_t n) {
-  const char* end = strchr(p, '>');
-  char pat[64];
-  snprintf(pat, sizeof pat, " %s=\"", key);
-  const char* a = strstr(p, pat);
-  if (!a || (end && a > end)) return -1;
-  a += strlen(pat);
-  const char* q = strchr(a, '"');
-  if (!q || (size_t)(q - a) >= n) return -1;
-  memcpy(out, a, (size_t)(q - a));
-  out[q - a] = '\0';
-  return 0;
-}
-
 static void load(fmu* f, const char* dir) {
   memset(f, 0, sizeof *f);
   snprintf(f->dir, sizeof f->dir, "%s", dir);
   char path[4300];
-  snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
-  FILE* x = fopen(path, "rb");
-  if (!x) die("%s: cannot open", path);
-  static char xml[1 << 22];
-  const size_t n = fread(xml, 1, sizeof xml - 1, x);
-  fclose(x);
-  xml[n] = '\0';
+  const char* xml = read_model_description(dir, path, sizeof path);
   const char* root = strstr(xml, "<fmiModelDescription");
   const char* cs = strstr(xml, "<CoSimulation");
   if (!root || !cs || attr(root, "guid", f->guid, sizeof f->guid) || attr(cs, "modelIdentifier", f->id, sizeof f->id))
