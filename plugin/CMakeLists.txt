@@ -165,7 +165,7 @@ target_compile_options(ht_world PRIVATE ${HT_SIMBODY_CXX})
 ht_part(scenario SOURCES ${P}/scenario/config.c)
 ht_part(rig SOURCES ${P}/rig/bench.c)
 ht_part(yaml SOURCES ${P}/scenario/config_yaml.c LINK PkgConfig::YAML)
-ht_part(io SOURCES ${P}/io/regmap.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
+ht_part(io SOURCES ${P}/io/regmap.c ${P}/io/regmap_model.c ${P}/io/io_modbus.c ${P}/io/io_replay.c ${P}/io/bench_loop.c
   ${P}/io/virtual_bench.c ${P}/io/realtime.c)
 ht_part(output SOURCES ${P}/output/results.c ${P}/output/plot.c ${P}/output/plot_run.c)
 # LAPACK (liblapack-dev) through its C interface (liblapacke-dev, lapacke.h):

@@ -81,6 +81,12 @@ enum {
 };
 
 #define HT_REG_MAX_ADDR 9999    /* highest register address a map may use      */
+/* A map places the named signals above (the thesis bench's binding and the
+ * bench's own counters) and then up to HT_REG_MAX_CHANNELS channels of a
+ * model named by their channel names (a second fan's "fanB_rpm", "u_cB_V"):
+ * entries HT_REG_NSIGNALS .. ht_regmap_count(m) - 1. */
+#define HT_REG_MAX_CHANNELS 64
+#define HT_REG_MAX_ENTRIES (HT_REG_NSIGNALS + HT_REG_MAX_CHANNELS)
 
 typedef struct ht_reg_entry {
   int present;          /* 1 when the map places this signal                   */
@@ -90,21 +96,76 @@ typedef struct ht_reg_entry {
   double scale;         /* SI units per count: value = offset + scale * raw    */
   double offset;        /* SI value at raw 0                                   */
   double lo, hi;        /* valid range (sensors) / command range (commands)    */
+  int chan;             /* a map bound to a model (ht_regmap_bind): the id of the
+                           channel it carries in the model's sensor (input) or
+                           actuator (holding) vector; -1: none (the bench's own
+                           signals, the poppets' bits, a map not bound)        */
 } ht_reg_entry;
 
 typedef struct ht_regmap {
-  ht_reg_entry e[HT_REG_NSIGNALS]; /* by ht_reg_signal                         */
+  ht_reg_entry e[HT_REG_MAX_ENTRIES]; /* by ht_reg_signal, then the channels  */
   int low_word_first;   /* 32-bit values: 0 high word first (default), 1 low   */
   char source[256];     /* file it came from, or "built-in"                    */
+  int n_channels;       /* entries after the named signals                     */
+  struct ht_reg_channel {
+    char name[64];      /* the channel's name in its model's vector            */
+    int kind;           /* bound: its ht_sensor_kind or ht_actuator_kind (-1)  */
+    double lo, hi;      /* bound, a command: the range its channel holds it in */
+  } channel[HT_REG_MAX_CHANNELS]; /* entry HT_REG_NSIGNALS + i                 */
+  int ny, nu;           /* bound: the model's vector sizes (0: not bound)      */
+  int coil[4];          /* bound: the actuator ids of the poppets' bits 0-3 (fan
+                           s1, s2, pump s1, s2; -1: none)                      */
 } ht_regmap;
 
 /* Name of a signal in map files and logs ("T_engine_K", "u_fan_V", ...). */
 const char* ht_reg_signal_name(int sig);
-/* The built-in map of docs/register-map.md. */
+/* The entries of m (HT_REG_NSIGNALS + its channels) and the name of any. */
+int ht_regmap_count(const ht_regmap* m);
+const char* ht_regmap_name(const ht_regmap* m, int sig);
+/* The built-in map of docs/register-map.md: the thesis bench's map
+ * (ht_regmap_of_world of the thesis bench is the same, entry for entry). */
 void ht_regmap_default(ht_regmap* m);
+/* The map of a model, by one rule (docs/register-map.md): each sensor and
+ * actuator channel of w that the thesis bench's binding names
+ * (HT_SENSOR_BINDING_LIST, HT_ACTUATOR_BINDING_LIST) at its built-in
+ * register under the field's name, the bench's own signals at theirs, and
+ * every other channel of a kind the bench carries (speeds, temperatures,
+ * supply and return pressures, valve commands, coils, heaters) after them,
+ * under its channel name: sensors from input register 15 on, commands in
+ * holding registers 8-15 (inside the command block a controller writes,
+ * before inject).  A kind's register type, scale and valid range are one
+ * table's (regmap.c); a command's range is its channel's range within it.
+ * The map comes out bound to w (ht_regmap_bind) and checked.  HT_EINVAL with
+ * err when w has more channels than the map has room for. */
+int ht_regmap_of_world(ht_regmap* m, const ht_world* w, char* err, size_t errlen);
+/* Binds m to the model of w: each entry's chan (a named signal through the
+ * roles, a channel entry by its channel name: an input entry a sensor, a
+ * holding entry an actuator), the vector sizes, the poppets' coils; then
+ * checks that each channel command's range lies in its channel's range.
+ * HT_EINVAL with err naming the entry (a channel w does not have). */
+int ht_regmap_bind(ht_regmap* m, const ht_world* w, char* err, size_t errlen);
+/* A bound map's vectors through registers: the sensor vector y[0..ny-1] from
+ * the input registers (NaN: a channel the map does not carry, or a reading
+ * that is not ok; *bad gets the first such entry, -1 none; may be NULL), the
+ * commands u[0..nu-1] into the holding registers (the channels the map
+ * carries; the poppets' bits from the coils), and back.  HT_EINVAL when the
+ * sizes are not the bound model's. */
+int ht_regmap_read_vector(const ht_regmap* m, const uint16_t* in, double* y, int ny, int* bad);
+int ht_regmap_write_vector(const ht_regmap* m, const double* u, int nu, uint16_t* hold);
+int ht_regmap_commands_vector(const ht_regmap* m, const uint16_t* hold, double* u, int nu);
+/* The safe value of a channel command entry sig (>= HT_REG_NSIGNALS) when the
+ * bench's safe state (ht_actuators) is written: the ht_actuators fields reach
+ * the named signals only, so a command channel goes to the top of its range
+ * (valve full on), a coil to 1, a heater to 0.  NaN for other entries. */
+double ht_regmap_channel_safe(const ht_regmap* m, int sig);
 /* Loads a map file over the built-in map (each line replaces one entry) and
  * checks it (ht_regmap_check).  On failure err names the file, line and why. */
 int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t errlen);
+/* The same over the map of w's model (ht_regmap_of_world; w NULL: the
+ * built-in map, as ht_regmap_load): a line may also name a channel of w (an
+ * input entry one of its sensors, a holding entry one of its actuators), and
+ * the map comes out bound to w. */
+int ht_regmap_load_world(ht_regmap* m, const char* path, const ht_world* w, char* err, size_t errlen);
 /* Refuses a map that overlaps registers, puts a signal in the wrong table,
  * leaves out a required signal, or whose command range would be written
  * outside the physical range of the command or of the register type. */
@@ -221,6 +282,12 @@ typedef struct ht_bench_period {
 
 typedef struct ht_bench_options {
   double duration_s;      /* controller time to run (<= 0: the scenario's)    */
+  /* The model a law on the vectors (ht_controller_ops.step_vector) was set
+   * up on (borrowed; NULL: none): such a law then runs on the sensor and
+   * actuator vectors of io (a Modbus bench whose map is bound to this model:
+   * ht_regmap_of_world), each command held in its channel's range.  The
+   * scenario still gives the period, the duration and the log's header. */
+  const ht_world* model;
   int lockstep;           /* 1: one period per step request, no wall pacing   */
   int rt_priority;        /* > 0: ask for SCHED_FIFO at this priority         */
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
@@ -338,11 +405,21 @@ typedef struct ht_vbench_options {
    * copies into its ring) */
   void (*on_step)(const ht_bench_period* p, void* user);
   void* step_user;
+  /* A model's plant to serve in place of the configuration's thesis bench
+   * (borrowed, NULL: none): an initialized world whose controller is
+   * external (ht_controller_add with HT_CONTROL_EXTERNAL), advanced by the
+   * server one plant_period_s at a time (its controller's period).  Its map
+   * is map bound to it, or without one the model's own (ht_regmap_of_world);
+   * the input registers carry its sensor vector, the command writes its
+   * actuator vector (ht_world_write_actuators).  The configuration may then
+   * be NULL. */
+  ht_world* plant;
+  double plant_period_s;
 } ht_vbench_options;
 
 void ht_vbench_options_default(ht_vbench_options* o);
 
-/* Builds the plant of c (with control = external), listens and serves it
+/* Builds the plant of c (with control = external; or serves o->plant), listens and serves it
  * until *stop (or, with once or t_end_s, until the controller has gone).
  * host is resolved with getaddrinfo ("localhost", "::1" or "[::1]",
  * "127.0.0.1"); every address it gives is bound, and each must be a loopback

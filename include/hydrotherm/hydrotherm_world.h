@@ -230,6 +230,35 @@ typedef enum ht_actuator_kind {
                                component is its node                          */
 } ht_actuator_kind;
 
+/* The thesis bench's binding, listed once (plugin/world/channels.cpp binds
+ * by it; the register map of hydrotherm_bench.h places and scales the named
+ * signals by it): X(FIELD, KIND, ROLE), ROLE -1 for the world's own channels.
+ * Every ht_sensors field but t_s (the time of the reading), in the order of
+ * HT_SENSOR_LIST. */
+#define HT_SENSOR_BINDING_LIST(X)                               \
+  X(T_engine_K, HT_SENSOR_TEMPERATURE, HT_ROLE_ENGINE)          \
+  X(T_radiator_K, HT_SENSOR_TEMPERATURE, HT_ROLE_RADIATOR)      \
+  X(T_ambient_K, HT_SENSOR_AMBIENT, -1)                         \
+  X(fan_rpm, HT_SENSOR_SPEED, HT_ROLE_FAN)                      \
+  X(pump_rpm, HT_SENSOR_SPEED, HT_ROLE_PUMP)                    \
+  X(coolant_kgs, HT_SENSOR_COOLANT_FLOW, -1)                    \
+  X(p_fan_supply_Pa, HT_SENSOR_PRESSURE_SUPPLY, HT_ROLE_FAN)    \
+  X(p_fan_return_Pa, HT_SENSOR_PRESSURE_RETURN, HT_ROLE_FAN)    \
+  X(p_pump_supply_Pa, HT_SENSOR_PRESSURE_SUPPLY, HT_ROLE_PUMP)  \
+  X(p_pump_return_Pa, HT_SENSOR_PRESSURE_RETURN, HT_ROLE_PUMP)
+/* X(FIELD, KIND, ROLE) of ht_actuators: the coils are poppet[0..3] (int
+ * fields), the others doubles; duty_fan and duty_pump are the PWM drive's
+ * own, no channel.  In this order: where the fan and the pump share a
+ * circuit the pump's commands hold. */
+#define HT_ACTUATOR_BINDING_LIST(X)                   \
+  X(poppet[0], HT_ACTUATOR_COIL1, HT_ROLE_FAN)        \
+  X(poppet[1], HT_ACTUATOR_COIL2, HT_ROLE_FAN)        \
+  X(u_fan_V, HT_ACTUATOR_COMMAND, HT_ROLE_FAN)        \
+  X(poppet[2], HT_ACTUATOR_COIL1, HT_ROLE_PUMP)       \
+  X(poppet[3], HT_ACTUATOR_COIL2, HT_ROLE_PUMP)       \
+  X(u_pump_V, HT_ACTUATOR_COMMAND, HT_ROLE_PUMP)      \
+  X(Q_heater_W, HT_ACTUATOR_HEATER, -1)
+
 /* One channel of the sensor or actuator vector. */
 typedef struct ht_channel_info {
   int kind;            /* ht_sensor_kind or ht_actuator_kind                  */
@@ -315,6 +344,17 @@ typedef struct ht_io_ops {
    * one period; writes without a request change the outputs only.  May be
    * NULL (a backend without lock-step). */
   int (*request_step)(void* content);
+  /* A backend that carries a model's vectors (a Modbus bench whose register
+   * map is bound to the model, ht_regmap_bind): the sensor vector as the last
+   * read_sensors read it, y[0..ny-1] by sensor id (NaN: a channel the bench
+   * does not carry, or a reading out of its range); no I/O.  And the commands
+   * u[0..nu-1] by actuator id written as write_actuators writes the struct
+   * (one write; in lock-step the step request), *a receiving the thesis
+   * fields the write carries (for a log).  0, or <0 (ny or nu not the
+   * model's, a failed write).  Both may be NULL (a backend of ht_sensors
+   * only). */
+  int (*sensor_vector)(void* content, double* y, int ny);
+  int (*write_vector)(void* content, double t_s, const double* u, int nu, ht_actuators* a);
 } ht_io_ops;
 
 /* A backend's status (ht_io_ops.status). */

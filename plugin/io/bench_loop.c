@@ -201,7 +201,44 @@ typedef struct loop {
   double* x;              /* the law's state                                   */
   ht_actuators act;       /* commands held                                     */
   double u_full_V;
+  int ny, nu;             /* a law on the vectors (o->model): their sizes (0: none) */
+  double *y, *u;          /* its sensor vector and its commands held           */
+  ht_channel_info* uch;   /* the actuators' channels (their ranges)            */
 } loop;
+
+/* A law on the vectors of o->model: set up (the vectors, the channels'
+ * ranges) before the loop, each sample run in place of ht_controller_sample
+ * and written with write_vector.  HT_OK, or HT_EINVAL with err. */
+static int vector_setup(loop* L, const ht_io* io, const ht_world* model, char* err, size_t n) {
+  if (!model || !L->law->ops->step_vector) return HT_OK;
+  if (!io->ops->sensor_vector || !io->ops->write_vector) {
+    snprintf(err, n, "bench: the law '%s' runs on the model's vectors: the backend carries none (a Modbus bench "
+                     "with a map bound to the model)", L->law->ops->name ? L->law->ops->name : "?");
+    return HT_EINVAL;
+  }
+  L->ny = ht_world_sensor_count(model);
+  L->nu = ht_world_actuator_count(model);
+  L->y = calloc((size_t)L->ny + 1, sizeof *L->y);
+  L->u = calloc((size_t)L->nu + 1, sizeof *L->u);
+  L->uch = calloc((size_t)L->nu + 1, sizeof *L->uch);
+  if (!L->y || !L->u || !L->uch) return HT_ENOMEM;
+  for (int i = 0; i < L->nu; ++i) ht_world_actuator_info(model, i, &L->uch[i]);
+  return HT_OK;
+}
+
+/* One sample of the law on the vectors: y from the last read, the law, each
+ * command held in its channel's range (a coil 0 or 1), written. */
+static int vector_sample(loop* L, ht_io* io, double t) {
+  if (io->ops->sensor_vector(io->content, L->y, L->ny) < 0) return HT_EINVAL;
+  const int rc = L->law->ops->step_vector(L->law->content, L->x, t, L->y, L->ny, L->u, L->nu);
+  for (int i = 0; i < L->nu; ++i) {
+    const ht_channel_info* c = &L->uch[i];
+    double v = L->u[i];
+    if (c->kind == HT_ACTUATOR_COIL1 || c->kind == HT_ACTUATOR_COIL2) v = v >= 0.5 ? 1.0 : 0.0;
+    L->u[i] = !(v >= c->lo) ? c->lo : v > c->hi ? c->hi : v;
+  }
+  return rc;
+}
 
 typedef struct edge_ctx {
   ht_io* io;
@@ -262,8 +299,8 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     }
     law = &own;
   }
-  if (!law->ops || !law->ops->step || !law->ops->state_size) {
-    snprintf(err, n, "bench: the controller needs state_size and step");
+  if (!law->ops || !(law->ops->step || (opt->model && law->ops->step_vector)) || !law->ops->state_size) {
+    snprintf(err, n, "bench: the controller needs state_size and step (or step_vector and the model it was set up on)");
     return HT_EINVAL;
   }
   /* the law's own period, or the scenario's */
@@ -274,11 +311,15 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   const int nx = law->ops->state_size(law->content);
   loop L = {.law = law, .x = calloc((size_t)(nx > 0 ? nx : 1), sizeof(double)), .u_full_V = p.u_full_V};
   jitter j = {calloc(HIST_N, sizeof(unsigned)), 0, 0.0};
-  if (!j.hist || !L.x) {
+  const int vrc = j.hist && L.x ? vector_setup(&L, io, opt->model, err, n) : HT_ENOMEM;
+  if (vrc) {
     free(j.hist);
     free(L.x);
+    free(L.y);
+    free(L.u);
+    free(L.uch);
     ht_controller_free(&own);
-    return HT_ENOMEM;
+    return vrc;
   }
   if (law->ops->reset) law->ops->reset(law->content, L.x);
 
@@ -451,7 +492,9 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     }
     const double T_ref = ht_controller_reference(law, L.x, t); /* NaN: the law has none */
     int law_rc = 0;
-    if (!faulted) {
+    if (!faulted && L.ny) {
+      law_rc = vector_sample(&L, io, t);
+    } else if (!faulted) {
       law_rc = ht_controller_sample(law, L.x, t, &s, L.u_full_V, &L.act);
       r->events += law_events(&L, t + 1e-12 * (t > 1 ? t : 1), io, opt, &start, 0);
     }
@@ -463,13 +506,15 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     }
     ht_actuators out = L.act;
     if (opt->lockstep && io->ops->request_step) io->ops->request_step(io->content);
-    if (!faulted && (st.link_down || io->ops->write_actuators(io->content, t, &out) < 0)) {
+    if (!faulted && (st.link_down || (L.ny ? io->ops->write_vector(io->content, t, L.u, L.nu, &L.act)
+                                            : io->ops->write_actuators(io->content, t, &out)) < 0)) {
       faulted = 1;
       r->t_fault_s = t;
       ht_io_get_status(io, &st);
       snprintf(r->fault, sizeof r->fault, "%s", *st.errmsg ? st.errmsg : "command write failed");
       log_fault(opt, &lg, t, r->fault, &opt->safe);
     }
+    if (L.ny) out = L.act; /* the named commands the vector's write carried */
     if (faulted) {
       out = opt->safe;
       ht_actuators_clamp(&out, L.u_full_V);
@@ -564,6 +609,9 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   fill_stats(&j, r);
   free(j.hist);
   free(L.x);
+  free(L.y);
+  free(L.u);
+  free(L.uch);
   ht_controller_free(&own);
   return HT_OK;
 }

@@ -496,6 +496,15 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
       m->range_name = ht_reg_signal_name(sig);
     }
   }
+  for (int sig = HT_REG_NSIGNALS; sig < ht_regmap_count(&m->map); ++sig) { /* a model's other sensors */
+    const ht_reg_entry* e = &m->map.e[sig];
+    int ok = 1;
+    if (e->present && e->table == HT_REG_INPUT) (void)ht_regmap_decode(&m->map, sig, m->in, &ok);
+    if (!ok && !m->range_fault) {
+      m->range_fault = 1;
+      m->range_name = ht_regmap_name(&m->map, sig);
+    }
+  }
   m->step = m->map.e[HT_RS_STEP].present ? (long)ht_regmap_decode(&m->map, HT_RS_STEP, m->in, NULL) : -1;
   m->status = m->map.e[HT_RS_STATUS].present ? (int)ht_regmap_decode(&m->map, HT_RS_STATUS, m->in, NULL) : -1;
   if (m->status >= 0 && (m->status & HT_BENCH_STATUS_WATCHDOG)) {
@@ -526,6 +535,22 @@ static int mb_read(void* content, double t_s, ht_sensors* s) {
   return 0;
 }
 
+/* The command block as the holding image has it, with the sequence number. */
+static int write_block(mb_io* m) {
+  const ht_regmap* map = &m->map;
+  /* the sequence number is a heartbeat on every write; in lock-step it
+   * advances on step requests only (the bench steps while it is ahead) */
+  if (!m->lockstep || m->step_requested) m->seq++;
+  m->step_requested = 0;
+  ht_regmap_encode(map, HT_RC_SEQ, (double)m->seq, m->hold);
+  const int n = m->cmd_hi - m->cmd_lo;
+  if (n > 0 && write_holding(m, m->cmd_lo, n)) return HT_EIO;
+  m->wrote = 1;
+  return 0;
+}
+
+/* The thesis struct into the named command registers (a model's other
+ * channels keep what the image holds), then the block. */
 static int mb_write(void* content, double t_s, const ht_actuators* a) {
   mb_io* m = content;
   (void)t_s;
@@ -539,15 +564,36 @@ static int mb_write(void* content, double t_s, const ht_actuators* a) {
   ht_regmap_encode(map, HT_RC_POPPETS, bits, m->hold);
   ht_regmap_encode(map, HT_RC_DUTY_FAN, a->duty_fan, m->hold);
   ht_regmap_encode(map, HT_RC_DUTY_PUMP, a->duty_pump, m->hold);
-  /* the sequence number is a heartbeat on every write; in lock-step it
-   * advances on step requests only (the bench steps while it is ahead) */
-  if (!m->lockstep || m->step_requested) m->seq++;
-  m->step_requested = 0;
-  ht_regmap_encode(map, HT_RC_SEQ, (double)m->seq, m->hold);
-  const int n = m->cmd_hi - m->cmd_lo;
-  if (n > 0 && write_holding(m, m->cmd_lo, n)) return HT_EIO;
-  m->wrote = 1;
-  return 0;
+  return write_block(m);
+}
+
+static int mb_sensor_vector(void* content, double* y, int ny) {
+  const mb_io* m = content;
+  return ht_regmap_read_vector(&m->map, m->in, y, ny, NULL) ? HT_EINVAL : 0;
+}
+
+/* The model's commands through the map (the duties, which no channel
+ * drives, 0); a gets the named commands as the registers carry them. */
+static int mb_write_vector(void* content, double t_s, const double* u, int nu, ht_actuators* a) {
+  mb_io* m = content;
+  (void)t_s;
+  if (ht_regmap_write_vector(&m->map, u, nu, m->hold)) {
+    snprintf(m->err, sizeof m->err, "%d commands for a register map bound to %d actuators (%s)", nu, m->map.nu,
+             m->map.nu ? "another model" : "not bound to a model");
+    return HT_EINVAL;
+  }
+  ht_regmap_encode(&m->map, HT_RC_DUTY_FAN, 0.0, m->hold);
+  ht_regmap_encode(&m->map, HT_RC_DUTY_PUMP, 0.0, m->hold);
+  if (a) {
+    memset(a, 0, sizeof *a);
+    a->u_fan_V = ht_regmap_decode(&m->map, HT_RC_U_FAN, m->hold, NULL);
+    a->u_pump_V = ht_regmap_decode(&m->map, HT_RC_U_PUMP, m->hold, NULL);
+    a->Q_heater_W = ht_regmap_decode(&m->map, HT_RC_Q_HEATER, m->hold, NULL);
+    const int bits = (int)ht_regmap_decode(&m->map, HT_RC_POPPETS, m->hold, NULL);
+    for (int i = 0; i < 4; ++i) a->poppet[i] = (bits >> i) & 1;
+  }
+  if (m->link_down) return HT_EIO;
+  return write_block(m);
 }
 
 /* FC03 of the command block: the registers of every command signal must read
@@ -563,15 +609,15 @@ static int read_back(mb_io* m, char* why, size_t n) {
     snprintf(why, n, "%s", m->err);
     return -1;
   }
-  for (int sig = HT_RC_U_FAN; sig <= HT_RC_DUTY_PUMP; ++sig) {
+  for (int sig = HT_RC_U_FAN; sig < ht_regmap_count(&m->map); ++sig) {
     const ht_reg_entry* e = &m->map.e[sig];
-    if (!e->present) continue;
+    if (!e->present || sig == HT_RC_SEQ || sig == HT_RC_INJECT || e->table != HT_REG_HOLDING) continue;
     const int w = e->type >= HT_REG_U32 ? 2 : 1;
     for (int j = 0; j < w; ++j) {
       const int ad = e->addr + j;
       const unsigned got = get16(rsp + 2 + 2 * (ad - lo));
       if (got != m->hold[ad]) {
-        snprintf(why, n, "holding register %d (%s) reads back %u, written %u", ad, ht_reg_signal_name(sig),
+        snprintf(why, n, "holding register %d (%s) reads back %u, written %u", ad, ht_regmap_name(&m->map, sig),
                  got, (unsigned)m->hold[ad]);
         return -1;
       }
@@ -585,6 +631,11 @@ static int read_back(mb_io* m, char* why, size_t n) {
  * is left of budget. */
 static int mb_confirm(mb_io* m, double t, const ht_actuators* a, double budget, char* why, size_t n) {
   const double t_end = ht_monotonic_s() + budget;
+  /* the struct reaches the named signals: a model's other commands go to
+   * their channels' safe values (valves full on, heaters off) */
+  for (int sig = HT_REG_NSIGNALS; sig < ht_regmap_count(&m->map); ++sig)
+    if (isfinite(ht_regmap_channel_safe(&m->map, sig)))
+      ht_regmap_encode(&m->map, sig, ht_regmap_channel_safe(&m->map, sig), m->hold);
   char msg[2][512] = {"", ""};
   int ok = 0, tries = 0;
   for (int attempt = 0; attempt < 2 && !ok; ++attempt) {
@@ -670,7 +721,9 @@ static const ht_io_ops k_mb_ops = {.read_sensors = mb_read,
                                    .now = mb_now,
                                    .close = mb_close,
                                    .status = mb_status,
-                                   .request_step = mb_request_step};
+                                   .request_step = mb_request_step,
+                                   .sensor_vector = mb_sensor_vector,
+                                   .write_vector = mb_write_vector};
 
 int ht_io_reset_watchdog(ht_io* io) {
   if (!io || io->ops != &k_mb_ops || !io->content) return HT_EINVAL;
@@ -719,12 +772,12 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
   m->status = -1;
   m->in_lo = m->cmd_lo = 1 << 30;
   m->in_hi = m->cmd_hi = 0;
-  for (int s = 0; s < HT_REG_NSIGNALS; ++s) {
+  for (int s = 0; s < ht_regmap_count(&m->map); ++s) {
     const ht_reg_entry* e = &m->map.e[s];
     if (!e->present || s == HT_RC_INJECT) continue;
     const int w = e->type >= HT_REG_U32 ? 2 : 1;
-    int* lo = s < HT_RS_NSENSORS ? &m->in_lo : &m->cmd_lo;
-    int* hi = s < HT_RS_NSENSORS ? &m->in_hi : &m->cmd_hi;
+    int* lo = e->table == HT_REG_INPUT ? &m->in_lo : &m->cmd_lo;
+    int* hi = e->table == HT_REG_INPUT ? &m->in_hi : &m->cmd_hi;
     if (e->addr < *lo) *lo = e->addr;
     if (e->addr + w > *hi) *hi = e->addr + w;
   }

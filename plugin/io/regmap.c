@@ -19,6 +19,8 @@
 #include <strings.h>
 #include <sys/stat.h>
 
+#include "regmap_rule.h"
+
 static const char* const k_names[HT_REG_NSIGNALS] = {
 #define HT_RS_NAME(field, id, unit, doc) #field,
     HT_SENSOR_LIST(HT_RS_NAME)
@@ -27,8 +29,78 @@ static const char* const k_names[HT_REG_NSIGNALS] = {
     "Q_heater_W",  "poppets",         "duty_fan",        "duty_pump",        "seq",
     "inject"};
 
-/* Physical range of each command: a map may narrow it, never widen it. */
-static void physical_range(int sig, double* lo, double* hi) {
+/*------------------------------------------------------------ the rule
+ * How a channel kind goes on the wire: register type, SI units per count and
+ * the valid range of a reading (sensors) or the range a command is written
+ * in (actuators).  One line per kind: the thesis bench's named signals (by
+ * their kinds in the binding lists of hydrotherm_world.h) and a model's other
+ * channels take their scaling from here.  A kind without a line (load
+ * pressure, valve flow: no sensor on the bench) is not carried. */
+static const wire k_wire[] = {
+    {1, HT_SENSOR_TEMPERATURE, HT_REG_U16, 0.01, 250, 450},
+    {1, HT_SENSOR_AMBIENT, HT_REG_U16, 0.01, 250, 350},
+    {1, HT_SENSOR_SPEED, HT_REG_U16, 0.1, 0, 5000},
+    {1, HT_SENSOR_COOLANT_FLOW, HT_REG_U16, 0.001, 0, 50},
+    {1, HT_SENSOR_PRESSURE_SUPPLY, HT_REG_U16, 1000, 0, 40e6},
+    {1, HT_SENSOR_PRESSURE_RETURN, HT_REG_U16, 1000, 0, 40e6},
+    {0, HT_ACTUATOR_COMMAND, HT_REG_U16, 0.001, 0, 10},
+    {0, HT_ACTUATOR_HEATER, HT_REG_U16, 1, 0, 60000},
+    {0, HT_ACTUATOR_COIL1, HT_REG_U16, 1, 0, 1},
+    {0, HT_ACTUATOR_COIL2, HT_REG_U16, 1, 0, 1},
+};
+
+const wire* ht_regmap_wire_(int sensor, int kind) {
+  for (size_t i = 0; i < sizeof k_wire / sizeof k_wire[0]; ++i)
+    if (k_wire[i].sensor == sensor && k_wire[i].kind == kind) return &k_wire[i];
+  return NULL;
+}
+
+/* The bench's own signals (its clock and counters, the poppets' bits, the
+ * PWM drive's duties, fault injection): no channel of a model. */
+static const struct own {
+  int sig;
+  ht_reg_type type;
+  double scale, lo, hi;
+} k_own[] = {
+    {HT_RS_T_S, HT_REG_U32, 0.001, 0, 4294967.0},        {HT_RS_STEP, HT_REG_U32, 1, 0, 4294967295.0},
+    {HT_RS_STATUS, HT_REG_U16, 1, 0, 65535},             {HT_RC_POPPETS, HT_REG_U16, 1, 0, 15},
+    {HT_RC_DUTY_FAN, HT_REG_U16, 0.0001, 0, 1},          {HT_RC_DUTY_PUMP, HT_REG_U16, 0.0001, 0, 1},
+    {HT_RC_SEQ, HT_REG_U32, 1, 0, 4294967295.0},         {HT_RC_INJECT, HT_REG_U16, 1, 0, 65535},
+};
+
+
+int ht_regmap_is_sensor_(const ht_regmap* m, int sig) {
+  return sig < HT_REG_NSIGNALS ? sig < HT_RS_NSENSORS : m->e[sig].table == HT_REG_INPUT;
+}
+
+/* The kind and role of a named signal through the thesis binding (-1: the
+ * bench's own signal). */
+int ht_regmap_named_kind_(int sig, int* role) {
+  const char* nm = k_names[sig];
+  *role = -1;
+  if (sig < HT_RS_NSENSORS) {
+#define HT_K(field, kind, r)      \
+  if (strcmp(nm, #field) == 0) {  \
+    *role = r;                    \
+    return kind;                  \
+  }
+    HT_SENSOR_BINDING_LIST(HT_K)
+  } else {
+    HT_ACTUATOR_BINDING_LIST(HT_K)
+#undef HT_K
+  }
+  return -1;
+}
+
+/* Physical range of each command: a map may narrow it, never widen it (a
+ * bound channel command: its channel's range; not bound: any). */
+static void physical_range(const ht_regmap* m, int sig, double* lo, double* hi) {
+  if (sig >= HT_REG_NSIGNALS) {
+    const struct ht_reg_channel* c = &m->channel[sig - HT_REG_NSIGNALS];
+    *lo = c->kind >= 0 ? c->lo : -INFINITY;
+    *hi = c->kind >= 0 ? c->hi : INFINITY;
+    return;
+  }
   switch (sig) {
   case HT_RC_U_FAN:
   case HT_RC_U_PUMP: *lo = 0; *hi = 10; break;
@@ -45,39 +117,50 @@ const char* ht_reg_signal_name(int sig) {
   return sig >= 0 && sig < HT_REG_NSIGNALS ? k_names[sig] : "?";
 }
 
-static void put(ht_regmap* m, int sig, ht_reg_table t, int addr, ht_reg_type type, double scale,
-                double offset, double lo, double hi) {
-  m->e[sig] = (ht_reg_entry){1, t, addr, type, scale, offset, lo, hi};
+int ht_regmap_count(const ht_regmap* m) { return HT_REG_NSIGNALS + (m ? m->n_channels : 0); }
+
+const char* ht_regmap_name(const ht_regmap* m, int sig) {
+  if (m && sig >= HT_REG_NSIGNALS && sig < ht_regmap_count(m)) return m->channel[sig - HT_REG_NSIGNALS].name;
+  return ht_reg_signal_name(sig);
 }
 
+void ht_regmap_put_(ht_regmap* m, int sig, ht_reg_table t, int addr, ht_reg_type type, double scale,
+                double offset, double lo, double hi) {
+  m->e[sig] = (ht_reg_entry){1, t, addr, type, scale, offset, lo, hi, -1};
+}
+
+
+/* The built-in layout: every named signal in the order of ht_reg_signal,
+ * each table from address 0 on (sensors: t_s, HT_SENSOR_LIST's, step,
+ * status; commands: u_fan_V, u_pump_V, Q_heater_W, poppets, the duties,
+ * seq), inject at HT_REG_INJECT_ADDR; scaled by its kind (k_wire) or as the
+ * bench's own (k_own). */
 void ht_regmap_default(ht_regmap* m) {
   memset(m, 0, sizeof *m);
-  const ht_reg_table I = HT_REG_INPUT, H = HT_REG_HOLDING;
-  put(m, HT_RS_T_S, I, 0, HT_REG_U32, 0.001, 0, 0, 4294967.0);
-  put(m, HT_RS_T_ENGINE, I, 2, HT_REG_U16, 0.01, 0, 250, 450);
-  put(m, HT_RS_T_RADIATOR, I, 3, HT_REG_U16, 0.01, 0, 250, 450);
-  put(m, HT_RS_T_AMBIENT, I, 4, HT_REG_U16, 0.01, 0, 250, 350);
-  put(m, HT_RS_FAN_RPM, I, 5, HT_REG_U16, 0.1, 0, 0, 5000);
-  put(m, HT_RS_PUMP_RPM, I, 6, HT_REG_U16, 0.1, 0, 0, 5000);
-  put(m, HT_RS_COOLANT, I, 7, HT_REG_U16, 0.001, 0, 0, 50);
-  put(m, HT_RS_P_FAN_SUP, I, 8, HT_REG_U16, 1000, 0, 0, 40e6);
-  put(m, HT_RS_P_FAN_RET, I, 9, HT_REG_U16, 1000, 0, 0, 40e6);
-  put(m, HT_RS_P_PUMP_SUP, I, 10, HT_REG_U16, 1000, 0, 0, 40e6);
-  put(m, HT_RS_P_PUMP_RET, I, 11, HT_REG_U16, 1000, 0, 0, 40e6);
-  put(m, HT_RS_STEP, I, 12, HT_REG_U32, 1, 0, 0, 4294967295.0);
-  put(m, HT_RS_STATUS, I, 14, HT_REG_U16, 1, 0, 0, 65535);
-  put(m, HT_RC_U_FAN, H, 0, HT_REG_U16, 0.001, 0, 0, 10);
-  put(m, HT_RC_U_PUMP, H, 1, HT_REG_U16, 0.001, 0, 0, 10);
-  put(m, HT_RC_Q_HEATER, H, 2, HT_REG_U16, 1, 0, 0, 60000);
-  put(m, HT_RC_POPPETS, H, 3, HT_REG_U16, 1, 0, 0, 15);
-  put(m, HT_RC_DUTY_FAN, H, 4, HT_REG_U16, 0.0001, 0, 0, 1);
-  put(m, HT_RC_DUTY_PUMP, H, 5, HT_REG_U16, 0.0001, 0, 0, 1);
-  put(m, HT_RC_SEQ, H, 6, HT_REG_U32, 1, 0, 0, 4294967295.0);
-  put(m, HT_RC_INJECT, H, 16, HT_REG_U16, 1, 0, 0, 65535);
+  for (int i = 0; i < HT_REG_MAX_ENTRIES; ++i) m->e[i].chan = -1;
+  for (int i = 0; i < 4; ++i) m->coil[i] = -1;
+  int next[2] = {0, 0};
+  for (int sig = 0; sig < HT_REG_NSIGNALS; ++sig) {
+    const int sensor = sig < HT_RS_NSENSORS;
+    const ht_reg_table t = sensor ? HT_REG_INPUT : HT_REG_HOLDING;
+    int role;
+    const wire* w = ht_regmap_wire_(sensor, ht_regmap_named_kind_(sig, &role));
+    ht_reg_type type = HT_REG_U16;
+    double scale = 1, lo = 0, hi = 0;
+    if (w) {
+      type = w->type, scale = w->scale, lo = w->lo, hi = w->hi;
+    } else {
+      for (size_t i = 0; i < sizeof k_own / sizeof k_own[0]; ++i)
+        if (k_own[i].sig == sig) type = k_own[i].type, scale = k_own[i].scale, lo = k_own[i].lo, hi = k_own[i].hi;
+    }
+    const int addr = sig == HT_RC_INJECT ? HT_REG_INJECT_ADDR : next[t];
+    ht_regmap_put_(m, sig, t, addr, type, scale, 0, lo, hi);
+    if (sig != HT_RC_INJECT) next[t] += ht_regmap_width_(type);
+  }
   snprintf(m->source, sizeof m->source, "built-in");
 }
 
-static int width(ht_reg_type t) { return t >= HT_REG_U32 ? 2 : 1; }
+int ht_regmap_width_(ht_reg_type t) { return t >= HT_REG_U32 ? 2 : 1; }
 
 static void type_range(ht_reg_type t, double* lo, double* hi) {
   switch (t) {
@@ -95,13 +178,11 @@ static double full_scale_raw(ht_reg_type t) {
   return hi;
 }
 
-static int is_sensor(int sig) { return sig < HT_RS_NSENSORS; }
-
 int ht_regmap_table_size(const ht_regmap* m, ht_reg_table t) {
   int n = 0;
-  for (int s = 0; s < HT_REG_NSIGNALS; ++s) {
+  for (int s = 0; s < ht_regmap_count(m); ++s) {
     const ht_reg_entry* e = &m->e[s];
-    if (e->present && e->table == t && e->addr + width(e->type) > n) n = e->addr + width(e->type);
+    if (e->present && e->table == t && e->addr + ht_regmap_width_(e->type) > n) n = e->addr + ht_regmap_width_(e->type);
   }
   return n;
 }
@@ -113,17 +194,21 @@ int ht_regmap_check(const ht_regmap* m, char* err, size_t n) {
       snprintf(err, n, "register map %s: signal %s is required", m->source, k_names[required[i]]);
       return HT_EINVAL;
     }
+  if (m->n_channels < 0 || m->n_channels > HT_REG_MAX_CHANNELS) {
+    snprintf(err, n, "register map %s: %d channels: expected 0..%d", m->source, m->n_channels, HT_REG_MAX_CHANNELS);
+    return HT_EINVAL;
+  }
   int cmd_lo = 1 << 30, cmd_hi = -1; /* block of command registers a controller writes */
-  for (int s = 0; s < HT_REG_NSIGNALS; ++s) {
+  for (int s = 0; s < ht_regmap_count(m); ++s) {
     const ht_reg_entry* e = &m->e[s];
     if (!e->present) continue;
-    const char* nm = k_names[s];
-    if (e->table != (is_sensor(s) ? HT_REG_INPUT : HT_REG_HOLDING)) {
+    const char* nm = ht_regmap_name(m, s);
+    if (s < HT_REG_NSIGNALS && e->table != (ht_regmap_is_sensor_(m, s) ? HT_REG_INPUT : HT_REG_HOLDING)) {
       snprintf(err, n, "register map %s: %s must be in the %s registers", m->source, nm,
-               is_sensor(s) ? "input" : "holding");
+               ht_regmap_is_sensor_(m, s) ? "input" : "holding");
       return HT_EINVAL;
     }
-    if (e->addr < 0 || e->addr + width(e->type) - 1 > HT_REG_MAX_ADDR) {
+    if (e->addr < 0 || e->addr + ht_regmap_width_(e->type) - 1 > HT_REG_MAX_ADDR) {
       snprintf(err, n, "register map %s: %s at address %d: expected 0..%d", m->source, nm, e->addr,
                HT_REG_MAX_ADDR);
       return HT_EINVAL;
@@ -136,15 +221,15 @@ int ht_regmap_check(const ht_regmap* m, char* err, size_t n) {
     for (int o = 0; o < s; ++o) {
       const ht_reg_entry* f = &m->e[o];
       if (!f->present || f->table != e->table) continue;
-      if (e->addr < f->addr + width(f->type) && f->addr < e->addr + width(e->type)) {
+      if (e->addr < f->addr + ht_regmap_width_(f->type) && f->addr < e->addr + ht_regmap_width_(e->type)) {
         snprintf(err, n, "register map %s: %s and %s overlap at %s register %d", m->source, nm,
-                 k_names[o], e->table == HT_REG_INPUT ? "input" : "holding", e->addr);
+                 ht_regmap_name(m, o), e->table == HT_REG_INPUT ? "input" : "holding", e->addr);
         return HT_EINVAL;
       }
     }
-    if (is_sensor(s)) continue;
+    if (ht_regmap_is_sensor_(m, s)) continue;
     double plo, phi, tlo, thi;
-    physical_range(s, &plo, &phi);
+    physical_range(m, s, &plo, &phi);
     if (e->lo < plo || e->hi > phi) {
       snprintf(err, n,
                "register map %s: %s range [%g, %g] would write outside the command's range [%g, %g]",
@@ -163,7 +248,7 @@ int ht_regmap_check(const ht_regmap* m, char* err, size_t n) {
     }
     if (s != HT_RC_INJECT) {
       if (e->addr < cmd_lo) cmd_lo = e->addr;
-      if (e->addr + width(e->type) - 1 > cmd_hi) cmd_hi = e->addr + width(e->type) - 1;
+      if (e->addr + ht_regmap_width_(e->type) - 1 > cmd_hi) cmd_hi = e->addr + ht_regmap_width_(e->type) - 1;
     }
   }
   const ht_reg_entry* inj = &m->e[HT_RC_INJECT];
@@ -204,10 +289,10 @@ static double get_raw(const ht_regmap* m, const ht_reg_entry* e, const uint16_t*
 }
 
 int ht_regmap_encode(const ht_regmap* m, int sig, double v, uint16_t* regs) {
-  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) return 0;
+  if (sig < 0 || sig >= ht_regmap_count(m) || !m->e[sig].present) return 0;
   const ht_reg_entry* e = &m->e[sig];
   int clamped = 0;
-  if (!is_sensor(sig)) {
+  if (!ht_regmap_is_sensor_(m, sig)) {
     if (!(v >= e->lo)) { /* NaN too */
       v = e->lo;
       clamped = 1;
@@ -231,12 +316,12 @@ int ht_regmap_encode(const ht_regmap* m, int sig, double v, uint16_t* regs) {
 }
 
 void ht_regmap_encode_full_scale(const ht_regmap* m, int sig, uint16_t* regs) {
-  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) return;
+  if (sig < 0 || sig >= ht_regmap_count(m) || !m->e[sig].present) return;
   put_raw(m, &m->e[sig], full_scale_raw(m->e[sig].type), regs);
 }
 
 double ht_regmap_decode(const ht_regmap* m, int sig, const uint16_t* regs, int* ok) {
-  if (sig < 0 || sig >= HT_REG_NSIGNALS || !m->e[sig].present) {
+  if (sig < 0 || sig >= ht_regmap_count(m) || !m->e[sig].present) {
     if (ok) *ok = 1;
     return 0.0;
   }
@@ -245,7 +330,7 @@ double ht_regmap_decode(const ht_regmap* m, int sig, const uint16_t* regs, int* 
   const double v = e->offset + e->scale * raw;
   /* full scale means an open or saturated sensor for measured signals; the
    * counters (step, status, seq, bits) use their whole range */
-  const int counter = sig == HT_RS_STEP || sig == HT_RS_STATUS || sig == HT_RS_T_S || !is_sensor(sig);
+  const int counter = sig == HT_RS_STEP || sig == HT_RS_STATUS || sig == HT_RS_T_S || !ht_regmap_is_sensor_(m, sig);
   if (ok) *ok = counter ? 1 : (raw != full_scale_raw(e->type) && v >= e->lo && v <= e->hi);
   return v;
 }
@@ -262,6 +347,12 @@ static int parse_num(const char* s, double* out) {
 
 int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
   ht_regmap_default(m);
+  const int rc = ht_regmap_load_(m, path, NULL, NULL, err, n);
+  return rc ? rc : ht_regmap_check(m, err, n);
+}
+
+int ht_regmap_load_(ht_regmap* m, const char* path, int (*is_channel)(const void* ctx, const char* name),
+                    const void* ctx, char* err, size_t n) {
   char why[1024];
   FILE* f = ht_input_open(path, "a register map", HT_INPUT_MAX_YAML, why, sizeof why);
   if (!f) {
@@ -301,8 +392,16 @@ int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
       continue;
     }
     int sig = -1;
-    for (int s = 0; s < HT_REG_NSIGNALS; ++s)
-      if (strcmp(tok[0], k_names[s]) == 0) sig = s;
+    for (int s = 0; s < ht_regmap_count(m); ++s)
+      if (strcmp(tok[0], ht_regmap_name(m, s)) == 0) sig = s;
+    /* a channel of the model the map does not place yet: a new entry (its
+     * table says which vector; ht_regmap_bind checks it is there) */
+    if (sig < 0 && is_channel && is_channel(ctx, tok[0]) &&
+        m->n_channels < HT_REG_MAX_CHANNELS && strlen(tok[0]) < sizeof m->channel[0].name) {
+      sig = HT_REG_NSIGNALS + m->n_channels++;
+      snprintf(m->channel[sig - HT_REG_NSIGNALS].name, sizeof m->channel[0].name, "%s", tok[0]);
+      m->e[sig] = (ht_reg_entry){0, HT_REG_INPUT, 0, HT_REG_U16, 1, 0, 0, 0, -1};
+    }
     if (sig < 0) {
       snprintf(err, n, "%s:%d: unknown signal '%s' (see docs/register-map.md)", path, lineno, tok[0]);
       rc = HT_EPARSE;
@@ -318,7 +417,7 @@ int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
       rc = HT_EPARSE;
       break;
     }
-    ht_reg_entry e = {1, HT_REG_INPUT, 0, HT_REG_U16, 1, 0, 0, 0};
+    ht_reg_entry e = {1, HT_REG_INPUT, 0, HT_REG_U16, 1, 0, 0, 0, -1};
     double addr;
     if (strcmp(tok[1], "input") == 0)
       e.table = HT_REG_INPUT;
@@ -346,6 +445,58 @@ int ht_regmap_load(ht_regmap* m, const char* path, char* err, size_t n) {
   }
   fclose(f);
   free(line);
-  if (rc == HT_OK) rc = ht_regmap_check(m, err, n);
   return rc;
+}
+
+/*------------------------------------------------------------ vectors */
+
+int ht_regmap_read_vector(const ht_regmap* m, const uint16_t* in, double* y, int ny, int* bad) {
+  if (bad) *bad = -1;
+  if (!m || !in || !y || ny != m->ny || ny <= 0) return HT_EINVAL;
+  for (int i = 0; i < ny; ++i) y[i] = NAN;
+  for (int sig = 0; sig < ht_regmap_count(m); ++sig) {
+    const ht_reg_entry* e = &m->e[sig];
+    if (!e->present || e->chan < 0 || e->chan >= ny || !ht_regmap_is_sensor_(m, sig)) continue;
+    int ok = 1;
+    const double v = ht_regmap_decode(m, sig, in, &ok);
+    y[e->chan] = ok ? v : NAN;
+    if (!ok && bad && *bad < 0) *bad = sig;
+  }
+  return HT_OK;
+}
+
+int ht_regmap_write_vector(const ht_regmap* m, const double* u, int nu, uint16_t* hold) {
+  if (!m || !u || !hold || nu != m->nu || nu <= 0) return HT_EINVAL;
+  for (int sig = HT_RS_NSENSORS; sig < ht_regmap_count(m); ++sig) {
+    const ht_reg_entry* e = &m->e[sig];
+    if (e->present && e->chan >= 0 && e->chan < nu && !ht_regmap_is_sensor_(m, sig)) ht_regmap_encode(m, sig, u[e->chan], hold);
+  }
+  if (m->e[HT_RC_POPPETS].present) {
+    int bits = 0;
+    for (int i = 0; i < 4; ++i)
+      if (m->coil[i] >= 0 && m->coil[i] < nu && u[m->coil[i]] >= 0.5) bits |= 1 << i;
+    ht_regmap_encode(m, HT_RC_POPPETS, bits, hold);
+  }
+  return HT_OK;
+}
+
+int ht_regmap_commands_vector(const ht_regmap* m, const uint16_t* hold, double* u, int nu) {
+  if (!m || !u || !hold || nu != m->nu || nu <= 0) return HT_EINVAL;
+  for (int sig = HT_RS_NSENSORS; sig < ht_regmap_count(m); ++sig) {
+    const ht_reg_entry* e = &m->e[sig];
+    if (e->present && e->chan >= 0 && e->chan < nu && !ht_regmap_is_sensor_(m, sig)) u[e->chan] = ht_regmap_decode(m, sig, hold, NULL);
+  }
+  if (m->e[HT_RC_POPPETS].present) {
+    const int bits = (int)ht_regmap_decode(m, HT_RC_POPPETS, hold, NULL);
+    for (int i = 0; i < 4; ++i)
+      if (m->coil[i] >= 0 && m->coil[i] < nu) u[m->coil[i]] = (bits >> i) & 1;
+  }
+  return HT_OK;
+}
+
+double ht_regmap_channel_safe(const ht_regmap* m, int sig) {
+  if (!m || sig < HT_REG_NSIGNALS || sig >= ht_regmap_count(m) || !m->e[sig].present || ht_regmap_is_sensor_(m, sig))
+    return NAN;
+  const ht_reg_entry* e = &m->e[sig];
+  return m->channel[sig - HT_REG_NSIGNALS].kind == HT_ACTUATOR_HEATER ? fmax(e->lo, 0.0) : e->hi;
 }

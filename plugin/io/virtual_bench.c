@@ -163,9 +163,9 @@ static int vb_policy_init(vb_policy* p, const ht_regmap* map, double wd_s, long 
   p->cmd_lo = 1 << 30;
   p->cmd_hi = 0;
   p->inj = map->e[HT_RC_INJECT].present ? map->e[HT_RC_INJECT].addr : -1;
-  for (int s = HT_RS_NSENSORS; s < HT_REG_NSIGNALS; ++s) {
+  for (int s = HT_RS_NSENSORS; s < ht_regmap_count(map); ++s) {
     const ht_reg_entry* e = &map->e[s];
-    if (!e->present || s == HT_RC_INJECT) continue;
+    if (!e->present || s == HT_RC_INJECT || e->table != HT_REG_HOLDING) continue;
     const int w = e->type >= HT_REG_U32 ? 2 : 1;
     if (e->addr < p->cmd_lo) p->cmd_lo = e->addr;
     if (e->addr + w > p->cmd_hi) p->cmd_hi = e->addr + w;
@@ -206,8 +206,11 @@ typedef struct conn {
 
 typedef struct vbench {
   const ht_vbench_options* o;
-  const ht_regmap* map;
+  const ht_regmap* map;   /* bound to w                                         */
   ht_world* w;
+  int own_w;              /* w was built here (from the configuration)          */
+  double* y;              /* the sensor vector, map->ny                         */
+  double* u;              /* the actuator vector, map->nu                       */
   vb_policy p;            /* the register images, the owner, the watchdog       */
   double period_s;
   long k;                 /* periods advanced                                   */
@@ -221,20 +224,23 @@ static void vmsg(const vbench* b, const char* what) {
 
 static void vmsg_cb(void* user, const char* what) { vmsg((const vbench*)user, what); }
 
-/* Input registers from the plant's sensors (and the injected faults). */
+/* Input registers from the plant's sensor vector through the map (a named
+ * signal whose role the plant does not bind reads 0, as its ht_sensors
+ * field does), the bench's clock and counters, and the injected faults. */
 static void publish(vbench* b) {
-  ht_sensors s;
-  ht_world_get_sensors(b->w, &s);
   uint16_t* R = b->p.in;
   const ht_regmap* m = b->map;
-  s.t_s = ht_world_time(b->w);  /* the bench's clock */
-  const double v[HT_RS_NSENSORS] = {
-#define HT_RS_VALUE(f, id, unit, doc) s.f,
-      HT_SENSOR_LIST(HT_RS_VALUE)
-#undef HT_RS_VALUE
-      (double)b->k,
-      (double)((b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0) | (b->o->lockstep ? HT_BENCH_STATUS_LOCKSTEP : 0))};
-  for (int sig = 0; sig < HT_RS_NSENSORS; ++sig) ht_regmap_encode(m, sig, v[sig], R);
+  ht_world_read_sensors(b->w, b->y, m->ny);
+  for (int sig = 0; sig < ht_regmap_count(m); ++sig) {
+    const ht_reg_entry* e = &m->e[sig];
+    if (!e->present || e->table != HT_REG_INPUT) continue;
+    double v = e->chan >= 0 ? b->y[e->chan] : 0.0;
+    if (sig == HT_RS_T_S) v = ht_world_time(b->w); /* the bench's clock */
+    if (sig == HT_RS_STEP) v = (double)b->k;
+    if (sig == HT_RS_STATUS)
+      v = (double)((b->p.tripped ? HT_BENCH_STATUS_WATCHDOG : 0) | (b->o->lockstep ? HT_BENCH_STATUS_LOCKSTEP : 0));
+    ht_regmap_encode(m, sig, v, R);
+  }
   int inject = 0;
   if (m->e[HT_RC_INJECT].present)
     inject = (int)ht_regmap_decode(m, HT_RC_INJECT, b->p.hold, NULL);
@@ -281,7 +287,37 @@ static int step(vbench* b, char* err, size_t n) {
   return HT_OK;
 }
 
+/* Commands to the plant: the held vector with the channels the map carries
+ * replaced by the registers' (the watchdog's safe state: the struct's named
+ * signals, every other channel command at its safe value). */
+static void apply_commands(vbench* b, const ht_actuators* safe) {
+  const ht_regmap* m = b->map;
+  if (safe) {
+    ht_world_set_actuators(b->w, safe);
+    if (m->n_channels == 0) return;
+    ht_world_read_actuators(b->w, b->u, m->nu);
+    for (int sig = HT_REG_NSIGNALS; sig < ht_regmap_count(m); ++sig)
+      if (m->e[sig].chan >= 0 && isfinite(ht_regmap_channel_safe(m, sig)))
+        b->u[m->e[sig].chan] = ht_regmap_channel_safe(m, sig);
+  } else {
+    ht_world_read_actuators(b->w, b->u, m->nu);
+    ht_regmap_commands_vector(m, b->p.hold, b->u, m->nu);
+  }
+  ht_world_write_actuators(b->w, b->u, m->nu);
+}
+
 static int build(const ht_config* c, vbench* b, char* err, size_t n) {
+  if (b->o->plant) {
+    b->w = b->o->plant;
+    b->period_s = b->o->plant_period_s;
+    if (!(b->period_s > 0)) {
+      snprintf(err, n, "virtual bench: a plant given needs its period (plant_period_s > 0)");
+      return HT_EINVAL;
+    }
+    return HT_OK;
+  }
+  if (!c) return HT_EINVAL;
+  b->own_w = 1;
   ht_config* cc = ht_config_clone(c);
   if (!cc) return HT_ENOMEM;
   int rc = ht_config_set(cc, "control", 2, err, n);
@@ -356,9 +392,9 @@ static int check_write(vb_policy* b, long client, int addr, int qty, const uint8
   uint16_t* img = b->img;
   memcpy(img, b->hold, sizeof *img * (size_t)b->hold_n);
   for (int a = 0; a < qty; ++a) img[addr + a] = (uint16_t)get16(data + 2 * a);
-  for (int sig = HT_RS_NSENSORS; sig < HT_REG_NSIGNALS; ++sig) {
+  for (int sig = HT_RS_NSENSORS; sig < ht_regmap_count(b->map); ++sig) {
     const ht_reg_entry* e = &b->map->e[sig];
-    if (!e->present) continue;
+    if (!e->present || e->table != HT_REG_HOLDING) continue;
     const int w = e->type >= HT_REG_U32 ? 2 : 1;
     if (e->addr + w <= addr || e->addr >= end) continue;
     if (!command_in_range(b, sig, img)) return EX_VALUE;
@@ -639,38 +675,60 @@ static int serve_conn(vbench* b, conn* c, double now, int* cmd) {
   return 0;
 }
 
+static void vbench_free(vbench* b) {
+  vb_policy_free(&b->p);
+  if (b->own_w) ht_world_free(&b->w);
+  free(b->y);
+  free(b->u);
+  free((void*)b->map);
+  b->map = NULL;
+}
+
 int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t n) {
-  if (!c) return HT_EINVAL;
   ht_vbench_options def;
   if (!o) {
     ht_vbench_options_default(&def);
     o = &def;
   }
-  ht_regmap defmap;
-  const ht_regmap* map = o->map;
-  if (!map) {
-    ht_regmap_default(&defmap);
-    map = &defmap;
-  }
+  if (!c && !o->plant) return HT_EINVAL;
   if (err && n) err[0] = '\0';
-  int rc = ht_regmap_check(map, err, n);
+  int rc = o->map ? ht_regmap_check(o->map, err, n) : HT_OK;
   if (rc) return rc;
-  int lfd[MAX_LISTEN], nl = 0;
-  char bound[512];
-  if ((rc = listen_all(o, lfd, &nl, bound, sizeof bound, err, n)) != 0) return rc;
   vbench b;
   memset(&b, 0, sizeof b);
   b.o = o;
+  if ((rc = build(c, &b, err, n)) != 0) {
+    vbench_free(&b);
+    return rc;
+  }
+  /* the map, bound to the plant: the one given, or the model's own */
+  ht_regmap* map = malloc(sizeof *map);
   b.map = map;
+  if (!map) rc = HT_ENOMEM;
+  if (!rc) {
+    if (o->map) {
+      *map = *o->map;
+      rc = ht_regmap_bind(map, b.w, err, n);
+    } else {
+      rc = ht_regmap_of_world(map, b.w, err, n);
+    }
+  }
+  if (!rc) {
+    b.y = calloc((size_t)map->ny + 1, sizeof *b.y);
+    b.u = calloc((size_t)map->nu + 1, sizeof *b.u);
+    if (!b.y || !b.u) rc = HT_ENOMEM;
+  }
+  int lfd[MAX_LISTEN], nl = 0;
+  char bound[512];
+  if (!rc) rc = listen_all(o, lfd, &nl, bound, sizeof bound, err, n);
   const long wd = o->watchdog_periods > 0 ? o->watchdog_periods : 50;
-  rc = vb_policy_init(&b.p, map, 0, wd, &o->safe);
+  if (!rc) rc = vb_policy_init(&b.p, map, 0, wd, &o->safe);
   b.p.note = vmsg_cb;
   b.p.user = &b;
-  if (!rc) rc = build(c, &b, err, n);
   if (rc) {
+    if (rc != HT_EINVAL && rc != HT_EIO) snprintf(err, n, "virtual bench: out of memory");
     for (int i = 0; i < nl; ++i) close(lfd[i]);
-    vb_policy_free(&b.p);
-    ht_world_free(&b.w);
+    vbench_free(&b);
     return rc;
   }
   publish(&b);
@@ -764,7 +822,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
        * plant -- unless the watchdog has tripped (safe state until a reset) */
       if (b.p.cmd_due) {
         b.p.cmd_due = 0;
-        ht_world_set_actuators(b.w, &b.p.cmd);
+        apply_commands(&b, NULL);
       }
       if (o->lockstep && !ended && map->e[HT_RC_SEQ].present) {
         const double seq = ht_regmap_decode(map, HT_RC_SEQ, b.p.hold, NULL);
@@ -808,7 +866,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
         --i;
       }
     if (vb_watchdog(&b.p, now)) {
-      ht_world_set_actuators(b.w, &o->safe);
+      apply_commands(&b, &o->safe);
       publish(&b);
     }
     if (!o->lockstep && !ended && now >= deadline) {
@@ -828,8 +886,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
             ht_world_time(b.w), b.k, rc ? "a failure" : why);
     fflush(o->msg);
   }
-  vb_policy_free(&b.p);
-  ht_world_free(&b.w);
+  vbench_free(&b);
   return rc;
 }
 #endif /* HT_VBENCH_POLICY_ONLY */

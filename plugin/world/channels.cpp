@@ -124,31 +124,20 @@ struct SensorField {
   int kind, role;
 };
 static const SensorField kSensorFields[] = {
-    {offsetof(ht_sensors, T_engine_K), HT_SENSOR_TEMPERATURE, HT_ROLE_ENGINE},
-    {offsetof(ht_sensors, T_radiator_K), HT_SENSOR_TEMPERATURE, HT_ROLE_RADIATOR},
-    {offsetof(ht_sensors, T_ambient_K), HT_SENSOR_AMBIENT, -1},
-    {offsetof(ht_sensors, fan_rpm), HT_SENSOR_SPEED, HT_ROLE_FAN},
-    {offsetof(ht_sensors, pump_rpm), HT_SENSOR_SPEED, HT_ROLE_PUMP},
-    {offsetof(ht_sensors, coolant_kgs), HT_SENSOR_COOLANT_FLOW, -1},
-    {offsetof(ht_sensors, p_fan_supply_Pa), HT_SENSOR_PRESSURE_SUPPLY, HT_ROLE_FAN},
-    {offsetof(ht_sensors, p_fan_return_Pa), HT_SENSOR_PRESSURE_RETURN, HT_ROLE_FAN},
-    {offsetof(ht_sensors, p_pump_supply_Pa), HT_SENSOR_PRESSURE_SUPPLY, HT_ROLE_PUMP},
-    {offsetof(ht_sensors, p_pump_return_Pa), HT_SENSOR_PRESSURE_RETURN, HT_ROLE_PUMP},
+#define HT_SF(field, kind, role) {offsetof(ht_sensors, field), kind, role},
+    HT_SENSOR_BINDING_LIST(HT_SF)
+#undef HT_SF
 };
 struct ActuatorField {
   size_t off;
   bool is_int;
   int kind, role;
 };
-// In this order: where the fan and the pump share a circuit the pump's commands hold.
+// In the order of HT_ACTUATOR_BINDING_LIST: where the fan and the pump share a circuit the pump's commands hold.
 static const ActuatorField kActuatorFields[] = {
-    {offsetof(ht_actuators, poppet) + 0 * sizeof(int), true, HT_ACTUATOR_COIL1, HT_ROLE_FAN},
-    {offsetof(ht_actuators, poppet) + 1 * sizeof(int), true, HT_ACTUATOR_COIL2, HT_ROLE_FAN},
-    {offsetof(ht_actuators, u_fan_V), false, HT_ACTUATOR_COMMAND, HT_ROLE_FAN},
-    {offsetof(ht_actuators, poppet) + 2 * sizeof(int), true, HT_ACTUATOR_COIL1, HT_ROLE_PUMP},
-    {offsetof(ht_actuators, poppet) + 3 * sizeof(int), true, HT_ACTUATOR_COIL2, HT_ROLE_PUMP},
-    {offsetof(ht_actuators, u_pump_V), false, HT_ACTUATOR_COMMAND, HT_ROLE_PUMP},
-    {offsetof(ht_actuators, Q_heater_W), false, HT_ACTUATOR_HEATER, -1},
+#define HT_AF(field, kind, role) {offsetof(ht_actuators, field), kind == HT_ACTUATOR_COIL1 || kind == HT_ACTUATOR_COIL2, kind, role},
+    HT_ACTUATOR_BINDING_LIST(HT_AF)
+#undef HT_AF
 };
 
 void bindThesis(Model& m) {
