@@ -103,6 +103,10 @@ endif()
 if(TARGET test_bench_hostile AND NOT MODBUS_FOUND)
   set_tests_properties(test_bench_hostile PROPERTIES DISABLED TRUE)
 endif()
+# test_bench_roles serves a model on the virtual bench: libmodbus on both sides.
+if(TARGET test_bench_roles AND NOT MODBUS_FOUND)
+  set_tests_properties(test_bench_roles PROPERTIES DISABLED TRUE)
+endif()
 
 # The slow tests: `tools/test.sh` leaves them out for a quick run (about 120 s
 # of ctest on a quiet 2-core machine); `tools/test.sh --all` (CI and the

@@ -694,17 +694,18 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   if (err && n) err[0] = '\0';
   int rc = o->map ? ht_regmap_check(o->map, err, n) : HT_OK;
   if (rc) return rc;
+  /* listening first (a client may connect while the plant is built) */
+  int lfd[MAX_LISTEN], nl = 0;
+  char bound[512];
+  if ((rc = listen_all(o, lfd, &nl, bound, sizeof bound, err, n)) != 0) return rc;
   vbench b;
   memset(&b, 0, sizeof b);
   b.o = o;
-  if ((rc = build(c, &b, err, n)) != 0) {
-    vbench_free(&b);
-    return rc;
-  }
+  rc = build(c, &b, err, n);
   /* the map, bound to the plant: the one given, or the model's own */
-  ht_regmap* map = malloc(sizeof *map);
+  ht_regmap* map = rc ? NULL : malloc(sizeof *map);
   b.map = map;
-  if (!map) rc = HT_ENOMEM;
+  if (!rc && !map) rc = HT_ENOMEM;
   if (!rc) {
     if (o->map) {
       *map = *o->map;
@@ -718,15 +719,12 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
     b.u = calloc((size_t)map->nu + 1, sizeof *b.u);
     if (!b.y || !b.u) rc = HT_ENOMEM;
   }
-  int lfd[MAX_LISTEN], nl = 0;
-  char bound[512];
-  if (!rc) rc = listen_all(o, lfd, &nl, bound, sizeof bound, err, n);
   const long wd = o->watchdog_periods > 0 ? o->watchdog_periods : 50;
   if (!rc) rc = vb_policy_init(&b.p, map, 0, wd, &o->safe);
   b.p.note = vmsg_cb;
   b.p.user = &b;
   if (rc) {
-    if (rc != HT_EINVAL && rc != HT_EIO) snprintf(err, n, "virtual bench: out of memory");
+    if (rc == HT_ENOMEM) snprintf(err, n, "virtual bench: out of memory");
     for (int i = 0; i < nl; ++i) close(lfd[i]);
     vbench_free(&b);
     return rc;
