@@ -148,8 +148,10 @@ typedef struct ht_controller_ops {
    * world's ht_world_sensor_* / ht_world_actuator_* (hydrotherm_world.h),
    * found once when the law is set up.  May be NULL.  A world runs it in place
    * of step, on the simulated plant only, and such a law has no
-   * next_event/event; step may then be NULL (a bench loop, which speaks
-   * ht_sensors, needs step). */
+   * next_event/event; step may then be NULL.  A bench loop runs it on a
+   * bench that carries the model's vectors (a register map bound to the
+   * model: ht_bench_options.model, hydrotherm_bench.h); otherwise it needs
+   * step. */
   int (*step_vector)(const void* content, double* x, double t_s, const double* y, int ny, double* u,
                      int nu);
 } ht_controller_ops;

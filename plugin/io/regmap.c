@@ -1,11 +1,20 @@
 /* regmap.c -- the Modbus register map: which register carries which signal,
  * with scaling, valid range and 32-bit word order (docs/register-map.md).
  *
+ * One rule makes every map (regmap_model.c applies it to a model): the named
+ * signals (the thesis bench's binding, HT_SENSOR_BINDING_LIST and
+ * HT_ACTUATOR_BINDING_LIST of hydrotherm_world.h, and the bench's own
+ * counters) in the order of ht_reg_signal, each table from address 0, inject
+ * at HT_REG_INJECT_ADDR; a model's other channels after them.  A signal that
+ * is a channel is scaled by its kind (k_wire, one line per kind); the bench's
+ * own signals by k_own.  The built-in map is the rule on the thesis bench.
+ *
  * Invariants a checked map keeps: sensors live in input registers, commands
- * in holding registers; no two signals share a register; every command range
- * [lo, hi] lies inside the physical range of the command and encodes without
- * clamping into its register type; the fault-injection register lies outside
- * the block of command registers a controller writes.
+ * in holding registers (a channel entry: its table says which vector); no
+ * two signals share a register; every command range [lo, hi] lies inside the
+ * physical range of the command (a bound channel: its channel's range) and
+ * encodes without clamping into its register type; the fault-injection
+ * register lies outside the block of command registers a controller writes.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_bench.h"
