@@ -49,27 +49,28 @@ static const char k_char_epilog[] =
     "exit status: 0 ok; 1 a run failed or did not settle; 2 bad input.\n";
 
 int cmd_characterize(int argc, char** argv) {
-  int pump = -1, status = CLI_OK, jobs = cli_default_jobs();
-  long points = 11;
-  double t_max = 300.0;
+  ht_char_options co = HT_CHAR_OPTIONS_INIT; /* the defaults: 11 points, 300 s */
+  co.pump = -1;
+  co.jobs = cli_default_jobs();
+  int status = CLI_OK;
   const char* supply = NULL;
   const char* csv = NULL;
   const char* plot = NULL;
   cli_scenario_opts so = {0};
   const cli_opt opts[] = {
-      {.name = "--actuator", .kind = CLI_CHOICE, .target = &pump, .arg = "fan|pump",
+      {.name = "--actuator", .kind = CLI_CHOICE, .target = &co.pump, .arg = "fan|pump",
        .help = "which rotor (required)"},
       {.name = "--supply-kPa", .kind = CLI_STR, .target = &supply, .arg = "LIST",
        .help = "supply pressures [kPa], comma separated (default: fan 3450,5170,6890; pump "
                "1720,3450,5170)"},
-      {.name = "--points", .kind = CLI_LONG, .target = &points, .arg = "N", .lo = 2,
+      {.name = "--points", .kind = CLI_LONG, .target = &co.points, .arg = "N", .lo = 2,
        .hi = CHAR_MAX_N, .help = "spool positions 0..1 (default: 11)"},
       CLI_SCENARIO_OPTS(&so),
       {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
        .help = "write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa per supply pressure"},
-      {.name = "--t-max", .kind = CLI_NUM, .target = &t_max, .arg = "S", .lo = 3, .hi = INFINITY,
+      {.name = "--t-max", .kind = CLI_NUM, .target = &co.t_max_s, .arg = "S", .lo = 3, .hi = INFINITY,
        .help = "longest run per point [s] (default: 300)"},
-      {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
+      {.name = "--jobs", .kind = CLI_INT, .target = &co.jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
        .help = "points: " CLI_JOBS_HELP},
       CLI_CURVES_PLOT_OPT(&plot),
       {0}};
@@ -86,48 +87,27 @@ int cmd_characterize(int argc, char** argv) {
     free(sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
-  if (status == CLI_OK && pump < 0) {
+  char err[1024];
+  if (status == CLI_OK && co.pump < 0) {
     cli_error("characterize: --actuator fan|pump is required");
     status = CLI_BADINPUT;
   }
   double P[CHAR_MAX_P];
   int np = 0;
-  if (status == CLI_OK && !supply) {
-    const ht_char_options d = {.pump = pump}; /* Figure 3.5's pressures */
-    np = ht_char_supplies(&d, P);
-  } else if (status == CLI_OK) {
-    const char* p = supply;
-    while (*p && status == CLI_OK) {
-      char* end = NULL;
-      const double x = strtod(p, &end);
-      if (end == p || !(x >= 0 && x <= 1e5) || np >= CHAR_MAX_P || (*end && *end != ',')) {
-        cli_error("--supply-kPa '%s': expected up to %d pressures in kPa (0-100000), comma "
-                  "separated",
-                  supply, CHAR_MAX_P);
-        status = CLI_BADINPUT;
-        break;
-      }
-      P[np++] = x * 1e3;
-      p = *end ? end + 1 : end;
-    }
-    if (status == CLI_OK && np == 0) {
-      cli_error("--supply-kPa: no pressures");
+  if (status == CLI_OK) {
+    np = supply ? ht_char_parse_supplies(supply, P, err, sizeof err) : ht_char_supplies(&co, P); /* Figure 3.5's */
+    if (np < 0) {
+      cli_error("%s", err);
       status = CLI_BADINPUT;
     }
   }
-  ht_char_options co = HT_CHAR_OPTIONS_INIT;
-  co.pump = pump;
   co.supply_Pa = P;
   co.nsupply = np;
-  co.points = points;
-  co.t_max_s = t_max;
   co.params_path = so.params;
   co.sets = sets;
   co.nsets = nsets;
-  co.jobs = jobs;
   co.progress = char_emit;
   co.stop = cli_stop;
-  char err[1024];
   if (status == CLI_OK) {
     const int rc = ht_char_check(&co, err, sizeof err);
     if (rc != HT_OK) {
@@ -144,7 +124,7 @@ int cmd_characterize(int argc, char** argv) {
   static ht_char_point grid[CHAR_MAX_N * CHAR_MAX_P];
   int failed = 0;
   printf("%s steady-state speed [rpm] against spool position (Figure 3.5%s)\n",
-         pump ? "pump" : "fan", pump ? "b" : "a");
+         co.pump ? "pump" : "fan", co.pump ? "b" : "a");
   printf("%8s", "x/x_max");
   for (int j = 0; j < np; ++j) printf("  %6.0f kPa", P[j] / 1e3);
   printf("\n");
@@ -159,16 +139,7 @@ int cmd_characterize(int argc, char** argv) {
   failed = g.failed;
   if (g.bad) status = CLI_BADINPUT;
   if (cf.f) {
-    fprintf(cf.f, "x_over_xmax");
-    for (int j = 0; j < np; ++j) fprintf(cf.f, ",rpm_%.0fkPa", P[j] / 1e3);
-    for (int j = 0; j < np; ++j) fprintf(cf.f, ",p_load_%.0fkPa_Pa", P[j] / 1e3);
-    fputc('\n', cf.f);
-    for (long i = 0; i < points; ++i) {
-      fprintf(cf.f, "%.6g", (double)i / (double)(points - 1));
-      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", grid[i * np + j].rpm);
-      for (int j = 0; j < np; ++j) fprintf(cf.f, ",%.9g", grid[i * np + j].p_load_Pa);
-      fputc('\n', cf.f);
-    }
+    ht_char_write_csv(cf.f, &co, grid);
     if (failed) cli_file_abort(&cf);
     else if (cli_file_commit(&cf)) failed = 1;
     else printf("wrote %s\n", csv);
@@ -176,6 +147,6 @@ int cmd_characterize(int argc, char** argv) {
   if (plot && !failed && cli_plot_curves(csv, plot)) failed = 1;
   free(sets);
   if (status == CLI_BADINPUT) return status;
-  if (failed) cli_error("characterize: a point failed or did not settle within --t-max %g s", t_max);
+  if (failed) cli_error("characterize: a point failed or did not settle within --t-max %g s", co.t_max_s);
   return failed ? CLI_FAILED : CLI_OK;
 }

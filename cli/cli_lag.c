@@ -32,9 +32,7 @@ static int lag_sweep_emit(const ht_lag_point* p, void* user) {
          r->amplitude_rpm, r->mean_rpm, r->converged ? "" : "  (not periodic yet)");
   fflush(stdout);
   if (!r->converged) w->failed = 1;
-  if (w->csv)
-    fprintf(w->csv, "%.9g,%.9g,%.9g,%.9g,%.9g\n", p->value, r->lag_s, r->phase_deg,
-            r->amplitude_rpm, r->mean_rpm);
+  if (w->csv) ht_lag_csv_row(w->csv, p);
   return 0;
 }
 
@@ -50,28 +48,6 @@ static const char k_lag_epilog[] =
     "\n"
     "exit status: 0 ok; 1 a run failed or did not reach periodic steady state;\n"
     "2 bad input.\n";
-
-static int parse_list(const char* opt, const char* text, double* v, int max) {
-  int n = 0;
-  const char* p = text;
-  while (*p) {
-    char* end = NULL;
-    const double x = strtod(p, &end);
-    if (end == p || !(x > 0) || !isfinite(x) || n >= max) {
-      cli_error("%s '%s': expected up to %d positive numbers separated by commas", opt, text, max);
-      return -1;
-    }
-    v[n++] = x;
-    p = end;
-    if (*p == ',') ++p;
-    else if (*p) {
-      cli_error("%s '%s': expected numbers separated by commas", opt, text);
-      return -1;
-    }
-  }
-  if (n == 0) cli_error("%s: no values", opt);
-  return n > 0 ? n : -1;
-}
 
 int cmd_lag(int argc, char** argv) {
   ht_lag_options s = HT_LAG_OPTIONS_INIT;
@@ -140,12 +116,15 @@ int cmd_lag(int argc, char** argv) {
   }
   double list[LAG_MAX_SWEEP];
   int nlist = 0;
+  char err[1024];
   if (status == CLI_OK && values) {
-    nlist = parse_list("--values", values, list, LAG_MAX_SWEEP);
-    if (nlist < 0) status = CLI_BADINPUT;
+    nlist = ht_lag_parse_values("--values", values, list, LAG_MAX_SWEEP, err, sizeof err);
+    if (nlist < 0) {
+      cli_error("%s", err);
+      status = CLI_BADINPUT;
+    }
   }
   /* check the set-up and the overrides once, before any run */
-  char err[1024];
   if (status == CLI_OK) {
     ht_config* c = NULL;
     const int rc = ht_lag_config(&s, &c, err, sizeof err);
@@ -206,7 +185,7 @@ int cmd_lag(int argc, char** argv) {
   printf("%s: command %g + %g sin(2 pi f t) V%s\n", name, s.offset_V, s.amp_V,
          sweep_J ? "" : ", f swept");
   printf("%12s %10s %10s %14s %10s\n", col, "lag_s", "phase_deg", "amplitude_rpm", "mean_rpm");
-  if (cf.f) fprintf(cf.f, "%s,lag_s,phase_deg,amplitude_rpm,mean_rpm\n", col);
+  if (cf.f) ht_lag_csv_header(cf.f, sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ);
   static ht_lag_point points[LAG_MAX_SWEEP];
   lag_print pr = {.csv = cf.f};
   ht_lag_sweep_options sw_o = HT_LAG_SWEEP_OPTIONS_INIT;

@@ -134,6 +134,14 @@ typedef struct ht_lag_sweep_options {
 /* Runs the sweep; points[0..nvalues-1] get the results.  Returns the number
  * of points run and handed on, or HT_ENOMEM. */
 int ht_lag_sweep(const ht_lag_sweep_options* o, ht_lag_point* points);
+/* A sweep's values from the program's words: up to max positive numbers
+ * separated by commas ("0.001,0.01,0.3"); opt names the option in err.
+ * Returns their number, or HT_EINVAL with err. */
+int ht_lag_parse_values(const char* opt, const char* text, double* values, int max, char* err, size_t errlen);
+/* A sweep's CSV table: the header (J_kgm2 or freq_Hz, lag_s, phase_deg,
+ * amplitude_rpm, mean_rpm) and one row per point, as they come. */
+void ht_lag_csv_header(FILE* f, int what);
+void ht_lag_csv_row(FILE* f, const ht_lag_point* p);
 
 /*------------------------------------------------ frequency response (bode) */
 /* One frequency of a linear model's response (hydrotherm_linear.h). */
@@ -198,6 +206,13 @@ int ht_char_check(const ht_char_options* o, char* err, size_t errlen);
  * entries).  Returns the number of points run and handed on, or a negative
  * code with err (bad options: nothing was run). */
 long ht_characterize(const ht_char_options* o, ht_char_point* points, char* err, size_t errlen);
+/* Supply pressures from the program's words: up to HT_CHAR_MAX_SUPPLY
+ * pressures in kPa (0-100000), comma separated, into P in Pa.  Returns their
+ * number, or HT_EINVAL with err. */
+int ht_char_parse_supplies(const char* text, double P[HT_CHAR_MAX_SUPPLY], char* err, size_t errlen);
+/* The grid of ht_characterize as a CSV table: x_over_xmax, then rpm_<P>kPa
+ * and p_load_<P>kPa_Pa per supply pressure, one row per spool position. */
+void ht_char_write_csv(FILE* f, const ht_char_options* o, const ht_char_point* points);
 
 /*------------------------------------------------ campaign (Tables 4.3, 4.4) */
 /* The thesis tests and the bench's measured results: tests 1-10 servo valves

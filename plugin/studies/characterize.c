@@ -202,3 +202,40 @@ long ht_characterize(const ht_char_options* o, ht_char_point* points, char* err,
   }
   return done;
 }
+
+int ht_char_parse_supplies(const char* text, double P[HT_CHAR_MAX_SUPPLY], char* err, size_t errlen) {
+  int np = 0;
+  const char* p = text;
+  while (*p) {
+    char* end = NULL;
+    const double x = strtod(p, &end);
+    if (end == p || !(x >= 0 && x <= 1e5) || np >= HT_CHAR_MAX_SUPPLY || (*end && *end != ',')) {
+      ht_format_error(err, errlen,
+                      "--supply-kPa '%s': expected up to %d pressures in kPa (0-100000), comma separated", text,
+                      HT_CHAR_MAX_SUPPLY);
+      return HT_EINVAL;
+    }
+    P[np++] = x * 1e3;
+    p = *end ? end + 1 : end;
+  }
+  if (np == 0) {
+    ht_format_error(err, errlen, "--supply-kPa: no pressures");
+    return HT_EINVAL;
+  }
+  return np;
+}
+
+void ht_char_write_csv(FILE* f, const ht_char_options* o, const ht_char_point* grid) {
+  double P[HT_CHAR_MAX_SUPPLY];
+  const int np = ht_char_supplies(o, P);
+  fprintf(f, "x_over_xmax");
+  for (int j = 0; j < np; ++j) fprintf(f, ",rpm_%.0fkPa", P[j] / 1e3);
+  for (int j = 0; j < np; ++j) fprintf(f, ",p_load_%.0fkPa_Pa", P[j] / 1e3);
+  fputc('\n', f);
+  for (long i = 0; i < o->points; ++i) {
+    fprintf(f, "%.6g", (double)i / (double)(o->points - 1));
+    for (int j = 0; j < np; ++j) fprintf(f, ",%.9g", grid[i * np + j].rpm);
+    for (int j = 0; j < np; ++j) fprintf(f, ",%.9g", grid[i * np + j].p_load_Pa);
+    fputc('\n', f);
+  }
+}

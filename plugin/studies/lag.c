@@ -303,3 +303,39 @@ int ht_lag_sweep(const ht_lag_sweep_options* o, ht_lag_point* points) {
   free(sets);
   return done < 0 ? HT_ENOMEM : (int)done;
 }
+
+int ht_lag_parse_values(const char* opt, const char* text, double* v, int max, char* err, size_t errlen) {
+  int n = 0;
+  const char* p = text;
+  while (*p) {
+    char* end = NULL;
+    const double x = strtod(p, &end);
+    if (end == p || !(x > 0) || !isfinite(x) || n >= max) {
+      ht_format_error(err, errlen, "%s '%s': expected up to %d positive numbers separated by commas", opt, text,
+                      max);
+      return HT_EINVAL;
+    }
+    v[n++] = x;
+    p = end;
+    if (*p == ',') {
+      ++p;
+    } else if (*p) {
+      ht_format_error(err, errlen, "%s '%s': expected numbers separated by commas", opt, text);
+      return HT_EINVAL;
+    }
+  }
+  if (n == 0) {
+    ht_format_error(err, errlen, "%s: no values", opt);
+    return HT_EINVAL;
+  }
+  return n;
+}
+
+void ht_lag_csv_header(FILE* f, int what) {
+  fprintf(f, "%s,lag_s,phase_deg,amplitude_rpm,mean_rpm\n", what == HT_LAG_SWEEP_J ? "J_kgm2" : "freq_Hz");
+}
+
+void ht_lag_csv_row(FILE* f, const ht_lag_point* p) {
+  const ht_lag_result* r = &p->r;
+  fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g\n", p->value, r->lag_s, r->phase_deg, r->amplitude_rpm, r->mean_rpm);
+}
