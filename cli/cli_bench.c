@@ -71,12 +71,15 @@ typedef struct common_args {
 
 /* the real-time requests of bench and virtual-bench (the library asks for
  * them and says what it got: ht_bench_options, ht_vbench_options) */
-#define RT_OPTS(prio, lock)                                                                      \
+#define RT_OPTS(prio, lock, cpu)                                                                 \
   {.name = "--rt-priority", .kind = CLI_INT, .target = (prio), .arg = "N", .lo = 1, .hi = 99,    \
    .help = "ask for SCHED_FIFO priority N (1-99) for the paced loop (real time only; a refusal "  \
            "is reported and the run goes on at normal priority)"},                               \
   {.name = "--mlock", .kind = CLI_FLAG, .target = (lock),                                        \
-   .help = "lock memory (mlockall; a refusal is reported and the run goes on)"}
+   .help = "lock memory (mlockall; a refusal is reported and the run goes on)"},                 \
+  {.name = "--cpu", .kind = CLI_INT, .target = (cpu), .arg = "N", .lo = 0, .hi = 1023,            \
+   .help = "run the loop on CPU N and the program's other threads (the view's) on the other "    \
+           "CPUs (a refusal is reported and the run goes on on any CPU)"}
 
 static ht_config* load_config(common_args* a, ht_regmap* map) {
   char err[512];
@@ -161,7 +164,7 @@ int cli_bench(int argc, char** argv) {
       {.name = "--give-up", .kind = CLI_NUM, .target = &o.give_up_s, .arg = "S", .lo = 1e-3,
        .hi = 1e6, .help = "end the run when the link stays down, the reads fail or the loop runs behind "
                "its schedule this long [s] (default: 5)"},
-      RT_OPTS(&o.rt_priority, &o.lock_memory),
+      RT_OPTS(&o.rt_priority, &o.lock_memory, &o.cpu),
       CLI_VIEW_OPTS(&cv),
       {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
        .help = "with --view: allow an address other hosts can reach"},
@@ -241,8 +244,8 @@ int cli_bench(int argc, char** argv) {
   }
   o.log = log;
   /* fault events go to the log's '#' lines; stderr gets the one summary line
-   * below (and the SCHED_FIFO / mlock messages; SIGUSR1 reports go to stderr) */
-  o.msg = (o.rt_priority > 0 || o.lock_memory) ? stderr : NULL;
+   * below (and the SCHED_FIFO / mlock / CPU messages; SIGUSR1 reports go to stderr) */
+  o.msg = (o.rt_priority > 0 || o.lock_memory || o.cpu >= 0) ? stderr : NULL;
   o.scenario = a.yaml;
   o.params = a.desc;
   o.meta = &meta;
@@ -434,7 +437,7 @@ int cli_virtual_bench(int argc, char** argv) {
        .help = "serve one controller: exit (status 0) once a client has controlled the bench "
                "and no client has been connected since for 2 s (the longest wait of bench --io "
                "between two connection attempts) (default: serve until SIGINT/SIGTERM)"},
-      RT_OPTS(&o.rt_priority, &o.lock_memory),
+      RT_OPTS(&o.rt_priority, &o.lock_memory, &o.cpu),
       {.name = "--view", .kind = CLI_STR, .target = &cv.spec, .arg = "[ADDR:]PORT",
        .help = "serve the live console of the plant (read-only) on http://ADDR:PORT/ (ADDR default "
                "127.0.0.1; loopback only unless --allow-remote)"},

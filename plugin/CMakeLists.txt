@@ -201,7 +201,7 @@ add_custom_command(OUTPUT ${HT_VIEW_PAGE_H}
   COMMAND ${CMAKE_COMMAND} -DIN=${P}/view/page.html -DOUT=${HT_VIEW_PAGE_H} -DNAME=k_view_page
     -P ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake
   DEPENDS ${P}/view/page.html ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake VERBATIM)
-ht_part(view SOURCES ${P}/view/ring.c ${P}/view/policy.c ${P}/view/view.c ${HT_VIEW_PAGE_H}
+ht_part(view SOURCES ${P}/view/ring.c ${P}/view/policy.c ${P}/view/store.c ${P}/view/view.c ${HT_VIEW_PAGE_H}
   LINK PkgConfig::MHD Threads::Threads)
 target_include_directories(ht_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated-view)
 # fmu: the variables, the model description, the store-only ZIP and the

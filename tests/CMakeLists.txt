@@ -8,7 +8,8 @@ file(GLOB HT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 # the internal C headers tests may use (the C++ world headers are not among them)
 set(HT_TEST_INTERNAL_INCLUDES ${PROJECT_SOURCE_DIR}/plugin/base ${PROJECT_SOURCE_DIR}/plugin/control
   ${PROJECT_SOURCE_DIR}/plugin/scenario ${PROJECT_SOURCE_DIR}/plugin/rig ${PROJECT_SOURCE_DIR}/plugin/world/api
-  ${PROJECT_SOURCE_DIR}/plugin/io ${PROJECT_SOURCE_DIR}/plugin/output ${PROJECT_SOURCE_DIR}/plugin/linear)
+  ${PROJECT_SOURCE_DIR}/plugin/io ${PROJECT_SOURCE_DIR}/plugin/output ${PROJECT_SOURCE_DIR}/plugin/linear
+  ${PROJECT_SOURCE_DIR}/plugin/view)
 foreach(src ${HT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})

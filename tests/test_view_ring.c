@@ -9,22 +9,85 @@
  *     reading as it goes (and sometimes pausing): every sample read is whole
  *     (all its fields derived from one counter: no torn sample), in strictly
  *     increasing order, and read + lost = pushed;
+ *   - the store (plugin/view/store.c): p50/p99 of the last minute equal the
+ *     order statistics of a sorted copy (qsort) of the window, with runs of
+ *     equal values, NaNs left out, the window cut by time and by its size;
+ *     the history keeps one sample a second, a change of the flags reaches
+ *     the live buffer at once;
+ *   - the view's per-sample path allocates nothing: pushing into the ring,
+ *     popping, taking into the store, the live decimation and the
+ *     statistics, 200 000 samples after one warm-up, make no malloc, calloc
+ *     or realloc (counted by wrappers, or ASan's hooks) and no minor page
+ *     fault (getrusage of the thread);
  *   - the policy: GETs of the page and the events are served; actions need
  *     POST, the token, the server's own Host and (when sent) Origin; a
  *     read-only server refuses them; a long URL is 414.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE
+#include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include <cmocka.h>
 
 #include "hydrotherm/hydrotherm_view.h"
+#include "store.h"
+
+/* Allocations made by this thread while g_counting. */
+static _Thread_local int g_counting;
+static _Thread_local long g_allocs;
+#if defined(__SANITIZE_ADDRESS__)
+#define HT_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HT_ASAN 1
+#endif
+#endif
+#ifdef HT_ASAN
+#include <sanitizer/allocator_interface.h>
+static void on_malloc(const volatile void* p, size_t n) {
+  (void)p;
+  (void)n;
+  if (g_counting) ++g_allocs;
+}
+static void on_free(const volatile void* p) { (void)p; }
+static void count_hooks(void) {
+  static int installed;
+  if (!installed) __sanitizer_install_malloc_and_free_hooks(on_malloc, on_free);
+  installed = 1;
+}
+#else
+/* glibc's own allocator under wrappers that count */
+extern void* __libc_malloc(size_t n);
+extern void* __libc_calloc(size_t n, size_t m);
+extern void* __libc_realloc(void* p, size_t n);
+void* malloc(size_t n) {
+  if (g_counting) ++g_allocs;
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t m) {
+  if (g_counting) ++g_allocs;
+  return __libc_calloc(n, m);
+}
+void* realloc(void* p, size_t n) {
+  if (g_counting) ++g_allocs;
+  return __libc_realloc(p, n);
+}
+static void count_hooks(void) {}
+#endif
+
+static long minflt(void) {
+  struct rusage u;
+  getrusage(RUSAGE_THREAD, &u);
+  return u.ru_minflt;
+}
 
 /* a sample whose every field is a function of k: torn ones show */
 static void fill(ht_view_sample* s, uint64_t k) {
@@ -180,10 +243,134 @@ static void test_policy(void** state) {
   assert_false(ht_view_token_equal(T, NULL));
 }
 
+static int cmp_d(const void* a, const void* b) {
+  const double x = *(const double*)a, y = *(const double*)b;
+  return (x > y) - (x < y);
+}
+
+/* the reference: the window's finite values sorted, order statistic ceil(q m) */
+static void ref_stats(const double* t, const double* l, size_t n, double* p50, double* p99) {
+  double* w = malloc(n * sizeof *w);
+  assert_non_null(w);
+  size_t m = 0;
+  const size_t first = n > HT_VIEW_JIT_N ? n - HT_VIEW_JIT_N : 0;
+  for (size_t i = n; i-- > first;) {
+    if (t[i] < t[n - 1] - HT_VIEW_JIT_WINDOW_S) break;
+    if (isfinite(l[i])) w[m++] = l[i];
+  }
+  qsort(w, m, sizeof *w, cmp_d);
+  *p50 = w[(size_t)ceil(0.50 * (double)m) - 1];
+  *p99 = w[(size_t)ceil(0.99 * (double)m) - 1];
+  free(w);
+}
+
+static void test_store(void** state) {
+  (void)state;
+  ht_view_store* st = malloc(sizeof *st);
+  assert_non_null(st);
+  const size_t N = 40000;
+  double* t = malloc(N * sizeof *t);
+  double* l = malloc(N * sizeof *l);
+  assert_non_null(t);
+  assert_non_null(l);
+  /* 100 Hz (the window cut by time: 6001 samples), 1 kHz (cut by its size:
+   * 16384), 3 samples */
+  const double rate[] = {100.0, 1000.0, 100.0};
+  const size_t count[] = {N, N, 3};
+  unsigned seed = 12345;
+  for (int c = 0; c < 3; ++c) {
+    ht_view_store_init(st);
+    ht_view_sample x;
+    memset(&x, 0, sizeof x);
+    for (size_t i = 0; i < count[c]; ++i) {
+      t[i] = (double)i / rate[c];
+      seed = seed * 1103515245u + 12345u;
+      const unsigned r = (seed >> 8) % 1000;
+      /* mostly a few values repeated, a tail, now and then NaN */
+      l[i] = r < 5 ? NAN : r < 900 ? 20.0 + (double)(r % 7) : 100.0 + (double)r;
+      x.t_s = t[i];
+      x.late_us = l[i];
+      x.flags = (i / 5000) % 2; /* a change every 5000 samples */
+      const int live = ht_view_store_take(st, &x);
+      assert_int_equal(live, i % 5000 == 0);
+      if (i % 997 == 0) {
+        ht_view_store_stats(st);
+        double p50, p99;
+        ref_stats(t, l, i + 1, &p50, &p99);
+        if (isfinite(p50)) {
+          assert_true(st->p50_us == p50);
+          assert_true(st->p99_us == p99);
+        }
+      }
+    }
+    ht_view_store_stats(st);
+    double p50, p99;
+    ref_stats(t, l, count[c], &p50, &p99);
+    assert_true(st->p50_us == p50);
+    assert_true(st->p99_us == p99);
+    /* one history entry per second of controller time */
+    assert_int_equal(st->hist_seq, (uint64_t)floor(t[count[c] - 1]) + 1);
+    /* the latest sample reaches live once */
+    assert_int_equal(ht_view_store_live(st), 1);
+    assert_int_equal(ht_view_store_live(st), 0);
+    assert_true(st->live[(st->live_seq - 1) % HT_VIEW_LIVE_N].t_s == t[count[c] - 1]);
+  }
+  free(t);
+  free(l);
+  free(st);
+}
+
+/* ring push, pop, store take, live, stats: n samples */
+static void per_sample_path(ht_view_ring* r, ht_view_store* st, uint64_t from, uint64_t n) {
+  ht_view_sample x, y;
+  memset(&x, 0, sizeof x);
+  uint64_t lost = 0;
+  for (uint64_t i = from; i < from + n; ++i) {
+    x.t_s = 0.01 * (double)i;
+    x.late_us = (double)(i % 97);
+    x.flags = (double)((i / 1000) % 2);
+    ht_view_ring_push(r, &x);
+    while (ht_view_ring_pop(r, &y, &lost)) ht_view_store_take(st, &y);
+    if (i % 5 == 0) ht_view_store_live(st);
+    if (i % 100 == 0) ht_view_store_stats(st);
+  }
+}
+
+static void test_no_allocation(void** state) {
+  (void)state;
+  ht_view_ring* r = ht_view_ring_create(14);
+  ht_view_store* st = malloc(sizeof *st);
+  assert_non_null(r);
+  assert_non_null(st);
+  ht_view_store_init(st);
+  count_hooks();
+  per_sample_path(r, st, 0, 20000); /* warm-up: the window full, every function called once */
+  g_allocs = 0;
+  const long f0 = minflt();
+  g_counting = 1;
+  per_sample_path(r, st, 20000, 200000);
+  g_counting = 0;
+  const long f1 = minflt();
+  /* the counter itself works: one malloc (called so that the compiler
+   * cannot leave it out) is seen */
+  void* (*volatile alloc)(size_t) = malloc;
+  g_counting = 1;
+  void* p = alloc(64);
+  g_counting = 0;
+  free(p);
+  assert_int_equal(g_allocs, 1);
+  assert_int_equal(f1 - f0, 0);
+  assert_true(st->seen == 220000);
+  free(st);
+  ht_view_ring_free(&r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_single_thread),
       cmocka_unit_test(test_two_threads),
+      cmocka_unit_test(test_store),
+      cmocka_unit_test(test_no_allocation),
       cmocka_unit_test(test_policy),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

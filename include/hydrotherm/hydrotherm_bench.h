@@ -224,6 +224,8 @@ typedef struct ht_bench_options {
   int lockstep;           /* 1: one period per step request, no wall pacing   */
   int rt_priority;        /* > 0: ask for SCHED_FIFO at this priority         */
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
+  int cpu;                /* >= 0: run the loop on this CPU, the process's other
+                             threads on the others (default -1: any)          */
   double give_up_s;       /* end the run after the link is down, the reads fail, or
                              the loop runs behind its wall-clock schedule this
                              long (0: 5 s)                                     */
@@ -278,6 +280,7 @@ typedef struct ht_bench_result {
   char fault[256];        /* its reason                                       */
   int rt_granted;         /* SCHED_FIFO was granted                           */
   int mlock_granted;      /* mlockall succeeded                               */
+  int cpu;                /* the CPU the loop was pinned to (-1: none)        */
   long events;            /* output changes of the law between samples (PWM edges) */
   int safe_confirmed;     /* the safe state at the end of the run: HT_WRITE_READ_BACK
                              (written, read back), HT_WRITE_ACKED (written; the
@@ -326,6 +329,8 @@ typedef struct ht_vbench_options {
   int rt_priority;        /* > 0: SCHED_FIFO at this priority for the server's
                              thread (real time only; as ht_bench_options)     */
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
+  int cpu;                /* >= 0: the server's thread on this CPU (as
+                             ht_bench_options; default -1: any)               */
   FILE* msg;              /* log lines (borrowed, may be NULL)                */
   volatile sig_atomic_t* stop; /* set by SIGINT/SIGTERM                       */
   int allow_remote;       /* 1: host may resolve to a non-loopback address    */
@@ -346,7 +351,7 @@ void ht_vbench_options_default(ht_vbench_options* o);
  * until *stop (or, with once or t_end_s, until the controller has gone).
  * host is resolved with getaddrinfo ("localhost", "::1" or "[::1]",
  * "127.0.0.1"); every address it gives is bound, and each must be a loopback
- * address unless allow_remote.  With rt_priority or lock_memory the server's
+ * address unless allow_remote.  With rt_priority, lock_memory or cpu the server's
  * thread asks for them once the plant is built (refusals on msg, the run goes
  * on: the bench loop's policy and messages).  Returns HT_OK, or a
  * negative code with err (HT_EINVAL: a host that does not resolve or is not

@@ -59,6 +59,7 @@ void ht_bench_options_default(ht_bench_options* o) {
   memset(o, 0, sizeof *o);
   o->give_up_s = 5.0;
   o->overrun_limit = 10;
+  o->cpu = -1;
   ht_actuators_safe_default(&o->safe);
 }
 
@@ -96,10 +97,12 @@ static void fill_stats(const jitter* j, ht_bench_result* r) {
 
 void ht_bench_report(FILE* f, const ht_bench_result* r) {
   if (!f) return;
+  char cpu[24] = "";
+  if (r->cpu >= 0) snprintf(cpu, sizeof cpu, ", CPU %d", r->cpu);
   fprintf(f,
-          "bench: %ld periods, jitter p50 %.1f us, p99 %.1f us, max %.1f us, %ld overruns%s%s\n",
+          "bench: %ld periods, jitter p50 %.1f us, p99 %.1f us, max %.1f us, %ld overruns%s%s%s\n",
           r->periods, 1e6 * r->jitter_p50_s, 1e6 * r->jitter_p99_s, 1e6 * r->jitter_max_s,
-          r->overruns, r->rt_granted ? ", SCHED_FIFO" : "", r->mlock_granted ? ", memory locked" : "");
+          r->overruns, r->rt_granted ? ", SCHED_FIFO" : "", r->mlock_granted ? ", memory locked" : "", cpu);
   fflush(f);
 }
 
@@ -247,6 +250,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
   }
   memset(r, 0, sizeof *r);
   r->t_fault_s = -1;
+  r->cpu = -1;
   ht_controller_params p;
   ht_bench_controller_params(c, &p);
   ht_controller own = {0};
@@ -284,8 +288,8 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
 
   /* after every allocation the loop makes; the view's threads (started
    * before) keep their normal priority */
-  ht_realtime_request("bench", opt->rt_priority, opt->lock_memory, !opt->lockstep, opt->msg, &r->rt_granted,
-                      &r->mlock_granted);
+  ht_realtime_request("bench", opt->rt_priority, opt->lock_memory, opt->cpu, !opt->lockstep, opt->msg,
+                      &r->rt_granted, &r->mlock_granted, &r->cpu);
   blog lg = {.f = opt->log};
   if (lg.f) {
     const off_t at = ftello(lg.f);

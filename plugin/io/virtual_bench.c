@@ -90,6 +90,7 @@ void ht_vbench_options_default(ht_vbench_options* o) {
   o->open_tc_at_s = -1.0;
   o->idle_timeout_s = 30.0;
   o->frame_timeout_s = 1.0;
+  o->cpu = -1;
 }
 
 #ifndef HT_HAVE_MODBUS
@@ -680,7 +681,8 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   const double frame_s = o->frame_timeout_s > 0 ? o->frame_timeout_s : 1.0;
   /* the plant built, before the first request; a view's threads (started
    * by the caller before) keep their normal priority */
-  ht_realtime_request("virtual-bench", o->rt_priority, o->lock_memory, !o->lockstep, o->msg, NULL, NULL);
+  ht_realtime_request("virtual-bench", o->rt_priority, o->lock_memory, o->cpu, !o->lockstep, o->msg, NULL, NULL,
+                      NULL);
   if (o->msg) {
     fprintf(o->msg, "hydrotherm: virtual-bench: listening on %s (%s, period %g s, watchdog %ld periods)\n",
             bound, o->lockstep ? "lock-step" : "real time", b.period_s, wd);

@@ -1,17 +1,15 @@
 /* view.c -- the view's HTTP server (libmicrohttpd, a thread per connection,
  * at most max_connections) and its collector thread.
  *
- * The collector drains the ring every 10 ms (it is the ring's one consumer):
- * the latest sample every 50 ms of wall time goes to the live buffer (the
- * page's ~20 Hz), one per second of controller time to the history (two
- * hours), and every sample's lateness to the jitter window (the last minute
- * of controller time, up to JIT_N samples).  Connections only read these
- * buffers under the mutex; a connection's own memory is one formatted chunk,
- * so a client that stops reading holds one chunk and then is closed by the
- * connection timeout, never grows anything.  Nothing here touches the
- * control loop except through the ring and the on_action callback.  The
- * connection threads have 256 KiB stacks: under the loop's mlockall each locks
- * that much, not the default 8 MiB.
+ * The collector drains the ring every 10 ms (it is the ring's one consumer)
+ * into the store (store.h: the live buffer, the history, the jitter window,
+ * fixed arrays written once at the start; nothing is allocated per sample).
+ * Connections only read the store under the mutex; a connection's own memory
+ * is one formatted chunk, so a client that stops reading holds one chunk and
+ * then is closed by the connection timeout, never grows anything.  Nothing
+ * here touches the control loop except through the ring and the on_action
+ * callback.  The collector's and the server's threads have 256 KiB stacks:
+ * under the loop's mlockall each locks that much, not the default 8 MiB.
  */
 #define _GNU_SOURCE
 #include "hydrotherm/hydrotherm_view.h"
@@ -33,10 +31,10 @@
 
 #include "view_page.h" /* k_view_page, k_view_page_len (generated from page.html) */
 
-#define LIVE_N 4096  /* decimated samples (> 3 min at 20 Hz) */
-#define HIST_N 7200  /* 1 Hz history: two hours */
-#define JIT_N 16384  /* lateness samples of the last minute */
+#include "store.h"
+
 #define CHUNK 16384  /* one formatted chunk of a connection */
+#define THREAD_STACK (256 * 1024) /* the collector's and the server's threads */
 
 struct ht_view {
   ht_view_options o;
@@ -52,14 +50,7 @@ struct ht_view {
   atomic_int clients;
   pthread_mutex_t mu;
   pthread_cond_t cv;
-  ht_view_sample live[LIVE_N];
-  uint64_t live_seq;   /* samples appended to live */
-  ht_view_sample hist[HIST_N];
-  uint64_t hist_seq;
-  double jt[JIT_N], jl[JIT_N]; /* controller time, lateness */
-  uint64_t jit_seq;
-  double p50_us, p99_us;
-  uint64_t seen;
+  ht_view_store st; /* under mu */
 };
 
 void ht_view_options_default(ht_view_options* o) {
@@ -70,78 +61,32 @@ void ht_view_options_default(ht_view_options* o) {
   o->timeout_s = 30;
 }
 
-static int cmp_d(const void* a, const void* b) {
-  const double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
-}
-
-/* p50/p99 of the lateness within the last 60 s of controller time */
-static void jitter_stats(ht_view* v, double* scratch) {
-  const uint64_t n = v->jit_seq < JIT_N ? v->jit_seq : JIT_N;
-  if (!n) return;
-  const double t_last = v->jt[(v->jit_seq - 1) % JIT_N];
-  size_t m = 0;
-  for (uint64_t k = 0; k < n; ++k) {
-    const uint64_t i = (v->jit_seq - 1 - k) % JIT_N;
-    if (v->jt[i] < t_last - 60.0) break;
-    if (isfinite(v->jl[i])) scratch[m++] = v->jl[i];
-  }
-  if (!m) return;
-  qsort(scratch, m, sizeof *scratch, cmp_d);
-  v->p50_us = scratch[(size_t)ceil(0.50 * (double)m) - 1];
-  v->p99_us = scratch[(size_t)ceil(0.99 * (double)m) - 1];
-}
-
 static double wall_s(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* the ring's one consumer: every 10 ms it drains the ring into the store */
 static void* collect(void* arg) {
   ht_view* v = arg;
-  double* scratch = malloc(JIT_N * sizeof *scratch);
-  double next_live = 0, next_stats = 0, t_hist = -INFINITY;
-  ht_view_sample s, latest;
-  int have = 0;
-  uint64_t pending = 0; /* samples since the last live one */
-  double last_flags = -1;
+  double next_live = 0, next_stats = 0;
+  ht_view_sample s;
   while (!atomic_load(&v->quit)) {
     uint64_t lost = 0;
     int any = 0;
     pthread_mutex_lock(&v->mu);
     while (ht_view_ring_pop(v->ring, &s, &lost)) {
       any = 1;
-      latest = s;
-      have = 1;
-      ++pending;
-      ++v->seen;
-      v->jt[v->jit_seq % JIT_N] = s.t_s;
-      v->jl[v->jit_seq % JIT_N] = s.late_us;
-      ++v->jit_seq;
-      if (s.t_s >= t_hist + 1.0 || s.t_s < t_hist) {
-        v->hist[v->hist_seq % HIST_N] = s;
-        ++v->hist_seq;
-        t_hist = s.t_s;
-      }
-      /* a change of the fault flags is shown at once */
-      if (s.flags != last_flags) {
-        v->live[v->live_seq % LIVE_N] = s;
-        ++v->live_seq;
-        last_flags = s.flags;
-        pending = 0;
-      }
+      ht_view_store_take(&v->st, &s);
     }
     const double now = wall_s();
-    if (have && pending && now >= next_live) {
-      v->live[v->live_seq % LIVE_N] = latest;
-      ++v->live_seq;
-      pending = 0;
+    if (now >= next_live && ht_view_store_live(&v->st)) {
       next_live = now + 0.05;
       any = 1;
     }
-    if (scratch && now >= next_stats) {
-      jitter_stats(v, scratch);
+    if (now >= next_stats) {
+      ht_view_store_stats(&v->st);
       next_stats = now + 1.0;
     }
     if (any) pthread_cond_broadcast(&v->cv);
@@ -150,7 +95,6 @@ static void* collect(void* arg) {
     const struct timespec ts = {0, 10 * 1000 * 1000};
     nanosleep(&ts, NULL);
   }
-  free(scratch);
   return NULL;
 }
 
@@ -235,26 +179,26 @@ static void sse_fill(sse* c) {
     c->len = o;
     c->stage = 1;
     pthread_mutex_lock(&v->mu);
-    c->hist_pos = v->hist_seq > HIST_N ? v->hist_seq - HIST_N : 0;
+    c->hist_pos = v->st.hist_seq > HT_VIEW_HIST_N ? v->st.hist_seq - HT_VIEW_HIST_N : 0;
     pthread_mutex_unlock(&v->mu);
     return;
   }
   pthread_mutex_lock(&v->mu);
   if (c->stage == 1) {
-    if (c->hist_pos < (v->hist_seq > HIST_N ? v->hist_seq - HIST_N : 0))
-      c->hist_pos = v->hist_seq - HIST_N; /* overwritten while sent */
-    if (c->hist_pos >= v->hist_seq) {
+    if (c->hist_pos < (v->st.hist_seq > HT_VIEW_HIST_N ? v->st.hist_seq - HT_VIEW_HIST_N : 0))
+      c->hist_pos = v->st.hist_seq - HT_VIEW_HIST_N; /* overwritten while sent */
+    if (c->hist_pos >= v->st.hist_seq) {
       c->stage = 2;
-      c->live_pos = v->live_seq > LIVE_N ? v->live_seq - LIVE_N : 0;
+      c->live_pos = v->st.live_seq > HT_VIEW_LIVE_N ? v->st.live_seq - HT_VIEW_LIVE_N : 0;
       /* live entries already covered by the history are skipped */
-      c->t_hist_end = v->hist_seq ? v->hist[(v->hist_seq - 1) % HIST_N].t_s : -INFINITY;
+      c->t_hist_end = v->st.hist_seq ? v->st.hist[(v->st.hist_seq - 1) % HT_VIEW_HIST_N].t_s : -INFINITY;
       o += (size_t)snprintf(b + o, n - o, "event: histend\ndata: {}\n\n");
     } else {
       o += (size_t)snprintf(b + o, n - o, "event: hist\ndata: [");
       int k = 0;
-      while (c->hist_pos < v->hist_seq && o + 600 < n) {
+      while (c->hist_pos < v->st.hist_seq && o + 600 < n) {
         if (k++) b[o++] = ',';
-        o += put_sample(b + o, n - o, &v->hist[c->hist_pos % HIST_N]);
+        o += put_sample(b + o, n - o, &v->st.hist[c->hist_pos % HT_VIEW_HIST_N]);
         ++c->hist_pos;
       }
       o += (size_t)snprintf(b + o, n - o, "]\n\n");
@@ -264,7 +208,7 @@ static void sse_fill(sse* c) {
     return;
   }
   /* live: wait up to half a second for something new */
-  if (c->live_pos >= v->live_seq) {
+  if (c->live_pos >= v->st.live_seq) {
     struct timespec until;
     clock_gettime(CLOCK_REALTIME, &until);
     until.tv_nsec += 500 * 1000 * 1000;
@@ -272,13 +216,14 @@ static void sse_fill(sse* c) {
       until.tv_sec += 1;
       until.tv_nsec -= 1000000000L;
     }
-    while (c->live_pos >= v->live_seq && !atomic_load(&v->quit))
+    while (c->live_pos >= v->st.live_seq && !atomic_load(&v->quit))
       if (pthread_cond_timedwait(&v->cv, &v->mu, &until) == ETIMEDOUT) break;
   }
-  if (v->live_seq > LIVE_N && c->live_pos < v->live_seq - LIVE_N) c->live_pos = v->live_seq - LIVE_N;
+  if (v->st.live_seq > HT_VIEW_LIVE_N && c->live_pos < v->st.live_seq - HT_VIEW_LIVE_N)
+    c->live_pos = v->st.live_seq - HT_VIEW_LIVE_N;
   int k = 0;
-  while (c->live_pos < v->live_seq && o + 700 < n) {
-    const ht_view_sample* s = &v->live[c->live_pos % LIVE_N];
+  while (c->live_pos < v->st.live_seq && o + 700 < n) {
+    const ht_view_sample* s = &v->st.live[c->live_pos % HT_VIEW_LIVE_N];
     ++c->live_pos;
     if (s->t_s <= c->t_hist_end) continue;
     o += (size_t)snprintf(b + o, n - o, "%s", k++ ? "" : "event: live\ndata: [");
@@ -292,8 +237,8 @@ static void sse_fill(sse* c) {
     o += (size_t)snprintf(b + o, n - o,
                           "event: status\ndata: {\"p50_us\":%.1f,\"p99_us\":%.1f,\"lost\":%llu,"
                           "\"seen\":%llu,\"clients\":%d}\n\n",
-                          v->p50_us, v->p99_us, (unsigned long long)atomic_load(&v->lost),
-                          (unsigned long long)v->seen, atomic_load(&v->clients));
+                          v->st.p50_us, v->st.p99_us, (unsigned long long)atomic_load(&v->lost),
+                          (unsigned long long)v->st.seen, atomic_load(&v->clients));
   }
   pthread_mutex_unlock(&v->mu);
   if (!o) o = (size_t)snprintf(b, n, ":\n\n"); /* keep-alive: finds a closed client */
@@ -491,7 +436,13 @@ int ht_view_start(const ht_view_options* o, ht_view_ring* ring, ht_view** out, c
   atomic_init(&v->quit, 0);
   atomic_init(&v->lost, 0);
   atomic_init(&v->clients, 0);
-  if (pthread_create(&v->collector, NULL, collect, v) != 0) {
+  ht_view_store_init(&v->st);
+  pthread_attr_t ta;
+  pthread_attr_init(&ta);
+  pthread_attr_setstacksize(&ta, THREAD_STACK);
+  const int tc = pthread_create(&v->collector, &ta, collect, v);
+  pthread_attr_destroy(&ta);
+  if (tc != 0) {
     snprintf(err, n, "view: cannot start the collector thread");
     close(v->fd);
     free(v);
@@ -505,7 +456,7 @@ int ht_view_start(const ht_view_options* o, ht_view_ring* ring, ht_view** out, c
                           NULL, NULL, on_request, v, MHD_OPTION_LISTEN_SOCKET, v->fd,
                           MHD_OPTION_CONNECTION_LIMIT, lim, MHD_OPTION_PER_IP_CONNECTION_LIMIT, per_ip,
                           MHD_OPTION_CONNECTION_TIMEOUT, tmo, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
-                          (size_t)32768, MHD_OPTION_THREAD_STACK_SIZE, (size_t)(256 * 1024), MHD_OPTION_END);
+                          (size_t)32768, MHD_OPTION_THREAD_STACK_SIZE, (size_t)THREAD_STACK, MHD_OPTION_END);
   if (v->d) v->fd = -1; /* the daemon closes its listening socket when it stops */
   if (!v->d) {
     snprintf(err, n, "view: libmicrohttpd could not start on %s", v->self);
