@@ -1,13 +1,18 @@
 #!/usr/bin/env bash
-# cli_realtime.sh -- `bench` and `virtual-bench` ask for SCHED_FIFO and locked
-# memory through one library function: each says the same thing, word for
-# word but its own name and priority, whatever this machine allows:
+# cli_realtime.sh -- `bench` and `virtual-bench` ask for SCHED_FIFO, locked
+# memory and a CPU through one library function: each says the same thing,
+# word for word but its own name and priority, whatever this machine allows:
 #   (a) as the test runs (granted as root or with an rtprio/memlock limit,
 #       refused otherwise): the same grant or refusal lines from both;
 #   (b) with CAP_SYS_NICE and CAP_IPC_LOCK dropped and the rtprio limit 0
 #       (setpriv, prlimit; skipped when they cannot drop them): both refuse,
 #       with the errno text and what would permit it, and run on;
-#   (c) in lock-step neither asks (nothing waits for the clock), and says so.
+#   (c) in lock-step neither asks (nothing waits for the clock), and says so;
+#   (d) --cpu with a CPU this process may use: granted to both, the jitter
+#       line names it, the loop's thread runs on it and (with two CPUs or
+#       more) a view's threads on the others;
+#   (e) --cpu with a CPU that is not there (1023): both refuse, naming the
+#       errno text and the CPUs allowed, and run on.
 # Every wait is bounded; every process started is killed at the end.
 # usage: cli_realtime.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
@@ -47,15 +52,15 @@ pair() {
   for _ in $(seq 1 600); do kill -0 "$vb" 2>/dev/null || break; sleep 0.05; done
   kill -0 "$vb" 2>/dev/null && fail "($name) the virtual bench (--once) did not end after the bench"
   wait "$vb" || fail "($name) the virtual bench exited $?"
-  sed -n 's/^hydrotherm: virtual-bench: \(.*\(SCHED_FIFO\|memory\).*\)$/WHO: \1/p' "$T/$name.vberr" |
+  sed -n 's/^hydrotherm: virtual-bench: \(.*\(SCHED_FIFO\|memory\|CPU\).*\)$/WHO: \1/p' "$T/$name.vberr" |
     sed 's/priority 40/priority PRIO/' >"$T/$name.vb"
-  sed -n 's/^hydrotherm: bench: \(.*\(SCHED_FIFO\|memory\).*\)$/WHO: \1/p' "$T/$name.berr" |
+  sed -n 's/^hydrotherm: bench: \(.*\(SCHED_FIFO\|memory\|CPU\).*\)$/WHO: \1/p' "$T/$name.berr" |
     sed 's/priority 50/priority PRIO/' >"$T/$name.b"
   echo "($name) bench:"
   cat "$T/$name.berr"
   echo "($name) virtual-bench:"
   cat "$T/$name.vberr"
-  [ -s "$T/$name.b" ] || fail "($name) bench said nothing about SCHED_FIFO or memory"
+  [ -s "$T/$name.b" ] || fail "($name) bench said nothing about SCHED_FIFO, memory or a CPU"
   diff "$T/$name.b" "$T/$name.vb" || fail "($name) bench and virtual-bench say different things"
 }
 
@@ -84,4 +89,43 @@ fi
 pair c --lockstep
 grep -qx 'WHO: lock-step: SCHED_FIFO not asked for (nothing waits for the clock): running at normal priority' "$T/c.b" ||
   fail "(c) lock-step did not say that it does not ask for SCHED_FIFO"
+# (d) a CPU this process may use: the first of its list (0-3, 1,3 -> 0, 1)
+allowed=$(sed -n 's/^Cpus_allowed_list:[[:space:]]*//p' /proc/self/status)
+cpu=${allowed%%[-,]*}
+pair d "--cpu $cpu"
+grep -q "^WHO: granted .*CPU $cpu\$" "$T/d.b" || fail "(d) CPU $cpu (of $allowed) not granted"
+grep -q ", CPU $cpu\$" "$T/d.out" || fail "(d) granted, but the jitter line does not say CPU $cpu"
+# the loop's thread on it, a view's threads (started before) on the others
+vport=$(ht_free_port)
+port=$(ht_free_port)
+"$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$port" --once 2>"$T/dv.vberr" &
+PIDS+=($!)
+ht_vbench_wait "$T/dv.vberr" || fail "(d) the virtual bench did not start"
+"$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$port" --duration 4 --cpu "$cpu" --view "127.0.0.1:$vport" \
+  >"$T/dv.out" 2>"$T/dv.berr" &
+bp=$!
+PIDS+=("$bp")
+for _ in $(seq 1 200); do grep -q "granted CPU $cpu" "$T/dv.berr" && break; sleep 0.05; done
+grep -q "granted CPU $cpu" "$T/dv.berr" || { cat "$T/dv.berr"; fail "(d) bench --view --cpu $cpu: not granted"; }
+loop_cpus=$(sed -n 's/^Cpus_allowed_list:[[:space:]]*//p' "/proc/$bp/status")
+[ "$loop_cpus" = "$cpu" ] || fail "(d) the loop's thread may run on CPUs $loop_cpus, not $cpu alone"
+if [ "$allowed" != "$cpu" ]; then
+  n=0
+  for t in /proc/$bp/task/*; do
+    [ "${t##*/}" = "$bp" ] && continue
+    c=$(sed -n 's/^Cpus_allowed_list:[[:space:]]*//p' "$t/status")
+    n=$((n + 1))
+    case ",$c," in
+    *",$cpu,"* | *",$cpu-"* | *"-$cpu,"*) fail "(d) the view's thread $(cat "$t/comm") may run on the loop's CPU ($c)" ;;
+    esac
+  done
+  [ "$n" -ge 2 ] || fail "(d) bench --view has $n threads besides the loop (expected the view's collector and server)"
+fi
+wait "$bp" || { cat "$T/dv.berr"; fail "(d) bench --view --cpu $cpu exited $?"; }
+
+# (e) a CPU that is not there: refused alike, the run goes on
+pair e "--cpu 1023"
+grep -qx "WHO: CPU 1023 not permitted (Invalid argument; this process may run on CPUs $allowed): running on any of them" \
+  "$T/e.b" || fail "(e) no refusal of CPU 1023"
+grep -q ', CPU' "$T/e.out" && fail "(e) refused, but the jitter line names a CPU"
 echo "PASS"
