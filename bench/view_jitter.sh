@@ -3,36 +3,54 @@
 #
 # bench --rt-priority 50 --mlock at the scenario's 100 Hz against a real-time
 # virtual bench (virtual-bench --rt-priority 40 --mlock --once: it says
-# whether SCHED_FIFO was granted), on loopback, in RUNS rounds of four runs
-# each, interleaved so that a drift of the machine's load hits all four
-# alike: without a view; with --view and nobody watching; with --view and N
-# clients that read the event stream without drawing it (curl -N: the view's
-# streaming alone); with --view and N headless Chromium pages attached
-# (bench/view_browsers.py: streaming and drawing; the browsers are started
-# before the run and load the page once the view is up, so their start-up
-# is not measured).  Prints each run's jitter line, `uptime` before and
-# after, and per kind the median p99 and the spread (min-max) of the p99s,
-# the overruns, and the differences to the run without a view of the same
-# round (median and min-max).  A measurement, not a test: nothing is
-# asserted.
-# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--build DIR]
+# whether SCHED_FIFO was granted), on loopback, in RUNS rounds of interleaved
+# runs, so that a drift of the machine's load hits every kind alike:
+#   none      without a view;
+#   view      with --view and nobody watching;
+#   clients   with --view and N clients that read the event stream without
+#             drawing it (curl -N: the view's streaming alone);
+#   browsers  with --view and N headless Chromium pages attached
+#             (bench/view_browsers.py: streaming and drawing; the browsers are
+#             started before the run and load the page once the view is up,
+#             so their start-up is not measured);
+# and with --pin CPU two more, where a real bench would put things:
+#   none-pinned, browsers-pinned: the loop and the virtual bench on CPU
+#             (--cpu: the view's threads move to the other CPUs), the
+#             browsers on the other CPUs (taskset).
+# Prints each run's jitter line, `uptime` before and after, and per kind the
+# median p99 and the spread (min-max) of the p99s, the overruns, and the
+# differences to the run without a view of the same round (median and
+# min-max; a pinned kind against none-pinned), then the same as a markdown
+# table to paste.  A measurement, not a test: nothing is asserted.
+# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--build DIR]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(dirname "$here")
-runs=9 secs=30 nb=3 build=$src/build
+runs=9 secs=30 nb=3 pin= build=$src/build
+usage="usage: $0 [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--build DIR]"
 while [ $# -gt 0 ]; do
   case $1 in
   --runs) runs=$2; shift 2 ;;
   --seconds) secs=$2; shift 2 ;;
   --browsers) nb=$2; shift 2 ;;
+  --pin) pin=$2; shift 2 ;;
   --build) build=$2; shift 2 ;;
-  *) echo "usage: $0 [--runs R] [--seconds S] [--browsers N] [--build DIR]" >&2; exit 2 ;;
+  *) echo "$usage" >&2; exit 2 ;;
   esac
 done
 BIN=$build/hydrotherm
 SCN=$src/examples/thesis/test01.yaml
 PY=/usr/bin/python3
 [ -x "$BIN" ] || { echo "no $BIN: build first" >&2; exit 2; }
+kinds="none view clients browsers"
+others=
+if [ -n "$pin" ]; then
+  # the CPUs this shell may use, less the loop's: where the browsers go
+  others=$($PY -c 'import os, sys; c = sorted(os.sched_getaffinity(0) - {int(sys.argv[1])}); print(",".join(map(str, c)))' "$pin")
+  $PY -c 'import os, sys; sys.exit(int(sys.argv[1]) not in os.sched_getaffinity(0))' "$pin" && [ -n "$others" ] ||
+    { echo "--pin $pin: needs a CPU this shell may use and at least one other ($(nproc) here)" >&2; exit 2; }
+  kinds="$kinds none-pinned browsers-pinned"
+fi
 T=$(mktemp -d)
 PIDS=()
 trap 'for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null; done; rm -rf "$T"' EXIT
@@ -42,13 +60,18 @@ wait_for() {
   for _ in $(seq 1 $(($3 * 20))); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.05; done
   return 1
 }
-echo "# view_jitter: $runs rounds x 4 runs x ${secs} s at 100 Hz, $nb browsers; $(nproc) cores"
+echo "# view_jitter: $runs rounds x $(echo $kinds | wc -w) runs ($kinds) x ${secs} s at 100 Hz, $nb browsers; $(nproc) cores${pin:+; pinned: loop and virtual bench on CPU $pin, browsers on $others}"
 echo "# before: $(uptime)"
 
-one() { # MODE -> prints the bench's jitter line
-  local mode=$1 vp bp vpid bpid brpid=
+one() { # KIND -> prints the bench's jitter line
+  local kind=$1 mode=${1%-pinned} vp bp vpid bpid brpid=
+  local cpu=() on=()
+  if [ "$kind" != "$mode" ]; then
+    cpu=(--cpu "$pin")
+    on=(taskset -c "$others")
+  fi
   vp=$(free_port)
-  "$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$vp" --rt-priority 40 --mlock --once 2>"$T/vb.err" &
+  "$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$vp" --rt-priority 40 --mlock "${cpu[@]}" --once 2>"$T/vb.err" &
   vpid=$!
   PIDS+=("$vpid")
   wait_for "$T/vb.err" listening 10
@@ -59,19 +82,20 @@ one() { # MODE -> prints the bench's jitter line
   fi
   if [ "$mode" = browsers ]; then
     rm -f "$T/go"
-    $PY "$here/view_browsers.py" "http://127.0.0.1:$bp/" "$nb" $((secs + 30)) "$T/go" >"$T/br.out" 2>&1 &
+    "${on[@]}" $PY "$here/view_browsers.py" "http://127.0.0.1:$bp/" "$nb" $((secs + 30)) "$T/go" >"$T/br.out" 2>&1 &
     brpid=$!
     PIDS+=("$brpid")
     wait_for "$T/br.out" "browsers ready" 300
   fi
-  "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock \
+  "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock "${cpu[@]}" \
     "${view[@]}" --view-linger 0 >"$T/b.out" 2>"$T/b.err" &
   bpid=$!
   PIDS+=("$bpid")
   if [ "$mode" = browsers ]; then
     wait_for "$T/b.err" "view on" 10
     touch "$T/go"
-    wait_for "$T/br.out" "pages open" 130
+    # until the pages show a live sample, or the run is over without them
+    while kill -0 "$bpid" 2>/dev/null && ! grep -q "pages open" "$T/br.out"; do sleep 0.05; done
   fi
   local cpids=()
   if [ "$mode" = clients ]; then # the stream read as fast as it comes, nothing drawn
@@ -84,47 +108,65 @@ one() { # MODE -> prints the bench's jitter line
   wait "$bpid"
   for c in "${cpids[@]}"; do kill "$c" 2>/dev/null; wait "$c" 2>/dev/null; done
   [ -n "$brpid" ] && { kill "$brpid" 2>/dev/null; wait "$brpid" 2>/dev/null; }
-  # the virtual bench ends by itself (--once) once the bench has gone
-  for _ in $(seq 1 100); do kill -0 "$vpid" 2>/dev/null || break; sleep 0.05; done
+  # the bench has gone: the virtual bench is not measured, it is stopped
+  # (SIGTERM) rather than waited for (--once would end it 2 s later)
   kill "$vpid" 2>/dev/null
   wait "$vpid" 2>/dev/null
   local line seen= vbrt
   line=$(grep "^bench:" "$T/b.out")
   vbrt=$(grep -o 'granted SCHED_FIFO priority [0-9]*\|SCHED_FIFO priority [0-9]* not permitted' "$T/vb.err" | head -1)
-  [ "$mode" = browsers ] && seen=" [$(grep -o '[0-9]* pages open.* in [0-9.]* s' "$T/br.out" | sed 's/ on http[^ ]*//' || echo 'the browsers did not open')]"
-  echo "$mode: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
+  if [ "$mode" = browsers ]; then
+    seen=$(grep -o '[0-9]* pages open.* in [0-9.]* s' "$T/br.out" | sed 's/ on http[^ ]*//')
+    seen=" [${seen:-no page showed a live sample within the run}]"
+  fi
+  echo "$kind: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
 }
 for r in $(seq "$runs"); do
-  for mode in none view clients browsers; do
-    l=$(one "$mode")
+  for kind in $kinds; do
+    l=$(one "$kind")
     echo "$r $l"
     echo "$r $l" >>"$T/lines"
   done
 done
 echo "# after: $(uptime)"
-$PY - "$T/lines" <<'EOF'
+$PY - "$T/lines" $kinds <<'EOF'
 import re, statistics, sys
-p99, over = {}, {}
+p99, mx, over = {}, {}, {}
 for line in open(sys.argv[1]):
-    r, mode = line.split()[:2]
-    m = re.search(r"p99 ([0-9.]+) us.*?(\d+) overruns", line)
+    r, kind = line.split()[:2]
+    kind = kind.rstrip(":")
+    m = re.search(r"p99 ([0-9.]+) us, max ([0-9.]+) us, (\d+) overruns", line)
     if m:
-        p99.setdefault(mode.rstrip(":"), {})[int(r)] = float(m.group(1))
-        over.setdefault(mode.rstrip(":"), {})[int(r)] = int(m.group(2))
-base = p99.get("none", {})
-for mode in ("none", "view", "clients", "browsers"):
-    v = p99.get(mode, {})
+        p99.setdefault(kind, {})[int(r)] = float(m.group(1))
+        mx.setdefault(kind, {})[int(r)] = float(m.group(2))
+        over.setdefault(kind, {})[int(r)] = int(m.group(3))
+kinds = sys.argv[2:]
+rows = []
+for kind in kinds:
+    v = p99.get(kind, {})
     if not v:
-        print("%-8s no runs" % mode)
+        print("%-16s no runs" % kind)
         continue
     xs = sorted(v.values())
-    o = over[mode]
-    s = "%-8s p99 median %.0f us, min-max %.0f-%.0f us, overruns %d (max %d in a run) over %d runs" % (
-        mode, statistics.median(xs), xs[0], xs[-1], sum(o.values()), max(o.values()), len(xs))
-    if mode != "none":
+    o = over[kind]
+    s = "%-16s p99 median %.0f us, min-max %.0f-%.0f us, overruns %d (max %d in a run) over %d runs" % (
+        kind, statistics.median(xs), xs[0], xs[-1], sum(o.values()), max(o.values()), len(xs))
+    base_kind = "none-pinned" if kind.endswith("-pinned") else "none"
+    diff = ""
+    if kind != base_kind:
+        base = p99.get(base_kind, {})
         d = sorted(v[k] - base[k] for k in v if k in base)
         if d:
-            s += "; - none of the same round: median %+.0f us, min-max %+.0f..%+.0f us" % (
-                statistics.median(d), d[0], d[-1])
+            s += "; - %s of the same round: median %+.0f us, min-max %+.0f..%+.0f us" % (
+                base_kind, statistics.median(d), d[0], d[-1])
+            diff = "%+.0f (%+.0f..%+.0f) vs %s" % (statistics.median(d), d[0], d[-1], base_kind)
     print(s)
+    ks = sorted(v)
+    rows.append("| %s | %s | %.0f (%.0f-%.0f) | %s | %s | %s |" % (
+        kind, ", ".join("%.0f" % v[k] for k in ks), statistics.median(xs), xs[0], xs[-1], diff,
+        ", ".join("%.0f" % mx[kind][k] for k in ks), ", ".join(str(o[k]) for k in ks)))
+print()
+print("| run | p99 of each run [us] | median p99 (min-max) [us] | p99 - baseline, same round: median (min-max) [us] | max of each run [us] | overruns |")
+print("|---|---|---|---|---|---|")
+print("\n".join(rows))
 EOF
