@@ -13,27 +13,31 @@
 #             (bench/view_browsers.py: streaming and drawing; the browsers are
 #             started before the run and load the page once the view is up,
 #             so their start-up is not measured);
-# and with --pin CPU two more, where a real bench would put things:
+# and with --pin CPU two more, where a real bench would put things (and
+# without clients, to stay within 10 minutes for --runs 4 --seconds 20):
 #   none-pinned, browsers-pinned: the loop and the virtual bench on CPU
 #             (--cpu: the view's threads move to the other CPUs), the
 #             browsers on the other CPUs (taskset).
+# --kinds "K1 K2 ..." runs those kinds instead (clients-pinned, view-pinned
+# too, with --pin).
 # Prints each run's jitter line, `uptime` before and after, and per kind the
 # median p99 and the spread (min-max) of the p99s, the overruns, and the
 # differences to the run without a view of the same round (median and
 # min-max; a pinned kind against none-pinned), then the same as a markdown
 # table to paste.  A measurement, not a test: nothing is asserted.
-# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--build DIR]
+# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--build DIR]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(dirname "$here")
-runs=9 secs=30 nb=3 pin= build=$src/build
-usage="usage: $0 [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--build DIR]"
+runs=9 secs=30 nb=3 pin= kinds= build=$src/build
+usage="usage: $0 [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--build DIR]"
 while [ $# -gt 0 ]; do
   case $1 in
   --runs) runs=$2; shift 2 ;;
   --seconds) secs=$2; shift 2 ;;
   --browsers) nb=$2; shift 2 ;;
   --pin) pin=$2; shift 2 ;;
+  --kinds) kinds=$2; shift 2 ;;
   --build) build=$2; shift 2 ;;
   *) echo "$usage" >&2; exit 2 ;;
   esac
@@ -42,14 +46,21 @@ BIN=$build/hydrotherm
 SCN=$src/examples/thesis/test01.yaml
 PY=/usr/bin/python3
 [ -x "$BIN" ] || { echo "no $BIN: build first" >&2; exit 2; }
-kinds="none view clients browsers"
 others=
+[ -n "$kinds" ] || kinds=${pin:+"none view browsers none-pinned browsers-pinned"}
+[ -n "$kinds" ] || kinds="none view clients browsers"
+for k in $kinds; do
+  case $k in
+  none | view | clients | browsers) ;;
+  none-pinned | view-pinned | clients-pinned | browsers-pinned) [ -n "$pin" ] || { echo "$k needs --pin CPU" >&2; exit 2; } ;;
+  *) echo "unknown kind '$k' (none, view, clients, browsers, and with --pin the same with -pinned)" >&2; exit 2 ;;
+  esac
+done
 if [ -n "$pin" ]; then
   # the CPUs this shell may use, less the loop's: where the browsers go
   others=$($PY -c 'import os, sys; c = sorted(os.sched_getaffinity(0) - {int(sys.argv[1])}); print(",".join(map(str, c)))' "$pin")
   $PY -c 'import os, sys; sys.exit(int(sys.argv[1]) not in os.sched_getaffinity(0))' "$pin" && [ -n "$others" ] ||
     { echo "--pin $pin: needs a CPU this shell may use and at least one other ($(nproc) here)" >&2; exit 2; }
-  kinds="$kinds none-pinned browsers-pinned"
 fi
 T=$(mktemp -d)
 PIDS=()
@@ -101,7 +112,7 @@ one() { # KIND -> prints the bench's jitter line
   if [ "$mode" = clients ]; then # the stream read as fast as it comes, nothing drawn
     wait_for "$T/b.err" "view on" 10
     for _ in $(seq "$nb"); do
-      curl -sN "http://127.0.0.1:$bp/events" >/dev/null 2>&1 &
+      "${on[@]}" curl -sN "http://127.0.0.1:$bp/events" >/dev/null 2>&1 &
       cpids+=($!)
     done
   fi
