@@ -7,8 +7,8 @@ followed by the 12-byte read request; their deadlines are on a 10 ms grid (its p
 percentile of wake-up time - k h).  For every wake-up later than LATE_US and every period whose
 work ends after the next deadline (an overrun), one line says when the loop's timer fired, what
 held its CPU until it ran, how long the exchange with the virtual bench took (from the loop's read
-request to the last answer) and, when that was long, how long the virtual bench waited for its CPU
-after being woken and what held that CPU; then the count of late wake-ups and overruns by cause,
+request to the last answer) and, when that was long, the longest wait for a CPU within it (of the
+virtual bench woken by a request, or of the loop woken by an answer) and what held that CPU; then the count of late wake-ups and overruns by cause,
 and per thread its page faults, memory system calls and mmap-lock acquisitions."""
 import collections
 import re
@@ -118,6 +118,8 @@ for j, i in enumerate(idx):
         h = held(cpu, fired[-1] if fired else dl, wake)
         if fired_us > late / 2:
             cause = "the loop's timer fired %.0f us late" % fired_us
+        elif h and h[0][0] == "the loop":
+            cause = "the loop on its CPU, slow to return from its sleep"
         else:
             cause = "the loop's CPU held by " + (h[0][0] if h else "?")
         causes["late wake-up: " + re.sub(r" \(\d+\)$", "", re.sub(r"\d+ us late", "late", cause))] += 1
@@ -126,17 +128,23 @@ for j, i in enumerate(idx):
         ex_us = (ex1 - ex0) * 1e6
         line = "overran by %.0f us: the exchange took %.0f us" % ((end - dl - H) * 1e6, ex_us)
         cause = "overrun: other"
-        if vb_main is not None and ex_us > 1000:
-            wk = [t for t in wakings[vb_main] if ex0 - 1e-4 <= t <= ex1]
-            if wk:
-                ran = running_in(vb_main, wk[0], ex1)
-                if ran:
-                    wait = (ran[1] - wk[0]) * 1e6
-                    h = held(ran[0], wk[0], ran[1])
-                    line += "; the virtual bench woken at %+.0f us ran %.0f us later on CPU %d, held by %s" % (
-                        (wk[0] - ex0) * 1e6, wait, ran[0], fmt(h))
-                    if wait > ex_us / 2:
-                        cause = "overrun: the virtual bench's CPU held by " + (h[0][0] if h else "?")
+        # the longest wait for a CPU, of the virtual bench woken by a request or
+        # of the loop woken by an answer, within the exchange
+        worst = None
+        for pid, what in ((vb_main, "the virtual bench"), (loop, "the loop")):
+            for t in wakings.get(pid, []):
+                if not ex0 - 1e-4 <= t <= ex1:
+                    continue
+                ran = running_in(pid, t, ex1 + 1e-4)
+                if ran and (worst is None or ran[1] - t > worst[0]):
+                    worst = (ran[1] - t, what, t, ran[0])
+        if worst and ex_us > 1000:
+            wait, what, t, c = worst
+            h = held(c, t, t + wait)
+            line += "; %s, woken at %+.0f us, ran %.0f us later on CPU %d, held by %s" % (
+                what, (t - ex0) * 1e6, wait * 1e6, c, fmt(h))
+            if wait * 1e6 > ex_us / 2:
+                cause = "overrun: %s's CPU held by %s" % (what, h[0][0] if h else "?")
         causes[re.sub(r" \(\d+\)$", "", cause)] += 1
         parts.append(line)
     vs = collections.Counter(NR_MEM.get(int(e[5].split()[1]), "other syscall") for e in ev
@@ -150,7 +158,7 @@ print("# %d sample wake-ups traced: %d later than %.0f us, %d overruns" % (len(i
 for c, n in causes.most_common():
     print("#   %3d  %s" % (n, c))
 # while the loop ran: from its first traced sample to its last
-a, b = w[0] - H, w[-1]
+a, b = w[0], w[-1]
 print("# per thread over the %.1f s of the loop traced: page faults, memory system calls, mmap-lock acquisitions"
       % (b - a))
 for t in threads:

@@ -6,7 +6,7 @@
 # with --pin CPU the loop and the virtual bench on CPU, --cpu) for S seconds,
 # recorded with perf (linux-perf): the scheduler's switches and wake-ups on
 # every CPU, and the system calls, page faults and mmap-lock acquisitions
-# of the bench's and the virtual bench's threads.  Then bench/rt_trace.py
+# of the bench's and the virtual bench's threads, from their first period.  Then bench/rt_trace.py
 # says for every late wake-up (> LATE us) and every overrun what happened:
 # when the timer fired, what held the CPU, how long the exchange with the
 # virtual bench took and what held the virtual bench's CPU meanwhile, what
@@ -50,16 +50,25 @@ cpu=()
 echo "# rt_trace: $kind, ${secs} s at 100 Hz${pin:+, loop and virtual bench on CPU $pin}; $(nproc) cores"
 echo "# before: $(uptime)"
 vp=$(free_port)
-"$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$vp" --rt-priority 40 --mlock "${cpu[@]}" --once 2>"$T/vb.err" &
-vpid=$!
-PIDS+=("$vpid")
-for _ in $(seq 200); do grep -q listening "$T/vb.err" && break; sleep 0.05; done
 view=()
 [ "$kind" != none ] && { bp=$(free_port); view=(--view "127.0.0.1:$bp"); }
-"$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock "${cpu[@]}" \
-  "${view[@]}" >"$T/b.out" 2>"$T/b.err" &
+# both programs are started 1 s late (sleep; exec keeps the process id), so
+# that the recording, which follows their process ids, sees their first periods
+bash -c 'sleep 1; exec "$@"' _ "$BIN" virtual-bench "$SCN" --listen "127.0.0.1:$vp" --rt-priority 40 --mlock \
+  "${cpu[@]}" --once 2>"$T/vb.err" &
+vpid=$!
+PIDS+=("$vpid")
+bash -c 'sleep 1.5; exec "$@"' _ "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" \
+  --rt-priority 50 --mlock "${cpu[@]}" "${view[@]}" >"$T/b.out" 2>"$T/b.err" &
 bpid=$!
 PIDS+=("$bpid")
+perf record -q -a -k CLOCK_MONOTONIC -o "$T/sched.data" -e sched:sched_switch -e sched:sched_waking \
+  -- sleep $((secs + 4)) >/dev/null 2>"$T/perf1.err" &
+p1=$!
+perf record -q -k CLOCK_MONOTONIC -o "$T/threads.data" -p "$bpid,$vpid" -e raw_syscalls:sys_enter \
+  -e raw_syscalls:sys_exit -e exceptions:page_fault_user -e mmap_lock:mmap_lock_start_locking \
+  >/dev/null 2>"$T/perf2.err" &
+p2=$!
 for _ in $(seq 200); do grep -q granted "$T/b.err" && break; sleep 0.05; done
 if [ "$kind" = clients ]; then
   for _ in $(seq "$nc"); do
@@ -67,24 +76,24 @@ if [ "$kind" = clients ]; then
     PIDS+=($!)
   done
 fi
-sleep 0.3
-# the threads: the loop is the bench's first
+sleep 1
+# the threads' names: the loop is the bench's first
 : >"$T/threads"
 for p in "$bpid" "$vpid"; do
   for t in /proc/$p/task/*; do
     echo "${t##*/} $([ "$p" = "$vpid" ] && echo vbench || echo bench) $(cat "$t/comm")" >>"$T/threads"
   done
 done
-f=$(awk '{printf "common_pid == %s || ", $1}' "$T/threads")"common_pid == 0"
-perf record -q -a -k CLOCK_MONOTONIC -o "$T/perf.data" \
-  -e sched:sched_switch -e sched:sched_waking \
-  -e raw_syscalls:sys_enter --filter "$f" -e raw_syscalls:sys_exit --filter "$f" \
-  -e exceptions:page_fault_user --filter "$f" -e mmap_lock:mmap_lock_start_locking --filter "$f" \
-  -- sleep $((secs > 3 ? secs - 2 : 1)) >/dev/null 2>"$T/perf.err" || { cat "$T/perf.err" >&2; exit 1; }
 wait "$bpid"
 kill "$vpid" 2>/dev/null
 wait "$vpid" 2>/dev/null
+kill -INT "$p2" "$p1" 2>/dev/null
+wait "$p2" "$p1" 2>/dev/null
 echo "# after: $(uptime)"
 echo "# $(grep '^bench:' "$T/b.out")"
-perf script -i "$T/perf.data" -F comm,tid,cpu,time,event,trace 2>/dev/null >"$T/trace.txt"
+# one time-ordered text of both recordings (rt_trace.py sorts it)
+{
+  perf script -i "$T/sched.data" -F comm,tid,cpu,time,event,trace 2>/dev/null
+  perf script -i "$T/threads.data" -F comm,tid,cpu,time,event,trace 2>/dev/null
+} >"$T/trace.txt"
 $PY "$here/rt_trace.py" "$T/threads" "$T/trace.txt" "$late"
