@@ -51,7 +51,10 @@ static _Thread_local long g_allocs;
 #endif
 #endif
 #ifdef HT_ASAN
-#include <sanitizer/allocator_interface.h>
+/* the sanitizer runtime's allocator hooks (sanitizer/allocator_interface.h,
+ * declared here: not every compiler installs that header) */
+int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, size_t),
+                                              void (*free_hook)(const volatile void*));
 static void on_malloc(const volatile void* p, size_t n) {
   (void)p;
   (void)n;
