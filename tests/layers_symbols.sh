@@ -16,67 +16,73 @@ src=$2
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 [ -s "$tab" ] || { echo "FAIL: no layer table $tab"; exit 1; }
-SYM='^(ht|hy|th)_'
-# nm of one file: defined (global) or undefined symbols, one name a line
-defined() {
-  case $1 in
-  *.so*) nm -D --defined-only "$1" ;;
-  *) nm --defined-only "$1" ;;
-  esac 2>/dev/null | awk -v re="$SYM" 'NF == 3 && $2 ~ /^[A-Z]$/ && $3 ~ re {print $3}'
-}
-undefined() {
-  case $1 in
-  *.so*) nm -D -u "$1" ;;
-  *) nm -u "$1" ;;
-  esac 2>/dev/null | awk -v re="$SYM" '$1 == "U" && $2 ~ re {print $2}'
-}
-
-# who defines what: "SYMBOL LAYER"
+# Every ht_, hy_ and th_ symbol of the layers' files, one line "LAYER D|U SYMBOL"
+# (D: defined, global; U: used, undefined): one nm over all the files (nm -D
+# for shared libraries), named back to their layer through the table.  The
+# work of (a) is then one awk pass: a fork per symbol made this test cost
+# 17 CPU seconds.
+sofiles=
+objfiles=
 while IFS='|' read -r layer uses api headers files; do
   for f in $files; do
     [ -e "$f" ] || { echo "FAIL: $layer: object file $f is not built"; exit 1; }
-    defined "$f" | sed "s/\$/ $layer/"
+    case $f in
+    *.so*) sofiles="$sofiles $f" ;;
+    *) objfiles="$objfiles $f" ;;
+    esac
   done
-done <"$tab" | sort -u >"$T/defs"
-dups=$(awk '{n[$1]++; l[$1] = l[$1] " " $2} END {for (s in n) if (n[s] > 1) print s ":" l[s]}' "$T/defs")
+done <"$tab"
+{
+  [ -z "$sofiles" ] || nm -A -D $sofiles
+  [ -z "$objfiles" ] || nm -A $objfiles
+} 2>/dev/null | awk -v tab="$tab" '
+  BEGIN { FS = "|"; while ((getline l < tab) > 0) { split(l, c, "|"); n = split(c[5], fs, " "); for (i = 1; i <= n; ++i) of[fs[i]] = of[fs[i]] " " c[1] }; FS = " " }
+  # "FILE:ADDR T NAME", "FILE:MEMBER:ADDR T NAME" (archives), "FILE: U NAME"
+  $3 ~ /^(ht|hy|th)_/ { f = $1; sub(/:.*/, "", f); if (!(f in of)) next
+    k = ($2 == "U") ? "U" : ($2 ~ /^[A-Z]$/) ? "D" : ""; if (k == "") next
+    n = split(of[f], ls, " "); for (i = 1; i <= n; ++i) print ls[i], k, $3 }' | sort -u >"$T/syms"
+dups=$(awk '$2 == "D" {n[$3]++; l[$3] = l[$3] " " $1} END {for (s in n) if (n[s] > 1) print s ":" l[s]}' "$T/syms")
 [ -z "$dups" ] || { echo "FAIL: defined by more than one layer: $dups"; exit 1; }
 
-bad=0
-nuse=0
-: >"$T/used_edges"
-while IFS='|' read -r layer uses api headers files; do
-  for f in $files; do undefined "$f"; done | sort -u >"$T/u_$layer"
-  while read -r sym; do
-    owner=$(awk -v s="$sym" '$1 == s {print $2; exit}' "$T/defs")
-    if [ -z "$owner" ]; then
-      echo "FAIL: layer $layer uses $sym, which no layer defines"
-      bad=1
-      continue
-    fi
-    [ "$owner" = "$layer" ] && continue
-    nuse=$((nuse + 1))
-    if [[ " $uses " == *" $owner "* ]]; then
-      echo "$layer $owner" >>"$T/used_edges"
-    elif [[ " $api " == *" $owner "* ]]; then
-      echo "$layer $owner" >>"$T/used_edges"
-      # through an API edge: a function of the owner's public headers only
-      hs=$(awk -F'|' -v l="$owner" '$1 == l {print $4}' "$tab")
-      found=0
-      for h in $hs; do
-        grep -qE "[^a-zA-Z0-9_]$sym[[:space:]]*\(" "$src/include/hydrotherm/$h" && found=1
-      done
-      if [ $found = 0 ]; then
-        echo "FAIL: layer $layer uses $sym of layer $owner, which none of $owner's public headers ($hs) declares: $layer may use $owner's public API only"
-        bad=1
-      fi
-    else
-      echo "FAIL: layer $layer uses $sym, which belongs to layer $owner: $layer -> $owner is no edge of the layer table (plugin/CMakeLists.txt, ht_layer($layer ...))"
-      bad=1
-    fi
-  done <"$T/u_$layer"
-done <"$tab"
-[ $bad = 0 ] || exit 1
-echo "symbols: the $nuse uses of other layers' ht_/hy_/th_ symbols follow the table's edges"
+# (a) each use: defined by the layer, by a layer it USES, or through an API
+# edge by a function one of the owner's public headers declares (a line with
+# "SYMBOL (" not preceded by an identifier character)
+awk -v tab="$tab" -v inc="$src/include/hydrotherm" -v edges="$T/used_edges" '
+  function has(l, list) { return index(" " list " ", " " l " ") > 0 }
+  function declared(sym, o_,   n, hs, i, h, j, re) {
+    re = "[^a-zA-Z0-9_]" sym "[ \t]*\\("
+    n = split(hdr[o_], hs, " ")
+    for (i = 1; i <= n; ++i) {
+      h = hs[i]
+      if (!(h in nl)) { nl[h] = 0; while ((getline line < (inc "/" h)) > 0) text[h, ++nl[h]] = line; close(inc "/" h) }
+      for (j = 1; j <= nl[h]; ++j) if (text[h, j] ~ re) return 1
+    }
+    return 0
+  }
+  BEGIN { FS = "|"; while ((getline l < tab) > 0) { split(l, c, "|"); order[++nl_] = c[1]; uses[c[1]] = c[2]; api[c[1]] = c[3]; hdr[c[1]] = c[4] }; FS = " "; printf "" > edges }
+  $2 == "D" { owner[$3] = $1; next }
+  { use[$1] = use[$1] " " $3 }
+  END {
+    for (k = 1; k <= nl_; ++k) {
+      layer = order[k]; n = split(use[layer], us, " ")
+      for (i = 1; i <= n; ++i) {
+        sym = us[i]
+        if (!(sym in owner)) { print "FAIL: layer " layer " uses " sym ", which no layer defines"; bad = 1; continue }
+        o = owner[sym]
+        if (o == layer) continue
+        nuse++
+        if (has(o, uses[layer])) print layer, o > edges
+        else if (has(o, api[layer])) {
+          print layer, o > edges
+          if (!declared(sym, o)) { print "FAIL: layer " layer " uses " sym " of layer " o ", which none of " o "'"'"'s public headers (" hdr[o] ") declares: " layer " may use " o "'"'"'s public API only"; bad = 1 }
+        } else {
+          print "FAIL: layer " layer " uses " sym ", which belongs to layer " o ": " layer " -> " o " is no edge of the layer table (plugin/CMakeLists.txt, ht_layer(" layer " ...))"; bad = 1
+        }
+      }
+    }
+    if (bad) exit 1
+    print "symbols: the " nuse + 0 " uses of other layers'"'"' ht_/hy_/th_ symbols follow the table'"'"'s edges"
+  }' "$T/syms" || exit 1
 # edges that carry no call: types, macros and inline code only (informational)
 sort -u "$T/used_edges" >"$T/used"
 typeonly=
