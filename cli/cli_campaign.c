@@ -130,7 +130,7 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
 typedef struct outcome {
   int ran;
   int status;
-  char yaml[PATH_MAX + 32];
+  char yaml[sizeof ((ht_campaign_item*)0)->yaml]; /* the item's path, whole */
   char csv[PATH_MAX + 32];
   cli_run_result r;
 } outcome;
