@@ -12,7 +12,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
-#include "hydrotherm/hydrotherm_files.h" /* ht_printable */
+#include "hydrotherm/hydrotherm_files.h" /* ht_printable, ht_format_shortest */
 #include "hydrotherm/hydrotherm_run.h" /* ht_run_config */
 
 #include <math.h>
@@ -311,6 +311,10 @@ int ht_tune_write_overlay(const ht_tune_options* o, const ht_tune_result* r, FIL
     fprintf(f, " %s", name);
   }
   fprintf(f, "\nparams:\n");
-  for (int k = 0; k < HT_TUNE_NP; ++k) fprintf(f, "  %s: %.17g\n", r->keys[k], r->p[k]);
+  for (int k = 0; k < HT_TUNE_NP; ++k) {
+    char num[32];
+    ht_format_shortest(num, sizeof num, r->p[k]); /* reads back as r->p[k], in the fewest digits */
+    fprintf(f, "  %s: %s\n", r->keys[k], num);
+  }
   return ferror(f) ? HT_EFILE : HT_OK;
 }
