@@ -25,7 +25,7 @@ awk -v a="$j0" -v b="$j1" 'BEGIN { exit !(a > 0 && b > 0 && b <= a) }' || fail "
 grep -q '^params:$' g.yaml || fail "no params: mapping in the overlay"
 # the gains in the library's one number format (ht_format_shortest): no digit
 # fewer reads back as the same double (0.6, not 0.59999999999999998)
-long=$(awk '/^params:/ { p = 1; next } p { v = $2; m = v; sub(/[eE].*/, "", m); gsub(/[^0-9]/, "", m); sub(/^0+/, "", m)
+long=$(awk '/^params:/ { p = 1; next } p { v = $2; m = v; sub(/[eE].*/, "", m); gsub(/[^0-9]/, "", m); sub(/^0+/, "", m); sub(/0+$/, "", m)
   n = length(m); if (n > 1 && sprintf("%." (n - 1) "g", v) + 0 == v + 0) print $1 v }' g.yaml)
 [ -z "$long" ] || fail "the overlay's values are not in their shortest form: $long"
 "$bin" tune "$s2" "$s4" --set duration_s=600 --evaluate g.yaml >ev.txt 2>&1 || fail "evaluate: exit $?"
