@@ -101,7 +101,7 @@ int cli_lin_run(const cli_lin_spec* s, ht_config** cp, ht_linear* L) {
     cli_error("out of memory");
     return CLI_FAILED;
   }
-  const char* where = s->yaml_path ? s->yaml_path : "built-in Test 1";
+  const char* where = s->yaml_path ? s->yaml_path : HT_BUILTIN_SCENARIO;
   /* the scenario's law runs the plant to the operating point (designed on
    * the design options' configuration, if any) */
   ht_config* dc = NULL;

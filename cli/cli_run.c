@@ -262,8 +262,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     status = cli_run_make_config(spec, &cfg);
   }
   if (status != CLI_OK) return status;
-  snprintf(res->name, sizeof res->name, "%s",
-           spec->yaml_path ? ht_config_name(cfg) : "built-in Test 1");
+  snprintf(res->name, sizeof res->name, "%s", ht_config_name(cfg)); /* a file's, or HT_BUILTIN_SCENARIO */
   res->duration_s = config_value(cfg, "duration_s", 0.0);
   for (int j = 0; j < 2; ++j)
     if (paths[j] && cli_output_ok(paths[j], j == 0)) {
@@ -290,7 +289,7 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
     oom |= !(sinks[n++] = ht_sink_progress(on_progress, &pl, 0.2, 1.0));
   if (spec->metrics_path) oom |= !(sinks[n++] = ht_sink_metrics(spec->metrics_path));
   if (spec->view) oom |= !(sinks[n++] = ht_sink_live(on_live, &live, 1));
-  const char* where = spec->yaml_path ? spec->yaml_path : "built-in Test 1";
+  const char* where = spec->yaml_path ? spec->yaml_path : HT_BUILTIN_SCENARIO;
   /* the outputs' header: the files with their hashes, the --set list */
   ht_run_meta meta;
   {

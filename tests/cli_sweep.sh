@@ -155,9 +155,11 @@ for pq in 000000:8000 000001:12000; do
   # its header names the point: the sweep's --set and the point's value, as run's does
   grep -qx "# sets: duration_s=2 Q_in_W=$q" kr/point_$p.csv ||
     fail "kr/point_$p.csv: its header does not name the point's --set values"
-  diff <(grep '^# \(sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr/point_$p.csv) \
-    <(grep '^# \(sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr_run.csv) >/dev/null ||
+  # the built-in scenario by one name (HT_BUILTIN_SCENARIO) in both
+  diff <(grep '^# \(scenario\|sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr/point_$p.csv) \
+    <(grep '^# \(scenario\|sets\|nsets\|integrator\|rtol\|atol_scale\|controller\|period_s\|duration_s\):' kr_run.csv) >/dev/null ||
     fail "kr/point_$p.csv: its header differs from run's for Q_in_W=$q"
+  grep -qx "# scenario: built-in Test 1" kr/point_$p.csv || fail "kr/point_$p.csv: $(grep '^# scenario:' kr/point_$p.csv), expected built-in Test 1"
 done
 
 # --- MAT output, figure ----------------------------------------------------------------

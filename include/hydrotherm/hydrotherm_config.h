@@ -34,7 +34,10 @@ int ht_key_suggest(const char* name, const char** out, int n);
 
 typedef struct ht_config ht_config; /* parameter values + scenario (opaque) */
 
-ht_config* ht_config_create(void);           /* thesis-bench defaults          */
+/* The name of the built-in scenario (ht_config_create's, no file): what
+ * `run`, `sweep` and the results' "# scenario:" line call it. */
+#define HT_BUILTIN_SCENARIO "built-in Test 1"
+ht_config* ht_config_create(void);           /* thesis-bench defaults, named HT_BUILTIN_SCENARIO */
 ht_config* ht_config_clone(const ht_config* c);
 void ht_config_free(ht_config** c);
 /* Sets a scalar key; refuses unknown keys and values outside the range, with

@@ -88,7 +88,7 @@ ht_config* ht_config_create(void) {
   ht_config* c = calloc(1, sizeof *c);
   if (!c) return NULL;
   for (int i = 0; i < HT_NKEYS; ++i) c->v[i] = k_keys[i].def;
-  snprintf(c->name, sizeof c->name, "%s", "default");
+  snprintf(c->name, sizeof c->name, "%s", HT_BUILTIN_SCENARIO);
   snprintf(c->description, sizeof c->description, "%s",
            "the built-in Test 1 (Table 4.3 test 1: fixed 322 K, 12 kW, no disturbance)");
   return c;

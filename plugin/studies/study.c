@@ -47,7 +47,7 @@ int ht_study_run_scenario(const char* yaml, const char* params_path, const char*
   }
   /* the one run path, into no sinks: the metrics only */
   ht_run_spec spec = HT_RUN_SPEC_INIT;
-  spec.where = yaml ? yaml : "built-in Test 1";
+  spec.where = yaml ? yaml : HT_BUILTIN_SCENARIO;
   spec.integrator = integrator;
   ht_run_result r;
   rc = ht_run_config(c, &spec, NULL, 0, &r);
