@@ -20,7 +20,11 @@
 #       stops at S and the bench's last safe-state write is still answered
 #       (written and confirmed), then the virtual bench ends by itself;
 #       nobody in control at S: it ends at once.
-# Every wait is bounded; every process started is killed at the end.
+# Every wait is on progress (rows in a log, a line on stderr, a process's end)
+# with a generous bound in wall seconds, never a fixed sleep, and the read
+# timeouts of the real-time parts are long where the check does not depend on
+# them: a loaded machine (load 20 on 2 cores) delays an answer, it does not
+# change what is checked.  Every process started is killed at the end.
 # usage: cli_bench_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 BIN=$1
@@ -53,10 +57,10 @@ start_bench() {
   fail "$name: the virtual bench did not start listening within 5 s"
 }
 
-# wait_rows FILE N SECONDS : waits until FILE has N data rows
+# wait_rows FILE N SECONDS : waits until FILE has N data rows (at most SECONDS of wall time)
 wait_rows() {
-  local n=0
-  for _ in $(seq 1 $(($3 * 20))); do
+  local n=0 end=$((SECONDS + $3))
+  while [ "$SECONDS" -le "$end" ]; do
     n=$(grep -c '^[0-9]' "$1" 2>/dev/null || true)
     [ "${n:-0}" -ge "$2" ] && return 0
     sleep 0.05
@@ -64,9 +68,20 @@ wait_rows() {
   fail "$1 has ${n:-0} rows, expected $2 within $3 s"
 }
 
-# wait_pid PID SECONDS : waits for a child to end, sets RC
+# wait_line FILE REGEX SECONDS : waits until a line of FILE matches REGEX; 1 if none did
+wait_line() {
+  local end=$((SECONDS + $3))
+  while [ "$SECONDS" -le "$end" ]; do
+    grep -q "$2" "$1" 2>/dev/null && return 0
+    sleep 0.05
+  done
+  return 1
+}
+
+# wait_pid PID SECONDS : waits for a child to end (at most SECONDS of wall time), sets RC
 wait_pid() {
-  for _ in $(seq 1 $(($2 * 20))); do
+  local end=$(($2 + SECONDS))
+  while [ "$SECONDS" -le "$end" ]; do
     kill -0 "$1" 2>/dev/null || break
     sleep 0.05
   done
@@ -129,17 +144,19 @@ read -r n miss de dr <<<"$cmp"
 awk -v a="$de" -v b="$dr" 'BEGIN { exit !(a <= 0.01 && b <= 0.01) }' ||
   fail "(a) temperatures differ by more than one count (0.01 K): $de, $dr"
 
-# ---- (b) the virtual bench killed mid-run (real time)
+# ---- (b) the virtual bench killed mid-run (real time).  A killed bench closes
+# the connection: the controller sees the lost link at once, whatever its read
+# timeout (5 s here, so that a starved virtual bench is not taken for a lost one)
 start_bench b --realtime
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
-  --give-up 0.5 --timeout 0.2 --out "$T/b.csv" >"$T/b.out" 2>"$T/b.cerr" &
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
+  --give-up 0.5 --timeout 5 --out "$T/b.csv" >"$T/b.out" 2>"$T/b.cerr" &
 CB=$!
 PIDS+=("$CB")
-wait_rows "$T/b.csv" 50 10
+wait_rows "$T/b.csv" 50 60
 kill -USR1 "$CB"
-sleep 0.2
+wait_line "$T/b.cerr" 'jitter p50' 60 || fail "(b) SIGUSR1 gave no jitter report within 60 s"
 kill -9 "$VB_PID"
-wait_pid "$CB" 10
+wait_pid "$CB" 60
 [ "$RC" -eq 1 ] || fail "(b) bench exited $RC, expected 1"
 cat "$T/b.cerr"
 [ "$(grep -c '^hydrotherm:' "$T/b.cerr")" -eq 1 ] || fail "(b) expected exactly one error line"
@@ -160,14 +177,11 @@ start_bench c --lockstep --watchdog 20 --once
   --duration 2000 --out "$T/c.csv" >/dev/null 2>&1 &
 CC=$!
 PIDS+=("$CC")
-wait_rows "$T/c.csv" 200 20
+wait_rows "$T/c.csv" 200 60
 kill -9 "$CC"
-for _ in $(seq 1 100); do
-  grep -q 'watchdog tripped' "$T/c.err" && break
-  sleep 0.05
-done
+wait_line "$T/c.err" 'watchdog tripped' 60
 grep 'watchdog' "$T/c.err"
-grep -q 'virtual-bench: t = .* watchdog tripped' "$T/c.err" || fail "(c) the watchdog did not trip within 5 s"
+grep -q 'virtual-bench: t = .* watchdog tripped' "$T/c.err" || fail "(c) the watchdog did not trip within 60 s"
 vbench_ended c
 
 # ---- (d) an open thermocouple injected on the bench side
@@ -192,9 +206,9 @@ start_bench e --realtime
   --out "$T/e.csv" >/dev/null 2>"$T/e.cerr" &
 CE=$!
 PIDS+=("$CE")
-wait_rows "$T/e.csv" 20 10
+wait_rows "$T/e.csv" 20 60
 kill -TERM "$CE"
-wait_pid "$CE" 5
+wait_pid "$CE" 60
 kill "$VB_PID"
 [ "$RC" -eq 1 ] || fail "(e) bench exited $RC after SIGTERM, expected 1"
 grep -q 'interrupted' "$T/e.cerr" || fail "(e) no interrupted line"
@@ -214,15 +228,18 @@ printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$T/bad2.map"
 "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$SRC/examples/bench/io-module.map" \
   --listen 127.0.0.1:1 --until 0.001 2>/dev/null
 [ $? -ne 2 ] || fail "(f) the example map was refused"
-# ---- (g) the virtual bench frozen: connected but silent
+# ---- (g) the virtual bench frozen: connected but silent (real time: the read
+# of the sensors times out, a row without a reading is logged).  A 1 s read
+# timeout: a frozen bench makes a read time out, a starved one on a loaded
+# machine does not (it answers within a few periods)
 start_bench g --realtime
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
-  --give-up 0.5 --timeout 0.2 --out "$T/g.csv" >/dev/null 2>"$T/g.cerr" &
+"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
+  --give-up 1 --timeout 1 --out "$T/g.csv" >/dev/null 2>"$T/g.cerr" &
 CG=$!
 PIDS+=("$CG")
-wait_rows "$T/g.csv" 30 10
+wait_rows "$T/g.csv" 30 60
 kill -STOP "$VB_PID"
-wait_pid "$CG" 10
+wait_pid "$CG" 60
 kill -9 "$VB_PID"
 cat "$T/g.cerr"
 [ "$RC" -eq 1 ] || fail "(g) bench exited $RC, expected 1"
