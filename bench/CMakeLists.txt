@@ -44,4 +44,5 @@ target_link_libraries(ht_sweep_cost PRIVATE hydrotherm_lib ${M_LIB})
 if(HT_BUILD_TESTS)
   add_test(NAME mpc_cost_events COMMAND bash ${PROJECT_SOURCE_DIR}/tests/mpc_cost_events.sh
     $<TARGET_FILE:ht_mpc_cost> $<TARGET_FILE:hydrotherm> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(mpc_cost_events PROPERTIES COST 10) # a long one starts first (tests/CMakeLists.txt)
 endif()

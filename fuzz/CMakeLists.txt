@@ -86,6 +86,7 @@ if(HT_FUZZ_OK)
     BUILD_ALWAYS ON)
   add_test(NAME fuzz_smoke
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${CMAKE_CURRENT_BINARY_DIR}/targets -runs=3000)
+  set_tests_properties(fuzz_smoke PROPERTIES COST 7) # a long one starts first (tests/CMakeLists.txt)
 else()
   message(STATUS "fuzz: no clang with libFuzzer (packages clang, libclang-rt-14-dev): fuzz_smoke is skipped")
   add_test(NAME fuzz_smoke COMMAND sh -c "echo 'skipped: no clang with libFuzzer (install clang and libclang-rt-14-dev)'; exit 77")
