@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # cli_options.sh -- the option table: for every command, each option its
 # --help lists is accepted by that command (given with a value of its kind,
-# then --help: the parser takes it and prints the help, exit 0, nothing run),
+# then --help: the parser takes it and prints the help, exit 0, nothing run;
+# the value options of a command in one command line, each flag alone),
 # a misspelt option is refused with exit 2 and one line naming the option it
 # meant ("did you mean"), a bad value is one line naming the option, and no
 # option is listed twice.
@@ -46,9 +47,24 @@ for c in $commands; do
   [ -n "$opts" ] || { fail "$c --help lists no options"; continue; }
   dup=$(grep -E '^  (-[a-z], )?--[A-Za-z]' help.txt | sed -E 's/^  (-[a-z], )?//' | awk '{print $1}' | sort | uniq -d)
   [ -z "$dup" ] || fail "$c --help lists $dup twice"
+  # The options that take a value, all in one command line before --help: the
+  # parser takes each with its value (a value option it took for a flag would
+  # leave its value a stray argument, as alone).  When that line fails, each
+  # alone, to name the one refused.  A flag alone before --help: a flag the
+  # parser took for a value option would swallow --help.
+  vals=()
+  while read -r name arg; do
+    [ -n "$arg" ] && vals+=("$name" "$(value_for "$arg")")
+  done <<<"$opts"
+  batch=1
+  if [ ${#vals[@]} -gt 0 ]; then
+    "$bin" "$c" "${vals[@]}" --help >out.txt 2>err.txt && grep -q "^usage: hydrotherm $c" out.txt || batch=0
+  fi
   n=0
   while read -r name arg; do
     [ "$name" = "--help" ] && continue
+    n=$((n + 1))
+    [ -n "$arg" ] && [ $batch = 1 ] && continue
     if [ -n "$arg" ]; then
       "$bin" "$c" "$name" "$(value_for "$arg")" --help >out.txt 2>err.txt
     else
@@ -57,8 +73,8 @@ for c in $commands; do
     rc=$?
     [ $rc -eq 0 ] || fail "$c $name ($arg): exit $rc: $(cat err.txt)"
     grep -q "^usage: hydrotherm $c" out.txt || fail "$c $name: the help did not follow"
-    n=$((n + 1))
   done <<<"$opts"
+  [ $batch = 1 ] || echo "note: $c: its value options together were refused; each was tried alone"
   # a misspelt option: its first letter doubled
   first=$(awk 'NR == 1 {print $1}' <<<"$opts")
   typo="--${first:2:1}${first:2}"
