@@ -62,8 +62,12 @@ for h in 0.01 0.37; do
 done
 # a step that is not a multiple of the period: extra stops of the integrator
 short=$(awk -v d="$DUR" 'BEGIN {print d < 600 ? d : 600}')
-"$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$short" --out "$T/run_s.csv" \
-  --metrics-json "$T/run_s.json" >"$T/run_s.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run_s.log")"
+if [ "$short" = "$DUR" ]; then # the run above is this one
+  ln -s run.csv "$T/run_s.csv" && ln -s run.json "$T/run_s.json" || fail "ln -s"
+else
+  "$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$short" --out "$T/run_s.csv" \
+    --metrics-json "$T/run_s.json" >"$T/run_s.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run_s.log")"
+fi
 "$IMP" "$T/x" run 0.0137 "$short" "$T/fmu_0137.csv" >"$T/fmu_0137.txt" || fail "fmu_importer run 0.0137"
 "$PY" "$SRC/tests/fmu_compare.py" "$T/run_s.csv" "$T/run_s.json" "$T/fmu_0137.csv" "$T/fmu_0137.txt" \
   "Test 1 to $short s, steps of 0.0137 s" 3.5e-3 1e-3 || fail "the FMU with steps of 0.0137 s"
