@@ -108,16 +108,19 @@ def test_array_is_the_frame():
 
 
 def test_branch_is_identical():
-    """A copy at 1000 s run to 2000 s equals its source run to 2000 s, and
-    both equal one uninterrupted run."""
+    """A copy at 300 s run to 600 s equals its source run to 600 s, and both
+    equal one uninterrupted run.  At 300 s Test 1 is past its warm-up (about
+    200 s): the PID's integral, the reached-reference time, the metrics'
+    sums and the integrator's history are all live, so a copy that missed
+    any of them would part from its source by 600 s, as at 1000 s of 2000."""
     sc = ht.Scenario(scenario_path("test01.yaml"))
-    whole = sc.world().run(2000)
+    whole = sc.world().run(600)
     w = sc.world()
-    first = w.run(1000)
+    first = w.run(300)
     b = w.copy()
-    assert b.time == w.time == 1000
-    rest_a = w.run(2000)
-    rest_b = b.run(2000)
+    assert b.time == w.time == 300
+    rest_a = w.run(600)
+    rest_b = b.run(600)
     assert np.array_equal(rest_a.to_numpy(), rest_b.to_numpy(), equal_nan=True)
     joined = np.vstack([first.to_numpy(), rest_a.to_numpy()])
     assert np.array_equal(joined, whole.to_numpy(), equal_nan=True)
