@@ -15,7 +15,11 @@ cd "$tmp" || exit 1
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 sc=$src/examples/thesis/test12.yaml
-d=600
+# 200 s: the reference is reached at 17 s and the PWM edges come every second
+# from the start; a wrapper without the law's events (next_event, event NULL)
+# gives e_ss 17.3 K, e_max 17.3 K, P_avg 37.5 W over 200 s against the run's
+# 0.0052 K, 0.0866 K, 310.0 W (most of the test's CPU is the two MPC designs)
+d=200
 "$cost" "$sc" duration_s=$d >cost.txt 2>&1 || fail "ht_mpc_cost: exit $?: $(cat cost.txt)"
 "$bin" run "$sc" --set controller=mpc --set duration_s=$d --out run.csv --every 100 -q >run.txt 2>&1 ||
   fail "run: exit $?"
