@@ -117,25 +117,17 @@ set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
 
 # The Python package (python/): pytest on Debian's python3 against the module
 # in build/python and the program built here (python/tests: the package's
-# results against the CLI's, bit for bit).  One ctest entry per file,
-# python_<file> (python/tests/test_figure.py: python_figure), so that ctest -j
-# runs them side by side; the full-length runs (pytest mark slow) are one
-# entry, python_pytest_slow.  A file with only slow tests collects none (pytest
-# exit 5): a skip.
+# results against the CLI's, bit for bit).  The full-length runs are slow.
+# One entry, not one per file: each pytest pays about 1 CPU s of start-up
+# (python3, pytest, the module, pandas, matplotlib), and with COST (below) the
+# entry starts first, so that its length is no bound on the suite's.
 if(HT_PYTHON)
   set(HT_PY_TEST_ENV "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HT_CLI=$<TARGET_FILE:hydrotherm>;HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
-  file(GLOB HT_PY_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
-  set(HT_PY_QUICK)
-  foreach(py ${HT_PY_FILES})
-    get_filename_component(stem ${py} NAME_WE)
-    string(REGEX REPLACE "^test_" "python_" name ${stem})
-    add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -m "not slow" ${py})
-    list(APPEND HT_PY_QUICK ${name})
-  endforeach()
-  set_tests_properties(${HT_PY_QUICK} PROPERTIES SKIP_RETURN_CODE 5)
+  add_test(NAME python_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+    -m "not slow" ${PROJECT_SOURCE_DIR}/python/tests)
   add_test(NAME python_pytest_slow COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
     -m slow ${PROJECT_SOURCE_DIR}/python/tests)
-  set_tests_properties(${HT_PY_QUICK} python_pytest_slow PROPERTIES ENVIRONMENT "${HT_PY_TEST_ENV}")
+  set_tests_properties(python_pytest python_pytest_slow PROPERTIES ENVIRONMENT "${HT_PY_TEST_ENV}")
   set_tests_properties(python_pytest_slow PROPERTIES LABELS slow)
 endif()
 # The notebook (examples/python/tour.ipynb) executed cell by cell by Debian's
@@ -190,8 +182,8 @@ set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)
 # alone at the end.  The values: CPU seconds of each test measured on a loaded
 # 2-core machine (/usr/bin/time around ctest -R), rounded.  mpc_cost_events
 # (bench/) and fuzz_smoke (fuzz/) get theirs where they are added.
-foreach(tc python_against_cli:14 cli_one_controller:14 test_mpc:12 fmu:11 cli_options:11 test_calib:11
-    cli_sweep:9 python_figure:8 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
+foreach(tc python_pytest:27 cli_one_controller:14 test_mpc:12 fmu:11 test_calib:11 cli_sweep:9
+    cli_options:7 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
   string(REPLACE ":" ";" tc ${tc})
   list(GET tc 0 t)
   list(GET tc 1 c)
