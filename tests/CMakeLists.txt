@@ -123,6 +123,9 @@ set_tests_properties(${HT_SLOW_TESTS} PROPERTIES LABELS slow)
 # The Python package (python/): pytest on Debian's python3 against the module
 # in build/python and the program built here (python/tests: the package's
 # results against the CLI's, bit for bit).  The full-length runs are slow.
+# One entry, not one per file: each pytest pays about 1 CPU s of start-up
+# (python3, pytest, the module, pandas, matplotlib), and with COST (below) the
+# entry starts first, so that its length is no bound on the suite's.
 if(HT_PYTHON)
   set(HT_PY_TEST_ENV "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HT_CLI=$<TARGET_FILE:hydrotherm>;HT_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
   add_test(NAME python_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
@@ -177,3 +180,19 @@ foreach(t fmu fmu_full)
     $<TARGET_FILE:fmu3_importer> ${CMAKE_CURRENT_BINARY_DIR}/fmi3/Test1.fmu)
 endforeach()
 set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)
+
+# The longest quick tests start first: ctest -j starts tests in decreasing
+# COST when it has no timings of its own yet (a new build tree; later it uses
+# Testing/Temporary/CTestCostData.txt), so that none of them is left to run
+# alone at the end.  The values: CPU seconds of each test measured on a loaded
+# 2-core machine (/usr/bin/time around ctest -R), rounded.  mpc_cost_events
+# (bench/) and fuzz_smoke (fuzz/) get theirs where they are added.
+foreach(tc python_pytest:27 cli_one_controller:14 test_mpc:12 fmu:11 test_calib:11 cli_sweep:9
+    cli_options:7 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
+  string(REPLACE ":" ";" tc ${tc})
+  list(GET tc 0 t)
+  list(GET tc 1 c)
+  if(TEST ${t})
+    set_tests_properties(${t} PROPERTIES COST ${c})
+  endif()
+endforeach()
