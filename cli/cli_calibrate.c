@@ -41,7 +41,9 @@ static const char k_about[] =
     "       stride: 100, sigma: 0.02, set: {duration_s: 300}}\n"
     "    - {name: pump_lag, metric: lag_s, actuator: pump, target: 0.08, sigma: 0.01}\n"
     "  metric: ess_K | emax_K | pavg_W (of the whole run) | mean | min | max (of\n"
-    "  signal over window) | value (of signal at t: T) | lag_s (Figure 3.6's set-up).\n"
+    "  signal over window) | value (of signal at t: T) | delay_s (from the reach of\n"
+    "  the reference until signal first rises to level: X) | lag_s (Figure 3.6's\n"
+    "  set-up).\n"
     "  series: a CSV with a t_s column (a 'hydrotherm bench' log, '#' lines skipped)\n"
     "  compared with the run's signal at the log's times (column: NAME if the log\n"
     "  names it otherwise).  Paths are relative to the targets file.\n";

@@ -19,8 +19,9 @@
  *     their product (the air mass flow): named, and their product is fitted;
  *   - the overlay loads over a configuration with the fitted values;
  *   - the metrics (mean, min, max over a window, a value between samples,
- *     ess_K, emax_K, pavg_W) equal the same quantities taken from a run of
- *     the world here;
+ *     ess_K, emax_K, pavg_W, and delay_s from the reach of the reference to
+ *     a signal's rise) equal the same quantities taken from a run of the
+ *     world here;
  *   - bad targets files: one line "FILE:LINE: key ..." and HT_EPARSE (HT_EFILE
  *     for a file it names that cannot be read);
  *   - reuse: a fit that reuses the runs whose inputs did not change (and skips
@@ -344,6 +345,84 @@ static void test_metrics(void** state) {
   ht_calib_free(&c);
 }
 
+/* delay_s: from the engine's reach of its reference (the world's t_reach_s)
+ * to the first time after it that the signal is at or above its level,
+ * linear between the samples: the same quantity taken here from the samples
+ * of a run of the world (Test 1's warm-up, the fan held off by an integrator
+ * floor below zero, as in Figure 4.11). */
+typedef struct delay_acc {
+  double* t;
+  double* v;
+  long n, cap;
+} delay_acc;
+
+static int on_delay_sample(ht_world* w, void* user) {
+  delay_acc* a = user;
+  if (a->n == a->cap) {
+    a->cap = a->cap ? 2 * a->cap : 4096;
+    a->t = realloc(a->t, (size_t)a->cap * sizeof *a->t);
+    a->v = realloc(a->v, (size_t)a->cap * sizeof *a->v);
+    assert_non_null(a->t);
+    assert_non_null(a->v);
+  }
+  a->t[a->n] = ht_world_time(w);
+  a->v[a->n++] = sig(w, "fan_rpm");
+  return 0;
+}
+
+static void test_delay(void** state) {
+  (void)state;
+  write_file("warmup.yaml", "name: warmup\nduration_s: 400\nint_min: -1\n");
+  char text[1024], p[512], err[1024];
+  snprintf(text, sizeof text,
+           "parameters:\n  K_I: {lo: 0.01, hi: 1}\n"
+           "measurements:\n"
+           "  - {name: d20, scenario: warmup.yaml, metric: delay_s, signal: fan_rpm, level: 20, target: 15, sigma: 2}\n"
+           "  - {name: d200, scenario: warmup.yaml, metric: delay_s, signal: fan_rpm, level: 200, target: 15, sigma: 2}\n");
+  write_file("delay.yaml", text);
+  snprintf(p, sizeof p, "%s/delay.yaml", g_dir);
+  ht_calib* c = NULL;
+  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.max_iter = 1;
+  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+
+  snprintf(p, sizeof p, "%s/warmup.yaml", g_dir);
+  ht_config* cfg = ht_config_create();
+  if (ht_config_load_yaml(cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(cfg, "K_I", param(c, 0).initial);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, cfg, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  delay_acc a = {0};
+  assert_int_equal(ht_world_run(w, key(cfg, "duration_s"), on_delay_sample, &a), HT_OK);
+  ht_metrics m;
+  assert_int_equal(ht_world_get_metrics(w, &m), HT_OK);
+  assert_true(m.t_reach_s > 0);
+  const double level[2] = {20, 200};
+  double prev = 0;
+  for (int q = 0; q < 2; ++q) {
+    long k = 0;
+    while (k < a.n && !(a.t[k] > m.t_reach_s && a.v[k] >= level[q])) ++k;
+    assert_true(k > 0 && k < a.n);
+    assert_true(a.v[k - 1] < level[q]); /* off at the reach, on later */
+    const double want = a.t[k - 1] + (a.t[k] - a.t[k - 1]) * (level[q] - a.v[k - 1]) /
+                                          (a.v[k] - a.v[k - 1]) - m.t_reach_s;
+    ht_calib_residual r;
+    assert_int_equal(ht_calib_residual_get(c, q, &r), HT_OK);
+    printf("  %-4s %.10g s (here %.10g s; reach at %.6g s)\n", r.name, r.initial, want, m.t_reach_s);
+    assert_true(fabs(r.initial - want) <= 1e-9 * fmax(1.0, want));
+    assert_true(want > 1.0 && want > prev); /* the floor holds the fan off; 200 rpm comes later */
+    prev = want;
+  }
+  free(a.t);
+  free(a.v);
+  ht_world_free(&w);
+  ht_config_free(&cfg);
+  ht_calib_free(&c);
+}
+
 static void test_bounds(void** state) {
   (void)state;
   ht_calib* c = load("bounds.yaml",
@@ -440,6 +519,11 @@ static void test_errors(void** state) {
   refused(t, 4, "actuator 'motor': expected fan or pump");
   snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: lag_s, actuator: fan, target: 0.2, sigma: 0.01}\n", p);
   refused(t, 4, "expected no scenario");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: delay_s, signal: fan_rpm, target: 15, sigma: 2}\n", p);
+  refused(t, 4, "metric delay_s lacks 'level'");
+  snprintf(t, sizeof t, "%s  - {name: a, scenario: syn.yaml, metric: mean, signal: fan_rpm, level: 20,\n"
+                        "     target: 0, sigma: 1}\n", p);
+  refused(t, 4, "level: belongs to metric delay_s");
   snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nfixed: {k_v_m_per_rad: 0.03}\n%s", m);
   refused(t, 3, "is a fitted parameter");
   snprintf(t, sizeof t, "parameters:\n  k_v_m_per_rad: {lo: 0.01, hi: 0.1}\nfixed: {C_engine: 9e4}\n%s", m);
@@ -854,6 +938,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_errors),
       cmocka_unit_test(test_metrics),
+      cmocka_unit_test(test_delay),
       cmocka_unit_test(test_recovery),
       cmocka_unit_test(test_bounds),
       cmocka_unit_test(test_unidentifiable),

@@ -37,7 +37,7 @@ typedef struct cparam {
   double eval_min, eval_max;
 } cparam;
 
-typedef enum mkind { M_ESS, M_EMAX, M_PAVG, M_MEAN, M_MIN, M_MAX, M_VALUE, M_LAG, M_SERIES } mkind;
+typedef enum mkind { M_ESS, M_EMAX, M_PAVG, M_MEAN, M_MIN, M_MAX, M_DELAY, M_VALUE, M_LAG, M_SERIES } mkind;
 
 typedef struct meas {
   char name[128];
@@ -45,6 +45,7 @@ typedef struct meas {
   int group;        /* run group                                   */
   char signal[64];  /* signal of the run (kinds mean .. series)    */
   double t0, t1;    /* window (mean/min/max); value: t1            */
+  double level;     /* delay_s: the level the signal rises to      */
   double sigma;
   int off, n;       /* residuals off .. off + n - 1                */
   double* t;        /* series: times of the samples (n)            */

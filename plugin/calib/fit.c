@@ -95,6 +95,14 @@ typedef struct collect {
   double* acc;    /* per measurement: sum / min / max                      */
   long* cnt;
   double* vprev;  /* per measurement: the signal at the previous sample    */
+  /* delay_s: the signal's crossings of its level (times, linear between
+   * samples, rising and falling alternately) and whether the first sample
+   * was at or above it; the reach of the reference is known at the end */
+  double** xt;
+  long* xn;
+  long* xcap;
+  unsigned char* up0;
+  int oom;
   double tprev;
   int first;
 } collect;
@@ -123,6 +131,22 @@ static int on_sample(ht_world* w, void* user) {
         s->cnt[i]++;
       }
       break;
+    case M_DELAY: {
+      const int above = v >= m->level;
+      if (s->first) {
+        s->up0[i] = (unsigned char)above;
+      } else if (above != (s->vprev[i] >= m->level)) {
+        if (s->xn[i] == s->xcap[i]) {
+          const long cap = s->xcap[i] ? 2 * s->xcap[i] : 16;
+          double* nx = realloc(s->xt[i], (size_t)cap * sizeof *nx);
+          if (!nx) return s->oom = 1; /* the run stops; ht_calib_run_group reports it */
+          s->xt[i] = nx, s->xcap[i] = cap;
+        }
+        const double dv = v - s->vprev[i];
+        s->xt[i][s->xn[i]++] = s->tprev + (t - s->tprev) * (m->level - s->vprev[i]) / dv;
+      }
+      break;
+    }
     case M_VALUE:
     case M_SERIES: {
       const double* ts = m->kind == M_VALUE ? &m->t1 : m->t;
@@ -237,7 +261,12 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
   s.cnt = calloc((size_t)nm, sizeof *s.cnt);
   s.vprev = calloc((size_t)nm, sizeof *s.vprev);
   s.mi = calloc((size_t)nm, sizeof *s.mi);
-  if (rc == HT_OK && (!s.sig || !s.k || !s.acc || !s.cnt || !s.vprev || !s.mi)) {
+  s.xt = calloc((size_t)nm, sizeof *s.xt);
+  s.xn = calloc((size_t)nm, sizeof *s.xn);
+  s.xcap = calloc((size_t)nm, sizeof *s.xcap);
+  s.up0 = calloc((size_t)nm, sizeof *s.up0);
+  if (rc == HT_OK && (!s.sig || !s.k || !s.acc || !s.cnt || !s.vprev || !s.mi || !s.xt || !s.xn ||
+                      !s.xcap || !s.up0)) {
     snprintf(err, errlen, "out of memory");
     rc = HT_ENOMEM;
   }
@@ -257,6 +286,10 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
     rc = ht_world_run(w, duration, on_sample, &s);
     if (rc != HT_OK)
       snprintf(err, errlen, "%s: run failed at t = %g s: %s", where, ht_world_time(w), ht_world_errmsg(w));
+    else if (s.oom) {
+      snprintf(err, errlen, "out of memory");
+      rc = HT_ENOMEM;
+    }
   }
   ht_metrics met;
   if (rc == HT_OK && ht_world_get_metrics(w, &met) != HT_OK) rc = HT_ESTATE;
@@ -271,13 +304,22 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
     case M_MEAN: out = s.cnt[i] ? s.acc[i] / (double)s.cnt[i] : NAN; break;
     case M_MIN:
     case M_MAX: out = s.cnt[i] ? s.acc[i] : NAN; break;
+    case M_DELAY: /* from the reach to the first time at or above the level after it */
+      if (met.t_reach_s >= 0) {
+        long k = 0;
+        while (k < s.xn[i] && s.xt[i][k] <= met.t_reach_s) ++k;
+        const int above = s.up0[i] ^ (unsigned char)(k & 1); /* the state at the reach */
+        out = above ? 0.0 : k < s.xn[i] ? s.xt[i][k] - met.t_reach_s : NAN;
+      }
+      break;
     default: break;
     }
     if (m->kind < M_VALUE) {
       model[m->off] = out;
       if (!isfinite(out)) {
         snprintf(err, errlen, "%s: measurement '%s': the run gives no value (no sample in the window, "
-                 "or the engine never reached its reference)", c->path, m->name);
+                 "the engine never reached its reference, or the signal did not rise to its level "
+                 "after it)", c->path, m->name);
         rc = HT_ESOLVER;
       }
     } else if (s.k[i] < m->n) {
@@ -286,7 +328,9 @@ int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char
       rc = HT_ESOLVER;
     }
   }
+  for (int i = 0; s.xt && i < nm; ++i) free(s.xt[i]);
   free(s.sig), free(s.k), free(s.acc), free(s.cnt), free(s.vprev), free(s.mi);
+  free(s.xt), free(s.xn), free(s.xcap), free(s.up0);
   ht_world_free(&w);
   return rc;
 }

@@ -489,9 +489,9 @@ static int target_ok(tl* L, const yaml_node_t* at, const char* what, double y, d
               "(a finite sum of squares)", y, sigma, fabs(y) / sigma, HT_CALIB_MAX_WEIGHTED);
 }
 
-static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "value",
-                                        "lag_s"};
-#define N_METRICS 8
+static const char* const k_metrics[] = {"ess_K", "emax_K", "pavg_W", "mean", "min", "max", "delay_s",
+                                        "value", "lag_s"};
+#define N_METRICS 9
 
 static int read_window(tl* L, const yaml_node_t* item, const char* what, double* t0, double* t1,
                        int* given) {
@@ -522,7 +522,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
                 ht_yaml_kind(item));
   int rc = check_fields(L, item, what,
                         "name scenario set metric signal window t target sigma series column stride "
-                        "actuator offset_V amp_V freq_Hz");
+                        "actuator offset_V amp_V freq_Hz level");
   if (rc) return rc;
   meas* nm = realloc(c->m, (size_t)(c->nm + 1) * sizeof *nm);
   if (!nm) return FAIL(L, item, what, "out of memory");
@@ -553,7 +553,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
   const yaml_node_t* sk = get(L, item, "series", NULL);
   if (!!mk == !!sk)
     return FAIL(L, item, what, "%s: expected exactly one of metric: (ess_K, emax_K, pavg_W, mean, "
-                "min, max, value) or series: LOG.csv", mk ? "both metric and series" : "neither metric nor series");
+                "min, max, delay_s, value, lag_s) or series: LOG.csv", mk ? "both metric and series" : "neither metric nor series");
   if ((rc = num(L, item, what, "sigma", 1, 0, INFINITY, &m->sigma, NULL))) return rc;
   if (!(m->sigma > HT_CALIB_MIN_SIGMA))
     return FAIL(L, get(L, item, "sigma", NULL), what,
@@ -578,7 +578,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     while (t && k < N_METRICS && strcmp(t, k_metrics[k])) ++k;
     if (!t || k == N_METRICS)
       return FAIL(L, mk, what,
-                  "metric '%s': expected ess_K, emax_K, pavg_W, mean, min, max, value or lag_s",
+                  "metric '%s': expected ess_K, emax_K, pavg_W, mean, min, max, delay_s, value or lag_s",
                   t ? t : ht_yaml_kind(mk));
     m->kind = (mkind)k;
     const int lagf = get(L, item, "actuator", NULL) || get(L, item, "offset_V", NULL) ||
@@ -615,7 +615,17 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
       return FAIL(L, item, what, "metric %s lacks 'signal': expected signal: NAME (e.g. fan_rpm)", t);
     if (m->kind < M_MEAN && (have_sig || wgiven))
       return FAIL(L, item, what, "metric %s is of the whole run: expected no signal: or window:", t);
-    if (m->kind == M_VALUE) {
+    if ((m->kind == M_DELAY) != (get(L, item, "level", NULL) != NULL))
+      return FAIL(L, m->kind == M_DELAY ? item : get(L, item, "level", NULL), what,
+                  m->kind == M_DELAY ? "metric delay_s lacks 'level': expected level: X (the signal's "
+                                       "value, e.g. 20 for fan_rpm)"
+                                     : "level: belongs to metric delay_s: expected it only there");
+    if (m->kind == M_DELAY) {
+      if (wgiven || get(L, item, "t", NULL))
+        return FAIL(L, item, what, "metric delay_s runs from the reach of the reference to the "
+                    "signal's rise: expected no window: or t:");
+      if ((rc = num(L, item, what, "level", 1, -INFINITY, INFINITY, &m->level, NULL))) return rc;
+    } else if (m->kind == M_VALUE) {
       int tg = 0;
       if (wgiven) return FAIL(L, item, what, "metric value takes t: T, expected no window:");
       if ((rc = num(L, item, what, "t", 1, 0, dur, &m->t1, &tg))) return rc;
@@ -628,7 +638,7 @@ static int read_measurement(tl* L, const yaml_node_t* item, int index) {
     if (!m->y) return FAIL(L, item, what, "out of memory");
     if ((rc = num(L, item, what, "target", 1, -INFINITY, INFINITY, &m->y[0], NULL))) return rc;
     if ((rc = target_ok(L, get(L, item, "target", NULL), what, m->y[0], m->sigma))) return rc;
-    if (m->kind < M_MEAN)
+    if (m->kind < M_MEAN || m->kind == M_DELAY) /* delay_s: the reach is known at the end */
       g->full = 1;
     else if (m->t1 > g->t_stop)
       g->t_stop = m->t1;
