@@ -74,7 +74,7 @@ measurements:
   - {name: fan1, scenario: ../thesis/test01.yaml, metric: mean, signal: fan_rpm, window: [1500, 2000], target: 600, sigma: 50}
   - {name: pump1, scenario: ../thesis/test01.yaml, metric: mean, signal: pump_rpm, window: [1500, 2000], target: 800, sigma: 50}
   # Figures 4.7/4.8: the 8 V step's steady speeds and load pressures (the M-file's
-  # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / ~1 %), and the
+  # values, which the bench matched within 1.6 % / 1.0 % / 0.3 % / 0.2 %), and the
   # pump's 450 rpm at 2 V (Figure 4.9's caption)
   - {name: fan8V, scenario: ../thesis/step_8V.yaml, set: &f49 {Q_in_W: 12000, c_air_JkgK: 1005.7, C_engine_JK: 90690}, metric: value, signal: fan_rpm, t: 600, target: 955.3, sigma: 19}
   - {name: pump8V, scenario: ../thesis/step_8V.yaml, set: *f49, metric: value, signal: pump_rpm, t: 600, target: 1289.7, sigma: 26}
