@@ -86,11 +86,11 @@ fixed:
   T_amb_K: 300
   # the poppet valves' shortest pulse, for the held-out poppet runs only (no
   # servo run pulses): the thesis gives it as the pulse that "was allowing fan
-  # speeds of up to 350 RPM"; on this set's fan that is 0.0382 s
+  # speeds of up to 350 RPM"; on this set's fan that is 0.0385 s
   # (bash bench/min_pulse.sh build examples/thesis/bench.yaml, rerun after a
   # refit).  The poppet scenarios' 0.22 s is that pulse on the built-in
   # defaults' viscous fan load; on this set it gives a 677 rpm peak
-  pwm_min_pulse_s: 0.0382
+  pwm_min_pulse_s: 0.0385
 measurements:
   # Table 4.3, servo tests 1-10
   - {name: ess1, scenario: ../thesis/test01.yaml, metric: ess_K, target: 0.15, sigma: 0.1}

@@ -34,8 +34,10 @@ description: "Table 4.4 test 12: sine 322 + 1.11 sin(2 pi t/300 s) K, 12 kW, no 
 duration_s: 3000
 valve: poppet
 # The valves' shortest detectable pulse (chapter 4: it "was allowing fan speeds
-# of up to 350 RPM"): 0.22 s is the pulse that gives a fan peak of 350 rpm in
-# this model (open loop, real fan inertia; see docs/poppet-and-lag.md).
+# of up to 350 RPM"): 0.22 s is the pulse that gives a fan peak of 350 rpm on
+# the built-in defaults (open loop, real fan inertia, the M-file's viscous fan
+# load; see docs/poppet-and-lag.md); a parameter set with another fan load
+# carries its own (examples/thesis/bench.yaml: 0.0385 s, bench/min_pulse.sh).
 pwm_min_pulse_s: 0.22
 control: pid
 fan_assembly_inertia: 1
