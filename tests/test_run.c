@@ -19,7 +19,10 @@
  *   dev_full        a CSV to /dev/full: the run fails with the message;
  *   size_limit      a run over 2 GB is refused before it starts (nothing
  *                   created, the message names --every); with force it warns;
- *   options_of      the run options come from the scenario's keys.
+ *   options_of      the run options come from the scenario's keys;
+ *   columns_by_name every column of every row is the world's signal of its
+ *                   name (ht_world_get), and ht_world_signals is
+ *                   ht_world_signal element by element.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -409,6 +412,51 @@ static void test_options_of(void** st) {
   ht_config_free(&c);
 }
 
+/* A row's every column is the world's signal of that name at the sample
+ * (ht_world_get: a lookup by name, apart from the run's index table), and
+ * ht_world_signals is ht_world_signal element by element. */
+typedef struct by_name {
+  const ht_world* w;
+  long rows;
+} by_name;
+
+static int check_by_name(const ht_run_columns* c, const double* v, void* user) {
+  by_name* b = user;
+  const double* sig = ht_world_signals(b->w);
+  assert_non_null(sig);
+  for (int i = 0; i < ht_world_signal_count(b->w); ++i) {
+    const double x = ht_world_signal(b->w, i);
+    if (memcmp(&x, &sig[i], sizeof x) != 0)
+      fail_msg("signal %d: ht_world_signals %.17g, ht_world_signal %.17g", i, sig[i], x);
+  }
+  for (int k = 0; k < c->ncol; ++k) {
+    double x;
+    assert_int_equal(ht_world_get(b->w, c->names[k], &x), HT_OK);
+    if (memcmp(&x, &v[k], sizeof x) != 0)
+      fail_msg("row %ld column %s: %.17g, the world's signal %.17g", b->rows, c->names[k], v[k], x);
+  }
+  b->rows++;
+  return 0;
+}
+
+static void test_columns_by_name(void** st) {
+  (void)st;
+  ht_config* c = test1(0.5);
+  ht_world* w = ht_world_create();
+  char err[512];
+  if (ht_scenario_build(w, c, NULL, NULL, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_null(ht_world_signals(w)); /* before init */
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  by_name b = {.w = w};
+  ht_sink* s[1] = {ht_sink_live(check_by_name, &b, 1)};
+  ht_run_result r;
+  if (ht_run_world(w, 0.5, 0.01, NULL, s, 1, &r) != HT_OK) fail_msg("run: %s", r.err);
+  assert_int_equal(b.rows, 51);
+  ht_sink_free(&s[0]);
+  ht_world_free(&w);
+  ht_config_free(&c);
+}
+
 int main(void) {
   char dir[] = "/tmp/test_run.XXXXXX";
   if (!mkdtemp(dir)) return 1;
@@ -416,7 +464,8 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sinks_agree), cmocka_unit_test(test_stop_keeps),
       cmocka_unit_test(test_writer_error), cmocka_unit_test(test_dev_full),
-      cmocka_unit_test(test_size_limit), cmocka_unit_test(test_options_of)};
+      cmocka_unit_test(test_size_limit), cmocka_unit_test(test_options_of),
+      cmocka_unit_test(test_columns_by_name)};
   const int rc = cmocka_run_group_tests(tests, NULL, NULL);
   char cmd[256];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);

@@ -448,6 +448,11 @@ const char* ht_world_signal_name(const ht_world* w, int i);
 const char* ht_world_signal_unit(const ht_world* w, int i);
 int ht_world_signal_index(const ht_world* w, const char* name); /* <0: none */
 double ht_world_signal(const ht_world* w, int i);
+/* Every signal's value at the current time, ht_world_signal_count of them in
+ * index order (ht_world_signal(w, i) is element i): one evaluation for a
+ * reader of many signals.  Valid until the world next changes (a step, a
+ * run, a write); NULL before ht_world_init. */
+const double* ht_world_signals(const ht_world* w);
 int ht_world_get(const ht_world* w, const char* name, double* value);
 
 typedef struct ht_stats {

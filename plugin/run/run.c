@@ -125,14 +125,18 @@ typedef struct run_ctx {
 
 static void make_row(run_ctx* c) {
   const ht_world* w = c->w;
+  const double* sig = ht_world_signals(w); /* one evaluation for the row */
   for (int k = 0; k < c->ncol; ++k) {
+    const int i = c->src[k];
     double v;
-    switch (c->src[k]) {
-    case HT_RUN_COL_TIME: v = ht_world_time(w); break;
-    case HT_RUN_COL_POWER_SUM: v = ht_world_signal(w, c->i_fan) + ht_world_signal(w, c->i_pump); break;
-    case HT_RUN_COL_NAN: v = NAN; break;
-    default: v = ht_world_signal(w, c->src[k]); break;
-    }
+    if (i >= 0)
+      v = sig ? sig[i] : NAN;
+    else if (i == HT_RUN_COL_TIME)
+      v = ht_world_time(w);
+    else if (i == HT_RUN_COL_POWER_SUM && sig)
+      v = sig[c->i_fan] + sig[c->i_pump];
+    else
+      v = NAN;
     c->row[k] = v;
   }
 }

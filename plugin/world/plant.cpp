@@ -609,7 +609,7 @@ void computeSignals(const Model& model, const State& s, double t, const BandView
   put(in.T_amb_K);
   const double Te = w->engine_node >= 0 ? z[w->nodes[w->engine_node].z_T] : 0.0;
   // the law's reference (NaN if it has none); 0 without a controller
-  const double Tref = w->has_controller ? ht_controller_reference(&w->law, getMemory(*w, s).x.data(), t) : 0.0;
+  const double Tref = w->has_controller ? ht_controller_reference(&w->law, mem.x.data(), t) : 0.0;
   put(Tref);
   put(Te - Tref);
   put(z[w->z_E_in]);

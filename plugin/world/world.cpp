@@ -1616,6 +1616,12 @@ extern "C" double ht_world_signal(const ht_world* w, int i) {
   return (w && i >= 0 && i < int(w->sig.size())) ? w->sig[i] : NAN;
 }
 
+extern "C" const double* ht_world_signals(const ht_world* w) {
+  if (!w || !w->initialized) return nullptr;
+  ensureSignals(w);
+  return w->sig.data();
+}
+
 extern "C" int ht_world_get(const ht_world* w, const char* name, double* value) {
   return guard<int>(w, HT_ENOMEM, [&]() -> int {
     const int i = ht_world_signal_index(w, name);
