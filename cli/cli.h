@@ -52,6 +52,8 @@ typedef struct cli_run_spec {
   const char* metrics_path; /* the metrics JSON (--metrics-json), or NULL */
   const ht_config* design; /* the configuration the law is designed on
                              (cli_design_config), or NULL: cfg's */
+  const cli_design_opts* design_opts; /* the words it came from, for the
+                             outputs' header (NULL: none)                 */
   struct cli_view* view;  /* a started live console (run --view), or NULL   */
   const char* set_opt;    /* the options sets and params_path came from, in
                              errors (NULL: "--set", "--params")             */

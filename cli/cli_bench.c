@@ -201,7 +201,8 @@ int cli_bench(int argc, char** argv) {
   if (c) {
     char merr[1024];
     if (ht_run_meta_inputs(&meta, "bench log", a.yaml, a.so.params, (const char* const*)a.so.sets.v,
-                           a.so.sets.n, merr, sizeof merr) != HT_OK) {
+                           a.so.sets.n, merr, sizeof merr) != HT_OK ||
+        ht_run_meta_design(&meta, dso.params, dso.sets.v, dso.sets.n, merr, sizeof merr) != HT_OK) {
       cli_error("bench: %s", merr);
       ht_config_free(&c);
     }

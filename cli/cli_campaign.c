@@ -277,6 +277,7 @@ static void campaign_work(long k, ht_campaign_item* it, void* ctx) {
   ht_config* dcfg = NULL; /* the test's design configuration */
   j->o[t].status = cli_design_config(it->yaml, j->design, &dcfg);
   spec.design = dcfg;
+  spec.design_opts = j->design;
   if (j->o[t].status == CLI_OK) j->o[t].status = cli_run_scenario(&spec, &j->o[t].r);
   ht_config_free(&dcfg);
   it->status = j->o[t].status == CLI_OK ? HT_OK : j->o[t].status == CLI_BADINPUT ? HT_EINVAL

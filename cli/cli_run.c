@@ -295,8 +295,11 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
   ht_run_meta meta;
   {
     char err[1024];
+    const cli_design_opts* d = spec->design_opts;
     if (ht_run_meta_inputs(&meta, "results", spec->yaml_path, spec->params_path, spec->sets,
-                           spec->nsets, err, sizeof err) != HT_OK) {
+                           spec->nsets, err, sizeof err) != HT_OK ||
+        (d && ht_run_meta_design(&meta, d->params, d->sets.v, d->sets.n, err, sizeof err) !=
+                  HT_OK)) {
       cli_error("%s", err);
       ht_config_free(&cfg);
       for (int j = 0; j < n; ++j) ht_sink_free(&sinks[j]);
@@ -697,12 +700,13 @@ int cmd_run(int argc, char** argv) {
     free(sets);
     return CLI_BADINPUT;
   }
-  cli_list_free(&dso.sets);
   spec.design = dcfg;
+  spec.design_opts = &dso;
   if (check_outputs(&spec, metrics_path, spec.csv_path == derived_csv)) {
     ht_config_free(&cfg);
     ht_config_free(&dcfg);
     free(sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
   if (cv.control) {
@@ -710,12 +714,14 @@ int cmd_run(int argc, char** argv) {
     ht_config_free(&cfg);
     ht_config_free(&dcfg);
     free(sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
   if (cli_view_start(&cv, cfg, "run", ht_config_name(cfg), "simulation", spec.yaml_path ? spec.yaml_path : "built-in")) {
     ht_config_free(&cfg);
     ht_config_free(&dcfg);
     free(sets);
+    cli_list_free(&dso.sets);
     return CLI_BADINPUT;
   }
   if (cv.v) spec.view = &cv;
@@ -728,9 +734,11 @@ int cmd_run(int argc, char** argv) {
   spec.cfg = NULL;
   if (status == CLI_BADINPUT) {
     free(sets);
+    cli_list_free(&dso.sets);
     return status;
   }
   print_metrics(&spec, &r);
   free(sets);
+  cli_list_free(&dso.sets);
   return status;
 }

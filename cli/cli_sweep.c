@@ -521,7 +521,9 @@ int cmd_sweep(int argc, char** argv) {
      * list (the point adds its values) */
     static ht_run_meta meta;
     if ((rc = ht_run_meta_inputs(&meta, NULL, sw.yaml, so.params, sets, nsets, err, sizeof err)) !=
-        HT_OK)
+            HT_OK ||
+        (rc = ht_run_meta_design(&meta, dso.params, dso.sets.v, dso.sets.n, err, sizeof err)) !=
+            HT_OK)
       status = lib_error(rc, err);
     o.meta = &meta;
     if (status == CLI_OK && (rc = ht_sweep_create(&o, &sw.s, err, sizeof err)) != HT_OK)

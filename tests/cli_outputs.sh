@@ -245,8 +245,10 @@ notmp . "size limit"
 # ---- the run's meta: the '#' lines parse back to the run's inputs
 mkdir meta && cd meta || exit 1
 printf 'params:\n  C_engine_JK: 95000\n' >over.yaml
+printf 'params:\n  C_engine_JK: 90000\n' >dover.yaml
 scn="$src/examples/thesis/test01.yaml"
 run "$scn" --params over.yaml --set duration_s=2 --set rtol=1e-7 --integrator rkm --out m.csv \
+  --design-params dover.yaml --design-set T_amb_K=300 --design-set 'v_ram_ms=2' \
   --out m.mat --metrics-json m.json >out.txt 2>err.txt || fail "meta run: $(cat err.txt)"
 field() { sed -n "s/^# $1: *//p" m.csv; }
 [ "$(head -1 m.csv | cut -d' ' -f1-2)" = "# hydrotherm" ] || fail "meta: first line $(head -1 m.csv)"
@@ -256,6 +258,10 @@ field() { sed -n "s/^# $1: *//p" m.csv; }
 [ "$(field overlay_path)" = over.yaml ] || fail "meta: overlay_path '$(field overlay_path)'"
 [ "$(field overlay_sha256)" = "$(sha256sum over.yaml | cut -d' ' -f1)" ] || fail "meta: overlay hash"
 [ "$(field sets)" = "duration_s=2 rtol=1e-7" ] && [ "$(field nsets)" = 2 ] || fail "meta: sets '$(field sets)'"
+[ "$(field design_params_path)" = dover.yaml ] || fail "meta: design_params_path '$(field design_params_path)'"
+[ "$(field design_params_sha256)" = "$(sha256sum dover.yaml | cut -d' ' -f1)" ] || fail "meta: design overlay hash"
+[ "$(field design_sets)" = "T_amb_K=300 v_ram_ms=2" ] && [ "$(field design_nsets)" = 2 ] ||
+  fail "meta: design_sets '$(field design_sets)', design_nsets '$(field design_nsets)'"
 [ "$(field integrator)" = rkm ] && [ "$(field rtol)" = 1e-07 ] || fail "meta: integrator, rtol"
 [ "$(field controller)" = pid ] && [ "$(field period_s)" = 0.01 ] && [ "$(field duration_s)" = 2 ] ||
   fail "meta: controller, period, duration"
@@ -264,8 +270,9 @@ field date | grep -qE '^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}Z$'
 grep -v '^#' m.csv | head -1 | grep -q '^t_s,' || fail "meta: the column names do not follow the '#' lines"
 # the metrics JSON: the same meta (numbers as numbers), units from the one
 # metric list, the keys that differ from the defaults
-/usr/bin/python3 - m.json m.csv <<'PY' || fail "meta: metrics JSON"
+/usr/bin/python3 - m.json m.csv m.mat <<'PY' || fail "meta: metrics JSON, MAT meta"
 import json, sys
+import scipy.io
 m = json.load(open(sys.argv[1]))
 csv = {l[2:].split(":", 1)[0]: l[2:].split(":", 1)[1].strip() for l in open(sys.argv[2])
        if l.startswith("# ") and ":" in l}
@@ -276,6 +283,17 @@ for k, v in meta.items():
     else:
         assert isinstance(v, (int, float)) and v == float(csv[k]), (k, v, csv[k])
 assert meta["rtol"] == 1e-7 and meta["nsets"] == 2
+assert meta["design_sets"] == "T_amb_K=300 v_ram_ms=2" and meta["design_nsets"] == 2, meta
+# the MAT file's meta struct: the same fields (and its own format, rows), text
+# as text, numbers as doubles
+mat = scipy.io.loadmat(sys.argv[3])["meta"][0, 0]
+assert set(mat.dtype.names) == set(meta) | {"format", "rows"}, set(mat.dtype.names) ^ set(meta)
+for k, v in meta.items():
+    x = mat[k]
+    if isinstance(v, str):
+        assert (str(x[0]) if x.size else "") == v, (k, x, v)
+    else:
+        assert float(x[0, 0]) == v, (k, x, v)
 assert m["params"] == {"C_engine_JK": 95000, "duration_s": 2, "rtol": 1e-7}, m["params"]
 u = m["units"]
 assert u["ess_K"] == "K" and u["pavg_W"] == "W" and u["t_reach_s"] == "s" and u["E_in_J"] == "J", u

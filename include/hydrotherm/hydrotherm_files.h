@@ -226,6 +226,10 @@ typedef struct ht_run_meta {
   char overlay_sha256[65];
   char sets[2048];           /* the --set arguments in order, space-separated */
   int nsets;
+  char design_params_path[1024]; /* the law designed apart: --design-params   */
+  char design_params_sha256[65]; /*   ("": none) and its SHA-256              */
+  char design_sets[2048];    /* --design-set, as sets                         */
+  int design_nsets;
   char integrator[16];       /* cvode | rkm | cpodes                          */
   double rtol, atol_scale;   /* the solver's tolerances                       */
   char controller[32];       /* the law: pid, lqi, mpc, open_loop, external   */
@@ -240,7 +244,7 @@ typedef struct ht_meta_field {
   const char* text;
   double num;
 } ht_meta_field;
-#define HT_RUN_META_NFIELDS 16
+#define HT_RUN_META_NFIELDS 20
 
 /* Clears m and fills what the front-end knows: kind ("results" when NULL),
  * the version, the revision, the date (now), the scenario file and the overlay
@@ -250,6 +254,11 @@ typedef struct ht_meta_field {
 int ht_run_meta_inputs(ht_run_meta* m, const char* kind, const char* scenario_path,
                        const char* overlay_path, const char* const* sets, int nsets, char* err,
                        size_t errlen);
+/* Adds what the law was designed on when apart from the plant: the
+ * --design-params overlay (NULL: none) with its SHA-256 and the nsets
+ * --design-set arguments; the errors of ht_run_meta_inputs. */
+int ht_run_meta_design(ht_run_meta* m, const char* params_path, const char* const* sets,
+                       int nsets, char* err, size_t errlen);
 /* The fields of m in their order (at most HT_RUN_META_NFIELDS, pointing into
  * m); returns their number. */
 int ht_run_meta_fields(const ht_run_meta* m, ht_meta_field* f);

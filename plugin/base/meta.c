@@ -108,6 +108,36 @@ int ht_sha256_file(const char* path, char hex[65], char* err, size_t errlen) {
 
 /*------------------------------------------------------------ the meta */
 
+/* A file's path and SHA-256 (nothing for NULL or ""). */
+static int meta_file(char* path, size_t n, char hex[65], const char* p, char* err, size_t errlen) {
+  if (!p || !*p) return HT_OK;
+  ht_printable(path, n, p);
+  return ht_sha256_file(p, hex, err, errlen) == HT_OK ? HT_OK : HT_EFILE;
+}
+
+/* The nsets arguments, space-separated, into out (n bytes); opt names them. */
+static int meta_sets(char* out, size_t n, const char* const* sets, int nsets, const char* opt,
+                     char* err, size_t errlen) {
+  size_t len = 0;
+  out[0] = '\0';
+  for (int i = 0; i < nsets; ++i) {
+    char one[2048];
+    ht_printable(one, sizeof one, sets[i] ? sets[i] : "");
+    for (char* p = one; *p; ++p)
+      if (*p == ' ') *p = '?'; /* the list is space-separated */
+    const size_t k = strlen(one);
+    if (len + k + 2 > n) {
+      ht_format_error(err, errlen, "%s: %d settings of %zu characters in all: at most %zu fit "
+                      "the header of the outputs", opt, nsets, len + k, n - 1);
+      return HT_EINVAL;
+    }
+    if (len) out[len++] = ' ';
+    memcpy(out + len, one, k + 1);
+    len += k;
+  }
+  return HT_OK;
+}
+
 int ht_run_meta_inputs(ht_run_meta* m, const char* kind, const char* scenario_path,
                        const char* overlay_path, const char* const* sets, int nsets, char* err,
                        size_t errlen) {
@@ -119,31 +149,28 @@ int ht_run_meta_inputs(ht_run_meta* m, const char* kind, const char* scenario_pa
   const time_t now = time(NULL);
   struct tm tm;
   if (gmtime_r(&now, &tm)) strftime(m->date, sizeof m->date, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  const char* paths[2] = {scenario_path, overlay_path};
-  char* dst[2] = {m->scenario_path, m->overlay_path};
-  char* sum[2] = {m->scenario_sha256, m->overlay_sha256};
-  for (int j = 0; j < 2; ++j) {
-    if (!paths[j] || !*paths[j]) continue;
-    ht_printable(dst[j], sizeof m->scenario_path, paths[j]);
-    if (ht_sha256_file(paths[j], sum[j], err, errlen) != HT_OK) return HT_EFILE;
-  }
-  size_t len = 0;
-  for (int i = 0; i < nsets; ++i) {
-    char one[sizeof m->sets];
-    ht_printable(one, sizeof one, sets[i] ? sets[i] : "");
-    for (char* p = one; *p; ++p)
-      if (*p == ' ') *p = '?'; /* the list is space-separated */
-    const size_t k = strlen(one);
-    if (len + k + 2 > sizeof m->sets) {
-      ht_format_error(err, errlen, "--set: %d settings of %zu characters in all: at most %zu fit "
-                      "the header of the outputs", nsets, len + k, sizeof m->sets - 1);
-      return HT_EINVAL;
-    }
-    if (len) m->sets[len++] = ' ';
-    memcpy(m->sets + len, one, k + 1);
-    len += k;
-  }
+  int rc = meta_file(m->scenario_path, sizeof m->scenario_path, m->scenario_sha256,
+                     scenario_path, err, errlen);
+  if (rc == HT_OK)
+    rc = meta_file(m->overlay_path, sizeof m->overlay_path, m->overlay_sha256, overlay_path, err,
+                   errlen);
+  if (rc == HT_OK) rc = meta_sets(m->sets, sizeof m->sets, sets, nsets, "--set", err, errlen);
+  if (rc != HT_OK) return rc;
   m->nsets = nsets;
+  return HT_OK;
+}
+
+int ht_run_meta_design(ht_run_meta* m, const char* params_path, const char* const* sets,
+                       int nsets, char* err, size_t errlen) {
+  m->design_params_path[0] = m->design_params_sha256[0] = '\0';
+  m->design_nsets = 0;
+  int rc = meta_file(m->design_params_path, sizeof m->design_params_path,
+                     m->design_params_sha256, params_path, err, errlen);
+  if (rc == HT_OK)
+    rc = meta_sets(m->design_sets, sizeof m->design_sets, sets, nsets, "--design-set", err,
+                   errlen);
+  if (rc != HT_OK) return rc;
+  m->design_nsets = nsets;
   return HT_OK;
 }
 
@@ -160,6 +187,10 @@ int ht_run_meta_fields(const ht_run_meta* m, ht_meta_field* f) {
   TEXT("overlay_sha256", m->overlay_sha256);
   TEXT("sets", m->sets);
   NUM("nsets", (double)m->nsets);
+  TEXT("design_params_path", m->design_params_path);
+  TEXT("design_params_sha256", m->design_params_sha256);
+  TEXT("design_sets", m->design_sets);
+  NUM("design_nsets", (double)m->design_nsets);
   TEXT("integrator", m->integrator);
   NUM("rtol", m->rtol);
   NUM("atol_scale", m->atol_scale);
@@ -196,7 +227,7 @@ int ht_run_meta_format(const ht_run_meta* m, char* buf, size_t n) {
 }
 
 int ht_run_meta_write(FILE* out, const ht_run_meta* m) {
-  char buf[8192];
+  char buf[sizeof(ht_run_meta) + 1024]; /* every text and the names, numbers */
   const int k = ht_run_meta_format(m, buf, sizeof buf);
   if (k < 0 || (size_t)k >= sizeof buf) return HT_EINVAL;
   return fputs(buf, out) < 0 ? HT_EFILE : HT_OK;

@@ -35,6 +35,7 @@ library raise hydrotherm.Error with its one-line message; Ctrl-C stops a run
 """
 import concurrent.futures
 import io
+import itertools
 import json
 import os
 import socket
@@ -44,7 +45,7 @@ import numpy as np
 
 from . import _hydrotherm as _c
 from ._hydrotherm import Actuators, Error, Sensors
-from .figure import panel_titles, plot, read_csv
+from .figure import _params_of, header_of, panel_titles, plot, read_csv
 
 __version__ = _c.version
 sensor_units = dict(_c.sensor_units)
@@ -76,13 +77,22 @@ def keys():
     return pd.DataFrame(_c.keys()).set_index("name")
 
 
-def _frame(data, names, units, name=None):
+def _frame(data, names, units, name=None, res=None):
     import pandas as pd
     df = pd.DataFrame(data, columns=names, copy=False)
     df.attrs["units"] = dict(zip(names, units))
     if name is not None:
         df.attrs["scenario"] = name
+    if res is not None and res.get("header"):
+        # the run's header, as read_csv reads a results CSV's '#' lines
+        df.attrs["header"] = header_of(res["header"].splitlines())
     return df
+
+
+def _number(v):
+    """A value as --set writes it: the shortest text that reads back the same."""
+    t = repr(float(v))
+    return t[:-2] if t.endswith(".0") else t
 
 
 class Scenario:
@@ -141,6 +151,34 @@ class Scenario:
     def __getitem__(self, key):
         return self.config().get(key)
 
+    def _meta_inputs(self, kind=None, design=None):
+        """What the outputs' header says of this recipe (ht_run_meta_inputs):
+        (kind, scenario file, overlay, sets, design overlay, design sets).
+        The last scenario file and overlay of the recipe are named (the
+        header holds one of each); set(), set_arg() and add_step() are its
+        sets, in order, as --set writes them (a step as INPUT@T_S=VALUE)."""
+        def files_sets(ops):
+            yaml = params = None
+            sets = []
+            for op in ops:
+                if op[0] == "yaml":
+                    yaml = op[1]
+                elif op[0] == "params":
+                    params = op[1]
+                elif op[0] == "set":
+                    sets.append("%s=%s" % (op[1], _number(op[2])))
+                elif op[0] == "arg":
+                    sets.append(op[1])
+                elif op[0] == "step":
+                    sets.append("%s@%s=%s" % (op[1], _number(op[2]), _number(op[3])))
+            return yaml, params, sets
+        yaml, params, sets = files_sets(self._ops)
+        dparams, dsets = None, []
+        if design is not None:
+            # the design scenario's own overlay and sets (its file is this one's)
+            _, dparams, dsets = files_sets(design._ops)
+        return (kind, yaml, params, sets, dparams, dsets)
+
     def copy(self):
         s = Scenario.__new__(Scenario)
         s._ops = list(self._ops)
@@ -198,10 +236,11 @@ class Scenario:
         dc = design.config() if design is not None else None
         if controller is None and duration is None:
             # the library's run of a scenario, as `hydrotherm run` makes it
-            data, names, units, res = _c.run_config(self.config(), every, integrator or "", dc)
+            data, names, units, res = _c.run_config(self.config(), every, integrator or "", dc,
+                                                    self._meta_inputs(design=design))
             if array:
                 return data, names, units
-            out = _frame(data, names, units, self.name)
+            out = _frame(data, names, units, self.name, res)
             out.attrs["metrics"] = Metrics(res.get("metrics", {}))
             return out
         w = self.world(controller=controller, integrator=integrator, design=design)
@@ -235,10 +274,12 @@ class World:
     def __init__(self, scenario=None, controller=None, integrator=None, _w=None, design=None):
         if _w is not None:
             self._w = _w
+            self._meta = None
             return
         scenario = scenario if scenario is not None else Scenario()
         dc = design.config() if design is not None else None
         self._w = _c.World(scenario.config(), controller, integrator or "", dc)
+        self._meta = scenario._meta_inputs(design=design)
 
     @property
     def time(self):
@@ -266,10 +307,10 @@ class World:
         and the end state when it is not the last row.  A DataFrame with
         attrs["units"], or with array=True (array, names, units)."""
         t_end = self._w.duration_s if t_end is None else float(t_end)
-        data, names, units = self._w.run(t_end, every)
+        data, names, units, res = self._w.run(t_end, every, self._meta)
         if array:
             return data, names, units
-        return _frame(data, names, units, self._w.name)
+        return _frame(data, names, units, self._w.name, res)
 
     def metrics(self):
         """Metrics of the run so far and the solver counts: a Metrics dict."""
@@ -280,7 +321,9 @@ class World:
     def copy(self):
         """A world on the same model with this one's run data (ht_world_copy):
         it goes on exactly as this one would."""
-        return World(_w=self._w.copy())
+        w = World(_w=self._w.copy())
+        w._meta = self._meta
+        return w
 
     def run_to_rest(self, t_max=3000.0):
         """Runs until the plant is at rest (ht_world_run_to_rest); the time."""
@@ -439,8 +482,15 @@ def bench_run(scenario, uri, controller=None, duration=None, lockstep=True):
     bench (ht_bench_run): a dict end, periods, overruns, fault, ... and log
     (the bench log as a DataFrame)."""
     import pandas as pd
-    r = dict(_c.bench_run(scenario.config(), uri, controller, float(duration or 0.0), lockstep))
-    r["log"] = pd.read_csv(io.StringIO(r["log"]), comment="#") if r["log"] else None
+    r = dict(_c.bench_run(scenario.config(), uri, controller, float(duration or 0.0), lockstep,
+                          scenario._meta_inputs("bench log"), _params_of(scenario)))
+    if r["log"]:
+        text = r["log"]
+        head = itertools.takewhile(lambda line: line.startswith("#"), text.splitlines())
+        r["log"] = pd.read_csv(io.StringIO(text), comment="#")
+        r["log"].attrs["header"] = header_of(head)
+    else:
+        r["log"] = None
     return r
 
 

@@ -15,24 +15,31 @@ from . import _hydrotherm as _c
 _WINDOW_COLOR = "#f3c87a"
 
 
+def header_of(lines):
+    """The '# key: value' pairs of a results CSV's or bench log's '#' lines
+    (an iterable of lines; the first pair of a key wins)."""
+    header = {}
+    for line in lines:
+        key, sep, value = line[1:].strip().partition(": ")
+        if sep and key:
+            header.setdefault(key, value.strip())
+    return header
+
+
 def read_csv(path):
     """A results CSV or a bench log as a DataFrame: the '#' lines before the
     column header are skipped and their '# key: value' pairs put in
     df.attrs["header"] (scenario, parameter set, ...); '#' lines after it are
     skipped too."""
     import pandas as pd
-    header = {}
-    skip = 0
+    lines = []
     with open(path, encoding="utf-8", errors="replace") as f:
         for line in f:
             if not line.startswith("#"):
                 break
-            skip += 1
-            key, sep, value = line[1:].strip().partition(": ")
-            if sep and key:
-                header.setdefault(key, value.strip())
-    df = pd.read_csv(path, skiprows=skip, comment="#")
-    df.attrs["header"] = header
+            lines.append(line)
+    df = pd.read_csv(path, skiprows=len(lines), comment="#")
+    df.attrs["header"] = header_of(lines)
     return df
 
 

@@ -431,11 +431,46 @@ int frame_stop(void* user) {
   return ++F->count % kInterruptEvery == 0 && F->ic.check() ? 1 : 0;
 }
 
+// The outputs' header from what the Python recipe names (Scenario._meta_inputs):
+// None, or (kind, scenario file, overlay, [sets], design overlay, [design sets]),
+// each file None or a path; ht_run_meta_inputs and ht_run_meta_design.
+std::optional<ht_run_meta> meta_inputs(py::object in) {
+  if (in.is_none()) return std::nullopt;
+  auto t = in.cast<py::tuple>();
+  if (t.size() != 6) throw py::value_error("meta: expected 6 fields");
+  auto str = [](py::handle h) { return h.is_none() ? std::string() : h.cast<std::string>(); };
+  const std::string kind = str(t[0]), yaml = str(t[1]), params = str(t[2]), dparams = str(t[4]);
+  const auto sets = t[3].cast<std::vector<std::string>>();
+  const auto dsets = t[5].cast<std::vector<std::string>>();
+  std::vector<const char*> sv, dv;
+  for (const auto& x : sets) sv.push_back(x.c_str());
+  for (const auto& x : dsets) dv.push_back(x.c_str());
+  ht_run_meta m;
+  char err[1024] = "";
+  int rc = ht_run_meta_inputs(&m, kind.empty() ? nullptr : kind.c_str(),
+                              yaml.empty() ? nullptr : yaml.c_str(),
+                              params.empty() ? nullptr : params.c_str(), sv.data(), int(sv.size()),
+                              err, sizeof err);
+  if (rc == HT_OK)
+    rc = ht_run_meta_design(&m, dparams.empty() ? nullptr : dparams.c_str(), dv.data(),
+                            int(dv.size()), err, sizeof err);
+  if (rc != HT_OK) fail(rc, err);
+  return m;
+}
+
+// The '#' lines of a run's meta (ht_run_meta_format, as a results CSV begins).
+std::string meta_text(const ht_run_meta& m) {
+  std::string s(size_t(ht_run_meta_format(&m, nullptr, 0)) + 1, '\0');
+  s.resize(size_t(ht_run_meta_format(&m, s.data(), s.size())));
+  return s;
+}
+
 // Runs into the frame sink: the world W (ht_run_world) or, W NULL, the
 // scenario cfg (ht_run_config: the world, its law and its run options are the
 // library's).  The rows as (array, names, units, run result).
 py::tuple run_to_frame(World* W, const Config* cfg, const Config* design, double t_end, long every,
-                       const std::string& integrator) {
+                       const std::string& integrator, py::object meta_in) {
+  const std::optional<ht_run_meta> meta = meta_inputs(meta_in);
   if (every < 1) throw py::value_error("every: expected an integer >= 1");
   frame_sink F;
   F.t0 = W ? ht_world_time(W->w) : 0.0;
@@ -447,6 +482,7 @@ py::tuple run_to_frame(World* W, const Config* cfg, const Config* design, double
   spec.user = &F;
   spec.integrator = integrator.empty() ? nullptr : integrator.c_str();
   spec.design = design ? design->c : nullptr; // the law designed apart (ht_run_spec.design)
+  spec.meta = meta ? &*meta : nullptr;
   ht_run_result r;
   {
     py::gil_scoped_release g;
@@ -465,6 +501,7 @@ py::tuple run_to_frame(World* W, const Config* cfg, const Config* design, double
   res["t_end_s"] = r.t_end_s;
   res["samples"] = r.samples;
   res["wall_s"] = r.wall_s;
+  res["header"] = meta_text(r.meta);
   if (r.have_metrics) {
     py::dict m;
     m["ess_K"] = r.metrics.ess_K, m["emax_K"] = r.metrics.emax_K, m["pavg_W"] = r.metrics.pavg_W;
@@ -481,13 +518,14 @@ py::tuple run_to_frame(World* W, const Config* cfg, const Config* design, double
   return py::make_tuple(rows_array(std::move(F.data), ncol), F.names, F.units, res);
 }
 
-py::tuple world_run(World& W, double t_end, long every) {
-  py::tuple t = run_to_frame(&W, nullptr, nullptr, t_end, every, "");
-  return py::make_tuple(t[0], t[1], t[2]);
+py::tuple world_run(World& W, double t_end, long every, py::object meta) {
+  py::tuple t = run_to_frame(&W, nullptr, nullptr, t_end, every, "", meta);
+  return py::make_tuple(t[0], t[1], t[2], t[3]);
 }
 
-py::tuple config_run(const Config& cfg, long every, const std::string& integrator, const Config* design) {
-  return run_to_frame(nullptr, &cfg, design, 0.0, every, integrator);
+py::tuple config_run(const Config& cfg, long every, const std::string& integrator, const Config* design,
+                     py::object meta) {
+  return run_to_frame(nullptr, &cfg, design, 0.0, every, integrator, meta);
 }
 
 std::unique_ptr<World> world_copy(const World& W) {
@@ -871,7 +909,8 @@ struct VirtualBench {
 };
 
 py::dict bench_run(const Config& cfg, const std::string& uri, py::object controller, double duration,
-                   bool lockstep) {
+                   bool lockstep, py::object meta_in, const std::string& params_text) {
+  const std::optional<ht_run_meta> meta = meta_inputs(meta_in);
   std::shared_ptr<PyLaw> law;
   if (!controller.is_none()) law = make_law(controller);
   ht_io io;
@@ -884,6 +923,9 @@ py::dict bench_run(const Config& cfg, const std::string& uri, py::object control
   o.lockstep = lockstep ? 1 : 0;
   o.controller = law ? &law->law : nullptr;
   o.io_uri = uri.c_str();
+  o.meta = meta ? &*meta : nullptr; // the log's header: the recipe's files and sets
+  if (meta && meta->scenario_path[0]) o.scenario = meta->scenario_path;
+  if (!params_text.empty()) o.params = params_text.c_str();
   FILE* log = std::tmpfile();
   o.log = log;
   volatile sig_atomic_t stop = 0;
@@ -1106,8 +1148,8 @@ PYBIND11_MODULE(_hydrotherm, m) {
   py::class_<World>(m, "World", "a scenario's world (ht_scenario_build + ht_world_init)")
       .def(py::init(&world_build), py::arg("config"), py::arg("controller") = py::none(),
            py::arg("integrator") = "", py::arg("design") = nullptr)
-      .def("run", &world_run, py::arg("t_end"), py::arg("every") = 1,
-           "runs to t_end: (rows x signals array, names, units)")
+      .def("run", &world_run, py::arg("t_end"), py::arg("every") = 1, py::arg("meta") = py::none(),
+           "runs to t_end: (rows x signals array, names, units, result)")
       .def("copy", &world_copy)
       .def("metrics", &world_metrics)
       .def("stats", &world_stats)
@@ -1123,7 +1165,7 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def_readonly("name", &World::name);
 
   m.def("run_config", &config_run, py::arg("config"), py::arg("every") = 1,
-        py::arg("integrator") = "", py::arg("design") = nullptr,
+        py::arg("integrator") = "", py::arg("design") = nullptr, py::arg("meta") = py::none(),
         "runs a scenario as `hydrotherm run` does: (rows x columns array, names, units, result)");
   m.def("keys", &keys);
   m.def("plot_panels", &plot_panels);
@@ -1168,6 +1210,7 @@ PYBIND11_MODULE(_hydrotherm, m) {
       .def("stop", &VirtualBench::stop)
       .def_property_readonly("running", &VirtualBench::running);
   m.def("bench_run", &bench_run, py::arg("config"), py::arg("uri"),
-        py::arg("controller") = py::none(), py::arg("duration") = 0.0, py::arg("lockstep") = true);
+        py::arg("controller") = py::none(), py::arg("duration") = 0.0, py::arg("lockstep") = true,
+        py::arg("meta") = py::none(), py::arg("params") = "");
   m.def("law_cost", &law_cost, py::arg("controller"), py::arg("n") = 10000);
 }

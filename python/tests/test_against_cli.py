@@ -56,6 +56,15 @@ def compare_metrics(m, json_path):
     assert set(m.units) == set(m)
 
 
+def same_header(df, csv_path):
+    """df.attrs["header"] is what read_csv gives for the CLI's CSV, the start
+    time aside."""
+    want = dict(ht.read_csv(csv_path).attrs["header"])
+    got = dict(df.attrs["header"])
+    assert want.pop("date") and got.pop("date")
+    assert got == want
+
+
 def check_run_equals_cli(name, cli, tmp_path, sets):
     path = scenario_path(name)
     csv, js = tmp_path / "r.csv", tmp_path / "m.json"
@@ -66,6 +75,26 @@ def check_run_equals_cli(name, cli, tmp_path, sets):
     assert df.attrs["units"]["p_load_fan_Pa"] == "Pa"
     compare_with_csv(df, csv)
     compare_metrics(df.attrs["metrics"], js)
+    same_header(df, csv)
+
+
+def test_header_equals_cli(cli, tmp_path):
+    """The run's header in df.attrs["header"] is the CLI CSV's: the scenario
+    file and its hash, the overlay, the sets, and the law designed apart
+    (--design-params, --design-set: design=Scenario(...))."""
+    path = scenario_path("test01.yaml")
+    over, dover = tmp_path / "over.yaml", tmp_path / "dover.yaml"
+    over.write_text("params:\n  C_engine_JK: 95000\n")
+    dover.write_text("params:\n  C_engine_JK: 90000\n")
+    csv = tmp_path / "r.csv"
+    run_cli(cli, "run", path, "--params", str(over), "--set", "duration_s=2", "--set", "K_P=0.5",
+            "--design-params", str(dover), "--design-set", "T_amb_K=300", "--out", str(csv), "-q")
+    sc = ht.Scenario(path, params=str(over), set={"duration_s": 2, "K_P": 0.5})
+    df = sc.run(design=ht.Scenario(path, params=str(dover), set={"T_amb_K": 300}))
+    h = df.attrs["header"]
+    assert h["overlay_path"] == str(over) and h["design_params_path"] == str(dover)
+    assert h["sets"] == "duration_s=2 K_P=0.5" and h["design_sets"] == "T_amb_K=300"
+    same_header(df, csv)
 
 
 @pytest.mark.parametrize("name", ["test01.yaml", "test11.yaml"])

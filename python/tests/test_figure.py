@@ -1,6 +1,7 @@
 """hydrotherm.plot draws the panels `hydrotherm plot` draws: the same panel
 titles from one table (ht_plot_panel_at) for a servo run, a poppet run and a
 bench log, a PNG of the gnuplot figure's size, the scenario's windows."""
+import hashlib
 import os
 import re
 import struct
@@ -52,6 +53,14 @@ def test_windows_and_bench_log(tmp_path):
     with ht.VirtualBench(sc) as vb:
         r = ht.bench_run(sc, vb.uri, duration=700)
     log = r["log"]
+    # its header names the recipe's scenario file, hash and sets (ht_run_meta)
+    h = log.attrs["header"]
+    path = scenario_path("test03.yaml")
+    with open(path, "rb") as f:
+        sha = hashlib.sha256(f.read()).hexdigest()
+    assert (h["scenario"], h["scenario_path"], h["scenario file"]) == ("test03", path, path)
+    assert h["scenario_sha256"] == sha and h["sets"] == "duration_s=700" and h["nsets"] == "1"
+    assert h["parameter set"] == "thesis bench + --set duration_s=700"
     # the bench log has no power column: the same panels less the power
     titles = ht.panel_titles(log)
     assert titles == [p["title"] for p in ht._hydrotherm.plot_panels()][:4]
