@@ -55,7 +55,11 @@ for title in 'Temperatures' 'Tracking error' 'Actuator speeds' 'Valve commands a
   grep -q "^set title '$title'" r.gp || fail "run --plot: no panel '$title'"
 done
 grep -q "^set ylabel 'Valve command \[V\]'" r.gp || fail "a servo run: no valve commands"
-grep -q "column('Q_in_W') \* 0.001) with lines .* axes x1y2" r.gp || fail "no heater power in kW on the right"
+# the script reads columns by number: the CSV's number of a column
+colno() { grep -v '^#' "$1" | head -1 | tr ',' '\n' | grep -nx "$2" | cut -d: -f1; }
+k=$(colno r.csv Q_in_W)
+grep -q "^#   $k Q_in_W\$" r.gp || fail "the script does not name column $k Q_in_W"
+grep -q "using 1:(\\\$$k \* 0.001) with lines .* axes x1y2" r.gp || fail "no heater power in kW on the right"
 grep -q "set link y2 via y - 273.15" r.gp || fail "no degC axis"
 
 # the windows the CSV's columns give, without the scenario: the same
@@ -85,6 +89,8 @@ grep -q "^set title 'Valve commands and heater power'" log.gp || fail "the bench
 "$BIN" run "$SRC/examples/thesis/test11.yaml" --set duration_s=60 --out p.csv --plot p.png -q \
   >/dev/null 2>err.txt || fail "poppet run --plot: $(cat err.txt)"
 grep -q "^set ylabel 'Poppet duty \[-\]'" p.gp || fail "a poppet run: no duty axis"
-grep -q "'duty_fan'" p.gp || fail "a poppet run: no fan duty"
-grep -q "'u_fan_V'" p.gp && fail "a poppet run draws the (zero) valve commands"
+k=$(colno p.csv duty_fan)
+grep -q "^#   $k duty_fan\$" p.gp && grep -q "using 1:$k with lines" p.gp || fail "a poppet run: no fan duty"
+k=$(colno p.csv u_fan_V)
+grep -q "using 1:$k with lines" p.gp && fail "a poppet run draws the (zero) valve commands"
 echo PASS

@@ -127,7 +127,7 @@ int ht_plot_windows_of(const char* input, const double* t, const double* v, long
 
 /*------------------------------------------------------------ the CSV */
 #define MAX_COLS 512
-#define MAX_META 24
+#define MAX_META 48
 #define MAX_WINDOWS 64
 
 /* The window inputs looked for in a file's columns. */
@@ -376,13 +376,27 @@ static int drawn(const run_csv* h, const ht_plot_panel* p, int alt, const ht_plo
   return t->right || t->alt == alt;
 }
 
-/* A column as a gnuplot expression: column('NAME') times scale. */
-static void col_expr(FILE* g, const char* name, double scale) {
-  fputs("(column(", g);
-  ht_quote_gnuplot(g, name);
-  fputs(")", g);
-  if (scale != 0.0 && scale != 1.0) fprintf(g, " * %.17g", scale);
-  fputs(")", g);
+/* Columns are read by number: gnuplot evaluates a column given by its name
+ * ('NAME' or column('NAME')) at every row it reads, as it does an
+ * expression, and each evaluation costs it two signal-handler system calls
+ * (SIGFPE set and reset); for Test 1's 50 000 points a trace these were most
+ * of the plot's CPU time.  A column's value in an expression: $K (K: its
+ * number, 1-based), times scale. */
+static void col_value(FILE* g, const run_csv* h, const char* name, double scale) {
+  const int k = col_of(h, name) + 1;
+  if (scale != 0.0 && scale != 1.0)
+    fprintf(g, "($%d * %.17g)", k, scale);
+  else
+    fprintf(g, "$%d", k);
+}
+
+/* A column of a `using` list: its number when unscaled (nothing to
+ * evaluate), else its value. */
+static void col_spec(FILE* g, const run_csv* h, const char* name, double scale) {
+  if (scale != 0.0 && scale != 1.0)
+    col_value(g, h, name, scale);
+  else
+    fprintf(g, "%d", col_of(h, name) + 1);
 }
 
 /* The range of the values the panel's drawn traces on one side reach
@@ -414,20 +428,32 @@ static void side_range(const run_csv* h, const ht_plot_panel* p, int alt, int ri
 
 static void write_trace(FILE* g, const run_csv* h, const ht_plot_trace* t) {
   const double sc = t->scale != 0.0 ? t->scale : 1.0;
-  fputs("data every N using 't_s':", g);
+  if (t->kind == HT_PLOT_ESS && !t->column) {
+    /* a band of constant width across the time axis: two points of the
+     * sampled x range (set samples 2), not an evaluation at every row */
+    fprintf(g, "'+' using 1:(-ess):(ess) with filledcurves fc rgb '%s' fs transparent solid 0.6 "
+               "noborder title ", t->color);
+    char lab[128];
+    snprintf(lab, sizeof lab, "%s = %.3g K", t->label, h->ess);
+    ht_quote_gnuplot(g, lab);
+    return;
+  }
+  fputs("data every N using ", g);
+  col_spec(g, h, "t_s", 1.0);
+  fputc(':', g);
   switch (t->kind) {
     case HT_PLOT_FILL:
-      col_expr(g, t->column, sc);
+      col_spec(g, h, t->column, sc);
       fputc(':', g);
-      col_expr(g, t->column_b, sc);
+      col_spec(g, h, t->column_b, sc);
       fprintf(g, " with filledcurves fc rgb '%s' fs transparent solid 0.45 noborder", t->color);
       break;
     case HT_PLOT_ESS:
       if (t->column) {
         fputs("(", g);
-        col_expr(g, t->column, sc);
+        col_value(g, h, t->column, sc);
         fputs(" - ess):(", g);
-        col_expr(g, t->column, sc);
+        col_value(g, h, t->column, sc);
         fputs(" + ess)", g);
       } else {
         fputs("(-ess):(ess)", g);
@@ -436,17 +462,17 @@ static void write_trace(FILE* g, const run_csv* h, const ht_plot_trace* t) {
       break;
     case HT_PLOT_MEAN:
       fputs("(msum = msum + ", g);
-      col_expr(g, t->column, sc);
+      col_value(g, h, t->column, sc);
       fprintf(g, ", mn = mn + 1, msum / mn) with lines lw %g lc rgb '%s'", t->width, t->color);
       break;
     default:
       if (col_of(h, t->column) >= 0) {
-        col_expr(g, t->column, sc);
+        col_spec(g, h, t->column, sc);
       } else {
         fputs("(", g);
-        col_expr(g, t->column_a, sc);
+        col_value(g, h, t->column_a, sc);
         fputs(" - ", g);
-        col_expr(g, t->column_b, sc);
+        col_value(g, h, t->column_b, sc);
         fputs(")", g);
       }
       fprintf(g, " with lines lw %g lc rgb '%s'%s", t->width, t->color, t->dashed ? " dt 2" : "");
@@ -514,7 +540,9 @@ static int run_body(FILE* g, const char* data, void* ctx, char* err, size_t errl
   const run_job* j = ctx;
   const run_csv* h = j->h;
   const long every = h->rows > 60000 ? (h->rows + 59999) / 60000 : 1;
-  fputs("set encoding utf8\nset datafile separator comma\ndata = ", g);
+  /* the first row names the columns (read by number, as gnuplot counts
+   * `every` from the row after it) */
+  fputs("set encoding utf8\nset datafile separator comma\nset datafile columnheaders\ndata = ", g);
   ht_quote_gnuplot(g, data);
   fprintf(g, "\n# every N-th row (%ld rows in the file)\nN = %ld\n", h->rows, every);
   fprintf(g, "ess = %.10g  # e_ss: the largest |T_e - T_ref| over the last quarter\n",
@@ -532,8 +560,32 @@ static int run_body(FILE* g, const char* data, void* ctx, char* err, size_t errl
       alt[np++] = a;
     }
   }
+  /* the columns the traces read, by number: named here for whoever edits */
+  fputs("# the columns the panels read, by number ($K in an expression):\n", g);
+  {
+    unsigned char named[MAX_COLS] = {0};
+    const int ct = col_of(h, "t_s");
+    if (ct >= 0) named[ct] = 1;
+    for (int q = 0; q < np; ++q) {
+      const ht_plot_panel* p = &k_panels[panel[q]];
+      for (int k = 0; k < p->ntraces; ++k) {
+        const ht_plot_trace* t = &p->traces[k];
+        if (!drawn(h, p, alt[q], t)) continue;
+        const char* c[3] = {t->column, t->column_a, t->column_b};
+        for (int m = 0; m < 3; ++m)
+          if (col_of(h, c[m]) >= 0) named[col_of(h, c[m])] = 1;
+      }
+    }
+    for (int c = 0; c < h->ncol && c < MAX_COLS; ++c) {
+      if (!named[c]) continue;
+      char name[256];
+      ht_printable(name, sizeof name, h->col[c]);
+      fprintf(g, "#   %d %s\n", c + 1, name);
+    }
+  }
   char t1[1024], t2[1024];
   title_lines(j, t1, sizeof t1, t2, sizeof t2);
+  fputs("set samples 2  # the pseudo-file '+' of a constant band: its two ends\n", g);
   fputs("set grid\nset key inside box opaque reverse Left samplen 2 spacing 1.1 width 1 "
         "horizontal maxrows 1 font ',9'\nset tics front\nset ytics nomirror\n",
         g);
