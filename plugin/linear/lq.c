@@ -25,7 +25,7 @@
  * with the power deviation linearized (P = cP x + dP u) and du_r r the steady
  * command shift a reference r needs (step 5; the LQI adds it as feedforward,
  * the MPC sees it over its preview); w_e = 0.05 K,
- * w_i = 1 K s, w_P = 100 W, w_u = 1 V by default (keys lq_weight_*).
+ * w_i = 1 K s, w_P = 100 W, w_u = 0.3 V by default (keys lq_weight_*).
  * Thermocouple lag (tau_thermocouple_s > 0): the plant's sensed temperatures
  * are states of the linearization (T_*_sensed_K); the sensors' rows of the
  * estimator and the integral's row read them (model rows 6, 7), the
@@ -767,10 +767,12 @@ int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_optio
   q->u_lo[0] = p.u_min_fan_V;
   q->u_lo[1] = p.u_min_pump_V;
   q->u_hi[0] = q->u_hi[1] = umax;
-  q->w_e_K = key_or(c, "lq_weight_e_K", 0.05);
-  q->w_i_Ks = key_or(c, "lq_weight_i_Ks", 1.0);
-  q->w_P_W = key_or(c, "lq_weight_P_W", 100.0);
-  q->w_u_V = key_or(c, "lq_weight_u_V", 1.0);
+  /* the weights: every configuration holds every key, its default in
+   * config_keys.def (one place) */
+  q->w_e_K = key_or(c, "lq_weight_e_K", NAN);
+  q->w_i_Ks = key_or(c, "lq_weight_i_Ks", NAN);
+  q->w_P_W = key_or(c, "lq_weight_P_W", NAN);
+  q->w_u_V = key_or(c, "lq_weight_u_V", NAN);
   q->u_full = p.u_full_V > 0 ? p.u_full_V : 10.0;
   q->poppet = p.valve == HT_VALVE_POPPET;
   if (q->poppet) { /* the poppet PID's limits are duties (0..1) */

@@ -244,31 +244,30 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  const mpc* qs = point_of(q0, st[S_P]);
   /* the integral: after the warm-up on while a command with a steady gain
    * on T_e (the fan; the pump has almost none) is free to take its push,
    * the way that gain removes the error (-du_r e: the fan cools a hot
    * engine), held while every such first move sits at a bound that push
    * drives it into: with the pump at its bound the integral goes on and the
    * QP, which knows the bounds, moves the fan.  In the warm-up (the engine
-   * below the reference, the fan off and the pump at its floor until the
-   * fan leaves its floor or the engine reaches the reference) held while
-   * any first move sits at a bound the integral's term in the LQ gain
-   * pushes into, as it would gather the warm-up's error for an overshoot */
-  int at[HT_LQ_NU], work = 0, held_lq = 0;
+   * below the reference until it reaches it, or until the fan leaves the
+   * floor it sat at) held: the warm-up's error is no steady offset, and
+   * the first solve, from an estimate not yet corrected, can leave both
+   * first moves inside their bounds for a step (at t = 0 of Test 1 with
+   * lq_weight_u_V 0.3: 2 s of a 17.5 K error, -35 K s, for a 1.1 K
+   * overshoot) */
+  int at[HT_LQ_NU], work = 0;
   double push[HT_LQ_NU];
   const int ranged = ht_lq_ranged(m);
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    push[k] = -qs->Kp[k * nz + n] * e;
     at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
     if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
-  held_lq = ht_lq_held(at, push);
   if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
   if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
   for (int k = 0; k < HT_LQ_NU; ++k) push[k] = -m->dur[k] * e;
   if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
-  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : held_lq != 0;
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : 1;
   const double dxi = stop ? 0.0 : m0->h * e;
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
