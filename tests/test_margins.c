@@ -245,6 +245,31 @@ static void test_refusals(void** st) {
   ht_world_free(&w);
 }
 
+/* The default keys on the thesis bench: every loop of every law on Test 1
+ * (each valve broken with the other loop closed, and both delayed together)
+ * has a delay margin of at least 10 s, and the nominal loop is stable.  With
+ * the commands' cost scale lq_weight_u_V at 1 V the pump loops of the LQI
+ * and the MPC had 2.9 and 3.4 s. */
+static void test_default_margins_at_least_10s(void** st) {
+  (void)st;
+  for (int law = 0; law < 3; ++law) {
+    ht_config* c = ht_config_create();
+    char err[512] = "";
+    if (ht_config_load_yaml(c, "examples/thesis/test01.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
+    set(c, "controller", law);
+    ht_law_margins m;
+    if (ht_scenario_margins(c, NULL, &m, err, sizeof err) != HT_OK) fail_msg("%s", err);
+    ht_config_free(&c);
+    const ht_margins* l[3] = {&m.valve[0], &m.valve[1], &m.both};
+    print_message("law %d, Test 1: delay margins fan %.3g s, pump %.3g s, both %.3g s\n", law, l[0]->dm_s,
+                  l[1]->dm_s, l[2]->dm_s);
+    for (int i = 0; i < 3; ++i) {
+      assert_true(l[i]->stable);
+      assert_true(l[i]->dm_s >= 10.0); /* +inf: no gain crossover */
+    }
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_pi_first_order_by_hand),
@@ -252,6 +277,7 @@ int main(void) {
       cmocka_unit_test(test_pi_beyond_the_margin),
       cmocka_unit_test(test_command_delay_shifts_a_step),
       cmocka_unit_test(test_refusals),
+      cmocka_unit_test(test_default_margins_at_least_10s),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -437,7 +437,17 @@ int ht_scenario_margins(const ht_config* c0, const ht_design_options* o0, ht_law
   memset(out, 0, sizeof *out);
   double v = 0;
   if (ht_config_get(c0, "valve", &v) == HT_OK && v > 0.5) {
-    ht_format_error(err, errlen, "margins: the scenario has poppet valves; the margins are those of the servo valves' loops (valve = servo)");
+    /* a poppet valve is open or shut: the law's command is a PWM duty, and
+     * the loop is linear only in the pulse-averaged model, which holds far
+     * below the PWM frequency; a delay margin read off it would be a margin
+     * on the duty's average, not on the pulses a delay shifts */
+    double f = 1.0;
+    ht_config_get(c0, "pwm_freq_Hz", &f);
+    ht_format_error(err, errlen,
+                    "the scenario has poppet valves (valve = poppet): their loop is switched by %g Hz PWM, "
+                    "linear only in its pulse-averaged model, whose margins would be those of the duty's "
+                    "average, not of the pulses a delay shifts; margins are computed for servo valves "
+                    "(valve = servo); on poppet valves run the scenario with command_delay_s instead", f);
     return HT_EINVAL;
   }
   int rc = ht_lq_check_config(c0, "margins", err, errlen);
