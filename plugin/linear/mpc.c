@@ -45,11 +45,14 @@
  * predicts; at a switch the warm start is moved into the new point's
  * command coordinates and its working set cleared.
  *
- * Anti-windup (ht_lq_held): the integral stops only while every first move
- * sits at a bound the integral pushes further into (on the fan: the way its
- * steady gain removes the error); with the pump at its bound the integral
- * goes on through the fan, whose bounds the QP knows, so a fixed reference
- * is held on a plant the law was not designed on while the fan has range.
+ * Anti-windup (ht_lq_held): the integral stops only while every command
+ * with a range sits at a bound the integral pushes it further into (the fan
+ * the way its steady gain removes the error, the pump, with almost none in
+ * the design, the way the LQ gain's integral term moves it), and all
+ * through the warm-up; with the pump at its bound the integral goes on
+ * through the fan, whose bounds the QP knows, and with the fan at its floor
+ * through the pump, so a fixed reference is held on a plant the law was not
+ * designed on while a valve has range.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"
@@ -244,12 +247,17 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  /* the integral: after the warm-up on while a command with a steady gain
-   * on T_e (the fan; the pump has almost none) is free to take its push,
-   * the way that gain removes the error (-du_r e: the fan cools a hot
-   * engine), held while every such first move sits at a bound that push
-   * drives it into: with the pump at its bound the integral goes on and the
-   * QP, which knows the bounds, moves the fan.  In the warm-up (the engine
+  /* the integral: after the warm-up held only while every command with a
+   * range has its first move at a bound its push drives it into: for a
+   * command with a steady gain on T_e in the design (the fan) the way that
+   * gain removes the error (-du_r e: the fan cools a hot engine), for one
+   * without (the pump) the integral's term in the LQ gain.  With the pump
+   * at its bound the integral goes on and the QP, which knows the bounds,
+   * moves the fan; with the fan at its floor (ram air the design did not
+   * have, the fan off) it goes on through the pump, which then has the
+   * authority the design model gives it none of (held there while the fan
+   * sat at its floor, the integral gathered only the positive errors of
+   * Test 2 under 35 kph ram air: e_ss 0.84 K, now 0.24 K).  In the warm-up (the engine
    * below the reference until it reaches it, or until the fan leaves the
    * floor it sat at) held: the warm-up's error is no steady offset, and
    * the first solve, from an estimate not yet corrected, can leave both
@@ -265,9 +273,10 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   }
   if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
   if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
-  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = -m->dur[k] * e;
   if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
-  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : 1;
+  const mpc* qs = point_of(q0, st[S_P]);
+  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = (work >> k & 1) ? -m->dur[k] * e : -qs->Kp[k * nz + n] * e;
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : 1;
   const double dxi = stop ? 0.0 : m0->h * e;
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
