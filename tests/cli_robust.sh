@@ -4,7 +4,10 @@
 # run on a radiator 30 % less effective, 50 % more heat and both valves' flow gain doubled.  On
 # fixed-reference Test 1 neither keeps an offset (e_ss <= 0.05 K: the integral goes on through the
 # fan while the pump sits at its bound); on sine Test 2 both stay stable (e_max below 3 K); with a
-# 3 s command delay and lq_weight_u_V 0.3 neither keeps an offset on Test 1.  And the
+# 3 s command delay (within the default keys' delay margins) neither keeps an offset on Test 1;
+# the MPC under 35 kph ram air it was not designed for holds Test 2 within 0.3 K (its integral
+# goes on through the pump while the fan sits at its floor) and its nominal Test 1 overshoots the
+# reference by less than 0.3 K after the warm-up (its integral held there).  And the
 # design options themselves: designing on the run's own configuration is the run without them,
 # bit for bit; the design on the file differs from the design on the run's plant; a bad
 # --design-set key is refused (exit 2).
@@ -31,16 +34,33 @@ for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
   done
 done
 
-# a 3 s command delay, beyond the default laws' delay margin (2.9-3.4 s, docs/control.md "Robust
-# margins"): with the commands' cost scale lq_weight_u_V 0.3 (delay margins >= 10.6 s) both laws
-# hold Test 1 without an offset
+# a 3 s command delay, within the default keys' delay margins (>= 10.6 s; with lq_weight_u_V 1 the
+# LQI's was 2.86 s and it oscillated, docs/control.md "Robust margins"): both laws hold Test 1
+# without an offset
 for law in lqi mpc; do
-  "$bin" run "$ex/test01.yaml" --set controller=$law --set lq_weight_u_V=0.3 --set command_delay_s=3 \
+  "$bin" run "$ex/test01.yaml" --set controller=$law --set command_delay_s=3 \
     --design-set controller=$law --out r.csv --every 100 -q >m.txt 2>&1 || fail "test01 $law delay: exit $?: $(cat m.txt)"
   e=$(ht_metric ess_K m.txt)
-  echo "test01, $law with lq_weight_u_V 0.3, run with a 3 s command delay: e_ss $e K"
+  echo "test01, $law, run with a 3 s command delay: e_ss $e K"
   ht_le "$e" 0.05 || fail "test01 $law with a 3 s command delay: e_ss $e K > 0.05 K"
 done
+
+# the MPC under 35 kph ram air (not in its design): the fan sits at its floor, the pump has the
+# authority; held while the fan was at its floor, the integral gathered only the positive errors
+# (e_ss 0.84 K); going on through the pump it holds the sine within 0.3 K (0.24 K)
+"$bin" run "$ex/test02.yaml" --set controller=mpc --set v_ram_ms=9.7222 --design-set controller=mpc \
+  --out r.csv --every 100 -q >m.txt 2>&1 || fail "test02 mpc ram: exit $?: $(cat m.txt)"
+e=$(ht_metric ess_K m.txt)
+echo "test02, mpc designed on the file, run with 35 kph ram air: e_ss $e K"
+ht_le "$e" 0.3 || fail "test02 mpc under ram air: e_ss $e K > 0.3 K"
+
+# the MPC's nominal Test 1: its integral held through the warm-up (its first solve left both moves
+# free for 2 s and wound -35 K s: e_max 1.12 K at lq_weight_u_V 0.3), the overshoot after it is small
+"$bin" run "$ex/test01.yaml" --set controller=mpc --out r.csv --every 100 -q >m.txt 2>&1 ||
+  fail "test01 mpc: exit $?: $(cat m.txt)"
+x=$(ht_metric emax_K m.txt)
+echo "test01, mpc: e_max $x K"
+ht_le "$x" 0.3 || fail "test01 mpc: e_max $x K > 0.3 K (the warm-up wound the integral)"
 
 # designed on the run's own configuration: the run without the design options, bit for bit
 sc=$ex/test01.yaml
