@@ -7,7 +7,7 @@
 # 3 s command delay (within the default keys' delay margins) neither keeps an offset on Test 1;
 # the MPC under 35 kph ram air it was not designed for holds Test 2 within 0.3 K (its integral
 # goes on through the pump while the fan sits at its floor) and its nominal Test 1 overshoots the
-# reference by less than 0.3 K after the warm-up (its integral held there).  And the
+# reference by less than 0.3 K after the warm-up (its integral held over the first prediction step), and holds Test 2 on the bench set.  And the
 # design options themselves: designing on the run's own configuration is the run without them,
 # bit for bit; the design on the file differs from the design on the run's plant; a bad
 # --design-set key is refused (exit 2).
@@ -54,8 +54,17 @@ e=$(ht_metric ess_K m.txt)
 echo "test02, mpc designed on the file, run with 35 kph ram air: e_ss $e K"
 ht_le "$e" 0.3 || fail "test02 mpc under ram air: e_ss $e K > 0.3 K"
 
-# the MPC's nominal Test 1: its integral held through the warm-up (its first solve left both moves
-# free for 2 s and wound -35 K s: e_max 1.12 K at lq_weight_u_V 0.3), the overshoot after it is small
+# the MPC on Test 2 on the bench set: the run starts 0.5 K below the sine with the fan in its band
+# and never reaches the reference; with the integral held until it did, e_ss was 0.15 K (0.04 K)
+"$bin" run "$ex/test02.yaml" --set controller=mpc --params "$src/examples/calibrate/bench_loop_gain.yaml" \
+  --design-set controller=mpc --out r.csv --every 100 -q >m.txt 2>&1 || fail "test02 mpc bench: exit $?: $(cat m.txt)"
+e=$(ht_metric ess_K m.txt)
+echo "test02, mpc designed on the file, run on the bench set: e_ss $e K"
+ht_le "$e" 0.1 || fail "test02 mpc on the bench set: e_ss $e K > 0.1 K (the integral held too long)"
+
+# the MPC's nominal Test 1: its integral held over the first prediction step (its first solve left
+# both moves free for 2 s and wound -35 K s: e_max 1.12 K at lq_weight_u_V 0.3); the overshoot
+# after the warm-up is small
 "$bin" run "$ex/test01.yaml" --set controller=mpc --out r.csv --every 100 -q >m.txt 2>&1 ||
   fail "test01 mpc: exit $?: $(cat m.txt)"
 x=$(ht_metric emax_K m.txt)

@@ -93,7 +93,7 @@ _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the 
  * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
  * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
  * engine has reached the reference or the fan has left its floor) */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_N };
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_T0, S_N };
 static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -208,6 +208,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const double kidx = floor(t / q->hp + 1e-9);
   double u[HT_LQ_NU] = {up[0], up[1]};
   if (kidx > st[S_K]) {
+    if (st[S_K] < 0) st[S_T0] = t; /* the first solve */
     /* a prediction step starts: solve the QP, warm-started one step on (in
      * the new point's coordinates after a switch) */
     const int shift = st[S_K] < 0 ? 0 : (int)fmin(kidx - st[S_K], q->N);
@@ -259,24 +260,31 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
    * sat at its floor, the integral gathered only the positive errors of
    * Test 2 under 35 kph ram air: e_ss 0.84 K, now 0.24 K).  In the warm-up (the engine
    * below the reference until it reaches it, or until the fan leaves the
-   * floor it sat at) held: the warm-up's error is no steady offset, and
-   * the first solve, from an estimate not yet corrected, can leave both
-   * first moves inside their bounds for a step (at t = 0 of Test 1 with
+   * floor it sat at) held while any first move sits at a bound the
+   * integral's term in the LQ gain pushes into, and over the first
+   * prediction step: its solve, from an estimate not yet corrected, can
+   * leave both first moves inside their bounds (at t = 0 of Test 1 with
    * lq_weight_u_V 0.3: 2 s of a 17.5 K error, -35 K s, for a 1.1 K
-   * overshoot) */
+   * overshoot).  Not held through the whole warm-up: a run that starts
+   * just below a sine reference with the fan in its band (Test 2) may never
+   * reach it without the integral */
   int at[HT_LQ_NU], work = 0;
   double push[HT_LQ_NU];
   const int ranged = ht_lq_ranged(m);
+  const mpc* qs = point_of(q0, st[S_P]);
   for (int k = 0; k < HT_LQ_NU; ++k) {
+    push[k] = -qs->Kp[k * nz + n] * e;
     at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
     if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
   if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
   if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
+  const int held_lq = ht_lq_held(at, push);
   if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
-  const mpc* qs = point_of(q0, st[S_P]);
-  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = (work >> k & 1) ? -m->dur[k] * e : -qs->Kp[k * nz + n] * e;
-  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : 1;
+  for (int k = 0; k < HT_LQ_NU; ++k)
+    if (work >> k & 1) push[k] = -m->dur[k] * e;
+  const int first = t < st[S_T0] + q->hp;
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : held_lq != 0 || first;
   const double dxi = stop ? 0.0 : m0->h * e;
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
