@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # cli_margins.sh -- `hydrotherm margins`: the three loops of Test 1's LQI are printed with their
-# crossover, phase, delay and gain margins, the pump valve's delay margin within the range
-# test_margins_delay checks against the nonlinear plant (2.5-3.2 s); the design options are
+# crossover, phase, delay and gain margins, the pump valve's delay margin at the default keys
+# 10-13 s (11.8 s; test_margins_delay checks the both-valves margin, 10.6 s, against the
+# nonlinear plant; at lq_weight_u_V 1 it was 2.9 s); the design options are
 # run's: designed on the run's own configuration they change nothing (the same text), designed
 # on the scenario file while the plant has a radiator 30 % less effective they give other
 # margins than the law designed on that plant; a bad --design-set value is refused under its own
@@ -25,7 +26,7 @@ for row in "fan valve" "pump valve" "both valves"; do
 done
 grep -q "nominal closed loop stable" a.txt || fail "the nominal loop is not reported stable"
 dm=$(awk '/^pump valve/ { print $5 }' a.txt)
-awk -v d="$dm" 'BEGIN { exit !(d >= 2.5 && d <= 3.2) }' || fail "pump valve delay margin '$dm' s: expected 2.5-3.2 s"
+awk -v d="$dm" 'BEGIN { exit !(d >= 10 && d <= 13) }' || fail "pump valve delay margin '$dm' s: expected 10-13 s"
 
 "$bin" margins "$sc" --set controller=lqi --design-set controller=lqi >b.txt 2>err.txt || fail "design on itself: exit $?"
 cmp -s a.txt b.txt || fail "designed on the run's own configuration, the margins differ: $(diff a.txt b.txt)"
