@@ -48,8 +48,10 @@
  * Anti-windup (ht_lq_held): the integral stops only while every command
  * with a range sits at a bound the integral pushes it further into (the fan
  * the way its steady gain removes the error, the pump, with almost none in
- * the design, the way the LQ gain's integral term moves it), and all
- * through the warm-up; with the pump at its bound the integral goes on
+ * the design, the way the LQ gain's integral term moves it); in the
+ * warm-up while any command sits at a bound the LQ gain's integral term
+ * pushes into, and over the first prediction step; with the pump at its
+ * bound the integral goes on
  * through the fan, whose bounds the QP knows, and with the fan at its floor
  * through the pump, so a fixed reference is held on a plant the law was not
  * designed on while a valve has range.
@@ -89,7 +91,8 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, z0 nz][U nv][ws nv]
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, z0 nz][U nv][ws nv]
+ * (t0: the time of the first solve)
  * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
  * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
  * engine has reached the reference or the fan has left its floor) */
