@@ -45,11 +45,16 @@
  * predicts; at a switch the warm start is moved into the new point's
  * command coordinates and its working set cleared.
  *
- * Anti-windup (ht_lq_held): the integral stops only while every first move
- * sits at a bound the integral pushes further into (on the fan: the way its
- * steady gain removes the error); with the pump at its bound the integral
- * goes on through the fan, whose bounds the QP knows, so a fixed reference
- * is held on a plant the law was not designed on while the fan has range.
+ * Anti-windup (ht_lq_held): the integral stops only while every command
+ * with a range sits at a bound the integral pushes it further into (the fan
+ * the way its steady gain removes the error, the pump, with almost none in
+ * the design, the way the LQ gain's integral term moves it); in the
+ * warm-up while any command sits at a bound the LQ gain's integral term
+ * pushes into, and over the first prediction step; with the pump at its
+ * bound the integral goes on
+ * through the fan, whose bounds the QP knows, and with the fan at its floor
+ * through the pump, so a fixed reference is held on a plant the law was not
+ * designed on while a valve has range.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_control.h"
@@ -86,11 +91,12 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, z0 nz][U nv][ws nv]
+/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, z0 nz][U nv][ws nv]
+ * (t0: the time of the first solve)
  * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
  * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
  * engine has reached the reference or the fan has left its floor) */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_N };
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_T0, S_N };
 static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -205,6 +211,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const double kidx = floor(t / q->hp + 1e-9);
   double u[HT_LQ_NU] = {up[0], up[1]};
   if (kidx > st[S_K]) {
+    if (st[S_K] < 0) st[S_T0] = t; /* the first solve */
     /* a prediction step starts: solve the QP, warm-started one step on (in
      * the new point's coordinates after a switch) */
     const int shift = st[S_K] < 0 ? 0 : (int)fmin(kidx - st[S_K], q->N);
@@ -244,31 +251,43 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
-  const mpc* qs = point_of(q0, st[S_P]);
-  /* the integral: after the warm-up on while a command with a steady gain
-   * on T_e (the fan; the pump has almost none) is free to take its push,
-   * the way that gain removes the error (-du_r e: the fan cools a hot
-   * engine), held while every such first move sits at a bound that push
-   * drives it into: with the pump at its bound the integral goes on and the
-   * QP, which knows the bounds, moves the fan.  In the warm-up (the engine
-   * below the reference, the fan off and the pump at its floor until the
-   * fan leaves its floor or the engine reaches the reference) held while
-   * any first move sits at a bound the integral's term in the LQ gain
-   * pushes into, as it would gather the warm-up's error for an overshoot */
-  int at[HT_LQ_NU], work = 0, held_lq = 0;
+  /* the integral: after the warm-up held only while every command with a
+   * range has its first move at a bound its push drives it into: for a
+   * command with a steady gain on T_e in the design (the fan) the way that
+   * gain removes the error (-du_r e: the fan cools a hot engine), for one
+   * without (the pump) the integral's term in the LQ gain.  With the pump
+   * at its bound the integral goes on and the QP, which knows the bounds,
+   * moves the fan; with the fan at its floor (ram air the design did not
+   * have, the fan off) it goes on through the pump, which then has the
+   * authority the design model gives it none of (held there while the fan
+   * sat at its floor, the integral gathered only the positive errors of
+   * Test 2 under 35 kph ram air: e_ss 0.84 K, now 0.24 K).  In the warm-up (the engine
+   * below the reference until it reaches it, or until the fan leaves the
+   * floor it sat at) held while any first move sits at a bound the
+   * integral's term in the LQ gain pushes into, and over the first
+   * prediction step: its solve, from an estimate not yet corrected, can
+   * leave both first moves inside their bounds (at t = 0 of Test 1 with
+   * lq_weight_u_V 0.3: 2 s of a 17.5 K error, -35 K s, for a 1.1 K
+   * overshoot).  Not held through the whole warm-up: a run that starts
+   * just below a sine reference with the fan in its band (Test 2) may never
+   * reach it without the integral */
+  int at[HT_LQ_NU], work = 0;
   double push[HT_LQ_NU];
   const int ranged = ht_lq_ranged(m);
+  const mpc* qs = point_of(q0, st[S_P]);
   for (int k = 0; k < HT_LQ_NU; ++k) {
     push[k] = -qs->Kp[k * nz + n] * e;
     at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
     if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
-  held_lq = ht_lq_held(at, push);
   if (st[S_W] == 0.0 && at[0] < 0) st[S_W] = 1.0;
   if (e >= 0 || (st[S_W] == 1.0 && at[0] == 0)) st[S_W] = 2.0;
-  for (int k = 0; k < HT_LQ_NU; ++k) push[k] = -m->dur[k] * e;
+  const int held_lq = ht_lq_held(at, push);
   if (!work) work = ranged; /* no steady gain anywhere (no design has none: ht_lq_model_build) */
-  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & work) == work : held_lq != 0;
+  for (int k = 0; k < HT_LQ_NU; ++k)
+    if (work >> k & 1) push[k] = -m->dur[k] * e;
+  const int first = t < st[S_T0] + q->hp;
+  const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : held_lq != 0 || first;
   const double dxi = stop ? 0.0 : m0->h * e;
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
   double xn[HT_LQ_MAXX];
