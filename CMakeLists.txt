@@ -70,6 +70,10 @@ file(GLOB HT_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 add_executable(hydrotherm ${HT_CLI_SRC})
 target_compile_options(hydrotherm PRIVATE ${HT_WARN})
 target_link_libraries(hydrotherm PRIVATE hydrotherm_lib ${M_LIB})
+# `campaign` finds examples/thesis in the source tree it was built from, wherever
+# the build directory is (cli/cli_campaign.c)
+set_property(SOURCE cli/cli_campaign.c APPEND PROPERTY COMPILE_DEFINITIONS
+             "HT_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 # `hydrotherm fmu` copies the FMU's shared object (plugin/CMakeLists.txt)
 add_dependencies(hydrotherm hydrotherm_fmi2 hydrotherm_fmi3)
 # hydrotherm_add_fmu(): an FMU written at build time

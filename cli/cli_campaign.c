@@ -108,14 +108,12 @@ static int find_examples(const char* opt, char* out, size_t outlen) {
     if (fmt_path(cand[nc], sizeof cand[0], "%s/../share/hydrotherm/examples/thesis", exe) == 0)
       ++nc;
   }
-  /* __FILE__ is this source file's path as the build gave it (absolute with
-   * CMake): <src>/cli/cli_campaign.c -> <src>/examples/thesis */
-  char src[PATH_MAX];
-  if (fmt_path(src, sizeof src, "%s", __FILE__) == 0 && src[0] == '/') {
-    dirname_inplace(src);
-    dirname_inplace(src);
-    if (fmt_path(cand[nc], sizeof cand[0], "%s/examples/thesis", src) == 0) ++nc;
-  }
+  /* the source tree this program was built from (CMakeLists.txt), for a
+   * build directory anywhere; __FILE__ would not do, since a compiler cache
+   * may rewrite it relative to the build */
+#ifdef HT_SOURCE_DIR
+  if (fmt_path(cand[nc], sizeof cand[0], "%s/examples/thesis", HT_SOURCE_DIR) == 0) ++nc;
+#endif
   for (int i = 0; i < nc; ++i)
     if (has_tests(cand[i])) {
       char real[PATH_MAX];
