@@ -14,6 +14,13 @@
 #   mat       --out r.mat                       (every sample, uncompressed)
 #   mat+zlib  --out r.mat --compress
 #   null      --out /dev/null                   (formatting without the file system)
+#   csv-over  --out r.csv over last run's r.csv (the same, replacing an existing file)
+#   mat-over  --out r.mat over last run's r.mat
+# Every other variant's file is removed before its run, so it writes a new
+# file: on ext4 (auto_da_alloc) a rename over an existing file makes the
+# renaming thread allocate the new file's blocks and start its writeback, and
+# the old file's pages are freed, in the run's own time (about 0.01 s for the
+# CSV and 0.04 s for the MAT file of Test 1 here).
 # --before DIR also times DIR/hydrotherm (another build's program, with its
 # libraries in DIR: LD_LIBRARY_PATH=DIR), each of its runs next to the same
 # run of this build, and prints its table under "before", each variant against
@@ -46,7 +53,7 @@ while [ $# -gt 0 ]; do
     --duration) duration=$2; shift ;;
     --formats) formats=1 ;;
     --threads) threads=1 ;;
-    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
     *) echo "output.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -62,12 +69,14 @@ fi
 set_args=()
 [ -n "$duration" ] && set_args=(--set "duration_s=$duration")
 
-names=(sim csv mat mat+zlib null)
+names=(sim csv mat mat+zlib null csv-over mat-over)
 args_of() {
   case "$1" in
     sim) echo "--every 1000000000 --out $dir/sim.csv" ;;
-    csv) echo "--out $dir/r.csv" ;;
-    mat) echo "--out $dir/r.mat" ;;
+    csv) echo "--out $dir/n.csv" ;;
+    mat) echo "--out $dir/n.mat" ;;
+    csv-over) echo "--out $dir/r.csv" ;;
+    mat-over) echo "--out $dir/r.mat" ;;
     mat+zlib) echo "--out $dir/rz.mat --compress" ;;
     null) echo "--out /dev/null" ;;
   esac
@@ -81,6 +90,11 @@ for ((i = 0; i < runs; ++i)); do
       exe=$bin
       env=()
       if [ "$b" = before ]; then exe=$before/hydrotherm; env=(env "LD_LIBRARY_PATH=$before"); fi
+      # a new file, but for the -over variants (and /dev/null)
+      case "$n" in
+        sim) rm -f "$dir/sim.csv" ;; csv) rm -f "$dir/n.csv" ;; mat) rm -f "$dir/n.mat" ;;
+        mat+zlib) rm -f "$dir/rz.mat" ;;
+      esac
       prof=()
       [ $threads = 1 ] && prof=(perf record -q -e task-clock -F 1000 -o "$dir/perf.data" --)
       # shellcheck disable=SC2046
@@ -113,7 +127,8 @@ for b in "${builds[@]}"; do
     w=$(median "${wall[$b.$n]}")
     c=$(median "${cpu[$b.$n]}")
     case "$n" in
-      sim) f=$dir/sim.csv ;; csv) f=$dir/r.csv ;; mat) f=$dir/r.mat ;; mat+zlib) f=$dir/rz.mat ;; *) f="" ;;
+      sim) f=$dir/sim.csv ;; csv) f=$dir/n.csv ;; mat) f=$dir/n.mat ;; mat+zlib) f=$dir/rz.mat ;;
+      csv-over) f=$dir/r.csv ;; mat-over) f=$dir/r.mat ;; *) f="" ;;
     esac
     sz=$([ -n "$f" ] && stat -c %s "$f" || echo -)
     awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$sz" 'BEGIN {

@@ -36,4 +36,8 @@ select=()
 [ "$all" = 1 ] || select=(-LE slow)
 cmake -S . -B "$dir" "${opts[@]}"
 cmake --build "$dir" -j"$(nproc)"
-ctest --test-dir "$dir" --output-on-failure -j2 --timeout 900 "${select[@]}"
+# one more test than cores: a test that waits in real time (the bench's
+# Modbus and real-time tests) leaves its core to another; at -j2 the quick
+# suite's wall was 148 s on a quiet 2-core machine, at -j3 122 s, at -j4 121 s
+jobs=$(($(nproc) + 1))
+ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 900 "${select[@]}"
