@@ -173,7 +173,7 @@ static int on_sample(ht_world* w, void* user) {
 int ht_calib_run_group(ht_calib* c, int gi, const double* p, double* model, char* err,
                        size_t errlen) {
   const rgroup* g = &c->g[gi];
-  const char* where = g->scenario[0] ? g->scenario : "built-in Test 1";
+  const char* where = g->scenario[0] ? g->scenario : HT_BUILTIN_SCENARIO;
   ht_config* cfg = ht_config_clone(g->cfg);
   if (!cfg) {
     snprintf(err, errlen, "out of memory");
@@ -1243,7 +1243,7 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
     char what[160];
     snprintf(what, sizeof what, "lag_s %s", gr->pump ? "pump" : "fan");
     fprintf(f, "%s\n    {\"scenario\": ", g ? "," : "");
-    ht_json_string(f, gr->lag ? what : gr->scenario[0] ? gr->scenario : "built-in Test 1");
+    ht_json_string(f, gr->lag ? what : gr->scenario[0] ? gr->scenario : HT_BUILTIN_SCENARIO);
     fputs(", \"set\": ", f);
     ht_json_string(f, gr->sets);
     fputs(", \"unreached\": [", f);
