@@ -4,13 +4,8 @@
 # --inputs/--outputs selection, and bad input (exit 2, one line, no file).
 # usage: cli_linearize.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 "$bin" linearize "$src/examples/thesis/test01.yaml" --steady --set u_fan0_V=5 --set u_pump0_V=5 --out lin.json >out.txt || fail "steady: exit $?"
 grep -q '^eigenvalues:' out.txt || fail "no eigenvalue table: $(cat out.txt)"

@@ -9,13 +9,8 @@
 # law exits 2.
 # usage: cli_lqi.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 sc="$src/examples/thesis/test02.yaml"
 
 ess() { sed -n 's/^ *ess_K *\([0-9.e+-]*\) .*/\1/p' "$1"; }

@@ -10,13 +10,8 @@
 # options the same way.
 # usage: cli_margins.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 sc=$src/examples/thesis/test01.yaml
 
 "$bin" margins "$sc" --set controller=lqi >a.txt 2>err.txt || fail "margins lqi: exit $?: $(cat err.txt)"

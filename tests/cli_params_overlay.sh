@@ -12,13 +12,8 @@
 #     naming the file, exit 2, nothing written.
 # usage: cli_params_overlay.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 t01=$src/examples/thesis/test01.yaml
 # the metrics without what differs between two runs of the same values: the
 # wall time, the meta (the date, the files and --set that gave the values)

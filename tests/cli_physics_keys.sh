@@ -7,13 +7,8 @@
 # poles; out-of-range values exit 2.
 # usage: cli_physics_keys.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 # Test 15 to 800 s: the warm-up and 200 s of the ram air (600-1100 s)
 t15="$src/examples/thesis/test15.yaml"

@@ -4,13 +4,8 @@
 # rows (renamed into place, no temporary left) and exits 1.
 # usage: cli_run.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 # built-in Test 1, 2 s at the 10 ms period: 201 samples (t = 0 included)
 "$bin" run --set duration_s=2 --quiet --metrics-json m.json >out.txt 2>err.txt

@@ -8,13 +8,8 @@
 # poppet scenarios together) exits 2 with one line.
 # usage: cli_tune.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 s2="$src/examples/thesis/test02.yaml"
 s4="$src/examples/thesis/test04.yaml"
 
