@@ -297,9 +297,38 @@ static int on_metric_sample(ht_world* w, void* user) {
   return 0;
 }
 
+/* The targets file NAME (written in g_dir with TEXT) loaded and fitted one
+ * iteration: its residuals are those at the initial values. */
+static ht_calib* fit_once(const char* name, const char* text) {
+  char p[512], err[1024];
+  write_file(name, text);
+  snprintf(p, sizeof p, "%s/%s", g_dir, name);
+  ht_calib* c = NULL;
+  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_calib_options o;
+  ht_calib_options_default(&o);
+  o.max_iter = 1;
+  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
+  return c;
+}
+
+/* The thesis bench built from scenario NAME in g_dir with KEY = V, initialized;
+ * its configuration in *cfg (free both). */
+static ht_world* world_of(const char* name, const char* k, double v, ht_config** cfg) {
+  char p[512], err[1024];
+  snprintf(p, sizeof p, "%s/%s", g_dir, name);
+  *cfg = ht_config_create();
+  if (ht_config_load_yaml(*cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(*cfg, k, v);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, *cfg, NULL), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  return w;
+}
+
 static void test_metrics(void** state) {
   (void)state;
-  char text[2048], p[512], err[1024];
+  char text[2048];
   snprintf(text, sizeof text,
            "parameters:\n  k_v_m_per_rad: {lo: 0.005, hi: 0.2, initial: 0.05}\n"
            "measurements:\n"
@@ -310,22 +339,9 @@ static void test_metrics(void** state) {
            "  - {name: ess, scenario: syn.yaml, metric: ess_K, target: 0, sigma: 1}\n"
            "  - {name: emax, scenario: syn.yaml, metric: emax_K, target: 0, sigma: 1}\n"
            "  - {name: pavg, scenario: syn.yaml, metric: pavg_W, target: 0, sigma: 1}\n");
-  write_file("metrics.yaml", text);
-  snprintf(p, sizeof p, "%s/metrics.yaml", g_dir);
-  ht_calib* c = NULL;
-  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
-  ht_calib_options o;
-  ht_calib_options_default(&o);
-  o.max_iter = 1;
-  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
-
-  snprintf(p, sizeof p, "%s/syn.yaml", g_dir);
-  ht_config* cfg = ht_config_create();
-  if (ht_config_load_yaml(cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
-  set(cfg, "k_v_m_per_rad", 0.05);
-  ht_world* w = ht_world_create();
-  assert_int_equal(ht_bench_build(w, cfg, NULL), HT_OK);
-  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  ht_calib* c = fit_once("metrics.yaml", text);
+  ht_config* cfg = NULL;
+  ht_world* w = world_of("syn.yaml", "k_v_m_per_rad", 0.05, &cfg);
   metric_acc a = {.mn = INFINITY, .mx = -INFINITY, .tprev = -1};
   assert_int_equal(ht_world_run(w, key(cfg, "duration_s"), on_metric_sample, &a), HT_OK);
   ht_metrics m;
@@ -373,28 +389,15 @@ static int on_delay_sample(ht_world* w, void* user) {
 static void test_delay(void** state) {
   (void)state;
   write_file("warmup.yaml", "name: warmup\nduration_s: 400\nint_min: -1\n");
-  char text[1024], p[512], err[1024];
+  char text[1024];
   snprintf(text, sizeof text,
            "parameters:\n  K_I: {lo: 0.01, hi: 1}\n"
            "measurements:\n"
            "  - {name: d20, scenario: warmup.yaml, metric: delay_s, signal: fan_rpm, level: 20, target: 15, sigma: 2}\n"
            "  - {name: d200, scenario: warmup.yaml, metric: delay_s, signal: fan_rpm, level: 200, target: 15, sigma: 2}\n");
-  write_file("delay.yaml", text);
-  snprintf(p, sizeof p, "%s/delay.yaml", g_dir);
-  ht_calib* c = NULL;
-  if (ht_calib_load(p, &c, err, sizeof err) != HT_OK) fail_msg("%s", err);
-  ht_calib_options o;
-  ht_calib_options_default(&o);
-  o.max_iter = 1;
-  if (ht_calib_fit(c, &o) != HT_OK) fail_msg("%s", ht_calib_errmsg(c));
-
-  snprintf(p, sizeof p, "%s/warmup.yaml", g_dir);
-  ht_config* cfg = ht_config_create();
-  if (ht_config_load_yaml(cfg, p, err, sizeof err) != HT_OK) fail_msg("%s", err);
-  set(cfg, "K_I", param(c, 0).initial);
-  ht_world* w = ht_world_create();
-  assert_int_equal(ht_bench_build(w, cfg, NULL), HT_OK);
-  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  ht_calib* c = fit_once("delay.yaml", text);
+  ht_config* cfg = NULL;
+  ht_world* w = world_of("warmup.yaml", "K_I", param(c, 0).initial, &cfg);
   delay_acc a = {0};
   assert_int_equal(ht_world_run(w, key(cfg, "duration_s"), on_delay_sample, &a), HT_OK);
   ht_metrics m;
