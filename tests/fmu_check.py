@@ -43,19 +43,30 @@ TYPES3 = {"Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UI
           "UInt64", "Boolean", "String", "Binary", "Enumeration", "Clock"}
 
 
-def check3(root, names, vr_list, write_vr):
-    """FMI 3.0 (sections 2.4.7, 2.4.8): typed variables, one independent
-    variable, ModelStructure by value reference."""
-    for a in ("modelName", "instantiationToken"):
+def check_cs(root, names, token, platform):
+    """The description's name and TOKEN attribute (2.0: guid, 3.0:
+    instantiationToken), its CoSimulation element with a modelIdentifier, and
+    that identifier's shared object under binaries/PLATFORM in the archive;
+    the CoSimulation element, or None when there is none."""
+    for a in ("modelName", token):
         if not root.get(a):
             fail(f"fmiModelDescription has no {a}")
     cs = root.find("CoSimulation")
     if cs is None or not cs.get("modelIdentifier"):
         fail("no CoSimulation element with a modelIdentifier")
+        return None
+    so = f"binaries/{platform}/{cs.get('modelIdentifier')}.so"
+    if so not in names:
+        fail(f"{so} is not in the archive")
+    return cs
+
+
+def check3(root, names, vr_list, write_vr):
+    """FMI 3.0 (sections 2.4.7, 2.4.8): typed variables, one independent
+    variable, ModelStructure by value reference."""
+    cs = check_cs(root, names, "instantiationToken", "x86_64-linux")
+    if cs is None:
         return
-    mid = cs.get("modelIdentifier")
-    if f"binaries/x86_64-linux/{mid}.so" not in names:
-        fail(f"binaries/x86_64-linux/{mid}.so is not in the archive")
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
     mv = root.find("ModelVariables")
     seen_names, seen_vr = set(), set()
@@ -139,16 +150,9 @@ def main():
         return check3(root, names, vr_list, write_vr)
     if root.tag != "fmiModelDescription" or root.get("fmiVersion") != "2.0":
         fail("the root is not fmiModelDescription fmiVersion 2.0")
-    for a in ("modelName", "guid"):
-        if not root.get(a):
-            fail(f"fmiModelDescription has no {a}")
-    cs = root.find("CoSimulation")
-    if cs is None or not cs.get("modelIdentifier"):
-        fail("no CoSimulation element with a modelIdentifier")
+    cs = check_cs(root, names, "guid", "linux64")
+    if cs is None:
         return
-    mid = cs.get("modelIdentifier")
-    if f"binaries/linux64/{mid}.so" not in names:
-        fail(f"binaries/linux64/{mid}.so is not in the archive")
     if root.find("ModelExchange") is not None:
         fail("a ModelExchange element: this FMU is co-simulation only")
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
