@@ -70,15 +70,19 @@ set_args=()
 [ -n "$duration" ] && set_args=(--set "duration_s=$duration")
 
 names=(sim csv mat mat+zlib null csv-over mat-over)
+# each variant's results file ("" for /dev/null) and its options
+file_of() {
+  case "$1" in
+    sim) echo "$dir/sim.csv" ;; csv) echo "$dir/n.csv" ;; mat) echo "$dir/n.mat" ;;
+    mat+zlib) echo "$dir/rz.mat" ;; csv-over) echo "$dir/r.csv" ;; mat-over) echo "$dir/r.mat" ;;
+  esac
+}
 args_of() {
   case "$1" in
-    sim) echo "--every 1000000000 --out $dir/sim.csv" ;;
-    csv) echo "--out $dir/n.csv" ;;
-    mat) echo "--out $dir/n.mat" ;;
-    csv-over) echo "--out $dir/r.csv" ;;
-    mat-over) echo "--out $dir/r.mat" ;;
-    mat+zlib) echo "--out $dir/rz.mat --compress" ;;
+    sim) echo "--every 1000000000 --out $(file_of sim)" ;;
+    mat+zlib) echo "--out $(file_of mat+zlib) --compress" ;;
     null) echo "--out /dev/null" ;;
+    *) echo "--out $(file_of "$1")" ;;
   esac
 }
 builds=(now)
@@ -91,10 +95,7 @@ for ((i = 0; i < runs; ++i)); do
       env=()
       if [ "$b" = before ]; then exe=$before/hydrotherm; env=(env "LD_LIBRARY_PATH=$before"); fi
       # a new file, but for the -over variants (and /dev/null)
-      case "$n" in
-        sim) rm -f "$dir/sim.csv" ;; csv) rm -f "$dir/n.csv" ;; mat) rm -f "$dir/n.mat" ;;
-        mat+zlib) rm -f "$dir/rz.mat" ;;
-      esac
+      case "$n" in *-over | null) ;; *) rm -f "$(file_of "$n")" ;; esac
       prof=()
       [ $threads = 1 ] && prof=(perf record -q -e task-clock -F 1000 -o "$dir/perf.data" --)
       # shellcheck disable=SC2046
@@ -126,10 +127,7 @@ for b in "${builds[@]}"; do
   for n in "${names[@]}"; do
     w=$(median "${wall[$b.$n]}")
     c=$(median "${cpu[$b.$n]}")
-    case "$n" in
-      sim) f=$dir/sim.csv ;; csv) f=$dir/n.csv ;; mat) f=$dir/n.mat ;; mat+zlib) f=$dir/rz.mat ;;
-      csv-over) f=$dir/r.csv ;; mat-over) f=$dir/r.mat ;; *) f="" ;;
-    esac
+    f=$(file_of "$n")
     sz=$([ -n "$f" ] && stat -c %s "$f" || echo -)
     awk -v n="$n" -v w="$w" -v c="$c" -v sw="$sim_w" -v sc="$sim_c" -v b="$sz" 'BEGIN {
       printf "%-9s %8.2f %8.2f %9.2f %8.2f %12s", n, w, w / sw, c, c / sc, b }'
