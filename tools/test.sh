@@ -37,7 +37,7 @@ select=()
 cmake -S . -B "$dir" "${opts[@]}"
 cmake --build "$dir" -j"$(nproc)"
 # one more test than cores: a test that waits in real time (the bench's
-# Modbus and real-time tests) leaves its core to another; at -j2 the quick
-# suite's wall was 148 s on a quiet 2-core machine, at -j3 122 s, at -j4 121 s
+# Modbus and real-time tests) leaves its core to another (README: the suite's
+# times at -j2, -j3 and -j4)
 jobs=$(($(nproc) + 1))
 ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 900 "${select[@]}"
