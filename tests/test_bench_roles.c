@@ -12,7 +12,9 @@
  *     them, fan B's speed and port pressures (input registers 15-17) and fan
  *     B's circuit's command and coils (holding registers 8-10), named after
  *     their channels; a map file may place them elsewhere, and one naming a
- *     channel the model does not have is refused.
+ *     channel the model does not have is refused;
+ *   - a model of five fans (test_many_commands) has 12 channel command
+ *     registers: holding 8-19, one block, inject after it at 20.
  *
  * Served against simulated (test_served_equals_simulated): the same model
  * and law (fan A 8 V, fan B 3 V, pump 8 V, 12 kW), T = 10 s at 10 ms periods,
@@ -38,6 +40,10 @@
  * tolerance (rtol 1e-6: the two fans are integrated in another order, as in
  * tests/test_roles.c), and the served swapped run equals its own simulation
  * bit for bit.
+ *
+ * The same holds for five fans (each speed and T_engine ==), and for a law
+ * that leaves the heater as it finds it (test_held_commands: the bench loop
+ * hands the law the model's commands at t = 0, as the world does).
  *
  * Every wait is bounded: the bench loop in lock-step ends at once when the
  * bench stops answering; the server thread is stopped by its flag.
@@ -251,15 +257,18 @@ static void test_two_fan_map(void** st) {
   ht_world_free(&r.w);
 }
 
-/* One run of the two-fan law served over Modbus: the model's plant served by
+/* One run of the fans' law served over Modbus: the model's plant served by
  * the virtual bench (lock-step), the law run by the bench loop on the map of
- * the model it was set up on.  The plant (initialized, at T) is returned in
- * *plant; the law's readings in trace. */
-static void served_run(double uA, double uB, fans_rig* plant, double* trace) {
-  build_as(plant, 2, uA, uB, 1);
+ * the model it was set up on (its commands at t = 0 are what the law finds
+ * held at the first sample, as in a world).  The plant
+ * (initialized, at T) is returned in *plant; the law's readings in trace. */
+static void served_run(const fans_spec* spec, fans_rig* plant, double* trace) {
+  fans_spec ext = *spec;
+  ext.external = 1;
+  build_spec(plant, &ext);
   if (ht_world_init(plant->w, NULL)) fail_msg("%s", ht_world_errmsg(plant->w));
   fans_rig law; /* the model the law is set up on: built alike, never run */
-  build_as(&law, 2, uA, uB, 1);
+  build_spec(&law, &ext);
   law.law.trace = trace;
   law.law.cap_trace = NSAMPLES;
   server s;
@@ -311,13 +320,15 @@ static void served_run(double uA, double uB, fans_rig* plant, double* trace) {
 }
 
 /* A simulated run of the same model and law to T; its readings in trace. */
-static void simulated_run(double uA, double uB, fans_rig* r, double* trace) {
-  build(r, 2, uA, uB);
+static void simulated_run(const fans_spec* spec, fans_rig* r, double* trace) {
+  fans_spec own = *spec;
+  own.external = 0;
+  build_spec(r, &own);
   r->law.trace = trace;
   r->law.cap_trace = NSAMPLES + 1;
   if (ht_world_init(r->w, NULL)) fail_msg("%s", ht_world_errmsg(r->w));
   if (ht_world_run(r->w, T_RUN, NULL, NULL)) fail_msg("%s", ht_world_errmsg(r->w));
-  assert_int_equal(r->law.n_trace, NSAMPLES + 1); /* t = 0 .. T */
+  if (trace) assert_int_equal(r->law.n_trace, NSAMPLES + 1); /* t = 0 .. T */
 }
 
 /* What a reading becomes through its register. */
@@ -327,14 +338,22 @@ static double wire(const ht_regmap* m, int sig, double v) {
   return ht_regmap_decode(m, sig, regs, NULL);
 }
 
-static void compare(const char* what, const fans_rig* sim, const fans_rig* srv, const double* ts, const double* tw,
-                    const ht_regmap* m) {
-  static const char* const names[3] = {"fanA_rpm", "fanB_rpm", "T_engine_K"};
-  for (int i = 0; i < 3; ++i) {
-    const double a = sig(sim->w, names[i]), b = sig(srv->w, names[i]);
-    printf("%s: %s simulated %.17g, served %.17g\n", what, names[i], a, b);
-    if (a != b) fail_msg("%s: %s: served %.17g, simulated %.17g", what, names[i], b, a);
+/* Each fan's speed and T_engine at T equal (==) between the simulated and
+ * the served run; what the law read over the wire (fan A, fan B, T_engine)
+ * is the simulated reading through its register at every sample. */
+static void compare(const char* what, int nfans, const fans_rig* sim, const fans_rig* srv, const double* ts,
+                    const double* tw, const ht_regmap* m) {
+  for (int i = 0; i <= nfans; ++i) {
+    char name[32];
+    if (i < nfans)
+      snprintf(name, sizeof name, "fan%c_rpm", 'A' + i);
+    else
+      snprintf(name, sizeof name, "T_engine_K");
+    const double a = sig(sim->w, name), b = sig(srv->w, name);
+    printf("%s: %s simulated %.17g, served %.17g\n", what, name, a, b);
+    if (a != b) fail_msg("%s: %s: served %.17g, simulated %.17g", what, name, b, a);
   }
+  static const char* const names[3] = {"fanA_rpm", "fanB_rpm", "T_engine_K"};
   const int sg[3] = {sig_of(m, "fan_rpm"), sig_of(m, "fanB_rpm"), HT_RS_T_ENGINE};
   double worst[3] = {0, 0, 0};
   for (int k = 0; k < NSAMPLES; ++k)
@@ -350,27 +369,40 @@ static void compare(const char* what, const fans_rig* sim, const fans_rig* srv, 
   assert_true(worst[0] <= 0.05 + 1e-9 && worst[1] <= 0.05 + 1e-9 && worst[2] <= 0.005 + 1e-9);
 }
 
-static void test_served_equals_simulated(void** st) {
-  (void)st;
-  double* buf = calloc((size_t)(4 * 3 * (NSAMPLES + 1)), sizeof(double));
+/* A simulated and a served run of spec, compared; the worlds are returned
+ * (free them). */
+static void served_and_simulated(const char* what, const fans_spec* spec, fans_rig* sim, fans_rig* srv) {
+  double* buf = calloc((size_t)(2 * 3 * (NSAMPLES + 1)), sizeof(double));
   assert_non_null(buf);
-  double *ts = buf, *tw = buf + 3 * (NSAMPLES + 1), *ts2 = tw + 3 * (NSAMPLES + 1), *tw2 = ts2 + 3 * (NSAMPLES + 1);
-  fans_rig sim, srv, sim2, srv2;
-  simulated_run(8.0, 3.0, &sim, ts);
-  served_run(8.0, 3.0, &srv, tw);
+  double *ts = buf, *tw = buf + 3 * (NSAMPLES + 1);
+  simulated_run(spec, sim, ts);
+  served_run(spec, srv, tw);
   ht_regmap m;
   char err[256];
-  assert_int_equal(ht_regmap_of_world(&m, srv.w, err, sizeof err), HT_OK);
+  if (ht_regmap_of_world(&m, srv->w, err, sizeof err)) fail_msg("%s", err);
   /* the commands are whole counts: they decode to the doubles the law wrote */
-  assert_true(wire(&m, HT_RC_U_FAN, 8.0) == 8.0 && wire(&m, sig_of(&m, "u_cB_V"), 3.0) == 3.0);
-  assert_true(wire(&m, HT_RC_U_PUMP, 8.0) == 8.0 && wire(&m, HT_RC_Q_HEATER, 12000.0) == 12000.0);
-  compare("8 V, 3 V", &sim, &srv, ts, tw, &m);
+  for (int i = 0; i < spec->nfans; ++i) {
+    char name[32];
+    snprintf(name, sizeof name, i ? "u_c%c_V" : "u_fan_V", 'A' + i);
+    assert_true(wire(&m, sig_of(&m, name), spec->u_fan_V[i]) == spec->u_fan_V[i]);
+  }
+  assert_true(wire(&m, HT_RC_U_PUMP, 8.0) == 8.0);
+  const double Q = isnan(spec->Q_W) ? spec->Q0_W : spec->Q_W;
+  assert_true(wire(&m, HT_RC_Q_HEATER, Q) == Q);
+  compare(what, spec->nfans, sim, srv, ts, tw, &m);
+  free(buf);
+}
+
+static void test_served_equals_simulated(void** st) {
+  (void)st;
+  fans_rig sim, srv, sim2, srv2;
+  const fans_spec apart = {.nfans = 2, .u_fan_V = {8.0, 3.0}, .Q0_W = 0.0, .Q_W = 12000.0};
+  served_and_simulated("8 V, 3 V", &apart, &sim, &srv);
   const double a = sig(srv.w, "fanA_rpm"), b = sig(srv.w, "fanB_rpm");
   assert_true(a > 1.5 * b && b > 100.0); /* the two fans are commanded apart */
   /* swapped commands over the wire swap the speeds */
-  simulated_run(3.0, 8.0, &sim2, ts2);
-  served_run(3.0, 8.0, &srv2, tw2);
-  compare("3 V, 8 V", &sim2, &srv2, ts2, tw2, &m);
+  const fans_spec swapped = {.nfans = 2, .u_fan_V = {3.0, 8.0}, .Q0_W = 0.0, .Q_W = 12000.0};
+  served_and_simulated("3 V, 8 V", &swapped, &sim2, &srv2);
   const double a2 = sig(srv2.w, "fanA_rpm"), b2 = sig(srv2.w, "fanB_rpm");
   printf("served: (8 V, 3 V) %.9g, %.9g rpm; swapped %.9g, %.9g rpm\n", a, b, a2, b2);
   assert_true(fabs(a2 - b) <= 1e-6 * fabs(b) && fabs(b2 - a) <= 1e-6 * fabs(a));
@@ -383,7 +415,87 @@ static void test_served_equals_simulated(void** st) {
   ht_world_free(&srv.w);
   ht_world_free(&sim2.w);
   ht_world_free(&srv2.w);
-  free(buf);
+}
+
+/* The commands a law finds held at its first sample are the model's at t =
+ * 0 on a bench as in a world: a law that leaves the heater as it finds it
+ * holds the heat input's own 12 kW (the model's command at t = 0) in both, so
+ * the served engine heats as the simulated one, bit for bit (a loop that
+ * handed the law zeros wrote 0 W from the first sample on: T_engine at 10 s
+ * 304.226 K against 305.381 K). */
+static void test_held_commands(void** st) {
+  (void)st;
+  fans_rig sim, srv;
+  const fans_spec held = {.nfans = 2, .u_fan_V = {8.0, 3.0}, .Q0_W = 12000.0, .Q_W = NAN};
+  served_and_simulated("heater held", &held, &sim, &srv);
+  /* the heater really was held at 12 kW: the engine gained what the 8 V, 3
+   * V run with 12 kW commanded gains (served_equals_simulated's numbers) */
+  fans_rig cmd;
+  const fans_spec commanded = {.nfans = 2, .u_fan_V = {8.0, 3.0}, .Q0_W = 0.0, .Q_W = 12000.0};
+  simulated_run(&commanded, &cmd, NULL);
+  printf("T_engine at %g s: heater held %.17g K, 12 kW commanded %.17g K\n", T_RUN, sig(srv.w, "T_engine_K"),
+         sig(cmd.w, "T_engine_K"));
+  assert_true(sig(srv.w, "T_engine_K") == sig(cmd.w, "T_engine_K"));
+  ht_world_free(&cmd.w);
+  ht_world_free(&sim.w);
+  ht_world_free(&srv.w);
+  /* the model's commands at t = 0, before and after init: the heat input's
+   * own power on the heater, 0 on the valves and coils */
+  fans_rig m;
+  build_spec(&m, &held);
+  const int nu = ht_world_actuator_count(m.w);
+  double u0[32], u1[32];
+  assert_true(nu <= 32);
+  assert_int_equal(ht_world_initial_actuators(m.w, u0, nu), HT_OK);
+  assert_int_equal(ht_world_initial_actuators(m.w, u0, nu - 1), HT_EINVAL);
+  for (int i = 0; i < nu; ++i) assert_true(u0[i] == (i == m.law.a_heater ? 12000.0 : 0.0));
+  if (ht_world_init(m.w, NULL) || ht_world_run(m.w, 1.0, NULL, NULL)) fail_msg("%s", ht_world_errmsg(m.w));
+  assert_int_equal(ht_world_initial_actuators(m.w, u1, nu), HT_OK);
+  assert_memory_equal(u0, u1, (size_t)nu * sizeof u0[0]);
+  ht_world_free(&m.w);
+}
+
+/* More command registers than the 8 after seq: a model of five fans (fans B
+ * to E: a command and two coils each, 12 registers) gets its commands in
+ * holding 8-19, one block written in one request, and inject after it (20);
+ * served over loopback, each fan's speed and T_engine equal the simulation
+ * bit for bit. */
+static void test_many_commands(void** st) {
+  (void)st;
+  const fans_spec five = {.nfans = 5, .u_fan_V = {8.0, 3.0, 5.0, 6.0, 7.0}, .Q0_W = 0.0, .Q_W = 12000.0};
+  fans_rig sim, srv;
+  build_spec(&sim, &five);
+  ht_regmap m;
+  char err[512] = "";
+  if (ht_regmap_of_world(&m, sim.w, err, sizeof err)) fail_msg("%s", err);
+  assert_int_equal(ht_world_actuator_count(sim.w), 5 * 3 + 3 + 1);
+  for (int f = 1; f < 5; ++f) {
+    char u[16], c1[16], c2[16];
+    snprintf(u, sizeof u, "u_c%c_V", 'A' + f);
+    snprintf(c1, sizeof c1, "coil1_c%c", 'A' + f);
+    snprintf(c2, sizeof c2, "coil2_c%c", 'A' + f);
+    const int base = 8 + 3 * (f - 1); /* after seq (6-7) */
+    assert_int_equal(m.e[sig_of(&m, u)].addr, base);
+    assert_int_equal(m.e[sig_of(&m, c1)].addr, base + 1);
+    assert_int_equal(m.e[sig_of(&m, c2)].addr, base + 2);
+    assert_int_equal(m.e[sig_of(&m, u)].table, HT_REG_HOLDING);
+    assert_int_equal(m.e[sig_of(&m, u)].chan, sim.law.a_fan[f]);
+  }
+  assert_int_equal(m.e[HT_RC_INJECT].addr, 20);
+  assert_int_equal(ht_regmap_table_size(&m, HT_REG_HOLDING), 21);
+  assert_int_equal(ht_regmap_check(&m, err, sizeof err), HT_OK);
+  /* the named signals are where the built-in map has them */
+  ht_regmap def;
+  ht_regmap_default(&def);
+  for (int s = 0; s < HT_RC_INJECT; ++s) assert_int_equal(m.e[s].addr, def.e[s].addr);
+  ht_world_free(&sim.w);
+  served_and_simulated("five fans", &five, &sim, &srv);
+  /* the five commands reached five different speeds, ordered as the commands */
+  const double rpm[5] = {sig(srv.w, "fanA_rpm"), sig(srv.w, "fanB_rpm"), sig(srv.w, "fanC_rpm"),
+                         sig(srv.w, "fanD_rpm"), sig(srv.w, "fanE_rpm")};
+  assert_true(rpm[1] < rpm[2] && rpm[2] < rpm[3] && rpm[3] < rpm[4] && rpm[4] < rpm[0]);
+  ht_world_free(&sim.w);
+  ht_world_free(&srv.w);
 }
 
 int main(void) {
@@ -391,6 +503,8 @@ int main(void) {
       cmocka_unit_test(test_thesis_map),
       cmocka_unit_test(test_two_fan_map),
       cmocka_unit_test(test_served_equals_simulated),
+      cmocka_unit_test(test_held_commands),
+      cmocka_unit_test(test_many_commands),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -132,8 +132,9 @@ void ht_regmap_default(ht_regmap* m);
  * every other channel of a kind the bench carries (speeds, temperatures,
  * supply and return pressures, valve commands, coils, heaters) after them,
  * under its channel name: sensors from input register 15 on, commands in
- * holding registers 8-15 (inside the command block a controller writes,
- * before inject).  A kind's register type, scale and valid range are one
+ * holding registers from 8 on (the command block a controller writes in one
+ * request; inject at 16 unless the commands reach it, then right after
+ * them).  A kind's register type, scale and valid range are one
  * table's (regmap.c); a command's range is its channel's range within it.
  * The map comes out bound to w (ht_regmap_bind) and checked.  HT_EINVAL with
  * err when w has more channels than the map has room for. */
@@ -285,7 +286,9 @@ typedef struct ht_bench_options {
   /* The model a law on the vectors (ht_controller_ops.step_vector) was set
    * up on (borrowed; NULL: none): such a law then runs on the sensor and
    * actuator vectors of io (a Modbus bench whose map is bound to this model:
-   * ht_regmap_of_world), each command held in its channel's range.  The
+   * ht_regmap_of_world), each command held in its channel's range; at the
+   * first sample it finds the model's commands at t = 0 held
+   * (ht_world_initial_actuators), as in a world.  The
    * scenario still gives the period, the duration and the log's header. */
   const ht_world* model;
   int lockstep;           /* 1: one period per step request, no wall pacing   */

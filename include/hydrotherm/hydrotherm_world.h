@@ -313,6 +313,12 @@ double ht_world_sensor(const ht_world* w, int id);
 /* The commands the simulated plant holds now into u[0..n-1], n the actuator
  * count. */
 int ht_world_read_actuators(const ht_world* w, double* u, int n);
+/* The commands the model holds at t = 0 before its first sample (what a law
+ * on the vectors finds held then): each heat input's own power, the
+ * commands written as the vector before ht_world_init, 0 elsewhere.  Any
+ * time, before or after ht_world_init; HT_EINVAL unless n is the actuator
+ * count. */
+int ht_world_initial_actuators(const ht_world* w, double* u, int n);
 /* External control by vector: the commands the plant holds from now on, each
  * held in its channel's range, as ht_world_set_actuators (HT_CONTROL_EXTERNAL
  * worlds; before ht_world_init they are the commands at t = 0, the later of

@@ -210,8 +210,10 @@ typedef struct loop {
 } loop;
 
 /* A law on the vectors of o->model: set up (the vectors, the channels'
- * ranges) before the loop, each sample run in place of ht_controller_sample
- * and written with write_vector.  HT_OK, or HT_EINVAL with err. */
+ * ranges, the commands held before the first sample: the model's at t = 0,
+ * what a world hands its law then) before the loop, each sample run
+ * in place of ht_controller_sample and written with write_vector.  HT_OK,
+ * or HT_EINVAL with err. */
 static int vector_setup(loop* L, const ht_io* io, const ht_world* model, char* err, size_t n) {
   if (!model || !L->law->ops->step_vector) return HT_OK;
   if (!io->ops->sensor_vector || !io->ops->write_vector) {
@@ -226,7 +228,7 @@ static int vector_setup(loop* L, const ht_io* io, const ht_world* model, char* e
   L->uch = calloc((size_t)L->nu + 1, sizeof *L->uch);
   if (!L->y || !L->u || !L->uch) return HT_ENOMEM;
   for (int i = 0; i < L->nu; ++i) ht_world_actuator_info(model, i, &L->uch[i]);
-  return HT_OK;
+  return ht_world_initial_actuators(model, L->u, L->nu);
 }
 
 /* One sample of the law on the vectors: y from the last read, the law, each

@@ -51,6 +51,8 @@
 
 #ifdef HT_HAVE_MODBUS
 #include <modbus.h>
+
+#include "regmap_rule.h"
 #endif
 
 /* io_replay.c */
@@ -781,9 +783,9 @@ static int modbus_open(const char* hostport, const ht_io_options* o, ht_io* io, 
     if (e->addr < *lo) *lo = e->addr;
     if (e->addr + w > *hi) *hi = e->addr + w;
   }
-  if (m->cmd_hi - m->cmd_lo > 123) {
-    snprintf(err, n, "register map %s: the command block %d..%d is longer than one Modbus write (123)",
-             m->map.source, m->cmd_lo, m->cmd_hi - 1);
+  if (m->cmd_hi - m->cmd_lo > HT_REG_MAX_WRITE) {
+    snprintf(err, n, "register map %s: the command block %d..%d is longer than one Modbus write (%d)",
+             m->map.source, m->cmd_lo, m->cmd_hi - 1, HT_REG_MAX_WRITE);
     free(m);
     return HT_EINVAL;
   }

@@ -6,8 +6,10 @@
  * named signal at the built-in register; every other channel of a kind the
  * bench carries goes after the named signals under its own name, sensors
  * from the first free input register on, commands in holding registers
- * HT_REG_CHANNEL_CMD_LO .. HT_REG_INJECT_ADDR - 1 (the command block a
- * controller writes in one request, inject outside it).  The thesis bench
+ * from HT_REG_CHANNEL_CMD_LO on (after seq: the command block a controller
+ * writes in one request); inject stays at HT_REG_INJECT_ADDR while the
+ * commands end before it and otherwise follows the last of them, outside the
+ * block either way.  The thesis bench
  * binds every named signal and has no other channel of a carried kind, so
  * its map is the built-in map, entry for entry (tests/test_bench_roles.c).
  */
@@ -96,10 +98,16 @@ int ht_regmap_of_world(ht_regmap* m, const ht_world* w, char* err, size_t n) {
       const wire* wr = ht_regmap_wire_(sensor, in.kind);
       if (!wr || carried(m, sensor, id)) continue;
       int* next = sensor ? &next_in : &next_cmd;
-      if (m->n_channels == HT_REG_MAX_CHANNELS || (!sensor && *next + ht_regmap_width_(wr->type) > HT_REG_INJECT_ADDR)) {
-        snprintf(err, n, "the model's map: no room for channel %s (%d channels; %d command registers %d..%d); "
-                         "place it with a map file",
-                 in.name, HT_REG_MAX_CHANNELS, HT_REG_INJECT_ADDR - HT_REG_CHANNEL_CMD_LO, HT_REG_CHANNEL_CMD_LO, HT_REG_INJECT_ADDR - 1);
+      if (m->n_channels == HT_REG_MAX_CHANNELS) {
+        snprintf(err, n, "the model's map: no room for channel %s: a map carries at most %d channels besides the "
+                         "named signals",
+                 in.name, HT_REG_MAX_CHANNELS);
+        return HT_EINVAL;
+      }
+      if (!sensor && *next + ht_regmap_width_(wr->type) > HT_REG_MAX_WRITE) {
+        snprintf(err, n, "the model's map: no room for command %s: the command block (holding 0..%d) would be "
+                         "longer than one Modbus write (%d registers)",
+                 in.name, *next + ht_regmap_width_(wr->type) - 1, HT_REG_MAX_WRITE);
         return HT_EINVAL;
       }
       const int sig = HT_REG_NSIGNALS + m->n_channels++;
@@ -111,6 +119,8 @@ int ht_regmap_of_world(ht_regmap* m, const ht_world* w, char* err, size_t n) {
       *next += ht_regmap_width_(wr->type);
     }
   }
+  /* commands past inject's place: inject follows the block */
+  if (next_cmd > HT_REG_INJECT_ADDR) m->e[HT_RC_INJECT].addr = next_cmd;
   return ht_regmap_bind(m, w, err, n);
 }
 

@@ -25,8 +25,10 @@ void ht_regmap_put_(ht_regmap* m, int sig, ht_reg_table t, int addr, ht_reg_type
 int ht_regmap_load_(ht_regmap* m, const char* path, int (*is_channel)(const void* ctx, const char* name),
                     const void* ctx, char* err, size_t n);
 
-/* Where the layout puts inject (outside the command block) and a model's
- * channel commands (after seq, before inject). */
-enum { HT_REG_INJECT_ADDR = 16, HT_REG_CHANNEL_CMD_LO = 8 };
+/* Where the layout puts inject (outside the command block; after the
+ * block when a model's commands reach it) and a model's channel commands
+ * (after seq); the most registers one write (FC16) carries, so the longest
+ * command block. */
+enum { HT_REG_INJECT_ADDR = 16, HT_REG_CHANNEL_CMD_LO = 8, HT_REG_MAX_WRITE = 123 };
 
 #endif

@@ -33,13 +33,7 @@ int PlantGuts::realizeSubsystemTopologyImpl(State& s) const {
     if (n.z_Ts >= 0) z0[n.z_Ts] = n.T0_K;  // the sensor starts at the node's temperature
   }
   allocateZ(s, z0);
-  PlantInputs in;
-  in.T_amb_K = w_->T_amb0_K;
-  for (size_t i = 0; i < w_->heat_in.size(); ++i) in.Q_in_W[i] = w_->heat_in[i].Q_W;
-  // commands written as the vector before init (the bound fields of the
-  // law's held struct follow in resolveModel, once the binding is built)
-  for (size_t id = 0; id < w_->external0_u.size(); ++id) holdActuator(*w_, in, int(id), w_->external0_u[id]);
-  inputs_ = allocateDiscreteVariable(s, Stage::Dynamics, new Value<PlantInputs>(in));
+  inputs_ = allocateDiscreteVariable(s, Stage::Dynamics, new Value<PlantInputs>(initialInputs(*w_)));
   ControllerMemory mem;
   if (w_->has_controller && w_->law.ops) {
     mem.x.assign(size_t(std::max(0, w_->law.ops->state_size(w_->law.content))), 0.0);
@@ -346,9 +340,20 @@ static double actuatorValue(const Model& m, const PlantInputs& in, int id) {
   }
 }
 
-void readActuators(const Model& m, const State& s, double* u) {
-  const PlantInputs& in = getInputs(m, s);
+void inputsActuators(const Model& m, const PlantInputs& in, double* u) {
   for (size_t id = 0; id < m.actuators.size(); ++id) u[id] = actuatorValue(m, in, int(id));
+}
+
+void readActuators(const Model& m, const State& s, double* u) { inputsActuators(m, getInputs(m, s), u); }
+
+PlantInputs initialInputs(const Model& m) {
+  PlantInputs in;
+  in.T_amb_K = m.T_amb0_K;
+  for (size_t i = 0; i < m.heat_in.size(); ++i) in.Q_in_W[i] = m.heat_in[i].Q_W;
+  // commands written as the vector before init (the bound fields of the
+  // law's held struct follow in resolveModel, once the binding is built)
+  for (size_t id = 0; id < m.external0_u.size(); ++id) holdActuator(m, in, int(id), m.external0_u[id]);
+  return in;
 }
 
 // The valves' part of the held inputs (what a command delay holds back).

@@ -763,6 +763,12 @@ extern "C" int ht_world_read_actuators(const ht_world* w, double* u, int n) {
   return HT_OK;
 }
 
+extern "C" int ht_world_initial_actuators(const ht_world* w, double* u, int n) {
+  if (!w || !u || n != int(w->m->actuators.size())) return HT_EINVAL;
+  ht::inputsActuators(*w->m, ht::initialInputs(*w->m), u);
+  return HT_OK;
+}
+
 // ---- initialization ---------------------------------------------------------
 
 static void layout(Model* m) {

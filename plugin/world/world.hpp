@@ -401,6 +401,11 @@ void readSensors(const Model& m, const SimTK::State& s, double* y);
 double readSensor(const Model& m, const SimTK::State& s, int id);
 // The actuator vector the held inputs of s hold (u: m.actuators.size()).
 void readActuators(const Model& m, const SimTK::State& s, double* u);
+// The inputs the plant holds at t = 0 before its first sample: the ambient,
+// each heat input's own power, the commands written as the vector before
+// init; and the actuator vector they hold.
+PlantInputs initialInputs(const Model& m);
+void inputsActuators(const Model& m, const PlantInputs& in, double* u);
 // Holds the actuator vector u written at t in the inputs of s (each in its
 // range; the valves' part at t + command_delay_s).
 void writeActuators(const Model& m, SimTK::State& s, double t, const double* u);
