@@ -95,16 +95,6 @@ void cli_param_set(char* out, size_t n, const char* params_path, const char* con
 /* Checks "key=value" overrides against a scratch configuration; reports. */
 int cli_check_sets(const char* const* sets, int nsets);
 
-/* Number members of a JSON object (ht_json_number: null when not finite):
- * `first` before the first, `lead` before each other ("{", ", "). */
-typedef struct cli_json_num {
-  const char* name;
-  double v;
-} cli_json_num;
-void cli_json_nums(FILE* f, const char* first, const char* lead, const cli_json_num* d,
-                   size_t n);
-/* A JSON array of numbers: [v0, v1, ...]. */
-void cli_json_array(FILE* f, const double* v, long n);
 
 /* Writes the metrics of a run as one JSON object (`--metrics-json`). */
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* indent);
@@ -197,6 +187,9 @@ int cli_stop(void* user);
 /* The exit status of a library code: HT_OK 0; bad input (HT_EINVAL, HT_EPARSE,
  * HT_EFILE, HT_ENOTFOUND) 2; anything else 1. */
 int cli_status_of(int code);
+/* A study's failed point (its status and message, NULL: none): the message
+ * on stderr; *(int*)bad set when the status is bad input. */
+void cli_study_error(int status, const char* msg, void* bad);
 /* Silences cli_error (MPI ranks other than 0 report through rank 0). */
 void cli_error_mute(int mute);
 

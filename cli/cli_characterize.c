@@ -1,7 +1,8 @@
 /* cli_characterize.c -- `hydrotherm characterize`: steady-state actuator speed
  * against spool position x/x_max for several supply pressures (Frick 2007,
- * Figure 3.5).  The study is the library's (ht_characterize:
- * plugin/studies/characterize.c); this file parses the options and prints.
+ * Figure 3.5).  The study is the library's (ht_char_check, ht_char_study:
+ * plugin/studies/characterize.c, its grid, table and CSV); this file parses
+ * the options and prints.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -9,35 +10,6 @@
 #include <string.h>
 
 #include "cli.h"
-
-#define CHAR_MAX_P HT_CHAR_MAX_SUPPLY
-#define CHAR_MAX_N HT_CHAR_MAX_POINTS
-
-/* In grid order: the table, row by row; stops after the row of the first
- * point that failed or did not settle. */
-typedef struct char_print {
-  int np;
-  int failed, bad;
-} char_print;
-
-static int char_emit(const ht_char_point* p, void* user) {
-  char_print* g = user;
-  if (p->j == 0) printf("%8.3f", p->x);
-  if (p->status != HT_OK) {
-    g->failed = 1;
-    if (cli_status_of(p->status) == CLI_BADINPUT) g->bad = 1;
-    printf("\n");
-    fflush(stdout);
-    if (p->err && *p->err) cli_error("%s", p->err);
-    return 1;
-  }
-  if (!p->steady) g->failed = 1;
-  printf("  %10.1f%s", p->rpm, p->steady ? "" : "?");
-  if (p->j + 1 < g->np) return 0;
-  printf("\n");
-  fflush(stdout);
-  return g->failed;
-}
 
 static const char k_char_about[] =
     "Steady-state speed of the actuator against spool position x/x_max for each\n"
@@ -64,7 +36,7 @@ int cmd_characterize(int argc, char** argv) {
        .help = "supply pressures [kPa], comma separated (default: fan 3450,5170,6890; pump "
                "1720,3450,5170)"},
       {.name = "--points", .kind = CLI_LONG, .target = &co.points, .arg = "N", .lo = 2,
-       .hi = CHAR_MAX_N, .help = "spool positions 0..1 (default: 11)"},
+       .hi = HT_CHAR_MAX_POINTS, .help = "spool positions 0..1 (default: 11)"},
       CLI_SCENARIO_OPTS(&so),
       {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
        .help = "write x_over_xmax, then rpm_<P>kPa and p_load_<P>kPa_Pa per supply pressure"},
@@ -92,7 +64,7 @@ int cmd_characterize(int argc, char** argv) {
     cli_error("characterize: --actuator fan|pump is required");
     status = CLI_BADINPUT;
   }
-  double P[CHAR_MAX_P];
+  double P[HT_CHAR_MAX_SUPPLY];
   int np = 0;
   if (status == CLI_OK) {
     np = supply ? ht_char_parse_supplies(supply, P, err, sizeof err) : ht_char_supplies(&co, P); /* Figure 3.5's */
@@ -106,7 +78,6 @@ int cmd_characterize(int argc, char** argv) {
   co.params_path = so.params;
   co.sets = sets;
   co.nsets = nsets;
-  co.progress = char_emit;
   co.stop = cli_stop;
   if (status == CLI_OK) {
     const int rc = ht_char_check(&co, err, sizeof err);
@@ -121,25 +92,12 @@ int cmd_characterize(int argc, char** argv) {
     free(sets);
     return status;
   }
-  static ht_char_point grid[CHAR_MAX_N * CHAR_MAX_P];
-  int failed = 0;
-  printf("%s steady-state speed [rpm] against spool position (Figure 3.5%s)\n",
-         co.pump ? "pump" : "fan", co.pump ? "b" : "a");
-  printf("%8s", "x/x_max");
-  for (int j = 0; j < np; ++j) printf("  %6.0f kPa", P[j] / 1e3);
-  printf("\n");
-  char_print g = {.np = np};
-  co.user = &g;
-  const long done = ht_characterize(&co, grid, err, sizeof err);
-  if (done < 0) {
-    cli_error("%s", err);
-    g.failed = 1;
-    if (cli_status_of((int)done) == CLI_BADINPUT) g.bad = 1;
-  }
-  failed = g.failed;
-  if (g.bad) status = CLI_BADINPUT;
+  static ht_char_point grid[HT_CHAR_MAX_POINTS * HT_CHAR_MAX_SUPPLY];
+  int failed = 0, bad = 0;
+  const long done = ht_char_study(&co, stdout, cf.f, cli_study_error, &bad, grid, &failed, err, sizeof err);
+  if (done < 0) cli_study_error((int)done, err, &bad);
+  if (bad) status = CLI_BADINPUT;
   if (cf.f) {
-    ht_char_write_csv(cf.f, &co, grid);
     if (failed) cli_file_abort(&cf);
     else if (cli_file_commit(&cf)) failed = 1;
     else printf("wrote %s\n", csv);

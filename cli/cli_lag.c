@@ -1,7 +1,8 @@
 /* cli_lag.c -- `hydrotherm lag`: the time lag of a rotor's speed behind a
  * sinusoidal valve command (Frick 2007, Figure 3.6).  The study is the
- * library's (ht_lag_run, ht_lag_sweep: plugin/studies/lag.c, where the method
- * is described); this file parses the options and prints.
+ * library's (ht_lag_study_check, ht_lag_study_run: plugin/studies/lag.c, where
+ * the method is described: one run or a sweep, its report or table); this
+ * file parses the options and prints.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -9,32 +10,6 @@
 #include <string.h>
 
 #include "cli.h"
-
-#define LAG_MAX_SWEEP HT_LAG_MAX_SWEEP
-
-/* A sweep's printing, in value order. */
-typedef struct lag_print {
-  FILE* csv;
-  int failed, bad;
-} lag_print;
-
-static int lag_sweep_emit(const ht_lag_point* p, void* user) {
-  lag_print* w = user;
-  const ht_lag_result* r = &p->r;
-  if (p->status != HT_OK) {
-    cli_error("%s", p->err);
-    w->failed = 1;
-    if (cli_status_of(p->status) == CLI_BADINPUT) w->bad = 1;
-    printf("%12.6g %10s %10s %14s %10s\n", p->value, "-", "-", "-", "-");
-    return cli_interrupted();
-  }
-  printf("%12.6g %10.4f %10.2f %14.2f %10.2f%s\n", p->value, r->lag_s, r->phase_deg,
-         r->amplitude_rpm, r->mean_rpm, r->converged ? "" : "  (not periodic yet)");
-  fflush(stdout);
-  if (!r->converged) w->failed = 1;
-  if (w->csv) ht_lag_csv_row(w->csv, p);
-  return 0;
-}
 
 static const char k_lag_about[] =
     "Drives the actuator's valve with OFFSET + AMPLITUDE sin(2 pi F t) (Figure 3.6:\n"
@@ -50,22 +25,22 @@ static const char k_lag_epilog[] =
     "2 bad input.\n";
 
 int cmd_lag(int argc, char** argv) {
-  ht_lag_options s = HT_LAG_OPTIONS_INIT;
-  s.pump = -1;
-  s.stop = cli_stop;
-  int json = 0, sweep_J = 0, sweep_f = 0, status = CLI_OK, jobs = cli_default_jobs();
+  ht_lag_study st = {.lag = HT_LAG_OPTIONS_INIT, .jobs = cli_default_jobs()};
+  st.lag.pump = -1;
+  st.lag.stop = cli_stop;
+  int json = 0, sweep_J = 0, sweep_f = 0, status = CLI_OK;
   const char* csv = NULL;
   const char* plot = NULL;
   const char* values = NULL;
   cli_scenario_opts so = {0};
   const cli_opt opts[] = {
-      {.name = "--actuator", .kind = CLI_CHOICE, .target = &s.pump, .arg = "fan|pump",
+      {.name = "--actuator", .kind = CLI_CHOICE, .target = &st.lag.pump, .arg = "fan|pump",
        .help = "which rotor (required)"},
-      {.name = "--offset-V", .kind = CLI_NUM, .target = &s.offset_V, .arg = "V", .lo = 0, .hi = 10,
+      {.name = "--offset-V", .kind = CLI_NUM, .target = &st.lag.offset_V, .arg = "V", .lo = 0, .hi = 10,
        .help = "command offset [V] (default: 5)"},
-      {.name = "--amplitude-V", .kind = CLI_NUM, .target = &s.amp_V, .arg = "V", .lo = 0, .hi = 10,
+      {.name = "--amplitude-V", .kind = CLI_NUM, .target = &st.lag.amp_V, .arg = "V", .lo = 0, .hi = 10,
        .help = "command amplitude [V] (default: 3)"},
-      {.name = "--freq-Hz", .kind = CLI_NUM, .target = &s.freq_Hz, .arg = "F", .lo = 1e-3,
+      {.name = "--freq-Hz", .kind = CLI_NUM, .target = &st.lag.freq_Hz, .arg = "F", .lo = 1e-3,
        .hi = 100, .help = "command frequency [Hz] (default: 1)"},
       CLI_SCENARIO_OPTS(&so),
       {.name = "--sweep-J", .kind = CLI_FLAG, .target = &sweep_J,
@@ -78,9 +53,9 @@ int cmd_lag(int argc, char** argv) {
       {.name = "--csv", .kind = CLI_STR, .target = &csv, .arg = "FILE",
        .help = "write the sweep as CSV: J_kgm2 or freq_Hz, lag_s, phase_deg, amplitude_rpm (and "
                "mean_rpm)"},
-      {.name = "--t-max", .kind = CLI_NUM, .target = &s.t_max_s, .arg = "S", .lo = 1e-3, .hi = 1e6,
+      {.name = "--t-max", .kind = CLI_NUM, .target = &st.lag.t_max_s, .arg = "S", .lo = 1e-3, .hi = 1e6,
        .help = "give up on periodic steady state after S s (default: 600)"},
-      {.name = "--jobs", .kind = CLI_INT, .target = &jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
+      {.name = "--jobs", .kind = CLI_INT, .target = &st.jobs, .arg = "N", .lo = 1, .hi = CLI_MAX_JOBS,
        .help = "sweeps: " CLI_JOBS_HELP},
       {.name = "--json", .kind = CLI_FLAG, .target = &json,
        .help = "print {\"lag_s\": ..., \"phase_deg\": ..., \"amplitude_rpm\": ...}"},
@@ -99,10 +74,10 @@ int cmd_lag(int argc, char** argv) {
     free(sets);
     return status == CLI_OPTS_HELP ? CLI_OK : status;
   }
-  s.params_path = so.params;
-  s.sets = sets;
-  s.nsets = nsets;
-  if (status == CLI_OK && s.pump < 0) {
+  st.lag.params_path = so.params;
+  st.lag.sets = sets;
+  st.lag.nsets = nsets;
+  if (status == CLI_OK && st.lag.pump < 0) {
     cli_error("lag: --actuator fan|pump is required");
     status = CLI_BADINPUT;
   }
@@ -114,32 +89,21 @@ int cmd_lag(int argc, char** argv) {
     cli_error("lag: --csv and --values go with --sweep-J or --sweep-freq");
     status = CLI_BADINPUT;
   }
-  double list[LAG_MAX_SWEEP];
-  int nlist = 0;
   char err[1024];
+  st.what = sweep_J ? HT_LAG_SWEEP_J : sweep_f ? HT_LAG_SWEEP_FREQ : 0;
   if (status == CLI_OK && values) {
-    nlist = ht_lag_parse_values("--values", values, list, LAG_MAX_SWEEP, err, sizeof err);
-    if (nlist < 0) {
+    st.nvalues = ht_lag_parse_values("--values", values, st.values, HT_LAG_MAX_SWEEP, err, sizeof err);
+    if (st.nvalues < 0) {
       cli_error("%s", err);
       status = CLI_BADINPUT;
     }
   }
-  /* check the set-up and the overrides once, before any run */
+  /* the set-up, the overrides and a sweep's values, once, before any run */
   if (status == CLI_OK) {
-    ht_config* c = NULL;
-    const int rc = ht_lag_config(&s, &c, err, sizeof err);
-    ht_config_free(&c);
+    const int rc = ht_lag_study_check(&st, err, sizeof err);
     if (rc != HT_OK) {
       cli_error("%s", err);
       status = cli_status_of(rc);
-    }
-  }
-  if (status == CLI_OK && (sweep_J || sweep_f) && !values) {
-    nlist = ht_lag_sweep_defaults(&s, sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ, list,
-                                  LAG_MAX_SWEEP, err, sizeof err);
-    if (nlist < 0) {
-      cli_error("%s", err);
-      status = cli_status_of(nlist);
     }
   }
   cli_file cf = {0};
@@ -149,60 +113,36 @@ int cmd_lag(int argc, char** argv) {
     return status;
   }
 
-  const char* name = s.pump ? "pump" : "fan";
-  if (!sweep_J && !sweep_f) {
-    ht_lag_result r = {0};
-    const int rc = ht_lag_run(&s, &r, err, sizeof err);
-    if (rc != HT_OK) cli_error("%s", err);
-    status = cli_status_of(rc);
-    if (status == CLI_OK) {
-      if (json) {
-        const cli_json_num d[] = {{"lag_s", r.lag_s},
-                                  {"phase_deg", r.phase_deg},
-                                  {"amplitude_rpm", r.amplitude_rpm},
-                                  {"mean_rpm", r.mean_rpm}};
-        cli_json_nums(stdout, "{", ", ", d, sizeof d / sizeof d[0]);
-        printf(", \"periods\": %d, \"converged\": %s}\n", r.periods, r.converged ? "true" : "false");
-      } else {
-        printf("%s: command %g + %g sin(2 pi %g t) V\n", name, s.offset_V, s.amp_V, s.freq_Hz);
-        printf("  lag        %.4f s  (%.2f deg)\n", r.lag_s, r.phase_deg);
-        printf("  amplitude  %.2f rpm about a mean of %.2f rpm\n", r.amplitude_rpm, r.mean_rpm);
-        printf("  periodic steady state %s after %d periods (%.1f s)\n",
-               r.converged ? "reached" : "NOT reached", r.periods, r.t_end_s);
-        printf("  thesis (Figure 3.6): %s lag %.2f s\n", name,
-               s.pump ? HT_LAG_THESIS_PUMP_S : HT_LAG_THESIS_FAN_S);
-      }
-      if (!r.converged) {
-        cli_error("lag: no periodic steady state within --t-max %g s", s.t_max_s);
-        status = CLI_FAILED;
-      }
+  int bad = 0;
+  st.out = json && !st.what ? NULL : stdout; /* a sweep prints its table, --json or not */
+  st.csv = cf.f;
+  st.error = cli_study_error;
+  st.user = &bad;
+  ht_lag_study_result res;
+  const int rc = ht_lag_study_run(&st, &res, err, sizeof err);
+  free(sets);
+  if (!st.what) {
+    if (rc != HT_OK) {
+      cli_error("%s", err);
+      return cli_status_of(rc);
     }
-    free(sets);
-    return status;
+    const ht_lag_result* r = &res.one;
+    if (json) {
+      const ht_json_num d[] = {{"lag_s", r->lag_s},
+                               {"phase_deg", r->phase_deg},
+                               {"amplitude_rpm", r->amplitude_rpm},
+                               {"mean_rpm", r->mean_rpm}};
+      ht_json_numbers(stdout, "{", ", ", d, sizeof d / sizeof d[0]);
+      printf(", \"periods\": %d, \"converged\": %s}\n", r->periods, r->converged ? "true" : "false");
+    }
+    if (!r->converged) {
+      cli_error("lag: no periodic steady state within --t-max %g s", st.lag.t_max_s);
+      return CLI_FAILED;
+    }
+    return CLI_OK;
   }
-
-  const char* col = sweep_J ? "J_kgm2" : "freq_Hz";
-  printf("%s: command %g + %g sin(2 pi f t) V%s\n", name, s.offset_V, s.amp_V,
-         sweep_J ? "" : ", f swept");
-  printf("%12s %10s %10s %14s %10s\n", col, "lag_s", "phase_deg", "amplitude_rpm", "mean_rpm");
-  if (cf.f) ht_lag_csv_header(cf.f, sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ);
-  static ht_lag_point points[LAG_MAX_SWEEP];
-  lag_print pr = {.csv = cf.f};
-  ht_lag_sweep_options sw_o = HT_LAG_SWEEP_OPTIONS_INIT;
-  sw_o.lag = s;
-  sw_o.what = sweep_J ? HT_LAG_SWEEP_J : HT_LAG_SWEEP_FREQ;
-  sw_o.values = list;
-  sw_o.nvalues = nlist;
-  sw_o.jobs = jobs;
-  sw_o.progress = lag_sweep_emit;
-  sw_o.user = &pr;
-  if (ht_lag_sweep(&sw_o, points) < 0) {
-    cli_error("out of memory");
-    pr.failed = 1;
-  }
-  lag_print sw = pr;
-  int failed = sw.failed;
-  if (sw.bad) status = CLI_BADINPUT;
+  int failed = res.failed;
+  if (rc != HT_OK) cli_error("%s", err);
   if (cf.f) {
     if (cli_file_commit(&cf))
       failed = 1;
@@ -210,7 +150,6 @@ int cmd_lag(int argc, char** argv) {
       printf("wrote %s\n", csv);
   }
   if (plot && !failed && cli_plot_curves(csv, plot)) failed = 1;
-  free(sets);
-  if (status == CLI_BADINPUT) return status;
+  if (bad) return CLI_BADINPUT;
   return failed ? CLI_FAILED : CLI_OK;
 }

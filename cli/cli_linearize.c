@@ -179,7 +179,7 @@ static void json_matrix(FILE* f, const double* a, int rows, int cols) {
   fputc('[', f);
   for (int i = 0; i < rows; ++i) {
     fputs(i ? ",\n    " : "\n    ", f);
-    cli_json_array(f, a + (size_t)i * (size_t)cols, cols);
+    ht_json_array(f, a + (size_t)i * (size_t)cols, cols);
   }
   fputs(rows ? "\n  ]" : "]", f);
 }

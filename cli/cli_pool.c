@@ -27,6 +27,11 @@ int cli_status_of(int code) {
   }
 }
 
+void cli_study_error(int status, const char* msg, void* bad) {
+  if (msg) cli_error("%s", msg);
+  if (cli_status_of(status) == CLI_BADINPUT) *(int*)bad = 1;
+}
+
 long cli_pool_run(long n, int jobs, const cli_pool_ops* ops, void* ctx) {
   ht_pool_ops o = {.work = ops->work, .done = ops->done, .emit = ops->emit, .next = ops->next,
                    .stop = cli_stop};

@@ -164,14 +164,14 @@ int cli_radiator(int argc, char** argv) {
       const int rc = ht_radiator_solve(method, &in, &pt);
       if (rc != HT_OK) return report(rc, &in);
       if (json) {
-        const cli_json_num d[] = {{"air_speed_ms", in.air_speed_ms},
+        const ht_json_num d[] = {{"air_speed_ms", in.air_speed_ms},
                                   {"T_coolant_out_K", pt.T_coolant_out_K},
                                   {"T_air_out_K", pt.T_air_out_K},
                                   {"Q_W", pt.Q_W},
                                   {"UA_W_K", pt.UA_W_K},
                                   {"eps", pt.eps},
                                   {"NTU", pt.NTU}};
-        cli_json_nums(stdout, k ? ", {" : "{", ", ", d, sizeof d / sizeof d[0]);
+        ht_json_numbers(stdout, k ? ", {" : "{", ", ", d, sizeof d / sizeof d[0]);
         printf(", \"terms\": %d}", pt.terms);
       } else {
         printf("%14.4f %16.4f %12.4f %10.1f %11.3f %7.4f %8.4f %6d\n", in.air_speed_ms,
@@ -203,13 +203,13 @@ int cli_radiator(int argc, char** argv) {
   }
   if (status == CLI_OK && json) {
     fputs("{\"method\": \"nusselt\", \"x_m\": ", stdout);
-    cli_json_array(stdout, x, npts);
+    ht_json_array(stdout, x, npts);
     fputs(", \"profiles\": [", stdout);
     for (long k = 0; k < count; ++k) {
       fputs(k ? ", {\"air_speed_ms\": " : "{\"air_speed_ms\": ", stdout);
       ht_json_number(stdout, a + (double)k * s);
       printf(", \"terms\": %d, \"T_coolant_K\": ", terms[k]);
-      cli_json_array(stdout, T + k * npts, npts);
+      ht_json_array(stdout, T + k * npts, npts);
       fputc('}', stdout);
     }
     fputs("]}\n", stdout);

@@ -383,25 +383,6 @@ int cli_run_scenario(const cli_run_spec* spec, cli_run_result* res) {
 }
 
 
-void cli_json_nums(FILE* f, const char* first, const char* lead, const cli_json_num* d,
-                   size_t n) {
-  for (size_t i = 0; i < n; ++i) {
-    fputs(i ? lead : first, f);
-    ht_json_string(f, d[i].name);
-    fputs(": ", f);
-    ht_json_number(f, d[i].v);
-  }
-}
-
-void cli_json_array(FILE* f, const double* v, long n) {
-  fputc('[', f);
-  for (long i = 0; i < n; ++i) {
-    if (i) fputs(", ", f);
-    ht_json_number(f, v[i]);
-  }
-  fputc(']', f);
-}
-
 void cli_write_metrics_json(FILE* f, const cli_run_result* r, const char* in) {
   ht_run_write_metrics_json(f, &r->run, in);
 }

@@ -185,7 +185,7 @@ pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 # Tables 4.3/4.4, sweep and tune, and the worker pool of --jobs
 ht_part(studies SOURCES ${P}/studies/pool.c ${P}/studies/study.c ${P}/studies/lag.c
   ${P}/studies/characterize.c ${P}/studies/campaign.c ${P}/studies/sweep.c
-  ${P}/studies/sweep_row.c ${P}/studies/sweep_out.c ${P}/studies/tune.c LINK PkgConfig::GSL PkgConfig::NLOPT)
+  ${P}/studies/sweep_row.c ${P}/studies/sweep_out.c ${P}/studies/tune.c ${P}/studies/text_table.c LINK PkgConfig::GSL PkgConfig::NLOPT)
 # the frequency response of a linear model (bode)
 target_sources(ht_studies PRIVATE ${P}/studies/bode.c)
 # run: one scenario's run into sinks (results files on a writer thread,

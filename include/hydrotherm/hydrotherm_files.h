@@ -183,6 +183,15 @@ void ht_printable(char* out, size_t n, const char* s);
  * digits (at most 17) that read back as v, or null when v is not finite. */
 void ht_json_string(FILE* f, const char* s);
 void ht_json_number(FILE* f, double v);
+/* Number members of an object, "name": v each (ht_json_number): `first`
+ * before the first, `lead` before each other ("{", ", "). */
+typedef struct ht_json_num {
+  const char* name;
+  double v;
+} ht_json_num;
+void ht_json_numbers(FILE* f, const char* first, const char* lead, const ht_json_num* d, size_t n);
+/* An array of numbers: [v0, v1, ...]. */
+void ht_json_array(FILE* f, const double* v, long n);
 
 /* The one number format for what a machine reads back (JSON, a sweep's rows,
  * the header lines of a results file): a whole number below 1e15 as such

@@ -143,6 +143,35 @@ int ht_lag_parse_values(const char* opt, const char* text, double* values, int m
 void ht_lag_csv_header(FILE* f, int what);
 void ht_lag_csv_row(FILE* f, const ht_lag_point* p);
 
+/* The study as a program runs it: one run, or a sweep of J or f.  Checked
+ * first (ht_lag_study_check: the set-up and overrides; a sweep's default
+ * values when it gives none), then run (ht_lag_study_run): one run's report
+ * on out (the command, the lag, the amplitude, whether periodic steady state
+ * was reached, the thesis's lag), or the sweep's table on out as its points
+ * come (the command, then a row per value: lag_s, phase_deg, amplitude_rpm,
+ * mean_rpm; '-' for a run that failed, "(not periodic yet)" for one that did
+ * not reach periodic steady state) and its CSV on csv (ht_lag_csv_header and
+ * _row); each failed point's message handed to error as it comes. */
+typedef struct ht_lag_study {
+  ht_lag_options lag;
+  int what;                 /* 0: one run; HT_LAG_SWEEP_J or HT_LAG_SWEEP_FREQ */
+  double values[HT_LAG_MAX_SWEEP]; /* a sweep's values (nvalues 0: the defaults) */
+  int nvalues;
+  int jobs;                 /* a sweep's threads                               */
+  FILE* out;                /* the report or the table (NULL: none)            */
+  FILE* csv;                /* a sweep's CSV table (NULL: none)                */
+  void (*error)(int status, const char* msg, void* user);
+  void* user;
+} ht_lag_study;
+typedef struct ht_lag_study_result {
+  ht_lag_result one;        /* one run's result                                */
+  int failed;               /* a sweep: a run failed or did not reach periodic
+                               steady state                                    */
+} ht_lag_study_result;
+int ht_lag_study_check(ht_lag_study* s, char* err, size_t errlen);
+/* HT_OK, or one run's code (err says why: nothing printed), or HT_ENOMEM. */
+int ht_lag_study_run(const ht_lag_study* s, ht_lag_study_result* r, char* err, size_t errlen);
+
 /*------------------------------------------------ frequency response (bode) */
 /* One frequency of a linear model's response (hydrotherm_linear.h). */
 typedef struct ht_bode_point {
@@ -213,6 +242,17 @@ int ht_char_parse_supplies(const char* text, double P[HT_CHAR_MAX_SUPPLY], char*
 /* The grid of ht_characterize as a CSV table: x_over_xmax, then rpm_<P>kPa
  * and p_load_<P>kPa_Pa per supply pressure, one row per spool position. */
 void ht_char_write_csv(FILE* f, const ht_char_options* o, const ht_char_point* points);
+/* The study as a program runs it (after ht_char_check): the grid with its
+ * table on out (the title, a column per supply pressure, a row per spool
+ * position as it comes, a speed that did not settle marked '?'), stopping
+ * after the row of the first point that failed or did not settle; each
+ * failure's message handed to error (its status, NULL: none); then the CSV
+ * on csv (ht_char_write_csv; NULL: none).  o's progress and user are the
+ * study's own.  *failed says whether a point failed or did not settle.
+ * Returns the points run, or a negative code with err. */
+long ht_char_study(const ht_char_options* o, FILE* out, FILE* csv,
+                   void (*error)(int status, const char* msg, void* user), void* user,
+                   ht_char_point* points, int* failed, char* err, size_t errlen);
 
 /*------------------------------------------------ campaign (Tables 4.3, 4.4) */
 /* The thesis tests and the bench's measured results: tests 1-10 servo valves

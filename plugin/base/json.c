@@ -51,3 +51,21 @@ void ht_json_number(FILE* f, double v) {
   ht_format_shortest(buf, sizeof buf, v);
   fputs(buf, f);
 }
+
+void ht_json_numbers(FILE* f, const char* first, const char* lead, const ht_json_num* d, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    fputs(i ? lead : first, f);
+    ht_json_string(f, d[i].name);
+    fputs(": ", f);
+    ht_json_number(f, d[i].v);
+  }
+}
+
+void ht_json_array(FILE* f, const double* v, long n) {
+  fputc('[', f);
+  for (long i = 0; i < n; ++i) {
+    if (i) fputs(", ", f);
+    ht_json_number(f, v[i]);
+  }
+  fputc(']', f);
+}

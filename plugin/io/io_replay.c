@@ -24,7 +24,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <time.h>
 
 /* the sensors of HT_SENSOR_LIST, in its order */
 #define HT_COUNT(f, id, unit, doc) +1
@@ -41,7 +40,7 @@ typedef struct replay_io {
   long rows;
   long cursor;        /* row of the last read                             */
   ht_actuators last;  /* last commands written                            */
-  struct timespec t0;
+  double t0_s;        /* opened at (ht_monotonic_s)                       */
   char err[256];
 } replay_io;
 
@@ -75,9 +74,7 @@ static int replay_write(void* content, double t_s, const ht_actuators* a) {
 
 static int replay_now(void* content, double* t) {
   const replay_io* p = content;
-  struct timespec n;
-  clock_gettime(CLOCK_MONOTONIC, &n);
-  *t = (double)(n.tv_sec - p->t0.tv_sec) + 1e-9 * (double)(n.tv_nsec - p->t0.tv_nsec);
+  *t = ht_monotonic_s() - p->t0_s;
   return 0;
 }
 
@@ -258,7 +255,7 @@ done:
     replay_close(p);
     return rc;
   }
-  clock_gettime(CLOCK_MONOTONIC, &p->t0);
+  p->t0_s = ht_monotonic_s();
   io->content = p;
   io->ops = &k_replay_ops;
   return HT_OK;

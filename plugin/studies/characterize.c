@@ -15,6 +15,7 @@
 #include "hydrotherm/hydrotherm_studies.h"
 #include "hydrotherm/hydrotherm_rig.h"
 #include "ht_base.h"
+#include "text_table.h"
 
 typedef struct char_acc {
   int sig, sig_p;
@@ -238,4 +239,66 @@ void ht_char_write_csv(FILE* f, const ht_char_options* o, const ht_char_point* g
     for (int j = 0; j < np; ++j) fprintf(f, ",%.9g", grid[i * np + j].p_load_Pa);
     fputc('\n', f);
   }
+}
+
+/*------------------------------------------------ the study as a program runs it */
+
+/* The table, row by row, in grid order; stops after the row of the first
+ * point that failed or did not settle. */
+typedef struct char_table {
+  ht_text_table t;
+  int np;
+  int failed;
+  void (*error)(int status, const char* msg, void* user);
+  void* user;
+  const ht_char_options* o; /* the caller's (its stop and user)           */
+} char_table;
+
+static int char_table_stop(void* user) {
+  const char_table* g = user;
+  return g->o->stop ? g->o->stop(g->o->user) : 0;
+}
+
+static int char_table_point(const ht_char_point* p, void* user) {
+  char_table* g = user;
+  if (p->j == 0) ht_text_cell(&g->t, p->x, NULL);
+  if (p->status != HT_OK) {
+    g->failed = 1;
+    ht_text_end(&g->t, "");
+    if (g->error) g->error(p->status, p->err && *p->err ? p->err : NULL, g->user);
+    return 1;
+  }
+  if (!p->steady) g->failed = 1;
+  ht_text_cell(&g->t, p->rpm, p->steady ? "" : "?");
+  if (p->j + 1 < g->np) return 0;
+  ht_text_end(&g->t, "");
+  return g->failed;
+}
+
+long ht_char_study(const ht_char_options* o, FILE* out, FILE* csv,
+                   void (*error)(int status, const char* msg, void* user), void* user, ht_char_point* points,
+                   int* failed, char* err, size_t errlen) {
+  double P[HT_CHAR_MAX_SUPPLY];
+  const int np = ht_char_supplies(o, P);
+  char names[HT_CHAR_MAX_SUPPLY][32];
+  ht_text_col cols[1 + HT_CHAR_MAX_SUPPLY] = {{"x/x_max", 8, 3, 'f'}};
+  for (int j = 0; j < np; ++j) {
+    snprintf(names[j], sizeof names[j], "%.0f kPa", P[j] / 1e3);
+    cols[1 + j] = (ht_text_col){names[j], 10, 1, 'f'};
+  }
+  char_table g = {.t = {.f = out, .sep = "  ", .cols = cols, .ncols = 1 + np}, .np = np, .error = error,
+                  .user = user, .o = o};
+  if (out)
+    fprintf(out, "%s steady-state speed [rpm] against spool position (Figure 3.5%s)\n", o->pump ? "pump" : "fan",
+            o->pump ? "b" : "a");
+  ht_text_header(&g.t);
+  ht_char_options co = *o;
+  co.progress = char_table_point;
+  co.stop = char_table_stop;
+  co.user = &g;
+  const long done = ht_characterize(&co, points, err, errlen);
+  if (done < 0) g.failed = 1;
+  if (csv) ht_char_write_csv(csv, o, points);
+  *failed = g.failed;
+  return done;
 }

@@ -28,6 +28,7 @@
 #include "hydrotherm/hydrotherm_studies.h"
 #include "hydrotherm/hydrotherm_rig.h"
 #include "ht_base.h"
+#include "text_table.h"
 
 #define LAG_SAMPLES_PER_PERIOD 1000
 #define LAG_PI 3.14159265358979323846
@@ -338,4 +339,97 @@ void ht_lag_csv_header(FILE* f, int what) {
 void ht_lag_csv_row(FILE* f, const ht_lag_point* p) {
   const ht_lag_result* r = &p->r;
   fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g\n", p->value, r->lag_s, r->phase_deg, r->amplitude_rpm, r->mean_rpm);
+}
+
+/*------------------------------------------------ the study as a program runs it */
+
+int ht_lag_study_check(ht_lag_study* s, char* err, size_t errlen) {
+  ht_config* c = NULL;
+  const int rc = ht_lag_config(&s->lag, &c, err, errlen);
+  ht_config_free(&c);
+  if (rc != HT_OK) return rc;
+  if (s->what && s->nvalues == 0) {
+    const int n = ht_lag_sweep_defaults(&s->lag, s->what, s->values, HT_LAG_MAX_SWEEP, err, errlen);
+    if (n < 0) return n;
+    s->nvalues = n;
+  }
+  return HT_OK;
+}
+
+static const char* lag_name(const ht_lag_options* o) { return o->pump ? "pump" : "fan"; }
+
+static void lag_report(FILE* f, const ht_lag_options* o, const ht_lag_result* r) {
+  if (!f) return;
+  const char* name = lag_name(o);
+  fprintf(f, "%s: command %g + %g sin(2 pi %g t) V\n", name, o->offset_V, o->amp_V, o->freq_Hz);
+  fprintf(f, "  lag        %.4f s  (%.2f deg)\n", r->lag_s, r->phase_deg);
+  fprintf(f, "  amplitude  %.2f rpm about a mean of %.2f rpm\n", r->amplitude_rpm, r->mean_rpm);
+  fprintf(f, "  periodic steady state %s after %d periods (%.1f s)\n", r->converged ? "reached" : "NOT reached",
+          r->periods, r->t_end_s);
+  fprintf(f, "  thesis (Figure 3.6): %s lag %.2f s\n", name, o->pump ? HT_LAG_THESIS_PUMP_S : HT_LAG_THESIS_FAN_S);
+}
+
+/* A sweep's printing, in value order. */
+typedef struct lag_table {
+  const ht_lag_study* s;
+  ht_text_table t;
+  int failed;
+} lag_table;
+
+static int lag_table_row(const ht_lag_point* p, void* user) {
+  lag_table* w = user;
+  const ht_lag_study* s = w->s;
+  if (p->status != HT_OK && s->error) s->error(p->status, p->err, s->user);
+  ht_text_cell(&w->t, p->value, NULL);
+  if (p->status != HT_OK) {
+    w->failed = 1;
+    for (int i = 1; i < w->t.ncols; ++i) ht_text_blank(&w->t);
+    ht_text_end(&w->t, "");
+    return s->lag.stop ? s->lag.stop(s->lag.user) : 0;
+  }
+  const ht_lag_result* r = &p->r;
+  ht_text_cell(&w->t, r->lag_s, NULL);
+  ht_text_cell(&w->t, r->phase_deg, NULL);
+  ht_text_cell(&w->t, r->amplitude_rpm, NULL);
+  ht_text_cell(&w->t, r->mean_rpm, NULL);
+  ht_text_end(&w->t, r->converged ? "" : "  (not periodic yet)");
+  if (!r->converged) w->failed = 1;
+  if (s->csv) ht_lag_csv_row(s->csv, p);
+  return 0;
+}
+
+int ht_lag_study_run(const ht_lag_study* s, ht_lag_study_result* r, char* err, size_t errlen) {
+  memset(r, 0, sizeof *r);
+  if (!s->what) {
+    const int rc = ht_lag_run(&s->lag, &r->one, err, errlen);
+    if (rc == HT_OK) lag_report(s->out, &s->lag, &r->one);
+    return rc;
+  }
+  const int J = s->what == HT_LAG_SWEEP_J;
+  if (s->out) fprintf(s->out, "%s: command %g + %g sin(2 pi f t) V%s\n", lag_name(&s->lag), s->lag.offset_V,
+                      s->lag.amp_V, J ? "" : ", f swept");
+  const ht_text_col cols[] = {{J ? "J_kgm2" : "freq_Hz", 12, 6, 'g'}, {"lag_s", 10, 4, 'f'},
+                              {"phase_deg", 10, 2, 'f'},              {"amplitude_rpm", 14, 2, 'f'},
+                              {"mean_rpm", 10, 2, 'f'}};
+  lag_table w = {.s = s, .t = {.f = s->out, .sep = " ", .cols = cols, .ncols = 5}};
+  ht_text_header(&w.t);
+  if (s->csv) ht_lag_csv_header(s->csv, s->what);
+  ht_lag_point* points = calloc(HT_LAG_MAX_SWEEP, sizeof *points);
+  ht_lag_sweep_options o = HT_LAG_SWEEP_OPTIONS_INIT;
+  o.lag = s->lag;
+  o.what = s->what;
+  o.values = s->values;
+  o.nvalues = s->nvalues;
+  o.jobs = s->jobs;
+  o.progress = lag_table_row;
+  o.user = &w;
+  const int done = points ? ht_lag_sweep(&o, points) : HT_ENOMEM;
+  free(points);
+  r->failed = w.failed;
+  if (done < 0) {
+    ht_format_error(err, errlen, "out of memory");
+    r->failed = 1;
+    return done;
+  }
+  return HT_OK;
 }
