@@ -3,14 +3,13 @@
 # the sweep tables and CSV columns, the lag growing with J (both default
 # inertias in the J sweep), Figure 3.5 monotone in spool position, and bad
 # input (exit 2, one line on stderr, no file written).
+# The tables are the library's (ht_lag_study_run, ht_char_study): a sweep's
+# failed point is a row of '-' with its message on stderr and no CSV row, a
+# point that did not settle is marked '?' and ends the grid after its row.
 # usage: cli_lag.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "${2:-.}"
 
 out=$("$bin" lag --actuator fan --json) || fail "lag --json: exit $?"
 echo "$out" | grep -Eq '^\{"lag_s": [0-9.e-]+, "phase_deg": [0-9.e-]+, "amplitude_rpm": [0-9.e-]+' ||
@@ -32,13 +31,29 @@ head -1 c.csv | grep -q '^x_over_xmax,rpm_3450kPa,rpm_5170kPa,rpm_6890kPa' || fa
 awk -F, 'NR == 3 { if (!($2 < $3 && $3 < $4)) bad = 1 } NR == 4 { if (!($4 > 0)) bad = 1 } END { exit bad }' c.csv ||
   fail "characterize: speed not rising with supply pressure: $(cat c.csv)"
 
+# a sweep whose first value cannot run (0.1 Hz: no period in 5 s): its row
+# is '-' and the sweep goes on; bad input, so exit 2
+"$bin" lag --actuator fan --sweep-freq --values 0.1,1 --t-max 5 --csv h.csv >out 2>err
+rc=$?
+[ $rc -eq 2 ] || fail "failed point: exit $rc, expected 2"
+grep -Eq '^ +0\.1 +- +- +- +-$' out || fail "failed point: no row of '-': $(cat out)"
+grep -Eq '^ +1 +0\.[0-9]{4} .*\(not periodic yet\)$' out || fail "failed point: the next value's row: $(cat out)"
+[ "$(grep -c 'holds no complete period' err)" -eq 1 ] || fail "failed point: stderr: $(cat err)"
+[ "$(wc -l <h.csv)" -eq 2 ] && grep -q '^1,' h.csv || fail "failed point: h.csv: $(cat h.csv)"
+
+# a grid whose points do not settle in 3 s: marked '?', the table ends after
+# that row, no CSV, exit 1
+"$bin" characterize --actuator fan --points 3 --t-max 3 --csv e.csv >out 2>err
+rc=$?
+[ $rc -eq 1 ] || fail "unsettled: exit $rc, expected 1"
+[ "$(grep -c '?' out)" -eq 1 ] && tail -1 out | grep -Eq '^ +0\.500( +[0-9.]+\?){3}$' ||
+  fail "unsettled: the table: $(cat out)"
+[ ! -e e.csv ] || fail "unsettled: e.csv written"
+
 bad() {
   local name=$1; shift
-  "$@" >/dev/null 2>err
-  local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2"
-  [ "$(wc -l <err)" -eq 1 ] || fail "$name: stderr: $(cat err)"
-  grep -q '^hydrotherm: ' err || fail "$name: stderr: $(cat err)"
+  ht_refused "$name" "$@"
+  grep -q '^hydrotherm: ' "$tmp/err.txt" || fail "$name: stderr: $(cat "$tmp/err.txt")"
 }
 bad no-actuator "$bin" lag
 bad bad-actuator "$bin" lag --actuator blower
@@ -50,5 +65,4 @@ bad bad-supply "$bin" characterize --actuator pump --supply-kPa 100,x
 bad bad-points "$bin" characterize --actuator fan --points 1
 [ ! -e x.csv ] || fail "a file was written on bad input"
 
-[ $fails -eq 0 ] && echo "cli_lag: all checks passed"
-exit $((fails > 0))
+ht_finish cli_lag
