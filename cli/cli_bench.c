@@ -180,17 +180,10 @@ int cli_bench(int argc, char** argv) {
                           .usage = "hydrotherm bench FILE.yaml --io URI [OPTIONS]",
                           .about = k_bench_about,
                           .tables = tables,
-                          .pos = &a.yaml,
-                          .max_pos = 1,
-                          .npos = &a.npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(&a.yaml, &a.npos),
                           .epilog = k_bench_epilog};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) {
-    cli_list_free(&a.so.sets);
-    cli_list_free(&dso.sets);
-    return st == CLI_OPTS_HELP ? CLI_OK : st;
-  }
+  if (st != CLI_OK) return cli_opts_end(st, &a.so.sets, &dso.sets);
   if (!uri) {
     cli_error("bench: --io URI is required (modbus-tcp://HOST:PORT or replay:FILE.csv)");
     cli_list_free(&a.so.sets);
@@ -448,16 +441,10 @@ int cli_virtual_bench(int argc, char** argv) {
                           .usage = "hydrotherm virtual-bench FILE.yaml [OPTIONS]",
                           .about = k_vbench_about,
                           .tables = tables,
-                          .pos = &a.yaml,
-                          .max_pos = 1,
-                          .npos = &a.npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(&a.yaml, &a.npos),
                           .epilog = k_vbench_epilog};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) {
-    cli_list_free(&a.so.sets);
-    return st == CLI_OPTS_HELP ? CLI_OK : st;
-  }
+  if (st != CLI_OK) return cli_opts_end(st, &a.so.sets, NULL);
   if (realtime && o.lockstep) {
     cli_error("virtual-bench: give --lockstep or --realtime, not both");
     cli_list_free(&a.so.sets);

@@ -104,17 +104,11 @@ int cmd_bode(int argc, char** argv) {
                           .usage = "hydrotherm bode [FILE.yaml] --input NAME --output NAME [OPTIONS]",
                           .about = k_bode_about,
                           .tables = tables,
-                          .pos = &s.yaml_path,
-                          .max_pos = 1,
-                          .npos = &npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(&s.yaml_path, &npos),
                           .epilog = k_bode_epilog};
   g_bode_freq = freq;
   status = cli_opts_parse(&set, argc, argv);
-  if (status != CLI_OK) {
-    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, &s.design.sets);
   cli_lin_finish(&s);
   s.params_path = so.params;
   s.sets = (const char**)so.sets.v;

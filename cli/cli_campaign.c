@@ -351,11 +351,7 @@ int cmd_campaign(int argc, char** argv) {
                           .tables = tables,
                           .epilog = k_campaign_epilog};
   status = cli_opts_parse(&set, argc, argv);
-  if (status != CLI_OK) {
-    cli_list_free(&so.sets);
-    cli_list_free(&dso.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, &dso.sets);
   const char** sets = so.sets.v;
   const int nsets = so.sets.n;
   const char* params = so.params;

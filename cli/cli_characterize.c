@@ -55,10 +55,7 @@ int cmd_characterize(int argc, char** argv) {
   status = cli_opts_parse(&set, argc, argv);
   const char** sets = so.sets.v;
   const int nsets = so.sets.n;
-  if (status != CLI_OK) {
-    free(sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, NULL);
   char err[1024];
   if (status == CLI_OK && co.pump < 0) {
     cli_error("characterize: --actuator fan|pump is required");

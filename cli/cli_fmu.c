@@ -40,20 +40,14 @@ int cmd_fmu(int argc, char** argv) {
                           .usage = "hydrotherm fmu [SCENARIO.yaml] --out NAME.fmu [OPTIONS]",
                           .about = k_fmu_about,
                           .tables = tables,
-                          .pos = pos,
-                          .max_pos = 1,
-                          .npos = &npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(pos, &npos),
                           .epilog = k_fmu_epilog};
   int status = cli_opts_parse(&set, argc, argv);
   if (status == CLI_OK && !out) {
     cli_error("fmu: --out NAME.fmu is required");
     status = CLI_BADINPUT;
   }
-  if (status != CLI_OK) {
-    cli_list_free(&so.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, NULL);
   const ht_fmu_spec spec = {.scenario_path = pos[0],
                             .params_path = so.params,
                             .sets = so.sets.v,

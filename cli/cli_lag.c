@@ -70,10 +70,7 @@ int cmd_lag(int argc, char** argv) {
   status = cli_opts_parse(&set, argc, argv);
   const char** sets = so.sets.v;
   const int nsets = so.sets.n;
-  if (status != CLI_OK) {
-    free(sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, NULL);
   st.lag.params_path = so.params;
   st.lag.sets = sets;
   st.lag.nsets = nsets;

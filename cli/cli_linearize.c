@@ -294,10 +294,7 @@ int cmd_linearize(int argc, char** argv) {
                           .usage = "hydrotherm linearize [FILE.yaml] [OPTIONS]",
                           .about = k_lin_about,
                           .tables = tables,
-                          .pos = &s.yaml_path,
-                          .max_pos = 1,
-                          .npos = &npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(&s.yaml_path, &npos),
                           .epilog = k_lin_epilog};
   status = cli_opts_parse(&set, argc, argv);
   s.sets = so.sets.v;
@@ -310,10 +307,7 @@ int cmd_linearize(int argc, char** argv) {
   if (status == CLI_OK && outputs &&
       (s.noutputs = split_list("--outputs", outputs, bout, sizeof bout, s.outputs)) < 0)
     status = CLI_BADINPUT;
-  if (status != CLI_OK) {
-    cli_list_free(&so.sets), cli_list_free(&s.design.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, &s.design.sets);
   if (status == CLI_OK && s.steady && s.have_at_time) {
     cli_error("linearize: give --at-time or --steady, not both");
     status = CLI_BADINPUT;

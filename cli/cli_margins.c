@@ -56,17 +56,10 @@ int cmd_margins(int argc, char** argv) {
                           .usage = "hydrotherm margins [FILE.yaml] [OPTIONS]",
                           .about = k_margins_about,
                           .tables = tables,
-                          .pos = &yaml,
-                          .max_pos = 1,
-                          .npos = &npos,
-                          .pos_name = "scenario file",
+                          CLI_SCENARIO_POS(&yaml, &npos),
                           .epilog = k_margins_epilog};
   int status = cli_opts_parse(&set, argc, argv);
-  if (status != CLI_OK) {
-    cli_list_free(&so.sets);
-    cli_list_free(&dso.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, &dso.sets);
   const cli_run_spec spec = {.yaml_path = yaml, .params_path = so.params, .sets = so.sets.v, .nsets = so.sets.n};
   ht_config* c = NULL;
   ht_config* dc = NULL;

@@ -25,6 +25,12 @@ void cli_list_free(cli_list* l) {
   l->n = 0;
 }
 
+int cli_opts_end(int status, cli_list* a, cli_list* b) {
+  if (a) cli_list_free(a);
+  if (b) cli_list_free(b);
+  return status == CLI_OPTS_HELP ? CLI_OK : status;
+}
+
 int cli_opt_bad(const cli_opt* o, const char* value, const char* what) {
   cli_error("%s: %s: expected %s, got '%s'", g_command, o->name, what, value ? value : "");
   return -1;

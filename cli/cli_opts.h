@@ -63,10 +63,19 @@ typedef struct cli_optset {
   const char* epilog;             /* the last paragraph(s): examples, exit status */
 } cli_optset;
 
+/* The positional argument of a command that takes at most one scenario file
+ * (FILE.yaml): into *Y, the count into *N (cli_optset's pos ...
+ * pos_name). */
+#define CLI_SCENARIO_POS(Y, N) .pos = (Y), .max_pos = 1, .npos = (N), .pos_name = "scenario file"
+
 enum { CLI_OPTS_HELP = 3 }; /* --help was given and printed: exit 0 */
 
 /* Parses argv[1..argc-1]: CLI_OK, CLI_BADINPUT (reported), or CLI_OPTS_HELP. */
 int cli_opts_parse(const cli_optset* s, int argc, char** argv);
+/* A command that ends before it runs (status not CLI_OK: its options did not
+ * parse, --help, or bad input found after them): the lists it collected (a,
+ * b; NULL: none) freed, and its exit status (0 after --help). */
+int cli_opts_end(int status, cli_list* a, cli_list* b);
 /* Writes the command's help. */
 void cli_opts_help(const cli_optset* s, FILE* f);
 /* While fn is set (cli_doc.c), a command's --help hands its option set to fn

@@ -115,7 +115,7 @@ int cmd_params(int argc, char** argv) {
                           .tables = tables,
                           .epilog = "exit status: 0 success; 2 bad option.\n"};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
+  if (st != CLI_OK) return cli_opts_end(st, NULL, NULL);
   if (markdown)
     print_markdown(stdout);
   else

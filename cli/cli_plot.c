@@ -129,10 +129,7 @@ int cmd_plot(int argc, char** argv) {
                           .pos_name = "CSV",
                           .epilog = k_plot_epilog};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) {
-    cli_list_free(&so.sets);
-    return st == CLI_OPTS_HELP ? CLI_OK : st;
-  }
+  if (st != CLI_OK) return cli_opts_end(st, &so.sets, NULL);
   const int rc = plot_with(csv, out, scenario, &so, summary, curves);
   cli_list_free(&so.sets);
   return rc;

@@ -122,7 +122,7 @@ int cli_radiator(int argc, char** argv) {
                           .tables = tables,
                           .epilog = k_rad_epilog};
   const int st = cli_opts_parse(&set, argc, argv);
-  if (st != CLI_OK) return st == CLI_OPTS_HELP ? CLI_OK : st;
+  if (st != CLI_OK) return cli_opts_end(st, NULL, NULL);
 
   ht_radiator_method method = HT_RADIATOR_ENTU;
   if (method_name && ht_radiator_method_parse(method_name, &method) != HT_OK) {

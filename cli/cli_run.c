@@ -609,20 +609,13 @@ int cmd_run(int argc, char** argv) {
       .about = "Runs one scenario.  Without FILE it runs thesis Test 1 (fixed 322 K reference,\n"
                "12 kW, servo valves, PID) on the built-in defaults.\n",
       .tables = tables,
-      .pos = &spec.yaml_path,
-      .max_pos = 1,
-      .npos = &npos,
-      .pos_name = "scenario file",
+      CLI_SCENARIO_POS(&spec.yaml_path, &npos),
       .more = run_more,
       .epilog = k_run_epilog};
   int status = cli_opts_parse(&set, argc, argv);
   const char** sets = so.sets.v;
   const int nsets = so.sets.n;
-  if (status != CLI_OK) {
-    free(sets);
-    cli_list_free(&dso.sets);
-    return status == CLI_OPTS_HELP ? CLI_OK : status;
-  }
+  if (status != CLI_OK) return cli_opts_end(status, &so.sets, &dso.sets);
   spec.params_path = so.params;
   spec.sets = sets;
   spec.nsets = nsets;

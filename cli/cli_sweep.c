@@ -396,10 +396,7 @@ int cmd_sweep(int argc, char** argv) {
       .tables = tables,
       .titles = titles,
       .mute = rank != 0,
-      .pos = &sw.yaml,
-      .max_pos = 1,
-      .npos = &npos,
-      .pos_name = "scenario file",
+      CLI_SCENARIO_POS(&sw.yaml, &npos),
       .more = sweep_more,
       .epilog = k_sweep_epilog};
   status = cli_opts_parse(&set, argc, argv);
