@@ -246,8 +246,8 @@ void ht_char_write_csv(FILE* f, const ht_char_options* o, const ht_char_point* p
  * table on out (the title, a column per supply pressure, a row per spool
  * position as it comes, a speed that did not settle marked '?'), stopping
  * after the row of the first point that failed or did not settle; each
- * failure's message handed to error (its status, NULL: none); then the CSV
- * on csv (ht_char_write_csv; NULL: none).  o's progress and user are the
+ * failure's message handed to error (its status, NULL: none); then, when
+ * the grid ran, the CSV on csv (ht_char_write_csv; NULL: none).  o's progress and user are the
  * study's own.  *failed says whether a point failed or did not settle.
  * Returns the points run, or a negative code with err. */
 long ht_char_study(const ht_char_options* o, FILE* out, FILE* csv,

@@ -298,7 +298,7 @@ long ht_char_study(const ht_char_options* o, FILE* out, FILE* csv,
   co.user = &g;
   const long done = ht_characterize(&co, points, err, errlen);
   if (done < 0) g.failed = 1;
-  if (csv) ht_char_write_csv(csv, o, points);
+  if (csv && done >= 0) ht_char_write_csv(csv, o, points);
   *failed = g.failed;
   return done;
 }
