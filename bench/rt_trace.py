@@ -9,7 +9,17 @@ work ends after the next deadline (an overrun), one line says when the loop's ti
 held its CPU until it ran, how long the exchange with the virtual bench took (from the loop's read
 request to the last answer) and, when that was long, the longest wait for a CPU within it (of the
 virtual bench woken by a request, or of the loop woken by an answer) and what held that CPU; then the count of late wake-ups and overruns by cause,
-and per thread its page faults, memory system calls and mmap-lock acquisitions."""
+and per thread its page faults, memory system calls and mmap-lock acquisitions.
+
+PROFILE (optional, rt_trace.sh --profile): `perf script -F tid,time,period,ip,sym,dso` of a
+cpu-clock recording of the bench's threads with call chains, one sample per 50 us of a thread's
+CPU time.  For every period reported: how long the loop's thread ran in it (from the scheduler's
+switches), how many samples that time holds and where they were (the leaf function, and the
+hydrotherm function nearest the leaf), and the longest stretch of the loop's running time
+without a sample: a stretch much longer than 50 us is time the thread was on its CPU by the
+guest's account but the CPU's clock interrupt did not come (the virtual CPU was not run by the
+host, or interrupts were off); the count of periods by that verdict ends the report."""
+import bisect
 import collections
 import re
 import sys
@@ -24,6 +34,26 @@ for line in open(sys.argv[1]):
     role[int(tid)] = r
 loop = next(iter(threads))
 late_us = float(sys.argv[3])
+SAMPLE = 50e-6  # rt_trace.sh --profile: one sample per 50 us of CPU time
+prof = []  # (t, tid, [(sym, dso)] leaf first)
+if len(sys.argv) > 4:
+    cur = None
+    for line in open(sys.argv[4]):
+        if not line.strip():
+            cur = None
+            continue
+        if not line[0].isspace():
+            tid, t = line.split()[:2]
+            cur = (float(t.rstrip(":")), int(tid), [])
+            prof.append(cur)
+        elif cur is not None:
+            parts = line.split(None, 1)
+            rest = parts[1] if len(parts) > 1 else ""
+            m = re.match(r"(.*) \((.*)\)\s*$", rest)
+            cur[2].append((m.group(1), m.group(2).rsplit("/", 1)[-1]) if m else (rest.strip(), "?"))
+    prof.sort()
+prof_t = [p[0] for p in prof if p[1] == loop]
+prof_loop = [p for p in prof if p[1] == loop]
 
 rx = re.compile(r"^\s*(.*?)\s+(\d+)\s+\[(\d+)\]\s+([0-9.]+):\s+(\S+):\s*(.*)$")
 ev = []
@@ -82,6 +112,59 @@ def fmt(h):
     return ", ".join("%s %.0f us" % (n, 1e6 * t) for n, t in h[:3] if t > 5e-6) or "nothing traced"
 
 
+def loop_runs(a, b):
+    """the stretches of [a, b] the loop's thread was on a CPU"""
+    out = []
+    for cpu, sw in switches.items():
+        on = None
+        for t, pp, pc, np, nc in sw:
+            if t > b:
+                break
+            if np == loop:
+                on = t
+            elif pp == loop:
+                if on is not None and t > a:
+                    out.append((max(on, a), t))
+                on = None
+        if on is not None and on < b:
+            out.append((max(on, a), b))
+    return sorted(out)
+
+
+def where(frames):
+    """the leaf, and the hydrotherm function nearest it"""
+    leaf = frames[0][0] if frames else "?"
+    own = next((f for f, d in frames if d == "hydrotherm"), None)
+    return leaf + (" < " + own if own and own != leaf else "")
+
+
+verdicts = collections.Counter()
+
+
+def profile(a, b):
+    """the loop's CPU profile within [a, b]: one clause"""
+    runs = loop_runs(a, b)
+    ran = sum(y - x for x, y in runs)
+    i0, i1 = bisect.bisect_left(prof_t, a), bisect.bisect_right(prof_t, b)
+    mine = prof_loop[i0:i1]
+    gap, gap_at = 0.0, None
+    for x, y in runs:  # the longest running stretch without a sample
+        ts = [x] + [p[0] for p in mine if x <= p[0] <= y] + [y]
+        for u, v in zip(ts, ts[1:]):
+            if v - u > gap:
+                gap, gap_at = v - u, u
+    top = collections.Counter(where(p[2]) for p in mine).most_common(3)
+    if gap > 10 * SAMPLE and gap > ran / 2:
+        verdicts["ran mostly without a clock interrupt (the host did not run the virtual CPU, or interrupts off)"] += 1
+    elif len(mine) * SAMPLE > 1e-3:
+        verdicts["ran > 1 ms of sampled CPU time (its own work)"] += 1
+    else:
+        verdicts["ran < 1 ms, sampled"] += 1
+    return "the loop ran %.0f us in it, %d samples (%.0f us): %s; longest running stretch without a sample %.0f us" % (
+        1e6 * ran, len(mine), 1e6 * SAMPLE * len(mine),
+        ", ".join("%s %d" % (w_, n_) for w_, n_ in top) or "none", 1e6 * gap)
+
+
 ls = [e for e in ev if e[3] == loop and e[4].startswith("raw_syscalls")]
 idx = [i for i, e in enumerate(ls[:-1]) if e[4] == "raw_syscalls:sys_exit" and e[5].startswith("NR 230 ")
        and ls[i + 1][5].startswith("NR 44 ") and ls[i + 1][5].split(", ")[2] == "c"]
@@ -116,14 +199,20 @@ for j, i in enumerate(idx):
     parts = []
     if late >= late_us:
         h = held(cpu, fired[-1] if fired else dl, wake)
+        # what the CPU ran while the timer was due and had not fired: idle is a
+        # virtual CPU halted that the host did not wake, another thread one
+        # with the interrupts off (or a virtual CPU the host did not run)
+        before = held(cpu, dl, fired[-1]) if fired else []
         if fired_us > late / 2:
-            cause = "the loop's timer fired %.0f us late" % fired_us
+            cause = "the loop's timer fired %.0f us late, its CPU %s before" % (
+                fired_us, "idle" if before and before[0][0] == "idle" else "running a thread")
         elif h and h[0][0] == "the loop":
             cause = "the loop on its CPU, slow to return from its sleep"
         else:
             cause = "the loop's CPU held by " + (h[0][0] if h else "?")
         causes["late wake-up: " + re.sub(r" \(\d+\)$", "", re.sub(r"\d+ us late", "late", cause))] += 1
-        parts.append("woke %.0f us late: timer at %+.0f us, then CPU %d held by %s" % (late, fired_us, cpu, fmt(h)))
+        parts.append("woke %.0f us late: timer at %+.0f us (until then CPU %d ran %s), then held by %s" % (
+            late, fired_us, cpu, fmt(before), fmt(h)))
     if over:
         ex_us = (ex1 - ex0) * 1e6
         line = "overran by %.0f us: the exchange took %.0f us" % ((end - dl - H) * 1e6, ex_us)
@@ -152,11 +241,18 @@ for j, i in enumerate(idx):
                              and dl - 0.005 <= e[0] <= end and e[4] == "raw_syscalls:sys_enter")
     vf = sum(1 for e in ev if e[3] in threads and role[e[3]] == "bench" and e[3] != loop
              and dl - 0.005 <= e[0] <= end and e[4].startswith("exceptions"))
+    if prof:
+        parts.append(profile(dl, end))
     print("period %5d: %s; the view's threads from 5 ms before: %s, %d page faults" % (
         ks[j], "; ".join(parts), ", ".join("%d %s" % (v, k) for k, v in vs.items()) or "no syscall", vf))
 print("# %d sample wake-ups traced: %d later than %.0f us, %d overruns" % (len(idx), n_late, late_us, n_over))
 for c, n in causes.most_common():
     print("#   %3d  %s" % (n, c))
+if prof:
+    print("# the loop's thread in those periods (its CPU profile):")
+    for c, n in verdicts.most_common():
+        if n:
+            print("#   %3d  %s" % (n, c))
 # while the loop ran: from its first traced sample to its last
 a, b = w[0], w[-1]
 print("# per thread over the %.1f s of the loop traced: page faults, memory system calls, mmap-lock acquisitions"

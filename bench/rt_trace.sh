@@ -11,15 +11,20 @@
 # when the timer fired, what held the CPU, how long the exchange with the
 # virtual bench took and what held the virtual bench's CPU meanwhile, what
 # the view's threads did; and per thread the page faults and memory system
-# calls (mmap, mprotect, munmap, brk, madvise) of the run.  Needs root (or
+# calls (mmap, mprotect, munmap, brk, madvise) of the run.  With --profile
+# also a CPU profile of the bench's threads (perf's cpu-clock, one sample per
+# 50 us of a thread's CPU time, with call chains): for every late or overrun
+# period what the loop's thread ran, and the longest stretch of CPU time one
+# sample stood for (a clock that jumped: the CPU was not running this
+# machine's code, or had its interrupts off, that long).  Needs root (or
 # perf_event_paranoid -1) and tracefs (mounted here when it is not).  A
 # measurement, not a test.
-# usage: bench/rt_trace.sh [--kind KIND] [--seconds S] [--late US] [--pin CPU] [--clients N] [--build DIR] [--keep DIR]
+# usage: bench/rt_trace.sh [--kind KIND] [--seconds S] [--late US] [--pin CPU] [--clients N] [--profile] [--build DIR] [--keep DIR]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(dirname "$here")
-kind=view secs=20 late=1000 pin= nc=3 build=$src/build keep=
-usage="usage: $0 [--kind none|view|clients] [--seconds S] [--late US] [--pin CPU] [--clients N] [--build DIR] [--keep DIR]"
+kind=view secs=20 late=1000 pin= nc=3 prof= build=$src/build keep=
+usage="usage: $0 [--kind none|view|clients] [--seconds S] [--late US] [--pin CPU] [--clients N] [--profile] [--build DIR] [--keep DIR]"
 while [ $# -gt 0 ]; do
   case $1 in
   --kind) kind=$2; shift 2 ;;
@@ -27,6 +32,7 @@ while [ $# -gt 0 ]; do
   --late) late=$2; shift 2 ;;
   --pin) pin=$2; shift 2 ;;
   --clients) nc=$2; shift 2 ;;
+  --profile) prof=1; shift ;;
   --build) build=$2; shift 2 ;;
   --keep) keep=$2; shift 2 ;;
   *) echo "$usage" >&2; exit 2 ;;
@@ -69,6 +75,12 @@ perf record -q -k CLOCK_MONOTONIC -o "$T/threads.data" -p "$bpid,$vpid" -e raw_s
   -e raw_syscalls:sys_exit -e exceptions:page_fault_user -e mmap_lock:mmap_lock_start_locking \
   >/dev/null 2>"$T/perf2.err" &
 p2=$!
+p3=
+if [ -n "$prof" ]; then
+  perf record -q -k CLOCK_MONOTONIC -o "$T/prof.data" -p "$bpid" -e cpu-clock -c 50000 -g \
+    >/dev/null 2>"$T/perf3.err" &
+  p3=$!
+fi
 for _ in $(seq 200); do grep -q granted "$T/b.err" && break; sleep 0.05; done
 if [ "$kind" = clients ]; then
   for _ in $(seq "$nc"); do
@@ -87,8 +99,8 @@ done
 wait "$bpid"
 kill "$vpid" 2>/dev/null
 wait "$vpid" 2>/dev/null
-kill -INT "$p2" "$p1" 2>/dev/null
-wait "$p2" "$p1" 2>/dev/null
+kill -INT "$p2" "$p1" $p3 2>/dev/null
+wait "$p2" "$p1" $p3 2>/dev/null
 echo "# after: $(uptime)"
 echo "# $(grep '^bench:' "$T/b.out")"
 # one time-ordered text of both recordings (rt_trace.py sorts it)
@@ -96,4 +108,6 @@ echo "# $(grep '^bench:' "$T/b.out")"
   perf script -i "$T/sched.data" -F comm,tid,cpu,time,event,trace 2>/dev/null
   perf script -i "$T/threads.data" -F comm,tid,cpu,time,event,trace 2>/dev/null
 } >"$T/trace.txt"
-$PY "$here/rt_trace.py" "$T/threads" "$T/trace.txt" "$late"
+# the profile: a sample a block (its header line, then its call chain, leaf first)
+[ -n "$prof" ] && perf script -i "$T/prof.data" -F tid,time,period,ip,sym,dso 2>/dev/null >"$T/prof.txt"
+$PY "$here/rt_trace.py" "$T/threads" "$T/trace.txt" "$late" ${prof:+"$T/prof.txt"}

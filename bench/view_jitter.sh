@@ -13,13 +13,18 @@
 #             (bench/view_browsers.py: streaming and drawing; the browsers are
 #             started before the run and load the page once the view is up,
 #             so their start-up is not measured);
+#   static    without a view, N headless Chromium pages of the console opened
+#             from a file, their event stream made up in the page
+#             (bench/view_fake_events.js: the same samples at the same rate,
+#             no server, no socket): the browsers' own cost, drawing included;
+#   burn      without a view, N busy loops at normal priority: CPU load alone;
 # and with --pin CPU two more, where a real bench would put things (and
 # without clients, to stay within 10 minutes for --runs 4 --seconds 20):
 #   none-pinned, browsers-pinned: the loop and the virtual bench on CPU
 #             (--cpu: the view's threads move to the other CPUs), the
 #             browsers on the other CPUs (taskset).
-# --kinds "K1 K2 ..." runs those kinds instead (clients-pinned, view-pinned
-# too, with --pin).
+# --kinds "K1 K2 ..." runs those kinds instead (any kind above also as
+# KIND-pinned, with --pin).
 # Prints each run's jitter line, `uptime` before and after, and per kind the
 # median p99 and the spread (min-max) of the p99s, the overruns, and the
 # differences to the run without a view of the same round (median and
@@ -51,9 +56,10 @@ others=
 [ -n "$kinds" ] || kinds="none view clients browsers"
 for k in $kinds; do
   case $k in
-  none | view | clients | browsers) ;;
-  none-pinned | view-pinned | clients-pinned | browsers-pinned) [ -n "$pin" ] || { echo "$k needs --pin CPU" >&2; exit 2; } ;;
-  *) echo "unknown kind '$k' (none, view, clients, browsers, and with --pin the same with -pinned)" >&2; exit 2 ;;
+  none | view | clients | browsers | static | burn) ;;
+  none-pinned | view-pinned | clients-pinned | browsers-pinned | static-pinned | burn-pinned)
+    [ -n "$pin" ] || { echo "$k needs --pin CPU" >&2; exit 2; } ;;
+  *) echo "unknown kind '$k' (none, view, clients, browsers, static, burn, and with --pin the same with -pinned)" >&2; exit 2 ;;
   esac
 done
 if [ -n "$pin" ]; then
@@ -65,6 +71,13 @@ fi
 T=$(mktemp -d)
 PIDS=()
 trap 'for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null; done; rm -rf "$T"' EXIT
+# the page of kind static: the console's own page, the made-up stream first
+$PY - "$src/plugin/view/page.html" "$here/view_fake_events.js" "$T/static.html" <<'EOF'
+import sys
+page, fake = open(sys.argv[1]).read(), open(sys.argv[2]).read()
+at = page.index("<script>")
+open(sys.argv[3], "w").write(page[:at] + "<script>\n" + fake + "</script>\n" + page[at:])
+EOF
 free_port() { $PY -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 # wait_for FILE PATTERN SECONDS
 wait_for() {
@@ -86,14 +99,16 @@ one() { # KIND -> prints the bench's jitter line
   vpid=$!
   PIDS+=("$vpid")
   wait_for "$T/vb.err" listening 10
-  local view=()
-  if [ "$mode" != none ]; then
+  local view=() url=
+  if [ "$mode" != none ] && [ "$mode" != static ] && [ "$mode" != burn ]; then
     bp=$(free_port)
     view=(--view "127.0.0.1:$bp")
   fi
-  if [ "$mode" = browsers ]; then
+  [ "$mode" = browsers ] && url=http://127.0.0.1:$bp/
+  [ "$mode" = static ] && url=file://$T/static.html
+  if [ -n "$url" ]; then
     rm -f "$T/go"
-    "${on[@]}" $PY "$here/view_browsers.py" "http://127.0.0.1:$bp/" "$nb" $((secs + 30)) "$T/go" >"$T/br.out" 2>&1 &
+    "${on[@]}" $PY "$here/view_browsers.py" "$url" "$nb" $((secs + 30)) "$T/go" >"$T/br.out" 2>&1 &
     brpid=$!
     PIDS+=("$brpid")
     wait_for "$T/br.out" "browsers ready" 300
@@ -102,8 +117,8 @@ one() { # KIND -> prints the bench's jitter line
     "${view[@]}" --view-linger 0 >"$T/b.out" 2>"$T/b.err" &
   bpid=$!
   PIDS+=("$bpid")
-  if [ "$mode" = browsers ]; then
-    wait_for "$T/b.err" "view on" 10
+  if [ -n "$url" ]; then
+    [ "$mode" = browsers ] && wait_for "$T/b.err" "view on" 10
     touch "$T/go"
     # until the pages show a live sample, or the run is over without them
     while kill -0 "$bpid" 2>/dev/null && ! grep -q "pages open" "$T/br.out"; do sleep 0.05; done
@@ -113,6 +128,12 @@ one() { # KIND -> prints the bench's jitter line
     wait_for "$T/b.err" "view on" 10
     for _ in $(seq "$nb"); do
       "${on[@]}" curl -sN "http://127.0.0.1:$bp/events" >/dev/null 2>&1 &
+      cpids+=($!)
+    done
+  fi
+  if [ "$mode" = burn ]; then # as many busy loops as browsers, nothing else
+    for _ in $(seq "$nb"); do
+      "${on[@]}" $PY -c 'while True: pass' &
       cpids+=($!)
     done
   fi
@@ -126,9 +147,11 @@ one() { # KIND -> prints the bench's jitter line
   local line seen= vbrt
   line=$(grep "^bench:" "$T/b.out")
   vbrt=$(grep -o 'granted SCHED_FIFO priority [0-9]*\|SCHED_FIFO priority [0-9]* not permitted' "$T/vb.err" | head -1)
-  if [ "$mode" = browsers ]; then
-    seen=$(grep -o '[0-9]* pages open.* in [0-9.]* s' "$T/br.out" | sed 's/ on http[^ ]*//')
-    seen=" [${seen:-no page showed a live sample within the run}]"
+  if [ -n "$url" ]; then
+    seen=$(grep -o '[0-9]* pages open.* in [0-9.]* s' "$T/br.out" | sed 's/ on [^ ]*//')
+    local used
+    used=$(grep -o '[0-9]* pages used [0-9.]* CPU s in [0-9.]* s' "$T/br.out")
+    seen=" [${seen:-no page showed a live sample within the run}${used:+; $used}]"
   fi
   echo "$kind: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
 }

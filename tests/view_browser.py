@@ -228,9 +228,12 @@ try:
                      ("Tref", "T_ref_K")):
         if not close_to(last[key], r[col]):
             fail("the page's last %s = %s, the log's %s at t = %s is %s" % (key, last[key], col, r["t_s"], r[col]))
-    data_last = json.loads(d.find_element("id", "c_temp").get_attribute("data-last"))
-    if not close_to(data_last[0], r["T_engine_K"]):
-        fail("the temperature chart's data-last %s is not the log's T_engine_K %s" % (data_last, r["T_engine_K"]))
+    # the charts are drawn at most 0.5 s after the header (the page draws
+    # when a pixel would change, at the latest 0.5 s after a sample)
+    def chart_last():
+        v = json.loads(d.find_element("id", "c_temp").get_attribute("data-last") or "null")
+        return v if v and close_to(v[0], r["T_engine_K"]) else None
+    wait_for(chart_last, 5, "the temperature chart's data-last to be the log's T_engine_K %s" % r["T_engine_K"])
     for ind in ("fault", "sensor"):
         st = d.find_element("id", ind).get_attribute("data-state")
         if st != "on":
