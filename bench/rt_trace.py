@@ -18,7 +18,12 @@ switches), how many samples that time holds and where they were (the leaf functi
 hydrotherm function nearest the leaf), and the longest stretch of the loop's running time
 without a sample: a stretch much longer than 50 us is time the thread was on its CPU by the
 guest's account but the CPU's clock interrupt did not come (the virtual CPU was not run by the
-host, or interrupts were off); the count of periods by that verdict ends the report."""
+host, or interrupts were off); the count of periods by that verdict ends the report.
+ALL (with PROFILE): `perf script -F comm,tid,cpu,time,ip,sym,dso` of every CPU's cpu-clock, one
+sample per 200 us: for a timer of the loop that fired late, where its CPU was when the interrupt
+came at last (the first sample there from the timer's firing on; its perf hrtimer was due as
+long as the loop's): in user space, where interrupts are on, the delay is the host's (it did not
+run the virtual CPU); in the kernel, interrupts off there or the host."""
 import bisect
 import collections
 import re
@@ -52,6 +57,34 @@ if len(sys.argv) > 4:
             m = re.match(r"(.*) \((.*)\)\s*$", rest)
             cur[2].append((m.group(1), m.group(2).rsplit("/", 1)[-1]) if m else (rest.strip(), "?"))
     prof.sort()
+allcpu = collections.defaultdict(list)  # cpu -> [(t, comm, sym, dso)]
+if len(sys.argv) > 5:
+    rxa = re.compile(r"^\s*(.*?)\s+(\d+)\s+\[(\d+)\]\s+([0-9.]+):\s+\S+\s+(.*) \((.*)\)\s*$")
+    for line in open(sys.argv[5]):
+        m = rxa.match(line)
+        if m:
+            allcpu[int(m.group(3))].append((float(m.group(4)), m.group(1), m.group(5).split()[-1] if m.group(5).split() else "?",
+                                            m.group(6).rsplit("/", 1)[-1]))
+    for v in allcpu.values():
+        v.sort()
+irq_back = collections.Counter()
+
+
+def came_back(cpu, t):
+    """where CPU was when the interrupts came back at t (the first sample within 100 us)"""
+    v = allcpu.get(cpu)
+    if not v:
+        return None
+    i = bisect.bisect_left(v, (t - 20e-6,))
+    if i >= len(v) or v[i][0] > t + 100e-6:
+        return None
+    ts, comm, sym, dso = v[i]
+    user = "kernel" not in dso
+    irq_back["in user space (the host did not run the virtual CPU)" if user else "in the kernel"] += 1
+    return "%s %s (%s)" % ("the interrupt came in user space of" if user else "the interrupt came in the kernel in",
+                           comm if user else sym, comm if not user else dso)
+
+
 prof_t = [p[0] for p in prof if p[1] == loop]
 prof_loop = [p for p in prof if p[1] == loop]
 
@@ -211,8 +244,9 @@ for j, i in enumerate(idx):
         else:
             cause = "the loop's CPU held by " + (h[0][0] if h else "?")
         causes["late wake-up: " + re.sub(r" \(\d+\)$", "", re.sub(r"\d+ us late", "late", cause))] += 1
-        parts.append("woke %.0f us late: timer at %+.0f us (until then CPU %d ran %s), then held by %s" % (
-            late, fired_us, cpu, fmt(before), fmt(h)))
+        back = came_back(cpu, fired[-1]) if fired and fired_us > 200 else None
+        parts.append("woke %.0f us late: timer at %+.0f us (until then CPU %d ran %s%s), then held by %s" % (
+            late, fired_us, cpu, fmt(before), "; " + back if back else "", fmt(h)))
     if over:
         ex_us = (ex1 - ex0) * 1e6
         line = "overran by %.0f us: the exchange took %.0f us" % ((end - dl - H) * 1e6, ex_us)
@@ -248,6 +282,10 @@ for j, i in enumerate(idx):
 print("# %d sample wake-ups traced: %d later than %.0f us, %d overruns" % (len(idx), n_late, late_us, n_over))
 for c, n in causes.most_common():
     print("#   %3d  %s" % (n, c))
+if irq_back:
+    print("# the late timers (> 200 us), where their CPU was when the interrupt came:")
+    for c, n in irq_back.most_common():
+        print("#   %3d  %s" % (n, c))
 if prof:
     print("# the loop's thread in those periods (its CPU profile):")
     for c, n in verdicts.most_common():

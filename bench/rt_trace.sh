@@ -16,7 +16,10 @@
 # 50 us of a thread's CPU time, with call chains): for every late or overrun
 # period what the loop's thread ran, and the longest stretch of CPU time one
 # sample stood for (a clock that jumped: the CPU was not running this
-# machine's code, or had its interrupts off, that long).  Needs root (or
+# machine's code, or had its interrupts off, that long); and every CPU's
+# cpu-clock at one sample per 200 us without call chains: where a CPU was when
+# a late timer's interrupt came at last (in user space, where interrupts are
+# always on: the host had not run that virtual CPU).  Needs root (or
 # perf_event_paranoid -1) and tracefs (mounted here when it is not).  A
 # measurement, not a test.
 # usage: bench/rt_trace.sh [--kind KIND] [--seconds S] [--late US] [--pin CPU] [--clients N] [--profile] [--build DIR] [--keep DIR]
@@ -80,6 +83,9 @@ if [ -n "$prof" ]; then
   perf record -q -k CLOCK_MONOTONIC -o "$T/prof.data" -p "$bpid" -e cpu-clock -c 50000 -g \
     >/dev/null 2>"$T/perf3.err" &
   p3=$!
+  perf record -q -a -k CLOCK_MONOTONIC -o "$T/all.data" -e cpu-clock -c 200000 -- sleep $((secs + 4)) \
+    >/dev/null 2>"$T/perf4.err" &
+  p3="$p3 $!"
 fi
 for _ in $(seq 200); do grep -q granted "$T/b.err" && break; sleep 0.05; done
 if [ "$kind" = clients ]; then
@@ -109,5 +115,8 @@ echo "# $(grep '^bench:' "$T/b.out")"
   perf script -i "$T/threads.data" -F comm,tid,cpu,time,event,trace 2>/dev/null
 } >"$T/trace.txt"
 # the profile: a sample a block (its header line, then its call chain, leaf first)
-[ -n "$prof" ] && perf script -i "$T/prof.data" -F tid,time,period,ip,sym,dso 2>/dev/null >"$T/prof.txt"
-$PY "$here/rt_trace.py" "$T/threads" "$T/trace.txt" "$late" ${prof:+"$T/prof.txt"}
+if [ -n "$prof" ]; then
+  perf script -i "$T/prof.data" -F tid,time,period,ip,sym,dso 2>/dev/null >"$T/prof.txt"
+  perf script -i "$T/all.data" -F comm,tid,cpu,time,ip,sym,dso 2>/dev/null >"$T/all.txt"
+fi
+$PY "$here/rt_trace.py" "$T/threads" "$T/trace.txt" "$late" ${prof:+"$T/prof.txt" "$T/all.txt"}

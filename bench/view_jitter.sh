@@ -25,8 +25,11 @@
 #             browsers on the other CPUs (taskset).
 # --kinds "K1 K2 ..." runs those kinds instead (any kind above also as
 # KIND-pinned, with --pin).
-# Prints each run's jitter line, `uptime` before and after, and per kind the
-# median p99 and the spread (min-max) of the p99s, the overruns, and the
+# Prints each run's jitter line with the bench's CPU time (user + system, its
+# loop's and its view's threads: /usr/bin/time) and, with browsers, the pages'
+# CPU time (view_browsers.py), `uptime` before and after, and per kind the
+# median p99 and the spread (min-max) of the p99s, the overruns, the median
+# CPU times (counts that do not depend on the machine's load), and the
 # differences to the run without a view of the same round (median and
 # min-max; a pinned kind against none-pinned), then the same as a markdown
 # table to paste.  A measurement, not a test: nothing is asserted.
@@ -51,6 +54,7 @@ BIN=$build/hydrotherm
 SCN=$src/examples/thesis/test01.yaml
 PY=/usr/bin/python3
 [ -x "$BIN" ] || { echo "no $BIN: build first" >&2; exit 2; }
+[ -x /usr/bin/time ] || { echo "no /usr/bin/time (Debian: time)" >&2; exit 2; }
 others=
 [ -n "$kinds" ] || kinds=${pin:+"none view browsers none-pinned browsers-pinned"}
 [ -n "$kinds" ] || kinds="none view clients browsers"
@@ -113,7 +117,7 @@ one() { # KIND -> prints the bench's jitter line
     PIDS+=("$brpid")
     wait_for "$T/br.out" "browsers ready" 300
   fi
-  "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock "${cpu[@]}" \
+  /usr/bin/time -o "$T/b.time" -f "%U %S" "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock "${cpu[@]}" \
     "${view[@]}" --view-linger 0 >"$T/b.out" 2>"$T/b.err" &
   bpid=$!
   PIDS+=("$bpid")
@@ -153,7 +157,10 @@ one() { # KIND -> prints the bench's jitter line
     used=$(grep -o '[0-9]* pages used [0-9.]* CPU s in [0-9.]* s' "$T/br.out")
     seen=" [${seen:-no page showed a live sample within the run}${used:+; $used}]"
   fi
-  echo "$kind: ${line:-no jitter line: $(tail -1 "$T/b.err")} $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
+  # the bench's CPU time: the loop's and the view's threads (machine-independent)
+  local bcpu
+  bcpu=$(awk 'NF == 2 && $1 ~ /^[0-9.]+$/ { printf "%.2f", $1 + $2 }' "$T/b.time" 2>/dev/null)
+  echo "$kind: ${line:-no jitter line: $(tail -1 "$T/b.err")} [bench CPU ${bcpu:-?} s] $(grep -o 'not permitted' "$T/b.err" | sort -u | tr '\n' ' ')[virtual bench: ${vbrt:-?}]$seen"
 }
 for r in $(seq "$runs"); do
   for kind in $kinds; do
@@ -165,7 +172,7 @@ done
 echo "# after: $(uptime)"
 $PY - "$T/lines" $kinds <<'EOF'
 import re, statistics, sys
-p99, mx, over = {}, {}, {}
+p99, mx, over, bcpu, pcpu = {}, {}, {}, {}, {}
 for line in open(sys.argv[1]):
     r, kind = line.split()[:2]
     kind = kind.rstrip(":")
@@ -174,6 +181,12 @@ for line in open(sys.argv[1]):
         p99.setdefault(kind, {})[int(r)] = float(m.group(1))
         mx.setdefault(kind, {})[int(r)] = float(m.group(2))
         over.setdefault(kind, {})[int(r)] = int(m.group(3))
+    m = re.search(r"bench CPU ([0-9.]+) s", line)
+    if m:
+        bcpu.setdefault(kind, []).append(float(m.group(1)))
+    m = re.search(r"pages used ([0-9.]+) CPU s", line)
+    if m:
+        pcpu.setdefault(kind, []).append(float(m.group(1)))
 kinds = sys.argv[2:]
 rows = []
 for kind in kinds:
@@ -194,6 +207,10 @@ for kind in kinds:
             s += "; - %s of the same round: median %+.0f us, min-max %+.0f..%+.0f us" % (
                 base_kind, statistics.median(d), d[0], d[-1])
             diff = "%+.0f (%+.0f..%+.0f) vs %s" % (statistics.median(d), d[0], d[-1], base_kind)
+    if kind in bcpu:
+        s += "; the bench's CPU (its loop and view) median %.2f s" % statistics.median(bcpu[kind])
+    if kind in pcpu:
+        s += "; the pages' CPU median %.2f s" % statistics.median(pcpu[kind])
     print(s)
     ks = sorted(v)
     rows.append("| %s | %s | %.0f (%.0f-%.0f) | %s | %s | %s |" % (
