@@ -23,7 +23,10 @@ ALL (with PROFILE): `perf script -F comm,tid,cpu,time,ip,sym,dso` of every CPU's
 sample per 200 us: for a timer of the loop that fired late, where its CPU was when the interrupt
 came at last (the first sample there from the timer's firing on; its perf hrtimer was due as
 long as the loop's): in user space, where interrupts are on, the delay is the host's (it did not
-run the virtual CPU); in the kernel, interrupts off there or the host."""
+run the virtual CPU); in the kernel, interrupts off there or the host.  And per CPU the stretches
+longer than 1 ms between two of its samples while the loop ran (its clock interrupt did not
+come: the host did not run that virtual CPU, or its interrupts were off), how many began in user
+space (the host's), and which of them fall in a period reported above."""
 import bisect
 import collections
 import re
@@ -209,6 +212,7 @@ offs = sorted(x - k * H for x, k in zip(w, ks))
 t0 = offs[len(offs) // 50] - 20e-6
 vb_main = next((t for t in threads if role[t] == "vbench"), None)
 causes = collections.Counter()
+reported = []  # the periods reported: (deadline, the later of wake-up and end)
 n_late = n_over = 0
 for j, i in enumerate(idx):
     dl = t0 + ks[j] * H
@@ -226,6 +230,7 @@ for j, i in enumerate(idx):
         continue
     n_late += late >= late_us
     n_over += over
+    reported.append((dl, max(wake, end)))
     cpu = ls[i][1]
     fired = [t for t in wakings[loop] if dl - 0.0005 <= t <= wake]
     fired_us = (fired[-1] - dl) * 1e6 if fired else float("nan")
@@ -282,6 +287,19 @@ for j, i in enumerate(idx):
 print("# %d sample wake-ups traced: %d later than %.0f us, %d overruns" % (len(idx), n_late, late_us, n_over))
 for c, n in causes.most_common():
     print("#   %3d  %s" % (n, c))
+if allcpu:
+    a_, b_ = w[0], w[-1]
+    print("# every CPU's clock interrupts over the %.1f s of the loop traced: stretches > 1 ms without one" % (b_ - a_))
+    for cpu in sorted(allcpu):
+        v = [x for x in allcpu[cpu] if a_ <= x[0] <= b_]
+        gaps = [(y[0] - x[0], x) for x, y in zip(v, v[1:]) if y[0] - x[0] > 1e-3]
+        user = sum(1 for g, x in gaps if "kernel" not in x[3])
+        hit = 0
+        for g, x in gaps:
+            hit += any(x[0] < e1 and e0 < x[0] + g for e0, e1 in reported)
+        print("#   CPU %d: %d stretches, %.1f ms in all, the longest %.1f ms; %d began in user space (the host's); "
+              "%d overlap a period reported above" % (cpu, len(gaps), 1e3 * sum(g for g, _ in gaps),
+                                                             1e3 * max([g for g, _ in gaps] or [0]), user, hit))
 if irq_back:
     print("# the late timers (> 200 us), where their CPU was when the interrupt came:")
     for c, n in irq_back.most_common():
