@@ -18,8 +18,9 @@
 #             (bench/view_fake_events.js: the same samples at the same rate,
 #             no server, no socket): the browsers' own cost, drawing included;
 #   burn      without a view, N busy loops at normal priority: CPU load alone;
-# and with --pin CPU two more, where a real bench would put things (and
-# without clients, to stay within 10 minutes for --runs 4 --seconds 20):
+# (by default none, view, clients, static and browsers), and with --pin CPU
+# two more, where a real bench would put things (and without clients, to stay
+# within 15 minutes for --runs 4 --seconds 20 on a quiet machine):
 #   none-pinned, browsers-pinned: the loop and the virtual bench on CPU
 #             (--cpu: the view's threads move to the other CPUs), the
 #             browsers on the other CPUs (taskset).
@@ -56,8 +57,8 @@ PY=/usr/bin/python3
 [ -x "$BIN" ] || { echo "no $BIN: build first" >&2; exit 2; }
 [ -x /usr/bin/time ] || { echo "no /usr/bin/time (Debian: time)" >&2; exit 2; }
 others=
-[ -n "$kinds" ] || kinds=${pin:+"none view browsers none-pinned browsers-pinned"}
-[ -n "$kinds" ] || kinds="none view clients browsers"
+[ -n "$kinds" ] || kinds=${pin:+"none view static browsers none-pinned browsers-pinned"}
+[ -n "$kinds" ] || kinds="none view clients static browsers"
 for k in $kinds; do
   case $k in
   none | view | clients | browsers | static | burn) ;;
