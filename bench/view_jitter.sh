@@ -34,12 +34,14 @@
 # differences to the run without a view of the same round (median and
 # min-max; a pinned kind against none-pinned), then the same as a markdown
 # table to paste.  A measurement, not a test: nothing is asserted.
-# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--build DIR]
+# --spin S passes bench --spin S to every run (the loop polls the clock the
+# last S seconds before each deadline instead of being woken from a halt).
+# usage: bench/view_jitter.sh [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--spin S] [--build DIR]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(dirname "$here")
-runs=9 secs=30 nb=3 pin= kinds= build=$src/build
-usage="usage: $0 [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--build DIR]"
+runs=9 secs=30 nb=3 pin= kinds= spin=0 build=$src/build
+usage="usage: $0 [--runs R] [--seconds S] [--browsers N] [--pin CPU] [--kinds LIST] [--spin S] [--build DIR]"
 while [ $# -gt 0 ]; do
   case $1 in
   --runs) runs=$2; shift 2 ;;
@@ -47,6 +49,7 @@ while [ $# -gt 0 ]; do
   --browsers) nb=$2; shift 2 ;;
   --pin) pin=$2; shift 2 ;;
   --kinds) kinds=$2; shift 2 ;;
+  --spin) spin=$2; shift 2 ;;
   --build) build=$2; shift 2 ;;
   *) echo "$usage" >&2; exit 2 ;;
   esac
@@ -118,7 +121,7 @@ one() { # KIND -> prints the bench's jitter line
     PIDS+=("$brpid")
     wait_for "$T/br.out" "browsers ready" 300
   fi
-  /usr/bin/time -o "$T/b.time" -f "%U %S" "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock "${cpu[@]}" \
+  /usr/bin/time -o "$T/b.time" -f "%U %S" "$BIN" bench "$SCN" --io "modbus-tcp://127.0.0.1:$vp" --duration "$secs" --rt-priority 50 --mlock --spin "$spin" "${cpu[@]}" \
     "${view[@]}" --view-linger 0 >"$T/b.out" 2>"$T/b.err" &
   bpid=$!
   PIDS+=("$bpid")

@@ -165,6 +165,10 @@ int cli_bench(int argc, char** argv) {
        .hi = 1e6, .help = "end the run when the link stays down, the reads fail or the loop runs behind "
                "its schedule this long [s] (default: 5)"},
       RT_OPTS(&o.rt_priority, &o.lock_memory, &o.cpu),
+      {.name = "--spin", .kind = CLI_NUM, .target = &o.spin_s, .arg = "S", .lo = 0, .hi = 60,
+       .help = "sleep until S seconds before each deadline, then poll the clock up to it (a "
+               "virtual machine wakes a halted CPU late; polling costs S per period of CPU; "
+               "the period or more polls all the time) (default: 0, sleep to the deadline)"},
       CLI_VIEW_OPTS(&cv),
       {.name = "--allow-remote", .kind = CLI_FLAG, .target = &cv.allow_remote,
        .help = "with --view: allow an address other hosts can reach"},

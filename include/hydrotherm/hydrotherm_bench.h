@@ -296,6 +296,12 @@ typedef struct ht_bench_options {
   int lock_memory;        /* 1: mlockall(MCL_CURRENT | MCL_FUTURE)            */
   int cpu;                /* >= 0: run the loop on this CPU, the process's other
                              threads on the others (default -1: any)          */
+  double spin_s;          /* > 0: sleep until this long before each deadline,
+                             then poll the clock until it (a CPU that halts
+                             while the loop sleeps is woken late on a virtual
+                             machine; polling keeps it running); 0: sleep to the
+                             deadline (default); the period or more polls all
+                             the time                                         */
   double give_up_s;       /* end the run after the link is down, the reads fail, or
                              the loop runs behind its wall-clock schedule this
                              long (0: 5 s)                                     */

@@ -68,8 +68,14 @@ static double ts_s(const struct timespec* t) { return (double)t->tv_sec + 1e-9 *
 
 static void ts_add(struct timespec* t, double s) {
   long long ns = (long long)t->tv_nsec + llround(s * 1e9);
-  t->tv_sec += (time_t)(ns / 1000000000LL);
-  t->tv_nsec = (long)(ns % 1000000000LL);
+  long long sec = ns / 1000000000LL;
+  ns %= 1000000000LL;
+  if (ns < 0) { /* a step back (spin_s) borrows a second */
+    ns += 1000000000LL;
+    --sec;
+  }
+  t->tv_sec += (time_t)sec;
+  t->tv_nsec = (long)ns;
 }
 
 typedef struct jitter {
@@ -197,6 +203,23 @@ static void sleep_until(const ht_bench_options* o, const struct timespec* start,
   ts_add(&at, t_s);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL) == EINTR)
     if (o->stop && *o->stop) break;
+}
+
+/* Waits for the period's deadline: a sleep to it, or with spin_s a sleep to
+ * spin_s before it and then a poll of the clock (the vDSO's: no system call)
+ * up to it.  Returns early on the stop flag. */
+static void wait_deadline(const ht_bench_options* o, const struct timespec* deadline) {
+  struct timespec at = *deadline;
+  if (o->spin_s > 0) ts_add(&at, -o->spin_s);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL) == EINTR)
+    if (o->stop && *o->stop) return;
+  if (o->spin_s <= 0) return;
+  const double end = ts_s(deadline);
+  struct timespec now;
+  do {
+    if (o->stop && *o->stop) return;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+  } while (ts_s(&now) < end);
 }
 
 typedef struct loop {
@@ -406,9 +429,7 @@ int ht_bench_run(const ht_config* c, ht_io* io, const ht_bench_options* opt, ht_
     r->events += law_events(&L, t - 1e-9 * h, io, opt, &start, 0);
     double late = 0;
     if (!opt->lockstep) {
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, NULL) == EINTR) {
-        if (opt->stop && *opt->stop) break;
-      }
+      wait_deadline(opt, &deadline);
       clock_gettime(CLOCK_MONOTONIC, &now);
       late = ts_s(&now) - ts_s(&deadline);
       if (late < 0) late = 0;
