@@ -145,7 +145,34 @@ endfunction()
 set(HT_SIMBODY_CXX $<$<COMPILE_LANGUAGE:CXX>:-UNDEBUG> $<$<COMPILE_LANGUAGE:CXX>:-fvisibility-inlines-hidden>)
 
 ht_part(base SOURCES ${P}/base/base.c ${P}/base/version.c ${P}/base/files.c ${P}/base/json.c
-                     ${P}/base/meta.c)
+                     ${P}/base/meta.c ${P}/base/dl.c)
+# Libraries that one feature needs are opened at its first use (base/dl.c):
+# the stubs of plugin/dl/, compiled into the layer that calls the library,
+# have the library header's prototypes and call through dlopen/dlsym.  Not
+# linked, libmatio (MAT files) and libmicrohttpd (the bench console) with
+# their HDF5, curl and GnuTLS chains are 40 of the 64 libraries the program
+# loaded at every start.  ht_dl_soname(VAR LIB): the soname dlopen asks for,
+# read from the library the build found.
+function(ht_dl_soname var lib)
+  execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${lib} OUTPUT_VARIABLE _p RESULT_VARIABLE _rc)
+  string(REGEX MATCH "SONAME +([^ \n]+)" _m "${_p}")
+  if(NOT _rc EQUAL 0 OR NOT CMAKE_MATCH_1)
+    message(FATAL_ERROR "ht_dl_soname: no SONAME in ${lib} (${CMAKE_OBJDUMP} -p)")
+  endif()
+  set(${var} ${CMAKE_MATCH_1} PARENT_SCOPE)
+endfunction()
+# the one library of an imported pkg-config target LIB named NAME
+function(ht_dl_lib_of var target name)
+  get_target_property(_libs ${target} INTERFACE_LINK_LIBRARIES)
+  foreach(l ${_libs})
+    if(l MATCHES "/lib${name}\\.so")
+      ht_dl_soname(_s ${l})
+      set(${var} ${_s} PARENT_SCOPE)
+      return()
+    endif()
+  endforeach()
+  message(FATAL_ERROR "ht_dl_lib_of: ${target} links no lib${name}.so (${_libs})")
+endfunction()
 # version.c's header (HT_VERSION, HT_REVISION): cmake/ht_revision.cmake runs at
 # every build and rewrites it only when the git revision changed
 find_package(Git QUIET)
@@ -202,7 +229,11 @@ add_custom_command(OUTPUT ${HT_VIEW_PAGE_H}
     -P ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake
   DEPENDS ${P}/view/page.html ${PROJECT_SOURCE_DIR}/cmake/ht_embed.cmake VERBATIM)
 ht_part(view SOURCES ${P}/view/ring.c ${P}/view/policy.c ${P}/view/store.c ${P}/view/view.c ${HT_VIEW_PAGE_H}
-  LINK PkgConfig::MHD Threads::Threads)
+  ${P}/dl/mhd.c)
+# libmicrohttpd's header only: the library is opened when a console starts (dl/mhd.c)
+target_include_directories(ht_view PRIVATE ${P}/dl $<TARGET_PROPERTY:PkgConfig::MHD,INTERFACE_INCLUDE_DIRECTORIES>)
+ht_dl_lib_of(HT_MHD_SONAME PkgConfig::MHD microhttpd)
+set_property(SOURCE ${P}/dl/mhd.c APPEND PROPERTY COMPILE_DEFINITIONS "HT_MHD_SONAME=\"${HT_MHD_SONAME}\"")
 target_include_directories(ht_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated-view)
 # fmu: the variables, the model description, the store-only ZIP and the
 # writer of `hydrotherm fmu` (docs/fmu.md)
@@ -243,11 +274,16 @@ if(MODBUS_FOUND)
   target_link_libraries(ht_io PRIVATE PkgConfig::MODBUS)
   target_compile_definitions(ht_io PRIVATE HT_HAVE_MODBUS=1)
 endif()
+# libmatio's header only: the library is opened at the first MAT file
+# (dl/matio.c, in output's objects; linear's MAT file calls the same stubs)
 if(MATIO_FOUND)
-  target_link_libraries(ht_output PRIVATE PkgConfig::MATIO)
-  target_compile_definitions(ht_output PRIVATE HT_HAVE_MATIO=1)
-  target_link_libraries(ht_linear PRIVATE PkgConfig::MATIO)
-  target_compile_definitions(ht_linear PRIVATE HT_HAVE_MATIO=1)
+  ht_dl_lib_of(HT_MATIO_SONAME PkgConfig::MATIO matio)
+  target_sources(ht_output PRIVATE ${P}/dl/matio.c)
+  set_property(SOURCE ${P}/dl/matio.c APPEND PROPERTY COMPILE_DEFINITIONS "HT_MATIO_SONAME=\"${HT_MATIO_SONAME}\"")
+  foreach(l output linear)
+    target_include_directories(ht_${l} PRIVATE ${P}/dl $<TARGET_PROPERTY:PkgConfig::MATIO,INTERFACE_INCLUDE_DIRECTORIES>)
+    target_compile_definitions(ht_${l} PRIVATE HT_HAVE_MATIO=1)
+  endforeach()
 endif()
 
 # The ABI: exactly the functions the public headers declare (and the C++
@@ -286,7 +322,7 @@ add_library(hydrotherm_lib SHARED ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 add_library(hydrotherm_internal STATIC ${HT_CORE_OBJECTS} ${HT_REST_OBJECTS})
 target_include_directories(hydrotherm_internal PUBLIC ${HT_PUB})
 target_link_libraries(hydrotherm_internal PUBLIC ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES}
-  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL PkgConfig::NLOPT PkgConfig::MHD Threads::Threads ${M_LIB})
+  PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL PkgConfig::NLOPT Threads::Threads ${CMAKE_DL_LIBS} ${M_LIB})
 set_target_properties(hydrotherm_core PROPERTIES OUTPUT_NAME hydrotherm_core
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} LINK_DEPENDS ${HT_EXPORTS})
 set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
@@ -294,17 +330,14 @@ set_target_properties(hydrotherm_lib PROPERTIES OUTPUT_NAME hydrotherm
 foreach(t hydrotherm_core hydrotherm_lib)
   target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${HT_PUB}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_options(${t} PRIVATE -Wl,--version-script=${HT_EXPORTS} -Wl,--no-undefined)
-  target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${M_LIB})
+  target_link_libraries(${t} PRIVATE ht_cvode ht_hydraulics ht_thermal ${Simbody_LIBRARIES} ${CMAKE_DL_LIBS} ${M_LIB})
 endforeach()
+# no libmatio, no libmicrohttpd: opened at first use (dl/)
 target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::YAML ${LAPACKE_LIBRARY} LAPACK::LAPACK PkgConfig::GSL
-  PkgConfig::NLOPT PkgConfig::MHD Threads::Threads)
+  PkgConfig::NLOPT Threads::Threads)
 if(MODBUS_FOUND)
   target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MODBUS)
   target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MODBUS)
-endif()
-if(MATIO_FOUND)
-  target_link_libraries(hydrotherm_lib PRIVATE PkgConfig::MATIO)
-  target_link_libraries(hydrotherm_internal PUBLIC PkgConfig::MATIO)
 endif()
 
 # The FMU's shared objects (fmu/fmi): the fmi2* / fmi3* functions on libhydrotherm.

@@ -149,6 +149,10 @@ if(HT_PYTHON)
     message(STATUS "jupyter-nbconvert not found: the notebook test (python_notebook) is left out")
   endif()
 endif()
+# cli_dl hides libmatio and libmicrohttpd in a mount namespace: skips (77) where unshare -m is refused
+if(TEST cli_dl)
+  set_tests_properties(cli_dl PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 # the browser test of the bench console skips (77) without chromium and selenium
 if(TEST cli_view)
   set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slow)

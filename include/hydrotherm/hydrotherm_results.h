@@ -74,7 +74,9 @@ typedef enum ht_results_format {
  * HT_RESULTS_CSV otherwise. */
 ht_results_format ht_results_format_of(const char* path);
 
-/* Nonzero when this build can write MAT files (built with libmatio). */
+/* Nonzero when MAT files can be written: built with libmatio, and libmatio
+ * loads (it is opened at the first call; when it does not, one line on
+ * stderr says which library and why). */
 int ht_results_have_mat(void);
 
 /* Describes the file: ncol columns, names[i] and units[i] (units may be NULL,

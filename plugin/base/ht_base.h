@@ -19,6 +19,24 @@ void ht_format_error(char* err, size_t len, const char* fmt, ...) __attribute__(
  * hydrotherm.h). */
 double ht_thread_cpu_s(void);
 
+/* A shared library opened at its first use (plugin/base/dl.c): its soname
+ * (the build's, from CMake) and the feature that needs it, for the error.
+ * Define one as {.soname = ..., .feature = ...}. */
+typedef struct ht_dl_lib {
+  const char* soname;
+  const char* feature;
+  int tried;
+  void* handle;
+} ht_dl_lib;
+
+/* Nonzero when lib is loaded (opened now if it was not).  The first failure
+ * prints one line on stderr: which library, which feature, dlerror's why. */
+int ht_dl_open(ht_dl_lib* lib);
+
+/* The function name of lib (opened at first use), NULL with the message of
+ * ht_dl_open when the library or the function is missing. */
+void* ht_dl_sym(ht_dl_lib* lib, const char* name);
+
 #ifdef __cplusplus
 }
 #endif

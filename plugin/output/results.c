@@ -89,13 +89,10 @@ ht_results_format ht_results_format_of(const char* path) {
   return (n >= 4 && strcasecmp(path + n - 4, ".mat") == 0) ? HT_RESULTS_MAT : HT_RESULTS_CSV;
 }
 
-int ht_results_have_mat(void) {
-#ifdef HT_HAVE_MATIO
-  return 1;
-#else
-  return 0;
+#ifndef HT_HAVE_MATIO
+int ht_results_have_mat(void) { return 0; }
 #endif
-}
+/* with libmatio: plugin/dl/matio.c, nonzero when it loads */
 
 /* MATLAB variable and field names: a letter, then letters, digits, '_';
  * at most 63 characters. */
