@@ -27,33 +27,23 @@
 # change what is checked.  Every process started is killed at the end.
 # usage: cli_bench_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-BIN=$1
-SRC=$2
-T=$(mktemp -d)
-PIDS=()
-cleanup() {
-  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
-  rm -rf "$T"
-}
-trap cleanup EXIT
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 . "$(dirname "$0")/vbench.sh"
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
 
-"$BIN" bench --help >/dev/null 2>&1 || fail "this hydrotherm has no 'bench' command"
+"$bin" bench --help >/dev/null 2>&1 || fail "this hydrotherm has no 'bench' command"
 
 # start_bench NAME ARGS... : starts a virtual bench, sets PORT and VB_PID
 start_bench() {
   local name=$1
   shift
   PORT=$(ht_free_port)
-  "$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --listen "127.0.0.1:$PORT" "$@" 2>"$T/$name.err" &
+  "$bin" virtual-bench "$src/examples/thesis/test01.yaml" --listen "127.0.0.1:$PORT" "$@" 2>"$tmp/$name.err" &
   VB_PID=$!
   PIDS+=("$VB_PID")
-  ht_vbench_wait "$T/$name.err" && return 0
-  cat "$T/$name.err"
+  ht_vbench_wait "$tmp/$name.err" && return 0
+  cat "$tmp/$name.err"
   fail "$name: the virtual bench did not start listening within 5 s"
 }
 
@@ -110,34 +100,34 @@ check_parseable() {
 # status 0, because its controller has gone
 vbench_ended() {
   wait_pid "$VB_PID" 60
-  [ "$RC" -eq 0 ] || { cat "$T/$1.err"; fail "($1) the virtual bench exited $RC"; }
-  grep -q 'virtual-bench: stopped at .* (the controller has gone)$' "$T/$1.err" ||
-    { cat "$T/$1.err"; fail "($1) the virtual bench does not say that its controller has gone"; }
+  [ "$RC" -eq 0 ] || { cat "$tmp/$1.err"; fail "($1) the virtual bench exited $RC"; }
+  grep -q 'virtual-bench: stopped at .* (the controller has gone)$' "$tmp/$1.err" ||
+    { cat "$tmp/$1.err"; fail "($1) the virtual bench does not say that its controller has gone"; }
 }
 
 # ---- (a) lock-step Test 1, 60 s, against the in-process simulation
 start_bench a --lockstep --once
-timeout 120 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" \
-  --lockstep --set duration_s=60 --out "$T/a.csv" >"$T/a.out" 2>"$T/a.cerr" || {
-  cat "$T/a.cerr"
+timeout 120 "$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" \
+  --lockstep --set duration_s=60 --out "$tmp/a.csv" >"$tmp/a.out" 2>"$tmp/a.cerr" || {
+  cat "$tmp/a.cerr"
   fail "(a) bench exited $?"
 }
 vbench_ended a
-timeout 120 "$BIN" run "$SRC/examples/thesis/test01.yaml" --set duration_s=60 --out "$T/ref.csv" >/dev/null 2>&1 ||
+timeout 120 "$bin" run "$src/examples/thesis/test01.yaml" --set duration_s=60 --out "$tmp/ref.csv" >/dev/null 2>&1 ||
   fail "(a) run failed"
-grep -q '^# hydrotherm .* bench log' "$T/a.csv" || fail "(a) no version header"
-grep -q '^# scenario: test01' "$T/a.csv" || fail "(a) no scenario header"
-grep -q "^# sets: .*duration_s=60" "$T/a.csv" || fail "(a) no --set list in the header"
-grep -q "^# parameter set: .*duration_s=60" "$T/a.csv" || fail "(a) no parameter-set header"
-check_parseable "$T/a.csv"
-rows=$(grep -c '^[0-9]' "$T/a.csv")
+grep -q '^# hydrotherm .* bench log' "$tmp/a.csv" || fail "(a) no version header"
+grep -q '^# scenario: test01' "$tmp/a.csv" || fail "(a) no scenario header"
+grep -q "^# sets: .*duration_s=60" "$tmp/a.csv" || fail "(a) no --set list in the header"
+grep -q "^# parameter set: .*duration_s=60" "$tmp/a.csv" || fail "(a) no parameter-set header"
+check_parseable "$tmp/a.csv"
+rows=$(grep -c '^[0-9]' "$tmp/a.csv")
 [ "$rows" -eq 6000 ] || fail "(a) $rows rows, expected 6000"
 cmp=$(awk -F, 'NR == FNR { if (FNR > 1) { e[sprintf("%.2f", $1)] = $2; r[sprintf("%.2f", $1)] = $3 } next }
   /^#/ || /^t_s/ { next }
   { k = sprintf("%.2f", $1); if (!(k in e)) { miss++; next }
     d = $2 - e[k]; if (d < 0) d = -d; if (d > de) de = d
     d = $3 - r[k]; if (d < 0) d = -d; if (d > dr) dr = d; n++ }
-  END { printf "%d %d %.6f %.6f\n", n, miss, de, dr }' "$T/ref.csv" "$T/a.csv")
+  END { printf "%d %d %.6f %.6f\n", n, miss, de, dr }' "$tmp/ref.csv" "$tmp/a.csv")
 echo "(a) rows compared, missing, max |dT_engine| K, max |dT_radiator| K: $cmp"
 read -r n miss de dr <<<"$cmp"
 [ "$n" -eq 6000 ] && [ "$miss" -eq 0 ] || fail "(a) times do not line up with the run's"
@@ -148,84 +138,84 @@ awk -v a="$de" -v b="$dr" 'BEGIN { exit !(a <= 0.01 && b <= 0.01) }' ||
 # the connection: the controller sees the lost link at once, whatever its read
 # timeout (5 s here, so that a starved virtual bench is not taken for a lost one)
 start_bench b --realtime
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
-  --give-up 0.5 --timeout 5 --out "$T/b.csv" >"$T/b.out" 2>"$T/b.cerr" &
+"$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
+  --give-up 0.5 --timeout 5 --out "$tmp/b.csv" >"$tmp/b.out" 2>"$tmp/b.cerr" &
 CB=$!
 PIDS+=("$CB")
-wait_rows "$T/b.csv" 50 60
+wait_rows "$tmp/b.csv" 50 60
 kill -USR1 "$CB"
-wait_line "$T/b.cerr" 'jitter p50' 60 || fail "(b) SIGUSR1 gave no jitter report within 60 s"
+wait_line "$tmp/b.cerr" 'jitter p50' 60 || fail "(b) SIGUSR1 gave no jitter report within 60 s"
 kill -9 "$VB_PID"
 wait_pid "$CB" 60
 [ "$RC" -eq 1 ] || fail "(b) bench exited $RC, expected 1"
-cat "$T/b.cerr"
-[ "$(grep -c '^hydrotherm:' "$T/b.cerr")" -eq 1 ] || fail "(b) expected exactly one error line"
-grep -q '^hydrotherm: bench: lost the bench at t = ' "$T/b.cerr" || fail "(b) no 'lost the bench' line"
-grep -q 'jitter p50' "$T/b.cerr" || fail "(b) SIGUSR1 gave no jitter report"
-grep -q 'jitter p50 .* p99 .* max .* overruns' "$T/b.out" || fail "(b) no jitter report at the end"
-echo "(b) $(cat "$T/b.out")"
-check_parseable "$T/b.csv"
-grep -q '^# fault at t_s=.*lost the link' "$T/b.csv" || fail "(b) the fault is not in the log"
-grep -q '^# end: lost the bench' "$T/b.csv" || fail "(b) the log does not record the end"
-last=$(grep '^[0-9]' "$T/b.csv" | tail -1)
-logcols "$T/b.csv" '{ exit !($c["safe_state"] == 1 && $c["u_fan_V"] == 10 && $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
+cat "$tmp/b.cerr"
+[ "$(grep -c '^hydrotherm:' "$tmp/b.cerr")" -eq 1 ] || fail "(b) expected exactly one error line"
+grep -q '^hydrotherm: bench: lost the bench at t = ' "$tmp/b.cerr" || fail "(b) no 'lost the bench' line"
+grep -q 'jitter p50' "$tmp/b.cerr" || fail "(b) SIGUSR1 gave no jitter report"
+grep -q 'jitter p50 .* p99 .* max .* overruns' "$tmp/b.out" || fail "(b) no jitter report at the end"
+echo "(b) $(cat "$tmp/b.out")"
+check_parseable "$tmp/b.csv"
+grep -q '^# fault at t_s=.*lost the link' "$tmp/b.csv" || fail "(b) the fault is not in the log"
+grep -q '^# end: lost the bench' "$tmp/b.csv" || fail "(b) the log does not record the end"
+last=$(grep '^[0-9]' "$tmp/b.csv" | tail -1)
+logcols "$tmp/b.csv" '{ exit !($c["safe_state"] == 1 && $c["u_fan_V"] == 10 && $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
   fail "(b) the last row is not in the safe state: $last"
 
 # ---- (c) the controller killed mid-run: the bench watchdog trips
 start_bench c --lockstep --watchdog 20 --once
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
-  --duration 2000 --out "$T/c.csv" >/dev/null 2>&1 &
+"$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 2000 --out "$tmp/c.csv" >/dev/null 2>&1 &
 CC=$!
 PIDS+=("$CC")
-wait_rows "$T/c.csv" 200 60
+wait_rows "$tmp/c.csv" 200 60
 kill -9 "$CC"
-wait_line "$T/c.err" 'watchdog tripped' 60
-grep 'watchdog' "$T/c.err"
-grep -q 'virtual-bench: t = .* watchdog tripped' "$T/c.err" || fail "(c) the watchdog did not trip within 60 s"
+wait_line "$tmp/c.err" 'watchdog tripped' 60
+grep 'watchdog' "$tmp/c.err"
+grep -q 'virtual-bench: t = .* watchdog tripped' "$tmp/c.err" || fail "(c) the watchdog did not trip within 60 s"
 vbench_ended c
 
 # ---- (d) an open thermocouple injected on the bench side
 start_bench d --lockstep --open-thermocouple-at 5
-timeout 60 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
-  --duration 10 --out "$T/d.csv" >/dev/null 2>"$T/d.cerr"
+timeout 60 "$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 10 --out "$tmp/d.csv" >/dev/null 2>"$tmp/d.cerr"
 RC=$?
 kill "$VB_PID"
-cat "$T/d.cerr"
+cat "$tmp/d.cerr"
 [ "$RC" -eq 1 ] || fail "(d) bench exited $RC, expected 1"
-grep -q 'fault at t = 5.000 s: sensor T_engine_K out of range' "$T/d.cerr" || fail "(d) no fault line at t = 5 s"
-check_parseable "$T/d.csv"
+grep -q 'fault at t = 5.000 s: sensor T_engine_K out of range' "$tmp/d.cerr" || fail "(d) no fault line at t = 5 s"
+check_parseable "$tmp/d.csv"
 awk -F, '/^t_s,/ { for (i = 1; i <= NF; ++i) c[$i] = i; next }
          /^[0-9]/ { if ($1 < 4.9999 && $c["safe_state"] != 0) bad = "safe before the fault at " $1
                     if ($1 > 4.9999 && ($c["safe_state"] != 1 || $c["u_fan_V"] != 10 || $c["u_pump_V"] != 10 ||
                                         $c["Q_in_W"] != 0)) bad = "not safe at " $1 }
-         END { if (bad) { print bad; exit 1 } }' "$T/d.csv" || fail "(d) safe state not within one period"
+         END { if (bad) { print bad; exit 1 } }' "$tmp/d.csv" || fail "(d) safe state not within one period"
 
 # ---- (e) SIGTERM stops the controller cleanly
 start_bench e --realtime
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
-  --out "$T/e.csv" >/dev/null 2>"$T/e.cerr" &
+"$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 30 \
+  --out "$tmp/e.csv" >/dev/null 2>"$tmp/e.cerr" &
 CE=$!
 PIDS+=("$CE")
-wait_rows "$T/e.csv" 20 60
+wait_rows "$tmp/e.csv" 20 60
 kill -TERM "$CE"
 wait_pid "$CE" 60
 kill "$VB_PID"
 [ "$RC" -eq 1 ] || fail "(e) bench exited $RC after SIGTERM, expected 1"
-grep -q 'interrupted' "$T/e.cerr" || fail "(e) no interrupted line"
-grep -q '^# end: stopped .* safe state written and confirmed (read back)$' "$T/e.csv" || fail "(e) the log does not record the safe stop"
-check_parseable "$T/e.csv"
+grep -q 'interrupted' "$tmp/e.cerr" || fail "(e) no interrupted line"
+grep -q '^# end: stopped .* safe state written and confirmed (read back)$' "$tmp/e.csv" || fail "(e) the log does not record the safe stop"
+check_parseable "$tmp/e.csv"
 
 # ---- (f) a map that would write outside a range is refused at start
-printf 'u_fan_V holding 0 u16 0.0001 0 0 10\n' >"$T/bad.map"
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io modbus-tcp://127.0.0.1:1 --map "$T/bad.map" 2>"$T/f.cerr"
+printf 'u_fan_V holding 0 u16 0.0001 0 0 10\n' >"$tmp/bad.map"
+"$bin" bench "$src/examples/thesis/test01.yaml" --io modbus-tcp://127.0.0.1:1 --map "$tmp/bad.map" 2>"$tmp/f.cerr"
 RC=$?
-cat "$T/f.cerr"
+cat "$tmp/f.cerr"
 [ "$RC" -eq 2 ] || fail "(f) bad map: exit $RC, expected 2"
-grep -q 'outside the register type' "$T/f.cerr" || fail "(f) the message does not say why"
-printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$T/bad2.map"
-"$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$T/bad2.map" 2>"$T/f2.cerr"
-[ $? -eq 2 ] && grep -q "outside the command's range" "$T/f2.cerr" || fail "(f) virtual bench accepted a bad map"
-"$BIN" virtual-bench "$SRC/examples/thesis/test01.yaml" --map "$SRC/examples/bench/io-module.map" \
+grep -q 'outside the register type' "$tmp/f.cerr" || fail "(f) the message does not say why"
+printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$tmp/bad2.map"
+"$bin" virtual-bench "$src/examples/thesis/test01.yaml" --map "$tmp/bad2.map" 2>"$tmp/f2.cerr"
+[ $? -eq 2 ] && grep -q "outside the command's range" "$tmp/f2.cerr" || fail "(f) virtual bench accepted a bad map"
+"$bin" virtual-bench "$src/examples/thesis/test01.yaml" --map "$src/examples/bench/io-module.map" \
   --listen 127.0.0.1:1 --until 0.001 2>/dev/null
 [ $? -ne 2 ] || fail "(f) the example map was refused"
 # ---- (g) the virtual bench frozen: connected but silent (real time: the read
@@ -233,34 +223,34 @@ printf 'u_pump_V holding 1 u16 0.001 0 0 12\n' >"$T/bad2.map"
 # timeout: a frozen bench makes a read time out, a starved one on a loaded
 # machine does not (it answers within a few periods)
 start_bench g --realtime
-"$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
-  --give-up 1 --timeout 1 --out "$T/g.csv" >/dev/null 2>"$T/g.cerr" &
+"$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --duration 120 \
+  --give-up 1 --timeout 1 --out "$tmp/g.csv" >/dev/null 2>"$tmp/g.cerr" &
 CG=$!
 PIDS+=("$CG")
-wait_rows "$T/g.csv" 30 60
+wait_rows "$tmp/g.csv" 30 60
 kill -STOP "$VB_PID"
 wait_pid "$CG" 60
 kill -9 "$VB_PID"
-cat "$T/g.cerr"
+cat "$tmp/g.cerr"
 [ "$RC" -eq 1 ] || fail "(g) bench exited $RC, expected 1"
-grep -q '^hydrotherm: bench: lost the bench at t = .*timed out' "$T/g.cerr" || fail "(g) no 'lost the bench ... timed out' line"
-grep -q '^# fault at t_s=.*timed out.*safe state' "$T/g.csv" || fail "(g) the timeout is not in the log"
-check_parseable "$T/g.csv"
-last=$(grep '^[0-9]' "$T/g.csv" | tail -1)
-logcols "$T/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
+grep -q '^hydrotherm: bench: lost the bench at t = .*timed out' "$tmp/g.cerr" || fail "(g) no 'lost the bench ... timed out' line"
+grep -q '^# fault at t_s=.*timed out.*safe state' "$tmp/g.csv" || fail "(g) the timeout is not in the log"
+check_parseable "$tmp/g.csv"
+last=$(grep '^[0-9]' "$tmp/g.csv" | tail -1)
+logcols "$tmp/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
                             $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
   fail "(g) the last row should be safe with no reading (nan): $last"
 
 # ---- (h) --until: the plant stops, the last write is answered, then it ends
 start_bench h --lockstep --until 5
-timeout 60 "$BIN" bench "$SRC/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
-  --duration 5 --out "$T/h.csv" >/dev/null 2>"$T/h.cerr" || { cat "$T/h.cerr"; fail "(h) bench exited $?"; }
-grep -q '^# end: done after 500 periods; safe state written and confirmed (read back)$' "$T/h.csv" ||
-  fail "(h) the bench's last write was not answered: $(grep '^# end' "$T/h.csv")"
-grep -q 't = 5.000 s: t_end reached: the plant stops' "$T/h.err" || fail "(h) the plant did not stop at 5 s"
+timeout 60 "$bin" bench "$src/examples/thesis/test01.yaml" --io "modbus-tcp://127.0.0.1:$PORT" --lockstep \
+  --duration 5 --out "$tmp/h.csv" >/dev/null 2>"$tmp/h.cerr" || { cat "$tmp/h.cerr"; fail "(h) bench exited $?"; }
+grep -q '^# end: done after 500 periods; safe state written and confirmed (read back)$' "$tmp/h.csv" ||
+  fail "(h) the bench's last write was not answered: $(grep '^# end' "$tmp/h.csv")"
+grep -q 't = 5.000 s: t_end reached: the plant stops' "$tmp/h.err" || fail "(h) the plant did not stop at 5 s"
 vbench_ended h
 start_bench h2 --realtime --until 0.05
 wait_pid "$VB_PID" 30
-[ "$RC" -eq 0 ] && grep -q 'stopped at t = 0.050 s .*(t_end reached, nobody in control)$' "$T/h2.err" ||
-  { cat "$T/h2.err"; fail "(h) nobody in control at --until: exit $RC"; }
+[ "$RC" -eq 0 ] && grep -q 'stopped at t = 0.050 s .*(t_end reached, nobody in control)$' "$tmp/h2.err" ||
+  { cat "$tmp/h2.err"; fail "(h) nobody in control at --until: exit $RC"; }
 echo "PASS"

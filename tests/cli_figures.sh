@@ -6,17 +6,10 @@
 # terminal's size, titled from its '# scenario:' line, its heater window found
 # in its Q_in_W column; a poppet run draws duties in place of valve commands.
 set -uo pipefail
-BIN=$1
-SRC=$2
-T=$(mktemp -d)
-PIDS=()
-trap 'for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null; done; rm -rf "$T"' EXIT
-. "$SRC/tests/vbench.sh"
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
-cd "$T"
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
+. "$src/tests/vbench.sh"
 
 # a scenario with a heat window and a ram-air window
 cat >fig.yaml <<'EOF'
@@ -32,7 +25,7 @@ ram_air:
   - {t_on_s: 50, t_off_s: 70, v_kph: 35}
 EOF
 
-"$BIN" run fig.yaml --set K_P=0.7 --out r.csv --plot r.png -q >out.txt 2>err.txt ||
+"$bin" run fig.yaml --set K_P=0.7 --out r.csv --plot r.png -q >out.txt 2>err.txt ||
   fail "run --plot: $(cat err.txt)"
 [ -s r.png ] && [ -s r.gp ] || fail "run --plot: no r.png / r.gp"
 # the windows at the schedule's times, shaded across all panels (set before the panels)
@@ -63,19 +56,19 @@ grep -q "using 1:(\\\$$k \* 0.001) with lines .* axes x1y2" r.gp || fail "no hea
 grep -q "set link y2 via y - 273.15" r.gp || fail "no degC axis"
 
 # the windows the CSV's columns give, without the scenario: the same
-"$BIN" plot r.csv -o c.png >/dev/null 2>err.txt || fail "plot r.csv: $(cat err.txt)"
+"$bin" plot r.csv -o c.png >/dev/null 2>err.txt || fail "plot r.csv: $(cat err.txt)"
 grep -q "^set object 1 rect from 20, graph 0 to 40" c.gp || fail "plot r.csv: no heat window from Q_in_W"
 grep -q "^set object 2 rect from 50, graph 0 to 70" c.gp || fail "plot r.csv: no ram window from v_ram_ms"
 
 # a bench log from the virtual bench, lock-step on loopback
 PORT=$(ht_free_port)
-"$BIN" virtual-bench fig.yaml --listen "127.0.0.1:$PORT" --lockstep 2>vb.err &
+"$bin" virtual-bench fig.yaml --listen "127.0.0.1:$PORT" --lockstep 2>vb.err &
 PIDS+=($!)
 ht_vbench_wait vb.err || fail "the virtual bench did not listen: $(cat vb.err)"
-"$BIN" bench fig.yaml --io "modbus-tcp://127.0.0.1:$PORT" --lockstep --out log.csv >bench.out 2>&1 ||
+"$bin" bench fig.yaml --io "modbus-tcp://127.0.0.1:$PORT" --lockstep --out log.csv >bench.out 2>&1 ||
   fail "bench: $(cat bench.out)"
 head -1 log.csv | grep -q '^#' || fail "the bench log has no '#' header lines"
-"$BIN" plot log.csv -o log.png >out.txt 2>err.txt || fail "plot of a bench log: $(cat err.txt)"
+"$bin" plot log.csv -o log.png >out.txt 2>err.txt || fail "plot of a bench log: $(cat err.txt)"
 [ -s log.png ] && [ -s log.gp ] || fail "plot of a bench log: no log.png / log.gp"
 # a PNG of the terminal's size: the IHDR's width and height (bytes 17-24)
 size=$(od -An -tu1 -j16 -N8 log.png | awk '{ printf "%dx%d", ($1*2^24+$2*2^16+$3*2^8+$4), ($5*2^24+$6*2^16+$7*2^8+$8) }')
@@ -86,7 +79,7 @@ grep -q "^set title 'Hydraulic power'" log.gp && fail "the bench log has no powe
 grep -q "^set title 'Valve commands and heater power'" log.gp || fail "the bench log: no valve panel"
 
 # a poppet run: duties in place of valve commands
-"$BIN" run "$SRC/examples/thesis/test11.yaml" --set duration_s=60 --out p.csv --plot p.png -q \
+"$bin" run "$src/examples/thesis/test11.yaml" --set duration_s=60 --out p.csv --plot p.png -q \
   >/dev/null 2>err.txt || fail "poppet run --plot: $(cat err.txt)"
 grep -q "^set ylabel 'Poppet duty \[-\]'" p.gp || fail "a poppet run: no duty axis"
 k=$(colno p.csv duty_fan)

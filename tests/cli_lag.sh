@@ -5,12 +5,8 @@
 # input (exit 2, one line on stderr, no file written).
 # usage: cli_lag.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 
 out=$("$bin" lag --actuator fan --json) || fail "lag --json: exit $?"
 echo "$out" | grep -Eq '^\{"lag_s": [0-9.e-]+, "phase_deg": [0-9.e-]+, "amplitude_rpm": [0-9.e-]+' ||

@@ -15,30 +15,24 @@
 # fails the means by volts.
 # usage: cli_lq_modbus.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-BIN=$1
-SRC=$2
-T=$(mktemp -d)
-vb=
-trap '[ -n "$vb" ] && kill -9 $vb 2>/dev/null; rm -rf "$T"' EXIT
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 . "$(dirname "$0")/vbench.sh"
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
-sc="$SRC/examples/thesis/test02.yaml"
+sc="$src/examples/thesis/test02.yaml"
 for law in lqi mpc; do
   port=$(ht_free_port)
-  "$BIN" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$T/vb.err" &
+  "$bin" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$tmp/vb.err" &
   vb=$!
-  ht_vbench_wait "$T/vb.err" || { cat "$T/vb.err"; fail "$law: the virtual bench did not start"; }
-  timeout 300 "$BIN" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set controller=$law \
-    --set duration_s=120 --out "$T/mb.csv" >"$T/mb.out" 2>&1 || { cat "$T/mb.out"; fail "$law: bench failed"; }
+  PIDS+=("$vb")
+  ht_vbench_wait "$tmp/vb.err" || { cat "$tmp/vb.err"; fail "$law: the virtual bench did not start"; }
+  timeout 300 "$bin" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set controller=$law \
+    --set duration_s=120 --out "$tmp/mb.csv" >"$tmp/mb.out" 2>&1 || { cat "$tmp/mb.out"; fail "$law: bench failed"; }
   kill $vb 2>/dev/null
   wait $vb 2>/dev/null
-  vb=
-  "$BIN" run "$sc" --set controller=$law --set duration_s=120 --quiet --out "$T/ref.csv" >/dev/null 2>&1 ||
+  "$bin" run "$sc" --set controller=$law --set duration_s=120 --quiet --out "$tmp/ref.csv" >/dev/null 2>&1 ||
     fail "$law: run failed"
-  python3 - "$T/ref.csv" "$T/mb.csv" "$law" <<'EOF' || fail "$law: the bench does not follow the simulation"
+  python3 - "$tmp/ref.csv" "$tmp/mb.csv" "$law" <<'EOF' || fail "$law: the bench does not follow the simulation"
 import csv, math, sys
 ref, mb, law = sys.argv[1:4]
 def rows(p):

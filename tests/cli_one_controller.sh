@@ -11,20 +11,15 @@
 # gain (about 1 V/K) turns into a few 1e-8 V.
 # usage: cli_one_controller.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-BIN=$1
-SRC=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 . "$(dirname "$0")/vbench.sh"
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
 D=${HT_ONE_CONTROLLER_S:-220}   # seconds of each scenario (22 000 samples)
 
-scenarios=("$SRC"/examples/thesis/test*.yaml "$SRC/examples/thesis/step_8V.yaml"
-  "$SRC/examples/thesis/fig4_1_step10V.yaml" "$SRC/examples/beyond/open_loop_sine.yaml"
-  "$SRC/examples/beyond/open_loop_sine_poppet.yaml")
+scenarios=("$src"/examples/thesis/test*.yaml "$src/examples/thesis/step_8V.yaml"
+  "$src/examples/thesis/fig4_1_step10V.yaml" "$src/examples/beyond/open_loop_sine.yaml"
+  "$src/examples/beyond/open_loop_sine_poppet.yaml")
 [ "${#scenarios[@]}" -ge 24 ] || fail "expected 24 scenarios, found ${#scenarios[@]}"
 pulsed=0
 for f in "${scenarios[@]}"; do
@@ -32,13 +27,13 @@ for f in "${scenarios[@]}"; do
   # fig4_1 is a 1 s step response; the others run D seconds
   d=$D
   grep -q '^duration_s: *[0-9.]*$' "$f" && { fd=$(sed -n 's/^duration_s: *//p' "$f"); awk -v a="$fd" -v b="$D" 'BEGIN{exit !(a < b)}' && d=$fd; }
-  "$BIN" run "$f" --set duration_s="$d" --out "$T/$n.sim.csv" >"$T/$n.run.out" 2>&1 || { cat "$T/$n.run.out"; fail "$n: run failed"; }
+  "$bin" run "$f" --set duration_s="$d" --out "$tmp/$n.sim.csv" >"$tmp/$n.run.out" 2>&1 || { cat "$tmp/$n.run.out"; fail "$n: run failed"; }
   # the sensors the simulated controller read, as a replay file
-  awk -F, -f "$SRC/tests/replay_sensors.awk" "$T/$n.sim.csv" >"$T/$n.replay.csv"
-  "$BIN" bench "$f" --io "replay:$T/$n.replay.csv" --lockstep --set duration_s="$d" --out "$T/$n.log.csv" \
-    >"$T/$n.bench.out" 2>&1 || { cat "$T/$n.bench.out"; fail "$n: bench failed"; }
+  awk -F, -f "$src/tests/replay_sensors.awk" "$tmp/$n.sim.csv" >"$tmp/$n.replay.csv"
+  "$bin" bench "$f" --io "replay:$tmp/$n.replay.csv" --lockstep --set duration_s="$d" --out "$tmp/$n.log.csv" \
+    >"$tmp/$n.bench.out" 2>&1 || { cat "$tmp/$n.bench.out"; fail "$n: bench failed"; }
   # compare row by row: sim row k (t = k h) against bench row k
-  res=$(awk -F, -f "$SRC/tests/replay_compare.awk" "$T/$n.sim.csv" "$T/$n.log.csv")
+  res=$(awk -F, -f "$src/tests/replay_compare.awk" "$tmp/$n.sim.csv" "$tmp/$n.log.csv")
   read -r ns nb cmp bad first <<<"$res"
   echo "$n: $nb samples, $cmp values compared, $bad differ ${first:-}"
   [ "$nb" -ge 1 ] && [ "$nb" -ge $((ns - 1)) ] || fail "$n: bench logged $nb samples, the run $ns"
@@ -50,7 +45,7 @@ for f in "${scenarios[@]}"; do
       minp=$(sed -n 's/^pwm_min_pulse_s: *//p' "$f")
       on=$(awk -F, -v minp="${minp:-0}" '/^#/ {next} !h {for (i = 1; i <= NF; ++i) c[$i] = i; h = 1; next}
                     {f += $c["coil_fan_1"]; p += $c["coil_pump_1"]; n++; if ($c["duty_fan"] > minp + 0.02) d++}
-                    END {print f + 0, p + 0, n + 0, d + 0}' "$T/$n.log.csv")
+                    END {print f + 0, p + 0, n + 0, d + 0}' "$tmp/$n.log.csv")
       read -r f p m d <<<"$on"
       [ "$d" -eq 0 ] || { [ "$f" -gt 0 ] && [ "$f" -lt "$m" ]; } ||
         fail "$n: the fan's coil never pulses ($f of $m samples on, $d with a detectable duty)"
@@ -62,36 +57,36 @@ done
 # With the bench set's lagged thermocouples (tau_thermocouple_s = 1 s) the law
 # reads the filters' states: the replay carries those (T_*_sensed_K), and the
 # bench loop again writes the run's commands
-sc="$SRC/examples/thesis/test02.yaml"
-"$BIN" run "$sc" --params "$SRC/examples/thesis/bench.yaml" --set duration_s=60 --out "$T/lag.sim.csv" \
+sc="$src/examples/thesis/test02.yaml"
+"$bin" run "$sc" --params "$src/examples/thesis/bench.yaml" --set duration_s=60 --out "$tmp/lag.sim.csv" \
   >/dev/null 2>&1 || fail "lagged: run failed"
-grep -v "^#" "$T/lag.sim.csv" | head -1 | grep -q T_engine_sensed_K || fail "lagged: the run has no sensed temperature: the lag was not exercised"
-awk -F, -f "$SRC/tests/replay_sensors.awk" "$T/lag.sim.csv" >"$T/lag.replay.csv"
-"$BIN" bench "$sc" --params "$SRC/examples/thesis/bench.yaml" --io "replay:$T/lag.replay.csv" --lockstep \
-  --set duration_s=60 --out "$T/lag.log.csv" >"$T/lag.bench.out" 2>&1 || { cat "$T/lag.bench.out"; fail "lagged: bench failed"; }
-read -r ns nb cmp bad first <<<"$(awk -F, -f "$SRC/tests/replay_compare.awk" "$T/lag.sim.csv" "$T/lag.log.csv")"
+grep -v "^#" "$tmp/lag.sim.csv" | head -1 | grep -q T_engine_sensed_K || fail "lagged: the run has no sensed temperature: the lag was not exercised"
+awk -F, -f "$src/tests/replay_sensors.awk" "$tmp/lag.sim.csv" >"$tmp/lag.replay.csv"
+"$bin" bench "$sc" --params "$src/examples/thesis/bench.yaml" --io "replay:$tmp/lag.replay.csv" --lockstep \
+  --set duration_s=60 --out "$tmp/lag.log.csv" >"$tmp/lag.bench.out" 2>&1 || { cat "$tmp/lag.bench.out"; fail "lagged: bench failed"; }
+read -r ns nb cmp bad first <<<"$(awk -F, -f "$src/tests/replay_compare.awk" "$tmp/lag.sim.csv" "$tmp/lag.log.csv")"
 echo "lagged thermocouples (bench set, test02): $nb samples, $cmp values compared, $bad differ ${first:-}"
 [ "$nb" -ge $((ns - 1)) ] && [ "$cmp" -gt 0 ] && [ "${bad:-0}" -eq 0 ] || fail "lagged: the bench loop's commands differ ($first)"
 # The same law over Modbus/TCP on loopback: the poppet open-loop scenario
 # drives the virtual bench's coil outputs in lock-step; the bench's pump spins
 # (its valves are open) and its fan follows the pulses, as in the simulation.
 port=$(ht_free_port)
-sc="$SRC/examples/beyond/open_loop_sine_poppet.yaml"
-"$BIN" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$T/vb.err" &
+sc="$src/examples/beyond/open_loop_sine_poppet.yaml"
+"$bin" virtual-bench "$sc" --listen "127.0.0.1:$port" --lockstep 2>"$tmp/vb.err" &
 vb=$!
-trap 'kill -9 $vb 2>/dev/null; rm -rf "$T"' EXIT
-ht_vbench_wait "$T/vb.err" || { cat "$T/vb.err"; fail "modbus: the virtual bench did not start"; }
-timeout 120 "$BIN" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set duration_s=30 \
-  --out "$T/mb.csv" >"$T/mb.out" 2>&1 || { cat "$T/mb.out"; fail "modbus: bench failed"; }
+PIDS+=("$vb")
+ht_vbench_wait "$tmp/vb.err" || { cat "$tmp/vb.err"; fail "modbus: the virtual bench did not start"; }
+timeout 120 "$bin" bench "$sc" --io "modbus-tcp://127.0.0.1:$port" --lockstep --set duration_s=30 \
+  --out "$tmp/mb.csv" >"$tmp/mb.out" 2>&1 || { cat "$tmp/mb.out"; fail "modbus: bench failed"; }
 kill $vb 2>/dev/null
-"$BIN" run "$sc" --set duration_s=30 --out "$T/mbref.csv" >/dev/null 2>&1 || fail "modbus: run failed"
+"$bin" run "$sc" --set duration_s=30 --out "$tmp/mbref.csv" >/dev/null 2>&1 || fail "modbus: run failed"
 res=$(awk -F, 'FNR == 1 { file++ } /^#/ { next }
   !h[file] { for (i = 1; i <= NF; ++i) c[file, $i] = i; h[file] = 1; next }
   file == 1 && $c[1, "t_s"] >= 20 { rf += $c[1, "fan_rpm"]; rp += $c[1, "pump_rpm"]; nr++ }
   file == 2 && $c[2, "t_s"] >= 20 { bf += $c[2, "fan_rpm"]; bp += $c[2, "pump_rpm"]; nb++
                                     on += $c[2, "coil_fan_1"]; pump_open += $c[2, "coil_pump_1"] }
   END { printf "%.2f %.2f %.2f %.2f %d %d %d\n", rf / nr, bf / nb, rp / nr, bp / nb, on, pump_open, nb }' \
-  "$T/mbref.csv" "$T/mb.csv")
+  "$tmp/mbref.csv" "$tmp/mb.csv")
 read -r rf bf rp bp on popen nb <<<"$res"
 echo "modbus lock-step, 20-30 s: fan mean $bf rpm (run $rf), pump mean $bp rpm (run $rp), fan coil on $on of $nb samples, pump valves open $popen"
 [ "$on" -gt 0 ] && [ "$on" -lt "$nb" ] || fail "modbus: the fan's coil output does not pulse"

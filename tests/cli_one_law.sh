@@ -7,25 +7,19 @@
 # PID's (sweep used to run the PID in the law's place and matched the PID).
 # usage: cli_one_law.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-BIN=$1
-SRC=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
-cd "$T" || exit 1
-SCN="$SRC/examples/thesis/test02.yaml"
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
+SCN="$src/examples/thesis/test02.yaml"
 passed=0
 
 ess_run() { # LAW -> e_ss of `run`
-  "$BIN" run "$SCN" --set controller="$1" --set duration_s=300 --out /dev/null \
+  "$bin" run "$SCN" --set controller="$1" --set duration_s=300 --out /dev/null \
     --metrics-json "run_$1.json" >/dev/null 2>err || fail "run $1: $(cat err)"
   sed -n 's/.*"ess_K": *\([-0-9.eE+]*\).*/\1/p' "run_$1.json"
 }
 ess_sweep() { # LAW -> e_ss of `sweep`
-  "$BIN" sweep "$SCN" --set controller="$1" --vary duration_s=300:300:1 --metrics ess_K \
+  "$bin" sweep "$SCN" --set controller="$1" --vary duration_s=300:300:1 --metrics ess_K \
     --out "sw_$1.csv" >/dev/null 2>err || fail "sweep $1: $(cat err)"
   awk -F, 'NR == 2 {print $3}' "sw_$1.csv"
 }
@@ -56,11 +50,11 @@ measurements:
   - {name: e, scenario: $SCN, metric: ess_K, target: 0.05, sigma: 0.01,
      set: {controller: 1, duration_s: 300}}
 EOF
-"$BIN" calibrate t.yaml --max-iter 1 --report rep.json >/dev/null 2>err
+"$bin" calibrate t.yaml --max-iter 1 --report rep.json >/dev/null 2>err
 rc=$?
 [ "$rc" -le 1 ] || fail "calibrate: exit $rc: $(cat err)"
 c=$(python3 -c "import json; print(json.load(open('rep.json'))['residuals'][0]['initial'])")
-"$BIN" run "$SCN" --set controller=lqi --set duration_s=300 --set tau_thermocouple_s=0.5 \
+"$bin" run "$SCN" --set controller=lqi --set duration_s=300 --set tau_thermocouple_s=0.5 \
   --out /dev/null --metrics-json cal.json >/dev/null 2>err || fail "run: $(cat err)"
 r=$(sed -n 's/.*"ess_K": *\([-0-9.eE+]*\).*/\1/p' cal.json)
 echo "lqi: calibrate's initial model e_ss $c K, run's $r K"
@@ -68,7 +62,7 @@ same "$r" "$c" "calibrate's e_ss differs from run's"
 passed=$((passed + 1))
 
 # linearize runs the scenario's law to the operating point
-"$BIN" linearize "$SCN" --set controller=lqi --set duration_s=300 --at-time 100 --out lin.json \
+"$bin" linearize "$SCN" --set controller=lqi --set duration_s=300 --at-time 100 --out lin.json \
   >/dev/null 2>err || fail "linearize with controller=lqi: $(cat err)"
 passed=$((passed + 1))
 echo "$passed passed, 0 failed"

@@ -17,18 +17,11 @@
 #  6. a run whose results would pass the size limit is refused up front.
 # usage: cli_outputs.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 mnt=""
-cleanup() {
-  [ -n "$mnt" ] && umount "$mnt" 2>/dev/null
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# a tmpfs left mounted would keep the directory from its removal
+trap '[ -n "$mnt" ] && umount "$mnt" 2>/dev/null; ht_test_exit_' EXIT
 notmp() { ls -A "${1:-.}" | grep -q '\.tmp\.' && fail "$2: temporary file left: $(ls -A "${1:-.}")"; }
 # the lines of a results CSV after its '#' header lines (the run's meta)
 lines() { grep -vc '^#' "$1"; }

@@ -4,11 +4,9 @@
 # a clear message), a bad figure name (exit 2, nothing run), no progress line
 # when stderr is not a terminal, and --help for every command.
 set -uo pipefail
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 
 "$bin" run --set duration_s=30 --out r.csv --out r.mat --plot fig.png >out.txt 2>err.txt ||
   fail "run --plot: $(cat err.txt)"

@@ -13,13 +13,11 @@
 #     its runs), no figure, no script, no PWNED.
 # usage: cli_plot_quoting.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-BIN=$1
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-cd "$T" || exit 1
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 command -v "${HT_GNUPLOT:-gnuplot}" >/dev/null || { echo "SKIP: no gnuplot"; exit 0; }
-pwned() { [ -z "$(find "$T" -name 'PWNED*' -print -quit)" ] || fail "$1: a PWNED file was created"; }
+pwned() { [ -z "$(find "$tmp" -name 'PWNED*' -print -quit)" ] || fail "$1: a PWNED file was created"; }
 no_system() { ! grep -q '^ *system' "$1" || fail "$2: '$1' has a system line: $(grep '^ *system' "$1")"; }
 
 # column names that try to leave their string
@@ -28,7 +26,7 @@ no_system() { ! grep -q '^ *system' "$1" || fail "$2: '$1' has a system line: $(
     "x'\\nsystem 'touch PWNED3'\\n#_b"
   printf '1,2,3\n2,3,4\n3,5,6\n'
 } >cols.csv
-"$BIN" plot cols.csv --curves -o cols.png >out.txt 2>err.txt
+"$bin" plot cols.csv --curves -o cols.png >out.txt 2>err.txt
 rc=$?
 pwned "plot --curves of hostile column names"
 [ $rc -eq 0 ] || fail "plot --curves: exit $rc: $(cat err.txt)"
@@ -38,23 +36,23 @@ grep -q "set xlabel 'x'';system ''touch PWNED'';#' noenhanced" cols.gp ||
   fail "plot --curves: the x column's name is not one quoted string: $(grep xlabel cols.gp)"
 
 # a results CSV (and a curves CSV) whose file name holds a single quote
-"$BIN" run --set duration_s=10 --out r.csv -q >/dev/null 2>err.txt || fail "run: $(cat err.txt)"
+"$bin" run --set duration_s=10 --out r.csv -q >/dev/null 2>err.txt || fail "run: $(cat err.txt)"
 cp r.csv "it's.csv"
-"$BIN" plot "it's.csv" -o q.png >/dev/null 2>err.txt || fail "plot it's.csv: exit $?: $(cat err.txt)"
+"$bin" plot "it's.csv" -o q.png >/dev/null 2>err.txt || fail "plot it's.csv: exit $?: $(cat err.txt)"
 [ -s q.png ] || fail "plot it's.csv: no q.png"
-"$BIN" plot "it's.csv" >/dev/null 2>err.txt || fail "plot it's.csv (default figure): $(cat err.txt)"
+"$bin" plot "it's.csv" >/dev/null 2>err.txt || fail "plot it's.csv (default figure): $(cat err.txt)"
 [ -s "it's.png" ] && [ -s "it's.gp" ] || fail "plot it's.csv: no it's.png / it's.gp"
 no_system "it's.gp" "plot it's.csv"
 mkdir "d'ir"
 cp cols.csv "d'ir/c'ols.csv"
-"$BIN" plot "d'ir/c'ols.csv" --curves -o "d'ir/f.svg" >/dev/null 2>err.txt ||
+"$bin" plot "d'ir/c'ols.csv" --curves -o "d'ir/f.svg" >/dev/null 2>err.txt ||
   fail "plot --curves in d'ir: exit $?: $(cat err.txt)"
 [ -s "d'ir/f.svg" ] || fail "plot --curves in d'ir: no figure"
-"$BIN" plot "it's.csv" -o "d'ir/r.pdf" >/dev/null 2>err.txt ||
+"$bin" plot "it's.csv" -o "d'ir/r.pdf" >/dev/null 2>err.txt ||
   fail "plot of it's.csv into d'ir: exit $?: $(cat err.txt)"
 [ -s "d'ir/r.pdf" ] || fail "plot into d'ir: no figure"
 # the curves of a study (characterize --csv --plot) under names with quotes
-"$BIN" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "c'h.csv" --plot "c'h.png" \
+"$bin" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "c'h.csv" --plot "c'h.png" \
   >/dev/null 2>err.txt || fail "characterize --csv c'h.csv --plot c'h.png: exit $?: $(cat err.txt)"
 [ -s "c'h.png" ] && [ -s "c'h.gp" ] || fail "characterize --plot c'h.png: no figure / script"
 no_system "c'h.gp" "characterize --plot c'h.png"
@@ -67,7 +65,7 @@ system 'touch PWNED4'
 cp r.csv "$nl.csv"
 for args in "-o nl.png" ""; do
   # shellcheck disable=SC2086
-  "$BIN" plot "$nl.csv" $args >out.txt 2>err.txt
+  "$bin" plot "$nl.csv" $args >out.txt 2>err.txt
   rc=$?
   pwned "plot of a CSV named with newlines ($args)"
   [ $rc -eq 2 ] || fail "plot of a CSV named with newlines ($args): exit $rc, expected 2: $(cat err.txt)"
@@ -75,7 +73,7 @@ for args in "-o nl.png" ""; do
   grep -q "control character" err.txt || fail "plot of a CSV named with newlines: '$(cat err.txt)'"
 done
 # ... and as a study's --csv with --plot: refused before the run
-"$BIN" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "$nl.csv" --plot nl.png \
+"$bin" characterize --actuator pump --points 2 --supply-kPa 3450 --csv "$nl.csv" --plot nl.png \
   >out.txt 2>err.txt
 rc=$?
 pwned "characterize --csv named with newlines"

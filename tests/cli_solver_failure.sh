@@ -6,11 +6,9 @@
 # where CVODE's error test fails repeatedly at the step-size floor.
 # Args: $1 hydrotherm binary, $2 source dir.
 set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 
 "$bin" run --set V_t_fan_m3=1e-9 --set beta_Pa=1e11 --set rtol=1e-12 --set atol_scale=1e-9 \
   --set duration_s=300 --out r.csv -q >out.txt 2>err.txt

@@ -6,12 +6,9 @@
 # campaign, lag --sweep-freq and characterize), bad input.
 # Args: $1 hydrotherm binary, $2 source dir.
 set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 sweep() { "$bin" sweep "$@"; }
 
 # --- grid: values, order (last --vary fastest), columns -----------------------

@@ -6,11 +6,9 @@
 # Skipped (PASS with a note) when the program is built without MPI.
 # Args: $1 hydrotherm binary, $2 source dir.
 set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 if ! ldd "$bin" | grep -q libmpi || ! command -v mpirun >/dev/null; then
   echo "PASS (skipped: hydrotherm is built without MPI, or no mpirun)"
   exit 0

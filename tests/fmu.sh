@@ -17,32 +17,27 @@
 # usage: fmu.sh HYDROTHERM SOURCE_DIR FMU_IMPORTER TEST1.fmu BUILD_DIR DURATION_S
 #               FMU3_IMPORTER TEST1_FMI3.fmu
 set -u
-HT=$1
-SRC=$2
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
+ht_fail_fast
 IMP=$3
 FMU=$4
 BUILD=$5
 DUR=$6
 IMP3=$7
 FMU3=$8
-T=$(mktemp -d /tmp/ht_fmu.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail() {
-  echo "FAIL: $*"
-  exit 1
-}
 PY=/usr/bin/python3
 [ -s "$FMU" ] || fail "$FMU was not written"
-cp "$FMU" "$T/Test1.fmu"
-"$PY" "$SRC/tests/fmu_check.py" "$T/Test1.fmu" "$T/x" "$SRC/tests/fmu_vr.txt" || fail "fmu_check.py"
-so="$T/x/binaries/linux64/Test1.so"
+cp "$FMU" "$tmp/Test1.fmu"
+"$PY" "$src/tests/fmu_check.py" "$tmp/Test1.fmu" "$tmp/x" "$src/tests/fmu_vr.txt" || fail "fmu_check.py"
+so="$tmp/x/binaries/linux64/Test1.so"
 # the libraries: none from the build or source tree, the project's from the FMU
 check_ldd() {
   local so=$1 dir
   dir=$(dirname "$so")
   deps=$(LD_LIBRARY_PATH= ldd "$so") || fail "ldd $so"
   echo "$deps" | grep -q "not found" && fail "ldd: $(echo "$deps" | grep "not found")"
-  for d in "$BUILD" "$SRC"; do
+  for d in "$BUILD" "$src"; do
     real=$(cd "$d" && pwd -P)
     echo "$deps" | grep -q -- "=> $real/" && fail "a library resolves into $real: $(echo "$deps" | grep -- "=> $real/")"
   done
@@ -53,39 +48,39 @@ check_ldd() {
 check_ldd "$so"
 export LD_LIBRARY_PATH=
 
-"$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$DUR" --out "$T/run.csv" \
-  --metrics-json "$T/run.json" >"$T/run.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run.log")"
+"$bin" run "$src/examples/thesis/test01.yaml" --set duration_s="$DUR" --out "$tmp/run.csv" \
+  --metrics-json "$tmp/run.json" >"$tmp/run.log" 2>&1 || fail "hydrotherm run: $(cat "$tmp/run.log")"
 for h in 0.01 0.37; do
-  "$IMP" "$T/x" run "$h" "$DUR" "$T/fmu_$h.csv" >"$T/fmu_$h.txt" || fail "fmu_importer run $h: $(cat "$T/fmu_$h.txt")"
-  "$PY" "$SRC/tests/fmu_compare.py" "$T/run.csv" "$T/run.json" "$T/fmu_$h.csv" "$T/fmu_$h.txt" \
+  "$IMP" "$tmp/x" run "$h" "$DUR" "$tmp/fmu_$h.csv" >"$tmp/fmu_$h.txt" || fail "fmu_importer run $h: $(cat "$tmp/fmu_$h.txt")"
+  "$PY" "$src/tests/fmu_compare.py" "$tmp/run.csv" "$tmp/run.json" "$tmp/fmu_$h.csv" "$tmp/fmu_$h.txt" \
     "Test 1 to $DUR s, steps of $h s" || fail "the FMU with steps of $h s differs from hydrotherm run"
 done
 # a step that is not a multiple of the period: extra stops of the integrator
 short=$(awk -v d="$DUR" 'BEGIN {print d < 600 ? d : 600}')
 if [ "$short" = "$DUR" ]; then # the run above is this one
-  ln -s run.csv "$T/run_s.csv" && ln -s run.json "$T/run_s.json" || fail "ln -s"
+  ln -s run.csv "$tmp/run_s.csv" && ln -s run.json "$tmp/run_s.json" || fail "ln -s"
 else
-  "$HT" run "$SRC/examples/thesis/test01.yaml" --set duration_s="$short" --out "$T/run_s.csv" \
-    --metrics-json "$T/run_s.json" >"$T/run_s.log" 2>&1 || fail "hydrotherm run: $(cat "$T/run_s.log")"
+  "$bin" run "$src/examples/thesis/test01.yaml" --set duration_s="$short" --out "$tmp/run_s.csv" \
+    --metrics-json "$tmp/run_s.json" >"$tmp/run_s.log" 2>&1 || fail "hydrotherm run: $(cat "$tmp/run_s.log")"
 fi
-"$IMP" "$T/x" run 0.0137 "$short" "$T/fmu_0137.csv" >"$T/fmu_0137.txt" || fail "fmu_importer run 0.0137"
-"$PY" "$SRC/tests/fmu_compare.py" "$T/run_s.csv" "$T/run_s.json" "$T/fmu_0137.csv" "$T/fmu_0137.txt" \
+"$IMP" "$tmp/x" run 0.0137 "$short" "$tmp/fmu_0137.csv" >"$tmp/fmu_0137.txt" || fail "fmu_importer run 0.0137"
+"$PY" "$src/tests/fmu_compare.py" "$tmp/run_s.csv" "$tmp/run_s.json" "$tmp/fmu_0137.csv" "$tmp/fmu_0137.txt" \
   "Test 1 to $short s, steps of 0.0137 s" 3.5e-3 1e-3 || fail "the FMU with steps of 0.0137 s"
 half=$(awk -v d="$DUR" 'BEGIN {print d / 2}')
-"$IMP" "$T/x" save 0.37 "$half" "$DUR" || fail "serialized state"
-"$IMP" "$T/x" save 0.25 "$half" "$DUR" ext || fail "serialized state under external control"
-"$IMP" "$T/x" threads 0.5 "$short" || fail "threads"
-"$IMP" "$T/x" env 0.5 "$short" || fail "environment inputs"
-"$IMP" "$T/x" errors || fail "errors"
+"$IMP" "$tmp/x" save 0.37 "$half" "$DUR" || fail "serialized state"
+"$IMP" "$tmp/x" save 0.25 "$half" "$DUR" ext || fail "serialized state under external control"
+"$IMP" "$tmp/x" threads 0.5 "$short" || fail "threads"
+"$IMP" "$tmp/x" env 0.5 "$short" || fail "environment inputs"
+"$IMP" "$tmp/x" errors || fail "errors"
 # FMI 3.0
 [ -s "$FMU3" ] || fail "$FMU3 was not written"
-cp "$FMU3" "$T/Test1_3.fmu"
-"$PY" "$SRC/tests/fmu_check.py" "$T/Test1_3.fmu" "$T/x3" "$SRC/tests/fmu_vr.txt" || fail "fmu_check.py (FMI 3.0)"
-check_ldd "$T/x3/binaries/x86_64-linux/Test1.so"
+cp "$FMU3" "$tmp/Test1_3.fmu"
+"$PY" "$src/tests/fmu_check.py" "$tmp/Test1_3.fmu" "$tmp/x3" "$src/tests/fmu_vr.txt" || fail "fmu_check.py (FMI 3.0)"
+check_ldd "$tmp/x3/binaries/x86_64-linux/Test1.so"
 for h in 0.01 0.37; do
-  "$IMP3" "$T/x3" run "$h" "$DUR" "$T/fmu3_$h.csv" >"$T/fmu3_$h.txt" || fail "fmu3_importer run $h: $(cat "$T/fmu3_$h.txt")"
-  "$PY" "$SRC/tests/fmu_compare.py" "$T/run.csv" "$T/run.json" "$T/fmu3_$h.csv" "$T/fmu3_$h.txt" \
+  "$IMP3" "$tmp/x3" run "$h" "$DUR" "$tmp/fmu3_$h.csv" >"$tmp/fmu3_$h.txt" || fail "fmu3_importer run $h: $(cat "$tmp/fmu3_$h.txt")"
+  "$PY" "$src/tests/fmu_compare.py" "$tmp/run.csv" "$tmp/run.json" "$tmp/fmu3_$h.csv" "$tmp/fmu3_$h.txt" \
     "FMI 3.0: Test 1 to $DUR s, steps of $h s" || fail "the FMI 3.0 FMU with steps of $h s differs from hydrotherm run"
 done
-"$IMP3" "$T/x3" save 0.37 "$half" "$DUR" || fail "FMI 3.0 serialized state"
+"$IMP3" "$tmp/x3" save 0.37 "$half" "$DUR" || fail "FMI 3.0 serialized state"
 echo "PASS"

@@ -2,7 +2,10 @@
 # (`. "$(dirname "$0")/lib.sh"` from tests/, `. "$src/tests/lib.sh"` from bench/).
 #
 #   ht_test_init BIN SRC  bin and src as absolute paths, tmp a new directory (the working
-#                         directory, removed at exit), fails=0
+#                         directory, removed at exit), fails=0, PIDS=() (the processes a
+#                         test starts in the background, PIDS+=($!): killed at exit)
+#   ht_fail_fast          from here on fail also exits (status 1), for a test whose later
+#                         steps need the earlier ones (a bench that did not start)
 #   fail MSG...           prints "FAIL: MSG" and counts it in fails
 #   ht_refused NAME CMD...  CMD must exit 2 with one line on stderr (kept in $tmp/err.txt)
 #   ht_metric NAME FILE   the number on the line of metric NAME (ess_K, emax_K, pavg_W, ...)
@@ -15,14 +18,28 @@ ht_test_init() {
   bin=$(realpath "$1")
   src=$(realpath "$2")
   tmp=$(mktemp -d)
-  trap 'rm -rf "$tmp"' EXIT
+  PIDS=()
+  trap ht_test_exit_ EXIT
   cd "$tmp" || exit 1
   fails=0
+}
+
+ht_test_exit_() {
+  local p
+  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
+  rm -rf "$tmp"
 }
 
 fail() {
   echo "FAIL: $*"
   fails=$((fails + 1))
+}
+
+ht_fail_fast() {
+  fail() {
+    echo "FAIL: $*"
+    exit 1
+  }
 }
 
 ht_refused() {

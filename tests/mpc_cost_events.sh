@@ -7,13 +7,8 @@
 # usage: mpc_cost_events.sh HT_MPC_COST HYDROTHERM SOURCE_DIR
 set -u
 cost=$(realpath "$1")
-bin=$(realpath "$2")
-src=$(realpath "$3")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp" || exit 1
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$2" "$3"
 sc=$src/examples/thesis/test12.yaml
 # 200 s: the reference is reached at 17 s and the PWM edges come every second
 # from the start; a wrapper without the law's events (next_event, event NULL)
@@ -32,5 +27,4 @@ echo "Test 12, $d s, mpc: ht_mpc_cost e_ss $ce K e_max $cm K P_avg $cp W; run e_
 [ -n "$cm" ] && [ "$cm" = "$rm_" ] || fail "e_max: ht_mpc_cost $cm K, run $rm_ K"
 awk -v a="$cp" -v b="$rp" 'BEGIN { exit !(a != "" && b != "" && (a - b < 0.051 && b - a < 0.051)) }' ||
   fail "P_avg: ht_mpc_cost $cp W, run $rp W"
-[ "$fails" -eq 0 ] && echo "mpc_cost_events: all passed"
-exit "$fails"
+ht_finish mpc_cost_events
