@@ -53,7 +53,9 @@ add_test(NAME test_simbody_plugin COMMAND test_simbody_plugin)
 add_executable(example_fan_gear ${PROJECT_SOURCE_DIR}/examples/simbody/fan_gear.cpp)
 target_compile_options(example_fan_gear PRIVATE ${HT_WARN})
 target_link_libraries(example_fan_gear PRIVATE hydrotherm_core)
-add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
+# 200 s: Test 1 starts the fan at about 175 s; at 200 s its motor turns 228 rpm
+# (the check wants > 100 rpm and the gear ratio within 2 %)
+add_test(NAME example_fan_gear COMMAND example_fan_gear 200 1.5 50 0.1)
 # test_vbench_server talks to the virtual bench through libmodbus's own client.
 if(TARGET test_vbench_server)
   if(MODBUS_FOUND)
