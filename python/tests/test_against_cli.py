@@ -216,14 +216,18 @@ def test_scenario_pickles():
 
 def test_scenario_built_in_python_equals_the_file(cli, tmp_path):
     """Test 5 built in Python (the defaults, its keys, its ram-air window as
-    input steps) runs as the CLI runs examples/thesis/test05.yaml."""
+    input steps) runs as the CLI runs examples/thesis/test05.yaml.  Both
+    write every 10th of the 120 000 samples (the metrics are of them all):
+    a scenario built otherwise parts from the file's at the first step, and
+    at its metrics."""
     csv, js = tmp_path / "r.csv", tmp_path / "m.json"
-    run_cli(cli, "run", scenario_path("test05.yaml"), "--set", "duration_s=1200", "--out", str(csv),
-            "--metrics-json", str(js), "-q")
+    run_cli(cli, "run", scenario_path("test05.yaml"), "--set", "duration_s=1200", "--every", "10",
+            "--out", str(csv), "--metrics-json", str(js), "-q")
     sc = ht.Scenario().set(duration_s=1200, T_engine0_K=304.5, T_radiator0_K=304.5,
                            T_ref_offset_K=322, T_ref_amplitude_K=0, Q_in_W=12000, v_ram_ms=0)
     sc.add_step("v_ram_ms", 600, 35 / 3.6).add_step("v_ram_ms", 1100, 0)
-    df = sc.run()
+    df = sc.run(every=10)
+    assert len(df) == 12001
     compare_with_csv(df, csv)
     compare_metrics(df.attrs["metrics"], js)
 

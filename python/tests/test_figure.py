@@ -47,7 +47,10 @@ def test_same_panels_as_gnuplot(cli, tmp_path):
 
 
 def test_windows_and_bench_log(tmp_path):
-    sc = ht.Scenario(scenario_path("test03.yaml"), set={"duration_s": 700})
+    # a 0.1 s period: 7000 lock-step exchanges with the virtual bench instead
+    # of 70 000 (a tenth of the CPU); the log, its header and its windows are
+    # what this checks, not the law
+    sc = ht.Scenario(scenario_path("test03.yaml"), set={"duration_s": 700, "period_s": 0.1})
     # the scenario's heat window (600-1100 s) ends at the run's end
     assert sc.config().plot_windows() == [(600.0, 700.0, "heat +4 kW")]
     with ht.VirtualBench(sc) as vb:
@@ -59,8 +62,8 @@ def test_windows_and_bench_log(tmp_path):
     with open(path, "rb") as f:
         sha = hashlib.sha256(f.read()).hexdigest()
     assert (h["scenario"], h["scenario_path"], h["scenario file"]) == ("test03", path, path)
-    assert h["scenario_sha256"] == sha and h["sets"] == "duration_s=700" and h["nsets"] == "1"
-    assert h["parameter set"] == "thesis bench + --set duration_s=700"
+    assert h["scenario_sha256"] == sha and h["sets"] == "duration_s=700 period_s=0.1" and h["nsets"] == "2"
+    assert h["parameter set"] == "thesis bench + --set duration_s=700 period_s=0.1"
     # the bench log has no power column: the same panels less the power
     titles = ht.panel_titles(log)
     assert titles == [p["title"] for p in ht._hydrotherm.plot_panels()][:4]
