@@ -90,10 +90,16 @@ static int nout(const fmu* f) {
   for (int i = 0; i < f->nv; ++i) k += f->is_output[i];
   return k;
 }
+/* every output's value into y, in one call (the metrics worked out once) */
 static void outputs(const fmu* f, fmi3Instance c, double* y) {
-  int k = 0;
+  fmi3ValueReference vr[1024];
+  size_t k = 0;
   for (int i = 0; i < f->nv; ++i)
-    if (f->is_output[i]) ok(f->fmi3GetFloat64(c, &f->vr[i], 1, &y[k++], 1), "fmi3GetFloat64");
+    if (f->is_output[i]) {
+      if (k == 1024) die("more than 1024 outputs");
+      vr[k++] = f->vr[i];
+    }
+  ok(f->fmi3GetFloat64(c, vr, k, y, k), "fmi3GetFloat64");
 }
 
 static fmi3Instance start(const fmu* f, const char* name) {

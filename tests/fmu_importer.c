@@ -116,11 +116,18 @@ static fmi2Component start(const fmu* f, const char* name, int external) {
   return c;
 }
 
-/* every output's value into y (nout of them) */
+/* every output's value into y (nout of them), in one call as a master reads
+ * its outputs (the FMU works the metrics out once per call, not once per
+ * metric) */
 static int outputs(const fmu* f, fmi2Component c, double* y) {
+  fmi2ValueReference vr[1024];
   int k = 0;
   for (int i = 0; i < f->nv; ++i)
-    if (f->is_output[i]) ok(f->fmi2GetReal(c, &f->vr[i], 1, &y[k++]), "fmi2GetReal");
+    if (f->is_output[i]) {
+      if (k == 1024) die("more than 1024 outputs");
+      vr[k++] = f->vr[i];
+    }
+  ok(f->fmi2GetReal(c, vr, (size_t)k, y), "fmi2GetReal");
   return k;
 }
 static int nout(const fmu* f) {
