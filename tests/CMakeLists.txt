@@ -56,24 +56,18 @@ target_link_libraries(example_fan_gear PRIVATE hydrotherm_core)
 # 200 s: Test 1 starts the fan at about 175 s; at 200 s its motor turns 228 rpm
 # (the check wants > 100 rpm and the gear ratio within 2 %)
 add_test(NAME example_fan_gear COMMAND example_fan_gear 200 1.5 50 0.1)
-# test_vbench_server talks to the virtual bench through libmodbus's own client.
-if(TARGET test_vbench_server)
-  if(MODBUS_FOUND)
-    target_link_libraries(test_vbench_server PRIVATE PkgConfig::MODBUS)
-  else()
-    set_target_properties(test_vbench_server PROPERTIES EXCLUDE_FROM_ALL TRUE)
-    set_tests_properties(test_vbench_server PROPERTIES DISABLED TRUE)
+# test_vbench_server talks to the virtual bench through libmodbus's own client;
+# test_vbench_batch sends it requests that arrive in one segment (the same client)
+foreach(t test_vbench_server test_vbench_batch)
+  if(TARGET ${t})
+    if(MODBUS_FOUND)
+      target_link_libraries(${t} PRIVATE PkgConfig::MODBUS)
+    else()
+      set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+      set_tests_properties(${t} PROPERTIES DISABLED TRUE)
+    endif()
   endif()
-endif()
-# test_vbench_batch: requests that arrive in one segment (libmodbus' client too)
-if(TARGET test_vbench_batch)
-  if(MODBUS_FOUND)
-    target_link_libraries(test_vbench_batch PRIVATE PkgConfig::MODBUS)
-  else()
-    set_target_properties(test_vbench_batch PROPERTIES EXCLUDE_FROM_ALL TRUE)
-    set_tests_properties(test_vbench_batch PROPERTIES DISABLED TRUE)
-  endif()
-endif()
+endforeach()
 # test_io_modbus drives the libmodbus client backend (not built without libmodbus).
 if(TARGET test_io_modbus AND NOT MODBUS_FOUND)
   set_tests_properties(test_io_modbus PROPERTIES DISABLED TRUE)
@@ -193,7 +187,7 @@ set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)
 # alone at the end.  The values: CPU seconds of each test measured on a loaded
 # 2-core machine (/usr/bin/time around ctest -R), rounded.  mpc_cost_events
 # (bench/) and fuzz_smoke (fuzz/) get theirs where they are added.
-foreach(tc python_pytest:27 cli_one_controller:14 test_mpc:12 fmu:11 test_calib:11 cli_sweep:9
+foreach(tc python_pytest:19 cli_one_controller:14 test_mpc:12 test_calib:11 cli_sweep:9 fmu:8
     cli_options:7 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
   string(REPLACE ":" ";" tc ${tc})
   list(GET tc 0 t)
