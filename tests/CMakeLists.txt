@@ -187,7 +187,7 @@ set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)
 # alone at the end.  The values: CPU seconds of each test measured on a loaded
 # 2-core machine (/usr/bin/time around ctest -R), rounded.  mpc_cost_events
 # (bench/) and fuzz_smoke (fuzz/) get theirs where they are added.
-foreach(tc python_pytest:19 cli_one_controller:14 test_mpc:12 test_calib:11 cli_sweep:9 fmu:8
+foreach(tc python_pytest:23 cli_one_controller:14 test_mpc:12 test_calib:11 cli_sweep:9 fmu:8
     cli_options:7 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
   string(REPLACE ":" ";" tc ${tc})
   list(GET tc 0 t)
