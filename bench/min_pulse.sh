@@ -25,11 +25,11 @@ trap 'rm -rf "$tmp"' EXIT
 
 # the periodic peak of the fan for a pulse of L s
 peak() {
-  "$ht" run "${P[@]}" --set valve=poppet --set control=open_loop --set u_fan0_V="$(python3 -c "print(10 * $1)")" \
+  "$ht" run "${P[@]}" --set valve=poppet --set control=open_loop --set u_fan0_V="$("${HT_PY:-python3}" -c "print(10 * $1)")" \
     --set pwm_min_pulse_s=0 --set fan_assembly_inertia=1 --set pump_open_rad_s=62.8319 \
     --set duration_s=60 --out "$tmp/p.csv" -q >/dev/null 2>&1 ||
     { echo "min_pulse: the run with a $1 s pulse failed" >&2; exit 1; }
-  python3 - "$tmp/p.csv" <<'PY'
+  "${HT_PY:-python3}" - "$tmp/p.csv" <<'PY'
 import csv, sys
 print(max(float(r["fan_rpm"]) for r in csv.DictReader(l for l in open(sys.argv[1]) if l[0] != "#") if float(r["t_s"]) > 50))
 PY
@@ -42,12 +42,12 @@ fi
 
 lo=0.005 hi=0.5
 p_lo=$(peak $lo) p_hi=$(peak $hi)
-python3 -c "import sys; sys.exit(0 if $p_lo < $target < $p_hi else 1)" ||
+"${HT_PY:-python3}" -c "import sys; sys.exit(0 if $p_lo < $target < $p_hi else 1)" ||
   { echo "min_pulse: $target rpm is not between the peaks of $lo s ($p_lo rpm) and $hi s ($p_hi rpm)" >&2; exit 1; }
 for _ in $(seq 12); do
-  mid=$(python3 -c "print(0.5 * ($lo + $hi))")
-  if python3 -c "import sys; sys.exit(0 if $(peak "$mid") < $target else 1)"; then lo=$mid; else hi=$mid; fi
+  mid=$("${HT_PY:-python3}" -c "print(0.5 * ($lo + $hi))")
+  if "${HT_PY:-python3}" -c "import sys; sys.exit(0 if $(peak "$mid") < $target else 1)"; then lo=$mid; else hi=$mid; fi
 done
-L=$(python3 -c "print(f'{0.5 * ($lo + $hi):.4f}')")
+L=$("${HT_PY:-python3}" -c "print(f'{0.5 * ($lo + $hi):.4f}')")
 echo "pwm_min_pulse_s = $L s gives a fan peak of $(peak "$L" | xargs printf '%.1f') rpm (target $target rpm)"
 echo "the scenario files' 0.22 s gives $(peak 0.22 | xargs printf '%.1f') rpm"

@@ -22,11 +22,21 @@ foreach(src ${HT_TESTS})
 endforeach()
 # Shell-level tests of the command-line program: tests/cli_*.sh
 file(GLOB HT_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
+# Their Python (tests/lib.sh's HT_PY) is the one CMake found (Debian's
+# /usr/bin/python3): a python3 first on the PATH may be a pyenv shim, which
+# costs 0.35 CPU s a start against 0.02 s, and the tests start about 100.
+set(HT_SH_ENV)
+if(Python3_EXECUTABLE)
+  list(APPEND HT_SH_ENV "HT_PY=${Python3_EXECUTABLE}")
+endif()
+if(HT_SANITIZE)  # programs built by the tests against the library need the same runtime
+  list(APPEND HT_SH_ENV "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+endif()
 foreach(src ${HT_CLI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} $<TARGET_FILE:hydrotherm> ${PROJECT_SOURCE_DIR})
-  if(HT_SANITIZE)  # programs built by the tests against the library need the same runtime
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+  if(HT_SH_ENV)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${HT_SH_ENV}")
   endif()
 endforeach()
 # test_results and test_run read MAT files back with libmatio's own reader.

@@ -90,7 +90,7 @@ serves localhost localhost localhost
 # virtual bench says what it bound
 serves v4mapped '[::ffff:127.0.0.1]' '[::ffff:127.0.0.1]'
 grep -q 'listening on 127.0.0.1:' "$tmp/v4mapped.err" || fail "v4mapped: the address bound is not reported as 127.0.0.1"
-if python3 -c 'import socket; s=socket.socket(socket.AF_INET6); s.bind(("::1",0))' 2>/dev/null; then
+if "$HT_PY" -c 'import socket; s=socket.socket(socket.AF_INET6); s.bind(("::1",0))' 2>/dev/null; then
   serves ipv6 '[::1]' '[::1]'
 else
   echo "no IPv6 loopback here: [::1] not tried"

@@ -44,7 +44,7 @@ mkdir "$tmp/fig"
 cat "$tmp/cal.out"
 ! grep -qE '[0-9]{4}-[0-9]{2}-[0-9]{2}|UTC' "$tmp/fitted.yaml" || fail "the overlay carries a date: $(grep -E 'UTC' "$tmp/fitted.yaml")"
 grep -q "^calibrate: iteration 1 " "$tmp/cal.err" || fail "no progress line per iteration"
-python3 - "$tmp/report.json" <<'EOT' || fail "(a)/(b) report"
+"$HT_PY" - "$tmp/report.json" <<'EOT' || fail "(a)/(b) report"
 import json, sys
 r = json.load(open(sys.argv[1]))
 for k in ("parameters", "cost_initial", "cost_final", "residuals", "evaluations", "correlation",
@@ -108,7 +108,7 @@ measurements:
 EOT
 "$bin" calibrate "$tmp/lag.yaml" --out "$tmp/lag_fit.yaml" --jobs 2 >"$tmp/lag.out" 2>&1 || { cat "$tmp/lag.out"; fail "(d) calibrate"; }
 vt=$(awk '/^  V_t_pump_m3:/ { print $2 }' "$tmp/lag_fit.yaml")
-lag=$("$bin" lag --actuator pump --set "V_t_pump_m3=$vt" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["lag_s"])')
+lag=$("$bin" lag --actuator pump --set "V_t_pump_m3=$vt" --json | "$HT_PY" -c 'import json,sys; print(json.load(sys.stdin)["lag_s"])')
 echo "(d) V_t_pump_m3 = $vt m^3 gives a pump lag of $lag s (target 0.08 s, from 0.223 s)"
 awk -v l="$lag" 'BEGIN { exit !(l > 0.0799 && l < 0.0801) }' || fail "(d) the fitted line volume gives $lag s"
 # ---- (e) Ctrl-C: the fit stops after the iteration under way and still writes
@@ -125,7 +125,7 @@ cat "$tmp/int.err" | tail -2
 [ "$rc" -eq 1 ] || fail "(e) interrupted calibrate: exit $rc, expected 1"
 grep -q "interrupted (not converged) after" "$tmp/int.out" || { cat "$tmp/int.out"; fail "(e) no interrupted status"; }
 grep -q "^  C_engine_JK: " "$tmp/int.yaml" || fail "(e) no overlay written"
-python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert 'interrupted' in r['status'], r['status']" \
+"$HT_PY" -c "import json,sys; r=json.load(open(sys.argv[1])); assert 'interrupted' in r['status'], r['status']" \
   "$tmp/int.json" || fail "(e) report"
 echo "(e) $(head -1 "$tmp/int.out")"
 echo "PASS: calibrate"

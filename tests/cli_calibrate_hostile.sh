@@ -269,7 +269,7 @@ EOT
 grep -q "^calibrate: warning: parameter C_engine_JK ends at 6.*upper bound 60000 (within 1 % of" b.err ||
   fail "bound: no warning: $(grep -v iteration b.err | head -2)"
 # the report says it too: the parameter's at_bound and the same line in warnings
-python3 - b.json b.err <<'PY' || fail "bound: the report does not carry the warning"
+"$HT_PY" - b.json b.err <<'PY' || fail "bound: the report does not carry the warning"
 import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["parameters"]["C_engine_JK"]["at_bound"] == "upper", r["parameters"]

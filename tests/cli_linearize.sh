@@ -9,7 +9,7 @@ ht_test_init "$1" "$2"
 
 "$bin" linearize "$src/examples/thesis/test01.yaml" --steady --set u_fan0_V=5 --set u_pump0_V=5 --out lin.json >out.txt || fail "steady: exit $?"
 grep -q '^eigenvalues:' out.txt || fail "no eigenvalue table: $(cat out.txt)"
-python3 - <<'PY' || fail "lin.json: keys or shapes"
+"$HT_PY" - <<'PY' || fail "lin.json: keys or shapes"
 import json
 d = json.load(open("lin.json"))
 for k in ["A", "B", "C", "D", "states", "inputs", "outputs", "eigenvalues", "operating_point"]:
@@ -29,7 +29,7 @@ PY
 
 "$bin" linearize --inputs Q_in_W,T_amb_K --outputs T_engine_K,power_fan_W --at-time 10 --out l2.json >/dev/null ||
   fail "--inputs/--outputs: exit $?"
-python3 -c "
+"$HT_PY" -c "
 import json; d = json.load(open('l2.json'))
 assert [i['name'] for i in d['inputs']] == ['Q_in_W', 'T_amb_K']
 assert [o['name'] for o in d['outputs']] == ['T_engine_K', 'power_fan_W']

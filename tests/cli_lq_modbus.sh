@@ -32,7 +32,7 @@ for law in lqi mpc; do
   wait $vb 2>/dev/null
   "$bin" run "$sc" --set controller=$law --set duration_s=120 --quiet --out "$tmp/ref.csv" >/dev/null 2>&1 ||
     fail "$law: run failed"
-  python3 - "$tmp/ref.csv" "$tmp/mb.csv" "$law" <<'EOF' || fail "$law: the bench does not follow the simulation"
+  "$HT_PY" - "$tmp/ref.csv" "$tmp/mb.csv" "$law" <<'EOF' || fail "$law: the bench does not follow the simulation"
 import csv, math, sys
 ref, mb, law = sys.argv[1:4]
 def rows(p):

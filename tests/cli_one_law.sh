@@ -53,7 +53,7 @@ EOF
 "$bin" calibrate t.yaml --max-iter 1 --report rep.json >/dev/null 2>err
 rc=$?
 [ "$rc" -le 1 ] || fail "calibrate: exit $rc: $(cat err)"
-c=$(python3 -c "import json; print(json.load(open('rep.json'))['residuals'][0]['initial'])")
+c=$("$HT_PY" -c "import json; print(json.load(open('rep.json'))['residuals'][0]['initial'])")
 "$bin" run "$SCN" --set controller=lqi --set duration_s=300 --set tau_thermocouple_s=0.5 \
   --out /dev/null --metrics-json cal.json >/dev/null 2>err || fail "run: $(cat err)"
 r=$(sed -n 's/.*"ess_K": *\([-0-9.eE+]*\).*/\1/p' cal.json)

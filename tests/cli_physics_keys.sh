@@ -19,7 +19,7 @@ common=(--set duration_s=800 --every 50 -q)
   --out named.csv >/dev/null 2>&1 || fail "named defaults: exit $?"
 cmp -s <(grep -v '^#' plain.csv) <(grep -v '^#' named.csv) || fail "the keys at their defaults change the results"
 "$bin" run "$t15" "${common[@]}" --set k_ram=0.2 --out kram.csv >/dev/null 2>&1 || fail "k_ram=0.2: exit $?"
-python3 - <<'PY' || fail "k_ram=0.2: expected the same warm-up and less ram air after 600 s"
+"$HT_PY" - <<'PY' || fail "k_ram=0.2: expected the same warm-up and less ram air after 600 s"
 import csv
 a = {float(r["t_s"]): r for r in csv.DictReader(l for l in open("plain.csv") if l[0] != "#")}
 b = {float(r["t_s"]): r for r in csv.DictReader(l for l in open("kram.csv") if l[0] != "#")}
@@ -35,7 +35,7 @@ PY
 # the thermocouple lag: two more columns, and the sensed temperature lags a warming engine
 "$bin" run "${common[@]}" --set duration_s=100 --set tau_thermocouple_s=1 --out tc.csv >/dev/null 2>&1 ||
   fail "tau_thermocouple_s=1: exit $?"
-python3 - <<'PY' || fail "tau_thermocouple_s=1: sensed columns"
+"$HT_PY" - <<'PY' || fail "tau_thermocouple_s=1: sensed columns"
 import csv
 rows = list(csv.DictReader(l for l in open("tc.csv") if l[0] != "#"))
 r = rows[-1]
@@ -47,7 +47,7 @@ grep -v '^#' plain.csv | head -1 | grep -q sensed && fail "the default run has s
 
 "$bin" linearize --steady --set tau_thermocouple_s=1 --set control=1 --set u_fan0_V=5 --set u_pump0_V=5 \
   --out lin.json >lin.txt || fail "linearize with the lag: exit $?"
-python3 - <<'PY' || fail "linearize: the thermocouple states and their poles"
+"$HT_PY" - <<'PY' || fail "linearize: the thermocouple states and their poles"
 import json
 d = json.load(open("lin.json"))
 names = [s["name"] for s in d["states"]]

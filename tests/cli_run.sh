@@ -25,8 +25,8 @@ done
 for k in ess_K emax_K pavg_W steps rhs_evals jac_evals events; do
   grep -q "$k" out.txt || fail "printed metrics lack $k"
 done
-if command -v python3 >/dev/null; then
-  python3 -c "import json,sys; json.load(open('m.json'))" || fail "m.json is not JSON"
+if command -v "$HT_PY" >/dev/null; then
+  "$HT_PY" -c "import json,sys; json.load(open('m.json'))" || fail "m.json is not JSON"
 fi
 ls -A | grep -q '\.tmp\.' && fail "temporary file left: $(ls -A)"
 

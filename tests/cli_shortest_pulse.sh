@@ -9,11 +9,9 @@
 # Tolerance 5 %: the thesis states the speed to two figures.
 # usage: cli_shortest_pulse.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
+. "$(dirname "$0")/lib.sh"
+ht_test_init "$1" "$2"
 build=$(dirname "$bin")
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 
 # the pulse a YAML file sets (the first 'pwm_min_pulse_s:' line)
 pulse_of() { sed -n 's/^ *pwm_min_pulse_s: *\([0-9.eE+-]*\).*/\1/p' "$1" | head -1; }
@@ -24,7 +22,7 @@ check() { # label pulse [params]
   [ -n "$L" ] || { fail "$label: no pwm_min_pulse_s"; return; }
   peak=$(HT_PULSE_AT=$L bash "$src/bench/min_pulse.sh" "$build" "$@") || { fail "$label: the run failed"; return; }
   echo "$label: pwm_min_pulse_s = $L s gives a fan peak of $peak rpm (thesis: up to 350)"
-  python3 -c "import sys; sys.exit(0 if abs($peak - 350) <= 0.05 * 350 else 1)" ||
+  "$HT_PY" -c "import sys; sys.exit(0 if abs($peak - 350) <= 0.05 * 350 else 1)" ||
     fail "$label: $peak rpm is not within 5 % of 350 rpm"
 }
 
@@ -34,7 +32,7 @@ check "examples/calibrate/bench_loop_gain.yaml" "$(pulse_of "$src/examples/calib
   "$src/examples/calibrate/bench_loop_gain.yaml"
 # and the check can fail: the scenarios' pulse under the bench set is far off
 peak=$(HT_PULSE_AT=0.22 bash "$src/bench/min_pulse.sh" "$build" "$src/examples/thesis/bench.yaml")
-python3 -c "import sys; sys.exit(0 if $peak > 1.2 * 350 else 1)" ||
+"$HT_PY" -c "import sys; sys.exit(0 if $peak > 1.2 * 350 else 1)" ||
   fail "0.22 s under the bench set: expected far above 350 rpm, got $peak"
 
 [ "$fails" -eq 0 ] && echo "cli_shortest_pulse: ok"

@@ -13,6 +13,10 @@
 #   ht_le A B             true when A is a number and A <= B
 #   ht_commands BIN       the commands `BIN --help` lists, one a line (the command table's)
 #   ht_finish NAME        "NAME: all passed" when nothing failed; exits with the count
+#   HT_PY                 the Python the tests' scripts run: ctest hands in the one CMake
+#                         found (Python3_EXECUTABLE); by hand, python3 on the PATH
+
+HT_PY=${HT_PY:-python3}
 
 ht_test_init() {
   bin=$(realpath "$1")
