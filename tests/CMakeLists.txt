@@ -22,11 +22,21 @@ foreach(src ${HT_TESTS})
 endforeach()
 # Shell-level tests of the command-line program: tests/cli_*.sh
 file(GLOB HT_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
+# Their Python (tests/lib.sh's HT_PY) is the one CMake found (Debian's
+# /usr/bin/python3): a python3 first on the PATH may be a pyenv shim, which
+# costs 0.35 CPU s a start against 0.02 s, and the tests start about 100.
+set(HT_SH_ENV)
+if(Python3_EXECUTABLE)
+  list(APPEND HT_SH_ENV "HT_PY=${Python3_EXECUTABLE}")
+endif()
+if(HT_SANITIZE)  # programs built by the tests against the library need the same runtime
+  list(APPEND HT_SH_ENV "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+endif()
 foreach(src ${HT_CLI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} $<TARGET_FILE:hydrotherm> ${PROJECT_SOURCE_DIR})
-  if(HT_SANITIZE)  # programs built by the tests against the library need the same runtime
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT "HT_EXAMPLE_CFLAGS=-fsanitize=address,undefined")
+  if(HT_SH_ENV)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${HT_SH_ENV}")
   endif()
 endforeach()
 # test_results and test_run read MAT files back with libmatio's own reader.
@@ -53,25 +63,21 @@ add_test(NAME test_simbody_plugin COMMAND test_simbody_plugin)
 add_executable(example_fan_gear ${PROJECT_SOURCE_DIR}/examples/simbody/fan_gear.cpp)
 target_compile_options(example_fan_gear PRIVATE ${HT_WARN})
 target_link_libraries(example_fan_gear PRIVATE hydrotherm_core)
-add_test(NAME example_fan_gear COMMAND example_fan_gear 250 1.5 50 0.1)
-# test_vbench_server talks to the virtual bench through libmodbus's own client.
-if(TARGET test_vbench_server)
-  if(MODBUS_FOUND)
-    target_link_libraries(test_vbench_server PRIVATE PkgConfig::MODBUS)
-  else()
-    set_target_properties(test_vbench_server PROPERTIES EXCLUDE_FROM_ALL TRUE)
-    set_tests_properties(test_vbench_server PROPERTIES DISABLED TRUE)
+# 200 s: Test 1 starts the fan at about 175 s; at 200 s its motor turns 228 rpm
+# (the check wants > 100 rpm and the gear ratio within 2 %)
+add_test(NAME example_fan_gear COMMAND example_fan_gear 200 1.5 50 0.1)
+# test_vbench_server talks to the virtual bench through libmodbus's own client;
+# test_vbench_batch sends it requests that arrive in one segment (the same client)
+foreach(t test_vbench_server test_vbench_batch)
+  if(TARGET ${t})
+    if(MODBUS_FOUND)
+      target_link_libraries(${t} PRIVATE PkgConfig::MODBUS)
+    else()
+      set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+      set_tests_properties(${t} PROPERTIES DISABLED TRUE)
+    endif()
   endif()
-endif()
-# test_vbench_batch: requests that arrive in one segment (libmodbus' client too)
-if(TARGET test_vbench_batch)
-  if(MODBUS_FOUND)
-    target_link_libraries(test_vbench_batch PRIVATE PkgConfig::MODBUS)
-  else()
-    set_target_properties(test_vbench_batch PROPERTIES EXCLUDE_FROM_ALL TRUE)
-    set_tests_properties(test_vbench_batch PROPERTIES DISABLED TRUE)
-  endif()
-endif()
+endforeach()
 # test_io_modbus drives the libmodbus client backend (not built without libmodbus).
 if(TARGET test_io_modbus AND NOT MODBUS_FOUND)
   set_tests_properties(test_io_modbus PROPERTIES DISABLED TRUE)
@@ -149,6 +155,10 @@ if(HT_PYTHON)
     message(STATUS "jupyter-nbconvert not found: the notebook test (python_notebook) is left out")
   endif()
 endif()
+# cli_dl hides libmatio and libmicrohttpd in a mount namespace: skips (77) where unshare -m is refused
+if(TEST cli_dl)
+  set_tests_properties(cli_dl PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 # the browser test of the bench console skips (77) without chromium and selenium
 if(TEST cli_view)
   set_tests_properties(cli_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slow)
@@ -187,7 +197,7 @@ set_tests_properties(fmu_full PROPERTIES LABELS slow TIMEOUT 1500)
 # alone at the end.  The values: CPU seconds of each test measured on a loaded
 # 2-core machine (/usr/bin/time around ctest -R), rounded.  mpc_cost_events
 # (bench/) and fuzz_smoke (fuzz/) get theirs where they are added.
-foreach(tc python_pytest:27 cli_one_controller:14 test_mpc:12 fmu:11 test_calib:11 cli_sweep:9
+foreach(tc python_pytest:23 cli_one_controller:14 test_mpc:12 test_calib:11 cli_sweep:9 fmu:8
     cli_options:7 cli_figures:7 cli_one_law:6 cli_margins:6 cli_studies_hostile:6 cli_bench_modbus:6)
   string(REPLACE ":" ";" tc ${tc})
   list(GET tc 0 t)
