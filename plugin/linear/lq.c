@@ -19,9 +19,11 @@
  *     Pa/sqrt(s) on pressures.
  *  5. Reference feedforward: the steady deviation (dx_r, du_r) per kelvin of
  *     reference (A dx + B du = 0, dT_e = 1 K, du of least norm).
- * The stage cost per step, on the augmented state z = [x; xi] (xi the
- * integral of T_e - T_ref, K s):
+ * The stage cost per step, on the augmented state z = [x; xi; xp] (xi the
+ * integral of T_e - T_ref, K s; xp the integral of the pump speed's
+ * deviation from its design speed, rpm s, ht_lq_ni):
  *   ((T_e - T_ref)/w_e)^2 + (xi/w_i)^2 + ((P_f + P_p)/w_P)^2 + |(u - du_r r)/w_u|^2
+ *   + (xp/w_pump)^2
  * with the power deviation linearized (P = cP x + dP u) and du_r r the steady
  * command shift a reference r needs (step 5; the LQI adds it as feedforward,
  * the MPC sees it over its preview); w_e = 0.05 K,
@@ -203,27 +205,28 @@ int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht
 }
 
 void ht_lq_reset(const ht_lq_model* m, double* x) {
-  memset(x, 0, sizeof(double) * (size_t)(m->nx + 1));
-  x[m->nx + 1] = m->u0[0];
-  x[m->nx + 2] = m->u0[1];
-  if (m->inner.ops->reset) m->inner.ops->reset(m->inner.content, x + m->nx + 1 + HT_LQ_NU);
+  memset(x, 0, sizeof(double) * (size_t)(m->nx + HT_LQ_NI));
+  x[ht_lq_off_u(m)] = m->u0[0];
+  x[ht_lq_off_u(m) + 1] = m->u0[1];
+  if (m->inner.ops->reset) m->inner.ops->reset(m->inner.content, x + ht_lq_off_inner(m));
 }
 
-int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, const double* u,
-                 double t, ht_actuators* a) {
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, double dxp,
+                 const double* u, double t, ht_actuators* a) {
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
-  return ht_lq_finish_at(m, x, xn, dxi, u, t, a);
+  return ht_lq_finish_at(m, x, xn, dxi, dxp, u, t, a);
 }
 
-int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, const double* u,
-                    double t, ht_actuators* a) {
-  const int n = m->nx;
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, double dxp,
+                    const double* u, double t, ht_actuators* a) {
+  const int n = m->nx, ou = ht_lq_off_u(m);
   x[n] += dxi;
+  x[n + 1] += dxp; /* read by the points with a pump integral */
   memcpy(x, xn, sizeof(double) * (size_t)n);
-  x[n + 1] = u[0];
-  x[n + 2] = u[1];
-  return ht_lq_apply(m, x + n + 1 + HT_LQ_NU, t, u, a);
+  x[ou] = u[0];
+  x[ou + 1] = u[1];
+  return ht_lq_apply(m, x + ht_lq_off_inner(m), t, u, a);
 }
 
 int ht_lq_held(const int* at_bound, const double* push) {
@@ -244,13 +247,13 @@ int ht_lq_ranged(const ht_lq_model* m) {
  * to its first member */
 double ht_lq_law_next_event(const void* content, const double* x, double t) {
   const ht_lq_model* m = content;
-  const double* xin = x + m->nx + 1 + HT_LQ_NU;
+  const double* xin = x + ht_lq_off_inner(m);
   return m->inner.ops->next_event ? m->inner.ops->next_event(m->inner.content, xin, t) : INFINITY;
 }
 
 void ht_lq_law_event(const void* content, double* x, double t, ht_actuators* a) {
   const ht_lq_model* m = content;
-  if (m->inner.ops->event) m->inner.ops->event(m->inner.content, x + m->nx + 1 + HT_LQ_NU, t, a);
+  if (m->inner.ops->event) m->inner.ops->event(m->inner.content, x + ht_lq_off_inner(m), t, a);
 }
 
 double ht_lq_law_reference(const void* content, const double* x, double t) {
@@ -296,7 +299,7 @@ out:
 
 void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const double* Bd, double* Az,
                    double* Bz) {
-  const int n = m->nx, nz = n + 1, nu = HT_LQ_NU;
+  const int n = m->nx, nz = ht_lq_nz(m), nu = HT_LQ_NU;
   memset(Az, 0, sizeof(double) * (size_t)(nz * nz));
   memset(Bz, 0, sizeof(double) * (size_t)(nz * nu));
   for (int i = 0; i < n; ++i) {
@@ -307,10 +310,16 @@ void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const doubl
   for (int j = 0; j < n; ++j) Az[n * nz + j] = h * m->C[6 * n + j];
   Az[n * nz + n] = 1.0;
   for (int k = 0; k < nu; ++k) Bz[n * nu + k] = h * m->D[6 * nu + k];
+  /* the pump's integral: xp+ = xp + h (its speed's deviation, row 3) */
+  if (nz == n + 2) {
+    for (int j = 0; j < n; ++j) Az[(n + 1) * nz + j] = h * m->C[3 * n + j];
+    Az[(n + 1) * nz + n + 1] = 1.0;
+    for (int k = 0; k < nu; ++k) Bz[(n + 1) * nu + k] = h * m->D[3 * nu + k];
+  }
 }
 
 void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se) {
-  const int n = m->nx, nz = n + 1, nu = HT_LQ_NU;
+  const int n = m->nx, nz = ht_lq_nz(m), nu = HT_LQ_NU;
   memset(Sz, 0, sizeof(double) * (size_t)(HT_LQ_NR * nz));
   memset(Su, 0, sizeof(double) * (size_t)(HT_LQ_NR * nu));
   memset(se, 0, sizeof(double) * HT_LQ_NR);
@@ -321,6 +330,7 @@ void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se) {
   }
   se[0] = ie;
   Sz[1 * nz + n] = ii;
+  if (nz == n + 2) Sz[5 * nz + n + 1] = 1.0 / m->w_pump_rpms;
   for (int k = 0; k < nu; ++k) {
     Su[2 * nu + k] = iP * (m->D[4 * nu + k] + m->D[5 * nu + k]);
     Su[(3 + k) * nu + k] = iu;
@@ -329,9 +339,9 @@ void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se) {
 }
 
 int ht_lq_gain(const ht_lq_model* m, const double* Az, const double* Bz, double* K, double* Xout) {
-  const int nz = m->nx + 1, nu = HT_LQ_NU, nr = HT_LQ_NR;
-  double Sz[HT_LQ_NR * (HT_LQ_MAXX + 1)], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
-  double Szt[(HT_LQ_MAXX + 1) * HT_LQ_NR], Sut[HT_LQ_NU * HT_LQ_NR];
+  const int nz = ht_lq_nz(m), nu = HT_LQ_NU, nr = HT_LQ_NR;
+  double Sz[HT_LQ_NR * HT_LQ_MAXZ], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
+  double Szt[HT_LQ_MAXZ * HT_LQ_NR], Sut[HT_LQ_NU * HT_LQ_NR];
   ht_lq_stage(m, Sz, Su, se);
   tr(nr, nz, Sz, Szt);
   tr(nr, nu, Su, Sut);
@@ -467,6 +477,18 @@ static int design(ht_lq_model* q, const char* const* units, const char* const* n
     goto out;
   }
   for (int k = 0; k < m; ++k) q->dur[k] = g[k] / gg;
+  /* the pump integral needs the steady gains on T_e and on the pump speed
+   * (row 3) independent: |det| against the product of the rows' norms */
+  {
+    double gp[HT_LQ_NU];
+    for (int k = 0; k < m; ++k) {
+      double v = q->D[3 * m + k];
+      for (int j = 0; j < n; ++j) v -= q->C[3 * n + j] * Ab[j * m + k];
+      gp[k] = v;
+    }
+    const double det = g[0] * gp[1] - g[1] * gp[0];
+    q->pump_int_off = !(fabs(det) > 1e-6 * sqrt(gg * (gp[0] * gp[0] + gp[1] * gp[1])));
+  }
   for (int j = 0; j < n; ++j) q->dxr[j] = -(Ab[j * m + 0] * q->dur[0] + Ab[j * m + 1] * q->dur[1]);
   rc = HT_OK;
 out:
@@ -701,7 +723,8 @@ int ht_lq_stopped(const ht_design_options* o) { return o && o->stop && o->stop(o
 static const char* const k_law_keys[] = {
     "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
     "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
-    "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview"};
+    "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview",
+    "lq_weight_pump_rpms"};
 
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen) {
@@ -773,6 +796,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_optio
   q->w_i_Ks = key_or(c, "lq_weight_i_Ks", NAN);
   q->w_P_W = key_or(c, "lq_weight_P_W", NAN);
   q->w_u_V = key_or(c, "lq_weight_u_V", NAN);
+  q->w_pump_rpms = key_or(c, "lq_weight_pump_rpms", NAN);
   q->u_full = p.u_full_V > 0 ? p.u_full_V : 10.0;
   q->poppet = p.valve == HT_VALVE_POPPET;
   if (q->poppet) { /* the poppet PID's limits are duties (0..1) */

@@ -18,8 +18,10 @@ extern "C" {
 
 #define HT_LQ_NY 4 /* the sensors: T_e, T_r, fan_rpm, pump_rpm */
 #define HT_LQ_NU 2 /* u_fan_V, u_pump_V */
-#define HT_LQ_NR 5 /* stage-cost residuals: error, integral, power, two commands */
+#define HT_LQ_NR 6 /* stage-cost residuals: error, integral, power, two commands, the pump's integral */
 #define HT_LQ_MAXX 60
+#define HT_LQ_NI 2 /* integral slots of a law's state: the error's, the pump's (ht_lq_ni) */
+#define HT_LQ_MAXZ (HT_LQ_MAXX + HT_LQ_NI) /* the augmented state at most */
 #define HT_LQ_NC 8 /* the model's outputs (rows of C, D) */
 #define HT_LQ_MAXG 8 /* values per scheduling variable */
 
@@ -47,6 +49,13 @@ typedef struct ht_lq_model {
   double u_lo[HT_LQ_NU], u_hi[HT_LQ_NU];
   double T_off, T_amp, T_per;
   double w_e_K, w_i_Ks, w_P_W, w_u_V; /* the weights (keys lq_weight_*)     */
+  double w_pump_rpms;         /* the pump integral's scale (0: none; ht_lq_ni) */
+  int pump_int_off;           /* 1: no pump integral at this point: the
+                                 commands' steady gains on T_e and on the
+                                 pump speed are not independent (the fan
+                                 without a steady gain, e.g. off under ram
+                                 air), so two integrals could not both be
+                                 driven to rest                              */
   ht_controller inner;        /* the scenario's built-in law: heater power,
                                  on poppet valves the PWM drive             */
   int inner_n;
@@ -151,18 +160,30 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
  * xin: the inner law's state. */
 int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a);
 int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a);
-/* A law's state begins with [xh nx][xi][u_prev 2][inner]: the estimate, the
- * error integral, the commands of the last sample and the inner law's state. */
+/* A law's state begins with [xh nx][xi][xp][u_prev 2][inner]: the estimate, the
+ * error integral, the pump's integral (0 unless ht_lq_ni is 2), the commands
+ * of the last sample and the inner law's state. */
 void ht_lq_reset(const ht_lq_model* m, double* x);
 /* The end of a law's sample: the error integral grows by dxi (the law's
  * anti-windup: h e, or 0 while no command can take the integral's push),
- * the estimate xc is predicted to the next sample, the commands u are kept
- * and applied. */
-int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, const double* u,
-                 double t, ht_actuators* a);
+ * the pump's integral by dxp (ht_lq_dxp; with ht_lq_ni 1 it stays 0), the
+ * estimate xc is predicted to the next sample, the commands u are kept and
+ * applied. */
+int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, double dxp,
+                 const double* u, double t, ht_actuators* a);
+/* The pump integral's increment at a sample: h (pump_rpm - rpm0), rpm0 the
+ * design's pump speed at the point(s) of t, when it runs (run): after the
+ * warm-up (the engine has reached the reference), where the pump sits at
+ * its floor by design and an integral gathered there would hold it high for
+ * as long after, and while the fan is not held at its floor: then (ram air
+ * the design did not have, the fan off) the pump has the authority and the
+ * error integral moves it. */
+static inline double ht_lq_dxp(const ht_lq_model* m, int run, double pump_rpm, double rpm0) {
+  return run ? m->h * (pump_rpm - rpm0) : 0.0;
+}
 /* The same with the predicted estimate xn given (a scheduled law's blend). */
-int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, const double* u,
-                    double t, ht_actuators* a);
+int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, double dxp,
+                    const double* u, double t, ht_actuators* a);
 /* Anti-windup, one rule for both laws: command k is held when it sits at a
  * bound (at_bound[k]: -1 lower, +1 upper, 0 free) that an integral's term
  * push[k] (the command change it asks for, sign only) drives it further
@@ -185,13 +206,35 @@ double ht_lq_reference(const ht_lq_model* m, double t);
 /* ZOH discretization at step h of (A, [B Bq]): Ad (n*n), Bd (n*2), Bqd (n, or NULL). */
 int ht_lq_discretize(const ht_lq_model* m, double h, double* Ad, double* Bd, double* Bqd);
 
-/* The integral augmentation at step h: z = [x; xi], xi+ = xi + h (T_e - T_ref):
- * Az (nz*nz), Bz (nz*2) from Ad, Bd (nz = nx + 1). */
+/* The integrals of the augmented state: 1, the error's, or 2, also the
+ * pump's: xp = the integral of its speed's deviation from the design's
+ * (rpm s, the pump_rpm sensor), when the pump has a range and
+ * lq_weight_pump_rpms > 0.  Without ram air the pump has almost no steady
+ * gain on T_e (the heat leaves through the radiator at the rate the fan's
+ * air sets), so with the error integral alone its steady level is wherever
+ * that integral leaves it on a plant the law was not designed on (Test 1
+ * with the radiator 30 % less effective: 8.9 V against the PID's 7.25 V);
+ * its own integral holds it at the design's speed and leaves the steady work
+ * to the fan.  A speed, not a command: on a plant whose valves pass twice
+ * the flow the design's command would run the pump twice as fast. */
+static inline int ht_lq_ni(const ht_lq_model* m) {
+  return m->w_pump_rpms > 0 && m->u_hi[1] > m->u_lo[1] && !m->pump_int_off ? 2 : 1;
+}
+static inline int ht_lq_nz(const ht_lq_model* m) { return m->nx + ht_lq_ni(m); }
+/* Offsets in a law's state [xh nx][xi][xp][u_prev 2][inner]: the commands of
+ * the last sample, the inner law's state. */
+static inline int ht_lq_off_u(const ht_lq_model* m) { return m->nx + HT_LQ_NI; }
+static inline int ht_lq_off_inner(const ht_lq_model* m) { return m->nx + HT_LQ_NI + HT_LQ_NU; }
+
+/* The integral augmentation at step h: z = [x; xi (; xp)], xi+ = xi + h (T_e - T_ref),
+ * xp+ = xp + h (pump_rpm - its design value): Az (nz*nz), Bz (nz*2) from Ad,
+ * Bd (nz = ht_lq_nz). */
 void ht_lq_augment(const ht_lq_model* m, double h, const double* Ad, const double* Bd, double* Az,
                    double* Bz);
 
 /* The stage cost |Sz z + Su u - se r|^2 per step on the augmented state: Sz
- * (5*nz), Su (5*2) and se (5: how the reference deviation enters each residual). */
+ * (6*nz), Su (6*2) and se (6: how the reference deviation enters each
+ * residual); the sixth, xp / w_pump, is 0 unless ht_lq_ni is 2. */
 void ht_lq_stage(const ht_lq_model* m, double* Sz, double* Su, double* se);
 
 /* The LQ gain u = -K z for (Az, Bz) and the stage cost (Q = Sz'Sz, N =

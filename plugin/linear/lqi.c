@@ -40,7 +40,8 @@
 
 typedef struct lqi {
   ht_lq_model m;
-  double *Kx, Ki[HT_LQ_NU]; /* 2*nx, 2 */
+  double *Kx, Ki[2 * HT_LQ_NU]; /* 2*nx; the error integral's gains (fan, pump),
+                                   then the pump integral's (0 unless ht_lq_ni 2) */
   double kt;                /* the fan's trim: V per K s of its integral (the
                                built-in PID's integral gain on the fan, the
                                sign that cools a hot engine)               */
@@ -50,10 +51,10 @@ typedef struct lqi {
 _Static_assert(offsetof(lqi, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
 /* ---- the law ---- */
-/* the state: [xh nx][xi][u_prev 2][inner][xt][reached]: the LQ law's error
- * integral xi, the fan's trim integral xt, and 1 once the engine has reached
- * the reference (the end of the warm-up) */
-static int lqi_off_trim(const lqi* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
+/* the state: [xh nx][xi][xp][u_prev 2][inner][xt][reached]: the LQ law's error
+ * integral xi, the pump's integral xp, the fan's trim integral xt, and 1 once
+ * the engine has reached the reference (the end of the warm-up) */
+static int lqi_off_trim(const lqi* q) { return ht_lq_off_inner(&q->m) + q->m.inner_n; }
 
 static int lqi_state_size(const void* content) {
   const lqi* q = content;
@@ -68,11 +69,12 @@ static void lqi_reset(const void* content, double* x) {
 }
 
 /* one point's command before its bounds from its corrected estimate xc (its
- * own deviation coordinates), the integral xi and the fan's trim xt */
-static void point_command(const lqi* q, const double* xc, double xi, double xt, double dr, double* v) {
+ * own deviation coordinates), the integrals xi, xp and the fan's trim xt */
+static void point_command(const lqi* q, const double* xc, const double* xi, double xt, double dr, double* v) {
   const ht_lq_model* m = &q->m;
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi + (k == 0 ? q->kt * xt : 0.0);
+    double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi[0] - q->Ki[HT_LQ_NU + k] * xi[1] +
+               (k == 0 ? q->kt * xt : 0.0);
     for (int j = 0; j < m->nx; ++j) u -= q->Kx[k * m->nx + j] * (xc[j] - m->dxr[j] * dr);
     v[k] = u;
   }
@@ -83,12 +85,12 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   const ht_lq_model* m = &q->m;
   const int n = m->nx;
   /* the built-in law: the heater power it asks for */
-  double* xin = x + n + 1 + HT_LQ_NU;
+  double* xin = x + ht_lq_off_inner(m);
   int rc = ht_lq_inner_before(m, xin, t, s, a);
   if (rc < 0) return rc;
   double* xh = x;
   double* xi = x + n;
-  double* up = x + n + 1;
+  double* up = x + ht_lq_off_u(m);
   double* xt = x + lqi_off_trim(q);
   const double ref = ht_lq_reference(m, t), dr = ref - m->T_off, e = s->T_engine_K - ref;
   /* the design points at t: the estimate xh is kept about the base point's
@@ -98,7 +100,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
   double wt[4];
   const int np = q->pt ? ht_lq_sched_weights(&q->sc, t, idx, wt) : 1;
   if (!q->pt) idx[0] = 0, wt[0] = 1.0;
-  double xc[HT_LQ_MAXX], xcp[4][HT_LQ_MAXX], want[HT_LQ_NU] = {0, 0}, Ki[HT_LQ_NU] = {0, 0};
+  double xc[HT_LQ_MAXX], xcp[4][HT_LQ_MAXX], want[HT_LQ_NU] = {0, 0}, Ki[HT_LQ_NU] = {0, 0}, rpm0 = 0;
   const lqi* pp[4];
   for (int i = 0; i < np; ++i) {
     pp[i] = q->pt ? q->pt[idx[i]] : q;
@@ -111,11 +113,12 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
       for (int j = 0; j < n; ++j) d[j] = xh[j] + m->x0[j] - pm->x0[j];
       ht_lq_correct(pm, d, up, s, xcp[i]);
     }
-    point_command(pp[i], xcp[i], xi[0], xt[0], dr, v);
+    point_command(pp[i], xcp[i], xi, xt[0], dr, v);
     if (np == 1) {
-      want[0] = v[0], want[1] = v[1], Ki[0] = pp[i]->Ki[0], Ki[1] = pp[i]->Ki[1];
+      want[0] = v[0], want[1] = v[1], Ki[0] = pp[i]->Ki[0], Ki[1] = pp[i]->Ki[1], rpm0 = pm->y0[3];
     } else {
       for (int k = 0; k < HT_LQ_NU; ++k) want[k] += wt[i] * v[k], Ki[k] += wt[i] * pp[i]->Ki[k];
+      rpm0 += wt[i] * pm->y0[3];
     }
   }
   double u[HT_LQ_NU], push[HT_LQ_NU];
@@ -146,7 +149,8 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
     const double push_t[HT_LQ_NU] = {q->kt * e, 0.0};
     if (!(ht_lq_held(at_t, push_t) & 1)) xt[0] += m->h * e;
   }
-  if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], dxi, u, t, a);
+  const double dxp = ht_lq_dxp(m, xt[1] != 0.0 && at[0] >= 0, s->pump_rpm, rpm0);
+  if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], dxi, dxp, u, t, a);
   /* the blended prediction, about the base point */
   double xn[HT_LQ_MAXX];
   memset(xn, 0, sizeof(double) * (size_t)n);
@@ -155,7 +159,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
     ht_lq_predict(pm, xcp[i], u, t, xc);
     for (int j = 0; j < n; ++j) xn[j] += wt[i] * (xc[j] + pm->x0[j] - m->x0[j]);
   }
-  return ht_lq_finish_at(m, x, xn, dxi, u, t, a);
+  return ht_lq_finish_at(m, x, xn, dxi, dxp, u, t, a);
 }
 
 static void lqi_free(void* content) {
@@ -193,7 +197,7 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
 static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
   int rc = ht_lq_model_build(c, "lqi", q->sc.design, &q->m, err, errlen);
   if (rc != HT_OK) return rc;
-  const int n = q->m.nx, nz = n + 1;
+  const int n = q->m.nx, nz = ht_lq_nz(&q->m);
   double *Az = ht_lq_zeros(nz * nz), *Bz = ht_lq_zeros(nz * HT_LQ_NU), *K = ht_lq_zeros(HT_LQ_NU * nz);
   q->Kx = ht_lq_zeros(HT_LQ_NU * n);
   rc = (Az && Bz && K && q->Kx) ? HT_OK : HT_ENOMEM;
@@ -208,6 +212,7 @@ static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
     for (int k = 0; k < HT_LQ_NU; ++k) {
       for (int j = 0; j < n; ++j) q->Kx[k * n + j] = K[k * nz + j];
       q->Ki[k] = K[k * nz + n];
+      q->Ki[HT_LQ_NU + k] = nz == n + 2 ? K[k * nz + n + 1] : 0.0;
     }
   if (rc == HT_OK) {
     ht_controller_params p;
@@ -374,7 +379,7 @@ int ht_lqi_estimate(const ht_controller* c, const double* x, double* T_engine_K)
   const ht_lq_model* m = &q->m;
   double v = m->y0[0];
   for (int j = 0; j < m->nx; ++j) v += m->C[j] * x[j];
-  for (int k = 0; k < HT_LQ_NU; ++k) v += m->D[k] * (x[m->nx + 1 + k] - m->u0[k]);
+  for (int k = 0; k < HT_LQ_NU; ++k) v += m->D[k] * (x[ht_lq_off_u(m) + k] - m->u0[k]);
   *T_engine_K = v;
   return HT_OK;
 }

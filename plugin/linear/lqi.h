@@ -30,8 +30,10 @@ int ht_lqi_points(const ht_controller* c);
 /* Point i (iq * n_v + iv on the grid of heater powers x ram-air speeds). */
 int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p);
 
-/* The base point's model and gain of an LQI law (u = u0 - Kx x^ - Ki xi in
- * deviations; Kx 2 x nx, Ki 2), or NULL if c is not an LQI. */
+/* The base point's model and gain of an LQI law (u = u0 - Kx x^ - Ki[0..1] xi
+ * - Ki[2..3] xp in deviations; Kx 2 x nx, Ki 4: the error integral's gains on
+ * fan and pump, then the pump integral's, 0 unless ht_lq_ni is 2), or NULL if
+ * c is not an LQI. */
 const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx, const double** Ki);
 
 /* The law's estimate of the true engine temperature held in its state x

@@ -303,7 +303,7 @@ int ht_sampled_loop_margins(const ht_sampled_loop* L, int k, ht_margins* out, ch
 /* ---- the scenario's loops ---- */
 
 /* The LQ laws' controller (LQI; MPC with its grid gain and hold) on the
- * law's estimator: q = [x^; xi; u_prev]. */
+ * law's estimator: q = [x^; xi (; xp); u_prev]. */
 typedef struct lawss {
   int nq, ny, nu;
   double *Ac, *Bc, *Cc, *Dc, *Ec;
@@ -323,10 +323,12 @@ static int lawss_alloc(lawss* s, int nq) {
 }
 
 /* x^ is corrected xc = (I - L Cm) x^ + L y - L Dm u_prev, the command is
- * -Kx xc - Ki xi, x^+ = Ad xc + Bd u, xi+ = xi + h y_0 (the sensed T_e),
- * u_prev+ = u */
-static int lq_controller(const ht_lq_model* m, const double* Kx, const double* Ki, lawss* s) {
-  const int n = m->nx, ny = HT_LQ_NY, nu = HT_LQ_NU, nq = n + 1 + nu;
+ * -Kx xc - Ki xi - Kp xp, x^+ = Ad xc + Bd u, xi+ = xi + h y_0 (the sensed
+ * T_e), xp+ = xp + h y_3 (the pump's speed; with ht_lq_ni 2),
+ * u_prev+ = u.  Ki: the error integral's gains (2), Kp the pump integral's. */
+static int lq_controller(const ht_lq_model* m, const double* Kx, const double* Ki, const double* Kp,
+                         lawss* s) {
+  const int n = m->nx, ny = HT_LQ_NY, nu = HT_LQ_NU, ni = ht_lq_ni(m), nq = n + ni + nu;
   int rc = lawss_alloc(s, nq);
   double *IL = ht_lq_zeros(n * n), *LD = ht_lq_zeros(n * nu), *T = ht_lq_zeros(n * n);
   if (rc == HT_OK && (!IL || !LD || !T)) rc = HT_ENOMEM;
@@ -343,10 +345,11 @@ static int lq_controller(const ht_lq_model* m, const double* Kx, const double* K
         s->Cc[k * nq + j] = v;
       }
       s->Cc[k * nq + n] = -Ki[k];
+      if (ni == 2) s->Cc[k * nq + n + 1] = -Kp[k];
       for (int j = 0; j < nu; ++j) {
         double v = 0;
         for (int l = 0; l < n; ++l) v += Kx[k * n + l] * LD[l * nu + j];
-        s->Cc[k * nq + n + 1 + j] = v;
+        s->Cc[k * nq + n + ni + j] = v;
       }
       for (int r = 0; r < ny; ++r) {
         double v = 0;
@@ -364,7 +367,7 @@ static int lq_controller(const ht_lq_model* m, const double* Kx, const double* K
       for (int j = 0; j < nu; ++j) {
         double v = 0;
         for (int l = 0; l < n; ++l) v -= m->Ad[i * n + l] * LD[l * nu + j];
-        s->Ac[i * nq + n + 1 + j] = v;
+        s->Ac[i * nq + n + ni + j] = v;
       }
       for (int r = 0; r < ny; ++r) {
         double v = 0;
@@ -375,7 +378,11 @@ static int lq_controller(const ht_lq_model* m, const double* Kx, const double* K
     }
     s->Ac[n * nq + n] = 1.0;
     s->Bc[n * ny + 0] = m->h;
-    for (int j = 0; j < nu; ++j) s->Ec[(n + 1 + j) * nu + j] = 1.0;
+    if (ni == 2) {
+      s->Ac[(n + 1) * nq + n + 1] = 1.0;
+      s->Bc[(n + 1) * ny + 3] = m->h;
+    }
+    for (int j = 0; j < nu; ++j) s->Ec[(n + ni + j) * nu + j] = 1.0;
   }
   free(IL); free(LD); free(T);
   return rc;
@@ -475,7 +482,7 @@ int ht_scenario_margins(const ht_config* c0, const ht_design_options* o0, ht_law
   if (rc == HT_OK && out->law == 1) {
     const double *Kx, *Ki;
     const ht_lq_model* lm = ht_lqi_model(&law, &Kx, &Ki);
-    rc = lm ? lq_controller(lm, Kx, Ki, &k) : HT_EINVAL;
+    rc = lm ? lq_controller(lm, Kx, Ki, Ki + HT_LQ_NU, &k) : HT_EINVAL;
     if (!dc) pm = lm;
   } else if (rc == HT_OK && out->law == 2) {
     const ht_lq_model* lm = ht_mpc_model(&law);
@@ -488,11 +495,12 @@ int ht_scenario_margins(const ht_config* c0, const ht_design_options* o0, ht_law
     if (rc == HT_OK) {
       const int n = lm->nx;
       double Ki[2] = {K[n], K[d.nz + n]};
+      const double Kp[2] = {d.nz == n + 2 ? K[n + 1] : 0.0, d.nz == n + 2 ? K[d.nz + n + 1] : 0.0};
       for (int i = 0; i < 2; ++i)
         for (int j = 0; j < n; ++j) Kx[i * n + j] = K[i * d.nz + j];
       hold = (int)floor(d.step_s / lm->h + 0.5);
       if (hold < 1) hold = 1;
-      rc = lq_controller(lm, Kx, Ki, &k);
+      rc = lq_controller(lm, Kx, Ki, Kp, &k);
     }
     free(K);
     free(Kx);

@@ -76,7 +76,7 @@ typedef struct mpc {
   int N, nz, nv, nrow, preview;
   double hp;
   double *Az, *Bz, *Bqz;         /* the grid model: nz*nz, nz*2, nz           */
-  double Sz[HT_LQ_NR * (HT_LQ_MAXX + 1)], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
+  double Sz[HT_LQ_NR * HT_LQ_MAXZ], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
   double* Rx;                    /* terminal: X = Rx' Rx (upper), nz*nz        */
   double* M;                     /* nrow x nv                                  */
   double* H;                     /* nv x nv                                    */
@@ -91,17 +91,17 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, z0 nz][U nv][ws nv]
+/* the state: [xh nx][xi][xp][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, z0 nx+2][U nv][ws nv]
  * (t0: the time of the first solve)
  * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
  * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
  * engine has reached the reference or the fan has left its floor) */
 enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_T0, S_N };
-static int base(const mpc* q) { return q->m.nx + 1 + HT_LQ_NU + q->m.inner_n; }
+static int base(const mpc* q) { return ht_lq_off_inner(&q->m) + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
   const mpc* q = content;
-  return base(q) + S_N + q->nz + 2 * q->nv;
+  return base(q) + S_N + q->m.nx + HT_LQ_NI + 2 * q->nv;
 }
 
 static void mpc_reset(const void* content, double* x) {
@@ -135,7 +135,7 @@ static const struct mpc* point_of(const mpc* q, double i) {
 /* rho, the residuals of U = 0 from z0 at t (nrow) */
 static void free_response(const mpc* q, const double* z0, double t, double* rho) {
   const int nz = q->nz, n = q->m.nx;
-  double z[HT_LQ_MAXX + 1], zn[HT_LQ_MAXX + 1];
+  double z[HT_LQ_MAXZ], zn[HT_LQ_MAXZ];
   memcpy(z, z0, sizeof(double) * (size_t)nz);
   const double dr_now = ht_lq_reference(&q->m, t) - q->m.T_off;
   const double dq_now = ht_schedule_value(&q->qs, t, q->Q_base) - q->m.Q0_W;
@@ -183,16 +183,16 @@ static void bounds(const mpc* q, int constrained, double* lo, double* hi) {
 static int mpc_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
   const mpc* q0 = content;
   const ht_lq_model* m0 = &q0->m;
-  const int n = m0->nx, nz = q0->nz, nv = q0->nv, b0 = base(q0);
-  double* xin = x + n + 1 + HT_LQ_NU;
+  const int n = m0->nx, nv = q0->nv, b0 = base(q0);
+  double* xin = x + ht_lq_off_inner(m0);
   int rc = ht_lq_inner_before(m0, xin, t, s, a);
   if (rc < 0) return rc;
   double* xh = x;
   double* xi = x + n;
-  double* up = x + n + 1;
+  double* up = x + ht_lq_off_u(m0);
   double* st = x + b0;
   double* z0s = st + S_N;
-  double* U = z0s + nz;
+  double* U = z0s + n + HT_LQ_NI; /* z0: the point's nz (a point may have no pump integral) */
   double* wsd = U + nv;
   /* the point at t; the estimate xh is kept about the base point's x0, the
    * point's law works in its own deviation coordinates x - x0_p */
@@ -232,6 +232,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
     }
     memcpy(z0s, xc, sizeof(double) * (size_t)n);
     z0s[n] = xi[0];
+    if (q->nz == n + 2) z0s[n + 1] = xi[1];
     linear_term(q, z0s, t, g, rho);
     bounds(q, 1, lo, hi);
     ht_boxqp_info info;
@@ -276,7 +277,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const int ranged = ht_lq_ranged(m);
   const mpc* qs = point_of(q0, st[S_P]);
   for (int k = 0; k < HT_LQ_NU; ++k) {
-    push[k] = -qs->Kp[k * nz + n] * e;
+    push[k] = -qs->Kp[k * qs->nz + n] * e;
     at[k] = wsd[k] < 0 ? -1 : wsd[k] > 0 ? 1 : 0;
     if ((ranged >> k & 1) && fabs(m->dur[k]) > 1e-6 * (fabs(m->dur[0]) + fabs(m->dur[1]))) work |= 1 << k;
   }
@@ -289,11 +290,12 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const int first = t < st[S_T0] + q->hp;
   const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : held_lq != 0 || first;
   const double dxi = stop ? 0.0 : m0->h * e;
-  if (q == q0) return ht_lq_finish(m0, x, xc, dxi, u, t, a);
+  const double dxp = ht_lq_dxp(m0, st[S_W] == 2.0 && at[0] >= 0 && st[S_OFF] == 0.0, s->pump_rpm, m->y0[3]);
+  if (q == q0) return ht_lq_finish(m0, x, xc, dxi, dxp, u, t, a);
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
   for (int j = 0; j < n; ++j) xn[j] += m->x0[j] - m0->x0[j];
-  return ht_lq_finish_at(m0, x, xn, dxi, u, t, a);
+  return ht_lq_finish_at(m0, x, xn, dxi, dxp, u, t, a);
 }
 
 static void mpc_free(void* content) {
@@ -320,7 +322,7 @@ static double key_or(const ht_config* c, const char* k, double def) {
 
 /* the grid model, the terminal cost, the condensed matrices */
 static int design(mpc* q) {
-  const int n = q->m.nx, nz = n + 1, nu = HT_LQ_NU, N = q->N, nv = 2 * N;
+  const int n = q->m.nx, nz = ht_lq_nz(&q->m), nu = HT_LQ_NU, N = q->N, nv = 2 * N;
   q->nz = nz;
   q->nv = nv;
   q->nrow = HT_LQ_NR * N + nz;
@@ -355,7 +357,7 @@ static int design(mpc* q) {
        * e.g. a line pressure with undamped rotors): X = V L V', Rx = L^1/2 V'
        * with the eigenvalues below zero (round-off) taken as zero */
       memcpy(F, X, sizeof(double) * (size_t)(nz * nz));
-      double w[HT_LQ_MAXX + 1], wq;
+      double w[HT_LQ_MAXZ], wq;
       info = LAPACKE_dsyev_work(LAPACK_COL_MAJOR, 'V', 'U', nz, F, nz, w, &wq, -1); /* workspace query */
       const int lwork = info == 0 ? (int)wq : 0;
       double* work = lwork > 0 ? malloc(sizeof(double) * (size_t)lwork) : NULL;
@@ -521,7 +523,7 @@ int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s) {
   const mpc* q = c->content;
   const double* st = x + base(q);
   const double* z0 = st + S_N;
-  const double* U = z0 + q->nz;
+  const double* U = z0 + q->m.nx + HT_LQ_NI;
   memset(s, 0, sizeof *s);
   s->solve_index = (long)st[S_K];
   s->iterations = (int)st[S_IT];

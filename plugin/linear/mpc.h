@@ -12,7 +12,7 @@ extern "C" {
 #endif
 
 typedef struct ht_mpc_dims {
-  int nz;           /* augmented state: the linear model's states + the integral */
+  int nz;           /* augmented state: the linear model's states + the integrals (ht_lq_nz) */
   int N;            /* horizon (prediction steps)                                  */
   double step_s;    /* prediction step                                             */
   double lo[2], hi[2]; /* the QP's bounds on the command deviations (fan, pump)   */
