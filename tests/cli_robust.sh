@@ -3,7 +3,8 @@
 # bench/robust.sh): LQI and MPC designed on the scenario file (--design-set names the law only),
 # run on a radiator 30 % less effective, 50 % more heat and both valves' flow gain doubled.  On
 # fixed-reference Test 1 neither keeps an offset (e_ss <= 0.05 K: the integral goes on through the
-# fan while the pump sits at its bound); on sine Test 2 both stay stable (e_max below 3 K); with a
+# fan while the pump sits at its bound), the pump rests at the design's speed (within 1 rpm) and
+# P_avg is at most 5 % above the PID's; on sine Test 2 both stay stable (e_max below 3 K); with a
 # 3 s command delay (within the default keys' delay margins) neither keeps an offset on Test 1;
 # the MPC under 35 kph ram air it was not designed for holds Test 2 within 0.3 K (its integral
 # goes on through the pump while the fan sits at its floor) and its nominal Test 1 overshoots the
@@ -17,7 +18,23 @@ set -u
 ht_test_init "$1" "$2"
 ex=$src/examples/thesis
 
+# the mean of a results column over the last 500 s (the header lines '#' skipped)
+tail_mean() {
+  awk -F, -v col="$2" '/^#/ {next} !h {for (i = 1; i <= NF; ++i) if ($i == col) c = i; h = 1; next}
+    {t[n] = $1; v[n++] = $c} END {for (i = 0; i < n; ++i) if (t[i] >= t[n - 1] - 500) {s += v[i]; k++}
+    if (k) printf "%.6g", s / k}' "$1"
+}
+# the laws' pump speed at rest on the plant they were designed on (the design's)
+for law in lqi mpc; do
+  "$bin" run "$ex/test01.yaml" --set controller=$law --out r.csv --every 100 -q >m.txt 2>&1 ||
+    fail "test01 $law: exit $?: $(cat m.txt)"
+  eval "rpm0_$law=$(tail_mean r.csv pump_rpm)"
+done
 for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
+  # the PID's power on this plant (Test 1)
+  "$bin" run "$ex/test01.yaml" --set "$plant" --out r.csv --every 100 -q >m.txt 2>&1 ||
+    fail "test01 pid $plant: exit $?: $(cat m.txt)"
+  p_pid=$(ht_metric pavg_W m.txt)
   for law in lqi mpc; do
     for t in 01 02; do
       "$bin" run "$ex/test$t.yaml" --set controller=$law --set "$plant" --design-set controller=$law \
@@ -27,6 +44,17 @@ for plant in eps=0.483 Q_in_W=18000 orifice_scale=0.1017928; do
       echo "test$t, $law designed on the file, run with $plant: e_ss $e K, e_max $x K"
       if [ $t = 01 ]; then
         ht_le "$e" 0.05 || fail "test01 $law on $plant: e_ss $e K > 0.05 K (a steady offset)"
+        # the steady work is the fan's: the pump rests at the design's speed (its own integral;
+        # without it, on eps, 1398 rpm against the design's 825), and the power is the PID's or
+        # less (without it +8 %)
+        p=$(ht_metric pavg_W m.txt)
+        rpm=$(tail_mean r.csv pump_rpm)
+        eval "rpm0=\$rpm0_$law"
+        echo "  P_avg $p W (PID $p_pid W), pump at rest $rpm rpm (designed at $rpm0 rpm)"
+        ht_le "$p" "$(awk -v a="$p_pid" 'BEGIN { print 1.05 * a }')" ||
+          fail "test01 $law on $plant: P_avg $p W > 1.05 x the PID's $p_pid W"
+        awk -v a="$rpm" -v b="$rpm0" 'BEGIN { d = a - b; exit !(d < 1 && d > -1) }' ||
+          fail "test01 $law on $plant: the pump rests at $rpm rpm, not the design's $rpm0 rpm"
       else
         ht_le "$x" 3.0 || fail "test02 $law on $plant: e_max $x K"
       fi
