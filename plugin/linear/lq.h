@@ -171,15 +171,22 @@ void ht_lq_reset(const ht_lq_model* m, double* x);
  * applied. */
 int ht_lq_finish(const ht_lq_model* m, double* x, const double* xc, double dxi, double dxp,
                  const double* u, double t, ht_actuators* a);
-/* The pump integral's increment at a sample: h (pump_rpm - rpm0), rpm0 the
- * design's pump speed at the point(s) of t, when it runs (run): after the
- * warm-up (the engine has reached the reference), where the pump sits at
- * its floor by design and an integral gathered there would hold it high for
- * as long after, and while the fan is not held at its floor: then (ram air
- * the design did not have, the fan off) the pump has the authority and the
- * error integral moves it. */
-static inline double ht_lq_dxp(const ht_lq_model* m, int run, double pump_rpm, double rpm0) {
-  return run ? m->h * (pump_rpm - rpm0) : 0.0;
+/* The pump integral's increment at a sample: g h (pump_rpm - rpm0), rpm0 the
+ * design's pump speed at the point(s) of t.  g = 0 while the engine is
+ * colder than the reference by HT_LQ_PUMP_RAMP_K or more (the warm-up, where
+ * the pump sits at its floor by design and an integral gathered there would
+ * hold it high for as long after), rising linearly to 1 at the reference:
+ * continuous in the error, so the integral does not hang on the sample at
+ * which a slowly approaching engine first reads the reference (with a switch
+ * there, the bench's 0.01 K register moved that sample by 1.8 s on Test 2,
+ * a pump integral 380 rpm s apart and the bench's commands 0.017 V off the
+ * simulation's: tests/cli_lq_modbus.sh); and 0 while the fan is held at its
+ * floor (run = 0): then (ram air the design did not have, the fan off) the
+ * pump has the authority and the error integral moves it. */
+#define HT_LQ_PUMP_RAMP_K 0.2
+static inline double ht_lq_dxp(const ht_lq_model* m, int run, double e, double pump_rpm, double rpm0) {
+  const double g = e >= 0 ? 1.0 : e <= -HT_LQ_PUMP_RAMP_K ? 0.0 : 1.0 + e / HT_LQ_PUMP_RAMP_K;
+  return run ? g * m->h * (pump_rpm - rpm0) : 0.0;
 }
 /* The same with the predicted estimate xn given (a scheduled law's blend). */
 int ht_lq_finish_at(const ht_lq_model* m, double* x, const double* xn, double dxi, double dxp,

@@ -149,7 +149,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
     const double push_t[HT_LQ_NU] = {q->kt * e, 0.0};
     if (!(ht_lq_held(at_t, push_t) & 1)) xt[0] += m->h * e;
   }
-  const double dxp = ht_lq_dxp(m, xt[1] != 0.0 && at[0] >= 0, s->pump_rpm, rpm0);
+  const double dxp = ht_lq_dxp(m, at[0] >= 0, e, s->pump_rpm, rpm0);
   if (np == 1 && pp[0] == q) return ht_lq_finish(m, x, xcp[0], dxi, dxp, u, t, a);
   /* the blended prediction, about the base point */
   double xn[HT_LQ_MAXX];

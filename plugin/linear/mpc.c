@@ -290,7 +290,7 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   const int first = t < st[S_T0] + q->hp;
   const int stop = st[S_W] == 2.0 ? (ht_lq_held(at, push) & ranged) == ranged : held_lq != 0 || first;
   const double dxi = stop ? 0.0 : m0->h * e;
-  const double dxp = ht_lq_dxp(m0, st[S_W] == 2.0 && at[0] >= 0 && st[S_OFF] == 0.0, s->pump_rpm, m->y0[3]);
+  const double dxp = ht_lq_dxp(m0, at[0] >= 0 && st[S_OFF] == 0.0, e, s->pump_rpm, m->y0[3]);
   if (q == q0) return ht_lq_finish(m0, x, xc, dxi, dxp, u, t, a);
   double xn[HT_LQ_MAXX];
   ht_lq_predict(m, xc, u, t, xn);
