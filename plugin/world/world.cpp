@@ -1000,6 +1000,7 @@ static int startData(ht_world* w) {
   w->state = m.s0;
   w->d.t = 0;
   w->d.k = 0;
+  ++w->d_epoch;
   w->sig.assign(m.sigdefs.size(), 0.0);
   handleStop(w, w->state, true);  // the first sample at t = 0 (and the first PWM period's start)
   if (w->d.law_rc)
@@ -1101,6 +1102,7 @@ static int replayInto(ht_world* dst, const ht_world* src) {
   updInputs(m, s) = a.inputs;
   updMemory(m, s) = a.memory;
   dst->d = a.d;
+  ++dst->d_epoch;
   if (a.fresh) {
     if (int rc = freshCvode(dst)) return rc;
   } else {
@@ -1152,6 +1154,7 @@ extern "C" int ht_world_copy(ht_world* dst, const ht_world* src) {
       if (int rc = replayInto(dst, src)) return rc;
     dst->state = currentState(src);
     dst->d = src->d;
+    ++dst->d_epoch;
     dst->sig_dirty = true;
     if (replay) {
       dst->anchor = src->anchor;
@@ -1669,22 +1672,43 @@ extern "C" int ht_world_get_metrics(const ht_world* w, ht_metrics* m) {
     // e_ss: the largest |e| over the last quarter of the time simulated so far
     // (sample k is at k * period)
     const double h = w->m->period();
-    double ess = 0;
-    long in_window = 0;
-    const long kept = std::min<long>(w->d.err_n, long(w->d.err_ring.size()));
-    for (long k = w->d.err_n; k-- > w->d.err_n - kept;) {
-      if (double(k) * h < 0.75 * w->d.t - 1e-9 * h) break;
-      const double ek = double(w->d.err_ring[size_t(k) % w->d.err_ring.size()]);
-      ess = std::isnan(ek) ? ek : std::max(ess, ek);  // a law without a reference: NaN
-      ++in_window;
+    const long n = w->d.err_n;
+    const long kept = std::min<long>(n, long(w->d.err_ring.size()));
+    // the window: the kept samples k with k h in the last quarter of the time
+    const double from = 0.75 * w->d.t - 1e-9 * h;
+    long lo = std::max<long>(0, long(std::ceil(from / h)));
+    while (lo > 0 && double(lo - 1) * h >= from) --lo;
+    while (lo < n && double(lo) * h < from) ++lo;
+    lo = std::max(lo, n - kept);
+    // fold the samples since the last call into the sliding maximum (all of
+    // the kept ones when d was replaced or went back)
+    if (w->ess_epoch != w->d_epoch || w->ess_n > n) {
+      w->ess_dq.clear();
+      w->ess_n = 0;
+      w->ess_nan = -1;
+      w->ess_epoch = w->d_epoch;
     }
+    for (long k = std::max(w->ess_n, n - kept); k < n; ++k) {
+      const float ek = w->d.err_ring[size_t(k) % w->d.err_ring.size()];
+      if (std::isnan(ek)) {  // a law without a reference
+        w->ess_nan = k;
+        w->ess_nan_v = ek;
+        continue;
+      }
+      while (!w->ess_dq.empty() && w->ess_dq.back().second <= ek) w->ess_dq.pop_back();
+      w->ess_dq.emplace_back(k, ek);
+    }
+    w->ess_n = n;
+    while (!w->ess_dq.empty() && w->ess_dq.front().first < lo) w->ess_dq.pop_front();
+    const double ess = w->ess_nan >= lo ? double(w->ess_nan_v)
+                       : w->ess_dq.empty() ? 0.0 : double(w->ess_dq.front().second);
     // no sample in the last quarter (a run shorter than a few periods): no e_ss
-    m->ess_K = in_window > 0 && w->d.t > 0 ? ess : NAN;
+    m->ess_K = n > lo && w->d.t > 0 ? ess : NAN;
     m->reversed = w->d.reversed;
     m->emax_K = w->d.emax;
     m->t_reach_s = w->d.t_reach;
-    auto get = [w](const char* n) {
-      const int i = ht_world_signal_index(w, n);
+    auto get = [w](const char* name) {
+      const int i = ht_world_signal_index(w, name);
       return i >= 0 ? w->sig[i] : 0.0;
     };
     m->pavg_W = w->d.t > 0 ? get("E_hyd_J") / w->d.t : 0.0;

@@ -336,6 +336,17 @@ struct ht_world {
   bool replaying = false;        // a copy is replaying: no log, no new anchor
   mutable std::vector<double> sig;  // signal cache, evaluated when read
   mutable bool sig_dirty = true;    // sig[] is older than the state
+  // e_ss's sliding maximum (ht_world_get_metrics), scratch derived from d's
+  // ring: the samples up to ess_n folded into (sample, |e|) pairs of
+  // decreasing |e|, so that a metrics call costs the samples since the last
+  // one, not the whole last quarter; rebuilt from the ring when d was
+  // replaced (d_epoch moved on) or went back
+  mutable std::deque<std::pair<long, float>> ess_dq;
+  mutable long ess_n = 0;           // samples folded in
+  mutable long ess_nan = -1;        // the newest sample folded in whose |e| is NaN
+  mutable float ess_nan_v = 0;      // ... and its value
+  mutable unsigned long ess_epoch = 0;
+  unsigned long d_epoch = 1;        // moves on whenever d is replaced as a whole
 
   // handles given out while building (stable addresses)
   std::deque<ht_rotor> hrotors;
