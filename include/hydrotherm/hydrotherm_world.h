@@ -529,6 +529,9 @@ typedef struct ht_metrics {
   int reversed;             /* 1: a rotor turned backwards (below -1 rpm) at a
                                sample: a load torque its motor cannot hold      */
 } ht_metrics;
+/* The metrics so far.  e_ss costs the samples since the last call (a sliding
+ * maximum the world keeps), so a caller may ask every step; like the signal
+ * reads it updates the world's caches: one thread at a time per world. */
 int ht_world_get_metrics(const ht_world* w, ht_metrics* m);
 
 #ifdef __cplusplus
