@@ -180,8 +180,10 @@ static void write_json(FILE* f, const campaign_doc* d) {
     fprintf(f, "%s\n    {\n      \"test\": %d,\n      \"reference\": \"%s\",\n", first ? "" : ",",
             t->no, t->sine ? "sine" : "fixed");
     first = 0;
-    fprintf(f, "      \"Q_in_kW\": %g,\n      \"heat_disturbance\": %s,\n      \"ram_air\": %s,\n",
-            t->Q_kW, t->heat ? "true" : "false", t->ram ? "true" : "false");
+    const ht_json_num q[] = {{"Q_in_kW", t->Q_kW}};
+    ht_json_numbers(f, "      ", "", q, 1);
+    fprintf(f, ",\n      \"heat_disturbance\": %s,\n      \"ram_air\": %s,\n", t->heat ? "true" : "false",
+            t->ram ? "true" : "false");
     fputs("      \"file\": ", f);
     ht_json_string(f, o->yaml);
     fputs(",\n      \"csv\": ", f);
@@ -189,8 +191,10 @@ static void write_json(FILE* f, const campaign_doc* d) {
     fprintf(f, ",\n      \"status\": \"%s\",\n      \"model\": ",
             o->status == CLI_OK ? "ok" : "failed");
     cli_write_metrics_json(f, &o->r, "      ");
-    fprintf(f, ",\n      \"thesis\": {\"ess_K\": %g, \"emax_K\": %g, \"pavg_W\": %g}\n    }",
-            t->ess_K, t->emax_K, t->pavg_W);
+    const ht_json_num th[] = {{"ess_K", t->ess_K}, {"emax_K", t->emax_K}, {"pavg_W", t->pavg_W}};
+    fputs(",\n      \"thesis\": {", f);
+    ht_json_numbers(f, "", ", ", th, 3);
+    fputs("}\n    }", f);
   }
   fputs("\n  ]\n}\n", f);
 }
