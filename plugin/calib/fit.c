@@ -1263,12 +1263,8 @@ int ht_calib_write_report(const ht_calib* c, FILE* f) {
   }
   fputs("], \"matrix\": [", f);
   for (int a = 0; a < c->np; ++a) {
-    fputs(a ? ", [" : "[", f);
-    for (int b = 0; b < c->np; ++b) {
-      if (b) fputs(", ", f);
-      ht_json_number(f, c->corr[a * c->np + b]);
-    }
-    fputs("]", f);
+    if (a) fputs(", ", f);
+    ht_json_array(f, &c->corr[a * c->np], c->np);
   }
   fputs("]},\n  \"unidentifiable\": [", f);
   for (int k = 0; k < c->ngroups; ++k) {
