@@ -13,6 +13,7 @@
  */
 #define _GNU_SOURCE
 #include "hydrotherm/hydrotherm_view.h"
+#include "hydrotherm/hydrotherm_base.h" /* ht_monotonic_s */
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -61,12 +62,6 @@ void ht_view_options_default(ht_view_options* o) {
   o->timeout_s = 30;
 }
 
-static double wall_s(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /* the ring's one consumer: every 10 ms it drains the ring into the store */
 static void* collect(void* arg) {
   ht_view* v = arg;
@@ -80,7 +75,7 @@ static void* collect(void* arg) {
       any = 1;
       ht_view_store_take(&v->st, &s);
     }
-    const double now = wall_s();
+    const double now = ht_monotonic_s();
     if (now >= next_live && ht_view_store_live(&v->st)) {
       next_live = now + 0.05;
       any = 1;
@@ -231,7 +226,7 @@ static void sse_fill(sse* c) {
     o += put_sample(b + o, n - o, s);
   }
   if (k) o += (size_t)snprintf(b + o, n - o, "]\n\n");
-  const double now = wall_s();
+  const double now = ht_monotonic_s();
   if (now >= c->next_status) {
     c->next_status = now + 1.0;
     o += (size_t)snprintf(b + o, n - o,
