@@ -237,9 +237,19 @@ grep -q '^hydrotherm: bench: lost the bench at t = .*timed out' "$tmp/g.cerr" ||
 grep -q '^# fault at t_s=.*timed out.*safe state' "$tmp/g.csv" || fail "(g) the timeout is not in the log"
 check_parseable "$tmp/g.csv"
 last=$(grep '^[0-9]' "$tmp/g.csv" | tail -1)
-logcols "$tmp/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
-                            $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
-  fail "(g) the last row should be safe with no reading (nan): $last"
+# the stop lands between two exchanges of a period or inside one: when the
+# sensors' read was answered and the commands' write timed out, that period's
+# row has its reading (and the run ends within --give-up of it); otherwise the
+# rows after the stop have none
+if grep -q '^hydrotherm: bench: lost the bench at t = [0-9.]* s: writing the commands timed out' "$tmp/g.cerr"; then
+  logcols "$tmp/g.csv" '{ exit !($c["T_engine_K"] != "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
+                              $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
+    fail "(g) stopped before the write: the last row should be safe with its reading: $last"
+else
+  logcols "$tmp/g.csv" '{ exit !($c["T_engine_K"] == "nan" && $c["safe_state"] == 1 && $c["u_fan_V"] == 10 &&
+                              $c["u_pump_V"] == 10 && $c["Q_in_W"] == 0) }' ||
+    fail "(g) the last row should be safe with no reading (nan): $last"
+fi
 
 # ---- (h) --until: the plant stops, the last write is answered, then it ends
 start_bench h --lockstep --until 5
