@@ -209,10 +209,7 @@ static void sleep_until(const ht_bench_options* o, const struct timespec* start,
  * spin_s before it and then a poll of the clock (the vDSO's: no system call)
  * up to it.  Returns early on the stop flag. */
 static void wait_deadline(const ht_bench_options* o, const struct timespec* deadline) {
-  struct timespec at = *deadline;
-  if (o->spin_s > 0) ts_add(&at, -o->spin_s);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL) == EINTR)
-    if (o->stop && *o->stop) return;
+  sleep_until(o, deadline, o->spin_s > 0 ? -o->spin_s : 0.0);
   if (o->spin_s <= 0) return;
   const double end = ts_s(deadline);
   struct timespec now;
