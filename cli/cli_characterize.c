@@ -57,7 +57,7 @@ int cmd_characterize(int argc, char** argv) {
   const int nsets = so.sets.n;
   if (status != CLI_OK) return cli_opts_end(status, &so.sets, NULL);
   char err[1024];
-  if (status == CLI_OK && co.pump < 0) {
+  if (co.pump < 0) {
     cli_error("characterize: --actuator fan|pump is required");
     status = CLI_BADINPUT;
   }

@@ -74,7 +74,7 @@ int cmd_lag(int argc, char** argv) {
   st.lag.params_path = so.params;
   st.lag.sets = sets;
   st.lag.nsets = nsets;
-  if (status == CLI_OK && st.lag.pump < 0) {
+  if (st.lag.pump < 0) {
     cli_error("lag: --actuator fan|pump is required");
     status = CLI_BADINPUT;
   }
