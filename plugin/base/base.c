@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/random.h>
 #include <time.h>
@@ -70,4 +71,21 @@ int ht_file_create_temp(char* tmpl) {
   }
   errno = EEXIST;
   return -1;
+}
+
+int ht_parse_number_list(const char* text, double* v, int max, double lo, int lo_open, double hi) {
+  int n = 0;
+  const char* p = text;
+  while (*p) {
+    char* end = NULL;
+    const double x = strtod(p, &end);
+    if (end == p || !(lo_open ? x > lo : x >= lo) || !(x <= hi) || n >= max) return HT_LIST_BAD;
+    v[n++] = x;
+    p = end;
+    if (*p == ',')
+      ++p;
+    else if (*p)
+      return HT_LIST_SEP;
+  }
+  return n > 0 ? n : HT_LIST_EMPTY;
 }

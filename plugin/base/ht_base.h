@@ -15,6 +15,14 @@ extern "C" {
 /* snprintf into a caller's error buffer (err may be NULL). */
 void ht_format_error(char* err, size_t len, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
 
+/* A comma-separated list of numbers ("v1,v2,...", a trailing comma allowed)
+ * into v[0..max): each one strtod reads and lo <= v <= hi (lo itself refused
+ * when lo_open).  The count (>= 1), or HT_LIST_BAD (an entry that is no such
+ * number, or more than max), HT_LIST_SEP (a number followed by something
+ * other than ',') or HT_LIST_EMPTY: the caller words the message. */
+enum { HT_LIST_BAD = -1, HT_LIST_SEP = -2, HT_LIST_EMPTY = -3 };
+int ht_parse_number_list(const char* text, double* v, int max, double lo, int lo_open, double hi);
+
 /* Seconds on the calling thread's CPU clock (wall time: ht_monotonic_s,
  * hydrotherm.h). */
 double ht_thread_cpu_s(void);

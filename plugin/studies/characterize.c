@@ -205,24 +205,18 @@ long ht_characterize(const ht_char_options* o, ht_char_point* points, char* err,
 }
 
 int ht_char_parse_supplies(const char* text, double P[HT_CHAR_MAX_SUPPLY], char* err, size_t errlen) {
-  int np = 0;
-  const char* p = text;
-  while (*p) {
-    char* end = NULL;
-    const double x = strtod(p, &end);
-    if (end == p || !(x >= 0 && x <= 1e5) || np >= HT_CHAR_MAX_SUPPLY || (*end && *end != ',')) {
-      ht_format_error(err, errlen,
-                      "--supply-kPa '%s': expected up to %d pressures in kPa (0-100000), comma separated", text,
-                      HT_CHAR_MAX_SUPPLY);
-      return HT_EINVAL;
-    }
-    P[np++] = x * 1e3;
-    p = *end ? end + 1 : end;
-  }
-  if (np == 0) {
+  const int np = ht_parse_number_list(text, P, HT_CHAR_MAX_SUPPLY, 0.0, 0, 1e5); /* kPa */
+  if (np == HT_LIST_EMPTY) {
     ht_format_error(err, errlen, "--supply-kPa: no pressures");
     return HT_EINVAL;
   }
+  if (np < 0) {
+    ht_format_error(err, errlen,
+                    "--supply-kPa '%s': expected up to %d pressures in kPa (0-100000), comma separated", text,
+                    HT_CHAR_MAX_SUPPLY);
+    return HT_EINVAL;
+  }
+  for (int j = 0; j < np; ++j) P[j] *= 1e3;
   return np;
 }
 

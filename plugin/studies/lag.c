@@ -21,6 +21,7 @@
  * amplitude is |c|.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -306,30 +307,15 @@ int ht_lag_sweep(const ht_lag_sweep_options* o, ht_lag_point* points) {
 }
 
 int ht_lag_parse_values(const char* opt, const char* text, double* v, int max, char* err, size_t errlen) {
-  int n = 0;
-  const char* p = text;
-  while (*p) {
-    char* end = NULL;
-    const double x = strtod(p, &end);
-    if (end == p || !(x > 0) || !isfinite(x) || n >= max) {
-      ht_format_error(err, errlen, "%s '%s': expected up to %d positive numbers separated by commas", opt, text,
-                      max);
-      return HT_EINVAL;
-    }
-    v[n++] = x;
-    p = end;
-    if (*p == ',') {
-      ++p;
-    } else if (*p) {
-      ht_format_error(err, errlen, "%s '%s': expected numbers separated by commas", opt, text);
-      return HT_EINVAL;
-    }
-  }
-  if (n == 0) {
+  const int n = ht_parse_number_list(text, v, max, 0.0, 1, DBL_MAX); /* positive and finite */
+  if (n == HT_LIST_BAD)
+    ht_format_error(err, errlen, "%s '%s': expected up to %d positive numbers separated by commas", opt, text,
+                    max);
+  else if (n == HT_LIST_SEP)
+    ht_format_error(err, errlen, "%s '%s': expected numbers separated by commas", opt, text);
+  else if (n == HT_LIST_EMPTY)
     ht_format_error(err, errlen, "%s: no values", opt);
-    return HT_EINVAL;
-  }
-  return n;
+  return n > 0 ? n : HT_EINVAL;
 }
 
 void ht_lag_csv_header(FILE* f, int what) {
