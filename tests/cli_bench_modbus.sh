@@ -19,7 +19,8 @@
 #   (h) virtual-bench --until S and bench --duration S in lock-step: the plant
 #       stops at S and the bench's last safe-state write is still answered
 #       (written and confirmed), then the virtual bench ends by itself;
-#       nobody in control at S: it ends at once.
+#       nobody in control at S: it ends at once, and a real-time plant that
+#       wakes late catches up to S, never past it.
 # Every wait is on progress (rows in a log, a line on stderr, a process's end)
 # with a generous bound in wall seconds, never a fixed sleep, and the read
 # timeouts of the real-time parts are long where the check does not depend on
@@ -263,4 +264,13 @@ start_bench h2 --realtime --until 0.05
 wait_pid "$VB_PID" 30
 [ "$RC" -eq 0 ] && grep -q 'stopped at t = 0.050 s .*(t_end reached, nobody in control)$' "$tmp/h2.err" ||
   { cat "$tmp/h2.err"; fail "(h) nobody in control at --until: exit $RC"; }
+# a real-time plant late by more than a period catches up, but never past --until: frozen for
+# 1 s right after it listens, at 0.1 s a period it would catch up 5 periods (to 0.5 s)
+start_bench h3 --realtime --until 0.3 --set period_s=0.1
+kill -STOP "$VB_PID"
+sleep 1
+kill -CONT "$VB_PID"
+wait_pid "$VB_PID" 30
+[ "$RC" -eq 0 ] && grep -q 'stopped at t = 0.300 s after 3 periods (t_end reached, nobody in control)$' "$tmp/h3.err" ||
+  { cat "$tmp/h3.err"; fail "(h) a late plant caught up past --until: exit $RC"; }
 echo "PASS"

@@ -685,6 +685,11 @@ static void vbench_free(vbench* b) {
   b->map = NULL;
 }
 
+/* the plant has reached the end the options give (t_end_s > 0) */
+static int past_end(const vbench* b) {
+  return b->o->t_end_s > 0 && ht_world_time(b->w) >= b->o->t_end_s - 1e-9;
+}
+
 int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* err, size_t n) {
   ht_vbench_options def;
   if (!o) {
@@ -760,7 +765,7 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
   rc = HT_OK;
   while (!(o->stop && *o->stop)) {
     double now = ht_monotonic_s();
-    if (!ended && o->t_end_s > 0 && ht_world_time(b.w) >= o->t_end_s - 1e-9) {
+    if (!ended && past_end(&b)) {
       ended = 1;
       if (b.p.owner < 0) {
         why = "t_end reached, nobody in control";
@@ -870,8 +875,9 @@ int ht_virtual_bench_run(const ht_config* c, const ht_vbench_options* o, char* e
       publish(&b);
     }
     if (!o->lockstep && !ended && now >= deadline) {
-      /* catch up at most a few periods, then re-anchor to the wall clock */
-      for (int guard = 0; now >= deadline && guard < 5 && rc == HT_OK; ++guard) {
+      /* catch up at most a few periods, then re-anchor to the wall clock;
+       * never past t_end (a late wake-up caught up beyond it by a period) */
+      for (int guard = 0; now >= deadline && guard < 5 && rc == HT_OK && !past_end(&b); ++guard) {
         rc = step(&b, err, n);
         deadline += b.period_s;
       }
