@@ -452,7 +452,7 @@ static void print_metrics(const cli_run_spec* spec, const cli_run_result* r) {
   printf("  ess_K    %10.4f  K   steady-state error (max over the last quarter)\n", m->ess_K);
   printf("  emax_K   %10.4f  K   max error after reaching the reference", m->emax_K);
   if (m->t_reach_s >= 0)
-    printf(" (at t = %.1f s)\n", m->t_reach_s);
+    printf(" (the reference reached at t = %.1f s)\n", m->t_reach_s);
   else
     printf(" (never reached)\n");
   printf("  pavg_W   %10.3f  W   average hydraulic power\n", m->pavg_W);
