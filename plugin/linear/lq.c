@@ -724,7 +724,7 @@ static const char* const k_law_keys[] = {
     "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
     "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
     "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview",
-    "lq_weight_pump_rpms"};
+    "lq_weight_pump_rpms", "mpc_preview_points"};
 
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen) {
@@ -1000,4 +1000,14 @@ int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w) {
       w[k++] = wa * wb;
     }
   return k;
+}
+
+double ht_lq_sched_next_switch(const ht_lq_sched* s, double t) {
+  double ts = INFINITY;
+  if (ht_lq_sched_points(s) == 1) return ts;
+  const ht_schedule* sc[2] = {&s->qs, &s->vs};
+  for (int i = 0; i < 2; ++i)
+    for (int k = 0; k < sc[i]->n; ++k)
+      if (sc[i]->step[k].t_s > t && sc[i]->step[k].t_s < ts) ts = sc[i]->step[k].t_s;
+  return ts;
 }

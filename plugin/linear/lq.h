@@ -142,6 +142,11 @@ int ht_lq_sched_design(const ht_config* c, const ht_lq_sched* s, const char* who
                        char* err, size_t errlen);
 /* The points at t and their weights (sum 1): the count (1..4). */
 int ht_lq_sched_weights(const ht_lq_sched* s, double t, int* idx, double* w);
+/* The first time after t at which a schedule the points are read off steps
+ * (the Q_in or the ram-air schedule; the one place of the switch times), or
+ * INFINITY: none left, or one point.  The points are constant on [t, that
+ * time). */
+double ht_lq_sched_next_switch(const ht_lq_sched* s, double t);
 
 /* 1 if the operating point of m holds the reference (its engine within
  * 0.5 K of T_ref_offset_K); a point where the PID could not (the fan off and

@@ -74,6 +74,7 @@
 typedef struct mpc {
   ht_lq_model m;
   int N, nz, nv, nrow, preview;
+  int preview_points;            /* mpc_preview_points: the steps' own points  */
   double hp;
   double *Az, *Bz, *Bqz;         /* the grid model: nz*nz, nz*2, nz           */
   double Sz[HT_LQ_NR * HT_LQ_MAXZ], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
@@ -91,12 +92,13 @@ typedef struct mpc {
 } mpc;
 _Static_assert(offsetof(mpc, m) == 0, "ht_lq_law_event and _next_event take the content as its model");
 
-/* the state: [xh nx][xi][xp][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, z0 nx+2][U nv][ws nv]
- * (t0: the time of the first solve)
+/* the state: [xh nx][xi][xp][u 2][inner][k, iters, active, fan_off, t, point, warm, t0, crossed, z0 nx+2][U nv][ws nv]
+ * (t0: the time of the first solve; crossed: 1 when the last solve's
+ * horizon crossed a switch to another point's law)
  * (z0 and U in the coordinates of the point of the last solve; warm: 0 in
  * the warm-up, 1 once the fan has sat at its floor there, 2 after it: the
  * engine has reached the reference or the fan has left its floor) */
-enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_T0, S_N };
+enum { S_K, S_IT, S_ACT, S_OFF, S_T, S_P, S_W, S_T0, S_C, S_N };
 static int base(const mpc* q) { return ht_lq_off_inner(&q->m) + q->m.inner_n; }
 
 static int mpc_state_size(const void* content) {
@@ -132,52 +134,196 @@ static const struct mpc* point_of(const mpc* q, double i) {
   return q->pt ? q->pt[(int)i] : q;
 }
 
-/* rho, the residuals of U = 0 from z0 at t (nrow) */
-static void free_response(const mpc* q, const double* z0, double t, double* rho) {
-  const int nz = q->nz, n = q->m.nx;
+/* The design points of a solve's steps at t: pts[k] the law whose model,
+ * steady commands, bounds and stage cost step k (from t + k hp) is predicted
+ * with, k = 0 .. N-1, and pts[N] the terminal cost's (at t + N hp): the point
+ * of each step's own time when the preview crosses a switch of the
+ * schedules (mpc_preview and mpc_preview_points on), else the point at t
+ * throughout.  Returns 1 when some step's law is not pts[0]'s. */
+static int horizon_points(const mpc* q0, double t, const mpc** pts) {
+  int ip;
+  const mpc* p0 = point_at(q0, t, &ip);
+  const int N = p0->N;
+  for (int k = 0; k <= N; ++k) pts[k] = p0;
+  if (!q0->pt || !p0->preview || !p0->preview_points || ht_lq_sched_next_switch(&q0->sc, t) > t + N * p0->hp)
+    return 0;
+  int crosses = 0;
+  for (int k = 1; k <= N; ++k) {
+    pts[k] = point_at(q0, t + k * p0->hp, &ip);
+    crosses |= pts[k] != p0;
+  }
+  return crosses;
+}
+
+/* Deviation coordinates along the horizon (a step's state and commands
+ * about its point's x0 and u0; the commands U of the QP about pts[0]'s u0
+ * throughout): moving the state from point a's coordinates into b's adds
+ * x0_a - x0_b (the integrals are the same in both); the commands of step k
+ * about its own point are U_k + u0_0 - u0_k. */
+static void move_state(const mpc* a, const mpc* b, double* z) {
+  for (int j = 0; j < a->m.nx; ++j) z[j] += a->m.x0[j] - b->m.x0[j];
+}
+
+/* rho, the residuals of U = 0 from z0 at t (6 N + the terminal point's nz):
+ * z0 in pts[0]'s coordinates, xp the pump's integral (z0's when pts[0] has
+ * it; held over the steps of a point without one).  With one point
+ * throughout the operations of the single design, to the bit. */
+static void free_response(const mpc* const* pts, const double* z0, double xp, double t, double* rho) {
+  const mpc* q = pts[0];
+  const int N = q->N, n = q->m.nx;
   double z[HT_LQ_MAXZ], zn[HT_LQ_MAXZ];
-  memcpy(z, z0, sizeof(double) * (size_t)nz);
+  memcpy(z, z0, sizeof(double) * (size_t)q->nz);
+  if (q->nz == n + 1) z[n + 1] = xp;
   const double dr_now = ht_lq_reference(&q->m, t) - q->m.T_off;
   const double dq_now = ht_schedule_value(&q->qs, t, q->Q_base) - q->m.Q0_W;
-  for (int k = 0; k < q->N; ++k) {
+  for (int k = 0; k < N; ++k) {
+    const mpc* p = pts[k];
+    const int nz = p->nz;
+    if (k > 0 && p != pts[k - 1]) move_state(pts[k - 1], p, z);
+    double c[HT_LQ_NU] = {0, 0}; /* the commands' shift into p's coordinates */
+    if (p != q)
+      for (int i = 0; i < HT_LQ_NU; ++i) c[i] = q->m.u0[i] - p->m.u0[i];
     const double tk = t + k * q->hp;
-    const double dr = q->preview ? ht_lq_reference(&q->m, tk) - q->m.T_off : dr_now;
-    const double dq = q->preview ? ht_schedule_value(&q->qs, tk, q->Q_base) - q->m.Q0_W : dq_now;
+    const double dr = q->preview ? ht_lq_reference(&p->m, tk) - p->m.T_off : dr_now;
+    const double dq = q->preview ? ht_schedule_value(&q->qs, tk, q->Q_base) - p->m.Q0_W : dq_now;
     for (int r = 0; r < HT_LQ_NR; ++r) {
-      double v = -q->se[r] * dr;
-      for (int j = 0; j < nz; ++j) v += q->Sz[r * nz + j] * z[j];
+      double v = -p->se[r] * dr;
+      for (int j = 0; j < nz; ++j) v += p->Sz[r * nz + j] * z[j];
+      if (p != q) v += p->Su[r * HT_LQ_NU] * c[0] + p->Su[r * HT_LQ_NU + 1] * c[1];
       rho[k * HT_LQ_NR + r] = v;
     }
     for (int i = 0; i < nz; ++i) {
-      double v = q->Bqz[i] * dq;
-      for (int j = 0; j < nz; ++j) v += q->Az[i * nz + j] * z[j];
+      double v = p->Bqz[i] * dq;
+      for (int j = 0; j < nz; ++j) v += p->Az[i * nz + j] * z[j];
+      if (p != q) v += p->Bz[i * HT_LQ_NU] * c[0] + p->Bz[i * HT_LQ_NU + 1] * c[1];
       zn[i] = v;
     }
     zn[n] -= q->hp * dr;
-    memcpy(z, zn, sizeof(double) * (size_t)nz);
+    if (nz == n + 1) zn[n + 1] = z[n + 1];
+    memcpy(z, zn, sizeof(double) * (size_t)(n + HT_LQ_NI));
   }
-  for (int r = 0; r < nz; ++r) {
+  const mpc* pN = pts[N];
+  if (pN != pts[N - 1]) move_state(pts[N - 1], pN, z);
+  for (int r = 0; r < pN->nz; ++r) {
     double v = 0;
-    for (int j = 0; j < nz; ++j) v += q->Rx[r * nz + j] * z[j];
-    rho[q->N * HT_LQ_NR + r] = v;
+    for (int j = 0; j < pN->nz; ++j) v += pN->Rx[r * pN->nz + j] * z[j];
+    rho[N * HT_LQ_NR + r] = v;
   }
 }
 
-static void linear_term(const mpc* q, const double* z0, double t, double* g, double* rho) {
-  free_response(q, z0, t, rho);
-  for (int c = 0; c < q->nv; ++c) {
-    double v = 0;
-    for (int r = 0; r < q->nrow; ++r) v += q->M[r * q->nv + c] * rho[r];
-    g[c] = v;
-  }
-}
-
-static void bounds(const mpc* q, int constrained, double* lo, double* hi) {
-  for (int k = 0; k < q->N; ++k)
-    for (int i = 0; i < 2; ++i) {
-      lo[2 * k + i] = constrained ? q->lo[i] : -1e30;
-      hi[2 * k + i] = constrained ? q->hi[i] : 1e30;
+/* The condensed prediction of the steps' laws pts (as free_response): M
+ * (nrow x nv, zeroed by the caller; nrow = 6 N + pts[N]'s nz), the residual
+ * rows of step k against the command of step j (Su_k on the diagonal, Sz_k
+ * A_{k-1} .. A_{j+1} B_j below it, Rx_N A_{N-1} .. A_{j+1} B_j in the
+ * terminal rows), and H = M'M.  The coordinates' shifts are constant: they
+ * are in rho, not here.  Cost: N^2/2 products of an nz x nz by an nz x 2
+ * matrix (4 nz^2 flops each), the rows (24 nz flops per block), and the
+ * Gram matrix, the upper triangle over the rows below the later column's
+ * step: about nv^3/6 (2 + 6 nz / nv)... counted in docs/control.md. */
+static void condense(const mpc* const* pts, double* M, double* H) {
+  const mpc* q = pts[0];
+  const int N = q->N, n = q->m.nx, nu = HT_LQ_NU, nv = q->nv, nrow = HT_LQ_NR * N + pts[N]->nz;
+  double v[HT_LQ_MAXZ * HT_LQ_NU], w[HT_LQ_MAXZ * HT_LQ_NU], T[HT_LQ_MAXZ * HT_LQ_NU];
+  for (int j = 0; j < N; ++j) {
+    const mpc* p = pts[j];
+    for (int r = 0; r < HT_LQ_NR; ++r)
+      for (int c = 0; c < nu; ++c) M[(j * HT_LQ_NR + r) * nv + 2 * j + c] = p->Su[r * nu + c];
+    /* the state after step j per unit command of step j: B_j (the pump's
+     * integral's row 0 when p has none) */
+    memset(v, 0, sizeof v);
+    memcpy(v, p->Bz, sizeof(double) * (size_t)(p->nz * nu));
+    for (int k = j + 1; k < N; ++k) {
+      const mpc* pk = pts[k];
+      const int nz = pk->nz;
+      for (int r = 0; r < HT_LQ_NR; ++r)
+        for (int c = 0; c < nu; ++c) {
+          double s = 0;
+          for (int i = 0; i < nz; ++i) s += pk->Sz[r * nz + i] * v[i * nu + c];
+          M[(k * HT_LQ_NR + r) * nv + 2 * j + c] = s;
+        }
+      ht_lq_mm(nz, nz, nu, pk->Az, v, w);
+      if (nz == n + 1)
+        for (int c = 0; c < nu; ++c) w[(n + 1) * nu + c] = v[(n + 1) * nu + c];
+      memcpy(v, w, sizeof v);
     }
+    const mpc* pN = pts[N];
+    ht_lq_mm(pN->nz, pN->nz, nu, pN->Rx, v, T);
+    for (int r = 0; r < pN->nz; ++r)
+      for (int c = 0; c < nu; ++c) M[(N * HT_LQ_NR + r) * nv + 2 * j + c] = T[r * nu + c];
+  }
+  /* H = M'M: the rows of step k hold only the commands of steps j <= k, so
+   * the sum for the pair (i, j >= i) starts at the rows of j's step (the
+   * rows skipped are exact zeros: the same sum to the bit) */
+  for (int i = 0; i < nv; ++i)
+    for (int j = i; j < nv; ++j) {
+      double s = 0;
+      for (int r = (j / 2) * HT_LQ_NR; r < nrow; ++r) s += M[r * nv + i] * M[r * nv + j];
+      H[i * nv + j] = H[j * nv + i] = s;
+    }
+}
+
+/* One solve's QP at t from z0 (pts[0]'s coordinates) and the pump's
+ * integral xp: the prediction's M and H (the point's own, or made for this
+ * solve when its horizon crosses a switch: tv), g = M' rho, rho, and the
+ * bounds of every step in the commands' coordinates (with constrained = 0
+ * none).  force: the time-varying path even without a switch (tests). */
+typedef struct qp {
+  const mpc* p0;     /* the point at t                                  */
+  int nv, nrow, crosses;
+  const double *M, *H;
+  double *tv, *g, *rho, *lo, *hi;
+} qp;
+
+static void qp_free(qp* o) {
+  free(o->tv); free(o->g); free(o->rho); free(o->lo); free(o->hi);
+  memset(o, 0, sizeof *o);
+}
+
+static int qp_make(const mpc* q0, const double* z0, double xp, double t, int constrained, int force, qp* o) {
+  memset(o, 0, sizeof *o);
+  const int N = q0->N;
+  const mpc** pts = malloc(sizeof *pts * (size_t)(N + 1));
+  if (!pts) return HT_ENOMEM;
+  o->crosses = horizon_points(q0, t, pts);
+  const mpc* p0 = pts[0];
+  o->p0 = p0;
+  o->nv = p0->nv;
+  o->nrow = HT_LQ_NR * N + pts[N]->nz;
+  const int nv = o->nv;
+  o->g = malloc(sizeof(double) * (size_t)nv);
+  o->rho = malloc(sizeof(double) * (size_t)o->nrow);
+  o->lo = malloc(sizeof(double) * (size_t)nv);
+  o->hi = malloc(sizeof(double) * (size_t)nv);
+  if (o->crosses || force) o->tv = ht_lq_zeros(o->nrow * nv + nv * nv);
+  if (!o->g || !o->rho || !o->lo || !o->hi || ((o->crosses || force) && !o->tv)) {
+    free(pts);
+    qp_free(o);
+    return HT_ENOMEM;
+  }
+  if (o->tv) {
+    condense(pts, o->tv, o->tv + o->nrow * nv);
+    o->M = o->tv;
+    o->H = o->tv + o->nrow * nv;
+  } else {
+    o->M = p0->M;
+    o->H = p0->H;
+  }
+  free_response(pts, z0, xp, t, o->rho);
+  for (int c = 0; c < nv; ++c) {
+    double v = 0;
+    for (int r = 0; r < o->nrow; ++r) v += o->M[r * nv + c] * o->rho[r];
+    o->g[c] = v;
+  }
+  /* a step's bounds are its point's, in the commands' coordinates (about u0_0) */
+  for (int k = 0; k < N; ++k)
+    for (int i = 0; i < 2; ++i) {
+      const mpc* p = pts[k];
+      const double sh = p == p0 ? 0.0 : p->m.u0[i] - p0->m.u0[i];
+      o->lo[2 * k + i] = constrained ? (p == p0 ? p0->lo[i] : p->lo[i] + sh) : -1e30;
+      o->hi[2 * k + i] = constrained ? (p == p0 ? p0->hi[i] : p->hi[i] + sh) : 1e30;
+    }
+  free(pts);
+  return HT_OK;
 }
 
 static int mpc_step(const void* content, double* x, double t, const ht_sensors* s, ht_actuators* a) {
@@ -212,31 +358,33 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
   double u[HT_LQ_NU] = {up[0], up[1]};
   if (kidx > st[S_K]) {
     if (st[S_K] < 0) st[S_T0] = t; /* the first solve */
-    /* a prediction step starts: solve the QP, warm-started one step on (in
-     * the new point's coordinates after a switch) */
+    /* a prediction step starts: solve the QP, warm-started one step on.
+     * The commands U are about the point at t's u0 over the whole horizon
+     * (a step on another point's law has its shift in rho), so after a
+     * switch they move into the new point's coordinates; step j + shift of
+     * the last solve was predicted on the law of its own time when that
+     * horizon crossed the switch, the same as step j's now, so its working
+     * set is kept then, and cleared when it was predicted on the old point */
     const int shift = st[S_K] < 0 ? 0 : (int)fmin(kidx - st[S_K], q->N);
     const mpc* qprev = point_of(q0, st[S_P]);
-    const int moved = qprev != q;
-    double *g = malloc(sizeof(double) * (size_t)nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
-    double *lo = malloc(sizeof(double) * (size_t)nv), *hi = malloc(sizeof(double) * (size_t)nv);
+    const int moved = qprev != q, clear = moved && st[S_C] == 0.0;
     double *lam = malloc(sizeof(double) * (size_t)nv), *Uw = malloc(sizeof(double) * (size_t)nv);
     signed char* ws = malloc((size_t)nv);
-    if (!g || !rho || !lo || !hi || !lam || !Uw || !ws) {
-      free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
+    memcpy(z0s, xc, sizeof(double) * (size_t)n);
+    z0s[n] = xi[0];
+    z0s[n + 1] = xi[1]; /* the pump's integral also where q has none: a later step's point may */
+    qp o;
+    if (!lam || !Uw || !ws || qp_make(q0, z0s, z0s[n + 1], t, 1, 0, &o) != HT_OK) {
+      free(lam); free(Uw); free(ws);
       return HT_ENOMEM;
     }
     for (int j = 0; j < nv; ++j) {
       const int src = j + 2 * shift < nv ? j + 2 * shift : nv - 2 + (j % 2);
       Uw[j] = U[src] + (moved ? qprev->m.u0[j % 2] - m->u0[j % 2] : 0.0);
-      ws[j] = moved ? 0 : (signed char)wsd[src];
+      ws[j] = clear ? 0 : (signed char)wsd[src];
     }
-    memcpy(z0s, xc, sizeof(double) * (size_t)n);
-    z0s[n] = xi[0];
-    if (q->nz == n + 2) z0s[n + 1] = xi[1];
-    linear_term(q, z0s, t, g, rho);
-    bounds(q, 1, lo, hi);
     ht_boxqp_info info;
-    rc = ht_boxqp_solve(nv, q->H, g, lo, hi, Uw, ws, lam, 20 * nv, &info);
+    rc = ht_boxqp_solve(nv, o.H, o.g, o.lo, o.hi, Uw, ws, lam, 20 * nv, &info);
     if (rc == 0) {
       memcpy(U, Uw, sizeof(double) * (size_t)nv);
       for (int j = 0; j < nv; ++j) wsd[j] = ws[j];
@@ -246,10 +394,12 @@ static int mpc_step(const void* content, double* x, double t, const ht_sensors* 
       st[S_T] = t;
       st[S_P] = ip;
       st[S_OFF] = q->fan_off_region && ws[0] < 0 && lam[0] > 0;
+      st[S_C] = o.crosses;
       for (int k = 0; k < HT_LQ_NU; ++k) u[k] = m->u0[k] + U[k];
       if (st[S_OFF] != 0.0) u[0] = q->u_off;
     }
-    free(g); free(rho); free(lo); free(hi); free(lam); free(Uw); free(ws);
+    qp_free(&o);
+    free(lam); free(Uw); free(ws);
     if (rc != 0) return HT_ESOLVER;
   }
   /* the integral: after the warm-up held only while every command with a
@@ -327,12 +477,12 @@ static int design(mpc* q) {
   q->nv = nv;
   q->nrow = HT_LQ_NR * N + nz;
   double *Ad = ht_lq_zeros(n * n), *Bd = ht_lq_zeros(n * nu), *Bqd = ht_lq_zeros(n);
-  double *X = ht_lq_zeros(nz * nz), *G = ht_lq_zeros(N * nz * nu), *T = ht_lq_zeros(nz * nu);
+  double* X = ht_lq_zeros(nz * nz);
   q->Az = ht_lq_zeros(nz * nz); q->Bz = ht_lq_zeros(nz * nu); q->Bqz = ht_lq_zeros(nz);
   q->Rx = ht_lq_zeros(nz * nz); q->M = ht_lq_zeros(q->nrow * nv); q->H = ht_lq_zeros(nv * nv);
   q->Kp = ht_lq_zeros(nu * nz);
   int rc = HT_ENOMEM;
-  if (!Ad || !Bd || !Bqd || !X || !G || !T || !q->Az || !q->Bz || !q->Bqz || !q->Rx || !q->M || !q->H || !q->Kp)
+  if (!Ad || !Bd || !Bqd || !X || !q->Az || !q->Bz || !q->Bqz || !q->Rx || !q->M || !q->H || !q->Kp)
     goto out;
   rc = HT_ESOLVER;
   if (ht_lq_discretize(&q->m, q->hp, Ad, Bd, Bqd)) goto out;
@@ -375,38 +525,18 @@ static int design(mpc* q) {
     }
     free(F);
   }
-  /* G_l = Az^l Bz */
-  memcpy(G, q->Bz, sizeof(double) * (size_t)(nz * nu));
-  for (int l = 1; l < N; ++l) ht_lq_mm(nz, nz, nu, q->Az, G + (l - 1) * nz * nu, G + l * nz * nu);
-  /* M: residual rows of step k against the command of step j */
-  for (int k = 0; k < N; ++k)
-    for (int j = 0; j <= k; ++j)
-      for (int r = 0; r < HT_LQ_NR; ++r)
-        for (int c = 0; c < nu; ++c) {
-          double v;
-          if (j == k) {
-            v = q->Su[r * nu + c];
-          } else {
-            const double* Gl = G + (k - 1 - j) * nz * nu;
-            v = 0;
-            for (int i = 0; i < nz; ++i) v += q->Sz[r * nz + i] * Gl[i * nu + c];
-          }
-          q->M[(k * HT_LQ_NR + r) * nv + 2 * j + c] = v;
-        }
-  for (int j = 0; j < N; ++j) {
-    ht_lq_mm(nz, nz, nu, q->Rx, G + (N - 1 - j) * nz * nu, T);
-    for (int r = 0; r < nz; ++r)
-      for (int c = 0; c < nu; ++c) q->M[(N * HT_LQ_NR + r) * nv + 2 * j + c] = T[r * nu + c];
+  /* the condensed prediction: one law over the whole horizon */
+  {
+    const mpc** pts = malloc(sizeof *pts * (size_t)(N + 1));
+    rc = HT_ENOMEM;
+    if (!pts) goto out;
+    for (int k = 0; k <= N; ++k) pts[k] = q;
+    condense(pts, q->M, q->H);
+    free(pts);
   }
-  for (int i = 0; i < nv; ++i)
-    for (int j = i; j < nv; ++j) {
-      double v = 0;
-      for (int r = 0; r < q->nrow; ++r) v += q->M[r * nv + i] * q->M[r * nv + j];
-      q->H[i * nv + j] = q->H[j * nv + i] = v;
-    }
   rc = HT_OK;
 out:
-  free(Ad); free(Bd); free(Bqd); free(X); free(G); free(T);
+  free(Ad); free(Bd); free(Bqd); free(X);
   return rc;
 }
 
@@ -418,6 +548,7 @@ static int mpc_build(const ht_config* c, const ht_config* cm, mpc* q, char* err,
   q->N = (int)floor(key_or(c, "mpc_horizon", 50.0) + 0.5);
   q->hp = fmax(key_or(c, "mpc_step_s", 2.0), q->m.h);
   q->preview = key_or(c, "mpc_preview", 1.0) > 0.5;
+  q->preview_points = key_or(c, "mpc_preview_points", 1.0) > 0.5;
   q->qs = c->sched[HT_IN_Q_IN];
   q->Q_base = key_or(c, "Q_in_W", q->m.Q0_W);
   q->m.qs = &q->qs; /* the estimator's known heater power */
@@ -534,41 +665,39 @@ int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s) {
   s->du0[1] = U[1];
   s->point = (int)st[S_P];
   if (s->solve_index < 0) return HT_OK;
-  q = point_of(q, st[S_P]);
-  double *g = malloc(sizeof(double) * (size_t)q->nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
-  double *lo = malloc(sizeof(double) * (size_t)q->nv), *hi = malloc(sizeof(double) * (size_t)q->nv);
-  int rc = HT_ENOMEM;
-  if (g && rho && lo && hi) {
-    linear_term(q, z0, st[S_T], g, rho);
-    bounds(q, 1, lo, hi);
-    /* relative to the gradient's scale */
-    double gs = 0;
-    for (int i = 0; i < q->nv; ++i) gs = fmax(gs, fabs(g[i]));
-    s->kkt = ht_boxqp_kkt(q->nv, q->H, g, lo, hi, U, 1e-12) / fmax(gs, 1e-300);
-    rc = HT_OK;
-  }
-  free(g); free(rho); free(lo); free(hi);
-  return rc;
+  /* the QP of that solve, rebuilt from its initial state and time */
+  qp o;
+  const int rc = qp_make(q, z0, z0[q->m.nx + 1], st[S_T], 1, 0, &o);
+  if (rc != HT_OK) return rc;
+  s->crosses = o.crosses;
+  /* relative to the gradient's scale */
+  double gs = 0;
+  for (int i = 0; i < o.nv; ++i) gs = fmax(gs, fabs(o.g[i]));
+  s->kkt = ht_boxqp_kkt(o.nv, o.H, o.g, o.lo, o.hi, U, 1e-12) / fmax(gs, 1e-300);
+  qp_free(&o);
+  return HT_OK;
 }
 
 int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du) {
   if (!ht_mpc_is(c) || !z0 || !du) return HT_EINVAL;
   const mpc* q = c->content;
-  const int nv = q->nv;
-  double *g = malloc(sizeof(double) * (size_t)nv), *rho = malloc(sizeof(double) * (size_t)q->nrow);
-  double *lo = malloc(sizeof(double) * (size_t)nv), *hi = malloc(sizeof(double) * (size_t)nv);
-  double* U = calloc((size_t)nv, sizeof(double));
-  signed char* ws = calloc((size_t)nv, 1);
-  int rc = HT_ENOMEM;
-  if (g && rho && lo && hi && U && ws) {
-    linear_term(q, z0, t, g, rho);
-    bounds(q, constrained, lo, hi);
+  int ip;
+  const mpc* p0 = point_at(q, t, &ip);
+  const int n = q->m.nx;
+  qp o;
+  int rc = qp_make(q, z0, p0->nz == n + 2 ? z0[n + 1] : 0.0, t, constrained, 0, &o);
+  if (rc != HT_OK) return rc;
+  double* U = calloc((size_t)o.nv, sizeof(double));
+  signed char* ws = calloc((size_t)o.nv, 1);
+  rc = HT_ENOMEM;
+  if (U && ws) {
     ht_boxqp_info info;
-    rc = ht_boxqp_solve(nv, q->H, g, lo, hi, U, ws, NULL, 20 * nv, &info) == 0 && info.converged ? HT_OK : HT_ESOLVER;
+    rc = ht_boxqp_solve(o.nv, o.H, o.g, o.lo, o.hi, U, ws, NULL, 20 * o.nv, &info) == 0 && info.converged ? HT_OK : HT_ESOLVER;
     du[0] = U[0];
     du[1] = U[1];
   }
-  free(g); free(rho); free(lo); free(hi); free(U); free(ws);
+  free(U); free(ws);
+  qp_free(&o);
   return rc;
 }
 
@@ -604,5 +733,31 @@ int ht_mpc_point(const ht_controller* c, int i, double* Q_in_W, double* v_ram_ms
   }
   if (K) *K = q->Kp;
   if (H) *H = q->H;
+  return HT_OK;
+}
+
+int ht_mpc_prediction(const ht_controller* c, const double* z0, double xp, double t, const double* U,
+                      int force, double* r, int* nrow, int* crosses) {
+  if (!ht_mpc_is(c) || !z0 || !U || !r) return HT_EINVAL;
+  qp o;
+  const int rc = qp_make(c->content, z0, xp, t, 0, force, &o);
+  if (rc != HT_OK) return rc;
+  for (int i = 0; i < o.nrow; ++i) {
+    double v = o.rho[i];
+    for (int j = 0; j < o.nv; ++j) v += o.M[i * o.nv + j] * U[j];
+    r[i] = v;
+  }
+  if (nrow) *nrow = o.nrow;
+  if (crosses) *crosses = o.crosses;
+  qp_free(&o);
+  return HT_OK;
+}
+
+int ht_mpc_grid_model(const ht_controller* c, int i, ht_mpc_grid* g) {
+  if (!ht_mpc_is(c) || !g || i < 0 || i >= ht_mpc_points(c)) return HT_EINVAL;
+  const mpc* q = point_of(c->content, i);
+  *g = (ht_mpc_grid){.nx = q->m.nx, .nz = q->nz, .step_s = q->hp, .Q0_W = q->m.Q0_W, .T_off = q->m.T_off,
+                     .Az = q->Az, .Bz = q->Bz, .Bqz = q->Bqz, .Sz = q->Sz, .Su = q->Su, .se = q->se,
+                     .Rx = q->Rx, .x0 = q->m.x0, .u0 = q->m.u0, .lo = q->lo, .hi = q->hi};
   return HT_OK;
 }
