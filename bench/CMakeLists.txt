@@ -33,6 +33,13 @@ target_compile_options(ht_mpc_cost PRIVATE ${HT_WARN})
 target_include_directories(ht_mpc_cost PRIVATE ${PROJECT_SOURCE_DIR}/plugin/linear)
 target_link_libraries(ht_mpc_cost PRIVATE hydrotherm_internal ${M_LIB})
 
+# a scheduled MPC's point model against the plant from a run's state (a step
+# of each command; docs/control.md, the preview across a switch)
+add_executable(ht_mpc_step_gain mpc_step_gain.c)
+target_compile_options(ht_mpc_step_gain PRIVATE ${HT_WARN})
+target_include_directories(ht_mpc_step_gain PRIVATE ${PROJECT_SOURCE_DIR}/plugin/linear)
+target_link_libraries(ht_mpc_step_gain PRIVATE hydrotherm_internal ${M_LIB})
+
 # what a sweep point costs besides its run: new data on a shared model, a new
 # model (bench/README.md)
 add_executable(ht_sweep_cost sweep_cost.c)

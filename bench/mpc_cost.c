@@ -9,7 +9,9 @@
  * solves, the active-set iterations (mean, max: machine-independent), the
  * solve-sample time (wall: worst, mean, median; and the thread's CPU time,
  * which leaves out preemption by other processes) against period_s,
- * and the step time of the samples between solves (estimator only).
+ * and the step time of the samples between solves (estimator only); with
+ * lq_schedule = 1 the solves whose horizon crossed a schedule switch (their
+ * prediction made for the solve) apart.
  * Wall time on a shared machine: read the ratio to the period.
  *   usage: ht_mpc_cost [FILE.yaml] [KEY=VALUE ...]
  */
@@ -27,6 +29,8 @@
 typedef struct timer {
   ht_controller mpc;
   long last, solves, other, it_sum, it_max, act_sum;
+  long cross, cross_it_sum;  /* solves whose horizon crossed a schedule switch (lq_schedule) */
+  double cross_csum, cross_cmax, cross_sum;
   double *ts, *tc;  /* solve-sample times: wall, thread CPU */
   long cap;
   double other_sum, other_max;
@@ -63,6 +67,13 @@ static int tm_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
     k->it_sum += sm.iterations;
     if (sm.iterations > k->it_max) k->it_max = sm.iterations;
     k->act_sum += sm.active;
+    if (sm.crosses) {
+      k->cross++;
+      k->cross_it_sum += sm.iterations;
+      k->cross_sum += dt;
+      k->cross_csum += dc;
+      if (dc > k->cross_cmax) k->cross_cmax = dc;
+    }
   } else {
     k->other++;
     k->other_sum += dt;
@@ -147,6 +158,10 @@ int main(int argc, char** argv) {
          worst / period);
   printf("  solve sample, thread CPU time: worst %.3f ms, mean %.3f ms; worst / period_s = %.3f\n",
          1e3 * cworst, k.solves ? 1e3 * csum / (double)k.solves : 0.0, cworst / period);
+  if (k.cross) /* their prediction made for the solve: the condensing and H = M'M */
+    printf("  of them across a schedule switch: %ld, iterations mean %.2f; wall mean %.3f ms; thread CPU mean %.3f ms, worst %.3f ms\n",
+           k.cross, (double)k.cross_it_sum / (double)k.cross, 1e3 * k.cross_sum / (double)k.cross,
+           1e3 * k.cross_csum / (double)k.cross, 1e3 * k.cross_cmax);
   printf("  other samples (estimator only): %ld, mean %.4f ms, worst %.3f ms\n", k.other,
          k.other ? 1e3 * k.other_sum / (double)k.other : 0.0, 1e3 * k.other_max);
   printf("  e_ss %.4f K, e_max %.4f K, P_avg %.1f W\n", m.ess_K, m.emax_K, m.pavg_W);

@@ -41,9 +41,21 @@
  *
  * Scheduled (lq_schedule = 1, lq.h): one such law per grid point; at a
  * sample the point of the largest weight corrects the estimate (kept about
- * the base point's states) in its own coordinates, solves its QP and
- * predicts; at a switch the warm start is moved into the new point's
- * command coordinates and its working set cleared.
+ * the base point's states) in its own coordinates, solves the QP and
+ * predicts.  The preview across a switch (mpc_preview and
+ * mpc_preview_points on): a step of the horizon is predicted on the law of
+ * the point of its own time (its grid model, steady commands, bounds and
+ * stage cost; the terminal cost the point's at t + N hp), the state moved
+ * into each point's deviation coordinates at its switch (x - x0_p -> x -
+ * x0_q) and the commands, about the point at t's u0 over the whole
+ * horizon, shifted into each step's point's (u0_0 - u0_q): both constant,
+ * so they enter rho, and M and H = M'M are made for the solve (the switch
+ * times from ht_lq_sched_next_switch; at most N solves per switch, the
+ * others use the design's).  A point without the pump's integral holds it
+ * over its steps.  mpc_preview_points = 0: the whole horizon on the point
+ * at t.  At a switch the warm start is moved into the new point's command
+ * coordinates; its working set is kept when the last solve's horizon had
+ * crossed the switch, else cleared.
  *
  * Anti-windup (ht_lq_held): the integral stops only while every command
  * with a range sits at a bound the integral pushes it further into (the fan
@@ -217,9 +229,10 @@ static void free_response(const mpc* const* pts, const double* z0, double xp, do
  * A_{k-1} .. A_{j+1} B_j below it, Rx_N A_{N-1} .. A_{j+1} B_j in the
  * terminal rows), and H = M'M.  The coordinates' shifts are constant: they
  * are in rho, not here.  Cost: N^2/2 products of an nz x nz by an nz x 2
- * matrix (4 nz^2 flops each), the rows (24 nz flops per block), and the
- * Gram matrix, the upper triangle over the rows below the later column's
- * step: about nv^3/6 (2 + 6 nz / nv)... counted in docs/control.md. */
+ * matrix (4 nz^2 flops each) and the residual rows (24 nz flops per
+ * block), and the Gram matrix's upper triangle, each entry over the rows
+ * from the later column's step on: with N = 50 and nz = 8, 0.56 and 1.13
+ * Mflop (the whole Gram matrix would be 3.1). */
 static void condense(const mpc* const* pts, double* M, double* H) {
   const mpc* q = pts[0];
   const int N = q->N, n = q->m.nx, nu = HT_LQ_NU, nv = q->nv, nrow = HT_LQ_NR * N + pts[N]->nz;
