@@ -9,7 +9,8 @@
  * runs.  The model's is the MPC's prediction of the same step (the
  * difference of two predictions, M dU: independent of the state) from
  * t0 (the point at t0, after a switch at t0 the new one): ht_mpc_prediction.
- * Prints both every other prediction step over 30 steps.
+ * Prints both every other prediction step over 30 steps, and the error
+ * T_e - T_ref of the run with the commands as given.
  *   usage: ht_mpc_step_gain FILE.yaml T0 U_FAN U_PUMP DU [KEY=VALUE ...]
  */
 #include <math.h>
@@ -32,7 +33,22 @@ static int hd_step(const void* c, double* x, double t, const ht_sensors* s, ht_a
   if (t >= k->t0 - 1e-9) a->u_fan_V = k->u[0], a->u_pump_V = k->u[1];
   return rc;
 }
-static const ht_controller_ops k_hd_ops = {.name = "mpc-hold", .state_size = hd_size, .reset = hd_reset, .step = hd_step};
+/* the law's events (poppet valves: the PWM edges) and its reference, as the law has them */
+static double hd_next_event(const void* c, const double* x, double t) {
+  const holder* k = c;
+  return k->mpc.ops->next_event ? k->mpc.ops->next_event(k->mpc.content, x, t) : INFINITY;
+}
+static void hd_event(const void* c, double* x, double t, ht_actuators* a) {
+  const holder* k = c;
+  if (k->mpc.ops->event) k->mpc.ops->event(k->mpc.content, x, t, a);
+}
+static double hd_reference(const void* c, const double* x, double t) {
+  const holder* k = c;
+  return k->mpc.ops->reference ? k->mpc.ops->reference(k->mpc.content, x, t) : NAN;
+}
+static const ht_controller_ops k_hd_ops = {.name = "mpc-hold", .state_size = hd_size, .reset = hd_reset,
+                                           .step = hd_step, .next_event = hd_next_event, .event = hd_event,
+                                           .reference = hd_reference};
 
 enum { NT = 31 }; /* samples of the response, one prediction step apart */
 
@@ -49,7 +65,7 @@ static ht_config* config(int argc, char** argv) {
   return c;
 }
 
-static void held_run(int argc, char** argv, double t0, double uf, double up, double* Te) {
+static void held_run(int argc, char** argv, double t0, double uf, double up, double* Te, double* e) {
   ht_config* c = config(argc, argv);
   char err[512] = "";
   holder k = {.t0 = t0, .u = {uf, up}};
@@ -66,10 +82,13 @@ static void held_run(int argc, char** argv, double t0, double uf, double up, dou
     exit(1);
   }
   for (int i = 0; i < NT; ++i) {
-    if (ht_world_run(w, t0 + d.step_s * i, NULL, NULL) != HT_OK || ht_world_get(w, "T_engine_K", &Te[i]) != HT_OK) {
+    double ref = NAN;
+    if (ht_world_run(w, t0 + d.step_s * i, NULL, NULL) != HT_OK || ht_world_get(w, "T_engine_K", &Te[i]) != HT_OK ||
+        ht_world_get(w, "T_ref_K", &ref) != HT_OK) {
       fprintf(stderr, "ht_mpc_step_gain: %s\n", ht_world_errmsg(w));
       exit(1);
     }
+    if (e) e[i] = Te[i] - ref;
   }
   ht_world_free(&w);
   ht_controller_free(&k.mpc);
@@ -82,10 +101,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   const double t0 = atof(argv[2]), uf = atof(argv[3]), up = atof(argv[4]), du = atof(argv[5]);
-  double a[NT], b[NT], f[NT];
-  held_run(argc, argv, t0, uf, up, a);
-  held_run(argc, argv, t0, uf, up - du, b);
-  held_run(argc, argv, t0, uf - du, up, f);
+  double a[NT], b[NT], f[NT], e[NT];
+  held_run(argc, argv, t0, uf, up, a, e);
+  held_run(argc, argv, t0, uf, up - du, b, NULL);
+  held_run(argc, argv, t0, uf - du, up, f, NULL);
   ht_config* c = config(argc, argv);
   char err[512] = "";
   ht_controller law = {0};
@@ -110,10 +129,10 @@ int main(int argc, char** argv) {
   ht_mpc_prediction(&law, z0, 0.0, t0, U, 0, rf, NULL, NULL);
   printf("%s from t0 = %g s, commands held at %g V (fan), %g V (pump); T_e's response (K) to a step of -%g V:\n",
          argv[1], t0, uf, up, du);
-  printf("  t - t0   pump: plant  model   fan: plant  model\n");
+  printf("  t - t0   pump: plant  model   fan: plant  model   T_e - T_ref held\n");
   for (int i = 2; i < NT && i < d.N; i += 2) /* step i of the prediction: the error at t0 + i step_s */
-    printf("  %5.0f s   %+.4f %+.4f   %+.4f %+.4f\n", d.step_s * i, b[i] - a[i], we * (rp[6 * i] - r0[6 * i]),
-           f[i] - a[i], we * (rf[6 * i] - r0[6 * i]));
+    printf("  %5.0f s   %+.4f %+.4f   %+.4f %+.4f   %+.4f\n", d.step_s * i, b[i] - a[i], we * (rp[6 * i] - r0[6 * i]),
+           f[i] - a[i], we * (rf[6 * i] - r0[6 * i]), e[i]);
   free(U);
   free(r);
   ht_controller_free(&law);
