@@ -54,7 +54,9 @@ int ht_mpc_get_dims(const ht_controller* c, ht_mpc_dims* d);
  * from the stored initial state and time. */
 int ht_mpc_inspect(const ht_controller* c, const double* x, ht_mpc_sample* s);
 /* The QP's first move from augmented state z0 (deviations) at time t: with
- * the bounds (constrained = 1) or without; the preview as the law has it. */
+ * the bounds (constrained = 1) or without; the preview as the law has it
+ * (scheduled: z0 about the point at t, its nz; a later step's point with the
+ * pump's integral where that one has none takes it as 0). */
 int ht_mpc_first_move(const ht_controller* c, const double* z0, double t, int constrained, double* du);
 /* The prediction of the QP of a solve at t from z0 (the coordinates of the
  * point at t, its nz) and the pump's integral xp (used by steps on a point
