@@ -5,11 +5,16 @@
  * scheduling (lq_schedule = 1): one point without schedules, each point's
  * design the single-point design at its inputs, and a heat step followed
  * far more closely than by the single design; with lagging thermocouples
- * the estimate of the true engine temperature is right. */
+ * the estimate of the true engine temperature is right; the LQ preview
+ * (lqi_preview_s): its feedforward of the known reference and heater
+ * schedule is, on the MPC's grid and horizon, the unconstrained MPC's first
+ * move (two paths: the Riccati recursion here, the condensed QP there), and
+ * the law's closed form of it is the direct sum of its gains. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <string.h>
 #include <cmocka.h>
 
@@ -18,6 +23,7 @@
 #include "hydrotherm/hydrotherm_control.h"
 #include "lq.h"
 #include "lqi.h"
+#include "mpc.h"
 
 static void test_selection(void** st) {
   (void)st;
@@ -432,6 +438,135 @@ static void test_schedule_weights(void** st) {
   assert_true(fabs(w12 - 1.0) < 1e-6);
 }
 
+/* Test 3 (a 4 kW heat step from 600 to 1100 s) with the thesis's sine
+ * reference: the known future has both parts the preview takes */
+static ht_config* preview_config(double controller) {
+  ht_config* c = ht_config_create();
+  char err[512] = "";
+  if (ht_config_load_yaml(c, "examples/thesis/test03.yaml", err, sizeof err) != HT_OK) fail_msg("%s", err);
+  set(c, "controller", controller);
+  set(c, "T_ref_amplitude_K", 1.11);
+  set(c, "lq_schedule", 0.0);
+  return c;
+}
+
+/* The preview's gains on the MPC's prediction grid (mpc_step_s 2 s, held
+ * commands) over its horizon (mpc_horizon, 50 steps): -K z0 + (K z_r + u_r)
+ * r_0 + sum_j Kr_j r_j + sum_j Kq_j dQ_j is the MPC's unconstrained first
+ * move, at instants where the heat step, its end or neither lie within the
+ * 100 s ahead and from states off the steady one.  The two differ in the
+ * cost beyond the horizon only: the MPC's is about z = 0, the preview's
+ * about the steady state of the reference at the window's end, r_N, and
+ * that difference is exactly the term of r_N (Kr_N), so it is left out
+ * here (with it the moves differ by up to 2 % of the preview at 200 steps:
+ * the slow modes of the loop do not forget the terminal cost).  Without the
+ * preview terms the move would be off by the preview's size. */
+static void test_preview_is_the_mpcs_first_move(void** st) {
+  (void)st;
+  ht_config* c = preview_config(2.0);
+  char err[512] = "";
+  ht_controller law = {0};
+  if (ht_mpc_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_mpc_dims d;
+  assert_int_equal(ht_mpc_get_dims(&law, &d), HT_OK);
+  const ht_lq_model* m = ht_mpc_model(&law);
+  assert_non_null(m);
+  assert_non_null(m->qs);
+  const int n = m->nx, nz = ht_lq_nz(m), nu = HT_LQ_NU, N = d.N;
+  assert_int_equal(nz, d.nz);
+  const double hp = d.step_s;
+  double *Ad = ht_lq_zeros(n * n), *Bd = ht_lq_zeros(n * nu), *Bqd = ht_lq_zeros(n);
+  double *Az = ht_lq_zeros(nz * nz), *Bz = ht_lq_zeros(nz * nu), *X = ht_lq_zeros(nz * nz);
+  double *Kr = ht_lq_zeros(nu * (N + 1)), *Kq = ht_lq_zeros(nu * N), Bqz[HT_LQ_MAXZ] = {0};
+  double K[2 * HT_LQ_MAXZ], Kp[2 * HT_LQ_MAXZ];
+  assert_int_equal(ht_lq_discretize(m, hp, Ad, Bd, Bqd), 0);
+  ht_lq_augment(m, hp, Ad, Bd, Az, Bz);
+  for (int i = 0; i < n; ++i) Bqz[i] = Bqd[i];
+  assert_int_equal(ht_lq_gain(m, Az, Bz, K, X), 0);
+  assert_int_equal(ht_mpc_lq_gain(&law, Kp), HT_OK);
+  for (int i = 0; i < nu * nz; ++i) assert_true(K[i] == Kp[i]); /* the same grid model */
+  assert_int_equal(ht_lqi_preview_gains(m, hp, Az, Bz, Bqz, K, X, N, Kr, Kq), HT_OK);
+  const double ts[] = {0.0, 250.0, 520.0, 1050.0, 1700.0};
+  double worst = 0;
+  for (int it = 0; it < 5; ++it) {
+    const double t = ts[it];
+    double z[HT_LQ_MAXZ] = {0};
+    for (int i = 0; i < nz; ++i) z[i] = 1e-3 * sin(1.0 + i * (it + 1.3)) * (i < n ? fabs(m->x0[i]) * 1e-3 + 1e-2 : 1.0);
+    double ff[2] = {0, 0}, fb[2] = {0, 0};
+    const double r0 = ht_lq_reference(m, t) - m->T_off;
+    for (int k = 0; k < nu; ++k) {
+      ff[k] = m->dur[k] * r0;
+      for (int j = 0; j < nz; ++j) {
+        fb[k] -= K[k * nz + j] * z[j];
+        if (j < n) ff[k] += K[k * nz + j] * m->dxr[j] * r0;
+      }
+      for (int j = 0; j < N; ++j) ff[k] += Kr[j * nu + k] * (ht_lq_reference(m, t + j * hp) - m->T_off);
+      for (int j = 0; j < N; ++j)
+        ff[k] += Kq[j * nu + k] * (ht_schedule_value(m->qs, t + j * hp, m->Q_base) - m->Q0_W);
+    }
+    double du[2];
+    assert_int_equal(ht_mpc_first_move(&law, z, t, 0, du), HT_OK);
+    for (int k = 0; k < nu; ++k) {
+      const double rel = fabs(fb[k] + ff[k] - du[k]) / fabs(ff[k]);
+      print_message("t = %6.0f s, %s: MPC %.9g V, LQ %.9g V + preview %.9g V, relative difference %.2e of the preview\n",
+                    t, k ? "pump" : "fan", du[k], fb[k], ff[k], rel);
+      assert_true(fabs(ff[k]) > 1e-3);                 /* the preview is not trivially small */
+      assert_true(fabs(fb[k] - du[k]) > 0.1 * fabs(ff[k])); /* and the move is not the feedback's */
+      if (rel > worst) worst = rel;
+    }
+  }
+  print_message("worst relative difference %.2e\n", worst);
+  assert_true(worst < 1e-8);
+  free(Ad); free(Bd); free(Bqd); free(Az); free(Bz); free(X); free(Kr); free(Kq);
+  ht_controller_free(&law);
+  ht_config_free(&c);
+}
+
+/* The law's preview at the controller period (lqi_preview_s 300 s: 30 000
+ * steps of 10 ms): its command shift at t, in closed form for the sine and
+ * by tail sums over the schedule's steps, is the direct sum of its gains
+ * over the window, also with a step just inside or outside its ends; with
+ * lqi_preview_s 0 there is none. */
+static void test_preview_closed_form(void** st) {
+  (void)st;
+  ht_config* c = preview_config(1.0);
+  set(c, "lqi_preview_s", 300.0);
+  char err[512] = "";
+  ht_controller law = {0};
+  if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  const ht_lq_model* m = ht_lqi_model(&law, NULL, NULL);
+  int P = 0;
+  const double *Kr = NULL, *CQ = NULL;
+  assert_int_equal(ht_lqi_preview(&law, 0.0, NULL, &P, &Kr, &CQ), HT_OK);
+  assert_int_equal(P, 30000);
+  const double h = m->h;
+  const double ts[] = {0.0, 300.0, 300.005, 599.995, 600.0, 800.0, 1099.99, 1500.0};
+  for (int it = 0; it < 8; ++it) {
+    const double t = ts[it];
+    double sh[2], dir[2] = {0, 0};
+    assert_int_equal(ht_lqi_preview(&law, t, sh, NULL, NULL, NULL), HT_OK);
+    for (int k = 0; k < 2; ++k) {
+      double sr = 0, sq = 0;
+      for (int j = 0; j <= P; ++j) sr += Kr[j * 2 + k] * (ht_lq_reference(m, t + j * h) - m->T_off);
+      for (int j = 0; j < P; ++j)
+        sq += (CQ[j * 2 + k] - CQ[(j + 1) * 2 + k]) * (ht_schedule_value(m->qs, t + j * h, m->Q_base) - m->Q0_W);
+      dir[k] = sr + sq;
+      print_message("t = %8.3f s, %s: closed form %.12g V, direct sum %.12g V\n", t, k ? "pump" : "fan", sh[k], dir[k]);
+      assert_true(fabs(sh[k] - dir[k]) <= 1e-9 * (fabs(dir[k]) + 1e-3));
+    }
+    if (it == 0) assert_true(fabs(dir[0]) > 1e-3);
+  }
+  ht_controller_free(&law);
+  set(c, "lqi_preview_s", 0.0);
+  if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  double sh[2] = {1, 1};
+  assert_int_equal(ht_lqi_preview(&law, 400.0, sh, &P, NULL, NULL), HT_OK);
+  assert_int_equal(P, 0);
+  assert_true(sh[0] == 0.0 && sh[1] == 0.0);
+  ht_controller_free(&law);
+  ht_config_free(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
@@ -443,6 +578,8 @@ int main(void) {
       cmocka_unit_test(test_poppet_linearizes_at_the_mean_speed),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
+      cmocka_unit_test(test_preview_is_the_mpcs_first_move),
+      cmocka_unit_test(test_preview_closed_form),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -724,7 +724,7 @@ static const char* const k_law_keys[] = {
     "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
     "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
     "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview",
-    "lq_weight_pump_rpms"};
+    "lq_weight_pump_rpms", "lqi_preview_s"};
 
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen) {

@@ -42,6 +42,13 @@ typedef struct lqi {
   ht_lq_model m;
   double *Kx, Ki[2 * HT_LQ_NU]; /* 2*nx; the error integral's gains (fan, pump),
                                    then the pump integral's (0 unless ht_lq_ni 2) */
+  int P;                    /* preview steps (lqi_preview_s / h; 0: none)   */
+  double *Kr, *CQ;          /* the preview's gains on the reference deviation
+                               at t + j h, j = 0..P (2 each), and the tail
+                               sums of its gains Kq on the heater power's,
+                               CQ_j = sum_{j <= i < P} Kq_i, j = 0..P (2 each) */
+  double Cc[HT_LQ_NU], Cs[HT_LQ_NU]; /* sum_j Kr_j cos(w j h), sum_j Kr_j sin(w j h):
+                               the sine reference's preview in closed form  */
   double kt;                /* the fan's trim: V per K s of its integral (the
                                built-in PID's integral gain on the fan, the
                                sign that cools a hot engine)               */
@@ -68,13 +75,182 @@ static void lqi_reset(const void* content, double* x) {
   x[lqi_off_trim(q) + 1] = 0.0;
 }
 
+/* ---- LQ preview (lqi_preview_s) ----
+ * Without preview the law is the LQ regulator about the steady state of the
+ * reference now, z_r r (z_r = [dx_r; 0; 0]) and u_r r (u_r = du_r): optimal
+ * for a reference that stays where it is.  The reference and the heater
+ * power the law asks for are known ahead (the scenario's sine and Q_in
+ * schedule; on a bench the controller commands both), and on a sine a law
+ * that only reacts lags and overshoots it: Test 12 on the bench set, T_e
+ * swings 1.39 K for the reference's 1.11 K, 8 deg late (e_ss 0.34 K; the MPC
+ * with mpc_preview = 0 gives the same, 0.35 K).
+ *
+ * In the deviations zh = z - z_r r_k, uh = u - u_r r_k of that steady state
+ * the same plant and stage cost read
+ *   zh+ = Az zh + Bz uh + d_k,  d_k = c_r r_k + z_r (r_k - r_k+1) + Bqz dQ_k
+ *   stage |Sz zh + Su uh + c_s r_k|^2
+ * (c_r = Az z_r + Bz u_r - z_r - h e_xi: zero but for the pump integral's
+ * row, the pump speed the reference's steady commands move; c_s = Sz z_r +
+ * Su u_r - se: zero but for the power's row; dQ the heater power less the
+ * design's).  With the value function zh'X zh + 2 s_k'zh + const (X the
+ * law's own Riccati solution) the optimal command is uh_k = -K zh_k + v_k,
+ *   v_k = -S^-1 (Bz'(X d_k + s_k+1) + Su'c_s r_k),  S = R + Bz'X Bz,
+ *   s_k = Ac'(X d_k + s_k+1) + (Sz' - K'Su') c_s r_k,  Ac = Az - Bz K,
+ * backwards from s_P = 0 at the end of a window of P steps (beyond it the
+ * reference is taken to stay, as the law without preview takes it now): a
+ * linear map of the known future, v_0 = sum_j Kr_j r_j + sum_j Kq_j dQ_j.
+ * P = 0 is the law without preview.  This is the problem the MPC solves over
+ * its horizon (the same stage cost and model in other coordinates), so on
+ * the MPC's grid and with its horizon the two agree (tests/test_lqi.c). */
+int ht_lqi_preview_gains(const ht_lq_model* m, double h, const double* Az, const double* Bz,
+                         const double* Bqz, const double* K, const double* X, int P, double* Kr,
+                         double* Kq) {
+  const int n = m->nx, nz = ht_lq_nz(m), nu = HT_LQ_NU, nr = HT_LQ_NR;
+  if (P < 1) return HT_EINVAL;
+  double Sz[HT_LQ_NR * HT_LQ_MAXZ], Su[HT_LQ_NR * HT_LQ_NU], se[HT_LQ_NR];
+  ht_lq_stage(m, Sz, Su, se);
+  double zr[HT_LQ_MAXZ] = {0}, cr[HT_LQ_MAXZ], cs[HT_LQ_NR], f[HT_LQ_MAXZ], sc[HT_LQ_NU];
+  double a[HT_LQ_MAXZ], b[HT_LQ_MAXZ], qv[HT_LQ_MAXZ];
+  for (int j = 0; j < n; ++j) zr[j] = m->dxr[j];
+  for (int i = 0; i < nz; ++i) {
+    double v = -zr[i];
+    for (int j = 0; j < nz; ++j) v += Az[i * nz + j] * zr[j];
+    for (int k = 0; k < nu; ++k) v += Bz[i * nu + k] * m->dur[k];
+    cr[i] = v;
+  }
+  cr[n] -= h; /* the integral of T_e - T_ref: xi+ = xi + h (T_e - r) */
+  for (int r = 0; r < nr; ++r) {
+    double v = -se[r];
+    for (int j = 0; j < nz; ++j) v += Sz[r * nz + j] * zr[j];
+    for (int k = 0; k < nu; ++k) v += Su[r * nu + k] * m->dur[k];
+    cs[r] = v;
+  }
+  for (int k = 0; k < nu; ++k) {
+    double v = 0;
+    for (int r = 0; r < nr; ++r) v += Su[r * nu + k] * cs[r];
+    sc[k] = v;
+  }
+  for (int i = 0; i < nz; ++i) {
+    double v = 0;
+    for (int r = 0; r < nr; ++r) v += Sz[r * nz + i] * cs[r];
+    for (int k = 0; k < nu; ++k) v -= K[k * nz + i] * sc[k];
+    f[i] = v;
+  }
+  for (int i = 0; i < nz; ++i) {
+    double va = 0, vb = 0, vq = 0;
+    for (int j = 0; j < nz; ++j) {
+      va += X[i * nz + j] * (cr[j] + zr[j]);
+      vb += X[i * nz + j] * zr[j];
+      vq += X[i * nz + j] * Bqz[j];
+    }
+    a[i] = va, b[i] = vb, qv[i] = vq;
+  }
+  /* S = Su'Su + Bz'X Bz and its inverse (2 x 2, positive definite) */
+  double S[4];
+  for (int k = 0; k < nu; ++k)
+    for (int l = 0; l < nu; ++l) {
+      double v = 0;
+      for (int r = 0; r < nr; ++r) v += Su[r * nu + k] * Su[r * nu + l];
+      for (int i = 0; i < nz; ++i)
+        for (int j = 0; j < nz; ++j) v += Bz[i * nu + k] * X[i * nz + j] * Bz[j * nu + l];
+      S[k * nu + l] = v;
+    }
+  const double det = S[0] * S[3] - S[1] * S[2];
+  if (!(det > 0)) return HT_ESOLVER;
+  const double Si[4] = {S[3] / det, -S[1] / det, -S[2] / det, S[0] / det};
+  double *Ac = ht_lq_zeros(nz * nz), *Y = ht_lq_zeros(nz * nu), *Yn = ht_lq_zeros(nz * nu);
+  if (!Ac || !Y || !Yn) {
+    free(Ac); free(Y); free(Yn);
+    return HT_ENOMEM;
+  }
+  for (int i = 0; i < nz; ++i)
+    for (int j = 0; j < nz; ++j) {
+      double v = Az[i * nz + j];
+      for (int k = 0; k < nu; ++k) v -= Bz[i * nu + k] * K[k * nz + j];
+      Ac[i * nz + j] = v;
+    }
+  /* raw coefficients (before -S^-1) into Kr, Kq: step 0 from Bz and the stage
+   * term, step k >= 1 through Y_k = Ac^(k-1) Bz, Y_k'Ac'X = Y_k+1'X */
+  memset(Kr, 0, sizeof(double) * (size_t)(nu * (P + 1)));
+  memcpy(Y, Bz, sizeof(double) * (size_t)(nz * nu));
+  for (int k = 0; k < nu; ++k) {
+    double va = sc[k], vb = 0, vq = 0;
+    for (int i = 0; i < nz; ++i) va += Bz[i * nu + k] * a[i], vb += Bz[i * nu + k] * b[i], vq += Bz[i * nu + k] * qv[i];
+    Kr[k] += va;
+    Kr[nu + k] -= vb;
+    Kq[k] = vq;
+  }
+  for (int s = 1; s < P; ++s) {
+    ht_lq_mm(nz, nz, nu, Ac, Y, Yn);
+    for (int k = 0; k < nu; ++k) {
+      double va = 0, vb = 0, vq = 0;
+      for (int i = 0; i < nz; ++i) {
+        va += Yn[i * nu + k] * a[i] + Y[i * nu + k] * f[i];
+        vb += Yn[i * nu + k] * b[i];
+        vq += Yn[i * nu + k] * qv[i];
+      }
+      Kr[s * nu + k] += va;
+      Kr[(s + 1) * nu + k] -= vb;
+      Kq[s * nu + k] = vq;
+    }
+    double* t = Y;
+    Y = Yn, Yn = t;
+  }
+  for (int s = 0; s <= P; ++s) {
+    double* g[2] = {Kr + s * nu, s < P ? Kq + s * nu : NULL};
+    for (int w = 0; w < 2; ++w) {
+      if (!g[w]) continue;
+      const double r0 = g[w][0], r1 = g[w][1];
+      g[w][0] = -(Si[0] * r0 + Si[1] * r1);
+      g[w][1] = -(Si[2] * r0 + Si[3] * r1);
+    }
+  }
+  free(Ac); free(Y); free(Yn);
+  return HT_OK;
+}
+
+/* The preview's command shift at t from the law's gains (lqi_preview_s > 0):
+ * the sine reference's part in closed form (sin(w (t + j h)) = sin wt cos wjh
+ * + cos wt sin wjh: the form of ht_lq_reference), the heater power's part
+ * from the tail sums of its gains over each step of the schedule inside
+ * the window (the value at t + j h the schedule's, ht_schedule_value). */
+static void preview_shift(const lqi* q, double t, double* v) {
+  v[0] = v[1] = 0.0;
+  if (!q->P) return;
+  const ht_lq_model* m = &q->m;
+  const int P = q->P;
+  if (m->T_amp != 0.0) {
+    const double w = 2.0 * 3.14159265358979323846 / m->T_per, sn = sin(w * t), cn = cos(w * t);
+    for (int k = 0; k < HT_LQ_NU; ++k) v[k] += m->T_amp * (sn * q->Cc[k] + cn * q->Cs[k]);
+  }
+  const ht_schedule* s = m->qs;
+  double prev = s ? ht_schedule_value(s, t, m->Q_base) : m->Q0_W;
+  for (int k = 0; k < HT_LQ_NU; ++k) v[k] += q->CQ[k] * (prev - m->Q0_W);
+  for (int i = 0; s && i < s->n; ++i) {
+    const double ts = s->step[i].t_s;
+    if (!(ts > t)) continue;
+    /* the first j of the window with t + j h at or after the step */
+    double jd = ceil((ts - t) / m->h);
+    int j = jd > (double)P ? P : jd < 1.0 ? 1 : (int)jd;
+    while (j > 1 && t + (j - 1) * m->h >= ts) --j;
+    while (j < P && t + j * m->h < ts) ++j;
+    if (j >= P) break;
+    const double val = s->step[i].value;
+    for (int k = 0; k < HT_LQ_NU; ++k) v[k] += q->CQ[2 * j + k] * (val - prev);
+    prev = val;
+  }
+}
+
 /* one point's command before its bounds from its corrected estimate xc (its
  * own deviation coordinates), the integrals xi, xp and the fan's trim xt */
-static void point_command(const lqi* q, const double* xc, const double* xi, double xt, double dr, double* v) {
+static void point_command(const lqi* q, const double* xc, const double* xi, double xt, double dr, double t,
+                          double* v) {
   const ht_lq_model* m = &q->m;
+  double pv[HT_LQ_NU];
+  preview_shift(q, t, pv);
   for (int k = 0; k < HT_LQ_NU; ++k) {
     double u = m->u0[k] + m->dur[k] * dr - q->Ki[k] * xi[0] - q->Ki[HT_LQ_NU + k] * xi[1] +
-               (k == 0 ? q->kt * xt : 0.0);
+               (k == 0 ? q->kt * xt : 0.0) + pv[k];
     for (int j = 0; j < m->nx; ++j) u -= q->Kx[k * m->nx + j] * (xc[j] - m->dxr[j] * dr);
     v[k] = u;
   }
@@ -113,7 +289,7 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
       for (int j = 0; j < n; ++j) d[j] = xh[j] + m->x0[j] - pm->x0[j];
       ht_lq_correct(pm, d, up, s, xcp[i]);
     }
-    point_command(pp[i], xcp[i], xi, xt[0], dr, v);
+    point_command(pp[i], xcp[i], xi, xt[0], dr, t, v);
     if (np == 1) {
       want[0] = v[0], want[1] = v[1], Ki[0] = pp[i]->Ki[0], Ki[1] = pp[i]->Ki[1], rpm0 = pm->y0[3];
     } else {
@@ -170,6 +346,8 @@ static void lqi_free(void* content) {
       if (q->pt[i] != q) lqi_free(q->pt[i]);
   free(q->pt);
   free(q->Kx);
+  free(q->Kr);
+  free(q->CQ);
   ht_lq_model_free(&q->m);
   free(q);
 }
@@ -193,17 +371,59 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
   return HT_OK;
 }
 
+/* The preview's gains of q (lqi_preview_s > 0) from its augmented model and
+ * its Riccati solution X and gain K: Kr, the closed form's sums and the tail
+ * sums of the heater power's gains. */
+static int lqi_preview_design(const ht_config* c, lqi* q, const double* Az, const double* Bz, const double* K,
+                              const double* X, char* err, size_t errlen) {
+  double w = 0;
+  ht_config_get(c, "lqi_preview_s", &w);
+  const double steps = floor(w / q->m.h + 0.5);
+  if (!(steps >= 1)) return HT_OK;
+  if (steps > HT_LQI_PREVIEW_MAX_STEPS) {
+    ht_format_error(err, errlen, "controller = lqi: lqi_preview_s = %g s at period_s = %g s is %.0f steps: expected at most %d",
+                    w, q->m.h, steps, HT_LQI_PREVIEW_MAX_STEPS);
+    return HT_EINVAL;
+  }
+  const int P = (int)steps;
+  double Bqz[HT_LQ_MAXZ] = {0};
+  for (int i = 0; i < q->m.nx; ++i) Bqz[i] = q->m.Bqd[i];
+  q->Kr = ht_lq_zeros(HT_LQ_NU * (P + 1));
+  q->CQ = ht_lq_zeros(HT_LQ_NU * (P + 1));
+  double* Kq = ht_lq_zeros(HT_LQ_NU * P);
+  int rc = q->Kr && q->CQ && Kq ? HT_OK : HT_ENOMEM;
+  if (rc == HT_OK) rc = ht_lqi_preview_gains(&q->m, q->m.h, Az, Bz, Bqz, K, X, P, q->Kr, Kq);
+  if (rc == HT_OK) {
+    q->P = P;
+    const double om = q->m.T_per > 0 ? 2.0 * 3.14159265358979323846 / q->m.T_per : 0.0;
+    for (int k = 0; k < HT_LQ_NU; ++k) q->Cc[k] = q->Cs[k] = 0.0;
+    for (int j = 0; j <= P; ++j)
+      for (int k = 0; k < HT_LQ_NU; ++k) {
+        q->Cc[k] += q->Kr[j * HT_LQ_NU + k] * cos(om * j * q->m.h);
+        q->Cs[k] += q->Kr[j * HT_LQ_NU + k] * sin(om * j * q->m.h);
+      }
+    /* CQ_j = sum_{i >= j} Kq_i (the tail: a step entering the window at j) */
+    for (int j = P - 1; j >= 0; --j)
+      for (int k = 0; k < HT_LQ_NU; ++k) q->CQ[j * HT_LQ_NU + k] = q->CQ[(j + 1) * HT_LQ_NU + k] + Kq[j * HT_LQ_NU + k];
+  } else if (rc == HT_ESOLVER) {
+    ht_format_error(err, errlen, "controller = lqi: the preview's gains: R + B'XB is not positive definite");
+  }
+  free(Kq);
+  return rc;
+}
+
 /* The model and the gain of c at its base inputs into q. */
 static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
   int rc = ht_lq_model_build(c, "lqi", q->sc.design, &q->m, err, errlen);
   if (rc != HT_OK) return rc;
   const int n = q->m.nx, nz = ht_lq_nz(&q->m);
   double *Az = ht_lq_zeros(nz * nz), *Bz = ht_lq_zeros(nz * HT_LQ_NU), *K = ht_lq_zeros(HT_LQ_NU * nz);
+  double* X = ht_lq_zeros(nz * nz);
   q->Kx = ht_lq_zeros(HT_LQ_NU * n);
-  rc = (Az && Bz && K && q->Kx) ? HT_OK : HT_ENOMEM;
+  rc = (Az && Bz && K && X && q->Kx) ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) {
     ht_lq_augment(&q->m, q->m.h, q->m.Ad, q->m.Bd, Az, Bz);
-    if (ht_lq_gain(&q->m, Az, Bz, K, NULL)) {
+    if (ht_lq_gain(&q->m, Az, Bz, K, X)) {
       ht_format_error(err, errlen, "lqi: the control Riccati equation did not converge");
       rc = HT_ESOLVER;
     }
@@ -220,6 +440,8 @@ static int lqi_design(const ht_config* c, lqi* q, char* err, size_t errlen) {
     const double kt = p.K_f_fan * p.K_I * p.error_scale * (q->m.poppet ? q->m.u_full : 1.0);
     q->kt = q->m.dur[0] < 0 ? kt : -kt; /* dur has the sign of the fan's steady gain */
   }
+  if (rc == HT_OK) rc = lqi_preview_design(c, q, Az, Bz, K, X, err, errlen);
+  free(X);
   free(Az);
   free(Bz);
   free(K);
@@ -303,6 +525,17 @@ const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx
   if (Kx) *Kx = q->Kx;
   if (Ki) *Ki = q->Ki;
   return &q->m;
+}
+
+int ht_lqi_preview(const ht_controller* c, double t, double* shift, int* P, const double** Kr,
+                   const double** CQ) {
+  const lqi* q = lqi_of(c);
+  if (!q) return HT_EINVAL;
+  if (shift) preview_shift(q, t, shift);
+  if (P) *P = q->P;
+  if (Kr) *Kr = q->Kr;
+  if (CQ) *CQ = q->CQ;
+  return HT_OK;
 }
 
 int ht_lqi_points(const ht_controller* c) {

@@ -36,6 +36,24 @@ int ht_lqi_point(const ht_controller* c, int i, ht_lqi_point_info* p);
  * c is not an LQI. */
 const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx, const double** Ki);
 
+/* LQ preview (lqi_preview_s, lqi.c): the gains of the known future on the
+ * command, from the augmented model on a grid of h (Az nz*nz, Bz nz*2, the
+ * heater column Bqz nz), the LQ gain K (2*nz) and the Riccati solution X
+ * (nz*nz) of m's stage cost, over a window of P >= 1 steps: the command
+ * shift is sum_j Kr_j r_j + sum_j Kq_j dQ_j with r_j the reference's
+ * deviation at t + j h (j = 0..P; Kr 2*(P+1)) and dQ_j the heater power's
+ * less m->Q0_W (j = 0..P-1; Kq 2*P).  HT_OK, HT_EINVAL (P < 1), HT_ESOLVER
+ * or HT_ENOMEM. */
+int ht_lqi_preview_gains(const struct ht_lq_model* m, double h, const double* Az, const double* Bz,
+                         const double* Bqz, const double* K, const double* X, int P, double* Kr,
+                         double* Kq);
+#define HT_LQI_PREVIEW_MAX_STEPS 200000
+/* The base point's preview of an LQI law: its command shift at t (2; 0 with
+ * no preview), its steps P, its gains Kr (2*(P+1)) and the tail sums CQ of
+ * its heater gains (CQ_j = sum_{j <= i < P} Kq_i, 2*(P+1)); any may be NULL. */
+int ht_lqi_preview(const ht_controller* c, double t, double* shift, int* P, const double** Kr,
+                   const double** CQ);
+
 /* The law's estimate of the true engine temperature held in its state x
  * (between samples: the prediction for the next one), from the base point's
  * model: y0 + C x^ of its T_engine_K row. */
