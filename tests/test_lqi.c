@@ -523,10 +523,10 @@ static void test_preview_is_the_mpcs_first_move(void** st) {
 }
 
 /* The law's preview at the controller period (lqi_preview_s 300 s: 30 000
- * steps of 10 ms): its command shift at t, in closed form for the sine and
- * by tail sums over the schedule's steps, is the direct sum of its gains
- * over the window, also with a step just inside or outside its ends; with
- * lqi_preview_s 0 there is none. */
+ * steps of 10 ms): its command shift at t, in closed form for the sine, is
+ * the direct sum of its gains over the window, plus its heater gains' sum
+ * times the heater power now less the design's (4 kW from 600 to 1100 s,
+ * unscheduled); with lqi_preview_s 0 there is none. */
 static void test_preview_closed_form(void** st) {
   (void)st;
   ht_config* c = preview_config(1.0);
@@ -536,8 +536,8 @@ static void test_preview_closed_form(void** st) {
   if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
   const ht_lq_model* m = ht_lqi_model(&law, NULL, NULL);
   int P = 0;
-  const double *Kr = NULL, *CQ = NULL;
-  assert_int_equal(ht_lqi_preview(&law, 0.0, NULL, &P, &Kr, &CQ), HT_OK);
+  const double *Kr = NULL, *KqS = NULL;
+  assert_int_equal(ht_lqi_preview(&law, 0.0, NULL, &P, &Kr, &KqS), HT_OK);
   assert_int_equal(P, 30000);
   const double h = m->h;
   const double ts[] = {0.0, 300.0, 300.005, 599.995, 600.0, 800.0, 1099.99, 1500.0};
@@ -546,16 +546,15 @@ static void test_preview_closed_form(void** st) {
     double sh[2], dir[2] = {0, 0};
     assert_int_equal(ht_lqi_preview(&law, t, sh, NULL, NULL, NULL), HT_OK);
     for (int k = 0; k < 2; ++k) {
-      double sr = 0, sq = 0;
+      double sr = 0;
       for (int j = 0; j <= P; ++j) sr += Kr[j * 2 + k] * (ht_lq_reference(m, t + j * h) - m->T_off);
-      for (int j = 0; j < P; ++j)
-        sq += (CQ[j * 2 + k] - CQ[(j + 1) * 2 + k]) * (ht_schedule_value(m->qs, t + j * h, m->Q_base) - m->Q0_W);
-      dir[k] = sr + sq;
+      dir[k] = sr + KqS[k] * (ht_schedule_value(m->qs, t, m->Q_base) - m->Q0_W);
       print_message("t = %8.3f s, %s: closed form %.12g V, direct sum %.12g V\n", t, k ? "pump" : "fan", sh[k], dir[k]);
       assert_true(fabs(sh[k] - dir[k]) <= 1e-9 * (fabs(dir[k]) + 1e-3));
     }
     if (it == 0) assert_true(fabs(dir[0]) > 1e-3);
   }
+  assert_true(fabs(KqS[0]) * 4000.0 > 1e-2); /* the heat's part is not trivially small */
   ht_controller_free(&law);
   set(c, "lqi_preview_s", 0.0);
   if (ht_lqi_create(c, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);

@@ -43,10 +43,11 @@ typedef struct lqi {
   double *Kx, Ki[2 * HT_LQ_NU]; /* 2*nx; the error integral's gains (fan, pump),
                                    then the pump integral's (0 unless ht_lq_ni 2) */
   int P;                    /* preview steps (lqi_preview_s / h; 0: none)   */
-  double *Kr, *CQ;          /* the preview's gains on the reference deviation
-                               at t + j h, j = 0..P (2 each), and the tail
-                               sums of its gains Kq on the heater power's,
-                               CQ_j = sum_{j <= i < P} Kq_i, j = 0..P (2 each) */
+  double* Kr;               /* the preview's gains on the reference deviation
+                               at t + j h, j = 0..P (2 each)                */
+  double KqS[HT_LQ_NU];     /* the sum of its gains on the heater power's
+                               over the window (the power held at its value
+                               now)                                         */
   double Cc[HT_LQ_NU], Cs[HT_LQ_NU]; /* sum_j Kr_j cos(w j h), sum_j Kr_j sin(w j h):
                                the sine reference's preview in closed form  */
   double kt;                /* the fan's trim: V per K s of its integral (the
@@ -211,34 +212,23 @@ int ht_lqi_preview_gains(const ht_lq_model* m, double h, const double* Az, const
 
 /* The preview's command shift at t from the law's gains (lqi_preview_s > 0):
  * the sine reference's part in closed form (sin(w (t + j h)) = sin wt cos wjh
- * + cos wt sin wjh: the form of ht_lq_reference), the heater power's part
- * from the tail sums of its gains over each step of the schedule inside
- * the window (the value at t + j h the schedule's, ht_schedule_value). */
+ * + cos wt sin wjh: the form of ht_lq_reference), the heater power's with
+ * the power held at its value now over the window (sum_j Kq_j dQ(t)): the
+ * known heat now, not its steps ahead.  Previewed, a step of the Q_in
+ * schedule is met by cooling or warming before it (the quadratic cost
+ * spreads the error over both sides): Test 3's e_max 0.019 -> 0.140 K, Test
+ * 4's 0.031 -> 0.164 K against 0.019 and 0.031 K held; a scheduled law
+ * (lq_schedule) switches to the step's design point at the step itself. */
 static void preview_shift(const lqi* q, double t, double* v) {
   v[0] = v[1] = 0.0;
   if (!q->P) return;
   const ht_lq_model* m = &q->m;
-  const int P = q->P;
   if (m->T_amp != 0.0) {
     const double w = 2.0 * 3.14159265358979323846 / m->T_per, sn = sin(w * t), cn = cos(w * t);
     for (int k = 0; k < HT_LQ_NU; ++k) v[k] += m->T_amp * (sn * q->Cc[k] + cn * q->Cs[k]);
   }
-  const ht_schedule* s = m->qs;
-  double prev = s ? ht_schedule_value(s, t, m->Q_base) : m->Q0_W;
-  for (int k = 0; k < HT_LQ_NU; ++k) v[k] += q->CQ[k] * (prev - m->Q0_W);
-  for (int i = 0; s && i < s->n; ++i) {
-    const double ts = s->step[i].t_s;
-    if (!(ts > t)) continue;
-    /* the first j of the window with t + j h at or after the step */
-    double jd = ceil((ts - t) / m->h);
-    int j = jd > (double)P ? P : jd < 1.0 ? 1 : (int)jd;
-    while (j > 1 && t + (j - 1) * m->h >= ts) --j;
-    while (j < P && t + j * m->h < ts) ++j;
-    if (j >= P) break;
-    const double val = s->step[i].value;
-    for (int k = 0; k < HT_LQ_NU; ++k) v[k] += q->CQ[2 * j + k] * (val - prev);
-    prev = val;
-  }
+  const double dq = m->qs ? ht_schedule_value(m->qs, t, m->Q_base) - m->Q0_W : 0.0;
+  for (int k = 0; k < HT_LQ_NU; ++k) v[k] += q->KqS[k] * dq;
 }
 
 /* one point's command before its bounds from its corrected estimate xc (its
@@ -347,7 +337,6 @@ static void lqi_free(void* content) {
   free(q->pt);
   free(q->Kx);
   free(q->Kr);
-  free(q->CQ);
   ht_lq_model_free(&q->m);
   free(q);
 }
@@ -372,8 +361,8 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
 }
 
 /* The preview's gains of q (lqi_preview_s > 0) from its augmented model and
- * its Riccati solution X and gain K: Kr, the closed form's sums and the tail
- * sums of the heater power's gains. */
+ * its Riccati solution X and gain K: Kr, the closed form's sums and the sum
+ * of the heater power's gains. */
 static int lqi_preview_design(const ht_config* c, lqi* q, const double* Az, const double* Bz, const double* K,
                               const double* X, char* err, size_t errlen) {
   double w = 0;
@@ -389,9 +378,8 @@ static int lqi_preview_design(const ht_config* c, lqi* q, const double* Az, cons
   double Bqz[HT_LQ_MAXZ] = {0};
   for (int i = 0; i < q->m.nx; ++i) Bqz[i] = q->m.Bqd[i];
   q->Kr = ht_lq_zeros(HT_LQ_NU * (P + 1));
-  q->CQ = ht_lq_zeros(HT_LQ_NU * (P + 1));
   double* Kq = ht_lq_zeros(HT_LQ_NU * P);
-  int rc = q->Kr && q->CQ && Kq ? HT_OK : HT_ENOMEM;
+  int rc = q->Kr && Kq ? HT_OK : HT_ENOMEM;
   if (rc == HT_OK) rc = ht_lqi_preview_gains(&q->m, q->m.h, Az, Bz, Bqz, K, X, P, q->Kr, Kq);
   if (rc == HT_OK) {
     q->P = P;
@@ -402,9 +390,10 @@ static int lqi_preview_design(const ht_config* c, lqi* q, const double* Az, cons
         q->Cc[k] += q->Kr[j * HT_LQ_NU + k] * cos(om * j * q->m.h);
         q->Cs[k] += q->Kr[j * HT_LQ_NU + k] * sin(om * j * q->m.h);
       }
-    /* CQ_j = sum_{i >= j} Kq_i (the tail: a step entering the window at j) */
-    for (int j = P - 1; j >= 0; --j)
-      for (int k = 0; k < HT_LQ_NU; ++k) q->CQ[j * HT_LQ_NU + k] = q->CQ[(j + 1) * HT_LQ_NU + k] + Kq[j * HT_LQ_NU + k];
+    for (int k = 0; k < HT_LQ_NU; ++k) {
+      q->KqS[k] = 0.0;
+      for (int j = 0; j < P; ++j) q->KqS[k] += Kq[j * HT_LQ_NU + k];
+    }
   } else if (rc == HT_ESOLVER) {
     ht_format_error(err, errlen, "controller = lqi: the preview's gains: R + B'XB is not positive definite");
   }
@@ -528,13 +517,13 @@ const struct ht_lq_model* ht_lqi_model(const ht_controller* c, const double** Kx
 }
 
 int ht_lqi_preview(const ht_controller* c, double t, double* shift, int* P, const double** Kr,
-                   const double** CQ) {
+                   const double** KqS) {
   const lqi* q = lqi_of(c);
   if (!q) return HT_EINVAL;
   if (shift) preview_shift(q, t, shift);
   if (P) *P = q->P;
   if (Kr) *Kr = q->Kr;
-  if (CQ) *CQ = q->CQ;
+  if (KqS) *KqS = q->KqS;
   return HT_OK;
 }
 

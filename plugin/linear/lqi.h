@@ -49,10 +49,10 @@ int ht_lqi_preview_gains(const struct ht_lq_model* m, double h, const double* Az
                          double* Kq);
 #define HT_LQI_PREVIEW_MAX_STEPS 200000
 /* The base point's preview of an LQI law: its command shift at t (2; 0 with
- * no preview), its steps P, its gains Kr (2*(P+1)) and the tail sums CQ of
- * its heater gains (CQ_j = sum_{j <= i < P} Kq_i, 2*(P+1)); any may be NULL. */
+ * no preview), its steps P, its gains Kr (2*(P+1)) and the sum KqS (2) of
+ * its heater gains over the window; any may be NULL. */
 int ht_lqi_preview(const ht_controller* c, double t, double* shift, int* P, const double** Kr,
-                   const double** CQ);
+                   const double** KqS);
 
 /* The law's estimate of the true engine temperature held in its state x
  * (between samples: the prediction for the next one), from the base point's
