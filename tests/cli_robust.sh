@@ -8,7 +8,9 @@
 # 3 s command delay (within the default keys' delay margins) neither keeps an offset on Test 1;
 # the MPC under 35 kph ram air it was not designed for holds Test 2 within 0.3 K (its integral
 # goes on through the pump while the fan sits at its floor) and its nominal Test 1 overshoots the
-# reference by less than 0.3 K after the warm-up (its integral held over the first prediction step), and holds Test 2 on the bench set.  And the
+# reference by less than 0.3 K after the warm-up (its integral held over the first prediction step), and holds Test 2 on the bench set;
+# the LQI with its preview of the sine holds poppet Test 12 on the bench set within 0.1 K and
+# spends on Test 2 there at most 5 % more than the PID.  And the
 # design options themselves: designing on the run's own configuration is the run without them,
 # bit for bit; the design on the file differs from the design on the run's plant; a bad
 # --design-set key is refused (exit 2).
@@ -89,6 +91,25 @@ ht_le "$e" 0.3 || fail "test02 mpc under ram air: e_ss $e K > 0.3 K"
 e=$(ht_metric ess_K m.txt)
 echo "test02, mpc designed on the file, run on the bench set: e_ss $e K"
 ht_le "$e" 0.1 || fail "test02 mpc on the bench set: e_ss $e K > 0.1 K (the integral held too long)"
+
+# the LQI's preview of the sine (lqi_preview_s): on the bench set it follows poppet Test 12 within
+# 0.1 K (0.04 K; reacting only, lqi_preview_s=0, 0.34 K: T_e swung 1.39 K for the reference's
+# 1.11 K) and spends on servo Test 2 at most 5 % more than the PID (182 against 175 W; 204 W without)
+bs=$src/examples/calibrate/bench_loop_gain.yaml
+"$bin" run "$ex/test12.yaml" --set controller=lqi --params "$bs" --design-set controller=lqi \
+  --out r.csv --every 100 -q >m.txt 2>&1 || fail "test12 lqi bench: exit $?: $(cat m.txt)"
+e=$(ht_metric ess_K m.txt)
+echo "test12, lqi designed on the file, run on the bench set: e_ss $e K"
+ht_le "$e" 0.1 || fail "test12 lqi on the bench set: e_ss $e K > 0.1 K (no preview of the sine?)"
+"$bin" run "$ex/test02.yaml" --params "$bs" --out r.csv --every 100 -q >m.txt 2>&1 ||
+  fail "test02 pid bench: exit $?: $(cat m.txt)"
+p_pid=$(ht_metric pavg_W m.txt)
+"$bin" run "$ex/test02.yaml" --set controller=lqi --params "$bs" --design-set controller=lqi \
+  --out r.csv --every 100 -q >m.txt 2>&1 || fail "test02 lqi bench: exit $?: $(cat m.txt)"
+p=$(ht_metric pavg_W m.txt)
+echo "test02, lqi designed on the file, run on the bench set: P_avg $p W (PID $p_pid W)"
+ht_le "$p" "$(awk -v a="$p_pid" 'BEGIN { print 1.05 * a }')" ||
+  fail "test02 lqi on the bench set: P_avg $p W > 1.05 x the PID's $p_pid W"
 
 # the MPC's nominal Test 1: its integral held over the first prediction step (its first solve left
 # both moves free for 2 s and wound -35 K s: e_max 1.12 K at lq_weight_u_V 0.3); the overshoot

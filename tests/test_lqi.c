@@ -286,7 +286,8 @@ static void test_poppet_linearizes_at_the_mean_speed(void** st) {
 
 /* Test 3 (8 kW, fixed 322 K, 4 kW more from 600 to 1100 s): over the heat
  * step on and off the scheduled law holds the engine far closer than the
- * single design (which meets the step with its integral alone).  The
+ * single design without preview (which meets the step with its integral
+ * alone).  The
  * commands jump at the switches (the new point's steady commands: a
  * feedforward of the known step), and only there: the estimate, moved into
  * the new point's coordinates, needs no correction afterwards (without the
@@ -297,6 +298,9 @@ static void test_schedule_heat_step(void** st) {
   ht_config* c = load("examples/thesis/test03.yaml");
   set(c, "controller", 1.0);
   set(c, "lq_schedule", 0.0);
+  /* without the preview: its feedforward of the heater power now meets the
+   * step in the single design too (e_max 0.035 K against 0.155 K) */
+  set(c, "lqi_preview_s", 0.0);
   track k0 = {.t_from = 500, .t_sw = {600, 1100}}, k1 = {.t_from = 500, .t_sw = {600, 1100}};
   run_law(c, 1400.0, &k0, NULL);
   set(c, "lq_schedule", 1.0);
