@@ -98,7 +98,7 @@ void ht_lq_model_free(ht_lq_model* m);
  * law of the run c is designed on, in *d (the caller frees it): NULL when o
  * names none (the law is designed on c), else a clone of o->design with c's
  * law keys (the one list of them: controller, control, period_s, T_ref_*,
- * lq_*, mpc_*).  HT_OK, HT_EINVAL (the valve types differ; err says so) or
+ * lq_*, lqi_*, mpc_*).  HT_OK, HT_EINVAL (the valve types differ; err says so) or
  * HT_ENOMEM. */
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen);

@@ -7,7 +7,9 @@
  * error, integral, linearized hydraulic power, commands; keys lq_weight_*).
  *
  * Runtime, per sample: correct the state estimate with the sensors, command
- * u = u0 + du_r r - K_x (x^ - dx_r r) - K_i xi clamped to [floor, u_max]
+ * u = u0 + du_r r - K_x (x^ - dx_r r) - K_i xi + the preview's shift (the
+ * optimal feedforward of the reference over the next lqi_preview_s and of
+ * the heater power now, "LQ preview" below) clamped to [floor, u_max]
  * (the PID's floors), integrate the error unless that would wind a held
  * command further (ht_lq_held), predict the estimate to the next sample.
  * The integral's gain is almost all the pump's, which has almost no steady
@@ -216,8 +218,8 @@ int ht_lqi_preview_gains(const ht_lq_model* m, double h, const double* Az, const
  * the power held at its value now over the window (sum_j Kq_j dQ(t)): the
  * known heat now, not its steps ahead.  Previewed, a step of the Q_in
  * schedule is met by cooling or warming before it (the quadratic cost
- * spreads the error over both sides): Test 3's e_max 0.019 -> 0.140 K, Test
- * 4's 0.031 -> 0.164 K against 0.019 and 0.031 K held; a scheduled law
+ * spreads the error over both sides): Test 3's e_max 0.140 K and Test 4's
+ * 0.164 K previewed against 0.019 and 0.031 K held; a scheduled law
  * (lq_schedule) switches to the step's design point at the step itself. */
 static void preview_shift(const lqi* q, double t, double* v) {
   v[0] = v[1] = 0.0;
