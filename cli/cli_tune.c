@@ -1,12 +1,15 @@
 /* cli_tune.c -- `hydrotherm tune`: a controller's gains tuned over one or
- * more scenarios for a cost of tracking error and hydraulic power.
+ * more scenarios, and plants, for a cost of tracking error and hydraulic
+ * power.
  *
- *   J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
+ *   J = mean over the runs (scenarios x plants) of
+ *       w_e e_ss_K + w_m e_max_K + w_p P_avg_W
  *
  * The tuning is the library's (ht_tune_run, hydrotherm_studies.h: which
- * gains, the NLopt search, one evaluation's runs on --jobs threads); this
- * file reads the scenarios (each FILE, --params, --controller, --set),
- * prints each evaluation and the result, and writes the overlay
+ * gains, the plants' specs, the NLopt search, one evaluation's runs on
+ * --jobs threads); this file reads the scenarios (each FILE, --params,
+ * --controller, --set), hands over the --plant specs as given, prints each
+ * evaluation and the result, and writes the overlay
  *   params:
  *     K_P: ...
  * which ht_config_load_yaml loads over a scenario; --evaluate FILE runs the
@@ -50,8 +53,10 @@ static int tune_progress(const ht_tune_eval* e, void* user) {
   const char* keys[HT_TUNE_NP];
   double p0[HT_TUNE_NP];
   ht_tune_keys(o->scen[0], keys, p0);
-  if (e->failed_scen >= 0)
-    cli_error("tune: %s: %s%s (%s) at %s=%g %s=%g %s=%g", o->names[e->failed_scen], e->err,
+  char name[1024];
+  if (e->failed_run >= 0) ht_tune_run_name(o, e->failed_run, name, sizeof name);
+  if (e->failed_run >= 0)
+    cli_error("tune: %s: %s%s (%s) at %s=%g %s=%g %s=%g", name, e->err,
               e->code == HT_ESTATE && !strcmp(e->err, "interrupted") ? cli_signal_name() : "",
               ht_code_name(e->code), keys[0], e->p[0], keys[1], e->p[1], keys[2], e->p[2]);
   if (e->index > 0)
@@ -62,10 +67,11 @@ static int tune_progress(const ht_tune_eval* e, void* user) {
 
 static const char k_about[] =
     "Tunes a controller's gains over the scenarios (NLopt LN_BOBYQA, derivative-free) for\n"
-    "  J = mean over the scenarios of  w_e e_ss [K] + w_m e_max [K] + w_p P_avg [W]\n"
+    "  J = mean over the runs of  w_e e_ss [K] + w_m e_max [K] + w_p P_avg [W]\n"
+    "a run being a scenario, or with --plant each scenario on each plant.\n"
     "Tuned: pid K_P, K_I, K_D (poppet valves: K_P_poppet, K_I_poppet, K_D_poppet);\n"
     "lqi and mpc lq_weight_e_K, lq_weight_P_W, lq_weight_u_V; each within a factor 10\n"
-    "of its starting value.  The scenarios of one evaluation run in parallel.\n"
+    "of its starting value.  The runs of one evaluation run in parallel.\n"
     "With --evaluate FILE there is no tuning: J with the overlay FILE loaded over each\n"
     "scenario.\n";
 
@@ -73,6 +79,9 @@ static const char k_epilog[] =
     "examples:\n"
     "  hydrotherm tune examples/thesis/test02.yaml examples/thesis/test04.yaml --out gains.yaml\n"
     "  hydrotherm run examples/thesis/test02.yaml --params gains.yaml\n"
+    "  hydrotherm tune examples/thesis/test02.yaml --controller lqi --plant eps=0.483 \\\n"
+    "      --plant examples/calibrate/bench_loop_gain.yaml --plant Q_in_W=18000,v_ram_ms=9.7222\n"
+    "    (the LQI designed on test02.yaml, J over its runs on the three plants)\n"
     "\n"
     "exit status: 0 tuned (or evaluated); 1 a run failed; 2 bad input.\n";
 
@@ -97,6 +106,7 @@ int cmd_tune(int argc, char** argv) {
   static const char* const k_laws[] = {"pid", "lqi", "mpc"};
   cli_scenario_opts so = {0};
   cli_design_opts dso = {0};
+  cli_list plants = {0};
   const cli_opt opts[] = {
       {.name = "--controller", .kind = CLI_CHOICE, .target = &law_i, .arg = "pid|lqi|mpc",
        .help = "the law to tune (default: the scenarios' own, pid if none)"},
@@ -109,6 +119,14 @@ int cmd_tune(int argc, char** argv) {
       {.name = "--evaluate", .kind = CLI_STR, .target = &eval_file, .arg = "FILE",
        .help = "no tuning: J and each scenario's metrics with the overlay FILE loaded (default: "
                "tune)"},
+      {.name = "--plant", .kind = CLI_LIST, .target = &plants, .arg = "SPEC",
+       .help = "also a plant: each scenario runs on each plant, J is the mean over all runs; SPEC "
+               "is items separated by commas, an item with '=' KEY=VALUE (as --set), one "
+               "without a parameter overlay FILE.yaml (as --params; at most one, first), applied "
+               "after the scenario's own --params and --set: FILE.yaml, eps=0.483,Q_in_W=18000 "
+               "or FILE.yaml,eps=0.483 (a file name with ',' or '=' cannot be given). Without "
+               "--design-params/--design-set the law is designed on the scenario without the "
+               "plant's changes. Repeatable (default: none, each scenario as it is)"},
       {.name = "--jobs", .kind = CLI_INT, .target = &T->jobs, .arg = "N", .lo = 1,
        .hi = CLI_MAX_JOBS, .help = CLI_JOBS_HELP},
       {.name = "--max-evals", .kind = CLI_LONG, .target = &max_evals, .arg = "N", .lo = 1,
@@ -134,6 +152,7 @@ int cmd_tune(int argc, char** argv) {
   const int ns = npos;
   if (parsed == CLI_OPTS_HELP) {
     cli_list_free(&dso.sets);
+    cli_list_free(&plants);
     free(sets);
     free(T);
     free(R);
@@ -178,6 +197,8 @@ int cmd_tune(int argc, char** argv) {
   o.scen = (const ht_config* const*)T->base;
   o.names = T->files;
   o.nscen = ns;
+  o.plants = plants.v;
+  o.nplants = plants.n;
   o.w_e = T->w[0];
   o.w_m = T->w[1];
   o.w_p = T->w[2];
@@ -207,9 +228,12 @@ int cmd_tune(int argc, char** argv) {
         cli_error("%s", err);
         status = CLI_FAILED;
       } else {
-        for (int s = 0; s < ns; ++s)
-          printf("%s: e_ss %.4f K, e_max %.4f K, P_avg %.2f W\n", T->files[s], R->m[s].ess_K,
-                 R->m[s].emax_K, R->m[s].pavg_W);
+        for (int i = 0; i < ht_tune_nruns(&o); ++i) {
+          char name[1024];
+          ht_tune_run_name(&o, i, name, sizeof name);
+          printf("%s: e_ss %.4f K, e_max %.4f K, P_avg %.2f W\n", name, R->m[i].ess_K,
+                 R->m[i].emax_K, R->m[i].pavg_W);
+        }
         printf("J = %.10g\n", J);
       }
     }
@@ -234,10 +258,13 @@ int cmd_tune(int argc, char** argv) {
     } else {
       printf("tune: %d evaluations (NLopt LN_BOBYQA, result %d), J = mean of %g e_ss + %g e_max + %g P_avg\n",
              R->evals, R->nlopt_result, o.w_e, o.w_m, o.w_p);
-      for (int s = 0; s < ns; ++s)
-        printf("  %s: e_ss %.4f -> %.4f K, e_max %.4f -> %.4f K, P_avg %.2f -> %.2f W\n", T->files[s],
-               R->m0[s].ess_K, R->m[s].ess_K, R->m0[s].emax_K, R->m[s].emax_K, R->m0[s].pavg_W,
-               R->m[s].pavg_W);
+      for (int i = 0; i < ht_tune_nruns(&o); ++i) {
+        char name[1024];
+        ht_tune_run_name(&o, i, name, sizeof name);
+        printf("  %s: e_ss %.4f -> %.4f K, e_max %.4f -> %.4f K, P_avg %.2f -> %.2f W\n", name,
+               R->m0[i].ess_K, R->m[i].ess_K, R->m0[i].emax_K, R->m[i].emax_K, R->m0[i].pavg_W,
+               R->m[i].pavg_W);
+      }
       printf("  J %.10g -> %.10g\n", R->J0, R->J);
       for (int k = 0; k < HT_TUNE_NP; ++k) printf("  %s %.6g -> %.10g\n", R->keys[k], R->p0[k], R->p[k]);
       if (have_of) {
@@ -250,6 +277,7 @@ int cmd_tune(int argc, char** argv) {
   }
   if (have_of) cli_file_abort(&of);
   for (int s = 0; s < ns; ++s) ht_config_free(&T->base[s]), ht_config_free(&T->design[s]);
+  cli_list_free(&plants);
   free(sets);
   free(T);
   free(R);

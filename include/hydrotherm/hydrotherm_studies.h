@@ -541,25 +541,28 @@ int ht_sweep_write(const ht_sweep* s, const char* path, const char* what, char* 
                    size_t errlen);
 
 /*------------------------------------------------ tune */
-/* A controller's three gains tuned over scenarios for
- *     J = mean over the scenarios of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
- * (a failed run: J = HT_TUNE_FAILED_J).  The gains: pid on servo valves K_P,
- * K_I, K_D; pid on poppets K_P_poppet, K_I_poppet, K_D_poppet; lqi and mpc
- * lq_weight_e_K, lq_weight_P_W, lq_weight_u_V; each searched as the log of
- * its ratio to the start (the first scenario's value) within a factor 10
- * either way by NLopt's LN_BOBYQA (initial step 0.5, xtol_rel 1e-3).  One
- * evaluation runs the scenarios on jobs threads, each its own world: the
- * gains are part of the compiled model (the law), so every evaluation builds
- * new models. */
-#define HT_TUNE_MAX_SCEN 64
+/* A controller's three gains tuned over scenarios and plants for
+ *     J = mean over the runs of  w_e e_ss_K + w_m e_max_K + w_p P_avg_W
+ * (a failed run: J = HT_TUNE_FAILED_J).  The runs: every scenario, or with
+ * plants every scenario on every plant (run s * nplants + p: scenario s on
+ * plant p).  The gains: pid on servo valves K_P, K_I, K_D; pid on poppets
+ * K_P_poppet, K_I_poppet, K_D_poppet; lqi and mpc lq_weight_e_K,
+ * lq_weight_P_W, lq_weight_u_V; each searched as the log of its ratio to
+ * the start (the first scenario's value) within a factor 10 either way by
+ * NLopt's LN_BOBYQA (initial step 0.5, xtol_rel 1e-3).  One evaluation runs
+ * the runs on jobs threads, each its own world: the gains are part of the
+ * compiled model (the law), so every evaluation builds new models; J sums
+ * the runs in run order, so it is the same for every jobs. */
+#define HT_TUNE_MAX_SCEN 64 /* runs of one evaluation: scenarios x plants */
 #define HT_TUNE_NP 3
 #define HT_TUNE_FAILED_J 1e6
 #define HT_TUNE_W_MAX 1e6
+#define HT_TUNE_PLANT_MAX 1024 /* a plant's spec, bytes with its NUL */
 typedef struct ht_tune_eval {
   int index;           /* 0: the start; 1.. the optimizer's evaluations      */
   double p[HT_TUNE_NP];
   double J;
-  int failed_scen;     /* the first scenario whose run failed, or -1         */
+  int failed_run;      /* the first run that failed, or -1                   */
   int code;            /* its code                                           */
   const char* err;     /* its message (valid during the callback)            */
 } ht_tune_eval;
@@ -574,39 +577,63 @@ typedef struct ht_tune_options {
   int (*stop)(void* user);
   void* user;
   /* per scenario, the configuration its law is designed on (NULL, or an
-   * entry NULL: the scenario's own): ht_design_options.design, the law's
-   * keys (the gains tuned) staying the scenario's, so the law is tuned over
-   * the scenarios' plants while designed on these */
+   * entry NULL: the scenario's own, without the plant's changes):
+   * ht_design_options.design, the law's keys (the gains tuned) staying the
+   * run's, so the law is tuned over the runs' plants while designed on
+   * these */
   const ht_config* const* design;
+  /* the plants (ht_tune_plant_apply specs; nplants 0: none, each scenario
+   * runs as it is): each a change of every scenario, applied after the
+   * scenario's own configuration and before the gains.  Without design
+   * options each run's law is designed on its scenario without the plant's
+   * changes (designed on the defaults, run on the plants).  nscen x nplants
+   * at most HT_TUNE_MAX_SCEN. */
+  const char* const* plants;
+  int nplants;
 } ht_tune_options;
 #define HT_TUNE_OPTIONS_INIT {.w_e = 1.0, .w_m = 0.0, .w_p = 0.002, .max_evals = 40, .jobs = 1}
 typedef struct ht_tune_result {
   const char* keys[HT_TUNE_NP];
   double p0[HT_TUNE_NP], p[HT_TUNE_NP]; /* start and best                  */
   double J0, J;
-  ht_metrics m0[HT_TUNE_MAX_SCEN], m[HT_TUNE_MAX_SCEN];
+  ht_metrics m0[HT_TUNE_MAX_SCEN], m[HT_TUNE_MAX_SCEN]; /* per run          */
   int evals;                            /* evaluations of J, the start's too */
   int nlopt_result;
 } ht_tune_result;
 /* "e=W,m=W,p=W", each key at most once, at least one, into w[3] (which keeps
  * the weights not given). */
 int ht_tune_parse_weights(const char* s, double w[3], char* err, size_t errlen);
+/* Applies a plant's spec to c.  The spec is items separated by commas (no
+ * spaces): an item with '=' is KEY=VALUE (ht_config_set_arg), an item
+ * without is a parameter overlay file ending in .yaml or .yml
+ * (ht_config_load_params), at most one and first; so "FILE.yaml",
+ * "eps=0.483,Q_in_W=18000" and "FILE.yaml,eps=0.483" (a file whose name
+ * holds ',' or '=' cannot be named).  The items apply in order.  HT_OK, or a
+ * code with err "plant 'SPEC': ..." naming the item, the key or the file. */
+int ht_tune_plant_apply(ht_config* c, const char* spec, char* err, size_t errlen);
+/* The runs of one evaluation: nscen x nplants (nplants 0: nscen). */
+int ht_tune_nruns(const ht_tune_options* o);
+/* Run i's name, for messages and tables: the scenario's name, with a plant
+ * "NAME, plant SPEC". */
+void ht_tune_run_name(const ht_tune_options* o, int i, char* buf, size_t n);
 /* The gains tuned for scenario c and their values there. */
 void ht_tune_keys(const ht_config* c, const char* keys[HT_TUNE_NP], double p[HT_TUNE_NP]);
-/* Checks the options: the scenarios agree on the valves, the weights are in
- * range; with need_start, the start values are positive. */
+/* Checks the options: the runs (scenarios x plants) at most
+ * HT_TUNE_MAX_SCEN, every plant applies to every scenario, and the runs
+ * agree on the valves and the gains' keys; the weights are in range; with
+ * need_start, the start values are positive.  Nothing runs. */
 int ht_tune_check(const ht_tune_options* o, int need_start, char* err, size_t errlen);
-/* J with the gains p (NULL: each scenario's own); m[nscen] the metrics.
- * HT_OK, or the code of the first failed run with err. */
+/* J with the gains p (NULL: each run's own); m the metrics, one per run
+ * (ht_tune_nruns).  HT_OK, or the code of the first failed run with err. */
 int ht_tune_evaluate(const ht_tune_options* o, const double* p, double* J, ht_metrics* m,
                      char* err, size_t errlen);
 /* Tunes.  HT_OK, HT_ESTATE when stopped (r->evals says after how many), or
  * bad options. */
 int ht_tune_run(const ht_tune_options* o, ht_tune_result* r, char* err, size_t errlen);
-/* The tuned gains as a parameter overlay (`params: {key: value}`, 17
- * significant digits) under comment lines naming J's weights and value and
- * the scenarios (o->names, through ht_printable: one line each), to f.
- * HT_OK, or HT_EFILE when a write failed. */
+/* The tuned gains as a parameter overlay (`params: {key: value}`, each
+ * value in the fewest digits that read back as it) under comment lines naming J's weights and value, the
+ * scenarios and the plants (o->names and the specs, through ht_printable:
+ * one line each), to f.  HT_OK, or HT_EFILE when a write failed. */
 int ht_tune_write_overlay(const ht_tune_options* o, const ht_tune_result* r, FILE* f);
 
 #ifdef __cplusplus
