@@ -571,12 +571,68 @@ static void test_tune(void** state) {
   ht_config_free(&c[1]);
 }
 
+/* Plants: a spec's items applied in order, the runs scenario-major, every
+ * spec checked without a run. */
+static void test_tune_plants(void** state) {
+  (void)state;
+  char err[1024];
+  ht_config* c = ht_config_create();
+  assert_int_equal(ht_tune_plant_apply(c, "eps=0.5,Q_in_W=9000,eps=0.6", err, sizeof err), HT_OK);
+  double v = 0;
+  assert_int_equal(ht_config_get(c, "eps", &v), HT_OK);
+  assert_true(v == 0.6);
+  assert_int_equal(ht_config_get(c, "Q_in_W", &v), HT_OK);
+  assert_true(v == 9000);
+  const struct {
+    const char* spec;
+    const char* says;
+  } bad[] = {{"eps=abc", "plant 'eps=abc': "},
+             {"eps=0.5,bogus=1", "plant 'eps=0.5,bogus=1': bogus=1: unknown key 'bogus'"},
+             {"x.yaml.txt", "'x.yaml.txt' is neither KEY=VALUE nor an overlay file"},
+             {"eps=0.5,a.yaml", "overlay 'a.yaml' after other items"},
+             {"eps=0.5,", "an empty item"},
+             {"/nonexistent/p.yaml", "plant '/nonexistent/p.yaml': /nonexistent/p.yaml"},
+             {"", "plant '': empty"}};
+  for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+    err[0] = '\0';
+    assert_int_not_equal(ht_tune_plant_apply(c, bad[k].spec, err, sizeof err), HT_OK);
+    if (!strstr(err, bad[k].says)) fail_msg("'%s': %s", bad[k].spec, err);
+  }
+  ht_config* s[2] = {c, ht_config_create()};
+  const char* names[2] = {"a.yaml", "b.yaml"};
+  const char* plants[3] = {"eps=0.483", "Q_in_W=18000", "v_ram_ms=9.7222"};
+  ht_tune_options o = HT_TUNE_OPTIONS_INIT;
+  o.scen = (const ht_config* const*)s;
+  o.names = names;
+  o.nscen = 2;
+  o.plants = plants;
+  o.nplants = 3;
+  assert_int_equal(ht_tune_nruns(&o), 6);
+  char name[256];
+  ht_tune_run_name(&o, 4, name, sizeof name); /* scenario 1 on plant 1 */
+  assert_string_equal(name, "b.yaml, plant Q_in_W=18000");
+  assert_int_equal(ht_tune_check(&o, 1, err, sizeof err), HT_OK);
+  plants[2] = "K_P=1,valve=1";
+  assert_int_equal(ht_tune_check(&o, 1, err, sizeof err), HT_EINVAL);
+  assert_non_null(strstr(err, "plant 'K_P=1,valve=1': changes the valves on a.yaml"));
+  o.nplants = 33; /* 66 runs */
+  assert_int_equal(ht_tune_check(&o, 1, err, sizeof err), HT_EINVAL);
+  assert_non_null(strstr(err, "2 scenarios x 33 plants: expected at most 64 runs"));
+  o.nplants = 0;
+  assert_int_equal(ht_tune_nruns(&o), 2);
+  ht_tune_run_name(&o, 1, name, sizeof name);
+  assert_string_equal(name, "b.yaml");
+  ht_config_free(&s[0]);
+  ht_config_free(&s[1]);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_generator_is_mt19937), cmocka_unit_test(test_documented_draws),
       cmocka_unit_test(test_lhs),                  cmocka_unit_test(test_grid_and_parsing),
       cmocka_unit_test(test_threads_and_order),    cmocka_unit_test(test_shared_model),
       cmocka_unit_test(test_resume_and_take),      cmocka_unit_test(test_tune),
+      cmocka_unit_test(test_tune_plants),
       cmocka_unit_test(test_run_path_and_files),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
