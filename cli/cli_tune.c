@@ -117,8 +117,8 @@ int cmd_tune(int argc, char** argv) {
        .help = "the tuned parameters as a parameter overlay (params: mapping) that --params of "
                "every command loads (default: none)"},
       {.name = "--evaluate", .kind = CLI_STR, .target = &eval_file, .arg = "FILE",
-       .help = "no tuning: J and each scenario's metrics with the overlay FILE loaded (default: "
-               "tune)"},
+       .help = "no tuning: J and each run's metrics (one line per scenario, with --plant per "
+               "scenario x plant) with the overlay FILE loaded (default: tune)"},
       {.name = "--plant", .kind = CLI_LIST, .target = &plants, .arg = "SPEC",
        .help = "also a plant: each scenario runs on each plant, J is the mean over all runs; SPEC "
                "is items separated by commas, an item with '=' KEY=VALUE (as --set), one "

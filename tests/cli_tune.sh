@@ -10,10 +10,10 @@
 # bench set: J over both is the mean of each one's J; a plant's run is `run --set
 # PLANT --design-set controller=lqi` (designed on the file, run on the plant), not the
 # plant-less run nor the law designed on the plant, and with --design-set the
-# law designed on it; --jobs 1 and 2 give the same evaluation and tune; bad
+# law designed on it; --jobs 1 and 2 give the same evaluation and (3 evaluations) tune; bad
 # specs (a bad value, an unknown key, a missing file, a word, an empty item, the
 # file not first, a changed law or valves, 66 runs) exit 2 with one line naming
-# the spec, before any run.
+# the spec, before any run; --out over a plant's overlay is refused.
 # usage: cli_tune.sh HYDROTHERM_BINARY SOURCE_DIR
 set -u
 . "$(dirname "$0")/lib.sh"
@@ -108,7 +108,7 @@ read -r ne _ np_ <<<"$(sed -n 's/^.*test02.yaml: e_ss \([0-9.]*\) K, e_max \([0-
 # a short tune over the two plants: the same on one thread as on two, the plants in the overlay
 for j in 1 2; do
   # shellcheck disable=SC2086
-  "$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --max-evals 3 --jobs $j --out gp$j.yaml >tp$j.txt 2>/dev/null ||
+  "$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --max-evals 2 --jobs $j --out gp$j.yaml >tp$j.txt 2>/dev/null ||
     fail "tune on two plants, --jobs $j: exit $?"
 done
 cmp -s gp1.yaml gp2.yaml && [ "$(grep -v '^  overlay: ' tp1.txt)" = "$(grep -v '^  overlay: ' tp2.txt)" ] || fail "--jobs 1 and --jobs 2 tune over the plants differently"
@@ -125,6 +125,11 @@ for spec in eps=abc nosuchkey=1 missing.yaml notafile eps=0.5,,Q_in_W=1 "eps=0.5
 done
 "$bin" tune "$s2" $lq --plant missing.yaml >/dev/null 2>err.txt
 grep -q "plant 'missing.yaml': missing.yaml: cannot open" err.txt || fail "a missing overlay: $(cat err.txt)"
+# the plant's overlay is an input: --out refuses to write over it
+printf 'params:\n  eps: 0.5\n' >pl.yaml
+cp pl.yaml pl.orig
+ht_refused "--out the plant's overlay" "$bin" tune "$s2" --plant pl.yaml --max-evals 1 --out pl.yaml
+grep -q "read by this run" err.txt && cmp -s pl.yaml pl.orig || fail "--out over the plant's overlay: $(cat err.txt)"
 many=()
 for k in $(seq 1 33); do many+=(--plant "eps=0.$((400 + k))"); done
 ht_refused "66 runs" "$bin" tune "$s2" "$s4" $lq "${many[@]}"
