@@ -36,6 +36,7 @@ laws=${HT_TUNE_LAWS:-lqi mpc}
 jobs=${HT_TUNE_JOBS:-2}
 all_plants="bench eps heat ram gain lag delay combined"
 scen=$src/examples/thesis/test$test.yaml
+# shellcheck disable=SC2034  # read by robust.sh's plant_args
 bench_set=$src/examples/calibrate/bench_loop_gain.yaml
 
 def=$(sed -n '/^plant_args() {$/,/^}$/p' "$src/bench/robust.sh")
@@ -49,7 +50,7 @@ plant_opts() { local p; for p in "$@"; do printf ' --plant %s' "$(spec "$p")"; d
 # evaluate LAW OVERLAY NAME: every plant -> OUT/NAME.eval
 evaluate() {
   local cmd
-  # shellcheck disable=SC2046
+  # shellcheck disable=SC2086
   cmd="$bin tune $scen --controller $1 --jobs $jobs$(plant_opts $all_plants) --evaluate $2"
   echo "$cmd" >"$out/$3.eval.cmd"
   $cmd >"$out/$3.eval" 2>"$out/$3.eval.err"
