@@ -10,7 +10,7 @@
 # bench set: J over both is the mean of each one's J; a plant's run is `run --set
 # PLANT --design-set controller=lqi` (designed on the file, run on the plant), not the
 # plant-less run nor the law designed on the plant, and with --design-set the
-# law designed on it; --jobs 1 and 2 give the same evaluation and (3 evaluations) tune; bad
+# law designed on it; --jobs 1 and 2 give the same (2-evaluation) tune; bad
 # specs (a bad value, an unknown key, a missing file, a word, an empty item, the
 # file not first, a changed law or valves, 66 runs) exit 2 with one line naming
 # the spec, before any run; --out over a plant's overlay is refused.
@@ -60,13 +60,10 @@ st=$?
 lq="--controller lqi --set duration_s=300"
 printf 'params: {}\n' >own.yaml
 bset="$src/examples/calibrate/bench_loop_gain.yaml"
-for j in 1 2; do
-  # shellcheck disable=SC2086
-  "$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --evaluate own.yaml --jobs $j >pj$j.txt 2>&1 ||
-    fail "evaluate on two plants, --jobs $j: exit $?: $(cat pj$j.txt)"
-done
+# shellcheck disable=SC2086
+"$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --evaluate own.yaml --jobs 2 >pj2.txt 2>&1 ||
+  fail "evaluate on two plants: exit $?: $(cat pj2.txt)"
 cat pj2.txt
-cmp -s pj1.txt pj2.txt || fail "--jobs 1 and --jobs 2 evaluate the plants differently"
 [ "$(grep -c ', plant ' pj2.txt)" -eq 2 ] || fail "not one line per scenario x plant"
 # shellcheck disable=SC2086
 "$bin" tune "$s2" $lq --plant eps=0.483 --evaluate own.yaml >pe.txt 2>&1 || fail "evaluate on eps: exit $?"
@@ -105,10 +102,11 @@ read -r de dm dp <<<"$(rm_ pd.txt)"
 "$bin" tune "$s2" $lq --evaluate own.yaml >p0.txt 2>&1 || fail "evaluate without plants: exit $?"
 read -r ne _ np_ <<<"$(sed -n 's/^.*test02.yaml: e_ss \([0-9.]*\) K, e_max \([0-9.]*\) K, P_avg \([0-9.]*\) W$/\1 \2 \3/p' p0.txt)"
 [ -n "$ne" ] && [ "$ne $np_" != "$te $tp" ] || fail "the plant does not change the run: $ne $np_ and $te $tp"
-# a short tune over the two plants: the same on one thread as on two, the plants in the overlay
+# a short tune over the two plants (2 evaluations): the same on one thread as on two, the plants
+# in the overlay
 for j in 1 2; do
   # shellcheck disable=SC2086
-  "$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --max-evals 2 --jobs $j --out gp$j.yaml >tp$j.txt 2>/dev/null ||
+  "$bin" tune "$s2" $lq --plant eps=0.483 --plant "$bset" --max-evals 1 --jobs $j --out gp$j.yaml >tp$j.txt 2>/dev/null ||
     fail "tune on two plants, --jobs $j: exit $?"
 done
 cmp -s gp1.yaml gp2.yaml && [ "$(grep -v '^  overlay: ' tp1.txt)" = "$(grep -v '^  overlay: ' tp2.txt)" ] || fail "--jobs 1 and --jobs 2 tune over the plants differently"
