@@ -294,6 +294,11 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HT_PUBLIC_H})  
 set(HT_ABI)
 foreach(h ${HT_PUBLIC_H})
   file(READ ${h} _text)
+  # a list element with an unbalanced [ or ] joins the elements after it
+  # (CMake keeps ; inside square brackets): "[ht_f(" in a comment dropped
+  # every function after it from the ABI
+  string(REPLACE "[" " " _text "${_text}")
+  string(REPLACE "]" " " _text "${_text}")
   string(REGEX MATCHALL "[^a-zA-Z0-9_]ht_[a-z0-9_]+[ \t]*\\(" _calls "${_text}")
   foreach(c ${_calls})
     string(REGEX REPLACE "^[^h]*(ht_[a-z0-9_]+).*" "\\1" c "${c}")
