@@ -150,8 +150,20 @@ signal_case "linearize --steady" HUP 1 "interrupted by SIGHUP" "$bin" linearize 
   --set period_s=1e-4 --t-max 1e6
 signal_case "lqi design in tune" TERM 1 "design interrupted" "$bin" tune sc.yaml --controller lqi \
   --set period_s=1e-3 --max-evals 1 --jobs 1
-signal_case "sweep" HUP 1.5 "interrupted by SIGHUP" "$bin" sweep sc.yaml --vary Q_in_W=8000:12000:40 \
-  --set duration_s=400 -q --jobs 1 --out h.csv
+# the sweep's SIGHUP comes once its journal has a row (on progress, not after a fixed time: a
+# sanitized build under load needed more than 1.5 s for the first point)
+"$bin" sweep sc.yaml --vary Q_in_W=8000:12000:40 --set duration_s=400 -q --jobs 1 --out h.csv \
+  >sig.out 2>sig.err &
+pid=$!
+for _ in $(seq 600); do
+  [ -e h.csv.part ] && [ "$(wc -l <h.csv.part)" -ge 2 ] && break
+  kill -0 "$pid" 2>/dev/null || break
+  sleep 0.1
+done
+kill -HUP "$pid"
+wait_rc "$pid" 10
+[ "$rc" = 1 ] || fail "sweep: after SIGHUP expected exit 1 within 10 s, got '$rc': $(cat sig.err)"
+grep -q -- "interrupted by SIGHUP" sig.err || fail "sweep: no 'interrupted by SIGHUP' in: $(cat sig.err)"
 [ -e h.csv.part ] || fail "sweep: SIGHUP lost the journal"
 [ "$(wc -l <h.csv.part)" -ge 2 ] || fail "sweep: SIGHUP journal has no rows"
 [ ! -e h.csv ] || fail "sweep: SIGHUP wrote the output of an unfinished sweep"
