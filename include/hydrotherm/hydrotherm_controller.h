@@ -98,6 +98,9 @@ typedef struct ht_controller_params {
   double u_sine_freq_Hz;
   double u_full_V;          /* the valves' full command: commands are held in
                                0..u_full_V (10 V); 0 means 10 V                  */
+  int pwm_pump;             /* poppet runs: 1 the drive pulses the pump's valves
+                               at duty_pump as the fan's (lq_poppet_pump); 0 they
+                               are open while duty_pump > 0                      */
 } ht_controller_params;
 
 /*------------------------------------------------------------------------------

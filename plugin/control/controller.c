@@ -11,6 +11,8 @@
  *   x[X_PWM_N]   index of the current PWM period (-1 before the first)
  *   x[X_PWM_ON]  1 while the fan's pulse is on
  *   x[X_DUTY]    the fan duty held since the last sample (the PWM drive's input)
+ *   x[X_PWM_PON] 1 while the pump's pulse is on (pwm_pump)
+ *   x[X_DUTY_P]  the pump duty held since the last sample (pwm_pump)
  *
  * The PWM poppet drive (poppet valves, Figure D.12): one pulse per period
  * 1/pwm_freq_Hz that starts at the period's start and lasts duty/f, but never
@@ -19,7 +21,8 @@
  * pulse.  The duty is first rounded to the drive's resolution (pwm_duty_step,
  * 0: continuous).  A duty lowered during a pulse that has already lasted
  * longer ends it at that sample (latched PWM).  The fan's second valve stays
- * off; the pump's valves are open while its duty is > 0.
+ * off; the pump's valves are open while its duty is > 0, or with pwm_pump
+ * (lq_poppet_pump) pulsed at its duty the same way, in the same periods.
  */
 #define _DEFAULT_SOURCE /* M_PI */
 #include <math.h>
@@ -31,7 +34,7 @@
 #include "hydrotherm/hydrotherm_controller.h"
 #include "pid.h"
 
-enum { X_INTEG, X_FILT, X_STARTED, X_PWM_N, X_PWM_ON, X_DUTY, X_N };
+enum { X_INTEG, X_FILT, X_STARTED, X_PWM_N, X_PWM_ON, X_DUTY, X_PWM_PON, X_DUTY_P, X_N };
 
 typedef struct builtin {
   ht_controller_params p;
@@ -104,46 +107,66 @@ static double pulse_length(const ht_controller_params* p, double duty) {
   return L > p->pwm_min_pulse_s ? L : p->pwm_min_pulse_s;
 }
 
+/* The end of the pulse on (state index of its on flag, of its duty) in the
+ * current period, or INFINITY when it is off or lasts the period. */
+static double pwm_pulse_end(const ht_controller_params* p, const double* x, int on, int duty) {
+  if (x[on] == 0.0 || !(x[duty] < 1.0)) return INFINITY;
+  const double T = 1.0 / p->pwm_freq_Hz;
+  return x[X_PWM_N] * T + pulse_length(p, x[duty]);
+}
+
 static double pwm_next_edge(const ht_controller_params* p, const double* x) {
   const double T = 1.0 / p->pwm_freq_Hz;
   const double t_next_start = (x[X_PWM_N] + 1.0) * T;
-  if (x[X_PWM_ON] != 0.0 && x[X_DUTY] < 1.0) {
-    const double t_off = x[X_PWM_N] * T + pulse_length(p, x[X_DUTY]);
-    if (t_off < t_next_start) return t_off;
-  }
-  return t_next_start;
+  double t_off = pwm_pulse_end(p, x, X_PWM_ON, X_DUTY);
+  if (p->pwm_pump) t_off = fmin(t_off, pwm_pulse_end(p, x, X_PWM_PON, X_DUTY_P));
+  return t_off < t_next_start ? t_off : t_next_start;
 }
 
-static void pwm_outputs(const double* x, ht_actuators* a) {
+static void pwm_outputs(const ht_controller_params* p, const double* x, ht_actuators* a) {
   a->poppet[0] = x[X_PWM_ON] != 0.0;
   a->poppet[1] = 0; /* Figure D.12: the second valve of each motor stays off */
-  a->poppet[2] = a->duty_pump > 0.0;
+  a->poppet[2] = p->pwm_pump ? x[X_PWM_PON] != 0.0 : a->duty_pump > 0.0;
   a->poppet[3] = 0;
 }
 
-/* A sample changes the duty: a shorter duty ends a pulse that has already
- * lasted longer. */
-static void pwm_sample(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
+/* A new duty for the pulse (on, duty): a shorter duty ends a pulse that has
+ * already lasted longer. */
+static void pwm_set_duty(const ht_controller_params* p, double* x, double t, int on, int duty, double d) {
   const double T = 1.0 / p->pwm_freq_Hz;
-  const double duty = pwm_duty(p, a->duty_fan);
-  x[X_DUTY] = duty;
-  if (x[X_PWM_ON] != 0.0 && duty < 1.0 && t >= x[X_PWM_N] * T + pulse_length(p, duty) - 1e-12)
-    x[X_PWM_ON] = 0.0;
-  pwm_outputs(x, a);
+  x[duty] = pwm_duty(p, d);
+  if (x[on] != 0.0 && x[duty] < 1.0 && t >= x[X_PWM_N] * T + pulse_length(p, x[duty]) - 1e-12)
+    x[on] = 0.0;
 }
 
-/* The edge due at t: a period starts (a pulse starts unless the duty is too
- * short to be detected), or the pulse ends. */
+/* A sample changes the duties. */
+static void pwm_sample(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
+  pwm_set_duty(p, x, t, X_PWM_ON, X_DUTY, a->duty_fan);
+  if (p->pwm_pump) pwm_set_duty(p, x, t, X_PWM_PON, X_DUTY_P, a->duty_pump);
+  pwm_outputs(p, x, a);
+}
+
+/* Whether a period's pulse at duty d starts (a duty too short to be detected
+ * gives none). */
+static int pwm_starts(const ht_controller_params* p, double d) {
+  return d > 0.0 && (p->pwm_min_floor || d / p->pwm_freq_Hz >= p->pwm_min_pulse_s);
+}
+
+/* The edge due at t: a period starts (each pulse starts unless its duty is too
+ * short to be detected), or a pulse ends. */
 static void pwm_edge(const ht_controller_params* p, double* x, double t, ht_actuators* a) {
   const double T = 1.0 / p->pwm_freq_Hz;
   if (t >= (x[X_PWM_N] + 1.0) * T - 1e-9 * T) {
     x[X_PWM_N] += 1.0;
-    x[X_PWM_ON] = x[X_DUTY] > 0.0 &&
-                  (p->pwm_min_floor || x[X_DUTY] / p->pwm_freq_Hz >= p->pwm_min_pulse_s);
-  } else {
+    x[X_PWM_ON] = pwm_starts(p, x[X_DUTY]);
+    if (p->pwm_pump) x[X_PWM_PON] = pwm_starts(p, x[X_DUTY_P]);
+  } else if (!p->pwm_pump) {
     x[X_PWM_ON] = 0.0;
+  } else { /* the pulses that end by now */
+    if (t >= pwm_pulse_end(p, x, X_PWM_ON, X_DUTY) - 1e-9 * T) x[X_PWM_ON] = 0.0;
+    if (t >= pwm_pulse_end(p, x, X_PWM_PON, X_DUTY_P) - 1e-9 * T) x[X_PWM_PON] = 0.0;
   }
-  pwm_outputs(x, a);
+  pwm_outputs(p, x, a);
 }
 
 /* ---- the built-in law -------------------------------------------------------- */
@@ -241,7 +264,7 @@ int ht_controller_drive(const ht_controller* c, double* x, double t, ht_actuator
   const builtin* b = c->content;
   a->Q_heater_W = ht_schedule_value(&b->q_in, t, b->Q_in0_W);
   if (b->p.valve == HT_VALVE_POPPET) {
-    a->duty_pump = b->p.duty_pump;
+    if (!b->p.pwm_pump) a->duty_pump = b->p.duty_pump; /* else the law's */
     a->u_fan_V = a->u_pump_V = 0.0;
   }
   ht_actuators_clamp(a, b->u_full_V);

@@ -71,6 +71,7 @@ void ht_bench_controller_params(const ht_config* c, ht_controller_params* p) {
   p->u_pump_amp_V = V(K_U_PUMP_AMP);
   p->u_sine_freq_Hz = V(K_U_SINE_F);
   p->u_full_V = V(K_UFULL);
+  p->pwm_pump = V(K_LQ_POPPET_PUMP) > 0.5;
   if (p->valve == HT_VALVE_POPPET) { /* footnote 2: the PID's output is the fan's duty */
     p->K_f_fan = V(K_KF_POP);
     p->K_P = V(K_KP_POP);
