@@ -201,6 +201,7 @@ int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht
     return 0;
   }
   a->duty_fan = u[0] / m->u_full;
+  if (m->pump_duty) a->duty_pump = u[1] / m->u_full;
   return ht_controller_drive(&m->inner, xin, t, a);
 }
 
@@ -563,6 +564,29 @@ static int step_to_mean(ht_world* w, const ht_design_options* o, const char* nam
   return HT_OK;
 }
 
+/* The steady gains of one poppet duty about d0 from two open-loop runs of c3
+ * (control = open loop) at d0 -+ 0.05 (40 s, averaged over the last 20):
+ * key set to the duty times scale, kw the speed (signal) and kP the hydraulic
+ * power per "V" (duty times u_full).  The upper duty gives pulses the valves
+ * pass (pwm_min_pulse_s) even when d0 is 0 (a valve held shut, e.g. the fan
+ * under ram air).  Returns the duties run in *da, *db. */
+static int duty_gains(const ht_config* c, ht_config* c3, const ht_design_options* o, double u_full,
+                      double d0, const char* key, double scale, const char* signal, double* kw,
+                      double* kP) {
+  double da = fmax(0.0, d0 - 0.05), db = fmin(1.0, d0 + 0.05), oa[2] = {0}, ob[2] = {0};
+  const double dmin = key_or(c, "pwm_min_pulse_s", 0.0) * key_or(c, "pwm_freq_Hz", 1.0);
+  if (db <= dmin) db = fmin(1.0, dmin + 0.05);
+  const char* const fn[] = {signal, "power_W"};
+  char e2[256];
+  int rc = ht_config_set(c3, key, da * scale, e2, sizeof e2);
+  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, oa, NULL);
+  if (rc == HT_OK) rc = ht_config_set(c3, key, db * scale, e2, sizeof e2);
+  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, ob, NULL);
+  *kw = (ob[0] - oa[0]) / ((db - da) * u_full); /* rad/s per "V" */
+  *kP = (ob[1] - oa[1]) / ((db - da) * u_full); /* W per "V" */
+  return rc;
+}
+
 /* Poppet valves (PWM): the fan averaged over the pulses.  The model's states
  * are the fan speed (averaged: first order to its steady speed at the duty,
  * time constant the larger of one PWM period and the rotor's own), the
@@ -622,30 +646,37 @@ static int build_poppet(const ht_config* c, const char* who, const ht_design_opt
   }
   /* the fan's steady speed and the power per duty */
   const double d0 = fmin(1.0, fmax(0.0, av[0]));
-  double da = fmax(0.0, d0 - 0.05), db = fmin(1.0, d0 + 0.05), oa[2] = {0}, ob[2] = {0};
-  /* a fan held off (d0 = 0, e.g. under ram air): the upper duty must give
-   * pulses the valves pass (pwm_min_pulse_s) */
-  const double dmin = key_or(c, "pwm_min_pulse_s", 0.0) * key_or(c, "pwm_freq_Hz", 1.0);
-  if (db <= dmin) db = fmin(1.0, dmin + 0.05);
-  static const char* const fn[] = {"fan_omega_rad_s", "power_W"};
   ht_config* c3 = rc == HT_OK ? ht_config_clone(c2) : NULL;
   if (rc == HT_OK && !c3) rc = HT_ENOMEM;
   if (rc == HT_OK) rc = ht_config_set(c3, "control", 1.0, e2, sizeof e2);
   if (rc == HT_OK) rc = ht_config_set(c3, "u_fan_amp_V", 0.0, e2, sizeof e2);
-  if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", da * q->u_full, e2, sizeof e2);
-  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, oa, NULL);
-  if (rc == HT_OK) rc = ht_config_set(c3, "u_fan0_V", db * q->u_full, e2, sizeof e2);
-  if (rc == HT_OK) rc = averaged_run(c3, o, 40.0, 20.0, fn, 2, ob, NULL);
-  const double kw = (ob[0] - oa[0]) / ((db - da) * q->u_full); /* rad/s per "V" */
-  const double kP = (ob[1] - oa[1]) / ((db - da) * q->u_full); /* W per "V" */
+  double kw = 0, kP = 0;
+  if (rc == HT_OK) rc = duty_gains(c, c3, o, q->u_full, d0, "u_fan0_V", q->u_full, "fan_omega_rad_s", &kw, &kP);
   if (rc == HT_OK && !(kw > 0)) {
     ht_format_error(err, errlen, "controller = %s: the fan's speed does not rise with its duty about %g", who, d0);
     rc = HT_EINVAL;
   }
+  /* the pump's duty as the second command (lq_poppet_pump): its steady speed
+   * and power per duty the same way about duty_pump, the fan at d0 */
+  const double dp0 = fmin(1.0, fmax(0.0, key_or(c, "duty_pump", 1.0)));
+  double kwp = 0, kPp = 0;
+  if (rc == HT_OK && q->pump_duty) {
+    rc = ht_config_set(c3, "u_fan0_V", d0 * q->u_full, e2, sizeof e2);
+    if (rc == HT_OK) rc = duty_gains(c, c3, o, q->u_full, dp0, "duty_pump", 1.0, "pump_omega_rad_s", &kwp, &kPp);
+    if (rc == HT_OK && !(kwp > 0)) {
+      ht_format_error(err, errlen, "controller = %s: the pump's speed does not rise with its duty about %g", who, dp0);
+      rc = HT_EINVAL;
+    }
+  }
   /* with thermocouple lag two more states: the sensed T_e, T_r (first order
    * to the node's temperature), which the sensors read */
   const double tc = key_or(c, "tau_thermocouple_s", 0.0);
-  const int n = tc > 0 ? 5 : 3;
+  const int np = tc > 0 ? 5 : 3, n = np + (q->pump_duty != 0); /* the pump's speed last */
+  const int ip = rc == HT_OK && q->pump_duty ? ht_linear_state_index(&L, "speed of rotor pump") : -1;
+  if (rc == HT_OK && q->pump_duty && ip < 0) {
+    ht_format_error(err, errlen, "controller = %s: the poppet plant has no pump speed to model", who);
+    rc = HT_EINVAL;
+  }
   if (rc == HT_OK) {
     q->nx = n;
     q->A = zeros(n * n); q->B = zeros(n * HT_LQ_NU); q->Bq = zeros(n); q->C = zeros(HT_LQ_NC * n);
@@ -668,6 +699,16 @@ static int build_poppet(const ht_config* c, const char* who, const ht_design_opt
     q->C[0 * n + 1] = 1.0;                           /* T_engine   */
     q->C[1 * n + 2] = 1.0;                           /* T_radiator */
     q->C[2 * n + 0] = 60.0 / (2.0 * 3.14159265358979323846); /* fan rpm    */
+    if (q->pump_duty) { /* the pump's speed: first order as the fan's, read by the temperatures */
+      const double a_pp = L.A[ip * nl + ip];
+      const double tau_p = fmax(1.0 / key_or(c, "pwm_freq_Hz", 1.0), a_pp < 0 ? -1.0 / a_pp : 0.0);
+      q->A[np * n + np] = -1.0 / tau_p;
+      q->B[np * HT_LQ_NU + 1] = kwp / tau_p;
+      for (int i = 1; i < 3; ++i) q->A[i * n + np] = L.A[id[i] * nl + ip];
+      q->C[3 * n + np] = 60.0 / (2.0 * 3.14159265358979323846); /* pump rpm */
+      q->x0[np] = av[2] * 2.0 * 3.14159265358979323846 / 60.0;
+      q->D[5 * HT_LQ_NU + 1] = kPp;                /* the pump's power */
+    }
     q->x0[0] = av[1];
     q->x0[1] = av[3];
     q->x0[2] = av[4];
@@ -685,15 +726,17 @@ static int build_poppet(const ht_config* c, const char* who, const ht_design_opt
     }
     q->D[4 * HT_LQ_NU + 0] = kP;                     /* power (as the fan's) */
     q->u0[0] = d0 * q->u_full;
-    q->u0[1] = 0.0;
-    q->u_lo[1] = q->u_hi[1] = 0.0;                   /* the pump is not the law's */
+    q->u0[1] = q->pump_duty ? dp0 * q->u_full : 0.0;
+    if (!q->pump_duty) q->u_lo[1] = q->u_hi[1] = 0.0; /* the pump is not the law's */
     q->Q0_W = L.u0[2];
     q->y0[0] = av[3];
     q->y0[1] = av[4];
     q->y0[2] = av[1] * 60.0 / (2.0 * 3.14159265358979323846);
     q->y0[3] = av[2];
-    static const char* const units[] = {"rad/s", "K", "K", "K", "K"};
-    static const char* const snames[] = {"fan", "engine", "radiator", "sensed engine", "sensed radiator"};
+    const char* units[6] = {"rad/s", "K", "K", "K", "K"};
+    const char* snames[6] = {"fan", "engine", "radiator", "sensed engine", "sensed radiator"};
+    units[np] = "rad/s";
+    snames[np] = "pump";
     rc = design(q, units, snames, err, errlen, who);
   }
   if (rc == HT_ESTATE && ht_lq_stopped(o)) ht_format_error(err, errlen, "controller = %s: design interrupted", who);
@@ -724,7 +767,7 @@ static const char* const k_law_keys[] = {
     "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
     "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
     "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview",
-    "lq_weight_pump_rpms", "mpc_preview_points", "lqi_preview_s"};
+    "lq_weight_pump_rpms", "mpc_preview_points", "lqi_preview_s", "lq_poppet_pump"};
 
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen) {
@@ -802,6 +845,9 @@ int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_optio
   if (q->poppet) { /* the poppet PID's limits are duties (0..1) */
     q->u_lo[0] = 0.0;
     q->u_hi[0] = q->u_full * fmin(1.0, p.u_max_V);
+    q->pump_duty = p.pwm_pump;
+    q->u_lo[1] = 0.0;
+    q->u_hi[1] = q->u_hi[0];
   }
   int rc = ht_bench_controller_create(c, &q->inner);
   if (rc != HT_OK) return rc;

@@ -62,6 +62,9 @@ typedef struct ht_lq_model {
   int poppet;                 /* poppet valves: the fan's command is its duty
                                  times u_full_V (0..u_full "V"), the pump's
                                  fixed (duty_pump)                          */
+  int pump_duty;              /* poppet valves with lq_poppet_pump: the pump's
+                                 command is its duty times u_full_V too (the
+                                 model's last state its averaged speed)      */
   double u_full;
   double omega_fan_mean;      /* poppet valves: the fan's mean speed over the
                                  operating run, and its speed where the plant

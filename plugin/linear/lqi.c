@@ -311,7 +311,10 @@ static int lqi_step(const void* content, double* x, double t, const ht_sensors* 
    * reference: held over, it would keep the fan off for an overshoot */
   if (e >= 0 && xt[1] == 0.0) xt[0] = 0.0, xt[1] = 1.0;
   const int held = ht_lq_held(at, push);
-  const double dxi = held ? 0.0 : m->h * e;
+  /* on poppet valves with the pump's duty the law's (lq_poppet_pump) the fan
+   * held at its floor (off: ram air the design did not have) leaves the pump
+   * the authority, and the integral moves it: it stops with the pump held */
+  const double dxi = (m->pump_duty ? held & 2 : held) ? 0.0 : m->h * e;
   if (held & 2) {
     const int at_t[HT_LQ_NU] = {at[0], 0};
     const double push_t[HT_LQ_NU] = {q->kt * e, 0.0};
