@@ -570,6 +570,87 @@ static void test_preview_closed_form(void** st) {
   ht_config_free(&c);
 }
 
+/* Poppet valves with the pump's duty the law's (lq_poppet_pump = 1): Test 11
+ * (12 kW, fixed 322 K) under 35 kph ram air the design did not have (the law
+ * designed on the scenario file, as bench/robust.sh's ram plant).  With the
+ * fan off the engine is held by slowing the pump: from 600 to 800 s within
+ * 0.1 K of the reference (measured 0.0071 K, the pump at a mean duty of 0.56;
+ * the 1 Hz pulses of the pump alone move T_e by 0.016 K peak to peak at a
+ * duty of 0.5, open loop).  With the key off the fan is off and the pump's
+ * valves open throughout, nothing can warm the engine and it stays 8.1 K
+ * below: the bound fails.  Key off is the old law: its model has the three
+ * states of the fan's averaged model and no pump command (bounds 0), and the
+ * pump's duty and its valve's coil are 1 at every sample; key on the model
+ * has the pump's averaged speed too, and the pump's coil is on for its
+ * commanded duty (the means over 600-800 s within 0.02: the coil is read at
+ * the 10 ms samples, a pulse's end falls between two of them). */
+typedef struct pump_track {
+  double t_from, ref, emax, coil, duty, duty_min;
+  long n;
+} pump_track;
+static int pump_cb(ht_world* w, void* user) {
+  pump_track* k = user;
+  const double duty = sig(w, "duty_pump"), coil = sig(w, "coil1_pump");
+  if (ht_world_time(w) >= 1.0) k->duty_min = fmin(k->duty_min, fmin(duty, coil));
+  if (ht_world_time(w) < k->t_from) return 0;
+  k->emax = fmax(k->emax, fabs(sig(w, "T_engine_K") - k->ref));
+  k->coil += coil;
+  k->duty += duty;
+  k->n++;
+  return 0;
+}
+static void poppet_pump_run(double key_on, pump_track* k) {
+  ht_config* d = load("examples/thesis/test11.yaml");
+  ht_config* c = load("examples/thesis/test11.yaml");
+  set(c, "controller", 1.0);
+  set(c, "lq_poppet_pump", key_on);
+  set(c, "v_ram_ms", 35.0 / 3.6);
+  ht_design_options o = {0};
+  o.design = d;
+  char err[512] = "";
+  ht_lq_model m;
+  ht_config* dc = NULL;
+  assert_int_equal(ht_lq_design_config(c, &o, &dc, err, sizeof err), HT_OK);
+  if (ht_lq_model_build(dc, "lqi", NULL, &m, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  assert_int_equal(m.pump_duty, key_on != 0);
+  assert_int_equal(m.nx, key_on != 0 ? 4 : 3);
+  if (key_on != 0)
+    assert_true(m.u_hi[1] == m.u_full && m.u0[1] == m.u_full); /* designed at duty_pump = 1 */
+  else
+    assert_true(m.u_lo[1] == 0.0 && m.u_hi[1] == 0.0);
+  ht_lq_model_free(&m);
+  ht_config_free(&dc);
+  ht_controller law = {0};
+  if (ht_scenario_controller_design(c, &o, &law, err, sizeof err) != HT_OK) fail_msg("%s", err);
+  ht_world* w = ht_world_create();
+  assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+  assert_int_equal(ht_world_set_controller(w, &law), HT_OK);
+  assert_int_equal(ht_world_init(w, NULL), HT_OK);
+  k->t_from = 600.0;
+  k->ref = key(c, "T_ref_offset_K");
+  k->duty_min = 1.0;
+  assert_int_equal(ht_world_run(w, 800.0, pump_cb, k), HT_OK);
+  k->coil /= (double)k->n;
+  k->duty /= (double)k->n;
+  print_message("lq_poppet_pump %g, Test 11 + ram air: max |T_e - T_ref| over 600-800 s %.4f K, pump duty %.4f, "
+                "its coil on %.4f of the samples\n", key_on, k->emax, k->duty, k->coil);
+  ht_world_free(&w);
+  ht_controller_free(&law);
+  ht_config_free(&c);
+  ht_config_free(&d);
+}
+static void test_poppet_pump_holds_ram_air(void** st) {
+  (void)st;
+  pump_track on = {0}, off = {0};
+  poppet_pump_run(1.0, &on);
+  poppet_pump_run(0.0, &off);
+  assert_true(on.emax < 0.1);
+  assert_true(off.emax > 0.1);
+  assert_true(off.duty_min == 1.0); /* the old law: the pump's valves open */
+  assert_true(on.duty > 0.2 && on.duty < 0.9);
+  assert_true(fabs(on.coil - on.duty) < 0.02);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
@@ -579,6 +660,7 @@ int main(void) {
       cmocka_unit_test(test_schedule_points_are_single_designs),
       cmocka_unit_test(test_poppet_point_at_a_standing_fan),
       cmocka_unit_test(test_poppet_linearizes_at_the_mean_speed),
+      cmocka_unit_test(test_poppet_pump_holds_ram_air),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
       cmocka_unit_test(test_preview_is_the_mpcs_first_move),
