@@ -9,7 +9,10 @@
  * (lqi_preview_s): its feedforward of the known reference and heater
  * schedule is, on the MPC's grid and horizon, the unconstrained MPC's first
  * move (two paths: the Riccati recursion here, the condensed QP there), and
- * the law's closed form of it is the direct sum of its gains. */
+ * the law's closed form of it is the direct sum of its gains; on poppet
+ * valves with the pump's duty the law's (lq_poppet_pump) Test 11 is held
+ * under ram air the design did not have, which the key off cannot, and the
+ * pump's pulses at a full duty are the open valve bit for bit. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -651,6 +654,49 @@ static void test_poppet_pump_holds_ram_air(void** st) {
   assert_true(fabs(on.coil - on.duty) < 0.02);
 }
 
+/* The drive's pump pulses at a full duty are the open valve: Test 12 (poppet,
+ * the sine) under its PID for 300 s with lq_poppet_pump = 1 and duty_pump = 1
+ * is bit for bit the run with the key off (every sample's T_e, pump and fan
+ * speeds, coil), so the pulsed pump adds nothing where it is not asked to. */
+typedef struct bits_track {
+  double v[4][30500];
+  long n;
+} bits_track;
+static int bits_cb(ht_world* w, void* user) {
+  bits_track* k = user;
+  if (k->n >= 30500) return 0;
+  k->v[0][k->n] = sig(w, "T_engine_K");
+  k->v[1][k->n] = sig(w, "pump_omega_rad_s");
+  k->v[2][k->n] = sig(w, "fan_omega_rad_s");
+  k->v[3][k->n] = sig(w, "coil1_pump");
+  k->n++;
+  return 0;
+}
+static void test_poppet_pump_full_duty_is_open(void** st) {
+  (void)st;
+  bits_track* k[2] = {calloc(1, sizeof(bits_track)), calloc(1, sizeof(bits_track))};
+  assert_non_null(k[0]);
+  assert_non_null(k[1]);
+  for (int on = 0; on < 2; ++on) {
+    ht_config* c = load("examples/thesis/test12.yaml");
+    set(c, "lq_poppet_pump", on);
+    ht_world* w = ht_world_create();
+    assert_int_equal(ht_bench_build(w, c, NULL), HT_OK);
+    assert_int_equal(ht_world_init(w, NULL), HT_OK);
+    assert_int_equal(ht_world_run(w, 300.0, bits_cb, k[on]), HT_OK);
+    ht_world_free(&w);
+    ht_config_free(&c);
+  }
+  assert_int_equal(k[0]->n, k[1]->n);
+  assert_true(k[0]->n > 1000);
+  print_message("%ld samples equal\n", k[0]->n);
+  for (int i = 0; i < 4; ++i)
+    for (long j = 0; j < k[0]->n; ++j)
+      if (k[0]->v[i][j] != k[1]->v[i][j]) fail_msg("signal %d differs at sample %ld: %.17g, %.17g", i, j, k[0]->v[i][j], k[1]->v[i][j]);
+  free(k[0]);
+  free(k[1]);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_selection),
@@ -661,6 +707,7 @@ int main(void) {
       cmocka_unit_test(test_poppet_point_at_a_standing_fan),
       cmocka_unit_test(test_poppet_linearizes_at_the_mean_speed),
       cmocka_unit_test(test_poppet_pump_holds_ram_air),
+      cmocka_unit_test(test_poppet_pump_full_duty_is_open),
       cmocka_unit_test(test_schedule_heat_step),
       cmocka_unit_test(test_estimate_with_thermocouple_lag),
       cmocka_unit_test(test_preview_is_the_mpcs_first_move),

@@ -595,7 +595,11 @@ static int duty_gains(const ht_config* c, ht_config* c3, const ht_design_options
  * its mean speed); the fan's
  * steady speed and the hydraulic power per duty from two open-loop runs at
  * duties d0 -+ 0.05 (static: the power as a D term).  The command is the
- * fan's duty times u_full_V; the pump's valves stay as duty_pump holds them. */
+ * fan's duty times u_full_V; the pump's valves stay as duty_pump holds them,
+ * or with lq_poppet_pump the pump's duty times u_full_V is the second command
+ * (floor lq_poppet_pump_min), its averaged speed a last state made as the
+ * fan's (steady gains about duty_pump, the fan at d0; the temperatures' pump
+ * column from the same linearization). */
 static int build_poppet(const ht_config* c, const char* who, const ht_design_options* o, ht_lq_model* q,
                         char* err, size_t errlen) {
   ht_config* c2 = ht_config_clone(c);
@@ -767,7 +771,8 @@ static const char* const k_law_keys[] = {
     "controller",    "control",       "period_s",      "T_ref_offset_K", "T_ref_amplitude_K",
     "T_ref_period_s", "lq_weight_e_K", "lq_weight_i_Ks", "lq_weight_P_W", "lq_weight_u_V",
     "lq_schedule",   "mpc_step_s",    "mpc_horizon",   "mpc_u_fan_on_V", "mpc_preview",
-    "lq_weight_pump_rpms", "mpc_preview_points", "lqi_preview_s", "lq_poppet_pump"};
+    "lq_weight_pump_rpms", "mpc_preview_points", "lqi_preview_s", "lq_poppet_pump",
+    "lq_poppet_pump_min"};
 
 int ht_lq_design_config(const ht_config* c, const ht_design_options* o, ht_config** d, char* err,
                         size_t errlen) {
@@ -846,7 +851,7 @@ int ht_lq_model_build(const ht_config* c, const char* who, const ht_design_optio
     q->u_lo[0] = 0.0;
     q->u_hi[0] = q->u_full * fmin(1.0, p.u_max_V);
     q->pump_duty = p.pwm_pump;
-    q->u_lo[1] = 0.0;
+    q->u_lo[1] = q->u_full * key_or(c, "lq_poppet_pump_min", 0.0);
     q->u_hi[1] = q->u_hi[0];
   }
   int rc = ht_bench_controller_create(c, &q->inner);

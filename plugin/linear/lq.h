@@ -164,7 +164,8 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
 /* The inner (built-in) law at a sample, before the law's commands: servo
  * valves step it (its heater power); poppet valves nothing.  Then the law's
  * commands u (fan, pump) into a: servo the valve voltages, poppet the fan's
- * duty u[0]/u_full through the inner law's PWM drive with its heater power.
+ * duty u[0]/u_full (with pump_duty the pump's u[1]/u_full too) through the
+ * inner law's PWM drive with its heater power.
  * xin: the inner law's state. */
 int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a);
 int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a);
