@@ -62,6 +62,9 @@ typedef struct ht_lq_model {
   int poppet;                 /* poppet valves: the fan's command is its duty
                                  times u_full_V (0..u_full "V"), the pump's
                                  fixed (duty_pump)                          */
+  int pump_duty;              /* poppet valves with lq_poppet_pump: the pump's
+                                 command is its duty times u_full_V too (the
+                                 model's last state its averaged speed)      */
   double u_full;
   double omega_fan_mean;      /* poppet valves: the fan's mean speed over the
                                  operating run, and its speed where the plant
@@ -161,7 +164,8 @@ int ht_lq_check_config(const ht_config* c, const char* who, char* err, size_t er
 /* The inner (built-in) law at a sample, before the law's commands: servo
  * valves step it (its heater power); poppet valves nothing.  Then the law's
  * commands u (fan, pump) into a: servo the valve voltages, poppet the fan's
- * duty u[0]/u_full through the inner law's PWM drive with its heater power.
+ * duty u[0]/u_full (with pump_duty the pump's u[1]/u_full too) through the
+ * inner law's PWM drive with its heater power.
  * xin: the inner law's state. */
 int ht_lq_inner_before(const ht_lq_model* m, double* xin, double t, const ht_sensors* s, ht_actuators* a);
 int ht_lq_apply(const ht_lq_model* m, double* xin, double t, const double* u, ht_actuators* a);
