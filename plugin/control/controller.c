@@ -160,11 +160,9 @@ static void pwm_edge(const ht_controller_params* p, double* x, double t, ht_actu
     x[X_PWM_N] += 1.0;
     x[X_PWM_ON] = pwm_starts(p, x[X_DUTY]);
     if (p->pwm_pump) x[X_PWM_PON] = pwm_starts(p, x[X_DUTY_P]);
-  } else if (!p->pwm_pump) {
-    x[X_PWM_ON] = 0.0;
-  } else { /* the pulses that end by now */
+  } else { /* the pulses that end by now (the edge is pwm_next_edge's time) */
     if (t >= pwm_pulse_end(p, x, X_PWM_ON, X_DUTY) - 1e-9 * T) x[X_PWM_ON] = 0.0;
-    if (t >= pwm_pulse_end(p, x, X_PWM_PON, X_DUTY_P) - 1e-9 * T) x[X_PWM_PON] = 0.0;
+    if (p->pwm_pump && t >= pwm_pulse_end(p, x, X_PWM_PON, X_DUTY_P) - 1e-9 * T) x[X_PWM_PON] = 0.0;
   }
   pwm_outputs(p, x, a);
 }
