@@ -481,13 +481,6 @@ static int same_file(const char* a, const char* b) {
   return !ea && !eb && strcmp(a, b) == 0;
 }
 
-static int has_ext(const char* path, const char* ext) {
-  const size_t n = strlen(path), k = strlen(ext);
-  const char* slash = strrchr(path, '/');
-  const char* base = slash ? slash + 1 : path;
-  return n > k && (size_t)(path + n - base) > k && strcasecmp(path + n - k, ext) == 0;
-}
-
 /* Up front, before anything runs: each output path can take its file
  * (ht_output_resolve: not a directory, not a dangling symlink; a FIFO or
  * character device only where it is written through), a results file that is
@@ -511,7 +504,7 @@ static int check_outputs(const cli_run_spec* spec, const char* metrics_path, int
         cli_error("%s", err);
       return -1;
     }
-    if (j < 2 && !stream && !has_ext(outs[j], ".csv") && !has_ext(outs[j], ".mat")) {
+    if (j < 2 && !stream && !ht_path_has_ext(outs[j], "csv mat")) {
       cli_error("--out '%s': unknown results file type: expected a name ending in .csv or .mat "
                 "(or a FIFO or character device, written as CSV)",
                 outs[j]);

@@ -16,7 +16,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "hydrotherm/hydrotherm_studies.h"
-#include "hydrotherm/hydrotherm_files.h" /* ht_printable, ht_format_shortest */
+#include "hydrotherm/hydrotherm_files.h" /* ht_printable, ht_format_shortest, ht_path_has_ext */
 #include "hydrotherm/hydrotherm_config_yaml.h" /* ht_config_load_params */
 #include "hydrotherm/hydrotherm_run.h" /* ht_run_config */
 
@@ -74,11 +74,6 @@ bad:
 
 /*------------------------------------------------------------- plants */
 
-static int has_suffix(const char* s, const char* suf) {
-  const size_t n = strlen(s), k = strlen(suf);
-  return n > k && !strcmp(s + n - k, suf);
-}
-
 int ht_tune_plant_apply(ht_config* c, const char* spec, char* err, size_t errlen) {
   char buf[HT_TUNE_PLANT_MAX];
   const char* const expect =
@@ -104,7 +99,7 @@ int ht_tune_plant_apply(ht_config* c, const char* spec, char* err, size_t errlen
       ht_format_error(err, errlen, "plant '%s': an empty item: %s", spec, expect);
       return HT_EINVAL;
     } else if (!eq) {
-      if (!has_suffix(p, ".yaml") && !has_suffix(p, ".yml")) {
+      if (!ht_path_has_ext(p, "yaml yml")) {
         ht_format_error(err, errlen,
                         "plant '%s': '%s' is neither KEY=VALUE nor an overlay file (.yaml, .yml): %s",
                         spec, p, expect);
